@@ -30,7 +30,6 @@ import casadi as ca
 import numpy as np
 import pandas as pd
 
-from models.parameters import GRAVITY
 from models.weighting import with_wk
 
 from .criteria import accumulator_layout, criteria_from_accumulators
@@ -172,8 +171,10 @@ class MultipleShooting:
             X, xf = ca.horzcat(*cols), x
         Y = m.f.map(S)(X, U, p)[1]
         Wy = ca.repmat(W, m.ny, 1)
-        static = (p[m.parameters.index("ms")] + p[m.parameters.index("mu")]) * GRAVITY
-        lift = ca.sum2(W * (Y[m.output_index("dtl"), :] < -static))
+        if m.load is None:  # no static load declared: lift-off is not defined
+            lift = ca.sum2(W) * np.nan
+        else:
+            lift = ca.sum2(W * (Y[m.output_index("dtl"), :] < -m.static_load(p)))
         q = ca.vertcat(ca.sum2(Wy * Y ** 2), ca.sum2(Wy * Y), lift, ca.sum2(W))
         qmax = ca.vertcat(*[ca.mmax(ca.fabs(Y[j, :]) * W) for j in range(m.ny)])
         return ca.Function("block", [x0, U, W, p], [xf, q, qmax, Y],

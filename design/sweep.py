@@ -344,14 +344,15 @@ def _digest(obj, length=16):
 
 def _model_spec(model):
     """A picklable description of a model (its Function serialised to a string)."""
+    load = None if model.load is None else model.load.serialize()
     return (model.name, model.f.serialize(), tuple(model.states), tuple(model.inputs),
-            tuple(model.outputs), tuple(model.parameters), model.defaults)
+            tuple(model.outputs), tuple(model.parameters), model.defaults, load)
 
 
 def _model_from_spec(spec):
-    name, f, states, inputs, outputs, parameters, defaults = spec
+    name, f, states, inputs, outputs, parameters, defaults, load = spec
     return Model(name, ca.Function.deserialize(f), states, inputs, outputs, parameters,
-                 defaults)
+                 defaults, None if load is None else ca.Function.deserialize(load))
 
 
 @dataclass(frozen=True)

@@ -38,7 +38,7 @@ Actuator power delivered to the suspension: :math:`P = F_a (\dot x_s - \dot x_u)
 
 import casadi as ca
 
-from .model import OUTPUTS, Model, quarter_car_outputs
+from .model import OUTPUTS, Model, quarter_car_load, quarter_car_outputs
 from .parameters import ActiveParameters
 from .twin import TWIN_STATES, twin_strut
 
@@ -55,7 +55,7 @@ def _build(name, x, xo, p, strut, x3dot, fa, acc, extra_xdot, inputs, states, pa
                    fa, fa * (vs - vu))
     f = ca.Function(name, [x, u, p], [xdot, y], ["x", "u", "p"], ["xdot", "y"])
     return Model(name, f, states, inputs, OUTPUTS + ("fa", "power"), params,
-                 defaults or ActiveParameters())
+                 defaults or ActiveParameters(), quarter_car_load(p, params))
 
 
 def active(defaults=None):

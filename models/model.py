@@ -13,7 +13,7 @@ from functools import cached_property
 import casadi as ca
 import numpy as np
 
-__all__ = ["Model", "quarter_car_outputs", "OUTPUTS"]
+__all__ = ["Model", "quarter_car_outputs", "quarter_car_load", "OUTPUTS"]
 
 OUTPUTS = ("acc", "xs", "xu", "travel", "tire_deflection", "dtl", "wheel_acc")
 """Outputs every quarter-car model provides, in this order.
@@ -30,6 +30,15 @@ def quarter_car_outputs(xs, xu, xo, acc, wheel_acc, kt):
     return [acc, xs, xu, xu - xs, xo - xu, kt * (xo - xu), wheel_acc]
 
 
+def quarter_car_load(p, parameters):
+    """``p -> (ms + mu) g``: the static tire load of a quarter car whose
+    parameter vector ``p`` (labels ``parameters``) holds ``ms`` and ``mu``."""
+    from .parameters import GRAVITY
+    ps = ca.SX.sym("p", len(parameters))
+    load = (ps[parameters.index("ms")] + ps[parameters.index("mu")]) * GRAVITY
+    return ca.Function("static_load", [ps], [load], ["p"], ["load"])
+
+
 @dataclass(frozen=True)
 class Model:
     """A suspension model: one CasADi Function and its labels.
@@ -42,6 +51,11 @@ class Model:
         Labels of the entries of ``x``, ``u``, ``y`` and ``p``.
     defaults : dataclass instance
         Default parameter values (a frozen parameter dataclass).
+    load : casadi.Function, optional
+        ``p -> static tire load`` (N): the contact force at static
+        equilibrium, so the wheel leaves the ground where the dynamic tire
+        load ``dtl`` falls below ``-load(p)``. Without it the lift-off
+        fraction is not defined (NaN).
     """
 
     name: str
@@ -51,6 +65,7 @@ class Model:
     outputs: tuple
     parameters: tuple
     defaults: object
+    load: ca.Function = None
 
     def __post_init__(self):
         if self.f.has_free():
@@ -62,6 +77,10 @@ class Model:
         if sizes != tuple(len(lab) for lab in labels):
             raise ValueError(f"model {self.name!r}: labels do not match the "
                              f"Function sizes {sizes}")
+        if self.load is not None and (self.load.n_in() != 1 or self.load.size1_in(0)
+                                      != len(self.parameters) or self.load.numel_out(0) != 1):
+            raise ValueError(f"model {self.name!r}: load must be a Function p[{len(self.parameters)}]"
+                             " -> static tire load (a scalar)")
 
     @property
     def nx(self):
@@ -96,6 +115,19 @@ class Model:
         if overrides:
             params = params.replace(**overrides)
         return np.array([float(getattr(params, n)) for n in self.parameters])
+
+    def static_load(self, p):
+        """Static tire load (N) at parameters ``p`` (numeric or symbolic).
+
+        Raises
+        ------
+        ValueError
+            The model declares no ``load``.
+        """
+        if self.load is None:
+            raise ValueError(f"model {self.name!r} declares no static tire load (Model.load)")
+        out = self.load(p)
+        return float(out) if isinstance(out, ca.DM) else out
 
     def output_index(self, name):
         """Row of output ``name`` in ``y``; ValueError naming the choices."""

@@ -16,7 +16,7 @@ strut force on the wheel.
 
 import casadi as ca
 
-from .model import OUTPUTS, Model, quarter_car_outputs
+from .model import OUTPUTS, Model, quarter_car_load, quarter_car_outputs
 from .parameters import PassiveParameters
 
 __all__ = ["passive"]
@@ -47,5 +47,6 @@ def passive(defaults=None):
     xdot = ca.vertcat(vs, acc, vu, wheel_acc)
     y = ca.vertcat(*quarter_car_outputs(xs, xu, xo, acc, wheel_acc, kt))
     f = ca.Function("passive", [x, u, p], [xdot, y], ["x", "u", "p"], ["xdot", "y"])
-    return Model("passive", f, ("xs", "vs", "xu", "vu"), ("xo",), OUTPUTS,
-                 PassiveParameters.names(), defaults or PassiveParameters())
+    names = PassiveParameters.names()
+    return Model("passive", f, ("xs", "vs", "xu", "vu"), ("xo",), OUTPUTS, names,
+                 defaults or PassiveParameters(), quarter_car_load(p, names))

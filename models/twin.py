@@ -27,7 +27,7 @@ passive car with :math:`k = k_1`; the static stiffness is
 
 import casadi as ca
 
-from .model import OUTPUTS, Model, quarter_car_outputs
+from .model import OUTPUTS, Model, quarter_car_load, quarter_car_outputs
 from .parameters import TwinParameters
 
 __all__ = ["twin", "twin_strut"]
@@ -80,5 +80,6 @@ def twin(defaults=None):
     xdot = ca.vertcat(vs, acc, vu, wheel_acc, x3dot)
     y = ca.vertcat(*quarter_car_outputs(xs, xu, u[0], acc, wheel_acc, kt))
     f = ca.Function("twin", [x, u, p], [xdot, y], ["x", "u", "p"], ["xdot", "y"])
-    return Model("twin", f, TWIN_STATES, ("xo",), OUTPUTS,
-                 TwinParameters.names()[:7], defaults or TwinParameters())
+    names = TwinParameters.names()[:7]
+    return Model("twin", f, TWIN_STATES, ("xo",), OUTPUTS, names,
+                 defaults or TwinParameters(), quarter_car_load(p, names))

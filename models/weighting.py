@@ -241,4 +241,4 @@ def with_wk(model, sections=None):
                     ["x", "u", "p"], ["xdot", "y"])
     states = model.states + tuple(f"wk{i}" for i in range(N_STATES))
     return Model(model.name + "_wk", f, states, model.inputs,
-                 model.outputs + ("acc_wk",), model.parameters, model.defaults)
+                 model.outputs + ("acc_wk",), model.parameters, model.defaults, model.load)

@@ -64,8 +64,7 @@ def lsim_criteria(model, road, p, dt, n):
     A, B, C, D = model.linearize(p)
     t = np.arange(n) * dt
     _, y, _ = signal.lsim(signal.StateSpace(A, B, C, D), road[:n], t, interp=False)
-    static = (p[0] + p[1]) * 9.81
-    return criteria_from_history(y, model.outputs, static)
+    return criteria_from_history(y, model.outputs, model.static_load(p))
 
 
 def build_parser():

@@ -49,7 +49,7 @@ from design.optimize import ES_DEFAULTS, evaluate_row, run_es, run_ipopt  # noqa
 from design.scenarios import PAPER_TABLES, PI_BOUNDS, Scenario, pi_problem, twin_problem  # noqa: E402
 from design.shooting import MultipleShooting  # noqa: E402
 from models import ActiveParameters, TwinParameters, active_pi, passive, twin  # noqa: E402
-from models.model import OUTPUTS, Model, quarter_car_outputs  # noqa: E402
+from models.model import OUTPUTS, Model, quarter_car_load, quarter_car_outputs  # noqa: E402
 from models.road import ISO8608_GD, ISO8608_N0, RandomRoad, iso8608_psd  # noqa: E402
 from models.weighting import wk_gain  # noqa: E402
 
@@ -215,8 +215,9 @@ def printed_twin(form="3-5"):
     y = ca.vertcat(*quarter_car_outputs(xs, xu, xo, acc, wheel_acc, kt))
     name = "printed_" + form.replace("-", "_")
     f = ca.Function(name, [x, u, p], [xdot, y], ["x", "u", "p"], ["xdot", "y"])
+    names = TwinParameters.names()[:7]
     return Model(name, f, ("xs", "vs", "xu", "vu", "x3"), ("xo", "fa"), OUTPUTS,
-                 TwinParameters.names()[:7], TwinParameters())
+                 names, TwinParameters(), quarter_car_load(p, names))
 
 
 def static_and_momentum(model, p):

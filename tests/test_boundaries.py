@@ -28,7 +28,7 @@ def gravity_passive():
     xdot, y = m.f(x, u, p)
     f = ca.Function("gravity", [x, u, p], [xdot - ca.vertcat(0, G, 0, G), y],
                     ["x", "u", "p"], ["xdot", "y"])
-    return Model("gravity", f, m.states, m.inputs, m.outputs, m.parameters, m.defaults)
+    return Model("gravity", f, m.states, m.inputs, m.outputs, m.parameters, m.defaults, m.load)
 
 
 def test_constant_term_is_not_taken_for_linear():

@@ -87,7 +87,7 @@ def with_state_outputs(model):
                     ["x", "u", "p"], ["xdot", "y"])
     return Model(model.name + "_states", f, model.states, model.inputs,
                  model.outputs + tuple(f"x:{s}" for s in model.states),
-                 model.parameters, model.defaults)
+                 model.parameters, model.defaults, model.load)
 
 
 def re_repr(value):
@@ -496,3 +496,12 @@ def test_small_limit_clips_and_keeps_the_loop_fixed_point(pi_runs):
                                rtol=1e-10, atol=1e-9)
     # unsaturated run differs: the limit matters
     assert np.max(np.abs(pi_runs["integral"]["fa"])) > 2 * fmax
+
+
+def test_static_load_is_declared_by_every_quarter_car():
+    """The lift-off threshold comes from the model: (ms + mu) g, by hand."""
+    from models.weighting import with_wk
+    for model in (passive(), twin(), active(), active_pi(), active_pi("skyhook")):
+        p = model.p(ms=250.0, mu=35.0)
+        assert model.static_load(p) == pytest.approx(285.0 * 9.81, rel=1e-15)
+        assert with_wk(model).static_load(p) == pytest.approx(285.0 * 9.81, rel=1e-15)
