@@ -17,19 +17,15 @@ unweighted RMS.
 from dataclasses import dataclass
 import math
 
-__all__ = ["Weights", "weighted_cost", "TABLE5_BOUNDS", "DESIGN_VARIABLES"]
-
-DESIGN_VARIABLES = ("c1", "k1", "c2", "k2")
-"""The twin-accumulator design variables of Table 5."""
-
-TABLE5_BOUNDS = {"c1": (900.0, 2500.0), "k1": (15000.0, 40000.0),
-                 "c2": (900.0, 2500.0), "k2": (15000.0, 40000.0)}
-"""Lower and upper bounds of Table 5 (N s/m for c, N/m for k)."""
+__all__ = ["Weights", "weighted_cost"]
 
 
 @dataclass(frozen=True)
 class Weights:
-    """Weights of the normalised cost and the ACC measure."""
+    """Weights of the normalised cost and the ACC measure.
+
+    The defaults are the paper's Table 4 (:data:`design.paper.WEIGHTS`).
+    """
 
     acc: float = 0.5
     """Weight of the body acceleration ratio (Table 4)."""
@@ -70,3 +66,14 @@ def weighted_cost(criteria, reference, weights=Weights()):
     return (weights.acc * criteria[ka] / reference[ka]
             + weights.dtl * criteria[kd] / reference[kd]
             + weights.sws * criteria[ks] / reference[ks])
+
+
+_MOVED = ("TABLE5_BOUNDS", "DESIGN_VARIABLES")
+
+
+def __getattr__(name):
+    # compatibility alias: removed once studies/ use the new API (design.paper holds them)
+    if name in _MOVED:
+        from . import paper
+        return getattr(paper, name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

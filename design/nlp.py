@@ -18,6 +18,10 @@ default or L-BFGS (``hessian="limited-memory"``).
 
 Stationary (:func:`solve_stationary`): IPOPT on :math:`J(p)` from the
 Lyapunov evaluator, no constraints but the bounds.
+
+Both are :func:`solve`: the cost is the problem's declared objective taken
+from its symbolic criteria (:meth:`design.problem.Problem.symbolic`), so a
+problem that minimises another criterion needs no new code path here.
 """
 
 from dataclasses import dataclass, field
@@ -26,10 +30,7 @@ import time
 import casadi as ca
 import numpy as np
 
-from .cost import weighted_cost
-from .criteria import criteria_from_accumulators
-
-__all__ = ["NLPResult", "solve_shooting", "solve_stationary"]
+__all__ = ["NLPResult", "solve", "solve_shooting", "solve_stationary"]
 
 
 @dataclass
@@ -75,6 +76,52 @@ def _finish(problem, solver, sol, x_of, t0, max_gap=0.0):
                      active_bounds=problem.active_bounds(x), max_gap=max_gap)
 
 
+def solve(problem, x0=None, hessian="exact", max_iter=200, tol=1e-10, verbose=False):
+    """IPOPT on the declared objective of ``problem``, design variables in the unit box.
+
+    Parameters
+    ----------
+    problem : design.problem.Problem
+        Any problem with :meth:`~design.problem.Problem.symbolic` criteria
+        (time-domain: the shooting NLP with its evaluator's ``N`` intervals;
+        stationary: the Lyapunov cost; mean: both stacked).
+    x0 : array_like, optional
+        Initial design (physical units), within the bounds (refused
+        otherwise); ``problem.x0`` by default.
+    hessian : {"exact", "limited-memory"}
+    max_iter : int
+    tol : float
+        IPOPT's ``tol``.
+    verbose : bool
+        Print IPOPT's iterations.
+
+    Returns
+    -------
+    NLPResult
+    """
+    t0 = time.perf_counter()
+    x0 = problem.check_start(problem.x0 if x0 is None else x0)
+    s, p = _scaled_parameters(problem)
+    sym = problem.symbolic(p, x0)
+    J = sym.criteria[problem.objective]
+    opts = _ipopt_options(hessian, max_iter, tol, verbose)
+    lo, hi = problem.bounds[:, 0], problem.bounds[:, 1]
+    ns = len(lo)
+    if not sym.w:  # design variables only
+        solver = ca.nlpsol("stationary", "ipopt", {"x": s, "f": J}, opts)
+        sol = solver(x0=problem.to_unit(x0), lbx=0, ubx=1)
+        x_of = lambda v: lo + (hi - lo) * np.asarray(v).ravel()
+        return _finish(problem, solver, sol, x_of, t0)
+    nlp = {"x": ca.vertcat(s, *sym.w), "f": J, "g": ca.vertcat(*sym.g)}
+    solver = ca.nlpsol("shooting", "ipopt", nlp, opts)
+    sol = solver(x0=np.concatenate([problem.to_unit(x0)] + sym.w0),
+                 lbx=np.concatenate([np.zeros(ns)] + sym.lbw),
+                 ubx=np.concatenate([np.ones(ns)] + sym.ubw), lbg=0, ubg=0)
+    x_of = lambda v: lo + (hi - lo) * np.asarray(v[:ns]).ravel()
+    max_gap = float(np.max(np.abs(np.asarray(sol["g"])))) if sol["g"].numel() else 0.0
+    return _finish(problem, solver, sol, x_of, t0, max_gap)
+
+
 def solve_shooting(problem, x0=None, hessian="exact", max_iter=200, tol=1e-10,
                    verbose=False):
     """IPOPT on the multiple-shooting NLP of a :class:`~design.problem.TimeDomainProblem`.
@@ -87,65 +134,29 @@ def solve_shooting(problem, x0=None, hessian="exact", max_iter=200, tol=1e-10,
         Initial design (physical units); ``problem.x0`` by default. The node
         states start from a simulation of ``x0``.
     hessian : {"exact", "limited-memory"}
+    max_iter : int
+    tol : float
+    verbose : bool
 
     Returns
     -------
     NLPResult
     """
-    t0 = time.perf_counter()
-    ev, m = problem.evaluator, problem.evaluator.model
-    lo, hi = problem.bounds[:, 0], problem.bounds[:, 1]
-    x0 = problem.x0 if x0 is None else np.asarray(x0, float)
-    s, p = _scaled_parameters(problem)
-    w, g, J = [s], [], 0
-    w0 = [(x0 - lo) / (hi - lo)]
-    lbw, ubw = [np.zeros(len(lo))], [np.ones(len(lo))]
-    win = ev.window(problem.window)
-    P0 = problem.full(x0[None, :])[0]
-    for road, ref in zip(problem.roads, problem.reference):
-        U = ev.inputs(road)
-        X = ca.MX.sym("X", m.nx, ev.N + 1)
-        gaps, q, qmax = ev.gaps(X, U, win, p)
-        crit = criteria_from_accumulators(q, qmax, m.outputs, sqrt=ca.sqrt)
-        J += weighted_cost(crit, ref, problem.weights) / len(problem.roads)
-        g.append(ca.vec(gaps))
-        w.append(ca.vec(X))
-        # initial nodes from a simulation of x0, X_0 = 0 fixed by bounds
-        Xs = np.zeros((m.nx, ev.N + 1))
-        Fi = ev.interval
-        for k in range(ev.N):
-            sl = slice(k * ev.L, (k + 1) * ev.L)
-            Xs[:, k + 1] = np.asarray(Fi(Xs[:, k], U[:, sl], win[:, sl], P0)[0]).ravel()
-        w0.append(Xs.reshape(-1, order="F"))
-        lb = np.full((m.nx, ev.N + 1), -np.inf)
-        ub = np.full((m.nx, ev.N + 1), np.inf)
-        lb[:, 0] = ub[:, 0] = 0
-        lbw.append(lb.reshape(-1, order="F"))
-        ubw.append(ub.reshape(-1, order="F"))
-    nlp = {"x": ca.vertcat(*w), "f": J, "g": ca.vertcat(*g)}
-    solver = ca.nlpsol("shooting", "ipopt", nlp,
-                       _ipopt_options(hessian, max_iter, tol, verbose))
-    sol = solver(x0=np.concatenate(w0), lbx=np.concatenate(lbw), ubx=np.concatenate(ubw),
-                 lbg=0, ubg=0)
-    ns = len(lo)
-    x_of = lambda v: lo + (hi - lo) * np.asarray(v[:ns]).ravel()
-    max_gap = float(np.max(np.abs(np.asarray(sol["g"])))) if sol["g"].numel() else 0.0
-    return _finish(problem, solver, sol, x_of, t0, max_gap)
+    return solve(problem, x0, hessian, max_iter, tol, verbose)
 
 
 def solve_stationary(problem, x0=None, hessian="exact", max_iter=200, tol=1e-12,
                      verbose=False):
-    """IPOPT on the stationary cost of a :class:`~design.problem.StationaryProblem`."""
-    t0 = time.perf_counter()
-    lo, hi = problem.bounds[:, 0], problem.bounds[:, 1]
-    x0 = problem.x0 if x0 is None else np.asarray(x0, float)
-    s, p = _scaled_parameters(problem)
-    rms = problem.evaluator.function(p)
-    crit = {f"{o}_rms": rms[i] for i, o in enumerate(problem.evaluator.outputs)}
-    crit["sws_rms"] = crit["travel_rms"]
-    J = weighted_cost(crit, problem.reference, problem.weights)
-    solver = ca.nlpsol("stationary", "ipopt", {"x": s, "f": J},
-                       _ipopt_options(hessian, max_iter, tol, verbose))
-    sol = solver(x0=(x0 - lo) / (hi - lo), lbx=0, ubx=1)
-    x_of = lambda v: lo + (hi - lo) * np.asarray(v).ravel()
-    return _finish(problem, solver, sol, x_of, t0)
+    """IPOPT on the stationary cost of a :class:`~design.problem.StationaryProblem`.
+
+    Parameters
+    ----------
+    problem : StationaryProblem
+    x0 : array_like, optional
+        Initial design (physical units); ``problem.x0`` by default.
+    hessian : {"exact", "limited-memory"}
+    max_iter : int
+    tol : float
+    verbose : bool
+    """
+    return solve(problem, x0, hessian, max_iter, tol, verbose)

@@ -1,33 +1,292 @@
-"""One interface to the two optimisers of a design problem, and their comparison.
+"""One optimiser entry point for every design problem, and the comparison of two optima.
 
-:func:`run_es` runs the hand-rolled :math:`(\\mu, \\lambda)`-ES
-(:mod:`design.es`) with every generation's offspring evaluated in one batched
-call; :func:`run_ipopt` runs the gradient cross-check (:mod:`design.nlp`) on
-the same problem. Both return a flat row (a dict) with the columns the studies
-write: ``method``, the design variables, ``cost``, the paper's criteria,
-``nfev``, ``nit``, ``seconds``, ``success``, ``message``, ``active_bounds``.
+:func:`minimize` is shaped like :func:`scipy.optimize.minimize`::
+
+    result = minimize(problem, method="es", generations=50, seed=1)
+    result.x, result.design, result.fun, result.criteria, result.history
+
+``method="es"`` is a thin loop over the ask/tell evolution strategy
+(:class:`design.es.MuLambdaES`): every generation's offspring are mapped from
+the unit box (:meth:`~design.problem.Problem.from_unit`) and evaluated in one
+batched call of the problem. ``method="ipopt"`` runs IPOPT on the problem's
+symbolic criteria (:func:`design.nlp.solve`). Both minimise the problem's
+declared objective and return one :class:`OptimizeResult`. One rule for the
+start, for both: ``x0`` outside the bounds is refused (ValueError naming the
+variable, the value and the bounds).
+
 :func:`agreement` says whether two optima agree (cost to ``rtol`` relative,
 design to ``xtol`` of each bound range) and, if not, where.
 """
 
+import inspect
 import time
 
 import numpy as np
 
-from .es import minimize_es
-from .nlp import solve_shooting, solve_stationary
+from .es import ESParameters, ESResult, MuLambdaES
+from .nlp import solve
 from .problem import StationaryProblem
 
-__all__ = ["run_es", "run_ipopt", "evaluate_row", "agreement", "ES_DEFAULTS"]
+__all__ = ["minimize", "OptimizeResult", "agreement", "METHODS", "ES_DEFAULTS",
+           "run_es", "run_ipopt", "evaluate_row"]
+
+METHODS = ("es", "ipopt")
+"""Methods of :func:`minimize`."""
 
 ES_DEFAULTS = {"mu": 4, "lam": 24, "sigma0": 0.3, "generations": 50}
 """Default ES settings: (4, 24) selection (lambda/mu = 6), step 0.3 of the box."""
 
+IPOPT_DEFAULTS = {"hessian": "limited-memory", "max_iter": 200}
+"""Default IPOPT settings (``tol``: 1e-12 stationary, 1e-10 otherwise)."""
+
 CRITERIA = ("acc_rms", "acc_wk_rms", "dtl_rms", "sws_rms")
 
 
+class OptimizeResult(dict):
+    """The outcome of :func:`minimize`, a dict with attribute access (like scipy's).
+
+    Attributes
+    ----------
+    x : ndarray
+        Best design, in the problem's variable order (physical units).
+    design : dict
+        ``{name: value}`` of `x`.
+    fun : float
+        The objective at `x` (``inf`` if no design could be evaluated).
+    criteria : dict
+        Every criterion of the problem at `x` (``cost`` included).
+    nfev, nit : int
+        Evaluations (ES: candidates; IPOPT: objective calls) and generations
+        / iterations.
+    success : bool
+    message : str
+    active_bounds : dict
+        ``{name: "lower" | "upper"}`` of the variables at a bound.
+    history : pandas.DataFrame or None
+        ES: one row per generation; IPOPT: None.
+    seconds : float
+        Wall-clock time of the run.
+    method : str
+    n_failed : int
+        Designs whose evaluation failed or was not finite.
+    solver : ESResult or NLPResult
+        The optimiser's own result.
+    """
+
+    def __getattr__(self, name):
+        try:
+            return self[name]
+        except KeyError:
+            raise AttributeError(name) from None
+
+    __setattr__ = dict.__setitem__
+    __delattr__ = dict.__delitem__
+
+    def __repr__(self):
+        keys = ("method", "success", "message", "fun", "design", "nfev", "nit", "n_failed")
+        return "OptimizeResult(" + ", ".join(f"{k}={self.get(k)!r}" for k in keys) + ")"
+
+    def __dir__(self):
+        return list(self.keys())
+
+
+def _criteria_at(problem, x):
+    row = problem.evaluate(np.asarray(x, float)[None, :]).iloc[0]
+    return {k: (v if isinstance(v, str) else float(v)) for k, v in row.items()
+            if k not in problem.variables}
+
+
+def _result(problem, method, x, solver, nfev, nit, success, message, history, t0,
+            n_failed):
+    crit = _criteria_at(problem, x)
+    failure = crit.pop("failure", "")
+    return OptimizeResult(
+        x=np.asarray(x, float).copy(), design=problem.design(x), fun=crit["objective"],
+        criteria=crit, nfev=int(nfev), nit=int(nit), success=bool(success),
+        message=message if not failure else f"{message}; at x: {failure}",
+        active_bounds=problem.active_bounds(x), history=history,
+        seconds=time.perf_counter() - t0, method=method, n_failed=int(n_failed),
+        solver=solver)
+
+
+def _es(problem, x0, t0, generations=ES_DEFAULTS["generations"], mu=ES_DEFAULTS["mu"],
+        lam=ES_DEFAULTS["lam"], sigma0=ES_DEFAULTS["sigma0"], seed=None, rng=None, plus=False,
+        max_evaluations=None, tol_sigma=1e-8, tol_fun=1e-12, tol_fun_window=10,
+        f_target=None, callback=None):
+    import pandas as pd
+
+    from .es import _verdict  # the ES's own success rule and message
+    if rng is not None and seed is not None:
+        raise ValueError("minimize: give rng or seed, not both")
+    if rng is None:  # reproducible by default: seed 1
+        ss = np.random.SeedSequence(1 if seed is None else seed)
+        rng, seed = np.random.default_rng(ss), ss.entropy
+    n = len(problem.variables)
+    es = MuLambdaES(problem.to_unit(x0), sigma0, ESParameters(n, mu, lam), rng=rng, plus=plus,
+                    max_generations=generations, max_evaluations=max_evaluations,
+                    tol_sigma=tol_sigma, tol_fun=tol_fun, tol_fun_window=tol_fun_window,
+                    f_target=f_target)
+    rows, stopped_by_callback = [], False
+    while not es.stop():
+        U = es.ask()
+        X = problem.from_unit(U)
+        f = np.asarray(problem(X), dtype=float).reshape(-1)
+        es.tell(U, f)
+        fin = f[np.isfinite(f)]
+        k = int(np.argmin(np.where(np.isfinite(f), f, np.inf)))
+        row = dict(generation=es.generation, nfev=es.nfev, failed=int(len(f) - fin.size),
+                   best=float(es.recent_best[-1]),
+                   mean=float(fin.mean()) if fin.size else np.nan,
+                   median=float(np.median(fin)) if fin.size else np.nan,
+                   best_so_far=es.fbest, parent_best=float(es.parent_f[0]),
+                   sigma_mean=float(es.sigma.mean()), sigma_max=float(es.sigma.max()))
+        row.update({f"sigma_{v}": float(s) for v, s in zip(problem.variables, es.sigma)})
+        row.update(zip(problem.variables, X[k].tolist()))
+        rows.append(row)
+        if callback is not None and callback(row) is True:
+            stopped_by_callback = True
+            break
+    res = es.result
+    if stopped_by_callback:
+        res.stop["callback"] = True
+        res.success, res.message = _verdict(res.stop, res.fun)
+    x = problem.from_unit(res.x_unit[None])[0]
+    res = ESResult(x=x, fun=res.fun, nfev=res.nfev, nit=res.nit, success=res.success,
+                   message=res.message, n_failed=res.n_failed, x_unit=res.x_unit,
+                   stop=res.stop, sigma=res.sigma, seed=seed)
+    message = res.message
+    if res.n_failed == res.nfev:
+        message = f"every one of the {res.nfev} candidates failed; {message}"
+    elif res.n_failed:
+        message = f"{message}; {res.n_failed} of {res.nfev} candidates failed"
+    return _result(problem, "es", x, res, res.nfev, res.nit,
+                   res.success and res.n_failed < res.nfev, message, pd.DataFrame(rows), t0,
+                   res.n_failed)
+
+
+def _ipopt(problem, x0, t0, hessian=IPOPT_DEFAULTS["hessian"],
+           max_iter=IPOPT_DEFAULTS["max_iter"], tol=None, verbose=False):
+    if tol is None:
+        tol = 1e-12 if isinstance(problem, StationaryProblem) else 1e-10
+    failed0 = problem.n_failed
+    res = solve(problem, x0, hessian=hessian, max_iter=max_iter, tol=tol, verbose=verbose)
+    out = _result(problem, "ipopt", res.x, res, res.nfev, res.nit, res.success, res.message,
+                  None, t0, 0)
+    out["max_gap"] = res.max_gap
+    out["n_failed"] = problem.n_failed - failed0
+    return out
+
+
+def minimize(problem, method="es", x0=None, **options):
+    """Minimise the declared objective of a design problem.
+
+    Parameters
+    ----------
+    problem : design.problem.Problem
+    method : {"es", "ipopt"}
+    x0 : array_like, optional
+        Start (physical units, variable order), within the bounds;
+        ``problem.x0`` by default.
+    **options
+        ES: ``generations`` (50), ``mu`` (4), ``lam`` (24), ``sigma0``
+        (0.3, fraction of each range), ``seed`` (1) or ``rng`` (a
+        ``numpy.random.Generator``), ``plus``, ``max_evaluations``,
+        ``tol_sigma``, ``tol_fun``, ``tol_fun_window``, ``f_target``,
+        ``callback`` (``callback(row)`` per generation, True stops).
+        IPOPT: ``hessian`` (``"limited-memory"`` or ``"exact"``),
+        ``max_iter``, ``tol``, ``verbose``.
+
+    Returns
+    -------
+    OptimizeResult
+
+    Raises
+    ------
+    ValueError
+        Unknown method or option, or ``x0`` outside the bounds.
+    """
+    if method not in METHODS:
+        raise ValueError(f"method {method!r}: choose from {', '.join(METHODS)}")
+    t0 = time.perf_counter()
+    x0 = problem.check_start(problem.x0 if x0 is None else x0)
+    run = _es if method == "es" else _ipopt
+    allowed = list(inspect.signature(run).parameters)[3:]
+    unknown = sorted(set(options) - set(allowed))
+    if unknown:
+        raise ValueError(f"minimize(method={method!r}): unknown option(s) "
+                         f"{', '.join(unknown)}; choose from {', '.join(allowed)}")
+    return run(problem, x0, t0, **options)
+
+
+# ================================================================== comparison
+
+def _cost_and_design(problem, r):
+    if isinstance(r, OptimizeResult):
+        return r.criteria["cost"], r.design, r.method
+    return r["cost"], {v: r[v] for v in problem.variables}, r["method"]
+
+
+def agreement(problem, a, b, rtol=1e-3, xtol=0.01):
+    """Compare two optima: costs to ``rtol``, designs to ``xtol`` of each range.
+
+    Parameters
+    ----------
+    problem : design.problem.Problem
+        Gives the variables and their bound ranges.
+    a, b : OptimizeResult or mapping
+        Results of :func:`minimize`, or rows with ``method``, ``cost`` and
+        the variables.
+    rtol : float
+        Relative cost tolerance.
+    xtol : float
+        Design tolerance, a fraction of each bound range.
+
+    Returns
+    -------
+    dict
+        ``agree`` (bool), ``cost_rel_diff``, ``max_design_diff`` (fraction of
+        the bound range), ``worst_variable`` and a one-line ``verdict``
+        (the diagnosis: agreement, a flat cost along a variable, or which
+        method found the lower cost).
+    """
+    ca_, xa, ma = _cost_and_design(problem, a)
+    cb, xb, mb = _cost_and_design(problem, b)
+    rel = abs(ca_ - cb) / max(abs(ca_), abs(cb), 1e-300)
+    span = np.ptp(problem.bounds, axis=1)
+    d = np.array([abs(xa[v] - xb[v]) for v in problem.variables]) / span
+    worst = problem.variables[int(np.argmax(d))]
+    ok_cost, ok_x = rel <= rtol, float(d.max()) <= xtol
+    if ok_cost and ok_x:
+        verdict = (f"{ma} and {mb} agree: cost differs by {rel:.2e} "
+                   f"relative, design by at most {d.max():.2%} of a bound range")
+    elif ok_cost:
+        verdict = (f"same cost to {rel:.2e} relative but the designs differ by "
+                   f"{d.max():.1%} of the {worst} range: the cost is flat along {worst}")
+    else:
+        better = ma if ca_ < cb else mb
+        verdict = (f"{ma} and {mb} disagree: cost differs by {rel:.2e} "
+                   f"relative ({better} is lower), design by {d.max():.1%} of the "
+                   f"{worst} range")
+    return {"agree": bool(ok_cost and ok_x), "cost_rel_diff": float(rel),
+            "max_design_diff": float(d.max()), "worst_variable": worst, "verdict": verdict}
+
+
+# ===================================================== compatibility wrappers
+# compatibility alias: removed once studies/ use the new API (run_es, run_ipopt,
+# evaluate_row write the flat rows the studies' CSV files hold)
+
 def evaluate_row(problem, x, method, **extra):
-    """Row of criteria for design ``x`` evaluated by ``problem``."""
+    """Flat row of criteria for design ``x`` (compatibility: the studies' CSV rows).
+
+    Parameters
+    ----------
+    problem : design.problem.Problem
+    x : array_like
+    method : str
+        The ``method`` column.
+    **extra
+        Further columns.
+    """
     x = np.asarray(x, float)
     frame = problem.evaluate(x[None, :])
     row = {"method": method}
@@ -44,74 +303,55 @@ def _active(problem, x):
 
 def run_es(problem, generations=50, mu=4, lam=24, sigma0=0.3, seed=1, x0=None,
            callback=None, tol_sigma=1e-8, tol_fun=1e-12, max_evaluations=None):
-    """Minimise ``problem`` with the (mu, lambda)-ES.
+    """:func:`minimize` with the ES, as a flat row (compatibility wrapper).
+
+    Parameters
+    ----------
+    problem : design.problem.Problem
+    generations, mu, lam, sigma0, seed, x0, callback, tol_sigma, tol_fun, max_evaluations
+        As for :func:`minimize`.
 
     Returns
     -------
     row : dict
         Best design and its criteria (``method = "es"``).
     history : pandas.DataFrame
-        One row per generation (see :func:`design.es.minimize_es`).
     result : design.es.ESResult
     """
-    t0 = time.perf_counter()
-    x0 = problem.x0 if x0 is None else np.asarray(x0, float)
-    res, hist = minimize_es(problem, x0, [tuple(b) for b in problem.bounds], sigma0=sigma0,
-                            mu=mu, lam=lam, max_generations=generations,
-                            max_evaluations=max_evaluations, tol_sigma=tol_sigma,
-                            tol_fun=tol_fun, seed=seed, names=list(problem.variables),
-                            callback=callback)
-    seconds = time.perf_counter() - t0
+    r = minimize(problem, "es", x0, generations=generations, mu=mu, lam=lam, sigma0=sigma0,
+                 seed=seed, callback=callback, tol_sigma=tol_sigma, tol_fun=tol_fun,
+                 max_evaluations=max_evaluations)
+    res = r.solver
     row = evaluate_row(problem, res.x, "es", nfev=int(res.nfev), nit=int(res.nit),
-                       seconds=seconds, success=bool(res.success), message=res.message,
+                       seconds=r.seconds, success=bool(res.success), message=res.message,
                        n_failed=int(res.n_failed), active_bounds=_active(problem, res.x))
-    return row, hist, res
+    return row, r.history, res
 
 
 def run_ipopt(problem, x0=None, hessian="limited-memory", method=None, **kw):
-    """Minimise ``problem`` with IPOPT (shooting NLP, or stationary cost).
+    """:func:`minimize` with IPOPT, as a flat row (compatibility wrapper).
+
+    Parameters
+    ----------
+    problem : design.problem.Problem
+    x0 : array_like, optional
+    hessian : {"limited-memory", "exact"}
+    method : str, optional
+        The ``method`` column (``"ipopt"``, or ``"ipopt_stationary"`` for a
+        stationary problem, by default).
+    **kw
+        ``max_iter``, ``tol``, ``verbose``.
 
     Returns
     -------
     row : dict
-        ``method = "ipopt"`` (time domain) or ``"ipopt_stationary"``.
     result : design.nlp.NLPResult
     """
-    stationary = isinstance(problem, StationaryProblem)
-    solve = solve_stationary if stationary else solve_shooting
-    res = solve(problem, x0=x0, hessian=hessian, **kw)
-    name = method or ("ipopt_stationary" if stationary else "ipopt")
+    r = minimize(problem, "ipopt", x0, hessian=hessian, **kw)
+    res = r.solver
+    name = method or ("ipopt_stationary" if isinstance(problem, StationaryProblem)
+                      else "ipopt")
     row = evaluate_row(problem, res.x, name, nfev=res.nfev, nit=res.nit,
                        seconds=res.seconds, success=res.success, message=res.message,
                        active_bounds=_active(problem, res.x), max_gap=res.max_gap)
     return row, res
-
-
-def agreement(problem, a, b, rtol=1e-3, xtol=0.01):
-    """Compare two optimum rows: costs to ``rtol``, designs to ``xtol`` of each range.
-
-    Returns
-    -------
-    dict
-        ``agree`` (bool), ``cost_rel_diff``, ``max_design_diff`` (fraction of
-        the bound range), ``worst_variable`` and a one-line ``verdict``.
-    """
-    ca_, cb = a["cost"], b["cost"]
-    rel = abs(ca_ - cb) / max(abs(ca_), abs(cb), 1e-300)
-    span = np.ptp(problem.bounds, axis=1)
-    d = np.array([abs(a[v] - b[v]) for v in problem.variables]) / span
-    worst = problem.variables[int(np.argmax(d))]
-    ok_cost, ok_x = rel <= rtol, float(d.max()) <= xtol
-    if ok_cost and ok_x:
-        verdict = (f"{a['method']} and {b['method']} agree: cost differs by {rel:.2e} "
-                   f"relative, design by at most {d.max():.2%} of a bound range")
-    elif ok_cost:
-        verdict = (f"same cost to {rel:.2e} relative but the designs differ by "
-                   f"{d.max():.1%} of the {worst} range: the cost is flat along {worst}")
-    else:
-        better = a["method"] if ca_ < cb else b["method"]
-        verdict = (f"{a['method']} and {b['method']} disagree: cost differs by {rel:.2e} "
-                   f"relative ({better} is lower), design by {d.max():.1%} of the "
-                   f"{worst} range")
-    return {"agree": bool(ok_cost and ok_x), "cost_rel_diff": float(rel),
-            "max_design_diff": float(d.max()), "worst_variable": worst, "verdict": verdict}

@@ -1,76 +1,240 @@
-"""Design problems: the normalised cost as a batch function of the design variables.
+"""Design problems: what is designed, within which bounds, judged by what.
 
-A problem fixes the model, the parameters that are not designed, the design
-variables with their bounds, the weights and the road(s). Two evaluators:
+A :class:`Problem` knows its model, its design variables and their bounds,
+the values of every parameter that is not designed, its evaluator, and what it
+minimises: an ``objective`` (the paper's normalised weighted cost ``"cost"``
+by default, or any criterion name such as ``"acc_wk_rms"``) and a tuple of
+:class:`Constraint` (criterion, ``"<="`` or ``">="``, limit). It owns
 
-* :class:`TimeDomainProblem`: simulations on given road realisations (common
-  random numbers: every candidate sees the same roads; with several roads the
-  cost is the mean of the per-road costs, each normalised by the passive car on
-  that road);
-* :class:`StationaryProblem`: the exact stationary criteria on a random road.
+* :meth:`~Problem.fix` -- the same problem over fewer variables;
+* :meth:`~Problem.to_unit` / :meth:`~Problem.from_unit` -- the unit-box map
+  :math:`x = l + z (u - l)`;
+* one bounds check (:func:`check_bounds`: finite, lower < upper, and both
+  ends allowed by the parameter dataclass) and one start check
+  (:meth:`~Problem.check_start`);
+* :meth:`~Problem.evaluate` -- a DataFrame of criteria per design with
+  ``cost``, ``objective``, one ``violation[...]`` column per constraint,
+  ``max_violation`` and ``failure`` (the reason a design could not be
+  evaluated; empty when fine);
+* ``__call__`` -- the objective per design (``inf`` for a failed design),
+  what the evolution strategy minimises;
+* :meth:`~Problem.symbolic` -- the criteria as CasADi expressions of the
+  design, what IPOPT minimises.
 
-Both are called with a ``(k, n_var)`` array of designs in physical units and
-return ``k`` costs; a design whose evaluation fails or is not finite costs
-``inf``.
+Three evaluators share it by subclassing: :class:`TimeDomainProblem`
+(simulations on fixed road realisations, common random numbers; with several
+roads every criterion and the cost are the means over the roads, each road's
+cost normalised by the passive car on that road), :class:`StationaryProblem`
+(exact stationary criteria on a random road) and :class:`MeanProblem` (the
+mean over several problems, e.g. over speeds and road classes).
+
+A design whose evaluation raises (``ValueError`` or ``RuntimeError``, e.g. an
+unstable design refused by the stationary evaluator) or is not finite costs
+``inf``; its row says why, the other rows of the batch are unaffected, and
+:attr:`Problem.n_failed` counts it.
 """
 
+import copy
 import math
+from dataclasses import dataclass, field
+from numbers import Real
 
+import casadi as ca
 import numpy as np
 import pandas as pd
 
 from models import passive
+from models.road import RandomRoad, RoadProfile
 
-from .cost import DESIGN_VARIABLES, TABLE5_BOUNDS, Weights, weighted_cost
+from .cost import weighted_cost
+from .criteria import criteria_from_accumulators
+from .paper import DESIGN_VARIABLES, PI_BOUNDS, TABLE5_BOUNDS, WEIGHTS
+from .scenario import Scenario
 from .shooting import MultipleShooting
 from .stationary import Stationary
 
-__all__ = ["DesignProblem", "TimeDomainProblem", "StationaryProblem", "check_bounds"]
+__all__ = ["Problem", "TimeDomainProblem", "StationaryProblem", "MeanProblem",
+           "Constraint", "Symbolic", "check_bounds", "STATUS_COLUMNS"]
+
+STATUS_COLUMNS = ("objective", "max_violation", "failure")
+"""Columns :meth:`Problem.evaluate` adds after the criteria (with the
+``violation[...]`` columns of the constraints before ``max_violation``)."""
+
+_FAILURES = (ValueError, RuntimeError, ArithmeticError)
 
 
-def check_bounds(variables, bounds, positive=True):
-    """Validate bounds; return an array ``(n_var, 2)``.
+def check_bounds(variables, bounds, params):
+    """Validate the bounds of the design variables; return an array ``(n_var, 2)``.
+
+    Parameters
+    ----------
+    variables : sequence of str
+    bounds : mapping
+        ``{name: (lower, upper)}``.
+    params : parameter dataclass
+        Both ends of every range must be values the dataclass accepts
+        (``params.replace(name=lower)`` and ``upper``).
 
     Raises
     ------
     ValueError
-        Missing variable, non-finite bound, lower >= upper, or a bound <= 0
-        for a physical parameter that must be positive.
+        Missing variable, non-finite bound, lower >= upper, or an end the
+        parameter rules refuse (e.g. a negative PI gain), naming the variable.
     """
     out = []
     for v in variables:
         if v not in bounds:
             raise ValueError(f"no bounds for design variable {v!r}: give (lower, upper)")
-        lo, hi = (float(b) for b in bounds[v])
+        try:
+            lo, hi = (float(b) for b in bounds[v])
+        except (TypeError, ValueError):
+            raise ValueError(f"bounds of {v} = {bounds[v]!r}: give two numbers "
+                             "(lower, upper)") from None
         if not (math.isfinite(lo) and math.isfinite(hi)):
             raise ValueError(f"bounds of {v} = ({lo}, {hi}) must be finite")
         if not lo < hi:
             raise ValueError(f"bounds of {v} = ({lo}, {hi}): lower must be < upper "
                              "(fix the variable instead of giving equal bounds)")
-        if positive and lo <= 0:
-            raise ValueError(f"bounds of {v} = ({lo}, {hi}): {v} must stay > 0, so the "
-                             "lower bound must be > 0")
+        for end, value in (("lower", lo), ("upper", hi)):
+            try:
+                params.replace(**{v: value})
+            except ValueError as err:
+                raise ValueError(f"bounds of {v} = ({lo:g}, {hi:g}): the {end} bound is not "
+                                 f"an allowed value ({err})") from None
         out.append((lo, hi))
-    return np.array(out)
+    return np.array(out, dtype=float)
 
 
-class DesignProblem:
-    """Common part: variables, bounds, parameter vectors and the cost.
+@dataclass(frozen=True)
+class Constraint:
+    """A constraint on one criterion: ``criterion <= limit`` or ``>= limit``.
+
+    Attributes
+    ----------
+    criterion : str
+        A criterion name of the problem (a column of its :meth:`Problem.evaluate`).
+    sense : {"<=", ">="}
+    limit : float
+        Finite.
+    """
+
+    criterion: str
+    sense: str
+    limit: float
+
+    def __post_init__(self):
+        if not isinstance(self.criterion, str):
+            raise ValueError(f"Constraint.criterion = {self.criterion!r}: give a criterion name")
+        if self.sense not in ("<=", ">="):
+            raise ValueError(f"Constraint on {self.criterion}: sense {self.sense!r}, "
+                             "choose '<=' or '>='")
+        if not (isinstance(self.limit, Real) and math.isfinite(self.limit)):
+            raise ValueError(f"Constraint on {self.criterion}: limit {self.limit!r} must be "
+                             "a finite number")
+        object.__setattr__(self, "limit", float(self.limit))
+
+    @property
+    def label(self):
+        """``"<criterion> <sense> <limit>"``."""
+        return f"{self.criterion} {self.sense} {self.limit:g}"
+
+    def violation(self, value):
+        """Amount by which ``value`` (numbers or CasADi symbols) breaks the constraint.
+
+        Parameters
+        ----------
+        value : float, ndarray or casadi.MX
+            Criterion value(s); for numbers a NaN gives ``inf``.
+        """
+        g = value - self.limit if self.sense == "<=" else self.limit - value
+        if isinstance(g, (ca.MX, ca.SX)):
+            return ca.fmax(g, 0)
+        g = np.asarray(g, float)
+        return np.where(np.isnan(g), np.inf, np.maximum(g, 0.0))
+
+
+def _constraints(constraints):
+    out = []
+    for c in constraints or ():
+        if isinstance(c, Constraint):
+            out.append(c)
+        else:
+            try:
+                out.append(Constraint(*c))
+            except TypeError:
+                raise ValueError(f"constraint {c!r}: give Constraint(criterion, sense, "
+                                 "limit) or a (criterion, sense, limit) tuple") from None
+    return tuple(out)
+
+
+@dataclass
+class Symbolic:
+    """The criteria of a problem as CasADi expressions of the design.
+
+    Attributes
+    ----------
+    criteria : dict
+        ``{name: MX}``, ``"cost"`` included, in terms of the full parameter
+        vector given to :meth:`Problem.symbolic` and of `w`.
+    w : list of casadi.MX
+        Extra decision variables (shooting node states), empty if none.
+    w0, lbw, ubw : list of ndarray
+        Their initial values and bounds.
+    g : list of casadi.MX
+        Equality constraints ``g = 0`` (continuity gaps), empty if none.
+    """
+
+    criteria: dict
+    w: list = field(default_factory=list)
+    w0: list = field(default_factory=list)
+    lbw: list = field(default_factory=list)
+    ubw: list = field(default_factory=list)
+    g: list = field(default_factory=list)
+
+
+class Problem:
+    """A design problem: variables, bounds, fixed values, evaluator, objective.
 
     Parameters
     ----------
     model : models.Model
     variables : sequence of str
-        Design variables (a subset of ``model.parameters``).
+        Design variables (parameters of ``model``), in the order of every
+        design vector.
     bounds : mapping, optional
-        ``{name: (lower, upper)}``; Table 5 by default.
+        ``{name: (lower, upper)}``; Table 5 and the PI bounds by default.
     params : parameter dataclass, optional
         Values of everything not designed (``model.defaults`` by default).
     weights : Weights
+        Weights of the normalised cost (Table 4 by default).
+    objective : str
+        What is minimised: ``"cost"`` (the weighted cost) or a criterion name.
+    constraints : sequence of Constraint or (criterion, sense, limit)
+        Declared constraints (reported by :meth:`evaluate`).
+
+    Attributes
+    ----------
+    bounds : ndarray, shape (n_var, 2)
+    p0 : ndarray
+        The full parameter vector of ``params``.
+    n_failed : int
+        Designs evaluated so far whose evaluation failed or was not finite.
     """
 
     def __init__(self, model, variables=DESIGN_VARIABLES, bounds=None, params=None,
-                 weights=Weights()):
+                 weights=WEIGHTS, objective="cost", constraints=()):
+        self.model, self.weights = model, weights
+        params = params if params is not None else model.defaults
+        self._set_design(variables, bounds if bounds is not None
+                         else {**TABLE5_BOUNDS, **PI_BOUNDS}, params)
+        self.objective = objective
+        self.constraints = _constraints(constraints)
+        self.n_failed = 0
+
+    # ------------------------------------------------------------ declaration
+
+    def _set_design(self, variables, bounds, params):
+        model = self.model
         variables = tuple(variables)
         unknown = [v for v in variables if v not in model.parameters]
         if not variables or unknown:
@@ -78,77 +242,280 @@ class DesignProblem:
                              f"model {model.name!r}: choose from {', '.join(model.parameters)}")
         if len(set(variables)) != len(variables):
             raise ValueError(f"design variables {variables} repeat a name")
-        self.model, self.variables, self.weights = model, variables, weights
-        positive = {v: v not in ("kp", "ki") for v in variables}
-        self.bounds = np.vstack([check_bounds([v], bounds or TABLE5_BOUNDS, positive[v])
-                                 for v in variables])
-        self.params = params if params is not None else model.defaults
-        self.p0 = model.p(self.params)
+        self.variables, self.params = variables, params
+        self.bounds = check_bounds(variables, bounds, params)
+        self.p0 = model.p(params)
         self.index = [model.parameters.index(v) for v in variables]
+
+    def _check_goal(self):
+        """Validate the objective and the constraints against :attr:`criteria_names`."""
+        names = self.criteria_names
+        if self.objective not in names:
+            raise ValueError(f"objective {self.objective!r} is not a criterion of this "
+                             f"problem: choose from {', '.join(names)}")
+        for c in self.constraints:
+            if c.criterion not in names:
+                raise ValueError(f"constraint {c.label!r}: {c.criterion!r} is not a criterion "
+                                 f"of this problem: choose from {', '.join(names)}")
+
+    @property
+    def criteria_names(self):
+        """Names :meth:`evaluate` reports (``"cost"`` first)."""
+        raise NotImplementedError
+
+    def fix(self, **values):
+        """The same problem with some design variables held at ``values``.
+
+        Parameters
+        ----------
+        **values
+            ``name=value`` for design variables; each value must be allowed by
+            the parameter dataclass (it need not lie within the bounds).
+
+        Returns
+        -------
+        Problem
+            Over the remaining variables (same order, same bounds); evaluating
+            it at ``x`` equals evaluating this problem with the values set.
+        """
+        unknown = sorted(set(values) - set(self.variables))
+        if unknown:
+            raise ValueError(f"fix: {', '.join(unknown)} not among the design variables "
+                             f"{', '.join(self.variables)}")
+        keep = [v for v in self.variables if v not in values]
+        if not keep:
+            raise ValueError("fix: every design variable would be fixed; leave at least one")
+        new = copy.copy(self)
+        new._set_design(keep, {v: tuple(b) for v, b in zip(self.variables, self.bounds)},
+                        self.params.replace(**values))
+        new.n_failed = 0
+        return new
+
+    # ------------------------------------------------------------- design space
 
     @property
     def x0(self):
         """The design variables of ``params`` (the initial design)."""
         return self.p0[self.index].copy()
 
+    def design(self, x):
+        """``{name: value}`` of a design vector ``x``.
+
+        Parameters
+        ----------
+        x : array_like, shape (n_var,)
+        """
+        return {v: float(xi) for v, xi in zip(self.variables, np.asarray(x, float))}
+
+    def to_unit(self, X):
+        """Unit-box coordinates :math:`z = (x - l)/(u - l)` of designs ``X``.
+
+        Parameters
+        ----------
+        X : array_like, shape (..., n_var)
+        """
+        lo, hi = self.bounds[:, 0], self.bounds[:, 1]
+        return (np.asarray(X, float) - lo) / (hi - lo)
+
+    def from_unit(self, Z):
+        """Designs :math:`x = l + z (u - l)` of unit-box points ``Z``.
+
+        Parameters
+        ----------
+        Z : array_like, shape (..., n_var)
+        """
+        lo, hi = self.bounds[:, 0], self.bounds[:, 1]
+        return lo + np.asarray(Z, float) * (hi - lo)
+
+    def check_start(self, x):
+        """``x`` as an array, refused if outside the bounds (one rule for every optimiser).
+
+        Parameters
+        ----------
+        x : array_like, shape (n_var,)
+
+        Raises
+        ------
+        ValueError
+            Wrong length, non-finite entry, or an entry outside its bounds
+            (naming the variable, the value and the bounds).
+        """
+        x = np.asarray(x, float).reshape(-1)
+        if x.shape != (len(self.variables),):
+            raise ValueError(f"start has {x.size} entries; expected {len(self.variables)} "
+                             f"for {self.variables}")
+        for v, xi, (lo, hi) in zip(self.variables, x, self.bounds):
+            if not (lo <= xi <= hi):
+                raise ValueError(f"start {v} = {xi:g} is outside its bounds ({lo:g}, {hi:g}): "
+                                 "give a start within the bounds")
+        return x
+
     def active_bounds(self, x, tol=1e-3):
         """``{name: "lower" | "upper"}`` for variables within ``tol`` of a bound.
 
-        ``tol`` is a fraction of each bound range.
+        Parameters
+        ----------
+        x : array_like, shape (n_var,)
+        tol : float
+            A fraction of each bound range.
         """
         s = (np.asarray(x, float) - self.bounds[:, 0]) / np.ptp(self.bounds, axis=1)
         return {v: ("lower" if si <= tol else "upper")
                 for v, si in zip(self.variables, s) if si <= tol or si >= 1 - tol}
 
     def full(self, X):
-        """Parameter vectors ``(k, n_p)`` for designs ``X`` ``(k, n_var)``."""
+        """Parameter vectors ``(k, n_p)`` for designs ``X`` ``(k, n_var)``.
+
+        Parameters
+        ----------
+        X : array_like, shape (k, n_var)
+        """
         X = np.atleast_2d(np.asarray(X, float))
-        if X.shape[1] != len(self.variables):
-            raise ValueError(f"designs have {X.shape[1]} columns; expected "
+        if X.ndim != 2 or X.shape[1] != len(self.variables):
+            raise ValueError(f"designs have {X.shape[-1]} columns; expected "
                              f"{len(self.variables)} for {self.variables}")
         P = np.tile(self.p0, (X.shape[0], 1))
         P[:, self.index] = X
         return P
 
     def cost_from(self, criteria, reference):
-        """Cost of one criteria dict (inf when not finite)."""
+        """Cost of one criteria dict (inf when not finite).
+
+        Parameters
+        ----------
+        criteria, reference : mapping
+            The design's criteria and the normalising car's.
+        """
         try:
             j = float(weighted_cost(criteria, reference, self.weights))
         except (KeyError, ZeroDivisionError):
             return math.inf
         return j if math.isfinite(j) else math.inf
 
-    def __call__(self, X):
-        """Costs of designs ``X`` ``(k, n_var)``, physical units."""
-        return self.evaluate(X)["cost"].to_numpy()
+    # --------------------------------------------------------------- evaluation
 
-    def evaluate(self, X):
-        """DataFrame: one row per design, the variables, ``cost`` and the criteria."""
+    def _criteria(self, X, P):
+        """Subclass hook: (DataFrame of ``cost`` and criteria, list of failure reasons)."""
         raise NotImplementedError
 
+    def evaluate(self, X):
+        """Criteria of designs ``X`` (physical units), one row per design.
 
-class TimeDomainProblem(DesignProblem):
-    """The cost from simulations on fixed road realisations.
+        Parameters
+        ----------
+        X : array_like, shape (k, n_var)
+
+        Returns
+        -------
+        pandas.DataFrame
+            The variables, ``cost``, the criteria, then ``objective``, one
+            ``violation[<label>]`` per constraint, ``max_violation`` (0 when
+            there are none) and ``failure`` (why a design has no finite
+            objective; empty when fine).
+        """
+        X = np.atleast_2d(np.asarray(X, float))
+        P = self.full(X)
+        crit, failure = self._criteria(X, P)
+        out = pd.DataFrame({v: X[:, j] for j, v in enumerate(self.variables)})
+        out = pd.concat([out, crit.reset_index(drop=True)], axis=1)
+        obj = (out[self.objective].to_numpy(float) if self.objective in out
+               else np.full(len(out), np.nan))
+        bad = ~np.isfinite(obj)
+        failure = [f or ("objective is not finite" if b else "")
+                   for f, b in zip(failure, bad)]
+        out["objective"] = np.where(bad, np.inf, obj)
+        viol = np.zeros(len(out))
+        for c in self.constraints:
+            v = c.violation(out[c.criterion].to_numpy(float) if c.criterion in out
+                            else np.full(len(out), np.nan))
+            out[f"violation[{c.label}]"] = v
+            viol = np.maximum(viol, v)
+        out["max_violation"] = viol
+        out["failure"] = failure
+        self.n_failed += int(sum(bool(f) for f in failure))
+        return out
+
+    def __call__(self, X):
+        """The objective of designs ``X`` ``(k, n_var)`` (``inf`` where it failed).
+
+        Parameters
+        ----------
+        X : array_like, shape (k, n_var)
+        """
+        return self.evaluate(X)["objective"].to_numpy()
+
+    def symbolic(self, p, x0):
+        """The criteria as CasADi expressions of the full parameter vector ``p``.
+
+        Parameters
+        ----------
+        p : casadi.MX
+            Full parameter vector (the design variables inside it symbolic).
+        x0 : ndarray
+            Start design (physical units), for the initial values of any
+            extra decision variables.
+
+        Returns
+        -------
+        Symbolic
+        """
+        raise NotImplementedError(f"{type(self).__name__} has no symbolic criteria")
+
+
+def _frame(rows):
+    """DataFrame of criteria dicts, columns in first-seen order (``cost`` first)."""
+    return pd.DataFrame(rows, columns=list(dict.fromkeys(
+        ["cost"] + [k for r in rows for k in r])))
+
+
+def _reason(err):
+    return f"{type(err).__name__}: {err}".replace("\n", " ")
+
+
+def _criterion_names(outputs):
+    ny = len(outputs)
+    return tuple(criteria_from_accumulators(np.ones(2 * ny + 2), np.ones(ny), outputs))
+
+
+class TimeDomainProblem(Problem):
+    """The criteria from simulations on fixed road realisations.
 
     Parameters
     ----------
     model : models.Model
-    roads : sequence of array_like
-        Road profiles (``n + 1`` samples each, same length).
-    dt : float
-        Sample time, s.
+    scenario : Scenario or sequence of array_like
+        The scenario (its profiles, ``dt`` and window), or road profiles
+        (:class:`~models.road.RoadProfile` or arrays of ``n + 1`` samples,
+        same length).
+    dt : float, optional
+        Sample time, s (needed with plain arrays).
     window : (float, float), optional
-        RMS window, s.
+        RMS window, s (default: the scenario's, else the whole horizon).
     integrator, M, N : see :class:`design.shooting.MultipleShooting`.
     reference : models.Model, optional
-        The normalising car (passive, Table 3, by default), evaluated on each road.
+        The normalising car (passive, Table 3, by default), on each road.
+    reference_params : parameter dataclass, optional
+        Its parameters (its defaults by default).
+    threads : int
+        Threads of the batched evaluation.
     **kw
-        Passed to :class:`DesignProblem`.
+        Passed to :class:`Problem`.
     """
 
-    def __init__(self, model, roads, dt, window=None, integrator="rk4", M=1, N=1,
+    def __init__(self, model, scenario, dt=None, window=None, integrator="rk4", M=1, N=1,
                  reference=None, reference_params=None, threads=2, **kw):
         super().__init__(model, **kw)
+        self.scenario = scenario if isinstance(scenario, Scenario) else None
+        if self.scenario is not None:
+            roads = scenario.profiles()
+            window = scenario.window if window is None else window
+        else:
+            roads = list(scenario)
+        if dt is None:
+            dts = {r.dt for r in roads if isinstance(r, RoadProfile)}
+            if len(dts) != 1 or not all(isinstance(r, RoadProfile) for r in roads):
+                raise ValueError("give dt (s) with road profiles that do not carry their own")
+            dt = dts.pop()
         roads = [np.asarray(r, float) for r in roads]
         if not roads or len({r.size for r in roads}) != 1:
             raise ValueError("give at least one road profile, all of the same length")
@@ -159,52 +526,251 @@ class TimeDomainProblem(DesignProblem):
         ref_ev = MultipleShooting(ref, n, dt, M=M, integrator=integrator)
         p_ref = ref.p(reference_params)
         self.reference = [ref_ev.run_batch(r, p_ref[None, :], window)[0] for r in roads]
+        self._check_goal()
 
-    def evaluate(self, X):
-        P = self.full(X)
-        rows = [dict(zip(self.variables, x)) for x in np.atleast_2d(X)]
+    @property
+    def criteria_names(self):
+        """``cost``, then ``<output>_rms/_mean/_peak``, ``sws_rms``, ``lift_off_fraction``."""
+        return ("cost",) + _criterion_names(self.evaluator.model.outputs)
+
+    def _rows(self, P):
         per_road = [self.evaluator.run_batch(r, P, self.window, self.threads)
                     for r in self.roads]
-        for i, row in enumerate(rows):
+        rows = []
+        for i in range(P.shape[0]):
             crits = [c[i] for c in per_road]
-            row["cost"] = float(np.mean([self.cost_from(c, ref) for c, ref
-                                         in zip(crits, self.reference)]))
+            row = {"cost": float(np.mean([self.cost_from(c, ref) for c, ref
+                                          in zip(crits, self.reference)]))}
             for key in crits[0]:
                 row[key] = float(np.mean([c[key] for c in crits]))
-        return pd.DataFrame(rows)
+            rows.append(row)
+        return rows
+
+    def _criteria(self, X, P):
+        try:
+            rows = self._rows(P)
+            failure = [""] * len(rows)
+        except _FAILURES:  # find the design(s) responsible, one by one
+            rows, failure = [], []
+            for p in P:
+                try:
+                    rows.extend(self._rows(p[None, :]))
+                    failure.append("")
+                except _FAILURES as err:
+                    rows.append({"cost": math.inf})
+                    failure.append(_reason(err))
+        return _frame(rows), failure
+
+    def symbolic(self, p, x0):
+        """The mean criteria over the roads, from the multiple-shooting quadratures.
+
+        The node states of every road are extra decision variables (``w``),
+        started from a simulation of ``x0``, with ``X_0 = 0`` fixed by their
+        bounds, and their continuity gaps are the constraints ``g``.
+
+        Parameters
+        ----------
+        p : casadi.MX
+            Full parameter vector.
+        x0 : ndarray
+            Start design (physical units).
+        """
+        ev, m = self.evaluator, self.evaluator.model
+        win = ev.window(self.window)
+        P0 = self.full(np.asarray(x0, float)[None, :])[0]
+        R = len(self.roads)
+        sym = Symbolic({})
+        J, mean = 0, {}
+        for road, ref in zip(self.roads, self.reference):
+            U = ev.inputs(road)
+            X = ca.MX.sym("X", m.nx, ev.N + 1)
+            gaps, q, qmax = ev.gaps(X, U, win, p)
+            crit = criteria_from_accumulators(q, qmax, m.outputs, sqrt=ca.sqrt)
+            J += weighted_cost(crit, ref, self.weights) / R
+            for k, v in crit.items():
+                mean[k] = mean.get(k, 0) + v / R
+            sym.g.append(ca.vec(gaps))
+            sym.w.append(ca.vec(X))
+            # initial nodes from a simulation of x0, X_0 = 0 fixed by bounds
+            Xs = np.zeros((m.nx, ev.N + 1))
+            for k in range(ev.N):
+                sl = slice(k * ev.L, (k + 1) * ev.L)
+                Xs[:, k + 1] = np.asarray(ev.interval(Xs[:, k], U[:, sl], win[:, sl],
+                                                      P0)[0]).ravel()
+            sym.w0.append(Xs.reshape(-1, order="F"))
+            lb = np.full((m.nx, ev.N + 1), -np.inf)
+            ub = np.full((m.nx, ev.N + 1), np.inf)
+            lb[:, 0] = ub[:, 0] = 0
+            sym.lbw.append(lb.reshape(-1, order="F"))
+            sym.ubw.append(ub.reshape(-1, order="F"))
+        sym.criteria = {"cost": J, **mean}
+        return sym
 
 
-class StationaryProblem(DesignProblem):
-    """The cost from the exact stationary criteria on a random road.
+class StationaryProblem(Problem):
+    """The exact stationary criteria on a random road.
 
     Parameters
     ----------
     model : models.Model
         Linear (for the PI loop use ``active_pi('skyhook')``).
-    road : models.road.RandomRoad
+    road : Scenario or models.road.RandomRoad
+        A random-road scenario (its seeds, horizon and dt do not matter), or
+        the road itself.
     reference : models.Model, optional
         Normalising car (passive, Table 3, by default).
+    reference_params : parameter dataclass, optional
+        Its parameters (its defaults by default).
     **kw
-        Passed to :class:`DesignProblem`.
+        Passed to :class:`Problem`.
     """
 
     def __init__(self, model, road, reference=None, reference_params=None, **kw):
+        if isinstance(road, Scenario):
+            if road.road != "random":
+                raise ValueError("the stationary criteria exist for the random road only "
+                                 "(a step response has no stationary state)")
+            road = road.road_model()
+        if not isinstance(road, RandomRoad):
+            raise ValueError(f"StationaryProblem needs a random road, got {road!r}")
         super().__init__(model, **kw)
         self.road = road
         self.evaluator = Stationary(model, road)
         ref = reference or passive()
         self.reference = Stationary(ref, road).criteria(ref.p(reference_params))
+        self._check_goal()
 
-    def evaluate(self, X):
-        P = self.full(X)
-        rows = []
-        for x, p in zip(np.atleast_2d(X), P):
-            row = dict(zip(self.variables, x))
+    @property
+    def criteria_names(self):
+        """``cost``, then ``<output>_rms`` and ``sws_rms``."""
+        return ("cost",) + tuple(f"{o}_rms" for o in self.evaluator.outputs) + ("sws_rms",)
+
+    def _criteria(self, X, P):
+        rows, failure = [], []
+        for p in P:
             try:
                 crit = self.evaluator.criteria(p)
-            except RuntimeError:
-                crit = {}
-            row["cost"] = self.cost_from(crit, self.reference)
-            row.update(crit)
-            rows.append(row)
-        return pd.DataFrame(rows)
+                reason = ""
+            except _FAILURES as err:
+                crit, reason = {}, _reason(err)
+            rows.append({"cost": self.cost_from(crit, self.reference), **crit})
+            failure.append(reason)
+        return _frame(rows), failure
+
+    def symbolic(self, p, x0):
+        """The stationary criteria from :attr:`Stationary.function`.
+
+        Parameters
+        ----------
+        p : casadi.MX
+            Full parameter vector.
+        x0 : ndarray
+            Unused (no extra decision variables).
+        """
+        rms = self.evaluator.function(p)
+        crit = {f"{o}_rms": rms[i] for i, o in enumerate(self.evaluator.outputs)}
+        crit["sws_rms"] = crit["travel_rms"]
+        J = weighted_cost(crit, self.reference, self.weights)
+        return Symbolic({"cost": J, **crit})
+
+
+class MeanProblem(Problem):
+    """The mean of several design problems (same variables and bounds).
+
+    Every criterion and the cost are the means over the problems, so the ES
+    can minimise a cost averaged over road realisations, speeds or classes
+    that differ in more than the profile (a :class:`TimeDomainProblem` with
+    several roads averages profiles of one road already).
+
+    Parameters
+    ----------
+    problems : sequence of Problem
+    names : sequence of str, optional
+        One label per problem (default ``"0"``, ``"1"``, ...).
+    objective, constraints
+        As for :class:`Problem`, on the mean criteria.
+    """
+
+    def __init__(self, problems, names=None, objective="cost", constraints=()):
+        problems = list(problems)
+        if not problems:
+            raise ValueError("MeanProblem: give at least one problem")
+        first = problems[0]
+        for p in problems[1:]:
+            if tuple(p.variables) != tuple(first.variables):
+                raise ValueError(f"MeanProblem: the problems have different design "
+                                 f"variables ({first.variables} and {p.variables})")
+            if not np.array_equal(p.bounds, first.bounds):
+                raise ValueError("MeanProblem: the problems have different bounds")
+        self.problems = problems
+        self.names = [str(n) for n in names] if names is not None else \
+            [str(i) for i in range(len(problems))]
+        if len(self.names) != len(problems):
+            raise ValueError("MeanProblem: give one name per problem")
+        super().__init__(first.model, first.variables,
+                         dict(zip(first.variables, map(tuple, first.bounds))),
+                         first.params, first.weights, objective, constraints)
+        self._check_goal()
+
+    @property
+    def criteria_names(self):
+        """``cost``, ``cost_std/_min/_max``, the criteria every problem has."""
+        shared = [c for c in self.problems[0].criteria_names
+                  if c != "cost" and all(c in p.criteria_names for p in self.problems[1:])]
+        return ("cost", "cost_std", "cost_min", "cost_max", *shared)
+
+    def fix(self, **values):
+        """The mean of the member problems with ``values`` fixed (see :meth:`Problem.fix`).
+
+        Parameters
+        ----------
+        **values
+            ``name=value`` for design variables.
+        """
+        return MeanProblem([p.fix(**values) for p in self.problems], self.names,
+                           self.objective, self.constraints)
+
+    def _criteria(self, X, P):
+        frames = [p.evaluate(X) for p in self.problems]
+        costs = np.column_stack([f["cost"].to_numpy(float) for f in frames])
+        out = pd.DataFrame(index=range(len(X)))
+        with np.errstate(invalid="ignore"):
+            out["cost"] = costs.mean(axis=1)
+            out["cost_std"] = costs.std(axis=1)
+        out["cost_min"] = costs.min(axis=1)
+        out["cost_max"] = costs.max(axis=1)
+        skip = set(self.variables) | {"cost"} | set(STATUS_COLUMNS)
+        shared = [c for c in frames[0].columns if c not in skip
+                  and not c.startswith("violation[")
+                  and all(c in f for f in frames[1:])]
+        crit = {c: np.column_stack([f[c].to_numpy(float) for f in frames]).mean(axis=1)
+                for c in shared}
+        per = {f"cost[{name}]": costs[:, i] for i, name in enumerate(self.names)}
+        failure = ["; ".join(f"[{n}] {f['failure'].iloc[i]}" for n, f in zip(self.names, frames)
+                             if f["failure"].iloc[i]) for i in range(len(X))]
+        return pd.concat([out, pd.DataFrame(crit), pd.DataFrame(per)], axis=1), failure
+
+    def symbolic(self, p, x0):
+        """The mean of the members' symbolic criteria (their extra variables stacked).
+
+        Parameters
+        ----------
+        p : casadi.MX
+            Full parameter vector.
+        x0 : ndarray
+            Start design (physical units).
+        """
+        parts = [pb.symbolic(p, x0) for pb in self.problems]
+        n = len(parts)
+        shared = [k for k in parts[0].criteria if all(k in s.criteria for s in parts[1:])]
+        sym = Symbolic({k: sum(s.criteria[k] for s in parts) / n for k in shared})
+        for s in parts:
+            sym.w += s.w
+            sym.w0 += s.w0
+            sym.lbw += s.lbw
+            sym.ubw += s.ubw
+            sym.g += s.g
+        return sym
+
+
+DesignProblem = Problem  # compatibility alias: removed once studies/ use the new API

@@ -1,38 +1,34 @@
-"""The paper's two scenarios as ready-made design problems.
+"""The old scenario type and problem builders, kept for the studies.
 
-``"random"``: ISO 8608 class-D road at 20 m/s (eq. 10, f0 = 0), 20 s at
-1 ms, seeded; ``"step"``: 0.02 m at t = 2 s, 10 s at 1 ms. Every problem is
-normalised by the passive car of Table 3 on the same road.
+Compatibility module: the scenario is :class:`design.scenario.Scenario`, the
+paper's data and problems are in :mod:`design.paper`. Every name here is a
+compatibility alias, removed once ``studies/`` use the new API.
 """
 
 from dataclasses import dataclass, field
 
 import numpy as np
 
-from models import TwinParameters, active_pi, twin
 from models.road import RandomRoad, StepRoad
 
-from .cost import DESIGN_VARIABLES, TABLE5_BOUNDS, Weights
+from . import paper
+from .paper import DESIGN_VARIABLES, PAPER_TABLES, PI_BOUNDS, TABLE5_BOUNDS, WEIGHTS
 from .problem import StationaryProblem, TimeDomainProblem
+from .scenario import Scenario as _Scenario
 
 __all__ = ["Scenario", "twin_problem", "pi_problem", "PI_BOUNDS", "PAPER_TABLES"]
 
-PI_BOUNDS = {"kp": (0.0, 1000.0), "ki": (0.0, 10000.0)}
-"""Bounds of the PI gains: kp in kg (added body mass), ki in N s/m (skyhook)."""
-
-PAPER_TABLES = {
-    "table6_random": {"c1": (1000, 900), "k1": (15000, 15000), "c2": (1000, 900),
-                      "k2": (15000, 18801)},
-    "table7_step": {"c1": (1000, 900), "k1": (15000, 15000), "c2": (1000, 2196),
-                    "k2": (15000, 40000)},
-    "table8_pi": {"kp": (0, 0, 0), "ki": (1, 1904, 800)},
-}
-"""The paper's Tables 6-8: (initial, optimal) and for Table 8 (initial, random, step)."""
+# compatibility alias: removed once studies/ use the new API (PI_BOUNDS and
+# PAPER_TABLES live in design.paper)
+PI_BOUNDS, PAPER_TABLES = PI_BOUNDS, PAPER_TABLES
 
 
 @dataclass(frozen=True)
 class Scenario:
-    """A road scenario of the paper.
+    """The old road scenario ``(kind, horizon, dt, seeds, road)``.
+
+    Compatibility alias: removed once studies/ use the new API; convert with
+    :meth:`to_scenario`.
 
     Attributes
     ----------
@@ -61,49 +57,95 @@ class Scenario:
         if self.kind == "random" and not self.seeds:
             raise ValueError("a random-road scenario needs at least one seed")
 
+    def to_scenario(self):
+        """The equivalent :class:`design.scenario.Scenario`."""
+        if self.kind == "step":
+            return _Scenario("step", horizon=self.horizon, dt=self.dt,
+                             height=self.road.height, step_time=self.road.time)
+        if self.road.n0 != RandomRoad().n0:
+            raise ValueError("design.scenario.Scenario keeps ISO's n0 = 0.1 cycles/m")
+        return _Scenario("random", self.road.road_class, self.road.speed, self.road.f0,
+                         tuple(self.seeds), self.horizon, self.dt)
+
     def profiles(self):
-        """Road profiles (one per seed for the random road)."""
+        """Road profiles as arrays (one per seed for the random road)."""
         if self.kind == "step":
             return [self.road.profile(self.dt, self.horizon)]
         return [self.road.profile(self.dt, self.horizon, np.random.default_rng(s))
                 for s in self.seeds]
 
-    def problem(self, model, variables, bounds, params=None, weights=Weights(), N=1, **kw):
-        """The time-domain design problem of ``model`` on this scenario."""
+    def problem(self, model, variables, bounds, params=None, weights=WEIGHTS, N=1, **kw):
+        """The time-domain design problem of ``model`` on this scenario.
+
+        Parameters
+        ----------
+        model : models.Model
+        variables : sequence of str
+        bounds : mapping
+        params : parameter dataclass, optional
+        weights : Weights
+        N : int
+        **kw
+            Passed to :class:`~design.problem.TimeDomainProblem`.
+        """
         return TimeDomainProblem(model, self.profiles(), self.dt, variables=variables,
                                  bounds=bounds, params=params, weights=weights, N=N, **kw)
 
-    def stationary(self, model, variables, bounds, params=None, weights=Weights()):
-        """The stationary problem (random road only)."""
+    def stationary(self, model, variables, bounds, params=None, weights=WEIGHTS):
+        """The stationary problem (random road only).
+
+        Parameters
+        ----------
+        model : models.Model
+        variables : sequence of str
+        bounds : mapping
+        params : parameter dataclass, optional
+        weights : Weights
+        """
         if self.kind != "random":
             raise ValueError("the stationary cost exists for the random road only")
         return StationaryProblem(model, self.road, variables=variables, bounds=bounds,
                                  params=params, weights=weights)
 
 
-def twin_problem(scenario, stationary=False, weights=Weights(), variables=DESIGN_VARIABLES,
+def _new(scenario):
+    return scenario.to_scenario() if isinstance(scenario, Scenario) else scenario
+
+
+def twin_problem(scenario, stationary=False, weights=WEIGHTS, variables=DESIGN_VARIABLES,
                  bounds=None, N=1):
-    """Twin-accumulator design over ``variables`` (Table 5 bounds)."""
-    bounds = bounds or TABLE5_BOUNDS
-    if stationary:
-        return scenario.stationary(twin(), variables, bounds, weights=weights)
-    return scenario.problem(twin(), variables, bounds, weights=weights, N=N)
-
-
-def pi_problem(scenario, twin_params, stationary=False, weights=Weights(), bounds=None, N=1):
-    """PI gains (kp, ki) on the active twin-accumulator with ``twin_params``.
+    """Twin-accumulator design over ``variables`` (compatibility alias of
+    :func:`design.paper.twin_problem`).
 
     Parameters
     ----------
-    twin_params : TwinParameters or mapping
-        The (optimised) passive network the controller acts on.
+    scenario : Scenario (old or new)
     stationary : bool
-        Use the skyhook realisation and the Lyapunov cost (random road).
+    weights : Weights
+    variables : sequence of str
+    bounds : mapping, optional
+    N : int
     """
-    from models import ActiveParameters
-    tp = twin_params if isinstance(twin_params, dict) else twin_params.as_dict()
-    params = ActiveParameters(**{k: v for k, v in tp.items() if k in TwinParameters.names()})
-    bounds = bounds or PI_BOUNDS
-    if stationary:
-        return scenario.stationary(active_pi("skyhook"), ("kp", "ki"), bounds, params, weights)
-    return scenario.problem(active_pi(), ("kp", "ki"), bounds, params, weights, N=N)
+    kw = dict(weights=weights, variables=variables, bounds=bounds or TABLE5_BOUNDS)
+    if not stationary:
+        kw["N"] = N
+    return paper.twin_problem(_new(scenario), stationary, **kw)
+
+
+def pi_problem(scenario, twin_params, stationary=False, weights=WEIGHTS, bounds=None, N=1):
+    """PI gains (kp, ki) on the active twin-accumulator (compatibility alias of
+    :func:`design.paper.pi_problem`).
+
+    Parameters
+    ----------
+    scenario : Scenario (old or new)
+    twin_params : TwinParameters or mapping
+    stationary : bool
+    weights : Weights
+    bounds : mapping, optional
+    N : int
+    """
+    kw = dict(weights=weights, bounds=bounds or PI_BOUNDS)
+    if not stationary:
+        kw["N"] = N
+    return paper.pi_problem(_new(scenario), twin_params, stationary, **kw)

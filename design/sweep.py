@@ -4,11 +4,11 @@ A sweep evaluates a table of designs (one column per design variable, physical
 units) on a list of road scenarios and returns one row per (design, scenario)
 with the design, the scenario, the normalised cost and every criterion::
 
-    from design.sweep import SweepScenario, latin_hypercube, sweep, robust_cost
-    from design.cost import TABLE5_BOUNDS
+    from design.paper import RANDOM, TABLE5_BOUNDS
+    from design.sweep import latin_hypercube, sweep, robust_cost
 
     designs = latin_hypercube(TABLE5_BOUNDS, 200, rng=1)
-    scenarios = [SweepScenario(speed=v, seed=s) for v in (10, 20, 30) for s in (1, 2)]
+    scenarios = [RANDOM.replace(speed=v, seeds=(1, 2)) for v in (10, 20, 30)]
     frame = sweep(designs, scenarios, out="results/sweep.csv", progress=True)
     robust = robust_cost(frame)          # mean and spread of the cost per design
 
@@ -54,7 +54,7 @@ Robust design
 -------------
 :func:`robust_cost` gives the mean and spread of the cost over the scenarios of
 each design; :class:`MeanProblem` averages several design problems into one
-that :func:`design.optimize.run_es` can minimise, and :func:`robust_problem`
+that :func:`design.optimize.minimize` can minimise, and :func:`robust_problem`
 builds it from scenarios (one problem per road realisation, so its
 ``evaluate`` also reports the spread over seeds and speeds).
 """
@@ -71,7 +71,7 @@ import threading
 import time
 import uuid
 from collections import OrderedDict
-from dataclasses import asdict, dataclass, fields
+from dataclasses import asdict, dataclass
 from numbers import Integral, Real
 from pathlib import Path
 
@@ -81,10 +81,11 @@ import pandas as pd
 
 from models import twin
 from models.model import Model
-from models.road import RandomRoad, StepRoad, time_grid
 
-from .cost import DESIGN_VARIABLES, TABLE5_BOUNDS, Weights
-from .scenarios import Scenario
+from .cost import Weights
+from .paper import DESIGN_VARIABLES, TABLE5_BOUNDS, WEIGHTS
+from .problem import STATUS_COLUMNS, MeanProblem, StationaryProblem, TimeDomainProblem
+from .scenario import Scenario
 
 __all__ = ["grid", "latin_hypercube", "SweepScenario", "scenario_grid", "sweep",
            "SweepProgress", "ProgressPrinter", "robust_cost", "MeanProblem",
@@ -195,143 +196,82 @@ def latin_hypercube(bounds, n, rng):
 
 # ===================================================================== scenarios
 
-@dataclass(frozen=True)
-class SweepScenario:
-    """One road scenario of a sweep: a single realisation, fully described.
+def SweepScenario(road="random", road_class="D", speed=20.0, f0=0.0, seed=1, horizon=None,
+                  dt=1e-3, height=0.02, step_time=2.0):
+    """A one-seed :class:`~design.scenario.Scenario` (the old sweep scenario signature).
 
-    Fields a road kind does not use (the random-road fields for a step, the
-    step fields for a random road) are kept as given and ignored.
-
-    Attributes
+    Parameters
     ----------
-    road : {"random", "step"}
-    road_class : str
-        ISO 8608 class 'A'-'H' (random road).
-    speed : float
-        Vehicle speed, m/s (random road).
-    f0 : float
-        Road filter corner frequency, Hz (random road, eq. 10; 0: pure
-        :math:`n^{-2}` spectrum).
+    road, road_class, speed, f0, horizon, dt, height, step_time
+        As for :class:`~design.scenario.Scenario`.
     seed : int
-        Seed of the road's random numbers (random road).
-    horizon : float
-        Simulated time, s (default 20 random, 10 step); a multiple of ``dt``.
-    dt : float
-        Road sample time, s.
-    height, step_time : float
-        Step height (m) and time (s) (step road).
+        The one seed.
     """
+    # compatibility alias: removed once studies/ use the new API
+    if not (_is_int(seed) and seed >= 0):
+        raise ValueError(f"SweepScenario.seed = {seed!r}: it must be an integer >= 0")
+    return Scenario(road, road_class, speed, f0, (seed,), horizon, dt, height, step_time)
 
-    road: str = "random"
-    road_class: str = "D"
-    speed: float = 20.0
-    f0: float = 0.0
-    seed: int = 1
-    horizon: float = None
-    dt: float = 1e-3
-    height: float = 0.02
-    step_time: float = 2.0
 
-    def __post_init__(self):
-        if self.road not in ("random", "step"):
-            raise ValueError(f"SweepScenario.road = {self.road!r}: choose 'random' or 'step'")
-        if not (_is_int(self.seed) and self.seed >= 0):
-            raise ValueError(f"SweepScenario.seed = {self.seed!r}: it must be an integer >= 0")
-        rr = RandomRoad(self.road_class, self.speed, f0=self.f0)  # validates
-        sr = StepRoad(self.height, self.step_time)
-        horizon = self.horizon
-        if horizon is None:
-            horizon = 20.0 if self.road == "random" else 10.0
-        set_ = lambda k, v: object.__setattr__(self, k, v)
-        set_("road_class", rr.road_class)
-        set_("speed", rr.speed)
-        set_("f0", rr.f0)
-        set_("seed", int(self.seed))
-        set_("height", sr.height)
-        set_("step_time", sr.time)
-        if not isinstance(horizon, Real) or not isinstance(self.dt, Real):
-            raise ValueError(f"SweepScenario: horizon = {horizon!r} and dt = {self.dt!r} "
-                             "must be numbers, s")
-        set_("horizon", float(horizon))
-        set_("dt", float(self.dt))
-        time_grid(self.dt, self.horizon)  # horizon a multiple of dt, both > 0
-        if self.road == "step" and self.step_time > self.horizon:
-            raise ValueError(f"SweepScenario: step_time = {self.step_time:g} s is beyond "
-                             f"the horizon {self.horizon:g} s")
-
-    @classmethod
-    def names(cls):
-        """Field names, i.e. the scenario columns of a sweep frame."""
-        return tuple(f.name for f in fields(cls))
-
-    def columns(self):
-        """``{field: value}``: the scenario columns of a sweep row."""
-        return asdict(self)
-
-    @property
-    def label(self):
-        """Short description, e.g. ``random D 20 m/s seed 1``."""
-        if self.road == "step":
-            return f"step {self.height:g} m at {self.step_time:g} s"
-        f0 = f" f0 {self.f0:g} Hz" if self.f0 else ""
-        return f"random {self.road_class} {self.speed:g} m/s{f0} seed {self.seed}"
-
-    def road_model(self):
-        """The road: :class:`~models.road.RandomRoad` or :class:`~models.road.StepRoad`."""
-        if self.road == "random":
-            return RandomRoad(self.road_class, self.speed, f0=self.f0)
-        return StepRoad(self.height, self.step_time)
-
-    def scenario(self):
-        """The equivalent :class:`design.scenarios.Scenario` (one seed)."""
-        return Scenario(self.road, self.horizon, self.dt, (self.seed,), self.road_model())
-
-    def problem(self, model=None, variables=DESIGN_VARIABLES, bounds=None, params=None,
-                weights=Weights(), stationary=False, threads=2):
-        """The design problem of ``model`` on this scenario.
-
-        ``stationary=True`` gives the exact stationary problem of this random
-        road (``seed``, ``horizon`` and ``dt`` do not matter then).
-        """
-        model = twin() if model is None else model
-        bounds = bounds or TABLE5_BOUNDS
-        sc = self.scenario()
-        if stationary:
-            return sc.stationary(model, variables, bounds, params, weights)
-        return sc.problem(model, variables, bounds, params, weights, threads=threads)
+SweepScenario.names = lambda: Scenario.COLUMNS  # compatibility alias (see above)
 
 
 def scenario_grid(**fields_):
-    """Every combination of the given :class:`SweepScenario` fields.
+    """Every combination of the given one-seed :class:`~design.scenario.Scenario` fields.
 
     A field given as a list, tuple, range or array is varied; anything else
-    (a string, a number) is fixed. The first field varies slowest::
+    (a string, a number) is fixed; ``seed`` gives the seed of each scenario.
+    The first field varies slowest::
 
         scenario_grid(speed=(10, 20, 30), seed=range(1, 5), horizon=10.0)
+
+    Parameters
+    ----------
+    **fields_
+        Scenario fields (:attr:`Scenario.COLUMNS` and ``window``).
     """
-    unknown = sorted(set(fields_) - set(SweepScenario.names()))
+    allowed = Scenario.COLUMNS + ("window",)
+    unknown = sorted(set(fields_) - set(allowed))
     if unknown:
         raise ValueError(f"scenario_grid: unknown field(s) {', '.join(unknown)}; "
-                         f"choose from {', '.join(SweepScenario.names())}")
+                         f"choose from {', '.join(allowed)}")
     names = list(fields_)
-    values = [list(v) if isinstance(v, (list, tuple, range, np.ndarray)) else [v]
-              for v in fields_.values()]
-    return [SweepScenario(**dict(zip(names, combo))) for combo in itertools.product(*values)]
+    values = [list(v) if isinstance(v, (list, tuple, range, np.ndarray)) and k != "window"
+              else [v] for k, v in fields_.items()]
+    out = []
+    for combo in itertools.product(*values):
+        kw = dict(zip(names, combo))
+        kw["seeds"] = (kw.pop("seed", 1),)
+        out.append(Scenario(**kw))
+    return out
 
 
 def _check_scenarios(scenarios, stationary):
-    if isinstance(scenarios, SweepScenario):
+    """One-seed scenarios: a scenario with several seeds counts as one per seed."""
+    if isinstance(scenarios, Scenario):
         scenarios = [scenarios]
     scenarios = list(scenarios)
     if not scenarios:
-        raise ValueError("give at least one SweepScenario")
+        raise ValueError("give at least one Scenario")
+    out = []
     for s in scenarios:
-        if not isinstance(s, SweepScenario):
-            raise TypeError(f"scenarios must be SweepScenario instances, got {s!r}")
+        if not isinstance(s, Scenario):
+            raise TypeError(f"scenarios must be design.scenario.Scenario instances, got {s!r}")
         if stationary and s.road != "random":
             raise ValueError("stationary=True needs random-road scenarios (the step "
                              "response has no stationary state)")
-    return scenarios
+        out.extend(s.per_seed())
+    return out
+
+
+def _scenario_problem(scenario, model, variables, bounds, params, weights, stationary,
+                      threads=2):
+    """The design problem of ``model`` on one scenario (stationary: its random road)."""
+    kw = dict(variables=variables, bounds=bounds or TABLE5_BOUNDS, params=params,
+              weights=weights)
+    if stationary:
+        return StationaryProblem(model, scenario, **kw)
+    return TimeDomainProblem(model, scenario, threads=threads, **kw)
 
 
 # ============================================================ specs and workers
@@ -364,14 +304,15 @@ class _ProblemSpec:
     bounds: tuple
     params: object
     weights: Weights
-    scenario: SweepScenario
+    scenario: Scenario
     stationary: bool
     key: str
 
     def build(self):
         model = _model_from_spec(self.model)
-        return self.scenario.problem(model, self.variables, dict(zip(self.variables, self.bounds)),
-                                     self.params, self.weights, self.stationary)
+        return _scenario_problem(self.scenario, model, self.variables,
+                                 dict(zip(self.variables, self.bounds)), self.params,
+                                 self.weights, self.stationary)
 
 
 _PROBLEMS = OrderedDict()
@@ -402,7 +343,8 @@ def _evaluate_chunk(spec, X, threads):
     if not spec.stationary:
         pb.threads = threads
     frame = pb.evaluate(np.asarray(X, float))
-    return frame.drop(columns=list(spec.variables)).astype(float)
+    status = [c for c in frame.columns if c in STATUS_COLUMNS or c.startswith("violation[")]
+    return frame.drop(columns=list(spec.variables) + status).astype(float)
 
 
 # ====================================================================== progress
@@ -692,7 +634,7 @@ def _extent(X, variables):
     return tuple(out)
 
 
-def sweep(designs, scenarios, model=None, params=None, weights=Weights(), *, chunk_size=50,
+def sweep(designs, scenarios, model=None, params=None, weights=WEIGHTS, *, chunk_size=50,
           client=None, progress=None, out=None, stationary=False, threads=None,
           checkpoint=10.0):
     """Evaluate every design on every scenario.
@@ -703,7 +645,9 @@ def sweep(designs, scenarios, model=None, params=None, weights=Weights(), *, chu
         One row per design, one column per design variable (parameters of
         ``model``, physical units); e.g. from :func:`grid` or
         :func:`latin_hypercube`.
-    scenarios : SweepScenario or list of SweepScenario
+    scenarios : Scenario or list of Scenario
+        A scenario with several seeds counts as one scenario per seed
+        (:meth:`~design.scenario.Scenario.per_seed`).
     model : models.Model
         ``models.twin()`` by default.
     params : parameter dataclass, optional
@@ -739,7 +683,7 @@ def sweep(designs, scenarios, model=None, params=None, weights=Weights(), *, chu
     pandas.DataFrame
         One row per (scenario, design), scenario-major: ``design`` (row of
         ``designs``), ``scenario`` (position in ``scenarios``), the design
-        variables, the scenario fields (:meth:`SweepScenario.columns`),
+        variables, the scenario fields (:meth:`Scenario.columns`),
         ``cost`` and every criterion. The CSV holds the same rows and a
         ``sweep_spec`` column.
     """
@@ -767,9 +711,9 @@ def sweep(designs, scenarios, model=None, params=None, weights=Weights(), *, chu
               "parameters": dict(zip(model.parameters, p0)), "weights": asdict(weights),
               "stationary": bool(stationary), "variables": list(variables)}
     specs = [_ProblemSpec(mspec, variables, bounds, params, weights, sc, bool(stationary),
-                          _digest({**common, "bounds": bounds, "scenario": asdict(sc)}, 32))
+                          _digest({**common, "bounds": bounds, "scenario": sc.columns()}, 32))
              for sc in scenarios]
-    spec = _digest({**common, "scenarios": [asdict(s) for s in scenarios],
+    spec = _digest({**common, "scenarios": [s.columns() for s in scenarios],
                     "chunk_size": int(chunk_size), "designs": {
                         "shape": list(X.shape),
                         "sha256": hashlib.sha256(X.tobytes()).hexdigest()}})
@@ -886,86 +830,8 @@ def robust_cost(frame, variables=None, ddof=0):
     return pd.DataFrame(rows)
 
 
-class MeanProblem:
-    """The mean cost of several design problems (same variables and bounds).
-
-    It has the interface :func:`design.optimize.run_es` uses (``variables``,
-    ``bounds``, ``x0``, ``__call__``, ``evaluate``), so the ES can minimise a
-    cost averaged over road realisations, speeds or classes that differ in
-    more than the profile (a :class:`~design.problem.TimeDomainProblem` with
-    several roads averages profiles of one road already).
-
-    Parameters
-    ----------
-    problems : sequence of design problems
-    names : sequence of str, optional
-        One label per problem (default ``"0"``, ``"1"``, ...).
-    """
-
-    def __init__(self, problems, names=None):
-        problems = list(problems)
-        if not problems:
-            raise ValueError("MeanProblem: give at least one problem")
-        first = problems[0]
-        for p in problems[1:]:
-            if tuple(p.variables) != tuple(first.variables):
-                raise ValueError(f"MeanProblem: the problems have different design "
-                                 f"variables ({first.variables} and {p.variables})")
-            if not np.array_equal(p.bounds, first.bounds):
-                raise ValueError("MeanProblem: the problems have different bounds")
-        self.problems = problems
-        self.names = [str(n) for n in names] if names is not None else \
-            [str(i) for i in range(len(problems))]
-        if len(self.names) != len(problems):
-            raise ValueError("MeanProblem: give one name per problem")
-        self.variables = tuple(first.variables)
-        self.bounds = np.array(first.bounds, float)
-
-    @property
-    def x0(self):
-        """The initial design of the first problem."""
-        return self.problems[0].x0
-
-    def full(self, X):
-        """Parameter vectors of the first problem."""
-        return self.problems[0].full(X)
-
-    def active_bounds(self, x, tol=1e-3):
-        """``{name: "lower" | "upper"}`` for variables within ``tol`` (a fraction
-        of each bound range) of a bound."""
-        s = (np.asarray(x, float) - self.bounds[:, 0]) / np.ptp(self.bounds, axis=1)
-        return {v: ("lower" if si <= tol else "upper")
-                for v, si in zip(self.variables, s) if si <= tol or si >= 1 - tol}
-
-    def __call__(self, X):
-        """Mean costs of designs ``X`` ``(k, n_var)``."""
-        return self.evaluate(X)["cost"].to_numpy()
-
-    def evaluate(self, X):
-        """DataFrame: the variables, ``cost`` (mean over the problems),
-        ``cost_std``/``cost_min``/``cost_max`` (spread over the problems), the
-        mean of every criterion the problems share, and ``cost[<name>]`` per
-        problem."""
-        X = np.atleast_2d(np.asarray(X, float))
-        frames = [p.evaluate(X) for p in self.problems]
-        costs = np.column_stack([f["cost"].to_numpy(float) for f in frames])
-        out = pd.DataFrame({v: X[:, j] for j, v in enumerate(self.variables)})
-        with np.errstate(invalid="ignore"):
-            out["cost"] = costs.mean(axis=1)
-            out["cost_std"] = costs.std(axis=1)
-        out["cost_min"] = costs.min(axis=1)
-        out["cost_max"] = costs.max(axis=1)
-        skip = set(self.variables) | {"cost"}
-        shared = [c for c in frames[0].columns
-                  if c not in skip and all(c in f for f in frames[1:])]
-        crit = {c: np.column_stack([f[c].to_numpy(float) for f in frames]).mean(axis=1)
-                for c in shared}
-        per = {f"cost[{name}]": costs[:, i] for i, name in enumerate(self.names)}
-        return pd.concat([out, pd.DataFrame(crit), pd.DataFrame(per)], axis=1)
-
-
 def robust_problem(scenarios, model=None, variables=DESIGN_VARIABLES, bounds=None,
-                   params=None, weights=Weights(), stationary=False, threads=2):
+                   params=None, weights=WEIGHTS, stationary=False, threads=2):
     """A :class:`MeanProblem` over road scenarios (seeds, speeds, classes ...).
 
     One problem per scenario, so ``evaluate`` reports the spread over all of
@@ -975,9 +841,10 @@ def robust_problem(scenarios, model=None, variables=DESIGN_VARIABLES, bounds=Non
 
     Parameters
     ----------
-    scenarios : SweepScenario or list of SweepScenario
+    scenarios : Scenario or list of Scenario
+        (one problem per seed)
     model, variables, bounds, params, weights
-        As for :class:`~design.problem.DesignProblem` (twin model and Table 5
+        As for :class:`~design.problem.Problem` (twin model and Table 5
         bounds by default).
     stationary : bool
         Exact stationary problems instead of simulations.
@@ -991,8 +858,8 @@ def robust_problem(scenarios, model=None, variables=DESIGN_VARIABLES, bounds=Non
             unique.setdefault((s.road_class, s.speed, s.f0), s)
         scenarios = list(unique.values())
     model = twin() if model is None else model
-    problems = [s.problem(model, variables, bounds, params, weights, stationary, threads)
-                for s in scenarios]
+    problems = [_scenario_problem(s, model, variables, bounds, params, weights, stationary,
+                                  threads) for s in scenarios]
     names = [s.label if not stationary else f"{s.road_class} {s.speed:g} m/s f0 {s.f0:g} Hz"
              for s in scenarios]
     return MeanProblem(problems, names)

@@ -55,6 +55,16 @@ Step road
 ---------
 :math:`q(t) = h` for :math:`t \ge t_s`, 0 before, with :math:`t_s` on the
 time grid.
+
+Profiles
+--------
+:class:`RoadProfile` carries a sampled road with its grid: ``values``
+(:math:`n + 1` samples :math:`q(t_0) \dots q(t_n)`), ``dt`` and ``time``;
+``samples`` is :math:`n`, the number of sample intervals an evaluator steps
+through (the input is held over each interval, so the last value is only the
+end point). :meth:`RandomRoad.sample` and :meth:`StepRoad.sample` return one;
+``numpy.asarray(profile)`` gives the values, so every evaluator that takes a
+plain array takes a profile too.
 """
 from __future__ import annotations
 
@@ -78,6 +88,9 @@ generators use the class upper limits (twice these values, e.g. 2048e-6 for
 class D) instead of the geometric mean."""
 
 _REL_TOL = 1e-9
+
+__all__ = ["ISO8608_N0", "ISO8608_GD", "time_grid", "iso8608_psd", "RandomRoad",
+           "StepRoad", "RoadProfile"]
 
 
 def _check_real(owner, name, value, rule=""):
@@ -188,6 +201,58 @@ def _generator(rng):
     raise TypeError(
         f"rng must be a numpy.random.Generator or an int seed, got {rng!r}; "
         f"use e.g. numpy.random.default_rng(0)")
+
+
+@dataclass(frozen=True, eq=False)
+class RoadProfile:
+    """A sampled road: ``n + 1`` values on the grid :math:`t_k = k\\,\\Delta t`.
+
+    Attributes
+    ----------
+    values : ndarray, shape (n + 1,)
+        Road elevation :math:`q(t_k)`, m, :math:`k = 0 \\dots n` (read-only).
+    dt : float
+        Sample period, s.
+
+    Raises
+    ------
+    ValueError
+        If `values` is not a 1-D array of at least 2 finite numbers, or `dt`
+        is not finite and > 0.
+    """
+
+    values: np.ndarray
+    dt: float
+
+    def __post_init__(self):
+        v = np.array(self.values, dtype=float)
+        if v.ndim != 1 or v.size < 2 or not np.all(np.isfinite(v)):
+            raise ValueError(f"RoadProfile.values must be a 1-D array of n + 1 >= 2 finite "
+                             f"elevations (m), got shape {v.shape}")
+        v.setflags(write=False)
+        object.__setattr__(self, "values", v)
+        object.__setattr__(self, "dt", _check_real("RoadProfile.", "dt", self.dt, "> 0"))
+
+    @property
+    def samples(self):
+        """Number of sample intervals :math:`n` (``len(values) - 1``)."""
+        return self.values.size - 1
+
+    @property
+    def horizon(self):
+        """Final time :math:`n\\,\\Delta t`, s."""
+        return self.samples * self.dt
+
+    @property
+    def time(self):
+        """Times :math:`t_k = k\\,\\Delta t`, :math:`k = 0 \\dots n`, s."""
+        return self.dt * np.arange(self.samples + 1)
+
+    def __len__(self):
+        return self.values.size
+
+    def __array__(self, dtype=None, copy=None):
+        return self.values if dtype is None else self.values.astype(dtype)
 
 
 @dataclass(frozen=True)
@@ -304,6 +369,18 @@ class RandomRoad:
                 q[k] = qk
         return q
 
+    def sample(self, dt, horizon, rng):
+        """:meth:`profile` as a :class:`RoadProfile` (values, ``dt``, time).
+
+        Parameters
+        ----------
+        dt, horizon : float
+            Sample period and final time (s); see :func:`time_grid`.
+        rng : numpy.random.Generator or int
+            As for :meth:`profile`.
+        """
+        return RoadProfile(self.profile(dt, horizon, rng), dt)
+
 
 @dataclass(frozen=True)
 class StepRoad:
@@ -355,3 +432,13 @@ class StepRoad:
         q = np.zeros(n + 1)
         q[k:] = self.height
         return q
+
+    def sample(self, dt, horizon):
+        """:meth:`profile` as a :class:`RoadProfile` (values, ``dt``, time).
+
+        Parameters
+        ----------
+        dt, horizon : float
+            Sample period and final time (s); see :func:`time_grid`.
+        """
+        return RoadProfile(self.profile(dt, horizon), dt)

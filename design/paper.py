@@ -1,0 +1,126 @@
+"""Everything the paper prints, in one place.
+
+* Table 3, the vehicle: the defaults of the parameter dataclasses,
+  :data:`TABLE3` (``models.parameters``; the active system adds the PI
+  gains of Table 8);
+* Table 4, the weights of the normalised cost: :data:`WEIGHTS`;
+* Table 5, the design variables and their bounds: :data:`DESIGN_VARIABLES`,
+  :data:`TABLE5_BOUNDS`; the PI gains and their bounds: :data:`PI_VARIABLES`,
+  :data:`PI_BOUNDS`;
+* Tables 6-8, the paper's initial and optimal designs: :data:`TABLE6`,
+  :data:`TABLE7`, :data:`TABLE8` (and :data:`PAPER_TABLES`, all three);
+* the two road scenarios: :data:`RANDOM` (ISO 8608 class D at 20 m/s, 20 s at
+  1 ms, seed 1) and :data:`STEP` (0.02 m at 2 s, 10 s at 1 ms).
+
+:func:`twin_problem` and :func:`pi_problem` are the paper's two design problems
+on any scenario.
+"""
+
+from models import ActiveParameters, PassiveParameters, TwinParameters, active_pi, twin
+
+from .cost import Weights
+from .scenario import Scenario
+
+__all__ = ["TABLE3", "WEIGHTS", "DESIGN_VARIABLES", "TABLE5_BOUNDS", "PI_VARIABLES",
+           "PI_BOUNDS", "TABLE6", "TABLE7", "TABLE8", "PAPER_TABLES", "RANDOM", "STEP",
+           "twin_problem", "pi_problem", "active_on_twin"]
+
+TABLE3 = {"passive": PassiveParameters(), "twin": TwinParameters(),
+          "active": ActiveParameters()}
+"""Table 3: the vehicle, i.e. the defaults of :mod:`models.parameters` by system."""
+
+WEIGHTS = Weights()
+"""Table 4: weights of the normalised cost (the defaults of :class:`Weights`),
+ACC Wk-weighted."""
+
+DESIGN_VARIABLES = ("c1", "k1", "c2", "k2")
+"""Table 5: the twin-accumulator design variables."""
+
+TABLE5_BOUNDS = {"c1": (900.0, 2500.0), "k1": (15000.0, 40000.0),
+                 "c2": (900.0, 2500.0), "k2": (15000.0, 40000.0)}
+"""Table 5: lower and upper bounds (N s/m for c, N/m for k)."""
+
+PI_VARIABLES = ("kp", "ki")
+"""The PI gains of the active system."""
+
+PI_BOUNDS = {"kp": (0.0, 1000.0), "ki": (0.0, 10000.0)}
+"""Bounds of the PI gains: kp in kg (added body mass), ki in N s/m (skyhook)."""
+
+TABLE6 = {"c1": (1000, 900), "k1": (15000, 15000), "c2": (1000, 900),
+          "k2": (15000, 18801)}
+"""Table 6, random road: ``{variable: (initial, optimal)}``."""
+
+TABLE7 = {"c1": (1000, 900), "k1": (15000, 15000), "c2": (1000, 2196),
+          "k2": (15000, 40000)}
+"""Table 7, step road: ``{variable: (initial, optimal)}``."""
+
+TABLE8 = {"kp": (0, 0, 0), "ki": (1, 1904, 800)}
+"""Table 8, PI gains: ``{gain: (initial, random road, step road)}``."""
+
+PAPER_TABLES = {"table6_random": TABLE6, "table7_step": TABLE7,
+                "table8_pi": TABLE8}
+"""Tables 6-8 by name."""
+
+RANDOM = Scenario("random", road_class="D", speed=20.0, f0=0.0, seeds=(1,), horizon=20.0,
+                  dt=1e-3)
+"""The random-road scenario: ISO 8608 class D at 20 m/s (eq. 10, f0 = 0), 20 s at
+1 ms, seed 1."""
+
+STEP = Scenario("step", horizon=10.0, dt=1e-3, height=0.02, step_time=2.0)
+"""The step scenario: 0.02 m at t = 2 s, 10 s at 1 ms."""
+
+
+def active_on_twin(twin_params, **gains):
+    """Active parameters on a twin-accumulator network.
+
+    Parameters
+    ----------
+    twin_params : TwinParameters or mapping
+        The passive network the controller acts on (extra keys are ignored).
+    **gains
+        ``kp``, ``ki``, ``fmax`` (defaults of :class:`~models.ActiveParameters`).
+    """
+    tp = twin_params if isinstance(twin_params, dict) else twin_params.as_dict()
+    return ActiveParameters(**{k: v for k, v in tp.items() if k in TwinParameters.names()},
+                            **gains)
+
+
+def twin_problem(scenario=RANDOM, stationary=False, **kw):
+    """The twin-accumulator design problem of Table 5 on ``scenario``.
+
+    Parameters
+    ----------
+    scenario : Scenario
+    stationary : bool
+        The exact stationary problem (random road) instead of simulations.
+    **kw
+        Passed to the problem (``variables``, ``bounds``, ``weights``,
+        ``objective``, ``constraints``, ``N``, ...).
+    """
+    from .problem import StationaryProblem, TimeDomainProblem
+    kw.setdefault("variables", DESIGN_VARIABLES)
+    kw.setdefault("bounds", TABLE5_BOUNDS)
+    cls = StationaryProblem if stationary else TimeDomainProblem
+    return cls(twin(), scenario, **kw)
+
+
+def pi_problem(scenario, twin_params, stationary=False, **kw):
+    """The PI gains (kp, ki) on the active twin-accumulator with ``twin_params``.
+
+    Parameters
+    ----------
+    scenario : Scenario
+    twin_params : TwinParameters or mapping
+        The (optimised) passive network the controller acts on.
+    stationary : bool
+        The skyhook realisation and the stationary cost (random road).
+    **kw
+        Passed to the problem (``bounds`` default :data:`PI_BOUNDS`, ...).
+    """
+    from .problem import StationaryProblem, TimeDomainProblem
+    kw.setdefault("variables", PI_VARIABLES)
+    kw.setdefault("bounds", PI_BOUNDS)
+    kw.setdefault("params", active_on_twin(twin_params))
+    if stationary:
+        return StationaryProblem(active_pi("skyhook"), scenario, **kw)
+    return TimeDomainProblem(active_pi(), scenario, **kw)
