@@ -13,7 +13,7 @@ Fields a road kind does not use (the random-road fields for a step, the step
 fields and seeds for a random road) are kept as given and ignored.
 """
 
-from dataclasses import dataclass, fields, replace
+from dataclasses import dataclass, fields
 from numbers import Integral, Real
 
 import numpy as np
@@ -133,11 +133,14 @@ class Scenario:
             if "seeds" in changes:
                 raise ValueError("Scenario.replace: give seed or seeds, not both")
             changes["seeds"] = (changes.pop("seed"),)
-        unknown = sorted(set(changes) - set(self.names()))
+        unknown = sorted(set(changes) - set(Scenario.names()))
         if unknown:
             raise ValueError(f"Scenario: unknown field(s) {', '.join(unknown)}; choose "
-                             f"from {', '.join(self.names())}")
-        return replace(self, **changes)
+                             f"from {', '.join(Scenario.names())}")
+        return self._copy(**changes)
+
+    def _copy(self, **changes):
+        return Scenario(**{**{k: getattr(self, k) for k in Scenario.names()}, **changes})
 
     @classmethod
     def names(cls):
@@ -161,8 +164,8 @@ class Scenario:
     def per_seed(self):
         """One-seed scenarios, one per seed, in order (a step scenario: itself)."""
         if self.road == "step":
-            return [self]
-        return [replace(self, seeds=(s,)) for s in self.seeds]
+            return [self._copy()]
+        return [self._copy(seeds=(s,)) for s in self.seeds]
 
     COLUMNS = ("road", "road_class", "speed", "f0", "seed", "horizon", "dt", "height",
                "step_time")

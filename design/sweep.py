@@ -196,9 +196,11 @@ def latin_hypercube(bounds, n, rng):
 
 # ===================================================================== scenarios
 
-def SweepScenario(road="random", road_class="D", speed=20.0, f0=0.0, seed=1, horizon=None,
-                  dt=1e-3, height=0.02, step_time=2.0):
-    """A one-seed :class:`~design.scenario.Scenario` (the old sweep scenario signature).
+@dataclass(frozen=True, init=False)
+class SweepScenario(Scenario):
+    """A one-seed :class:`~design.scenario.Scenario` with the old sweep signature.
+
+    Compatibility alias: removed once studies/ use the new API.
 
     Parameters
     ----------
@@ -207,13 +209,41 @@ def SweepScenario(road="random", road_class="D", speed=20.0, f0=0.0, seed=1, hor
     seed : int
         The one seed.
     """
-    # compatibility alias: removed once studies/ use the new API
-    if not (_is_int(seed) and seed >= 0):
-        raise ValueError(f"SweepScenario.seed = {seed!r}: it must be an integer >= 0")
-    return Scenario(road, road_class, speed, f0, (seed,), horizon, dt, height, step_time)
 
+    def __init__(self, road="random", road_class="D", speed=20.0, f0=0.0, seed=1,
+                 horizon=None, dt=1e-3, height=0.02, step_time=2.0):
+        if not (_is_int(seed) and seed >= 0):
+            raise ValueError(f"SweepScenario.seed = {seed!r}: it must be an integer >= 0")
+        Scenario.__init__(self, road, road_class, speed, f0, (seed,), horizon, dt, height,
+                          step_time)
 
-SweepScenario.names = lambda: Scenario.COLUMNS  # compatibility alias (see above)
+    @classmethod
+    def names(cls):
+        """The scenario columns of a sweep frame."""
+        return Scenario.COLUMNS
+
+    def scenario(self):
+        """The equivalent old :class:`design.scenarios.Scenario` (one seed)."""
+        from .scenarios import Scenario as Old
+        return Old(self.road, self.horizon, self.dt, (self.seed,), self.road_model())
+
+    def problem(self, model=None, variables=DESIGN_VARIABLES, bounds=None, params=None,
+                weights=WEIGHTS, stationary=False, threads=2):
+        """The design problem of ``model`` on this scenario.
+
+        Parameters
+        ----------
+        model : models.Model, optional
+            ``models.twin()`` by default.
+        variables, bounds, params, weights
+            As for :class:`~design.problem.Problem`.
+        stationary : bool
+            The exact stationary problem of this random road.
+        threads : int
+        """
+        model = twin() if model is None else model
+        return _scenario_problem(self, model, variables, bounds, params, weights, stationary,
+                                 threads)
 
 
 def scenario_grid(**fields_):
