@@ -25,7 +25,7 @@ import pytest
 import scipy.signal as signal
 from scipy.integrate import cumulative_trapezoid
 
-from design.scenarios import PAPER_TABLES
+from design.paper import TABLE6, TABLE7, TABLE8
 from design.shooting import MultipleShooting
 from models import ActiveParameters, TwinParameters, active, active_pi, twin
 from models.road import RandomRoad, StepRoad
@@ -33,10 +33,10 @@ from models.road import RandomRoad, StepRoad
 DT = 1e-3
 HORIZON = 3.0
 N = round(HORIZON / DT)
-TWIN = {"c1": 900.0, "k1": 15000.0, "c2": 900.0, "k2": 18801.0}  # paper Table 6 optimum
-PAPER_TWIN = {"random": {k: float(v[1]) for k, v in PAPER_TABLES["table6_random"].items()},
-              "step": {k: float(v[1]) for k, v in PAPER_TABLES["table7_step"].items()}}
-PAPER_KI = {"random": 1904.0, "step": 800.0}  # Table 8, kp = 0
+PAPER_TWIN = {"random": {k: float(v[1]) for k, v in TABLE6.items()},
+              "step": {k: float(v[1]) for k, v in TABLE7.items()}}
+TWIN = PAPER_TWIN["random"]  # paper Table 6 optimum
+PAPER_KI = {"random": float(TABLE8["ki"][1]), "step": float(TABLE8["ki"][2])}  # kp = 0
 
 
 @pytest.fixture(scope="module")
@@ -111,7 +111,7 @@ def rel(a, b):
 
 @pytest.mark.parametrize("kp", [0.0, 250.0])
 def test_pi_loop_matches_hand_built_closed_loop(road, pi_sim, kp):
-    params = ActiveParameters(**TWIN, kp=kp, ki=1904.0)
+    params = ActiveParameters(**TWIN, kp=kp, ki=PAPER_KI["random"])
     y, x = lsim(params, road)
     h = pi_sim.run(road, active_pi().p(params)).history
     assert rel(h["acc"], y[:, 0]) < 1e-6
@@ -122,7 +122,7 @@ def test_pi_loop_matches_hand_built_closed_loop(road, pi_sim, kp):
 
 def test_integral_of_error_is_minus_body_velocity(road, pi_sim):
     """Ki * integral(-a_s) dt (trapezoid of the simulated acc) equals -Ki vs."""
-    params = ActiveParameters(**TWIN, kp=0.0, ki=1904.0)
+    params = ActiveParameters(**TWIN, kp=0.0, ki=PAPER_KI["random"])
     h = pi_sim.run(road, active_pi().p(params)).history
     t = h["t"].to_numpy()
     integral = -params.ki * cumulative_trapezoid(h["acc"].to_numpy(), t, initial=0.0)
@@ -137,7 +137,7 @@ def test_integral_of_error_is_minus_body_velocity(road, pi_sim):
 def test_transfer_function_of_pi_equals_skyhook(kp):
     import control
 
-    params = ActiveParameters(**TWIN, kp=kp, ki=1904.0)
+    params = ActiveParameters(**TWIN, kp=kp, ki=PAPER_KI["random"])
     w = 2 * np.pi * np.array([0.2, 0.7, 1.5, 4.0, 10.0, 30.0])
     pi = closed_loop(params, "pi")
     sky = closed_loop(params, "skyhook")
@@ -206,7 +206,7 @@ def test_saturation_limits_force_and_keeps_controller_law(road):
     fmax = 100.0
     m = active_pi(saturated=True)
     ev = MultipleShooting(m, N, DT)
-    params = ActiveParameters(**TWIN, kp=200.0, ki=1904.0, fmax=fmax)
+    params = ActiveParameters(**TWIN, kp=200.0, ki=PAPER_KI["random"], fmax=fmax)
     res = ev.run(road, m.p(params))
     fa, acc = res.history["fa"].to_numpy(), res.history["acc"].to_numpy()
     assert np.max(np.abs(fa)) <= fmax * (1 + 1e-12)
@@ -222,7 +222,7 @@ def test_saturation_limits_force_and_keeps_controller_law(road):
 def test_saturated_kp0_matches_independent_rk4(road):
     """kp = 0 (no algebraic loop): Fa = clip(Ki z); numpy RK4 of the hand-built loop."""
     fmax = 80.0
-    params = ActiveParameters(**TWIN, kp=0.0, ki=1904.0, fmax=fmax)
+    params = ActiveParameters(**TWIN, kp=0.0, ki=PAPER_KI["random"], fmax=fmax)
     A, B, ca_, dao, daf = open_loop(params)
 
     def f(s, xo):
@@ -247,7 +247,7 @@ def test_saturated_kp0_matches_independent_rk4(road):
 
 
 def test_saturation_with_infinite_limit_is_unsaturated(road, pi_sim):
-    params = ActiveParameters(**TWIN, kp=150.0, ki=1904.0, fmax=math.inf)
+    params = ActiveParameters(**TWIN, kp=150.0, ki=PAPER_KI["random"], fmax=math.inf)
     m = active_pi(saturated=True)
     sat = MultipleShooting(m, N, DT).run(road, m.p(params))
     free = pi_sim.run(road, active_pi().p(params))
@@ -261,7 +261,7 @@ def test_saturation_with_infinite_limit_is_unsaturated(road, pi_sim):
 # ---------------------------------------------------------------- actuator power
 
 def test_power_mean_from_independent_states(road, pi_sim):
-    params = ActiveParameters(**TWIN, kp=250.0, ki=1904.0)
+    params = ActiveParameters(**TWIN, kp=250.0, ki=PAPER_KI["random"])
     res = pi_sim.run(road, active_pi().p(params))
     y, x = lsim(params, road)
     power = y[:, 1] * (x[:, 1] - x[:, 3])  # Fa (vs - vu)

@@ -21,7 +21,7 @@ import pandas as pd
 import pytest
 
 import design.sweep as sw
-from design.cost import TABLE5_BOUNDS
+from design.paper import TABLE3, TABLE5_BOUNDS, WEIGHTS
 from design.shooting import MultipleShooting
 from design.stationary import Stationary
 from design.sweep import (SweepScenario, grid, latin_hypercube, scenario_grid, sweep)
@@ -31,7 +31,7 @@ from models.road import RandomRoad
 ROOT = Path(__file__).resolve().parents[1]
 H, DT = 2.0, 2e-3
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
-W_ACC, W_DTL, W_SWS = 0.5, 0.45, 0.05  # Table 4
+W_ACC, W_DTL, W_SWS = WEIGHTS.acc, WEIGHTS.dtl, WEIGHTS.sws  # Table 4
 VARS = ("c1", "k1", "c2", "k2")
 
 
@@ -58,15 +58,15 @@ def local(designs):
 # ----------------------------------------------------------------- design tables
 
 def test_grid_is_full_factorial_with_exact_ends():
-    b = {"c1": (900.0, 2500.0), "k2": (15000.0, 40000.0), "c2": (1.0, 2.0)}
+    b = {"c1": (800.0, 2400.0), "k2": (10000.0, 40000.0), "c2": (1.0, 2.0)}
     g = grid(b, {"c1": 3, "k2": 4, "c2": 1})
     assert list(g.columns) == ["c1", "k2", "c2"]
     assert len(g) == 12 and not g.duplicated().any()
-    assert sorted(g.c1.unique()) == [900.0, 1700.0, 2500.0]
-    assert g.k2.min() == 15000.0 and g.k2.max() == 40000.0
-    assert np.allclose(np.diff(sorted(g.k2.unique())), 25000.0 / 3)
+    assert sorted(g.c1.unique()) == [800.0, 1600.0, 2400.0]
+    assert g.k2.min() == 10000.0 and g.k2.max() == 40000.0
+    assert np.allclose(np.diff(sorted(g.k2.unique())), 30000.0 / 3)
     assert (g.c2 == 1.5).all()                       # size 1: the midpoint
-    assert (g.c1.iloc[:4] == 900.0).all()            # first variable slowest
+    assert (g.c1.iloc[:4] == 800.0).all()            # first variable slowest
     assert len(grid(b, 2)) == 8
 
 
@@ -379,13 +379,13 @@ def test_study_quick_files_and_values(tmp_path, capsys):
     assert all(s.startswith("computed") for s in meta["summary"]["optima_source"].values())
     frame = sw.read_sweep_csv(out)
     assert len(frame) == 27 * 2 and set(frame.seed) == {1, 2}
-    assert "k1" not in frame and meta["inputs"]["fixed"]["k1"] == 15000.0  # Table 3 value
+    assert "k1" not in frame and meta["inputs"]["fixed"]["k1"] == TABLE3["twin"].k1
     # the best design reported is the minimum of the seed-mean cost
     mean = frame.groupby("design").cost.mean()
     assert meta["summary"]["best"]["cost_mean"] == pytest.approx(mean.min(), rel=1e-12)
     # one cell re-evaluated independently
     r = frame.iloc[40]
-    cost, crit = _reference_cost([r.c1, 15000.0, r.c2, r.k2],
+    cost, crit = _reference_cost([r.c1, TABLE3["twin"].k1, r.c2, r.k2],
                                  scen(seed=int(r.seed)))
     assert r.cost == pytest.approx(cost, rel=1e-9)
     assert r.dtl_rms == pytest.approx(crit["dtl_rms"], rel=1e-9)

@@ -1,0 +1,77 @@
+"""Tests of design.optimize: one minimize, one result type, one start rule, agreement.
+
+References: the ES branch against design.es.minimize_es on the same problem
+and seed (a regression check: the same numbers as the driver the studies used);
+the result's criteria against a fresh evaluation; IPOPT against the ES optimum
+of a stationary problem; the compatibility rows against the result.
+"""
+
+import numpy as np
+import pytest
+
+from design.es import minimize_es
+from design.optimize import OptimizeResult, agreement, minimize, run_es, run_ipopt
+from design.paper import RANDOM, twin_problem
+
+SHORT = RANDOM.replace(horizon=1.0, dt=2e-3)
+
+
+@pytest.fixture(scope="module")
+def td():
+    return twin_problem(SHORT)
+
+
+@pytest.fixture(scope="module")
+def st():
+    return twin_problem(RANDOM, stationary=True)
+
+
+def test_es_is_the_es_driver_for_the_same_seed(td):
+    r = minimize(td, "es", generations=4, mu=2, lam=8, sigma0=0.2, seed=7)
+    ref, hist = minimize_es(td, td.x0, [tuple(b) for b in td.bounds], sigma0=0.2, mu=2, lam=8,
+                            max_generations=4, seed=7, names=list(td.variables))
+    np.testing.assert_array_equal(r.x, ref.x)
+    assert r.fun == ref.fun and r.nfev == ref.nfev == 32 and r.nit == ref.nit == 4
+    assert r.success == ref.success and r.message == ref.message
+    assert r.history.equals(hist)
+
+
+def test_result_shape(td):
+    r = minimize(td, "es", generations=2, mu=2, lam=6)
+    assert isinstance(r, OptimizeResult) and r.method == "es"
+    for key in ("x", "design", "fun", "criteria", "nfev", "nit", "success", "message",
+                "active_bounds", "history", "seconds", "n_failed"):
+        assert key in r
+    assert r.design == dict(zip(td.variables, r.x))
+    fresh = td.evaluate(r.x[None, :]).iloc[0]
+    assert r.criteria["cost"] == fresh["cost"] and r.fun == fresh["objective"]
+    assert r.criteria["dtl_rms"] == fresh["dtl_rms"]
+    assert len(r.history) == 2 and r.n_failed == 0
+    with pytest.raises(ValueError, match="unknown option"):
+        minimize(td, "es", generation=2)
+    with pytest.raises(ValueError, match="method 'nelder'"):
+        minimize(td, "nelder")
+    with pytest.raises(ValueError, match="rng or seed"):
+        minimize(td, "es", seed=1, rng=np.random.default_rng(1))
+
+
+def test_ipopt_and_es_agree_on_the_stationary_problem(st):
+    es = minimize(st, "es", generations=60, seed=1)
+    ip = minimize(st, "ipopt", x0=es.x)
+    assert ip.success and ip.history is None
+    assert ip.fun <= es.fun * (1 + 1e-9)          # a local refinement of the ES optimum
+    verdict = agreement(st, es, ip, rtol=1e-2, xtol=0.2)
+    assert verdict["cost_rel_diff"] == pytest.approx(abs(es.fun - ip.fun) / es.fun, rel=1e-12)
+    assert verdict["agree"], verdict["verdict"]
+    # the compatibility rows hold the same numbers
+    row, _ = run_ipopt(st, x0=es.x, hessian="limited-memory")
+    assert row["method"] == "ipopt_stationary"
+    assert row["cost"] == pytest.approx(ip.criteria["cost"], rel=1e-12)
+
+
+def test_run_es_row_is_the_result(td):
+    row, hist, res = run_es(td, generations=2, mu=2, lam=6, seed=3)
+    r = minimize(td, "es", generations=2, mu=2, lam=6, seed=3)
+    assert [row[v] for v in td.variables] == list(r.x)
+    assert row["cost"] == r.criteria["cost"] and row["nfev"] == r.nfev
+    assert hist.equals(r.history) and np.array_equal(res.x, r.x)

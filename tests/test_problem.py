@@ -1,0 +1,228 @@
+"""Tests of design.problem: bounds, unit box, fix, objective, constraints, failures.
+
+References: the unit-box map against its closed form and its inverse; a fixed
+problem against the full problem evaluated with the value set; the bounds check
+against the parameter dataclass' own rules; constraint violations written out
+from the criteria; a failing design against the same batch without it;
+IPOPT on a declared objective against a dense grid of the same criterion.
+"""
+
+import math
+import pickle
+
+import numpy as np
+import pytest
+
+from design.optimize import minimize
+from design.paper import (DESIGN_VARIABLES, PI_BOUNDS, RANDOM, STEP, TABLE3, TABLE5_BOUNDS,
+                          WEIGHTS, active_on_twin, pi_problem, twin_problem)
+from design.problem import (Constraint, MeanProblem, Problem, StationaryProblem,
+                            TimeDomainProblem, check_bounds)
+from models import active_pi, twin
+
+H, DT = 1.0, 2e-3
+SHORT = RANDOM.replace(horizon=H, dt=DT, seeds=(1, 2))
+
+
+@pytest.fixture(scope="module")
+def td():
+    return twin_problem(SHORT)
+
+
+@pytest.fixture(scope="module")
+def st():
+    return twin_problem(RANDOM, stationary=True)
+
+
+def designs(problem, k, seed=0):
+    lo, hi = problem.bounds.T
+    return lo + np.random.default_rng(seed).random((k, len(lo))) * (hi - lo)
+
+
+# ------------------------------------------------------------------ bounds
+
+def test_bounds_follow_the_parameter_rules():
+    params = active_on_twin(TABLE3["twin"])
+    with pytest.raises(ValueError, match="bounds of ki .*lower bound"):
+        check_bounds(["ki"], {"ki": (-5000.0, 5000.0)}, params)
+    with pytest.raises(ValueError, match="bounds of ki"):
+        pi_problem(SHORT, TABLE3["twin"], bounds={**PI_BOUNDS, "ki": (-5000.0, 5000.0)})
+    with pytest.raises(ValueError, match="bounds of c1 .*lower bound"):
+        twin_problem(SHORT, bounds={**TABLE5_BOUNDS, "c1": (0.0, 2500.0)})
+    # a zero gain is allowed by ActiveParameters, so a zero lower bound is too
+    lo = PI_BOUNDS["kp"][0]
+    assert params.replace(kp=lo).kp == lo
+    assert check_bounds(["kp"], PI_BOUNDS, params)[0, 0] == lo
+    for bad, msg in (({"c1": (2.0, 1.0)}, "lower must be < upper"),
+                     ({"c1": (1.0, math.inf)}, "finite"), ({}, "no bounds for")):
+        with pytest.raises(ValueError, match=msg):
+            check_bounds(["c1"], bad, TABLE3["twin"])
+
+
+def test_unit_box_round_trip_and_closed_form(td):
+    X = designs(td, 7)
+    np.testing.assert_allclose(td.from_unit(td.to_unit(X)), X, rtol=1e-15)
+    lo, hi = td.bounds.T
+    np.testing.assert_array_equal(td.to_unit(lo), 0.0)
+    np.testing.assert_array_equal(td.to_unit(hi), 1.0)
+    np.testing.assert_allclose(td.from_unit(np.full(4, 0.5)), (lo + hi) / 2, rtol=1e-15)
+
+
+def test_start_check_names_the_variable(td):
+    x = td.x0.copy()
+    x[2] = td.bounds[2, 1] * 2
+    with pytest.raises(ValueError, match=r"start c2 = .* outside its bounds"):
+        td.check_start(x)
+    for method in ("es", "ipopt"):
+        with pytest.raises(ValueError, match="start c2"):
+            minimize(td, method, x0=x)
+
+
+# --------------------------------------------------------------------- fix
+
+@pytest.mark.parametrize("which", ["td", "st"])
+def test_fix_equals_the_full_problem_with_the_value_set(which, request):
+    full = request.getfixturevalue(which)
+    X = designs(full, 5, seed=1)
+    value = 1234.5
+    small = full.fix(c2=value)
+    assert small.variables == ("c1", "k1", "k2")
+    np.testing.assert_array_equal(small.bounds, full.bounds[[0, 1, 3]])
+    Xf = X.copy()
+    Xf[:, 2] = value
+    a = small.evaluate(X[:, [0, 1, 3]])
+    b = full.evaluate(Xf)
+    np.testing.assert_array_equal(a["cost"], b["cost"])
+    np.testing.assert_array_equal(a["dtl_rms"], b["dtl_rms"])
+    assert small.params.c2 == value and full.params.c2 == TABLE3["twin"].c2
+    with pytest.raises(ValueError, match="not among the design variables"):
+        small.fix(c2=1.0)
+    with pytest.raises(ValueError, match="every design variable"):
+        full.fix(**{v: 1000.0 for v in DESIGN_VARIABLES})
+
+
+def test_mean_problem_fix_and_mean(td):
+    members = [twin_problem(s) for s in SHORT.per_seed()]
+    mp = MeanProblem(members, names=["a", "b"])
+    X = designs(td, 3, seed=2)
+    frame = mp.evaluate(X)
+    np.testing.assert_allclose(frame["cost"], np.mean([m(X) for m in members], axis=0),
+                               rtol=1e-15)
+    fixed = mp.fix(k1=20000.0)
+    Xf = X.copy()
+    Xf[:, 1] = 20000.0
+    np.testing.assert_array_equal(fixed(X[:, [0, 2, 3]]), mp(Xf))
+
+
+# -------------------------------------------------------- objective, constraints
+
+def test_objective_and_constraints_columns(st):
+    X = designs(st, 6, seed=3)
+    limit = 300.0
+    pb = StationaryProblem(twin(), RANDOM, objective="acc_wk_rms",
+                           constraints=[("dtl_rms", "<=", limit),
+                                        Constraint("sws_rms", ">=", 0.01)])
+    f = pb.evaluate(X)
+    np.testing.assert_array_equal(pb(X), f["acc_wk_rms"])
+    np.testing.assert_array_equal(f["cost"], st.evaluate(X)["cost"])
+    v1 = np.maximum(f["dtl_rms"] - limit, 0)
+    v2 = np.maximum(0.01 - f["sws_rms"], 0)
+    np.testing.assert_allclose(f[f"violation[dtl_rms <= {limit:g}]"], v1, rtol=0, atol=0)
+    np.testing.assert_allclose(f["violation[sws_rms >= 0.01]"], v2, rtol=0, atol=0)
+    np.testing.assert_allclose(f["max_violation"], np.maximum(v1, v2))
+    assert (f["failure"] == "").all()
+
+
+def test_unknown_criterion_and_bad_limit_are_refused():
+    with pytest.raises(ValueError, match="'acc_wk_rsm' is not a criterion"):
+        StationaryProblem(twin(), RANDOM, objective="acc_wk_rsm")
+    with pytest.raises(ValueError, match="'dtl_peak' is not a criterion"):
+        StationaryProblem(twin(), RANDOM, constraints=[("dtl_peak", "<=", 1.0)])
+    with pytest.raises(ValueError, match="dtl_rms: limit nan"):
+        Constraint("dtl_rms", "<=", float("nan"))
+    with pytest.raises(ValueError, match="sense '<'"):
+        Constraint("dtl_rms", "<", 1.0)
+
+
+def test_ipopt_minimises_the_declared_objective():
+    # one variable: a dense grid of the same criterion is the reference
+    pb = StationaryProblem(twin(), RANDOM, objective="acc_wk_rms").fix(
+        k1=TABLE3["twin"].k1, c2=TABLE3["twin"].c2, k2=TABLE3["twin"].k2)
+    grid = np.linspace(*pb.bounds[0], 4001)[:, None]
+    values = pb(grid)
+    r = minimize(pb, "ipopt", hessian="exact")
+    assert r.success
+    assert r.fun <= values.min() * (1 + 1e-9)
+    assert abs(r.x[0] - grid[np.argmin(values), 0]) <= 2 * (grid[1, 0] - grid[0, 0])
+    assert r.criteria["acc_wk_rms"] == r.fun
+
+
+# ------------------------------------------------------------------ failures
+
+def test_a_failing_design_costs_inf_for_its_row_only(st, monkeypatch):
+    X = designs(st, 4, seed=4)
+    good = st.evaluate(X)
+    pb = twin_problem(RANDOM, stationary=True)
+    bad_c1 = X[2, 0]
+    original = pb.evaluator.criteria
+
+    def criteria(p):
+        if p[pb.model.parameters.index("c1")] == bad_c1:
+            raise RuntimeError("unstable design")
+        return original(p)
+
+    monkeypatch.setattr(pb.evaluator, "criteria", criteria)
+    f = pb.evaluate(X)
+    assert math.isinf(f["cost"][2]) and math.isinf(f["objective"][2])
+    assert "unstable design" in f["failure"][2]
+    keep = [0, 1, 3]
+    np.testing.assert_array_equal(f["cost"][keep], good["cost"][keep])
+    assert (f["failure"][keep] == "").all()
+    assert pb.n_failed == 1
+
+
+def test_time_domain_failure_is_isolated(td, monkeypatch):
+    X = designs(td, 3, seed=5)
+    good = td.evaluate(X)
+    pb = twin_problem(SHORT)
+    original = pb.evaluator.run_batch
+    bad = X[1, 3]
+
+    def run_batch(road, P, window=None, threads=2):
+        if np.any(P[:, pb.model.parameters.index("k2")] == bad):
+            raise ValueError("refused")
+        return original(road, P, window, threads)
+
+    monkeypatch.setattr(pb.evaluator, "run_batch", run_batch)
+    f = pb.evaluate(X)
+    assert math.isinf(f["cost"][1]) and "refused" in f["failure"][1]
+    np.testing.assert_allclose(f["cost"][[0, 2]], good["cost"][[0, 2]], rtol=1e-15)
+    # every candidate failing: the ES says so
+    monkeypatch.setattr(pb.evaluator, "run_batch",
+                        lambda *a, **k: (_ for _ in ()).throw(RuntimeError("no")))
+    r = minimize(pb, "es", generations=2, mu=2, lam=4)
+    assert not r.success and "every one of the 8 candidates failed" in r.message
+    assert r.n_failed == 8
+
+
+# --------------------------------------------------------------- construction
+
+def test_problems_from_scenarios_and_profiles():
+    profiles = SHORT.profiles()
+    a = TimeDomainProblem(twin(), SHORT)
+    b = TimeDomainProblem(twin(), profiles)                   # dt from the profiles
+    c = TimeDomainProblem(twin(), [p.values for p in profiles], DT)
+    X = designs(a, 2, seed=6)
+    np.testing.assert_array_equal(a(X), b(X))
+    np.testing.assert_array_equal(a(X), c(X))
+    with pytest.raises(ValueError, match="give dt"):
+        TimeDomainProblem(twin(), [p.values for p in profiles])
+    with pytest.raises(ValueError, match="random road only"):
+        StationaryProblem(twin(), STEP)
+    assert isinstance(a, Problem) and isinstance(MeanProblem([a]), Problem)
+    pickle.dumps(SHORT)
+    # the paper's weights by default
+    assert a.weights == WEIGHTS
+    # PI problem over the gains of Table 8, on the given network
+    pi = pi_problem(SHORT, TABLE3["twin"], stationary=True)
+    assert pi.variables == ("kp", "ki") and pi.model.name == active_pi("skyhook").name
