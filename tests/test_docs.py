@@ -5,10 +5,13 @@
   ``Parameters`` section unless its docstring is a one-liner of a trivial
   accessor;
 * every study the README names exists and answers ``--help`` with exit code 0;
-* the README's test command is the one ``.ci/run`` runs.
+* the README's test command is the one ``.ci/run`` runs;
+* every ``python`` block of the README runs as written, from a temporary
+  working directory, and writes nothing there.
 """
 
 import importlib
+import os
 import inspect
 import pkgutil
 import re
@@ -69,3 +72,20 @@ def test_ci_runs_the_readme_test_command():
     ci = (ROOT / ".ci" / "run").read_text()
     command = 'pip install ".[test,dask]" && python -m pytest'
     assert command in readme and command in ci
+
+
+README_BLOCKS = re.findall(r"```python\n(.*?)```", (ROOT / "README.md").read_text(), re.S)
+
+
+def test_readme_has_python_blocks():
+    assert len(README_BLOCKS) >= 3
+
+
+@pytest.mark.parametrize("index", range(len(README_BLOCKS)))
+def test_readme_python_block_runs_as_written(index, tmp_path):
+    # from a temporary working directory: no relative path may be needed
+    res = subprocess.run([sys.executable, "-c", README_BLOCKS[index]], cwd=tmp_path,
+                         capture_output=True, text=True, timeout=600,
+                         env={**os.environ, "MPLBACKEND": "Agg"})
+    assert res.returncode == 0, f"README python block {index}:\n{res.stderr[-2000:]}"
+    assert not any(tmp_path.iterdir()), "a README block wrote into the working directory"
