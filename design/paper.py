@@ -3,7 +3,7 @@
 * Table 3, the vehicle: the defaults of the parameter dataclasses,
   :data:`TABLE3` (``models.parameters``; the active system adds the PI
   gains of Table 8);
-* Table 4, the weights of the normalised cost: :data:`WEIGHTS`;
+* Table 4, the weights of the normalised cost: :data:`TABLE4`, :data:`WEIGHTS`;
 * Table 5, the design variables and their bounds: :data:`DESIGN_VARIABLES`,
   :data:`TABLE5_BOUNDS`; the PI gains and their bounds: :data:`PI_VARIABLES`,
   :data:`PI_BOUNDS`;
@@ -21,7 +21,7 @@ from models import ActiveParameters, PassiveParameters, TwinParameters, active_p
 from .cost import Weights
 from .scenario import Scenario
 
-__all__ = ["TABLE3", "WEIGHTS", "DESIGN_VARIABLES", "TABLE5_BOUNDS", "PI_VARIABLES",
+__all__ = ["TABLE3", "TABLE4", "WEIGHTS", "DESIGN_VARIABLES", "TABLE5_BOUNDS", "PI_VARIABLES",
            "PI_BOUNDS", "TABLE6", "TABLE7", "TABLE8", "PAPER_TABLES", "RANDOM", "STEP",
            "twin_problem", "pi_problem", "active_on_twin"]
 
@@ -29,9 +29,12 @@ TABLE3 = {"passive": PassiveParameters(), "twin": TwinParameters(),
           "active": ActiveParameters()}
 """Table 3: the vehicle, i.e. the defaults of :mod:`models.parameters` by system."""
 
+TABLE4 = {"acc": 0.5, "dtl": 0.45, "sws": 0.05}
+"""Table 4: weights of body acceleration, dynamic tire load and suspension
+working space in the normalised cost."""
+
 WEIGHTS = Weights()
-"""Table 4: weights of the normalised cost (the defaults of :class:`Weights`),
-ACC Wk-weighted."""
+"""Table 4 as :class:`~design.cost.Weights` (ACC Wk-weighted)."""
 
 DESIGN_VARIABLES = ("c1", "k1", "c2", "k2")
 """Table 5: the twin-accumulator design variables."""

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from scipy import linalg, signal, stats
 
-from models.road import (ISO8608_GD, RandomRoad, StepRoad, iso8608_psd,
+from models.road import (ISO8608_GD, RandomRoad, RoadProfile, StepRoad, iso8608_psd,
                          time_grid)
 
 BAND = (0.1, 2.83)       # cycles/m, band over which the PSD ratio is averaged
@@ -272,3 +272,31 @@ def test_iso8608_psd_validation(n, match):
         iso8608_psd(n)
     with pytest.raises(ValueError, match=r"road_class must be one of"):
         iso8608_psd(0.1, "I")
+
+
+# ---------------------------------------------------------------- RoadProfile
+
+def test_road_profile_carries_its_grid():
+    dt, horizon = 0.01, 0.5
+    road = RandomRoad("C", 15.0)
+    prof = road.sample(dt, horizon, 4)
+    # the random walk rebuilt from the same numpy normals (f0 = 0: cumulative sum)
+    e = math.sqrt(road.sigma**2 * road.intensity * dt) * np.random.default_rng(4).standard_normal(50)
+    np.testing.assert_allclose(prof.values, np.concatenate([[0.0], np.cumsum(e)]), rtol=1e-12)
+    assert prof.samples == 50 and len(prof) == 51 and prof.dt == dt
+    assert prof.horizon == pytest.approx(horizon, rel=1e-15)
+    np.testing.assert_allclose(prof.time, np.linspace(0.0, horizon, 51), rtol=1e-12)
+    np.testing.assert_array_equal(np.asarray(prof), prof.values)
+    with pytest.raises(ValueError):
+        prof.values[0] = 1.0                     # read-only
+    step = StepRoad(0.1, 0.2).sample(dt, horizon)
+    assert step.values[19] == 0 and step.values[20] == 0.1 and step.time[20] == pytest.approx(0.2)
+
+
+@pytest.mark.parametrize("values, dt, match", [
+    ([0.0], 0.1, "n \\+ 1 >= 2"), ([[0.0, 1.0]], 0.1, "1-D"), ([0.0, math.nan], 0.1, "finite"),
+    ([0.0, 1.0], 0.0, "dt"),
+])
+def test_road_profile_validation(values, dt, match):
+    with pytest.raises(ValueError, match=match):
+        RoadProfile(values, dt)
