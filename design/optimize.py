@@ -15,7 +15,9 @@ start, for both: ``x0`` outside the bounds is refused (ValueError naming the
 variable, the value and the bounds).
 
 :func:`agreement` says whether two optima agree (cost to ``rtol`` relative,
-design to ``xtol`` of each bound range) and, if not, where.
+design to ``xtol`` of each bound range) and, if not, where; :func:`diagnose`
+measures the cost between them (along the worst variable, on the straight
+path, one variable at a time) and :func:`explain` says why in words.
 """
 
 import inspect
@@ -27,7 +29,8 @@ from .es import ESParameters, ESResult, MuLambdaES
 from .nlp import solve
 from .problem import StationaryProblem
 
-__all__ = ["minimize", "OptimizeResult", "agreement", "METHODS", "ES_DEFAULTS",
+__all__ = ["minimize", "OptimizeResult", "agreement", "diagnose", "explain", "METHODS",
+           "ES_DEFAULTS",
            "run_es", "run_ipopt", "evaluate_row"]
 
 METHODS = ("es", "ipopt")
@@ -269,6 +272,128 @@ def agreement(problem, a, b, rtol=1e-3, xtol=0.01):
                    f"{worst} range")
     return {"agree": bool(ok_cost and ok_x), "cost_rel_diff": float(rel),
             "max_design_diff": float(d.max()), "worst_variable": worst, "verdict": verdict}
+
+
+def diagnose(problem, a, b, variable=None, points=11, variables=None):
+    """Where two optima differ, measured on the cost of ``problem``.
+
+    From the lower-cost optimum ("from") toward the other one ("to"):
+
+    * ``line``: the cost along ``variable`` (default: the one that differs
+      most, as a fraction of its range), the other variables held at the
+      lower-cost optimum, ``points`` values;
+    * ``path``: the cost on the straight segment between the two designs;
+    * ``alone``: per variable, the relative cost change of moving that
+      variable alone to its value in the other optimum.
+
+    Parameters
+    ----------
+    problem : design.problem.Problem
+        The cost (its ``__call__``) and the variables.
+    a, b : OptimizeResult or mapping
+        As for :func:`agreement`.
+    variable : str, optional
+    points : int
+    variables : sequence of str, optional
+        The variables reported in ``alone`` (all by default).
+
+    Returns
+    -------
+    dict
+        ``variable``, ``from``, ``to`` (methods), ``values``, ``costs`` (the
+        line), ``spread`` (``(max - min) / min`` on the line), ``argmin``,
+        ``path_costs``, ``bump`` (how far the segment's interior rises above
+        its higher end, relative; > 0 means two separate valleys), ``alone``
+        (``{variable: relative change}``).
+    """
+    names = problem.variables
+    ca_, xa, ma = _cost_and_design(problem, a)
+    cb, xb, mb = _cost_and_design(problem, b)
+    (xl, ml), (xh, mh) = ((xa, ma), (xb, mb)) if ca_ <= cb else ((xb, mb), (xa, ma))
+    xl = np.array([xl[v] for v in names], float)
+    xh = np.array([xh[v] for v in names], float)
+    if variable is None:
+        variable = names[int(np.argmax(np.abs(xh - xl) / np.ptp(problem.bounds, axis=1)))]
+    j = names.index(variable)
+    line = np.tile(xl, (points, 1))
+    line[:, j] = np.linspace(xl[j], xh[j], points)
+    t = np.linspace(0.0, 1.0, points)[:, None]
+    path = xl + t * (xh - xl)
+    alone = np.tile(xl, (len(names), 1))
+    alone[np.arange(len(names)), np.arange(len(names))] = xh
+    costs = problem(np.vstack([line, path, alone]))
+    c_line, c_path = costs[:points], costs[points:2 * points]
+    c_alone = costs[2 * points:]
+    base = float(c_path[0])
+    keep = names if variables is None else tuple(variables)
+    return {"variable": variable, "from": ml, "to": mh,
+            "values": line[:, j].tolist(), "costs": c_line.tolist(),
+            "spread": float((c_line.max() - c_line.min()) / c_line.min()),
+            "argmin": int(np.argmin(c_line)), "path_costs": c_path.tolist(),
+            "bump": float((c_path[1:-1].max() - max(c_path[0], c_path[-1])) / base),
+            "alone": {v: float((c - base) / base) for v, c in zip(names, c_alone)
+                      if v in keep}}
+
+
+def explain(verdict, rows, diagnosis, rtol=1e-3, xtol=0.01, different_costs=False,
+            units=None, more_generations="more generations"):
+    """Why two optima differ, in words with the numbers of :func:`diagnose`.
+
+    Parameters
+    ----------
+    verdict : dict
+        From :func:`agreement`.
+    rows : mapping
+        ``{method: row}`` of the two optima (rows with ``message`` and, for
+        the ES, ``sigma_final``; IPOPT ``nit``).
+    diagnosis : dict
+        From :func:`diagnose`.
+    rtol, xtol : float
+        The tolerances of the verdict.
+    different_costs : bool
+        The two optimise different costs (e.g. the stationary expectation vs
+        simulated realisations), so they need not coincide.
+    units : mapping, optional
+        ``{variable: unit}`` written after the values.
+    more_generations : str
+        How to say "a longer ES run" (e.g. naming a command-line flag).
+    """
+    d = diagnosis
+    v, values, costs = d["variable"], d["values"], np.array(d["costs"])
+    lo, hi = rows[d["from"]], rows[d["to"]]
+    unit = f" {units[v]}" if units and v in units else ""
+    parts = [f"along {v} from {values[0]:.6g} ({d['from']}) to {values[-1]:.6g} ({d['to']})"
+             f"{unit}, the other variables at the {d['from']} optimum, the cost spans "
+             f"{costs.min():.6g} .. {costs.max():.6g} (spread {d['spread']:.2e} relative)"]
+    if different_costs:
+        parts.append("the two optimise different costs (the exact stationary expectation vs "
+                     "the simulated road realisations), so they need not coincide")
+        return "; ".join(parts)
+    if verdict["max_design_diff"] > xtol and d["spread"] <= rtol:
+        parts.append(f"the cost is flat along {v} (its change stays below the {rtol:g} "
+                     f"tolerance), so this cost does not fix {v} to {xtol:.0%} of its range")
+    if verdict["cost_rel_diff"] > rtol:
+        alone = sorted(d["alone"].items(), key=lambda kv: -abs(kv[1]))
+        parts.append(f"{d['to']} costs {verdict['cost_rel_diff']:.2e} (relative) more; "
+                     "moving one variable alone from the "
+                     f"{d['from']} to the {d['to']} value changes the cost by "
+                     + ", ".join(f"{name} {dj:+.2e}" for name, dj in alone))
+        if d["bump"] > 1e-6:
+            parts.append(f"the straight path between them rises {d['bump']:.2e} above its "
+                         "higher end: two separate valleys (local minima)")
+        else:
+            top = alone[0][0]
+            parts.append(f"the cost falls monotonically toward {d['from']} (no barrier "
+                         f"between them): {d['to']} stopped short of the optimum, mostly "
+                         f"in {top} ({top} = {hi[top]:.6g} vs {lo[top]:.6g})")
+        if d["to"].startswith("es"):
+            parts.append(f"the ES {hi.get('message', '')} with a mean step size of "
+                         f"{hi.get('sigma_final', float('nan')):.3g} of the bound ranges: "
+                         f"{more_generations} would close the gap")
+        elif d["to"].startswith("ipopt"):
+            parts.append(f"IPOPT ended with {hi.get('message', '')} after "
+                         f"{hi.get('nit', '?')} iterations")
+    return "; ".join(parts)
 
 
 # ===================================================== compatibility wrappers

@@ -10,7 +10,8 @@ import numpy as np
 import pytest
 
 from design.es import minimize_es
-from design.optimize import OptimizeResult, agreement, minimize, run_es, run_ipopt
+from design.optimize import (OptimizeResult, agreement, diagnose, explain, minimize, run_es,
+                             run_ipopt)
 from design.paper import RANDOM, twin_problem
 
 SHORT = RANDOM.replace(horizon=1.0, dt=2e-3)
@@ -75,3 +76,25 @@ def test_run_es_row_is_the_result(td):
     assert [row[v] for v in td.variables] == list(r.x)
     assert row["cost"] == r.criteria["cost"] and row["nfev"] == r.nfev
     assert hist.equals(r.history) and np.array_equal(res.x, r.x)
+
+
+def test_diagnose_measures_the_cost_between_two_optima(st):
+    lo, hi = st.bounds.T
+    xa, xb = lo + 0.2 * (hi - lo), lo + 0.7 * (hi - lo)
+    ca_, cb = st(np.vstack([xa, xb]))
+    a = {"method": "a", "cost": ca_, **dict(zip(st.variables, xa))}
+    b = {"method": "b", "cost": cb, **dict(zip(st.variables, xb))}
+    d = diagnose(st, a, b, points=5)
+    low, high = (xa, xb) if ca_ <= cb else (xb, xa)
+    # the ends of the path are the two designs' own costs
+    assert d["path_costs"][0] == min(ca_, cb) and d["path_costs"][-1] == max(ca_, cb)
+    j = st.variables.index(d["variable"])
+    np.testing.assert_allclose(d["values"], np.linspace(low[j], high[j], 5), rtol=1e-15)
+    # moving one variable alone: a fresh evaluation of that design
+    for i, v in enumerate(st.variables):
+        x = low.copy()
+        x[i] = high[i]
+        ref = (st(x[None, :])[0] - min(ca_, cb)) / min(ca_, cb)
+        assert d["alone"][v] == pytest.approx(ref, rel=1e-12, abs=1e-15)
+    text = explain(agreement(st, a, b), {"a": a, "b": b}, d)
+    assert text.startswith(f"along {d['variable']} from ")
