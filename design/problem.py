@@ -294,6 +294,12 @@ class Problem:
     # ------------------------------------------------------------- design space
 
     @property
+    def fixed(self):
+        """``{name: value}`` of the model parameters that are not designed."""
+        return {k: float(v) for i, (k, v) in enumerate(zip(self.model.parameters, self.p0))
+                if i not in self.index}
+
+    @property
     def x0(self):
         """The design variables of ``params`` (the initial design)."""
         return self.p0[self.index].copy()
@@ -511,16 +517,19 @@ class TimeDomainProblem(Problem):
             window = scenario.window if window is None else window
         else:
             roads = list(scenario)
-        if dt is None:
-            dts = {r.dt for r in roads if isinstance(r, RoadProfile)}
-            if len(dts) != 1 or not all(isinstance(r, RoadProfile) for r in roads):
-                raise ValueError("give dt (s) with road profiles that do not carry their own")
-            dt = dts.pop()
-        roads = [np.asarray(r, float) for r in roads]
-        if not roads or len({r.size for r in roads}) != 1:
-            raise ValueError("give at least one road profile, all of the same length")
-        self.roads, self.dt, self.window, self.threads = roads, dt, window, threads
-        n = roads[0].size - 1
+        if dt is None and not all(isinstance(r, RoadProfile) for r in roads):
+            raise ValueError("give dt (s) with road profiles that do not carry their own")
+        profiles = [r if isinstance(r, RoadProfile) else RoadProfile(r, dt) for r in roads]
+        if not profiles or len({(r.samples, r.dt) for r in profiles}) != 1:
+            raise ValueError("give at least one road profile, all of the same length and dt")
+        if dt is not None and profiles[0].dt != float(dt):
+            raise ValueError(f"dt = {dt!r} s differs from the profiles' own dt = "
+                             f"{profiles[0].dt!r} s")
+        #: the road profiles (RoadProfile) and their values (arrays of n + 1 samples)
+        self.profiles = profiles
+        self.roads = [r.values for r in profiles]
+        self.dt, self.window, self.threads = profiles[0].dt, window, threads
+        n, dt = profiles[0].samples, self.dt
         self.evaluator = MultipleShooting(model, n, dt, N=N, M=M, integrator=integrator)
         ref = reference or passive()
         ref_ev = MultipleShooting(ref, n, dt, M=M, integrator=integrator)

@@ -95,6 +95,7 @@ def test_fix_equals_the_full_problem_with_the_value_set(which, request):
     np.testing.assert_array_equal(a["cost"], b["cost"])
     np.testing.assert_array_equal(a["dtl_rms"], b["dtl_rms"])
     assert small.params.c2 == value and full.params.c2 == TABLE3["twin"].c2
+    assert small.fixed["c2"] == value and "c2" not in full.fixed
     with pytest.raises(ValueError, match="not among the design variables"):
         small.fix(c2=1.0)
     with pytest.raises(ValueError, match="every design variable"):
