@@ -227,3 +227,15 @@ def test_problems_from_scenarios_and_profiles():
     # PI problem over the gains of Table 8, on the given network
     pi = pi_problem(SHORT, TABLE3["twin"], stationary=True)
     assert pi.variables == ("kp", "ki") and pi.model.name == active_pi("skyhook").name
+
+
+def test_mean_over_seeds_is_the_problem_of_both_seeds(td):
+    # two paths to the same cost: the mean of one-seed problems, and one
+    # problem averaging its two roads; IPOPT sees the same NLP through both
+    mp = MeanProblem([twin_problem(s) for s in SHORT.per_seed()])
+    X = designs(td, 4, seed=7)
+    np.testing.assert_allclose(mp(X), td(X), rtol=1e-14)
+    a, b = minimize(mp, "ipopt"), minimize(td, "ipopt")
+    assert a.success and b.success
+    np.testing.assert_allclose(a.x, b.x, rtol=1e-9)
+    assert a.fun == pytest.approx(b.fun, rel=1e-12)
