@@ -30,7 +30,7 @@ import time
 import casadi as ca
 import numpy as np
 
-__all__ = ["NLPResult", "solve", "solve_shooting", "solve_stationary"]
+__all__ = ["NLPResult", "solve", "solve_shooting", "solve_stationary", "scaled_parameters"]
 
 
 @dataclass
@@ -48,8 +48,24 @@ class NLPResult:
     max_gap: float = 0.0
 
 
-def _scaled_parameters(problem):
-    """Unit-box design symbols ``s`` and the full parameter vector ``p(s)``."""
+def scaled_parameters(problem):
+    """Unit-box design symbols ``s`` and the full parameter vector ``p(s)``.
+
+    ``problem.symbolic(p, x0).criteria`` are then the criteria as CasADi
+    expressions of ``s`` (and of the extra variables ``w``), what an NLP with
+    constraints on criteria is built from.
+
+    Parameters
+    ----------
+    problem : design.problem.Problem
+
+    Returns
+    -------
+    s : casadi.MX
+        ``(n_var,)`` design variables in the unit box.
+    p : casadi.MX
+        Full parameter vector, ``lo + (hi - lo) s`` at the design entries.
+    """
     lo, hi = problem.bounds[:, 0], problem.bounds[:, 1]
     s = ca.MX.sym("s", len(problem.variables))
     p = ca.MX(ca.DM(problem.p0))
@@ -101,7 +117,7 @@ def solve(problem, x0=None, hessian="exact", max_iter=200, tol=1e-10, verbose=Fa
     """
     t0 = time.perf_counter()
     x0 = problem.check_start(problem.x0 if x0 is None else x0)
-    s, p = _scaled_parameters(problem)
+    s, p = scaled_parameters(problem)
     sym = problem.symbolic(p, x0)
     J = sym.criteria[problem.objective]
     opts = _ipopt_options(hessian, max_iter, tol, verbose)
