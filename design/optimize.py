@@ -400,6 +400,7 @@ def explain(verdict, rows, diagnosis, rtol=1e-3, xtol=0.01, different_costs=Fals
 # compatibility alias: removed once studies/ use the new API (run_es, run_ipopt,
 # evaluate_row write the flat rows the studies' CSV files hold)
 
+# compatibility alias: removed once studies/ use the new API
 def evaluate_row(problem, x, method, **extra):
     """Flat row of criteria for design ``x`` (compatibility: the studies' CSV rows).
 
@@ -426,6 +427,7 @@ def _active(problem, x):
     return ";".join(f"{v}:{side}" for v, side in problem.active_bounds(x).items())
 
 
+# compatibility alias: removed once studies/ use the new API
 def run_es(problem, generations=50, mu=4, lam=24, sigma0=0.3, seed=1, x0=None,
            callback=None, tol_sigma=1e-8, tol_fun=1e-12, max_evaluations=None):
     """:func:`minimize` with the ES, as a flat row (compatibility wrapper).
@@ -453,6 +455,7 @@ def run_es(problem, generations=50, mu=4, lam=24, sigma0=0.3, seed=1, x0=None,
     return row, r.history, res
 
 
+# compatibility alias: removed once studies/ use the new API
 def run_ipopt(problem, x0=None, hessian="limited-memory", method=None, **kw):
     """:func:`minimize` with IPOPT, as a flat row (compatibility wrapper).
 

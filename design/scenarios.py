@@ -23,6 +23,7 @@ __all__ = ["Scenario", "twin_problem", "pi_problem", "PI_BOUNDS", "PAPER_TABLES"
 PI_BOUNDS, PAPER_TABLES = PI_BOUNDS, PAPER_TABLES
 
 
+# compatibility alias: removed once studies/ use the new API
 @dataclass(frozen=True)
 class Scenario:
     """The old road scenario ``(kind, horizon, dt, seeds, road)``.
@@ -112,6 +113,7 @@ def _new(scenario):
     return scenario.to_scenario() if isinstance(scenario, Scenario) else scenario
 
 
+# compatibility alias: removed once studies/ use the new API
 def twin_problem(scenario, stationary=False, weights=WEIGHTS, variables=DESIGN_VARIABLES,
                  bounds=None, N=1):
     """Twin-accumulator design over ``variables`` (compatibility alias of
@@ -132,6 +134,7 @@ def twin_problem(scenario, stationary=False, weights=WEIGHTS, variables=DESIGN_V
     return paper.twin_problem(_new(scenario), stationary, **kw)
 
 
+# compatibility alias: removed once studies/ use the new API
 def pi_problem(scenario, twin_params, stationary=False, weights=WEIGHTS, bounds=None, N=1):
     """PI gains (kp, ki) on the active twin-accumulator (compatibility alias of
     :func:`design.paper.pi_problem`).

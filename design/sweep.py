@@ -196,6 +196,7 @@ def latin_hypercube(bounds, n, rng):
 
 # ===================================================================== scenarios
 
+# compatibility alias: removed once studies/ use the new API
 @dataclass(frozen=True, init=False)
 class SweepScenario(Scenario):
     """A one-seed :class:`~design.scenario.Scenario` with the old sweep signature.
