@@ -261,10 +261,19 @@ class MultipleShooting:
 
         ``road`` is a profile of ``n`` or ``n + 1`` samples (the last one is
         not used: the input is held over each sample), or a full ``(nu, n)``
-        input matrix for models with more inputs than the road.
+        input matrix for models with more inputs than the road. A NaN or
+        infinite entry is refused (ValueError naming the first such sample).
         """
         r = np.asarray(road, float)
         m = self.model
+        bad = np.argwhere(~np.isfinite(r))
+        if bad.size:  # NaN or inf: every criterion would be NaN without an error
+            at = (f"sample {bad[0][0]}" if r.ndim == 1 else
+                  f"input {bad[0][0]} ({m.inputs[bad[0][0]] if bad[0][0] < m.nu else '?'}), "
+                  f"sample {bad[0][1]}")
+            raise ValueError(f"road has a non-finite value {float(r[tuple(bad[0])])!r} at {at} "
+                             f"(t = {bad[0][-1] * self.dt:g} s; {len(bad)} non-finite in all): "
+                             "give a finite profile")
         if r.ndim == 1:
             if r.size not in (self.n, self.n + 1):
                 raise ValueError(f"road has {r.size} samples; this evaluator needs "
@@ -314,7 +323,14 @@ class MultipleShooting:
         Returns
         -------
         SimulationResult
+
+        Raises
+        ------
+        ValueError
+            ``p`` refused by the parameter dataclass's rules, or a non-finite
+            road sample.
         """
+        p = self.base.check_p(p)  # the parameter dataclass's rules
         U = self.inputs(road)
         _, q, qmax, Y = self.trajectory(np.zeros(self.model.nx), U, self.window(window),
                                         np.asarray(p, float))
@@ -337,7 +353,16 @@ class MultipleShooting:
         list of dict
             Criteria per design; a design whose simulation is not finite gives
             NaN criteria.
+
+        Raises
+        ------
+        ValueError
+            A row that the parameter dataclass's rules refuse (named with its
+            row): raw vectors are the caller's input, so they are refused,
+            never turned into ``inf``; design problems keep their candidates
+            inside bounds that satisfy the rules.
         """
+        self.base.check_p(P)  # every row, by the parameter dataclass's rules
         P = np.atleast_2d(np.asarray(P, float))
         F = self.batch(P.shape[0], threads)
         _, q, qmax = F(np.zeros(self.model.nx), self.inputs(road), self.window(window), P.T)

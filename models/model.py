@@ -13,6 +13,8 @@ from functools import cached_property
 import casadi as ca
 import numpy as np
 
+from .parameters import is_real
+
 __all__ = ["Model", "quarter_car_outputs", "quarter_car_load", "OUTPUTS"]
 
 OUTPUTS = ("acc", "xs", "xu", "travel", "tire_deflection", "dtl", "wheel_acc")
@@ -115,6 +117,79 @@ class Model:
         if overrides:
             params = params.replace(**overrides)
         return np.array([float(getattr(params, n)) for n in self.parameters])
+
+    def check_p(self, P):
+        """Validate raw parameter vectors by the rules of the parameter dataclass.
+
+        The rules are those of ``type(self.defaults).rules()`` (the single
+        source: :class:`models.parameters.Rule`), applied vectorised to every
+        row, so a batch of 10,000 designs costs well under a millisecond per
+        thousand designs. A model whose defaults declare no rules is checked
+        row by row with ``defaults.replace``; parameters without a rule must be
+        finite.
+
+        Parameters
+        ----------
+        P : array_like, shape (n_p,) or (k, n_p)
+            One parameter vector, or one per row, in the order of
+            :attr:`parameters`.
+
+        Returns
+        -------
+        numpy.ndarray
+            ``P`` as floats, same shape.
+
+        Raises
+        ------
+        ValueError
+            A wrong shape, a bool/string/complex entry, or a value a rule
+            refuses; the message names the row (for a 2-D ``P``), the
+            parameter, the value and the rule.
+        """
+        raw = P
+        P = np.asarray(P)
+        n_p = len(self.parameters)
+        if P.ndim not in (1, 2) or P.shape[-1] != n_p:
+            raise ValueError(f"model {self.name!r}: parameter vectors of shape {P.shape}; "
+                             f"give ({n_p},) or (k, {n_p}) for {', '.join(self.parameters)}")
+        listed = not isinstance(raw, np.ndarray) and P.dtype.kind in "iuf"
+        if P.dtype.kind not in "iuf" or (listed and any(
+                isinstance(v, (bool, np.bool_)) for v in np.asarray(raw, object).flat)):
+            # a bool, string, complex or other object: name the first one
+            flat = np.asarray(raw, object).reshape(-1, n_p)
+            bad = next((i, j) for i in range(flat.shape[0]) for j in range(n_p)
+                       if not is_real(flat[i, j]))
+            raise ValueError(self._refusal(bad, flat[bad], P.ndim, "a real number, not a "
+                                           f"{type(flat[bad]).__name__}"))
+        X = P.astype(float).reshape(-1, n_p)
+        rules = getattr(type(self.defaults), "rules", None)
+        if rules is not None:
+            rules = rules()
+            for j, name in enumerate(self.parameters):
+                rule = rules.get(name)
+                ok = rule.admits(X[:, j]) if rule is not None else np.isfinite(X[:, j])
+                if not ok.all():
+                    i = int(np.argmin(ok))
+                    text = rule.text if rule is not None else "finite"
+                    raise ValueError(self._refusal((i, j), X[i, j], P.ndim, text))
+        else:
+            for i, row in enumerate(X):
+                bad = np.flatnonzero(~np.isfinite(row))
+                if bad.size:
+                    raise ValueError(self._refusal((i, bad[0]), row[bad[0]], P.ndim, "finite"))
+                try:
+                    self.defaults.replace(**dict(zip(self.parameters, row)))
+                except ValueError as exc:
+                    where = f"row {i} of the parameter vectors: " if P.ndim == 2 else ""
+                    raise ValueError(f"model {self.name!r}: {where}{exc}") from None
+        return X.reshape(P.shape)
+
+    def _refusal(self, at, value, ndim, rule):
+        i, j = at
+        where = f"row {i} of the parameter vectors, " if ndim == 2 else ""
+        value = float(value) if is_real(value) else value
+        return (f"model {self.name!r}: {where}{self.parameters[j]} = {value!r} is not "
+                f"allowed: it must be {rule}")
 
     def static_load(self, p):
         """Static tire load (N) at parameters ``p`` (numeric or symbolic).

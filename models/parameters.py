@@ -1,41 +1,95 @@
 """Quarter-car parameters as frozen dataclasses (defaults: the paper's Table 3).
 
-Every field carries its unit in its docstring. Validation happens in
-``__post_init__`` and raises a :class:`ValueError` that names the field, the
-value and the rule, so a bad ``--param`` on the command line or a bad design in
-a sweep fails at the boundary, not deep inside a simulation.
+Every field carries its unit in its docstring and its admissible values in a
+:class:`Rule`. The rules are data (:meth:`PassiveParameters.rules`), so the
+same rule checks one dataclass in ``__post_init__`` and, vectorised, a whole
+array of raw parameter vectors (:meth:`models.Model.check_p`). A refused value
+raises a :class:`ValueError` that names the field, the value and the rule, so a
+bad ``--param`` on the command line or a bad design in a sweep fails at the
+boundary, not deep inside a simulation.
+
+A value must be a real number: ``bool`` and ``numpy.bool_`` (which Python
+counts as integers), strings, complex numbers and NaN are refused, whatever
+the bounds. Accepted values are stored as ``float``.
 """
 
 from dataclasses import asdict, dataclass, fields, replace
 import math
+from numbers import Real
 
 import numpy as np
 
-__all__ = ["PassiveParameters", "TwinParameters", "ActiveParameters", "GRAVITY"]
+__all__ = ["PassiveParameters", "TwinParameters", "ActiveParameters", "GRAVITY", "Rule"]
 
 GRAVITY = 9.81
 """Gravitational acceleration used for the static tire load, m/s^2."""
 
 
-def _check_positive(obj, names, hint=None):
-    for name in names:
-        value = getattr(obj, name)
-        if not (isinstance(value, (int, float, np.floating, np.integer))
-                and math.isfinite(value) and value > 0):
-            extra = f" ({hint[name]})" if hint and name in hint else ""
-            raise ValueError(
-                f"{type(obj).__name__}.{name} = {value!r} is not allowed: "
-                f"it must be finite and > 0{extra}")
+@dataclass(frozen=True)
+class Rule:
+    """Admissible values of one parameter field.
+
+    A value is admitted when it is a real number (not a bool), not NaN,
+    ``> lower`` (``>= lower`` when ``strict`` is False) and finite (``+inf``
+    admitted when ``finite`` is False).
+
+    Attributes
+    ----------
+    lower : float
+        Lower bound.
+    strict : bool
+        The bound itself is excluded.
+    finite : bool
+        ``+inf`` is refused.
+    hint : str
+        Why, or what to give instead (appended to the message in brackets).
+    """
+
+    lower: float = 0.0
+    strict: bool = True
+    finite: bool = True
+    hint: str = ""
+
+    @property
+    def text(self):
+        """The rule in words, e.g. ``finite and > 0``."""
+        return (("finite and " if self.finite else "") + (">" if self.strict else ">=")
+                + f" {self.lower:g}" + (f" ({self.hint})" if self.hint else ""))
+
+    def admits(self, values):
+        """Boolean mask of the admitted entries of a float array (vectorised)."""
+        v = np.asarray(values, float)
+        with np.errstate(invalid="ignore"):
+            ok = v > self.lower if self.strict else v >= self.lower
+            if self.finite:
+                ok &= np.isfinite(v)
+        return ok & ~np.isnan(v)
+
+    def message(self, where, value):
+        """The refusal ``<where> = <value> is not allowed: it must be <rule>``."""
+        kind = ""
+        if isinstance(value, (complex, np.complexfloating)):
+            kind = "; got a complex number, give a real one"
+        elif not is_real(value):
+            kind = f"; got a {type(value).__name__}, give a number"
+        return f"{where} = {value!r} is not allowed: it must be {self.text}{kind}"
+
+    def check(self, where, value):
+        """``float(value)`` when admitted; ValueError (:meth:`message`) otherwise."""
+        if not (is_real(value) and self.admits(float(value))):
+            raise ValueError(self.message(where, value))
+        return float(value)
 
 
-def _check_nonnegative(obj, names):
-    for name in names:
-        value = getattr(obj, name)
-        if not (isinstance(value, (int, float, np.floating, np.integer))
-                and math.isfinite(value) and value >= 0):
-            raise ValueError(
-                f"{type(obj).__name__}.{name} = {value!r} is not allowed: "
-                f"it must be finite and >= 0")
+def is_real(value):
+    """True for a real number that is not a bool (Python's or numpy's)."""
+    return isinstance(value, Real) and not isinstance(value, (bool, np.bool_))
+
+
+POSITIVE = Rule()
+"""Finite and > 0: masses, stiffnesses, damping coefficients."""
+NONNEGATIVE = Rule(strict=False)
+"""Finite and >= 0: the controller gains."""
 
 
 @dataclass(frozen=True)
@@ -53,11 +107,29 @@ class PassiveParameters:
     k1: float = 15000.0
     """Suspension stiffness, N/m."""
 
-    _positive = ("ms", "mu", "kt", "c1", "k1")
-    _hints = {}
+    _rules = {"ms": POSITIVE, "mu": POSITIVE, "kt": POSITIVE, "c1": POSITIVE,
+              "k1": POSITIVE}
 
     def __post_init__(self):
-        _check_positive(self, self._positive, self._hints)
+        rules = self.rules()
+        for name in self.names():
+            value = rules[name].check(f"{type(self).__name__}.{name}", getattr(self, name))
+            object.__setattr__(self, name, value)
+
+    @classmethod
+    def rules(cls):
+        """``{field: Rule}`` for every field, in declaration order.
+
+        Raises
+        ------
+        TypeError
+            A field without a rule (a defect of the class, found at first use).
+        """
+        missing = [n for n in cls.names() if n not in cls._rules]
+        if missing:
+            raise TypeError(f"{cls.__name__}: field(s) {', '.join(missing)} have no Rule in "
+                            "_rules: every parameter must declare its admissible values")
+        return {n: cls._rules[n] for n in cls.names()}
 
     @classmethod
     def names(cls):
@@ -69,19 +141,20 @@ class PassiveParameters:
         return asdict(self)
 
     def replace(self, **changes):
-        """A copy with some fields changed (validated again).
+        """A copy with some fields changed (validated again, by the same rules).
 
         Raises
         ------
         ValueError
-            For a name that is not a field of this parameter set.
+            For a name that is not a field of this parameter set, or a value
+            its rule refuses (a bool or a string is not converted).
         """
         unknown = sorted(set(changes) - set(self.names()))
         if unknown:
             raise ValueError(
                 f"unknown parameter(s) {', '.join(unknown)} for "
                 f"{type(self).__name__}: choose from {', '.join(self.names())}")
-        return replace(self, **{k: float(v) for k, v in changes.items()})
+        return replace(self, **{k: float(v) if is_real(v) else v for k, v in changes.items()})
 
     @property
     def static_tire_load(self):
@@ -98,9 +171,9 @@ class TwinParameters(PassiveParameters):
     k2: float = 15000.0
     """Stiffness of the second accumulator (in parallel with c2), N/m."""
 
-    _positive = PassiveParameters._positive + ("c2", "k2")
-    _hints = {"c2": "c2 -> 0 makes the massless node equation "
-                    "k1 (x3 - xs) = k2 (xu - x3) + c2 (xu' - x3') singular"}
+    _rules = {**PassiveParameters._rules, "k2": POSITIVE,
+              "c2": Rule(hint="c2 -> 0 makes the massless node equation "
+                              "k1 (x3 - xs) = k2 (xu - x3) + c2 (xu' - x3') singular")}
 
 
 @dataclass(frozen=True)
@@ -114,11 +187,5 @@ class ActiveParameters(TwinParameters):
     fmax: float = math.inf
     """Actuator force limit |Fa| <= fmax, N (inf: no saturation)."""
 
-    def __post_init__(self):
-        super().__post_init__()
-        _check_nonnegative(self, ("kp", "ki"))
-        if not (isinstance(self.fmax, (int, float, np.floating)) and self.fmax > 0
-                and not math.isnan(self.fmax)):
-            raise ValueError(
-                f"ActiveParameters.fmax = {self.fmax!r} is not allowed: it must "
-                "be > 0 (use inf for an unlimited actuator)")
+    _rules = {**TwinParameters._rules, "kp": NONNEGATIVE, "ki": NONNEGATIVE,
+              "fmax": Rule(finite=False, hint="use inf for an unlimited actuator")}
