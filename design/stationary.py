@@ -29,10 +29,11 @@ so every criterion is a differentiable function of the design variables
 
 import casadi as ca
 import numpy as np
+import pandas as pd
 
 from models.weighting import wk_state_space
 
-__all__ = ["Stationary"]
+__all__ = ["Stationary", "RESIDUAL_TOL", "COND_MAX"]
 
 
 def _lyapunov(A, Q):
@@ -62,9 +63,36 @@ def _weighted_variance(A, P, c_acc):
     K = ca.kron(ca.DM.eye(nw), A) + ca.kron(ca.DM(Aw), ca.DM.eye(n))
     S = ca.mtimes(ca.mtimes(P, c_acc.T), ca.DM(Bw).T)
     P12 = ca.reshape(ca.solve(K, -ca.vec(S), "lapacklu"), n, nw)
-    return 2 * ca.mtimes(ca.mtimes(c_acc, P12), ca.DM(X @ Bw))
+    return 2 * ca.mtimes(ca.mtimes(c_acc, P12), ca.DM(X @ Bw)), P12, S
+
+RESIDUAL_TOL = 1e-9
+"""Largest relative residual of a Lyapunov solution that is trusted."""
+
+COND_MAX = 1e11
+"""Largest condition number of the Lyapunov operator :math:`I \\otimes A + A \\otimes I`
+that is trusted (its relative forward error bound is ``COND_MAX`` times the
+machine epsilon, about 2e-5); designs a decade beyond the Table 5 bounds stay
+below 1e8."""
 
 _CACHE = {}
+
+
+def _kron_sum(A):
+    """``I (x) A + A (x) I`` for a stack ``A (k, n, n)``: the matrix of
+    ``X -> A X + X A'`` acting on ``vec X`` (column-major)."""
+    k, n = A.shape[0], A.shape[1]
+    K = np.zeros((k, n, n, n, n))
+    for i in range(n):
+        K[:, i, :, i, :] += A  # I (x) A: block (i, i) is A
+        K[:, :, i, :, i] += A  # A (x) I: block (i, j) is a_ij I
+    return K.reshape(k, n * n, n * n)
+
+
+def _residual(A, X, XB, Q):
+    """Relative residual ``|A X + XB + Q|_F / (|A|_F |X|_F + |XB|_F + |Q|_F)``, per row."""
+    norm = lambda M: np.sqrt((M ** 2).sum(axis=(1, 2)))
+    r = norm(A @ X + XB + Q)
+    return r / (norm(A) * norm(X) + norm(XB) + norm(Q) + np.finfo(float).tiny)
 
 
 def _linear_outputs(model):
@@ -107,7 +135,8 @@ class Stationary:
         key = (model.f.serialize(), road.a, road.sigma, road.intensity, weighting)
         if key not in _CACHE:
             _CACHE[key] = self._build()
-        self.function, self.stationary_mask = _CACHE[key]
+        (self.function, self.stationary_mask, self.diagnostics, self._keep,
+         self._fill) = _CACHE[key]
 
     def _build(self):
         m = self.base
@@ -137,9 +166,12 @@ class Stationary:
             mask = np.ones(len(mask), bool)
         P = _lyapunov(Az, W * ca.mtimes(G, G.T))
         var = ca.diag(ca.mtimes(ca.mtimes(Cz, P), Cz.T))
-        if self.weighting:
-            var = ca.vertcat(var, _weighted_variance(Az, P, Cz[m.output_index("acc"), :]))
+        checks = [Az, P, W * ca.mtimes(G, G.T)]
+        if self.weighting:  # cross covariance: A P12 + P12 Aw' + S = 0
+            var_w, P12, S = _weighted_variance(Az, P, Cz[m.output_index("acc"), :])
+            var = ca.vertcat(var, var_w)
             mask = np.append(mask, mask[m.output_index("acc")])
+            checks += [P12, S]
         # outputs that are not linear in (x, u) (actuator power) have no
         # Gaussian stationary RMS here: NaN, and kept out of every derivative
         linear = np.append(_linear_outputs(m), [True] if self.weighting else [])
@@ -147,12 +179,183 @@ class Stationary:
         fill = ca.DM([np.inf if not mask[i] else np.nan for i in range(var.shape[0])])
         rms = ca.MX(fill)
         rms[keep] = ca.sqrt(var[keep])
+        self._keep, self._fill = keep, np.array(fill.full()).ravel()
         f = ca.Function("stationary", [p], [rms], ["p"], ["rms"])
-        return f, mask
+        # the matrices of the Lyapunov equations, for the per-design checks
+        names = ["Az", "P", "Q", "P12", "S"][:len(checks)]
+        diagnostics = ca.Function("stationary_checks", [p], checks + [var], ["p"],
+                                  names + ["var"])
+        return f, mask, diagnostics, self._keep, self._fill
+
+    def stability(self, P):
+        """Largest eigenvalue real part and failure reason of each design.
+
+        See :meth:`_checked` for the rules.
+
+        Returns
+        -------
+        max_real : numpy.ndarray, shape (k,)
+            Largest eigenvalue real part of :math:`A_z`, 1/s.
+        failure : list of str
+            ``""`` for a design that passes, else the reason with the remedy.
+        """
+        return self._checked(P)[1:]
+
+    def _checked(self, P):
+        """Per-design check of the stationary solution; one reason per row.
+
+        A design is refused (its reason in ``failure``) when a linear solve
+        fails (a singular matrix); when its state matrix :math:`A_z` has an
+        eigenvalue with real part ``> 1e-9 max(1, |lambda|_max)`` (unstable:
+        no stationary covariance exists), or within that tolerance of zero
+        (marginal, or singular to working precision); when a Lyapunov
+        operator :math:`I \\otimes A_z + A_z \\otimes I` has a condition number
+        above :data:`COND_MAX`, or a Lyapunov solution a relative residual
+        ``|A X + X B' + Q|_F / (|A|_F |X|_F + |X B'|_F + |Q|_F)`` above
+        :data:`RESIDUAL_TOL` (ill-conditioned: the RMS cannot be trusted); or
+        when a variance comes out negative or not finite.
+
+        Parameters
+        ----------
+        P : array_like, shape (k, n_p)
+            Parameter vectors (already validated by ``model.check_p``).
+
+        Returns
+        -------
+        rms : numpy.ndarray, shape (k, n_out)
+            As ``function`` (from the same variances).
+        max_real, failure
+            See :meth:`stability`.
+        """
+        P = np.atleast_2d(np.asarray(P, float))
+        k = P.shape[0]
+        solved = np.ones(k, bool)
+        try:
+            out = [np.array(v.full()) for v in self.diagnostics.map(k)(P.T)]
+        except RuntimeError:  # a singular solve in some row: find it, keep the others
+            cols = []
+            for i in range(k):
+                try:
+                    cols.append([np.array(v.full()) for v in self.diagnostics(P[i])])
+                except RuntimeError:
+                    solved[i] = False
+                    cols.append([np.full(self.diagnostics.size_out(j), np.nan)
+                                 for j in range(self.diagnostics.n_out())])
+            out = [np.hstack([c[j] for c in cols]) for j in range(len(cols[0]))]
+        stack = lambda M: M.reshape(M.shape[0], k, -1).transpose(1, 0, 2)
+        Az, Pc, Q = (stack(M) for M in out[:3])
+        var = out[-1].reshape(-1, k).T
+        with np.errstate(invalid="ignore", over="ignore"):
+            eig = np.linalg.eigvals(np.nan_to_num(Az, nan=0.0, posinf=0.0, neginf=0.0))
+            max_real = eig.real.max(axis=1)
+            scale = np.maximum(1.0, np.abs(eig).max(axis=1))
+            res = [_residual(Az, Pc, Pc @ Az.transpose(0, 2, 1), Q)]
+            if len(out) == 6:  # the Wk cross covariance: A P12 + P12 Aw' + S = 0
+                Aw = wk_state_space()[0]
+                P12, S = stack(out[3]), stack(out[4])
+                res.append(_residual(Az, P12, P12 @ Aw.T, S))
+            residual = np.fmax.reduce(res) if len(res) > 1 else res[0]
+            finite = np.isfinite(Az).all(axis=(1, 2))
+            cond = np.full(k, np.inf)
+            if finite.any():
+                # the Wk cross-covariance system adds the constant, well-damped
+                # filter to A: its residual is checked, its condition follows A's
+                cond[finite] = np.linalg.cond(_kron_sum(Az[finite]))
+        failure = []
+        for i in range(k):
+            if not solved[i]:
+                failure.append("the linear solve of the stationary equations failed at "
+                               "this design (a singular matrix): no stationary covariance")
+            elif not np.isfinite(Az[i]).all():
+                failure.append(f"the state matrix is not finite at this design: "
+                               "no stationary covariance")
+            elif max_real[i] > 1e-9 * scale[i]:
+                failure.append(
+                    f"unstable design: the largest eigenvalue real part of the state matrix "
+                    f"is {max_real[i]:+.3g} 1/s (> 0), so no stationary covariance exists; "
+                    "choose a stable design (e.g. positive damping and gains), or simulate "
+                    "it in the time domain")
+            elif max_real[i] >= -1e-9 * scale[i]:
+                failure.append(
+                    f"marginally stable or numerically singular design: the largest "
+                    f"eigenvalue real part {max_real[i]:+.3g} 1/s is zero to working "
+                    f"precision (largest |eigenvalue| {scale[i]:.3g} 1/s), so no stationary "
+                    "covariance can be computed; bring the time constants of the design "
+                    "closer together, or simulate it in the time domain")
+            elif not cond[i] <= COND_MAX:
+                failure.append(
+                    f"ill-conditioned design: the Lyapunov equation has condition number "
+                    f"{cond[i]:.2g} (> {COND_MAX:g}; eigenvalues from {-max_real[i]:.3g} to "
+                    f"{scale[i]:.3g} 1/s), so its RMS cannot be trusted; bring the time "
+                    "constants of the design closer together")
+            elif not residual[i] <= RESIDUAL_TOL:
+                failure.append(
+                    f"ill-conditioned design: the Lyapunov equation is solved with a "
+                    f"relative residual {residual[i]:.2g} (> {RESIDUAL_TOL:g}), so its RMS "
+                    "cannot be trusted; bring the time constants of the design closer "
+                    "together")
+            elif not (np.isfinite(var[i]).all() and (var[i] >= -RESIDUAL_TOL * np.abs(
+                    var[i]).max()).all()):
+                failure.append("ill-conditioned design: a stationary variance is negative "
+                               "or not finite, so its RMS cannot be trusted")
+            else:
+                failure.append("")
+        rms = np.tile(self._fill, (k, 1))
+        with np.errstate(invalid="ignore"):
+            rms[:, self._keep] = np.sqrt(var[:, self._keep])
+        return rms, max_real, failure
+
+    def criteria_batch(self, P):
+        """Criteria of many designs; an unstable design gives ``inf`` and its reason.
+
+        Parameters
+        ----------
+        P : array_like, shape (k, n_p)
+            One parameter vector per row.
+
+        Returns
+        -------
+        pandas.DataFrame
+            One row per design: ``<output>_rms`` and ``sws_rms`` (all ``inf``
+            for a refused design), ``max_real`` (largest eigenvalue real part
+            of the state matrix, 1/s) and ``failure`` (``""``, or why the row
+            is ``inf``: see :meth:`stability`).
+
+        Raises
+        ------
+        ValueError
+            A row that the parameter dataclass's rules refuse (raw vectors are
+            the caller's input: see ``model.check_p``).
+        """
+        P = np.atleast_2d(self.base.check_p(P))
+        rms, max_real, failure = self._checked(P)
+        bad = np.array([bool(f) for f in failure])
+        rms[bad] = np.inf
+        frame = pd.DataFrame(rms, columns=[f"{o}_rms" for o in self.outputs])
+        frame["sws_rms"] = frame["travel_rms"]
+        frame["max_real"] = max_real
+        frame["failure"] = failure
+        return frame
 
     def criteria(self, p):
-        """Criteria dict ``<output>_rms`` (and ``sws_rms``) for numeric ``p``."""
-        rms = np.asarray(self.function(np.asarray(p, float))).ravel()
+        """Criteria dict ``<output>_rms`` (and ``sws_rms``) for numeric ``p``.
+
+        Raises
+        ------
+        ValueError
+            ``p`` refused by the parameter dataclass's rules, or a design with
+            no trustworthy stationary solution (unstable, ill-conditioned:
+            the message names the largest eigenvalue real part or the
+            residual, and the remedy).
+        """
+        p = self.base.check_p(p)
+        if p.ndim != 1:
+            raise ValueError(f"criteria: give one parameter vector (shape {p.shape}); "
+                             "use criteria_batch for several")
+        rms, _, failure = self._checked(p[None, :])
+        if failure[0]:
+            raise ValueError(f"stationary criteria of model {self.base.name!r}: {failure[0]}")
+        rms = rms[0]
         crit = {f"{o}_rms": float(r) for o, r in zip(self.outputs, rms)}
         crit["sws_rms"] = crit["travel_rms"]
         return crit
