@@ -135,8 +135,8 @@ class Stationary:
         key = (model.f.serialize(), road.a, road.sigma, road.intensity, weighting)
         if key not in _CACHE:
             _CACHE[key] = self._build()
-        (self.function, self.stationary_mask, self.diagnostics, self._keep,
-         self._fill) = _CACHE[key]
+        (self.function, self.stationary_mask, self.diagnostics, self._state_matrix,
+         self._keep, self._fill) = _CACHE[key]
 
     def _build(self):
         m = self.base
@@ -185,7 +185,8 @@ class Stationary:
         names = ["Az", "P", "Q", "P12", "S"][:len(checks)]
         diagnostics = ca.Function("stationary_checks", [p], checks + [var], ["p"],
                                   names + ["var"])
-        return f, mask, diagnostics, self._keep, self._fill
+        state_matrix = ca.Function("stationary_state_matrix", [p], [Az], ["p"], ["Az"])
+        return f, mask, diagnostics, state_matrix, self._keep, self._fill
 
     def stability(self, P):
         """Largest eigenvalue real part and failure reason of each design.
@@ -237,10 +238,11 @@ class Stationary:
             for i in range(k):
                 try:
                     cols.append([np.array(v.full()) for v in self.diagnostics(P[i])])
-                except RuntimeError:
+                except RuntimeError:  # keep the state matrix, for the reason
                     solved[i] = False
                     cols.append([np.full(self.diagnostics.size_out(j), np.nan)
                                  for j in range(self.diagnostics.n_out())])
+                    cols[-1][0] = np.array(self._state_matrix(P[i]).full())
             out = [np.hstack([c[j] for c in cols]) for j in range(len(cols[0]))]
         stack = lambda M: M.reshape(M.shape[0], k, -1).transpose(1, 0, 2)
         Az, Pc, Q = (stack(M) for M in out[:3])
@@ -263,10 +265,7 @@ class Stationary:
                 cond[finite] = np.linalg.cond(_kron_sum(Az[finite]))
         failure = []
         for i in range(k):
-            if not solved[i]:
-                failure.append("the linear solve of the stationary equations failed at "
-                               "this design (a singular matrix): no stationary covariance")
-            elif not np.isfinite(Az[i]).all():
+            if not np.isfinite(Az[i]).all():
                 failure.append(f"the state matrix is not finite at this design: "
                                "no stationary covariance")
             elif max_real[i] > 1e-9 * scale[i]:
@@ -282,6 +281,9 @@ class Stationary:
                     f"precision (largest |eigenvalue| {scale[i]:.3g} 1/s), so no stationary "
                     "covariance can be computed; bring the time constants of the design "
                     "closer together, or simulate it in the time domain")
+            elif not solved[i]:
+                failure.append("the linear solve of the stationary equations failed at "
+                               "this design (a singular matrix): no stationary covariance")
             elif not cond[i] <= COND_MAX:
                 failure.append(
                     f"ill-conditioned design: the Lyapunov equation has condition number "
