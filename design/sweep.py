@@ -60,6 +60,7 @@ builds it from scenarios (one problem per road realisation, so its
 """
 
 import contextlib
+import csv
 import hashlib
 import itertools
 import json
@@ -88,7 +89,8 @@ from .scenarios import Scenario
 
 __all__ = ["grid", "latin_hypercube", "SweepScenario", "scenario_grid", "sweep",
            "SweepProgress", "ProgressPrinter", "robust_cost", "MeanProblem",
-           "robust_problem", "dask_client", "read_sweep_csv", "DASK_HINT", "SPEC_COLUMN"]
+           "robust_problem", "dask_client", "read_sweep_csv", "DASK_HINT", "SPEC_COLUMN",
+           "SweepFileBusy"]
 
 DASK_HINT = ("Dask sweeps need the optional 'dask' extra: pip install .[dask] "
              "(i.e. 'dask[distributed]')")
@@ -497,10 +499,25 @@ class _Tracker:
 
 # ======================================================================== output
 
+class SweepFileBusy(ValueError):
+    """The output CSV is held by another running sweep (its lock is taken)."""
+
+
+def _temp_prefix(path):
+    return f".{path.name}."
+
+
 def _write_atomic(path, text):
-    """Write ``text`` to ``path`` via a temporary file in the same folder."""
+    """Write ``text`` to ``path`` via a temporary file in the same folder.
+
+    The temporary file ``.<name>.<pid>.<random>.tmp`` carries the writer's
+    process id, so a later sweep can tell a stale one (its writer gone) from
+    one being written; it is removed on any exception (and, through
+    :class:`_Recorder`'s signal handler, on SIGTERM or SIGHUP).
+    """
     path = Path(path)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f"{_temp_prefix(path)}{os.getpid()}.",
+                               suffix=".tmp")
     try:
         with os.fdopen(fd, "w", newline="") as fh:
             fh.write(text)
@@ -516,18 +533,144 @@ def _write_atomic(path, text):
         raise
 
 
+def _alive(pid):
+    """True when process ``pid`` exists (on this machine)."""
+    if pid == os.getpid():
+        return True
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except (PermissionError, OSError):
+        return True
+    return True
+
+
+def _remove_stale_temps(path):
+    """Remove the temporary files of ``path`` whose writer is gone (a killed sweep).
+
+    Called with the file's lock held, so no other sweep is writing it; a file
+    whose process id is alive (and not this process) is left alone.
+    Returns the names removed.
+    """
+    prefix, removed = _temp_prefix(path), []
+    for tmp in path.parent.glob(f"{_glob_escape(prefix)}*.tmp"):
+        pid = tmp.name[len(prefix):].split(".", 1)[0]
+        if pid.isdigit() and int(pid) != os.getpid() and _alive(int(pid)):
+            continue
+        with contextlib.suppress(FileNotFoundError):
+            tmp.unlink()
+            removed.append(tmp.name)
+    return removed
+
+
+def _glob_escape(text):
+    """``text`` with the glob wildcards ``* ? [`` escaped."""
+    return "".join(f"[{c}]" if c in "*?[" else c for c in text)
+
+
+class _FileLock:
+    """An exclusive ``fcntl.flock`` on ``.<name>.lock`` beside ``path``.
+
+    Taken without waiting: a second sweep on the same file (in any process,
+    or another thread of this one) gets :class:`SweepFileBusy` at once, naming
+    the file and the holder's process id. The operating system releases the
+    lock when its process dies; the lock file is removed on release. Where
+    ``fcntl`` does not exist (Windows) there is no lock.
+    """
+
+    def __init__(self, path):
+        self.path = Path(path).resolve()
+        self.lock = self.path.parent / f".{self.path.name}.lock"
+        self.fd = None
+        try:
+            import fcntl
+        except ImportError:  # no advisory locks on this platform
+            return
+        while True:
+            fd = os.open(self.lock, os.O_RDWR | os.O_CREAT, 0o666)
+            try:
+                fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            except OSError:
+                holder = os.read(fd, 64).decode(errors="replace").strip()
+                os.close(fd)
+                who = f"process {holder}" if holder.isdigit() else "another process"
+                raise SweepFileBusy(
+                    f"out = {str(self.path)!r} is being written by another running sweep "
+                    f"({who} holds {str(self.lock)!r}): wait for it to end, or choose "
+                    "another output file") from None
+            try:  # the file may have been removed by its last holder meanwhile
+                same = os.stat(self.lock).st_ino == os.fstat(fd).st_ino
+            except FileNotFoundError:
+                same = False
+            if same:
+                break
+            os.close(fd)
+        os.ftruncate(fd, 0)
+        os.write(fd, f"{os.getpid()}\n".encode())
+        self.fd = fd
+
+    def release(self):
+        if self.fd is not None:
+            with contextlib.suppress(FileNotFoundError):
+                os.unlink(self.lock)  # still holding it: nobody else has it open locked
+            os.close(self.fd)
+            self.fd = None
+
+
 class _Recorder:
     """Keeps the CSV text of every finished chunk and rewrites ``out`` atomically.
 
     A rewrite happens at most every ``checkpoint`` seconds, and never more
     often than 20 times its own duration (so rewriting a growing file costs at
     most ~5 % of the sweep); :meth:`flush` writes what is pending.
+
+    With an output file it holds the file's lock (:class:`_FileLock`) from
+    construction to :meth:`close`, removes the temporary files that killed
+    writers left (:func:`_remove_stale_temps`) and, in the main thread, turns
+    SIGTERM and SIGHUP (when they would kill the process) into ``SystemExit``
+    so that the pending chunks are written and no temporary file is left.
     """
 
     def __init__(self, out, spec, checkpoint):
         self.out, self.spec, self.checkpoint = (Path(out) if out else None), spec, checkpoint
         self.texts, self.header, self.dirty = {}, None, False
         self.last, self.cost = -math.inf, 0.0
+        self.lock, self.signals = None, {}
+        if self.out is None:
+            return
+        self.lock = _FileLock(self.out)
+        try:
+            _remove_stale_temps(self.out)
+            self._catch_signals()
+        except BaseException:
+            self.close()
+            raise
+
+    def _catch_signals(self):
+        import signal
+        if threading.current_thread() is not threading.main_thread():
+            return
+        def stop(signum, frame):
+            raise SystemExit(128 + signum)
+        for name in ("SIGTERM", "SIGHUP"):
+            sig = getattr(signal, name, None)
+            if sig is not None and signal.getsignal(sig) == signal.SIG_DFL:
+                self.signals[sig] = signal.signal(sig, stop)
+
+    def resume(self, spec, variables, expected):
+        """The chunks the file holds already (:func:`_read_partial`); releases the
+        lock when the file is refused."""
+        if self.out is None:
+            return {}
+        try:
+            done = _read_partial(self.out, spec, variables, expected)
+        except BaseException:
+            self.close()
+            raise
+        for key in sorted(done):
+            self.add(key, done[key], write=False)  # the file holds them already
+        return done
 
     def add(self, key, frame, write=True):
         if self.out is None:
@@ -547,6 +690,19 @@ class _Recorder:
         _write_atomic(self.out, self.header + "".join(self.texts[k] for k in sorted(self.texts)))
         self.last = time.perf_counter()
         self.cost, self.dirty = self.last - t0, False
+
+    def close(self):
+        """Write what is pending, release the lock, restore the signal handlers."""
+        try:
+            self.flush()
+        finally:
+            if self.lock is not None:
+                self.lock.release()
+            if self.signals:
+                import signal
+                for sig, old in self.signals.items():
+                    signal.signal(sig, old)
+                self.signals = {}
 
 
 def _typed(frame, variables):
@@ -584,28 +740,122 @@ def read_sweep_csv(path):
     return pd.read_csv(path, dtype={"road": str, "road_class": str, SPEC_COLUMN: str}, **kw)
 
 
+def _py(value):
+    """A numpy scalar as the Python number it holds (for messages)."""
+    return value.item() if isinstance(value, np.generic) else value
+
+
+def _csv_records(path):
+    """Header, line numbers and field counts of the records of a CSV file.
+
+    Blank lines are skipped (as pandas does), so record ``i`` of the result is
+    row ``i`` of :func:`read_sweep_csv`.
+    """
+    with open(path, newline="", encoding="utf-8") as fh:
+        reader = csv.reader(fh)
+        header = next(reader, [])
+        lines, counts = [], []
+        for rec in reader:
+            if rec:
+                lines.append(reader.line_num)
+                counts.append(len(rec))
+    return header, np.array(lines, int), np.array(counts, int)
+
+
 def _read_partial(path, spec, variables, expected):
-    """Finished chunks ``{(s, c): frame}`` of ``path`` (a sweep CSV of ``spec``)."""
+    """Finished chunks ``{(s, c): frame}`` of ``path`` (a sweep CSV of ``spec``).
+
+    Every row is checked against the sweep before it is kept: the number of
+    fields (a truncated line), the spec hash, the layout of the columns, that
+    every number parses, that ``design`` and ``scenario`` index this sweep's
+    designs and scenarios (once each), that the scenario fields are those of
+    its scenario and the design variables those of its design (exactly). A
+    row that fails refuses the file with its line number.
+    """
     path = Path(path)
     if not path.exists() or path.stat().st_size == 0:
         return {}
+    refuse = lambda what: ValueError(
+        f"cannot resume from {path}: {what}; delete the file (or fix that line) to "
+        "start again, or choose another output file")
     try:
+        header, lines, counts = _csv_records(path)
         frame = read_sweep_csv(path)
     except (pd.errors.ParserError, pd.errors.EmptyDataError, UnicodeDecodeError,
-            ValueError) as exc:
+            ValueError, csv.Error) as exc:
         raise ValueError(f"cannot resume from {path}: it is not a sweep CSV "
                          f"({' '.join(str(exc).split())}); delete it or choose another "
                          "output file") from None
-    if SPEC_COLUMN not in frame or not {"design", "scenario"} <= set(frame.columns):
+    if SPEC_COLUMN not in header or not {"design", "scenario"} <= set(header):
         raise ValueError(f"cannot resume from {path}: it has no {SPEC_COLUMN!r} column, "
                          "so it is not the output of a sweep; delete it or choose "
                          "another output file")
-    found = sorted(set(frame[SPEC_COLUMN].astype(str)))
-    if found != [spec]:
+    short = np.flatnonzero(counts != len(header))
+    if short.size:
+        i = short[0]
+        raise refuse(f"line {lines[i]} has {counts[i]} fields where the header has "
+                     f"{len(header)} (a truncated or edited line; {short.size} in all)")
+    if len(frame) != len(lines):
+        raise refuse(f"it holds {len(frame)} rows where the file has {len(lines)} records")
+    specs = frame[SPEC_COLUMN].astype(str).to_numpy()
+    mine = specs == spec
+    if not mine.any():
+        found = sorted(set(specs))
         raise ValueError(f"cannot resume from {path}: it holds a sweep of a different "
                          f"spec ({', '.join(found) or 'none'}; this sweep is {spec}: other "
                          "designs, scenarios, model, parameters, weights, evaluator or "
                          "chunk size); delete it or choose another output file")
+    if not mine.all():
+        i = int(np.argmin(mine))
+        raise refuse(f"line {lines[i]}: {SPEC_COLUMN} = {specs[i]!r} is not this sweep's "
+                     f"({spec})")
+    scenarios, X = expected["scenarios"], expected["designs"]
+    names = SweepScenario.names()
+    head = ["design", "scenario", *variables, *names]
+    if header[:len(head)] != head or header[-1] != SPEC_COLUMN:
+        raise refuse(f"line 1: the columns {header} are not those of this sweep (it "
+                     f"starts with {', '.join(head)} and ends with {SPEC_COLUMN})")
+    for c in header[:-1]:  # every column but road, road_class is a number
+        if c in ("road", "road_class"):
+            continue
+        raw = frame[c]
+        num = pd.to_numeric(raw, errors="coerce")
+        bad = np.flatnonzero(num.isna().to_numpy() & raw.notna().to_numpy())
+        if bad.size:
+            raise refuse(f"line {lines[bad[0]]}: {c} = {raw.iloc[bad[0]]!r} is not a number")
+        frame[c] = num.astype(float)
+    for c, size, what in (("design", len(X), "designs"),
+                          ("scenario", len(scenarios), "scenarios")):
+        v = frame[c].to_numpy(float)
+        with np.errstate(invalid="ignore"):
+            bad = np.flatnonzero(~((v == np.round(v)) & (v >= 0) & (v < size)))
+        if bad.size:
+            raise refuse(f"line {lines[bad[0]]}: {c} = {_py(frame[c].iloc[bad[0]])!r} is not "
+                         f"one of this sweep's {size} {what} (0 to {size - 1})")
+    d, sc = frame["design"].to_numpy(int), frame["scenario"].to_numpy(int)
+    dup = np.flatnonzero(pd.Series(list(zip(sc, d))).duplicated().to_numpy())
+    if dup.size:
+        raise refuse(f"line {lines[dup[0]]}: design {d[dup[0]]} on scenario {sc[dup[0]]} "
+                     "appears twice")
+    table = [s.columns() for s in scenarios]
+    for f in names:
+        want = np.array([t[f] for t in table], dtype=object)[sc]
+        got = frame[f].to_numpy()
+        if f in ("road", "road_class"):
+            bad = np.flatnonzero([str(g) != w for g, w in zip(got, want)])
+        else:
+            bad = np.flatnonzero(got.astype(float) != want.astype(float))
+        if bad.size:
+            i = bad[0]
+            raise refuse(f"line {lines[i]}: {f} = {_py(got[i])!r}, but scenario {sc[i]} of this "
+                         f"sweep has {f} = {want[i]!r}")
+    for j, v in enumerate(variables):
+        got = frame[v].to_numpy(float)
+        bad = np.flatnonzero(got != X[d, j])
+        if bad.size:
+            i = bad[0]
+            raise refuse(f"line {lines[i]}: {v} = {_py(got[i])!r}, but design {d[i]} of this "
+                         f"sweep has {v} = {float(X[d[i], j])!r}")
     frame = _typed(frame.drop(columns=SPEC_COLUMN), variables)
     size = expected["chunk_size"]
     keys = pd.DataFrame({"s": frame["scenario"].to_numpy(),
@@ -613,12 +863,13 @@ def _read_partial(path, spec, variables, expected):
     done = {}
     for key, idx in keys.groupby(["s", "c"], sort=True).indices.items():
         key = (int(key[0]), int(key[1]))
-        rows = frame.iloc[np.sort(idx)].reset_index(drop=True)
+        idx = np.sort(idx)
+        rows = frame.iloc[idx].reset_index(drop=True)
         want = expected["rows"].get(key)
         if want is None or not np.array_equal(rows["design"].to_numpy(),
                                               np.arange(key[1] * size, key[1] * size + want)):
-            raise ValueError(f"cannot resume from {path}: chunk {key} is incomplete or "
-                             "not part of this sweep; delete the file to start again")
+            raise refuse(f"chunk {key} (lines {lines[idx[0]]}-{lines[idx[-1]]}) is "
+                         "incomplete or not part of this sweep")
         done[key] = rows
     return done
 
@@ -779,12 +1030,9 @@ def sweep(designs, scenarios, model=None, params=None, weights=Weights(), *, chu
     starts = list(range(0, n, chunk_size))
     tasks = [(s, c) for s in range(len(scenarios)) for c in range(len(starts))]
     rows = {(s, c): min(chunk_size, n - starts[c]) for s, c in tasks}
-    recorder = _Recorder(out, spec, checkpoint)
-    done = {}
-    if out is not None:
-        done = _read_partial(out, spec, variables, {"chunk_size": chunk_size, "rows": rows})
-        for key in sorted(done):
-            recorder.add(key, done[key], write=False)  # the file holds them already
+    recorder = _Recorder(out, spec, checkpoint)  # holds the file's lock until close()
+    done = recorder.resume(spec, variables, {"chunk_size": chunk_size, "rows": rows,
+                                             "scenarios": scenarios, "designs": X})
     todo = [t for t in tasks if t not in done]
     tracker = _Tracker(n * len(scenarios), len(tasks), sum(len(f) for f in done.values()),
                        len(done), progress)
@@ -808,7 +1056,7 @@ def sweep(designs, scenarios, model=None, params=None, weights=Weights(), *, chu
         elif todo:
             _run_dask(client, todo, specs, X, starts, rows, threads or 1, spec, record)
     finally:
-        recorder.flush()
+        recorder.close()  # pending chunks written, lock released
     return pd.concat([done[t] for t in tasks], ignore_index=True)
 
 

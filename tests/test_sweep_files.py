@@ -1,0 +1,202 @@
+"""Sweep output files are never lost or corrupted silently: one sweep at a time
+per file (a lock, tested with real processes), every resumed row checked
+against the sweep, no temporary file left by a kill.
+
+Oracles: the rows an uninterrupted sweep writes, the operating system's
+process table and exit codes, and the edits made to the file by hand.
+"""
+
+import os
+import signal
+import subprocess
+import sys
+import textwrap
+import time
+from pathlib import Path
+
+import pandas as pd
+import pytest
+
+from design.sweep import SweepFileBusy, SweepScenario, _FileLock, grid, sweep
+
+ROOT = Path(__file__).resolve().parents[1]
+BOUNDS = {"c1": (900.0, 2500.0), "k1": (15000.0, 40000.0)}
+DESIGNS = grid(BOUNDS, 3)
+SCENARIOS = [SweepScenario(speed=20.0), SweepScenario(speed=10.0)]
+KW = dict(stationary=True, chunk_size=4)
+
+# A sweep in its own process. HOLD: the first progress callback waits until
+# the file named by argv[2] disappears (so the sweep holds its output file).
+# BLOCK_WRITE: the first write of the CSV blocks inside fsync (a kill lands
+# in the middle of a write).
+SCRIPT = textwrap.dedent("""
+    import os, sys, time
+    import design.sweep as sw
+    from design.sweep import SweepScenario, grid, sweep
+    out, flag, mode, speed = sys.argv[1], sys.argv[2], sys.argv[3], float(sys.argv[4])
+    designs = grid({"c1": (900.0, 2500.0), "k1": (15000.0, 40000.0)}, 3)
+    first = [True]
+    def progress(info):
+        if mode == "HOLD" and first[0]:
+            first[0] = False
+            open(flag + ".ready", "w").close()
+            while os.path.exists(flag):
+                time.sleep(0.02)
+    if mode == "BLOCK_WRITE":
+        real = os.fsync
+        def fsync(fd):
+            open(flag + ".ready", "w").close()
+            time.sleep(60)
+        sw.os.fsync = fsync
+    frame = sweep(designs, [SweepScenario(speed=speed), SweepScenario(speed=10.0)],
+                  out=out, stationary=True, chunk_size=4, checkpoint=0, progress=progress)
+    print("rows", len(frame))
+""")
+
+
+def start(tmp_path, out, mode, speed=20.0, name="flag"):
+    flag = tmp_path / name
+    if mode == "HOLD":
+        flag.touch()
+    proc = subprocess.Popen([sys.executable, "-c", SCRIPT, str(out), str(flag), mode,
+                             str(speed)], cwd=ROOT, stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True)
+    return proc, flag
+
+
+def wait_ready(proc, flag, timeout=120):
+    t0 = time.monotonic()
+    while not Path(str(flag) + ".ready").exists():
+        if proc.poll() is not None:
+            raise AssertionError(f"the sweep process ended early: {proc.communicate()}")
+        if time.monotonic() - t0 > timeout:
+            proc.kill()
+            raise AssertionError("the sweep process did not get ready")
+        time.sleep(0.05)
+
+
+def temps(folder, name="s.csv"):
+    return sorted(p.name for p in folder.glob(f".{name}.*.tmp"))
+
+
+@pytest.fixture(scope="module")
+def reference(tmp_path_factory):
+    """The rows and the file of an uninterrupted sweep."""
+    out = tmp_path_factory.mktemp("ref") / "s.csv"
+    frame = sweep(DESIGNS, SCENARIOS, out=out, **KW)
+    return frame, out.read_text()
+
+
+# ------------------------------------------------------------------ the lock
+
+def test_a_second_sweep_on_the_same_file_is_refused_while_the_first_runs(tmp_path, reference):
+    out = tmp_path / "s.csv"
+    first, flag = start(tmp_path, out, "HOLD")
+    try:
+        wait_ready(first, flag)
+        second, _ = start(tmp_path, out, "RUN", speed=30.0, name="other")  # another sweep
+        _, err = second.communicate(timeout=120)
+        assert second.returncode != 0
+        assert "SweepFileBusy" in err and str(out) in err
+        assert f"process {first.pid} holds" in err
+    finally:
+        flag.unlink()
+    stdout, err = first.communicate(timeout=120)
+    assert first.returncode == 0, err
+    assert out.read_text() == reference[1]  # the first sweep's rows, all of them
+    assert not list(tmp_path.glob(".s.csv.lock")) and not temps(tmp_path)
+    # the lock is released: the same sweep now resumes the complete file
+    pd.testing.assert_frame_equal(sweep(DESIGNS, SCENARIOS, out=out, **KW), reference[0])
+
+
+def test_the_lock_also_refuses_a_second_sweep_of_the_same_process(tmp_path):
+    out = tmp_path / "s.csv"
+    lock = _FileLock(out)
+    try:
+        with pytest.raises(SweepFileBusy, match=rf"process {os.getpid()} holds"):
+            sweep(DESIGNS, SCENARIOS, out=out, **KW)
+        with pytest.raises(SweepFileBusy):  # the same file by another name
+            sweep(DESIGNS, SCENARIOS, out=tmp_path / "." / "s.csv", **KW)
+    finally:
+        lock.release()
+    assert not out.exists()
+    sweep(DESIGNS, SCENARIOS, out=out, **KW)
+    assert out.exists()
+
+
+# ------------------------------------------------------------ resumed rows
+
+def edit(text, line, old, new):
+    lines = text.splitlines()
+    assert old in lines[line - 1]
+    lines[line - 1] = lines[line - 1].replace(old, new, 1)
+    return "\n".join(lines) + "\n"
+
+
+EDITS = {
+    "truncated line": (lambda t: t[:t.rstrip().rfind("\n") + 41] + "\n",
+                       r"line 19 has 10 fields where the header has 24"),
+    "truncated spec": (lambda t: t.rstrip()[:-3] + "\n", r"line 19: sweep_spec = '\w+' is not"),
+    "road class Q": (lambda t: edit(t, 4, ",D,", ",Q,"),
+                     r"line 4: road_class = 'Q', but scenario 0 of this sweep has "
+                     r"road_class = 'D'"),
+    "dt zero": (lambda t: edit(t, 4, ",0.001,", ",0.0,"),
+                r"line 4: dt = 0\.0, but scenario 0 of this sweep has dt = 0\.001"),
+    "speed changed": (lambda t: edit(t, 12, ",10.0,", ",11.0,"),
+                      r"line 12: speed = 11\.0, but scenario 1 of this sweep has speed = 10\.0"),
+    "design moved": (lambda t: edit(t, 3, ",900.0,", ",901.0,"),
+                     r"line 3: c1 = 901\.0, but design 1 of this sweep has c1 = 900\.0"),
+    "text in a number": (lambda t: edit(t, 6, ",20.0,", ",abc,"),
+                         r"line 6: speed = 'abc' is not a number"),
+    "design index": (lambda t: edit(t, 6, "4,0,", "99,0,"),
+                     r"line 6: design = 99\.0 is not one of this sweep's 9 designs"),
+    "scenario index": (lambda t: edit(t, 6, "4,0,", "4,7,"),
+                       r"line 6: scenario = 7\.0 is not one of this sweep's 2 scenarios"),
+    "duplicated row": (lambda t: "\n".join(t.splitlines()[:5] + [t.splitlines()[4]]
+                                            + t.splitlines()[6:]) + "\n",
+                       r"line 6: design 3 on scenario 0 appears twice"),
+}
+
+
+@pytest.mark.parametrize("case", list(EDITS))
+def test_a_resumed_row_that_is_not_this_sweeps_is_refused_with_its_line(tmp_path, reference,
+                                                                        case):
+    change, message = EDITS[case]
+    out = tmp_path / "s.csv"
+    out.write_text(change(reference[1]))
+    before = out.read_text()
+    with pytest.raises(ValueError, match=rf"cannot resume from {out}: {message}"):
+        sweep(DESIGNS, SCENARIOS, out=out, **KW)
+    assert out.read_text() == before  # refused, not rewritten
+    assert not list(tmp_path.glob(".s.csv.lock"))  # and the lock released
+
+
+# ------------------------------------------------------------ temp files
+
+def test_sigterm_during_a_write_leaves_no_temporary_file(tmp_path, reference):
+    out = tmp_path / "s.csv"
+    proc, flag = start(tmp_path, out, "BLOCK_WRITE")
+    wait_ready(proc, flag)
+    assert len(temps(tmp_path)) == 1  # the write is under way
+    proc.send_signal(signal.SIGTERM)
+    proc.communicate(timeout=120)
+    assert proc.returncode == 128 + signal.SIGTERM
+    assert temps(tmp_path) == [] and not list(tmp_path.glob(".s.csv.lock"))
+    pd.testing.assert_frame_equal(sweep(DESIGNS, SCENARIOS, out=out, **KW), reference[0])
+    assert out.read_text() == reference[1]
+
+
+def test_a_temporary_file_orphaned_by_sigkill_is_removed_by_the_next_sweep(tmp_path,
+                                                                           reference):
+    out = tmp_path / "s.csv"
+    proc, flag = start(tmp_path, out, "BLOCK_WRITE")
+    wait_ready(proc, flag)
+    proc.kill()  # SIGKILL: no handler runs
+    proc.communicate(timeout=120)
+    orphan = temps(tmp_path)
+    assert len(orphan) == 1 and f".{proc.pid}." in orphan[0]
+    live = tmp_path / f".s.csv.{os.getppid()}.abcdefgh.tmp"  # a live writer's: kept
+    live.write_text("x")
+    pd.testing.assert_frame_equal(sweep(DESIGNS, SCENARIOS, out=out, **KW), reference[0])
+    assert temps(tmp_path) == [live.name]
+    assert out.read_text() == reference[1]
