@@ -25,6 +25,11 @@ RMS. The covariance :math:`P` solves
 :math:`(I \otimes A_z + A_z \otimes I)\,\mathrm{vec}\,P = -\mathrm{vec}(G W G^T)`,
 so every criterion is a differentiable function of the design variables
 :math:`p`. Output variances are :math:`\mathrm{diag}(C_z P C_z^T)`.
+
+Numeric evaluations (:meth:`Stationary.criteria`,
+:meth:`Stationary.criteria_batch`) check every design: stable :math:`A_z`,
+a well-conditioned Lyapunov operator, a small residual, non-negative
+variances (:meth:`Stationary.stability`).
 """
 
 import casadi as ca
@@ -33,7 +38,7 @@ import pandas as pd
 
 from models.weighting import wk_state_space
 
-__all__ = ["Stationary", "RESIDUAL_TOL", "COND_MAX"]
+__all__ = ["Stationary", "NoStationarySolution", "RESIDUAL_TOL", "COND_MAX"]
 
 
 def _lyapunov(A, Q):
@@ -64,6 +69,16 @@ def _weighted_variance(A, P, c_acc):
     S = ca.mtimes(ca.mtimes(P, c_acc.T), ca.DM(Bw).T)
     P12 = ca.reshape(ca.solve(K, -ca.vec(S), "lapacklu"), n, nw)
     return 2 * ca.mtimes(ca.mtimes(c_acc, P12), ca.DM(X @ Bw)), P12, S
+
+class NoStationarySolution(ValueError, RuntimeError):
+    """A design without a trustworthy stationary solution (unstable,
+    marginal, ill-conditioned or singular).
+
+    A ``ValueError`` (the design is bad input); also a ``RuntimeError``, which
+    is what a failed CasADi evaluation raises, so callers that turn a failed
+    evaluation into an infinite cost treat it the same way.
+    """
+
 
 RESIDUAL_TOL = 1e-9
 """Largest relative residual of a Lyapunov solution that is trusted."""
@@ -345,10 +360,12 @@ class Stationary:
         Raises
         ------
         ValueError
-            ``p`` refused by the parameter dataclass's rules, or a design with
-            no trustworthy stationary solution (unstable, ill-conditioned:
-            the message names the largest eigenvalue real part or the
-            residual, and the remedy).
+            ``p`` refused by the parameter dataclass's rules.
+        NoStationarySolution
+            A design with no trustworthy stationary solution (unstable,
+            ill-conditioned: the message names the largest eigenvalue real
+            part or the condition number, and the remedy); a subclass of
+            ValueError and RuntimeError.
         """
         p = self.base.check_p(p)
         if p.ndim != 1:
@@ -356,7 +373,8 @@ class Stationary:
                              "use criteria_batch for several")
         rms, _, failure = self._checked(p[None, :])
         if failure[0]:
-            raise ValueError(f"stationary criteria of model {self.base.name!r}: {failure[0]}")
+            raise NoStationarySolution(
+                f"stationary criteria of model {self.base.name!r}: {failure[0]}")
         rms = rms[0]
         crit = {f"{o}_rms": float(r) for o, r in zip(self.outputs, rms)}
         crit["sws_rms"] = crit["travel_rms"]

@@ -48,7 +48,12 @@ exception), each time to a temporary file in the same folder and then
 ``os.replace``: the CSV is never truncated. Every row carries the ``sweep_spec`` hash of the
 sweep (designs, scenarios, model, parameters, weights, evaluator, chunk
 size); calling :func:`sweep` again with the same arguments computes only the
-missing chunks, and a file of another spec is refused.
+missing chunks, and a file of another spec is refused. Every resumed row is
+checked against the sweep (its fields, design and scenario) and a bad one
+refuses the file with its line number. A sweep holds a lock on its file
+(:class:`SweepFileBusy` for a second sweep on it); SIGTERM and SIGHUP write
+the finished chunks and leave no temporary file, and temporary files of
+killed writers are removed by the next sweep of that file.
 
 Robust design
 -------------

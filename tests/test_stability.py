@@ -8,13 +8,14 @@ Kronecker-sum operator.
 """
 
 import math
+import re
 from dataclasses import dataclass
 
 import numpy as np
 import pytest
 import scipy.linalg as sl
 
-from design.stationary import COND_MAX, Stationary
+from design.stationary import COND_MAX, NoStationarySolution, Stationary
 from models import passive, twin
 from models.parameters import PassiveParameters, Rule
 from models.road import RandomRoad
@@ -105,8 +106,11 @@ def test_ill_conditioned_design_is_refused():
     n = A.shape[0]
     cond = np.linalg.cond(np.kron(np.eye(n), A) + np.kron(A, np.eye(n)))
     assert cond > COND_MAX
-    with pytest.raises(ValueError, match=r"ill-conditioned design"):
+    with pytest.raises(NoStationarySolution, match=r"ill-conditioned design: the Lyapunov "
+                       + re.escape(f"equation has condition number {cond:.2g}")):
         st.criteria(p)
+    assert issubclass(NoStationarySolution, ValueError)
+    assert issubclass(NoStationarySolution, RuntimeError)  # a failed evaluation, for callers
     frame = st.criteria_batch(np.vstack([m.p(), p]))
     assert frame["failure"][0] == "" and frame["failure"][1].startswith("ill-conditioned")
     assert np.isinf(frame["acc_rms"][1]) and np.isfinite(frame["acc_rms"][0])
