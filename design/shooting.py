@@ -264,6 +264,10 @@ class MultipleShooting:
         input matrix for models with more inputs than the road. A NaN or
         infinite entry is refused (ValueError naming the first such sample).
         """
+        kind = np.asarray(road).dtype.kind
+        if kind not in "iuf":
+            raise ValueError(f"road must hold real numbers (elevations, m; got "
+                             f"{np.asarray(road).dtype} values)")
         r = np.asarray(road, float)
         m = self.model
         bad = np.argwhere(~np.isfinite(r))

@@ -345,8 +345,11 @@ class Stationary:
             the caller's input: see ``model.check_p``).
         """
         P = np.atleast_2d(self.base.check_p(P))
-        rms, max_real, failure = self._checked(P)
-        bad = np.array([bool(f) for f in failure])
+        if P.shape[0] == 0:
+            rms, max_real, failure = np.zeros((0, len(self.outputs))), np.zeros(0), []
+        else:
+            rms, max_real, failure = self._checked(P)
+        bad = np.array([bool(f) for f in failure], bool)
         rms[bad] = np.inf
         frame = pd.DataFrame(rms, columns=[f"{o}_rms" for o in self.outputs])
         frame["sws_rms"] = frame["travel_rms"]

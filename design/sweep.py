@@ -593,7 +593,12 @@ class _FileLock:
         except ImportError:  # no advisory locks on this platform
             return
         while True:
-            fd = os.open(self.lock, os.O_RDWR | os.O_CREAT, 0o666)
+            try:
+                fd = os.open(self.lock, os.O_RDWR | os.O_CREAT, 0o666)
+            except OSError as exc:
+                raise ValueError(f"out = {str(self.path)!r}: cannot create its lock file "
+                                 f"{str(self.lock)!r} ({exc.strerror}): choose a folder "
+                                 "you can write") from None
             try:
                 fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
             except OSError:
@@ -681,8 +686,13 @@ class _Recorder:
         if self.out is None:
             return
         tagged = frame.assign(**{SPEC_COLUMN: self.spec})
+        header = tagged.iloc[:0].to_csv(index=False, lineterminator="\n")
         if self.header is None:
-            self.header = tagged.iloc[:0].to_csv(index=False, lineterminator="\n")
+            self.header = header
+        elif header != self.header:  # resumed rows of other columns: refuse, not mix
+            raise ValueError(f"cannot resume from {self.out}: its columns "
+                             f"{self.header.strip()} differ from this sweep's "
+                             f"{header.strip()}; delete the file to start again")
         self.texts[key] = tagged.to_csv(index=False, header=False, lineterminator="\n")
         self.dirty = self.dirty or write
         if write and time.perf_counter() - self.last >= max(self.checkpoint, 20 * self.cost):
@@ -778,6 +788,8 @@ def _read_partial(path, spec, variables, expected):
     row that fails refuses the file with its line number.
     """
     path = Path(path)
+    if path.is_dir():
+        raise ValueError(f"out = {str(path)!r} is a folder: give a CSV file name")
     if not path.exists() or path.stat().st_size == 0:
         return {}
     refuse = lambda what: ValueError(
@@ -786,6 +798,9 @@ def _read_partial(path, spec, variables, expected):
     try:
         header, lines, counts = _csv_records(path)
         frame = read_sweep_csv(path)
+    except OSError as exc:
+        raise ValueError(f"cannot resume from {path}: {exc.strerror or exc}; choose "
+                         "another output file") from None
     except (pd.errors.ParserError, pd.errors.EmptyDataError, UnicodeDecodeError,
             ValueError, csv.Error) as exc:
         raise ValueError(f"cannot resume from {path}: it is not a sweep CSV "

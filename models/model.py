@@ -15,6 +15,8 @@ import numpy as np
 
 from .parameters import is_real
 
+_FLOAT_MAX = float(np.finfo(float).max)
+
 __all__ = ["Model", "quarter_car_outputs", "quarter_car_load", "OUTPUTS"]
 
 OUTPUTS = ("acc", "xs", "xu", "travel", "tire_deflection", "dtl", "wheel_acc")
@@ -157,11 +159,18 @@ class Model:
                 isinstance(v, (bool, np.bool_)) for v in np.asarray(raw, object).flat)):
             # a bool, string, complex or other object: name the first one
             flat = np.asarray(raw, object).reshape(-1, n_p)
+            bad = next(((i, j) for i in range(flat.shape[0]) for j in range(n_p)
+                        if not is_real(flat[i, j])), None)
+            if bad is not None:
+                raise ValueError(self._refusal(bad, flat[bad], P.ndim, "a real number, not a "
+                                               f"{type(flat[bad]).__name__}"))
+        try:
+            X = P.astype(float).reshape(-1, n_p)
+        except OverflowError:  # Python ints too large for a float
+            flat = np.asarray(raw, object).reshape(-1, n_p)
             bad = next((i, j) for i in range(flat.shape[0]) for j in range(n_p)
-                       if not is_real(flat[i, j]))
-            raise ValueError(self._refusal(bad, flat[bad], P.ndim, "a real number, not a "
-                                           f"{type(flat[bad]).__name__}"))
-        X = P.astype(float).reshape(-1, n_p)
+                       if abs(flat[i, j]) > _FLOAT_MAX)
+            raise ValueError(self._refusal(bad, flat[bad], P.ndim, "finite")) from None
         rules = getattr(type(self.defaults), "rules", None)
         if rules is not None:
             rules = rules()
@@ -187,7 +196,8 @@ class Model:
     def _refusal(self, at, value, ndim, rule):
         i, j = at
         where = f"row {i} of the parameter vectors, " if ndim == 2 else ""
-        value = float(value) if is_real(value) else value
+        if is_real(value) and abs(value) <= _FLOAT_MAX or isinstance(value, float):
+            value = float(value)
         return (f"model {self.name!r}: {where}{self.parameters[j]} = {value!r} is not "
                 f"allowed: it must be {rule}")
 

@@ -76,7 +76,11 @@ class Rule:
 
     def check(self, where, value):
         """``float(value)`` when admitted; ValueError (:meth:`message`) otherwise."""
-        if not (is_real(value) and self.admits(float(value))):
+        try:
+            ok = is_real(value) and bool(self.admits(float(value)))
+        except OverflowError:  # an int too large for a float
+            ok = False
+        if not ok:
             raise ValueError(self.message(where, value))
         return float(value)
 

@@ -169,3 +169,20 @@ def test_stationary_refuses_raw_vectors_outside_the_rules(factory, name, value):
         st.criteria(p)
     with pytest.raises(ValueError, match=rf"row 1 of the parameter vectors, {name}"):
         st.criteria_batch(np.vstack([m.p(), p]))
+
+
+@pytest.mark.parametrize("cls, name", [(TwinParameters, "ms"), (ActiveParameters, "fmax")])
+def test_an_int_too_large_for_a_float_is_refused_not_overflowed(cls, name):
+    with pytest.raises(ValueError, match=rf"{cls.__name__}\.{name} = 1000.* is not allowed"):
+        cls(**{name: 10 ** 400})
+    row = [1.0] * 6 + [-10 ** 400]
+    with pytest.raises(ValueError, match=r"row 1 of the parameter vectors, k2 = -1000.* it "
+                       r"must be finite"):
+        twin().check_p([[1.0] * 7, row])
+
+
+@pytest.mark.parametrize("road", [np.full(201, 1j), np.zeros(201, bool)])
+def test_a_complex_or_bool_road_is_refused(short, road):
+    m, ev, _ = short
+    with pytest.raises(ValueError, match=r"road must hold real numbers"):
+        ev.run(road, m.p())

@@ -132,3 +132,9 @@ def test_accepted_designs_agree_with_scipy_over_twenty_decades(evaluator):
     for i in np.flatnonzero(ok):
         assert frame["acc_rms"][i] == pytest.approx(scipy_acc_rms(P[i], st.road), rel=1e-5)
     assert np.isinf(frame.loc[~ok, "acc_rms"]).all()
+
+
+def test_an_empty_batch_gives_an_empty_frame(evaluator):
+    model, st = evaluator
+    frame = st.criteria_batch(np.zeros((0, 5)))
+    assert len(frame) == 0 and {"acc_rms", "max_real", "failure"} <= set(frame.columns)

@@ -200,3 +200,22 @@ def test_a_temporary_file_orphaned_by_sigkill_is_removed_by_the_next_sweep(tmp_p
     pd.testing.assert_frame_equal(sweep(DESIGNS, SCENARIOS, out=out, **KW), reference[0])
     assert temps(tmp_path) == [live.name]
     assert out.read_text() == reference[1]
+
+
+def test_a_folder_as_output_file_is_refused(tmp_path):
+    with pytest.raises(ValueError, match=r"is a folder: give a CSV file name"):
+        sweep(DESIGNS, SCENARIOS, out=tmp_path, **KW)
+
+
+def test_resumed_rows_with_other_result_columns_are_not_mixed_in(tmp_path, reference):
+    """A file of this sweep's first scenario with one result column removed by
+    hand: the fresh rows would have more fields than its header."""
+    out = tmp_path / "s.csv"
+    lines = reference[1].splitlines()
+    drop = lines[0].split(",").index("xs_rms")
+    kept = [",".join(v for j, v in enumerate(line.split(",")) if j != drop)
+            for line in lines[:10]]  # header and scenario 0
+    out.write_text("\n".join(kept) + "\n")
+    with pytest.raises(ValueError, match=r"its columns .* differ from this sweep's"):
+        sweep(DESIGNS, SCENARIOS, out=out, **KW)
+    assert out.read_text() == "\n".join(kept) + "\n"
