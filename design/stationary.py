@@ -90,6 +90,7 @@ machine epsilon, about 2e-5); designs a decade beyond the Table 5 bounds stay
 below 1e8."""
 
 _CACHE = {}
+_WK_A = wk_state_space()[0]
 
 
 def _kron_sum(A):
@@ -247,7 +248,8 @@ class Stationary:
         k = P.shape[0]
         solved = np.ones(k, bool)
         try:
-            out = [np.array(v.full()) for v in self.diagnostics.map(k)(P.T)]
+            F = self.diagnostics if k == 1 else self.diagnostics.map(k)
+            out = [np.array(v.full()) for v in F(P.T)]
         except RuntimeError:  # a singular solve in some row: find it, keep the others
             cols = []
             for i in range(k):
@@ -268,7 +270,7 @@ class Stationary:
             scale = np.maximum(1.0, np.abs(eig).max(axis=1))
             res = [_residual(Az, Pc, Pc @ Az.transpose(0, 2, 1), Q)]
             if len(out) == 6:  # the Wk cross covariance: A P12 + P12 Aw' + S = 0
-                Aw = wk_state_space()[0]
+                Aw = _WK_A
                 P12, S = stack(out[3]), stack(out[4])
                 res.append(_residual(Az, P12, P12 @ Aw.T, S))
             residual = np.fmax.reduce(res) if len(res) > 1 else res[0]

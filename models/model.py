@@ -13,7 +13,7 @@ from functools import cached_property
 import casadi as ca
 import numpy as np
 
-from .parameters import is_real
+from .parameters import Rule, admitted, is_real
 
 _FLOAT_MAX = float(np.finfo(float).max)
 
@@ -124,9 +124,9 @@ class Model:
         """Validate raw parameter vectors by the rules of the parameter dataclass.
 
         The rules are those of ``type(self.defaults).rules()`` (the single
-        source: :class:`models.parameters.Rule`), applied vectorised to every
-        row, so a batch of 10,000 designs costs well under a millisecond per
-        thousand designs. A model whose defaults declare no rules is checked
+        source: :class:`models.parameters.Rule`), read into arrays once and
+        applied to every row at once by :func:`models.parameters.admitted`
+        (about 1 ms for 10,000 designs). A model whose defaults declare no rules is checked
         row by row with ``defaults.replace``; parameters without a rule must be
         finite.
 
@@ -171,16 +171,12 @@ class Model:
             bad = next((i, j) for i in range(flat.shape[0]) for j in range(n_p)
                        if abs(flat[i, j]) > _FLOAT_MAX)
             raise ValueError(self._refusal(bad, flat[bad], P.ndim, "finite")) from None
-        rules = getattr(type(self.defaults), "rules", None)
-        if rules is not None:
-            rules = rules()
-            for j, name in enumerate(self.parameters):
-                rule = rules.get(name)
-                ok = rule.admits(X[:, j]) if rule is not None else np.isfinite(X[:, j])
-                if not ok.all():
-                    i = int(np.argmin(ok))
-                    text = rule.text if rule is not None else "finite"
-                    raise ValueError(self._refusal((i, j), X[i, j], P.ndim, text))
+        if self._rule_table is not None:
+            lower, strict, finite, texts = self._rule_table
+            ok = admitted(X, lower, strict, finite)
+            if not ok.all():
+                i, j = np.argwhere(~ok)[0]
+                raise ValueError(self._refusal((i, j), X[i, j], P.ndim, texts[j]))
         else:
             for i, row in enumerate(X):
                 bad = np.flatnonzero(~np.isfinite(row))
@@ -192,6 +188,21 @@ class Model:
                     where = f"row {i} of the parameter vectors: " if P.ndim == 2 else ""
                     raise ValueError(f"model {self.name!r}: {where}{exc}") from None
         return X.reshape(P.shape)
+
+    @cached_property
+    def _rule_table(self):
+        """The dataclass's rules as arrays over :attr:`parameters` (lower,
+        strict, finite, text), or None when the defaults declare no rules. A
+        parameter without a rule only has to be finite."""
+        rules = getattr(type(self.defaults), "rules", None)
+        if rules is None:
+            return None
+        rules = rules()
+        free = Rule(lower=-np.inf, strict=True, finite=True)
+        table = [rules.get(n, free) for n in self.parameters]
+        return (np.array([r.lower for r in table]), np.array([r.strict for r in table]),
+                np.array([r.finite for r in table]),
+                [r.text if n in rules else "finite" for n, r in zip(self.parameters, table)])
 
     def _refusal(self, at, value, ndim, rule):
         i, j = at

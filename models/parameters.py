@@ -19,7 +19,8 @@ from numbers import Real
 
 import numpy as np
 
-__all__ = ["PassiveParameters", "TwinParameters", "ActiveParameters", "GRAVITY", "Rule"]
+__all__ = ["PassiveParameters", "TwinParameters", "ActiveParameters", "GRAVITY", "Rule",
+           "admitted", "is_real"]
 
 GRAVITY = 9.81
 """Gravitational acceleration used for the static tire load, m/s^2."""
@@ -58,12 +59,7 @@ class Rule:
 
     def admits(self, values):
         """Boolean mask of the admitted entries of a float array (vectorised)."""
-        v = np.asarray(values, float)
-        with np.errstate(invalid="ignore"):
-            ok = v > self.lower if self.strict else v >= self.lower
-            if self.finite:
-                ok &= np.isfinite(v)
-        return ok & ~np.isnan(v)
+        return admitted(values, self.lower, self.strict, self.finite)
 
     def message(self, where, value):
         """The refusal ``<where> = <value> is not allowed: it must be <rule>``."""
@@ -83,6 +79,19 @@ class Rule:
         if not ok:
             raise ValueError(self.message(where, value))
         return float(value)
+
+
+def admitted(values, lower, strict, finite):
+    """The test of :class:`Rule`, broadcast over arrays of values and of rule fields.
+
+    ``values`` ``(..., n)`` against ``lower``, ``strict``, ``finite`` ``(n,)``
+    (one rule per column) or scalars: True where the value is admitted.
+    """
+    v = np.asarray(values, float)
+    with np.errstate(invalid="ignore"):
+        ok = np.where(strict, v > lower, v >= lower)
+        ok &= ~np.asarray(finite) | np.isfinite(v)
+    return ok & ~np.isnan(v)
 
 
 def is_real(value):
