@@ -71,6 +71,7 @@ import itertools
 import json
 import math
 import os
+import re
 import sys
 import tempfile
 import threading
@@ -554,14 +555,22 @@ def _alive(pid):
 def _remove_stale_temps(path):
     """Remove the temporary files of ``path`` whose writer is gone (a killed sweep).
 
-    Called with the file's lock held, so no other sweep is writing it; a file
-    whose process id is alive (and not this process) is left alone.
+    Called with the file's lock held, so no other sweep is writing it. Only
+    names of exactly the form :func:`_write_atomic` gives
+    (``.<name>.<pid>.<8 characters>.tmp``, or ``.<name>.<8 characters>.tmp``
+    from before the process id was recorded) are considered, so the
+    temporary files of another CSV whose name starts the same are never
+    touched; one whose process is alive (and not this process) is left alone.
     Returns the names removed.
     """
-    prefix, removed = _temp_prefix(path), []
-    for tmp in path.parent.glob(f"{_glob_escape(prefix)}*.tmp"):
-        pid = tmp.name[len(prefix):].split(".", 1)[0]
-        if pid.isdigit() and int(pid) != os.getpid() and _alive(int(pid)):
+    form = re.compile(rf"\.{re.escape(path.name)}\.(?:(\d+)\.)?[A-Za-z0-9_]{{8}}\.tmp")
+    removed = []
+    for tmp in path.parent.glob(f".{_glob_escape(path.name)}.*.tmp"):
+        match = form.fullmatch(tmp.name)
+        if match is None:
+            continue
+        pid = match.group(1)
+        if pid is not None and int(pid) != os.getpid() and _alive(int(pid)):
             continue
         with contextlib.suppress(FileNotFoundError):
             tmp.unlink()

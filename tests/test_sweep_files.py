@@ -43,7 +43,6 @@ SCRIPT = textwrap.dedent("""
             while os.path.exists(flag):
                 time.sleep(0.02)
     if mode == "BLOCK_WRITE":
-        real = os.fsync
         def fsync(fd):
             open(flag + ".ready", "w").close()
             time.sleep(60)
@@ -197,8 +196,10 @@ def test_a_temporary_file_orphaned_by_sigkill_is_removed_by_the_next_sweep(tmp_p
     assert len(orphan) == 1 and f".{proc.pid}." in orphan[0]
     live = tmp_path / f".s.csv.{os.getppid()}.abcdefgh.tmp"  # a live writer's: kept
     live.write_text("x")
+    other = tmp_path / f".s.csv.bak.{proc.pid}.abcdefgh.tmp"  # another CSV's: kept
+    other.write_text("x")
     pd.testing.assert_frame_equal(sweep(DESIGNS, SCENARIOS, out=out, **KW), reference[0])
-    assert temps(tmp_path) == [live.name]
+    assert sorted(p.name for p in tmp_path.glob(".*.tmp")) == sorted([live.name, other.name])
     assert out.read_text() == reference[1]
 
 
