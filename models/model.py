@@ -182,6 +182,8 @@ class Model:
                 bad = np.flatnonzero(~np.isfinite(row))
                 if bad.size:
                     raise ValueError(self._refusal((i, bad[0]), row[bad[0]], P.ndim, "finite"))
+                if not hasattr(self.defaults, "replace"):
+                    continue  # no rules declared at all: finite is all we know
                 try:
                     self.defaults.replace(**dict(zip(self.parameters, row)))
                 except ValueError as exc:
