@@ -13,6 +13,10 @@ from functools import cached_property
 import casadi as ca
 import numpy as np
 
+from .parameters import Rule, admitted, is_real
+
+_FLOAT_MAX = float(np.finfo(float).max)
+
 __all__ = ["Model", "quarter_car_outputs", "quarter_car_load", "OUTPUTS"]
 
 OUTPUTS = ("acc", "xs", "xu", "travel", "tire_deflection", "dtl", "wheel_acc")
@@ -115,6 +119,100 @@ class Model:
         if overrides:
             params = params.replace(**overrides)
         return np.array([float(getattr(params, n)) for n in self.parameters])
+
+    def check_p(self, P):
+        """Validate raw parameter vectors by the rules of the parameter dataclass.
+
+        The rules are those of ``type(self.defaults).rules()`` (the single
+        source: :class:`models.parameters.Rule`), read into arrays once and
+        applied to every row at once by :func:`models.parameters.admitted`
+        (about 1 ms for 10,000 designs). A model whose defaults declare no rules is checked
+        row by row with ``defaults.replace``; parameters without a rule must be
+        finite.
+
+        Parameters
+        ----------
+        P : array_like, shape (n_p,) or (k, n_p)
+            One parameter vector, or one per row, in the order of
+            :attr:`parameters`.
+
+        Returns
+        -------
+        numpy.ndarray
+            ``P`` as floats, same shape.
+
+        Raises
+        ------
+        ValueError
+            A wrong shape, a bool/string/complex entry, or a value a rule
+            refuses; the message names the row (for a 2-D ``P``), the
+            parameter, the value and the rule.
+        """
+        raw = P
+        P = np.asarray(P)
+        n_p = len(self.parameters)
+        if P.ndim not in (1, 2) or P.shape[-1] != n_p:
+            raise ValueError(f"model {self.name!r}: parameter vectors of shape {P.shape}; "
+                             f"give ({n_p},) or (k, {n_p}) for {', '.join(self.parameters)}")
+        listed = not isinstance(raw, np.ndarray) and P.dtype.kind in "iuf"
+        if P.dtype.kind not in "iuf" or (listed and any(
+                isinstance(v, (bool, np.bool_)) for v in np.asarray(raw, object).flat)):
+            # a bool, string, complex or other object: name the first one
+            flat = np.asarray(raw, object).reshape(-1, n_p)
+            bad = next(((i, j) for i in range(flat.shape[0]) for j in range(n_p)
+                        if not is_real(flat[i, j])), None)
+            if bad is not None:
+                raise ValueError(self._refusal(bad, flat[bad], P.ndim, "a real number, not a "
+                                               f"{type(flat[bad]).__name__}"))
+        try:
+            X = P.astype(float).reshape(-1, n_p)
+        except OverflowError:  # Python ints too large for a float
+            flat = np.asarray(raw, object).reshape(-1, n_p)
+            bad = next((i, j) for i in range(flat.shape[0]) for j in range(n_p)
+                       if abs(flat[i, j]) > _FLOAT_MAX)
+            raise ValueError(self._refusal(bad, flat[bad], P.ndim, "finite")) from None
+        if self._rule_table is not None:
+            lower, strict, finite, texts = self._rule_table
+            ok = admitted(X, lower, strict, finite)
+            if not ok.all():
+                i, j = np.argwhere(~ok)[0]
+                raise ValueError(self._refusal((i, j), X[i, j], P.ndim, texts[j]))
+        else:
+            for i, row in enumerate(X):
+                bad = np.flatnonzero(~np.isfinite(row))
+                if bad.size:
+                    raise ValueError(self._refusal((i, bad[0]), row[bad[0]], P.ndim, "finite"))
+                if not hasattr(self.defaults, "replace"):
+                    continue  # no rules declared at all: finite is all we know
+                try:
+                    self.defaults.replace(**dict(zip(self.parameters, row)))
+                except ValueError as exc:
+                    where = f"row {i} of the parameter vectors: " if P.ndim == 2 else ""
+                    raise ValueError(f"model {self.name!r}: {where}{exc}") from None
+        return X.reshape(P.shape)
+
+    @cached_property
+    def _rule_table(self):
+        """The dataclass's rules as arrays over :attr:`parameters` (lower,
+        strict, finite, text), or None when the defaults declare no rules. A
+        parameter without a rule only has to be finite."""
+        rules = getattr(type(self.defaults), "rules", None)
+        if rules is None:
+            return None
+        rules = rules()
+        free = Rule(lower=-np.inf, strict=True, finite=True)
+        table = [rules.get(n, free) for n in self.parameters]
+        return (np.array([r.lower for r in table]), np.array([r.strict for r in table]),
+                np.array([r.finite for r in table]),
+                [r.text if n in rules else "finite" for n, r in zip(self.parameters, table)])
+
+    def _refusal(self, at, value, ndim, rule):
+        i, j = at
+        where = f"row {i} of the parameter vectors, " if ndim == 2 else ""
+        if is_real(value) and abs(value) <= _FLOAT_MAX or isinstance(value, float):
+            value = float(value)
+        return (f"model {self.name!r}: {where}{self.parameters[j]} = {value!r} is not "
+                f"allowed: it must be {rule}")
 
     def static_load(self, p):
         """Static tire load (N) at parameters ``p`` (numeric or symbolic).
