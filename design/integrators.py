@@ -12,11 +12,19 @@ is itself an affine map :math:`x^+ = \Phi(p) x + \Gamma(p) u`; the shooting
 evaluator then builds :math:`\Phi, \Gamma` once per interval (the same
 arithmetic, far fewer operations per sample). ``"cvodes"`` and ``"idas"``
 use ``casadi.integrator`` on the grid of an interval.
+
+Stability: on :math:`\dot x = A x` one step is :math:`x^+ = R(hA) x` with the
+scheme's stability polynomial :math:`R` (:func:`amplification`), so one
+sample of :math:`M` steps has the eigenvalues :math:`R(h\lambda_i)^M`; the
+recursion is stable when every :math:`|R(h\lambda_i)| \le 1`
+(:func:`stable_steps` finds the smallest such :math:`M`).
 """
 
 import casadi as ca
+import numpy as np
 
-__all__ = ["FIXED_STEP", "ADAPTIVE", "INTEGRATORS", "fixed_step", "check_integrator"]
+__all__ = ["FIXED_STEP", "ADAPTIVE", "INTEGRATORS", "fixed_step", "check_integrator",
+           "amplification", "stable_steps"]
 
 
 def _euler(f, x, u, p, h):
@@ -88,3 +96,52 @@ def fixed_step(model, dt, method="rk4", M=1):
     for _ in range(M):
         xf = step(ode, xf, u, p, dt / M)
     return ca.Function("F", [x, u, p], [xf], ["x0", "u", "p"], ["xf"])
+
+
+def amplification(method, z):
+    """Stability polynomial ``R(z)`` of a fixed-step scheme (``z = h lambda``).
+
+    ``"euler"``: :math:`1 + z`; ``"rk4"``: :math:`1 + z + z^2/2 + z^3/6 + z^4/24`.
+    """
+    z = np.asarray(z, complex)
+    if method == "euler":
+        return 1 + z
+    if method == "rk4":
+        return 1 + z * (1 + z / 2 * (1 + z / 3 * (1 + z / 4)))
+    raise ValueError(f"{method!r} is not a fixed-step scheme: choose from {', '.join(FIXED_STEP)}")
+
+
+def stable_steps(method, eigenvalues, dt, tol=1e-9, at_most=10**6):
+    """Smallest number of steps per sample ``M`` for which the scheme is stable.
+
+    Parameters
+    ----------
+    method : {"euler", "rk4"}
+    eigenvalues : array_like
+        Eigenvalues of the continuous state matrix (1/s); none may have a
+        positive real part.
+    dt : float
+        Sample time, s.
+    tol : float
+        Stable means ``|R(dt lambda / M)| <= 1 + tol`` for every eigenvalue.
+
+    Returns
+    -------
+    int or None
+        None when no ``M <= at_most`` is stable.
+    """
+    lam = np.asarray(eigenvalues, complex).ravel()
+
+    def ok(M):
+        return bool(np.all(np.abs(amplification(method, dt * lam / M)) <= 1 + tol))
+
+    hi = 1
+    while not ok(hi):
+        hi *= 2
+        if hi > at_most:
+            return None
+    lo = hi // 2   # unstable (or 0)
+    while hi - lo > 1:
+        mid = (lo + hi) // 2
+        lo, hi = (lo, mid) if ok(mid) else (mid, hi)
+    return hi

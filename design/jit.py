@@ -5,18 +5,31 @@ compiled, it runs about an order of magnitude faster than CasADi's virtual
 machine. Compilation needs a C compiler (``cc``/``gcc``/``clang``); without
 one the Function runs in the virtual machine and a warning says so.
 Set ``SUSPENSION_JIT=0`` to switch compilation off.
+
+:func:`compile_library` builds a C source into a shared library loaded with
+``ctypes`` (the linear fast path, :mod:`design.linear_kernel`), cached per
+process by source. Every build runs in a temporary folder that is removed as
+soon as the library is loaded.
 """
 
+import ctypes
+import hashlib
 import os
 import shutil
+import subprocess
 import tempfile
+import threading
 import warnings
 
 import casadi as ca
 
-__all__ = ["compiler", "compile_function"]
+__all__ = ["compiler", "compile_function", "compile_library", "FLAGS"]
 
-_DIR = None
+FLAGS = ("-O3", "-march=native")
+"""Optimisation flags of every compilation."""
+
+_LIBRARIES = {}
+_LOCK = threading.Lock()
 
 
 def compiler():
@@ -40,7 +53,6 @@ def compile_function(f, jit=None):
         None: compile when a compiler is available; True: compile (warn and
         fall back when there is none); False: never.
     """
-    global _DIR
     cc = compiler()
     if jit is False or (jit is None and cc is None):
         return f
@@ -49,12 +61,51 @@ def compile_function(f, jit=None):
                       "virtual machine (slower); install gcc to compile it",
                       RuntimeWarning, stacklevel=2)
         return f
-    if _DIR is None:
-        _DIR = tempfile.mkdtemp(prefix="casadi_jit_")
-    opts = {"jit": True, "compiler": "shell", "jit_cleanup": True,
-            "jit_options": {"compiler": cc, "flags": ["-O3", "-march=native"], "directory": _DIR,
-                            "verbose": False}}
     names_in = [f.name_in(i) for i in range(f.n_in())]
     names_out = [f.name_out(i) for i in range(f.n_out())]
     sym = [ca.MX.sym(n, f.sparsity_in(i)) for i, n in enumerate(names_in)]
-    return ca.Function(f.name() + "_jit", sym, f.call(sym), names_in, names_out, opts)
+    # the library is loaded when the Function is built: the folder goes then (we
+    # remove it, so CasADi must not try to remove its files again later)
+    with tempfile.TemporaryDirectory(prefix="casadi_jit_") as folder:
+        opts = {"jit": True, "compiler": "shell", "jit_cleanup": False,
+                "jit_options": {"compiler": cc, "flags": list(FLAGS), "directory": folder,
+                                "verbose": False, "cleanup": False}}
+        return ca.Function(f.name() + "_jit", sym, f.call(sym), names_in, names_out, opts)
+
+
+def compile_library(source):
+    """Compile C ``source`` into a shared library and load it (cached per process).
+
+    Parameters
+    ----------
+    source : str
+        C99 source.
+
+    Returns
+    -------
+    ctypes.CDLL
+
+    Raises
+    ------
+    RuntimeError
+        No compiler, or the compilation failed (with the compiler's message).
+    """
+    key = hashlib.sha256(source.encode()).hexdigest()
+    with _LOCK:
+        if key in _LIBRARIES:
+            return _LIBRARIES[key]
+        cc = compiler()
+        if cc is None:
+            raise RuntimeError("no C compiler found: install gcc (or set SUSPENSION_JIT=1)")
+        with tempfile.TemporaryDirectory(prefix="suspension_kernel_") as folder:
+            c_file = os.path.join(folder, "kernel.c")
+            so_file = os.path.join(folder, "kernel.so")
+            with open(c_file, "w") as fh:
+                fh.write(source)
+            cmd = [cc, *FLAGS, "-std=c99", "-shared", "-fPIC", c_file, "-o", so_file, "-lm"]
+            proc = subprocess.run(cmd, capture_output=True, text=True)
+            if proc.returncode != 0:
+                raise RuntimeError(f"{cc} failed to compile the kernel: {proc.stderr.strip()}")
+            lib = ctypes.CDLL(so_file)   # mapped in memory: the file can be removed
+        _LIBRARIES[key] = lib
+        return lib

@@ -20,11 +20,27 @@ Alongside the states every block accumulates, for each output :math:`y_j`,
 :math:`\sum w y_j^2`, :math:`\sum w y_j`, :math:`\max w |y_j|` and the
 lift-off count (see :mod:`design.criteria`). The ISO 2631-1 :math:`W_k`
 filter is appended to the model (output ``acc_wk``) unless
-``weighting=False``.
+``weighting=False``. Long horizons are cut into chunks of at most
+:data:`CHUNK` samples, one Function called in turn with the states and the
+accumulators carried over, so memory grows linearly with the horizon.
+
+Fast path: for a linear model and a fixed-step scheme, :meth:`~MultipleShooting.run`
+and :meth:`~MultipleShooting.run_batch` use a compiled numeric recursion
+(:mod:`design.linear_kernel`): the same one-sample map
+:math:`\Phi(p), \Gamma(p)`, many designs in lockstep, only the accumulators a
+request needs. The criteria agree with the symbolic path to rounding (1e-12
+relative). The symbolic path serves derivatives (IPOPT, :meth:`gaps`),
+nonlinear models, adaptive integrators, and runs without a C compiler.
+
+Stability: for a linear model the spectral radius of :math:`\Phi` is checked
+per design (:meth:`~MultipleShooting.spectral_radius`); an unstable
+discretisation gives a ``ValueError`` naming a stable ``M`` in
+:meth:`~MultipleShooting.run`, and ``inf`` criteria in
+:meth:`~MultipleShooting.run_batch`.
 """
 
+import os
 from dataclasses import dataclass
-from functools import cached_property
 
 import casadi as ca
 import numpy as np
@@ -33,12 +49,16 @@ import pandas as pd
 from models.weighting import with_wk
 
 from .criteria import accumulator_layout, criteria_from_accumulators
-from .integrators import ADAPTIVE, check_integrator, fixed_step
-from .jit import compile_function
+from .integrators import ADAPTIVE, check_integrator, fixed_step, stable_steps
+from .jit import compile_function, compiler
+from .linear_kernel import STABILITY_TOL, Kernel, LinearMap, NotSupported
 
-__all__ = ["MultipleShooting", "SimulationResult", "largest_divisor"]
+__all__ = ["MultipleShooting", "SimulationResult", "largest_divisor", "CHUNK"]
 
 _CACHE = {}
+
+CHUNK = 10000
+"""Samples per chunk of the symbolic trajectory (memory linear in the horizon)."""
 
 
 def _flat(v):
@@ -91,10 +111,14 @@ class MultipleShooting:
         above this).
     jit : bool or None
         Compile the trajectory Function (None: when a C compiler exists).
+    fast : bool or None
+        Use the numeric fast path for linear models (None: when the model is
+        linear, the scheme fixed-step and a C compiler exists; False: never;
+        ``SUSPENSION_FAST=0`` also switches it off).
     """
 
     def __init__(self, model, n, dt, N=1, M=1, integrator="rk4", weighting=True,
-                 block=20, jit=None):
+                 block=20, jit=None, fast=None):
         check_integrator(integrator, M)
         if not (isinstance(n, (int, np.integer)) and n >= 1):
             raise ValueError(f"n = {n!r} samples: it must be an integer >= 1")
@@ -113,6 +137,8 @@ class MultipleShooting:
         self.q_names, self.qmax_names = accumulator_layout(self.model.outputs)
         self._key = (self.model.f.serialize(), self.n, self.dt, self.N, self.M,
                      self.integrator, self.S, self.jit)
+        self.linear = integrator not in ADAPTIVE and self.model.is_linear
+        self._fast = fast
 
     # ---- construction ----
     @property
@@ -180,25 +206,48 @@ class MultipleShooting:
         return ca.Function("block", [x0, U, W, p], [xf, q, qmax, Y],
                            ["x0", "u", "w", "p"], ["xf", "q", "qmax", "y"])
 
+    def _accumulate(self, count, history=True):
+        """``count`` blocks chained, accumulators carried:
+        ``(z0, u, w, p) -> (zf[, y])`` with ``z = (x, q, qmax)``."""
+        def build():
+            m, B = self.model, self.block
+            nq = len(self.q_names)
+            z = ca.MX.sym("z", m.nx + nq + len(self.qmax_names))
+            U = ca.MX.sym("u", m.nu, self.S)
+            W = ca.MX.sym("w", 1, self.S)
+            p = ca.MX.sym("p", len(m.parameters))
+            xf, q, qmax, Y = B(z[:m.nx], U, W, p)
+            znext = ca.vertcat(xf, z[m.nx:m.nx + nq] + q, ca.fmax(z[m.nx + nq:], qmax))
+            step = ca.Function("chain_step", [z, U, W, p], [znext] + ([Y] if history else []))
+            return step.mapaccum("chain", count)
+        return self._cached(("accumulate", count, history), build)
+
     def _chain(self, count, name, history=True):
-        """``count`` blocks chained: ``(x0, u, w, p) -> (xf, q, qmax[, y])``."""
-        m, B = self.model, self.block
+        """``count`` blocks chained: ``(x0, u, w, p) -> (xf, q, qmax[, y])``.
+
+        The blocks run in chunks of at most :data:`CHUNK` samples (one
+        Function, called in turn, plus one for the remainder), so the graph and
+        its memory grow linearly with ``count``; the accumulation order is the
+        same as one chain over the whole horizon.
+        """
+        m = self.model
         nq, nqm = len(self.q_names), len(self.qmax_names)
-        z = ca.MX.sym("z", m.nx + nq + nqm)
-        U = ca.MX.sym("u", m.nu, self.S)
-        W = ca.MX.sym("w", 1, self.S)
-        p = ca.MX.sym("p", len(m.parameters))
-        xf, q, qmax, Y = B(z[:m.nx], U, W, p)
-        znext = ca.vertcat(xf, z[m.nx:m.nx + nq] + q, ca.fmax(z[m.nx + nq:], qmax))
-        step = ca.Function("chain_step", [z, U, W, p], [znext] + ([Y] if history else []))
-        acc = step.mapaccum("chain", count)
+        per = max(1, min(count, CHUNK // self.S))
+        pieces = [per] * (count // per) + ([count % per] if count % per else [])
         x0 = ca.MX.sym("x0", m.nx)
         Ua = ca.MX.sym("u", m.nu, self.S * count)
         Wa = ca.MX.sym("w", 1, self.S * count)
-        out = acc.call([ca.vertcat(x0, ca.DM.zeros(nq + nqm)), Ua, Wa, p])
-        zf = out[0][:, -1]
+        p = ca.MX.sym("p", len(m.parameters))
+        z, Ys, start = ca.vertcat(x0, ca.DM.zeros(nq + nqm)), [], 0
+        for c in pieces:
+            cols = slice(start * self.S, (start + c) * self.S)
+            out = self._accumulate(c, history).call([z, Ua[:, cols], Wa[:, cols], p])
+            z = out[0][:, -1]
+            Ys += out[1:]
+            start += c
         return ca.Function(name, [x0, Ua, Wa, p],
-                           [zf[:m.nx], zf[m.nx:m.nx + nq], zf[m.nx + nq:]] + out[1:],
+                           [z[:m.nx], z[m.nx:m.nx + nq], z[m.nx + nq:]]
+                           + ([ca.horzcat(*Ys)] if history else []),
                            ["x0", "u", "w", "p"], ["xf", "q", "qmax", "y"][:3 + history])
 
     @property
@@ -299,6 +348,108 @@ class MultipleShooting:
                              f"{self.dt:g} s grid: widen it")
         return w.reshape(1, -1)
 
+    # ---- fast path and stability (linear models, fixed-step schemes) ----
+    @property
+    def linear_map(self):
+        """The one-sample map split by kind (:class:`design.linear_kernel.LinearMap`),
+        or None for a nonlinear model or an adaptive integrator."""
+        if not self.linear:
+            return None
+        key = ("linear_map", self.model.f.serialize(), self.dt, self.integrator, self.M)
+        if key not in _CACHE:
+            _CACHE[key] = LinearMap(self.model, self.dt, self.integrator, self.M)
+        return _CACHE[key]
+
+    @property
+    def fast(self):
+        """True when :meth:`run` and :meth:`run_batch` take the numeric fast path."""
+        if self._fast is False or os.environ.get("SUSPENSION_FAST", "1") == "0":
+            return False
+        if not self.linear or compiler() is None:
+            return False
+        return self.linear_map.outputs_supported
+
+    def spectral_radius(self, P):
+        """Spectral radius of the one-sample map per design.
+
+        Parameters
+        ----------
+        P : array_like, shape (k, n_p) or (n_p,)
+
+        Returns
+        -------
+        ndarray, shape (k,)
+            NaN for a nonlinear model or an adaptive integrator. Above
+            ``1 + 1e-9`` the fixed-step recursion is unstable.
+        """
+        P = np.atleast_2d(np.asarray(P, float))
+        if not self.linear:
+            return np.full(P.shape[0], np.nan)
+        lm = self.linear_map
+        return lm.spectral_radius(lm.coefficients(P))
+
+    def _check_stable(self, p, rho):
+        """ValueError naming the remedy when the design's recursion is unstable."""
+        if not rho > 1 + STABILITY_TOL:
+            return
+        A = self.model.linearize(np.asarray(p, float))[0]
+        lam = np.linalg.eigvals(A)
+        worst = lam[np.argmax(lam.real)]
+        if worst.real > STABILITY_TOL * max(1.0, np.max(np.abs(lam))):
+            raise ValueError(f"this design is unstable itself (eigenvalue {worst:.4g} 1/s "
+                             "has a positive real part): no time step makes it stable; "
+                             "change the design")
+        M = stable_steps(self.integrator, lam, self.dt, STABILITY_TOL)
+        hint = f", e.g. M = {M}" if M else ""
+        raise ValueError(f"the {self.integrator} step with dt = {self.dt:g} s (M = {self.M}) "
+                         f"is unstable for this design (spectral radius {rho:.6g}): use a "
+                         f"smaller dt or more substeps M{hint}")
+
+    def _request(self, needed):
+        """Accumulators for the criteria ``needed`` (None: all):
+        ``(stats, lift, names)``."""
+        m = self.model
+        table = {}
+        for j, o in enumerate(m.outputs):
+            table[f"{o}_rms"], table[f"{o}_mean"], table[f"{o}_peak"] = \
+                [(j, "sq")], [(j, "sum")], [(j, "max")]
+        if "travel" in m.outputs:
+            table["sws_rms"] = table["travel_rms"]
+        if "dtl" in m.outputs:
+            table["lift_off_fraction"] = [(m.output_index("dtl"), "lift")]
+        names = list(table) if needed is None else list(needed)
+        unknown = sorted(set(names) - set(table) - {"unstable"})
+        if unknown:
+            raise ValueError(f"unknown criteria {', '.join(unknown)}: choose from "
+                             f"{', '.join(sorted(table))} or 'unstable'")
+        want = sorted({w for name in names if name != "unstable" for w in table[name]})
+        stats = tuple(w for w in want if w[1] != "lift")
+        lift = next((j for j, kind in want if kind == "lift"), None)
+        if self.linear_map is not None and self.linear_map.load is None:
+            lift = None
+        return stats, lift, tuple(names)
+
+    def _kernel(self, stats, lift, history=False):
+        key = ("kernel_c", self.model.f.serialize(), self.dt, self.integrator, self.M,
+               stats, lift, history)
+        if key not in _CACHE:
+            _CACHE[key] = Kernel(self.linear_map, stats, lift, history)
+        return _CACHE[key]
+
+    def _accumulators(self, stats, lift, a, count):
+        """Full ``(q, qmax)`` from a kernel's accumulators (NaN where not kept)."""
+        ny = self.model.ny
+        q, qmax = np.full(2 * ny + 2, np.nan), np.full(ny, np.nan)
+        for v, (j, kind) in zip(a, stats):
+            if kind == "max":
+                qmax[j] = v
+            else:
+                q[j + (ny if kind == "sum" else 0)] = v
+        if lift is not None:
+            q[2 * ny] = a[len(stats)]
+        q[2 * ny + 1] = count
+        return q, qmax
+
     def run(self, road, p, window=None):
         """Simulate one design from rest at static equilibrium.
 
@@ -314,32 +465,95 @@ class MultipleShooting:
         Returns
         -------
         SimulationResult
+
+        Raises
+        ------
+        ValueError
+            Bad input, or a fixed-step recursion that is unstable for this
+            design (the message names a stable ``M``).
         """
         U = self.inputs(road)
-        _, q, qmax, Y = self.trajectory(np.zeros(self.model.nx), U, self.window(window),
-                                        np.asarray(p, float))
-        hist = pd.DataFrame(np.array(Y.full()).T, columns=list(self.model.outputs))
+        W = self.window(window)
+        p = np.asarray(p, float)
+        if self.linear:
+            lm = self.linear_map
+            C = lm.coefficients(p[None, :])
+            self._check_stable(p, lm.spectral_radius(C)[0])
+        if self.fast:
+            stats, lift, _ = self._request(None)
+            kern = self._kernel(stats, lift, history=True)
+            _, a, Y = kern.run1(np.ascontiguousarray(U.T), np.ascontiguousarray(W.ravel()),
+                                C[:, 0], history=True)
+            q, qmax = self._accumulators(stats, lift, a, W.sum())
+        else:
+            _, q, qmax, Y = self.trajectory(np.zeros(self.model.nx), U, W, p)
+            Y = np.array(Y.full()).T
+        hist = pd.DataFrame(Y, columns=list(self.model.outputs), copy=False)
         for i, name in reversed(list(enumerate(self.model.inputs))):
             hist.insert(0, name, U[i])
         hist.insert(0, "t", np.arange(self.n) * self.dt)
         return SimulationResult(hist, self.criteria(q, qmax))
 
-    def run_batch(self, road, P, window=None, threads=2):
+    def run_batch(self, road, P, window=None, threads=2, needed=None):
         """Criteria of many designs on the same road (common random numbers).
 
         Parameters
         ----------
         P : array_like, shape (k, n_p)
             One design per row.
+        threads : int
+            Threads sharing the designs.
+        needed : iterable of str, optional
+            The criteria wanted (names of :mod:`design.criteria`, plus
+            ``"unstable"``: 1.0 for a design whose fixed-step recursion is
+            unstable, else 0.0); None: every criterion. The fast path then
+            keeps only the accumulators these need.
 
         Returns
         -------
         list of dict
-            Criteria per design; a design whose simulation is not finite gives
-            NaN criteria.
+            Criteria per design (only the ``needed`` ones when given); a
+            design whose fixed-step recursion is unstable (spectral radius
+            above ``1 + 1e-9``) gives ``inf`` criteria; one whose simulation
+            is not finite gives NaN criteria.
         """
         P = np.atleast_2d(np.asarray(P, float))
-        F = self.batch(P.shape[0], threads)
-        _, q, qmax = F(np.zeros(self.model.nx), self.inputs(road), self.window(window), P.T)
-        q, qmax = np.array(q.full()), np.array(qmax.full())
-        return [self.criteria(q[:, i], qmax[:, i]) for i in range(P.shape[0])]
+        k = P.shape[0]
+        stats, lift, names = self._request(needed)
+        U, W = self.inputs(road), self.window(window)
+        stable = np.ones(k, bool)
+        if self.linear:
+            lm = self.linear_map
+            C = lm.coefficients(P)
+            stable = ~(lm.spectral_radius(C) > 1 + STABILITY_TOL)
+        idx = np.flatnonzero(stable)
+        out = [None] * k
+        if idx.size and self.fast:
+            kern = self._kernel(stats, lift)
+            u, w = np.ascontiguousarray(U.T), np.ascontiguousarray(W.ravel())
+            if idx.size == 1:
+                A = kern.run1(u, w, C[:, idx[0]])[1][:, None]
+            else:
+                A = kern.run_many(u, w, np.ascontiguousarray(C[:, idx]), threads)
+            count = W.sum()
+            for col, i in enumerate(idx):
+                out[i] = self.criteria(*self._accumulators(stats, lift, A[:, col], count))
+        elif idx.size:
+            F = self.batch(idx.size, threads)
+            _, q, qmax = F(np.zeros(self.model.nx), U, W, P[idx].T)
+            q, qmax = np.array(q.full()), np.array(qmax.full())
+            for col, i in enumerate(idx):
+                out[i] = self.criteria(q[:, col], qmax[:, col])
+        keys = names if needed is not None else None
+        result = []
+        for i in range(k):
+            crit = out[i] if stable[i] else dict.fromkeys(self._all_names(), np.inf)
+            if keys is not None:
+                crit = {name: (0.0 if stable[i] else 1.0) if name == "unstable" else crit[name]
+                        for name in keys}
+            result.append(crit)
+        return result
+
+    def _all_names(self):
+        return criteria_from_accumulators(np.ones(len(self.q_names)), np.ones(len(self.qmax_names)),
+                                          self.model.outputs).keys()

@@ -1,0 +1,381 @@
+r"""Numeric fast path for models whose state equation is linear.
+
+For such a model a fixed-step scheme (:mod:`design.integrators`) is a linear
+one-sample map, :math:`x_{k+1} = \Phi(p) x_k + \Gamma(p) u_k`, with
+:math:`\Phi, \Gamma` the Jacobians of the scheme (exactly as the symbolic
+shooting block computes them). :class:`LinearMap` splits every entry of
+:math:`\Phi, \Gamma` and of the outputs into three kinds:
+
+* zero: left out;
+* constant (does not depend on ``p``, e.g. the whole ISO 2631-1 :math:`W_k`
+  block, driven by the body acceleration only): written into the C source;
+* per design: one row of the coefficient matrix, computed once per design by
+  a CasADi Function mapped over the parameter columns.
+
+Outputs must be linear in ``(x, u)`` or a product of two linear forms (the
+actuator power :math:`F_a (\dot x_s - \dot x_u)`); anything else is refused
+and the caller keeps the symbolic path.
+
+:class:`Kernel` generates a C recursion specialised to that structure and to
+the criteria a request needs (``sum w y^2``, ``sum w y``, ``max w |y|`` per
+output, the lift-off count), compiles it once per process
+(:func:`design.jit.compile_library`), and runs ``LANES`` designs in lockstep
+(designs in the inner loop, so the compiler vectorises across them); groups of
+designs are split over threads (ctypes releases the GIL). ``run1`` advances
+one design and can write the output history.
+
+The spectral radius of :math:`\Phi` per design (:meth:`LinearMap.spectral_radius`)
+uses the block-triangular structure: the eigenvalues are those of the
+diagonal blocks (strongly connected components of the sparsity pattern);
+constant blocks are solved once.
+"""
+
+import ctypes
+import os
+import threading
+from concurrent.futures import ThreadPoolExecutor
+
+import casadi as ca
+import numpy as np
+
+from .integrators import fixed_step
+from .jit import compile_library
+
+__all__ = ["LinearMap", "Kernel", "NotSupported", "LANES", "STABILITY_TOL"]
+
+LANES = 8
+"""Designs advanced in lockstep by the batched kernel (one AVX-512 vector)."""
+
+STABILITY_TOL = 1e-9
+"""A map is unstable when its spectral radius exceeds ``1 + STABILITY_TOL``."""
+
+
+class NotSupported(ValueError):
+    """The model's structure has no fast path (the symbolic path applies)."""
+
+
+def _classify(e, p):
+    """``("zero", 0)``, ``("const", value)`` or ``("var", expr)`` for a scalar SX."""
+    if e.is_zero():
+        return "zero", 0.0
+    if not ca.depends_on(e, p):
+        v = float(ca.Function("v", [], [e])()["o0"])
+        if not np.isfinite(v):
+            raise NotSupported(f"a constant coefficient is {v}")
+        return ("zero", 0.0) if v == 0.0 else ("const", v)
+    return "var", e
+
+
+class LinearMap:
+    """The one-sample map and the outputs of a linear model, split by kind.
+
+    Parameters
+    ----------
+    model : models.Model
+        ``model.is_linear`` must hold.
+    dt : float
+    method : {"rk4", "euler"}
+    M : int
+
+    Attributes
+    ----------
+    coef : casadi.Function
+        ``p -> c``: the per-design coefficients (a column).
+    outputs_supported : bool
+        False when an output is neither linear nor a product of linear forms
+        (then only :meth:`spectral_radius` is available).
+    """
+
+    def __init__(self, model, dt, method="rk4", M=1):
+        m = model
+        nx, nu = m.nx, m.nu
+        self.nx, self.nu, self.ny = nx, nu, m.ny
+        x, u = ca.SX.sym("x", nx), ca.SX.sym("u", nu)
+        p = ca.SX.sym("p", len(m.parameters))
+        z, zero = ca.vertcat(x, u), ca.DM.zeros(nx + nu)
+        xf = fixed_step(m, dt, method, M)(x, u, p)
+        Phi = ca.substitute(ca.jacobian(xf, x), z, zero)
+        Gam = ca.substitute(ca.jacobian(xf, u), z, zero)
+        self._var = []                      # per-design expressions
+        self.phi = [[self._entry(Phi[i, j], p) for j in range(nx)] for i in range(nx)]
+        self.gamma = [[self._entry(Gam[i, j], p) for j in range(nu)] for i in range(nx)]
+        self.outputs_supported = True
+        self.y = []                         # per output: ("lin", row) or ("mul", a, b)
+        y = m.f(x, u, p)[1]
+        try:
+            for j in range(m.ny):
+                self.y.append(self._output(y[j], z, zero, p))
+            self.load = (None if m.load is None
+                         else self._entry(ca.SX(m.static_load(p)), p))
+        except NotSupported:
+            self.outputs_supported = False
+        self.nc = len(self._var)
+        self.coef = ca.Function("coef", [p], [ca.vertcat(*self._var) if self._var
+                                              else ca.SX.zeros(0, 1)], ["p"], ["c"])
+        self._maps = {}
+        self._blocks = self._diagonal_blocks()
+
+    def _entry(self, e, p):
+        kind, v = _classify(e, p)
+        if kind == "var":
+            self._var.append(v)
+            return "var", len(self._var) - 1
+        return kind, v
+
+    def _linear(self, e, z, zero, p):
+        """``(offset, row)`` of an affine scalar, or NotSupported."""
+        J = ca.jacobian(e, z)
+        if ca.depends_on(J, z):
+            raise NotSupported("output not affine")
+        J = ca.substitute(J, z, zero)
+        return (self._entry(ca.substitute(e, z, zero), p),
+                [self._entry(J[0, i], p) for i in range(z.numel())])
+
+    def _output(self, e, z, zero, p):
+        if not ca.depends_on(ca.jacobian(e, z), z):
+            return ("lin",) + self._linear(e, z, zero, p)
+        if e.is_op(ca.OP_MUL):
+            return ("mul", self._linear(e.dep(0), z, zero, p), self._linear(e.dep(1), z, zero, p))
+        raise NotSupported("output neither affine nor a product of affine forms")
+
+    # ---- numeric use ----
+    def coefficients(self, P):
+        """Coefficient matrix ``(nc, k)`` of the designs ``P`` ``(k, n_p)``."""
+        k = P.shape[0]
+        if k not in self._maps:
+            if len(self._maps) > 16:
+                self._maps.clear()
+            self._maps[k] = self.coef.map(k)
+        return np.array(self._maps[k](P.T).full()).reshape(self.nc, k)
+
+    def matrices(self, C):
+        """``Phi`` ``(k, nx, nx)`` from coefficient columns ``C`` ``(nc, k)``."""
+        k = C.shape[1]
+        Phi = np.zeros((k, self.nx, self.nx))
+        for i, row in enumerate(self.phi):
+            for j, (kind, v) in enumerate(row):
+                if kind == "const":
+                    Phi[:, i, j] = v
+                elif kind == "var":
+                    Phi[:, i, j] = C[v]
+        return Phi
+
+    def _diagonal_blocks(self):
+        """Diagonal blocks of ``Phi`` (strongly connected components of its pattern)."""
+        n = self.nx
+        S = np.array([[kind != "zero" for kind, _ in row] for row in self.phi]) | np.eye(n, dtype=bool)
+        R = S.copy()
+        for _ in range(int(np.ceil(np.log2(max(n, 2)))) + 1):   # transitive closure
+            R = R | ((R.astype(int) @ R.astype(int)) > 0)
+        seen, blocks = set(), []
+        for i in range(n):
+            if i not in seen:
+                comp = [j for j in range(n) if R[i, j] and R[j, i]]
+                seen.update(comp)
+                const = all(self.phi[a][b][0] != "var" for a in comp for b in comp)
+                blocks.append((comp, const))
+        return blocks
+
+    def spectral_radius(self, C):
+        """Spectral radius of ``Phi`` per design, ``(k,)``, from coefficients ``C``."""
+        k = C.shape[1]
+        Phi = self.matrices(C) if k else np.zeros((0, self.nx, self.nx))
+        rho = np.zeros(k)
+        for comp, const in self._blocks:
+            if k == 0:
+                break
+            ix = np.ix_(comp, comp)
+            if const:
+                r = np.max(np.abs(np.linalg.eigvals(Phi[0][ix])))
+                rho = np.maximum(rho, r)
+            else:
+                B = Phi[(slice(None),) + ix]
+                ok = np.all(np.isfinite(B), axis=(1, 2))
+                r = np.full(k, np.inf)
+                if ok.any():
+                    r[ok] = np.max(np.abs(np.linalg.eigvals(B[ok])), axis=1)
+                rho = np.maximum(rho, r)
+        return rho
+
+
+# ------------------------------------------------------------------ C kernel
+
+def _lit(v):
+    return repr(float(v))
+
+
+class Kernel:
+    """A compiled recursion for one :class:`LinearMap` and one request.
+
+    Parameters
+    ----------
+    lmap : LinearMap
+    stats : sequence of (int, str)
+        ``(output index, kind)`` with kind ``"sq"``, ``"sum"`` or ``"max"``:
+        the accumulators to keep, in this order.
+    lift : int or None
+        Output index of ``dtl`` when the lift-off count is wanted.
+    history : bool
+        ``run1`` can write every output at every sample.
+    """
+
+    def __init__(self, lmap, stats, lift=None, history=False):
+        self.lmap, self.stats, self.lift, self.history = lmap, tuple(stats), lift, history
+        self.na = len(self.stats) + (lift is not None)
+        src = self.source()
+        lib = compile_library(src)
+        vp, ci = ctypes.c_void_p, ctypes.c_int
+        self._run1 = lib.run1
+        self._run1.argtypes = [ci, vp, vp, vp, vp, vp, vp]
+        self._batch = lib.batch
+        self._batch.argtypes = [ci, ci, vp, vp, vp, vp, vp]
+        self._run1.restype = self._batch.restype = None
+
+    # ---- code generation ----
+    def _body(self, L, history):
+        lm = self.lmap
+        nx, nu = lm.nx, lm.nu
+        zname = [f"x{i}" for i in range(nx)] + [f"u{i}" for i in range(nu)]
+
+        def coef(kind, v):
+            return _lit(v) if kind == "const" else f"c[{v * L}{' + d' if L > 1 else ''}]"
+
+        def dot(terms, offset=("zero", 0.0)):
+            parts = []
+            if offset[0] != "zero":
+                parts.append(coef(*offset))
+            for (kind, v), zn in terms:
+                if kind == "zero":
+                    continue
+                if kind == "const" and v == 1.0:
+                    parts.append(zn)
+                elif kind == "const" and v == -1.0:
+                    parts.append(f"-{zn}")
+                else:
+                    parts.append(f"{coef(kind, v)} * {zn}")
+            return " + ".join(parts) if parts else "0.0"
+
+        lane = " + d" if L > 1 else ""
+        lines = [f"const double x{i} = x[{i * L}{lane}];" for i in range(nx)]
+        wanted = sorted({j for j, _ in self.stats} | ({self.lift} if self.lift is not None
+                                                        else set()) |
+                        (set(range(lm.ny)) if history else set()))
+        for j in wanted:
+            out = lm.y[j]
+            if out[0] == "lin":
+                _, off, row = out
+                lines.append(f"const double y{j} = {dot(zip(row, zname), off)};")
+            else:
+                (oa, ra), (ob, rb) = out[1], out[2]
+                lines.append(f"const double y{j} = ({dot(zip(ra, zname), oa)}) * "
+                             f"({dot(zip(rb, zname), ob)});")
+        for a, (j, kind) in enumerate(self.stats):
+            acc = f"a[{a * L}{lane}]"
+            if kind == "sq":
+                lines.append(f"{acc} += wk * (y{j} * y{j});")
+            elif kind == "sum":
+                lines.append(f"{acc} += wk * y{j};")
+            else:
+                lines.append(f"{{ const double t = fabs(y{j}) * wk; "
+                             f"{acc} = t > {acc} ? t : {acc}; }}")
+        if self.lift is not None:
+            acc = f"a[{len(self.stats) * L}{lane}]"
+            lines.append(f"{acc} += (y{self.lift} < -({coef(*lm.load)})) ? wk : 0.0;")
+        if history:
+            lines.append("if (y) {")
+            lines += [f"    y[(long)k * {lm.ny} + {j}] = y{j};" for j in range(lm.ny)]
+            lines.append("}")
+        for i in range(nx):
+            terms = list(zip(lm.phi[i], zname[:nx])) + list(zip(lm.gamma[i], zname[nx:]))
+            lines.append(f"x[{i * L}{lane}] = {dot(terms)};")
+        return lines
+
+    def _function(self, name, L, history):
+        nu = self.lmap.nu
+        body = "\n            ".join(self._body(L, history))
+        ins = " ".join(f"const double u{i} = u[(long)k * {nu} + {i}];" for i in range(nu))
+        loop = (f"for (int d = 0; d < {L}; ++d) {{\n            {body}\n        }}"
+                if L > 1 else f"{{\n            {body}\n        }}")
+        return f"""
+{"" if name == "run1" else "static "}void {name}(int n, const double *restrict u, const double *restrict w,
+        const double *restrict c, double *restrict x, double *restrict a, double *restrict y)
+{{
+    for (int k = 0; k < n; ++k) {{
+        const double wk = w[k];
+        {ins}
+        {loop}
+    }}
+}}
+"""
+
+    def source(self):
+        """The C source of ``run1`` (one design) and ``batch`` (groups of ``LANES``)."""
+        lm = self.lmap
+        return ("/* generated by design.linear_kernel: x+ = Phi x + Gamma u, criteria "
+                "accumulators */\n#include <math.h>\n#include <stddef.h>\n"
+                + self._function("run1", 1, self.history)
+                + self._function("lanes", LANES, False)
+                + f"""
+void batch(int groups, int n, const double *u, const double *w, const double *c,
+           double *x, double *a)
+{{
+    for (int g = 0; g < groups; ++g)
+        lanes(n, u, w, c + (long)g * {lm.nc * LANES}, x + (long)g * {lm.nx * LANES},
+              a + (long)g * {self.na * LANES}, NULL);
+}}
+""")
+
+    # ---- numeric use ----
+    def run1(self, u, w, c, history=False):
+        """One design: ``u`` ``(n, nu)``, ``w`` ``(n,)``, ``c`` ``(nc,)``.
+
+        Returns ``(x_final, accumulators[, y (n, ny)])``.
+        """
+        n = w.size
+        x = np.zeros(self.lmap.nx)
+        a = np.zeros(self.na)
+        y = np.empty((n, self.lmap.ny)) if history else None
+        c = np.ascontiguousarray(c, float)
+        self._run1(n, u.ctypes.data, w.ctypes.data, c.ctypes.data, x.ctypes.data,
+                   a.ctypes.data, None if y is None else y.ctypes.data)
+        return (x, a, y) if history else (x, a)
+
+    def run_many(self, u, w, C, threads=2):
+        """Accumulators ``(na, k)`` of the designs with coefficients ``C`` ``(nc, k)``."""
+        nc, k = C.shape
+        L = LANES
+        groups = -(-k // L)
+        pad = groups * L - k
+        if pad:
+            C = np.concatenate([C, np.repeat(C[:, -1:], pad, axis=1)], axis=1)
+        Cg = np.ascontiguousarray(C.reshape(nc, groups, L).transpose(1, 0, 2))
+        X = np.zeros((groups, self.lmap.nx, L))
+        A = np.zeros((groups, self.na, L))
+        n = w.size
+        parts = max(1, min(int(threads), groups))
+        bounds = [round(i * groups / parts) for i in range(parts + 1)]
+
+        def work(i):
+            g0, g1 = bounds[i], bounds[i + 1]
+            if g1 > g0:
+                self._batch(g1 - g0, n, u.ctypes.data, w.ctypes.data, Cg[g0:].ctypes.data,
+                            X[g0:].ctypes.data, A[g0:].ctypes.data)
+
+        if parts == 1:
+            work(0)
+        else:
+            list(_pool(parts).map(work, range(parts)))
+        return A.transpose(1, 0, 2).reshape(self.na, groups * L)[:, :k]
+
+
+_POOLS = {}
+_POOL_LOCK = threading.Lock()
+
+
+def _pool(threads):
+    """A persistent thread pool of ``threads`` workers (per process)."""
+    with _POOL_LOCK:
+        key = (os.getpid(), threads)
+        if key not in _POOLS:
+            _POOLS[key] = ThreadPoolExecutor(threads, thread_name_prefix="linear_kernel")
+        return _POOLS[key]
