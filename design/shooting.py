@@ -222,6 +222,15 @@ class MultipleShooting:
             return step.mapaccum("chain", count)
         return self._cached(("accumulate", count, history), build)
 
+    def _pieces(self, count):
+        """Blocks per chunk: ``count`` blocks in chunks of at most :data:`CHUNK`
+        samples (equal chunks when a divisor is close, else one remainder)."""
+        most = max(1, CHUNK // self.S)
+        per = largest_divisor(count, most)
+        if 4 * per < min(count, most):
+            per = most
+        return [per] * (count // per) + ([count % per] if count % per else [])
+
     def _chain(self, count, name, history=True):
         """``count`` blocks chained: ``(x0, u, w, p) -> (xf, q, qmax[, y])``.
 
@@ -232,8 +241,7 @@ class MultipleShooting:
         """
         m = self.model
         nq, nqm = len(self.q_names), len(self.qmax_names)
-        per = max(1, min(count, CHUNK // self.S))
-        pieces = [per] * (count // per) + ([count % per] if count % per else [])
+        pieces = self._pieces(count)
         x0 = ca.MX.sym("x0", m.nx)
         Ua = ca.MX.sym("u", m.nu, self.S * count)
         Wa = ca.MX.sym("w", 1, self.S * count)
@@ -486,13 +494,28 @@ class MultipleShooting:
                                 C[:, 0], history=True)
             q, qmax = self._accumulators(stats, lift, a, W.sum())
         else:
-            _, q, qmax, Y = self.trajectory(np.zeros(self.model.nx), U, W, p)
-            Y = np.array(Y.full()).T
+            q, qmax, Y = self._run_symbolic(U, W, p)
         hist = pd.DataFrame(Y, columns=list(self.model.outputs), copy=False)
         for i, name in reversed(list(enumerate(self.model.inputs))):
             hist.insert(0, name, U[i])
         hist.insert(0, "t", np.arange(self.n) * self.dt)
         return SimulationResult(hist, self.criteria(q, qmax))
+
+    def _run_symbolic(self, U, W, p):
+        """The symbolic path of :meth:`run`: compiled chunks called in turn,
+        the history written into one array ``(n, ny)``."""
+        m = self.model
+        nq = len(self.q_names)
+        Y = np.empty((self.n, m.ny))
+        z, start = np.zeros(m.nx + nq + len(self.qmax_names)), 0
+        for c in self._pieces(self.n // self.S):
+            f = self._cached(("chunk", c), lambda: compile_function(self._accumulate(c), self.jit))
+            cols = slice(start * self.S, (start + c) * self.S)
+            zs, Yc = f(z, U[:, cols], W[:, cols], p)
+            z = np.array(zs[:, -1].full()).ravel()
+            Y[cols] = np.array(Yc.full()).T
+            start += c
+        return z[m.nx:m.nx + nq], z[m.nx + nq:], Y
 
     def run_batch(self, road, P, window=None, threads=2, needed=None):
         """Criteria of many designs on the same road (common random numbers).
