@@ -100,7 +100,7 @@ class LinearMap:
         self.phi = [[self._entry(Phi[i, j], p) for j in range(nx)] for i in range(nx)]
         self.gamma = [[self._entry(Gam[i, j], p) for j in range(nu)] for i in range(nx)]
         self.outputs_supported = True
-        self.y = []                         # per output: ("lin", row) or ("mul", a, b)
+        self.y = []     # per output: ("lin", offset, row) or ("mul", a, b, sign)
         y = m.f(x, u, p)[1]
         try:
             for j in range(m.ny):
@@ -134,8 +134,12 @@ class LinearMap:
     def _output(self, e, z, zero, p):
         if not ca.depends_on(ca.jacobian(e, z), z):
             return ("lin",) + self._linear(e, z, zero, p)
+        sign = 1.0
+        while e.is_op(ca.OP_NEG):
+            e, sign = e.dep(0), -sign
         if e.is_op(ca.OP_MUL):
-            return ("mul", self._linear(e.dep(0), z, zero, p), self._linear(e.dep(1), z, zero, p))
+            return ("mul", self._linear(e.dep(0), z, zero, p), self._linear(e.dep(1), z, zero, p),
+                    sign)
         raise NotSupported("output neither affine nor a product of affine forms")
 
     # ---- numeric use ----
@@ -266,8 +270,9 @@ class Kernel:
                 _, off, row = out
                 lines.append(f"const double y{j} = {dot(zip(row, zname), off)};")
             else:
-                (oa, ra), (ob, rb) = out[1], out[2]
-                lines.append(f"const double y{j} = ({dot(zip(ra, zname), oa)}) * "
+                (oa, ra), (ob, rb), sign = out[1:]
+                lines.append(f"const double y{j} = {'-' if sign < 0 else ''}"
+                             f"({dot(zip(ra, zname), oa)}) * "
                              f"({dot(zip(rb, zname), ob)});")
         for a, (j, kind) in enumerate(self.stats):
             acc = f"a[{a * L}{lane}]"
