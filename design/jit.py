@@ -13,6 +13,7 @@ soon as the library is loaded.
 """
 
 import ctypes
+import functools
 import hashlib
 import os
 import shutil
@@ -36,9 +37,13 @@ def compiler():
     """The C compiler found on PATH, or None."""
     if os.environ.get("SUSPENSION_JIT", "1") == "0":
         return None
+    return _which(os.environ.get("PATH", ""))
+
+
+@functools.lru_cache(maxsize=8)
+def _which(path):
     for name in ("gcc", "cc", "clang"):
-        path = shutil.which(name)
-        if path:
+        if shutil.which(name, path=path):
             return name
     return None
 

@@ -114,6 +114,7 @@ class LinearMap:
                                               else ca.SX.zeros(0, 1)], ["p"], ["c"])
         self._maps = {}
         self._blocks = self._diagonal_blocks()
+        self._const_rho = None
 
     def _entry(self, e, p):
         kind, v = _classify(e, p)
@@ -153,16 +154,20 @@ class LinearMap:
         return np.array(self._maps[k](P.T).full()).reshape(self.nc, k)
 
     def matrices(self, C):
-        """``Phi`` ``(k, nx, nx)`` from coefficient columns ``C`` ``(nc, k)``."""
+        """``Phi`` ``(k, nx, nx)`` and ``Gamma`` ``(k, nx, nu)`` from coefficient
+        columns ``C`` ``(nc, k)``."""
         k = C.shape[1]
-        Phi = np.zeros((k, self.nx, self.nx))
-        for i, row in enumerate(self.phi):
-            for j, (kind, v) in enumerate(row):
-                if kind == "const":
-                    Phi[:, i, j] = v
-                elif kind == "var":
-                    Phi[:, i, j] = C[v]
-        return Phi
+
+        def fill(entries, shape):
+            out = np.zeros((k,) + shape)
+            for i, row in enumerate(entries):
+                for j, (kind, v) in enumerate(row):
+                    if kind == "const":
+                        out[:, i, j] = v
+                    elif kind == "var":
+                        out[:, i, j] = C[v]
+            return out
+        return fill(self.phi, (self.nx, self.nx)), fill(self.gamma, (self.nx, self.nu))
 
     def _diagonal_blocks(self):
         """Diagonal blocks of ``Phi`` (strongly connected components of its pattern)."""
@@ -183,22 +188,25 @@ class LinearMap:
     def spectral_radius(self, C):
         """Spectral radius of ``Phi`` per design, ``(k,)``, from coefficients ``C``."""
         k = C.shape[1]
-        Phi = self.matrices(C) if k else np.zeros((0, self.nx, self.nx))
-        rho = np.zeros(k)
+        if self._const_rho is None:     # the constant blocks, once
+            Phi = self.matrices(np.zeros((self.nc, 1)))[0][0]
+            self._const_rho = max([np.max(np.abs(np.linalg.eigvals(Phi[np.ix_(c, c)])))
+                                   for c, const in self._blocks if const] or [0.0])
+        rho = np.full(k, self._const_rho)
         for comp, const in self._blocks:
-            if k == 0:
-                break
-            ix = np.ix_(comp, comp)
-            if const:
-                r = np.max(np.abs(np.linalg.eigvals(Phi[0][ix])))
-                rho = np.maximum(rho, r)
-            else:
-                B = Phi[(slice(None),) + ix]
-                ok = np.all(np.isfinite(B), axis=(1, 2))
-                r = np.full(k, np.inf)
-                if ok.any():
-                    r[ok] = np.max(np.abs(np.linalg.eigvals(B[ok])), axis=1)
-                rho = np.maximum(rho, r)
+            if const or k == 0:
+                continue
+            B = np.zeros((k, len(comp), len(comp)))
+            for a, i in enumerate(comp):
+                for b, j in enumerate(comp):
+                    kind, v = self.phi[i][j]
+                    if kind != "zero":
+                        B[:, a, b] = v if kind == "const" else C[v]
+            ok = np.all(np.isfinite(B), axis=(1, 2))
+            r = np.full(k, np.inf)
+            if ok.any():
+                r[ok] = np.max(np.abs(np.linalg.eigvals(B[ok])), axis=1)
+            rho = np.maximum(rho, r)
         return rho
 
 

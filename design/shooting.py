@@ -363,7 +363,7 @@ class MultipleShooting:
         or None for a nonlinear model or an adaptive integrator."""
         if not self.linear:
             return None
-        key = ("linear_map", self.model.f.serialize(), self.dt, self.integrator, self.M)
+        key = ("linear_map", self._key[0], self.dt, self.integrator, self.M)
         if key not in _CACHE:
             _CACHE[key] = LinearMap(self.model, self.dt, self.integrator, self.M)
         return _CACHE[key]
@@ -438,8 +438,7 @@ class MultipleShooting:
         return stats, lift, tuple(names)
 
     def _kernel(self, stats, lift, history=False):
-        key = ("kernel_c", self.model.f.serialize(), self.dt, self.integrator, self.M,
-               stats, lift, history)
+        key = ("kernel_c", self._key[0], self.dt, self.integrator, self.M, stats, lift, history)
         if key not in _CACHE:
             _CACHE[key] = Kernel(self.linear_map, stats, lift, history)
         return _CACHE[key]

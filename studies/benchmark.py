@@ -4,22 +4,32 @@ Every speed is a ratio against a peer timed in the same process on the same
 input, never an absolute promise:
 
 * one twin-accumulator evaluation (20 s class-D road at 1 ms, Wk filter on)
-  by our compiled evaluator versus ``scipy.signal.lsim`` of the exact ZOH
+  by our evaluator (the linear fast path; the symbolic path compiled and in
+  CasADi's virtual machine) versus ``scipy.signal.lsim`` of the exact ZOH
   system plus numpy criteria, with the criteria compared;
+* "the limit": the same recursion and criteria as a plain dense C loop
+  (``studies/limit.c``, -O3), one design and 40 designs in lockstep, against
+  one fast-path evaluation and a 40-design batch (1 and 2 threads); the
+  largest criteria difference between the fast and the symbolic path;
 * the stationary (Lyapunov) evaluation, one call and per design in a batch;
 * ES throughput: a lambda = 40 batch in one mapped call versus the same 40
   one by one;
-* wall time of a full 50-generation ES and of the IPOPT cross-checks;
+* wall time of a full 50-generation ES and of the IPOPT cross-checks (where
+  the shooting NLP's time goes: IPOPT's timing statistics);
 * designs per second of a sweep: serial, batched with threads, on a
-  2-worker Dask LocalCluster (when ``distributed`` is installed), and with the
-  stationary evaluator.
+  2-worker Dask LocalCluster (when ``distributed`` is installed), through
+  :func:`design.sweep.sweep`, and with the stationary evaluator.
 
-Writes ``results/benchmark.csv`` (and prints the table). ``--quick`` shrinks
+Writes ``results/benchmark.csv`` (and prints the table) and
+``results/benchmark_inputs.json`` (the inputs and the machine: CPU model,
+cores, load average). ``--quick`` shrinks
 every case for the test. The peers need the test extra (scipy) and the Dask
 row the dask extra: ``pip install ".[test,dask]"``.
 """
 
+import ctypes
 import json
+import os
 import platform
 import statistics
 import sys
@@ -33,7 +43,8 @@ import casadi as ca  # noqa: E402
 import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 
-from design.criteria import criteria_from_history  # noqa: E402
+from design.criteria import PAPER_CRITERIA, criteria_from_history  # noqa: E402
+from design.jit import compile_library  # noqa: E402
 from design.optimize import run_es, run_ipopt  # noqa: E402
 from design.scenarios import Scenario, twin_problem  # noqa: E402
 from design.shooting import MultipleShooting  # noqa: E402
@@ -65,6 +76,135 @@ def lsim_criteria(model, road, p, dt, n):
     t = np.arange(n) * dt
     _, y, _ = signal.lsim(signal.StateSpace(A, B, C, D), road[:n], t, interp=False)
     return criteria_from_history(y, model.outputs, model.static_load(p))
+
+
+LIMIT_C = Path(__file__).resolve().parent / "limit.c"
+
+
+class Limit:
+    """The plain C loop of ``studies/limit.c`` for the evaluator ``ev``'s map:
+    dense ``Phi, Gamma`` of the same fixed-step scheme, ``C, D`` from
+    ``model.linearize`` (the outputs of the twin car are linear)."""
+
+    D = 40
+
+    def __init__(self, ev, model):
+        self.ev, self.model = ev, model
+        lm = ev.linear_map
+        head = "".join(f"#define {k} {v}\n" for k, v in
+                       dict(NX=lm.nx, NU=lm.nu, NY=lm.ny, D=self.D).items())
+        lib = compile_library(head + LIMIT_C.read_text())
+        vp = ctypes.c_void_p
+        self._one, self._many = lib.limit_one, lib.limit_lockstep
+        self._one.argtypes = [ctypes.c_int] + [vp] * 6 + [ctypes.c_double, ctypes.c_int, vp]
+        self._many.argtypes = [ctypes.c_int] + [vp] * 7 + [ctypes.c_int, vp]
+        self.idtl = model.output_index("dtl")
+
+    def matrices(self, P):
+        lm = self.ev.linear_map
+        Phi, Gam = lm.matrices(lm.coefficients(P))
+        CD = [self.model.linearize(p)[2:] for p in P]
+        load = np.array([self.model.static_load(p) for p in P])
+        return Phi, Gam, np.array([c for c, _ in CD]), np.array([d for _, d in CD]), load
+
+    def _inputs(self, road):
+        return (np.ascontiguousarray(self.ev.inputs(road).T),
+                np.ascontiguousarray(self.ev.window().ravel()))
+
+    def one(self, road, p):
+        """A call running the loop for design ``p`` (matrices prepared outside)."""
+        Phi, Gam, C, Dm, load = self.matrices(p[None, :])
+        u, w = self._inputs(road)
+        acc = np.zeros(3 * self.model.ny + 1)
+        arrs = [np.ascontiguousarray(a[0]) for a in (Phi, Gam, C, Dm)]
+        args = (w.size, *(a.ctypes.data for a in arrs), u.ctypes.data, w.ctypes.data,
+                float(load[0]), self.idtl, acc.ctypes.data)
+
+        keep = (arrs, u, w)   # the pointers in args stay valid while call lives
+
+        def call():
+            self._one(*args)
+            return acc if keep else None
+        return call
+
+    def lockstep(self, road, P):
+        """A call running the loop for the ``D`` designs ``P`` in lockstep."""
+        Phi, Gam, C, Dm, load = self.matrices(P)
+        assert P.shape[0] == self.D
+        u, w = self._inputs(road)
+        arrs = [np.ascontiguousarray(np.moveaxis(a, 0, -1)) for a in (Phi, Gam, C, Dm)]
+        load = np.ascontiguousarray(load)
+        acc = np.zeros((3 * self.model.ny + 1, self.D))
+        args = (w.size, *(a.ctypes.data for a in arrs), u.ctypes.data, w.ctypes.data,
+                load.ctypes.data, self.idtl, acc.ctypes.data)
+
+        keep = (arrs, u, w, load)
+
+        def call():
+            self._many(*args)
+            return acc if keep else None
+        return call
+
+    def difference(self, road, P, crit):
+        """Largest relative difference of the RMS values against ours."""
+        acc = self.one(road, P[0])()
+        ny, count = self.model.ny, self.ev.window().sum()
+        return max(abs(np.sqrt(acc[j] / count) / crit[f"{o}_rms"] - 1)
+                   for j, o in enumerate(self.model.outputs))
+
+
+def path_difference(fast, slow, road, P):
+    """Largest difference of the criteria between the two paths: relative for
+    RMS, peak and fractions; for means, relative to the output's RMS."""
+    rel = scaled = 0.0
+    for a, b in zip(fast.run_batch(road, P), slow.run_batch(road, P)):
+        for k, v in b.items():
+            if k.endswith("_mean"):
+                scaled = max(scaled, abs(a[k] - v) / b[k[:-5] + "_rms"])
+            elif v != 0:
+                rel = max(rel, abs(a[k] / v - 1))
+            else:
+                rel = max(rel, abs(a[k]))
+    return rel, scaled
+
+
+class SolverStats:
+    """Records the solvers built by ``casadi.nlpsol`` inside the block, to
+    read IPOPT's timing statistics afterwards."""
+
+    def __enter__(self):
+        self.solvers, self.setup, self._orig = [], 0.0, ca.nlpsol
+
+        def record(*a, **k):
+            t0 = time.perf_counter()
+            s = self._orig(*a, **k)
+            self.setup += time.perf_counter() - t0
+            self.solvers.append(s)
+            return s
+        ca.nlpsol = record
+        return self
+
+    def __exit__(self, *exc):
+        ca.nlpsol = self._orig
+
+    def summary(self, total):
+        st = self.solvers[-1].stats()
+        parts = {k: st.get(f"t_wall_nlp_{k}", 0.0) for k in ("f", "grad_f", "g", "jac_g")}
+        rest = total - sum(parts.values()) - self.setup
+        return (" ".join(f"{k} {v:.2f}s" for k, v in parts.items())
+                + f" setup {self.setup:.2f}s ipopt+linear solver+other {rest:.2f}s"
+                + f" ({st.get('iter_count', -1)} it)")
+
+
+def cpu_model():
+    """CPU model name from /proc/cpuinfo (or the platform string)."""
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return platform.processor() or platform.machine()
 
 
 def build_parser():
@@ -104,23 +244,49 @@ def run(args):
               f"{row['items_per_s']:10.4g}/s  "
               + (f"x{row['speedup_vs_peer']:.1f}" if peer else "") + f"  {note}", flush=True)
 
-    # ---- evaluator versus scipy.signal.lsim ----
-    ev = MultipleShooting(model, n, dt)
-    kernel = ev.kernel
-    U, W, x0 = ev.inputs(road), ev.window(), np.zeros(ev.model.nx)
-    ours = median_time(lambda: kernel(x0, U, W, p), repeat)
-    vm = MultipleShooting(model, n, dt, jit=False).kernel
-    ours_vm = median_time(lambda: vm(x0, U, W, p), max(1, repeat // 2))
+    # ---- one evaluation: fast path, symbolic path, lsim, the limit ----
+    ev = MultipleShooting(model, n, dt)                       # the fast path
+    slow = MultipleShooting(model, n, dt, fast=False)         # symbolic, compiled
+    vm = MultipleShooting(model, n, dt, fast=False, jit=False)
+    P1 = p[None, :]
+    cost = PAPER_CRITERIA
+    ours = median_time(lambda: ev.run_batch(road, P1), repeat)
+    ours_cost = median_time(lambda: ev.run_batch(road, P1, needed=cost), repeat)
+    ours_sym = median_time(lambda: slow.run_batch(road, P1), repeat)
+    ours_vm = median_time(lambda: vm.run_batch(road, P1), max(1, repeat // 2))
     aug = with_wk(model)
     peer = median_time(lambda: lsim_criteria(aug, road, p, dt, n), max(1, repeat // 2))
-    _, q, qmax = kernel(x0, U, W, p)
-    crit, ref = ev.criteria(q, qmax), lsim_criteria(aug, road, p, dt, n)
-    keys = ["acc_rms", "acc_wk_rms", "sws_rms", "dtl_rms"]
-    rel = max(abs(crit[k] / ref[k] - 1) for k in keys)
+    crit, ref = ev.run_batch(road, P1)[0], lsim_criteria(aug, road, p, dt, n)
+    rel = max(abs(crit[k] / ref[k] - 1) for k in cost)
+    limit = Limit(ev, aug)
+    lim_one = median_time(limit.one(road, p), repeat)
+    lim_rel = limit.difference(road, P1, crit)
     record("evaluator", "scipy.signal.lsim + numpy (peer)", peer)
-    record("evaluator", "ours, virtual machine", ours_vm, peer=peer)
-    record("evaluator", "ours, compiled", ours, peer=peer,
-           note=f"criteria max rel diff {rel:.1e}")
+    record("evaluator", "ours, symbolic, virtual machine", ours_vm, peer=peer)
+    record("evaluator", "ours, symbolic, compiled", ours_sym, peer=peer)
+    record("evaluator", "ours, fast path, all criteria", ours, peer=peer,
+           note=f"criteria vs lsim max rel diff {rel:.1e}")
+    record("evaluator", "ours, fast path, the cost's 4 criteria", ours_cost, peer=peer)
+    record("limit", "plain C loop, one design", lim_one, peer=ours,
+           note=f"peer: ours all criteria; criteria vs ours {lim_rel:.1e}")
+
+    # ---- 40 designs in lockstep ----
+    lam = 40
+    rng = np.random.default_rng(0)
+    prob = twin_problem(Scenario("random", horizon=horizon))
+    X = prob.bounds[:, 0] + rng.random((lam, 4)) * np.ptp(prob.bounds, axis=1)
+    P40 = prob.full(X)
+    lim40 = median_time(limit.lockstep(road, P40), repeat)
+    b1 = median_time(lambda: ev.run_batch(road, P40, threads=1), repeat)
+    b2 = median_time(lambda: ev.run_batch(road, P40, threads=2), repeat)
+    record("limit", "plain C loop, 40 designs in lockstep", lim40, items=lam)
+    record("batch", "ours, 40 designs, 1 thread", b1, items=lam, peer=lim40,
+           note="peer: the limit's lockstep")
+    record("batch", "ours, 40 designs, 2 threads", b2, items=lam, peer=lim40,
+           note="peer: the limit's lockstep")
+    diff = path_difference(ev, slow, road, P40)
+    record("batch", "largest criteria difference, fast vs symbolic", np.nan,
+           note=f"rms/peak/fraction rel {diff[0]:.1e}, means {diff[1]:.1e} of their rms")
 
     # ---- stationary ----
     st = Stationary(model, RandomRoad())
@@ -133,10 +299,6 @@ def run(args):
     record("stationary", f"batch of {k} (2 threads), per design", many, items=k, peer=ours * k)
 
     # ---- ES throughput: a batch of 40 versus one by one ----
-    lam = 40
-    rng = np.random.default_rng(0)
-    prob = twin_problem(Scenario("random", horizon=horizon))
-    X = prob.bounds[:, 0] + rng.random((lam, 4)) * np.ptp(prob.bounds, axis=1)
     one_by_one = median_time(lambda: [prob(x[None, :]) for x in X], max(1, repeat // 2))
     batched = median_time(lambda: prob(X), repeat)
     record("es", "40 candidates one by one (peer)", one_by_one, items=lam)
@@ -149,9 +311,11 @@ def run(args):
     record("es", f"full ES, {generations} generations (4, 24)", es_time, items=row["nfev"],
            note=f"cost {row['cost']:.6f}")
     shoot = twin_problem(Scenario("random", horizon=horizon), N=20)
-    ip, res = run_ipopt(shoot)
+    with SolverStats() as prof:
+        ip, res = run_ipopt(shoot)
     record("ipopt", "multiple shooting N = 20, L-BFGS", ip["seconds"], peer=es_time,
-           note=f"{res.message}, cost {ip['cost']:.6f}, peer: the full ES")
+           note=f"{res.message}, cost {ip['cost']:.6f}, peer: the full ES; "
+                + prof.summary(ip["seconds"]))
     ips, res_s = run_ipopt(twin_problem(Scenario("random", horizon=horizon), stationary=True))
     record("ipopt", "stationary cost", ips["seconds"], peer=es_time,
            note=f"{res_s.message}, cost {ips['cost']:.6f}, peer: the full ES")
@@ -166,6 +330,8 @@ def run(args):
     frame.to_csv(out / "benchmark.csv", index=False)
     info = {"python": platform.python_version(), "casadi": ca.__version__,
             "numpy": np.__version__, "machine": platform.machine(),
+            "cpu": cpu_model(), "cores": os.cpu_count(),
+            "load_average_at_end": [round(v, 2) for v in os.getloadavg()],
             "horizon_s": horizon, "dt_s": dt, "repeat": repeat, "designs": designs,
             "quick": args.quick}
     (out / "benchmark_inputs.json").write_text(json.dumps(info, indent=2) + "\n")
@@ -193,14 +359,18 @@ def sweep_rows(prob, designs, st, record, quick=False):
     record("sweep", f"{designs} designs, serial", t_serial, items=designs)
     t_thr = _once(threads)
     record("sweep", f"{designs} designs, 2 threads", t_thr, items=designs, peer=t_serial)
+    from design.sweep import SweepScenario, sweep
+    frame = pd.DataFrame(X, columns=list(prob.variables))
+    scen = [SweepScenario(road="random", horizon=prob.evaluator.n * prob.dt, seed=1)]
+    sweep(frame.iloc[:chunk], scen, chunk_size=chunk)           # warm up (compiles)
+    t_sw = _once(lambda: sweep(frame, scen, chunk_size=chunk))
+    record("sweep", f"{designs} designs, design.sweep.sweep (2 threads)", t_sw, items=designs,
+           peer=t_serial)
     try:
-        from design.sweep import SweepScenario, sweep
         from distributed import Client, LocalCluster
     except ImportError as exc:
         record("sweep", "Dask LocalCluster (skipped)", np.nan, note=str(exc))
     else:
-        frame = pd.DataFrame(X, columns=list(prob.variables))
-        scen = [SweepScenario(road="random", horizon=prob.evaluator.n * prob.dt, seed=1)]
         with LocalCluster(n_workers=2, threads_per_worker=1, processes=True) as cluster, \
                 Client(cluster) as client:
             sweep(frame.iloc[:chunk], scen, client=client, chunk_size=chunk)  # warm up
