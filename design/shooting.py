@@ -34,8 +34,9 @@ nonlinear models, adaptive integrators, and runs without a C compiler.
 
 Stability: for a linear model the spectral radius of :math:`\Phi` is checked
 per design (:meth:`~MultipleShooting.spectral_radius`); an unstable
-discretisation gives a ``ValueError`` naming a stable ``M`` in
-:meth:`~MultipleShooting.run`, and ``inf`` criteria in
+discretisation of stable dynamics gives a ``ValueError`` naming a stable
+``M`` in :meth:`~MultipleShooting.run` (a design unstable itself is simulated,
+its response grows), and ``inf`` criteria in
 :meth:`~MultipleShooting.run_batch`.
 """
 
@@ -397,16 +398,14 @@ class MultipleShooting:
         return lm.spectral_radius(lm.coefficients(P))
 
     def _check_stable(self, p, rho):
-        """ValueError naming the remedy when the design's recursion is unstable."""
+        """ValueError naming the remedy when the fixed-step recursion is unstable
+        for a design whose dynamics are stable (a design unstable itself is
+        simulated: its response grows, as the physics does)."""
         if not rho > 1 + STABILITY_TOL:
             return
-        A = self.model.linearize(np.asarray(p, float))[0]
-        lam = np.linalg.eigvals(A)
-        worst = lam[np.argmax(lam.real)]
-        if worst.real > STABILITY_TOL * max(1.0, np.max(np.abs(lam))):
-            raise ValueError(f"this design is unstable itself (eigenvalue {worst:.4g} 1/s "
-                             "has a positive real part): no time step makes it stable; "
-                             "change the design")
+        lam = np.linalg.eigvals(self.model.linearize(np.asarray(p, float))[0])
+        if lam.real.max() > STABILITY_TOL * max(1.0, np.max(np.abs(lam))):
+            return
         M = stable_steps(self.integrator, lam, self.dt, STABILITY_TOL)
         hint = f", e.g. M = {M}" if M else ""
         raise ValueError(f"the {self.integrator} step with dt = {self.dt:g} s (M = {self.M}) "
@@ -477,7 +476,8 @@ class MultipleShooting:
         ------
         ValueError
             Bad input, or a fixed-step recursion that is unstable for this
-            design (the message names a stable ``M``).
+            design although its dynamics are stable (the message names a
+            stable ``M``).
         """
         U = self.inputs(road)
         W = self.window(window)
@@ -536,8 +536,9 @@ class MultipleShooting:
         list of dict
             Criteria per design (only the ``needed`` ones when given); a
             design whose fixed-step recursion is unstable (spectral radius
-            above ``1 + 1e-9``) gives ``inf`` criteria; one whose simulation
-            is not finite gives NaN criteria.
+            above ``1 + 1e-9``, whether from the step or from the design's own
+            dynamics) gives ``inf`` criteria; one whose simulation is not
+            finite gives NaN criteria.
         """
         P = np.atleast_2d(np.asarray(P, float))
         k = P.shape[0]

@@ -249,16 +249,32 @@ def test_unstable_designs_in_a_batch_are_inf_and_flagged(fast):
     assert flags[0]["acc_rms"] == out[0]["acc_rms"]
 
 
-def test_design_unstable_itself_is_named():
-    """Negative damping: no time step helps (an eigenvalue of A in the right half plane)."""
+def test_design_unstable_itself_is_simulated_but_costs_inf():
+    """Negative damping (an eigenvalue of A in the right half plane): no time
+    step helps; run shows the growing response (it follows the exact ZOH
+    solution of the hand-built passive car), run_batch gives inf criteria."""
     m = passive()
-    ev = MultipleShooting(m, 100, 1e-3, weighting=False)
+    n = 2000
+    ev = MultipleShooting(m, n, 1e-3, weighting=False)
     p = m.p()
-    p[m.parameters.index("c1")] = -3000.0
+    p[m.parameters.index("c1")] = -300.0
     lam = np.linalg.eigvals(m.linearize(p)[0])
     assert lam.real.max() > 0
-    with pytest.raises(ValueError, match=r"this design is unstable itself"):
-        ev.run(np.zeros(101), p)
+    assert ev.spectral_radius(p)[0] > 1
+    road = np.full(n + 1, 0.01)
+    h = ev.run(road, p).history
+    ms, mu, kt, _, k1 = p
+    A = np.array([[0, 1, 0, 0], [-k1 / ms, 300 / ms, k1 / ms, -300 / ms],
+                  [0, 0, 0, 1], [k1 / mu, -300 / mu, -(k1 + kt) / mu, 300 / mu]])
+    B = np.array([[0], [0], [0], [kt / mu]])
+    C = np.array([[-1.0, 0, 1, 0]])                      # travel
+    y, _ = zoh_simulate(A, B, C, np.zeros((1, 1)), road[:n], 1e-3)
+    travel = h["travel"].to_numpy()
+    assert abs(travel[-1]) > 10 * np.max(np.abs(travel[:n // 4]))    # it grows
+    assert np.max(np.abs(travel - y[:, 0])) < 1e-6 * np.max(np.abs(y))
+    out = ev.run_batch(road, np.array([p, m.p()]), needed=["travel_rms", "unstable"])
+    assert out[0] == {"travel_rms": math.inf, "unstable": 1.0}
+    assert out[1]["unstable"] == 0.0 and math.isfinite(out[1]["travel_rms"])
 
 
 @pytest.mark.parametrize("method, z, expected", [
