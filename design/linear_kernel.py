@@ -374,10 +374,10 @@ void batch(int groups, int n, const double *u, const double *w, const double *c,
                 self._batch(g1 - g0, n, u.ctypes.data, w.ctypes.data, Cg[g0:].ctypes.data,
                             X[g0:].ctypes.data, A[g0:].ctypes.data)
 
-        if parts == 1:
-            work(0)
-        else:
-            list(_pool(parts).map(work, range(parts)))
+        others = [_pool(parts - 1).submit(work, i) for i in range(1, parts)]
+        work(0)                               # the first part in this thread
+        for f in others:
+            f.result()
         return A.transpose(1, 0, 2).reshape(self.na, groups * L)[:, :k]
 
 
