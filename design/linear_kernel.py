@@ -172,7 +172,8 @@ class LinearMap:
     def _diagonal_blocks(self):
         """Diagonal blocks of ``Phi`` (strongly connected components of its pattern)."""
         n = self.nx
-        S = np.array([[kind != "zero" for kind, _ in row] for row in self.phi]) | np.eye(n, dtype=bool)
+        S = np.array([[kind != "zero" for kind, _ in row] for row in self.phi])
+        S |= np.eye(n, dtype=bool)
         R = S.copy()
         for _ in range(int(np.ceil(np.log2(max(n, 2)))) + 1):   # transitive closure
             R = R | ((R.astype(int) @ R.astype(int)) > 0)
