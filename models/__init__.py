@@ -1,13 +1,16 @@
 """Quarter-car suspension models, road inputs and comfort weighting."""
 
 from .active import active, active_pi
+from .hydropneumatic import HydropneumaticParameters, hydropneumatic
 from .model import OUTPUTS, Model
 from .parameters import ActiveParameters, PassiveParameters, TwinParameters
 from .passive import passive
 from .twin import twin
 
-MODELS = {"passive": passive, "twin": twin, "active": active_pi}
+MODELS = {"passive": passive, "twin": twin, "active": active_pi,
+          "hydropneumatic": hydropneumatic}
 """Factories by the name used on the command line (``active`` = PI closed loop)."""
 
-__all__ = ["active", "active_pi", "passive", "twin", "Model", "OUTPUTS", "MODELS",
-           "ActiveParameters", "PassiveParameters", "TwinParameters"]
+__all__ = ["active", "active_pi", "passive", "twin", "hydropneumatic", "Model", "OUTPUTS",
+           "MODELS", "ActiveParameters", "HydropneumaticParameters", "PassiveParameters",
+           "TwinParameters"]

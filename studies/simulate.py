@@ -55,6 +55,7 @@ TITLES = {
     "passive": "passive quarter car",
     "twin": "twin-accumulator quarter car",
     "active": "active twin-accumulator quarter car, PI loop on body acceleration",
+    "hydropneumatic": "nonlinear hydro-pneumatic twin-accumulator quarter car",
 }
 PARAM_UNITS = {"ms": "kg", "mu": "kg", "kt": "N/m", "c1": "N s/m", "k1": "N/m",
                "c2": "N s/m", "k2": "N/m", "kp": "kg", "ki": "N s/m"}
