@@ -1,0 +1,297 @@
+"""Tests of the nonlinear hydro-pneumatic twin-accumulator strut.
+
+References, none of them the model's own code: the linear twin of Table 3
+(Jacobians, small-amplitude criteria), the polytropic gas law and Newton's
+laws evaluated by hand, an energy balance whose stored energies are closed
+forms (gas, gravity, kinetic) or fine-grid antiderivatives of the contact
+laws written here in numpy, the observed order of RK4, and CVODES.
+"""
+import math
+
+import numpy as np
+import pytest
+from scipy.integrate import cumulative_trapezoid, trapezoid
+
+from design.problem import TimeDomainProblem
+from design.shooting import MultipleShooting
+from models import MODELS, OUTPUTS, hydropneumatic, twin
+from models.hydropneumatic import HydropneumaticParameters, require_finite
+from models.parameters import GRAVITY
+from models.road import StepRoad
+
+G = GRAVITY
+
+
+@pytest.fixture(scope="module")
+def model():
+    return hydropneumatic()
+
+
+def _bump(dt, horizon, height, t0=0.5, length=0.25):
+    """A half-cosine bump of ``height`` (m) and ``length`` (s), sampled on the grid."""
+    t = np.arange(round(horizon / dt) + 1) * dt
+    s = np.clip((t - t0) / length, 0, 1)
+    return height * 0.5 * (1 - np.cos(2 * np.pi * s)) * ((t >= t0) & (t <= t0 + length))
+
+
+KT_RADIAL = 2e5
+"""A radial tire's stiffness, N/m: Table 3's 20 kN/m tire absorbs a 0.15 m bump
+without lifting, so the lift-off and end-stop cases use a realistic one."""
+
+
+def _big_bump(dt, horizon):
+    """0.15 m over 0.1 s (2 m at 20 m/s) from t = 0.2 s."""
+    return _bump(dt, horizon, 0.15, t0=0.2, length=0.1)
+
+
+def _run(model, road, dt, p=None, **kw):
+    ev = MultipleShooting(model, len(road) - 1, dt, weighting=False, **kw)
+    return ev.run(road, model.p() if p is None else p)
+
+
+# ---------------------------------------------------------------- equilibrium, linearisation
+
+DESIGNS = [{}, {"c1": 2200.0, "k1": 31000.0, "c2": 950.0, "k2": 18000.0, "n": 1.0,
+                "area1": 7e-4, "area2": 1.2e-3, "ms": 350.0, "mu": 45.0, "kt": 180000.0}]
+
+
+@pytest.mark.parametrize("design", DESIGNS)
+def test_linearisation_at_rest_is_the_linear_twin(model, design):
+    lin = {k: v for k, v in design.items() if k in twin().parameters}
+    A, B, C, D = model.linearize(model.p(**design))
+    t = twin()
+    At, Bt, Ct, Dt = t.linearize(t.p(**lin))
+    np.testing.assert_allclose(A, At, rtol=1e-12, atol=1e-12 * np.abs(At).max())
+    np.testing.assert_allclose(B, Bt, rtol=1e-12, atol=0)
+    k = len(OUTPUTS)  # the common outputs have the twin's meaning
+    np.testing.assert_allclose(C[:k], Ct, rtol=1e-12, atol=1e-12 * np.abs(Ct).max())
+    np.testing.assert_allclose(D[:k], Dt, rtol=1e-12, atol=1e-12 * np.abs(Dt).max())
+    assert not model.is_linear
+
+
+@pytest.mark.parametrize("design", DESIGNS)
+def test_rest_is_static_equilibrium_under_gravity(model, design):
+    """f(0, 0, p) = 0 to the bit, and the absolute forces balance by hand."""
+    params = HydropneumaticParameters().replace(**design)
+    p = model.p(params)
+    xdot, y = model.f(np.zeros(5), 0.0, p)
+    assert np.all(np.array(xdot).ravel() == 0.0)
+    out = dict(zip(model.outputs, np.array(y).ravel()))
+    # each series gas spring carries the body weight: (p0 - p_atm) A = ms g
+    for i in (1, 2):
+        area = getattr(params, f"area{i}")
+        assert (out[f"p{i}"] - params.p_atm) * area == pytest.approx(params.ms * G, rel=1e-13)
+        assert out[f"gas{i}"] == 1.0
+    # the tire carries both weights; no stop force, no dissipation
+    assert out["contact_force"] == pytest.approx((params.ms + params.mu) * G, rel=1e-14)
+    assert out["dtl"] == 0.0 and out["f_stop"] == 0.0 and out["power_diss"] == 0.0
+    assert out["lift_off"] == 0.0 and out["stop_contact"] == 0.0
+    assert model.static_load(p) == pytest.approx((params.ms + params.mu) * G, rel=1e-15)
+
+
+def test_gas_spring_is_polytropic_by_hand(model):
+    """Gas pressure at a displaced node: p0 (V0 / (V0 - A d))^n with V0 from k = n p0 A^2 / V0."""
+    P = HydropneumaticParameters()
+    p0 = P.p_atm + P.ms * G / P.area1
+    V0 = P.n * p0 * P.area1 ** 2 / P.k1
+    for d in (-0.05, 0.02, 0.1):
+        x = np.array([0.0, 0.0, 0.0, 0.0, d])  # node up by d: gas 1 compressed, gas 2 extended
+        y = dict(zip(model.outputs, np.array(model.f(x, 0.0, model.p())[1]).ravel()))
+        assert y["p1"] == pytest.approx(p0 * (V0 / (V0 - P.area1 * d)) ** P.n, rel=1e-13)
+        assert y["p2"] == pytest.approx(p0 * (V0 / (V0 + P.area2 * d)) ** P.n, rel=1e-13)
+        assert y["gas1"] == pytest.approx((V0 - P.area1 * d) / V0, rel=1e-13)
+    # the stiffness rises in compression: secant over 5 cm above the tangent k1
+    x = np.array([0.0, 0.0, 0.0, 0.0, 0.05])
+    y = dict(zip(model.outputs, np.array(model.f(x, 0.0, model.p())[1]).ravel()))
+    assert (y["p1"] - p0) * P.area1 / 0.05 > 1.1 * P.k1
+
+
+# ---------------------------------------------------------------- parameters
+
+@pytest.mark.parametrize("change, words", [
+    ({"area1": -1e-3}, ["area1", "-0.001", "> 0"]),
+    ({"n": 1.5}, ["n", "1.5", "[1, 1.4]"]),
+    ({"n": 0.9}, ["n", "0.9", "[1, 1.4]"]),
+    ({"precharge1": 4e6}, ["precharge1", "4000000", "static load"]),
+    ({"precharge2": 5e4}, ["precharge2", "ambient"]),
+    ({"travel_compression": 0.05}, ["travel_compression", "0.05", "negative"]),
+    ({"travel_rebound": -0.05}, ["travel_rebound", "-0.05", "positive"]),
+    ({"k1": True}, ["k1", "True", "bool"]),
+    ({"cq1": -1.0}, ["cq1", ">= 0"]),
+    ({"v_smooth": 0.0}, ["v_smooth", "> 0"]),
+    ({"kt": math.nan}, ["kt", "finite"]),
+])
+def test_non_physical_parameters_are_refused(change, words):
+    with pytest.raises(ValueError) as err:
+        HydropneumaticParameters().replace(**change)
+    for w in words:
+        assert w in str(err.value)
+    with pytest.raises(ValueError):  # also at construction
+        HydropneumaticParameters(**change)
+
+
+def test_defaults_are_sized_as_documented():
+    """Table 3 values, 0.5 m/s turbulent transition, and the documented sizing."""
+    P = HydropneumaticParameters()
+    assert (P.ms, P.mu, P.kt, P.c1, P.k1, P.c2, P.k2) == (300, 40, 20000, 1000, 15000, 1000, 15000)
+    for c, cq in ((P.c1, P.cq1), (P.c2, P.cq2)):
+        assert cq * 0.5 ** 2 == pytest.approx(c * 0.5)  # equal at 0.5 m/s
+    assert P.static_pressure(1) / 1e5 == pytest.approx(31.6, abs=0.05)
+    assert P.gas_volume(1) * 1e3 == pytest.approx(0.2535, abs=5e-4)
+    # orifice: cq = rho A^3 / (2 Cd^2 Ao^2), Ao = pi d^2 / 4
+    d = P.orifice_diameter(1)
+    assert 860 * P.area1 ** 3 / (2 * 0.49 * (math.pi * d ** 2 / 4) ** 2) == pytest.approx(P.cq1)
+    assert "hydropneumatic" in MODELS
+
+
+# ---------------------------------------------------------------- against the linear model
+
+CRIT = ("acc_rms", "travel_rms", "dtl_rms")
+
+
+def test_small_amplitude_matches_linear_and_departs_with_amplitude(model):
+    """1 mm step: within 1 % of the linear twin; the difference grows with the height."""
+    dt, lin = 1e-3, twin()
+    diffs = []
+    for h in (0.001, 0.01, 0.05):
+        road = StepRoad(h, 0.5).profile(dt, 3.0)
+        a = _run(model, road, dt).criteria
+        b = _run(lin, road, dt, lin.p()).criteria
+        diffs.append(max(abs(a[k] / b[k] - 1) for k in CRIT))
+    assert diffs[0] < 0.01
+    assert diffs[0] < diffs[1] < diffs[2]
+    assert diffs[2] > 0.05
+
+
+# ---------------------------------------------------------------- energy
+
+def _ramp(z, w):
+    s = np.clip((z + w) / (2 * w), 0, 1)
+    return np.where(z >= w, z, np.where(z <= -w, 0.0, 2 * w * (s ** 3 - s ** 4 / 2)))
+
+
+def _antiderivative(fun, lo, hi, n=400001):
+    """x -> int_0^x fun, tabulated on a fine grid (numpy)."""
+    grid = np.linspace(lo, hi, n)
+    table = cumulative_trapezoid(fun(grid), grid, initial=0.0)
+    table -= np.interp(0.0, grid, table)
+    return lambda x: np.interp(x, grid, table)
+
+
+def test_energy_balance_closes(model):
+    """Road work = dissipation + change of kinetic, potential, gas, tire and stop energy.
+
+    The big bump on a radial tire: quadratic valves, gas nonlinearity, end stops and
+    lift-off all take part. The road acts at the jumps of its zero-order hold;
+    the dissipation is a trapezoid of the valve powers, with the node velocity
+    differentiated from its history.
+    """
+    P = HydropneumaticParameters(kt=KT_RADIAL)
+    dt, horizon = 2e-4, 2.0
+    h = _run(model, _big_bump(dt, horizon), dt, model.p(P)).history
+    assert h["lift_off"].max() == 1 and h["stop_contact"].max() == 1  # all nonlinearity active
+    xo, xs, xu, vs, vu, x3 = (h[c].to_numpy() for c in ("xo", "xs", "xu", "vs", "vu", "x3"))
+    L = (P.ms + P.mu) * G
+    # stored energy: kinetic, gravity, gas (closed form of the polytropic law), tire, stops
+    def gas(i, d):
+        area = getattr(P, f"area{i}")
+        p0 = P.p_atm + P.ms * G / area
+        V0 = P.n * p0 * area ** 2 / getattr(P, f"k{i}")
+        V = V0 - area * d
+        return p0 * V0 / (P.n - 1) * ((V0 / V) ** (P.n - 1) - 1) - P.p_atm * (V0 - V)
+    tire = _antiderivative(lambda z: _ramp(z, P.f_smooth), -2 * L, 30 * L, 2000001)
+    stop = _antiderivative(lambda q: P.k_stop * _ramp(q, P.s_smooth) ** 2, -0.01, 0.2)
+
+    def tire_energy(xo_, xu_):  # int Ft d(xo - xu), z = kt (xo - xu) + L
+        return (tire(P.kt * (xo_ - xu_) + L) - tire(L)) / P.kt
+
+    e = xs - xu
+    E = (0.5 * P.ms * vs ** 2 + 0.5 * P.mu * vu ** 2 + P.ms * G * xs + P.mu * G * xu
+         + gas(1, x3 - xs) + gas(2, xu - x3) + tire_energy(xo, xu)
+         + stop(P.travel_compression - e) + stop(e - P.travel_rebound))
+    # the road moves at the jumps of its hold: xo_{k-1} -> xo_k with the wheel at xu_k
+    prev = np.concatenate([[0.0], xo[:-1]])
+    work = np.sum(tire_energy(xo, xu) - tire_energy(prev, xu))
+    v = vu - vs
+    eps = P.v_smooth
+    Fc1 = P.c1 * v + P.cq1 * v * (np.sqrt(v ** 2 + eps ** 2) - eps)
+    Fc2 = ((h["p1"] - P.p_atm) * P.area1 - (h["p2"] - P.p_atm) * P.area2).to_numpy()
+    w = vu - np.gradient(x3, dt, edge_order=2)
+    diss = trapezoid(Fc1 * v + Fc2 * w, dx=dt)
+    # the final stored energy after the last sample's hold: E[-1] already at xo[-1]
+    balance = work - diss - (E[-1] - E[0])
+    assert work > 50.0 and diss > 0.9 * work
+    assert h["contact_force"].max() < 30 * L and np.abs(e).max() < 0.2  # inside the tables
+    assert abs(balance) < 2e-3 * work, (work, diss, E[-1] - E[0], balance)
+
+
+# ---------------------------------------------------------------- lift-off, stops
+
+def test_large_bump_lifts_the_tire_and_engages_the_stop(model):
+    P = HydropneumaticParameters(kt=KT_RADIAL)
+    dt = 1e-3
+    h = _run(model, _big_bump(dt, 2.0), dt, model.p(P)).history
+    ft = h["contact_force"].to_numpy()
+    assert ft.min() >= 0.0  # never negative
+    off = h["lift_off"].to_numpy() == 1
+    assert off.sum() >= 20  # the wheel is off the ground for some tens of ms
+    assert np.all(ft[off] <= 0.2 * P.f_smooth)  # within the smoothing width when off
+    assert np.sum(ft == 0.0) >= 10  # exactly zero beyond it
+    np.testing.assert_allclose(h["dtl"].to_numpy(), ft - (P.ms + P.mu) * G, atol=1e-9)
+    # compression stop engaged: strut extension beyond -0.08 m, stop pushes the body up
+    on = h["stop_contact"].to_numpy() == 1
+    assert on.any() and h["f_stop"].max() > 1000.0
+    assert (-h["travel"]).min() < P.travel_compression
+    # the linear twin would pull the road: its tire force goes negative on the same bump
+    lin = twin()
+    hl = _run(lin, _big_bump(dt, 2.0), dt, lin.p(kt=KT_RADIAL)).history
+    assert (hl["dtl"] + (P.ms + P.mu) * G).min() < -500.0
+
+
+# ---------------------------------------------------------------- integration
+
+def test_rk4_observed_order_on_the_smooth_case(model):
+    """A 3 cm step (gas and valve nonlinear, no stop, no lift-off): order ~4 in M.
+
+    Steps of 1.25 ms and below: at 5 ms the 0.01 m/s valve smoothing (large
+    high derivatives where a flow reverses) lowers the observed order to ~3.
+    """
+    dt = 0.01
+    road = StepRoad(0.03, 0.2).profile(dt, 1.5)
+    def final(M):
+        ev = MultipleShooting(model, len(road) - 1, dt, M=M, weighting=False, jit=False)
+        return ev.run(road, model.p()).history[["xs", "xu", "x3", "vs", "vu"]].to_numpy()
+    ref = final(512)
+    e = [np.abs(final(M) - ref).max() for M in (8, 16, 32, 64)]
+    orders = np.log2(np.array(e[:-1]) / np.array(e[1:]))
+    assert np.all((orders > 3.5) & (orders < 4.6)), orders
+    h = _run(model, road, dt).history
+    assert h["stop_contact"].max() == 0 and h["lift_off"].max() == 0
+
+
+def test_cvodes_agrees_with_rk4_on_the_stops(model):
+    """Stiff end-stop contact and lift-off: RK4 at 1 ms against CVODES (tolerance 1e-8)."""
+    dt = 1e-3
+    road, p = _big_bump(dt, 1.0), model.p(kt=KT_RADIAL)
+    a = _run(model, road, dt, p).criteria
+    b = _run(model, road, dt, p, integrator="cvodes").criteria
+    assert a["stop_contact_mean"] > 0 and a["lift_off_mean"] > 0
+    for k in ("acc_rms", "travel_rms", "dtl_rms", "f_stop_peak", "acc_peak"):
+        assert a[k] == pytest.approx(b[k], rel=2e-3), k
+
+
+# ---------------------------------------------------------------- failure
+
+def test_collapsing_gas_volume_is_reported_not_returned(model):
+    """Gas springs of 10 MN/m hold 0.38 mm of stroke: RK4 at 1 ms diverges on a 0.1 m step."""
+    dt = 1e-3
+    road = StepRoad(0.1, 0.2).profile(dt, 1.0)
+    p = model.p(k1=1e7, k2=1e7)
+    crit = _run(model, road, dt, p).criteria
+    with pytest.raises(ValueError, match="smaller dt, more substeps M, or integrator='cvodes'"):
+        require_finite(crit, "hydropneumatic step")
+    # the batch path of the design problem gives inf, and the run goes on
+    prob = TimeDomainProblem(model, [road], dt, variables=("k1", "k2"),
+                             bounds={"k1": (1.5e4, 2e7), "k2": (1.5e4, 2e7)})
+    cost = prob(np.array([[1e7, 1e7], [15000.0, 15000.0]]))
+    assert cost[0] == math.inf and math.isfinite(cost[1])
