@@ -1,0 +1,544 @@
+"""What the physical hydro-pneumatic strut changes: linear vs nonlinear twin accumulator.
+
+The nonlinear model (:mod:`models.hydropneumatic`: polytropic gas springs,
+quadratic orifices, end stops, a tire that can only push) linearises exactly
+to the twin of Table 3, so the two agree on smooth roads and part on rough
+ones. Three questions:
+
+(a) **criteria**: linear vs nonlinear at Table 3 over ISO 8608 classes
+    (``--classes``, default A-F) at ``--speed`` and over step heights
+    (``--steps``, default 0.01-0.1 m), with the lift-off fraction (samples
+    where the unsmoothed tire force would be negative) and the end-stop
+    contacts (fraction of samples on a stop, number of contacts);
+(b) **the optimal nonlinear strut per class**: the (mu, lambda)-ES over
+    (c1, k1, c2, k2) (laminar valve coefficients and tangent gas
+    stiffnesses, the Table 5 box) on ``--seeds`` road realisations per class
+    (common random numbers: every candidate sees the same roads), IPOPT on
+    the multiple-shooting NLP from the ES optimum as a cross-check for
+    ``--ipopt-classes``, against the linear optimum (one ES on the linear
+    twin: its normalised cost does not depend on the class);
+(c) **figures**: gas-spring force-travel curves at the optima, time
+    histories at the roughest class, the optimum versus class.
+
+The cost is the paper's normalised J (0.5 ACC_wk + 0.45 DTL + 0.05 SWS, each
+divided by the linear passive car of Table 3 on the same road). Outputs in
+``--out`` (default ``results``): ``nonlinear_classes.csv``,
+``nonlinear_steps.csv``, ``nonlinear_optima.csv``, four PNGs each with its
+CSV (``nonlinear_criteria``, ``nonlinear_force_travel``,
+``nonlinear_history``, ``nonlinear_optimum``), ``nonlinear.json`` (inputs
+and findings) and ``nonlinear_timing.json`` (wall-clock times only).
+
+Examples, from the project root::
+
+    python studies/nonlinear.py
+    python studies/nonlinear.py --classes D F --generations 20 --ipopt-classes none
+    python studies/nonlinear.py --quick --out /tmp/nl
+
+Bad arguments give a one-line error on stderr and exit code 2.
+"""
+
+import contextlib
+import json
+import os
+import sys
+import time
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))  # studies/ is not a package
+import _cli  # noqa: E402
+import _figures  # noqa: E402
+
+import numpy as np  # noqa: E402
+import pandas as pd  # noqa: E402
+
+from design.cost import Weights  # noqa: E402
+from design.optimize import agreement, run_es, run_ipopt  # noqa: E402
+from design.problem import TimeDomainProblem  # noqa: E402
+from design.shooting import MultipleShooting  # noqa: E402
+from models import hydropneumatic, twin  # noqa: E402
+from models.hydropneumatic import (HYDROPNEUMATIC_BOUNDS, HydropneumaticParameters,  # noqa: E402
+                                   require_finite)
+from models.parameters import GRAVITY  # noqa: E402
+from models.road import ISO8608_GD, RandomRoad, StepRoad  # noqa: E402
+
+VARIABLES = ("c1", "k1", "c2", "k2")
+BOUNDS = np.array([HYDROPNEUMATIC_BOUNDS[v] for v in VARIABLES])
+CRITERIA = ("acc_wk_rms", "acc_rms", "dtl_rms", "sws_rms", "travel_peak", "dtl_peak")
+DEFAULTS = {"classes": ["A", "B", "C", "D", "E", "F"],
+            "steps": [0.01, 0.02, 0.03, 0.04, 0.05, 0.06, 0.07, 0.08, 0.09, 0.1],
+            "horizon": 20.0, "step_horizon": 5.0, "opt_horizon": 5.0, "dt": 1e-3,
+            "generations": 30, "mu": 4, "lam": 24, "seeds": 2, "ipopt_classes": ["D", "F"],
+            "N": 10, "ipopt_iter": 50}
+QUICK = {"classes": ["C", "F"], "steps": [0.01, 0.1], "horizon": 1.0, "step_horizon": 1.0,
+         "opt_horizon": 1.0, "dt": 2e-3, "generations": 3, "mu": 2, "lam": 6, "seeds": 1,
+         "ipopt_classes": ["F"], "N": 2, "ipopt_iter": 3}
+"""--quick: 1 s at 2 ms, two classes, two steps, 3 generations (for the tests)."""
+STEP_TIME = 0.5
+"""Time of the step, s."""
+COLOURS = {"linear": _figures.COLOURS["twin"], "nonlinear": "#c0392b"}
+
+
+def build_parser():
+    """The command-line parser."""
+    p = _cli.Parser(
+        prog="nonlinear.py",
+        description="Linear vs nonlinear (hydro-pneumatic) twin-accumulator strut: criteria "
+                    "over road classes and steps, the optimum per class, figures.",
+        epilog="Bad arguments give a one-line error and exit code 2.")
+    g = p.add_argument_group("roads")
+    g.add_argument("--classes", type=str.upper, nargs="+", choices=tuple(ISO8608_GD),
+                   default=None, metavar="{A..H}", help="ISO 8608 classes (default A-F)")
+    g.add_argument("--speed", type=_cli.positive_float, default=20.0, help="speed, m/s")
+    g.add_argument("--steps", type=_cli.positive_float, nargs="+", default=None,
+                   help="step heights, m (default 0.01 ... 0.1 by 0.01)")
+    g.add_argument("--seeds", type=_cli.positive_int, default=None,
+                   help="road realisations per class for the optimisation (default 2)")
+    g = p.add_argument_group("evaluation")
+    g.add_argument("--horizon", type=_cli.positive_float, default=None,
+                   help="simulated time of the class comparison (a), s (default 20)")
+    g.add_argument("--step-horizon", type=_cli.positive_float, default=None,
+                   help="simulated time of the steps, s (default 5; step at 0.5 s)")
+    g.add_argument("--opt-horizon", type=_cli.positive_float, default=None,
+                   help="simulated time per road in the optimisation (b), s (default 5)")
+    g.add_argument("--dt", type=_cli.positive_float, default=None,
+                   help="road sample time, s (default 1e-3)")
+    g = p.add_argument_group("optimisers")
+    g.add_argument("--generations", type=_cli.positive_int, default=None,
+                   help="ES generations (default 30)")
+    g.add_argument("--mu", type=_cli.positive_int, default=None, help="ES parents (default 4)")
+    g.add_argument("--lam", type=_cli.positive_int, default=None,
+                   help="ES offspring (default 24)")
+    g.add_argument("--es-seed", type=_cli.nonnegative_int, default=1, help="seed of the ES")
+    g.add_argument("--ipopt-classes", type=str.upper, nargs="+", default=None,
+                   metavar="{A..H|NONE}",
+                   help="classes with an IPOPT cross-check (default D F; NONE: skip)")
+    g.add_argument("--N", type=_cli.positive_int, default=None,
+                   help="shooting intervals of the IPOPT NLP (default 10)")
+    g.add_argument("--ipopt-iter", type=_cli.positive_int, default=None,
+                   help="IPOPT iteration limit (default 50)")
+    p.add_argument("--out", default="results", metavar="DIR",
+                   help="output folder (must exist, except the default)")
+    p.add_argument("--quick", action="store_true",
+                   help="smoke-test settings: 1 s at 2 ms, classes C F, steps 0.01 0.1, "
+                        "3 generations, no compilation")
+    p.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
+    return p
+
+
+def main(argv=None):
+    """Run the command line ``argv`` (default ``sys.argv[1:]``); return the exit code."""
+    return _cli.run_main(build_parser(), _run, argv)
+
+
+@contextlib.contextmanager
+def _no_jit(active):
+    """Run without the C compiler (CasADi's VM) while ``active``: short runs compile slower
+    than they evaluate."""
+    old = os.environ.get("SUSPENSION_JIT")
+    if active:
+        os.environ["SUSPENSION_JIT"] = "0"
+    try:
+        yield
+    finally:
+        if active:
+            if old is None:
+                os.environ.pop("SUSPENSION_JIT", None)
+            else:
+                os.environ["SUSPENSION_JIT"] = old
+
+
+def _settings(args):
+    pick = QUICK if args.quick else DEFAULTS
+    s = {k: pick[k] for k in DEFAULTS}
+    for k in ("classes", "steps", "horizon", "step_horizon", "opt_horizon", "dt",
+              "generations", "mu", "lam", "seeds", "N", "ipopt_iter"):
+        v = getattr(args, k)
+        if v is not None:
+            s[k] = v
+    if args.ipopt_classes is not None:
+        s["ipopt_classes"] = [] if args.ipopt_classes == ["NONE"] else args.ipopt_classes
+    s["classes"] = list(dict.fromkeys(s["classes"]))
+    s["steps"] = sorted(set(s["steps"]))
+    bad = [c for c in s["ipopt_classes"] if c not in s["classes"]]
+    if bad:
+        raise _cli.UsageError(f"--ipopt-classes {' '.join(bad)}: not among the classes "
+                              f"{' '.join(s['classes'])} (or give NONE)")
+    if not s["mu"] < s["lam"]:
+        raise _cli.UsageError(f"--mu {s['mu']} --lam {s['lam']}: the ES needs lam > mu")
+    for k in ("horizon", "step_horizon", "opt_horizon"):
+        n = s[k] / s["dt"]
+        if abs(n - round(n)) > 1e-9 * n or round(n) < 2:
+            raise _cli.UsageError(f"--{k.replace('_', '-')} {s[k]:g}: it must be a multiple "
+                                  f"of dt = {s['dt']:g} s (at least 2 samples)")
+    if not STEP_TIME < s["step_horizon"]:
+        raise _cli.UsageError(f"--step-horizon {s['step_horizon']:g}: the step is at "
+                              f"{STEP_TIME:g} s, the horizon must be longer")
+    if s["opt_horizon"] / s["dt"] % s["N"]:
+        raise _cli.UsageError(f"--N {s['N']}: it must divide the "
+                              f"{round(s['opt_horizon'] / s['dt'])} samples of --opt-horizon")
+    return s
+
+
+def _log(args, text):
+    if not args.quiet:
+        print(text, file=sys.stderr, flush=True)
+
+
+def _contacts(flag):
+    """Number of separate contacts (rising edges) of a 0/1 history."""
+    f = np.asarray(flag) > 0.5
+    return int(np.sum(f[1:] & ~f[:-1]) + f[0])
+
+
+def _compare(name, value, road, lin, nl, ev_lin, ev_nl, p_lin, p_nl):
+    """One row per model: criteria, lift-off and stop contacts on ``road``."""
+    P = nl.defaults
+    out, hist = [], {}
+    for model, ev, p in (("linear", ev_lin, p_lin), ("nonlinear", ev_nl, p_nl)):
+        res = ev.run(road, p)
+        crit = require_finite(res.criteria, f"{model} strut on {name} {value}")
+        h = res.history
+        row = {name: value, "model": model, **{k: crit[k] for k in CRITERIA}}
+        e = -h["travel"].to_numpy()  # strut extension xs - xu
+        if model == "linear":  # where the linear strut would be beyond the stops
+            on = (e < P.travel_compression) | (e > P.travel_rebound)
+            row["lift_off_fraction"] = crit["lift_off_fraction"]
+        else:
+            on = h["stop_contact"].to_numpy() > 0.5
+            row["lift_off_fraction"] = crit["lift_off_mean"]
+        row["stop_fraction"] = float(np.mean(on))
+        row["stop_contacts"] = _contacts(on)
+        out.append(row)
+        hist[model] = h
+    return out, hist
+
+
+def _run(args):
+    # ---- setup ----
+    s = _settings(args)
+    out = Path(args.out)
+    if not out.is_dir():
+        if args.out == build_parser().get_default("out"):
+            out.mkdir(parents=True)
+        else:
+            raise _cli.UsageError(f"--out {args.out}: folder does not exist")
+    with _no_jit(args.quick):
+        return _study(args, s, out)
+
+
+def _study(args, s, out):
+    dt, speed, weights = s["dt"], args.speed, Weights()
+    lin, nl = twin(), hydropneumatic()
+    P = nl.defaults
+    p_lin, p_nl = lin.p(), nl.p()
+    timing, findings = {}, []
+
+    # ---- (a) linear vs nonlinear at Table 3 ----
+    t0 = time.perf_counter()
+    n = round(s["horizon"] / dt)
+    ev_lin, ev_nl = MultipleShooting(lin, n, dt), MultipleShooting(nl, n, dt)
+    rows, histories = [], {}
+    for c in s["classes"]:
+        road = RandomRoad(c, speed).profile(dt, s["horizon"], np.random.default_rng(1))
+        r, histories[c] = _compare("road_class", c, road, lin, nl, ev_lin, ev_nl, p_lin, p_nl)
+        rows += r
+        _log(args, f"(a) class {c}: nonlinear/linear DTL {r[1]['dtl_rms'] / r[0]['dtl_rms']:.3f}"
+                   f", lift-off {r[1]['lift_off_fraction']:.3%}, stop {r[1]['stop_fraction']:.3%}")
+    classes = pd.DataFrame(rows)
+    ns = round(s["step_horizon"] / dt)
+    ev_lin_s, ev_nl_s = MultipleShooting(lin, ns, dt), MultipleShooting(nl, ns, dt)
+    rows = []
+    for h in s["steps"]:
+        road = StepRoad(h, STEP_TIME).profile(dt, s["step_horizon"])
+        rows += _compare("height", h, road, lin, nl, ev_lin_s, ev_nl_s, p_lin, p_nl)[0]
+    steps = pd.DataFrame(rows)
+    _log(args, f"(a) {len(s['steps'])} steps done")
+    timing["a_criteria"] = time.perf_counter() - t0
+
+    # ---- (b) the optimum per class ----
+    t0 = time.perf_counter()
+    es = {"generations": s["generations"], "mu": s["mu"], "lam": s["lam"], "seed": args.es_seed}
+    seeds = list(range(1, s["seeds"] + 1))
+
+    def roads(c):  # common random numbers: the same realisations for every candidate
+        return [RandomRoad(c, speed).profile(dt, s["opt_horizon"], np.random.default_rng(k))
+                for k in seeds]
+
+    def problem(model, c, N=1):
+        return TimeDomainProblem(model, roads(c), dt, variables=VARIABLES,
+                                 bounds=HYDROPNEUMATIC_BOUNDS, N=N, weights=weights)
+
+    base = s["classes"][len(s["classes"]) // 2]  # any class: the linear cost is invariant
+    lin_row, _, _ = run_es(problem(lin, base), **es)
+    x_lin = np.array([lin_row[v] for v in VARIABLES])
+    _log(args, f"(b) linear optimum (class {base}): cost {lin_row['cost']:.5f}")
+    rows = []
+    for c in s["classes"]:
+        prob = problem(nl, c, s["N"])
+        row, _, _ = run_es(prob, **es)
+        x = np.array([row[v] for v in VARIABLES])
+        extra = {"road_class": c, "cost_linear_optimum": float(prob(x_lin[None, :])[0]),
+                 "linear_cost_of_linear_optimum": float(problem(lin, c)(x_lin[None, :])[0])}
+        rows.append({**row, **extra})
+        _log(args, f"(b) class {c}: ES cost {row['cost']:.5f} ({row['seconds']:.0f} s), "
+                   f"linear optimum {extra['cost_linear_optimum']:.5f}")
+        if c in s["ipopt_classes"]:
+            ip, _ = run_ipopt(prob, x0=x, max_iter=s["ipopt_iter"])
+            agree = agreement(prob, row, ip)
+            rows.append({**ip, **extra, "agree": agree["agree"], "verdict": agree["verdict"]})
+            _log(args, f"(b) class {c}: IPOPT cost {ip['cost']:.5f} ({ip['seconds']:.0f} s): "
+                       f"{agree['verdict']}")
+    optima = pd.DataFrame(rows)
+    for v, (lo, hi) in zip(VARIABLES, BOUNDS):
+        optima[f"s_{v}"] = (optima[v] - lo) / (hi - lo)
+    for v in VARIABLES:
+        optima[f"linear_{v}"] = lin_row[v]
+    optima["linear_cost"] = lin_row["cost"]
+    esrows = optima[optima.method == "es"].set_index("road_class")
+    for c, r in esrows.iterrows():  # gas volumes of the optimum (the tangent stiffness sets them)
+        q = P.replace(**{v: r[v] for v in VARIABLES})
+        optima.loc[optima.road_class == c, "gas_volume1_l"] = q.gas_volume(1) * 1e3
+        optima.loc[optima.road_class == c, "gas_volume2_l"] = q.gas_volume(2) * 1e3
+    timing["b_optimise"] = time.perf_counter() - t0
+
+    # ---- (c) figures ----
+    t0 = time.perf_counter()
+    rough = max(s["classes"], key=lambda c: ISO8608_GD[c])
+    files = []
+    files += _plot_criteria(classes, steps, out / "nonlinear_criteria.png")
+    files += _plot_force_travel(P, esrows, out / "nonlinear_force_travel.png")
+    files += _plot_history(histories[rough], rough, P, out / "nonlinear_history.png", dt)
+    files += _plot_optimum(optima, lin_row, out / "nonlinear_optimum.png")
+    timing["c_figures"] = time.perf_counter() - t0
+
+    # ---- report ----
+    paths = {k: out / f"nonlinear_{k}.csv" for k in ("classes", "steps", "optima")}
+    fmt = _figures.CSV_FLOAT_FORMAT
+    classes.to_csv(paths["classes"], index=False, float_format=fmt)
+    steps.to_csv(paths["steps"], index=False, float_format=fmt)
+    optima.to_csv(paths["optima"], index=False, float_format=fmt,
+                  columns=[c for c in optima.columns if c not in ("seconds",)])
+    findings = _findings(classes, steps, optima, lin_row)
+    inputs = {"script": "studies/nonlinear.py", "speed": speed, **s, "es": es,
+              "road_seeds": seeds, "step_time": STEP_TIME, "bounds": HYDROPNEUMATIC_BOUNDS,
+              "weights": weights.__dict__, "parameters": P.as_dict(),
+              "linear_optimum_class": base, "quick": args.quick,
+              "files": sorted(str(f) for f in files + list(paths.values()))}
+    (out / "nonlinear.json").write_text(json.dumps(_cli.json_ready(
+        {"inputs": inputs, "findings": findings}), indent=2, allow_nan=False) + "\n")
+    timing["optimiser_seconds"] = {f"{r.method}_{r.road_class}": r.seconds
+                                   for r in optima.itertuples()}
+    timing["total"] = sum(v for v in timing.values() if isinstance(v, float))
+    (out / "nonlinear_timing.json").write_text(json.dumps(_cli.json_ready(timing), indent=2)
+                                               + "\n")
+
+    print(f"linear vs nonlinear twin accumulator, {speed:g} m/s; (a) {s['horizon']:g} s, "
+          f"(b) {len(seeds)} road(s) x {s['opt_horizon']:g} s, ES ({s['mu']}, {s['lam']}) x "
+          f"{s['generations']}; dt {dt:g} s; {timing['total']:.0f} s")
+    print()
+    body = [[r.road_class, r.model] + [_cli.fmt(getattr(r, k), 4) for k in
+                                       ("acc_wk_rms", "dtl_rms", "sws_rms", "travel_peak")]
+            + [f"{r.lift_off_fraction:.3%}", f"{r.stop_fraction:.3%}", str(r.stop_contacts)]
+            for r in classes.itertuples()]
+    print(_cli.format_table(body, ["class", "model", "acc_wk_rms", "dtl_rms", "sws_rms",
+                                   "travel_peak", "lift-off", "on stop", "contacts"], "ll"
+                            + "r" * 7))
+    print()
+    body = [[r.road_class, r.method] + [_cli.fmt(getattr(r, v), 5) for v in VARIABLES]
+            + [_cli.fmt(r.cost, 5), _cli.fmt(r.cost_linear_optimum, 5)]
+            for r in optima.itertuples()]
+    print(_cli.format_table(body, ["class", "method", *VARIABLES, "cost",
+                                   "cost of linear opt."], "ll" + "r" * 6))
+    print()
+    for line in findings["summary"]:
+        print(line)
+    print(f"\nwrote {len(files) + len(paths) + 2} files to {out}")
+    return 0
+
+
+def _findings(classes, steps, optima, lin_row):
+    """Numbers worth a sentence, measured on this run."""
+    out = {"summary": []}
+    wide = classes.pivot(index="road_class", columns="model")
+    ratio = {k: (wide[(k, "nonlinear")] / wide[(k, "linear")]).to_dict()
+             for k in ("acc_wk_rms", "dtl_rms", "sws_rms")}
+    out["class_ratio_nonlinear_to_linear"] = ratio
+    out["lift_off_fraction"] = {m: wide[("lift_off_fraction", m)].to_dict()
+                                for m in ("linear", "nonlinear")}
+    out["stop_fraction_nonlinear"] = wide[("stop_fraction", "nonlinear")].to_dict()
+    for c in wide.index:
+        out["summary"].append(
+            f"class {c}: nonlinear/linear ACC_wk {ratio['acc_wk_rms'][c]:.3f}, DTL "
+            f"{ratio['dtl_rms'][c]:.3f}, SWS {ratio['sws_rms'][c]:.3f}; lift-off "
+            f"{wide.loc[c, ('lift_off_fraction', 'nonlinear')]:.2%} (linear tire would pull "
+            f"{wide.loc[c, ('lift_off_fraction', 'linear')]:.2%}); on a stop "
+            f"{wide.loc[c, ('stop_fraction', 'nonlinear')]:.2%}")
+    sw = steps.pivot(index="height", columns="model")
+    sr = {k: (sw[(k, "nonlinear")] / sw[(k, "linear")]).to_dict()
+          for k in ("acc_rms", "dtl_rms", "sws_rms")}
+    out["step_ratio_nonlinear_to_linear"] = sr
+    for h in sw.index:
+        out["summary"].append(f"step {h:g} m: nonlinear/linear ACC {sr['acc_rms'][h]:.3f}, DTL "
+                              f"{sr['dtl_rms'][h]:.3f}, SWS {sr['sws_rms'][h]:.3f}; stop "
+                              f"contacts {int(sw.loc[h, ('stop_contacts', 'nonlinear')])}")
+    es = optima[optima.method == "es"]
+    gain = (1 - es.cost / es.cost_linear_optimum).to_numpy()
+    out["optimum"] = {r.road_class: {**{v: getattr(r, v) for v in VARIABLES}, "cost": r.cost,
+                                     "cost_linear_optimum": r.cost_linear_optimum,
+                                     "active_bounds": r.active_bounds}
+                      for r in es.itertuples()}
+    out["linear_optimum"] = {**{v: lin_row[v] for v in VARIABLES}, "cost": lin_row["cost"]}
+    lc = optima.linear_cost_of_linear_optimum
+    out["linear_cost_spread_over_classes"] = float(lc.max() - lc.min())
+    out["summary"].append(
+        "linear optimum " + ", ".join(f"{v} = {lin_row[v]:.5g}" for v in VARIABLES)
+        + f"; its linear cost over the classes varies by {lc.max() - lc.min():.2e}")
+    for r, g in zip(es.itertuples(), gain):
+        out["summary"].append(
+            f"class {r.road_class}: nonlinear optimum " + ", ".join(
+                f"{v} = {getattr(r, v):.5g}" for v in VARIABLES)
+            + f"; cost {r.cost:.4f} vs {r.cost_linear_optimum:.4f} with the linear optimum "
+              f"({g:.2%} better)")
+    for r in optima[optima.method == "ipopt"].itertuples():
+        out["summary"].append(f"class {r.road_class}: IPOPT cross-check: {r.verdict}")
+    return out
+
+
+# ---------------------------------------------------------------- figures
+
+def _plot_criteria(classes, steps, png):
+    fig, axes = _figures.new_figure(2, 2, width=10, row_height=3.2,
+                                    title="nonlinear / linear twin accumulator at Table 3")
+    data = []
+    for frame, key, xlabel, ax_r, ax_l in (
+            (classes, "road_class", "ISO 8608 class (20 m/s)", axes[0, 0], axes[0, 1]),
+            (steps, "height", "step height (m)", axes[1, 0], axes[1, 1])):
+        w = frame.pivot(index=key, columns="model")
+        x = np.arange(len(w.index)) if key == "road_class" else w.index.to_numpy()
+        for k, style in (("acc_wk_rms" if key == "road_class" else "acc_rms", "o-"),
+                         ("dtl_rms", "s-"), ("sws_rms", "^-")):
+            r = (w[(k, "nonlinear")] / w[(k, "linear")]).to_numpy()
+            ax_r.plot(x, r, style, label=k)
+            data.append(pd.DataFrame({"series": key, "x": list(map(str, w.index)),
+                                      "quantity": f"ratio_{k}", "value": r}))
+        ax_r.axhline(1.0, color="0.6", lw=0.8)
+        for m in ("linear", "nonlinear"):
+            v = w[("lift_off_fraction", m)].to_numpy()
+            ax_l.plot(x, 100 * v, "o-", color=COLOURS[m], label=f"lift-off, {m}")
+            data.append(pd.DataFrame({"series": key, "x": list(map(str, w.index)),
+                                      "quantity": f"lift_off_{m}", "value": v}))
+        v = w[("stop_fraction", "nonlinear")].to_numpy()
+        ax_l.plot(x, 100 * v, "s--", color=COLOURS["nonlinear"], label="on an end stop")
+        data.append(pd.DataFrame({"series": key, "x": list(map(str, w.index)),
+                                  "quantity": "stop_fraction_nonlinear", "value": v}))
+        if key == "road_class":
+            for ax in (ax_r, ax_l):
+                ax.set_xticks(x, list(w.index))
+        _figures.finish(ax_r, xlabel, "nonlinear / linear")
+        _figures.finish(ax_l, xlabel, "time fraction (%)")
+    _figures.save(fig, png)
+    pd.concat(data).to_csv(png.with_suffix(".csv"), index=False,
+                           float_format=_figures.CSV_FLOAT_FORMAT)
+    return [png, png.with_suffix(".csv")]
+
+
+def _gas_force(P, i, d):
+    """Gas spring force (p - p_atm) A at compression d (numpy, polytropic law)."""
+    a = getattr(P, f"area{i}")
+    p0, V0 = P.static_pressure(i), P.gas_volume(i)
+    return (p0 * (V0 / (V0 - a * d)) ** P.n - P.p_atm) * a
+
+
+def _plot_force_travel(P, esrows, png):
+    fig, axes = _figures.new_figure(1, 2, width=10, row_height=3.6,
+                                    title="gas springs: force vs compression (polytropic, "
+                                          f"n = {P.n:g})")
+    axes = axes[0]
+    d = np.linspace(-0.1, 0.12, 221)
+    cols = {"compression_m": d}
+    designs = [("Table 3", P)] + [(f"optimum {c}", P.replace(**{v: r[v] for v in VARIABLES}))
+                                  for c, r in esrows.iterrows()]
+    for i, ax in zip((1, 2), axes):
+        for j, (label, q) in enumerate(designs):
+            f = _gas_force(q, i, d)
+            f[(q.gas_volume(i) - getattr(q, f"area{i}") * d) <= 0] = np.nan
+            line, = ax.plot(d, f / 1e3, lw=1.2 if j else 2.0, label=label)
+            cols[f"{label.replace(' ', '_')}_spring{i}_N"] = f
+            if j == 0:
+                lin = P.ms * GRAVITY + getattr(q, f"k{i}") * d
+                ax.plot(d, lin / 1e3, ls="--", color=line.get_color(), lw=0.8,
+                        label="Table 3, linear (tangent)")
+                cols[f"Table_3_linear_spring{i}_N"] = lin
+        ax.axhline(P.ms * GRAVITY / 1e3, color="0.7", lw=0.6)
+        ax.set_ylim(0, 4 * P.ms * GRAVITY / 1e3)
+        _figures.finish(ax, f"compression of gas spring {i} (m)", "force (kN)",
+                        loc="upper left")
+    _figures.save(fig, png, pd.DataFrame(cols))
+    return [png, png.with_suffix(".csv")]
+
+
+def _plot_history(hist, c, P, png, dt, span=5.0):
+    k = min(len(hist["linear"]), round(span / dt))
+    hl, hn = hist["linear"].iloc[:k], hist["nonlinear"].iloc[:k]
+    t = hn["t"].to_numpy()
+    L = P.static_tire_load
+    fig, axes = _figures.new_figure(4, 1, width=9, row_height=2.2, sharex=True,
+                                    title=f"class {c} road, Table 3 design: linear vs nonlinear")
+    axes = axes[:, 0]
+    panels = [("road height xo (m)", hn["xo"], None),
+              ("body acceleration (m/s$^2$)", hl["acc"], hn["acc"]),
+              ("strut extension xs - xu (m)", -hl["travel"], -hn["travel"]),
+              ("tire force (N)", hl["dtl"] + L, hn["contact_force"])]
+    for ax, (label, a, b) in zip(axes, panels):
+        if b is None:
+            ax.plot(t, a, color=_figures.EXTRA["road"]["color"], lw=0.8)
+        else:
+            ax.plot(t, a, color=COLOURS["linear"], lw=0.7, label="linear twin")
+            ax.plot(t, b, color=COLOURS["nonlinear"], lw=0.7, label="hydro-pneumatic")
+        _figures.finish(ax, None, label, legend=b is not None, loc="upper right")
+    for lim in (P.travel_compression, P.travel_rebound):
+        axes[2].axhline(lim, color="0.4", ls=":", lw=0.8)
+    axes[3].axhline(0.0, color="0.4", ls=":", lw=0.8)
+    axes[-1].set_xlabel("time t (s)")
+    data = pd.DataFrame({"t": t, "xo": hn["xo"].to_numpy(),
+                         "acc_linear": hl["acc"].to_numpy(), "acc_nonlinear": hn["acc"].to_numpy(),
+                         "extension_linear": -hl["travel"].to_numpy(),
+                         "extension_nonlinear": -hn["travel"].to_numpy(),
+                         "tire_force_linear": (hl["dtl"] + L).to_numpy(),
+                         "tire_force_nonlinear": hn["contact_force"].to_numpy(),
+                         "f_stop_nonlinear": hn["f_stop"].to_numpy()})
+    _figures.save(fig, png, data, float_format=_figures.HISTORY_FLOAT_FORMAT)
+    return [png, png.with_suffix(".csv")]
+
+
+def _plot_optimum(optima, lin_row, png):
+    fig, axes = _figures.new_figure(1, 2, width=10, row_height=3.6,
+                                    title="optimal strut vs road class (ES; IPOPT open markers)")
+    axes = axes[0]
+    es = optima[optima.method == "es"]
+    ip = optima[optima.method == "ipopt"]
+    order = list(es.road_class)
+    x = np.arange(len(order))
+    for v, m in zip(VARIABLES, "osD^"):
+        line, = axes[0].plot(x, es[f"s_{v}"], m + "-", label=f"{v} nonlinear")
+        lo, hi = HYDROPNEUMATIC_BOUNDS[v]
+        axes[0].axhline((lin_row[v] - lo) / (hi - lo), color=line.get_color(), ls="--", lw=0.8)
+        xi = [order.index(c) for c in ip.road_class]
+        axes[0].plot(xi, ip[f"s_{v}"], m, mfc="none", ms=10, color=line.get_color())
+    axes[0].set_xticks(x, order)
+    axes[0].set_ylim(-0.05, 1.05)
+    _figures.finish(axes[0], "ISO 8608 class", "design in the box (0 lower, 1 upper)\n"
+                    "dashed: linear optimum", loc="best")
+    axes[1].plot(x, es.cost, "o-", color=COLOURS["nonlinear"], label="nonlinear optimum")
+    axes[1].plot(x, es.cost_linear_optimum, "s--", color=COLOURS["linear"],
+                 label="linear optimum on the nonlinear strut")
+    axes[1].set_xticks(x, order)
+    _figures.finish(axes[1], "ISO 8608 class", "normalised cost J")
+    cols = ["road_class", "method", *VARIABLES, *[f"s_{v}" for v in VARIABLES], "cost",
+            "cost_linear_optimum", *[f"linear_{v}" for v in VARIABLES]]
+    _figures.save(fig, png, optima[cols])
+    return [png, png.with_suffix(".csv")]
+
+
+if __name__ == "__main__":
+    sys.exit(main())
