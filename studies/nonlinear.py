@@ -12,7 +12,7 @@ ones. Three questions:
     contacts (fraction of samples on a stop, number of contacts);
 (b) **the optimal nonlinear strut per class**: the (mu, lambda)-ES over
     (c1, k1, c2, k2) (laminar valve coefficients and tangent gas
-    stiffnesses, the Table 5 box) on ``--seeds`` road realisations per class
+    stiffnesses; ``--box table5``, the Table 5 box, or ``--box wide``) on ``--seeds`` road realisations per class
     (common random numbers: every candidate sees the same roads), IPOPT on
     the multiple-shooting NLP from the ES optimum as a cross-check for
     ``--ipopt-classes``, against the linear optimum (one ES on the linear
@@ -26,7 +26,8 @@ divided by the linear passive car of Table 3 on the same road). Outputs in
 ``nonlinear_steps.csv``, ``nonlinear_optima.csv``, four PNGs each with its
 CSV (``nonlinear_criteria``, ``nonlinear_force_travel``,
 ``nonlinear_history``, ``nonlinear_optimum``), ``nonlinear.json`` (inputs
-and findings) and ``nonlinear_timing.json`` (wall-clock times only).
+and findings) and ``nonlinear_timing.json`` (wall-clock times only); with
+``--box wide`` the same files named ``nonlinear_wide_*``.
 
 Examples, from the project root::
 
@@ -56,13 +57,17 @@ from design.optimize import agreement, run_es, run_ipopt  # noqa: E402
 from design.problem import TimeDomainProblem  # noqa: E402
 from design.shooting import MultipleShooting  # noqa: E402
 from models import hydropneumatic, twin  # noqa: E402
-from models.hydropneumatic import (HYDROPNEUMATIC_BOUNDS, HydropneumaticParameters,  # noqa: E402
-                                   require_finite)
+from models.hydropneumatic import HYDROPNEUMATIC_BOUNDS, require_finite  # noqa: E402
 from models.parameters import GRAVITY  # noqa: E402
 from models.road import ISO8608_GD, RandomRoad, StepRoad  # noqa: E402
 
 VARIABLES = ("c1", "k1", "c2", "k2")
-BOUNDS = np.array([HYDROPNEUMATIC_BOUNDS[v] for v in VARIABLES])
+BOXES = {"table5": HYDROPNEUMATIC_BOUNDS,
+         "wide": {"c1": (300.0, 2500.0), "k1": (7500.0, 40000.0), "c2": (300.0, 2500.0),
+                  "k2": (7500.0, 40000.0)}}
+"""Design boxes: Table 5 (comparable with the linear studies), and a wider one
+(valves down to 300 N s/m, gas springs down to 7.5 kN/m: static stiffness >=
+3.75 kN/m, body frequency >= 0.56 Hz, gas volumes <= 0.51 L each)."""
 CRITERIA = ("acc_wk_rms", "acc_rms", "dtl_rms", "sws_rms", "travel_peak", "dtl_peak")
 DEFAULTS = {"classes": ["A", "B", "C", "D", "E", "F"],
             "steps": [0.01, 0.02, 0.03, 0.04, 0.05, 0.06, 0.07, 0.08, 0.09, 0.1],
@@ -116,6 +121,9 @@ def build_parser():
                    help="shooting intervals of the IPOPT NLP (default 10)")
     g.add_argument("--ipopt-iter", type=_cli.positive_int, default=None,
                    help="IPOPT iteration limit (default 50)")
+    g.add_argument("--box", choices=tuple(BOXES), default="table5",
+                   help="design box of (b): table5, or wide (c >= 300 N s/m, k >= 7500 N/m; "
+                        "files nonlinear_wide_*)")
     p.add_argument("--out", default="results", metavar="DIR",
                    help="output folder (must exist, except the default)")
     p.add_argument("--quick", action="store_true",
@@ -228,6 +236,8 @@ def _run(args):
 
 def _study(args, s, out):
     dt, speed, weights = s["dt"], args.speed, Weights()
+    box = BOXES[args.box]
+    stem = "nonlinear" if args.box == "table5" else f"nonlinear_{args.box}"
     lin, nl = twin(), hydropneumatic()
     P = nl.defaults
     p_lin, p_nl = lin.p(), nl.p()
@@ -266,7 +276,7 @@ def _study(args, s, out):
 
     def problem(model, c, N=1):
         return TimeDomainProblem(model, roads(c), dt, variables=VARIABLES,
-                                 bounds=HYDROPNEUMATIC_BOUNDS, N=N, weights=weights)
+                                 bounds=box, N=N, weights=weights)
 
     base = s["classes"][len(s["classes"]) // 2]  # any class: the linear cost is invariant
     lin_row, _, _ = run_es(problem(lin, base), **es)
@@ -289,7 +299,8 @@ def _study(args, s, out):
             _log(args, f"(b) class {c}: IPOPT cost {ip['cost']:.5f} ({ip['seconds']:.0f} s): "
                        f"{agree['verdict']}")
     optima = pd.DataFrame(rows)
-    for v, (lo, hi) in zip(VARIABLES, BOUNDS):
+    for v in VARIABLES:
+        lo, hi = box[v]
         optima[f"s_{v}"] = (optima[v] - lo) / (hi - lo)
     for v in VARIABLES:
         optima[f"linear_{v}"] = lin_row[v]
@@ -305,14 +316,14 @@ def _study(args, s, out):
     t0 = time.perf_counter()
     rough = max(s["classes"], key=lambda c: ISO8608_GD[c])
     files = []
-    files += _plot_criteria(classes, steps, out / "nonlinear_criteria.png")
-    files += _plot_force_travel(P, esrows, out / "nonlinear_force_travel.png")
-    files += _plot_history(histories[rough], rough, P, out / "nonlinear_history.png", dt)
-    files += _plot_optimum(optima, lin_row, out / "nonlinear_optimum.png")
+    files += _plot_criteria(classes, steps, out / f"{stem}_criteria.png")
+    files += _plot_force_travel(P, esrows, out / f"{stem}_force_travel.png")
+    files += _plot_history(histories[rough], rough, P, out / f"{stem}_history.png", dt)
+    files += _plot_optimum(optima, lin_row, box, out / f"{stem}_optimum.png")
     timing["c_figures"] = time.perf_counter() - t0
 
     # ---- report ----
-    paths = {k: out / f"nonlinear_{k}.csv" for k in ("classes", "steps", "optima")}
+    paths = {k: out / f"{stem}_{k}.csv" for k in ("classes", "steps", "optima")}
     fmt = _figures.CSV_FLOAT_FORMAT
     classes.to_csv(paths["classes"], index=False, float_format=fmt)
     steps.to_csv(paths["steps"], index=False, float_format=fmt)
@@ -320,16 +331,16 @@ def _study(args, s, out):
                   columns=[c for c in optima.columns if c not in ("seconds",)])
     findings = _findings(classes, steps, optima, lin_row)
     inputs = {"script": "studies/nonlinear.py", "speed": speed, **s, "es": es,
-              "road_seeds": seeds, "step_time": STEP_TIME, "bounds": HYDROPNEUMATIC_BOUNDS,
+              "road_seeds": seeds, "step_time": STEP_TIME, "box": args.box, "bounds": box,
               "weights": weights.__dict__, "parameters": P.as_dict(),
               "linear_optimum_class": base, "quick": args.quick,
               "files": sorted(str(f) for f in files + list(paths.values()))}
-    (out / "nonlinear.json").write_text(json.dumps(_cli.json_ready(
+    (out / f"{stem}.json").write_text(json.dumps(_cli.json_ready(
         {"inputs": inputs, "findings": findings}), indent=2, allow_nan=False) + "\n")
     timing["optimiser_seconds"] = {f"{r.method}_{r.road_class}": r.seconds
                                    for r in optima.itertuples()}
     timing["total"] = sum(v for v in timing.values() if isinstance(v, float))
-    (out / "nonlinear_timing.json").write_text(json.dumps(_cli.json_ready(timing), indent=2)
+    (out / f"{stem}_timing.json").write_text(json.dumps(_cli.json_ready(timing), indent=2)
                                                + "\n")
 
     print(f"linear vs nonlinear twin accumulator, {speed:g} m/s; (a) {s['horizon']:g} s, "
@@ -511,7 +522,7 @@ def _plot_history(hist, c, P, png, dt, span=5.0):
     return [png, png.with_suffix(".csv")]
 
 
-def _plot_optimum(optima, lin_row, png):
+def _plot_optimum(optima, lin_row, box, png):
     fig, axes = _figures.new_figure(1, 2, width=10, row_height=3.6,
                                     title="optimal strut vs road class (ES; IPOPT open markers)")
     axes = axes[0]
@@ -521,7 +532,7 @@ def _plot_optimum(optima, lin_row, png):
     x = np.arange(len(order))
     for v, m in zip(VARIABLES, "osD^"):
         line, = axes[0].plot(x, es[f"s_{v}"], m + "-", label=f"{v} nonlinear")
-        lo, hi = HYDROPNEUMATIC_BOUNDS[v]
+        lo, hi = box[v]
         axes[0].axhline((lin_row[v] - lo) / (hi - lo), color=line.get_color(), ls="--", lw=0.8)
         xi = [order.index(c) for c in ip.road_class]
         axes[0].plot(xi, ip[f"s_{v}"], m, mfc="none", ms=10, color=line.get_color())

@@ -6,9 +6,13 @@ laws evaluated by hand, an energy balance whose stored energies are closed
 forms (gas, gravity, kinetic) or fine-grid antiderivatives of the contact
 laws written here in numpy, the observed order of RK4, and CVODES.
 """
+import importlib.util
+import json
 import math
+from pathlib import Path
 
 import numpy as np
+import pandas as pd
 import pytest
 from scipy.integrate import cumulative_trapezoid, trapezoid
 
@@ -295,3 +299,113 @@ def test_collapsing_gas_volume_is_reported_not_returned(model):
                              bounds={"k1": (1.5e4, 2e7), "k2": (1.5e4, 2e7)})
     cost = prob(np.array([[1e7, 1e7], [15000.0, 15000.0]]))
     assert cost[0] == math.inf and math.isfinite(cost[1])
+
+
+# ---------------------------------------------------------------- the numpy peer, the CLIs
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def _load(name):
+    spec = importlib.util.spec_from_file_location(f"{name}_cli", ROOT / "studies" / f"{name}.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def test_numpy_peer_equations_agree_with_the_model(model):
+    """The benchmark's plain-numpy equations (written from the docstring) give the same xdot."""
+    bench = _load("benchmark_nonlinear")
+    rng = np.random.default_rng(3)
+    P = HydropneumaticParameters(kt=KT_RADIAL)
+    f = bench.numpy_rhs(P)
+    scale = np.array([0.1, 1.0, 0.1, 2.0, 0.05])
+    for _ in range(50):
+        x, xo = rng.normal(size=5) * scale, rng.normal() * 0.05
+        ours = np.array(model.f(x, xo, model.p(P))[0]).ravel()
+        np.testing.assert_allclose(ours, f(x, xo)[0], rtol=1e-9, atol=1e-9)
+
+
+def test_simulate_cli_accepts_the_model(capsys):
+    simulate = _load("simulate")
+    code = simulate.main(["--model", "hydropneumatic", "--horizon", "1", "--dt", "0.002",
+                          "--json"])
+    out, err = capsys.readouterr()
+    assert code == 0, err
+    crit = json.loads(out)["criteria"]
+    assert all(math.isfinite(v) for v in crit.values()) and crit["dtl_rms"] > 0
+    code = simulate.main(["--model", "hydropneumatic", "--stationary"])
+    out, err = capsys.readouterr()
+    assert code == 2 and "time-domain" in err and len(err.strip().splitlines()) == 1
+
+
+@pytest.fixture(scope="module")
+def quick(tmp_path_factory):
+    study = _load("nonlinear")
+    out = tmp_path_factory.mktemp("nonlinear")
+    assert study.main(["--quick", "--out", str(out), "--quiet"]) == 0
+    return study, out
+
+
+def test_study_quick_writes_its_files(quick):
+    _, out = quick
+    for stem in ("criteria", "force_travel", "history", "optimum"):
+        png = out / f"nonlinear_{stem}.png"
+        assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and png.stat().st_size > 10000
+        assert len(pd.read_csv(png.with_suffix(".csv"))) > 1
+    meta = json.loads((out / "nonlinear.json").read_text())
+    assert meta["inputs"]["quick"] is True and meta["findings"]["summary"]
+    timing = json.loads((out / "nonlinear_timing.json").read_text())
+    assert timing["total"] > 0
+
+
+def test_study_rows_match_independent_simulations(quick):
+    """Linear rows against exact ZOH (scipy.linalg.expm); nonlinear rows against solve_ivp."""
+    from scipy.linalg import expm
+    from models.road import RandomRoad
+    study, out = quick
+    q = study.QUICK
+    classes = pd.read_csv(out / "nonlinear_classes.csv")
+    bench = _load("benchmark_nonlinear")
+    lin = twin()
+    A, B, C, D = lin.linearize(lin.p())
+    dt = q["dt"]
+    M = expm(np.block([[A, B], [np.zeros((1, 6))]]) * dt)
+    Phi, Gam = M[:5, :5], M[:5, 5:]
+    for c in q["classes"]:
+        road = RandomRoad(c, 20.0).profile(dt, q["horizon"], np.random.default_rng(1))
+        n = len(road) - 1
+        x, dtl = np.zeros(5), []
+        for k in range(n):
+            dtl.append(float((C @ x + D[:, 0] * road[k])[OUTPUTS.index("dtl")]))
+            x = Phi @ x + Gam[:, 0] * road[k]
+        row = classes[(classes.road_class == c) & (classes.model == "linear")].iloc[0]
+        assert row.dtl_rms == pytest.approx(np.sqrt(np.mean(np.square(dtl))), rel=1e-4)
+        crit, _ = bench.scipy_run(HydropneumaticParameters(), road, dt)
+        row = classes[(classes.road_class == c) & (classes.model == "nonlinear")].iloc[0]
+        for k in ("dtl_rms", "acc_rms", "travel_peak"):
+            assert row[k] == pytest.approx(crit[k], rel=2e-3), (c, k)
+
+
+def test_study_linear_optimum_is_class_invariant(quick):
+    """Linear model, cost normalised on the same road: the class only scales the road."""
+    _, out = quick
+    opt = pd.read_csv(out / "nonlinear_optima.csv")
+    lc = opt["linear_cost_of_linear_optimum"].to_numpy()
+    assert np.ptp(lc) <= 1e-9 * lc.max()
+    assert (opt.method == "ipopt").any()
+
+
+@pytest.mark.parametrize("argv, words", [
+    (["--classes", "Z"], "invalid choice"),
+    (["--ipopt-classes", "E"], "not among the classes"),
+    (["--out", "/nonexistent/folder"], "does not exist"),
+    (["--horizon", "0.0015"], "multiple of dt"),
+    (["--mu", "6", "--lam", "6"], "lam > mu"),
+])
+def test_study_bad_arguments_are_one_line_errors(capsys, argv, words):
+    study = _load("nonlinear")
+    code = study.main(["--quick", "--quiet", *argv])
+    err = capsys.readouterr().err
+    assert code == 2 and words in err and len(err.strip().splitlines()) == 1
+    assert err.startswith("nonlinear.py: error:")
