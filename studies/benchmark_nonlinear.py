@@ -5,11 +5,14 @@ Cases (class-D road at 20 m/s, seed 1, 20 s at 1 ms, Table 3 sizing):
 * one evaluation with the multiple-shooting evaluator (RK4, one step per
   sample, compiled when a C compiler exists; the ISO 2631-1 Wk filter off so
   both sides compute the same thing);
-* the peer: :func:`scipy.integrate.solve_ivp` (RK45, rtol 1e-8, atol 1e-10,
-  at most one sample per step, the road held over each sample) on the same
-  equations written again here in numpy, with the criteria from numpy;
+* the peers, on the same equations written again here in numpy, criteria
+  from numpy: the same fixed-step RK4 in a numpy loop (the speed peer: same
+  arithmetic), and :func:`scipy.integrate.solve_ivp` (RK45, rtol 1e-8,
+  atol 1e-10, at most one sample per step, the road held over each sample;
+  the accuracy reference; its error control restarts at every jump of the
+  held road, so it is slow);
 * a 50-generation (4, 24)-ES on the nonlinear design problem (1200
-  evaluations, batched), against 1200 times the peer.
+  evaluations, batched), against 1200 times the numpy RK4 peer.
 
 The criteria of the two evaluations are compared (relative difference).
 :func:`benchmark_nonlinear` returns the rows; the script prints them and
@@ -77,6 +80,31 @@ def numpy_rhs(P):
     return f
 
 
+def _criteria(Y):
+    crit = {}
+    for j, name in enumerate(("acc", "travel", "dtl", "f_stop")):
+        crit[f"{name}_rms"] = float(np.sqrt(np.mean(Y[:, j] ** 2)))
+        crit[f"{name}_peak"] = float(np.max(np.abs(Y[:, j])))
+    crit["stop_contact_mean"] = float(np.mean(Y[:, 3] != 0))
+    return crit
+
+
+def numpy_rk4_run(P, road, dt):
+    """Simulate with RK4, one step per sample, in a numpy loop; return the criteria."""
+    f = numpy_rhs(P)
+    n = len(road) - 1
+    x, Y = np.zeros(5), []
+    for k in range(n):
+        u = road[k]
+        k1, y = f(x, u)
+        Y.append(y)
+        k2 = f(x + dt / 2 * k1, u)[0]
+        k3 = f(x + dt / 2 * k2, u)[0]
+        k4 = f(x + dt * k3, u)[0]
+        x = x + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+    return _criteria(np.array(Y)), 4 * n
+
+
 def scipy_run(P, road, dt):
     """Simulate with solve_ivp (RK45) and return the criteria (numpy)."""
     from scipy.integrate import solve_ivp
@@ -93,13 +121,7 @@ def scipy_run(P, road, dt):
                     max_step=dt)
     for k in range(n):
         Y.append(f(sol.y[:, k], road[k])[1])
-    Y = np.array(Y)
-    crit = {}
-    for j, name in enumerate(("acc", "travel", "dtl", "f_stop")):
-        crit[f"{name}_rms"] = float(np.sqrt(np.mean(Y[:, j] ** 2)))
-        crit[f"{name}_peak"] = float(np.max(np.abs(Y[:, j])))
-    crit["stop_contact_mean"] = float(np.mean(Y[:, 3] != 0))
-    return crit, sol.nfev
+    return _criteria(np.array(Y)), sol.nfev
 
 
 def _best(fun, repeat):
@@ -122,12 +144,19 @@ def benchmark_nonlinear(horizon=20.0, dt=1e-3, generations=50, repeat=5):
     build = time.perf_counter() - t0
     p = model.p()
     ours, res = _best(lambda: ev.run_batch(road, p[None, :])[0], repeat)
-    peer, (crit, nfev) = _best(lambda: scipy_run(P, road, dt), 1)
-    diff = max(abs(res[k] - crit[k]) / max(abs(crit[k]), 1e-12) for k in COMPARED)
-    rows = [{"case": "one evaluation, solve_ivp RK45 (numpy equations)", "seconds": peer,
-             "ratio": 1.0, "note": f"peer; {nfev} right-hand sides"},
+    peer, (rk4, nrk) = _best(lambda: numpy_rk4_run(P, road, dt), 1)
+    ivp, (crit, nfev) = _best(lambda: scipy_run(P, road, dt), 1)
+
+    def diff(a, b):
+        return max(abs(a[k] - b[k]) / max(abs(b[k]), 1e-12) for k in COMPARED)
+
+    rows = [{"case": "one evaluation, numpy RK4 loop (same scheme)", "seconds": peer,
+             "ratio": 1.0, "note": f"speed peer; {nrk} right-hand sides"},
+            {"case": "one evaluation, solve_ivp RK45 (rtol 1e-8)", "seconds": ivp,
+             "ratio": peer / ivp, "note": f"accuracy reference; {nfev} right-hand sides"},
             {"case": "one evaluation, ours (RK4, M = 1)", "seconds": ours, "ratio": peer / ours,
-             "note": f"faster than the peer; criteria differ by {diff:.2e} relative at most"},
+             "note": f"x faster than numpy RK4; criteria differ from it by {diff(res, rk4):.1e}"
+                     f" and from solve_ivp by {diff(res, crit):.1e} relative at most"},
             {"case": "build and compile the evaluator (once)", "seconds": build,
              "ratio": float("nan"), "note": ""}]
     for k in COMPARED:
@@ -143,7 +172,7 @@ def benchmark_nonlinear(horizon=20.0, dt=1e-3, generations=50, repeat=5):
     es = time.perf_counter() - t0
     rows.append({"case": f"{generations}-generation (4, 24)-ES, {row['nfev']} evaluations",
                  "seconds": es, "ratio": row["nfev"] * peer / es,
-                 "note": f"against {row['nfev']} x the peer; cost {row['cost']:.5f}"})
+                 "note": f"x faster than {row['nfev']} x numpy RK4; cost {row['cost']:.5f}"})
     return rows
 
 

@@ -31,6 +31,12 @@ def model():
     return hydropneumatic()
 
 
+@pytest.fixture(autouse=True)
+def _virtual_machine(monkeypatch):
+    """Short runs: CasADi's VM evaluates them faster than a C compiler builds them."""
+    monkeypatch.setenv("SUSPENSION_JIT", "0")
+
+
 def _bump(dt, horizon, height, t0=0.5, length=0.25):
     """A half-cosine bump of ``height`` (m) and ``length`` (s), sampled on the grid."""
     t = np.arange(round(horizon / dt) + 1) * dt
@@ -226,7 +232,7 @@ def test_energy_balance_closes(model):
     balance = work - diss - (E[-1] - E[0])
     assert work > 50.0 and diss > 0.9 * work
     assert h["contact_force"].max() < 30 * L and np.abs(e).max() < 0.2  # inside the tables
-    assert abs(balance) < 2e-3 * work, (work, diss, E[-1] - E[0], balance)
+    assert abs(balance) < 1e-4 * work, (work, diss, E[-1] - E[0], balance)
 
 
 # ---------------------------------------------------------------- lift-off, stops
@@ -319,7 +325,7 @@ def test_numpy_peer_equations_agree_with_the_model(model):
     rng = np.random.default_rng(3)
     P = HydropneumaticParameters(kt=KT_RADIAL)
     f = bench.numpy_rhs(P)
-    scale = np.array([0.1, 1.0, 0.1, 2.0, 0.05])
+    scale = np.array([0.04, 1.0, 0.04, 2.0, 0.03])  # gas volumes stay > 0
     for _ in range(50):
         x, xo = rng.normal(size=5) * scale, rng.normal() * 0.05
         ours = np.array(model.f(x, xo, model.p(P))[0]).ravel()
