@@ -160,9 +160,9 @@ def benchmark_nonlinear(horizon=20.0, dt=1e-3, generations=50, repeat=5):
             {"case": "build and compile the evaluator (once)", "seconds": build,
              "ratio": float("nan"), "note": ""}]
     for k in COMPARED:
-        rows.append({"case": f"criterion {k}: ours / peer", "seconds": float("nan"),
+        rows.append({"case": f"criterion {k}: ours / solve_ivp", "seconds": float("nan"),
                      "ratio": res[k] / crit[k] if crit[k] else float("nan"),
-                     "note": f"ours {res[k]:.8g}, peer {crit[k]:.8g}"})
+                     "note": f"ours {res[k]:.8g}, solve_ivp {crit[k]:.8g}"})
     prob = TimeDomainProblem(model, [road], dt, variables=("c1", "k1", "c2", "k2"),
                              bounds=HYDROPNEUMATIC_BOUNDS)
     prob(prob.x0[None, :])  # build the batch
