@@ -334,7 +334,7 @@ def _study(args, s, out):
               "road_seeds": seeds, "step_time": STEP_TIME, "box": args.box, "bounds": box,
               "weights": weights.__dict__, "parameters": P.as_dict(),
               "linear_optimum_class": base, "quick": args.quick,
-              "files": sorted(str(f) for f in files + list(paths.values()))}
+              "files": sorted(f.name for f in files + list(paths.values()))}
     (out / f"{stem}.json").write_text(json.dumps(_cli.json_ready(
         {"inputs": inputs, "findings": findings}), indent=2, allow_nan=False) + "\n")
     timing["optimiser_seconds"] = {f"{r.method}_{r.road_class}": r.seconds

@@ -415,3 +415,14 @@ def test_study_bad_arguments_are_one_line_errors(capsys, argv, words):
     err = capsys.readouterr().err
     assert code == 2 and words in err and len(err.strip().splitlines()) == 1
     assert err.startswith("nonlinear.py: error:")
+
+
+def test_study_rerun_reproduces_every_data_file(quick, tmp_path):
+    """Same seeds, same bytes: every file but the timings."""
+    study, out = quick
+    assert study.main(["--quick", "--out", str(tmp_path), "--quiet"]) == 0
+    names = sorted(p.name for p in out.iterdir())
+    assert names == sorted(p.name for p in tmp_path.iterdir())
+    for name in names:
+        if not name.endswith("_timing.json"):
+            assert (out / name).read_bytes() == (tmp_path / name).read_bytes(), name
