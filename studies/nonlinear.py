@@ -33,7 +33,7 @@ Examples, from the project root::
 
     python studies/nonlinear.py
     python studies/nonlinear.py --classes D F --generations 20 --ipopt-classes none
-    python studies/nonlinear.py --quick --out /tmp/nl
+    python studies/nonlinear.py --quick --out my_folder
 
 Bad arguments give a one-line error on stderr and exit code 2.
 """

@@ -426,3 +426,28 @@ def test_study_rerun_reproduces_every_data_file(quick, tmp_path):
     for name in names:
         if not name.endswith("_timing.json"):
             assert (out / name).read_bytes() == (tmp_path / name).read_bytes(), name
+
+
+def test_sweep_and_shooting_nlp_accept_the_model(model):
+    """The batch sweep equals one-by-one simulations; the shooting gaps vanish on a simulation."""
+    import casadi as ca
+    from design.sweep import SweepScenario, latin_hypercube, sweep
+    from models.hydropneumatic import HYDROPNEUMATIC_BOUNDS
+    designs = latin_hypercube(HYDROPNEUMATIC_BOUNDS, 3, rng=5)
+    sc = SweepScenario(road_class="E", horizon=1.0, dt=2e-3, seed=3)
+    frame = sweep(designs, [sc], model=model, chunk_size=3)
+    road = sc.scenario().profiles()[0]
+    ev = MultipleShooting(model, len(road) - 1, 2e-3)
+    for i, row in designs.iterrows():
+        crit = ev.run(road, model.p(**row.to_dict())).criteria
+        assert frame.loc[i, "dtl_rms"] == pytest.approx(crit["dtl_rms"], rel=1e-12)
+    # multiple shooting, N = 5: nodes from a simulation close the gaps to rounding
+    ev5 = MultipleShooting(model, len(road) - 1, 2e-3, N=5)
+    p = model.p()
+    X = np.zeros((ev5.model.nx, 6))  # the evaluator appends the Wk filter states
+    for k in range(5):
+        sl = slice(k * ev5.L, (k + 1) * ev5.L)
+        X[:, k + 1] = np.array(ev5.interval(X[:, k], ev5.inputs(road)[:, sl],
+                                            ev5.window()[:, sl], p)[0]).ravel()
+    gaps, q, _ = ev5.gaps(ca.DM(X), ev5.inputs(road), ev5.window(), ca.DM(p))
+    assert np.abs(np.array(ca.evalf(gaps))).max() < 1e-12
