@@ -16,7 +16,8 @@ the road grid, the same for every integrator, so criteria of two integrators
 differ only by their state error. Names: ``<output>_rms``, ``<output>_peak``,
 ``<output>_mean`` for every model output, the paper's aliases ``sws_rms``
 (= ``travel_rms``), and ``lift_off_fraction``, the fraction of samples where
-the tire would leave the ground, :math:`-\mathrm{DTL} > (m_s + m_u) g`.
+the tire load falls to zero or below, :math:`-\mathrm{DTL} \ge (m_s + m_u) g`
+(the model's static load): the wheel would leave, or has left, the ground.
 """
 
 import numpy as np
@@ -83,5 +84,5 @@ def criteria_from_history(y, outputs, static_load, window=None):
         crit[f"{name}_mean"] = float(np.mean(yw[:, j]))
         crit[f"{name}_peak"] = float(np.max(np.abs(yw[:, j])))
     crit["sws_rms"] = crit["travel_rms"]
-    crit["lift_off_fraction"] = float(np.mean(yw[:, outputs.index("dtl")] < -static_load))
+    crit["lift_off_fraction"] = float(np.mean(yw[:, outputs.index("dtl")] <= -static_load))
     return crit

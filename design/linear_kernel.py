@@ -294,7 +294,7 @@ class Kernel:
                              f"{acc} = t > {acc} ? t : {acc}; }}")
         if self.lift is not None:
             acc = f"a[{len(self.stats) * L}{lane}]"
-            lines.append(f"{acc} += (y{self.lift} < -({coef(*lm.load)})) ? wk : 0.0;")
+            lines.append(f"{acc} += (y{self.lift} <= -({coef(*lm.load)})) ? wk : 0.0;")
         if history:
             lines.append("if (y) {")
             lines += [f"    y[(long)k * {lm.ny} + {j}] = y{j};" for j in range(lm.ny)]

@@ -201,7 +201,7 @@ class MultipleShooting:
         if m.load is None:  # no static load declared: lift-off is not defined
             lift = ca.sum2(W) * np.nan
         else:
-            lift = ca.sum2(W * (Y[m.output_index("dtl"), :] < -m.static_load(p)))
+            lift = ca.sum2(W * (Y[m.output_index("dtl"), :] <= -m.static_load(p)))
         q = ca.vertcat(ca.sum2(Wy * Y ** 2), ca.sum2(Wy * Y), lift, ca.sum2(W))
         qmax = ca.vertcat(*[ca.mmax(ca.fabs(Y[j, :]) * W) for j in range(m.ny)])
         return ca.Function("block", [x0, U, W, p], [xf, q, qmax, Y],

@@ -366,7 +366,7 @@ def _problem(spec):
         pb = _PROBLEMS.get(spec.key)
         if pb is None:
             pb = spec.build()
-            if not spec.stationary:
+            if not spec.stationary and not pb.evaluator.fast:
                 pb.evaluator.kernel  # compile now, under the lock (once per structure)
             _PROBLEMS[spec.key] = pb
             while len(_PROBLEMS) > _PROBLEMS_MAX:

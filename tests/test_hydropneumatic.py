@@ -240,9 +240,12 @@ def test_energy_balance_closes(model):
 def test_large_bump_lifts_the_tire_and_engages_the_stop(model):
     P = HydropneumaticParameters(kt=KT_RADIAL)
     dt = 1e-3
-    h = _run(model, _big_bump(dt, 2.0), dt, model.p(P)).history
+    res = _run(model, _big_bump(dt, 2.0), dt, model.p(P))
+    h = res.history
     ft = h["contact_force"].to_numpy()
     assert ft.min() >= 0.0  # never negative
+    # the evaluator counts the samples of zero contact force (dtl <= -static load)
+    assert res.criteria["lift_off_fraction"] == np.mean(ft == 0.0) > 0
     off = h["lift_off"].to_numpy() == 1
     assert off.sum() >= 20  # the wheel is off the ground for some tens of ms
     assert np.all(ft[off] <= 0.2 * P.f_smooth)  # within the smoothing width when off
