@@ -8,6 +8,7 @@ free-body matrices and the scipy tf2ss Wk cascade) for the spectral radius;
 exact ZOH (scipy.signal) for the chunked histories.
 """
 import math
+from dataclasses import dataclass
 import os
 import tempfile
 
@@ -19,6 +20,7 @@ from design.integrators import amplification, stable_steps
 from design.jit import compile_function, compile_library, compiler
 from design.shooting import MultipleShooting
 from models import active, active_pi, passive, twin
+from models.parameters import PassiveParameters, Rule
 from models.road import RandomRoad, StepRoad
 
 from test_shooting import twin_abs, twin_with_wk, wk_scipy, zoh_simulate
@@ -249,15 +251,21 @@ def test_unstable_designs_in_a_batch_are_inf_and_flagged(fast):
     assert flags[0]["acc_rms"] == out[0]["acc_rms"]
 
 
+@dataclass(frozen=True)
+class AnyDamping(PassiveParameters):
+    """A passive car whose damping may be negative (an active element)."""
+
+    _rules = {**PassiveParameters._rules, "c1": Rule(lower=-math.inf)}
+
+
 def test_design_unstable_itself_is_simulated_but_costs_inf():
     """Negative damping (an eigenvalue of A in the right half plane): no time
     step helps; run shows the growing response (it follows the exact ZOH
     solution of the hand-built passive car), run_batch gives inf criteria."""
-    m = passive()
+    m = passive(defaults=AnyDamping())  # rules that admit negative damping
     n = 2000
     ev = MultipleShooting(m, n, 1e-3, weighting=False)
-    p = m.p()
-    p[m.parameters.index("c1")] = -300.0
+    p = m.p(c1=-300.0)
     lam = np.linalg.eigvals(m.linearize(p)[0])
     assert lam.real.max() > 0
     assert ev.spectral_radius(p)[0] > 1
