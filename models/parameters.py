@@ -122,3 +122,29 @@ class ActiveParameters(TwinParameters):
             raise ValueError(
                 f"ActiveParameters.fmax = {self.fmax!r} is not allowed: it must "
                 "be > 0 (use inf for an unlimited actuator)")
+
+
+def _active_from_twin(cls, twin_params, kp=0.0, ki=1904.0, **extra):
+    """The PI loop (gains ``kp``, ``ki``) on the strut ``twin_params``.
+
+    Parameters
+    ----------
+    twin_params : TwinParameters
+        The strut (any fields of an ActiveParameters beyond the strut's are
+        ignored: the gains come from ``kp``, ``ki``).
+    kp : float
+        Proportional gain, kg (N s^2/m).
+    ki : float
+        Integral gain, N s/m.
+    **extra
+        Other ActiveParameters fields (``fmax``).
+
+    Returns
+    -------
+    ActiveParameters
+    """
+    strut = {k: getattr(twin_params, k) for k in TwinParameters.names()}
+    return cls(**strut, kp=float(kp), ki=float(ki), **extra)
+
+
+ActiveParameters.from_twin = classmethod(_active_from_twin)

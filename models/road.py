@@ -355,3 +355,50 @@ class StepRoad:
         q = np.zeros(n + 1)
         q[k:] = self.height
         return q
+
+
+def welch_psd(x, dt, nperseg=4096):
+    r"""One-sided PSD of a sampled road (or any signal) by Welch's method.
+
+    Periodic Hann window, segments of ``nperseg`` samples overlapping by
+    half, each linearly detrended (the road is a random walk), and
+    :math:`G(f_k) = \frac{2}{f_s \sum w^2} \overline{|X_k|^2}` (not doubled
+    at 0 and at Nyquist): the convention of ``scipy.signal.welch`` with
+    ``window="hann", detrend="linear"``, in numpy only. For a road driven at
+    speed ``v`` the spatial PSD is ``G(n) = v G(f)`` at ``n = f / v``.
+
+    Parameters
+    ----------
+    x : array_like
+        Samples, e.g. a road profile (m).
+    dt : float
+        Sample period, s.
+    nperseg : int
+        Samples per segment (default 4096).
+
+    Returns
+    -------
+    f : ndarray
+        Frequencies, Hz.
+    G : ndarray
+        One-sided PSD, (unit of x)^2 / Hz.
+
+    Raises
+    ------
+    ValueError
+        Fewer samples than one segment.
+    """
+    x = np.asarray(x, float)
+    if x.size < nperseg:
+        raise ValueError(f"the signal has {x.size} samples, fewer than one Welch segment "
+                         f"of {nperseg}: use a longer signal or a shorter segment")
+    k = np.arange(nperseg)
+    w = 0.5 - 0.5 * np.cos(2 * np.pi * k / nperseg)  # periodic Hann
+    segments = np.lib.stride_tricks.sliding_window_view(x, nperseg)[::nperseg // 2]
+    tc = k - k.mean()
+    slope = segments @ tc / (tc @ tc)  # least-squares line of each segment
+    detrended = segments - segments.mean(axis=1, keepdims=True) - slope[:, None] * tc
+    X = np.fft.rfft(detrended * w, axis=1)
+    G = (np.abs(X) ** 2).mean(axis=0) / (np.sum(w ** 2) / dt)
+    G[1:-1 if nperseg % 2 == 0 else None] *= 2
+    return np.fft.rfftfreq(nperseg, dt), G

@@ -40,7 +40,6 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))  # studies/ is not a pa
 import _cli  # noqa: E402
 import _figures  # noqa: E402
 
-import casadi as ca  # noqa: E402
 import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 
@@ -49,8 +48,9 @@ from design.optimize import ES_DEFAULTS, evaluate_row, run_es, run_ipopt  # noqa
 from design.scenarios import PAPER_TABLES, PI_BOUNDS, Scenario, pi_problem, twin_problem  # noqa: E402
 from design.shooting import MultipleShooting  # noqa: E402
 from models import ActiveParameters, TwinParameters, active_pi, passive, twin  # noqa: E402
-from models.model import OUTPUTS, Model, quarter_car_load, quarter_car_outputs  # noqa: E402
-from models.road import ISO8608_GD, ISO8608_N0, RandomRoad, iso8608_psd  # noqa: E402
+from models.frequency import frequency_response  # noqa: E402
+from models.printed import printed_twin, static_and_momentum  # noqa: E402
+from models.road import ISO8608_GD, ISO8608_N0, RandomRoad, iso8608_psd, welch_psd  # noqa: E402
 from models.weighting import wk_gain  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -124,134 +124,6 @@ def main(argv=None):
     return _cli.run_main(build_parser(), _run, argv)
 
 
-# ---------------------------------------------------------------- signal processing
-
-def welch_psd(x, dt, nperseg=WELCH_SEGMENT):
-    r"""One-sided PSD by Welch's method, numpy only.
-
-    Periodic Hann window, segments of ``nperseg`` samples overlapping by
-    half, each linearly detrended (the road is a random walk), and
-    :math:`G(f_k) = \frac{2}{f_s \sum w^2} \overline{|X_k|^2}` (not doubled
-    at 0 and at Nyquist): the convention of ``scipy.signal.welch`` with
-    ``window="hann", detrend="linear"``.
-
-    Returns
-    -------
-    f : ndarray
-        Frequencies, Hz.
-    G : ndarray
-        One-sided PSD, (unit of x)^2 / Hz.
-    """
-    x = np.asarray(x, float)
-    if x.size < nperseg:
-        raise ValueError(f"the signal has {x.size} samples, fewer than one Welch segment "
-                         f"of {nperseg}: use a longer signal or a shorter segment")
-    k = np.arange(nperseg)
-    w = 0.5 - 0.5 * np.cos(2 * np.pi * k / nperseg)  # periodic Hann
-    segments = np.lib.stride_tricks.sliding_window_view(x, nperseg)[::nperseg // 2]
-    tc = k - k.mean()
-    slope = segments @ tc / (tc @ tc)  # least-squares line of each segment
-    detrended = segments - segments.mean(axis=1, keepdims=True) - slope[:, None] * tc
-    X = np.fft.rfft(detrended * w, axis=1)
-    G = (np.abs(X) ** 2).mean(axis=0) / (np.sum(w ** 2) / dt)
-    G[1:-1 if nperseg % 2 == 0 else None] *= 2
-    return np.fft.rfftfreq(nperseg, dt), G
-
-
-def frequency_response(model, p, f, outputs):
-    r"""``|H(j 2 pi f)|`` of ``outputs`` per unit road *velocity*.
-
-    From the linearisation :math:`(A, B, C, D)` at rest, road input column 0:
-    :math:`H_q(s) = C (sI - A)^{-1} b + d` per unit road height, and
-    :math:`H_v = H_q / s` per unit road velocity (the ISO road velocity is
-    white for :math:`f_0 = 0`, so :math:`|H_v|^2` is the shape of each output's PSD).
-    """
-    A, B, C, D = model.linearize(np.asarray(p, float))
-    b, d = B[:, :1], D[:, :1]
-    rows = [model.output_index(o) for o in outputs]
-    eye = np.eye(A.shape[0])
-    H = np.empty((len(rows), len(f)), complex)
-    for k, fk in enumerate(f):
-        s = 2j * np.pi * fk
-        H[:, k] = ((C[rows] @ np.linalg.solve(s * eye - A, b) + d[rows]) / s).ravel()
-    return {o: np.abs(H[i]) for i, o in enumerate(outputs)}
-
-
-# ---------------------------------------------------------------- the printed equations
-
-def printed_twin(form="3-5"):
-    r"""The twin-accumulator car exactly as the paper prints it, as a :class:`Model`.
-
-    ``form="3-5"`` (passive twin) and ``form="6-8"`` (active, here with an
-    actuator force ``fa`` as a second input; ``fa = 0`` is the printed passive
-    limit of eq. 6-8). States :math:`(x_s, \dot x_s, x_u, \dot x_u, x_3)`:
-
-    .. math::
-
-        m_s \ddot x_s &= k_1 (x_u - x_3) + c_1 (\dot x_u - \dot x_s) + F_a
-            \quad\text{(3)};\qquad
-            c_1 (\dot x_u - \dot x_s) + k_2 (x_u - x_3) + F_a \quad\text{(6)} \\
-        k_1 (x_3 - x_s) &= c_2 (\dot x_u - \dot x_3) - k_2 (x_u - x_3)
-            \quad\text{(4), (7)} \\
-        m_u \ddot x_u &= k_t (x_o - x_u) - c_1 (\dot x_u - \dot x_s)
-            - c_2 (\dot x_u - \dot x_3) - k_2 (x_u - x_3) - F_a \quad\text{(5), (8)}
-    """
-    x = ca.SX.sym("x", 5)
-    u = ca.SX.sym("u", 2)
-    p = ca.SX.sym("p", 7)
-    xs, vs, xu, vu, x3 = ca.vertsplit(x)
-    xo, fa = u[0], u[1]
-    ms, mu, kt, c1, k1, c2, k2 = ca.vertsplit(p)
-    x3dot = vu - (k1 * (x3 - xs) + k2 * (xu - x3)) / c2  # eq. (4) solved for x3'
-    if form == "3-5":
-        body = k1 * (xu - x3) + c1 * (vu - vs)  # eq. (3)
-    elif form == "6-8":
-        body = c1 * (vu - vs) + k2 * (xu - x3)  # eq. (6)
-    else:
-        raise ValueError(f"printed form {form!r}: choose '3-5' or '6-8'")
-    acc = (body + fa) / ms
-    wheel_acc = (kt * (xo - xu) - c1 * (vu - vs) - c2 * (vu - x3dot) - k2 * (xu - x3) - fa) / mu
-    xdot = ca.vertcat(vs, acc, vu, wheel_acc, x3dot)
-    y = ca.vertcat(*quarter_car_outputs(xs, xu, xo, acc, wheel_acc, kt))
-    name = "printed_" + form.replace("-", "_")
-    f = ca.Function(name, [x, u, p], [xdot, y], ["x", "u", "p"], ["xdot", "y"])
-    names = TwinParameters.names()[:7]
-    return Model(name, f, ("xs", "vs", "xu", "vu", "x3"), ("xo", "fa"), OUTPUTS,
-                 names, TwinParameters(), quarter_car_load(p, names))
-
-
-def static_and_momentum(model, p):
-    """Static strut stiffness and Newton's-third-law residual of a twin-type model.
-
-    Static stiffness: hold a unit travel ``xu - xs = 1`` at rest (velocities
-    0), put the node ``x3`` where the node equation is in equilibrium
-    (``x3' = 0``) and read the strut force on the body. It is not defined
-    (None) when ``x3`` drops out of the node equation.
-
-    Residual: ``ms xs'' + mu xu'' - kt (xo - xu)`` is zero for a strut whose
-    forces on body and wheel are equal and opposite; its gradient in the
-    positions ``(xs, xu, x3)`` is returned (N/m).
-
-    Returns
-    -------
-    k_static : float or None
-        N/m.
-    residual : ndarray, shape (3,)
-    """
-    A = model.linearize(np.asarray(p, float))[0]
-    names = model.parameters
-    ms, mu, kt = (p[names.index(k)] for k in ("ms", "mu", "kt"))
-    node = A[4]  # x3' = node . (xs, vs, xu, vu, x3)
-    if abs(node[4]) <= 1e-12 * np.abs(node).max():
-        k_static = None
-    else:
-        x = np.array([0.0, 0.0, 1.0, 0.0, -node[2] / node[4]])  # x3' = 0 at xu - xs = 1
-        k_static = float(ms * A[1] @ x)  # body force per unit travel
-    residual = ms * A[1] + mu * A[3]
-    residual[2] += kt
-    return k_static, residual[[0, 2, 4]]
-
-
 # ---------------------------------------------------------------- helpers
 
 def simulate(model, params, profile, window=None):
@@ -259,12 +131,6 @@ def simulate(model, params, profile, window=None):
     ev = MultipleShooting(model, len(profile) - 1, DT)
     res = ev.run(profile, model.p(params), window=window)
     return res.history, res.criteria
-
-
-def active_params(twin_params, kp, ki):
-    """ActiveParameters of the PI loop on the strut ``twin_params``."""
-    d = {k: v for k, v in twin_params.as_dict().items() if k in TwinParameters.names()}
-    return ActiveParameters(**d, kp=float(kp), ki=float(ki))
 
 
 def md_table(headers, rows):
@@ -345,8 +211,8 @@ def _run(args):
     # over every sample of the horizon (the step road's 2 s at rest included).
     systems = {r: {"passive": (passive(), passive().defaults),
                    "twin": (twin(), twin_opt[r]),
-                   "active": (active_pi(), active_params(twin_opt[r], pi_row[r]["kp"],
-                                                         pi_row[r]["ki"]))}
+                   "active": (active_pi(), ActiveParameters.from_twin(
+                       twin_opt[r], kp=pi_row[r]["kp"], ki=pi_row[r]["ki"]))}
                for r in ROADS}
     hist, crit = {r: {} for r in ROADS}, {r: {} for r in ROADS}
     for r in ROADS:
@@ -363,16 +229,18 @@ def _run(args):
     clock.lap("paper figures")
 
     # ---- beyond the paper: frequency responses ----
-    # Transmissibility per unit road velocity of the random-road designs, from
+    # Transmissibility per unit road height of the random-road designs, from
     # the linearisations; the PI loop in both realisations (integral and
     # skyhook, c_sky = Ki), which must coincide for a start from rest.
     f = np.logspace(-1, math.log10(50.0), 300)
     fr_outputs = ("acc", "travel", "dtl")
     fr = {}
     for s, (model, params) in systems["random"].items():
-        fr[s] = frequency_response(model, model.p(params), f, fr_outputs)
+        fr[s] = {o: np.abs(h) for o, h in
+                 frequency_response(model, model.p(params), f, fr_outputs).items()}
     sky = active_pi("skyhook")
-    fr["skyhook"] = frequency_response(sky, sky.p(systems["random"]["active"][1]), f, fr_outputs)
+    fr["skyhook"] = {o: np.abs(h) for o, h in frequency_response(
+        sky, sky.p(systems["random"]["active"][1]), f, fr_outputs).items()}
     files += _fig_freq(out, f, fr)
     skyhook_fr_gap = max(float(np.max(np.abs(fr["active"][o] - fr["skyhook"][o])
                                       / np.abs(fr["skyhook"][o]))) for o in fr_outputs)
@@ -559,7 +427,7 @@ def _fig04(out, road, seed, profile, horizon):
     long = road.profile(DT, max(PSD_LENGTH, horizon), seed)
     if not np.array_equal(long[:profile.size], profile):
         raise RuntimeError("the long road does not start with the simulated one")
-    fq, G = welch_psd(long, DT)
+    fq, G = welch_psd(long, DT, WELCH_SEGMENT)
     keep = fq > 0
     n, Gn = fq[keep] / road.speed, road.speed * G[keep]  # G(n) = v G(f), n = f / v
     Gn_unit = 2.0 * Gn  # intensity 1 instead of 1/2: the same samples times sqrt(2)
@@ -686,12 +554,12 @@ def _fig14(out, crit, cost):
 
 
 def _fig_freq(out, f, fr):
-    """Frequency responses per unit road velocity, three systems (and the skyhook)."""
-    items = (("acc", "|body acc / road velocity| (1/s)"),
-             ("travel", "|travel / road velocity| (s)"),
-             ("dtl", "|tire load / road velocity| (N s/m)"))
+    """Transmissibility per unit road height, three systems (and the skyhook), with |Wk|."""
+    items = (("acc", "body acceleration / road\n|xs''/xo| (1/s$^2$)"),
+             ("travel", "travel / road\n|(xu - xs)/xo| (-)"),
+             ("dtl", "tire load / road\n|dtl/xo| (N/m)"))
     fig, axes = _figures.new_figure(3, 1, width=8, row_height=2.8, sharex=True,
-                                    title="Frequency response per unit road velocity "
+                                    title="Transmissibility per unit road height "
                                           "(random-road designs)")
     data = {"f": f, "wk_gain": wk_gain(f)}
     for k, (o, ylabel) in enumerate(items):
@@ -710,7 +578,7 @@ def _fig_freq(out, f, fr):
             ax2.set_ylim(0, 1.2)
             ax2.legend(loc="lower right", fontsize="small")
         _figures.finish(ax, "frequency f (Hz)" if k == 2 else None, ylabel,
-                        legend=(k == 0), loc="lower center")
+                        legend=(k == 0), loc="upper left")
         for s in _figures.SYSTEMS + ("skyhook",):
             data[f"{o}_{s}"] = fr[s][o]
     axes[2, 0].set_xlim(f[0], f[-1])
@@ -969,7 +837,7 @@ def _report(c):
                                "on the step.",
         "fig13_step_tire_deflection": "Fig. 13: wheel (tire) deflection, step.",
         "fig14_rms": "Fig. 14: RMS bars and the cost J, both roads.",
-        "freq_response": "Beyond the paper: frequency responses per unit road velocity "
+        "freq_response": "Beyond the paper: transmissibility per unit road height "
                          "(random-road designs) with the ISO 2631-1 Wk gain.",
         "cost_landscape": "Difference (c): our cost along each variable through both optima.",
         "es_convergence": "Difference (d): ES convergence.",

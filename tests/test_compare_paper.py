@@ -176,30 +176,19 @@ def test_road_increments_have_the_iso_intensity(out):
     assert var == pytest.approx(expected, rel=0.1)
 
 
-def test_welch_matches_scipy():
-    signal = pytest.importorskip("scipy.signal")
-    welch_psd = _load_script().welch_psd
-    x = np.cumsum(np.random.default_rng(3).standard_normal(20000))
-    f, G = welch_psd(x, 1e-3, 1024)
-    fs, Gs = signal.welch(x, fs=1e3, window="hann", nperseg=1024, noverlap=512,
-                          detrend="linear")
-    np.testing.assert_allclose(f, fs)
-    np.testing.assert_allclose(G, Gs, rtol=1e-10)
-
-
 def test_frequency_response_passive_closed_form_and_skyhook_equivalence(out):
     fr = pd.read_csv(out / "freq_response.csv")
     f = fr["f"].to_numpy()
     assert f[0] == pytest.approx(0.1) and f[-1] == pytest.approx(50.0)
-    # passive quarter car, per unit road velocity: a 2x2 complex solve
+    # passive quarter car, per unit road height: a 2x2 complex solve
     s = 2j * np.pi * f
     z = C1 * s + K1
     det = (MS * s ** 2 + z) * (MU * s ** 2 + z + KT) - z ** 2
     xs = z * KT / det
     xu = (MS * s ** 2 + z) * KT / det
-    np.testing.assert_allclose(fr["acc_passive"], np.abs(s ** 2 * xs / s), rtol=1e-5)
-    np.testing.assert_allclose(fr["travel_passive"], np.abs((xu - xs) / s), rtol=1e-5)
-    np.testing.assert_allclose(fr["dtl_passive"], np.abs(KT * (1 - xu) / s), rtol=1e-5)
+    np.testing.assert_allclose(fr["acc_passive"], np.abs(s ** 2 * xs), rtol=1e-5)
+    np.testing.assert_allclose(fr["travel_passive"], np.abs(xu - xs), rtol=1e-5)
+    np.testing.assert_allclose(fr["dtl_passive"], np.abs(KT * (1 - xu)), rtol=1e-5)
     # PI on body acceleration from rest = skyhook c_sky = ki plus mass kp
     for o in ("acc", "travel", "dtl"):
         np.testing.assert_allclose(fr[f"{o}_active"], fr[f"{o}_skyhook"], rtol=1e-5)

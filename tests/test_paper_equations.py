@@ -61,3 +61,22 @@ def test_implemented_network_is_stable_and_balanced():
         # the strut forces cancel: ms acc + mu wheel_acc equals the tire force only
         assert MS * out["acc"] + MU * out["wheel_acc"] == pytest.approx(out["dtl"], rel=1e-12,
                                                                          abs=1e-9)
+
+
+def test_printed_model_is_the_literal_printed_system():
+    """models.printed builds exactly the matrix written out by hand above."""
+    from models.printed import printed_twin as printed_model, static_and_momentum
+    m = printed_model("3-5")
+    A = m.linearize(m.p())[0]
+    np.testing.assert_allclose(A, printed_twin(), rtol=1e-12, atol=1e-12)
+    xdot, y = m.f([0.01, 0.0, -0.02, 0.1, 0.005], [0.0, 0.0], m.p())
+    out = dict(zip(m.outputs, np.asarray(y).ravel()))
+    assert abs(MS * out["acc"] + MU * out["wheel_acc"] - out["dtl"]) > 1.0  # momentum created
+    # the network's static stiffness is the series value; its residual vanishes
+    k_static, residual = static_and_momentum(twin(), twin().p())
+    assert k_static == pytest.approx(K1 * K2 / (K1 + K2), rel=1e-12)
+    np.testing.assert_allclose(residual, 0.0, atol=1e-9)
+    # Table 3 has k1 = k2: x3 drops out of the printed eq. (4)
+    assert static_and_momentum(m, m.p())[0] is None
+    with pytest.raises(ValueError, match="choose '3-5' or '6-8'"):
+        printed_model("9")

@@ -272,3 +272,16 @@ def test_iso8608_psd_validation(n, match):
         iso8608_psd(n)
     with pytest.raises(ValueError, match=r"road_class must be one of"):
         iso8608_psd(0.1, "I")
+
+
+def test_welch_psd_matches_scipy():
+    signal = pytest.importorskip("scipy.signal")
+    from models.road import welch_psd
+    x = np.cumsum(np.random.default_rng(3).standard_normal(20000))
+    f, G = welch_psd(x, 1e-3, 1024)
+    fs, Gs = signal.welch(x, fs=1e3, window="hann", nperseg=1024, noverlap=512,
+                          detrend="linear")
+    np.testing.assert_allclose(f, fs)
+    np.testing.assert_allclose(G, Gs, rtol=1e-10)
+    with pytest.raises(ValueError, match="fewer than one Welch segment"):
+        welch_psd(x[:100], 1e-3, 1024)
