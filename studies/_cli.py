@@ -14,9 +14,18 @@ What it provides:
   :func:`nonnegative_int`, :func:`param_assignment`);
 * :func:`apply_params` for repeated ``--param NAME=VALUE`` options, validated
   by the parameter dataclass;
-* :func:`run_main`, the top level: library ``ValueError``/``TypeError`` become
-  a one-line error with exit code 2, never a traceback;
-* :func:`format_table` and :func:`json_ready` for the report.
+* the shared flags and their checks: :func:`add_random_road`,
+  :func:`add_step_road`, :func:`add_es`, :func:`add_output` (``--out DIR``,
+  ``--quiet``), :func:`check_es`, :func:`samples` (the road grid and the
+  memory limit), :func:`check_step`, :func:`output_dir` (a writable folder,
+  checked before any work), :func:`check_count`;
+* :func:`progress`, progress lines on stderr (silenced by ``--quiet``);
+* :func:`run_main`, the top level: library ``ValueError``/``TypeError`` and
+  an ``OSError`` of the file system become a one-line error with exit code 2,
+  a :class:`StudyError` (no finite result) a one-line error with exit code 1;
+  never a traceback.
+
+The report (tables, numbers, JSON, timings) is :mod:`_report`.
 """
 
 import argparse
@@ -24,18 +33,32 @@ import math
 import sys
 import warnings
 
-import numpy as np
 
-__all__ = ["Parser", "HelpFormatter", "UsageError", "one_line", "positive_float", "nonnegative_float",
-           "finite_float", "positive_int", "nonnegative_int", "param_assignment", "add_random_road",
-           "apply_params", "run_main", "format_table", "json_ready", "fmt"]
+__all__ = ["Parser", "HelpFormatter", "UsageError", "StudyError", "one_line", "positive_float",
+           "nonnegative_float", "finite_float", "positive_int", "nonnegative_int",
+           "param_assignment", "add_random_road", "add_step_road", "add_es", "add_output",
+           "check_es", "samples", "check_step", "check_count", "output_dir", "progress",
+           "apply_params", "run_main", "MAX_SAMPLES", "MAX_POINTS"]
 
 USAGE_ERROR = 2
 """Exit code of a bad command line (as argparse uses)."""
 
 
+STUDY_FAILED = 1
+"""Exit code of a study that ran but produced no finite result."""
+MAX_SAMPLES = 10_000_000
+"""Largest road grid of one simulation (10 000 s at 1 ms): its histories take
+about 2 GB, more would not fit the memory of a workstation."""
+MAX_POINTS = 10_000_000
+"""Largest number of designs of a sweep (its design table alone is 320 MB)."""
+
+
 class UsageError(ValueError):
     """A bad combination of arguments, found after parsing."""
+
+
+class StudyError(RuntimeError):
+    """The study ran, but its results are meaningless (no finite cost): exit 1."""
 
 
 def one_line(text):
@@ -153,6 +176,117 @@ def add_random_road(group):
                        help="road filter corner frequency, Hz (0: pure n^-2 spectrum)")
 
 
+def add_step_road(group):
+    """Add ``--height`` and ``--step-time`` of the step road (paper Fig. 5) to ``group``."""
+    group.add_argument("--height", type=finite_float, default=0.02, help="step height, m")
+    group.add_argument("--step-time", type=nonnegative_float, default=2.0,
+                       help="step time, s (a multiple of --dt)")
+
+
+def add_es(group, mu=4, lam=24, sigma0=0.2, seed=True):
+    """Add ``--mu``, ``--lam``, ``--sigma0`` (and ``--seed``) of the evolution strategy."""
+    group.add_argument("--mu", type=positive_int, default=mu, help="ES parents")
+    group.add_argument("--lam", type=positive_int, default=lam,
+                       help="ES offspring per generation (> --mu)")
+    if sigma0 is not None:
+        group.add_argument("--sigma0", type=positive_float, default=sigma0,
+                           help="initial step size, as a fraction of each bound range (<= 0.5)")
+    if seed:
+        group.add_argument("--seed", type=nonnegative_int, default=1, help="seed of the ES")
+
+
+def add_output(group, default="results/ of the project"):
+    """Add ``--out DIR`` (always a folder; fixed file names inside) and ``--quiet``."""
+    group.add_argument("--out", metavar="DIR", default=None,
+                       help=f"folder of the output files, created if missing "
+                            f"(default: {default})")
+    group.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
+
+
+def check_es(mu, lam, sigma0=None):
+    """The (mu, lambda) and step-size rules of the ES; UsageError naming the fix."""
+    if not mu < lam:
+        raise UsageError(f"--lam {lam} must be > --mu {mu}: (mu, lambda) selection needs "
+                         "more offspring than parents")
+    if sigma0 is not None and sigma0 > 0.5:
+        raise UsageError(f"--sigma0 {sigma0:g}: the step size is a fraction of the bound "
+                         "range and is capped at 0.5; choose 0 < sigma0 <= 0.5")
+
+
+def samples(horizon, dt, flag="--horizon"):
+    """Samples ``n`` of the road grid ``horizon / dt``, checked before allocating.
+
+    Raises
+    ------
+    UsageError
+        ``horizon`` not a multiple of ``dt``, or more than :data:`MAX_SAMPLES`
+        samples (the message gives the size and the limit).
+    """
+    ratio = horizon / dt
+    if not ratio <= MAX_SAMPLES * (1 + 1e-9):
+        raise UsageError(f"{flag} {horizon:g} s at --dt {dt:g} s is {ratio:.3g} samples, more "
+                         f"than the limit of {MAX_SAMPLES:,} per simulation (memory): shorten "
+                         "the horizon or increase --dt")
+    from models.road import time_grid
+    try:
+        return time_grid(dt, horizon).size - 1  # the road's own grid check
+    except ValueError as exc:
+        raise UsageError(f"{flag}: {one_line(exc)}") from None
+
+
+def check_step(height, step_time, horizon, dt, normalised=True):
+    """One rule for every study on the step road.
+
+    The horizon must extend at least one sample beyond the step (else the
+    response is never seen), and a cost normalised by the passive car needs a
+    nonzero height (else the reference criteria are 0).
+    """
+    if normalised and height == 0:
+        raise UsageError("--height 0: a zero step excites nothing and the passive reference "
+                         "criteria are 0; give a nonzero height, m")
+    if not horizon > step_time + dt * (1 - 1e-9):
+        raise UsageError(f"the horizon {horizon:g} s must extend beyond the step at "
+                         f"--step-time {step_time:g} s by at least one sample (--dt {dt:g} s): "
+                         "lengthen the horizon or step earlier")
+
+
+def check_count(count, limit, what, fix):
+    """Refuse ``count`` above ``limit`` before allocating (UsageError naming both)."""
+    if count > limit:
+        raise UsageError(f"{what}: {count:.3g}, more than the limit of {limit:,}: {fix}")
+    return int(count)
+
+
+def output_dir(path, flag="--out", default=None):
+    """The output folder ``path`` (or ``default``), created and checked writable now.
+
+    A probe file is created and removed, so that an unwritable folder, a file
+    in its place or a name the file system refuses is reported before any
+    work, as a :class:`UsageError`.
+    """
+    import tempfile
+    from pathlib import Path
+    folder = Path(path if path is not None else default)
+    shown = f"{flag} {path}" if path is not None else f"output folder {folder}"
+    try:
+        if folder.exists() and not folder.is_dir():
+            raise UsageError(f"{shown}: exists and is not a folder")
+        folder.mkdir(parents=True, exist_ok=True)
+        with tempfile.NamedTemporaryFile(dir=folder, prefix=".probe"):
+            pass
+    except OSError as exc:
+        raise UsageError(f"{shown}: cannot write there ({exc.strerror or exc}); choose a "
+                         "writable folder") from None
+    return folder
+
+
+def progress(quiet):
+    """A ``log(text)`` printing progress lines on stderr, or nothing if ``quiet``."""
+    if quiet:
+        return lambda text: None
+    return lambda text: print(text, file=sys.stderr, flush=True)
+
+
 def apply_params(params, assignments, allowed=None):
     """Apply ``(name, value)`` pairs to a frozen parameter dataclass.
 
@@ -194,9 +328,10 @@ def run_main(parser, body, argv=None):
     """Parse ``argv`` with ``parser`` and call ``body(args) -> int``.
 
     Returns the exit code instead of raising ``SystemExit``: 0 (or what
-    ``body`` returns), 2 for a bad command line or a ``ValueError`` /
-    ``TypeError`` raised by the library, printed as one line on stderr.
-    ``--help`` returns 0.
+    ``body`` returns); 2 for a bad command line, a ``ValueError`` /
+    ``TypeError`` raised by the library, an ``OSError`` (a file that cannot be
+    written) or a ``MemoryError``; 1 for a :class:`StudyError`; each printed
+    as one line on stderr. ``--help`` returns 0.
     """
     with warnings.catch_warnings():  # a notice of casadi's numpy interop, not ours
         warnings.filterwarnings("ignore", message=r"\s*casadi: a numpy function was "
@@ -211,62 +346,20 @@ def _run_main(parser, body, argv):
         return exc.code if isinstance(exc.code, int) else (0 if exc.code is None else 2)
     try:
         return int(body(args) or 0)
+    except StudyError as exc:
+        print(f"{parser.prog}: error: {one_line(exc)}", file=sys.stderr)
+        return STUDY_FAILED
     except (ValueError, TypeError) as exc:
         print(f"{parser.prog}: error: {one_line(exc)}", file=sys.stderr)
         return USAGE_ERROR
+    except OSError as exc:
+        where = f" {exc.filename}" if exc.filename else ""
+        print(f"{parser.prog}: error: cannot write{where}: {exc.strerror or one_line(exc)}",
+              file=sys.stderr)
+        return USAGE_ERROR
+    except MemoryError:
+        print(f"{parser.prog}: error: out of memory: reduce the problem size (horizon, "
+              "designs)", file=sys.stderr)
+        return USAGE_ERROR
 
 
-# ---------------------------------------------------------------- report
-
-def versions():
-    """Versions of the software that computed the results (for the inputs JSON)."""
-    import platform
-
-    import casadi
-    import matplotlib
-    import pandas
-    return {"python": platform.python_version(), "casadi": casadi.__version__,
-            "numpy": np.__version__, "pandas": pandas.__version__,
-            "matplotlib": matplotlib.__version__}
-
-
-def fmt(value, digits=6):
-    """A number in ``digits`` significant figures (``nan``/``inf`` as is)."""
-    if isinstance(value, (float, np.floating)) and not math.isfinite(value):
-        return str(float(value))
-    return f"{value:.{digits}g}"
-
-
-def format_table(rows, headers, align=None):
-    """Rows as an aligned text table with a rule under the header.
-
-    ``align`` has one letter per column, ``"l"`` or ``"r"`` (default: the
-    first column left-aligned, the others right-aligned).
-    """
-    rows = [list(map(str, r)) for r in rows]
-    align = align or "l" + "r" * (len(headers) - 1)
-    widths = [max(len(str(h)), *(len(r[j]) for r in rows)) if rows else len(str(h))
-              for j, h in enumerate(headers)]
-
-    def line(cells):
-        return "  ".join(c.ljust(w) if a == "l" else c.rjust(w)
-                         for c, w, a in zip(cells, widths, align)).rstrip()
-
-    return "\n".join([line(list(map(str, headers))), line(["-" * w for w in widths])]
-                     + [line(r) for r in rows])
-
-
-def json_ready(obj):
-    """``obj`` with numpy scalars/arrays as Python values and non-finite floats
-    as ``None``, so ``json.dumps(..., allow_nan=False)`` gives valid JSON."""
-    if isinstance(obj, dict):
-        return {str(k): json_ready(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple, np.ndarray)):
-        return [json_ready(v) for v in obj]
-    if isinstance(obj, (bool, np.bool_)):
-        return bool(obj)
-    if isinstance(obj, (int, np.integer)):
-        return int(obj)
-    if isinstance(obj, (float, np.floating)):
-        return float(obj) if math.isfinite(obj) else None
-    return obj

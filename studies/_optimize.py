@@ -27,7 +27,6 @@ to 1e-8 of a range outside a bound (its bound relaxation); its design is
 clipped onto the bounds before it is evaluated and reported.
 """
 
-import json
 import math
 import sys
 import time
@@ -37,6 +36,7 @@ import numpy as np
 import pandas as pd
 
 import _cli
+import _report
 
 from design.cost import DESIGN_VARIABLES, TABLE5_BOUNDS, Weights
 from design.optimize import ES_DEFAULTS, agreement, evaluate_row, run_es, run_ipopt
@@ -59,7 +59,7 @@ CRITERIA = {  # criterion: (unit, meaning), in report order
     "sws_rms": ("m", "suspension working space (travel) RMS"),
 }
 COLUMNS = ("method", *VARIABLES, "cost", "acc_rms", "acc_wk_rms", "dtl_rms", "sws_rms",
-           "nfev", "seconds")
+           "nfev")
 """The leading columns of the results CSV, in this order."""
 EXTRA = ("nit", "success", "message", "active_bounds", "generations", "sigma_final",
          "n_failed", "max_gap", "cost_stationary")
@@ -88,12 +88,7 @@ def add_arguments(p):
                         "with the same --seed; budgets >= --generations are dropped "
                         f"(default {' '.join(map(str, PAPER['runs']))}, "
                         f"--quick {' '.join(map(str, QUICK['runs']))})")
-    g.add_argument("--mu", type=_cli.positive_int, default=PAPER["mu"], help="parents")
-    g.add_argument("--lam", type=_cli.positive_int, default=PAPER["lam"],
-                   help="offspring per generation (> --mu)")
-    g.add_argument("--sigma0", type=_cli.positive_float, default=ES_DEFAULTS["sigma0"],
-                   help="initial step size, as a fraction of each bound range (<= 0.5)")
-    g.add_argument("--seed", type=_cli.nonnegative_int, default=1, help="seed of the ES")
+    _cli.add_es(g, PAPER["mu"], PAPER["lam"], ES_DEFAULTS["sigma0"])
     g = p.add_argument_group("cost (paper Table 4, normalised by the passive car of Table 3)")
     g.add_argument("--weights", type=_cli.nonnegative_float, nargs=3, metavar=("A", "D", "S"),
                    default=[0.5, 0.45, 0.05],
@@ -118,8 +113,7 @@ def add_arguments(p):
                    help="IPOPT Hessian")
     g.add_argument("--no-ipopt", action="store_true", help="skip the IPOPT runs")
     g = p.add_argument_group("output")
-    g.add_argument("--out", metavar="DIR", default=None,
-                   help=f"folder of the output files (default: {DEFAULT_OUT}/ of the project)")
+    _cli.add_output(g)
     g.add_argument("--quick", action="store_true",
                    help=f"short smoke run: defaults --generations {QUICK['generations']}, "
                         f"--runs {' '.join(map(str, QUICK['runs']))}, --shooting "
@@ -152,19 +146,11 @@ def resolve(args, kind):
          "shooting": pick("shooting"), "hessian": args.hessian, "ipopt": not args.no_ipopt}
     runs = pick("runs")
     s["budgets"] = sorted({g for g in runs if g < s["generations"]}) + [s["generations"]]
-    if not args.mu < args.lam:
-        raise _cli.UsageError(f"--lam {args.lam} must be > --mu {args.mu}: (mu, lambda) "
-                              "selection needs more offspring than parents")
-    if args.sigma0 > 0.5:
-        raise _cli.UsageError(f"--sigma0 {args.sigma0:g}: the step size is a fraction of the "
-                              "bound range and is capped at 0.5; choose 0 < sigma0 <= 0.5")
+    _cli.check_es(args.mu, args.lam, args.sigma0)
     s["horizon"] = args.horizon if args.horizon is not None else base["horizon"][kind]
-    ratio = s["horizon"] / s["dt"]
-    n = round(ratio)
-    if n < 1 or abs(ratio - n) > 1e-9 * max(ratio, 1.0):
-        raise _cli.UsageError(f"--horizon {s['horizon']:g} s must be a multiple of "
-                              f"--dt {s['dt']:g} s")
-    s["n"] = int(n)
+    s["n"] = _cli.samples(s["horizon"], s["dt"])
+    if kind == "step":
+        _cli.check_step(args.height, args.step_time, s["horizon"], s["dt"])
     if s["n"] % s["shooting"]:
         divisors = [d for d in (1, 2, 4, 5, 8, 10, 20, 25, 40, 50, 100) if s["n"] % d == 0]
         raise _cli.UsageError(f"--shooting {s['shooting']} must divide the {s['n']} samples "
@@ -186,10 +172,7 @@ def resolve(args, kind):
     if len(fixed) == len(VARIABLES):
         raise _cli.UsageError("--fix: every design variable is fixed, nothing to optimise")
     s["fixed"] = {v: float(fixed[v]) for v in VARIABLES if v in fixed}
-    out = Path(args.out) if args.out is not None else ROOT / DEFAULT_OUT
-    if out.exists() and not out.is_dir():
-        raise _cli.UsageError(f"--out {args.out}: exists and is not a folder")
-    s["out"] = out
+    s["out"] = _cli.output_dir(args.out, default=ROOT / DEFAULT_OUT)
     return s
 
 
@@ -197,7 +180,7 @@ def inputs_record(script, argv, args, settings, scenario_info):
     """Every input of the run as a JSON-ready dict (no machine paths)."""
     from design.jit import compiler
     flags = vars(args).copy()
-    return _cli.json_ready({
+    return _report.json_ready({
         "script": script,
         "argv": list(argv),
         "flags": flags,
@@ -216,7 +199,7 @@ def inputs_record(script, argv, args, settings, scenario_info):
                                                     ("ms", "mu", "kt", "c1", "k1")}},
         "ipopt": {"run": settings["ipopt"], "shooting_intervals": settings["shooting"],
                   "hessian": settings["hessian"]},
-        "versions": _cli.versions(),
+        "versions": _report.versions(),
         "jit_compiler": compiler(),
     })
 
@@ -283,6 +266,10 @@ class Study:
         row = evaluate_row(self.full, x, method)
         row.update(nfev=1, seconds=time.perf_counter() - t0, success=True,
                    message="evaluated", active_bounds="")
+        if not math.isfinite(row["cost"]):
+            raise _cli.StudyError(
+                f"the {method} design has no finite cost ({row['cost']}): the simulation "
+                "diverges or the passive reference is zero; check the road and --dt")
         return self._finish(row)
 
     # ---- optimisers ----
@@ -306,6 +293,15 @@ class Study:
             row["method"] = "es" if g == s["budgets"][-1] else f"es_{g}"
             row["generations"] = g
             row["sigma_final"] = float(hist["sigma_mean"].iloc[-1])
+            if not math.isfinite(row["cost"]):
+                raise _cli.StudyError(
+                    f"no candidate of the {g}-generation ES run has a finite cost "
+                    f"({row['n_failed']} of {row['nfev']} evaluations failed): the "
+                    "simulations diverge or the reference is zero; check the road "
+                    "(--height) and the time step (--dt)")
+            if row["n_failed"]:
+                self.log(f"  es[{g}]: {row['n_failed']} of {row['nfev']} candidates failed "
+                         "(non-finite cost, counted as inf)")
             rows.append(self._finish(row))
             hist.insert(0, "run", g)
             histories.append(hist)
@@ -384,8 +380,9 @@ class Study:
 
 
 def table(rows):
-    """Rows as a DataFrame, the required columns first."""
-    frame = pd.DataFrame(rows)
+    """Rows as a DataFrame, the required columns first (no timings: they go to
+    the timing JSON)."""
+    frame = pd.DataFrame(rows).drop(columns="seconds", errors="ignore")
     cols = [c for c in COLUMNS if c in frame] + [c for c in EXTRA if c in frame]
     cols += [c for c in frame if c not in cols]
     return frame[cols]
@@ -483,10 +480,10 @@ def es_reproducibility(history):
 def _fmt(value, digits=6):
     if value is None or (isinstance(value, float) and math.isnan(value)):
         return "-"
-    return _cli.fmt(float(value), digits)
+    return _report.fmt(float(value), digits)
 
 
-def markdown(kind, title, rows, verdicts, reproducible, settings, scenario_text, wall):
+def markdown(kind, title, rows, verdicts, reproducible, settings, scenario_text):
     """The Table 6/7-like Markdown report."""
     by = {r["method"]: r for r in rows}
     number = {"random": 6, "step": 7}[kind]
@@ -524,8 +521,7 @@ def markdown(kind, title, rows, verdicts, reproducible, settings, scenario_text,
     if not verdicts:
         lines.append("- not checked: IPOPT was not run (--no-ipopt)")
     for v in verdicts:
-        mark = ("AGREE" if v["agree"] else "DISAGREE") if v["kind"] == "check" else "info"
-        lines.append(f"- **{v['a']} vs {v['b']}: {mark}**: {v['verdict']}")
+        lines.append(f"- **{v['a']} vs {v['b']}: {_report.verdict_mark(v)}**: {v['verdict']}")
         if v["explanation"]:
             lines.append(f"  - why: {v['explanation']}")
     lines += ["", "## ES runs", "",
@@ -536,12 +532,12 @@ def markdown(kind, title, rows, verdicts, reproducible, settings, scenario_text,
         lines.append(f"- the {g}-generation run {'repeats exactly' if same else 'differs from'}"
                      f" the first {g} generations of the {settings['generations']}-generation run")
     es_rows = [r for r in rows if r["method"].startswith("es")]
-    lines += ["", "| run | generations | nfev | cost | " + " | ".join(VARIABLES) + " | seconds |",
-              "|---|---:|---:|---:|" + "---:|" * len(VARIABLES) + "---:|"]
-    for r in sorted(es_rows, key=lambda r: r["generations"]):
-        lines.append(f"| {r['method']} | {r['generations']} | {r['nfev']} | {_fmt(r['cost'])} | "
-                     + " | ".join(_fmt(r[v], 5) for v in VARIABLES) + f" | {r['seconds']:.1f} |")
-    lines += ["", f"Wall time of the study: {wall:.1f} s.", ""]
+    lines += ["", _report.md_table(
+        ["run", "generations", "nfev", "cost", *VARIABLES],
+        [[r["method"], r["generations"], r["nfev"], _fmt(r["cost"])]
+         + [_fmt(r[v], 5) for v in VARIABLES]
+         for r in sorted(es_rows, key=lambda r: r["generations"])],
+        "lrrr" + "r" * len(VARIABLES)), ""]
     return "\n".join(lines)
 
 
@@ -583,9 +579,9 @@ def plot_convergence(history, rows, path, title, reproducible=None):
     plt.close(fig)
 
 
-def write_outputs(prefix, out, rows, history, verdicts, md, title, reproducible=None):
-    """Write the CSVs, the Markdown table and the convergence plot; return the paths."""
-    out.mkdir(parents=True, exist_ok=True)
+def write_outputs(prefix, out, rows, history, verdicts, md, title, reproducible=None, wall=None):
+    """Write the CSVs, the Markdown table, the convergence plot and the timing
+    JSON; return the paths."""
     paths = {"results": out / f"{prefix}.csv",
              "history": out / f"{prefix}_es_history.csv",
              "table": out / f"{prefix}_table.md",
@@ -605,23 +601,14 @@ def write_outputs(prefix, out, rows, history, verdicts, md, title, reproducible=
     curves = history[["run", "generation", "nfev", "best_so_far", "best", "mean", "sigma_mean"]]
     curves.to_csv(paths["plot_data"], index=False)
     plot_convergence(history, rows, paths["plot"], title, reproducible)
+    paths["timing"] = _report.write_timing(out, prefix, wall, methods={
+        r["method"]: r.get("seconds") for r in rows})
     return paths
 
 
 def write_inputs(prefix, out, record):
     """Write the inputs JSON (before the runs: inputs beside outputs)."""
-    out.mkdir(parents=True, exist_ok=True)
-    path = out / f"{prefix}_inputs.json"
-    path.write_text(json.dumps(record, indent=2, allow_nan=False) + "\n")
-    return path
-
-
-def _shown(path):
-    """A path for the report: relative to the working directory when inside it."""
-    try:
-        return str(Path(path).resolve().relative_to(Path.cwd().resolve()))
-    except ValueError:
-        return str(path)
+    return _report.write_json(out / f"{prefix}_inputs.json", record)
 
 
 def print_report(rows, verdicts, reproducible, paths, wall, file=None):
@@ -631,18 +618,17 @@ def print_report(rows, verdicts, reproducible, paths, wall, file=None):
              _fmt(r.get("acc_wk_rms")), _fmt(r.get("dtl_rms")), _fmt(r.get("sws_rms")),
              r["nfev"], f"{r['seconds']:.1f}") for r in rows]
     print("", file=file)
-    print(_cli.format_table(show, ("method", *VARIABLES, "cost", "acc_wk_rms", "dtl_rms",
+    print(_report.format_table(show, ("method", *VARIABLES, "cost", "acc_wk_rms", "dtl_rms",
                                    "sws_rms", "nfev", "s")), file=file)
     print("", file=file)
     if not verdicts:
         print("agreement: not checked (--no-ipopt)", file=file)
     for v in verdicts:
-        mark = ("AGREE" if v["agree"] else "DISAGREE") if v["kind"] == "check" else "info"
-        print(f"{v['a']} vs {v['b']}: {mark}: {v['verdict']}", file=file)
+        print(f"{v['a']} vs {v['b']}: {_report.verdict_mark(v)}: {v['verdict']}", file=file)
         if v["explanation"]:
             print(f"  why: {v['explanation']}", file=file)
     for g, same in reproducible.items():
         print(f"ES run of {g} generations: {'repeats' if same else 'DIFFERS from'} the first "
               f"{g} generations of the longest run", file=file)
     print(f"\nwall time {wall:.1f} s; wrote "
-          + ", ".join(_shown(p) for p in paths.values()), file=file)
+          + ", ".join(_report.shown(p) for p in paths.values()), file=file)

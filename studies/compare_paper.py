@@ -38,6 +38,7 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))  # studies/ is not a package
 import _cli  # noqa: E402
+import _report  # noqa: E402
 import _figures  # noqa: E402
 
 import numpy as np  # noqa: E402
@@ -92,7 +93,7 @@ TABLE_FILES = ("criteria", "table6_random", "table7_step", "table8_pi", "es_budg
 
 def g(v, digits=5):
     """A number in ``digits`` significant figures, the report's only float format."""
-    return _cli.fmt(float(v), digits)
+    return _report.fmt(float(v), digits)
 
 
 def build_parser():

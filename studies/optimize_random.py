@@ -109,8 +109,9 @@ def _run(args, argv):
     _optimize.write_inputs(PREFIX, settings["out"],
                            _optimize.inputs_record("optimize_random.py", argv, args,
                                                    settings, info))
-    print(f"twin-accumulator design on the random road: {scenario_text}")
-    study = _optimize.Study("random", scenario, settings, stationary=True)
+    log = _cli.progress(args.quiet)
+    log(f"twin-accumulator design on the random road: {scenario_text}")
+    study = _optimize.Study("random", scenario, settings, stationary=True, log=log)
 
     # ---- optimise ----
     # The paper's design and the start evaluated; the ES runs; IPOPT from
@@ -136,9 +137,9 @@ def _run(args, argv):
     title = (f"Twin-accumulator optimum on the class-{road.road_class} random road "
              f"({road.speed:g} m/s), cf. paper Table 6")
     md = _optimize.markdown("random", title, rows, verdicts, reproducible, settings,
-                            scenario_text, wall)
+                            scenario_text)
     paths = _optimize.write_outputs(PREFIX, settings["out"], rows, history, verdicts, md,
-                                   title, reproducible)
+                                   title, reproducible, wall)
     _optimize.print_report(rows, verdicts, reproducible, paths, wall)
     return 0
 

@@ -69,10 +69,7 @@ def build_parser():
                     "(paper Table 7) with the evolution strategy, cross-checked by IPOPT.",
         epilog="Bad arguments give a one-line error and exit code 2.")
     g = p.add_argument_group("step road (paper Fig. 5)")
-    g.add_argument("--height", type=_cli.finite_float, default=0.02,
-                   help="step height, m (not 0)")
-    g.add_argument("--step-time", type=_cli.nonnegative_float, default=2.0,
-                   help="step time, s, a multiple of --dt before the end of the horizon")
+    _cli.add_step_road(g)
     _optimize.add_arguments(p)
     return p
 
@@ -90,12 +87,6 @@ def _run(args, argv):
     # work; then the step and the design problem: the simulated cost (for the
     # ES, the shooting NLP and every row).
     settings = _optimize.resolve(args, "step")
-    if args.height == 0:
-        raise _cli.UsageError("--height 0: a zero step excites nothing and the passive "
-                              "reference criteria are 0; give a nonzero height, m")
-    if not args.step_time < settings["horizon"]:
-        raise _cli.UsageError(f"--step-time {args.step_time:g} s must be before the end of "
-                              f"the horizon, {settings['horizon']:g} s")
     road = StepRoad(height=args.height, time=args.step_time)
     scenario = Scenario("step", horizon=settings["horizon"], dt=settings["dt"], road=road)
     scenario.profiles()  # the step time must lie on the dt grid: checked here
@@ -107,8 +98,9 @@ def _run(args, argv):
     _optimize.write_inputs(PREFIX, settings["out"],
                            _optimize.inputs_record("optimize_step.py", argv, args,
                                                    settings, info))
-    print(f"twin-accumulator design for the road step: {scenario_text}")
-    study = _optimize.Study("step", scenario, settings)
+    log = _cli.progress(args.quiet)
+    log(f"twin-accumulator design for the road step: {scenario_text}")
+    study = _optimize.Study("step", scenario, settings, log=log)
 
     # ---- optimise ----
     # The paper's design and the start evaluated; the ES runs; IPOPT from
@@ -132,9 +124,9 @@ def _run(args, argv):
     title = (f"Twin-accumulator optimum for a {road.height:g} m step at {road.time:g} s, "
              "cf. paper Table 7")
     md = _optimize.markdown("step", title, rows, verdicts, reproducible, settings,
-                            scenario_text, wall)
+                            scenario_text)
     paths = _optimize.write_outputs(PREFIX, settings["out"], rows, history, verdicts, md,
-                                    title, reproducible)
+                                    title, reproducible, wall)
     _optimize.print_report(rows, verdicts, reproducible, paths, wall)
     return 0
 

@@ -51,6 +51,7 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))  # studies/ is not a package
 import _cli  # noqa: E402
+import _report  # noqa: E402
 
 import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
@@ -263,7 +264,7 @@ def _run(args):
               "horizon": horizon, "dt": dt, "es": es, "tol": args.tol,
               "bounds": TABLE5_BOUNDS, "weights": weights.__dict__, "quick": q,
               "files": {"csv": str(csv), "png": str(png), "json": str(meta)}}
-    meta.write_text(json.dumps(_cli.json_ready({"inputs": inputs, "findings": findings,
+    meta.write_text(json.dumps(_report.json_ready({"inputs": inputs, "findings": findings,
                                                 "seconds": seconds}),
                                indent=2, allow_nan=False) + "\n")
 
@@ -273,10 +274,10 @@ def _run(args):
     print()
     cols = ["series", "road_class", "speed", "f0", "n_seeds"] + VARIABLES + [
         "cost", "cost_std", "cost_valid", "cost_stationary", "distance_to_stationary"]
-    body = [[r["series"], r["road_class"], _cli.fmt(r["speed"], 3), _cli.fmt(r["f0"], 3),
-             str(r["n_seeds"])] + [_cli.fmt(r[v], 5) for v in VARIABLES]
-            + [_cli.fmt(r[c], 4) for c in cols[-5:]] for _, r in frame.iterrows()]
-    print(_cli.format_table(body, cols, "ll" + "r" * (len(cols) - 2)))
+    body = [[r["series"], r["road_class"], _report.fmt(r["speed"], 3), _report.fmt(r["f0"], 3),
+             str(r["n_seeds"])] + [_report.fmt(r[v], 5) for v in VARIABLES]
+            + [_report.fmt(r[c], 4) for c in cols[-5:]] for _, r in frame.iterrows()]
+    print(_report.format_table(body, cols, "ll" + "r" * (len(cols) - 2)))
     print()
     for line in findings["summary"]:
         print(line)

@@ -35,6 +35,7 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))  # studies/ is not a package
 import _cli  # noqa: E402
+import _report  # noqa: E402
 
 import numpy as np  # noqa: E402
 
@@ -233,12 +234,12 @@ def _run(args):
             out["notes"] = notes
         if files:
             out["files"] = files
-        print(json.dumps(_cli.json_ready(out), indent=2, allow_nan=False))
+        print(json.dumps(_report.json_ready(out), indent=2, allow_nan=False))
     else:
         print(_describe(args, road, settings, parameters, notes))
         print()
-        rows = [(k, _cli.fmt(v), *REPORTED[k]) for k, v in reported.items()]
-        print(_cli.format_table(rows, ("criterion", "value", "unit", "meaning"), "lrll"))
+        rows = [(k, _report.fmt(v), *REPORTED[k]) for k, v in reported.items()]
+        print(_report.format_table(rows, ("criterion", "value", "unit", "meaning"), "lrll"))
         if files:
             print(f"\nwrote {files['png']} and {files['csv']}")
     if diverged:

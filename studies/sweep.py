@@ -42,6 +42,7 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))  # studies/ is not a package
 import _cli  # noqa: E402
+import _report  # noqa: E402
 
 import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
@@ -239,7 +240,7 @@ def _run(args):
                         "cost_mean": float(best["cost_mean"]),
                         "cost_std": float(best["cost_std"])},
                "optima_source": source, "optima": optima, "notes": notes}
-    meta.write_text(json.dumps(_cli.json_ready({"inputs": inputs, "summary": summary}),
+    meta.write_text(json.dumps(_report.json_ready({"inputs": inputs, "summary": summary}),
                                indent=2, allow_nan=False) + "\n")
 
     print(title)
@@ -247,10 +248,10 @@ def _run(args):
           f"evaluations: {len(frame)} ({computed} computed in {seconds:.1f} s, "
           f"{rate:.1f} designs/s, {runner})")
     top = mean.nsmallest(5, "cost_mean")
-    rows = [[_cli.fmt(r[v], 5) for v in variables] + [_cli.fmt(r["cost_mean"]),
-            _cli.fmt(r["cost_std"], 3)] for _, r in top.iterrows()]
+    rows = [[_report.fmt(r[v], 5) for v in variables] + [_report.fmt(r["cost_mean"]),
+            _report.fmt(r["cost_std"], 3)] for _, r in top.iterrows()]
     print()
-    print(_cli.format_table(rows, variables + ["cost mean", "cost std"],
+    print(_report.format_table(rows, variables + ["cost mean", "cost std"],
                             "r" * (len(variables) + 2)))
     print()
     for name, opt in optima.items():

@@ -67,6 +67,7 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))  # studies/ is not a package
 import _cli  # noqa: E402
+import _report  # noqa: E402
 
 import casadi as ca  # noqa: E402
 import numpy as np  # noqa: E402
@@ -256,7 +257,7 @@ def _fmt(value, digits=6):
         return "-"
     if isinstance(value, (bool, np.bool_, str)):
         return str(value)
-    return _cli.fmt(float(value), digits)
+    return _report.fmt(float(value), digits)
 
 
 # ---------------------------------------------------------------- the study
@@ -493,7 +494,7 @@ def print_report(rows, verdicts, notes, paths, wall):
     print()
     heads = ("method", "kp", "ki", "cost", "acc_wk_rms", "dtl_rms", "sws_rms", "fa_rms",
              "fa_peak", "power_mean")
-    print(_cli.format_table([[r["method"]] + [_fmt(r[h]) for h in heads[1:]] for r in rows],
+    print(_report.format_table([[r["method"]] + [_fmt(r[h]) for h in heads[1:]] for r in rows],
                             heads))
     print()
     for v in verdicts:
@@ -608,9 +609,9 @@ def _run(args, argv):
                                      ("acc_rms", "acc_wk_rms", "dtl_rms", "sws_rms")}
                               for name, st in studies.items()},
         "uncontrolled_twin": extra_rows,
-        "verdicts": verdicts, "notes": notes, "versions": _cli.versions(), "seconds": wall,
+        "verdicts": verdicts, "notes": notes, "versions": _report.versions(), "seconds": wall,
     }
-    paths["inputs"].write_text(json.dumps(_cli.json_ready(record), indent=2, allow_nan=False)
+    paths["inputs"].write_text(json.dumps(_report.json_ready(record), indent=2, allow_nan=False)
                                + "\n")
     print_report(rows, verdicts, notes, paths, wall)
     bad = [r["method"] for r in rows if not math.isfinite(r["cost"])]

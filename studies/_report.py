@@ -1,0 +1,119 @@
+"""The report of the study scripts: numbers, tables, verdicts, JSON files.
+
+A study script puts its own folder on ``sys.path`` and imports this module::
+
+    sys.path.insert(0, str(Path(__file__).resolve().parent))
+    import _report
+
+Data files (CSV, Markdown, inputs JSON) hold only what a rerun reproduces
+byte for byte; wall times go to ``<prefix>_timing.json`` (:func:`write_timing`).
+"""
+
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+
+__all__ = ["fmt", "cell", "format_table", "md_table", "verdict_mark", "json_ready",
+           "write_json", "write_timing", "versions", "shown"]
+
+
+def fmt(value, digits=6):
+    """A number in ``digits`` significant figures (``nan``/``inf`` as is)."""
+    if isinstance(value, (float, np.floating)) and not math.isfinite(value):
+        return str(float(value))
+    return f"{value:.{digits}g}"
+
+
+def cell(value, digits=6):
+    """A table cell: a number in ``digits`` significant figures, ``-`` if missing/NaN."""
+    if value is None or (isinstance(value, float) and math.isnan(value)):
+        return "-"
+    if isinstance(value, str):
+        return value
+    return fmt(float(value), digits)
+
+
+def format_table(rows, headers, align=None):
+    """Rows as an aligned text table with a rule under the header.
+
+    ``align`` has one letter per column, ``"l"`` or ``"r"`` (default: the
+    first column left-aligned, the others right-aligned).
+    """
+    rows = [list(map(str, r)) for r in rows]
+    align = align or "l" + "r" * (len(headers) - 1)
+    widths = [max(len(str(h)), *(len(r[j]) for r in rows)) if rows else len(str(h))
+              for j, h in enumerate(headers)]
+
+    def line(cells):
+        return "  ".join(c.ljust(w) if a == "l" else c.rjust(w)
+                         for c, w, a in zip(cells, widths, align)).rstrip()
+
+    return "\n".join([line(list(map(str, headers))), line(["-" * w for w in widths])]
+                     + [line(r) for r in rows])
+
+
+def md_table(headers, rows, align=None):
+    """A Markdown table (cells as strings); ``align`` like :func:`format_table`,
+    default ``---`` for every column."""
+    rule = ("---" if a is None else ("---:" if a == "r" else "---")
+            for a in (align or [None] * len(headers)))
+    lines = ["| " + " | ".join(headers) + " |", "|" + "|".join(rule) + "|"]
+    lines += ["| " + " | ".join(str(c) for c in r) + " |" for r in rows]
+    return "\n".join(lines)
+
+
+def verdict_mark(verdict):
+    """``AGREE`` / ``DISAGREE`` for a checked pair, ``info`` for an informative one."""
+    if verdict.get("kind", "check") != "check":
+        return "info"
+    return "AGREE" if verdict["agree"] else "DISAGREE"
+
+
+def json_ready(obj):
+    """``obj`` with numpy scalars/arrays as Python values and non-finite floats
+    as ``None``, so ``json.dumps(..., allow_nan=False)`` gives valid JSON."""
+    if isinstance(obj, dict):
+        return {str(k): json_ready(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple, np.ndarray)):
+        return [json_ready(v) for v in obj]
+    if isinstance(obj, (bool, np.bool_)):
+        return bool(obj)
+    if isinstance(obj, (int, np.integer)):
+        return int(obj)
+    if isinstance(obj, (float, np.floating)):
+        return float(obj) if math.isfinite(obj) else None
+    return obj
+
+
+def write_json(path, record):
+    """Write ``record`` as indented, strictly valid JSON; return the path."""
+    path = Path(path)
+    path.write_text(json.dumps(json_ready(record), indent=2, allow_nan=False) + "\n")
+    return path
+
+
+def write_timing(out, prefix, seconds, **extra):
+    """Wall times into ``out/<prefix>_timing.json`` (never into a data file)."""
+    return write_json(Path(out) / f"{prefix}_timing.json", {"seconds": seconds, **extra})
+
+
+def versions():
+    """Versions of the software that computed the results (for the inputs JSON)."""
+    import platform
+
+    import casadi
+    import matplotlib
+    import pandas
+    return {"python": platform.python_version(), "casadi": casadi.__version__,
+            "numpy": np.__version__, "pandas": pandas.__version__,
+            "matplotlib": matplotlib.__version__}
+
+
+def shown(path):
+    """A path for the report: relative to the working directory when inside it."""
+    try:
+        return str(Path(path).resolve().relative_to(Path.cwd().resolve()))
+    except ValueError:
+        return str(path)
