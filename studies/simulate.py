@@ -93,12 +93,10 @@ def build_parser():
     p.add_argument("--road", choices=ROADS, default="random", help="road input")
     g = p.add_argument_group("random road (ISO 8608, paper eq. 10)")
     _cli.add_random_road(g)
-    g.add_argument("--seed", type=_cli.nonnegative_int, default=1,
+    g.add_argument("--road-seed", type=_cli.nonnegative_int, default=1,
                    help="seed of the road's random numbers")
     g = p.add_argument_group("step road")
-    g.add_argument("--height", type=_cli.finite_float, default=0.02, help="step height, m")
-    g.add_argument("--step-time", type=_cli.nonnegative_float, default=2.0,
-                   help="step time, s (a multiple of dt)")
+    _cli.add_step_road(g)
     g = p.add_argument_group("time-domain simulation")
     g.add_argument("--horizon", type=_cli.positive_float, default=None,
                    help="simulated time, s, a multiple of dt (default: "
@@ -124,6 +122,8 @@ def build_parser():
     p.add_argument("--plot", metavar="FILE.png", default=None,
                    help="save the time histories as a PNG, and their data as CSV "
                         "beside it (same stem, .csv)")
+    p.add_argument("--quiet", action="store_true",
+                   help="accepted for symmetry with the other studies (no progress lines)")
     return p
 
 
@@ -153,6 +153,8 @@ def _run(args):
             raise _cli.UsageError(f"--plot {args.plot}: folder {str(plot_png.parent)!r} "
                                   "does not exist")
         plot_csv = plot_png.with_suffix(".csv")
+        for path in (plot_png, plot_csv):  # writable? checked now, not after the run
+            _writable(path, "--plot")
 
     # The model; the active PI loop takes the paper's integral gain for the
     # road unless --param ki=... says otherwise. The stationary evaluator
@@ -182,9 +184,10 @@ def _run(args):
         settings.update(weighting=weighting)
     else:
         horizon = args.horizon if args.horizon is not None else DEFAULT_HORIZON[args.road]
+        _cli.samples(horizon, args.dt)
         if args.road == "random":
-            profile = road.profile(args.dt, horizon, args.seed)
-            settings["seed"] = args.seed
+            profile = road.profile(args.dt, horizon, args.road_seed)
+            settings["seed"] = args.road_seed
         else:
             profile = road.profile(args.dt, horizon)
         # (an adaptive integrator cannot be code generated: no JIT for it)
@@ -250,6 +253,19 @@ def _run(args):
     return 0
 
 
+def _writable(path, flag):
+    """UsageError unless ``path`` can be created (and is removed again if new)."""
+    existed = path.exists()
+    try:
+        with open(path, "a"):
+            pass
+    except OSError as exc:
+        raise _cli.UsageError(f"{flag} {path}: cannot write there "
+                              f"({exc.strerror or exc})") from None
+    if not existed:
+        path.unlink()
+
+
 def _describe(args, road, settings, parameters, notes):
     """The header of the text report: model, road, evaluation, parameters."""
     if args.road == "random":
@@ -275,39 +291,39 @@ def _describe(args, road, settings, parameters, notes):
 
 
 def _plot(history, path, args):
-    """Save the time histories as a PNG (matplotlib, Agg backend)."""
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    """Save the time histories as a PNG in the system's colour (the shared palette)."""
+    import _figures
 
     t = history["t"].to_numpy()
     panels = [(["xo"], "road\nxo (m)"),
               (["xs"], "body displacement\nxs (m)"),
               (["acc", "acc_wk"], "body acceleration\n(m/s$^2$)"),
               (["travel"], "suspension travel\nxu - xs (m)"),
-              (["dtl"], "dynamic tire load\nkt (xo - xu) (N)")]
-    labels = {"acc": "acc", "acc_wk": "acc_wk (Wk weighted)"}
-    fig, axes = plt.subplots(len(panels), 1, sharex=True, figsize=(8, 10))
-    for ax, (columns, ylabel) in zip(axes, panels):
+              (["dtl"], "dynamic tire load\nkt (xo - xu) (N)"),
+              (["fa"], "actuator force\nFa (N)")]
+    panels = [(c, y) for c, y in panels if any(k in history for k in c)]
+    colour = _figures.COLOURS[args.model]
+    styles = {"xo": _figures.EXTRA["road"] | {"ls": "-"},
+              "acc_wk": {"color": _figures.EXTRA["reference"]["color"], "ls": "-",
+                         "label": "acc_wk (Wk weighted)"}}
+    fig, axes = _figures.new_figure(len(panels), 1, width=8, row_height=1.6, sharex=True)
+    for ax, (columns, ylabel) in zip(axes[:, 0], panels):
         shown = [c for c in columns if c in history]
         for c in shown:
-            ax.plot(t, history[c].to_numpy(), lw=0.8, label=labels.get(c, c))
-        if len(shown) > 1:
-            ax.legend(loc="upper right", fontsize="small")
+            st = styles.get(c, {"color": colour, "ls": "-", "label": c})
+            ax.plot(t, history[c].to_numpy(), lw=0.8, color=st["color"], ls=st["ls"],
+                    label=st["label"])
         if args.window is not None:
             ax.axvspan(*args.window, color="0.9", zorder=0)
-        ax.set_ylabel(ylabel)
-        ax.grid(True, lw=0.3)
-    axes[-1].set_xlabel("time t (s)")
-    road = (f"ISO 8608 class {args.road_class}, {args.speed:g} m/s, seed {args.seed}"
+        _figures.finish(ax, None, ylabel, legend=len(shown) > 1, loc="upper right")
+    axes[-1, 0].set_xlabel("time t (s)")
+    road = (f"ISO 8608 class {args.road_class}, {args.speed:g} m/s, seed {args.road_seed}"
             if args.road == "random" else f"step {args.height:g} m at {args.step_time:g} s")
     fig.suptitle(f"{TITLES[args.model]}\n{road}"
                  + ("  (shaded: criteria window)" if args.window is not None else ""),
                  fontsize="medium")
-    fig.align_ylabels(axes)
-    fig.tight_layout()
-    fig.savefig(path, format="png", dpi=120)
-    plt.close(fig)
+    fig.align_ylabels(axes[:, 0])
+    _figures.save(fig, path)
 
 
 if __name__ == "__main__":

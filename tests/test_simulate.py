@@ -146,7 +146,7 @@ def test_stationary_active_uses_the_skyhook_realisation_and_says_so(capsys):
 
 def test_simulation_criteria_equal_numpy_rms_of_the_csv(capsys, tmp_path):
     png = tmp_path / "run.png"
-    out = run_json(capsys, "--model", "passive", "--horizon", 2, "--seed", 3,
+    out = run_json(capsys, "--model", "passive", "--horizon", 2, "--road-seed", 3,
                    "--plot", png)
     assert out["evaluation"] == "simulation" and out["seed"] == 3
     assert (out["horizon"], out["dt"], out["integrator"], out["M"]) == (2.0, 1e-3, "rk4", 1)
@@ -206,7 +206,7 @@ def test_param_changes_the_simulated_result(capsys):
     assert base["parameters"]["c1"] == 1000.0 and stiff["parameters"]["c1"] == 2000.0
     assert stiff["criteria"]["sws_rms"] < base["criteria"]["sws_rms"]
     assert run_json(capsys, "--model", "twin", "--horizon", 2)["criteria"] == base["criteria"]
-    reseeded = run_json(capsys, "--model", "twin", "--horizon", 2, "--seed", 2)
+    reseeded = run_json(capsys, "--model", "twin", "--horizon", 2, "--road-seed", 2)
     assert reseeded["criteria"]["acc_rms"] != base["criteria"]["acc_rms"]
 
 
