@@ -10,12 +10,12 @@ through :func:`design.sweep.sweep`, locally or on Dask (``--workers N`` starts a
 local cluster, ``--scheduler ADDRESS`` uses a running one; both need the
 ``dask`` extra, ``pip install .[dask]``).
 
-Outputs, beside each other (stem of ``--out``):
+Outputs in the folder ``--out`` (default ``results/``):
 
-* ``.csv``: one row per (design, road seed) with the design, the scenario, the
+* ``sweep.csv``: one row per (design, road seed) with the design, the scenario, the
   normalised cost and every criterion (SI units), and the ``sweep_spec`` hash;
   rerunning the same command resumes an interrupted sweep from it;
-* ``.png``: the cost (mean over the road seeds) over two variables
+* ``sweep.png``: the cost (mean over the road seeds) over two variables
   (``--heat X Y``; the other swept variables at the best grid point) with the
   best design and the ES and IPOPT optima marked. The optima come from
   ``--optima`` (default ``results/optimize_<road>.csv``, rows ``method`` =
@@ -23,7 +23,9 @@ Outputs, beside each other (stem of ``--out``):
   here on the sweep's own problem (run_es on the seed-mean problem and
   run_ipopt on the multi-road shooting NLP, or on the stationary cost), and
   the JSON says which;
-* ``.json``: the inputs, the best design and where the optima came from.
+* ``sweep.json``: the inputs, the best design and where the optima came from;
+* ``sweep_timing.json``: the wall time and the designs per second (the only
+  file a rerun does not reproduce byte for byte).
 
 Examples, from the project root::
 
@@ -35,7 +37,6 @@ Examples, from the project root::
 Bad arguments give a one-line error on stderr and exit code 2.
 """
 
-import json
 import sys
 import time
 from pathlib import Path
@@ -85,9 +86,7 @@ def build_parser():
     g.add_argument("--road-seeds", type=_cli.nonnegative_int, nargs="+", default=[1],
                    metavar="SEED", help="random-road realisations; the heat map shows the "
                                         "mean cost over them")
-    g.add_argument("--height", type=_cli.finite_float, default=0.02, help="step height, m")
-    g.add_argument("--step-time", type=_cli.nonnegative_float, default=2.0,
-                   help="step time, s")
+    _cli.add_step_road(g)
     g = p.add_argument_group("evaluation")
     g.add_argument("--horizon", type=_cli.positive_float, default=None,
                    help="simulated time, s (default 20 random, 10 step; 2 with --quick)")
@@ -103,10 +102,9 @@ def build_parser():
     d.add_argument("--scheduler", default=None, metavar="ADDRESS",
                    help="run on the Dask scheduler at ADDRESS (e.g. tcp://host:8786)")
     g = p.add_argument_group("output")
-    g.add_argument("--out", default="results/sweep.csv", metavar="FILE.csv",
-                   help="CSV of every evaluation; the PNG and JSON go beside it")
+    _cli.add_output(g)
     g.add_argument("--overwrite", action="store_true",
-                   help="start afresh instead of resuming an existing --out")
+                   help="start afresh instead of resuming the sweep.csv in --out")
     g.add_argument("--heat", nargs=2, default=None, metavar=("X", "Y"),
                    help="the two variables of the heat map (default: the first two of --vars)")
     g.add_argument("--optima", default=None, metavar="FILE.csv",
@@ -114,7 +112,6 @@ def build_parser():
                         "results/optimize_<road>.csv; 'none' computes them here")
     g.add_argument("--generations", type=_cli.positive_int, default=30,
                    help="ES generations when the optima are computed here")
-    g.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
     p.add_argument("--quick", action="store_true",
                    help="smoke-test settings: 2 s horizon at 2 ms, grid 3, 4 ES generations")
     return p
@@ -143,15 +140,18 @@ def _run(args):
         QUICK["horizon"] if args.quick else (20.0 if args.road == "random" else 10.0))
     dt = args.dt if args.dt is not None else (QUICK["dt"] if args.quick else 1e-3)
     size = args.grid or (QUICK["grid"] if args.quick else DEFAULT_GRID)
-    out = Path(args.out)
-    if out.suffix.lower() != ".csv":
-        raise _cli.UsageError(f"--out {args.out}: the file name must end in .csv")
-    if not out.parent.is_dir():
-        if args.out == build_parser().get_default("out"):
-            out.parent.mkdir(parents=True, exist_ok=True)
-        else:
-            raise _cli.UsageError(f"--out {args.out}: folder {str(out.parent)!r} does not exist")
-    png, meta = out.with_suffix(".png"), out.with_suffix(".json")
+    _cli.check_count(args.lhs if args.lhs is not None else size ** len(variables),
+                     _cli.MAX_POINTS, f"designs of the {'--lhs' if args.lhs else '--grid'}",
+                     "sweep fewer designs (or fewer --vars) per run")
+    if not args.stationary:
+        _cli.samples(horizon, dt)
+    if args.road == "step":
+        _cli.check_step(args.height, args.step_time, horizon, dt)
+    if args.scheduler is not None:
+        _check_scheduler(args.scheduler)
+    optima_table = _read_optima(args.optima, args.road, variables)
+    folder = _cli.output_dir(args.out, default=ROOT / "results")
+    out, png, meta = folder / "sweep.csv", folder / "sweep.png", folder / "sweep.json"
     if args.overwrite and out.exists():
         out.unlink()
 
@@ -209,6 +209,14 @@ def _run(args):
     info = last.get("info")
     computed = len(frame) - (info.resumed if info else len(frame))
     rate = computed / seconds if computed else float("nan")
+    failed = int((~np.isfinite(frame["cost"].to_numpy(float))).sum())
+    if failed == len(frame):
+        raise _cli.StudyError(f"none of the {len(frame)} evaluations has a finite cost: the "
+                              "simulations diverge or the passive reference is zero; check "
+                              "the road (--height, --step-time) and --dt")
+    if failed:
+        notes.append(f"{failed} of {len(frame)} evaluations failed (non-finite cost); the "
+                     "heat map leaves them blank")
 
     # ---- optima ----
     # The mean cost per design over the road seeds, its best design, and the
@@ -216,7 +224,7 @@ def _run(args):
     # exists, computed here otherwise.
     mean = robust_cost(frame, variables)
     best = mean.loc[mean["cost_mean"].idxmin()]
-    optima, source = _optima(args, variables, scenarios, weights)
+    optima, source = _optima(args, optima_table, variables, scenarios, weights)
     if any(s.startswith("read") for s in source.values()):
         notes.append("optima read from a file belong to the problem that file was computed "
                      "for (its horizon, seeds and variables), which may differ from this sweep's")
@@ -231,17 +239,17 @@ def _run(args):
               "scenarios": [s.columns() for s in scenarios], "stationary": args.stationary,
               "weights": weights.__dict__, "chunk_size": args.chunk_size, "runner": runner,
               "quick": args.quick, "heat": heat, "spec": None,
-              "files": {"csv": str(out), "png": str(png), "json": str(meta)}}
+              "files": {"csv": out.name, "png": png.name, "json": meta.name}}
     spec = pd.read_csv(out, usecols=["sweep_spec"], nrows=1)["sweep_spec"].iloc[0]
     inputs["spec"] = str(spec)
-    summary = {"evaluations": len(frame), "computed": computed, "seconds": seconds,
-               "designs_per_second": rate,
+    summary = {"evaluations": len(frame), "failed": failed,
                "best": {**{v: float(best[v]) for v in variables},
                         "cost_mean": float(best["cost_mean"]),
                         "cost_std": float(best["cost_std"])},
                "optima_source": source, "optima": optima, "notes": notes}
-    meta.write_text(json.dumps(_report.json_ready({"inputs": inputs, "summary": summary}),
-                               indent=2, allow_nan=False) + "\n")
+    _report.write_json(meta, {"inputs": inputs, "summary": summary})
+    timing = _report.write_timing(folder, "sweep", seconds, computed=computed,
+                                  designs_per_second=rate)
 
     print(title)
     print(f"designs: {len(designs)} ({plan['kind']}), scenarios: {len(scenarios)}, "
@@ -259,7 +267,7 @@ def _run(args):
             f"{v} = {opt[v]:.5g}" for v in variables if v in opt) + f", cost {opt['cost']:.6g}")
     for n in notes:
         print(f"note: {n}")
-    print(f"\nwrote {out}, {png} and {meta}")
+    print(f"\nwrote {out}, {png}, {meta} and {timing}")
     return 0
 
 
@@ -275,22 +283,73 @@ def _describe(args, scenarios, horizon, dt):
     return f"twin-accumulator sweep: {road}; {how}"
 
 
-def _optima(args, variables, scenarios, weights):
-    """``({"ES": row, "IPOPT": row}, {"ES": source, ...})``: read or computed."""
-    path = args.optima
+def _check_scheduler(address, timeout=3.0):
+    """Refuse a Dask scheduler address that is malformed or does not answer."""
+    import socket
+    from urllib.parse import urlsplit
+    parts = urlsplit(address if "://" in address else f"tcp://{address}")
+    try:
+        port = parts.port
+    except ValueError:
+        port = -1
+    if parts.scheme not in ("tcp", "tls") or not parts.hostname or port is None \
+            or not 1 <= port <= 65535:
+        raise _cli.UsageError(f"--scheduler {address}: expected tcp://HOST:PORT with a port "
+                              "in 1..65535")
+    try:
+        socket.create_connection((parts.hostname, port), timeout=timeout).close()
+    except OSError as exc:
+        raise _cli.UsageError(f"--scheduler {address}: no scheduler answers there "
+                              f"({exc.strerror or exc}); start one (dask scheduler) or use "
+                              "--workers N") from None
+
+
+def _read_optima(path, road, variables):
+    """The optima table named by ``--optima`` (None: computed here).
+
+    An explicit file must be a CSV with the columns ``method``, ``cost`` and
+    the swept variables, and rows ``es`` and ``ipopt``; anything else is
+    refused. Without ``--optima`` the optimisation study's CSV is used when it
+    exists and has them.
+    """
+    explicit = path is not None
     if path is None:
-        path = str(ROOT / "results" / f"optimize_{args.road}.csv")
-    rows, source = {}, {}
-    if path.lower() != "none" and Path(path).is_file():
+        path = str(ROOT / "results" / f"optimize_{road}.csv")
+    if path.lower() == "none":
+        return None
+    need = ["method", "cost", *variables]
+    try:
         table = pd.read_csv(path)
+    except (OSError, UnicodeDecodeError, pd.errors.ParserError,
+            pd.errors.EmptyDataError) as exc:
+        if not explicit:
+            return None
+        raise _cli.UsageError(f"--optima {path}: not a readable CSV file "
+                              f"({_cli.one_line(exc)}); give the CSV of optimize_random.py "
+                              "or optimize_step.py, or 'none'") from None
+    missing = [c for c in need if c not in table]
+    methods = set(table["method"]) if "method" in table else set()
+    if missing or not {"es", "ipopt"} <= methods:
+        if not explicit:
+            return None
+        what = (f"no column(s) {', '.join(missing)}" if missing
+                else "no rows method = es and ipopt")
+        raise _cli.UsageError(f"--optima {path}: {what}; give the CSV of optimize_random.py "
+                              "or optimize_step.py, or 'none'")
+    return table.assign(_path=path)
+
+
+def _optima(args, table, variables, scenarios, weights):
+    """``({"ES": row, "IPOPT": row}, {"ES": source, ...})``: read or computed."""
+    rows, source = {}, {}
+    if table is not None:
+        path = table["_path"].iloc[0]
         for name, method in (("ES", "es"), ("IPOPT", "ipopt")):
-            if "method" not in table or "cost" not in table:
-                break
             hit = table[table["method"] == method]
             if len(hit) and all(v in hit for v in variables):
                 rows[name] = {k: float(hit.iloc[0][k]) for k in
                               list(DESIGN_VARIABLES) + ["cost"] if k in hit}
-                shown = Path(path).relative_to(ROOT) if Path(path).resolve().is_relative_to(ROOT) \
+                shown = Path(path).resolve().relative_to(ROOT) if Path(path).resolve().is_relative_to(ROOT) \
                     else Path(path).name
                 source[name] = f"read from {shown} (method {method})"
     if len(rows) == 2:
@@ -329,8 +388,9 @@ def _plot(mean, variables, heat, best, optima, plan, path, title, n_scenarios):
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    label = lambda v: f"{v} ({UNITS.get(v, '')})"
-    what = "cost" if n_scenarios == 1 else f"cost, mean over {n_scenarios} road seeds"
+    label = lambda v: f"{v} ({UNITS.get(v, '')})"  # noqa: E731
+    what = ("cost J (passive car = 1)" if n_scenarios == 1
+            else f"cost J (passive car = 1), mean over {n_scenarios} road seeds")
     marks = {"ES": ("o", "tab:red"), "IPOPT": ("^", "tab:orange")}
     fig, ax = plt.subplots(figsize=(7.5, 6))
     if len(variables) == 1:
@@ -354,8 +414,9 @@ def _plot(mean, variables, heat, best, optima, plan, path, title, n_scenarios):
             mesh = ax.pcolormesh(Z.columns.to_numpy(), Z.index.to_numpy(), Z.to_numpy(),
                                  shading="nearest", cmap="viridis")
             if min(Z.shape) >= 3 and np.isfinite(Z.to_numpy()).all():
-                ax.contour(Z.columns.to_numpy(), Z.index.to_numpy(), Z.to_numpy(),
-                           levels=8, colors="w", linewidths=0.5, alpha=0.7)
+                lines = ax.contour(Z.columns.to_numpy(), Z.index.to_numpy(), Z.to_numpy(),
+                                   levels=8, colors="w", linewidths=0.6, alpha=0.8)
+                ax.clabel(lines, fmt="%.4g", fontsize="x-small", colors="w")
             sub = ("others at the best grid point: " + ", ".join(
                 f"{v} = {best[v]:.5g}" for v in others)) if others else ""
         else:
