@@ -44,7 +44,6 @@ Examples, from the project root::
 Bad arguments give a one-line error on stderr and exit code 2.
 """
 
-import json
 import sys
 import time
 from pathlib import Path
@@ -90,7 +89,7 @@ def build_parser():
     g.add_argument("--cutoff", type=_cli.nonnegative_float, default=0.011,
                    help="spatial corner of the speed_cutoff series, cycles/m "
                         "(f0 = cutoff x speed; 0 skips the series)")
-    g.add_argument("--seeds", type=_cli.positive_int, default=None,
+    g.add_argument("--road-seeds", type=_cli.positive_int, default=None, metavar="K",
                    help="road seeds per point of the speed and class series (default 4)")
     g.add_argument("--seed-counts", type=_cli.positive_int, nargs="+", default=None,
                    help="numbers of seeds of the seeds series (default 1 2 4 8)")
@@ -106,12 +105,11 @@ def build_parser():
     g.add_argument("--mu", type=_cli.positive_int, default=None, help="ES parents (default 4)")
     g.add_argument("--lam", type=_cli.positive_int, default=None,
                    help="ES offspring (default 24)")
-    g.add_argument("--es-seed", type=_cli.nonnegative_int, default=1, help="seed of the ES")
+    g.add_argument("--seed", type=_cli.nonnegative_int, default=1, help="seed of the ES")
     g.add_argument("--tol", type=_cli.positive_float, default=0.02,
                    help="the optimum has stopped moving when successive optima differ by "
                         "less than this fraction of every bound range")
-    p.add_argument("--out-dir", default="results", metavar="DIR",
-                   help="folder of robust_design.csv, .png and .json")
+    _cli.add_output(p.add_argument_group("output"))
     p.add_argument("--quick", action="store_true",
                    help="smoke-test settings: 2 s horizon at 2 ms, 6 generations, short series")
     return p
@@ -145,20 +143,16 @@ def _run(args):
     dt = _pick(args.dt, q, "dt", 1e-3)
     es = {"generations": _pick(args.generations, q, "generations", 50),
           "mu": _pick(args.mu, q, "mu", 4), "lam": _pick(args.lam, q, "lam", 24),
-          "seed": args.es_seed}
-    if not es["mu"] < es["lam"]:
-        raise _cli.UsageError(f"--mu {es['mu']} --lam {es['lam']}: the ES needs lam > mu")
+          "seed": args.seed}
+    _cli.check_es(es["mu"], es["lam"])
     counts = sorted(set(_pick(args.seed_counts, q, "seed_counts", [1, 2, 4, 8])))
-    n_seeds = _pick(args.seeds, q, "seeds", 4)
+    n_seeds = _pick(args.road_seeds, q, "seeds", 4)
     n_valid = _pick(args.validation_seeds, q, "validation_seeds", 8)
     speeds = list(dict.fromkeys(_pick(args.speeds, q, "speeds", [10.0, 20.0, 30.0])))
     classes = list(dict.fromkeys(_pick(args.classes, q, "classes", ["C", "D", "E"])))
-    out_dir = Path(args.out_dir)
-    if not out_dir.is_dir():
-        if args.out_dir == build_parser().get_default("out_dir"):
-            out_dir.mkdir(parents=True)
-        else:
-            raise _cli.UsageError(f"--out-dir {args.out_dir}: folder does not exist")
+    _cli.samples(horizon, dt)
+    out_dir = _cli.output_dir(args.out, default=Path(__file__).resolve().parents[1] / "results")
+    log = _cli.progress(args.quiet)
     csv, png, meta = (out_dir / f"robust_design.{ext}" for ext in ("csv", "png", "json"))
     SweepScenario(horizon=horizon, dt=dt)  # validates horizon / dt before any work
     weights = Weights()
@@ -187,8 +181,12 @@ def _run(args):
             x = np.array([row[name] for name in VARIABLES])
             spread = problem.evaluate(x[None, :]).iloc[0]
             runs[key] = {"x": x, "row": row, "spread": spread}
-            print(f"ES {series:>12}: class {c}, {v:g} m/s, f0 {f0:.3g} Hz, {k} seed(s): "
-                  f"cost {row['cost']:.5f} in {row['seconds']:.1f} s", file=sys.stderr)
+            log(f"ES {series:>12}: class {c}, {v:g} m/s, f0 {f0:.3g} Hz, {k} seed(s): "
+                f"cost {row['cost']:.5f} in {row['seconds']:.1f} s")
+            if not np.isfinite(row["cost"]):
+                raise _cli.StudyError(f"no ES candidate has a finite cost on class {c} at "
+                                      f"{v:g} m/s ({row['n_failed']} of {row['nfev']} "
+                                      "failed): the simulations diverge; check --dt")
         r = runs[key]
         rows.append({"series": series, "method": "es", "road_class": c, "speed": v, "f0": f0,
                      "n_seeds": k, **{n: r["row"][n] for n in VARIABLES},
@@ -196,7 +194,7 @@ def _run(args):
                      "cost": r["row"]["cost"], "cost_std": float(r["spread"]["cost_std"]),
                      "cost_min": float(r["spread"]["cost_min"]),
                      "cost_max": float(r["spread"]["cost_max"]),
-                     "nfev": r["row"]["nfev"], "seconds": r["row"]["seconds"],
+                     "nfev": r["row"]["nfev"],
                      "message": r["row"]["message"],
                      "active_bounds": r["row"]["active_bounds"]})
     frame = pd.DataFrame(rows)
@@ -220,7 +218,7 @@ def _run(args):
                               **{n: r[n] for n in VARIABLES},
                               **{f"s_{n}": s for n, s in zip(VARIABLES, _unit(x))},
                               "cost": r["cost"], "cost_stationary": r["cost"],
-                              "nfev": r["nfev"], "seconds": r["seconds"],
+                              "nfev": r["nfev"],
                               "message": r["message"], "active_bounds": r["active_bounds"]})
     X = frame[VARIABLES].to_numpy()
     keys = list(zip(frame.road_class, frame.speed, frame.f0))
@@ -263,10 +261,9 @@ def _run(args):
               "validation_seeds": list(range(VALIDATION_SEED0 + 1, VALIDATION_SEED0 + n_valid + 1)),
               "horizon": horizon, "dt": dt, "es": es, "tol": args.tol,
               "bounds": TABLE5_BOUNDS, "weights": weights.__dict__, "quick": q,
-              "files": {"csv": str(csv), "png": str(png), "json": str(meta)}}
-    meta.write_text(json.dumps(_report.json_ready({"inputs": inputs, "findings": findings,
-                                                "seconds": seconds}),
-                               indent=2, allow_nan=False) + "\n")
+              "files": {"csv": csv.name, "png": png.name, "json": meta.name}}
+    _report.write_json(meta, {"inputs": inputs, "findings": findings})
+    timing = _report.write_timing(out_dir, "robust_design", seconds)
 
     print(f"twin-accumulator robust design: base road class {base_c}, {base_v:g} m/s; "
           f"{horizon:g} s at dt {dt:g} s; ES ({es['mu']}, {es['lam']}) x "
@@ -281,7 +278,7 @@ def _run(args):
     print()
     for line in findings["summary"]:
         print(line)
-    print(f"\nwrote {csv}, {png} and {meta}")
+    print(f"\nwrote {csv}, {png}, {meta} and {timing}")
     return 0
 
 
@@ -342,7 +339,8 @@ def _plot(frame, stat, findings, path, base_c, base_v, horizon, dt, cutoff):
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    colors = dict(zip(VARIABLES, ("tab:blue", "tab:orange", "tab:green", "tab:red")))
+    # the variables' own palette, apart from the systems' grey, blue and orange-red
+    colors = dict(zip(VARIABLES, ("#2a8a3a", "#8a3fb0", "#c9a100", "#17a2b8")))
     fig, axes = plt.subplots(2, 2, figsize=(11, 8.5))
     seeds = frame[frame.series == "seeds"].sort_values("n_seeds")
     base = stat[(base_c, base_v, 0.0)]
@@ -401,7 +399,9 @@ def _plot(frame, stat, findings, path, base_c, base_v, horizon, dt, cutoff):
     ax.legend(fontsize="small", ncol=2)
     for ax in axes.flat:
         ax.grid(True, lw=0.3)
-    fig.suptitle("twin-accumulator robust design: " + findings["summary"][-1], fontsize="small")
+    import textwrap
+    fig.suptitle("\n".join(textwrap.wrap("twin-accumulator robust design: "
+                                          + findings["summary"][-1], 110)), fontsize="small")
     fig.tight_layout()
     fig.savefig(path, format="png", dpi=110)
     plt.close(fig)

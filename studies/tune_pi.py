@@ -43,11 +43,12 @@ Outputs in ``--out`` (default ``results/``): ``tune_pi.csv`` (rows
 ``paper_random``, ``paper_step``, ``es_random``, ``ipopt_random``,
 ``ipopt_stationary_random``, ``es_step``, ``ipopt_step``; columns
 ``method, kp, ki, cost, acc_rms, acc_wk_rms, dtl_rms, sws_rms, fa_rms,
-fa_peak``, then ``power_mean, nfev, seconds, c1, k1, c2, k2`` (the twin
+fa_peak``, then ``power_mean, nfev, c1, k1, c2, k2`` (the twin
 used) and ``road, fmax, nit, success, message, active_bounds,
 stationary_cost``), ``tune_pi_table.md`` (Table 8 with our columns, the
 criteria, the ES/IPOPT verdicts) and ``tune_pi_inputs.json`` (every input,
-the twin optimisation, the passive references, the verdicts, the wall time).
+the twin optimisation, the passive references, the verdicts); the wall time
+is in ``tune_pi_timing.json``.
 
 Examples, from the project root::
 
@@ -59,7 +60,6 @@ Examples, from the project root::
 Bad arguments give a one-line error on stderr and exit code 2.
 """
 
-import json
 import math
 import sys
 import time
@@ -78,7 +78,7 @@ from design.optimize import ES_DEFAULTS, agreement, run_es, run_ipopt  # noqa: E
 from design.scenarios import (PAPER_TABLES, PI_BOUNDS, Scenario, pi_problem,  # noqa: E402
                               twin_problem)
 from models import ActiveParameters, TwinParameters, active_pi  # noqa: E402
-from models.road import RandomRoad, StepRoad, time_grid  # noqa: E402
+from models.road import RandomRoad, StepRoad  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 DEFAULT_OUT = "results"
@@ -97,7 +97,7 @@ PAPER_GAINS = {"random": {g: float(_T8[g][1]) for g in GAINS},
 COLUMNS = ("method", "kp", "ki", "cost", "acc_rms", "acc_wk_rms", "dtl_rms", "sws_rms",
            "fa_rms", "fa_peak")
 """The leading columns of ``tune_pi.csv``, in this order."""
-EXTRA = ("power_mean", "nfev", "seconds", *DESIGN_VARIABLES, "road", "fmax", "nit",
+EXTRA = ("power_mean", "nfev", *DESIGN_VARIABLES, "road", "fmax", "nit",
          "success", "message", "active_bounds", "stationary_cost")
 """The further columns, in this order."""
 CRITERIA = {  # criterion: (unit, meaning), in report order
@@ -171,21 +171,13 @@ def build_parser():
                    help="actuator force limit |Fa| <= F, N (default: no limit); makes the "
                         "loop nonlinear: ES only, IPOPT skipped")
     g = p.add_argument_group("output")
-    g.add_argument("--out", metavar="DIR", default=None,
-                   help=f"folder of the output files (default: {DEFAULT_OUT}/ of the project)")
+    _cli.add_output(g)
     g.add_argument("--quick", action="store_true",
                    help=f"short smoke run: defaults --generations {QUICK['generations']}, "
                         f"--mu {QUICK['mu']}, --lam {QUICK['lam']}, --shooting "
                         f"{QUICK['shooting']}, horizons {QUICK['horizon']['random']:g} s "
                         f"random / {QUICK['horizon']['step']:g} s step; explicit flags win")
     return p
-
-
-def _samples(horizon, dt, flag):
-    try:
-        return time_grid(dt, horizon).size - 1  # the road's own grid check
-    except ValueError as exc:
-        raise _cli.UsageError(f"{flag}: {exc}") from exc
 
 
 def resolve(args):
@@ -205,31 +197,20 @@ def resolve(args):
          "shooting": pick("shooting"), "hessian": args.hessian, "max_iter": args.max_iter,
          "road_seed": args.road_seed, "fmax": args.fmax, "quick": args.quick,
          "twin_from_results": args.twin_from_results}
-    if not s["mu"] < s["lam"]:
-        raise _cli.UsageError(f"--lam {s['lam']} must be > --mu {s['mu']}: (mu, lambda) "
-                              "selection needs more offspring than parents")
-    if args.sigma0 > 0.5:
-        raise _cli.UsageError(f"--sigma0 {args.sigma0:g}: the step size is a fraction of the "
-                              "bound range and is capped at 0.5; choose 0 < sigma0 <= 0.5")
+    _cli.check_es(s["mu"], s["lam"], args.sigma0)
     s["horizon"] = {
         "random": args.horizon_random if args.horizon_random is not None
         else base["horizon"]["random"],
         "step": args.horizon_step if args.horizon_step is not None else base["horizon"]["step"]}
-    s["n"] = {road: _samples(s["horizon"][road], s["dt"], f"--horizon-{road}")
+    s["n"] = {road: _cli.samples(s["horizon"][road], s["dt"], f"--horizon-{road}")
               for road in ROADS}
-    step_time = StepRoad().time
-    if s["horizon"]["step"] <= step_time + s["dt"]:
-        raise _cli.UsageError(f"--horizon-step {s['horizon']['step']:g} s must extend beyond "
-                              f"the step at {step_time:g} s (the passive reference would be "
-                              "at rest and the cost undefined)")
+    step = StepRoad()
+    _cli.check_step(step.height, step.time, s["horizon"]["step"], s["dt"])
     for road in ROADS:
         if s["n"][road] % s["shooting"]:
             raise _cli.UsageError(f"--shooting {s['shooting']} must divide the "
                                   f"{s['n'][road]} samples of the {road} road (horizon/dt)")
-    out = Path(args.out) if args.out is not None else ROOT / DEFAULT_OUT
-    if out.exists() and not out.is_dir():
-        raise _cli.UsageError(f"--out {args.out}: exists and is not a folder")
-    s["out"] = out
+    s["out"] = out = _cli.output_dir(args.out, default=ROOT / DEFAULT_OUT)
     s["twins"] = ({road: twin_from_results(out, road) for road in ROADS}
                   if args.twin_from_results else None)
     return s
@@ -303,7 +284,7 @@ class RoadStudy:
         self.twin = {v: float(row[v]) for v in DESIGN_VARIABLES}
         self.twin_info = {"source": "evolution strategy (this study)",
                           **{k: row[k] for k in ("cost", "acc_rms", "acc_wk_rms", "dtl_rms",
-                                                 "sws_rms", "nfev", "nit", "seconds",
+                                                 "sws_rms", "nfev", "nit",
                                                  "success", "message", "active_bounds")},
                           **self.twin}
         self.log(f"[{self.road}] twin optimum: cost {row['cost']:.6f}, "
@@ -327,7 +308,7 @@ class RoadStudy:
         if s["fmax"] is None:
             self.problem = pi_problem(self.scenario, twin, N=s["shooting"])
         else:
-            params = ActiveParameters(**twin.as_dict(), fmax=s["fmax"])
+            params = ActiveParameters.from_twin(twin, fmax=s["fmax"])
             self.problem = self.scenario.problem(active_pi(saturated=True), GAINS, PI_BOUNDS,
                                                  params, Weights(), N=s["shooting"])
         self.params = self.problem.params
@@ -400,8 +381,8 @@ class RoadStudy:
 
 
 def table(rows):
-    """Rows as a DataFrame, the required columns first."""
-    frame = pd.DataFrame(rows)
+    """Rows as a DataFrame, the required columns first (timings go to the timing JSON)."""
+    frame = pd.DataFrame(rows).drop(columns="seconds", errors="ignore")
     cols = [c for c in COLUMNS + EXTRA if c in frame]
     return frame[cols + [c for c in frame if c not in cols]]
 
@@ -437,7 +418,7 @@ def bound_notes(rows):
     return notes
 
 
-def markdown(rows, extra_rows, verdicts, notes, settings, scenario_text, wall):
+def markdown(rows, extra_rows, verdicts, notes, settings, scenario_text):
     """The Table 8-like Markdown report."""
     by = {r["method"]: r for r in rows}
     cols = [("paper_random", "paper tuned, random"), ("paper_step", "paper tuned, step"),
@@ -481,11 +462,11 @@ def markdown(rows, extra_rows, verdicts, notes, settings, scenario_text, wall):
     if not verdicts:
         lines.append("- not checked: IPOPT was not run")
     for v in verdicts:
-        mark = ("AGREE" if v["agree"] else "DISAGREE") if v["kind"] == "check" else "info"
+        mark = _report.verdict_mark(v)
         lines.append(f"- **{v['road']}: {v['a']} vs {v['b']}: {mark}**: {v['verdict']}")
     if notes:
         lines += ["", "## Notes", ""] + [f"- {n}" for n in notes]
-    lines += ["", f"Wall time of the study: {wall:.1f} s.", ""]
+    lines += [""]
     return "\n".join(lines)
 
 
@@ -498,7 +479,7 @@ def print_report(rows, verdicts, notes, paths, wall):
                             heads))
     print()
     for v in verdicts:
-        mark = ("AGREE" if v["agree"] else "DISAGREE") if v["kind"] == "check" else "info"
+        mark = _report.verdict_mark(v)
         print(f"{v['road']}: {v['a']} vs {v['b']}: {mark}: {v['verdict']}")
     for n in notes:
         print(f"note: {n}")
@@ -526,13 +507,14 @@ def _run(args, argv):
                      f"{s['horizon']['random']:g} s; step of {step.height:g} m at "
                      f"{step.time:g} s, {s['horizon']['step']:g} s; dt = {s['dt']:g} s, "
                      "from rest, RK4.")
-    print("PI tuning of the active twin-accumulator suspension. " + scenario_text)
+    log = _cli.progress(args.quiet)
+    log("PI tuning of the active twin-accumulator suspension. " + scenario_text)
     notes = []
     if s["fmax"] is not None:
         notes.append(f"actuator limit |Fa| <= {s['fmax']:g} N: the loop is nonlinear "
                      "(models.active_pi(saturated=True)), so only the ES tunes it; the "
                      "IPOPT rows (shooting NLP and stationary cost) are skipped")
-    studies = {r: RoadStudy(r, s) for r in ROADS}
+    studies = {r: RoadStudy(r, s, log=log) for r in ROADS}
 
     # ---- the twin network ----
     # Optimised by the ES on each road (or read from the optimize studies).
@@ -574,9 +556,8 @@ def _run(args, argv):
                          f"(kp = {paper['kp']:g}, ki = {paper['ki']:g}: J = "
                          f"{paper['cost']:.4f})")
     wall = time.perf_counter() - t_start
-    md = markdown(rows, extra_rows, verdicts, notes, s, scenario_text, wall)
+    md = markdown(rows, extra_rows, verdicts, notes, s, scenario_text)
     out = s["out"]
-    out.mkdir(parents=True, exist_ok=True)
     paths = {"results": out / "tune_pi.csv", "table": out / "tune_pi_table.md",
              "inputs": out / "tune_pi_inputs.json"}
     table(rows).to_csv(paths["results"], index=False)
@@ -609,14 +590,19 @@ def _run(args, argv):
                                      ("acc_rms", "acc_wk_rms", "dtl_rms", "sws_rms")}
                               for name, st in studies.items()},
         "uncontrolled_twin": extra_rows,
-        "verdicts": verdicts, "notes": notes, "versions": _report.versions(), "seconds": wall,
+        "verdicts": verdicts, "notes": notes, "versions": _report.versions(),
     }
-    paths["inputs"].write_text(json.dumps(_report.json_ready(record), indent=2, allow_nan=False)
-                               + "\n")
+    _report.write_json(paths["inputs"], record)
+    paths["timing"] = _report.write_timing(out, "tune_pi", wall, methods={
+        r["method"]: r.get("seconds") for r in rows})
     print_report(rows, verdicts, notes, paths, wall)
     bad = [r["method"] for r in rows if not math.isfinite(r["cost"])]
+    if len(bad) == len(rows):
+        raise _cli.StudyError("no tuned or paper gains have a finite cost: the simulations "
+                              "diverge; check --dt and the horizons")
     if bad:
-        print(f"tune_pi.py: warning: non-finite cost for {', '.join(bad)}", file=sys.stderr)
+        print(f"tune_pi.py: warning: non-finite cost for {len(bad)} of {len(rows)} rows "
+              f"({', '.join(bad)})", file=sys.stderr)
         return 1
     return 0
 

@@ -161,7 +161,7 @@ study = _load_script("robust_design")
 
 
 def test_study_quick(tmp_path, capsys):
-    code = study.main(["--quick", "--out-dir", str(tmp_path)])
+    code = study.main(["--quick", "--quiet", "--out", str(tmp_path)])
     out, err = capsys.readouterr()
     assert code == 0, err
     png = (tmp_path / "robust_design.png").read_bytes()
@@ -210,9 +210,9 @@ def test_study_quick(tmp_path, capsys):
 
 
 @pytest.mark.parametrize("argv, needle", [
-    (["--mu", "24", "--lam", "24"], "lam > mu"),
+    (["--mu", "24", "--lam", "24"], "must be > --mu"),
     (["--horizon", "1.0005"], "multiple"),
-    (["--out-dir", "no/such/dir"], "does not exist"),
+    (["--out", "/proc/no/such/dir"], "cannot write"),
     (["--classes", "Z"], "invalid choice"),
 ])
 def test_study_usage_errors(capsys, argv, needle):
