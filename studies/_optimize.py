@@ -38,9 +38,10 @@ import pandas as pd
 import _cli
 import _report
 
-from design.cost import DESIGN_VARIABLES, TABLE5_BOUNDS, Weights
-from design.optimize import ES_DEFAULTS, agreement, evaluate_row, run_es, run_ipopt
-from design.scenarios import PAPER_TABLES
+from design.cost import Weights
+from design.optimize import ES_DEFAULTS, agreement, minimize
+from design.paper import DESIGN_VARIABLES, PAPER_TABLES, TABLE5_BOUNDS
+from design.problem import StationaryProblem, TimeDomainProblem
 from models import TwinParameters, twin
 
 __all__ = ["VARIABLES", "UNITS", "COLUMNS", "PAPER", "QUICK", "add_arguments", "resolve",
@@ -212,7 +213,7 @@ class Study:
     Parameters
     ----------
     kind : {"random", "step"}
-    scenario : design.scenarios.Scenario
+    scenario : design.scenario.Scenario
     settings : dict
         From :func:`resolve`.
     stationary : bool
@@ -231,17 +232,15 @@ class Study:
         # The problem of all four variables evaluates any full design (initial,
         # paper); the optimisers search the free ones (the same problem if
         # nothing is fixed: same roads, same reference, same cost).
-        self.full = scenario.problem(model, VARIABLES, TABLE5_BOUNDS, weights=weights, N=N)
-        self.problem = (self.full if not fixed else
-                        scenario.problem(model, self.free, TABLE5_BOUNDS, params=self.params,
-                                         weights=weights, N=N))
+        kw = dict(bounds=TABLE5_BOUNDS, weights=weights)
+        self.full = TimeDomainProblem(model, scenario, variables=VARIABLES, N=N, **kw)
+        self.problem = (self.full if not fixed else TimeDomainProblem(
+            model, scenario, variables=self.free, params=self.params, N=N, **kw))
         self.stationary = self.stationary_full = None
         if stationary:
-            self.stationary_full = scenario.stationary(model, VARIABLES, TABLE5_BOUNDS,
-                                                       weights=weights)
-            self.stationary = (self.stationary_full if not fixed else
-                               scenario.stationary(model, self.free, TABLE5_BOUNDS,
-                                                   params=self.params, weights=weights))
+            self.stationary_full = StationaryProblem(model, scenario, variables=VARIABLES, **kw)
+            self.stationary = (self.stationary_full if not fixed else StationaryProblem(
+                model, scenario, variables=self.free, params=self.params, **kw))
         self.paper_x = np.array([PAPER_TABLES[TABLE[kind]][v][1] for v in VARIABLES], float)
         self.initial_x = self.complete(self.problem.x0)
 
@@ -263,7 +262,7 @@ class Study:
     def evaluate(self, x, method):
         """Row of a full design evaluated on the study's cost."""
         t0 = time.perf_counter()
-        row = evaluate_row(self.full, x, method)
+        row = _report.design_row(self.full, x, method)
         row.update(nfev=1, seconds=time.perf_counter() - t0, success=True,
                    message="evaluated", active_bounds="")
         if not math.isfinite(row["cost"]):
@@ -288,8 +287,9 @@ class Study:
                          f"mean {h['mean']:.6f}  step {h['sigma_mean']:.3g}  "
                          f"{time.perf_counter() - t0:6.1f} s")
 
-            row, hist, res = run_es(self.problem, generations=g, mu=s["mu"], lam=s["lam"],
-                                    sigma0=s["sigma0"], seed=s["seed"], callback=progress)
+            res = minimize(self.problem, "es", generations=g, mu=s["mu"], lam=s["lam"],
+                           sigma0=s["sigma0"], seed=s["seed"], callback=progress)
+            row, hist = _report.result_row(self.problem, res), res.history
             row["method"] = "es" if g == s["budgets"][-1] else f"es_{g}"
             row["generations"] = g
             row["sigma_final"] = float(hist["sigma_mean"].iloc[-1])
@@ -316,7 +316,8 @@ class Study:
         self.log(f"IPOPT ({method}) on {what}, {self.s['hessian']} Hessian, from "
                  + ", ".join(f"{v} = {xi:.6g}" for v, xi in zip(VARIABLES, x0)))
         try:
-            row, res = run_ipopt(problem, x0=x0_free, hessian=self.s["hessian"], method=method)
+            res = minimize(problem, "ipopt", x0=x0_free, hessian=self.s["hessian"])
+            row = _report.result_row(problem, res, method)
         except RuntimeError as exc:  # a CasADi failure: report it, keep the study
             self.log(f"  IPOPT ({method}) failed: {_cli.one_line(exc)}")
             return None
@@ -325,7 +326,7 @@ class Study:
         # objective is kept as cost_stationary).
         x = np.clip(res.x, problem.bounds[:, 0], problem.bounds[:, 1])
         own = row
-        row = evaluate_row(self.problem, x, method)
+        row = _report.design_row(self.problem, x, method)
         for k in ("nfev", "nit", "seconds", "success", "message", "active_bounds", "max_gap"):
             if k in own:
                 row[k] = own[k]

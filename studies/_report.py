@@ -16,7 +16,42 @@ from pathlib import Path
 import numpy as np
 
 __all__ = ["fmt", "cell", "format_table", "md_table", "verdict_mark", "json_ready",
-           "write_json", "write_timing", "versions", "shown"]
+           "write_json", "write_timing", "versions", "shown", "design_row", "result_row",
+           "CRITERIA"]
+
+CRITERIA = ("acc_rms", "acc_wk_rms", "dtl_rms", "sws_rms")
+"""The criteria of a results row, in column order (SI units)."""
+
+
+def design_row(problem, x, method, **extra):
+    """The flat row of a results CSV for design ``x`` of ``problem``.
+
+    Columns: ``method``, the variables, ``cost``, :data:`CRITERIA`, then ``extra``.
+    """
+    x = np.asarray(x, float)
+    frame = problem.evaluate(x[None, :])
+    row = {"method": method, **{v: float(xi) for v, xi in zip(problem.variables, x)},
+           "cost": float(frame["cost"].iloc[0])}
+    row.update({k: float(frame[k].iloc[0]) for k in CRITERIA if k in frame})
+    return row | extra
+
+
+def result_row(problem, result, method=None, **extra):
+    """The flat row of a results CSV for a :class:`design.optimize.OptimizeResult`.
+
+    The design and its criteria, then the optimiser's own ``nfev``, ``nit``,
+    ``seconds``, ``success``, ``message``, the active bounds as
+    ``"name:side;..."`` and (ES) ``n_failed`` or (IPOPT) ``max_gap``.
+    """
+    s = result.solver
+    out = dict(nfev=int(s.nfev), nit=int(s.nit), seconds=float(result.seconds),
+               success=bool(s.success), message=s.message)
+    active = ";".join(f"{v}:{side}" for v, side in result.active_bounds.items())
+    if result.method == "es":
+        out.update(n_failed=int(s.n_failed), active_bounds=active)
+    else:
+        out.update(active_bounds=active, max_gap=result.get("max_gap"))
+    return design_row(problem, result.x, method or result.method, **out, **extra)
 
 
 def fmt(value, digits=6):

@@ -60,7 +60,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))  # studies/ is not a pa
 import _cli  # noqa: E402
 import _optimize  # noqa: E402
 
-from design.scenarios import Scenario  # noqa: E402
+from design.scenario import Scenario  # noqa: E402
 from models.road import RandomRoad  # noqa: E402
 
 PREFIX = "optimize_random"
@@ -96,8 +96,8 @@ def _run(args, argv):
     settings = _optimize.resolve(args, "random")
     road = RandomRoad(road_class=args.road_class, speed=args.speed, f0=args.f0)
     seeds = tuple(range(1, args.road_seeds + 1))
-    scenario = Scenario("random", horizon=settings["horizon"], dt=settings["dt"],
-                        seeds=seeds, road=road)
+    scenario = Scenario("random", road.road_class, road.speed, road.f0, seeds,
+                        settings["horizon"], settings["dt"])
     scenario_text = (f"ISO 8608 class {road.road_class} random road at {road.speed:g} m/s, "
                      f"f0 = {road.f0:g} Hz, {len(seeds)} realisation(s) (seeds "
                      f"{', '.join(map(str, seeds))}), {settings['horizon']:g} s at "

@@ -55,7 +55,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))  # studies/ is not a pa
 import _cli  # noqa: E402
 import _optimize  # noqa: E402
 
-from design.scenarios import Scenario  # noqa: E402
+from design.scenario import Scenario  # noqa: E402
 from models.road import StepRoad  # noqa: E402
 
 PREFIX = "optimize_step"
@@ -88,7 +88,8 @@ def _run(args, argv):
     # ES, the shooting NLP and every row).
     settings = _optimize.resolve(args, "step")
     road = StepRoad(height=args.height, time=args.step_time)
-    scenario = Scenario("step", horizon=settings["horizon"], dt=settings["dt"], road=road)
+    scenario = Scenario("step", horizon=settings["horizon"], dt=settings["dt"],
+                        height=road.height, step_time=road.time)
     scenario.profiles()  # the step time must lie on the dt grid: checked here
     scenario_text = (f"Step of {road.height:g} m at t = {road.time:g} s, "
                      f"{settings['horizon']:g} s at dt = {settings['dt']:g} s from rest, RK4; "
