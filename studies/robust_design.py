@@ -55,9 +55,13 @@ import _report  # noqa: E402
 import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 
-from design.cost import DESIGN_VARIABLES, TABLE5_BOUNDS, Weights  # noqa: E402
-from design.optimize import agreement, run_es, run_ipopt  # noqa: E402
-from design.sweep import SweepScenario, robust_cost, robust_problem, sweep  # noqa: E402
+from design.cost import Weights  # noqa: E402
+from design.optimize import agreement, minimize  # noqa: E402
+from design.paper import DESIGN_VARIABLES, TABLE5_BOUNDS  # noqa: E402
+from design.problem import StationaryProblem  # noqa: E402
+from design.scenario import Scenario  # noqa: E402
+from design.sweep import robust_cost, robust_problem, sweep  # noqa: E402
+from models import twin  # noqa: E402
 from models.road import ISO8608_GD  # noqa: E402
 
 VARIABLES = list(DESIGN_VARIABLES)
@@ -154,7 +158,7 @@ def _run(args):
     out_dir = _cli.output_dir(args.out, default=Path(__file__).resolve().parents[1] / "results")
     log = _cli.progress(args.quiet)
     csv, png, meta = (out_dir / f"robust_design.{ext}" for ext in ("csv", "png", "json"))
-    SweepScenario(horizon=horizon, dt=dt)  # validates horizon / dt before any work
+    Scenario(horizon=horizon, dt=dt)  # validates horizon / dt before any work
     weights = Weights()
 
     # The points of the four series: (series, class, speed, f0, number of seeds).
@@ -166,7 +170,7 @@ def _run(args):
     points += [("class", c, base_v, 0.0, n_seeds) for c in classes]
 
     def scenarios(c, v, f0, seeds):
-        return [SweepScenario("random", c, v, f0, s, horizon, dt) for s in seeds]
+        return [Scenario("random", c, v, f0, (s,), horizon, dt) for s in seeds]
 
     # ---- optimise ----
     # One ES run per distinct (road, seeds): the seed-mean problem, one
@@ -177,7 +181,7 @@ def _run(args):
         key = (c, v, f0, k)
         if key not in runs:
             problem = robust_problem(scenarios(c, v, f0, range(1, k + 1)), weights=weights)
-            row, _, _ = run_es(problem, **es)
+            row = _report.result_row(problem, minimize(problem, "es", **es))
             x = np.array([row[name] for name in VARIABLES])
             spread = problem.evaluate(x[None, :]).iloc[0]
             runs[key] = {"x": x, "row": row, "spread": spread}
@@ -205,9 +209,9 @@ def _run(args):
     roads = list(dict.fromkeys((c, v, f0) for _, c, v, f0, _ in points))
     stat_rows, stat = [], {}
     for c, v, f0 in roads:
-        sp = SweepScenario("random", c, v, f0).problem(weights=weights, stationary=True)
-        ip, _ = run_ipopt(sp)
-        er, _, _ = run_es(sp, **es)
+        sp = StationaryProblem(twin(), Scenario("random", c, v, f0), weights=weights)
+        ip = _report.result_row(sp, minimize(sp, "ipopt"), "ipopt_stationary")
+        er = _report.result_row(sp, minimize(sp, "es", **es))
         stat[(c, v, f0)] = {"problem": sp, "x": np.array([ip[n] for n in VARIABLES]),
                             "cost": ip["cost"], "agreement": agreement(sp, ip, er)}
         for r in (ip, er):

@@ -48,11 +48,13 @@ import _report  # noqa: E402
 import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 
-from design.cost import DESIGN_VARIABLES, TABLE5_BOUNDS, Weights  # noqa: E402
-from design.optimize import run_es, run_ipopt  # noqa: E402
-from design.scenarios import Scenario  # noqa: E402
-from design.sweep import (SweepScenario, ProgressPrinter, dask_client, grid,  # noqa: E402
-                          latin_hypercube, robust_cost, robust_problem, sweep)
+from design.cost import Weights  # noqa: E402
+from design.optimize import minimize  # noqa: E402
+from design.paper import DESIGN_VARIABLES, TABLE5_BOUNDS  # noqa: E402
+from design.problem import TimeDomainProblem  # noqa: E402
+from design.scenario import Scenario  # noqa: E402
+from design.sweep import (ProgressPrinter, dask_client, grid, latin_hypercube,  # noqa: E402
+                          robust_cost, robust_problem, sweep)
 from models import twin  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -166,8 +168,8 @@ def _run(args):
     # The scenarios: one per road seed (a step, or the stationary road, is one).
     notes = []
     if args.road == "step":
-        scenarios = [SweepScenario("step", horizon=horizon, dt=dt, height=args.height,
-                                   step_time=args.step_time)]
+        scenarios = [Scenario("step", horizon=horizon, dt=dt, height=args.height,
+                              step_time=args.step_time)]
         if args.road_seeds != [1]:
             notes.append("--road-seeds ignored: the step road has no realisations")
     else:
@@ -176,8 +178,8 @@ def _run(args):
             notes.append("--road-seeds: the stationary criteria do not depend on the "
                          "seed; one scenario evaluated")
             seeds = seeds[:1]
-        scenarios = [SweepScenario("random", args.road_class, args.speed, args.f0, s,
-                                   horizon, dt) for s in seeds]
+        scenarios = [Scenario("random", args.road_class, args.speed, args.f0, (s,),
+                              horizon, dt) for s in seeds]
     weights = Weights()
 
     # ---- sweep ----
@@ -277,7 +279,7 @@ def _describe(args, scenarios, horizon, dt):
         road = f"step of {args.height:g} m at {args.step_time:g} s"
     else:
         road = (f"ISO 8608 class {args.road_class} random road, {args.speed:g} m/s, "
-                f"f0 = {args.f0:g} Hz, seeds {', '.join(str(s.seed) for s in scenarios)}")
+                f"f0 = {args.f0:g} Hz, seeds {', '.join(str(s.seeds[0]) for s in scenarios)}")
     how = ("exact stationary criteria" if args.stationary
            else f"simulation {horizon:g} s at dt {dt:g} s")
     return f"twin-accumulator sweep: {road}; {how}"
@@ -363,22 +365,22 @@ def _optima(args, table, variables, scenarios, weights):
     problem = robust_problem(scenarios, variables=variables, bounds=bounds,
                              weights=weights, stationary=args.stationary)
     if "ES" not in rows:
-        row, _, _ = run_es(problem, **settings)
-        rows["ES"] = {k: float(row[k]) for k in variables + ["cost"]}
-        source["ES"] = (f"computed: design.optimize.run_es({settings}) on the mean over "
-                        f"{len(problem.problems)} scenario(s)")
+        res = minimize(problem, "es", **settings)
+        rows["ES"] = {**res.design, "cost": res.criteria["cost"]}
+        source["ES"] = (f"computed: design.optimize.minimize(method='es', {settings}) on the "
+                        f"mean over {len(problem.problems)} scenario(s)")
     if "IPOPT" not in rows:
         if args.stationary:
             nlp = problem.problems[0]
         else:
-            s0 = scenarios[0]
-            sc = Scenario(s0.road, s0.horizon, s0.dt, tuple(s.seed for s in scenarios),
-                          s0.road_model())
-            nlp = sc.problem(twin(), variables, bounds, weights=weights)
-        row, _ = run_ipopt(nlp)
-        rows["IPOPT"] = {k: float(row[k]) for k in variables + ["cost"]}
-        source["IPOPT"] = (f"computed: design.optimize.run_ipopt ({row['method']}, "
-                           f"{row['message']})")
+            sc = scenarios[0].replace(seeds=tuple(s.seeds[0] for s in scenarios))
+            nlp = TimeDomainProblem(twin(), sc, variables=variables, bounds=bounds,
+                                    weights=weights)
+        res = minimize(nlp, "ipopt")
+        rows["IPOPT"] = {**res.design, "cost": res.criteria["cost"]}
+        source["IPOPT"] = (f"computed: design.optimize.minimize(method='ipopt') "
+                           f"({'ipopt_stationary' if args.stationary else 'ipopt'}, "
+                           f"{res.solver.message})")
     return rows, source
 
 

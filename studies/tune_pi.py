@@ -73,10 +73,11 @@ import casadi as ca  # noqa: E402
 import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 
-from design.cost import DESIGN_VARIABLES, TABLE5_BOUNDS, Weights  # noqa: E402
-from design.optimize import ES_DEFAULTS, agreement, run_es, run_ipopt  # noqa: E402
-from design.scenarios import (PAPER_TABLES, PI_BOUNDS, Scenario, pi_problem,  # noqa: E402
-                              twin_problem)
+from design.optimize import ES_DEFAULTS, agreement, minimize  # noqa: E402
+from design.paper import (DESIGN_VARIABLES, PAPER_TABLES, PI_BOUNDS, TABLE5_BOUNDS,  # noqa: E402
+                          pi_problem, twin_problem)
+from design.problem import StationaryProblem, TimeDomainProblem  # noqa: E402
+from design.scenario import Scenario  # noqa: E402
 from models import ActiveParameters, TwinParameters, active_pi  # noqa: E402
 from models.road import RandomRoad, StepRoad  # noqa: E402
 
@@ -257,8 +258,8 @@ class RoadStudy:
 
     def __init__(self, road, settings, log=print):
         self.road, self.s, self.log = road, settings, log
-        self.scenario = Scenario(road, horizon=settings["horizon"][road], dt=settings["dt"],
-                                 seeds=(settings["road_seed"],))
+        self.scenario = Scenario(road, seeds=(settings["road_seed"],),
+                                 horizon=settings["horizon"][road], dt=settings["dt"])
         self.x_paper = np.array([PAPER_GAINS[road][g] for g in GAINS], float)
         self.twin = None
         self.twin_info = {}
@@ -278,9 +279,10 @@ class RoadStudy:
         self.log(f"[{self.road}] twin-accumulator network: ({s['mu']}, {s['lam']})-ES, "
                  f"{s['generations']} generations, seed {s['seed']}, from Table 3, "
                  "Table 5 bounds")
-        row, hist, res = run_es(problem, generations=s["generations"], mu=s["mu"],
-                                lam=s["lam"], sigma0=s["sigma0"], seed=s["seed"],
-                                callback=self._progress(f"[{self.road}] twin es"))
+        res = minimize(problem, "es", generations=s["generations"], mu=s["mu"],
+                       lam=s["lam"], sigma0=s["sigma0"], seed=s["seed"],
+                       callback=self._progress(f"[{self.road}] twin es"))
+        row = _report.result_row(problem, res)
         self.twin = {v: float(row[v]) for v in DESIGN_VARIABLES}
         self.twin_info = {"source": "evolution strategy (this study)",
                           **{k: row[k] for k in ("cost", "acc_rms", "acc_wk_rms", "dtl_rms",
@@ -309,8 +311,9 @@ class RoadStudy:
             self.problem = pi_problem(self.scenario, twin, N=s["shooting"])
         else:
             params = ActiveParameters.from_twin(twin, fmax=s["fmax"])
-            self.problem = self.scenario.problem(active_pi(saturated=True), GAINS, PI_BOUNDS,
-                                                 params, Weights(), N=s["shooting"])
+            self.problem = TimeDomainProblem(active_pi(saturated=True), self.scenario,
+                                             variables=GAINS, bounds=PI_BOUNDS, params=params,
+                                             N=s["shooting"])
         self.params = self.problem.params
 
     def row(self, x, method, **extra):
@@ -343,9 +346,10 @@ class RoadStudy:
         self.log(f"[{self.road}] PI gains: ({s['mu']}, {s['lam']})-ES, {s['generations']} "
                  f"generations, seed {s['seed']}, from kp = {self.x_paper[0]:g}, "
                  f"ki = {self.x_paper[1]:g}")
-        row, hist, res = run_es(self.problem, generations=s["generations"], mu=s["mu"],
-                                lam=s["lam"], sigma0=s["sigma0"], seed=s["seed"],
-                                x0=self.x_paper, callback=self._progress(f"[{self.road}] pi es"))
+        res = minimize(self.problem, "es", x0=self.x_paper, generations=s["generations"],
+                       mu=s["mu"], lam=s["lam"], sigma0=s["sigma0"], seed=s["seed"],
+                       callback=self._progress(f"[{self.road}] pi es"))
+        row = _report.result_row(self.problem, res)
         return self.row(res.x, f"es_{self.road}", nfev=row["nfev"], seconds=row["seconds"],
                         nit=row["nit"], success=row["success"], message=row["message"],
                         active_bounds=row["active_bounds"])
@@ -354,8 +358,8 @@ class RoadStudy:
         """IPOPT from the paper's gains, time domain or stationary; None if it raised."""
         s = self.s
         if stationary:
-            problem = self.scenario.stationary(active_pi("skyhook"), GAINS,
-                                               PI_BOUNDS, self.params, Weights())
+            problem = StationaryProblem(active_pi("skyhook"), self.scenario, variables=GAINS,
+                                        bounds=PI_BOUNDS, params=self.params)
             method, what = f"ipopt_stationary_{self.road}", "the stationary cost (skyhook form)"
         else:
             problem = self.problem
@@ -364,8 +368,9 @@ class RoadStudy:
         self.log(f"[{self.road}] PI gains: IPOPT on {what}, {s['hessian']} Hessian, from "
                  f"kp = {self.x_paper[0]:g}, ki = {self.x_paper[1]:g}")
         try:
-            own, res = run_ipopt(problem, x0=self.x_paper, hessian=s["hessian"],
-                                 max_iter=s["max_iter"])
+            res = minimize(problem, "ipopt", x0=self.x_paper, hessian=s["hessian"],
+                           max_iter=s["max_iter"])
+            own = _report.result_row(problem, res)
         except RuntimeError as exc:  # a CasADi failure: report it, keep the study
             self.log(f"  IPOPT ({method}) failed: {_cli.one_line(exc)}")
             return None
