@@ -23,7 +23,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-__all__ = ["SYSTEMS", "COLOURS", "LABELS", "STYLES", "EXTRA", "new_figure",
+__all__ = ["SYSTEMS", "COLOURS", "LABELS", "STYLES", "SHORT", "EXTRA", "unit", "new_figure",
            "plot_systems", "finish", "bars", "legend_above", "system_handles", "save",
            "CSV_FLOAT_FORMAT", "HISTORY_FLOAT_FORMAT"]
 
@@ -40,6 +40,15 @@ LABELS = {"passive": "passive (Table 3)",
 
 STYLES = {"passive": "-", "twin": "-", "active": "-"}
 """Line style of each system."""
+
+SHORT = {"passive": "passive", "twin": "twin", "active": "active PI"}
+"""Axis (tick) label of each system."""
+
+
+def unit(text):
+    """A unit as every figure writes it: powers in mathtext (``m/s^2`` -> ``m/s$^2$``)."""
+    import re
+    return re.sub(r"\^(-?\d+)", r"$^{\1}$", text)
 
 EXTRA = {
     "skyhook": {"color": "#7a1f00", "ls": (0, (3, 3)), "label": "skyhook, c_sky = Ki"},
@@ -120,7 +129,7 @@ def bars(ax, values, ylabel, title=None, fmt="{:.3g}", systems=SYSTEMS):
                     ha="center", va="bottom", fontsize="x-small",
                     xytext=(0, 1), textcoords="offset points")
     ax.set_xticks(x)
-    ax.set_xticklabels([])
+    ax.set_xticklabels([SHORT[s] for s in shown], fontsize="small")
     ax.set_ylim(0, 1.15 * max(heights))
     finish(ax, ylabel=ylabel, title=title, legend=False)
 

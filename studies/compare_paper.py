@@ -30,7 +30,6 @@ Examples, from the project root::
 Bad arguments give a one-line error on stderr and exit code 2.
 """
 
-import json
 import math
 import sys
 import time
@@ -44,9 +43,11 @@ import _figures  # noqa: E402
 import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 
-from design.cost import DESIGN_VARIABLES, TABLE5_BOUNDS, Weights, weighted_cost  # noqa: E402
-from design.optimize import ES_DEFAULTS, evaluate_row, run_es, run_ipopt  # noqa: E402
-from design.scenarios import PAPER_TABLES, PI_BOUNDS, Scenario, pi_problem, twin_problem  # noqa: E402
+from design.cost import Weights, weighted_cost  # noqa: E402
+from design.optimize import ES_DEFAULTS, minimize  # noqa: E402
+from design.paper import (DESIGN_VARIABLES, PAPER_TABLES, PI_BOUNDS, TABLE5_BOUNDS,  # noqa: E402
+                          pi_problem, twin_problem)
+from design.scenario import Scenario  # noqa: E402
 from design.shooting import MultipleShooting  # noqa: E402
 from models import ActiveParameters, TwinParameters, active_pi, passive, twin  # noqa: E402
 from models.frequency import frequency_response  # noqa: E402
@@ -115,8 +116,7 @@ def build_parser():
     p.add_argument("--quick", action="store_true",
                    help=f"short horizons ({QUICK_HORIZON['random']:g} s) and few generations: "
                         "a smoke test")
-    p.add_argument("--out", metavar="DIR", default=None,
-                   help="output folder, created if missing (default: results/ of the project)")
+    _cli.add_output(p.add_argument_group("output"))
     return p
 
 
@@ -134,29 +134,23 @@ def simulate(model, params, profile, window=None):
     return res.history, res.criteria
 
 
-def md_table(headers, rows):
-    """A Markdown table (strings)."""
-    lines = ["| " + " | ".join(headers) + " |", "|" + "|".join("---" for _ in headers) + "|"]
-    lines += ["| " + " | ".join(str(c) for c in r) + " |" for r in rows]
-    return "\n".join(lines)
-
-
 def cost_of(crit, ref, weights=Weights()):
     """The paper's normalised cost J of one criteria dict."""
     return float(weighted_cost(crit, ref, weights))
 
 
 class Clock:
-    """Wall times of the sections (written to the timing JSON only)."""
+    """Wall times of the sections (written to the timing JSON only), logged as they end."""
 
-    def __init__(self):
+    def __init__(self, log):
         self.t0 = self.last = time.perf_counter()
-        self.sections = {}
+        self.sections, self.log = {}, log
 
     def lap(self, name):
         now = time.perf_counter()
         self.sections[name] = round(now - self.last, 3)
         self.last = now
+        self.log(f"compare_paper.py: {name} done ({self.sections[name]:.1f} s)")
 
     def total(self):
         return round(time.perf_counter() - self.t0, 3)
@@ -170,21 +164,18 @@ def _run(args):
     # 8608 class-D road of eq. (10) at 20 m/s with f0 = 0 and white-noise
     # intensity 1/2 (models.road), one seeded realisation; every cost is
     # normalised by the passive car of Table 3 on that same realisation.
-    out = Path(args.out) if args.out is not None else ROOT / "results"
-    if out.exists() and not out.is_dir():
-        raise _cli.UsageError(f"--out {args.out}: exists and is not a folder")
-    out.mkdir(parents=True, exist_ok=True)
+    out = _cli.output_dir(args.out, default=ROOT / "results")
     quick = args.quick
     horizon = QUICK_HORIZON if quick else HORIZON
     generations = args.generations or (QUICK_GENERATIONS if quick else ES_DEFAULTS["generations"])
     n_noise = args.noise_seeds or (2 if quick else 5)
     n_slice = 5 if quick else 17
-    clock = Clock()
+    clock = Clock(_cli.progress(args.quiet))
     road = RandomRoad(road_class=CLASS)
-    scen = {"random": Scenario("random", horizon=horizon["random"], dt=DT,
-                               seeds=(args.road_seed,), road=road),
+    scen = {"random": Scenario("random", CLASS, seeds=(args.road_seed,),
+                               horizon=horizon["random"], dt=DT),
             "step": Scenario("step", horizon=horizon["step"], dt=DT)}
-    profiles = {k: s.profiles()[0] for k, s in scen.items()}
+    profiles = {k: s.profiles()[0].values for k, s in scen.items()}
     table3 = TwinParameters()
     files = []
 
@@ -197,14 +188,15 @@ def _run(args):
     pi_prob, pi_row, pi_hist, pi_paper_row, pi_initial_row = {}, {}, {}, {}, {}
     for r in ROADS:
         twin_prob[r] = twin_problem(scen[r])
-        twin_row[r], twin_hist[r], _ = run_es(twin_prob[r], generations=generations,
-                                             seed=args.seed)
+        res = minimize(twin_prob[r], "es", generations=generations, seed=args.seed)
+        twin_row[r], twin_hist[r] = _report.result_row(twin_prob[r], res), res.history
         twin_opt[r] = table3.replace(**{v: twin_row[r][v] for v in DESIGN_VARIABLES})
         pi_prob[r] = pi_problem(scen[r], twin_opt[r])
-        pi_row[r], pi_hist[r], _ = run_es(pi_prob[r], generations=generations, seed=args.seed,
-                                         x0=np.array(PI_X0))
-        pi_paper_row[r] = evaluate_row(pi_prob[r], [0.0, PAPER_KI[r]], "paper")
-        pi_initial_row[r] = evaluate_row(pi_prob[r], list(PI_X0), "initial")
+        res = minimize(pi_prob[r], "es", x0=np.array(PI_X0), generations=generations,
+                       seed=args.seed)
+        pi_row[r], pi_hist[r] = _report.result_row(pi_prob[r], res), res.history
+        pi_paper_row[r] = _report.design_row(pi_prob[r], [0.0, PAPER_KI[r]], "paper")
+        pi_initial_row[r] = _report.design_row(pi_prob[r], list(PI_X0), "initial")
     clock.lap("optimise")
 
     # ---- simulate ----
@@ -302,14 +294,14 @@ def _run(args):
                     landscape.append({"road": r, "through": through, "variable": v,
                                       "value": float(xv), "cost": float(j)})
     landscape = pd.DataFrame(landscape)
-    paper_rows = {r: evaluate_row(twin_prob[r], [PAPER_OPT[r][v] for v in DESIGN_VARIABLES],
+    paper_rows = {r: _report.design_row(twin_prob[r], [PAPER_OPT[r][v] for v in DESIGN_VARIABLES],
                                   "paper") for r in ROADS}
-    initial_rows = {r: evaluate_row(twin_prob[r], twin_prob[r].x0, "initial") for r in ROADS}
+    initial_rows = {r: _report.design_row(twin_prob[r], twin_prob[r].x0, "initial") for r in ROADS}
     stat_opt = {}
     for measure in ("acc_wk", "acc"):
         sp = twin_problem(scen["random"], stationary=True, weights=Weights(measure=measure))
-        stat_opt[measure] = (run_ipopt(sp)[0],
-                             evaluate_row(sp, [PAPER_OPT["random"][v] for v in DESIGN_VARIABLES],
+        stat_opt[measure] = (_report.result_row(sp, minimize(sp, "ipopt"), "ipopt_stationary"),
+                             _report.design_row(sp, [PAPER_OPT["random"][v] for v in DESIGN_VARIABLES],
                                           "paper"))
     files += _fig_landscape(out, landscape, twin_row, paper_rows)
     clock.lap("landscape")
@@ -342,8 +334,7 @@ def _run(args):
         "stationary optimum": [stat_opt["acc_wk"][0][v] for v in DESIGN_VARIABLES]}
     seeds = [args.road_seed + i for i in range(n_noise)]
     X = np.array(list(noise_designs.values()))
-    per_seed = np.array([twin_problem(Scenario("random", horizon=horizon["random"], dt=DT,
-                                               seeds=(s,), road=road))(X) for s in seeds])
+    per_seed = np.array([twin_problem(scen["random"].replace(seeds=(s,)))(X) for s in seeds])
     stat_twin = twin_problem(scen["random"], stationary=True)(X)
     noise = pd.DataFrame({"design": list(noise_designs)}
                          | {v: X[:, i] for i, v in enumerate(DESIGN_VARIABLES)}
@@ -356,12 +347,12 @@ def _run(args):
 
     # ---- differences (f): PI ----
     pi_stat_prob = pi_problem(scen["random"], twin_opt["random"], stationary=True)
-    pi_stat = {"ours": evaluate_row(pi_stat_prob, [pi_row["random"]["kp"], pi_row["random"]["ki"]],
+    pi_stat = {"ours": _report.design_row(pi_stat_prob, [pi_row["random"]["kp"], pi_row["random"]["ki"]],
                                     "ours"),
-               "paper": evaluate_row(pi_stat_prob, [0.0, PAPER_KI["random"]], "paper")}
+               "paper": _report.design_row(pi_stat_prob, [0.0, PAPER_KI["random"]], "paper")}
     # (ES, not IPOPT: the stationary gradient is NaN at kp = 0, a bound)
-    pi_stat["optimum"] = run_es(pi_stat_prob, generations=generations, seed=args.seed,
-                                x0=np.array(PI_X0))[0]
+    pi_stat["optimum"] = _report.result_row(pi_stat_prob, minimize(
+        pi_stat_prob, "es", x0=np.array(PI_X0), generations=generations, seed=args.seed))
     clock.lap("pi")
 
     # ---- report ----
@@ -382,18 +373,17 @@ def _run(args):
                budget=budget, noise=noise, pi_stat=pi_stat, skyhook_fr_gap=skyhook_fr_gap,
                skyhook_time_gap=skyhook_time_gap, twin_opt=twin_opt)
     ctx["markdown"] = {}
-    report = _report(ctx)
+    report = _report_text(ctx)
     (out / "REPORT.md").write_text(report, encoding="utf-8")
     for name, text in ctx["markdown"].items():  # Tables 6-8 also on their own
         (out / f"{name}.md").write_text(text + "\n", encoding="utf-8")
         files.append(out / f"{name}.md")
     files.append(out / "REPORT.md")
     clock.lap("report")
-    timing = {"total_seconds": clock.total(), "sections_seconds": clock.sections,
-              "quick": quick, "generations": generations}
-    (out / "compare_paper_timing.json").write_text(json.dumps(timing, indent=2) + "\n")
-    print(f"compare_paper.py: wrote {len(files) + 1} files into {out} "
-          f"in {timing['total_seconds']:.0f} s")
+    total = clock.total()
+    _report.write_timing(out, "compare_paper", total, sections=clock.sections, quick=quick,
+                         generations=generations)
+    print(f"compare_paper.py: wrote {len(files) + 1} files into {out} in {total:.0f} s")
     for r in ROADS:
         print(f"  {r}: J twin {cost[r]['twin']:.4f}, J active {cost[r]['active']:.4f} "
               f"(kp {pi_row[r]['kp']:.4g} kg, ki {pi_row[r]['ki']:.4g} N s/m)")
@@ -546,7 +536,8 @@ def _fig14(out, crit, cost):
     for i, r in enumerate(ROADS):
         for j, (key, label, unit) in enumerate(items):
             vals = {s: (cost[r][s] if key == "J" else crit[r][s][key]) for s in _figures.SYSTEMS}
-            _figures.bars(axes[i, j], vals, f"{label} ({unit})" if unit != "-" else label,
+            _figures.bars(axes[i, j], vals,
+                          f"{label} ({_figures.unit(unit)})" if unit != "-" else label,
                           title=f"{r}: {label}")
             rows.append({"road": r, "criterion": key, "unit": unit, **vals})
     _figures.legend_above(fig, _figures.system_handles(kind="patch"))
@@ -731,7 +722,7 @@ def _eig_text(lam):
     return ", ".join(parts)
 
 
-def _report(c):
+def _report_text(c):
     a = c["args"]
     flags = (f"--seed {a.seed} --road-seed {a.road_seed} --generations {c['generations']} "
              f"--noise-seeds {len(c['seeds'])}" + (" --quick" if c["quick"] else ""))
@@ -787,7 +778,7 @@ def _report(c):
     for _, row in c["tables"]["criteria"].iterrows():
         rows.append([row["road"], names[row["system"]]] + [g(row[k]) for k, _, _ in CRITERIA]
                     + [g(row["J"])])
-    w(md_table(["road", "system"] + [f"{lab} ({u})" for _, lab, u in CRITERIA] + ["J"], rows))
+    w(_report.md_table(["road", "system"] + [f"{lab} ({u})" for _, lab, u in CRITERIA] + ["J"], rows))
     w("")
     for r in ROADS:
         acc_gain = 1 - crit[r]["active"]["acc_wk_rms"] / crit[r]["twin"]["acc_wk_rms"]
@@ -805,7 +796,7 @@ def _report(c):
                  g(row["our_optimal"]),
                  "" if math.isnan(row["lower"]) else f"{g(row['lower'])} .. {g(row['upper'])}"]
                 for _, row in c["tables"][name].iterrows()]
-        c["markdown"][name] = md_table(["parameter", "unit", "initial", "paper optimal",
+        c["markdown"][name] = _report.md_table(["parameter", "unit", "initial", "paper optimal",
                                         "our optimal (ES)", "Table 5 range"], rows)
         w(c["markdown"][name])
         w(f"\nOur ES optimum sits on the bounds `{twin_row[r]['active_bounds'] or 'none'}`. "
@@ -817,7 +808,7 @@ def _report(c):
              *[g(row[k]) if not math.isnan(row[k]) else "" for k in
                ("paper_random", "paper_step", "ours_random", "ours_step")]]
             for _, row in c["tables"]["table8_pi"].iterrows()]
-    c["markdown"]["table8_pi"] = md_table(["gain", "unit", "initial", "paper, random",
+    c["markdown"]["table8_pi"] = _report.md_table(["gain", "unit", "initial", "paper, random",
                                            "paper, step", "ours (ES), random", "ours (ES), step"],
                                           rows)
     w(c["markdown"]["table8_pi"])
@@ -860,7 +851,7 @@ def _report(c):
     rows = []
     for (dname, mname), lam in eig.items():
         rows.append([dname, mname, _eig_text(lam), g(max(lam.real), 4)])
-    w(md_table(["parameters", "model", "eigenvalues", "max real part"], rows))
+    w(_report.md_table(["parameters", "model", "eigenvalues", "max real part"], rows))
     lam_p = eig[("Table 3", "printed eq. (3)-(5)")]
     unstable = max(lam_p.real)
     printed_max = [max(lam.real) for (d, m), lam in eig.items() if m.startswith("printed")]
@@ -887,7 +878,7 @@ def _report(c):
       "node x3 in equilibrium; for the network k1 k2 / (k1 + k2)) and Newton's third law "
       "(the residual ms xs'' + mu xu'' - kt (xo - xu), zero when the strut pushes body and "
       "wheel equally and oppositely):\n")
-    w(md_table(["parameters", "model", "static stiffness (N/m)",
+    w(_report.md_table(["parameters", "model", "static stiffness (N/m)",
                 "residual d/d(xs, xu, x3) (N/m)"], rows))
     w("\n  The sign of k2 in eq. (4) turns the series stiffness k1 k2 / (k1 + k2) into "
       "k1^2 / (k1 - k2) (eq. 3) or k1 k2 / (k1 - k2) (eq. 6): undefined for Table 3 "
@@ -924,7 +915,7 @@ def _report(c):
         rows.append([r, g(orow["cost"]), g(pr["cost"]),
                      f"{g(100 * (pr['cost'] / orow['cost'] - 1), 3)} %",
                      f"`{orow['active_bounds'] or 'none'}`", "; ".join(best_at)])
-    w(md_table(["road", "J, our optimum", "J, paper optimum", "paper worse by",
+    w(_report.md_table(["road", "J, our optimum", "J, paper optimum", "paper worse by",
                 "our active bounds", "minimum of each slice through the paper optimum "
                 f"({c['n_slice']} points)"], rows))
     so = c["stat_opt"]
@@ -964,7 +955,7 @@ def _report(c):
              g(row["best_cost"])] + ([f"stopped at {int(row['ran'])}"]
                                      if row["ran"] < row["generations"] else [""])
             for _, row in c["budget"].iterrows()]
-    w(md_table(["problem", "road", "generations", "evaluations", "best J reached", "note"], rows))
+    w(_report.md_table(["problem", "road", "generations", "evaluations", "best J reached", "note"], rows))
     w("\nThe first g generations of one seeded run are exactly a run stopped at g. The paper "
       "reports 5, 10 and 50 iterations without their costs; figure `es_convergence.png`.\n")
 
@@ -975,7 +966,7 @@ def _report(c):
             + [g(row[k], 4) for k in seed_cols] + [g(row["mean"], 4), g(row["std"], 2),
                                                    g(row["stationary"], 4)]
             for _, row in nz.iterrows()]
-    w(md_table(["design", "c1, k1, c2, k2"] + [f"J seed {s}" for s in c["seeds"]]
+    w(_report.md_table(["design", "c1, k1, c2, k2"] + [f"J seed {s}" for s in c["seeds"]]
                + ["mean", "std", "stationary"], rows))
     ours, paper, stat = nz.iloc[0], nz.iloc[1], nz.iloc[3]
     wins = int(np.sum(ours[seed_cols].to_numpy() < paper[seed_cols].to_numpy()))
@@ -1022,7 +1013,7 @@ def _report(c):
             ("ours (ES), step", pi_row["step"]["kp"], pi_row["step"]["ki"], pi_row["step"], None)):
         rows.append([label, g(kp), g(ki), g(zeta(ki), 3), g(rr["cost"]) if rr else "",
                      g(stat["cost"]) if stat else ""])
-    w(md_table(["gains", "kp (kg)", "ki = c_sky (N s/m)",
+    w(_report.md_table(["gains", "kp (kg)", "ki = c_sky (N s/m)",
                 "skyhook damping ratio on the random-road strut", "J (time domain)",
                 "J (stationary, random)"], rows))
     w(f"\nThe damping ratio is c_sky / (2 sqrt(k ms)) with the static stiffness "
@@ -1040,7 +1031,7 @@ def _report(c):
             pi_paper_row[r]["sws_rms"]
         rows.append([r, g(tw_), g(ac_), f"{g(100 * (ac_ / tw_ - 1), 3)} %", g(pp_),
                      f"{g(100 * (pp_ / tw_ - 1), 3)} %"])
-    w(md_table(["road", "SWS twin (m)", "SWS PI, our gains (m)", "change",
+    w(_report.md_table(["road", "SWS twin (m)", "SWS PI, our gains (m)", "change",
                 "SWS PI, paper gains (m)", "change"], rows))
     paper_lower = all(pi_paper_row[r]["sws_rms"] < crit[r]["twin"]["sws_rms"] for r in ROADS)
     ours_higher = all(crit[r]["active"]["sws_rms"] > crit[r]["twin"]["sws_rms"] for r in ROADS)

@@ -356,23 +356,24 @@ def _plot(frame, stat, findings, path, base_c, base_v, horizon, dt, cutoff):
     ax.set_xticks(seeds.n_seeds.to_numpy(), [str(k) for k in seeds.n_seeds])
     ax.set_ylim(-0.05, 1.05)
     ax.set_xlabel("road seeds averaged")
-    ax.set_ylabel("optimum, fraction of bound range")
+    ax.set_ylabel("optimum, fraction of bound range (-)")
     ax.set_title(f"ES optimum vs seeds (dotted: stationary optimum)\nclass {base_c}, "
                  f"{base_v:g} m/s, {horizon:g} s at {dt:g} s", fontsize="small")
     ax.legend(fontsize="small", ncol=2)
 
     ax = axes[0, 1]
     ax.errorbar(seeds.n_seeds, seeds.cost, yerr=seeds.cost_std, fmt="o-", capsize=3,
-                label="training seeds: mean +- std")
+                color="k", label="training seeds: mean +- std")
     if seeds.cost_valid.notna().any():
         ax.errorbar(seeds.n_seeds * 1.06, seeds.cost_valid, yerr=seeds.cost_valid_std,
-                    fmt="s--", capsize=3, label="held-out seeds: mean +- std")
-    ax.plot(seeds.n_seeds, seeds.cost_stationary, "^-", label="stationary cost of the optimum")
+                    fmt="s--", capsize=3, color="#8c6d3f", label="held-out seeds: mean +- std")
+    ax.plot(seeds.n_seeds, seeds.cost_stationary, "^-", color="0.55",
+            label="stationary cost of the optimum")
     ax.axhline(base["cost"], color="k", ls=":", lw=1, label="stationary optimum")
     ax.set_xscale("log", base=2)
     ax.set_xticks(seeds.n_seeds.to_numpy(), [str(k) for k in seeds.n_seeds])
     ax.set_xlabel("road seeds averaged")
-    ax.set_ylabel("normalised cost")
+    ax.set_ylabel("cost J (-)")
     ax.set_title("cost of the seed-mean optimum", fontsize="small")
     ax.legend(fontsize="small")
 
@@ -384,7 +385,7 @@ def _plot(frame, stat, findings, path, base_c, base_v, horizon, dt, cutoff):
                     label=n if series == "speed" else None)
     ax.set_ylim(-0.05, 1.05)
     ax.set_xlabel("speed (m/s)")
-    ax.set_ylabel("optimum, fraction of bound range")
+    ax.set_ylabel("optimum, fraction of bound range (-)")
     extra = f"; dashed: f0 = {cutoff:g} cycles/m x v" if cutoff > 0 else ""
     ax.set_title(f"ES optimum vs speed, class {base_c} (solid: f0 = 0{extra})",
                  fontsize="small")
@@ -398,7 +399,7 @@ def _plot(frame, stat, findings, path, base_c, base_v, horizon, dt, cutoff):
     ax.set_xticks(pos, list(grp.road_class))
     ax.set_ylim(-0.05, 1.05)
     ax.set_xlabel("ISO 8608 road class")
-    ax.set_ylabel("optimum, fraction of bound range")
+    ax.set_ylabel("optimum, fraction of bound range (-)")
     ax.set_title(f"ES optimum vs road class, {base_v:g} m/s", fontsize="small")
     ax.legend(fontsize="small", ncol=2)
     for ax in axes.flat:
