@@ -365,9 +365,10 @@ def _assert_png(path):
 
 
 def test_study_quick_files_and_values(tmp_path, capsys):
-    out = tmp_path / "s.csv"
+    folder = tmp_path / "s"
+    out = folder / "sweep.csv"
     code = study.main(["--quick", "--vars", "c1", "k2", "c2", "--heat", "k2", "c1",
-                       "--road-seeds", "1", "2", "--optima", "none", "--out", str(out),
+                       "--road-seeds", "1", "2", "--optima", "none", "--out", str(folder),
                        "--quiet"])
     stdout, err = capsys.readouterr()
     assert code == 0, err
@@ -395,12 +396,14 @@ def test_study_quick_files_and_values(tmp_path, capsys):
             lo, hi = TABLE5_BOUNDS[v]
             assert lo - 1e-6 * (hi - lo) <= opt[v] <= hi + 1e-6 * (hi - lo)
     # a rerun resumes (nothing computed) and gives the same CSV
-    before = out.read_bytes()
+    before = {p.name: p.read_bytes() for p in folder.iterdir() if p.suffix in (".csv", ".json")}
     assert study.main(["--quick", "--vars", "c1", "k2", "c2", "--heat", "k2", "c1",
-                       "--road-seeds", "1", "2", "--optima", "none", "--out", str(out),
+                       "--road-seeds", "1", "2", "--optima", "none", "--out", str(folder),
                        "--quiet"]) == 0
-    assert out.read_bytes() == before
-    assert json.loads(out.with_suffix(".json").read_text())["summary"]["computed"] == 0
+    after = {p.name: p.read_bytes() for p in folder.iterdir() if p.suffix in (".csv", ".json")}
+    timing = [before.pop("sweep_timing.json"), after.pop("sweep_timing.json")]
+    assert after == before  # every data file byte for byte; the timings apart
+    assert [json.loads(t)["computed"] for t in timing] == [54, 0]
 
 
 def test_study_reads_optima_file_and_lhs(tmp_path, capsys):
@@ -409,9 +412,9 @@ def test_study_reads_optima_file_and_lhs(tmp_path, capsys):
                    "cost": 0.7},
                   {"method": "ipopt", "c1": 901.0, "k1": 15001.0, "c2": 902.0, "k2": 18000.0,
                    "cost": 0.69}]).to_csv(opt, index=False)
-    out = tmp_path / "l.csv"
+    out = tmp_path / "l" / "sweep.csv"
     code = study.main(["--quick", "--lhs", "9", "--vars", "c2", "k2", "--optima", str(opt),
-                       "--out", str(out), "--quiet"])
+                       "--out", str(out.parent), "--quiet"])
     assert code == 0, capsys.readouterr().err
     meta = json.loads(out.with_suffix(".json").read_text())
     assert meta["summary"]["optima"]["IPOPT"]["k2"] == 18000.0
@@ -425,7 +428,7 @@ def test_study_reads_optima_file_and_lhs(tmp_path, capsys):
     (["--vars", "c1", "k1", "--heat", "c1", "k2"], "--heat"),
     (["--road", "step", "--stationary"], "--stationary"),
     (["--grid", "3", "--lhs", "4"], "not allowed with"),
-    (["--out", "x.txt"], ".csv"),
+    (["--out", "/proc/x"], "cannot write"),
     (["--vars", "ms"], "invalid choice"),
 ])
 def test_study_usage_errors(capsys, argv, needle):
@@ -435,9 +438,8 @@ def test_study_usage_errors(capsys, argv, needle):
 
 
 def test_study_spec_mismatch_is_one_line_error(tmp_path, capsys):
-    out = tmp_path / "m.csv"
     args = ["--quick", "--vars", "c1", "--grid", "2", "--optima", "none", "--quiet",
-            "--out", str(out)]
+            "--out", str(tmp_path)]
     assert study.main(args) == 0
     assert study.main(args[:4] + ["3"] + args[5:]) == 2
     err = capsys.readouterr().err.strip().splitlines()
