@@ -29,7 +29,7 @@ from models.road import RandomRoad, StepRoad
 ROOT = Path(__file__).resolve().parents[1]
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
 REQUIRED_COLUMNS = ["method", "c1", "k1", "c2", "k2", "cost", "acc_rms", "acc_wk_rms",
-                    "dtl_rms", "sws_rms", "nfev", "seconds"]
+                    "dtl_rms", "sws_rms", "nfev"]
 VARIABLES = ["c1", "k1", "c2", "k2"]
 REQUIRED_ROWS = {"random": {"initial", "paper", "es", "ipopt", "ipopt_from_es",
                             "ipopt_stationary"},
@@ -238,7 +238,7 @@ def test_table_and_verdicts(run):
     if not pair["agree"]:  # a disagreement is explained with numbers
         assert isinstance(pair["explanation"], str) and "along" in pair["explanation"]
     assert "es vs ipopt:" in run.stdout and "es vs ipopt" in md
-    assert "gen   1/" in run.stdout  # a progress line per generation
+    assert "gen   1/" in run.stderr and "gen   1/" not in run.stdout  # progress on stderr
 
 
 # ---------------------------------------------------------------- flags
