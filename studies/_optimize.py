@@ -17,7 +17,8 @@ This module holds what the two scripts share, in the order they use it:
 * :func:`compare`: the agreement verdicts, with the cost along the worst
   variable when two optima disagree;
 * :func:`write_outputs` and :func:`print_report`: the files in ``--out`` and
-  the text report.
+  the text report;
+* :func:`run`: the whole flow after each study's own setup (its road).
 
 Every row is evaluated by the same time-domain problem (the same road
 realisations, the same passive reference), so the ``cost`` column of every
@@ -203,6 +204,48 @@ def inputs_record(script, argv, args, settings, scenario_info):
         "versions": _report.versions(),
         "jit_compiler": compiler(),
     })
+
+
+# ---------------------------------------------------------------- the flow
+
+def run(kind, prefix, argv, args, settings, scenario, scenario_text, info, title, t_start):
+    """The study's flow after the setup: optimise, compare, write, report.
+
+    The start and the paper's design are evaluated; the ES runs; IPOPT from
+    Table 3 and from the ES optimum (and on the stationary cost for the random
+    road); then the verdicts, the files in ``settings["out"]`` and the text
+    report on stdout. Returns the exit code (0).
+    """
+    log = _cli.progress(args.quiet)
+    write_inputs(prefix, settings["out"],
+                 inputs_record(f"{prefix}.py", argv, args, settings, info))
+    log(f"twin-accumulator design, {kind} road: {scenario_text}")
+    stationary = kind == "random"
+    study = Study(kind, scenario, settings, stationary=stationary, log=log)
+
+    # ---- optimise ----
+    rows = [study.evaluate(study.initial_x, "initial"), study.evaluate(study.paper_x, "paper")]
+    es_rows, history = study.es()
+    rows += es_rows
+    if settings["ipopt"]:
+        es_x = [es_rows[-1][v] for v in VARIABLES]
+        starts = [(study.initial_x, "ipopt", False), (es_x, "ipopt_from_es", False)]
+        if stationary:
+            starts.append((study.initial_x, "ipopt_stationary", True))
+        for x0, method, on_stationary in starts:
+            row = study.ipopt(x0, method, stationary=on_stationary)
+            if row is not None:
+                rows.append(row)
+
+    # ---- report ----
+    verdicts = compare(study, rows)
+    reproducible = es_reproducibility(history)
+    wall = time.perf_counter() - t_start
+    md = markdown(kind, title, rows, verdicts, reproducible, settings, scenario_text)
+    paths = write_outputs(prefix, settings["out"], rows, history, verdicts, md, title,
+                          reproducible, wall)
+    print_report(rows, verdicts, reproducible, paths, wall)
+    return 0
 
 
 # ---------------------------------------------------------------- the study

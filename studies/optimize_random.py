@@ -106,42 +106,10 @@ def _run(args, argv):
             "f0": road.f0, "n0": road.n0, "road_seeds": list(seeds),
             "road_generator": "numpy.random.default_rng(seed), models.road.RandomRoad.profile",
             "horizon": settings["horizon"], "dt": settings["dt"], "integrator": "rk4"}
-    _optimize.write_inputs(PREFIX, settings["out"],
-                           _optimize.inputs_record("optimize_random.py", argv, args,
-                                                   settings, info))
-    log = _cli.progress(args.quiet)
-    log(f"twin-accumulator design on the random road: {scenario_text}")
-    study = _optimize.Study("random", scenario, settings, stationary=True, log=log)
-
-    # ---- optimise ----
-    # The paper's design and the start evaluated; the ES runs; IPOPT from
-    # Table 3, from the ES optimum and on the stationary cost.
-    rows = [study.evaluate(study.initial_x, "initial"), study.evaluate(study.paper_x, "paper")]
-    es_rows, history = study.es()
-    rows += es_rows
-    if settings["ipopt"]:
-        es_x = [es_rows[-1][v] for v in _optimize.VARIABLES]
-        for x0, method, stationary in ((study.initial_x, "ipopt", False),
-                                       (es_x, "ipopt_from_es", False),
-                                       (study.initial_x, "ipopt_stationary", True)):
-            row = study.ipopt(x0, method, stationary=stationary)
-            if row is not None:
-                rows.append(row)
-
-    # ---- report ----
-    # The verdicts (with the cost along the worst variable where two optima
-    # differ), the files and the text report.
-    verdicts = _optimize.compare(study, rows)
-    reproducible = _optimize.es_reproducibility(history)
-    wall = time.perf_counter() - t_start
     title = (f"Twin-accumulator optimum on the class-{road.road_class} random road "
              f"({road.speed:g} m/s), cf. paper Table 6")
-    md = _optimize.markdown("random", title, rows, verdicts, reproducible, settings,
-                            scenario_text)
-    paths = _optimize.write_outputs(PREFIX, settings["out"], rows, history, verdicts, md,
-                                   title, reproducible, wall)
-    _optimize.print_report(rows, verdicts, reproducible, paths, wall)
-    return 0
+    return _optimize.run("random", PREFIX, argv, args, settings, scenario, scenario_text,
+                         info, title, t_start)
 
 
 if __name__ == "__main__":

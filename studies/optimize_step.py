@@ -96,40 +96,10 @@ def _run(args, argv):
                      "RMS over the whole horizon.")
     info = {"kind": "step", "height": road.height, "step_time": road.time,
             "horizon": settings["horizon"], "dt": settings["dt"], "integrator": "rk4"}
-    _optimize.write_inputs(PREFIX, settings["out"],
-                           _optimize.inputs_record("optimize_step.py", argv, args,
-                                                   settings, info))
-    log = _cli.progress(args.quiet)
-    log(f"twin-accumulator design for the road step: {scenario_text}")
-    study = _optimize.Study("step", scenario, settings, log=log)
-
-    # ---- optimise ----
-    # The paper's design and the start evaluated; the ES runs; IPOPT from
-    # Table 3 and from the ES optimum.
-    rows = [study.evaluate(study.initial_x, "initial"), study.evaluate(study.paper_x, "paper")]
-    es_rows, history = study.es()
-    rows += es_rows
-    if settings["ipopt"]:
-        es_x = [es_rows[-1][v] for v in _optimize.VARIABLES]
-        for x0, method in ((study.initial_x, "ipopt"), (es_x, "ipopt_from_es")):
-            row = study.ipopt(x0, method)
-            if row is not None:
-                rows.append(row)
-
-    # ---- report ----
-    # The verdicts (with the cost along the worst variable where two optima
-    # differ), the files and the text report.
-    verdicts = _optimize.compare(study, rows)
-    reproducible = _optimize.es_reproducibility(history)
-    wall = time.perf_counter() - t_start
     title = (f"Twin-accumulator optimum for a {road.height:g} m step at {road.time:g} s, "
              "cf. paper Table 7")
-    md = _optimize.markdown("step", title, rows, verdicts, reproducible, settings,
-                            scenario_text)
-    paths = _optimize.write_outputs(PREFIX, settings["out"], rows, history, verdicts, md,
-                                    title, reproducible, wall)
-    _optimize.print_report(rows, verdicts, reproducible, paths, wall)
-    return 0
+    return _optimize.run("step", PREFIX, argv, args, settings, scenario, scenario_text,
+                         info, title, t_start)
 
 
 if __name__ == "__main__":

@@ -8,6 +8,7 @@ values, ``scipy.signal.welch``, numpy RMS values of the time-history CSVs,
 and the paper's cost formula (Table 4) applied to the Fig. 14 numbers.
 """
 import importlib.util
+import json
 import math
 import os
 import subprocess
@@ -92,8 +93,8 @@ def test_every_figure_has_a_png_and_a_csv(out):
         text = (out / f"{name}.md").read_text()
         assert text.startswith("| ") and text in (out / "REPORT.md").read_text()
     assert (out / "REPORT.md").is_file()
-    timing = (out / "compare_paper_timing.json").read_text()
-    assert "total_seconds" in timing
+    timing = json.loads((out / "compare_paper_timing.json").read_text())
+    assert timing["seconds"] >= sum(timing["sections"].values()) - 1e-2
 
 
 def test_report_is_reproducible_bit_for_bit_and_complete(runs):

@@ -32,7 +32,7 @@ ROWS = ("paper_random", "paper_step", "es_random", "ipopt_random", "ipopt_statio
         "es_step", "ipopt_step")
 LEADING = ("method", "kp", "ki", "cost", "acc_rms", "acc_wk_rms", "dtl_rms", "sws_rms",
            "fa_rms", "fa_peak")
-EXTRAS = ("power_mean", "nfev", "seconds", "c1", "k1", "c2", "k2")
+EXTRAS = ("power_mean", "nfev", "c1", "k1", "c2", "k2")
 
 
 def _load_script():

@@ -1,0 +1,119 @@
+"""Command line: every bad input is one line on stderr and exit code 2, never a traceback.
+
+Each study is run in-process (``main(argv)``) with inputs a new user tries:
+outputs that cannot be written (checked before any work), sizes that cannot
+fit in memory (refused before allocating, with the size and the limit), a
+Dask scheduler that does not answer or an impossible port.
+"""
+
+import importlib.util
+import os
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+STUDIES = ("simulate", "optimize_random", "optimize_step", "tune_pi", "compare_paper",
+           "robust_design", "sweep")
+UNWRITABLE = "/proc/no_such_folder" if os.path.isdir("/proc") else None
+LONG_NAME = "x" * 300  # longer than any file system allows for one name (255)
+
+
+def _load(name):
+    spec = importlib.util.spec_from_file_location(f"{name}_cli_errors", ROOT / "studies" /
+                                                  f"{name}.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+@pytest.fixture(scope="module")
+def studies():
+    os.environ.setdefault("MPLBACKEND", "Agg")
+    return {name: _load(name) for name in STUDIES}
+
+
+def _one_line_error(studies, capsys, name, argv, code=2):
+    got = studies[name].main(argv)
+    err = capsys.readouterr().err.strip().splitlines()
+    assert got == code, err
+    errors = [line for line in err if ": error: " in line]
+    assert len(errors) == 1 and "Traceback" not in "\n".join(err), err
+    assert errors[0].startswith(f"{name}.py: error: ")
+    return errors[0]
+
+
+# ---------------------------------------------------------------- outputs
+
+OUT_STUDIES = [("optimize_random", ["--quick", "--no-ipopt"]),
+               ("optimize_step", ["--quick", "--no-ipopt"]),
+               ("tune_pi", ["--quick"]),
+               ("compare_paper", ["--quick"]),
+               ("robust_design", ["--quick"]),
+               ("sweep", ["--quick", "--optima", "none", "--quiet"])]
+
+
+@pytest.mark.skipif(UNWRITABLE is None, reason="needs a folder nobody can create (/proc)")
+@pytest.mark.parametrize("name, argv", OUT_STUDIES)
+def test_unwritable_output_folder_is_refused_before_work(studies, capsys, name, argv):
+    line = _one_line_error(studies, capsys, name, argv + ["--out", UNWRITABLE])
+    assert "--out" in line and "cannot write" in line
+
+
+@pytest.mark.parametrize("name, argv", OUT_STUDIES)
+def test_output_name_too_long_is_refused(studies, capsys, tmp_path, name, argv):
+    line = _one_line_error(studies, capsys, name, argv + ["--out", str(tmp_path / LONG_NAME)])
+    assert "too long" in line
+
+
+@pytest.mark.parametrize("name, argv", OUT_STUDIES)
+def test_output_that_is_a_file_is_refused(studies, capsys, tmp_path, name, argv):
+    f = tmp_path / "a_file"
+    f.write_text("")
+    line = _one_line_error(studies, capsys, name, argv + ["--out", str(f)])
+    assert "not a folder" in line
+
+
+@pytest.mark.skipif(UNWRITABLE is None, reason="needs /proc")
+@pytest.mark.parametrize("plot", ["/proc/x.png", f"/tmp/{LONG_NAME}.png"])
+def test_simulate_plot_that_cannot_be_written(studies, capsys, plot):
+    line = _one_line_error(studies, capsys, "simulate", ["--plot", plot, "--horizon", "1"])
+    assert "--plot" in line or "cannot write" in line
+
+
+# ---------------------------------------------------------------- sizes
+
+@pytest.mark.parametrize("name, argv", [
+    ("simulate", ["--horizon", "1e9"]),
+    ("simulate", ["--dt", "1e-300"]),
+    ("optimize_random", ["--quick", "--horizon", "1e9"]),
+    ("optimize_step", ["--quick", "--dt", "1e-300"]),
+    ("tune_pi", ["--quick", "--horizon-random", "1e9"]),
+    ("robust_design", ["--quick", "--horizon", "1e9"]),
+    ("sweep", ["--quick", "--dt", "1e-300"]),
+    ("sweep", ["--quick", "--lhs", "1000000000000"]),
+    ("sweep", ["--grid", "100000"]),
+])
+def test_sizes_beyond_memory_are_refused_with_size_and_limit(studies, capsys, tmp_path,
+                                                             name, argv):
+    out = [] if name == "simulate" else ["--out", str(tmp_path)]
+    line = _one_line_error(studies, capsys, name, argv + out)
+    assert "limit of" in line and "more than" in line
+    assert "Maximum allowed size" not in line and "broadcast" not in line
+
+
+# ---------------------------------------------------------------- Dask scheduler
+
+@pytest.mark.parametrize("address, needle", [
+    ("tcp://127.0.0.1:1", "no scheduler answers"),
+    ("tcp://127.0.0.1:99999", "1..65535"),
+    ("tcp://127.0.0.1:0", "1..65535"),
+    ("http://127.0.0.1:8786", "tcp://HOST:PORT"),
+    ("tcp://:8786", "tcp://HOST:PORT"),
+])
+def test_bad_scheduler_is_one_line(studies, capsys, tmp_path, address, needle):
+    line = _one_line_error(studies, capsys, "sweep", ["--quick", "--optima", "none",
+                                                      "--scheduler", address,
+                                                      "--out", str(tmp_path)])
+    assert needle in line
