@@ -38,7 +38,7 @@ __all__ = ["Parser", "HelpFormatter", "UsageError", "StudyError", "one_line", "p
            "nonnegative_float", "finite_float", "positive_int", "nonnegative_int",
            "param_assignment", "add_random_road", "add_step_road", "add_es", "add_output",
            "check_es", "samples", "check_step", "check_count", "output_dir", "progress",
-           "apply_params", "run_main", "MAX_SAMPLES", "MAX_POINTS"]
+           "apply_params", "entry", "run_main", "MAX_SAMPLES", "MAX_POINTS"]
 
 USAGE_ERROR = 2
 """Exit code of a bad command line (as argparse uses)."""
@@ -86,6 +86,7 @@ class Parser(argparse.ArgumentParser):
     """
 
     def __init__(self, *args, **kwargs):
+        kwargs.setdefault("epilog", "Bad arguments give a one-line error and exit code 2.")
         kwargs.setdefault("allow_abbrev", False)
         kwargs.setdefault("formatter_class", HelpFormatter)
         super().__init__(*args, **kwargs)
@@ -323,6 +324,15 @@ def apply_params(params, assignments, allowed=None):
 
 
 # ---------------------------------------------------------------- top level
+
+def entry(build_parser, run):
+    """The ``main(argv=None) -> exit code`` of a study: ``run(args, argv)`` under :func:`run_main`."""
+    def main(argv=None):
+        """Run the command line ``argv`` (default ``sys.argv[1:]``); return the exit code."""
+        argv = sys.argv[1:] if argv is None else list(argv)
+        return run_main(build_parser(), lambda args: run(args, argv), argv)
+    return main
+
 
 def run_main(parser, body, argv=None):
     """Parse ``argv`` with ``parser`` and call ``body(args) -> int``.

@@ -53,13 +53,9 @@ DEFAULT_OUT = "results"
 """Output folder, relative to the project root unless ``--out`` says otherwise."""
 
 VARIABLES = DESIGN_VARIABLES
-UNITS = {"c1": "N s/m", "k1": "N/m", "c2": "N s/m", "k2": "N/m"}
-CRITERIA = {  # criterion: (unit, meaning), in report order
-    "acc_wk_rms": ("m/s^2", "body acceleration RMS, ISO 2631-1 Wk weighted"),
-    "acc_rms": ("m/s^2", "body acceleration RMS, unweighted"),
-    "dtl_rms": ("N", "dynamic tire load RMS"),
-    "sws_rms": ("m", "suspension working space (travel) RMS"),
-}
+UNITS = _report.UNITS
+CRITERIA = ("acc_wk_rms", "acc_rms", "dtl_rms", "sws_rms")
+"""The criteria of the Markdown table, in its order."""
 COLUMNS = ("method", *VARIABLES, "cost", "acc_rms", "acc_wk_rms", "dtl_rms", "sws_rms",
            "nfev")
 """The leading columns of the results CSV, in this order."""
@@ -521,10 +517,7 @@ def es_reproducibility(history):
 
 # ---------------------------------------------------------------- outputs
 
-def _fmt(value, digits=6):
-    if value is None or (isinstance(value, float) and math.isnan(value)):
-        return "-"
-    return _report.fmt(float(value), digits)
+_fmt = _report.cell
 
 
 def markdown(kind, title, rows, verdicts, reproducible, settings, scenario_text):
@@ -543,8 +536,8 @@ def markdown(kind, title, rows, verdicts, reproducible, settings, scenario_text)
         fixed = " (fixed)" if v in settings["fixed"] else ""
         lines.append(f"| {v}{fixed} | {UNITS[v]} | "
                      + " | ".join(_fmt(by[m][v], 5) for m, _ in cols) + " |")
-    for c, (unit, _) in CRITERIA.items():
-        lines.append(f"| {c} | {unit} | " + " | ".join(_fmt(by[m].get(c)) for m, _ in cols)
+    for c in CRITERIA:
+        lines.append(f"| {c} | {_report.MEANING[c][0]} | " + " | ".join(_fmt(by[m].get(c)) for m, _ in cols)
                      + " |")
     lines.append("| **J (cost)** | - | " + " | ".join(f"**{_fmt(by[m]['cost'])}**"
                                                     for m, _ in cols) + " |")

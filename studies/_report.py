@@ -17,10 +17,30 @@ import numpy as np
 
 __all__ = ["fmt", "cell", "format_table", "md_table", "verdict_mark", "json_ready",
            "write_json", "write_timing", "versions", "shown", "design_row", "result_row",
-           "CRITERIA"]
+           "CRITERIA", "UNITS", "MEANING"]
 
 CRITERIA = ("acc_rms", "acc_wk_rms", "dtl_rms", "sws_rms")
 """The criteria of a results row, in column order (SI units)."""
+
+UNITS = {"ms": "kg", "mu": "kg", "kt": "N/m", "c1": "N s/m", "k1": "N/m", "c2": "N s/m",
+         "k2": "N/m", "kp": "kg", "ki": "N s/m"}
+"""Unit of every parameter and design variable."""
+
+MEANING = {  # criterion: (unit, meaning)
+    "acc_rms": ("m/s^2", "body acceleration, RMS"),
+    "acc_wk_rms": ("m/s^2", "body acceleration, ISO 2631-1 Wk weighted, RMS"),
+    "sws_rms": ("m", "suspension working space (travel), RMS"),
+    "dtl_rms": ("N", "dynamic tire load, RMS"),
+    "acc_peak": ("m/s^2", "body acceleration, peak |.|"),
+    "acc_wk_peak": ("m/s^2", "Wk-weighted body acceleration, peak |.|"),
+    "travel_peak": ("m", "suspension travel, peak |.|"),
+    "dtl_peak": ("N", "dynamic tire load, peak |.|"),
+    "lift_off_fraction": ("-", "fraction of samples with -dtl > the static tire load"),
+    "fa_rms": ("N", "actuator force, RMS"),
+    "fa_peak": ("N", "actuator force, peak |.|"),
+    "power_mean": ("W", "actuator power delivered to the suspension, mean"),
+}
+"""Unit and meaning of every reported criterion (SI units)."""
 
 
 def design_row(problem, x, method, **extra):
@@ -65,8 +85,8 @@ def cell(value, digits=6):
     """A table cell: a number in ``digits`` significant figures, ``-`` if missing/NaN."""
     if value is None or (isinstance(value, float) and math.isnan(value)):
         return "-"
-    if isinstance(value, str):
-        return value
+    if isinstance(value, (bool, np.bool_, str)):
+        return str(value)
     return fmt(float(value), digits)
 
 

@@ -102,8 +102,7 @@ def build_parser():
     p = _cli.Parser(
         prog="compare_paper.py",
         description="Optimise the twin accumulator and tune the PI loop on both roads, "
-                    "then reproduce the paper's figures and tables and write REPORT.md.",
-        epilog="Bad arguments give a one-line error and exit code 2.")
+                    "then reproduce the paper's figures and tables and write REPORT.md.")
     p.add_argument("--seed", type=_cli.nonnegative_int, default=1,
                    help="seed of the evolution strategy")
     p.add_argument("--road-seed", type=_cli.nonnegative_int, default=1,
@@ -118,11 +117,6 @@ def build_parser():
                         "a smoke test")
     _cli.add_output(p.add_argument_group("output"))
     return p
-
-
-def main(argv=None):
-    """Run the command line ``argv`` (default ``sys.argv[1:]``); return the exit code."""
-    return _cli.run_main(build_parser(), _run, argv)
 
 
 # ---------------------------------------------------------------- helpers
@@ -158,7 +152,7 @@ class Clock:
 
 # ---------------------------------------------------------------- the study
 
-def _run(args):
+def _run(args, argv):
     # ---- setup ----
     # Horizons, budgets and the two scenarios. The random road is the ISO
     # 8608 class-D road of eq. (10) at 20 m/s with f0 = 0 and white-noise
@@ -1051,6 +1045,9 @@ def _report_text(c):
         "so that it is reproducible bit for bit).")
     return "\n".join(L) + "\n"
 
+
+main = _cli.entry(build_parser, _run)
+"""``main(argv=None)``: run the command line ``argv``; return the exit code."""
 
 if __name__ == "__main__":
     sys.exit(main())

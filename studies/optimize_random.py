@@ -71,20 +71,13 @@ def build_parser():
     p = _cli.Parser(
         prog="optimize_random.py",
         description="Optimise the twin-accumulator suspension on an ISO 8608 random road "
-                    "(paper Table 6) with the evolution strategy, cross-checked by IPOPT.",
-        epilog="Bad arguments give a one-line error and exit code 2.")
+                    "(paper Table 6) with the evolution strategy, cross-checked by IPOPT.")
     g = p.add_argument_group("random road (ISO 8608, paper eq. 10)")
     _cli.add_random_road(g)
     g.add_argument("--road-seeds", type=_cli.positive_int, default=1, metavar="K",
                    help="road realisations, seeds 1..K; the cost is their mean")
     _optimize.add_arguments(p)
     return p
-
-
-def main(argv=None):
-    """Run the command line ``argv`` (default ``sys.argv[1:]``); return the exit code."""
-    argv = sys.argv[1:] if argv is None else list(argv)
-    return _cli.run_main(build_parser(), lambda args: _run(args, argv), argv)
 
 
 def _run(args, argv):
@@ -111,6 +104,9 @@ def _run(args, argv):
     return _optimize.run("random", PREFIX, argv, args, settings, scenario, scenario_text,
                          info, title, t_start)
 
+
+main = _cli.entry(build_parser, _run)
+"""``main(argv=None)``: run the command line ``argv``; return the exit code."""
 
 if __name__ == "__main__":
     sys.exit(main())

@@ -66,18 +66,11 @@ def build_parser():
     p = _cli.Parser(
         prog="optimize_step.py",
         description="Optimise the twin-accumulator suspension for a road step "
-                    "(paper Table 7) with the evolution strategy, cross-checked by IPOPT.",
-        epilog="Bad arguments give a one-line error and exit code 2.")
+                    "(paper Table 7) with the evolution strategy, cross-checked by IPOPT.")
     g = p.add_argument_group("step road (paper Fig. 5)")
     _cli.add_step_road(g)
     _optimize.add_arguments(p)
     return p
-
-
-def main(argv=None):
-    """Run the command line ``argv`` (default ``sys.argv[1:]``); return the exit code."""
-    argv = sys.argv[1:] if argv is None else list(argv)
-    return _cli.run_main(build_parser(), lambda args: _run(args, argv), argv)
 
 
 def _run(args, argv):
@@ -101,6 +94,9 @@ def _run(args, argv):
     return _optimize.run("step", PREFIX, argv, args, settings, scenario, scenario_text,
                          info, title, t_start)
 
+
+main = _cli.entry(build_parser, _run)
+"""``main(argv=None)``: run the command line ``argv``; return the exit code."""
 
 if __name__ == "__main__":
     sys.exit(main())

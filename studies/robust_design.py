@@ -78,8 +78,7 @@ def build_parser():
     p = _cli.Parser(
         prog="robust_design.py",
         description="Move the ES optimum of the twin-accumulator design with speed, road "
-                    "class and the number of road seeds; compare with the stationary optimum.",
-        epilog="Bad arguments give a one-line error and exit code 2.")
+                    "class and the number of road seeds; compare with the stationary optimum.")
     g = p.add_argument_group("roads")
     g.add_argument("--class", dest="road_class", choices=tuple(ISO8608_GD), type=str.upper,
                    default="D", metavar="{A..H}", help="ISO 8608 class of the base road")
@@ -119,11 +118,6 @@ def build_parser():
     return p
 
 
-def main(argv=None):
-    """Run the command line ``argv`` (default ``sys.argv[1:]``); return the exit code."""
-    return _cli.run_main(build_parser(), _run, argv)
-
-
 def _pick(value, quick, name, default):
     return value if value is not None else (QUICK[name] if quick else default)
 
@@ -138,7 +132,7 @@ def _distance(a, b):
     return float(np.max(np.abs(_unit(a) - _unit(b))))
 
 
-def _run(args):
+def _run(args, argv):
     # ---- setup ----
     # The settings (--quick fills in what the command line leaves open) and
     # the output folder.
@@ -411,6 +405,9 @@ def _plot(frame, stat, findings, path, base_c, base_v, horizon, dt, cutoff):
     fig.savefig(path, format="png", dpi=110)
     plt.close(fig)
 
+
+main = _cli.entry(build_parser, _run)
+"""``main(argv=None)``: run the command line ``argv``; return the exit code."""
 
 if __name__ == "__main__":
     sys.exit(main())

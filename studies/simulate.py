@@ -57,23 +57,10 @@ TITLES = {
     "twin": "twin-accumulator quarter car",
     "active": "active twin-accumulator quarter car, PI loop on body acceleration",
 }
-PARAM_UNITS = {"ms": "kg", "mu": "kg", "kt": "N/m", "c1": "N s/m", "k1": "N/m",
-               "c2": "N s/m", "k2": "N/m", "kp": "kg", "ki": "N s/m"}
+PARAM_UNITS = _report.UNITS
 
-REPORTED = {  # criterion: (unit, meaning), in report order
-    "acc_rms": ("m/s^2", "body acceleration, RMS"),
-    "acc_wk_rms": ("m/s^2", "body acceleration, ISO 2631-1 Wk weighted, RMS"),
-    "sws_rms": ("m", "suspension working space (travel), RMS"),
-    "dtl_rms": ("N", "dynamic tire load, RMS"),
-    "acc_peak": ("m/s^2", "body acceleration, peak |.|"),
-    "acc_wk_peak": ("m/s^2", "Wk-weighted body acceleration, peak |.|"),
-    "travel_peak": ("m", "suspension travel, peak |.|"),
-    "dtl_peak": ("N", "dynamic tire load, peak |.|"),
-    "lift_off_fraction": ("-", "fraction of samples with -dtl > (ms + mu) g"),
-    "fa_rms": ("N", "actuator force, RMS"),
-    "fa_peak": ("N", "actuator force, peak |.|"),
-    "power_mean": ("W", "actuator power delivered to the suspension, mean"),
-}
+REPORTED = _report.MEANING
+"""The reported criteria: (unit, meaning), in report order."""
 assert set(PAPER_CRITERIA) <= set(REPORTED)
 
 SKYHOOK_NOTE = ("active PI loop evaluated as its equivalent skyhook realisation "
@@ -85,8 +72,7 @@ def build_parser():
     p = _cli.Parser(
         prog="simulate.py",
         description="Simulate one quarter-car design on a random or step road and "
-                    "print its criteria (SI units).",
-        epilog="Bad arguments give a one-line error and exit code 2.")
+                    "print its criteria (SI units).")
     p.add_argument("--model", choices=tuple(models.MODELS), default="twin",
                    help="suspension concept (active = PI closed loop, paper Table 8 "
                         "gains kp = 0, ki = 1904 N s/m random / 800 N s/m step)")
@@ -127,12 +113,7 @@ def build_parser():
     return p
 
 
-def main(argv=None):
-    """Run the command line ``argv`` (default ``sys.argv[1:]``); return the exit code."""
-    return _cli.run_main(build_parser(), _run, argv)
-
-
-def _run(args):
+def _run(args, argv):
     # ---- setup ----
     # Check the combinations argparse cannot see, before anything is built.
     if args.stationary and args.road != "random":
@@ -325,6 +306,9 @@ def _plot(history, path, args):
     fig.align_ylabels(axes[:, 0])
     _figures.save(fig, path)
 
+
+main = _cli.entry(build_parser, _run)
+"""``main(argv=None)``: run the command line ``argv``; return the exit code."""
 
 if __name__ == "__main__":
     sys.exit(main())

@@ -58,7 +58,7 @@ from design.sweep import (ProgressPrinter, dask_client, grid, latin_hypercube,  
 from models import twin  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
-UNITS = {"c1": "N s/m", "k1": "N/m", "c2": "N s/m", "k2": "N/m"}
+UNITS = _report.UNITS
 QUICK = {"horizon": 2.0, "dt": 2e-3, "grid": 3, "generations": 4, "lam": 12, "mu": 2}
 """--quick: a short horizon, a coarse grid and a few ES generations (for the tests)."""
 DEFAULT_GRID = 5
@@ -69,8 +69,7 @@ def build_parser():
     p = _cli.Parser(
         prog="sweep.py",
         description="Sweep twin-accumulator design variables over a grid or a Latin "
-                    "hypercube; write every criterion as CSV and a cost heat map.",
-        epilog="Bad arguments give a one-line error and exit code 2.")
+                    "hypercube; write every criterion as CSV and a cost heat map.")
     g = p.add_argument_group("designs")
     g.add_argument("--vars", nargs="+", choices=DESIGN_VARIABLES, default=list(DESIGN_VARIABLES),
                    metavar="NAME", help="design variables to sweep (Table 5 bounds), "
@@ -119,12 +118,7 @@ def build_parser():
     return p
 
 
-def main(argv=None):
-    """Run the command line ``argv`` (default ``sys.argv[1:]``); return the exit code."""
-    return _cli.run_main(build_parser(), _run, argv)
-
-
-def _run(args):
+def _run(args, argv):
     # ---- setup ----
     # Combinations argparse cannot check, then the settings of --quick (only
     # where the command line leaves them open).
@@ -438,6 +432,9 @@ def _plot(mean, variables, heat, best, optima, plan, path, title, n_scenarios):
     fig.savefig(path, format="png", dpi=120)
     plt.close(fig)
 
+
+main = _cli.entry(build_parser, _run)
+"""``main(argv=None)``: run the command line ``argv``; return the exit code."""
 
 if __name__ == "__main__":
     sys.exit(main())

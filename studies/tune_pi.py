@@ -87,7 +87,7 @@ DEFAULT_OUT = "results"
 
 ROADS = ("random", "step")
 GAINS = ("kp", "ki")
-UNITS = {"kp": "kg", "ki": "N s/m", "c1": "N s/m", "k1": "N/m", "c2": "N s/m", "k2": "N/m"}
+UNITS = _report.UNITS
 _T8 = PAPER_TABLES["table8_pi"]
 PAPER_INITIAL = {g: float(_T8[g][0]) for g in GAINS}
 """Table 8, initial gains (kp = 0, ki = 1)."""
@@ -101,15 +101,8 @@ COLUMNS = ("method", "kp", "ki", "cost", "acc_rms", "acc_wk_rms", "dtl_rms", "sw
 EXTRA = ("power_mean", "nfev", *DESIGN_VARIABLES, "road", "fmax", "nit",
          "success", "message", "active_bounds", "stationary_cost")
 """The further columns, in this order."""
-CRITERIA = {  # criterion: (unit, meaning), in report order
-    "acc_wk_rms": ("m/s^2", "body acceleration RMS, ISO 2631-1 Wk weighted"),
-    "acc_rms": ("m/s^2", "body acceleration RMS, unweighted"),
-    "dtl_rms": ("N", "dynamic tire load RMS"),
-    "sws_rms": ("m", "suspension working space (travel) RMS"),
-    "fa_rms": ("N", "actuator force RMS"),
-    "fa_peak": ("N", "actuator force peak |Fa|"),
-    "power_mean": ("W", "mean actuator power Fa (vs - vu) (< 0: dissipated)"),
-}
+CRITERIA = ("acc_wk_rms", "acc_rms", "dtl_rms", "sws_rms", "fa_rms", "fa_peak", "power_mean")
+"""The criteria of the Markdown table, in its order."""
 
 PAPER = {"generations": ES_DEFAULTS["generations"], "mu": ES_DEFAULTS["mu"],
          "lam": ES_DEFAULTS["lam"], "shooting": 20,
@@ -129,8 +122,7 @@ def build_parser():
         prog="tune_pi.py",
         description="Tune the PI gains (kp, ki) of the active twin-accumulator suspension "
                     "on the paper's cost (Table 8) with the ES and IPOPT, on the "
-                    "ES-optimised twin of each road.",
-        epilog="Bad arguments give a one-line error and exit code 2.")
+                    "ES-optimised twin of each road.")
     g = p.add_argument_group("roads (paper section 4)")
     g.add_argument("--road-seed", type=_cli.nonnegative_int, default=1,
                    help="seed of the ISO 8608 class-D random road (20 m/s, f0 = 0)")
@@ -234,12 +226,7 @@ def twin_from_results(out, road):
     return {v: float(rows.iloc[0][v]) for v in DESIGN_VARIABLES}
 
 
-def _fmt(value, digits=6):
-    if value is None or (isinstance(value, float) and math.isnan(value)):
-        return "-"
-    if isinstance(value, (bool, np.bool_, str)):
-        return str(value)
-    return _report.fmt(float(value), digits)
+_fmt = _report.cell
 
 
 # ---------------------------------------------------------------- the study
@@ -494,12 +481,6 @@ def print_report(rows, verdicts, notes, paths, wall):
 
 # ---------------------------------------------------------------- main
 
-def main(argv=None):
-    """Run the command line ``argv`` (default ``sys.argv[1:]``); return the exit code."""
-    argv = sys.argv[1:] if argv is None else list(argv)
-    return _cli.run_main(build_parser(), lambda args: _run(args, argv), argv)
-
-
 def _run(args, argv):
     t_start = time.perf_counter()
     # ---- setup ----
@@ -611,6 +592,9 @@ def _run(args, argv):
         return 1
     return 0
 
+
+main = _cli.entry(build_parser, _run)
+"""``main(argv=None)``: run the command line ``argv``; return the exit code."""
 
 if __name__ == "__main__":
     sys.exit(main())
