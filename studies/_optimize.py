@@ -70,7 +70,7 @@ QUICK = {"generations": 12, "runs": (3, 6), "shooting": 4,
 """``--quick``: a smoke run of the whole study in seconds (a test runs it)."""
 
 TABLE = {"random": "table6_random", "step": "table7_step"}
-"""The paper's table of optima per road (design.scenarios.PAPER_TABLES)."""
+"""The paper's table of optima per road (design.paper.PAPER_TABLES)."""
 
 
 # ---------------------------------------------------------------- command line

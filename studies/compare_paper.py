@@ -9,9 +9,9 @@ seeded, and writes every figure and table of the paper (PNG + CSV) and a
 report, ``REPORT.md``, into ``--out``:
 
 * the twin strut optimised by the (mu, lambda)-ES on each road
-  (:func:`design.scenarios.twin_problem`, Table 5 bounds, Table 4 weights);
+  (:func:`design.paper.twin_problem`, Table 5 bounds, Table 4 weights);
 * the PI gains tuned by the same ES on each road, on the optimised strut
-  (:func:`design.scenarios.pi_problem`), next to the paper's gains;
+  (:func:`design.paper.pi_problem`), next to the paper's gains;
 * Fig. 4 (the road and its PSD against ISO 8608), Fig. 9-13 (time
   histories, three systems overlaid), Fig. 14 (RMS bars), Tables 6-8;
 * beyond the paper: frequency responses of the three systems, the cost

@@ -9,7 +9,7 @@ Wk-weighted body acceleration) within the Table 5 bounds, and reports
 optimisation and cross-checks it:
 
 * the road: ``--road-seeds K`` realisations (seeds 1..K, the profiles of
-  ``simulate.py --seed``), 20 s at 1 ms, simulated from rest; with several the
+  ``simulate.py --road-seed``), 20 s at 1 ms, simulated from rest; with several the
   cost is the mean of the per-road costs (common random numbers: every
   design sees the same roads);
 * the ES: separate runs of 5, 10 and ``--generations`` (50) generations, a

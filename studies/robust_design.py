@@ -1,6 +1,6 @@
 """How the ES optimum of the twin-accumulator design moves with speed, road class and seeds.
 
-The evolution strategy (:func:`design.optimize.run_es`) minimises the
+The evolution strategy (:func:`design.optimize.minimize`) minimises the
 normalised cost averaged over several realisations of the ISO 8608 random
 road (:func:`design.sweep.robust_problem`, a :class:`~design.sweep.MeanProblem`
 with one problem per seed), for four series of roads:
@@ -14,7 +14,7 @@ with one problem per seed), for four series of roads:
   filtered-white-noise road models, 0.011 cycles/m; ``--cutoff 0`` skips it);
 * ``class``: ``--classes`` at the base speed.
 
-Every point uses the seeds 1..``--seeds`` (common random numbers across
+Every point uses the seeds 1..``--road-seeds`` (common random numbers across
 speeds and classes). Each optimum is then evaluated on held-out seeds
 (``--validation-seeds``, seeds 1001, 1002, ... through :func:`design.sweep.sweep`)
 and with the exact stationary criteria, and compared with the stationary
@@ -30,7 +30,7 @@ proportional to G_d(n0) v) as long as f0 is fixed in Hz, so those series can onl
 move through rounding; a speed-dependent corner (``speed_cutoff``) changes the
 spectrum's shape and is the physical way speed enters.
 
-Outputs in ``--out-dir`` (default ``results``): ``robust_design.csv`` (one row
+Outputs in ``--out`` (default ``results``): ``robust_design.csv`` (one row
 per optimum: series, method, road, seeds, design, normalised design, training
 mean and spread, held-out and stationary costs, distances),
 ``robust_design.png`` and ``robust_design.json`` (inputs and findings).
@@ -39,7 +39,7 @@ Examples, from the project root::
 
     python studies/robust_design.py
     python studies/robust_design.py --seed-counts 1 2 4 8 16 --horizon 40
-    python studies/robust_design.py --quick --seeds 2
+    python studies/robust_design.py --quick --road-seeds 2
 
 Bad arguments give a one-line error on stderr and exit code 2.
 """

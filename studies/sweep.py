@@ -2,7 +2,7 @@
 
 Any subset of the design variables (``--vars``, Table 5 bounds; the others stay
 at their Table 3 values) is swept on a full-factorial grid (``--grid SIZE``
-points per variable) or a Latin hypercube (``--lhs N``, ``--seed``), over one or
+points per variable) or a Latin hypercube (``--lhs N``, ``--lhs-seed``), over one or
 several realisations of the ISO 8608 random road (``--road-seeds``) or a step
 (``--road step``), simulated (``--horizon``, ``--dt``) or with the exact
 stationary criteria (``--stationary``). The evaluations run in batched chunks
@@ -20,8 +20,8 @@ Outputs in the folder ``--out`` (default ``results/``):
   best design and the ES and IPOPT optima marked. The optima come from
   ``--optima`` (default ``results/optimize_<road>.csv``, rows ``method`` =
   ``es`` and ``ipopt``) when that file exists; otherwise they are computed
-  here on the sweep's own problem (run_es on the seed-mean problem and
-  run_ipopt on the multi-road shooting NLP, or on the stationary cost), and
+  here on the sweep's own problem (design.optimize.minimize: the ES on the seed-mean problem and
+  IPOPT on the multi-road shooting NLP, or on the stationary cost), and
   the JSON says which;
 * ``sweep.json``: the inputs, the best design and where the optima came from;
 * ``sweep_timing.json``: the wall time and the designs per second (the only
@@ -79,7 +79,7 @@ def build_parser():
                    help=f"full-factorial grid, SIZE points per variable (default {DEFAULT_GRID})")
     m.add_argument("--lhs", type=_cli.positive_int, default=None, metavar="N",
                    help="Latin hypercube of N designs instead of a grid")
-    g.add_argument("--seed", type=_cli.nonnegative_int, default=1,
+    g.add_argument("--lhs-seed", type=_cli.nonnegative_int, default=1,
                    help="seed of the Latin hypercube")
     g = p.add_argument_group("road")
     g.add_argument("--road", choices=("random", "step"), default="random", help="road input")
@@ -154,8 +154,8 @@ def _run(args, argv):
     # The designs: a grid or a Latin hypercube in the Table 5 box.
     bounds = {v: TABLE5_BOUNDS[v] for v in variables}
     if args.lhs is not None:
-        designs, plan = latin_hypercube(bounds, args.lhs, args.seed), \
-            {"kind": "lhs", "n": args.lhs, "seed": args.seed}
+        designs, plan = latin_hypercube(bounds, args.lhs, args.lhs_seed), \
+            {"kind": "lhs", "n": args.lhs, "seed": args.lhs_seed}
     else:
         designs, plan = grid(bounds, size), {"kind": "grid", "size": size}
 

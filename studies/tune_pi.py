@@ -10,7 +10,7 @@ for the paper's own cost and tunes them by the same weighted cost the twin
 was optimised with:
 
 1. the twin-accumulator network ``(c1, k1, c2, k2)`` is optimised first on
-   each road by the evolution strategy (design.scenarios.twin_problem, Table 5
+   each road by the evolution strategy (design.paper.twin_problem, Table 5
    bounds, seeded), so the study is self-contained; ``--twin-from-results``
    reads the ``es`` rows of ``optimize_random.csv`` / ``optimize_step.csv`` in
    ``--out`` instead (written by optimize_random.py / optimize_step.py, which
@@ -18,7 +18,7 @@ was optimised with:
 2. on that twin the paper's Table 8 gains are evaluated (rows
    ``paper_random``, ``paper_step``) and ``(kp, ki)`` are tuned within
    ``0 <= kp <= 1000`` kg and ``0 <= ki <= 10000`` N s/m
-   (design.scenarios.PI_BOUNDS: kp is an added body mass in kg, ki a skyhook
+   (design.paper.PI_BOUNDS: kp is an added body mass in kg, ki a skyhook
    damping in N s/m, see models.active) by the ES (``es_random``,
    ``es_step``) and by IPOPT on the multiple-shooting NLP of the same
    simulated cost (``ipopt_random``, ``ipopt_step``), both started from the
@@ -446,7 +446,7 @@ def markdown(rows, extra_rows, verdicts, notes, settings, scenario_text):
               "acc_wk_rms, each criterion normalised by the passive car of Table 3 on the "
               "same road (J(passive) = 1). Every row is evaluated on the same simulated cost "
               "of its road; the stationary optimum's own objective is in the CSV column "
-              "stationary_cost. Bounds (design.scenarios.PI_BOUNDS): "
+              "stationary_cost. Bounds (design.paper.PI_BOUNDS): "
               f"{PI_BOUNDS['kp'][0]:g} <= kp <= {PI_BOUNDS['kp'][1]:g} kg, "
               f"{PI_BOUNDS['ki'][0]:g} <= ki <= {PI_BOUNDS['ki'][1]:g} N s/m.", "",
               "## Agreement (cost within 1e-3 relative, gains within 1 % of each bound range)",
