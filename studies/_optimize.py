@@ -581,39 +581,32 @@ def markdown(kind, title, rows, verdicts, reproducible, settings, scenario_text)
 def plot_convergence(history, rows, path, title, reproducible=None):
     """Best cost so far per generation of each ES run, with reference levels.
 
-    The longest run is drawn first and widest, so shorter runs that repeat
-    its first generations stay visible on top of it.
+    The longest run is drawn first and widest (all in the twin's colour), so
+    shorter runs that repeat its first generations stay visible on top of it.
     """
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    import _figures
 
     by = {r["method"]: r for r in rows}
     reproducible = reproducible or {}
-    fig, ax = plt.subplots(figsize=(8, 5))
+    fig, axes = _figures.new_figure(1, 1, width=8, row_height=4.0, title=title)
+    ax = axes[0, 0]
     runs = sorted(history["run"].unique(), reverse=True)
-    markers = ("o", "s", "^", "v", "D", "x")
     for i, g in enumerate(runs):
         h = history[history["run"] == g]
         note = " (= start of the longest)" if reproducible.get(int(g)) else ""
-        ax.step(h["generation"], h["best_so_far"], where="post", marker=markers[i % 6],
+        ax.step(h["generation"], h["best_so_far"], where="post", marker="os^vDx"[i % 6],
                 ms=3 + 2 * (len(runs) - i), lw=1 + 1.5 * (len(runs) - 1 - i), alpha=0.8,
+                color=("#1f5fbf", "#6f9be0", "#a9c4ef", "#0b2f66")[i % 4],
                 label=f"ES, {g} generations{note}")
     styles = {"initial": ("0.5", ":", "initial (Table 3)"),
-              "paper": ("tab:red", "-.", "paper optimum"),
+              "paper": (_figures.EXTRA["paper"]["color"], "-.", "paper optimum"),
               "ipopt": ("k", "--", "IPOPT (from Table 3)")}
     for m, (color, ls, label) in styles.items():
         if m in by:
             ax.axhline(by[m]["cost"], color=color, ls=ls, lw=1,
                        label=f"{label}: {by[m]['cost']:.4f}")
-    ax.set_xlabel("generation")
-    ax.set_ylabel("best cost so far, J (passive car = 1)")
-    ax.set_title(title, fontsize="medium")
-    ax.grid(True, lw=0.3)
-    ax.legend(fontsize="small")
-    fig.tight_layout()
-    fig.savefig(path, format="png", dpi=120)
-    plt.close(fig)
+    _figures.finish(ax, "generation", "best cost so far, J (-) (passive car = 1)")
+    _figures.save(fig, path)
 
 
 def write_outputs(prefix, out, rows, history, verdicts, md, title, reproducible=None, wall=None):

@@ -31,7 +31,7 @@ cost along the worst variable between the two optima.
 Outputs in ``--out`` (default ``results/``): ``optimize_random.csv`` (one
 row per method: ``initial``, ``paper``, ``es_5``, ``es_10``, ``es``,
 ``ipopt``, ``ipopt_from_es``, ``ipopt_stationary``; the design, ``cost``,
-criteria in SI units, ``nfev``, ``seconds``, ... and ``cost_stationary``,
+criteria in SI units, ``nfev``, ... and ``cost_stationary``,
 the expected cost of that design), ``optimize_random_es_history.csv`` (every
 generation of every ES run, ``run`` = its generation budget),
 ``optimize_random_table.md`` (Table 6 with our columns, the criteria, the
@@ -39,8 +39,9 @@ cost, the verdicts), ``optimize_random_agreement.csv``,
 ``optimize_random_convergence.png`` with its data
 ``optimize_random_convergence.csv`` (the horizontal lines of the plot are the
 ``cost`` of rows ``initial``, ``paper`` and ``ipopt`` of the results CSV),
-and ``optimize_random_inputs.json`` (every input: flags, seeds, weights,
-bounds, software versions).
+``optimize_random_inputs.json`` (every input: flags, seeds, weights,
+bounds, software versions) and ``optimize_random_timing.json`` (the wall
+times, the only file a rerun does not reproduce byte for byte).
 
 Examples, from the project root::
 

@@ -11,31 +11,13 @@ study repeats that optimisation and cross-checks it:
 * the road: the step of ``--height`` at ``--step-time``, 10 s at 1 ms,
   simulated from rest (the RMS values are over the whole 10 s, so they
   depend on the horizon);
-* the ES: separate runs of 5, 10 and ``--generations`` (50) generations, a
-  (4, 24)-ES with self-adapted step sizes started from Table 3, all with the
-  same ``--seed``, so ``--generations 5`` reproduces the 5-generation run (the
-  report checks that each shorter run repeats the first generations of the
-  longest one);
-* IPOPT on the multiple-shooting NLP of the same simulated cost
-  (``--shooting`` intervals), once from Table 3 and once from the ES
-  optimum (a step has no stationary state: no stationary cost here);
-* the paper's reported optimum evaluated on our cost (row ``paper``).
+* the ES runs, IPOPT from Table 3 and from the ES optimum, the paper's
+  optimum and the agreement verdicts exactly as in ``optimize_random.py``
+  (a step has no stationary state: no stationary cost here).
 
-ES and IPOPT must agree (design.optimize.agreement: cost to 1e-3 relative,
-design to 1 % of each bound range); where they do not, the report gives the
-cost along the worst variable between the two optima.
-
-Outputs in ``--out`` (default ``results/``): ``optimize_step.csv`` (one row
-per method: ``initial``, ``paper``, ``es_5``, ``es_10``, ``es``, ``ipopt``,
-``ipopt_from_es``; the design, ``cost``, criteria in SI units, ``nfev``,
-``seconds``, ...), ``optimize_step_es_history.csv`` (every generation of
-every ES run, ``run`` = its generation budget), ``optimize_step_table.md``
-(Table 7 with our columns, the criteria, the cost, the verdicts),
-``optimize_step_agreement.csv``, ``optimize_step_convergence.png`` with its
-data ``optimize_step_convergence.csv`` (the horizontal lines of the plot are
-the ``cost`` of rows ``initial``, ``paper`` and ``ipopt`` of the results
-CSV), and ``optimize_step_inputs.json`` (every input: flags, weights, bounds,
-software versions).
+Outputs in ``--out`` (default ``results/``), named as those of
+``optimize_random.py`` with the prefix ``optimize_step`` (the table is
+Table 7); the wall times in ``optimize_step_timing.json``.
 
 Examples, from the project root::
 
