@@ -109,41 +109,25 @@ def _number(text, kind=float):
     return value
 
 
-def finite_float(text):
-    """A finite real number."""
-    return _number(text)
+def _checked(kind, low, strict, doc):
+    """An argument type: a number of ``kind`` that is > ``low`` (``strict``) or >= ``low``."""
+    rule = f"{'>' if strict else '>='} {low}" if low is not None else None
+
+    def check(text):
+        value = _number(text, kind)
+        if low is not None and not (value > low if strict else value >= low):
+            what = "an integer " if kind is int else ""
+            raise argparse.ArgumentTypeError(f"must be {what}{rule}, got {text!r}")
+        return value
+    check.__doc__ = doc
+    return check
 
 
-def positive_float(text):
-    """A finite real number > 0."""
-    value = _number(text)
-    if not value > 0:
-        raise argparse.ArgumentTypeError(f"must be > 0, got {text!r}")
-    return value
-
-
-def nonnegative_float(text):
-    """A finite real number >= 0."""
-    value = _number(text)
-    if not value >= 0:
-        raise argparse.ArgumentTypeError(f"must be >= 0, got {text!r}")
-    return value
-
-
-def positive_int(text):
-    """An integer >= 1."""
-    value = _number(text, int)
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"must be an integer >= 1, got {text!r}")
-    return value
-
-
-def nonnegative_int(text):
-    """An integer >= 0."""
-    value = _number(text, int)
-    if value < 0:
-        raise argparse.ArgumentTypeError(f"must be an integer >= 0, got {text!r}")
-    return value
+finite_float = _checked(float, None, False, "A finite real number.")
+positive_float = _checked(float, 0, True, "A finite real number > 0.")
+nonnegative_float = _checked(float, 0, False, "A finite real number >= 0.")
+positive_int = _checked(int, 1, False, "An integer >= 1.")
+nonnegative_int = _checked(int, 0, False, "An integer >= 0.")
 
 
 def param_assignment(text):

@@ -333,27 +333,38 @@ def _findings(frame, stat, counts, tol):
 
 def _plot(frame, stat, findings, path, base_c, base_v, horizon, dt, cutoff):
     """Four panels: optimum and cost vs seeds, optimum vs speed, optimum vs class."""
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    import textwrap
+
+    import _figures
 
     # the variables' own palette, apart from the systems' grey, blue and orange-red
     colors = dict(zip(VARIABLES, ("#2a8a3a", "#8a3fb0", "#c9a100", "#17a2b8")))
-    fig, axes = plt.subplots(2, 2, figsize=(11, 8.5))
+    fig, axes = _figures.new_figure(2, 2, width=11, row_height=3.7, title="\n".join(
+        textwrap.wrap("twin-accumulator robust design: " + findings["summary"][-1], 110)))
     seeds = frame[frame.series == "seeds"].sort_values("n_seeds")
     base = stat[(base_c, base_v, 0.0)]
-    ax = axes[0, 0]
-    for n, s_stat in zip(VARIABLES, _unit(base["x"])):
-        ax.plot(seeds.n_seeds, seeds[f"s_{n}"], "o-", color=colors[n], label=n)
-        ax.axhline(s_stat, color=colors[n], ls=":", lw=1)
-    ax.set_xscale("log", base=2)
-    ax.set_xticks(seeds.n_seeds.to_numpy(), [str(k) for k in seeds.n_seeds])
-    ax.set_ylim(-0.05, 1.05)
-    ax.set_xlabel("road seeds averaged")
-    ax.set_ylabel("optimum, fraction of bound range (-)")
-    ax.set_title(f"ES optimum vs seeds (dotted: stationary optimum)\nclass {base_c}, "
-                 f"{base_v:g} m/s, {horizon:g} s at {dt:g} s", fontsize="small")
-    ax.legend(fontsize="small", ncol=2)
+
+    def optimum(ax, x, grp, xlabel, title, ls="-", legend=True, marks=None):
+        """The optimum of every variable, as a fraction of its range, against ``x``."""
+        for n in VARIABLES:
+            ax.plot(x, grp[f"s_{n}"], "o" + ls, color=colors[n], label=n if legend else None)
+            if marks is not None:
+                ax.axhline(marks[n], color=colors[n], ls=":", lw=1)
+        ax.set_ylim(-0.05, 1.05)
+        _figures.finish(ax, xlabel, "optimum, fraction of bound range (-)", title,
+                        legend=False)
+        if legend:
+            ax.legend(fontsize="small", ncol=2)
+
+    def log2_ticks(ax):
+        ax.set_xscale("log", base=2)
+        ax.set_xticks(seeds.n_seeds.to_numpy(), [str(k) for k in seeds.n_seeds])
+
+    optimum(axes[0, 0], seeds.n_seeds, seeds, "road seeds averaged",
+            f"ES optimum vs seeds (dotted: stationary optimum)\nclass {base_c}, "
+            f"{base_v:g} m/s, {horizon:g} s at {dt:g} s",
+            marks=dict(zip(VARIABLES, _unit(base["x"]))))
+    log2_ticks(axes[0, 0])
 
     ax = axes[0, 1]
     ax.errorbar(seeds.n_seeds, seeds.cost, yerr=seeds.cost_std, fmt="o-", capsize=3,
@@ -364,46 +375,20 @@ def _plot(frame, stat, findings, path, base_c, base_v, horizon, dt, cutoff):
     ax.plot(seeds.n_seeds, seeds.cost_stationary, "^-", color="0.55",
             label="stationary cost of the optimum")
     ax.axhline(base["cost"], color="k", ls=":", lw=1, label="stationary optimum")
-    ax.set_xscale("log", base=2)
-    ax.set_xticks(seeds.n_seeds.to_numpy(), [str(k) for k in seeds.n_seeds])
-    ax.set_xlabel("road seeds averaged")
-    ax.set_ylabel("cost J (-)")
-    ax.set_title("cost of the seed-mean optimum", fontsize="small")
-    ax.legend(fontsize="small")
+    log2_ticks(ax)
+    _figures.finish(ax, "road seeds averaged", "cost J (-)", "cost of the seed-mean optimum")
 
-    ax = axes[1, 0]
+    extra = f"; dashed: f0 = {cutoff:g} cycles/m x v" if cutoff > 0 else ""
     for series, ls in (("speed", "-"), ("speed_cutoff", "--")):
         grp = frame[frame.series == series]
-        for n in VARIABLES:
-            ax.plot(grp.speed, grp[f"s_{n}"], "o" + ls, color=colors[n],
-                    label=n if series == "speed" else None)
-    ax.set_ylim(-0.05, 1.05)
-    ax.set_xlabel("speed (m/s)")
-    ax.set_ylabel("optimum, fraction of bound range (-)")
-    extra = f"; dashed: f0 = {cutoff:g} cycles/m x v" if cutoff > 0 else ""
-    ax.set_title(f"ES optimum vs speed, class {base_c} (solid: f0 = 0{extra})",
-                 fontsize="small")
-    ax.legend(fontsize="small", ncol=2)
-
-    ax = axes[1, 1]
+        optimum(axes[1, 0], grp.speed, grp, "speed (m/s)",
+                f"ES optimum vs speed, class {base_c} (solid: f0 = 0{extra})", ls=ls,
+                legend=series == "speed")
     grp = frame[frame.series == "class"]
-    pos = np.arange(len(grp))
-    for n in VARIABLES:
-        ax.plot(pos, grp[f"s_{n}"], "o-", color=colors[n], label=n)
-    ax.set_xticks(pos, list(grp.road_class))
-    ax.set_ylim(-0.05, 1.05)
-    ax.set_xlabel("ISO 8608 road class")
-    ax.set_ylabel("optimum, fraction of bound range (-)")
-    ax.set_title(f"ES optimum vs road class, {base_v:g} m/s", fontsize="small")
-    ax.legend(fontsize="small", ncol=2)
-    for ax in axes.flat:
-        ax.grid(True, lw=0.3)
-    import textwrap
-    fig.suptitle("\n".join(textwrap.wrap("twin-accumulator robust design: "
-                                          + findings["summary"][-1], 110)), fontsize="small")
-    fig.tight_layout()
-    fig.savefig(path, format="png", dpi=110)
-    plt.close(fig)
+    optimum(axes[1, 1], np.arange(len(grp)), grp, "ISO 8608 road class",
+            f"ES optimum vs road class, {base_v:g} m/s")
+    axes[1, 1].set_xticks(np.arange(len(grp)), list(grp.road_class))
+    _figures.save(fig, path)
 
 
 main = _cli.entry(build_parser, _run)

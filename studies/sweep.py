@@ -380,22 +380,21 @@ def _optima(args, table, variables, scenarios, weights):
 
 def _plot(mean, variables, heat, best, optima, plan, path, title, n_scenarios):
     """The heat map (or, for one variable, the cost curve) as a PNG."""
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    import _figures
 
     label = lambda v: f"{v} ({UNITS.get(v, '')})"  # noqa: E731
     what = ("cost J (passive car = 1)" if n_scenarios == 1
             else f"cost J (passive car = 1), mean over {n_scenarios} road seeds")
-    marks = {"ES": ("o", "tab:red"), "IPOPT": ("^", "tab:orange")}
-    fig, ax = plt.subplots(figsize=(7.5, 6))
+    marks = {"ES": ("o", "#8a3fb0"), "IPOPT": ("^", "#c9a100")}  # apart from the systems
+    fig, axes = _figures.new_figure(1, 1, width=7.5, row_height=5.0)
+    ax = axes[0, 0]
     if len(variables) == 1:
         v = variables[0]
         m = mean.sort_values(v)
         ax.plot(m[v], m["cost_mean"], "k.-", lw=1)
         for name, opt in optima.items():
             ax.axvline(opt[v], color=marks[name][1], ls="--", label=f"{name} optimum")
-        ax.plot(best[v], best["cost_mean"], "*", color="tab:blue", ms=14, label="best design")
+        ax.plot(best[v], best["cost_mean"], "*", color="k", ms=14, label="best design")
         ax.set_xlabel(label(v))
         ax.set_ylabel(what)
         sub = ""
@@ -428,9 +427,7 @@ def _plot(mean, variables, heat, best, optima, plan, path, title, n_scenarios):
         ax.set_ylabel(label(y))
     ax.legend(loc="best", fontsize="small", framealpha=0.85)
     ax.set_title(title + ("\n" + sub if sub else ""), fontsize="small")
-    fig.tight_layout()
-    fig.savefig(path, format="png", dpi=120)
-    plt.close(fig)
+    _figures.save(fig, path)
 
 
 main = _cli.entry(build_parser, _run)
