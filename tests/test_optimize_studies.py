@@ -2,7 +2,7 @@
 
 Each script runs once with ``--quick`` into a temporary folder, in-process
 (``main([...])``). The written rows are checked against computations made
-here: the Table 3 cost from a problem built with design.scenarios, and every
+here: the Table 3 cost from a problem built with design.paper, and every
 reported criterion from a fresh simulation of the reported design
 (design.shooting.MultipleShooting histories, RMS values with numpy, the cost
 normalised by a passive car simulated here). No expected optimum is written
@@ -20,8 +20,9 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from design.cost import TABLE5_BOUNDS, Weights
-from design.scenarios import Scenario, twin_problem
+from design.cost import Weights
+from design.paper import TABLE5_BOUNDS, twin_problem
+from design.scenario import Scenario
 from design.shooting import MultipleShooting
 from models import TwinParameters, passive, twin
 from models.road import RandomRoad, StepRoad

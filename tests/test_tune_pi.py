@@ -20,8 +20,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from design.cost import TABLE5_BOUNDS
-from design.scenarios import PI_BOUNDS
+from design.paper import PI_BOUNDS, TABLE5_BOUNDS
 from design.shooting import MultipleShooting
 from models import ActiveParameters, active_pi, passive
 from models.road import RandomRoad, StepRoad
