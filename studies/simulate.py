@@ -283,7 +283,7 @@ def _plot(history, path, args):
               (["dtl"], "dynamic tire load\nkt (xo - xu) (N)"),
               (["fa"], "actuator force\nFa (N)")]
     panels = [(c, y) for c, y in panels if any(k in history for k in c)]
-    colour = _figures.COLOURS[args.model]
+    colour = _figures.COLOURS.get(args.model, _figures.COLOURS["twin"])  # a new model: blue
     styles = {"xo": _figures.EXTRA["road"] | {"ls": "-"},
               "acc_wk": {"color": _figures.EXTRA["reference"]["color"], "ls": "-",
                          "label": "acc_wk (Wk weighted)"}}
