@@ -23,7 +23,7 @@ from .scenario import Scenario
 
 __all__ = ["TABLE3", "TABLE4", "WEIGHTS", "DESIGN_VARIABLES", "TABLE5_BOUNDS", "PI_VARIABLES",
            "PI_BOUNDS", "TABLE6", "TABLE7", "TABLE8", "PAPER_TABLES", "RANDOM", "STEP",
-           "twin_problem", "pi_problem", "active_on_twin"]
+           "twin_problem", "pi_problem"]
 
 TABLE3 = {"passive": PassiveParameters(), "twin": TwinParameters(),
           "active": ActiveParameters()}
@@ -73,21 +73,6 @@ STEP = Scenario("step", horizon=10.0, dt=1e-3, height=0.02, step_time=2.0)
 """The step scenario: 0.02 m at t = 2 s, 10 s at 1 ms."""
 
 
-def active_on_twin(twin_params, **gains):
-    """Active parameters on a twin-accumulator network.
-
-    Parameters
-    ----------
-    twin_params : TwinParameters or mapping
-        The passive network the controller acts on (extra keys are ignored).
-    **gains
-        ``kp``, ``ki``, ``fmax`` (defaults of :class:`~models.ActiveParameters`).
-    """
-    tp = twin_params if isinstance(twin_params, dict) else twin_params.as_dict()
-    return ActiveParameters(**{k: v for k, v in tp.items() if k in TwinParameters.names()},
-                            **gains)
-
-
 def twin_problem(scenario=RANDOM, stationary=False, **kw):
     """The twin-accumulator design problem of Table 5 on ``scenario``.
 
@@ -123,7 +108,7 @@ def pi_problem(scenario, twin_params, stationary=False, **kw):
     from .problem import StationaryProblem, TimeDomainProblem
     kw.setdefault("variables", PI_VARIABLES)
     kw.setdefault("bounds", PI_BOUNDS)
-    kw.setdefault("params", active_on_twin(twin_params))
+    kw.setdefault("params", ActiveParameters.from_twin(twin_params))
     if stationary:
         return StationaryProblem(active_pi("skyhook"), scenario, **kw)
     return TimeDomainProblem(active_pi(), scenario, **kw)

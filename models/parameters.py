@@ -202,3 +202,22 @@ class ActiveParameters(TwinParameters):
 
     _rules = {**TwinParameters._rules, "kp": NONNEGATIVE, "ki": NONNEGATIVE,
               "fmax": Rule(finite=False, hint="use inf for an unlimited actuator")}
+
+    @classmethod
+    def from_twin(cls, twin_params, **gains):
+        """The active strut on a twin-accumulator network.
+
+        Parameters
+        ----------
+        twin_params : TwinParameters or mapping
+            The passive network the controller acts on (fields beyond the
+            strut's, such as another design's gains, are ignored).
+        **gains
+            ``kp``, ``ki``, ``fmax`` (the defaults of this class when omitted).
+
+        Returns
+        -------
+        ActiveParameters
+        """
+        tp = twin_params if isinstance(twin_params, dict) else twin_params.as_dict()
+        return cls(**{k: tp[k] for k in TwinParameters.names()}, **gains)

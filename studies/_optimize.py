@@ -17,7 +17,8 @@ This module holds what the two scripts share, in the order they use it:
 * :func:`compare`: the agreement verdicts, with the cost along the worst
   variable when two optima disagree;
 * :func:`write_outputs` and :func:`print_report`: the files in ``--out`` and
-  the text report.
+  the text report;
+* :func:`run`: the whole flow after each study's own setup (its road).
 
 Every row is evaluated by the same time-domain problem (the same road
 realisations, the same passive reference), so the ``cost`` column of every
@@ -27,7 +28,6 @@ to 1e-8 of a range outside a bound (its bound relaxation); its design is
 clipped onto the bounds before it is evaluated and reported.
 """
 
-import json
 import math
 import sys
 import time
@@ -37,10 +37,12 @@ import numpy as np
 import pandas as pd
 
 import _cli
+import _report
 
-from design.cost import DESIGN_VARIABLES, TABLE5_BOUNDS, Weights
-from design.optimize import ES_DEFAULTS, agreement, evaluate_row, run_es, run_ipopt
-from design.scenarios import PAPER_TABLES
+from design.cost import Weights
+from design.optimize import ES_DEFAULTS, agreement, minimize
+from design.paper import DESIGN_VARIABLES, PAPER_TABLES, TABLE5_BOUNDS
+from design.problem import StationaryProblem, TimeDomainProblem
 from models import TwinParameters, twin
 
 __all__ = ["VARIABLES", "UNITS", "COLUMNS", "PAPER", "QUICK", "add_arguments", "resolve",
@@ -51,15 +53,11 @@ DEFAULT_OUT = "results"
 """Output folder, relative to the project root unless ``--out`` says otherwise."""
 
 VARIABLES = DESIGN_VARIABLES
-UNITS = {"c1": "N s/m", "k1": "N/m", "c2": "N s/m", "k2": "N/m"}
-CRITERIA = {  # criterion: (unit, meaning), in report order
-    "acc_wk_rms": ("m/s^2", "body acceleration RMS, ISO 2631-1 Wk weighted"),
-    "acc_rms": ("m/s^2", "body acceleration RMS, unweighted"),
-    "dtl_rms": ("N", "dynamic tire load RMS"),
-    "sws_rms": ("m", "suspension working space (travel) RMS"),
-}
+UNITS = _report.UNITS
+CRITERIA = ("acc_wk_rms", "acc_rms", "dtl_rms", "sws_rms")
+"""The criteria of the Markdown table, in its order."""
 COLUMNS = ("method", *VARIABLES, "cost", "acc_rms", "acc_wk_rms", "dtl_rms", "sws_rms",
-           "nfev", "seconds")
+           "nfev")
 """The leading columns of the results CSV, in this order."""
 EXTRA = ("nit", "success", "message", "active_bounds", "generations", "sigma_final",
          "n_failed", "max_gap", "cost_stationary")
@@ -72,7 +70,7 @@ QUICK = {"generations": 12, "runs": (3, 6), "shooting": 4,
 """``--quick``: a smoke run of the whole study in seconds (a test runs it)."""
 
 TABLE = {"random": "table6_random", "step": "table7_step"}
-"""The paper's table of optima per road (design.scenarios.PAPER_TABLES)."""
+"""The paper's table of optima per road (design.paper.PAPER_TABLES)."""
 
 
 # ---------------------------------------------------------------- command line
@@ -88,12 +86,7 @@ def add_arguments(p):
                         "with the same --seed; budgets >= --generations are dropped "
                         f"(default {' '.join(map(str, PAPER['runs']))}, "
                         f"--quick {' '.join(map(str, QUICK['runs']))})")
-    g.add_argument("--mu", type=_cli.positive_int, default=PAPER["mu"], help="parents")
-    g.add_argument("--lam", type=_cli.positive_int, default=PAPER["lam"],
-                   help="offspring per generation (> --mu)")
-    g.add_argument("--sigma0", type=_cli.positive_float, default=ES_DEFAULTS["sigma0"],
-                   help="initial step size, as a fraction of each bound range (<= 0.5)")
-    g.add_argument("--seed", type=_cli.nonnegative_int, default=1, help="seed of the ES")
+    _cli.add_es(g, PAPER["mu"], PAPER["lam"], ES_DEFAULTS["sigma0"])
     g = p.add_argument_group("cost (paper Table 4, normalised by the passive car of Table 3)")
     g.add_argument("--weights", type=_cli.nonnegative_float, nargs=3, metavar=("A", "D", "S"),
                    default=[0.5, 0.45, 0.05],
@@ -118,8 +111,7 @@ def add_arguments(p):
                    help="IPOPT Hessian")
     g.add_argument("--no-ipopt", action="store_true", help="skip the IPOPT runs")
     g = p.add_argument_group("output")
-    g.add_argument("--out", metavar="DIR", default=None,
-                   help=f"folder of the output files (default: {DEFAULT_OUT}/ of the project)")
+    _cli.add_output(g)
     g.add_argument("--quick", action="store_true",
                    help=f"short smoke run: defaults --generations {QUICK['generations']}, "
                         f"--runs {' '.join(map(str, QUICK['runs']))}, --shooting "
@@ -152,19 +144,11 @@ def resolve(args, kind):
          "shooting": pick("shooting"), "hessian": args.hessian, "ipopt": not args.no_ipopt}
     runs = pick("runs")
     s["budgets"] = sorted({g for g in runs if g < s["generations"]}) + [s["generations"]]
-    if not args.mu < args.lam:
-        raise _cli.UsageError(f"--lam {args.lam} must be > --mu {args.mu}: (mu, lambda) "
-                              "selection needs more offspring than parents")
-    if args.sigma0 > 0.5:
-        raise _cli.UsageError(f"--sigma0 {args.sigma0:g}: the step size is a fraction of the "
-                              "bound range and is capped at 0.5; choose 0 < sigma0 <= 0.5")
+    _cli.check_es(args.mu, args.lam, args.sigma0)
     s["horizon"] = args.horizon if args.horizon is not None else base["horizon"][kind]
-    ratio = s["horizon"] / s["dt"]
-    n = round(ratio)
-    if n < 1 or abs(ratio - n) > 1e-9 * max(ratio, 1.0):
-        raise _cli.UsageError(f"--horizon {s['horizon']:g} s must be a multiple of "
-                              f"--dt {s['dt']:g} s")
-    s["n"] = int(n)
+    s["n"] = _cli.samples(s["horizon"], s["dt"])
+    if kind == "step":
+        _cli.check_step(args.height, args.step_time, s["horizon"], s["dt"])
     if s["n"] % s["shooting"]:
         divisors = [d for d in (1, 2, 4, 5, 8, 10, 20, 25, 40, 50, 100) if s["n"] % d == 0]
         raise _cli.UsageError(f"--shooting {s['shooting']} must divide the {s['n']} samples "
@@ -186,10 +170,7 @@ def resolve(args, kind):
     if len(fixed) == len(VARIABLES):
         raise _cli.UsageError("--fix: every design variable is fixed, nothing to optimise")
     s["fixed"] = {v: float(fixed[v]) for v in VARIABLES if v in fixed}
-    out = Path(args.out) if args.out is not None else ROOT / DEFAULT_OUT
-    if out.exists() and not out.is_dir():
-        raise _cli.UsageError(f"--out {args.out}: exists and is not a folder")
-    s["out"] = out
+    s["out"] = _cli.output_dir(args.out, default=ROOT / DEFAULT_OUT)
     return s
 
 
@@ -197,7 +178,7 @@ def inputs_record(script, argv, args, settings, scenario_info):
     """Every input of the run as a JSON-ready dict (no machine paths)."""
     from design.jit import compiler
     flags = vars(args).copy()
-    return _cli.json_ready({
+    return _report.json_ready({
         "script": script,
         "argv": list(argv),
         "flags": flags,
@@ -216,9 +197,51 @@ def inputs_record(script, argv, args, settings, scenario_info):
                                                     ("ms", "mu", "kt", "c1", "k1")}},
         "ipopt": {"run": settings["ipopt"], "shooting_intervals": settings["shooting"],
                   "hessian": settings["hessian"]},
-        "versions": _cli.versions(),
+        "versions": _report.versions(),
         "jit_compiler": compiler(),
     })
+
+
+# ---------------------------------------------------------------- the flow
+
+def run(kind, prefix, argv, args, settings, scenario, scenario_text, info, title, t_start):
+    """The study's flow after the setup: optimise, compare, write, report.
+
+    The start and the paper's design are evaluated; the ES runs; IPOPT from
+    Table 3 and from the ES optimum (and on the stationary cost for the random
+    road); then the verdicts, the files in ``settings["out"]`` and the text
+    report on stdout. Returns the exit code (0).
+    """
+    log = _cli.progress(args.quiet)
+    write_inputs(prefix, settings["out"],
+                 inputs_record(f"{prefix}.py", argv, args, settings, info))
+    log(f"twin-accumulator design, {kind} road: {scenario_text}")
+    stationary = kind == "random"
+    study = Study(kind, scenario, settings, stationary=stationary, log=log)
+
+    # ---- optimise ----
+    rows = [study.evaluate(study.initial_x, "initial"), study.evaluate(study.paper_x, "paper")]
+    es_rows, history = study.es()
+    rows += es_rows
+    if settings["ipopt"]:
+        es_x = [es_rows[-1][v] for v in VARIABLES]
+        starts = [(study.initial_x, "ipopt", False), (es_x, "ipopt_from_es", False)]
+        if stationary:
+            starts.append((study.initial_x, "ipopt_stationary", True))
+        for x0, method, on_stationary in starts:
+            row = study.ipopt(x0, method, stationary=on_stationary)
+            if row is not None:
+                rows.append(row)
+
+    # ---- report ----
+    verdicts = compare(study, rows)
+    reproducible = es_reproducibility(history)
+    wall = time.perf_counter() - t_start
+    md = markdown(kind, title, rows, verdicts, reproducible, settings, scenario_text)
+    paths = write_outputs(prefix, settings["out"], rows, history, verdicts, md, title,
+                          reproducible, wall)
+    print_report(rows, verdicts, reproducible, paths, wall)
+    return 0
 
 
 # ---------------------------------------------------------------- the study
@@ -229,7 +252,7 @@ class Study:
     Parameters
     ----------
     kind : {"random", "step"}
-    scenario : design.scenarios.Scenario
+    scenario : design.scenario.Scenario
     settings : dict
         From :func:`resolve`.
     stationary : bool
@@ -248,17 +271,15 @@ class Study:
         # The problem of all four variables evaluates any full design (initial,
         # paper); the optimisers search the free ones (the same problem if
         # nothing is fixed: same roads, same reference, same cost).
-        self.full = scenario.problem(model, VARIABLES, TABLE5_BOUNDS, weights=weights, N=N)
-        self.problem = (self.full if not fixed else
-                        scenario.problem(model, self.free, TABLE5_BOUNDS, params=self.params,
-                                         weights=weights, N=N))
+        kw = dict(bounds=TABLE5_BOUNDS, weights=weights)
+        self.full = TimeDomainProblem(model, scenario, variables=VARIABLES, N=N, **kw)
+        self.problem = (self.full if not fixed else TimeDomainProblem(
+            model, scenario, variables=self.free, params=self.params, N=N, **kw))
         self.stationary = self.stationary_full = None
         if stationary:
-            self.stationary_full = scenario.stationary(model, VARIABLES, TABLE5_BOUNDS,
-                                                       weights=weights)
-            self.stationary = (self.stationary_full if not fixed else
-                               scenario.stationary(model, self.free, TABLE5_BOUNDS,
-                                                   params=self.params, weights=weights))
+            self.stationary_full = StationaryProblem(model, scenario, variables=VARIABLES, **kw)
+            self.stationary = (self.stationary_full if not fixed else StationaryProblem(
+                model, scenario, variables=self.free, params=self.params, **kw))
         self.paper_x = np.array([PAPER_TABLES[TABLE[kind]][v][1] for v in VARIABLES], float)
         self.initial_x = self.complete(self.problem.x0)
 
@@ -280,9 +301,13 @@ class Study:
     def evaluate(self, x, method):
         """Row of a full design evaluated on the study's cost."""
         t0 = time.perf_counter()
-        row = evaluate_row(self.full, x, method)
+        row = _report.design_row(self.full, x, method)
         row.update(nfev=1, seconds=time.perf_counter() - t0, success=True,
                    message="evaluated", active_bounds="")
+        if not math.isfinite(row["cost"]):
+            raise _cli.StudyError(
+                f"the {method} design has no finite cost ({row['cost']}): the simulation "
+                "diverges or the passive reference is zero; check the road and --dt")
         return self._finish(row)
 
     # ---- optimisers ----
@@ -301,11 +326,21 @@ class Study:
                          f"mean {h['mean']:.6f}  step {h['sigma_mean']:.3g}  "
                          f"{time.perf_counter() - t0:6.1f} s")
 
-            row, hist, res = run_es(self.problem, generations=g, mu=s["mu"], lam=s["lam"],
-                                    sigma0=s["sigma0"], seed=s["seed"], callback=progress)
+            res = minimize(self.problem, "es", generations=g, mu=s["mu"], lam=s["lam"],
+                           sigma0=s["sigma0"], seed=s["seed"], callback=progress)
+            row, hist = _report.result_row(self.problem, res), res.history
             row["method"] = "es" if g == s["budgets"][-1] else f"es_{g}"
             row["generations"] = g
             row["sigma_final"] = float(hist["sigma_mean"].iloc[-1])
+            if not math.isfinite(row["cost"]):
+                raise _cli.StudyError(
+                    f"no candidate of the {g}-generation ES run has a finite cost "
+                    f"({row['n_failed']} of {row['nfev']} evaluations failed): the "
+                    "simulations diverge or the reference is zero; check the road "
+                    "(--height) and the time step (--dt)")
+            if row["n_failed"]:
+                self.log(f"  es[{g}]: {row['n_failed']} of {row['nfev']} candidates failed "
+                         "(non-finite cost, counted as inf)")
             rows.append(self._finish(row))
             hist.insert(0, "run", g)
             histories.append(hist)
@@ -320,7 +355,8 @@ class Study:
         self.log(f"IPOPT ({method}) on {what}, {self.s['hessian']} Hessian, from "
                  + ", ".join(f"{v} = {xi:.6g}" for v, xi in zip(VARIABLES, x0)))
         try:
-            row, res = run_ipopt(problem, x0=x0_free, hessian=self.s["hessian"], method=method)
+            res = minimize(problem, "ipopt", x0=x0_free, hessian=self.s["hessian"])
+            row = _report.result_row(problem, res, method)
         except RuntimeError as exc:  # a CasADi failure: report it, keep the study
             self.log(f"  IPOPT ({method}) failed: {_cli.one_line(exc)}")
             return None
@@ -329,7 +365,7 @@ class Study:
         # objective is kept as cost_stationary).
         x = np.clip(res.x, problem.bounds[:, 0], problem.bounds[:, 1])
         own = row
-        row = evaluate_row(self.problem, x, method)
+        row = _report.design_row(self.problem, x, method)
         for k in ("nfev", "nit", "seconds", "success", "message", "active_bounds", "max_gap"):
             if k in own:
                 row[k] = own[k]
@@ -384,8 +420,9 @@ class Study:
 
 
 def table(rows):
-    """Rows as a DataFrame, the required columns first."""
-    frame = pd.DataFrame(rows)
+    """Rows as a DataFrame, the required columns first (no timings: they go to
+    the timing JSON)."""
+    frame = pd.DataFrame(rows).drop(columns="seconds", errors="ignore")
     cols = [c for c in COLUMNS if c in frame] + [c for c in EXTRA if c in frame]
     cols += [c for c in frame if c not in cols]
     return frame[cols]
@@ -480,13 +517,10 @@ def es_reproducibility(history):
 
 # ---------------------------------------------------------------- outputs
 
-def _fmt(value, digits=6):
-    if value is None or (isinstance(value, float) and math.isnan(value)):
-        return "-"
-    return _cli.fmt(float(value), digits)
+_fmt = _report.cell
 
 
-def markdown(kind, title, rows, verdicts, reproducible, settings, scenario_text, wall):
+def markdown(kind, title, rows, verdicts, reproducible, settings, scenario_text):
     """The Table 6/7-like Markdown report."""
     by = {r["method"]: r for r in rows}
     number = {"random": 6, "step": 7}[kind]
@@ -502,8 +536,8 @@ def markdown(kind, title, rows, verdicts, reproducible, settings, scenario_text,
         fixed = " (fixed)" if v in settings["fixed"] else ""
         lines.append(f"| {v}{fixed} | {UNITS[v]} | "
                      + " | ".join(_fmt(by[m][v], 5) for m, _ in cols) + " |")
-    for c, (unit, _) in CRITERIA.items():
-        lines.append(f"| {c} | {unit} | " + " | ".join(_fmt(by[m].get(c)) for m, _ in cols)
+    for c in CRITERIA:
+        lines.append(f"| {c} | {_report.MEANING[c][0]} | " + " | ".join(_fmt(by[m].get(c)) for m, _ in cols)
                      + " |")
     lines.append("| **J (cost)** | - | " + " | ".join(f"**{_fmt(by[m]['cost'])}**"
                                                     for m, _ in cols) + " |")
@@ -524,8 +558,7 @@ def markdown(kind, title, rows, verdicts, reproducible, settings, scenario_text,
     if not verdicts:
         lines.append("- not checked: IPOPT was not run (--no-ipopt)")
     for v in verdicts:
-        mark = ("AGREE" if v["agree"] else "DISAGREE") if v["kind"] == "check" else "info"
-        lines.append(f"- **{v['a']} vs {v['b']}: {mark}**: {v['verdict']}")
+        lines.append(f"- **{v['a']} vs {v['b']}: {_report.verdict_mark(v)}**: {v['verdict']}")
         if v["explanation"]:
             lines.append(f"  - why: {v['explanation']}")
     lines += ["", "## ES runs", "",
@@ -536,56 +569,49 @@ def markdown(kind, title, rows, verdicts, reproducible, settings, scenario_text,
         lines.append(f"- the {g}-generation run {'repeats exactly' if same else 'differs from'}"
                      f" the first {g} generations of the {settings['generations']}-generation run")
     es_rows = [r for r in rows if r["method"].startswith("es")]
-    lines += ["", "| run | generations | nfev | cost | " + " | ".join(VARIABLES) + " | seconds |",
-              "|---|---:|---:|---:|" + "---:|" * len(VARIABLES) + "---:|"]
-    for r in sorted(es_rows, key=lambda r: r["generations"]):
-        lines.append(f"| {r['method']} | {r['generations']} | {r['nfev']} | {_fmt(r['cost'])} | "
-                     + " | ".join(_fmt(r[v], 5) for v in VARIABLES) + f" | {r['seconds']:.1f} |")
-    lines += ["", f"Wall time of the study: {wall:.1f} s.", ""]
+    lines += ["", _report.md_table(
+        ["run", "generations", "nfev", "cost", *VARIABLES],
+        [[r["method"], r["generations"], r["nfev"], _fmt(r["cost"])]
+         + [_fmt(r[v], 5) for v in VARIABLES]
+         for r in sorted(es_rows, key=lambda r: r["generations"])],
+        "lrrr" + "r" * len(VARIABLES)), ""]
     return "\n".join(lines)
 
 
 def plot_convergence(history, rows, path, title, reproducible=None):
     """Best cost so far per generation of each ES run, with reference levels.
 
-    The longest run is drawn first and widest, so shorter runs that repeat
-    its first generations stay visible on top of it.
+    The longest run is drawn first and widest (all in the twin's colour), so
+    shorter runs that repeat its first generations stay visible on top of it.
     """
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    import _figures
 
     by = {r["method"]: r for r in rows}
     reproducible = reproducible or {}
-    fig, ax = plt.subplots(figsize=(8, 5))
+    fig, axes = _figures.new_figure(1, 1, width=8, row_height=4.0, title=title)
+    ax = axes[0, 0]
     runs = sorted(history["run"].unique(), reverse=True)
-    markers = ("o", "s", "^", "v", "D", "x")
     for i, g in enumerate(runs):
         h = history[history["run"] == g]
         note = " (= start of the longest)" if reproducible.get(int(g)) else ""
-        ax.step(h["generation"], h["best_so_far"], where="post", marker=markers[i % 6],
+        ax.step(h["generation"], h["best_so_far"], where="post", marker="os^vDx"[i % 6],
                 ms=3 + 2 * (len(runs) - i), lw=1 + 1.5 * (len(runs) - 1 - i), alpha=0.8,
+                color=("#1f5fbf", "#6f9be0", "#a9c4ef", "#0b2f66")[i % 4],
                 label=f"ES, {g} generations{note}")
     styles = {"initial": ("0.5", ":", "initial (Table 3)"),
-              "paper": ("tab:red", "-.", "paper optimum"),
+              "paper": (_figures.EXTRA["paper"]["color"], "-.", "paper optimum"),
               "ipopt": ("k", "--", "IPOPT (from Table 3)")}
     for m, (color, ls, label) in styles.items():
         if m in by:
             ax.axhline(by[m]["cost"], color=color, ls=ls, lw=1,
                        label=f"{label}: {by[m]['cost']:.4f}")
-    ax.set_xlabel("generation")
-    ax.set_ylabel("best cost so far, J (passive car = 1)")
-    ax.set_title(title, fontsize="medium")
-    ax.grid(True, lw=0.3)
-    ax.legend(fontsize="small")
-    fig.tight_layout()
-    fig.savefig(path, format="png", dpi=120)
-    plt.close(fig)
+    _figures.finish(ax, "generation", "best cost so far, J (-) (passive car = 1)")
+    _figures.save(fig, path)
 
 
-def write_outputs(prefix, out, rows, history, verdicts, md, title, reproducible=None):
-    """Write the CSVs, the Markdown table and the convergence plot; return the paths."""
-    out.mkdir(parents=True, exist_ok=True)
+def write_outputs(prefix, out, rows, history, verdicts, md, title, reproducible=None, wall=None):
+    """Write the CSVs, the Markdown table, the convergence plot and the timing
+    JSON; return the paths."""
     paths = {"results": out / f"{prefix}.csv",
              "history": out / f"{prefix}_es_history.csv",
              "table": out / f"{prefix}_table.md",
@@ -605,23 +631,14 @@ def write_outputs(prefix, out, rows, history, verdicts, md, title, reproducible=
     curves = history[["run", "generation", "nfev", "best_so_far", "best", "mean", "sigma_mean"]]
     curves.to_csv(paths["plot_data"], index=False)
     plot_convergence(history, rows, paths["plot"], title, reproducible)
+    paths["timing"] = _report.write_timing(out, prefix, wall, methods={
+        r["method"]: r.get("seconds") for r in rows})
     return paths
 
 
 def write_inputs(prefix, out, record):
     """Write the inputs JSON (before the runs: inputs beside outputs)."""
-    out.mkdir(parents=True, exist_ok=True)
-    path = out / f"{prefix}_inputs.json"
-    path.write_text(json.dumps(record, indent=2, allow_nan=False) + "\n")
-    return path
-
-
-def _shown(path):
-    """A path for the report: relative to the working directory when inside it."""
-    try:
-        return str(Path(path).resolve().relative_to(Path.cwd().resolve()))
-    except ValueError:
-        return str(path)
+    return _report.write_json(out / f"{prefix}_inputs.json", record)
 
 
 def print_report(rows, verdicts, reproducible, paths, wall, file=None):
@@ -631,18 +648,17 @@ def print_report(rows, verdicts, reproducible, paths, wall, file=None):
              _fmt(r.get("acc_wk_rms")), _fmt(r.get("dtl_rms")), _fmt(r.get("sws_rms")),
              r["nfev"], f"{r['seconds']:.1f}") for r in rows]
     print("", file=file)
-    print(_cli.format_table(show, ("method", *VARIABLES, "cost", "acc_wk_rms", "dtl_rms",
+    print(_report.format_table(show, ("method", *VARIABLES, "cost", "acc_wk_rms", "dtl_rms",
                                    "sws_rms", "nfev", "s")), file=file)
     print("", file=file)
     if not verdicts:
         print("agreement: not checked (--no-ipopt)", file=file)
     for v in verdicts:
-        mark = ("AGREE" if v["agree"] else "DISAGREE") if v["kind"] == "check" else "info"
-        print(f"{v['a']} vs {v['b']}: {mark}: {v['verdict']}", file=file)
+        print(f"{v['a']} vs {v['b']}: {_report.verdict_mark(v)}: {v['verdict']}", file=file)
         if v["explanation"]:
             print(f"  why: {v['explanation']}", file=file)
     for g, same in reproducible.items():
         print(f"ES run of {g} generations: {'repeats' if same else 'DIFFERS from'} the first "
               f"{g} generations of the longest run", file=file)
     print(f"\nwall time {wall:.1f} s; wrote "
-          + ", ".join(_shown(p) for p in paths.values()), file=file)
+          + ", ".join(_report.shown(p) for p in paths.values()), file=file)

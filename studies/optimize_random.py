@@ -9,7 +9,7 @@ Wk-weighted body acceleration) within the Table 5 bounds, and reports
 optimisation and cross-checks it:
 
 * the road: ``--road-seeds K`` realisations (seeds 1..K, the profiles of
-  ``simulate.py --seed``), 20 s at 1 ms, simulated from rest; with several the
+  ``simulate.py --road-seed``), 20 s at 1 ms, simulated from rest; with several the
   cost is the mean of the per-road costs (common random numbers: every
   design sees the same roads);
 * the ES: separate runs of 5, 10 and ``--generations`` (50) generations, a
@@ -31,7 +31,7 @@ cost along the worst variable between the two optima.
 Outputs in ``--out`` (default ``results/``): ``optimize_random.csv`` (one
 row per method: ``initial``, ``paper``, ``es_5``, ``es_10``, ``es``,
 ``ipopt``, ``ipopt_from_es``, ``ipopt_stationary``; the design, ``cost``,
-criteria in SI units, ``nfev``, ``seconds``, ... and ``cost_stationary``,
+criteria in SI units, ``nfev``, ... and ``cost_stationary``,
 the expected cost of that design), ``optimize_random_es_history.csv`` (every
 generation of every ES run, ``run`` = its generation budget),
 ``optimize_random_table.md`` (Table 6 with our columns, the criteria, the
@@ -39,8 +39,9 @@ cost, the verdicts), ``optimize_random_agreement.csv``,
 ``optimize_random_convergence.png`` with its data
 ``optimize_random_convergence.csv`` (the horizontal lines of the plot are the
 ``cost`` of rows ``initial``, ``paper`` and ``ipopt`` of the results CSV),
-and ``optimize_random_inputs.json`` (every input: flags, seeds, weights,
-bounds, software versions).
+``optimize_random_inputs.json`` (every input: flags, seeds, weights,
+bounds, software versions) and ``optimize_random_timing.json`` (the wall
+times, the only file a rerun does not reproduce byte for byte).
 
 Examples, from the project root::
 
@@ -60,7 +61,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))  # studies/ is not a pa
 import _cli  # noqa: E402
 import _optimize  # noqa: E402
 
-from design.scenarios import Scenario  # noqa: E402
+from design.scenario import Scenario  # noqa: E402
 from models.road import RandomRoad  # noqa: E402
 
 PREFIX = "optimize_random"
@@ -71,20 +72,13 @@ def build_parser():
     p = _cli.Parser(
         prog="optimize_random.py",
         description="Optimise the twin-accumulator suspension on an ISO 8608 random road "
-                    "(paper Table 6) with the evolution strategy, cross-checked by IPOPT.",
-        epilog="Bad arguments give a one-line error and exit code 2.")
+                    "(paper Table 6) with the evolution strategy, cross-checked by IPOPT.")
     g = p.add_argument_group("random road (ISO 8608, paper eq. 10)")
     _cli.add_random_road(g)
     g.add_argument("--road-seeds", type=_cli.positive_int, default=1, metavar="K",
                    help="road realisations, seeds 1..K; the cost is their mean")
     _optimize.add_arguments(p)
     return p
-
-
-def main(argv=None):
-    """Run the command line ``argv`` (default ``sys.argv[1:]``); return the exit code."""
-    argv = sys.argv[1:] if argv is None else list(argv)
-    return _cli.run_main(build_parser(), lambda args: _run(args, argv), argv)
 
 
 def _run(args, argv):
@@ -96,8 +90,8 @@ def _run(args, argv):
     settings = _optimize.resolve(args, "random")
     road = RandomRoad(road_class=args.road_class, speed=args.speed, f0=args.f0)
     seeds = tuple(range(1, args.road_seeds + 1))
-    scenario = Scenario("random", horizon=settings["horizon"], dt=settings["dt"],
-                        seeds=seeds, road=road)
+    scenario = Scenario("random", road.road_class, road.speed, road.f0, seeds,
+                        settings["horizon"], settings["dt"])
     scenario_text = (f"ISO 8608 class {road.road_class} random road at {road.speed:g} m/s, "
                      f"f0 = {road.f0:g} Hz, {len(seeds)} realisation(s) (seeds "
                      f"{', '.join(map(str, seeds))}), {settings['horizon']:g} s at "
@@ -106,42 +100,14 @@ def _run(args, argv):
             "f0": road.f0, "n0": road.n0, "road_seeds": list(seeds),
             "road_generator": "numpy.random.default_rng(seed), models.road.RandomRoad.profile",
             "horizon": settings["horizon"], "dt": settings["dt"], "integrator": "rk4"}
-    _optimize.write_inputs(PREFIX, settings["out"],
-                           _optimize.inputs_record("optimize_random.py", argv, args,
-                                                   settings, info))
-    print(f"twin-accumulator design on the random road: {scenario_text}")
-    study = _optimize.Study("random", scenario, settings, stationary=True)
-
-    # ---- optimise ----
-    # The paper's design and the start evaluated; the ES runs; IPOPT from
-    # Table 3, from the ES optimum and on the stationary cost.
-    rows = [study.evaluate(study.initial_x, "initial"), study.evaluate(study.paper_x, "paper")]
-    es_rows, history = study.es()
-    rows += es_rows
-    if settings["ipopt"]:
-        es_x = [es_rows[-1][v] for v in _optimize.VARIABLES]
-        for x0, method, stationary in ((study.initial_x, "ipopt", False),
-                                       (es_x, "ipopt_from_es", False),
-                                       (study.initial_x, "ipopt_stationary", True)):
-            row = study.ipopt(x0, method, stationary=stationary)
-            if row is not None:
-                rows.append(row)
-
-    # ---- report ----
-    # The verdicts (with the cost along the worst variable where two optima
-    # differ), the files and the text report.
-    verdicts = _optimize.compare(study, rows)
-    reproducible = _optimize.es_reproducibility(history)
-    wall = time.perf_counter() - t_start
     title = (f"Twin-accumulator optimum on the class-{road.road_class} random road "
              f"({road.speed:g} m/s), cf. paper Table 6")
-    md = _optimize.markdown("random", title, rows, verdicts, reproducible, settings,
-                            scenario_text, wall)
-    paths = _optimize.write_outputs(PREFIX, settings["out"], rows, history, verdicts, md,
-                                   title, reproducible)
-    _optimize.print_report(rows, verdicts, reproducible, paths, wall)
-    return 0
+    return _optimize.run("random", PREFIX, argv, args, settings, scenario, scenario_text,
+                         info, title, t_start)
 
+
+main = _cli.entry(build_parser, _run)
+"""``main(argv=None)``: run the command line ``argv``; return the exit code."""
 
 if __name__ == "__main__":
     sys.exit(main())

@@ -35,6 +35,7 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))  # studies/ is not a package
 import _cli  # noqa: E402
+import _report  # noqa: E402
 
 import numpy as np  # noqa: E402
 
@@ -57,23 +58,10 @@ TITLES = {
     "active": "active twin-accumulator quarter car, PI loop on body acceleration",
     "hydropneumatic": "nonlinear hydro-pneumatic twin-accumulator quarter car",
 }
-PARAM_UNITS = {"ms": "kg", "mu": "kg", "kt": "N/m", "c1": "N s/m", "k1": "N/m",
-               "c2": "N s/m", "k2": "N/m", "kp": "kg", "ki": "N s/m"}
+PARAM_UNITS = _report.UNITS
 
-REPORTED = {  # criterion: (unit, meaning), in report order
-    "acc_rms": ("m/s^2", "body acceleration, RMS"),
-    "acc_wk_rms": ("m/s^2", "body acceleration, ISO 2631-1 Wk weighted, RMS"),
-    "sws_rms": ("m", "suspension working space (travel), RMS"),
-    "dtl_rms": ("N", "dynamic tire load, RMS"),
-    "acc_peak": ("m/s^2", "body acceleration, peak |.|"),
-    "acc_wk_peak": ("m/s^2", "Wk-weighted body acceleration, peak |.|"),
-    "travel_peak": ("m", "suspension travel, peak |.|"),
-    "dtl_peak": ("N", "dynamic tire load, peak |.|"),
-    "lift_off_fraction": ("-", "fraction of samples with -dtl > (ms + mu) g"),
-    "fa_rms": ("N", "actuator force, RMS"),
-    "fa_peak": ("N", "actuator force, peak |.|"),
-    "power_mean": ("W", "actuator power delivered to the suspension, mean"),
-}
+REPORTED = _report.MEANING
+"""The reported criteria: (unit, meaning), in report order."""
 assert set(PAPER_CRITERIA) <= set(REPORTED)
 
 SKYHOOK_NOTE = ("active PI loop evaluated as its equivalent skyhook realisation "
@@ -85,20 +73,17 @@ def build_parser():
     p = _cli.Parser(
         prog="simulate.py",
         description="Simulate one quarter-car design on a random or step road and "
-                    "print its criteria (SI units).",
-        epilog="Bad arguments give a one-line error and exit code 2.")
+                    "print its criteria (SI units).")
     p.add_argument("--model", choices=tuple(models.MODELS), default="twin",
                    help="suspension concept (active = PI closed loop, paper Table 8 "
                         "gains kp = 0, ki = 1904 N s/m random / 800 N s/m step)")
     p.add_argument("--road", choices=ROADS, default="random", help="road input")
     g = p.add_argument_group("random road (ISO 8608, paper eq. 10)")
     _cli.add_random_road(g)
-    g.add_argument("--seed", type=_cli.nonnegative_int, default=1,
+    g.add_argument("--road-seed", type=_cli.nonnegative_int, default=1,
                    help="seed of the road's random numbers")
     g = p.add_argument_group("step road")
-    g.add_argument("--height", type=_cli.finite_float, default=0.02, help="step height, m")
-    g.add_argument("--step-time", type=_cli.nonnegative_float, default=2.0,
-                   help="step time, s (a multiple of dt)")
+    _cli.add_step_road(g)
     g = p.add_argument_group("time-domain simulation")
     g.add_argument("--horizon", type=_cli.positive_float, default=None,
                    help="simulated time, s, a multiple of dt (default: "
@@ -124,15 +109,12 @@ def build_parser():
     p.add_argument("--plot", metavar="FILE.png", default=None,
                    help="save the time histories as a PNG, and their data as CSV "
                         "beside it (same stem, .csv)")
+    p.add_argument("--quiet", action="store_true",
+                   help="accepted for symmetry with the other studies (no progress lines)")
     return p
 
 
-def main(argv=None):
-    """Run the command line ``argv`` (default ``sys.argv[1:]``); return the exit code."""
-    return _cli.run_main(build_parser(), _run, argv)
-
-
-def _run(args):
+def _run(args, argv):
     # ---- setup ----
     # Check the combinations argparse cannot see, before anything is built.
     if args.stationary and args.road != "random":
@@ -153,6 +135,8 @@ def _run(args):
             raise _cli.UsageError(f"--plot {args.plot}: folder {str(plot_png.parent)!r} "
                                   "does not exist")
         plot_csv = plot_png.with_suffix(".csv")
+        for path in (plot_png, plot_csv):  # writable? checked now, not after the run
+            _writable(path, "--plot")
 
     # The model; the active PI loop takes the paper's integral gain for the
     # road unless --param ki=... says otherwise. The stationary evaluator
@@ -182,9 +166,10 @@ def _run(args):
         settings.update(weighting=weighting)
     else:
         horizon = args.horizon if args.horizon is not None else DEFAULT_HORIZON[args.road]
+        _cli.samples(horizon, args.dt)
         if args.road == "random":
-            profile = road.profile(args.dt, horizon, args.seed)
-            settings["seed"] = args.seed
+            profile = road.profile(args.dt, horizon, args.road_seed)
+            settings["seed"] = args.road_seed
         else:
             profile = road.profile(args.dt, horizon)
         # (an adaptive integrator cannot be code generated: no JIT for it)
@@ -234,12 +219,12 @@ def _run(args):
             out["notes"] = notes
         if files:
             out["files"] = files
-        print(json.dumps(_cli.json_ready(out), indent=2, allow_nan=False))
+        print(json.dumps(_report.json_ready(out), indent=2, allow_nan=False))
     else:
         print(_describe(args, road, settings, parameters, notes))
         print()
-        rows = [(k, _cli.fmt(v), *REPORTED[k]) for k, v in reported.items()]
-        print(_cli.format_table(rows, ("criterion", "value", "unit", "meaning"), "lrll"))
+        rows = [(k, _report.fmt(v), *REPORTED[k]) for k, v in reported.items()]
+        print(_report.format_table(rows, ("criterion", "value", "unit", "meaning"), "lrll"))
         if files:
             print(f"\nwrote {files['png']} and {files['csv']}")
     if diverged:
@@ -248,6 +233,19 @@ def _run(args):
               file=sys.stderr)
         return 1
     return 0
+
+
+def _writable(path, flag):
+    """UsageError unless ``path`` can be created (and is removed again if new)."""
+    existed = path.exists()
+    try:
+        with open(path, "a"):
+            pass
+    except OSError as exc:
+        raise _cli.UsageError(f"{flag} {path}: cannot write there "
+                              f"({exc.strerror or exc})") from None
+    if not existed:
+        path.unlink()
 
 
 def _describe(args, road, settings, parameters, notes):
@@ -275,40 +273,43 @@ def _describe(args, road, settings, parameters, notes):
 
 
 def _plot(history, path, args):
-    """Save the time histories as a PNG (matplotlib, Agg backend)."""
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    """Save the time histories as a PNG in the system's colour (the shared palette)."""
+    import _figures
 
     t = history["t"].to_numpy()
     panels = [(["xo"], "road\nxo (m)"),
               (["xs"], "body displacement\nxs (m)"),
               (["acc", "acc_wk"], "body acceleration\n(m/s$^2$)"),
               (["travel"], "suspension travel\nxu - xs (m)"),
-              (["dtl"], "dynamic tire load\nkt (xo - xu) (N)")]
-    labels = {"acc": "acc", "acc_wk": "acc_wk (Wk weighted)"}
-    fig, axes = plt.subplots(len(panels), 1, sharex=True, figsize=(8, 10))
-    for ax, (columns, ylabel) in zip(axes, panels):
+              (["dtl"], "dynamic tire load\nkt (xo - xu) (N)"),
+              (["fa"], "actuator force\nFa (N)")]
+    panels = [(c, y) for c, y in panels if any(k in history for k in c)]
+    colour = _figures.COLOURS.get(args.model, _figures.COLOURS["twin"])  # a new model: blue
+    styles = {"xo": _figures.EXTRA["road"] | {"ls": "-"},
+              "acc_wk": {"color": _figures.EXTRA["reference"]["color"], "ls": "-",
+                         "label": "acc_wk (Wk weighted)"}}
+    fig, axes = _figures.new_figure(len(panels), 1, width=8, row_height=1.6, sharex=True)
+    for ax, (columns, ylabel) in zip(axes[:, 0], panels):
         shown = [c for c in columns if c in history]
         for c in shown:
-            ax.plot(t, history[c].to_numpy(), lw=0.8, label=labels.get(c, c))
-        if len(shown) > 1:
-            ax.legend(loc="upper right", fontsize="small")
+            st = styles.get(c, {"color": colour, "ls": "-", "label": c})
+            ax.plot(t, history[c].to_numpy(), lw=0.8, color=st["color"], ls=st["ls"],
+                    label=st["label"])
         if args.window is not None:
             ax.axvspan(*args.window, color="0.9", zorder=0)
-        ax.set_ylabel(ylabel)
-        ax.grid(True, lw=0.3)
-    axes[-1].set_xlabel("time t (s)")
-    road = (f"ISO 8608 class {args.road_class}, {args.speed:g} m/s, seed {args.seed}"
+        _figures.finish(ax, None, ylabel, legend=len(shown) > 1, loc="upper right")
+    axes[-1, 0].set_xlabel("time t (s)")
+    road = (f"ISO 8608 class {args.road_class}, {args.speed:g} m/s, seed {args.road_seed}"
             if args.road == "random" else f"step {args.height:g} m at {args.step_time:g} s")
     fig.suptitle(f"{TITLES[args.model]}\n{road}"
                  + ("  (shaded: criteria window)" if args.window is not None else ""),
                  fontsize="medium")
-    fig.align_ylabels(axes)
-    fig.tight_layout()
-    fig.savefig(path, format="png", dpi=120)
-    plt.close(fig)
+    fig.align_ylabels(axes[:, 0])
+    _figures.save(fig, path)
 
+
+main = _cli.entry(build_parser, _run)
+"""``main(argv=None)``: run the command line ``argv``; return the exit code."""
 
 if __name__ == "__main__":
     sys.exit(main())

@@ -2,7 +2,7 @@
 
 Each script runs once with ``--quick`` into a temporary folder, in-process
 (``main([...])``). The written rows are checked against computations made
-here: the Table 3 cost from a problem built with design.scenarios, and every
+here: the Table 3 cost from a problem built with design.paper, and every
 reported criterion from a fresh simulation of the reported design
 (design.shooting.MultipleShooting histories, RMS values with numpy, the cost
 normalised by a passive car simulated here). No expected optimum is written
@@ -20,8 +20,9 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from design.cost import TABLE5_BOUNDS, Weights
-from design.scenarios import Scenario, twin_problem
+from design.cost import Weights
+from design.paper import TABLE5_BOUNDS, twin_problem
+from design.scenario import Scenario
 from design.shooting import MultipleShooting
 from models import TwinParameters, passive, twin
 from models.road import RandomRoad, StepRoad
@@ -29,7 +30,7 @@ from models.road import RandomRoad, StepRoad
 ROOT = Path(__file__).resolve().parents[1]
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
 REQUIRED_COLUMNS = ["method", "c1", "k1", "c2", "k2", "cost", "acc_rms", "acc_wk_rms",
-                    "dtl_rms", "sws_rms", "nfev", "seconds"]
+                    "dtl_rms", "sws_rms", "nfev"]
 VARIABLES = ["c1", "k1", "c2", "k2"]
 REQUIRED_ROWS = {"random": {"initial", "paper", "es", "ipopt", "ipopt_from_es",
                             "ipopt_stationary"},
@@ -238,7 +239,7 @@ def test_table_and_verdicts(run):
     if not pair["agree"]:  # a disagreement is explained with numbers
         assert isinstance(pair["explanation"], str) and "along" in pair["explanation"]
     assert "es vs ipopt:" in run.stdout and "es vs ipopt" in md
-    assert "gen   1/" in run.stdout  # a progress line per generation
+    assert "gen   1/" in run.stderr and "gen   1/" not in run.stdout  # progress on stderr
 
 
 # ---------------------------------------------------------------- flags

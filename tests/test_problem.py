@@ -15,10 +15,10 @@ import pytest
 
 from design.optimize import minimize
 from design.paper import (DESIGN_VARIABLES, PI_BOUNDS, RANDOM, STEP, TABLE3, TABLE5_BOUNDS,
-                          WEIGHTS, active_on_twin, pi_problem, twin_problem)
+                          WEIGHTS, pi_problem, twin_problem)
 from design.problem import (Constraint, MeanProblem, Problem, StationaryProblem,
                             TimeDomainProblem, check_bounds)
-from models import active_pi, twin
+from models import ActiveParameters, active_pi, twin
 
 H, DT = 1.0, 2e-3
 SHORT = RANDOM.replace(horizon=H, dt=DT, seeds=(1, 2))
@@ -42,7 +42,7 @@ def designs(problem, k, seed=0):
 # ------------------------------------------------------------------ bounds
 
 def test_bounds_follow_the_parameter_rules():
-    params = active_on_twin(TABLE3["twin"])
+    params = ActiveParameters.from_twin(TABLE3["twin"])
     with pytest.raises(ValueError, match="bounds of ki .*lower bound"):
         check_bounds(["ki"], {"ki": (-5000.0, 5000.0)}, params)
     with pytest.raises(ValueError, match="bounds of ki"):

@@ -300,3 +300,16 @@ def test_road_profile_carries_its_grid():
 def test_road_profile_validation(values, dt, match):
     with pytest.raises(ValueError, match=match):
         RoadProfile(values, dt)
+
+
+def test_welch_psd_matches_scipy():
+    signal = pytest.importorskip("scipy.signal")
+    from models.road import welch_psd
+    x = np.cumsum(np.random.default_rng(3).standard_normal(20000))
+    f, G = welch_psd(x, 1e-3, 1024)
+    fs, Gs = signal.welch(x, fs=1e3, window="hann", nperseg=1024, noverlap=512,
+                          detrend="linear")
+    np.testing.assert_allclose(f, fs)
+    np.testing.assert_allclose(G, Gs, rtol=1e-10)
+    with pytest.raises(ValueError, match="fewer than one Welch segment"):
+        welch_psd(x[:100], 1e-3, 1024)

@@ -20,8 +20,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from design.cost import TABLE5_BOUNDS
-from design.scenarios import PI_BOUNDS
+from design.paper import PI_BOUNDS, TABLE5_BOUNDS
 from design.shooting import MultipleShooting
 from models import ActiveParameters, active_pi, passive
 from models.road import RandomRoad, StepRoad
@@ -32,7 +31,7 @@ ROWS = ("paper_random", "paper_step", "es_random", "ipopt_random", "ipopt_statio
         "es_step", "ipopt_step")
 LEADING = ("method", "kp", "ki", "cost", "acc_rms", "acc_wk_rms", "dtl_rms", "sws_rms",
            "fa_rms", "fa_peak")
-EXTRAS = ("power_mean", "nfev", "seconds", "c1", "k1", "c2", "k2")
+EXTRAS = ("power_mean", "nfev", "c1", "k1", "c2", "k2")
 
 
 def _load_script():
