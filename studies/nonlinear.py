@@ -47,6 +47,7 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))  # studies/ is not a package
 import _cli  # noqa: E402
+import _report  # noqa: E402
 import _figures  # noqa: E402
 
 import numpy as np  # noqa: E402
@@ -335,30 +336,30 @@ def _study(args, s, out):
               "weights": weights.__dict__, "parameters": P.as_dict(),
               "linear_optimum_class": base, "quick": args.quick,
               "files": sorted(f.name for f in files + list(paths.values()))}
-    (out / f"{stem}.json").write_text(json.dumps(_cli.json_ready(
+    (out / f"{stem}.json").write_text(json.dumps(_report.json_ready(
         {"inputs": inputs, "findings": findings}), indent=2, allow_nan=False) + "\n")
     timing["optimiser_seconds"] = {f"{r.method}_{r.road_class}": r.seconds
                                    for r in optima.itertuples()}
     timing["total"] = sum(v for v in timing.values() if isinstance(v, float))
-    (out / f"{stem}_timing.json").write_text(json.dumps(_cli.json_ready(timing), indent=2)
+    (out / f"{stem}_timing.json").write_text(json.dumps(_report.json_ready(timing), indent=2)
                                                + "\n")
 
     print(f"linear vs nonlinear twin accumulator, {speed:g} m/s; (a) {s['horizon']:g} s, "
           f"(b) {len(seeds)} road(s) x {s['opt_horizon']:g} s, ES ({s['mu']}, {s['lam']}) x "
           f"{s['generations']}; dt {dt:g} s; {timing['total']:.0f} s")
     print()
-    body = [[r.road_class, r.model] + [_cli.fmt(getattr(r, k), 4) for k in
+    body = [[r.road_class, r.model] + [_report.fmt(getattr(r, k), 4) for k in
                                        ("acc_wk_rms", "dtl_rms", "sws_rms", "travel_peak")]
             + [f"{r.lift_off_fraction:.3%}", f"{r.stop_fraction:.3%}", str(r.stop_contacts)]
             for r in classes.itertuples()]
-    print(_cli.format_table(body, ["class", "model", "acc_wk_rms", "dtl_rms", "sws_rms",
+    print(_report.format_table(body, ["class", "model", "acc_wk_rms", "dtl_rms", "sws_rms",
                                    "travel_peak", "lift-off", "on stop", "contacts"], "ll"
                             + "r" * 7))
     print()
-    body = [[r.road_class, r.method] + [_cli.fmt(getattr(r, v), 5) for v in VARIABLES]
-            + [_cli.fmt(r.cost, 5), _cli.fmt(r.cost_linear_optimum, 5)]
+    body = [[r.road_class, r.method] + [_report.fmt(getattr(r, v), 5) for v in VARIABLES]
+            + [_report.fmt(r.cost, 5), _report.fmt(r.cost_linear_optimum, 5)]
             for r in optima.itertuples()]
-    print(_cli.format_table(body, ["class", "method", *VARIABLES, "cost",
+    print(_report.format_table(body, ["class", "method", *VARIABLES, "cost",
                                    "cost of linear opt."], "ll" + "r" * 6))
     print()
     for line in findings["summary"]:
