@@ -74,14 +74,3 @@ def weighted_cost(criteria, reference, weights=None):
     return (weights.acc * criteria[ka] / reference[ka]
             + weights.dtl * criteria[kd] / reference[kd]
             + weights.sws * criteria[ks] / reference[ks])
-
-
-_MOVED = ("TABLE5_BOUNDS", "DESIGN_VARIABLES")
-
-
-def __getattr__(name):
-    # compatibility alias: removed once studies/ use the new API (design.paper holds them)
-    if name in _MOVED:
-        from . import paper
-        return getattr(paper, name)
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

@@ -30,8 +30,7 @@ from .nlp import solve
 from .problem import StationaryProblem
 
 __all__ = ["minimize", "OptimizeResult", "agreement", "diagnose", "explain", "METHODS",
-           "ES_DEFAULTS",
-           "run_es", "run_ipopt", "evaluate_row"]
+           "ES_DEFAULTS"]
 
 METHODS = ("es", "ipopt")
 """Methods of :func:`minimize`."""
@@ -41,8 +40,6 @@ ES_DEFAULTS = {"mu": 4, "lam": 24, "sigma0": 0.3, "generations": 50}
 
 IPOPT_DEFAULTS = {"hessian": "limited-memory", "max_iter": 200}
 """Default IPOPT settings (``tol``: 1e-12 stationary, 1e-10 otherwise)."""
-
-CRITERIA = ("acc_rms", "acc_wk_rms", "dtl_rms", "sws_rms")
 
 
 class OptimizeResult(dict):
@@ -394,92 +391,3 @@ def explain(verdict, rows, diagnosis, rtol=1e-3, xtol=0.01, different_costs=Fals
             parts.append(f"IPOPT ended with {hi.get('message', '')} after "
                          f"{hi.get('nit', '?')} iterations")
     return "; ".join(parts)
-
-
-# ===================================================== compatibility wrappers
-# compatibility alias: removed once studies/ use the new API (run_es, run_ipopt,
-# evaluate_row write the flat rows the studies' CSV files hold)
-
-# compatibility alias: removed once studies/ use the new API
-def evaluate_row(problem, x, method, **extra):
-    """Flat row of criteria for design ``x`` (compatibility: the studies' CSV rows).
-
-    Parameters
-    ----------
-    problem : design.problem.Problem
-    x : array_like
-    method : str
-        The ``method`` column.
-    **extra
-        Further columns.
-    """
-    x = np.asarray(x, float)
-    frame = problem.evaluate(x[None, :])
-    row = {"method": method}
-    row.update({v: float(xi) for v, xi in zip(problem.variables, x)})
-    row["cost"] = float(frame["cost"].iloc[0])
-    row.update({k: float(frame[k].iloc[0]) for k in CRITERIA if k in frame})
-    row.update(extra)
-    return row
-
-
-def _active(problem, x):
-    return ";".join(f"{v}:{side}" for v, side in problem.active_bounds(x).items())
-
-
-# compatibility alias: removed once studies/ use the new API
-def run_es(problem, generations=50, mu=4, lam=24, sigma0=0.3, seed=1, x0=None,
-           callback=None, tol_sigma=1e-8, tol_fun=1e-12, max_evaluations=None):
-    """:func:`minimize` with the ES, as a flat row (compatibility wrapper).
-
-    Parameters
-    ----------
-    problem : design.problem.Problem
-    generations, mu, lam, sigma0, seed, x0, callback, tol_sigma, tol_fun, max_evaluations
-        As for :func:`minimize`.
-
-    Returns
-    -------
-    row : dict
-        Best design and its criteria (``method = "es"``).
-    history : pandas.DataFrame
-    result : design.es.ESResult
-    """
-    r = minimize(problem, "es", x0, generations=generations, mu=mu, lam=lam, sigma0=sigma0,
-                 seed=seed, callback=callback, tol_sigma=tol_sigma, tol_fun=tol_fun,
-                 max_evaluations=max_evaluations)
-    res = r.solver
-    row = evaluate_row(problem, res.x, "es", nfev=int(res.nfev), nit=int(res.nit),
-                       seconds=r.seconds, success=bool(res.success), message=res.message,
-                       n_failed=int(res.n_failed), active_bounds=_active(problem, res.x))
-    return row, r.history, res
-
-
-# compatibility alias: removed once studies/ use the new API
-def run_ipopt(problem, x0=None, hessian="limited-memory", method=None, **kw):
-    """:func:`minimize` with IPOPT, as a flat row (compatibility wrapper).
-
-    Parameters
-    ----------
-    problem : design.problem.Problem
-    x0 : array_like, optional
-    hessian : {"limited-memory", "exact"}
-    method : str, optional
-        The ``method`` column (``"ipopt"``, or ``"ipopt_stationary"`` for a
-        stationary problem, by default).
-    **kw
-        ``max_iter``, ``tol``, ``verbose``.
-
-    Returns
-    -------
-    row : dict
-    result : design.nlp.NLPResult
-    """
-    r = minimize(problem, "ipopt", x0, hessian=hessian, **kw)
-    res = r.solver
-    name = method or ("ipopt_stationary" if isinstance(problem, StationaryProblem)
-                      else "ipopt")
-    row = evaluate_row(problem, res.x, name, nfev=res.nfev, nit=res.nit,
-                       seconds=res.seconds, success=res.success, message=res.message,
-                       active_bounds=_active(problem, res.x), max_gap=res.max_gap)
-    return row, res

@@ -780,6 +780,3 @@ class MeanProblem(Problem):
             sym.ubw += s.ubw
             sym.g += s.g
         return sym
-
-
-DesignProblem = Problem  # compatibility alias: removed once studies/ use the new API

@@ -94,7 +94,7 @@ from .paper import DESIGN_VARIABLES, TABLE5_BOUNDS, WEIGHTS
 from .problem import STATUS_COLUMNS, MeanProblem, StationaryProblem, TimeDomainProblem
 from .scenario import Scenario
 
-__all__ = ["grid", "latin_hypercube", "SweepScenario", "scenario_grid", "sweep",
+__all__ = ["grid", "latin_hypercube", "scenario_grid", "sweep",
            "SweepProgress", "ProgressPrinter", "robust_cost", "MeanProblem",
            "robust_problem", "dask_client", "read_sweep_csv", "DASK_HINT", "SPEC_COLUMN",
            "SweepFileBusy"]
@@ -203,57 +203,6 @@ def latin_hypercube(bounds, n, rng):
 
 
 # ===================================================================== scenarios
-
-# compatibility alias: removed once studies/ use the new API
-@dataclass(frozen=True, init=False)
-class SweepScenario(Scenario):
-    """A one-seed :class:`~design.scenario.Scenario` with the old sweep signature.
-
-    Compatibility alias: removed once studies/ use the new API.
-
-    Parameters
-    ----------
-    road, road_class, speed, f0, horizon, dt, height, step_time
-        As for :class:`~design.scenario.Scenario`.
-    seed : int
-        The one seed.
-    """
-
-    def __init__(self, road="random", road_class="D", speed=20.0, f0=0.0, seed=1,
-                 horizon=None, dt=1e-3, height=0.02, step_time=2.0):
-        if not (_is_int(seed) and seed >= 0):
-            raise ValueError(f"SweepScenario.seed = {seed!r}: it must be an integer >= 0")
-        Scenario.__init__(self, road, road_class, speed, f0, (seed,), horizon, dt, height,
-                          step_time)
-
-    @classmethod
-    def names(cls):
-        """The scenario columns of a sweep frame."""
-        return Scenario.COLUMNS
-
-    def scenario(self):
-        """The equivalent old :class:`design.scenarios.Scenario` (one seed)."""
-        from .scenarios import Scenario as Old
-        return Old(self.road, self.horizon, self.dt, (self.seed,), self.road_model())
-
-    def problem(self, model=None, variables=DESIGN_VARIABLES, bounds=None, params=None,
-                weights=WEIGHTS, stationary=False, threads=2):
-        """The design problem of ``model`` on this scenario.
-
-        Parameters
-        ----------
-        model : models.Model, optional
-            ``models.twin()`` by default.
-        variables, bounds, params, weights
-            As for :class:`~design.problem.Problem`.
-        stationary : bool
-            The exact stationary problem of this random road.
-        threads : int
-        """
-        model = twin() if model is None else model
-        return _scenario_problem(self, model, variables, bounds, params, weights, stationary,
-                                 threads)
-
 
 def scenario_grid(**fields_):
     """Every combination of the given one-seed :class:`~design.scenario.Scenario` fields.
@@ -812,7 +761,7 @@ def _read_partial(path, spec, variables, expected):
         raise refuse(f"line {lines[i]}: {SPEC_COLUMN} = {specs[i]!r} is not this sweep's "
                      f"({spec})")
     scenarios, X = expected["scenarios"], expected["designs"]
-    names = SweepScenario.names()
+    names = Scenario.COLUMNS
     head = ["design", "scenario", *variables, *names]
     if header[:len(head)] != head or header[-1] != SPEC_COLUMN:
         raise refuse(f"line 1: the columns {header} are not those of this sweep (it "

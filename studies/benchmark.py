@@ -45,8 +45,8 @@ import pandas as pd  # noqa: E402
 
 from design.criteria import PAPER_CRITERIA, criteria_from_history  # noqa: E402
 from design.jit import compile_library  # noqa: E402
-from design.optimize import run_es, run_ipopt  # noqa: E402
-from design.scenarios import Scenario, twin_problem  # noqa: E402
+from design.optimize import minimize  # noqa: E402
+from design.paper import RANDOM, twin_problem  # noqa: E402
 from design.shooting import MultipleShooting  # noqa: E402
 from design.stationary import Stationary  # noqa: E402
 from models import twin  # noqa: E402
@@ -273,7 +273,8 @@ def run(args):
     # ---- 40 designs in lockstep ----
     lam = 40
     rng = np.random.default_rng(0)
-    prob = twin_problem(Scenario("random", horizon=horizon))
+    scenario = RANDOM.replace(horizon=horizon)
+    prob = twin_problem(scenario)
     X = prob.bounds[:, 0] + rng.random((lam, 4)) * np.ptp(prob.bounds, axis=1)
     P40 = prob.full(X)
     lim40 = median_time(limit.lockstep(road, P40), repeat)
@@ -306,19 +307,18 @@ def run(args):
 
     # ---- full ES and IPOPT ----
     t0 = time.perf_counter()
-    row, hist, _ = run_es(prob, generations=generations, seed=1)
+    es = minimize(prob, "es", generations=generations, seed=1)
     es_time = time.perf_counter() - t0
-    record("es", f"full ES, {generations} generations (4, 24)", es_time, items=row["nfev"],
-           note=f"cost {row['cost']:.6f}")
-    shoot = twin_problem(Scenario("random", horizon=horizon), N=20)
+    record("es", f"full ES, {generations} generations (4, 24)", es_time, items=es.nfev,
+           note=f"cost {es.criteria['cost']:.6f}")
     with SolverStats() as prof:
-        ip, res = run_ipopt(shoot)
-    record("ipopt", "multiple shooting N = 20, L-BFGS", ip["seconds"], peer=es_time,
-           note=f"{res.message}, cost {ip['cost']:.6f}, peer: the full ES; "
-                + prof.summary(ip["seconds"]))
-    ips, res_s = run_ipopt(twin_problem(Scenario("random", horizon=horizon), stationary=True))
-    record("ipopt", "stationary cost", ips["seconds"], peer=es_time,
-           note=f"{res_s.message}, cost {ips['cost']:.6f}, peer: the full ES")
+        ip = minimize(twin_problem(scenario, N=20), "ipopt")
+    record("ipopt", "multiple shooting N = 20, L-BFGS", ip.solver.seconds, peer=es_time,
+           note=f"{ip.message}, cost {ip.criteria['cost']:.6f}, peer: the full ES; "
+                + prof.summary(ip.solver.seconds))
+    ips = minimize(twin_problem(scenario, stationary=True), "ipopt")
+    record("ipopt", "stationary cost", ips.solver.seconds, peer=es_time,
+           note=f"{ips.message}, cost {ips.criteria['cost']:.6f}, peer: the full ES")
 
     # ---- sweep throughput ----
     rows.extend(sweep_rows(prob, designs, st, record, quick=args.quick))
@@ -359,9 +359,10 @@ def sweep_rows(prob, designs, st, record, quick=False):
     record("sweep", f"{designs} designs, serial", t_serial, items=designs)
     t_thr = _once(threads)
     record("sweep", f"{designs} designs, 2 threads", t_thr, items=designs, peer=t_serial)
-    from design.sweep import SweepScenario, sweep
+    from design.scenario import Scenario
+    from design.sweep import sweep
     frame = pd.DataFrame(X, columns=list(prob.variables))
-    scen = [SweepScenario(road="random", horizon=prob.evaluator.n * prob.dt, seed=1)]
+    scen = [Scenario("random", horizon=prob.evaluator.n * prob.dt, seeds=(1,))]
     sweep(frame.iloc[:chunk], scen, chunk_size=chunk)           # warm up (compiles)
     t_sw = _once(lambda: sweep(frame, scen, chunk_size=chunk))
     record("sweep", f"{designs} designs, design.sweep.sweep (2 threads)", t_sw, items=designs,

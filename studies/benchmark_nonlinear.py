@@ -34,7 +34,7 @@ import _cli  # noqa: E402
 import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 
-from design.optimize import run_es  # noqa: E402
+from design.optimize import minimize  # noqa: E402
 from design.problem import TimeDomainProblem  # noqa: E402
 from design.shooting import MultipleShooting  # noqa: E402
 from models import hydropneumatic  # noqa: E402
@@ -167,12 +167,12 @@ def benchmark_nonlinear(horizon=20.0, dt=1e-3, generations=50, repeat=5):
                              bounds=HYDROPNEUMATIC_BOUNDS)
     prob(prob.x0[None, :])  # build the batch
     t0 = time.perf_counter()
-    row, _, _ = run_es(prob, generations=generations, mu=4, lam=24, seed=1,
-                       tol_sigma=0, tol_fun=0)
+    res = minimize(prob, "es", generations=generations, mu=4, lam=24, seed=1,
+                   tol_sigma=0, tol_fun=0)
     es = time.perf_counter() - t0
-    rows.append({"case": f"{generations}-generation (4, 24)-ES, {row['nfev']} evaluations",
-                 "seconds": es, "ratio": row["nfev"] * peer / es,
-                 "note": f"x faster than {row['nfev']} x numpy RK4; cost {row['cost']:.5f}"})
+    rows.append({"case": f"{generations}-generation (4, 24)-ES, {res.nfev} evaluations",
+                 "seconds": es, "ratio": res.nfev * peer / es,
+                 "note": f"x faster than {res.nfev} x numpy RK4; cost {res.criteria['cost']:.5f}"})
     return rows
 
 

@@ -54,7 +54,7 @@ import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 
 from design.cost import Weights  # noqa: E402
-from design.optimize import agreement, run_es, run_ipopt  # noqa: E402
+from design.optimize import agreement, minimize  # noqa: E402
 from design.problem import TimeDomainProblem  # noqa: E402
 from design.shooting import MultipleShooting  # noqa: E402
 from models import hydropneumatic, twin  # noqa: E402
@@ -280,13 +280,14 @@ def _study(args, s, out):
                                  bounds=box, N=N, weights=weights)
 
     base = s["classes"][len(s["classes"]) // 2]  # any class: the linear cost is invariant
-    lin_row, _, _ = run_es(problem(lin, base), **es)
+    lin_problem = problem(lin, base)
+    lin_row = _report.result_row(lin_problem, minimize(lin_problem, "es", **es))
     x_lin = np.array([lin_row[v] for v in VARIABLES])
     _log(args, f"(b) linear optimum (class {base}): cost {lin_row['cost']:.5f}")
     rows = []
     for c in s["classes"]:
         prob = problem(nl, c, s["N"])
-        row, _, _ = run_es(prob, **es)
+        row = _report.result_row(prob, minimize(prob, "es", **es))
         x = np.array([row[v] for v in VARIABLES])
         extra = {"road_class": c, "cost_linear_optimum": float(prob(x_lin[None, :])[0]),
                  "linear_cost_of_linear_optimum": float(problem(lin, c)(x_lin[None, :])[0])}
@@ -294,7 +295,7 @@ def _study(args, s, out):
         _log(args, f"(b) class {c}: ES cost {row['cost']:.5f} ({row['seconds']:.0f} s), "
                    f"linear optimum {extra['cost_linear_optimum']:.5f}")
         if c in s["ipopt_classes"]:
-            ip, _ = run_ipopt(prob, x0=x, max_iter=s["ipopt_iter"])
+            ip = _report.result_row(prob, minimize(prob, "ipopt", x0=x, max_iter=s["ipopt_iter"]))
             agree = agreement(prob, row, ip)
             rows.append({**ip, **extra, "agree": agree["agree"], "verdict": agree["verdict"]})
             _log(args, f"(b) class {c}: IPOPT cost {ip['cost']:.5f} ({ip['seconds']:.0f} s): "

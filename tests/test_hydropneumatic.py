@@ -16,6 +16,7 @@ import pandas as pd
 import pytest
 from scipy.integrate import cumulative_trapezoid, trapezoid
 
+from design.paper import TABLE3
 from design.problem import TimeDomainProblem
 from design.shooting import MultipleShooting
 from models import MODELS, OUTPUTS, hydropneumatic, twin
@@ -143,7 +144,9 @@ def test_non_physical_parameters_are_refused(change, words):
 def test_defaults_are_sized_as_documented():
     """Table 3 values, 0.5 m/s turbulent transition, and the documented sizing."""
     P = HydropneumaticParameters()
-    assert (P.ms, P.mu, P.kt, P.c1, P.k1, P.c2, P.k2) == (300, 40, 20000, 1000, 15000, 1000, 15000)
+    T = TABLE3["twin"]
+    names = ("ms", "mu", "kt", "c1", "k1", "c2", "k2")
+    assert [getattr(P, k) for k in names] == [getattr(T, k) for k in names]
     for c, cq in ((P.c1, P.cq1), (P.c2, P.cq2)):
         assert cq * 0.5 ** 2 == pytest.approx(c * 0.5)  # equal at 0.5 m/s
     assert P.static_pressure(1) / 1e5 == pytest.approx(31.6, abs=0.05)
@@ -434,12 +437,13 @@ def test_study_rerun_reproduces_every_data_file(quick, tmp_path):
 def test_sweep_and_shooting_nlp_accept_the_model(model):
     """The batch sweep equals one-by-one simulations; the shooting gaps vanish on a simulation."""
     import casadi as ca
-    from design.sweep import SweepScenario, latin_hypercube, sweep
+    from design.scenario import Scenario
+    from design.sweep import latin_hypercube, sweep
     from models.hydropneumatic import HYDROPNEUMATIC_BOUNDS
     designs = latin_hypercube(HYDROPNEUMATIC_BOUNDS, 3, rng=5)
-    sc = SweepScenario(road_class="E", horizon=1.0, dt=2e-3, seed=3)
+    sc = Scenario(road_class="E", horizon=1.0, dt=2e-3, seeds=(3,))
     frame = sweep(designs, [sc], model=model, chunk_size=3)
-    road = sc.scenario().profiles()[0]
+    road = sc.profiles()[0]
     ev = MultipleShooting(model, len(road) - 1, 2e-3)
     for i, row in designs.iterrows():
         crit = ev.run(road, model.p(**row.to_dict())).criteria

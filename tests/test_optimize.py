@@ -10,8 +10,7 @@ import numpy as np
 import pytest
 
 from design.es import minimize_es
-from design.optimize import (OptimizeResult, agreement, diagnose, explain, minimize, run_es,
-                             run_ipopt)
+from design.optimize import OptimizeResult, agreement, diagnose, explain, minimize
 from design.paper import RANDOM, twin_problem
 
 SHORT = RANDOM.replace(horizon=1.0, dt=2e-3)
@@ -64,18 +63,6 @@ def test_ipopt_and_es_agree_on_the_stationary_problem(st):
     verdict = agreement(st, es, ip, rtol=1e-2, xtol=0.2)
     assert verdict["cost_rel_diff"] == pytest.approx(abs(es.fun - ip.fun) / es.fun, rel=1e-12)
     assert verdict["agree"], verdict["verdict"]
-    # the compatibility rows hold the same numbers
-    row, _ = run_ipopt(st, x0=es.x, hessian="limited-memory")
-    assert row["method"] == "ipopt_stationary"
-    assert row["cost"] == pytest.approx(ip.criteria["cost"], rel=1e-12)
-
-
-def test_run_es_row_is_the_result(td):
-    row, hist, res = run_es(td, generations=2, mu=2, lam=6, seed=3)
-    r = minimize(td, "es", generations=2, mu=2, lam=6, seed=3)
-    assert [row[v] for v in td.variables] == list(r.x)
-    assert row["cost"] == r.criteria["cost"] and row["nfev"] == r.nfev
-    assert hist.equals(r.history) and np.array_equal(res.x, r.x)
 
 
 def test_diagnose_measures_the_cost_between_two_optima(st):

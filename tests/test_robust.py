@@ -15,13 +15,10 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from design.cost import TABLE5_BOUNDS
-from design.optimize import run_es
-from design.scenarios import Scenario
-from design.sweep import (MeanProblem, SweepScenario, latin_hypercube, robust_cost,
-                          robust_problem, sweep)
-from models import twin
-from models.road import RandomRoad
+from design.optimize import minimize
+from design.paper import TABLE5_BOUNDS, twin_problem
+from design.scenario import Scenario
+from design.sweep import MeanProblem, latin_hypercube, robust_cost, robust_problem, sweep
 
 ROOT = Path(__file__).resolve().parents[1]
 H, DT = 2.0, 2e-3
@@ -29,10 +26,10 @@ VARS = ["c1", "k1", "c2", "k2"]
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
 
 
-def scen(**kw):
+def scen(seed=1, **kw):
     kw.setdefault("horizon", H)
     kw.setdefault("dt", DT)
-    return SweepScenario(**kw)
+    return Scenario(seeds=(seed,), **kw)
 
 
 SEEDS = [scen(seed=s) for s in (1, 2, 3)]
@@ -76,7 +73,7 @@ def test_robust_cost_without_design_column_and_with_inf():
 # ------------------------------------------------------------------ MeanProblem
 
 def test_mean_problem_is_the_mean_of_its_problems(designs):
-    problems = [s.problem() for s in SEEDS]
+    problems = [twin_problem(s) for s in SEEDS]
     mp = MeanProblem(problems, names=["a", "b", "c"])
     X = designs[VARS].to_numpy()
     got = mp.evaluate(X)
@@ -97,16 +94,17 @@ def test_mean_problem_is_the_mean_of_its_problems(designs):
     assert mp.active_bounds([900.0, 40000.0, 1500.0, 20000.0]) == {"c1": "lower", "k1": "upper"}
 
     # the same mean as one TimeDomainProblem holding the three roads
-    multi = Scenario("random", H, DT, (1, 2, 3), RandomRoad()).problem(twin(), VARS, TABLE5_BOUNDS)
+    multi = twin_problem(Scenario(seeds=(1, 2, 3), horizon=H, dt=DT))
     np.testing.assert_allclose(multi(X), got.cost.to_numpy(), rtol=1e-14)
 
 
 def test_mean_problem_rejects_mismatches():
-    a = SEEDS[0].problem()
+    a = twin_problem(SEEDS[0])
     with pytest.raises(ValueError, match="variables"):
-        MeanProblem([a, SEEDS[1].problem(variables=("c1", "k1"))])
+        MeanProblem([a, twin_problem(SEEDS[1], variables=("c1", "k1"))])
     with pytest.raises(ValueError, match="bounds"):
-        MeanProblem([a, SEEDS[1].problem(bounds={**TABLE5_BOUNDS, "c1": (800.0, 2500.0)})])
+        wider = {**TABLE5_BOUNDS, "c1": (0.8 * TABLE5_BOUNDS["c1"][0], TABLE5_BOUNDS["c1"][1])}
+        MeanProblem([a, twin_problem(SEEDS[1], bounds=wider)])
     with pytest.raises(ValueError):
         MeanProblem([])
     with pytest.raises(ValueError, match="name"):
@@ -126,13 +124,13 @@ def test_robust_problem_matches_the_sweep(frame, designs):
     assert sub.variables == ("c2", "k2") and sub(np.array([[900.0, 15000.0]])).shape == (1,)
 
 
-def test_run_es_minimises_a_mean_problem():
+def test_es_minimises_a_mean_problem():
     mp = robust_problem(SEEDS[:2], variables=("c2", "k2"))
-    row, hist, res = run_es(mp, generations=3, mu=2, lam=8)
-    x = np.array([row["c2"], row["k2"]])
+    res = minimize(mp, "es", generations=3, mu=2, lam=8)
+    x = res.x
     assert np.all(x >= mp.bounds[:, 0]) and np.all(x <= mp.bounds[:, 1])
-    assert row["cost"] == mp(x[None, :])[0] and math.isfinite(row["cost"])
-    assert "dtl_rms" in row and row["nfev"] >= 8
+    assert res.criteria["cost"] == mp(x[None, :])[0] and math.isfinite(res.criteria["cost"])
+    assert "dtl_rms" in res.criteria and res.nfev >= 8
 
 
 def test_normalised_cost_ignores_class_and_speed_but_not_f0(designs):
@@ -140,12 +138,12 @@ def test_normalised_cost_ignores_class_and_speed_but_not_f0(designs):
     road amplitude (class, speed at fixed f0) cannot change the cost. This is
     why the study's speed and class series do not move the optimum."""
     X = designs[VARS].to_numpy()
-    base = scen().problem()(X)
+    base = twin_problem(scen())(X)
     for kw in ({"road_class": "C"}, {"road_class": "E"}, {"speed": 10.0}, {"speed": 30.0}):
-        np.testing.assert_allclose(scen(**kw).problem()(X), base, rtol=1e-12)
-        np.testing.assert_allclose(scen(**kw).problem(stationary=True)(X),
-                                   scen().problem(stationary=True)(X), rtol=1e-12)
-    assert not np.allclose(scen(f0=0.5).problem()(X), base, rtol=1e-6)
+        np.testing.assert_allclose(twin_problem(scen(**kw))(X), base, rtol=1e-12)
+        np.testing.assert_allclose(twin_problem(scen(**kw), stationary=True)(X),
+                                   twin_problem(scen(), stationary=True)(X), rtol=1e-12)
+    assert not np.allclose(twin_problem(scen(f0=0.5))(X), base, rtol=1e-6)
 
 
 # ------------------------------------------------------- studies/robust_design.py
@@ -185,10 +183,9 @@ def test_study_quick(tmp_path, capsys):
                             for s in (1, 2)]).evaluate(x).iloc[0]
     assert r.cost == pytest.approx(train.cost, rel=1e-12)
     assert r.cost_std == pytest.approx(train.cost_std, rel=1e-9)
-    held = Scenario("random", H, DT, (1001, 1002), RandomRoad(r.road_class, r.speed, f0=r.f0))
-    assert r.cost_valid == pytest.approx(held.problem(twin(), VARS, TABLE5_BOUNDS)(x)[0],
-                                         rel=1e-12)
-    stat = scen(road_class=r.road_class, speed=r.speed).problem(stationary=True)
+    held = Scenario("random", r.road_class, r.speed, r.f0, (1001, 1002), H, DT)
+    assert r.cost_valid == pytest.approx(twin_problem(held)(x)[0], rel=1e-12)
+    stat = twin_problem(scen(road_class=r.road_class, speed=r.speed), stationary=True)
     assert r.cost_stationary == pytest.approx(stat(x)[0], rel=1e-12)
     # the stationary optimum of the base road and the distance to it
     ip = table[(table.method == "ipopt_stationary") & (table.road_class == "D")

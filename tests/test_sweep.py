@@ -24,7 +24,8 @@ import design.sweep as sw
 from design.paper import TABLE3, TABLE5_BOUNDS, WEIGHTS
 from design.shooting import MultipleShooting
 from design.stationary import Stationary
-from design.sweep import (SweepScenario, grid, latin_hypercube, scenario_grid, sweep)
+from design.scenario import Scenario
+from design.sweep import grid, latin_hypercube, scenario_grid, sweep
 from models import passive, twin
 from models.road import RandomRoad
 
@@ -35,10 +36,10 @@ W_ACC, W_DTL, W_SWS = WEIGHTS.acc, WEIGHTS.dtl, WEIGHTS.sws  # Table 4
 VARS = ("c1", "k1", "c2", "k2")
 
 
-def scen(**kw):
+def scen(seed=1, **kw):
     kw.setdefault("horizon", H)
     kw.setdefault("dt", DT)
-    return SweepScenario(**kw)
+    return Scenario(seeds=(seed,), **kw)
 
 
 SCENARIOS = [scen(seed=1), scen(seed=2, road_class="E", speed=10.0),
@@ -58,13 +59,13 @@ def local(designs):
 # ----------------------------------------------------------------- design tables
 
 def test_grid_is_full_factorial_with_exact_ends():
-    b = {"c1": (800.0, 2400.0), "k2": (10000.0, 40000.0), "c2": (1.0, 2.0)}
+    b = {"c1": (800.0, 2400.0), "k2": (10000.0, 37000.0), "c2": (1.0, 2.0)}
     g = grid(b, {"c1": 3, "k2": 4, "c2": 1})
     assert list(g.columns) == ["c1", "k2", "c2"]
     assert len(g) == 12 and not g.duplicated().any()
     assert sorted(g.c1.unique()) == [800.0, 1600.0, 2400.0]
-    assert g.k2.min() == 10000.0 and g.k2.max() == 40000.0
-    assert np.allclose(np.diff(sorted(g.k2.unique())), 30000.0 / 3)
+    assert g.k2.min() == 10000.0 and g.k2.max() == 37000.0
+    assert np.allclose(np.diff(sorted(g.k2.unique())), 27000.0 / 3)
     assert (g.c2 == 1.5).all()                       # size 1: the midpoint
     assert (g.c1.iloc[:4] == 800.0).all()            # first variable slowest
     assert len(grid(b, 2)) == 8
@@ -103,13 +104,13 @@ def test_latin_hypercube_is_repeatable():
 
 
 def test_scenarios_validate_and_combine():
-    assert scen().horizon == H and SweepScenario().horizon == 20.0
-    assert SweepScenario(road="step").horizon == 10.0
-    assert SweepScenario(road_class="e").road_class == "E"
-    for bad in ({"road": "bump"}, {"seed": -1}, {"speed": 0.0}, {"road_class": "Z"},
+    assert scen().horizon == H and Scenario().horizon == 20.0
+    assert Scenario(road="step").horizon == 10.0
+    assert Scenario(road_class="e").road_class == "E"
+    for bad in ({"road": "bump"}, {"seeds": (-1,)}, {"speed": 0.0}, {"road_class": "Z"},
                 {"horizon": 1.0005, "dt": 1e-3}, {"road": "step", "step_time": 30.0}):
         with pytest.raises(ValueError):
-            SweepScenario(**bad)
+            Scenario(**bad)
     combos = scenario_grid(speed=(10, 20), seed=range(1, 4), horizon=H, dt=DT)
     assert len(combos) == 6 and [c.seed for c in combos[:3]] == [1, 2, 3]
     assert {c.speed for c in combos} == {10.0, 20.0}
@@ -155,7 +156,7 @@ def _reference_cost(x, s):
 def test_layout_and_order(local, designs):
     n = len(designs)
     assert len(local) == n * len(SCENARIOS)
-    head = ["design", "scenario", *VARS, *SweepScenario.names(), "cost"]
+    head = ["design", "scenario", *VARS, *Scenario.COLUMNS, "cost"]
     assert list(local.columns[:len(head)]) == head
     for c in ("acc_rms", "acc_wk_rms", "dtl_rms", "sws_rms", "travel_peak", "lift_off_fraction"):
         assert c in local

@@ -17,12 +17,14 @@ from pathlib import Path
 import pandas as pd
 import pytest
 
-from design.sweep import SweepFileBusy, SweepScenario, _FileLock, grid, sweep
+from design.paper import TABLE5_BOUNDS
+from design.scenario import Scenario
+from design.sweep import SweepFileBusy, _FileLock, grid, sweep
 
 ROOT = Path(__file__).resolve().parents[1]
-BOUNDS = {"c1": (900.0, 2500.0), "k1": (15000.0, 40000.0)}
+BOUNDS = {k: TABLE5_BOUNDS[k] for k in ("c1", "k1")}
 DESIGNS = grid(BOUNDS, 3)
-SCENARIOS = [SweepScenario(speed=20.0), SweepScenario(speed=10.0)]
+SCENARIOS = [Scenario(speed=20.0), Scenario(speed=10.0)]
 KW = dict(stationary=True, chunk_size=4)
 
 # A sweep in its own process. HOLD: the first progress callback waits until
@@ -32,9 +34,11 @@ KW = dict(stationary=True, chunk_size=4)
 SCRIPT = textwrap.dedent("""
     import os, sys, time
     import design.sweep as sw
-    from design.sweep import SweepScenario, grid, sweep
+    from design.paper import TABLE5_BOUNDS
+    from design.scenario import Scenario
+    from design.sweep import grid, sweep
     out, flag, mode, speed = sys.argv[1], sys.argv[2], sys.argv[3], float(sys.argv[4])
-    designs = grid({"c1": (900.0, 2500.0), "k1": (15000.0, 40000.0)}, 3)
+    designs = grid({k: TABLE5_BOUNDS[k] for k in ("c1", "k1")}, 3)
     first = [True]
     def progress(info):
         if mode == "HOLD" and first[0]:
@@ -47,7 +51,7 @@ SCRIPT = textwrap.dedent("""
             open(flag + ".ready", "w").close()
             time.sleep(60)
         sw.os.fsync = fsync
-    frame = sweep(designs, [SweepScenario(speed=speed), SweepScenario(speed=10.0)],
+    frame = sweep(designs, [Scenario(speed=speed), Scenario(speed=10.0)],
                   out=out, stationary=True, chunk_size=4, checkpoint=0, progress=progress)
     print("rows", len(frame))
 """)
