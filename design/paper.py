@@ -8,7 +8,8 @@
   :data:`TABLE5_BOUNDS`; the PI gains and their bounds: :data:`PI_VARIABLES`,
   :data:`PI_BOUNDS`;
 * Tables 6-8, the paper's initial and optimal designs: :data:`TABLE6`,
-  :data:`TABLE7`, :data:`TABLE8` (and :data:`PAPER_TABLES`, all three);
+  :data:`TABLE7`, :data:`TABLE8` (and :data:`PAPER_TABLES`, all three), as
+  values by road: :data:`OPTIMA`, :data:`PI_INITIAL`, :data:`PI_GAINS`;
 * the two road scenarios: :data:`RANDOM` (ISO 8608 class D at 20 m/s, 20 s at
   1 ms, seed 1) and :data:`STEP` (0.02 m at 2 s, 10 s at 1 ms).
 
@@ -22,8 +23,8 @@ from .cost import Weights
 from .scenario import Scenario
 
 __all__ = ["TABLE3", "TABLE4", "WEIGHTS", "DESIGN_VARIABLES", "TABLE5_BOUNDS", "PI_VARIABLES",
-           "PI_BOUNDS", "TABLE6", "TABLE7", "TABLE8", "PAPER_TABLES", "RANDOM", "STEP",
-           "twin_problem", "pi_problem"]
+           "PI_BOUNDS", "TABLE6", "TABLE7", "TABLE8", "PAPER_TABLES", "OPTIMA", "PI_INITIAL",
+           "PI_GAINS", "RANDOM", "STEP", "cost_formula", "twin_problem", "pi_problem"]
 
 TABLE3 = {"passive": PassiveParameters(), "twin": TwinParameters(),
           "active": ActiveParameters()}
@@ -63,6 +64,30 @@ TABLE8 = {"kp": (0, 0, 0), "ki": (1, 1904, 800)}
 PAPER_TABLES = {"table6_random": TABLE6, "table7_step": TABLE7,
                 "table8_pi": TABLE8}
 """Tables 6-8 by name."""
+
+OPTIMA = {"random": {v: float(TABLE6[v][1]) for v in DESIGN_VARIABLES},
+          "step": {v: float(TABLE7[v][1]) for v in DESIGN_VARIABLES}}
+"""The paper's optimal twin designs by road (Tables 6 and 7), ``{road: {variable: value}}``."""
+
+PI_INITIAL = {g: float(TABLE8[g][0]) for g in PI_VARIABLES}
+"""Table 8, the initial PI gains ``{gain: value}``."""
+
+PI_GAINS = {"random": {g: float(TABLE8[g][1]) for g in PI_VARIABLES},
+            "step": {g: float(TABLE8[g][2]) for g in PI_VARIABLES}}
+"""Table 8, the tuned PI gains by road, ``{road: {gain: value}}``."""
+
+
+def cost_formula(weights=None):
+    """The normalised cost as the reports write it, e.g.
+    ``"J = 0.5 ACC/ACC_ref + 0.45 DTL/DTL_ref + 0.05 SWS/SWS_ref"``.
+
+    Parameters
+    ----------
+    weights : Weights, optional
+        Table 4 (:data:`WEIGHTS`) by default.
+    """
+    w = WEIGHTS if weights is None else weights
+    return f"J = {w.acc:g} ACC/ACC_ref + {w.dtl:g} DTL/DTL_ref + {w.sws:g} SWS/SWS_ref"
 
 RANDOM = Scenario("random", road_class="D", speed=20.0, f0=0.0, seeds=(1,), horizon=20.0,
                   dt=1e-3)

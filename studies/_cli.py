@@ -31,6 +31,7 @@ The report (tables, numbers, JSON, timings) is :mod:`_report`.
 import argparse
 import math
 import sys
+import time
 import warnings
 
 
@@ -270,6 +271,18 @@ def progress(quiet):
     if quiet:
         return lambda text: None
     return lambda text: print(text, file=sys.stderr, flush=True)
+
+
+def es_progress(log, label, generations):
+    """An ES ``callback`` logging one line per generation, prefixed by ``label``."""
+    t0 = time.perf_counter()
+
+    def progress(h):
+        log(f"  {label} gen {h['generation']:3d}/{generations}  nfev {h['nfev']:5d}  "
+            f"best {h['best']:.6f}  best so far {h['best_so_far']:.6f}  "
+            f"mean {h['mean']:.6f}  step {h['sigma_mean']:.3g}  "
+            f"{time.perf_counter() - t0:6.1f} s")
+    return progress
 
 
 def apply_params(params, assignments, allowed=None):

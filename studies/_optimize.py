@@ -40,8 +40,8 @@ import _cli
 import _report
 
 from design.cost import Weights
-from design.optimize import ES_DEFAULTS, agreement, minimize
-from design.paper import DESIGN_VARIABLES, PAPER_TABLES, TABLE5_BOUNDS
+from design.optimize import ES_DEFAULTS, agreement, diagnose, explain, minimize
+from design.paper import DESIGN_VARIABLES, OPTIMA, RANDOM, STEP, TABLE4, TABLE5_BOUNDS
 from design.problem import StationaryProblem, TimeDomainProblem
 from models import TwinParameters, twin
 
@@ -69,10 +69,6 @@ QUICK = {"generations": 12, "runs": (3, 6), "shooting": 4,
          "horizon": {"random": 2.0, "step": 3.0}}
 """``--quick``: a smoke run of the whole study in seconds (a test runs it)."""
 
-TABLE = {"random": "table6_random", "step": "table7_step"}
-"""The paper's table of optima per road (design.paper.PAPER_TABLES)."""
-
-
 # ---------------------------------------------------------------- command line
 
 def add_arguments(p):
@@ -89,7 +85,7 @@ def add_arguments(p):
     _cli.add_es(g, PAPER["mu"], PAPER["lam"], ES_DEFAULTS["sigma0"])
     g = p.add_argument_group("cost (paper Table 4, normalised by the passive car of Table 3)")
     g.add_argument("--weights", type=_cli.nonnegative_float, nargs=3, metavar=("A", "D", "S"),
-                   default=[0.5, 0.45, 0.05],
+                   default=[TABLE4[k] for k in ("acc", "dtl", "sws")],
                    help="weights of ACC, DTL and SWS")
     g.add_argument("--acc", choices=("acc_wk", "acc"), default="acc_wk",
                    help="ACC measure: ISO 2631-1 Wk weighted (paper 6.1) or unweighted RMS")
@@ -99,10 +95,11 @@ def add_arguments(p):
                         "Table 5 bounds, SI units (repeatable)")
     g = p.add_argument_group("time-domain simulation")
     g.add_argument("--horizon", type=_cli.positive_float, default=None,
-                   help="simulated time, s, a multiple of --dt (default 20 random, 10 "
+                   help="simulated time, s, a multiple of --dt (default "
+                        f"{RANDOM.horizon:g} random, {STEP.horizon:g} "
                         f"step; --quick {QUICK['horizon']['random']:g} / "
                         f"{QUICK['horizon']['step']:g})")
-    g.add_argument("--dt", type=_cli.positive_float, default=1e-3, help="sample time, s")
+    g.add_argument("--dt", type=_cli.positive_float, default=RANDOM.dt, help="sample time, s")
     g = p.add_argument_group("IPOPT cross-check")
     g.add_argument("--shooting", type=_cli.positive_int, default=None, metavar="N",
                    help="multiple-shooting intervals; must divide the samples "
@@ -135,7 +132,7 @@ def resolve(args, kind):
     _cli.UsageError
         A combination argparse cannot check.
     """
-    base = dict(PAPER, horizon={"random": 20.0, "step": 10.0})
+    base = dict(PAPER, horizon={"random": RANDOM.horizon, "step": STEP.horizon})
     if args.quick:
         base.update(QUICK)
     pick = lambda name: getattr(args, name) if getattr(args, name) is not None else base[name]
@@ -280,7 +277,7 @@ class Study:
             self.stationary_full = StationaryProblem(model, scenario, variables=VARIABLES, **kw)
             self.stationary = (self.stationary_full if not fixed else StationaryProblem(
                 model, scenario, variables=self.free, params=self.params, **kw))
-        self.paper_x = np.array([PAPER_TABLES[TABLE[kind]][v][1] for v in VARIABLES], float)
+        self.paper_x = np.array([OPTIMA[kind][v] for v in VARIABLES], float)
         self.initial_x = self.complete(self.problem.x0)
 
     # ---- designs and rows ----
@@ -318,16 +315,9 @@ class Study:
         for g in s["budgets"]:
             self.log(f"ES run of {g} generations: ({s['mu']}, {s['lam']})-ES, seed "
                      f"{s['seed']}, sigma0 {s['sigma0']:g}, from Table 3")
-            t0 = time.perf_counter()
-
-            def progress(h, g=g, t0=t0):
-                self.log(f"  es[{g}] gen {h['generation']:3d}/{g}  nfev {h['nfev']:5d}  "
-                         f"best {h['best']:.6f}  best so far {h['best_so_far']:.6f}  "
-                         f"mean {h['mean']:.6f}  step {h['sigma_mean']:.3g}  "
-                         f"{time.perf_counter() - t0:6.1f} s")
-
             res = minimize(self.problem, "es", generations=g, mu=s["mu"], lam=s["lam"],
-                           sigma0=s["sigma0"], seed=s["seed"], callback=progress)
+                           sigma0=s["sigma0"], seed=s["seed"],
+                           callback=_cli.es_progress(self.log, f"es[{g}]", g))
             row, hist = _report.result_row(self.problem, res), res.history
             row["method"] = "es" if g == s["budgets"][-1] else f"es_{g}"
             row["generations"] = g
@@ -376,48 +366,6 @@ class Study:
                                                    for i, v in enumerate(self.free)))
         return self._finish(row)
 
-    def diagnose(self, a, b, variable, points=11):
-        """Where two optimum rows differ, measured on the cost.
-
-        From the lower-cost row ("from") toward the other one ("to"):
-
-        * ``line``: the cost along ``variable`` (the worst one), the other
-          variables held at the lower-cost optimum, ``points`` values;
-        * ``path``: the cost on the straight segment between the two designs;
-        * ``alone``: per variable, the relative cost change of moving that
-          variable alone to its value in the other row.
-
-        Returns
-        -------
-        dict
-            ``variable``, ``from``, ``to``, ``values``, ``costs`` (the line),
-            ``spread`` (``(max - min) / min`` on the line), ``argmin``,
-            ``path_costs``, ``bump`` (how far the segment's interior rises
-            above its higher end, relative; > 0 means two separate valleys),
-            ``alone`` ({variable: relative change}).
-        """
-        lo, hi = (a, b) if a["cost"] <= b["cost"] else (b, a)
-        xl = np.array([lo[v] for v in VARIABLES], float)
-        xh = np.array([hi[v] for v in VARIABLES], float)
-        j = VARIABLES.index(variable)
-        line = np.tile(xl, (points, 1))
-        line[:, j] = np.linspace(xl[j], xh[j], points)
-        t = np.linspace(0.0, 1.0, points)[:, None]
-        path = xl + t * (xh - xl)
-        alone = np.tile(xl, (len(VARIABLES), 1))
-        alone[np.arange(len(VARIABLES)), np.arange(len(VARIABLES))] = xh
-        costs = self.full(np.vstack([line, path, alone]))
-        c_line, c_path = costs[:points], costs[points:2 * points]
-        c_alone = costs[2 * points:]
-        base = float(c_path[0])
-        return {"variable": variable, "from": lo["method"], "to": hi["method"],
-                "values": line[:, j].tolist(), "costs": c_line.tolist(),
-                "spread": float((c_line.max() - c_line.min()) / c_line.min()),
-                "argmin": int(np.argmin(c_line)), "path_costs": c_path.tolist(),
-                "bump": float((c_path[1:-1].max() - max(c_path[0], c_path[-1])) / base),
-                "alone": {v: float((c - base) / base) for v, c in zip(VARIABLES, c_alone)
-                          if v not in self.fixed}}
-
 
 def table(rows):
     """Rows as a DataFrame, the required columns first (no timings: they go to
@@ -444,7 +392,8 @@ def compare(study, rows, rtol=1e-3, xtol=0.01):
     list of dict
         One per available pair: ``a``, ``b``, ``kind``, the fields of
         :func:`design.optimize.agreement`, ``explanation`` (why they differ,
-        empty if they agree) and ``diagnosis`` (:meth:`Study.diagnose`, when
+        empty if they agree, :func:`design.optimize.explain`) and ``diagnosis``
+        (:func:`design.optimize.diagnose` on the four-variable problem, when
         they do not agree).
     """
     by = {r["method"]: r for r in rows}
@@ -456,49 +405,14 @@ def compare(study, rows, rtol=1e-3, xtol=0.01):
         verdict = agreement(study.problem, ra, rb, rtol=rtol, xtol=xtol)
         verdict.update(a=a, b=b, kind=kind, explanation="", diagnosis=None)
         if not verdict["agree"]:
-            diag = study.diagnose(ra, rb, verdict["worst_variable"])
+            diag = diagnose(study.full, ra, rb, verdict["worst_variable"], variables=study.free)
             verdict["diagnosis"] = diag
-            verdict["explanation"] = _explain(verdict, {a: ra, b: rb}, diag, kind, rtol, xtol)
+            verdict["explanation"] = explain(verdict, {a: ra, b: rb}, diag, rtol, xtol,
+                                             different_costs=kind == "info", units=UNITS,
+                                             more_generations="more generations "
+                                                              "(--generations)")
         out.append(verdict)
     return out
-
-
-def _explain(verdict, by, d, kind, rtol, xtol):
-    """Why two optima differ, in words with the numbers of the diagnosis."""
-    v, values, costs = d["variable"], d["values"], np.array(d["costs"])
-    lo, hi = by[d["from"]], by[d["to"]]
-    parts = [f"along {v} from {values[0]:.6g} ({d['from']}) to {values[-1]:.6g} ({d['to']}) "
-             f"{UNITS[v]}, the other variables at the {d['from']} optimum, the cost spans "
-             f"{costs.min():.6g} .. {costs.max():.6g} (spread {d['spread']:.2e} relative)"]
-    if kind == "info":
-        parts.append("the two optimise different costs (the exact stationary expectation vs "
-                     "the simulated road realisations), so they need not coincide")
-        return "; ".join(parts)
-    if verdict["max_design_diff"] > xtol and d["spread"] <= rtol:
-        parts.append(f"the cost is flat along {v} (its change stays below the {rtol:g} "
-                     f"tolerance), so this cost does not fix {v} to {xtol:.0%} of its range")
-    if verdict["cost_rel_diff"] > rtol:
-        alone = sorted(d["alone"].items(), key=lambda kv: -abs(kv[1]))
-        parts.append(f"{d['to']} costs {verdict['cost_rel_diff']:.2e} (relative) more; "
-                     "moving one variable alone from the "
-                     f"{d['from']} to the {d['to']} value changes the cost by "
-                     + ", ".join(f"{name} {dj:+.2e}" for name, dj in alone))
-        if d["bump"] > 1e-6:
-            parts.append(f"the straight path between them rises {d['bump']:.2e} above its "
-                         "higher end: two separate valleys (local minima)")
-        else:
-            top = alone[0][0]
-            parts.append(f"the cost falls monotonically toward {d['from']} (no barrier "
-                         f"between them): {d['to']} stopped short of the optimum, mostly "
-                         f"in {top} ({top} = {hi[top]:.6g} vs {lo[top]:.6g})")
-        if d["to"].startswith("es"):
-            parts.append(f"the ES {hi.get('message', '')} with a mean step size of "
-                         f"{hi.get('sigma_final', float('nan')):.3g} of the bound ranges: "
-                         "more generations (--generations) would close the gap")
-        elif d["to"].startswith("ipopt"):
-            parts.append(f"IPOPT ended with {hi.get('message', '')} after "
-                         f"{hi.get('nit', '?')} iterations")
-    return "; ".join(parts)
 
 
 def es_reproducibility(history):

@@ -43,16 +43,17 @@ MEANING = {  # criterion: (unit, meaning)
 """Unit and meaning of every reported criterion (SI units)."""
 
 
-def design_row(problem, x, method, **extra):
+def design_row(problem, x, method, criteria=CRITERIA, **extra):
     """The flat row of a results CSV for design ``x`` of ``problem``.
 
-    Columns: ``method``, the variables, ``cost``, :data:`CRITERIA`, then ``extra``.
+    Columns: ``method``, the variables, ``cost``, the ``criteria`` the
+    problem evaluates (:data:`CRITERIA` by default), then ``extra``.
     """
     x = np.asarray(x, float)
     frame = problem.evaluate(x[None, :])
     row = {"method": method, **{v: float(xi) for v, xi in zip(problem.variables, x)},
            "cost": float(frame["cost"].iloc[0])}
-    row.update({k: float(frame[k].iloc[0]) for k in CRITERIA if k in frame})
+    row.update({k: float(frame[k].iloc[0]) for k in criteria if k in frame})
     return row | extra
 
 

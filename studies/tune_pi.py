@@ -69,12 +69,12 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))  # studies/ is not a pa
 import _cli  # noqa: E402
 import _report  # noqa: E402
 
-import casadi as ca  # noqa: E402
 import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 
 from design.optimize import ES_DEFAULTS, agreement, minimize  # noqa: E402
-from design.paper import (DESIGN_VARIABLES, PAPER_TABLES, PI_BOUNDS, TABLE5_BOUNDS,  # noqa: E402
+from design.paper import (DESIGN_VARIABLES, PI_BOUNDS, PI_GAINS, PI_INITIAL,  # noqa: E402
+                          RANDOM, STEP, TABLE4, TABLE5_BOUNDS, WEIGHTS, cost_formula,
                           pi_problem, twin_problem)
 from design.problem import StationaryProblem, TimeDomainProblem  # noqa: E402
 from design.scenario import Scenario  # noqa: E402
@@ -88,12 +88,6 @@ DEFAULT_OUT = "results"
 ROADS = ("random", "step")
 GAINS = ("kp", "ki")
 UNITS = _report.UNITS
-_T8 = PAPER_TABLES["table8_pi"]
-PAPER_INITIAL = {g: float(_T8[g][0]) for g in GAINS}
-"""Table 8, initial gains (kp = 0, ki = 1)."""
-PAPER_GAINS = {"random": {g: float(_T8[g][1]) for g in GAINS},
-               "step": {g: float(_T8[g][2]) for g in GAINS}}
-"""Table 8, tuned gains: kp = 0; ki = 1904 N s/m random, 800 N s/m step."""
 
 COLUMNS = ("method", "kp", "ki", "cost", "acc_rms", "acc_wk_rms", "dtl_rms", "sws_rms",
            "fa_rms", "fa_peak")
@@ -103,10 +97,12 @@ EXTRA = ("power_mean", "nfev", *DESIGN_VARIABLES, "road", "fmax", "nit",
 """The further columns, in this order."""
 CRITERIA = ("acc_wk_rms", "acc_rms", "dtl_rms", "sws_rms", "fa_rms", "fa_peak", "power_mean")
 """The criteria of the Markdown table, in its order."""
+PI_CRITERIA = (*_report.CRITERIA, "fa_rms", "fa_peak", "power_mean")
+"""The criteria of a row, in column order."""
 
 PAPER = {"generations": ES_DEFAULTS["generations"], "mu": ES_DEFAULTS["mu"],
          "lam": ES_DEFAULTS["lam"], "shooting": 20,
-         "horizon": {"random": 20.0, "step": 10.0}}
+         "horizon": {"random": RANDOM.horizon, "step": STEP.horizon}}
 """Default settings: a (4, 24)-ES for 50 generations (the paper's longest
 run), 20 s random road / 10 s step at 1 ms, 20 shooting intervals."""
 QUICK = {"generations": 6, "mu": 2, "lam": 12, "shooting": 4,
@@ -133,7 +129,7 @@ def build_parser():
                    help=f"step-road horizon, s, beyond the step at {StepRoad().time:g} s "
                         f"(default {PAPER['horizon']['step']:g}, "
                         f"--quick {QUICK['horizon']['step']:g})")
-    g.add_argument("--dt", type=_cli.positive_float, default=1e-3, help="sample time, s")
+    g.add_argument("--dt", type=_cli.positive_float, default=RANDOM.dt, help="sample time, s")
     g = p.add_argument_group("twin-accumulator network the controller acts on")
     g.add_argument("--twin-from-results", action="store_true",
                    help="read (c1, k1, c2, k2) from the 'es' rows of optimize_random.csv "
@@ -247,7 +243,7 @@ class RoadStudy:
         self.road, self.s, self.log = road, settings, log
         self.scenario = Scenario(road, seeds=(settings["road_seed"],),
                                  horizon=settings["horizon"][road], dt=settings["dt"])
-        self.x_paper = np.array([PAPER_GAINS[road][g] for g in GAINS], float)
+        self.x_paper = np.array([PI_GAINS[road][g] for g in GAINS], float)
         self.twin = None
         self.twin_info = {}
 
@@ -268,7 +264,8 @@ class RoadStudy:
                  "Table 5 bounds")
         res = minimize(problem, "es", generations=s["generations"], mu=s["mu"],
                        lam=s["lam"], sigma0=s["sigma0"], seed=s["seed"],
-                       callback=self._progress(f"[{self.road}] twin es"))
+                       callback=_cli.es_progress(self.log, f"[{self.road}] twin es",
+                                                s["generations"]))
         row = _report.result_row(problem, res)
         self.twin = {v: float(row[v]) for v in DESIGN_VARIABLES}
         self.twin_info = {"source": "evolution strategy (this study)",
@@ -279,15 +276,6 @@ class RoadStudy:
         self.log(f"[{self.road}] twin optimum: cost {row['cost']:.6f}, "
                  + ", ".join(f"{v} = {self.twin[v]:.6g}" for v in DESIGN_VARIABLES)
                  + (f" (on bounds: {row['active_bounds']})" if row["active_bounds"] else ""))
-
-    def _progress(self, label):
-        t0 = time.perf_counter()
-
-        def progress(h):
-            self.log(f"  {label} gen {h['generation']:3d}  nfev {h['nfev']:5d}  "
-                     f"best {h['best']:.6f}  best so far {h['best_so_far']:.6f}  "
-                     f"step {h['sigma_mean']:.3g}  {time.perf_counter() - t0:6.1f} s")
-        return progress
 
     # ---- the PI problem ----
     def build(self):
@@ -305,15 +293,9 @@ class RoadStudy:
 
     def row(self, x, method, **extra):
         """Row of gains ``x`` evaluated on the road's time-domain PI problem."""
-        frame = self.problem.evaluate(np.asarray(x, float)[None, :])
-        r = {"method": method, **{g: float(v) for g, v in zip(GAINS, x)}}
-        for k in ("cost", "acc_rms", "acc_wk_rms", "dtl_rms", "sws_rms", "fa_rms",
-                  "fa_peak", "power_mean"):
-            r[k] = float(frame[k].iloc[0])
-        r.update(self.twin, road=self.road,
-                 fmax=self.s["fmax"] if self.s["fmax"] is not None else math.inf)
-        r.update(extra)
-        return r
+        fmax = self.s["fmax"] if self.s["fmax"] is not None else math.inf
+        return _report.design_row(self.problem, x, method, criteria=PI_CRITERIA, **self.twin,
+                                  road=self.road, fmax=fmax, **extra)
 
     def paper(self):
         """The paper's Table 8 gains for this road."""
@@ -335,7 +317,8 @@ class RoadStudy:
                  f"ki = {self.x_paper[1]:g}")
         res = minimize(self.problem, "es", x0=self.x_paper, generations=s["generations"],
                        mu=s["mu"], lam=s["lam"], sigma0=s["sigma0"], seed=s["seed"],
-                       callback=self._progress(f"[{self.road}] pi es"))
+                       callback=_cli.es_progress(self.log, f"[{self.road}] pi es",
+                                                s["generations"]))
         row = _report.result_row(self.problem, res)
         return self.row(res.x, f"es_{self.road}", nfev=row["nfev"], seconds=row["seconds"],
                         nit=row["nit"], success=row["success"], message=row["message"],
@@ -425,7 +408,7 @@ def markdown(rows, extra_rows, verdicts, notes, settings, scenario_text):
              "| gain | unit | paper initial | " + " | ".join(h for _, h in cols) + " |",
              "|---|---|---:|" + "---:|" * len(cols)]
     for g in GAINS:
-        lines.append(f"| {g} | {UNITS[g]} | {_fmt(PAPER_INITIAL[g])} | "
+        lines.append(f"| {g} | {UNITS[g]} | {_fmt(PI_INITIAL[g])} | "
                      + " | ".join(_fmt(by[m][g], 5) for m, _ in cols) + " |")
     lines += ["", "Criteria of every row on its road (SI units; the optimised twin without "
               "control, kp = ki = 0, for comparison):", ""]
@@ -442,10 +425,9 @@ def markdown(rows, extra_rows, verdicts, notes, settings, scenario_text):
     for road in ROADS:
         r = next(r for r in rows if r["road"] == road)
         lines.append(f"- {road}: " + ", ".join(f"{v} = {_fmt(r[v], 6)}" for v in DESIGN_VARIABLES))
-    lines += ["", "J = 0.5 ACC/ACC_ref + 0.45 DTL/DTL_ref + 0.05 SWS/SWS_ref (Table 4), ACC = "
-              "acc_wk_rms, each criterion normalised by the passive car of Table 3 on the "
-              "same road (J(passive) = 1). Every row is evaluated on the same simulated cost "
-              "of its road; the stationary optimum's own objective is in the CSV column "
+    lines += ["", f"{cost_formula()} (Table 4), ACC = acc_wk_rms, each criterion "
+              "normalised by the passive car of Table 3 on the same road (J(passive) = 1). "
+              "Every row is evaluated on the same simulated cost of its road; the stationary optimum's own objective is in the CSV column "
               "stationary_cost. Bounds (design.paper.PI_BOUNDS): "
               f"{PI_BOUNDS['kp'][0]:g} <= kp <= {PI_BOUNDS['kp'][1]:g} kg, "
               f"{PI_BOUNDS['ki'][0]:g} <= ki <= {PI_BOUNDS['ki'][1]:g} N s/m.", "",
@@ -559,10 +541,10 @@ def _run(args, argv):
                   "step": {"kind": "step", "height": step.height, "time": step.time,
                            "horizon": s["horizon"]["step"]},
                   "dt": s["dt"], "integrator": "rk4"},
-        "weights": {"acc": 0.5, "dtl": 0.45, "sws": 0.05, "acc_measure": "acc_wk"},
+        "weights": dict(TABLE4, acc_measure=WEIGHTS.measure),
         "bounds": {"pi": {k: list(v) for k, v in PI_BOUNDS.items()},
                    "twin": {k: list(v) for k, v in TABLE5_BOUNDS.items()}},
-        "paper_table8": {"initial": PAPER_INITIAL, **PAPER_GAINS},
+        "paper_table8": {"initial": PI_INITIAL, **PI_GAINS},
         "es": {"generations": s["generations"], "mu": s["mu"], "lam": s["lam"],
                "sigma0": s["sigma0"], "seed": s["seed"],
                "start": {"twin": "Table 3", "pi": "the paper's Table 8 gains of the road"}},
