@@ -45,7 +45,8 @@ import pandas as pd  # noqa: E402
 
 from design.cost import Weights, weighted_cost  # noqa: E402
 from design.optimize import ES_DEFAULTS, minimize  # noqa: E402
-from design.paper import (DESIGN_VARIABLES, PAPER_TABLES, PI_BOUNDS, TABLE5_BOUNDS,  # noqa: E402
+from design.paper import (DESIGN_VARIABLES, OPTIMA, PAPER_TABLES, PI_BOUNDS,  # noqa: E402
+                          PI_GAINS, PI_INITIAL, RANDOM, STEP, TABLE4, TABLE5_BOUNDS,
                           pi_problem, twin_problem)
 from design.scenario import Scenario  # noqa: E402
 from design.shooting import MultipleShooting  # noqa: E402
@@ -57,9 +58,9 @@ from models.weighting import wk_gain  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 ROADS = ("random", "step")
-DT = 1e-3
+DT = RANDOM.dt
 """Road sample time, s (the paper's scenarios)."""
-HORIZON = {"random": 20.0, "step": 10.0}
+HORIZON = {"random": RANDOM.horizon, "step": STEP.horizon}
 QUICK_HORIZON = {"random": 4.0, "step": 4.0}
 """Simulated time per road, s (full run and ``--quick``)."""
 QUICK_GENERATIONS = 3
@@ -69,13 +70,12 @@ WELCH_SEGMENT = 4096
 """Welch segment, samples (4.1 s, 82 m: resolution 0.012 cycles/m)."""
 BUDGETS = (5, 10, 50)
 """ES generations the paper reports (its "5, 10 and 50 iterations")."""
-PAPER_OPT = {road: {v: float(PAPER_TABLES[table][v][1]) for v in DESIGN_VARIABLES}
-             for road, table in (("random", "table6_random"), ("step", "table7_step"))}
-PAPER_KI = {"random": float(PAPER_TABLES["table8_pi"]["ki"][1]),
-            "step": float(PAPER_TABLES["table8_pi"]["ki"][2])}
-PI_X0 = (float(PAPER_TABLES["table8_pi"]["kp"][0]), float(PAPER_TABLES["table8_pi"]["ki"][0]))
-"""The ES starts the PI gains at the paper's initial values (kp, ki) = (0, 1)."""
-CLASS = "D"
+PAPER_X = {road: [OPTIMA[road][v] for v in DESIGN_VARIABLES] for road in ROADS}
+"""The paper's optimal designs (Tables 6 and 7) as design vectors."""
+PAPER_PI = {road: [PI_GAINS[road][k] for k in ("kp", "ki")] for road in ROADS}
+PI_X0 = (PI_INITIAL["kp"], PI_INITIAL["ki"])
+"""The ES starts the PI gains at the paper's initial values (Table 8)."""
+CLASS = RANDOM.road_class
 CRITERIA = (  # key, label, unit: Fig. 14 and the criteria table
     ("acc_wk_rms", "ACC (Wk weighted)", "m/s^2"),
     ("acc_rms", "ACC (unweighted)", "m/s^2"),
@@ -121,10 +121,11 @@ def build_parser():
 
 # ---------------------------------------------------------------- helpers
 
-def simulate(model, params, profile, window=None):
-    """One run from rest: (history DataFrame, criteria)."""
-    ev = MultipleShooting(model, len(profile) - 1, DT)
-    res = ev.run(profile, model.p(params), window=window)
+def simulate(model, params, profile, weighting=True):
+    """One run from rest: (history DataFrame, criteria); ``weighting=False``
+    leaves out the Wk filter (for models whose response may diverge)."""
+    ev = MultipleShooting(model, len(profile) - 1, DT, weighting=weighting)
+    res = ev.run(profile, model.p(params))
     return res.history, res.criteria
 
 
@@ -189,7 +190,7 @@ def _run(args, argv):
         res = minimize(pi_prob[r], "es", x0=np.array(PI_X0), generations=generations,
                        seed=args.seed)
         pi_row[r], pi_hist[r] = _report.result_row(pi_prob[r], res), res.history
-        pi_paper_row[r] = _report.design_row(pi_prob[r], [0.0, PAPER_KI[r]], "paper")
+        pi_paper_row[r] = _report.design_row(pi_prob[r], PAPER_PI[r], "paper")
         pi_initial_row[r] = _report.design_row(pi_prob[r], list(PI_X0), "initial")
     clock.lap("optimise")
 
@@ -240,8 +241,8 @@ def _run(args, argv):
     printed = {"3-5": printed_twin("3-5"), "6-8": printed_twin("6-8")}
     eig_sets = {"network (ours)": twin(), "printed eq. (3)-(5)": printed["3-5"],
                 "printed eq. (6)-(8), Fa = 0": printed["6-8"], "passive": passive()}
-    designs_a = {"Table 3": table3, "paper optimum, random": table3.replace(**PAPER_OPT["random"]),
-                 "paper optimum, step": table3.replace(**PAPER_OPT["step"])}
+    designs_a = {"Table 3": table3, "paper optimum, random": table3.replace(**OPTIMA["random"]),
+                 "paper optimum, step": table3.replace(**OPTIMA["step"])}
     eig = {}
     for dname, dp in designs_a.items():
         for mname, model in eig_sets.items():
@@ -255,9 +256,9 @@ def _run(args, argv):
                for mname, model in (("network (ours)", twin()),
                                     ("printed eq. (3)-(5)", printed["3-5"]),
                                     ("printed eq. (6)-(8), Fa = 0", printed["6-8"]))}
-    h_printed, _ = simulate_weightless(printed["3-5"], table3, profiles["step"])
+    h_printed, _ = simulate(printed["3-5"], table3, profiles["step"], weighting=False)
     files += _fig_printed(out, eig, h_printed, profiles["step"],
-                          simulate_weightless(twin(), table3, profiles["step"])[0])
+                          simulate(twin(), table3, profiles["step"], weighting=False)[0])
     clock.lap("printed equations")
 
     # ---- differences (b): the PSD convention ----
@@ -279,7 +280,7 @@ def _run(args, argv):
     for r in ROADS:
         prob = twin_prob[r]
         for through, centre in (("ours", [twin_row[r][v] for v in DESIGN_VARIABLES]),
-                                ("paper", [PAPER_OPT[r][v] for v in DESIGN_VARIABLES])):
+                                ("paper", PAPER_X[r])):
             for i, v in enumerate(DESIGN_VARIABLES):
                 grid = np.linspace(*TABLE5_BOUNDS[v], n_slice)
                 X = np.tile(centre, (n_slice, 1))
@@ -288,15 +289,13 @@ def _run(args, argv):
                     landscape.append({"road": r, "through": through, "variable": v,
                                       "value": float(xv), "cost": float(j)})
     landscape = pd.DataFrame(landscape)
-    paper_rows = {r: _report.design_row(twin_prob[r], [PAPER_OPT[r][v] for v in DESIGN_VARIABLES],
-                                  "paper") for r in ROADS}
+    paper_rows = {r: _report.design_row(twin_prob[r], PAPER_X[r], "paper") for r in ROADS}
     initial_rows = {r: _report.design_row(twin_prob[r], twin_prob[r].x0, "initial") for r in ROADS}
     stat_opt = {}
     for measure in ("acc_wk", "acc"):
         sp = twin_problem(scen["random"], stationary=True, weights=Weights(measure=measure))
         stat_opt[measure] = (_report.result_row(sp, minimize(sp, "ipopt"), "ipopt_stationary"),
-                             _report.design_row(sp, [PAPER_OPT["random"][v] for v in DESIGN_VARIABLES],
-                                          "paper"))
+                             _report.design_row(sp, PAPER_X["random"], "paper"))
     files += _fig_landscape(out, landscape, twin_row, paper_rows)
     clock.lap("landscape")
 
@@ -323,7 +322,7 @@ def _run(args, argv):
     # passive car on its own seed), and their exact stationary cost.
     noise_designs = {
         "ours (ES, seed %d)" % args.road_seed: [twin_row["random"][v] for v in DESIGN_VARIABLES],
-        "paper (Table 6)": [PAPER_OPT["random"][v] for v in DESIGN_VARIABLES],
+        "paper (Table 6)": PAPER_X["random"],
         "Table 3": list(twin_prob["random"].x0),
         "stationary optimum": [stat_opt["acc_wk"][0][v] for v in DESIGN_VARIABLES]}
     seeds = [args.road_seed + i for i in range(n_noise)]
@@ -343,7 +342,7 @@ def _run(args, argv):
     pi_stat_prob = pi_problem(scen["random"], twin_opt["random"], stationary=True)
     pi_stat = {"ours": _report.design_row(pi_stat_prob, [pi_row["random"]["kp"], pi_row["random"]["ki"]],
                                     "ours"),
-               "paper": _report.design_row(pi_stat_prob, [0.0, PAPER_KI["random"]], "paper")}
+               "paper": _report.design_row(pi_stat_prob, PAPER_PI["random"], "paper")}
     # (ES, not IPOPT: the stationary gradient is NaN at kp = 0, a bound)
     pi_stat["optimum"] = _report.result_row(pi_stat_prob, minimize(
         pi_stat_prob, "es", x0=np.array(PI_X0), generations=generations, seed=args.seed))
@@ -382,13 +381,6 @@ def _run(args, argv):
         print(f"  {r}: J twin {cost[r]['twin']:.4f}, J active {cost[r]['active']:.4f} "
               f"(kp {pi_row[r]['kp']:.4g} kg, ki {pi_row[r]['ki']:.4g} N s/m)")
     return 0
-
-
-def simulate_weightless(model, params, profile):
-    """One run from rest without the Wk filter (models whose response may diverge)."""
-    ev = MultipleShooting(model, len(profile) - 1, DT, weighting=False)
-    res = ev.run(profile, model.p(params))
-    return res.history, res.criteria
 
 
 # ---------------------------------------------------------------- figures
@@ -575,7 +567,7 @@ def _fig_landscape(out, landscape, twin_row, paper_rows):
     fig, axes = _figures.new_figure(2, len(DESIGN_VARIABLES), width=14, row_height=2.7,
                                     title="Our cost J along each design variable, through our "
                                           "optimum and through the paper's")
-    units = {"c1": "N s/m", "k1": "N/m", "c2": "N s/m", "k2": "N/m"}
+    units = _report.UNITS
     for i, r in enumerate(ROADS):
         for j, v in enumerate(DESIGN_VARIABLES):
             ax = axes[i, j]
@@ -671,7 +663,7 @@ def _tables(twin_row, paper_rows, initial_rows, pi_row, pi_paper_row, pi_initial
                      **{k: pr[k] for k, _, _ in CRITERIA}, "J": pr["cost"],
                      "fa_rms": math.nan, "power_mean": math.nan})
     tables = {"criteria": pd.DataFrame(rows)}
-    units = {"c1": "N s/m", "k1": "N/m", "c2": "N s/m", "k2": "N/m"}
+    units = _report.UNITS
     for r, name in (("random", "table6_random"), ("step", "table7_step")):
         table = PAPER_TABLES[name]
         t = [{"parameter": v, "unit": units[v], "initial": float(table[v][0]),
@@ -748,7 +740,8 @@ def _report_text(c):
       "included): ACC = ISO 2631-1 Wk-weighted RMS body acceleration (the paper's section 6.1 "
       "says \"frequency weighted\"; the unweighted RMS is also shown), DTL = RMS of "
       "kt (xo - xu), SWS = RMS of xu - xs.")
-    w("* **Cost.** J = 0.5 ACC/ACC_p + 0.45 DTL/DTL_p + 0.05 SWS/SWS_p (Table 4), normalised "
+    w(f"* **Cost.** J = {TABLE4['acc']:g} ACC/ACC_p + {TABLE4['dtl']:g} DTL/DTL_p + "
+      f"{TABLE4['sws']:g} SWS/SWS_p (Table 4), normalised "
       "by the passive car of Table 3 on the same road realisation, so J(passive) = 1.")
     w(f"* **Optimiser.** Self-adaptive (mu, lambda) = ({ES_DEFAULTS['mu']}, {ES_DEFAULTS['lam']}) "
       f"evolution strategy, step 0.3 of the box, {c['generations']} generations, ES seed "
@@ -764,7 +757,8 @@ def _report_text(c):
     # ---- results
     w("## Results\n")
     w("Criteria of the three systems on each road (our tuned PI; the paper's gains "
-      "kp = 0, ki = 1904 / 800 N s/m on the same strut in the last row of each road).\n")
+      f"kp = {g(PI_GAINS['random']['kp'])}, ki = {g(PI_GAINS['random']['ki'])} / "
+      f"{g(PI_GAINS['step']['ki'])} N s/m on the same strut in the last row of each road).\n")
     names = {"passive": "passive (Table 3)", "twin": "twin, optimised",
              "active": "active twin + PI (our gains)", "active_paper_gains":
              "active twin + PI (paper gains)"}
@@ -927,8 +921,8 @@ def _report_text(c):
                for r in ROADS)
     if soft:
         w("* Our optima are the softest struts the Table 5 box allows (k1 and k2 on their "
-          "lower bounds on both roads): the cost, dominated by ACC (weight 0.5) and DTL "
-          "(0.45), keeps falling toward softer springs; the optimum is set by the box, "
+          f"lower bounds on both roads): the cost, dominated by ACC (weight {TABLE4['acc']:g}) "
+          f"and DTL ({TABLE4['dtl']:g}), keeps falling toward softer springs; the optimum is set by the box, "
           "not by a trade-off inside it.")
     w(f"* The exact stationary optimum (IPOPT on the Lyapunov cost, random road): with "
       f"Wk-weighted ACC ({', '.join(g(so['acc_wk'][0][v]) for v in DESIGN_VARIABLES)}), bounds "
@@ -939,7 +933,8 @@ def _report_text(c):
       f"{g(so['acc'][1]['cost'])}.")
     if all(abs(so[m][0]["k2"] - TABLE5_BOUNDS["k2"][0]) < 1e-3 * TABLE5_BOUNDS["k2"][0]
            for m in so):
-        w("  Neither ACC measure gives the paper's interior k2 = 18801 N/m: the choice of "
+        w(f"  Neither ACC measure gives the paper's interior k2 = {g(OPTIMA['random']['k2'])} "
+          "N/m: the choice of "
           "measure does not explain it; the printed equations (a), with their negative "
           "static stiffness, describe a different system altogether.")
     w("")
@@ -998,12 +993,12 @@ def _report_text(c):
       f"{g(c['skyhook_time_gap'], 2)} of their peak.\n")
     rows = []
     for label, kp, ki, rr, stat in (
-            ("paper, random", 0.0, PAPER_KI["random"], pi_paper_row["random"], ps["paper"]),
+            ("paper, random", 0.0, PAPER_PI["random"][1], pi_paper_row["random"], ps["paper"]),
             ("ours (ES), random", pi_row["random"]["kp"], pi_row["random"]["ki"], pi_row["random"],
              ps["ours"]),
             ("stationary optimum (ES)", ps["optimum"]["kp"], ps["optimum"]["ki"], None,
              ps["optimum"]),
-            ("paper, step", 0.0, PAPER_KI["step"], pi_paper_row["step"], None),
+            ("paper, step", 0.0, PAPER_PI["step"][1], pi_paper_row["step"], None),
             ("ours (ES), step", pi_row["step"]["kp"], pi_row["step"]["ki"], pi_row["step"], None)):
         rows.append([label, g(kp), g(ki), g(zeta(ki), 3), g(rr["cost"]) if rr else "",
                      g(stat["cost"]) if stat else ""])
@@ -1031,9 +1026,10 @@ def _report_text(c):
     ours_higher = all(crit[r]["active"]["sws_rms"] > crit[r]["twin"]["sws_rms"] for r in ROADS)
     text = "\nThe paper reports that the PI loop lowers the suspension working space."
     if paper_lower:
-        text += " With its gains (kp = 0) we find the same on both roads."
+        text += f" With its gains (kp = {g(PI_GAINS['random']['kp'])}) we find the same on both roads."
     if ours_higher:
-        text += (" Our gains raise it: they minimise J, where SWS weighs only 0.05, and "
+        text += (" Our gains raise it: they minimise J, where SWS weighs only "
+                 f"{TABLE4['sws']:g}, and "
                  "trade travel for body acceleration (the skyhook holds the body still and "
                  "lets the wheel move under it).")
     w(text + "\n")

@@ -41,16 +41,15 @@ import numpy as np  # noqa: E402
 
 import models  # noqa: E402
 from design.criteria import PAPER_CRITERIA  # noqa: E402
+from design.paper import PI_GAINS, RANDOM, STEP  # noqa: E402
 from design.integrators import ADAPTIVE, INTEGRATORS  # noqa: E402
 from design.shooting import MultipleShooting  # noqa: E402
 from design.stationary import Stationary  # noqa: E402
 from models.road import RandomRoad, StepRoad  # noqa: E402
 
 ROADS = ("random", "step")
-DEFAULT_HORIZON = {"random": 20.0, "step": 10.0}
+DEFAULT_HORIZON = {"random": RANDOM.horizon, "step": STEP.horizon}
 """Simulated time per road, s."""
-PI_KI = {"random": 1904.0, "step": 800.0}
-"""Integral gain of the PI loop per road, N s/m (paper Table 8; kp = 0)."""
 
 TITLES = {
     "passive": "passive quarter car",
@@ -76,7 +75,9 @@ def build_parser():
                     "print its criteria (SI units).")
     p.add_argument("--model", choices=tuple(models.MODELS), default="twin",
                    help="suspension concept (active = PI closed loop, paper Table 8 "
-                        "gains kp = 0, ki = 1904 N s/m random / 800 N s/m step)")
+                        f"gains kp = {PI_GAINS['random']['kp']:g}, ki = "
+                        f"{PI_GAINS['random']['ki']:g} N s/m random / "
+                        f"{PI_GAINS['step']['ki']:g} N s/m step)")
     p.add_argument("--road", choices=ROADS, default="random", help="road input")
     g = p.add_argument_group("random road (ISO 8608, paper eq. 10)")
     _cli.add_random_road(g)
@@ -88,7 +89,7 @@ def build_parser():
     g.add_argument("--horizon", type=_cli.positive_float, default=None,
                    help="simulated time, s, a multiple of dt (default: "
                         f"{DEFAULT_HORIZON['random']:g} random, {DEFAULT_HORIZON['step']:g} step)")
-    g.add_argument("--dt", type=_cli.positive_float, default=1e-3,
+    g.add_argument("--dt", type=_cli.positive_float, default=RANDOM.dt,
                    help="road sample time, s")
     g.add_argument("--window", type=_cli.finite_float, nargs=2, metavar=("T0", "T1"),
                    default=None, help="criteria over samples T0 <= t < T1 only, s "
@@ -149,7 +150,7 @@ def _run(args, argv):
         model = models.MODELS[args.model]()
     params = model.defaults
     if args.model == "active":
-        params = params.replace(kp=0.0, ki=PI_KI[args.road])
+        params = params.replace(**PI_GAINS[args.road])
     params = _cli.apply_params(params, args.param, model.parameters)
     p = model.p(params)
     parameters = {name: float(v) for name, v in zip(model.parameters, p)}
