@@ -55,6 +55,7 @@ import pandas as pd  # noqa: E402
 
 from design.cost import Weights  # noqa: E402
 from design.optimize import agreement, minimize  # noqa: E402
+from design.paper import DESIGN_VARIABLES, RANDOM  # noqa: E402
 from design.problem import TimeDomainProblem  # noqa: E402
 from design.shooting import MultipleShooting  # noqa: E402
 from models import hydropneumatic, twin  # noqa: E402
@@ -62,17 +63,17 @@ from models.hydropneumatic import HYDROPNEUMATIC_BOUNDS, require_finite  # noqa:
 from models.parameters import GRAVITY  # noqa: E402
 from models.road import ISO8608_GD, RandomRoad, StepRoad  # noqa: E402
 
-VARIABLES = ("c1", "k1", "c2", "k2")
+VARIABLES = DESIGN_VARIABLES
+WIDE_LOWER = {"c1": 300.0, "k1": 7500.0, "c2": 300.0, "k2": 7500.0}
 BOXES = {"table5": HYDROPNEUMATIC_BOUNDS,
-         "wide": {"c1": (300.0, 2500.0), "k1": (7500.0, 40000.0), "c2": (300.0, 2500.0),
-                  "k2": (7500.0, 40000.0)}}
+         "wide": {v: (WIDE_LOWER[v], HYDROPNEUMATIC_BOUNDS[v][1]) for v in VARIABLES}}
 """Design boxes: Table 5 (comparable with the linear studies), and a wider one
 (valves down to 300 N s/m, gas springs down to 7.5 kN/m: static stiffness >=
 3.75 kN/m, body frequency >= 0.56 Hz, gas volumes <= 0.51 L each)."""
 CRITERIA = ("acc_wk_rms", "acc_rms", "dtl_rms", "sws_rms", "travel_peak", "dtl_peak")
 DEFAULTS = {"classes": ["A", "B", "C", "D", "E", "F"],
             "steps": [0.01, 0.02, 0.03, 0.04, 0.05, 0.06, 0.07, 0.08, 0.09, 0.1],
-            "horizon": 20.0, "step_horizon": 5.0, "opt_horizon": 5.0, "dt": 1e-3,
+            "horizon": RANDOM.horizon, "step_horizon": 5.0, "opt_horizon": 5.0, "dt": RANDOM.dt,
             "generations": 30, "mu": 4, "lam": 24, "seeds": 2, "ipopt_classes": ["D", "F"],
             "N": 10, "ipopt_iter": 50}
 QUICK = {"classes": ["C", "F"], "steps": [0.01, 0.1], "horizon": 1.0, "step_horizon": 1.0,

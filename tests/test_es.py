@@ -6,6 +6,7 @@ import pandas as pd
 import pytest
 
 from design.es import ESParameters, ESResult, MuLambdaES, minimize_es, reflect
+from design.paper import TABLE5_BOUNDS
 
 C = np.array([0.3, -0.2, 0.7, 0.1])  # sphere centre, inside [-1, 1]^4
 BOX = [(-1.0, 1.0)] * 4
@@ -168,19 +169,18 @@ def test_optimum_on_bounds():
 
 
 def test_linear_cost_goes_to_corner_in_physical_units():
-    bounds = [(900.0, 2500.0), (900.0, 2500.0), (15000.0, 40000.0), (15000.0, 40000.0)]
-    w = np.array([1.0, -1.0, 1e-2, -1e-2])  # minimum at (900, 2500, 15000, 40000)
+    bounds = [TABLE5_BOUNDS[v] for v in ("c1", "c2", "k1", "k2")]
+    lo, hi = np.array(bounds).T
+    w = np.array([1.0, -1.0, 1e-2, -1e-2])  # minimum at (lo, hi, lo, hi)
     seen = []
 
     def fun(X):
         seen.append(X.copy())
         return X @ w
 
-    res, _ = minimize_es(fun, [1700, 1700, 27500, 27500], bounds, seed=3,
-                         names=["c1", "c2", "k1", "k2"])
-    np.testing.assert_allclose(res.x, [900, 2500, 15000, 40000], rtol=1e-4)
+    res, _ = minimize_es(fun, (lo + hi) / 2, bounds, seed=3, names=["c1", "c2", "k1", "k2"])
+    np.testing.assert_allclose(res.x, [lo[0], hi[1], lo[2], hi[3]], rtol=1e-4)
     X = np.vstack(seen)
-    lo, hi = np.array(bounds).T
     assert np.all((X >= lo) & (X <= hi))
     np.testing.assert_allclose(res.x, lo + res.x_unit * (hi - lo))
 

@@ -12,6 +12,7 @@ import casadi as ca
 import numpy as np
 import pytest
 
+from design.paper import PI_GAINS, TABLE5_BOUNDS
 from design.shooting import MultipleShooting
 from models import (ActiveParameters, Model, PassiveParameters, TwinParameters, active,
                     active_pi, passive, twin)
@@ -19,8 +20,8 @@ from models.road import RandomRoad
 
 TABLE3 = dict(ms=300.0, mu=40.0, c1=1000.0, k1=15000.0, c2=1000.0, k2=15000.0,
               kt=20000.0)
-C_BOX = (900.0, 2500.0)       # Table 5 bounds on every damping coefficient, N s/m
-K_BOX = (15000.0, 40000.0)    # Table 5 bounds on every stiffness, N/m
+C_BOX = TABLE5_BOUNDS["c1"]   # Table 5 bounds on every damping coefficient, N s/m
+K_BOX = TABLE5_BOUNDS["k1"]   # Table 5 bounds on every stiffness, N/m
 
 FACTORIES = {
     "passive": passive,
@@ -104,7 +105,7 @@ def test_defaults_are_table3():
             if name in cls.names():
                 assert getattr(p, name) == value, (cls.__name__, name)
     a = ActiveParameters()
-    assert (a.kp, a.ki, a.fmax) == (0.0, 1904.0, math.inf)
+    assert (a.kp, a.ki, a.fmax) == (PI_GAINS["random"]["kp"], PI_GAINS["random"]["ki"], math.inf)
     assert PassiveParameters().static_tire_load == pytest.approx(340 * 9.81)
 
 

@@ -48,7 +48,7 @@ def test_bounds_follow_the_parameter_rules():
     with pytest.raises(ValueError, match="bounds of ki"):
         pi_problem(SHORT, TABLE3["twin"], bounds={**PI_BOUNDS, "ki": (-5000.0, 5000.0)})
     with pytest.raises(ValueError, match="bounds of c1 .*lower bound"):
-        twin_problem(SHORT, bounds={**TABLE5_BOUNDS, "c1": (0.0, 2500.0)})
+        twin_problem(SHORT, bounds={**TABLE5_BOUNDS, "c1": (0.0, TABLE5_BOUNDS["c1"][1])})
     # a zero gain is allowed by ActiveParameters, so a zero lower bound is too
     lo = PI_BOUNDS["kp"][0]
     assert params.replace(kp=lo).kp == lo

@@ -91,7 +91,9 @@ def test_mean_problem_is_the_mean_of_its_problems(designs):
     np.testing.assert_array_equal(got[VARS].to_numpy(), X)
     assert mp.variables == tuple(VARS) and np.array_equal(mp.bounds, problems[0].bounds)
     np.testing.assert_array_equal(mp.x0, problems[0].x0)
-    assert mp.active_bounds([900.0, 40000.0, 1500.0, 20000.0]) == {"c1": "lower", "k1": "upper"}
+    lo, hi = mp.bounds.T
+    x = [lo[0], hi[1], (lo[2] + hi[2]) / 2, (lo[3] + hi[3]) / 2]
+    assert mp.active_bounds(x) == {"c1": "lower", "k1": "upper"}
 
     # the same mean as one TimeDomainProblem holding the three roads
     multi = twin_problem(Scenario(seeds=(1, 2, 3), horizon=H, dt=DT))
@@ -121,7 +123,7 @@ def test_robust_problem_matches_the_sweep(frame, designs):
     st = robust_problem(scs, stationary=True)
     assert len(st.problems) == 2
     sub = robust_problem(SEEDS, variables=("c2", "k2"), bounds=TABLE5_BOUNDS)
-    assert sub.variables == ("c2", "k2") and sub(np.array([[900.0, 15000.0]])).shape == (1,)
+    assert sub.variables == ("c2", "k2") and sub(sub.bounds[:, 0][None, :]).shape == (1,)
 
 
 def test_es_minimises_a_mean_problem():

@@ -18,6 +18,7 @@ import pandas as pd
 import pytest
 from scipy.linalg import solve_continuous_lyapunov
 
+from design.paper import PI_GAINS
 from models.parameters import GRAVITY
 from models.road import RandomRoad
 
@@ -135,7 +136,7 @@ def test_stationary_active_uses_the_skyhook_realisation_and_says_so(capsys):
     out = run_json(capsys, "--model", "active", "--stationary")
     assert out["realisation"] == "active_skyhook"
     assert any("skyhook" in note for note in out["notes"])
-    assert out["parameters"]["kp"] == 0.0 and out["parameters"]["ki"] == 1904.0
+    assert {k: out["parameters"][k] for k in ("kp", "ki")} == PI_GAINS["random"]
     assert {"fa_rms", "acc_rms", "sws_rms", "dtl_rms"} <= set(out["criteria"])
     assert "power_mean" not in out["criteria"]  # quadratic output, not stationary-linear
     code, text, _ = run(capsys, "--model", "active", "--stationary")
