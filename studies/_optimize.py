@@ -367,15 +367,6 @@ class Study:
         return self._finish(row)
 
 
-def table(rows):
-    """Rows as a DataFrame, the required columns first (no timings: they go to
-    the timing JSON)."""
-    frame = pd.DataFrame(rows).drop(columns="seconds", errors="ignore")
-    cols = [c for c in COLUMNS if c in frame] + [c for c in EXTRA if c in frame]
-    cols += [c for c in frame if c not in cols]
-    return frame[cols]
-
-
 # ---------------------------------------------------------------- agreement
 
 PAIRS = (("es", "ipopt", "check"), ("es", "ipopt_from_es", "check"),
@@ -532,7 +523,7 @@ def write_outputs(prefix, out, rows, history, verdicts, md, title, reproducible=
              "agreement": out / f"{prefix}_agreement.csv",
              "plot": out / f"{prefix}_convergence.png",
              "plot_data": out / f"{prefix}_convergence.csv"}
-    table(rows).to_csv(paths["results"], index=False)
+    _report.table(rows, COLUMNS + EXTRA).to_csv(paths["results"], index=False)
     history.to_csv(paths["history"], index=False)
     paths["table"].write_text(md)
     agree = pd.DataFrame([{k: v for k, v in d.items() if k != "diagnosis"}

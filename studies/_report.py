@@ -14,9 +14,11 @@ import math
 from pathlib import Path
 
 import numpy as np
+import pandas as pd
 
 __all__ = ["fmt", "cell", "format_table", "md_table", "verdict_mark", "json_ready",
            "write_json", "write_timing", "versions", "shown", "design_row", "result_row",
+           "result_stats", "table",
            "CRITERIA", "UNITS", "MEANING"]
 
 CRITERIA = ("acc_rms", "acc_wk_rms", "dtl_rms", "sws_rms")
@@ -58,12 +60,16 @@ def design_row(problem, x, method, criteria=CRITERIA, **extra):
 
 
 def result_row(problem, result, method=None, **extra):
-    """The flat row of a results CSV for a :class:`design.optimize.OptimizeResult`.
+    """The flat row of a results CSV for a :class:`design.optimize.OptimizeResult`:
+    the design and its criteria, then :func:`result_stats`, then ``extra``."""
+    return design_row(problem, result.x, method or result.method, **result_stats(result),
+                      **extra)
 
-    The design and its criteria, then the optimiser's own ``nfev``, ``nit``,
-    ``seconds``, ``success``, ``message``, the active bounds as
-    ``"name:side;..."`` and (ES) ``n_failed`` or (IPOPT) ``max_gap``.
-    """
+
+def result_stats(result):
+    """The optimiser's own columns of a row: ``nfev``, ``nit``, ``seconds``,
+    ``success``, ``message``, the active bounds as ``"name:side;..."`` and
+    (ES) ``n_failed`` or (IPOPT) ``max_gap``."""
     s = result.solver
     out = dict(nfev=int(s.nfev), nit=int(s.nit), seconds=float(result.seconds),
                success=bool(s.success), message=s.message)
@@ -72,7 +78,15 @@ def result_row(problem, result, method=None, **extra):
         out.update(n_failed=int(s.n_failed), active_bounds=active)
     else:
         out.update(active_bounds=active, max_gap=result.get("max_gap"))
-    return design_row(problem, result.x, method or result.method, **out, **extra)
+    return out
+
+
+def table(rows, columns):
+    """Rows as a DataFrame, ``columns`` first (those present), then the rest;
+    without ``seconds`` (timings go to the timing JSON)."""
+    frame = pd.DataFrame(rows).drop(columns="seconds", errors="ignore")
+    cols = [c for c in columns if c in frame]
+    return frame[cols + [c for c in frame if c not in cols]]
 
 
 def fmt(value, digits=6):

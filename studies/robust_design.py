@@ -56,8 +56,8 @@ import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 
 from design.cost import Weights  # noqa: E402
-from design.optimize import agreement, minimize  # noqa: E402
-from design.paper import DESIGN_VARIABLES, TABLE5_BOUNDS  # noqa: E402
+from design.optimize import ES_DEFAULTS, agreement, minimize  # noqa: E402
+from design.paper import DESIGN_VARIABLES, RANDOM, TABLE5_BOUNDS  # noqa: E402
 from design.problem import StationaryProblem  # noqa: E402
 from design.scenario import Scenario  # noqa: E402
 from design.sweep import robust_cost, robust_problem, sweep  # noqa: E402
@@ -81,8 +81,9 @@ def build_parser():
                     "class and the number of road seeds; compare with the stationary optimum.")
     g = p.add_argument_group("roads")
     g.add_argument("--class", dest="road_class", choices=tuple(ISO8608_GD), type=str.upper,
-                   default="D", metavar="{A..H}", help="ISO 8608 class of the base road")
-    g.add_argument("--speed", type=_cli.positive_float, default=20.0,
+                   default=RANDOM.road_class, metavar="{A..H}",
+                   help="ISO 8608 class of the base road")
+    g.add_argument("--speed", type=_cli.positive_float, default=RANDOM.speed,
                    help="speed of the base road, m/s")
     g.add_argument("--speeds", type=_cli.positive_float, nargs="+", default=None,
                    help="speeds of the speed series, m/s (default 10 20 30)")
@@ -137,11 +138,10 @@ def _run(args, argv):
     # The settings (--quick fills in what the command line leaves open) and
     # the output folder.
     q = args.quick
-    horizon = _pick(args.horizon, q, "horizon", 20.0)
-    dt = _pick(args.dt, q, "dt", 1e-3)
-    es = {"generations": _pick(args.generations, q, "generations", 50),
-          "mu": _pick(args.mu, q, "mu", 4), "lam": _pick(args.lam, q, "lam", 24),
-          "seed": args.seed}
+    horizon = _pick(args.horizon, q, "horizon", RANDOM.horizon)
+    dt = _pick(args.dt, q, "dt", RANDOM.dt)
+    es = {k: _pick(getattr(args, k), q, k, ES_DEFAULTS[k]) for k in ("generations", "mu", "lam")}
+    es["seed"] = args.seed
     _cli.check_es(es["mu"], es["lam"])
     counts = sorted(set(_pick(args.seed_counts, q, "seed_counts", [1, 2, 4, 8])))
     n_seeds = _pick(args.road_seeds, q, "seeds", 4)

@@ -99,6 +99,8 @@ CRITERIA = ("acc_wk_rms", "acc_rms", "dtl_rms", "sws_rms", "fa_rms", "fa_peak", 
 """The criteria of the Markdown table, in its order."""
 PI_CRITERIA = (*_report.CRITERIA, "fa_rms", "fa_peak", "power_mean")
 """The criteria of a row, in column order."""
+STATS = ("nfev", "seconds", "nit", "success", "message", "active_bounds")
+"""The optimiser's columns of a row (:func:`_report.result_stats`)."""
 
 PAPER = {"generations": ES_DEFAULTS["generations"], "mu": ES_DEFAULTS["mu"],
          "lam": ES_DEFAULTS["lam"], "shooting": 20,
@@ -319,10 +321,8 @@ class RoadStudy:
                        mu=s["mu"], lam=s["lam"], sigma0=s["sigma0"], seed=s["seed"],
                        callback=_cli.es_progress(self.log, f"[{self.road}] pi es",
                                                 s["generations"]))
-        row = _report.result_row(self.problem, res)
-        return self.row(res.x, f"es_{self.road}", nfev=row["nfev"], seconds=row["seconds"],
-                        nit=row["nit"], success=row["success"], message=row["message"],
-                        active_bounds=row["active_bounds"])
+        stats = _report.result_stats(res)
+        return self.row(res.x, f"es_{self.road}", **{k: stats[k] for k in STATS})
 
     def ipopt(self, stationary=False):
         """IPOPT from the paper's gains, time domain or stationary; None if it raised."""
@@ -344,8 +344,7 @@ class RoadStudy:
         except RuntimeError as exc:  # a CasADi failure: report it, keep the study
             self.log(f"  IPOPT ({method}) failed: {_cli.one_line(exc)}")
             return None
-        extra = {k: own[k] for k in ("nfev", "seconds", "nit", "success", "message",
-                                     "active_bounds")}
+        extra = {k: own[k] for k in STATS}
         if stationary:
             extra["stationary_cost"] = own["cost"]
         x = res.x  # on the box: design.nlp clips IPOPT's relaxed bounds
@@ -353,13 +352,6 @@ class RoadStudy:
         self.log(f"  {res.message} after {res.nit} iterations, {res.seconds:.1f} s: cost "
                  f"{r['cost']:.6f}, kp = {x[0]:.6g}, ki = {x[1]:.6g}")
         return r
-
-
-def table(rows):
-    """Rows as a DataFrame, the required columns first (timings go to the timing JSON)."""
-    frame = pd.DataFrame(rows).drop(columns="seconds", errors="ignore")
-    cols = [c for c in COLUMNS + EXTRA if c in frame]
-    return frame[cols + [c for c in frame if c not in cols]]
 
 
 # ---------------------------------------------------------------- report
@@ -528,7 +520,7 @@ def _run(args, argv):
     out = s["out"]
     paths = {"results": out / "tune_pi.csv", "table": out / "tune_pi_table.md",
              "inputs": out / "tune_pi_inputs.json"}
-    table(rows).to_csv(paths["results"], index=False)
+    _report.table(rows, COLUMNS + EXTRA).to_csv(paths["results"], index=False)
     paths["table"].write_text(md)
     record = {
         "script": "tune_pi.py", "argv": list(argv), "flags": vars(args).copy(),
