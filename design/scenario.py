@@ -9,8 +9,10 @@ splits it into one-seed scenarios (the unit of a sweep), and
 :meth:`Scenario.columns` gives the fields a sweep writes per row. The paper's
 two scenarios are :data:`design.paper.RANDOM` and :data:`design.paper.STEP`.
 
-Fields a road kind does not use (the random-road fields for a step, the step
-fields and seeds for a random road) are kept as given and ignored.
+The road fields default to those of :class:`models.road.RandomRoad` and
+:class:`models.road.StepRoad`. Fields a road kind does not use (the random-road
+fields for a step, the step fields and seeds for a random road) are kept as
+given and ignored.
 """
 
 from dataclasses import dataclass, fields
@@ -68,14 +70,14 @@ class Scenario:
     """
 
     road: str = "random"
-    road_class: str = "D"
-    speed: float = 20.0
-    f0: float = 0.0
+    road_class: str = RandomRoad.road_class
+    speed: float = RandomRoad.speed
+    f0: float = RandomRoad.f0
     seeds: tuple = (1,)
     horizon: float = None
     dt: float = 1e-3
-    height: float = 0.02
-    step_time: float = 2.0
+    height: float = StepRoad.height
+    step_time: float = StepRoad.time
     window: tuple = None
 
     def __post_init__(self):
