@@ -54,7 +54,8 @@ import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 
 from design.cost import Weights  # noqa: E402
-from design.optimize import agreement, run_es, run_ipopt  # noqa: E402
+from design.optimize import agreement, minimize  # noqa: E402
+from design.paper import DESIGN_VARIABLES, RANDOM  # noqa: E402
 from design.problem import TimeDomainProblem  # noqa: E402
 from design.shooting import MultipleShooting  # noqa: E402
 from models import hydropneumatic, twin  # noqa: E402
@@ -62,17 +63,17 @@ from models.hydropneumatic import HYDROPNEUMATIC_BOUNDS, require_finite  # noqa:
 from models.parameters import GRAVITY  # noqa: E402
 from models.road import ISO8608_GD, RandomRoad, StepRoad  # noqa: E402
 
-VARIABLES = ("c1", "k1", "c2", "k2")
+VARIABLES = DESIGN_VARIABLES
+WIDE_LOWER = {"c1": 300.0, "k1": 7500.0, "c2": 300.0, "k2": 7500.0}
 BOXES = {"table5": HYDROPNEUMATIC_BOUNDS,
-         "wide": {"c1": (300.0, 2500.0), "k1": (7500.0, 40000.0), "c2": (300.0, 2500.0),
-                  "k2": (7500.0, 40000.0)}}
+         "wide": {v: (WIDE_LOWER[v], HYDROPNEUMATIC_BOUNDS[v][1]) for v in VARIABLES}}
 """Design boxes: Table 5 (comparable with the linear studies), and a wider one
 (valves down to 300 N s/m, gas springs down to 7.5 kN/m: static stiffness >=
 3.75 kN/m, body frequency >= 0.56 Hz, gas volumes <= 0.51 L each)."""
 CRITERIA = ("acc_wk_rms", "acc_rms", "dtl_rms", "sws_rms", "travel_peak", "dtl_peak")
 DEFAULTS = {"classes": ["A", "B", "C", "D", "E", "F"],
             "steps": [0.01, 0.02, 0.03, 0.04, 0.05, 0.06, 0.07, 0.08, 0.09, 0.1],
-            "horizon": 20.0, "step_horizon": 5.0, "opt_horizon": 5.0, "dt": 1e-3,
+            "horizon": RANDOM.horizon, "step_horizon": 5.0, "opt_horizon": 5.0, "dt": RANDOM.dt,
             "generations": 30, "mu": 4, "lam": 24, "seeds": 2, "ipopt_classes": ["D", "F"],
             "N": 10, "ipopt_iter": 50}
 QUICK = {"classes": ["C", "F"], "steps": [0.01, 0.1], "horizon": 1.0, "step_horizon": 1.0,
@@ -280,13 +281,14 @@ def _study(args, s, out):
                                  bounds=box, N=N, weights=weights)
 
     base = s["classes"][len(s["classes"]) // 2]  # any class: the linear cost is invariant
-    lin_row, _, _ = run_es(problem(lin, base), **es)
+    lin_problem = problem(lin, base)
+    lin_row = _report.result_row(lin_problem, minimize(lin_problem, "es", **es))
     x_lin = np.array([lin_row[v] for v in VARIABLES])
     _log(args, f"(b) linear optimum (class {base}): cost {lin_row['cost']:.5f}")
     rows = []
     for c in s["classes"]:
         prob = problem(nl, c, s["N"])
-        row, _, _ = run_es(prob, **es)
+        row = _report.result_row(prob, minimize(prob, "es", **es))
         x = np.array([row[v] for v in VARIABLES])
         extra = {"road_class": c, "cost_linear_optimum": float(prob(x_lin[None, :])[0]),
                  "linear_cost_of_linear_optimum": float(problem(lin, c)(x_lin[None, :])[0])}
@@ -294,7 +296,7 @@ def _study(args, s, out):
         _log(args, f"(b) class {c}: ES cost {row['cost']:.5f} ({row['seconds']:.0f} s), "
                    f"linear optimum {extra['cost_linear_optimum']:.5f}")
         if c in s["ipopt_classes"]:
-            ip, _ = run_ipopt(prob, x0=x, max_iter=s["ipopt_iter"])
+            ip = _report.result_row(prob, minimize(prob, "ipopt", x0=x, max_iter=s["ipopt_iter"]))
             agree = agreement(prob, row, ip)
             rows.append({**ip, **extra, "agree": agree["agree"], "verdict": agree["verdict"]})
             _log(args, f"(b) class {c}: IPOPT cost {ip['cost']:.5f} ({ip['seconds']:.0f} s): "
