@@ -262,7 +262,7 @@ def _run(args, argv):
     clock.lap("printed equations")
 
     # ---- differences (b): the PSD convention ----
-    psd = pd.read_csv(out / "fig04b_road_psd.csv")
+    psd = _report.read_csv(out / "fig04b_road_psd.csv")
     band = (psd["n"] >= 0.1) & (psd["n"] <= 2.0)
     ratio_half = psd["G_welch"][band] / psd["Gd"][band]
     ratio_unit = psd["G_welch_unit_intensity"][band] / psd["Gd"][band]

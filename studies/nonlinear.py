@@ -12,7 +12,7 @@ ones. Three questions:
     contacts (fraction of samples on a stop, number of contacts);
 (b) **the optimal nonlinear strut per class**: the (mu, lambda)-ES over
     (c1, k1, c2, k2) (laminar valve coefficients and tangent gas
-    stiffnesses; ``--box table5``, the Table 5 box, or ``--box wide``) on ``--seeds`` road realisations per class
+    stiffnesses; ``--box table5``, the Table 5 box, or ``--box wide``) on ``--road-seeds`` road realisations per class
     (common random numbers: every candidate sees the same roads), IPOPT on
     the multiple-shooting NLP from the ES optimum as a cross-check for
     ``--ipopt-classes``, against the linear optimum (one ES on the linear
@@ -98,8 +98,10 @@ def build_parser():
     g.add_argument("--speed", type=_cli.positive_float, default=20.0, help="speed, m/s")
     g.add_argument("--steps", type=_cli.positive_float, nargs="+", default=None,
                    help="step heights, m (default 0.01 ... 0.1 by 0.01)")
-    g.add_argument("--seeds", type=_cli.positive_int, default=None,
-                   help="road realisations per class for the optimisation (default 2)")
+    g.add_argument("--road-seeds", dest="seeds", type=_cli.positive_int, default=None,
+                   metavar="K",
+                   help="road realisations per class for the optimisation, seeds 1..K "
+                        "(default 2)")
     g = p.add_argument_group("evaluation")
     g.add_argument("--horizon", type=_cli.positive_float, default=None,
                    help="simulated time of the class comparison (a), s (default 20)")
@@ -115,7 +117,8 @@ def build_parser():
     g.add_argument("--mu", type=_cli.positive_int, default=None, help="ES parents (default 4)")
     g.add_argument("--lam", type=_cli.positive_int, default=None,
                    help="ES offspring (default 24)")
-    g.add_argument("--es-seed", type=_cli.nonnegative_int, default=1, help="seed of the ES")
+    g.add_argument("--seed", dest="es_seed", type=_cli.nonnegative_int, default=1,
+                   help="seed of the ES")
     g.add_argument("--ipopt-classes", type=str.upper, nargs="+", default=None,
                    metavar="{A..H|NONE}",
                    help="classes with an IPOPT cross-check (default D F; NONE: skip)")

@@ -315,7 +315,7 @@ def _read_optima(path, road, variables):
         return None
     need = ["method", "cost", *variables]
     try:
-        table = pd.read_csv(path)
+        table = _report.read_csv(path)
     except (OSError, UnicodeDecodeError, pd.errors.ParserError,
             pd.errors.EmptyDataError) as exc:
         if not explicit:

@@ -215,7 +215,7 @@ def twin_from_results(out, road):
     if not path.is_file():
         raise _cli.UsageError(f"--twin-from-results: no optimize_{road}.csv in --out; run "
                               f"studies/optimize_{road}.py first or drop the flag")
-    frame = pd.read_csv(path)
+    frame = _report.read_csv(path)
     missing = [c for c in ("method", *DESIGN_VARIABLES) if c not in frame]
     rows = frame[frame["method"] == "es"] if "method" in frame else frame.iloc[:0]
     if missing or rows.empty:
