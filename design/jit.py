@@ -73,7 +73,7 @@ def compile_function(f, jit=None):
     # remove it, so CasADi must not try to remove its files again later)
     with tempfile.TemporaryDirectory(prefix="casadi_jit_") as folder:
         opts = {"jit": True, "compiler": "shell", "jit_cleanup": False,
-                "jit_options": {"compiler": cc, "flags": list(FLAGS), "directory": folder,
+                "jit_options": {"compiler": cc, "flags": list(FLAGS), "directory": folder + os.sep,
                                 "verbose": False, "cleanup": False}}
         return ca.Function(f.name() + "_jit", sym, f.call(sym), names_in, names_out, opts)
 
