@@ -30,6 +30,7 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))  # studies/ is not a package
 import _cli  # noqa: E402
+import _report  # noqa: E402
 
 import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
@@ -183,6 +184,8 @@ def main(argv=None):
     parser.add_argument("--out", default="results", metavar="DIR", help="output folder")
     parser.add_argument("--generations", type=_cli.positive_int, default=50,
                         help="ES generations")
+    parser.add_argument("--quick", action="store_true",
+                        help="tiny cases (1 s road, 2 generations; for the test)")
 
     def body(args):
         out = Path(args.out)
@@ -192,12 +195,13 @@ def main(argv=None):
             import scipy  # noqa: F401
         except ImportError:
             raise _cli.UsageError("the peer needs scipy: pip install '.[test]'") from None
-        rows = benchmark_nonlinear(generations=args.generations)
+        rows = (benchmark_nonlinear(horizon=1.0, generations=2, repeat=1) if args.quick
+                else benchmark_nonlinear(generations=args.generations))
         frame = pd.DataFrame(rows)
         frame.to_csv(out / "benchmark_nonlinear.csv", index=False, float_format="%.6g")
-        body_ = [[r["case"], _cli.fmt(r["seconds"], 4), _cli.fmt(r["ratio"], 4), r["note"]]
+        body_ = [[r["case"], _report.fmt(r["seconds"], 4), _report.fmt(r["ratio"], 4), r["note"]]
                  for r in rows]
-        print(_cli.format_table(body_, ["case", "seconds", "ratio", "note"], "lrrl"))
+        print(_report.format_table(body_, ["case", "seconds", "ratio", "note"], "lrrl"))
         print(f"\nwrote {out / 'benchmark_nonlinear.csv'}")
         return 0
 
