@@ -39,6 +39,25 @@ Choices
   broken by position, with a stable sort: offspring in the order of ``ask``,
   and in plus mode offspring before old parents.
 
+Constraints
+-----------
+Inequality constraints :math:`g_j(x) \le 0` are handled by
+**feasibility-first ranking** (Deb 2000), with no penalty weight to tune.
+Each candidate's violations are :math:`v_j = \max(0, g_j)`, its total
+violation :math:`V = \sum_j v_j`; it is feasible when :math:`V = 0`. The
+ranking that selects the parents (and the best point) is
+
+1. feasible candidates before infeasible ones;
+2. feasible candidates by cost;
+3. infeasible candidates by total violation :math:`V` (their cost ignored).
+
+A candidate whose cost or violation is not finite (a failed evaluation) ranks
+last of all. Without constraints (``violation=None``) the ranking is the
+plain cost ranking above, bit for bit. The result reports ``maxcv``, the
+largest single violation :math:`\max_j v_j` of its best point: 0 for a
+feasible result; a run that found no feasible point returns the point of
+smallest total violation, with ``success = False``.
+
 References
 ----------
 H.-G. Beyer, H.-P. Schwefel (2002). Evolution strategies -- A comprehensive
@@ -46,6 +65,9 @@ introduction. Natural Computing 1: 3-52 (Sect. 4.1, self-adaptation of
 :math:`n` individual step sizes).
 
 H.-P. Schwefel (1995). Evolution and Optimum Seeking. Wiley.
+
+K. Deb (2000). An efficient constraint handling method for genetic
+algorithms. Comput. Methods Appl. Mech. Eng. 186: 311-338.
 """
 from __future__ import annotations
 
@@ -57,7 +79,8 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 import pandas as pd
 
-__all__ = ["ESParameters", "ESResult", "MuLambdaES", "minimize_es", "reflect"]
+__all__ = ["ESParameters", "ESResult", "MuLambdaES", "minimize_es", "reflect",
+           "violations"]
 
 _SUCCESS = ("tol_sigma", "tol_fun", "f_target")  # criteria meaning convergence
 
@@ -173,6 +196,9 @@ class ESResult:
     seed : int or None
         Entropy that reproduces the run (``minimize_es(..., seed=seed)``);
         None when a Generator was passed in.
+    maxcv : float
+        Largest single constraint violation of `x` (0 when feasible or
+        unconstrained).
     """
 
     x: np.ndarray
@@ -186,6 +212,45 @@ class ESResult:
     stop: dict = field(default_factory=dict)
     sigma: np.ndarray | None = None
     seed: int | None = None
+    maxcv: float = 0.0
+
+
+def violations(G, count):
+    """Violations ``max(0, g)`` of constraint values, per candidate.
+
+    Parameters
+    ----------
+    G : array_like, shape (count,) or (count, m)
+        Constraint values, ``g <= 0`` feasible; nan counts as +inf.
+    count : int
+        Number of candidates.
+
+    Returns
+    -------
+    total : ndarray, shape (count,)
+        Sum of the violations (+inf when any is not finite).
+    worst : ndarray, shape (count,)
+        Largest single violation.
+    """
+    G = np.asarray(G, dtype=float)
+    if G.ndim == 1:
+        G = G[:, None]
+    if G.ndim != 2 or G.shape[0] != count:
+        raise ValueError(f"constraint values must have shape ({count},) or ({count}, m), "
+                         f"got {np.shape(G)}")
+    V = np.where(np.isnan(G), np.inf, np.maximum(G, 0.0))
+    if V.shape[1] == 0:
+        return np.zeros(count), np.zeros(count)
+    return V.sum(axis=1), V.max(axis=1)
+
+
+def _rank_key(f, total):
+    """Sort keys of feasibility-first ranking: (class, value), class 0 feasible,
+    1 infeasible, 2 failed."""
+    failed = ~np.isfinite(f) | ~np.isfinite(total)
+    cls = np.where(failed, 2, np.where(total > 0, 1, 0))
+    val = np.where(cls == 0, f, np.where(cls == 1, total, 0.0))
+    return cls, val
 
 
 def reflect(X):
@@ -300,6 +365,11 @@ class MuLambdaES:
         self.generation = self.nfev = self.n_failed = 0
         self.xbest, self.fbest = x0.copy(), np.inf
         self.recent_best = deque(maxlen=tol_fun_window)  # generation bests
+        # constrained runs only (the first tell with a violation sets them)
+        self.constrained = False
+        self.parent_v = np.full(p.mu, np.inf)          # total violations of the parents
+        self.vbest, self.cvbest = np.inf, np.inf       # total / max violation of xbest
+        self.n_feasible = 0
         self._S = None  # step sizes of the pending ask
 
     def ask(self):
@@ -321,7 +391,7 @@ class MuLambdaES:
         self._S = S
         return X.copy()
 
-    def tell(self, X, f):
+    def tell(self, X, f, violation=None):
         """Select the parents of the next generation and recombine them.
 
         Parameters
@@ -330,6 +400,12 @@ class MuLambdaES:
             The candidates from :meth:`ask` (possibly repaired, in [0, 1]).
         f : array_like, shape (lam,)
             Their costs; nan and +-inf count as failed and rank as +inf.
+        violation : array_like, shape (lam,) or (lam, m), optional
+            Constraint values ``g <= 0`` feasible (positive entries are
+            violations; give ``max(0, g)`` or ``g`` itself). Selection is then
+            by feasibility-first ranking (module docstring). None: no
+            constraints, plain cost ranking. A run is constrained or not from
+            its first ``tell`` on.
         """
         if self._S is None:
             raise RuntimeError("tell() called without a pending ask()")
@@ -342,6 +418,13 @@ class MuLambdaES:
             raise ValueError("X must lie in the unit box [0, 1]^n")
         if f.shape != (p.lam,):
             raise ValueError(f"f must have shape (lam,) = ({p.lam},), got {f.shape}")
+        if violation is not None or self.constrained:
+            if self.generation and not self.constrained:
+                raise ValueError("violation given after unconstrained generations: "
+                                 "give it from the first tell on")
+            if violation is None:
+                raise ValueError("this run is constrained: give violation to every tell")
+            return self._tell_constrained(X, f, *violations(violation, p.lam))
         S, self._S = self._S, None
         failed = ~np.isfinite(f)
         f = np.where(failed, np.inf, f)
@@ -360,6 +443,45 @@ class MuLambdaES:
         self.parents, self.parent_sigma, self.parent_f = X[idx], S[idx], f[idx]
         self.mean = self.parents.mean(axis=0)
         self.sigma = np.exp(np.log(self.parent_sigma).mean(axis=0))
+
+    def _tell_constrained(self, X, f, total, worst):
+        """Feasibility-first selection (see the module docstring)."""
+        p = self.params
+        self.constrained = True
+        S, self._S = self._S, None
+        failed = ~np.isfinite(f) | ~np.isfinite(total)
+        f = np.where(np.isfinite(f), f, np.inf)
+        self.n_failed += int(failed.sum())
+        self.nfev += p.lam
+        self.generation += 1
+        cls, val = _rank_key(f, total)
+        order = np.lexsort((val, cls))          # stable: ties keep ask order
+        k = int(order[0])
+        self.n_feasible = int(np.sum(cls == 0))
+        # generation best cost, for tol_fun: only a feasible one counts
+        self.recent_best.append(f[k] if cls[k] == 0 else np.inf)
+        bcls, bval = _rank_key(np.array([self.fbest]), np.array([self.vbest]))
+        if (cls[k], val[k]) < (int(bcls[0]), float(bval[0])):
+            self.xbest, self.fbest = X[k].copy(), float(f[k])
+            self.vbest, self.cvbest = float(total[k]), float(worst[k])
+        if self.plus:  # offspring first: ties go to the newer point
+            X = np.vstack([X, self.parents])
+            S = np.vstack([S, self.parent_sigma])
+            f = np.concatenate([f, self.parent_f])
+            total = np.concatenate([total, self.parent_v])
+            cls, val = _rank_key(f, total)
+            order = np.lexsort((val, cls))
+        idx = order[:p.mu]
+        self.parents, self.parent_sigma = X[idx], S[idx]
+        self.parent_f, self.parent_v = f[idx], total[idx]
+        self.mean = self.parents.mean(axis=0)
+        self.sigma = np.exp(np.log(self.parent_sigma).mean(axis=0))
+
+    @property
+    def feasible(self):
+        """True when the best point so far satisfies every constraint (always
+        True for an unconstrained run)."""
+        return not self.constrained or self.vbest == 0
 
     def stop(self):
         """Triggered termination criteria.
@@ -383,7 +505,7 @@ class MuLambdaES:
         if (len(b) == self.recent_best.maxlen and np.all(np.isfinite(b))
                 and b.max() - b.min() < self.tol_fun):
             res["tol_fun"] = self.tol_fun
-        if self.f_target is not None and self.fbest <= self.f_target:
+        if self.f_target is not None and self.fbest <= self.f_target and self.feasible:
             res["f_target"] = self.f_target
         return res
 
@@ -391,24 +513,33 @@ class MuLambdaES:
     def result(self):
         """:class:`ESResult` of the run so far, in the unit box."""
         stop = self.stop()
-        success, message = _verdict(stop, self.fbest)
+        cv = (self.cvbest, self.vbest) if self.constrained else None
+        success, message = _verdict(stop, self.fbest, cv)
         return ESResult(x=self.xbest.copy(), fun=self.fbest, nfev=self.nfev,
                         nit=self.generation, success=success, message=message,
                         n_failed=self.n_failed, x_unit=self.xbest.copy(),
-                        stop=stop, sigma=self.sigma.copy())
+                        stop=stop, sigma=self.sigma.copy(),
+                        maxcv=float(self.cvbest) if self.constrained else 0.0)
 
 
-def _verdict(stop, fbest):
-    """(success, message) of a run stopped by the criteria in `stop`."""
+def _verdict(stop, fbest, cv=None):
+    """(success, message) of a run stopped by the criteria in `stop`;
+    `cv` = (max, total) violation of the best point of a constrained run."""
     success = bool(set(stop) & set(_SUCCESS)) and math.isfinite(fbest)
     message = ("stopped by " + ", ".join(stop)) if stop else "not stopped"
     if not math.isfinite(fbest):
         message += "; no candidate had a finite cost"
+    if cv is not None and not cv[1] == 0:
+        success = False
+        if math.isfinite(cv[1]):
+            message += (f"; infeasible: no candidate met every constraint, the best has "
+                        f"total violation {cv[1]:.6g} (largest {cv[0]:.6g})")
     return success, message
 
 
 _RESERVED = ("generation", "nfev", "failed", "best", "mean", "median",
-             "best_so_far", "parent_best", "sigma_mean", "sigma_max")
+             "best_so_far", "parent_best", "sigma_mean", "sigma_max", "feasible",
+             "maxcv")
 
 
 def _check_bounds(bounds):
@@ -429,7 +560,8 @@ def _check_bounds(bounds):
 def minimize_es(fun, x0, bounds, *, sigma0=0.3, mu=None, lam=None, plus=False,
                 max_generations=200, max_evaluations=None, tol_sigma=1e-8,
                 tol_fun=1e-12, tol_fun_window=10, f_target=None, rng=None,
-                seed=None, fixed=None, names=None, callback=None, verbose=False):
+                seed=None, fixed=None, names=None, callback=None, verbose=False,
+                constraints=None):
     r"""Minimise a batch objective over a box with a self-adaptive :math:`(\mu, \lambda)`-ES.
 
     Parameters
@@ -470,6 +602,14 @@ def minimize_es(fun, x0, bounds, *, sigma0=0.3, mu=None, lam=None, plus=False,
         dict; returning True stops the run.
     verbose : bool
         Print one progress line per generation.
+    constraints : callable or "fun", optional
+        Inequality constraints ``g(x) <= 0``, handled by
+        feasibility-first ranking (module docstring). A callable
+        ``constraints(X) -> G`` gets the same physical batch as `fun` and
+        returns ``(lam,)`` or ``(lam, m)`` values (positive = violated);
+        ``"fun"`` means `fun` itself returns ``(f, G)`` (one evaluation for
+        both, e.g. a simulation). None: unconstrained, bit for bit the run
+        without this option.
 
     Returns
     -------
@@ -483,7 +623,10 @@ def minimize_es(fun, x0, bounds, *, sigma0=0.3, mu=None, lam=None, plus=False,
         non-increasing in plus mode only), ``sigma_mean``, ``sigma_max`` and
         ``sigma_<name>`` (recombined step sizes of the free variables, unit
         box), then the generation's best point in physical units, one column
-        per variable.
+        per variable. Constrained runs add ``feasible`` (feasible offspring
+        in the generation) and ``maxcv`` (largest violation of the best point
+        so far); ``best``, ``mean`` and ``median`` then cover the feasible
+        offspring only, and the best point is the best-ranked offspring.
     """
     B = _check_bounds(bounds)
     n = len(B)
@@ -533,22 +676,44 @@ def minimize_es(fun, x0, bounds, *, sigma0=0.3, mu=None, lam=None, plus=False,
                     max_generations=max_generations, max_evaluations=max_evaluations,
                     tol_sigma=tol_sigma, tol_fun=tol_fun,
                     tol_fun_window=tol_fun_window, f_target=f_target)
+    if not (constraints is None or callable(constraints) or constraints == "fun"):
+        raise ValueError(f"constraints={constraints!r} must be None, a callable "
+                         "constraints(X) -> G or 'fun' (fun returns (f, G))")
     rows, stopped_by_callback = [], False
     while not es.stop():
         U = es.ask()
         X = to_phys(U)
-        f = np.asarray(fun(X), dtype=float).reshape(-1)
+        if constraints is None:
+            f = np.asarray(fun(X), dtype=float).reshape(-1)
+        elif constraints == "fun":
+            out = fun(X)
+            if not (isinstance(out, tuple) and len(out) == 2):
+                raise ValueError("with constraints='fun', fun must return a pair (f, G)")
+            f, G = np.asarray(out[0], dtype=float).reshape(-1), out[1]
+        else:
+            f = np.asarray(fun(X), dtype=float).reshape(-1)
+            G = constraints(X)
         if f.shape != (len(U),):
             raise ValueError(f"fun must return {len(U)} costs (one per row), got shape {f.shape}")
-        es.tell(U, f)
-        fin = f[np.isfinite(f)]
-        k = int(np.argmin(np.where(np.isfinite(f), f, np.inf)))
+        if constraints is None:
+            es.tell(U, f)
+            fin = f[np.isfinite(f)]
+            k = int(np.argmin(np.where(np.isfinite(f), f, np.inf)))
+        else:
+            total, _ = violations(G, len(U))
+            es.tell(U, f, G)
+            ok = np.isfinite(f) & (total == 0)
+            fin = f[ok]
+            cls, val = _rank_key(np.where(np.isfinite(f), f, np.inf), total)
+            k = int(np.lexsort((val, cls))[0])
         row = dict(generation=es.generation, nfev=es.nfev, failed=int(len(f) - fin.size),
                    best=float(es.recent_best[-1]),
                    mean=float(fin.mean()) if fin.size else np.nan,
                    median=float(np.median(fin)) if fin.size else np.nan,
                    best_so_far=es.fbest, parent_best=float(es.parent_f[0]),
                    sigma_mean=float(es.sigma.mean()), sigma_max=float(es.sigma.max()))
+        if constraints is not None:
+            row.update(feasible=int(ok.sum()), maxcv=float(es.cvbest))
         row.update({f"sigma_{names[i]}": float(s) for i, s in zip(free, es.sigma)})
         row.update(zip(names, X[k].tolist()))
         rows.append(row)
@@ -561,6 +726,7 @@ def minimize_es(fun, x0, bounds, *, sigma0=0.3, mu=None, lam=None, plus=False,
     res = es.result
     if stopped_by_callback:
         res.stop["callback"] = True
-        res.success, res.message = _verdict(res.stop, res.fun)
+        res.success, res.message = _verdict(
+            res.stop, res.fun, (es.cvbest, es.vbest) if es.constrained else None)
     res = replace(res, x=to_phys(res.x_unit[None])[0], seed=seed)
     return res, pd.DataFrame(rows)

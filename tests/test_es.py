@@ -413,3 +413,94 @@ def test_optimizer_validation():
         es.tell(X, np.zeros(5))
     with pytest.raises(ValueError, match=r"X must lie in the unit box"):
         es.tell(X + 2, np.zeros(6))
+
+
+# ---------------------------------------------------------------- constraints
+
+A_LIN, B_LIN = np.ones(4), 1.5      # a . x >= b cuts off the sphere centre (a . C = 0.9)
+X_LIN = C + (B_LIN - A_LIN @ C) * A_LIN / (A_LIN @ A_LIN)   # projection of C: the optimum
+
+
+def linear_constraint(X):
+    """g(x) = b - a . x <= 0."""
+    return B_LIN - X @ A_LIN
+
+
+def test_feasibility_first_ranking_by_hand():
+    """Parents: feasible by cost, then infeasible by total violation, failed last."""
+    p = ESParameters(2, mu=4, lam=6)
+    es = MuLambdaES([0.5, 0.5], 0.1, p, rng=0)
+    X = es.ask()
+    f = np.array([5.0, 1.0, 0.5, 3.0, np.nan, 2.0])
+    G = np.array([[0.0, -1.0],      # feasible, f 5
+                  [0.2, 0.0],       # infeasible, V 0.2
+                  [0.1, 0.3],       # infeasible, V 0.4
+                  [-2.0, 0.0],      # feasible, f 3
+                  [0.0, 0.0],       # failed (cost nan)
+                  [0.05, 0.0]])     # infeasible, V 0.05
+    es.tell(X, f, G)
+    # by hand: feasible 3 (row 3), 5 (row 0); infeasible 0.05 (row 5), 0.2 (row 1)
+    np.testing.assert_array_equal(es.parents, X[[3, 0, 5, 1]])
+    np.testing.assert_array_equal(es.parent_f, f[[3, 0, 5, 1]])
+    assert es.fbest == 3.0 and es.feasible and es.result.maxcv == 0.0
+
+
+def test_zero_violations_reproduce_the_unconstrained_run():
+    """All feasible: the ranking is the cost ranking, so the run is the same bit for bit."""
+    kw = dict(x0=np.zeros(4), bounds=BOX, seed=5, max_generations=40)
+    r0, h0 = minimize_es(sphere, **kw)
+    r1, h1 = minimize_es(sphere, constraints=lambda X: np.zeros((len(X), 2)), **kw)
+    np.testing.assert_array_equal(r0.x, r1.x)
+    assert r0.fun == r1.fun and r1.maxcv == 0.0
+    pd.testing.assert_frame_equal(h0, h1.drop(columns=["feasible", "maxcv"]))
+
+
+@pytest.mark.parametrize("seed", [1, 2])
+def test_constrained_sphere_reaches_the_projection(seed):
+    """min |x - C|^2 s.t. a . x >= b: the optimum is the projection of C on the plane.
+
+    Plus selection keeps the best feasible parents and walks along the
+    boundary; comma selection with feasibility-first ranking suffers the
+    known premature step-size reduction at an active constraint (offspring
+    with small steps are more often feasible), so it is only checked loosely.
+    """
+    f_star = float(sphere(X_LIN[None])[0])
+    r, h = minimize_es(sphere, np.zeros(4), BOX, seed=seed, plus=True, mu=4, lam=24,
+                       max_generations=400, constraints=linear_constraint)
+    assert r.maxcv == 0.0 and linear_constraint(r.x[None])[0] <= 0
+    assert (r.fun - f_star) / f_star < 1e-3
+    np.testing.assert_allclose(r.x, X_LIN, atol=0.02)
+    assert h["maxcv"].iloc[-1] == 0.0 and h["feasible"].max() > 0
+    rc, _ = minimize_es(sphere, np.zeros(4), BOX, seed=seed, mu=10, lam=70,
+                        max_generations=400, constraints=linear_constraint)
+    assert rc.maxcv == 0.0 and (rc.fun - f_star) / f_star < 0.05
+
+
+def test_constraints_returned_by_fun():
+    r1, _ = minimize_es(sphere, np.zeros(4), BOX, seed=3, max_generations=30,
+                        constraints=linear_constraint)
+    r2, _ = minimize_es(lambda X: (sphere(X), linear_constraint(X)), np.zeros(4), BOX,
+                        seed=3, max_generations=30, constraints="fun")
+    np.testing.assert_array_equal(r1.x, r2.x)
+
+
+def test_infeasible_problem_reports_the_smallest_violation():
+    """a . x >= 5 is impossible in [-1, 1]^4 (max a . x = 4): the smallest
+    total violation is 1, at the corner (1, 1, 1, 1)."""
+    r, _ = minimize_es(sphere, np.zeros(4), BOX, seed=1, max_generations=150,
+                       constraints=lambda X: 5.0 - X @ A_LIN)
+    assert not r.success and "infeasible" in r.message
+    assert r.maxcv == pytest.approx(1.0, abs=1e-3)
+    np.testing.assert_allclose(r.x, np.ones(4), atol=1e-3)
+
+
+def test_constraint_input_errors():
+    es = MuLambdaES([0.5, 0.5], 0.1, ESParameters(2, mu=2, lam=6), rng=0)
+    X = es.ask()
+    with pytest.raises(ValueError, match=r"constraint values must have shape \(6,\)"):
+        es.tell(X, np.zeros(6), np.zeros(5))
+    es.tell(X, np.zeros(6), np.zeros(6))
+    with pytest.raises(ValueError, match="this run is constrained"):
+        es.tell(es.ask(), np.zeros(6))
+    with pytest.raises(ValueError, match="constraints='oops' must be None"):
+        minimize_es(sphere, np.zeros(4), BOX, seed=1, constraints="oops")

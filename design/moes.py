@@ -1,0 +1,482 @@
+r"""A multi-objective self-adaptive evolution strategy (NSGA-II survival).
+
+The mutation and the box handling are those of :class:`design.es.MuLambdaES`
+(log-normal self-adaptation of one step size per coordinate, Beyer &
+Schwefel 2002, and reflection into the unit box, :func:`design.es.reflect`);
+the selection is that of NSGA-II (Deb et al. 2002): elitist
+:math:`(\mu + \lambda)` survival by non-dominated sorting, the last front
+that fits truncated by crowding distance. One generation::
+
+    for k = 1 .. lam:
+        a, b    = two binary tournaments among the parents     # mating
+                  (lower front wins; same front: larger crowding distance)
+        <x>     = (x_a + x_b) / 2,  <sigma> = sqrt(sigma_a sigma_b)
+        sigma_k = clip(<sigma> exp(tau N(0,1) + tau_i N(0,I)), sigma_min, sigma_max)
+        x_k     = reflect(<x> + sigma_k N(0,I))
+    pool    = parents + offspring (mu + lam)
+    fronts  = constrained non-dominated sort of the pool
+    parents = whole fronts while they fit, then the most crowded-apart of the next
+
+Constraints (:math:`g(x) \le 0`) use *constrained domination*
+(:func:`design.pareto.constrained_sort`): a feasible point dominates every
+infeasible one; of two infeasible points the smaller total violation
+:math:`\sum_j \max(0, g_j)` dominates. A failed evaluation (a non-finite
+objective or violation) ranks last.
+
+With ``recombination="none"`` each offspring mutates one tournament winner
+(:math:`x_a`, :math:`\sigma_a`). Intermediate recombination of two parents
+helps along a front whose Pareto set is connected (the midpoint of two
+neighbours is close to the set), and is the default.
+
+References
+----------
+K. Deb, A. Pratap, S. Agarwal, T. Meyarivan (2002). A fast and elitist
+multiobjective genetic algorithm: NSGA-II. IEEE Trans. Evol. Comput. 6(2).
+
+H.-G. Beyer, H.-P. Schwefel (2002). Evolution strategies -- A comprehensive
+introduction. Natural Computing 1: 3-52.
+"""
+from __future__ import annotations
+
+import math
+import numbers
+from dataclasses import dataclass
+
+import numpy as np
+import pandas as pd
+
+from .es import _check_bounds, _is_int, reflect, violations
+from .pareto import constrained_sort, crowding_distance, hypervolume
+
+__all__ = ["MOESParameters", "MOESResult", "MultiObjectiveES", "minimize_moes"]
+
+
+@dataclass(frozen=True)
+class MOESParameters:
+    r"""Static parameters of the multi-objective ES.
+
+    Parameters
+    ----------
+    n : int
+        Dimension, ``>= 1``.
+    mu : int
+        Population (parents), ``>= 4``. Default 40.
+    lam : int, optional
+        Offspring per generation, ``>= 1``; default `mu`.
+    tau, tau_i : float, optional
+        Learning rates; defaults :math:`1/\sqrt{2n}` and
+        :math:`1/\sqrt{2\sqrt n}` as in :class:`design.es.ESParameters`.
+    sigma_min, sigma_max : float
+        Step-size bounds in the unit box, ``0 < sigma_min < sigma_max <= 1``.
+    recombination : {"intermediate", "none"}
+        Of two tournament winners, or none (mutation of one winner).
+    """
+
+    n: int
+    mu: int = 40
+    lam: int | None = None
+    tau: float | None = None
+    tau_i: float | None = None
+    sigma_min: float = 1e-12
+    sigma_max: float = 0.5
+    recombination: str = "none"
+
+    def __post_init__(self):
+        n, mu = self.n, self.mu
+        if not _is_int(n) or n < 1:
+            raise ValueError(f"MOESParameters.n={n!r} violates: n must be an integer >= 1")
+        if not _is_int(mu) or mu < 4:
+            raise ValueError(f"MOESParameters.mu={mu!r} violates: mu must be an integer >= 4")
+        lam = mu if self.lam is None else self.lam
+        if not _is_int(lam) or lam < 1:
+            raise ValueError(f"MOESParameters.lam={lam!r} violates: lam must be an integer >= 1")
+        tau = 1 / math.sqrt(2 * n) if self.tau is None else self.tau
+        tau_i = 1 / math.sqrt(2 * math.sqrt(n)) if self.tau_i is None else self.tau_i
+        for name, v in (("tau", tau), ("tau_i", tau_i)):
+            if not (isinstance(v, numbers.Real) and math.isfinite(v) and v > 0):
+                raise ValueError(f"MOESParameters.{name}={v!r} violates: {name} must be "
+                                 "finite and > 0")
+        smin, smax = self.sigma_min, self.sigma_max
+        if not (isinstance(smin, numbers.Real) and isinstance(smax, numbers.Real)
+                and 0 < smin < smax <= 1):
+            raise ValueError(f"MOESParameters.sigma_min={smin!r}, sigma_max={smax!r} "
+                             "violate: 0 < sigma_min < sigma_max <= 1")
+        if self.recombination not in ("intermediate", "none"):
+            raise ValueError(f"MOESParameters.recombination={self.recombination!r}: "
+                             "choose 'intermediate' or 'none'")
+        for name, v in (("lam", int(lam)), ("tau", float(tau)), ("tau_i", float(tau_i))):
+            object.__setattr__(self, name, v)
+
+
+@dataclass
+class MOESResult:
+    """Outcome of a multi-objective run (scipy-like).
+
+    Attributes
+    ----------
+    x : ndarray, shape (k, n)
+        The non-dominated feasible designs of the final population (physical
+        units for :func:`minimize_moes`), sorted by the first objective.
+        If no feasible design was found: the designs of smallest violation.
+    fun : ndarray, shape (k, m)
+        Their objectives.
+    maxcv : ndarray, shape (k,)
+        Largest single constraint violation of each (0 when feasible).
+    nfev, nit : int
+        Evaluations and generations.
+    success : bool
+        True when the front is feasible and finite.
+    message : str
+    n_failed : int
+        Evaluations with a non-finite objective or violation.
+    x_unit : ndarray, shape (k, n_free)
+        `x` in the unit box (free variables).
+    seed : int or None
+        Entropy that reproduces the run (``None`` when a Generator was given).
+    """
+
+    x: np.ndarray
+    fun: np.ndarray
+    maxcv: np.ndarray
+    nfev: int
+    nit: int
+    success: bool
+    message: str
+    n_failed: int
+    x_unit: np.ndarray
+    seed: int | None = None
+
+
+class MultiObjectiveES:
+    """Self-adaptive multi-objective ES in the unit box, ask / tell.
+
+    Parameters
+    ----------
+    X0 : array_like, shape (mu, n) or (n,)
+        Initial population in :math:`[0, 1]^n` (one point: every parent there).
+    sigma0 : float or array_like, shape (n,)
+        Initial step sizes (unit box) in ``[sigma_min, sigma_max]``.
+    params : MOESParameters
+    rng : numpy.random.Generator or int
+        All randomness (an int seeds ``default_rng``).
+    max_generations, max_evaluations : int, optional
+        Budget.
+
+    Attributes
+    ----------
+    parents, parent_sigma : ndarray, shape (mu, n)
+    parent_f : ndarray, shape (mu, m)
+        Objectives (``inf`` before the first tell).
+    parent_v, parent_cv : ndarray, shape (mu,)
+        Total and largest violations.
+    rank, crowding : ndarray, shape (mu,)
+        Front index and crowding distance of the parents.
+    generation, nfev, n_failed : int
+    """
+
+    def __init__(self, X0, sigma0, params, *, rng, max_generations=None,
+                 max_evaluations=None):
+        if not isinstance(params, MOESParameters):
+            raise TypeError("params must be MOESParameters")
+        p = self.params = params
+        X0 = np.array(X0, dtype=float)
+        if X0.ndim == 1:
+            X0 = np.tile(X0, (p.mu, 1))
+        if X0.shape != (p.mu, p.n) or not np.all((X0 >= 0) & (X0 <= 1)):
+            raise ValueError(f"X0 must be {p.n} coordinates or a ({p.mu}, {p.n}) population "
+                             "in the unit box [0, 1]^n")
+        sigma0 = np.array(sigma0, dtype=float)
+        if sigma0.shape not in ((), (p.n,)) or not np.all(
+                (sigma0 >= p.sigma_min) & (sigma0 <= p.sigma_max)):
+            raise ValueError(f"sigma0 must be a scalar or length-{p.n} array in "
+                             f"[sigma_min, sigma_max] = [{p.sigma_min}, {p.sigma_max}]")
+        if _is_int(rng):
+            rng = np.random.default_rng(rng)
+        if not isinstance(rng, np.random.Generator):
+            raise TypeError("rng must be a numpy.random.Generator or an int seed")
+        for name, v in (("max_generations", max_generations),
+                        ("max_evaluations", max_evaluations)):
+            if v is not None and (not _is_int(v) or v < 1):
+                raise ValueError(f"{name}={v!r} must be None or an integer >= 1")
+        self.rng = rng
+        self.max_generations, self.max_evaluations = max_generations, max_evaluations
+        self.parents = X0
+        self.parent_sigma = np.tile(np.broadcast_to(sigma0, (p.n,)), (p.mu, 1))
+        self.parent_f = None
+        self.parent_v = np.zeros(p.mu)
+        self.parent_cv = np.zeros(p.mu)
+        self.rank = np.zeros(p.mu, int)
+        self.crowding = np.full(p.mu, np.inf)
+        self.generation = self.nfev = self.n_failed = 0
+        self._S = None
+        self._initial = True   # the first tell evaluates the initial population
+
+    def _tournament(self, size):
+        """Winners of `size` binary tournaments (crowded comparison)."""
+        mu = self.params.mu
+        a = self.rng.integers(mu, size=size)
+        b = self.rng.integers(mu, size=size)
+        a_wins = (self.rank[a] < self.rank[b]) | (
+            (self.rank[a] == self.rank[b]) & (self.crowding[a] >= self.crowding[b]))
+        return np.where(a_wins, a, b)
+
+    def ask(self):
+        """Candidates to evaluate next.
+
+        Returns
+        -------
+        ndarray
+            The initial population ``(mu, n)`` on the first call (it has no
+            objectives yet), then ``(lam, n)`` offspring.
+        """
+        p, rng = self.params, self.rng
+        if self._initial:
+            self._S = self.parent_sigma.copy()
+            return self.parents.copy()
+        i = self._tournament(p.lam)
+        if p.recombination == "intermediate":
+            j = self._tournament(p.lam)
+            mean = 0.5 * (self.parents[i] + self.parents[j])
+            sigma = np.sqrt(self.parent_sigma[i] * self.parent_sigma[j])
+        else:
+            mean, sigma = self.parents[i], self.parent_sigma[i]
+        z0 = rng.standard_normal((p.lam, 1))
+        zs = rng.standard_normal((p.lam, p.n))
+        zx = rng.standard_normal((p.lam, p.n))
+        S = np.clip(sigma * np.exp(p.tau * z0 + p.tau_i * zs), p.sigma_min, p.sigma_max)
+        self._S = S
+        return reflect(mean + S * zx)
+
+    def tell(self, X, F, violation=None):
+        """Survival of the best `mu` of parents and offspring.
+
+        Parameters
+        ----------
+        X : array_like, shape (k, n)
+            The candidates of the last :meth:`ask`.
+        F : array_like, shape (k, m)
+            Their objectives (minimised); non-finite entries mark failures.
+        violation : array_like, shape (k,) or (k, m_g), optional
+            Constraint values, ``g <= 0`` feasible.
+        """
+        if self._S is None:
+            raise RuntimeError("tell() called without a pending ask()")
+        X = np.asarray(X, dtype=float)
+        F = np.asarray(F, dtype=float)
+        k = len(self._S)
+        if X.shape != (k, self.params.n) or not np.all((X >= 0) & (X <= 1)):
+            raise ValueError(f"X must have shape {(k, self.params.n)} in the unit box")
+        if F.ndim != 2 or F.shape[0] != k or F.shape[1] < 2:
+            raise ValueError(f"F must have shape ({k}, m) with m >= 2 objectives, got {F.shape}")
+        if self.parent_f is not None and F.shape[1] != self.parent_f.shape[1]:
+            raise ValueError(f"F has {F.shape[1]} objectives, earlier generations "
+                             f"{self.parent_f.shape[1]}")
+        total, worst = (np.zeros(k), np.zeros(k)) if violation is None else violations(violation, k)
+        failed = ~np.all(np.isfinite(F), axis=1) | ~np.isfinite(total)
+        F = np.where(failed[:, None], np.inf, F)
+        total = np.where(failed, np.inf, total)
+        self.n_failed += int(failed.sum())
+        self.nfev += k
+        S, self._S = self._S, None
+        if self._initial:
+            self._initial = False
+            pool = (X, S, F, total, worst)
+        else:
+            self.generation += 1
+            pool = (np.vstack([self.parents, X]), np.vstack([self.parent_sigma, S]),
+                    np.vstack([self.parent_f, F]), np.concatenate([self.parent_v, total]),
+                    np.concatenate([self.parent_cv, worst]))
+        self._survive(*pool)
+
+    def _survive(self, X, S, F, V, CV):
+        mu = self.params.mu
+        rank = constrained_sort(np.where(np.isfinite(F), F, np.inf), V)
+        # failed points after everything else
+        rank = np.where(np.isfinite(V) & np.all(np.isfinite(F), axis=1), rank, rank.max() + 1)
+        crowd = np.zeros(len(F))
+        for r in np.unique(rank):
+            m = rank == r
+            crowd[m] = crowding_distance(np.where(np.isfinite(F[m]), F[m], 0.0))
+        order = np.lexsort((-crowd, rank))[:mu]   # whole fronts, then most isolated
+        self.parents, self.parent_sigma = X[order], S[order]
+        self.parent_f, self.parent_v, self.parent_cv = F[order], V[order], CV[order]
+        self.rank = rank[order]
+        # the crowding distance of the survivors within their own fronts
+        self.crowding = np.zeros(mu)
+        for r in np.unique(self.rank):
+            m = self.rank == r
+            self.crowding[m] = crowding_distance(
+                np.where(np.isfinite(self.parent_f[m]), self.parent_f[m], 0.0))
+
+    def stop(self):
+        """Triggered budget criteria (``max_generations``, ``max_evaluations``) as a dict."""
+        res = {}
+        if self.max_generations is not None and self.generation >= self.max_generations:
+            res["max_generations"] = self.max_generations
+        if self.max_evaluations is not None and \
+                self.nfev + self.params.lam > self.max_evaluations:
+            res["max_evaluations"] = self.max_evaluations
+        return res
+
+    def front(self):
+        """Indices of the parents on the first front, sorted by the first objective.
+
+        Returns
+        -------
+        ndarray of int
+            Feasible non-dominated parents; when none is feasible, the parents
+            of smallest total violation.
+        """
+        if self.parent_f is None:
+            return np.arange(0)
+        idx = np.flatnonzero(self.rank == self.rank.min())
+        # the first front may hold duplicates: keep one of each design
+        _, first = np.unique(self.parents[idx], axis=0, return_index=True)
+        idx = idx[np.sort(first)]
+        return idx[np.argsort(self.parent_f[idx, 0], kind="stable")]
+
+
+def minimize_moes(fun, bounds, *, mu=40, lam=None, max_generations=100,
+                  max_evaluations=None, sigma0=0.1, x0=None, rng=None, seed=None,
+                  constraints=None, fixed=None, names=None, objectives=None,
+                  reference=None, recombination="none", callback=None):
+    r"""Approximate the Pareto front of a batch objective over a box.
+
+    Parameters
+    ----------
+    fun : callable
+        ``fun(X) -> F``: `X` ``(k, n)`` in physical units (fixed variables
+        included), `F` ``(k, m)`` objectives to minimise, ``m >= 2``. With
+        ``constraints="fun"`` it returns ``(F, G)``.
+    bounds : sequence of (low, high)
+        Finite, ``low < high``.
+    mu, lam : int
+        Population and offspring per generation (default ``lam = mu``).
+    max_generations, max_evaluations : int, optional
+        Budget (the initial population counts as evaluations, not as a
+        generation).
+    sigma0 : float or array_like
+        Initial step sizes as fractions of each bound range.
+    x0 : array_like, optional
+        Initial population ``(mu, n)`` in physical units; default uniform in
+        the box, drawn from the run's generator.
+    rng, seed : numpy.random.Generator or int, optional
+        Give one or neither (then fresh OS entropy, reported as ``seed``).
+    constraints : callable or "fun", optional
+        ``constraints(X) -> G`` (``(k,)`` or ``(k, m_g)``, ``g <= 0`` feasible),
+        or ``"fun"`` when `fun` returns ``(F, G)``.
+    fixed : mapping of int to float, optional
+        Variables held at a value.
+    names, objectives : sequence of str, optional
+        Column names of the variables and objectives in the outputs.
+    reference : array_like, optional
+        Reference point: the history then has the hypervolume of each
+        generation's front.
+    recombination : {"intermediate", "none"}
+        See :class:`MOESParameters`.
+    callback : callable, optional
+        ``callback(row)`` after each generation; returning True stops.
+
+    Returns
+    -------
+    result : MOESResult
+    history : pandas.DataFrame
+        One row per generation (0 = the initial population): ``generation``,
+        ``nfev``, ``failed``, ``feasible`` (feasible parents), ``front``
+        (size of the first front), ``<objective>_min`` and ``_max`` over the
+        front, ``sigma_mean`` (geometric mean of the parents' step sizes),
+        ``hypervolume`` (with `reference`).
+    """
+    B = _check_bounds(bounds)
+    n = len(B)
+    lo, width = B[:, 0], B[:, 1] - B[:, 0]
+    fixed = dict(fixed or {})
+    for i, v in fixed.items():
+        if not _is_int(i) or not 0 <= i < n:
+            raise ValueError(f"fixed index {i!r} must be an integer in [0, {n})")
+        if not (isinstance(v, numbers.Real) and B[i, 0] <= v <= B[i, 1]):
+            raise ValueError(f"fixed[{i}] = {v!r} is outside bounds[{i}] = ({B[i, 0]}, {B[i, 1]})")
+    free = np.array([i for i in range(n) if i not in fixed], dtype=int)
+    if free.size == 0:
+        raise ValueError("all variables are fixed: nothing to optimise")
+    names = [f"x{i}" for i in range(n)] if names is None else [str(s) for s in names]
+    if len(names) != n:
+        raise ValueError(f"names must be {n} strings, got {names}")
+    if not (constraints is None or callable(constraints) or constraints == "fun"):
+        raise ValueError(f"constraints={constraints!r} must be None, a callable or 'fun'")
+    if rng is not None and seed is not None:
+        raise ValueError("give rng or seed, not both")
+    if rng is None:
+        ss = np.random.SeedSequence(seed)
+        rng, seed = np.random.default_rng(ss), ss.entropy
+    elif not isinstance(rng, np.random.Generator):
+        raise TypeError("rng must be a numpy.random.Generator")
+    params = MOESParameters(int(free.size), mu, lam, recombination=recombination)
+    base = np.array([fixed.get(i, lo[i]) for i in range(n)], float)
+    if x0 is None:
+        U0 = rng.random((mu, free.size))
+    else:
+        X0 = np.asarray(x0, float)
+        if X0.shape != (mu, n) or np.any(X0 < lo) or np.any(X0 > B[:, 1]):
+            raise ValueError(f"x0 must be a ({mu}, {n}) population within bounds")
+        U0 = (X0[:, free] - lo[free]) / width[free]
+    s0 = np.asarray(sigma0, float)
+    if s0.ndim == 1:
+        if s0.size != n:
+            raise ValueError(f"sigma0 must be a scalar or have length {n}")
+        s0 = s0[free]
+
+    def to_phys(U):
+        X = np.tile(base, (len(U), 1))
+        X[:, free] = lo[free] + U * width[free]
+        return X
+
+    es = MultiObjectiveES(U0, s0, params, rng=rng, max_generations=max_generations,
+                          max_evaluations=max_evaluations)
+    rows, m = [], None
+    while True:
+        U = es.ask()
+        X = to_phys(U)
+        if constraints == "fun":
+            out = fun(X)
+            if not (isinstance(out, tuple) and len(out) == 2):
+                raise ValueError("with constraints='fun', fun must return a pair (F, G)")
+            F, G = out
+        else:
+            F = fun(X)
+            G = None if constraints is None else constraints(X)
+        F = np.asarray(F, float)
+        if F.ndim != 2 or F.shape[0] != len(U):
+            raise ValueError(f"fun must return an array ({len(U)}, m) of objectives, "
+                             f"got shape {F.shape}")
+        es.tell(U, F, G)
+        m = F.shape[1]
+        objectives = [f"f{j}" for j in range(m)] if objectives is None else list(objectives)
+        idx = es.front()
+        Ff = es.parent_f[idx]
+        row = dict(generation=es.generation, nfev=es.nfev, failed=es.n_failed,
+                   feasible=int(np.sum(es.parent_v == 0)), front=int(idx.size))
+        for j, o in enumerate(objectives):
+            row[f"{o}_min"], row[f"{o}_max"] = float(Ff[:, j].min()), float(Ff[:, j].max())
+        row["sigma_mean"] = float(np.exp(np.log(es.parent_sigma).mean()))
+        if reference is not None:
+            feas = es.parent_v[idx] == 0
+            row["hypervolume"] = hypervolume(Ff[feas], reference) if feas.any() else 0.0
+        rows.append(row)
+        if callback is not None and callback(row) is True:
+            break
+        if es.stop():
+            break
+    idx = es.front()
+    feasible = bool(np.all(es.parent_v[idx] == 0))
+    finite = bool(np.all(np.isfinite(es.parent_f[idx])))
+    stop = es.stop()
+    message = ("stopped by " + ", ".join(stop)) if stop else "stopped by callback"
+    if not feasible:
+        message += (f"; infeasible: no feasible design found, smallest total violation "
+                    f"{es.parent_v[idx].min():.6g}")
+    res = MOESResult(x=to_phys(es.parents[idx]), fun=es.parent_f[idx].copy(),
+                     maxcv=es.parent_cv[idx].copy(), nfev=es.nfev, nit=es.generation,
+                     success=feasible and finite, message=message, n_failed=es.n_failed,
+                     x_unit=es.parents[idx].copy(), seed=seed)
+    return res, pd.DataFrame(rows)

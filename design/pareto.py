@@ -1,0 +1,564 @@
+r"""Pareto fronts: dominance, non-dominated sorting, crowding, hypervolume, epsilon-constraint.
+
+Every objective is minimised (give ``senses`` to maximise some). A point
+:math:`a` dominates :math:`b` when :math:`a_i \le b_i` for every objective
+and :math:`a_i < b_i` for at least one.
+
+* :func:`nondominated` filters any DataFrame (a sweep, the points of a
+  study) to its non-dominated rows; :func:`nondominated_mask` is the array
+  version. Rows with a non-finite objective are dropped.
+* :func:`nondominated_sort` ranks points into fronts (0 = non-dominated);
+  :func:`constrained_sort` does the same under *constrained domination*
+  (Deb 2000): a feasible point dominates every infeasible one, and of two
+  infeasible points the one with the smaller total violation dominates.
+  :func:`crowding_distance` is NSGA-II's diversity measure within one front.
+* :func:`hypervolume`: the volume dominated by a set and bounded by a
+  reference point, exact for 2 objectives (a sweep over the sorted front)
+  and 3 objectives (slices along the third objective, each a 2-D sweep).
+* :func:`epsilon_front` traces a front with IPOPT on a CasADi formulation:
+  :math:`\min_s f_1(s)` subject to :math:`f_2(s) \le \varepsilon` for a
+  sequence of :math:`\varepsilon`, each solve warm-started from the previous
+  solution and multipliers. The multiplier :math:`\lambda` of the
+  epsilon constraint is the slope of the front,
+  :math:`\mathrm d f_1^* / \mathrm d\varepsilon = -\lambda`.
+  :func:`stationary_front` builds that formulation for the exact stationary
+  criteria of a model on a random road.
+
+References
+----------
+K. Deb, A. Pratap, S. Agarwal, T. Meyarivan (2002). A fast and elitist
+multiobjective genetic algorithm: NSGA-II. IEEE Trans. Evol. Comput. 6(2).
+
+K. Deb (2000). An efficient constraint handling method for genetic
+algorithms. Comput. Methods Appl. Mech. Eng. 186: 311-338.
+
+Y. Y. Haimes, L. S. Lasdon, D. A. Wismer (1971). On a bicriterion
+formulation of the problems of integrated system identification and system
+optimization. IEEE Trans. Syst. Man Cybern. 1: 296-297 (epsilon-constraint).
+"""
+
+import math
+import time
+
+import casadi as ca
+import numpy as np
+import pandas as pd
+
+__all__ = ["dominates", "nondominated_mask", "nondominated", "nondominated_sort",
+           "constrained_sort", "crowding_distance", "hypervolume", "epsilon_front",
+           "stationary_front"]
+
+
+def _objectives(F):
+    F = np.asarray(F, dtype=float)
+    if F.ndim != 2 or F.shape[1] < 1:
+        raise ValueError(f"objective values must be a 2-D array (points, objectives), "
+                         f"got shape {F.shape}")
+    return F
+
+
+def dominates(a, b):
+    """True when point `a` dominates point `b` (minimisation).
+
+    Parameters
+    ----------
+    a, b : array_like, shape (m,)
+        Objective vectors.
+
+    Returns
+    -------
+    bool
+    """
+    a, b = np.asarray(a, float), np.asarray(b, float)
+    return bool(np.all(a <= b) and np.any(a < b))
+
+
+def nondominated_mask(F):
+    """Mask of the non-dominated rows of `F` (minimisation).
+
+    Rows with a non-finite entry are dominated by definition (False).
+    Duplicated rows do not dominate each other: all copies are kept.
+
+    Parameters
+    ----------
+    F : array_like, shape (k, m)
+        Objective values.
+
+    Returns
+    -------
+    ndarray of bool, shape (k,)
+
+    Notes
+    -----
+    After a lexicographic sort no point can be dominated by a later one, so
+    one pass that tests each point against the non-dominated points kept so
+    far suffices: O(k h m) for h non-dominated points, without a k x k
+    matrix (sweeps of 10^5 designs are fine).
+    """
+    F = _objectives(F)
+    finite = np.all(np.isfinite(F), axis=1)
+    idx = np.flatnonzero(finite)
+    order = idx[np.lexsort(F[idx].T[::-1])]
+    kept = []
+    Fk = np.empty((0, F.shape[1]))
+    for i in order:
+        f = F[i]
+        if Fk.size and np.any(np.all(Fk <= f, axis=1) & np.any(Fk < f, axis=1)):
+            continue
+        kept.append(i)
+        Fk = F[kept]
+    mask = np.zeros(len(F), bool)
+    mask[kept] = True
+    return mask
+
+
+def _signed(frame, objectives, senses):
+    objectives = list(objectives)
+    missing = [o for o in objectives if o not in frame.columns]
+    if not objectives or missing:
+        raise ValueError(f"objectives {missing or '()'} are not columns of the frame: "
+                         f"choose from {', '.join(map(str, frame.columns))}")
+    if senses is None:
+        senses = ["min"] * len(objectives)
+    elif isinstance(senses, dict):
+        senses = [senses.get(o, "min") for o in objectives]
+    senses = list(senses)
+    if len(senses) != len(objectives) or any(s not in ("min", "max") for s in senses):
+        raise ValueError(f"senses {senses} must be 'min' or 'max', one per objective "
+                         f"{objectives}")
+    sign = np.array([1.0 if s == "min" else -1.0 for s in senses])
+    return frame[objectives].to_numpy(dtype=float) * sign
+
+
+def nondominated(frame, objectives, senses=None):
+    """The non-dominated rows of a DataFrame.
+
+    Parameters
+    ----------
+    frame : pandas.DataFrame
+        E.g. a sweep's result, one row per design.
+    objectives : sequence of str
+        Columns to compare.
+    senses : sequence or dict of {"min", "max"}, optional
+        Per objective; default all ``"min"``.
+
+    Returns
+    -------
+    pandas.DataFrame
+        The non-dominated rows, in their original order and with their index.
+        Rows with a non-finite objective are dropped.
+    """
+    return frame[nondominated_mask(_signed(frame, objectives, senses))]
+
+
+def nondominated_sort(F):
+    """Front index of every point: 0 for the non-dominated, 1 for the next, ...
+
+    Parameters
+    ----------
+    F : array_like, shape (k, m)
+        Objective values (minimisation); non-finite entries rank as +inf.
+
+    Returns
+    -------
+    ndarray of int, shape (k,)
+    """
+    F = _objectives(F)
+    F = np.where(np.isnan(F), np.inf, F)
+    le = np.all(F[:, None, :] <= F[None, :, :], axis=2)
+    lt = np.any(F[:, None, :] < F[None, :, :], axis=2)
+    dom = le & lt                       # dom[i, j]: i dominates j
+    count = dom.sum(axis=0)             # number of dominators of each point
+    rank = np.full(len(F), -1)
+    front, r = np.flatnonzero(count == 0), 0
+    while front.size:
+        rank[front] = r
+        count = count - dom[front].sum(axis=0)
+        count[rank >= 0] = -1
+        front, r = np.flatnonzero(count == 0), r + 1
+    rank[rank < 0] = r                  # only points with inf == inf ties remain
+    return rank
+
+
+def constrained_sort(F, violation=None):
+    """Front index under constrained domination.
+
+    Feasible points (total violation 0) are sorted into fronts by
+    :func:`nondominated_sort`; every infeasible point ranks after them, by
+    its total violation (equal violations share a front).
+
+    Parameters
+    ----------
+    F : array_like, shape (k, m)
+        Objective values.
+    violation : array_like, shape (k,), optional
+        Total constraint violation, ``>= 0`` (nan counts as +inf). None: all
+        feasible.
+
+    Returns
+    -------
+    ndarray of int, shape (k,)
+    """
+    F = _objectives(F)
+    if violation is None:
+        return nondominated_sort(F)
+    v = np.asarray(violation, float).reshape(-1)
+    if v.shape != (len(F),):
+        raise ValueError(f"violation must have one entry per point ({len(F)}), got {v.shape}")
+    v = np.where(np.isnan(v), np.inf, v)
+    feasible = v <= 0
+    rank = np.empty(len(F), int)
+    top = 0
+    if feasible.any():
+        rank[feasible] = nondominated_sort(F[feasible])
+        top = rank[feasible].max() + 1
+    if (~feasible).any():
+        levels, inv = np.unique(v[~feasible], return_inverse=True)
+        rank[~feasible] = top + inv
+    return rank
+
+
+def crowding_distance(F):
+    """NSGA-II crowding distance of the points of one front.
+
+    For each objective the points are sorted; the two extremes get +inf and
+    every other point the gap between its neighbours divided by the
+    objective's range; the distances add over objectives. An objective whose
+    values are all equal adds nothing.
+
+    Parameters
+    ----------
+    F : array_like, shape (k, m)
+        Objective values of the points of one front.
+
+    Returns
+    -------
+    ndarray, shape (k,)
+    """
+    F = _objectives(F)
+    k = len(F)
+    d = np.zeros(k)
+    if k <= 2:
+        return np.full(k, np.inf)
+    for j in range(F.shape[1]):
+        order = np.argsort(F[:, j], kind="stable")
+        f = F[order, j]
+        span = f[-1] - f[0]
+        d[order[[0, -1]]] = np.inf
+        if span > 0 and np.isfinite(span):
+            d[order[1:-1]] += (f[2:] - f[:-2]) / span
+    return d
+
+
+def _hv2(P, ref):
+    """Exact 2-D hypervolume of points strictly better than `ref`."""
+    P = P[np.all(P < ref, axis=1)]
+    if not len(P):
+        return 0.0
+    P = P[np.lexsort((P[:, 1], P[:, 0]))]   # by f1, ties by f2
+    stairs, y = [], ref[1]
+    for x, f2 in P:                          # keep the staircase (non-dominated)
+        if f2 < y:
+            stairs.append((x, f2))
+            y = f2
+    hv = 0.0
+    for i, (x, f2) in enumerate(stairs):     # strip from x to the next step
+        x_right = stairs[i + 1][0] if i + 1 < len(stairs) else ref[0]
+        hv += (x_right - x) * (ref[1] - f2)
+    return hv
+
+
+def hypervolume(points, reference):
+    """Hypervolume dominated by `points` and bounded by `reference` (minimisation).
+
+    Parameters
+    ----------
+    points : array_like, shape (k, m), m in {2, 3}
+        Objective vectors; dominated points and points not strictly better
+        than the reference in every objective add nothing.
+    reference : array_like, shape (m,)
+        Reference point (finite).
+
+    Returns
+    -------
+    float
+        Exact: a sweep along the sorted staircase in 2-D; in 3-D the sum over
+        the slabs between consecutive distinct third objectives of the slab
+        thickness times the 2-D hypervolume of the points below it.
+    """
+    P = _objectives(points) if np.size(points) else np.empty((0, np.size(reference)))
+    ref = np.asarray(reference, float).reshape(-1)
+    if ref.size not in (2, 3) or not np.all(np.isfinite(ref)):
+        raise ValueError(f"reference must be a finite point with 2 or 3 objectives, got {ref}")
+    if P.shape[1] != ref.size:
+        raise ValueError(f"points have {P.shape[1]} objectives, the reference {ref.size}")
+    P = P[np.all(np.isfinite(P), axis=1) & np.all(P < ref, axis=1)]
+    if ref.size == 2:
+        return _hv2(P, ref)
+    hv = 0.0
+    P = P[np.argsort(P[:, 2], kind="stable")]
+    z = np.append(np.unique(P[:, 2]), ref[2])
+    for lo, hi in zip(z[:-1], z[1:]):
+        hv += (hi - lo) * _hv2(P[P[:, 2] <= lo, :2], ref[:2])
+    return hv
+
+
+# ------------------------------------------------------------------ epsilon front
+
+def _ipopt(verbose, max_iter, tol, warm):
+    opts = {"ipopt.print_level": 5 if verbose else 0, "print_time": False,
+            "ipopt.sb": "yes", "ipopt.max_iter": max_iter, "ipopt.tol": tol}
+    if warm:
+        opts.update({"ipopt.warm_start_init_point": "yes",
+                     "ipopt.warm_start_bound_push": 1e-9,
+                     "ipopt.warm_start_mult_bound_push": 1e-9,
+                     "ipopt.mu_init": 1e-5})
+    return opts
+
+
+def epsilon_front(f1, f2, s, eps=None, points=30, g=None, lbg=None, ubg=None, s0=None,
+                  lbs=0.0, ubs=1.0, max_iter=300, tol=1e-10, verbose=False):
+    r"""Trace the front :math:`\min f_1(s)` s.t. :math:`f_2(s) \le \varepsilon` with IPOPT.
+
+    Parameters
+    ----------
+    f1, f2 : casadi.MX or casadi.SX
+        Scalar objectives, functions of the symbols `s` only.
+    s : casadi.MX or casadi.SX
+        Design symbols (column), bounded by ``lbs <= s <= ubs`` (the unit box
+        by default).
+    eps : array_like, optional
+        Limits on `f2`, solved in the given order (each solve starts from the
+        previous one). Default: `points` limits evenly spaced from the value
+        of `f2` at the minimiser of `f1` down to the minimum of `f2` (both
+        found first; the last limit is lifted by 1e-6 of the range, since at
+        the minimum itself the feasible set is a single point).
+    points : int
+        Number of limits when `eps` is not given (>= 2).
+    g, lbg, ubg : casadi expression and array_like, optional
+        Extra constraints ``lbg <= g(s) <= ubg``.
+    s0 : array_like, optional
+        Start; the centre of the box by default.
+    lbs, ubs : float or array_like
+        Bounds on `s`.
+    max_iter, tol : int, float
+        IPOPT options.
+    verbose : bool
+        IPOPT's own output.
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per limit: ``eps``, ``f1``, ``f2``, ``multiplier``
+        (:math:`\lambda = -\mathrm d f_1^*/\mathrm d\varepsilon \ge 0`, in
+        units of f1 per unit of f2; 0 where the limit is inactive),
+        ``multiplier_g<i>`` for the extra constraints (IPOPT's sign: > 0 at
+        an active upper limit), ``success``, ``status`` (IPOPT's return
+        status), ``iterations``, ``seconds``, and the solution ``s<i>``.
+        ``frame.attrs["anchors"]`` holds the two single-objective optima when
+        `eps` was not given.
+
+    Notes
+    -----
+    Both objectives are divided by their values at `s0` (or by 1 where that
+    is 0) for IPOPT; results and multipliers are reported unscaled. Warm
+    start: IPOPT's ``warm_start_init_point`` with the previous primal and
+    dual solution and a small initial barrier parameter.
+    """
+    n = s.numel()
+    if not (f1.numel() == 1 and f2.numel() == 1):
+        raise ValueError("f1 and f2 must be scalar expressions")
+    g = ca.MX(0, 1) if g is None and isinstance(s, ca.MX) else (ca.SX(0, 1) if g is None else g)
+    ng = g.numel()
+    lbg = np.full(ng, -np.inf) if lbg is None else np.broadcast_to(np.asarray(lbg, float), (ng,))
+    ubg = np.full(ng, np.inf) if ubg is None else np.broadcast_to(np.asarray(ubg, float), (ng,))
+    lbs = np.broadcast_to(np.asarray(lbs, float), (n,)).copy()
+    ubs = np.broadcast_to(np.asarray(ubs, float), (n,)).copy()
+    s0 = 0.5 * (lbs + ubs) if s0 is None else np.asarray(s0, float).reshape(n)
+    values = ca.Function("objectives", [s], [f1, f2])
+    v1, v2 = (float(v) for v in values(s0))
+    if not (math.isfinite(v1) and math.isfinite(v2)):
+        raise ValueError(f"the objectives are not finite at the start s0 = {s0}: "
+                         "give a start inside the domain")
+    sc1 = abs(v1) if v1 != 0 else 1.0
+    sc2 = abs(v2) if v2 != 0 else 1.0
+    e = type(s).sym("eps")
+    base = {"x": s, "p": e}
+    anchors = None
+    if eps is None:
+        if not (isinstance(points, int) and points >= 2):
+            raise ValueError(f"points = {points!r} must be an integer >= 2")
+        sols = {}
+        for name, f in (("f1", f1 / sc1), ("f2", f2 / sc2)):
+            solver = ca.nlpsol(f"min_{name}", "ipopt", dict(base, f=f, g=g),
+                               _ipopt(verbose, max_iter, tol, False))
+            sol = solver(x0=s0, p=0, lbx=lbs, ubx=ubs, lbg=lbg, ubg=ubg)
+            if not solver.stats()["success"]:
+                raise RuntimeError(f"IPOPT could not minimise {name} alone "
+                                   f"({solver.stats()['return_status']}): the front "
+                                   "has no end there; give eps explicitly")
+            x = np.asarray(sol["x"]).ravel()
+            sols[name] = (x, *(float(v) for v in values(x)))
+        hi, lo = sols["f1"][2], sols["f2"][2]
+        eps = np.linspace(hi, lo, points)
+        eps[-1] = lo + 1e-6 * (hi - lo)
+        anchors = {"min_f1": {"s": sols["f1"][0], "f1": sols["f1"][1], "f2": hi},
+                   "min_f2": {"s": sols["f2"][0], "f1": sols["f2"][1], "f2": lo}}
+        s0 = sols["f1"][0]
+    eps = np.asarray(eps, float).reshape(-1)
+    if not eps.size or not np.all(np.isfinite(eps)):
+        raise ValueError(f"eps must be a non-empty sequence of finite limits, got {eps}")
+    G = ca.vertcat((f2 - e) / sc2, g)
+    nlp = dict(base, f=f1 / sc1, g=G)
+    cold = ca.nlpsol("epsilon", "ipopt", nlp, _ipopt(verbose, max_iter, tol, False))
+    warm = ca.nlpsol("epsilon_warm", "ipopt", nlp, _ipopt(verbose, max_iter, tol, True))
+    lo_g, hi_g = np.concatenate([[-np.inf], lbg]), np.concatenate([[0.0], ubg])
+    rows, x, lam_x, lam_g = [], s0, None, None
+    for k, ek in enumerate(eps):
+        t0 = time.perf_counter()
+        solver = cold if lam_g is None else warm
+        args = dict(x0=x, p=ek, lbx=lbs, ubx=ubs, lbg=lo_g, ubg=hi_g)
+        if lam_g is not None:
+            args.update(lam_x0=lam_x, lam_g0=lam_g)
+        sol = solver(**args)
+        st = solver.stats()
+        if not st["success"] and solver is warm:  # retry cold from the last point
+            solver = cold
+            sol = solver(x0=x, p=ek, lbx=lbs, ubx=ubs, lbg=lo_g, ubg=hi_g)
+            st = solver.stats()
+        xk = np.asarray(sol["x"]).ravel()
+        lg = np.asarray(sol["lam_g"]).ravel()
+        a, b = (float(v) for v in values(xk))
+        row = {"eps": float(ek), "f1": a, "f2": b,
+               "multiplier": float(lg[0]) * sc1 / sc2}
+        row.update({f"multiplier_g{i}": float(lg[1 + i]) * sc1 for i in range(ng)})
+        row.update(success=bool(st["success"]), status=str(st["return_status"]),
+                   iterations=int(st.get("iter_count", -1)),
+                   seconds=time.perf_counter() - t0)
+        row.update({f"s{i}": float(v) for i, v in enumerate(xk)})
+        rows.append(row)
+        if st["success"]:
+            x, lam_x, lam_g = xk, np.asarray(sol["lam_x"]).ravel(), lg
+    frame = pd.DataFrame(rows)
+    frame.attrs["anchors"] = anchors
+    return frame
+
+
+def _criteria_symbols(evaluator, p):
+    rms = evaluator.function(p)
+    crit = {f"{o}_rms": rms[i] for i, o in enumerate(evaluator.outputs)}
+    crit["sws_rms"] = crit["travel_rms"]
+    return crit
+
+
+def stationary_front(model, road, variables, bounds, objectives=("acc_wk_rms", "dtl_rms"),
+                     points=30, eps=None, params=None, constraints=(), x0=None,
+                     verbose=False):
+    r"""Epsilon-constraint front of two stationary criteria, traced with IPOPT.
+
+    Minimises ``objectives[0]`` subject to ``objectives[1] <= eps`` over the
+    design variables in their bounds, for a sequence of limits (see
+    :func:`epsilon_front`), on the exact stationary criteria of
+    :class:`design.stationary.Stationary`.
+
+    Parameters
+    ----------
+    model : models.Model
+        A linear model (for the PI loop, ``active_pi("skyhook")``).
+    road : models.road.RandomRoad
+    variables : sequence of str
+        Design variables (parameters of `model`).
+    bounds : mapping
+        ``{name: (low, high)}`` for every variable, finite, ``low < high``.
+    objectives : (str, str)
+        Stationary criteria (``<output>_rms`` or ``sws_rms``): minimised, limited.
+    points : int
+        Number of limits when `eps` is not given.
+    eps : array_like, optional
+        Limits on the second objective (its unit), solved in this order.
+    params : parameter dataclass, optional
+        Values of the parameters that are not designed (model defaults).
+    constraints : sequence of (str, str, float)
+        Extra constraints ``(criterion, "<=" or ">=", limit)``.
+    x0 : mapping, optional
+        Start ``{name: value}``; the centre of the box by default.
+    verbose : bool
+        IPOPT's output.
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per limit: the design variables (physical units), every
+        stationary criterion, ``eps``, ``multiplier`` (the slope
+        :math:`-\mathrm d f_1^*/\mathrm d\varepsilon`, units of the first
+        objective per unit of the second), ``multiplier_<criterion>`` for the
+        extra constraints (objective units per constraint unit, > 0 when the
+        constraint is active), ``success``, ``status``, ``iterations``,
+        ``seconds``.
+    """
+    from .stationary import Stationary
+
+    variables = tuple(variables)
+    unknown = [v for v in variables if v not in model.parameters]
+    if not variables or unknown:
+        raise ValueError(f"design variables {unknown or '()'} are not parameters of model "
+                         f"{model.name!r}: choose from {', '.join(model.parameters)}")
+    B = []
+    for v in variables:
+        if v not in bounds:
+            raise ValueError(f"no bounds for design variable {v!r}: give (low, high)")
+        lo, hi = (float(b) for b in bounds[v])
+        if not (math.isfinite(lo) and math.isfinite(hi) and lo < hi):
+            raise ValueError(f"bounds of {v} = ({lo}, {hi}) must be finite with low < high")
+        B.append((lo, hi))
+    B = np.array(B)
+    ev = Stationary(model, road)
+    p0 = model.p(params)
+    index = [model.parameters.index(v) for v in variables]
+    s = ca.MX.sym("s", len(variables))
+    p = ca.MX(ca.DM(p0))
+    for j, i in enumerate(index):
+        p[i] = B[j, 0] + (B[j, 1] - B[j, 0]) * s[j]
+    crit = _criteria_symbols(ev, p)
+    names = list(crit)
+    for o in objectives:
+        if o not in crit:
+            raise ValueError(f"objective {o!r} is not a stationary criterion: choose from "
+                             f"{', '.join(names)}")
+    if len(objectives) != 2:
+        raise ValueError(f"give two objectives, got {objectives}")
+    g, lbg, ubg, gnames = [], [], [], []
+    for c in constraints:
+        name, op, limit = c
+        if name not in crit or op not in ("<=", ">=") or not math.isfinite(float(limit)):
+            raise ValueError(f"constraint {c!r} must be (criterion, '<=' or '>=', finite "
+                             f"limit) with a criterion among {', '.join(names)}")
+        sign = 1.0 if op == "<=" else -1.0   # always g <= 0 for a clear multiplier sign
+        g.append(sign * (crit[name] - float(limit)) / max(abs(float(limit)), 1e-12))
+        lbg.append(-np.inf)
+        ubg.append(0.0)
+        gnames.append((name, abs(float(limit))))
+    s0 = None
+    if x0 is not None:
+        s0 = [(float(x0[v]) - B[j, 0]) / (B[j, 1] - B[j, 0]) for j, v in enumerate(variables)]
+    front = epsilon_front(crit[objectives[0]], crit[objectives[1]], s, eps=eps, points=points,
+                          g=ca.vertcat(*g) if g else None, lbg=lbg or None, ubg=ubg or None,
+                          s0=s0, verbose=verbose)
+    S = front[[f"s{j}" for j in range(len(variables))]].to_numpy()
+    X = np.clip(B[:, 0] + S * (B[:, 1] - B[:, 0]), B[:, 0], B[:, 1])
+    rows = []
+    for k, x in enumerate(X):
+        pk = p0.copy()
+        pk[index] = x
+        row = dict(zip(variables, x))
+        row.update(ev.criteria(pk))
+        r = front.iloc[k]
+        row.update(eps=r["eps"], multiplier=r["multiplier"])
+        for i, (name, scale) in enumerate(gnames):
+            row[f"multiplier_{name}"] = r[f"multiplier_g{i}"] / scale
+        row.update(success=r["success"], status=r["status"], iterations=r["iterations"],
+                   seconds=r["seconds"])
+        rows.append(row)
+    out = pd.DataFrame(rows)
+    out.attrs["objectives"] = tuple(objectives)
+    return out
