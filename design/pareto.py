@@ -46,7 +46,7 @@ import pandas as pd
 
 __all__ = ["dominates", "nondominated_mask", "nondominated", "nondominated_sort",
            "constrained_sort", "crowding_distance", "hypervolume", "epsilon_front",
-           "stationary_front"]
+           "stationary_front", "stationary_objectives"]
 
 
 def _objectives(F):
@@ -562,3 +562,65 @@ def stationary_front(model, road, variables, bounds, objectives=("acc_wk_rms", "
     out = pd.DataFrame(rows)
     out.attrs["objectives"] = tuple(objectives)
     return out
+
+
+def stationary_objectives(model, road, variables, objectives, params=None, constraints=()):
+    """Batch objectives and constraint values on the stationary criteria, for the ES.
+
+    Parameters
+    ----------
+    model : models.Model
+        A linear model.
+    road : models.road.RandomRoad
+    variables : sequence of str
+        Design variables (the columns of the batch).
+    objectives : sequence of str
+        Stationary criteria to minimise.
+    params : parameter dataclass, optional
+        Values of the other parameters (model defaults).
+    constraints : sequence of (str, str, float)
+        ``(criterion, "<=" or ">=", limit)``.
+
+    Returns
+    -------
+    callable
+        ``fun(X) -> (F, G)``: `X` ``(k, n_var)`` physical, `F` ``(k, m)``
+        objectives, `G` ``(k, n_con)`` constraint values in the criterion's
+        unit, ``<= 0`` feasible (for :func:`design.moes.minimize_moes` and
+        :func:`design.es.minimize_es` with ``constraints="fun"``). A design
+        whose evaluation fails gets nan.
+    """
+    from .stationary import Stationary
+
+    ev = Stationary(model, road)
+    names = [f"{o}_rms" for o in ev.outputs] + ["sws_rms"]
+    rows = [names.index(o) if o in names else None for o in objectives]
+    bad = [o for o, r in zip(objectives, rows) if r is None]
+    bad += [c[0] for c in constraints if c[0] not in names]
+    if bad:
+        raise ValueError(f"{bad} are not stationary criteria: choose from {', '.join(names)}")
+    for c in constraints:
+        if len(c) != 3 or c[1] not in ("<=", ">=") or not math.isfinite(float(c[2])):
+            raise ValueError(f"constraint {c!r} must be (criterion, '<=' or '>=', finite limit)")
+    index = [model.parameters.index(v) for v in variables]
+    p0 = model.p(params)
+    travel = ev.outputs.index("travel")
+    maps = {}
+
+    def fun(X):
+        X = np.atleast_2d(np.asarray(X, float))
+        P = np.tile(p0, (len(X), 1))
+        P[:, index] = X
+        if len(X) not in maps:
+            maps[len(X)] = ev.function.map(len(X))
+        try:
+            R = np.asarray(maps[len(X)](P.T))
+        except RuntimeError:
+            R = np.full((len(names) - 1, len(X)), np.nan)
+        R = np.vstack([R, R[travel]])           # sws_rms = travel_rms
+        F = R[rows].T
+        G = np.column_stack([(R[names.index(n)] - float(v)) * (1 if op == "<=" else -1)
+                             for n, op, v in constraints]) if constraints else np.zeros((len(X), 0))
+        return F, G
+
+    return fun
