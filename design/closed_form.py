@@ -89,8 +89,8 @@ import math
 import numpy as np
 import pandas as pd
 
-__all__ = ["road_intensity", "passive_variances", "front_dtl", "front_end",
-           "pareto_set", "front_distance"]
+__all__ = ["road_intensity", "passive_variances", "front_dtl", "front_slope",
+           "front_end", "pareto_set", "front_distance"]
 
 
 def road_intensity(road):
@@ -187,6 +187,34 @@ def front_dtl(acc_rms, ms, mu, kt, q):
     d2 = (ms + mu) * ms * a2 + mu * kt**3 * q**2 / (4 * ms**2 * a2)
     end = front_end(ms, mu, kt, q)["acc_rms"]
     return np.where((a2 > 0) & (a2 <= end**2 * (1 + 1e-12)), np.sqrt(d2), np.nan)
+
+
+def front_slope(acc_rms, ms, mu, kt, q):
+    r"""Slope :math:`\mathrm d\sigma_{acc} / \mathrm d\sigma_{dtl}` of the front.
+
+    From :math:`\sigma_{dtl}^2 = M m_s \sigma_{acc}^2 + K / \sigma_{acc}^2`,
+    :math:`K = m_u k_t^3 q^2 / 4 m_s^2`:
+    :math:`\mathrm d\sigma_{acc}/\mathrm d\sigma_{dtl} =
+    \sigma_{dtl} / (M m_s \sigma_{acc} - K / \sigma_{acc}^3)`, negative
+    along the front and :math:`-\infty` at its minimum-tire-load end. It is
+    minus the multiplier of the limit on the tire load in
+    "min acc subject to dtl <= eps".
+
+    Parameters
+    ----------
+    acc_rms : float or array_like
+        RMS body acceleration on the front (m/s^2).
+    ms, mu, kt, q : float
+        As in :func:`passive_variances`.
+
+    Returns
+    -------
+    ndarray
+        (m/s^2) per N.
+    """
+    A = np.asarray(acc_rms, float)
+    K = mu * kt**3 * q**2 / (4 * ms**2)
+    return front_dtl(A, ms, mu, kt, q) / ((ms + mu) * ms * A - K / A**3)
 
 
 def pareto_set(ms, mu, kt, q, points=101, dtl_max=None, k_min=None):

@@ -23,6 +23,17 @@ infeasible one; of two infeasible points the smaller total violation
 :math:`\sum_j \max(0, g_j)` dominates. A failed evaluation (a non-finite
 objective or violation) ranks last.
 
+Archive. Every feasible evaluated point that no other evaluated point
+dominates is kept in an archive (:meth:`MultiObjectiveES.archive`). The
+population alone is a poor answer: once it is all non-dominated, a point a
+little behind the front survives by its crowding distance as long as no
+offspring happens to dominate it. The archive collects every offspring, so it
+is dominated away; the reported front is the archive thinned to a given size
+by removing, one at a time, the point of smallest crowding distance
+(recomputed after each removal). On the passive car this brings the worst
+point of a 100-generation front from about 0.7-0.9 % to below 0.25 % of the
+exact front (``tests/test_closed_form.py``).
+
 With ``recombination="none"`` each offspring mutates one tournament winner
 (:math:`x_a`, :math:`\sigma_a`). Intermediate recombination of two parents
 helps along a front whose Pareto set is connected (the midpoint of two
@@ -46,7 +57,7 @@ import numpy as np
 import pandas as pd
 
 from .es import _check_bounds, _is_int, reflect, violations
-from .pareto import constrained_sort, crowding_distance, hypervolume
+from .pareto import constrained_sort, crowding_distance, hypervolume, nondominated_mask
 
 __all__ = ["MOESParameters", "MOESResult", "MultiObjectiveES", "minimize_moes"]
 
@@ -115,9 +126,10 @@ class MOESResult:
     Attributes
     ----------
     x : ndarray, shape (k, n)
-        The non-dominated feasible designs of the final population (physical
-        units for :func:`minimize_moes`), sorted by the first objective.
-        If no feasible design was found: the designs of smallest violation.
+        The non-dominated feasible designs of the archive, thinned to the
+        front size (physical units for :func:`minimize_moes`), sorted by the
+        first objective. If no feasible design was found: the parents of
+        smallest violation.
     fun : ndarray, shape (k, m)
         Their objectives.
     maxcv : ndarray, shape (k,)
@@ -210,6 +222,8 @@ class MultiObjectiveES:
         self.generation = self.nfev = self.n_failed = 0
         self._S = None
         self._initial = True   # the first tell evaluates the initial population
+        self.archive_x = np.empty((0, p.n))    # feasible non-dominated, all evaluations
+        self.archive_f = None
 
     def _tournament(self, size):
         """Winners of `size` binary tournaments (crowded comparison)."""
@@ -278,6 +292,7 @@ class MultiObjectiveES:
         self.n_failed += int(failed.sum())
         self.nfev += k
         S, self._S = self._S, None
+        self._update_archive(X, F, total)
         if self._initial:
             self._initial = False
             pool = (X, S, F, total, worst)
@@ -287,6 +302,62 @@ class MultiObjectiveES:
                     np.vstack([self.parent_f, F]), np.concatenate([self.parent_v, total]),
                     np.concatenate([self.parent_cv, worst]))
         self._survive(*pool)
+
+    def _update_archive(self, X, F, total):
+        ok = np.isfinite(total) & (total == 0) & np.all(np.isfinite(F), axis=1)
+        if not ok.any():
+            return
+        NX, NF = X[ok], F[ok]
+        keep = nondominated_mask(NF)                       # among the new points
+        _, first = np.unique(NX, axis=0, return_index=True)
+        keep &= np.isin(np.arange(len(NX)), first)         # one copy of each design
+        NX, NF = NX[keep], NF[keep]
+        if self.archive_f is None:
+            self.archive_x, self.archive_f = NX, NF
+            return
+        AX, AF = self.archive_x, self.archive_f
+        # dom[i, j]: archive point i dominates new point j
+        le = np.all(AF[:, None, :] <= NF[None, :, :], axis=2)
+        lt = np.any(AF[:, None, :] < NF[None, :, :], axis=2)
+        same = np.all(AX[:, None, :] == NX[None, :, :], axis=2)
+        new = ~np.any((le & lt) | same, axis=0)
+        NX, NF = NX[new], NF[new]
+        # archive points that a surviving new point dominates leave
+        le = np.all(NF[:, None, :] <= AF[None, :, :], axis=2)
+        lt = np.any(NF[:, None, :] < AF[None, :, :], axis=2)
+        stay = ~np.any(le & lt, axis=0)
+        self.archive_x = np.vstack([AX[stay], NX])
+        self.archive_f = np.vstack([AF[stay], NF])
+
+    def archive(self, size=None):
+        """The archive of feasible non-dominated points, optionally thinned.
+
+        Parameters
+        ----------
+        size : int, optional
+            Keep at most this many: remove the point of smallest crowding
+            distance (the extremes have infinite distance and stay), recompute,
+            repeat.
+
+        Returns
+        -------
+        X, F : ndarray
+            Designs (unit box) and objectives, sorted by the first objective;
+            empty (``F`` None) before any feasible evaluation.
+        """
+        if self.archive_f is None:
+            return self.archive_x.copy(), None
+        X, F = self.archive_x, self.archive_f
+        if size is not None:
+            if not _is_int(size) or size < 2:
+                raise ValueError(f"size={size!r} must be an integer >= 2")
+            keep = np.arange(len(F))
+            while keep.size > size:
+                cd = crowding_distance(F[keep])
+                keep = np.delete(keep, int(np.argmin(cd)))
+            X, F = X[keep], F[keep]
+        order = np.argsort(F[:, 0], kind="stable")
+        return X[order].copy(), F[order].copy()
 
     def _survive(self, X, S, F, V, CV):
         mu = self.params.mu
@@ -339,7 +410,7 @@ class MultiObjectiveES:
 def minimize_moes(fun, bounds, *, mu=40, lam=None, max_generations=100,
                   max_evaluations=None, sigma0=0.1, x0=None, rng=None, seed=None,
                   constraints=None, fixed=None, names=None, objectives=None,
-                  reference=None, recombination="none", callback=None):
+                  reference=None, recombination="none", front_size=None, callback=None):
     r"""Approximate the Pareto front of a batch objective over a box.
 
     Parameters
@@ -374,6 +445,8 @@ def minimize_moes(fun, bounds, *, mu=40, lam=None, max_generations=100,
         generation's front.
     recombination : {"intermediate", "none"}
         See :class:`MOESParameters`.
+    front_size : int, optional
+        Points of the returned front, thinned from the archive (default `mu`).
     callback : callable, optional
         ``callback(row)`` after each generation; returning True stops.
 
@@ -383,9 +456,11 @@ def minimize_moes(fun, bounds, *, mu=40, lam=None, max_generations=100,
     history : pandas.DataFrame
         One row per generation (0 = the initial population): ``generation``,
         ``nfev``, ``failed``, ``feasible`` (feasible parents), ``front``
-        (size of the first front), ``<objective>_min`` and ``_max`` over the
-        front, ``sigma_mean`` (geometric mean of the parents' step sizes),
-        ``hypervolume`` (with `reference`).
+        (size of the parents' first front), ``archive`` (size of the
+        archive), ``<objective>_min`` and ``_max`` over the archive (over the
+        parents' front while nothing is feasible), ``sigma_mean`` (geometric
+        mean of the parents' step sizes), ``hypervolume`` of the whole
+        archive (with `reference`; never decreases).
     """
     B = _check_bounds(bounds)
     n = len(B)
@@ -453,30 +528,32 @@ def minimize_moes(fun, bounds, *, mu=40, lam=None, max_generations=100,
         m = F.shape[1]
         objectives = [f"f{j}" for j in range(m)] if objectives is None else list(objectives)
         idx = es.front()
-        Ff = es.parent_f[idx]
+        Ff = es.parent_f[idx] if es.archive_f is None else es.archive_f
         row = dict(generation=es.generation, nfev=es.nfev, failed=es.n_failed,
-                   feasible=int(np.sum(es.parent_v == 0)), front=int(idx.size))
+                   feasible=int(np.sum(es.parent_v == 0)), front=int(idx.size),
+                   archive=len(es.archive_x))
         for j, o in enumerate(objectives):
             row[f"{o}_min"], row[f"{o}_max"] = float(Ff[:, j].min()), float(Ff[:, j].max())
         row["sigma_mean"] = float(np.exp(np.log(es.parent_sigma).mean()))
         if reference is not None:
-            feas = es.parent_v[idx] == 0
-            row["hypervolume"] = hypervolume(Ff[feas], reference) if feas.any() else 0.0
+            row["hypervolume"] = (0.0 if es.archive_f is None
+                                  else hypervolume(es.archive_f, reference))
         rows.append(row)
         if callback is not None and callback(row) is True:
             break
         if es.stop():
             break
-    idx = es.front()
-    feasible = bool(np.all(es.parent_v[idx] == 0))
-    finite = bool(np.all(np.isfinite(es.parent_f[idx])))
     stop = es.stop()
     message = ("stopped by " + ", ".join(stop)) if stop else "stopped by callback"
-    if not feasible:
+    U, F = es.archive(mu if front_size is None else front_size)
+    if F is not None:
+        cv, feasible = np.zeros(len(F)), True
+    else:   # nothing feasible: the parents of smallest violation
+        idx = es.front()
+        U, F, cv, feasible = es.parents[idx], es.parent_f[idx].copy(), es.parent_cv[idx].copy(), False
         message += (f"; infeasible: no feasible design found, smallest total violation "
                     f"{es.parent_v[idx].min():.6g}")
-    res = MOESResult(x=to_phys(es.parents[idx]), fun=es.parent_f[idx].copy(),
-                     maxcv=es.parent_cv[idx].copy(), nfev=es.nfev, nit=es.generation,
-                     success=feasible and finite, message=message, n_failed=es.n_failed,
-                     x_unit=es.parents[idx].copy(), seed=seed)
+    res = MOESResult(x=to_phys(U), fun=F, maxcv=cv, nfev=es.nfev, nit=es.generation,
+                     success=feasible and bool(np.all(np.isfinite(F))), message=message,
+                     n_failed=es.n_failed, x_unit=U.copy(), seed=seed)
     return res, pd.DataFrame(rows)

@@ -317,7 +317,8 @@ def _ipopt(verbose, max_iter, tol, warm):
 
 
 def epsilon_front(f1, f2, s, eps=None, points=30, g=None, lbg=None, ubg=None, s0=None,
-                  lbs=0.0, ubs=1.0, max_iter=300, tol=1e-10, verbose=False):
+                  lbs=0.0, ubs=1.0, max_iter=300, tol=1e-10, warm_start=True,
+                  verbose=False):
     r"""Trace the front :math:`\min f_1(s)` s.t. :math:`f_2(s) \le \varepsilon` with IPOPT.
 
     Parameters
@@ -343,6 +344,9 @@ def epsilon_front(f1, f2, s, eps=None, points=30, g=None, lbg=None, ubg=None, s0
         Bounds on `s`.
     max_iter, tol : int, float
         IPOPT options.
+    warm_start : bool
+        Start each solve from the previous solution and multipliers (False:
+        every solve from `s0`, cold; for comparison).
     verbose : bool
         IPOPT's own output.
 
@@ -416,9 +420,9 @@ def epsilon_front(f1, f2, s, eps=None, points=30, g=None, lbg=None, ubg=None, s0
     rows, x, lam_x, lam_g = [], s0, None, None
     for k, ek in enumerate(eps):
         t0 = time.perf_counter()
-        solver = cold if lam_g is None else warm
-        args = dict(x0=x, p=ek, lbx=lbs, ubx=ubs, lbg=lo_g, ubg=hi_g)
-        if lam_g is not None:
+        solver = cold if lam_g is None or not warm_start else warm
+        args = dict(x0=x if warm_start else s0, p=ek, lbx=lbs, ubx=ubs, lbg=lo_g, ubg=hi_g)
+        if solver is warm:
             args.update(lam_x0=lam_x, lam_g0=lam_g)
         sol = solver(**args)
         st = solver.stats()
@@ -453,7 +457,7 @@ def _criteria_symbols(evaluator, p):
 
 def stationary_front(model, road, variables, bounds, objectives=("acc_wk_rms", "dtl_rms"),
                      points=30, eps=None, params=None, constraints=(), x0=None,
-                     verbose=False):
+                     warm_start=True, verbose=False):
     r"""Epsilon-constraint front of two stationary criteria, traced with IPOPT.
 
     Minimises ``objectives[0]`` subject to ``objectives[1] <= eps`` over the
@@ -482,6 +486,8 @@ def stationary_front(model, road, variables, bounds, objectives=("acc_wk_rms", "
         Extra constraints ``(criterion, "<=" or ">=", limit)``.
     x0 : mapping, optional
         Start ``{name: value}``; the centre of the box by default.
+    warm_start : bool
+        See :func:`epsilon_front`.
     verbose : bool
         IPOPT's output.
 
@@ -543,7 +549,7 @@ def stationary_front(model, road, variables, bounds, objectives=("acc_wk_rms", "
         s0 = [(float(x0[v]) - B[j, 0]) / (B[j, 1] - B[j, 0]) for j, v in enumerate(variables)]
     front = epsilon_front(crit[objectives[0]], crit[objectives[1]], s, eps=eps, points=points,
                           g=ca.vertcat(*g) if g else None, lbg=lbg or None, ubg=ubg or None,
-                          s0=s0, verbose=verbose)
+                          s0=s0, warm_start=warm_start, verbose=verbose)
     S = front[[f"s{j}" for j in range(len(variables))]].to_numpy()
     X = np.clip(B[:, 0] + S * (B[:, 1] - B[:, 0]), B[:, 0], B[:, 1])
     rows = []

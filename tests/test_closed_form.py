@@ -7,7 +7,8 @@ import numpy as np
 import pytest
 from scipy import integrate, linalg, optimize
 
-from design.closed_form import (front_distance, front_dtl, front_end, passive_variances,
+from design.closed_form import (front_distance, front_dtl, front_end, front_slope,
+                                passive_variances,
                                 pareto_set, road_intensity)
 from design.moes import minimize_moes
 from design.pareto import hypervolume, stationary_front, stationary_objectives
@@ -120,10 +121,12 @@ def test_multiplier_is_the_slope_of_the_front(ipopt_front):
     """-d acc*/d eps from the closed form, and from a central difference of two solves."""
     fr = ipopt_front.iloc[2:-2]
     # closed form: D^2 = M ms A^2 + mu kt^3 q^2 / (4 ms^2 A^2), dA/dD = 1 / (dD/dA)
-    A, D = fr["acc_rms"].to_numpy(), fr["dtl_rms"].to_numpy()
-    dD2dA = 2 * (MS + MU) * MS * A - 2 * MU * KT**3 * Q**2 / (4 * MS**2 * A**3)
-    slope = 2 * D / dD2dA
-    np.testing.assert_allclose(fr["multiplier"], -slope, rtol=1e-5)
+    np.testing.assert_allclose(fr["multiplier"], -front_slope(fr["acc_rms"], *CAR), rtol=1e-5)
+    # front_slope itself against a central difference of the closed-form front
+    A = fr["acc_rms"].to_numpy()
+    dA = 1e-6 * A
+    fd = 2 * dA / (front_dtl(A + dA, *CAR) - front_dtl(A - dA, *CAR))
+    np.testing.assert_allclose(front_slope(A, *CAR), fd, rtol=1e-6)
     e, h = float(fr["eps"].iloc[5]), 1e-3
     pm = stationary_front(passive(), ROAD, ("c1", "k1"), WIDE, objectives=("acc_rms", "dtl_rms"),
                           eps=[e + h, e - h])
@@ -135,21 +138,18 @@ def test_multiplier_is_the_slope_of_the_front(ipopt_front):
 def test_evolutionary_front_lies_on_the_closed_form(seed):
     """Population 40, 100 generations, feasible region dtl_rms <= DTL_MAX.
 
-    Distance to the region the exact front dominates (a point past the end of
-    the front, beside it in tire load, counts by its tire-load gap). The median
-    point is within 0.1 %; the worst point of a 100-generation front is not
-    always within the 0.5 % target (measured 0.3-0.9 % over seeds 1-3): a
-    point that no other point dominates survives by its crowding distance
-    even when it sits slightly behind the front; longer runs bring it in.
+    Relative distance in objective space to the exact front curve: every
+    point within the 0.5 % target, the median within 0.05 %.
     """
     fun = stationary_objectives(passive(), ROAD, ("c1", "k1"), ("acc_rms", "dtl_rms"),
                                 constraints=[("dtl_rms", "<=", DTL_MAX)])
     res, hist = minimize_moes(fun, [WIDE["c1"], WIDE["k1"]], seed=seed, mu=40,
                               max_generations=100, constraints="fun", reference=REF)
     assert res.success and len(res.fun) >= 30 and np.all(res.maxcv == 0)
-    d = front_distance(res.fun, *CAR, surface=True)
+    d = front_distance(res.fun, *CAR)
     assert d.min() > -1e-12                     # nothing below the exact front
-    assert d.max() < 1.5e-2 and np.median(d) < 1e-3
+    assert d.max() < 5e-3 and np.median(d) < 5e-4
     ratio = hypervolume(res.fun, REF) / exact_hypervolume(REF)
     assert 0.97 < ratio < 1
-    assert hist["hypervolume"].iloc[-1] == pytest.approx(hypervolume(res.fun, REF))
+    assert hist["hypervolume"].iloc[-1] >= hypervolume(res.fun, REF)   # the whole archive
+    assert np.all(np.diff(hist["hypervolume"]) >= 0)

@@ -51,7 +51,7 @@ def test_zdt_front(shape):
     assert gap.min() > -1e-12 and np.median(gap) < 5e-3 and gap.max() < 5e-2
     hv = hypervolume(res.fun, (1.1, 1.1))
     assert 0.96 < hv / exact_hv(lambda a: 1 - a**shape, 0.0, 1.0, (1.1, 1.1)) <= 1
-    assert hist["hypervolume"].iloc[-1] == pytest.approx(hv)
+    assert hist["hypervolume"].iloc[-1] >= hv            # the archive before thinning
     assert hist["hypervolume"].iloc[-1] > hist["hypervolume"].iloc[0]
 
 
@@ -117,3 +117,21 @@ def test_driver_errors():
         minimize_moes(lambda X: X[:, 0], [(0.0, 1.0)], seed=1)
     with pytest.raises(ValueError, match="pair"):
         minimize_moes(schaffer, [(0.0, 1.0)], seed=1, constraints="fun")
+
+
+def test_archive_is_the_nondominated_set_of_every_feasible_evaluation():
+    """Brute force over everything the run evaluated (constraint x >= 0.5)."""
+    seen = []
+
+    def fun(X):
+        seen.append(X.copy())
+        return schaffer(X)
+
+    res, hist = minimize_moes(fun, [(-5.0, 5.0)], seed=6, mu=10, max_generations=30,
+                              constraints=lambda X: 0.5 - X[:, 0], front_size=10_000)
+    X = np.unique(np.vstack(seen), axis=0)
+    X = X[X[:, 0] >= 0.5]
+    F = schaffer(X)
+    want = X[nondominated_mask(F)]
+    np.testing.assert_allclose(np.sort(res.x[:, 0]), np.sort(want[:, 0]), rtol=0, atol=1e-12)
+    assert hist["archive"].iloc[-1] == len(want)

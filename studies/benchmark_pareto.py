@@ -1,0 +1,169 @@
+"""How fast and how exact are the Pareto fronts: IPOPT epsilon-constraint and the multi-objective ES?
+
+Cases, each against a peer timed in the same run:
+
+* a 30-point stationary IPOPT front of the twin (ACC (Wk) versus DTL over
+  c1, k1, c2, k2 in a box wider than Table 5), warm-started along the front,
+  against the same 30 solves started cold;
+* an evolutionary front of the twin (population 40, 100 generations,
+  stationary), against the bare cost of its evaluations (the same number of
+  designs through the batched stationary evaluator);
+* the accuracy of both methods on the passive car, whose front is known in
+  closed form (``design.closed_form``): relative distance of every point to
+  the exact front (worst, median) and hypervolume against the exact front's.
+
+Writes ``results/benchmark_pareto.csv`` (and prints the table) and the
+inputs beside it. ``--quick`` shrinks every case for a smoke test.
+"""
+
+import json
+import platform
+import sys
+import time
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+import _cli  # noqa: E402
+import casadi as ca  # noqa: E402
+import numpy as np  # noqa: E402
+import pandas as pd  # noqa: E402
+
+from design.closed_form import (front_distance, front_end, front_slope, pareto_set,  # noqa: E402
+                                road_intensity)
+from design.moes import minimize_moes  # noqa: E402
+from design.pareto import hypervolume, stationary_front, stationary_objectives  # noqa: E402
+from models import passive, twin  # noqa: E402
+from models.road import RandomRoad  # noqa: E402
+
+TWIN_VARS = ("c1", "k1", "c2", "k2")
+TWIN_BOUNDS = {"c1": (300.0, 5000.0), "k1": (5000.0, 80000.0),
+               "c2": (300.0, 5000.0), "k2": (5000.0, 80000.0)}
+PASSIVE_BOUNDS = {"c1": (50.0, 3000.0), "k1": (10.0, 40000.0)}
+
+
+def build_parser():
+    parser = _cli.Parser(description=__doc__.splitlines()[0])
+    parser.add_argument("--points", type=_cli.positive_int, default=30,
+                        help="points of the IPOPT fronts")
+    parser.add_argument("--generations", type=_cli.positive_int, default=100,
+                        help="generations of the evolutionary fronts")
+    parser.add_argument("--population", type=_cli.positive_int, default=40,
+                        help="population of the evolutionary fronts")
+    parser.add_argument("--seed", type=int, default=1, help="seed of the evolutionary runs")
+    parser.add_argument("--quick", action="store_true", help="tiny cases (smoke test)")
+    parser.add_argument("--out", default="results", help="output folder")
+    return parser
+
+
+def main(argv=None):
+    return _cli.run_main(build_parser(), run, argv)
+
+
+def timed(fn):
+    t0 = time.perf_counter()
+    out = fn()
+    return out, time.perf_counter() - t0
+
+
+def run(args):
+    # ---- setup ----
+    points = 5 if args.quick else args.points
+    generations = 5 if args.quick else args.generations
+    mu = args.population
+    road = RandomRoad("D", 20.0)
+    rows = []
+
+    def record(section, case, seconds=np.nan, peer=np.nan, value=np.nan, note=""):
+        rows.append({"section": section, "case": case, "seconds": seconds,
+                     "speedup_vs_peer": peer / seconds if np.isfinite(peer) else np.nan,
+                     "value": value, "note": note})
+        print(f"{section:<10} {case:<52} {seconds:9.4g} s  value {value:<11.4g} {note}",
+              flush=True)
+
+    # ---- twin: IPOPT front, warm versus cold ----
+    objectives = ("acc_wk_rms", "dtl_rms")
+    m = twin()
+    ip, t_warm = timed(lambda: stationary_front(m, road, TWIN_VARS, TWIN_BOUNDS, objectives,
+                                                points=points))
+    cold, t_cold = timed(lambda: stationary_front(m, road, TWIN_VARS, TWIN_BOUNDS, objectives,
+                                                  points=points, warm_start=False))
+    record("ipopt", "twin, cold starts (peer)", t_cold,
+           note=f"{int(cold['success'].sum())}/{len(cold)} solved, "
+                f"{int(cold['iterations'].sum())} iterations")
+    record("ipopt", f"twin, {points}-point front, warm-started", t_warm, peer=t_cold,
+           note=f"{int(ip['success'].sum())}/{len(ip)} solved, "
+                f"{int(ip['iterations'].sum())} iterations (anchors included)")
+
+    # ---- twin: evolutionary front versus its bare evaluations ----
+    fun = stationary_objectives(m, road, TWIN_VARS, objectives)
+    B = [TWIN_BOUNDS[v] for v in TWIN_VARS]
+    (res, hist), t_es = timed(lambda: minimize_moes(lambda X: fun(X)[0], B, mu=mu,
+                                                    max_generations=generations,
+                                                    seed=args.seed))
+    X = np.random.default_rng(0).uniform([b[0] for b in B], [b[1] for b in B],
+                                         (res.nfev, len(B)))
+    _, t_eval = timed(lambda: [fun(X[i:i + mu]) for i in range(0, len(X), mu)])
+    record("es", f"twin evaluations alone, {res.nfev} designs (peer)", t_eval)
+    record("es", f"twin front, population {mu}, {generations} generations", t_es,
+           peer=t_eval, note=f"{len(res.fun)} non-dominated points")
+    F_ip = ip[list(objectives)].to_numpy()
+    ref = np.maximum(F_ip.max(axis=0), res.fun.max(axis=0)) * 1.05
+    hv_ip, hv_es = hypervolume(F_ip, ref), hypervolume(res.fun, ref)
+    record("twin", "hypervolume ES / IPOPT front", value=hv_es / hv_ip,
+           note=f"reference {ref[0]:.4g} m/s^2, {ref[1]:.4g} N")
+
+    # ---- passive: both methods against the closed form ----
+    mp = passive()
+    p = mp.p()
+    car = (p[0], p[1], p[2], road_intensity(road))
+    end = front_end(*car)
+    dtl_max = 1.6 * end["dtl_rms"]
+    REF = (1.1 * end["acc_rms"], dtl_max)
+    exact = pareto_set(*car, points=20001, dtl_max=dtl_max)[["acc_rms", "dtl_rms"]].to_numpy()
+    hv_exact = hypervolume(exact, REF)   # 20001 points: within 1e-7 of the continuous front
+    eps = np.linspace(dtl_max, end["dtl_rms"] * (1 + 1e-6), points)
+    pf, t_pf = timed(lambda: stationary_front(mp, road, ("c1", "k1"), PASSIVE_BOUNDS,
+                                              ("acc_rms", "dtl_rms"), eps=eps))
+    Fp = pf[["acc_rms", "dtl_rms"]].to_numpy()
+    d = np.abs(front_distance(Fp, *car))
+    record("passive", f"IPOPT {points}-point front, worst distance", t_pf, value=d.max())
+    record("passive", "IPOPT front, median distance", value=float(np.median(d)))
+    record("passive", "IPOPT front, hypervolume / exact", value=hypervolume(Fp, REF) / hv_exact)
+    pfun = stationary_objectives(mp, road, ("c1", "k1"), ("acc_rms", "dtl_rms"),
+                                 constraints=[("dtl_rms", "<=", dtl_max)])
+    for seed in (args.seed, args.seed + 1, args.seed + 2):
+        (pr, _), t_pr = timed(lambda: minimize_moes(
+            pfun, [PASSIVE_BOUNDS["c1"], PASSIVE_BOUNDS["k1"]], mu=mu,
+            max_generations=generations, seed=seed, constraints="fun"))
+        dc = front_distance(pr.fun, *car)
+        ds = front_distance(pr.fun, *car, surface=True)
+        record("passive", f"ES front seed {seed}, worst distance to the curve", t_pr,
+               value=float(np.abs(dc).max()),
+               note=f"to the dominated region: {ds.max():.2e}; {len(pr.fun)} points")
+        record("passive", f"ES front seed {seed}, median distance", value=float(np.median(dc)))
+        record("passive", f"ES front seed {seed}, hypervolume / exact",
+               value=hypervolume(pr.fun, REF) / hv_exact)
+    # the slope of the front: multiplier against the closed form's dA/dD
+    slope = front_slope(Fp[1:-1, 0], *car)
+    rel = np.max(np.abs(pf["multiplier"].to_numpy()[1:-1] / -slope - 1))
+    record("passive", "IPOPT multiplier vs closed-form slope, max rel diff", value=float(rel))
+
+    # ---- report ----
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    frame = pd.DataFrame(rows)
+    frame.to_csv(out / "benchmark_pareto.csv", index=False)
+    info = {"python": platform.python_version(), "casadi": ca.__version__,
+            "numpy": np.__version__, "machine": platform.machine(), "points": points,
+            "generations": generations, "population": mu, "seed": args.seed,
+            "twin_bounds": TWIN_BOUNDS, "passive_bounds": PASSIVE_BOUNDS,
+            "road": {"class": road.road_class, "speed": road.speed, "f0": road.f0},
+            "quick": args.quick}
+    (out / "benchmark_pareto_inputs.json").write_text(json.dumps(info, indent=2) + "\n")
+    print(f"\nwrote {out / 'benchmark_pareto.csv'}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
