@@ -17,11 +17,30 @@ unit box; derivatives are exact (CasADi AD); IPOPT's Hessian is exact by
 default or L-BFGS (``hessian="limited-memory"``).
 
 Stationary (:func:`solve_stationary`): IPOPT on :math:`J(p)` from the
-Lyapunov evaluator, no constraints but the bounds.
+Lyapunov evaluator, exact and differentiable, with the bounds and the
+declared constraints.
 
 Both are :func:`solve`: the cost is the problem's declared objective taken
 from its symbolic criteria (:meth:`design.problem.Problem.symbolic`), so a
 problem that minimises another criterion needs no new code path here.
+
+Constraints. Each declared constraint ``criterion <= limit`` (or ``>=``) is
+one inequality of the NLP, written :math:`g_j = \pm(c_j - l_j)/s_j \le 0`
+with :math:`s_j = |l_j|` (or the criterion's value at the start when the
+limit is 0); the design quantities of :mod:`design.design_criteria` that are
+differentiable are criteria here too (the damped modes are refused: they
+come from eigenvalues). An objective other than the weighted cost (which is
+about 1 already) is divided by its value at the start.
+
+Sensitivities. At the optimum IPOPT's multipliers are the derivatives of the
+optimal objective with respect to the constraint limits and the bounds, so
+:attr:`NLPResult.sensitivities` reports, in physical units, how much the
+objective falls per unit *relaxation* of each constraint and of each active
+bound: :math:`\lambda_j f_s / s_j` (objective unit per criterion unit) for a
+constraint and :math:`|\lambda_{x,i}| f_s / (u_i - l_i)` (objective unit per
+unit of the variable) for a bound, where :math:`f_s` is the objective scale
+and :math:`u_i - l_i` undoes the unit-box scaling of the design variables.
+All are :math:`\ge 0`; 0 for an inactive constraint.
 """
 
 from dataclasses import dataclass, field
@@ -30,12 +49,18 @@ import time
 import casadi as ca
 import numpy as np
 
-__all__ = ["NLPResult", "solve", "solve_shooting", "solve_stationary"]
+__all__ = ["NLPResult", "solve", "solve_shooting", "solve_stationary", "symbolic_criteria"]
 
 
 @dataclass
 class NLPResult:
-    """IPOPT outcome, shaped like ``scipy.optimize.OptimizeResult``."""
+    """IPOPT outcome, shaped like ``scipy.optimize.OptimizeResult``.
+
+    ``sensitivities`` maps each constraint label (``"sws_rms <= 0.02"``) and
+    each active bound (``"c1 >= 900"``) to the fall of the objective per unit
+    relaxation, in physical units (module docstring); ``multipliers`` holds
+    the same with IPOPT's sign.
+    """
 
     x: np.ndarray
     fun: float
@@ -46,6 +71,8 @@ class NLPResult:
     seconds: float
     active_bounds: dict = field(default_factory=dict)
     max_gap: float = 0.0
+    sensitivities: dict = field(default_factory=dict)
+    multipliers: dict = field(default_factory=dict)
 
 
 def _scaled_parameters(problem):
@@ -64,16 +91,72 @@ def _ipopt_options(hessian, max_iter, tol, verbose):
             "ipopt.hessian_approximation": hessian}
 
 
-def _finish(problem, solver, sol, x_of, t0, max_gap=0.0):
+def _finish(problem, solver, sol, x_of, t0, max_gap=0.0, fscale=1.0, cscale=(), ng0=0):
     stats = solver.stats()
     # IPOPT relaxes bounds by ~1e-8: report the design on the box
     x = np.clip(np.asarray(x_of(sol["x"])).ravel(), problem.bounds[:, 0], problem.bounds[:, 1])
-    return NLPResult(x=x, fun=float(sol["f"]), nit=int(stats.get("iter_count", -1)),
+    ns = len(problem.variables)
+    lam_g = np.asarray(sol["lam_g"]).ravel()[ng0:ng0 + len(cscale)]
+    lam_x = np.asarray(sol["lam_x"]).ravel()[:ns]
+    span = np.ptp(problem.bounds, axis=1)
+    mult, sens = {}, {}
+    for c, lg, sc in zip(problem.constraints, lam_g, cscale):
+        mult[c.label] = float(lg) * fscale / sc
+        sens[c.label] = max(float(lg), 0.0) * fscale / sc
+    for v, side in problem.active_bounds(x).items():
+        j = problem.variables.index(v)
+        lo, hi = problem.bounds[j]
+        label = f"{v} >= {lo:g}" if side == "lower" else f"{v} <= {hi:g}"
+        mult[label] = float(lam_x[j]) * fscale / span[j]
+        sens[label] = abs(float(lam_x[j])) * fscale / span[j]
+    return NLPResult(x=x, fun=float(sol["f"]) * fscale, nit=int(stats.get("iter_count", -1)),
                      nfev=int(stats.get("n_call_nlp_f", -1)),
                      success=bool(stats.get("success", False)),
                      message=str(stats.get("return_status", "")),
                      seconds=time.perf_counter() - t0,
-                     active_bounds=problem.active_bounds(x), max_gap=max_gap)
+                     active_bounds=problem.active_bounds(x), max_gap=max_gap,
+                     sensitivities=sens, multipliers=mult)
+
+
+def symbolic_criteria(problem, p, x0):
+    """The problem's symbolic criteria with its differentiable design quantities.
+
+    Parameters
+    ----------
+    problem : design.problem.Problem
+    p : casadi.MX
+        Full parameter vector.
+    x0 : ndarray
+        Start design (physical units).
+
+    Returns
+    -------
+    design.problem.Symbolic
+        ``criteria`` extended by :meth:`design.design_criteria.QuantityCriteria.symbolic`.
+    """
+    sym = problem.symbolic(p, x0)
+    if getattr(problem, "quantities", None) is not None:
+        extra = problem.quantities.symbolic(p, sym.criteria.get("dtl_rms"))
+        sym.criteria.update({k: v for k, v in extra.items() if k not in sym.criteria})
+    return sym
+
+
+def _pick(problem, sym, name, role):
+    from .design_criteria import NOT_DIFFERENTIABLE
+    if name in sym.criteria:
+        return sym.criteria[name]
+    if name in NOT_DIFFERENTIABLE:
+        raise ValueError(f"the {role} {name!r} comes from the eigenvalues of the linearisation "
+                         "and is not differentiable for IPOPT: use method='es', or the smooth "
+                         f"{name.split('_')[0]}_frequency_undamped")
+    raise ValueError(f"the {role} {name!r} has no symbolic form for IPOPT in "
+                     f"{type(problem).__name__} (symbolic criteria: "
+                     f"{', '.join(sym.criteria)}): use method='es'")
+
+
+def _scale(value):
+    value = abs(float(value))
+    return value if np.isfinite(value) and value > 0 else 1.0
 
 
 def solve(problem, x0=None, hessian="exact", max_iter=200, tol=1e-10, verbose=False):
@@ -102,24 +185,34 @@ def solve(problem, x0=None, hessian="exact", max_iter=200, tol=1e-10, verbose=Fa
     t0 = time.perf_counter()
     x0 = problem.check_start(problem.x0 if x0 is None else x0)
     s, p = _scaled_parameters(problem)
-    sym = problem.symbolic(p, x0)
-    J = sym.criteria[problem.objective]
+    sym = symbolic_criteria(problem, p, x0)
+    J = _pick(problem, sym, problem.objective, "objective")
+    C = [_pick(problem, sym, c.criterion, "constraint criterion") for c in problem.constraints]
+    start = None
+    if problem.objective != "cost" or problem.constraints:
+        start = problem.evaluate(np.asarray(x0, float)[None, :]).iloc[0]
+    fscale = 1.0 if problem.objective == "cost" else _scale(start["objective"])
+    cscale, G = [], []
+    for c, e in zip(problem.constraints, C):
+        sc = _scale(c.limit if c.limit != 0 else start[c.criterion])
+        cscale.append(sc)
+        G.append((e - c.limit) / sc if c.sense == "<=" else (c.limit - e) / sc)
     opts = _ipopt_options(hessian, max_iter, tol, verbose)
     lo, hi = problem.bounds[:, 0], problem.bounds[:, 1]
     ns = len(lo)
-    if not sym.w:  # design variables only
-        solver = ca.nlpsol("stationary", "ipopt", {"x": s, "f": J}, opts)
-        sol = solver(x0=problem.to_unit(x0), lbx=0, ubx=1)
-        x_of = lambda v: lo + (hi - lo) * np.asarray(v).ravel()
-        return _finish(problem, solver, sol, x_of, t0)
-    nlp = {"x": ca.vertcat(s, *sym.w), "f": J, "g": ca.vertcat(*sym.g)}
-    solver = ca.nlpsol("shooting", "ipopt", nlp, opts)
+    gaps = ca.vertcat(*sym.g) if sym.g else ca.MX(0, 1)
+    ng0 = gaps.numel()
+    g = ca.vertcat(gaps, *G)
+    lbg = np.concatenate([np.zeros(ng0), np.full(len(G), -np.inf)])
+    ubg = np.zeros(ng0 + len(G))
+    nlp = {"x": ca.vertcat(s, *sym.w), "f": J / fscale, "g": g}
+    solver = ca.nlpsol("shooting" if sym.w else "stationary", "ipopt", nlp, opts)
     sol = solver(x0=np.concatenate([problem.to_unit(x0)] + sym.w0),
                  lbx=np.concatenate([np.zeros(ns)] + sym.lbw),
-                 ubx=np.concatenate([np.ones(ns)] + sym.ubw), lbg=0, ubg=0)
+                 ubx=np.concatenate([np.ones(ns)] + sym.ubw), lbg=lbg, ubg=ubg)
     x_of = lambda v: lo + (hi - lo) * np.asarray(v[:ns]).ravel()
-    max_gap = float(np.max(np.abs(np.asarray(sol["g"])))) if sol["g"].numel() else 0.0
-    return _finish(problem, solver, sol, x_of, t0, max_gap)
+    max_gap = float(np.max(np.abs(np.asarray(sol["g"])[:ng0]))) if ng0 else 0.0
+    return _finish(problem, solver, sol, x_of, t0, max_gap, fscale, cscale, ng0)
 
 
 def solve_shooting(problem, x0=None, hessian="exact", max_iter=200, tol=1e-10,

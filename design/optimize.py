@@ -74,6 +74,16 @@ class OptimizeResult(dict):
         Designs whose evaluation failed or was not finite.
     solver : ESResult or NLPResult
         The optimiser's own result.
+    max_violation : float
+        Largest violation of a declared constraint at `x`, in the
+        criterion's unit (0 when feasible or unconstrained).
+    feasible : bool
+        ``max_violation`` is 0 (to 1e-6 of each limit for IPOPT, whose
+        interior point may touch a limit from outside by its tolerance).
+    sensitivities : dict
+        IPOPT: ``{label: value}``, the fall of the objective per unit
+        relaxation of each constraint and active bound, in physical units
+        (see :mod:`design.nlp`); ES: empty (an ES has no multipliers).
     """
 
     def __getattr__(self, name):
@@ -103,7 +113,17 @@ def _result(problem, method, x, solver, nfev, nit, success, message, history, t0
             n_failed):
     crit = _criteria_at(problem, x)
     failure = crit.pop("failure", "")
-    return OptimizeResult(
+    viol = float(crit.get("max_violation", 0.0))
+    tol = max([1e-6 * max(abs(c.limit), 1e-12) for c in problem.constraints] + [0.0]) \
+        if method == "ipopt" else 0.0
+    feasible = bool(viol <= tol)
+    if not feasible:
+        success = False
+        if "infeasible" not in message:
+            message = (f"{message}; infeasible: the design breaks a constraint by "
+                       f"{viol:.6g} (the smallest violation found)")
+    return OptimizeResult(max_violation=viol, feasible=feasible,
+                          sensitivities=dict(getattr(solver, "sensitivities", {}) or {}),
         x=np.asarray(x, float).copy(), design=problem.design(x), fun=crit["objective"],
         criteria=crit, nfev=int(nfev), nit=int(nit), success=bool(success),
         message=message if not failure else f"{message}; at x: {failure}",
@@ -115,7 +135,7 @@ def _result(problem, method, x, solver, nfev, nit, success, message, history, t0
 def _es(problem, x0, t0, generations=ES_DEFAULTS["generations"], mu=ES_DEFAULTS["mu"],
         lam=ES_DEFAULTS["lam"], sigma0=ES_DEFAULTS["sigma0"], seed=None, rng=None, plus=False,
         max_evaluations=None, tol_sigma=1e-8, tol_fun=1e-12, tol_fun_window=10,
-        f_target=None, callback=None):
+        f_target=None, callback=None, restarts=0):
     import pandas as pd
 
     from .es import _verdict  # the ES's own success rule and message
@@ -124,17 +144,49 @@ def _es(problem, x0, t0, generations=ES_DEFAULTS["generations"], mu=ES_DEFAULTS[
     if rng is None:  # reproducible by default: seed 1
         ss = np.random.SeedSequence(1 if seed is None else seed)
         rng, seed = np.random.default_rng(ss), ss.entropy
+    if not (isinstance(restarts, (int, np.integer)) and restarts >= 0):
+        raise ValueError(f"restarts = {restarts!r} must be an integer >= 0")
+    if restarts:
+        kw = dict(generations=generations, mu=mu, lam=lam, sigma0=sigma0, plus=plus,
+                  max_evaluations=max_evaluations, tol_sigma=tol_sigma, tol_fun=tol_fun,
+                  tol_fun_window=tol_fun_window, f_target=f_target, callback=callback)
+        best, runs, x = None, [], x0
+        for r in range(restarts + 1):
+            out = _es(problem, x, time.perf_counter(), rng=rng, **kw)
+            out.history.insert(0, "restart", r)
+            runs.append(out)
+            key = (out.max_violation, out.fun)
+            if best is None or key < (best.max_violation, best.fun):
+                best = out
+            x = best.x
+        best = OptimizeResult(best)
+        best["history"] = pd.concat([o.history for o in runs], ignore_index=True)
+        best["nfev"] = sum(o.nfev for o in runs)
+        best["nit"] = sum(o.nit for o in runs)
+        best["n_failed"] = sum(o.n_failed for o in runs)
+        best["seconds"] = time.perf_counter() - t0
+        best["message"] = f"best of {restarts + 1} runs (restarts from the best): {best.message}"
+        best["solver"].seed = seed
+        return best
     n = len(problem.variables)
     es = MuLambdaES(problem.to_unit(x0), sigma0, ESParameters(n, mu, lam), rng=rng, plus=plus,
                     max_generations=generations, max_evaluations=max_evaluations,
                     tol_sigma=tol_sigma, tol_fun=tol_fun, tol_fun_window=tol_fun_window,
                     f_target=f_target)
     rows, stopped_by_callback = [], False
+    scale = [max(abs(c.limit), 1e-12) if c.limit != 0 else 1.0 for c in problem.constraints]
     while not es.stop():
         U = es.ask()
         X = problem.from_unit(U)
-        f = np.asarray(problem(X), dtype=float).reshape(-1)
-        es.tell(U, f)
+        if problem.constraints:  # feasibility first, violations relative to each limit
+            frame = problem.evaluate(X)
+            f = frame["objective"].to_numpy(float)
+            V = np.column_stack([frame[f"violation[{c.label}]"].to_numpy(float) / sc
+                                 for c, sc in zip(problem.constraints, scale)])
+            es.tell(U, f, V)
+        else:
+            f = np.asarray(problem(X), dtype=float).reshape(-1)
+            es.tell(U, f)
         fin = f[np.isfinite(f)]
         k = int(np.argmin(np.where(np.isfinite(f), f, np.inf)))
         row = dict(generation=es.generation, nfev=es.nfev, failed=int(len(f) - fin.size),
@@ -156,7 +208,7 @@ def _es(problem, x0, t0, generations=ES_DEFAULTS["generations"], mu=ES_DEFAULTS[
     x = problem.from_unit(res.x_unit[None])[0]
     res = ESResult(x=x, fun=res.fun, nfev=res.nfev, nit=res.nit, success=res.success,
                    message=res.message, n_failed=res.n_failed, x_unit=res.x_unit,
-                   stop=res.stop, sigma=res.sigma, seed=seed)
+                   stop=res.stop, sigma=res.sigma, seed=seed, maxcv=res.maxcv)
     message = res.message
     if res.n_failed == res.nfev:
         message = f"every one of the {res.nfev} candidates failed; {message}"
@@ -195,7 +247,17 @@ def minimize(problem, method="es", x0=None, **options):
         (0.3, fraction of each range), ``seed`` (1) or ``rng`` (a
         ``numpy.random.Generator``), ``plus``, ``max_evaluations``,
         ``tol_sigma``, ``tol_fun``, ``tol_fun_window``, ``f_target``,
-        ``callback`` (``callback(row)`` per generation, True stops).
+        ``callback`` (``callback(row)`` per generation, True stops),
+        ``restarts`` (0: after the run, restart this many times from the best
+        design so far with the initial step size, the generator continuing,
+        and keep the best: feasible before infeasible, then the lower
+        objective; it helps an optimum where a constraint and a bound meet,
+        which a self-adaptive ES approaches slowly).
+        With constraints the ES ranks feasibility first
+        (:class:`design.es.MuLambdaES`: feasible by objective, then
+        infeasible by total violation, each violation relative to its
+        limit); the result's ``max_violation`` says how far its best design
+        is from feasible.
         IPOPT: ``hessian`` (``"limited-memory"`` or ``"exact"``),
         ``max_iter``, ``tol``, ``verbose``.
 
@@ -225,12 +287,16 @@ def minimize(problem, method="es", x0=None, **options):
 
 def _cost_and_design(problem, r):
     if isinstance(r, OptimizeResult):
-        return r.criteria["cost"], r.design, r.method
-    return r["cost"], {v: r[v] for v in problem.variables}, r["method"]
+        return r.fun, r.design, r.method
+    return (r["objective"] if "objective" in r else r["cost"],
+            {v: r[v] for v in problem.variables}, r["method"])
 
 
 def agreement(problem, a, b, rtol=1e-3, xtol=0.01):
-    """Compare two optima: costs to ``rtol``, designs to ``xtol`` of each range.
+    """Compare two optima: objectives to ``rtol``, designs to ``xtol`` of each range.
+
+    The objective is what the problem minimises (the weighted cost by
+    default); two optima of a constrained problem are compared on it.
 
     Parameters
     ----------

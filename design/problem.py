@@ -15,7 +15,10 @@ by default, or any criterion name such as ``"acc_wk_rms"``) and a tuple of
 * :meth:`~Problem.evaluate` -- a DataFrame of criteria per design with
   ``cost``, ``objective``, one ``violation[...]`` column per constraint,
   ``max_violation`` and ``failure`` (the reason a design could not be
-  evaluated; empty when fine);
+  evaluated; empty when fine); for a quarter car the criteria include the
+  design quantities of :mod:`design.design_criteria` (static stiffness and
+  sag, modes, 3-sigma tire-load margin), so an objective or a constraint can
+  name them too;
 * ``__call__`` -- the objective per design (``inf`` for a failed design),
   what the evolution strategy minimises;
 * :meth:`~Problem.symbolic` -- the criteria as CasADi expressions of the
@@ -48,6 +51,7 @@ from models.road import RandomRoad, RoadProfile
 
 from .cost import weighted_cost
 from .criteria import criteria_from_accumulators
+from .design_criteria import QUANTITIES, QuantityCriteria
 from .paper import DESIGN_VARIABLES, PI_BOUNDS, TABLE5_BOUNDS, WEIGHTS
 from .scenario import Scenario
 from .shooting import MultipleShooting
@@ -230,6 +234,11 @@ class Problem:
         self.objective = objective
         self.constraints = _constraints(constraints)
         self.n_failed = 0
+        self.quantities = QuantityCriteria(model) if QuantityCriteria.applies(model) else None
+
+    def _quantity_names(self):
+        """The design quantities (:mod:`design.design_criteria`) this problem reports."""
+        return QUANTITIES if self.quantities is not None else ()
 
     # ------------------------------------------------------------ declaration
 
@@ -418,6 +427,10 @@ class Problem:
         crit, failure = self._criteria(X, P)
         out = pd.DataFrame({v: X[:, j] for j, v in enumerate(self.variables)})
         out = pd.concat([out, crit.reset_index(drop=True)], axis=1)
+        if self.quantities is not None and not set(QUANTITIES) <= set(out.columns):
+            dtl = out["dtl_rms"].to_numpy(float) if "dtl_rms" in out else None
+            q = self.quantities.evaluate(P, dtl)
+            out = pd.concat([out, q[[c for c in q.columns if c not in out]]], axis=1)
         obj = (out[self.objective].to_numpy(float) if self.objective in out
                else np.full(len(out), np.nan))
         bad = ~np.isfinite(obj)
@@ -531,7 +544,8 @@ class TimeDomainProblem(Problem):
     @property
     def criteria_names(self):
         """``cost``, then ``<output>_rms/_mean/_peak``, ``sws_rms``, ``lift_off_fraction``."""
-        return ("cost",) + _criterion_names(self.evaluator.model.outputs)
+        return (("cost",) + _criterion_names(self.evaluator.model.outputs)
+                + self._quantity_names())
 
     def _rows(self, P):
         per_road = [self.evaluator.run_batch(r, P, self.window, self.threads)
@@ -643,7 +657,8 @@ class StationaryProblem(Problem):
     @property
     def criteria_names(self):
         """``cost``, then ``<output>_rms`` and ``sws_rms``."""
-        return ("cost",) + tuple(f"{o}_rms" for o in self.evaluator.outputs) + ("sws_rms",)
+        return (("cost",) + tuple(f"{o}_rms" for o in self.evaluator.outputs) + ("sws_rms",)
+                + self._quantity_names())
 
     def _criteria(self, X, P):
         rows, failure = [], []

@@ -1,0 +1,271 @@
+r"""Pareto fronts of a design problem: epsilon-constraint with IPOPT, and the multi-objective ES.
+
+Both take a :class:`~design.problem.Problem` (any model, either evaluator,
+its bounds and its declared constraints) and two or three of its criteria
+as objectives, and return one DataFrame per front, one row per point:
+``method``, the design variables, every criterion of
+:meth:`~design.problem.Problem.evaluate`, and ``feasible``.
+
+* :func:`ipopt_front` -- :func:`design.pareto.epsilon_front` on the
+  problem's symbolic criteria (:func:`design.nlp.symbolic_criteria`, the
+  multiple-shooting node states and gaps included for the time domain):
+  :math:`\min f_1` s.t. :math:`f_2 \le \varepsilon` along the front, each
+  solve warm-started from the previous one. With a third objective the
+  front is traced for a sequence of limits :math:`f_3 \le \varepsilon_3`
+  (from the :math:`f_3` of the :math:`f_1`-optimum down to the minimum of
+  :math:`f_3`), and the union filtered to its non-dominated points.
+  ``multiplier`` is the slope :math:`-\mathrm d f_1^*/\mathrm d\varepsilon`.
+* :func:`es_front` -- :func:`design.moes.minimize_moes` on the problem's
+  batched :meth:`~design.problem.Problem.evaluate`, the constraints as
+  ``g <= 0`` relative to their limits (constrained domination).
+* :func:`front` -- either or both, each filtered by
+  :func:`design.pareto.nondominated`.
+"""
+
+import math
+
+import casadi as ca
+import numpy as np
+import pandas as pd
+
+from .moes import minimize_moes
+from .nlp import _pick, _scale, _scaled_parameters, symbolic_criteria
+from .pareto import epsilon_front, nondominated
+
+__all__ = ["ipopt_front", "es_front", "front", "check_objectives", "FRONT_METHODS"]
+
+FRONT_METHODS = ("ipopt", "es", "both")
+"""Methods of :func:`front`."""
+
+
+def check_objectives(problem, objectives):
+    """Validate two or three distinct criteria of ``problem``; return them as a tuple.
+
+    Parameters
+    ----------
+    problem : design.problem.Problem
+    objectives : sequence of str
+    """
+    objectives = tuple(objectives)
+    if len(objectives) not in (2, 3) or len(set(objectives)) != len(objectives):
+        raise ValueError(f"objectives {objectives}: give two or three different criteria")
+    names = problem.criteria_names
+    for o in objectives:
+        if o not in names:
+            raise ValueError(f"objective {o!r} is not a criterion of this problem: choose "
+                             f"from {', '.join(names)}")
+    return objectives
+
+
+def _rows(problem, X, method, objectives, extra=None):
+    frame = problem.evaluate(X)
+    tol = [1e-6 * max(abs(c.limit), 1e-12) for c in problem.constraints]
+    feasible = np.ones(len(frame), bool)
+    for c, t in zip(problem.constraints, tol):
+        feasible &= frame[f"violation[{c.label}]"].to_numpy(float) <= t
+    frame["feasible"] = feasible & (frame["failure"] == "")
+    frame.insert(0, "method", method)
+    if extra is not None:
+        for k, v in extra.items():
+            frame[k] = v
+    return frame
+
+
+def _nlp(problem, x0):
+    s, p = _scaled_parameters(problem)
+    x0 = problem.check_start(problem.x0 if x0 is None else x0)
+    sym = symbolic_criteria(problem, p, x0)
+    ns = len(problem.variables)
+    g = [ca.vertcat(*sym.g)] if sym.g else []
+    ng = int(sum(e.numel() for e in g))
+    lbg, ubg = [0.0] * ng, [0.0] * ng
+    start = problem.evaluate(np.asarray(x0, float)[None, :]).iloc[0] if problem.constraints \
+        else None
+    for c in problem.constraints:
+        e = _pick(problem, sym, c.criterion, "constraint criterion")
+        sc = _scale(c.limit if c.limit != 0 else start[c.criterion])
+        g.append((e - c.limit) / sc if c.sense == "<=" else (c.limit - e) / sc)
+        lbg.append(-np.inf)
+        ubg.append(0.0)
+    z = ca.vertcat(s, *sym.w)
+    lbz = np.concatenate([np.zeros(ns)] + sym.lbw)
+    ubz = np.concatenate([np.ones(ns)] + sym.ubw)
+    z0 = np.concatenate([problem.to_unit(x0)] + sym.w0)
+    return sym, z, ca.vertcat(*g) if g else None, lbg, ubg, lbz, ubz, z0
+
+
+def ipopt_front(problem, objectives, points=30, x0=None, warm_start=True, verbose=False):
+    """Epsilon-constraint front of ``problem`` traced with IPOPT.
+
+    Parameters
+    ----------
+    problem : design.problem.Problem
+        Its bounds and declared constraints hold at every point.
+    objectives : (str, str) or (str, str, str)
+        Differentiable criteria: the first is minimised, the second limited
+        (and the third, if any, limited on a grid).
+    points : int
+        Points of the front (2 objectives), or about ``points`` in all on a
+        ``ceil(sqrt(points))`` grid (3 objectives), >= 2.
+    x0 : array_like, optional
+        Start (physical units; ``problem.x0`` by default).
+    warm_start : bool
+        Warm-start each solve from the previous one (:func:`design.pareto.epsilon_front`).
+    verbose : bool
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per solved point (``method = "ipopt"``), the criteria,
+        ``feasible``, ``eps``, ``multiplier``, ``success``, ``iterations``.
+        Unsuccessful solves are kept with ``success = False``.
+    """
+    objectives = check_objectives(problem, objectives)
+    if not (isinstance(points, (int, np.integer)) and points >= 2):
+        raise ValueError(f"points = {points!r} must be an integer >= 2")
+    sym, z, g, lbg, ubg, lbz, ubz, z0 = _nlp(problem, x0)
+    f = [_pick(problem, sym, o, "objective") for o in objectives]
+    ns = len(problem.variables)
+
+    def trace(n, g_, lbg_, ubg_, start):
+        fr = epsilon_front(f[0], f[1], z, points=n, g=g_, lbg=lbg_ or None, ubg=ubg_ or None,
+                           s0=start, lbs=lbz, ubs=ubz, warm_start=warm_start, verbose=verbose)
+        Z = fr[[f"s{i}" for i in range(ns)]].to_numpy()
+        return fr, Z
+
+    if len(objectives) == 2:
+        fr, Z = trace(points, g, lbg, ubg, z0)
+        parts = [(fr, Z, math.nan)]
+    else:
+        n = int(math.ceil(math.sqrt(points)))
+        f13 = ca.Function("f13", [z], [f[0], f[2]])
+        ipopt = {"ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes",
+                 "ipopt.tol": 1e-10, "ipopt.max_iter": 300}
+        ends = []
+        for k in (0, 2):
+            sc = _scale(float(f13(z0)[0 if k == 0 else 1]))
+            nlp = {"x": z, "f": f[k] / sc}
+            if g is not None:
+                nlp["g"] = g
+            solver = ca.nlpsol(f"min_f{k}", "ipopt", nlp, ipopt)
+            sol = solver(x0=z0, lbx=lbz, ubx=ubz, **({"lbg": lbg, "ubg": ubg} if g is not None
+                                                      else {}))
+            ends.append(float(f13(sol["x"])[1]))
+        hi3, lo3 = ends
+        e3 = np.linspace(hi3, lo3, n)
+        e3[-1] = lo3 + 1e-6 * (hi3 - lo3)
+        parts = []
+        for e in e3:
+            g3 = ca.vertcat(*(([g] if g is not None else []) + [f[2]]))
+            fr, Z = trace(n, g3, list(lbg) + [-np.inf], list(ubg) + [float(e)], z0)
+            parts.append((fr, Z, float(e)))
+    frames = []
+    for fr, Z, e3 in parts:
+        X = np.clip(problem.from_unit(Z), problem.bounds[:, 0], problem.bounds[:, 1])
+        extra = {"eps": fr["eps"].to_numpy(), "multiplier": fr["multiplier"].to_numpy(),
+                 "success": fr["success"].to_numpy(bool),
+                 "iterations": fr["iterations"].to_numpy()}
+        if len(objectives) == 3:
+            extra["eps3"] = e3
+        frames.append(_rows(problem, X, "ipopt", objectives, extra))
+    out = pd.concat(frames, ignore_index=True)
+    out.attrs["objectives"] = objectives
+    return out
+
+
+def es_front(problem, objectives, mu=40, generations=100, seed=1, sigma0=0.1,
+             front_size=None, reference=None):
+    """Evolutionary front of ``problem`` with the multi-objective ES.
+
+    Parameters
+    ----------
+    problem : design.problem.Problem
+    objectives : (str, str) or (str, str, str)
+        Any criteria (the damped modes too).
+    mu : int
+        Population, >= 4.
+    generations : int
+    seed : int
+    sigma0 : float
+        Initial step size, fraction of each bound range.
+    front_size : int, optional
+        Points returned, thinned from the archive (default `mu`).
+    reference : array_like, optional
+        Hypervolume reference point, for the history.
+
+    Returns
+    -------
+    frame : pandas.DataFrame
+        One row per point of the front (``method = "es"``), the criteria,
+        ``feasible``. With no feasible design: the least infeasible points,
+        ``feasible = False``, and ``frame.attrs["message"]`` says so.
+    history : pandas.DataFrame
+        :func:`design.moes.minimize_moes`'s, per generation.
+    """
+    objectives = check_objectives(problem, objectives)
+    scale = [max(abs(c.limit), 1e-12) if c.limit != 0 else 1.0 for c in problem.constraints]
+
+    def fun(X):
+        fr = problem.evaluate(X)
+        F = np.column_stack([fr[o].to_numpy(float) if o in fr else np.full(len(X), np.nan)
+                             for o in objectives])
+        F[(fr["failure"] != "").to_numpy()] = np.nan
+        G = np.zeros((len(X), len(problem.constraints)))
+        for j, (c, sc) in enumerate(zip(problem.constraints, scale)):
+            v = fr[c.criterion].to_numpy(float)
+            G[:, j] = (v - c.limit) / sc if c.sense == "<=" else (c.limit - v) / sc
+        return F, G
+
+    res, history = minimize_moes(fun, problem.bounds, mu=mu, max_generations=generations,
+                                 seed=seed, sigma0=sigma0, constraints="fun",
+                                 names=problem.variables, objectives=list(objectives),
+                                 reference=reference, front_size=front_size)
+    out = _rows(problem, res.x, "es", objectives)
+    out.attrs.update(objectives=objectives, message=res.message, nfev=res.nfev,
+                     success=res.success)
+    return out, history
+
+
+def front(problem, objectives, method="both", points=30, mu=40, generations=100, seed=1,
+          x0=None):
+    """The non-dominated points of the IPOPT and/or ES fronts of ``problem``.
+
+    Parameters
+    ----------
+    problem : design.problem.Problem
+    objectives : (str, str) or (str, str, str)
+    method : {"ipopt", "es", "both"}
+    points : int
+        IPOPT points.
+    mu, generations, seed : int
+        ES population, generations and seed.
+    x0 : array_like, optional
+        IPOPT start.
+
+    Returns
+    -------
+    pandas.DataFrame
+        Each method's feasible points filtered by
+        :func:`design.pareto.nondominated` on `objectives`, stacked (IPOPT
+        first), sorted by the first objective within a method. If a method
+        found no feasible point its least infeasible points are kept with
+        ``feasible = False``.
+    """
+    if method not in FRONT_METHODS:
+        raise ValueError(f"method {method!r}: choose from {', '.join(FRONT_METHODS)}")
+    objectives = check_objectives(problem, objectives)
+    frames = []
+    if method in ("ipopt", "both"):
+        frames.append(ipopt_front(problem, objectives, points, x0=x0))
+    if method in ("es", "both"):
+        frames.append(es_front(problem, objectives, mu, generations, seed)[0])
+    out = []
+    for fr in frames:
+        ok = fr[fr["feasible"]]
+        if "success" in fr:
+            ok = ok[ok["success"]]
+        sel = nondominated(ok, objectives) if len(ok) else fr
+        out.append(sel.sort_values(list(objectives)[0], kind="stable"))
+    res = pd.concat(out, ignore_index=True)
+    res.attrs["objectives"] = objectives
+    return res
