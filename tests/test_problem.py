@@ -95,6 +95,7 @@ def test_fix_equals_the_full_problem_with_the_value_set(which, request):
     np.testing.assert_array_equal(a["cost"], b["cost"])
     np.testing.assert_array_equal(a["dtl_rms"], b["dtl_rms"])
     assert small.params.c2 == value and full.params.c2 == TABLE3["twin"].c2
+    assert small.fixed["c2"] == value and "c2" not in full.fixed
     with pytest.raises(ValueError, match="not among the design variables"):
         small.fix(c2=1.0)
     with pytest.raises(ValueError, match="every design variable"):
@@ -226,3 +227,15 @@ def test_problems_from_scenarios_and_profiles():
     # PI problem over the gains of Table 8, on the given network
     pi = pi_problem(SHORT, TABLE3["twin"], stationary=True)
     assert pi.variables == ("kp", "ki") and pi.model.name == active_pi("skyhook").name
+
+
+def test_mean_over_seeds_is_the_problem_of_both_seeds(td):
+    # two paths to the same cost: the mean of one-seed problems, and one
+    # problem averaging its two roads; IPOPT sees the same NLP through both
+    mp = MeanProblem([twin_problem(s) for s in SHORT.per_seed()])
+    X = designs(td, 4, seed=7)
+    np.testing.assert_allclose(mp(X), td(X), rtol=1e-14)
+    a, b = minimize(mp, "ipopt"), minimize(td, "ipopt")
+    assert a.success and b.success
+    np.testing.assert_allclose(a.x, b.x, rtol=1e-9)
+    assert a.fun == pytest.approx(b.fun, rel=1e-12)
