@@ -130,6 +130,9 @@ def run(args):
     record("passive", f"IPOPT {points}-point front, worst distance", t_pf, value=d.max())
     record("passive", "IPOPT front, median distance", value=float(np.median(d)))
     record("passive", "IPOPT front, hypervolume / exact", value=hypervolume(Fp, REF) / hv_exact)
+    same = pareto_set(*car, points=points, dtl_max=dtl_max)[["acc_rms", "dtl_rms"]].to_numpy()
+    record("passive", f"exact front at the same {points} limits, hypervolume / exact",
+           value=hypervolume(same, REF) / hv_exact, note="the deficit of a finite sample")
     pfun = stationary_objectives(mp, road, ("c1", "k1"), ("acc_rms", "dtl_rms"),
                                  constraints=[("dtl_rms", "<=", dtl_max)])
     for seed in (args.seed, args.seed + 1, args.seed + 2):

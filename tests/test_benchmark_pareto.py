@@ -1,0 +1,31 @@
+"""The Pareto benchmark runs headless (--quick) and its accuracy rows agree
+with the closed form; bad arguments give a one-line error and exit code 2."""
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pandas as pd
+
+ROOT = Path(__file__).resolve().parents[1]
+SCRIPT = ROOT / "studies" / "benchmark_pareto.py"
+
+
+def test_quick_run_writes_the_table(tmp_path):
+    res = subprocess.run([sys.executable, str(SCRIPT), "--quick", "--out", str(tmp_path)],
+                         cwd=ROOT, capture_output=True, text=True, timeout=300,
+                         env=dict(os.environ, MPLBACKEND="Agg"))
+    assert res.returncode == 0, res.stderr[-800:]
+    frame = pd.read_csv(tmp_path / "benchmark_pareto.csv")
+    assert list(frame.columns) == ["section", "case", "seconds", "speedup_vs_peer", "value",
+                                   "note"]
+    worst = frame.loc[frame["case"] == "IPOPT 5-point front, worst distance", "value"].item()
+    assert worst < 1e-6
+    assert (tmp_path / "benchmark_pareto_inputs.json").is_file()
+
+
+def test_bad_argument_is_one_line():
+    res = subprocess.run([sys.executable, str(SCRIPT), "--points", "0"], cwd=ROOT,
+                         capture_output=True, text=True, timeout=120)
+    assert res.returncode == 2
+    assert len(res.stderr.strip().splitlines()) == 1 and "error" in res.stderr
