@@ -372,7 +372,8 @@ def epsilon_front(f1, f2, s, eps=None, points=30, g=None, lbg=None, ubg=None, s0
     n = s.numel()
     if not (f1.numel() == 1 and f2.numel() == 1):
         raise ValueError("f1 and f2 must be scalar expressions")
-    g = ca.MX(0, 1) if g is None and isinstance(s, ca.MX) else (ca.SX(0, 1) if g is None else g)
+    if g is None:
+        g = type(s)(0, 1)                    # no extra constraints, same symbol type
     ng = g.numel()
     lbg = np.full(ng, -np.inf) if lbg is None else np.broadcast_to(np.asarray(lbg, float), (ng,))
     ubg = np.full(ng, np.inf) if ubg is None else np.broadcast_to(np.asarray(ubg, float), (ng,))

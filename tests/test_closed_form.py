@@ -153,3 +153,24 @@ def test_evolutionary_front_lies_on_the_closed_form(seed):
     assert 0.97 < ratio < 1
     assert hist["hypervolume"].iloc[-1] >= hypervolume(res.fun, REF)   # the whole archive
     assert np.all(np.diff(hist["hypervolume"]) >= 0)
+
+
+def test_extra_constraint_multiplier_is_a_finite_difference():
+    """Passive car, min ACC s.t. DTL <= eps and SWS <= L: sws^2 = q M / (2 c)
+    turns the travel limit into c >= q M / (2 L^2), active on the soft end of
+    the front; its multiplier is -d ACC* / d L (central difference)."""
+    eps = [1.5 * END["dtl_rms"]]
+    c_arc = float(pareto_set(*CAR, points=2, dtl_max=eps[0])["c1"].iloc[0])
+    L = math.sqrt(Q * (MS + MU) / (2 * 1.2 * c_arc))      # forces c >= 1.2 c_arc
+    kw = dict(objectives=("acc_rms", "dtl_rms"), eps=eps)
+
+    def solve(limit):
+        return stationary_front(passive(), ROAD, ("c1", "k1"), WIDE,
+                                constraints=[("sws_rms", "<=", limit)], **kw).iloc[0]
+
+    r = solve(L)
+    assert r["success"] and r["sws_rms"] == pytest.approx(L, rel=1e-7)    # active
+    assert r["c1"] == pytest.approx(1.2 * c_arc, rel=1e-6)
+    h = 1e-4 * L
+    fd = -(solve(L + h)["acc_rms"] - solve(L - h)["acc_rms"]) / (2 * h)
+    assert fd > 0 and r["multiplier_sws_rms"] == pytest.approx(fd, rel=1e-4)
