@@ -162,6 +162,11 @@ def nondominated_sort(F):
     Returns
     -------
     ndarray of int, shape (k,)
+
+    Notes
+    -----
+    Builds the k x k dominance matrix (Deb et al.'s fast sort, vectorised):
+    meant for populations; for a large table use :func:`nondominated_mask`.
     """
     F = _objectives(F)
     F = np.where(np.isnan(F), np.inf, F)
