@@ -15,6 +15,9 @@ as objectives, and return one DataFrame per front, one row per point:
   (from the :math:`f_3` of the :math:`f_1`-optimum down to the minimum of
   :math:`f_3`), and the union filtered to its non-dominated points.
   ``multiplier`` is the slope :math:`-\mathrm d f_1^*/\mathrm d\varepsilon`.
+  For the time domain each point is one :func:`design.optimize.minimize`
+  with the limit as one more constraint (L-BFGS), started from the previous
+  point: an exact-Hessian shooting NLP per limit costs minutes.
 * :func:`es_front` -- :func:`design.moes.minimize_moes` on the problem's
   batched :meth:`~design.problem.Problem.evaluate`, the constraints as
   ``g <= 0`` relative to their limits (constrained domination).
@@ -22,6 +25,7 @@ as objectives, and return one DataFrame per front, one row per point:
   :func:`design.pareto.nondominated`.
 """
 
+import copy
 import math
 
 import casadi as ca
@@ -32,7 +36,7 @@ from .moes import minimize_moes
 from .nlp import _pick, _scale, _scaled_parameters, symbolic_criteria
 from .pareto import epsilon_front, nondominated
 
-__all__ = ["ipopt_front", "es_front", "front", "check_objectives", "FRONT_METHODS"]
+__all__ = ["ipopt_front", "es_front", "front", "check_objectives", "with_goal", "FRONT_METHODS"]
 
 FRONT_METHODS = ("ipopt", "es", "both")
 """Methods of :func:`front`."""
@@ -94,7 +98,8 @@ def _nlp(problem, x0):
     return sym, z, ca.vertcat(*g) if g else None, lbg, ubg, lbz, ubz, z0
 
 
-def ipopt_front(problem, objectives, points=30, x0=None, warm_start=True, verbose=False):
+def ipopt_front(problem, objectives, points=30, x0=None, warm_start=True, verbose=False,
+                eps=None):
     """Epsilon-constraint front of ``problem`` traced with IPOPT.
 
     Parameters
@@ -112,6 +117,9 @@ def ipopt_front(problem, objectives, points=30, x0=None, warm_start=True, verbos
     warm_start : bool
         Warm-start each solve from the previous one (:func:`design.pareto.epsilon_front`).
     verbose : bool
+    eps : array_like, optional
+        Two objectives: the limits on the second, in this order (default:
+        `points` limits between the ends of the front, found first).
 
     Returns
     -------
@@ -123,18 +131,23 @@ def ipopt_front(problem, objectives, points=30, x0=None, warm_start=True, verbos
     objectives = check_objectives(problem, objectives)
     if not (isinstance(points, (int, np.integer)) and points >= 2):
         raise ValueError(f"points = {points!r} must be an integer >= 2")
+    if getattr(problem, "evaluator", None) is not None and hasattr(problem, "roads"):
+        if len(objectives) == 3:
+            raise ValueError("a three-objective IPOPT front is traced for the stationary "
+                             "evaluator only: use method='es' in the time domain")
+        return _shooting_front(problem, objectives, points, x0, eps)
     sym, z, g, lbg, ubg, lbz, ubz, z0 = _nlp(problem, x0)
     f = [_pick(problem, sym, o, "objective") for o in objectives]
     ns = len(problem.variables)
 
-    def trace(n, g_, lbg_, ubg_, start):
-        fr = epsilon_front(f[0], f[1], z, points=n, g=g_, lbg=lbg_ or None, ubg=ubg_ or None,
+    def trace(n, g_, lbg_, ubg_, start, eps_=None):
+        fr = epsilon_front(f[0], f[1], z, eps=eps_, points=n, g=g_, lbg=lbg_ or None, ubg=ubg_ or None,
                            s0=start, lbs=lbz, ubs=ubz, warm_start=warm_start, verbose=verbose)
         Z = fr[[f"s{i}" for i in range(ns)]].to_numpy()
         return fr, Z
 
     if len(objectives) == 2:
-        fr, Z = trace(points, g, lbg, ubg, z0)
+        fr, Z = trace(points, g, lbg, ubg, z0, eps)
         parts = [(fr, Z, math.nan)]
     else:
         n = int(math.ceil(math.sqrt(points)))
@@ -169,6 +182,57 @@ def ipopt_front(problem, objectives, points=30, x0=None, warm_start=True, verbos
             extra["eps3"] = e3
         frames.append(_rows(problem, X, "ipopt", objectives, extra))
     out = pd.concat(frames, ignore_index=True)
+    out.attrs["objectives"] = objectives
+    return out
+
+
+def with_goal(problem, objective, constraints):
+    """A shallow copy of ``problem`` minimising `objective` under `constraints`.
+
+    Parameters
+    ----------
+    problem : design.problem.Problem
+    objective : str
+    constraints : sequence of Constraint or (criterion, sense, limit)
+    """
+    from .problem import _constraints
+    new = copy.copy(problem)
+    new.objective, new.constraints = objective, _constraints(constraints)
+    new._check_goal()
+    return new
+
+
+def _shooting_front(problem, objectives, points, x0, eps):
+    """The epsilon-constraint front of a time-domain problem by :func:`minimize` (L-BFGS).
+
+    The multiple-shooting NLP with an exact Hessian is costly to build once
+    per limit; each point is instead ``minimize(method="ipopt")`` with the
+    limit as one more constraint, started from the previous point's design.
+    """
+    from .optimize import minimize
+    f1, f2 = objectives
+    base = list(problem.constraints)
+    x = problem.check_start(problem.x0 if x0 is None else x0)
+    if eps is None:
+        a = minimize(with_goal(problem, f1, base), "ipopt", x0=x)
+        b = minimize(with_goal(problem, f2, base), "ipopt", x0=x)
+        hi, lo = a.criteria[f2], b.criteria[f2]
+        eps = np.linspace(hi, lo, points)
+        eps[-1] = lo + 1e-6 * (hi - lo)
+        x = a.x
+    rows, X = [], []
+    for e in np.asarray(eps, float).reshape(-1):
+        c = (f2, "<=", float(e))
+        sub = with_goal(problem, f1, base + [c])
+        r = minimize(sub, "ipopt", x0=x)
+        X.append(r.x)
+        rows.append({"eps": float(e), "multiplier": r.sensitivities.get(sub.constraints[-1].label,
+                                                                        math.nan),
+                     "success": bool(r.success), "iterations": r.nit})
+        if r.success:
+            x = r.x
+    extra = {k: np.array([r[k] for r in rows]) for k in rows[0]}
+    out = _rows(problem, np.array(X), "ipopt", objectives, extra)
     out.attrs["objectives"] = objectives
     return out
 
