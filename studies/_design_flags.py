@@ -1,0 +1,155 @@
+"""The design-space and goal flags shared by the optimisation studies.
+
+One helper for every optimisation study::
+
+    import _design_flags
+    _design_flags.add(parser)                  # --bounds, --objective, --constraint
+    args = parser.parse_args()
+    kw = _design_flags.problem_kwargs(args, variables, params, defaults)
+    problem = SomeProblem(model, ..., **kw)    # bounds, objective, constraints
+
+* ``--bounds NAME=LO:HI`` (repeatable): the range of a design variable;
+  finite, ``LO < HI`` (checked when parsed), both ends allowed by the
+  parameter dataclass and ``NAME`` a design variable (checked by
+  :func:`problem_kwargs`, which knows the model); the other variables keep
+  the study's default bounds (Table 5 and the PI bounds).
+* ``--objective NAME``: the criterion minimised (``cost``, the paper's
+  weighted cost, by default).
+* ``--constraint NAME<=VALUE`` or ``NAME>=VALUE`` (repeatable): a limit on
+  a criterion, ``VALUE`` a finite number in the criterion's unit (m, N,
+  m/s^2, Hz, ...).
+
+A malformed flag is a one-line ``prog: error: ...`` with exit code 2 (the
+study's :class:`_cli.Parser`); a criterion the problem does not have is
+refused by the problem itself with the list of its criteria (the study's
+:func:`_cli.run_main` makes that one line and exit code 2 too).
+"""
+
+import argparse
+import math
+
+from design.problem import Constraint, check_bounds
+
+__all__ = ["add", "bound", "constraint", "problem_kwargs", "bounds_from", "describe"]
+
+
+def bound(text):
+    """``NAME=LO:HI`` as ``(name, lo, hi)``: finite numbers with ``LO < HI``."""
+    name, sep, rng = text.partition("=")
+    name = name.strip()
+    lo, sep2, hi = rng.partition(":")
+    if not sep or not sep2 or not name:
+        raise argparse.ArgumentTypeError(f"expected NAME=LO:HI, got {text!r}")
+    try:
+        lo, hi = float(lo), float(hi)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r}: LO and HI of {name} must be numbers") \
+            from None
+    if not (math.isfinite(lo) and math.isfinite(hi)):
+        raise argparse.ArgumentTypeError(f"{text!r}: the bounds of {name} must be finite")
+    if not lo < hi:
+        raise argparse.ArgumentTypeError(f"{text!r}: LO must be < HI for {name}")
+    return name, lo, hi
+
+
+def constraint(text):
+    """``NAME<=VALUE`` or ``NAME>=VALUE`` as a :class:`design.problem.Constraint`."""
+    for sense in ("<=", ">="):
+        name, sep, value = text.partition(sense)
+        if sep:
+            break
+    else:
+        raise argparse.ArgumentTypeError(f"expected NAME<=VALUE or NAME>=VALUE, got {text!r}")
+    name = name.strip()
+    if not name:
+        raise argparse.ArgumentTypeError(f"{text!r}: the criterion name is missing")
+    if not value.strip():
+        raise argparse.ArgumentTypeError(f"{text!r}: the limit of {name} is missing")
+    try:
+        limit = float(value)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r}: the limit {value.strip()!r} of {name} is "
+                                         "not a number") from None
+    if not math.isfinite(limit):
+        raise argparse.ArgumentTypeError(f"{text!r}: the limit of {name} must be finite")
+    return Constraint(name, sense, limit)
+
+
+def add(parser, objective="cost"):
+    """Add ``--bounds``, ``--objective`` and ``--constraint`` to `parser` (or a group).
+
+    Parameters
+    ----------
+    parser : argparse.ArgumentParser or argument group
+    objective : str
+        Default of ``--objective``.
+    """
+    parser.add_argument("--bounds", type=bound, action="append", default=[],
+                        metavar="NAME=LO:HI",
+                        help="range of a design variable (repeatable); the others keep "
+                             "the default bounds (Table 5, PI bounds)")
+    parser.add_argument("--objective", default=objective, metavar="NAME",
+                        help="criterion to minimise (cost: the paper's weighted cost, or "
+                             "e.g. acc_wk_rms, dtl_rms, sws_rms, fa_rms)")
+    parser.add_argument("--constraint", type=constraint, action="append", default=[],
+                        metavar="EXPR", dest="constraints",
+                        help="NAME<=VALUE or NAME>=VALUE on a criterion, in its unit "
+                             "(repeatable), e.g. sws_rms<=0.02, tire_load_margin>=0")
+
+
+def bounds_from(args, variables, params, defaults):
+    """The bounds of `variables`: `defaults` overridden by ``--bounds``, validated.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        With ``bounds`` (a list of ``(name, lo, hi)``).
+    variables : sequence of str
+        The design variables.
+    params : parameter dataclass
+        Checks the physical sign of both ends.
+    defaults : mapping
+        ``{name: (lo, hi)}``.
+
+    Raises
+    ------
+    ValueError
+        ``--bounds`` names a variable that is not designed, or an end the
+        parameter dataclass refuses (naming the variable).
+    """
+    out = {v: tuple(defaults[v]) for v in variables if v in defaults}
+    for name, lo, hi in getattr(args, "bounds", []) or []:
+        if name not in variables:
+            raise ValueError(f"--bounds {name}={lo:g}:{hi:g}: {name} is not a design variable "
+                             f"of this run: choose from {', '.join(variables)}")
+        out[name] = (lo, hi)
+    try:
+        check_bounds(variables, out, params)
+    except ValueError as err:
+        raise ValueError(f"--bounds: {err}") from None
+    return out
+
+
+def problem_kwargs(args, variables, params, defaults):
+    """``bounds``, ``objective`` and ``constraints`` for a problem, from the flags.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        From a parser given :func:`add`.
+    variables, params, defaults
+        As for :func:`bounds_from`.
+
+    Returns
+    -------
+    dict
+    """
+    return {"bounds": bounds_from(args, variables, params, defaults),
+            "objective": args.objective, "constraints": tuple(args.constraints)}
+
+
+def describe(args):
+    """The goal flags for an inputs JSON: objective, constraints, bounds overrides."""
+    return {"objective": args.objective,
+            "constraints": [c.label for c in args.constraints],
+            "bounds": {n: [lo, hi] for n, lo, hi in args.bounds}}

@@ -1,0 +1,228 @@
+"""Does designing the strut and the PI controller together beat designing them one after the other?
+
+The paper designs the twin-accumulator strut first (Table 6) and then the PI
+gains on it (Table 8). This study compares, on each random road and under
+the same constraints:
+
+* ``sequential``: (1) the strut ``c1, k1, c2, k2`` of the passive twin,
+  minimising the objective (``--objective``, the paper's weighted cost by
+  default) subject to the travel limit; (2) the gains ``kp, ki`` of the PI
+  skyhook loop on that strut, minimising the same objective under the same
+  travel limit;
+* ``simultaneous``: all six together on the active car, minimising the
+  objective subject to the travel limit and the actuator-force limit.
+
+Default box: c 300..5000 N s/m, k 5000..80000 N/m, the PI bounds (within
+Table 5 both designs sit on its soft corner and differ by 0.01 % in cost).
+
+Default constraints, and why: the travel limit is the RMS suspension working
+space of the passive car of Table 3 on the same road (``sws_rms <=
+passive``): no design may need more rattle space than the car it replaces;
+the force limit is the RMS actuator force of the sequential design on that
+road (``fa_rms <= sequential``): the co-design may not buy its gain with a
+bigger actuator. ``--sws-rms`` and ``--fa-rms`` set the limits in m and N
+instead; ``--constraint`` adds more (to both designs). Every design is the
+exact stationary optimum (Lyapunov equation, IPOPT, ``active_pi("skyhook")``);
+the simultaneous design is solved from the sequential design and from
+Table 3 and the better feasible one kept.
+
+Outputs in ``--out`` (default ``results/``): ``codesign.csv`` (rows
+``sequential``, ``simultaneous`` for each road: the six variables, every
+criterion, the limits, the constraint values, the multipliers of the active
+constraints, ``gain``, the relative fall of the objective from sequential to
+simultaneous), ``codesign.md`` (a short table), ``codesign_inputs.json`` and
+``codesign_timing.json``.
+
+Examples, from the project root::
+
+    python studies/codesign.py
+    python studies/codesign.py --road D:20 --road C:30 --fa-rms 400
+    python studies/codesign.py --objective acc_wk_rms --quick --out quick_results
+
+Bad arguments give a one-line error on stderr and exit code 2.
+"""
+
+import argparse
+import json
+import sys
+import time
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))  # studies/ is not a package
+import _cli  # noqa: E402
+import _design_flags  # noqa: E402
+import numpy as np  # noqa: E402
+import pandas as pd  # noqa: E402
+
+from design.optimize import minimize  # noqa: E402
+from design.paper import DESIGN_VARIABLES, PI_BOUNDS, PI_VARIABLES, TABLE5_BOUNDS  # noqa: E402
+from design.paper import active_on_twin  # noqa: E402
+from design.problem import Constraint, StationaryProblem  # noqa: E402
+from models import active_pi, passive, twin  # noqa: E402
+from models.road import ISO8608_GD, RandomRoad  # noqa: E402
+
+VARIABLES = DESIGN_VARIABLES + PI_VARIABLES
+FLOAT = "%.10g"
+
+
+WIDE_BOUNDS = {"c1": (300.0, 5000.0), "k1": (5000.0, 80000.0), "c2": (300.0, 5000.0),
+               "k2": (5000.0, 80000.0)}
+"""Default box of the strut. Within Table 5 both designs sit on its soft corner
+(c = 900, k = 15000) and differ by 0.01 % in cost: the box, not the method,
+decides; ``--bounds`` restores Table 5."""
+
+
+def road_spec(text):
+    """``CLASS:SPEED[:F0]`` (ISO 8608 class A..H, speed m/s > 0, corner frequency Hz >= 0)."""
+    parts = text.split(":")
+    cls = parts[0].strip().upper()
+    if len(parts) not in (2, 3) or cls not in ISO8608_GD:
+        raise argparse.ArgumentTypeError(f"expected CLASS:SPEED[:F0] with CLASS in A..H, "
+                                         f"got {text!r}")
+    v = _cli.positive_float(parts[1])
+    f0 = _cli.nonnegative_float(parts[2]) if len(parts) == 3 else 0.0
+    return cls, v, f0
+
+
+def build_parser():
+    """The command-line parser."""
+    p = _cli.Parser(prog="codesign.py", description=__doc__.splitlines()[0],
+                    epilog="Bad arguments give a one-line error and exit code 2.")
+    p.add_argument("--road", type=road_spec, action="append", dest="roads",
+                   metavar="CLASS:SPEED[:F0]",
+                   help="random road(s): ISO 8608 class, speed m/s, road filter corner Hz "
+                        "(default D:20 and D:20:0.5; with f0 = 0 the normalised cost of a "
+                        "linear car is the same on every class and speed)")
+    p.add_argument("--sws-rms", type=_cli.positive_float, metavar="M",
+                   help="travel limit, m (default: the Table 3 passive car's on each road)")
+    p.add_argument("--fa-rms", type=_cli.positive_float, metavar="N",
+                   help="actuator-force limit, N (default: the sequential design's on each road)")
+    _design_flags.add(p)
+    p.add_argument("--out", default="results", help="output folder")
+    p.add_argument("--quick", action="store_true", help="one road (smoke test)")
+    p.add_argument("--quiet", action="store_true", help="no report on stdout")
+    return p
+
+
+def main(argv=None):
+    """Run the command line ``argv`` (default ``sys.argv[1:]``); return the exit code."""
+    argv = sys.argv[1:] if argv is None else list(argv)
+    return _cli.run_main(build_parser(), lambda args: run(args, argv), argv)
+
+
+def best_of(problem, starts):
+    """IPOPT from each start; the feasible result of lowest objective (else the least infeasible)."""
+    results = [minimize(problem, "ipopt", x0=np.clip(x, problem.bounds[:, 0], problem.bounds[:, 1]))
+               for x in starts]
+    return min(results, key=lambda r: (not r.feasible, r.max_violation, r.fun))
+
+
+def design_road(road, args, bounds, extra):
+    """The sequential and simultaneous designs on one road: two rows."""
+    ref = passive()
+    sws_limit = args.sws_rms or StationaryProblem(ref, road, variables=("c1",),
+                                                  bounds={"c1": (1.0, 1e5)}).evaluate(
+        ref.p()[[ref.parameters.index("c1")]][None, :])["sws_rms"].iloc[0]
+    travel = Constraint("sws_rms", "<=", float(sws_limit))
+    # (1) the strut on the passive twin
+    strut = StationaryProblem(twin(), road, variables=DESIGN_VARIABLES, bounds=bounds,
+                              objective=args.objective, constraints=(travel, *extra))
+    r1 = best_of(strut, [strut.x0])
+    # (2) the gains on that strut
+    base = active_on_twin(twin().defaults.replace(**r1.design))
+    gains = StationaryProblem(active_pi("skyhook"), road, variables=PI_VARIABLES, bounds=bounds,
+                              params=base, objective=args.objective,
+                              constraints=(travel, *extra))
+    r2 = best_of(gains, [gains.x0, gains.from_unit(np.full(2, 0.5))])
+    seq = np.array([r1.design[v] for v in DESIGN_VARIABLES] + [r2.design[v] for v in PI_VARIABLES])
+    fa_limit = args.fa_rms if args.fa_rms is not None else float(r2.criteria["fa_rms"])
+    force = Constraint("fa_rms", "<=", float(fa_limit))
+    both = StationaryProblem(active_pi("skyhook"), road, variables=VARIABLES, bounds=bounds,
+                             params=active_on_twin(twin().defaults), objective=args.objective,
+                             constraints=(travel, force, *extra))
+    r3 = best_of(both, [seq, both.x0])
+    rows = []
+    for name, x, res in (("sequential", seq, r2), ("simultaneous", r3.x, r3)):
+        fr = both.evaluate(np.asarray(x)[None, :]).iloc[0]
+        row = {"road_class": road.road_class, "speed": road.speed, "f0": road.f0,
+               "design": name}
+        row.update({v: float(fr[v]) for v in VARIABLES})
+        row.update({k: float(fr[k]) for k in both.criteria_names})
+        row.update(objective=float(fr["objective"]), sws_limit=float(sws_limit),
+                   fa_limit=float(fa_limit), max_violation=float(fr["max_violation"]),
+                   feasible=all(fr[f"violation[{c.label}]"] <= 1e-6 * max(abs(c.limit), 1e-12)
+                                for c in both.constraints),
+                   success=bool(res.success))
+        sens = res.sensitivities
+        for c in both.constraints:
+            row[f"multiplier[{c.label}]"] = float(sens.get(c.label, np.nan))
+        rows.append(row)
+    gain = (rows[0]["objective"] - rows[1]["objective"]) / rows[0]["objective"]
+    for r in rows:
+        r["gain"] = gain
+    return rows
+
+
+def markdown(frame, objective):
+    lines = [f"| road | design | objective ({objective}) | acc_wk_rms | dtl_rms | sws_rms (limit) | "
+             "fa_rms (limit) | c1 | k1 | c2 | k2 | kp | ki |",
+             "|---" * 13 + "|"]
+    for _, r in frame.iterrows():
+        lines.append(f"| {r.road_class} at {r.speed:g} m/s, f0 {r.f0:g} Hz | {r.design} | {r.objective:.4f} | "
+                     f"{r.acc_wk_rms:.4f} | {r.dtl_rms:.1f} | {r.sws_rms * 1e3:.2f} mm "
+                     f"({r.sws_limit * 1e3:.2f}) | {r.fa_rms:.1f} N ({r.fa_limit:.1f}) | "
+                     f"{r.c1:.0f} | {r.k1:.0f} | {r.c2:.0f} | {r.k2:.0f} | {r.kp:.1f} | "
+                     f"{r.ki:.0f} |")
+    gains = frame.groupby(["road_class", "speed", "f0"], sort=False)["gain"].first()
+    lines.append("")
+    lines += [f"Co-design gain on {c} at {v:g} m/s (f0 {f:g} Hz): {100 * g:.2f} % lower "
+              f"{objective} at equal travel and actuator force."
+              for (c, v, f), g in gains.items()]
+    return "\n".join(lines) + "\n"
+
+
+def run(args, argv):
+    t0 = time.perf_counter()
+    # ---- setup ----
+    roads = args.roads or [("D", 20.0, 0.0), ("D", 20.0, 0.5)]
+    if args.quick:
+        roads = roads[:1]
+    bounds = _design_flags.bounds_from(args, VARIABLES, active_on_twin(twin().defaults),
+                                       {**TABLE5_BOUNDS, **WIDE_BOUNDS, **PI_BOUNDS})
+    extra = tuple(args.constraints)
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    inputs = {"study": "codesign.py", "argv": list(argv),
+              "roads": [{"class": c, "speed": v, "f0": f0} for c, v, f0 in roads],
+              "bounds": {v: list(b) for v, b in bounds.items()}, "objective": args.objective,
+              "constraints": [c.label for c in extra], "sws_rms_limit": args.sws_rms,
+              "fa_rms_limit": args.fa_rms, "evaluator": "stationary (Lyapunov), IPOPT",
+              "model": "active_pi(skyhook) on the twin accumulator",
+              "versions": _cli.versions()}
+    (out / "codesign_inputs.json").write_text(json.dumps(_cli.json_ready(inputs), indent=2,
+                                                         allow_nan=False) + "\n")
+    # ---- design ----
+    rows, timing = [], {}
+    for cls, v, f0 in roads:
+        t = time.perf_counter()
+        rows += design_road(RandomRoad(cls, v, f0=f0), args, bounds, extra)
+        timing[f"{cls}:{v:g}:{f0:g}_seconds"] = time.perf_counter() - t
+    frame = pd.DataFrame(rows)
+    # ---- report ----
+    frame.to_csv(out / "codesign.csv", index=False, float_format=FLOAT)
+    (out / "codesign.md").write_text(markdown(frame, args.objective))
+    timing["total_seconds"] = time.perf_counter() - t0
+    (out / "codesign_timing.json").write_text(json.dumps(timing, indent=2) + "\n")
+    if not args.quiet:
+        print(markdown(frame, args.objective), end="")
+        bad = frame[~frame["feasible"]]
+        for _, r in bad.iterrows():
+            print(f"infeasible: {r.design} on {r.road_class} at {r.speed:g} m/s (f0 {r.f0:g} Hz) breaks a "
+                  f"constraint by {r.max_violation:.6g}")
+        print(f"wrote {out / 'codesign.csv'}, codesign.md, codesign_inputs.json, "
+              f"codesign_timing.json ({timing['total_seconds']:.1f} s)")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,321 @@
+"""Where is the trade-off between comfort and road holding, and where do the paper's designs sit on it?
+
+Traces the Pareto front of two or three criteria of a quarter car (passive,
+twin accumulator, or the active twin with the PI skyhook loop) over its
+design variables, within bounds and under constraints, with both
+optimisers of the project:
+
+* ``ipopt``: the epsilon-constraint front (``design.fronts.ipopt_front``):
+  minimise the first objective subject to the second <= eps for ``--points``
+  limits between the two ends of the front, each solve warm-started from the
+  previous one; with a third objective, on a grid of limits on it;
+* ``es``: the multi-objective evolution strategy (``design.moes``,
+  non-dominated sorting with crowding distance, population ``--population``
+  for ``--generations``, seeded).
+
+Each method's points are filtered to the non-dominated ones
+(``design.pareto.nondominated``). The paper's designs (Table 3, the Table 6
+and Table 7 optima for the twin; Table 8's gains on the Table 6 twin for the
+active car) and the weighted-cost optimum under the same bounds and
+constraints are evaluated on the same criteria, and their distance to the
+front is measured: ``gap`` is how much lower the first objective is on the
+front at the design's value of the second (interpolated along the IPOPT
+front, or the ES front without IPOPT; a design beyond the front's end is
+compared with that end): 0 on the front, 0.05 when the front is 5 % better;
+``gap_<second>`` the same for the second objective at the design's first.
+
+Outputs in ``--out`` (default ``results/``): ``pareto_<model>.csv`` (one row
+per non-dominated point: ``method``, the design variables, every criterion,
+``cost``, ``feasible``, and for IPOPT ``eps`` and ``multiplier``, the slope
+of the front), ``pareto_<model>_designs.csv`` (the paper's designs and the
+weighted-cost optimum with their ``gap``), ``pareto_<model>.png`` (the
+front, the third objective or ``sws_rms`` as colour, the designs marked),
+``pareto_<model>_inputs.json`` and ``pareto_<model>_timing.json``.
+
+Examples, from the project root::
+
+    python studies/pareto.py
+    python studies/pareto.py --model passive --constraint sws_rms<=0.015
+    python studies/pareto.py --objectives acc_wk_rms dtl_rms sws_rms --points 25
+    python studies/pareto.py --bounds c1=300:5000 --bounds c2=300:5000 --method ipopt
+    python studies/pareto.py --evaluator time --quick
+
+Bad arguments give a one-line error on stderr and exit code 2.
+"""
+
+import json
+import math
+import sys
+import time
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))  # studies/ is not a package
+import _cli  # noqa: E402
+import _design_flags  # noqa: E402
+import numpy as np  # noqa: E402
+
+from design.fronts import check_objectives, es_front, ipopt_front, with_goal  # noqa: E402
+from design.optimize import minimize  # noqa: E402
+from design.paper import (PI_BOUNDS, TABLE5_BOUNDS, TABLE6, TABLE7, TABLE8,  # noqa: E402
+                          active_on_twin)
+from design.problem import StationaryProblem, TimeDomainProblem  # noqa: E402
+from design.scenario import Scenario  # noqa: E402
+from models import active_pi, passive, twin  # noqa: E402
+from models.road import RandomRoad  # noqa: E402
+
+MODELS = ("passive", "twin", "active")
+DEFAULT_VARS = {"passive": ("c1", "k1"), "twin": ("c1", "k1", "c2", "k2"),
+                "active": ("kp", "ki")}
+WIDE_BOUNDS = {"c1": (300.0, 5000.0), "k1": (5000.0, 80000.0), "c2": (300.0, 5000.0),
+               "k2": (5000.0, 80000.0)}
+"""Default box of the strut: within Table 5 the comfort and road-holding optima
+both sit on its soft corner (c = 900, k = 15000), and the front is one point."""
+DEFAULT_BOUNDS = {**TABLE5_BOUNDS, **WIDE_BOUNDS, **PI_BOUNDS}
+FLOAT = "%.10g"
+
+
+def build_parser():
+    """The command-line parser."""
+    p = _cli.Parser(prog="pareto.py", description=__doc__.splitlines()[0],
+                    epilog="Bad arguments give a one-line error and exit code 2.")
+    p.add_argument("--model", choices=MODELS, default="twin",
+                   help="passive car, twin accumulator, or the active twin with PI skyhook")
+    p.add_argument("--vars", nargs="+", metavar="NAME",
+                   help="design variables (default: passive c1 k1; twin c1 k1 c2 k2; "
+                        "active kp ki on the Table 6 twin); default bounds c 300..5000 "
+                        "N s/m, k 5000..80000 N/m (Table 5's box holds a one-point front), "
+                        "the PI bounds for kp, ki")
+    p.add_argument("--objectives", nargs="+", metavar="NAME",
+                   default=["acc_wk_rms", "dtl_rms"], help="two or three criteria to minimise")
+    _design_flags.add(p)
+    p.add_argument("--evaluator", choices=("stationary", "time"), default="stationary",
+                   help="exact stationary criteria, or simulations on a road realisation")
+    p.add_argument("--method", choices=("ipopt", "es", "both"), default="both")
+    p.add_argument("--points", type=_cli.positive_int, default=30,
+                   help="points of the IPOPT front")
+    p.add_argument("--population", type=_cli.positive_int, default=40,
+                   help="population of the evolutionary front")
+    p.add_argument("--generations", type=_cli.positive_int, default=100,
+                   help="generations of the evolutionary front")
+    p.add_argument("--seed", type=int, default=1, help="seed of the evolutionary front")
+    g = p.add_argument_group("random road (ISO 8608, paper eq. 10)")
+    _cli.add_random_road(g)
+    g.add_argument("--horizon", type=_cli.positive_float, default=5.0,
+                   help="simulated horizon, s (time evaluator)")
+    g.add_argument("--dt", type=_cli.positive_float, default=2e-3,
+                   help="sample time, s (time evaluator)")
+    g.add_argument("--shooting", type=_cli.positive_int, default=10,
+                   help="multiple-shooting intervals (time evaluator)")
+    p.add_argument("--out", default="results", help="output folder")
+    p.add_argument("--quick", action="store_true",
+                   help="a few points and generations (smoke test)")
+    p.add_argument("--quiet", action="store_true", help="no report on stdout")
+    return p
+
+
+def main(argv=None):
+    """Run the command line ``argv`` (default ``sys.argv[1:]``); return the exit code."""
+    argv = sys.argv[1:] if argv is None else list(argv)
+    return _cli.run_main(build_parser(), lambda args: run(args, argv), argv)
+
+
+def paper_twin():
+    """The Table 6 (random road) twin optimum."""
+    return twin().defaults.replace(**{k: float(v[1]) for k, v in TABLE6.items()})
+
+
+def setup(args):
+    """The model, its problem and the paper's designs ``{name: params}``."""
+    if args.model == "passive":
+        model, params = passive(), passive().defaults
+        designs = {"table3": params}
+    elif args.model == "twin":
+        model, params = twin(), twin().defaults
+        designs = {"table3": params, "table6": paper_twin(),
+                   "table7": params.replace(**{k: float(v[1]) for k, v in TABLE7.items()})}
+    else:
+        model = active_pi("skyhook" if args.evaluator == "stationary" else "direct")
+        params = active_on_twin(paper_twin())
+        designs = {"table8_random": params.replace(kp=float(TABLE8["kp"][1]),
+                                                   ki=float(TABLE8["ki"][1]))}
+    variables = tuple(args.vars or DEFAULT_VARS[args.model])
+    unknown = [v for v in variables if v not in model.parameters]
+    if unknown:
+        raise _cli.UsageError(f"--vars {' '.join(unknown)}: not parameters of the {args.model} "
+                              f"model: choose from {', '.join(model.parameters)}")
+    kw = _design_flags.problem_kwargs(args, variables, params, DEFAULT_BOUNDS)
+    road = RandomRoad(args.road_class, args.speed, f0=args.f0)
+    if args.evaluator == "stationary":
+        problem = StationaryProblem(model, road, variables=variables, params=params,
+                                    objective=args.objectives[0], constraints=kw["constraints"],
+                                    bounds=kw["bounds"])
+    else:
+        scenario = Scenario("random", road_class=args.road_class, speed=args.speed, f0=args.f0,
+                            seeds=(1,), horizon=args.horizon, dt=args.dt)
+        problem = TimeDomainProblem(model, scenario, N=args.shooting, variables=variables,
+                                    params=params, objective=args.objectives[0],
+                                    constraints=kw["constraints"], bounds=kw["bounds"])
+    return problem, designs, kw
+
+
+def gap(front, objectives, row, swap=False):
+    """How much lower one objective is on `front` at the design's value of the other.
+
+    ``swap=False``: objective 1 at the design's objective 2 (relative to the
+    design's objective 1); a design beyond the front's end in objective 2 is
+    compared with that end (it is dominated by it). nan when the design is
+    better in objective 2 than the whole front.
+    """
+    a, b = (objectives[1], objectives[0]) if swap else (objectives[0], objectives[1])
+    f = front.sort_values(b)
+    x, y = f[b].to_numpy(float), f[a].to_numpy(float)
+    v = float(row[b])
+    if not len(x) or v < x.min() * (1 - 1e-9):
+        return math.nan
+    return (float(row[a]) - float(np.interp(v, x, y))) / float(row[a])
+
+
+def plot(path, front, designs, objectives, colour, title):
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    fig, ax = plt.subplots(figsize=(6.4, 4.6))
+    a, b = objectives[0], objectives[1]
+    c = front[colour].to_numpy(float)
+    norm = matplotlib.colors.Normalize(np.nanmin(c), np.nanmax(c)) if len(c) else None
+    sc = None
+    for method, marker in (("ipopt", "o"), ("es", "^")):
+        f = front[front["method"] == method]
+        if len(f):
+            sc = ax.scatter(f[b], f[a], c=f[colour], cmap="viridis", norm=norm, marker=marker,
+                            s=28 if method == "ipopt" else 22, edgecolors="k",
+                            linewidths=0.3, label=f"front ({method})")
+    for name, r in designs.iterrows():
+        marker = "*" if name == "weighted_cost" else "s"
+        ax.scatter([r[b]], [r[a]], marker=marker, s=110 if marker == "*" else 50,
+                   facecolors="none" if marker == "s" else "red", edgecolors="red")
+        ax.annotate(name, (r[b], r[a]), textcoords="offset points", xytext=(5, 4), fontsize=8)
+    if sc is not None:
+        fig.colorbar(sc, ax=ax, label=colour)
+    ax.set_xlabel(b)
+    ax.set_ylabel(a)
+    ax.set_title(title, fontsize=9)
+    ax.legend(fontsize=8, loc="upper right")
+    ax.grid(alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120, metadata={"Software": None})
+    plt.close(fig)
+
+
+def run(args, argv):
+    t_all = time.perf_counter()
+    # ---- setup ----
+    if args.quick:
+        args.points, args.population, args.generations = 5, 12, 8
+        if args.evaluator == "time":
+            args.horizon, args.shooting, args.points = min(args.horizon, 0.5), 5, 3
+    problem, paper_designs, kw = setup(args)
+    objectives = check_objectives(problem, args.objectives)
+    if args.method != "es" and args.evaluator == "time" and len(objectives) == 3:
+        raise _cli.UsageError("three objectives in the time domain: use --method es")
+    colour = objectives[2] if len(objectives) == 3 else (
+        "sws_rms" if "sws_rms" not in objectives else "cost")
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    stem = f"pareto_{args.model}"
+    inputs = {"study": "pareto.py", "argv": list(argv), "model": args.model,
+              "model_name": problem.model.name, "variables": list(problem.variables),
+              "bounds": {v: list(b) for v, b in zip(problem.variables, problem.bounds)},
+              "objectives": list(objectives), "colour": colour,
+              "constraints": [c.label for c in problem.constraints],
+              "evaluator": args.evaluator, "method": args.method, "points": args.points,
+              "population": args.population, "generations": args.generations,
+              "seed": args.seed, "road": {"class": args.road_class, "speed": args.speed,
+                                          "f0": args.f0},
+              "params": problem.params.as_dict(), "weights": problem.weights.__dict__
+              if hasattr(problem.weights, "__dict__") else str(problem.weights),
+              "versions": _cli.versions()}
+    if args.evaluator == "time":
+        inputs.update(horizon=args.horizon, dt=args.dt, shooting=args.shooting, road_seed=1)
+    (out / f"{stem}_inputs.json").write_text(json.dumps(_cli.json_ready(inputs), indent=2,
+                                                        allow_nan=False) + "\n")
+
+    # ---- fronts ----
+    import pandas as pd
+    from design.pareto import nondominated
+    timing, frames = {}, []
+    if args.method in ("ipopt", "both"):
+        t0 = time.perf_counter()
+        fr = ipopt_front(problem, objectives, args.points)
+        timing["ipopt_seconds"] = time.perf_counter() - t0
+        ok = fr[fr["feasible"] & fr["success"]]
+        frames.append(nondominated(ok, objectives) if len(ok) else fr)
+    if args.method in ("es", "both"):
+        t0 = time.perf_counter()
+        fr, _ = es_front(problem, objectives, mu=args.population,
+                         generations=args.generations, seed=args.seed)
+        timing["es_seconds"] = time.perf_counter() - t0
+        frames.append(nondominated(fr[fr["feasible"]], objectives)
+                      if fr["feasible"].any() else fr)
+    front = pd.concat([f.sort_values(objectives[0], kind="stable") for f in frames],
+                      ignore_index=True)
+    if not front["feasible"].any():
+        raise _cli.UsageError(f"infeasible: no design meets {', '.join(c.label for c in problem.constraints)}; "
+                              f"the smallest violation found is {front['max_violation'].min():.6g}")
+    names = list(problem.criteria_names)
+    keep = (["method", *problem.variables] + names + ["max_violation", "feasible"]
+            + [c for c in ("eps", "multiplier") if c in front])
+    front[keep].to_csv(out / f"{stem}.csv", index=False, float_format=FLOAT)
+
+    # ---- the paper's designs and the weighted-cost optimum ----
+    t0 = time.perf_counter()
+    X = np.array([[getattr(d, v) for v in problem.variables] for d in paper_designs.values()])
+    dframe = problem.evaluate(X)
+    dframe.index = list(paper_designs)
+    method = "ipopt" if args.method != "es" else "es"
+    wc = with_goal(problem, "cost", problem.constraints)
+    try:
+        r = minimize(wc, method, **({"generations": args.generations} if method == "es" else {}))
+    except ValueError:   # e.g. a constraint IPOPT cannot differentiate
+        r = minimize(wc, "es", generations=args.generations)
+    best = problem.evaluate(r.x[None, :])
+    best.index = ["weighted_cost"]
+    dframe = pd.concat([dframe, best])
+    timing["designs_seconds"] = time.perf_counter() - t0
+    ref = front[front["method"] == ("ipopt" if (front["method"] == "ipopt").any() else "es")]
+    dframe["gap"] = [gap(ref, objectives, row) for _, row in dframe.iterrows()]
+    dframe[f"gap_{objectives[1]}"] = [gap(ref, objectives, row, swap=True)
+                                      for _, row in dframe.iterrows()]
+    dframe.insert(0, "design", dframe.index)
+    dcols = ["design", *problem.variables] + names + ["max_violation", "gap",
+                                                     f"gap_{objectives[1]}"]
+    dframe[dcols].to_csv(out / f"{stem}_designs.csv", index=False, float_format=FLOAT)
+    title = (f"{problem.model.name}: {objectives[0]} vs {objectives[1]} ({args.evaluator}"
+             + (f"; {', '.join(c.label for c in problem.constraints)}" if problem.constraints
+                else "") + ")")
+    plot(out / f"{stem}.png", front, dframe.set_index("design"), objectives, colour, title)
+    timing["total_seconds"] = time.perf_counter() - t_all
+    (out / f"{stem}_timing.json").write_text(json.dumps(timing, indent=2) + "\n")
+
+    # ---- report ----
+    if not args.quiet:
+        print(f"{problem.model.name}, {', '.join(problem.variables)}: front of "
+              f"{' vs '.join(objectives)} ({args.evaluator})")
+        for m, f in front.groupby("method", sort=False):
+            print(f"  {m}: {len(f)} non-dominated points, {objectives[0]} "
+                  f"{f[objectives[0]].min():.6g} .. {f[objectives[0]].max():.6g}, "
+                  f"{objectives[1]} {f[objectives[1]].min():.6g} .. "
+                  f"{f[objectives[1]].max():.6g}")
+        pct = lambda g: "nan" if not math.isfinite(g) else f"{100 * g:.2f} %"  # noqa: E731
+        rows = [[n, _cli.fmt(r[objectives[0]]), _cli.fmt(r[objectives[1]]),
+                 _cli.fmt(r["cost"]), pct(r["gap"]), pct(r[f"gap_{objectives[1]}"])]
+                for n, r in dframe.set_index("design").iterrows()]
+        print(_cli.format_table(rows, ["design", objectives[0], objectives[1], "cost",
+                                       f"{objectives[0]} gap", f"{objectives[1]} gap"]))
+        print(f"wrote {out / stem}.csv, _designs.csv, .png, _inputs.json, _timing.json "
+              f"({timing['total_seconds']:.1f} s)")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
