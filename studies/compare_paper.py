@@ -9,9 +9,9 @@ seeded, and writes every figure and table of the paper (PNG + CSV) and a
 report, ``REPORT.md``, into ``--out``:
 
 * the twin strut optimised by the (mu, lambda)-ES on each road
-  (:func:`design.scenarios.twin_problem`, Table 5 bounds, Table 4 weights);
+  (:func:`design.paper.twin_problem`, Table 5 bounds, Table 4 weights);
 * the PI gains tuned by the same ES on each road, on the optimised strut
-  (:func:`design.scenarios.pi_problem`), next to the paper's gains;
+  (:func:`design.paper.pi_problem`), next to the paper's gains;
 * Fig. 4 (the road and its PSD against ISO 8608), Fig. 9-13 (time
   histories, three systems overlaid), Fig. 14 (RMS bars), Tables 6-8;
 * beyond the paper: frequency responses of the three systems, the cost
@@ -30,7 +30,6 @@ Examples, from the project root::
 Bad arguments give a one-line error on stderr and exit code 2.
 """
 
-import json
 import math
 import sys
 import time
@@ -38,19 +37,22 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))  # studies/ is not a package
 import _cli  # noqa: E402
+import _report  # noqa: E402
 import _figures  # noqa: E402
 
-import casadi as ca  # noqa: E402
 import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 
-from design.cost import DESIGN_VARIABLES, TABLE5_BOUNDS, Weights, weighted_cost  # noqa: E402
-from design.optimize import ES_DEFAULTS, evaluate_row, run_es, run_ipopt  # noqa: E402
-from design.scenarios import PAPER_TABLES, PI_BOUNDS, Scenario, pi_problem, twin_problem  # noqa: E402
+from design.cost import Weights, weighted_cost  # noqa: E402
+from design.optimize import ES_DEFAULTS, minimize  # noqa: E402
+from design.paper import (DESIGN_VARIABLES, PAPER_TABLES, PI_BOUNDS, TABLE5_BOUNDS,  # noqa: E402
+                          pi_problem, twin_problem)
+from design.scenario import Scenario  # noqa: E402
 from design.shooting import MultipleShooting  # noqa: E402
 from models import ActiveParameters, TwinParameters, active_pi, passive, twin  # noqa: E402
-from models.model import OUTPUTS, Model, quarter_car_load, quarter_car_outputs  # noqa: E402
-from models.road import ISO8608_GD, ISO8608_N0, RandomRoad, iso8608_psd  # noqa: E402
+from models.frequency import frequency_response  # noqa: E402
+from models.printed import printed_twin, static_and_momentum  # noqa: E402
+from models.road import ISO8608_GD, ISO8608_N0, RandomRoad, iso8608_psd, welch_psd  # noqa: E402
 from models.weighting import wk_gain  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -92,7 +94,7 @@ TABLE_FILES = ("criteria", "table6_random", "table7_step", "table8_pi", "es_budg
 
 def g(v, digits=5):
     """A number in ``digits`` significant figures, the report's only float format."""
-    return _cli.fmt(float(v), digits)
+    return _report.fmt(float(v), digits)
 
 
 def build_parser():
@@ -100,8 +102,7 @@ def build_parser():
     p = _cli.Parser(
         prog="compare_paper.py",
         description="Optimise the twin accumulator and tune the PI loop on both roads, "
-                    "then reproduce the paper's figures and tables and write REPORT.md.",
-        epilog="Bad arguments give a one-line error and exit code 2.")
+                    "then reproduce the paper's figures and tables and write REPORT.md.")
     p.add_argument("--seed", type=_cli.nonnegative_int, default=1,
                    help="seed of the evolution strategy")
     p.add_argument("--road-seed", type=_cli.nonnegative_int, default=1,
@@ -114,142 +115,8 @@ def build_parser():
     p.add_argument("--quick", action="store_true",
                    help=f"short horizons ({QUICK_HORIZON['random']:g} s) and few generations: "
                         "a smoke test")
-    p.add_argument("--out", metavar="DIR", default=None,
-                   help="output folder, created if missing (default: results/ of the project)")
+    _cli.add_output(p.add_argument_group("output"))
     return p
-
-
-def main(argv=None):
-    """Run the command line ``argv`` (default ``sys.argv[1:]``); return the exit code."""
-    return _cli.run_main(build_parser(), _run, argv)
-
-
-# ---------------------------------------------------------------- signal processing
-
-def welch_psd(x, dt, nperseg=WELCH_SEGMENT):
-    r"""One-sided PSD by Welch's method, numpy only.
-
-    Periodic Hann window, segments of ``nperseg`` samples overlapping by
-    half, each linearly detrended (the road is a random walk), and
-    :math:`G(f_k) = \frac{2}{f_s \sum w^2} \overline{|X_k|^2}` (not doubled
-    at 0 and at Nyquist): the convention of ``scipy.signal.welch`` with
-    ``window="hann", detrend="linear"``.
-
-    Returns
-    -------
-    f : ndarray
-        Frequencies, Hz.
-    G : ndarray
-        One-sided PSD, (unit of x)^2 / Hz.
-    """
-    x = np.asarray(x, float)
-    if x.size < nperseg:
-        raise ValueError(f"the signal has {x.size} samples, fewer than one Welch segment "
-                         f"of {nperseg}: use a longer signal or a shorter segment")
-    k = np.arange(nperseg)
-    w = 0.5 - 0.5 * np.cos(2 * np.pi * k / nperseg)  # periodic Hann
-    segments = np.lib.stride_tricks.sliding_window_view(x, nperseg)[::nperseg // 2]
-    tc = k - k.mean()
-    slope = segments @ tc / (tc @ tc)  # least-squares line of each segment
-    detrended = segments - segments.mean(axis=1, keepdims=True) - slope[:, None] * tc
-    X = np.fft.rfft(detrended * w, axis=1)
-    G = (np.abs(X) ** 2).mean(axis=0) / (np.sum(w ** 2) / dt)
-    G[1:-1 if nperseg % 2 == 0 else None] *= 2
-    return np.fft.rfftfreq(nperseg, dt), G
-
-
-def frequency_response(model, p, f, outputs):
-    r"""``|H(j 2 pi f)|`` of ``outputs`` per unit road *velocity*.
-
-    From the linearisation :math:`(A, B, C, D)` at rest, road input column 0:
-    :math:`H_q(s) = C (sI - A)^{-1} b + d` per unit road height, and
-    :math:`H_v = H_q / s` per unit road velocity (the ISO road velocity is
-    white for :math:`f_0 = 0`, so :math:`|H_v|^2` is the shape of each output's PSD).
-    """
-    A, B, C, D = model.linearize(np.asarray(p, float))
-    b, d = B[:, :1], D[:, :1]
-    rows = [model.output_index(o) for o in outputs]
-    eye = np.eye(A.shape[0])
-    H = np.empty((len(rows), len(f)), complex)
-    for k, fk in enumerate(f):
-        s = 2j * np.pi * fk
-        H[:, k] = ((C[rows] @ np.linalg.solve(s * eye - A, b) + d[rows]) / s).ravel()
-    return {o: np.abs(H[i]) for i, o in enumerate(outputs)}
-
-
-# ---------------------------------------------------------------- the printed equations
-
-def printed_twin(form="3-5"):
-    r"""The twin-accumulator car exactly as the paper prints it, as a :class:`Model`.
-
-    ``form="3-5"`` (passive twin) and ``form="6-8"`` (active, here with an
-    actuator force ``fa`` as a second input; ``fa = 0`` is the printed passive
-    limit of eq. 6-8). States :math:`(x_s, \dot x_s, x_u, \dot x_u, x_3)`:
-
-    .. math::
-
-        m_s \ddot x_s &= k_1 (x_u - x_3) + c_1 (\dot x_u - \dot x_s) + F_a
-            \quad\text{(3)};\qquad
-            c_1 (\dot x_u - \dot x_s) + k_2 (x_u - x_3) + F_a \quad\text{(6)} \\
-        k_1 (x_3 - x_s) &= c_2 (\dot x_u - \dot x_3) - k_2 (x_u - x_3)
-            \quad\text{(4), (7)} \\
-        m_u \ddot x_u &= k_t (x_o - x_u) - c_1 (\dot x_u - \dot x_s)
-            - c_2 (\dot x_u - \dot x_3) - k_2 (x_u - x_3) - F_a \quad\text{(5), (8)}
-    """
-    x = ca.SX.sym("x", 5)
-    u = ca.SX.sym("u", 2)
-    p = ca.SX.sym("p", 7)
-    xs, vs, xu, vu, x3 = ca.vertsplit(x)
-    xo, fa = u[0], u[1]
-    ms, mu, kt, c1, k1, c2, k2 = ca.vertsplit(p)
-    x3dot = vu - (k1 * (x3 - xs) + k2 * (xu - x3)) / c2  # eq. (4) solved for x3'
-    if form == "3-5":
-        body = k1 * (xu - x3) + c1 * (vu - vs)  # eq. (3)
-    elif form == "6-8":
-        body = c1 * (vu - vs) + k2 * (xu - x3)  # eq. (6)
-    else:
-        raise ValueError(f"printed form {form!r}: choose '3-5' or '6-8'")
-    acc = (body + fa) / ms
-    wheel_acc = (kt * (xo - xu) - c1 * (vu - vs) - c2 * (vu - x3dot) - k2 * (xu - x3) - fa) / mu
-    xdot = ca.vertcat(vs, acc, vu, wheel_acc, x3dot)
-    y = ca.vertcat(*quarter_car_outputs(xs, xu, xo, acc, wheel_acc, kt))
-    name = "printed_" + form.replace("-", "_")
-    f = ca.Function(name, [x, u, p], [xdot, y], ["x", "u", "p"], ["xdot", "y"])
-    names = TwinParameters.names()[:7]
-    return Model(name, f, ("xs", "vs", "xu", "vu", "x3"), ("xo", "fa"), OUTPUTS,
-                 names, TwinParameters(), quarter_car_load(p, names))
-
-
-def static_and_momentum(model, p):
-    """Static strut stiffness and Newton's-third-law residual of a twin-type model.
-
-    Static stiffness: hold a unit travel ``xu - xs = 1`` at rest (velocities
-    0), put the node ``x3`` where the node equation is in equilibrium
-    (``x3' = 0``) and read the strut force on the body. It is not defined
-    (None) when ``x3`` drops out of the node equation.
-
-    Residual: ``ms xs'' + mu xu'' - kt (xo - xu)`` is zero for a strut whose
-    forces on body and wheel are equal and opposite; its gradient in the
-    positions ``(xs, xu, x3)`` is returned (N/m).
-
-    Returns
-    -------
-    k_static : float or None
-        N/m.
-    residual : ndarray, shape (3,)
-    """
-    A = model.linearize(np.asarray(p, float))[0]
-    names = model.parameters
-    ms, mu, kt = (p[names.index(k)] for k in ("ms", "mu", "kt"))
-    node = A[4]  # x3' = node . (xs, vs, xu, vu, x3)
-    if abs(node[4]) <= 1e-12 * np.abs(node).max():
-        k_static = None
-    else:
-        x = np.array([0.0, 0.0, 1.0, 0.0, -node[2] / node[4]])  # x3' = 0 at xu - xs = 1
-        k_static = float(ms * A[1] @ x)  # body force per unit travel
-    residual = ms * A[1] + mu * A[3]
-    residual[2] += kt
-    return k_static, residual[[0, 2, 4]]
 
 
 # ---------------------------------------------------------------- helpers
@@ -261,35 +128,23 @@ def simulate(model, params, profile, window=None):
     return res.history, res.criteria
 
 
-def active_params(twin_params, kp, ki):
-    """ActiveParameters of the PI loop on the strut ``twin_params``."""
-    d = {k: v for k, v in twin_params.as_dict().items() if k in TwinParameters.names()}
-    return ActiveParameters(**d, kp=float(kp), ki=float(ki))
-
-
-def md_table(headers, rows):
-    """A Markdown table (strings)."""
-    lines = ["| " + " | ".join(headers) + " |", "|" + "|".join("---" for _ in headers) + "|"]
-    lines += ["| " + " | ".join(str(c) for c in r) + " |" for r in rows]
-    return "\n".join(lines)
-
-
 def cost_of(crit, ref, weights=Weights()):
     """The paper's normalised cost J of one criteria dict."""
     return float(weighted_cost(crit, ref, weights))
 
 
 class Clock:
-    """Wall times of the sections (written to the timing JSON only)."""
+    """Wall times of the sections (written to the timing JSON only), logged as they end."""
 
-    def __init__(self):
+    def __init__(self, log):
         self.t0 = self.last = time.perf_counter()
-        self.sections = {}
+        self.sections, self.log = {}, log
 
     def lap(self, name):
         now = time.perf_counter()
         self.sections[name] = round(now - self.last, 3)
         self.last = now
+        self.log(f"compare_paper.py: {name} done ({self.sections[name]:.1f} s)")
 
     def total(self):
         return round(time.perf_counter() - self.t0, 3)
@@ -297,27 +152,24 @@ class Clock:
 
 # ---------------------------------------------------------------- the study
 
-def _run(args):
+def _run(args, argv):
     # ---- setup ----
     # Horizons, budgets and the two scenarios. The random road is the ISO
     # 8608 class-D road of eq. (10) at 20 m/s with f0 = 0 and white-noise
     # intensity 1/2 (models.road), one seeded realisation; every cost is
     # normalised by the passive car of Table 3 on that same realisation.
-    out = Path(args.out) if args.out is not None else ROOT / "results"
-    if out.exists() and not out.is_dir():
-        raise _cli.UsageError(f"--out {args.out}: exists and is not a folder")
-    out.mkdir(parents=True, exist_ok=True)
+    out = _cli.output_dir(args.out, default=ROOT / "results")
     quick = args.quick
     horizon = QUICK_HORIZON if quick else HORIZON
     generations = args.generations or (QUICK_GENERATIONS if quick else ES_DEFAULTS["generations"])
     n_noise = args.noise_seeds or (2 if quick else 5)
     n_slice = 5 if quick else 17
-    clock = Clock()
+    clock = Clock(_cli.progress(args.quiet))
     road = RandomRoad(road_class=CLASS)
-    scen = {"random": Scenario("random", horizon=horizon["random"], dt=DT,
-                               seeds=(args.road_seed,), road=road),
+    scen = {"random": Scenario("random", CLASS, seeds=(args.road_seed,),
+                               horizon=horizon["random"], dt=DT),
             "step": Scenario("step", horizon=horizon["step"], dt=DT)}
-    profiles = {k: s.profiles()[0] for k, s in scen.items()}
+    profiles = {k: s.profiles()[0].values for k, s in scen.items()}
     table3 = TwinParameters()
     files = []
 
@@ -330,14 +182,15 @@ def _run(args):
     pi_prob, pi_row, pi_hist, pi_paper_row, pi_initial_row = {}, {}, {}, {}, {}
     for r in ROADS:
         twin_prob[r] = twin_problem(scen[r])
-        twin_row[r], twin_hist[r], _ = run_es(twin_prob[r], generations=generations,
-                                             seed=args.seed)
+        res = minimize(twin_prob[r], "es", generations=generations, seed=args.seed)
+        twin_row[r], twin_hist[r] = _report.result_row(twin_prob[r], res), res.history
         twin_opt[r] = table3.replace(**{v: twin_row[r][v] for v in DESIGN_VARIABLES})
         pi_prob[r] = pi_problem(scen[r], twin_opt[r])
-        pi_row[r], pi_hist[r], _ = run_es(pi_prob[r], generations=generations, seed=args.seed,
-                                         x0=np.array(PI_X0))
-        pi_paper_row[r] = evaluate_row(pi_prob[r], [0.0, PAPER_KI[r]], "paper")
-        pi_initial_row[r] = evaluate_row(pi_prob[r], list(PI_X0), "initial")
+        res = minimize(pi_prob[r], "es", x0=np.array(PI_X0), generations=generations,
+                       seed=args.seed)
+        pi_row[r], pi_hist[r] = _report.result_row(pi_prob[r], res), res.history
+        pi_paper_row[r] = _report.design_row(pi_prob[r], [0.0, PAPER_KI[r]], "paper")
+        pi_initial_row[r] = _report.design_row(pi_prob[r], list(PI_X0), "initial")
     clock.lap("optimise")
 
     # ---- simulate ----
@@ -345,8 +198,8 @@ def _run(args):
     # over every sample of the horizon (the step road's 2 s at rest included).
     systems = {r: {"passive": (passive(), passive().defaults),
                    "twin": (twin(), twin_opt[r]),
-                   "active": (active_pi(), active_params(twin_opt[r], pi_row[r]["kp"],
-                                                         pi_row[r]["ki"]))}
+                   "active": (active_pi(), ActiveParameters.from_twin(
+                       twin_opt[r], kp=pi_row[r]["kp"], ki=pi_row[r]["ki"]))}
                for r in ROADS}
     hist, crit = {r: {} for r in ROADS}, {r: {} for r in ROADS}
     for r in ROADS:
@@ -363,16 +216,18 @@ def _run(args):
     clock.lap("paper figures")
 
     # ---- beyond the paper: frequency responses ----
-    # Transmissibility per unit road velocity of the random-road designs, from
+    # Transmissibility per unit road height of the random-road designs, from
     # the linearisations; the PI loop in both realisations (integral and
     # skyhook, c_sky = Ki), which must coincide for a start from rest.
     f = np.logspace(-1, math.log10(50.0), 300)
     fr_outputs = ("acc", "travel", "dtl")
     fr = {}
     for s, (model, params) in systems["random"].items():
-        fr[s] = frequency_response(model, model.p(params), f, fr_outputs)
+        fr[s] = {o: np.abs(h) for o, h in
+                 frequency_response(model, model.p(params), f, fr_outputs).items()}
     sky = active_pi("skyhook")
-    fr["skyhook"] = frequency_response(sky, sky.p(systems["random"]["active"][1]), f, fr_outputs)
+    fr["skyhook"] = {o: np.abs(h) for o, h in frequency_response(
+        sky, sky.p(systems["random"]["active"][1]), f, fr_outputs).items()}
     files += _fig_freq(out, f, fr)
     skyhook_fr_gap = max(float(np.max(np.abs(fr["active"][o] - fr["skyhook"][o])
                                       / np.abs(fr["skyhook"][o]))) for o in fr_outputs)
@@ -433,14 +288,14 @@ def _run(args):
                     landscape.append({"road": r, "through": through, "variable": v,
                                       "value": float(xv), "cost": float(j)})
     landscape = pd.DataFrame(landscape)
-    paper_rows = {r: evaluate_row(twin_prob[r], [PAPER_OPT[r][v] for v in DESIGN_VARIABLES],
+    paper_rows = {r: _report.design_row(twin_prob[r], [PAPER_OPT[r][v] for v in DESIGN_VARIABLES],
                                   "paper") for r in ROADS}
-    initial_rows = {r: evaluate_row(twin_prob[r], twin_prob[r].x0, "initial") for r in ROADS}
+    initial_rows = {r: _report.design_row(twin_prob[r], twin_prob[r].x0, "initial") for r in ROADS}
     stat_opt = {}
     for measure in ("acc_wk", "acc"):
         sp = twin_problem(scen["random"], stationary=True, weights=Weights(measure=measure))
-        stat_opt[measure] = (run_ipopt(sp)[0],
-                             evaluate_row(sp, [PAPER_OPT["random"][v] for v in DESIGN_VARIABLES],
+        stat_opt[measure] = (_report.result_row(sp, minimize(sp, "ipopt"), "ipopt_stationary"),
+                             _report.design_row(sp, [PAPER_OPT["random"][v] for v in DESIGN_VARIABLES],
                                           "paper"))
     files += _fig_landscape(out, landscape, twin_row, paper_rows)
     clock.lap("landscape")
@@ -473,8 +328,7 @@ def _run(args):
         "stationary optimum": [stat_opt["acc_wk"][0][v] for v in DESIGN_VARIABLES]}
     seeds = [args.road_seed + i for i in range(n_noise)]
     X = np.array(list(noise_designs.values()))
-    per_seed = np.array([twin_problem(Scenario("random", horizon=horizon["random"], dt=DT,
-                                               seeds=(s,), road=road))(X) for s in seeds])
+    per_seed = np.array([twin_problem(scen["random"].replace(seeds=(s,)))(X) for s in seeds])
     stat_twin = twin_problem(scen["random"], stationary=True)(X)
     noise = pd.DataFrame({"design": list(noise_designs)}
                          | {v: X[:, i] for i, v in enumerate(DESIGN_VARIABLES)}
@@ -487,12 +341,12 @@ def _run(args):
 
     # ---- differences (f): PI ----
     pi_stat_prob = pi_problem(scen["random"], twin_opt["random"], stationary=True)
-    pi_stat = {"ours": evaluate_row(pi_stat_prob, [pi_row["random"]["kp"], pi_row["random"]["ki"]],
+    pi_stat = {"ours": _report.design_row(pi_stat_prob, [pi_row["random"]["kp"], pi_row["random"]["ki"]],
                                     "ours"),
-               "paper": evaluate_row(pi_stat_prob, [0.0, PAPER_KI["random"]], "paper")}
+               "paper": _report.design_row(pi_stat_prob, [0.0, PAPER_KI["random"]], "paper")}
     # (ES, not IPOPT: the stationary gradient is NaN at kp = 0, a bound)
-    pi_stat["optimum"] = run_es(pi_stat_prob, generations=generations, seed=args.seed,
-                                x0=np.array(PI_X0))[0]
+    pi_stat["optimum"] = _report.result_row(pi_stat_prob, minimize(
+        pi_stat_prob, "es", x0=np.array(PI_X0), generations=generations, seed=args.seed))
     clock.lap("pi")
 
     # ---- report ----
@@ -513,18 +367,17 @@ def _run(args):
                budget=budget, noise=noise, pi_stat=pi_stat, skyhook_fr_gap=skyhook_fr_gap,
                skyhook_time_gap=skyhook_time_gap, twin_opt=twin_opt)
     ctx["markdown"] = {}
-    report = _report(ctx)
+    report = _report_text(ctx)
     (out / "REPORT.md").write_text(report, encoding="utf-8")
     for name, text in ctx["markdown"].items():  # Tables 6-8 also on their own
         (out / f"{name}.md").write_text(text + "\n", encoding="utf-8")
         files.append(out / f"{name}.md")
     files.append(out / "REPORT.md")
     clock.lap("report")
-    timing = {"total_seconds": clock.total(), "sections_seconds": clock.sections,
-              "quick": quick, "generations": generations}
-    (out / "compare_paper_timing.json").write_text(json.dumps(timing, indent=2) + "\n")
-    print(f"compare_paper.py: wrote {len(files) + 1} files into {out} "
-          f"in {timing['total_seconds']:.0f} s")
+    total = clock.total()
+    _report.write_timing(out, "compare_paper", total, sections=clock.sections, quick=quick,
+                         generations=generations)
+    print(f"compare_paper.py: wrote {len(files) + 1} files into {out} in {total:.0f} s")
     for r in ROADS:
         print(f"  {r}: J twin {cost[r]['twin']:.4f}, J active {cost[r]['active']:.4f} "
               f"(kp {pi_row[r]['kp']:.4g} kg, ki {pi_row[r]['ki']:.4g} N s/m)")
@@ -559,7 +412,7 @@ def _fig04(out, road, seed, profile, horizon):
     long = road.profile(DT, max(PSD_LENGTH, horizon), seed)
     if not np.array_equal(long[:profile.size], profile):
         raise RuntimeError("the long road does not start with the simulated one")
-    fq, G = welch_psd(long, DT)
+    fq, G = welch_psd(long, DT, WELCH_SEGMENT)
     keep = fq > 0
     n, Gn = fq[keep] / road.speed, road.speed * G[keep]  # G(n) = v G(f), n = f / v
     Gn_unit = 2.0 * Gn  # intensity 1 instead of 1/2: the same samples times sqrt(2)
@@ -677,7 +530,8 @@ def _fig14(out, crit, cost):
     for i, r in enumerate(ROADS):
         for j, (key, label, unit) in enumerate(items):
             vals = {s: (cost[r][s] if key == "J" else crit[r][s][key]) for s in _figures.SYSTEMS}
-            _figures.bars(axes[i, j], vals, f"{label} ({unit})" if unit != "-" else label,
+            _figures.bars(axes[i, j], vals,
+                          f"{label} ({_figures.unit(unit)})" if unit != "-" else label,
                           title=f"{r}: {label}")
             rows.append({"road": r, "criterion": key, "unit": unit, **vals})
     _figures.legend_above(fig, _figures.system_handles(kind="patch"))
@@ -686,12 +540,12 @@ def _fig14(out, crit, cost):
 
 
 def _fig_freq(out, f, fr):
-    """Frequency responses per unit road velocity, three systems (and the skyhook)."""
-    items = (("acc", "|body acc / road velocity| (1/s)"),
-             ("travel", "|travel / road velocity| (s)"),
-             ("dtl", "|tire load / road velocity| (N s/m)"))
+    """Transmissibility per unit road height, three systems (and the skyhook), with |Wk|."""
+    items = (("acc", "body acceleration / road\n|xs''/xo| (1/s$^2$)"),
+             ("travel", "travel / road\n|(xu - xs)/xo| (-)"),
+             ("dtl", "tire load / road\n|dtl/xo| (N/m)"))
     fig, axes = _figures.new_figure(3, 1, width=8, row_height=2.8, sharex=True,
-                                    title="Frequency response per unit road velocity "
+                                    title="Transmissibility per unit road height "
                                           "(random-road designs)")
     data = {"f": f, "wk_gain": wk_gain(f)}
     for k, (o, ylabel) in enumerate(items):
@@ -710,7 +564,7 @@ def _fig_freq(out, f, fr):
             ax2.set_ylim(0, 1.2)
             ax2.legend(loc="lower right", fontsize="small")
         _figures.finish(ax, "frequency f (Hz)" if k == 2 else None, ylabel,
-                        legend=(k == 0), loc="lower center")
+                        legend=(k == 0), loc="upper left")
         for s in _figures.SYSTEMS + ("skyhook",):
             data[f"{o}_{s}"] = fr[s][o]
     axes[2, 0].set_xlim(f[0], f[-1])
@@ -862,7 +716,7 @@ def _eig_text(lam):
     return ", ".join(parts)
 
 
-def _report(c):
+def _report_text(c):
     a = c["args"]
     flags = (f"--seed {a.seed} --road-seed {a.road_seed} --generations {c['generations']} "
              f"--noise-seeds {len(c['seeds'])}" + (" --quick" if c["quick"] else ""))
@@ -918,7 +772,7 @@ def _report(c):
     for _, row in c["tables"]["criteria"].iterrows():
         rows.append([row["road"], names[row["system"]]] + [g(row[k]) for k, _, _ in CRITERIA]
                     + [g(row["J"])])
-    w(md_table(["road", "system"] + [f"{lab} ({u})" for _, lab, u in CRITERIA] + ["J"], rows))
+    w(_report.md_table(["road", "system"] + [f"{lab} ({u})" for _, lab, u in CRITERIA] + ["J"], rows))
     w("")
     for r in ROADS:
         acc_gain = 1 - crit[r]["active"]["acc_wk_rms"] / crit[r]["twin"]["acc_wk_rms"]
@@ -936,7 +790,7 @@ def _report(c):
                  g(row["our_optimal"]),
                  "" if math.isnan(row["lower"]) else f"{g(row['lower'])} .. {g(row['upper'])}"]
                 for _, row in c["tables"][name].iterrows()]
-        c["markdown"][name] = md_table(["parameter", "unit", "initial", "paper optimal",
+        c["markdown"][name] = _report.md_table(["parameter", "unit", "initial", "paper optimal",
                                         "our optimal (ES)", "Table 5 range"], rows)
         w(c["markdown"][name])
         w(f"\nOur ES optimum sits on the bounds `{twin_row[r]['active_bounds'] or 'none'}`. "
@@ -948,7 +802,7 @@ def _report(c):
              *[g(row[k]) if not math.isnan(row[k]) else "" for k in
                ("paper_random", "paper_step", "ours_random", "ours_step")]]
             for _, row in c["tables"]["table8_pi"].iterrows()]
-    c["markdown"]["table8_pi"] = md_table(["gain", "unit", "initial", "paper, random",
+    c["markdown"]["table8_pi"] = _report.md_table(["gain", "unit", "initial", "paper, random",
                                            "paper, step", "ours (ES), random", "ours (ES), step"],
                                           rows)
     w(c["markdown"]["table8_pi"])
@@ -969,7 +823,7 @@ def _report(c):
                                "on the step.",
         "fig13_step_tire_deflection": "Fig. 13: wheel (tire) deflection, step.",
         "fig14_rms": "Fig. 14: RMS bars and the cost J, both roads.",
-        "freq_response": "Beyond the paper: frequency responses per unit road velocity "
+        "freq_response": "Beyond the paper: transmissibility per unit road height "
                          "(random-road designs) with the ISO 2631-1 Wk gain.",
         "cost_landscape": "Difference (c): our cost along each variable through both optima.",
         "es_convergence": "Difference (d): ES convergence.",
@@ -991,7 +845,7 @@ def _report(c):
     rows = []
     for (dname, mname), lam in eig.items():
         rows.append([dname, mname, _eig_text(lam), g(max(lam.real), 4)])
-    w(md_table(["parameters", "model", "eigenvalues", "max real part"], rows))
+    w(_report.md_table(["parameters", "model", "eigenvalues", "max real part"], rows))
     lam_p = eig[("Table 3", "printed eq. (3)-(5)")]
     unstable = max(lam_p.real)
     printed_max = [max(lam.real) for (d, m), lam in eig.items() if m.startswith("printed")]
@@ -1018,7 +872,7 @@ def _report(c):
       "node x3 in equilibrium; for the network k1 k2 / (k1 + k2)) and Newton's third law "
       "(the residual ms xs'' + mu xu'' - kt (xo - xu), zero when the strut pushes body and "
       "wheel equally and oppositely):\n")
-    w(md_table(["parameters", "model", "static stiffness (N/m)",
+    w(_report.md_table(["parameters", "model", "static stiffness (N/m)",
                 "residual d/d(xs, xu, x3) (N/m)"], rows))
     w("\n  The sign of k2 in eq. (4) turns the series stiffness k1 k2 / (k1 + k2) into "
       "k1^2 / (k1 - k2) (eq. 3) or k1 k2 / (k1 - k2) (eq. 6): undefined for Table 3 "
@@ -1055,7 +909,7 @@ def _report(c):
         rows.append([r, g(orow["cost"]), g(pr["cost"]),
                      f"{g(100 * (pr['cost'] / orow['cost'] - 1), 3)} %",
                      f"`{orow['active_bounds'] or 'none'}`", "; ".join(best_at)])
-    w(md_table(["road", "J, our optimum", "J, paper optimum", "paper worse by",
+    w(_report.md_table(["road", "J, our optimum", "J, paper optimum", "paper worse by",
                 "our active bounds", "minimum of each slice through the paper optimum "
                 f"({c['n_slice']} points)"], rows))
     so = c["stat_opt"]
@@ -1095,7 +949,7 @@ def _report(c):
              g(row["best_cost"])] + ([f"stopped at {int(row['ran'])}"]
                                      if row["ran"] < row["generations"] else [""])
             for _, row in c["budget"].iterrows()]
-    w(md_table(["problem", "road", "generations", "evaluations", "best J reached", "note"], rows))
+    w(_report.md_table(["problem", "road", "generations", "evaluations", "best J reached", "note"], rows))
     w("\nThe first g generations of one seeded run are exactly a run stopped at g. The paper "
       "reports 5, 10 and 50 iterations without their costs; figure `es_convergence.png`.\n")
 
@@ -1106,7 +960,7 @@ def _report(c):
             + [g(row[k], 4) for k in seed_cols] + [g(row["mean"], 4), g(row["std"], 2),
                                                    g(row["stationary"], 4)]
             for _, row in nz.iterrows()]
-    w(md_table(["design", "c1, k1, c2, k2"] + [f"J seed {s}" for s in c["seeds"]]
+    w(_report.md_table(["design", "c1, k1, c2, k2"] + [f"J seed {s}" for s in c["seeds"]]
                + ["mean", "std", "stationary"], rows))
     ours, paper, stat = nz.iloc[0], nz.iloc[1], nz.iloc[3]
     wins = int(np.sum(ours[seed_cols].to_numpy() < paper[seed_cols].to_numpy()))
@@ -1153,7 +1007,7 @@ def _report(c):
             ("ours (ES), step", pi_row["step"]["kp"], pi_row["step"]["ki"], pi_row["step"], None)):
         rows.append([label, g(kp), g(ki), g(zeta(ki), 3), g(rr["cost"]) if rr else "",
                      g(stat["cost"]) if stat else ""])
-    w(md_table(["gains", "kp (kg)", "ki = c_sky (N s/m)",
+    w(_report.md_table(["gains", "kp (kg)", "ki = c_sky (N s/m)",
                 "skyhook damping ratio on the random-road strut", "J (time domain)",
                 "J (stationary, random)"], rows))
     w(f"\nThe damping ratio is c_sky / (2 sqrt(k ms)) with the static stiffness "
@@ -1171,7 +1025,7 @@ def _report(c):
             pi_paper_row[r]["sws_rms"]
         rows.append([r, g(tw_), g(ac_), f"{g(100 * (ac_ / tw_ - 1), 3)} %", g(pp_),
                      f"{g(100 * (pp_ / tw_ - 1), 3)} %"])
-    w(md_table(["road", "SWS twin (m)", "SWS PI, our gains (m)", "change",
+    w(_report.md_table(["road", "SWS twin (m)", "SWS PI, our gains (m)", "change",
                 "SWS PI, paper gains (m)", "change"], rows))
     paper_lower = all(pi_paper_row[r]["sws_rms"] < crit[r]["twin"]["sws_rms"] for r in ROADS)
     ours_higher = all(crit[r]["active"]["sws_rms"] > crit[r]["twin"]["sws_rms"] for r in ROADS)
@@ -1191,6 +1045,9 @@ def _report(c):
         "so that it is reproducible bit for bit).")
     return "\n".join(L) + "\n"
 
+
+main = _cli.entry(build_parser, _run)
+"""``main(argv=None)``: run the command line ``argv``; return the exit code."""
 
 if __name__ == "__main__":
     sys.exit(main())

@@ -1,6 +1,6 @@
 """How the ES optimum of the twin-accumulator design moves with speed, road class and seeds.
 
-The evolution strategy (:func:`design.optimize.run_es`) minimises the
+The evolution strategy (:func:`design.optimize.minimize`) minimises the
 normalised cost averaged over several realisations of the ISO 8608 random
 road (:func:`design.sweep.robust_problem`, a :class:`~design.sweep.MeanProblem`
 with one problem per seed), for four series of roads:
@@ -14,7 +14,7 @@ with one problem per seed), for four series of roads:
   filtered-white-noise road models, 0.011 cycles/m; ``--cutoff 0`` skips it);
 * ``class``: ``--classes`` at the base speed.
 
-Every point uses the seeds 1..``--seeds`` (common random numbers across
+Every point uses the seeds 1..``--road-seeds`` (common random numbers across
 speeds and classes). Each optimum is then evaluated on held-out seeds
 (``--validation-seeds``, seeds 1001, 1002, ... through :func:`design.sweep.sweep`)
 and with the exact stationary criteria, and compared with the stationary
@@ -30,7 +30,7 @@ proportional to G_d(n0) v) as long as f0 is fixed in Hz, so those series can onl
 move through rounding; a speed-dependent corner (``speed_cutoff``) changes the
 spectrum's shape and is the physical way speed enters.
 
-Outputs in ``--out-dir`` (default ``results``): ``robust_design.csv`` (one row
+Outputs in ``--out`` (default ``results``): ``robust_design.csv`` (one row
 per optimum: series, method, road, seeds, design, normalised design, training
 mean and spread, held-out and stationary costs, distances),
 ``robust_design.png`` and ``robust_design.json`` (inputs and findings).
@@ -39,25 +39,29 @@ Examples, from the project root::
 
     python studies/robust_design.py
     python studies/robust_design.py --seed-counts 1 2 4 8 16 --horizon 40
-    python studies/robust_design.py --quick --seeds 2
+    python studies/robust_design.py --quick --road-seeds 2
 
 Bad arguments give a one-line error on stderr and exit code 2.
 """
 
-import json
 import sys
 import time
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))  # studies/ is not a package
 import _cli  # noqa: E402
+import _report  # noqa: E402
 
 import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 
-from design.cost import DESIGN_VARIABLES, TABLE5_BOUNDS, Weights  # noqa: E402
-from design.optimize import agreement, run_es, run_ipopt  # noqa: E402
-from design.sweep import SweepScenario, robust_cost, robust_problem, sweep  # noqa: E402
+from design.cost import Weights  # noqa: E402
+from design.optimize import agreement, minimize  # noqa: E402
+from design.paper import DESIGN_VARIABLES, TABLE5_BOUNDS  # noqa: E402
+from design.problem import StationaryProblem  # noqa: E402
+from design.scenario import Scenario  # noqa: E402
+from design.sweep import robust_cost, robust_problem, sweep  # noqa: E402
+from models import twin  # noqa: E402
 from models.road import ISO8608_GD  # noqa: E402
 
 VARIABLES = list(DESIGN_VARIABLES)
@@ -74,8 +78,7 @@ def build_parser():
     p = _cli.Parser(
         prog="robust_design.py",
         description="Move the ES optimum of the twin-accumulator design with speed, road "
-                    "class and the number of road seeds; compare with the stationary optimum.",
-        epilog="Bad arguments give a one-line error and exit code 2.")
+                    "class and the number of road seeds; compare with the stationary optimum.")
     g = p.add_argument_group("roads")
     g.add_argument("--class", dest="road_class", choices=tuple(ISO8608_GD), type=str.upper,
                    default="D", metavar="{A..H}", help="ISO 8608 class of the base road")
@@ -89,7 +92,7 @@ def build_parser():
     g.add_argument("--cutoff", type=_cli.nonnegative_float, default=0.011,
                    help="spatial corner of the speed_cutoff series, cycles/m "
                         "(f0 = cutoff x speed; 0 skips the series)")
-    g.add_argument("--seeds", type=_cli.positive_int, default=None,
+    g.add_argument("--road-seeds", type=_cli.positive_int, default=None, metavar="K",
                    help="road seeds per point of the speed and class series (default 4)")
     g.add_argument("--seed-counts", type=_cli.positive_int, nargs="+", default=None,
                    help="numbers of seeds of the seeds series (default 1 2 4 8)")
@@ -105,20 +108,14 @@ def build_parser():
     g.add_argument("--mu", type=_cli.positive_int, default=None, help="ES parents (default 4)")
     g.add_argument("--lam", type=_cli.positive_int, default=None,
                    help="ES offspring (default 24)")
-    g.add_argument("--es-seed", type=_cli.nonnegative_int, default=1, help="seed of the ES")
+    g.add_argument("--seed", type=_cli.nonnegative_int, default=1, help="seed of the ES")
     g.add_argument("--tol", type=_cli.positive_float, default=0.02,
                    help="the optimum has stopped moving when successive optima differ by "
                         "less than this fraction of every bound range")
-    p.add_argument("--out-dir", default="results", metavar="DIR",
-                   help="folder of robust_design.csv, .png and .json")
+    _cli.add_output(p.add_argument_group("output"))
     p.add_argument("--quick", action="store_true",
                    help="smoke-test settings: 2 s horizon at 2 ms, 6 generations, short series")
     return p
-
-
-def main(argv=None):
-    """Run the command line ``argv`` (default ``sys.argv[1:]``); return the exit code."""
-    return _cli.run_main(build_parser(), _run, argv)
 
 
 def _pick(value, quick, name, default):
@@ -135,7 +132,7 @@ def _distance(a, b):
     return float(np.max(np.abs(_unit(a) - _unit(b))))
 
 
-def _run(args):
+def _run(args, argv):
     # ---- setup ----
     # The settings (--quick fills in what the command line leaves open) and
     # the output folder.
@@ -144,22 +141,18 @@ def _run(args):
     dt = _pick(args.dt, q, "dt", 1e-3)
     es = {"generations": _pick(args.generations, q, "generations", 50),
           "mu": _pick(args.mu, q, "mu", 4), "lam": _pick(args.lam, q, "lam", 24),
-          "seed": args.es_seed}
-    if not es["mu"] < es["lam"]:
-        raise _cli.UsageError(f"--mu {es['mu']} --lam {es['lam']}: the ES needs lam > mu")
+          "seed": args.seed}
+    _cli.check_es(es["mu"], es["lam"])
     counts = sorted(set(_pick(args.seed_counts, q, "seed_counts", [1, 2, 4, 8])))
-    n_seeds = _pick(args.seeds, q, "seeds", 4)
+    n_seeds = _pick(args.road_seeds, q, "seeds", 4)
     n_valid = _pick(args.validation_seeds, q, "validation_seeds", 8)
     speeds = list(dict.fromkeys(_pick(args.speeds, q, "speeds", [10.0, 20.0, 30.0])))
     classes = list(dict.fromkeys(_pick(args.classes, q, "classes", ["C", "D", "E"])))
-    out_dir = Path(args.out_dir)
-    if not out_dir.is_dir():
-        if args.out_dir == build_parser().get_default("out_dir"):
-            out_dir.mkdir(parents=True)
-        else:
-            raise _cli.UsageError(f"--out-dir {args.out_dir}: folder does not exist")
+    _cli.samples(horizon, dt)
+    out_dir = _cli.output_dir(args.out, default=Path(__file__).resolve().parents[1] / "results")
+    log = _cli.progress(args.quiet)
     csv, png, meta = (out_dir / f"robust_design.{ext}" for ext in ("csv", "png", "json"))
-    SweepScenario(horizon=horizon, dt=dt)  # validates horizon / dt before any work
+    Scenario(horizon=horizon, dt=dt)  # validates horizon / dt before any work
     weights = Weights()
 
     # The points of the four series: (series, class, speed, f0, number of seeds).
@@ -171,7 +164,7 @@ def _run(args):
     points += [("class", c, base_v, 0.0, n_seeds) for c in classes]
 
     def scenarios(c, v, f0, seeds):
-        return [SweepScenario("random", c, v, f0, s, horizon, dt) for s in seeds]
+        return [Scenario("random", c, v, f0, (s,), horizon, dt) for s in seeds]
 
     # ---- optimise ----
     # One ES run per distinct (road, seeds): the seed-mean problem, one
@@ -182,12 +175,16 @@ def _run(args):
         key = (c, v, f0, k)
         if key not in runs:
             problem = robust_problem(scenarios(c, v, f0, range(1, k + 1)), weights=weights)
-            row, _, _ = run_es(problem, **es)
+            row = _report.result_row(problem, minimize(problem, "es", **es))
             x = np.array([row[name] for name in VARIABLES])
             spread = problem.evaluate(x[None, :]).iloc[0]
             runs[key] = {"x": x, "row": row, "spread": spread}
-            print(f"ES {series:>12}: class {c}, {v:g} m/s, f0 {f0:.3g} Hz, {k} seed(s): "
-                  f"cost {row['cost']:.5f} in {row['seconds']:.1f} s", file=sys.stderr)
+            log(f"ES {series:>12}: class {c}, {v:g} m/s, f0 {f0:.3g} Hz, {k} seed(s): "
+                f"cost {row['cost']:.5f} in {row['seconds']:.1f} s")
+            if not np.isfinite(row["cost"]):
+                raise _cli.StudyError(f"no ES candidate has a finite cost on class {c} at "
+                                      f"{v:g} m/s ({row['n_failed']} of {row['nfev']} "
+                                      "failed): the simulations diverge; check --dt")
         r = runs[key]
         rows.append({"series": series, "method": "es", "road_class": c, "speed": v, "f0": f0,
                      "n_seeds": k, **{n: r["row"][n] for n in VARIABLES},
@@ -195,7 +192,7 @@ def _run(args):
                      "cost": r["row"]["cost"], "cost_std": float(r["spread"]["cost_std"]),
                      "cost_min": float(r["spread"]["cost_min"]),
                      "cost_max": float(r["spread"]["cost_max"]),
-                     "nfev": r["row"]["nfev"], "seconds": r["row"]["seconds"],
+                     "nfev": r["row"]["nfev"],
                      "message": r["row"]["message"],
                      "active_bounds": r["row"]["active_bounds"]})
     frame = pd.DataFrame(rows)
@@ -206,9 +203,9 @@ def _run(args):
     roads = list(dict.fromkeys((c, v, f0) for _, c, v, f0, _ in points))
     stat_rows, stat = [], {}
     for c, v, f0 in roads:
-        sp = SweepScenario("random", c, v, f0).problem(weights=weights, stationary=True)
-        ip, _ = run_ipopt(sp)
-        er, _, _ = run_es(sp, **es)
+        sp = StationaryProblem(twin(), Scenario("random", c, v, f0), weights=weights)
+        ip = _report.result_row(sp, minimize(sp, "ipopt"), "ipopt_stationary")
+        er = _report.result_row(sp, minimize(sp, "es", **es))
         stat[(c, v, f0)] = {"problem": sp, "x": np.array([ip[n] for n in VARIABLES]),
                             "cost": ip["cost"], "agreement": agreement(sp, ip, er)}
         for r in (ip, er):
@@ -219,7 +216,7 @@ def _run(args):
                               **{n: r[n] for n in VARIABLES},
                               **{f"s_{n}": s for n, s in zip(VARIABLES, _unit(x))},
                               "cost": r["cost"], "cost_stationary": r["cost"],
-                              "nfev": r["nfev"], "seconds": r["seconds"],
+                              "nfev": r["nfev"],
                               "message": r["message"], "active_bounds": r["active_bounds"]})
     X = frame[VARIABLES].to_numpy()
     keys = list(zip(frame.road_class, frame.speed, frame.f0))
@@ -262,10 +259,9 @@ def _run(args):
               "validation_seeds": list(range(VALIDATION_SEED0 + 1, VALIDATION_SEED0 + n_valid + 1)),
               "horizon": horizon, "dt": dt, "es": es, "tol": args.tol,
               "bounds": TABLE5_BOUNDS, "weights": weights.__dict__, "quick": q,
-              "files": {"csv": str(csv), "png": str(png), "json": str(meta)}}
-    meta.write_text(json.dumps(_cli.json_ready({"inputs": inputs, "findings": findings,
-                                                "seconds": seconds}),
-                               indent=2, allow_nan=False) + "\n")
+              "files": {"csv": csv.name, "png": png.name, "json": meta.name}}
+    _report.write_json(meta, {"inputs": inputs, "findings": findings})
+    timing = _report.write_timing(out_dir, "robust_design", seconds)
 
     print(f"twin-accumulator robust design: base road class {base_c}, {base_v:g} m/s; "
           f"{horizon:g} s at dt {dt:g} s; ES ({es['mu']}, {es['lam']}) x "
@@ -273,14 +269,14 @@ def _run(args):
     print()
     cols = ["series", "road_class", "speed", "f0", "n_seeds"] + VARIABLES + [
         "cost", "cost_std", "cost_valid", "cost_stationary", "distance_to_stationary"]
-    body = [[r["series"], r["road_class"], _cli.fmt(r["speed"], 3), _cli.fmt(r["f0"], 3),
-             str(r["n_seeds"])] + [_cli.fmt(r[v], 5) for v in VARIABLES]
-            + [_cli.fmt(r[c], 4) for c in cols[-5:]] for _, r in frame.iterrows()]
-    print(_cli.format_table(body, cols, "ll" + "r" * (len(cols) - 2)))
+    body = [[r["series"], r["road_class"], _report.fmt(r["speed"], 3), _report.fmt(r["f0"], 3),
+             str(r["n_seeds"])] + [_report.fmt(r[v], 5) for v in VARIABLES]
+            + [_report.fmt(r[c], 4) for c in cols[-5:]] for _, r in frame.iterrows()]
+    print(_report.format_table(body, cols, "ll" + "r" * (len(cols) - 2)))
     print()
     for line in findings["summary"]:
         print(line)
-    print(f"\nwrote {csv}, {png} and {meta}")
+    print(f"\nwrote {csv}, {png}, {meta} and {timing}")
     return 0
 
 
@@ -341,7 +337,8 @@ def _plot(frame, stat, findings, path, base_c, base_v, horizon, dt, cutoff):
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    colors = dict(zip(VARIABLES, ("tab:blue", "tab:orange", "tab:green", "tab:red")))
+    # the variables' own palette, apart from the systems' grey, blue and orange-red
+    colors = dict(zip(VARIABLES, ("#2a8a3a", "#8a3fb0", "#c9a100", "#17a2b8")))
     fig, axes = plt.subplots(2, 2, figsize=(11, 8.5))
     seeds = frame[frame.series == "seeds"].sort_values("n_seeds")
     base = stat[(base_c, base_v, 0.0)]
@@ -353,23 +350,24 @@ def _plot(frame, stat, findings, path, base_c, base_v, horizon, dt, cutoff):
     ax.set_xticks(seeds.n_seeds.to_numpy(), [str(k) for k in seeds.n_seeds])
     ax.set_ylim(-0.05, 1.05)
     ax.set_xlabel("road seeds averaged")
-    ax.set_ylabel("optimum, fraction of bound range")
+    ax.set_ylabel("optimum, fraction of bound range (-)")
     ax.set_title(f"ES optimum vs seeds (dotted: stationary optimum)\nclass {base_c}, "
                  f"{base_v:g} m/s, {horizon:g} s at {dt:g} s", fontsize="small")
     ax.legend(fontsize="small", ncol=2)
 
     ax = axes[0, 1]
     ax.errorbar(seeds.n_seeds, seeds.cost, yerr=seeds.cost_std, fmt="o-", capsize=3,
-                label="training seeds: mean +- std")
+                color="k", label="training seeds: mean +- std")
     if seeds.cost_valid.notna().any():
         ax.errorbar(seeds.n_seeds * 1.06, seeds.cost_valid, yerr=seeds.cost_valid_std,
-                    fmt="s--", capsize=3, label="held-out seeds: mean +- std")
-    ax.plot(seeds.n_seeds, seeds.cost_stationary, "^-", label="stationary cost of the optimum")
+                    fmt="s--", capsize=3, color="#8c6d3f", label="held-out seeds: mean +- std")
+    ax.plot(seeds.n_seeds, seeds.cost_stationary, "^-", color="0.55",
+            label="stationary cost of the optimum")
     ax.axhline(base["cost"], color="k", ls=":", lw=1, label="stationary optimum")
     ax.set_xscale("log", base=2)
     ax.set_xticks(seeds.n_seeds.to_numpy(), [str(k) for k in seeds.n_seeds])
     ax.set_xlabel("road seeds averaged")
-    ax.set_ylabel("normalised cost")
+    ax.set_ylabel("cost J (-)")
     ax.set_title("cost of the seed-mean optimum", fontsize="small")
     ax.legend(fontsize="small")
 
@@ -381,7 +379,7 @@ def _plot(frame, stat, findings, path, base_c, base_v, horizon, dt, cutoff):
                     label=n if series == "speed" else None)
     ax.set_ylim(-0.05, 1.05)
     ax.set_xlabel("speed (m/s)")
-    ax.set_ylabel("optimum, fraction of bound range")
+    ax.set_ylabel("optimum, fraction of bound range (-)")
     extra = f"; dashed: f0 = {cutoff:g} cycles/m x v" if cutoff > 0 else ""
     ax.set_title(f"ES optimum vs speed, class {base_c} (solid: f0 = 0{extra})",
                  fontsize="small")
@@ -395,16 +393,21 @@ def _plot(frame, stat, findings, path, base_c, base_v, horizon, dt, cutoff):
     ax.set_xticks(pos, list(grp.road_class))
     ax.set_ylim(-0.05, 1.05)
     ax.set_xlabel("ISO 8608 road class")
-    ax.set_ylabel("optimum, fraction of bound range")
+    ax.set_ylabel("optimum, fraction of bound range (-)")
     ax.set_title(f"ES optimum vs road class, {base_v:g} m/s", fontsize="small")
     ax.legend(fontsize="small", ncol=2)
     for ax in axes.flat:
         ax.grid(True, lw=0.3)
-    fig.suptitle("twin-accumulator robust design: " + findings["summary"][-1], fontsize="small")
+    import textwrap
+    fig.suptitle("\n".join(textwrap.wrap("twin-accumulator robust design: "
+                                          + findings["summary"][-1], 110)), fontsize="small")
     fig.tight_layout()
     fig.savefig(path, format="png", dpi=110)
     plt.close(fig)
 
+
+main = _cli.entry(build_parser, _run)
+"""``main(argv=None)``: run the command line ``argv``; return the exit code."""
 
 if __name__ == "__main__":
     sys.exit(main())

@@ -10,7 +10,7 @@ for the paper's own cost and tunes them by the same weighted cost the twin
 was optimised with:
 
 1. the twin-accumulator network ``(c1, k1, c2, k2)`` is optimised first on
-   each road by the evolution strategy (design.scenarios.twin_problem, Table 5
+   each road by the evolution strategy (design.paper.twin_problem, Table 5
    bounds, seeded), so the study is self-contained; ``--twin-from-results``
    reads the ``es`` rows of ``optimize_random.csv`` / ``optimize_step.csv`` in
    ``--out`` instead (written by optimize_random.py / optimize_step.py, which
@@ -18,7 +18,7 @@ was optimised with:
 2. on that twin the paper's Table 8 gains are evaluated (rows
    ``paper_random``, ``paper_step``) and ``(kp, ki)`` are tuned within
    ``0 <= kp <= 1000`` kg and ``0 <= ki <= 10000`` N s/m
-   (design.scenarios.PI_BOUNDS: kp is an added body mass in kg, ki a skyhook
+   (design.paper.PI_BOUNDS: kp is an added body mass in kg, ki a skyhook
    damping in N s/m, see models.active) by the ES (``es_random``,
    ``es_step``) and by IPOPT on the multiple-shooting NLP of the same
    simulated cost (``ipopt_random``, ``ipopt_step``), both started from the
@@ -43,11 +43,12 @@ Outputs in ``--out`` (default ``results/``): ``tune_pi.csv`` (rows
 ``paper_random``, ``paper_step``, ``es_random``, ``ipopt_random``,
 ``ipopt_stationary_random``, ``es_step``, ``ipopt_step``; columns
 ``method, kp, ki, cost, acc_rms, acc_wk_rms, dtl_rms, sws_rms, fa_rms,
-fa_peak``, then ``power_mean, nfev, seconds, c1, k1, c2, k2`` (the twin
+fa_peak``, then ``power_mean, nfev, c1, k1, c2, k2`` (the twin
 used) and ``road, fmax, nit, success, message, active_bounds,
 stationary_cost``), ``tune_pi_table.md`` (Table 8 with our columns, the
 criteria, the ES/IPOPT verdicts) and ``tune_pi_inputs.json`` (every input,
-the twin optimisation, the passive references, the verdicts, the wall time).
+the twin optimisation, the passive references, the verdicts); the wall time
+is in ``tune_pi_timing.json``.
 
 Examples, from the project root::
 
@@ -59,7 +60,6 @@ Examples, from the project root::
 Bad arguments give a one-line error on stderr and exit code 2.
 """
 
-import json
 import math
 import sys
 import time
@@ -67,17 +67,19 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))  # studies/ is not a package
 import _cli  # noqa: E402
+import _report  # noqa: E402
 
 import casadi as ca  # noqa: E402
 import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 
-from design.cost import DESIGN_VARIABLES, TABLE5_BOUNDS, Weights  # noqa: E402
-from design.optimize import ES_DEFAULTS, agreement, run_es, run_ipopt  # noqa: E402
-from design.scenarios import (PAPER_TABLES, PI_BOUNDS, Scenario, pi_problem,  # noqa: E402
-                              twin_problem)
+from design.optimize import ES_DEFAULTS, agreement, minimize  # noqa: E402
+from design.paper import (DESIGN_VARIABLES, PAPER_TABLES, PI_BOUNDS, TABLE5_BOUNDS,  # noqa: E402
+                          pi_problem, twin_problem)
+from design.problem import StationaryProblem, TimeDomainProblem  # noqa: E402
+from design.scenario import Scenario  # noqa: E402
 from models import ActiveParameters, TwinParameters, active_pi  # noqa: E402
-from models.road import RandomRoad, StepRoad, time_grid  # noqa: E402
+from models.road import RandomRoad, StepRoad  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 DEFAULT_OUT = "results"
@@ -85,7 +87,7 @@ DEFAULT_OUT = "results"
 
 ROADS = ("random", "step")
 GAINS = ("kp", "ki")
-UNITS = {"kp": "kg", "ki": "N s/m", "c1": "N s/m", "k1": "N/m", "c2": "N s/m", "k2": "N/m"}
+UNITS = _report.UNITS
 _T8 = PAPER_TABLES["table8_pi"]
 PAPER_INITIAL = {g: float(_T8[g][0]) for g in GAINS}
 """Table 8, initial gains (kp = 0, ki = 1)."""
@@ -96,18 +98,11 @@ PAPER_GAINS = {"random": {g: float(_T8[g][1]) for g in GAINS},
 COLUMNS = ("method", "kp", "ki", "cost", "acc_rms", "acc_wk_rms", "dtl_rms", "sws_rms",
            "fa_rms", "fa_peak")
 """The leading columns of ``tune_pi.csv``, in this order."""
-EXTRA = ("power_mean", "nfev", "seconds", *DESIGN_VARIABLES, "road", "fmax", "nit",
+EXTRA = ("power_mean", "nfev", *DESIGN_VARIABLES, "road", "fmax", "nit",
          "success", "message", "active_bounds", "stationary_cost")
 """The further columns, in this order."""
-CRITERIA = {  # criterion: (unit, meaning), in report order
-    "acc_wk_rms": ("m/s^2", "body acceleration RMS, ISO 2631-1 Wk weighted"),
-    "acc_rms": ("m/s^2", "body acceleration RMS, unweighted"),
-    "dtl_rms": ("N", "dynamic tire load RMS"),
-    "sws_rms": ("m", "suspension working space (travel) RMS"),
-    "fa_rms": ("N", "actuator force RMS"),
-    "fa_peak": ("N", "actuator force peak |Fa|"),
-    "power_mean": ("W", "mean actuator power Fa (vs - vu) (< 0: dissipated)"),
-}
+CRITERIA = ("acc_wk_rms", "acc_rms", "dtl_rms", "sws_rms", "fa_rms", "fa_peak", "power_mean")
+"""The criteria of the Markdown table, in its order."""
 
 PAPER = {"generations": ES_DEFAULTS["generations"], "mu": ES_DEFAULTS["mu"],
          "lam": ES_DEFAULTS["lam"], "shooting": 20,
@@ -127,8 +122,7 @@ def build_parser():
         prog="tune_pi.py",
         description="Tune the PI gains (kp, ki) of the active twin-accumulator suspension "
                     "on the paper's cost (Table 8) with the ES and IPOPT, on the "
-                    "ES-optimised twin of each road.",
-        epilog="Bad arguments give a one-line error and exit code 2.")
+                    "ES-optimised twin of each road.")
     g = p.add_argument_group("roads (paper section 4)")
     g.add_argument("--road-seed", type=_cli.nonnegative_int, default=1,
                    help="seed of the ISO 8608 class-D random road (20 m/s, f0 = 0)")
@@ -170,21 +164,13 @@ def build_parser():
                    help="actuator force limit |Fa| <= F, N (default: no limit); makes the "
                         "loop nonlinear: ES only, IPOPT skipped")
     g = p.add_argument_group("output")
-    g.add_argument("--out", metavar="DIR", default=None,
-                   help=f"folder of the output files (default: {DEFAULT_OUT}/ of the project)")
+    _cli.add_output(g)
     g.add_argument("--quick", action="store_true",
                    help=f"short smoke run: defaults --generations {QUICK['generations']}, "
                         f"--mu {QUICK['mu']}, --lam {QUICK['lam']}, --shooting "
                         f"{QUICK['shooting']}, horizons {QUICK['horizon']['random']:g} s "
                         f"random / {QUICK['horizon']['step']:g} s step; explicit flags win")
     return p
-
-
-def _samples(horizon, dt, flag):
-    try:
-        return time_grid(dt, horizon).size - 1  # the road's own grid check
-    except ValueError as exc:
-        raise _cli.UsageError(f"{flag}: {exc}") from exc
 
 
 def resolve(args):
@@ -204,31 +190,20 @@ def resolve(args):
          "shooting": pick("shooting"), "hessian": args.hessian, "max_iter": args.max_iter,
          "road_seed": args.road_seed, "fmax": args.fmax, "quick": args.quick,
          "twin_from_results": args.twin_from_results}
-    if not s["mu"] < s["lam"]:
-        raise _cli.UsageError(f"--lam {s['lam']} must be > --mu {s['mu']}: (mu, lambda) "
-                              "selection needs more offspring than parents")
-    if args.sigma0 > 0.5:
-        raise _cli.UsageError(f"--sigma0 {args.sigma0:g}: the step size is a fraction of the "
-                              "bound range and is capped at 0.5; choose 0 < sigma0 <= 0.5")
+    _cli.check_es(s["mu"], s["lam"], args.sigma0)
     s["horizon"] = {
         "random": args.horizon_random if args.horizon_random is not None
         else base["horizon"]["random"],
         "step": args.horizon_step if args.horizon_step is not None else base["horizon"]["step"]}
-    s["n"] = {road: _samples(s["horizon"][road], s["dt"], f"--horizon-{road}")
+    s["n"] = {road: _cli.samples(s["horizon"][road], s["dt"], f"--horizon-{road}")
               for road in ROADS}
-    step_time = StepRoad().time
-    if s["horizon"]["step"] <= step_time + s["dt"]:
-        raise _cli.UsageError(f"--horizon-step {s['horizon']['step']:g} s must extend beyond "
-                              f"the step at {step_time:g} s (the passive reference would be "
-                              "at rest and the cost undefined)")
+    step = StepRoad()
+    _cli.check_step(step.height, step.time, s["horizon"]["step"], s["dt"])
     for road in ROADS:
         if s["n"][road] % s["shooting"]:
             raise _cli.UsageError(f"--shooting {s['shooting']} must divide the "
                                   f"{s['n'][road]} samples of the {road} road (horizon/dt)")
-    out = Path(args.out) if args.out is not None else ROOT / DEFAULT_OUT
-    if out.exists() and not out.is_dir():
-        raise _cli.UsageError(f"--out {args.out}: exists and is not a folder")
-    s["out"] = out
+    s["out"] = out = _cli.output_dir(args.out, default=ROOT / DEFAULT_OUT)
     s["twins"] = ({road: twin_from_results(out, road) for road in ROADS}
                   if args.twin_from_results else None)
     return s
@@ -251,12 +226,7 @@ def twin_from_results(out, road):
     return {v: float(rows.iloc[0][v]) for v in DESIGN_VARIABLES}
 
 
-def _fmt(value, digits=6):
-    if value is None or (isinstance(value, float) and math.isnan(value)):
-        return "-"
-    if isinstance(value, (bool, np.bool_, str)):
-        return str(value)
-    return _cli.fmt(float(value), digits)
+_fmt = _report.cell
 
 
 # ---------------------------------------------------------------- the study
@@ -275,8 +245,8 @@ class RoadStudy:
 
     def __init__(self, road, settings, log=print):
         self.road, self.s, self.log = road, settings, log
-        self.scenario = Scenario(road, horizon=settings["horizon"][road], dt=settings["dt"],
-                                 seeds=(settings["road_seed"],))
+        self.scenario = Scenario(road, seeds=(settings["road_seed"],),
+                                 horizon=settings["horizon"][road], dt=settings["dt"])
         self.x_paper = np.array([PAPER_GAINS[road][g] for g in GAINS], float)
         self.twin = None
         self.twin_info = {}
@@ -296,13 +266,14 @@ class RoadStudy:
         self.log(f"[{self.road}] twin-accumulator network: ({s['mu']}, {s['lam']})-ES, "
                  f"{s['generations']} generations, seed {s['seed']}, from Table 3, "
                  "Table 5 bounds")
-        row, hist, res = run_es(problem, generations=s["generations"], mu=s["mu"],
-                                lam=s["lam"], sigma0=s["sigma0"], seed=s["seed"],
-                                callback=self._progress(f"[{self.road}] twin es"))
+        res = minimize(problem, "es", generations=s["generations"], mu=s["mu"],
+                       lam=s["lam"], sigma0=s["sigma0"], seed=s["seed"],
+                       callback=self._progress(f"[{self.road}] twin es"))
+        row = _report.result_row(problem, res)
         self.twin = {v: float(row[v]) for v in DESIGN_VARIABLES}
         self.twin_info = {"source": "evolution strategy (this study)",
                           **{k: row[k] for k in ("cost", "acc_rms", "acc_wk_rms", "dtl_rms",
-                                                 "sws_rms", "nfev", "nit", "seconds",
+                                                 "sws_rms", "nfev", "nit",
                                                  "success", "message", "active_bounds")},
                           **self.twin}
         self.log(f"[{self.road}] twin optimum: cost {row['cost']:.6f}, "
@@ -326,9 +297,10 @@ class RoadStudy:
         if s["fmax"] is None:
             self.problem = pi_problem(self.scenario, twin, N=s["shooting"])
         else:
-            params = ActiveParameters(**twin.as_dict(), fmax=s["fmax"])
-            self.problem = self.scenario.problem(active_pi(saturated=True), GAINS, PI_BOUNDS,
-                                                 params, Weights(), N=s["shooting"])
+            params = ActiveParameters.from_twin(twin, fmax=s["fmax"])
+            self.problem = TimeDomainProblem(active_pi(saturated=True), self.scenario,
+                                             variables=GAINS, bounds=PI_BOUNDS, params=params,
+                                             N=s["shooting"])
         self.params = self.problem.params
 
     def row(self, x, method, **extra):
@@ -361,9 +333,10 @@ class RoadStudy:
         self.log(f"[{self.road}] PI gains: ({s['mu']}, {s['lam']})-ES, {s['generations']} "
                  f"generations, seed {s['seed']}, from kp = {self.x_paper[0]:g}, "
                  f"ki = {self.x_paper[1]:g}")
-        row, hist, res = run_es(self.problem, generations=s["generations"], mu=s["mu"],
-                                lam=s["lam"], sigma0=s["sigma0"], seed=s["seed"],
-                                x0=self.x_paper, callback=self._progress(f"[{self.road}] pi es"))
+        res = minimize(self.problem, "es", x0=self.x_paper, generations=s["generations"],
+                       mu=s["mu"], lam=s["lam"], sigma0=s["sigma0"], seed=s["seed"],
+                       callback=self._progress(f"[{self.road}] pi es"))
+        row = _report.result_row(self.problem, res)
         return self.row(res.x, f"es_{self.road}", nfev=row["nfev"], seconds=row["seconds"],
                         nit=row["nit"], success=row["success"], message=row["message"],
                         active_bounds=row["active_bounds"])
@@ -372,8 +345,8 @@ class RoadStudy:
         """IPOPT from the paper's gains, time domain or stationary; None if it raised."""
         s = self.s
         if stationary:
-            problem = self.scenario.stationary(active_pi("skyhook"), GAINS,
-                                               PI_BOUNDS, self.params, Weights())
+            problem = StationaryProblem(active_pi("skyhook"), self.scenario, variables=GAINS,
+                                        bounds=PI_BOUNDS, params=self.params)
             method, what = f"ipopt_stationary_{self.road}", "the stationary cost (skyhook form)"
         else:
             problem = self.problem
@@ -382,8 +355,9 @@ class RoadStudy:
         self.log(f"[{self.road}] PI gains: IPOPT on {what}, {s['hessian']} Hessian, from "
                  f"kp = {self.x_paper[0]:g}, ki = {self.x_paper[1]:g}")
         try:
-            own, res = run_ipopt(problem, x0=self.x_paper, hessian=s["hessian"],
-                                 max_iter=s["max_iter"])
+            res = minimize(problem, "ipopt", x0=self.x_paper, hessian=s["hessian"],
+                           max_iter=s["max_iter"])
+            own = _report.result_row(problem, res)
         except RuntimeError as exc:  # a CasADi failure: report it, keep the study
             self.log(f"  IPOPT ({method}) failed: {_cli.one_line(exc)}")
             return None
@@ -399,8 +373,8 @@ class RoadStudy:
 
 
 def table(rows):
-    """Rows as a DataFrame, the required columns first."""
-    frame = pd.DataFrame(rows)
+    """Rows as a DataFrame, the required columns first (timings go to the timing JSON)."""
+    frame = pd.DataFrame(rows).drop(columns="seconds", errors="ignore")
     cols = [c for c in COLUMNS + EXTRA if c in frame]
     return frame[cols + [c for c in frame if c not in cols]]
 
@@ -436,7 +410,7 @@ def bound_notes(rows):
     return notes
 
 
-def markdown(rows, extra_rows, verdicts, notes, settings, scenario_text, wall):
+def markdown(rows, extra_rows, verdicts, notes, settings, scenario_text):
     """The Table 8-like Markdown report."""
     by = {r["method"]: r for r in rows}
     cols = [("paper_random", "paper tuned, random"), ("paper_step", "paper tuned, step"),
@@ -472,7 +446,7 @@ def markdown(rows, extra_rows, verdicts, notes, settings, scenario_text, wall):
               "acc_wk_rms, each criterion normalised by the passive car of Table 3 on the "
               "same road (J(passive) = 1). Every row is evaluated on the same simulated cost "
               "of its road; the stationary optimum's own objective is in the CSV column "
-              "stationary_cost. Bounds (design.scenarios.PI_BOUNDS): "
+              "stationary_cost. Bounds (design.paper.PI_BOUNDS): "
               f"{PI_BOUNDS['kp'][0]:g} <= kp <= {PI_BOUNDS['kp'][1]:g} kg, "
               f"{PI_BOUNDS['ki'][0]:g} <= ki <= {PI_BOUNDS['ki'][1]:g} N s/m.", "",
               "## Agreement (cost within 1e-3 relative, gains within 1 % of each bound range)",
@@ -480,11 +454,11 @@ def markdown(rows, extra_rows, verdicts, notes, settings, scenario_text, wall):
     if not verdicts:
         lines.append("- not checked: IPOPT was not run")
     for v in verdicts:
-        mark = ("AGREE" if v["agree"] else "DISAGREE") if v["kind"] == "check" else "info"
+        mark = _report.verdict_mark(v)
         lines.append(f"- **{v['road']}: {v['a']} vs {v['b']}: {mark}**: {v['verdict']}")
     if notes:
         lines += ["", "## Notes", ""] + [f"- {n}" for n in notes]
-    lines += ["", f"Wall time of the study: {wall:.1f} s.", ""]
+    lines += [""]
     return "\n".join(lines)
 
 
@@ -493,11 +467,11 @@ def print_report(rows, verdicts, notes, paths, wall):
     print()
     heads = ("method", "kp", "ki", "cost", "acc_wk_rms", "dtl_rms", "sws_rms", "fa_rms",
              "fa_peak", "power_mean")
-    print(_cli.format_table([[r["method"]] + [_fmt(r[h]) for h in heads[1:]] for r in rows],
+    print(_report.format_table([[r["method"]] + [_fmt(r[h]) for h in heads[1:]] for r in rows],
                             heads))
     print()
     for v in verdicts:
-        mark = ("AGREE" if v["agree"] else "DISAGREE") if v["kind"] == "check" else "info"
+        mark = _report.verdict_mark(v)
         print(f"{v['road']}: {v['a']} vs {v['b']}: {mark}: {v['verdict']}")
     for n in notes:
         print(f"note: {n}")
@@ -506,12 +480,6 @@ def print_report(rows, verdicts, notes, paths, wall):
 
 
 # ---------------------------------------------------------------- main
-
-def main(argv=None):
-    """Run the command line ``argv`` (default ``sys.argv[1:]``); return the exit code."""
-    argv = sys.argv[1:] if argv is None else list(argv)
-    return _cli.run_main(build_parser(), lambda args: _run(args, argv), argv)
-
 
 def _run(args, argv):
     t_start = time.perf_counter()
@@ -525,13 +493,14 @@ def _run(args, argv):
                      f"{s['horizon']['random']:g} s; step of {step.height:g} m at "
                      f"{step.time:g} s, {s['horizon']['step']:g} s; dt = {s['dt']:g} s, "
                      "from rest, RK4.")
-    print("PI tuning of the active twin-accumulator suspension. " + scenario_text)
+    log = _cli.progress(args.quiet)
+    log("PI tuning of the active twin-accumulator suspension. " + scenario_text)
     notes = []
     if s["fmax"] is not None:
         notes.append(f"actuator limit |Fa| <= {s['fmax']:g} N: the loop is nonlinear "
                      "(models.active_pi(saturated=True)), so only the ES tunes it; the "
                      "IPOPT rows (shooting NLP and stationary cost) are skipped")
-    studies = {r: RoadStudy(r, s) for r in ROADS}
+    studies = {r: RoadStudy(r, s, log=log) for r in ROADS}
 
     # ---- the twin network ----
     # Optimised by the ES on each road (or read from the optimize studies).
@@ -573,9 +542,8 @@ def _run(args, argv):
                          f"(kp = {paper['kp']:g}, ki = {paper['ki']:g}: J = "
                          f"{paper['cost']:.4f})")
     wall = time.perf_counter() - t_start
-    md = markdown(rows, extra_rows, verdicts, notes, s, scenario_text, wall)
+    md = markdown(rows, extra_rows, verdicts, notes, s, scenario_text)
     out = s["out"]
-    out.mkdir(parents=True, exist_ok=True)
     paths = {"results": out / "tune_pi.csv", "table": out / "tune_pi_table.md",
              "inputs": out / "tune_pi_inputs.json"}
     table(rows).to_csv(paths["results"], index=False)
@@ -608,17 +576,25 @@ def _run(args, argv):
                                      ("acc_rms", "acc_wk_rms", "dtl_rms", "sws_rms")}
                               for name, st in studies.items()},
         "uncontrolled_twin": extra_rows,
-        "verdicts": verdicts, "notes": notes, "versions": _cli.versions(), "seconds": wall,
+        "verdicts": verdicts, "notes": notes, "versions": _report.versions(),
     }
-    paths["inputs"].write_text(json.dumps(_cli.json_ready(record), indent=2, allow_nan=False)
-                               + "\n")
+    _report.write_json(paths["inputs"], record)
+    paths["timing"] = _report.write_timing(out, "tune_pi", wall, methods={
+        r["method"]: r.get("seconds") for r in rows})
     print_report(rows, verdicts, notes, paths, wall)
     bad = [r["method"] for r in rows if not math.isfinite(r["cost"])]
+    if len(bad) == len(rows):
+        raise _cli.StudyError("no tuned or paper gains have a finite cost: the simulations "
+                              "diverge; check --dt and the horizons")
     if bad:
-        print(f"tune_pi.py: warning: non-finite cost for {', '.join(bad)}", file=sys.stderr)
+        print(f"tune_pi.py: warning: non-finite cost for {len(bad)} of {len(rows)} rows "
+              f"({', '.join(bad)})", file=sys.stderr)
         return 1
     return 0
 
+
+main = _cli.entry(build_parser, _run)
+"""``main(argv=None)``: run the command line ``argv``; return the exit code."""
 
 if __name__ == "__main__":
     sys.exit(main())
