@@ -33,7 +33,7 @@ import numpy as np
 import pandas as pd
 
 from .moes import minimize_moes
-from .nlp import _pick, _scale, _scaled_parameters, symbolic_criteria
+from .nlp import _pick, _scale, scaled_parameters, symbolic_criteria
 from .pareto import epsilon_front, nondominated
 
 __all__ = ["ipopt_front", "es_front", "front", "check_objectives", "with_goal", "FRONT_METHODS"]
@@ -76,7 +76,7 @@ def _rows(problem, X, method, objectives, extra=None):
 
 
 def _nlp(problem, x0):
-    s, p = _scaled_parameters(problem)
+    s, p = scaled_parameters(problem)
     x0 = problem.check_start(problem.x0 if x0 is None else x0)
     sym = symbolic_criteria(problem, p, x0)
     ns = len(problem.variables)

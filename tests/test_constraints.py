@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from design.design_criteria import NOT_DIFFERENTIABLE, QUANTITIES
-from design.nlp import _scaled_parameters, symbolic_criteria
+from design.nlp import scaled_parameters, symbolic_criteria
 from design.optimize import agreement, minimize
 from design.paper import RANDOM, TABLE5_BOUNDS, twin_problem
 from models.parameters import GRAVITY
@@ -52,7 +52,7 @@ def test_design_quantities_are_criteria_with_closed_forms():
 def test_symbolic_quantities_match_numeric_and_finite_differences():
     import casadi as ca
     p = twin_problem(RANDOM, stationary=True)
-    s, full = _scaled_parameters(p)
+    s, full = scaled_parameters(p)
     sym = symbolic_criteria(p, full, p.x0)
     names = [n for n in QUANTITIES if n not in NOT_DIFFERENTIABLE]
     assert not set(NOT_DIFFERENTIABLE) & set(sym.criteria)
