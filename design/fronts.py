@@ -141,8 +141,12 @@ def ipopt_front(problem, objectives, points=30, x0=None, warm_start=True, verbos
     ns = len(problem.variables)
 
     def trace(n, g_, lbg_, ubg_, start, eps_=None):
-        fr = epsilon_front(f[0], f[1], z, eps=eps_, points=n, g=g_, lbg=lbg_ or None, ubg=ubg_ or None,
-                           s0=start, lbs=lbz, ubs=ubz, warm_start=warm_start, verbose=verbose)
+        try:
+            fr = epsilon_front(f[0], f[1], z, eps=eps_, points=n, g=g_, lbg=lbg_ or None,
+                               ubg=ubg_ or None, s0=start, lbs=lbz, ubs=ubz,
+                               warm_start=warm_start, verbose=verbose)
+        except RuntimeError as err:
+            _infeasible(problem, x0, err)
         Z = fr[[f"s{i}" for i in range(ns)]].to_numpy()
         return fr, Z
 
@@ -184,6 +188,19 @@ def ipopt_front(problem, objectives, points=30, x0=None, warm_start=True, verbos
     out = pd.concat(frames, ignore_index=True)
     out.attrs["objectives"] = objectives
     return out
+
+
+def _infeasible(problem, x0, err):
+    """Raise the reason a front has no end: infeasible constraints, or the solver's own."""
+    from .optimize import minimize
+    if not problem.constraints:
+        raise err
+    r = minimize(problem, "ipopt", x0=x0)
+    if r.feasible:
+        raise err
+    raise ValueError(f"infeasible: no design within the bounds meets "
+                     f"{', '.join(c.label for c in problem.constraints)}; the smallest "
+                     f"violation found is {r.max_violation:.6g}") from None
 
 
 def with_goal(problem, objective, constraints):

@@ -51,6 +51,7 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parent))  # studies/ is not a package
 import _cli  # noqa: E402
 import _design_flags  # noqa: E402
+import _report  # noqa: E402
 import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 
@@ -104,10 +105,6 @@ def build_parser():
     return p
 
 
-def main(argv=None):
-    """Run the command line ``argv`` (default ``sys.argv[1:]``); return the exit code."""
-    argv = sys.argv[1:] if argv is None else list(argv)
-    return _cli.run_main(build_parser(), lambda args: run(args, argv), argv)
 
 
 def best_of(problem, starts):
@@ -190,16 +187,15 @@ def run(args, argv):
     bounds = _design_flags.bounds_from(args, VARIABLES, active_on_twin(twin().defaults),
                                        {**TABLE5_BOUNDS, **WIDE_BOUNDS, **PI_BOUNDS})
     extra = tuple(args.constraints)
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
+    out = _cli.output_dir(args.out)
     inputs = {"study": "codesign.py", "argv": list(argv),
               "roads": [{"class": c, "speed": v, "f0": f0} for c, v, f0 in roads],
               "bounds": {v: list(b) for v, b in bounds.items()}, "objective": args.objective,
               "constraints": [c.label for c in extra], "sws_rms_limit": args.sws_rms,
               "fa_rms_limit": args.fa_rms, "evaluator": "stationary (Lyapunov), IPOPT",
               "model": "active_pi(skyhook) on the twin accumulator",
-              "versions": _cli.versions()}
-    (out / "codesign_inputs.json").write_text(json.dumps(_cli.json_ready(inputs), indent=2,
+              "versions": _report.versions()}
+    (out / "codesign_inputs.json").write_text(json.dumps(_report.json_ready(inputs), indent=2,
                                                          allow_nan=False) + "\n")
     # ---- design ----
     rows, timing = [], {}
@@ -223,6 +219,8 @@ def run(args, argv):
               f"codesign_timing.json ({timing['total_seconds']:.1f} s)")
     return 0
 
+
+main = _cli.entry(build_parser, run)
 
 if __name__ == "__main__":
     sys.exit(main())

@@ -52,6 +52,7 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parent))  # studies/ is not a package
 import _cli  # noqa: E402
 import _design_flags  # noqa: E402
+import _report  # noqa: E402
 import numpy as np  # noqa: E402
 
 from design.fronts import check_objectives, es_front, ipopt_front, with_goal  # noqa: E402
@@ -113,10 +114,6 @@ def build_parser():
     return p
 
 
-def main(argv=None):
-    """Run the command line ``argv`` (default ``sys.argv[1:]``); return the exit code."""
-    argv = sys.argv[1:] if argv is None else list(argv)
-    return _cli.run_main(build_parser(), lambda args: run(args, argv), argv)
 
 
 def paper_twin():
@@ -220,8 +217,7 @@ def run(args, argv):
         raise _cli.UsageError("three objectives in the time domain: use --method es")
     colour = objectives[2] if len(objectives) == 3 else (
         "sws_rms" if "sws_rms" not in objectives else "cost")
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
+    out = _cli.output_dir(args.out)
     stem = f"pareto_{args.model}"
     inputs = {"study": "pareto.py", "argv": list(argv), "model": args.model,
               "model_name": problem.model.name, "variables": list(problem.variables),
@@ -234,10 +230,10 @@ def run(args, argv):
                                           "f0": args.f0},
               "params": problem.params.as_dict(), "weights": problem.weights.__dict__
               if hasattr(problem.weights, "__dict__") else str(problem.weights),
-              "versions": _cli.versions()}
+              "versions": _report.versions()}
     if args.evaluator == "time":
         inputs.update(horizon=args.horizon, dt=args.dt, shooting=args.shooting, road_seed=1)
-    (out / f"{stem}_inputs.json").write_text(json.dumps(_cli.json_ready(inputs), indent=2,
+    (out / f"{stem}_inputs.json").write_text(json.dumps(_report.json_ready(inputs), indent=2,
                                                         allow_nan=False) + "\n")
 
     # ---- fronts ----
@@ -307,15 +303,17 @@ def run(args, argv):
                   f"{objectives[1]} {f[objectives[1]].min():.6g} .. "
                   f"{f[objectives[1]].max():.6g}")
         pct = lambda g: "nan" if not math.isfinite(g) else f"{100 * g:.2f} %"  # noqa: E731
-        rows = [[n, _cli.fmt(r[objectives[0]]), _cli.fmt(r[objectives[1]]),
-                 _cli.fmt(r["cost"]), pct(r["gap"]), pct(r[f"gap_{objectives[1]}"])]
+        rows = [[n, _report.fmt(r[objectives[0]]), _report.fmt(r[objectives[1]]),
+                 _report.fmt(r["cost"]), pct(r["gap"]), pct(r[f"gap_{objectives[1]}"])]
                 for n, r in dframe.set_index("design").iterrows()]
-        print(_cli.format_table(rows, ["design", objectives[0], objectives[1], "cost",
+        print(_report.format_table(rows, ["design", objectives[0], objectives[1], "cost",
                                        f"{objectives[0]} gap", f"{objectives[1]} gap"]))
         print(f"wrote {out / stem}.csv, _designs.csv, .png, _inputs.json, _timing.json "
               f"({timing['total_seconds']:.1f} s)")
     return 0
 
+
+main = _cli.entry(build_parser, run)
 
 if __name__ == "__main__":
     sys.exit(main())
