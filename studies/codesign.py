@@ -20,16 +20,19 @@ space of the passive car of Table 3 on the same road (``sws_rms <=
 passive``): no design may need more rattle space than the car it replaces;
 the force limit is the RMS actuator force of the sequential design on that
 road (``fa_rms <= sequential``): the co-design may not buy its gain with a
-bigger actuator. ``--sws-rms`` and ``--fa-rms`` set the limits in m and N
-instead; ``--constraint`` adds more (to both designs). Every design is the
+bigger actuator; the static sag is at most the Table 3 twin's (0.3924 m,
+a static stiffness of 7500 N/m): without it both designs run to the softest
+springs of the box and the car sits a metre low. ``--sws-rms``, ``--fa-rms``
+and ``--sag`` set the limits in m, N and m instead; ``--constraint`` adds more (to both designs). Every design is the
 exact stationary optimum (Lyapunov equation, IPOPT, ``active_pi("skyhook")``);
 the simultaneous design is solved from the sequential design and from
 Table 3 and the better feasible one kept.
 
 Outputs in ``--out`` (default ``results/``): ``codesign.csv`` (rows
 ``sequential``, ``simultaneous`` for each road: the six variables, every
-criterion, the limits, the constraint values, the multipliers of the active
-constraints, ``gain``, the relative fall of the objective from sequential to
+criterion, the limits, the constraint values, ``multiplier[<criterion>]``
+(IPOPT's: the fall of the objective per unit relaxation of that limit),
+``gain``, the relative fall of the objective from sequential to
 simultaneous), ``codesign.md`` (a short table), ``codesign_inputs.json`` and
 ``codesign_timing.json``.
 
@@ -98,6 +101,8 @@ def build_parser():
                    help="travel limit, m (default: the Table 3 passive car's on each road)")
     p.add_argument("--fa-rms", type=_cli.positive_float, metavar="N",
                    help="actuator-force limit, N (default: the sequential design's on each road)")
+    p.add_argument("--sag", type=_cli.positive_float, metavar="M",
+                   help="static-sag limit, m (default: the Table 3 twin's, 0.3924 m)")
     _design_flags.add(p)
     p.add_argument("--out", default="results", help="output folder")
     p.add_argument("--quick", action="store_true", help="one road (smoke test)")
@@ -121,6 +126,10 @@ def design_road(road, args, bounds, extra):
                                                   bounds={"c1": (1.0, 1e5)}).evaluate(
         ref.p()[[ref.parameters.index("c1")]][None, :])["sws_rms"].iloc[0]
     travel = Constraint("sws_rms", "<=", float(sws_limit))
+    sag = args.sag or StationaryProblem(twin(), road, variables=("c1",),
+                                        bounds={"c1": (1.0, 1e5)}).evaluate(
+        twin().p()[[twin().parameters.index("c1")]][None, :])["static_sag"].iloc[0]
+    extra = (Constraint("static_sag", "<=", float(sag)), *extra)
     # (1) the strut on the passive twin
     strut = StationaryProblem(twin(), road, variables=DESIGN_VARIABLES, bounds=bounds,
                               objective=args.objective, constraints=(travel, *extra))
@@ -151,8 +160,8 @@ def design_road(road, args, bounds, extra):
                                 for c in both.constraints),
                    success=bool(res.success))
         sens = res.sensitivities
-        for c in both.constraints:
-            row[f"multiplier[{c.label}]"] = float(sens.get(c.label, np.nan))
+        for c in both.constraints:   # objective fall per unit relaxation (nan: not imposed)
+            row[f"multiplier[{c.criterion}]"] = float(sens.get(c.label, np.nan))
         rows.append(row)
     gain = (rows[0]["objective"] - rows[1]["objective"]) / rows[0]["objective"]
     for r in rows:
