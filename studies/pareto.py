@@ -21,7 +21,10 @@ constraints are evaluated on the same criteria, and their distance to the
 front is measured: ``gap`` is how much lower the first objective is on the
 front at the design's value of the second (interpolated along the IPOPT
 front, or the ES front without IPOPT; a design beyond the front's end is
-compared with that end): 0 on the front, 0.05 when the front is 5 % better;
+compared with that end): 0 on the front, 0.05 when the front is 5 % better
+(the front is interpolated linearly between its points, so on a convex front
+a design on it can show a small negative gap of the order of the
+interpolation error, larger with fewer ``--points``);
 ``gap_<second>`` the same for the second objective at the design's first.
 
 Outputs in ``--out`` (default ``results/``): ``pareto_<model>.csv`` (one row
@@ -131,7 +134,7 @@ def setup(args):
         designs = {"table3": params, "table6": paper_twin(),
                    "table7": params.replace(**{k: float(v[1]) for k, v in TABLE7.items()})}
     else:
-        model = active_pi("skyhook" if args.evaluator == "stationary" else "direct")
+        model = active_pi("skyhook") if args.evaluator == "stationary" else active_pi()
         params = active_on_twin(paper_twin())
         designs = {"table8_random": params.replace(kp=float(TABLE8["kp"][1]),
                                                    ki=float(TABLE8["ki"][1]))}
@@ -172,6 +175,13 @@ def gap(front, objectives, row, swap=False):
     return (float(row[a]) - float(np.interp(v, x, y))) / float(row[a])
 
 
+def label(name):
+    """An axis label: the criterion and its unit."""
+    from design.design_criteria import UNITS
+    unit = _report.MEANING.get(name, (UNITS.get(name, ""),))[0]
+    return f"{name} ({unit})" if unit and unit != "-" else name
+
+
 def plot(path, front, designs, objectives, colour, title):
     import matplotlib
     matplotlib.use("Agg")
@@ -193,11 +203,11 @@ def plot(path, front, designs, objectives, colour, title):
                    facecolors="none" if marker == "s" else "red", edgecolors="red")
         ax.annotate(name, (r[b], r[a]), textcoords="offset points", xytext=(5, 4), fontsize=8)
     if sc is not None:
-        fig.colorbar(sc, ax=ax, label=colour)
-    ax.set_xlabel(b)
-    ax.set_ylabel(a)
+        fig.colorbar(sc, ax=ax, label=label(colour))
+    ax.set_xlabel(label(b))
+    ax.set_ylabel(label(a))
     ax.set_title(title, fontsize=9)
-    ax.legend(fontsize=8, loc="upper right")
+    ax.legend(fontsize=8, loc="best")
     ax.grid(alpha=0.3)
     fig.tight_layout()
     fig.savefig(path, dpi=120, metadata={"Software": None})
