@@ -25,8 +25,8 @@ or simulated), so ``tire_load_margin >= 0`` is the constraint
 
 Numerically (:meth:`QuantityCriteria.evaluate`) the differentiable
 quantities and the system matrix :math:`A` come from one CasADi Function
-mapped over the batch, and the modes from :func:`numpy.linalg.eig` per
-design, classified as in :func:`design.quantities.modes`. Symbolically
+mapped over the batch, and the modes from :func:`numpy.linalg.eig` on the
+stack of matrices, classified as in :func:`design.quantities.modes`. Symbolically
 (:meth:`QuantityCriteria.symbolic`) only the differentiable ones exist:
 an eigenvalue is not a smooth function of the design where two of them
 cross or a pair turns real (an overdamped mode has no frequency), so
@@ -122,10 +122,10 @@ class QuantityCriteria:
         cols = {n: out[i].reshape(-1) for i, n in enumerate(_SMOOTH)}
         load = out[4].reshape(-1)
         A = out[5].T.reshape(k, nx, nx, order="F") if k else np.empty((0, nx, nx))
-        modes = [self._modes(a) for a in A]
+        modes = self._modes(A)
         frame = pd.DataFrame({n: cols[n] for n in ("static_stiffness", "static_sag")})
         for n in ("body_frequency", "body_damping", "wheel_frequency", "wheel_damping"):
-            frame[n] = [m[n] for m in modes]
+            frame[n] = modes[n]
         for n in ("body_frequency_undamped", "wheel_frequency_undamped"):
             frame[n] = cols[n]
         dtl = (np.full(k, np.nan) if dtl_rms is None
@@ -134,23 +134,36 @@ class QuantityCriteria:
         return frame
 
     def _modes(self, A):
-        """Body and wheel-hop modes of one system matrix (rule of design.quantities.modes)."""
-        out = {"body_frequency": math.nan, "body_damping": math.nan,
-               "wheel_frequency": math.nan, "wheel_damping": math.nan}
-        if not np.all(np.isfinite(A)):
+        """Body and wheel-hop modes of system matrices ``A`` ``(k, nx, nx)``.
+
+        The rule of :func:`design.quantities.modes`, vectorised: of the
+        eigenvalues with positive imaginary part, a pair whose eigenvector
+        moves the body more than the wheel is a body mode, else a wheel-hop
+        mode; of several of one kind, the one with the largest share of its
+        mass's motion (the first on a tie).
+        """
+        k = len(A)
+        out = {n: np.full(k, np.nan) for n in ("body_frequency", "body_damping",
+                                              "wheel_frequency", "wheel_damping")}
+        ok = np.all(np.isfinite(A.reshape(k, -1)), axis=1) if k else np.zeros(0, bool)
+        if not ok.any():
             return out
-        lam, V = np.linalg.eig(A)
+        lam, V = np.linalg.eig(A[ok])
         ixs, ixu = self.model.states.index("xs"), self.model.states.index("xu")
-        best = {"body": -1.0, "wheel": -1.0}
-        for j in np.flatnonzero(lam.imag > 0):
-            body = abs(V[ixs, j]) > abs(V[ixu, j])
-            key = "body" if body else "wheel"
-            share = abs(V[ixs if body else ixu, j]) / (abs(V[ixs, j]) + abs(V[ixu, j]))
-            if share > best[key]:
-                best[key] = share
-                w = abs(lam[j])
-                out[f"{key}_frequency"] = w / (2 * math.pi)
-                out[f"{key}_damping"] = -lam[j].real / w
+        vs, vu = np.abs(V[:, ixs, :]), np.abs(V[:, ixu, :])
+        pos = lam.imag > 0
+        body = vs > vu
+        w = np.abs(lam)
+        rows = np.arange(len(lam))
+        for key, kind, share in (("body", body, vs / (vs + vu)),
+                                 ("wheel", ~body, vu / (vs + vu))):
+            score = np.where(pos & kind, share, -1.0)
+            j = np.argmax(score, axis=1)
+            found = score[rows, j] > -1.0
+            f = np.where(found, w[rows, j] / (2 * math.pi), np.nan)
+            z = np.where(found, -lam[rows, j].real / w[rows, j], np.nan)
+            out[f"{key}_frequency"][ok] = f
+            out[f"{key}_damping"][ok] = z
         return out
 
     def symbolic(self, p, dtl_rms=None):

@@ -49,6 +49,20 @@ def test_design_quantities_are_criteria_with_closed_forms():
             assert fr[k].iloc[i] == pytest.approx(m[k], rel=1e-10)
 
 
+def test_an_overdamped_mode_has_no_frequency():
+    """A strong skyhook (ki = 5000 N s/m) overdamps the body: no complex pair, nan."""
+    from design.paper import TABLE6, pi_problem
+    from design.quantities import modes
+    p = pi_problem(RANDOM, {k: v[1] for k, v in TABLE6.items()}, stationary=True)
+    X = np.array([[0.0, 5000.0], [0.0, 50.0]])
+    fr = p.evaluate(X)
+    for i, P in enumerate(p.full(X)):
+        m = modes(p.model, P)
+        for k in ("body_frequency", "body_damping", "wheel_frequency", "wheel_damping"):
+            assert fr[k].iloc[i] == pytest.approx(m[k], rel=1e-10, nan_ok=True)
+    assert math.isnan(fr["body_frequency"].iloc[0]) and fr["body_frequency"].iloc[1] > 0
+
+
 def test_symbolic_quantities_match_numeric_and_finite_differences():
     import casadi as ca
     p = twin_problem(RANDOM, stationary=True)
