@@ -20,6 +20,13 @@ This module holds what the two scripts share, in the order they use it:
   the text report;
 * :func:`run`: the whole flow after each study's own setup (its road).
 
+The goal flags of ``_design_flags`` (``--bounds NAME=LO:HI``, ``--objective
+NAME``, ``--constraint NAME<=VALUE``) set the problem every row is solved
+under (ES, IPOPT, stationary IPOPT); the results CSV then has ``objective``
+(the value minimised), ``max_violation`` (the largest constraint violation,
+criterion units) and ``multiplier[<constraint>]`` (IPOPT rows: the fall of
+the objective per unit relaxation of the limit; nan for the other rows).
+
 Every row is evaluated by the same time-domain problem (the same road
 realisations, the same passive reference), so the ``cost`` column of every
 row is the same function of the design; the stationary optimum is evaluated
@@ -37,6 +44,7 @@ import numpy as np
 import pandas as pd
 
 import _cli
+import _design_flags
 import _report
 
 from design.cost import Weights
@@ -57,7 +65,7 @@ UNITS = _report.UNITS
 CRITERIA = ("acc_wk_rms", "acc_rms", "dtl_rms", "sws_rms")
 """The criteria of the Markdown table, in its order."""
 COLUMNS = ("method", *VARIABLES, "cost", "acc_rms", "acc_wk_rms", "dtl_rms", "sws_rms",
-           "nfev")
+           "nfev", "objective", "max_violation")
 """The leading columns of the results CSV, in this order."""
 EXTRA = ("nit", "success", "message", "active_bounds", "generations", "sigma_final",
          "n_failed", "max_gap", "cost_stationary")
@@ -93,6 +101,7 @@ def add_arguments(p):
                    help="weights of ACC, DTL and SWS")
     g.add_argument("--acc", choices=("acc_wk", "acc"), default="acc_wk",
                    help="ACC measure: ISO 2631-1 Wk weighted (paper 6.1) or unweighted RMS")
+    _design_flags.add(g)
     g.add_argument("--fix", type=_cli.param_assignment, action="append", default=[],
                    metavar="NAME=VALUE",
                    help="hold a design variable (c1, k1, c2, k2) at VALUE within its "
@@ -157,15 +166,17 @@ def resolve(args, kind):
         s["weights"] = Weights(*args.weights, measure=args.acc)
     except ValueError as exc:
         raise _cli.UsageError(f"--weights: {_cli.one_line(exc)}") from None
+    s["bounds"] = _design_flags.bounds_from(args, VARIABLES, TwinParameters(), TABLE5_BOUNDS)
+    s["objective"], s["constraints"] = args.objective, tuple(args.constraints)
     fixed = dict(args.fix)
     unknown = sorted(set(fixed) - set(VARIABLES))
     if unknown:
         raise _cli.UsageError(f"--fix: unknown design variable(s) {', '.join(unknown)}; "
                               f"choose from {', '.join(VARIABLES)}")
     for name, value in fixed.items():
-        lo, hi = TABLE5_BOUNDS[name]
+        lo, hi = s["bounds"][name]
         if not lo <= value <= hi:
-            raise _cli.UsageError(f"--fix {name}={value:g}: outside the Table 5 bounds "
+            raise _cli.UsageError(f"--fix {name}={value:g}: outside the bounds "
                                   f"[{lo:g}, {hi:g}] {UNITS[name]}")
     if len(fixed) == len(VARIABLES):
         raise _cli.UsageError("--fix: every design variable is fixed, nothing to optimise")
@@ -178,18 +189,22 @@ def inputs_record(script, argv, args, settings, scenario_info):
     """Every input of the run as a JSON-ready dict (no machine paths)."""
     from design.jit import compiler
     flags = vars(args).copy()
+    flags["constraints"] = [c.label for c in args.constraints]
     return _report.json_ready({
         "script": script,
         "argv": list(argv),
         "flags": flags,
-        "resolved": {k: v for k, v in settings.items() if k not in ("weights", "out")},
+        "resolved": {k: v for k, v in settings.items()
+                     if k not in ("weights", "out", "bounds", "constraints")},
+        "objective": settings["objective"],
+        "constraints": [c.label for c in settings["constraints"]],
         "es": {"seed": settings["seed"], "runs": settings["budgets"], "mu": settings["mu"],
                "lam": settings["lam"], "sigma0": settings["sigma0"],
                "start": "Table 3 design (with --fix applied)"},
         "scenario": scenario_info,
         "weights": {"acc": settings["weights"].acc, "dtl": settings["weights"].dtl,
                     "sws": settings["weights"].sws, "acc_measure": settings["weights"].measure},
-        "bounds": {k: list(v) for k, v in TABLE5_BOUNDS.items()},
+        "bounds": {k: list(v) for k, v in settings["bounds"].items()},
         "fixed": settings["fixed"],
         "model": {"name": "twin", "table3": TwinParameters().as_dict()},
         "reference": {"name": "passive", "table3": {k: v for k, v in TwinParameters()
@@ -271,7 +286,9 @@ class Study:
         # The problem of all four variables evaluates any full design (initial,
         # paper); the optimisers search the free ones (the same problem if
         # nothing is fixed: same roads, same reference, same cost).
-        kw = dict(bounds=TABLE5_BOUNDS, weights=weights)
+        # every row (ES, IPOPT, stationary IPOPT) under the same objective and constraints
+        kw = dict(bounds=settings["bounds"], weights=weights, objective=settings["objective"],
+                  constraints=settings["constraints"])
         self.full = TimeDomainProblem(model, scenario, variables=VARIABLES, N=N, **kw)
         self.problem = (self.full if not fixed else TimeDomainProblem(
             model, scenario, variables=self.free, params=self.params, N=N, **kw))
@@ -290,9 +307,14 @@ class Study:
         return np.array([d.get(v, self.fixed.get(v)) for v in VARIABLES], float)
 
     def _finish(self, row):
-        """Row with all four variables, the stationary cost, ordered columns."""
+        """Row with all four variables, the objective and the largest constraint
+        violation (on the study's problem), the stationary cost, ordered columns."""
         for v, value in self.fixed.items():
             row[v] = value
+        at = self.full.evaluate(np.array([[row[v] for v in VARIABLES]], float)).iloc[0]
+        row["objective"], row["max_violation"] = float(at["objective"]), float(at["max_violation"])
+        for c in self.full.constraints:
+            row.setdefault(f"multiplier[{c.label}]", math.nan)
         if self.stationary_full is not None:
             x = np.array([row[v] for v in VARIABLES], float)
             row.setdefault("cost_stationary", float(self.stationary_full(x[None, :])[0]))
@@ -369,6 +391,8 @@ class Study:
         for k in ("nfev", "nit", "seconds", "success", "message", "active_bounds", "max_gap"):
             if k in own:
                 row[k] = own[k]
+        for c in problem.constraints:   # objective fall per unit relaxation of the limit
+            row[f"multiplier[{c.label}]"] = float(res.sensitivities.get(c.label, math.nan))
         if stationary:
             row["cost_stationary"] = float(problem(x[None, :])[0])
         self.log(f"  {res.message} after {res.nit} iterations, {res.seconds:.1f} s: cost "
@@ -396,7 +420,8 @@ class Study:
             above its higher end, relative; > 0 means two separate valleys),
             ``alone`` ({variable: relative change}).
         """
-        lo, hi = (a, b) if a["cost"] <= b["cost"] else (b, a)
+        key = "objective" if "objective" in a and "objective" in b else "cost"
+        lo, hi = (a, b) if a[key] <= b[key] else (b, a)
         xl = np.array([lo[v] for v in VARIABLES], float)
         xh = np.array([hi[v] for v in VARIABLES], float)
         j = VARIABLES.index(variable)

@@ -114,3 +114,38 @@ def test_codesign_bad_road_and_constraint(tmp_path):
     assert r.returncode == 2 and "CLASS:SPEED" in r.stderr
     r = run("codesign.py", "--quick", "--out", str(tmp_path), "--constraint", "fa_rms<=")
     assert r.returncode == 2 and "limit of fa_rms is missing" in r.stderr
+
+
+def test_optimize_random_under_an_objective_and_a_constraint(tmp_path):
+    """Every row solved and reported under the same objective and constraint."""
+    import optimize_random
+    limit = 0.02
+    assert optimize_random.main(["--quick", "--quiet", "--out", str(tmp_path),
+                                 "--objective", "acc_wk_rms", "--constraint",
+                                 f"sws_rms<={limit}", "--bounds", "c1=300:5000",
+                                 "--bounds", "c2=300:5000"]) == 0
+    fr = pd.read_csv(tmp_path / "optimize_random.csv").set_index("method")
+    np.testing.assert_allclose(fr["objective"], fr["acc_wk_rms"], rtol=1e-12)
+    np.testing.assert_allclose(fr["max_violation"], np.maximum(fr["sws_rms"] - limit, 0),
+                               atol=1e-12)
+    label = f"multiplier[sws_rms <= {limit:g}]"
+    for m in ("ipopt", "ipopt_from_es"):              # the travel limit binds: lam > 0
+        assert fr.loc[m, "sws_rms"] == pytest.approx(limit, rel=1e-6)
+        assert fr.loc[m, label] > 0
+    assert fr.loc["es", "max_violation"] == 0 and np.isnan(fr.loc["es", label])
+    assert np.all(fr.loc[["es", "ipopt"], "c1"] < 900)   # the wider box is used
+    assert fr.loc["ipopt", "objective"] <= fr.loc["es", "objective"] * (1 + 1e-9)
+
+
+@pytest.mark.parametrize("script", ["optimize_random.py", "optimize_step.py"])
+@pytest.mark.parametrize("args, words", [
+    (["--constraint", "sws<="], "limit of sws is missing"),
+    (["--constraint", "sws_rms<=nan"], "must be finite"),
+    (["--bounds", "k1=-1:100"], "k1"),
+    (["--objective", "bogus"], "not a criterion"),
+])
+def test_optimisation_studies_refuse_bad_goal_flags(script, args, words, tmp_path):
+    r = run(script, "--quick", "--quiet", "--no-ipopt", "--out", str(tmp_path), *args)
+    assert r.returncode == 2, r.stderr
+    lines = r.stderr.strip().splitlines()
+    assert len(lines) == 1 and words in lines[0]
