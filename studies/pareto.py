@@ -35,6 +35,11 @@ weighted-cost optimum with their ``gap``), ``pareto_<model>.png`` (the
 front, the third objective or ``sws_rms`` as colour, the designs marked),
 ``pareto_<model>_inputs.json`` and ``pareto_<model>_timing.json``.
 
+Runtimes on the 2-core machine: the default (twin, stationary, 30 IPOPT
+points, population 40 for 100 generations) about 10 s; ``--evaluator
+time`` (5 s road at 2 ms, 10 shooting intervals) about 3.5 s per IPOPT point
+(one ``minimize`` per limit) and under a second for 20 ES generations.
+
 Examples, from the project root::
 
     python studies/pareto.py

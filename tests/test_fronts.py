@@ -79,3 +79,18 @@ def test_time_domain_front_of_the_twin_on_a_short_road():
     assert fr["dtl_rms"].iloc[-1] == pytest.approx(dtl_min, rel=1e-5)
     es, _ = es_front(p, ("acc_wk_rms", "dtl_rms"), mu=8, generations=3)
     assert len(es) >= 1 and es["feasible"].all()
+
+
+def test_three_objective_es_front_against_the_ipopt_grid():
+    """MOES on (acc, dtl, sws) of the passive car: feasible, mutually non-dominated,
+    on or above the closed-form (acc, dtl) surface, and no IPOPT grid point beats
+    an ES point by more than 0.5 % in every objective."""
+    p = problem()
+    objs = ("acc_rms", "dtl_rms", "sws_rms")
+    es, _ = es_front(p, objs, mu=40, generations=60, seed=1)
+    ip = ipopt_front(p, objs, points=25)
+    assert es["feasible"].all() and ip["success"].all()
+    F, G = es[list(objs)].to_numpy(), ip[list(objs)].to_numpy()
+    assert not any(dominates(a, b) for a in F for b in F)
+    assert front_distance(F[:, :2], *CAR, surface=True).min() > -1e-9
+    assert not any(np.all(g * 1.005 < f) for g in G for f in F)
