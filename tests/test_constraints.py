@@ -146,7 +146,7 @@ def test_time_domain_constrained_nlp_from_the_quadratures():
                                       constraints=[("sws_rms", "<=", lim + d)]), "ipopt",
                          x0=r.x).fun for d in (h, -h))
     assert r.sensitivities[f"sws_rms <= {lim:g}"] == pytest.approx(-(up - down) / (2 * h),
-                                                                  rel=1e-2)
+                                                                  rel=1e-4)
 
 
 def test_tire_load_margin_constraint_is_the_three_sigma_rule():
