@@ -51,6 +51,7 @@ Examples, from the project root::
 Bad arguments give a one-line error on stderr and exit code 2.
 """
 
+import argparse
 import json
 import math
 import sys
@@ -83,6 +84,16 @@ DEFAULT_BOUNDS = {**TABLE5_BOUNDS, **WIDE_BOUNDS, **PI_BOUNDS}
 FLOAT = "%.10g"
 
 
+def at_least(low):
+    """An argparse type: an integer >= `low`."""
+    def check(text):
+        value = _cli.positive_int(text)
+        if value < low:
+            raise argparse.ArgumentTypeError(f"must be an integer >= {low}, got {text!r}")
+        return value
+    return check
+
+
 def build_parser():
     """The command-line parser."""
     p = _cli.Parser(prog="pareto.py", description=__doc__.splitlines()[0],
@@ -100,12 +111,12 @@ def build_parser():
     p.add_argument("--evaluator", choices=("stationary", "time"), default="stationary",
                    help="exact stationary criteria, or simulations on a road realisation")
     p.add_argument("--method", choices=("ipopt", "es", "both"), default="both")
-    p.add_argument("--points", type=_cli.positive_int, default=30,
-                   help="points of the IPOPT front")
-    p.add_argument("--population", type=_cli.positive_int, default=40,
-                   help="population of the evolutionary front")
-    p.add_argument("--generations", type=_cli.positive_int, default=100,
-                   help="generations of the evolutionary front")
+    p.add_argument("--points", type=at_least(2), default=None,
+                   help="points of the IPOPT front (default 30, --quick 5)")
+    p.add_argument("--population", type=at_least(4), default=None,
+                   help="population of the evolutionary front (default 40, --quick 12)")
+    p.add_argument("--generations", type=_cli.positive_int, default=None,
+                   help="generations of the evolutionary front (default 100, --quick 8)")
     p.add_argument("--seed", type=int, default=1, help="seed of the evolutionary front")
     g = p.add_argument_group("random road (ISO 8608, paper eq. 10)")
     _cli.add_random_road(g)
@@ -222,10 +233,13 @@ def plot(path, front, designs, objectives, colour, title):
 def run(args, argv):
     t_all = time.perf_counter()
     # ---- setup ----
-    if args.quick:
-        args.points, args.population, args.generations = 5, 12, 8
-        if args.evaluator == "time":
-            args.horizon, args.shooting, args.points = min(args.horizon, 0.5), 5, 3
+    quick = args.quick   # explicit flags win over the --quick defaults
+    pick = lambda name, full, small: (getattr(args, name) if getattr(args, name) is not None  # noqa: E731
+                                      else (small if quick else full))
+    args.points = pick("points", 30, 3 if args.evaluator == "time" else 5)
+    args.population, args.generations = pick("population", 40, 12), pick("generations", 100, 8)
+    if quick and args.evaluator == "time":
+        args.horizon, args.shooting = min(args.horizon, 0.5), 5
     problem, paper_designs, kw = setup(args)
     objectives = check_objectives(problem, args.objectives)
     if args.method != "es" and args.evaluator == "time" and len(objectives) == 3:

@@ -95,6 +95,9 @@ def run(script, *args):
     (["--bounds", "c1=-100:300"], "c1"),
     (["--bounds", "kp=0:1"], "kp is not a design variable"),
     (["--vars", "c9"], "c9"),
+    (["--points", "1"], "must be an integer >= 2"),
+    (["--objectives", "acc_wk_rms"], "give two or three"),
+    (["--objectives", "acc_wk_rms", "body_damping", "--method", "ipopt"], "not differentiable"),
 ])
 def test_bad_flags_one_line_exit_2(args, words, tmp_path):
     r = run("pareto.py", "--quick", "--out", str(tmp_path), *args)
