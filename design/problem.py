@@ -409,16 +409,27 @@ class Problem:
 
     # --------------------------------------------------------------- evaluation
 
-    def _criteria(self, X, P):
-        """Subclass hook: (DataFrame of ``cost`` and criteria, list of failure reasons)."""
+    def _criteria(self, X, P, needed=None):
+        """Subclass hook: (DataFrame of ``cost`` and criteria, list of failure
+        reasons); ``needed`` (a set of criteria names, or None for all) lets
+        an evaluator compute less."""
         raise NotImplementedError
 
-    def evaluate(self, X):
+    def goal_criteria(self):
+        """The criteria the objective and the constraints read (a set)."""
+        names = set(self.weights.keys) if self.objective == "cost" else {self.objective}
+        return names | {c.criterion for c in self.constraints}
+
+    def evaluate(self, X, needed=None):
         """Criteria of designs ``X`` (physical units), one row per design.
 
         Parameters
         ----------
         X : array_like, shape (k, n_var)
+        needed : set of str, optional
+            Criteria the caller needs (None: all). The objective, the
+            constraints and ``cost`` are always there; other columns may be
+            left out (``__call__`` asks for :meth:`goal_criteria` only).
 
         Returns
         -------
@@ -430,10 +441,13 @@ class Problem:
         """
         X = np.atleast_2d(np.asarray(X, float))
         P = self.full(X)
-        crit, failure = self._criteria(X, P)
+        if needed is not None:
+            needed = set(needed) | self.goal_criteria()
+        crit, failure = self._criteria(X, P, needed)
         out = pd.DataFrame({v: X[:, j] for j, v in enumerate(self.variables)})
         out = pd.concat([out, crit.reset_index(drop=True)], axis=1)
-        if self.quantities is not None and not set(QUANTITIES) <= set(out.columns):
+        if self.quantities is not None and not set(QUANTITIES) <= set(out.columns) and (
+                needed is None or needed & set(QUANTITIES)):
             dtl = out["dtl_rms"].to_numpy(float) if "dtl_rms" in out else None
             q = self.quantities.evaluate(P, dtl)
             out = pd.concat([out, q[[c for c in q.columns if c not in out]]], axis=1)
@@ -461,7 +475,7 @@ class Problem:
         ----------
         X : array_like, shape (k, n_var)
         """
-        return self.evaluate(X)["objective"].to_numpy()
+        return self.evaluate(X, needed=self.goal_criteria())["objective"].to_numpy()
 
     def symbolic(self, p, x0):
         """The criteria as CasADi expressions of the full parameter vector ``p``.
@@ -556,29 +570,42 @@ class TimeDomainProblem(Problem):
         return (("cost",) + _criterion_names(self.evaluator.model.outputs)
                 + self._quantity_names())
 
-    def _rows(self, P):
-        per_road = [self.evaluator.run_batch(r, P, self.window, self.threads)
+    def _rows(self, P, needed=None):
+        """Criteria rows (mean over the roads) and the unstable flags."""
+        names = _criterion_names(self.evaluator.model.outputs)
+        ask = list(names) if needed is None else \
+            [c for c in names if c in needed or c in self.weights.keys]
+        per_road = [self.evaluator.run_batch(r, P, self.window, self.threads,
+                                             needed=ask + ["unstable"])
                     for r in self.roads]
-        rows = []
+        rows, unstable = [], []
         for i in range(P.shape[0]):
-            crits = [c[i] for c in per_road]
+            crits = [dict(c[i]) for c in per_road]
+            unstable.append(any(c.pop("unstable") for c in crits))
             row = {"cost": float(np.mean([self.cost_from(c, ref) for c, ref
                                           in zip(crits, self.reference)]))}
             for key in crits[0]:
                 row[key] = float(np.mean([c[key] for c in crits]))
             rows.append(row)
-        return rows
+        return rows, unstable
 
-    def _criteria(self, X, P):
+    def _unstable(self):
+        ev = self.evaluator
+        return (f"the {ev.integrator} step with dt = {ev.dt:g} s (M = {ev.M}) is unstable "
+                "for this design (or the design itself is): use a smaller dt or more "
+                "substeps M")
+
+    def _criteria(self, X, P, needed=None):
         try:
-            rows = self._rows(P)
-            failure = [""] * len(rows)
+            rows, unstable = self._rows(P, needed)
+            failure = [self._unstable() if u else "" for u in unstable]
         except _FAILURES:  # find the design(s) responsible, one by one
             rows, failure = [], []
             for p in P:
                 try:
-                    rows.extend(self._rows(p[None, :]))
-                    failure.append("")
+                    r, u = self._rows(p[None, :], needed)
+                    rows.extend(r)
+                    failure.append(self._unstable() if u[0] else "")
                 except _FAILURES as err:
                     rows.append({"cost": math.inf})
                     failure.append(_reason(err))
@@ -669,16 +696,12 @@ class StationaryProblem(Problem):
         return (("cost",) + tuple(f"{o}_rms" for o in self.evaluator.outputs) + ("sws_rms",)
                 + self._quantity_names())
 
-    def _criteria(self, X, P):
-        rows, failure = [], []
-        for p in P:
-            try:
-                crit = self.evaluator.criteria(p)
-                reason = ""
-            except _FAILURES as err:
-                crit, reason = {}, _reason(err)
-            rows.append({"cost": self.cost_from(crit, self.reference), **crit})
-            failure.append(reason)
+    def _criteria(self, X, P, needed=None):
+        frame = self.evaluator.criteria_batch(P)  # inf and the reason for a refused row
+        failure = frame.pop("failure").tolist()
+        frame = frame.drop(columns="max_real")
+        rows = [{"cost": self.cost_from(crit, self.reference), **crit}
+                for crit in frame.to_dict("records")]
         return _frame(rows), failure
 
     def symbolic(self, p, x0):
@@ -754,8 +777,8 @@ class MeanProblem(Problem):
         return MeanProblem([p.fix(**values) for p in self.problems], self.names,
                            self.objective, self.constraints)
 
-    def _criteria(self, X, P):
-        frames = [p.evaluate(X) for p in self.problems]
+    def _criteria(self, X, P, needed=None):
+        frames = [p.evaluate(X, needed) for p in self.problems]
         costs = np.column_stack([f["cost"].to_numpy(float) for f in frames])
         out = pd.DataFrame(index=range(len(X)))
         with np.errstate(invalid="ignore"):

@@ -22,7 +22,11 @@ input, never an absolute promise:
 
 Writes ``results/benchmark.csv`` (and prints the table) and
 ``results/benchmark_inputs.json`` (the inputs and the machine: CPU model,
-cores, load average). ``--quick`` shrinks
+cores, load average), then runs ``benchmark_nonlinear.py`` (the nonlinear
+strut against numpy RK4 and ``scipy.integrate.solve_ivp``, and a
+50-generation ES on it) and ``benchmark_pareto.py`` (the IPOPT and
+evolutionary Pareto fronts), which write tables of their own, unless
+``--core-only``. ``--quick`` shrinks
 every case for the test. The peers need the test extra (scipy) and the Dask
 row the dask extra: ``pip install ".[test,dask]"``.
 """
@@ -215,6 +219,9 @@ def build_parser():
                         help="designs of the sweep benchmark")
     parser.add_argument("--quick", action="store_true", help="tiny cases (for the test)")
     parser.add_argument("--out", default="results", help="output folder")
+    parser.add_argument("--core-only", action="store_true",
+                        help="skip the nonlinear strut's and the Pareto fronts' benchmarks "
+                             "(benchmark_nonlinear.py, benchmark_pareto.py)")
     return parser
 
 
@@ -336,6 +343,17 @@ def run(args):
             "quick": args.quick}
     (out / "benchmark_inputs.json").write_text(json.dumps(info, indent=2) + "\n")
     print(f"\nwrote {out / 'benchmark.csv'}")
+
+    # ---- the nonlinear strut and the Pareto fronts: tables of their own ----
+    if not args.core_only:
+        import benchmark_nonlinear
+        import benchmark_pareto
+        extra = ["--out", str(out)] + (["--quick"] if args.quick else [])
+        for part in (benchmark_nonlinear, benchmark_pareto):
+            print(f"\n---- {Path(part.__file__).name} ----", flush=True)
+            code = part.main(extra)
+            if code:
+                return code
     return 0
 
 

@@ -60,9 +60,8 @@ import pandas as pd  # noqa: E402
 
 from design.optimize import minimize  # noqa: E402
 from design.paper import DESIGN_VARIABLES, PI_BOUNDS, PI_VARIABLES, TABLE5_BOUNDS  # noqa: E402
-from design.paper import active_on_twin  # noqa: E402
 from design.problem import Constraint, StationaryProblem  # noqa: E402
-from models import active_pi, passive, twin  # noqa: E402
+from models import ActiveParameters, active_pi, passive, twin  # noqa: E402
 from models.road import ISO8608_GD, RandomRoad  # noqa: E402
 
 VARIABLES = DESIGN_VARIABLES + PI_VARIABLES
@@ -135,7 +134,7 @@ def design_road(road, args, bounds, extra):
                               objective=args.objective, constraints=(travel, *extra))
     r1 = best_of(strut, [strut.x0])
     # (2) the gains on that strut
-    base = active_on_twin(twin().defaults.replace(**r1.design))
+    base = ActiveParameters.from_twin(twin().defaults.replace(**r1.design))
     gains = StationaryProblem(active_pi("skyhook"), road, variables=PI_VARIABLES, bounds=bounds,
                               params=base, objective=args.objective,
                               constraints=(travel, *extra))
@@ -144,7 +143,7 @@ def design_road(road, args, bounds, extra):
     fa_limit = args.fa_rms if args.fa_rms is not None else float(r2.criteria["fa_rms"])
     force = Constraint("fa_rms", "<=", float(fa_limit))
     both = StationaryProblem(active_pi("skyhook"), road, variables=VARIABLES, bounds=bounds,
-                             params=active_on_twin(twin().defaults), objective=args.objective,
+                             params=ActiveParameters.from_twin(twin().defaults), objective=args.objective,
                              constraints=(travel, force, *extra))
     r3 = best_of(both, [seq, both.x0])
     rows = []
@@ -193,7 +192,7 @@ def run(args, argv):
     roads = args.roads or [("D", 20.0, 0.0), ("D", 20.0, 0.5)]
     if args.quick:
         roads = roads[:1]
-    bounds = _design_flags.bounds_from(args, VARIABLES, active_on_twin(twin().defaults),
+    bounds = _design_flags.bounds_from(args, VARIABLES, ActiveParameters.from_twin(twin().defaults),
                                        {**TABLE5_BOUNDS, **WIDE_BOUNDS, **PI_BOUNDS})
     extra = tuple(args.constraints)
     out = _cli.output_dir(args.out)

@@ -66,11 +66,10 @@ import numpy as np  # noqa: E402
 
 from design.fronts import check_objectives, es_front, ipopt_front, with_goal  # noqa: E402
 from design.optimize import minimize  # noqa: E402
-from design.paper import (PI_BOUNDS, TABLE5_BOUNDS, TABLE6, TABLE7, TABLE8,  # noqa: E402
-                          active_on_twin)
+from design.paper import PI_BOUNDS, TABLE5_BOUNDS, TABLE6, TABLE7, TABLE8  # noqa: E402
 from design.problem import StationaryProblem, TimeDomainProblem  # noqa: E402
 from design.scenario import Scenario  # noqa: E402
-from models import active_pi, passive, twin  # noqa: E402
+from models import ActiveParameters, active_pi, passive, twin  # noqa: E402
 from models.road import RandomRoad  # noqa: E402
 
 MODELS = ("passive", "twin", "active")
@@ -151,7 +150,7 @@ def setup(args):
                    "table7": params.replace(**{k: float(v[1]) for k, v in TABLE7.items()})}
     else:
         model = active_pi("skyhook") if args.evaluator == "stationary" else active_pi()
-        params = active_on_twin(paper_twin())
+        params = ActiveParameters.from_twin(paper_twin())
         designs = {"table8_random": params.replace(kp=float(TABLE8["kp"][1]),
                                                    ki=float(TABLE8["ki"][1]))}
     variables = tuple(args.vars or DEFAULT_VARS[args.model])

@@ -1,4 +1,4 @@
-"""The Pareto benchmark runs headless (--quick) and its accuracy rows agree
+"""The benchmarks run headless (benchmark.py and the Pareto benchmark) (--quick) and its accuracy rows agree
 with the closed form; bad arguments give a one-line error and exit code 2."""
 import os
 import subprocess
@@ -29,3 +29,19 @@ def test_bad_argument_is_one_line():
                          capture_output=True, text=True, timeout=120)
     assert res.returncode == 2
     assert len(res.stderr.strip().splitlines()) == 1 and "error" in res.stderr
+
+
+def test_benchmark_quick_runs_every_part(tmp_path):
+    """studies/benchmark.py --quick writes its own table and runs the nonlinear
+    and Pareto benchmarks after it (their CSVs beside it)."""
+    proc = subprocess.run([sys.executable, str(ROOT / "studies" / "benchmark.py"), "--quick",
+                           "--designs", "50", "--out", str(tmp_path)],
+                          capture_output=True, text=True, timeout=900)
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    for name in ("benchmark.csv", "benchmark_nonlinear.csv", "benchmark_pareto.csv"):
+        frame = pd.read_csv(tmp_path / name)
+        assert len(frame) > 3, name
+    core = pd.read_csv(tmp_path / "benchmark.csv")
+    # the timed evaluator agrees with scipy.signal.lsim of the exact ZOH system
+    note = core.loc[core["case"] == "ours, fast path, all criteria", "note"].iloc[0]
+    assert float(note.split("max rel diff")[1]) < 1e-6, note
