@@ -211,7 +211,8 @@ class ActiveParameters(TwinParameters):
         ----------
         twin_params : TwinParameters or mapping
             The passive network the controller acts on (fields beyond the
-            strut's, such as another design's gains, are ignored).
+            strut's, such as another design's gains, are ignored; strut
+            fields a mapping leaves out keep their defaults).
         **gains
             ``kp``, ``ki``, ``fmax`` (the defaults of this class when omitted).
 
@@ -220,4 +221,4 @@ class ActiveParameters(TwinParameters):
         ActiveParameters
         """
         tp = twin_params if isinstance(twin_params, dict) else twin_params.as_dict()
-        return cls(**{k: tp[k] for k in TwinParameters.names()}, **gains)
+        return cls(**{k: v for k, v in tp.items() if k in TwinParameters.names()}, **gains)

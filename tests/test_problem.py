@@ -165,14 +165,17 @@ def test_a_failing_design_costs_inf_for_its_row_only(st, monkeypatch):
     good = st.evaluate(X)
     pb = twin_problem(RANDOM, stationary=True)
     bad_c1 = X[2, 0]
-    original = pb.evaluator.criteria
+    original = pb.evaluator.criteria_batch
 
-    def criteria(p):
-        if p[pb.model.parameters.index("c1")] == bad_c1:
-            raise RuntimeError("unstable design")
-        return original(p)
+    def criteria_batch(P):  # the evaluator refuses the row of bad_c1, as it does an unstable one
+        frame = original(P)
+        bad = P[:, pb.model.parameters.index("c1")] == bad_c1
+        rms = [c for c in frame if c.endswith("_rms")]
+        frame.loc[bad, rms] = np.inf
+        frame.loc[bad, "failure"] = "unstable design"
+        return frame
 
-    monkeypatch.setattr(pb.evaluator, "criteria", criteria)
+    monkeypatch.setattr(pb.evaluator, "criteria_batch", criteria_batch)
     f = pb.evaluate(X)
     assert math.isinf(f["cost"][2]) and math.isinf(f["objective"][2])
     assert "unstable design" in f["failure"][2]
@@ -189,10 +192,10 @@ def test_time_domain_failure_is_isolated(td, monkeypatch):
     original = pb.evaluator.run_batch
     bad = X[1, 3]
 
-    def run_batch(road, P, window=None, threads=2):
+    def run_batch(road, P, window=None, threads=2, needed=None):
         if np.any(P[:, pb.model.parameters.index("k2")] == bad):
             raise ValueError("refused")
-        return original(road, P, window, threads)
+        return original(road, P, window, threads, needed=needed)
 
     monkeypatch.setattr(pb.evaluator, "run_batch", run_batch)
     f = pb.evaluate(X)
@@ -204,6 +207,28 @@ def test_time_domain_failure_is_isolated(td, monkeypatch):
     r = minimize(pb, "es", generations=2, mu=2, lam=4)
     assert not r.success and "every one of the 8 candidates failed" in r.message
     assert r.n_failed == 8
+
+
+def test_an_unstable_step_is_a_counted_failure_with_its_reason():
+    """k1 = k2 = 1.3965e6 N/m makes one RK4 step of 1 ms unstable (spectral
+    radius of the hand-built map above 1): the design costs inf, says why and
+    is counted, in the full frame and in the cost-only call; a stable design
+    in the same batch is untouched."""
+    wide = {"c1": (900.0, 2500.0), "k1": (15000.0, 2e6), "c2": (900.0, 2500.0),
+            "k2": (15000.0, 2e6)}
+    pb = TimeDomainProblem(twin(), SHORT, bounds=wide)
+    X = np.array([[1000.0, 1.3965e6, 1000.0, 1.3965e6], [1000.0, 15000.0, 1000.0, 15000.0]])
+    # independent check: the RK4 map of the linearisation, by hand
+    A = twin().linearize(pb.full(X[:1])[0])[0]
+    Phi = sum(np.linalg.matrix_power(SHORT.dt * A, j) / math.factorial(j) for j in range(5))
+    assert np.abs(np.linalg.eigvals(Phi)).max() > 1
+    f = pb.evaluate(X)
+    assert math.isinf(f["cost"][0]) and "unstable" in f["failure"][0]
+    assert math.isfinite(f["cost"][1]) and f["failure"][1] == ""
+    assert pb.n_failed == 1
+    costs = pb(X)
+    assert math.isinf(costs[0]) and costs[1] == pytest.approx(f["cost"][1], rel=1e-14)
+    assert pb.n_failed == 2
 
 
 # --------------------------------------------------------------- construction
