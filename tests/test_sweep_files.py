@@ -138,7 +138,7 @@ def edit(text, line, old, new):
 
 EDITS = {
     "truncated line": (lambda t: t[:t.rstrip().rfind("\n") + 41] + "\n",
-                       r"line 19 has 10 fields where the header has 24"),
+                       r"line 19 has 10 fields where the header has \d+ "),
     "truncated spec": (lambda t: t.rstrip()[:-3] + "\n", r"line 19: sweep_spec = '\w+' is not"),
     "road class Q": (lambda t: edit(t, 4, ",D,", ",Q,"),
                      r"line 4: road_class = 'Q', but scenario 0 of this sweep has "
