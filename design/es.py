@@ -272,6 +272,39 @@ def reflect(X):
     return np.clip(X, 0.0, 1.0)  # overshoot by more than the box width
 
 
+def check_run(sigma0, n, params, rng, max_generations, max_evaluations):
+    """The checks an evolution strategy makes of its run settings.
+
+    Returns
+    -------
+    sigma0 : ndarray
+        Scalar or ``(n,)`` step sizes within ``[sigma_min, sigma_max]``.
+    rng : numpy.random.Generator
+        ``rng``, or a Generator seeded with it when it is an int.
+
+    Raises
+    ------
+    ValueError, TypeError
+        A step size out of range, a bad generator, a budget that is not an
+        integer >= 1.
+    """
+    p = params
+    sigma0 = np.array(sigma0, dtype=float)
+    if sigma0.shape not in ((), (n,)) or not np.all(
+            (sigma0 >= p.sigma_min) & (sigma0 <= p.sigma_max)):
+        raise ValueError(f"sigma0 must be a scalar or length-{n} array in "
+                         f"[sigma_min, sigma_max] = [{p.sigma_min}, {p.sigma_max}]")
+    if _is_int(rng):
+        rng = np.random.default_rng(rng)
+    if not isinstance(rng, np.random.Generator):
+        raise TypeError("rng must be a numpy.random.Generator or an int seed")
+    for name, v in (("max_generations", max_generations),
+                    ("max_evaluations", max_evaluations)):
+        if v is not None and (not _is_int(v) or v < 1):
+            raise ValueError(f"{name}={v!r} must be None or an integer >= 1")
+    return sigma0, rng
+
+
 class MuLambdaES:
     r"""Self-adaptive :math:`(\mu/\mu_I, \lambda)` or :math:`(\mu/\mu_I + \lambda)` ES in the unit box.
 
@@ -330,19 +363,7 @@ class MuLambdaES:
         self.params = p = ESParameters(n) if params is None else params
         if not isinstance(p, ESParameters) or p.n != n:
             raise ValueError(f"params must be ESParameters with n={n} (len(x0))")
-        sigma0 = np.array(sigma0, dtype=float)
-        if sigma0.shape not in ((), (n,)) or not np.all(
-                (sigma0 >= p.sigma_min) & (sigma0 <= p.sigma_max)):
-            raise ValueError(f"sigma0 must be a scalar or length-{n} array in "
-                             f"[sigma_min, sigma_max] = [{p.sigma_min}, {p.sigma_max}]")
-        if _is_int(rng):
-            rng = np.random.default_rng(rng)
-        if not isinstance(rng, np.random.Generator):
-            raise TypeError("rng must be a numpy.random.Generator or an int seed")
-        for name, v in (("max_generations", max_generations),
-                        ("max_evaluations", max_evaluations)):
-            if v is not None and (not _is_int(v) or v < 1):
-                raise ValueError(f"{name}={v!r} must be None or an integer >= 1")
+        sigma0, rng = check_run(sigma0, n, p, rng, max_generations, max_evaluations)
         if max_evaluations is not None and max_evaluations < p.lam:
             raise ValueError(f"max_evaluations={max_evaluations} must be >= lam={p.lam}")
         for name, v in (("tol_sigma", tol_sigma), ("tol_fun", tol_fun)):

@@ -56,7 +56,7 @@ from dataclasses import dataclass
 import numpy as np
 import pandas as pd
 
-from .es import _check_bounds, _is_int, reflect, violations
+from .es import _check_bounds, _is_int, check_run, reflect, violations
 from .pareto import constrained_sort, crowding_distance, hypervolume, nondominated_mask
 
 __all__ = ["MOESParameters", "MOESResult", "MultiObjectiveES", "minimize_moes"]
@@ -197,19 +197,7 @@ class MultiObjectiveES:
         if X0.shape != (p.mu, p.n) or not np.all((X0 >= 0) & (X0 <= 1)):
             raise ValueError(f"X0 must be {p.n} coordinates or a ({p.mu}, {p.n}) population "
                              "in the unit box [0, 1]^n")
-        sigma0 = np.array(sigma0, dtype=float)
-        if sigma0.shape not in ((), (p.n,)) or not np.all(
-                (sigma0 >= p.sigma_min) & (sigma0 <= p.sigma_max)):
-            raise ValueError(f"sigma0 must be a scalar or length-{p.n} array in "
-                             f"[sigma_min, sigma_max] = [{p.sigma_min}, {p.sigma_max}]")
-        if _is_int(rng):
-            rng = np.random.default_rng(rng)
-        if not isinstance(rng, np.random.Generator):
-            raise TypeError("rng must be a numpy.random.Generator or an int seed")
-        for name, v in (("max_generations", max_generations),
-                        ("max_evaluations", max_evaluations)):
-            if v is not None and (not _is_int(v) or v < 1):
-                raise ValueError(f"{name}={v!r} must be None or an integer >= 1")
+        sigma0, rng = check_run(sigma0, p.n, p, rng, max_generations, max_evaluations)
         self.rng = rng
         self.max_generations, self.max_evaluations = max_generations, max_evaluations
         self.parents = X0
