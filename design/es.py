@@ -272,6 +272,24 @@ def reflect(X):
     return np.clip(X, 0.0, 1.0)  # overshoot by more than the box width
 
 
+def generation_row(es, f, fin):
+    """The per-generation history entries every ES driver writes.
+
+    Parameters
+    ----------
+    es : MuLambdaES
+        After its ``tell``.
+    f : ndarray
+        The generation's costs; ``fin`` the finite (and feasible) ones.
+    """
+    return dict(generation=es.generation, nfev=es.nfev, failed=int(len(f) - fin.size),
+                best=float(es.recent_best[-1]),
+                mean=float(fin.mean()) if fin.size else np.nan,
+                median=float(np.median(fin)) if fin.size else np.nan,
+                best_so_far=es.fbest, parent_best=float(es.parent_f[0]),
+                sigma_mean=float(es.sigma.mean()), sigma_max=float(es.sigma.max()))
+
+
 def check_run(sigma0, n, params, rng, max_generations, max_evaluations):
     """The checks an evolution strategy makes of its run settings.
 
@@ -727,12 +745,7 @@ def minimize_es(fun, x0, bounds, *, sigma0=0.3, mu=None, lam=None, plus=False,
             fin = f[ok]
             cls, val = _rank_key(np.where(np.isfinite(f), f, np.inf), total)
             k = int(np.lexsort((val, cls))[0])
-        row = dict(generation=es.generation, nfev=es.nfev, failed=int(len(f) - fin.size),
-                   best=float(es.recent_best[-1]),
-                   mean=float(fin.mean()) if fin.size else np.nan,
-                   median=float(np.median(fin)) if fin.size else np.nan,
-                   best_so_far=es.fbest, parent_best=float(es.parent_f[0]),
-                   sigma_mean=float(es.sigma.mean()), sigma_max=float(es.sigma.max()))
+        row = generation_row(es, f, fin)
         if constraints is not None:
             row.update(feasible=int(ok.sum()), maxcv=float(es.cvbest))
         row.update({f"sigma_{names[i]}": float(s) for i, s in zip(free, es.sigma)})

@@ -25,7 +25,7 @@ import time
 
 import numpy as np
 
-from .es import ESParameters, ESResult, MuLambdaES
+from .es import ESParameters, ESResult, MuLambdaES, generation_row
 from .nlp import solve
 from .problem import StationaryProblem
 
@@ -186,12 +186,7 @@ def _es(problem, x0, t0, generations=ES_DEFAULTS["generations"], mu=ES_DEFAULTS[
             es.tell(U, f)
         fin = f[np.isfinite(f)]
         k = int(np.argmin(np.where(np.isfinite(f), f, np.inf)))
-        row = dict(generation=es.generation, nfev=es.nfev, failed=int(len(f) - fin.size),
-                   best=float(es.recent_best[-1]),
-                   mean=float(fin.mean()) if fin.size else np.nan,
-                   median=float(np.median(fin)) if fin.size else np.nan,
-                   best_so_far=es.fbest, parent_best=float(es.parent_f[0]),
-                   sigma_mean=float(es.sigma.mean()), sigma_max=float(es.sigma.max()))
+        row = generation_row(es, f, fin)
         row.update({f"sigma_{v}": float(s) for v, s in zip(problem.variables, es.sigma)})
         row.update(zip(problem.variables, X[k].tolist()))
         rows.append(row)
