@@ -290,6 +290,25 @@ def generation_row(es, f, fin):
                 sigma_mean=float(es.sigma.mean()), sigma_max=float(es.sigma.max()))
 
 
+def run_generator(rng=None, seed=None):
+    """The generator of a run: ``rng`` as given, or one seeded with ``seed``.
+
+    Returns
+    -------
+    (numpy.random.Generator, seed)
+        ``seed`` is the entropy actually used (recorded so a run without a
+        seed can be repeated), or the given ``seed`` for a given ``rng``.
+    """
+    if rng is not None and seed is not None:
+        raise ValueError("give rng or seed, not both")
+    if rng is None:
+        ss = np.random.SeedSequence(seed)
+        return np.random.default_rng(ss), ss.entropy
+    if not isinstance(rng, np.random.Generator):
+        raise TypeError("rng must be a numpy.random.Generator")
+    return rng, seed
+
+
 def check_run(sigma0, n, params, rng, max_generations, max_evaluations):
     """The checks an evolution strategy makes of its run settings.
 
@@ -692,13 +711,7 @@ def minimize_es(fun, x0, bounds, *, sigma0=0.3, mu=None, lam=None, plus=False,
     clash = (set(names) | {f"sigma_{s}" for s in names}) & set(_RESERVED)
     if clash:
         raise ValueError(f"names clash with history columns: {sorted(clash)}")
-    if rng is not None and seed is not None:
-        raise ValueError("give rng or seed, not both")
-    if rng is None:
-        ss = np.random.SeedSequence(seed)
-        rng, seed = np.random.default_rng(ss), ss.entropy
-    elif not isinstance(rng, np.random.Generator):
-        raise TypeError("rng must be a numpy.random.Generator")
+    rng, seed = run_generator(rng, seed)
     s0 = np.asarray(sigma0, dtype=float)
     if s0.ndim == 1 and s0.size == n:
         s0 = s0[free]

@@ -56,7 +56,7 @@ from dataclasses import dataclass
 import numpy as np
 import pandas as pd
 
-from .es import _check_bounds, _is_int, check_run, reflect, violations
+from .es import _check_bounds, _is_int, check_run, reflect, run_generator, violations
 from .pareto import constrained_sort, crowding_distance, hypervolume, nondominated_mask
 
 __all__ = ["MOESParameters", "MOESResult", "MultiObjectiveES", "minimize_moes"]
@@ -467,13 +467,7 @@ def minimize_moes(fun, bounds, *, mu=40, lam=None, max_generations=100,
         raise ValueError(f"names must be {n} strings, got {names}")
     if not (constraints is None or callable(constraints) or constraints == "fun"):
         raise ValueError(f"constraints={constraints!r} must be None, a callable or 'fun'")
-    if rng is not None and seed is not None:
-        raise ValueError("give rng or seed, not both")
-    if rng is None:
-        ss = np.random.SeedSequence(seed)
-        rng, seed = np.random.default_rng(ss), ss.entropy
-    elif not isinstance(rng, np.random.Generator):
-        raise TypeError("rng must be a numpy.random.Generator")
+    rng, seed = run_generator(rng, seed)
     params = MOESParameters(int(free.size), mu, lam, recombination=recombination)
     base = np.array([fixed.get(i, lo[i]) for i in range(n)], float)
     if x0 is None:
