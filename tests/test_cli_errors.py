@@ -6,12 +6,13 @@ fit in memory (refused before allocating, with the size and the limit), a
 Dask scheduler that does not answer or an impossible port.
 """
 
-import importlib.util
 import os
 import sys
 from pathlib import Path
 
 import pytest
+
+from _study import load_study
 
 ROOT = Path(__file__).resolve().parents[1]
 STUDIES = ("simulate", "optimize_random", "optimize_step", "tune_pi", "compare_paper",
@@ -21,11 +22,7 @@ LONG_NAME = "x" * 300  # longer than any file system allows for one name (255)
 
 
 def _load(name):
-    spec = importlib.util.spec_from_file_location(f"{name}_cli_errors", ROOT / "studies" /
-                                                  f"{name}.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+    return load_study(name)
 
 
 @pytest.fixture(scope="module")

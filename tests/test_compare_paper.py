@@ -7,7 +7,6 @@ the printed equations (3)-(5) written out by hand, ISO 8608 and ISO 2631-1
 values, ``scipy.signal.welch``, numpy RMS values of the time-history CSVs,
 and the paper's cost formula (Table 4) applied to the Fig. 14 numbers.
 """
-import importlib.util
 import json
 import math
 import os
@@ -18,6 +17,8 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 import pytest
+
+from _study import load_study
 
 ROOT = Path(__file__).resolve().parents[1]
 SCRIPT = ROOT / "studies" / "compare_paper.py"
@@ -37,10 +38,7 @@ GD_D, N0, V, DT = 1024e-6, 0.1, 20.0, 1e-3
 
 
 def _load_script():
-    spec = importlib.util.spec_from_file_location("compare_paper_cli", SCRIPT)
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+    return load_study("compare_paper")
 
 
 @pytest.fixture(scope="module")

@@ -6,7 +6,6 @@ laws evaluated by hand, an energy balance whose stored energies are closed
 forms (gas, gravity, kinetic) or fine-grid antiderivatives of the contact
 laws written here in numpy, the observed order of RK4, and CVODES.
 """
-import importlib.util
 import json
 import math
 from pathlib import Path
@@ -14,6 +13,8 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 import pytest
+
+from _study import load_study
 from scipy.integrate import cumulative_trapezoid, trapezoid
 
 from design.paper import TABLE3
@@ -319,10 +320,7 @@ ROOT = Path(__file__).resolve().parents[1]
 
 
 def _load(name):
-    spec = importlib.util.spec_from_file_location(f"{name}_cli", ROOT / "studies" / f"{name}.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+    return load_study(name)
 
 
 def test_numpy_peer_equations_agree_with_the_model(model):

@@ -9,7 +9,6 @@ normalised by a passive car simulated here). No expected optimum is written
 down: only relations (not worse than the start, equal to a re-evaluation).
 """
 import contextlib
-import importlib.util
 import io
 import json
 import math
@@ -19,6 +18,8 @@ import casadi
 import numpy as np
 import pandas as pd
 import pytest
+
+from _study import load_study
 
 from design.cost import Weights
 from design.paper import TABLE5_BOUNDS, twin_problem
@@ -39,10 +40,7 @@ SCRIPTS = {"random": "optimize_random", "step": "optimize_step"}
 
 
 def _load(name):
-    spec = importlib.util.spec_from_file_location(f"{name}_cli", ROOT / "studies" / f"{name}.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+    return load_study(name)
 
 
 MODULES = {kind: _load(name) for kind, name in SCRIPTS.items()}

@@ -6,7 +6,6 @@ TimeDomainProblem holding all the roads, and the study's CSV against
 independent re-evaluations (held-out seeds, the stationary cost). Horizons are
 short (2 s at 2 ms).
 """
-import importlib.util
 import json
 import math
 from pathlib import Path
@@ -14,6 +13,8 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 import pytest
+
+from _study import load_study
 
 from design.optimize import minimize
 from design.paper import TABLE5_BOUNDS, twin_problem
@@ -151,10 +152,7 @@ def test_normalised_cost_ignores_class_and_speed_but_not_f0(designs):
 # ------------------------------------------------------- studies/robust_design.py
 
 def _load_script(name):
-    spec = importlib.util.spec_from_file_location(f"{name}_cli", ROOT / "studies" / f"{name}.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+    return load_study(name)
 
 
 study = _load_script("robust_design")

@@ -5,7 +5,6 @@ library's evaluators: closed forms and a scipy Lyapunov solution for the
 stationary passive car, numpy RMS of the CSV written by ``--plot`` for the
 time-domain runs, and a road profile generated independently.
 """
-import importlib.util
 import json
 import math
 import os
@@ -16,9 +15,10 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 import pytest
+from scipy.linalg import solve_continuous_lyapunov
 
 import _report
-from scipy.linalg import solve_continuous_lyapunov
+from _study import load_study
 
 from design.paper import PI_GAINS
 from models.parameters import GRAVITY
@@ -32,10 +32,7 @@ Q_ROAD = 2 * math.pi**2 * GD_D * N0**2 * V  # two-sided intensity of the road ve
 
 
 def _load_script():
-    spec = importlib.util.spec_from_file_location("simulate_cli", SCRIPT)
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+    return load_study("simulate")
 
 
 simulate = _load_script()

@@ -6,7 +6,6 @@ some fail says how many; one rule for the step road in every study; an
 ``--optima`` file that cannot give the optima is refused, not ignored.
 """
 
-import importlib.util
 import json
 import os
 from pathlib import Path
@@ -14,15 +13,13 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from _study import load_study
+
 ROOT = Path(__file__).resolve().parents[1]
 
 
 def _load(name):
-    spec = importlib.util.spec_from_file_location(f"{name}_failures", ROOT / "studies" /
-                                                  f"{name}.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+    return load_study(name)
 
 
 @pytest.fixture(scope="module")

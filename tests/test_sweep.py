@@ -11,7 +11,6 @@ LocalCluster with two worker processes.
 Horizons are short (2 s at 2 ms) and share one structure, so each process
 compiles the kernels once.
 """
-import importlib.util
 import json
 import math
 from pathlib import Path
@@ -19,6 +18,8 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 import pytest
+
+from _study import load_study
 
 import design.sweep as sw
 from design.paper import TABLE3, TABLE5_BOUNDS, WEIGHTS
@@ -350,10 +351,7 @@ def test_progress_printer(capsys, designs):
 # ----------------------------------------------------------------- studies/sweep.py
 
 def _load_script(name):
-    spec = importlib.util.spec_from_file_location(f"{name}_cli", ROOT / "studies" / f"{name}.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+    return load_study(name)
 
 
 study = _load_script("sweep")

@@ -8,7 +8,6 @@ reference simulated here. No optimum is hard-coded: the tests check that the
 tuned gains are no worse than the paper's on the same cost.
 """
 
-import importlib.util
 import json
 import math
 import os
@@ -19,6 +18,8 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 import pytest
+
+from _study import load_study
 
 import _report
 
@@ -37,10 +38,7 @@ EXTRAS = ("power_mean", "nfev", "c1", "k1", "c2", "k2")
 
 
 def _load_script():
-    spec = importlib.util.spec_from_file_location("tune_pi_cli", SCRIPT)
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+    return load_study("tune_pi")
 
 
 tune_pi = _load_script()
