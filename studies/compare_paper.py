@@ -46,6 +46,7 @@ import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 
 from design.cost import Weights, weighted_cost  # noqa: E402
+from design.quantities import static_stiffness  # noqa: E402
 from design.optimize import ES_DEFAULTS, minimize  # noqa: E402
 from design.paper import (DESIGN_VARIABLES, OPTIMA, PAPER_TABLES, PI_BOUNDS,  # noqa: E402
                           PI_GAINS, PI_INITIAL, RANDOM, STEP, TABLE4, TABLE5_BOUNDS,
@@ -149,11 +150,6 @@ def simulate(model, params, profile, weighting=True):
     return res.history, res.criteria
 
 
-def cost_of(crit, ref):
-    """The paper's normalised cost J (Table 4 weights) of one criteria dict."""
-    return float(weighted_cost(crit, ref))
-
-
 def transmissibility(model, params, f):
     """``{output: |H(f)|}`` per unit road height for :data:`FR_OUTPUTS`."""
     return {o: np.abs(h) for o, h in
@@ -240,7 +236,7 @@ def _simulate(R):
     for r in ROADS:
         for s, (model, params) in R.systems[r].items():
             R.hist[r][s], R.crit[r][s] = simulate(model, params, R.profiles[r])
-    R.cost = {r: {s: cost_of(R.crit[r][s], R.crit[r]["passive"]) for s in _figures.SYSTEMS}
+    R.cost = {r: {s: float(weighted_cost(R.crit[r][s], R.crit[r]["passive"])) for s in _figures.SYSTEMS}
               for r in ROADS}
 
 
@@ -287,7 +283,7 @@ def _psd_convention(R):
     R.ratio_unit = psd["G_welch_unit_intensity"][band] / psd["Gd"][band]
     R.scaled = {s: simulate(*R.systems["random"][s], math.sqrt(2.0) * R.profiles["random"])[1]
                 for s in ("passive", "twin")}
-    R.scaled_cost = cost_of(R.scaled["twin"], R.scaled["passive"])
+    R.scaled_cost = float(weighted_cost(R.scaled["twin"], R.scaled["passive"]))
 
 
 def _landscape(R):
@@ -357,9 +353,8 @@ def _pi_stationary(R):
     realisation), ours, the paper's and the stationary optimum (by the ES,
     not IPOPT: the stationary gradient is NaN at kp = 0, a bound); the static
     stiffness of the random-road strut, for the skyhook damping ratio."""
-    tw = R.twin_opt["random"]
-    R.k_series = tw.k1 * tw.k2 / (tw.k1 + tw.k2)  # static stiffness of the strut
-    prob = pi_problem(R.scen["random"], tw, stationary=True)
+    R.k_series = static_stiffness(twin(), twin().p(R.twin_opt["random"]))  # k1 k2 / (k1 + k2)
+    prob = pi_problem(R.scen["random"], R.twin_opt["random"], stationary=True)
     R.pi_stat = {"ours": _report.design_row(prob, [R.pi_row["random"][k] for k in ("kp", "ki")],
                                             "ours"),
                  "paper": _report.design_row(prob, PAPER_PI["random"], "paper"),
@@ -376,7 +371,6 @@ def _write_tables(R):
     for name, frame in R.tables.items():
         frame.to_csv(out / f"{name}.csv", index=False, float_format=_figures.CSV_FLOAT_FORMAT)
         files.append(out / f"{name}.csv")
-    R.markdown = {}
     (out / "REPORT.md").write_text(_report_text(R), encoding="utf-8")
     for name, text in R.markdown.items():  # Tables 6-8 also on their own
         (out / f"{name}.md").write_text(text + "\n", encoding="utf-8")
@@ -697,21 +691,19 @@ def _tables(R):
                      **{k: pr[k] for k, _, _ in CRITERIA}, "J": pr["cost"],
                      "fa_rms": nan, "power_mean": nan})
     tables = {"criteria": pd.DataFrame(rows)}
-    stationary = R.noise["stationary"]  # ours, paper, Table 3
+    stationary = R.noise["stationary"]  # ours, paper, Table 3, ...
     for r, name in (("random", "table6_random"), ("step", "table7_step")):
         table = PAPER_TABLES[name]
         rows = [{"parameter": v, "unit": _report.UNITS[v], "initial": float(table[v][0]),
                  "paper_optimal": float(table[v][1]), "our_optimal": R.twin_row[r][v],
                  "lower": TABLE5_BOUNDS[v][0], "upper": TABLE5_BOUNDS[v][1]}
                 for v in DESIGN_VARIABLES]
-        rows.append({"parameter": "J (our evaluator)", "unit": "-",
-                     "initial": R.initial_rows[r]["cost"], "paper_optimal": R.paper_rows[r]["cost"],
-                     "our_optimal": R.twin_row[r]["cost"], "lower": nan, "upper": nan})
+        costs = [("J (our evaluator)", R.initial_rows[r]["cost"], R.paper_rows[r]["cost"],
+                  R.twin_row[r]["cost"])]
         if r == "random":
-            rows.append({"parameter": "J (stationary)", "unit": "-", "initial": stationary[2],
-                         "paper_optimal": stationary[1], "our_optimal": stationary[0],
-                         "lower": nan, "upper": nan})
-        tables[name] = pd.DataFrame(rows)
+            costs.append(("J (stationary)", stationary[2], stationary[1], stationary[0]))
+        tables[name] = pd.DataFrame(rows + [  # the J rows: same columns, no range
+            dict(zip(rows[0], (label, "-", *j, nan, nan))) for label, *j in costs])
     t8, ours, paper = PAPER_TABLES["table8_pi"], R.pi_row, R.pi_paper_row
     rows = [{"gain": v, "unit": _report.UNITS[v], "initial": float(t8[v][0]),
              "paper_random": float(t8[v][1]), "paper_step": float(t8[v][2]),
