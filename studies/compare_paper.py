@@ -779,23 +779,23 @@ def _fill(template, values):
 
 def _report_text(R):
     """REPORT.md: its template (``compare_paper_report.md`` beside this script,
-    the fixed text) filled with this run's numbers, tables and verdicts; the
-    Markdown of Tables 6-8 also into ``R.markdown``."""
-    md = _markdown_tables(R)
-    R.markdown = {name: md[name] for name in ("table6_random", "table7_step", "table8_pi")}
+    the text that does not depend on the run) filled with this run's numbers,
+    tables and verdicts, one function per part; Tables 6-8 also into
+    ``R.markdown``."""
     template = Path(__file__).with_name("compare_paper_report.md").read_text(encoding="utf-8")
-    return _fill(template, vars(R) | {"md": md} | _settings(R) | _results(R) | _differences(R)
-                 | _noise_notes(R) | _pi_notes(R))
+    parts = (_what_was_run, _results, _printed_notes, _psd_notes, _landscape_notes,
+             _noise_notes, _pi_notes)
+    return _fill(template, vars(R) | {k: v for part in parts for k, v in part(R).items()})
 
 
-def _settings(R):
-    """What was run, and the lists of figures and files."""
+def _what_was_run(R):
+    """The settings, and the lists of figures and files."""
     return dict(
         quick_note="**Quick run** (`--quick`): short horizons and few ES generations, a smoke "
                    "test. The numbers are not the study's results.\n" if R.quick else "",
         quick_flag=" --quick" if R.quick else "", n_seeds=len(R.seeds), gd0=ISO8608_GD[CLASS],
         n0=ISO8608_N0, dt=DT, weights=TABLE4, es=ES_DEFAULTS, pi_bounds=PI_BOUNDS, pi_x0=PI_X0,
-        pi_gains=PI_GAINS, bounds={r: R.twin_row[r]["active_bounds"] or "none" for r in ROADS},
+        pi_gains=PI_GAINS,
         figure_list="\n\n".join(f"![{c}]({n}.png)\n\n*{c}* Data: [{n}.csv]({n}.csv)."
                                 for n, c in FIGURES.items()),
         file_list=", ".join(f"`{n}.png`/`.csv`" for n in FIGURES) + "; tables "
@@ -805,111 +805,86 @@ def _settings(R):
           "so that it is reproducible bit for bit).")
 
 
-def _markdown_tables(R):
-    """Every table of the report, as Markdown."""
-    ls, pi_row, ps, ms = R.landscape, R.pi_row, R.pi_stat, R.twin_opt["random"].ms
-    slices = {r: ls[(ls.road == r) & (ls.through == "paper")] for r in ROADS}
-    gains = (("paper, random", 0.0, PAPER_PI["random"][1], R.pi_paper_row["random"], ps["paper"]),
-             ("ours (ES), random", pi_row["random"]["kp"], pi_row["random"]["ki"],
-              pi_row["random"], ps["ours"]),
-             ("stationary optimum (ES)", ps["optimum"]["kp"], ps["optimum"]["ki"], None,
-              ps["optimum"]),
-             ("paper, step", 0.0, PAPER_PI["step"][1], R.pi_paper_row["step"], None),
-             ("ours (ES), step", pi_row["step"]["kp"], pi_row["step"]["ki"], pi_row["step"], None))
-    sws = {r: (R.crit[r]["twin"]["sws_rms"], R.crit[r]["active"]["sws_rms"],
-               R.pi_paper_row[r]["sws_rms"]) for r in ROADS}
-    noise = ([("design", "design"),
-              ("c1, k1, c2, k2", lambda row: ", ".join(g(row[v]) for v in DESIGN_VARIABLES))]
-             + [(f"J seed {s}", _num(f"cost_seed{s}", 4)) for s in R.seeds]
-             + [("mean", _num("mean", 4)), ("std", _num("std", 2)),
-                ("stationary", _num("stationary", 4))])
-    table = _report.md_table
-    return {
-        "criteria": _md(R.tables["criteria"], CRITERIA_MD),
-        "table6_random": _md(R.tables["table6_random"], TWIN_MD),
-        "table7_step": _md(R.tables["table7_step"], TWIN_MD),
-        "table8_pi": _md(R.tables["table8_pi"], PI_MD),
-        "eigenvalues": table(["parameters", "model", "eigenvalues", "max real part"],
-                             [[d, m, _eig_text(lam), g(max(lam.real), 4)]
-                              for (d, m), lam in R.eig.items()]),
-        "statics": table(["parameters", "model", "static stiffness (N/m)",
-                          "residual d/d(xs, xu, x3) (N/m)"],
-                         [[d, m, "undefined (k1 = k2: x3 drops out of eq. 4)" if k is None
-                           else g(k), ", ".join(g(x, 4) for x in res)]
-                          for (d, m), (k, res) in R.statics.items()]),
-        "landscape": table(
-            ["road", "J, our optimum", "J, paper optimum", "paper worse by", "our active bounds",
-             f"minimum of each slice through the paper optimum ({R.n_slice} points)"],
-            [[r, g(R.twin_row[r]["cost"]), g(R.paper_rows[r]["cost"]),
-              f"{g(100 * (R.paper_rows[r]['cost'] / R.twin_row[r]['cost'] - 1), 3)} %",
-              f"`{R.twin_row[r]['active_bounds'] or 'none'}`",
-              "; ".join(f"{v} = {g(d['value'].iloc[int(np.argmin(d['cost']))])}"
-                        for v, d in ((v, slices[r][slices[r].variable == v])
-                                     for v in DESIGN_VARIABLES))] for r in ROADS]),
-        "es_budget": _md(R.budget, BUDGET_MD),
-        "road_noise": _md(R.noise, noise),
-        "skyhook": table(["gains", "kp (kg)", "ki = c_sky (N s/m)",
-                          "skyhook damping ratio on the random-road strut", "J (time domain)",
-                          "J (stationary, random)"],
-                         [[label, g(kp), g(ki), g(ki / (2 * math.sqrt(R.k_series * ms)), 3),
-                           g(row["cost"]) if row else "", g(stat["cost"]) if stat else ""]
-                          for label, kp, ki, row, stat in gains]),
-        "travel": table(["road", "SWS twin (m)", "SWS PI, our gains (m)", "change",
-                         "SWS PI, paper gains (m)", "change"],
-                        [[r, g(t), g(a), f"{g(100 * (a / t - 1), 3)} %", g(p),
-                          f"{g(100 * (p / t - 1), 3)} %"] for r, (t, a, p) in sws.items()])}
-
-
 def _results(R):
-    """The PI loop's gain on each road, in words."""
+    """The criteria table, the PI loop's gain on each road in words, Tables 6-8."""
     crit, cost = R.crit, R.cost
-    return {"result_bullets": "\n".join(
-        f"* {r}: the optimised twin gives J = {g(cost[r]['twin'])}; the PI loop lowers the "
-        f"Wk-weighted body acceleration of that strut by "
-        f"{g(100 * (1 - crit[r]['active']['acc_wk_rms'] / crit[r]['twin']['acc_wk_rms']), 3)} % "
-        f"(J = {g(cost[r]['active'])}), with an actuator force of "
-        f"{g(crit[r]['active']['fa_rms'])} N RMS." for r in ROADS)}
+    R.markdown = {name: _md(R.tables[name], columns) for name, columns in (
+        ("table6_random", TWIN_MD), ("table7_step", TWIN_MD), ("table8_pi", PI_MD))}
+    return dict(
+        R.markdown, criteria=_md(R.tables["criteria"], CRITERIA_MD),
+        bounds={r: R.twin_row[r]["active_bounds"] or "none" for r in ROADS},
+        result_bullets="\n".join(
+            f"* {r}: the optimised twin gives J = {g(cost[r]['twin'])}; the PI loop lowers the "
+            f"Wk-weighted body acceleration of that strut by "
+            f"{g(100 * (1 - crit[r]['active']['acc_wk_rms'] / crit[r]['twin']['acc_wk_rms']), 3)}"
+            f" % (J = {g(cost[r]['active'])}), with an actuator force of "
+            f"{g(crit[r]['active']['fa_rms'])} N RMS." for r in ROADS))
 
 
-def _differences(R):
-    """The verdicts and numbers of differences (a)-(c)."""
-    eig, so, ls = R.eig, R.stat_opt, R.landscape
+def _printed_notes(R):
+    """Difference (a): the eigenvalue and statics tables, and the stability verdict."""
+    eig = R.eig
     unstable = max(eig[("Table 3", "printed eq. (3)-(5)")].real)
     printed = [max(lam.real) for (d, m), lam in eig.items() if m.startswith("printed")]
     ours = max(max(lam.real) for (d, m), lam in eig.items() if m == "network (ours)")
     span = f"{g(min(printed), 4)} .. {g(max(printed), 4)} 1/s"
-    verdict = (
-        f"* The printed system is **unstable** for every design the paper reports (largest "
-        f"real parts {span}; ours {g(ours, 4)} at most): with Table 3 a body mode grows as "
-        f"exp({g(unstable, 4)} t), doubling every {g(math.log(2) / unstable, 3)} s (figure "
-        f"`printed_step.png`: on the step its body displacement reaches "
-        f"{g(np.max(np.abs(R.h_printed['xs'])), 3)} m within {g(R.horizon['step'])} s, for a "
-        "0.02 m step). A network of springs and dampers cannot be unstable, so the printed "
-        "equations cannot be what the paper simulated." if min(printed) > 0 else
-        f"* Largest real parts of the printed system: {span} (ours at most {g(ours, 4)}).")
-    slices = []
+    return dict(
+        eigenvalue_table=_report.md_table(
+            ["parameters", "model", "eigenvalues", "max real part"],
+            [[d, m, _eig_text(lam), g(max(lam.real), 4)] for (d, m), lam in eig.items()]),
+        statics_table=_report.md_table(
+            ["parameters", "model", "static stiffness (N/m)", "residual d/d(xs, xu, x3) (N/m)"],
+            [[d, m, "undefined (k1 = k2: x3 drops out of eq. 4)" if k is None else g(k),
+              ", ".join(g(x, 4) for x in res)] for (d, m), (k, res) in R.statics.items()]),
+        stability_verdict=(
+            f"* The printed system is **unstable** for every design the paper reports (largest "
+            f"real parts {span}; ours {g(ours, 4)} at most): with Table 3 a body mode grows as "
+            f"exp({g(unstable, 4)} t), doubling every {g(math.log(2) / unstable, 3)} s (figure "
+            f"`printed_step.png`: on the step its body displacement reaches "
+            f"{g(np.max(np.abs(R.h_printed['xs'])), 3)} m within {g(R.horizon['step'])} s, for "
+            "a 0.02 m step). A network of springs and dampers cannot be unstable, so the "
+            "printed equations cannot be what the paper simulated." if min(printed) > 0 else
+            f"* Largest real parts of the printed system: {span} (ours at most {g(ours, 4)})."))
+
+
+def _psd_notes(R):
+    """Difference (b): the PSD ratios and the effect of doubling the PSD."""
+    return dict(ratio_half={k: getattr(R.ratio_half, k)() for k in ("mean", "min", "max")},
+                ratio_unit={"mean": R.ratio_unit.mean()}, sqrt2=math.sqrt(2),
+                scale={k: R.scaled["passive"][k] / R.crit["random"]["passive"][k]
+                       for k in ("acc_wk_rms", "dtl_rms", "sws_rms")})
+
+
+def _landscape_notes(R):
+    """Difference (c): the slice table, what the slices and the stationary
+    optimum say about the paper's optimum."""
+    so, rows, bullets = R.stat_opt, [], []
     for r in ROADS:
-        d, j_paper = ls[(ls.road == r) & (ls.through == "paper")], R.paper_rows[r]["cost"]
+        ours, j_paper = R.twin_row[r], R.paper_rows[r]["cost"]
+        d = R.landscape[(R.landscape.road == r) & (R.landscape.through == "paper")]
+        lowest = [f"{v} = {g(dv['value'].iloc[int(np.argmin(dv['cost']))])}"
+                  for v, dv in d.groupby("variable", sort=False)]
+        rows.append([r, g(ours["cost"]), g(j_paper),
+                     f"{g(100 * (j_paper / ours['cost'] - 1), 3)} %",
+                     f"`{ours['active_bounds'] or 'none'}`", "; ".join(lowest)])
         moves = sorted({v for v, j in zip(d["variable"], d["cost"]) if j < j_paper * (1 - 1e-9)})
-        slices.append(f"* {r}: " + (
+        bullets.append(f"* {r}: " + (
             f"the paper's optimum is not a minimum of our cost: changing {', '.join(moves)} "
             f"alone lowers J (lowest slice value {g(d['cost'].min())} vs {g(j_paper)}; "
             "`cost_landscape.png`)." if moves else
             "no single-variable move on the slice grid lowers J below the paper's optimum."))
-    box = all({"k1:lower", "k2:lower"} <= set(R.twin_row[r]["active_bounds"].split(";"))
-              for r in ROADS)
     k2_low = TABLE5_BOUNDS["k2"][0]
     return dict(
-        stability_verdict=verdict, slice_bullets="\n".join(slices),
-        ratio_half={k: getattr(R.ratio_half, k)() for k in ("mean", "min", "max")},
-        ratio_unit={"mean": R.ratio_unit.mean()}, sqrt2=math.sqrt(2),
-        scale={k: R.scaled["passive"][k] / R.crit["random"]["passive"][k]
-               for k in ("acc_wk_rms", "dtl_rms", "sws_rms")},
+        landscape_table=_report.md_table(
+            ["road", "J, our optimum", "J, paper optimum", "paper worse by", "our active bounds",
+             f"minimum of each slice through the paper optimum ({R.n_slice} points)"], rows),
+        slice_bullets="\n".join(bullets),
         box_note="* Our optima are the softest struts the Table 5 box allows (k1 and k2 on "
                  "their lower bounds on both roads): the cost, dominated by ACC (weight "
                  f"{TABLE4['acc']:g}) and DTL ({TABLE4['dtl']:g}), keeps falling toward softer "
                  "springs; the optimum is set by the box, not by a trade-off inside it."
-                 if box else "",
+                 if all({"k1:lower", "k2:lower"} <= set(R.twin_row[r]["active_bounds"].split(";"))
+                        for r in ROADS) else "",
         stat_x={m: ", ".join(g(so[m][0][v]) for v in DESIGN_VARIABLES) for m in so},
         stat_bounds={m: so[m][0]["active_bounds"] or "none" for m in so},
         k2_note=f"  Neither ACC measure gives the paper's interior k2 = "
@@ -920,13 +895,19 @@ def _differences(R):
 
 
 def _noise_notes(R):
-    """Difference (e): how our optimum, the paper's and the stationary one
-    compare across the road seeds."""
+    """Differences (d) and (e): the ES budget table; the road-noise table and
+    how our optimum, the paper's and the stationary one compare across seeds."""
     seed_cols = [f"cost_seed{s}" for s in R.seeds]
     ours, paper, stat = (R.noise.iloc[i] for i in (0, 1, 3))
     gap, n_s = paper["mean"] - ours["mean"], len(R.seeds)
     stat_wins = int(np.sum(stat[seed_cols].to_numpy() < ours[seed_cols].to_numpy()))
+    columns = ([("design", "design"),
+                ("c1, k1, c2, k2", lambda row: ", ".join(g(row[v]) for v in DESIGN_VARIABLES))]
+               + [(f"J seed {s}", _num(c, 4)) for s, c in zip(R.seeds, seed_cols)]
+               + [("mean", _num("mean", 4)), ("std", _num("std", 2)),
+                  ("stationary", _num("stationary", 4))])
     return dict(
+        budget_table=_md(R.budget, BUDGET_MD), noise_table=_md(R.noise, columns),
         ours=ours, paper=paper, stat=stat, gap=gap,
         wins=int(np.sum(ours[seed_cols].to_numpy() < paper[seed_cols].to_numpy())),
         spread_note=f": the seed-to-seed spread is {g(ours['std'] / gap, 2)} times the gap, but "
@@ -942,17 +923,40 @@ def _noise_notes(R):
 
 
 def _pi_notes(R):
-    """Difference (g): what the PI loop does to the suspension travel."""
-    twin_sws = {r: R.crit[r]["twin"]["sws_rms"] for r in ROADS}
+    """Differences (f) and (g): the gains as skyhook dampers; what the PI loop
+    does to the suspension travel."""
+    ours, paper, ps, ms = R.pi_row, R.pi_paper_row, R.pi_stat, R.twin_opt["random"].ms
+    gains = (("paper, random", 0.0, PAPER_PI["random"][1], paper["random"], ps["paper"]),
+             ("ours (ES), random", ours["random"]["kp"], ours["random"]["ki"], ours["random"],
+              ps["ours"]),
+             ("stationary optimum (ES)", ps["optimum"]["kp"], ps["optimum"]["ki"], None,
+              ps["optimum"]),
+             ("paper, step", 0.0, PAPER_PI["step"][1], paper["step"], None),
+             ("ours (ES), step", ours["step"]["kp"], ours["step"]["ki"], ours["step"], None))
+    sws = {r: (R.crit[r]["twin"]["sws_rms"], R.crit[r]["active"]["sws_rms"],
+               paper[r]["sws_rms"]) for r in ROADS}
     note = ""
-    if all(R.pi_paper_row[r]["sws_rms"] < twin_sws[r] for r in ROADS):
+    if all(p < t for t, _, p in sws.values()):
         note += (f" With its gains (kp = {g(PI_GAINS['random']['kp'])}) we find the same on "
                  "both roads.")
-    if all(R.crit[r]["active"]["sws_rms"] > twin_sws[r] for r in ROADS):
+    if all(a > t for t, a, _ in sws.values()):
         note += (" Our gains raise it: they minimise J, where SWS weighs only "
                  f"{TABLE4['sws']:g}, and trade travel for body acceleration (the skyhook "
                  "holds the body still and lets the wheel move under it).")
-    return {"travel_note": note}
+    return dict(
+        skyhook_table=_report.md_table(
+            ["gains", "kp (kg)", "ki = c_sky (N s/m)",
+             "skyhook damping ratio on the random-road strut", "J (time domain)",
+             "J (stationary, random)"],
+            [[label, g(kp), g(ki), g(ki / (2 * math.sqrt(R.k_series * ms)), 3),
+              g(row["cost"]) if row else "", g(stat["cost"]) if stat else ""]
+             for label, kp, ki, row, stat in gains]),
+        travel_table=_report.md_table(
+            ["road", "SWS twin (m)", "SWS PI, our gains (m)", "change",
+             "SWS PI, paper gains (m)", "change"],
+            [[r, g(t), g(a), f"{g(100 * (a / t - 1), 3)} %", g(p),
+              f"{g(100 * (p / t - 1), 3)} %"] for r, (t, a, p) in sws.items()]),
+        travel_note=note)
 
 
 main = _cli.entry(build_parser, _run)
