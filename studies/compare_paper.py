@@ -87,31 +87,6 @@ CRITERIA = (  # key, label, unit: Fig. 14 and the criteria table
 )
 FR_OUTPUTS = ("acc", "travel", "dtl")
 """Outputs of the frequency responses."""
-FIGURES = {  # name: caption in REPORT.md; each written as PNG and CSV
-    "fig04a_road_profile": "Fig. 4a: the class-D road of the random-road simulations.",
-    "fig04b_road_psd": "Fig. 4b: its PSD (Welch, 8 km of the same realisation) against "
-                       "ISO 8608 Gd(n) and the class-D band.",
-    "fig09_body_displacement": "Fig. 9: body displacement, random road and step.",
-    "fig10_random_response": "Fig. 10: body acceleration, dynamic tire load, suspension "
-                             "travel, body displacement on the random road.",
-    "fig11_random_tire_deflection": "Fig. 11: wheel (tire) deflection, random road.",
-    "fig12_step_response": "Fig. 12: body displacement, acceleration, travel, tire load "
-                           "on the step.",
-    "fig13_step_tire_deflection": "Fig. 13: wheel (tire) deflection, step.",
-    "fig14_rms": "Fig. 14: RMS bars and the cost J, both roads.",
-    "freq_response": "Beyond the paper: transmissibility per unit road height "
-                     "(random-road designs) with the ISO 2631-1 Wk gain.",
-    "cost_landscape": "Difference (c): our cost along each variable through both optima.",
-    "es_convergence": "Difference (d): ES convergence.",
-    "printed_eigenvalues": "Difference (a): eigenvalues of the network and of the printed "
-                           "equations.",
-    "printed_step": "Difference (a): the printed eq. (3)-(5) on the step.",
-}
-"""Every figure written, with its caption."""
-TABLE_FILES = ("criteria", "table6_random", "table7_step", "table8_pi", "es_budget",
-               "road_noise")
-"""Every table written as CSV (and in REPORT.md as Markdown)."""
-
 
 def g(v, digits=5):
     """A number in ``digits`` significant figures, the report's only float format."""
@@ -789,20 +764,13 @@ def _report_text(R):
 
 
 def _what_was_run(R):
-    """The settings, and the lists of figures and files."""
+    """The settings."""
     return dict(
         quick_note="**Quick run** (`--quick`): short horizons and few ES generations, a smoke "
                    "test. The numbers are not the study's results.\n" if R.quick else "",
         quick_flag=" --quick" if R.quick else "", n_seeds=len(R.seeds), gd0=ISO8608_GD[CLASS],
         n0=ISO8608_N0, dt=DT, weights=TABLE4, es=ES_DEFAULTS, pi_bounds=PI_BOUNDS, pi_x0=PI_X0,
-        pi_gains=PI_GAINS,
-        figure_list="\n\n".join(f"![{c}]({n}.png)\n\n*{c}* Data: [{n}.csv]({n}.csv)."
-                                for n, c in FIGURES.items()),
-        file_list=", ".join(f"`{n}.png`/`.csv`" for n in FIGURES) + "; tables "
-        + ", ".join(f"`{n}.csv`" for n in TABLE_FILES)
-        + " (Tables 6-8 also as `table6_random.md`, `table7_step.md`, `table8_pi.md`)"
-        + "; this `REPORT.md`; wall times in `compare_paper_timing.json` (not in this report, "
-          "so that it is reproducible bit for bit).")
+        pi_gains=PI_GAINS)
 
 
 def _results(R):
