@@ -211,7 +211,7 @@ def _simulate(R):
     for r in ROADS:
         for s, (model, params) in R.systems[r].items():
             R.hist[r][s], R.crit[r][s] = simulate(model, params, R.profiles[r])
-    R.cost = {r: {s: float(weighted_cost(R.crit[r][s], R.crit[r]["passive"])) for s in _figures.SYSTEMS}
+    R.cost = {r: {s: float(weighted_cost(c, R.crit[r]["passive"])) for s, c in R.crit[r].items()}
               for r in ROADS}
 
 
@@ -236,8 +236,8 @@ def _printed(R):
     network and of the printed equations (3)-(8), and the printed car on the step."""
     models = {"network (ours)": twin(), "printed eq. (3)-(5)": printed_twin("3-5"),
               "printed eq. (6)-(8), Fa = 0": printed_twin("6-8")}
-    designs = {"Table 3": R.table3, "paper optimum, random": R.table3.replace(**OPTIMA["random"]),
-               "paper optimum, step": R.table3.replace(**OPTIMA["step"])}
+    designs = {"Table 3": R.table3} | {f"paper optimum, {r}": R.table3.replace(**OPTIMA[r])
+                                       for r in ROADS}
     cases = [(d, m, model, dp) for d, dp in designs.items() for m, model in models.items()]
     cases.insert(len(models), ("Table 3", "passive", passive(), passive().defaults))
     R.eig = {(d, m): eigenvalues(model, p) for d, m, model, p in cases}
@@ -441,6 +441,17 @@ PANELS = {  # output: (y label, title)
     "tire_deflection": ("wheel (tire) deflection xo - xu (m)", "wheel deflection"),
 }
 ROAD_TITLE = {"random": "class-D random road, 20 m/s", "step": "0.02 m step at 2 s"}
+PANEL_FIGURES = (  # name, title, road, outputs (a panel each), CSV outputs, panels with the road
+    ("fig10_random_response", "Fig. 10: suspension performance on the class-D random road",
+     "random", ("acc", "dtl", "travel", "xs"), ("acc", "acc_wk", "dtl", "travel", "xs"), ()),
+    ("fig11_random_tire_deflection", "Fig. 11: wheel (tire) deflection on the random road",
+     "random", ("tire_deflection",), None, ()),
+    ("fig12_step_response", "Fig. 12: suspension performance on the 0.02 m step at 2 s", "step",
+     ("xs", "acc", "travel", "dtl"), ("xs", "acc", "acc_wk", "travel", "dtl"), ("xs",)),
+    ("fig13_step_tire_deflection", "Fig. 13: wheel (tire) deflection on the step", "step",
+     ("tire_deflection",), None, ()),
+)
+"""Fig. 10-13: one figure of panels per entry, the three systems overlaid."""
 
 
 def _wide(h, outputs):
@@ -497,21 +508,9 @@ def _fig_time(R):
                                  _wide(h, ("xs",)).rename(columns=lambda c: c.replace("xs_", ""))],
                                 axis=1))
     _figures.legend_above(fig, _figures.system_handles() + axes[0, 0].get_lines()[-1:])
-    return (_figures.save(fig, R.out / "fig09_body_displacement.png", pd.concat(frames),
+    files = _figures.save(fig, R.out / "fig09_body_displacement.png", pd.concat(frames),
                           float_format=_figures.HISTORY_FLOAT_FORMAT)
-            + _panels(R, "fig10_random_response",
-                      "Fig. 10: suspension performance on the class-D random road", "random",
-                      ("acc", "dtl", "travel", "xs"), ("acc", "acc_wk", "dtl", "travel", "xs"))
-            + _panels(R, "fig11_random_tire_deflection",
-                      "Fig. 11: wheel (tire) deflection on the random road", "random",
-                      ("tire_deflection",))
-            + _panels(R, "fig12_step_response",
-                      "Fig. 12: suspension performance on the 0.02 m step at 2 s", "step",
-                      ("xs", "acc", "travel", "dtl"), ("xs", "acc", "acc_wk", "travel", "dtl"),
-                      road_on=("xs",))
-            + _panels(R, "fig13_step_tire_deflection",
-                      "Fig. 13: wheel (tire) deflection on the step", "step",
-                      ("tire_deflection",)))
+    return files + [f for spec in PANEL_FIGURES for f in _panels(R, *spec)]
 
 
 def _fig14(R):
