@@ -136,23 +136,6 @@ def eigenvalues(model, params):
     return np.sort_complex(np.linalg.eigvals(model.linearize(model.p(params))[0]))
 
 
-class Clock:
-    """Wall times of the sections (written to the timing JSON only), logged as they end."""
-
-    def __init__(self, log):
-        self.t0 = self.last = time.perf_counter()
-        self.sections, self.log = {}, log
-
-    def lap(self, name):
-        now = time.perf_counter()
-        self.sections[name] = round(now - self.last, 3)
-        self.last = now
-        self.log(f"compare_paper.py: {name} done ({self.sections[name]:.1f} s)")
-
-    def total(self):
-        return round(time.perf_counter() - self.t0, 3)
-
-
 # ---------------------------------------------------------------- the study
 
 def _setup(args, out):
@@ -355,8 +338,8 @@ def _write_tables(R):
 
 def _run(args, argv):
     out = _cli.output_dir(args.out, default=ROOT / "results")
-    clock, files = Clock(_cli.progress(args.quiet)), []
-    R = _setup(args, out)
+    log, seconds, t0 = _cli.progress(args.quiet), {}, time.perf_counter()
+    R, files = _setup(args, out), []
     for name, compute, figures in (  # each section: its numbers into R, then its figures
             ("optimise", _optimise, None), ("simulate", _simulate, None),
             ("paper figures", None, _paper_figures),
@@ -365,13 +348,15 @@ def _run(args, argv):
             ("psd convention", _psd_convention, None), ("landscape", _landscape, _fig_landscape),
             ("budget", _budget, _fig_es), ("road noise", _noise, None),
             ("pi", _pi_stationary, None), ("report", None, _write_tables)):
+        start = time.perf_counter()
         if compute:
             compute(R)
         if figures:
             files += figures(R)
-        clock.lap(name)
-    total = clock.total()
-    _report.write_timing(out, "compare_paper", total, sections=clock.sections, quick=R.quick,
+        seconds[name] = round(time.perf_counter() - start, 3)  # to the timing JSON only
+        log(f"compare_paper.py: {name} done ({seconds[name]:.1f} s)")
+    total = round(time.perf_counter() - t0, 3)
+    _report.write_timing(out, "compare_paper", total, sections=seconds, quick=R.quick,
                          generations=R.generations)
     print(f"compare_paper.py: wrote {len(files) + 1} files into {out} in {total:.0f} s")
     for r in ROADS:
