@@ -20,7 +20,10 @@ report, ``REPORT.md``, into ``--out``:
 
 Every number in the report comes from this run; re-running with the same
 seeds gives the same ``REPORT.md`` bit for bit (wall times go to
-``compare_paper_timing.json`` only).
+``compare_paper_timing.json`` only). The report's fixed text is the template
+``compare_paper_report.md`` beside this script: ``str.format`` fields, where
+``{x:5}`` is ``x`` in 5 significant figures; the code computes the numbers,
+the tables and the sentences that depend on the results.
 
 Examples, from the project root::
 

@@ -249,3 +249,15 @@ def test_out_that_is_a_file_exits_2(tmp_path, capsys):
     f.write_text("x")
     assert _load_script().main(["--quick", "--out", str(f)]) == 2
     assert "not a folder" in capsys.readouterr().err
+
+
+def test_report_template_fill():
+    """The report template: ``{x:5}`` is 5 significant figures, other specs are
+    ``str.format``'s, and a line that is a field alone and comes out empty is
+    left out (blank lines of the template stay)."""
+    fill = _load_script()._fill
+    template = "# T\n\n{note}\nJ = {j:5} ({w:g}, {n}){tail}\n\n{table}\n"
+    values = {"note": "", "j": 0.703542119, "w": 0.5, "n": 3, "tail": "", "table": "| a |\n|---|"}
+    assert fill(template, values) == "# T\n\nJ = 0.70354 (0.5, 3)\n\n| a |\n|---|\n"
+    values |= {"note": "**Quick run**\n", "tail": "."}
+    assert fill(template, values) == "# T\n\n**Quick run**\n\nJ = 0.70354 (0.5, 3).\n\n| a |\n|---|\n"
