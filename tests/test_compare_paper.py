@@ -260,4 +260,5 @@ def test_report_template_fill():
     values = {"note": "", "j": 0.703542119, "w": 0.5, "n": 3, "tail": "", "table": "| a |\n|---|"}
     assert fill(template, values) == "# T\n\nJ = 0.70354 (0.5, 3)\n\n| a |\n|---|\n"
     values |= {"note": "**Quick run**\n", "tail": "."}
-    assert fill(template, values) == "# T\n\n**Quick run**\n\nJ = 0.70354 (0.5, 3).\n\n| a |\n|---|\n"
+    expected = "# T\n\n**Quick run**\n\nJ = 0.70354 (0.5, 3).\n\n| a |\n|---|\n"
+    assert fill(template, values) == expected
