@@ -17,8 +17,8 @@ What it provides:
 * the shared flags and their checks: :func:`add_random_road`,
   :func:`add_step_road`, :func:`add_es`, :func:`add_output` (``--out DIR``,
   ``--quiet``), :func:`check_es`, :func:`samples` (the road grid and the
-  memory limit), :func:`check_step`, :func:`output_dir` (a writable folder,
-  checked before any work), :func:`check_count`;
+  memory limit), :func:`check_step`, :func:`check_shooting`, :func:`output_dir`
+  (a writable folder, checked before any work), :func:`check_count`;
 * :func:`progress`, progress lines on stderr (silenced by ``--quiet``);
 * :func:`run_main`, the top level: library ``ValueError``/``TypeError`` and
   an ``OSError`` of the file system become a one-line error with exit code 2,
@@ -38,8 +38,8 @@ import warnings
 __all__ = ["Parser", "HelpFormatter", "UsageError", "StudyError", "one_line", "positive_float",
            "nonnegative_float", "finite_float", "positive_int", "nonnegative_int",
            "param_assignment", "add_random_road", "add_step_road", "add_es", "add_output",
-           "check_es", "samples", "check_step", "check_count", "output_dir", "progress",
-           "apply_params", "entry", "run_main", "MAX_SAMPLES", "MAX_POINTS"]
+           "check_es", "samples", "check_step", "check_shooting", "check_count", "output_dir",
+           "progress", "apply_params", "entry", "run_main", "MAX_SAMPLES", "MAX_POINTS"]
 
 USAGE_ERROR = 2
 """Exit code of a bad command line (as argparse uses)."""
@@ -169,11 +169,18 @@ def add_step_road(group):
                        help="step time, s (a multiple of --dt)")
 
 
-def add_es(group, mu=4, lam=24, sigma0=0.2, seed=True):
-    """Add ``--mu``, ``--lam``, ``--sigma0`` (and ``--seed``) of the evolution strategy."""
-    group.add_argument("--mu", type=positive_int, default=mu, help="ES parents")
-    group.add_argument("--lam", type=positive_int, default=lam,
-                       help="ES offspring per generation (> --mu)")
+def add_es(group, mu=4, lam=24, sigma0=0.2, seed=True, quick=None):
+    """Add ``--mu``, ``--lam``, ``--sigma0`` (and ``--seed``) of the evolution strategy.
+
+    With ``quick`` (the ``--quick`` values, ``{"mu": ..., "lam": ...}``)
+    ``--mu`` and ``--lam`` default to None (the study resolves them) and
+    their help names both defaults.
+    """
+    for name, value, text in (("mu", mu, "ES parents"),
+                              ("lam", lam, "ES offspring per generation (> --mu)")):
+        both = f" (default {value}, --quick {quick[name]})" if quick else ""
+        group.add_argument(f"--{name}", type=positive_int, default=None if quick else value,
+                           help=text + both)
     if sigma0 is not None:
         group.add_argument("--sigma0", type=positive_float, default=sigma0,
                            help="initial step size, as a fraction of each bound range (<= 0.5)")
@@ -234,6 +241,14 @@ def check_step(height, step_time, horizon, dt, normalised=True):
         raise UsageError(f"the horizon {horizon:g} s must extend beyond the step at "
                          f"--step-time {step_time:g} s by at least one sample (--dt {dt:g} s): "
                          "lengthen the horizon or step earlier")
+
+
+def check_shooting(n, shooting, where=""):
+    """UsageError unless ``shooting`` intervals divide the ``n`` samples (of ``where``)."""
+    if n % shooting:
+        divisors = [d for d in (1, 2, 4, 5, 8, 10, 20, 25, 40, 50, 100) if n % d == 0]
+        raise UsageError(f"--shooting {shooting} must divide the {n} samples{where} "
+                         f"(horizon/dt), e.g. {', '.join(map(str, divisors[-4:]))}")
 
 
 def check_count(count, limit, what, fix):

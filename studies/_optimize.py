@@ -1,4 +1,4 @@
-"""Shared code of ``optimize_random.py`` and ``optimize_step.py``.
+"""Shared code of ``optimize_random.py`` and ``optimize_step.py`` (and of ``tune_pi.py``).
 
 The two studies ask the same question on two roads: which twin-accumulator
 design ``(c1, k1, c2, k2)`` within the Table 5 bounds minimises the paper's
@@ -12,10 +12,13 @@ This module holds what the two scripts share, in the order they use it:
 * :func:`add_arguments` and :func:`resolve`: the common flags (ES, cost,
   simulation, IPOPT, output) with the paper's defaults and the ``--quick``
   ones, and the checks argparse cannot do;
-* :class:`Study`: the design problems (time domain, optionally stationary),
-  the ES runs with a progress line per generation, the IPOPT runs, the rows;
-* :func:`compare`: the agreement verdicts, with the cost along the worst
-  variable when two optima disagree;
+* :class:`Study`: the rows of one design problem: of a given design, of an
+  ES run (a progress line per generation), of an IPOPT run (shooting NLP or
+  stationary cost); ``tune_pi.py`` builds its PI-gain study on it;
+* :class:`TwinStudy`: the twin-accumulator problems (time domain, optionally
+  stationary, ``--fix``), the ES runs of every budget;
+* :func:`verdicts` and :func:`compare`: the agreement verdicts, with the cost
+  along the worst variable when two optima disagree;
 * :func:`write_outputs` and :func:`print_report`: the files in ``--out`` and
   the text report;
 * :func:`run`: the whole flow after each study's own setup (its road).
@@ -31,8 +34,8 @@ Every row is evaluated by the same time-domain problem (the same road
 realisations, the same passive reference), so the ``cost`` column of every
 row is the same function of the design; the stationary optimum is evaluated
 on it too (its own objective is in ``cost_stationary``). IPOPT may stop up
-to 1e-8 of a range outside a bound (its bound relaxation); its design is
-clipped onto the bounds before it is evaluated and reported.
+to 1e-8 of a range outside a bound (its bound relaxation); design.nlp clips
+its design onto the bounds before it is evaluated and reported.
 """
 
 import math
@@ -54,7 +57,7 @@ from design.problem import StationaryProblem, TimeDomainProblem
 from models import TwinParameters, twin
 
 __all__ = ["VARIABLES", "UNITS", "COLUMNS", "PAPER", "QUICK", "add_arguments", "resolve",
-           "Study", "compare", "write_outputs", "print_report"]
+           "run", "Study", "TwinStudy", "verdicts", "compare", "write_outputs", "print_report"]
 
 ROOT = Path(__file__).resolve().parents[1]
 DEFAULT_OUT = "results"
@@ -155,10 +158,7 @@ def resolve(args, kind):
     s["n"] = _cli.samples(s["horizon"], s["dt"])
     if kind == "step":
         _cli.check_step(args.height, args.step_time, s["horizon"], s["dt"])
-    if s["n"] % s["shooting"]:
-        divisors = [d for d in (1, 2, 4, 5, 8, 10, 20, 25, 40, 50, 100) if s["n"] % d == 0]
-        raise _cli.UsageError(f"--shooting {s['shooting']} must divide the {s['n']} samples "
-                              f"(horizon/dt), e.g. {', '.join(map(str, divisors[-4:]))}")
+    _cli.check_shooting(s["n"], s["shooting"])
     try:
         s["weights"] = Weights(*args.weights, measure=args.acc)
     except ValueError as exc:
@@ -228,22 +228,18 @@ def run(kind, prefix, argv, args, settings, scenario, scenario_text, info, title
     write_inputs(prefix, settings["out"],
                  inputs_record(f"{prefix}.py", argv, args, settings, info))
     log(f"twin-accumulator design, {kind} road: {scenario_text}")
-    stationary = kind == "random"
-    study = Study(kind, scenario, settings, stationary=stationary, log=log)
+    study = TwinStudy(kind, scenario, settings, stationary=kind == "random", log=log)
 
     # ---- optimise ----
     rows = [study.evaluate(study.initial_x, "initial"), study.evaluate(study.paper_x, "paper")]
-    es_rows, history = study.es()
+    es_rows, history = study.es_runs()
     rows += es_rows
     if settings["ipopt"]:
-        es_x = [es_rows[-1][v] for v in VARIABLES]
-        starts = [(study.initial_x, "ipopt", False), (es_x, "ipopt_from_es", False)]
-        if stationary:
-            starts.append((study.initial_x, "ipopt_stationary", True))
-        for x0, method, on_stationary in starts:
-            row = study.ipopt(x0, method, stationary=on_stationary)
-            if row is not None:
-                rows.append(row)
+        x0, es_x = study.problem.x0, [es_rows[-1][v] for v in study.free]
+        rows += [study.ipopt(x0, "ipopt"), study.ipopt(es_x, "ipopt_from_es")]
+        if study.stationary is not None:
+            rows.append(study.ipopt(x0, "ipopt_stationary", study.stationary))
+        rows = [r for r in rows if r is not None]
 
     # ---- report ----
     verdicts = compare(study, rows)
@@ -252,14 +248,110 @@ def run(kind, prefix, argv, args, settings, scenario, scenario_text, info, title
     md = markdown(kind, title, rows, verdicts, reproducible, settings, scenario_text)
     paths = write_outputs(prefix, settings["out"], rows, history, verdicts, md, title,
                           reproducible, wall)
-    print_report(rows, verdicts, reproducible, paths, wall)
+    lines = [] if verdicts else ["agreement: not checked (--no-ipopt)"]
+    lines += [f"ES run of {g} generations: {'repeats' if same else 'DIFFERS from'} the first "
+              f"{g} generations of the longest run" for g, same in reproducible.items()]
+    print_report(rows, (*VARIABLES, "cost", "acc_wk_rms", "dtl_rms", "sws_rms"), verdicts,
+                 lines, paths, wall)
     return 0
 
 
-# ---------------------------------------------------------------- the study
+# ---------------------------------------------------------------- the studies
 
 class Study:
-    """The design problems of one scenario and the optimisers run on them.
+    """Optimiser runs on one design problem, each reported as a results row.
+
+    What the twin-accumulator study (:class:`TwinStudy`) and the PI-gain
+    study of ``tune_pi.py`` share: the row of a design, of a given design
+    (:meth:`evaluate`), of an ES run (:meth:`es`) and of an IPOPT run
+    (:meth:`ipopt`), with progress lines. A subclass adds its own columns in
+    :meth:`row`.
+
+    Parameters
+    ----------
+    problem : design.problem.Problem
+        The problem the optimisers search (time domain); every row is
+        evaluated on it.
+    settings : dict
+        ``mu``, ``lam``, ``sigma0``, ``seed``, ``hessian``, ``shooting``.
+    log : callable
+        Prints a progress line.
+    label : str
+        Prefix of the progress lines.
+    """
+
+    criteria = _report.CRITERIA
+    """The criteria of a row (those the problem evaluates)."""
+    stats = None
+    """The optimiser's columns of a row (None: all of :func:`_report.result_stats`)."""
+    stationary_column = "cost_stationary"
+    """The column of a stationary optimum's own objective."""
+
+    def __init__(self, problem, settings, log=print, label=""):
+        self.problem, self.s, self.log, self.label = problem, settings, log, label
+
+    def row(self, x, method, problem=None, **extra):
+        """Row of design ``x`` of ``problem`` (default the study's), then ``extra``."""
+        return _report.design_row(self.problem if problem is None else problem, x, method,
+                                  criteria=self.criteria, **extra)
+
+    def evaluate(self, x, method, message="evaluated", problem=None, **extra):
+        """Row of a given design ``x``: one evaluation, no optimiser."""
+        t0 = time.perf_counter()
+        row = self.row(x, method, problem, nfev=1, **extra, success=True, message=message,
+                       active_bounds="")
+        row["seconds"] = time.perf_counter() - t0
+        return row
+
+    def _stats(self, result):
+        stats = _report.result_stats(result)
+        return stats if self.stats is None else {k: stats[k] for k in self.stats}
+
+    def _design(self, x):
+        return ", ".join(f"{v} = {xi:.6g}" for v, xi in zip(self.problem.variables, x))
+
+    def es(self, method, generations, x0=None, start="Table 3", what="es"):
+        """One ES run of ``generations`` from ``x0`` (default the problem's);
+        ``(result, row)``."""
+        s = self.s
+        self.log(f"{self.label}{what}: ({s['mu']}, {s['lam']})-ES, {generations} generations, "
+                 f"seed {s['seed']}, sigma0 {s['sigma0']:g}, from {start}")
+        res = minimize(self.problem, "es", x0=x0, generations=generations, mu=s["mu"],
+                       lam=s["lam"], sigma0=s["sigma0"], seed=s["seed"],
+                       callback=_cli.es_progress(self.log, self.label + what, generations))
+        return res, self.row(res.x, method, **self._stats(res))
+
+    def ipopt(self, x0, method, stationary=None, **options):
+        """One IPOPT run from ``x0``, on the multiple-shooting NLP of the study's
+        problem or on the ``stationary`` problem; its row (None if it raised).
+
+        The design (on the bounds: design.nlp clips IPOPT's relaxation) is
+        evaluated on the study's problem; the row has the multiplier of every
+        constraint (the fall of the objective per unit relaxation of its limit)
+        and, for a stationary run, its own objective in :attr:`stationary_column`.
+        """
+        problem = self.problem if stationary is None else stationary
+        what = ("the stationary cost" if stationary else
+                f"the multiple-shooting NLP, N = {self.s['shooting']} intervals")
+        self.log(f"{self.label}IPOPT ({method}) on {what}, {self.s['hessian']} Hessian, from "
+                 + self._design(x0))
+        try:
+            res = minimize(problem, "ipopt", x0=x0, hessian=self.s["hessian"], **options)
+        except RuntimeError as exc:  # a CasADi failure: report it, keep the study
+            self.log(f"  IPOPT ({method}) failed: {_cli.one_line(exc)}")
+            return None
+        extra = {f"multiplier[{c.label}]": float(res.sensitivities.get(c.label, math.nan))
+                 for c in problem.constraints}
+        if stationary is not None:
+            extra[self.stationary_column] = float(problem(res.x[None, :])[0])
+        row = self.row(res.x, method, **self._stats(res), **extra)
+        self.log(f"  {res.message} after {res.nit} iterations, {res.seconds:.1f} s: cost "
+                 f"{row['cost']:.6f}, " + self._design(res.x))
+        return row
+
+
+class TwinStudy(Study):
+    """The twin-accumulator design problems of one scenario and the optimisers run on them.
 
     Parameters
     ----------
@@ -274,38 +366,37 @@ class Study:
     """
 
     def __init__(self, kind, scenario, settings, stationary=False, log=print):
-        self.kind, self.scenario, self.s, self.log = kind, scenario, settings, log
-        weights, fixed, N = settings["weights"], settings["fixed"], settings["shooting"]
+        fixed, N = settings["fixed"], settings["shooting"]
         self.fixed = fixed
         self.free = tuple(v for v in VARIABLES if v not in fixed)
-        self.params = TwinParameters().replace(**fixed)
-        model = twin()
+        params = TwinParameters().replace(**fixed)
         # The problem of all four variables evaluates any full design (initial,
         # paper); the optimisers search the free ones (the same problem if
-        # nothing is fixed: same roads, same reference, same cost).
-        # every row (ES, IPOPT, stationary IPOPT) under the same objective and constraints
-        kw = dict(bounds=settings["bounds"], weights=weights, objective=settings["objective"],
-                  constraints=settings["constraints"])
+        # nothing is fixed: same roads, same reference, same cost), every row
+        # (ES, IPOPT, stationary IPOPT) under the same objective and constraints.
+        kw = dict(bounds=settings["bounds"], weights=settings["weights"],
+                  objective=settings["objective"], constraints=settings["constraints"])
+        model, free = twin(), dict(variables=self.free, params=params)
         self.full = TimeDomainProblem(model, scenario, variables=VARIABLES, N=N, **kw)
-        self.problem = (self.full if not fixed else TimeDomainProblem(
-            model, scenario, variables=self.free, params=self.params, N=N, **kw))
+        super().__init__(self.full if not fixed else TimeDomainProblem(
+            model, scenario, N=N, **free, **kw), settings, log)
         self.stationary = self.stationary_full = None
         if stationary:
             self.stationary_full = StationaryProblem(model, scenario, variables=VARIABLES, **kw)
             self.stationary = (self.stationary_full if not fixed else StationaryProblem(
-                model, scenario, variables=self.free, params=self.params, **kw))
+                model, scenario, **free, **kw))
         self.paper_x = np.array([OPTIMA[kind][v] for v in VARIABLES], float)
         self.initial_x = self.complete(self.problem.x0)
 
-    # ---- designs and rows ----
     def complete(self, x_free):
         """Full design vector (c1, k1, c2, k2) from the free variables."""
         d = dict(zip(self.free, np.asarray(x_free, float)))
         return np.array([d.get(v, self.fixed.get(v)) for v in VARIABLES], float)
 
-    def _finish(self, row):
+    def row(self, x, method, problem=None, **extra):
         """Row with all four variables, the objective and the largest constraint
-        violation (on the study's problem), the stationary cost, ordered columns."""
+        violation (on the study's problem) and the stationary cost."""
+        row = super().row(x, method, problem, **extra)
         for v, value in self.fixed.items():
             row[v] = value
         at = self.full.evaluate(np.array([[row[v] for v in VARIABLES]], float)).iloc[0]
@@ -318,32 +409,22 @@ class Study:
         return row
 
     def evaluate(self, x, method):
-        """Row of a full design evaluated on the study's cost."""
-        t0 = time.perf_counter()
-        row = _report.design_row(self.full, x, method)
-        row.update(nfev=1, seconds=time.perf_counter() - t0, success=True,
-                   message="evaluated", active_bounds="")
+        """Row of a full design ``x`` evaluated on the study's cost."""
+        row = super().evaluate(x, method, problem=self.full)
         if not math.isfinite(row["cost"]):
             raise _cli.StudyError(
                 f"the {method} design has no finite cost ({row['cost']}): the simulation "
                 "diverges or the passive reference is zero; check the road and --dt")
-        return self._finish(row)
+        return row
 
-    # ---- optimisers ----
-    def es(self):
+    def es_runs(self):
         """The ES runs (separate, same seed); rows (longest last) and histories."""
-        s = self.s
+        budgets = self.s["budgets"]
         rows, histories = [], []
-        for g in s["budgets"]:
-            self.log(f"ES run of {g} generations: ({s['mu']}, {s['lam']})-ES, seed "
-                     f"{s['seed']}, sigma0 {s['sigma0']:g}, from Table 3")
-            res = minimize(self.problem, "es", generations=g, mu=s["mu"], lam=s["lam"],
-                           sigma0=s["sigma0"], seed=s["seed"],
-                           callback=_cli.es_progress(self.log, f"es[{g}]", g))
-            row, hist = _report.result_row(self.problem, res), res.history
-            row["method"] = "es" if g == s["budgets"][-1] else f"es_{g}"
-            row["generations"] = g
-            row["sigma_final"] = float(hist["sigma_mean"].iloc[-1])
+        for g in budgets:
+            res, row = self.es("es" if g == budgets[-1] else f"es_{g}", g, what=f"es[{g}]")
+            hist = res.history
+            row.update(generations=g, sigma_final=float(hist["sigma_mean"].iloc[-1]))
             if not math.isfinite(row["cost"]):
                 raise _cli.StudyError(
                     f"no candidate of the {g}-generation ES run has a finite cost "
@@ -353,42 +434,10 @@ class Study:
             if row["n_failed"]:
                 self.log(f"  es[{g}]: {row['n_failed']} of {row['nfev']} candidates failed "
                          "(non-finite cost, counted as inf)")
-            rows.append(self._finish(row))
+            rows.append(row)
             hist.insert(0, "run", g)
             histories.append(hist)
         return rows, pd.concat(histories, ignore_index=True)
-
-    def ipopt(self, x0, method, stationary=False):
-        """One IPOPT run from full design ``x0``; its row (None if it raised)."""
-        problem = self.stationary if stationary else self.problem
-        x0_free = np.array([x0[VARIABLES.index(v)] for v in self.free], float)
-        what = ("the stationary cost" if stationary else
-                f"the multiple-shooting NLP, N = {self.s['shooting']} intervals")
-        self.log(f"IPOPT ({method}) on {what}, {self.s['hessian']} Hessian, from "
-                 + ", ".join(f"{v} = {xi:.6g}" for v, xi in zip(VARIABLES, x0)))
-        try:
-            res = minimize(problem, "ipopt", x0=x0_free, hessian=self.s["hessian"])
-            row = _report.result_row(problem, res, method)
-        except RuntimeError as exc:  # a CasADi failure: report it, keep the study
-            self.log(f"  IPOPT ({method}) failed: {_cli.one_line(exc)}")
-            return None
-        # IPOPT relaxes the bounds by 1e-8 (of the unit box): clip its design
-        # onto them, and evaluate that on the time-domain cost (the stationary
-        # objective is kept as cost_stationary).
-        x = np.clip(res.x, problem.bounds[:, 0], problem.bounds[:, 1])
-        own = row
-        row = _report.design_row(self.problem, x, method)
-        for k in ("nfev", "nit", "seconds", "success", "message", "active_bounds", "max_gap"):
-            if k in own:
-                row[k] = own[k]
-        for c in problem.constraints:   # objective fall per unit relaxation of the limit
-            row[f"multiplier[{c.label}]"] = float(res.sensitivities.get(c.label, math.nan))
-        if stationary:
-            row["cost_stationary"] = float(problem(x[None, :])[0])
-        self.log(f"  {res.message} after {res.nit} iterations, {res.seconds:.1f} s: cost "
-                 f"{row['cost']:.6f}, " + ", ".join(f"{v} = {x[i]:.6g}"
-                                                   for i, v in enumerate(self.free)))
-        return self._finish(row)
 
 
 # ---------------------------------------------------------------- agreement
@@ -399,34 +448,52 @@ PAIRS = (("es", "ipopt", "check"), ("es", "ipopt_from_es", "check"),
 different cost (the stationary expectation vs the simulated realisations)."""
 
 
+def verdicts(problem, by, pairs, rtol=1e-3, xtol=0.01, **fields):
+    """Agreement (design.optimize.agreement on ``problem``) of every pair.
+
+    Parameters
+    ----------
+    problem : design.problem.Problem
+    by : dict
+        Rows by method.
+    pairs : iterable of (str, str, str)
+        ``(a, b, kind)``: the methods compared and ``check`` (must agree) or
+        ``info``; a pair with a method missing from ``by`` is skipped.
+    **fields
+        Put in every verdict before ``a``, ``b`` and ``kind``.
+    """
+    out = []
+    for a, b, kind in pairs:
+        if a in by and b in by:
+            v = agreement(problem, by[a], by[b], rtol=rtol, xtol=xtol)
+            v.update(fields, a=a, b=b, kind=kind)
+            out.append(v)
+    return out
+
+
 def compare(study, rows, rtol=1e-3, xtol=0.01):
-    """Agreement of the optima (design.optimize.agreement), with explanations.
+    """Agreement of the optima (:func:`verdicts` on :data:`PAIRS`), with explanations.
 
     Returns
     -------
     list of dict
-        One per available pair: ``a``, ``b``, ``kind``, the fields of
-        :func:`design.optimize.agreement`, ``explanation`` (why they differ,
-        empty if they agree, :func:`design.optimize.explain`) and ``diagnosis``
+        One per available pair: the fields of :func:`verdicts`,
+        ``explanation`` (why they differ, empty if they agree,
+        :func:`design.optimize.explain`) and ``diagnosis``
         (:func:`design.optimize.diagnose` on the four-variable problem, when
         they do not agree).
     """
     by = {r["method"]: r for r in rows}
-    out = []
-    for a, b, kind in PAIRS:
-        if a not in by or b not in by:
-            continue
-        ra, rb = by[a], by[b]
-        verdict = agreement(study.problem, ra, rb, rtol=rtol, xtol=xtol)
-        verdict.update(a=a, b=b, kind=kind, explanation="", diagnosis=None)
-        if not verdict["agree"]:
-            diag = diagnose(study.full, ra, rb, verdict["worst_variable"], variables=study.free)
-            verdict["diagnosis"] = diag
-            verdict["explanation"] = explain(verdict, {a: ra, b: rb}, diag, rtol, xtol,
-                                             different_costs=kind == "info", units=UNITS,
-                                             more_generations="more generations "
-                                                              "(--generations)")
-        out.append(verdict)
+    out = verdicts(study.problem, by, PAIRS, rtol, xtol)
+    for v in out:
+        v.update(explanation="", diagnosis=None)
+        if not v["agree"]:
+            pair = {v["a"]: by[v["a"]], v["b"]: by[v["b"]]}
+            v["diagnosis"] = diagnose(study.full, *pair.values(), v["worst_variable"],
+                                      variables=study.free)
+            v["explanation"] = explain(v, pair, v["diagnosis"], rtol, xtol,
+                                       different_costs=v["kind"] == "info", units=UNITS,
+                                       more_generations="more generations (--generations)")
     return out
 
 
@@ -486,10 +553,7 @@ def markdown(kind, title, rows, verdicts, reproducible, settings, scenario_text)
               "range)", ""]
     if not verdicts:
         lines.append("- not checked: IPOPT was not run (--no-ipopt)")
-    for v in verdicts:
-        lines.append(f"- **{v['a']} vs {v['b']}: {_report.verdict_mark(v)}**: {v['verdict']}")
-        if v["explanation"]:
-            lines.append(f"  - why: {v['explanation']}")
+    lines += _report.verdict_lines(verdicts, markdown=True)
     lines += ["", "## ES runs", "",
               f"Separate runs of {', '.join(map(str, settings['budgets']))} generations, "
               f"each a ({settings['mu']}, {settings['lam']})-ES from Table 3 with seed "
@@ -539,17 +603,15 @@ def plot_convergence(history, rows, path, title, reproducible=None):
 
 
 def write_outputs(prefix, out, rows, history, verdicts, md, title, reproducible=None, wall=None):
-    """Write the CSVs, the Markdown table, the convergence plot and the timing
-    JSON; return the paths."""
-    paths = {"results": out / f"{prefix}.csv",
-             "history": out / f"{prefix}_es_history.csv",
-             "table": out / f"{prefix}_table.md",
-             "agreement": out / f"{prefix}_agreement.csv",
-             "plot": out / f"{prefix}_convergence.png",
-             "plot_data": out / f"{prefix}_convergence.csv"}
-    _report.table(rows, COLUMNS + EXTRA).to_csv(paths["results"], index=False)
+    """Write the results CSV, the Markdown table, the timing JSON
+    (:func:`_report.write_results`), the ES history, the agreement CSV and
+    the convergence plot with its data; return the paths."""
+    paths = _report.write_results(out, prefix, rows, COLUMNS + EXTRA, md, wall)
+    paths.update(history=out / f"{prefix}_es_history.csv",
+                 agreement=out / f"{prefix}_agreement.csv",
+                 plot=out / f"{prefix}_convergence.png",
+                 plot_data=out / f"{prefix}_convergence.csv")
     history.to_csv(paths["history"], index=False)
-    paths["table"].write_text(md)
     agree = pd.DataFrame([{k: v for k, v in d.items() if k != "diagnosis"}
                           | ({"line_spread": d["diagnosis"]["spread"],
                               "path_bump": d["diagnosis"]["bump"]} if d["diagnosis"] else {})
@@ -560,8 +622,6 @@ def write_outputs(prefix, out, rows, history, verdicts, md, title, reproducible=
     curves = history[["run", "generation", "nfev", "best_so_far", "best", "mean", "sigma_mean"]]
     curves.to_csv(paths["plot_data"], index=False)
     plot_convergence(history, rows, paths["plot"], title, reproducible)
-    paths["timing"] = _report.write_timing(out, prefix, wall, methods={
-        r["method"]: r.get("seconds") for r in rows})
     return paths
 
 
@@ -570,24 +630,16 @@ def write_inputs(prefix, out, record):
     return _report.write_json(out / f"{prefix}_inputs.json", record)
 
 
-def print_report(rows, verdicts, reproducible, paths, wall, file=None):
-    """The text report: the rows, the verdicts, the files (on ``file``, stdout)."""
+def print_report(rows, columns, verdicts, lines, paths, wall, file=None):
+    """The text report on ``file`` (stdout): the rows (method, ``columns``,
+    nfev, seconds), the verdicts, ``lines``, the files written."""
     file = file or sys.stdout
-    show = [(r["method"], *(_fmt(r[v], 6) for v in VARIABLES), _fmt(r["cost"], 6),
-             _fmt(r.get("acc_wk_rms")), _fmt(r.get("dtl_rms")), _fmt(r.get("sws_rms")),
-             r["nfev"], f"{r['seconds']:.1f}") for r in rows]
+    show = [(r["method"], *(_fmt(r.get(c)) for c in columns), r["nfev"], f"{r['seconds']:.1f}")
+            for r in rows]
     print("", file=file)
-    print(_report.format_table(show, ("method", *VARIABLES, "cost", "acc_wk_rms", "dtl_rms",
-                                   "sws_rms", "nfev", "s")), file=file)
+    print(_report.format_table(show, ("method", *columns, "nfev", "s")), file=file)
     print("", file=file)
-    if not verdicts:
-        print("agreement: not checked (--no-ipopt)", file=file)
-    for v in verdicts:
-        print(f"{v['a']} vs {v['b']}: {_report.verdict_mark(v)}: {v['verdict']}", file=file)
-        if v["explanation"]:
-            print(f"  why: {v['explanation']}", file=file)
-    for g, same in reproducible.items():
-        print(f"ES run of {g} generations: {'repeats' if same else 'DIFFERS from'} the first "
-              f"{g} generations of the longest run", file=file)
+    for line in _report.verdict_lines(verdicts) + list(lines):
+        print(line, file=file)
     print(f"\nwall time {wall:.1f} s; wrote "
           + ", ".join(_report.shown(p) for p in paths.values()), file=file)

@@ -16,10 +16,9 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-__all__ = ["fmt", "cell", "format_table", "md_table", "verdict_mark", "json_ready",
-           "write_json", "write_timing", "versions", "shown", "design_row", "result_row",
-           "result_stats", "table",
-           "CRITERIA", "UNITS", "MEANING"]
+__all__ = ["fmt", "cell", "format_table", "md_table", "verdict_mark", "verdict_lines",
+           "json_ready", "write_json", "write_timing", "write_results", "versions", "shown",
+           "design_row", "result_row", "result_stats", "table", "CRITERIA", "UNITS", "MEANING"]
 
 CRITERIA = ("acc_rms", "acc_wk_rms", "dtl_rms", "sws_rms")
 """The criteria of a results row, in column order (SI units)."""
@@ -141,6 +140,21 @@ def verdict_mark(verdict):
     return "AGREE" if verdict["agree"] else "DISAGREE"
 
 
+def verdict_lines(verdicts, markdown=False):
+    """One line per verdict, ``[road: ]a vs b: MARK: verdict``, and its explanation.
+
+    ``markdown``: as bullets with the head in bold, the explanation a sub-bullet.
+    """
+    lines = []
+    for v in verdicts:
+        head = (f"{v['road']}: " if "road" in v else "") + f"{v['a']} vs {v['b']}: " \
+            + verdict_mark(v)
+        lines.append(f"- **{head}**: {v['verdict']}" if markdown else f"{head}: {v['verdict']}")
+        if v.get("explanation"):
+            lines.append(f"  {'- ' if markdown else ''}why: {v['explanation']}")
+    return lines
+
+
 def json_ready(obj):
     """``obj`` with numpy scalars/arrays as Python values and non-finite floats
     as ``None``, so ``json.dumps(..., allow_nan=False)`` gives valid JSON."""
@@ -167,6 +181,18 @@ def write_json(path, record):
 def write_timing(out, prefix, seconds, **extra):
     """Wall times into ``out/<prefix>_timing.json`` (never into a data file)."""
     return write_json(Path(out) / f"{prefix}_timing.json", {"seconds": seconds, **extra})
+
+
+def write_results(out, prefix, rows, columns, markdown, wall):
+    """Write ``<prefix>.csv`` (the rows, ``columns`` first; :func:`table`), the
+    Markdown report ``<prefix>_table.md`` and the wall times (total and per
+    row); return their paths."""
+    paths = {"results": Path(out) / f"{prefix}.csv", "table": Path(out) / f"{prefix}_table.md"}
+    table(rows, columns).to_csv(paths["results"], index=False)
+    paths["table"].write_text(markdown)
+    paths["timing"] = write_timing(out, prefix, wall, methods={
+        r["method"]: r.get("seconds") for r in rows})
+    return paths
 
 
 def versions():
