@@ -67,16 +67,16 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))  # studies/ is not a package
 import _cli  # noqa: E402
+import _optimize  # noqa: E402
 import _report  # noqa: E402
 
 import numpy as np  # noqa: E402
-import pandas as pd  # noqa: E402
 
-from design.optimize import ES_DEFAULTS, agreement, minimize  # noqa: E402
+from design.optimize import ES_DEFAULTS  # noqa: E402
 from design.paper import (DESIGN_VARIABLES, PI_BOUNDS, PI_GAINS, PI_INITIAL,  # noqa: E402
                           RANDOM, STEP, TABLE4, TABLE5_BOUNDS, WEIGHTS, cost_formula,
                           pi_problem, twin_problem)
-from design.problem import StationaryProblem, TimeDomainProblem  # noqa: E402
+from design.problem import TimeDomainProblem  # noqa: E402
 from design.scenario import Scenario  # noqa: E402
 from models import ActiveParameters, TwinParameters, active_pi  # noqa: E402
 from models.road import RandomRoad, StepRoad  # noqa: E402
@@ -141,14 +141,7 @@ def build_parser():
     g.add_argument("--generations", type=_cli.positive_int, default=None,
                    help=f"ES generations, twin and PI runs (default {PAPER['generations']}, "
                         f"--quick {QUICK['generations']})")
-    g.add_argument("--mu", type=_cli.positive_int, default=None,
-                   help=f"parents (default {PAPER['mu']}, --quick {QUICK['mu']})")
-    g.add_argument("--lam", type=_cli.positive_int, default=None,
-                   help=f"offspring per generation, > --mu (default {PAPER['lam']}, "
-                        f"--quick {QUICK['lam']})")
-    g.add_argument("--sigma0", type=_cli.positive_float, default=ES_DEFAULTS["sigma0"],
-                   help="initial step size, as a fraction of each bound range (<= 0.5)")
-    g.add_argument("--seed", type=_cli.nonnegative_int, default=1, help="seed of the ES runs")
+    _cli.add_es(g, PAPER["mu"], PAPER["lam"], ES_DEFAULTS["sigma0"], quick=QUICK)
     g = p.add_argument_group("IPOPT cross-check")
     g.add_argument("--shooting", type=_cli.positive_int, default=None, metavar="N",
                    help="multiple-shooting intervals; must divide the samples of both "
@@ -189,25 +182,20 @@ def resolve(args):
          "road_seed": args.road_seed, "fmax": args.fmax, "quick": args.quick,
          "twin_from_results": args.twin_from_results}
     _cli.check_es(s["mu"], s["lam"], args.sigma0)
-    s["horizon"] = {
-        "random": args.horizon_random if args.horizon_random is not None
-        else base["horizon"]["random"],
-        "step": args.horizon_step if args.horizon_step is not None else base["horizon"]["step"]}
+    given = {"random": args.horizon_random, "step": args.horizon_step}
+    s["horizon"] = {road: given[road] if given[road] is not None else base["horizon"][road]
+                    for road in ROADS}
     s["n"] = {road: _cli.samples(s["horizon"][road], s["dt"], f"--horizon-{road}")
               for road in ROADS}
     step = StepRoad()
     _cli.check_step(step.height, step.time, s["horizon"]["step"], s["dt"])
     for road in ROADS:
-        if s["n"][road] % s["shooting"]:
-            raise _cli.UsageError(f"--shooting {s['shooting']} must divide the "
-                                  f"{s['n'][road]} samples of the {road} road (horizon/dt)")
+        _cli.check_shooting(s["n"][road], s["shooting"], f" of the {road} road")
     s["out"] = out = _cli.output_dir(args.out, default=ROOT / DEFAULT_OUT)
     s["twins"] = ({road: twin_from_results(out, road) for road in ROADS}
                   if args.twin_from_results else None)
     return s
 
-
-# ---------------------------------------------------------------- helpers
 
 def twin_from_results(out, road):
     """``{c1, k1, c2, k2}`` of the ``es`` row of ``optimize_<road>.csv`` in ``out``."""
@@ -229,8 +217,12 @@ _fmt = _report.cell
 
 # ---------------------------------------------------------------- the study
 
-class RoadStudy:
+class RoadStudy(_optimize.Study):
     """The twin and the PI problems of one road, and the rows of its optimisers.
+
+    The rows (:class:`_optimize.Study`) are of the PI problem on the road's
+    twin, with the twin's network, the road and the force limit as columns;
+    the problem exists once :meth:`optimise_twin` has run.
 
     Parameters
     ----------
@@ -241,117 +233,71 @@ class RoadStudy:
         Prints a progress line.
     """
 
+    criteria = PI_CRITERIA
+    stats = STATS
+    stationary_column = "stationary_cost"
+
     def __init__(self, road, settings, log=print):
-        self.road, self.s, self.log = road, settings, log
+        super().__init__(None, settings, log, label=f"[{road}] ")
+        self.road = road
         self.scenario = Scenario(road, seeds=(settings["road_seed"],),
                                  horizon=settings["horizon"][road], dt=settings["dt"])
         self.x_paper = np.array([PI_GAINS[road][g] for g in GAINS], float)
-        self.twin = None
-        self.twin_info = {}
+        self.start = f"kp = {self.x_paper[0]:g}, ki = {self.x_paper[1]:g}"
 
-    # ---- the twin ----
     def optimise_twin(self):
-        """ES on (c1, k1, c2, k2) from Table 3, or the ``es`` row of the optimize study."""
+        """The twin (c1, k1, c2, k2): the ES from Table 3, or the ``es`` row of
+        the optimize study; then the PI problem on it (saturated with ``--fmax``)."""
         s = self.s
         if s["twin_from_results"]:
             self.twin = dict(s["twins"][self.road])
-            self.twin_info = {"source": f"optimize_{self.road}.csv, row es",
-                              **self.twin}
-            self.log(f"[{self.road}] twin from optimize_{self.road}.csv: "
+            self.twin_info = {"source": f"optimize_{self.road}.csv, row es", **self.twin}
+            self.log(f"{self.label}twin from optimize_{self.road}.csv: "
                      + ", ".join(f"{v} = {self.twin[v]:.6g}" for v in DESIGN_VARIABLES))
-            return
-        problem = twin_problem(self.scenario)
-        self.log(f"[{self.road}] twin-accumulator network: ({s['mu']}, {s['lam']})-ES, "
-                 f"{s['generations']} generations, seed {s['seed']}, from Table 3, "
-                 "Table 5 bounds")
-        res = minimize(problem, "es", generations=s["generations"], mu=s["mu"],
-                       lam=s["lam"], sigma0=s["sigma0"], seed=s["seed"],
-                       callback=_cli.es_progress(self.log, f"[{self.road}] twin es",
-                                                s["generations"]))
-        row = _report.result_row(problem, res)
-        self.twin = {v: float(row[v]) for v in DESIGN_VARIABLES}
-        self.twin_info = {"source": "evolution strategy (this study)",
-                          **{k: row[k] for k in ("cost", "acc_rms", "acc_wk_rms", "dtl_rms",
-                                                 "sws_rms", "nfev", "nit",
-                                                 "success", "message", "active_bounds")},
-                          **self.twin}
-        self.log(f"[{self.road}] twin optimum: cost {row['cost']:.6f}, "
-                 + ", ".join(f"{v} = {self.twin[v]:.6g}" for v in DESIGN_VARIABLES)
-                 + (f" (on bounds: {row['active_bounds']})" if row["active_bounds"] else ""))
-
-    # ---- the PI problem ----
-    def build(self):
-        """The time-domain PI problem on the twin (saturated with ``--fmax``)."""
-        s = self.s
-        twin = TwinParameters().replace(**self.twin)
+        else:
+            net = _optimize.Study(twin_problem(self.scenario), s, self.log, self.label)
+            _, row = net.es("es", s["generations"], start="Table 3, Table 5 bounds",
+                            what="twin-accumulator network")
+            self.twin = {v: float(row[v]) for v in DESIGN_VARIABLES}
+            self.twin_info = {"source": "evolution strategy (this study)",
+                              **{k: row[k] for k in ("cost", "acc_rms", "acc_wk_rms", "dtl_rms",
+                                                     "sws_rms", "nfev", "nit", "success",
+                                                     "message", "active_bounds")},
+                              **self.twin}
+            self.log(f"{self.label}twin optimum: cost {row['cost']:.6f}, "
+                     + net._design([row[v] for v in DESIGN_VARIABLES]))
+        self.network = twin = TwinParameters().replace(**self.twin)
         if s["fmax"] is None:
             self.problem = pi_problem(self.scenario, twin, N=s["shooting"])
         else:
-            params = ActiveParameters.from_twin(twin, fmax=s["fmax"])
-            self.problem = TimeDomainProblem(active_pi(saturated=True), self.scenario,
-                                             variables=GAINS, bounds=PI_BOUNDS, params=params,
-                                             N=s["shooting"])
-        self.params = self.problem.params
+            self.problem = TimeDomainProblem(
+                active_pi(saturated=True), self.scenario, variables=GAINS, bounds=PI_BOUNDS,
+                params=ActiveParameters.from_twin(twin, fmax=s["fmax"]), N=s["shooting"])
 
-    def row(self, x, method, **extra):
-        """Row of gains ``x`` evaluated on the road's time-domain PI problem."""
+    def row(self, x, method, problem=None, **extra):
+        """Row of gains ``x`` on the road's PI problem, with the twin, road and limit."""
         fmax = self.s["fmax"] if self.s["fmax"] is not None else math.inf
-        return _report.design_row(self.problem, x, method, criteria=PI_CRITERIA, **self.twin,
-                                  road=self.road, fmax=fmax, **extra)
+        return super().row(x, method, problem, **self.twin, road=self.road, fmax=fmax,
+                           **extra)
 
-    def paper(self):
-        """The paper's Table 8 gains for this road."""
-        t0 = time.perf_counter()
-        r = self.row(self.x_paper, f"paper_{self.road}", nfev=1, nit=0, success=True,
-                     message="evaluated (paper Table 8)", active_bounds="")
-        r["seconds"] = time.perf_counter() - t0
-        return r
-
-    def uncontrolled(self):
-        """The optimised twin without control (kp = ki = 0), for the report."""
-        return self.row(np.zeros(2), f"twin_{self.road}")
-
-    def es(self):
-        """ES on (kp, ki) from the paper's gains."""
-        s = self.s
-        self.log(f"[{self.road}] PI gains: ({s['mu']}, {s['lam']})-ES, {s['generations']} "
-                 f"generations, seed {s['seed']}, from kp = {self.x_paper[0]:g}, "
-                 f"ki = {self.x_paper[1]:g}")
-        res = minimize(self.problem, "es", x0=self.x_paper, generations=s["generations"],
-                       mu=s["mu"], lam=s["lam"], sigma0=s["sigma0"], seed=s["seed"],
-                       callback=_cli.es_progress(self.log, f"[{self.road}] pi es",
-                                                s["generations"]))
-        stats = _report.result_stats(res)
-        return self.row(res.x, f"es_{self.road}", **{k: stats[k] for k in STATS})
-
-    def ipopt(self, stationary=False):
-        """IPOPT from the paper's gains, time domain or stationary; None if it raised."""
-        s = self.s
-        if stationary:
-            problem = StationaryProblem(active_pi("skyhook"), self.scenario, variables=GAINS,
-                                        bounds=PI_BOUNDS, params=self.params)
-            method, what = f"ipopt_stationary_{self.road}", "the stationary cost (skyhook form)"
-        else:
-            problem = self.problem
-            method = f"ipopt_{self.road}"
-            what = f"the multiple-shooting NLP, N = {s['shooting']} intervals"
-        self.log(f"[{self.road}] PI gains: IPOPT on {what}, {s['hessian']} Hessian, from "
-                 f"kp = {self.x_paper[0]:g}, ki = {self.x_paper[1]:g}")
-        try:
-            res = minimize(problem, "ipopt", x0=self.x_paper, hessian=s["hessian"],
-                           max_iter=s["max_iter"])
-            own = _report.result_row(problem, res)
-        except RuntimeError as exc:  # a CasADi failure: report it, keep the study
-            self.log(f"  IPOPT ({method}) failed: {_cli.one_line(exc)}")
-            return None
-        extra = {k: own[k] for k in STATS}
-        if stationary:
-            extra["stationary_cost"] = own["cost"]
-        x = res.x  # on the box: design.nlp clips IPOPT's relaxed bounds
-        r = self.row(x, method, **extra)
-        self.log(f"  {res.message} after {res.nit} iterations, {res.seconds:.1f} s: cost "
-                 f"{r['cost']:.6f}, kp = {x[0]:.6g}, ki = {x[1]:.6g}")
-        return r
+    def rows(self):
+        """The rows of the road: the paper's gains, the ES and (without ``--fmax``)
+        IPOPT from them, on the random road also on the stationary cost
+        (skyhook form); ``(rows, notes)``."""
+        rows = [self.es(f"es_{self.road}", self.s["generations"], self.x_paper,
+                        self.start, what="PI gains")[1]]
+        notes = []
+        if self.s["fmax"] is None:
+            runs = [(f"ipopt_{self.road}", None, "shooting")]
+            if self.road == "random":
+                runs.append((f"ipopt_stationary_{self.road}", pi_problem(
+                    self.scenario, self.network, stationary=True), "stationary"))
+            for method, stationary, what in runs:
+                r = self.ipopt(self.x_paper, method, stationary, max_iter=self.s["max_iter"])
+                rows += [r] if r is not None else []
+                if r is None:
+                    notes.append(f"IPOPT ({what}, {self.road}) raised an error: no row")
+        return rows, notes
 
 
 # ---------------------------------------------------------------- report
@@ -360,28 +306,33 @@ def compare(studies, by, rtol=1e-3, xtol=0.01):
     """ES vs IPOPT per road (must agree) and the time-domain vs stationary optimum."""
     out = []
     for road, st in studies.items():
-        pairs = [(f"es_{road}", f"ipopt_{road}", "check")]
-        if road == "random":
-            pairs.append((f"ipopt_{road}", f"ipopt_stationary_{road}", "info"))
-        for a, b, kind in pairs:
-            if a in by and b in by:
-                v = agreement(st.problem, by[a], by[b], rtol=rtol, xtol=xtol)
-                v.update(road=road, a=a, b=b, kind=kind)
-                if kind == "info":
-                    v["verdict"] += (" (different objectives: the simulated realisation "
-                                     "from rest vs the exact stationary expectation)")
-                out.append(v)
+        pairs = [(f"es_{road}", f"ipopt_{road}", "check"),
+                 (f"ipopt_{road}", f"ipopt_stationary_{road}", "info")]
+        out += _optimize.verdicts(st.problem, by, pairs, rtol, xtol, road=road)
+    for v in out:
+        if v["kind"] == "info":
+            v["verdict"] += (" (different objectives: the simulated realisation "
+                             "from rest vs the exact stationary expectation)")
     return out
 
 
-def bound_notes(rows):
-    """Lines naming every tuned gain that ends on a bound."""
-    notes = []
-    for r in rows:
-        if r.get("active_bounds"):
-            notes.append(f"{r['method']}: on a bound ({r['active_bounds']}); PI_BOUNDS "
-                         f"kp in [{PI_BOUNDS['kp'][0]:g}, {PI_BOUNDS['kp'][1]:g}] kg, "
-                         f"ki in [{PI_BOUNDS['ki'][0]:g}, {PI_BOUNDS['ki'][1]:g}] N s/m")
+def notes_on(rows):
+    """Lines naming every IPOPT run that did not converge and every tuned gain
+    that ends on a bound, and how much the tuned gains lower the paper's J."""
+    by = {r["method"]: r for r in rows}
+    notes = [f"{r['method']}: IPOPT did not converge ({r['message']})" for r in rows
+             if r["method"].startswith("ipopt") and not r["success"]]
+    notes += [f"{r['method']}: on a bound ({r['active_bounds']}); PI_BOUNDS "
+              f"kp in [{PI_BOUNDS['kp'][0]:g}, {PI_BOUNDS['kp'][1]:g}] kg, "
+              f"ki in [{PI_BOUNDS['ki'][0]:g}, {PI_BOUNDS['ki'][1]:g}] N s/m"
+              for r in rows if r.get("active_bounds")]
+    for name in ROADS:
+        tuned = [by[m]["cost"] for m in (f"es_{name}", f"ipopt_{name}") if m in by]
+        paper = by[f"paper_{name}"]
+        if tuned:
+            notes.append(f"{name}: the tuned gains lower J by {1 - min(tuned) / paper['cost']:.1%}"
+                         f" from the paper's (kp = {paper['kp']:g}, ki = {paper['ki']:g}: J = "
+                         f"{paper['cost']:.4f})")
     return notes
 
 
@@ -404,15 +355,11 @@ def markdown(rows, extra_rows, verdicts, notes, settings, scenario_text):
                      + " | ".join(_fmt(by[m][g], 5) for m, _ in cols) + " |")
     lines += ["", "Criteria of every row on its road (SI units; the optimised twin without "
               "control, kp = ki = 0, for comparison):", ""]
-    all_rows = rows + extra_rows
     heads = ["method", "road", "kp", "ki", "J (cost)", *CRITERIA]
     lines += ["| " + " | ".join(heads) + " |", "|---|---|" + "---:|" * (len(heads) - 2)]
-    for road in ROADS:
-        for r in all_rows:
-            if r["road"] == road:
-                lines.append(f"| {r['method']} | {road} | {_fmt(r['kp'], 5)} | "
-                             f"{_fmt(r['ki'], 5)} | **{_fmt(r['cost'])}** | "
-                             + " | ".join(_fmt(r[c]) for c in CRITERIA) + " |")
+    lines += [f"| {r['method']} | {road} | {_fmt(r['kp'], 5)} | {_fmt(r['ki'], 5)} | "
+              f"**{_fmt(r['cost'])}** | " + " | ".join(_fmt(r[c]) for c in CRITERIA) + " |"
+              for road in ROADS for r in rows + extra_rows if r["road"] == road]
     lines += ["", "Twin network used (N s/m, N/m):", ""]
     for road in ROADS:
         r = next(r for r in rows if r["road"] == road)
@@ -427,102 +374,17 @@ def markdown(rows, extra_rows, verdicts, notes, settings, scenario_text):
               ""]
     if not verdicts:
         lines.append("- not checked: IPOPT was not run")
-    for v in verdicts:
-        mark = _report.verdict_mark(v)
-        lines.append(f"- **{v['road']}: {v['a']} vs {v['b']}: {mark}**: {v['verdict']}")
+    lines += _report.verdict_lines(verdicts, markdown=True)
     if notes:
         lines += ["", "## Notes", ""] + [f"- {n}" for n in notes]
-    lines += [""]
-    return "\n".join(lines)
+    return "\n".join(lines + [""])
 
 
-def print_report(rows, verdicts, notes, paths, wall):
-    """The text report on stdout."""
-    print()
-    heads = ("method", "kp", "ki", "cost", "acc_wk_rms", "dtl_rms", "sws_rms", "fa_rms",
-             "fa_peak", "power_mean")
-    print(_report.format_table([[r["method"]] + [_fmt(r[h]) for h in heads[1:]] for r in rows],
-                            heads))
-    print()
-    for v in verdicts:
-        mark = _report.verdict_mark(v)
-        print(f"{v['road']}: {v['a']} vs {v['b']}: {mark}: {v['verdict']}")
-    for n in notes:
-        print(f"note: {n}")
-    print(f"\nwrote {', '.join(p.name for p in paths.values())} in {paths['results'].parent}"
-          f" ({wall:.1f} s)")
-
-
-# ---------------------------------------------------------------- main
-
-def _run(args, argv):
-    t_start = time.perf_counter()
-    # ---- setup ----
-    # The flags with the paper's (or --quick) defaults, checked before any work.
-    s = resolve(args)
-    road = RandomRoad()
-    step = StepRoad()
-    scenario_text = (f"Roads: ISO 8608 class {road.road_class} random road at {road.speed:g} "
-                     f"m/s (f0 = {road.f0:g} Hz, seed {s['road_seed']}), "
-                     f"{s['horizon']['random']:g} s; step of {step.height:g} m at "
-                     f"{step.time:g} s, {s['horizon']['step']:g} s; dt = {s['dt']:g} s, "
-                     "from rest, RK4.")
-    log = _cli.progress(args.quiet)
-    log("PI tuning of the active twin-accumulator suspension. " + scenario_text)
-    notes = []
-    if s["fmax"] is not None:
-        notes.append(f"actuator limit |Fa| <= {s['fmax']:g} N: the loop is nonlinear "
-                     "(models.active_pi(saturated=True)), so only the ES tunes it; the "
-                     "IPOPT rows (shooting NLP and stationary cost) are skipped")
-    studies = {r: RoadStudy(r, s, log=log) for r in ROADS}
-
-    # ---- the twin network ----
-    # Optimised by the ES on each road (or read from the optimize studies).
-    for st in studies.values():
-        st.optimise_twin()
-        st.build()
-
-    # ---- tune the PI gains ----
-    # The paper's gains, the ES and IPOPT (time domain; stationary on the
-    # random road), all from the paper's gains, all rows on the same cost.
-    rows, extra_rows = [], []
-    for name, st in studies.items():
-        rows.append(st.paper())
-        extra_rows.append(st.uncontrolled())
-    for name, st in studies.items():
-        rows.append(st.es())
-        if s["fmax"] is None:
-            for stationary in ((False, True) if name == "random" else (False,)):
-                r = st.ipopt(stationary)
-                if r is not None:
-                    rows.append(r)
-                else:
-                    notes.append(f"IPOPT ({'stationary' if stationary else 'shooting'}, "
-                                 f"{name}) raised an error: no row")
-    for r in rows:
-        if r["method"].startswith("ipopt") and not r["success"]:
-            notes.append(f"{r['method']}: IPOPT did not converge ({r['message']})")
-
-    # ---- report ----
-    by = {r["method"]: r for r in rows}
-    verdicts = compare(studies, by)
-    notes += bound_notes(rows)
-    for name in ROADS:
-        tuned = [by[m]["cost"] for m in (f"es_{name}", f"ipopt_{name}") if m in by]
-        paper = by[f"paper_{name}"]
-        if tuned:
-            gain = 1 - min(tuned) / paper["cost"]
-            notes.append(f"{name}: the tuned gains lower J by {gain:.1%} from the paper's "
-                         f"(kp = {paper['kp']:g}, ki = {paper['ki']:g}: J = "
-                         f"{paper['cost']:.4f})")
-    wall = time.perf_counter() - t_start
-    md = markdown(rows, extra_rows, verdicts, notes, s, scenario_text)
-    out = s["out"]
-    paths = {"results": out / "tune_pi.csv", "table": out / "tune_pi_table.md",
-             "inputs": out / "tune_pi_inputs.json"}
-    _report.table(rows, COLUMNS + EXTRA).to_csv(paths["results"], index=False)
-    paths["table"].write_text(md)
-    record = {
+def inputs_record(argv, args, s, studies, extra_rows, verdicts, notes):
+    """Every input of the run, the twin optimisation, the passive references,
+    the verdicts (for ``tune_pi_inputs.json``)."""
+    road, step = RandomRoad(), StepRoad()
+    return {
         "script": "tune_pi.py", "argv": list(argv), "flags": vars(args).copy(),
         "resolved": {k: v for k, v in s.items() if k not in ("out", "twins")},
         "roads": {"random": {"kind": "random", "road_class": road.road_class,
@@ -552,10 +414,57 @@ def _run(args, argv):
         "uncontrolled_twin": extra_rows,
         "verdicts": verdicts, "notes": notes, "versions": _report.versions(),
     }
-    _report.write_json(paths["inputs"], record)
-    paths["timing"] = _report.write_timing(out, "tune_pi", wall, methods={
-        r["method"]: r.get("seconds") for r in rows})
-    print_report(rows, verdicts, notes, paths, wall)
+
+
+# ---------------------------------------------------------------- main
+
+def _run(args, argv):
+    t_start = time.perf_counter()
+    # ---- setup ----
+    # The flags with the paper's (or --quick) defaults, checked before any work.
+    s = resolve(args)
+    road, step = RandomRoad(), StepRoad()
+    scenario_text = (f"Roads: ISO 8608 class {road.road_class} random road at {road.speed:g} "
+                     f"m/s (f0 = {road.f0:g} Hz, seed {s['road_seed']}), "
+                     f"{s['horizon']['random']:g} s; step of {step.height:g} m at "
+                     f"{step.time:g} s, {s['horizon']['step']:g} s; dt = {s['dt']:g} s, "
+                     "from rest, RK4.")
+    log = _cli.progress(args.quiet)
+    log("PI tuning of the active twin-accumulator suspension. " + scenario_text)
+    notes = []
+    if s["fmax"] is not None:
+        notes.append(f"actuator limit |Fa| <= {s['fmax']:g} N: the loop is nonlinear "
+                     "(models.active_pi(saturated=True)), so only the ES tunes it; the "
+                     "IPOPT rows (shooting NLP and stationary cost) are skipped")
+    studies = {r: RoadStudy(r, s, log=log) for r in ROADS}
+
+    # ---- the twin network ----
+    # Optimised by the ES on each road (or read from the optimize studies).
+    for st in studies.values():
+        st.optimise_twin()
+
+    # ---- tune the PI gains ----
+    # The paper's gains, the ES and IPOPT (time domain; stationary on the
+    # random road), all from the paper's gains, all rows on the same cost.
+    rows = [st.evaluate(st.x_paper, f"paper_{name}", "evaluated (paper Table 8)", nit=0)
+            for name, st in studies.items()]
+    extra_rows = [st.row(np.zeros(2), f"twin_{name}") for name, st in studies.items()]
+    for st in studies.values():
+        more, failed = st.rows()
+        rows += more
+        notes += failed
+
+    # ---- report ----
+    verdicts = compare(studies, {r["method"]: r for r in rows})
+    notes += notes_on(rows)
+    wall = time.perf_counter() - t_start
+    md = markdown(rows, extra_rows, verdicts, notes, s, scenario_text)
+    paths = _report.write_results(s["out"], "tune_pi", rows, COLUMNS + EXTRA, md, wall)
+    paths["inputs"] = _report.write_json(s["out"] / "tune_pi_inputs.json", inputs_record(
+        argv, args, s, studies, extra_rows, verdicts, notes))
+    _optimize.print_report(rows, ("kp", "ki", "cost", "acc_wk_rms", "dtl_rms", "sws_rms",
+                                  "fa_rms", "fa_peak", "power_mean"), verdicts,
+                           [f"note: {n}" for n in notes], paths, wall)
     bad = [r["method"] for r in rows if not math.isfinite(r["cost"])]
     if len(bad) == len(rows):
         raise _cli.StudyError("no tuned or paper gains have a finite cost: the simulations "
