@@ -21,7 +21,8 @@ This module holds what the two scripts share, in the order they use it:
   along the worst variable when two optima disagree;
 * :func:`write_outputs` and :func:`print_report`: the files in ``--out`` and
   the text report;
-* :func:`run`: the whole flow after each study's own setup (its road).
+* :func:`entry` and :func:`run`: the whole flow around each study's own
+  setup (its road).
 
 The goal flags of ``_design_flags`` (``--bounds NAME=LO:HI``, ``--objective
 NAME``, ``--constraint NAME<=VALUE``) set the problem every row is solved
@@ -57,7 +58,7 @@ from design.problem import StationaryProblem, TimeDomainProblem
 from models import TwinParameters, twin
 
 __all__ = ["VARIABLES", "UNITS", "COLUMNS", "PAPER", "QUICK", "add_arguments", "resolve",
-           "run", "Study", "TwinStudy", "verdicts", "compare", "write_outputs", "print_report"]
+           "entry", "run", "Study", "TwinStudy", "verdicts", "compare", "write_outputs", "print_report"]
 
 ROOT = Path(__file__).resolve().parents[1]
 DEFAULT_OUT = "results"
@@ -216,14 +217,30 @@ def inputs_record(script, argv, args, settings, scenario_info):
 
 # ---------------------------------------------------------------- the flow
 
-def run(kind, prefix, argv, args, settings, scenario, scenario_text, info, title, t_start):
+def entry(kind, build_parser, setup):
+    """The ``main(argv=None) -> exit code`` of the study on the ``kind`` road.
+
+    The settings (:func:`resolve`), then the study's own setup,
+    ``setup(args, settings) -> (scenario, scenario_text, info, title)`` (its
+    road: the scenario, a sentence, the inputs JSON record of it, the title
+    of the report), then :func:`run`.
+    """
+    def body(args, argv):
+        t_start = time.perf_counter()
+        settings = resolve(args, kind)
+        return run(kind, argv, args, settings, *setup(args, settings), t_start)
+    return _cli.entry(build_parser, body)
+
+
+def run(kind, argv, args, settings, scenario, scenario_text, info, title, t_start):
     """The study's flow after the setup: optimise, compare, write, report.
 
     The start and the paper's design are evaluated; the ES runs; IPOPT from
     Table 3 and from the ES optimum (and on the stationary cost for the random
-    road); then the verdicts, the files in ``settings["out"]`` and the text
-    report on stdout. Returns the exit code (0).
+    road); then the verdicts, the files ``optimize_<kind>*`` in
+    ``settings["out"]`` and the text report on stdout. Returns the exit code (0).
     """
+    prefix = f"optimize_{kind}"
     log = _cli.progress(args.quiet)
     write_inputs(prefix, settings["out"],
                  inputs_record(f"{prefix}.py", argv, args, settings, info))

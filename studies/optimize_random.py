@@ -54,7 +54,6 @@ Bad arguments give a one-line error on stderr and exit code 2.
 """
 
 import sys
-import time
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))  # studies/ is not a package
@@ -63,9 +62,6 @@ import _optimize  # noqa: E402
 
 from design.scenario import Scenario  # noqa: E402
 from models.road import RandomRoad  # noqa: E402
-
-PREFIX = "optimize_random"
-
 
 def build_parser():
     """The command-line parser."""
@@ -81,13 +77,9 @@ def build_parser():
     return p
 
 
-def _run(args, argv):
-    t_start = time.perf_counter()
-    # ---- setup ----
-    # The flags with the paper's (or --quick) defaults, checked before any
-    # work; then the road realisations and the design problems: the simulated
-    # cost (for the ES, the shooting NLP and every row) and the stationary one.
-    settings = _optimize.resolve(args, "random")
+def setup(args, settings):
+    """The road: ``(scenario, scenario_text, info, title)`` (:func:`_optimize.entry`)."""
+    # The road realisations: the simulated cost is their mean (common random numbers).
     road = RandomRoad(road_class=args.road_class, speed=args.speed, f0=args.f0)
     seeds = tuple(range(1, args.road_seeds + 1))
     scenario = Scenario("random", road.road_class, road.speed, road.f0, seeds,
@@ -102,11 +94,10 @@ def _run(args, argv):
             "horizon": settings["horizon"], "dt": settings["dt"], "integrator": "rk4"}
     title = (f"Twin-accumulator optimum on the class-{road.road_class} random road "
              f"({road.speed:g} m/s), cf. paper Table 6")
-    return _optimize.run("random", PREFIX, argv, args, settings, scenario, scenario_text,
-                         info, title, t_start)
+    return scenario, scenario_text, info, title
 
 
-main = _cli.entry(build_parser, _run)
+main = _optimize.entry("random", build_parser, setup)
 """``main(argv=None)``: run the command line ``argv``; return the exit code."""
 
 if __name__ == "__main__":

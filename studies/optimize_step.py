@@ -30,7 +30,6 @@ Bad arguments give a one-line error on stderr and exit code 2.
 """
 
 import sys
-import time
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))  # studies/ is not a package
@@ -39,9 +38,6 @@ import _optimize  # noqa: E402
 
 from design.scenario import Scenario  # noqa: E402
 from models.road import StepRoad  # noqa: E402
-
-PREFIX = "optimize_step"
-
 
 def build_parser():
     """The command-line parser."""
@@ -55,13 +51,8 @@ def build_parser():
     return p
 
 
-def _run(args, argv):
-    t_start = time.perf_counter()
-    # ---- setup ----
-    # The flags with the paper's (or --quick) defaults, checked before any
-    # work; then the step and the design problem: the simulated cost (for the
-    # ES, the shooting NLP and every row).
-    settings = _optimize.resolve(args, "step")
+def setup(args, settings):
+    """The road: ``(scenario, scenario_text, info, title)`` (:func:`_optimize.entry`)."""
     road = StepRoad(height=args.height, time=args.step_time)
     scenario = Scenario("step", horizon=settings["horizon"], dt=settings["dt"],
                         height=road.height, step_time=road.time)
@@ -73,11 +64,10 @@ def _run(args, argv):
             "horizon": settings["horizon"], "dt": settings["dt"], "integrator": "rk4"}
     title = (f"Twin-accumulator optimum for a {road.height:g} m step at {road.time:g} s, "
              "cf. paper Table 7")
-    return _optimize.run("step", PREFIX, argv, args, settings, scenario, scenario_text,
-                         info, title, t_start)
+    return scenario, scenario_text, info, title
 
 
-main = _cli.entry(build_parser, _run)
+main = _optimize.entry("step", build_parser, setup)
 """``main(argv=None)``: run the command line ``argv``; return the exit code."""
 
 if __name__ == "__main__":
