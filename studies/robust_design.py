@@ -66,8 +66,13 @@ from models.road import ISO8608_GD  # noqa: E402
 
 VARIABLES = list(DESIGN_VARIABLES)
 BOUNDS = np.array([TABLE5_BOUNDS[v] for v in VARIABLES])
+DEFAULTS = {"horizon": RANDOM.horizon, "dt": RANDOM.dt, "generations": ES_DEFAULTS["generations"],
+            "mu": ES_DEFAULTS["mu"], "lam": ES_DEFAULTS["lam"], "seed_counts": [1, 2, 4, 8],
+            "road_seeds": 4, "validation_seeds": 8, "speeds": [10.0, 20.0, 30.0],
+            "classes": ["C", "D", "E"]}
+"""The settings the command line leaves open."""
 QUICK = {"horizon": 2.0, "dt": 2e-3, "generations": 6, "mu": 2, "lam": 12,
-         "seed_counts": [1, 2], "seeds": 1, "validation_seeds": 2, "speeds": [10.0, 30.0],
+         "seed_counts": [1, 2], "road_seeds": 1, "validation_seeds": 2, "speeds": [10.0, 30.0],
          "classes": ["C", "E"]}
 """--quick: a short horizon, few generations and small series (for the tests)."""
 VALIDATION_SEED0 = 1000
@@ -106,10 +111,7 @@ def build_parser():
                    help="road sample time, s (default 1e-3; 2e-3 with --quick)")
     g.add_argument("--generations", type=_cli.positive_int, default=None,
                    help="ES generations (default 50)")
-    g.add_argument("--mu", type=_cli.positive_int, default=None, help="ES parents (default 4)")
-    g.add_argument("--lam", type=_cli.positive_int, default=None,
-                   help="ES offspring (default 24)")
-    g.add_argument("--seed", type=_cli.nonnegative_int, default=1, help="seed of the ES")
+    _cli.add_es(g, DEFAULTS["mu"], DEFAULTS["lam"], sigma0=None, quick=QUICK)
     g.add_argument("--tol", type=_cli.positive_float, default=0.02,
                    help="the optimum has stopped moving when successive optima differ by "
                         "less than this fraction of every bound range")
@@ -117,10 +119,6 @@ def build_parser():
     p.add_argument("--quick", action="store_true",
                    help="smoke-test settings: 2 s horizon at 2 ms, 6 generations, short series")
     return p
-
-
-def _pick(value, quick, name, default):
-    return value if value is not None else (QUICK[name] if quick else default)
 
 
 def _unit(x):
@@ -133,21 +131,28 @@ def _distance(a, b):
     return float(np.max(np.abs(_unit(a) - _unit(b))))
 
 
+def _row(series, method, road, n_seeds, r, **costs):
+    """A row of the CSV: the road, the design of row ``r`` (also in the unit
+    box), ``costs``, the optimiser's columns."""
+    x = np.array([r[n] for n in VARIABLES])
+    return {"series": series, "method": method, **dict(zip(("road_class", "speed", "f0"), road)),
+            "n_seeds": n_seeds, **{n: r[n] for n in VARIABLES},
+            **{f"s_{n}": s for n, s in zip(VARIABLES, _unit(x))},
+            **costs, **{k: r[k] for k in ("nfev", "message", "active_bounds")}}
+
+
 def _run(args, argv):
     # ---- setup ----
     # The settings (--quick fills in what the command line leaves open) and
     # the output folder.
     q = args.quick
-    horizon = _pick(args.horizon, q, "horizon", RANDOM.horizon)
-    dt = _pick(args.dt, q, "dt", RANDOM.dt)
-    es = {k: _pick(getattr(args, k), q, k, ES_DEFAULTS[k]) for k in ("generations", "mu", "lam")}
-    es["seed"] = args.seed
+    base = DEFAULTS | (QUICK if q else {})
+    pick = lambda name: getattr(args, name) if getattr(args, name) is not None else base[name]
+    horizon, dt, n_seeds, n_valid = map(pick, ("horizon", "dt", "road_seeds", "validation_seeds"))
+    es = {k: pick(k) for k in ("generations", "mu", "lam")} | {"seed": args.seed}
     _cli.check_es(es["mu"], es["lam"])
-    counts = sorted(set(_pick(args.seed_counts, q, "seed_counts", [1, 2, 4, 8])))
-    n_seeds = _pick(args.road_seeds, q, "seeds", 4)
-    n_valid = _pick(args.validation_seeds, q, "validation_seeds", 8)
-    speeds = list(dict.fromkeys(_pick(args.speeds, q, "speeds", [10.0, 20.0, 30.0])))
-    classes = list(dict.fromkeys(_pick(args.classes, q, "classes", ["C", "D", "E"])))
+    counts = sorted(set(pick("seed_counts")))
+    speeds, classes = (list(dict.fromkeys(pick(k))) for k in ("speeds", "classes"))
     _cli.samples(horizon, dt)
     out_dir = _cli.output_dir(args.out, default=Path(__file__).resolve().parents[1] / "results")
     log = _cli.progress(args.quiet)
@@ -186,15 +191,8 @@ def _run(args, argv):
                                       f"{v:g} m/s ({row['n_failed']} of {row['nfev']} "
                                       "failed): the simulations diverge; check --dt")
         r = runs[key]
-        rows.append({"series": series, "method": "es", "road_class": c, "speed": v, "f0": f0,
-                     "n_seeds": k, **{n: r["row"][n] for n in VARIABLES},
-                     **{f"s_{n}": s for n, s in zip(VARIABLES, _unit(r["x"]))},
-                     "cost": r["row"]["cost"], "cost_std": float(r["spread"]["cost_std"]),
-                     "cost_min": float(r["spread"]["cost_min"]),
-                     "cost_max": float(r["spread"]["cost_max"]),
-                     "nfev": r["row"]["nfev"],
-                     "message": r["row"]["message"],
-                     "active_bounds": r["row"]["active_bounds"]})
+        rows.append(_row(series, "es", (c, v, f0), k, r["row"], cost=r["row"]["cost"], **{
+            s: float(r["spread"][s]) for s in ("cost_std", "cost_min", "cost_max")}))
     frame = pd.DataFrame(rows)
 
     # ---- cross-checks ----
@@ -208,16 +206,9 @@ def _run(args, argv):
         er = _report.result_row(sp, minimize(sp, "es", **es))
         stat[(c, v, f0)] = {"problem": sp, "x": np.array([ip[n] for n in VARIABLES]),
                             "cost": ip["cost"], "agreement": agreement(sp, ip, er)}
-        for r in (ip, er):
-            method = "ipopt_stationary" if r is ip else "es_stationary"
-            x = np.array([r[n] for n in VARIABLES])
-            stat_rows.append({"series": "stationary", "method": method, "road_class": c,
-                              "speed": v, "f0": f0, "n_seeds": 0,
-                              **{n: r[n] for n in VARIABLES},
-                              **{f"s_{n}": s for n, s in zip(VARIABLES, _unit(x))},
-                              "cost": r["cost"], "cost_stationary": r["cost"],
-                              "nfev": r["nfev"],
-                              "message": r["message"], "active_bounds": r["active_bounds"]})
+        stat_rows += [_row("stationary", method, (c, v, f0), 0, r, cost=r["cost"],
+                           cost_stationary=r["cost"])
+                      for method, r in (("ipopt_stationary", ip), ("es_stationary", er))]
     X = frame[VARIABLES].to_numpy()
     keys = list(zip(frame.road_class, frame.speed, frame.f0))
     frame["cost_stationary"] = [float(stat[k]["problem"](x[None, :])[0]) for k, x in zip(keys, X)]
