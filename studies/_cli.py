@@ -17,8 +17,9 @@ What it provides:
 * the shared flags and their checks: :func:`add_random_road`,
   :func:`add_step_road`, :func:`add_es`, :func:`add_output` (``--out DIR``,
   ``--quiet``), :func:`check_es`, :func:`samples` (the road grid and the
-  memory limit), :func:`check_step`, :func:`check_shooting`, :func:`output_dir`
-  (a writable folder, checked before any work), :func:`check_count`;
+  memory limit), :func:`check_step`, :func:`check_stationary`,
+  :func:`check_shooting`, :func:`output_dir` (a writable folder, checked
+  before any work), :func:`check_count`;
 * :func:`progress`, progress lines on stderr (silenced by ``--quiet``);
 * :func:`run_main`, the top level: library ``ValueError``/``TypeError`` and
   an ``OSError`` of the file system become a one-line error with exit code 2,
@@ -38,8 +39,9 @@ import warnings
 __all__ = ["Parser", "HelpFormatter", "UsageError", "StudyError", "one_line", "positive_float",
            "nonnegative_float", "finite_float", "positive_int", "nonnegative_int",
            "param_assignment", "add_random_road", "add_step_road", "add_es", "add_output",
-           "check_es", "samples", "check_step", "check_shooting", "check_count", "output_dir",
-           "progress", "apply_params", "entry", "run_main", "MAX_SAMPLES", "MAX_POINTS"]
+           "check_es", "samples", "check_step", "check_stationary", "check_shooting",
+           "check_count", "output_dir", "progress", "apply_params", "entry", "run_main",
+           "MAX_SAMPLES", "MAX_POINTS"]
 
 USAGE_ERROR = 2
 """Exit code of a bad command line (as argparse uses)."""
@@ -241,6 +243,13 @@ def check_step(height, step_time, horizon, dt, normalised=True):
         raise UsageError(f"the horizon {horizon:g} s must extend beyond the step at "
                          f"--step-time {step_time:g} s by at least one sample (--dt {dt:g} s): "
                          "lengthen the horizon or step earlier")
+
+
+def check_stationary(args):
+    """UsageError if ``--stationary`` is asked for another road than the random one."""
+    if args.stationary and args.road != "random":
+        raise UsageError("--stationary needs the random road (the step response has no "
+                         "stationary state): drop --stationary or use --road random")
 
 
 def check_shooting(n, shooting, where=""):

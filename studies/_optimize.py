@@ -57,8 +57,9 @@ from design.paper import DESIGN_VARIABLES, OPTIMA, RANDOM, STEP, TABLE4, TABLE5_
 from design.problem import StationaryProblem, TimeDomainProblem
 from models import TwinParameters, twin
 
-__all__ = ["VARIABLES", "UNITS", "COLUMNS", "PAPER", "QUICK", "add_arguments", "resolve",
-           "entry", "run", "Study", "TwinStudy", "verdicts", "compare", "write_outputs", "print_report"]
+__all__ = ["VARIABLES", "UNITS", "COLUMNS", "PAPER", "QUICK", "add_arguments",
+           "optimiser_settings", "resolve", "entry", "run", "Study", "TwinStudy", "verdicts",
+           "compare", "write_outputs", "print_report"]
 
 ROOT = Path(__file__).resolve().parents[1]
 DEFAULT_OUT = "results"
@@ -129,6 +130,18 @@ def add_arguments(p):
                         f"(random) / {QUICK['horizon']['step']:g} (step); explicit flags win")
 
 
+def optimiser_settings(args, base):
+    """The ES and IPOPT settings, checked: each flag, or ``base[flag]`` (the
+    paper's or the ``--quick`` default) where it is None; ``(settings, pick)``
+    with ``pick(flag)`` that rule for the study's other flags."""
+    pick = lambda name: getattr(args, name) if getattr(args, name) is not None else base[name]
+    s = {"generations": pick("generations"), "mu": pick("mu"), "lam": pick("lam"),
+         "sigma0": args.sigma0, "seed": args.seed, "dt": args.dt,
+         "shooting": pick("shooting"), "hessian": args.hessian}
+    _cli.check_es(s["mu"], s["lam"], s["sigma0"])
+    return s, pick
+
+
 def resolve(args, kind):
     """Settings of the run: the flags, with the paper's or ``--quick`` defaults.
 
@@ -146,15 +159,10 @@ def resolve(args, kind):
         A combination argparse cannot check.
     """
     base = dict(PAPER, horizon={"random": RANDOM.horizon, "step": STEP.horizon})
-    if args.quick:
-        base.update(QUICK)
-    pick = lambda name: getattr(args, name) if getattr(args, name) is not None else base[name]
-    s = {"generations": pick("generations"), "mu": args.mu, "lam": args.lam,
-         "sigma0": args.sigma0, "seed": args.seed, "dt": args.dt,
-         "shooting": pick("shooting"), "hessian": args.hessian, "ipopt": not args.no_ipopt}
-    runs = pick("runs")
-    s["budgets"] = sorted({g for g in runs if g < s["generations"]}) + [s["generations"]]
-    _cli.check_es(args.mu, args.lam, args.sigma0)
+    base |= QUICK if args.quick else {}
+    s, pick = optimiser_settings(args, base)
+    s["ipopt"] = not args.no_ipopt
+    s["budgets"] = sorted({g for g in pick("runs") if g < s["generations"]}) + [s["generations"]]
     s["horizon"] = args.horizon if args.horizon is not None else base["horizon"][kind]
     s["n"] = _cli.samples(s["horizon"], s["dt"])
     if kind == "step":

@@ -118,10 +118,7 @@ def build_parser():
 def _run(args, argv):
     # ---- setup ----
     # Check the combinations argparse cannot see, before anything is built.
-    if args.stationary and args.road != "random":
-        raise _cli.UsageError("--stationary needs the random road (the step response "
-                              "has no stationary state): drop --stationary or use "
-                              "--road random")
+    _cli.check_stationary(args)
     if args.stationary and args.window is not None:
         raise _cli.UsageError("--window applies to time-domain runs, not --stationary")
     if args.stationary and args.plot is not None:

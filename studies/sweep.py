@@ -123,9 +123,7 @@ def _run(args, argv):
     # Combinations argparse cannot check, then the settings of --quick (only
     # where the command line leaves them open).
     variables = list(dict.fromkeys(args.vars))
-    if args.stationary and args.road != "random":
-        raise _cli.UsageError("--stationary needs the random road: drop --stationary "
-                              "or use --road random")
+    _cli.check_stationary(args)
     heat = args.heat or variables[:2]
     if args.heat is not None:
         bad = [v for v in heat if v not in variables]

@@ -172,16 +172,10 @@ def resolve(args):
     _cli.UsageError
         A combination argparse cannot check.
     """
-    base = dict(PAPER)
-    if args.quick:
-        base.update(QUICK)
-    pick = lambda name: getattr(args, name) if getattr(args, name) is not None else base[name]
-    s = {"generations": pick("generations"), "mu": pick("mu"), "lam": pick("lam"),
-         "sigma0": args.sigma0, "seed": args.seed, "dt": args.dt,
-         "shooting": pick("shooting"), "hessian": args.hessian, "max_iter": args.max_iter,
-         "road_seed": args.road_seed, "fmax": args.fmax, "quick": args.quick,
-         "twin_from_results": args.twin_from_results}
-    _cli.check_es(s["mu"], s["lam"], args.sigma0)
+    base = PAPER | (QUICK if args.quick else {})
+    s, _ = _optimize.optimiser_settings(args, base)
+    s.update(max_iter=args.max_iter, road_seed=args.road_seed, fmax=args.fmax, quick=args.quick,
+             twin_from_results=args.twin_from_results)
     given = {"random": args.horizon_random, "step": args.horizon_step}
     s["horizon"] = {road: given[road] if given[road] is not None else base["horizon"][road]
                     for road in ROADS}
