@@ -286,17 +286,14 @@ def run(kind, argv, args, settings, scenario, scenario_text, info, title, t_star
 class Study:
     """Optimiser runs on one design problem, each reported as a results row.
 
-    What the twin-accumulator study (:class:`TwinStudy`) and the PI-gain
-    study of ``tune_pi.py`` share: the row of a design, of a given design
-    (:meth:`evaluate`), of an ES run (:meth:`es`) and of an IPOPT run
-    (:meth:`ipopt`), with progress lines. A subclass adds its own columns in
-    :meth:`row`.
+    The rows of a given design (:meth:`evaluate`), an ES run (:meth:`es`) and
+    an IPOPT run (:meth:`ipopt`), with progress lines; a subclass adds its
+    columns in :meth:`row` (:class:`TwinStudy`, ``tune_pi.RoadStudy``).
 
     Parameters
     ----------
     problem : design.problem.Problem
-        The problem the optimisers search (time domain); every row is
-        evaluated on it.
+        The (time-domain) problem the optimisers search and every row is evaluated on.
     settings : dict
         ``mu``, ``lam``, ``sigma0``, ``seed``, ``hessian``, ``shooting``.
     log : callable
@@ -474,19 +471,9 @@ different cost (the stationary expectation vs the simulated realisations)."""
 
 
 def verdicts(problem, by, pairs, rtol=1e-3, xtol=0.01, **fields):
-    """Agreement (design.optimize.agreement on ``problem``) of every pair.
-
-    Parameters
-    ----------
-    problem : design.problem.Problem
-    by : dict
-        Rows by method.
-    pairs : iterable of (str, str, str)
-        ``(a, b, kind)``: the methods compared and ``check`` (must agree) or
-        ``info``; a pair with a method missing from ``by`` is skipped.
-    **fields
-        Put in every verdict before ``a``, ``b`` and ``kind``.
-    """
+    """Agreement (design.optimize.agreement on ``problem``) of every pair
+    ``(a, b, kind)`` of methods in ``by`` (rows by method), ``kind`` ``check``
+    (must agree) or ``info``; each verdict has ``fields``, then ``a``, ``b``, ``kind``."""
     out = []
     for a, b, kind in pairs:
         if a in by and b in by:

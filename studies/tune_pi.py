@@ -81,10 +81,6 @@ from design.scenario import Scenario  # noqa: E402
 from models import ActiveParameters, TwinParameters, active_pi  # noqa: E402
 from models.road import RandomRoad, StepRoad  # noqa: E402
 
-ROOT = Path(__file__).resolve().parents[1]
-DEFAULT_OUT = "results"
-"""Output folder, relative to the project root unless ``--out`` says otherwise."""
-
 ROADS = ("random", "step")
 GAINS = ("kp", "ki")
 UNITS = _report.UNITS
@@ -185,7 +181,7 @@ def resolve(args):
     _cli.check_step(step.height, step.time, s["horizon"]["step"], s["dt"])
     for road in ROADS:
         _cli.check_shooting(s["n"][road], s["shooting"], f" of the {road} road")
-    s["out"] = out = _cli.output_dir(args.out, default=ROOT / DEFAULT_OUT)
+    s["out"] = out = _cli.output_dir(args.out, default=_optimize.ROOT / _optimize.DEFAULT_OUT)
     s["twins"] = ({road: twin_from_results(out, road) for road in ROADS}
                   if args.twin_from_results else None)
     return s
@@ -246,20 +242,16 @@ class RoadStudy(_optimize.Study):
         if s["twin_from_results"]:
             self.twin = dict(s["twins"][self.road])
             self.twin_info = {"source": f"optimize_{self.road}.csv, row es", **self.twin}
-            self.log(f"{self.label}twin from optimize_{self.road}.csv: "
-                     + ", ".join(f"{v} = {self.twin[v]:.6g}" for v in DESIGN_VARIABLES))
         else:
             net = _optimize.Study(twin_problem(self.scenario), s, self.log, self.label)
             _, row = net.es("es", s["generations"], start="Table 3, Table 5 bounds",
                             what="twin-accumulator network")
             self.twin = {v: float(row[v]) for v in DESIGN_VARIABLES}
-            self.twin_info = {"source": "evolution strategy (this study)",
-                              **{k: row[k] for k in ("cost", "acc_rms", "acc_wk_rms", "dtl_rms",
-                                                     "sws_rms", "nfev", "nit", "success",
-                                                     "message", "active_bounds")},
-                              **self.twin}
-            self.log(f"{self.label}twin optimum: cost {row['cost']:.6f}, "
-                     + net._design([row[v] for v in DESIGN_VARIABLES]))
+            self.twin_info = {"source": "evolution strategy (this study)", **{k: row[k] for k in (
+                "cost", *_report.CRITERIA, "nfev", "nit", "success", "message", "active_bounds")},
+                **self.twin}
+        self.log(f"{self.label}twin ({self.twin_info['source']}): "
+                 + ", ".join(f"{v} = {self.twin[v]:.6g}" for v in DESIGN_VARIABLES))
         self.network = twin = TwinParameters().replace(**self.twin)
         if s["fmax"] is None:
             self.problem = pi_problem(self.scenario, twin, N=s["shooting"])
