@@ -225,19 +225,28 @@ def inputs_record(script, argv, args, settings, scenario_info):
 
 # ---------------------------------------------------------------- the flow
 
-def entry(kind, build_parser, setup):
-    """The ``main(argv=None) -> exit code`` of the study on the ``kind`` road.
+def entry(kind, description, road, add_road, setup):
+    """``(main, build_parser)`` of the study on the ``kind`` road.
 
-    The settings (:func:`resolve`), then the study's own setup,
-    ``setup(args, settings) -> (scenario, scenario_text, info, title)`` (its
-    road: the scenario, a sentence, the inputs JSON record of it, the title
-    of the report), then :func:`run`.
+    The parser has the argument group ``road`` of the road's flags
+    (``add_road(group)``), then the shared ones (:func:`add_arguments`);
+    ``main(argv=None) -> exit code`` resolves the settings (:func:`resolve`),
+    calls the study's own ``setup(args, settings) -> (scenario,
+    scenario_text, info, title)`` (its road: the scenario, a sentence, its
+    record for the inputs JSON, the report's title) and :func:`run`.
     """
+    def build_parser():
+        """The command-line parser."""
+        p = _cli.Parser(prog=f"optimize_{kind}.py", description=description)
+        add_road(p.add_argument_group(road))
+        add_arguments(p)
+        return p
+
     def body(args, argv):
         t_start = time.perf_counter()
         settings = resolve(args, kind)
         return run(kind, argv, args, settings, *setup(args, settings), t_start)
-    return _cli.entry(build_parser, body)
+    return _cli.entry(build_parser, body), build_parser
 
 
 def run(kind, argv, args, settings, scenario, scenario_text, info, title, t_start):

@@ -63,18 +63,11 @@ import _optimize  # noqa: E402
 from design.scenario import Scenario  # noqa: E402
 from models.road import RandomRoad  # noqa: E402
 
-def build_parser():
-    """The command-line parser."""
-    p = _cli.Parser(
-        prog="optimize_random.py",
-        description="Optimise the twin-accumulator suspension on an ISO 8608 random road "
-                    "(paper Table 6) with the evolution strategy, cross-checked by IPOPT.")
-    g = p.add_argument_group("random road (ISO 8608, paper eq. 10)")
-    _cli.add_random_road(g)
-    g.add_argument("--road-seeds", type=_cli.positive_int, default=1, metavar="K",
-                   help="road realisations, seeds 1..K; the cost is their mean")
-    _optimize.add_arguments(p)
-    return p
+def add_road(group):
+    """The road's flags: the ISO 8608 road and its realisations."""
+    _cli.add_random_road(group)
+    group.add_argument("--road-seeds", type=_cli.positive_int, default=1, metavar="K",
+                       help="road realisations, seeds 1..K; the cost is their mean")
 
 
 def setup(args, settings):
@@ -97,7 +90,10 @@ def setup(args, settings):
     return scenario, scenario_text, info, title
 
 
-main = _optimize.entry("random", build_parser, setup)
+main, build_parser = _optimize.entry(
+    "random", "Optimise the twin-accumulator suspension on an ISO 8608 random road (paper "
+    "Table 6) with the evolution strategy, cross-checked by IPOPT.",
+    "random road (ISO 8608, paper eq. 10)", add_road, setup)
 """``main(argv=None)``: run the command line ``argv``; return the exit code."""
 
 if __name__ == "__main__":

@@ -39,17 +39,6 @@ import _optimize  # noqa: E402
 from design.scenario import Scenario  # noqa: E402
 from models.road import StepRoad  # noqa: E402
 
-def build_parser():
-    """The command-line parser."""
-    p = _cli.Parser(
-        prog="optimize_step.py",
-        description="Optimise the twin-accumulator suspension for a road step "
-                    "(paper Table 7) with the evolution strategy, cross-checked by IPOPT.")
-    g = p.add_argument_group("step road (paper Fig. 5)")
-    _cli.add_step_road(g)
-    _optimize.add_arguments(p)
-    return p
-
 
 def setup(args, settings):
     """The road: ``(scenario, scenario_text, info, title)`` (:func:`_optimize.entry`)."""
@@ -67,7 +56,10 @@ def setup(args, settings):
     return scenario, scenario_text, info, title
 
 
-main = _optimize.entry("step", build_parser, setup)
+main, build_parser = _optimize.entry(
+    "step", "Optimise the twin-accumulator suspension for a road step (paper Table 7) with "
+    "the evolution strategy, cross-checked by IPOPT.", "step road (paper Fig. 5)",
+    _cli.add_step_road, setup)
 """``main(argv=None)``: run the command line ``argv``; return the exit code."""
 
 if __name__ == "__main__":
