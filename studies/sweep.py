@@ -50,8 +50,7 @@ import pandas as pd  # noqa: E402
 
 from design.cost import Weights  # noqa: E402
 from design.optimize import minimize  # noqa: E402
-from design.paper import DESIGN_VARIABLES, TABLE5_BOUNDS  # noqa: E402
-from design.problem import TimeDomainProblem  # noqa: E402
+from design.paper import DESIGN_VARIABLES, TABLE5_BOUNDS, twin_problem  # noqa: E402
 from design.scenario import Scenario  # noqa: E402
 from design.sweep import (ProgressPrinter, dask_client, grid, latin_hypercube,  # noqa: E402
                           robust_cost, robust_problem, sweep)
@@ -366,8 +365,7 @@ def _optima(args, table, variables, scenarios, weights):
             nlp = problem.problems[0]
         else:
             sc = scenarios[0].replace(seeds=tuple(s.seeds[0] for s in scenarios))
-            nlp = TimeDomainProblem(twin(), sc, variables=variables, bounds=bounds,
-                                    weights=weights)
+            nlp = twin_problem(sc, variables=variables, bounds=bounds, weights=weights)
         res = minimize(nlp, "ipopt")
         rows["IPOPT"] = {**res.design, "cost": res.criteria["cost"]}
         source["IPOPT"] = (f"computed: design.optimize.minimize(method='ipopt') "
