@@ -230,10 +230,7 @@ def entry(kind, description, road, add_road, setup):
 
     The parser has the argument group ``road`` of the road's flags
     (``add_road(group)``), then the shared ones (:func:`add_arguments`);
-    ``main(argv=None) -> exit code`` resolves the settings (:func:`resolve`),
-    calls the study's own ``setup(args, settings) -> (scenario,
-    scenario_text, info, title)`` (its road: the scenario, a sentence, its
-    record for the inputs JSON, the report's title) and :func:`run`.
+    ``main(argv=None) -> exit code`` runs :func:`run`.
     """
     def build_parser():
         """The command-line parser."""
@@ -241,26 +238,27 @@ def entry(kind, description, road, add_road, setup):
         add_road(p.add_argument_group(road))
         add_arguments(p)
         return p
-
-    def body(args, argv):
-        t_start = time.perf_counter()
-        settings = resolve(args, kind)
-        return run(kind, argv, args, settings, *setup(args, settings), t_start)
-    return _cli.entry(build_parser, body), build_parser
+    return _cli.entry(build_parser, lambda args, argv: run(kind, args, argv, setup)), build_parser
 
 
-def run(kind, argv, args, settings, scenario, scenario_text, info, title, t_start):
-    """The study's flow after the setup: optimise, compare, write, report.
+def run(kind, args, argv, setup):
+    """The study: settings, road, optimise, compare, write, report; the exit code (0).
 
-    The start and the paper's design are evaluated; the ES runs; IPOPT from
-    Table 3 and from the ES optimum (and on the stationary cost for the random
-    road); then the verdicts, the files ``optimize_<kind>*`` in
-    ``settings["out"]`` and the text report on stdout. Returns the exit code (0).
+    The settings (:func:`resolve`) and the study's own road,
+    ``setup(args, settings) -> (scenario, scenario_text, info, title)`` (the
+    scenario, a sentence, its record for the inputs JSON, the report's
+    title); then the start and the paper's design are evaluated, the ES runs,
+    IPOPT from Table 3 and from the ES optimum (and on the stationary cost
+    for the random road); the verdicts, the files ``optimize_<kind>*`` in
+    ``settings["out"]`` and the text report on stdout.
     """
+    t_start = time.perf_counter()
+    settings = resolve(args, kind)
+    scenario, scenario_text, info, title = setup(args, settings)
     prefix = f"optimize_{kind}"
     log = _cli.progress(args.quiet)
-    write_inputs(prefix, settings["out"],
-                 inputs_record(f"{prefix}.py", argv, args, settings, info))
+    _report.write_json(settings["out"] / f"{prefix}_inputs.json",  # before the runs
+                       inputs_record(f"{prefix}.py", argv, args, settings, info))
     log(f"twin-accumulator design, {kind} road: {scenario_text}")
     study = TwinStudy(kind, scenario, settings, stationary=kind == "random", log=log)
 
@@ -644,11 +642,6 @@ def write_outputs(prefix, out, rows, history, verdicts, md, title, reproducible=
     curves.to_csv(paths["plot_data"], index=False)
     plot_convergence(history, rows, paths["plot"], title, reproducible)
     return paths
-
-
-def write_inputs(prefix, out, record):
-    """Write the inputs JSON (before the runs: inputs beside outputs)."""
-    return _report.write_json(out / f"{prefix}_inputs.json", record)
 
 
 def print_report(rows, columns, verdicts, lines, paths, wall, file=None):

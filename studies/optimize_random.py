@@ -71,7 +71,7 @@ def add_road(group):
 
 
 def setup(args, settings):
-    """The road: ``(scenario, scenario_text, info, title)`` (:func:`_optimize.entry`)."""
+    """The road: ``(scenario, scenario_text, info, title)`` (:func:`_optimize.run`)."""
     # The road realisations: the simulated cost is their mean (common random numbers).
     road = RandomRoad(road_class=args.road_class, speed=args.speed, f0=args.f0)
     seeds = tuple(range(1, args.road_seeds + 1))

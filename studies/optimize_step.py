@@ -41,7 +41,7 @@ from models.road import StepRoad  # noqa: E402
 
 
 def setup(args, settings):
-    """The road: ``(scenario, scenario_text, info, title)`` (:func:`_optimize.entry`)."""
+    """The road: ``(scenario, scenario_text, info, title)`` (:func:`_optimize.run`)."""
     road = StepRoad(height=args.height, time=args.step_time)
     scenario = Scenario("step", horizon=settings["horizon"], dt=settings["dt"],
                         height=road.height, step_time=road.time)
