@@ -34,6 +34,7 @@ import math
 import sys
 import time
 import warnings
+from pathlib import Path
 
 
 __all__ = ["Parser", "HelpFormatter", "UsageError", "StudyError", "one_line", "positive_float",
@@ -41,7 +42,7 @@ __all__ = ["Parser", "HelpFormatter", "UsageError", "StudyError", "one_line", "p
            "param_assignment", "add_random_road", "add_step_road", "add_es", "add_output",
            "check_es", "samples", "check_step", "check_stationary", "check_shooting",
            "check_count", "output_dir", "progress", "apply_params", "entry", "run_main",
-           "MAX_SAMPLES", "MAX_POINTS"]
+           "RESULTS", "MAX_SAMPLES", "MAX_POINTS"]
 
 USAGE_ERROR = 2
 """Exit code of a bad command line (as argparse uses)."""
@@ -49,6 +50,8 @@ USAGE_ERROR = 2
 
 STUDY_FAILED = 1
 """Exit code of a study that ran but produced no finite result."""
+RESULTS = Path(__file__).resolve().parents[1] / "results"
+"""The default output folder, ``results/`` of the project."""
 MAX_SAMPLES = 10_000_000
 """Largest road grid of one simulation (10 000 s at 1 ms): its histories take
 about 2 GB, more would not fit the memory of a workstation."""
@@ -267,7 +270,7 @@ def check_count(count, limit, what, fix):
     return int(count)
 
 
-def output_dir(path, flag="--out", default=None):
+def output_dir(path, flag="--out", default=RESULTS):
     """The output folder ``path`` (or ``default``), created and checked writable now.
 
     A probe file is created and removed, so that an unwritable folder, a file
@@ -275,7 +278,6 @@ def output_dir(path, flag="--out", default=None):
     work, as a :class:`UsageError`.
     """
     import tempfile
-    from pathlib import Path
     folder = Path(path if path is not None else default)
     shown = f"{flag} {path}" if path is not None else f"output folder {folder}"
     try:

@@ -42,7 +42,6 @@ its design onto the bounds before it is evaluated and reported.
 import math
 import sys
 import time
-from pathlib import Path
 
 import numpy as np
 import pandas as pd
@@ -60,10 +59,6 @@ from models import TwinParameters, twin
 __all__ = ["VARIABLES", "UNITS", "COLUMNS", "PAPER", "QUICK", "add_arguments",
            "optimiser_settings", "resolve", "entry", "run", "Study", "TwinStudy", "verdicts",
            "compare", "write_outputs", "print_report"]
-
-ROOT = Path(__file__).resolve().parents[1]
-DEFAULT_OUT = "results"
-"""Output folder, relative to the project root unless ``--out`` says otherwise."""
 
 VARIABLES = DESIGN_VARIABLES
 UNITS = _report.UNITS
@@ -187,7 +182,7 @@ def resolve(args, kind):
     if len(fixed) == len(VARIABLES):
         raise _cli.UsageError("--fix: every design variable is fixed, nothing to optimise")
     s["fixed"] = {v: float(fixed[v]) for v in VARIABLES if v in fixed}
-    s["out"] = _cli.output_dir(args.out, default=ROOT / DEFAULT_OUT)
+    s["out"] = _cli.output_dir(args.out)
     return s
 
 

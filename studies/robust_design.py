@@ -154,7 +154,7 @@ def _run(args, argv):
     counts = sorted(set(pick("seed_counts")))
     speeds, classes = (list(dict.fromkeys(pick(k))) for k in ("speeds", "classes"))
     _cli.samples(horizon, dt)
-    out_dir = _cli.output_dir(args.out, default=Path(__file__).resolve().parents[1] / "results")
+    out_dir = _cli.output_dir(args.out)
     log = _cli.progress(args.quiet)
     csv, png, meta = (out_dir / f"robust_design.{ext}" for ext in ("csv", "png", "json"))
     Scenario(horizon=horizon, dt=dt)  # validates horizon / dt before any work

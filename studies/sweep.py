@@ -143,7 +143,7 @@ def _run(args, argv):
     if args.scheduler is not None:
         _check_scheduler(args.scheduler)
     optima_table = _read_optima(args.optima, args.road, variables)
-    folder = _cli.output_dir(args.out, default=ROOT / "results")
+    folder = _cli.output_dir(args.out)
     out, png, meta = folder / "sweep.csv", folder / "sweep.png", folder / "sweep.json"
     if args.overwrite and out.exists():
         out.unlink()
@@ -307,7 +307,7 @@ def _read_optima(path, road, variables):
     """
     explicit = path is not None
     if path is None:
-        path = str(ROOT / "results" / f"optimize_{road}.csv")
+        path = str(_cli.RESULTS / f"optimize_{road}.csv")
     if path.lower() == "none":
         return None
     need = ["method", "cost", *variables]

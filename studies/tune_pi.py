@@ -181,7 +181,7 @@ def resolve(args):
     _cli.check_step(step.height, step.time, s["horizon"]["step"], s["dt"])
     for road in ROADS:
         _cli.check_shooting(s["n"][road], s["shooting"], f" of the {road} road")
-    s["out"] = out = _cli.output_dir(args.out, default=_optimize.ROOT / _optimize.DEFAULT_OUT)
+    s["out"] = out = _cli.output_dir(args.out)
     s["twins"] = ({road: twin_from_results(out, road) for road in ROADS}
                   if args.twin_from_results else None)
     return s
