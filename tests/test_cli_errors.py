@@ -114,3 +114,26 @@ def test_bad_scheduler_is_one_line(studies, capsys, tmp_path, address, needle):
                                                       "--scheduler", address,
                                                       "--out", str(tmp_path)])
     assert needle in line
+
+
+# ---------------------------------------------------------------- shared checks
+
+@pytest.mark.parametrize("name, argv", [
+    ("simulate", ["--road", "step", "--stationary"]),
+    ("sweep", ["--quick", "--road", "step", "--stationary"]),
+])
+def test_stationary_needs_the_random_road_in_one_wording(studies, capsys, tmp_path, name,
+                                                          argv):
+    out = ["--out", str(tmp_path)] if name == "sweep" else []
+    line = _one_line_error(studies, capsys, name, argv + out)
+    assert "--stationary needs the random road" in line
+    assert not any(tmp_path.iterdir())
+
+
+@pytest.mark.parametrize("name", ["optimize_random", "optimize_step", "tune_pi"])
+def test_shooting_that_does_not_divide_the_samples_names_divisors(studies, capsys, tmp_path,
+                                                                   name):
+    line = _one_line_error(studies, capsys, name,
+                           ["--quick", "--shooting", "7", "--out", str(tmp_path)])
+    assert "--shooting 7 must divide the" in line and "e.g." in line
+    assert not (tmp_path / f"{name}.csv").exists()
