@@ -249,7 +249,7 @@ def check_step(height, step_time, horizon, dt, normalised=True):
 
 
 def check_stationary(args):
-    """UsageError if ``--stationary`` is asked for another road than the random one."""
+    """UsageError if ``--stationary`` is asked for on a road other than the random one."""
     if args.stationary and args.road != "random":
         raise UsageError("--stationary needs the random road (the step response has no "
                          "stationary state): drop --stationary or use --road random")

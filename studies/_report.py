@@ -147,8 +147,8 @@ def verdict_lines(verdicts, markdown=False):
     """
     lines = []
     for v in verdicts:
-        head = (f"{v['road']}: " if "road" in v else "") + f"{v['a']} vs {v['b']}: " \
-            + verdict_mark(v)
+        where = f"{v['road']}: " if "road" in v else ""
+        head = f"{where}{v['a']} vs {v['b']}: {verdict_mark(v)}"
         lines.append(f"- **{head}**: {v['verdict']}" if markdown else f"{head}: {v['verdict']}")
         if v.get("explanation"):
             lines.append(f"  {'- ' if markdown else ''}why: {v['explanation']}")
