@@ -283,11 +283,8 @@ def _findings(frame, stat, counts, tol):
                               f"bound range; cost {grp.cost.min():.5f} .. {grp.cost.max():.5f}")
     seeds = frame[frame.series == "seeds"].sort_values("n_seeds")
     moves = seeds["movement"].to_numpy()[1:]
-    needed = None  # the first count from which every later move is <= tol
-    for i, k in enumerate(seeds["n_seeds"].to_numpy()[:-1]):
-        if np.all(moves[i:] <= tol):
-            needed = int(k)
-            break
+    needed = next((int(k) for i, k in enumerate(seeds["n_seeds"].to_numpy()[:-1])
+                   if np.all(moves[i:] <= tol)), None)  # every later move is <= tol
     dist = dict(zip(seeds["n_seeds"].astype(int), seeds["distance_to_stationary"]))
     out["seeds"] = {"counts": [int(k) for k in seeds["n_seeds"]],
                     "movement": [float(m) for m in moves], "tol": tol,
@@ -307,9 +304,8 @@ def _findings(frame, stat, counts, tol):
                           + ", ".join(f"{k} seed(s) {d:.3g}" for k, d in dist.items()))
     active = frame["active_bounds"].fillna("")
     common = active.mode().iloc[0] if len(active) else ""
-    out["active_bounds"] = {"most_common": common,
-                            "count": int((active == common).sum()), "of": int(len(active))}
     n_common = int((active == common).sum())
+    out["active_bounds"] = {"most_common": common, "count": n_common, "of": int(len(active))}
     if common:
         out["summary"].append(f"active bounds at the ES optima: {common} in {n_common} of "
                               f"{len(active)} optimisations (there the optimum sits on the "
