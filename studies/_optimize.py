@@ -11,7 +11,8 @@ This module holds what the two scripts share, in the order they use it:
 
 * :func:`add_arguments` and :func:`resolve`: the common flags (ES, cost,
   simulation, IPOPT, output) with the paper's defaults and the ``--quick``
-  ones, and the checks argparse cannot do;
+  ones, and the checks argparse cannot do (the ES and IPOPT part,
+  :func:`optimiser_settings`, is also ``tune_pi.py``'s);
 * :class:`Study`: the rows of one design problem: of a given design, of an
   ES run (a progress line per generation), of an IPOPT run (shooting NLP or
   stationary cost); ``tune_pi.py`` builds its PI-gain study on it;
@@ -20,7 +21,7 @@ This module holds what the two scripts share, in the order they use it:
 * :func:`verdicts` and :func:`compare`: the agreement verdicts, with the cost
   along the worst variable when two optima disagree;
 * :func:`write_outputs` and :func:`print_report`: the files in ``--out`` and
-  the text report;
+  the text report (the latter also ``tune_pi.py``'s);
 * :func:`entry` and :func:`run`: the whole flow around each study's own
   setup (its road).
 
