@@ -17,8 +17,9 @@ What it provides:
 * the shared flags and their checks: :func:`add_random_road`,
   :func:`add_step_road`, :func:`add_es`, :func:`add_output` (``--out DIR``,
   ``--quiet``), :func:`check_es`, :func:`samples` (the road grid and the
-  memory limit), :func:`check_step`, :func:`output_dir` (a writable folder,
-  checked before any work), :func:`check_count`;
+  memory limit), :func:`check_step`, :func:`check_stationary`,
+  :func:`check_shooting`, :func:`output_dir` (a writable folder, checked
+  before any work), :func:`check_count`;
 * :func:`progress`, progress lines on stderr (silenced by ``--quiet``);
 * :func:`run_main`, the top level: library ``ValueError``/``TypeError`` and
   an ``OSError`` of the file system become a one-line error with exit code 2,
@@ -33,13 +34,15 @@ import math
 import sys
 import time
 import warnings
+from pathlib import Path
 
 
 __all__ = ["Parser", "HelpFormatter", "UsageError", "StudyError", "one_line", "positive_float",
            "nonnegative_float", "finite_float", "positive_int", "nonnegative_int",
            "param_assignment", "add_random_road", "add_step_road", "add_es", "add_output",
-           "check_es", "samples", "check_step", "check_count", "output_dir", "progress",
-           "apply_params", "entry", "run_main", "MAX_SAMPLES", "MAX_POINTS"]
+           "check_es", "samples", "check_step", "check_stationary", "check_shooting",
+           "check_count", "output_dir", "progress", "apply_params", "entry", "run_main",
+           "RESULTS", "MAX_SAMPLES", "MAX_POINTS"]
 
 USAGE_ERROR = 2
 """Exit code of a bad command line (as argparse uses)."""
@@ -47,6 +50,8 @@ USAGE_ERROR = 2
 
 STUDY_FAILED = 1
 """Exit code of a study that ran but produced no finite result."""
+RESULTS = Path(__file__).resolve().parents[1] / "results"
+"""The default output folder, ``results/`` of the project."""
 MAX_SAMPLES = 10_000_000
 """Largest road grid of one simulation (10 000 s at 1 ms): its histories take
 about 2 GB, more would not fit the memory of a workstation."""
@@ -169,11 +174,18 @@ def add_step_road(group):
                        help="step time, s (a multiple of --dt)")
 
 
-def add_es(group, mu=4, lam=24, sigma0=0.2, seed=True):
-    """Add ``--mu``, ``--lam``, ``--sigma0`` (and ``--seed``) of the evolution strategy."""
-    group.add_argument("--mu", type=positive_int, default=mu, help="ES parents")
-    group.add_argument("--lam", type=positive_int, default=lam,
-                       help="ES offspring per generation (> --mu)")
+def add_es(group, mu=4, lam=24, sigma0=0.2, seed=True, quick=None):
+    """Add ``--mu``, ``--lam``, ``--sigma0`` (and ``--seed``) of the evolution strategy.
+
+    With ``quick`` (the ``--quick`` values, ``{"mu": ..., "lam": ...}``)
+    ``--mu`` and ``--lam`` default to None (the study resolves them) and
+    their help names both defaults.
+    """
+    for name, value, text in (("mu", mu, "ES parents"),
+                              ("lam", lam, "ES offspring per generation (> --mu)")):
+        both = f" (default {value}, --quick {quick[name]})" if quick else ""
+        group.add_argument(f"--{name}", type=positive_int, default=None if quick else value,
+                           help=text + both)
     if sigma0 is not None:
         group.add_argument("--sigma0", type=positive_float, default=sigma0,
                            help="initial step size, as a fraction of each bound range (<= 0.5)")
@@ -236,6 +248,21 @@ def check_step(height, step_time, horizon, dt, normalised=True):
                          "lengthen the horizon or step earlier")
 
 
+def check_stationary(args):
+    """UsageError if ``--stationary`` is asked for on a road other than the random one."""
+    if args.stationary and args.road != "random":
+        raise UsageError("--stationary needs the random road (the step response has no "
+                         "stationary state): drop --stationary or use --road random")
+
+
+def check_shooting(n, shooting, where=""):
+    """UsageError unless ``shooting`` intervals divide the ``n`` samples (of ``where``)."""
+    if n % shooting:
+        divisors = [d for d in (1, 2, 4, 5, 8, 10, 20, 25, 40, 50, 100) if n % d == 0]
+        raise UsageError(f"--shooting {shooting} must divide the {n} samples{where} "
+                         f"(horizon/dt), e.g. {', '.join(map(str, divisors[-4:]))}")
+
+
 def check_count(count, limit, what, fix):
     """Refuse ``count`` above ``limit`` before allocating (UsageError naming both)."""
     if count > limit:
@@ -243,7 +270,7 @@ def check_count(count, limit, what, fix):
     return int(count)
 
 
-def output_dir(path, flag="--out", default=None):
+def output_dir(path, flag="--out", default=RESULTS):
     """The output folder ``path`` (or ``default``), created and checked writable now.
 
     A probe file is created and removed, so that an unwritable folder, a file
@@ -251,7 +278,6 @@ def output_dir(path, flag="--out", default=None):
     work, as a :class:`UsageError`.
     """
     import tempfile
-    from pathlib import Path
     folder = Path(path if path is not None else default)
     shown = f"{flag} {path}" if path is not None else f"output folder {folder}"
     try:

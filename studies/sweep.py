@@ -50,8 +50,7 @@ import pandas as pd  # noqa: E402
 
 from design.cost import Weights  # noqa: E402
 from design.optimize import minimize  # noqa: E402
-from design.paper import DESIGN_VARIABLES, TABLE5_BOUNDS  # noqa: E402
-from design.problem import TimeDomainProblem  # noqa: E402
+from design.paper import DESIGN_VARIABLES, TABLE5_BOUNDS, twin_problem  # noqa: E402
 from design.scenario import Scenario  # noqa: E402
 from design.sweep import (ProgressPrinter, dask_client, grid, latin_hypercube,  # noqa: E402
                           robust_cost, robust_problem, sweep)
@@ -123,9 +122,7 @@ def _run(args, argv):
     # Combinations argparse cannot check, then the settings of --quick (only
     # where the command line leaves them open).
     variables = list(dict.fromkeys(args.vars))
-    if args.stationary and args.road != "random":
-        raise _cli.UsageError("--stationary needs the random road: drop --stationary "
-                              "or use --road random")
+    _cli.check_stationary(args)
     heat = args.heat or variables[:2]
     if args.heat is not None:
         bad = [v for v in heat if v not in variables]
@@ -146,7 +143,7 @@ def _run(args, argv):
     if args.scheduler is not None:
         _check_scheduler(args.scheduler)
     optima_table = _read_optima(args.optima, args.road, variables)
-    folder = _cli.output_dir(args.out, default=ROOT / "results")
+    folder = _cli.output_dir(args.out)
     out, png, meta = folder / "sweep.csv", folder / "sweep.png", folder / "sweep.json"
     if args.overwrite and out.exists():
         out.unlink()
@@ -310,7 +307,7 @@ def _read_optima(path, road, variables):
     """
     explicit = path is not None
     if path is None:
-        path = str(ROOT / "results" / f"optimize_{road}.csv")
+        path = str(_cli.RESULTS / f"optimize_{road}.csv")
     if path.lower() == "none":
         return None
     need = ["method", "cost", *variables]
@@ -368,8 +365,7 @@ def _optima(args, table, variables, scenarios, weights):
             nlp = problem.problems[0]
         else:
             sc = scenarios[0].replace(seeds=tuple(s.seeds[0] for s in scenarios))
-            nlp = TimeDomainProblem(twin(), sc, variables=variables, bounds=bounds,
-                                    weights=weights)
+            nlp = twin_problem(sc, variables=variables, bounds=bounds, weights=weights)
         res = minimize(nlp, "ipopt")
         rows["IPOPT"] = {**res.design, "cost": res.criteria["cost"]}
         source["IPOPT"] = (f"computed: design.optimize.minimize(method='ipopt') "
