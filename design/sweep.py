@@ -96,8 +96,8 @@ from .scenario import Scenario
 
 __all__ = ["grid", "latin_hypercube", "scenario_grid", "sweep",
            "SweepProgress", "ProgressPrinter", "robust_cost", "MeanProblem",
-           "robust_problem", "dask_client", "read_sweep_csv", "DASK_HINT", "SPEC_COLUMN",
-           "SweepFileBusy"]
+           "robust_problem", "read_optima", "sweep_optima", "dask_client", "check_scheduler",
+           "read_sweep_csv", "DASK_HINT", "SPEC_COLUMN", "SweepFileBusy"]
 
 DASK_HINT = ("Dask sweeps need the optional 'dask' extra: pip install .[dask] "
              "(i.e. 'dask[distributed]')")
@@ -682,8 +682,13 @@ def read_sweep_csv(path):
     (pandas before 3.0 needs ``float_precision="round_trip"`` for that; 3.0
     parses exactly by default and deprecates the option.)
     """
-    kw = {"float_precision": "round_trip"} if int(pd.__version__.split(".")[0]) < 3 else {}
-    return pd.read_csv(path, dtype={"road": str, "road_class": str, SPEC_COLUMN: str}, **kw)
+    return _read_exact(path, dtype={"road": str, "road_class": str, SPEC_COLUMN: str})
+
+
+def _read_exact(path, **kw):
+    if int(pd.__version__.split(".")[0]) < 3:
+        kw.setdefault("float_precision", "round_trip")
+    return pd.read_csv(path, **kw)
 
 
 def _py(value):
@@ -849,6 +854,42 @@ def dask_client(workers=None, scheduler=None, threads_per_worker=1):
                                   processes=True, dashboard_address=None) as cluster, \
             distributed.Client(cluster) as client:
         yield client
+
+
+def check_scheduler(address, timeout=3.0):
+    """Check that a Dask scheduler answers at ``address`` before a sweep is set up.
+
+    Parameters
+    ----------
+    address : str
+        ``tcp://HOST:PORT`` or ``tls://HOST:PORT`` (``HOST:PORT`` is taken as tcp).
+    timeout : float
+        Seconds to wait for the TCP connection.
+
+    Raises
+    ------
+    ValueError
+        A malformed address (another scheme, no host, a port outside 1..65535);
+        the message starts with the address.
+    ConnectionError
+        Nothing accepts a connection there; the message starts with the address
+        and gives the reason.
+    """
+    import socket
+    from urllib.parse import urlsplit
+    parts = urlsplit(address if "://" in address else f"tcp://{address}")
+    try:
+        port = parts.port
+    except ValueError:
+        port = -1
+    if parts.scheme not in ("tcp", "tls") or not parts.hostname or port is None \
+            or not 1 <= port <= 65535:
+        raise ValueError(f"{address}: expected tcp://HOST:PORT with a port in 1..65535")
+    try:
+        socket.create_connection((parts.hostname, port), timeout=timeout).close()
+    except OSError as exc:
+        raise ConnectionError(f"{address}: no scheduler answers there "
+                              f"({exc.strerror or exc})") from None
 
 
 def _import_distributed():
@@ -1120,3 +1161,99 @@ def robust_problem(scenarios, model=None, variables=DESIGN_VARIABLES, bounds=Non
     names = [s.label if not stationary else f"{s.road_class} {s.speed:g} m/s f0 {s.f0:g} Hz"
              for s in scenarios]
     return MeanProblem(problems, names)
+
+
+# ========================================================================= optima
+
+OPTIMA_METHODS = {"ES": "es", "IPOPT": "ipopt"}
+"""The optima of a sweep by name, and their ``method`` in a results CSV."""
+
+
+def read_optima(path, variables, columns=(*DESIGN_VARIABLES, "cost")):
+    """The ES and IPOPT optima from the results CSV of an optimisation study.
+
+    Parameters
+    ----------
+    path : str or path-like
+        A CSV with a ``method`` column and one row each with method ``es`` and
+        ``ipopt`` (the first of each is taken), e.g. the ``optimize_random.csv``
+        of ``studies/optimize_random.py``; the floats are read exactly.
+    variables : sequence of str
+        Design variables the file must have (with ``method`` and ``cost``).
+    columns : sequence of str
+        The columns returned, those of the file in this order.
+
+    Returns
+    -------
+    dict
+        ``{"ES": row, "IPOPT": row}``, each ``{column: float}``.
+
+    Raises
+    ------
+    ValueError
+        The file cannot be read as CSV, lacks a column or lacks a method's row;
+        the message says which.
+    """
+    try:
+        table = _read_exact(path)
+    except (OSError, ValueError) as exc:  # pandas' parser errors are ValueErrors
+        raise ValueError(f"not a readable CSV file ({exc})") from None
+    missing = [c for c in ("method", "cost", *variables) if c not in table]
+    methods = set(table["method"]) if "method" in table else set()
+    if missing:
+        raise ValueError(f"no column(s) {', '.join(missing)}")
+    if not set(OPTIMA_METHODS.values()) <= methods:
+        raise ValueError("no rows method = es and ipopt")
+    first = {m: table[table["method"] == m].iloc[0] for m in OPTIMA_METHODS.values()}
+    return {name: {c: float(first[m][c]) for c in columns if c in table}
+            for name, m in OPTIMA_METHODS.items()}
+
+
+def sweep_optima(scenarios, variables=DESIGN_VARIABLES, bounds=None, weights=WEIGHTS,
+                 stationary=False, **es):
+    """The ES and IPOPT optima of the problem a sweep samples.
+
+    The ES minimises the mean cost over the scenarios (:func:`robust_problem`);
+    IPOPT the multi-seed shooting NLP of the twin-accumulator
+    (:func:`design.paper.twin_problem` on the scenarios' seeds together) or,
+    with ``stationary=True``, the stationary cost of the first road.
+
+    Parameters
+    ----------
+    scenarios : list of Scenario
+        One-seed scenarios of one road, as swept (a step: one).
+    variables, bounds, weights
+        Of the twin-accumulator problem (Table 5 bounds by default).
+    stationary : bool
+        Exact stationary criteria instead of simulations.
+    **es
+        Settings of the ES (:func:`design.optimize.minimize`).
+
+    Returns
+    -------
+    optima : dict
+        ``{"ES": row, "IPOPT": row}``, each the design ``{variable: value}``
+        and its ``cost``.
+    sources : dict
+        ``{"ES": text, "IPOPT": text}``: how each optimum was computed.
+    """
+    from .optimize import minimize
+    from .paper import twin_problem
+    mean = robust_problem(scenarios, variables=variables, bounds=bounds, weights=weights,
+                          stationary=stationary)
+    if stationary:
+        nlp = mean.problems[0]
+    else:
+        seeds = tuple(s.seeds[0] for s in scenarios)
+        nlp = twin_problem(scenarios[0].replace(seeds=seeds), variables=variables,
+                           bounds=bounds, weights=weights)
+    es_result, ipopt_result = minimize(mean, "es", **es), minimize(nlp, "ipopt")
+    optima = {name: {**res.design, "cost": res.criteria["cost"]}
+              for name, res in (("ES", es_result), ("IPOPT", ipopt_result))}
+    sources = {
+        "ES": (f"computed: design.optimize.minimize(method='es', {es}) on the mean over "
+               f"{len(mean.problems)} scenario(s)"),
+        "IPOPT": (f"computed: design.optimize.minimize(method='ipopt') "
+                  f"({'ipopt_stationary' if stationary else 'ipopt'}, "
+                  f"{ipopt_result.solver.message})")}
+    return optima, sources

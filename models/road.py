@@ -288,6 +288,12 @@ class RandomRoad:
             object.__setattr__(self, name, value)
 
     @property
+    def description(self):
+        """One phrase for reports, e.g. ``ISO 8608 class D random road, 20 m/s, f0 = 0 Hz``."""
+        return (f"ISO 8608 class {self.road_class} random road, {self.speed:g} m/s, "
+                f"f0 = {self.f0:g} Hz")
+
+    @property
     def gd0(self):
         """:math:`G_d(n_0)` of the class (m\\ :sup:`3`)."""
         return iso8608_psd(self.n0, self.road_class)
@@ -402,6 +408,11 @@ class StepRoad:
             self, "height", _check_real("StepRoad.", "height", self.height))
         object.__setattr__(
             self, "time", _check_real("StepRoad.", "time", self.time, ">= 0"))
+
+    @property
+    def description(self):
+        """One phrase for reports, e.g. ``step of 0.02 m at t = 2 s``."""
+        return f"step of {self.height:g} m at t = {self.time:g} s"
 
     def profile(self, dt, horizon):
         """Sample the step on :func:`time_grid`.
