@@ -40,6 +40,7 @@ Bad arguments give a one-line error on stderr and exit code 2.
 import sys
 import time
 from pathlib import Path
+from types import SimpleNamespace
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))  # studies/ is not a package
 import _cli  # noqa: E402
@@ -48,12 +49,11 @@ import _report  # noqa: E402
 import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 
-from design.cost import Weights  # noqa: E402
-from design.optimize import minimize  # noqa: E402
-from design.paper import DESIGN_VARIABLES, TABLE5_BOUNDS, twin_problem  # noqa: E402
+from design.paper import DESIGN_VARIABLES, TABLE5_BOUNDS, WEIGHTS  # noqa: E402
 from design.scenario import Scenario  # noqa: E402
-from design.sweep import (ProgressPrinter, dask_client, grid, latin_hypercube,  # noqa: E402
-                          robust_cost, robust_problem, sweep)
+from design.sweep import (OPTIMA_METHODS, SPEC_COLUMN, ProgressPrinter,  # noqa: E402
+                          check_scheduler, dask_client, grid, latin_hypercube, read_optima,
+                          robust_cost, sweep, sweep_optima)
 from models import twin  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -118,260 +118,224 @@ def build_parser():
 
 
 def _run(args, argv):
-    # ---- setup ----
-    # Combinations argparse cannot check, then the settings of --quick (only
-    # where the command line leaves them open).
-    variables = list(dict.fromkeys(args.vars))
+    s = _setup(args)
+    frame, seconds, computed, runner = _evaluate(args, s)
+    # The mean cost per design over the road seeds, its best design, and the
+    # ES / IPOPT optima to mark.
+    mean = robust_cost(frame, s.variables)
+    best = mean.loc[mean["cost_mean"].idxmin()]
+    optima, source = _optima(args, s)
+    title = _describe(args, s)
+    _plot(mean, s.variables, s.heat, best, optima, s.plan, s.png, title, len(s.scenarios))
+    summary = _write(args, s, frame, best, optima, source, runner)
+    timing = _report.write_timing(s.folder, "sweep", seconds, computed=computed,
+                                  designs_per_second=s.rate)
+    print(title)
+    print(f"designs: {len(s.designs)} ({s.plan['kind']}), scenarios: {len(s.scenarios)}, "
+          f"evaluations: {len(frame)} ({computed} computed in {seconds:.1f} s, "
+          f"{s.rate:.1f} designs/s, {runner})")
+    _print_results(mean, s.variables, optima, source, summary["notes"])
+    print(f"\nwrote {s.out}, {s.png}, {s.meta} and {timing}")
+    return 0
+
+
+def _setting(args, name, default):
+    """``args.<name>`` if given, else its --quick value, else ``default``."""
+    value = getattr(args, name)
+    return value if value is not None else (QUICK[name] if args.quick else default)
+
+
+def _setup(args):
+    """Every setting of the run, checked before any work: the variables, the
+    designs, the scenarios, the optima file and the output files."""
+    s = SimpleNamespace(variables=list(dict.fromkeys(args.vars)), notes=[])
     _cli.check_stationary(args)
-    heat = args.heat or variables[:2]
-    if args.heat is not None:
-        bad = [v for v in heat if v not in variables]
-        if bad or heat[0] == heat[1]:
-            raise _cli.UsageError(f"--heat {' '.join(heat)}: give two different variables "
-                                  f"of --vars ({' '.join(variables)})")
-    horizon = args.horizon if args.horizon is not None else (
-        QUICK["horizon"] if args.quick else (20.0 if args.road == "random" else 10.0))
-    dt = args.dt if args.dt is not None else (QUICK["dt"] if args.quick else 1e-3)
-    size = args.grid or (QUICK["grid"] if args.quick else DEFAULT_GRID)
-    _cli.check_count(args.lhs if args.lhs is not None else size ** len(variables),
+    s.heat = args.heat or s.variables[:2]
+    if args.heat is not None and (set(s.heat) - set(s.variables) or s.heat[0] == s.heat[1]):
+        raise _cli.UsageError(f"--heat {' '.join(s.heat)}: give two different variables "
+                              f"of --vars ({' '.join(s.variables)})")
+    s.horizon = _setting(args, "horizon", 20.0 if args.road == "random" else 10.0)
+    s.dt = _setting(args, "dt", 1e-3)
+    size = _setting(args, "grid", DEFAULT_GRID)
+    _cli.check_count(args.lhs if args.lhs is not None else size ** len(s.variables),
                      _cli.MAX_POINTS, f"designs of the {'--lhs' if args.lhs else '--grid'}",
                      "sweep fewer designs (or fewer --vars) per run")
     if not args.stationary:
-        _cli.samples(horizon, dt)
+        _cli.samples(s.horizon, s.dt)
     if args.road == "step":
-        _cli.check_step(args.height, args.step_time, horizon, dt)
+        _cli.check_step(args.height, args.step_time, s.horizon, s.dt)
     if args.scheduler is not None:
         _check_scheduler(args.scheduler)
-    optima_table = _read_optima(args.optima, args.road, variables)
-    folder = _cli.output_dir(args.out)
-    out, png, meta = folder / "sweep.csv", folder / "sweep.png", folder / "sweep.json"
-    if args.overwrite and out.exists():
-        out.unlink()
-
+    s.optima = _read_optima(args.optima, args.road, s.variables)
+    s.folder = _cli.output_dir(args.out)
+    s.out, s.png, s.meta = (s.folder / f"sweep.{ext}" for ext in ("csv", "png", "json"))
+    if args.overwrite and s.out.exists():
+        s.out.unlink()
     # The designs: a grid or a Latin hypercube in the Table 5 box.
-    bounds = {v: TABLE5_BOUNDS[v] for v in variables}
+    s.bounds = {v: TABLE5_BOUNDS[v] for v in s.variables}
     if args.lhs is not None:
-        designs, plan = latin_hypercube(bounds, args.lhs, args.lhs_seed), \
-            {"kind": "lhs", "n": args.lhs, "seed": args.lhs_seed}
+        s.designs = latin_hypercube(s.bounds, args.lhs, args.lhs_seed)
+        s.plan = {"kind": "lhs", "n": args.lhs, "seed": args.lhs_seed}
     else:
-        designs, plan = grid(bounds, size), {"kind": "grid", "size": size}
+        s.designs, s.plan = grid(s.bounds, size), {"kind": "grid", "size": size}
+    s.scenarios = _scenarios(args, s)
+    return s
 
-    # The scenarios: one per road seed (a step, or the stationary road, is one).
-    notes = []
+
+def _scenarios(args, s):
+    """One scenario per road seed (a step, or the stationary road, is one)."""
     if args.road == "step":
-        scenarios = [Scenario("step", horizon=horizon, dt=dt, height=args.height,
-                              step_time=args.step_time)]
         if args.road_seeds != [1]:
-            notes.append("--road-seeds ignored: the step road has no realisations")
-    else:
-        seeds = list(dict.fromkeys(args.road_seeds))
-        if args.stationary and len(seeds) > 1:
-            notes.append("--road-seeds: the stationary criteria do not depend on the "
-                         "seed; one scenario evaluated")
-            seeds = seeds[:1]
-        scenarios = [Scenario("random", args.road_class, args.speed, args.f0, (s,),
-                              horizon, dt) for s in seeds]
-    weights = Weights()
+            s.notes.append("--road-seeds ignored: the step road has no realisations")
+        return [Scenario("step", horizon=s.horizon, dt=s.dt, height=args.height,
+                         step_time=args.step_time)]
+    seeds = list(dict.fromkeys(args.road_seeds))
+    if args.stationary and len(seeds) > 1:
+        s.notes.append("--road-seeds: the stationary criteria do not depend on the "
+                       "seed; one scenario evaluated")
+        seeds = seeds[:1]
+    return Scenario("random", args.road_class, args.speed, args.f0, tuple(seeds), s.horizon,
+                    s.dt).per_seed()
 
-    # ---- sweep ----
-    # Chunks of designs through the batched evaluator; finished chunks go to
-    # the CSV as they come, so a rerun resumes.
+
+def _evaluate(args, s):
+    """The sweep, in chunks through the batched evaluator, locally or on Dask;
+    finished chunks go to the CSV as they come, so a rerun resumes.
+
+    Returns the frame, the wall time, the evaluations computed (not resumed)
+    and the runner's description.
+    """
     last = {}
+    printer = None if args.quiet else ProgressPrinter()
 
     def progress(info):
         last["info"] = info
         if printer is not None:
             printer(info)
 
-    printer = None if args.quiet else ProgressPrinter()
     t0 = time.perf_counter()
-    kw = dict(chunk_size=args.chunk_size, progress=progress, out=out,
+    kw = dict(weights=WEIGHTS, chunk_size=args.chunk_size, progress=progress, out=s.out,
               stationary=args.stationary)
     try:
-        if args.workers is not None or args.scheduler is not None:
+        if args.workers is None and args.scheduler is None:
+            frame, runner = sweep(s.designs, s.scenarios, **kw), "local, batched threads"
+        else:
             with dask_client(args.workers, args.scheduler) as client:
-                frame = sweep(designs, scenarios, weights=weights, client=client, **kw)
+                frame = sweep(s.designs, s.scenarios, client=client, **kw)
             runner = (f"Dask LocalCluster, {args.workers} workers" if args.workers
                       else f"Dask scheduler {args.scheduler}")
-        else:
-            frame = sweep(designs, scenarios, weights=weights, **kw)
-            runner = "local, batched threads"
     except ImportError as exc:
         raise _cli.UsageError(str(exc)) from None
     seconds = time.perf_counter() - t0
-    info = last.get("info")
-    computed = len(frame) - (info.resumed if info else len(frame))
-    rate = computed / seconds if computed else float("nan")
-    failed = int((~np.isfinite(frame["cost"].to_numpy(float))).sum())
-    if failed == len(frame):
+    computed = len(frame) - (last["info"].resumed if last.get("info") else len(frame))
+    s.rate = computed / seconds if computed else float("nan")
+    s.failed = int((~np.isfinite(frame["cost"].to_numpy(float))).sum())
+    if s.failed == len(frame):
         raise _cli.StudyError(f"none of the {len(frame)} evaluations has a finite cost: the "
                               "simulations diverge or the passive reference is zero; check "
                               "the road (--height, --step-time) and --dt")
-    if failed:
-        notes.append(f"{failed} of {len(frame)} evaluations failed (non-finite cost); the "
-                     "heat map leaves them blank")
+    if s.failed:
+        s.notes.append(f"{s.failed} of {len(frame)} evaluations failed (non-finite cost); "
+                       "the heat map leaves them blank")
+    return frame, seconds, computed, runner
 
-    # ---- optima ----
-    # The mean cost per design over the road seeds, its best design, and the
-    # ES / IPOPT optima to mark: from the optimisation study's CSV when it
-    # exists, computed here otherwise.
-    mean = robust_cost(frame, variables)
-    best = mean.loc[mean["cost_mean"].idxmin()]
-    optima, source = _optima(args, optima_table, variables, scenarios, weights)
-    if any(s.startswith("read") for s in source.values()):
-        notes.append("optima read from a file belong to the problem that file was computed "
-                     "for (its horizon, seeds and variables), which may differ from this sweep's")
 
-    # ---- report ----
-    title = _describe(args, scenarios, horizon, dt)
-    _plot(mean, variables, heat, best, optima, plan, png, title, len(scenarios))
-    inputs = {"script": "studies/sweep.py", "variables": variables, "bounds": bounds,
-              "fixed": {k: float(v) for k, v in zip(twin().parameters, twin().p())
-                        if k not in variables},
-              "plan": plan,
-              "scenarios": [s.columns() for s in scenarios], "stationary": args.stationary,
-              "weights": weights.__dict__, "chunk_size": args.chunk_size, "runner": runner,
-              "quick": args.quick, "heat": heat, "spec": None,
-              "files": {"csv": out.name, "png": png.name, "json": meta.name}}
-    spec = pd.read_csv(out, usecols=["sweep_spec"], nrows=1)["sweep_spec"].iloc[0]
-    inputs["spec"] = str(spec)
-    summary = {"evaluations": len(frame), "failed": failed,
-               "best": {**{v: float(best[v]) for v in variables},
+def _write(args, s, frame, best, optima, source, runner):
+    """Write sweep.json (the inputs and the summary); return the summary."""
+    model = twin()
+    inputs = {"script": "studies/sweep.py", "variables": s.variables, "bounds": s.bounds,
+              "fixed": {k: float(v) for k, v in zip(model.parameters, model.p())
+                        if k not in s.variables},
+              "plan": s.plan,
+              "scenarios": [sc.columns() for sc in s.scenarios], "stationary": args.stationary,
+              "weights": WEIGHTS.__dict__, "chunk_size": args.chunk_size, "runner": runner,
+              "quick": args.quick, "heat": s.heat,
+              "spec": str(pd.read_csv(s.out, usecols=[SPEC_COLUMN], nrows=1)[SPEC_COLUMN][0]),
+              "files": {"csv": s.out.name, "png": s.png.name, "json": s.meta.name}}
+    summary = {"evaluations": len(frame), "failed": s.failed,
+               "best": {**{v: float(best[v]) for v in s.variables},
                         "cost_mean": float(best["cost_mean"]),
                         "cost_std": float(best["cost_std"])},
-               "optima_source": source, "optima": optima, "notes": notes}
-    _report.write_json(meta, {"inputs": inputs, "summary": summary})
-    timing = _report.write_timing(folder, "sweep", seconds, computed=computed,
-                                  designs_per_second=rate)
+               "optima_source": source, "optima": optima, "notes": s.notes}
+    _report.write_json(s.meta, {"inputs": inputs, "summary": summary})
+    return summary
 
-    print(title)
-    print(f"designs: {len(designs)} ({plan['kind']}), scenarios: {len(scenarios)}, "
-          f"evaluations: {len(frame)} ({computed} computed in {seconds:.1f} s, "
-          f"{rate:.1f} designs/s, {runner})")
+
+def _print_results(mean, variables, optima, source, notes):
+    """The five best designs, the optima and the notes, on stdout."""
     top = mean.nsmallest(5, "cost_mean")
     rows = [[_report.fmt(r[v], 5) for v in variables] + [_report.fmt(r["cost_mean"]),
             _report.fmt(r["cost_std"], 3)] for _, r in top.iterrows()]
     print()
     print(_report.format_table(rows, variables + ["cost mean", "cost std"],
-                            "r" * (len(variables) + 2)))
+                               "r" * (len(variables) + 2)))
     print()
     for name, opt in optima.items():
         print(f"{name} optimum ({source[name]}): " + ", ".join(
             f"{v} = {opt[v]:.5g}" for v in variables if v in opt) + f", cost {opt['cost']:.6g}")
     for n in notes:
         print(f"note: {n}")
-    print(f"\nwrote {out}, {png}, {meta} and {timing}")
-    return 0
 
 
-def _describe(args, scenarios, horizon, dt):
+def _describe(args, s):
     """One line: road and evaluation."""
-    if args.road == "step":
-        road = f"step of {args.height:g} m at {args.step_time:g} s"
-    else:
-        road = (f"ISO 8608 class {args.road_class} random road, {args.speed:g} m/s, "
-                f"f0 = {args.f0:g} Hz, seeds {', '.join(str(s.seeds[0]) for s in scenarios)}")
+    road = s.scenarios[0].road_model().description
+    if args.road == "random":
+        road += f", seeds {', '.join(str(sc.seed) for sc in s.scenarios)}"
     how = ("exact stationary criteria" if args.stationary
-           else f"simulation {horizon:g} s at dt {dt:g} s")
+           else f"simulation {s.horizon:g} s at dt {s.dt:g} s")
     return f"twin-accumulator sweep: {road}; {how}"
 
 
-def _check_scheduler(address, timeout=3.0):
-    """Refuse a Dask scheduler address that is malformed or does not answer."""
-    import socket
-    from urllib.parse import urlsplit
-    parts = urlsplit(address if "://" in address else f"tcp://{address}")
+def _check_scheduler(address):
+    """UsageError unless a Dask scheduler answers at ``address`` (:func:`check_scheduler`)."""
     try:
-        port = parts.port
-    except ValueError:
-        port = -1
-    if parts.scheme not in ("tcp", "tls") or not parts.hostname or port is None \
-            or not 1 <= port <= 65535:
-        raise _cli.UsageError(f"--scheduler {address}: expected tcp://HOST:PORT with a port "
-                              "in 1..65535")
-    try:
-        socket.create_connection((parts.hostname, port), timeout=timeout).close()
-    except OSError as exc:
-        raise _cli.UsageError(f"--scheduler {address}: no scheduler answers there "
-                              f"({exc.strerror or exc}); start one (dask scheduler) or use "
+        check_scheduler(address)
+    except ConnectionError as exc:
+        raise _cli.UsageError(f"--scheduler {exc}; start one (dask scheduler) or use "
                               "--workers N") from None
+    except ValueError as exc:
+        raise _cli.UsageError(f"--scheduler {exc}") from None
 
 
 def _read_optima(path, road, variables):
-    """The optima table named by ``--optima`` (None: computed here).
+    """``{"ES": row, "IPOPT": row}`` of the file named by ``--optima`` (None:
+    computed here), with its path.
 
     An explicit file must be a CSV with the columns ``method``, ``cost`` and
-    the swept variables, and rows ``es`` and ``ipopt``; anything else is
-    refused. Without ``--optima`` the optimisation study's CSV is used when it
-    exists and has them.
+    the swept variables, and rows ``es`` and ``ipopt`` (:func:`read_optima`);
+    anything else is refused. Without ``--optima`` the optimisation study's
+    CSV is used when it exists and has them.
     """
     explicit = path is not None
-    if path is None:
-        path = str(_cli.RESULTS / f"optimize_{road}.csv")
+    path = path if explicit else str(_cli.RESULTS / f"optimize_{road}.csv")
     if path.lower() == "none":
         return None
-    need = ["method", "cost", *variables]
     try:
-        table = _report.read_csv(path)
-    except (OSError, UnicodeDecodeError, pd.errors.ParserError,
-            pd.errors.EmptyDataError) as exc:
+        return read_optima(path, variables), path
+    except ValueError as exc:
         if not explicit:
             return None
-        raise _cli.UsageError(f"--optima {path}: not a readable CSV file "
-                              f"({_cli.one_line(exc)}); give the CSV of optimize_random.py "
+        raise _cli.UsageError(f"--optima {path}: {exc}; give the CSV of optimize_random.py "
                               "or optimize_step.py, or 'none'") from None
-    missing = [c for c in need if c not in table]
-    methods = set(table["method"]) if "method" in table else set()
-    if missing or not {"es", "ipopt"} <= methods:
-        if not explicit:
-            return None
-        what = (f"no column(s) {', '.join(missing)}" if missing
-                else "no rows method = es and ipopt")
-        raise _cli.UsageError(f"--optima {path}: {what}; give the CSV of optimize_random.py "
-                              "or optimize_step.py, or 'none'")
-    return table.assign(_path=path)
 
 
-def _optima(args, table, variables, scenarios, weights):
-    """``({"ES": row, "IPOPT": row}, {"ES": source, ...})``: read or computed."""
-    rows, source = {}, {}
-    if table is not None:
-        path = table["_path"].iloc[0]
-        for name, method in (("ES", "es"), ("IPOPT", "ipopt")):
-            hit = table[table["method"] == method]
-            if len(hit) and all(v in hit for v in variables):
-                rows[name] = {k: float(hit.iloc[0][k]) for k in
-                              list(DESIGN_VARIABLES) + ["cost"] if k in hit}
-                shown = Path(path).resolve().relative_to(ROOT) if Path(path).resolve().is_relative_to(ROOT) \
-                    else Path(path).name
-                source[name] = f"read from {shown} (method {method})"
-    if len(rows) == 2:
-        return rows, source
-
-    # Computed on this sweep's problem: the seed-mean cost over the swept
-    # variables (the others at their Table 3 values).
-    bounds = {v: TABLE5_BOUNDS[v] for v in variables}
-    settings = ({"generations": QUICK["generations"], "lam": QUICK["lam"], "mu": QUICK["mu"]}
-                if args.quick else {"generations": args.generations})
-    problem = robust_problem(scenarios, variables=variables, bounds=bounds,
-                             weights=weights, stationary=args.stationary)
-    if "ES" not in rows:
-        res = minimize(problem, "es", **settings)
-        rows["ES"] = {**res.design, "cost": res.criteria["cost"]}
-        source["ES"] = (f"computed: design.optimize.minimize(method='es', {settings}) on the "
-                        f"mean over {len(problem.problems)} scenario(s)")
-    if "IPOPT" not in rows:
-        if args.stationary:
-            nlp = problem.problems[0]
-        else:
-            sc = scenarios[0].replace(seeds=tuple(s.seeds[0] for s in scenarios))
-            nlp = twin_problem(sc, variables=variables, bounds=bounds, weights=weights)
-        res = minimize(nlp, "ipopt")
-        rows["IPOPT"] = {**res.design, "cost": res.criteria["cost"]}
-        source["IPOPT"] = (f"computed: design.optimize.minimize(method='ipopt') "
-                           f"({'ipopt_stationary' if args.stationary else 'ipopt'}, "
-                           f"{res.solver.message})")
-    return rows, source
+def _optima(args, s):
+    """``({"ES": row, "IPOPT": row}, {"ES": source, ...})``: read from the
+    ``--optima`` file, or computed on this sweep's problem (the seed-mean
+    cost over the swept variables, the others at their Table 3 values)."""
+    if s.optima is not None:
+        rows, path = s.optima
+        resolved = Path(path).resolve()
+        shown = resolved.relative_to(ROOT) if resolved.is_relative_to(ROOT) else resolved.name
+        s.notes.append("optima read from a file belong to the problem that file was computed "
+                       "for (its horizon, seeds and variables), which may differ from this "
+                       "sweep's")
+        return rows, {name: f"read from {shown} (method {method})"
+                      for name, method in OPTIMA_METHODS.items()}
+    es = ({k: QUICK[k] for k in ("generations", "lam", "mu")} if args.quick
+          else {"generations": args.generations})
+    return sweep_optima(s.scenarios, s.variables, s.bounds, WEIGHTS, args.stationary, **es)
 
 
 def _plot(mean, variables, heat, best, optima, plan, path, title, n_scenarios):
