@@ -19,7 +19,8 @@ What it provides:
   ``--quiet``), :func:`check_es`, :func:`samples` (the road grid and the
   memory limit), :func:`check_step`, :func:`check_stationary`,
   :func:`check_shooting`, :func:`output_dir` (a writable folder, checked
-  before any work), :func:`check_count`;
+  before any work), :func:`output_file` and :func:`check_writable` (a file
+  to write, checked likewise), :func:`check_count`;
 * :func:`progress`, progress lines on stderr (silenced by ``--quiet``);
 * :func:`run_main`, the top level: library ``ValueError``/``TypeError`` and
   an ``OSError`` of the file system become a one-line error with exit code 2,
@@ -41,8 +42,8 @@ __all__ = ["Parser", "HelpFormatter", "UsageError", "StudyError", "one_line", "p
            "nonnegative_float", "finite_float", "positive_int", "nonnegative_int",
            "param_assignment", "add_random_road", "add_step_road", "add_es", "add_output",
            "check_es", "samples", "check_step", "check_stationary", "check_shooting",
-           "check_count", "output_dir", "progress", "apply_params", "entry", "run_main",
-           "RESULTS", "MAX_SAMPLES", "MAX_POINTS"]
+           "check_count", "output_dir", "output_file", "check_writable", "progress",
+           "apply_params", "entry", "run_main", "RESULTS", "MAX_SAMPLES", "MAX_POINTS"]
 
 USAGE_ERROR = 2
 """Exit code of a bad command line (as argparse uses)."""
@@ -290,6 +291,31 @@ def output_dir(path, flag="--out", default=RESULTS):
         raise UsageError(f"{shown}: cannot write there ({exc.strerror or exc}); choose a "
                          "writable folder") from None
     return folder
+
+
+def output_file(text, flag, suffix, why=""):
+    """The file ``text`` that ``flag`` names, checked now: its name ends in
+    ``suffix`` (``why`` says why, after it), its folder exists and it can be
+    written (:func:`check_writable`); UsageError otherwise."""
+    path = Path(text)
+    if path.suffix.lower() != suffix:
+        raise UsageError(f"{flag} {text}: the file name must end in {suffix}{why}")
+    if not path.parent.is_dir():
+        raise UsageError(f"{flag} {text}: folder {str(path.parent)!r} does not exist")
+    return check_writable(path, flag)
+
+
+def check_writable(path, flag):
+    """``path``, or UsageError unless it can be created (removed again if new)."""
+    existed = path.exists()
+    try:
+        with open(path, "a"):
+            pass
+    except OSError as exc:
+        raise UsageError(f"{flag} {path}: cannot write there ({exc.strerror or exc})") from None
+    if not existed:
+        path.unlink()
+    return path
 
 
 def progress(quiet):
