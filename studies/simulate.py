@@ -116,107 +116,32 @@ def build_parser():
 
 
 def _run(args, argv):
-    # ---- setup ----
-    # Check the combinations argparse cannot see, before anything is built.
-    _cli.check_stationary(args)
-    if args.stationary and args.window is not None:
-        raise _cli.UsageError("--window applies to time-domain runs, not --stationary")
-    if args.stationary and args.plot is not None:
-        raise _cli.UsageError("--plot needs time histories: drop --stationary")
-    plot_png = plot_csv = None
-    if args.plot is not None:
-        plot_png = Path(args.plot)
-        if plot_png.suffix.lower() != ".png":
-            raise _cli.UsageError(f"--plot {args.plot}: the file name must end in .png "
-                                  "(the data go beside it as .csv)")
-        if not plot_png.parent.is_dir():
-            raise _cli.UsageError(f"--plot {args.plot}: folder {str(plot_png.parent)!r} "
-                                  "does not exist")
-        plot_csv = plot_png.with_suffix(".csv")
-        for path in (plot_png, plot_csv):  # writable? checked now, not after the run
-            _writable(path, "--plot")
-
-    # The model; the active PI loop takes the paper's integral gain for the
-    # road unless --param ki=... says otherwise. The stationary evaluator
-    # needs a loop without the integrator's zero eigenvalue: the skyhook form.
-    notes = []
-    if args.model == "active" and args.stationary:
-        model = models.active_pi("skyhook")
-        notes.append(SKYHOOK_NOTE)
-    else:
-        model = models.MODELS[args.model]()
-    params = model.defaults
-    if args.model == "active":
-        params = params.replace(**PI_GAINS[args.road])
-    params = _cli.apply_params(params, args.param, model.parameters)
-    p = model.p(params)
-    parameters = {name: float(v) for name, v in zip(model.parameters, p)}
-
-    # The road and, for a time-domain run, the evaluator on its sample grid.
-    if args.road == "random":
-        road = RandomRoad(road_class=args.road_class, speed=args.speed, f0=args.f0)
-        settings = {"road_class": road.road_class, "speed": road.speed, "f0": road.f0}
-    else:
-        road = StepRoad(height=args.height, time=args.step_time)
-        settings = {"height": road.height, "step_time": road.time}
+    plot = _plot_files(args)
+    model, p, parameters, notes = _model(args)
+    road, settings = _road(args)
     weighting = not args.no_weighting
-    if args.stationary:
-        settings.update(weighting=weighting)
-    else:
-        horizon = args.horizon if args.horizon is not None else DEFAULT_HORIZON[args.road]
-        _cli.samples(horizon, args.dt)
-        if args.road == "random":
-            profile = road.profile(args.dt, horizon, args.road_seed)
-            settings["seed"] = args.road_seed
-        else:
-            profile = road.profile(args.dt, horizon)
-        # (an adaptive integrator cannot be code generated: no JIT for it)
-        evaluator = MultipleShooting(model, len(profile) - 1, args.dt, M=args.M,
-                                     integrator=args.integrator, weighting=weighting,
-                                     jit=False if args.integrator in ADAPTIVE else None)
-        if not evaluator.window(args.window).any():
-            raise _cli.UsageError(f"--window {args.window[0]:g} {args.window[1]:g} holds "
-                                  f"no sample of the dt = {args.dt:g} s grid")
-        window = None if args.window is None else [float(t) for t in args.window]
-        settings.update(horizon=horizon, dt=args.dt, integrator=args.integrator,
-                        M=args.M, window=window, weighting=weighting)
-
-    # ---- simulate ----
-    # Either the exact stationary RMS values, or one run from rest whose
-    # criteria are sums over the samples of the RMS window.
-    if args.stationary:
-        criteria = Stationary(model, road, weighting=weighting).criteria(p)
-        history = None
-    else:
-        try:
-            result = evaluator.run(profile, p, window=args.window)
-        except RuntimeError as exc:  # a solver failure inside CasADi, not a bad argument
-            reason = str(exc).strip().splitlines()[-1]
-            print(f"simulate.py: error: the {args.integrator} integration failed: "
-                  f"{_cli.one_line(reason)}", file=sys.stderr)
+    if args.stationary:  # the exact stationary RMS values
+        criteria, history = Stationary(model, road, weighting=weighting).criteria(p), None
+    else:  # one run from rest, the criteria sums over the samples of the RMS window
+        result = _simulate(args, model, p, road, settings)
+        if result is None:
             return 1
         criteria, history = result.criteria, result.history
-
-    # ---- report ----
+    settings["weighting"] = weighting
     # The reported criteria that this evaluation provides (the stationary one
     # gives RMS values only; its power would be linearised away, so it is left out).
     reported = {k: float(criteria[k]) for k in REPORTED if k in criteria}
     files = {}
-    if history is not None and plot_png is not None:
-        history.to_csv(plot_csv, index=False)
-        _plot(history, plot_png, args)
-        files = {"png": str(plot_png), "csv": str(plot_csv)}
-    diverged = [k for k, v in reported.items() if not np.isfinite(v)]
-
+    if plot is not None:
+        history.to_csv(plot[1], index=False)
+        _plot(history, plot[0], args)
+        files = {"png": str(plot[0]), "csv": str(plot[1])}
     if args.json:
         out = {"model": args.model, "road": args.road,
                "evaluation": "stationary" if args.stationary else "simulation",
                "realisation": model.name, **settings, "parameters": parameters,
                "criteria": reported}
-        if notes:
-            out["notes"] = notes
-        if files:
-            out["files"] = files
+        out.update({k: v for k, v in (("notes", notes), ("files", files)) if v})
         print(json.dumps(_report.json_ready(out), indent=2, allow_nan=False))
     else:
         print(_describe(args, road, settings, parameters, notes))
@@ -225,6 +150,7 @@ def _run(args, argv):
         print(_report.format_table(rows, ("criterion", "value", "unit", "meaning"), "lrll"))
         if files:
             print(f"\nwrote {files['png']} and {files['csv']}")
+    diverged = [k for k, v in reported.items() if not np.isfinite(v)]
     if diverged:
         print("simulate.py: warning: the simulation "
               f"is not finite ({', '.join(diverged)}): reduce --dt or increase --M",
@@ -233,27 +159,78 @@ def _run(args, argv):
     return 0
 
 
-def _writable(path, flag):
-    """UsageError unless ``path`` can be created (and is removed again if new)."""
-    existed = path.exists()
+def _plot_files(args):
+    """``(png, csv)`` of ``--plot``, checked writable now (not after the run), or
+    None; with the combinations argparse cannot see."""
+    _cli.check_stationary(args)
+    if args.stationary and args.window is not None:
+        raise _cli.UsageError("--window applies to time-domain runs, not --stationary")
+    if args.stationary and args.plot is not None:
+        raise _cli.UsageError("--plot needs time histories: drop --stationary")
+    if args.plot is None:
+        return None
+    png = _cli.output_file(args.plot, "--plot", ".png", " (the data go beside it as .csv)")
+    return png, _cli.check_writable(png.with_suffix(".csv"), "--plot")
+
+
+def _model(args):
+    """The model, its parameter vector ``p`` and values, and the notes.
+
+    The active PI loop takes the paper's integral gain for the road unless
+    ``--param ki=...`` says otherwise. The stationary evaluator needs a loop
+    without the integrator's zero eigenvalue: the skyhook form.
+    """
+    skyhook = args.model == "active" and args.stationary
+    model = models.active_pi("skyhook") if skyhook else models.MODELS[args.model]()
+    params = model.defaults
+    if args.model == "active":
+        params = params.replace(**PI_GAINS[args.road])
+    p = model.p(_cli.apply_params(params, args.param, model.parameters))
+    return (model, p, {name: float(v) for name, v in zip(model.parameters, p)},
+            [SKYHOOK_NOTE] if skyhook else [])
+
+
+def _road(args):
+    """The road and its settings as reported."""
+    if args.road == "random":
+        road = RandomRoad(road_class=args.road_class, speed=args.speed, f0=args.f0)
+        return road, {"road_class": road.road_class, "speed": road.speed, "f0": road.f0}
+    road = StepRoad(height=args.height, time=args.step_time)
+    return road, {"height": road.height, "step_time": road.time}
+
+
+def _simulate(args, model, p, road, settings):
+    """The run from rest on the road's sample grid (its settings added to
+    ``settings``), or None after a one-line error if the integration failed."""
+    horizon = args.horizon if args.horizon is not None else DEFAULT_HORIZON[args.road]
+    _cli.samples(horizon, args.dt)
+    if args.road == "random":
+        profile = road.profile(args.dt, horizon, args.road_seed)
+        settings["seed"] = args.road_seed
+    else:
+        profile = road.profile(args.dt, horizon)
+    # (an adaptive integrator cannot be code generated: no JIT for it)
+    evaluator = MultipleShooting(model, len(profile) - 1, args.dt, M=args.M,
+                                 integrator=args.integrator, weighting=not args.no_weighting,
+                                 jit=False if args.integrator in ADAPTIVE else None)
+    if not evaluator.window(args.window).any():
+        raise _cli.UsageError(f"--window {args.window[0]:g} {args.window[1]:g} holds "
+                              f"no sample of the dt = {args.dt:g} s grid")
+    window = None if args.window is None else [float(t) for t in args.window]
+    settings.update(horizon=horizon, dt=args.dt, integrator=args.integrator, M=args.M,
+                    window=window)
     try:
-        with open(path, "a"):
-            pass
-    except OSError as exc:
-        raise _cli.UsageError(f"{flag} {path}: cannot write there "
-                              f"({exc.strerror or exc})") from None
-    if not existed:
-        path.unlink()
+        return evaluator.run(profile, p, window=args.window)
+    except RuntimeError as exc:  # a solver failure inside CasADi, not a bad argument
+        reason = str(exc).strip().splitlines()[-1]
+        print(f"simulate.py: error: the {args.integrator} integration failed: "
+              f"{_cli.one_line(reason)}", file=sys.stderr)
+        return None
 
 
 def _describe(args, road, settings, parameters, notes):
     """The header of the text report: model, road, evaluation, parameters."""
-    if args.road == "random":
-        road_text = (f"ISO 8608 class {road.road_class} random road, {road.speed:g} m/s, "
-                     f"f0 = {road.f0:g} Hz")
-    else:
-        road_text = f"step of {road.height:g} m at t = {road.time:g} s"
-    lines = [f"model: {TITLES[args.model]}", f"road: {road_text}"]
+    lines = [f"model: {TITLES[args.model]}", f"road: {road.description}"]
     wk = "on" if settings["weighting"] else "off"
     if args.stationary:
         lines.append(f"evaluation: exact stationary values (Lyapunov equation), Wk weighting {wk}")
