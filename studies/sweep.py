@@ -39,6 +39,7 @@ Bad arguments give a one-line error on stderr and exit code 2.
 
 import sys
 import time
+from contextlib import nullcontext
 from pathlib import Path
 from types import SimpleNamespace
 
@@ -50,7 +51,7 @@ import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 
 from design.paper import DESIGN_VARIABLES, TABLE5_BOUNDS, WEIGHTS  # noqa: E402
-from design.scenario import Scenario  # noqa: E402
+from design.scenario import DEFAULT_HORIZON, Scenario  # noqa: E402
 from design.sweep import (OPTIMA_METHODS, SPEC_COLUMN, ProgressPrinter,  # noqa: E402
                           check_scheduler, dask_client, grid, latin_hypercube, read_optima,
                           robust_cost, sweep, sweep_optima)
@@ -154,7 +155,7 @@ def _setup(args):
     if args.heat is not None and (set(s.heat) - set(s.variables) or s.heat[0] == s.heat[1]):
         raise _cli.UsageError(f"--heat {' '.join(s.heat)}: give two different variables "
                               f"of --vars ({' '.join(s.variables)})")
-    s.horizon = _setting(args, "horizon", 20.0 if args.road == "random" else 10.0)
+    s.horizon = _setting(args, "horizon", DEFAULT_HORIZON[args.road])
     s.dt = _setting(args, "dt", 1e-3)
     size = _setting(args, "grid", DEFAULT_GRID)
     _cli.check_count(args.lhs if args.lhs is not None else size ** len(s.variables),
@@ -171,15 +172,18 @@ def _setup(args):
     s.out, s.png, s.meta = (s.folder / f"sweep.{ext}" for ext in ("csv", "png", "json"))
     if args.overwrite and s.out.exists():
         s.out.unlink()
-    # The designs: a grid or a Latin hypercube in the Table 5 box.
     s.bounds = {v: TABLE5_BOUNDS[v] for v in s.variables}
-    if args.lhs is not None:
-        s.designs = latin_hypercube(s.bounds, args.lhs, args.lhs_seed)
-        s.plan = {"kind": "lhs", "n": args.lhs, "seed": args.lhs_seed}
-    else:
-        s.designs, s.plan = grid(s.bounds, size), {"kind": "grid", "size": size}
+    s.designs, s.plan = _designs(args, s.bounds, size)
     s.scenarios = _scenarios(args, s)
     return s
+
+
+def _designs(args, bounds, size):
+    """The designs, a grid or a Latin hypercube in the Table 5 box, and the plan."""
+    if args.lhs is not None:
+        return (latin_hypercube(bounds, args.lhs, args.lhs_seed),
+                {"kind": "lhs", "n": args.lhs, "seed": args.lhs_seed})
+    return grid(bounds, size), {"kind": "grid", "size": size}
 
 
 def _scenarios(args, s):
@@ -205,27 +209,24 @@ def _evaluate(args, s):
     Returns the frame, the wall time, the evaluations computed (not resumed)
     and the runner's description.
     """
-    last = {}
-    printer = None if args.quiet else ProgressPrinter()
+    last, printer = {}, (lambda info: None) if args.quiet else ProgressPrinter()
 
     def progress(info):
         last["info"] = info
-        if printer is not None:
-            printer(info)
+        printer(info)
 
+    dask = args.workers is not None or args.scheduler is not None
     t0 = time.perf_counter()
-    kw = dict(weights=WEIGHTS, chunk_size=args.chunk_size, progress=progress, out=s.out,
-              stationary=args.stationary)
     try:
-        if args.workers is None and args.scheduler is None:
-            frame, runner = sweep(s.designs, s.scenarios, **kw), "local, batched threads"
-        else:
-            with dask_client(args.workers, args.scheduler) as client:
-                frame = sweep(s.designs, s.scenarios, client=client, **kw)
-            runner = (f"Dask LocalCluster, {args.workers} workers" if args.workers
-                      else f"Dask scheduler {args.scheduler}")
+        with dask_client(args.workers, args.scheduler) if dask else nullcontext() as client:
+            frame = sweep(s.designs, s.scenarios, weights=WEIGHTS, chunk_size=args.chunk_size,
+                          progress=progress, out=s.out, stationary=args.stationary,
+                          client=client)
     except ImportError as exc:
         raise _cli.UsageError(str(exc)) from None
+    runner = ("local, batched threads" if not dask
+              else f"Dask LocalCluster, {args.workers} workers" if args.workers
+              else f"Dask scheduler {args.scheduler}")
     seconds = time.perf_counter() - t0
     computed = len(frame) - (last["info"].resumed if last.get("info") else len(frame))
     s.rate = computed / seconds if computed else float("nan")
