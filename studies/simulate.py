@@ -41,15 +41,12 @@ import numpy as np  # noqa: E402
 
 import models  # noqa: E402
 from design.criteria import PAPER_CRITERIA  # noqa: E402
-from design.paper import PI_GAINS, RANDOM, STEP  # noqa: E402
+from design.paper import PI_GAINS, RANDOM  # noqa: E402
+from design.scenario import DEFAULT_HORIZON, ROADS  # noqa: E402
 from design.integrators import ADAPTIVE, INTEGRATORS  # noqa: E402
 from design.shooting import MultipleShooting  # noqa: E402
 from design.stationary import Stationary  # noqa: E402
 from models.road import RandomRoad, StepRoad  # noqa: E402
-
-ROADS = ("random", "step")
-DEFAULT_HORIZON = {"random": RANDOM.horizon, "step": STEP.horizon}
-"""Simulated time per road, s."""
 
 TITLES = {
     "passive": "passive quarter car",
