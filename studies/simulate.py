@@ -133,6 +133,18 @@ def _run(args, argv):
         history.to_csv(plot[1], index=False)
         _plot(history, plot[0], args)
         files = {"png": str(plot[0]), "csv": str(plot[1])}
+    _print(args, model, road, settings, parameters, reported, notes, files)
+    diverged = [k for k, v in reported.items() if not np.isfinite(v)]
+    if diverged:
+        print("simulate.py: warning: the simulation "
+              f"is not finite ({', '.join(diverged)}): reduce --dt or increase --M",
+              file=sys.stderr)
+        return 1
+    return 0
+
+
+def _print(args, model, road, settings, parameters, reported, notes, files):
+    """The report on stdout: one JSON object (``--json``) or a header and a table."""
     if args.json:
         out = {"model": args.model, "road": args.road,
                "evaluation": "stationary" if args.stationary else "simulation",
@@ -147,13 +159,6 @@ def _run(args, argv):
         print(_report.format_table(rows, ("criterion", "value", "unit", "meaning"), "lrll"))
         if files:
             print(f"\nwrote {files['png']} and {files['csv']}")
-    diverged = [k for k, v in reported.items() if not np.isfinite(v)]
-    if diverged:
-        print("simulate.py: warning: the simulation "
-              f"is not finite ({', '.join(diverged)}): reduce --dt or increase --M",
-              file=sys.stderr)
-        return 1
-    return 0
 
 
 def _plot_files(args):
