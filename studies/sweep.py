@@ -230,15 +230,21 @@ def _evaluate(args, s):
     seconds = time.perf_counter() - t0
     computed = len(frame) - (last["info"].resumed if last.get("info") else len(frame))
     s.rate = computed / seconds if computed else float("nan")
-    s.failed = int((~np.isfinite(frame["cost"].to_numpy(float))).sum())
-    if s.failed == len(frame):
+    s.failed = _failed(frame, s.notes)
+    return frame, seconds, computed, runner
+
+
+def _failed(frame, notes):
+    """The evaluations with a non-finite cost, counted in ``notes``; StudyError if all."""
+    failed = int((~np.isfinite(frame["cost"].to_numpy(float))).sum())
+    if failed == len(frame):
         raise _cli.StudyError(f"none of the {len(frame)} evaluations has a finite cost: the "
                               "simulations diverge or the passive reference is zero; check "
                               "the road (--height, --step-time) and --dt")
-    if s.failed:
-        s.notes.append(f"{s.failed} of {len(frame)} evaluations failed (non-finite cost); "
-                       "the heat map leaves them blank")
-    return frame, seconds, computed, runner
+    if failed:
+        notes.append(f"{failed} of {len(frame)} evaluations failed (non-finite cost); the "
+                     "heat map leaves them blank")
+    return failed
 
 
 def _write(args, s, frame, best, optima, source, runner):
