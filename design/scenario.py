@@ -22,7 +22,7 @@ import numpy as np
 
 from models.road import RandomRoad, StepRoad, time_grid
 
-__all__ = ["Scenario", "ROADS", "DEFAULT_HORIZON"]
+__all__ = ["Scenario", "ROADS", "DEFAULT_HORIZON", "road_series"]
 
 ROADS = ("random", "step")
 """Road kinds of a scenario."""
@@ -211,3 +211,38 @@ class Scenario:
             return [road.sample(self.dt, self.horizon)]
         return [road.sample(self.dt, self.horizon, np.random.default_rng(s))
                 for s in self.seeds]
+
+
+def road_series(base, seed_counts=(), speeds=(), classes=(), n_seeds=1, cutoff=0.0):
+    """Series of random-road scenarios around a base road, each point a named scenario.
+
+    Parameters
+    ----------
+    base : Scenario
+        The base random road (class, speed, f0, horizon, dt).
+    seed_counts : sequence of int
+        Series ``seeds``: the base road with the seeds 1..k, for every k.
+    speeds : sequence of float
+        Series ``speed``: the base road at every speed v, m/s.
+    classes : sequence of str
+        Series ``class``: the base road of every ISO 8608 class.
+    n_seeds : int
+        Seeds 1..``n_seeds`` of every point of the speed and class series.
+    cutoff : float
+        Series ``speed_cutoff`` (when > 0): the speeds of ``speeds`` with the
+        road's corner at the fixed spatial frequency ``cutoff`` (cycles/m),
+        ``f0 = cutoff * v`` (Hz).
+
+    Returns
+    -------
+    list of (str, Scenario)
+        ``(series, scenario)`` in the order seeds, speed, speed_cutoff, class.
+    """
+    seeds = lambda k: tuple(range(1, k + 1))
+    points = [("seeds", base.replace(seeds=seeds(k))) for k in seed_counts]
+    points += [("speed", base.replace(speed=v, seeds=seeds(n_seeds))) for v in speeds]
+    if cutoff > 0:
+        points += [("speed_cutoff", base.replace(speed=v, f0=cutoff * v, seeds=seeds(n_seeds)))
+                   for v in speeds]
+    return points + [("class", base.replace(road_class=c, seeds=seeds(n_seeds)))
+                     for c in classes]

@@ -59,7 +59,7 @@ from design.cost import Weights  # noqa: E402
 from design.optimize import ES_DEFAULTS, agreement, minimize  # noqa: E402
 from design.paper import DESIGN_VARIABLES, RANDOM, TABLE5_BOUNDS  # noqa: E402
 from design.problem import StationaryProblem  # noqa: E402
-from design.scenario import Scenario  # noqa: E402
+from design.scenario import Scenario, road_series  # noqa: E402
 from design.sweep import robust_cost, robust_problem, sweep  # noqa: E402
 from models import twin  # noqa: E402
 from models.road import ISO8608_GD  # noqa: E402
@@ -122,13 +122,19 @@ def build_parser():
 
 
 def _unit(x):
-    """Design in the unit box of the Table 5 bounds."""
+    """Design(s) in the unit box of the Table 5 bounds."""
     return (np.asarray(x, float) - BOUNDS[:, 0]) / np.ptp(BOUNDS, axis=1)
 
 
 def _distance(a, b):
-    """Largest difference of a design variable, as a fraction of its range."""
-    return float(np.max(np.abs(_unit(a) - _unit(b))))
+    """Largest difference of a design variable between ``a`` and ``b`` (along the
+    last axis), as a fraction of its range; nan where ``b`` is nan."""
+    return np.max(np.abs(_unit(a) - _unit(b)), axis=-1)
+
+
+def _road(sc):
+    """The road of a scenario: ``(road_class, speed, f0)``."""
+    return sc.road_class, sc.speed, sc.f0
 
 
 def _row(series, method, road, n_seeds, r, **costs):
@@ -141,137 +147,137 @@ def _row(series, method, road, n_seeds, r, **costs):
             **costs, **{k: r[k] for k in ("nfev", "message", "active_bounds")}}
 
 
-def _run(args, argv):
-    # ---- setup ----
-    # The settings (--quick fills in what the command line leaves open) and
-    # the output folder.
-    q = args.quick
-    base = DEFAULTS | (QUICK if q else {})
+def _settings(args):
+    """The settings: each flag, or its ``--quick`` or default value; checked
+    before any work."""
+    base = DEFAULTS | (QUICK if args.quick else {})
     pick = lambda name: getattr(args, name) if getattr(args, name) is not None else base[name]
-    horizon, dt, n_seeds, n_valid = map(pick, ("horizon", "dt", "road_seeds", "validation_seeds"))
-    es = {k: pick(k) for k in ("generations", "mu", "lam")} | {"seed": args.seed}
-    _cli.check_es(es["mu"], es["lam"])
-    counts = sorted(set(pick("seed_counts")))
-    speeds, classes = (list(dict.fromkeys(pick(k))) for k in ("speeds", "classes"))
-    _cli.samples(horizon, dt)
-    out_dir = _cli.output_dir(args.out)
-    log = _cli.progress(args.quiet)
-    csv, png, meta = (out_dir / f"robust_design.{ext}" for ext in ("csv", "png", "json"))
-    Scenario(horizon=horizon, dt=dt)  # validates horizon / dt before any work
-    weights = Weights()
+    s = {k: pick(k) for k in ("horizon", "dt", "road_seeds", "validation_seeds")}
+    s["es"] = {k: pick(k) for k in ("generations", "mu", "lam")} | {"seed": args.seed}
+    _cli.check_es(s["es"]["mu"], s["es"]["lam"])
+    s["seed_counts"] = sorted(set(pick("seed_counts")))
+    s["speeds"], s["classes"] = (list(dict.fromkeys(pick(k))) for k in ("speeds", "classes"))
+    _cli.samples(s["horizon"], s["dt"])
+    s["out"] = _cli.output_dir(args.out)
+    Scenario(horizon=s["horizon"], dt=s["dt"])  # validates horizon / dt before any work
+    s["validation"] = tuple(range(VALIDATION_SEED0 + 1, VALIDATION_SEED0 + s["validation_seeds"]
+                                  + 1))
+    return s
 
-    # The points of the four series: (series, class, speed, f0, number of seeds).
-    base_c, base_v = args.road_class, args.speed
-    points = [("seeds", base_c, base_v, 0.0, k) for k in counts]
-    points += [("speed", base_c, v, 0.0, n_seeds) for v in speeds]
-    if args.cutoff > 0:
-        points += [("speed_cutoff", base_c, v, args.cutoff * v, n_seeds) for v in speeds]
-    points += [("class", c, base_v, 0.0, n_seeds) for c in classes]
 
-    def scenarios(c, v, f0, seeds):
-        return [Scenario("random", c, v, f0, (s,), horizon, dt) for s in seeds]
-
-    # ---- optimise ----
-    # One ES run per distinct (road, seeds): the seed-mean problem, one
-    # TimeDomainProblem per seed. Points shared by two series run once.
-    t_start = time.perf_counter()
+def _optimise(points, es, weights, log):
+    """The ES optimum of the seed-mean problem (one TimeDomainProblem per seed)
+    of every point; a point shared by two series runs once. The ES rows."""
     runs, rows = {}, []
-    for series, c, v, f0, k in points:
-        key = (c, v, f0, k)
-        if key not in runs:
-            problem = robust_problem(scenarios(c, v, f0, range(1, k + 1)), weights=weights)
+    for series, sc in points:
+        if sc not in runs:
+            problem = robust_problem(sc.per_seed(), weights=weights)
             row = _report.result_row(problem, minimize(problem, "es", **es))
-            x = np.array([row[name] for name in VARIABLES])
-            spread = problem.evaluate(x[None, :]).iloc[0]
-            runs[key] = {"x": x, "row": row, "spread": spread}
-            log(f"ES {series:>12}: class {c}, {v:g} m/s, f0 {f0:.3g} Hz, {k} seed(s): "
-                f"cost {row['cost']:.5f} in {row['seconds']:.1f} s")
+            spread = problem.evaluate(np.array([[row[n] for n in VARIABLES]])).iloc[0]
+            runs[sc] = row, {s: float(spread[s]) for s in ("cost_std", "cost_min", "cost_max")}
+            log(f"ES {series:>12}: class {sc.road_class}, {sc.speed:g} m/s, f0 {sc.f0:.3g} Hz, "
+                f"{len(sc.seeds)} seed(s): cost {row['cost']:.5f} in {row['seconds']:.1f} s")
             if not np.isfinite(row["cost"]):
-                raise _cli.StudyError(f"no ES candidate has a finite cost on class {c} at "
-                                      f"{v:g} m/s ({row['n_failed']} of {row['nfev']} "
-                                      "failed): the simulations diverge; check --dt")
-        r = runs[key]
-        rows.append(_row(series, "es", (c, v, f0), k, r["row"], cost=r["row"]["cost"], **{
-            s: float(r["spread"][s]) for s in ("cost_std", "cost_min", "cost_max")}))
-    frame = pd.DataFrame(rows)
+                raise _cli.StudyError(f"no ES candidate has a finite cost on class "
+                                      f"{sc.road_class} at {sc.speed:g} m/s ({row['n_failed']} "
+                                      f"of {row['nfev']} failed): the simulations diverge; "
+                                      "check --dt")
+        row, spread = runs[sc]
+        rows.append(_row(series, "es", _road(sc), len(sc.seeds), row, cost=row["cost"], **spread))
+    return pd.DataFrame(rows)
 
-    # ---- cross-checks ----
-    # The stationary optimum of every road (IPOPT, and the ES on the same
-    # cost), the stationary cost of every ES optimum and its distance to it.
-    roads = list(dict.fromkeys((c, v, f0) for _, c, v, f0, _ in points))
-    stat_rows, stat = [], {}
-    for c, v, f0 in roads:
-        sp = StationaryProblem(twin(), Scenario("random", c, v, f0), weights=weights)
+
+def _stationary(roads, es, weights):
+    """The stationary optimum of every road: IPOPT on the Lyapunov cost and the
+    ES on the same cost; ``({road: problem, x, cost, agreement}, rows)``."""
+    stat, rows = {}, []
+    for road in roads:
+        sp = StationaryProblem(twin(), Scenario("random", *road), weights=weights)
         ip = _report.result_row(sp, minimize(sp, "ipopt"), "ipopt_stationary")
         er = _report.result_row(sp, minimize(sp, "es", **es))
-        stat[(c, v, f0)] = {"problem": sp, "x": np.array([ip[n] for n in VARIABLES]),
-                            "cost": ip["cost"], "agreement": agreement(sp, ip, er)}
-        stat_rows += [_row("stationary", method, (c, v, f0), 0, r, cost=r["cost"],
-                           cost_stationary=r["cost"])
-                      for method, r in (("ipopt_stationary", ip), ("es_stationary", er))]
-    X = frame[VARIABLES].to_numpy()
-    keys = list(zip(frame.road_class, frame.speed, frame.f0))
+        stat[road] = {"problem": sp, "x": np.array([ip[n] for n in VARIABLES]),
+                      "cost": ip["cost"], "agreement": agreement(sp, ip, er)}
+        rows += [_row("stationary", method, road, 0, r, cost=r["cost"], cost_stationary=r["cost"])
+                 for method, r in (("ipopt_stationary", ip), ("es_stationary", er))]
+    return stat, rows
+
+
+def _held_out(frame, roads, s, weights):
+    """``cost_valid`` and ``cost_valid_std``: every optimum of a road on the same
+    unseen realisations, through the sweep API (one batched chunk per seed)."""
+    keys, parts = ["road_class", "speed", "f0", *VARIABLES], []
+    for road in roads if s["validation"] else ():
+        designs = frame.loc[[_road(r) == road for r in frame.itertuples()], VARIABLES]
+        designs = designs.drop_duplicates().reset_index(drop=True)
+        sc = Scenario("random", *road, s["validation"], s["horizon"], s["dt"])
+        rc = robust_cost(sweep(designs, sc.per_seed(), weights=weights,
+                               chunk_size=max(len(designs), 1)))
+        parts.append(rc.assign(**dict(zip(keys, road))))
+    cols = {"cost_mean": "cost_valid", "cost_std": "cost_valid_std"}
+    valid = pd.concat(parts) if parts else pd.DataFrame(columns=keys + list(cols))
+    valid = valid[keys + list(cols)].astype(dict.fromkeys(keys[1:] + list(cols), float))
+    return frame.merge(valid.rename(columns=cols), on=keys, how="left")
+
+
+def _evaluate(frame, stat, roads, s, weights):
+    """The ES rows with their stationary cost and distance to the stationary
+    optimum of their road, their held-out costs and how far each optimum moved
+    from the previous point of its series."""
+    X, keys = frame[VARIABLES].to_numpy(), [_road(r) for r in frame.itertuples()]
     frame["cost_stationary"] = [float(stat[k]["problem"](x[None, :])[0]) for k, x in zip(keys, X)]
     frame["stationary_optimum_cost"] = [stat[k]["cost"] for k in keys]
-    frame["distance_to_stationary"] = [_distance(x, stat[k]["x"]) for k, x in zip(keys, X)]
+    frame["distance_to_stationary"] = _distance(X, np.array([stat[k]["x"] for k in keys]))
+    frame = _held_out(frame, roads, s, weights)
+    frame["movement"] = _distance(X, frame.groupby("series", sort=False)[VARIABLES].shift())
+    return frame
 
-    # Held-out seeds: every optimum of a road on the same unseen realisations,
-    # through the sweep API (one batched chunk per seed).
-    frame["cost_valid"] = np.nan
-    frame["cost_valid_std"] = np.nan
-    if n_valid:
-        for road in roads:
-            idx = [i for i, k in enumerate(keys) if k == road]
-            designs = frame.loc[idx, VARIABLES].drop_duplicates().reset_index(drop=True)
-            seeds = range(VALIDATION_SEED0 + 1, VALIDATION_SEED0 + n_valid + 1)
-            rc = robust_cost(sweep(designs, scenarios(*road, seeds), weights=weights,
-                                   chunk_size=max(len(designs), 1)))
-            for i in idx:
-                hit = (rc[VARIABLES].to_numpy() == X[i]).all(axis=1)
-                frame.loc[i, "cost_valid"] = float(rc.loc[hit, "cost_mean"].iloc[0])
-                frame.loc[i, "cost_valid_std"] = float(rc.loc[hit, "cost_std"].iloc[0])
 
-    # How far each optimum moved from the previous point of its series.
-    frame["movement"] = np.nan
-    for series, grp in frame.groupby("series", sort=False):
-        idx = list(grp.index)
-        for a, b in zip(idx, idx[1:]):
-            frame.loc[b, "movement"] = _distance(X[a], X[b])
-    table = pd.concat([frame, pd.DataFrame(stat_rows)], ignore_index=True)
+def _run(args, argv):
+    # ---- setup ----
+    s = _settings(args)
+    out_dir, log, weights = s["out"], _cli.progress(args.quiet), Weights()
+    csv, png, meta = (out_dir / f"robust_design.{ext}" for ext in ("csv", "png", "json"))
+    base = Scenario("random", args.road_class, args.speed, 0.0, horizon=s["horizon"], dt=s["dt"])
+    points = road_series(base, s["seed_counts"], s["speeds"], s["classes"], s["road_seeds"],
+                         args.cutoff)
+    roads = list(dict.fromkeys(_road(sc) for _, sc in points))
+
+    # ---- optimise, cross-check ----
+    t_start = time.perf_counter()
+    frame = _optimise(points, s["es"], weights, log)
+    stat, stat_rows = _stationary(roads, s["es"], weights)
+    frame = _evaluate(frame, stat, roads, s, weights)
     seconds = time.perf_counter() - t_start
 
     # ---- report ----
-    findings = _findings(frame, stat, counts, args.tol)
-    table.to_csv(csv, index=False)
-    _plot(frame, stat, findings, png, base_c, base_v, horizon, dt, args.cutoff)
-    inputs = {"script": "studies/robust_design.py", "base_road": {"road_class": base_c,
-              "speed": base_v}, "speeds": speeds, "classes": classes, "cutoff": args.cutoff,
-              "seeds_per_point": n_seeds, "seed_counts": counts,
-              "validation_seeds": list(range(VALIDATION_SEED0 + 1, VALIDATION_SEED0 + n_valid + 1)),
-              "horizon": horizon, "dt": dt, "es": es, "tol": args.tol,
-              "bounds": TABLE5_BOUNDS, "weights": weights.__dict__, "quick": q,
+    findings = _findings(frame, stat, args.tol)
+    pd.concat([frame, pd.DataFrame(stat_rows)], ignore_index=True).to_csv(csv, index=False)
+    _plot(frame, stat, findings, png, _road(base), s["horizon"], s["dt"], args.cutoff)
+    inputs = {"script": "studies/robust_design.py", "base_road": {"road_class": base.road_class,
+              "speed": base.speed}, "speeds": s["speeds"], "classes": s["classes"],
+              "cutoff": args.cutoff, "seeds_per_point": s["road_seeds"],
+              "seed_counts": s["seed_counts"], "validation_seeds": list(s["validation"]),
+              "horizon": s["horizon"], "dt": s["dt"], "es": s["es"], "tol": args.tol,
+              "bounds": TABLE5_BOUNDS, "weights": weights.__dict__, "quick": args.quick,
               "files": {"csv": csv.name, "png": png.name, "json": meta.name}}
     _report.write_json(meta, {"inputs": inputs, "findings": findings})
     timing = _report.write_timing(out_dir, "robust_design", seconds)
-
-    print(f"twin-accumulator robust design: base road class {base_c}, {base_v:g} m/s; "
-          f"{horizon:g} s at dt {dt:g} s; ES ({es['mu']}, {es['lam']}) x "
-          f"{es['generations']} generations; {seconds:.0f} s")
-    print()
+    es = s["es"]
+    print(f"twin-accumulator robust design: base road class {base.road_class}, {base.speed:g} "
+          f"m/s; {s['horizon']:g} s at dt {s['dt']:g} s; ES ({es['mu']}, {es['lam']}) x "
+          f"{es['generations']} generations; {seconds:.0f} s\n")
     cols = ["series", "road_class", "speed", "f0", "n_seeds"] + VARIABLES + [
         "cost", "cost_std", "cost_valid", "cost_stationary", "distance_to_stationary"]
     body = [[r["series"], r["road_class"], _report.fmt(r["speed"], 3), _report.fmt(r["f0"], 3),
              str(r["n_seeds"])] + [_report.fmt(r[v], 5) for v in VARIABLES]
             + [_report.fmt(r[c], 4) for c in cols[-5:]] for _, r in frame.iterrows()]
-    print(_report.format_table(body, cols, "ll" + "r" * (len(cols) - 2)))
-    print()
-    for line in findings["summary"]:
-        print(line)
+    print(_report.format_table(body, cols, "ll" + "r" * (len(cols) - 2)) + "\n")
+    print("\n".join(findings["summary"]))
     print(f"\nwrote {csv}, {png}, {meta} and {timing}")
     return 0
 
 
-def _findings(frame, stat, counts, tol):
+def _findings(frame, stat, tol):
     """Movement of the optimum per series, seeds needed, distance to stationary."""
     out = {"series": {}, "summary": []}
     for series, grp in frame.groupby("series", sort=False):
@@ -318,8 +324,9 @@ def _findings(frame, stat, counts, tol):
     return out
 
 
-def _plot(frame, stat, findings, path, base_c, base_v, horizon, dt, cutoff):
-    """Four panels: optimum and cost vs seeds, optimum vs speed, optimum vs class."""
+def _plot(frame, stat, findings, path, road, horizon, dt, cutoff):
+    """Four panels: optimum and cost vs seeds (on the base ``road``), optimum vs
+    speed, optimum vs class."""
     import textwrap
 
     import _figures
@@ -329,7 +336,7 @@ def _plot(frame, stat, findings, path, base_c, base_v, horizon, dt, cutoff):
     fig, axes = _figures.new_figure(2, 2, width=11, row_height=3.7, title="\n".join(
         textwrap.wrap("twin-accumulator robust design: " + findings["summary"][-1], 110)))
     seeds = frame[frame.series == "seeds"].sort_values("n_seeds")
-    base = stat[(base_c, base_v, 0.0)]
+    (base_c, base_v, _), base = road, stat[road]
 
     def optimum(ax, x, grp, xlabel, title, ls="-", legend=True, marks=None):
         """The optimum of every variable, as a fraction of its range, against ``x``."""
