@@ -540,21 +540,16 @@ def markdown(kind, title, rows, verdicts, reproducible, settings, scenario_text)
             ("ipopt", "our IPOPT (from Table 3)"), ("ipopt_from_es", "our IPOPT (from ES)"),
             ("ipopt_stationary", "our IPOPT (stationary cost)")]
     cols = [(m, h) for m, h in cols if m in by]
-    lines = [f"# {title}", "", scenario_text, "",
-             "| parameter | unit | " + " | ".join(h for _, h in cols) + " |",
-             "|---|---|" + "---:|" * len(cols)]
-    for v in VARIABLES:
-        fixed = " (fixed)" if v in settings["fixed"] else ""
-        lines.append(f"| {v}{fixed} | {UNITS[v]} | "
-                     + " | ".join(_fmt(by[m][v], 5) for m, _ in cols) + " |")
-    for c in CRITERIA:
-        lines.append(f"| {c} | {_report.MEANING[c][0]} | " + " | ".join(_fmt(by[m].get(c)) for m, _ in cols)
-                     + " |")
-    lines.append("| **J (cost)** | - | " + " | ".join(f"**{_fmt(by[m]['cost'])}**"
-                                                    for m, _ in cols) + " |")
+    cell = lambda key, *digits, bold="{}": [bold.format(_fmt(by[m].get(key), *digits))
+                                            for m, _ in cols]
+    body = [[v + (" (fixed)" if v in settings["fixed"] else ""), UNITS[v], *cell(v, 5)]
+            for v in VARIABLES]
+    body += [[c, _report.MEANING[c][0], *cell(c)] for c in CRITERIA]
+    body.append(["**J (cost)**", "-", *cell("cost", bold="**{}**")])
     if any("cost_stationary" in by[m] for m, _ in cols):
-        lines.append("| J, stationary (expected) | - | "
-                     + " | ".join(_fmt(by[m].get("cost_stationary")) for m, _ in cols) + " |")
+        body.append(["J, stationary (expected)", "-", *cell("cost_stationary")])
+    lines = [f"# {title}", "", scenario_text, "", _report.md_table(
+        ["parameter", "unit", *(h for _, h in cols)], body, "ll" + "r" * len(cols))]
     w = settings["weights"]
     note = (f"J = {w.acc:g} ACC/ACC_ref + {w.dtl:g} DTL/DTL_ref + {w.sws:g} SWS/SWS_ref, "
             f"ACC = {w.measure}_rms, each criterion normalised by the passive car of Table 3 "
@@ -564,11 +559,7 @@ def markdown(kind, title, rows, verdicts, reproducible, settings, scenario_text)
         note += (" The last row is the exact stationary expectation of J (Lyapunov "
                  "equation) of each design.")
     lines += ["", note, ""]
-    lines += ["## Agreement (cost within 1e-3 relative, design within 1 % of each bound "
-              "range)", ""]
-    if not verdicts:
-        lines.append("- not checked: IPOPT was not run (--no-ipopt)")
-    lines += _report.verdict_lines(verdicts, markdown=True)
+    lines += _report.agreement_section(verdicts, "design", "IPOPT was not run (--no-ipopt)")
     lines += ["", "## ES runs", "",
               f"Separate runs of {', '.join(map(str, settings['budgets']))} generations, "
               f"each a ({settings['mu']}, {settings['lam']})-ES from Table 3 with seed "

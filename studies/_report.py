@@ -17,6 +17,7 @@ import numpy as np
 import pandas as pd
 
 __all__ = ["fmt", "cell", "format_table", "md_table", "verdict_mark", "verdict_lines",
+           "agreement_section",
            "json_ready", "write_json", "write_timing", "write_results", "versions", "shown",
            "design_row", "result_row", "result_stats", "table", "CRITERIA", "UNITS", "MEANING"]
 
@@ -153,6 +154,15 @@ def verdict_lines(verdicts, markdown=False):
         if v.get("explanation"):
             lines.append(f"  {'- ' if markdown else ''}why: {v['explanation']}")
     return lines
+
+
+def agreement_section(verdicts, variables, not_checked):
+    """The Markdown section of the agreement ``verdicts`` (:func:`verdict_lines`):
+    cost within 1e-3 relative, ``variables`` within 1 % of each bound range;
+    ``- not checked: <not_checked>`` without verdicts."""
+    return ([f"## Agreement (cost within 1e-3 relative, {variables} within 1 % of each bound "
+             "range)", ""] + [f"- not checked: {not_checked}"] * (not verdicts)
+            + verdict_lines(verdicts, markdown=True))
 
 
 def json_ready(obj):

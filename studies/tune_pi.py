@@ -333,19 +333,17 @@ def markdown(rows, extra_rows, verdicts, notes, settings, scenario_text):
     sat = (f", actuator limit |Fa| <= {settings['fmax']:g} N" if settings["fmax"] is not None
            else "")
     lines = ["# PI controller gains of the active twin-accumulator suspension, cf. paper "
-             "Table 8", "", scenario_text + sat, "",
-             "| gain | unit | paper initial | " + " | ".join(h for _, h in cols) + " |",
-             "|---|---|---:|" + "---:|" * len(cols)]
-    for g in GAINS:
-        lines.append(f"| {g} | {UNITS[g]} | {_fmt(PI_INITIAL[g])} | "
-                     + " | ".join(_fmt(by[m][g], 5) for m, _ in cols) + " |")
+             "Table 8", "", scenario_text + sat, "", _report.md_table(
+                 ["gain", "unit", "paper initial", *(h for _, h in cols)],
+                 [[g, UNITS[g], _fmt(PI_INITIAL[g]), *(_fmt(by[m][g], 5) for m, _ in cols)]
+                  for g in GAINS], "llr" + "r" * len(cols))]
     lines += ["", "Criteria of every row on its road (SI units; the optimised twin without "
               "control, kp = ki = 0, for comparison):", ""]
     heads = ["method", "road", "kp", "ki", "J (cost)", *CRITERIA]
-    lines += ["| " + " | ".join(heads) + " |", "|---|---|" + "---:|" * (len(heads) - 2)]
-    lines += [f"| {r['method']} | {road} | {_fmt(r['kp'], 5)} | {_fmt(r['ki'], 5)} | "
-              f"**{_fmt(r['cost'])}** | " + " | ".join(_fmt(r[c]) for c in CRITERIA) + " |"
-              for road in ROADS for r in rows + extra_rows if r["road"] == road]
+    lines.append(_report.md_table(heads, [
+        [r["method"], road, _fmt(r["kp"], 5), _fmt(r["ki"], 5), f"**{_fmt(r['cost'])}**",
+         *(_fmt(r[c]) for c in CRITERIA)] for road in ROADS for r in rows + extra_rows
+        if r["road"] == road], "ll" + "r" * (len(heads) - 2)))
     lines += ["", "Twin network used (N s/m, N/m):", ""]
     for road in ROADS:
         r = next(r for r in rows if r["road"] == road)
@@ -355,12 +353,8 @@ def markdown(rows, extra_rows, verdicts, notes, settings, scenario_text):
               "Every row is evaluated on the same simulated cost of its road; the stationary optimum's own objective is in the CSV column "
               "stationary_cost. Bounds (design.paper.PI_BOUNDS): "
               f"{PI_BOUNDS['kp'][0]:g} <= kp <= {PI_BOUNDS['kp'][1]:g} kg, "
-              f"{PI_BOUNDS['ki'][0]:g} <= ki <= {PI_BOUNDS['ki'][1]:g} N s/m.", "",
-              "## Agreement (cost within 1e-3 relative, gains within 1 % of each bound range)",
-              ""]
-    if not verdicts:
-        lines.append("- not checked: IPOPT was not run")
-    lines += _report.verdict_lines(verdicts, markdown=True)
+              f"{PI_BOUNDS['ki'][0]:g} <= ki <= {PI_BOUNDS['ki'][1]:g} N s/m.", ""]
+    lines += _report.agreement_section(verdicts, "gains", "IPOPT was not run")
     if notes:
         lines += ["", "## Notes", ""] + [f"- {n}" for n in notes]
     return "\n".join(lines + [""])
