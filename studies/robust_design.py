@@ -280,44 +280,38 @@ def _run(args, argv):
 def _findings(frame, stat, tol):
     """Movement of the optimum per series, seeds needed, distance to stationary."""
     out = {"series": {}, "summary": []}
+    say = out["summary"].append
     for series, grp in frame.groupby("series", sort=False):
-        X = grp[VARIABLES].to_numpy()
-        spread = max((_distance(a, b) for a in X for b in X), default=0.0)
-        out["series"][series] = {"max_distance_between_optima": spread,
-                                 "cost_range": [float(grp.cost.min()), float(grp.cost.max())]}
-        out["summary"].append(f"{series}: the optima differ by at most {spread:.3g} of a "
-                              f"bound range; cost {grp.cost.min():.5f} .. {grp.cost.max():.5f}")
+        X, cost = grp[VARIABLES].to_numpy(), [float(grp.cost.min()), float(grp.cost.max())]
+        spread = _distance(X[:, None], X[None]).max()
+        out["series"][series] = {"max_distance_between_optima": spread, "cost_range": cost}
+        say(f"{series}: the optima differ by at most {spread:.3g} of a bound range; cost "
+            f"{cost[0]:.5f} .. {cost[1]:.5f}")
     seeds = frame[frame.series == "seeds"].sort_values("n_seeds")
-    moves = seeds["movement"].to_numpy()[1:]
-    needed = next((int(k) for i, k in enumerate(seeds["n_seeds"].to_numpy()[:-1])
-                   if np.all(moves[i:] <= tol)), None)  # every later move is <= tol
-    dist = dict(zip(seeds["n_seeds"].astype(int), seeds["distance_to_stationary"]))
-    out["seeds"] = {"counts": [int(k) for k in seeds["n_seeds"]],
-                    "movement": [float(m) for m in moves], "tol": tol,
+    counts, moves = [int(k) for k in seeds["n_seeds"]], seeds["movement"].to_numpy()[1:]
+    needed = next((k for i, k in enumerate(counts[:-1]) if np.all(moves[i:] <= tol)),
+                  None)  # every later move is <= tol
+    dist = dict(zip(counts, seeds["distance_to_stationary"]))
+    out["seeds"] = {"counts": counts, "movement": [float(m) for m in moves], "tol": tol,
                     "seeds_needed": needed, "distance_to_stationary": dist}
     if len(seeds) < 2:
-        out["summary"].append("seeds: one count only, no convergence to judge")
+        say("seeds: one count only, no convergence to judge")
     elif needed is None:
-        out["summary"].append(f"seeds: the optimum still moves by {moves[-1]:.3g} of a bound "
-                              f"range from {seeds['n_seeds'].iloc[-2]} to "
-                              f"{seeds['n_seeds'].iloc[-1]} seeds: more are needed "
-                              f"(tol {tol:g})")
+        say(f"seeds: the optimum still moves by {moves[-1]:.3g} of a bound range from "
+            f"{counts[-2]} to {counts[-1]} seeds: more are needed (tol {tol:g})")
     else:
-        out["summary"].append(f"seeds: from {needed} seed(s) on, successive optima differ by "
-                              f"<= {tol:g} of every bound range (moves: "
-                              + ", ".join(f"{m:.3g}" for m in moves) + ")")
-    out["summary"].append("distance of the seed-mean optimum to the stationary optimum: "
-                          + ", ".join(f"{k} seed(s) {d:.3g}" for k, d in dist.items()))
+        say(f"seeds: from {needed} seed(s) on, successive optima differ by <= {tol:g} of every "
+            "bound range (moves: " + ", ".join(f"{m:.3g}" for m in moves) + ")")
+    say("distance of the seed-mean optimum to the stationary optimum: "
+        + ", ".join(f"{k} seed(s) {d:.3g}" for k, d in dist.items()))
     active = frame["active_bounds"].fillna("")
     common = active.mode().iloc[0] if len(active) else ""
     n_common = int((active == common).sum())
     out["active_bounds"] = {"most_common": common, "count": n_common, "of": int(len(active))}
-    if common:
-        out["summary"].append(f"active bounds at the ES optima: {common} in {n_common} of "
-                              f"{len(active)} optimisations (there the optimum sits on the "
-                              "Table 5 box and can move only along the free variables)")
-    else:
-        out["summary"].append(f"no bound is active at {n_common} of {len(active)} ES optima")
+    say(f"active bounds at the ES optima: {common} in {n_common} of {len(active)} "
+        "optimisations (there the optimum sits on the Table 5 box and can move only along "
+        "the free variables)" if common else
+        f"no bound is active at {n_common} of {len(active)} ES optima")
     out["stationary"] = {f"{c} {v:g} m/s f0 {f0:.3g} Hz": {
         **{n: float(x) for n, x in zip(VARIABLES, s["x"])}, "cost": s["cost"],
         "es_agreement": s["agreement"]["verdict"]} for (c, v, f0), s in stat.items()}
