@@ -3,7 +3,8 @@
 The evolution strategy (:func:`design.optimize.minimize`) minimises the
 normalised cost averaged over several realisations of the ISO 8608 random
 road (:func:`design.sweep.robust_problem`, a :class:`~design.sweep.MeanProblem`
-with one problem per seed), for four series of roads:
+with one problem per seed), for four series of roads
+(:func:`design.scenario.road_series`):
 
 * ``seeds``: the base road (``--class``, ``--speed``) with 1, 2, 4, 8 seeds
   (``--seed-counts``): how many realisations are needed before the optimum
