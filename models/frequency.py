@@ -13,12 +13,13 @@ the transmissibility engineers read (body acceleration over road height in
 1/s^2, travel over road height dimensionless, tire load over road height in
 N/m). Per unit road **velocity** it is :math:`H_v(s) = H_q(s) / s`: for the
 ISO 8608 road with :math:`f_0 = 0` the road velocity is white, so
-:math:`|H_v|^2` is the shape of each output's PSD.
+:math:`|H_v|^2` is the shape of each output's PSD. The poles of :math:`H` are
+the eigenvalues of :math:`A` (:func:`eigenvalues`).
 """
 
 import numpy as np
 
-__all__ = ["PER", "frequency_response"]
+__all__ = ["PER", "frequency_response", "transmissibility", "eigenvalues"]
 
 PER = ("displacement", "velocity")
 """The road quantities a response can be taken per unit of."""
@@ -67,3 +68,39 @@ def frequency_response(model, p, f, outputs, per="displacement"):
     if per == "velocity":
         H = H / s[:, None]
     return {o: H[:, i] for i, o in enumerate(outputs)}
+
+
+def transmissibility(model, p, f, outputs, per="displacement"):
+    """Gain ``|H(f)|`` of ``outputs`` to the road input.
+
+    Parameters
+    ----------
+    model, p, f, outputs, per
+        As for :func:`frequency_response`.
+
+    Returns
+    -------
+    dict
+        ``{output: ndarray of len(f)}``, the moduli of :func:`frequency_response`
+        (e.g. body acceleration per unit road height in 1/s^2).
+    """
+    return {o: np.abs(h) for o, h in frequency_response(model, p, f, outputs, per).items()}
+
+
+def eigenvalues(model, p):
+    """Eigenvalues of the linearisation at rest, the poles of the response.
+
+    Parameters
+    ----------
+    model : models.Model
+    p : array_like
+        Parameter vector (``model.p(...)``).
+
+    Returns
+    -------
+    ndarray of complex
+        The eigenvalues of ``A`` (1/s), sorted by real part, then imaginary
+        part (``numpy.sort_complex``); a real part > 0 is a growing mode.
+    """
+    A = model.linearize(np.asarray(p, float))[0]
+    return np.sort_complex(np.linalg.eigvals(A))

@@ -90,7 +90,7 @@ class D) instead of the geometric mean."""
 _REL_TOL = 1e-9
 
 __all__ = ["ISO8608_N0", "ISO8608_GD", "time_grid", "iso8608_psd", "RandomRoad",
-           "StepRoad", "RoadProfile"]
+           "StepRoad", "RoadProfile", "spatial_psd"]
 
 
 def _check_real(owner, name, value, rule=""):
@@ -488,3 +488,41 @@ def welch_psd(x, dt, nperseg=4096):
     G = (np.abs(X) ** 2).mean(axis=0) / (np.sum(w ** 2) / dt)
     G[1:-1 if nperseg % 2 == 0 else None] *= 2
     return np.fft.rfftfreq(nperseg, dt), G
+
+
+def spatial_psd(x, dt, speed, nperseg=4096):
+    r"""One-sided spatial PSD of a road sampled in time while driving at ``speed``.
+
+    The temporal PSD of :func:`welch_psd` converted to space:
+    :math:`n = f / v` and :math:`G(n) = v\,G(f)` (the same power per band,
+    :math:`G(n)\,dn = G(f)\,df`), at the frequencies above 0, where ISO 8608
+    (:func:`iso8608_psd`) is defined.
+
+    Parameters
+    ----------
+    x : array_like
+        Road elevation samples (m).
+    dt : float
+        Sample period, s.
+    speed : float
+        Driving speed ``v``, m/s.
+    nperseg : int
+        Samples per Welch segment (default 4096).
+
+    Returns
+    -------
+    n : ndarray
+        Spatial frequencies, cycles/m, > 0.
+    G : ndarray
+        One-sided displacement PSD, m^3 (m^2 per cycle/m).
+    f : ndarray
+        The temporal frequencies ``v n``, Hz.
+
+    Raises
+    ------
+    ValueError
+        Fewer samples than one segment.
+    """
+    f, G = welch_psd(x, dt, nperseg)
+    keep = f > 0
+    return f[keep] / speed, speed * G[keep], f[keep]

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from models import ActiveParameters, active_pi, passive, twin
-from models.frequency import frequency_response
+from models.frequency import eigenvalues, frequency_response, transmissibility
 
 MS, MU, KT, C1, K1 = 300.0, 40.0, 20000.0, 1000.0, 15000.0
 F = np.logspace(-1, np.log10(50.0), 60)
@@ -30,6 +30,25 @@ def test_passive_per_displacement_and_velocity_match_the_closed_form():
         np.testing.assert_allclose(v[o], h[o] / s, rtol=1e-12)
     # static limit: a slow road is followed, the travel transmissibility -> 0
     assert abs(frequency_response(m, m.p(), [1e-4], ("travel",))["travel"][0]) < 1e-6
+
+
+def test_passive_transmissibility_is_the_modulus_of_the_closed_form():
+    m = passive()
+    xs, xu, s = _passive_closed_form(F)
+    g = transmissibility(m, m.p(), F, ("acc", "travel", "dtl"), per="velocity")
+    np.testing.assert_allclose(g["acc"], np.abs(s * xs), rtol=1e-10)
+    np.testing.assert_allclose(g["travel"], np.abs((xu - xs) / s), rtol=1e-10)
+    np.testing.assert_allclose(g["dtl"], np.abs(KT * (1 - xu) / s), rtol=1e-10)
+
+
+def test_passive_eigenvalues_are_the_roots_of_the_characteristic_polynomial():
+    """det(M s^2 + C s + K) = (ms s^2 + z)(mu s^2 + z + kt) - z^2, z = c s + k."""
+    z = np.array([C1, K1])  # c s + k
+    body, wheel = np.array([MS, C1, K1]), np.array([MU, C1, K1 + KT])
+    roots = np.roots(np.polysub(np.polymul(body, wheel), np.polymul(z, z)))
+    lam = eigenvalues(passive(), passive().p())
+    np.testing.assert_allclose(lam, np.sort_complex(roots), rtol=1e-9)
+    assert np.all(np.diff(lam.real) >= 0) and lam.real.max() < 0
 
 
 @pytest.mark.parametrize("factory", [twin, active_pi])

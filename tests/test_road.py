@@ -313,3 +313,19 @@ def test_welch_psd_matches_scipy():
     np.testing.assert_allclose(G, Gs, rtol=1e-10)
     with pytest.raises(ValueError, match="fewer than one Welch segment"):
         welch_psd(x[:100], 1e-3, 1024)
+
+
+def test_spatial_psd_is_welch_in_space():
+    """Sampling in time at speed v is sampling in space every v dt: scipy's
+    Welch at that spatial rate gives G(n) directly."""
+    signal = pytest.importorskip("scipy.signal")
+    from models.road import spatial_psd
+    x = np.cumsum(np.random.default_rng(4).standard_normal(20000))
+    dt, v = 1e-3, 20.0
+    n, G, f = spatial_psd(x, dt, v, 1024)
+    ns, Gs = signal.welch(x, fs=1 / (v * dt), window="hann", nperseg=1024, noverlap=512,
+                          detrend="linear")
+    np.testing.assert_allclose(n, ns[1:])
+    np.testing.assert_allclose(G, Gs[1:], rtol=1e-10)
+    np.testing.assert_allclose(f, v * n)
+    assert n[0] > 0
