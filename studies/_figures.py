@@ -24,7 +24,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 __all__ = ["SYSTEMS", "COLOURS", "LABELS", "STYLES", "SHORT", "EXTRA", "unit", "new_figure",
-           "plot_systems", "finish", "bars", "legend_above", "system_handles", "save",
+           "plot_systems", "plot_extra", "finish", "bars", "legend_above", "system_handles", "save",
            "CSV_FLOAT_FORMAT", "HISTORY_FLOAT_FORMAT"]
 
 SYSTEMS = ("passive", "twin", "active")
@@ -78,7 +78,7 @@ def new_figure(nrows=1, ncols=1, width=9.0, row_height=2.6, sharex=False, title=
     return fig, axes
 
 
-def plot_systems(ax, x, series, lw=0.9, systems=SYSTEMS, **kw):
+def plot_systems(ax, x, series, lw=0.9, systems=SYSTEMS, column=None, **kw):
     """Overlay ``series[system]`` against ``x`` in the palette, passive first.
 
     Parameters
@@ -88,12 +88,30 @@ def plot_systems(ax, x, series, lw=0.9, systems=SYSTEMS, **kw):
         Abscissa shared by the series (or a mapping system -> abscissa).
     series : mapping
         ``{system: y}``; systems missing from it are skipped.
+    column : str, optional
+        Plot ``series[system][column]`` instead: one output of a mapping of
+        histories (DataFrames) or of responses (``{output: y}``) per system.
     """
     for s in systems:
         if s not in series:
             continue
         xs = x[s] if isinstance(x, dict) else x
-        ax.plot(xs, series[s], color=COLOURS[s], ls=STYLES[s], lw=lw, label=LABELS[s], **kw)
+        y = series[s] if column is None else np.asarray(series[s][column])
+        ax.plot(xs, y, color=COLOURS[s], ls=STYLES[s], lw=lw, label=LABELS[s], **kw)
+
+
+def plot_extra(ax, x, y, kind, **kw):
+    """Plot one of the recurring other curves, ``y`` against ``x``, in its
+    :data:`EXTRA` style (colour, line style, label; ``kw`` overrides them and
+    adds the rest, e.g. ``lw``).
+
+    Returns
+    -------
+    list of matplotlib.lines.Line2D
+        As ``ax.plot``.
+    """
+    st = EXTRA[kind]
+    return ax.plot(x, y, **({"color": st["color"], "ls": st["ls"], "label": st["label"]} | kw))
 
 
 def finish(ax, xlabel=None, ylabel=None, title=None, legend=True, loc="best"):

@@ -49,6 +49,7 @@ import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 
 from design.cost import Weights, weighted_cost  # noqa: E402
+from design.landscape import slices  # noqa: E402
 from design.quantities import static_stiffness  # noqa: E402
 from design.optimize import ES_DEFAULTS, minimize  # noqa: E402
 from design.paper import (DESIGN_VARIABLES, OPTIMA, PAPER_TABLES, PI_BOUNDS,  # noqa: E402
@@ -57,9 +58,9 @@ from design.paper import (DESIGN_VARIABLES, OPTIMA, PAPER_TABLES, PI_BOUNDS,  # 
 from design.scenario import Scenario  # noqa: E402
 from design.shooting import MultipleShooting  # noqa: E402
 from models import ActiveParameters, TwinParameters, active_pi, passive, twin  # noqa: E402
-from models.frequency import frequency_response  # noqa: E402
+from models.frequency import eigenvalues, transmissibility  # noqa: E402
 from models.printed import printed_twin, static_and_momentum  # noqa: E402
-from models.road import ISO8608_GD, ISO8608_N0, RandomRoad, iso8608_psd, welch_psd  # noqa: E402
+from models.road import ISO8608_GD, ISO8608_N0, RandomRoad, iso8608_psd, spatial_psd  # noqa: E402
 from models.weighting import wk_gain  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -126,17 +127,6 @@ def simulate(model, params, profile, weighting=True):
     ev = MultipleShooting(model, len(profile) - 1, DT, weighting=weighting)
     res = ev.run(profile, model.p(params))
     return res.history, res.criteria
-
-
-def transmissibility(model, params, f):
-    """``{output: |H(f)|}`` per unit road height for :data:`FR_OUTPUTS`."""
-    return {o: np.abs(h) for o, h in
-            frequency_response(model, model.p(params), f, FR_OUTPUTS).items()}
-
-
-def eigenvalues(model, params):
-    """Eigenvalues of the linearisation at rest, sorted (1/s)."""
-    return np.sort_complex(np.linalg.eigvals(model.linearize(model.p(params))[0]))
 
 
 # ---------------------------------------------------------------- the study
@@ -206,10 +196,9 @@ def _frequency(R):
     the linearisations; the PI loop in both realisations (integral and
     skyhook, c_sky = Ki), which must coincide for a start from rest."""
     R.f = np.logspace(-1, math.log10(50.0), 300)
-    R.fr = {s: transmissibility(model, params, R.f)
-            for s, (model, params) in R.systems["random"].items()}
     sky, active = active_pi("skyhook"), R.systems["random"]["active"][1]
-    R.fr["skyhook"] = transmissibility(sky, active, R.f)
+    R.fr = {s: transmissibility(model, model.p(params), R.f, FR_OUTPUTS) for s, (model, params)
+            in (R.systems["random"] | {"skyhook": (sky, active)}).items()}
     R.skyhook_fr_gap = max(float(np.max(np.abs(R.fr["active"][o] - R.fr["skyhook"][o])
                                         / np.abs(R.fr["skyhook"][o]))) for o in FR_OUTPUTS)
     acc, acc_sky = R.hist["random"]["active"]["acc"], simulate(sky, active,
@@ -226,7 +215,7 @@ def _printed(R):
                                        for r in ROADS}
     cases = [(d, m, model, dp) for d, dp in designs.items() for m, model in models.items()]
     cases.insert(len(models), ("Table 3", "passive", passive(), passive().defaults))
-    R.eig = {(d, m): eigenvalues(model, p) for d, m, model, p in cases}
+    R.eig = {(d, m): eigenvalues(model, model.p(p)) for d, m, model, p in cases}
     R.statics = {(d, m): static_and_momentum(model, model.p(p))
                  for d, m, model, p in cases if m != "passive"}
     R.h_printed, R.h_twin_t3 = (
@@ -251,17 +240,11 @@ def _landscape(R):
     """Difference (c): slices of our cost through our optimum and through the
     paper's, one design variable at a time over its Table 5 range; and the
     exact stationary optimum with either ACC measure."""
-    rows = []
-    for r in ROADS:
-        for through, centre in (("ours", [R.twin_row[r][v] for v in DESIGN_VARIABLES]),
-                                ("paper", PAPER_X[r])):
-            for i, v in enumerate(DESIGN_VARIABLES):
-                grid = np.linspace(*TABLE5_BOUNDS[v], R.n_slice)
-                X = np.tile(centre, (R.n_slice, 1))
-                X[:, i] = grid
-                rows += [{"road": r, "through": through, "variable": v, "value": float(xv),
-                          "cost": float(j)} for xv, j in zip(grid, R.twin_prob[r](X))]
-    R.landscape = pd.DataFrame(rows)
+    R.landscape = pd.concat([slices(R.twin_prob[r], centre, R.n_slice).assign(
+        road=r, through=through)[["road", "through", "variable", "value", "cost"]]
+        for r in ROADS for through, centre in (
+            ("ours", [R.twin_row[r][v] for v in DESIGN_VARIABLES]), ("paper", PAPER_X[r]))],
+        ignore_index=True)
     R.paper_rows = {r: _report.design_row(R.twin_prob[r], PAPER_X[r], "paper") for r in ROADS}
     R.initial_rows = {r: _report.design_row(R.twin_prob[r], R.twin_prob[r].x0, "initial")
                       for r in ROADS}
@@ -372,7 +355,9 @@ def _run(args, argv):
 
 def _paper_figures(R):
     """The paper's figures: Fig. 4, Fig. 9-13 and Fig. 14."""
-    return _fig04(R) + _fig_time(R) + _fig14(R)
+    return (_fig04(R) + _history_figure(R, *FIG9, data=_fig09_data(R), row_height=2.8,
+                                        sharex=False, lw=(0.7, 1.0))
+            + [f for spec in PANEL_FIGURES for f in _panels(R, *spec)] + _fig14(R))
 
 
 def _fig04(R):
@@ -380,8 +365,8 @@ def _fig04(R):
     road, seed, profile = R.road, R.args.road_seed, R.profiles["random"]
     t = np.arange(profile.size) * DT
     fig, axes = _figures.new_figure(1, 1, row_height=3.0)
-    axes[0, 0].plot(t, profile, color=_figures.EXTRA["road"]["color"], lw=0.8,
-                    label=f"class {road.road_class}, {road.speed:g} m/s, seed {seed}")
+    _figures.plot_extra(axes[0, 0], t, profile, "road", ls="-", lw=0.8,
+                        label=f"class {road.road_class}, {road.speed:g} m/s, seed {seed}")
     _figures.finish(axes[0, 0], "time t (s)", "road elevation xo (m)",
                     "Fig. 4a: ISO 8608 class-D random road (eq. 10, f0 = 0)")
     files = _figures.save(fig, R.out / "fig04a_road_profile.png",
@@ -395,25 +380,25 @@ def _fig04(R):
     long = road.profile(DT, length, seed)
     if not np.array_equal(long[:profile.size], profile):
         raise RuntimeError("the long road does not start with the simulated one")
-    fq, G = welch_psd(long, DT, WELCH_SEGMENT)
-    keep = fq > 0
-    n, Gn = fq[keep] / road.speed, road.speed * G[keep]  # G(n) = v G(f), n = f / v
+    n, Gn, fq = spatial_psd(long, DT, road.speed, WELCH_SEGMENT)
     gd = iso8608_psd(n, road.road_class)
-    data = pd.DataFrame({"n": n, "f": fq[keep], "G_welch": Gn,
+    data = pd.DataFrame({"n": n, "f": fq, "G_welch": Gn,
                          "G_welch_unit_intensity": 2.0 * Gn,  # the same samples x sqrt(2)
                          "Gd": gd, "class_lower": gd / 2.0, "class_upper": gd * 2.0})
     fig, axes = _figures.new_figure(1, 1, row_height=4.0, width=8)
-    ax, iso = axes[0, 0], _figures.EXTRA["iso"]["color"]
-    ax.fill_between(n, data["class_lower"], data["class_upper"], color=iso, alpha=0.15, lw=0,
+    ax = axes[0, 0]
+    ax.fill_between(n, data["class_lower"], data["class_upper"],
+                    color=_figures.EXTRA["iso"]["color"], alpha=0.15, lw=0,
                     label="class D band (limits 512e-6 .. 2048e-6 m$^3$ at n0)")
-    for limit in ("class_lower", "class_upper"):
-        ax.loglog(n, data[limit], color=iso, lw=0.6, ls=":")
-    ax.loglog(n, gd, color=iso, lw=1.5,
-              label=f"ISO 8608 Gd(n), Gd(n0) = {ISO8608_GD[road.road_class]:g} m$^3$")
-    ax.loglog(n, Gn, color=_figures.EXTRA["road"]["color"], lw=0.8,
-              label=f"Welch of our road ({length:g} s), intensity 1/2")
-    ax.loglog(n, data["G_welch_unit_intensity"], color=_figures.EXTRA["reference"]["color"],
-              lw=0.6, ls="--", label="same road with unit-intensity noise (randn/sqrt(dt))")
+    for column, kind, lw, ls, label in (
+            ("class_lower", "iso", 0.6, ":", None), ("class_upper", "iso", 0.6, ":", None),
+            ("Gd", "iso", 1.5, "-",
+             f"ISO 8608 Gd(n), Gd(n0) = {ISO8608_GD[road.road_class]:g} m$^3$"),
+            ("G_welch", "road", 0.8, "-", f"Welch of our road ({length:g} s), intensity 1/2"),
+            ("G_welch_unit_intensity", "reference", 0.6, "--",
+             "same road with unit-intensity noise (randn/sqrt(dt))")):
+        ax.loglog(n, data[column], color=_figures.EXTRA[kind]["color"], lw=lw, ls=ls,
+                  label=label)
     ax.axvline(ISO8608_N0, color="0.6", lw=0.5)
     ax.set_xlim(n[0], 10.0)  # above ~10 cycles/m (200 Hz) the 1 kHz sampling aliases
     _figures.finish(ax, "spatial frequency n (cycles/m)", "displacement PSD G(n) (m$^3$)",
@@ -428,7 +413,10 @@ PANELS = {  # output: (y label, title)
     "travel": ("suspension travel xu - xs (m)", "suspension travel"),
     "tire_deflection": ("wheel (tire) deflection xo - xu (m)", "wheel deflection"),
 }
-ROAD_TITLE = {"random": "class-D random road, 20 m/s", "step": "0.02 m step at 2 s"}
+FIG9 = ("fig09_body_displacement", "Fig. 9: body displacement, (a) random road, (b) step",
+        (("random", "xs", "(a) class-D random road, 20 m/s", True),
+         ("step", "xs", "(b) 0.02 m step at 2 s", True)))
+"""Fig. 9: name, title and panels ``(road, output, title, with the road input)``."""
 PANEL_FIGURES = (  # name, title, road, outputs (a panel each), CSV outputs, panels with the road
     ("fig10_random_response", "Fig. 10: suspension performance on the class-D random road",
      "random", ("acc", "dtl", "travel", "xs"), ("acc", "acc_wk", "dtl", "travel", "xs"), ()),
@@ -451,54 +439,41 @@ def _wide(h, outputs):
     return pd.DataFrame(data)
 
 
-def _plot_road(ax, t, h):
-    """The road input ``xo`` of the histories ``h`` on ``ax``."""
-    st = _figures.EXTRA["road"]
-    ax.plot(t, h["passive"]["xo"], color=st["color"], ls=st["ls"], lw=0.8, label=st["label"])
+def _fig09_data(R):
+    """Fig. 9's CSV: the body displacements of both roads, long, with a road column."""
+    return pd.concat([pd.concat([pd.DataFrame({"road": r}, index=range(len(R.hist[r]["passive"]))),
+                                 _wide(R.hist[r], ("xs",)).rename(
+                                     columns=lambda c: c.replace("xs_", ""))], axis=1)
+                      for r in ROADS])
 
 
-def _panels(R, name, title, road, outputs, csv_outputs=None, road_on=()):
-    """One panel per output of the three systems on ``road``, one figure."""
-    h = R.hist[road]
-    fig, axes = _figures.new_figure(len(outputs), 1, row_height=2.2, sharex=True, title=title)
-    t = h["passive"]["t"].to_numpy()
-    for k, (ax, o) in enumerate(zip(axes[:, 0], outputs)):
-        _figures.plot_systems(ax, t, {s: h[s][o].to_numpy() for s in _figures.SYSTEMS},
-                              lw=0.6 if road == "random" else 1.0)
-        if o in road_on:
-            _plot_road(ax, t, h)
-        _figures.finish(ax, "time t (s)" if k == len(outputs) - 1 else None, PANELS[o][0],
-                        f"({'abcd'[k]}) {PANELS[o][1]}" if len(outputs) > 1 else None,
-                        legend=False)
-    handles = _figures.system_handles()
-    if road_on:
-        handles += axes[list(outputs).index(road_on[0]), 0].get_lines()[-1:]
-    _figures.legend_above(fig, handles)
-    return _figures.save(fig, R.out / f"{name}.png", _wide(h, csv_outputs or outputs),
+def _history_figure(R, name, title, panels, data, row_height=2.2, sharex=True, lw=(0.6, 1.0)):
+    """Time histories, a panel per ``(road, output, title, with_road)`` of
+    ``panels``, the three systems overlaid (and the road input where asked),
+    with the CSV ``data``; ``lw`` is the line width on the random road and on
+    the step. One legend above; the time label on every panel or, with a
+    shared axis, on the last."""
+    fig, axes = _figures.new_figure(len(panels), 1, row_height=row_height, sharex=sharex,
+                                    title=title)
+    road_lines = []
+    for k, (ax, (road, o, subtitle, with_road)) in enumerate(zip(axes[:, 0], panels)):
+        h = R.hist[road]
+        t = h["passive"]["t"].to_numpy()
+        _figures.plot_systems(ax, t, h, column=o, lw=lw[ROADS.index(road)])
+        if with_road:
+            road_lines += _figures.plot_extra(ax, t, h["passive"]["xo"], "road", lw=0.8)
+        _figures.finish(ax, "time t (s)" if k == len(panels) - 1 or not sharex else None,
+                        PANELS[o][0], subtitle, legend=False)
+    _figures.legend_above(fig, _figures.system_handles() + road_lines[:1])
+    return _figures.save(fig, R.out / f"{name}.png", data,
                          float_format=_figures.HISTORY_FLOAT_FORMAT)
 
 
-def _fig_time(R):
-    """Fig. 9-13: time histories, three systems overlaid."""
-    # Fig. 9: body displacement on both roads; long CSV with a road column.
-    fig, axes = _figures.new_figure(2, 1, row_height=2.8,
-                                    title="Fig. 9: body displacement, (a) random road, (b) step")
-    frames = []
-    for k, r in enumerate(ROADS):
-        h = R.hist[r]
-        t = h["passive"]["t"].to_numpy()
-        _figures.plot_systems(axes[k, 0], t, {s: h[s]["xs"].to_numpy() for s in _figures.SYSTEMS},
-                              lw=0.7 if r == "random" else 1.0)
-        _plot_road(axes[k, 0], t, h)
-        _figures.finish(axes[k, 0], "time t (s)", "body displacement xs (m)",
-                        f"({'ab'[k]}) {ROAD_TITLE[r]}", legend=False)
-        frames.append(pd.concat([pd.DataFrame({"road": r}, index=range(len(t))),
-                                 _wide(h, ("xs",)).rename(columns=lambda c: c.replace("xs_", ""))],
-                                axis=1))
-    _figures.legend_above(fig, _figures.system_handles() + axes[0, 0].get_lines()[-1:])
-    files = _figures.save(fig, R.out / "fig09_body_displacement.png", pd.concat(frames),
-                          float_format=_figures.HISTORY_FLOAT_FORMAT)
-    return files + [f for spec in PANEL_FIGURES for f in _panels(R, *spec)]
+def _panels(R, name, title, road, outputs, csv_outputs=None, road_on=()):
+    """One panel per output of the three systems on ``road``, one figure (Fig. 10-13)."""
+    panels = [(road, o, f"({'abcd'[k]}) {PANELS[o][1]}" if len(outputs) > 1 else None,
+               o in road_on) for k, o in enumerate(outputs)]
+    return _history_figure(R, name, title, panels, _wide(R.hist[road], csv_outputs or outputs))
 
 
 def _fig14(R):
@@ -520,21 +495,22 @@ def _fig14(R):
     return _figures.save(fig, R.out / "fig14_rms.png", pd.DataFrame(rows))
 
 
+FR_LABELS = {"acc": "body acceleration / road\n|xs''/xo| (1/s$^2$)",
+             "travel": "travel / road\n|(xu - xs)/xo| (-)",
+             "dtl": "tire load / road\n|dtl/xo| (N/m)"}
+"""Axis label of each transmissibility of :data:`FR_OUTPUTS`."""
+
+
 def _fig_freq(R):
     """Transmissibility per unit road height, three systems (and the skyhook), with |Wk|."""
     f, fr = R.f, R.fr
-    items = (("acc", "body acceleration / road\n|xs''/xo| (1/s$^2$)"),
-             ("travel", "travel / road\n|(xu - xs)/xo| (-)"),
-             ("dtl", "tire load / road\n|dtl/xo| (N/m)"))
     fig, axes = _figures.new_figure(3, 1, width=8, row_height=2.8, sharex=True,
                                     title="Transmissibility per unit road height "
                                           "(random-road designs)")
     data = {"f": f, "wk_gain": wk_gain(f)}
-    for k, (o, ylabel) in enumerate(items):
-        ax = axes[k, 0]
-        _figures.plot_systems(ax, f, {s: fr[s][o] for s in _figures.SYSTEMS}, lw=1.2)
-        st = _figures.EXTRA["skyhook"]
-        ax.plot(f, fr["skyhook"][o], color=st["color"], ls=st["ls"], lw=1.2, label=st["label"])
+    for k, (ax, o) in enumerate(zip(axes[:, 0], FR_OUTPUTS)):
+        _figures.plot_systems(ax, f, fr, column=o, lw=1.2)
+        _figures.plot_extra(ax, f, fr["skyhook"][o], "skyhook", lw=1.2)
         ax.set_xscale("log")
         ax.set_yscale("log")
         if o == "acc":
@@ -545,7 +521,7 @@ def _fig_freq(R):
             ax2.set_ylabel("|Wk| (-)")
             ax2.set_ylim(0, 1.2)
             ax2.legend(loc="lower right", fontsize="small")
-        _figures.finish(ax, "frequency f (Hz)" if k == 2 else None, ylabel,
+        _figures.finish(ax, "frequency f (Hz)" if k == 2 else None, FR_LABELS[o],
                         legend=(k == 0), loc="upper left")
         data |= {f"{o}_{s}": fr[s][o] for s in _figures.SYSTEMS + ("skyhook",)}
     axes[2, 0].set_xlim(f[0], f[-1])
@@ -622,12 +598,12 @@ def _fig_printed(R):
     xo = R.profiles["step"][:t.size]
     fig, axes = _figures.new_figure(1, 1, width=8, row_height=3.6,
                                     title="Body displacement on the step, Table 3 parameters")
-    ax, st = axes[0, 0], _figures.EXTRA["road"]
+    ax = axes[0, 0]
     ax.semilogy(t, np.abs(R.h_twin_t3["xs"]), color=_figures.COLOURS["twin"], lw=1.2,
                 label="network (ours), Table 3")
     ax.semilogy(t, np.abs(R.h_printed["xs"]), color=_figures.EXTRA["paper"]["color"], lw=1.2,
                 ls="--", label="printed eq. (3)-(5), Table 3")
-    ax.semilogy(t, xo, color=st["color"], ls=st["ls"], label=st["label"])
+    _figures.plot_extra(ax, t, xo, "road")
     ax.set_ylim(1e-4, None)
     _figures.finish(ax, "time t (s)", "|body displacement xs| (m)", loc="upper left")
     data = pd.DataFrame({"t": t, "xo": xo, "xs_network": R.h_twin_t3["xs"],
