@@ -129,6 +129,13 @@ def simulate(model, params, profile, weighting=True):
     return res.history, res.criteria
 
 
+def _es(R, problem, x0=None):
+    """``problem`` minimised by the ES of this run (its generations and seed),
+    from ``x0`` (default: the problem's start)."""
+    return minimize(problem, "es", x0=None if x0 is None else np.array(x0),
+                    generations=R.generations, seed=R.args.seed)
+
+
 # ---------------------------------------------------------------- the study
 
 def _setup(args, out):
@@ -164,12 +171,11 @@ def _optimise(R):
     R.pi_row, R.pi_hist, R.pi_paper_row, R.pi_initial_row = {}, {}, {}, {}
     for r in ROADS:
         prob = R.twin_prob[r] = twin_problem(R.scen[r])
-        res = minimize(prob, "es", generations=R.generations, seed=R.args.seed)
+        res = _es(R, prob)
         R.twin_row[r], R.twin_hist[r] = _report.result_row(prob, res), res.history
         R.twin_opt[r] = R.table3.replace(**{v: R.twin_row[r][v] for v in DESIGN_VARIABLES})
         prob = pi_problem(R.scen[r], R.twin_opt[r])
-        res = minimize(prob, "es", x0=np.array(PI_X0), generations=R.generations,
-                       seed=R.args.seed)
+        res = _es(R, prob, PI_X0)
         R.pi_row[r], R.pi_hist[r] = _report.result_row(prob, res), res.history
         R.pi_paper_row[r] = _report.design_row(prob, PAPER_PI[r], "paper")
         R.pi_initial_row[r] = _report.design_row(prob, list(PI_X0), "initial")
@@ -302,9 +308,7 @@ def _pi_stationary(R):
     R.pi_stat = {"ours": _report.design_row(prob, [R.pi_row["random"][k] for k in ("kp", "ki")],
                                             "ours"),
                  "paper": _report.design_row(prob, PAPER_PI["random"], "paper"),
-                 "optimum": _report.result_row(prob, minimize(
-                     prob, "es", x0=np.array(PI_X0), generations=R.generations,
-                     seed=R.args.seed))}
+                 "optimum": _report.result_row(prob, _es(R, prob, PI_X0))}
 
 
 def _write_tables(R):
@@ -430,9 +434,10 @@ PANEL_FIGURES = (  # name, title, road, outputs (a panel each), CSV outputs, pan
 """Fig. 10-13: one figure of panels per entry, the three systems overlaid."""
 
 
-def _wide(h, outputs):
-    """A wide CSV frame: t, xo, then <output>_<system> for the three systems."""
-    data = {"t": h["passive"]["t"].to_numpy(), "xo": h["passive"]["xo"].to_numpy()}
+def _wide(h, outputs, **constant):
+    """A wide CSV frame: the ``constant`` columns, t, xo, then <output>_<system>
+    for the three systems."""
+    data = constant | {"t": h["passive"]["t"].to_numpy(), "xo": h["passive"]["xo"].to_numpy()}
     for o in outputs:
         for s in _figures.SYSTEMS:
             data[f"{o}_{s}"] = h[s][o].to_numpy()
@@ -441,10 +446,8 @@ def _wide(h, outputs):
 
 def _fig09_data(R):
     """Fig. 9's CSV: the body displacements of both roads, long, with a road column."""
-    return pd.concat([pd.concat([pd.DataFrame({"road": r}, index=range(len(R.hist[r]["passive"]))),
-                                 _wide(R.hist[r], ("xs",)).rename(
-                                     columns=lambda c: c.replace("xs_", ""))], axis=1)
-                      for r in ROADS])
+    return pd.concat([_wide(R.hist[r], ("xs",), road=r).rename(
+        columns=lambda c: c.replace("xs_", "")) for r in ROADS])
 
 
 def _history_figure(R, name, title, panels, data, row_height=2.2, sharex=True, lw=(0.6, 1.0)):
@@ -581,11 +584,9 @@ def _fig_printed(R):
                                     title="Eigenvalues, Table 3 parameters: the network "
                                           "against the printed equations")
     ax = axes[0, 0]
-    for (dname, mname), lam in R.eig.items():
-        if dname == "Table 3":
-            m, c = markers[mname]
-            ax.plot(lam.real, lam.imag, marker=m, color=c, ls="none", ms=8, mfc="none",
-                    label=mname)
+    for mname, (m, c) in markers.items():
+        lam = R.eig[("Table 3", mname)]
+        ax.plot(lam.real, lam.imag, marker=m, color=c, ls="none", ms=8, mfc="none", label=mname)
     ax.axvline(0, color="k", lw=0.8)
     ax.axvspan(0, ax.get_xlim()[1], color="#e0531f", alpha=0.07, lw=0, label="unstable half-plane")
     _figures.finish(ax, "real part (1/s)", "imaginary part (rad/s)", legend=False)
@@ -632,29 +633,24 @@ def _tables(R):
     stationary = R.noise["stationary"]  # ours, paper, Table 3, ...
     for r, name in (("random", "table6_random"), ("step", "table7_step")):
         table = PAPER_TABLES[name]
-        rows = [{"parameter": v, "unit": _report.UNITS[v], "initial": float(table[v][0]),
-                 "paper_optimal": float(table[v][1]), "our_optimal": R.twin_row[r][v],
-                 "lower": TABLE5_BOUNDS[v][0], "upper": TABLE5_BOUNDS[v][1]}
-                for v in DESIGN_VARIABLES]
-        costs = [("J (our evaluator)", R.initial_rows[r]["cost"], R.paper_rows[r]["cost"],
-                  R.twin_row[r]["cost"])]
+        rows = [(v, _report.UNITS[v], float(table[v][0]), float(table[v][1]), R.twin_row[r][v],
+                 *TABLE5_BOUNDS[v]) for v in DESIGN_VARIABLES]
+        rows.append(("J (our evaluator)", "-", R.initial_rows[r]["cost"], R.paper_rows[r]["cost"],
+                     R.twin_row[r]["cost"], nan, nan))  # the J rows: no range
         if r == "random":
-            costs.append(("J (stationary)", stationary[2], stationary[1], stationary[0]))
-        tables[name] = pd.DataFrame(rows + [  # the J rows: same columns, no range
-            dict(zip(rows[0], (label, "-", *j, nan, nan))) for label, *j in costs])
-    t8, ours, paper = PAPER_TABLES["table8_pi"], R.pi_row, R.pi_paper_row
-    rows = [{"gain": v, "unit": _report.UNITS[v], "initial": float(t8[v][0]),
-             "paper_random": float(t8[v][1]), "paper_step": float(t8[v][2]),
-             "ours_random": ours["random"][v], "ours_step": ours["step"][v]}
-            for v in ("kp", "ki")]
-    rows.append({"gain": "J (our evaluator)", "unit": "-", "initial": nan,
-                 "paper_random": paper["random"]["cost"], "paper_step": paper["step"]["cost"],
-                 "ours_random": ours["random"]["cost"], "ours_step": ours["step"]["cost"]})
-    rows.append({"gain": "J at the initial gains", "unit": "-", "initial": nan,
-                 "paper_random": nan, "paper_step": nan,
-                 "ours_random": R.pi_initial_row["random"]["cost"],
-                 "ours_step": R.pi_initial_row["step"]["cost"]})
-    tables["table8_pi"] = pd.DataFrame(rows)
+            rows.append(("J (stationary)", "-", *stationary[[2, 1, 0]], nan, nan))
+        tables[name] = pd.DataFrame(rows, columns=["parameter", "unit", "initial",
+                                                   "paper_optimal", "our_optimal", "lower",
+                                                   "upper"])
+    t8, ours, paper, start = PAPER_TABLES["table8_pi"], R.pi_row, R.pi_paper_row, R.pi_initial_row
+    rows = [(v, _report.UNITS[v], *(float(x) for x in t8[v][:3]), ours["random"][v],
+             ours["step"][v]) for v in ("kp", "ki")] + [
+        ("J (our evaluator)", "-", nan, paper["random"]["cost"], paper["step"]["cost"],
+         ours["random"]["cost"], ours["step"]["cost"]),
+        ("J at the initial gains", "-", nan, nan, nan, start["random"]["cost"],
+         start["step"]["cost"])]
+    tables["table8_pi"] = pd.DataFrame(rows, columns=["gain", "unit", "initial", "paper_random",
+                                                      "paper_step", "ours_random", "ours_step"])
     return tables
 
 
