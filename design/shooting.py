@@ -10,7 +10,8 @@ construction serves both uses:
   chained, :math:`X_{k+1} = F(X_k, U_k, p)`;
 * an NLP (the IPOPT cross-check): the node states :math:`X_k` are decision
   variables and :meth:`MultipleShooting.gaps` gives the continuity
-  constraints :math:`X_{k+1} - F(X_k, U_k, p) = 0`.
+  constraints :math:`X_{k+1} - F(X_k, U_k, p) = 0` (for a linear model by
+  superposition, :math:`F(X_k, U_k, p) = \Phi(p)^L X_k + F(0, U_k, p)`).
 
 Inside an interval, blocks of :math:`S` samples are unrolled into one SX
 Function (for an affine state equation as
@@ -183,12 +184,7 @@ class MultipleShooting:
             F = fixed_step(m, self.dt, self.integrator, self.M)
             cols, x = [], x0
             if m.is_linear:  # affine map: Phi, Gamma once per block
-                xs, us = ca.SX.sym("x", m.nx), ca.SX.sym("u", m.nu)
-                xf_sym = F(xs, us, p)
-                Phi = ca.substitute(ca.jacobian(xf_sym, xs), ca.vertcat(xs, us),
-                                    ca.DM.zeros(m.nx + m.nu))
-                Gam = ca.substitute(ca.jacobian(xf_sym, us), ca.vertcat(xs, us),
-                                    ca.DM.zeros(m.nx + m.nu))
+                Phi, Gam = self.one_sample_map(p)
                 step = lambda xk, uk: ca.mtimes(Phi, xk) + ca.mtimes(Gam, uk)
             else:
                 step = lambda xk, uk: F(xk, uk, p)
@@ -285,7 +281,13 @@ class MultipleShooting:
 
     # ---- multiple shooting ----
     def gaps(self, X, u, w, p, threads=2):
-        """Continuity constraints and accumulators over the N intervals.
+        r"""Continuity constraints and accumulators over the N intervals.
+
+        For a linear model the end states are written by superposition,
+        :math:`F(X_k, U_k, p) = \Phi(p)^L X_k + F(0, U_k, p)`
+        (:meth:`transition`): the constraint Jacobian then needs derivatives of
+        the chained samples in the design parameters only, not in the
+        :math:`n_x` node states, which makes it about 3x cheaper to form.
 
         Parameters
         ----------
@@ -305,8 +307,71 @@ class MultipleShooting:
         u = ca.DM(np.asarray(u, float).reshape(self.model.nu, self.n))
         w = ca.DM(np.asarray(w, float).reshape(1, self.n))
         xf, q, qmax, _ = Fm(X[:, :-1], u, w, p)
+        if self.linear:  # superposition: derivatives in p only through the chain
+            forced = Fm(ca.DM.zeros(self.model.nx, self.N), u, w, p)[0]
+            xf = ca.mtimes(self.transition(p), X[:, :-1]) + forced
         qmax = ca.vertcat(*[ca.mmax(qmax[j, :]) for j in range(qmax.shape[0])])
         return X[:, 1:] - xf, ca.sum2(q), qmax
+
+    def one_sample_map(self, p):
+        r"""The one-sample map of a linear model, :math:`x^+ = \Phi(p) x + \Gamma(p) u`.
+
+        From the fixed-step scheme (``M`` steps of ``integrator`` over ``dt``,
+        the input held), as a CasADi expression of ``p``.
+
+        Parameters
+        ----------
+        p : casadi.SX, casadi.MX or array_like
+            Full parameter vector.
+
+        Returns
+        -------
+        Phi, Gamma : shapes (nx, nx), (nx, nu)
+        """
+        if not self.linear:
+            raise ValueError("the one-sample map is defined for a linear model "
+                             "with a fixed-step scheme only")
+
+        def build():
+            m = self.model
+            F = fixed_step(m, self.dt, self.integrator, self.M)
+            xs, us = ca.SX.sym("x", m.nx), ca.SX.sym("u", m.nu)
+            ps = ca.SX.sym("p", len(m.parameters))
+            xf, zero = F(xs, us, ps), ca.DM.zeros(m.nx + m.nu)
+            return ca.Function("one_sample_map", [ps], [
+                ca.substitute(ca.jacobian(xf, v), ca.vertcat(xs, us), zero) for v in (xs, us)])
+        return self._cached("one_sample_map", build)(p)
+
+    def transition(self, p):
+        r"""The state transition over one shooting interval, :math:`\Phi(p)^L`.
+
+        :math:`\Phi` is the one-sample map of the fixed-step scheme (as in
+        :attr:`block`), raised to the power :math:`L` by repeated squaring.
+
+        Parameters
+        ----------
+        p : casadi.MX or array_like
+            Full parameter vector.
+
+        Returns
+        -------
+        casadi.MX or casadi.DM, shape (nx, nx)
+        """
+        if not self.linear:
+            raise ValueError("the transition matrix is defined for a linear model "
+                             "with a fixed-step scheme only")
+
+        def build():
+            ps = ca.SX.sym("p", len(self.model.parameters))
+            out, base, k = None, self.one_sample_map(ps)[0], self.L
+            while k:
+                if k & 1:
+                    out = base if out is None else ca.mtimes(out, base)
+                k >>= 1
+                if k:
+                    base = ca.mtimes(base, base)
+            return ca.Function("transition", [ps], [out])
+        return self._cached("transition", build)(p)
 
     # ---- numeric use ----
     def criteria(self, q, qmax):

@@ -334,7 +334,8 @@ def test_chained_nodes_close_the_gaps(shooting_case):
     ev, U, W, p, G, nodes, road = shooting_case
     gaps, q, qmax = (np.array(v) for v in G(nodes, p))
     assert gaps.shape == (ev.model.nx, N_INT)
-    assert np.max(np.abs(gaps)) == 0.0
+    # zero but for the rounding of the superposition Phi^L X_k + F(0, U_k)
+    assert np.max(np.abs(gaps), axis=1) == pytest.approx(0, abs=1e-13 * np.abs(nodes).max())
     # the nodes are the exact ZOH trajectory (to RK4 accuracy)
     A, B, _, _ = twin_abs()
     for k in (1, 5, N_INT):
@@ -356,12 +357,44 @@ def test_perturbed_node_opens_only_adjacent_gaps(shooting_case, j):
     X = nodes.copy()
     X[:, j] += 1e-3 * (1 + np.arange(ev.model.nx))
     gaps = np.array(G(X, p)[0])
-    open_ = np.where(np.any(gaps != 0, axis=0))[0]
+    open_ = np.where(np.any(np.abs(gaps) > 1e-12 * np.abs(nodes).max(), axis=0))[0]
     expected = [k for k in (j - 1, j) if 0 <= k < N_INT]
     assert list(open_) == expected
     if j >= 1:                      # X_j - F(X_{j-1}) = the perturbation itself
         np.testing.assert_allclose(gaps[:, j - 1], 1e-3 * (1 + np.arange(ev.model.nx)),
                                    rtol=1e-9)
+
+
+def test_transition_is_the_rk4_matrix_to_the_interval_length(shooting_case):
+    """Phi^L against the closed form of classical RK4 on x' = A x + B u:
+    Phi = I + hA + (hA)^2/2 + (hA)^3/6 + (hA)^4/24, raised to L by numpy."""
+    ev, U, W, p, G, nodes, road = shooting_case
+    A = twin_abs()[0]
+    hA = DT_MS * A
+    Phi = np.eye(len(A)) + hA + hA @ hA / 2 + hA @ hA @ hA / 6 + hA @ hA @ hA @ hA / 24
+    np.testing.assert_allclose(np.array(ev.one_sample_map(p)[0]), Phi, rtol=1e-12, atol=1e-15)
+    np.testing.assert_allclose(np.array(ev.transition(p)), np.linalg.matrix_power(Phi, ev.L),
+                               rtol=1e-9, atol=1e-12)
+
+
+def test_gaps_are_the_chained_intervals_at_any_node(shooting_case):
+    """Superposition in :meth:`gaps` against chaining each interval from its node."""
+    ev, U, W, p, G, nodes, road = shooting_case
+    rng = np.random.default_rng(3)
+    X = nodes + 1e-3 * rng.standard_normal(nodes.shape)
+    gaps = np.array(G(X, p)[0])
+    for k in range(N_INT):
+        sl = slice(k * ev.L, (k + 1) * ev.L)
+        xf = np.array(ev.interval(X[:, k], U[:, sl], W[:, sl], p)[0]).ravel()
+        np.testing.assert_allclose(gaps[:, k], X[:, k + 1] - xf, rtol=0,
+                                   atol=1e-12 * np.abs(X).max())
+
+
+def test_transition_refuses_a_nonlinear_model():
+    from models import hydropneumatic
+    ev = MultipleShooting(hydropneumatic(), 100, DT_MS, N=2, weighting=False, jit=False)
+    with pytest.raises(ValueError, match="linear model"):
+        ev.transition(ev.model.p())
 
 
 def test_gaps_accept_numeric_inputs(shooting_case):
