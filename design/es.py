@@ -290,6 +290,50 @@ def generation_row(es, f, fin):
                 sigma_mean=float(es.sigma.mean()), sigma_max=float(es.sigma.max()))
 
 
+def record_generation(es, rows, f, fin, x, names, sigma_names, callback=None, extra=None,
+                      verbose=False):
+    """Append a generation's history row; True when ``callback`` asks to stop.
+
+    Parameters
+    ----------
+    es : MuLambdaES
+        After its ``tell``.
+    rows : list
+        The history so far (appended to).
+    f, fin : ndarray
+        The generation's costs and the finite (feasible) ones.
+    x : ndarray
+        The generation's best candidate, physical units, in ``names`` order.
+    names, sigma_names : sequence of str
+        Variable names of ``x`` and of the step sizes ``es.sigma``.
+    callback : callable, optional
+        ``callback(row)``; returning True stops the run.
+    extra : dict, optional
+        More entries of the row.
+    verbose : bool
+        Print a line per generation.
+    """
+    row = generation_row(es, f, fin)
+    row.update(extra or {})
+    row.update({f"sigma_{n}": float(s) for n, s in zip(sigma_names, es.sigma)})
+    row.update(zip(names, np.asarray(x).tolist()))
+    rows.append(row)
+    if verbose:
+        print(f"gen {es.generation:4d}  nfev {es.nfev:6d}  best {row['best']:.6g}  "
+              f"best_so_far {es.fbest:.6g}  sigma_max {row['sigma_max']:.3g}")
+    return callback is not None and callback(row) is True
+
+
+def outcome(es, stopped_by_callback=False):
+    """The :class:`ESResult` of a run, with the callback's stop recorded."""
+    res = es.result
+    if stopped_by_callback:
+        res.stop["callback"] = True
+        res.success, res.message = _verdict(
+            res.stop, res.fun, (es.cvbest, es.vbest) if es.constrained else None)
+    return res
+
+
 def run_generator(rng=None, seed=None):
     """The generator of a run: ``rng`` as given, or one seeded with ``seed``.
 
@@ -758,22 +802,12 @@ def minimize_es(fun, x0, bounds, *, sigma0=0.3, mu=None, lam=None, plus=False,
             fin = f[ok]
             cls, val = _rank_key(np.where(np.isfinite(f), f, np.inf), total)
             k = int(np.lexsort((val, cls))[0])
-        row = generation_row(es, f, fin)
-        if constraints is not None:
-            row.update(feasible=int(ok.sum()), maxcv=float(es.cvbest))
-        row.update({f"sigma_{names[i]}": float(s) for i, s in zip(free, es.sigma)})
-        row.update(zip(names, X[k].tolist()))
-        rows.append(row)
-        if verbose:
-            print(f"gen {es.generation:4d}  nfev {es.nfev:6d}  best {row['best']:.6g}  "
-                  f"best_so_far {es.fbest:.6g}  sigma_max {row['sigma_max']:.3g}")
-        if callback is not None and callback(row) is True:
+        extra = None if constraints is None else dict(feasible=int(ok.sum()),
+                                                      maxcv=float(es.cvbest))
+        if record_generation(es, rows, f, fin, X[k], names, [names[i] for i in free],
+                             callback, extra, verbose):
             stopped_by_callback = True
             break
-    res = es.result
-    if stopped_by_callback:
-        res.stop["callback"] = True
-        res.success, res.message = _verdict(
-            res.stop, res.fun, (es.cvbest, es.vbest) if es.constrained else None)
+    res = outcome(es, stopped_by_callback)
     res = replace(res, x=to_phys(res.x_unit[None])[0], seed=seed)
     return res, pd.DataFrame(rows)

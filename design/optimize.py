@@ -25,7 +25,7 @@ import time
 
 import numpy as np
 
-from .es import ESParameters, ESResult, MuLambdaES, generation_row
+from .es import ESParameters, ESResult, MuLambdaES, outcome, record_generation, run_generator
 from .nlp import solve
 from .problem import StationaryProblem
 
@@ -135,12 +135,9 @@ def _es(problem, x0, t0, generations=ES_DEFAULTS["generations"], mu=ES_DEFAULTS[
         f_target=None, callback=None, restarts=0):
     import pandas as pd
 
-    from .es import _verdict  # the ES's own success rule and message
-    if rng is not None and seed is not None:
-        raise ValueError("minimize: give rng or seed, not both")
-    if rng is None:  # reproducible by default: seed 1
-        ss = np.random.SeedSequence(1 if seed is None else seed)
-        rng, seed = np.random.default_rng(ss), ss.entropy
+    if rng is None and seed is None:  # reproducible by default: seed 1
+        seed = 1
+    rng, seed = run_generator(rng, seed)
     if not (isinstance(restarts, (int, np.integer)) and restarts >= 0):
         raise ValueError(f"restarts = {restarts!r} must be an integer >= 0")
     if restarts:
@@ -186,17 +183,11 @@ def _es(problem, x0, t0, generations=ES_DEFAULTS["generations"], mu=ES_DEFAULTS[
             es.tell(U, f)
         fin = f[np.isfinite(f)]
         k = int(np.argmin(np.where(np.isfinite(f), f, np.inf)))
-        row = generation_row(es, f, fin)
-        row.update({f"sigma_{v}": float(s) for v, s in zip(problem.variables, es.sigma)})
-        row.update(zip(problem.variables, X[k].tolist()))
-        rows.append(row)
-        if callback is not None and callback(row) is True:
+        if record_generation(es, rows, f, fin, X[k], problem.variables, problem.variables,
+                             callback):
             stopped_by_callback = True
             break
-    res = es.result
-    if stopped_by_callback:
-        res.stop["callback"] = True
-        res.success, res.message = _verdict(res.stop, res.fun)
+    res = outcome(es, stopped_by_callback)
     x = problem.from_unit(res.x_unit[None])[0]
     res = ESResult(x=x, fun=res.fun, nfev=res.nfev, nit=res.nit, success=res.success,
                    message=res.message, n_failed=res.n_failed, x_unit=res.x_unit,
