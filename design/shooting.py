@@ -53,7 +53,7 @@ from models.weighting import with_wk
 from .criteria import accumulator_layout, criteria_from_accumulators
 from .integrators import ADAPTIVE, check_integrator, fixed_step, stable_steps
 from .jit import compile_function, compiler
-from .linear_kernel import STABILITY_TOL, Kernel, LinearMap, NotSupported
+from .linear_kernel import STABILITY_TOL, Kernel, LinearMap
 
 __all__ = ["MultipleShooting", "SimulationResult", "largest_divisor", "CHUNK"]
 

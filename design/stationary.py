@@ -283,7 +283,7 @@ class Stationary:
         failure = []
         for i in range(k):
             if not np.isfinite(Az[i]).all():
-                failure.append(f"the state matrix is not finite at this design: "
+                failure.append("the state matrix is not finite at this design: "
                                "no stationary covariance")
             elif max_real[i] > 1e-9 * scale[i]:
                 failure.append(

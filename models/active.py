@@ -47,7 +47,7 @@ __all__ = ["active", "active_pi"]
 
 def _build(name, x, xo, p, strut, x3dot, fa, acc, extra_xdot, inputs, states, params,
            defaults, u):
-    ms, mu, kt = p[0], p[1], p[2]
+    mu, kt = p[1], p[2]
     xs, vs, xu, vu = x[0], x[1], x[2], x[3]
     wheel_acc = (kt * (xo - xu) - strut - fa) / mu
     xdot = ca.vertcat(vs, acc, vu, wheel_acc, x3dot, *extra_xdot)

@@ -117,14 +117,14 @@ described by W. Bauer, *Hydropneumatic Suspension Systems*, Springer 2011):
   static load).
 """
 
-from dataclasses import asdict, dataclass, fields, replace
+from dataclasses import dataclass
 import math
 
 import casadi as ca
 import numpy as np
 
 from .model import OUTPUTS, Model, quarter_car_load, quarter_car_outputs
-from .parameters import GRAVITY
+from .parameters import GRAVITY, ParameterSet
 
 __all__ = ["HydropneumaticParameters", "hydropneumatic", "smooth_ramp", "EXTRA_OUTPUTS",
            "HYDROPNEUMATIC_BOUNDS", "require_finite", "OIL_DENSITY", "DISCHARGE_COEFFICIENT"]
@@ -160,7 +160,7 @@ def _number(value):
 
 
 @dataclass(frozen=True)
-class HydropneumaticParameters:
+class HydropneumaticParameters(ParameterSet):
     """Hydro-pneumatic twin-accumulator quarter car (defaults sized from Table 3).
 
     Sign convention of the travel limits: strut extension ``xs - xu`` from
@@ -250,39 +250,6 @@ class HydropneumaticParameters:
             raise ValueError(f"{name}.f_smooth = {self.f_smooth!r} N is not allowed: it "
                              f"must be < half the static tire load ({self.static_tire_load / 2:g}"
                              " N) so that the tire law is linear at rest")
-
-    @classmethod
-    def names(cls):
-        """Field names in declaration order."""
-        return tuple(f.name for f in fields(cls))
-
-    def as_dict(self):
-        """Plain ``{name: value}`` mapping."""
-        return asdict(self)
-
-    def replace(self, **changes):
-        """A copy with some fields changed (validated again).
-
-        Raises
-        ------
-        ValueError
-            For a name that is not a field, or a value that is not allowed.
-        """
-        unknown = sorted(set(changes) - set(self.names()))
-        if unknown:
-            raise ValueError(
-                f"unknown parameter(s) {', '.join(unknown)} for "
-                f"{type(self).__name__}: choose from {', '.join(self.names())}")
-        for k, v in changes.items():
-            if not _number(v):
-                raise ValueError(f"{type(self).__name__}.{k} = {v!r} is not allowed: it "
-                                 "must be a finite number (not a bool)")
-        return replace(self, **{k: float(v) for k, v in changes.items()})
-
-    @property
-    def static_tire_load(self):
-        """Static wheel load (ms + mu) g, N."""
-        return (self.ms + self.mu) * GRAVITY
 
     def static_pressure(self, i):
         """Absolute gas pressure of accumulator ``i`` at rest, p_atm + ms g / A_i, Pa."""

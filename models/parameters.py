@@ -19,7 +19,7 @@ from numbers import Real
 
 import numpy as np
 
-__all__ = ["PassiveParameters", "TwinParameters", "ActiveParameters", "GRAVITY", "Rule",
+__all__ = ["ParameterSet", "PassiveParameters", "TwinParameters", "ActiveParameters", "GRAVITY", "Rule",
            "admitted", "is_real"]
 
 GRAVITY = 9.81
@@ -105,8 +105,43 @@ NONNEGATIVE = Rule(strict=False)
 """Finite and >= 0: the controller gains."""
 
 
+class ParameterSet:
+    """What every frozen parameter dataclass offers: field names, a plain
+    mapping, a validated copy and the static tire load (``ms``, ``mu``)."""
+
+    @classmethod
+    def names(cls):
+        """Field names in declaration order."""
+        return tuple(f.name for f in fields(cls))
+
+    def as_dict(self):
+        """Plain ``{name: value}`` mapping."""
+        return asdict(self)
+
+    def replace(self, **changes):
+        """A copy with some fields changed (validated again, by the same rules).
+
+        Raises
+        ------
+        ValueError
+            For a name that is not a field of this parameter set, or a value
+            its rule refuses (a bool or a string is not converted).
+        """
+        unknown = sorted(set(changes) - set(self.names()))
+        if unknown:
+            raise ValueError(
+                f"unknown parameter(s) {', '.join(unknown)} for "
+                f"{type(self).__name__}: choose from {', '.join(self.names())}")
+        return replace(self, **{k: float(v) if is_real(v) else v for k, v in changes.items()})
+
+    @property
+    def static_tire_load(self):
+        """Static wheel load (ms + mu) g, N."""
+        return (self.ms + self.mu) * GRAVITY
+
+
 @dataclass(frozen=True)
-class PassiveParameters:
+class PassiveParameters(ParameterSet):
     """Passive quarter car: body, wheel, tire spring and one spring-damper strut."""
 
     ms: float = 300.0
@@ -143,37 +178,6 @@ class PassiveParameters:
             raise TypeError(f"{cls.__name__}: field(s) {', '.join(missing)} have no Rule in "
                             "_rules: every parameter must declare its admissible values")
         return {n: cls._rules[n] for n in cls.names()}
-
-    @classmethod
-    def names(cls):
-        """Field names in declaration order."""
-        return tuple(f.name for f in fields(cls))
-
-    def as_dict(self):
-        """Plain ``{name: value}`` mapping."""
-        return asdict(self)
-
-    def replace(self, **changes):
-        """A copy with some fields changed (validated again, by the same rules).
-
-        Raises
-        ------
-        ValueError
-            For a name that is not a field of this parameter set, or a value
-            its rule refuses (a bool or a string is not converted).
-        """
-        unknown = sorted(set(changes) - set(self.names()))
-        if unknown:
-            raise ValueError(
-                f"unknown parameter(s) {', '.join(unknown)} for "
-                f"{type(self).__name__}: choose from {', '.join(self.names())}")
-        return replace(self, **{k: float(v) if is_real(v) else v for k, v in changes.items()})
-
-    @property
-    def static_tire_load(self):
-        """Static wheel load (ms + mu) g, N."""
-        return (self.ms + self.mu) * GRAVITY
-
 
 @dataclass(frozen=True)
 class TwinParameters(PassiveParameters):

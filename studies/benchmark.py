@@ -152,7 +152,7 @@ class Limit:
     def difference(self, road, P, crit):
         """Largest relative difference of the RMS values against ours."""
         acc = self.one(road, P[0])()
-        ny, count = self.model.ny, self.ev.window().sum()
+        count = self.ev.window().sum()
         return max(abs(np.sqrt(acc[j] / count) / crit[f"{o}_rms"] - 1)
                    for j, o in enumerate(self.model.outputs))
 
