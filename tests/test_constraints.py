@@ -132,6 +132,13 @@ def test_infeasible_problem_says_so_with_the_smallest_violation():
         assert r.max_violation == pytest.approx(r.criteria["sws_rms"] - 1e-4)
 
 
+def test_infeasible_run_stopped_by_its_callback_is_not_a_success():
+    """A callback's stop does not hide the infeasibility (both ES drivers share it)."""
+    r = minimize(constrained(limit=1e-4), "es", generations=10, callback=lambda row: True)
+    assert r.nit == 1 and not r.success and "callback" in r.message
+    assert "infeasible" in r.message
+
+
 def test_time_domain_constrained_nlp_from_the_quadratures():
     sc = RANDOM.replace(horizon=1.0, dt=2e-3)
     free = minimize(twin_problem(sc, N=5, objective="acc_wk_rms"), "ipopt")
