@@ -78,13 +78,15 @@ def compile_function(f, jit=None):
         return ca.Function(f.name() + "_jit", sym, f.call(sym), names_in, names_out, opts)
 
 
-def compile_library(source):
+def compile_library(source, flags=()):
     """Compile C ``source`` into a shared library and load it (cached per process).
 
     Parameters
     ----------
     source : str
         C99 source.
+    flags : sequence of str
+        Compiler flags after :data:`FLAGS` (e.g. ``-ffp-contract=fast``).
 
     Returns
     -------
@@ -95,7 +97,8 @@ def compile_library(source):
     RuntimeError
         No compiler, or the compilation failed (with the compiler's message).
     """
-    key = hashlib.sha256(source.encode()).hexdigest()
+    flags = tuple(flags)
+    key = hashlib.sha256((" ".join(flags) + "\n" + source).encode()).hexdigest()
     with _LOCK:
         if key in _LIBRARIES:
             return _LIBRARIES[key]
@@ -107,7 +110,8 @@ def compile_library(source):
             so_file = os.path.join(folder, "kernel.so")
             with open(c_file, "w") as fh:
                 fh.write(source)
-            cmd = [cc, *FLAGS, "-std=c99", "-shared", "-fPIC", c_file, "-o", so_file, "-lm"]
+            cmd = [cc, *FLAGS, "-std=c99", *flags, "-shared", "-fPIC", c_file, "-o", so_file,
+                   "-lm"]
             proc = subprocess.run(cmd, capture_output=True, text=True)
             if proc.returncode != 0:
                 raise RuntimeError(f"{cc} failed to compile the kernel: {proc.stderr.strip()}")

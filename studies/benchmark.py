@@ -8,8 +8,9 @@ input, never an absolute promise:
   CasADi's virtual machine) versus ``scipy.signal.lsim`` of the exact ZOH
   system plus numpy criteria, with the criteria compared;
 * "the limit": the same recursion and criteria as a plain dense C loop
-  (``studies/limit.c``, -O3), one design and 40 designs in lockstep, against
-  one fast-path evaluation and a 40-design batch (1 and 2 threads); the
+  (``studies/limit.c``, -O3, multiply-adds fused), one design and 40 designs
+  in lockstep, against one fast-path evaluation and a 40-design batch (1 and
+  2 threads); the
   largest criteria difference between the fast and the symbolic path;
 * the stationary (Lyapunov) evaluation, one call and per design in a batch;
 * ES throughput: a lambda = 40 batch in one mapped call versus the same 40
@@ -97,7 +98,8 @@ class Limit:
         lm = ev.linear_map
         head = "".join(f"#define {k} {v}\n" for k, v in
                        dict(NX=lm.nx, NU=lm.nu, NY=lm.ny, D=self.D).items())
-        lib = compile_library(head + LIMIT_C.read_text())
+        # the compiler free to fuse multiply-adds, as ours writes them out
+        lib = compile_library(head + LIMIT_C.read_text(), flags=["-ffp-contract=fast"])
         vp = ctypes.c_void_p
         self._one, self._many = lib.limit_one, lib.limit_lockstep
         self._one.argtypes = [ctypes.c_int] + [vp] * 6 + [ctypes.c_double, ctypes.c_int, vp]

@@ -5,7 +5,8 @@
    sum w y^2, sum w y, max w |y|, plus the lift-off count of output IDTL.
    One design (limit_one) and D designs in lockstep (limit_lockstep, designs
    in the inner loop so the compiler vectorises across them). The benchmark
-   prepends #define NX, NU, NY, D and compiles with -O3 -march=native.
+   prepends #define NX, NU, NY, D and compiles with -O3 -march=native
+   -ffp-contract=fast (multiply-adds fused where the compiler likes).
 
    Layouts (row-major): Phi[NX][NX], Gam[NX][NU], C[NY][NX], Dm[NY][NU];
    lockstep: every entry followed by its D designs, e.g. Phi[NX][NX][D].
