@@ -419,11 +419,12 @@ class TwinStudy(Study):
         return np.array([d.get(v, self.fixed.get(v)) for v in VARIABLES], float)
 
     def row(self, x, method, problem=None, **extra):
-        """Row with all four variables, the objective and the largest constraint
-        violation (on the study's problem) and the stationary cost."""
+        """Row with all four variables (the fixed ones added to a row of the free
+        problem), the objective and the largest constraint violation (on the
+        study's problem) and the stationary cost."""
         row = super().row(x, method, problem, **extra)
-        for v, value in self.fixed.items():
-            row[v] = value
+        for v, value in self.fixed.items():  # a full design keeps its own value
+            row.setdefault(v, value)
         at = self.full.evaluate(np.array([[row[v] for v in VARIABLES]], float)).iloc[0]
         row["objective"], row["max_violation"] = float(at["objective"]), float(at["max_violation"])
         for c in self.full.constraints:

@@ -11,7 +11,6 @@ down: only relations (not worse than the start, equal to a re-evaluation).
 import contextlib
 import io
 import json
-import math
 from pathlib import Path
 
 import casadi
@@ -22,7 +21,7 @@ import pytest
 from _study import load_study
 
 from design.cost import Weights
-from design.paper import TABLE5_BOUNDS, twin_problem
+from design.paper import OPTIMA, TABLE5_BOUNDS, twin_problem
 from design.scenario import Scenario
 from design.shooting import MultipleShooting
 from models import TwinParameters, passive, twin
@@ -249,6 +248,10 @@ def test_fix_holds_a_variable(tmp_path):
     rows = pd.read_csv(tmp_path / "optimize_random.csv").set_index("method")
     assert set(rows.index) == {"initial", "paper", "es_1", "es"}
     assert rows.loc["initial", "k1"] == 20000 and rows.loc["es", "k1"] == 20000
+    # the paper's design is shown as evaluated, not with the fixed value, and its
+    # objective (the cost) is of that same design
+    assert rows.loc["paper", "k1"] == OPTIMA["random"]["k1"] != 20000
+    assert rows.loc["paper", "objective"] == rows.loc["paper", "cost"]
     hist = pd.read_csv(tmp_path / "optimize_random_es_history.csv")
     assert "k1" not in hist and "c1" in hist
     assert "not checked" in (tmp_path / "optimize_random_table.md").read_text()
