@@ -7,7 +7,6 @@ Dask scheduler that does not answer or an impossible port.
 """
 
 import os
-import sys
 from pathlib import Path
 
 import pytest
