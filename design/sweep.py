@@ -48,7 +48,9 @@ exception), each time to a temporary file in the same folder and then
 ``os.replace``: the CSV is never truncated. Every row carries the ``sweep_spec`` hash of the
 sweep (designs, scenarios, model, parameters, weights, evaluator, chunk
 size); calling :func:`sweep` again with the same arguments computes only the
-missing chunks, and a file of another spec is refused. Every resumed row is
+missing chunks (and the file's first chunk again, as a check: a file written
+by another version of the code, with other columns or other floats, is
+refused rather than mixed with fresh rows), and a file of another spec is refused. Every resumed row is
 checked against the sweep (its fields, design and scenario) and a bad one
 refuses the file with its line number. A sweep holds a lock on its file
 (:class:`SweepFileBusy` for a second sweep on it); SIGTERM and SIGHUP write
@@ -1027,6 +1029,9 @@ def sweep(designs, scenarios, model=None, params=None, weights=WEIGHTS, *, chunk
     recorder = _Recorder(out, spec, checkpoint)  # holds the file's lock until close()
     done = recorder.resume(spec, variables, {"chunk_size": chunk_size, "rows": rows,
                                              "scenarios": scenarios, "designs": X})
+    if done:  # the file's first chunk computed again: the same text, or refused
+        _check_resumed(recorder, min(done), scenarios, specs, X, starts, rows, variables,
+                       threads or 2)
     todo = [t for t in tasks if t not in done]
     tracker = _Tracker(n * len(scenarios), len(tasks), sum(len(f) for f in done.values()),
                        len(done), progress)
@@ -1052,6 +1057,27 @@ def sweep(designs, scenarios, model=None, params=None, weights=WEIGHTS, *, chunk
     finally:
         recorder.close()  # pending chunks written, lock released
     return pd.concat([done[t] for t in tasks], ignore_index=True)
+
+
+def _check_resumed(recorder, key, scenarios, specs, X, starts, rows, variables, threads):
+    """Compute the resumed chunk ``key`` again and compare it with the file's text:
+    rows of another version of the code (other columns, other floats) are
+    refused, never mixed with fresh ones."""
+    s, c = key
+    a = starts[c]
+    frame = _chunk_frame(s, scenarios[s], a, X[a:a + rows[key]], variables,
+                         _evaluate_chunk(specs[s], X[a:a + rows[key]], threads))
+    tagged = frame.assign(**{SPEC_COLUMN: recorder.spec})
+    header = tagged.iloc[:0].to_csv(index=False, lineterminator="\n")
+    text = tagged.to_csv(index=False, header=False, lineterminator="\n")
+    if header != recorder.header or text != recorder.texts[key]:
+        recorder.close()
+        what = ("its columns differ from this version's" if header != recorder.header
+                else "its numbers differ from this version's")
+        raise ValueError(f"cannot resume from {recorder.out}: its first chunk (scenario {s}, "
+                         f"designs {a}..{a + rows[key] - 1}) computed again does not "
+                         f"reproduce the file ({what}): it was written by another version "
+                         "of the code; delete the file to start again")
 
 
 def _run_dask(client, todo, specs, X, starts, rows, threads, spec, record):

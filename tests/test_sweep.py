@@ -285,8 +285,9 @@ def test_resume_computes_only_missing_chunks(tmp_path, monkeypatch, designs, loc
     seen = []
     resumed = sweep(designs, SCENARIOS, chunk_size=4, out=out, progress=seen.append)
     total_chunks = len(SCENARIOS) * 3
-    assert len(calls) == total_chunks                          # k + the missing ones
-    assert not set(calls[k:]) & set(first)                     # no chunk computed twice
+    assert len(calls) == total_chunks + 1          # k + the check of the first + the missing
+    assert calls[k] == first[0]                    # the file's first chunk, computed again
+    assert not set(calls[k + 1:]) & set(first)     # no other chunk computed twice
     assert seen[0].resumed == len(partial) and seen[-1].done == seen[-1].total == len(local)
     assert seen[-1].chunks_done == total_chunks and math.isfinite(seen[-1].eta)
     pd.testing.assert_frame_equal(resumed, local, check_exact=True)
@@ -295,11 +296,34 @@ def test_resume_computes_only_missing_chunks(tmp_path, monkeypatch, designs, loc
     assert out.read_bytes() == clean.read_bytes()
     pd.testing.assert_frame_equal(whole, local, check_exact=True)
     n = len(calls)
-    again = sweep(designs, SCENARIOS, chunk_size=4, out=clean)  # complete: nothing to do
-    assert len(calls) == n
+    again = sweep(designs, SCENARIOS, chunk_size=4, out=clean)  # complete: only the check
+    assert len(calls) == n + 1
     pd.testing.assert_frame_equal(again, local, check_exact=True)
     assert not _leftovers(tmp_path)
     assert pd.read_csv(clean)[sw.SPEC_COLUMN].nunique() == 1
+
+
+def test_resume_refuses_a_file_of_another_code_version(tmp_path, designs, monkeypatch):
+    """Rows that this version does not reproduce (a criterion computed differently,
+    or a column more) are refused, not mixed with fresh ones; the file is kept."""
+    out = tmp_path / "v.csv"
+    kw = dict(designs=designs.iloc[:4], scenarios=SCENARIOS[:1], chunk_size=2, out=out)
+    sweep(**kw)
+    before = out.read_bytes()
+    real = sw._evaluate_chunk
+
+    def changed(spec, X, threads):
+        frame = real(spec, X, threads)
+        return frame.assign(acc_rms=frame["acc_rms"] * (1 + 1e-15) + 1e-300)
+
+    monkeypatch.setattr(sw, "_evaluate_chunk", changed)
+    with pytest.raises(ValueError, match=r"numbers differ .* another version of the code"):
+        sweep(**kw)
+    monkeypatch.setattr(sw, "_evaluate_chunk",
+                        lambda spec, X, threads: real(spec, X, threads).assign(extra=1.0))
+    with pytest.raises(ValueError, match=r"columns differ .* delete the file"):
+        sweep(**kw)
+    assert out.read_bytes() == before and not _leftovers(tmp_path)
 
 
 def test_resume_refuses_another_spec(tmp_path, designs):

@@ -221,6 +221,6 @@ def test_resumed_rows_with_other_result_columns_are_not_mixed_in(tmp_path, refer
     kept = [",".join(v for j, v in enumerate(line.split(",")) if j != drop)
             for line in lines[:10]]  # header and scenario 0
     out.write_text("\n".join(kept) + "\n")
-    with pytest.raises(ValueError, match=r"its columns .* differ from this sweep's"):
+    with pytest.raises(ValueError, match=r"its columns differ from this version's"):
         sweep(DESIGNS, SCENARIOS, out=out, **KW)
     assert out.read_text() == "\n".join(kept) + "\n"
