@@ -23,8 +23,8 @@ recursion is stable when every :math:`|R(h\lambda_i)| \le 1`
 import casadi as ca
 import numpy as np
 
-__all__ = ["FIXED_STEP", "ADAPTIVE", "INTEGRATORS", "fixed_step", "check_integrator",
-           "amplification", "stable_steps"]
+__all__ = ["FIXED_STEP", "ADAPTIVE", "INTEGRATORS", "fixed_step", "one_sample_map",
+           "check_integrator", "amplification", "stable_steps"]
 
 
 def _euler(f, x, u, p, h):
@@ -96,6 +96,33 @@ def fixed_step(model, dt, method="rk4", M=1):
     for _ in range(M):
         xf = step(ode, xf, u, p, dt / M)
     return ca.Function("F", [x, u, p], [xf], ["x0", "u", "p"], ["xf"])
+
+
+def one_sample_map(model, dt, method="rk4", M=1):
+    r"""The one-sample map of a linear model, :math:`x^+ = \Phi(p) x + \Gamma(p) u`.
+
+    The Jacobians of :func:`fixed_step` at the origin, as a CasADi Function
+    of the parameters (the map is exact for a state equation linear in
+    ``(x, u)``).
+
+    Parameters
+    ----------
+    model : models.Model
+    dt : float
+    method : {"euler", "rk4"}
+    M : int
+
+    Returns
+    -------
+    casadi.Function
+        ``(p) -> (Phi, Gamma)`` (SX), shapes ``(nx, nx)`` and ``(nx, nu)``.
+    """
+    x, u = ca.SX.sym("x", model.nx), ca.SX.sym("u", model.nu)
+    p = ca.SX.sym("p", len(model.parameters))
+    xf, z = fixed_step(model, dt, method, M)(x, u, p), ca.vertcat(x, u)
+    zero = ca.DM.zeros(model.nx + model.nu)
+    return ca.Function("one_sample_map", [p], [
+        ca.substitute(ca.jacobian(xf, v), z, zero) for v in (x, u)], ["p"], ["Phi", "Gamma"])
 
 
 def amplification(method, z):

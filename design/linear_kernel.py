@@ -42,7 +42,7 @@ from concurrent.futures import ThreadPoolExecutor
 import casadi as ca
 import numpy as np
 
-from .integrators import fixed_step
+from .integrators import one_sample_map
 from .jit import compile_library
 
 __all__ = ["LinearMap", "Kernel", "NotSupported", "LANES", "STABILITY_TOL"]
@@ -97,9 +97,7 @@ class LinearMap:
         x, u = ca.SX.sym("x", nx), ca.SX.sym("u", nu)
         p = ca.SX.sym("p", len(m.parameters))
         z, zero = ca.vertcat(x, u), ca.DM.zeros(nx + nu)
-        xf = fixed_step(m, dt, method, M)(x, u, p)
-        Phi = ca.substitute(ca.jacobian(xf, x), z, zero)
-        Gam = ca.substitute(ca.jacobian(xf, u), z, zero)
+        Phi, Gam = one_sample_map(m, dt, method, M)(p)
         self._var = []                      # per-design expressions
         self.phi = [[self._entry(Phi[i, j], p) for j in range(nx)] for i in range(nx)]
         self.gamma = [[self._entry(Gam[i, j], p) for j in range(nu)] for i in range(nx)]

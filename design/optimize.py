@@ -20,12 +20,13 @@ measures the cost between them (along the worst variable, on the straight
 path, one variable at a time) and :func:`explain` says why in words.
 """
 
+from dataclasses import replace
 import inspect
 import time
 
 import numpy as np
 
-from .es import ESParameters, ESResult, MuLambdaES, outcome, record_generation, run_generator
+from .es import ESParameters, MuLambdaES, outcome, record_generation, run_generator
 from .nlp import solve
 from .problem import StationaryProblem
 
@@ -189,9 +190,7 @@ def _es(problem, x0, t0, generations=ES_DEFAULTS["generations"], mu=ES_DEFAULTS[
             break
     res = outcome(es, stopped_by_callback)
     x = problem.from_unit(res.x_unit[None])[0]
-    res = ESResult(x=x, fun=res.fun, nfev=res.nfev, nit=res.nit, success=res.success,
-                   message=res.message, n_failed=res.n_failed, x_unit=res.x_unit,
-                   stop=res.stop, sigma=res.sigma, seed=seed, maxcv=res.maxcv)
+    res = replace(res, x=x, seed=seed)
     message = res.message
     if res.n_failed == res.nfev:
         message = f"every one of the {res.nfev} candidates failed; {message}"

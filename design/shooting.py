@@ -51,7 +51,8 @@ import pandas as pd
 from models.weighting import with_wk
 
 from .criteria import accumulator_layout, criteria_from_accumulators
-from .integrators import ADAPTIVE, check_integrator, fixed_step, stable_steps
+from .integrators import (ADAPTIVE, check_integrator, fixed_step, one_sample_map,
+                          stable_steps)
 from .jit import compile_function, compiler
 from .linear_kernel import STABILITY_TOL, Kernel, LinearMap
 
@@ -181,12 +182,12 @@ class MultipleShooting:
                 x = I(x0=x, u=U[:, k], p=p)["xf"]
             X, xf = ca.horzcat(*cols), x
         else:
-            F = fixed_step(m, self.dt, self.integrator, self.M)
             cols, x = [], x0
             if m.is_linear:  # affine map: Phi, Gamma once per block
                 Phi, Gam = self.one_sample_map(p)
                 step = lambda xk, uk: ca.mtimes(Phi, xk) + ca.mtimes(Gam, uk)
             else:
+                F = fixed_step(m, self.dt, self.integrator, self.M)
                 step = lambda xk, uk: F(xk, uk, p)
             for k in range(S):
                 cols.append(x)
@@ -287,7 +288,7 @@ class MultipleShooting:
         :math:`F(X_k, U_k, p) = \Phi(p)^L X_k + F(0, U_k, p)`
         (:meth:`transition`): the constraint Jacobian then needs derivatives of
         the chained samples in the design parameters only, not in the
-        :math:`n_x` node states, which makes it about 3x cheaper to form.
+        :math:`n_x` node states (4-5x cheaper to form for the twin car).
 
         Parameters
         ----------
@@ -317,7 +318,8 @@ class MultipleShooting:
         r"""The one-sample map of a linear model, :math:`x^+ = \Phi(p) x + \Gamma(p) u`.
 
         From the fixed-step scheme (``M`` steps of ``integrator`` over ``dt``,
-        the input held), as a CasADi expression of ``p``.
+        the input held; :func:`design.integrators.one_sample_map`), as a
+        CasADi expression of ``p``.
 
         Parameters
         ----------
@@ -332,15 +334,8 @@ class MultipleShooting:
             raise ValueError("the one-sample map is defined for a linear model "
                              "with a fixed-step scheme only")
 
-        def build():
-            m = self.model
-            F = fixed_step(m, self.dt, self.integrator, self.M)
-            xs, us = ca.SX.sym("x", m.nx), ca.SX.sym("u", m.nu)
-            ps = ca.SX.sym("p", len(m.parameters))
-            xf, zero = F(xs, us, ps), ca.DM.zeros(m.nx + m.nu)
-            return ca.Function("one_sample_map", [ps], [
-                ca.substitute(ca.jacobian(xf, v), ca.vertcat(xs, us), zero) for v in (xs, us)])
-        return self._cached("one_sample_map", build)(p)
+        return self._cached("one_sample_map", lambda: one_sample_map(
+            self.model, self.dt, self.integrator, self.M))(p)
 
     def transition(self, p):
         r"""The state transition over one shooting interval, :math:`\Phi(p)^L`.
