@@ -124,7 +124,7 @@ import casadi as ca
 import numpy as np
 
 from .model import OUTPUTS, Model, quarter_car_load, quarter_car_outputs
-from .parameters import GRAVITY, ParameterSet
+from .parameters import GRAVITY, ParameterSet, is_real
 
 __all__ = ["HydropneumaticParameters", "hydropneumatic", "smooth_ramp", "EXTRA_OUTPUTS",
            "HYDROPNEUMATIC_BOUNDS", "require_finite", "OIL_DENSITY", "DISCHARGE_COEFFICIENT"]
@@ -152,11 +152,6 @@ HYDROPNEUMATIC_BOUNDS = {"c1": (900.0, 2500.0), "k1": (15000.0, 40000.0),
 _POSITIVE = ("ms", "mu", "kt", "c1", "k1", "c2", "k2", "area1", "area2", "precharge1",
              "precharge2", "p_atm", "k_stop", "v_smooth", "f_smooth", "s_smooth")
 _NONNEGATIVE = ("cq1", "cq2")
-
-
-def _number(value):
-    return (isinstance(value, (int, float, np.floating, np.integer))
-            and not isinstance(value, (bool, np.bool_)))
 
 
 @dataclass(frozen=True)
@@ -215,7 +210,7 @@ class HydropneumaticParameters(ParameterSet):
         name = type(self).__name__
         for f in self.names():
             v = getattr(self, f)
-            if not (_number(v) and math.isfinite(v)):
+            if not (is_real(v) and math.isfinite(v)):
                 raise ValueError(f"{name}.{f} = {v!r} is not allowed: it must be a finite "
                                  "number (not a bool)")
         for f in _POSITIVE:

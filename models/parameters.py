@@ -19,8 +19,8 @@ from numbers import Real
 
 import numpy as np
 
-__all__ = ["ParameterSet", "PassiveParameters", "TwinParameters", "ActiveParameters", "GRAVITY", "Rule",
-           "admitted", "is_real"]
+__all__ = ["ParameterSet", "PassiveParameters", "TwinParameters", "ActiveParameters",
+           "GRAVITY", "Rule", "admitted", "is_real"]
 
 GRAVITY = 9.81
 """Gravitational acceleration used for the static tire load, m/s^2."""
