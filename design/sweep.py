@@ -68,6 +68,7 @@ builds it from scenarios (one problem per road realisation, so its
 
 import contextlib
 import csv
+import glob
 import hashlib
 import itertools
 import json
@@ -471,8 +472,8 @@ def _alive(pid):
         os.kill(pid, 0)
     except ProcessLookupError:
         return False
-    except (PermissionError, OSError):
-        return True
+    except OSError:  # e.g. PermissionError: it exists, owned by another user
+        pass
     return True
 
 
@@ -489,7 +490,7 @@ def _remove_stale_temps(path):
     """
     form = re.compile(rf"\.{re.escape(path.name)}\.(?:(\d+)\.)?[A-Za-z0-9_]{{8}}\.tmp")
     removed = []
-    for tmp in path.parent.glob(f".{_glob_escape(path.name)}.*.tmp"):
+    for tmp in path.parent.glob(f".{glob.escape(path.name)}.*.tmp"):
         match = form.fullmatch(tmp.name)
         if match is None:
             continue
@@ -500,11 +501,6 @@ def _remove_stale_temps(path):
             tmp.unlink()
             removed.append(tmp.name)
     return removed
-
-
-def _glob_escape(text):
-    """``text`` with the glob wildcards ``* ? [`` escaped."""
-    return "".join(f"[{c}]" if c in "*?[" else c for c in text)
 
 
 class _FileLock:
@@ -601,32 +597,47 @@ class _Recorder:
             if sig is not None and signal.getsignal(sig) == signal.SIG_DFL:
                 self.signals[sig] = signal.signal(sig, stop)
 
-    def resume(self, spec, variables, expected):
-        """The chunks the file holds already (:func:`_read_partial`); releases the
-        lock when the file is refused."""
+    def resume(self, variables, expected):
+        """The chunks the file holds already (:func:`_read_partial`)."""
         if self.out is None:
             return {}
-        try:
-            done = _read_partial(self.out, spec, variables, expected)
-        except BaseException:
-            self.close()
-            raise
+        done = _read_partial(self.out, self.spec, variables, expected)
         for key in sorted(done):
             self.add(key, done[key], write=False)  # the file holds them already
         return done
 
+    def _csv(self, frame):
+        """``(header, rows)``: the CSV text of a chunk, tagged with the spec."""
+        tagged = frame.assign(**{SPEC_COLUMN: self.spec})
+        return (tagged.iloc[:0].to_csv(index=False, lineterminator="\n"),
+                tagged.to_csv(index=False, header=False, lineterminator="\n"))
+
+    def check(self, key, frame):
+        """Refuse the file unless ``frame``, the resumed chunk ``key`` computed
+        again, has the file's text: rows of another version of the code (other
+        columns, other floats) are never mixed with fresh ones."""
+        if self.out is None:
+            return
+        header, text = self._csv(frame)
+        if header != self.header or text != self.texts[key]:
+            what = ("its columns differ from this version's" if header != self.header
+                    else "its numbers differ from this version's")
+            designs = frame["design"].to_numpy()
+            raise ValueError(f"cannot resume from {self.out}: its first chunk (scenario "
+                             f"{key[0]}, designs {designs[0]}..{designs[-1]}) computed again "
+                             f"does not reproduce the file ({what}): it was written by "
+                             "another version of the code; delete the file to start again")
+
     def add(self, key, frame, write=True):
         if self.out is None:
             return
-        tagged = frame.assign(**{SPEC_COLUMN: self.spec})
-        header = tagged.iloc[:0].to_csv(index=False, lineterminator="\n")
+        header, self.texts[key] = self._csv(frame)
         if self.header is None:
             self.header = header
         elif header != self.header:  # resumed rows of other columns: refuse, not mix
             raise ValueError(f"cannot resume from {self.out}: its columns "
                              f"{self.header.strip()} differ from this sweep's "
                              f"{header.strip()}; delete the file to start again")
-        self.texts[key] = tagged.to_csv(index=False, header=False, lineterminator="\n")
         self.dirty = self.dirty or write
         if write and time.perf_counter() - self.last >= max(self.checkpoint, 20 * self.cost):
             self.flush()
@@ -1027,57 +1038,43 @@ def sweep(designs, scenarios, model=None, params=None, weights=WEIGHTS, *, chunk
     tasks = [(s, c) for s in range(len(scenarios)) for c in range(len(starts))]
     rows = {(s, c): min(chunk_size, n - starts[c]) for s, c in tasks}
     recorder = _Recorder(out, spec, checkpoint)  # holds the file's lock until close()
-    done = recorder.resume(spec, variables, {"chunk_size": chunk_size, "rows": rows,
-                                             "scenarios": scenarios, "designs": X})
-    if done:  # the file's first chunk computed again: the same text, or refused
-        _check_resumed(recorder, min(done), scenarios, specs, X, starts, rows, variables,
-                       threads or 2)
-    todo = [t for t in tasks if t not in done]
-    tracker = _Tracker(n * len(scenarios), len(tasks), sum(len(f) for f in done.values()),
-                       len(done), progress)
 
-    def record(key, result):
+    def chunk(key, result):
         s, c = key
         a = starts[c]
-        frame = _chunk_frame(s, scenarios[s], a, X[a:a + rows[key]], variables, result)
+        return _chunk_frame(s, scenarios[s], a, X[a:a + rows[key]], variables, result)
+
+    def evaluate(key):  # in this process
+        s, c = key
+        return _evaluate_chunk(specs[s], X[starts[c]:starts[c] + rows[key]], threads or 2)
+
+    def record(key, result):
+        frame = chunk(key, result)
         done[key] = frame
         recorder.add(key, frame)
         tracker.update(key, len(frame))
 
-    # ---- evaluate: locally, or one Dask task per (scenario, chunk) ----
-    # Whatever stops the loop (an error, an interrupt, a progress callback
-    # that raises), the finished chunks are written before it propagates.
+    # ---- what the output file holds, then evaluate: locally, or one Dask task
+    # per (scenario, chunk). Whatever stops the work (a refused file, an error,
+    # an interrupt, a progress callback that raises), the finished chunks are
+    # written and the file's lock released before it propagates.
     try:
+        done = recorder.resume(variables, {"chunk_size": chunk_size, "rows": rows,
+                                           "scenarios": scenarios, "designs": X})
+        if done:  # the file's first chunk computed again: the same text, or refused
+            first = min(done)
+            recorder.check(first, chunk(first, evaluate(first)))
+        todo = [t for t in tasks if t not in done]
+        tracker = _Tracker(n * len(scenarios), len(tasks), sum(len(f) for f in done.values()),
+                           len(done), progress)
         if client is None:
-            for s, c in todo:
-                a = starts[c]
-                record((s, c), _evaluate_chunk(specs[s], X[a:a + rows[(s, c)]], threads or 2))
+            for key in todo:
+                record(key, evaluate(key))
         elif todo:
             _run_dask(client, todo, specs, X, starts, rows, threads or 1, spec, record)
     finally:
         recorder.close()  # pending chunks written, lock released
     return pd.concat([done[t] for t in tasks], ignore_index=True)
-
-
-def _check_resumed(recorder, key, scenarios, specs, X, starts, rows, variables, threads):
-    """Compute the resumed chunk ``key`` again and compare it with the file's text:
-    rows of another version of the code (other columns, other floats) are
-    refused, never mixed with fresh ones."""
-    s, c = key
-    a = starts[c]
-    frame = _chunk_frame(s, scenarios[s], a, X[a:a + rows[key]], variables,
-                         _evaluate_chunk(specs[s], X[a:a + rows[key]], threads))
-    tagged = frame.assign(**{SPEC_COLUMN: recorder.spec})
-    header = tagged.iloc[:0].to_csv(index=False, lineterminator="\n")
-    text = tagged.to_csv(index=False, header=False, lineterminator="\n")
-    if header != recorder.header or text != recorder.texts[key]:
-        recorder.close()
-        what = ("its columns differ from this version's" if header != recorder.header
-                else "its numbers differ from this version's")
-        raise ValueError(f"cannot resume from {recorder.out}: its first chunk (scenario {s}, "
-                         f"designs {a}..{a + rows[key] - 1}) computed again does not "
-                         f"reproduce the file ({what}): it was written by another version "
-                         "of the code; delete the file to start again")
 
 
 def _run_dask(client, todo, specs, X, starts, rows, threads, spec, record):
