@@ -287,7 +287,7 @@ def es_front(problem, objectives, mu=40, generations=100, seed=1, sigma0=0.1,
     scale = [max(abs(c.limit), 1e-12) if c.limit != 0 else 1.0 for c in problem.constraints]
 
     def fun(X):
-        fr = problem.evaluate(X)
+        fr = problem.evaluate(X, needed=set(objectives))
         F = np.column_stack([fr[o].to_numpy(float) if o in fr else np.full(len(X), np.nan)
                              for o in objectives])
         F[(fr["failure"] != "").to_numpy()] = np.nan

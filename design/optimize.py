@@ -174,7 +174,7 @@ def _es(problem, x0, t0, generations=ES_DEFAULTS["generations"], mu=ES_DEFAULTS[
         U = es.ask()
         X = problem.from_unit(U)
         if problem.constraints:  # feasibility first, violations relative to each limit
-            frame = problem.evaluate(X)
+            frame = problem.evaluate(X, needed=problem.goal_criteria())
             f = frame["objective"].to_numpy(float)
             V = np.column_stack([frame[f"violation[{c.label}]"].to_numpy(float) / sc
                                  for c, sc in zip(problem.constraints, scale)])
