@@ -53,7 +53,8 @@ import _report
 
 from design.cost import Weights
 from design.optimize import ES_DEFAULTS, agreement, diagnose, explain, minimize
-from design.paper import DESIGN_VARIABLES, OPTIMA, RANDOM, STEP, TABLE4, TABLE5_BOUNDS
+from design.paper import (DESIGN_VARIABLES, OPTIMA, RANDOM, STEP, TABLE4, TABLE5_BOUNDS,
+                          cost_formula)
 from design.problem import StationaryProblem, TimeDomainProblem
 from models import TwinParameters, twin
 
@@ -552,8 +553,7 @@ def markdown(kind, title, rows, verdicts, reproducible, settings, scenario_text)
     lines = [f"# {title}", "", scenario_text, "", _report.md_table(
         ["parameter", "unit", *(h for _, h in cols)], body, "ll" + "r" * len(cols))]
     w = settings["weights"]
-    note = (f"J = {w.acc:g} ACC/ACC_ref + {w.dtl:g} DTL/DTL_ref + {w.sws:g} SWS/SWS_ref, "
-            f"ACC = {w.measure}_rms, each criterion normalised by the passive car of Table 3 "
+    note = (f"{cost_formula(w)}, ACC = {w.measure}_rms, each criterion normalised by the passive car of Table 3 "
             "on the same road (J(passive) = 1). Every column is evaluated on the same "
             "simulated cost (the criteria are SI RMS values of that simulation).")
     if "cost_stationary" in by["initial"]:

@@ -89,8 +89,7 @@ def road_spec(text):
 
 def build_parser():
     """The command-line parser."""
-    p = _cli.Parser(prog="codesign.py", description=__doc__.splitlines()[0],
-                    epilog="Bad arguments give a one-line error and exit code 2.")
+    p = _cli.Parser(prog="codesign.py", description=__doc__.splitlines()[0])
     p.add_argument("--road", type=road_spec, action="append", dest="roads",
                    metavar="CLASS:SPEED[:F0]",
                    help="random road(s): ISO 8608 class, speed m/s, road filter corner Hz "

@@ -90,8 +90,7 @@ def build_parser():
     p = _cli.Parser(
         prog="nonlinear.py",
         description="Linear vs nonlinear (hydro-pneumatic) twin-accumulator strut: criteria "
-                    "over road classes and steps, the optimum per class, figures.",
-        epilog="Bad arguments give a one-line error and exit code 2.")
+                    "over road classes and steps, the optimum per class, figures.")
     g = p.add_argument_group("roads")
     g.add_argument("--classes", type=str.upper, nargs="+", choices=tuple(ISO8608_GD),
                    default=None, metavar="{A..H}", help="ISO 8608 classes (default A-F)")

@@ -66,7 +66,7 @@ import numpy as np  # noqa: E402
 
 from design.fronts import check_objectives, es_front, ipopt_front, with_goal  # noqa: E402
 from design.optimize import minimize  # noqa: E402
-from design.paper import PI_BOUNDS, TABLE5_BOUNDS, TABLE6, TABLE7, TABLE8  # noqa: E402
+from design.paper import OPTIMA, PI_BOUNDS, PI_GAINS, TABLE5_BOUNDS  # noqa: E402
 from design.problem import StationaryProblem, TimeDomainProblem  # noqa: E402
 from design.scenario import Scenario  # noqa: E402
 from models import ActiveParameters, active_pi, passive, twin  # noqa: E402
@@ -95,8 +95,7 @@ def at_least(low):
 
 def build_parser():
     """The command-line parser."""
-    p = _cli.Parser(prog="pareto.py", description=__doc__.splitlines()[0],
-                    epilog="Bad arguments give a one-line error and exit code 2.")
+    p = _cli.Parser(prog="pareto.py", description=__doc__.splitlines()[0])
     p.add_argument("--model", choices=MODELS, default="twin",
                    help="passive car, twin accumulator, or the active twin with PI skyhook")
     p.add_argument("--vars", nargs="+", metavar="NAME",
@@ -132,11 +131,9 @@ def build_parser():
     return p
 
 
-
-
 def paper_twin():
     """The Table 6 (random road) twin optimum."""
-    return twin().defaults.replace(**{k: float(v[1]) for k, v in TABLE6.items()})
+    return twin().defaults.replace(**OPTIMA["random"])
 
 
 def setup(args):
@@ -147,12 +144,11 @@ def setup(args):
     elif args.model == "twin":
         model, params = twin(), twin().defaults
         designs = {"table3": params, "table6": paper_twin(),
-                   "table7": params.replace(**{k: float(v[1]) for k, v in TABLE7.items()})}
+                   "table7": params.replace(**OPTIMA["step"])}
     else:
         model = active_pi("skyhook") if args.evaluator == "stationary" else active_pi()
         params = ActiveParameters.from_twin(paper_twin())
-        designs = {"table8_random": params.replace(kp=float(TABLE8["kp"][1]),
-                                                   ki=float(TABLE8["ki"][1]))}
+        designs = {"table8_random": params.replace(**PI_GAINS["random"])}
     variables = tuple(args.vars or DEFAULT_VARS[args.model])
     unknown = [v for v in variables if v not in model.parameters]
     if unknown:
