@@ -41,6 +41,7 @@ its response grows), and ``inf`` criteria in
 :meth:`~MultipleShooting.run_batch`.
 """
 
+import functools
 import os
 from dataclasses import dataclass
 
@@ -652,13 +653,16 @@ class MultipleShooting:
         keys = names if needed is not None else None
         result = []
         for i in range(k):
-            crit = out[i] if stable[i] else dict.fromkeys(self._all_names(), np.inf)
+            crit = out[i] if stable[i] else dict.fromkeys(self._all_names, np.inf)
             if keys is not None:
                 crit = {name: (0.0 if stable[i] else 1.0) if name == "unstable" else crit[name]
                         for name in keys}
             result.append(crit)
         return result
 
+    @functools.cached_property
     def _all_names(self):
-        return criteria_from_accumulators(np.ones(len(self.q_names)), np.ones(len(self.qmax_names)),
-                                          self.model.outputs).keys()
+        """Every criterion name, in the order of :mod:`design.criteria` (once)."""
+        return tuple(criteria_from_accumulators(np.ones(len(self.q_names)),
+                                                np.ones(len(self.qmax_names)),
+                                                self.model.outputs))
