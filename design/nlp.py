@@ -120,7 +120,8 @@ def _finish(problem, solver, sol, x_of, t0, max_gap=0.0, fscale=1.0, cscale=(), 
     for c, lg, sc in zip(problem.constraints, lam_g, cscale):
         mult[c.label] = float(lg) * fscale / sc
         sens[c.label] = max(float(lg), 0.0) * fscale / sc
-    for v, side in problem.active_bounds(x).items():
+    active = problem.active_bounds(x)
+    for v, side in active.items():
         j = problem.variables.index(v)
         lo, hi = problem.bounds[j]
         label = f"{v} >= {lo:g}" if side == "lower" else f"{v} <= {hi:g}"
@@ -131,7 +132,7 @@ def _finish(problem, solver, sol, x_of, t0, max_gap=0.0, fscale=1.0, cscale=(), 
                      success=bool(stats.get("success", False)),
                      message=str(stats.get("return_status", "")),
                      seconds=time.perf_counter() - t0,
-                     active_bounds=problem.active_bounds(x), max_gap=max_gap,
+                     active_bounds=active, max_gap=max_gap,
                      sensitivities=sens, multipliers=mult)
 
 

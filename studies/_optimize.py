@@ -430,9 +430,9 @@ class TwinStudy(Study):
         row["objective"], row["max_violation"] = float(at["objective"]), float(at["max_violation"])
         for c in self.full.constraints:
             row.setdefault(f"multiplier[{c.label}]", math.nan)
-        if self.stationary_full is not None:
+        if self.stationary_full is not None and "cost_stationary" not in row:
             x = np.array([row[v] for v in VARIABLES], float)
-            row.setdefault("cost_stationary", float(self.stationary_full(x[None, :])[0]))
+            row["cost_stationary"] = float(self.stationary_full(x[None, :])[0])
         return row
 
     def evaluate(self, x, method):
