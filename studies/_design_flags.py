@@ -30,6 +30,12 @@ import math
 
 from design.problem import Constraint, check_bounds
 
+WIDE_BOUNDS = {"c1": (300.0, 5000.0), "k1": (5000.0, 80000.0), "c2": (300.0, 5000.0),
+               "k2": (5000.0, 80000.0)}
+"""The wide box of the strut (dampers N s/m, springs N/m) of the fronts and
+co-design studies: within Table 5 the comfort and road-holding optima both sit
+on its soft corner (c = 900, k = 15000), and the front is one point."""
+
 __all__ = ["add", "bound", "constraint", "problem_kwargs", "bounds_from", "describe"]
 
 

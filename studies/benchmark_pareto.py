@@ -25,6 +25,7 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 import _cli  # noqa: E402
+import _design_flags  # noqa: E402
 import casadi as ca  # noqa: E402
 import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
@@ -37,8 +38,6 @@ from models import passive, twin  # noqa: E402
 from models.road import RandomRoad  # noqa: E402
 
 TWIN_VARS = ("c1", "k1", "c2", "k2")
-TWIN_BOUNDS = {"c1": (300.0, 5000.0), "k1": (5000.0, 80000.0),
-               "c2": (300.0, 5000.0), "k2": (5000.0, 80000.0)}
 PASSIVE_BOUNDS = {"c1": (50.0, 3000.0), "k1": (10.0, 40000.0)}
 
 
@@ -83,10 +82,10 @@ def run(args):
 
     # ---- twin: IPOPT front, warm versus cold ----
     objectives = ("acc_wk_rms", "dtl_rms")
-    m = twin()
-    ip, t_warm = timed(lambda: stationary_front(m, road, TWIN_VARS, TWIN_BOUNDS, objectives,
+    m, box = twin(), _design_flags.WIDE_BOUNDS
+    ip, t_warm = timed(lambda: stationary_front(m, road, TWIN_VARS, box, objectives,
                                                 points=points))
-    cold, t_cold = timed(lambda: stationary_front(m, road, TWIN_VARS, TWIN_BOUNDS, objectives,
+    cold, t_cold = timed(lambda: stationary_front(m, road, TWIN_VARS, box, objectives,
                                                   points=points, warm_start=False))
     record("ipopt", "twin, cold starts (peer)", t_cold,
            note=f"{int(cold['success'].sum())}/{len(cold)} solved, "
@@ -97,7 +96,7 @@ def run(args):
 
     # ---- twin: evolutionary front versus its bare evaluations ----
     fun = stationary_objectives(m, road, TWIN_VARS, objectives)
-    B = [TWIN_BOUNDS[v] for v in TWIN_VARS]
+    B = [box[v] for v in TWIN_VARS]
     (res, hist), t_es = timed(lambda: minimize_moes(lambda X: fun(X)[0], B, mu=mu,
                                                     max_generations=generations,
                                                     seed=args.seed))
@@ -160,7 +159,7 @@ def run(args):
     info = {"python": platform.python_version(), "casadi": ca.__version__,
             "numpy": np.__version__, "machine": platform.machine(), "points": points,
             "generations": generations, "population": mu, "seed": args.seed,
-            "twin_bounds": TWIN_BOUNDS, "passive_bounds": PASSIVE_BOUNDS,
+            "twin_bounds": _design_flags.WIDE_BOUNDS, "passive_bounds": PASSIVE_BOUNDS,
             "road": {"class": road.road_class, "speed": road.speed, "f0": road.f0},
             "quick": args.quick}
     (out / "benchmark_pareto_inputs.json").write_text(json.dumps(info, indent=2) + "\n")

@@ -54,6 +54,7 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parent))  # studies/ is not a package
 import _cli  # noqa: E402
 import _design_flags  # noqa: E402
+import _figures  # noqa: E402
 import _report  # noqa: E402
 import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
@@ -65,14 +66,6 @@ from models import ActiveParameters, active_pi, passive, twin  # noqa: E402
 from models.road import ISO8608_GD, RandomRoad  # noqa: E402
 
 VARIABLES = DESIGN_VARIABLES + PI_VARIABLES
-FLOAT = "%.10g"
-
-
-WIDE_BOUNDS = {"c1": (300.0, 5000.0), "k1": (5000.0, 80000.0), "c2": (300.0, 5000.0),
-               "k2": (5000.0, 80000.0)}
-"""Default box of the strut. Within Table 5 both designs sit on its soft corner
-(c = 900, k = 15000) and differ by 0.01 % in cost: the box, not the method,
-decides; ``--bounds`` restores Table 5."""
 
 
 def road_spec(text):
@@ -191,8 +184,12 @@ def run(args, argv):
     roads = args.roads or [("D", 20.0, 0.0), ("D", 20.0, 0.5)]
     if args.quick:
         roads = roads[:1]
+    # the wide strut box: within Table 5 both designs sit on its soft corner (c = 900,
+    # k = 15000) and differ by 0.01 % in cost, the box, not the method, decides;
+    # --bounds restores Table 5
     bounds = _design_flags.bounds_from(args, VARIABLES, ActiveParameters.from_twin(twin().defaults),
-                                       {**TABLE5_BOUNDS, **WIDE_BOUNDS, **PI_BOUNDS})
+                                       {**TABLE5_BOUNDS, **_design_flags.WIDE_BOUNDS,
+                                        **PI_BOUNDS})
     extra = tuple(args.constraints)
     out = _cli.output_dir(args.out)
     inputs = {"study": "codesign.py", "argv": list(argv),
@@ -212,7 +209,7 @@ def run(args, argv):
         timing[f"{cls}:{v:g}:{f0:g}_seconds"] = time.perf_counter() - t
     frame = pd.DataFrame(rows)
     # ---- report ----
-    frame.to_csv(out / "codesign.csv", index=False, float_format=FLOAT)
+    frame.to_csv(out / "codesign.csv", index=False, float_format=_figures.CSV_FLOAT_FORMAT)
     (out / "codesign.md").write_text(markdown(frame, args.objective))
     timing["total_seconds"] = time.perf_counter() - t0
     (out / "codesign_timing.json").write_text(json.dumps(timing, indent=2) + "\n")

@@ -61,6 +61,7 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parent))  # studies/ is not a package
 import _cli  # noqa: E402
 import _design_flags  # noqa: E402
+import _figures  # noqa: E402
 import _report  # noqa: E402
 import numpy as np  # noqa: E402
 
@@ -75,12 +76,7 @@ from models.road import RandomRoad  # noqa: E402
 MODELS = ("passive", "twin", "active")
 DEFAULT_VARS = {"passive": ("c1", "k1"), "twin": ("c1", "k1", "c2", "k2"),
                 "active": ("kp", "ki")}
-WIDE_BOUNDS = {"c1": (300.0, 5000.0), "k1": (5000.0, 80000.0), "c2": (300.0, 5000.0),
-               "k2": (5000.0, 80000.0)}
-"""Default box of the strut: within Table 5 the comfort and road-holding optima
-both sit on its soft corner (c = 900, k = 15000), and the front is one point."""
-DEFAULT_BOUNDS = {**TABLE5_BOUNDS, **WIDE_BOUNDS, **PI_BOUNDS}
-FLOAT = "%.10g"
+DEFAULT_BOUNDS = {**TABLE5_BOUNDS, **_design_flags.WIDE_BOUNDS, **PI_BOUNDS}
 
 
 def at_least(low):
@@ -285,7 +281,7 @@ def run(args, argv):
     names = list(problem.criteria_names)
     keep = (["method", *problem.variables] + names + ["max_violation", "feasible"]
             + [c for c in ("eps", "multiplier") if c in front])
-    front[keep].to_csv(out / f"{stem}.csv", index=False, float_format=FLOAT)
+    front[keep].to_csv(out / f"{stem}.csv", index=False, float_format=_figures.CSV_FLOAT_FORMAT)
 
     # ---- the paper's designs and the weighted-cost optimum ----
     t0 = time.perf_counter()
@@ -309,7 +305,7 @@ def run(args, argv):
     dframe.insert(0, "design", dframe.index)
     dcols = ["design", *problem.variables] + names + ["max_violation", "gap",
                                                      f"gap_{objectives[1]}"]
-    dframe[dcols].to_csv(out / f"{stem}_designs.csv", index=False, float_format=FLOAT)
+    dframe[dcols].to_csv(out / f"{stem}_designs.csv", index=False, float_format=_figures.CSV_FLOAT_FORMAT)
     title = (f"{problem.model.name}: {objectives[0]} vs {objectives[1]} ({args.evaluator}"
              + (f"; {', '.join(c.label for c in problem.constraints)}" if problem.constraints
                 else "") + ")")
