@@ -141,7 +141,7 @@ def benchmark_nonlinear(horizon=20.0, dt=1e-3, generations=50, repeat=5):
     road = RandomRoad("D", 20.0).profile(dt, horizon, np.random.default_rng(1))
     ev = MultipleShooting(model, len(road) - 1, dt, weighting=False)
     t0 = time.perf_counter()
-    ev.kernel, ev.trajectory  # build and compile once
+    ev.kernel  # build and compile once what run_batch evaluates
     build = time.perf_counter() - t0
     p = model.p()
     ours, res = _best(lambda: ev.run_batch(road, p[None, :])[0], repeat)
