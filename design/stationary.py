@@ -180,9 +180,10 @@ class Stationary:
             G = ca.vertcat(-T * sigma, sigma)
             Cz = ca.horzcat(C, ca.mtimes(C, T) + D)
             mask = np.ones(len(mask), bool)
-        P = _lyapunov(Az, W * ca.mtimes(G, G.T))
+        Q = W * ca.mtimes(G, G.T)
+        P = _lyapunov(Az, Q)
         var = ca.diag(ca.mtimes(ca.mtimes(Cz, P), Cz.T))
-        checks = [Az, P, W * ca.mtimes(G, G.T)]
+        checks = [Az, P, Q]
         if self.weighting:  # cross covariance: A P12 + P12 Aw' + S = 0
             var_w, P12, S = _weighted_variance(Az, P, Cz[m.output_index("acc"), :])
             var = ca.vertcat(var, var_w)

@@ -210,11 +210,12 @@ def run(args, argv):
     frame = pd.DataFrame(rows)
     # ---- report ----
     frame.to_csv(out / "codesign.csv", index=False, float_format=_figures.CSV_FLOAT_FORMAT)
-    (out / "codesign.md").write_text(markdown(frame, args.objective))
+    md = markdown(frame, args.objective)
+    (out / "codesign.md").write_text(md)
     timing["total_seconds"] = time.perf_counter() - t0
     (out / "codesign_timing.json").write_text(json.dumps(timing, indent=2) + "\n")
     if not args.quiet:
-        print(markdown(frame, args.objective), end="")
+        print(md, end="")
         bad = frame[~frame["feasible"]]
         for _, r in bad.iterrows():
             print(f"infeasible: {r.design} on {r.road_class} at {r.speed:g} m/s (f0 {r.f0:g} Hz) breaks a "
