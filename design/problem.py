@@ -58,11 +58,18 @@ from .shooting import MultipleShooting
 from .stationary import Stationary
 
 __all__ = ["Problem", "TimeDomainProblem", "StationaryProblem", "MeanProblem",
-           "Constraint", "Symbolic", "check_bounds", "STATUS_COLUMNS"]
+           "Constraint", "Symbolic", "check_bounds", "STATUS_COLUMNS",
+           "is_status_column"]
 
 STATUS_COLUMNS = ("objective", "max_violation", "failure")
 """Columns :meth:`Problem.evaluate` adds after the criteria (with the
 ``violation[...]`` columns of the constraints before ``max_violation``)."""
+
+
+def is_status_column(name):
+    """True for a column :meth:`Problem.evaluate` adds after the criteria
+    (:data:`STATUS_COLUMNS` and the ``violation[...]`` of each constraint)."""
+    return name in STATUS_COLUMNS or name.startswith("violation[")
 
 _FAILURES = (ValueError, RuntimeError, ArithmeticError)
 
@@ -786,9 +793,8 @@ class MeanProblem(Problem):
             out["cost_std"] = costs.std(axis=1)
         out["cost_min"] = costs.min(axis=1)
         out["cost_max"] = costs.max(axis=1)
-        skip = set(self.variables) | {"cost"} | set(STATUS_COLUMNS)
-        shared = [c for c in frames[0].columns if c not in skip
-                  and not c.startswith("violation[")
+        skip = set(self.variables) | {"cost"}
+        shared = [c for c in frames[0].columns if c not in skip and not is_status_column(c)
                   and all(c in f for f in frames[1:])]
         crit = {c: np.column_stack([f[c].to_numpy(float) for f in frames]).mean(axis=1)
                 for c in shared}

@@ -94,7 +94,7 @@ from models.model import Model
 
 from .cost import Weights
 from .paper import DESIGN_VARIABLES, TABLE5_BOUNDS, WEIGHTS
-from .problem import STATUS_COLUMNS, MeanProblem, StationaryProblem, TimeDomainProblem
+from .problem import MeanProblem, StationaryProblem, TimeDomainProblem, is_status_column
 from .scenario import Scenario
 
 __all__ = ["grid", "latin_hypercube", "scenario_grid", "sweep",
@@ -334,7 +334,7 @@ def _evaluate_chunk(spec, X, threads):
     if not spec.stationary:
         pb.threads = threads
     frame = pb.evaluate(np.asarray(X, float))
-    status = [c for c in frame.columns if c in STATUS_COLUMNS or c.startswith("violation[")]
+    status = [c for c in frame.columns if is_status_column(c)]
     return frame.drop(columns=list(spec.variables) + status).astype(float)
 
 
