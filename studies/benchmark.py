@@ -41,22 +41,21 @@ import sys
 import time
 from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-import _cli  # noqa: E402
-import casadi as ca  # noqa: E402
-import numpy as np  # noqa: E402
-import pandas as pd  # noqa: E402
+from design.study import cli
+import casadi as ca
+import numpy as np
+import pandas as pd
 
-from design.criteria import PAPER_CRITERIA, criteria_from_history  # noqa: E402
-from design.jit import compile_library  # noqa: E402
-from design.optimize import minimize  # noqa: E402
-from design.paper import RANDOM, twin_problem  # noqa: E402
-from design.shooting import MultipleShooting  # noqa: E402
-from design.stationary import Stationary  # noqa: E402
-from models import twin  # noqa: E402
-from models.road import RandomRoad  # noqa: E402
-from models.weighting import with_wk  # noqa: E402
+from design.criteria import PAPER_CRITERIA, criteria_from_history
+from design.jit import compile_library
+from design.optimize import minimize
+from design.paper import RANDOM, twin_problem
+from design.shooting import MultipleShooting
+from design.stationary import Stationary
+from models import twin
+from models.road import RandomRoad
+from models.weighting import with_wk
 
 
 def median_time(fn, repeat):
@@ -214,10 +213,10 @@ def cpu_model():
 
 
 def build_parser():
-    parser = _cli.Parser(description=__doc__.splitlines()[0])
-    parser.add_argument("--repeat", type=_cli.positive_int, default=7,
+    parser = cli.Parser(description=__doc__.splitlines()[0])
+    parser.add_argument("--repeat", type=cli.positive_int, default=7,
                         help="timed repetitions per case (the median is reported)")
-    parser.add_argument("--designs", type=_cli.positive_int, default=10000,
+    parser.add_argument("--designs", type=cli.positive_int, default=10000,
                         help="designs of the sweep benchmark")
     parser.add_argument("--quick", action="store_true", help="tiny cases (for the test)")
     parser.add_argument("--out", default="results", help="output folder")
@@ -228,7 +227,7 @@ def build_parser():
 
 
 def main(argv=None):
-    return _cli.run_main(build_parser(), run, argv)
+    return cli.run_main(build_parser(), run, argv)
 
 
 def run(args):

@@ -28,20 +28,19 @@ import sys
 import time
 from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))  # studies/ is not a package
-import _cli  # noqa: E402
-import _report  # noqa: E402
+from design.study import cli
+from design.study import report
 
-import numpy as np  # noqa: E402
-import pandas as pd  # noqa: E402
+import numpy as np
+import pandas as pd
 
-from design.optimize import minimize  # noqa: E402
-from design.problem import TimeDomainProblem  # noqa: E402
-from design.shooting import MultipleShooting  # noqa: E402
-from models import hydropneumatic  # noqa: E402
-from models.hydropneumatic import HYDROPNEUMATIC_BOUNDS  # noqa: E402
-from models.parameters import GRAVITY  # noqa: E402
-from models.road import RandomRoad  # noqa: E402
+from design.optimize import minimize
+from design.problem import TimeDomainProblem
+from design.shooting import MultipleShooting
+from models import hydropneumatic
+from models.hydropneumatic import HYDROPNEUMATIC_BOUNDS
+from models.parameters import GRAVITY
+from models.road import RandomRoad
 
 COMPARED = ("acc_rms", "travel_rms", "dtl_rms", "acc_peak", "travel_peak", "dtl_peak",
             "f_stop_peak", "stop_contact_mean")
@@ -179,10 +178,10 @@ def benchmark_nonlinear(horizon=20.0, dt=1e-3, generations=50, repeat=5):
 
 def main(argv=None):
     """Print the table and write the CSV; return the exit code."""
-    parser = _cli.Parser(prog="benchmark_nonlinear.py",
+    parser = cli.Parser(prog="benchmark_nonlinear.py",
                          description="Time the nonlinear strut against scipy.solve_ivp.")
     parser.add_argument("--out", default="results", metavar="DIR", help="output folder")
-    parser.add_argument("--generations", type=_cli.positive_int, default=50,
+    parser.add_argument("--generations", type=cli.positive_int, default=50,
                         help="ES generations")
     parser.add_argument("--quick", action="store_true",
                         help="tiny cases (1 s road, 2 generations; for the test)")
@@ -190,22 +189,22 @@ def main(argv=None):
     def body(args):
         out = Path(args.out)
         if not out.is_dir():
-            raise _cli.UsageError(f"--out {args.out}: folder does not exist")
+            raise cli.UsageError(f"--out {args.out}: folder does not exist")
         try:
             import scipy  # noqa: F401
         except ImportError:
-            raise _cli.UsageError("the peer needs scipy: pip install '.[test]'") from None
+            raise cli.UsageError("the peer needs scipy: pip install '.[test]'") from None
         rows = (benchmark_nonlinear(horizon=1.0, generations=2, repeat=1) if args.quick
                 else benchmark_nonlinear(generations=args.generations))
         frame = pd.DataFrame(rows)
         frame.to_csv(out / "benchmark_nonlinear.csv", index=False, float_format="%.6g")
-        body_ = [[r["case"], _report.fmt(r["seconds"], 4), _report.fmt(r["ratio"], 4), r["note"]]
+        body_ = [[r["case"], report.fmt(r["seconds"], 4), report.fmt(r["ratio"], 4), r["note"]]
                  for r in rows]
-        print(_report.format_table(body_, ["case", "seconds", "ratio", "note"], "lrrl"))
+        print(report.format_table(body_, ["case", "seconds", "ratio", "note"], "lrrl"))
         print(f"\nwrote {out / 'benchmark_nonlinear.csv'}")
         return 0
 
-    return _cli.run_main(parser, body, argv)
+    return cli.run_main(parser, body, argv)
 
 
 if __name__ == "__main__":

@@ -22,32 +22,31 @@ import sys
 import time
 from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-import _cli  # noqa: E402
-import _design_flags  # noqa: E402
-import casadi as ca  # noqa: E402
-import numpy as np  # noqa: E402
-import pandas as pd  # noqa: E402
+from design.study import cli
+from design.study import design_flags
+import casadi as ca
+import numpy as np
+import pandas as pd
 
-from design.closed_form import (front_distance, front_end, front_slope, pareto_set,  # noqa: E402
+from design.closed_form import (front_distance, front_end, front_slope, pareto_set,
                                 road_intensity)
-from design.moes import minimize_moes  # noqa: E402
-from design.pareto import hypervolume, stationary_front, stationary_objectives  # noqa: E402
-from models import passive, twin  # noqa: E402
-from models.road import RandomRoad  # noqa: E402
+from design.moes import minimize_moes
+from design.pareto import hypervolume, stationary_front, stationary_objectives
+from models import passive, twin
+from models.road import RandomRoad
 
 TWIN_VARS = ("c1", "k1", "c2", "k2")
 PASSIVE_BOUNDS = {"c1": (50.0, 3000.0), "k1": (10.0, 40000.0)}
 
 
 def build_parser():
-    parser = _cli.Parser(description=__doc__.splitlines()[0])
-    parser.add_argument("--points", type=_cli.positive_int, default=30,
+    parser = cli.Parser(description=__doc__.splitlines()[0])
+    parser.add_argument("--points", type=cli.positive_int, default=30,
                         help="points of the IPOPT fronts")
-    parser.add_argument("--generations", type=_cli.positive_int, default=100,
+    parser.add_argument("--generations", type=cli.positive_int, default=100,
                         help="generations of the evolutionary fronts")
-    parser.add_argument("--population", type=_cli.positive_int, default=40,
+    parser.add_argument("--population", type=cli.positive_int, default=40,
                         help="population of the evolutionary fronts")
     parser.add_argument("--seed", type=int, default=1, help="seed of the evolutionary runs")
     parser.add_argument("--quick", action="store_true", help="tiny cases (smoke test)")
@@ -56,7 +55,7 @@ def build_parser():
 
 
 def main(argv=None):
-    return _cli.run_main(build_parser(), run, argv)
+    return cli.run_main(build_parser(), run, argv)
 
 
 def timed(fn):
@@ -82,7 +81,7 @@ def run(args):
 
     # ---- twin: IPOPT front, warm versus cold ----
     objectives = ("acc_wk_rms", "dtl_rms")
-    m, box = twin(), _design_flags.WIDE_BOUNDS
+    m, box = twin(), design_flags.WIDE_BOUNDS
     ip, t_warm = timed(lambda: stationary_front(m, road, TWIN_VARS, box, objectives,
                                                 points=points))
     cold, t_cold = timed(lambda: stationary_front(m, road, TWIN_VARS, box, objectives,
@@ -159,7 +158,7 @@ def run(args):
     info = {"python": platform.python_version(), "casadi": ca.__version__,
             "numpy": np.__version__, "machine": platform.machine(), "points": points,
             "generations": generations, "population": mu, "seed": args.seed,
-            "twin_bounds": _design_flags.WIDE_BOUNDS, "passive_bounds": PASSIVE_BOUNDS,
+            "twin_bounds": design_flags.WIDE_BOUNDS, "passive_bounds": PASSIVE_BOUNDS,
             "road": {"class": road.road_class, "speed": road.speed, "f0": road.f0},
             "quick": args.quick}
     (out / "benchmark_pareto_inputs.json").write_text(json.dumps(info, indent=2) + "\n")

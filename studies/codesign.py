@@ -51,19 +51,21 @@ import sys
 import time
 from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))  # studies/ is not a package
-import _cli  # noqa: E402
-import _design_flags  # noqa: E402
-import _figures  # noqa: E402
-import _report  # noqa: E402
-import numpy as np  # noqa: E402
-import pandas as pd  # noqa: E402
+from design.study import cli
+from design.study import design_flags
+from design.study import figures
+from design.study import report
+import numpy as np
+import pandas as pd
 
-from design.optimize import minimize  # noqa: E402
-from design.paper import DESIGN_VARIABLES, PI_BOUNDS, PI_VARIABLES, TABLE5_BOUNDS  # noqa: E402
-from design.problem import Constraint, StationaryProblem  # noqa: E402
-from models import ActiveParameters, active_pi, passive, twin  # noqa: E402
-from models.road import ISO8608_GD, RandomRoad  # noqa: E402
+from design.optimize import minimize
+from design.paper import DESIGN_VARIABLES, PI_BOUNDS, PI_VARIABLES, TABLE5_BOUNDS
+from design.problem import Constraint, StationaryProblem
+from models import ActiveParameters, active_pi, passive, twin
+from models.road import ISO8608_GD, RandomRoad
+
+RESULTS = Path(__file__).resolve().parents[1] / "results"
+"""The default output folder, ``results/`` of the project."""
 
 VARIABLES = DESIGN_VARIABLES + PI_VARIABLES
 
@@ -75,26 +77,26 @@ def road_spec(text):
     if len(parts) not in (2, 3) or cls not in ISO8608_GD:
         raise argparse.ArgumentTypeError(f"expected CLASS:SPEED[:F0] with CLASS in A..H, "
                                          f"got {text!r}")
-    v = _cli.positive_float(parts[1])
-    f0 = _cli.nonnegative_float(parts[2]) if len(parts) == 3 else 0.0
+    v = cli.positive_float(parts[1])
+    f0 = cli.nonnegative_float(parts[2]) if len(parts) == 3 else 0.0
     return cls, v, f0
 
 
 def build_parser():
     """The command-line parser."""
-    p = _cli.Parser(prog="codesign.py", description=__doc__.splitlines()[0])
+    p = cli.Parser(prog="codesign.py", description=__doc__.splitlines()[0])
     p.add_argument("--road", type=road_spec, action="append", dest="roads",
                    metavar="CLASS:SPEED[:F0]",
                    help="random road(s): ISO 8608 class, speed m/s, road filter corner Hz "
                         "(default D:20 and D:20:0.5; with f0 = 0 the normalised cost of a "
                         "linear car is the same on every class and speed)")
-    p.add_argument("--sws-rms", type=_cli.positive_float, metavar="M",
+    p.add_argument("--sws-rms", type=cli.positive_float, metavar="M",
                    help="travel limit, m (default: the Table 3 passive car's on each road)")
-    p.add_argument("--fa-rms", type=_cli.positive_float, metavar="N",
+    p.add_argument("--fa-rms", type=cli.positive_float, metavar="N",
                    help="actuator-force limit, N (default: the sequential design's on each road)")
-    p.add_argument("--sag", type=_cli.positive_float, metavar="M",
+    p.add_argument("--sag", type=cli.positive_float, metavar="M",
                    help="static-sag limit, m (default: the Table 3 twin's, 0.3924 m)")
-    _design_flags.add(p)
+    design_flags.add(p)
     p.add_argument("--out", default="results", help="output folder")
     p.add_argument("--quick", action="store_true", help="one road (smoke test)")
     p.add_argument("--quiet", action="store_true", help="no report on stdout")
@@ -187,19 +189,19 @@ def run(args, argv):
     # the wide strut box: within Table 5 both designs sit on its soft corner (c = 900,
     # k = 15000) and differ by 0.01 % in cost, the box, not the method, decides;
     # --bounds restores Table 5
-    bounds = _design_flags.bounds_from(args, VARIABLES, ActiveParameters.from_twin(twin().defaults),
-                                       {**TABLE5_BOUNDS, **_design_flags.WIDE_BOUNDS,
+    bounds = design_flags.bounds_from(args, VARIABLES, ActiveParameters.from_twin(twin().defaults),
+                                       {**TABLE5_BOUNDS, **design_flags.WIDE_BOUNDS,
                                         **PI_BOUNDS})
     extra = tuple(args.constraints)
-    out = _cli.output_dir(args.out)
+    out = cli.output_dir(args.out, RESULTS)
     inputs = {"study": "codesign.py", "argv": list(argv),
               "roads": [{"class": c, "speed": v, "f0": f0} for c, v, f0 in roads],
               "bounds": {v: list(b) for v, b in bounds.items()}, "objective": args.objective,
               "constraints": [c.label for c in extra], "sws_rms_limit": args.sws_rms,
               "fa_rms_limit": args.fa_rms, "evaluator": "stationary (Lyapunov), IPOPT",
               "model": "active_pi(skyhook) on the twin accumulator",
-              "versions": _report.versions()}
-    (out / "codesign_inputs.json").write_text(json.dumps(_report.json_ready(inputs), indent=2,
+              "versions": report.versions()}
+    (out / "codesign_inputs.json").write_text(json.dumps(report.json_ready(inputs), indent=2,
                                                          allow_nan=False) + "\n")
     # ---- design ----
     rows, timing = [], {}
@@ -209,7 +211,7 @@ def run(args, argv):
         timing[f"{cls}:{v:g}:{f0:g}_seconds"] = time.perf_counter() - t
     frame = pd.DataFrame(rows)
     # ---- report ----
-    frame.to_csv(out / "codesign.csv", index=False, float_format=_figures.CSV_FLOAT_FORMAT)
+    frame.to_csv(out / "codesign.csv", index=False, float_format=figures.CSV_FLOAT_FORMAT)
     md = markdown(frame, args.objective)
     (out / "codesign.md").write_text(md)
     timing["total_seconds"] = time.perf_counter() - t0
@@ -225,7 +227,7 @@ def run(args, argv):
     return 0
 
 
-main = _cli.entry(build_parser, run)
+main = cli.entry(build_parser, run)
 
 if __name__ == "__main__":
     sys.exit(main())

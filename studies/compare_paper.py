@@ -40,28 +40,27 @@ import time
 from pathlib import Path
 from types import SimpleNamespace
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))  # studies/ is not a package
-import _cli  # noqa: E402
-import _report  # noqa: E402
-import _figures  # noqa: E402
+from design.study import cli
+from design.study import report
+from design.study import figures
 
-import numpy as np  # noqa: E402
-import pandas as pd  # noqa: E402
+import numpy as np
+import pandas as pd
 
-from design.cost import Weights, weighted_cost  # noqa: E402
-from design.landscape import slices  # noqa: E402
-from design.quantities import static_stiffness  # noqa: E402
-from design.optimize import ES_DEFAULTS, minimize  # noqa: E402
-from design.paper import (DESIGN_VARIABLES, OPTIMA, PAPER_TABLES, PI_BOUNDS,  # noqa: E402
+from design.cost import Weights, weighted_cost
+from design.landscape import slices
+from design.quantities import static_stiffness
+from design.optimize import ES_DEFAULTS, minimize
+from design.paper import (DESIGN_VARIABLES, OPTIMA, PAPER_TABLES, PI_BOUNDS,
                           PI_GAINS, PI_INITIAL, RANDOM, STEP, TABLE4, TABLE5_BOUNDS,
                           pi_problem, twin_problem)
-from design.scenario import Scenario  # noqa: E402
-from design.shooting import MultipleShooting  # noqa: E402
-from models import ActiveParameters, TwinParameters, active_pi, passive, twin  # noqa: E402
-from models.frequency import eigenvalues, transmissibility  # noqa: E402
-from models.printed import printed_twin, static_and_momentum  # noqa: E402
-from models.road import ISO8608_GD, ISO8608_N0, RandomRoad, iso8608_psd, spatial_psd  # noqa: E402
-from models.weighting import wk_gain  # noqa: E402
+from design.scenario import Scenario
+from design.shooting import MultipleShooting
+from models import ActiveParameters, TwinParameters, active_pi, passive, twin
+from models.frequency import eigenvalues, transmissibility
+from models.printed import printed_twin, static_and_momentum
+from models.road import ISO8608_GD, ISO8608_N0, RandomRoad, iso8608_psd, spatial_psd
+from models.weighting import wk_gain
 
 ROOT = Path(__file__).resolve().parents[1]
 ROADS = ("random", "step")
@@ -94,28 +93,28 @@ FR_OUTPUTS = ("acc", "travel", "dtl")
 
 def g(v, digits=5):
     """A number in ``digits`` significant figures, the report's only float format."""
-    return _report.fmt(float(v), digits)
+    return report.fmt(float(v), digits)
 
 
 def build_parser():
     """The command-line parser."""
-    p = _cli.Parser(
+    p = cli.Parser(
         prog="compare_paper.py",
         description="Optimise the twin accumulator and tune the PI loop on both roads, "
                     "then reproduce the paper's figures and tables and write REPORT.md.")
-    p.add_argument("--seed", type=_cli.nonnegative_int, default=1,
+    p.add_argument("--seed", type=cli.nonnegative_int, default=1,
                    help="seed of the evolution strategy")
-    p.add_argument("--road-seed", type=_cli.nonnegative_int, default=1,
+    p.add_argument("--road-seed", type=cli.nonnegative_int, default=1,
                    help="seed of the random road the designs are optimised on")
-    p.add_argument("--generations", type=_cli.positive_int, default=None,
+    p.add_argument("--generations", type=cli.positive_int, default=None,
                    help=f"ES generations per optimisation (default {ES_DEFAULTS['generations']}; "
                         f"{QUICK_GENERATIONS} with --quick)")
-    p.add_argument("--noise-seeds", type=_cli.positive_int, default=None,
+    p.add_argument("--noise-seeds", type=cli.positive_int, default=None,
                    help="road seeds for the realisation-noise study (default 5; 2 with --quick)")
     p.add_argument("--quick", action="store_true",
                    help=f"short horizons ({QUICK_HORIZON['random']:g} s) and few generations: "
                         "a smoke test")
-    _cli.add_output(p.add_argument_group("output"))
+    cli.add_output(p.add_argument_group("output"))
     return p
 
 
@@ -172,13 +171,13 @@ def _optimise(R):
     for r in ROADS:
         prob = R.twin_prob[r] = twin_problem(R.scen[r])
         res = _es(R, prob)
-        R.twin_row[r], R.twin_hist[r] = _report.result_row(prob, res), res.history
+        R.twin_row[r], R.twin_hist[r] = report.result_row(prob, res), res.history
         R.twin_opt[r] = R.table3.replace(**{v: R.twin_row[r][v] for v in DESIGN_VARIABLES})
         prob = pi_problem(R.scen[r], R.twin_opt[r])
         res = _es(R, prob, PI_X0)
-        R.pi_row[r], R.pi_hist[r] = _report.result_row(prob, res), res.history
-        R.pi_paper_row[r] = _report.design_row(prob, PAPER_PI[r], "paper")
-        R.pi_initial_row[r] = _report.design_row(prob, list(PI_X0), "initial")
+        R.pi_row[r], R.pi_hist[r] = report.result_row(prob, res), res.history
+        R.pi_paper_row[r] = report.design_row(prob, PAPER_PI[r], "paper")
+        R.pi_initial_row[r] = report.design_row(prob, list(PI_X0), "initial")
 
 
 def _simulate(R):
@@ -233,7 +232,7 @@ def _psd_convention(R):
     """Difference (b): our road's PSD over ISO Gd(n) (from Fig. 4b) with both
     noise intensities, and the same road doubled in PSD (x sqrt 2): RMS x sqrt 2,
     J unchanged."""
-    psd = _report.read_csv(R.out / "fig04b_road_psd.csv")
+    psd = report.read_csv(R.out / "fig04b_road_psd.csv")
     band = (psd["n"] >= 0.1) & (psd["n"] <= 2.0)
     R.ratio_half = psd["G_welch"][band] / psd["Gd"][band]
     R.ratio_unit = psd["G_welch_unit_intensity"][band] / psd["Gd"][band]
@@ -251,14 +250,14 @@ def _landscape(R):
         for r in ROADS for through, centre in (
             ("ours", [R.twin_row[r][v] for v in DESIGN_VARIABLES]), ("paper", PAPER_X[r]))],
         ignore_index=True)
-    R.paper_rows = {r: _report.design_row(R.twin_prob[r], PAPER_X[r], "paper") for r in ROADS}
-    R.initial_rows = {r: _report.design_row(R.twin_prob[r], R.twin_prob[r].x0, "initial")
+    R.paper_rows = {r: report.design_row(R.twin_prob[r], PAPER_X[r], "paper") for r in ROADS}
+    R.initial_rows = {r: report.design_row(R.twin_prob[r], R.twin_prob[r].x0, "initial")
                       for r in ROADS}
     R.stat_opt = {}
     for measure in ("acc_wk", "acc"):
         sp = twin_problem(R.scen["random"], stationary=True, weights=Weights(measure=measure))
-        R.stat_opt[measure] = (_report.result_row(sp, minimize(sp, "ipopt"), "ipopt_stationary"),
-                               _report.design_row(sp, PAPER_X["random"], "paper"))
+        R.stat_opt[measure] = (report.result_row(sp, minimize(sp, "ipopt"), "ipopt_stationary"),
+                               report.design_row(sp, PAPER_X["random"], "paper"))
 
 
 def _budget(R):
@@ -305,10 +304,10 @@ def _pi_stationary(R):
     stiffness of the random-road strut, for the skyhook damping ratio."""
     R.k_series = static_stiffness(twin(), twin().p(R.twin_opt["random"]))  # k1 k2 / (k1 + k2)
     prob = pi_problem(R.scen["random"], R.twin_opt["random"], stationary=True)
-    R.pi_stat = {"ours": _report.design_row(prob, [R.pi_row["random"][k] for k in ("kp", "ki")],
+    R.pi_stat = {"ours": report.design_row(prob, [R.pi_row["random"][k] for k in ("kp", "ki")],
                                             "ours"),
-                 "paper": _report.design_row(prob, PAPER_PI["random"], "paper"),
-                 "optimum": _report.result_row(prob, _es(R, prob, PI_X0))}
+                 "paper": report.design_row(prob, PAPER_PI["random"], "paper"),
+                 "optimum": report.result_row(prob, _es(R, prob, PI_X0))}
 
 
 def _write_tables(R):
@@ -317,7 +316,7 @@ def _write_tables(R):
     R.tables = _tables(R) | {"es_budget": R.budget, "road_noise": R.noise}
     files = []
     for name, frame in R.tables.items():
-        frame.to_csv(out / f"{name}.csv", index=False, float_format=_figures.CSV_FLOAT_FORMAT)
+        frame.to_csv(out / f"{name}.csv", index=False, float_format=figures.CSV_FLOAT_FORMAT)
         files.append(out / f"{name}.csv")
     (out / "REPORT.md").write_text(_report_text(R), encoding="utf-8")
     for name, text in R.markdown.items():  # Tables 6-8 also on their own
@@ -327,10 +326,10 @@ def _write_tables(R):
 
 
 def _run(args, argv):
-    out = _cli.output_dir(args.out, default=ROOT / "results")
-    log, seconds, t0 = _cli.progress(args.quiet), {}, time.perf_counter()
+    out = cli.output_dir(args.out, ROOT / "results")
+    log, seconds, t0 = cli.progress(args.quiet), {}, time.perf_counter()
     R, files = _setup(args, out), []
-    for name, compute, figures in (  # each section: its numbers into R, then its figures
+    for name, compute, draw in (  # each section: its numbers into R, then its figures
             ("optimise", _optimise, None), ("simulate", _simulate, None),
             ("paper figures", None, _paper_figures),
             ("frequency responses", _frequency, _fig_freq),
@@ -341,12 +340,12 @@ def _run(args, argv):
         start = time.perf_counter()
         if compute:
             compute(R)
-        if figures:
-            files += figures(R)
+        if draw:
+            files += draw(R)
         seconds[name] = round(time.perf_counter() - start, 3)  # to the timing JSON only
         log(f"compare_paper.py: {name} done ({seconds[name]:.1f} s)")
     total = round(time.perf_counter() - t0, 3)
-    _report.write_timing(out, "compare_paper", total, sections=seconds, quick=R.quick,
+    report.write_timing(out, "compare_paper", total, sections=seconds, quick=R.quick,
                          generations=R.generations)
     print(f"compare_paper.py: wrote {len(files) + 1} files into {out} in {total:.0f} s")
     for r in ROADS:
@@ -368,14 +367,14 @@ def _fig04(R):
     """Fig. 4: the class-D road in time (a) and its PSD against ISO 8608 (b)."""
     road, seed, profile = R.road, R.args.road_seed, R.profiles["random"]
     t = np.arange(profile.size) * DT
-    fig, axes = _figures.new_figure(1, 1, row_height=3.0)
-    _figures.plot_extra(axes[0, 0], t, profile, "road", ls="-", lw=0.8,
+    fig, axes = figures.new_figure(1, 1, row_height=3.0)
+    figures.plot_extra(axes[0, 0], t, profile, "road", ls="-", lw=0.8,
                         label=f"class {road.road_class}, {road.speed:g} m/s, seed {seed}")
-    _figures.finish(axes[0, 0], "time t (s)", "road elevation xo (m)",
+    figures.finish(axes[0, 0], "time t (s)", "road elevation xo (m)",
                     "Fig. 4a: ISO 8608 class-D random road (eq. 10, f0 = 0)")
-    files = _figures.save(fig, R.out / "fig04a_road_profile.png",
+    files = figures.save(fig, R.out / "fig04a_road_profile.png",
                           pd.DataFrame({"t": t, "distance": road.speed * t, "xo": profile}),
-                          float_format=_figures.HISTORY_FLOAT_FORMAT)
+                          float_format=figures.HISTORY_FLOAT_FORMAT)
 
     # The PSD of a long stretch of the same realisation (its first `horizon`
     # seconds are the simulated road: same seed, same leading samples), and of
@@ -389,10 +388,10 @@ def _fig04(R):
     data = pd.DataFrame({"n": n, "f": fq, "G_welch": Gn,
                          "G_welch_unit_intensity": 2.0 * Gn,  # the same samples x sqrt(2)
                          "Gd": gd, "class_lower": gd / 2.0, "class_upper": gd * 2.0})
-    fig, axes = _figures.new_figure(1, 1, row_height=4.0, width=8)
+    fig, axes = figures.new_figure(1, 1, row_height=4.0, width=8)
     ax = axes[0, 0]
     ax.fill_between(n, data["class_lower"], data["class_upper"],
-                    color=_figures.EXTRA["iso"]["color"], alpha=0.15, lw=0,
+                    color=figures.EXTRA["iso"]["color"], alpha=0.15, lw=0,
                     label="class D band (limits 512e-6 .. 2048e-6 m$^3$ at n0)")
     for column, kind, lw, ls, label in (
             ("class_lower", "iso", 0.6, ":", None), ("class_upper", "iso", 0.6, ":", None),
@@ -401,13 +400,13 @@ def _fig04(R):
             ("G_welch", "road", 0.8, "-", f"Welch of our road ({length:g} s), intensity 1/2"),
             ("G_welch_unit_intensity", "reference", 0.6, "--",
              "same road with unit-intensity noise (randn/sqrt(dt))")):
-        ax.loglog(n, data[column], color=_figures.EXTRA[kind]["color"], lw=lw, ls=ls,
+        ax.loglog(n, data[column], color=figures.EXTRA[kind]["color"], lw=lw, ls=ls,
                   label=label)
     ax.axvline(ISO8608_N0, color="0.6", lw=0.5)
     ax.set_xlim(n[0], 10.0)  # above ~10 cycles/m (200 Hz) the 1 kHz sampling aliases
-    _figures.finish(ax, "spatial frequency n (cycles/m)", "displacement PSD G(n) (m$^3$)",
+    figures.finish(ax, "spatial frequency n (cycles/m)", "displacement PSD G(n) (m$^3$)",
                     "Fig. 4b: road PSD against ISO 8608 class D", loc="lower left")
-    return files + _figures.save(fig, R.out / "fig04b_road_psd.png", data)
+    return files + figures.save(fig, R.out / "fig04b_road_psd.png", data)
 
 
 PANELS = {  # output: (y label, title)
@@ -439,7 +438,7 @@ def _wide(h, outputs, **constant):
     for the three systems."""
     data = constant | {"t": h["passive"]["t"].to_numpy(), "xo": h["passive"]["xo"].to_numpy()}
     for o in outputs:
-        for s in _figures.SYSTEMS:
+        for s in figures.SYSTEMS:
             data[f"{o}_{s}"] = h[s][o].to_numpy()
     return pd.DataFrame(data)
 
@@ -456,20 +455,20 @@ def _history_figure(R, name, title, panels, data, row_height=2.2, sharex=True, l
     with the CSV ``data``; ``lw`` is the line width on the random road and on
     the step. One legend above; the time label on every panel or, with a
     shared axis, on the last."""
-    fig, axes = _figures.new_figure(len(panels), 1, row_height=row_height, sharex=sharex,
+    fig, axes = figures.new_figure(len(panels), 1, row_height=row_height, sharex=sharex,
                                     title=title)
     road_lines = []
     for k, (ax, (road, o, subtitle, with_road)) in enumerate(zip(axes[:, 0], panels)):
         h = R.hist[road]
         t = h["passive"]["t"].to_numpy()
-        _figures.plot_systems(ax, t, h, column=o, lw=lw[ROADS.index(road)])
+        figures.plot_systems(ax, t, h, column=o, lw=lw[ROADS.index(road)])
         if with_road:
-            road_lines += _figures.plot_extra(ax, t, h["passive"]["xo"], "road", lw=0.8)
-        _figures.finish(ax, "time t (s)" if k == len(panels) - 1 or not sharex else None,
+            road_lines += figures.plot_extra(ax, t, h["passive"]["xo"], "road", lw=0.8)
+        figures.finish(ax, "time t (s)" if k == len(panels) - 1 or not sharex else None,
                         PANELS[o][0], subtitle, legend=False)
-    _figures.legend_above(fig, _figures.system_handles() + road_lines[:1])
-    return _figures.save(fig, R.out / f"{name}.png", data,
-                         float_format=_figures.HISTORY_FLOAT_FORMAT)
+    figures.legend_above(fig, figures.system_handles() + road_lines[:1])
+    return figures.save(fig, R.out / f"{name}.png", data,
+                         float_format=figures.HISTORY_FLOAT_FORMAT)
 
 
 def _panels(R, name, title, road, outputs, csv_outputs=None, road_on=()):
@@ -482,20 +481,20 @@ def _panels(R, name, title, road, outputs, csv_outputs=None, road_on=()):
 def _fig14(R):
     """Fig. 14: RMS bars of the criteria and the normalised cost, both roads."""
     items = CRITERIA + (("J", "J (normalised cost)", "-"),)
-    fig, axes = _figures.new_figure(2, len(items), width=14, row_height=2.8,
+    fig, axes = figures.new_figure(2, len(items), width=14, row_height=2.8,
                                     title="Fig. 14: RMS values over (top) the random road, "
                                           "(bottom) the step")
     rows = []
     for i, r in enumerate(ROADS):
         for j, (key, label, unit) in enumerate(items):
             vals = {s: (R.cost[r][s] if key == "J" else R.crit[r][s][key])
-                    for s in _figures.SYSTEMS}
-            _figures.bars(axes[i, j], vals,
-                          f"{label} ({_figures.unit(unit)})" if unit != "-" else label,
+                    for s in figures.SYSTEMS}
+            figures.bars(axes[i, j], vals,
+                          f"{label} ({figures.unit(unit)})" if unit != "-" else label,
                           title=f"{r}: {label}")
             rows.append({"road": r, "criterion": key, "unit": unit, **vals})
-    _figures.legend_above(fig, _figures.system_handles(kind="patch"))
-    return _figures.save(fig, R.out / "fig14_rms.png", pd.DataFrame(rows))
+    figures.legend_above(fig, figures.system_handles(kind="patch"))
+    return figures.save(fig, R.out / "fig14_rms.png", pd.DataFrame(rows))
 
 
 FR_LABELS = {"acc": "body acceleration / road\n|xs''/xo| (1/s$^2$)",
@@ -507,33 +506,33 @@ FR_LABELS = {"acc": "body acceleration / road\n|xs''/xo| (1/s$^2$)",
 def _fig_freq(R):
     """Transmissibility per unit road height, three systems (and the skyhook), with |Wk|."""
     f, fr = R.f, R.fr
-    fig, axes = _figures.new_figure(3, 1, width=8, row_height=2.8, sharex=True,
+    fig, axes = figures.new_figure(3, 1, width=8, row_height=2.8, sharex=True,
                                     title="Transmissibility per unit road height "
                                           "(random-road designs)")
     data = {"f": f, "wk_gain": wk_gain(f)}
     for k, (ax, o) in enumerate(zip(axes[:, 0], FR_OUTPUTS)):
-        _figures.plot_systems(ax, f, fr, column=o, lw=1.2)
-        _figures.plot_extra(ax, f, fr["skyhook"][o], "skyhook", lw=1.2)
+        figures.plot_systems(ax, f, fr, column=o, lw=1.2)
+        figures.plot_extra(ax, f, fr["skyhook"][o], "skyhook", lw=1.2)
         ax.set_xscale("log")
         ax.set_yscale("log")
         if o == "acc":
             ax2 = ax.twinx()
-            ref = _figures.EXTRA["reference"]
+            ref = figures.EXTRA["reference"]
             ax2.semilogx(f, data["wk_gain"], color=ref["color"], ls=ref["ls"], lw=1.0,
                          label="ISO 2631-1 |Wk| (right axis)")
             ax2.set_ylabel("|Wk| (-)")
             ax2.set_ylim(0, 1.2)
             ax2.legend(loc="lower right", fontsize="small")
-        _figures.finish(ax, "frequency f (Hz)" if k == 2 else None, FR_LABELS[o],
+        figures.finish(ax, "frequency f (Hz)" if k == 2 else None, FR_LABELS[o],
                         legend=(k == 0), loc="upper left")
-        data |= {f"{o}_{s}": fr[s][o] for s in _figures.SYSTEMS + ("skyhook",)}
+        data |= {f"{o}_{s}": fr[s][o] for s in figures.SYSTEMS + ("skyhook",)}
     axes[2, 0].set_xlim(f[0], f[-1])
-    return _figures.save(fig, R.out / "freq_response.png", pd.DataFrame(data))
+    return figures.save(fig, R.out / "freq_response.png", pd.DataFrame(data))
 
 
 def _fig_landscape(R):
     """Difference (c): our cost along each design variable through both optima."""
-    fig, axes = _figures.new_figure(2, len(DESIGN_VARIABLES), width=14, row_height=2.7,
+    fig, axes = figures.new_figure(2, len(DESIGN_VARIABLES), width=14, row_height=2.7,
                                     title="Our cost J along each design variable, through our "
                                           "optimum and through the paper's")
     ls = R.landscape
@@ -541,21 +540,21 @@ def _fig_landscape(R):
         for j, v in enumerate(DESIGN_VARIABLES):
             ax = axes[i, j]
             for through, colour, style, marker, label, row in (
-                    ("ours", _figures.COLOURS["twin"], "-", "o", "through our optimum",
+                    ("ours", figures.COLOURS["twin"], "-", "o", "through our optimum",
                      R.twin_row[r]),
-                    ("paper", _figures.EXTRA["paper"]["color"], "--", "s",
+                    ("paper", figures.EXTRA["paper"]["color"], "--", "s",
                      "through the paper's optimum", R.paper_rows[r])):
                 d = ls[(ls.road == r) & (ls.through == through) & (ls.variable == v)]
                 ax.plot(d["value"], d["cost"], color=colour, ls=style, marker=".", label=label)
                 ax.plot([row[v]], [row["cost"]], marker=marker, color=colour, ms=7, ls="none")
-            _figures.finish(ax, f"{v} ({_report.UNITS[v]})", "cost J (-)" if j == 0 else None,
+            figures.finish(ax, f"{v} ({report.UNITS[v]})", "cost J (-)" if j == 0 else None,
                             f"{r} road", legend=(i == 0 and j == 0))
-    return _figures.save(fig, R.out / "cost_landscape.png", ls)
+    return figures.save(fig, R.out / "cost_landscape.png", ls)
 
 
 def _fig_es(R):
     """Difference (d): the best cost so far of every ES run against its generation."""
-    fig, axes = _figures.new_figure(1, 2, width=11, row_height=3.2,
+    fig, axes = figures.new_figure(1, 2, width=11, row_height=3.2,
                                     title="ES convergence: best cost so far")
     columns, frames = ["generation", "nfev", "best", "best_so_far"], []
     for ax, label, hists, system, title in (
@@ -563,24 +562,24 @@ def _fig_es(R):
             (axes[0, 1], "PI", R.pi_hist, "active", "PI gains (kp, ki)")):
         for r, ls in (("random", "-"), ("step", "--")):
             h = hists[r]
-            ax.plot(h["generation"], h["best_so_far"], color=_figures.COLOURS[system], ls=ls,
+            ax.plot(h["generation"], h["best_so_far"], color=figures.COLOURS[system], ls=ls,
                     marker=".", label=f"{r} road")
             frames.append(h[columns].assign(problem=label, road=r))
         for b in BUDGETS:
             ax.axvline(b, color="0.7", lw=0.5)
-        _figures.finish(ax, "generation (24 evaluations each)", "best cost J (-)", title)
+        figures.finish(ax, "generation (24 evaluations each)", "best cost J (-)", title)
     data = pd.concat(frames, ignore_index=True)[["problem", "road"] + columns]
-    return _figures.save(fig, R.out / "es_convergence.png", data)
+    return figures.save(fig, R.out / "es_convergence.png", data)
 
 
 def _fig_printed(R):
     """Difference (a): eigenvalues of the network and the printed equations
     (Table 3), and their body displacement on the step."""
-    markers = {"network (ours)": ("o", _figures.COLOURS["twin"]),
-               "printed eq. (3)-(5)": ("x", _figures.EXTRA["paper"]["color"]),
+    markers = {"network (ours)": ("o", figures.COLOURS["twin"]),
+               "printed eq. (3)-(5)": ("x", figures.EXTRA["paper"]["color"]),
                "printed eq. (6)-(8), Fa = 0": ("+", "#b8860b"),
-               "passive": ("s", _figures.COLOURS["passive"])}
-    fig, axes = _figures.new_figure(1, 1, width=9.5, row_height=4.0,
+               "passive": ("s", figures.COLOURS["passive"])}
+    fig, axes = figures.new_figure(1, 1, width=9.5, row_height=4.0,
                                     title="Eigenvalues, Table 3 parameters: the network "
                                           "against the printed equations")
     ax = axes[0, 0]
@@ -589,28 +588,28 @@ def _fig_printed(R):
         ax.plot(lam.real, lam.imag, marker=m, color=c, ls="none", ms=8, mfc="none", label=mname)
     ax.axvline(0, color="k", lw=0.8)
     ax.axvspan(0, ax.get_xlim()[1], color="#e0531f", alpha=0.07, lw=0, label="unstable half-plane")
-    _figures.finish(ax, "real part (1/s)", "imaginary part (rad/s)", legend=False)
+    figures.finish(ax, "real part (1/s)", "imaginary part (rad/s)", legend=False)
     ax.legend(loc="upper left", bbox_to_anchor=(1.02, 1.0), fontsize="small")
     rows = [{"design": d, "model": m, "re": float(z.real), "im": float(z.imag)}
             for (d, m), lam in R.eig.items() for z in lam]
-    files = _figures.save(fig, R.out / "printed_eigenvalues.png", pd.DataFrame(rows))
+    files = figures.save(fig, R.out / "printed_eigenvalues.png", pd.DataFrame(rows))
 
     t = R.h_printed["t"].to_numpy()
     xo = R.profiles["step"][:t.size]
-    fig, axes = _figures.new_figure(1, 1, width=8, row_height=3.6,
+    fig, axes = figures.new_figure(1, 1, width=8, row_height=3.6,
                                     title="Body displacement on the step, Table 3 parameters")
     ax = axes[0, 0]
-    ax.semilogy(t, np.abs(R.h_twin_t3["xs"]), color=_figures.COLOURS["twin"], lw=1.2,
+    ax.semilogy(t, np.abs(R.h_twin_t3["xs"]), color=figures.COLOURS["twin"], lw=1.2,
                 label="network (ours), Table 3")
-    ax.semilogy(t, np.abs(R.h_printed["xs"]), color=_figures.EXTRA["paper"]["color"], lw=1.2,
+    ax.semilogy(t, np.abs(R.h_printed["xs"]), color=figures.EXTRA["paper"]["color"], lw=1.2,
                 ls="--", label="printed eq. (3)-(5), Table 3")
-    _figures.plot_extra(ax, t, xo, "road")
+    figures.plot_extra(ax, t, xo, "road")
     ax.set_ylim(1e-4, None)
-    _figures.finish(ax, "time t (s)", "|body displacement xs| (m)", loc="upper left")
+    figures.finish(ax, "time t (s)", "|body displacement xs| (m)", loc="upper left")
     data = pd.DataFrame({"t": t, "xo": xo, "xs_network": R.h_twin_t3["xs"],
                          "xs_printed_3_5": R.h_printed["xs"]})
-    return files + _figures.save(fig, R.out / "printed_step.png", data,
-                                 float_format=_figures.HISTORY_FLOAT_FORMAT)
+    return files + figures.save(fig, R.out / "printed_step.png", data,
+                                 float_format=figures.HISTORY_FLOAT_FORMAT)
 
 
 # ---------------------------------------------------------------- tables
@@ -620,7 +619,7 @@ def _tables(R):
     nan = math.nan
     rows = []
     for r in ROADS:
-        for s in _figures.SYSTEMS:
+        for s in figures.SYSTEMS:
             c = R.crit[r][s]
             rows.append({"road": r, "system": s, **{k: c[k] for k, _, _ in CRITERIA},
                          "J": R.cost[r][s], "fa_rms": c.get("fa_rms", 0.0),
@@ -633,7 +632,7 @@ def _tables(R):
     stationary = R.noise["stationary"]  # ours, paper, Table 3, ...
     for r, name in (("random", "table6_random"), ("step", "table7_step")):
         table = PAPER_TABLES[name]
-        rows = [(v, _report.UNITS[v], float(table[v][0]), float(table[v][1]), R.twin_row[r][v],
+        rows = [(v, report.UNITS[v], float(table[v][0]), float(table[v][1]), R.twin_row[r][v],
                  *TABLE5_BOUNDS[v]) for v in DESIGN_VARIABLES]
         rows.append(("J (our evaluator)", "-", R.initial_rows[r]["cost"], R.paper_rows[r]["cost"],
                      R.twin_row[r]["cost"], nan, nan))  # the J rows: no range
@@ -643,7 +642,7 @@ def _tables(R):
                                                    "paper_optimal", "our_optimal", "lower",
                                                    "upper"])
     t8, ours, paper, start = PAPER_TABLES["table8_pi"], R.pi_row, R.pi_paper_row, R.pi_initial_row
-    rows = [(v, _report.UNITS[v], *(float(x) for x in t8[v][:3]), ours["random"][v],
+    rows = [(v, report.UNITS[v], *(float(x) for x in t8[v][:3]), ours["random"][v],
              ours["step"][v]) for v in ("kp", "ki")] + [
         ("J (our evaluator)", "-", nan, paper["random"]["cost"], paper["step"]["cost"],
          ours["random"]["cost"], ours["step"]["cost"]),
@@ -664,7 +663,7 @@ def _num(key, digits=5):
 def _md(frame, columns):
     """``frame`` as a Markdown table; ``columns`` are ``(header, cell)`` pairs,
     ``cell`` a column name (its value as is) or a function of the row."""
-    return _report.md_table([h for h, _ in columns], [
+    return report.md_table([h for h, _ in columns], [
         [cell(row) if callable(cell) else row[cell] for _, cell in columns]
         for _, row in frame.iterrows()])
 
@@ -756,10 +755,10 @@ def _printed_notes(R):
     ours = max(max(lam.real) for (d, m), lam in eig.items() if m == "network (ours)")
     span = f"{g(min(printed), 4)} .. {g(max(printed), 4)} 1/s"
     return dict(
-        eigenvalue_table=_report.md_table(
+        eigenvalue_table=report.md_table(
             ["parameters", "model", "eigenvalues", "max real part"],
             [[d, m, _eig_text(lam), g(max(lam.real), 4)] for (d, m), lam in eig.items()]),
-        statics_table=_report.md_table(
+        statics_table=report.md_table(
             ["parameters", "model", "static stiffness (N/m)", "residual d/d(xs, xu, x3) (N/m)"],
             [[d, m, "undefined (k1 = k2: x3 drops out of eq. 4)" if k is None else g(k),
               ", ".join(g(x, 4) for x in res)] for (d, m), (k, res) in R.statics.items()]),
@@ -802,7 +801,7 @@ def _landscape_notes(R):
             "no single-variable move on the slice grid lowers J below the paper's optimum."))
     k2_low = TABLE5_BOUNDS["k2"][0]
     return dict(
-        landscape_table=_report.md_table(
+        landscape_table=report.md_table(
             ["road", "J, our optimum", "J, paper optimum", "paper worse by", "our active bounds",
              f"minimum of each slice through the paper optimum ({R.n_slice} points)"], rows),
         slice_bullets="\n".join(bullets),
@@ -871,14 +870,14 @@ def _pi_notes(R):
                  f"{TABLE4['sws']:g}, and trade travel for body acceleration (the skyhook "
                  "holds the body still and lets the wheel move under it).")
     return dict(
-        skyhook_table=_report.md_table(
+        skyhook_table=report.md_table(
             ["gains", "kp (kg)", "ki = c_sky (N s/m)",
              "skyhook damping ratio on the random-road strut", "J (time domain)",
              "J (stationary, random)"],
             [[label, g(kp), g(ki), g(ki / (2 * math.sqrt(R.k_series * ms)), 3),
               g(row["cost"]) if row else "", g(stat["cost"]) if stat else ""]
              for label, kp, ki, row, stat in gains]),
-        travel_table=_report.md_table(
+        travel_table=report.md_table(
             ["road", "SWS twin (m)", "SWS PI, our gains (m)", "change",
              "SWS PI, paper gains (m)", "change"],
             [[r, g(t), g(a), f"{g(100 * (a / t - 1), 3)} %", g(p),
@@ -886,7 +885,7 @@ def _pi_notes(R):
         travel_note=note)
 
 
-main = _cli.entry(build_parser, _run)
+main = cli.entry(build_parser, _run)
 """``main(argv=None)``: run the command line ``argv``; return the exit code."""
 
 if __name__ == "__main__":

@@ -45,23 +45,22 @@ import sys
 import time
 from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))  # studies/ is not a package
-import _cli  # noqa: E402
-import _report  # noqa: E402
-import _figures  # noqa: E402
+from design.study import cli
+from design.study import report
+from design.study import figures
 
-import numpy as np  # noqa: E402
-import pandas as pd  # noqa: E402
+import numpy as np
+import pandas as pd
 
-from design.cost import Weights  # noqa: E402
-from design.optimize import agreement, minimize  # noqa: E402
-from design.paper import DESIGN_VARIABLES, RANDOM  # noqa: E402
-from design.problem import TimeDomainProblem  # noqa: E402
-from design.shooting import MultipleShooting  # noqa: E402
-from models import hydropneumatic, twin  # noqa: E402
-from models.hydropneumatic import HYDROPNEUMATIC_BOUNDS, require_finite  # noqa: E402
-from models.parameters import GRAVITY  # noqa: E402
-from models.road import ISO8608_GD, RandomRoad, StepRoad  # noqa: E402
+from design.cost import Weights
+from design.optimize import agreement, minimize
+from design.paper import DESIGN_VARIABLES, RANDOM
+from design.problem import TimeDomainProblem
+from design.shooting import MultipleShooting
+from models import hydropneumatic, twin
+from models.hydropneumatic import HYDROPNEUMATIC_BOUNDS, require_finite
+from models.parameters import GRAVITY
+from models.road import ISO8608_GD, RandomRoad, StepRoad
 
 VARIABLES = DESIGN_VARIABLES
 WIDE_LOWER = {"c1": 300.0, "k1": 7500.0, "c2": 300.0, "k2": 7500.0}
@@ -82,48 +81,48 @@ QUICK = {"classes": ["C", "F"], "steps": [0.01, 0.1], "horizon": 1.0, "step_hori
 """--quick: 1 s at 2 ms, two classes, two steps, 3 generations (for the tests)."""
 STEP_TIME = 0.5
 """Time of the step, s."""
-COLOURS = {"linear": _figures.COLOURS["twin"], "nonlinear": "#c0392b"}
+COLOURS = {"linear": figures.COLOURS["twin"], "nonlinear": "#c0392b"}
 
 
 def build_parser():
     """The command-line parser."""
-    p = _cli.Parser(
+    p = cli.Parser(
         prog="nonlinear.py",
         description="Linear vs nonlinear (hydro-pneumatic) twin-accumulator strut: criteria "
                     "over road classes and steps, the optimum per class, figures.")
     g = p.add_argument_group("roads")
     g.add_argument("--classes", type=str.upper, nargs="+", choices=tuple(ISO8608_GD),
                    default=None, metavar="{A..H}", help="ISO 8608 classes (default A-F)")
-    g.add_argument("--speed", type=_cli.positive_float, default=20.0, help="speed, m/s")
-    g.add_argument("--steps", type=_cli.positive_float, nargs="+", default=None,
+    g.add_argument("--speed", type=cli.positive_float, default=20.0, help="speed, m/s")
+    g.add_argument("--steps", type=cli.positive_float, nargs="+", default=None,
                    help="step heights, m (default 0.01 ... 0.1 by 0.01)")
-    g.add_argument("--road-seeds", dest="seeds", type=_cli.positive_int, default=None,
+    g.add_argument("--road-seeds", dest="seeds", type=cli.positive_int, default=None,
                    metavar="K",
                    help="road realisations per class for the optimisation, seeds 1..K "
                         "(default 2)")
     g = p.add_argument_group("evaluation")
-    g.add_argument("--horizon", type=_cli.positive_float, default=None,
+    g.add_argument("--horizon", type=cli.positive_float, default=None,
                    help="simulated time of the class comparison (a), s (default 20)")
-    g.add_argument("--step-horizon", type=_cli.positive_float, default=None,
+    g.add_argument("--step-horizon", type=cli.positive_float, default=None,
                    help="simulated time of the steps, s (default 5; step at 0.5 s)")
-    g.add_argument("--opt-horizon", type=_cli.positive_float, default=None,
+    g.add_argument("--opt-horizon", type=cli.positive_float, default=None,
                    help="simulated time per road in the optimisation (b), s (default 5)")
-    g.add_argument("--dt", type=_cli.positive_float, default=None,
+    g.add_argument("--dt", type=cli.positive_float, default=None,
                    help="road sample time, s (default 1e-3)")
     g = p.add_argument_group("optimisers")
-    g.add_argument("--generations", type=_cli.positive_int, default=None,
+    g.add_argument("--generations", type=cli.positive_int, default=None,
                    help="ES generations (default 30)")
-    g.add_argument("--mu", type=_cli.positive_int, default=None, help="ES parents (default 4)")
-    g.add_argument("--lam", type=_cli.positive_int, default=None,
+    g.add_argument("--mu", type=cli.positive_int, default=None, help="ES parents (default 4)")
+    g.add_argument("--lam", type=cli.positive_int, default=None,
                    help="ES offspring (default 24)")
-    g.add_argument("--seed", dest="es_seed", type=_cli.nonnegative_int, default=1,
+    g.add_argument("--seed", dest="es_seed", type=cli.nonnegative_int, default=1,
                    help="seed of the ES")
     g.add_argument("--ipopt-classes", type=str.upper, nargs="+", default=None,
                    metavar="{A..H|NONE}",
                    help="classes with an IPOPT cross-check (default D F; NONE: skip)")
-    g.add_argument("--N", type=_cli.positive_int, default=None,
+    g.add_argument("--N", type=cli.positive_int, default=None,
                    help="shooting intervals of the IPOPT NLP (default 10)")
-    g.add_argument("--ipopt-iter", type=_cli.positive_int, default=None,
+    g.add_argument("--ipopt-iter", type=cli.positive_int, default=None,
                    help="IPOPT iteration limit (default 50)")
     g.add_argument("--box", choices=tuple(BOXES), default="table5",
                    help="design box of (b): table5, or wide (c >= 300 N s/m, k >= 7500 N/m; "
@@ -139,7 +138,7 @@ def build_parser():
 
 def main(argv=None):
     """Run the command line ``argv`` (default ``sys.argv[1:]``); return the exit code."""
-    return _cli.run_main(build_parser(), _run, argv)
+    return cli.run_main(build_parser(), _run, argv)
 
 
 @contextlib.contextmanager
@@ -173,20 +172,20 @@ def _settings(args):
     s["steps"] = sorted(set(s["steps"]))
     bad = [c for c in s["ipopt_classes"] if c not in s["classes"]]
     if bad:
-        raise _cli.UsageError(f"--ipopt-classes {' '.join(bad)}: not among the classes "
+        raise cli.UsageError(f"--ipopt-classes {' '.join(bad)}: not among the classes "
                               f"{' '.join(s['classes'])} (or give NONE)")
     if not s["mu"] < s["lam"]:
-        raise _cli.UsageError(f"--mu {s['mu']} --lam {s['lam']}: the ES needs lam > mu")
+        raise cli.UsageError(f"--mu {s['mu']} --lam {s['lam']}: the ES needs lam > mu")
     for k in ("horizon", "step_horizon", "opt_horizon"):
         n = s[k] / s["dt"]
         if abs(n - round(n)) > 1e-9 * n or round(n) < 2:
-            raise _cli.UsageError(f"--{k.replace('_', '-')} {s[k]:g}: it must be a multiple "
+            raise cli.UsageError(f"--{k.replace('_', '-')} {s[k]:g}: it must be a multiple "
                                   f"of dt = {s['dt']:g} s (at least 2 samples)")
     if not STEP_TIME < s["step_horizon"]:
-        raise _cli.UsageError(f"--step-horizon {s['step_horizon']:g}: the step is at "
+        raise cli.UsageError(f"--step-horizon {s['step_horizon']:g}: the step is at "
                               f"{STEP_TIME:g} s, the horizon must be longer")
     if s["opt_horizon"] / s["dt"] % s["N"]:
-        raise _cli.UsageError(f"--N {s['N']}: it must divide the "
+        raise cli.UsageError(f"--N {s['N']}: it must divide the "
                               f"{round(s['opt_horizon'] / s['dt'])} samples of --opt-horizon")
     return s
 
@@ -233,7 +232,7 @@ def _run(args):
         if args.out == build_parser().get_default("out"):
             out.mkdir(parents=True)
         else:
-            raise _cli.UsageError(f"--out {args.out}: folder does not exist")
+            raise cli.UsageError(f"--out {args.out}: folder does not exist")
     with _no_jit(args.quick):
         return _study(args, s, out)
 
@@ -284,13 +283,13 @@ def _study(args, s, out):
 
     base = s["classes"][len(s["classes"]) // 2]  # any class: the linear cost is invariant
     lin_problem = problem(lin, base)
-    lin_row = _report.result_row(lin_problem, minimize(lin_problem, "es", **es))
+    lin_row = report.result_row(lin_problem, minimize(lin_problem, "es", **es))
     x_lin = np.array([lin_row[v] for v in VARIABLES])
     _log(args, f"(b) linear optimum (class {base}): cost {lin_row['cost']:.5f}")
     rows = []
     for c in s["classes"]:
         prob = problem(nl, c, s["N"])
-        row = _report.result_row(prob, minimize(prob, "es", **es))
+        row = report.result_row(prob, minimize(prob, "es", **es))
         x = np.array([row[v] for v in VARIABLES])
         extra = {"road_class": c, "cost_linear_optimum": float(prob(x_lin[None, :])[0]),
                  "linear_cost_of_linear_optimum": float(problem(lin, c)(x_lin[None, :])[0])}
@@ -298,7 +297,7 @@ def _study(args, s, out):
         _log(args, f"(b) class {c}: ES cost {row['cost']:.5f} ({row['seconds']:.0f} s), "
                    f"linear optimum {extra['cost_linear_optimum']:.5f}")
         if c in s["ipopt_classes"]:
-            ip = _report.result_row(prob, minimize(prob, "ipopt", x0=x, max_iter=s["ipopt_iter"]))
+            ip = report.result_row(prob, minimize(prob, "ipopt", x0=x, max_iter=s["ipopt_iter"]))
             agree = agreement(prob, row, ip)
             rows.append({**ip, **extra, "agree": agree["agree"], "verdict": agree["verdict"]})
             _log(args, f"(b) class {c}: IPOPT cost {ip['cost']:.5f} ({ip['seconds']:.0f} s): "
@@ -329,7 +328,7 @@ def _study(args, s, out):
 
     # ---- report ----
     paths = {k: out / f"{stem}_{k}.csv" for k in ("classes", "steps", "optima")}
-    fmt = _figures.CSV_FLOAT_FORMAT
+    fmt = figures.CSV_FLOAT_FORMAT
     classes.to_csv(paths["classes"], index=False, float_format=fmt)
     steps.to_csv(paths["steps"], index=False, float_format=fmt)
     optima.to_csv(paths["optima"], index=False, float_format=fmt,
@@ -340,30 +339,30 @@ def _study(args, s, out):
               "weights": weights.__dict__, "parameters": P.as_dict(),
               "linear_optimum_class": base, "quick": args.quick,
               "files": sorted(f.name for f in files + list(paths.values()))}
-    (out / f"{stem}.json").write_text(json.dumps(_report.json_ready(
+    (out / f"{stem}.json").write_text(json.dumps(report.json_ready(
         {"inputs": inputs, "findings": findings}), indent=2, allow_nan=False) + "\n")
     timing["optimiser_seconds"] = {f"{r.method}_{r.road_class}": r.seconds
                                    for r in optima.itertuples()}
     timing["total"] = sum(v for v in timing.values() if isinstance(v, float))
-    (out / f"{stem}_timing.json").write_text(json.dumps(_report.json_ready(timing), indent=2)
+    (out / f"{stem}_timing.json").write_text(json.dumps(report.json_ready(timing), indent=2)
                                                + "\n")
 
     print(f"linear vs nonlinear twin accumulator, {speed:g} m/s; (a) {s['horizon']:g} s, "
           f"(b) {len(seeds)} road(s) x {s['opt_horizon']:g} s, ES ({s['mu']}, {s['lam']}) x "
           f"{s['generations']}; dt {dt:g} s; {timing['total']:.0f} s")
     print()
-    body = [[r.road_class, r.model] + [_report.fmt(getattr(r, k), 4) for k in
+    body = [[r.road_class, r.model] + [report.fmt(getattr(r, k), 4) for k in
                                        ("acc_wk_rms", "dtl_rms", "sws_rms", "travel_peak")]
             + [f"{r.lift_off_fraction:.3%}", f"{r.stop_fraction:.3%}", str(r.stop_contacts)]
             for r in classes.itertuples()]
-    print(_report.format_table(body, ["class", "model", "acc_wk_rms", "dtl_rms", "sws_rms",
+    print(report.format_table(body, ["class", "model", "acc_wk_rms", "dtl_rms", "sws_rms",
                                    "travel_peak", "lift-off", "on stop", "contacts"], "ll"
                             + "r" * 7))
     print()
-    body = [[r.road_class, r.method] + [_report.fmt(getattr(r, v), 5) for v in VARIABLES]
-            + [_report.fmt(r.cost, 5), _report.fmt(r.cost_linear_optimum, 5)]
+    body = [[r.road_class, r.method] + [report.fmt(getattr(r, v), 5) for v in VARIABLES]
+            + [report.fmt(r.cost, 5), report.fmt(r.cost_linear_optimum, 5)]
             for r in optima.itertuples()]
-    print(_report.format_table(body, ["class", "method", *VARIABLES, "cost",
+    print(report.format_table(body, ["class", "method", *VARIABLES, "cost",
                                    "cost of linear opt."], "ll" + "r" * 6))
     print()
     for line in findings["summary"]:
@@ -423,7 +422,7 @@ def _findings(classes, steps, optima, lin_row):
 # ---------------------------------------------------------------- figures
 
 def _plot_criteria(classes, steps, png):
-    fig, axes = _figures.new_figure(2, 2, width=10, row_height=3.2,
+    fig, axes = figures.new_figure(2, 2, width=10, row_height=3.2,
                                     title="nonlinear / linear twin accumulator at Table 3")
     data = []
     for frame, key, xlabel, ax_r, ax_l in (
@@ -450,11 +449,11 @@ def _plot_criteria(classes, steps, png):
         if key == "road_class":
             for ax in (ax_r, ax_l):
                 ax.set_xticks(x, list(w.index))
-        _figures.finish(ax_r, xlabel, "nonlinear / linear")
-        _figures.finish(ax_l, xlabel, "time fraction (%)")
-    _figures.save(fig, png)
+        figures.finish(ax_r, xlabel, "nonlinear / linear")
+        figures.finish(ax_l, xlabel, "time fraction (%)")
+    figures.save(fig, png)
     pd.concat(data).to_csv(png.with_suffix(".csv"), index=False,
-                           float_format=_figures.CSV_FLOAT_FORMAT)
+                           float_format=figures.CSV_FLOAT_FORMAT)
     return [png, png.with_suffix(".csv")]
 
 
@@ -466,7 +465,7 @@ def _gas_force(P, i, d):
 
 
 def _plot_force_travel(P, esrows, png):
-    fig, axes = _figures.new_figure(1, 2, width=10, row_height=3.6,
+    fig, axes = figures.new_figure(1, 2, width=10, row_height=3.6,
                                     title="gas springs: force vs compression (polytropic, "
                                           f"n = {P.n:g})")
     axes = axes[0]
@@ -487,9 +486,9 @@ def _plot_force_travel(P, esrows, png):
                 cols[f"Table_3_linear_spring{i}_N"] = lin
         ax.axhline(P.ms * GRAVITY / 1e3, color="0.7", lw=0.6)
         ax.set_ylim(0, 4 * P.ms * GRAVITY / 1e3)
-        _figures.finish(ax, f"compression of gas spring {i} (m)", "force (kN)",
+        figures.finish(ax, f"compression of gas spring {i} (m)", "force (kN)",
                         loc="upper left")
-    _figures.save(fig, png, pd.DataFrame(cols))
+    figures.save(fig, png, pd.DataFrame(cols))
     return [png, png.with_suffix(".csv")]
 
 
@@ -498,7 +497,7 @@ def _plot_history(hist, c, P, png, dt, span=5.0):
     hl, hn = hist["linear"].iloc[:k], hist["nonlinear"].iloc[:k]
     t = hn["t"].to_numpy()
     L = P.static_tire_load
-    fig, axes = _figures.new_figure(4, 1, width=9, row_height=2.2, sharex=True,
+    fig, axes = figures.new_figure(4, 1, width=9, row_height=2.2, sharex=True,
                                     title=f"class {c} road, Table 3 design: linear vs nonlinear")
     axes = axes[:, 0]
     panels = [("road height xo (m)", hn["xo"], None),
@@ -507,11 +506,11 @@ def _plot_history(hist, c, P, png, dt, span=5.0):
               ("tire force (N)", hl["dtl"] + L, hn["contact_force"])]
     for ax, (label, a, b) in zip(axes, panels):
         if b is None:
-            ax.plot(t, a, color=_figures.EXTRA["road"]["color"], lw=0.8)
+            ax.plot(t, a, color=figures.EXTRA["road"]["color"], lw=0.8)
         else:
             ax.plot(t, a, color=COLOURS["linear"], lw=0.7, label="linear twin")
             ax.plot(t, b, color=COLOURS["nonlinear"], lw=0.7, label="hydro-pneumatic")
-        _figures.finish(ax, None, label, legend=b is not None, loc="upper right")
+        figures.finish(ax, None, label, legend=b is not None, loc="upper right")
     for lim in (P.travel_compression, P.travel_rebound):
         axes[2].axhline(lim, color="0.4", ls=":", lw=0.8)
     axes[3].axhline(0.0, color="0.4", ls=":", lw=0.8)
@@ -523,12 +522,12 @@ def _plot_history(hist, c, P, png, dt, span=5.0):
                          "tire_force_linear": (hl["dtl"] + L).to_numpy(),
                          "tire_force_nonlinear": hn["contact_force"].to_numpy(),
                          "f_stop_nonlinear": hn["f_stop"].to_numpy()})
-    _figures.save(fig, png, data, float_format=_figures.HISTORY_FLOAT_FORMAT)
+    figures.save(fig, png, data, float_format=figures.HISTORY_FLOAT_FORMAT)
     return [png, png.with_suffix(".csv")]
 
 
 def _plot_optimum(optima, lin_row, box, png):
-    fig, axes = _figures.new_figure(1, 2, width=10, row_height=3.6,
+    fig, axes = figures.new_figure(1, 2, width=10, row_height=3.6,
                                     title="optimal strut vs road class (ES; IPOPT open markers)")
     axes = axes[0]
     es = optima[optima.method == "es"]
@@ -543,16 +542,16 @@ def _plot_optimum(optima, lin_row, box, png):
         axes[0].plot(xi, ip[f"s_{v}"], m, mfc="none", ms=10, color=line.get_color())
     axes[0].set_xticks(x, order)
     axes[0].set_ylim(-0.05, 1.05)
-    _figures.finish(axes[0], "ISO 8608 class", "design in the box (0 lower, 1 upper)\n"
+    figures.finish(axes[0], "ISO 8608 class", "design in the box (0 lower, 1 upper)\n"
                     "dashed: linear optimum", loc="best")
     axes[1].plot(x, es.cost, "o-", color=COLOURS["nonlinear"], label="nonlinear optimum")
     axes[1].plot(x, es.cost_linear_optimum, "s--", color=COLOURS["linear"],
                  label="linear optimum on the nonlinear strut")
     axes[1].set_xticks(x, order)
-    _figures.finish(axes[1], "ISO 8608 class", "normalised cost J")
+    figures.finish(axes[1], "ISO 8608 class", "normalised cost J")
     cols = ["road_class", "method", *VARIABLES, *[f"s_{v}" for v in VARIABLES], "cost",
             "cost_linear_optimum", *[f"linear_{v}" for v in VARIABLES]]
-    _figures.save(fig, png, optima[cols])
+    figures.save(fig, png, optima[cols])
     return [png, png.with_suffix(".csv")]
 
 

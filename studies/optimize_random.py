@@ -56,22 +56,24 @@ Bad arguments give a one-line error on stderr and exit code 2.
 import sys
 from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))  # studies/ is not a package
-import _cli  # noqa: E402
-import _optimize  # noqa: E402
+from design.study import cli, crosscheck
 
-from design.scenario import Scenario  # noqa: E402
-from models.road import RandomRoad  # noqa: E402
+from design.scenario import Scenario
+from models.road import RandomRoad
+
+RESULTS = Path(__file__).resolve().parents[1] / "results"
+"""The default output folder, ``results/`` of the project."""
+
 
 def add_road(group):
     """The road's flags: the ISO 8608 road and its realisations."""
-    _cli.add_random_road(group)
-    group.add_argument("--road-seeds", type=_cli.positive_int, default=1, metavar="K",
+    cli.add_random_road(group)
+    group.add_argument("--road-seeds", type=cli.positive_int, default=1, metavar="K",
                        help="road realisations, seeds 1..K; the cost is their mean")
 
 
 def setup(args, settings):
-    """The road: ``(scenario, scenario_text, info, title)`` (:func:`_optimize.run`)."""
+    """The road: ``(scenario, scenario_text, info, title)`` (:func:`crosscheck.run`)."""
     # The road realisations: the simulated cost is their mean (common random numbers).
     road = RandomRoad(road_class=args.road_class, speed=args.speed, f0=args.f0)
     seeds = tuple(range(1, args.road_seeds + 1))
@@ -90,10 +92,10 @@ def setup(args, settings):
     return scenario, scenario_text, info, title
 
 
-main, build_parser = _optimize.entry(
+main, build_parser = crosscheck.entry(
     "random", "Optimise the twin-accumulator suspension on an ISO 8608 random road (paper "
     "Table 6) with the evolution strategy, cross-checked by IPOPT.",
-    "random road (ISO 8608, paper eq. 10)", add_road, setup)
+    "random road (ISO 8608, paper eq. 10)", add_road, setup, RESULTS)
 """``main(argv=None)``: run the command line ``argv``; return the exit code."""
 
 if __name__ == "__main__":

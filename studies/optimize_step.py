@@ -32,16 +32,17 @@ Bad arguments give a one-line error on stderr and exit code 2.
 import sys
 from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))  # studies/ is not a package
-import _cli  # noqa: E402
-import _optimize  # noqa: E402
+from design.study import cli, crosscheck
 
-from design.scenario import Scenario  # noqa: E402
-from models.road import StepRoad  # noqa: E402
+from design.scenario import Scenario
+from models.road import StepRoad
+
+RESULTS = Path(__file__).resolve().parents[1] / "results"
+"""The default output folder, ``results/`` of the project."""
 
 
 def setup(args, settings):
-    """The road: ``(scenario, scenario_text, info, title)`` (:func:`_optimize.run`)."""
+    """The road: ``(scenario, scenario_text, info, title)`` (:func:`crosscheck.run`)."""
     road = StepRoad(height=args.height, time=args.step_time)
     scenario = Scenario("step", horizon=settings["horizon"], dt=settings["dt"],
                         height=road.height, step_time=road.time)
@@ -56,10 +57,10 @@ def setup(args, settings):
     return scenario, scenario_text, info, title
 
 
-main, build_parser = _optimize.entry(
+main, build_parser = crosscheck.entry(
     "step", "Optimise the twin-accumulator suspension for a road step (paper Table 7) with "
     "the evolution strategy, cross-checked by IPOPT.", "step road (paper Fig. 5)",
-    _cli.add_step_road, setup)
+    cli.add_step_road, setup, RESULTS)
 """``main(argv=None)``: run the command line ``argv``; return the exit code."""
 
 if __name__ == "__main__":

@@ -58,31 +58,33 @@ import sys
 import time
 from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))  # studies/ is not a package
-import _cli  # noqa: E402
-import _design_flags  # noqa: E402
-import _figures  # noqa: E402
-import _report  # noqa: E402
-import numpy as np  # noqa: E402
+from design.study import cli
+from design.study import design_flags
+from design.study import figures
+from design.study import report
+import numpy as np
 
-from design.fronts import check_objectives, es_front, ipopt_front, with_goal  # noqa: E402
-from design.optimize import minimize  # noqa: E402
-from design.paper import OPTIMA, PI_BOUNDS, PI_GAINS, TABLE5_BOUNDS  # noqa: E402
-from design.problem import StationaryProblem, TimeDomainProblem  # noqa: E402
-from design.scenario import Scenario  # noqa: E402
-from models import ActiveParameters, active_pi, passive, twin  # noqa: E402
-from models.road import RandomRoad  # noqa: E402
+from design.fronts import check_objectives, es_front, ipopt_front, with_goal
+from design.optimize import minimize
+from design.paper import OPTIMA, PI_BOUNDS, PI_GAINS, TABLE5_BOUNDS
+from design.problem import StationaryProblem, TimeDomainProblem
+from design.scenario import Scenario
+from models import ActiveParameters, active_pi, passive, twin
+from models.road import RandomRoad
+
+RESULTS = Path(__file__).resolve().parents[1] / "results"
+"""The default output folder, ``results/`` of the project."""
 
 MODELS = ("passive", "twin", "active")
 DEFAULT_VARS = {"passive": ("c1", "k1"), "twin": ("c1", "k1", "c2", "k2"),
                 "active": ("kp", "ki")}
-DEFAULT_BOUNDS = {**TABLE5_BOUNDS, **_design_flags.WIDE_BOUNDS, **PI_BOUNDS}
+DEFAULT_BOUNDS = {**TABLE5_BOUNDS, **design_flags.WIDE_BOUNDS, **PI_BOUNDS}
 
 
 def at_least(low):
     """An argparse type: an integer >= `low`."""
     def check(text):
-        value = _cli.positive_int(text)
+        value = cli.positive_int(text)
         if value < low:
             raise argparse.ArgumentTypeError(f"must be an integer >= {low}, got {text!r}")
         return value
@@ -91,7 +93,7 @@ def at_least(low):
 
 def build_parser():
     """The command-line parser."""
-    p = _cli.Parser(prog="pareto.py", description=__doc__.splitlines()[0])
+    p = cli.Parser(prog="pareto.py", description=__doc__.splitlines()[0])
     p.add_argument("--model", choices=MODELS, default="twin",
                    help="passive car, twin accumulator, or the active twin with PI skyhook")
     p.add_argument("--vars", nargs="+", metavar="NAME",
@@ -101,7 +103,7 @@ def build_parser():
                         "the PI bounds for kp, ki")
     p.add_argument("--objectives", nargs="+", metavar="NAME",
                    default=["acc_wk_rms", "dtl_rms"], help="two or three criteria to minimise")
-    _design_flags.add(p)
+    design_flags.add(p)
     p.add_argument("--evaluator", choices=("stationary", "time"), default="stationary",
                    help="exact stationary criteria, or simulations on a road realisation")
     p.add_argument("--method", choices=("ipopt", "es", "both"), default="both")
@@ -109,16 +111,16 @@ def build_parser():
                    help="points of the IPOPT front (default 30, --quick 5)")
     p.add_argument("--population", type=at_least(4), default=None,
                    help="population of the evolutionary front (default 40, --quick 12)")
-    p.add_argument("--generations", type=_cli.positive_int, default=None,
+    p.add_argument("--generations", type=cli.positive_int, default=None,
                    help="generations of the evolutionary front (default 100, --quick 8)")
     p.add_argument("--seed", type=int, default=1, help="seed of the evolutionary front")
     g = p.add_argument_group("random road (ISO 8608, paper eq. 10)")
-    _cli.add_random_road(g)
-    g.add_argument("--horizon", type=_cli.positive_float, default=5.0,
+    cli.add_random_road(g)
+    g.add_argument("--horizon", type=cli.positive_float, default=5.0,
                    help="simulated horizon, s (time evaluator)")
-    g.add_argument("--dt", type=_cli.positive_float, default=2e-3,
+    g.add_argument("--dt", type=cli.positive_float, default=2e-3,
                    help="sample time, s (time evaluator)")
-    g.add_argument("--shooting", type=_cli.positive_int, default=10,
+    g.add_argument("--shooting", type=cli.positive_int, default=10,
                    help="multiple-shooting intervals (time evaluator)")
     p.add_argument("--out", default="results", help="output folder")
     p.add_argument("--quick", action="store_true",
@@ -148,9 +150,9 @@ def setup(args):
     variables = tuple(args.vars or DEFAULT_VARS[args.model])
     unknown = [v for v in variables if v not in model.parameters]
     if unknown:
-        raise _cli.UsageError(f"--vars {' '.join(unknown)}: not parameters of the {args.model} "
+        raise cli.UsageError(f"--vars {' '.join(unknown)}: not parameters of the {args.model} "
                               f"model: choose from {', '.join(model.parameters)}")
-    kw = _design_flags.problem_kwargs(args, variables, params, DEFAULT_BOUNDS)
+    kw = design_flags.problem_kwargs(args, variables, params, DEFAULT_BOUNDS)
     road = RandomRoad(args.road_class, args.speed, f0=args.f0)
     if args.evaluator == "stationary":
         problem = StationaryProblem(model, road, variables=variables, params=params,
@@ -185,7 +187,7 @@ def gap(front, objectives, row, swap=False):
 def label(name):
     """An axis label: the criterion and its unit."""
     from design.design_criteria import UNITS
-    unit = _report.MEANING.get(name, (UNITS.get(name, ""),))[0]
+    unit = report.MEANING.get(name, (UNITS.get(name, ""),))[0]
     return f"{name} ({unit})" if unit and unit != "-" else name
 
 
@@ -234,10 +236,10 @@ def run(args, argv):
     problem, paper_designs, kw = setup(args)
     objectives = check_objectives(problem, args.objectives)
     if args.method != "es" and args.evaluator == "time" and len(objectives) == 3:
-        raise _cli.UsageError("three objectives in the time domain: use --method es")
+        raise cli.UsageError("three objectives in the time domain: use --method es")
     colour = objectives[2] if len(objectives) == 3 else (
         "sws_rms" if "sws_rms" not in objectives else "cost")
-    out = _cli.output_dir(args.out)
+    out = cli.output_dir(args.out, RESULTS)
     stem = f"pareto_{args.model}"
     inputs = {"study": "pareto.py", "argv": list(argv), "model": args.model,
               "model_name": problem.model.name, "variables": list(problem.variables),
@@ -250,10 +252,10 @@ def run(args, argv):
                                           "f0": args.f0},
               "params": problem.params.as_dict(), "weights": problem.weights.__dict__
               if hasattr(problem.weights, "__dict__") else str(problem.weights),
-              "versions": _report.versions()}
+              "versions": report.versions()}
     if args.evaluator == "time":
         inputs.update(horizon=args.horizon, dt=args.dt, shooting=args.shooting, road_seed=1)
-    (out / f"{stem}_inputs.json").write_text(json.dumps(_report.json_ready(inputs), indent=2,
+    (out / f"{stem}_inputs.json").write_text(json.dumps(report.json_ready(inputs), indent=2,
                                                         allow_nan=False) + "\n")
 
     # ---- fronts ----
@@ -276,12 +278,12 @@ def run(args, argv):
     front = pd.concat([f.sort_values(objectives[0], kind="stable") for f in frames],
                       ignore_index=True)
     if not front["feasible"].any():
-        raise _cli.UsageError(f"infeasible: no design meets {', '.join(c.label for c in problem.constraints)}; "
+        raise cli.UsageError(f"infeasible: no design meets {', '.join(c.label for c in problem.constraints)}; "
                               f"the smallest violation found is {front['max_violation'].min():.6g}")
     names = list(problem.criteria_names)
     keep = (["method", *problem.variables] + names + ["max_violation", "feasible"]
             + [c for c in ("eps", "multiplier") if c in front])
-    front[keep].to_csv(out / f"{stem}.csv", index=False, float_format=_figures.CSV_FLOAT_FORMAT)
+    front[keep].to_csv(out / f"{stem}.csv", index=False, float_format=figures.CSV_FLOAT_FORMAT)
 
     # ---- the paper's designs and the weighted-cost optimum ----
     t0 = time.perf_counter()
@@ -305,7 +307,7 @@ def run(args, argv):
     dframe.insert(0, "design", dframe.index)
     dcols = ["design", *problem.variables] + names + ["max_violation", "gap",
                                                      f"gap_{objectives[1]}"]
-    dframe[dcols].to_csv(out / f"{stem}_designs.csv", index=False, float_format=_figures.CSV_FLOAT_FORMAT)
+    dframe[dcols].to_csv(out / f"{stem}_designs.csv", index=False, float_format=figures.CSV_FLOAT_FORMAT)
     title = (f"{problem.model.name}: {objectives[0]} vs {objectives[1]} ({args.evaluator}"
              + (f"; {', '.join(c.label for c in problem.constraints)}" if problem.constraints
                 else "") + ")")
@@ -323,17 +325,17 @@ def run(args, argv):
                   f"{objectives[1]} {f[objectives[1]].min():.6g} .. "
                   f"{f[objectives[1]].max():.6g}")
         pct = lambda g: "nan" if not math.isfinite(g) else f"{100 * g:.2f} %"  # noqa: E731
-        rows = [[n, _report.fmt(r[objectives[0]]), _report.fmt(r[objectives[1]]),
-                 _report.fmt(r["cost"]), pct(r["gap"]), pct(r[f"gap_{objectives[1]}"])]
+        rows = [[n, report.fmt(r[objectives[0]]), report.fmt(r[objectives[1]]),
+                 report.fmt(r["cost"]), pct(r["gap"]), pct(r[f"gap_{objectives[1]}"])]
                 for n, r in dframe.set_index("design").iterrows()]
-        print(_report.format_table(rows, ["design", objectives[0], objectives[1], "cost",
+        print(report.format_table(rows, ["design", objectives[0], objectives[1], "cost",
                                        f"{objectives[0]} gap", f"{objectives[1]} gap"]))
         print(f"wrote {out / stem}.csv, _designs.csv, .png, _inputs.json, _timing.json "
               f"({timing['total_seconds']:.1f} s)")
     return 0
 
 
-main = _cli.entry(build_parser, run)
+main = cli.entry(build_parser, run)
 
 if __name__ == "__main__":
     sys.exit(main())

@@ -49,21 +49,23 @@ import sys
 import time
 from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))  # studies/ is not a package
-import _cli  # noqa: E402
-import _report  # noqa: E402
+from design.study import cli
+from design.study import report
 
-import numpy as np  # noqa: E402
-import pandas as pd  # noqa: E402
+import numpy as np
+import pandas as pd
 
-from design.cost import Weights  # noqa: E402
-from design.optimize import ES_DEFAULTS, agreement, minimize  # noqa: E402
-from design.paper import DESIGN_VARIABLES, RANDOM, TABLE5_BOUNDS  # noqa: E402
-from design.problem import StationaryProblem  # noqa: E402
-from design.scenario import Scenario, road_series  # noqa: E402
-from design.sweep import robust_cost, robust_problem, sweep  # noqa: E402
-from models import twin  # noqa: E402
-from models.road import ISO8608_GD  # noqa: E402
+from design.cost import Weights
+from design.optimize import ES_DEFAULTS, agreement, minimize
+from design.paper import DESIGN_VARIABLES, RANDOM, TABLE5_BOUNDS
+from design.problem import StationaryProblem
+from design.scenario import Scenario, road_series
+from design.sweep import robust_cost, robust_problem, sweep
+from models import twin
+from models.road import ISO8608_GD
+
+RESULTS = Path(__file__).resolve().parents[1] / "results"
+"""The default output folder, ``results/`` of the project."""
 
 VARIABLES = list(DESIGN_VARIABLES)
 BOUNDS = np.array([TABLE5_BOUNDS[v] for v in VARIABLES])
@@ -81,7 +83,7 @@ VALIDATION_SEED0 = 1000
 
 def build_parser():
     """The command-line parser."""
-    p = _cli.Parser(
+    p = cli.Parser(
         prog="robust_design.py",
         description="Move the ES optimum of the twin-accumulator design with speed, road "
                     "class and the number of road seeds; compare with the stationary optimum.")
@@ -89,34 +91,34 @@ def build_parser():
     g.add_argument("--class", dest="road_class", choices=tuple(ISO8608_GD), type=str.upper,
                    default=RANDOM.road_class, metavar="{A..H}",
                    help="ISO 8608 class of the base road")
-    g.add_argument("--speed", type=_cli.positive_float, default=RANDOM.speed,
+    g.add_argument("--speed", type=cli.positive_float, default=RANDOM.speed,
                    help="speed of the base road, m/s")
-    g.add_argument("--speeds", type=_cli.positive_float, nargs="+", default=None,
+    g.add_argument("--speeds", type=cli.positive_float, nargs="+", default=None,
                    help="speeds of the speed series, m/s (default 10 20 30)")
     g.add_argument("--classes", type=str.upper, nargs="+", choices=tuple(ISO8608_GD),
                    default=None, metavar="{A..H}", help="classes of the class series "
                                                          "(default C D E)")
-    g.add_argument("--cutoff", type=_cli.nonnegative_float, default=0.011,
+    g.add_argument("--cutoff", type=cli.nonnegative_float, default=0.011,
                    help="spatial corner of the speed_cutoff series, cycles/m "
                         "(f0 = cutoff x speed; 0 skips the series)")
-    g.add_argument("--road-seeds", type=_cli.positive_int, default=None, metavar="K",
+    g.add_argument("--road-seeds", type=cli.positive_int, default=None, metavar="K",
                    help="road seeds per point of the speed and class series (default 4)")
-    g.add_argument("--seed-counts", type=_cli.positive_int, nargs="+", default=None,
+    g.add_argument("--seed-counts", type=cli.positive_int, nargs="+", default=None,
                    help="numbers of seeds of the seeds series (default 1 2 4 8)")
-    g.add_argument("--validation-seeds", type=_cli.nonnegative_int, default=None,
+    g.add_argument("--validation-seeds", type=cli.nonnegative_int, default=None,
                    help="held-out seeds every optimum is evaluated on (default 8; 0: none)")
     g = p.add_argument_group("evaluation and optimiser")
-    g.add_argument("--horizon", type=_cli.positive_float, default=None,
+    g.add_argument("--horizon", type=cli.positive_float, default=None,
                    help="simulated time, s (default 20; 2 with --quick)")
-    g.add_argument("--dt", type=_cli.positive_float, default=None,
+    g.add_argument("--dt", type=cli.positive_float, default=None,
                    help="road sample time, s (default 1e-3; 2e-3 with --quick)")
-    g.add_argument("--generations", type=_cli.positive_int, default=None,
+    g.add_argument("--generations", type=cli.positive_int, default=None,
                    help="ES generations (default 50)")
-    _cli.add_es(g, DEFAULTS["mu"], DEFAULTS["lam"], sigma0=None, quick=QUICK)
-    g.add_argument("--tol", type=_cli.positive_float, default=0.02,
+    cli.add_es(g, DEFAULTS["mu"], DEFAULTS["lam"], sigma0=None, quick=QUICK)
+    g.add_argument("--tol", type=cli.positive_float, default=0.02,
                    help="the optimum has stopped moving when successive optima differ by "
                         "less than this fraction of every bound range")
-    _cli.add_output(p.add_argument_group("output"))
+    cli.add_output(p.add_argument_group("output"))
     p.add_argument("--quick", action="store_true",
                    help="smoke-test settings: 2 s horizon at 2 ms, 6 generations, short series")
     return p
@@ -155,11 +157,11 @@ def _settings(args):
     pick = lambda name: getattr(args, name) if getattr(args, name) is not None else base[name]
     s = {k: pick(k) for k in ("horizon", "dt", "road_seeds", "validation_seeds")}
     s["es"] = {k: pick(k) for k in ("generations", "mu", "lam")} | {"seed": args.seed}
-    _cli.check_es(s["es"]["mu"], s["es"]["lam"])
+    cli.check_es(s["es"]["mu"], s["es"]["lam"])
     s["seed_counts"] = sorted(set(pick("seed_counts")))
     s["speeds"], s["classes"] = (list(dict.fromkeys(pick(k))) for k in ("speeds", "classes"))
-    _cli.samples(s["horizon"], s["dt"])
-    s["out"] = _cli.output_dir(args.out)
+    cli.samples(s["horizon"], s["dt"])
+    s["out"] = cli.output_dir(args.out, RESULTS)
     Scenario(horizon=s["horizon"], dt=s["dt"])  # validates horizon / dt before any work
     s["validation"] = tuple(range(VALIDATION_SEED0 + 1, VALIDATION_SEED0 + s["validation_seeds"]
                                   + 1))
@@ -173,13 +175,13 @@ def _optimise(points, es, weights, log):
     for series, sc in points:
         if sc not in runs:
             problem = robust_problem(sc.per_seed(), weights=weights)
-            row = _report.result_row(problem, minimize(problem, "es", **es))
+            row = report.result_row(problem, minimize(problem, "es", **es))
             spread = problem.evaluate(np.array([[row[n] for n in VARIABLES]])).iloc[0]
             runs[sc] = row, {s: float(spread[s]) for s in ("cost_std", "cost_min", "cost_max")}
             log(f"ES {series:>12}: class {sc.road_class}, {sc.speed:g} m/s, f0 {sc.f0:.3g} Hz, "
                 f"{len(sc.seeds)} seed(s): cost {row['cost']:.5f} in {row['seconds']:.1f} s")
             if not np.isfinite(row["cost"]):
-                raise _cli.StudyError(f"no ES candidate has a finite cost on class "
+                raise cli.StudyError(f"no ES candidate has a finite cost on class "
                                       f"{sc.road_class} at {sc.speed:g} m/s ({row['n_failed']} "
                                       f"of {row['nfev']} failed): the simulations diverge; "
                                       "check --dt")
@@ -194,8 +196,8 @@ def _stationary(roads, es, weights):
     stat, rows = {}, []
     for road in roads:
         sp = StationaryProblem(twin(), Scenario("random", *road), weights=weights)
-        ip = _report.result_row(sp, minimize(sp, "ipopt"), "ipopt_stationary")
-        er = _report.result_row(sp, minimize(sp, "es", **es))
+        ip = report.result_row(sp, minimize(sp, "ipopt"), "ipopt_stationary")
+        er = report.result_row(sp, minimize(sp, "es", **es))
         stat[road] = {"problem": sp, "x": np.array([ip[n] for n in VARIABLES]),
                       "cost": ip["cost"], "agreement": agreement(sp, ip, er)}
         rows += [_row("stationary", method, road, 0, r, cost=r["cost"], cost_stationary=r["cost"])
@@ -236,7 +238,7 @@ def _evaluate(frame, stat, roads, s, weights):
 def _run(args, argv):
     # ---- setup ----
     s = _settings(args)
-    out_dir, log, weights = s["out"], _cli.progress(args.quiet), Weights()
+    out_dir, log, weights = s["out"], cli.progress(args.quiet), Weights()
     csv, png, meta = (out_dir / f"robust_design.{ext}" for ext in ("csv", "png", "json"))
     base = Scenario("random", args.road_class, args.speed, 0.0, horizon=s["horizon"], dt=s["dt"])
     points = road_series(base, s["seed_counts"], s["speeds"], s["classes"], s["road_seeds"],
@@ -261,18 +263,18 @@ def _run(args, argv):
               "horizon": s["horizon"], "dt": s["dt"], "es": s["es"], "tol": args.tol,
               "bounds": TABLE5_BOUNDS, "weights": weights.__dict__, "quick": args.quick,
               "files": {"csv": csv.name, "png": png.name, "json": meta.name}}
-    _report.write_json(meta, {"inputs": inputs, "findings": findings})
-    timing = _report.write_timing(out_dir, "robust_design", seconds)
+    report.write_json(meta, {"inputs": inputs, "findings": findings})
+    timing = report.write_timing(out_dir, "robust_design", seconds)
     es = s["es"]
     print(f"twin-accumulator robust design: base road class {base.road_class}, {base.speed:g} "
           f"m/s; {s['horizon']:g} s at dt {s['dt']:g} s; ES ({es['mu']}, {es['lam']}) x "
           f"{es['generations']} generations; {seconds:.0f} s\n")
     cols = ["series", "road_class", "speed", "f0", "n_seeds"] + VARIABLES + [
         "cost", "cost_std", "cost_valid", "cost_stationary", "distance_to_stationary"]
-    body = [[r["series"], r["road_class"], _report.fmt(r["speed"], 3), _report.fmt(r["f0"], 3),
-             str(r["n_seeds"])] + [_report.fmt(r[v], 5) for v in VARIABLES]
-            + [_report.fmt(r[c], 4) for c in cols[-5:]] for _, r in frame.iterrows()]
-    print(_report.format_table(body, cols, "ll" + "r" * (len(cols) - 2)) + "\n")
+    body = [[r["series"], r["road_class"], report.fmt(r["speed"], 3), report.fmt(r["f0"], 3),
+             str(r["n_seeds"])] + [report.fmt(r[v], 5) for v in VARIABLES]
+            + [report.fmt(r[c], 4) for c in cols[-5:]] for _, r in frame.iterrows()]
+    print(report.format_table(body, cols, "ll" + "r" * (len(cols) - 2)) + "\n")
     print("\n".join(findings["summary"]))
     print(f"\nwrote {csv}, {png}, {meta} and {timing}")
     return 0
@@ -324,11 +326,9 @@ def _plot(frame, stat, findings, path, road, horizon, dt, cutoff):
     speed, optimum vs class."""
     import textwrap
 
-    import _figures
-
-    # the variables' own palette, apart from the systems' grey, blue and orange-red
+    from design.study import figures
     colors = dict(zip(VARIABLES, ("#2a8a3a", "#8a3fb0", "#c9a100", "#17a2b8")))
-    fig, axes = _figures.new_figure(2, 2, width=11, row_height=3.7, title="\n".join(
+    fig, axes = figures.new_figure(2, 2, width=11, row_height=3.7, title="\n".join(
         textwrap.wrap("twin-accumulator robust design: " + findings["summary"][-1], 110)))
     seeds = frame[frame.series == "seeds"].sort_values("n_seeds")
     (base_c, base_v, _), base = road, stat[road]
@@ -340,7 +340,7 @@ def _plot(frame, stat, findings, path, road, horizon, dt, cutoff):
             if marks is not None:
                 ax.axhline(marks[n], color=colors[n], ls=":", lw=1)
         ax.set_ylim(-0.05, 1.05)
-        _figures.finish(ax, xlabel, "optimum, fraction of bound range (-)", title,
+        figures.finish(ax, xlabel, "optimum, fraction of bound range (-)", title,
                         legend=False)
         if legend:
             ax.legend(fontsize="small", ncol=2)
@@ -365,7 +365,7 @@ def _plot(frame, stat, findings, path, road, horizon, dt, cutoff):
             label="stationary cost of the optimum")
     ax.axhline(base["cost"], color="k", ls=":", lw=1, label="stationary optimum")
     log2_ticks(ax)
-    _figures.finish(ax, "road seeds averaged", "cost J (-)", "cost of the seed-mean optimum")
+    figures.finish(ax, "road seeds averaged", "cost J (-)", "cost of the seed-mean optimum")
 
     extra = f"; dashed: f0 = {cutoff:g} cycles/m x v" if cutoff > 0 else ""
     for series, ls in (("speed", "-"), ("speed_cutoff", "--")):
@@ -377,10 +377,10 @@ def _plot(frame, stat, findings, path, road, horizon, dt, cutoff):
     optimum(axes[1, 1], np.arange(len(grp)), grp, "ISO 8608 road class",
             f"ES optimum vs road class, {base_v:g} m/s")
     axes[1, 1].set_xticks(np.arange(len(grp)), list(grp.road_class))
-    _figures.save(fig, path)
+    figures.save(fig, path)
 
 
-main = _cli.entry(build_parser, _run)
+main = cli.entry(build_parser, _run)
 """``main(argv=None)``: run the command line ``argv``; return the exit code."""
 
 if __name__ == "__main__":

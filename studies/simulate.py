@@ -31,22 +31,20 @@ Bad arguments give a one-line error on stderr and exit code 2.
 
 import json
 import sys
-from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))  # studies/ is not a package
-import _cli  # noqa: E402
-import _report  # noqa: E402
+from design.study import cli
+from design.study import report
 
-import numpy as np  # noqa: E402
+import numpy as np
 
-import models  # noqa: E402
-from design.criteria import PAPER_CRITERIA  # noqa: E402
-from design.paper import PI_GAINS, RANDOM  # noqa: E402
-from design.scenario import DEFAULT_HORIZON, ROADS  # noqa: E402
-from design.integrators import ADAPTIVE, INTEGRATORS  # noqa: E402
-from design.shooting import MultipleShooting  # noqa: E402
-from design.stationary import Stationary  # noqa: E402
-from models.road import RandomRoad, StepRoad  # noqa: E402
+import models
+from design.criteria import PAPER_CRITERIA
+from design.paper import PI_GAINS, RANDOM
+from design.scenario import DEFAULT_HORIZON, ROADS
+from design.integrators import ADAPTIVE, INTEGRATORS
+from design.shooting import MultipleShooting
+from design.stationary import Stationary
+from models.road import RandomRoad, StepRoad
 
 TITLES = {
     "passive": "passive quarter car",
@@ -54,9 +52,9 @@ TITLES = {
     "active": "active twin-accumulator quarter car, PI loop on body acceleration",
     "hydropneumatic": "nonlinear hydro-pneumatic twin-accumulator quarter car",
 }
-PARAM_UNITS = _report.UNITS
+PARAM_UNITS = report.UNITS
 
-REPORTED = _report.MEANING
+REPORTED = report.MEANING
 """The reported criteria: (unit, meaning), in report order."""
 assert set(PAPER_CRITERIA) <= set(REPORTED)
 
@@ -66,7 +64,7 @@ SKYHOOK_NOTE = ("active PI loop evaluated as its equivalent skyhook realisation 
 
 def build_parser():
     """The command-line parser."""
-    p = _cli.Parser(
+    p = cli.Parser(
         prog="simulate.py",
         description="Simulate one quarter-car design on a random or step road and "
                     "print its criteria (SI units).")
@@ -77,25 +75,25 @@ def build_parser():
                         f"{PI_GAINS['step']['ki']:g} N s/m step)")
     p.add_argument("--road", choices=ROADS, default="random", help="road input")
     g = p.add_argument_group("random road (ISO 8608, paper eq. 10)")
-    _cli.add_random_road(g)
-    g.add_argument("--road-seed", type=_cli.nonnegative_int, default=1,
+    cli.add_random_road(g)
+    g.add_argument("--road-seed", type=cli.nonnegative_int, default=1,
                    help="seed of the road's random numbers")
     g = p.add_argument_group("step road")
-    _cli.add_step_road(g)
+    cli.add_step_road(g)
     g = p.add_argument_group("time-domain simulation")
-    g.add_argument("--horizon", type=_cli.positive_float, default=None,
+    g.add_argument("--horizon", type=cli.positive_float, default=None,
                    help="simulated time, s, a multiple of dt (default: "
                         f"{DEFAULT_HORIZON['random']:g} random, {DEFAULT_HORIZON['step']:g} step)")
-    g.add_argument("--dt", type=_cli.positive_float, default=RANDOM.dt,
+    g.add_argument("--dt", type=cli.positive_float, default=RANDOM.dt,
                    help="road sample time, s")
-    g.add_argument("--window", type=_cli.finite_float, nargs=2, metavar=("T0", "T1"),
+    g.add_argument("--window", type=cli.finite_float, nargs=2, metavar=("T0", "T1"),
                    default=None, help="criteria over samples T0 <= t < T1 only, s "
                                       "(default: the whole horizon)")
     g.add_argument("--integrator", choices=INTEGRATORS, default="rk4",
                    help="integration scheme")
-    g.add_argument("--M", type=_cli.positive_int, default=1,
+    g.add_argument("--M", type=cli.positive_int, default=1,
                    help="integration steps per road sample")
-    p.add_argument("--param", type=_cli.param_assignment, action="append", default=[],
+    p.add_argument("--param", type=cli.param_assignment, action="append", default=[],
                    metavar="NAME=VALUE",
                    help="set a model parameter (repeatable): ms, mu, kt, c1, k1, "
                         "and c2, k2 (twin, active), kp, ki (active); SI units")
@@ -151,12 +149,12 @@ def _print(args, model, road, settings, parameters, reported, notes, files):
                "realisation": model.name, **settings, "parameters": parameters,
                "criteria": reported}
         out.update({k: v for k, v in (("notes", notes), ("files", files)) if v})
-        print(json.dumps(_report.json_ready(out), indent=2, allow_nan=False))
+        print(json.dumps(report.json_ready(out), indent=2, allow_nan=False))
     else:
         print(_describe(args, road, settings, parameters, notes))
         print()
-        rows = [(k, _report.fmt(v), *REPORTED[k]) for k, v in reported.items()]
-        print(_report.format_table(rows, ("criterion", "value", "unit", "meaning"), "lrll"))
+        rows = [(k, report.fmt(v), *REPORTED[k]) for k, v in reported.items()]
+        print(report.format_table(rows, ("criterion", "value", "unit", "meaning"), "lrll"))
         if files:
             print(f"\nwrote {files['png']} and {files['csv']}")
 
@@ -164,15 +162,15 @@ def _print(args, model, road, settings, parameters, reported, notes, files):
 def _plot_files(args):
     """``(png, csv)`` of ``--plot``, checked writable now (not after the run), or
     None; with the combinations argparse cannot see."""
-    _cli.check_stationary(args)
+    cli.check_stationary(args)
     if args.stationary and args.window is not None:
-        raise _cli.UsageError("--window applies to time-domain runs, not --stationary")
+        raise cli.UsageError("--window applies to time-domain runs, not --stationary")
     if args.stationary and args.plot is not None:
-        raise _cli.UsageError("--plot needs time histories: drop --stationary")
+        raise cli.UsageError("--plot needs time histories: drop --stationary")
     if args.plot is None:
         return None
-    png = _cli.output_file(args.plot, "--plot", ".png", " (the data go beside it as .csv)")
-    return png, _cli.check_writable(png.with_suffix(".csv"), "--plot")
+    png = cli.output_file(args.plot, "--plot", ".png", " (the data go beside it as .csv)")
+    return png, cli.check_writable(png.with_suffix(".csv"), "--plot")
 
 
 def _model(args):
@@ -187,7 +185,7 @@ def _model(args):
     params = model.defaults
     if args.model == "active":
         params = params.replace(**PI_GAINS[args.road])
-    p = model.p(_cli.apply_params(params, args.param, model.parameters))
+    p = model.p(cli.apply_params(params, args.param, model.parameters))
     return (model, p, {name: float(v) for name, v in zip(model.parameters, p)},
             [SKYHOOK_NOTE] if skyhook else [])
 
@@ -205,7 +203,7 @@ def _simulate(args, model, p, road, settings):
     """The run from rest on the road's sample grid (its settings added to
     ``settings``), or None after a one-line error if the integration failed."""
     horizon = args.horizon if args.horizon is not None else DEFAULT_HORIZON[args.road]
-    _cli.samples(horizon, args.dt)
+    cli.samples(horizon, args.dt)
     if args.road == "random":
         profile = road.profile(args.dt, horizon, args.road_seed)
         settings["seed"] = args.road_seed
@@ -216,7 +214,7 @@ def _simulate(args, model, p, road, settings):
                                  integrator=args.integrator, weighting=not args.no_weighting,
                                  jit=False if args.integrator in ADAPTIVE else None)
     if not evaluator.window(args.window).any():
-        raise _cli.UsageError(f"--window {args.window[0]:g} {args.window[1]:g} holds "
+        raise cli.UsageError(f"--window {args.window[0]:g} {args.window[1]:g} holds "
                               f"no sample of the dt = {args.dt:g} s grid")
     window = None if args.window is None else [float(t) for t in args.window]
     settings.update(horizon=horizon, dt=args.dt, integrator=args.integrator, M=args.M,
@@ -226,7 +224,7 @@ def _simulate(args, model, p, road, settings):
     except RuntimeError as exc:  # a solver failure inside CasADi, not a bad argument
         reason = str(exc).strip().splitlines()[-1]
         print(f"simulate.py: error: the {args.integrator} integration failed: "
-              f"{_cli.one_line(reason)}", file=sys.stderr)
+              f"{cli.one_line(reason)}", file=sys.stderr)
         return None
 
 
@@ -251,7 +249,7 @@ def _describe(args, road, settings, parameters, notes):
 
 def _plot(history, path, args):
     """Save the time histories as a PNG in the system's colour (the shared palette)."""
-    import _figures
+    from design.study import figures
 
     t = history["t"].to_numpy()
     panels = [(["xo"], "road\nxo (m)"),
@@ -261,11 +259,11 @@ def _plot(history, path, args):
               (["dtl"], "dynamic tire load\nkt (xo - xu) (N)"),
               (["fa"], "actuator force\nFa (N)")]
     panels = [(c, y) for c, y in panels if any(k in history for k in c)]
-    colour = _figures.COLOURS.get(args.model, _figures.COLOURS["twin"])  # a new model: blue
-    styles = {"xo": _figures.EXTRA["road"] | {"ls": "-"},
-              "acc_wk": {"color": _figures.EXTRA["reference"]["color"], "ls": "-",
+    colour = figures.COLOURS.get(args.model, figures.COLOURS["twin"])  # a new model: blue
+    styles = {"xo": figures.EXTRA["road"] | {"ls": "-"},
+              "acc_wk": {"color": figures.EXTRA["reference"]["color"], "ls": "-",
                          "label": "acc_wk (Wk weighted)"}}
-    fig, axes = _figures.new_figure(len(panels), 1, width=8, row_height=1.6, sharex=True)
+    fig, axes = figures.new_figure(len(panels), 1, width=8, row_height=1.6, sharex=True)
     for ax, (columns, ylabel) in zip(axes[:, 0], panels):
         shown = [c for c in columns if c in history]
         for c in shown:
@@ -274,7 +272,7 @@ def _plot(history, path, args):
                     label=st["label"])
         if args.window is not None:
             ax.axvspan(*args.window, color="0.9", zorder=0)
-        _figures.finish(ax, None, ylabel, legend=len(shown) > 1, loc="upper right")
+        figures.finish(ax, None, ylabel, legend=len(shown) > 1, loc="upper right")
     axes[-1, 0].set_xlabel("time t (s)")
     road = (f"ISO 8608 class {args.road_class}, {args.speed:g} m/s, seed {args.road_seed}"
             if args.road == "random" else f"step {args.height:g} m at {args.step_time:g} s")
@@ -282,10 +280,10 @@ def _plot(history, path, args):
                  + ("  (shaded: criteria window)" if args.window is not None else ""),
                  fontsize="medium")
     fig.align_ylabels(axes[:, 0])
-    _figures.save(fig, path)
+    figures.save(fig, path)
 
 
-main = _cli.entry(build_parser, _run)
+main = cli.entry(build_parser, _run)
 """``main(argv=None)``: run the command line ``argv``; return the exit code."""
 
 if __name__ == "__main__":

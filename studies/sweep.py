@@ -43,22 +43,23 @@ from contextlib import nullcontext
 from pathlib import Path
 from types import SimpleNamespace
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))  # studies/ is not a package
-import _cli  # noqa: E402
-import _report  # noqa: E402
+from design.study import cli
+from design.study import report
 
-import numpy as np  # noqa: E402
-import pandas as pd  # noqa: E402
+import numpy as np
+import pandas as pd
 
-from design.paper import DESIGN_VARIABLES, TABLE5_BOUNDS, WEIGHTS  # noqa: E402
-from design.scenario import DEFAULT_HORIZON, Scenario  # noqa: E402
-from design.sweep import (OPTIMA_METHODS, SPEC_COLUMN, ProgressPrinter,  # noqa: E402
+from design.paper import DESIGN_VARIABLES, TABLE5_BOUNDS, WEIGHTS
+from design.scenario import DEFAULT_HORIZON, Scenario
+from design.sweep import (OPTIMA_METHODS, SPEC_COLUMN, ProgressPrinter,
                           check_scheduler, dask_client, grid, latin_hypercube, read_optima,
                           robust_cost, sweep, sweep_optima)
-from models import twin  # noqa: E402
+from models import twin
 
 ROOT = Path(__file__).resolve().parents[1]
-UNITS = _report.UNITS
+RESULTS = ROOT / "results"
+"""The default output folder, ``results/`` of the project."""
+UNITS = report.UNITS
 QUICK = {"horizon": 2.0, "dt": 2e-3, "grid": 3, "generations": 4, "lam": 12, "mu": 2}
 """--quick: a short horizon, a coarse grid and a few ES generations (for the tests)."""
 DEFAULT_GRID = 5
@@ -66,7 +67,7 @@ DEFAULT_GRID = 5
 
 def build_parser():
     """The command-line parser."""
-    p = _cli.Parser(
+    p = cli.Parser(
         prog="sweep.py",
         description="Sweep twin-accumulator design variables over a grid or a Latin "
                     "hypercube; write every criterion as CSV and a cost heat map.")
@@ -75,35 +76,35 @@ def build_parser():
                    metavar="NAME", help="design variables to sweep (Table 5 bounds), "
                                         f"from {', '.join(DESIGN_VARIABLES)}; default all four")
     m = g.add_mutually_exclusive_group()
-    m.add_argument("--grid", type=_cli.positive_int, default=None, metavar="SIZE",
+    m.add_argument("--grid", type=cli.positive_int, default=None, metavar="SIZE",
                    help=f"full-factorial grid, SIZE points per variable (default {DEFAULT_GRID})")
-    m.add_argument("--lhs", type=_cli.positive_int, default=None, metavar="N",
+    m.add_argument("--lhs", type=cli.positive_int, default=None, metavar="N",
                    help="Latin hypercube of N designs instead of a grid")
-    g.add_argument("--lhs-seed", type=_cli.nonnegative_int, default=1,
+    g.add_argument("--lhs-seed", type=cli.nonnegative_int, default=1,
                    help="seed of the Latin hypercube")
     g = p.add_argument_group("road")
     g.add_argument("--road", choices=("random", "step"), default="random", help="road input")
-    _cli.add_random_road(g)
-    g.add_argument("--road-seeds", type=_cli.nonnegative_int, nargs="+", default=[1],
+    cli.add_random_road(g)
+    g.add_argument("--road-seeds", type=cli.nonnegative_int, nargs="+", default=[1],
                    metavar="SEED", help="random-road realisations; the heat map shows the "
                                         "mean cost over them")
-    _cli.add_step_road(g)
+    cli.add_step_road(g)
     g = p.add_argument_group("evaluation")
-    g.add_argument("--horizon", type=_cli.positive_float, default=None,
+    g.add_argument("--horizon", type=cli.positive_float, default=None,
                    help="simulated time, s (default 20 random, 10 step; 2 with --quick)")
-    g.add_argument("--dt", type=_cli.positive_float, default=None,
+    g.add_argument("--dt", type=cli.positive_float, default=None,
                    help="road sample time, s (default 1e-3; 2e-3 with --quick)")
     g.add_argument("--stationary", action="store_true",
                    help="exact stationary criteria (random road) instead of simulations")
-    g.add_argument("--chunk-size", type=_cli.positive_int, default=50,
+    g.add_argument("--chunk-size", type=cli.positive_int, default=50,
                    help="designs per batched evaluation (and per Dask task)")
     d = g.add_mutually_exclusive_group()
-    d.add_argument("--workers", type=_cli.positive_int, default=None,
+    d.add_argument("--workers", type=cli.positive_int, default=None,
                    help="run on a local Dask cluster of this many worker processes")
     d.add_argument("--scheduler", default=None, metavar="ADDRESS",
                    help="run on the Dask scheduler at ADDRESS (e.g. tcp://host:8786)")
     g = p.add_argument_group("output")
-    _cli.add_output(g)
+    cli.add_output(g)
     g.add_argument("--overwrite", action="store_true",
                    help="start afresh instead of resuming the sweep.csv in --out")
     g.add_argument("--heat", nargs=2, default=None, metavar=("X", "Y"),
@@ -111,7 +112,7 @@ def build_parser():
     g.add_argument("--optima", default=None, metavar="FILE.csv",
                    help="optima to mark (rows method = es, ipopt); default "
                         "results/optimize_<road>.csv; 'none' computes them here")
-    g.add_argument("--generations", type=_cli.positive_int, default=30,
+    g.add_argument("--generations", type=cli.positive_int, default=30,
                    help="ES generations when the optima are computed here")
     p.add_argument("--quick", action="store_true",
                    help="smoke-test settings: 2 s horizon at 2 ms, grid 3, 4 ES generations")
@@ -129,7 +130,7 @@ def _run(args, argv):
     title = _describe(args, s)
     _plot(mean, s.variables, s.heat, best, optima, s.plan, s.png, title, len(s.scenarios))
     summary = _write(args, s, frame, best, optima, source, runner)
-    timing = _report.write_timing(s.folder, "sweep", seconds, computed=computed,
+    timing = report.write_timing(s.folder, "sweep", seconds, computed=computed,
                                   designs_per_second=s.rate)
     print(title)
     print(f"designs: {len(s.designs)} ({s.plan['kind']}), scenarios: {len(s.scenarios)}, "
@@ -150,25 +151,25 @@ def _setup(args):
     """Every setting of the run, checked before any work: the variables, the
     designs, the scenarios, the optima file and the output files."""
     s = SimpleNamespace(variables=list(dict.fromkeys(args.vars)), notes=[])
-    _cli.check_stationary(args)
+    cli.check_stationary(args)
     s.heat = args.heat or s.variables[:2]
     if args.heat is not None and (set(s.heat) - set(s.variables) or s.heat[0] == s.heat[1]):
-        raise _cli.UsageError(f"--heat {' '.join(s.heat)}: give two different variables "
+        raise cli.UsageError(f"--heat {' '.join(s.heat)}: give two different variables "
                               f"of --vars ({' '.join(s.variables)})")
     s.horizon = _setting(args, "horizon", DEFAULT_HORIZON[args.road])
     s.dt = _setting(args, "dt", 1e-3)
     size = _setting(args, "grid", DEFAULT_GRID)
-    _cli.check_count(args.lhs if args.lhs is not None else size ** len(s.variables),
-                     _cli.MAX_POINTS, f"designs of the {'--lhs' if args.lhs else '--grid'}",
+    cli.check_count(args.lhs if args.lhs is not None else size ** len(s.variables),
+                     cli.MAX_POINTS, f"designs of the {'--lhs' if args.lhs else '--grid'}",
                      "sweep fewer designs (or fewer --vars) per run")
     if not args.stationary:
-        _cli.samples(s.horizon, s.dt)
+        cli.samples(s.horizon, s.dt)
     if args.road == "step":
-        _cli.check_step(args.height, args.step_time, s.horizon, s.dt)
+        cli.check_step(args.height, args.step_time, s.horizon, s.dt)
     if args.scheduler is not None:
         _check_scheduler(args.scheduler)
     s.optima = _read_optima(args.optima, args.road, s.variables)
-    s.folder = _cli.output_dir(args.out)
+    s.folder = cli.output_dir(args.out, RESULTS)
     s.out, s.png, s.meta = (s.folder / f"sweep.{ext}" for ext in ("csv", "png", "json"))
     if args.overwrite and s.out.exists():
         s.out.unlink()
@@ -223,7 +224,7 @@ def _evaluate(args, s):
                           progress=progress, out=s.out, stationary=args.stationary,
                           client=client)
     except ImportError as exc:
-        raise _cli.UsageError(str(exc)) from None
+        raise cli.UsageError(str(exc)) from None
     runner = ("local, batched threads" if not dask
               else f"Dask LocalCluster, {args.workers} workers" if args.workers
               else f"Dask scheduler {args.scheduler}")
@@ -238,7 +239,7 @@ def _failed(frame, notes):
     """The evaluations with a non-finite cost, counted in ``notes``; StudyError if all."""
     failed = int((~np.isfinite(frame["cost"].to_numpy(float))).sum())
     if failed == len(frame):
-        raise _cli.StudyError(f"none of the {len(frame)} evaluations has a finite cost: the "
+        raise cli.StudyError(f"none of the {len(frame)} evaluations has a finite cost: the "
                               "simulations diverge or the passive reference is zero; check "
                               "the road (--height, --step-time) and --dt")
     if failed:
@@ -264,17 +265,17 @@ def _write(args, s, frame, best, optima, source, runner):
                         "cost_mean": float(best["cost_mean"]),
                         "cost_std": float(best["cost_std"])},
                "optima_source": source, "optima": optima, "notes": s.notes}
-    _report.write_json(s.meta, {"inputs": inputs, "summary": summary})
+    report.write_json(s.meta, {"inputs": inputs, "summary": summary})
     return summary
 
 
 def _print_results(mean, variables, optima, source, notes):
     """The five best designs, the optima and the notes, on stdout."""
     top = mean.nsmallest(5, "cost_mean")
-    rows = [[_report.fmt(r[v], 5) for v in variables] + [_report.fmt(r["cost_mean"]),
-            _report.fmt(r["cost_std"], 3)] for _, r in top.iterrows()]
+    rows = [[report.fmt(r[v], 5) for v in variables] + [report.fmt(r["cost_mean"]),
+            report.fmt(r["cost_std"], 3)] for _, r in top.iterrows()]
     print()
-    print(_report.format_table(rows, variables + ["cost mean", "cost std"],
+    print(report.format_table(rows, variables + ["cost mean", "cost std"],
                                "r" * (len(variables) + 2)))
     print()
     for name, opt in optima.items():
@@ -299,10 +300,10 @@ def _check_scheduler(address):
     try:
         check_scheduler(address)
     except ConnectionError as exc:
-        raise _cli.UsageError(f"--scheduler {exc}; start one (dask scheduler) or use "
+        raise cli.UsageError(f"--scheduler {exc}; start one (dask scheduler) or use "
                               "--workers N") from None
     except ValueError as exc:
-        raise _cli.UsageError(f"--scheduler {exc}") from None
+        raise cli.UsageError(f"--scheduler {exc}") from None
 
 
 def _read_optima(path, road, variables):
@@ -315,7 +316,7 @@ def _read_optima(path, road, variables):
     CSV is used when it exists and has them.
     """
     explicit = path is not None
-    path = path if explicit else str(_cli.RESULTS / f"optimize_{road}.csv")
+    path = path if explicit else str(RESULTS / f"optimize_{road}.csv")
     if path.lower() == "none":
         return None
     try:
@@ -323,7 +324,7 @@ def _read_optima(path, road, variables):
     except ValueError as exc:
         if not explicit:
             return None
-        raise _cli.UsageError(f"--optima {path}: {exc}; give the CSV of optimize_random.py "
+        raise cli.UsageError(f"--optima {path}: {exc}; give the CSV of optimize_random.py "
                               "or optimize_step.py, or 'none'") from None
 
 
@@ -347,13 +348,13 @@ def _optima(args, s):
 
 def _plot(mean, variables, heat, best, optima, plan, path, title, n_scenarios):
     """The heat map (or, for one variable, the cost curve) as a PNG."""
-    import _figures
+    from design.study import figures
 
     label = lambda v: f"{v} ({UNITS.get(v, '')})"  # noqa: E731
     what = ("cost J (passive car = 1)" if n_scenarios == 1
             else f"cost J (passive car = 1), mean over {n_scenarios} road seeds")
     marks = {"ES": ("o", "#8a3fb0"), "IPOPT": ("^", "#c9a100")}  # apart from the systems
-    fig, axes = _figures.new_figure(1, 1, width=7.5, row_height=5.0)
+    fig, axes = figures.new_figure(1, 1, width=7.5, row_height=5.0)
     ax = axes[0, 0]
     if len(variables) == 1:
         v = variables[0]
@@ -394,10 +395,10 @@ def _plot(mean, variables, heat, best, optima, plan, path, title, n_scenarios):
         ax.set_ylabel(label(y))
     ax.legend(loc="best", fontsize="small", framealpha=0.85)
     ax.set_title(title + ("\n" + sub if sub else ""), fontsize="small")
-    _figures.save(fig, path)
+    figures.save(fig, path)
 
 
-main = _cli.entry(build_parser, _run)
+main = cli.entry(build_parser, _run)
 """``main(argv=None)``: run the command line ``argv``; return the exit code."""
 
 if __name__ == "__main__":

@@ -65,25 +65,27 @@ import sys
 import time
 from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))  # studies/ is not a package
-import _cli  # noqa: E402
-import _optimize  # noqa: E402
-import _report  # noqa: E402
+from design.study import cli
+from design.study import crosscheck
+from design.study import report
 
-import numpy as np  # noqa: E402
+import numpy as np
 
-from design.optimize import ES_DEFAULTS  # noqa: E402
-from design.paper import (DESIGN_VARIABLES, PI_BOUNDS, PI_GAINS, PI_INITIAL,  # noqa: E402
+from design.optimize import ES_DEFAULTS
+from design.paper import (DESIGN_VARIABLES, PI_BOUNDS, PI_GAINS, PI_INITIAL,
                           RANDOM, STEP, TABLE4, TABLE5_BOUNDS, WEIGHTS, cost_formula,
                           pi_problem, twin_problem)
-from design.problem import TimeDomainProblem  # noqa: E402
-from design.scenario import Scenario  # noqa: E402
-from models import ActiveParameters, TwinParameters, active_pi  # noqa: E402
-from models.road import RandomRoad, StepRoad  # noqa: E402
+from design.problem import TimeDomainProblem
+from design.scenario import Scenario
+from models import ActiveParameters, TwinParameters, active_pi
+from models.road import RandomRoad, StepRoad
+
+RESULTS = Path(__file__).resolve().parents[1] / "results"
+"""The default output folder, ``results/`` of the project."""
 
 ROADS = ("random", "step")
 GAINS = ("kp", "ki")
-UNITS = _report.UNITS
+UNITS = report.UNITS
 
 COLUMNS = ("method", "kp", "ki", "cost", "acc_rms", "acc_wk_rms", "dtl_rms", "sws_rms",
            "fa_rms", "fa_peak")
@@ -93,10 +95,10 @@ EXTRA = ("power_mean", "nfev", *DESIGN_VARIABLES, "road", "fmax", "nit",
 """The further columns, in this order."""
 CRITERIA = ("acc_wk_rms", "acc_rms", "dtl_rms", "sws_rms", "fa_rms", "fa_peak", "power_mean")
 """The criteria of the Markdown table, in its order."""
-PI_CRITERIA = (*_report.CRITERIA, "fa_rms", "fa_peak", "power_mean")
+PI_CRITERIA = (*report.CRITERIA, "fa_rms", "fa_peak", "power_mean")
 """The criteria of a row, in column order."""
 STATS = ("nfev", "seconds", "nit", "success", "message", "active_bounds")
-"""The optimiser's columns of a row (:func:`_report.result_stats`)."""
+"""The optimiser's columns of a row (:func:`report.result_stats`)."""
 
 PAPER = {"generations": ES_DEFAULTS["generations"], "mu": ES_DEFAULTS["mu"],
          "lam": ES_DEFAULTS["lam"], "shooting": 20,
@@ -112,46 +114,46 @@ QUICK = {"generations": 6, "mu": 2, "lam": 12, "shooting": 4,
 
 def build_parser():
     """The command-line parser."""
-    p = _cli.Parser(
+    p = cli.Parser(
         prog="tune_pi.py",
         description="Tune the PI gains (kp, ki) of the active twin-accumulator suspension "
                     "on the paper's cost (Table 8) with the ES and IPOPT, on the "
                     "ES-optimised twin of each road.")
     g = p.add_argument_group("roads (paper section 4)")
-    g.add_argument("--road-seed", type=_cli.nonnegative_int, default=1,
+    g.add_argument("--road-seed", type=cli.nonnegative_int, default=1,
                    help="seed of the ISO 8608 class-D random road (20 m/s, f0 = 0)")
-    g.add_argument("--horizon-random", type=_cli.positive_float, default=None,
+    g.add_argument("--horizon-random", type=cli.positive_float, default=None,
                    help=f"random-road horizon, s (default {PAPER['horizon']['random']:g}, "
                         f"--quick {QUICK['horizon']['random']:g})")
-    g.add_argument("--horizon-step", type=_cli.positive_float, default=None,
+    g.add_argument("--horizon-step", type=cli.positive_float, default=None,
                    help=f"step-road horizon, s, beyond the step at {StepRoad().time:g} s "
                         f"(default {PAPER['horizon']['step']:g}, "
                         f"--quick {QUICK['horizon']['step']:g})")
-    g.add_argument("--dt", type=_cli.positive_float, default=RANDOM.dt, help="sample time, s")
+    g.add_argument("--dt", type=cli.positive_float, default=RANDOM.dt, help="sample time, s")
     g = p.add_argument_group("twin-accumulator network the controller acts on")
     g.add_argument("--twin-from-results", action="store_true",
                    help="read (c1, k1, c2, k2) from the 'es' rows of optimize_random.csv "
                         "and optimize_step.csv in --out instead of optimising them here "
                         "(default: optimise them with the ES, same settings and seed)")
     g = p.add_argument_group("evolution strategy")
-    g.add_argument("--generations", type=_cli.positive_int, default=None,
+    g.add_argument("--generations", type=cli.positive_int, default=None,
                    help=f"ES generations, twin and PI runs (default {PAPER['generations']}, "
                         f"--quick {QUICK['generations']})")
-    _cli.add_es(g, PAPER["mu"], PAPER["lam"], ES_DEFAULTS["sigma0"], quick=QUICK)
+    cli.add_es(g, PAPER["mu"], PAPER["lam"], ES_DEFAULTS["sigma0"], quick=QUICK)
     g = p.add_argument_group("IPOPT cross-check")
-    g.add_argument("--shooting", type=_cli.positive_int, default=None, metavar="N",
+    g.add_argument("--shooting", type=cli.positive_int, default=None, metavar="N",
                    help="multiple-shooting intervals; must divide the samples of both "
                         f"roads (default {PAPER['shooting']}, --quick {QUICK['shooting']})")
     g.add_argument("--hessian", choices=("limited-memory", "exact"), default="limited-memory",
                    help="IPOPT Hessian")
-    g.add_argument("--max-iter", type=_cli.positive_int, default=200,
+    g.add_argument("--max-iter", type=cli.positive_int, default=200,
                    help="IPOPT iteration limit")
     g = p.add_argument_group("actuator")
-    g.add_argument("--fmax", type=_cli.positive_float, default=None, metavar="F",
+    g.add_argument("--fmax", type=cli.positive_float, default=None, metavar="F",
                    help="actuator force limit |Fa| <= F, N (default: no limit); makes the "
                         "loop nonlinear: ES only, IPOPT skipped")
     g = p.add_argument_group("output")
-    _cli.add_output(g)
+    cli.add_output(g)
     g.add_argument("--quick", action="store_true",
                    help=f"short smoke run: defaults --generations {QUICK['generations']}, "
                         f"--mu {QUICK['mu']}, --lam {QUICK['lam']}, --shooting "
@@ -165,23 +167,23 @@ def resolve(args):
 
     Raises
     ------
-    _cli.UsageError
+    cli.UsageError
         A combination argparse cannot check.
     """
     base = PAPER | (QUICK if args.quick else {})
-    s, _ = _optimize.optimiser_settings(args, base)
+    s, _ = crosscheck.optimiser_settings(args, base)
     s.update(max_iter=args.max_iter, road_seed=args.road_seed, fmax=args.fmax, quick=args.quick,
              twin_from_results=args.twin_from_results)
     given = {"random": args.horizon_random, "step": args.horizon_step}
     s["horizon"] = {road: given[road] if given[road] is not None else base["horizon"][road]
                     for road in ROADS}
-    s["n"] = {road: _cli.samples(s["horizon"][road], s["dt"], f"--horizon-{road}")
+    s["n"] = {road: cli.samples(s["horizon"][road], s["dt"], f"--horizon-{road}")
               for road in ROADS}
     step = StepRoad()
-    _cli.check_step(step.height, step.time, s["horizon"]["step"], s["dt"])
+    cli.check_step(step.height, step.time, s["horizon"]["step"], s["dt"])
     for road in ROADS:
-        _cli.check_shooting(s["n"][road], s["shooting"], f" of the {road} road")
-    s["out"] = out = _cli.output_dir(args.out)
+        cli.check_shooting(s["n"][road], s["shooting"], f" of the {road} road")
+    s["out"] = out = cli.output_dir(args.out, RESULTS)
     s["twins"] = ({road: twin_from_results(out, road) for road in ROADS}
                   if args.twin_from_results else None)
     return s
@@ -191,26 +193,26 @@ def twin_from_results(out, road):
     """``{c1, k1, c2, k2}`` of the ``es`` row of ``optimize_<road>.csv`` in ``out``."""
     path = out / f"optimize_{road}.csv"
     if not path.is_file():
-        raise _cli.UsageError(f"--twin-from-results: no optimize_{road}.csv in --out; run "
+        raise cli.UsageError(f"--twin-from-results: no optimize_{road}.csv in --out; run "
                               f"studies/optimize_{road}.py first or drop the flag")
-    frame = _report.read_csv(path)
+    frame = report.read_csv(path)
     missing = [c for c in ("method", *DESIGN_VARIABLES) if c not in frame]
     rows = frame[frame["method"] == "es"] if "method" in frame else frame.iloc[:0]
     if missing or rows.empty:
-        raise _cli.UsageError(f"--twin-from-results: optimize_{road}.csv has no 'es' row "
+        raise cli.UsageError(f"--twin-from-results: optimize_{road}.csv has no 'es' row "
                               f"with columns {', '.join(DESIGN_VARIABLES)}")
     return {v: float(rows.iloc[0][v]) for v in DESIGN_VARIABLES}
 
 
-_fmt = _report.cell
+_fmt = report.cell
 
 
 # ---------------------------------------------------------------- the study
 
-class RoadStudy(_optimize.Study):
+class RoadStudy(crosscheck.Study):
     """The twin and the PI problems of one road, and the rows of its optimisers.
 
-    The rows (:class:`_optimize.Study`) are of the PI problem on the road's
+    The rows (:class:`crosscheck.Study`) are of the PI problem on the road's
     twin, with the twin's network, the road and the force limit as columns;
     the problem exists once :meth:`optimise_twin` has run.
 
@@ -243,12 +245,12 @@ class RoadStudy(_optimize.Study):
             self.twin = dict(s["twins"][self.road])
             self.twin_info = {"source": f"optimize_{self.road}.csv, row es", **self.twin}
         else:
-            net = _optimize.Study(twin_problem(self.scenario), s, self.log, self.label)
+            net = crosscheck.Study(twin_problem(self.scenario), s, self.log, self.label)
             _, row = net.es("es", s["generations"], start="Table 3, Table 5 bounds",
                             what="twin-accumulator network")
             self.twin = {v: float(row[v]) for v in DESIGN_VARIABLES}
             self.twin_info = {"source": "evolution strategy (this study)", **{k: row[k] for k in (
-                "cost", *_report.CRITERIA, "nfev", "nit", "success", "message", "active_bounds")},
+                "cost", *report.CRITERIA, "nfev", "nit", "success", "message", "active_bounds")},
                 **self.twin}
         self.log(f"{self.label}twin ({self.twin_info['source']}): "
                  + ", ".join(f"{v} = {self.twin[v]:.6g}" for v in DESIGN_VARIABLES))
@@ -294,7 +296,7 @@ def compare(studies, by, rtol=1e-3, xtol=0.01):
     for road, st in studies.items():
         pairs = [(f"es_{road}", f"ipopt_{road}", "check"),
                  (f"ipopt_{road}", f"ipopt_stationary_{road}", "info")]
-        out += _optimize.verdicts(st.problem, by, pairs, rtol, xtol, road=road)
+        out += crosscheck.verdicts(st.problem, by, pairs, rtol, xtol, road=road)
     for v in out:
         if v["kind"] == "info":
             v["verdict"] += (" (different objectives: the simulated realisation "
@@ -333,14 +335,14 @@ def markdown(rows, extra_rows, verdicts, notes, settings, scenario_text):
     sat = (f", actuator limit |Fa| <= {settings['fmax']:g} N" if settings["fmax"] is not None
            else "")
     lines = ["# PI controller gains of the active twin-accumulator suspension, cf. paper "
-             "Table 8", "", scenario_text + sat, "", _report.md_table(
+             "Table 8", "", scenario_text + sat, "", report.md_table(
                  ["gain", "unit", "paper initial", *(h for _, h in cols)],
                  [[g, UNITS[g], _fmt(PI_INITIAL[g]), *(_fmt(by[m][g], 5) for m, _ in cols)]
                   for g in GAINS], "llr" + "r" * len(cols))]
     lines += ["", "Criteria of every row on its road (SI units; the optimised twin without "
               "control, kp = ki = 0, for comparison):", ""]
     heads = ["method", "road", "kp", "ki", "J (cost)", *CRITERIA]
-    lines.append(_report.md_table(heads, [
+    lines.append(report.md_table(heads, [
         [r["method"], road, _fmt(r["kp"], 5), _fmt(r["ki"], 5), f"**{_fmt(r['cost'])}**",
          *(_fmt(r[c]) for c in CRITERIA)] for road in ROADS for r in rows + extra_rows
         if r["road"] == road], "ll" + "r" * (len(heads) - 2)))
@@ -354,7 +356,7 @@ def markdown(rows, extra_rows, verdicts, notes, settings, scenario_text):
               "stationary_cost. Bounds (design.paper.PI_BOUNDS): "
               f"{PI_BOUNDS['kp'][0]:g} <= kp <= {PI_BOUNDS['kp'][1]:g} kg, "
               f"{PI_BOUNDS['ki'][0]:g} <= ki <= {PI_BOUNDS['ki'][1]:g} N s/m.", ""]
-    lines += _report.agreement_section(verdicts, "gains", "IPOPT was not run")
+    lines += report.agreement_section(verdicts, "gains", "IPOPT was not run")
     if notes:
         lines += ["", "## Notes", ""] + [f"- {n}" for n in notes]
     return "\n".join(lines + [""])
@@ -392,7 +394,7 @@ def inputs_record(argv, args, s, studies, extra_rows, verdicts, notes):
                                      ("acc_rms", "acc_wk_rms", "dtl_rms", "sws_rms")}
                               for name, st in studies.items()},
         "uncontrolled_twin": extra_rows,
-        "verdicts": verdicts, "notes": notes, "versions": _report.versions(),
+        "verdicts": verdicts, "notes": notes, "versions": report.versions(),
     }
 
 
@@ -409,7 +411,7 @@ def _run(args, argv):
                      f"{s['horizon']['random']:g} s; step of {step.height:g} m at "
                      f"{step.time:g} s, {s['horizon']['step']:g} s; dt = {s['dt']:g} s, "
                      "from rest, RK4.")
-    log = _cli.progress(args.quiet)
+    log = cli.progress(args.quiet)
     log("PI tuning of the active twin-accumulator suspension. " + scenario_text)
     notes = []
     if s["fmax"] is not None:
@@ -439,15 +441,15 @@ def _run(args, argv):
     notes += notes_on(rows)
     wall = time.perf_counter() - t_start
     md = markdown(rows, extra_rows, verdicts, notes, s, scenario_text)
-    paths = _report.write_results(s["out"], "tune_pi", rows, COLUMNS + EXTRA, md, wall)
-    paths["inputs"] = _report.write_json(s["out"] / "tune_pi_inputs.json", inputs_record(
+    paths = report.write_results(s["out"], "tune_pi", rows, COLUMNS + EXTRA, md, wall)
+    paths["inputs"] = report.write_json(s["out"] / "tune_pi_inputs.json", inputs_record(
         argv, args, s, studies, extra_rows, verdicts, notes))
-    _optimize.print_report(rows, ("kp", "ki", "cost", "acc_wk_rms", "dtl_rms", "sws_rms",
+    crosscheck.print_report(rows, ("kp", "ki", "cost", "acc_wk_rms", "dtl_rms", "sws_rms",
                                   "fa_rms", "fa_peak", "power_mean"), verdicts,
                            [f"note: {n}" for n in notes], paths, wall)
     bad = [r["method"] for r in rows if not math.isfinite(r["cost"])]
     if len(bad) == len(rows):
-        raise _cli.StudyError("no tuned or paper gains have a finite cost: the simulations "
+        raise cli.StudyError("no tuned or paper gains have a finite cost: the simulations "
                               "diverge; check --dt and the horizons")
     if bad:
         print(f"tune_pi.py: warning: non-finite cost for {len(bad)} of {len(rows)} rows "
@@ -456,7 +458,7 @@ def _run(args, argv):
     return 0
 
 
-main = _cli.entry(build_parser, _run)
+main = cli.entry(build_parser, _run)
 """``main(argv=None)``: run the command line ``argv``; return the exit code."""
 
 if __name__ == "__main__":

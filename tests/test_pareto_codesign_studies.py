@@ -14,11 +14,11 @@ from design.pareto import dominates
 from models import passive
 from models.road import RandomRoad
 
-ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT / "studies"))
+from _study import load_study
 
-import codesign  # noqa: E402
-import pareto as pareto_study  # noqa: E402
+ROOT = Path(__file__).resolve().parents[1]
+codesign = load_study("codesign")
+pareto_study = load_study("pareto")
 
 
 def test_pareto_quick_writes_a_non_dominated_feasible_front(tmp_path):

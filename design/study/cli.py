@@ -1,9 +1,6 @@
 """Command-line helpers shared by the study scripts.
 
-A study script puts its own folder on ``sys.path`` and imports this module::
-
-    sys.path.insert(0, str(Path(__file__).resolve().parent))
-    import _cli
+A study script imports it as ``from design.study import cli``.
 
 What it provides:
 
@@ -27,7 +24,7 @@ What it provides:
   a :class:`StudyError` (no finite result) a one-line error with exit code 1;
   never a traceback.
 
-The report (tables, numbers, JSON, timings) is :mod:`_report`.
+The report (tables, numbers, JSON, timings) is :mod:`report`.
 """
 
 import argparse
@@ -43,7 +40,7 @@ __all__ = ["Parser", "HelpFormatter", "UsageError", "StudyError", "one_line", "p
            "param_assignment", "add_random_road", "add_step_road", "add_es", "add_output",
            "check_es", "samples", "check_step", "check_stationary", "check_shooting",
            "check_count", "output_dir", "output_file", "check_writable", "progress",
-           "apply_params", "entry", "run_main", "RESULTS", "MAX_SAMPLES", "MAX_POINTS"]
+           "apply_params", "entry", "run_main", "MAX_SAMPLES", "MAX_POINTS"]
 
 USAGE_ERROR = 2
 """Exit code of a bad command line (as argparse uses)."""
@@ -51,8 +48,6 @@ USAGE_ERROR = 2
 
 STUDY_FAILED = 1
 """Exit code of a study that ran but produced no finite result."""
-RESULTS = Path(__file__).resolve().parents[1] / "results"
-"""The default output folder, ``results/`` of the project."""
 MAX_SAMPLES = 10_000_000
 """Largest road grid of one simulation (10 000 s at 1 ms): its histories take
 about 2 GB, more would not fit the memory of a workstation."""
@@ -271,8 +266,9 @@ def check_count(count, limit, what, fix):
     return int(count)
 
 
-def output_dir(path, flag="--out", default=RESULTS):
-    """The output folder ``path`` (or ``default``), created and checked writable now.
+def output_dir(path, default, flag="--out"):
+    """The output folder ``path`` (or ``default``, the study's own ``results/``
+    when ``--out`` is not given), created and checked writable now.
 
     A probe file is created and removed, so that an unwritable folder, a file
     in its place or a name the file system refuses is reported before any

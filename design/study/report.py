@@ -1,9 +1,6 @@
 """The report of the study scripts: numbers, tables, verdicts, JSON files.
 
-A study script puts its own folder on ``sys.path`` and imports this module::
-
-    sys.path.insert(0, str(Path(__file__).resolve().parent))
-    import _report
+A study script imports it as ``from design.study import report``.
 
 Data files (CSV, Markdown, inputs JSON) hold only what a rerun reproduces
 byte for byte; wall times go to ``<prefix>_timing.json`` (:func:`write_timing`).

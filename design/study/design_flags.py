@@ -2,10 +2,10 @@
 
 One helper for every optimisation study::
 
-    import _design_flags
-    _design_flags.add(parser)                  # --bounds, --objective, --constraint
+    from design.study import design_flags
+    design_flags.add(parser)                  # --bounds, --objective, --constraint
     args = parser.parse_args()
-    kw = _design_flags.problem_kwargs(args, variables, params, defaults)
+    kw = design_flags.problem_kwargs(args, variables, params, defaults)
     problem = SomeProblem(model, ..., **kw)    # bounds, objective, constraints
 
 * ``--bounds NAME=LO:HI`` (repeatable): the range of a design variable;
@@ -20,9 +20,9 @@ One helper for every optimisation study::
   m/s^2, Hz, ...).
 
 A malformed flag is a one-line ``prog: error: ...`` with exit code 2 (the
-study's :class:`_cli.Parser`); a criterion the problem does not have is
+study's :class:`cli.Parser`); a criterion the problem does not have is
 refused by the problem itself with the list of its criteria (the study's
-:func:`_cli.run_main` makes that one line and exit code 2 too).
+:func:`cli.run_main` makes that one line and exit code 2 too).
 """
 
 import argparse

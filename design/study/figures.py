@@ -1,9 +1,6 @@
 """Shared plotting for the study scripts: one palette, one way to save.
 
-A study script puts its own folder on ``sys.path`` and imports this module::
-
-    sys.path.insert(0, str(Path(__file__).resolve().parent))
-    import _figures
+A study script imports it as ``from design.study import figures``.
 
 The three suspensions of the paper have the same colour, line style and
 label in every figure (:data:`COLOURS`, :data:`LABELS`): passive grey/black,

@@ -25,7 +25,7 @@ This module holds what the two scripts share, in the order they use it:
 * :func:`entry` and :func:`run`: the whole flow around each study's own
   setup (its road).
 
-The goal flags of ``_design_flags`` (``--bounds NAME=LO:HI``, ``--objective
+The goal flags of ``design_flags`` (``--bounds NAME=LO:HI``, ``--objective
 NAME``, ``--constraint NAME<=VALUE``) set the problem every row is solved
 under (ES, IPOPT, stationary IPOPT); the results CSV then has ``objective``
 (the value minimised), ``max_violation`` (the largest constraint violation,
@@ -47,9 +47,9 @@ import time
 import numpy as np
 import pandas as pd
 
-import _cli
-import _design_flags
-import _report
+from design.study import cli
+from design.study import design_flags
+from design.study import report
 
 from design.cost import Weights
 from design.optimize import ES_DEFAULTS, agreement, diagnose, explain, minimize
@@ -63,7 +63,7 @@ __all__ = ["VARIABLES", "UNITS", "COLUMNS", "PAPER", "QUICK", "add_arguments",
            "compare", "write_outputs", "print_report"]
 
 VARIABLES = DESIGN_VARIABLES
-UNITS = _report.UNITS
+UNITS = report.UNITS
 CRITERIA = ("acc_wk_rms", "acc_rms", "dtl_rms", "sws_rms")
 """The criteria of the Markdown table, in its order."""
 COLUMNS = ("method", *VARIABLES, "cost", "acc_rms", "acc_wk_rms", "dtl_rms", "sws_rms",
@@ -84,42 +84,42 @@ QUICK = {"generations": 12, "runs": (3, 6), "shooting": 4,
 def add_arguments(p):
     """Add the flags both studies share to parser ``p``."""
     g = p.add_argument_group("evolution strategy (the paper's optimiser)")
-    g.add_argument("--generations", type=_cli.positive_int, default=None,
+    g.add_argument("--generations", type=cli.positive_int, default=None,
                    help=f"generations of the longest ES run (default {PAPER['generations']}, "
                         f"--quick {QUICK['generations']})")
-    g.add_argument("--runs", type=_cli.positive_int, nargs="+", default=None, metavar="G",
+    g.add_argument("--runs", type=cli.positive_int, nargs="+", default=None, metavar="G",
                    help="generation budgets of the shorter ES runs, each a separate run "
                         "with the same --seed; budgets >= --generations are dropped "
                         f"(default {' '.join(map(str, PAPER['runs']))}, "
                         f"--quick {' '.join(map(str, QUICK['runs']))})")
-    _cli.add_es(g, PAPER["mu"], PAPER["lam"], ES_DEFAULTS["sigma0"])
+    cli.add_es(g, PAPER["mu"], PAPER["lam"], ES_DEFAULTS["sigma0"])
     g = p.add_argument_group("cost (paper Table 4, normalised by the passive car of Table 3)")
-    g.add_argument("--weights", type=_cli.nonnegative_float, nargs=3, metavar=("A", "D", "S"),
+    g.add_argument("--weights", type=cli.nonnegative_float, nargs=3, metavar=("A", "D", "S"),
                    default=[TABLE4[k] for k in ("acc", "dtl", "sws")],
                    help="weights of ACC, DTL and SWS")
     g.add_argument("--acc", choices=("acc_wk", "acc"), default="acc_wk",
                    help="ACC measure: ISO 2631-1 Wk weighted (paper 6.1) or unweighted RMS")
-    _design_flags.add(g)
-    g.add_argument("--fix", type=_cli.param_assignment, action="append", default=[],
+    design_flags.add(g)
+    g.add_argument("--fix", type=cli.param_assignment, action="append", default=[],
                    metavar="NAME=VALUE",
                    help="hold a design variable (c1, k1, c2, k2) at VALUE within its "
                         "Table 5 bounds, SI units (repeatable)")
     g = p.add_argument_group("time-domain simulation")
-    g.add_argument("--horizon", type=_cli.positive_float, default=None,
+    g.add_argument("--horizon", type=cli.positive_float, default=None,
                    help="simulated time, s, a multiple of --dt (default "
                         f"{RANDOM.horizon:g} random, {STEP.horizon:g} "
                         f"step; --quick {QUICK['horizon']['random']:g} / "
                         f"{QUICK['horizon']['step']:g})")
-    g.add_argument("--dt", type=_cli.positive_float, default=RANDOM.dt, help="sample time, s")
+    g.add_argument("--dt", type=cli.positive_float, default=RANDOM.dt, help="sample time, s")
     g = p.add_argument_group("IPOPT cross-check")
-    g.add_argument("--shooting", type=_cli.positive_int, default=None, metavar="N",
+    g.add_argument("--shooting", type=cli.positive_int, default=None, metavar="N",
                    help="multiple-shooting intervals; must divide the samples "
                         f"(default {PAPER['shooting']}, --quick {QUICK['shooting']})")
     g.add_argument("--hessian", choices=("limited-memory", "exact"), default="limited-memory",
                    help="IPOPT Hessian")
     g.add_argument("--no-ipopt", action="store_true", help="skip the IPOPT runs")
     g = p.add_argument_group("output")
-    _cli.add_output(g)
+    cli.add_output(g)
     g.add_argument("--quick", action="store_true",
                    help=f"short smoke run: defaults --generations {QUICK['generations']}, "
                         f"--runs {' '.join(map(str, QUICK['runs']))}, --shooting "
@@ -135,12 +135,13 @@ def optimiser_settings(args, base):
     s = {"generations": pick("generations"), "mu": pick("mu"), "lam": pick("lam"),
          "sigma0": args.sigma0, "seed": args.seed, "dt": args.dt,
          "shooting": pick("shooting"), "hessian": args.hessian}
-    _cli.check_es(s["mu"], s["lam"], s["sigma0"])
+    cli.check_es(s["mu"], s["lam"], s["sigma0"])
     return s, pick
 
 
-def resolve(args, kind):
-    """Settings of the run: the flags, with the paper's or ``--quick`` defaults.
+def resolve(args, kind, results):
+    """Settings of the run: the flags, with the paper's or ``--quick`` defaults;
+    the output folder ``--out``, else ``results``.
 
     Returns
     -------
@@ -152,7 +153,7 @@ def resolve(args, kind):
 
     Raises
     ------
-    _cli.UsageError
+    cli.UsageError
         A combination argparse cannot check.
     """
     base = dict(PAPER, horizon={"random": RANDOM.horizon, "step": STEP.horizon})
@@ -161,30 +162,30 @@ def resolve(args, kind):
     s["ipopt"] = not args.no_ipopt
     s["budgets"] = sorted({g for g in pick("runs") if g < s["generations"]}) + [s["generations"]]
     s["horizon"] = args.horizon if args.horizon is not None else base["horizon"][kind]
-    s["n"] = _cli.samples(s["horizon"], s["dt"])
+    s["n"] = cli.samples(s["horizon"], s["dt"])
     if kind == "step":
-        _cli.check_step(args.height, args.step_time, s["horizon"], s["dt"])
-    _cli.check_shooting(s["n"], s["shooting"])
+        cli.check_step(args.height, args.step_time, s["horizon"], s["dt"])
+    cli.check_shooting(s["n"], s["shooting"])
     try:
         s["weights"] = Weights(*args.weights, measure=args.acc)
     except ValueError as exc:
-        raise _cli.UsageError(f"--weights: {_cli.one_line(exc)}") from None
-    s["bounds"] = _design_flags.bounds_from(args, VARIABLES, TwinParameters(), TABLE5_BOUNDS)
+        raise cli.UsageError(f"--weights: {cli.one_line(exc)}") from None
+    s["bounds"] = design_flags.bounds_from(args, VARIABLES, TwinParameters(), TABLE5_BOUNDS)
     s["objective"], s["constraints"] = args.objective, tuple(args.constraints)
     fixed = dict(args.fix)
     unknown = sorted(set(fixed) - set(VARIABLES))
     if unknown:
-        raise _cli.UsageError(f"--fix: unknown design variable(s) {', '.join(unknown)}; "
+        raise cli.UsageError(f"--fix: unknown design variable(s) {', '.join(unknown)}; "
                               f"choose from {', '.join(VARIABLES)}")
     for name, value in fixed.items():
         lo, hi = s["bounds"][name]
         if not lo <= value <= hi:
-            raise _cli.UsageError(f"--fix {name}={value:g}: outside the bounds "
+            raise cli.UsageError(f"--fix {name}={value:g}: outside the bounds "
                                   f"[{lo:g}, {hi:g}] {UNITS[name]}")
     if len(fixed) == len(VARIABLES):
-        raise _cli.UsageError("--fix: every design variable is fixed, nothing to optimise")
+        raise cli.UsageError("--fix: every design variable is fixed, nothing to optimise")
     s["fixed"] = {v: float(fixed[v]) for v in VARIABLES if v in fixed}
-    s["out"] = _cli.output_dir(args.out)
+    s["out"] = cli.output_dir(args.out, results)
     return s
 
 
@@ -193,7 +194,7 @@ def inputs_record(script, argv, args, settings, scenario_info):
     from design.jit import compiler
     flags = vars(args).copy()
     flags["constraints"] = [c.label for c in args.constraints]
-    return _report.json_ready({
+    return report.json_ready({
         "script": script,
         "argv": list(argv),
         "flags": flags,
@@ -215,15 +216,16 @@ def inputs_record(script, argv, args, settings, scenario_info):
                                                     ("ms", "mu", "kt", "c1", "k1")}},
         "ipopt": {"run": settings["ipopt"], "shooting_intervals": settings["shooting"],
                   "hessian": settings["hessian"]},
-        "versions": _report.versions(),
+        "versions": report.versions(),
         "jit_compiler": compiler(),
     })
 
 
 # ---------------------------------------------------------------- the flow
 
-def entry(kind, description, road, add_road, setup):
-    """``(main, build_parser)`` of the study on the ``kind`` road.
+def entry(kind, description, road, add_road, setup, results):
+    """``(main, build_parser)`` of the study on the ``kind`` road, writing into
+    ``results`` unless ``--out`` is given.
 
     The parser has the argument group ``road`` of the road's flags
     (``add_road(group)``), then the shared ones (:func:`add_arguments`);
@@ -231,14 +233,14 @@ def entry(kind, description, road, add_road, setup):
     """
     def build_parser():
         """The command-line parser."""
-        p = _cli.Parser(prog=f"optimize_{kind}.py", description=description)
+        p = cli.Parser(prog=f"optimize_{kind}.py", description=description)
         add_road(p.add_argument_group(road))
         add_arguments(p)
         return p
-    return _cli.entry(build_parser, lambda args, argv: run(kind, args, argv, setup)), build_parser
+    return cli.entry(build_parser, lambda args, argv: run(kind, args, argv, setup, results)), build_parser
 
 
-def run(kind, args, argv, setup):
+def run(kind, args, argv, setup, results):
     """The study: settings, road, optimise, compare, write, report; the exit code (0).
 
     The settings (:func:`resolve`) and the study's own road,
@@ -250,11 +252,11 @@ def run(kind, args, argv, setup):
     ``settings["out"]`` and the text report on stdout.
     """
     t_start = time.perf_counter()
-    settings = resolve(args, kind)
+    settings = resolve(args, kind, results)
     scenario, scenario_text, info, title = setup(args, settings)
     prefix = f"optimize_{kind}"
-    log = _cli.progress(args.quiet)
-    _report.write_json(settings["out"] / f"{prefix}_inputs.json",  # before the runs
+    log = cli.progress(args.quiet)
+    report.write_json(settings["out"] / f"{prefix}_inputs.json",  # before the runs
                        inputs_record(f"{prefix}.py", argv, args, settings, info))
     log(f"twin-accumulator design, {kind} road: {scenario_text}")
     study = TwinStudy(kind, scenario, settings, stationary=kind == "random", log=log)
@@ -306,10 +308,10 @@ class Study:
         Prefix of the progress lines.
     """
 
-    criteria = _report.CRITERIA
+    criteria = report.CRITERIA
     """The criteria of a row (those the problem evaluates)."""
     stats = None
-    """The optimiser's columns of a row (None: all of :func:`_report.result_stats`)."""
+    """The optimiser's columns of a row (None: all of :func:`report.result_stats`)."""
     stationary_column = "cost_stationary"
     """The column of a stationary optimum's own objective."""
 
@@ -318,7 +320,7 @@ class Study:
 
     def row(self, x, method, problem=None, **extra):
         """Row of design ``x`` of ``problem`` (default the study's), then ``extra``."""
-        return _report.design_row(self.problem if problem is None else problem, x, method,
+        return report.design_row(self.problem if problem is None else problem, x, method,
                                   criteria=self.criteria, **extra)
 
     def evaluate(self, x, method, message="evaluated", problem=None, **extra):
@@ -330,7 +332,7 @@ class Study:
         return row
 
     def _stats(self, result):
-        stats = _report.result_stats(result)
+        stats = report.result_stats(result)
         return stats if self.stats is None else {k: stats[k] for k in self.stats}
 
     def _design(self, x):
@@ -344,7 +346,7 @@ class Study:
                  f"seed {s['seed']}, sigma0 {s['sigma0']:g}, from {start}")
         res = minimize(self.problem, "es", x0=x0, generations=generations, mu=s["mu"],
                        lam=s["lam"], sigma0=s["sigma0"], seed=s["seed"],
-                       callback=_cli.es_progress(self.log, self.label + what, generations))
+                       callback=cli.es_progress(self.log, self.label + what, generations))
         return res, self.row(res.x, method, **self._stats(res))
 
     def ipopt(self, x0, method, stationary=None, **options):
@@ -364,7 +366,7 @@ class Study:
         try:
             res = minimize(problem, "ipopt", x0=x0, hessian=self.s["hessian"], **options)
         except RuntimeError as exc:  # a CasADi failure: report it, keep the study
-            self.log(f"  IPOPT ({method}) failed: {_cli.one_line(exc)}")
+            self.log(f"  IPOPT ({method}) failed: {cli.one_line(exc)}")
             return None
         extra = {f"multiplier[{c.label}]": float(res.sensitivities.get(c.label, math.nan))
                  for c in problem.constraints}
@@ -439,7 +441,7 @@ class TwinStudy(Study):
         """Row of a full design ``x`` evaluated on the study's cost."""
         row = super().evaluate(x, method, problem=self.full)
         if not math.isfinite(row["cost"]):
-            raise _cli.StudyError(
+            raise cli.StudyError(
                 f"the {method} design has no finite cost ({row['cost']}): the simulation "
                 "diverges or the passive reference is zero; check the road and --dt")
         return row
@@ -453,7 +455,7 @@ class TwinStudy(Study):
             hist = res.history
             row.update(generations=g, sigma_final=float(hist["sigma_mean"].iloc[-1]))
             if not math.isfinite(row["cost"]):
-                raise _cli.StudyError(
+                raise cli.StudyError(
                     f"no candidate of the {g}-generation ES run has a finite cost "
                     f"({row['n_failed']} of {row['nfev']} evaluations failed): the "
                     "simulations diverge or the reference is zero; check the road "
@@ -530,7 +532,7 @@ def es_reproducibility(history):
 
 # ---------------------------------------------------------------- outputs
 
-_fmt = _report.cell
+_fmt = report.cell
 
 
 def markdown(kind, title, rows, verdicts, reproducible, settings, scenario_text):
@@ -546,11 +548,11 @@ def markdown(kind, title, rows, verdicts, reproducible, settings, scenario_text)
                                             for m, _ in cols]
     body = [[v + (" (fixed)" if v in settings["fixed"] else ""), UNITS[v], *cell(v, 5)]
             for v in VARIABLES]
-    body += [[c, _report.MEANING[c][0], *cell(c)] for c in CRITERIA]
+    body += [[c, report.MEANING[c][0], *cell(c)] for c in CRITERIA]
     body.append(["**J (cost)**", "-", *cell("cost", bold="**{}**")])
     if any("cost_stationary" in by[m] for m, _ in cols):
         body.append(["J, stationary (expected)", "-", *cell("cost_stationary")])
-    lines = [f"# {title}", "", scenario_text, "", _report.md_table(
+    lines = [f"# {title}", "", scenario_text, "", report.md_table(
         ["parameter", "unit", *(h for _, h in cols)], body, "ll" + "r" * len(cols))]
     w = settings["weights"]
     note = (f"{cost_formula(w)}, ACC = {w.measure}_rms, each criterion normalised by the passive car of Table 3 "
@@ -560,7 +562,7 @@ def markdown(kind, title, rows, verdicts, reproducible, settings, scenario_text)
         note += (" The last row is the exact stationary expectation of J (Lyapunov "
                  "equation) of each design.")
     lines += ["", note, ""]
-    lines += _report.agreement_section(verdicts, "design", "IPOPT was not run (--no-ipopt)")
+    lines += report.agreement_section(verdicts, "design", "IPOPT was not run (--no-ipopt)")
     lines += ["", "## ES runs", "",
               f"Separate runs of {', '.join(map(str, settings['budgets']))} generations, "
               f"each a ({settings['mu']}, {settings['lam']})-ES from Table 3 with seed "
@@ -569,7 +571,7 @@ def markdown(kind, title, rows, verdicts, reproducible, settings, scenario_text)
         lines.append(f"- the {g}-generation run {'repeats exactly' if same else 'differs from'}"
                      f" the first {g} generations of the {settings['generations']}-generation run")
     es_rows = [r for r in rows if r["method"].startswith("es")]
-    lines += ["", _report.md_table(
+    lines += ["", report.md_table(
         ["run", "generations", "nfev", "cost", *VARIABLES],
         [[r["method"], r["generations"], r["nfev"], _fmt(r["cost"])]
          + [_fmt(r[v], 5) for v in VARIABLES]
@@ -584,11 +586,11 @@ def plot_convergence(history, rows, path, title, reproducible=None):
     The longest run is drawn first and widest (all in the twin's colour), so
     shorter runs that repeat its first generations stay visible on top of it.
     """
-    import _figures
+    from design.study import figures
 
     by = {r["method"]: r for r in rows}
     reproducible = reproducible or {}
-    fig, axes = _figures.new_figure(1, 1, width=8, row_height=4.0, title=title)
+    fig, axes = figures.new_figure(1, 1, width=8, row_height=4.0, title=title)
     ax = axes[0, 0]
     runs = sorted(history["run"].unique(), reverse=True)
     for i, g in enumerate(runs):
@@ -599,21 +601,21 @@ def plot_convergence(history, rows, path, title, reproducible=None):
                 color=("#1f5fbf", "#6f9be0", "#a9c4ef", "#0b2f66")[i % 4],
                 label=f"ES, {g} generations{note}")
     styles = {"initial": ("0.5", ":", "initial (Table 3)"),
-              "paper": (_figures.EXTRA["paper"]["color"], "-.", "paper optimum"),
+              "paper": (figures.EXTRA["paper"]["color"], "-.", "paper optimum"),
               "ipopt": ("k", "--", "IPOPT (from Table 3)")}
     for m, (color, ls, label) in styles.items():
         if m in by:
             ax.axhline(by[m]["cost"], color=color, ls=ls, lw=1,
                        label=f"{label}: {by[m]['cost']:.4f}")
-    _figures.finish(ax, "generation", "best cost so far, J (-) (passive car = 1)")
-    _figures.save(fig, path)
+    figures.finish(ax, "generation", "best cost so far, J (-) (passive car = 1)")
+    figures.save(fig, path)
 
 
 def write_outputs(prefix, out, rows, history, verdicts, md, title, reproducible=None, wall=None):
     """Write the results CSV, the Markdown table, the timing JSON
-    (:func:`_report.write_results`), the ES history, the agreement CSV and
+    (:func:`report.write_results`), the ES history, the agreement CSV and
     the convergence plot with its data; return the paths."""
-    paths = _report.write_results(out, prefix, rows, COLUMNS + EXTRA, md, wall)
+    paths = report.write_results(out, prefix, rows, COLUMNS + EXTRA, md, wall)
     paths.update(history=out / f"{prefix}_es_history.csv",
                  agreement=out / f"{prefix}_agreement.csv",
                  plot=out / f"{prefix}_convergence.png",
@@ -639,9 +641,9 @@ def print_report(rows, columns, verdicts, lines, paths, wall, file=None):
     show = [(r["method"], *(_fmt(r.get(c)) for c in columns), r["nfev"], f"{r['seconds']:.1f}")
             for r in rows]
     print("", file=file)
-    print(_report.format_table(show, ("method", *columns, "nfev", "s")), file=file)
+    print(report.format_table(show, ("method", *columns, "nfev", "s")), file=file)
     print("", file=file)
-    for line in _report.verdict_lines(verdicts) + list(lines):
+    for line in report.verdict_lines(verdicts) + list(lines):
         print(line, file=file)
     print(f"\nwall time {wall:.1f} s; wrote "
-          + ", ".join(_report.shown(p) for p in paths.values()), file=file)
+          + ", ".join(report.shown(p) for p in paths.values()), file=file)
