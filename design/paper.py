@@ -58,8 +58,10 @@ TABLE7 = {"c1": (1000, 900), "k1": (15000, 15000), "c2": (1000, 2196),
           "k2": (15000, 40000)}
 """Table 7, step road: ``{variable: (initial, optimal)}``."""
 
-TABLE8 = {"kp": (0, 0, 0), "ki": (1, 1904, 800)}
-"""Table 8, PI gains: ``{gain: (initial, random road, step road)}``."""
+TABLE8 = {"kp": (0, int(TABLE3["active"].kp), 0), "ki": (1, int(TABLE3["active"].ki), 800)}
+"""Table 8, PI gains: ``{gain: (initial, random road, step road)}``; the
+random-road gains are the defaults of ``models.parameters.ActiveParameters``
+(Table 3 with the controller), spelled there only."""
 
 PAPER_TABLES = {"table6_random": TABLE6, "table7_step": TABLE7,
                 "table8_pi": TABLE8}

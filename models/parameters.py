@@ -200,7 +200,8 @@ class ActiveParameters(TwinParameters):
     kp: float = 0.0
     """Proportional gain on the body-acceleration error, N s^2/m (= kg)."""
     ki: float = 1904.0
-    """Integral gain on the body-acceleration error, N s/m (paper, random road)."""
+    """Integral gain on the body-acceleration error, N s/m (the paper's Table 8,
+    random road; ``design.paper.TABLE8`` reads it from here)."""
     fmax: float = math.inf
     """Actuator force limit |Fa| <= fmax, N (inf: no saturation)."""
 
