@@ -508,6 +508,11 @@ def _frame(rows):
         ["cost"] + [k for r in rows for k in r])))
 
 
+def _shared(members):
+    """The names (keys or columns) every member has, in the first one's order."""
+    return [k for k in members[0] if all(k in m for m in members[1:])]
+
+
 def _reason(err):
     return f"{type(err).__name__}: {err}".replace("\n", " ")
 
@@ -794,8 +799,7 @@ class MeanProblem(Problem):
         out["cost_min"] = costs.min(axis=1)
         out["cost_max"] = costs.max(axis=1)
         skip = set(self.variables) | {"cost"}
-        shared = [c for c in frames[0].columns if c not in skip and not is_status_column(c)
-                  and all(c in f for f in frames[1:])]
+        shared = [c for c in _shared(frames) if c not in skip and not is_status_column(c)]
         crit = {c: np.column_stack([f[c].to_numpy(float) for f in frames]).mean(axis=1)
                 for c in shared}
         per = {f"cost[{name}]": costs[:, i] for i, name in enumerate(self.names)}
@@ -815,8 +819,8 @@ class MeanProblem(Problem):
         """
         parts = [pb.symbolic(p, x0) for pb in self.problems]
         n = len(parts)
-        shared = [k for k in parts[0].criteria if all(k in s.criteria for s in parts[1:])]
-        sym = Symbolic({k: sum(s.criteria[k] for s in parts) / n for k in shared})
+        sym = Symbolic({k: sum(s.criteria[k] for s in parts) / n
+                        for k in _shared([s.criteria for s in parts])})
         for s in parts:
             sym.w += s.w
             sym.w0 += s.w0
