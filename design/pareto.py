@@ -15,6 +15,8 @@ and :math:`a_i < b_i` for at least one.
 * :func:`hypervolume`: the volume dominated by a set and bounded by a
   reference point, exact for 2 objectives (a sweep over the sorted front)
   and 3 objectives (slices along the third objective, each a 2-D sweep).
+* :func:`front_gap`: how far a design lies above a sampled two-objective
+  front, relative to the design (0 on the front).
 * :func:`epsilon_front` traces a front with IPOPT on a CasADi formulation:
   :math:`\min_s f_1(s)` subject to :math:`f_2(s) \le \varepsilon` for a
   sequence of :math:`\varepsilon`, each solve warm-started from the previous
@@ -45,7 +47,7 @@ import numpy as np
 import pandas as pd
 
 __all__ = ["dominates", "nondominated_mask", "nondominated", "nondominated_sort",
-           "constrained_sort", "crowding_distance", "hypervolume", "epsilon_front",
+           "constrained_sort", "crowding_distance", "hypervolume", "front_gap", "epsilon_front",
            "stationary_front", "stationary_objectives"]
 
 
@@ -306,6 +308,40 @@ def hypervolume(points, reference):
     for lo, hi in zip(z[:-1], z[1:]):
         hv += (hi - lo) * _hv2(P[P[:, 2] <= lo, :2], ref[:2])
     return hv
+
+
+def front_gap(front, point, objectives):
+    """How much lower the first objective is on `front` at `point`'s second, relative.
+
+    The front is interpolated linearly between its points along the second
+    objective ``b``: with ``a, b = objectives`` the gap is
+    ``(point[a] - front_a(point[b])) / point[a]``, 0 on the front and 0.05
+    when the front is 5 % lower. A point beyond the front's end in ``b`` is
+    compared with that end (it is dominated by it).
+
+    Parameters
+    ----------
+    front : pandas.DataFrame
+        The front's points, columns ``a`` and ``b`` (any order of rows).
+    point : mapping
+        The design's values of ``a`` and ``b`` (a dict, a row of a frame).
+    objectives : (str, str)
+        ``(a, b)``: the objective compared and the one it is read at; pass
+        ``(b, a)`` for the gap in ``b`` at the point's ``a``.
+
+    Returns
+    -------
+    float
+        nan when the front is empty or `point` is better in ``b`` than the
+        whole front (it lies beyond the front, where the gap is undefined).
+    """
+    a, b = objectives
+    f = front.sort_values(b)
+    x, y = f[b].to_numpy(float), f[a].to_numpy(float)
+    v = float(point[b])
+    if not len(x) or v < x.min() * (1 - 1e-9):
+        return math.nan
+    return (float(point[a]) - float(np.interp(v, x, y))) / float(point[a])
 
 
 # ------------------------------------------------------------------ epsilon front

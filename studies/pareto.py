@@ -52,7 +52,6 @@ Bad arguments give a one-line error on stderr and exit code 2.
 """
 
 import argparse
-import json
 import math
 import sys
 import time
@@ -64,8 +63,9 @@ from design.study import figures
 from design.study import report
 import numpy as np
 
-from design.fronts import check_objectives, es_front, ipopt_front, with_goal
+from design import fronts
 from design.optimize import minimize
+from design.pareto import front_gap
 from design.paper import OPTIMA, PI_BOUNDS, PI_GAINS, TABLE5_BOUNDS
 from design.problem import StationaryProblem, TimeDomainProblem
 from design.scenario import Scenario
@@ -167,23 +167,6 @@ def setup(args):
     return problem, designs, kw
 
 
-def gap(front, objectives, row, swap=False):
-    """How much lower one objective is on `front` at the design's value of the other.
-
-    ``swap=False``: objective 1 at the design's objective 2 (relative to the
-    design's objective 1); a design beyond the front's end in objective 2 is
-    compared with that end (it is dominated by it). nan when the design is
-    better in objective 2 than the whole front.
-    """
-    a, b = (objectives[1], objectives[0]) if swap else (objectives[0], objectives[1])
-    f = front.sort_values(b)
-    x, y = f[b].to_numpy(float), f[a].to_numpy(float)
-    v = float(row[b])
-    if not len(x) or v < x.min() * (1 - 1e-9):
-        return math.nan
-    return (float(row[a]) - float(np.interp(v, x, y))) / float(row[a])
-
-
 def label(name):
     """An axis label: the criterion and its unit."""
     from design.design_criteria import UNITS
@@ -234,7 +217,7 @@ def run(args, argv):
     if quick and args.evaluator == "time":
         args.horizon, args.shooting = min(args.horizon, 0.5), 5
     problem, paper_designs, kw = setup(args)
-    objectives = check_objectives(problem, args.objectives)
+    objectives = fronts.check_objectives(problem, args.objectives)
     if args.method != "es" and args.evaluator == "time" and len(objectives) == 3:
         raise cli.UsageError("three objectives in the time domain: use --method es")
     colour = objectives[2] if len(objectives) == 3 else (
@@ -255,28 +238,19 @@ def run(args, argv):
               "versions": report.versions()}
     if args.evaluator == "time":
         inputs.update(horizon=args.horizon, dt=args.dt, shooting=args.shooting, road_seed=1)
-    (out / f"{stem}_inputs.json").write_text(json.dumps(report.json_ready(inputs), indent=2,
-                                                        allow_nan=False) + "\n")
+    report.write_json(out / f"{stem}_inputs.json", inputs)
 
-    # ---- fronts ----
+    # ---- fronts: each method's non-dominated feasible points ----
     import pandas as pd
-    from design.pareto import nondominated
     timing, frames = {}, []
-    if args.method in ("ipopt", "both"):
-        t0 = time.perf_counter()
-        fr = ipopt_front(problem, objectives, args.points)
-        timing["ipopt_seconds"] = time.perf_counter() - t0
-        ok = fr[fr["feasible"] & fr["success"]]
-        frames.append(nondominated(ok, objectives) if len(ok) else fr)
-    if args.method in ("es", "both"):
-        t0 = time.perf_counter()
-        fr, _ = es_front(problem, objectives, mu=args.population,
-                         generations=args.generations, seed=args.seed)
-        timing["es_seconds"] = time.perf_counter() - t0
-        frames.append(nondominated(fr[fr["feasible"]], objectives)
-                      if fr["feasible"].any() else fr)
-    front = pd.concat([f.sort_values(objectives[0], kind="stable") for f in frames],
-                      ignore_index=True)
+    for m in ("ipopt", "es"):
+        if args.method in (m, "both"):
+            t0 = time.perf_counter()
+            frames.append(fronts.front(problem, objectives, m, points=args.points,
+                                       mu=args.population, generations=args.generations,
+                                       seed=args.seed))
+            timing[f"{m}_seconds"] = time.perf_counter() - t0
+    front = pd.concat(frames, ignore_index=True)
     if not front["feasible"].any():
         raise cli.UsageError(f"infeasible: no design meets {', '.join(c.label for c in problem.constraints)}; "
                               f"the smallest violation found is {front['max_violation'].min():.6g}")
@@ -291,7 +265,7 @@ def run(args, argv):
     dframe = problem.evaluate(X)
     dframe.index = list(paper_designs)
     method = "ipopt" if args.method != "es" else "es"
-    wc = with_goal(problem, "cost", problem.constraints)
+    wc = fronts.with_goal(problem, "cost", problem.constraints)
     try:
         r = minimize(wc, method, **({"generations": args.generations} if method == "es" else {}))
     except ValueError:   # e.g. a constraint IPOPT cannot differentiate
@@ -301,8 +275,8 @@ def run(args, argv):
     dframe = pd.concat([dframe, best])
     timing["designs_seconds"] = time.perf_counter() - t0
     ref = front[front["method"] == ("ipopt" if (front["method"] == "ipopt").any() else "es")]
-    dframe["gap"] = [gap(ref, objectives, row) for _, row in dframe.iterrows()]
-    dframe[f"gap_{objectives[1]}"] = [gap(ref, objectives, row, swap=True)
+    dframe["gap"] = [front_gap(ref, row, objectives[:2]) for _, row in dframe.iterrows()]
+    dframe[f"gap_{objectives[1]}"] = [front_gap(ref, row, objectives[1::-1])
                                       for _, row in dframe.iterrows()]
     dframe.insert(0, "design", dframe.index)
     dcols = ["design", *problem.variables] + names + ["max_violation", "gap",
@@ -313,7 +287,7 @@ def run(args, argv):
                 else "") + ")")
     plot(out / f"{stem}.png", front, dframe.set_index("design"), objectives, colour, title)
     timing["total_seconds"] = time.perf_counter() - t_all
-    (out / f"{stem}_timing.json").write_text(json.dumps(timing, indent=2) + "\n")
+    report.write_json(out / f"{stem}_timing.json", timing)
 
     # ---- report ----
     if not args.quiet:

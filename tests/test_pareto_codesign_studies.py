@@ -121,7 +121,7 @@ def test_codesign_bad_road_and_constraint(tmp_path):
 
 def test_optimize_random_under_an_objective_and_a_constraint(tmp_path):
     """Every row solved and reported under the same objective and constraint."""
-    import optimize_random
+    optimize_random = load_study("optimize_random")
     limit = 0.02
     assert optimize_random.main(["--quick", "--quiet", "--out", str(tmp_path),
                                  "--objective", "acc_wk_rms", "--constraint",
