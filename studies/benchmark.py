@@ -33,16 +33,12 @@ row the dask extra: ``pip install ".[test,dask]"``.
 """
 
 import ctypes
-import json
 import os
-import platform
-import statistics
 import sys
-import time
 from pathlib import Path
 
-
 from design.study import cli
+from design.study import report
 import casadi as ca
 import numpy as np
 import pandas as pd
@@ -53,20 +49,10 @@ from design.optimize import minimize
 from design.paper import RANDOM, twin_problem
 from design.shooting import MultipleShooting
 from design.stationary import Stationary
+from design.timing import machine, median_time, timed
 from models import twin
 from models.road import RandomRoad
 from models.weighting import with_wk
-
-
-def median_time(fn, repeat):
-    """Median wall time of ``fn()`` over ``repeat`` calls, after one warm-up."""
-    fn()
-    times = []
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t0)
-    return statistics.median(times)
 
 
 def lsim_criteria(model, road, p, dt, n):
@@ -112,43 +98,35 @@ class Limit:
         load = np.array([self.model.static_load(p) for p in P])
         return Phi, Gam, np.array([c for c, _ in CD]), np.array([d for _, d in CD]), load
 
-    def _inputs(self, road):
-        return (np.ascontiguousarray(self.ev.inputs(road).T),
-                np.ascontiguousarray(self.ev.window().ravel()))
+    def _bind(self, fn, road, arrs, load, acc):
+        """A call of the C function ``fn`` on the prepared arrays, its result in ``acc``."""
+        u = np.ascontiguousarray(self.ev.inputs(road).T)
+        w = np.ascontiguousarray(self.ev.window().ravel())
+        args = (w.size, *(a.ctypes.data for a in arrs), u.ctypes.data, w.ctypes.data,
+                load if isinstance(load, float) else load.ctypes.data, self.idtl,
+                acc.ctypes.data)
+
+        keep = (arrs, u, w, load)   # the pointers in args stay valid while call lives
+
+        def call():
+            fn(*args)
+            return acc if keep else None
+        return call
 
     def one(self, road, p):
         """A call running the loop for design ``p`` (matrices prepared outside)."""
         Phi, Gam, C, Dm, load = self.matrices(p[None, :])
-        u, w = self._inputs(road)
-        acc = np.zeros(3 * self.model.ny + 1)
         arrs = [np.ascontiguousarray(a[0]) for a in (Phi, Gam, C, Dm)]
-        args = (w.size, *(a.ctypes.data for a in arrs), u.ctypes.data, w.ctypes.data,
-                float(load[0]), self.idtl, acc.ctypes.data)
-
-        keep = (arrs, u, w)   # the pointers in args stay valid while call lives
-
-        def call():
-            self._one(*args)
-            return acc if keep else None
-        return call
+        return self._bind(self._one, road, arrs, float(load[0]),
+                          np.zeros(3 * self.model.ny + 1))
 
     def lockstep(self, road, P):
         """A call running the loop for the ``D`` designs ``P`` in lockstep."""
         Phi, Gam, C, Dm, load = self.matrices(P)
         assert P.shape[0] == self.D
-        u, w = self._inputs(road)
         arrs = [np.ascontiguousarray(np.moveaxis(a, 0, -1)) for a in (Phi, Gam, C, Dm)]
-        load = np.ascontiguousarray(load)
-        acc = np.zeros((3 * self.model.ny + 1, self.D))
-        args = (w.size, *(a.ctypes.data for a in arrs), u.ctypes.data, w.ctypes.data,
-                load.ctypes.data, self.idtl, acc.ctypes.data)
-
-        keep = (arrs, u, w, load)
-
-        def call():
-            self._many(*args)
-            return acc if keep else None
-        return call
+        return self._bind(self._many, road, arrs, np.ascontiguousarray(load),
+                          np.zeros((3 * self.model.ny + 1, self.D)))
 
     def difference(self, road, P, crit):
         """Largest relative difference of the RMS values against ours."""
@@ -181,9 +159,8 @@ class SolverStats:
         self.solvers, self.setup, self._orig = [], 0.0, ca.nlpsol
 
         def record(*a, **k):
-            t0 = time.perf_counter()
-            s = self._orig(*a, **k)
-            self.setup += time.perf_counter() - t0
+            s, seconds = timed(lambda: self._orig(*a, **k))
+            self.setup += seconds
             self.solvers.append(s)
             return s
         ca.nlpsol = record
@@ -201,17 +178,6 @@ class SolverStats:
                 + f" ({st.get('iter_count', -1)} it)")
 
 
-def cpu_model():
-    """CPU model name from /proc/cpuinfo (or the platform string)."""
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                return line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    return platform.processor() or platform.machine()
-
-
 def build_parser():
     parser = cli.Parser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeat", type=cli.positive_int, default=7,
@@ -226,11 +192,7 @@ def build_parser():
     return parser
 
 
-def main(argv=None):
-    return cli.run_main(build_parser(), run, argv)
-
-
-def run(args):
+def run(args, argv):
     # ---- setup ----
     horizon = 2.0 if args.quick else 20.0
     dt = 1e-3
@@ -315,9 +277,7 @@ def run(args):
     record("es", "40 candidates in one batched call", batched, items=lam, peer=one_by_one)
 
     # ---- full ES and IPOPT ----
-    t0 = time.perf_counter()
-    es = minimize(prob, "es", generations=generations, seed=1)
-    es_time = time.perf_counter() - t0
+    es, es_time = timed(lambda: minimize(prob, "es", generations=generations, seed=1))
     record("es", f"full ES, {generations} generations (4, 24)", es_time, items=es.nfev,
            note=f"cost {es.criteria['cost']:.6f}")
     with SolverStats() as prof:
@@ -330,20 +290,16 @@ def run(args):
            note=f"{ips.message}, cost {ips.criteria['cost']:.6f}, peer: the full ES")
 
     # ---- sweep throughput ----
-    rows.extend(sweep_rows(prob, designs, st, record, quick=args.quick))
+    sweep_rows(prob, designs, st, record)
 
     # ---- report ----
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    frame = pd.DataFrame(rows)
-    frame.to_csv(out / "benchmark.csv", index=False)
-    info = {"python": platform.python_version(), "casadi": ca.__version__,
-            "numpy": np.__version__, "machine": platform.machine(),
-            "cpu": cpu_model(), "cores": os.cpu_count(),
-            "load_average_at_end": [round(v, 2) for v in os.getloadavg()],
-            "horizon_s": horizon, "dt_s": dt, "repeat": repeat, "designs": designs,
-            "quick": args.quick}
-    (out / "benchmark_inputs.json").write_text(json.dumps(info, indent=2) + "\n")
+    pd.DataFrame(rows).to_csv(out / "benchmark.csv", index=False)
+    report.write_json(out / "benchmark_inputs.json", {
+        **machine(), "load_average_at_end": [round(v, 2) for v in os.getloadavg()],
+        "horizon_s": horizon, "dt_s": dt, "repeat": repeat, "designs": designs,
+        "quick": args.quick})
     print(f"\nwrote {out / 'benchmark.csv'}")
 
     # ---- the nonlinear strut and the Pareto fronts: tables of their own ----
@@ -359,32 +315,29 @@ def run(args):
     return 0
 
 
-def sweep_rows(prob, designs, st, record, quick=False):
-    """Designs per second of a sweep: serial, threads, Dask, stationary."""
+def sweep_rows(prob, designs, st, record):
+    """Record the designs per second of a sweep: serial, threads, Dask, stationary."""
     rng = np.random.default_rng(1)
     X = prob.bounds[:, 0] + rng.random((designs, 4)) * np.ptp(prob.bounds, axis=1)
     chunk = 200
     ev, road = prob.evaluator, prob.roads[0]
     P = prob.full(X)
 
-    def serial():
+    def batches(threads):
         for i in range(0, designs, chunk):
-            ev.run_batch(road, P[i:i + chunk], threads=1)
+            ev.run_batch(road, P[i:i + chunk], threads=threads)
 
-    def threads():
-        for i in range(0, designs, chunk):
-            ev.run_batch(road, P[i:i + chunk], threads=2)
-
-    t_serial = median_time(serial, 1) if designs <= 2000 else _once(serial)
+    serial = lambda: batches(1)  # noqa: E731
+    t_serial = median_time(serial, 1) if designs <= 2000 else timed(serial)[1]
     record("sweep", f"{designs} designs, serial", t_serial, items=designs)
-    t_thr = _once(threads)
+    t_thr = timed(lambda: batches(2))[1]
     record("sweep", f"{designs} designs, 2 threads", t_thr, items=designs, peer=t_serial)
     from design.scenario import Scenario
     from design.sweep import sweep
     frame = pd.DataFrame(X, columns=list(prob.variables))
     scen = [Scenario("random", horizon=prob.evaluator.n * prob.dt, seeds=(1,))]
     sweep(frame.iloc[:chunk], scen, chunk_size=chunk)           # warm up (compiles)
-    t_sw = _once(lambda: sweep(frame, scen, chunk_size=chunk))
+    t_sw = timed(lambda: sweep(frame, scen, chunk_size=chunk))[1]
     record("sweep", f"{designs} designs, design.sweep.sweep (2 threads)", t_sw, items=designs,
            peer=t_serial)
     try:
@@ -395,24 +348,17 @@ def sweep_rows(prob, designs, st, record, quick=False):
         with LocalCluster(n_workers=2, threads_per_worker=1, processes=True) as cluster, \
                 Client(cluster) as client:
             sweep(frame.iloc[:chunk], scen, client=client, chunk_size=chunk)  # warm up
-            t0 = time.perf_counter()
-            sweep(frame, scen, client=client, chunk_size=chunk)
-            t_dask = time.perf_counter() - t0
+            t_dask = timed(lambda: sweep(frame, scen, client=client, chunk_size=chunk))[1]
         record("sweep", f"{designs} designs, Dask 2 workers", t_dask, items=designs,
                peer=t_serial)
     Ps = P.T
     fs = st.function.map(designs, "thread", 2)
-    t_st = _once(lambda: fs(Ps))
+    t_st = timed(lambda: fs(Ps))[1]
     record("sweep", f"{designs} designs, stationary (2 threads)", t_st, items=designs,
            peer=t_serial)
-    return []
 
 
-def _once(fn):
-    t0 = time.perf_counter()
-    fn()
-    return time.perf_counter() - t0
-
+main = cli.entry(build_parser, run)
 
 if __name__ == "__main__":
     sys.exit(main())

@@ -16,16 +16,12 @@ Writes ``results/benchmark_pareto.csv`` (and prints the table) and the
 inputs beside it. ``--quick`` shrinks every case for a smoke test.
 """
 
-import json
-import platform
 import sys
-import time
 from pathlib import Path
-
 
 from design.study import cli
 from design.study import design_flags
-import casadi as ca
+from design.study import report
 import numpy as np
 import pandas as pd
 
@@ -33,6 +29,7 @@ from design.closed_form import (front_distance, front_end, front_slope, pareto_s
                                 road_intensity)
 from design.moes import minimize_moes
 from design.pareto import hypervolume, stationary_front, stationary_objectives
+from design.timing import machine, timed
 from models import passive, twin
 from models.road import RandomRoad
 
@@ -54,17 +51,7 @@ def build_parser():
     return parser
 
 
-def main(argv=None):
-    return cli.run_main(build_parser(), run, argv)
-
-
-def timed(fn):
-    t0 = time.perf_counter()
-    out = fn()
-    return out, time.perf_counter() - t0
-
-
-def run(args):
+def run(args, argv):
     # ---- setup ----
     points = 5 if args.quick else args.points
     generations = 5 if args.quick else args.generations
@@ -153,18 +140,18 @@ def run(args):
     # ---- report ----
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    frame = pd.DataFrame(rows)
-    frame.to_csv(out / "benchmark_pareto.csv", index=False)
-    info = {"python": platform.python_version(), "casadi": ca.__version__,
-            "numpy": np.__version__, "machine": platform.machine(), "points": points,
-            "generations": generations, "population": mu, "seed": args.seed,
-            "twin_bounds": design_flags.WIDE_BOUNDS, "passive_bounds": PASSIVE_BOUNDS,
-            "road": {"class": road.road_class, "speed": road.speed, "f0": road.f0},
-            "quick": args.quick}
-    (out / "benchmark_pareto_inputs.json").write_text(json.dumps(info, indent=2) + "\n")
+    pd.DataFrame(rows).to_csv(out / "benchmark_pareto.csv", index=False)
+    report.write_json(out / "benchmark_pareto_inputs.json", {
+        **machine(), "points": points, "generations": generations, "population": mu,
+        "seed": args.seed, "twin_bounds": design_flags.WIDE_BOUNDS,
+        "passive_bounds": PASSIVE_BOUNDS,
+        "road": {"class": road.road_class, "speed": road.speed, "f0": road.f0},
+        "quick": args.quick})
     print(f"\nwrote {out / 'benchmark_pareto.csv'}")
     return 0
 
+
+main = cli.entry(build_parser, run)
 
 if __name__ == "__main__":
     sys.exit(main())

@@ -1,0 +1,81 @@
+"""Wall times of calls and the machine they ran on (the benchmarks' measurements).
+
+* :func:`timed`: one call, its result and wall time;
+* :func:`median_time`: the median wall time of repeated calls after a warm-up;
+* :func:`machine`: the software versions and the hardware of a benchmark
+  run, for its inputs record (a speed means little without them).
+"""
+
+import os
+import platform
+import statistics
+import time
+from pathlib import Path
+
+__all__ = ["timed", "median_time", "cpu_model", "machine"]
+
+
+def timed(fn):
+    """Call ``fn()`` once.
+
+    Parameters
+    ----------
+    fn : callable
+        Called without arguments.
+
+    Returns
+    -------
+    result : object
+        What ``fn()`` returned.
+    seconds : float
+        Its wall time (``time.perf_counter``).
+    """
+    t0 = time.perf_counter()
+    result = fn()
+    return result, time.perf_counter() - t0
+
+
+def median_time(fn, repeat):
+    """Median wall time of ``fn()`` over `repeat` calls, after one untimed warm-up call.
+
+    Parameters
+    ----------
+    fn : callable
+        Called without arguments, ``repeat + 1`` times.
+    repeat : int
+        Timed calls, >= 1.
+
+    Returns
+    -------
+    float
+        Seconds.
+    """
+    fn()
+    return statistics.median(timed(fn)[1] for _ in range(repeat))
+
+
+def cpu_model():
+    """The CPU model name from ``/proc/cpuinfo`` (else the platform's processor or machine)."""
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return platform.processor() or platform.machine()
+
+
+def machine():
+    """The software and hardware of this run.
+
+    Returns
+    -------
+    dict
+        ``python``, ``casadi``, ``numpy`` (versions), ``machine`` (the
+        architecture), ``cpu`` (:func:`cpu_model`) and ``cores``.
+    """
+    import casadi
+    import numpy
+    return {"python": platform.python_version(), "casadi": casadi.__version__,
+            "numpy": numpy.__version__, "machine": platform.machine(), "cpu": cpu_model(),
+            "cores": os.cpu_count()}
