@@ -46,7 +46,6 @@ Bad arguments give a one-line error on stderr and exit code 2.
 """
 
 import argparse
-import json
 import sys
 import time
 from pathlib import Path
@@ -103,6 +102,10 @@ def build_parser():
     return p
 
 
+def at_defaults(model, road, criterion):
+    """`criterion` of `model` at its default parameters on `road` (stationary)."""
+    problem = StationaryProblem(model, road, variables=("c1",), bounds={"c1": (1.0, 1e5)})
+    return problem.evaluate(problem.x0[None, :])[criterion].iloc[0]
 
 
 def best_of(problem, starts):
@@ -114,14 +117,9 @@ def best_of(problem, starts):
 
 def design_road(road, args, bounds, extra):
     """The sequential and simultaneous designs on one road: two rows."""
-    ref = passive()
-    sws_limit = args.sws_rms or StationaryProblem(ref, road, variables=("c1",),
-                                                  bounds={"c1": (1.0, 1e5)}).evaluate(
-        ref.p()[[ref.parameters.index("c1")]][None, :])["sws_rms"].iloc[0]
+    sws_limit = args.sws_rms or at_defaults(passive(), road, "sws_rms")
     travel = Constraint("sws_rms", "<=", float(sws_limit))
-    sag = args.sag or StationaryProblem(twin(), road, variables=("c1",),
-                                        bounds={"c1": (1.0, 1e5)}).evaluate(
-        twin().p()[[twin().parameters.index("c1")]][None, :])["static_sag"].iloc[0]
+    sag = args.sag or at_defaults(twin(), road, "static_sag")
     extra = (Constraint("static_sag", "<=", float(sag)), *extra)
     # (1) the strut on the passive twin
     strut = StationaryProblem(twin(), road, variables=DESIGN_VARIABLES, bounds=bounds,
@@ -201,8 +199,7 @@ def run(args, argv):
               "fa_rms_limit": args.fa_rms, "evaluator": "stationary (Lyapunov), IPOPT",
               "model": "active_pi(skyhook) on the twin accumulator",
               "versions": report.versions()}
-    (out / "codesign_inputs.json").write_text(json.dumps(report.json_ready(inputs), indent=2,
-                                                         allow_nan=False) + "\n")
+    report.write_json(out / "codesign_inputs.json", inputs)
     # ---- design ----
     rows, timing = [], {}
     for cls, v, f0 in roads:
@@ -215,7 +212,7 @@ def run(args, argv):
     md = markdown(frame, args.objective)
     (out / "codesign.md").write_text(md)
     timing["total_seconds"] = time.perf_counter() - t0
-    (out / "codesign_timing.json").write_text(json.dumps(timing, indent=2) + "\n")
+    report.write_json(out / "codesign_timing.json", timing)
     if not args.quiet:
         print(md, end="")
         bad = frame[~frame["feasible"]]
