@@ -18,10 +18,10 @@ Each method's points are filtered to the non-dominated ones
 and Table 7 optima for the twin; Table 8's gains on the Table 6 twin for the
 active car) and the weighted-cost optimum under the same bounds and
 constraints are evaluated on the same criteria, and their distance to the
-front is measured: ``gap`` is how much lower the first objective is on the
-front at the design's value of the second (interpolated along the IPOPT
-front, or the ES front without IPOPT; a design beyond the front's end is
-compared with that end): 0 on the front, 0.05 when the front is 5 % better
+front is measured (``design.pareto.front_gap``): ``gap`` is how much lower
+the first objective is on the front at the design's value of the second
+(interpolated along the IPOPT front, or the ES front without IPOPT; a
+design beyond the front's end is compared with that end): 0 on the front, 0.05 when the front is 5 % better
 (the front is interpolated linearly between its points, so on a convex front
 a design on it can show a small negative gap of the order of the
 interpolation error, larger with fewer ``--points``);
@@ -135,7 +135,7 @@ def paper_twin():
 
 
 def setup(args):
-    """The model, its problem and the paper's designs ``{name: params}``."""
+    """The problem of the model and the paper's designs ``{name: params}``."""
     if args.model == "passive":
         model, params = passive(), passive().defaults
         designs = {"table3": params}
@@ -152,19 +152,14 @@ def setup(args):
     if unknown:
         raise cli.UsageError(f"--vars {' '.join(unknown)}: not parameters of the {args.model} "
                               f"model: choose from {', '.join(model.parameters)}")
-    kw = design_flags.problem_kwargs(args, variables, params, DEFAULT_BOUNDS)
+    kw = {**design_flags.problem_kwargs(args, variables, params, DEFAULT_BOUNDS),
+          "objective": args.objectives[0], "variables": variables, "params": params}
     road = RandomRoad(args.road_class, args.speed, f0=args.f0)
     if args.evaluator == "stationary":
-        problem = StationaryProblem(model, road, variables=variables, params=params,
-                                    objective=args.objectives[0], constraints=kw["constraints"],
-                                    bounds=kw["bounds"])
-    else:
-        scenario = Scenario("random", road_class=args.road_class, speed=args.speed, f0=args.f0,
-                            seeds=(1,), horizon=args.horizon, dt=args.dt)
-        problem = TimeDomainProblem(model, scenario, N=args.shooting, variables=variables,
-                                    params=params, objective=args.objectives[0],
-                                    constraints=kw["constraints"], bounds=kw["bounds"])
-    return problem, designs, kw
+        return StationaryProblem(model, road, **kw), designs
+    scenario = Scenario("random", road_class=args.road_class, speed=args.speed, f0=args.f0,
+                        seeds=(1,), horizon=args.horizon, dt=args.dt)
+    return TimeDomainProblem(model, scenario, N=args.shooting, **kw), designs
 
 
 def label(name):
@@ -216,7 +211,7 @@ def run(args, argv):
     args.population, args.generations = pick("population", 40, 12), pick("generations", 100, 8)
     if quick and args.evaluator == "time":
         args.horizon, args.shooting = min(args.horizon, 0.5), 5
-    problem, paper_designs, kw = setup(args)
+    problem, paper_designs = setup(args)
     objectives = fronts.check_objectives(problem, args.objectives)
     if args.method != "es" and args.evaluator == "time" and len(objectives) == 3:
         raise cli.UsageError("three objectives in the time domain: use --method es")
