@@ -243,10 +243,9 @@ def run(args, argv):
 
     # ---- 40 designs in lockstep ----
     lam = 40
-    rng = np.random.default_rng(0)
     scenario = RANDOM.replace(horizon=horizon)
     prob = twin_problem(scenario)
-    X = prob.bounds[:, 0] + rng.random((lam, 4)) * np.ptp(prob.bounds, axis=1)
+    X = prob.from_unit(np.random.default_rng(0).random((lam, 4)))
     P40 = prob.full(X)
     lim40 = median_time(limit.lockstep(road, P40), 5 * repeat)
     b1 = median_time(lambda: ev.run_batch(road, P40, threads=1), 5 * repeat)
@@ -317,8 +316,7 @@ def run(args, argv):
 
 def sweep_rows(prob, designs, st, record):
     """Record the designs per second of a sweep: serial, threads, Dask, stationary."""
-    rng = np.random.default_rng(1)
-    X = prob.bounds[:, 0] + rng.random((designs, 4)) * np.ptp(prob.bounds, axis=1)
+    X = prob.from_unit(np.random.default_rng(1).random((designs, 4)))
     chunk = 200
     ev, road = prob.evaluator, prob.roads[0]
     P = prob.full(X)

@@ -21,10 +21,11 @@ constraints are evaluated on the same criteria, and their distance to the
 front is measured (``design.pareto.front_gap``): ``gap`` is how much lower
 the first objective is on the front at the design's value of the second
 (interpolated along the IPOPT front, or the ES front without IPOPT; a
-design beyond the front's end is compared with that end): 0 on the front, 0.05 when the front is 5 % better
-(the front is interpolated linearly between its points, so on a convex front
-a design on it can show a small negative gap of the order of the
-interpolation error, larger with fewer ``--points``);
+design beyond the front's end is compared with that end): 0 on the front,
+0.05 when the front is 5 % better (the front is interpolated linearly
+between its points, so on a convex front a design on it can show a small
+negative gap of the order of the interpolation error, larger with fewer
+``--points``);
 ``gap_<second>`` the same for the second objective at the design's first.
 
 Outputs in ``--out`` (default ``results/``): ``pareto_<model>.csv`` (one row
@@ -170,13 +171,13 @@ def label(name):
 
 
 def plot(path, front, designs, objectives, colour, title):
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-    fig, ax = plt.subplots(figsize=(6.4, 4.6))
+    """The fronts, first objective against second, coloured by `colour`; the designs marked."""
+    from matplotlib.colors import Normalize
+    fig, axes = figures.new_figure(width=6.4, row_height=3.6)
+    ax = axes[0, 0]
     a, b = objectives[0], objectives[1]
     c = front[colour].to_numpy(float)
-    norm = matplotlib.colors.Normalize(np.nanmin(c), np.nanmax(c)) if len(c) else None
+    norm = Normalize(np.nanmin(c), np.nanmax(c)) if len(c) else None
     sc = None
     for method, marker in (("ipopt", "o"), ("es", "^")):
         f = front[front["method"] == method]
@@ -196,9 +197,7 @@ def plot(path, front, designs, objectives, colour, title):
     ax.set_title(title, fontsize=9)
     ax.legend(fontsize=8, loc="best")
     ax.grid(alpha=0.3)
-    fig.tight_layout()
-    fig.savefig(path, dpi=120, metadata={"Software": None})
-    plt.close(fig)
+    figures.save(fig, path, dpi=120)
 
 
 def run(args, argv):
