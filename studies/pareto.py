@@ -18,13 +18,14 @@ Each method's points are filtered to the non-dominated ones
 and Table 7 optima for the twin; Table 8's gains on the Table 6 twin for the
 active car) and the weighted-cost optimum under the same bounds and
 constraints are evaluated on the same criteria, and their distance to the
-front is measured: ``gap`` is how much lower the first objective is on the
-front at the design's value of the second (interpolated along the IPOPT
-front, or the ES front without IPOPT; a design beyond the front's end is
-compared with that end): 0 on the front, 0.05 when the front is 5 % better
-(the front is interpolated linearly between its points, so on a convex front
-a design on it can show a small negative gap of the order of the
-interpolation error, larger with fewer ``--points``);
+front is measured (``design.pareto.front_gap``): ``gap`` is how much lower
+the first objective is on the front at the design's value of the second
+(interpolated along the IPOPT front, or the ES front without IPOPT; a
+design beyond the front's end is compared with that end): 0 on the front,
+0.05 when the front is 5 % better (the front is interpolated linearly
+between its points, so on a convex front a design on it can show a small
+negative gap of the order of the interpolation error, larger with fewer
+``--points``);
 ``gap_<second>`` the same for the second objective at the design's first.
 
 Outputs in ``--out`` (default ``results/``): ``pareto_<model>.csv`` (one row
@@ -52,7 +53,6 @@ Bad arguments give a one-line error on stderr and exit code 2.
 """
 
 import argparse
-import json
 import math
 import sys
 import time
@@ -64,8 +64,9 @@ from design.study import figures
 from design.study import report
 import numpy as np
 
-from design.fronts import check_objectives, es_front, ipopt_front, with_goal
+from design import fronts
 from design.optimize import minimize
+from design.pareto import front_gap
 from design.paper import OPTIMA, PI_BOUNDS, PI_GAINS, TABLE5_BOUNDS
 from design.problem import StationaryProblem, TimeDomainProblem
 from design.scenario import Scenario
@@ -135,7 +136,7 @@ def paper_twin():
 
 
 def setup(args):
-    """The model, its problem and the paper's designs ``{name: params}``."""
+    """The problem of the model and the paper's designs ``{name: params}``."""
     if args.model == "passive":
         model, params = passive(), passive().defaults
         designs = {"table3": params}
@@ -152,36 +153,14 @@ def setup(args):
     if unknown:
         raise cli.UsageError(f"--vars {' '.join(unknown)}: not parameters of the {args.model} "
                               f"model: choose from {', '.join(model.parameters)}")
-    kw = design_flags.problem_kwargs(args, variables, params, DEFAULT_BOUNDS)
+    kw = {**design_flags.problem_kwargs(args, variables, params, DEFAULT_BOUNDS),
+          "objective": args.objectives[0], "variables": variables, "params": params}
     road = RandomRoad(args.road_class, args.speed, f0=args.f0)
     if args.evaluator == "stationary":
-        problem = StationaryProblem(model, road, variables=variables, params=params,
-                                    objective=args.objectives[0], constraints=kw["constraints"],
-                                    bounds=kw["bounds"])
-    else:
-        scenario = Scenario("random", road_class=args.road_class, speed=args.speed, f0=args.f0,
-                            seeds=(1,), horizon=args.horizon, dt=args.dt)
-        problem = TimeDomainProblem(model, scenario, N=args.shooting, variables=variables,
-                                    params=params, objective=args.objectives[0],
-                                    constraints=kw["constraints"], bounds=kw["bounds"])
-    return problem, designs, kw
-
-
-def gap(front, objectives, row, swap=False):
-    """How much lower one objective is on `front` at the design's value of the other.
-
-    ``swap=False``: objective 1 at the design's objective 2 (relative to the
-    design's objective 1); a design beyond the front's end in objective 2 is
-    compared with that end (it is dominated by it). nan when the design is
-    better in objective 2 than the whole front.
-    """
-    a, b = (objectives[1], objectives[0]) if swap else (objectives[0], objectives[1])
-    f = front.sort_values(b)
-    x, y = f[b].to_numpy(float), f[a].to_numpy(float)
-    v = float(row[b])
-    if not len(x) or v < x.min() * (1 - 1e-9):
-        return math.nan
-    return (float(row[a]) - float(np.interp(v, x, y))) / float(row[a])
+        return StationaryProblem(model, road, **kw), designs
+    scenario = Scenario("random", road_class=args.road_class, speed=args.speed, f0=args.f0,
+                        seeds=(1,), horizon=args.horizon, dt=args.dt)
+    return TimeDomainProblem(model, scenario, N=args.shooting, **kw), designs
 
 
 def label(name):
@@ -192,13 +171,13 @@ def label(name):
 
 
 def plot(path, front, designs, objectives, colour, title):
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-    fig, ax = plt.subplots(figsize=(6.4, 4.6))
+    """The fronts, first objective against second, coloured by `colour`; the designs marked."""
+    from matplotlib.colors import Normalize
+    fig, axes = figures.new_figure(width=6.4, row_height=3.6)
+    ax = axes[0, 0]
     a, b = objectives[0], objectives[1]
     c = front[colour].to_numpy(float)
-    norm = matplotlib.colors.Normalize(np.nanmin(c), np.nanmax(c)) if len(c) else None
+    norm = Normalize(np.nanmin(c), np.nanmax(c)) if len(c) else None
     sc = None
     for method, marker in (("ipopt", "o"), ("es", "^")):
         f = front[front["method"] == method]
@@ -218,9 +197,7 @@ def plot(path, front, designs, objectives, colour, title):
     ax.set_title(title, fontsize=9)
     ax.legend(fontsize=8, loc="best")
     ax.grid(alpha=0.3)
-    fig.tight_layout()
-    fig.savefig(path, dpi=120, metadata={"Software": None})
-    plt.close(fig)
+    figures.save(fig, path, dpi=120)
 
 
 def run(args, argv):
@@ -233,8 +210,8 @@ def run(args, argv):
     args.population, args.generations = pick("population", 40, 12), pick("generations", 100, 8)
     if quick and args.evaluator == "time":
         args.horizon, args.shooting = min(args.horizon, 0.5), 5
-    problem, paper_designs, kw = setup(args)
-    objectives = check_objectives(problem, args.objectives)
+    problem, paper_designs = setup(args)
+    objectives = fronts.check_objectives(problem, args.objectives)
     if args.method != "es" and args.evaluator == "time" and len(objectives) == 3:
         raise cli.UsageError("three objectives in the time domain: use --method es")
     colour = objectives[2] if len(objectives) == 3 else (
@@ -255,28 +232,19 @@ def run(args, argv):
               "versions": report.versions()}
     if args.evaluator == "time":
         inputs.update(horizon=args.horizon, dt=args.dt, shooting=args.shooting, road_seed=1)
-    (out / f"{stem}_inputs.json").write_text(json.dumps(report.json_ready(inputs), indent=2,
-                                                        allow_nan=False) + "\n")
+    report.write_json(out / f"{stem}_inputs.json", inputs)
 
-    # ---- fronts ----
+    # ---- fronts: each method's non-dominated feasible points ----
     import pandas as pd
-    from design.pareto import nondominated
     timing, frames = {}, []
-    if args.method in ("ipopt", "both"):
-        t0 = time.perf_counter()
-        fr = ipopt_front(problem, objectives, args.points)
-        timing["ipopt_seconds"] = time.perf_counter() - t0
-        ok = fr[fr["feasible"] & fr["success"]]
-        frames.append(nondominated(ok, objectives) if len(ok) else fr)
-    if args.method in ("es", "both"):
-        t0 = time.perf_counter()
-        fr, _ = es_front(problem, objectives, mu=args.population,
-                         generations=args.generations, seed=args.seed)
-        timing["es_seconds"] = time.perf_counter() - t0
-        frames.append(nondominated(fr[fr["feasible"]], objectives)
-                      if fr["feasible"].any() else fr)
-    front = pd.concat([f.sort_values(objectives[0], kind="stable") for f in frames],
-                      ignore_index=True)
+    for m in ("ipopt", "es"):
+        if args.method in (m, "both"):
+            t0 = time.perf_counter()
+            frames.append(fronts.front(problem, objectives, m, points=args.points,
+                                       mu=args.population, generations=args.generations,
+                                       seed=args.seed))
+            timing[f"{m}_seconds"] = time.perf_counter() - t0
+    front = pd.concat(frames, ignore_index=True)
     if not front["feasible"].any():
         raise cli.UsageError(f"infeasible: no design meets {', '.join(c.label for c in problem.constraints)}; "
                               f"the smallest violation found is {front['max_violation'].min():.6g}")
@@ -291,7 +259,7 @@ def run(args, argv):
     dframe = problem.evaluate(X)
     dframe.index = list(paper_designs)
     method = "ipopt" if args.method != "es" else "es"
-    wc = with_goal(problem, "cost", problem.constraints)
+    wc = fronts.with_goal(problem, "cost", problem.constraints)
     try:
         r = minimize(wc, method, **({"generations": args.generations} if method == "es" else {}))
     except ValueError:   # e.g. a constraint IPOPT cannot differentiate
@@ -301,8 +269,8 @@ def run(args, argv):
     dframe = pd.concat([dframe, best])
     timing["designs_seconds"] = time.perf_counter() - t0
     ref = front[front["method"] == ("ipopt" if (front["method"] == "ipopt").any() else "es")]
-    dframe["gap"] = [gap(ref, objectives, row) for _, row in dframe.iterrows()]
-    dframe[f"gap_{objectives[1]}"] = [gap(ref, objectives, row, swap=True)
+    dframe["gap"] = [front_gap(ref, row, objectives[:2]) for _, row in dframe.iterrows()]
+    dframe[f"gap_{objectives[1]}"] = [front_gap(ref, row, objectives[1::-1])
                                       for _, row in dframe.iterrows()]
     dframe.insert(0, "design", dframe.index)
     dcols = ["design", *problem.variables] + names + ["max_violation", "gap",
@@ -313,7 +281,7 @@ def run(args, argv):
                 else "") + ")")
     plot(out / f"{stem}.png", front, dframe.set_index("design"), objectives, colour, title)
     timing["total_seconds"] = time.perf_counter() - t_all
-    (out / f"{stem}_timing.json").write_text(json.dumps(timing, indent=2) + "\n")
+    report.write_json(out / f"{stem}_timing.json", timing)
 
     # ---- report ----
     if not args.quiet:
