@@ -104,7 +104,7 @@ def build_parser():
                         "the PI bounds for kp, ki")
     p.add_argument("--objectives", nargs="+", metavar="NAME",
                    default=["acc_wk_rms", "dtl_rms"], help="two or three criteria to minimise")
-    design_flags.add(p)
+    design_flags.add(p, objective=None)  # the objectives are --objectives
     p.add_argument("--evaluator", choices=("stationary", "time"), default="stationary",
                    help="exact stationary criteria, or simulations on a road realisation")
     p.add_argument("--method", choices=("ipopt", "es", "both"), default="both")

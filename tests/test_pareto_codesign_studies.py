@@ -97,6 +97,7 @@ def run(script, *args):
     (["--vars", "c9"], "c9"),
     (["--points", "1"], "must be an integer >= 2"),
     (["--objectives", "acc_wk_rms"], "give two or three"),
+    (["--objective", "dtl_rms"], "unrecognized arguments: --objective"),  # once silently ignored
     (["--objectives", "acc_wk_rms", "body_damping", "--method", "ipopt"], "not differentiable"),
 ])
 def test_bad_flags_one_line_exit_2(args, words, tmp_path):

@@ -36,7 +36,7 @@ WIDE_BOUNDS = {"c1": (300.0, 5000.0), "k1": (5000.0, 80000.0), "c2": (300.0, 500
 co-design studies: within Table 5 the comfort and road-holding optima both sit
 on its soft corner (c = 900, k = 15000), and the front is one point."""
 
-__all__ = ["add", "bound", "constraint", "problem_kwargs", "bounds_from", "describe"]
+__all__ = ["add", "bound", "constraint", "problem_kwargs", "bounds_from"]
 
 
 def bound(text):
@@ -87,16 +87,18 @@ def add(parser, objective="cost"):
     Parameters
     ----------
     parser : argparse.ArgumentParser or argument group
-    objective : str
-        Default of ``--objective``.
+    objective : str or None
+        Default of ``--objective``; None: no ``--objective`` flag (a study
+        with objectives of its own, such as ``pareto.py``'s ``--objectives``).
     """
     parser.add_argument("--bounds", type=bound, action="append", default=[],
                         metavar="NAME=LO:HI",
                         help="range of a design variable (repeatable); the others keep "
                              "the default bounds (Table 5, PI bounds)")
-    parser.add_argument("--objective", default=objective, metavar="NAME",
-                        help="criterion to minimise (cost: the paper's weighted cost, or "
-                             "e.g. acc_wk_rms, dtl_rms, sws_rms, fa_rms)")
+    if objective is not None:
+        parser.add_argument("--objective", default=objective, metavar="NAME",
+                            help="criterion to minimise (cost: the paper's weighted cost, or "
+                                 "e.g. acc_wk_rms, dtl_rms, sws_rms, fa_rms)")
     parser.add_argument("--constraint", type=constraint, action="append", default=[],
                         metavar="EXPR", dest="constraints",
                         help="NAME<=VALUE or NAME>=VALUE on a criterion, in its unit "
@@ -150,12 +152,7 @@ def problem_kwargs(args, variables, params, defaults):
     -------
     dict
     """
-    return {"bounds": bounds_from(args, variables, params, defaults),
-            "objective": args.objective, "constraints": tuple(args.constraints)}
+    kw = {"bounds": bounds_from(args, variables, params, defaults),
+          "constraints": tuple(args.constraints)}
+    return kw | ({"objective": args.objective} if hasattr(args, "objective") else {})
 
-
-def describe(args):
-    """The goal flags for an inputs JSON: objective, constraints, bounds overrides."""
-    return {"objective": args.objective,
-            "constraints": [c.label for c in args.constraints],
-            "bounds": {n: [lo, hi] for n, lo, hi in args.bounds}}
