@@ -52,7 +52,6 @@ Examples, from the project root::
 Bad arguments give a one-line error on stderr and exit code 2.
 """
 
-import argparse
 import math
 import sys
 import time
@@ -82,16 +81,6 @@ DEFAULT_VARS = {"passive": ("c1", "k1"), "twin": ("c1", "k1", "c2", "k2"),
 DEFAULT_BOUNDS = {**TABLE5_BOUNDS, **design_flags.WIDE_BOUNDS, **PI_BOUNDS}
 
 
-def at_least(low):
-    """An argparse type: an integer >= `low`."""
-    def check(text):
-        value = cli.positive_int(text)
-        if value < low:
-            raise argparse.ArgumentTypeError(f"must be an integer >= {low}, got {text!r}")
-        return value
-    return check
-
-
 def build_parser():
     """The command-line parser."""
     p = cli.Parser(prog="pareto.py", description=__doc__.splitlines()[0])
@@ -108,13 +97,13 @@ def build_parser():
     p.add_argument("--evaluator", choices=("stationary", "time"), default="stationary",
                    help="exact stationary criteria, or simulations on a road realisation")
     p.add_argument("--method", choices=("ipopt", "es", "both"), default="both")
-    p.add_argument("--points", type=at_least(2), default=None,
+    p.add_argument("--points", type=cli.int_at_least(2), default=None,
                    help="points of the IPOPT front (default 30, --quick 5)")
-    p.add_argument("--population", type=at_least(4), default=None,
+    p.add_argument("--population", type=cli.int_at_least(4), default=None,
                    help="population of the evolutionary front (default 40, --quick 12)")
     p.add_argument("--generations", type=cli.positive_int, default=None,
                    help="generations of the evolutionary front (default 100, --quick 8)")
-    p.add_argument("--seed", type=int, default=1, help="seed of the evolutionary front")
+    p.add_argument("--seed", type=cli.nonnegative_int, default=1, help="seed of the evolutionary front")
     g = p.add_argument_group("random road (ISO 8608, paper eq. 10)")
     cli.add_random_road(g)
     g.add_argument("--horizon", type=cli.positive_float, default=5.0,

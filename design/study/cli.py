@@ -36,7 +36,7 @@ from pathlib import Path
 
 
 __all__ = ["Parser", "HelpFormatter", "UsageError", "StudyError", "one_line", "positive_float",
-           "nonnegative_float", "finite_float", "positive_int", "nonnegative_int",
+           "nonnegative_float", "finite_float", "positive_int", "nonnegative_int", "int_at_least",
            "param_assignment", "add_random_road", "add_step_road", "add_es", "add_output",
            "check_es", "samples", "check_step", "check_stationary", "check_shooting",
            "check_count", "output_dir", "output_file", "check_writable", "progress",
@@ -130,6 +130,11 @@ positive_float = _checked(float, 0, True, "A finite real number > 0.")
 nonnegative_float = _checked(float, 0, False, "A finite real number >= 0.")
 positive_int = _checked(int, 1, False, "An integer >= 1.")
 nonnegative_int = _checked(int, 0, False, "An integer >= 0.")
+
+
+def int_at_least(low):
+    """An argument type: an integer >= ``low`` (e.g. the points of a front, >= 2)."""
+    return _checked(int, low, False, f"An integer >= {low}.")
 
 
 def param_assignment(text):
