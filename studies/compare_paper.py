@@ -47,6 +47,7 @@ from design.study import figures
 import numpy as np
 import pandas as pd
 
+from design.convergence import best_within
 from design.cost import Weights, weighted_cost
 from design.landscape import slices
 from design.quantities import static_stiffness
@@ -263,16 +264,11 @@ def _landscape(R):
 def _budget(R):
     """Difference (d): the best cost each ES run had reached after the
     paper's budgets of generations (and after all of them)."""
-    rows = []
-    for label, hists in (("twin", R.twin_hist), ("PI", R.pi_hist)):
-        for r in ROADS:
-            h = hists[r]
-            for b in sorted(b for b in set(BUDGETS + (R.generations,)) if b <= R.generations):
-                reached = h[h["generation"] <= b].iloc[-1]
-                rows.append({"problem": label, "road": r, "generations": b,
-                             "ran": int(reached["generation"]), "nfev": int(reached["nfev"]),
-                             "best_cost": float(reached["best_so_far"])})
-    R.budget = pd.DataFrame(rows)
+    budgets = sorted(b for b in set(BUDGETS + (R.generations,)) if b <= R.generations)
+    R.budget = pd.concat([best_within(hists[r], budgets).assign(problem=label, road=r)
+                          for label, hists in (("twin", R.twin_hist), ("PI", R.pi_hist))
+                          for r in ROADS], ignore_index=True)[
+        ["problem", "road", "generations", "ran", "nfev", "best_cost"]]
 
 
 def _noise(R):
