@@ -229,11 +229,28 @@ def _printed(R):
         for m in ("printed eq. (3)-(5)", "network (ours)"))
 
 
+def _road_psd(R):
+    """Fig. 4b's numbers: the PSD of a long stretch of the same realisation (its
+    first ``horizon`` seconds are the simulated road: same seed, same leading
+    samples) and of the same road driven by unit-intensity noise (plain
+    randn / sqrt(dt)), against ISO 8608 Gd(n) and the class band."""
+    road, profile = R.road, R.profiles["random"]
+    R.psd_length = max(PSD_LENGTH, R.horizon["random"])
+    long = road.profile(DT, R.psd_length, R.args.road_seed)
+    if not np.array_equal(long[:profile.size], profile):
+        raise RuntimeError("the long road does not start with the simulated one")
+    n, Gn, fq = spatial_psd(long, DT, road.speed, WELCH_SEGMENT)
+    gd = iso8608_psd(n, road.road_class)
+    R.psd = pd.DataFrame({"n": n, "f": fq, "G_welch": Gn,
+                          "G_welch_unit_intensity": 2.0 * Gn,  # the same samples x sqrt(2)
+                          "Gd": gd, "class_lower": gd / 2.0, "class_upper": gd * 2.0})
+
+
 def _psd_convention(R):
     """Difference (b): our road's PSD over ISO Gd(n) (from Fig. 4b) with both
     noise intensities, and the same road doubled in PSD (x sqrt 2): RMS x sqrt 2,
     J unchanged."""
-    psd = report.read_csv(R.out / "fig04b_road_psd.csv")
+    psd = R.psd
     band = (psd["n"] >= 0.1) & (psd["n"] <= 2.0)
     R.ratio_half = psd["G_welch"][band] / psd["Gd"][band]
     R.ratio_unit = psd["G_welch_unit_intensity"][band] / psd["Gd"][band]
@@ -327,7 +344,7 @@ def _run(args, argv):
     R, files = _setup(args, out), []
     for name, compute, draw in (  # each section: its numbers into R, then its figures
             ("optimise", _optimise, None), ("simulate", _simulate, None),
-            ("paper figures", None, _paper_figures),
+            ("paper figures", _road_psd, _paper_figures),
             ("frequency responses", _frequency, _fig_freq),
             ("printed equations", _printed, _fig_printed),
             ("psd convention", _psd_convention, None), ("landscape", _landscape, _fig_landscape),
@@ -372,18 +389,7 @@ def _fig04(R):
                           pd.DataFrame({"t": t, "distance": road.speed * t, "xo": profile}),
                           float_format=figures.HISTORY_FLOAT_FORMAT)
 
-    # The PSD of a long stretch of the same realisation (its first `horizon`
-    # seconds are the simulated road: same seed, same leading samples), and of
-    # the same road driven by unit-intensity noise (plain randn / sqrt(dt)).
-    length = max(PSD_LENGTH, R.horizon["random"])
-    long = road.profile(DT, length, seed)
-    if not np.array_equal(long[:profile.size], profile):
-        raise RuntimeError("the long road does not start with the simulated one")
-    n, Gn, fq = spatial_psd(long, DT, road.speed, WELCH_SEGMENT)
-    gd = iso8608_psd(n, road.road_class)
-    data = pd.DataFrame({"n": n, "f": fq, "G_welch": Gn,
-                         "G_welch_unit_intensity": 2.0 * Gn,  # the same samples x sqrt(2)
-                         "Gd": gd, "class_lower": gd / 2.0, "class_upper": gd * 2.0})
+    data, n, length = R.psd, R.psd["n"].to_numpy(), R.psd_length
     fig, axes = figures.new_figure(1, 1, row_height=4.0, width=8)
     ax = axes[0, 0]
     ax.fill_between(n, data["class_lower"], data["class_upper"],
