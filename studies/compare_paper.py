@@ -49,7 +49,7 @@ import pandas as pd
 
 from design.convergence import best_within
 from design.cost import Weights, weighted_cost
-from design.landscape import slices
+from design.landscape import slice_minima, slices
 from design.quantities import static_stiffness
 from design.optimize import ES_DEFAULTS, minimize
 from design.paper import (DESIGN_VARIABLES, OPTIMA, PAPER_TABLES, PI_BOUNDS,
@@ -789,16 +789,16 @@ def _landscape_notes(R):
     so, rows, bullets = R.stat_opt, [], []
     for r in ROADS:
         ours, j_paper = R.twin_row[r], R.paper_rows[r]["cost"]
-        d = R.landscape[(R.landscape.road == r) & (R.landscape.through == "paper")]
-        lowest = [f"{v} = {g(dv['value'].iloc[int(np.argmin(dv['cost']))])}"
-                  for v, dv in d.groupby("variable", sort=False)]
+        lowest = slice_minima(R.landscape[(R.landscape.road == r)
+                                          & (R.landscape.through == "paper")])
         rows.append([r, g(ours["cost"]), g(j_paper),
                      f"{g(100 * (j_paper / ours['cost'] - 1), 3)} %",
-                     f"`{ours['active_bounds'] or 'none'}`", "; ".join(lowest)])
-        moves = sorted({v for v, j in zip(d["variable"], d["cost"]) if j < j_paper * (1 - 1e-9)})
+                     f"`{ours['active_bounds'] or 'none'}`",
+                     "; ".join(f"{v} = {g(x)}" for v, x in lowest["value"].items())])
+        moves = sorted(lowest.index[lowest["cost"] < j_paper * (1 - 1e-9)])
         bullets.append(f"* {r}: " + (
             f"the paper's optimum is not a minimum of our cost: changing {', '.join(moves)} "
-            f"alone lowers J (lowest slice value {g(d['cost'].min())} vs {g(j_paper)}; "
+            f"alone lowers J (lowest slice value {g(lowest['cost'].min())} vs {g(j_paper)}; "
             "`cost_landscape.png`)." if moves else
             "no single-variable move on the slice grid lowers J below the paper's optimum."))
     k2_low = TABLE5_BOUNDS["k2"][0]
