@@ -854,13 +854,10 @@ def _pi_notes(R):
     """Differences (f) and (g): the gains as skyhook dampers; what the PI loop
     does to the suspension travel."""
     ours, paper, ps, ms = R.pi_row, R.pi_paper_row, R.pi_stat, R.twin_opt["random"].ms
-    gains = (("paper, random", 0.0, PAPER_PI["random"][1], paper["random"], ps["paper"]),
-             ("ours (ES), random", ours["random"]["kp"], ours["random"]["ki"], ours["random"],
-              ps["ours"]),
-             ("stationary optimum (ES)", ps["optimum"]["kp"], ps["optimum"]["ki"], None,
-              ps["optimum"]),
-             ("paper, step", 0.0, PAPER_PI["step"][1], paper["step"], None),
-             ("ours (ES), step", ours["step"]["kp"], ours["step"]["ki"], ours["step"], None))
+    gains = (("paper, random", paper["random"], ps["paper"]),  # (time domain, stationary)
+             ("ours (ES), random", ours["random"], ps["ours"]),
+             ("stationary optimum (ES)", None, ps["optimum"]),
+             ("paper, step", paper["step"], None), ("ours (ES), step", ours["step"], None))
     sws = {r: (R.crit[r]["twin"]["sws_rms"], R.crit[r]["active"]["sws_rms"],
                paper[r]["sws_rms"]) for r in ROADS}
     note = ""
@@ -876,9 +873,10 @@ def _pi_notes(R):
             ["gains", "kp (kg)", "ki = c_sky (N s/m)",
              "skyhook damping ratio on the random-road strut", "J (time domain)",
              "J (stationary, random)"],
-            [[label, g(kp), g(ki), g(ki / (2 * math.sqrt(R.k_series * ms)), 3),
+            [[label, g((row or stat)["kp"]), g((row or stat)["ki"]),
+              g((row or stat)["ki"] / (2 * math.sqrt(R.k_series * ms)), 3),
               g(row["cost"]) if row else "", g(stat["cost"]) if stat else ""]
-             for label, kp, ki, row, stat in gains]),
+             for label, row, stat in gains]),
         travel_table=report.md_table(
             ["road", "SWS twin (m)", "SWS PI, our gains (m)", "change",
              "SWS PI, paper gains (m)", "change"],
