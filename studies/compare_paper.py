@@ -324,9 +324,12 @@ def _pi_stationary(R):
 
 
 def _write_tables(R):
-    """The tables as CSV, REPORT.md and Tables 6-8 as Markdown; the files written."""
+    """The tables as CSV, Tables 6-8 as Markdown (``R.markdown``, also in the
+    report) and REPORT.md; the files written."""
     out = R.out
     R.tables = _tables(R) | {"es_budget": R.budget, "road_noise": R.noise}
+    R.markdown = {name: _md(R.tables[name], columns) for name, columns in (
+        ("table6_random", TWIN_MD), ("table7_step", TWIN_MD), ("table8_pi", PI_MD))}
     files = []
     for name, frame in R.tables.items():
         frame.to_csv(out / f"{name}.csv", index=False, float_format=figures.CSV_FLOAT_FORMAT)
@@ -715,8 +718,7 @@ def _fill(template, values):
 def _report_text(R):
     """REPORT.md: its template (``compare_paper_report.md`` beside this script,
     the text that does not depend on the run) filled with this run's numbers,
-    tables and verdicts, one function per part; Tables 6-8 also into
-    ``R.markdown``."""
+    tables and verdicts, one function per part."""
     template = Path(__file__).with_name("compare_paper_report.md").read_text(encoding="utf-8")
     parts = (_what_was_run, _results, _printed_notes, _psd_notes, _landscape_notes,
              _noise_notes, _pi_notes)
@@ -736,8 +738,6 @@ def _what_was_run(R):
 def _results(R):
     """The criteria table, the PI loop's gain on each road in words, Tables 6-8."""
     crit, cost = R.crit, R.cost
-    R.markdown = {name: _md(R.tables[name], columns) for name, columns in (
-        ("table6_random", TWIN_MD), ("table7_step", TWIN_MD), ("table8_pi", PI_MD))}
     return dict(
         R.markdown, criteria=_md(R.tables["criteria"], CRITERIA_MD),
         bounds={r: R.twin_row[r]["active_bounds"] or "none" for r in ROADS},
