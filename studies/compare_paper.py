@@ -47,8 +47,9 @@ from design.study import figures
 import numpy as np
 import pandas as pd
 
+from design.convergence import best_within
 from design.cost import Weights, weighted_cost
-from design.landscape import slices
+from design.landscape import slice_minima, slices
 from design.quantities import static_stiffness
 from design.optimize import ES_DEFAULTS, minimize
 from design.paper import (DESIGN_VARIABLES, OPTIMA, PAPER_TABLES, PI_BOUNDS,
@@ -228,11 +229,28 @@ def _printed(R):
         for m in ("printed eq. (3)-(5)", "network (ours)"))
 
 
+def _road_psd(R):
+    """Fig. 4b's numbers: the PSD of a long stretch of the same realisation (its
+    first ``horizon`` seconds are the simulated road: same seed, same leading
+    samples) and of the same road driven by unit-intensity noise (plain
+    randn / sqrt(dt)), against ISO 8608 Gd(n) and the class band."""
+    road, profile = R.road, R.profiles["random"]
+    R.psd_length = max(PSD_LENGTH, R.horizon["random"])
+    long = road.profile(DT, R.psd_length, R.args.road_seed)
+    if not np.array_equal(long[:profile.size], profile):
+        raise RuntimeError("the long road does not start with the simulated one")
+    n, Gn, fq = spatial_psd(long, DT, road.speed, WELCH_SEGMENT)
+    gd = iso8608_psd(n, road.road_class)
+    R.psd = pd.DataFrame({"n": n, "f": fq, "G_welch": Gn,
+                          "G_welch_unit_intensity": 2.0 * Gn,  # the same samples x sqrt(2)
+                          "Gd": gd, "class_lower": gd / 2.0, "class_upper": gd * 2.0})
+
+
 def _psd_convention(R):
     """Difference (b): our road's PSD over ISO Gd(n) (from Fig. 4b) with both
     noise intensities, and the same road doubled in PSD (x sqrt 2): RMS x sqrt 2,
     J unchanged."""
-    psd = report.read_csv(R.out / "fig04b_road_psd.csv")
+    psd = R.psd
     band = (psd["n"] >= 0.1) & (psd["n"] <= 2.0)
     R.ratio_half = psd["G_welch"][band] / psd["Gd"][band]
     R.ratio_unit = psd["G_welch_unit_intensity"][band] / psd["Gd"][band]
@@ -263,16 +281,11 @@ def _landscape(R):
 def _budget(R):
     """Difference (d): the best cost each ES run had reached after the
     paper's budgets of generations (and after all of them)."""
-    rows = []
-    for label, hists in (("twin", R.twin_hist), ("PI", R.pi_hist)):
-        for r in ROADS:
-            h = hists[r]
-            for b in sorted(b for b in set(BUDGETS + (R.generations,)) if b <= R.generations):
-                reached = h[h["generation"] <= b].iloc[-1]
-                rows.append({"problem": label, "road": r, "generations": b,
-                             "ran": int(reached["generation"]), "nfev": int(reached["nfev"]),
-                             "best_cost": float(reached["best_so_far"])})
-    R.budget = pd.DataFrame(rows)
+    budgets = sorted(b for b in set(BUDGETS + (R.generations,)) if b <= R.generations)
+    R.budget = pd.concat([best_within(hists[r], budgets).assign(problem=label, road=r)
+                          for label, hists in (("twin", R.twin_hist), ("PI", R.pi_hist))
+                          for r in ROADS], ignore_index=True)[
+        ["problem", "road", "generations", "ran", "nfev", "best_cost"]]
 
 
 def _noise(R):
@@ -311,9 +324,12 @@ def _pi_stationary(R):
 
 
 def _write_tables(R):
-    """The tables as CSV, REPORT.md and Tables 6-8 as Markdown; the files written."""
+    """The tables as CSV, Tables 6-8 as Markdown (``R.markdown``, also in the
+    report) and REPORT.md; the files written."""
     out = R.out
     R.tables = _tables(R) | {"es_budget": R.budget, "road_noise": R.noise}
+    R.markdown = {name: _md(R.tables[name], columns) for name, columns in (
+        ("table6_random", TWIN_MD), ("table7_step", TWIN_MD), ("table8_pi", PI_MD))}
     files = []
     for name, frame in R.tables.items():
         frame.to_csv(out / f"{name}.csv", index=False, float_format=figures.CSV_FLOAT_FORMAT)
@@ -331,7 +347,7 @@ def _run(args, argv):
     R, files = _setup(args, out), []
     for name, compute, draw in (  # each section: its numbers into R, then its figures
             ("optimise", _optimise, None), ("simulate", _simulate, None),
-            ("paper figures", None, _paper_figures),
+            ("paper figures", _road_psd, _paper_figures),
             ("frequency responses", _frequency, _fig_freq),
             ("printed equations", _printed, _fig_printed),
             ("psd convention", _psd_convention, None), ("landscape", _landscape, _fig_landscape),
@@ -376,18 +392,7 @@ def _fig04(R):
                           pd.DataFrame({"t": t, "distance": road.speed * t, "xo": profile}),
                           float_format=figures.HISTORY_FLOAT_FORMAT)
 
-    # The PSD of a long stretch of the same realisation (its first `horizon`
-    # seconds are the simulated road: same seed, same leading samples), and of
-    # the same road driven by unit-intensity noise (plain randn / sqrt(dt)).
-    length = max(PSD_LENGTH, R.horizon["random"])
-    long = road.profile(DT, length, seed)
-    if not np.array_equal(long[:profile.size], profile):
-        raise RuntimeError("the long road does not start with the simulated one")
-    n, Gn, fq = spatial_psd(long, DT, road.speed, WELCH_SEGMENT)
-    gd = iso8608_psd(n, road.road_class)
-    data = pd.DataFrame({"n": n, "f": fq, "G_welch": Gn,
-                         "G_welch_unit_intensity": 2.0 * Gn,  # the same samples x sqrt(2)
-                         "Gd": gd, "class_lower": gd / 2.0, "class_upper": gd * 2.0})
+    data, n, length = R.psd, R.psd["n"].to_numpy(), R.psd_length
     fig, axes = figures.new_figure(1, 1, row_height=4.0, width=8)
     ax = axes[0, 0]
     ax.fill_between(n, data["class_lower"], data["class_upper"],
@@ -713,8 +718,7 @@ def _fill(template, values):
 def _report_text(R):
     """REPORT.md: its template (``compare_paper_report.md`` beside this script,
     the text that does not depend on the run) filled with this run's numbers,
-    tables and verdicts, one function per part; Tables 6-8 also into
-    ``R.markdown``."""
+    tables and verdicts, one function per part."""
     template = Path(__file__).with_name("compare_paper_report.md").read_text(encoding="utf-8")
     parts = (_what_was_run, _results, _printed_notes, _psd_notes, _landscape_notes,
              _noise_notes, _pi_notes)
@@ -734,8 +738,6 @@ def _what_was_run(R):
 def _results(R):
     """The criteria table, the PI loop's gain on each road in words, Tables 6-8."""
     crit, cost = R.crit, R.cost
-    R.markdown = {name: _md(R.tables[name], columns) for name, columns in (
-        ("table6_random", TWIN_MD), ("table7_step", TWIN_MD), ("table8_pi", PI_MD))}
     return dict(
         R.markdown, criteria=_md(R.tables["criteria"], CRITERIA_MD),
         bounds={r: R.twin_row[r]["active_bounds"] or "none" for r in ROADS},
@@ -787,16 +789,16 @@ def _landscape_notes(R):
     so, rows, bullets = R.stat_opt, [], []
     for r in ROADS:
         ours, j_paper = R.twin_row[r], R.paper_rows[r]["cost"]
-        d = R.landscape[(R.landscape.road == r) & (R.landscape.through == "paper")]
-        lowest = [f"{v} = {g(dv['value'].iloc[int(np.argmin(dv['cost']))])}"
-                  for v, dv in d.groupby("variable", sort=False)]
+        lowest = slice_minima(R.landscape[(R.landscape.road == r)
+                                          & (R.landscape.through == "paper")])
         rows.append([r, g(ours["cost"]), g(j_paper),
                      f"{g(100 * (j_paper / ours['cost'] - 1), 3)} %",
-                     f"`{ours['active_bounds'] or 'none'}`", "; ".join(lowest)])
-        moves = sorted({v for v, j in zip(d["variable"], d["cost"]) if j < j_paper * (1 - 1e-9)})
+                     f"`{ours['active_bounds'] or 'none'}`",
+                     "; ".join(f"{v} = {g(x)}" for v, x in lowest["value"].items())])
+        moves = sorted(lowest.index[lowest["cost"] < j_paper * (1 - 1e-9)])
         bullets.append(f"* {r}: " + (
             f"the paper's optimum is not a minimum of our cost: changing {', '.join(moves)} "
-            f"alone lowers J (lowest slice value {g(d['cost'].min())} vs {g(j_paper)}; "
+            f"alone lowers J (lowest slice value {g(lowest['cost'].min())} vs {g(j_paper)}; "
             "`cost_landscape.png`)." if moves else
             "no single-variable move on the slice grid lowers J below the paper's optimum."))
     k2_low = TABLE5_BOUNDS["k2"][0]
@@ -852,13 +854,10 @@ def _pi_notes(R):
     """Differences (f) and (g): the gains as skyhook dampers; what the PI loop
     does to the suspension travel."""
     ours, paper, ps, ms = R.pi_row, R.pi_paper_row, R.pi_stat, R.twin_opt["random"].ms
-    gains = (("paper, random", 0.0, PAPER_PI["random"][1], paper["random"], ps["paper"]),
-             ("ours (ES), random", ours["random"]["kp"], ours["random"]["ki"], ours["random"],
-              ps["ours"]),
-             ("stationary optimum (ES)", ps["optimum"]["kp"], ps["optimum"]["ki"], None,
-              ps["optimum"]),
-             ("paper, step", 0.0, PAPER_PI["step"][1], paper["step"], None),
-             ("ours (ES), step", ours["step"]["kp"], ours["step"]["ki"], ours["step"], None))
+    gains = (("paper, random", paper["random"], ps["paper"]),  # (time domain, stationary)
+             ("ours (ES), random", ours["random"], ps["ours"]),
+             ("stationary optimum (ES)", None, ps["optimum"]),
+             ("paper, step", paper["step"], None), ("ours (ES), step", ours["step"], None))
     sws = {r: (R.crit[r]["twin"]["sws_rms"], R.crit[r]["active"]["sws_rms"],
                paper[r]["sws_rms"]) for r in ROADS}
     note = ""
@@ -874,9 +873,10 @@ def _pi_notes(R):
             ["gains", "kp (kg)", "ki = c_sky (N s/m)",
              "skyhook damping ratio on the random-road strut", "J (time domain)",
              "J (stationary, random)"],
-            [[label, g(kp), g(ki), g(ki / (2 * math.sqrt(R.k_series * ms)), 3),
+            [[label, g((row or stat)["kp"]), g((row or stat)["ki"]),
+              g((row or stat)["ki"] / (2 * math.sqrt(R.k_series * ms)), 3),
               g(row["cost"]) if row else "", g(stat["cost"]) if stat else ""]
-             for label, kp, ki, row, stat in gains]),
+             for label, row, stat in gains]),
         travel_table=report.md_table(
             ["road", "SWS twin (m)", "SWS PI, our gains (m)", "change",
              "SWS PI, paper gains (m)", "change"],
