@@ -34,7 +34,6 @@ Bad arguments give a one-line error on stderr and exit code 2.
 """
 
 import math
-import string
 import sys
 import time
 from pathlib import Path
@@ -328,7 +327,7 @@ def _write_tables(R):
     report) and REPORT.md; the files written."""
     out = R.out
     R.tables = _tables(R) | {"es_budget": R.budget, "road_noise": R.noise}
-    R.markdown = {name: _md(R.tables[name], columns) for name, columns in (
+    R.markdown = {name: report.frame_table(R.tables[name], columns) for name, columns in (
         ("table6_random", TWIN_MD), ("table7_step", TWIN_MD), ("table8_pi", PI_MD))}
     files = []
     for name, frame in R.tables.items():
@@ -665,14 +664,6 @@ def _num(key, digits=5):
     return lambda row: "" if math.isnan(row[key]) else g(row[key], digits)
 
 
-def _md(frame, columns):
-    """``frame`` as a Markdown table; ``columns`` are ``(header, cell)`` pairs,
-    ``cell`` a column name (its value as is) or a function of the row."""
-    return report.md_table([h for h, _ in columns], [
-        [cell(row) if callable(cell) else row[cell] for _, cell in columns]
-        for _, row in frame.iterrows()])
-
-
 SYSTEM_NAMES = {"passive": "passive (Table 3)", "twin": "twin, optimised",
                 "active": "active twin + PI (our gains)",
                 "active_paper_gains": "active twin + PI (paper gains)"}
@@ -700,21 +691,6 @@ def _eig_text(lam):
                      for z in lam if abs(z.imag) < 1e-9 or z.imag > 0)
 
 
-class _Template(string.Formatter):
-    """``str.format`` in which a format spec of digits alone, ``{x:5}``, is
-    :func:`g` (``digits`` significant figures)."""
-
-    def format_field(self, value, spec):
-        return g(value, int(spec)) if spec.isdigit() else super().format_field(value, spec)
-
-
-def _fill(template, values):
-    """``template`` with its fields from ``values``; a line that is a field
-    alone and comes out empty (a note that does not apply) is left out."""
-    lines = ((line, _Template().vformat(line, (), values)) for line in template.split("\n"))
-    return "\n".join(text for line, text in lines if text or not line)
-
-
 def _report_text(R):
     """REPORT.md: its template (``compare_paper_report.md`` beside this script,
     the text that does not depend on the run) filled with this run's numbers,
@@ -722,7 +698,7 @@ def _report_text(R):
     template = Path(__file__).with_name("compare_paper_report.md").read_text(encoding="utf-8")
     parts = (_what_was_run, _results, _printed_notes, _psd_notes, _landscape_notes,
              _noise_notes, _pi_notes)
-    return _fill(template, vars(R) | {k: v for part in parts for k, v in part(R).items()})
+    return report.fill(template, vars(R) | {k: v for part in parts for k, v in part(R).items()})
 
 
 def _what_was_run(R):
@@ -739,7 +715,7 @@ def _results(R):
     """The criteria table, the PI loop's gain on each road in words, Tables 6-8."""
     crit, cost = R.crit, R.cost
     return dict(
-        R.markdown, criteria=_md(R.tables["criteria"], CRITERIA_MD),
+        R.markdown, criteria=report.frame_table(R.tables["criteria"], CRITERIA_MD),
         bounds={r: R.twin_row[r]["active_bounds"] or "none" for r in ROADS},
         result_bullets="\n".join(
             f"* {r}: the optimised twin gives J = {g(cost[r]['twin'])}; the PI loop lowers the "
@@ -835,7 +811,7 @@ def _noise_notes(R):
                + [("mean", _num("mean", 4)), ("std", _num("std", 2)),
                   ("stationary", _num("stationary", 4))])
     return dict(
-        budget_table=_md(R.budget, BUDGET_MD), noise_table=_md(R.noise, columns),
+        budget_table=report.frame_table(R.budget, BUDGET_MD), noise_table=report.frame_table(R.noise, columns),
         ours=ours, paper=paper, stat=stat, gap=gap,
         wins=int(np.sum(ours[seed_cols].to_numpy() < paper[seed_cols].to_numpy())),
         spread_note=f": the seed-to-seed spread is {g(ours['std'] / gap, 2)} times the gap, but "

@@ -255,10 +255,17 @@ def test_report_template_fill():
     """The report template: ``{x:5}`` is 5 significant figures, other specs are
     ``str.format``'s, and a line that is a field alone and comes out empty is
     left out (blank lines of the template stay)."""
-    fill = _load_script()._fill
+    from design.study.report import fill
     template = "# T\n\n{note}\nJ = {j:5} ({w:g}, {n}){tail}\n\n{table}\n"
     values = {"note": "", "j": 0.703542119, "w": 0.5, "n": 3, "tail": "", "table": "| a |\n|---|"}
     assert fill(template, values) == "# T\n\nJ = 0.70354 (0.5, 3)\n\n| a |\n|---|\n"
     values |= {"note": "**Quick run**\n", "tail": "."}
     expected = "# T\n\n**Quick run**\n\nJ = 0.70354 (0.5, 3).\n\n| a |\n|---|\n"
     assert fill(template, values) == expected
+
+
+def test_frame_table_cells_by_column_name_or_function():
+    from design.study.report import frame_table
+    frame = pd.DataFrame({"name": ["a", "b"], "x": [1.5, float("nan")]})
+    columns = (("name", "name"), ("x (m)", lambda row: "" if math.isnan(row["x"]) else f"{row['x']:g}"))
+    assert frame_table(frame, columns) == "| name | x (m) |\n|---|---|\n| a | 1.5 |\n| b |  |"

@@ -8,13 +8,14 @@ byte for byte; wall times go to ``<prefix>_timing.json`` (:func:`write_timing`).
 
 import json
 import math
+import string
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
 
-__all__ = ["fmt", "cell", "format_table", "md_table", "verdict_mark", "verdict_lines",
-           "agreement_section",
+__all__ = ["fmt", "cell", "format_table", "md_table", "frame_table", "fill", "verdict_mark",
+           "verdict_lines", "agreement_section",
            "json_ready", "write_json", "write_timing", "write_results", "versions", "shown",
            "design_row", "result_row", "result_stats", "table", "CRITERIA", "UNITS", "MEANING"]
 
@@ -129,6 +130,47 @@ def md_table(headers, rows, align=None):
     lines = ["| " + " | ".join(headers) + " |", "|" + "|".join(rule) + "|"]
     lines += ["| " + " | ".join(str(c) for c in r) + " |" for r in rows]
     return "\n".join(lines)
+
+
+def frame_table(frame, columns):
+    """``frame`` as a Markdown table (:func:`md_table`).
+
+    Parameters
+    ----------
+    frame : pandas.DataFrame
+    columns : sequence of (str, str or callable)
+        ``(header, cell)`` per column: ``cell`` a column name (its value as
+        is) or a function of the row returning the cell.
+    """
+    return md_table([h for h, _ in columns], [
+        [cell(row) if callable(cell) else row[cell] for _, cell in columns]
+        for _, row in frame.iterrows()])
+
+
+class _Template(string.Formatter):
+    """``str.format`` in which a format spec of digits alone, ``{x:5}``, is
+    :func:`fmt` (that many significant figures)."""
+
+    def format_field(self, value, spec):
+        if spec.isdigit():
+            return fmt(float(value), int(spec))
+        return super().format_field(value, spec)
+
+
+def fill(template, values):
+    """A report template with its ``str.format`` fields from ``values``.
+
+    A format spec of digits alone, ``{x:5}``, is ``x`` in that many
+    significant figures; a line that is a field alone and comes out empty (a
+    note that does not apply) is left out, blank lines of the template stay.
+
+    Parameters
+    ----------
+    template : str
+    values : mapping
+    """
+    lines = ((line, _Template().vformat(line, (), values)) for line in template.split("\n"))
+    return "\n".join(text for line, text in lines if text or not line)
 
 
 def verdict_mark(verdict):
