@@ -220,12 +220,15 @@ def test_printed_equations_are_unstable_and_ours_are_not(out):
 
 
 def test_tables_quote_the_paper(out):
+    from design.paper import TABLE6, TABLE7, TABLE8
     t6 = pd.read_csv(out / "table6_random.csv").set_index("parameter")
-    assert t6.loc["k2", "paper_optimal"] == 18801 and t6.loc["c1", "initial"] == 1000
     t7 = pd.read_csv(out / "table7_step.csv").set_index("parameter")
-    assert t7.loc["c2", "paper_optimal"] == 2196 and t7.loc["k2", "paper_optimal"] == 40000
+    for frame, paper in ((t6, TABLE6), (t7, TABLE7)):
+        for v, (initial, optimal) in paper.items():
+            assert (frame.loc[v, "initial"], frame.loc[v, "paper_optimal"]) == (initial, optimal)
     t8 = pd.read_csv(out / "table8_pi.csv").set_index("gain")
-    assert t8.loc["ki", "paper_random"] == 1904 and t8.loc["ki", "paper_step"] == 800
+    for gain, (initial, random, step) in TABLE8.items():
+        assert tuple(t8.loc[gain, ["initial", "paper_random", "paper_step"]]) == (initial, random, step)
     for table in (t6, t7):  # our optimum inside the Table 5 box
         for v in ("c1", "k1", "c2", "k2"):
             assert table.loc[v, "lower"] <= table.loc[v, "our_optimal"] <= table.loc[v, "upper"]
