@@ -255,6 +255,31 @@ class HydropneumaticParameters(ParameterSet):
         a = getattr(self, f"area{i}")
         return self.n * self.static_pressure(i) * a ** 2 / getattr(self, f"k{i}")
 
+    def gas_force(self, i, d):
+        """Force of gas spring ``i`` at compression ``d`` from rest (polytropic law, numpy).
+
+        Parameters
+        ----------
+        i : {1, 2}
+            The accumulator.
+        d : float or numpy.ndarray
+            Compression of its gas from static equilibrium, m (positive: compressed).
+
+        Returns
+        -------
+        numpy.ndarray
+            :math:`(p_i - p_a) A_i` with :math:`p_i = p_{0i} (V_{0i} / (V_{0i} - A_i d))^n`,
+            N (``m_s g`` at rest, slope ``k_i`` there); NaN where the gas volume
+            :math:`V_{0i} - A_i d` is not positive.
+        """
+        a = getattr(self, f"area{i}")
+        p0, V0 = self.static_pressure(i), self.gas_volume(i)
+        d = np.asarray(d, dtype=float)
+        V = V0 - a * d
+        with np.errstate(divide="ignore", invalid="ignore"):
+            f = (p0 * (V0 / V) ** self.n - self.p_atm) * a
+        return np.where(V > 0, f, np.nan)
+
     def accumulator_volume(self, i):
         """Accumulator size (gas volume at the precharge), V0 (p0 / pc)^(1/n), m^3."""
         return self.gas_volume(i) * (self.static_pressure(i)

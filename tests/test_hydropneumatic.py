@@ -22,6 +22,7 @@ from design.problem import TimeDomainProblem
 from design.shooting import MultipleShooting
 from models import MODELS, OUTPUTS, hydropneumatic, twin
 from models.hydropneumatic import HydropneumaticParameters, require_finite
+from models.hydropneumatic_numpy import ramp, rhs, rk4_criteria, solve_ivp_criteria
 from models.parameters import GRAVITY
 from models.road import StepRoad
 
@@ -324,16 +325,64 @@ def _load(name):
 
 
 def test_numpy_peer_equations_agree_with_the_model(model):
-    """The benchmark's plain-numpy equations (written from the docstring) give the same xdot."""
-    bench = _load("benchmark_nonlinear")
+    """The plain-numpy equations (written from the docstring) give the same xdot."""
     rng = np.random.default_rng(3)
     P = HydropneumaticParameters(kt=KT_RADIAL)
-    f = bench.numpy_rhs(P)
+    f = rhs(P)
     scale = np.array([0.04, 1.0, 0.04, 2.0, 0.03])  # gas volumes stay > 0
     for _ in range(50):
         x, xo = rng.normal(size=5) * scale, rng.normal() * 0.05
         ours = np.array(model.f(x, xo, model.p(P))[0]).ravel()
         np.testing.assert_allclose(ours, f(x, xo)[0], rtol=1e-9, atol=1e-9)
+
+
+def test_numpy_ramp_is_max_outside_its_band_and_smooth_at_its_edges():
+    """max(z, 0) beyond +-width; value and slope continuous at the edges (finite differences)."""
+    w, h = 0.5, 1e-7
+    for z in (-3.0, -0.51, 0.51, 2.0):
+        assert ramp(z, w) == max(z, 0.0)
+    for edge, slope in ((-w, 0.0), (w, 1.0)):  # one-sided slopes: band side, outer side
+        assert ramp(edge, w) == pytest.approx(max(edge, 0.0), abs=1e-15)
+        assert (ramp(edge, w) - ramp(edge - h, w)) / h == pytest.approx(slope, abs=1e-5)
+        assert (ramp(edge + h, w) - ramp(edge, w)) / h == pytest.approx(slope, abs=1e-5)
+
+
+def test_numpy_rk4_and_solve_ivp_agree_with_the_evaluator(model):
+    """The numpy RK4 loop repeats the evaluator's RK4 (M = 1) to rounding; solve_ivp
+    (RK45, tight tolerances) agrees with both to the error of RK4 at 2 ms."""
+    from models.road import RandomRoad
+    dt = 2e-3
+    road = RandomRoad("E", 20.0).profile(dt, 1.0, np.random.default_rng(2))
+    ours = _run(model, road, dt).criteria
+    rk4, nrk = rk4_criteria(HydropneumaticParameters(), road, dt)
+    ivp, nfev = solve_ivp_criteria(HydropneumaticParameters(), road, dt)
+    assert nrk == 4 * (len(road) - 1) and nfev > nrk / 4
+    for k in ("acc_rms", "acc_peak", "travel_rms", "travel_peak", "dtl_rms", "dtl_peak"):
+        assert rk4[k] == pytest.approx(ours[k], rel=1e-9), k
+        assert ivp[k] == pytest.approx(ours[k], rel=1e-4), k
+
+
+def test_gas_force_is_the_polytropic_law():
+    """m_s g at rest, slope k_i there (central difference), p V^n constant, the CasADi
+    model's pressures, and NaN once the gas volume is used up."""
+    P = HydropneumaticParameters(n=1.0, k2=25000.0)
+    model = hydropneumatic(P)
+    h = 1e-7
+    for i in (1, 2):
+        area, k = getattr(P, f"area{i}"), getattr(P, f"k{i}")
+        p0 = P.p_atm + P.ms * G / area
+        V0 = P.n * p0 * area ** 2 / k
+        assert P.gas_force(i, 0.0) == pytest.approx(P.ms * G, rel=1e-13)
+        slope = (P.gas_force(i, h) - P.gas_force(i, -h)) / (2 * h)
+        assert slope == pytest.approx(k, rel=1e-6)
+        d = np.array([-0.05, 0.02, 0.1])
+        p = P.gas_force(i, d) / area + P.p_atm
+        np.testing.assert_allclose(p * (V0 - area * d), p0 * V0, rtol=1e-12)  # isothermal
+        assert np.isnan(P.gas_force(i, np.array([V0 / area, 2 * V0 / area]))).all()
+    for d in (-0.05, 0.02):  # node up by d: gas 1 compressed by d, gas 2 by -d
+        y = dict(zip(model.outputs, np.array(model.f([0, 0, 0, 0, d], 0.0, model.p())[1]).ravel()))
+        assert P.gas_force(1, d) == pytest.approx((y["p1"] - P.p_atm) * P.area1, rel=1e-12)
+        assert P.gas_force(2, -d) == pytest.approx((y["p2"] - P.p_atm) * P.area2, rel=1e-12)
 
 
 def test_simulate_cli_accepts_the_model(capsys):
@@ -376,7 +425,6 @@ def test_study_rows_match_independent_simulations(quick):
     study, out = quick
     q = study.QUICK
     classes = pd.read_csv(out / "nonlinear_classes.csv")
-    bench = _load("benchmark_nonlinear")
     lin = twin()
     A, B, C, D = lin.linearize(lin.p())
     dt = q["dt"]
@@ -391,7 +439,7 @@ def test_study_rows_match_independent_simulations(quick):
             x = Phi @ x + Gam[:, 0] * road[k]
         row = classes[(classes.road_class == c) & (classes.model == "linear")].iloc[0]
         assert row.dtl_rms == pytest.approx(np.sqrt(np.mean(np.square(dtl))), rel=1e-4)
-        crit, _ = bench.scipy_run(HydropneumaticParameters(), road, dt)
+        crit, _ = solve_ivp_criteria(HydropneumaticParameters(), road, dt)
         row = classes[(classes.road_class == c) & (classes.model == "nonlinear")].iloc[0]
         for k in ("dtl_rms", "acc_rms", "travel_peak"):
             assert row[k] == pytest.approx(crit[k], rel=2e-3), (c, k)
