@@ -39,11 +39,11 @@ Bad arguments give a one-line error on stderr and exit code 2.
 """
 
 import contextlib
-import json
 import os
 import sys
 import time
 from pathlib import Path
+from unittest import mock
 
 from design.study import cli
 from design.study import report
@@ -136,38 +136,11 @@ def build_parser():
     return p
 
 
-def main(argv=None):
-    """Run the command line ``argv`` (default ``sys.argv[1:]``); return the exit code."""
-    return cli.run_main(build_parser(), _run, argv)
-
-
-@contextlib.contextmanager
-def _no_jit(active):
-    """Run without the C compiler (CasADi's VM) while ``active``: short runs compile slower
-    than they evaluate."""
-    old = os.environ.get("SUSPENSION_JIT")
-    if active:
-        os.environ["SUSPENSION_JIT"] = "0"
-    try:
-        yield
-    finally:
-        if active:
-            if old is None:
-                os.environ.pop("SUSPENSION_JIT", None)
-            else:
-                os.environ["SUSPENSION_JIT"] = old
-
-
 def _settings(args):
     pick = QUICK if args.quick else DEFAULTS
-    s = {k: pick[k] for k in DEFAULTS}
-    for k in ("classes", "steps", "horizon", "step_horizon", "opt_horizon", "dt",
-              "generations", "mu", "lam", "seeds", "N", "ipopt_iter"):
-        v = getattr(args, k)
-        if v is not None:
-            s[k] = v
-    if args.ipopt_classes is not None:
-        s["ipopt_classes"] = [] if args.ipopt_classes == ["NONE"] else args.ipopt_classes
+    s = {k: pick[k] if getattr(args, k) is None else getattr(args, k) for k in DEFAULTS}
+    if s["ipopt_classes"] == ["NONE"]:
+        s["ipopt_classes"] = []
     s["classes"] = list(dict.fromkeys(s["classes"]))
     s["steps"] = sorted(set(s["steps"]))
     bad = [c for c in s["ipopt_classes"] if c not in s["classes"]]
@@ -190,41 +163,48 @@ def _settings(args):
     return s
 
 
-def _log(args, text):
-    if not args.quiet:
-        print(text, file=sys.stderr, flush=True)
-
-
 def _contacts(flag):
     """Number of separate contacts (rising edges) of a 0/1 history."""
     f = np.asarray(flag) > 0.5
     return int(np.sum(f[1:] & ~f[:-1]) + f[0])
 
 
-def _compare(name, value, road, lin, nl, ev_lin, ev_nl, p_lin, p_nl):
-    """One row per model: criteria, lift-off and stop contacts on ``road``."""
-    P = nl.defaults
-    out, hist = [], {}
-    for model, ev, p in (("linear", ev_lin, p_lin), ("nonlinear", ev_nl, p_nl)):
-        res = ev.run(road, p)
-        crit = require_finite(res.criteria, f"{model} strut on {name} {value}")
-        h = res.history
-        row = {name: value, "model": model, **{k: crit[k] for k in CRITERIA}}
-        e = -h["travel"].to_numpy()  # strut extension xs - xu
-        if model == "linear":  # where the linear strut would be beyond the stops
-            on = (e < P.travel_compression) | (e > P.travel_rebound)
-            row["lift_off_fraction"] = crit["lift_off_fraction"]
-        else:
-            on = h["stop_contact"].to_numpy() > 0.5
-            row["lift_off_fraction"] = crit["lift_off_mean"]
-        row["stop_fraction"] = float(np.mean(on))
-        row["stop_contacts"] = _contacts(on)
-        out.append(row)
-        hist[model] = h
-    return out, hist
+def _compare(name, roads, models, n, dt, log=None):
+    """Criteria, lift-off and stop contacts of each model on each road.
+
+    ``roads`` yields ``(value, road)`` of ``n`` samples at ``dt``, ``models``
+    holds ``(label, model, p)`` (``linear``, then ``nonlinear``); returns the
+    frame of one row per value and model, and the histories per value and label.
+    ``log(value, rows)`` after each value.
+    """
+    P = models[-1][1].defaults
+    evaluators = [(label, MultipleShooting(model, n, dt), p) for label, model, p in models]
+    rows, histories = [], {}
+    for value, road in roads:
+        out, histories[value] = [], {}
+        for label, ev, p in evaluators:
+            res = ev.run(road, p)
+            crit = require_finite(res.criteria, f"{label} strut on {name} {value}")
+            h = res.history
+            row = {name: value, "model": label, **{k: crit[k] for k in CRITERIA}}
+            e = -h["travel"].to_numpy()  # strut extension xs - xu
+            if label == "linear":  # where the linear strut would be beyond the stops
+                on = (e < P.travel_compression) | (e > P.travel_rebound)
+                row["lift_off_fraction"] = crit["lift_off_fraction"]
+            else:
+                on = h["stop_contact"].to_numpy() > 0.5
+                row["lift_off_fraction"] = crit["lift_off_mean"]
+            row["stop_fraction"] = float(np.mean(on))
+            row["stop_contacts"] = _contacts(on)
+            out.append(row)
+            histories[value][label] = h
+        if log:
+            log(value, out)
+        rows += out
+    return pd.DataFrame(rows), histories
 
 
-def _run(args):
+def _run(args, argv):
     # ---- setup ----
     s = _settings(args)
     out = Path(args.out)
@@ -233,7 +213,9 @@ def _run(args):
             out.mkdir(parents=True)
         else:
             raise cli.UsageError(f"--out {args.out}: folder does not exist")
-    with _no_jit(args.quick):
+    # short runs compile slower than they evaluate: CasADi's VM, not the C compiler
+    no_jit = mock.patch.dict(os.environ, {"SUSPENSION_JIT": "0"})
+    with no_jit if args.quick else contextlib.nullcontext():
         return _study(args, s, out)
 
 
@@ -243,29 +225,24 @@ def _study(args, s, out):
     stem = "nonlinear" if args.box == "table5" else f"nonlinear_{args.box}"
     lin, nl = twin(), hydropneumatic()
     P = nl.defaults
-    p_lin, p_nl = lin.p(), nl.p()
-    timing, findings = {}, []
+    models = (("linear", lin, lin.p()), ("nonlinear", nl, nl.p()))
+    log = cli.progress(args.quiet)
+    timing = {}
 
     # ---- (a) linear vs nonlinear at Table 3 ----
     t0 = time.perf_counter()
-    n = round(s["horizon"] / dt)
-    ev_lin, ev_nl = MultipleShooting(lin, n, dt), MultipleShooting(nl, n, dt)
-    rows, histories = [], {}
-    for c in s["classes"]:
-        road = RandomRoad(c, speed).profile(dt, s["horizon"], np.random.default_rng(1))
-        r, histories[c] = _compare("road_class", c, road, lin, nl, ev_lin, ev_nl, p_lin, p_nl)
-        rows += r
-        _log(args, f"(a) class {c}: nonlinear/linear DTL {r[1]['dtl_rms'] / r[0]['dtl_rms']:.3f}"
-                   f", lift-off {r[1]['lift_off_fraction']:.3%}, stop {r[1]['stop_fraction']:.3%}")
-    classes = pd.DataFrame(rows)
-    ns = round(s["step_horizon"] / dt)
-    ev_lin_s, ev_nl_s = MultipleShooting(lin, ns, dt), MultipleShooting(nl, ns, dt)
-    rows = []
-    for h in s["steps"]:
-        road = StepRoad(h, STEP_TIME).profile(dt, s["step_horizon"])
-        rows += _compare("height", h, road, lin, nl, ev_lin_s, ev_nl_s, p_lin, p_nl)[0]
-    steps = pd.DataFrame(rows)
-    _log(args, f"(a) {len(s['steps'])} steps done")
+
+    def log_class(c, r):
+        log(f"(a) class {c}: nonlinear/linear DTL {r[1]['dtl_rms'] / r[0]['dtl_rms']:.3f}"
+            f", lift-off {r[1]['lift_off_fraction']:.3%}, stop {r[1]['stop_fraction']:.3%}")
+
+    roads = ((c, RandomRoad(c, speed).profile(dt, s["horizon"], np.random.default_rng(1)))
+             for c in s["classes"])
+    classes, histories = _compare("road_class", roads, models, round(s["horizon"] / dt), dt,
+                                  log_class)
+    roads = ((h, StepRoad(h, STEP_TIME).profile(dt, s["step_horizon"])) for h in s["steps"])
+    steps = _compare("height", roads, models, round(s["step_horizon"] / dt), dt)[0]
+    log(f"(a) {len(s['steps'])} steps done")
     timing["a_criteria"] = time.perf_counter() - t0
 
     # ---- (b) the optimum per class ----
@@ -285,7 +262,7 @@ def _study(args, s, out):
     lin_problem = problem(lin, base)
     lin_row = report.result_row(lin_problem, minimize(lin_problem, "es", **es))
     x_lin = np.array([lin_row[v] for v in VARIABLES])
-    _log(args, f"(b) linear optimum (class {base}): cost {lin_row['cost']:.5f}")
+    log(f"(b) linear optimum (class {base}): cost {lin_row['cost']:.5f}")
     rows = []
     for c in s["classes"]:
         prob = problem(nl, c, s["N"])
@@ -294,14 +271,14 @@ def _study(args, s, out):
         extra = {"road_class": c, "cost_linear_optimum": float(prob(x_lin[None, :])[0]),
                  "linear_cost_of_linear_optimum": float(problem(lin, c)(x_lin[None, :])[0])}
         rows.append({**row, **extra})
-        _log(args, f"(b) class {c}: ES cost {row['cost']:.5f} ({row['seconds']:.0f} s), "
-                   f"linear optimum {extra['cost_linear_optimum']:.5f}")
+        log(f"(b) class {c}: ES cost {row['cost']:.5f} ({row['seconds']:.0f} s), "
+            f"linear optimum {extra['cost_linear_optimum']:.5f}")
         if c in s["ipopt_classes"]:
             ip = report.result_row(prob, minimize(prob, "ipopt", x0=x, max_iter=s["ipopt_iter"]))
             agree = agreement(prob, row, ip)
             rows.append({**ip, **extra, "agree": agree["agree"], "verdict": agree["verdict"]})
-            _log(args, f"(b) class {c}: IPOPT cost {ip['cost']:.5f} ({ip['seconds']:.0f} s): "
-                       f"{agree['verdict']}")
+            log(f"(b) class {c}: IPOPT cost {ip['cost']:.5f} ({ip['seconds']:.0f} s): "
+                f"{agree['verdict']}")
     optima = pd.DataFrame(rows)
     for v in VARIABLES:
         lo, hi = box[v]
@@ -309,11 +286,10 @@ def _study(args, s, out):
     for v in VARIABLES:
         optima[f"linear_{v}"] = lin_row[v]
     optima["linear_cost"] = lin_row["cost"]
-    esrows = optima[optima.method == "es"].set_index("road_class")
-    for c, r in esrows.iterrows():  # gas volumes of the optimum (the tangent stiffness sets them)
-        q = P.replace(**{v: r[v] for v in VARIABLES})
-        optima.loc[optima.road_class == c, "gas_volume1_l"] = q.gas_volume(1) * 1e3
-        optima.loc[optima.road_class == c, "gas_volume2_l"] = q.gas_volume(2) * 1e3
+    designs = {c: P.replace(**{v: r[v] for v in VARIABLES})
+               for c, r in optima[optima.method == "es"].set_index("road_class").iterrows()}
+    for i in (1, 2):  # gas volumes of the optimum (the tangent stiffness sets them)
+        optima[f"gas_volume{i}_l"] = [designs[c].gas_volume(i) * 1e3 for c in optima.road_class]
     timing["b_optimise"] = time.perf_counter() - t0
 
     # ---- (c) figures ----
@@ -321,31 +297,27 @@ def _study(args, s, out):
     rough = max(s["classes"], key=lambda c: ISO8608_GD[c])
     files = []
     files += _plot_criteria(classes, steps, out / f"{stem}_criteria.png")
-    files += _plot_force_travel(P, esrows, out / f"{stem}_force_travel.png")
+    files += _plot_force_travel(P, designs, out / f"{stem}_force_travel.png")
     files += _plot_history(histories[rough], rough, P, out / f"{stem}_history.png", dt)
     files += _plot_optimum(optima, lin_row, box, out / f"{stem}_optimum.png")
     timing["c_figures"] = time.perf_counter() - t0
 
     # ---- report ----
-    paths = {k: out / f"{stem}_{k}.csv" for k in ("classes", "steps", "optima")}
-    fmt = figures.CSV_FLOAT_FORMAT
-    classes.to_csv(paths["classes"], index=False, float_format=fmt)
-    steps.to_csv(paths["steps"], index=False, float_format=fmt)
-    optima.to_csv(paths["optima"], index=False, float_format=fmt,
-                  columns=[c for c in optima.columns if c not in ("seconds",)])
+    tables = {"classes": classes, "steps": steps, "optima": optima.drop(columns="seconds")}
+    paths = {k: out / f"{stem}_{k}.csv" for k in tables}
+    for k, frame in tables.items():
+        frame.to_csv(paths[k], index=False, float_format=figures.CSV_FLOAT_FORMAT)
     findings = _findings(classes, steps, optima, lin_row)
     inputs = {"script": "studies/nonlinear.py", "speed": speed, **s, "es": es,
               "road_seeds": seeds, "step_time": STEP_TIME, "box": args.box, "bounds": box,
               "weights": weights.__dict__, "parameters": P.as_dict(),
               "linear_optimum_class": base, "quick": args.quick,
               "files": sorted(f.name for f in files + list(paths.values()))}
-    (out / f"{stem}.json").write_text(json.dumps(report.json_ready(
-        {"inputs": inputs, "findings": findings}), indent=2, allow_nan=False) + "\n")
+    report.write_json(out / f"{stem}.json", {"inputs": inputs, "findings": findings})
     timing["optimiser_seconds"] = {f"{r.method}_{r.road_class}": r.seconds
                                    for r in optima.itertuples()}
     timing["total"] = sum(v for v in timing.values() if isinstance(v, float))
-    (out / f"{stem}_timing.json").write_text(json.dumps(report.json_ready(timing), indent=2)
-                                               + "\n")
+    report.write_json(out / f"{stem}_timing.json", timing)
 
     print(f"linear vs nonlinear twin accumulator, {speed:g} m/s; (a) {s['horizon']:g} s, "
           f"(b) {len(seeds)} road(s) x {s['opt_horizon']:g} s, ES ({s['mu']}, {s['lam']}) x "
@@ -425,6 +397,11 @@ def _plot_criteria(classes, steps, png):
     fig, axes = figures.new_figure(2, 2, width=10, row_height=3.2,
                                     title="nonlinear / linear twin accumulator at Table 3")
     data = []
+
+    def keep(key, index, quantity, value):  # one series of the CSV
+        data.append(pd.DataFrame({"series": key, "x": list(map(str, index)),
+                                  "quantity": quantity, "value": value}))
+
     for frame, key, xlabel, ax_r, ax_l in (
             (classes, "road_class", "ISO 8608 class (20 m/s)", axes[0, 0], axes[0, 1]),
             (steps, "height", "step height (m)", axes[1, 0], axes[1, 1])):
@@ -434,49 +411,34 @@ def _plot_criteria(classes, steps, png):
                          ("dtl_rms", "s-"), ("sws_rms", "^-")):
             r = (w[(k, "nonlinear")] / w[(k, "linear")]).to_numpy()
             ax_r.plot(x, r, style, label=k)
-            data.append(pd.DataFrame({"series": key, "x": list(map(str, w.index)),
-                                      "quantity": f"ratio_{k}", "value": r}))
+            keep(key, w.index, f"ratio_{k}", r)
         ax_r.axhline(1.0, color="0.6", lw=0.8)
         for m in ("linear", "nonlinear"):
             v = w[("lift_off_fraction", m)].to_numpy()
             ax_l.plot(x, 100 * v, "o-", color=COLOURS[m], label=f"lift-off, {m}")
-            data.append(pd.DataFrame({"series": key, "x": list(map(str, w.index)),
-                                      "quantity": f"lift_off_{m}", "value": v}))
+            keep(key, w.index, f"lift_off_{m}", v)
         v = w[("stop_fraction", "nonlinear")].to_numpy()
         ax_l.plot(x, 100 * v, "s--", color=COLOURS["nonlinear"], label="on an end stop")
-        data.append(pd.DataFrame({"series": key, "x": list(map(str, w.index)),
-                                  "quantity": "stop_fraction_nonlinear", "value": v}))
+        keep(key, w.index, "stop_fraction_nonlinear", v)
         if key == "road_class":
             for ax in (ax_r, ax_l):
                 ax.set_xticks(x, list(w.index))
         figures.finish(ax_r, xlabel, "nonlinear / linear")
         figures.finish(ax_l, xlabel, "time fraction (%)")
-    figures.save(fig, png)
-    pd.concat(data).to_csv(png.with_suffix(".csv"), index=False,
-                           float_format=figures.CSV_FLOAT_FORMAT)
-    return [png, png.with_suffix(".csv")]
+    return figures.save(fig, png, pd.concat(data))
 
 
-def _gas_force(P, i, d):
-    """Gas spring force (p - p_atm) A at compression d (numpy, polytropic law)."""
-    a = getattr(P, f"area{i}")
-    p0, V0 = P.static_pressure(i), P.gas_volume(i)
-    return (p0 * (V0 / (V0 - a * d)) ** P.n - P.p_atm) * a
-
-
-def _plot_force_travel(P, esrows, png):
+def _plot_force_travel(P, optima, png):
     fig, axes = figures.new_figure(1, 2, width=10, row_height=3.6,
                                     title="gas springs: force vs compression (polytropic, "
                                           f"n = {P.n:g})")
     axes = axes[0]
     d = np.linspace(-0.1, 0.12, 221)
     cols = {"compression_m": d}
-    designs = [("Table 3", P)] + [(f"optimum {c}", P.replace(**{v: r[v] for v in VARIABLES}))
-                                  for c, r in esrows.iterrows()]
+    designs = [("Table 3", P)] + [(f"optimum {c}", q) for c, q in optima.items()]
     for i, ax in zip((1, 2), axes):
         for j, (label, q) in enumerate(designs):
-            f = _gas_force(q, i, d)
-            f[(q.gas_volume(i) - getattr(q, f"area{i}") * d) <= 0] = np.nan
+            f = q.gas_force(i, d)
             line, = ax.plot(d, f / 1e3, lw=1.2 if j else 2.0, label=label)
             cols[f"{label.replace(' ', '_')}_spring{i}_N"] = f
             if j == 0:
@@ -488,8 +450,7 @@ def _plot_force_travel(P, esrows, png):
         ax.set_ylim(0, 4 * P.ms * GRAVITY / 1e3)
         figures.finish(ax, f"compression of gas spring {i} (m)", "force (kN)",
                         loc="upper left")
-    figures.save(fig, png, pd.DataFrame(cols))
-    return [png, png.with_suffix(".csv")]
+    return figures.save(fig, png, pd.DataFrame(cols))
 
 
 def _plot_history(hist, c, P, png, dt, span=5.0):
@@ -500,30 +461,26 @@ def _plot_history(hist, c, P, png, dt, span=5.0):
     fig, axes = figures.new_figure(4, 1, width=9, row_height=2.2, sharex=True,
                                     title=f"class {c} road, Table 3 design: linear vs nonlinear")
     axes = axes[:, 0]
-    panels = [("road height xo (m)", hn["xo"], None),
-              ("body acceleration (m/s$^2$)", hl["acc"], hn["acc"]),
-              ("strut extension xs - xu (m)", -hl["travel"], -hn["travel"]),
-              ("tire force (N)", hl["dtl"] + L, hn["contact_force"])]
-    for ax, (label, a, b) in zip(axes, panels):
-        if b is None:
-            ax.plot(t, a, color=figures.EXTRA["road"]["color"], lw=0.8)
+    panels = [("xo", "road height xo (m)", None, hn["xo"]),
+              ("acc", "body acceleration (m/s$^2$)", hl["acc"], hn["acc"]),
+              ("extension", "strut extension xs - xu (m)", -hl["travel"], -hn["travel"]),
+              ("tire_force", "tire force (N)", hl["dtl"] + L, hn["contact_force"])]
+    data = {"t": t}
+    for ax, (name, label, a, b) in zip(axes, panels):
+        if a is None:
+            ax.plot(t, b, color=figures.EXTRA["road"]["color"], lw=0.8)
+            data[name] = b.to_numpy()
         else:
             ax.plot(t, a, color=COLOURS["linear"], lw=0.7, label="linear twin")
             ax.plot(t, b, color=COLOURS["nonlinear"], lw=0.7, label="hydro-pneumatic")
-        figures.finish(ax, None, label, legend=b is not None, loc="upper right")
+            data.update({f"{name}_linear": a.to_numpy(), f"{name}_nonlinear": b.to_numpy()})
+        figures.finish(ax, None, label, legend=a is not None, loc="upper right")
+    data["f_stop_nonlinear"] = hn["f_stop"].to_numpy()
     for lim in (P.travel_compression, P.travel_rebound):
         axes[2].axhline(lim, color="0.4", ls=":", lw=0.8)
     axes[3].axhline(0.0, color="0.4", ls=":", lw=0.8)
     axes[-1].set_xlabel("time t (s)")
-    data = pd.DataFrame({"t": t, "xo": hn["xo"].to_numpy(),
-                         "acc_linear": hl["acc"].to_numpy(), "acc_nonlinear": hn["acc"].to_numpy(),
-                         "extension_linear": -hl["travel"].to_numpy(),
-                         "extension_nonlinear": -hn["travel"].to_numpy(),
-                         "tire_force_linear": (hl["dtl"] + L).to_numpy(),
-                         "tire_force_nonlinear": hn["contact_force"].to_numpy(),
-                         "f_stop_nonlinear": hn["f_stop"].to_numpy()})
-    figures.save(fig, png, data, float_format=figures.HISTORY_FLOAT_FORMAT)
-    return [png, png.with_suffix(".csv")]
+    return figures.save(fig, png, pd.DataFrame(data), float_format=figures.HISTORY_FLOAT_FORMAT)
 
 
 def _plot_optimum(optima, lin_row, box, png):
@@ -551,9 +508,10 @@ def _plot_optimum(optima, lin_row, box, png):
     figures.finish(axes[1], "ISO 8608 class", "normalised cost J")
     cols = ["road_class", "method", *VARIABLES, *[f"s_{v}" for v in VARIABLES], "cost",
             "cost_linear_optimum", *[f"linear_{v}" for v in VARIABLES]]
-    figures.save(fig, png, optima[cols])
-    return [png, png.with_suffix(".csv")]
+    return figures.save(fig, png, optima[cols])
 
+
+main = cli.entry(build_parser, _run)
 
 if __name__ == "__main__":
     sys.exit(main())
