@@ -22,7 +22,7 @@ ones. Three questions:
 
 The cost is the paper's normalised J (0.5 ACC_wk + 0.45 DTL + 0.05 SWS, each
 divided by the linear passive car of Table 3 on the same road). Outputs in
-``--out`` (default ``results``): ``nonlinear_classes.csv``,
+``--out`` (default: ``results/`` of the project, created if missing): ``nonlinear_classes.csv``,
 ``nonlinear_steps.csv``, ``nonlinear_optima.csv``, four PNGs each with its
 CSV (``nonlinear_criteria``, ``nonlinear_force_travel``,
 ``nonlinear_history``, ``nonlinear_optimum``), ``nonlinear.json`` (inputs
@@ -62,6 +62,8 @@ from models.hydropneumatic import HYDROPNEUMATIC_BOUNDS, require_finite
 from models.parameters import GRAVITY
 from models.road import ISO8608_GD, RandomRoad, StepRoad
 
+RESULTS = Path(__file__).resolve().parents[1] / "results"
+"""The default output folder, ``results/`` of the project."""
 VARIABLES = DESIGN_VARIABLES
 WIDE_LOWER = {"c1": 300.0, "k1": 7500.0, "c2": 300.0, "k2": 7500.0}
 BOXES = {"table5": HYDROPNEUMATIC_BOUNDS,
@@ -120,19 +122,18 @@ def build_parser():
     g.add_argument("--ipopt-classes", type=str.upper, nargs="+", default=None,
                    metavar="{A..H|NONE}",
                    help="classes with an IPOPT cross-check (default D F; NONE: skip)")
-    g.add_argument("--N", type=cli.positive_int, default=None,
+    g.add_argument("--shooting", dest="N", type=cli.positive_int, default=None,
                    help="shooting intervals of the IPOPT NLP (default 10)")
     g.add_argument("--ipopt-iter", type=cli.positive_int, default=None,
                    help="IPOPT iteration limit (default 50)")
     g.add_argument("--box", choices=tuple(BOXES), default="table5",
                    help="design box of (b): table5, or wide (c >= 300 N s/m, k >= 7500 N/m; "
                         "files nonlinear_wide_*)")
-    p.add_argument("--out", default="results", metavar="DIR",
-                   help="output folder (must exist, except the default)")
-    p.add_argument("--quick", action="store_true",
+    g = p.add_argument_group("output")
+    cli.add_output(g)
+    g.add_argument("--quick", action="store_true",
                    help="smoke-test settings: 1 s at 2 ms, classes C F, steps 0.01 0.1, "
                         "3 generations, no compilation")
-    p.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
     return p
 
 
@@ -147,19 +148,17 @@ def _settings(args):
     if bad:
         raise cli.UsageError(f"--ipopt-classes {' '.join(bad)}: not among the classes "
                               f"{' '.join(s['classes'])} (or give NONE)")
-    if not s["mu"] < s["lam"]:
-        raise cli.UsageError(f"--mu {s['mu']} --lam {s['lam']}: the ES needs lam > mu")
-    for k in ("horizon", "step_horizon", "opt_horizon"):
-        n = s[k] / s["dt"]
-        if abs(n - round(n)) > 1e-9 * n or round(n) < 2:
-            raise cli.UsageError(f"--{k.replace('_', '-')} {s[k]:g}: it must be a multiple "
-                                  f"of dt = {s['dt']:g} s (at least 2 samples)")
+    cli.check_es(s["mu"], s["lam"])
+    n = {k: cli.samples(s[k], s["dt"], flag=f"--{k.replace('_', '-')}")
+         for k in ("horizon", "step_horizon", "opt_horizon")}
+    short = [k for k in n if n[k] < 2]
+    if short:
+        raise cli.UsageError(f"--{short[0].replace('_', '-')} {s[short[0]]:g}: at least 2 "
+                              f"samples of dt = {s['dt']:g} s")
     if not STEP_TIME < s["step_horizon"]:
         raise cli.UsageError(f"--step-horizon {s['step_horizon']:g}: the step is at "
                               f"{STEP_TIME:g} s, the horizon must be longer")
-    if s["opt_horizon"] / s["dt"] % s["N"]:
-        raise cli.UsageError(f"--N {s['N']}: it must divide the "
-                              f"{round(s['opt_horizon'] / s['dt'])} samples of --opt-horizon")
+    cli.check_shooting(n["opt_horizon"], s["N"], " of --opt-horizon")
     return s
 
 
@@ -207,12 +206,7 @@ def _compare(name, roads, models, n, dt, log=None):
 def _run(args, argv):
     # ---- setup ----
     s = _settings(args)
-    out = Path(args.out)
-    if not out.is_dir():
-        if args.out == build_parser().get_default("out"):
-            out.mkdir(parents=True)
-        else:
-            raise cli.UsageError(f"--out {args.out}: folder does not exist")
+    out = cli.output_dir(args.out, RESULTS)
     # short runs compile slower than they evaluate: CasADi's VM, not the C compiler
     no_jit = mock.patch.dict(os.environ, {"SUSPENSION_JIT": "0"})
     with no_jit if args.quick else contextlib.nullcontext():

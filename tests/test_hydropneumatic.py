@@ -457,12 +457,16 @@ def test_study_linear_optimum_is_class_invariant(quick):
 @pytest.mark.parametrize("argv, words", [
     (["--classes", "Z"], "invalid choice"),
     (["--ipopt-classes", "E"], "not among the classes"),
-    (["--out", "/nonexistent/folder"], "does not exist"),
-    (["--horizon", "0.0015"], "multiple of dt"),
-    (["--mu", "6", "--lam", "6"], "lam > mu"),
+    (["--out", "FILE"], "exists and is not a folder"),
+    (["--horizon", "0.0035"], "multiple"),
+    (["--mu", "6", "--lam", "6"], "must be > --mu 6"),
+    (["--step-horizon", "0.5"], "the horizon must be longer"),
+    (["--shooting", "7"], "must divide the 500 samples of --opt-horizon"),
 ])
-def test_study_bad_arguments_are_one_line_errors(capsys, argv, words):
+def test_study_bad_arguments_are_one_line_errors(capsys, argv, words, tmp_path):
     study = _load("nonlinear")
+    (tmp_path / "file").write_text("")
+    argv = [str(tmp_path / "file") if a == "FILE" else a for a in argv]
     code = study.main(["--quick", "--quiet", *argv])
     err = capsys.readouterr().err
     assert code == 2 and words in err and len(err.strip().splitlines()) == 1
