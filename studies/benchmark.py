@@ -69,6 +69,8 @@ def lsim_criteria(model, road, p, dt, n):
 
 
 LIMIT_C = Path(__file__).resolve().parent / "limit.c"
+RESULTS = Path(__file__).resolve().parents[1] / "results"
+"""The default output folder, ``results/`` of the project."""
 
 
 class Limit:
@@ -185,7 +187,7 @@ def build_parser():
     parser.add_argument("--designs", type=cli.positive_int, default=10000,
                         help="designs of the sweep benchmark")
     parser.add_argument("--quick", action="store_true", help="tiny cases (for the test)")
-    parser.add_argument("--out", default="results", help="output folder")
+    cli.add_output(parser, quiet=False)
     parser.add_argument("--core-only", action="store_true",
                         help="skip the nonlinear strut's and the Pareto fronts' benchmarks "
                              "(benchmark_nonlinear.py, benchmark_pareto.py)")
@@ -194,6 +196,7 @@ def build_parser():
 
 def run(args, argv):
     # ---- setup ----
+    out = cli.output_dir(args.out, RESULTS)
     horizon = 2.0 if args.quick else 20.0
     dt = 1e-3
     n = int(round(horizon / dt))
@@ -292,8 +295,6 @@ def run(args, argv):
     sweep_rows(prob, designs, st, record)
 
     # ---- report ----
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
     pd.DataFrame(rows).to_csv(out / "benchmark.csv", index=False)
     report.write_json(out / "benchmark_inputs.json", {
         **machine(), "load_average_at_end": [round(v, 2) for v in os.getloadavg()],

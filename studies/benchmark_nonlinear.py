@@ -43,6 +43,9 @@ from models.hydropneumatic import HYDROPNEUMATIC_BOUNDS
 from models.hydropneumatic_numpy import rk4_criteria, solve_ivp_criteria
 from models.road import RandomRoad
 
+RESULTS = Path(__file__).resolve().parents[1] / "results"
+"""The default output folder, ``results/`` of the project."""
+
 COMPARED = ("acc_rms", "travel_rms", "dtl_rms", "acc_peak", "travel_peak", "dtl_peak",
             "f_stop_peak", "stop_contact_mean")
 
@@ -103,16 +106,14 @@ def main(argv=None):
     """Print the table and write the CSV; return the exit code."""
     parser = cli.Parser(prog="benchmark_nonlinear.py",
                          description="Time the nonlinear strut against scipy.solve_ivp.")
-    parser.add_argument("--out", default="results", metavar="DIR", help="output folder")
+    cli.add_output(parser, quiet=False)
     parser.add_argument("--generations", type=cli.positive_int, default=50,
                         help="ES generations")
     parser.add_argument("--quick", action="store_true",
                         help="tiny cases (1 s road, 2 generations; for the test)")
 
     def body(args):
-        out = Path(args.out)
-        if not out.is_dir():
-            raise cli.UsageError(f"--out {args.out}: folder does not exist")
+        out = cli.output_dir(args.out, RESULTS)
         try:
             import scipy  # noqa: F401
         except ImportError:

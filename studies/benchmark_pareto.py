@@ -33,6 +33,9 @@ from design.timing import machine, timed
 from models import passive, twin
 from models.road import RandomRoad
 
+RESULTS = Path(__file__).resolve().parents[1] / "results"
+"""The default output folder, ``results/`` of the project."""
+
 TWIN_VARS = ("c1", "k1", "c2", "k2")
 PASSIVE_BOUNDS = {"c1": (50.0, 3000.0), "k1": (10.0, 40000.0)}
 
@@ -45,14 +48,16 @@ def build_parser():
                         help="generations of the evolutionary fronts")
     parser.add_argument("--population", type=cli.positive_int, default=40,
                         help="population of the evolutionary fronts")
-    parser.add_argument("--seed", type=int, default=1, help="seed of the evolutionary runs")
+    parser.add_argument("--seed", type=cli.nonnegative_int, default=1,
+                        help="seed of the evolutionary runs")
     parser.add_argument("--quick", action="store_true", help="tiny cases (smoke test)")
-    parser.add_argument("--out", default="results", help="output folder")
+    cli.add_output(parser, quiet=False)
     return parser
 
 
 def run(args, argv):
     # ---- setup ----
+    out = cli.output_dir(args.out, RESULTS)
     points = 5 if args.quick else args.points
     generations = 5 if args.quick else args.generations
     mu = args.population
@@ -138,8 +143,6 @@ def run(args, argv):
     record("passive", "IPOPT multiplier vs closed-form slope, max rel diff", value=float(rel))
 
     # ---- report ----
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
     pd.DataFrame(rows).to_csv(out / "benchmark_pareto.csv", index=False)
     report.write_json(out / "benchmark_pareto_inputs.json", {
         **machine(), "points": points, "generations": generations, "population": mu,

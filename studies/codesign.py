@@ -96,9 +96,9 @@ def build_parser():
     p.add_argument("--sag", type=cli.positive_float, metavar="M",
                    help="static-sag limit, m (default: the Table 3 twin's, 0.3924 m)")
     design_flags.add(p)
-    p.add_argument("--out", default="results", help="output folder")
-    p.add_argument("--quick", action="store_true", help="one road (smoke test)")
-    p.add_argument("--quiet", action="store_true", help="no report on stdout")
+    g = p.add_argument_group("output")
+    cli.add_output(g)
+    g.add_argument("--quick", action="store_true", help="one road (smoke test)")
     return p
 
 
@@ -201,11 +201,13 @@ def run(args, argv):
               "versions": report.versions()}
     report.write_json(out / "codesign_inputs.json", inputs)
     # ---- design ----
-    rows, timing = [], {}
+    rows, timing, log = [], {}, cli.progress(args.quiet)
     for cls, v, f0 in roads:
         t = time.perf_counter()
         rows += design_road(RandomRoad(cls, v, f0=f0), args, bounds, extra)
         timing[f"{cls}:{v:g}:{f0:g}_seconds"] = time.perf_counter() - t
+        log(f"codesign.py: class {cls} at {v:g} m/s designed "
+            f"({timing[f'{cls}:{v:g}:{f0:g}_seconds']:.1f} s)")
     frame = pd.DataFrame(rows)
     # ---- report ----
     frame.to_csv(out / "codesign.csv", index=False, float_format=figures.CSV_FLOAT_FORMAT)
@@ -213,14 +215,13 @@ def run(args, argv):
     (out / "codesign.md").write_text(md)
     timing["total_seconds"] = time.perf_counter() - t0
     report.write_json(out / "codesign_timing.json", timing)
-    if not args.quiet:
-        print(md, end="")
-        bad = frame[~frame["feasible"]]
-        for _, r in bad.iterrows():
-            print(f"infeasible: {r.design} on {r.road_class} at {r.speed:g} m/s (f0 {r.f0:g} Hz) breaks a "
-                  f"constraint by {r.max_violation:.6g}")
-        print(f"wrote {out / 'codesign.csv'}, codesign.md, codesign_inputs.json, "
-              f"codesign_timing.json ({timing['total_seconds']:.1f} s)")
+    print(md, end="")
+    bad = frame[~frame["feasible"]]
+    for _, r in bad.iterrows():
+        print(f"infeasible: {r.design} on {r.road_class} at {r.speed:g} m/s (f0 {r.f0:g} Hz) breaks a "
+              f"constraint by {r.max_violation:.6g}")
+    print(f"wrote {out / 'codesign.csv'}, codesign.md, codesign_inputs.json, "
+          f"codesign_timing.json ({timing['total_seconds']:.1f} s)")
     return 0
 
 

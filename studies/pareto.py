@@ -112,10 +112,10 @@ def build_parser():
                    help="sample time, s (time evaluator)")
     g.add_argument("--shooting", type=cli.positive_int, default=10,
                    help="multiple-shooting intervals (time evaluator)")
-    p.add_argument("--out", default="results", help="output folder")
-    p.add_argument("--quick", action="store_true",
+    g = p.add_argument_group("output")
+    cli.add_output(g)
+    g.add_argument("--quick", action="store_true",
                    help="a few points and generations (smoke test)")
-    p.add_argument("--quiet", action="store_true", help="no report on stdout")
     return p
 
 
@@ -225,14 +225,16 @@ def run(args, argv):
 
     # ---- fronts: each method's non-dominated feasible points ----
     import pandas as pd
-    timing, frames = {}, []
+    timing, frames, log = {}, [], cli.progress(args.quiet)
     for m in ("ipopt", "es"):
         if args.method in (m, "both"):
+            log(f"pareto.py: {m} front of {' vs '.join(objectives)} ...")
             t0 = time.perf_counter()
             frames.append(fronts.front(problem, objectives, m, points=args.points,
                                        mu=args.population, generations=args.generations,
                                        seed=args.seed))
             timing[f"{m}_seconds"] = time.perf_counter() - t0
+            log(f"pareto.py: {m} front done ({timing[f'{m}_seconds']:.1f} s)")
     front = pd.concat(frames, ignore_index=True)
     if not front["feasible"].any():
         raise cli.UsageError(f"infeasible: no design meets {', '.join(c.label for c in problem.constraints)}; "
@@ -273,22 +275,21 @@ def run(args, argv):
     report.write_json(out / f"{stem}_timing.json", timing)
 
     # ---- report ----
-    if not args.quiet:
-        print(f"{problem.model.name}, {', '.join(problem.variables)}: front of "
-              f"{' vs '.join(objectives)} ({args.evaluator})")
-        for m, f in front.groupby("method", sort=False):
-            print(f"  {m}: {len(f)} non-dominated points, {objectives[0]} "
-                  f"{f[objectives[0]].min():.6g} .. {f[objectives[0]].max():.6g}, "
-                  f"{objectives[1]} {f[objectives[1]].min():.6g} .. "
-                  f"{f[objectives[1]].max():.6g}")
-        pct = lambda g: "nan" if not math.isfinite(g) else f"{100 * g:.2f} %"  # noqa: E731
-        rows = [[n, report.fmt(r[objectives[0]]), report.fmt(r[objectives[1]]),
-                 report.fmt(r["cost"]), pct(r["gap"]), pct(r[f"gap_{objectives[1]}"])]
-                for n, r in dframe.set_index("design").iterrows()]
-        print(report.format_table(rows, ["design", objectives[0], objectives[1], "cost",
-                                       f"{objectives[0]} gap", f"{objectives[1]} gap"]))
-        print(f"wrote {out / stem}.csv, _designs.csv, .png, _inputs.json, _timing.json "
-              f"({timing['total_seconds']:.1f} s)")
+    print(f"{problem.model.name}, {', '.join(problem.variables)}: front of "
+          f"{' vs '.join(objectives)} ({args.evaluator})")
+    for m, f in front.groupby("method", sort=False):
+        print(f"  {m}: {len(f)} non-dominated points, {objectives[0]} "
+              f"{f[objectives[0]].min():.6g} .. {f[objectives[0]].max():.6g}, "
+              f"{objectives[1]} {f[objectives[1]].min():.6g} .. "
+              f"{f[objectives[1]].max():.6g}")
+    pct = lambda g: "nan" if not math.isfinite(g) else f"{100 * g:.2f} %"  # noqa: E731
+    rows = [[n, report.fmt(r[objectives[0]]), report.fmt(r[objectives[1]]),
+             report.fmt(r["cost"]), pct(r["gap"]), pct(r[f"gap_{objectives[1]}"])]
+            for n, r in dframe.set_index("design").iterrows()]
+    print(report.format_table(rows, ["design", objectives[0], objectives[1], "cost",
+                                   f"{objectives[0]} gap", f"{objectives[1]} gap"]))
+    print(f"wrote {out / stem}.csv, _designs.csv, .png, _inputs.json, _timing.json "
+          f"({timing['total_seconds']:.1f} s)")
     return 0
 
 

@@ -101,14 +101,15 @@ def run(script, *args):
     (["--objectives", "acc_wk_rms", "body_damping", "--method", "ipopt"], "not differentiable"),
 ])
 def test_bad_flags_one_line_exit_2(args, words, tmp_path):
-    r = run("pareto.py", "--quick", "--out", str(tmp_path), *args)
+    r = run("pareto.py", "--quick", "--quiet", "--out", str(tmp_path), *args)
     assert r.returncode == 2, r.stderr
     lines = r.stderr.strip().splitlines()
     assert len(lines) == 1 and lines[0].startswith("pareto.py: error:") and words in lines[0]
 
 
 def test_infeasible_front_is_an_error_with_the_smallest_violation(tmp_path):
-    r = run("pareto.py", "--quick", "--out", str(tmp_path), "--constraint", "sws_rms<=1e-5")
+    r = run("pareto.py", "--quick", "--quiet", "--out", str(tmp_path), "--constraint",
+            "sws_rms<=1e-5")
     assert r.returncode == 2 and "infeasible" in r.stderr and "smallest violation" in r.stderr
     assert len(r.stderr.strip().splitlines()) == 1
 

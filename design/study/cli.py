@@ -194,12 +194,14 @@ def add_es(group, mu=4, lam=24, sigma0=0.2, seed=True, quick=None):
         group.add_argument("--seed", type=nonnegative_int, default=1, help="seed of the ES")
 
 
-def add_output(group, default="results/ of the project"):
-    """Add ``--out DIR`` (always a folder; fixed file names inside) and ``--quiet``."""
+def add_output(group, default="results/ of the project", quiet=True):
+    """Add ``--out DIR`` (always a folder; fixed file names inside) and, unless
+    ``quiet`` is False (a study without progress lines), ``--quiet``."""
     group.add_argument("--out", metavar="DIR", default=None,
                        help=f"folder of the output files, created if missing "
                             f"(default: {default})")
-    group.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
+    if quiet:
+        group.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
 
 
 def check_es(mu, lam, sigma0=None):
