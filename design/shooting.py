@@ -56,6 +56,7 @@ from .integrators import (ADAPTIVE, check_integrator, fixed_step, one_sample_map
                           stable_steps)
 from .jit import compile_function, compiler
 from .linear_kernel import STABILITY_TOL, Kernel, LinearMap
+from .stationary import continuous_stability
 
 __all__ = ["MultipleShooting", "SimulationResult", "largest_divisor", "CHUNK"]
 
@@ -478,7 +479,7 @@ class MultipleShooting:
         if not rho > 1 + STABILITY_TOL:
             return
         lam = np.linalg.eigvals(self.model.linearize(np.asarray(p, float))[0])
-        if lam.real.max() > STABILITY_TOL * max(1.0, np.max(np.abs(lam))):
+        if continuous_stability(lam)[2] == 1:
             return
         M = stable_steps(self.integrator, lam, self.dt, STABILITY_TOL)
         hint = f", e.g. M = {M}" if M else ""

@@ -38,7 +38,42 @@ import pandas as pd
 
 from models.weighting import wk_state_space
 
-__all__ = ["Stationary", "NoStationarySolution", "RESIDUAL_TOL", "COND_MAX"]
+from .linear_kernel import STABILITY_TOL
+
+__all__ = ["Stationary", "NoStationarySolution", "RESIDUAL_TOL", "COND_MAX",
+           "continuous_stability"]
+
+
+def continuous_stability(lam, tol=STABILITY_TOL):
+    r"""Stability of :math:`\dot x = A x` from the eigenvalues of :math:`A`.
+
+    With :math:`r = \max \mathrm{Re}\,\lambda` and the scale
+    :math:`s = \max(1, |\lambda|_{\max})`, a system is unstable when
+    :math:`r > \mathrm{tol}\, s`, marginal (or singular to working precision)
+    when :math:`-\mathrm{tol}\, s \le r \le \mathrm{tol}\, s`, else
+    asymptotically stable.
+
+    Parameters
+    ----------
+    lam : array_like, shape (..., n)
+        Eigenvalues, one system per row.
+    tol : float
+        Relative tolerance of the real part.
+
+    Returns
+    -------
+    max_real : ndarray, shape (...)
+        :math:`r`, 1/s.
+    scale : ndarray, shape (...)
+        :math:`s`, 1/s.
+    verdict : ndarray of int, shape (...)
+        1 unstable, 0 marginal, -1 asymptotically stable.
+    """
+    lam = np.asarray(lam)
+    max_real = lam.real.max(axis=-1)
+    scale = np.maximum(1.0, np.abs(lam).max(axis=-1))
+    verdict = np.where(max_real > tol * scale, 1, np.where(max_real >= -tol * scale, 0, -1))
+    return max_real, scale, verdict
 
 
 def _lyapunov(A, Q):
@@ -163,8 +198,7 @@ class Stationary:
         a, sigma, W = self.road.a, self.road.sigma, self.road.intensity
         # which outputs are translation invariant, from the default parameters
         A0, B0, C0, D0 = m.linearize(m.p())
-        eig = np.linalg.eigvals(A0)
-        if eig.real.max() >= -1e-9 * max(1.0, np.abs(eig).max()):
+        if continuous_stability(np.linalg.eigvals(A0))[2] >= 0:
             raise ValueError(f"model {m.name!r} is not asymptotically stable at its default "
                              "parameters (an eigenvalue with real part >= 0; the PI loop's "
                              "integral form has one at 0): no stationary covariance exists. "
@@ -226,7 +260,8 @@ class Stationary:
         fails (a singular matrix); when its state matrix :math:`A_z` has an
         eigenvalue with real part ``> 1e-9 max(1, |lambda|_max)`` (unstable:
         no stationary covariance exists), or within that tolerance of zero
-        (marginal, or singular to working precision); when a Lyapunov
+        (marginal, or singular to working precision; both by
+        :func:`continuous_stability`); when a Lyapunov
         operator :math:`I \\otimes A_z + A_z \\otimes I` has a condition number
         above :data:`COND_MAX`, or a Lyapunov solution a relative residual
         ``|A X + X B' + Q|_F / (|A|_F |X|_F + |X B'|_F + |Q|_F)`` above
@@ -266,9 +301,8 @@ class Stationary:
         Az, Pc, Q = (stack(M) for M in out[:3])
         var = out[-1].reshape(-1, k).T
         with np.errstate(invalid="ignore", over="ignore"):
-            eig = np.linalg.eigvals(np.nan_to_num(Az, nan=0.0, posinf=0.0, neginf=0.0))
-            max_real = eig.real.max(axis=1)
-            scale = np.maximum(1.0, np.abs(eig).max(axis=1))
+            max_real, scale, verdict = continuous_stability(np.linalg.eigvals(
+                np.nan_to_num(Az, nan=0.0, posinf=0.0, neginf=0.0)))
             res = [_residual(Az, Pc, Pc @ Az.transpose(0, 2, 1), Q)]
             if len(out) == 6:  # the Wk cross covariance: A P12 + P12 Aw' + S = 0
                 Aw = _WK_A
@@ -286,13 +320,13 @@ class Stationary:
             if not np.isfinite(Az[i]).all():
                 failure.append("the state matrix is not finite at this design: "
                                "no stationary covariance")
-            elif max_real[i] > 1e-9 * scale[i]:
+            elif verdict[i] == 1:
                 failure.append(
                     f"unstable design: the largest eigenvalue real part of the state matrix "
                     f"is {max_real[i]:+.3g} 1/s (> 0), so no stationary covariance exists; "
                     "choose a stable design (e.g. positive damping and gains), or simulate "
                     "it in the time domain")
-            elif max_real[i] >= -1e-9 * scale[i]:
+            elif verdict[i] == 0:
                 failure.append(
                     f"marginally stable or numerically singular design: the largest "
                     f"eigenvalue real part {max_real[i]:+.3g} 1/s is zero to working "

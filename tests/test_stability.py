@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 import scipy.linalg as sl
 
-from design.stationary import COND_MAX, NoStationarySolution, Stationary
+from design.stationary import COND_MAX, NoStationarySolution, Stationary, continuous_stability
 from models import passive, twin
 from models.parameters import PassiveParameters, Rule
 from models.road import RandomRoad
@@ -138,3 +138,17 @@ def test_an_empty_batch_gives_an_empty_frame(evaluator):
     model, st = evaluator
     frame = st.criteria_batch(np.zeros((0, 5)))
     assert len(frame) == 0 and {"acc_rms", "max_real", "failure"} <= set(frame.columns)
+
+
+def test_continuous_stability_of_an_oscillator_in_closed_form():
+    # x'' + 2 zeta w x' + w^2 x = 0: eigenvalues -zeta w +- i w sqrt(1 - zeta^2)
+    w = 2 * math.pi * 10.0
+    A = lambda zeta: np.array([[0.0, 1.0], [-w ** 2, -2 * zeta * w]])
+    lam = np.array([np.linalg.eigvals(A(z)) for z in (0.3, 0.0, -0.3, 1e-12, 1e-8)])
+    max_real, scale, verdict = continuous_stability(lam)
+    np.testing.assert_allclose(max_real[[0, 2]], [-0.3 * w, 0.3 * w], rtol=1e-12)
+    np.testing.assert_allclose(scale, w, rtol=1e-12)       # |lambda| = w for |zeta| < 1
+    # damped, undamped, negatively damped; a real part of 1e-12 w is zero to
+    # working precision (below 1e-9 |lambda|), one of 1e-8 w is not
+    assert verdict.tolist() == [-1, 0, 1, 0, -1]
+    assert continuous_stability(np.array([-1e-10, -2.0]))[2] == 0  # scale 2: -1e-10 > -2e-9
