@@ -34,6 +34,7 @@ import pandas as pd
 
 from .moes import minimize_moes
 from .nlp import _pick, _scale, scaled_parameters, symbolic_criteria
+from .optimize import constraint_scale, feasibility_tol
 from .pareto import epsilon_front, nondominated
 
 __all__ = ["ipopt_front", "es_front", "front", "check_objectives", "with_goal", "FRONT_METHODS"]
@@ -63,10 +64,9 @@ def check_objectives(problem, objectives):
 
 def _rows(problem, X, method, objectives, extra=None):
     frame = problem.evaluate(X)
-    tol = [1e-6 * max(abs(c.limit), 1e-12) for c in problem.constraints]
     feasible = np.ones(len(frame), bool)
-    for c, t in zip(problem.constraints, tol):
-        feasible &= frame[f"violation[{c.label}]"].to_numpy(float) <= t
+    for c in problem.constraints:
+        feasible &= frame[f"violation[{c.label}]"].to_numpy(float) <= feasibility_tol(c)
     frame["feasible"] = feasible & (frame["failure"] == "")
     frame.insert(0, "method", method)
     if extra is not None:
@@ -284,7 +284,7 @@ def es_front(problem, objectives, mu=40, generations=100, seed=1, sigma0=0.1,
         :func:`design.moes.minimize_moes`'s, per generation.
     """
     objectives = check_objectives(problem, objectives)
-    scale = [max(abs(c.limit), 1e-12) if c.limit != 0 else 1.0 for c in problem.constraints]
+    scale = [constraint_scale(c) for c in problem.constraints]
 
     def fun(X):
         fr = problem.evaluate(X, needed=set(objectives))

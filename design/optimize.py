@@ -31,7 +31,7 @@ from .nlp import solve
 from .problem import StationaryProblem
 
 __all__ = ["minimize", "OptimizeResult", "agreement", "diagnose", "explain", "METHODS",
-           "ES_DEFAULTS"]
+           "ES_DEFAULTS", "constraint_scale", "feasibility_tol"]
 
 METHODS = ("es", "ipopt")
 """Methods of :func:`minimize`."""
@@ -41,6 +41,40 @@ ES_DEFAULTS = {"mu": 4, "lam": 24, "sigma0": 0.3, "generations": 50}
 
 IPOPT_DEFAULTS = {"hessian": "limited-memory", "max_iter": 200}
 """Default IPOPT settings (``tol``: 1e-12 stationary, 1e-10 otherwise)."""
+
+
+def constraint_scale(constraint):
+    """The unit an evolution strategy measures a constraint's violation in.
+
+    Parameters
+    ----------
+    constraint : design.problem.Constraint
+
+    Returns
+    -------
+    float
+        ``|limit|`` (at least 1e-12), or 1 for a zero limit: the violation
+        divided by it is relative to the limit.
+    """
+    return max(abs(constraint.limit), 1e-12) if constraint.limit != 0 else 1.0
+
+
+def feasibility_tol(constraint):
+    """The largest violation of a constraint that still counts as feasible.
+
+    An interior point method (IPOPT) may meet a limit from outside by its
+    tolerance, so a violation up to 1e-6 of the limit is feasible.
+
+    Parameters
+    ----------
+    constraint : design.problem.Constraint
+
+    Returns
+    -------
+    float
+        ``1e-6 max(|limit|, 1e-12)``, in the criterion's unit.
+    """
+    return 1e-6 * max(abs(constraint.limit), 1e-12)
 
 
 class OptimizeResult(dict):
@@ -112,7 +146,7 @@ def _result(problem, method, x, solver, nfev, nit, success, message, history, t0
     crit = _criteria_at(problem, x)
     failure = crit.pop("failure", "")
     viol = float(crit.get("max_violation", 0.0))
-    tol = max([1e-6 * max(abs(c.limit), 1e-12) for c in problem.constraints] + [0.0]) \
+    tol = max([feasibility_tol(c) for c in problem.constraints] + [0.0]) \
         if method == "ipopt" else 0.0
     feasible = bool(viol <= tol)
     if not feasible:
@@ -169,7 +203,7 @@ def _es(problem, x0, t0, generations=ES_DEFAULTS["generations"], mu=ES_DEFAULTS[
                     tol_sigma=tol_sigma, tol_fun=tol_fun, tol_fun_window=tol_fun_window,
                     f_target=f_target)
     rows, stopped_by_callback = [], False
-    scale = [max(abs(c.limit), 1e-12) if c.limit != 0 else 1.0 for c in problem.constraints]
+    scale = [constraint_scale(c) for c in problem.constraints]
     while not es.stop():
         U = es.ask()
         X = problem.from_unit(U)
