@@ -467,7 +467,7 @@ class MuLambdaES:
         self.generation = self.nfev = self.n_failed = 0
         self.xbest, self.fbest = x0.copy(), np.inf
         self.recent_best = deque(maxlen=tol_fun_window)  # generation bests
-        # constrained runs only (the first tell with a violation sets them)
+        # constrained runs: set by the first tell with a violation (unconstrained: 0)
         self.constrained = False
         self.parent_v = np.full(p.mu, np.inf)          # total violations of the parents
         self.vbest, self.cvbest = np.inf, np.inf       # total / max violation of xbest
@@ -526,30 +526,16 @@ class MuLambdaES:
                                  "give it from the first tell on")
             if violation is None:
                 raise ValueError("this run is constrained: give violation to every tell")
-            return self._tell_constrained(X, f, *violations(violation, p.lam))
-        S, self._S = self._S, None
-        failed = ~np.isfinite(f)
-        f = np.where(failed, np.inf, f)
-        self.n_failed += int(failed.sum())
-        self.nfev += p.lam
-        self.generation += 1
-        k = int(np.argmin(f))  # first of the best
-        self.recent_best.append(f[k])
-        if f[k] < self.fbest:
-            self.xbest, self.fbest = X[k].copy(), float(f[k])
-        if self.plus:  # offspring first: ties go to the newer point
-            X = np.vstack([X, self.parents])
-            S = np.vstack([S, self.parent_sigma])
-            f = np.concatenate([f, self.parent_f])
-        idx = np.argsort(f, kind="stable")[:p.mu]
-        self.parents, self.parent_sigma, self.parent_f = X[idx], S[idx], f[idx]
-        self.mean = self.parents.mean(axis=0)
-        self.sigma = np.exp(np.log(self.parent_sigma).mean(axis=0))
+            total, worst = violations(violation, p.lam)
+            self.constrained = True
+        else:  # no constraints: every candidate feasible, the ranking is by cost alone
+            total, worst = np.zeros(p.lam), np.zeros(p.lam)
+        self._select(X, f, total, worst)
 
-    def _tell_constrained(self, X, f, total, worst):
-        """Feasibility-first selection (see the module docstring)."""
+    def _select(self, X, f, total, worst):
+        """Feasibility-first selection (see the module docstring); with no
+        violation (``total = 0``) it is the plain cost ranking."""
         p = self.params
-        self.constrained = True
         S, self._S = self._S, None
         failed = ~np.isfinite(f) | ~np.isfinite(total)
         f = np.where(np.isfinite(f), f, np.inf)
