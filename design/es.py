@@ -645,6 +645,112 @@ def _check_bounds(bounds):
     return B
 
 
+class UnitBox:
+    """The free variables of a box, some held fixed, mapped to the unit box.
+
+    ``x = low + u (high - low)`` for each free variable; a fixed one keeps its
+    value.
+
+    Parameters
+    ----------
+    bounds : ndarray, shape (n, 2)
+        Checked bounds (finite, ``low < high``).
+    base : array_like, shape (n,)
+        Physical point whose entries the free variables replace.
+    fixed : mapping of int to float, optional
+        ``{index: value}`` of variables held fixed, `value` within its
+        bounds; it overrides ``base[index]``.
+
+    Attributes
+    ----------
+    x : ndarray, shape (n,)
+        `base` with the fixed values written in.
+    free : ndarray of int
+        Indices of the free variables.
+    """
+
+    def __init__(self, bounds, base, fixed=None):
+        B, n = bounds, len(bounds)
+        self.lo, self.width = B[:, 0], B[:, 1] - B[:, 0]
+        self.x = np.array(base, dtype=float)
+        fixed = dict(fixed or {})
+        for i, v in fixed.items():
+            if not _is_int(i) or not 0 <= i < n:
+                raise ValueError(f"fixed index {i!r} must be an integer in [0, {n})")
+            if not (isinstance(v, numbers.Real) and B[i, 0] <= v <= B[i, 1]):
+                raise ValueError(f"fixed[{i}] = {v!r} is outside bounds[{i}] = "
+                                 f"({B[i, 0]}, {B[i, 1]})")
+            self.x[i] = v
+        self.free = np.array([i for i in range(n) if i not in fixed], dtype=int)
+        if self.free.size == 0:
+            raise ValueError("all variables are fixed: nothing to optimise")
+
+    def to_phys(self, U):
+        """Unit-box points ``(k, n_free)`` as physical points ``(k, n)``."""
+        f = self.free
+        X = np.tile(self.x, (len(U), 1))
+        X[:, f] = self.lo[f] + U * self.width[f]
+        return X
+
+    def to_unit(self, X):
+        """Physical points ``(k, n)`` as unit-box points ``(k, n_free)``."""
+        f = self.free
+        return (X[:, f] - self.lo[f]) / self.width[f]
+
+    def free_sigma(self, sigma0):
+        """Step sizes of the free variables: a scalar as given, a length-n
+        array at the free entries."""
+        s0 = np.asarray(sigma0, dtype=float)
+        n = len(self.x)
+        if s0.ndim == 1 and s0.size == n:
+            return s0[self.free]
+        if s0.ndim != 0:
+            raise ValueError(f"sigma0 must be a scalar or have length {n}, got shape {s0.shape}")
+        return s0
+
+
+def _names(names, n, unique=False):
+    """Variable names: ``x0, x1, ...`` by default, else `n` (unique) strings."""
+    names = [f"x{i}" for i in range(n)] if names is None else [str(s) for s in names]
+    if len(names) != n or (unique and len(set(names)) != n):
+        raise ValueError(f"names must be {n} {'unique ' if unique else ''}strings, got {names}")
+    return names
+
+
+def check_constraints(constraints):
+    """Refuse a ``constraints`` argument that is not None, a callable or ``"fun"``."""
+    if not (constraints is None or callable(constraints) or constraints == "fun"):
+        raise ValueError(f"constraints={constraints!r} must be None, a callable "
+                         "constraints(X) -> G or 'fun' (fun returns (f, G))")
+
+
+def evaluate(fun, constraints, X):
+    """The costs and constraint values of a batch ``X``: ``(f, G)``.
+
+    Parameters
+    ----------
+    fun : callable
+        ``fun(X) -> f``, or ``-> (f, G)`` with ``constraints="fun"``.
+    constraints : callable, "fun" or None
+        See :func:`minimize_es`.
+    X : ndarray
+        Physical points.
+
+    Returns
+    -------
+    f : array_like
+        What `fun` returned (its costs).
+    G : array_like or None
+        The constraint values (None without constraints).
+    """
+    if constraints == "fun":
+        out = fun(X)
+        if not (isinstance(out, tuple) and len(out) == 2):
+            raise ValueError("with constraints='fun', fun must return a pair (f, G)")
+        return out
+    return fun(X), None if constraints is None else constraints(X)
+
+
 def minimize_es(fun, x0, bounds, *, sigma0=0.3, mu=None, lam=None, plus=False,
                 max_generations=200, max_evaluations=None, tol_sigma=1e-8,
                 tol_fun=1e-12, tol_fun_window=10, f_target=None, rng=None,
@@ -718,63 +824,32 @@ def minimize_es(fun, x0, bounds, *, sigma0=0.3, mu=None, lam=None, plus=False,
     """
     B = _check_bounds(bounds)
     n = len(B)
-    lo, width = B[:, 0], B[:, 1] - B[:, 0]
     x0 = np.array(x0, dtype=float)
     if x0.shape != (n,):
         raise ValueError(f"x0 must have shape ({n},) like bounds, got {x0.shape}")
     for i in range(n):
         if not B[i, 0] <= x0[i] <= B[i, 1]:
             raise ValueError(f"x0[{i}] = {x0[i]} is outside bounds[{i}] = ({B[i, 0]}, {B[i, 1]})")
-    x_full = x0.copy()
-    for i, v in dict(fixed or {}).items():
-        if not _is_int(i) or not 0 <= i < n:
-            raise ValueError(f"fixed index {i!r} must be an integer in [0, {n})")
-        if not (isinstance(v, numbers.Real) and B[i, 0] <= v <= B[i, 1]):
-            raise ValueError(f"fixed[{i}] = {v!r} is outside bounds[{i}] = ({B[i, 0]}, {B[i, 1]})")
-        x_full[i] = v
-    free = np.array([i for i in range(n) if i not in dict(fixed or {})], dtype=int)
-    if free.size == 0:
-        raise ValueError("all variables are fixed: nothing to optimise")
-    names = [f"x{i}" for i in range(n)] if names is None else [str(s) for s in names]
-    if len(names) != n or len(set(names)) != n:
-        raise ValueError(f"names must be {n} unique strings, got {names}")
+    box = UnitBox(B, x0, fixed)
+    free = box.free
+    names = _names(names, n, unique=True)
     clash = (set(names) | {f"sigma_{s}" for s in names}) & set(_RESERVED)
     if clash:
         raise ValueError(f"names clash with history columns: {sorted(clash)}")
     rng, seed = run_generator(rng, seed)
-    s0 = np.asarray(sigma0, dtype=float)
-    if s0.ndim == 1 and s0.size == n:
-        s0 = s0[free]
-    elif s0.ndim != 0:
-        raise ValueError(f"sigma0 must be a scalar or have length {n}, got shape {s0.shape}")
-
-    def to_phys(U):  # (lam, n_free) unit box -> (lam, n) physical
-        X = np.tile(x_full, (len(U), 1))
-        X[:, free] = lo[free] + U * width[free]
-        return X
-
-    es = MuLambdaES((x_full[free] - lo[free]) / width[free], s0,
+    s0 = box.free_sigma(sigma0)
+    es = MuLambdaES(box.to_unit(box.x[None])[0], s0,
                     ESParameters(int(free.size), mu, lam), rng=rng, plus=plus,
                     max_generations=max_generations, max_evaluations=max_evaluations,
                     tol_sigma=tol_sigma, tol_fun=tol_fun,
                     tol_fun_window=tol_fun_window, f_target=f_target)
-    if not (constraints is None or callable(constraints) or constraints == "fun"):
-        raise ValueError(f"constraints={constraints!r} must be None, a callable "
-                         "constraints(X) -> G or 'fun' (fun returns (f, G))")
+    check_constraints(constraints)
     rows, stopped_by_callback = [], False
     while not es.stop():
         U = es.ask()
-        X = to_phys(U)
-        if constraints is None:
-            f = np.asarray(fun(X), dtype=float).reshape(-1)
-        elif constraints == "fun":
-            out = fun(X)
-            if not (isinstance(out, tuple) and len(out) == 2):
-                raise ValueError("with constraints='fun', fun must return a pair (f, G)")
-            f, G = np.asarray(out[0], dtype=float).reshape(-1), out[1]
-        else:
-            f = np.asarray(fun(X), dtype=float).reshape(-1)
-            G = constraints(X)
+        X = box.to_phys(U)
+        f, G = evaluate(fun, constraints, X)
+        f = np.asarray(f, dtype=float).reshape(-1)
         if f.shape != (len(U),):
             raise ValueError(f"fun must return {len(U)} costs (one per row), got shape {f.shape}")
         if constraints is None:
@@ -795,5 +870,5 @@ def minimize_es(fun, x0, bounds, *, sigma0=0.3, mu=None, lam=None, plus=False,
             stopped_by_callback = True
             break
     res = outcome(es, stopped_by_callback)
-    res = replace(res, x=to_phys(res.x_unit[None])[0], seed=seed)
+    res = replace(res, x=box.to_phys(res.x_unit[None])[0], seed=seed)
     return res, pd.DataFrame(rows)

@@ -56,7 +56,8 @@ from dataclasses import dataclass
 import numpy as np
 import pandas as pd
 
-from .es import _check_bounds, _is_int, check_run, reflect, run_generator, violations
+from .es import (UnitBox, _check_bounds, _is_int, _names, check_constraints, check_run,
+                 evaluate, reflect, run_generator, violations)
 from .pareto import constrained_sort, crowding_distance, hypervolume, nondominated_mask
 
 __all__ = ["MOESParameters", "MOESResult", "MultiObjectiveES", "minimize_moes"]
@@ -452,56 +453,26 @@ def minimize_moes(fun, bounds, *, mu=40, lam=None, max_generations=100,
     """
     B = _check_bounds(bounds)
     n = len(B)
-    lo, width = B[:, 0], B[:, 1] - B[:, 0]
-    fixed = dict(fixed or {})
-    for i, v in fixed.items():
-        if not _is_int(i) or not 0 <= i < n:
-            raise ValueError(f"fixed index {i!r} must be an integer in [0, {n})")
-        if not (isinstance(v, numbers.Real) and B[i, 0] <= v <= B[i, 1]):
-            raise ValueError(f"fixed[{i}] = {v!r} is outside bounds[{i}] = ({B[i, 0]}, {B[i, 1]})")
-    free = np.array([i for i in range(n) if i not in fixed], dtype=int)
-    if free.size == 0:
-        raise ValueError("all variables are fixed: nothing to optimise")
-    names = [f"x{i}" for i in range(n)] if names is None else [str(s) for s in names]
-    if len(names) != n:
-        raise ValueError(f"names must be {n} strings, got {names}")
-    if not (constraints is None or callable(constraints) or constraints == "fun"):
-        raise ValueError(f"constraints={constraints!r} must be None, a callable or 'fun'")
+    box = UnitBox(B, B[:, 0], fixed)
+    names = _names(names, n)
+    check_constraints(constraints)
     rng, seed = run_generator(rng, seed)
-    params = MOESParameters(int(free.size), mu, lam, recombination=recombination)
-    base = np.array([fixed.get(i, lo[i]) for i in range(n)], float)
+    params = MOESParameters(int(box.free.size), mu, lam, recombination=recombination)
     if x0 is None:
-        U0 = rng.random((mu, free.size))
+        U0 = rng.random((mu, box.free.size))
     else:
         X0 = np.asarray(x0, float)
-        if X0.shape != (mu, n) or np.any(X0 < lo) or np.any(X0 > B[:, 1]):
+        if X0.shape != (mu, n) or np.any(X0 < B[:, 0]) or np.any(X0 > B[:, 1]):
             raise ValueError(f"x0 must be a ({mu}, {n}) population within bounds")
-        U0 = (X0[:, free] - lo[free]) / width[free]
-    s0 = np.asarray(sigma0, float)
-    if s0.ndim == 1:
-        if s0.size != n:
-            raise ValueError(f"sigma0 must be a scalar or have length {n}")
-        s0 = s0[free]
-
-    def to_phys(U):
-        X = np.tile(base, (len(U), 1))
-        X[:, free] = lo[free] + U * width[free]
-        return X
-
+        U0 = box.to_unit(X0)
+    s0 = box.free_sigma(sigma0)
     es = MultiObjectiveES(U0, s0, params, rng=rng, max_generations=max_generations,
                           max_evaluations=max_evaluations)
     rows, m = [], None
     while True:
         U = es.ask()
-        X = to_phys(U)
-        if constraints == "fun":
-            out = fun(X)
-            if not (isinstance(out, tuple) and len(out) == 2):
-                raise ValueError("with constraints='fun', fun must return a pair (F, G)")
-            F, G = out
-        else:
-            F = fun(X)
-            G = None if constraints is None else constraints(X)
+        X = box.to_phys(U)
+        F, G = evaluate(fun, constraints, X)
         F = np.asarray(F, float)
         if F.ndim != 2 or F.shape[0] != len(U):
             raise ValueError(f"fun must return an array ({len(U)}, m) of objectives, "
@@ -535,7 +506,7 @@ def minimize_moes(fun, bounds, *, mu=40, lam=None, max_generations=100,
         U, F, cv, feasible = es.parents[idx], es.parent_f[idx].copy(), es.parent_cv[idx].copy(), False
         message += (f"; infeasible: no feasible design found, smallest total violation "
                     f"{es.parent_v[idx].min():.6g}")
-    res = MOESResult(x=to_phys(U), fun=F, maxcv=cv, nfev=es.nfev, nit=es.generation,
+    res = MOESResult(x=box.to_phys(U), fun=F, maxcv=cv, nfev=es.nfev, nit=es.generation,
                      success=feasible and bool(np.all(np.isfinite(F))), message=message,
                      n_failed=es.n_failed, x_unit=U.copy(), seed=seed)
     return res, pd.DataFrame(rows)

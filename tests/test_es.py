@@ -5,7 +5,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from design.es import ESParameters, ESResult, MuLambdaES, minimize_es, reflect
+from design.es import ESParameters, ESResult, MuLambdaES, UnitBox, minimize_es, reflect
 from design.paper import TABLE5_BOUNDS
 
 C = np.array([0.3, -0.2, 0.7, 0.1])  # sphere centre, inside [-1, 1]^4
@@ -504,3 +504,14 @@ def test_constraint_input_errors():
         es.tell(es.ask(), np.zeros(6))
     with pytest.raises(ValueError, match="constraints='oops' must be None"):
         minimize_es(sphere, np.zeros(4), BOX, seed=1, constraints="oops")
+
+
+def test_unit_box_maps_the_free_variables_and_keeps_the_fixed():
+    B = np.array([[0.0, 10.0], [-1.0, 1.0], [100.0, 300.0]])
+    box = UnitBox(B, [5.0, 0.0, 200.0], fixed={1: 0.25})
+    assert box.free.tolist() == [0, 2] and box.x.tolist() == [5.0, 0.25, 200.0]
+    X = box.to_phys(np.array([[0.0, 1.0], [0.5, 0.25]]))
+    # x = low + u (high - low) by hand; the fixed variable at its value
+    np.testing.assert_array_equal(X, [[0.0, 0.25, 300.0], [5.0, 0.25, 150.0]])
+    np.testing.assert_array_equal(box.to_unit(X), [[0.0, 1.0], [0.5, 0.25]])
+    np.testing.assert_array_equal(box.free_sigma([0.1, 0.2, 0.3]), [0.1, 0.3])
