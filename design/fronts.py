@@ -33,7 +33,7 @@ import numpy as np
 import pandas as pd
 
 from .moes import minimize_moes
-from .nlp import _pick, _scale, scaled_parameters, symbolic_criteria
+from .nlp import _scale, nlp_parts
 from .optimize import constraint_scale, feasibility_tol
 from .pareto import epsilon_front, nondominated
 
@@ -75,29 +75,6 @@ def _rows(problem, X, method, objectives, extra=None):
     return frame
 
 
-def _nlp(problem, x0):
-    s, p = scaled_parameters(problem)
-    x0 = problem.check_start(problem.x0 if x0 is None else x0)
-    sym = symbolic_criteria(problem, p, x0)
-    ns = len(problem.variables)
-    g = [ca.vertcat(*sym.g)] if sym.g else []
-    ng = int(sum(e.numel() for e in g))
-    lbg, ubg = [0.0] * ng, [0.0] * ng
-    start = problem.evaluate(np.asarray(x0, float)[None, :]).iloc[0] if problem.constraints \
-        else None
-    for c in problem.constraints:
-        e = _pick(problem, sym, c.criterion, "constraint criterion")
-        sc = _scale(c.limit if c.limit != 0 else start[c.criterion])
-        g.append((e - c.limit) / sc if c.sense == "<=" else (c.limit - e) / sc)
-        lbg.append(-np.inf)
-        ubg.append(0.0)
-    z = ca.vertcat(s, *sym.w)
-    lbz = np.concatenate([np.zeros(ns)] + sym.lbw)
-    ubz = np.concatenate([np.ones(ns)] + sym.ubw)
-    z0 = np.concatenate([problem.to_unit(x0)] + sym.w0)
-    return sym, z, ca.vertcat(*g) if g else None, lbg, ubg, lbz, ubz, z0
-
-
 def ipopt_front(problem, objectives, points=30, x0=None, warm_start=True, verbose=False,
                 eps=None):
     """Epsilon-constraint front of ``problem`` traced with IPOPT.
@@ -136,8 +113,12 @@ def ipopt_front(problem, objectives, points=30, x0=None, warm_start=True, verbos
             raise ValueError("a three-objective IPOPT front is traced for the stationary "
                              "evaluator only: use method='es' in the time domain")
         return _shooting_front(problem, objectives, points, x0, eps)
-    sym, z, g, lbg, ubg, lbz, ubz, z0 = _nlp(problem, x0)
-    f = [_pick(problem, sym, o, "objective") for o in objectives]
+    nlp = nlp_parts(problem, x0, objectives)
+    f, z, lbz, ubz, z0 = nlp.f, nlp.z, nlp.lbz, nlp.ubz, nlp.z0
+    gaps = [ca.vertcat(*nlp.sym.g)] if nlp.sym.g else []
+    ng = int(sum(e.numel() for e in gaps))
+    lbg, ubg = [0.0] * ng + [-np.inf] * len(nlp.G), [0.0] * (ng + len(nlp.G))
+    g = ca.vertcat(*gaps, *nlp.G) if gaps or nlp.G else None
     ns = len(problem.variables)
 
     def trace(n, g_, lbg_, ubg_, start, eps_=None):

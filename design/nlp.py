@@ -50,7 +50,7 @@ import casadi as ca
 import numpy as np
 
 __all__ = ["NLPResult", "solve", "solve_shooting", "solve_stationary", "scaled_parameters",
-           "symbolic_criteria"]
+           "symbolic_criteria", "nlp_parts", "NLPParts"]
 
 
 @dataclass
@@ -177,6 +177,78 @@ def _scale(value):
     return value if np.isfinite(value) and value > 0 else 1.0
 
 
+@dataclass
+class NLPParts:
+    """What every IPOPT NLP of a problem is built from (:func:`nlp_parts`).
+
+    Attributes
+    ----------
+    sym : design.problem.Symbolic
+        The symbolic criteria (:func:`symbolic_criteria`): extra variables
+        ``w``, their bounds and start, shooting gaps ``g``.
+    f : list of casadi.MX
+        The requested objectives, unscaled.
+    G : list of casadi.MX
+        The declared constraints as rows ``g_j <= 0``, scaled (module docstring).
+    cscale : list of float
+        Their scales :math:`s_j`.
+    start : pandas.Series or None
+        The criteria at the start (evaluated when a scale needs them).
+    z : casadi.MX
+        Decision variables: the unit-box design ``s``, then ``w``.
+    lbz, ubz, z0 : ndarray
+        Their bounds and start.
+    """
+
+    sym: object
+    f: list
+    G: list
+    cscale: list
+    start: object
+    z: object
+    lbz: np.ndarray
+    ubz: np.ndarray
+    z0: np.ndarray
+
+
+def nlp_parts(problem, x0, objectives, evaluate_start=False):
+    """The variables, objectives and scaled constraints of an NLP on ``problem``.
+
+    Parameters
+    ----------
+    problem : design.problem.Problem
+    x0 : array_like or None
+        Start (physical units), within the bounds; ``problem.x0`` by default.
+    objectives : sequence of str
+        Criteria wanted as objectives (refused without a symbolic form).
+    evaluate_start : bool
+        Evaluate the criteria at the start even without constraints (for an
+        objective scale).
+
+    Returns
+    -------
+    NLPParts
+    """
+    x0 = problem.check_start(problem.x0 if x0 is None else x0)
+    s, p = scaled_parameters(problem)
+    sym = symbolic_criteria(problem, p, x0)
+    f = [_pick(problem, sym, o, "objective") for o in objectives]
+    C = [_pick(problem, sym, c.criterion, "constraint criterion") for c in problem.constraints]
+    start = None
+    if evaluate_start or problem.constraints:
+        start = problem.evaluate(np.asarray(x0, float)[None, :]).iloc[0]
+    cscale, G = [], []
+    for c, e in zip(problem.constraints, C):
+        sc = _scale(c.limit if c.limit != 0 else start[c.criterion])
+        cscale.append(sc)
+        G.append((e - c.limit) / sc if c.sense == "<=" else (c.limit - e) / sc)
+    ns = len(problem.variables)
+    return NLPParts(sym=sym, f=f, G=G, cscale=cscale, start=start, z=ca.vertcat(s, *sym.w),
+                    lbz=np.concatenate([np.zeros(ns)] + sym.lbw),
+                    ubz=np.concatenate([np.ones(ns)] + sym.ubw),
+                    z0=np.concatenate([problem.to_unit(x0)] + sym.w0))
+
+
 def solve(problem, x0=None, hessian="exact", max_iter=200, tol=1e-10, verbose=False):
     """IPOPT on the declared objective of ``problem``, design variables in the unit box.
 
@@ -201,20 +273,9 @@ def solve(problem, x0=None, hessian="exact", max_iter=200, tol=1e-10, verbose=Fa
     NLPResult
     """
     t0 = time.perf_counter()
-    x0 = problem.check_start(problem.x0 if x0 is None else x0)
-    s, p = scaled_parameters(problem)
-    sym = symbolic_criteria(problem, p, x0)
-    J = _pick(problem, sym, problem.objective, "objective")
-    C = [_pick(problem, sym, c.criterion, "constraint criterion") for c in problem.constraints]
-    start = None
-    if problem.objective != "cost" or problem.constraints:
-        start = problem.evaluate(np.asarray(x0, float)[None, :]).iloc[0]
-    fscale = 1.0 if problem.objective == "cost" else _scale(start["objective"])
-    cscale, G = [], []
-    for c, e in zip(problem.constraints, C):
-        sc = _scale(c.limit if c.limit != 0 else start[c.criterion])
-        cscale.append(sc)
-        G.append((e - c.limit) / sc if c.sense == "<=" else (c.limit - e) / sc)
+    nlp = nlp_parts(problem, x0, [problem.objective], problem.objective != "cost")
+    sym, G = nlp.sym, nlp.G
+    fscale = 1.0 if problem.objective == "cost" else _scale(nlp.start["objective"])
     opts = _ipopt_options(hessian, max_iter, tol, verbose)
     lo, hi = problem.bounds[:, 0], problem.bounds[:, 1]
     ns = len(lo)
@@ -223,14 +284,12 @@ def solve(problem, x0=None, hessian="exact", max_iter=200, tol=1e-10, verbose=Fa
     g = ca.vertcat(gaps, *G)
     lbg = np.concatenate([np.zeros(ng0), np.full(len(G), -np.inf)])
     ubg = np.zeros(ng0 + len(G))
-    nlp = {"x": ca.vertcat(s, *sym.w), "f": J / fscale, "g": g}
-    solver = ca.nlpsol("shooting" if sym.w else "stationary", "ipopt", nlp, opts)
-    sol = solver(x0=np.concatenate([problem.to_unit(x0)] + sym.w0),
-                 lbx=np.concatenate([np.zeros(ns)] + sym.lbw),
-                 ubx=np.concatenate([np.ones(ns)] + sym.ubw), lbg=lbg, ubg=ubg)
+    solver = ca.nlpsol("shooting" if sym.w else "stationary", "ipopt",
+                       {"x": nlp.z, "f": nlp.f[0] / fscale, "g": g}, opts)
+    sol = solver(x0=nlp.z0, lbx=nlp.lbz, ubx=nlp.ubz, lbg=lbg, ubg=ubg)
     x_of = lambda v: lo + (hi - lo) * np.asarray(v[:ns]).ravel()
     max_gap = float(np.max(np.abs(np.asarray(sol["g"])[:ng0]))) if ng0 else 0.0
-    return _finish(problem, solver, sol, x_of, t0, max_gap, fscale, cscale, ng0)
+    return _finish(problem, solver, sol, x_of, t0, max_gap, fscale, nlp.cscale, ng0)
 
 
 def solve_shooting(problem, x0=None, hessian="exact", max_iter=200, tol=1e-10,
