@@ -26,7 +26,7 @@ or simulated), so ``tire_load_margin >= 0`` is the constraint
 Numerically (:meth:`QuantityCriteria.evaluate`) the differentiable
 quantities and the system matrix :math:`A` come from one CasADi Function
 mapped over the batch, and the modes from :func:`numpy.linalg.eig` on the
-stack of matrices, classified as in :func:`design.quantities.modes`. Symbolically
+stack of matrices, classified by :func:`design.quantities.classify_modes`. Symbolically
 (:meth:`QuantityCriteria.symbolic`) only the differentiable ones exist:
 an eigenvalue is not a smooth function of the design where two of them
 cross or a pair turns real (an overdamped mode has no frequency), so
@@ -35,13 +35,11 @@ error that names the way out (the evolution strategy, or the undamped
 frequency). :data:`NOT_DIFFERENTIABLE` lists them.
 """
 
-import math
-
 import casadi as ca
 import numpy as np
 import pandas as pd
 
-from .quantities import static_sag, static_stiffness, undamped_frequencies
+from .quantities import classify_modes, static_sag, static_stiffness, undamped_frequencies
 
 __all__ = ["QuantityCriteria", "QUANTITIES", "NOT_DIFFERENTIABLE", "UNITS"]
 
@@ -134,14 +132,9 @@ class QuantityCriteria:
         return frame
 
     def _modes(self, A):
-        """Body and wheel-hop modes of system matrices ``A`` ``(k, nx, nx)``.
-
-        The rule of :func:`design.quantities.modes`, vectorised: of the
-        eigenvalues with positive imaginary part, a pair whose eigenvector
-        moves the body more than the wheel is a body mode, else a wheel-hop
-        mode; of several of one kind, the one with the largest share of its
-        mass's motion (the first on a tie).
-        """
+        """Body and wheel-hop modes of system matrices ``A`` ``(k, nx, nx)``
+        (:func:`design.quantities.classify_modes`); nan for a matrix that is
+        not finite."""
         k = len(A)
         out = {n: np.full(k, np.nan) for n in ("body_frequency", "body_damping",
                                               "wheel_frequency", "wheel_damping")}
@@ -149,21 +142,10 @@ class QuantityCriteria:
         if not ok.any():
             return out
         lam, V = np.linalg.eig(A[ok])
-        ixs, ixu = self.model.states.index("xs"), self.model.states.index("xu")
-        vs, vu = np.abs(V[:, ixs, :]), np.abs(V[:, ixu, :])
-        pos = lam.imag > 0
-        body = vs > vu
-        w = np.abs(lam)
-        rows = np.arange(len(lam))
-        for key, kind, share in (("body", body, vs / (vs + vu)),
-                                 ("wheel", ~body, vu / (vs + vu))):
-            score = np.where(pos & kind, share, -1.0)
-            j = np.argmax(score, axis=1)
-            found = score[rows, j] > -1.0
-            f = np.where(found, w[rows, j] / (2 * math.pi), np.nan)
-            z = np.where(found, -lam[rows, j].real / w[rows, j], np.nan)
-            out[f"{key}_frequency"][ok] = f
-            out[f"{key}_damping"][ok] = z
+        found = classify_modes(lam, V, self.model.states.index("xs"),
+                               self.model.states.index("xu"))
+        for n, v in found.items():
+            out[n][ok] = v
         return out
 
     def symbolic(self, p, dtl_rms=None):

@@ -51,8 +51,8 @@ import numpy as np
 
 from models.parameters import GRAVITY
 
-__all__ = ["static_stiffness", "static_sag", "modes", "undamped_frequencies",
-           "tire_load_margin", "design_quantities"]
+__all__ = ["static_stiffness", "static_sag", "modes", "classify_modes",
+           "undamped_frequencies", "tire_load_margin", "design_quantities"]
 
 _MASS_STATES = ("xs", "vs", "xu", "vu")
 _GAINS = ("kp", "ki")
@@ -203,21 +203,61 @@ def modes(model, p):
     _params_ok(model, p)
     A = model.linearize(np.asarray(p, float))[0]
     lam, V = np.linalg.eig(A)
-    ixs, ixu = model.states.index("xs"), model.states.index("xu")
-    out = {"body_frequency": math.nan, "body_damping": math.nan,
-           "wheel_frequency": math.nan, "wheel_damping": math.nan}
-    best = {"body": -1.0, "wheel": -1.0}
-    for k in np.flatnonzero(lam.imag > 0):
-        body = abs(V[ixs, k]) > abs(V[ixu, k])
-        key = "body" if body else "wheel"
-        share = abs(V[ixs if body else ixu, k]) / (abs(V[ixs, k]) + abs(V[ixu, k]))
-        if share > best[key]:          # two pairs of one kind: the clearer one
-            best[key] = share
-            w = abs(lam[k])
-            out[f"{key}_frequency"] = w / (2 * math.pi)
-            out[f"{key}_damping"] = -lam[k].real / w
+    # |lambda| as numpy's scalar modulus (hypot), which the vectorised one may
+    # differ from in the last bit: the numbers modes() has always given
+    found = classify_modes(lam[None], V[None], model.states.index("xs"),
+                           model.states.index("xu"), w=np.hypot(lam.real, lam.imag)[None])
+    out = {name: float(v[0]) for name, v in found.items()}
     out["eigenvalues"] = lam
     return out
+
+
+def classify_modes(lam, V, ixs, ixu, w=None):
+    r"""Body and wheel-hop modes from eigenvalues and eigenvectors, per system.
+
+    Of the eigenvalues with positive imaginary part, a pair whose
+    eigenvector moves the body more than the wheel
+    (:math:`|v_{x_s}| > |v_{x_u}|`) is a body mode, else a wheel-hop mode;
+    of several of one kind, the one with the largest share of its mass's
+    motion, :math:`|v_{x_s}| / (|v_{x_s}| + |v_{x_u}|)` for the body (the
+    first on a tie). A pair whose share is not a number (an eigenvector that
+    moves neither mass) is neither.
+
+    Parameters
+    ----------
+    lam : ndarray, shape (k, n)
+        Eigenvalues of ``k`` state matrices.
+    V : ndarray, shape (k, n, n)
+        Their eigenvectors, column ``j`` for ``lam[:, j]``.
+    ixs, ixu : int
+        Indices of the body and wheel positions in the state.
+    w : ndarray, shape (k, n), optional
+        The moduli :math:`|\lambda|`; default ``numpy.abs(lam)``.
+
+    Returns
+    -------
+    dict
+        ``body_frequency``, ``wheel_frequency`` (:math:`|\lambda| / 2\pi`,
+        Hz), ``body_damping``, ``wheel_damping``
+        (:math:`-\mathrm{Re}\,\lambda / |\lambda|`), arrays ``(k,)``; nan
+        where a system has no such mode (overdamped).
+    """
+    vs, vu = np.abs(V[:, ixs, :]), np.abs(V[:, ixu, :])
+    pos = lam.imag > 0
+    body = vs > vu
+    w = np.abs(lam) if w is None else w
+    rows = np.arange(len(lam))
+    out = {}
+    with np.errstate(invalid="ignore", divide="ignore"):
+        for key, kind, share in (("body", body, vs / (vs + vu)),
+                                 ("wheel", ~body, vu / (vs + vu))):
+            score = np.where(pos & kind & ~np.isnan(share), share, -1.0)
+            j = np.argmax(score, axis=1)
+            found = score[rows, j] > -1.0
+            out[f"{key}_frequency"] = np.where(found, w[rows, j] / (2 * math.pi), np.nan)
+            out[f"{key}_damping"] = np.where(found, -lam[rows, j].real / w[rows, j], np.nan)
+    return {n: out[n] for n in ("body_frequency", "body_damping", "wheel_frequency",
+                                "wheel_damping")}
 
 
 def tire_load_margin(model, p, dtl_rms):

@@ -7,8 +7,8 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from design.quantities import (design_quantities, modes, static_sag, static_stiffness,
-                               tire_load_margin, undamped_frequencies)
+from design.quantities import (classify_modes, design_quantities, modes, static_sag,
+                               static_stiffness, tire_load_margin, undamped_frequencies)
 from models import active, active_pi, passive, twin
 
 G = 9.81
@@ -110,3 +110,48 @@ def test_symbolic_quantities_and_their_derivatives():
 def test_bad_parameter_vector():
     with pytest.raises(ValueError, match="p has 3 entries"):
         static_stiffness(twin(), np.ones(3))
+
+
+def _modes_by_loop(lam, V, ixs, ixu):
+    """Reference: the classification one complex pair at a time (a pair whose
+    share of its mass's motion is not a number moves neither mass: skipped)."""
+    out = {"body_frequency": math.nan, "body_damping": math.nan,
+           "wheel_frequency": math.nan, "wheel_damping": math.nan}
+    best = {"body": -1.0, "wheel": -1.0}
+    for k in np.flatnonzero(lam.imag > 0):
+        body = abs(V[ixs, k]) > abs(V[ixu, k])
+        key = "body" if body else "wheel"
+        share = abs(V[ixs if body else ixu, k]) / (abs(V[ixs, k]) + abs(V[ixu, k]))
+        if share > best[key]:
+            best[key] = share
+            w = abs(lam[k])
+            out[f"{key}_frequency"] = w / (2 * math.pi)
+            out[f"{key}_damping"] = -lam[k].real / w
+    return out
+
+
+def test_mode_classifier_matches_a_loop_over_the_pairs_on_random_input():
+    rng = np.random.default_rng(3)
+    k, n = 4000, 5
+    lam = rng.normal(size=(k, n)) + 1j * rng.normal(size=(k, n))
+    V = rng.normal(size=(k, n, n)) + 1j * rng.normal(size=(k, n, n))
+    V[rng.random((k, n, n)) < 0.1] = 0.0                 # pairs that move neither mass
+    V[rng.random((k, n, n)) < 0.05] = np.nan
+    V[rng.random((k, n, n)) < 0.02] = np.inf
+    tie = rng.random((k, n)) < 0.2
+    V[:, 1, :][tie] = V[:, 3, :][tie]                    # |v_xs| = |v_xu|
+    twin_rows = rng.random(k) < 0.2                      # two pairs with equal shares
+    V[twin_rows, :, 2], lam[twin_rows, 2] = V[twin_rows, :, 0], lam[twin_rows, 0]
+    lam[rng.random((k, n)) < 0.05] = np.nan
+    lam[rng.random((k, n)) < 0.05] = complex(np.nan, 1.0)
+    lam[rng.random((k, n)) < 0.1] = 0.0 + 2.0j           # equal eigenvalues
+    got = classify_modes(lam, V, 1, 3)
+    scalar = classify_modes(lam, V, 1, 3, w=np.hypot(lam.real, lam.imag))  # abs() of a scalar
+    for i in range(k):
+        with np.errstate(invalid="ignore"):
+            ref = _modes_by_loop(lam[i], V[i], 1, 3)
+        for key, value in ref.items():
+            np.testing.assert_array_equal(scalar[key][i], value, err_msg=f"{key}, row {i}")
+            # numpy's vectorised |lambda| may differ from the scalar one in the last bit
+            np.testing.assert_allclose(got[key][i], value, rtol=1e-15, atol=0,
+                                       err_msg=f"{key}, row {i}")
