@@ -115,7 +115,7 @@ class MultipleShooting:
         Samples unrolled per SX block (the largest divisor of ``n/N`` not
         above this).
     jit : bool or None
-        Compile the trajectory Function (None: when a C compiler exists).
+        Compile the simulation Functions (None: when a C compiler exists).
     fast : bool or None
         Use the numeric fast path for linear models (None: when the model is
         linear, the scheme fixed-step and a C compiler exists; False: never;
@@ -231,6 +231,14 @@ class MultipleShooting:
             per = most
         return [per] * (count // per) + ([count % per] if count % per else [])
 
+    def _chunks(self, count):
+        """Each chunk of ``count`` blocks in turn (:meth:`_pieces`): ``(c, cols)``,
+        its number of blocks and the slice of its samples."""
+        start = 0
+        for c in self._pieces(count):
+            yield c, slice(start * self.S, (start + c) * self.S)
+            start += c
+
     def _chain(self, count, name, history=True):
         """``count`` blocks chained: ``(x0, u, w, p) -> (xf, q, qmax[, y])``.
 
@@ -241,18 +249,15 @@ class MultipleShooting:
         """
         m = self.model
         nq, nqm = len(self.q_names), len(self.qmax_names)
-        pieces = self._pieces(count)
         x0 = ca.MX.sym("x0", m.nx)
         Ua = ca.MX.sym("u", m.nu, self.S * count)
         Wa = ca.MX.sym("w", 1, self.S * count)
         p = ca.MX.sym("p", len(m.parameters))
-        z, Ys, start = ca.vertcat(x0, ca.DM.zeros(nq + nqm)), [], 0
-        for c in pieces:
-            cols = slice(start * self.S, (start + c) * self.S)
+        z, Ys = ca.vertcat(x0, ca.DM.zeros(nq + nqm)), []
+        for c, cols in self._chunks(count):
             out = self._accumulate(c, history).call([z, Ua[:, cols], Wa[:, cols], p])
             z = out[0][:, -1]
             Ys += out[1:]
-            start += c
         return ca.Function(name, [x0, Ua, Wa, p],
                            [z[:m.nx], z[m.nx:m.nx + nq], z[m.nx + nq:]]
                            + ([ca.horzcat(*Ys)] if history else []),
@@ -263,12 +268,41 @@ class MultipleShooting:
         """One shooting interval ``F: (x0, u[nu x L], w[1 x L], p) -> (xf, q, qmax, y)``."""
         return self._cached("interval", lambda: self._chain(self.L // self.S, "interval"))
 
-    @property
-    def trajectory(self):
-        """The whole horizon, compiled: ``(x0, u[nu x n], w[1 x n], p) -> (xf, q, qmax, y)``."""
-        return self._cached(
-            "trajectory",
-            lambda: compile_function(self._chain(self.n // self.S, "trajectory"), self.jit))
+    def trajectory(self, x0, u, w, p):
+        """The whole horizon by the symbolic path: compiled chunks called in turn.
+
+        The chunks are those of :meth:`_chain` (at most :data:`CHUNK` samples,
+        each compiled once), their accumulators carried from one to the next;
+        the history is written into one array.
+
+        Parameters
+        ----------
+        x0 : array_like, shape (nx,)
+            Initial state.
+        u, w : ndarray, shapes (nu, n), (1, n)
+            Inputs and RMS window (:meth:`inputs`, :meth:`window`).
+        p : array_like, shape (n_p,)
+            Parameter vector.
+
+        Returns
+        -------
+        xf : ndarray, shape (nx,)
+            Final state.
+        q, qmax : ndarray
+            Accumulators (:func:`design.criteria.accumulator_layout`).
+        y : ndarray, shape (ny, n)
+            Outputs at every sample.
+        """
+        m = self.model
+        nq = len(self.q_names)
+        Y = np.empty((self.n, m.ny))
+        z = np.concatenate([np.asarray(x0, float).ravel(), np.zeros(nq + len(self.qmax_names))])
+        for c, cols in self._chunks(self.n // self.S):
+            f = self._cached(("chunk", c), lambda: compile_function(self._accumulate(c), self.jit))
+            zs, Yc = f(z, u[:, cols], w[:, cols], p)
+            z = np.array(zs[:, -1].full()).ravel()
+            Y[cols] = np.array(Yc.full()).T
+        return z[:m.nx], z[m.nx:m.nx + nq], z[m.nx + nq:], Y.T
 
     @property
     def kernel(self):
@@ -569,28 +603,13 @@ class MultipleShooting:
                                 C[:, 0], history=True)
             q, qmax = self._accumulators(stats, lift, a, W.sum())
         else:
-            q, qmax, Y = self._run_symbolic(U, W, p)
+            _, q, qmax, Y = self.trajectory(np.zeros(self.model.nx), U, W, p)
+            Y = Y.T
         hist = pd.DataFrame(Y, columns=list(self.model.outputs), copy=False)
         for i, name in reversed(list(enumerate(self.model.inputs))):
             hist.insert(0, name, U[i])
         hist.insert(0, "t", np.arange(self.n) * self.dt)
         return SimulationResult(hist, self.criteria(q, qmax))
-
-    def _run_symbolic(self, U, W, p):
-        """The symbolic path of :meth:`run`: compiled chunks called in turn,
-        the history written into one array ``(n, ny)``."""
-        m = self.model
-        nq = len(self.q_names)
-        Y = np.empty((self.n, m.ny))
-        z, start = np.zeros(m.nx + nq + len(self.qmax_names)), 0
-        for c in self._pieces(self.n // self.S):
-            f = self._cached(("chunk", c), lambda: compile_function(self._accumulate(c), self.jit))
-            cols = slice(start * self.S, (start + c) * self.S)
-            zs, Yc = f(z, U[:, cols], W[:, cols], p)
-            z = np.array(zs[:, -1].full()).ravel()
-            Y[cols] = np.array(Yc.full()).T
-            start += c
-        return z[m.nx:m.nx + nq], z[m.nx + nq:], Y
 
     def run_batch(self, road, P, window=None, threads=2, needed=None):
         """Criteria of many designs on the same road (common random numbers).

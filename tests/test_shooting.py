@@ -412,8 +412,8 @@ def test_gaps_qmax_with_single_interval():
     nodes = np.column_stack([np.zeros(m.nx), np.array(xf).ravel()])
     gaps, _, qmax = ev.gaps(ca.DM(nodes), U, W, ca.DM(p))
     assert np.max(np.abs(np.array(gaps))) == 0.0
-    assert np.array(qmax).shape == np.array(qmax1).shape
-    np.testing.assert_array_equal(np.array(qmax), np.array(qmax1))
+    assert np.array(qmax).shape == (len(qmax1), 1)
+    np.testing.assert_array_equal(np.array(qmax).ravel(), qmax1)
 
 
 # ===================================================================== step road
@@ -563,6 +563,6 @@ def test_batch_equals_separate_runs(twin_eval, twin_road):
 @pytest.mark.skipif(compiler() is None, reason="needs a C compiler")
 def test_jit_flag_is_respected():
     m = passive()
-    MultipleShooting(m, 7, 1e-3, weighting=False, jit=False).trajectory
-    f = MultipleShooting(m, 7, 1e-3, weighting=False, jit=True).trajectory
-    assert f.name().endswith("_jit")
+    plain = MultipleShooting(m, 7, 1e-3, weighting=False, jit=False).kernel
+    f = MultipleShooting(m, 7, 1e-3, weighting=False, jit=True).kernel
+    assert not plain.name().endswith("_jit") and f.name().endswith("_jit")
