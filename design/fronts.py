@@ -33,7 +33,8 @@ import numpy as np
 import pandas as pd
 
 from .moes import minimize_moes
-from .nlp import _pick, _scale, scaled_parameters, symbolic_criteria
+from .nlp import _scale, nlp_parts
+from .optimize import constraint_scale, feasibility_tol
 from .pareto import epsilon_front, nondominated
 
 __all__ = ["ipopt_front", "es_front", "front", "check_objectives", "with_goal", "FRONT_METHODS"]
@@ -63,39 +64,15 @@ def check_objectives(problem, objectives):
 
 def _rows(problem, X, method, objectives, extra=None):
     frame = problem.evaluate(X)
-    tol = [1e-6 * max(abs(c.limit), 1e-12) for c in problem.constraints]
     feasible = np.ones(len(frame), bool)
-    for c, t in zip(problem.constraints, tol):
-        feasible &= frame[f"violation[{c.label}]"].to_numpy(float) <= t
+    for c in problem.constraints:
+        feasible &= frame[f"violation[{c.label}]"].to_numpy(float) <= feasibility_tol(c)
     frame["feasible"] = feasible & (frame["failure"] == "")
     frame.insert(0, "method", method)
     if extra is not None:
         for k, v in extra.items():
             frame[k] = v
     return frame
-
-
-def _nlp(problem, x0):
-    s, p = scaled_parameters(problem)
-    x0 = problem.check_start(problem.x0 if x0 is None else x0)
-    sym = symbolic_criteria(problem, p, x0)
-    ns = len(problem.variables)
-    g = [ca.vertcat(*sym.g)] if sym.g else []
-    ng = int(sum(e.numel() for e in g))
-    lbg, ubg = [0.0] * ng, [0.0] * ng
-    start = problem.evaluate(np.asarray(x0, float)[None, :]).iloc[0] if problem.constraints \
-        else None
-    for c in problem.constraints:
-        e = _pick(problem, sym, c.criterion, "constraint criterion")
-        sc = _scale(c.limit if c.limit != 0 else start[c.criterion])
-        g.append((e - c.limit) / sc if c.sense == "<=" else (c.limit - e) / sc)
-        lbg.append(-np.inf)
-        ubg.append(0.0)
-    z = ca.vertcat(s, *sym.w)
-    lbz = np.concatenate([np.zeros(ns)] + sym.lbw)
-    ubz = np.concatenate([np.ones(ns)] + sym.ubw)
-    z0 = np.concatenate([problem.to_unit(x0)] + sym.w0)
-    return sym, z, ca.vertcat(*g) if g else None, lbg, ubg, lbz, ubz, z0
 
 
 def ipopt_front(problem, objectives, points=30, x0=None, warm_start=True, verbose=False,
@@ -136,8 +113,12 @@ def ipopt_front(problem, objectives, points=30, x0=None, warm_start=True, verbos
             raise ValueError("a three-objective IPOPT front is traced for the stationary "
                              "evaluator only: use method='es' in the time domain")
         return _shooting_front(problem, objectives, points, x0, eps)
-    sym, z, g, lbg, ubg, lbz, ubz, z0 = _nlp(problem, x0)
-    f = [_pick(problem, sym, o, "objective") for o in objectives]
+    nlp = nlp_parts(problem, x0, objectives)
+    f, z, lbz, ubz, z0 = nlp.f, nlp.z, nlp.lbz, nlp.ubz, nlp.z0
+    gaps = [ca.vertcat(*nlp.sym.g)] if nlp.sym.g else []
+    ng = int(sum(e.numel() for e in gaps))
+    lbg, ubg = [0.0] * ng + [-np.inf] * len(nlp.G), [0.0] * (ng + len(nlp.G))
+    g = ca.vertcat(*gaps, *nlp.G) if gaps or nlp.G else None
     ns = len(problem.variables)
 
     def trace(n, g_, lbg_, ubg_, start, eps_=None):
@@ -284,7 +265,7 @@ def es_front(problem, objectives, mu=40, generations=100, seed=1, sigma0=0.1,
         :func:`design.moes.minimize_moes`'s, per generation.
     """
     objectives = check_objectives(problem, objectives)
-    scale = [max(abs(c.limit), 1e-12) if c.limit != 0 else 1.0 for c in problem.constraints]
+    scale = [constraint_scale(c) for c in problem.constraints]
 
     def fun(X):
         fr = problem.evaluate(X, needed=set(objectives))
