@@ -34,7 +34,7 @@ import pandas as pd
 
 from .moes import minimize_moes
 from .nlp import _scale, nlp_parts
-from .optimize import constraint_scale, feasibility_tol
+from .optimize import constraint_scale, feasible
 from .pareto import epsilon_front, nondominated
 
 __all__ = ["ipopt_front", "es_front", "front", "check_objectives", "with_goal", "FRONT_METHODS"]
@@ -64,10 +64,7 @@ def check_objectives(problem, objectives):
 
 def _rows(problem, X, method, objectives, extra=None):
     frame = problem.evaluate(X)
-    feasible = np.ones(len(frame), bool)
-    for c in problem.constraints:
-        feasible &= frame[f"violation[{c.label}]"].to_numpy(float) <= feasibility_tol(c)
-    frame["feasible"] = feasible & (frame["failure"] == "")
+    frame["feasible"] = feasible(frame, problem.constraints)
     frame.insert(0, "method", method)
     if extra is not None:
         for k, v in extra.items():

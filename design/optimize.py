@@ -31,7 +31,7 @@ from .nlp import solve
 from .problem import StationaryProblem
 
 __all__ = ["minimize", "OptimizeResult", "agreement", "diagnose", "explain", "METHODS",
-           "ES_DEFAULTS", "constraint_scale", "feasibility_tol"]
+           "ES_DEFAULTS", "constraint_scale", "feasibility_tol", "feasible"]
 
 METHODS = ("es", "ipopt")
 """Methods of :func:`minimize`."""
@@ -75,6 +75,27 @@ def feasibility_tol(constraint):
         ``1e-6 max(|limit|, 1e-12)``, in the criterion's unit.
     """
     return 1e-6 * max(abs(constraint.limit), 1e-12)
+
+
+def feasible(frame, constraints):
+    """Which evaluated designs are feasible: every constraint met within
+    :func:`feasibility_tol` and the evaluation not failed.
+
+    Parameters
+    ----------
+    frame : pandas.DataFrame
+        From :meth:`design.problem.Problem.evaluate` (its ``violation[...]``
+        and ``failure`` columns).
+    constraints : sequence of design.problem.Constraint
+
+    Returns
+    -------
+    ndarray of bool, one per row
+    """
+    ok = np.array(frame["failure"] == "", dtype=bool)
+    for c in constraints:
+        ok &= frame[f"violation[{c.label}]"].to_numpy(float) <= feasibility_tol(c)
+    return ok
 
 
 class OptimizeResult(dict):

@@ -57,7 +57,7 @@ from design.study import report
 import numpy as np
 import pandas as pd
 
-from design.optimize import minimize
+from design.optimize import feasible, minimize
 from design.paper import DESIGN_VARIABLES, PI_BOUNDS, PI_VARIABLES, TABLE5_BOUNDS
 from design.problem import Constraint, StationaryProblem
 from models import ActiveParameters, active_pi, passive, twin
@@ -140,15 +140,15 @@ def design_road(road, args, bounds, extra):
     r3 = best_of(both, [seq, both.x0])
     rows = []
     for name, x, res in (("sequential", seq, r2), ("simultaneous", r3.x, r3)):
-        fr = both.evaluate(np.asarray(x)[None, :]).iloc[0]
+        frame = both.evaluate(np.asarray(x)[None, :])
+        fr = frame.iloc[0]
         row = {"road_class": road.road_class, "speed": road.speed, "f0": road.f0,
                "design": name}
         row.update({v: float(fr[v]) for v in VARIABLES})
         row.update({k: float(fr[k]) for k in both.criteria_names})
         row.update(objective=float(fr["objective"]), sws_limit=float(sws_limit),
                    fa_limit=float(fa_limit), max_violation=float(fr["max_violation"]),
-                   feasible=all(fr[f"violation[{c.label}]"] <= 1e-6 * max(abs(c.limit), 1e-12)
-                                for c in both.constraints),
+                   feasible=bool(feasible(frame, both.constraints)[0]),
                    success=bool(res.success))
         sens = res.sensitivities
         for c in both.constraints:   # objective fall per unit relaxation (nan: not imposed)

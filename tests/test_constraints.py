@@ -165,3 +165,17 @@ def test_tire_load_margin_constraint_is_the_three_sigma_rule():
     assert r.feasible
     assert 3 * r.criteria["dtl_rms"] <= float(ms_mu_g) * (1 + 1e-6)
     assert math.isfinite(r.sensitivities["tire_load_margin >= 0"])
+
+
+def test_feasible_allows_the_interior_point_tolerance_and_refuses_failures():
+    """A violation up to 1e-6 of the limit (IPOPT meets a limit from outside by
+    its tolerance) is feasible, more is not; a failed evaluation never is."""
+    import pandas as pd
+    from design.optimize import feasible
+    from design.problem import Constraint
+    travel, load = Constraint("sws_rms", "<=", 0.02), Constraint("dtl_rms", "<=", 500.0)
+    frame = pd.DataFrame({f"violation[{travel.label}]": [0.0, 1.9e-8, 2.1e-8, 0.0],
+                          f"violation[{load.label}]": [0.0, 4.9e-4, 0.0, 0.0],
+                          "failure": ["", "", "", "unstable"]})
+    assert feasible(frame, [travel, load]).tolist() == [True, True, False, False]
+    assert feasible(frame, []).tolist() == [True, True, True, False]
