@@ -74,6 +74,11 @@ class NLPResult:
     max_gap: float = 0.0
     sensitivities: dict = field(default_factory=dict)
     multipliers: dict = field(default_factory=dict)
+    stats: dict = field(default_factory=dict, repr=False)
+    """IPOPT's statistics (``solver.stats()``: iterations, wall times of the
+    function evaluations ``t_wall_nlp_f``, ``t_wall_nlp_jac_g``, ...)."""
+    build_seconds: float = 0.0
+    """Wall time of building the solver (``casadi.nlpsol``), part of ``seconds``."""
 
 
 def scaled_parameters(problem):
@@ -108,7 +113,8 @@ def _ipopt_options(hessian, max_iter, tol, verbose):
             "ipopt.hessian_approximation": hessian}
 
 
-def _finish(problem, solver, sol, x_of, t0, max_gap=0.0, fscale=1.0, cscale=(), ng0=0):
+def _finish(problem, solver, sol, x_of, t0, max_gap=0.0, fscale=1.0, cscale=(), ng0=0,
+            build_seconds=0.0):
     stats = solver.stats()
     # IPOPT relaxes bounds by ~1e-8: report the design on the box
     x = np.clip(np.asarray(x_of(sol["x"])).ravel(), problem.bounds[:, 0], problem.bounds[:, 1])
@@ -133,7 +139,8 @@ def _finish(problem, solver, sol, x_of, t0, max_gap=0.0, fscale=1.0, cscale=(), 
                      message=str(stats.get("return_status", "")),
                      seconds=time.perf_counter() - t0,
                      active_bounds=active, max_gap=max_gap,
-                     sensitivities=sens, multipliers=mult)
+                     sensitivities=sens, multipliers=mult, stats=dict(stats),
+                     build_seconds=build_seconds)
 
 
 def symbolic_criteria(problem, p, x0):
@@ -284,12 +291,14 @@ def solve(problem, x0=None, hessian="exact", max_iter=200, tol=1e-10, verbose=Fa
     g = ca.vertcat(gaps, *G)
     lbg = np.concatenate([np.zeros(ng0), np.full(len(G), -np.inf)])
     ubg = np.zeros(ng0 + len(G))
+    t_build = time.perf_counter()
     solver = ca.nlpsol("shooting" if sym.w else "stationary", "ipopt",
                        {"x": nlp.z, "f": nlp.f[0] / fscale, "g": g}, opts)
+    t_build = time.perf_counter() - t_build
     sol = solver(x0=nlp.z0, lbx=nlp.lbz, ubx=nlp.ubz, lbg=lbg, ubg=ubg)
     x_of = lambda v: lo + (hi - lo) * np.asarray(v[:ns]).ravel()
     max_gap = float(np.max(np.abs(np.asarray(sol["g"])[:ng0]))) if ng0 else 0.0
-    return _finish(problem, solver, sol, x_of, t0, max_gap, fscale, nlp.cscale, ng0)
+    return _finish(problem, solver, sol, x_of, t0, max_gap, fscale, nlp.cscale, ng0, t_build)
 
 
 def solve_shooting(problem, x0=None, hessian="exact", max_iter=200, tol=1e-10,

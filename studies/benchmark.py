@@ -39,7 +39,6 @@ from pathlib import Path
 
 from design.study import cli
 from design.study import report
-import casadi as ca
 import numpy as np
 import pandas as pd
 
@@ -153,31 +152,14 @@ def path_difference(fast, slow, road, P):
     return rel, scaled
 
 
-class SolverStats:
-    """Records the solvers built by ``casadi.nlpsol`` inside the block, to
-    read IPOPT's timing statistics afterwards."""
-
-    def __enter__(self):
-        self.solvers, self.setup, self._orig = [], 0.0, ca.nlpsol
-
-        def record(*a, **k):
-            s, seconds = timed(lambda: self._orig(*a, **k))
-            self.setup += seconds
-            self.solvers.append(s)
-            return s
-        ca.nlpsol = record
-        return self
-
-    def __exit__(self, *exc):
-        ca.nlpsol = self._orig
-
-    def summary(self, total):
-        st = self.solvers[-1].stats()
-        parts = {k: st.get(f"t_wall_nlp_{k}", 0.0) for k in ("f", "grad_f", "g", "jac_g")}
-        rest = total - sum(parts.values()) - self.setup
-        return (" ".join(f"{k} {v:.2f}s" for k, v in parts.items())
-                + f" setup {self.setup:.2f}s ipopt+linear solver+other {rest:.2f}s"
-                + f" ({st.get('iter_count', -1)} it)")
+def ipopt_summary(result):
+    """Where an IPOPT run's time went, from its statistics (``NLPResult.stats``)."""
+    st, total = result.stats, result.seconds
+    parts = {k: st.get(f"t_wall_nlp_{k}", 0.0) for k in ("f", "grad_f", "g", "jac_g")}
+    rest = total - sum(parts.values()) - result.build_seconds
+    return (" ".join(f"{k} {v:.2f}s" for k, v in parts.items())
+            + f" setup {result.build_seconds:.2f}s ipopt+linear solver+other {rest:.2f}s"
+            + f" ({st.get('iter_count', -1)} it)")
 
 
 def build_parser():
@@ -282,11 +264,10 @@ def run(args, argv):
     es, es_time = timed(lambda: minimize(prob, "es", generations=generations, seed=1))
     record("es", f"full ES, {generations} generations (4, 24)", es_time, items=es.nfev,
            note=f"cost {es.criteria['cost']:.6f}")
-    with SolverStats() as prof:
-        ip = minimize(twin_problem(scenario, N=20), "ipopt")
+    ip = minimize(twin_problem(scenario, N=20), "ipopt")
     record("ipopt", "multiple shooting N = 20, L-BFGS", ip.solver.seconds, peer=es_time,
            note=f"{ip.message}, cost {ip.criteria['cost']:.6f}, peer: the full ES; "
-                + prof.summary(ip.solver.seconds))
+                + ipopt_summary(ip.solver))
     ips = minimize(twin_problem(scenario, stationary=True), "ipopt")
     record("ipopt", "stationary cost", ips.solver.seconds, peer=es_time,
            note=f"{ips.message}, cost {ips.criteria['cost']:.6f}, peer: the full ES")

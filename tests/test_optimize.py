@@ -85,3 +85,14 @@ def test_diagnose_measures_the_cost_between_two_optima(st):
         assert d["alone"][v] == pytest.approx(ref, rel=1e-12, abs=1e-15)
     text = explain(agreement(st, a, b), {"a": a, "b": b}, d)
     assert text.startswith(f"along {d['variable']} from ")
+
+
+def test_ipopt_result_keeps_the_solver_statistics(st):
+    """IPOPT's own statistics travel with the result: its iteration and
+    objective-call counts are the result's, its evaluation times and the
+    solver build lie within the run's wall time."""
+    ip = minimize(st, "ipopt").solver
+    assert ip.stats["iter_count"] == ip.nit and ip.stats["n_call_nlp_f"] == ip.nfev
+    assert ip.stats["return_status"] == ip.message
+    assert 0 < ip.build_seconds < ip.seconds
+    assert 0 < ip.stats["t_wall_nlp_f"] + ip.stats["t_wall_nlp_grad_f"] < ip.seconds
