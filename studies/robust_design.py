@@ -56,6 +56,7 @@ import numpy as np
 import pandas as pd
 
 from design.cost import Weights
+from design.movement import box_distance, settled_from, unit_box
 from design.optimize import ES_DEFAULTS, agreement, minimize
 from design.paper import DESIGN_VARIABLES, RANDOM, TABLE5_BOUNDS
 from design.problem import StationaryProblem
@@ -124,17 +125,6 @@ def build_parser():
     return p
 
 
-def _unit(x):
-    """Design(s) in the unit box of the Table 5 bounds."""
-    return (np.asarray(x, float) - BOUNDS[:, 0]) / np.ptp(BOUNDS, axis=1)
-
-
-def _distance(a, b):
-    """Largest difference of a design variable between ``a`` and ``b`` (along the
-    last axis), as a fraction of its range; nan where ``b`` is nan."""
-    return np.max(np.abs(_unit(a) - _unit(b)), axis=-1)
-
-
 def _road(sc):
     """The road of a scenario: ``(road_class, speed, f0)``."""
     return sc.road_class, sc.speed, sc.f0
@@ -146,7 +136,7 @@ def _row(series, method, road, n_seeds, r, **costs):
     x = np.array([r[n] for n in VARIABLES])
     return {"series": series, "method": method, **dict(zip(("road_class", "speed", "f0"), road)),
             "n_seeds": n_seeds, **{n: r[n] for n in VARIABLES},
-            **{f"s_{n}": s for n, s in zip(VARIABLES, _unit(x))},
+            **{f"s_{n}": s for n, s in zip(VARIABLES, unit_box(x, BOUNDS))},
             **costs, **{k: r[k] for k in ("nfev", "message", "active_bounds")}}
 
 
@@ -162,9 +152,7 @@ def _settings(args):
     s["speeds"], s["classes"] = (list(dict.fromkeys(pick(k))) for k in ("speeds", "classes"))
     cli.samples(s["horizon"], s["dt"])
     s["out"] = cli.output_dir(args.out, RESULTS)
-    Scenario(horizon=s["horizon"], dt=s["dt"])  # validates horizon / dt before any work
-    s["validation"] = tuple(range(VALIDATION_SEED0 + 1, VALIDATION_SEED0 + s["validation_seeds"]
-                                  + 1))
+    s["validation"] = tuple(VALIDATION_SEED0 + 1 + i for i in range(s["validation_seeds"]))
     return s
 
 
@@ -229,9 +217,11 @@ def _evaluate(frame, stat, roads, s, weights):
     X, keys = frame[VARIABLES].to_numpy(), [_road(r) for r in frame.itertuples()]
     frame["cost_stationary"] = [float(stat[k]["problem"](x[None, :])[0]) for k, x in zip(keys, X)]
     frame["stationary_optimum_cost"] = [stat[k]["cost"] for k in keys]
-    frame["distance_to_stationary"] = _distance(X, np.array([stat[k]["x"] for k in keys]))
+    stationary_x = np.array([stat[k]["x"] for k in keys])
+    frame["distance_to_stationary"] = box_distance(X, stationary_x, BOUNDS)
     frame = _held_out(frame, roads, s, weights)
-    frame["movement"] = _distance(X, frame.groupby("series", sort=False)[VARIABLES].shift())
+    previous = frame.groupby("series", sort=False)[VARIABLES].shift()
+    frame["movement"] = box_distance(X, previous, BOUNDS)
     return frame
 
 
@@ -286,14 +276,13 @@ def _findings(frame, stat, tol):
     say = out["summary"].append
     for series, grp in frame.groupby("series", sort=False):
         X, cost = grp[VARIABLES].to_numpy(), [float(grp.cost.min()), float(grp.cost.max())]
-        spread = _distance(X[:, None], X[None]).max()
+        spread = box_distance(X[:, None], X[None], BOUNDS).max()
         out["series"][series] = {"max_distance_between_optima": spread, "cost_range": cost}
         say(f"{series}: the optima differ by at most {spread:.3g} of a bound range; cost "
             f"{cost[0]:.5f} .. {cost[1]:.5f}")
     seeds = frame[frame.series == "seeds"].sort_values("n_seeds")
     counts, moves = [int(k) for k in seeds["n_seeds"]], seeds["movement"].to_numpy()[1:]
-    needed = next((k for i, k in enumerate(counts[:-1]) if np.all(moves[i:] <= tol)),
-                  None)  # every later move is <= tol
+    needed = settled_from(counts, moves, tol)  # every later move is <= tol
     dist = dict(zip(counts, seeds["distance_to_stationary"]))
     out["seeds"] = {"counts": counts, "movement": [float(m) for m in moves], "tol": tol,
                     "seeds_needed": needed, "distance_to_stationary": dist}
@@ -352,7 +341,7 @@ def _plot(frame, stat, findings, path, road, horizon, dt, cutoff):
     optimum(axes[0, 0], seeds.n_seeds, seeds, "road seeds averaged",
             f"ES optimum vs seeds (dotted: stationary optimum)\nclass {base_c}, "
             f"{base_v:g} m/s, {horizon:g} s at {dt:g} s",
-            marks=dict(zip(VARIABLES, _unit(base["x"]))))
+            marks=dict(zip(VARIABLES, unit_box(base["x"], BOUNDS))))
     log2_ticks(axes[0, 0])
 
     ax = axes[0, 1]
