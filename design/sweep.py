@@ -1192,24 +1192,30 @@ OPTIMA_METHODS = {"ES": "es", "IPOPT": "ipopt"}
 """The optima of a sweep by name, and their ``method`` in a results CSV."""
 
 
-def read_optima(path, variables, columns=(*DESIGN_VARIABLES, "cost")):
-    """The ES and IPOPT optima from the results CSV of an optimisation study.
+def read_optima(path, variables, columns=(*DESIGN_VARIABLES, "cost"), methods=OPTIMA_METHODS):
+    """The ES and IPOPT optima (or the rows of ``methods``) from the results CSV
+    of an optimisation study.
 
     Parameters
     ----------
     path : str or path-like
         A CSV with a ``method`` column and one row each with method ``es`` and
-        ``ipopt`` (the first of each is taken), e.g. the ``optimize_random.csv``
+        ``ipopt``, or those of ``methods`` (the first of each is taken), e.g. the ``optimize_random.csv``
         of ``studies/optimize_random.py``; the floats are read exactly.
     variables : sequence of str
-        Design variables the file must have (with ``method`` and ``cost``).
+        Design variables the file must have (with ``method``, and ``cost`` if
+        it is one of ``columns``).
     columns : sequence of str
         The columns returned, those of the file in this order.
+    methods : dict
+        ``{name: method}``: the rows read (default :data:`OPTIMA_METHODS`,
+        ``es`` and ``ipopt``), returned under ``name``.
 
     Returns
     -------
     dict
-        ``{"ES": row, "IPOPT": row}``, each ``{column: float}``.
+        ``{"ES": row, "IPOPT": row}`` (the names of ``methods``), each
+        ``{column: float}``.
 
     Raises
     ------
@@ -1221,15 +1227,16 @@ def read_optima(path, variables, columns=(*DESIGN_VARIABLES, "cost")):
         table = _read_exact(path)
     except (OSError, ValueError) as exc:  # pandas' parser errors are ValueErrors
         raise ValueError(f"not a readable CSV file ({exc})") from None
-    missing = [c for c in ("method", "cost", *variables) if c not in table]
-    methods = set(table["method"]) if "method" in table else set()
+    needed = ("method", *(("cost",) if "cost" in columns else ()), *variables)
+    missing = [c for c in needed if c not in table]
+    present = set(table["method"]) if "method" in table else set()
     if missing:
         raise ValueError(f"no column(s) {', '.join(missing)}")
-    if not set(OPTIMA_METHODS.values()) <= methods:
-        raise ValueError("no rows method = es and ipopt")
-    first = {m: table[table["method"] == m].iloc[0] for m in OPTIMA_METHODS.values()}
+    if not set(methods.values()) <= present:
+        raise ValueError(f"no rows method = {' and '.join(methods.values())}")
+    first = {m: table[table["method"] == m].iloc[0] for m in methods.values()}
     return {name: {c: float(first[m][c]) for c in columns if c in table}
-            for name, m in OPTIMA_METHODS.items()}
+            for name, m in methods.items()}
 
 
 def sweep_optima(scenarios, variables=DESIGN_VARIABLES, bounds=None, weights=WEIGHTS,

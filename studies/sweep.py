@@ -59,7 +59,6 @@ from models import twin
 ROOT = Path(__file__).resolve().parents[1]
 RESULTS = ROOT / "results"
 """The default output folder, ``results/`` of the project."""
-UNITS = report.UNITS
 QUICK = {"horizon": 2.0, "dt": 2e-3, "grid": 3, "generations": 4, "lam": 12, "mu": 2}
 """--quick: a short horizon, a coarse grid and a few ES generations (for the tests)."""
 DEFAULT_GRID = 5
@@ -307,8 +306,8 @@ def _check_scheduler(address):
 
 
 def _read_optima(path, road, variables):
-    """``{"ES": row, "IPOPT": row}`` of the file named by ``--optima`` (None:
-    computed here), with its path.
+    """``({"ES": row, "IPOPT": row}, {"ES": source, ...})`` of the file named by
+    ``--optima``, or None: computed here.
 
     An explicit file must be a CSV with the columns ``method``, ``cost`` and
     the swept variables, and rows ``es`` and ``ipopt`` (:func:`read_optima`);
@@ -320,12 +319,16 @@ def _read_optima(path, road, variables):
     if path.lower() == "none":
         return None
     try:
-        return read_optima(path, variables), path
+        rows = read_optima(path, variables)
     except ValueError as exc:
         if not explicit:
             return None
         raise cli.UsageError(f"--optima {path}: {exc}; give the CSV of optimize_random.py "
                               "or optimize_step.py, or 'none'") from None
+    resolved = Path(path).resolve()
+    shown = resolved.relative_to(ROOT) if resolved.is_relative_to(ROOT) else resolved.name
+    return rows, {name: f"read from {shown} (method {method})"
+                  for name, method in OPTIMA_METHODS.items()}
 
 
 def _optima(args, s):
@@ -333,14 +336,10 @@ def _optima(args, s):
     ``--optima`` file, or computed on this sweep's problem (the seed-mean
     cost over the swept variables, the others at their Table 3 values)."""
     if s.optima is not None:
-        rows, path = s.optima
-        resolved = Path(path).resolve()
-        shown = resolved.relative_to(ROOT) if resolved.is_relative_to(ROOT) else resolved.name
         s.notes.append("optima read from a file belong to the problem that file was computed "
                        "for (its horizon, seeds and variables), which may differ from this "
                        "sweep's")
-        return rows, {name: f"read from {shown} (method {method})"
-                      for name, method in OPTIMA_METHODS.items()}
+        return s.optima
     es = ({k: QUICK[k] for k in ("generations", "lam", "mu")} if args.quick
           else {"generations": args.generations})
     return sweep_optima(s.scenarios, s.variables, s.bounds, WEIGHTS, args.stationary, **es)
@@ -350,7 +349,7 @@ def _plot(mean, variables, heat, best, optima, plan, path, title, n_scenarios):
     """The heat map (or, for one variable, the cost curve) as a PNG."""
     from design.study import figures
 
-    label = lambda v: f"{v} ({UNITS.get(v, '')})"  # noqa: E731
+    label = lambda v: f"{v} ({report.UNITS.get(v, '')})"  # noqa: E731
     what = ("cost J (passive car = 1)" if n_scenarios == 1
             else f"cost J (passive car = 1), mean over {n_scenarios} road seeds")
     marks = {"ES": ("o", "#8a3fb0"), "IPOPT": ("^", "#c9a100")}  # apart from the systems

@@ -76,16 +76,15 @@ from design.paper import (DESIGN_VARIABLES, PI_BOUNDS, PI_GAINS, PI_INITIAL,
                           RANDOM, STEP, TABLE4, TABLE5_BOUNDS, WEIGHTS, cost_formula,
                           pi_problem, twin_problem)
 from design.problem import TimeDomainProblem
-from design.scenario import Scenario
+from design.scenario import ROADS, Scenario
+from design.sweep import read_optima
 from models import ActiveParameters, TwinParameters, active_pi
 from models.road import RandomRoad, StepRoad
 
 RESULTS = Path(__file__).resolve().parents[1] / "results"
 """The default output folder, ``results/`` of the project."""
 
-ROADS = ("random", "step")
 GAINS = ("kp", "ki")
-UNITS = report.UNITS
 
 COLUMNS = ("method", "kp", "ki", "cost", "acc_rms", "acc_wk_rms", "dtl_rms", "sws_rms",
            "fa_rms", "fa_peak")
@@ -190,18 +189,17 @@ def resolve(args):
 
 
 def twin_from_results(out, road):
-    """``{c1, k1, c2, k2}`` of the ``es`` row of ``optimize_<road>.csv`` in ``out``."""
+    """``{c1, k1, c2, k2}`` of the ``es`` row of ``optimize_<road>.csv`` in ``out``
+    (:func:`design.sweep.read_optima`)."""
     path = out / f"optimize_{road}.csv"
     if not path.is_file():
         raise cli.UsageError(f"--twin-from-results: no optimize_{road}.csv in --out; run "
                               f"studies/optimize_{road}.py first or drop the flag")
-    frame = report.read_csv(path)
-    missing = [c for c in ("method", *DESIGN_VARIABLES) if c not in frame]
-    rows = frame[frame["method"] == "es"] if "method" in frame else frame.iloc[:0]
-    if missing or rows.empty:
+    try:
+        return read_optima(path, DESIGN_VARIABLES, DESIGN_VARIABLES, {"ES": "es"})["ES"]
+    except ValueError:
         raise cli.UsageError(f"--twin-from-results: optimize_{road}.csv has no 'es' row "
-                              f"with columns {', '.join(DESIGN_VARIABLES)}")
-    return {v: float(rows.iloc[0][v]) for v in DESIGN_VARIABLES}
+                              f"with columns {', '.join(DESIGN_VARIABLES)}") from None
 
 
 _fmt = report.cell
@@ -337,8 +335,9 @@ def markdown(rows, extra_rows, verdicts, notes, settings, scenario_text):
     lines = ["# PI controller gains of the active twin-accumulator suspension, cf. paper "
              "Table 8", "", scenario_text + sat, "", report.md_table(
                  ["gain", "unit", "paper initial", *(h for _, h in cols)],
-                 [[g, UNITS[g], _fmt(PI_INITIAL[g]), *(_fmt(by[m][g], 5) for m, _ in cols)]
-                  for g in GAINS], "llr" + "r" * len(cols))]
+                 [[g, report.UNITS[g], _fmt(PI_INITIAL[g]),
+                   *(_fmt(by[m][g], 5) for m, _ in cols)] for g in GAINS],
+                 "llr" + "r" * len(cols))]
     lines += ["", "Criteria of every row on its road (SI units; the optimised twin without "
               "control, kp = ki = 0, for comparison):", ""]
     heads = ["method", "road", "kp", "ki", "J (cost)", *CRITERIA]
@@ -378,11 +377,9 @@ def inputs_record(argv, args, s, studies, extra_rows, verdicts, notes):
                            "horizon": s["horizon"]["step"]},
                   "dt": s["dt"], "integrator": "rk4"},
         "weights": dict(TABLE4, acc_measure=WEIGHTS.measure),
-        "bounds": {"pi": {k: list(v) for k, v in PI_BOUNDS.items()},
-                   "twin": {k: list(v) for k, v in TABLE5_BOUNDS.items()}},
+        "bounds": {"pi": PI_BOUNDS, "twin": TABLE5_BOUNDS},  # tuples as JSON lists
         "paper_table8": {"initial": PI_INITIAL, **PI_GAINS},
-        "es": {"generations": s["generations"], "mu": s["mu"], "lam": s["lam"],
-               "sigma0": s["sigma0"], "seed": s["seed"],
+        "es": {**{k: s[k] for k in ("generations", "mu", "lam", "sigma0", "seed")},
                "start": {"twin": "Table 3", "pi": "the paper's Table 8 gains of the road"}},
         "ipopt": {"run": s["fmax"] is None, "shooting_intervals": s["shooting"],
                   "hessian": s["hessian"], "max_iter": s["max_iter"]},
@@ -390,8 +387,7 @@ def inputs_record(argv, args, s, studies, extra_rows, verdicts, notes):
         "twin": {name: st.twin_info for name, st in studies.items()},
         "parameters": {name: dict(zip(st.problem.model.parameters, st.problem.p0))
                        for name, st in studies.items()},
-        "passive_reference": {name: {k: st.problem.reference[0][k] for k in
-                                     ("acc_rms", "acc_wk_rms", "dtl_rms", "sws_rms")}
+        "passive_reference": {name: {k: st.problem.reference[0][k] for k in report.CRITERIA}
                               for name, st in studies.items()},
         "uncontrolled_twin": extra_rows,
         "verdicts": verdicts, "notes": notes, "versions": report.versions(),
