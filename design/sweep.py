@@ -60,7 +60,7 @@ killed writers are removed by the next sweep of that file.
 Robust design
 -------------
 :func:`robust_cost` gives the mean and spread of the cost over the scenarios of
-each design; :class:`MeanProblem` averages several design problems into one
+each design (:func:`grid_slice` a two-variable slice of it on a grid); :class:`MeanProblem` averages several design problems into one
 that :func:`design.optimize.minimize` can minimise, and :func:`robust_problem`
 builds it from scenarios (one problem per road realisation, so its
 ``evaluate`` also reports the spread over seeds and speeds).
@@ -98,7 +98,7 @@ from .problem import MeanProblem, StationaryProblem, TimeDomainProblem, is_statu
 from .scenario import Scenario
 
 __all__ = ["grid", "latin_hypercube", "scenario_grid", "sweep",
-           "SweepProgress", "ProgressPrinter", "robust_cost", "MeanProblem",
+           "SweepProgress", "ProgressPrinter", "robust_cost", "grid_slice", "MeanProblem",
            "robust_problem", "read_optima", "sweep_optima", "dask_client", "check_scheduler",
            "read_sweep_csv", "DASK_HINT", "SPEC_COLUMN", "SweepFileBusy"]
 
@@ -1149,6 +1149,34 @@ def robust_cost(frame, variables=None, ddof=0):
                        n_scenarios=len(c))
             rows.append(row)
     return pd.DataFrame(rows)
+
+
+def grid_slice(frame, x, y, at, value="cost_mean"):
+    """A two-variable slice of a grid sweep: ``value`` over ``x`` and ``y``, the
+    other variables held at one grid point.
+
+    Parameters
+    ----------
+    frame : pandas.DataFrame
+        One row per design of a full-factorial grid (:func:`grid`), e.g. the
+        :func:`robust_cost` of a sweep; a column per variable and ``value``.
+    x, y : str
+        The variables of the slice's columns and rows.
+    at : mapping
+        ``{variable: value}`` of every other variable (a grid value, matched
+        exactly), e.g. the best design's row.
+    value : str
+        The column shown.
+
+    Returns
+    -------
+    pandas.DataFrame
+        ``value`` with one row per ``y`` and one column per ``x``, both sorted.
+    """
+    rows = frame
+    for v, v0 in at.items():
+        rows = rows[rows[v] == v0]
+    return rows.pivot_table(index=y, columns=x, values=value)
 
 
 def robust_problem(scenarios, model=None, variables=DESIGN_VARIABLES, bounds=None,

@@ -133,10 +133,10 @@ def _road(sc):
 def _row(series, method, road, n_seeds, r, **costs):
     """A row of the CSV: the road, the design of row ``r`` (also in the unit
     box), ``costs``, the optimiser's columns."""
-    x = np.array([r[n] for n in VARIABLES])
+    unit = unit_box([r[n] for n in VARIABLES], BOUNDS)
     return {"series": series, "method": method, **dict(zip(("road_class", "speed", "f0"), road)),
             "n_seeds": n_seeds, **{n: r[n] for n in VARIABLES},
-            **{f"s_{n}": s for n, s in zip(VARIABLES, unit_box(x, BOUNDS))},
+            **{f"s_{n}": u for n, u in zip(VARIABLES, unit)},
             **costs, **{k: r[k] for k in ("nfev", "message", "active_bounds")}}
 
 

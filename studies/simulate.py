@@ -52,7 +52,6 @@ TITLES = {
     "active": "active twin-accumulator quarter car, PI loop on body acceleration",
     "hydropneumatic": "nonlinear hydro-pneumatic twin-accumulator quarter car",
 }
-PARAM_UNITS = report.UNITS
 
 REPORTED = report.MEANING
 """The reported criteria: (unit, meaning), in report order."""
@@ -119,8 +118,6 @@ def _run(args, argv):
         criteria, history = Stationary(model, road, weighting=weighting).criteria(p), None
     else:  # one run from rest, the criteria sums over the samples of the RMS window
         result = _simulate(args, model, p, road, settings)
-        if result is None:
-            return 1
         criteria, history = result.criteria, result.history
     settings["weighting"] = weighting
     # The reported criteria that this evaluation provides (the stationary one
@@ -201,7 +198,7 @@ def _road(args):
 
 def _simulate(args, model, p, road, settings):
     """The run from rest on the road's sample grid (its settings added to
-    ``settings``), or None after a one-line error if the integration failed."""
+    ``settings``); StudyError (a one-line error, exit 1) if the integration failed."""
     horizon = args.horizon if args.horizon is not None else DEFAULT_HORIZON[args.road]
     cli.samples(horizon, args.dt)
     if args.road == "random":
@@ -216,16 +213,13 @@ def _simulate(args, model, p, road, settings):
     if not evaluator.window(args.window).any():
         raise cli.UsageError(f"--window {args.window[0]:g} {args.window[1]:g} holds "
                               f"no sample of the dt = {args.dt:g} s grid")
-    window = None if args.window is None else [float(t) for t in args.window]
     settings.update(horizon=horizon, dt=args.dt, integrator=args.integrator, M=args.M,
-                    window=window)
+                    window=args.window)
     try:
         return evaluator.run(profile, p, window=args.window)
     except RuntimeError as exc:  # a solver failure inside CasADi, not a bad argument
         reason = str(exc).strip().splitlines()[-1]
-        print(f"simulate.py: error: the {args.integrator} integration failed: "
-              f"{cli.one_line(reason)}", file=sys.stderr)
-        return None
+        raise cli.StudyError(f"the {args.integrator} integration failed: {reason}") from None
 
 
 def _describe(args, road, settings, parameters, notes):
@@ -242,7 +236,7 @@ def _describe(args, road, settings, parameters, notes):
                      f"dt {settings['dt']:g} s, {settings['integrator']} with M = "
                      f"{settings['M']}{seed}, criteria over {window}, Wk weighting {wk}")
     lines.append("parameters: " + ", ".join(
-        f"{k} = {v:g} {PARAM_UNITS.get(k, '')}".rstrip() for k, v in parameters.items()))
+        f"{k} = {v:g} {report.UNITS.get(k, '')}".rstrip() for k, v in parameters.items()))
     lines += [f"note: {n}" for n in notes]
     return "\n".join(lines)
 

@@ -51,8 +51,8 @@ import pandas as pd
 
 from design.paper import DESIGN_VARIABLES, TABLE5_BOUNDS, WEIGHTS
 from design.scenario import DEFAULT_HORIZON, Scenario
-from design.sweep import (OPTIMA_METHODS, SPEC_COLUMN, ProgressPrinter,
-                          check_scheduler, dask_client, grid, latin_hypercube, read_optima,
+from design.sweep import (OPTIMA_METHODS, SPEC_COLUMN, ProgressPrinter, check_scheduler,
+                          dask_client, grid, grid_slice, latin_hypercube, read_optima,
                           robust_cost, sweep, sweep_optima)
 from models import twin
 
@@ -369,10 +369,7 @@ def _plot(mean, variables, heat, best, optima, plan, path, title, n_scenarios):
         x, y = heat
         others = [v for v in variables if v not in heat]
         if plan["kind"] == "grid":
-            sl = mean
-            for v in others:
-                sl = sl[sl[v] == best[v]]
-            Z = sl.pivot_table(index=y, columns=x, values="cost_mean")
+            Z = grid_slice(mean, x, y, {v: best[v] for v in others})
             mesh = ax.pcolormesh(Z.columns.to_numpy(), Z.index.to_numpy(), Z.to_numpy(),
                                  shading="nearest", cmap="viridis")
             if min(Z.shape) >= 3 and np.isfinite(Z.to_numpy()).all():

@@ -294,3 +294,14 @@ def test_script_bad_input_as_a_subprocess():
     proc = _subprocess("--road", "step", "--stationary")
     assert proc.returncode == 2 and proc.stderr.count("\n") == 1
     assert "Traceback" not in proc.stderr
+
+
+def test_integration_failure_is_one_line_and_exit_1(capsys, monkeypatch):
+    """A solver failure inside CasADi (RuntimeError) is a one-line error, exit 1."""
+    def fail(self, *args, **kwargs):
+        raise RuntimeError("Error in Function::call\n  IDAS failed: convergence test")
+    monkeypatch.setattr(simulate.MultipleShooting, "run", fail)
+    code, out, err = run(capsys, "--horizon", "1", "--integrator", "idas")
+    assert code == 1 and out == ""
+    assert err == ("simulate.py: error: the idas integration failed: IDAS failed: "
+                   "convergence test\n")
