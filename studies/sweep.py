@@ -370,11 +370,10 @@ def _plot(mean, variables, heat, best, optima, plan, path, title, n_scenarios):
         others = [v for v in variables if v not in heat]
         if plan["kind"] == "grid":
             Z = grid_slice(mean, x, y, {v: best[v] for v in others})
-            mesh = ax.pcolormesh(Z.columns.to_numpy(), Z.index.to_numpy(), Z.to_numpy(),
-                                 shading="nearest", cmap="viridis")
-            if min(Z.shape) >= 3 and np.isfinite(Z.to_numpy()).all():
-                lines = ax.contour(Z.columns.to_numpy(), Z.index.to_numpy(), Z.to_numpy(),
-                                   levels=8, colors="w", linewidths=0.6, alpha=0.8)
+            xyz = Z.columns.to_numpy(), Z.index.to_numpy(), Z.to_numpy()
+            mesh = ax.pcolormesh(*xyz, shading="nearest", cmap="viridis")
+            if min(Z.shape) >= 3 and np.isfinite(xyz[2]).all():
+                lines = ax.contour(*xyz, levels=8, colors="w", linewidths=0.6, alpha=0.8)
                 ax.clabel(lines, fmt="%.4g", fontsize="x-small", colors="w")
             sub = ("others at the best grid point: " + ", ".join(
                 f"{v} = {best[v]:.5g}" for v in others)) if others else ""
