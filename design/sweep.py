@@ -60,7 +60,7 @@ killed writers are removed by the next sweep of that file.
 Robust design
 -------------
 :func:`robust_cost` gives the mean and spread of the cost over the scenarios of
-each design; :class:`MeanProblem` averages several design problems into one
+each design (:func:`grid_slice` a two-variable slice of it on a grid); :class:`MeanProblem` averages several design problems into one
 that :func:`design.optimize.minimize` can minimise, and :func:`robust_problem`
 builds it from scenarios (one problem per road realisation, so its
 ``evaluate`` also reports the spread over seeds and speeds).
@@ -98,7 +98,7 @@ from .problem import MeanProblem, StationaryProblem, TimeDomainProblem, is_statu
 from .scenario import Scenario
 
 __all__ = ["grid", "latin_hypercube", "scenario_grid", "sweep",
-           "SweepProgress", "ProgressPrinter", "robust_cost", "MeanProblem",
+           "SweepProgress", "ProgressPrinter", "robust_cost", "grid_slice", "MeanProblem",
            "robust_problem", "read_optima", "sweep_optima", "dask_client", "check_scheduler",
            "read_sweep_csv", "DASK_HINT", "SPEC_COLUMN", "SweepFileBusy"]
 
@@ -1151,6 +1151,34 @@ def robust_cost(frame, variables=None, ddof=0):
     return pd.DataFrame(rows)
 
 
+def grid_slice(frame, x, y, at, value="cost_mean"):
+    """A two-variable slice of a grid sweep: ``value`` over ``x`` and ``y``, the
+    other variables held at one grid point.
+
+    Parameters
+    ----------
+    frame : pandas.DataFrame
+        One row per design of a full-factorial grid (:func:`grid`), e.g. the
+        :func:`robust_cost` of a sweep; a column per variable and ``value``.
+    x, y : str
+        The variables of the slice's columns and rows.
+    at : mapping
+        ``{variable: value}`` of every other variable (a grid value, matched
+        exactly), e.g. the best design's row.
+    value : str
+        The column shown.
+
+    Returns
+    -------
+    pandas.DataFrame
+        ``value`` with one row per ``y`` and one column per ``x``, both sorted.
+    """
+    rows = frame
+    for v, v0 in at.items():
+        rows = rows[rows[v] == v0]
+    return rows.pivot_table(index=y, columns=x, values=value)
+
+
 def robust_problem(scenarios, model=None, variables=DESIGN_VARIABLES, bounds=None,
                    params=None, weights=WEIGHTS, stationary=False, threads=2):
     """A :class:`MeanProblem` over road scenarios (seeds, speeds, classes ...).
@@ -1192,24 +1220,30 @@ OPTIMA_METHODS = {"ES": "es", "IPOPT": "ipopt"}
 """The optima of a sweep by name, and their ``method`` in a results CSV."""
 
 
-def read_optima(path, variables, columns=(*DESIGN_VARIABLES, "cost")):
-    """The ES and IPOPT optima from the results CSV of an optimisation study.
+def read_optima(path, variables, columns=(*DESIGN_VARIABLES, "cost"), methods=OPTIMA_METHODS):
+    """The ES and IPOPT optima (or the rows of ``methods``) from the results CSV
+    of an optimisation study.
 
     Parameters
     ----------
     path : str or path-like
         A CSV with a ``method`` column and one row each with method ``es`` and
-        ``ipopt`` (the first of each is taken), e.g. the ``optimize_random.csv``
+        ``ipopt``, or those of ``methods`` (the first of each is taken), e.g. the ``optimize_random.csv``
         of ``studies/optimize_random.py``; the floats are read exactly.
     variables : sequence of str
-        Design variables the file must have (with ``method`` and ``cost``).
+        Design variables the file must have (with ``method``, and ``cost`` if
+        it is one of ``columns``).
     columns : sequence of str
         The columns returned, those of the file in this order.
+    methods : dict
+        ``{name: method}``: the rows read (default :data:`OPTIMA_METHODS`,
+        ``es`` and ``ipopt``), returned under ``name``.
 
     Returns
     -------
     dict
-        ``{"ES": row, "IPOPT": row}``, each ``{column: float}``.
+        ``{"ES": row, "IPOPT": row}`` (the names of ``methods``), each
+        ``{column: float}``.
 
     Raises
     ------
@@ -1221,15 +1255,16 @@ def read_optima(path, variables, columns=(*DESIGN_VARIABLES, "cost")):
         table = _read_exact(path)
     except (OSError, ValueError) as exc:  # pandas' parser errors are ValueErrors
         raise ValueError(f"not a readable CSV file ({exc})") from None
-    missing = [c for c in ("method", "cost", *variables) if c not in table]
-    methods = set(table["method"]) if "method" in table else set()
+    needed = ("method", *(("cost",) if "cost" in columns else ()), *variables)
+    missing = [c for c in needed if c not in table]
+    present = set(table["method"]) if "method" in table else set()
     if missing:
         raise ValueError(f"no column(s) {', '.join(missing)}")
-    if not set(OPTIMA_METHODS.values()) <= methods:
-        raise ValueError("no rows method = es and ipopt")
-    first = {m: table[table["method"] == m].iloc[0] for m in OPTIMA_METHODS.values()}
+    if not set(methods.values()) <= present:
+        raise ValueError(f"no rows method = {' and '.join(methods.values())}")
+    first = {m: table[table["method"] == m].iloc[0] for m in methods.values()}
     return {name: {c: float(first[m][c]) for c in columns if c in table}
-            for name, m in OPTIMA_METHODS.items()}
+            for name, m in methods.items()}
 
 
 def sweep_optima(scenarios, variables=DESIGN_VARIABLES, bounds=None, weights=WEIGHTS,
