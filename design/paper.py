@@ -119,7 +119,7 @@ def twin_problem(scenario=RANDOM, stationary=False, **kw):
     return cls(twin(), scenario, **kw)
 
 
-def pi_problem(scenario, twin_params, stationary=False, **kw):
+def pi_problem(scenario, twin_params, stationary=False, fmax=None, **kw):
     """The PI gains (kp, ki) on the active twin-accumulator with ``twin_params``.
 
     Parameters
@@ -129,13 +129,20 @@ def pi_problem(scenario, twin_params, stationary=False, **kw):
         The (optimised) passive network the controller acts on.
     stationary : bool
         The skyhook realisation and the stationary cost (random road).
+    fmax : float, optional
+        An actuator-force limit ``|Fa| <= fmax`` (N): the saturated, nonlinear
+        closed loop, in the time domain only.
     **kw
         Passed to the problem (``bounds`` default :data:`PI_BOUNDS`, ...).
     """
     from .problem import StationaryProblem, TimeDomainProblem
+    if stationary and fmax is not None:
+        raise ValueError(f"fmax = {fmax!r}: a saturated actuator has no stationary "
+                         "(Lyapunov) cost; use the time domain (stationary=False)")
     kw.setdefault("variables", PI_VARIABLES)
     kw.setdefault("bounds", PI_BOUNDS)
-    kw.setdefault("params", ActiveParameters.from_twin(twin_params))
+    limit = {} if fmax is None else {"fmax": fmax}
+    kw.setdefault("params", ActiveParameters.from_twin(twin_params, **limit))
     if stationary:
         return StationaryProblem(active_pi("skyhook"), scenario, **kw)
-    return TimeDomainProblem(active_pi(), scenario, **kw)
+    return TimeDomainProblem(active_pi(saturated=fmax is not None), scenario, **kw)

@@ -75,10 +75,9 @@ from design.optimize import ES_DEFAULTS
 from design.paper import (DESIGN_VARIABLES, PI_BOUNDS, PI_GAINS, PI_INITIAL,
                           RANDOM, STEP, TABLE4, TABLE5_BOUNDS, WEIGHTS, cost_formula,
                           pi_problem, twin_problem)
-from design.problem import TimeDomainProblem
 from design.scenario import ROADS, Scenario
 from design.sweep import read_optima
-from models import ActiveParameters, TwinParameters, active_pi
+from models import TwinParameters
 from models.road import RandomRoad, StepRoad
 
 RESULTS = Path(__file__).resolve().parents[1] / "results"
@@ -253,12 +252,7 @@ class RoadStudy(crosscheck.Study):
         self.log(f"{self.label}twin ({self.twin_info['source']}): "
                  + ", ".join(f"{v} = {self.twin[v]:.6g}" for v in DESIGN_VARIABLES))
         self.network = twin = TwinParameters().replace(**self.twin)
-        if s["fmax"] is None:
-            self.problem = pi_problem(self.scenario, twin, N=s["shooting"])
-        else:
-            self.problem = TimeDomainProblem(
-                active_pi(saturated=True), self.scenario, variables=GAINS, bounds=PI_BOUNDS,
-                params=ActiveParameters.from_twin(twin, fmax=s["fmax"]), N=s["shooting"])
+        self.problem = pi_problem(self.scenario, twin, fmax=s["fmax"], N=s["shooting"])
 
     def row(self, x, method, problem=None, **extra):
         """Row of gains ``x`` on the road's PI problem, with the twin, road and limit."""

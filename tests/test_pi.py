@@ -271,3 +271,19 @@ def test_power_mean_from_independent_states(road, pi_sim):
     assert res.criteria["fa_peak"] == pytest.approx(float(np.max(np.abs(y[:, 1]))), rel=1e-6)
     assert np.allclose(res.history["power"], power, rtol=0,
                        atol=1e-5 * np.max(np.abs(power)))
+
+
+def test_pi_problem_with_a_force_limit_is_the_saturated_loop():
+    """pi_problem(fmax=F): the force of every evaluated design stays within F
+    (the unsaturated loop on the same design exceeds it); no stationary cost."""
+    from design.paper import PI_GAINS, STEP, pi_problem
+    scenario = STEP.replace(horizon=3.0, dt=2e-3)
+    twin_params = {k: float(v[1]) for k, v in TABLE7.items()}
+    x = [[PI_GAINS["step"]["kp"], PI_GAINS["step"]["ki"]]]
+    free = pi_problem(scenario, twin_params, N=5).evaluate(x)["fa_peak"].iloc[0]
+    limit = 0.5 * free
+    capped = pi_problem(scenario, twin_params, fmax=limit, N=5)
+    assert capped.params.fmax == limit
+    assert capped.evaluate(x)["fa_peak"].iloc[0] <= limit * (1 + 1e-12)
+    with pytest.raises(ValueError, match="no stationary"):
+        pi_problem(scenario, twin_params, stationary=True, fmax=limit)
