@@ -29,7 +29,6 @@ Examples, from the project root::
 Bad arguments give a one-line error on stderr and exit code 2.
 """
 
-import json
 import sys
 
 from design.study import cli
@@ -146,7 +145,7 @@ def _print(args, model, road, settings, parameters, reported, notes, files):
                "realisation": model.name, **settings, "parameters": parameters,
                "criteria": reported}
         out.update({k: v for k, v in (("notes", notes), ("files", files)) if v})
-        print(json.dumps(report.json_ready(out), indent=2, allow_nan=False))
+        print(report.dumps(out))
     else:
         print(_describe(args, road, settings, parameters, notes))
         print()

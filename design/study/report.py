@@ -16,7 +16,7 @@ import pandas as pd
 
 __all__ = ["fmt", "cell", "format_table", "md_table", "frame_table", "fill", "verdict_mark",
            "verdict_lines", "agreement_section",
-           "json_ready", "write_json", "write_timing", "write_results", "versions", "shown",
+           "json_ready", "dumps", "write_json", "write_timing", "write_results", "versions", "shown",
            "design_row", "result_row", "result_stats", "table", "CRITERIA", "UNITS", "MEANING"]
 
 CRITERIA = ("acc_rms", "acc_wk_rms", "dtl_rms", "sws_rms")
@@ -220,10 +220,15 @@ def json_ready(obj):
     return obj
 
 
+def dumps(record):
+    """``record`` as indented, strictly valid JSON text (:func:`json_ready` first)."""
+    return json.dumps(json_ready(record), indent=2, allow_nan=False)
+
+
 def write_json(path, record):
-    """Write ``record`` as indented, strictly valid JSON; return the path."""
+    """Write ``record`` as :func:`dumps` does, with a final newline; return the path."""
     path = Path(path)
-    path.write_text(json.dumps(json_ready(record), indent=2, allow_nan=False) + "\n")
+    path.write_text(dumps(record) + "\n")
     return path
 
 
