@@ -138,8 +138,8 @@ def build_parser():
 
 
 def _settings(args):
-    pick = QUICK if args.quick else DEFAULTS
-    s = {k: pick[k] if getattr(args, k) is None else getattr(args, k) for k in DEFAULTS}
+    pick = cli.flag_or(args, DEFAULTS, QUICK)
+    s = {k: pick(k) for k in DEFAULTS}
     if s["ipopt_classes"] == ["NONE"]:
         s["ipopt_classes"] = []
     s["classes"] = list(dict.fromkeys(s["classes"]))

@@ -193,10 +193,11 @@ def run(args, argv):
     t_all = time.perf_counter()
     # ---- setup ----
     quick = args.quick   # explicit flags win over the --quick defaults
-    pick = lambda name, full, small: (getattr(args, name) if getattr(args, name) is not None  # noqa: E731
-                                      else (small if quick else full))
-    args.points = pick("points", 30, 3 if args.evaluator == "time" else 5)
-    args.population, args.generations = pick("population", 40, 12), pick("generations", 100, 8)
+    pick = cli.flag_or(args, {"points": 30, "population": 40, "generations": 100},
+                       {"points": 3 if args.evaluator == "time" else 5, "population": 12,
+                        "generations": 8})
+    args.points, args.population, args.generations = map(pick, ("points", "population",
+                                                                "generations"))
     if quick and args.evaluator == "time":
         args.horizon, args.shooting = min(args.horizon, 0.5), 5
     problem, paper_designs = setup(args)

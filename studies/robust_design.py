@@ -143,8 +143,7 @@ def _row(series, method, road, n_seeds, r, **costs):
 def _settings(args):
     """The settings: each flag, or its ``--quick`` or default value; checked
     before any work."""
-    base = DEFAULTS | (QUICK if args.quick else {})
-    pick = lambda name: getattr(args, name) if getattr(args, name) is not None else base[name]
+    pick = cli.flag_or(args, DEFAULTS, QUICK)
     s = {k: pick(k) for k in ("horizon", "dt", "road_seeds", "validation_seeds")}
     s["es"] = {k: pick(k) for k in ("generations", "mu", "lam")} | {"seed": args.seed}
     cli.check_es(s["es"]["mu"], s["es"]["lam"])

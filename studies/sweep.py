@@ -140,12 +140,6 @@ def _run(args, argv):
     return 0
 
 
-def _setting(args, name, default):
-    """``args.<name>`` if given, else its --quick value, else ``default``."""
-    value = getattr(args, name)
-    return value if value is not None else (QUICK[name] if args.quick else default)
-
-
 def _setup(args):
     """Every setting of the run, checked before any work: the variables, the
     designs, the scenarios, the optima file and the output files."""
@@ -155,9 +149,9 @@ def _setup(args):
     if args.heat is not None and (set(s.heat) - set(s.variables) or s.heat[0] == s.heat[1]):
         raise cli.UsageError(f"--heat {' '.join(s.heat)}: give two different variables "
                               f"of --vars ({' '.join(s.variables)})")
-    s.horizon = _setting(args, "horizon", DEFAULT_HORIZON[args.road])
-    s.dt = _setting(args, "dt", 1e-3)
-    size = _setting(args, "grid", DEFAULT_GRID)
+    pick = cli.flag_or(args, {"horizon": DEFAULT_HORIZON[args.road], "dt": 1e-3,
+                              "grid": DEFAULT_GRID}, QUICK)
+    s.horizon, s.dt, size = pick("horizon"), pick("dt"), pick("grid")
     cli.check_count(args.lhs if args.lhs is not None else size ** len(s.variables),
                      cli.MAX_POINTS, f"designs of the {'--lhs' if args.lhs else '--grid'}",
                      "sweep fewer designs (or fewer --vars) per run")

@@ -136,3 +136,14 @@ def test_shooting_that_does_not_divide_the_samples_names_divisors(studies, capsy
                            ["--quick", "--shooting", "7", "--out", str(tmp_path)])
     assert "--shooting 7 must divide the" in line and "e.g." in line
     assert not (tmp_path / f"{name}.csv").exists()
+
+
+def test_flag_or_an_explicit_flag_wins_then_quick_then_the_default():
+    from argparse import Namespace
+
+    from design.study.cli import flag_or
+    defaults, quick = {"a": 1, "b": 2, "c": 3}, {"a": 10, "b": 20}
+    pick = flag_or(Namespace(quick=True, a=None, b=5, c=None), defaults, quick)
+    assert (pick("a"), pick("b"), pick("c")) == (10, 5, 3)
+    pick = flag_or(Namespace(quick=False, a=None, b=None, c=0), defaults, quick)
+    assert (pick("a"), pick("b"), pick("c")) == (1, 2, 0)  # 0 is given, not missing

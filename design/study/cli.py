@@ -38,7 +38,7 @@ from pathlib import Path
 __all__ = ["Parser", "HelpFormatter", "UsageError", "StudyError", "one_line", "positive_float",
            "nonnegative_float", "finite_float", "positive_int", "nonnegative_int", "int_at_least",
            "param_assignment", "add_random_road", "add_step_road", "add_es", "add_output",
-           "check_es", "samples", "check_step", "check_stationary", "check_shooting",
+           "flag_or", "check_es", "samples", "check_step", "check_stationary", "check_shooting",
            "check_count", "output_dir", "output_file", "check_writable", "progress",
            "apply_params", "entry", "run_main", "MAX_SAMPLES", "MAX_POINTS"]
 
@@ -202,6 +202,18 @@ def add_output(group, default="results/ of the project", quiet=True):
                             f"(default: {default})")
     if quiet:
         group.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
+
+
+def flag_or(args, defaults, quick=None):
+    """``pick(name)``: the flag ``args.<name>`` if given (not None), else its
+    ``--quick`` value (``quick[name]``, when ``args.quick`` and it has one),
+    else ``defaults[name]``; the one rule of every study's defaults."""
+    fallback = {**defaults, **(quick or {})} if getattr(args, "quick", False) else defaults
+
+    def pick(name):
+        value = getattr(args, name)
+        return value if value is not None else fallback[name]
+    return pick
 
 
 def check_es(mu, lam, sigma0=None):

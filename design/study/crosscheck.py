@@ -131,7 +131,7 @@ def optimiser_settings(args, base):
     """The ES and IPOPT settings, checked: each flag, or ``base[flag]`` (the
     paper's or the ``--quick`` default) where it is None; ``(settings, pick)``
     with ``pick(flag)`` that rule for the study's other flags."""
-    pick = lambda name: getattr(args, name) if getattr(args, name) is not None else base[name]
+    pick = cli.flag_or(args, base)
     s = {"generations": pick("generations"), "mu": pick("mu"), "lam": pick("lam"),
          "sigma0": args.sigma0, "seed": args.seed, "dt": args.dt,
          "shooting": pick("shooting"), "hessian": args.hessian}
