@@ -23,7 +23,7 @@ from _study import load_study
 
 from design.study import report
 
-from design.paper import PI_BOUNDS, TABLE5_BOUNDS
+from design.paper import PI_BOUNDS, PI_GAINS, TABLE5_BOUNDS
 from design.shooting import MultipleShooting
 from models import ActiveParameters, active_pi, passive
 from models.road import RandomRoad, StepRoad
@@ -120,8 +120,9 @@ def test_csv_rows_and_columns(quick):
             assert rows[v].nunique() == 1
             assert rows[v].iloc[0] == pytest.approx(inputs["twin"][kind][v], rel=1e-12)
     paper = frame.set_index("method")
-    assert (paper.loc["paper_random", "kp"], paper.loc["paper_random", "ki"]) == (0, 1904)
-    assert (paper.loc["paper_step", "kp"], paper.loc["paper_step", "ki"]) == (0, 800)
+    for kind in ("random", "step"):  # the paper's Table 8 gains, as design.paper holds them
+        assert (paper.loc[f"paper_{kind}", "kp"], paper.loc[f"paper_{kind}", "ki"]) == (
+            PI_GAINS[kind]["kp"], PI_GAINS[kind]["ki"])
     assert "paper initial" in table and "## Agreement" in table
     for kind in ("random", "step"):
         assert f"{kind}: es_{kind} vs ipopt_{kind}" in table
