@@ -1,6 +1,7 @@
 """Documentation checks: every public object is documented, the README is true.
 
-* every public function, class and method of ``models`` and ``design`` has a
+* every public function, class and method of ``models`` and ``design`` (with
+  ``design.study``) has a
   docstring (numpydoc), and every function with parameters documents them in a
   ``Parameters`` section unless its docstring is a one-liner of a trivial
   accessor;
@@ -28,11 +29,11 @@ ROOT = Path(__file__).resolve().parents[1]
 
 
 def public_objects():
-    for pkg in (models, design):
-        for info in pkgutil.iter_modules(pkg.__path__):
-            if info.name.startswith("_"):
+    for pkg in (models, design):  # and their subpackages (design.study)
+        for info in pkgutil.walk_packages(pkg.__path__, prefix=f"{pkg.__name__}."):
+            if any(part.startswith("_") for part in info.name.split(".")):
                 continue
-            mod = importlib.import_module(f"{pkg.__name__}.{info.name}")
+            mod = importlib.import_module(info.name)
             names = getattr(mod, "__all__", [n for n in vars(mod) if not n.startswith("_")])
             for name in names:
                 obj = getattr(mod, name)
