@@ -34,6 +34,19 @@ def accumulator_layout(outputs):
 
     ``q`` holds ``sum w y^2`` for every output, then ``sum w y``, then the
     lift-off count and ``sum w``; ``qmax`` holds ``max w |y|``.
+
+    Parameters
+    ----------
+    outputs : sequence of str
+        Output names of the model, in the order of ``y``.
+
+    Returns
+    -------
+    q_names : tuple of str
+        ``"<output>:sq"`` for every output, then ``"<output>:sum"``, then
+        ``"lift_off:count"`` and ``"window:count"`` (``2 ny + 2`` names).
+    qmax_names : tuple of str
+        ``"<output>:max"`` for every output.
     """
     q = [f"{o}:sq" for o in outputs] + [f"{o}:sum" for o in outputs]
     return tuple(q + ["lift_off:count", "window:count"]), tuple(f"{o}:max" for o in outputs)

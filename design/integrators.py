@@ -51,6 +51,14 @@ INTEGRATORS = tuple(FIXED_STEP) + ADAPTIVE
 def check_integrator(name, M):
     """Validate an integrator name and the number of steps per sample.
 
+    Parameters
+    ----------
+    name : str
+        One of :data:`INTEGRATORS` (``"euler"``, ``"rk4"``, ``"cvodes"``,
+        ``"idas"``).
+    M : int
+        Fixed steps per road sample (a Python ``int``, at least 1).
+
     Raises
     ------
     ValueError
@@ -129,6 +137,23 @@ def amplification(method, z):
     """Stability polynomial ``R(z)`` of a fixed-step scheme (``z = h lambda``).
 
     ``"euler"``: :math:`1 + z`; ``"rk4"``: :math:`1 + z + z^2/2 + z^3/6 + z^4/24`.
+
+    Parameters
+    ----------
+    method : {"euler", "rk4"}
+        A fixed-step scheme (:data:`FIXED_STEP`).
+    z : complex or array_like
+        Step size times an eigenvalue, ``h lambda`` (dimensionless).
+
+    Returns
+    -------
+    numpy.ndarray or numpy.complex128
+        ``R(z)``, complex, same shape as ``z`` (a scalar for a scalar ``z``).
+
+    Raises
+    ------
+    ValueError
+        ``method`` is not a fixed-step scheme.
     """
     z = np.asarray(z, complex)
     if method == "euler":

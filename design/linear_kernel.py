@@ -157,7 +157,21 @@ class LinearMap:
 
     def matrices(self, C):
         """``Phi`` ``(k, nx, nx)`` and ``Gamma`` ``(k, nx, nu)`` from coefficient
-        columns ``C`` ``(nc, k)``."""
+        columns ``C`` ``(nc, k)``.
+
+        Parameters
+        ----------
+        C : numpy.ndarray, shape (nc, k)
+            Per-design coefficients, one column per design (as from
+            :meth:`coefficients`).
+
+        Returns
+        -------
+        Phi : numpy.ndarray, shape (k, nx, nx)
+            One-sample state transition matrix of each design.
+        Gamma : numpy.ndarray, shape (k, nx, nu)
+            One-sample input matrix of each design.
+        """
         k = C.shape[1]
 
         def fill(entries, shape):
@@ -358,6 +372,30 @@ void batch(int groups, int n, const double *u, const double *w, const double *c,
         """One design: ``u`` ``(n, nu)``, ``w`` ``(n,)``, ``c`` ``(nc,)``.
 
         Returns ``(x_final, accumulators[, y (n, ny)])``.
+
+        Parameters
+        ----------
+        u : numpy.ndarray, shape (n, nu)
+            Inputs, one row per sample (held over the sample); float64 and
+            C-contiguous, as it is passed to the C code without a copy.
+        w : numpy.ndarray, shape (n,)
+            Window weight of each sample; float64 and contiguous, as ``u``.
+        c : array_like, shape (nc,)
+            Coefficients of this design (a column of
+            :meth:`LinearMap.coefficients`).
+        history : bool
+            Also return the outputs at every sample; the kernel must have
+            been built with ``history=True`` (otherwise ``y`` is not written).
+
+        Returns
+        -------
+        x_final : numpy.ndarray, shape (nx,)
+            State after the ``n`` samples, from ``x = 0``.
+        accumulators : numpy.ndarray, shape (na,)
+            The ``stats`` accumulators in their order, then the lift-off count
+            (``sum w`` over samples with ``dtl <= -load``) when ``lift`` is set.
+        y : numpy.ndarray, shape (n, ny)
+            Outputs at every sample (only when ``history``).
         """
         n = w.size
         x = np.zeros(self.lmap.nx)

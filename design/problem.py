@@ -68,7 +68,17 @@ STATUS_COLUMNS = ("objective", "max_violation", "failure")
 
 def is_status_column(name):
     """True for a column :meth:`Problem.evaluate` adds after the criteria
-    (:data:`STATUS_COLUMNS` and the ``violation[...]`` of each constraint)."""
+    (:data:`STATUS_COLUMNS` and the ``violation[...]`` of each constraint).
+
+    Parameters
+    ----------
+    name : str
+        A column name of an evaluation frame.
+
+    Returns
+    -------
+    bool
+    """
     return name in STATUS_COLUMNS or name.startswith("violation[")
 
 _FAILURES = (ValueError, RuntimeError, ArithmeticError)

@@ -417,6 +417,25 @@ class MultipleShooting:
         not used: the input is held over each sample), or a full ``(nu, n)``
         input matrix for models with more inputs than the road. A NaN or
         infinite entry is refused (ValueError naming the first such sample).
+
+        Parameters
+        ----------
+        road : array_like, shape (n,), (n + 1,), (nu, n) or (nu, n + 1)
+            Road elevation profile, m, on the evaluator's grid (sample ``k`` at
+            ``t = k dt``), or the full input matrix in the order of
+            ``model.inputs`` (the road first); real numbers only.
+
+        Returns
+        -------
+        numpy.ndarray, shape (nu, n)
+            Input matrix: for a profile, the road in row 0 and the other
+            inputs held at 0.
+
+        Raises
+        ------
+        ValueError
+            Values that are not real numbers, a non-finite entry, or a wrong
+            number of samples or inputs.
         """
         kind = np.asarray(road).dtype.kind
         if kind not in "iuf":

@@ -244,6 +244,12 @@ class Stationary:
 
         See :meth:`_checked` for the rules.
 
+        Parameters
+        ----------
+        P : array_like, shape (k, n_p) or (n_p,)
+            Parameter vectors, one per row (a single vector is one design);
+            used as given, not checked by the parameter dataclass's rules.
+
         Returns
         -------
         max_real : numpy.ndarray, shape (k,)
@@ -396,6 +402,20 @@ class Stationary:
 
     def criteria(self, p):
         """Criteria dict ``<output>_rms`` (and ``sws_rms``) for numeric ``p``.
+
+        Parameters
+        ----------
+        p : array_like, shape (n_p,)
+            One parameter vector in the order of ``model.parameters``
+            (validated by ``model.check_p``).
+
+        Returns
+        -------
+        dict of str to float
+            ``<output>_rms`` for every output of the evaluator, in the
+            output's SI unit (``inf`` for an output that is not stationary,
+            NaN for one not linear in the states, as ``function``), and
+            ``sws_rms`` (= ``travel_rms``), m.
 
         Raises
         ------

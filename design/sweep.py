@@ -694,6 +694,17 @@ def read_sweep_csv(path):
 
     (pandas before 3.0 needs ``float_precision="round_trip"`` for that; 3.0
     parses exactly by default and deprecates the option.)
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        A CSV file written by :func:`sweep` (its ``out``).
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per record; the ``road``, ``road_class`` and ``sweep_spec``
+        columns are read as strings.
     """
     return _read_exact(path, dtype={"road": str, "road_class": str, SPEC_COLUMN: str})
 

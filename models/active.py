@@ -61,6 +61,14 @@ def _build(name, x, xo, p, strut, x3dot, fa, acc, extra_xdot, inputs, states, pa
 def active(defaults=None):
     """Open-loop active twin-accumulator model, actuator force as an input.
 
+    Parameters
+    ----------
+    defaults : ActiveParameters, optional
+        Default parameter values (``ActiveParameters()``, Table 3, when
+        omitted); only the strut fields ``ms, mu, kt, c1, k1, c2, k2`` are
+        parameters of this model (no controller: ``kp``, ``ki`` and ``fmax``
+        are not used).
+
     Returns
     -------
     Model

@@ -36,7 +36,23 @@ def quarter_car_outputs(xs, xu, xo, acc, wheel_acc, kt):
 
 def quarter_car_load(p, parameters):
     """``p -> (ms + mu) g``: the static tire load of a quarter car whose
-    parameter vector ``p`` (labels ``parameters``) holds ``ms`` and ``mu``."""
+    parameter vector ``p`` (labels ``parameters``) holds ``ms`` and ``mu``.
+
+    Parameters
+    ----------
+    p : casadi.SX
+        The model's parameter symbol. Not used: the Function has a symbol of
+        its own, of length ``len(parameters)``.
+    parameters : sequence of str
+        Labels of the entries of ``p``; must include ``"ms"`` and ``"mu"``
+        (masses, kg).
+
+    Returns
+    -------
+    casadi.Function
+        ``static_load: p -> load``, the static tire load in N (with
+        :data:`models.parameters.GRAVITY`), for :attr:`Model.load`.
+    """
     from .parameters import GRAVITY
     ps = ca.SX.sym("p", len(parameters))
     load = (ps[parameters.index("ms")] + ps[parameters.index("mu")]) * GRAVITY
@@ -217,6 +233,16 @@ class Model:
     def static_load(self, p):
         """Static tire load (N) at parameters ``p`` (numeric or symbolic).
 
+        Parameters
+        ----------
+        p : array_like or casadi.SX or casadi.MX, shape (n_p,)
+            Parameter vector in the order of :attr:`parameters`.
+
+        Returns
+        -------
+        float or casadi.SX or casadi.MX
+            The load, N: a float for a numeric ``p``, a symbol otherwise.
+
         Raises
         ------
         ValueError
@@ -256,6 +282,17 @@ class Model:
 
         Works numerically (``p`` an array) or symbolically (``p`` a CasADi
         symbol), so the stationary evaluator stays differentiable.
+
+        Parameters
+        ----------
+        p : array_like or casadi.SX or casadi.MX, shape (n_p,)
+            Parameter vector in the order of :attr:`parameters`.
+
+        Returns
+        -------
+        A, B, C, D : numpy.ndarray, or casadi.SX / casadi.MX for a symbolic ``p``
+            Jacobians of ``xdot`` and ``y`` with respect to ``x`` and ``u``:
+            shapes ``(nx, nx)``, ``(nx, nu)``, ``(ny, nx)``, ``(ny, nu)``.
         """
         x = ca.SX.sym("x", self.nx)
         u = ca.SX.sym("u", self.nu)

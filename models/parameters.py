@@ -86,6 +86,23 @@ def admitted(values, lower, strict, finite):
 
     ``values`` ``(..., n)`` against ``lower``, ``strict``, ``finite`` ``(n,)``
     (one rule per column) or scalars: True where the value is admitted.
+
+    Parameters
+    ----------
+    values : array_like of float, shape (..., n)
+        Values to test (converted to float).
+    lower : float or array_like of float, shape (n,)
+        Lower bound of each column (:attr:`Rule.lower`).
+    strict : bool or array_like of bool, shape (n,)
+        The bound itself is excluded (:attr:`Rule.strict`).
+    finite : bool or array_like of bool, shape (n,)
+        ``+inf`` is refused (:attr:`Rule.finite`).
+
+    Returns
+    -------
+    numpy.ndarray of bool
+        True where the value is admitted (NaN never is), in the broadcast
+        shape of ``values`` and the rule fields.
     """
     v = np.asarray(values, float)
     with np.errstate(invalid="ignore"):
@@ -120,6 +137,17 @@ class ParameterSet:
 
     def replace(self, **changes):
         """A copy with some fields changed (validated again, by the same rules).
+
+        Parameters
+        ----------
+        **changes
+            New field values by name, in the field's unit; real numbers are
+            stored as ``float``.
+
+        Returns
+        -------
+        ParameterSet
+            A new instance of the same class; ``self`` is unchanged.
 
         Raises
         ------

@@ -53,6 +53,11 @@ OBJECTS = sorted(dict(public_objects()).items())
 def test_public_objects_have_docstrings(name, obj):
     doc = inspect.getdoc(obj)
     assert doc and doc.strip(), f"{name} has no docstring"
+    if inspect.isfunction(obj):
+        params = [p for p in inspect.signature(obj).parameters if p not in ("self", "cls")]
+        if params and len(doc.strip().splitlines()) > 1:  # more than a one-line accessor
+            assert re.search(r"^Parameters\n-{10}", doc, re.M), \
+                f"{name} documents no Parameters section ({', '.join(params)})"
 
 
 def test_readme_studies_exist_and_answer_help():

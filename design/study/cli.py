@@ -138,10 +138,28 @@ def int_at_least(low):
 
 
 def param_assignment(text):
-    """``NAME=VALUE`` as ``(name, value)``; the value a finite number.
+    """``NAME=VALUE`` as ``(name, value)``; the value a number.
 
-    Whether the name exists is checked later by :func:`apply_params`, which
-    knows the model.
+    Whether the name exists, and whether the value is allowed (``nan`` never,
+    ``inf`` only where the parameter admits it, such as ``fmax``), is checked
+    later by :func:`apply_params`, which knows the model and its parameter rules.
+
+    Parameters
+    ----------
+    text : str
+        The option's value as typed, e.g. ``c1=1500``.
+
+    Returns
+    -------
+    name : str
+        The text before the first ``=``, stripped of surrounding whitespace.
+    value : float
+        The text after it, parsed as a number.
+
+    Raises
+    ------
+    argparse.ArgumentTypeError
+        No ``=``, an empty name, or a value that is not a number.
     """
     name, sep, value = text.partition("=")
     name = name.strip()
@@ -181,6 +199,21 @@ def add_es(group, mu=4, lam=24, sigma0=0.2, seed=True, quick=None):
     With ``quick`` (the ``--quick`` values, ``{"mu": ..., "lam": ...}``)
     ``--mu`` and ``--lam`` default to None (the study resolves them) and
     their help names both defaults.
+
+    Parameters
+    ----------
+    group : argparse argument group or argparse.ArgumentParser
+        Receives the flags.
+    mu, lam : int
+        Defaults of ``--mu`` (parents) and ``--lam`` (offspring per
+        generation); with ``quick`` only named in the help.
+    sigma0 : float or None
+        Default of ``--sigma0``, the initial step size as a fraction of each
+        bound range; None adds no ``--sigma0``.
+    seed : bool
+        Also add ``--seed`` (an integer >= 0, default 1).
+    quick : mapping, optional
+        ``{"mu": int, "lam": int}``, the ``--quick`` values.
     """
     for name, value, text in (("mu", mu, "ES parents"),
                               ("lam", lam, "ES offspring per generation (> --mu)")):
@@ -196,7 +229,18 @@ def add_es(group, mu=4, lam=24, sigma0=0.2, seed=True, quick=None):
 
 def add_output(group, default="results/ of the project", quiet=True):
     """Add ``--out DIR`` (always a folder; fixed file names inside) and, unless
-    ``quiet`` is False (a study without progress lines), ``--quiet``."""
+    ``quiet`` is False (a study without progress lines), ``--quiet``.
+
+    Parameters
+    ----------
+    group : argparse argument group or argparse.ArgumentParser
+        Receives the flags.
+    default : str
+        How the help of ``--out`` names the default folder (text only: the
+        flag's value stays None, :func:`output_dir` supplies the folder).
+    quiet : bool
+        Also add ``--quiet``.
+    """
     group.add_argument("--out", metavar="DIR", default=None,
                        help=f"folder of the output files, created if missing "
                             f"(default: {default})")
@@ -207,7 +251,25 @@ def add_output(group, default="results/ of the project", quiet=True):
 def flag_or(args, defaults, quick=None):
     """``pick(name)``: the flag ``args.<name>`` if given (not None), else its
     ``--quick`` value (``quick[name]``, when ``args.quick`` and it has one),
-    else ``defaults[name]``; the one rule of every study's defaults."""
+    else ``defaults[name]``; the one rule of every study's defaults.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed command line; ``args.quick`` (absent: False) selects the
+        ``quick`` values.
+    defaults : mapping
+        ``{name: value}``, the study's default of each flag that ``pick`` is
+        asked for.
+    quick : mapping, optional
+        ``{name: value}``, the ``--quick`` defaults (may omit names).
+
+    Returns
+    -------
+    callable
+        ``pick(name) -> value``; KeyError for a name without a default when
+        the flag is None.
+    """
     fallback = {**defaults, **(quick or {})} if getattr(args, "quick", False) else defaults
 
     def pick(name):
@@ -228,6 +290,21 @@ def check_es(mu, lam, sigma0=None):
 
 def samples(horizon, dt, flag="--horizon"):
     """Samples ``n`` of the road grid ``horizon / dt``, checked before allocating.
+
+    Parameters
+    ----------
+    horizon : float
+        Simulated time, s.
+    dt : float
+        Sample time, s.
+    flag : str
+        The flag of the horizon, named in the messages.
+
+    Returns
+    -------
+    int
+        The number of samples ``n`` (the grid has ``n + 1`` times, 0 to
+        ``horizon``).
 
     Raises
     ------
@@ -253,6 +330,22 @@ def check_step(height, step_time, horizon, dt, normalised=True):
     The horizon must extend at least one sample beyond the step (else the
     response is never seen), and a cost normalised by the passive car needs a
     nonzero height (else the reference criteria are 0).
+
+    Parameters
+    ----------
+    height : float
+        Step height, m.
+    step_time, horizon, dt : float
+        Time of the step, simulated time and sample time, s.
+    normalised : bool
+        The study's cost is normalised by the passive car (a zero height is
+        then refused).
+
+    Raises
+    ------
+    UsageError
+        A zero height (when ``normalised``) or a horizon that ends before
+        ``step_time + dt``.
     """
     if normalised and height == 0:
         raise UsageError("--height 0: a zero step excites nothing and the passive reference "
@@ -292,6 +385,20 @@ def output_dir(path, default, flag="--out"):
     A probe file is created and removed, so that an unwritable folder, a file
     in its place or a name the file system refuses is reported before any
     work, as a :class:`UsageError`.
+
+    Parameters
+    ----------
+    path : str or path-like or None
+        The value of ``--out``; None when the flag was not given.
+    default : str or path-like
+        The folder used when ``path`` is None.
+    flag : str
+        The flag named in the messages.
+
+    Returns
+    -------
+    pathlib.Path
+        The folder, existing and writable (with its parents created).
     """
     import tempfile
     folder = Path(path if path is not None else default)
@@ -311,7 +418,25 @@ def output_dir(path, default, flag="--out"):
 def output_file(text, flag, suffix, why=""):
     """The file ``text`` that ``flag`` names, checked now: its name ends in
     ``suffix`` (``why`` says why, after it), its folder exists and it can be
-    written (:func:`check_writable`); UsageError otherwise."""
+    written (:func:`check_writable`); UsageError otherwise.
+
+    Parameters
+    ----------
+    text : str
+        The flag's value, a file path.
+    flag : str
+        The flag, named in the messages (e.g. ``--plot``).
+    suffix : str
+        The required extension, lower case with its dot (e.g. ``.png``); the
+        file name's extension is compared case-insensitively.
+    why : str
+        Appended to the message of a wrong extension (start it with a space).
+
+    Returns
+    -------
+    pathlib.Path
+        The file (not created: a probe of a new file is removed again).
+    """
     path = Path(text)
     if path.suffix.lower() != suffix:
         raise UsageError(f"{flag} {text}: the file name must end in {suffix}{why}")
@@ -406,6 +531,22 @@ def run_main(parser, body, argv=None):
     ``TypeError`` raised by the library, an ``OSError`` (a file that cannot be
     written) or a ``MemoryError``; 1 for a :class:`StudyError`; each printed
     as one line on stderr. ``--help`` returns 0.
+
+    Parameters
+    ----------
+    parser : argparse.ArgumentParser
+        Usually a :class:`Parser` (one-line usage errors).
+    body : callable
+        ``body(args) -> int or None``, the study on the parsed arguments
+        (None counts as 0).
+    argv : list of str, optional
+        The command line without the program name; None parses
+        ``sys.argv[1:]``.
+
+    Returns
+    -------
+    int
+        The exit code.
     """
     with warnings.catch_warnings():  # a notice of casadi's numpy interop, not ours
         warnings.filterwarnings("ignore", message=r"\s*casadi: a numpy function was "

@@ -130,7 +130,31 @@ def add_arguments(p):
 def optimiser_settings(args, base):
     """The ES and IPOPT settings, checked: each flag, or ``base[flag]`` (the
     paper's or the ``--quick`` default) where it is None; ``(settings, pick)``
-    with ``pick(flag)`` that rule for the study's other flags."""
+    with ``pick(flag)`` that rule for the study's other flags.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed flags of :func:`add_arguments` (``generations``, ``mu``,
+        ``lam``, ``sigma0``, ``seed``, ``dt``, ``shooting``, ``hessian``).
+    base : mapping
+        ``{flag: default}``, at least ``generations``, ``mu``, ``lam`` and
+        ``shooting``, with the ``--quick`` values already merged in.
+
+    Returns
+    -------
+    settings : dict
+        ``generations``, ``mu``, ``lam``, ``sigma0``, ``seed``, ``dt`` (s),
+        ``shooting`` (intervals) and ``hessian``.
+    pick : callable
+        ``pick(flag)``: ``args.<flag>``, or ``base[flag]`` where it is None
+        (:func:`cli.flag_or`).
+
+    Raises
+    ------
+    cli.UsageError
+        ``mu >= lam`` or ``sigma0 > 0.5`` (:func:`cli.check_es`).
+    """
     pick = cli.flag_or(args, base)
     s = {"generations": pick("generations"), "mu": pick("mu"), "lam": pick("lam"),
          "sigma0": args.sigma0, "seed": args.seed, "dt": args.dt,
@@ -143,13 +167,25 @@ def resolve(args, kind, results):
     """Settings of the run: the flags, with the paper's or ``--quick`` defaults;
     the output folder ``--out``, else ``results``.
 
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed flags of :func:`add_arguments` and of the road (for the
+        step road ``height``, m, and ``step_time``, s).
+    kind : {"random", "step"}
+        The road; chooses the default horizon and the step checks.
+    results : str or pathlib.Path
+        The study's default output folder.
+
     Returns
     -------
     dict
         ``generations``, ``budgets`` (the ES runs, ascending, the last one
-        ``generations``), ``mu``, ``lam``, ``sigma0``, ``seed``, ``horizon``,
-        ``dt``, ``n`` (samples), ``shooting``, ``weights`` (Weights),
-        ``fixed`` ({name: value}), ``out`` (Path).
+        ``generations``), ``mu``, ``lam``, ``sigma0``, ``seed``, ``horizon``
+        (s), ``dt`` (s), ``n`` (samples), ``shooting``, ``hessian``,
+        ``ipopt`` (bool), ``weights`` (Weights), ``bounds`` ({name: (lo,
+        hi)}), ``objective``, ``constraints`` (tuple), ``fixed`` ({name:
+        value}), ``out`` (Path).
 
     Raises
     ------
@@ -230,6 +266,29 @@ def entry(kind, description, road, add_road, setup, results):
     The parser has the argument group ``road`` of the road's flags
     (``add_road(group)``), then the shared ones (:func:`add_arguments`);
     ``main(argv=None) -> exit code`` runs :func:`run`.
+
+    Parameters
+    ----------
+    kind : {"random", "step"}
+        The road; the program is ``optimize_<kind>.py``.
+    description : str
+        The parser's description (``--help``).
+    road : str
+        Title of the argument group of the road's flags.
+    add_road : callable
+        ``add_road(group)`` adds the road's flags to that group.
+    setup : callable
+        ``setup(args, settings) -> (scenario, scenario_text, info, title)``,
+        as in :func:`run`.
+    results : str or pathlib.Path
+        The default output folder.
+
+    Returns
+    -------
+    main : callable
+        ``main(argv=None) -> int``, the exit code.
+    build_parser : callable
+        ``build_parser() -> cli.Parser``.
     """
     def build_parser():
         """The command-line parser."""
@@ -250,6 +309,24 @@ def run(kind, args, argv, setup, results):
     IPOPT from Table 3 and from the ES optimum (and on the stationary cost
     for the random road); the verdicts, the files ``optimize_<kind>*`` in
     ``settings["out"]`` and the text report on stdout.
+
+    Parameters
+    ----------
+    kind : {"random", "step"}
+        The road.
+    args : argparse.Namespace
+        The parsed command line.
+    argv : list of str
+        The command line, recorded in the inputs JSON.
+    setup : callable
+        ``setup(args, settings) -> (scenario, scenario_text, info, title)``.
+    results : str or pathlib.Path
+        The default output folder (without ``--out``).
+
+    Returns
+    -------
+    int
+        The exit code, 0.
     """
     t_start = time.perf_counter()
     settings = resolve(args, kind, results)
@@ -340,7 +417,29 @@ class Study:
 
     def es(self, method, generations, x0=None, start="Table 3", what="es"):
         """One ES run of ``generations`` from ``x0`` (default the problem's);
-        ``(result, row)``."""
+        ``(result, row)``.
+
+        Parameters
+        ----------
+        method : str
+            The row's ``method``.
+        generations : int
+            Generations of the run.
+        x0 : array_like, optional
+            Start, in the problem's variables (physical units); default
+            ``problem.x0``.
+        start : str
+            What the start is, for the progress line.
+        what : str
+            Name of the run in the progress lines.
+
+        Returns
+        -------
+        result : design.optimize.OptimizeResult
+            The ES result (with its ``history``).
+        row : dict
+            Its results row (:meth:`row`, with :func:`report.result_stats`).
+        """
         s = self.s
         self.log(f"{self.label}{what}: ({s['mu']}, {s['lam']})-ES, {generations} generations, "
                  f"seed {s['seed']}, sigma0 {s['sigma0']:g}, from {start}")
@@ -357,6 +456,24 @@ class Study:
         evaluated on the study's problem; the row has the multiplier of every
         constraint (the fall of the objective per unit relaxation of its limit)
         and, for a stationary run, its own objective in :attr:`stationary_column`.
+
+        Parameters
+        ----------
+        x0 : array_like
+            Start, in the problem's variables (physical units).
+        method : str
+            The row's ``method``.
+        stationary : design.problem.StationaryProblem, optional
+            Optimise this problem (same variables) instead of the study's.
+        **options
+            Further IPOPT options of :func:`design.optimize.minimize`
+            (``max_iter``, ``tol``, ``verbose``); the Hessian is
+            ``settings["hessian"]``.
+
+        Returns
+        -------
+        dict or None
+            The row; None if IPOPT raised a RuntimeError (logged).
         """
         problem = self.problem if stationary is None else stationary
         what = ("the stationary cost" if stationary else
@@ -424,7 +541,25 @@ class TwinStudy(Study):
     def row(self, x, method, problem=None, **extra):
         """Row with all four variables (the fixed ones added to a row of the free
         problem), the objective and the largest constraint violation (on the
-        study's problem) and the stationary cost."""
+        study's problem) and the stationary cost.
+
+        Parameters
+        ----------
+        x : array_like
+            Design in the variables of ``problem`` (physical units).
+        method : str
+            The row's ``method``.
+        problem : design.problem.Problem, optional
+            The problem ``x`` belongs to; default the study's (free variables).
+        **extra
+            Further columns.
+
+        Returns
+        -------
+        dict
+            The row; ``multiplier[<constraint>]`` is nan unless ``extra`` has it,
+            ``cost_stationary`` is there when the study has a stationary problem.
+        """
         row = super().row(x, method, problem, **extra)
         for v, value in self.fixed.items():  # a full design keeps its own value
             row.setdefault(v, value)
@@ -480,7 +615,28 @@ different cost (the stationary expectation vs the simulated realisations)."""
 def verdicts(problem, by, pairs, rtol=1e-3, xtol=0.01, **fields):
     """Agreement (design.optimize.agreement on ``problem``) of every pair
     ``(a, b, kind)`` of methods in ``by`` (rows by method), ``kind`` ``check``
-    (must agree) or ``info``; each verdict has ``fields``, then ``a``, ``b``, ``kind``."""
+    (must agree) or ``info``; each verdict has ``fields``, then ``a``, ``b``, ``kind``.
+
+    Parameters
+    ----------
+    problem : design.problem.Problem
+        Gives the variables and their bound ranges.
+    by : mapping
+        ``{method: row}``; a pair with a method missing from it is skipped.
+    pairs : iterable of (str, str, str)
+        ``(a, b, kind)``, e.g. :data:`PAIRS`.
+    rtol : float
+        Relative cost tolerance.
+    xtol : float
+        Design tolerance, a fraction of each bound range.
+    **fields
+        Added to every verdict (e.g. ``road="step"``).
+
+    Returns
+    -------
+    list of dict
+        One verdict per available pair, in the order of ``pairs``.
+    """
     out = []
     for a, b, kind in pairs:
         if a in by and b in by:
@@ -492,6 +648,17 @@ def verdicts(problem, by, pairs, rtol=1e-3, xtol=0.01, **fields):
 
 def compare(study, rows, rtol=1e-3, xtol=0.01):
     """Agreement of the optima (:func:`verdicts` on :data:`PAIRS`), with explanations.
+
+    Parameters
+    ----------
+    study : TwinStudy
+        Its ``problem`` (free variables) judges the pairs, ``full`` is diagnosed.
+    rows : list of dict
+        The results rows, one per ``method``.
+    rtol : float
+        Relative cost tolerance.
+    xtol : float
+        Design tolerance, a fraction of each bound range.
 
     Returns
     -------
@@ -614,7 +781,35 @@ def plot_convergence(history, rows, path, title, reproducible=None):
 def write_outputs(prefix, out, rows, history, verdicts, md, title, reproducible=None, wall=None):
     """Write the results CSV, the Markdown table, the timing JSON
     (:func:`report.write_results`), the ES history, the agreement CSV and
-    the convergence plot with its data; return the paths."""
+    the convergence plot with its data; return the paths.
+
+    Parameters
+    ----------
+    prefix : str
+        Stem of every file name (``optimize_<kind>``).
+    out : pathlib.Path
+        The output folder.
+    rows : list of dict
+        The results rows.
+    history : pandas.DataFrame
+        The ES histories, with their ``run`` (generation budget) column.
+    verdicts : list of dict
+        From :func:`compare`.
+    md : str
+        The Markdown report.
+    title : str
+        Title of the convergence plot.
+    reproducible : mapping, optional
+        ``{budget: bool}`` of :func:`es_reproducibility`, for the plot legend.
+    wall : float, optional
+        Wall time of the study, s (timing JSON).
+
+    Returns
+    -------
+    dict
+        ``{name: pathlib.Path}``: ``results``, ``table``, ``timing``,
+        ``history``, ``agreement``, ``plot``, ``plot_data``.
+    """
     paths = report.write_results(out, prefix, rows, COLUMNS + EXTRA, md, wall)
     paths.update(history=out / f"{prefix}_es_history.csv",
                  agreement=out / f"{prefix}_agreement.csv",
@@ -636,7 +831,25 @@ def write_outputs(prefix, out, rows, history, verdicts, md, title, reproducible=
 
 def print_report(rows, columns, verdicts, lines, paths, wall, file=None):
     """The text report on ``file`` (stdout): the rows (method, ``columns``,
-    nfev, seconds), the verdicts, ``lines``, the files written."""
+    nfev, seconds), the verdicts, ``lines``, the files written.
+
+    Parameters
+    ----------
+    rows : list of dict
+        The results rows (with ``method``, ``nfev`` and ``seconds``).
+    columns : sequence of str
+        The columns shown between ``method`` and ``nfev``.
+    verdicts : list of dict
+        The agreement verdicts (:func:`report.verdict_lines`).
+    lines : iterable of str
+        Further lines, after the verdicts.
+    paths : mapping
+        ``{name: path}`` of the files written.
+    wall : float
+        Wall time of the study, s.
+    file : file-like, optional
+        Where to print; default ``sys.stdout``.
+    """
     file = file or sys.stdout
     show = [(r["method"], *(_fmt(r.get(c)) for c in columns), r["nfev"], f"{r['seconds']:.1f}")
             for r in rows]

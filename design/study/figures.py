@@ -102,6 +102,17 @@ def plot_extra(ax, x, y, kind, **kw):
     :data:`EXTRA` style (colour, line style, label; ``kw`` overrides them and
     adds the rest, e.g. ``lw``).
 
+    Parameters
+    ----------
+    ax : matplotlib Axes
+    x, y : array_like
+        Abscissa and ordinate of the curve.
+    kind : str
+        A key of :data:`EXTRA`: ``"skyhook"``, ``"paper"``, ``"road"``,
+        ``"iso"`` or ``"reference"``.
+    **kw
+        Keyword arguments of ``ax.plot``.
+
     Returns
     -------
     list of matplotlib.lines.Line2D
@@ -162,6 +173,14 @@ def legend_above(fig, handles, ncol=4):
     """One legend for the whole figure, under the title, outside the axes.
 
     :func:`save` then keeps the axes below it.
+
+    Parameters
+    ----------
+    fig : matplotlib Figure
+    handles : list of matplotlib artists
+        The legend entries, e.g. :func:`system_handles`.
+    ncol : int
+        Number of legend columns.
     """
     height = fig.get_figheight()
     offset = 0.35 if fig._suptitle is not None else 0.0
@@ -172,6 +191,22 @@ def legend_above(fig, handles, ncol=4):
 
 def save(fig, png, data=None, dpi=110, float_format=CSV_FLOAT_FORMAT):
     """Write ``fig`` as ``png`` and ``data`` (a DataFrame) as CSV beside it.
+
+    The figure is closed afterwards.
+
+    Parameters
+    ----------
+    fig : matplotlib Figure
+    png : str or path-like
+        The PNG file; the CSV gets the same stem with ``.csv``.
+    data : pandas.DataFrame, optional
+        The data plotted (SI units), written without its index; None writes
+        no CSV.
+    dpi : int
+        Resolution of the PNG, dots per inch.
+    float_format : str
+        Format of the CSV's floats (:data:`CSV_FLOAT_FORMAT`, or
+        :data:`HISTORY_FLOAT_FORMAT` for long time histories).
 
     Returns
     -------

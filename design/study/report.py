@@ -48,6 +48,25 @@ def design_row(problem, x, method, criteria=CRITERIA, **extra):
 
     Columns: ``method``, the variables, ``cost``, the ``criteria`` the
     problem evaluates (:data:`CRITERIA` by default), then ``extra``.
+
+    Parameters
+    ----------
+    problem : design.problem.Problem
+        Evaluates the design.
+    x : array_like
+        The design, in ``problem.variables`` order (physical units).
+    method : str
+        The ``method`` column.
+    criteria : sequence of str
+        The criteria columns wanted; those the problem does not evaluate are
+        left out.
+    **extra
+        Further columns (they win over the computed ones).
+
+    Returns
+    -------
+    dict
+        The row, numbers as Python floats.
     """
     x = np.asarray(x, float)
     frame = problem.evaluate(x[None, :])
@@ -59,7 +78,23 @@ def design_row(problem, x, method, criteria=CRITERIA, **extra):
 
 def result_row(problem, result, method=None, **extra):
     """The flat row of a results CSV for a :class:`design.optimize.OptimizeResult`:
-    the design and its criteria, then :func:`result_stats`, then ``extra``."""
+    the design and its criteria, then :func:`result_stats`, then ``extra``.
+
+    Parameters
+    ----------
+    problem : design.problem.Problem
+        Evaluates ``result.x`` (:func:`design_row`).
+    result : design.optimize.OptimizeResult
+    method : str, optional
+        The ``method`` column; default ``result.method``.
+    **extra
+        Further columns.
+
+    Returns
+    -------
+    dict
+        The row.
+    """
     return design_row(problem, result.x, method or result.method, **result_stats(result),
                       **extra)
 
@@ -67,7 +102,19 @@ def result_row(problem, result, method=None, **extra):
 def result_stats(result):
     """The optimiser's own columns of a row: ``nfev``, ``nit``, ``seconds``,
     ``success``, ``message``, the active bounds as ``"name:side;..."`` and
-    (ES) ``n_failed`` or (IPOPT) ``max_gap``."""
+    (ES) ``n_failed`` or (IPOPT) ``max_gap``.
+
+    Parameters
+    ----------
+    result : design.optimize.OptimizeResult
+        Of the ES or of IPOPT.
+
+    Returns
+    -------
+    dict
+        The columns; ``seconds`` is the wall time of the run, s, and the
+        active bounds are in ``active_bounds``.
+    """
     s = result.solver
     out = dict(nfev=int(s.nfev), nit=int(s.nit), seconds=float(result.seconds),
                success=bool(s.success), message=s.message)
@@ -81,7 +128,19 @@ def result_stats(result):
 
 def table(rows, columns):
     """Rows as a DataFrame, ``columns`` first (those present), then the rest;
-    without ``seconds`` (timings go to the timing JSON)."""
+    without ``seconds`` (timings go to the timing JSON).
+
+    Parameters
+    ----------
+    rows : list of dict
+        The results rows.
+    columns : sequence of str
+        The leading columns, in order; names missing from the rows are skipped.
+
+    Returns
+    -------
+    pandas.DataFrame
+    """
     frame = pd.DataFrame(rows).drop(columns="seconds", errors="ignore")
     cols = [c for c in columns if c in frame]
     return frame[cols + [c for c in frame if c not in cols]]
@@ -108,6 +167,20 @@ def format_table(rows, headers, align=None):
 
     ``align`` has one letter per column, ``"l"`` or ``"r"`` (default: the
     first column left-aligned, the others right-aligned).
+
+    Parameters
+    ----------
+    rows : iterable of sequences
+        The cells of each row (made strings with ``str``).
+    headers : sequence
+        The column headers.
+    align : str, optional
+        One letter per column, ``"l"`` or ``"r"`` (any other letter right-aligns).
+
+    Returns
+    -------
+    str
+        The table, lines joined by newlines, trailing spaces stripped.
     """
     rows = [list(map(str, r)) for r in rows]
     align = align or "l" + "r" * (len(headers) - 1)
@@ -124,7 +197,23 @@ def format_table(rows, headers, align=None):
 
 def md_table(headers, rows, align=None):
     """A Markdown table (cells as strings); ``align`` like :func:`format_table`,
-    default ``---`` for every column."""
+    default ``---`` for every column.
+
+    Parameters
+    ----------
+    headers : sequence of str
+        The column headers.
+    rows : iterable of sequences
+        The cells of each row (made strings with ``str``).
+    align : str or sequence of str, optional
+        One letter per column: ``"r"`` gives ``---:`` (right-aligned), any
+        other ``---``.
+
+    Returns
+    -------
+    str
+        The table, lines joined by newlines.
+    """
     rule = ("---" if a is None else ("---:" if a == "r" else "---")
             for a in (align or [None] * len(headers)))
     lines = ["| " + " | ".join(headers) + " |", "|" + "|".join(rule) + "|"]
@@ -184,6 +273,19 @@ def verdict_lines(verdicts, markdown=False):
     """One line per verdict, ``[road: ]a vs b: MARK: verdict``, and its explanation.
 
     ``markdown``: as bullets with the head in bold, the explanation a sub-bullet.
+
+    Parameters
+    ----------
+    verdicts : iterable of dict
+        With ``a``, ``b``, ``agree`` and ``verdict`` (design.optimize.agreement),
+        optionally ``kind`` (:func:`verdict_mark`), ``road`` and ``explanation``.
+    markdown : bool
+        Markdown bullets instead of plain lines.
+
+    Returns
+    -------
+    list of str
+        The lines, without newlines.
     """
     lines = []
     for v in verdicts:
@@ -198,7 +300,23 @@ def verdict_lines(verdicts, markdown=False):
 def agreement_section(verdicts, variables, not_checked):
     """The Markdown section of the agreement ``verdicts`` (:func:`verdict_lines`):
     cost within 1e-3 relative, ``variables`` within 1 % of each bound range;
-    ``- not checked: <not_checked>`` without verdicts."""
+    ``- not checked: <not_checked>`` without verdicts.
+
+    Parameters
+    ----------
+    verdicts : list of dict
+        As for :func:`verdict_lines`; empty when nothing was compared.
+    variables : str
+        What the compared variables are called in the heading (e.g.
+        ``"design"``, ``"gains"``).
+    not_checked : str
+        Why there are no verdicts (e.g. ``"IPOPT was not run"``).
+
+    Returns
+    -------
+    list of str
+        The lines of the section (heading, blank line, bullets).
+    """
     return ([f"## Agreement (cost within 1e-3 relative, {variables} within 1 % of each bound "
              "range)", ""] + [f"- not checked: {not_checked}"] * (not verdicts)
             + verdict_lines(verdicts, markdown=True))
@@ -206,7 +324,19 @@ def agreement_section(verdicts, variables, not_checked):
 
 def json_ready(obj):
     """``obj`` with numpy scalars/arrays as Python values and non-finite floats
-    as ``None``, so ``json.dumps(..., allow_nan=False)`` gives valid JSON."""
+    as ``None``, so ``json.dumps(..., allow_nan=False)`` gives valid JSON.
+
+    Parameters
+    ----------
+    obj : object
+        A number, or dicts, lists, tuples and arrays of them (nested); other
+        values are kept as they are.
+
+    Returns
+    -------
+    object
+        The converted copy: dict keys made strings, tuples and arrays lists.
+    """
     if isinstance(obj, dict):
         return {str(k): json_ready(v) for k, v in obj.items()}
     if isinstance(obj, (list, tuple, np.ndarray)):
@@ -240,7 +370,28 @@ def write_timing(out, prefix, seconds, **extra):
 def write_results(out, prefix, rows, columns, markdown, wall):
     """Write ``<prefix>.csv`` (the rows, ``columns`` first; :func:`table`), the
     Markdown report ``<prefix>_table.md`` and the wall times (total and per
-    row); return their paths."""
+    row); return their paths.
+
+    Parameters
+    ----------
+    out : str or path-like
+        The output folder.
+    prefix : str
+        Stem of the file names.
+    rows : list of dict
+        The results rows; their ``seconds`` go to the timing JSON only.
+    columns : sequence of str
+        The leading columns of the CSV.
+    markdown : str
+        The Markdown report.
+    wall : float or None
+        Total wall time, s.
+
+    Returns
+    -------
+    dict
+        ``{"results": Path, "table": Path, "timing": Path}``.
+    """
     paths = {"results": Path(out) / f"{prefix}.csv", "table": Path(out) / f"{prefix}_table.md"}
     table(rows, columns).to_csv(paths["results"], index=False)
     paths["table"].write_text(markdown)
