@@ -100,7 +100,7 @@ from .scenario import Scenario
 __all__ = ["grid", "latin_hypercube", "scenario_grid", "sweep",
            "SweepProgress", "ProgressPrinter", "robust_cost", "grid_slice", "MeanProblem",
            "robust_problem", "read_optima", "sweep_optima", "dask_client", "check_scheduler",
-           "read_sweep_csv", "DASK_HINT", "SPEC_COLUMN", "SweepFileBusy"]
+           "read_sweep_csv", "read_csv_exact", "DASK_HINT", "SPEC_COLUMN", "SweepFileBusy"]
 
 DASK_HINT = ("Dask sweeps need the optional 'dask' extra: pip install .[dask] "
              "(i.e. 'dask[distributed]')")
@@ -706,10 +706,23 @@ def read_sweep_csv(path):
         One row per record; the ``road``, ``road_class`` and ``sweep_spec``
         columns are read as strings.
     """
-    return _read_exact(path, dtype={"road": str, "road_class": str, SPEC_COLUMN: str})
+    return read_csv_exact(path, dtype={"road": str, "road_class": str, SPEC_COLUMN: str})
 
 
-def _read_exact(path, **kw):
+def read_csv_exact(path, **kw):
+    """Read a CSV, every float exactly as written.
+
+    pandas before 3.0 parses floats to within an ulp unless asked for
+    ``float_precision="round_trip"`` (3.0 parses exactly and deprecates the
+    option), so a design read back from a results file would differ from the
+    one that was written.
+
+    Parameters
+    ----------
+    path : str or path-like
+    **kw
+        Passed to :func:`pandas.read_csv`.
+    """
     if int(pd.__version__.split(".")[0]) < 3:
         kw.setdefault("float_precision", "round_trip")
     return pd.read_csv(path, **kw)
@@ -1263,7 +1276,7 @@ def read_optima(path, variables, columns=(*DESIGN_VARIABLES, "cost"), methods=OP
         the message says which.
     """
     try:
-        table = _read_exact(path)
+        table = read_csv_exact(path)
     except (OSError, ValueError) as exc:  # pandas' parser errors are ValueErrors
         raise ValueError(f"not a readable CSV file ({exc})") from None
     needed = ("method", *(("cost",) if "cost" in columns else ()), *variables)

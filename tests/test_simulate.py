@@ -16,7 +16,7 @@ import numpy as np
 import pytest
 from scipy.linalg import solve_continuous_lyapunov
 
-from design.study import report
+from design.sweep import read_csv_exact
 from _study import load_study
 
 from design.paper import PI_GAINS
@@ -150,7 +150,7 @@ def test_simulation_criteria_equal_numpy_rms_of_the_csv(capsys, tmp_path):
     assert out["evaluation"] == "simulation" and out["seed"] == 3
     assert (out["horizon"], out["dt"], out["integrator"], out["M"]) == (2.0, 1e-3, "rk4", 1)
     assert out["files"] == {"png": str(png), "csv": str(png.with_suffix(".csv"))}
-    history = report.read_csv(png.with_suffix(".csv"))
+    history = read_csv_exact(png.with_suffix(".csv"))
     assert len(history) == 2000
     assert np.allclose(history.t, 1e-3 * np.arange(2000), rtol=0, atol=1e-12)
     # the road is the ISO class D profile of seed 3, generated independently
@@ -171,7 +171,7 @@ def test_window_restricts_the_criteria_to_its_samples(capsys, tmp_path):
     out = run_json(capsys, "--model", "passive", "--horizon", 2, "--window", 0.5, 1.5,
                    "--plot", png)
     assert out["window"] == [0.5, 1.5]
-    history = report.read_csv(png.with_suffix(".csv"))
+    history = read_csv_exact(png.with_suffix(".csv"))
     assert_criteria_match(out["criteria"],
                           numpy_criteria(history, 300.0, 40.0, window=(0.5, 1.5)))
     whole = numpy_criteria(history, 300.0, 40.0)
@@ -185,7 +185,7 @@ def test_active_step_road_uses_paper_gain_and_param_overrides_it(capsys, tmp_pat
     assert out["road"] == "step" and (out["height"], out["step_time"]) == (0.02, 2.0)
     assert "seed" not in out  # the step road draws no random numbers
     assert out["parameters"]["ki"] == 800.0 and out["parameters"]["kp"] == 0.0
-    history = report.read_csv(png.with_suffix(".csv"))
+    history = read_csv_exact(png.with_suffix(".csv"))
     assert np.array_equal(history.xo, np.where(history.t >= 2.0 - 1e-12, 0.02, 0.0))
     assert np.all(history.loc[history.t < 2.0, ["acc", "travel", "dtl", "fa"]] == 0)
     # strut and actuator forces are internal: ms acc + mu wheel_acc = dtl
@@ -278,7 +278,7 @@ def test_script_runs_as_a_subprocess(capsys, tmp_path):
     assert proc.returncode == 0, proc.stderr
     assert "Traceback" not in proc.stderr
     out = json.loads(proc.stdout)
-    history = report.read_csv(png.with_suffix(".csv"))
+    history = read_csv_exact(png.with_suffix(".csv"))
     assert_criteria_match(out["criteria"], numpy_criteria(history, 300.0, 40.0))
     assert_valid_png(png)
     # same command in-process: same numbers

@@ -21,7 +21,7 @@ import pytest
 
 from _study import load_study
 
-from design.study import report
+from design.sweep import read_csv_exact
 
 from design.paper import PI_BOUNDS, PI_GAINS, TABLE5_BOUNDS
 from design.shooting import MultipleShooting
@@ -52,7 +52,7 @@ def quick(tmp_path_factory):
     proc = subprocess.run([sys.executable, str(SCRIPT), "--quick", "--out", str(out)],
                           cwd=ROOT, env=env, capture_output=True, text=True, timeout=300)
     assert proc.returncode == 0, proc.stderr
-    frame = report.read_csv(out / "tune_pi.csv")
+    frame = read_csv_exact(out / "tune_pi.csv")
     inputs = json.loads((out / "tune_pi_inputs.json").read_text())
     return frame, inputs, (out / "tune_pi_table.md").read_text()
 
@@ -177,7 +177,7 @@ def test_saturated_run_es_only_on_twin_from_results(quick, tmp_path, capsys):
                          "--lam", "4", "--twin-from-results", "--out", str(tmp_path)])
     out, err = capsys.readouterr()
     assert code == 0, err
-    frame = report.read_csv(tmp_path / "tune_pi.csv")
+    frame = read_csv_exact(tmp_path / "tune_pi.csv")
     assert tuple(frame["method"]) == ("paper_random", "paper_step", "es_random", "es_step")
     assert (frame["fa_peak"] <= fmax * (1 + 1e-12)).all()
     assert (frame["fmax"] == fmax).all()

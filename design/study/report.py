@@ -418,16 +418,3 @@ def shown(path):
         return str(Path(path).resolve().relative_to(Path.cwd().resolve()))
     except ValueError:
         return str(path)
-
-
-def read_csv(path, **kw):
-    """Read a CSV that a study wrote, every float exactly as written.
-
-    pandas before 3.0 parses floats to within an ulp unless asked for
-    ``float_precision="round_trip"`` (3.0 parses exactly and deprecates the
-    option), so a design read back from a results file would differ from the
-    one that was written.
-    """
-    if int(pd.__version__.split(".")[0]) < 3:
-        kw.setdefault("float_precision", "round_trip")
-    return pd.read_csv(path, **kw)
