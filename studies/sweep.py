@@ -251,7 +251,8 @@ def _write(args, s, frame, best, optima, source, runner):
               "scenarios": [sc.columns() for sc in s.scenarios], "stationary": args.stationary,
               "weights": WEIGHTS.__dict__, "chunk_size": args.chunk_size, "runner": runner,
               "quick": args.quick, "heat": s.heat,
-              "spec": str(pd.read_csv(s.out, usecols=[SPEC_COLUMN], nrows=1)[SPEC_COLUMN][0]),
+              "spec": str(pd.read_csv(s.out, usecols=[SPEC_COLUMN], nrows=1,
+                                       dtype={SPEC_COLUMN: str})[SPEC_COLUMN][0]),
               "files": {"csv": s.out.name, "png": s.png.name, "json": s.meta.name}}
     summary = {"evaluations": len(frame), "failed": s.failed,
                "best": {**{v: float(best[v]) for v in s.variables},
