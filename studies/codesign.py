@@ -60,6 +60,8 @@ import pandas as pd
 from design.optimize import feasible, minimize
 from design.paper import DESIGN_VARIABLES, PI_BOUNDS, PI_VARIABLES, TABLE5_BOUNDS
 from design.problem import Constraint, StationaryProblem
+from design.quantities import static_sag
+from design.stationary import Stationary
 from models import ActiveParameters, active_pi, passive, twin
 from models.road import ISO8608_GD, RandomRoad
 
@@ -102,12 +104,6 @@ def build_parser():
     return p
 
 
-def at_defaults(model, road, criterion):
-    """`criterion` of `model` at its default parameters on `road` (stationary)."""
-    problem = StationaryProblem(model, road, variables=("c1",), bounds={"c1": (1.0, 1e5)})
-    return problem.evaluate(problem.x0[None, :])[criterion].iloc[0]
-
-
 def best_of(problem, starts):
     """IPOPT from each start; the feasible result of lowest objective (else the least infeasible)."""
     results = [minimize(problem, "ipopt", x0=np.clip(x, problem.bounds[:, 0], problem.bounds[:, 1]))
@@ -117,9 +113,9 @@ def best_of(problem, starts):
 
 def design_road(road, args, bounds, extra):
     """The sequential and simultaneous designs on one road: two rows."""
-    sws_limit = args.sws_rms or at_defaults(passive(), road, "sws_rms")
+    sws_limit = args.sws_rms or Stationary(passive(), road).criteria(passive().p())["sws_rms"]
     travel = Constraint("sws_rms", "<=", float(sws_limit))
-    sag = args.sag or at_defaults(twin(), road, "static_sag")
+    sag = args.sag or static_sag(twin(), twin().p())
     extra = (Constraint("static_sag", "<=", float(sag)), *extra)
     # (1) the strut on the passive twin
     strut = StationaryProblem(twin(), road, variables=DESIGN_VARIABLES, bounds=bounds,
