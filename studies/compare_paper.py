@@ -151,11 +151,12 @@ def _setup(args, out):
     scen = {"random": Scenario("random", CLASS, seeds=(args.road_seed,),
                                horizon=horizon["random"], dt=DT),
             "step": Scenario("step", horizon=horizon["step"], dt=DT)}
-    n_noise = args.noise_seeds or (2 if quick else 5)
+    pick = cli.flag_or(args, {"generations": ES_DEFAULTS["generations"], "noise_seeds": 5},
+                       {"generations": QUICK_GENERATIONS, "noise_seeds": 2})
+    n_noise = pick("noise_seeds")
     return SimpleNamespace(
         args=args, out=out, quick=quick, horizon=horizon, scen=scen,
-        generations=args.generations or (QUICK_GENERATIONS if quick
-                                         else ES_DEFAULTS["generations"]),
+        generations=pick("generations"),
         n_slice=5 if quick else 17, seeds=[args.road_seed + i for i in range(n_noise)],
         road=RandomRoad(road_class=CLASS), table3=TwinParameters(),
         profiles={k: s.profiles()[0].values for k, s in scen.items()})
