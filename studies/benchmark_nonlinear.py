@@ -26,7 +26,6 @@ Example, from the project root::
 """
 
 import sys
-import time
 from pathlib import Path
 
 from design.study import cli
@@ -38,6 +37,7 @@ import pandas as pd
 from design.optimize import minimize
 from design.problem import TimeDomainProblem
 from design.shooting import MultipleShooting
+from design.timing import timed
 from models import hydropneumatic
 from models.hydropneumatic import HYDROPNEUMATIC_BOUNDS
 from models.hydropneumatic_numpy import rk4_criteria, solve_ivp_criteria
@@ -51,12 +51,9 @@ COMPARED = ("acc_rms", "travel_rms", "dtl_rms", "acc_peak", "travel_peak", "dtl_
 
 
 def _best(fun, repeat):
-    times = []
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        out = fun()
-        times.append(time.perf_counter() - t0)
-    return min(times), out
+    """The fastest of ``repeat`` calls of ``fun()``: ``(seconds, result)``."""
+    result, seconds = min((timed(fun) for _ in range(repeat)), key=lambda run: run[1])
+    return seconds, result
 
 
 def benchmark_nonlinear(horizon=20.0, dt=1e-3, generations=50, repeat=5):
@@ -65,13 +62,11 @@ def benchmark_nonlinear(horizon=20.0, dt=1e-3, generations=50, repeat=5):
     P = model.defaults
     road = RandomRoad("D", 20.0).profile(dt, horizon, np.random.default_rng(1))
     ev = MultipleShooting(model, len(road) - 1, dt, weighting=False)
-    t0 = time.perf_counter()
-    ev.kernel  # build and compile once what run_batch evaluates
-    build = time.perf_counter() - t0
+    _, build = timed(lambda: ev.kernel)  # build and compile once what run_batch evaluates
     p = model.p()
     ours, res = _best(lambda: ev.run_batch(road, p[None, :])[0], repeat)
-    peer, (rk4, nrk) = _best(lambda: rk4_criteria(P, road, dt), 1)
-    ivp, (crit, nfev) = _best(lambda: solve_ivp_criteria(P, road, dt), 1)
+    (rk4, nrk), peer = timed(lambda: rk4_criteria(P, road, dt))
+    (crit, nfev), ivp = timed(lambda: solve_ivp_criteria(P, road, dt))
 
     def diff(a, b):
         return max(abs(a[k] - b[k]) / max(abs(b[k]), 1e-12) for k in COMPARED)
@@ -92,10 +87,8 @@ def benchmark_nonlinear(horizon=20.0, dt=1e-3, generations=50, repeat=5):
     prob = TimeDomainProblem(model, [road], dt, variables=("c1", "k1", "c2", "k2"),
                              bounds=HYDROPNEUMATIC_BOUNDS)
     prob(prob.x0[None, :])  # build the batch
-    t0 = time.perf_counter()
-    res = minimize(prob, "es", generations=generations, mu=4, lam=24, seed=1,
-                   tol_sigma=0, tol_fun=0)
-    es = time.perf_counter() - t0
+    res, es = timed(lambda: minimize(prob, "es", generations=generations, mu=4, lam=24, seed=1,
+                                     tol_sigma=0, tol_fun=0))
     rows.append({"case": f"{generations}-generation (4, 24)-ES, {res.nfev} evaluations",
                  "seconds": es, "ratio": res.nfev * peer / es,
                  "note": f"x faster than {res.nfev} x numpy RK4; cost {res.criteria['cost']:.5f}"})
