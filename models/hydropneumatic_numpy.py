@@ -15,8 +15,9 @@ from .parameters import GRAVITY
 
 __all__ = ["ramp", "rhs", "rk4_criteria", "solve_ivp_criteria", "CRITERIA"]
 
-CRITERIA = ("acc_rms", "acc_peak", "travel_rms", "travel_peak", "dtl_rms", "dtl_peak",
-            "f_stop_rms", "f_stop_peak", "stop_contact_mean")
+_OUTPUTS = ("acc", "travel", "dtl", "f_stop")
+"""The outputs of :func:`rhs`, in its order."""
+CRITERIA = tuple(f"{o}_{s}" for o in _OUTPUTS for s in ("rms", "peak")) + ("stop_contact_mean",)
 """The criteria both simulations return (the evaluator's names)."""
 
 
@@ -79,7 +80,7 @@ def rhs(P):
 def _criteria(Y):
     """RMS and peak of the outputs ``Y`` (rows: samples), and the time on a stop."""
     crit = {}
-    for j, name in enumerate(("acc", "travel", "dtl", "f_stop")):
+    for j, name in enumerate(_OUTPUTS):
         crit[f"{name}_rms"] = float(np.sqrt(np.mean(Y[:, j] ** 2)))
         crit[f"{name}_peak"] = float(np.max(np.abs(Y[:, j])))
     crit["stop_contact_mean"] = float(np.mean(Y[:, 3] != 0))

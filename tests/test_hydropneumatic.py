@@ -22,7 +22,7 @@ from design.problem import TimeDomainProblem
 from design.shooting import MultipleShooting
 from models import MODELS, OUTPUTS, hydropneumatic, twin
 from models.hydropneumatic import HydropneumaticParameters, require_finite
-from models.hydropneumatic_numpy import ramp, rhs, rk4_criteria, solve_ivp_criteria
+from models.hydropneumatic_numpy import CRITERIA, ramp, rhs, rk4_criteria, solve_ivp_criteria
 from models.parameters import GRAVITY
 from models.road import StepRoad
 
@@ -357,6 +357,7 @@ def test_numpy_rk4_and_solve_ivp_agree_with_the_evaluator(model):
     rk4, nrk = rk4_criteria(HydropneumaticParameters(), road, dt)
     ivp, nfev = solve_ivp_criteria(HydropneumaticParameters(), road, dt)
     assert nrk == 4 * (len(road) - 1) and nfev > nrk / 4
+    assert tuple(rk4) == tuple(ivp) == CRITERIA and set(CRITERIA) <= set(ours)
     for k in ("acc_rms", "acc_peak", "travel_rms", "travel_peak", "dtl_rms", "dtl_peak"):
         assert rk4[k] == pytest.approx(ours[k], rel=1e-9), k
         assert ivp[k] == pytest.approx(ours[k], rel=1e-4), k
