@@ -467,7 +467,8 @@ class MuLambdaES:
         self.generation = self.nfev = self.n_failed = 0
         self.xbest, self.fbest = x0.copy(), np.inf
         self.recent_best = deque(maxlen=tol_fun_window)  # generation bests
-        # constrained runs: set by the first tell with a violation (unconstrained: 0)
+        # set by every tell (an unconstrained one ranks with zero violations);
+        # constrained: True from the first tell with violations
         self.constrained = False
         self.parent_v = np.full(p.mu, np.inf)          # total violations of the parents
         self.vbest, self.cvbest = np.inf, np.inf       # total / max violation of xbest

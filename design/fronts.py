@@ -34,8 +34,9 @@ import pandas as pd
 
 from .moes import minimize_moes
 from .nlp import _scale, nlp_parts
-from .optimize import constraint_scale, feasible
+from .optimize import constraint_scale, feasible, minimize
 from .pareto import epsilon_front, nondominated
+from .problem import _constraints
 
 __all__ = ["ipopt_front", "es_front", "front", "check_objectives", "with_goal", "FRONT_METHODS"]
 
@@ -170,7 +171,6 @@ def ipopt_front(problem, objectives, points=30, x0=None, warm_start=True, verbos
 
 def _infeasible(problem, x0, err):
     """Raise the reason a front has no end: infeasible constraints, or the solver's own."""
-    from .optimize import minimize
     if not problem.constraints:
         raise err
     r = minimize(problem, "ipopt", x0=x0)
@@ -190,7 +190,6 @@ def with_goal(problem, objective, constraints):
     objective : str
     constraints : sequence of Constraint or (criterion, sense, limit)
     """
-    from .problem import _constraints
     new = copy.copy(problem)
     new.objective, new.constraints = objective, _constraints(constraints)
     new._check_goal()
@@ -204,7 +203,6 @@ def _shooting_front(problem, objectives, points, x0, eps):
     per limit; each point is instead ``minimize(method="ipopt")`` with the
     limit as one more constraint, started from the previous point's design.
     """
-    from .optimize import minimize
     f1, f2 = objectives
     base = list(problem.constraints)
     x = problem.check_start(problem.x0 if x0 is None else x0)
