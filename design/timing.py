@@ -12,7 +12,7 @@ import statistics
 import time
 from pathlib import Path
 
-__all__ = ["timed", "median_time", "cpu_model", "machine"]
+__all__ = ["timed", "median_time", "cpu_model", "machine", "software"]
 
 
 def timed(fn):
@@ -65,17 +65,28 @@ def cpu_model():
     return platform.processor() or platform.machine()
 
 
+def software():
+    """The versions of the software every result depends on.
+
+    Returns
+    -------
+    dict
+        ``python``, ``casadi``, ``numpy``.
+    """
+    import casadi
+    import numpy
+    return {"python": platform.python_version(), "casadi": casadi.__version__,
+            "numpy": numpy.__version__}
+
+
 def machine():
     """The software and hardware of this run.
 
     Returns
     -------
     dict
-        ``python``, ``casadi``, ``numpy`` (versions), ``machine`` (the
-        architecture), ``cpu`` (:func:`cpu_model`) and ``cores``.
+        :func:`software`, then ``machine`` (the architecture), ``cpu``
+        (:func:`cpu_model`) and ``cores``.
     """
-    import casadi
-    import numpy
-    return {"python": platform.python_version(), "casadi": casadi.__version__,
-            "numpy": numpy.__version__, "machine": platform.machine(), "cpu": cpu_model(),
+    return {**software(), "machine": platform.machine(), "cpu": cpu_model(),
             "cores": os.cpu_count()}

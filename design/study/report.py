@@ -14,6 +14,8 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from design.timing import software
+
 __all__ = ["fmt", "cell", "format_table", "md_table", "frame_table", "fill", "verdict_mark",
            "verdict_lines", "agreement_section",
            "json_ready", "dumps", "write_json", "write_timing", "write_results", "versions", "shown",
@@ -401,15 +403,10 @@ def write_results(out, prefix, rows, columns, markdown, wall):
 
 
 def versions():
-    """Versions of the software that computed the results (for the inputs JSON)."""
-    import platform
-
-    import casadi
+    """Versions of the software that computed the results (for the inputs JSON):
+    :func:`design.timing.software`, then ``pandas`` and ``matplotlib``."""
     import matplotlib
-    import pandas
-    return {"python": platform.python_version(), "casadi": casadi.__version__,
-            "numpy": np.__version__, "pandas": pandas.__version__,
-            "matplotlib": matplotlib.__version__}
+    return {**software(), "pandas": pd.__version__, "matplotlib": matplotlib.__version__}
 
 
 def shown(path):
