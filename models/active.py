@@ -55,7 +55,7 @@ def _build(name, x, xo, p, strut, x3dot, fa, acc, extra_xdot, inputs, states, pa
                    fa, fa * (vs - vu))
     f = ca.Function(name, [x, u, p], [xdot, y], ["x", "u", "p"], ["xdot", "y"])
     return Model(name, f, states, inputs, OUTPUTS + ("fa", "power"), params,
-                 defaults or ActiveParameters(), quarter_car_load(p, params))
+                 defaults or ActiveParameters(), quarter_car_load(params))
 
 
 def active(defaults=None):

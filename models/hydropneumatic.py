@@ -372,7 +372,7 @@ def hydropneumatic(defaults=None):
     y = ca.vertcat(*common, *extra)
     f = ca.Function("hydropneumatic", [x, u, p], [xdot, y], ["x", "u", "p"], ["xdot", "y"])
     return Model("hydropneumatic", f, STATES, ("xo",), OUTPUTS + EXTRA_OUTPUTS, names,
-                 defaults or HydropneumaticParameters(), quarter_car_load(p, names))
+                 defaults or HydropneumaticParameters(), quarter_car_load(names))
 
 
 def require_finite(criteria, where="simulation"):

@@ -34,15 +34,12 @@ def quarter_car_outputs(xs, xu, xo, acc, wheel_acc, kt):
     return [acc, xs, xu, xu - xs, xo - xu, kt * (xo - xu), wheel_acc]
 
 
-def quarter_car_load(p, parameters):
+def quarter_car_load(parameters):
     """``p -> (ms + mu) g``: the static tire load of a quarter car whose
     parameter vector ``p`` (labels ``parameters``) holds ``ms`` and ``mu``.
 
     Parameters
     ----------
-    p : casadi.SX
-        The model's parameter symbol. Not used: the Function has a symbol of
-        its own, of length ``len(parameters)``.
     parameters : sequence of str
         Labels of the entries of ``p``; must include ``"ms"`` and ``"mu"``
         (masses, kg).

@@ -49,4 +49,4 @@ def passive(defaults=None):
     f = ca.Function("passive", [x, u, p], [xdot, y], ["x", "u", "p"], ["xdot", "y"])
     names = PassiveParameters.names()
     return Model("passive", f, ("xs", "vs", "xu", "vu"), ("xo",), OUTPUTS, names,
-                 defaults or PassiveParameters(), quarter_car_load(p, names))
+                 defaults or PassiveParameters(), quarter_car_load(names))

@@ -72,7 +72,7 @@ def printed_twin(form="3-5"):
     f = ca.Function(name, [x, u, p], [xdot, y], ["x", "u", "p"], ["xdot", "y"])
     names = TwinParameters.names()[:7]
     return Model(name, f, ("xs", "vs", "xu", "vu", "x3"), ("xo", "fa"), OUTPUTS,
-                 names, TwinParameters(), quarter_car_load(p, names))
+                 names, TwinParameters(), quarter_car_load(names))
 
 
 def static_and_momentum(model, p):

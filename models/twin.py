@@ -82,4 +82,4 @@ def twin(defaults=None):
     f = ca.Function("twin", [x, u, p], [xdot, y], ["x", "u", "p"], ["xdot", "y"])
     names = TwinParameters.names()[:7]
     return Model("twin", f, TWIN_STATES, ("xo",), OUTPUTS, names,
-                 defaults or TwinParameters(), quarter_car_load(p, names))
+                 defaults or TwinParameters(), quarter_car_load(names))
