@@ -473,6 +473,8 @@ class MuLambdaES:
         self.parent_v = np.full(p.mu, np.inf)          # total violations of the parents
         self.vbest, self.cvbest = np.inf, np.inf       # total / max violation of xbest
         self.n_feasible = 0
+        # of the last told generation: the index of its best point, its feasible points
+        self.told_best, self.told_feasible = None, None
         self._S = None  # step sizes of the pending ask
 
     def ask(self):
@@ -546,6 +548,7 @@ class MuLambdaES:
         cls, val = _rank_key(f, total)
         order = np.lexsort((val, cls))          # stable: ties keep ask order
         k = int(order[0])
+        self.told_best, self.told_feasible = k, cls == 0
         self.n_feasible = int(np.sum(cls == 0))
         # generation best cost, for tol_fun: only a feasible one counts
         self.recent_best.append(f[k] if cls[k] == 0 else np.inf)
@@ -853,17 +856,9 @@ def minimize_es(fun, x0, bounds, *, sigma0=0.3, mu=None, lam=None, plus=False,
         f = np.asarray(f, dtype=float).reshape(-1)
         if f.shape != (len(U),):
             raise ValueError(f"fun must return {len(U)} costs (one per row), got shape {f.shape}")
-        if constraints is None:
-            es.tell(U, f)
-            fin = f[np.isfinite(f)]
-            k = int(np.argmin(np.where(np.isfinite(f), f, np.inf)))
-        else:
-            total, _ = violations(G, len(U))
-            es.tell(U, f, G)
-            ok = np.isfinite(f) & (total == 0)
-            fin = f[ok]
-            cls, val = _rank_key(np.where(np.isfinite(f), f, np.inf), total)
-            k = int(np.lexsort((val, cls))[0])
+        es.tell(U, f, G)  # G is None without constraints
+        ok, k = es.told_feasible, es.told_best
+        fin = f[ok]
         extra = None if constraints is None else dict(feasible=int(ok.sum()),
                                                       maxcv=float(es.cvbest))
         if record_generation(es, rows, f, fin, X[k], names, [names[i] for i in free],
