@@ -256,8 +256,7 @@ def classify_modes(lam, V, ixs, ixu, w=None):
             found = score[rows, j] > -1.0
             out[f"{key}_frequency"] = np.where(found, w[rows, j] / (2 * math.pi), np.nan)
             out[f"{key}_damping"] = np.where(found, -lam[rows, j].real / w[rows, j], np.nan)
-    return {n: out[n] for n in ("body_frequency", "body_damping", "wheel_frequency",
-                                "wheel_damping")}
+    return out  # body_frequency, body_damping, wheel_frequency, wheel_damping
 
 
 def tire_load_margin(model, p, dtl_rms):
