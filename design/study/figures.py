@@ -9,16 +9,15 @@ figure is saved by :func:`save`, which writes the PNG and the data plotted
 in it as a CSV of the same stem beside it (SI units, the column names say
 what each column is), so a reader can check a curve without the code.
 
-Matplotlib runs headless (the Agg backend): the studies only write files.
+The figures are ``matplotlib.figure.Figure`` objects outside pyplot: they
+need no backend, the studies only write files, and importing this module
+leaves the backend of a notebook or an application as it is.
 """
 
 from pathlib import Path
 
-import matplotlib
-
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
+import numpy as np
+from matplotlib.figure import Figure
 
 __all__ = ["SYSTEMS", "COLOURS", "LABELS", "STYLES", "SHORT", "EXTRA", "unit", "new_figure",
            "plot_systems", "plot_extra", "finish", "bars", "legend_above", "system_handles", "save",
@@ -68,8 +67,8 @@ HISTORY_FLOAT_FORMAT = "%.7g"
 
 def new_figure(nrows=1, ncols=1, width=9.0, row_height=2.6, sharex=False, title=None):
     """A figure and its axes as a 2-D array ``(nrows, ncols)``."""
-    fig, axes = plt.subplots(nrows, ncols, figsize=(width, 1.0 + row_height * nrows),
-                             sharex=sharex, squeeze=False)
+    fig = Figure(figsize=(width, 1.0 + row_height * nrows))
+    axes = fig.subplots(nrows, ncols, sharex=sharex, squeeze=False)
     if title:
         fig.suptitle(title, fontsize="medium")
     return fig, axes
@@ -192,8 +191,6 @@ def legend_above(fig, handles, ncol=4):
 def save(fig, png, data=None, dpi=110, float_format=CSV_FLOAT_FORMAT):
     """Write ``fig`` as ``png`` and ``data`` (a DataFrame) as CSV beside it.
 
-    The figure is closed afterwards.
-
     Parameters
     ----------
     fig : matplotlib Figure
@@ -216,7 +213,6 @@ def save(fig, png, data=None, dpi=110, float_format=CSV_FLOAT_FORMAT):
     png = Path(png)
     fig.tight_layout(rect=(0, 0, 1, getattr(fig, "_layout_top", 1.0)))
     fig.savefig(png, format="png", dpi=dpi, metadata={"Software": None})
-    plt.close(fig)
     written = [png]
     if data is not None:
         csv = png.with_suffix(".csv")
