@@ -294,11 +294,11 @@ def _study(args, s, out):
     seeds = list(range(1, s["seeds"] + 1))
 
     def roads(c):  # common random numbers: the same realisations for every candidate
-        return [RandomRoad(c, speed).profile(dt, s["opt_horizon"], np.random.default_rng(k))
-                for k in seeds]
+        return RANDOM.replace(road_class=c, speed=speed, horizon=s["opt_horizon"], dt=dt,
+                              seeds=tuple(seeds))
 
-    def problem(model, c, N=1):
-        return TimeDomainProblem(model, roads(c), dt, variables=VARIABLES,
+    def problem(model, c, N=1):  # from the (linearised) stationary start, by default
+        return TimeDomainProblem(model, roads(c), variables=VARIABLES,
                                  bounds=box, N=N, weights=weights)
 
     base = s["classes"][len(s["classes"]) // 2]  # any class: the linear cost is invariant

@@ -231,3 +231,72 @@ class StationaryStart:
         xi : array_like, shape (1 + nx,)
         """
         return np.array([self.sample(p, xi) for p in np.atleast_2d(P)])
+
+    def function(self, xi, rel_step=1e-3):
+        r"""``x0(p)`` as a CasADi Function, for a shooting NLP.
+
+        The sample is a numerical function of the design (eigen-decompositions,
+        :meth:`sample`); its Jacobian, which a gradient method needs, is taken
+        by the five-point central difference with the step
+        :math:`h_j = \epsilon \max(|p_j|, 1)` (truncation :math:`O(\epsilon^4)`,
+        round-off :math:`O(u/\epsilon)`: about 1e-13 relative for
+        :math:`\epsilon` = 1e-3). Second derivatives are not provided (use
+        IPOPT's limited-memory Hessian).
+
+        Parameters
+        ----------
+        xi : array_like, shape (1 + nx,)
+            From :func:`start_normals`.
+        rel_step : float
+            :math:`\epsilon`.
+
+        Returns
+        -------
+        casadi.Function
+            ``x0(p)``, ``(n_p,) -> (nx,)``.
+        """
+        return _SampleCallback(self, np.asarray(xi, float), float(rel_step))
+
+
+class _SampleCallback(ca.Callback):
+    """:meth:`StationaryStart.sample` at fixed normals, with a difference Jacobian."""
+
+    def __init__(self, start, xi, eps, jacobian=False):
+        ca.Callback.__init__(self)
+        self.start, self.xi, self.eps, self.jac = start, xi, eps, jacobian
+        self.n_p, self.nx = len(start.model.parameters), start.model.nx
+        self._refs = []
+        self.construct("stationary_start_jac" if jacobian else "stationary_start", {})
+
+    def get_n_in(self):
+        return 2 if self.jac else 1
+
+    def get_n_out(self):
+        return 1
+
+    def get_sparsity_in(self, i):
+        return ca.Sparsity.dense(self.n_p if i == 0 else self.nx, 1)
+
+    def get_sparsity_out(self, i):
+        return ca.Sparsity.dense(self.nx, self.n_p) if self.jac else ca.Sparsity.dense(self.nx, 1)
+
+    def eval(self, arg):
+        p = np.array(arg[0], float).ravel()
+        if not self.jac:
+            return [self.start.sample(p, self.xi)]
+        J = np.empty((self.nx, self.n_p))
+        for j in range(self.n_p):
+            h = self.eps * max(abs(p[j]), 1.0)
+            dp = np.zeros_like(p)
+            dp[j] = h
+            f = [self.start.sample(p + k * dp, self.xi) for k in (-2, -1, 1, 2)]
+            J[:, j] = (f[0] - 8 * f[1] + 8 * f[2] - f[3]) / (12 * h)
+        return [J]
+
+    def has_jacobian(self):
+        return not self.jac
+
+    def get_jacobian(self, name, inames, onames, opts):
+        cb = _SampleCallback(self.start, self.xi, self.eps, jacobian=True)
+        self._refs.append(cb)  # the Function must outlive this call
+        return cb

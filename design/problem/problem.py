@@ -589,23 +589,25 @@ class TimeDomainProblem(Problem):
         Its parameters (its defaults by default).
     threads : int
         Threads of the batched evaluation.
-    start : {"rest", "stationary"}
-        Where every simulation starts: at rest, or (a random-road
-        :class:`Scenario` only) from a sample of the stationary distribution
-        of the car-plus-road-filter state, drawn from each road's seed
-        (:class:`design.evaluate.start.StationaryStart`;
-        the reference car too), so the expected mean square is the
-        stationary one at any horizon. Time-domain evaluation only: the
-        shooting NLP (:meth:`symbolic`) starts at rest.
+    start : {"stationary", "rest"}, optional
+        Where every simulation starts: from a sample of the stationary
+        distribution of the car-plus-road-filter state, drawn from each
+        road's seed (:class:`design.evaluate.start.StationaryStart`; the
+        reference car too), so the expected mean square is the stationary
+        one at any horizon; or at rest. Default: stationary on a random-road
+        :class:`Scenario`, at rest otherwise (a step, plain profiles).
     **kw
         Passed to :class:`Problem`.
     """
 
     def __init__(self, model, scenario, dt=None, window=None, integrator="rk4", M=1, N=1,
-                 reference=None, reference_params=None, threads=2, start="rest", **kw):
+                 reference=None, reference_params=None, threads=2, start=None, **kw):
         super().__init__(model, **kw)
-        self.start = check_start(start)
         self.scenario = scenario if isinstance(scenario, Scenario) else None
+        if start is None:
+            random = self.scenario is not None and self.scenario.road == "random"
+            start = "stationary" if random else "rest"
+        self.start = check_start(start)
         if self.scenario is not None:
             roads = scenario.profiles()
             window = scenario.window if window is None else window
@@ -636,7 +638,7 @@ class TimeDomainProblem(Problem):
         ref = reference or passive()
         ref_ev = MultipleShooting(ref, n, dt, M=M, integrator=integrator)
         p_ref = ref.p(reference_params)
-        self._starts = None
+        self._starts, self._start_functions = None, []
         if start == "stationary":
             self._starts = StationaryStart(self.evaluator.model, road_model)
             ref_start = StationaryStart(ref_ev.model, road_model)
@@ -739,8 +741,11 @@ class TimeDomainProblem(Problem):
         """The mean criteria over the roads, from the multiple-shooting quadratures.
 
         The node states of every road are extra decision variables (``w``),
-        started from a simulation of ``x0``, with ``X_0 = 0`` fixed by their
-        bounds, and their continuity gaps are the constraints ``g``.
+        started from a simulation of ``x0``, and their continuity gaps are the
+        constraints ``g``. At rest ``X_0 = 0`` is fixed by the bounds; from the
+        stationary start the first gap is ``X_0 - x_0(p)``, the sample as a
+        function of the design (:meth:`design.evaluate.start.StationaryStart.function`:
+        first derivatives only, so IPOPT's limited-memory Hessian).
 
         Parameters
         ----------
@@ -749,28 +754,31 @@ class TimeDomainProblem(Problem):
         x0 : ndarray
             Start design (physical units).
         """
-        if self.start != "rest":
-            raise ValueError("the multiple-shooting NLP starts at rest (X_0 = 0): the "
-                             "stationary start depends on the design through a matrix square "
-                             "root; use start='rest' for IPOPT, or the stationary evaluator")
         ev, m = self.evaluator, self.evaluator.model
         win = ev.window(self.window)
         P0 = self.full(np.asarray(x0, float)[None, :])[0]
         R = len(self.roads)
         sym = Symbolic({})
         J, mean = 0, {}
-        for road, ref in zip(self.roads, self.reference):
+        starts = self.initial_states(P0[None, :])
+        for r, (road, ref) in enumerate(zip(self.roads, self.reference)):
             U = ev.inputs(road)
             X = ca.MX.sym("X", m.nx, ev.N + 1)
             gaps, q, qmax = ev.gaps(X, U, win, p)
+            x_start = np.zeros(m.nx) if starts[r] is None else starts[r][0]
+            if starts[r] is not None:  # X_0 = x0(p), the stationary sample
+                x0_of = self._starts.function(start_normals(self.scenario.seeds[r], 1 + m.nx))
+                self._start_functions.append(x0_of)  # a callback must outlive the NLP
+                gaps = ca.horzcat(X[:, 0] - x0_of(p), gaps)
             crit = criteria_from_accumulators(q, qmax, m.outputs, sqrt=ca.sqrt)
             J += weighted_cost(crit, ref, self.weights) / R
             for k, v in crit.items():
                 mean[k] = mean.get(k, 0) + v / R
             sym.g.append(ca.vec(gaps))
             sym.w.append(ca.vec(X))
-            # initial nodes from a simulation of x0, X_0 = 0 fixed by bounds
+            # initial nodes from a simulation of x0; X_0 = 0 fixed by bounds at rest
             Xs = np.zeros((m.nx, ev.N + 1))
+            Xs[:, 0] = x_start
             for k in range(ev.N):
                 sl = slice(k * ev.L, (k + 1) * ev.L)
                 Xs[:, k + 1] = np.asarray(ev.interval(Xs[:, k], U[:, sl], win[:, sl],
@@ -778,7 +786,8 @@ class TimeDomainProblem(Problem):
             sym.w0.append(Xs.reshape(-1, order="F"))
             lb = np.full((m.nx, ev.N + 1), -np.inf)
             ub = np.full((m.nx, ev.N + 1), np.inf)
-            lb[:, 0] = ub[:, 0] = 0
+            if starts[r] is None:
+                lb[:, 0] = ub[:, 0] = 0
             sym.lbw.append(lb.reshape(-1, order="F"))
             sym.ubw.append(ub.reshape(-1, order="F"))
         sym.criteria = {"cost": J, **mean}

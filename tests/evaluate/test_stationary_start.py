@@ -11,7 +11,7 @@ import pytest
 
 scipy_linalg = pytest.importorskip("scipy.linalg")
 
-from design.paper import RANDOM, WEIGHTS, twin_problem
+from design.paper import RANDOM, STEP, WEIGHTS, twin_problem
 from design.problem.problem import TimeDomainProblem
 from design.evaluate.shooting import MultipleShooting
 from design.evaluate.start import StationaryStart, road_offset, start_normals
@@ -133,11 +133,12 @@ def test_same_seed_same_sample_and_road_shift():
 
 def test_time_domain_problem_start_option():
     sc = RANDOM.replace(horizon=2.0, seeds=(1, 2))
-    rest = twin_problem(sc)
-    default = twin_problem(sc, start="rest")
+    default = twin_problem(sc)
+    rest = twin_problem(sc, start="rest")
     stat = twin_problem(sc, start="stationary")
+    assert default.start == "stationary" and twin_problem(STEP).start == "rest"
     x = rest.x0[None, :]
-    assert default.evaluate(x)["cost"].iloc[0] == rest.evaluate(x)["cost"].iloc[0]
+    assert default.evaluate(x)["cost"].iloc[0] == stat.evaluate(x)["cost"].iloc[0]
     assert stat.evaluate(x)["cost"].iloc[0] != rest.evaluate(x)["cost"].iloc[0]
     # the reference also starts stationary: J of the passive car on its own reference is 1
     ref = TimeDomainProblem(passive(), sc, variables=("c1",), bounds={"c1": (500.0, 3000.0)},
@@ -146,10 +147,49 @@ def test_time_domain_problem_start_option():
     with pytest.raises(ValueError, match="rest.*stationary"):
         twin_problem(sc, start="warm")
     with pytest.raises(ValueError, match="random-road Scenario"):
-        twin_problem(RANDOM.replace(road="step", horizon=3.0), start="stationary")
-    with pytest.raises(ValueError, match="starts at rest"):
-        import casadi as ca
-        stat.symbolic(ca.MX.sym("p", len(twin().parameters)), rest.x0)
+        twin_problem(STEP, start="stationary")
+
+
+def _scipy_sample(model, road, p, xi):
+    """The stationary sample for f0 = 0 from scipy alone: x0 = sqrtm(P) xi[1:], with P
+    from solve_continuous_lyapunov on the evaluator's linearisation."""
+    A, B, _, _ = model.linearize(p)
+    T = -np.linalg.solve(A, B)
+    P = scipy_linalg.solve_continuous_lyapunov(A, -road.intensity * road.sigma ** 2 * T @ T.T)
+    return np.real(scipy_linalg.sqrtm(0.5 * (P + P.T))) @ xi[1:]
+
+
+def test_start_function_and_its_jacobian_for_the_shooting_nlp():
+    import casadi as ca
+    pb = twin_problem(RANDOM.replace(horizon=1.0))
+    m, road = pb.evaluator.model, RANDOM.road_model()
+    xi = start_normals(1, 1 + m.nx)
+    p = pb.full(pb.x0[None, :])[0]
+    f = StationaryStart(m, road).function(xi)
+    ps = ca.MX.sym("p", len(p))
+    J = np.array(ca.Function("J", [ps], [ca.jacobian(f(ps), ps)])(p))
+    np.testing.assert_allclose(np.array(f(p)).ravel(), _scipy_sample(m, road, p, xi),
+                               rtol=1e-6, atol=1e-9 * np.abs(J).max())
+    for j in range(len(p)):  # scipy's sample, central differences with a large step
+        h = 1e-4 * abs(p[j])
+        dp = np.eye(len(p))[j] * h
+        ref = (_scipy_sample(m, road, p + dp, xi) - _scipy_sample(m, road, p - dp, xi)) / (2 * h)
+        np.testing.assert_allclose(J[:, j], ref, rtol=1e-5, atol=1e-6 * np.abs(J[:, j]).max())
+
+
+def test_shooting_nlp_starts_at_the_sample():
+    """The symbolic criteria at the simulated nodes equal the evaluator's, from the
+    stationary sample: X_0 = x0(p) closes the first gap."""
+    import casadi as ca
+    pb = twin_problem(RANDOM.replace(horizon=1.0), N=4)
+    x = pb.x0
+    p = ca.MX.sym("p", len(pb.full(x[None, :])[0]))
+    sym = pb.symbolic(p, x)
+    w = ca.vertcat(*sym.w)
+    F = ca.Function("F", [p, w], [sym.criteria["cost"], ca.vertcat(*sym.g)])
+    cost, gaps = F(pb.full(x[None, :])[0], np.concatenate(sym.w0))
+    assert float(np.abs(np.array(gaps)).max()) < 1e-9
+    assert float(cost) == pytest.approx(pb.evaluate(x[None, :])["cost"].iloc[0], rel=1e-9)
 
 
 def test_simulate_start_flag(capsys):

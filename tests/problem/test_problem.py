@@ -194,10 +194,10 @@ def test_time_domain_failure_is_isolated(td, monkeypatch):
     original = pb.evaluator.run_batch
     bad = X[1, 3]
 
-    def run_batch(road, P, window=None, threads=2, needed=None):
+    def run_batch(road, P, window=None, threads=2, needed=None, X0=None):
         if np.any(P[:, pb.model.parameters.index("k2")] == bad):
             raise ValueError("refused")
-        return original(road, P, window, threads, needed=needed)
+        return original(road, P, window, threads, needed=needed, X0=X0)
 
     monkeypatch.setattr(pb.evaluator, "run_batch", run_batch)
     f = pb.evaluate(X)
