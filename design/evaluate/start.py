@@ -106,24 +106,44 @@ def road_offset(road, xi0, t):
     return q0 * np.exp(-road.a * np.asarray(t, float))
 
 
+def _T(M):
+    """The transpose of each matrix of a stack (or of one matrix)."""
+    return np.swapaxes(M, -1, -2)
+
+
 def _sqrtm(P):
-    """Symmetric square root of a symmetric positive semi-definite matrix."""
-    lam, V = np.linalg.eigh(0.5 * (P + P.T))
-    return (V * np.sqrt(np.clip(lam, 0.0, None))) @ V.T
+    """Symmetric square root of symmetric positive semi-definite matrices (a stack)."""
+    lam, V = np.linalg.eigh(0.5 * (P + _T(P)))
+    return (V * np.sqrt(np.clip(lam, 0.0, None))[..., None, :]) @ _T(V)
 
 
-def _lyapunov(A, Q):
-    r"""Solve ``A P + P A' + Q = 0`` in the eigenbasis of ``A`` (diagonalisable):
-    :math:`\tilde P_{ij} = -\tilde Q_{ij}/(\lambda_i + \bar\lambda_j)`, with the
-    entries of a pair of zero modes (a consistent singular operator) set to 0."""
+def _dsqrtm(M, dM):
+    """The derivative of :func:`_sqrtm` at ``M`` in the direction ``dM``:
+    ``X dX + dX X = dM`` in the eigenbasis of ``M`` (0 on a pair of zero
+    eigenvalues)."""
+    lam, V = np.linalg.eigh(0.5 * (M + M.T))
+    r = np.sqrt(np.clip(lam, 0.0, None))
+    den = r[:, None] + r[None, :]
+    dMt = V.T @ (0.5 * (dM + dM.T)) @ V
+    tiny = den <= 1e-12 * max(den.max(), 1e-300)
+    return V @ np.where(tiny, 0.0, dMt / np.where(tiny, 1.0, den)) @ V.T
+
+
+def _lyapunov(A, Q, eigenvalues=False):
+    r"""Solve ``A P + P A' + Q = 0`` in the eigenbasis of ``A`` (diagonalisable; a
+    stack of matrices, or one): :math:`\tilde P_{ij} = -\tilde Q_{ij}/(\lambda_i +
+    \bar\lambda_j)`, with the entries of a pair of zero modes (a consistent
+    singular operator) set to 0; with ``eigenvalues``, also the eigenvalues of ``A``."""
     lam, V = np.linalg.eig(A)
     Vi = np.linalg.inv(V)
-    Qt = Vi @ Q @ Vi.conj().T
-    den = lam[:, None] + lam.conj()[None, :]
-    tiny = np.abs(den) <= 1e-10 * max(1.0, np.abs(lam).max())
+    Qt = Vi @ Q @ _T(Vi.conj())
+    den = lam[..., :, None] + lam.conj()[..., None, :]
+    big = np.maximum(1.0, np.abs(lam).max(axis=-1))[..., None, None]
+    tiny = np.abs(den) <= 1e-10 * big
     Pt = np.where(tiny, 0.0, -Qt / np.where(tiny, 1.0, den))
-    P = (V @ Pt @ V.conj().T).real
-    return 0.5 * (P + P.T)
+    P = (V @ Pt @ _T(V.conj())).real
+    P = 0.5 * (P + _T(P))
+    return (P, lam) if eigenvalues else P
 
 
 class StationaryStart:
@@ -153,6 +173,9 @@ class StationaryStart:
         jac = [ca.substitute(ca.jacobian(xdot, v), ca.vertcat(x, u), ca.SX.zeros(model.nx + 1))
                for v in (x, u)]
         self._jac = ca.Function("linearization", [p], jac)
+        n = model.nx
+        self._djac = ca.Function("linearization_derivative", [p],  # d vec(A) / dp, dB / dp
+                                 [ca.jacobian(ca.vec(jac[0]), p), ca.jacobian(ca.vec(jac[1]), p)])
 
     def covariance(self, p):
         """``(T, P)``: the static shift ``T`` (``A T + B = 0``) and the stationary
@@ -210,60 +233,147 @@ class StationaryStart:
         -------
         numpy.ndarray, shape (nx,)
         """
-        xi = np.asarray(xi, float)
-        n = self.model.nx
-        if xi.shape != (1 + n,):
-            raise ValueError(f"xi has shape {xi.shape}; give {1 + n} normals")
-        T, P = self.covariance(p)
-        if self.road.a == 0:
-            return _sqrtm(P) @ xi[1:]
-        q0 = float(road_offset(self.road, xi[0], 0.0))
-        Pee, Peq, Pqq = P[:n, :n], P[:n, n], P[n, n]
-        e0 = Peq / Pqq * q0 + _sqrtm(Pee - np.outer(Peq, Peq) / Pqq) @ xi[1:]
-        return e0 + T[:, 0] * q0
+        return self.samples(np.asarray(p, float)[None, :], xi)[0]
 
     def samples(self, P, xi):
         """:meth:`sample` for each row of ``P``; ``(k, nx)``.
+
+        One batched linear-algebra call per step for the designs without a
+        zero mode (a row does not depend on the others); a design with one
+        takes :meth:`covariance`.
 
         Parameters
         ----------
         P : array_like, shape (k, n_p)
         xi : array_like, shape (1 + nx,)
         """
-        return np.array([self.sample(p, xi) for p in np.atleast_2d(P)])
+        P, xi = np.atleast_2d(np.asarray(P, float)), np.asarray(xi, float)
+        n, k = self.model.nx, P.shape[0]
+        if xi.shape != (1 + n,):
+            raise ValueError(f"xi has shape {xi.shape}; give {1 + n} normals")
+        A, B = (np.array(m.full()) for m in self._jac.map(k)(P.T))
+        A = A.reshape(n, k, n).transpose(1, 0, 2)
+        B = B.T[:, :, None]
+        sv = np.linalg.svd(A, compute_uv=False)
+        zero = np.any(sv <= 1e-10 * np.maximum(1.0, sv.max(axis=1))[:, None], axis=1)
+        X0 = np.empty((k, n))
+        for i in np.flatnonzero(zero):  # a conserved quantity: the projected covariance
+            T, Pz = self.covariance(P[i])
+            X0[i] = self._from_covariance(T, Pz[None], xi)[0]
+        reg = np.flatnonzero(~zero)
+        if reg.size:
+            T = np.linalg.solve(A[reg], -B[reg])
+            a, sigma, W = self.road.a, self.road.sigma, self.road.intensity
+            if a == 0:
+                Az, G = A[reg], -T * sigma
+            else:
+                m = reg.size
+                Az = np.zeros((m, n + 1, n + 1))
+                Az[:, :n, :n], Az[:, :n, n:], Az[:, n, n] = A[reg], a * T, -a
+                G = np.concatenate([-T * sigma, np.full((m, 1, 1), sigma)], axis=1)
+            Pz, lam = _lyapunov(Az, W * G @ G.transpose(0, 2, 1), eigenvalues=True)
+            scale = np.maximum(1.0, np.abs(lam).max(axis=1))
+            if np.any(lam.real.max(axis=1) > 1e-9 * scale):
+                i = int(np.argmax(lam.real.max(axis=1) / scale))
+                raise ValueError(f"model {self.model.name!r}: an eigenvalue with real part "
+                                 f"{lam[i].real.max():+.3g} 1/s > 0: no stationary start "
+                                 "exists")
+            X0[reg] = self._from_covariance(T[:, :, 0], Pz, xi)
+        return X0
 
-    def function(self, xi, rel_step=1e-3):
-        r"""``x0(p)`` as a CasADi Function, for a shooting NLP.
+    def _from_covariance(self, T, P, xi):
+        """The samples ``(k, nx)`` from shifts ``T`` ``(k, nx)`` (or ``(nx, 1)``)
+        and covariances ``P`` ``(k, ., .)``."""
+        n = self.model.nx
+        T = np.asarray(T).reshape(-1, n)
+        if self.road.a == 0:
+            return _sqrtm(P) @ xi[1:]
+        q0 = float(road_offset(self.road, xi[0], 0.0))
+        Peq, Pqq = P[:, :n, n], P[:, n, n][:, None]
+        S = P[:, :n, :n] - Peq[:, :, None] * Peq[:, None, :] / Pqq[:, :, None]
+        return Peq / Pqq * q0 + _sqrtm(S) @ xi[1:] + T * q0
 
-        The sample is a numerical function of the design (eigen-decompositions,
-        :meth:`sample`); its Jacobian, which a gradient method needs, is taken
-        by the five-point central difference with the step
-        :math:`h_j = \epsilon \max(|p_j|, 1)` (truncation :math:`O(\epsilon^4)`,
-        round-off :math:`O(u/\epsilon)`: about 1e-13 relative for
-        :math:`\epsilon` = 1e-3). Second derivatives are not provided (use
-        IPOPT's limited-memory Hessian).
+    def sample_jacobian(self, p, xi):
+        r"""The Jacobian :math:`\partial x_0 / \partial p` of :meth:`sample`, ``(nx, n_p)``.
+
+        Differentiated through each step: :math:`dT = -A^{-1}(dA\,T + dB)`; the
+        Lyapunov equation :math:`A_z\,dP + dP\,A_z^T + dA_z P + P\,dA_z^T +
+        d(G W G^T) = 0`; the square root :math:`X = M^{1/2}` by
+        :math:`X\,dX + dX\,X = dM`, in the eigenbasis of :math:`M`:
+        :math:`d\tilde X_{ij} = d\tilde M_{ij} / (\sqrt{\lambda_i} + \sqrt{\lambda_j})`.
+        A model with a zero mode (a conserved quantity) takes the five-point
+        central difference of :meth:`sample` instead (step :math:`10^{-3}
+        \max(|p_j|, 1)`).
+
+        Parameters
+        ----------
+        p : array_like, shape (n_p,)
+        xi : array_like, shape (1 + nx,)
+        """
+        p, xi = np.asarray(p, float), np.asarray(xi, float)
+        A, B = (np.array(m.full()) for m in self._jac(p))
+        n, n_p = A.shape[0], p.size
+        U, sv, _ = np.linalg.svd(A)
+        if np.sum(sv <= 1e-10 * max(1.0, np.abs(np.linalg.eigvals(A)).max())):
+            J = np.empty((n, n_p))
+            for j in range(n_p):
+                h = 1e-3 * max(abs(p[j]), 1.0)
+                f = [self.sample(p + k * h * np.eye(n_p)[j], xi) for k in (-2, -1, 1, 2)]
+                J[:, j] = (f[0] - 8 * f[1] + 8 * f[2] - f[3]) / (12 * h)
+            return J
+        dA, dB = (np.array(m.full()) for m in self._djac(p))
+        T, P = self.covariance(p)
+        a, sigma, W = self.road.a, self.road.sigma, self.road.intensity
+        Ainv_T = np.linalg.solve(A, np.eye(n))
+        J = np.empty((n, n_p))
+        for j in range(n_p):
+            dAj = dA[:, j].reshape(n, n, order="F")
+            dT = -Ainv_T @ (dAj @ T + dB[:, j].reshape(n, 1))
+            if a == 0:
+                dAz, dG = dAj, -dT * sigma
+                G, Az = -T * sigma, A
+            else:
+                Az = np.block([[A, a * T], [np.zeros((1, n)), -a * np.ones((1, 1))]])
+                dAz = np.block([[dAj, a * dT], [np.zeros((1, n + 1))]])
+                G = np.vstack([-T * sigma, [[sigma]]])
+                dG = np.vstack([-dT * sigma, [[0.0]]])
+            dQ = W * (dG @ G.T + G @ dG.T)
+            dP = _lyapunov(Az, dAz @ P + P @ dAz.T + dQ)
+            if a == 0:
+                J[:, j] = _dsqrtm(P, dP) @ xi[1:]
+                continue
+            q0 = float(road_offset(self.road, xi[0], 0.0))
+            Peq, Pqq = P[:n, n], P[n, n]
+            dPeq = dP[:n, n]
+            S = P[:n, :n] - np.outer(Peq, Peq) / Pqq
+            dS = dP[:n, :n] - (np.outer(dPeq, Peq) + np.outer(Peq, dPeq)) / Pqq
+            J[:, j] = dPeq / Pqq * q0 + _dsqrtm(S, dS) @ xi[1:] + dT[:, 0] * q0
+        return J
+
+    def function(self, xi):
+        """``x0(p)`` as a CasADi Function for a shooting NLP, its Jacobian
+        :meth:`sample_jacobian` (first derivatives only: use IPOPT's
+        limited-memory Hessian).
 
         Parameters
         ----------
         xi : array_like, shape (1 + nx,)
             From :func:`start_normals`.
-        rel_step : float
-            :math:`\epsilon`.
 
         Returns
         -------
         casadi.Function
             ``x0(p)``, ``(n_p,) -> (nx,)``.
         """
-        return _SampleCallback(self, np.asarray(xi, float), float(rel_step))
+        return _SampleCallback(self, np.asarray(xi, float))
 
 
 class _SampleCallback(ca.Callback):
     """:meth:`StationaryStart.sample` at fixed normals, with a difference Jacobian."""
 
-    def __init__(self, start, xi, eps, jacobian=False):
+    def __init__(self, start, xi, jacobian=False):
         ca.Callback.__init__(self)
-        self.start, self.xi, self.eps, self.jac = start, xi, eps, jacobian
+        self.start, self.xi, self.jac = start, xi, jacobian
         self.n_p, self.nx = len(start.model.parameters), start.model.nx
         self._refs = []
         self.construct("stationary_start_jac" if jacobian else "stationary_start", {})
@@ -284,19 +394,12 @@ class _SampleCallback(ca.Callback):
         p = np.array(arg[0], float).ravel()
         if not self.jac:
             return [self.start.sample(p, self.xi)]
-        J = np.empty((self.nx, self.n_p))
-        for j in range(self.n_p):
-            h = self.eps * max(abs(p[j]), 1.0)
-            dp = np.zeros_like(p)
-            dp[j] = h
-            f = [self.start.sample(p + k * dp, self.xi) for k in (-2, -1, 1, 2)]
-            J[:, j] = (f[0] - 8 * f[1] + 8 * f[2] - f[3]) / (12 * h)
-        return [J]
+        return [self.start.sample_jacobian(p, self.xi)]
 
     def has_jacobian(self):
         return not self.jac
 
     def get_jacobian(self, name, inames, onames, opts):
-        cb = _SampleCallback(self.start, self.xi, self.eps, jacobian=True)
+        cb = _SampleCallback(self.start, self.xi, jacobian=True)
         self._refs.append(cb)  # the Function must outlive this call
         return cb

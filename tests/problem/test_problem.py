@@ -237,7 +237,7 @@ def test_an_unstable_step_is_a_counted_failure_with_its_reason():
 
 def test_problems_from_scenarios_and_profiles():
     profiles = SHORT.profiles()
-    a = TimeDomainProblem(twin(), SHORT, **PAPER)
+    a = TimeDomainProblem(twin(), SHORT, start="rest", **PAPER)        # profiles start at rest
     b = TimeDomainProblem(twin(), profiles, **PAPER)                   # dt from the profiles
     c = TimeDomainProblem(twin(), [p.values for p in profiles], DT, **PAPER)
     X = designs(a, 2, seed=6)
