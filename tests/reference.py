@@ -115,3 +115,15 @@ def rms(v):
 
 
 # =================================================== random road closed forms
+
+
+def stationary_sample(A, B, q, seed):
+    """The documented stationary start for a white road velocity (f0 = 0):
+    ``x0 = sqrtm(P) xi`` with ``A P + P A' + q T T' = 0``, ``T = -A^{-1} B`` and
+    ``xi`` the normals 1..n of ``default_rng(SeedSequence(seed).spawn(1)[0])``
+    (``q``: the road velocity's intensity, sigma^2 W)."""
+    n = A.shape[0]
+    T = -np.linalg.solve(A, B)
+    P = linalg.solve_continuous_lyapunov(A, -q * T @ T.T)
+    xi = np.random.default_rng(np.random.SeedSequence(int(seed)).spawn(1)[0]).standard_normal(1 + n)
+    return np.real(linalg.sqrtm(0.5 * (P + P.T))) @ xi[1:]

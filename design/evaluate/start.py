@@ -365,7 +365,13 @@ class StationaryStart:
         casadi.Function
             ``x0(p)``, ``(n_p,) -> (nx,)``.
         """
-        return _SampleCallback(self, np.asarray(xi, float))
+        cb = _SampleCallback(self, np.asarray(xi, float))
+        _ALIVE.append(cb)  # CasADi holds no reference to a Python callback
+        return cb
+
+
+_ALIVE = []
+"""Every sample callback made, kept alive for the expressions that use it."""
 
 
 class _SampleCallback(ca.Callback):

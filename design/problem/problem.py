@@ -638,7 +638,7 @@ class TimeDomainProblem(Problem):
         ref = reference or passive()
         ref_ev = MultipleShooting(ref, n, dt, M=M, integrator=integrator)
         p_ref = ref.p(reference_params)
-        self._starts, self._start_functions = None, []
+        self._starts = None
         if start == "stationary":
             self._starts = StationaryStart(self.evaluator.model, road_model)
             ref_start = StationaryStart(ref_ev.model, road_model)
@@ -768,7 +768,6 @@ class TimeDomainProblem(Problem):
             x_start = np.zeros(m.nx) if starts[r] is None else starts[r][0]
             if starts[r] is not None:  # X_0 = x0(p), the stationary sample
                 x0_of = self._starts.function(start_normals(self.scenario.seeds[r], 1 + m.nx))
-                self._start_functions.append(x0_of)  # a callback must outlive the NLP
                 gaps = ca.horzcat(X[:, 0] - x0_of(p), gaps)
             crit = criteria_from_accumulators(q, qmax, m.outputs, sqrt=ca.sqrt)
             J += weighted_cost(crit, ref, self.weights) / R

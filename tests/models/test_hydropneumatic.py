@@ -15,6 +15,7 @@ import pandas as pd
 import pytest
 
 from _study import load_study
+from reference import stationary_sample
 from scipy.integrate import cumulative_trapezoid, trapezoid
 
 from design.paper import TABLE3, WEIGHTS
@@ -500,9 +501,13 @@ def test_sweep_and_shooting_nlp_accept_the_model(model):
     frame = sweep(designs, [sc], model=model, chunk_size=3)
     road = sc.profiles()[0]
     ev = MultipleShooting(model, len(road) - 1, 2e-3)
-    for i, row in designs.iterrows():
-        crit = ev.run(road, model.p(**row.to_dict())).criteria
-        assert frame.loc[i, "dtl_rms"] == pytest.approx(crit["dtl_rms"], rel=1e-12)
+    rm = sc.road_model()
+    for i, row in designs.iterrows():  # from the linearisation's stationary sample (scipy)
+        p = model.p(**row.to_dict())
+        A, B, _, _ = ev.model.linearize(p)
+        x0 = stationary_sample(A, B, rm.sigma ** 2 * rm.intensity, 3)
+        crit = ev.run(road, p, x0=x0).criteria
+        assert frame.loc[i, "dtl_rms"] == pytest.approx(crit["dtl_rms"], rel=1e-10)
     # multiple shooting, N = 5: nodes from a simulation close the gaps to rounding
     ev5 = MultipleShooting(model, len(road) - 1, 2e-3, N=5)
     p = model.p()

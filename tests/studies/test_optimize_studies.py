@@ -19,6 +19,7 @@ import pandas as pd
 import pytest
 
 from _study import load_study
+from reference import stationary_sample
 
 from design.paper import OPTIMA, TABLE5_BOUNDS, WEIGHTS, twin_problem
 from design.problem.scenario import Scenario
@@ -93,9 +94,16 @@ def road_profile(kind, inputs, seed=None):
     return StepRoad(height=sc["height"], time=sc["step_time"]).profile(sc["dt"], sc["horizon"])
 
 
-def numpy_criteria(model, profile, dt, p):
-    """RMS criteria with numpy from a fresh simulation's histories."""
-    sim = MultipleShooting(model, len(profile) - 1, dt).run(profile, p)
+def numpy_criteria(model, profile, dt, p, road=None, seed=None):
+    """RMS criteria with numpy from a fresh simulation's histories: at rest, or
+    from the stationary sample of scipy's covariance on ``road`` (f0 = 0)."""
+    ev = MultipleShooting(model, len(profile) - 1, dt)
+    x0 = None
+    if road is not None:
+        assert road.f0 == 0
+        A, B, _, _ = ev.model.linearize(p)
+        x0 = stationary_sample(A, B, road.sigma ** 2 * road.intensity, seed)
+    sim = ev.run(profile, p, x0=x0)
     h = sim.history
     rms = lambda c: float(np.sqrt(np.mean(h[c].to_numpy() ** 2)))
     return {"acc_rms": rms("acc"), "acc_wk_rms": rms("acc_wk"), "dtl_rms": rms("dtl"),
@@ -114,8 +122,12 @@ def reevaluate(run, design):
     crits, costs = [], []
     for seed in seeds:
         prof = road_profile(run.kind, inputs, seed)
-        c = numpy_criteria(twin(), prof, dt, p_twin)
-        ref = numpy_criteria(passive(), prof, dt, p_pass)
+        start = {}
+        if run.kind == "random" and inputs["scenario"].get("start", "stationary") == "stationary":
+            sc = inputs["scenario"]
+            start = {"road": RandomRoad(sc["road_class"], sc["speed"], f0=sc["f0"]), "seed": seed}
+        c = numpy_criteria(twin(), prof, dt, p_twin, **start)
+        ref = numpy_criteria(passive(), prof, dt, p_pass, **start)
         ka = f"{w['acc_measure']}_rms"
         costs.append(w["acc"] * c[ka] / ref[ka] + w["dtl"] * c["dtl_rms"] / ref["dtl_rms"]
                      + w["sws"] * c["sws_rms"] / ref["sws_rms"])

@@ -25,6 +25,7 @@ from design.sweep import read_csv_exact
 
 from design.paper import PI_BOUNDS, PI_GAINS, TABLE5_BOUNDS
 from design.evaluate.shooting import MultipleShooting
+from design.evaluate.start import StationaryStart, start_normals
 from models import ActiveParameters, active_pi, passive
 from models.road import RandomRoad, StepRoad
 
@@ -83,14 +84,24 @@ def reevaluated(quick):
     for kind in ("random", "step"):
         q, dt = road_profile(inputs, kind)
         n = len(q) - 1
-        ref = numpy_criteria_passive(MultipleShooting(ref_model, n, dt)
-                                     .run(q, ref_model.p()).history)
+        ev_ref, ev = MultipleShooting(ref_model, n, dt), MultipleShooting(m, n, dt)
+
+        def x0(ev, p):  # random roads start stationary: the sample (tested against scipy
+            if kind == "step":  # in tests/evaluate/test_stationary_start.py), the step at rest
+                return None
+            r = inputs["roads"]["random"]
+            road = RandomRoad(road_class=r["road_class"], speed=r["speed"], f0=r["f0"])
+            return StationaryStart(ev.model, road).sample(p, start_normals(r["seed"],
+                                                                             1 + ev.model.nx))
+
+        p_ref = ref_model.p()
+        ref = numpy_criteria_passive(ev_ref.run(q, p_ref, x0=x0(ev_ref, p_ref)).history)
         refs[kind] = ref
-        ev = MultipleShooting(m, n, dt)
         for _, row in frame[frame["road"] == kind].iterrows():
             params = ActiveParameters(c1=row.c1, k1=row.k1, c2=row.c2, k2=row.k2,
                                       kp=row.kp, ki=row.ki)
-            crit = numpy_criteria(ev.run(q, m.p(params)).history)
+            p = m.p(params)
+            crit = numpy_criteria(ev.run(q, p, x0=x0(ev, p)).history)
             cost = (0.5 * crit["acc_wk_rms"] / ref["acc_wk_rms"]
                     + 0.45 * crit["dtl_rms"] / ref["dtl_rms"]
                     + 0.05 * crit["sws_rms"] / ref["sws_rms"])

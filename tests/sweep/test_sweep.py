@@ -20,6 +20,7 @@ import pandas as pd
 import pytest
 
 from _study import load_study
+from reference import stationary_sample
 
 import design.sweep.run as sw
 from design.paper import TABLE3, TABLE5_BOUNDS, WEIGHTS
@@ -129,10 +130,14 @@ def _road(s):
         q[round(s.step_time / s.dt):] = s.height
         return q
     assert s.f0 == 0
-    gd = {"C": 256e-6, "D": 1024e-6, "E": 4096e-6}[s.road_class]
-    intensity = (2 * np.pi * 0.1) ** 2 * gd * s.speed * 0.5   # sigma^2 W
-    e = math.sqrt(intensity * s.dt) * np.random.default_rng(s.seed).standard_normal(n)
+    e = math.sqrt(_intensity(s) * s.dt) * np.random.default_rng(s.seed).standard_normal(n)
     return np.concatenate([[0.0], np.cumsum(e)])
+
+
+def _intensity(s):
+    """sigma^2 W of the road velocity, from the ISO 8608 class (f0 = 0)."""
+    gd = {"C": 256e-6, "D": 1024e-6, "E": 4096e-6}[s.road_class]
+    return (2 * np.pi * 0.1) ** 2 * gd * s.speed * 0.5
 
 
 def _rms(y):
@@ -145,8 +150,15 @@ def _reference_cost(x, s):
     n = road.size - 1
     m, ref = twin(), passive()
     p = m.p(**dict(zip(VARS, x)))
-    h = MultipleShooting(m, n, s.dt).run(road, p).history
-    hr = MultipleShooting(ref, n, s.dt).run(road, ref.p()).history
+    runs = []
+    for model, q in ((m, p), (ref, ref.p())):
+        ev = MultipleShooting(model, n, s.dt)
+        x0 = None  # random roads start stationary (the sample from scipy), the step at rest
+        if s.road == "random":
+            A, B, _, _ = ev.model.linearize(q)
+            x0 = stationary_sample(A, B, _intensity(s), s.seed)
+        runs.append(ev.run(road, q, x0=x0).history)
+    h, hr = runs
     crit = {"acc_wk_rms": _rms(h.acc_wk), "dtl_rms": _rms(h.dtl), "sws_rms": _rms(h.travel),
             "acc_rms": _rms(h.acc)}
     cost = (W_ACC * crit["acc_wk_rms"] / _rms(hr.acc_wk) + W_DTL * crit["dtl_rms"] / _rms(hr.dtl)
