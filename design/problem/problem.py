@@ -595,7 +595,8 @@ class TimeDomainProblem(Problem):
         road's seed (:class:`design.evaluate.start.StationaryStart`; the
         reference car too), so the expected mean square is the stationary
         one at any horizon; or at rest. Default: stationary on a random-road
-        :class:`Scenario`, at rest otherwise (a step, plain profiles).
+        :class:`Scenario`, at rest otherwise (a step, plain profiles): the
+        scenario's ``start``.
     **kw
         Passed to :class:`Problem`.
     """
@@ -604,9 +605,8 @@ class TimeDomainProblem(Problem):
                  reference=None, reference_params=None, threads=2, start=None, **kw):
         super().__init__(model, **kw)
         self.scenario = scenario if isinstance(scenario, Scenario) else None
-        if start is None:
-            random = self.scenario is not None and self.scenario.road == "random"
-            start = "stationary" if random else "rest"
+        if start is None:  # the scenario's (stationary on a random road), else at rest
+            start = "rest" if self.scenario is None else self.scenario.start
         self.start = check_start(start)
         if self.scenario is not None:
             roads = scenario.profiles()

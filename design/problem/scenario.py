@@ -59,6 +59,10 @@ class Scenario:
         Step height (m) and time (s) (step road).
     window : (float, float), optional
         RMS window ``(start, end)``, s (the whole horizon by default).
+    start : {"stationary", "rest"}, optional
+        Where a simulation starts (:mod:`design.evaluate.start`): from a
+        sample of the stationary distribution (the default on a random road)
+        or at rest (the default, and the only start, of a step).
 
     Raises
     ------
@@ -76,6 +80,7 @@ class Scenario:
     height: float = StepRoad.height
     step_time: float = StepRoad.time
     window: tuple = None
+    start: str = None
 
     def __post_init__(self):
         if self.road not in ROADS:
@@ -104,6 +109,14 @@ class Scenario:
         set_("step_time", sr.time)
         set_("horizon", float(horizon))
         set_("dt", float(self.dt))
+        start = ("stationary" if self.road == "random" else "rest") if self.start is None \
+            else self.start
+        if start not in ("stationary", "rest"):
+            raise ValueError(f"Scenario.start = {self.start!r}: choose 'stationary' or 'rest'")
+        if start == "stationary" and self.road != "random":
+            raise ValueError("Scenario.start = 'stationary' needs a random road: a step "
+                             "starts at rest")
+        set_("start", start)
         time_grid(self.dt, self.horizon)  # horizon a multiple of dt, both > 0
         if len(set(self.seeds)) < len(self.seeds):  # a repeated seed would count twice
             raise ValueError(f"Scenario.seeds = {self.seeds!r}: seed(s) "
@@ -135,7 +148,8 @@ class Scenario:
         Parameters
         ----------
         **changes
-            Field values; ``seed=s`` is short for ``seeds=(s,)``.
+            Field values; ``seed=s`` is short for ``seeds=(s,)``; a new ``road``
+            takes its default ``start`` unless one is given.
         """
         if "seed" in changes:
             if "seeds" in changes:
@@ -145,6 +159,8 @@ class Scenario:
         if unknown:
             raise ValueError(f"Scenario: unknown field(s) {', '.join(unknown)}; choose "
                              f"from {', '.join(Scenario.names())}")
+        if "road" in changes and "start" not in changes:  # the new road's default start
+            changes["start"] = None
         return self._copy(**changes)
 
     def _copy(self, **changes):
@@ -176,7 +192,7 @@ class Scenario:
         return [self._copy(seeds=(s,)) for s in self.seeds]
 
     COLUMNS = ("road", "road_class", "speed", "f0", "seed", "horizon", "dt", "height",
-               "step_time")
+               "step_time", "start")
     """The scenario columns of a sweep row (a one-seed scenario)."""
 
     def columns(self):

@@ -266,7 +266,7 @@ def _typed(frame, variables):
     for c in frame.columns:
         if c in ("design", "scenario", "seed"):
             frame[c] = frame[c].astype("int64")
-        elif c in ("road", "road_class"):
+        elif c in ("road", "road_class", "start"):
             frame[c] = [str(v) for v in frame[c]]
         else:
             frame[c] = frame[c].astype("float64")
@@ -419,8 +419,8 @@ def _read_partial(path, spec, variables, expected):
     if header[:len(head)] != head or header[-1] != SPEC_COLUMN:
         raise refuse(f"line 1: the columns {header} are not those of this sweep (it "
                      f"starts with {', '.join(head)} and ends with {SPEC_COLUMN})")
-    for c in header[:-1]:  # every column but road, road_class is a number
-        if c in ("road", "road_class"):
+    for c in header[:-1]:  # every column but road, road_class, start is a number
+        if c in ("road", "road_class", "start"):
             continue
         raw = frame[c]
         num = pd.to_numeric(raw, errors="coerce")
@@ -445,7 +445,7 @@ def _read_partial(path, spec, variables, expected):
     for f in names:
         want = np.array([t[f] for t in table], dtype=object)[sc]
         got = frame[f].to_numpy()
-        if f in ("road", "road_class"):
+        if f in ("road", "road_class", "start"):
             bad = np.flatnonzero([str(g) != w for g, w in zip(got, want)])
         else:
             bad = np.flatnonzero(got.astype(float) != want.astype(float))

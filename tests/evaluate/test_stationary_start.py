@@ -227,3 +227,14 @@ def test_nonlinear_model_gets_the_linearised_start():
     a = StationaryStart(MultipleShooting(hp, 10, DT).model, road).sample(hp.p(), xi)
     b = StationaryStart(MultipleShooting(tw, 10, DT).model, road).sample(tw.p(), xi)
     np.testing.assert_allclose(a, b, rtol=1e-6, atol=1e-9 * np.abs(b).max())
+
+
+def test_the_scenario_carries_the_start():
+    assert RANDOM.start == "stationary" and STEP.start == "rest"
+    assert RANDOM.replace(road="step", horizon=3.0).start == "rest"
+    assert twin_problem(RANDOM.replace(start="rest", horizon=1.0)).start == "rest"
+    assert twin_problem(RANDOM.replace(horizon=1.0), start="rest").start == "rest"
+    with pytest.raises(ValueError, match="choose 'stationary' or 'rest'"):
+        RANDOM.replace(start="warm")
+    with pytest.raises(ValueError, match="needs a random road"):
+        STEP.replace(start="stationary")
