@@ -6,7 +6,8 @@ CasADi code), for two uses: a speed peer (the same fixed-step RK4, one step
 per sample, in a numpy loop) and an accuracy reference
 (:func:`scipy.integrate.solve_ivp`, RK45 at tight tolerances). Both hold the
 road over each sample and return the same criteria, computed in numpy.
-:func:`solve_ivp_criteria` needs scipy (``pip install ".[test]"``).
+:func:`solve_ivp_criteria` needs scipy (the bench or test extra,
+``pip install -e ".[bench]"``).
 """
 
 import numpy as np

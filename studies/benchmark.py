@@ -32,8 +32,8 @@ strut against numpy RK4 and ``scipy.integrate.solve_ivp``, and a
 50-generation ES on it) and ``benchmark_pareto.py`` (the IPOPT and
 evolutionary Pareto fronts), which write tables of their own, unless
 ``--core-only``. ``--quick`` shrinks
-every case for the test. The peers need the test extra (scipy) and the Dask
-row the dask extra: ``pip install ".[test,dask]"``.
+every case for the test. The peers need the bench extra (scipy) and the Dask
+row the dask extra: ``pip install -e ".[bench,dask]"``.
 """
 
 import ctypes
@@ -65,8 +65,8 @@ def lsim_criteria(model, road, p, dt, n):
     try:
         from scipy import signal
     except ImportError as exc:
-        raise ValueError("the benchmark's peer is scipy.signal.lsim: install the test "
-                         'extra, pip install ".[test]"') from exc
+        raise ValueError("the benchmark's peer is scipy.signal.lsim: install the bench "
+                         'extra, pip install -e ".[bench]"') from exc
     A, B, C, D = model.linearize(p)
     t = np.arange(n) * dt
     _, y, _ = signal.lsim(signal.StateSpace(A, B, C, D), road[:n], t, interp=False)
@@ -293,10 +293,12 @@ def run(args, argv):
 
     # ---- the nonlinear strut and the Pareto fronts: tables of their own ----
     if not args.core_only:
-        import benchmark_nonlinear
-        import benchmark_pareto
+        from importlib import import_module
+        # the companions: studies.<name> when installed, else the scripts beside this one
+        package = f"{__package__}." if __package__ else ""
         extra = ["--out", str(out)] + (["--quick"] if args.quick else [])
-        for part in (benchmark_nonlinear, benchmark_pareto):
+        for part in (import_module(package + name)
+                     for name in ("benchmark_nonlinear", "benchmark_pareto")):
             print(f"\n---- {Path(part.__file__).name} ----", flush=True)
             code = part.main(extra)
             if code:

@@ -25,7 +25,7 @@ The criteria of the evaluations are compared (relative difference). The
 millisecond cases are the median of many calls, the C loop's and ours alike.
 :func:`benchmark_nonlinear` returns the rows; the script prints them and
 writes ``results/benchmark_nonlinear.csv`` (``--out DIR`` elsewhere).
-Needs scipy (``pip install ".[test]"``).
+Needs scipy: the bench extra, ``pip install -e ".[bench]"``.
 
 Example, from the project root::
 
@@ -226,7 +226,8 @@ def main(argv=None):
         try:
             import scipy  # noqa: F401
         except ImportError:
-            raise cli.UsageError("the peer needs scipy: pip install '.[test]'") from None
+            raise cli.UsageError("the peers need scipy, the bench extra: "
+                                 'pip install -e ".[bench]"') from None
         rows = (benchmark_nonlinear(horizon=1.0, generations=2, repeat=1) if args.quick
                 else benchmark_nonlinear(generations=args.generations))
         files.write_csv(pd.DataFrame(rows), out / "benchmark_nonlinear.csv", index=False,

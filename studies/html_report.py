@@ -41,12 +41,12 @@ def build_parser():
     cli.add_output(p)
     out = next(a for a in p._actions if a.dest == "out")  # it is read here, not created
     out.help = ("the folder the study wrote its results to, where the page is written too "
-                "(default: results/ of the project)")
+                "(default: results/ of the project; ./results when installed outside it)")
     return p
 
 
 def _run(args, argv):
-    folder = Path(args.out) if args.out is not None else RESULTS
+    folder = Path(args.out) if args.out is not None else cli.results_folder(RESULTS)
     if not folder.is_dir():
         raise cli.UsageError(f"--out {folder}: no such folder; give the folder the study "
                              "wrote its results to")

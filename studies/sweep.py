@@ -8,7 +8,7 @@ several realisations of the ISO 8608 random road (``--road-seeds``) or a step
 stationary criteria (``--stationary``). The evaluations run in batched chunks
 through :func:`design.sweep.sweep`, locally or on Dask (``--workers N`` starts a
 local cluster, ``--scheduler ADDRESS`` uses a running one; both need the
-``dask`` extra, ``pip install .[dask]``).
+``dask`` extra, ``pip install ".[dask]"``).
 
 Outputs in the folder ``--out`` (default ``results/``):
 
@@ -308,7 +308,7 @@ def _read_optima(path, road, variables):
     CSV is used when it exists and has them.
     """
     explicit = path is not None
-    path = path if explicit else str(RESULTS / f"optimize_{road}.csv")
+    path = path if explicit else str(cli.results_folder(RESULTS) / f"optimize_{road}.csv")
     if path.lower() == "none":
         return None
     try:

@@ -14,5 +14,6 @@
 
 A study writes into the project's ``results/`` unless ``--out`` says
 otherwise; the folder is the study's to name (``cli.output_dir``), since an
-installed library does not know where the project lies.
+installed library does not know where the project lies (installed outside
+it, ``./results``: ``cli.results_folder``).
 """

@@ -17,10 +17,10 @@ What it provides:
   ``--quiet``), :func:`check_es`, :func:`samples` (the road grid and the
   memory limit), :func:`check_step`, :func:`check_stationary`,
   :func:`check_shooting`, :func:`output_dir` (a writable folder, checked
-  before any work), :func:`output_file` and :func:`check_writable` (a file
-  to write, checked likewise), :func:`check_count` (the limits of
-  :mod:`design.evaluate.sizes`), :func:`check_optimum` (finite, feasible, converged:
-  else exit 1);
+  before any work; by default :func:`results_folder`), :func:`output_file`
+  and :func:`check_writable` (a file to write, checked likewise),
+  :func:`check_count` (the limits of :mod:`design.evaluate.sizes`),
+  :func:`check_optimum` (finite, feasible, converged: else exit 1);
 * :func:`progress`, progress lines on stderr (silenced by ``--quiet``);
 * :func:`run_main`, the top level: library ``ValueError``/``TypeError`` and
   an ``OSError`` of the file system become a one-line error with exit code 2,
@@ -48,7 +48,8 @@ __all__ = ["Parser", "HelpFormatter", "UsageError", "StudyError", "Terminated", 
            "nonnegative_float", "finite_float", "positive_int", "nonnegative_int", "int_at_least",
            "param_assignment", "add_vehicle", "vehicle_of", "on_vehicle", "add_random_road", "add_step_road", "add_es", "add_output",
            "flag_or", "check_es", "samples", "check_step", "check_stationary", "check_shooting",
-           "check_count", "check_optimum", "output_dir", "output_file", "check_writable", "progress",
+           "check_count", "check_optimum", "results_folder", "output_dir", "output_file",
+           "check_writable", "progress",
            "apply_params", "entry", "run_main", "MAX_SAMPLES", "MAX_POINTS"]
 
 USAGE_ERROR = 2
@@ -339,7 +340,8 @@ def actuator_from(args):
     return {"bandwidth": bw, "delay": delay, "pade_order": order}
 
 
-def add_output(group, default="results/ of the project", quiet=True):
+def add_output(group, default="results/ of the project; ./results when installed outside "
+               "it", quiet=True):
     """Add ``--out DIR`` (always a folder; fixed file names inside) and, unless
     ``quiet`` is False (a study without progress lines), ``--quiet``.
 
@@ -535,9 +537,31 @@ def check_optimum(result, what, hint="the simulations diverge or the reference i
     return result
 
 
+def results_folder(default):
+    """The default output folder of a study: ``default`` (``results/`` of the
+    project) in a source checkout, else ``./results`` in the current folder.
+
+    A study installed as a package (``pip install .``) lies in
+    ``site-packages``, where ``<its parent>/results`` is no place to write; a
+    checkout is recognised by the ``pyproject.toml`` beside ``default``.
+
+    Parameters
+    ----------
+    default : str or path-like
+        The study's ``results/``, ``<project>/results``.
+
+    Returns
+    -------
+    pathlib.Path
+    """
+    default = Path(default)
+    return default if (default.parent / "pyproject.toml").is_file() else Path("results")
+
+
 def output_dir(path, default, flag="--out"):
-    """The output folder ``path`` (or ``default``, the study's own ``results/``
-    when ``--out`` is not given), created and checked writable now.
+    """The output folder ``path`` (or, when ``--out`` is not given,
+    :func:`results_folder` of ``default``, the study's own ``results/``),
+    created and checked writable now.
 
     A probe file is created and removed, so that an unwritable folder, a file
     in its place or a name the file system refuses is reported before any
@@ -561,7 +585,7 @@ def output_dir(path, default, flag="--out"):
     if path is not None and not str(path).strip():
         raise UsageError(f"{flag} {str(path)!r}: an empty folder name (it would write into "
                          f"the current folder); name the folder, e.g. {flag} .")
-    folder = Path(path if path is not None else default)
+    folder = Path(path) if path is not None else results_folder(default)
     shown = f"{flag} {path}" if path is not None else f"output folder {folder}"
     try:
         if folder.exists() and not folder.is_dir():

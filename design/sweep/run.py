@@ -38,7 +38,7 @@ CasADi object; every worker process rebuilds and caches the problem. The
 results are assembled in task order, so a distributed sweep returns exactly the
 floats of a local one: the same generated C code evaluates each design
 independently, whichever process or thread runs it. The workers need this
-package installed (``pip install .[dask]`` on every machine).
+package installed (``pip install ".[dask]"`` on every machine).
 
 Resume
 ------
@@ -99,7 +99,8 @@ from design.sweep.store import SPEC_COLUMN, Recorder, chunk_frame
 __all__ = ["sweep", "SweepProgress", "ProgressPrinter", "dask_client", "check_scheduler", "add_dask",
            "check_dask", "DASK_HINT"]
 
-DASK_HINT = ("Dask sweeps need the optional 'dask' extra: pip install .[dask] "
+DASK_HINT = ("Dask sweeps need the optional 'dask' extra: "
+             'pip install ".[dask]" '  # quoted: zsh expands the brackets otherwise
              "(i.e. 'dask[distributed]')")
 """The message of the ImportError raised when ``distributed`` is missing."""
 

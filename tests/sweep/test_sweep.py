@@ -240,7 +240,7 @@ def test_dask_localcluster_equals_local_exactly(local, designs):
 def test_missing_dask_names_the_extra(monkeypatch, designs):
     import sys
     monkeypatch.setitem(sys.modules, "distributed", None)  # import fails
-    with pytest.raises(ImportError, match=r"pip install \.\[dask\]"):
+    with pytest.raises(ImportError, match=r'pip install "\.\[dask\]"'):
         sweep(designs, SCENARIOS[:1], client="tcp://127.0.0.1:1")
 
 

@@ -1,0 +1,8 @@
+"""One script per question (the README's Studies section).
+
+Each module is a command line with a ``main(argv=None) -> exit code``, run as
+``python studies/<name>.py`` inside the project, as ``python -m studies.<name>``
+or as the console script ``suspension-<name>`` (``_`` written ``-``) once the
+project is installed; outside the project the default output folder is
+``./results`` (:func:`design.study.cli.results_folder`).
+"""
