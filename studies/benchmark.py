@@ -175,7 +175,7 @@ def build_parser():
     parser.add_argument("--designs", type=cli.positive_int, default=10000,
                         help="designs of the sweep benchmark")
     parser.add_argument("--quick", action="store_true", help="tiny cases (for the test)")
-    cli.add_output(parser, quiet=False)
+    cli.add_output(parser)
     parser.add_argument("--core-only", action="store_true",
                         help="skip the nonlinear strut's and the Pareto fronts' benchmarks "
                              "(benchmark_nonlinear.py, benchmark_pareto.py)")
@@ -195,6 +195,10 @@ def run(args, argv):
     model = twin()
     p = model.p()
     rows = []
+    log = cli.progress(args.quiet)
+
+    def start(what):
+        log(f"benchmark.py: {what} ...")
 
     def record(section, case, seconds, items=1, peer=None, note=""):
         row = {"section": section, "case": case, "seconds": seconds,
@@ -204,6 +208,7 @@ def run(args, argv):
         print(table_line(row), flush=True)
 
     # ---- one evaluation: fast path, symbolic path, lsim, the limit ----
+    start("one evaluation: the fast path, the symbolic path (compiled, virtual machine)")
     ev = MultipleShooting(model, n, dt)                       # the fast path
     slow = MultipleShooting(model, n, dt, fast=False)         # symbolic, compiled
     vm = MultipleShooting(model, n, dt, fast=False, jit=False)
@@ -215,9 +220,11 @@ def run(args, argv):
     ours_sym = median_time(lambda: slow.run_batch(road, P1), repeat)
     ours_vm = median_time(lambda: vm.run_batch(road, P1), max(1, repeat // 2))
     aug = with_wk(model)
+    start("one evaluation: scipy.signal.lsim (peer)")
     peer = median_time(lambda: lsim_criteria(aug, road, p, dt, n), repeat)
     crit, ref = ev.run_batch(road, P1)[0], lsim_criteria(aug, road, p, dt, n)
     rel = max(abs(crit[k] / ref[k] - 1) for k in cost)
+    start("the limit: a plain C loop (compiling it), one design")
     limit = Limit(ev, aug)
     lim_one = median_time(limit.one(road, p), fast)
     lim_rel = limit.difference(road, P1, crit)
@@ -232,6 +239,7 @@ def run(args, argv):
 
     # ---- 40 designs in lockstep ----
     lam = 40
+    start("40 designs: the C loop in lockstep, ours on 1 and 2 threads")
     scenario = RANDOM.replace(horizon=horizon)
     prob = twin_problem(scenario)
     X = prob.from_unit(np.random.default_rng(0).random((lam, 4)))
@@ -249,6 +257,7 @@ def run(args, argv):
            note=f"rms/peak/fraction rel {diff[0]:.1e}, means {diff[1]:.1e} of their rms")
 
     # ---- stationary ----
+    start("stationary evaluation: one call, a batch of 1000")
     st = Stationary(model, RandomRoad())
     one = median_time(lambda: st.function(p), 50 * repeat)
     k = 1000
@@ -259,29 +268,34 @@ def run(args, argv):
     record("stationary", f"batch of {k} (2 threads), per design", many, items=k, peer=ours * k)
 
     # ---- ES throughput: a batch of 40 versus one by one ----
+    start("ES candidates: 40 one by one, 40 in one call")
     one_by_one = median_time(lambda: [prob(x[None, :]) for x in X], max(1, repeat // 2))
     batched = median_time(lambda: prob(X), repeat)
     record("es", "40 candidates one by one (peer)", one_by_one, items=lam)
     record("es", "40 candidates in one batched call", batched, items=lam, peer=one_by_one)
 
     # ---- problem(x): the objective without the criteria table, against the kernel ----
+    start("problem(x) and problem.evaluate(x) against their kernel")
     problem_rows(prob, X, fast, repeat, record)
 
     # ---- full ES and IPOPT ----
+    start(f"a full {generations}-generation ES")
     es, es_time = timed(lambda: minimize(prob, "es", generations=generations, seed=1))
     record("es", f"full ES, {generations} generations (4, 24)", es_time, items=es.nfev,
            note=f"cost {es.criteria['cost']:.6f}")
+    start("IPOPT on the shooting NLP, N = 20")
     ip = minimize(twin_problem(scenario, N=20), "ipopt")
     record("ipopt", "multiple shooting N = 20, L-BFGS", ip.solver.seconds, peer=es_time,
            note=f"{ip.message}, cost {ip.criteria['cost']:.6f}, peer: the full ES; "
                 + ipopt_summary(ip.solver))
-    constrained_ipopt_rows(scenario, record)
+    constrained_ipopt_rows(scenario, record, start)
+    start("IPOPT on the stationary cost")
     ips = minimize(twin_problem(scenario, stationary=True), "ipopt")
     record("ipopt", "stationary cost", ips.solver.seconds, peer=es_time,
            note=f"{ips.message}, cost {ips.criteria['cost']:.6f}, peer: the full ES")
 
     # ---- sweep throughput ----
-    sweep_rows(prob, designs, st, record)
+    sweep_rows(prob, designs, st, record, start)
 
     # ---- report ----
     files.write_csv(pd.DataFrame(rows), out / "benchmark.csv", index=False)
@@ -296,7 +310,8 @@ def run(args, argv):
         from importlib import import_module
         # the companions: studies.<name> when installed, else the scripts beside this one
         package = f"{__package__}." if __package__ else ""
-        extra = ["--out", str(out)] + (["--quick"] if args.quick else [])
+        extra = (["--out", str(out)] + (["--quick"] if args.quick else [])
+                 + (["--quiet"] if args.quiet else []))
         for part in (import_module(package + name)
                      for name in ("benchmark_nonlinear", "benchmark_pareto")):
             print(f"\n---- {Path(part.__file__).name} ----", flush=True)
@@ -306,12 +321,13 @@ def run(args, argv):
     return 0
 
 
-def constrained_ipopt_rows(scenario, record):
+def constrained_ipopt_rows(scenario, record, start):
     """Record the shooting NLP of ``min ACC (Wk)`` with and without ``sws_rms <= 0.02``
     (dampers 100..5000 N s/m, the constrained command of ``optimize_random.py``)."""
     bounds = dict(TABLE5_BOUNDS, c1=(100.0, 5000.0), c2=(100.0, 5000.0))
     solved = {}
     for label, con in (("no constraint", ()), ("sws_rms <= 0.02", [("sws_rms", "<=", 0.02)])):
+        start(f"IPOPT on the shooting NLP, min ACC, {label}")
         prob = twin_problem(scenario, N=20, objective="acc_wk_rms", bounds=bounds,
                             constraints=con)
         solved[label] = minimize(prob, "ipopt").solver
@@ -361,7 +377,7 @@ def table_line(row):
             f"{row['note']}").rstrip()
 
 
-def sweep_rows(prob, designs, st, record):
+def sweep_rows(prob, designs, st, record, start):
     """Record the designs per second of a sweep: serial, threads, Dask, stationary."""
     X = prob.from_unit(np.random.default_rng(1).random((designs, 4)))
     chunk = 200
@@ -372,6 +388,7 @@ def sweep_rows(prob, designs, st, record):
         for i in range(0, designs, chunk):
             ev.run_batch(road, P[i:i + chunk], threads=threads)
 
+    start(f"sweep of {designs} designs: serial, 2 threads")
     serial = lambda: batches(1)  # noqa: E731
     t_serial = median_time(serial, 1) if designs <= 2000 else timed(serial)[1]
     record("sweep", f"{designs} designs, serial", t_serial, items=designs)
@@ -381,6 +398,7 @@ def sweep_rows(prob, designs, st, record):
     from design.sweep import sweep
     frame = pd.DataFrame(X, columns=list(prob.variables))
     scen = [Scenario("random", horizon=prob.evaluator.n * prob.dt, seeds=(1,))]
+    start(f"sweep of {designs} designs: design.sweep.sweep")
     sweep(frame.iloc[:chunk], scen, chunk_size=chunk)           # warm up (compiles)
     t_sw = timed(lambda: sweep(frame, scen, chunk_size=chunk))[1]
     record("sweep", f"{designs} designs, design.sweep.sweep (2 threads)", t_sw, items=designs,
@@ -390,12 +408,14 @@ def sweep_rows(prob, designs, st, record):
     except ImportError as exc:
         record("sweep", "Dask LocalCluster (skipped)", np.nan, note=str(exc))
     else:
+        start(f"sweep of {designs} designs: a Dask LocalCluster of 2 workers")
         with LocalCluster(n_workers=2, threads_per_worker=1, processes=True) as cluster, \
                 Client(cluster) as client:
             sweep(frame.iloc[:chunk], scen, client=client, chunk_size=chunk)  # warm up
             t_dask = timed(lambda: sweep(frame, scen, client=client, chunk_size=chunk))[1]
         record("sweep", f"{designs} designs, Dask 2 workers", t_dask, items=designs,
                peer=t_serial)
+    start(f"sweep of {designs} designs: stationary")
     Ps = P.T
     fs = st.function.map(designs, "thread", 2)
     t_st = timed(lambda: fs(Ps))[1]

@@ -127,8 +127,12 @@ def _best(fun, repeat):
     return seconds, result
 
 
-def benchmark_nonlinear(horizon=20.0, dt=1e-3, generations=50, repeat=5):
-    """Rows ``case, seconds, ratio, note`` (see the module docstring)."""
+def benchmark_nonlinear(horizon=20.0, dt=1e-3, generations=50, repeat=5, log=None):
+    """Rows ``case, seconds, ratio, note`` (see the module docstring); ``log(text)``
+    (optional) is told each case as it starts."""
+    def start(what):
+        if log is not None:
+            log(f"benchmark_nonlinear.py: {what} ...")
     model = hydropneumatic()
     P = model.defaults
     road = RandomRoad("D", 20.0).profile(dt, horizon, np.random.default_rng(1))
@@ -136,11 +140,15 @@ def benchmark_nonlinear(horizon=20.0, dt=1e-3, generations=50, repeat=5):
     p = model.p()
     # build and compile once what run_batch evaluates (the fast path's kernel, else the
     # symbolic one)
+    start("building and compiling the evaluator")
     _, build = timed(lambda: ev.run_batch(road, p[None, :]) if ev.fast else ev.kernel)
     many = 10 * repeat   # millisecond cases: the median of many calls
+    start("one evaluation, ours")
     res = ev.run_batch(road, p[None, :])[0]
     ours = median_time(lambda: ev.run_batch(road, p[None, :]), many)
+    start("one evaluation, numpy RK4 loop (peer)")
     (rk4, nrk), peer = timed(lambda: rk4_criteria(P, road, dt))
+    start("one evaluation, solve_ivp RK45 (accuracy reference)")
     (crit, nfev), ivp = timed(lambda: solve_ivp_criteria(P, road, dt))
 
     def diff(a, b):
@@ -156,13 +164,16 @@ def benchmark_nonlinear(horizon=20.0, dt=1e-3, generations=50, repeat=5):
             {"case": "build and compile the evaluator (once)", "seconds": build,
              "ratio": float("nan"),
              "note": "fast path (generated C)" if ev.fast else "symbolic path"}]
+    start("the limit: a plain C loop (compiling it), one design and 40 in lockstep")
     rows += _limit_rows(model, ev, road, dt, p, ours, many, repeat)
     for k in COMPARED:
         rows.append({"case": f"criterion {k}: ours / solve_ivp", "seconds": float("nan"),
                      "ratio": res[k] / crit[k] if crit[k] else float("nan"),
-                     "note": f"ours {res[k]:.8g}, solve_ivp {crit[k]:.8g}"})
+                     "note": f"ours {res[k]:.8g}, solve_ivp {crit[k]:.8g}"
+                             + ("" if crit[k] else " (no ratio: solve_ivp's is 0)")})
     prob = TimeDomainProblem(model, [road], dt, variables=("c1", "k1", "c2", "k2"),
                              bounds=HYDROPNEUMATIC_BOUNDS, weights=WEIGHTS)
+    start(f"a {generations}-generation (4, 24)-ES")
     prob(np.vstack([prob.x0, prob.x0]))  # build (compile) the batch: not timed
     res, es = timed(lambda: minimize(prob, "es", generations=generations, mu=4, lam=24, seed=1,
                                      tol_sigma=0, tol_fun=0))
@@ -215,7 +226,7 @@ def main(argv=None):
     """Print the table and write the CSV; return the exit code."""
     parser = cli.Parser(prog="benchmark_nonlinear.py",
                          description="Time the nonlinear strut against scipy.solve_ivp.")
-    cli.add_output(parser, quiet=False)
+    cli.add_output(parser)
     parser.add_argument("--generations", type=cli.positive_int, default=50,
                         help="ES generations")
     parser.add_argument("--quick", action="store_true",
@@ -228,12 +239,14 @@ def main(argv=None):
         except ImportError:
             raise cli.UsageError("the peers need scipy, the bench extra: "
                                  'pip install -e ".[bench]"') from None
-        rows = (benchmark_nonlinear(horizon=1.0, generations=2, repeat=1) if args.quick
-                else benchmark_nonlinear(generations=args.generations))
+        log = cli.progress(args.quiet)
+        rows = (benchmark_nonlinear(horizon=1.0, generations=2, repeat=1, log=log) if args.quick
+                else benchmark_nonlinear(generations=args.generations, log=log))
         files.write_csv(pd.DataFrame(rows), out / "benchmark_nonlinear.csv", index=False,
                                   float_format="%.6g")
-        body_ = [[r["case"], report.fmt(r["seconds"], 4), report.fmt(r["ratio"], 4), r["note"]]
-                 for r in rows]
+        # a row without a time (an accuracy check) or a ratio shows "-"
+        body_ = [[r["case"], report.cell(r["seconds"], 4), report.cell(r["ratio"], 4),
+                  r["note"]] for r in rows]
         print(report.format_table(body_, ["case", "seconds", "ratio", "note"], "lrrl"))
         print(f"\nwrote {out / 'benchmark_nonlinear.csv'}")
         return 0

@@ -65,7 +65,7 @@ def build_parser():
     parser.add_argument("--seed", type=cli.nonnegative_int, default=1,
                         help="seed of the evolutionary runs")
     parser.add_argument("--quick", action="store_true", help="tiny cases (smoke test)")
-    cli.add_output(parser, quiet=False)
+    cli.add_output(parser)
     return parser
 
 
@@ -77,17 +77,24 @@ def run(args, argv):
     mu = args.population
     road = RandomRoad("D", 20.0)
     rows = []
+    log = cli.progress(args.quiet)
+
+    def start(what):
+        log(f"benchmark_pareto.py: {what} ...")
 
     def record(section, case, seconds=np.nan, peer=np.nan, value=np.nan, note=""):
         rows.append({"section": section, "case": case, "seconds": seconds,
                      "speedup_vs_peer": peer / seconds if np.isfinite(peer) else np.nan,
                      "value": value, "note": note})
-        print(f"{section:<10} {case:<52} {seconds:9.4g} s  value {value:<11.4g} {note}",
-              flush=True)
+        # a row without a time or a value (a time or an accuracy only) shows "-"
+        time = f"{seconds:.4g} s" if np.isfinite(seconds) else "-"
+        print(f"{section:<10} {case:<52} {time:>11}  value {report.cell(value, 4):<11} "
+              f"{note}".rstrip(), flush=True)
 
     # ---- twin: IPOPT front, warm versus cold ----
     objectives = ("acc_wk_rms", "dtl_rms")
     tw, centre = stationary(twin(), road, TWIN_VARS, design_flags.WIDE_BOUNDS)
+    start(f"twin: {points}-point IPOPT fronts, warm-started and cold")
     ip, t_warm = timed(lambda: ipopt_front(tw, objectives, points=points, x0=centre))
     cold, t_cold = timed(lambda: ipopt_front(tw, objectives, points=points, x0=centre,
                                              warm_start=False))
@@ -99,12 +106,14 @@ def run(args, argv):
                 f"{int(ip['iterations'].sum())} iterations (anchors included)")
 
     # ---- twin: evolutionary front versus its bare evaluations ----
+    start(f"twin: evolutionary front, population {mu}, {generations} generations")
     (es, _), t_es = timed(lambda: es_front(tw, objectives, mu=mu, generations=generations,
                                            seed=args.seed))
     nfev = es.attrs["nfev"]
     X = np.random.default_rng(0).uniform(tw.bounds[:, 0], tw.bounds[:, 1],
                                          (nfev, len(TWIN_VARS)))
     # the same evaluations as es_front's, in batches of the population
+    start(f"twin: {nfev} evaluations alone (peer)")
     _, t_eval = timed(lambda: [tw.evaluate(X[i:i + mu], needed=set(objectives))
                                for i in range(0, len(X), mu)])
     record("es", f"twin evaluations alone, {nfev} designs (peer)", t_eval)
@@ -118,6 +127,7 @@ def run(args, argv):
            note=f"reference {ref[0]:.4g} m/s^2, {ref[1]:.4g} N")
 
     # ---- passive: both methods against the closed form ----
+    start("passive: the exact front (closed form)")
     mp = passive()
     p = mp.p()
     pp, pcentre = stationary(mp, road, ("c1", "k1"), PASSIVE_BOUNDS)
@@ -128,6 +138,7 @@ def run(args, argv):
     exact = pareto_set(*car, points=20001, dtl_max=dtl_max)[["acc_rms", "dtl_rms"]].to_numpy()
     hv_exact = hypervolume(exact, REF)   # 20001 points: within 1e-7 of the continuous front
     eps = np.linspace(dtl_max, end["dtl_rms"] * (1 + 1e-6), points)
+    start(f"passive: {points}-point IPOPT front")
     pf, t_pf = timed(lambda: ipopt_front(pp, ("acc_rms", "dtl_rms"), eps=eps, x0=pcentre))
     Fp = pf[["acc_rms", "dtl_rms"]].to_numpy()
     d = np.abs(front_distance(Fp, *car))
@@ -140,6 +151,7 @@ def run(args, argv):
     pc, _ = stationary(mp, road, ("c1", "k1"), PASSIVE_BOUNDS,
                        constraints=[("dtl_rms", "<=", dtl_max)])
     for seed in (args.seed, args.seed + 1, args.seed + 2):
+        start(f"passive: evolutionary front, seed {seed}")
         (pr, _), t_pr = timed(lambda: es_front(pc, ("acc_rms", "dtl_rms"), mu=mu,
                                                generations=generations, seed=seed))
         Fr = pr[["acc_rms", "dtl_rms"]].to_numpy()

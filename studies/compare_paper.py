@@ -345,6 +345,20 @@ def _write_tables(R):
     return written + [out / "REPORT.md"]
 
 
+DOING = {
+    "optimise": "the twin strut by the ES on each road, then the PI gains on it",
+    "simulate": "the three systems from rest on each road",
+    "paper figures": "the road's PSD (Fig. 4b) and the paper's Fig. 4, 9-14",
+    "frequency responses": "transmissibilities of the random-road designs",
+    "printed equations": "eigenvalues and the step of the printed eq. (3)-(8) against ours",
+    "psd convention": "our road's PSD over ISO 8608 with both noise intensities",
+    "landscape": "slices of the cost through our optimum and the paper's",
+    "budget": "the best cost after the paper's generation budgets",
+    "road noise": "the optima on several road seeds, and the exact stationary costs",
+    "pi": "the PI gains on the stationary cost", "report": "the tables and REPORT.md"}
+"""What each section of :func:`_run` computes, said as it starts."""
+
+
 def _run(args, argv):
     out = cli.output_dir(args.out, ROOT / "results")
     log, seconds, t0 = cli.progress(args.quiet), {}, time.perf_counter()
@@ -357,6 +371,7 @@ def _run(args, argv):
             ("psd convention", _psd_convention, None), ("landscape", _landscape, _fig_landscape),
             ("budget", _budget, _fig_es), ("road noise", _noise, None),
             ("pi", _pi_stationary, None), ("report", None, _write_tables)):
+        log(f"compare_paper.py: {name}: {DOING[name]} ...")
         start = time.perf_counter()
         if compute:
             compute(R)

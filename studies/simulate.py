@@ -120,7 +120,7 @@ def build_parser():
                    help="save the time histories as a PNG, and their data as CSV "
                         "beside it (same stem, .csv)")
     p.add_argument("--quiet", action="store_true",
-                   help="accepted for symmetry with the other studies (no progress lines)")
+                   help="no progress lines on stderr (only a compilation longer than 2 s has one)")
     return p
 
 

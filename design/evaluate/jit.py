@@ -19,28 +19,40 @@ as the library is loaded, with the compiler as a child process of ours: an
 interrupt (Ctrl-C, SIGTERM through the studies' handler) stops it at once and
 kills the compiler; the folder of a process that was killed outright (SIGKILL)
 is removed by the next build of any process (:func:`process_alive`).
+
+A build still running after :data:`SLOW_BUILD` seconds says so: an INFO record
+``compiling <what> with <cc> ...`` of the module logger (and ``compiled ... in
+N s`` when done); the library adds no handler, the studies show it on stderr
+(``design.study.cli.run_main``, silenced by ``--quiet``).
 """
 
 import ctypes
 import functools
 import hashlib
+import logging
 import os
 import shutil
 import subprocess
 import tempfile
 import threading
+import time
 import warnings
 
 import casadi as ca
 
 __all__ = ["compiler", "warn_no_compiler", "compile_function", "compile_library", "FLAGS",
-           "COMPILERS", "process_alive"]
+           "COMPILERS", "process_alive", "SLOW_BUILD"]
+
+logger = logging.getLogger(__name__)
 
 FLAGS = ("-O3", "-march=native")
 """Optimisation flags of every compilation."""
 
 COMPILERS = ("gcc", "cc", "clang")
 """The C compilers looked for on PATH, in this order."""
+
+SLOW_BUILD = 2.0
+"""Seconds after which a build still running is logged (INFO) as it goes on."""
 
 PREFIXES = ("casadi_jit_", "suspension_kernel_")
 """Name prefixes of the build folders (followed by the builder's process id)."""
@@ -117,11 +129,12 @@ def compile_function(f, jit=None):
         generator.add(g)
         generator.generate(folder + os.sep)
         so_file = os.path.join(folder, g.name() + ".so")
-        _build(cc, [os.path.join(folder, g.name() + ".c")], so_file, (), (), g.name())
+        _build(cc, [os.path.join(folder, g.name() + ".c")], so_file, (), (), f"{f.name()} "
+               "(CasADi's generated C)")
         return ca.external(g.name(), so_file)   # loaded: the file can go
 
 
-def compile_library(source, flags=(), libs=()):
+def compile_library(source, flags=(), libs=(), what="a kernel"):
     """Compile C ``source`` into a shared library and load it (cached per process).
 
     Parameters
@@ -132,6 +145,9 @@ def compile_library(source, flags=(), libs=()):
         Compiler flags after :data:`FLAGS` (e.g. ``-ffp-contract=fast``).
     libs : sequence of str
         Libraries to link after ``-lm`` (e.g. ``-lmvec``).
+    what : str
+        The library, named in the progress record of a slow build and in the
+        error of a failed one.
 
     Returns
     -------
@@ -158,7 +174,8 @@ def compile_library(source, flags=(), libs=()):
             so_file = os.path.join(folder, "kernel.so")
             with open(c_file, "w") as fh:
                 fh.write(source)
-            _build(cc, [c_file], so_file, ("-std=c99", *flags), libs, "the kernel")
+            _build(cc, [c_file], so_file, ("-std=c99", *flags), libs,
+                   f"{what} ({len(source.splitlines())} lines of C)")
             lib = ctypes.CDLL(so_file)   # mapped in memory: the file can be removed
         _LIBRARIES[key] = lib
         return lib
@@ -205,8 +222,15 @@ def _build(cc, sources, so_file, flags, libs, what):
     env = {**os.environ, "TMPDIR": os.path.dirname(so_file)}  # its own temporary files too
     proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                             env=env)
+    t0 = time.perf_counter()
     try:
-        _, err = proc.communicate()
+        try:
+            _, err = proc.communicate(timeout=SLOW_BUILD)
+            slow = False
+        except subprocess.TimeoutExpired:  # still compiling: say what
+            slow = True
+            logger.info("compiling %s with %s ...", what, cc)
+            _, err = proc.communicate()
     except BaseException:
         proc.terminate()  # the compiler removes its files on SIGTERM; kill it if it lingers
         try:
@@ -217,3 +241,5 @@ def _build(cc, sources, so_file, flags, libs, what):
         raise
     if proc.returncode != 0:
         raise RuntimeError(f"{cc} failed to compile {what}: {err.strip()}")
+    if slow:
+        logger.info("compiled %s in %.1f s", what, time.perf_counter() - t0)

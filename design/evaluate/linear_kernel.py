@@ -265,7 +265,7 @@ class Kernel:
         self.lmap, self.stats, self.lift, self.history = lmap, tuple(stats), lift, history
         self.na = len(self.stats) + (lift is not None)
         src = self.source()
-        lib = compile_library(src)
+        lib = compile_library(src, what="the linear fast path's kernel")
         vp, ci = ctypes.c_void_p, ctypes.c_int
         self._run1 = lib.run1
         self._run1.argtypes = [ci, vp, vp, vp, vp, vp, vp]

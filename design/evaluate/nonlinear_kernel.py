@@ -209,7 +209,8 @@ class NonlinearKernel:
     # each entry point compiled on first use (one design only: no batch to build)
     @functools.cached_property
     def _run1(self):
-        fn = compile_library(self.source("run1"), flags=MATH_FLAGS).run1
+        fn = compile_library(self.source("run1"), flags=MATH_FLAGS,
+                             what=f"the one-design kernel of {self.model.name}").run1
         vp, ci = ctypes.c_void_p, ctypes.c_int
         fn.argtypes, fn.restype = [ci, vp, vp, vp, vp, vp, vp], None
         return fn
@@ -218,7 +219,8 @@ class NonlinearKernel:
     def _batch(self):
         vector = _vector_math()
         fn = compile_library(self.source("batch", vector), flags=MATH_FLAGS,
-                             libs=("-lmvec",) if vector else ()).batch
+                             libs=("-lmvec",) if vector else (),
+                             what=f"the batch kernel of {self.model.name}").batch
         vp, ci = ctypes.c_void_p, ctypes.c_int
         fn.argtypes, fn.restype = [ci, ci, vp, vp, vp, vp, vp], None
         return fn

@@ -45,9 +45,17 @@ constraint and :math:`|\lambda_{x,i}| f_s / (u_i - l_i)` (objective unit per
 unit of the variable) for a bound, where :math:`f_s` is the objective scale
 and :math:`u_i - l_i` undoes the unit-box scaling of the design variables.
 All are :math:`\ge 0`; 0 for an inactive constraint.
+
+Progress. While the module logger is enabled for INFO, a run longer than
+:data:`PROGRESS_EVERY` seconds logs its iteration and objective that often
+(:class:`IterationLog`, IPOPT's iteration callback; the result is bit for bit
+that of a run without it). The library adds no handler: the studies show the
+records on stderr (``design.study.cli.run_main``, silenced by ``--quiet``),
+elsewhere ``logging.basicConfig(level=logging.INFO)`` does.
 """
 
 from dataclasses import dataclass, field
+import logging
 import math
 import time
 
@@ -57,7 +65,12 @@ import numpy as np
 from design.optimize.split_jacobian import split_jacobian_nlp
 
 __all__ = ["NLPResult", "solve", "positive_scale", "scaled_parameters",
-           "symbolic_criteria", "nlp_parts", "NLPParts"]
+           "symbolic_criteria", "nlp_parts", "NLPParts", "IterationLog", "PROGRESS_EVERY"]
+
+logger = logging.getLogger(__name__)
+
+PROGRESS_EVERY = 2.0
+"""Seconds between two progress records of one IPOPT run."""
 
 
 @dataclass
@@ -148,6 +161,88 @@ def _ipopt_options(hessian, max_iter, tol, verbose):
     return {"ipopt.print_level": 5 if verbose else 0, "print_time": False,
             "ipopt.sb": "yes", "ipopt.max_iter": max_iter, "ipopt.tol": tol,
             "ipopt.hessian_approximation": hessian}
+
+
+class IterationLog(ca.Callback):
+    """IPOPT's iteration callback: an INFO record of the module logger at most
+    once per ``every`` seconds, never stopping the run.
+
+    Parameters
+    ----------
+    what : str
+        The NLP, named in the records (``shooting``, ``stationary``).
+    nx, ng : int
+        Decision variables and constraint rows of the NLP.
+    fscale : float
+        Scale of the NLP's objective: the records show ``f * fscale``.
+    every : float, optional
+        Seconds between two records (default :data:`PROGRESS_EVERY`).
+    clock : callable
+        Seconds, monotonic (injected by the tests).
+    """
+
+    def __init__(self, what, nx, ng, fscale=1.0, every=None, clock=time.perf_counter):
+        ca.Callback.__init__(self)
+        self.what, self.nx, self.ng, self.fscale = what, nx, ng, fscale
+        self.every = PROGRESS_EVERY if every is None else every
+        self.clock, self.iteration = clock, -1
+        self.t0 = self.last = clock()
+        self.construct(f"{what}_progress", {})
+
+    def get_n_in(self):
+        """Inputs: the outputs of ``casadi.nlpsol`` (``x, f, g, lam_x, lam_g, lam_p``)."""
+        return ca.nlpsol_n_out()
+
+    def get_n_out(self):
+        """One output: 0 to go on."""
+        return 1
+
+    def get_name_in(self, i):
+        """The name of input ``i``, as ``casadi.nlpsol`` names its output ``i``."""
+        return ca.nlpsol_out(i)
+
+    def get_name_out(self, i):
+        """The name of the one output."""
+        return "ret"
+
+    def get_sparsity_in(self, i):
+        """The shape of input ``i``: the iterate, its objective, constraints and multipliers."""
+        name = ca.nlpsol_out(i)
+        if name == "f":
+            return ca.Sparsity.scalar()
+        if name in ("x", "lam_x"):
+            return ca.Sparsity.dense(self.nx)
+        if name in ("g", "lam_g"):
+            return ca.Sparsity.dense(self.ng)
+        return ca.Sparsity(0, 0)
+
+    def eval(self, arg):
+        """Called by IPOPT at each iterate: :meth:`tick`, then 0 (go on)."""
+        self.tick(float(arg[1]))
+        return [0]   # 0: go on
+
+    def tick(self, f):
+        """Count one iterate of objective ``f``; log it if ``every`` seconds passed
+        since the last record (or the start).
+
+        Parameters
+        ----------
+        f : float
+            The NLP's (scaled) objective at the iterate.
+
+        Returns
+        -------
+        bool
+            Whether a record was logged.
+        """
+        self.iteration += 1
+        now = self.clock()
+        if now - self.last < self.every:
+            return False
+        self.last = now
+        logger.info("  IPOPT (%s NLP): iteration %d, objective %.6g, %.1f s", self.what,
+                    self.iteration, f * self.fscale, now - self.t0)
+        return True
 
 
 def _finish(problem, solver, sol, x_of, t0, max_gap=0.0, fscale=1.0, cscale=(), ng0=0,
@@ -335,7 +430,10 @@ def solve(problem, x0=None, hessian="exact", max_iter=200, tol=1e-10, verbose=Fa
         oracle = split_jacobian_nlp(nlp.z, nlp.f[0] / fscale, gaps, ca.vertcat(*G))
     else:
         oracle = {"x": nlp.z, "f": nlp.f[0] / fscale, "g": g}
-    solver = ca.nlpsol("shooting" if sym.w else "stationary", "ipopt", oracle, opts)
+    what = "shooting" if sym.w else "stationary"
+    if logger.isEnabledFor(logging.INFO):  # someone listens: report the iterations
+        opts["iteration_callback"] = IterationLog(what, nlp.z.numel(), g.numel(), fscale)
+    solver = ca.nlpsol(what, "ipopt", oracle, opts)
     t_build = time.perf_counter() - t_build
     sol = solver(x0=nlp.z0, lbx=nlp.lbz, ubx=nlp.ubz, lbg=lbg, ubg=ubg)
     x_of = lambda v: lo + (hi - lo) * np.asarray(v[:ns]).ravel()

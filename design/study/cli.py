@@ -21,7 +21,10 @@ What it provides:
   and :func:`check_writable` (a file to write, checked likewise),
   :func:`check_count` (the limits of :mod:`design.evaluate.sizes`),
   :func:`check_optimum` (finite, feasible, converged: else exit 1);
-* :func:`progress`, progress lines on stderr (silenced by ``--quiet``);
+* :func:`progress`, progress lines on stderr (silenced by ``--quiet``), and
+  :func:`library_progress`, the library's progress records (a slow
+  compilation, IPOPT's iterations every few seconds: module loggers under
+  ``design``) on stderr while a study runs, unless ``--quiet``;
 * :func:`run_main`, the top level: library ``ValueError``/``TypeError`` and
   an ``OSError`` of the file system become a one-line error with exit code 2,
   a :class:`StudyError` (no finite or no feasible result), an infeasible
@@ -34,6 +37,7 @@ The report (tables, numbers, JSON, timings) is :mod:`report`.
 
 import argparse
 import contextlib
+import logging
 import math
 import sys
 import time
@@ -49,7 +53,7 @@ __all__ = ["Parser", "HelpFormatter", "UsageError", "StudyError", "Terminated", 
            "param_assignment", "add_vehicle", "vehicle_of", "on_vehicle", "add_random_road", "add_step_road", "add_es", "add_output",
            "flag_or", "check_es", "samples", "check_step", "check_stationary", "check_shooting",
            "check_count", "check_optimum", "results_folder", "output_dir", "output_file",
-           "check_writable", "progress",
+           "check_writable", "progress", "library_progress",
            "apply_params", "entry", "run_main", "MAX_SAMPLES", "MAX_POINTS"]
 
 USAGE_ERROR = 2
@@ -643,10 +647,55 @@ def check_writable(path, flag):
 
 
 def progress(quiet):
-    """A ``log(text)`` printing progress lines on stderr, or nothing if ``quiet``."""
+    """A ``log(text)`` printing progress lines on stderr, or nothing if ``quiet``.
+
+    The library's own progress (:func:`library_progress`) goes the same way
+    while a study runs (:func:`run_main`).
+
+    Parameters
+    ----------
+    quiet : bool
+        ``--quiet``: print nothing.
+    """
     if quiet:
         return lambda text: None
     return lambda text: print(text, file=sys.stderr, flush=True)
+
+
+@contextlib.contextmanager
+def library_progress(quiet, name="design"):
+    """While in the block, unless ``quiet``, the INFO records of the library's
+    loggers (``name`` and below) are lines on stderr, and only there.
+
+    The library logs without a handler of its own (a slow compilation in
+    :mod:`design.evaluate.jit`, IPOPT's iterations in
+    :mod:`design.optimize.nlp`, each at most every few seconds), so a notebook
+    or a program decides where they go; a study shows them as its own
+    progress lines. Level, handlers and propagation are restored on exit.
+
+    Parameters
+    ----------
+    quiet : bool
+        ``--quiet``: leave the loggers as they are.
+    name : str
+        The logger to show.
+    """
+    if quiet:
+        yield
+        return
+    logger = logging.getLogger(name)
+    handler = logging.StreamHandler(sys.stderr)
+    handler.setFormatter(logging.Formatter("%(message)s"))
+    old = logger.level, logger.propagate
+    logger.addHandler(handler)
+    logger.setLevel(logging.INFO)
+    logger.propagate = False   # not twice where the program has a root handler
+    try:
+        yield
+    finally:
+        logger.removeHandler(handler)
+        logger.setLevel(old[0])
+        logger.propagate = old[1]
 
 
 def es_progress(log, label, generations):
@@ -717,7 +766,9 @@ def run_main(parser, body, argv=None):
     :class:`design.problem.failures.Infeasible` or a ``RuntimeError`` (a solver
     failed); 130 for Ctrl-C (SIGINT), 143 for SIGTERM and 129 for SIGHUP
     (turned into :class:`Terminated` while ``body`` runs); each printed as
-    one line on stderr. ``--help`` returns 0.
+    one line on stderr. ``--help`` returns 0. While ``body`` runs the
+    library's progress records are shown on stderr unless ``args.quiet``
+    (:func:`library_progress`).
 
     Parameters
     ----------
@@ -802,7 +853,7 @@ def _run_main(parser, body, argv):
     except SystemExit as exc:  # argparse: --help (0) or a usage error (2)
         return exc.code if isinstance(exc.code, int) else (0 if exc.code is None else 2)
     try:
-        with _signals_as_exceptions():
+        with _signals_as_exceptions(), library_progress(getattr(args, "quiet", False)):
             return int(body(args) or 0)
     except BaseException as exc:  # noqa: B902 - every way out is one line and a code
         stopped = _interruption(exc)
