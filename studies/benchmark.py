@@ -62,11 +62,8 @@ from models.weighting import with_wk
 
 def lsim_criteria(model, road, p, dt, n):
     """The peer: exact ZOH simulation with scipy.signal.lsim, criteria by numpy."""
-    try:
-        from scipy import signal
-    except ImportError as exc:
-        raise ValueError("the benchmark's peer is scipy.signal.lsim: install the bench "
-                         'extra, pip install -e ".[bench]"') from exc
+    cli.check_installed("scipy.signal", "bench", "the peer scipy.signal.lsim")
+    from scipy import signal
     A, B, C, D = model.linearize(p)
     t = np.arange(n) * dt
     _, y, _ = signal.lsim(signal.StateSpace(A, B, C, D), road[:n], t, interp=False)
@@ -185,6 +182,7 @@ def build_parser():
 def run(args, argv):
     # ---- setup ----
     out = cli.output_dir(args.out, RESULTS)
+    cli.check_installed("scipy.signal", "bench", "the peer scipy.signal.lsim")  # before any work
     horizon = 2.0 if args.quick else 20.0
     dt = 1e-3
     n = int(round(horizon / dt))

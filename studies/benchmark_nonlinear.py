@@ -234,11 +234,7 @@ def main(argv=None):
 
     def body(args):
         out = cli.output_dir(args.out, RESULTS)
-        try:
-            import scipy  # noqa: F401
-        except ImportError:
-            raise cli.UsageError("the peers need scipy, the bench extra: "
-                                 'pip install -e ".[bench]"') from None
+        cli.check_installed("scipy.integrate", "bench", "the peer solve_ivp")
         log = cli.progress(args.quiet)
         rows = (benchmark_nonlinear(horizon=1.0, generations=2, repeat=1, log=log) if args.quick
                 else benchmark_nonlinear(generations=args.generations, log=log))

@@ -86,3 +86,10 @@ def test_wheel_has_the_studies_and_their_console_scripts(tmp_path):
     import design
     assert f"\nVersion: {design.__version__}\n" in metadata
     assert "\nLicense-Expression: MIT\n" in metadata
+
+
+def test_a_missing_extra_is_named_with_a_quoted_install_command():
+    with pytest.raises(cli.UsageError, match=r'the peer needs no_such_module, the bench extra: '
+                                             r'pip install -e "\.\[bench\]"$'):
+        cli.check_installed("no_such_module.sub", "bench", "the peer")
+    cli.check_installed("json", "bench", "the peer")   # installed: nothing

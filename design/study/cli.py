@@ -19,6 +19,7 @@ What it provides:
   :func:`check_shooting`, :func:`output_dir` (a writable folder, checked
   before any work; by default :func:`results_folder`), :func:`output_file`
   and :func:`check_writable` (a file to write, checked likewise),
+  :func:`check_installed` (an optional dependency, naming its extra),
   :func:`check_count` (the limits of :mod:`design.evaluate.sizes`),
   :func:`check_optimum` (finite, feasible, converged: else exit 1);
 * :func:`progress`, progress lines on stderr (silenced by ``--quiet``), and
@@ -52,7 +53,7 @@ __all__ = ["Parser", "HelpFormatter", "UsageError", "StudyError", "Terminated", 
            "nonnegative_float", "finite_float", "positive_int", "nonnegative_int", "int_at_least",
            "param_assignment", "add_vehicle", "vehicle_of", "on_vehicle", "add_random_road", "add_step_road", "add_es", "add_output",
            "flag_or", "check_es", "samples", "check_step", "check_stationary", "check_shooting",
-           "check_count", "check_optimum", "results_folder", "output_dir", "output_file",
+           "check_installed", "check_count", "check_optimum", "results_folder", "output_dir", "output_file",
            "check_writable", "progress", "library_progress",
            "apply_params", "entry", "run_main", "MAX_SAMPLES", "MAX_POINTS"]
 
@@ -486,6 +487,26 @@ def check_shooting(n, shooting, where=""):
         divisors = [d for d in (1, 2, 4, 5, 8, 10, 20, 25, 40, 50, 100) if n % d == 0]
         raise UsageError(f"--shooting {shooting} must divide the {n} samples{where} "
                          f"(horizon/dt), e.g. {', '.join(map(str, divisors[-4:]))}")
+
+
+def check_installed(module, extra, what):
+    """UsageError unless ``module`` can be imported, naming the extra that installs it.
+
+    Parameters
+    ----------
+    module : str
+        E.g. ``scipy.signal``.
+    extra : str
+        The optional dependencies of ``pyproject.toml`` that have it, e.g. ``bench``.
+    what : str
+        What needs it, e.g. ``the peer scipy.signal.lsim``.
+    """
+    import importlib
+    try:
+        importlib.import_module(module)
+    except ImportError:
+        raise UsageError(f"{what} needs {module.split('.')[0]}, the {extra} extra: "
+                         f'pip install -e ".[{extra}]"') from None
 
 
 def check_count(count, limit, what, fix):
