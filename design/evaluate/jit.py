@@ -129,8 +129,8 @@ def compile_function(f, jit=None):
         generator.add(g)
         generator.generate(folder + os.sep)
         so_file = os.path.join(folder, g.name() + ".so")
-        _build(cc, [os.path.join(folder, g.name() + ".c")], so_file, (), (), f"{f.name()} "
-               "(CasADi's generated C)")
+        _build(cc, [os.path.join(folder, g.name() + ".c")], so_file, (), (), f"CasADi's "
+               f"{f.name()} (generated C)")
         return ca.external(g.name(), so_file)   # loaded: the file can go
 
 

@@ -683,6 +683,10 @@ def progress(quiet):
     return lambda text: print(text, file=sys.stderr, flush=True)
 
 
+class _ProgressHandler(logging.StreamHandler):
+    """The handler of :func:`library_progress` (recognised, so never attached twice)."""
+
+
 @contextlib.contextmanager
 def library_progress(quiet, name="design"):
     """While in the block, unless ``quiet``, the INFO records of the library's
@@ -692,7 +696,8 @@ def library_progress(quiet, name="design"):
     :mod:`design.evaluate.jit`, IPOPT's iterations in
     :mod:`design.optimize.nlp`, each at most every few seconds), so a notebook
     or a program decides where they go; a study shows them as its own
-    progress lines. Level, handlers and propagation are restored on exit.
+    progress lines. Level, handlers and propagation are restored on exit; in
+    a block that shows them already (a study run by another) nothing changes.
 
     Parameters
     ----------
@@ -701,11 +706,11 @@ def library_progress(quiet, name="design"):
     name : str
         The logger to show.
     """
-    if quiet:
+    logger = logging.getLogger(name)
+    if quiet or any(isinstance(h, _ProgressHandler) for h in logger.handlers):
         yield
         return
-    logger = logging.getLogger(name)
-    handler = logging.StreamHandler(sys.stderr)
+    handler = _ProgressHandler(sys.stderr)
     handler.setFormatter(logging.Formatter("%(message)s"))
     old = logger.level, logger.propagate
     logger.addHandler(handler)

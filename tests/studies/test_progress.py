@@ -26,7 +26,7 @@ def test_progress_lines_go_to_stderr_and_quiet_silences_them(capsys):
 def test_library_records_show_on_stderr_only_while_a_study_runs(capsys):
     record = logging.getLogger("design.evaluate.jit")
     before = logging.getLogger("design").level, logging.getLogger("design").handlers[:]
-    with cli.library_progress(False):
+    with cli.library_progress(False), cli.library_progress(False):  # a study in a study
         record.info("compiling the kernel with gcc ...")
         record.debug("not shown")
     record.info("after the study: not shown")
