@@ -53,7 +53,8 @@ __all__ = ["Parser", "HelpFormatter", "UsageError", "StudyError", "Terminated", 
            "nonnegative_float", "finite_float", "positive_int", "nonnegative_int", "int_at_least",
            "param_assignment", "add_vehicle", "vehicle_of", "on_vehicle", "add_random_road", "add_step_road", "add_es", "add_output",
            "flag_or", "check_es", "samples", "check_step", "check_stationary", "check_shooting",
-           "check_installed", "check_count", "check_optimum", "results_folder", "output_dir", "output_file",
+           "check_installed", "check_count", "check_optimum", "results_folder", "output_dir",
+           "output_file",
            "check_writable", "progress", "library_progress",
            "apply_params", "entry", "run_main", "MAX_SAMPLES", "MAX_POINTS"]
 
