@@ -17,11 +17,15 @@ What it provides:
   ``--quiet``), :func:`check_es`, :func:`samples` (the road grid and the
   memory limit), :func:`check_step`, :func:`check_stationary`,
   :func:`check_shooting`, :func:`output_dir` (a writable folder, checked
-  before any work), :func:`output_file` and :func:`check_writable` (a file
-  to write, checked likewise), :func:`check_count` (the limits of
-  :mod:`design.evaluate.sizes`), :func:`check_optimum` (finite, feasible, converged:
-  else exit 1);
-* :func:`progress`, progress lines on stderr (silenced by ``--quiet``);
+  before any work; by default :func:`results_folder`), :func:`output_file`
+  and :func:`check_writable` (a file to write, checked likewise),
+  :func:`check_installed` (an optional dependency, naming its extra),
+  :func:`check_count` (the limits of :mod:`design.evaluate.sizes`),
+  :func:`check_optimum` (finite, feasible, converged: else exit 1);
+* :func:`progress`, progress lines on stderr (silenced by ``--quiet``), and
+  :func:`library_progress`, the library's progress records (a slow
+  compilation, IPOPT's iterations every few seconds: module loggers under
+  ``design``) on stderr while a study runs, unless ``--quiet``;
 * :func:`run_main`, the top level: library ``ValueError``/``TypeError`` and
   an ``OSError`` of the file system become a one-line error with exit code 2,
   a :class:`StudyError` (no finite or no feasible result), an infeasible
@@ -34,6 +38,7 @@ The report (tables, numbers, JSON, timings) is :mod:`report`.
 
 import argparse
 import contextlib
+import logging
 import math
 import sys
 import time
@@ -48,7 +53,9 @@ __all__ = ["Parser", "HelpFormatter", "UsageError", "StudyError", "Terminated", 
            "nonnegative_float", "finite_float", "positive_int", "nonnegative_int", "int_at_least",
            "param_assignment", "add_vehicle", "vehicle_of", "on_vehicle", "add_random_road", "add_step_road", "add_es", "add_output",
            "flag_or", "check_es", "samples", "check_step", "check_stationary", "check_shooting",
-           "check_count", "check_optimum", "output_dir", "output_file", "check_writable", "progress",
+           "check_installed", "check_count", "check_optimum", "results_folder", "output_dir",
+           "output_file",
+           "check_writable", "progress", "library_progress",
            "apply_params", "entry", "run_main", "MAX_SAMPLES", "MAX_POINTS"]
 
 USAGE_ERROR = 2
@@ -339,7 +346,8 @@ def actuator_from(args):
     return {"bandwidth": bw, "delay": delay, "pade_order": order}
 
 
-def add_output(group, default="results/ of the project", quiet=True):
+def add_output(group, default="results/ of the project; ./results when installed outside "
+               "it", quiet=True):
     """Add ``--out DIR`` (always a folder; fixed file names inside) and, unless
     ``quiet`` is False (a study without progress lines), ``--quiet``.
 
@@ -482,6 +490,26 @@ def check_shooting(n, shooting, where=""):
                          f"(horizon/dt), e.g. {', '.join(map(str, divisors[-4:]))}")
 
 
+def check_installed(module, extra, what):
+    """UsageError unless ``module`` can be imported, naming the extra that installs it.
+
+    Parameters
+    ----------
+    module : str
+        E.g. ``scipy.signal``.
+    extra : str
+        The optional dependencies of ``pyproject.toml`` that have it, e.g. ``bench``.
+    what : str
+        What needs it, e.g. ``the peer scipy.signal.lsim``.
+    """
+    import importlib
+    try:
+        importlib.import_module(module)
+    except ImportError:
+        raise UsageError(f"{what} needs {module.split('.')[0]}, the {extra} extra: "
+                         f'pip install -e ".[{extra}]"') from None
+
+
 def check_count(count, limit, what, fix):
     """Refuse ``count`` above ``limit`` before allocating (UsageError naming both)."""
     try:
@@ -535,9 +563,31 @@ def check_optimum(result, what, hint="the simulations diverge or the reference i
     return result
 
 
+def results_folder(default):
+    """The default output folder of a study: ``default`` (``results/`` of the
+    project) in a source checkout, else ``./results`` in the current folder.
+
+    A study installed as a package (``pip install .``) lies in
+    ``site-packages``, where ``<its parent>/results`` is no place to write; a
+    checkout is recognised by the ``pyproject.toml`` beside ``default``.
+
+    Parameters
+    ----------
+    default : str or path-like
+        The study's ``results/``, ``<project>/results``.
+
+    Returns
+    -------
+    pathlib.Path
+    """
+    default = Path(default)
+    return default if (default.parent / "pyproject.toml").is_file() else Path("results")
+
+
 def output_dir(path, default, flag="--out"):
-    """The output folder ``path`` (or ``default``, the study's own ``results/``
-    when ``--out`` is not given), created and checked writable now.
+    """The output folder ``path`` (or, when ``--out`` is not given,
+    :func:`results_folder` of ``default``, the study's own ``results/``),
+    created and checked writable now.
 
     A probe file is created and removed, so that an unwritable folder, a file
     in its place or a name the file system refuses is reported before any
@@ -561,7 +611,7 @@ def output_dir(path, default, flag="--out"):
     if path is not None and not str(path).strip():
         raise UsageError(f"{flag} {str(path)!r}: an empty folder name (it would write into "
                          f"the current folder); name the folder, e.g. {flag} .")
-    folder = Path(path if path is not None else default)
+    folder = Path(path) if path is not None else results_folder(default)
     shown = f"{flag} {path}" if path is not None else f"output folder {folder}"
     try:
         if folder.exists() and not folder.is_dir():
@@ -619,10 +669,60 @@ def check_writable(path, flag):
 
 
 def progress(quiet):
-    """A ``log(text)`` printing progress lines on stderr, or nothing if ``quiet``."""
+    """A ``log(text)`` printing progress lines on stderr, or nothing if ``quiet``.
+
+    The library's own progress (:func:`library_progress`) goes the same way
+    while a study runs (:func:`run_main`).
+
+    Parameters
+    ----------
+    quiet : bool
+        ``--quiet``: print nothing.
+    """
     if quiet:
         return lambda text: None
     return lambda text: print(text, file=sys.stderr, flush=True)
+
+
+class _ProgressHandler(logging.StreamHandler):
+    """The handler of :func:`library_progress` (recognised, so never attached twice)."""
+
+
+@contextlib.contextmanager
+def library_progress(quiet, name="design"):
+    """While in the block, unless ``quiet``, the INFO records of the library's
+    loggers (``name`` and below) are lines on stderr, and only there.
+
+    The library logs without a handler of its own (a slow compilation in
+    :mod:`design.evaluate.jit`, IPOPT's iterations in
+    :mod:`design.optimize.nlp`, each at most every few seconds), so a notebook
+    or a program decides where they go; a study shows them as its own
+    progress lines. Level, handlers and propagation are restored on exit; in
+    a block that shows them already (a study run by another) nothing changes.
+
+    Parameters
+    ----------
+    quiet : bool
+        ``--quiet``: leave the loggers as they are.
+    name : str
+        The logger to show.
+    """
+    logger = logging.getLogger(name)
+    if quiet or any(isinstance(h, _ProgressHandler) for h in logger.handlers):
+        yield
+        return
+    handler = _ProgressHandler(sys.stderr)
+    handler.setFormatter(logging.Formatter("%(message)s"))
+    old = logger.level, logger.propagate
+    logger.addHandler(handler)
+    logger.setLevel(logging.INFO)
+    logger.propagate = False   # not twice where the program has a root handler
+    try:
+        yield
+    finally:
+        logger.removeHandler(handler)
+        logger.setLevel(old[0])
+        logger.propagate = old[1]
 
 
 def es_progress(log, label, generations):
@@ -693,7 +793,9 @@ def run_main(parser, body, argv=None):
     :class:`design.problem.failures.Infeasible` or a ``RuntimeError`` (a solver
     failed); 130 for Ctrl-C (SIGINT), 143 for SIGTERM and 129 for SIGHUP
     (turned into :class:`Terminated` while ``body`` runs); each printed as
-    one line on stderr. ``--help`` returns 0.
+    one line on stderr. ``--help`` returns 0. While ``body`` runs the
+    library's progress records are shown on stderr unless ``args.quiet``
+    (:func:`library_progress`).
 
     Parameters
     ----------
@@ -778,7 +880,7 @@ def _run_main(parser, body, argv):
     except SystemExit as exc:  # argparse: --help (0) or a usage error (2)
         return exc.code if isinstance(exc.code, int) else (0 if exc.code is None else 2)
     try:
-        with _signals_as_exceptions():
+        with _signals_as_exceptions(), library_progress(getattr(args, "quiet", False)):
             return int(body(args) or 0)
     except BaseException as exc:  # noqa: B902 - every way out is one line and a code
         stopped = _interruption(exc)
