@@ -159,7 +159,7 @@ def path_difference(fast, slow, road, P):
 
 
 def ipopt_summary(result):
-    """Where an IPOPT run's time went, from its statistics (``NLPResult.stats``)."""
+    """Where an IPOPT run's time went, from its statistics (``solve(...).stats``)."""
     st, total = result.stats, result.seconds
     parts = {k: st.get(f"t_wall_nlp_{k}", 0.0) for k in ("f", "grad_f", "g", "jac_g")}
     rest = total - sum(parts.values()) - result.build_seconds
@@ -268,7 +268,7 @@ def run(args, argv):
     problem_rows(prob, X, fast, repeat, record)
 
     # ---- full ES and IPOPT ----
-    es, es_time = timed(lambda: minimize(prob, "es", generations=generations, seed=1))
+    es, es_time = timed(lambda: minimize(prob, "es", max_generations=generations, seed=1))
     record("es", f"full ES, {generations} generations (4, 24)", es_time, items=es.nfev,
            note=f"cost {es.criteria['cost']:.6f}")
     ip = minimize(twin_problem(scenario, N=20), "ipopt")

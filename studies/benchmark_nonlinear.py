@@ -164,7 +164,7 @@ def benchmark_nonlinear(horizon=20.0, dt=1e-3, generations=50, repeat=5):
     prob = TimeDomainProblem(model, [road], dt, variables=("c1", "k1", "c2", "k2"),
                              bounds=HYDROPNEUMATIC_BOUNDS, weights=WEIGHTS)
     prob(np.vstack([prob.x0, prob.x0]))  # build (compile) the batch: not timed
-    res, es = timed(lambda: minimize(prob, "es", generations=generations, mu=4, lam=24, seed=1,
+    res, es = timed(lambda: minimize(prob, "es", max_generations=generations, mu=4, lam=24, seed=1,
                                      tol_sigma=0, tol_fun=0))
     rows.append({"case": f"{generations}-generation (4, 24)-ES, {res.nfev} evaluations",
                  "seconds": es, "ratio": res.nfev * peer / es,

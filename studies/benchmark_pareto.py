@@ -99,8 +99,8 @@ def run(args, argv):
                 f"{int(ip['iterations'].sum())} iterations (anchors included)")
 
     # ---- twin: evolutionary front versus its bare evaluations ----
-    (es, _), t_es = timed(lambda: es_front(tw, objectives, mu=mu, generations=generations,
-                                           seed=args.seed))
+    es, t_es = timed(lambda: es_front(tw, objectives, mu=mu, max_generations=generations,
+                                      seed=args.seed).frame)
     nfev = es.attrs["nfev"]
     X = np.random.default_rng(0).uniform(tw.bounds[:, 0], tw.bounds[:, 1],
                                          (nfev, len(TWIN_VARS)))
@@ -140,8 +140,8 @@ def run(args, argv):
     pc, _ = stationary(mp, road, ("c1", "k1"), PASSIVE_BOUNDS,
                        constraints=[("dtl_rms", "<=", dtl_max)])
     for seed in (args.seed, args.seed + 1, args.seed + 2):
-        (pr, _), t_pr = timed(lambda: es_front(pc, ("acc_rms", "dtl_rms"), mu=mu,
-                                               generations=generations, seed=seed))
+        pr, t_pr = timed(lambda: es_front(pc, ("acc_rms", "dtl_rms"), mu=mu,
+                                          max_generations=generations, seed=seed).frame)
         Fr = pr[["acc_rms", "dtl_rms"]].to_numpy()
         dc = front_distance(Fr, *car)
         ds = front_distance(Fr, *car, surface=True)

@@ -109,7 +109,7 @@ def build_parser():
     p.add_argument("--road-seed", type=cli.nonnegative_int, default=1,
                    help="seed of the random road the designs are optimised on")
     p.add_argument("--generations", type=cli.positive_int, default=None,
-                   help=f"ES generations per optimisation (default {ES_DEFAULTS['generations']}; "
+                   help=f"ES generations per optimisation (default {ES_DEFAULTS['max_generations']}; "
                         f"{QUICK_GENERATIONS} with --quick)")
     p.add_argument("--noise-seeds", type=cli.positive_int, default=None,
                    help="road seeds for the realisation-noise study (default 5; 2 with --quick)")
@@ -134,7 +134,7 @@ def _es(R, problem, x0=None):
     """``problem`` minimised by the ES of this run (its generations and seed),
     from ``x0`` (default: the problem's start)."""
     return cli.check_optimum(minimize(problem, "es", x0=None if x0 is None else np.array(x0),
-                                      generations=R.generations, seed=R.args.seed),
+                                      max_generations=R.generations, seed=R.args.seed),
                              f"the {R.generations}-generation ES run")
 
 
@@ -154,7 +154,7 @@ def _setup(args, out):
     scen = {"random": Scenario("random", CLASS, seeds=(args.road_seed,),
                                horizon=horizon["random"], dt=DT),
             "step": Scenario("step", horizon=horizon["step"], dt=DT)}
-    pick = cli.flag_or(args, {"generations": ES_DEFAULTS["generations"], "noise_seeds": 5},
+    pick = cli.flag_or(args, {"generations": ES_DEFAULTS["max_generations"], "noise_seeds": 5},
                        {"generations": QUICK_GENERATIONS, "noise_seeds": 2})
     n_noise = pick("noise_seeds")
     return SimpleNamespace(

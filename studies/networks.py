@@ -240,7 +240,7 @@ def problem_for(args, net, car, K, rolloff, settings, constraints=None):
 def optimise(problem, method, settings, seed, x0=None):
     """One optimisation (IPOPT from ``x0``, default the problem's start); an OptimizeResult."""
     if method == "es":
-        return minimize(problem, "es", generations=settings["generations"],
+        return minimize(problem, "es", max_generations=settings["generations"],
                         mu=settings["mu"], lam=settings["lam"], sigma0=settings["sigma0"],
                         seed=seed)
     return minimize(problem, "ipopt", x0=x0)

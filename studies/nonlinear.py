@@ -290,7 +290,7 @@ def _study(args, s, out):
 
     # ---- (b) the optimum per class ----
     t0 = time.perf_counter()
-    es = {"generations": s["generations"], "mu": s["mu"], "lam": s["lam"], "seed": args.es_seed}
+    es = {"max_generations": s["generations"], "mu": s["mu"], "lam": s["lam"], "seed": args.es_seed}
     seeds = list(range(1, s["seeds"] + 1))
 
     def roads(c):  # common random numbers: the same realisations for every candidate

@@ -247,7 +247,7 @@ def run(args, argv):
             log(f"pareto.py: {m} front of {' vs '.join(objectives)} ...")
             t0 = time.perf_counter()
             frames.append(fronts.front(problem, objectives, m, points=args.points,
-                                       mu=args.population, generations=args.generations,
+                                       mu=args.population, max_generations=args.generations,
                                        seed=args.seed))
             timing[f"{m}_seconds"] = time.perf_counter() - t0
             log(f"pareto.py: {m} front done ({timing[f'{m}_seconds']:.1f} s)")
@@ -269,9 +269,9 @@ def run(args, argv):
     method = "ipopt" if args.method != "es" else "es"
     wc = fronts.with_goal(problem, "cost", problem.constraints)
     try:
-        r = minimize(wc, method, **({"generations": args.generations} if method == "es" else {}))
+        r = minimize(wc, method, **({"max_generations": args.generations} if method == "es" else {}))
     except ValueError:   # e.g. a constraint IPOPT cannot differentiate
-        r = minimize(wc, "es", generations=args.generations)
+        r = minimize(wc, "es", max_generations=args.generations)
     best = problem.evaluate(r.x[None, :])
     best.index = ["weighted_cost"]
     dframe = pd.concat([dframe, best])

@@ -71,7 +71,7 @@ RESULTS = Path(__file__).resolve().parents[1] / "results"
 
 VARIABLES = list(DESIGN_VARIABLES)
 BOUNDS = np.array([TABLE5_BOUNDS[v] for v in VARIABLES])
-DEFAULTS = {"horizon": RANDOM.horizon, "dt": RANDOM.dt, "generations": ES_DEFAULTS["generations"],
+DEFAULTS = {"horizon": RANDOM.horizon, "dt": RANDOM.dt, "generations": ES_DEFAULTS["max_generations"],
             "mu": ES_DEFAULTS["mu"], "lam": ES_DEFAULTS["lam"], "seed_counts": [1, 2, 4, 8],
             "road_seeds": 4, "validation_seeds": 8, "speeds": [10.0, 20.0, 30.0],
             "classes": ["C", "D", "E"]}
@@ -146,7 +146,8 @@ def _settings(args):
     before any work."""
     pick = cli.flag_or(args, DEFAULTS, QUICK)
     s = {k: pick(k) for k in ("horizon", "dt", "road_seeds", "validation_seeds")}
-    s["es"] = {k: pick(k) for k in ("generations", "mu", "lam")} | {"seed": args.seed}
+    s["es"] = {"max_generations": pick("generations"), "mu": pick("mu"), "lam": pick("lam"),
+               "seed": args.seed}
     cli.check_es(s["es"]["mu"], s["es"]["lam"])
     s["seed_counts"] = sorted(set(pick("seed_counts")))
     s["speeds"], s["classes"] = (list(dict.fromkeys(pick(k))) for k in ("speeds", "classes"))
@@ -257,7 +258,7 @@ def _run(args, argv):
     es = s["es"]
     print(f"twin-accumulator robust design: base road class {base.road_class}, {base.speed:g} "
           f"m/s; {s['horizon']:g} s at dt {s['dt']:g} s; ES ({es['mu']}, {es['lam']}) x "
-          f"{es['generations']} generations; {seconds:.0f} s\n")
+          f"{es['max_generations']} generations; {seconds:.0f} s\n")
     cols = ["series", "road_class", "speed", "f0", "n_seeds"] + VARIABLES + [
         "cost", "cost_std", "cost_valid", "cost_stationary", "distance_to_stationary"]
     body = [[r["series"], r["road_class"], report.fmt(r["speed"], 3), report.fmt(r["f0"], 3),

@@ -334,7 +334,7 @@ def _optima(args, s):
                        "sweep's")
         return s.optima
     pick = cli.flag_or(args, {"generations": DEFAULT_GENERATIONS}, QUICK)
-    es = {"generations": pick("generations"),
+    es = {"max_generations": pick("generations"),
           **({k: QUICK[k] for k in ("lam", "mu")} if args.quick else {})}
     return sweep_optima(s.scenarios, s.variables, s.bounds, WEIGHTS, args.stationary, **es)
 

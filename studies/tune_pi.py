@@ -114,7 +114,7 @@ PI_CRITERIA = (*report.CRITERIA, "fa_rms", "fa_peak", "power_mean")
 STATS = ("nfev", "seconds", "nit", "success", "message", "active_bounds")
 """The optimiser's columns of a row (:func:`report.result_stats`)."""
 
-PAPER = {"generations": ES_DEFAULTS["generations"], "mu": ES_DEFAULTS["mu"],
+PAPER = {"generations": ES_DEFAULTS["max_generations"], "mu": ES_DEFAULTS["mu"],
          "lam": ES_DEFAULTS["lam"], "shooting": 20,
          "horizon": {"random": RANDOM.horizon, "step": STEP.horizon}}
 """Default settings: a (4, 24)-ES for 50 generations (the paper's longest

@@ -58,10 +58,11 @@ import pandas as pd
 
 from design.problem.box import UnitBox, check_box, is_integer
 from design.optimize.es import (check_constraints, check_run, variable_names,
-                                evaluate, reflect, run_generator, violations)
+                                evaluate, reflect, run_generations, run_generator, violations)
+from design.optimize.result import FrontResult, status
 from design.fronts.dominance import constrained_sort, crowding_distance, hypervolume, nondominated_mask
 
-__all__ = ["MOESParameters", "MOESResult", "MultiObjectiveES", "minimize_moes"]
+__all__ = ["MOESParameters", "MultiObjectiveES", "minimize_moes"]
 
 
 @dataclass(frozen=True)
@@ -119,46 +120,6 @@ class MOESParameters:
                              "choose 'intermediate' or 'none'")
         for name, v in (("lam", int(lam)), ("tau", float(tau)), ("tau_i", float(tau_i))):
             object.__setattr__(self, name, v)
-
-
-@dataclass
-class MOESResult:
-    """Outcome of a multi-objective run (scipy-like).
-
-    Attributes
-    ----------
-    x : ndarray, shape (k, n)
-        The non-dominated feasible designs of the archive, thinned to the
-        front size (physical units for :func:`minimize_moes`), sorted by the
-        first objective. If no feasible design was found: the parents of
-        smallest violation.
-    fun : ndarray, shape (k, m)
-        Their objectives.
-    maxcv : ndarray, shape (k,)
-        Largest single constraint violation of each (0 when feasible).
-    nfev, nit : int
-        Evaluations and generations.
-    success : bool
-        True when the front is feasible and finite.
-    message : str
-    n_failed : int
-        Evaluations with a non-finite objective or violation.
-    x_unit : ndarray, shape (k, n_free)
-        `x` in the unit box (free variables).
-    seed : int or None
-        Entropy that reproduces the run (``None`` when a Generator was given).
-    """
-
-    x: np.ndarray
-    fun: np.ndarray
-    maxcv: np.ndarray
-    nfev: int
-    nit: int
-    success: bool
-    message: str
-    n_failed: int
-    x_unit: np.ndarray
-    seed: int | None = None
 
 
 class MultiObjectiveES:
@@ -370,8 +331,11 @@ class MultiObjectiveES:
                 np.where(np.isfinite(self.parent_f[m]), self.parent_f[m], 0.0))
 
     def stop(self):
-        """Triggered budget criteria (``max_generations``, ``max_evaluations``) as a dict."""
+        """Triggered budget criteria (``max_generations``, ``max_evaluations``) as a dict;
+        empty until the initial population is told (it is always evaluated)."""
         res = {}
+        if self._initial:
+            return res
         if self.max_generations is not None and self.generation >= self.max_generations:
             res["max_generations"] = self.max_generations
         if self.max_evaluations is not None and \
@@ -442,9 +406,18 @@ def minimize_moes(fun, bounds, *, mu=40, lam=None, max_generations=100,
 
     Returns
     -------
-    result : MOESResult
-    history : pandas.DataFrame
-        One row per generation (0 = the initial population): ``generation``,
+    FrontResult
+        ``x`` ``(k, n)``: the non-dominated feasible designs of the archive,
+        thinned to the front size, sorted by the first objective (if no
+        feasible design was found: the parents of smallest violation),
+        physical units; ``fun`` ``(k, m)`` their objectives; ``maxcv``
+        ``(k,)`` the largest single violation of each (0 when feasible);
+        ``nfev``, ``nit`` (generations), ``success`` (the front is feasible
+        and finite), ``status``, ``message``, ``n_failed`` (evaluations with a
+        non-finite objective or violation), ``x_unit`` (`x` in the unit box,
+        free variables), ``seed`` (the entropy that reproduces the run; None
+        when a Generator was given) and ``history``, a ``pandas.DataFrame``
+        with one row per generation (0 = the initial population): ``generation``,
         ``nfev``, ``failed``, ``feasible`` (feasible parents), ``front``
         (size of the parents' first front), ``archive`` (size of the
         archive), ``<objective>_min`` and ``_max`` over the archive (over the
@@ -469,9 +442,10 @@ def minimize_moes(fun, bounds, *, mu=40, lam=None, max_generations=100,
     s0 = box.free_sigma(sigma0)
     es = MultiObjectiveES(U0, s0, params, rng=rng, max_generations=max_generations,
                           max_evaluations=max_evaluations)
-    rows, m = [], None
-    while True:
-        U = es.ask()
+    objectives = None if objectives is None else list(objectives)
+
+    def generation(U):
+        nonlocal objectives
         X = box.to_phys(U)
         F, G = evaluate(fun, constraints, X)
         F = np.asarray(F, float)
@@ -479,8 +453,8 @@ def minimize_moes(fun, bounds, *, mu=40, lam=None, max_generations=100,
             raise ValueError(f"fun must return an array ({len(U)}, m) of objectives, "
                              f"got shape {F.shape}")
         es.tell(U, F, G)
-        m = F.shape[1]
-        objectives = [f"f{j}" for j in range(m)] if objectives is None else list(objectives)
+        if objectives is None:
+            objectives = [f"f{j}" for j in range(F.shape[1])]
         idx = es.front()
         Ff = es.parent_f[idx] if es.archive_f is None else es.archive_f
         row = dict(generation=es.generation, nfev=es.nfev, failed=es.n_failed,
@@ -492,11 +466,9 @@ def minimize_moes(fun, bounds, *, mu=40, lam=None, max_generations=100,
         if reference is not None:
             row["hypervolume"] = (0.0 if es.archive_f is None
                                   else hypervolume(es.archive_f, reference))
-        rows.append(row)
-        if callback is not None and callback(row) is True:
-            break
-        if es.stop():
-            break
+        return row
+
+    rows, _ = run_generations(es, generation, callback)
     stop = es.stop()
     message = ("stopped by " + ", ".join(stop)) if stop else "stopped by callback"
     U, F = es.archive(mu if front_size is None else front_size)
@@ -507,7 +479,8 @@ def minimize_moes(fun, bounds, *, mu=40, lam=None, max_generations=100,
         U, F, cv, feasible = es.parents[idx], es.parent_f[idx].copy(), es.parent_cv[idx].copy(), False
         message += (f"; infeasible: no feasible design found, smallest total violation "
                     f"{es.parent_v[idx].min():.6g}")
-    res = MOESResult(x=box.to_phys(U), fun=F, maxcv=cv, nfev=es.nfev, nit=es.generation,
-                     success=feasible and bool(np.all(np.isfinite(F))), message=message,
-                     n_failed=es.n_failed, x_unit=U.copy(), seed=seed)
-    return res, pd.DataFrame(rows)
+    success = feasible and bool(np.all(np.isfinite(F)))
+    return FrontResult(x=box.to_phys(U), fun=F, maxcv=cv, nfev=es.nfev, nit=es.generation,
+                       success=success, status=status(success), message=message,
+                       n_failed=es.n_failed, x_unit=U.copy(), seed=seed,
+                       history=pd.DataFrame(rows))

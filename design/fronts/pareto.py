@@ -267,7 +267,7 @@ def minimize_front(problem, objectives, points=30, x0=None, eps=None, method="ip
     return out
 
 
-def es_front(problem, objectives, mu=40, generations=100, seed=1, sigma0=0.1,
+def es_front(problem, objectives, mu=40, max_generations=100, seed=1, sigma0=0.1,
              front_size=None, reference=None):
     """Evolutionary front of ``problem`` with the multi-objective ES.
 
@@ -278,7 +278,7 @@ def es_front(problem, objectives, mu=40, generations=100, seed=1, sigma0=0.1,
         Any criteria (the damped modes too).
     mu : int
         Population, >= 4.
-    generations : int
+    max_generations : int
     seed : int
     sigma0 : float
         Initial step size, fraction of each bound range.
@@ -289,12 +289,13 @@ def es_front(problem, objectives, mu=40, generations=100, seed=1, sigma0=0.1,
 
     Returns
     -------
-    frame : pandas.DataFrame
-        One row per point of the front (``method = "es"``), the criteria,
-        ``feasible``. With no feasible design: the least infeasible points,
-        ``feasible = False``, and ``frame.attrs["message"]`` says so.
-    history : pandas.DataFrame
-        :func:`design.fronts.moes.minimize_moes`'s, per generation.
+    design.optimize.result.FrontResult
+        That of :func:`design.fronts.moes.minimize_moes` (``x``, ``fun``,
+        ``history`` per generation, ...) with ``frame``, a
+        ``pandas.DataFrame`` of one row per point of the front
+        (``method = "es"``), the criteria, ``feasible``. With no feasible
+        design: the least infeasible points, ``feasible = False``, and
+        ``frame.attrs["message"]`` says so.
     """
     objectives = check_objectives(problem, objectives)
     scale = [constraint_scale(c) for c in problem.constraints]
@@ -310,14 +311,15 @@ def es_front(problem, objectives, mu=40, generations=100, seed=1, sigma0=0.1,
             G[:, j] = (v - c.limit) / sc if c.sense == "<=" else (c.limit - v) / sc
         return F, G
 
-    res, history = minimize_moes(fun, problem.bounds, mu=mu, max_generations=generations,
+    res = minimize_moes(fun, problem.bounds, mu=mu, max_generations=max_generations,
                                  seed=seed, sigma0=sigma0, constraints="fun",
                                  names=problem.variables, objectives=list(objectives),
                                  reference=reference, front_size=front_size)
     out = _rows(problem, res.x, "es", objectives)
     out.attrs.update(objectives=objectives, message=res.message, nfev=res.nfev,
                      success=res.success)
-    return out, history
+    res.frame = out
+    return res
 
 
 def check_front_size(points=None, mu=None):
@@ -337,7 +339,7 @@ def check_front_size(points=None, mu=None):
             check_size(value, MAX_FRONT_POINTS, what, "ask for fewer")
 
 
-def front(problem, objectives, method="both", points=30, mu=40, generations=100, seed=1,
+def front(problem, objectives, method="both", points=30, mu=40, max_generations=100, seed=1,
           x0=None):
     """The non-dominated points of the IPOPT and/or ES fronts of ``problem``.
 
@@ -352,7 +354,7 @@ def front(problem, objectives, method="both", points=30, mu=40, generations=100,
         objectives).
     points : int
         IPOPT (or epsilon-constraint) points.
-    mu, generations, seed : int
+    mu, max_generations, seed : int
         ES population, generations and seed.
     x0 : array_like, optional
         IPOPT start.
@@ -379,7 +381,7 @@ def front(problem, objectives, method="both", points=30, mu=40, generations=100,
     if method in ("ipopt", "both"):
         frames.append(ipopt_front(problem, objectives, points, x0=x0))
     if method in ("es", "both"):
-        frames.append(es_front(problem, objectives, mu, generations, seed)[0])
+        frames.append(es_front(problem, objectives, mu, max_generations, seed).frame)
     out = []
     for fr in frames:
         ok = fr[fr["feasible"]]

@@ -248,6 +248,9 @@ class AugmentedLagrangian:
         if self.gamma is None:
             self.start(f[:-1], G[:-1], U)
         self.update(f[-1], G[-1])
+        if es.generation == 0:  # the first mean is the start: a candidate for the best
+            es.tell_start(f[-1], G[-1])
+        else:
+            es.nfev += 1  # the mean
         es.tell(U, f[:-1], G[:-1], fitness=self.fitness(f[:-1], G[:-1]))
-        es.nfev += 1  # the mean
         return self

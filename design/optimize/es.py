@@ -4,7 +4,10 @@ A hand-rolled evolution strategy (ES) with one step size per coordinate,
 after Beyer & Schwefel (2002), in the spirit of pycma's ``purecma.py``: the
 static strategy parameters live in :class:`ESParameters`, the dynamic state
 in :class:`MuLambdaES` (``ask`` / ``tell`` / ``stop`` / ``result``), and
-:func:`minimize_es` is the scipy-like driver.
+:func:`minimize_es` is the scipy-like driver. Its generation loop,
+:func:`run_generations`, is the one loop of every evolution strategy here
+(the multi-objective one of :mod:`design.fronts.moes` too), and its result
+is the best design evaluated over the run, the start included.
 
 One generation, all in the unit box :math:`[0, 1]^n`::
 
@@ -74,14 +77,15 @@ from __future__ import annotations
 import math
 import numbers
 from collections import deque
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass
 
 import numpy as np
 import pandas as pd
 
 from design.problem.box import UnitBox, check_box, is_integer
+from design.optimize.result import OptimizeResult, status
 
-__all__ = ["ESParameters", "ESResult", "MuLambdaES", "minimize_es", "reflect",
+__all__ = ["ESParameters", "MuLambdaES", "minimize_es", "reflect", "run_generations",
            "violations"]
 
 _SUCCESS = ("tol_sigma", "tol_fun", "f_target")  # criteria meaning convergence
@@ -163,56 +167,6 @@ class ESParameters:
             object.__setattr__(self, name, v)
 
 
-@dataclass
-class ESResult:
-    """Outcome of a run, shaped like :class:`scipy.optimize.OptimizeResult`.
-
-    Attributes
-    ----------
-    x : ndarray
-        Best point ever evaluated (physical units for :func:`minimize_es`).
-    fun : float
-        Its cost (``inf`` if every candidate failed).
-    nfev : int
-        Number of candidates evaluated, failed ones included.
-    nit : int
-        Number of generations.
-    success : bool
-        True if a convergence criterion (``tol_sigma``, ``tol_fun``,
-        ``f_target``) triggered and `fun` is finite; a run stopped by its
-        budget alone is not a success.
-    message : str
-        The triggered stopping criteria, in words.
-    n_failed : int
-        Number of candidates with non-finite cost.
-    x_unit : ndarray
-        `x` in the unit box (free variables only).
-    stop : dict
-        Triggered criteria, as returned by :meth:`MuLambdaES.stop`.
-    sigma : ndarray
-        Final recombined step sizes, in the unit box.
-    seed : int or None
-        The seed that reproduces the run (``minimize_es(..., seed=seed)``);
-        None when a Generator was passed in.
-    maxcv : float
-        Largest single constraint violation of `x` (0 when feasible or
-        unconstrained).
-    """
-
-    x: np.ndarray
-    fun: float
-    nfev: int
-    nit: int
-    success: bool
-    message: str
-    n_failed: int
-    x_unit: np.ndarray
-    stop: dict = field(default_factory=dict)
-    sigma: np.ndarray | None = None
-    seed: int | None = None
-    maxcv: float = 0.0
-
-
 def violations(G, count):
     """Violations ``max(0, g)`` of constraint values, per candidate.
 
@@ -288,47 +242,80 @@ def generation_row(es, f, fin):
                 sigma_mean=float(es.sigma.mean()), sigma_max=float(es.sigma.max()))
 
 
-def record_generation(es, rows, f, fin, x, names, sigma_names, callback=None, extra=None,
-                      verbose=False):
-    """Append a generation's history row; True when ``callback`` asks to stop.
+def history_row(es, f, fin, x, names, sigma_names, extra=None, verbose=False):
+    """A generation's history row.
 
     Parameters
     ----------
     es : MuLambdaES
         After its ``tell``.
-    rows : list
-        The history so far (appended to).
     f, fin : ndarray
         The generation's costs and the finite (feasible) ones.
     x : ndarray
         The generation's best candidate, physical units, in ``names`` order.
     names, sigma_names : sequence of str
         Variable names of ``x`` and of the step sizes ``es.sigma``.
-    callback : callable, optional
-        ``callback(row)``; returning True stops the run.
     extra : dict, optional
         More entries of the row.
     verbose : bool
         Print a line per generation.
+
+    Returns
+    -------
+    dict
     """
     row = generation_row(es, f, fin)
     row.update(extra or {})
     row.update({f"sigma_{n}": float(s) for n, s in zip(sigma_names, es.sigma)})
     row.update(zip(names, np.asarray(x).tolist()))
-    rows.append(row)
     if verbose:
         print(f"gen {es.generation:4d}  nfev {es.nfev:6d}  best {row['best']:.6g}  "
               f"best_so_far {es.fbest:.6g}  sigma_max {row['sigma_max']:.3g}")
-    return callback is not None and callback(row) is True
+    return row
+
+
+def run_generations(strategy, generation, callback=None):
+    """The generation loop of every evolution strategy: sample, evaluate, select, adapt, record, stop.
+
+    One loop serves the single-objective ES (:class:`MuLambdaES`, ranking
+    or an augmented Lagrangian) and the multi-objective one
+    (:class:`design.fronts.moes.MultiObjectiveES`, non-dominated sorting): the
+    selection rule is the strategy's ``tell``, called by `generation`.
+
+    Parameters
+    ----------
+    strategy : MuLambdaES or MultiObjectiveES
+        Its ``ask()`` samples a batch in the unit box, its ``stop()`` (a dict,
+        empty while the run goes on) is asked before every generation.
+    generation : callable
+        ``generation(U) -> row``: evaluate the batch ``U``, tell the
+        strategy (selection, recombination, step-size adaptation) and return
+        the generation's history row (a dict).
+    callback : callable, optional
+        ``callback(row)`` after each generation; returning True stops.
+
+    Returns
+    -------
+    rows : list of dict
+        The history, one row per generation.
+    stopped_by_callback : bool
+    """
+    rows = []
+    while not strategy.stop():
+        rows.append(generation(strategy.ask()))
+        if callback is not None and callback(rows[-1]) is True:
+            return rows, True
+    return rows, False
 
 
 def outcome(es, stopped_by_callback=False):
-    """The :class:`ESResult` of a run, with the callback's stop recorded."""
+    """The result of a run (:attr:`MuLambdaES.result`), with the callback's stop recorded."""
     res = es.result
     if stopped_by_callback:
         res.stop["callback"] = True
         res.success, res.message = _verdict(
             res.stop, res.fun, (es.cvbest, es.vbest) if es.constrained else None)
+        res.status = status(res.success)
     return res
 
 
@@ -481,6 +468,7 @@ class MuLambdaES:
         # of the last told generation: the index of its best point, its feasible points
         self.told_best, self.told_feasible = None, None
         self._S = None  # step sizes of the pending ask
+        self._started = False  # the start's evaluation told (tell_start)
 
     def ask(self):
         """Sample `lam` offspring.
@@ -555,6 +543,42 @@ class MuLambdaES:
                                  f"got {fitness.shape}")
         self._select(X, f, total, worst, fitness)
 
+    def tell_start(self, f, violation=None):
+        """Count the evaluation of the start (the initial mean `x0`), before the first :meth:`tell`.
+
+        The start is then one more evaluation (``nfev``, and ``n_failed`` if
+        it failed) and a candidate for the best point: a run whose offspring
+        are all worse returns `x0`.
+
+        Parameters
+        ----------
+        f : float
+            Its cost; non-finite counts as failed.
+        violation : float or array_like, shape (m,), optional
+            Its constraint values (``g <= 0`` feasible), as for :meth:`tell`.
+        """
+        if self.generation or self._started:
+            raise RuntimeError("tell_start() comes once, before the first tell()")
+        self._started = True
+        f = np.array([f], dtype=float).reshape(1)
+        if violation is None:
+            total, worst = np.zeros(1), np.zeros(1)
+        else:
+            total, worst = violations(np.reshape(np.asarray(violation, float), (1, -1)), 1)
+            self.constrained = True
+        self.n_failed += int(not (np.isfinite(f[0]) and np.isfinite(total[0])))
+        self.nfev += 1
+        f = np.where(np.isfinite(f), f, np.inf)
+        cls, val = _rank_key(f, total)
+        self._offer(self.mean, f[0], total[0], worst[0], cls[0], val[0])
+
+    def _offer(self, x, f, total, worst, cls, val):
+        """Make ``x`` the best point if it ranks strictly before it (feasibility first)."""
+        bcls, bval = _rank_key(np.array([self.fbest]), np.array([self.vbest]))
+        if (cls, val) < (int(bcls[0]), float(bval[0])):
+            self.xbest, self.fbest = np.array(x, dtype=float), float(f)
+            self.vbest, self.cvbest = float(total), float(worst)
+
     def _select(self, X, f, total, worst, fitness=None):
         """Feasibility-first selection (see the module docstring); with no
         violation (``total = 0``) it is the plain cost ranking."""
@@ -572,10 +596,7 @@ class MuLambdaES:
         self.n_feasible = int(np.sum(cls == 0))
         # generation best cost, for tol_fun: only a feasible one counts
         self.recent_best.append(f[k] if cls[k] == 0 else np.inf)
-        bcls, bval = _rank_key(np.array([self.fbest]), np.array([self.vbest]))
-        if (cls[k], val[k]) < (int(bcls[0]), float(bval[0])):
-            self.xbest, self.fbest = X[k].copy(), float(f[k])
-            self.vbest, self.cvbest = float(total[k]), float(worst[k])
+        self._offer(X[k], f[k], total[k], worst[k], cls[k], val[k])
         if self.plus:  # offspring first: ties go to the newer point
             X = np.vstack([X, self.parents])
             S = np.vstack([S, self.parent_sigma])
@@ -626,15 +647,23 @@ class MuLambdaES:
 
     @property
     def result(self):
-        """:class:`ESResult` of the run so far, in the unit box."""
+        """The :class:`~design.optimize.result.OptimizeResult` of the run so far, in the unit box.
+
+        ``x`` (= ``x_unit``) and ``fun``: the best point evaluated (the start
+        too, once told by :meth:`tell_start`); ``nfev``, ``nit``,
+        ``success``, ``status``, ``message``; ``n_failed``, ``stop`` (the
+        triggered criteria), ``sigma`` (the recombined step sizes) and
+        ``maxcv`` (largest single violation of `x`, 0 when feasible or
+        unconstrained).
+        """
         stop = self.stop()
         cv = (self.cvbest, self.vbest) if self.constrained else None
         success, message = _verdict(stop, self.fbest, cv)
-        return ESResult(x=self.xbest.copy(), fun=self.fbest, nfev=self.nfev,
-                        nit=self.generation, success=success, message=message,
-                        n_failed=self.n_failed, x_unit=self.xbest.copy(),
-                        stop=stop, sigma=self.sigma.copy(),
-                        maxcv=float(self.cvbest) if self.constrained else 0.0)
+        return OptimizeResult(x=self.xbest.copy(), fun=self.fbest, nfev=self.nfev,
+                              nit=self.generation, success=success, status=status(success),
+                              message=message, n_failed=self.n_failed,
+                              x_unit=self.xbest.copy(), stop=stop, sigma=self.sigma.copy(),
+                              maxcv=float(self.cvbest) if self.constrained else 0.0)
 
 
 def _verdict(stop, fbest, cv=None):
@@ -657,9 +686,9 @@ _RESERVED = ("generation", "nfev", "failed", "best", "mean", "median",
              "maxcv")
 
 
-def variable_names(names, n, unique=False):
-    """Variable names: ``x0, x1, ...`` by default, else `n` (unique) strings."""
-    names = [f"x{i}" for i in range(n)] if names is None else [str(s) for s in names]
+def variable_names(names, n, unique=False, prefix="x"):
+    """Variable names: ``x0, x1, ...`` (`prefix`) by default, else `n` (unique) strings."""
+    names = [f"{prefix}{i}" for i in range(n)] if names is None else [str(s) for s in names]
     if len(names) != n or (unique and len(set(names)) != n):
         raise ValueError(f"names must be {n} {'unique ' if unique else ''}strings, got {names}")
     return names
@@ -703,7 +732,7 @@ def minimize_es(fun, x0, bounds, *, sigma0=0.3, mu=None, lam=None, plus=False,
                 max_generations=200, max_evaluations=None, tol_sigma=1e-8,
                 tol_fun=1e-12, tol_fun_window=10, f_target=None, rng=None,
                 seed=None, fixed=None, names=None, callback=None, verbose=False,
-                constraints=None, constraint_handling="feasibility"):
+                constraints=None, constraint_handling="feasibility", constraint_names=None):
     r"""Minimise a batch objective over a box with a self-adaptive :math:`(\mu, \lambda)`-ES.
 
     Parameters
@@ -759,13 +788,22 @@ def minimize_es(fun, x0, bounds, *, sigma0=0.3, mu=None, lam=None, plus=False,
         :func:`design.optimize.methods.minimize` uses; comma selection only; the
         mean is evaluated once more per generation, counted in ``nfev``);
         the best point is feasibility-first in both.
+    constraint_names : sequence of str, optional
+        Names of the constraints in the history columns; default ``g0, g1, ...``.
 
     Returns
     -------
-    result : ESResult
-        `x` in physical units (full vector), `x_unit` of the free variables.
-    history : pandas.DataFrame
-        One row per generation: ``generation``, ``nfev`` (cumulative),
+    OptimizeResult
+        ``x``: the best design evaluated over the run, the start `x0`
+        included (evaluated once before the first generation and counted in
+        ``nfev``; with the augmented Lagrangian it is the first generation's
+        mean), in physical units (full vector); ``fun`` its cost; ``nit``,
+        ``nfev``, ``success``, ``status``, ``message``, ``n_failed``,
+        ``x_unit`` (`x` of the free variables in the unit box), ``stop``,
+        ``sigma``, ``maxcv`` (:attr:`MuLambdaES.result`), ``seed`` (the
+        seed that reproduces the run; None when a Generator was passed in)
+        and ``history``, a ``pandas.DataFrame`` with
+        one row per generation: ``generation``, ``nfev`` (cumulative),
         ``failed`` (non-finite costs in the generation), ``best``, ``mean``,
         ``median`` (of the generation's finite costs; nan if none),
         ``best_so_far``, ``parent_best`` (best of the selected parents:
@@ -774,7 +812,9 @@ def minimize_es(fun, x0, bounds, *, sigma0=0.3, mu=None, lam=None, plus=False,
         box), then the generation's best point in physical units, one column
         per variable. Constrained runs add ``feasible`` (feasible offspring
         in the generation) and ``maxcv`` (largest violation of the best point
-        so far); ``best``, ``mean`` and ``median`` then cover the feasible
+        so far), the augmented Lagrangian ``multiplier[<constraint>]`` and
+        ``penalty[<constraint>]`` (in the unit of the constraint values);
+        ``best``, ``mean`` and ``median`` then cover the feasible
         offspring only, and the best point is the best-ranked offspring.
     """
     B = check_box(bounds)
@@ -804,15 +844,25 @@ def minimize_es(fun, x0, bounds, *, sigma0=0.3, mu=None, lam=None, plus=False,
         from design.optimize.augmented_lagrangian import AugmentedLagrangian, check_handling
         check_handling(constraint_handling, plus)
         al = constraint_handling == "augmented-lagrangian"
-    rows, stopped_by_callback = [], False
-    while not es.stop():
-        U = es.ask()
-        X = box.to_phys(U)
-        Xe = np.vstack([X, box.to_phys(es.mean[None])]) if al else X
+    sigma_names = [names[i] for i in free]
+
+    def batch(Xe):
         f, G = evaluate(fun, constraints, Xe)
         f = np.asarray(f, dtype=float).reshape(-1)
         if f.shape != (len(Xe),):
             raise ValueError(f"fun must return {len(Xe)} costs (one per row), got shape {f.shape}")
+        return f, G
+
+    if not al:  # the start, evaluated once (the augmented Lagrangian evaluates it as the first mean)
+        f0, G0 = batch(box.to_phys(es.mean[None]))
+        es.tell_start(f0[0], None if G0 is None else np.asarray(G0, dtype=float))
+
+    def generation(U):
+        nonlocal al
+        X = box.to_phys(U)
+        Xe = np.vstack([X, box.to_phys(es.mean[None])]) if al else X
+        f, G = batch(Xe)
+        extra = None
         if al:
             G = np.asarray(G, dtype=float)
             G = G.reshape(len(Xe), -1) if G.ndim < 2 else G
@@ -823,13 +873,15 @@ def minimize_es(fun, x0, bounds, *, sigma0=0.3, mu=None, lam=None, plus=False,
         else:
             es.tell(U, f, G)  # G is None without constraints
         ok, k = es.told_feasible, es.told_best
-        fin = f[ok]
-        extra = None if constraints is None else dict(feasible=int(ok.sum()),
-                                                      maxcv=float(es.cvbest))
-        if record_generation(es, rows, f, fin, X[k], names, [names[i] for i in free],
-                             callback, extra, verbose):
-            stopped_by_callback = True
-            break
+        if constraints is not None:
+            extra = dict(feasible=int(ok.sum()), maxcv=float(es.cvbest))
+            if al:  # in the unit of G
+                gnames = variable_names(constraint_names, len(al.gamma), prefix="g")
+                for c, gam, om in zip(gnames, al.gamma, al.omega):
+                    extra[f"multiplier[{c}]"], extra[f"penalty[{c}]"] = float(gam), float(om)
+        return history_row(es, f, f[ok], X[k], names, sigma_names, extra, verbose)
+
+    rows, stopped_by_callback = run_generations(es, generation, callback)
     res = outcome(es, stopped_by_callback)
-    res = replace(res, x=box.to_phys(res.x_unit[None])[0], seed=seed)
-    return res, pd.DataFrame(rows)
+    res.update(x=box.to_phys(res.x_unit[None])[0], seed=seed, history=pd.DataFrame(rows))
+    return res

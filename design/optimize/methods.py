@@ -2,15 +2,15 @@
 
 :func:`minimize` is shaped like :func:`scipy.optimize.minimize`::
 
-    result = minimize(problem, method="es", generations=50, seed=1)
+    result = minimize(problem, method="es", max_generations=50, seed=1)
     result.x, result.design, result.fun, result.criteria, result.history
 
-``method="es"`` is a thin loop over the ask/tell evolution strategy
-(:class:`design.optimize.es.MuLambdaES`): every generation's offspring are mapped from
-the unit box (:meth:`~design.problem.problem.Problem.from_unit`) and evaluated in one
-batched call of the problem. ``method="ipopt"`` runs IPOPT on the problem's
+``method="es"`` is :func:`design.optimize.es.minimize_es` on the problem (the
+one ES generation loop): every generation's offspring are mapped from the unit
+box to designs and evaluated in one batched call of the problem. ``method="ipopt"`` runs IPOPT on the problem's
 symbolic criteria (:func:`design.optimize.nlp.solve`). Both minimise the problem's
-declared objective and return one :class:`OptimizeResult`. They are the two
+declared objective and return one
+:class:`~design.optimize.result.OptimizeResult`. They are the two
 entries of the method registry :data:`METHODS`; :func:`register` adds a
 method (a runner that returns :func:`optimize_result`), which ``minimize`` and
 the fronts (:func:`design.fronts.pareto.front`) then take by name. One rule for
@@ -31,7 +31,8 @@ import time
 import numpy as np
 
 from design.optimize.augmented_lagrangian import AugmentedLagrangian, check_handling
-from design.optimize.es import ESParameters, MuLambdaES, outcome, record_generation, run_generator
+from design.optimize.es import minimize_es, run_generator
+from design.optimize.result import OptimizeResult, status
 from design.optimize.nlp import HESSIANS, check_ipopt_options, solve
 from design.problem.problem import StationaryProblem
 
@@ -41,7 +42,7 @@ __all__ = ["minimize", "register", "optimize_result", "OptimizeResult", "agreeme
 METHODS = {}
 """The methods of :func:`minimize`, ``{name: runner}``; :func:`register` adds one."""
 
-ES_DEFAULTS = {"mu": 4, "lam": 24, "sigma0": 0.3, "generations": 50}
+ES_DEFAULTS = {"mu": 4, "lam": 24, "sigma0": 0.3, "max_generations": 50}
 """Default ES settings: (4, 24) selection (lambda/mu = 6), step 0.3 of the box."""
 
 IPOPT_DEFAULTS = {"hessian": "limited-memory", "max_iter": 200}
@@ -103,65 +104,6 @@ def feasible(frame, constraints):
     return ok
 
 
-class OptimizeResult(dict):
-    """The outcome of :func:`minimize`, a dict with attribute access (like scipy's).
-
-    Attributes
-    ----------
-    x : ndarray
-        Best design, in the problem's variable order (physical units).
-    design : dict
-        ``{name: value}`` of `x`.
-    fun : float
-        The objective at `x`; ``inf`` if no design could be evaluated, and for
-        the ES when every candidate failed (`x` is then the start, no optimum).
-    criteria : dict
-        Every criterion of the problem at `x` (``cost`` included).
-    nfev, nit : int
-        Evaluations (ES: candidates; IPOPT: objective calls) and generations
-        / iterations.
-    success : bool
-    message : str
-    active_bounds : dict
-        ``{name: "lower" | "upper"}`` of the variables at a bound.
-    history : pandas.DataFrame or None
-        ES: one row per generation; IPOPT: None.
-    seconds : float
-        Wall-clock time of the run.
-    method : str
-    n_failed : int
-        Designs whose evaluation failed or was not finite.
-    solver : ESResult or NLPResult
-        The optimiser's own result.
-    max_violation : float
-        Largest violation of a declared constraint at `x`, in the
-        criterion's unit (0 when feasible or unconstrained).
-    feasible : bool
-        ``max_violation`` is 0 (to 1e-6 of each limit for IPOPT, whose
-        interior point may touch a limit from outside by its tolerance).
-    sensitivities : dict
-        IPOPT: ``{label: value}``, the fall of the objective per unit
-        relaxation of each constraint and active bound, in physical units
-        (see :mod:`design.optimize.nlp`); ES: empty (an ES has no multipliers).
-    """
-
-    def __getattr__(self, name):
-        try:
-            return self[name]
-        except KeyError:
-            raise AttributeError(name) from None
-
-    __setattr__ = dict.__setitem__
-    __delattr__ = dict.__delitem__
-
-    def __repr__(self):
-        keys = ("method", "success", "message", "fun", "design", "nfev", "nit", "n_failed")
-        return "OptimizeResult(" + ", ".join(f"{k}={self.get(k)!r}" for k in keys) + ")"
-
-    def __dir__(self):
-        return list(self.keys())
-
-
 def _criteria_at(problem, x):
     row = problem.evaluate(np.asarray(x, float)[None, :]).iloc[0]
     return {k: (v if isinstance(v, str) else float(v)) for k, v in row.items()
@@ -194,6 +136,48 @@ def optimize_result(problem, method, x, solver, nfev, nit, success, message, his
         ``time.perf_counter()`` at the start (for ``seconds``).
     n_failed : int
         Evaluations that failed.
+
+    Returns
+    -------
+    design.optimize.result.OptimizeResult
+    x : ndarray
+        Best design, in the problem's variable order (physical units).
+    design : dict
+        ``{name: value}`` of `x`.
+    fun : float
+        The objective at `x`; ``inf`` if no design could be evaluated, and for
+        the ES when every candidate failed (`x` is then the start, no optimum).
+    criteria : dict
+        Every criterion of the problem at `x` (``cost`` included).
+    nfev, nit : int
+        Evaluations (ES: candidates; IPOPT: objective calls) and generations
+        / iterations.
+    success : bool
+    status : int
+        0 on success, else 1.
+    message : str
+    active_bounds : dict
+        ``{name: "lower" | "upper"}`` of the variables at a bound.
+    history : pandas.DataFrame or None
+        ES: one row per generation; IPOPT: None.
+    seconds : float
+        Wall-clock time of the run.
+    method : str
+    n_failed : int
+        Designs whose evaluation failed or was not finite.
+    solver : OptimizeResult
+        The optimiser's own result (:func:`design.optimize.es.minimize_es`,
+        :func:`design.optimize.nlp.solve`).
+    max_violation : float
+        Largest violation of a declared constraint at `x`, in the
+        criterion's unit (0 when feasible or unconstrained).
+    feasible : bool
+        ``max_violation`` is 0 (to 1e-6 of each limit for IPOPT, whose
+        interior point may touch a limit from outside by its tolerance).
+    sensitivities : dict
+        IPOPT: ``{label: value}``, the fall of the objective per unit
+        relaxation of each constraint and active bound, in physical units
+        (see :mod:`design.optimize.nlp`); ES: empty (an ES has no multipliers).
     """
     crit = _criteria_at(problem, x)
     failure = crit.pop("failure", "")
@@ -210,13 +194,14 @@ def optimize_result(problem, method, x, solver, nfev, nit, success, message, his
                           sensitivities=dict(getattr(solver, "sensitivities", {}) or {}),
         x=np.asarray(x, float).copy(), design=problem.design(x), fun=crit["objective"],
         criteria=crit, nfev=int(nfev), nit=int(nit), success=bool(success),
+        status=status(success),
         message=message if not failure else f"{message}; at x: {failure}",
         active_bounds=problem.active_bounds(x), history=history,
         seconds=time.perf_counter() - t0, method=method, n_failed=int(n_failed),
         solver=solver)
 
 
-def _es(problem, x0, t0, generations=ES_DEFAULTS["generations"], mu=ES_DEFAULTS["mu"],
+def _es(problem, x0, t0, max_generations=ES_DEFAULTS["max_generations"], mu=ES_DEFAULTS["mu"],
         lam=ES_DEFAULTS["lam"], sigma0=ES_DEFAULTS["sigma0"], seed=None, rng=None, plus=False,
         max_evaluations=None, tol_sigma=1e-8, tol_fun=1e-12, tol_fun_window=10,
         f_target=None, callback=None, restarts=0, constraint_handling="augmented-lagrangian"):
@@ -226,7 +211,7 @@ def _es(problem, x0, t0, generations=ES_DEFAULTS["generations"], mu=ES_DEFAULTS[
     if not (isinstance(restarts, (int, np.integer)) and restarts >= 0):
         raise ValueError(f"restarts = {restarts!r} must be an integer >= 0")
     if restarts:
-        kw = dict(generations=generations, mu=mu, lam=lam, sigma0=sigma0, plus=plus,
+        kw = dict(max_generations=max_generations, mu=mu, lam=lam, sigma0=sigma0, plus=plus,
                   max_evaluations=max_evaluations, tol_sigma=tol_sigma, tol_fun=tol_fun,
                   tol_fun_window=tol_fun_window, f_target=f_target, callback=callback,
                   constraint_handling=constraint_handling)
@@ -248,59 +233,34 @@ def _es(problem, x0, t0, generations=ES_DEFAULTS["generations"], mu=ES_DEFAULTS[
         best["message"] = f"best of {restarts + 1} runs (restarts from the best): {best.message}"
         best["solver"].seed = seed
         return best
-    n = len(problem.variables)
-    es = MuLambdaES(problem.to_unit(x0), sigma0, ESParameters(n, mu, lam), rng=rng, plus=plus,
-                    max_generations=generations, max_evaluations=max_evaluations,
-                    tol_sigma=tol_sigma, tol_fun=tol_fun, tol_fun_window=tol_fun_window,
-                    f_target=f_target)
-    rows, stopped_by_callback = [], False
     constrained = bool(problem.constraints)
-    if constrained:
-        check_handling(constraint_handling, plus)
-    al = (AugmentedLagrangian(n, len(problem.constraints))
-          if constrained and constraint_handling == "augmented-lagrangian" else None)
-    while not es.stop():
-        U = es.ask()
-        X = problem.from_unit(U)
-        if constrained:  # each g relative to its limit
-            Xe = X if al is None else np.vstack([X, problem.from_unit(es.mean[None])])
-            f, G = _objective_and_g(problem, Xe)
-            if al is None:  # feasibility first
-                es.tell(U, f, G)
-            else:           # on the augmented Lagrangian, the mean evaluated last
-                al.tell(es, U, f, G)
-                f = f[:-1]
-            # one rule: best, mean, median and the design over the feasible candidates
-            ok, k = es.told_feasible, es.told_best
-            fin = f[ok]
-            extra = dict(feasible=int(ok.sum()), maxcv=float(es.cvbest))
-            if al is not None:  # in the criterion's unit, as IPOPT's sensitivities
-                for c, gam, om in zip(problem.constraints, al.gamma, al.omega):
-                    sc = constraint_scale(c)
-                    extra[f"multiplier[{c.label}]"] = float(gam) / sc
-                    extra[f"penalty[{c.label}]"] = float(om) / sc ** 2
-        else:
-            f = np.asarray(problem(X), dtype=float).reshape(-1)
-            es.tell(U, f)
-            fin = f[np.isfinite(f)]
-            k = int(np.argmin(np.where(np.isfinite(f), f, np.inf)))
-            extra = None
-        if record_generation(es, rows, f, fin, X[k], problem.variables, problem.variables,
-                             callback, extra):
-            stopped_by_callback = True
-            break
-    res = outcome(es, stopped_by_callback)
-    x = problem.from_unit(res.x_unit[None])[0]
-    res = replace(res, x=x, seed=seed)
+    if constrained:  # each g relative to its limit
+        fun, constraints = (lambda X: _objective_and_g(problem, X)), "fun"
+    else:
+        fun, constraints = problem, None
+    res = minimize_es(fun, x0, problem.bounds, sigma0=sigma0, mu=mu, lam=lam, plus=plus,
+                      max_generations=max_generations, max_evaluations=max_evaluations,
+                      tol_sigma=tol_sigma, tol_fun=tol_fun, tol_fun_window=tol_fun_window,
+                      f_target=f_target, rng=rng, names=problem.variables, callback=callback,
+                      constraints=constraints, constraint_handling=constraint_handling,
+                      constraint_names=[c.label for c in problem.constraints])
+    res.seed = seed
+    history = res.history
+    for c in problem.constraints:  # in the criterion's unit, as IPOPT's sensitivities
+        if f"multiplier[{c.label}]" in history:
+            sc = constraint_scale(c)
+            history[f"multiplier[{c.label}]"] = history[f"multiplier[{c.label}]"] / sc
+            history[f"penalty[{c.label}]"] = history[f"penalty[{c.label}]"] / sc ** 2
+    x = res.x
     message = res.message
     if res.n_failed == res.nfev:
         message = f"every one of the {res.nfev} candidates failed; {message}"
     elif res.n_failed:
         message = f"{message}; {res.n_failed} of {res.nfev} candidates failed"
     out = optimize_result(problem, "es", x, res, res.nfev, res.nit,
-                          res.success and res.n_failed < res.nfev, message, pd.DataFrame(rows), t0,
+                          res.success and res.n_failed < res.nfev, message, history, t0,
                           res.n_failed)
-    if res.n_failed == res.nfev:  # x is the start, never evaluated by the ES: no optimum
+    if res.n_failed == res.nfev:  # every design failed, the start too: no optimum
         out["fun"] = math.inf
     return out
 
@@ -341,7 +301,7 @@ def minimize(problem, method="es", x0=None, **options):
         Start (physical units, variable order), within the bounds;
         ``problem.x0`` by default.
     **options
-        ES: ``generations`` (50), ``mu`` (4), ``lam`` (24), ``sigma0``
+        ES: ``max_generations`` (50), ``mu`` (4), ``lam`` (24), ``sigma0``
         (0.3, fraction of each range), ``seed`` (1) or ``rng`` (a
         ``numpy.random.Generator``), ``plus``, ``max_evaluations``,
         ``tol_sigma``, ``tol_fun``, ``tol_fun_window``, ``f_target``,

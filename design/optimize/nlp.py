@@ -38,7 +38,7 @@ colouring of the dense constraint rows.
 
 Sensitivities. At the optimum IPOPT's multipliers are the derivatives of the
 optimal objective with respect to the constraint limits and the bounds, so
-:attr:`NLPResult.sensitivities` reports, in physical units, how much the
+the result's ``sensitivities`` reports, in physical units, how much the
 objective falls per unit *relaxation* of each constraint and of each active
 bound: :math:`\lambda_j f_s / s_j` (objective unit per criterion unit) for a
 constraint and :math:`|\lambda_{x,i}| f_s / (u_i - l_i)` (objective unit per
@@ -47,45 +47,18 @@ and :math:`u_i - l_i` undoes the unit-box scaling of the design variables.
 All are :math:`\ge 0`; 0 for an inactive constraint.
 """
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 import math
 import time
 
 import casadi as ca
 import numpy as np
 
+from design.optimize.result import OptimizeResult, status
 from design.optimize.split_jacobian import split_jacobian_nlp
 
-__all__ = ["NLPResult", "solve", "positive_scale", "scaled_parameters",
+__all__ = ["solve", "positive_scale", "scaled_parameters",
            "symbolic_criteria", "nlp_parts", "NLPParts"]
-
-
-@dataclass
-class NLPResult:
-    """IPOPT outcome, shaped like ``scipy.optimize.OptimizeResult``.
-
-    ``sensitivities`` maps each constraint label (``"sws_rms <= 0.02"``) and
-    each active bound (``"c1 >= 900"``) to the fall of the objective per unit
-    relaxation, in physical units (module docstring); ``multipliers`` holds
-    the same with IPOPT's sign.
-    """
-
-    x: np.ndarray
-    fun: float
-    nit: int
-    nfev: int
-    success: bool
-    message: str
-    seconds: float
-    active_bounds: dict = field(default_factory=dict)
-    max_gap: float = 0.0
-    sensitivities: dict = field(default_factory=dict)
-    multipliers: dict = field(default_factory=dict)
-    stats: dict = field(default_factory=dict, repr=False)
-    """IPOPT's statistics (``solver.stats()``: iterations, wall times of the
-    function evaluations ``t_wall_nlp_f``, ``t_wall_nlp_jac_g``, ...)."""
-    build_seconds: float = 0.0
-    """Wall time of building the solver (``casadi.nlpsol``), part of ``seconds``."""
 
 
 def scaled_parameters(problem):
@@ -170,14 +143,14 @@ def _finish(problem, solver, sol, x_of, t0, max_gap=0.0, fscale=1.0, cscale=(), 
         label = f"{v} >= {lo:g}" if side == "lower" else f"{v} <= {hi:g}"
         mult[label] = float(lam_x[j]) * fscale / span[j]
         sens[label] = abs(float(lam_x[j])) * fscale / span[j]
-    return NLPResult(x=x, fun=float(sol["f"]) * fscale, nit=int(stats.get("iter_count", -1)),
-                     nfev=int(stats.get("n_call_nlp_f", -1)),
-                     success=bool(stats.get("success", False)),
-                     message=str(stats.get("return_status", "")),
-                     seconds=time.perf_counter() - t0,
-                     active_bounds=active, max_gap=max_gap,
-                     sensitivities=sens, multipliers=mult, stats=dict(stats),
-                     build_seconds=build_seconds)
+    success = bool(stats.get("success", False))
+    return OptimizeResult(x=x, fun=float(sol["f"]) * fscale, nit=int(stats.get("iter_count", -1)),
+                          nfev=int(stats.get("n_call_nlp_f", -1)), success=success,
+                          status=status(success), message=str(stats.get("return_status", "")),
+                          seconds=time.perf_counter() - t0,
+                          active_bounds=active, max_gap=max_gap,
+                          sensitivities=sens, multipliers=mult, stats=dict(stats),
+                          build_seconds=build_seconds)
 
 
 def symbolic_criteria(problem, p, x0):
@@ -315,7 +288,16 @@ def solve(problem, x0=None, hessian="exact", max_iter=200, tol=1e-10, verbose=Fa
 
     Returns
     -------
-    NLPResult
+    design.optimize.result.OptimizeResult
+        ``x``, ``fun``, ``nit``, ``nfev``, ``success``, ``status``,
+        ``message`` (IPOPT's return status), ``seconds``, ``active_bounds``,
+        ``max_gap`` (largest shooting gap), ``sensitivities`` (each
+        constraint label, ``"sws_rms <= 0.02"``, and each active bound,
+        ``"c1 >= 900"``, to the fall of the objective per unit relaxation,
+        in physical units, module docstring), ``multipliers`` (the same with
+        IPOPT's sign), ``stats`` (IPOPT's statistics, ``solver.stats()``)
+        and ``build_seconds`` (the time of building the solver, part of
+        ``seconds``).
     """
     check_ipopt_options(hessian, max_iter, tol)  # before anything is built
     t0 = time.perf_counter()

@@ -73,7 +73,7 @@ COLUMNS = ("method", *VARIABLES, "cost", "acc_rms", "acc_wk_rms", "dtl_rms", "sw
 EXTRA = ("nit", "success", "message", "active_bounds", "generations", "sigma_final",
          "n_failed", "max_gap", "cost_stationary")
 
-PAPER = {"generations": ES_DEFAULTS["generations"], "runs": (5, 10), "mu": ES_DEFAULTS["mu"],
+PAPER = {"generations": ES_DEFAULTS["max_generations"], "runs": (5, 10), "mu": ES_DEFAULTS["mu"],
          "lam": ES_DEFAULTS["lam"], "shooting": 20}
 """The paper's settings: ES runs of 5, 10 and 50 generations; (4, 24)-ES."""
 QUICK = {"generations": 12, "runs": (3, 6), "shooting": 4,
@@ -496,7 +496,7 @@ class Study:
         s = self.s
         self.log(f"{self.label}{what}: ({s['mu']}, {s['lam']})-ES, {generations} generations, "
                  f"seed {s['seed']}, sigma0 {s['sigma0']:g}, from {start}")
-        res = minimize(self.problem, "es", x0=x0, generations=generations, mu=s["mu"],
+        res = minimize(self.problem, "es", x0=x0, max_generations=generations, mu=s["mu"],
                        lam=s["lam"], sigma0=s["sigma0"], seed=s["seed"],
                        callback=cli.es_progress(self.log, self.label + what, generations))
         cli.check_optimum(res, f"the {generations}-generation ES run", feasible=False)

@@ -153,8 +153,9 @@ def test_evolutionary_front_lies_on_the_closed_form(seed):
     Relative distance in objective space to the exact front curve: every
     point within the 0.5 % target, the median within 0.05 %.
     """
-    fr, hist = es_front(problem([("dtl_rms", "<=", DTL_MAX)]), OBJ, mu=40, generations=100,
-                        seed=seed, reference=REF)
+    res = es_front(problem([("dtl_rms", "<=", DTL_MAX)]), OBJ, mu=40, max_generations=100,
+                   seed=seed, reference=REF)
+    fr, hist = res.frame, res.history
     F = fr[list(OBJ)].to_numpy()
     assert fr.attrs["success"] and len(fr) >= 30 and np.all(fr["max_violation"] == 0)
     d = front_distance(F, *CAR)

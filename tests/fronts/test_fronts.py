@@ -38,7 +38,7 @@ def problem():
 
 @pytest.fixture(scope="module")
 def both():
-    return front(problem(), OBJ, method="both", points=30, mu=40, generations=100, seed=1)
+    return front(problem(), OBJ, method="both", points=30, mu=40, max_generations=100, seed=1)
 
 
 def test_both_methods_lie_on_the_closed_form_front(both):
@@ -79,7 +79,7 @@ def test_time_domain_front_of_the_twin_on_a_short_road():
     assert np.all(np.diff(fr["acc_wk_rms"]) > 0) and np.all(np.diff(fr["dtl_rms"]) < 0)
     dtl_min = minimize(with_goal(p, "dtl_rms", []), "ipopt", x0=fr[["c1", "k1"]].iloc[-1]).fun
     assert fr["dtl_rms"].iloc[-1] == pytest.approx(dtl_min, rel=1e-5)
-    es, _ = es_front(p, ("acc_wk_rms", "dtl_rms"), mu=8, generations=3)
+    es = es_front(p, ("acc_wk_rms", "dtl_rms"), mu=8, max_generations=3).frame
     assert len(es) >= 1 and es["feasible"].all()
 
 
@@ -115,7 +115,7 @@ def test_three_objective_es_front_against_the_ipopt_grid():
     an ES point by more than 0.5 % in every objective."""
     p = problem()
     objs = ("acc_rms", "dtl_rms", "sws_rms")
-    es, _ = es_front(p, objs, mu=40, generations=60, seed=1)
+    es = es_front(p, objs, mu=40, max_generations=60, seed=1).frame
     ip = ipopt_front(p, objs, points=25)
     assert es["feasible"].all() and ip["success"].all()
     F, G = es[list(objs)].to_numpy(), ip[list(objs)].to_numpy()

@@ -28,7 +28,8 @@ def exact_hv(front, lo, hi, ref):
 
 
 def test_schaffer_front():
-    res, hist = minimize_moes(schaffer, [(-5.0, 5.0)], seed=1, mu=40, max_generations=60)
+    res = minimize_moes(schaffer, [(-5.0, 5.0)], seed=1, mu=40, max_generations=60)
+    hist = res.history
     x = res.x[:, 0]
     assert np.all((x > -1e-3) & (x < 2 + 1e-3))            # on the Pareto set
     gap = res.fun[:, 1] - (np.sqrt(res.fun[:, 0]) - 2) ** 2
@@ -45,8 +46,9 @@ def test_schaffer_front():
 def test_zdt_front(shape):
     """5 variables, 300 generations: distance of the front (g - 1 >= 0 is the
     distance in f2 at given f1 up to the factor of the shape term)."""
-    res, hist = minimize_moes(lambda X: zdt(X, shape), [(0.0, 1.0)] * 5, seed=2, mu=40,
+    res = minimize_moes(lambda X: zdt(X, shape), [(0.0, 1.0)] * 5, seed=2, mu=40,
                               max_generations=300, reference=(1.1, 1.1))
+    hist = res.history
     gap = res.fun[:, 1] - (1 - res.fun[:, 0] ** shape)
     assert gap.min() > -1e-12 and np.median(gap) < 5e-3 and gap.max() < 5e-2
     hv = hypervolume(res.fun, (1.1, 1.1))
@@ -57,15 +59,16 @@ def test_zdt_front(shape):
 
 def test_constrained_domination():
     """Schaffer with x >= 1 (g = 1 - x <= 0): the front is x in [1, 2]."""
-    res, hist = minimize_moes(schaffer, [(-5.0, 5.0)], seed=3, mu=20, max_generations=60,
+    res = minimize_moes(schaffer, [(-5.0, 5.0)], seed=3, mu=20, max_generations=60,
                               constraints=lambda X: 1.0 - X[:, 0])
+    hist = res.history
     assert res.success and np.all(res.maxcv == 0)
     assert res.x[:, 0].min() >= 1.0 and res.x[:, 0].min() < 1.01 and res.x[:, 0].max() > 1.98
     assert hist["feasible"].iloc[-1] == 20
 
 
 def test_infeasible_run_reports_violation():
-    res, _ = minimize_moes(schaffer, [(-5.0, 5.0)], seed=3, mu=8, max_generations=20,
+    res = minimize_moes(schaffer, [(-5.0, 5.0)], seed=3, mu=8, max_generations=20,
                            constraints=lambda X: 6.0 - X[:, 0])   # x >= 6: impossible
     assert not res.success and "infeasible" in res.message
     assert res.maxcv.min() == pytest.approx(1.0, abs=1e-2)   # x -> 5, the bound
@@ -73,8 +76,10 @@ def test_infeasible_run_reports_violation():
 
 def test_front_is_nondominated_and_deterministic():
     kw = dict(bounds=[(0.0, 1.0)] * 3, seed=4, mu=12, max_generations=15)
-    r1, h1 = minimize_moes(lambda X: zdt(X, 0.5), **kw)
-    r2, h2 = minimize_moes(lambda X: zdt(X, 0.5), **kw)
+    r1 = minimize_moes(lambda X: zdt(X, 0.5), **kw)
+    h1 = r1.history
+    r2 = minimize_moes(lambda X: zdt(X, 0.5), **kw)
+    h2 = r2.history
     np.testing.assert_array_equal(r1.x, r2.x)
     assert h1.equals(h2)
     assert nondominated_mask(r1.fun).all()
@@ -127,8 +132,9 @@ def test_archive_is_the_nondominated_set_of_every_feasible_evaluation():
         seen.append(X.copy())
         return schaffer(X)
 
-    res, hist = minimize_moes(fun, [(-5.0, 5.0)], seed=6, mu=10, max_generations=30,
+    res = minimize_moes(fun, [(-5.0, 5.0)], seed=6, mu=10, max_generations=30,
                               constraints=lambda X: 0.5 - X[:, 0], front_size=10_000)
+    hist = res.history
     X = np.unique(np.vstack(seen), axis=0)
     X = X[X[:, 0] >= 0.5]
     F = schaffer(X)

@@ -152,7 +152,7 @@ def test_margin_constraint_gives_a_tuning_that_survives_the_delay(tuned):
     T = 0.01
     problem = pi_problem(RANDOM, TwinParameters(), stationary=True, margins=LoopMargins(),
                          constraints=[("delay_margin", ">=", 2 * T)])
-    res = minimize(problem, "es", x0=[0.0, 1904.0], generations=8, mu=2, lam=10, seed=3)
+    res = minimize(problem, "es", x0=[0.0, 1904.0], max_generations=8, mu=2, lam=10, seed=3)
     p = problem.full(res.x[None, :])[0]
     assert res.max_violation == 0
     assert p[7] < MS

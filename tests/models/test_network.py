@@ -197,7 +197,7 @@ def test_problem_and_optimisers_on_a_network():
     pb = StationaryProblem(m, road, variables=("c", "b"), weights=WEIGHTS,
                            bounds={"c": (200.0, 5000.0), "b": (1.0, 300.0)},
                            objective="acc_rms", constraints=[("travel_rms", "<=", 0.02)])
-    es = minimize(pb, "es", generations=6, seed=1)
+    es = minimize(pb, "es", max_generations=6, seed=1)
     ip = minimize(pb, "ipopt", x0=es.x)
     for r in (es, ip):
         row = pb.evaluate(r.x[None, :]).iloc[0]
@@ -355,7 +355,7 @@ def test_time_domain_problem_and_front_on_a_network():
     bounds = {"c": (200.0, 5000.0), "b": (0.5, 300.0)}
     pb = TimeDomainProblem(m, [road], dt=2e-3, variables=("c", "b"), bounds=bounds, weights=WEIGHTS,
                            objective="acc_rms", N=5)
-    es = minimize(pb, "es", generations=3, mu=2, lam=6, seed=2)
+    es = minimize(pb, "es", max_generations=3, mu=2, lam=6, seed=2)
     ip = minimize(pb, "ipopt", x0=es.x, max_iter=40)
     for r in (es, ip):
         assert pb.evaluate(r.x[None, :]).iloc[0]["objective"] == pytest.approx(r.fun, rel=1e-8)

@@ -31,9 +31,10 @@ def g_lin(X):
 
 @pytest.mark.parametrize("seed", [1, 2, 3])
 def test_es_reaches_the_kkt_point_of_a_constrained_quadratic(seed):
-    r, h = minimize_es(quadratic, np.zeros(4), BOX, seed=seed, mu=4, lam=24,
+    r = minimize_es(quadratic, np.zeros(4), BOX, seed=seed, mu=4, lam=24,
                        max_generations=150, constraints=g_lin,
                        constraint_handling="augmented-lagrangian")
+    h = r.history
     assert r.maxcv == 0.0 and g_lin(r.x[None])[0] <= 0
     assert (r.fun - F_STAR) / F_STAR < 1e-4
     np.testing.assert_allclose(r.x, X_STAR, atol=1e-3)
@@ -64,7 +65,7 @@ def test_penalty_is_the_augmented_lagrangian_by_hand():
 
 def test_inactive_constraint_leaves_the_unconstrained_optimum():
     """b = -1: the constraint a.x >= -1 holds at C; the multiplier falls to 0."""
-    r, _ = minimize_es(quadratic, np.zeros(4), BOX, seed=1, max_generations=120,
+    r = minimize_es(quadratic, np.zeros(4), BOX, seed=1, max_generations=120,
                        constraints=lambda X: -1.0 - np.asarray(X) @ A,
                        constraint_handling="augmented-lagrangian")
     np.testing.assert_allclose(r.x, C, atol=1e-3)
@@ -72,7 +73,7 @@ def test_inactive_constraint_leaves_the_unconstrained_optimum():
 
 def test_infeasible_problem_returns_the_smallest_violation():
     """a.x >= 5 is impossible in [-1, 1]^4: the least violation is at (1, 1, 1, 1)."""
-    r, _ = minimize_es(quadratic, np.zeros(4), BOX, seed=1, max_generations=150,
+    r = minimize_es(quadratic, np.zeros(4), BOX, seed=1, max_generations=150,
                        constraints=lambda X: 5.0 - np.asarray(X) @ A,
                        constraint_handling="augmented-lagrangian")
     assert not r.success and "infeasible" in r.message
@@ -111,7 +112,7 @@ def test_constrained_history_is_over_feasible_candidates(twin):
     """best is the objective of the row's design, which is feasible; mean and
     median are nan exactly where no offspring was feasible."""
     p, _ = twin
-    h = minimize(p, "es", seed=1, generations=20).history
+    h = minimize(p, "es", seed=1, max_generations=20).history
     frame = p.evaluate(h[list(p.variables)].to_numpy())
     some = h["feasible"].to_numpy() > 0
     assert some.any()
@@ -123,12 +124,12 @@ def test_constrained_history_is_over_feasible_candidates(twin):
 
 def test_feasibility_first_remains_selectable_and_bad_choices_are_refused(twin):
     p, _ = twin
-    r = minimize(p, "es", generations=3, constraint_handling="feasibility")
-    assert r.nfev == 72 and "multiplier[sws_rms <= 0.02]" not in r.history
+    r = minimize(p, "es", max_generations=3, constraint_handling="feasibility")
+    assert r.nfev == 72 + 1 and "multiplier[sws_rms <= 0.02]" not in r.history
     with pytest.raises(ValueError, match="constraint_handling='oops'"):
-        minimize(p, "es", generations=3, constraint_handling="oops")
+        minimize(p, "es", max_generations=3, constraint_handling="oops")
     with pytest.raises(ValueError, match="needs comma selection"):
-        minimize(p, "es", generations=3, plus=True)
+        minimize(p, "es", max_generations=3, plus=True)
     with pytest.raises(ValueError, match="needs comma selection"):
         minimize_es(quadratic, np.zeros(4), BOX, seed=1, plus=True, constraints=g_lin,
                     constraint_handling="augmented-lagrangian")

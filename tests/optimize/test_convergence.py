@@ -21,14 +21,14 @@ def run(generations):
 
 
 def test_each_budget_is_a_run_stopped_there():
-    _, history = run(30)
+    history = run(30).history
     budgets = [1, 4, 10, 30]
     table = best_within(history, budgets)
     assert list(table.columns) == ["generations", "ran", "nfev", "best_cost"]
     for b, row in zip(budgets, table.itertuples()):
-        short = run(b)[0]
+        short = run(b)
         assert row.generations == b and row.ran == short.nit == b
-        assert row.nfev == short.nfev == 12 * b
+        assert row.nfev == short.nfev == 12 * b + 1   # the start, evaluated once
         assert row.best_cost == short.fun
 
 

@@ -5,7 +5,8 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from design.optimize.es import ESParameters, ESResult, MuLambdaES, minimize_es, reflect
+from design.optimize.es import ESParameters, MuLambdaES, minimize_es, reflect
+from design.optimize.result import OptimizeResult
 from design.problem.box import UnitBox
 from design.paper import TABLE5_BOUNDS
 
@@ -126,8 +127,8 @@ def test_plus_parents_from_offspring_and_old_parents():
 @pytest.mark.parametrize("seed", range(5))
 def test_comma_accepts_worse_generation_plus_never(seed):
     kw = dict(seed=seed, max_generations=60, tol_fun=0.0)
-    _, hc = minimize_es(sphere, np.full(4, 0.5), BOX, **kw)
-    _, hp = minimize_es(sphere, np.full(4, 0.5), BOX, plus=True, **kw)
+    hc = minimize_es(sphere, np.full(4, 0.5), BOX, **kw).history
+    hp = minimize_es(sphere, np.full(4, 0.5), BOX, plus=True, **kw).history
     # comma: parents die, so the parents' best sometimes gets worse
     assert np.any(np.diff(hc.parent_best) > 0)
     assert np.any(hc.parent_best.values[1:] > hc.best_so_far.values[:-1])
@@ -140,18 +141,19 @@ def test_comma_accepts_worse_generation_plus_never(seed):
 # ---------------------------------------------------------------- convergence
 
 def test_sphere_4d_converges():
-    res, hist = minimize_es(sphere, np.zeros(4), BOX, seed=0)
+    res = minimize_es(sphere, np.zeros(4), BOX, seed=0)
+    hist = res.history
     assert res.success and "tol_fun" in res.stop
     assert np.max(np.abs(res.x - C)) < 1e-5
     assert res.fun < 1e-10
     assert res.fun == pytest.approx(sphere(res.x[None])[0], abs=0)
-    assert res.nit == len(hist) and res.nfev == hist.nfev.iloc[-1] == res.nit * 28
+    assert res.nit == len(hist) and res.nfev == hist.nfev.iloc[-1] == res.nit * 28 + 1  # + the start
 
 
 def test_rosenbrock_4d_converges():
     # optimum (1, 1, 1, 1) inside [-2, 2]^4; axis-parallel step sizes creep
     # along the curved valley, hence the budget
-    res, _ = minimize_es(rosenbrock, np.zeros(4), [(-2.0, 2.0)] * 4,
+    res = minimize_es(rosenbrock, np.zeros(4), [(-2.0, 2.0)] * 4,
                          mu=10, lam=70, max_generations=4000, seed=1)
     assert np.max(np.abs(res.x - 1)) < 0.05
     assert res.fun < 1e-3
@@ -161,8 +163,9 @@ def test_optimum_on_bounds():
     # sphere centred at (1.5, -0.3, 0.5, 0.5): over [0, 1]^4 the minimiser
     # is the projection (1, 0, 0.5, 0.5), on two bounds
     c = np.array([1.5, -0.3, 0.5, 0.5])
-    res, hist = minimize_es(lambda X: np.sum((X - c) ** 2, axis=1),
+    res = minimize_es(lambda X: np.sum((X - c) ** 2, axis=1),
                             np.full(4, 0.5), [(0.0, 1.0)] * 4, seed=2)
+    hist = res.history
     np.testing.assert_allclose(res.x, [1.0, 0.0, 0.5, 0.5], atol=1e-3)
     assert res.fun == pytest.approx(0.25 + 0.09, abs=1e-3)
     xs = hist[["x0", "x1", "x2", "x3"]].values
@@ -179,7 +182,7 @@ def test_linear_cost_goes_to_corner_in_physical_units():
         seen.append(X.copy())
         return X @ w
 
-    res, _ = minimize_es(fun, (lo + hi) / 2, bounds, seed=3, names=["c1", "c2", "k1", "k2"])
+    res = minimize_es(fun, (lo + hi) / 2, bounds, seed=3, names=["c1", "c2", "k1", "k2"])
     np.testing.assert_allclose(res.x, [lo[0], hi[1], lo[2], hi[3]], rtol=1e-4)
     X = np.vstack(seen)
     assert np.all((X >= lo) & (X <= hi))
@@ -190,22 +193,27 @@ def test_linear_cost_goes_to_corner_in_physical_units():
 
 def test_same_seed_identical_different_seed_differs():
     kw = dict(max_generations=40)
-    r1, h1 = minimize_es(sphere, np.zeros(4), BOX, seed=11, **kw)
-    r2, h2 = minimize_es(sphere, np.zeros(4), BOX, seed=11, **kw)
-    r3, h3 = minimize_es(sphere, np.zeros(4), BOX, rng=np.random.default_rng(11), **kw)
+    r1 = minimize_es(sphere, np.zeros(4), BOX, seed=11, **kw)
+    h1 = r1.history
+    r2 = minimize_es(sphere, np.zeros(4), BOX, seed=11, **kw)
+    h2 = r2.history
+    r3 = minimize_es(sphere, np.zeros(4), BOX, rng=np.random.default_rng(11), **kw)
+    h3 = r3.history
     pd.testing.assert_frame_equal(h1, h2, check_exact=True)
     pd.testing.assert_frame_equal(h1, h3, check_exact=True)
     np.testing.assert_array_equal(r1.x, r2.x)
     assert r1.seed == 11 and r3.seed is None
-    _, h4 = minimize_es(sphere, np.zeros(4), BOX, seed=12, **kw)
+    h4 = minimize_es(sphere, np.zeros(4), BOX, seed=12, **kw).history
     assert not h1.equals(h4)
     assert not np.array_equal(h1.x0.values, h4.x0.values)
 
 
 def test_unseeded_run_is_the_seed_1_run():
     """One seed policy: minimize_es, minimize and the MOES all seed 1 by default."""
-    r1, h1 = minimize_es(sphere, np.zeros(4), BOX, max_generations=10)
-    r2, h2 = minimize_es(sphere, np.zeros(4), BOX, max_generations=10, seed=1)
+    r1 = minimize_es(sphere, np.zeros(4), BOX, max_generations=10)
+    h1 = r1.history
+    r2 = minimize_es(sphere, np.zeros(4), BOX, max_generations=10, seed=1)
+    h2 = r2.history
     assert r1.seed == 1
     pd.testing.assert_frame_equal(h1, h2, check_exact=True)
 
@@ -234,9 +242,10 @@ def test_failed_candidates_counted_and_run_continues():
         returned_bad[0] += int(np.sum(~np.isfinite(out)))
         return out
 
-    res, hist = minimize_es(fun, np.array([0.9, 0.9, -0.9, 0.0]), BOX, sigma0=0.4, seed=5)
+    res = minimize_es(fun, np.array([0.9, 0.9, -0.9, 0.0]), BOX, sigma0=0.4, seed=5)
+    hist = res.history
     assert returned_bad[0] > 0
-    assert res.n_failed == returned_bad[0] == hist.failed.sum()
+    assert res.n_failed == returned_bad[0] == hist.failed.sum() + 1  # the start failed too
     assert np.max(np.abs(res.x - C)) < 1e-4  # optimum is in the feasible part
 
 
@@ -255,9 +264,10 @@ def test_fewer_than_mu_finite_fill_ranks_deterministically():
 
 
 def test_all_failed_run_ends_unsuccessful():
-    res, hist = minimize_es(lambda X: np.full(len(X), np.nan), np.zeros(4), BOX,
+    res = minimize_es(lambda X: np.full(len(X), np.nan), np.zeros(4), BOX,
                             seed=0, max_generations=5)
-    assert res.nit == 5 and res.n_failed == res.nfev == 5 * 28
+    hist = res.history
+    assert res.nit == 5 and res.n_failed == res.nfev == 5 * 28 + 1  # + the start
     assert res.fun == np.inf and not res.success
     assert "max_generations" in res.message and "finite" in res.message
     assert hist["mean"].isna().all() and (hist.failed == 28).all()
@@ -272,8 +282,9 @@ def test_fixed_variables_stay_fixed():
         seen.append(X.copy())
         return sphere(X)
 
-    res, hist = minimize_es(fun, np.zeros(4), BOX, fixed={1: 0.25}, seed=4,
+    res = minimize_es(fun, np.zeros(4), BOX, fixed={1: 0.25}, seed=4,
                             names=["c1", "c2", "k1", "k2"])
+    hist = res.history
     X = np.vstack(seen)
     assert X.shape[1] == 4 and np.all(X[:, 1] == 0.25)
     assert res.x[1] == 0.25 and res.x_unit.shape == (3,)
@@ -284,8 +295,9 @@ def test_fixed_variables_stay_fixed():
 
 def test_history_columns_and_callback():
     rows = []
-    res, hist = minimize_es(sphere, np.zeros(4), BOX, seed=0, max_generations=8,
+    res = minimize_es(sphere, np.zeros(4), BOX, seed=0, max_generations=8,
                             callback=rows.append)
+    hist = res.history
     cols = ["generation", "nfev", "failed", "best", "mean", "median", "best_so_far",
             "parent_best", "sigma_mean", "sigma_max",
             "sigma_x0", "sigma_x1", "sigma_x2", "sigma_x3", "x0", "x1", "x2", "x3"]
@@ -295,12 +307,13 @@ def test_history_columns_and_callback():
     np.testing.assert_array_equal(hist.best_so_far, np.minimum.accumulate(hist.best))
     np.testing.assert_allclose(hist.best, sphere(hist[["x0", "x1", "x2", "x3"]].values))
     assert (hist.best <= hist["median"]).all() and (hist.sigma_max <= 0.5).all()
-    assert isinstance(res, ESResult) and res.nit == 8 and not res.success
+    assert isinstance(res, OptimizeResult) and res.nit == 8 and not res.success
 
 
 def test_callback_true_stops():
-    res, hist = minimize_es(sphere, np.zeros(4), BOX, seed=0,
+    res = minimize_es(sphere, np.zeros(4), BOX, seed=0,
                             callback=lambda row: row["generation"] == 3)
+    hist = res.history
     assert res.nit == 3 == len(hist) and "callback" in res.message
 
 
@@ -312,21 +325,24 @@ def test_verbose_prints(capsys):
 # ---------------------------------------------------------------- stopping
 
 def test_stop_max_evaluations():
-    res, hist = minimize_es(sphere, np.zeros(4), BOX, seed=0, max_evaluations=100)
+    res = minimize_es(sphere, np.zeros(4), BOX, seed=0, max_evaluations=100)
+    hist = res.history
     assert res.nfev <= 100 < res.nfev + 28 and "max_evaluations" in res.stop
 
 
 def test_stop_tol_sigma():
-    res, hist = minimize_es(sphere, np.zeros(4), BOX, seed=0, tol_sigma=1e-3,
+    res = minimize_es(sphere, np.zeros(4), BOX, seed=0, tol_sigma=1e-3,
                             tol_fun=0.0)
+    hist = res.history
     assert "tol_sigma" in res.stop and res.success
     assert hist.sigma_max.iloc[-1] < 1e-3 <= hist.sigma_max.iloc[-2]
     assert res.sigma.max() < 1e-3
 
 
 def test_stop_tol_fun():
-    res, hist = minimize_es(sphere, np.zeros(4), BOX, seed=0, tol_fun=1e-6,
+    res = minimize_es(sphere, np.zeros(4), BOX, seed=0, tol_fun=1e-6,
                             tol_fun_window=5)
+    hist = res.history
     last = hist.best.values[-5:]
     assert "tol_fun" in res.stop and last.max() - last.min() < 1e-6
     prev = hist.best.values[-6:-1]
@@ -334,7 +350,8 @@ def test_stop_tol_fun():
 
 
 def test_stop_f_target():
-    res, hist = minimize_es(sphere, np.zeros(4), BOX, seed=0, f_target=1e-4)
+    res = minimize_es(sphere, np.zeros(4), BOX, seed=0, f_target=1e-4)
+    hist = res.history
     assert "f_target" in res.stop and res.success and res.fun <= 1e-4
     assert hist.best_so_far.iloc[-2] > 1e-4
 
@@ -451,8 +468,10 @@ def test_feasibility_first_ranking_by_hand():
 def test_zero_violations_reproduce_the_unconstrained_run():
     """All feasible: the ranking is the cost ranking, so the run is the same bit for bit."""
     kw = dict(x0=np.zeros(4), bounds=BOX, seed=5, max_generations=40)
-    r0, h0 = minimize_es(sphere, **kw)
-    r1, h1 = minimize_es(sphere, constraints=lambda X: np.zeros((len(X), 2)), **kw)
+    r0 = minimize_es(sphere, **kw)
+    h0 = r0.history
+    r1 = minimize_es(sphere, constraints=lambda X: np.zeros((len(X), 2)), **kw)
+    h1 = r1.history
     np.testing.assert_array_equal(r0.x, r1.x)
     assert r0.fun == r1.fun and r1.maxcv == 0.0
     pd.testing.assert_frame_equal(h0, h1.drop(columns=["feasible", "maxcv"]))
@@ -468,21 +487,22 @@ def test_constrained_sphere_reaches_the_projection(seed):
     with small steps are more often feasible), so it is only checked loosely.
     """
     f_star = float(sphere(X_LIN[None])[0])
-    r, h = minimize_es(sphere, np.zeros(4), BOX, seed=seed, plus=True, mu=4, lam=24,
+    r = minimize_es(sphere, np.zeros(4), BOX, seed=seed, plus=True, mu=4, lam=24,
                        max_generations=400, constraints=linear_constraint)
+    h = r.history
     assert r.maxcv == 0.0 and linear_constraint(r.x[None])[0] <= 0
     assert (r.fun - f_star) / f_star < 1e-3
     np.testing.assert_allclose(r.x, X_LIN, atol=0.02)
     assert h["maxcv"].iloc[-1] == 0.0 and h["feasible"].max() > 0
-    rc, _ = minimize_es(sphere, np.zeros(4), BOX, seed=seed, mu=10, lam=70,
+    rc = minimize_es(sphere, np.zeros(4), BOX, seed=seed, mu=10, lam=70,
                         max_generations=400, constraints=linear_constraint)
     assert rc.maxcv == 0.0 and (rc.fun - f_star) / f_star < 0.05
 
 
 def test_constraints_returned_by_fun():
-    r1, _ = minimize_es(sphere, np.zeros(4), BOX, seed=3, max_generations=30,
+    r1 = minimize_es(sphere, np.zeros(4), BOX, seed=3, max_generations=30,
                         constraints=linear_constraint)
-    r2, _ = minimize_es(lambda X: (sphere(X), linear_constraint(X)), np.zeros(4), BOX,
+    r2 = minimize_es(lambda X: (sphere(X), linear_constraint(X)), np.zeros(4), BOX,
                         seed=3, max_generations=30, constraints="fun")
     np.testing.assert_array_equal(r1.x, r2.x)
 
@@ -490,7 +510,7 @@ def test_constraints_returned_by_fun():
 def test_infeasible_problem_reports_the_smallest_violation():
     """a . x >= 5 is impossible in [-1, 1]^4 (max a . x = 4): the smallest
     total violation is 1, at the corner (1, 1, 1, 1)."""
-    r, _ = minimize_es(sphere, np.zeros(4), BOX, seed=1, max_generations=150,
+    r = minimize_es(sphere, np.zeros(4), BOX, seed=1, max_generations=150,
                        constraints=lambda X: 5.0 - X @ A_LIN)
     assert not r.success and "infeasible" in r.message
     assert r.maxcv == pytest.approx(1.0, abs=1e-3)

@@ -27,17 +27,18 @@ def st():
 
 
 def test_es_is_the_es_driver_for_the_same_seed(td):
-    r = minimize(td, "es", generations=4, mu=2, lam=8, sigma0=0.2, seed=7)
-    ref, hist = minimize_es(td, td.x0, [tuple(b) for b in td.bounds], sigma0=0.2, mu=2, lam=8,
+    r = minimize(td, "es", max_generations=4, mu=2, lam=8, sigma0=0.2, seed=7)
+    ref = minimize_es(td, td.x0, [tuple(b) for b in td.bounds], sigma0=0.2, mu=2, lam=8,
                             max_generations=4, seed=7, names=list(td.variables))
+    hist = ref.history
     np.testing.assert_array_equal(r.x, ref.x)
-    assert r.fun == ref.fun and r.nfev == ref.nfev == 32 and r.nit == ref.nit == 4
+    assert r.fun == ref.fun and r.nfev == ref.nfev == 4 * 8 + 1 and r.nit == ref.nit == 4
     assert r.success == ref.success and r.message == ref.message
     assert r.history.equals(hist)
 
 
 def test_result_shape(td):
-    r = minimize(td, "es", generations=2, mu=2, lam=6)
+    r = minimize(td, "es", max_generations=2, mu=2, lam=6)
     assert isinstance(r, OptimizeResult) and r.method == "es"
     for key in ("x", "design", "fun", "criteria", "nfev", "nit", "success", "message",
                 "active_bounds", "history", "seconds", "n_failed"):
@@ -56,7 +57,7 @@ def test_result_shape(td):
 
 
 def test_ipopt_and_es_agree_on_the_stationary_problem(st):
-    es = minimize(st, "es", generations=60, seed=1)
+    es = minimize(st, "es", max_generations=60, seed=1)
     ip = minimize(st, "ipopt", x0=es.x)
     assert ip.success and ip.history is None
     assert ip.fun <= es.fun * (1 + 1e-9)          # a local refinement of the ES optimum

@@ -86,7 +86,7 @@ def test_ipopt_refuses_a_damped_mode_and_the_es_takes_it():
                      constraints=[("body_damping", ">=", 0.3)])
     with pytest.raises(ValueError, match="not differentiable.*method='es'"):
         minimize(p, "ipopt")
-    r = minimize(p, "es", generations=15)
+    r = minimize(p, "es", max_generations=15)
     assert r.criteria["body_damping"] >= 0.3 and r.feasible
 
 
@@ -99,7 +99,7 @@ def test_constrained_twin_es_and_ipopt_agree_constraint_active(ipopt):
     free = minimize(twin_problem(RANDOM, stationary=True, bounds=WIDE,
                                  objective="acc_wk_rms"), "ipopt")
     assert free.criteria["sws_rms"] > SWS * 1.05 and free.fun < r.fun  # it binds
-    es = minimize(constrained(), "es", seed=1, restarts=4, generations=150)
+    es = minimize(constrained(), "es", seed=1, restarts=4, max_generations=150)
     assert es.feasible and es.max_violation == 0
     a = agreement(constrained(), r, es, rtol=1e-3, xtol=1.0)
     assert a["cost_rel_diff"] < 1e-3, a["verdict"]
@@ -135,7 +135,7 @@ def test_infeasible_problem_says_so_with_the_smallest_violation():
 
 def test_infeasible_run_stopped_by_its_callback_is_not_a_success():
     """A callback's stop does not hide the infeasibility (both ES drivers share it)."""
-    r = minimize(constrained(limit=1e-4), "es", generations=10, callback=lambda row: True)
+    r = minimize(constrained(limit=1e-4), "es", max_generations=10, callback=lambda row: True)
     assert r.nit == 1 and not r.success and "callback" in r.message
     assert "infeasible" in r.message
 

@@ -206,7 +206,7 @@ def test_time_domain_failure_is_isolated(td, monkeypatch):
     # every candidate failing: the ES says so
     monkeypatch.setattr(pb.evaluator, "run_batch",
                         lambda *a, **k: (_ for _ in ()).throw(RuntimeError("no")))
-    r = minimize(pb, "es", generations=2, mu=2, lam=4)
+    r = minimize(pb, "es", max_generations=2, mu=2, lam=4)
     assert not r.success and "every one of the 8 candidates failed" in r.message
     assert r.n_failed == 8
 

@@ -51,7 +51,7 @@ def test_an_es_whose_every_candidate_failed_has_no_finite_objective():
     was never evaluated by the ES, so it is no optimum (fun = inf)."""
     from design.paper import TABLE5_BOUNDS
     problem = twin_problem(SHORT, bounds={**TABLE5_BOUNDS, "c1": (1e-300, 1e300)})
-    res = minimize(problem, "es", generations=2, seed=1)
+    res = minimize(problem, "es", max_generations=2, seed=1)
     assert res.n_failed == res.nfev > 0
     assert res.fun == np.inf and not res.success
     assert "every one of the" in res.message

@@ -130,7 +130,7 @@ def test_robust_problem_matches_the_sweep(frame, designs):
 
 def test_es_minimises_a_mean_problem():
     mp = robust_problem(SEEDS[:2], variables=("c2", "k2"))
-    res = minimize(mp, "es", generations=3, mu=2, lam=8)
+    res = minimize(mp, "es", max_generations=3, mu=2, lam=8)
     x = res.x
     assert np.all(x >= mp.bounds[:, 0]) and np.all(x <= mp.bounds[:, 1])
     assert res.criteria["cost"] == mp(x[None, :])[0] and math.isfinite(res.criteria["cost"])

@@ -68,7 +68,7 @@ def test_sweep_optima_reach_the_brute_force_minimum():
     scenarios = Scenario(seeds=(1, 2), speed=15.0).per_seed()
     bounds = {"c2": TABLE5_BOUNDS["c2"]}
     optima, sources = sweep_optima(scenarios, ["c2"], bounds, stationary=True,
-                                   generations=15, lam=12, mu=3)
+                                   max_generations=15, lam=12, mu=3)
     c2 = np.linspace(*bounds["c2"], 401)
     cost = np.array([_stationary_cost(x, scenarios[0]) for x in c2])
     step = c2[1] - c2[0]
