@@ -1,9 +1,10 @@
 r"""A multi-objective self-adaptive evolution strategy (NSGA-II survival).
 
 The mutation and the box handling are those of :class:`design.optimize.es.MuLambdaES`
-(log-normal self-adaptation of one step size per coordinate, Beyer &
-Schwefel 2002, and reflection into the unit box, :func:`design.optimize.es.reflect`);
-the selection is that of NSGA-II (Deb et al. 2002): elitist
+(:func:`design.optimize.es.mutate`: log-normal self-adaptation of one step size
+per coordinate, Beyer & Schwefel 2002, and reflection into the unit box), and
+so is the generation loop of :func:`minimize_moes`
+(:func:`design.optimize.es.run_generations`); the selection is that of NSGA-II (Deb et al. 2002): elitist
 :math:`(\mu + \lambda)` survival by non-dominated sorting, the last front
 that fits truncated by crowding distance. One generation::
 
@@ -58,7 +59,7 @@ import pandas as pd
 
 from design.problem.box import UnitBox, check_box, is_integer
 from design.optimize.es import (check_constraints, check_run, variable_names,
-                                evaluate, reflect, run_generations, run_generator, violations)
+                                evaluate, mutate, run_generations, run_generator, violations)
 from design.optimize.result import FrontResult, status
 from design.fronts.dominance import constrained_sort, crowding_distance, hypervolume, nondominated_mask
 
@@ -205,12 +206,8 @@ class MultiObjectiveES:
             sigma = np.sqrt(self.parent_sigma[i] * self.parent_sigma[j])
         else:
             mean, sigma = self.parents[i], self.parent_sigma[i]
-        z0 = rng.standard_normal((p.lam, 1))
-        zs = rng.standard_normal((p.lam, p.n))
-        zx = rng.standard_normal((p.lam, p.n))
-        S = np.clip(sigma * np.exp(p.tau * z0 + p.tau_i * zs), p.sigma_min, p.sigma_max)
-        self._S = S
-        return reflect(mean + S * zx)
+        X, self._S = mutate(rng, mean, sigma, p)
+        return X
 
     def tell(self, X, F, violation=None):
         """Survival of the best `mu` of parents and offspring.

@@ -85,8 +85,8 @@ import pandas as pd
 from design.problem.box import UnitBox, check_box, is_integer
 from design.optimize.result import OptimizeResult, status
 
-__all__ = ["ESParameters", "MuLambdaES", "minimize_es", "reflect", "run_generations",
-           "violations"]
+__all__ = ["ESParameters", "MuLambdaES", "minimize_es", "mutate", "reflect",
+           "run_generations", "violations"]
 
 _SUCCESS = ("tol_sigma", "tol_fun", "f_target")  # criteria meaning convergence
 
@@ -222,6 +222,36 @@ def reflect(X):
     X = np.where(X < 0, -X, X)
     X = np.where(X > 1, 2 - X, X)
     return np.clip(X, 0.0, 1.0)  # overshoot by more than the box width
+
+
+def mutate(rng, mean, sigma, params):
+    r"""Sample `lam` offspring around ``mean``: log-normal self-adaptation, then reflection.
+
+    ``sigma_k = clip(sigma exp(tau N(0,1) + tau_i N(0,I)), sigma_min, sigma_max)``, then
+    ``x_k = reflect(mean + sigma_k N(0,I))`` (module docstring); the one
+    mutation of every evolution strategy here.
+
+    Parameters
+    ----------
+    rng : numpy.random.Generator
+        Draws, in this order, the ``(lam, 1)`` global, the ``(lam, n)``
+        coordinate-wise and the ``(lam, n)`` object normals.
+    mean, sigma : ndarray, shape (n,) or (lam, n)
+        The point(s) mutated and their step sizes (unit box).
+    params : ESParameters or design.fronts.moes.MOESParameters
+        ``lam``, ``n``, ``tau``, ``tau_i``, ``sigma_min``, ``sigma_max``.
+
+    Returns
+    -------
+    X, S : ndarray, shape (lam, n)
+        The offspring in the unit box and their step sizes.
+    """
+    p = params
+    z0 = rng.standard_normal((p.lam, 1))
+    zs = rng.standard_normal((p.lam, p.n))
+    zx = rng.standard_normal((p.lam, p.n))
+    S = np.clip(sigma * np.exp(p.tau * z0 + p.tau_i * zs), p.sigma_min, p.sigma_max)
+    return reflect(mean + S * zx), S
 
 
 def generation_row(es, f, fin):
@@ -479,14 +509,7 @@ class MuLambdaES:
             Candidates in the unit box. Their step sizes are kept for
             :meth:`tell`; a second ``ask`` replaces the pending one.
         """
-        p, rng = self.params, self.rng
-        z0 = rng.standard_normal((p.lam, 1))
-        zs = rng.standard_normal((p.lam, p.n))
-        zx = rng.standard_normal((p.lam, p.n))
-        S = np.clip(self.sigma * np.exp(p.tau * z0 + p.tau_i * zs),
-                    p.sigma_min, p.sigma_max)
-        X = reflect(self.mean + S * zx)
-        self._S = S
+        X, self._S = mutate(self.rng, self.mean, self.sigma, self.params)
         return X.copy()
 
     def tell(self, X, f, violation=None, fitness=None):
