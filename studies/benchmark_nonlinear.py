@@ -216,7 +216,7 @@ def main(argv=None):
     parser = cli.Parser(prog="benchmark_nonlinear.py",
                          description="Time the nonlinear strut against scipy.solve_ivp.")
     cli.add_output(parser, quiet=False)
-    parser.add_argument("--generations", type=cli.positive_int, default=50,
+    parser.add_argument("--max-generations", type=cli.positive_int, default=50,
                         help="ES generations")
     parser.add_argument("--quick", action="store_true",
                         help="tiny cases (1 s road, 2 generations; for the test)")
@@ -228,7 +228,7 @@ def main(argv=None):
         except ImportError:
             raise cli.UsageError("the peer needs scipy: pip install '.[test]'") from None
         rows = (benchmark_nonlinear(horizon=1.0, generations=2, repeat=1) if args.quick
-                else benchmark_nonlinear(generations=args.generations))
+                else benchmark_nonlinear(generations=args.max_generations))
         files.write_csv(pd.DataFrame(rows), out / "benchmark_nonlinear.csv", index=False,
                                   float_format="%.6g")
         body_ = [[r["case"], report.fmt(r["seconds"], 4), report.fmt(r["ratio"], 4), r["note"]]

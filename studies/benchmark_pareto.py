@@ -58,7 +58,7 @@ def build_parser():
     parser = cli.Parser(description=__doc__.splitlines()[0])
     parser.add_argument("--points", type=cli.positive_int, default=30,
                         help="points of the IPOPT fronts")
-    parser.add_argument("--generations", type=cli.positive_int, default=100,
+    parser.add_argument("--max-generations", type=cli.positive_int, default=100,
                         help="generations of the evolutionary fronts")
     parser.add_argument("--population", type=cli.positive_int, default=40,
                         help="population of the evolutionary fronts")
@@ -73,7 +73,7 @@ def run(args, argv):
     # ---- setup ----
     out = cli.output_dir(args.out, RESULTS)
     points = 5 if args.quick else args.points
-    generations = 5 if args.quick else args.generations
+    generations = 5 if args.quick else args.max_generations
     mu = args.population
     road = RandomRoad("D", 20.0)
     rows = []
@@ -159,7 +159,7 @@ def run(args, argv):
     # ---- report ----
     files.write_csv(pd.DataFrame(rows), out / "benchmark_pareto.csv", index=False)
     report.write_json(out / "benchmark_pareto_inputs.json", {
-        **machine(), "points": points, "generations": generations, "population": mu,
+        **machine(), "points": points, "max_generations": generations, "population": mu,
         "seed": args.seed, "twin_bounds": design_flags.WIDE_BOUNDS,
         "passive_bounds": PASSIVE_BOUNDS,
         "road": {"class": road.road_class, "speed": road.speed, "f0": road.f0},

@@ -108,7 +108,7 @@ def build_parser():
                    help="seed of the evolution strategy")
     p.add_argument("--road-seed", type=cli.nonnegative_int, default=1,
                    help="seed of the random road the designs are optimised on")
-    p.add_argument("--generations", type=cli.positive_int, default=None,
+    p.add_argument("--max-generations", type=cli.positive_int, default=None,
                    help=f"ES generations per optimisation (default {ES_DEFAULTS['max_generations']}; "
                         f"{QUICK_GENERATIONS} with --quick)")
     p.add_argument("--noise-seeds", type=cli.positive_int, default=None,
@@ -134,8 +134,8 @@ def _es(R, problem, x0=None):
     """``problem`` minimised by the ES of this run (its generations and seed),
     from ``x0`` (default: the problem's start)."""
     return cli.check_optimum(minimize(problem, "es", x0=None if x0 is None else np.array(x0),
-                                      max_generations=R.generations, seed=R.args.seed),
-                             f"the {R.generations}-generation ES run")
+                                      max_generations=R.max_generations, seed=R.args.seed),
+                             f"the {R.max_generations}-generation ES run")
 
 
 # ---------------------------------------------------------------- the study
@@ -154,12 +154,12 @@ def _setup(args, out):
     scen = {"random": Scenario("random", CLASS, seeds=(args.road_seed,),
                                horizon=horizon["random"], dt=DT),
             "step": Scenario("step", horizon=horizon["step"], dt=DT)}
-    pick = cli.flag_or(args, {"generations": ES_DEFAULTS["max_generations"], "noise_seeds": 5},
-                       {"generations": QUICK_GENERATIONS, "noise_seeds": 2})
+    pick = cli.flag_or(args, {"max_generations": ES_DEFAULTS["max_generations"], "noise_seeds": 5},
+                       {"max_generations": QUICK_GENERATIONS, "noise_seeds": 2})
     n_noise = pick("noise_seeds")
     return SimpleNamespace(
         args=args, out=out, quick=quick, horizon=horizon, scen=scen,
-        generations=pick("generations"),
+        max_generations=pick("max_generations"),
         n_slice=5 if quick else 17, seeds=[args.road_seed + i for i in range(n_noise)],
         road=RandomRoad(road_class=CLASS), table3=TwinParameters(),
         profiles={k: s.profiles()[0].values for k, s in scen.items()})
@@ -284,7 +284,7 @@ def _landscape(R):
 def _budget(R):
     """Difference (d): the best cost each ES run had reached after the
     paper's budgets of generations (and after all of them)."""
-    budgets = sorted(b for b in set(BUDGETS + (R.generations,)) if b <= R.generations)
+    budgets = sorted(b for b in set(BUDGETS + (R.max_generations,)) if b <= R.max_generations)
     R.budget = pd.concat([best_within(hists[r], budgets).assign(problem=label, road=r)
                           for label, hists in (("twin", R.twin_hist), ("PI", R.pi_hist))
                           for r in ROADS], ignore_index=True)[
@@ -366,7 +366,7 @@ def _run(args, argv):
         log(f"compare_paper.py: {name} done ({seconds[name]:.1f} s)")
     total = round(time.perf_counter() - t0, 3)
     report.write_timing(out, "compare_paper", total, sections=seconds, quick=R.quick,
-                         generations=R.generations)
+                         generations=R.max_generations)
     print(f"compare_paper.py: wrote {len(files) + 1} files into {out} in {total:.0f} s")
     for r in ROADS:
         print(f"  {r}: J twin {R.cost[r]['twin']:.4f}, J active {R.cost[r]['active']:.4f} "

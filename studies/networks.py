@@ -148,7 +148,7 @@ def build_parser():
                         "travel limit: the passive optimum's sws_rms, unless --constraint)")
     add_dask(p.add_argument_group("the search on Dask (one task per structure)"))
     g = p.add_argument_group("evolution strategy")
-    g.add_argument("--generations", type=cli.positive_int, default=None,
+    g.add_argument("--max-generations", type=cli.positive_int, default=None,
                    help="ES generations (default 30, --quick 6)")
     cli.add_es(g, quick={"mu": 3, "lam": 12})
     g = p.add_argument_group("random road (ISO 8608, paper eq. 10)")
@@ -240,7 +240,7 @@ def problem_for(args, net, car, K, rolloff, settings, constraints=None):
 def optimise(problem, method, settings, seed, x0=None):
     """One optimisation (IPOPT from ``x0``, default the problem's start); an OptimizeResult."""
     if method == "es":
-        return minimize(problem, "es", max_generations=settings["generations"],
+        return minimize(problem, "es", max_generations=settings["max_generations"],
                         mu=settings["mu"], lam=settings["lam"], sigma0=settings["sigma0"],
                         seed=seed)
     return minimize(problem, "ipopt", x0=x0)
@@ -294,10 +294,10 @@ def run(args, argv):
     t_all = time.perf_counter()
     # ---- setup ----
     pick = cli.flag_or(args, {"static_stiffness": DEFAULT_K, "vehicle": tuple(VEHICLES),
-                              "generations": 30, "mu": 4, "lam": 24, "horizon": 10.0},
-                       {"static_stiffness": QUICK_K, "generations": 6, "mu": 3, "lam": 12,
+                              "max_generations": 30, "mu": 4, "lam": 24, "horizon": 10.0},
+                       {"static_stiffness": QUICK_K, "max_generations": 6, "mu": 3, "lam": 12,
                         "horizon": 2.0})
-    settings = {k: pick(k) for k in ("generations", "mu", "lam", "horizon")}
+    settings = {k: pick(k) for k in ("max_generations", "mu", "lam", "horizon")}
     settings["sigma0"] = args.sigma0
     cli.check_es(settings["mu"], settings["lam"], args.sigma0)
     if args.evaluator == "time":
@@ -327,7 +327,7 @@ def run(args, argv):
               "rolloff": list(args.rolloff), "objective": args.objective,
               "constraints": [c.label for c in args.constraints],
               "evaluator": args.evaluator, "methods": list(methods),
-              "es": {**{k: settings[k] for k in ("generations", "mu", "lam", "sigma0")},
+              "es": {**{k: settings[k] for k in ("max_generations", "mu", "lam", "sigma0")},
                      "seed": args.seed},
               "road": {"class": args.road_class, "speed": args.speed, "f0": args.f0},
               "static_spring": {t: static_spring(n) for t, n in zip(texts, nets)},
@@ -434,7 +434,7 @@ def search(args, argv, settings, stiffness, cars, t_all):
         "vehicles": {c.name: c.body for c in cars}, "rolloff": list(args.rolloff),
         "objective": args.objective, "constraints": [c.label for c in args.constraints]
         or "sws_rms <= the passive optimum's", "evaluator": args.evaluator,
-        "methods": list(methods), "es": {**{k: settings[k] for k in ("generations", "mu", "lam",
+        "methods": list(methods), "es": {**{k: settings[k] for k in ("max_generations", "mu", "lam",
                                                                      "sigma0")},
                                          "seed": args.seed},
         "road": {"class": args.road_class, "speed": args.speed, "f0": args.f0},

@@ -32,7 +32,7 @@ and findings) and ``nonlinear_timing.json`` (wall-clock times only); with
 Examples, from the project root::
 
     python studies/nonlinear.py
-    python studies/nonlinear.py --classes D F --generations 20 --ipopt-classes none
+    python studies/nonlinear.py --classes D F --max-generations 20 --ipopt-classes none
     python studies/nonlinear.py --quick --out my_folder
 
 Bad arguments give a one-line error on stderr and exit code 2.
@@ -75,10 +75,10 @@ CRITERIA = ("acc_wk_rms", "acc_rms", "dtl_rms", "sws_rms", "travel_peak", "dtl_p
 DEFAULTS = {"classes": ["A", "B", "C", "D", "E", "F"],
             "steps": [0.01, 0.02, 0.03, 0.04, 0.05, 0.06, 0.07, 0.08, 0.09, 0.1],
             "horizon": RANDOM.horizon, "step_horizon": 5.0, "opt_horizon": 5.0, "dt": RANDOM.dt,
-            "generations": 30, "mu": 4, "lam": 24, "seeds": 2, "ipopt_classes": ["D", "F"],
+            "max_generations": 30, "mu": 4, "lam": 24, "seeds": 2, "ipopt_classes": ["D", "F"],
             "N": 10, "ipopt_iter": 50}
 QUICK = {"classes": ["C", "F"], "steps": [0.01, 0.1], "horizon": 1.0, "step_horizon": 1.0,
-         "opt_horizon": 1.0, "dt": 2e-3, "generations": 3, "mu": 2, "lam": 6, "seeds": 1,
+         "opt_horizon": 1.0, "dt": 2e-3, "max_generations": 3, "mu": 2, "lam": 6, "seeds": 1,
          "ipopt_classes": ["F"], "N": 2, "ipopt_iter": 3}
 """--quick: 1 s at 2 ms, two classes, two steps, 3 generations (for the tests)."""
 STEP_TIME = 0.5
@@ -112,7 +112,7 @@ def build_parser():
     g.add_argument("--dt", type=cli.positive_float, default=None,
                    help="road sample time, s (default 1e-3)")
     g = p.add_argument_group("optimisers")
-    g.add_argument("--generations", type=cli.positive_int, default=None,
+    g.add_argument("--max-generations", type=cli.positive_int, default=None,
                    help="ES generations (default 30)")
     g.add_argument("--mu", type=cli.positive_int, default=None, help="ES parents (default 4)")
     g.add_argument("--lam", type=cli.positive_int, default=None,
@@ -290,7 +290,7 @@ def _study(args, s, out):
 
     # ---- (b) the optimum per class ----
     t0 = time.perf_counter()
-    es = {"max_generations": s["generations"], "mu": s["mu"], "lam": s["lam"], "seed": args.es_seed}
+    es = {"max_generations": s["max_generations"], "mu": s["mu"], "lam": s["lam"], "seed": args.es_seed}
     seeds = list(range(1, s["seeds"] + 1))
 
     def roads(c):  # common random numbers: the same realisations for every candidate
@@ -371,7 +371,7 @@ def _study(args, s, out):
 
     print(f"linear vs nonlinear twin accumulator, {speed:g} m/s; (a) {s['horizon']:g} s, "
           f"(b) {len(seeds)} road(s) x {s['opt_horizon']:g} s, ES ({s['mu']}, {s['lam']}) x "
-          f"{s['generations']}; dt {dt:g} s; {timing['total']:.0f} s")
+          f"{s['max_generations']}; dt {dt:g} s; {timing['total']:.0f} s")
     print()
     body = [[r.road_class, r.model] + [report.fmt(getattr(r, k), 4) for k in
                                        ("acc_wk_rms", "dtl_rms", "sws_rms", "travel_peak")]

@@ -12,9 +12,9 @@ optimisation and cross-checks it:
   ``simulate.py --road-seed``), 20 s at 1 ms, simulated from rest; with several the
   cost is the mean of the per-road costs (common random numbers: every
   design sees the same roads);
-* the ES: separate runs of 5, 10 and ``--generations`` (50) generations, a
+* the ES: separate runs of 5, 10 and ``--max-generations`` (50) generations, a
   (4, 24)-ES with self-adapted step sizes started from Table 3, all with the
-  same ``--seed``, so ``--generations 5`` reproduces the 5-generation run (the
+  same ``--seed``, so ``--max-generations 5`` reproduces the 5-generation run (the
   report checks that each shorter run repeats the first generations of the
   longest one);
 * IPOPT on the multiple-shooting NLP of the same simulated cost
@@ -46,7 +46,7 @@ times, the only file a rerun does not reproduce byte for byte).
 Examples, from the project root::
 
     python studies/optimize_random.py
-    python studies/optimize_random.py --generations 5 --no-ipopt
+    python studies/optimize_random.py --max-generations 5 --no-ipopt
     python studies/optimize_random.py --road-seeds 3 --fix k1=15000
     python studies/optimize_random.py --quick --out quick_results
 

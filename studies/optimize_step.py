@@ -22,7 +22,7 @@ Table 7); the wall times in ``optimize_step_timing.json``.
 Examples, from the project root::
 
     python studies/optimize_step.py
-    python studies/optimize_step.py --generations 10 --no-ipopt
+    python studies/optimize_step.py --max-generations 10 --no-ipopt
     python studies/optimize_step.py --height 0.05 --fix c1=900
     python studies/optimize_step.py --quick --out quick_results
 

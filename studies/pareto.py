@@ -11,7 +11,7 @@ optimisers of the project:
   previous one; with a third objective, on a grid of limits on it;
 * ``es``: the multi-objective evolution strategy (``design.fronts.moes``,
   non-dominated sorting with crowding distance, population ``--population``
-  for ``--generations``, seeded).
+  for ``--max-generations``, seeded).
 
 Each method's points are filtered to the non-dominated ones
 (``design.fronts.dominance.nondominated``). The paper's designs (Table 3, the Table 6
@@ -103,7 +103,7 @@ def build_parser():
                    help="points of the IPOPT front (default 30, --quick 5)")
     p.add_argument("--population", type=cli.int_at_least(4), default=None,
                    help="population of the evolutionary front (default 40, --quick 12)")
-    p.add_argument("--generations", type=cli.positive_int, default=None,
+    p.add_argument("--max-generations", type=cli.positive_int, default=None,
                    help="generations of the evolutionary front (default 100, --quick 8)")
     p.add_argument("--seed", type=cli.nonnegative_int, default=1, help="seed of the evolutionary front")
     g = p.add_argument_group("random road (ISO 8608, paper eq. 10)")
@@ -201,12 +201,12 @@ def run(args, argv):
     t_all = time.perf_counter()
     # ---- setup ----
     # explicit flags win over the --quick defaults (cli.flag_or)
-    pick = cli.flag_or(args, {"points": 30, "population": 40, "generations": 100,
+    pick = cli.flag_or(args, {"points": 30, "population": 40, "max_generations": 100,
                               "horizon": 5.0, "shooting": 10},
                        {"points": 3 if args.evaluator == "time" else 5, "population": 12,
-                        "generations": 8, "horizon": 0.5, "shooting": 5})
-    args.points, args.population, args.generations, args.horizon, args.shooting = map(
-        pick, ("points", "population", "generations", "horizon", "shooting"))
+                        "max_generations": 8, "horizon": 0.5, "shooting": 5})
+    args.points, args.population, args.max_generations, args.horizon, args.shooting = map(
+        pick, ("points", "population", "max_generations", "horizon", "shooting"))
     if args.evaluator == "time":
         cli.samples(args.horizon, args.dt)  # the library's limit, named as flags
     try:
@@ -227,7 +227,7 @@ def run(args, argv):
               "objectives": list(objectives), "colour": colour,
               "constraints": [c.label for c in problem.constraints],
               "evaluator": args.evaluator, "method": args.method, "points": args.points,
-              "population": args.population, "generations": args.generations,
+              "population": args.population, "max_generations": args.max_generations,
               "seed": args.seed, "road": {"class": args.road_class, "speed": args.speed,
                                           "f0": args.f0},
               "params": problem.params.as_dict(), "weights": problem.weights.__dict__
@@ -247,7 +247,7 @@ def run(args, argv):
             log(f"pareto.py: {m} front of {' vs '.join(objectives)} ...")
             t0 = time.perf_counter()
             frames.append(fronts.front(problem, objectives, m, points=args.points,
-                                       mu=args.population, max_generations=args.generations,
+                                       mu=args.population, max_generations=args.max_generations,
                                        seed=args.seed))
             timing[f"{m}_seconds"] = time.perf_counter() - t0
             log(f"pareto.py: {m} front done ({timing[f'{m}_seconds']:.1f} s)")
@@ -269,9 +269,9 @@ def run(args, argv):
     method = "ipopt" if args.method != "es" else "es"
     wc = fronts.with_goal(problem, "cost", problem.constraints)
     try:
-        r = minimize(wc, method, **({"max_generations": args.generations} if method == "es" else {}))
+        r = minimize(wc, method, **({"max_generations": args.max_generations} if method == "es" else {}))
     except ValueError:   # e.g. a constraint IPOPT cannot differentiate
-        r = minimize(wc, "es", max_generations=args.generations)
+        r = minimize(wc, "es", max_generations=args.max_generations)
     best = problem.evaluate(r.x[None, :])
     best.index = ["weighted_cost"]
     dframe = pd.concat([dframe, best])

@@ -71,12 +71,12 @@ RESULTS = Path(__file__).resolve().parents[1] / "results"
 
 VARIABLES = list(DESIGN_VARIABLES)
 BOUNDS = np.array([TABLE5_BOUNDS[v] for v in VARIABLES])
-DEFAULTS = {"horizon": RANDOM.horizon, "dt": RANDOM.dt, "generations": ES_DEFAULTS["max_generations"],
+DEFAULTS = {"horizon": RANDOM.horizon, "dt": RANDOM.dt, "max_generations": ES_DEFAULTS["max_generations"],
             "mu": ES_DEFAULTS["mu"], "lam": ES_DEFAULTS["lam"], "seed_counts": [1, 2, 4, 8],
             "road_seeds": 4, "validation_seeds": 8, "speeds": [10.0, 20.0, 30.0],
             "classes": ["C", "D", "E"]}
 """The settings the command line leaves open."""
-QUICK = {"horizon": 2.0, "dt": 2e-3, "generations": 6, "mu": 2, "lam": 12,
+QUICK = {"horizon": 2.0, "dt": 2e-3, "max_generations": 6, "mu": 2, "lam": 12,
          "seed_counts": [1, 2], "road_seeds": 1, "validation_seeds": 2, "speeds": [10.0, 30.0],
          "classes": ["C", "E"]}
 """--quick: a short horizon, few generations and small series (for the tests)."""
@@ -114,7 +114,7 @@ def build_parser():
                    help="simulated time, s (default 20; 2 with --quick)")
     g.add_argument("--dt", type=cli.positive_float, default=None,
                    help="road sample time, s (default 1e-3; 2e-3 with --quick)")
-    g.add_argument("--generations", type=cli.positive_int, default=None,
+    g.add_argument("--max-generations", type=cli.positive_int, default=None,
                    help="ES generations (default 50)")
     cli.add_es(g, DEFAULTS["mu"], DEFAULTS["lam"], sigma0=None, quick=QUICK)
     g.add_argument("--tol", type=cli.positive_float, default=0.02,
@@ -146,7 +146,7 @@ def _settings(args):
     before any work."""
     pick = cli.flag_or(args, DEFAULTS, QUICK)
     s = {k: pick(k) for k in ("horizon", "dt", "road_seeds", "validation_seeds")}
-    s["es"] = {"max_generations": pick("generations"), "mu": pick("mu"), "lam": pick("lam"),
+    s["es"] = {"max_generations": pick("max_generations"), "mu": pick("mu"), "lam": pick("lam"),
                "seed": args.seed}
     cli.check_es(s["es"]["mu"], s["es"]["lam"])
     s["seed_counts"] = sorted(set(pick("seed_counts")))

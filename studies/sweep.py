@@ -61,7 +61,7 @@ from models import twin
 ROOT = Path(__file__).resolve().parents[1]
 RESULTS = ROOT / "results"
 """The default output folder, ``results/`` of the project."""
-QUICK = {"horizon": 2.0, "dt": 2e-3, "grid": 3, "generations": 4, "lam": 12, "mu": 2}
+QUICK = {"horizon": 2.0, "dt": 2e-3, "grid": 3, "max_generations": 4, "lam": 12, "mu": 2}
 """--quick: a short horizon, a coarse grid and a few ES generations (for the tests)."""
 DEFAULT_GRID = 5
 DEFAULT_GENERATIONS = 30
@@ -111,9 +111,9 @@ def build_parser():
     g.add_argument("--optima", default=None, metavar="FILE.csv",
                    help="optima to mark (rows method = es, ipopt); default "
                         "results/optimize_<road>.csv; 'none' computes them here")
-    g.add_argument("--generations", type=cli.positive_int, default=None,
+    g.add_argument("--max-generations", type=cli.positive_int, default=None,
                    help=f"ES generations when the optima are computed here (default "
-                        f"{DEFAULT_GENERATIONS}, --quick {QUICK['generations']})")
+                        f"{DEFAULT_GENERATIONS}, --quick {QUICK['max_generations']})")
     p.add_argument("--quick", action="store_true",
                    help="smoke-test settings: 2 s horizon at 2 ms, grid 3, 4 ES generations")
     return p
@@ -333,8 +333,8 @@ def _optima(args, s):
                        "for (its horizon, seeds and variables), which may differ from this "
                        "sweep's")
         return s.optima
-    pick = cli.flag_or(args, {"generations": DEFAULT_GENERATIONS}, QUICK)
-    es = {"max_generations": pick("generations"),
+    pick = cli.flag_or(args, {"max_generations": DEFAULT_GENERATIONS}, QUICK)
+    es = {"max_generations": pick("max_generations"),
           **({k: QUICK[k] for k in ("lam", "mu")} if args.quick else {})}
     return sweep_optima(s.scenarios, s.variables, s.bounds, WEIGHTS, args.stationary, **es)
 

@@ -114,12 +114,12 @@ PI_CRITERIA = (*report.CRITERIA, "fa_rms", "fa_peak", "power_mean")
 STATS = ("nfev", "seconds", "nit", "success", "message", "active_bounds")
 """The optimiser's columns of a row (:func:`report.result_stats`)."""
 
-PAPER = {"generations": ES_DEFAULTS["max_generations"], "mu": ES_DEFAULTS["mu"],
+PAPER = {"max_generations": ES_DEFAULTS["max_generations"], "mu": ES_DEFAULTS["mu"],
          "lam": ES_DEFAULTS["lam"], "shooting": 20,
          "horizon": {"random": RANDOM.horizon, "step": STEP.horizon}}
 """Default settings: a (4, 24)-ES for 50 generations (the paper's longest
 run), 20 s random road / 10 s step at 1 ms, 20 shooting intervals."""
-QUICK = {"generations": 6, "mu": 2, "lam": 12, "shooting": 4,
+QUICK = {"max_generations": 6, "mu": 2, "lam": 12, "shooting": 4,
          "horizon": {"random": 2.0, "step": 3.0}}
 """``--quick``: a smoke run of the whole study in seconds (a test runs it)."""
 
@@ -150,9 +150,9 @@ def build_parser():
                         "and optimize_step.csv in --out instead of optimising them here "
                         "(default: optimise them with the ES, same settings and seed)")
     g = p.add_argument_group("evolution strategy")
-    g.add_argument("--generations", type=cli.positive_int, default=None,
-                   help=f"ES generations, twin and PI runs (default {PAPER['generations']}, "
-                        f"--quick {QUICK['generations']})")
+    g.add_argument("--max-generations", type=cli.positive_int, default=None,
+                   help=f"ES generations, twin and PI runs (default {PAPER['max_generations']}, "
+                        f"--quick {QUICK['max_generations']})")
     cli.add_es(g, PAPER["mu"], PAPER["lam"], ES_DEFAULTS["sigma0"], quick=QUICK)
     g = p.add_argument_group("IPOPT cross-check")
     g.add_argument("--shooting", type=cli.positive_int, default=None, metavar="N",
@@ -173,7 +173,7 @@ def build_parser():
     g = p.add_argument_group("output")
     cli.add_output(g)
     g.add_argument("--quick", action="store_true",
-                   help=f"short smoke run: defaults --generations {QUICK['generations']}, "
+                   help=f"short smoke run: defaults --max-generations {QUICK['max_generations']}, "
                         f"--mu {QUICK['mu']}, --lam {QUICK['lam']}, --shooting "
                         f"{QUICK['shooting']}, horizons {QUICK['horizon']['random']:g} s "
                         f"random / {QUICK['horizon']['step']:g} s step; explicit flags win")
@@ -264,7 +264,7 @@ class RoadStudy(crosscheck.Study):
             self.twin_info = {"source": f"optimize_{self.road}.csv, row es", **self.twin}
         else:
             net = crosscheck.Study(twin_problem(self.scenario), s, self.log, self.label)
-            _, row = net.es("es", s["generations"], start="Table 3, Table 5 bounds",
+            _, row = net.es("es", s["max_generations"], start="Table 3, Table 5 bounds",
                             what="twin-accumulator network")
             self.twin = {v: float(row[v]) for v in DESIGN_VARIABLES}
             self.twin_info = {"source": "evolution strategy (this study)", **{k: row[k] for k in (
@@ -285,7 +285,7 @@ class RoadStudy(crosscheck.Study):
         """The rows of the road: the paper's gains, the ES and (without ``--fmax``)
         IPOPT from them, on the random road also on the stationary cost
         (skyhook form); ``(rows, notes)``."""
-        rows = [self.es(f"es_{self.road}", self.s["generations"], self.x_paper,
+        rows = [self.es(f"es_{self.road}", self.s["max_generations"], self.x_paper,
                         self.start, what="PI gains")[1]]
         notes = []
         if self.s["min_delay_margin"] is not None:
@@ -311,7 +311,7 @@ class RoadStudy(crosscheck.Study):
                              margins=LoopMargins(**s["actuator"]),
                              constraints=[("delay_margin", ">=", s["min_delay_margin"])])
         run = crosscheck.Study(problem, s, self.log, self.label)
-        res, _ = run.es(f"es_margin_{self.road}", s["generations"], self.x_paper, self.start,
+        res, _ = run.es(f"es_margin_{self.road}", s["max_generations"], self.x_paper, self.start,
                         what=f"PI gains, delay margin >= {s['min_delay_margin']:g} s")
         return self.row(res.x, f"es_margin_{self.road}", **self._stats(res),
                         max_violation=float(res.max_violation))
@@ -416,7 +416,7 @@ def inputs_record(argv, args, s, studies, extra_rows, verdicts, notes):
         "weights": dict(TABLE4, acc_measure=WEIGHTS.measure),
         "bounds": {"pi": PI_BOUNDS, "twin": TABLE5_BOUNDS},  # tuples as JSON lists
         "paper_table8": {"initial": PI_INITIAL, **PI_GAINS},
-        "es": {**{k: s[k] for k in ("generations", "mu", "lam", "sigma0", "seed")},
+        "es": {**{k: s[k] for k in ("max_generations", "mu", "lam", "sigma0", "seed")},
                "start": {"twin": "Table 3", "pi": "the paper's Table 8 gains of the road"}},
         "ipopt": {"run": s["fmax"] is None, "shooting_intervals": s["shooting"],
                   "hessian": s["hessian"], "max_iter": s["max_iter"]},

@@ -73,10 +73,10 @@ COLUMNS = ("method", *VARIABLES, "cost", "acc_rms", "acc_wk_rms", "dtl_rms", "sw
 EXTRA = ("nit", "success", "message", "active_bounds", "generations", "sigma_final",
          "n_failed", "max_gap", "cost_stationary")
 
-PAPER = {"generations": ES_DEFAULTS["max_generations"], "runs": (5, 10), "mu": ES_DEFAULTS["mu"],
+PAPER = {"max_generations": ES_DEFAULTS["max_generations"], "runs": (5, 10), "mu": ES_DEFAULTS["mu"],
          "lam": ES_DEFAULTS["lam"], "shooting": 20}
 """The paper's settings: ES runs of 5, 10 and 50 generations; (4, 24)-ES."""
-QUICK = {"generations": 12, "runs": (3, 6), "shooting": 4,
+QUICK = {"max_generations": 12, "runs": (3, 6), "shooting": 4,
          "horizon": {"random": 2.0, "step": 3.0}}
 """``--quick``: a smoke run of the whole study in seconds (a test runs it)."""
 
@@ -86,12 +86,12 @@ def add_arguments(p):
     """Add the flags both studies share to parser ``p``."""
     cli.add_vehicle(p.add_argument_group("vehicle"))
     g = p.add_argument_group("evolution strategy (the paper's optimiser)")
-    g.add_argument("--generations", type=cli.positive_int, default=None,
-                   help=f"generations of the longest ES run (default {PAPER['generations']}, "
-                        f"--quick {QUICK['generations']})")
+    g.add_argument("--max-generations", type=cli.positive_int, default=None,
+                   help=f"generations of the longest ES run (default {PAPER['max_generations']}, "
+                        f"--quick {QUICK['max_generations']})")
     g.add_argument("--runs", type=cli.positive_int, nargs="+", default=None, metavar="G",
                    help="generation budgets of the shorter ES runs, each a separate run "
-                        "with the same --seed; budgets >= --generations are dropped "
+                        "with the same --seed; budgets >= --max-generations are dropped "
                         f"(default {' '.join(map(str, PAPER['runs']))}, "
                         f"--quick {' '.join(map(str, QUICK['runs']))})")
     cli.add_es(g, PAPER["mu"], PAPER["lam"], ES_DEFAULTS["sigma0"])
@@ -123,7 +123,7 @@ def add_arguments(p):
     g = p.add_argument_group("output")
     cli.add_output(g)
     g.add_argument("--quick", action="store_true",
-                   help=f"short smoke run: defaults --generations {QUICK['generations']}, "
+                   help=f"short smoke run: defaults --max-generations {QUICK['max_generations']}, "
                         f"--runs {' '.join(map(str, QUICK['runs']))}, --shooting "
                         f"{QUICK['shooting']}, --horizon {QUICK['horizon']['random']:g} "
                         f"(random) / {QUICK['horizon']['step']:g} (step); explicit flags win")
@@ -137,16 +137,16 @@ def optimiser_settings(args, base):
     Parameters
     ----------
     args : argparse.Namespace
-        The parsed flags of :func:`add_arguments` (``generations``, ``mu``,
+        The parsed flags of :func:`add_arguments` (``max_generations``, ``mu``,
         ``lam``, ``sigma0``, ``seed``, ``dt``, ``shooting``, ``hessian``).
     base : mapping
-        ``{flag: default}``, at least ``generations``, ``mu``, ``lam`` and
+        ``{flag: default}``, at least ``max_generations``, ``mu``, ``lam`` and
         ``shooting``, with the ``--quick`` values already merged in.
 
     Returns
     -------
     settings : dict
-        ``generations``, ``mu``, ``lam``, ``sigma0``, ``seed``, ``dt`` (s),
+        ``max_generations``, ``mu``, ``lam``, ``sigma0``, ``seed``, ``dt`` (s),
         ``shooting`` (intervals) and ``hessian``.
     pick : callable
         ``pick(flag)``: ``args.<flag>``, or ``base[flag]`` where it is None
@@ -158,7 +158,7 @@ def optimiser_settings(args, base):
         ``mu >= lam`` or ``sigma0 > 0.5`` (:func:`cli.check_es`).
     """
     pick = cli.flag_or(args, base)
-    s = {"generations": pick("generations"), "mu": pick("mu"), "lam": pick("lam"),
+    s = {"max_generations": pick("max_generations"), "mu": pick("mu"), "lam": pick("lam"),
          "sigma0": args.sigma0, "seed": args.seed, "dt": args.dt,
          "shooting": pick("shooting"), "hessian": args.hessian}
     cli.check_es(s["mu"], s["lam"], s["sigma0"])
@@ -182,8 +182,8 @@ def resolve(args, kind, results):
     Returns
     -------
     dict
-        ``generations``, ``budgets`` (the ES runs, ascending, the last one
-        ``generations``), ``mu``, ``lam``, ``sigma0``, ``seed``, ``horizon``
+        ``max_generations``, ``budgets`` (the ES runs, ascending, the last one
+        ``max_generations``), ``mu``, ``lam``, ``sigma0``, ``seed``, ``horizon``
         (s), ``dt`` (s), ``n`` (samples), ``shooting``, ``hessian``,
         ``ipopt`` (bool), ``weights`` (Weights), ``bounds`` ({name: (lo,
         hi)}), ``objective``, ``constraints`` (tuple), ``fixed`` ({name:
@@ -198,7 +198,7 @@ def resolve(args, kind, results):
     base |= QUICK if args.quick else {}
     s, pick = optimiser_settings(args, base)
     s["ipopt"] = not args.no_ipopt
-    s["budgets"] = sorted({g for g in pick("runs") if g < s["generations"]}) + [s["generations"]]
+    s["budgets"] = sorted({g for g in pick("runs") if g < s["max_generations"]}) + [s["max_generations"]]
     s["horizon"] = args.horizon if args.horizon is not None else base["horizon"][kind]
     s["n"] = cli.samples(s["horizon"], s["dt"])
     if kind == "step":
@@ -746,7 +746,7 @@ def compare(study, rows, rtol=1e-3, xtol=0.01):
                                       variables=study.free)
             v["explanation"] = explain(v, pair, v["diagnosis"], rtol, xtol,
                                        different_costs=v["kind"] == "info", units=UNITS,
-                                       more_generations="more generations (--generations)")
+                                       more_generations="more generations (--max-generations)")
     return out
 
 
@@ -774,7 +774,7 @@ def markdown(kind, title, rows, verdicts, reproducible, settings, scenario_text)
     by = {r["method"]: r for r in rows}
     number = {"random": 6, "step": 7}[kind]
     cols = [("initial", "initial (Table 3)"), ("paper", f"paper optimum (Table {number})"),
-            ("es", f"our ES ({settings['generations']} gen)"),
+            ("es", f"our ES ({settings['max_generations']} gen)"),
             ("ipopt", "our IPOPT (from Table 3)"), ("ipopt_from_es", "our IPOPT (from ES)"),
             ("ipopt_stationary", "our IPOPT (stationary cost)")]
     cols = [(m, h) for m, h in cols if m in by]
@@ -803,7 +803,7 @@ def markdown(kind, title, rows, verdicts, reproducible, settings, scenario_text)
               f"{settings['seed']} and sigma0 {settings['sigma0']:g}."]
     for g, same in reproducible.items():
         lines.append(f"- the {g}-generation run {'repeats exactly' if same else 'differs from'}"
-                     f" the first {g} generations of the {settings['generations']}-generation run")
+                     f" the first {g} generations of the {settings['max_generations']}-generation run")
     es_rows = [r for r in rows if r["method"].startswith("es")]
     lines += ["", report.md_table(
         ["run", "generations", "nfev", "cost", *VARIABLES],

@@ -127,7 +127,7 @@ def test_bound_multiplier_in_physical_units_against_a_finite_difference(ipopt):
 
 def test_infeasible_problem_says_so_with_the_smallest_violation():
     p = constrained(limit=1e-4)
-    for method, kw in (("ipopt", {}), ("es", {"generations": 10})):
+    for method, kw in (("ipopt", {}), ("es", {"max_generations": 10})):
         r = minimize(p, method, **kw)
         assert not r.success and not r.feasible and "infeasible" in r.message
         assert r.max_violation == pytest.approx(r.criteria["sws_rms"] - 1e-4)

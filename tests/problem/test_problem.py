@@ -207,8 +207,8 @@ def test_time_domain_failure_is_isolated(td, monkeypatch):
     monkeypatch.setattr(pb.evaluator, "run_batch",
                         lambda *a, **k: (_ for _ in ()).throw(RuntimeError("no")))
     r = minimize(pb, "es", max_generations=2, mu=2, lam=4)
-    assert not r.success and "every one of the 8 candidates failed" in r.message
-    assert r.n_failed == 8
+    assert not r.success and "every one of the 9 candidates failed" in r.message
+    assert r.n_failed == 2 * 4 + 1   # + the start
 
 
 def test_an_unstable_step_is_a_counted_failure_with_its_reason():

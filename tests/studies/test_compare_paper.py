@@ -239,7 +239,7 @@ def test_tables_quote_the_paper(out):
 
 # ---------------------------------------------------------------- command line
 
-@pytest.mark.parametrize("argv", [["--generations", "0"], ["--seed", "-1"], ["--bogus"],
+@pytest.mark.parametrize("argv", [["--max-generations", "0"], ["--seed", "-1"], ["--bogus"],
                                   ["--road-seed", "x"], ["--noise-seeds", "0"]])
 def test_bad_flags_exit_2_with_one_line(capsys, argv):
     code = _load_script().main(argv)

@@ -241,7 +241,7 @@ def test_table_and_verdicts(run):
 # ---------------------------------------------------------------- flags
 
 def test_fix_holds_a_variable(tmp_path):
-    code, out, err = call("random", ["--quick", "--no-ipopt", "--generations", "2",
+    code, out, err = call("random", ["--quick", "--no-ipopt", "--max-generations", "2",
                                      "--runs", "1", "--fix", "k1=20000", "--out", tmp_path])
     assert code == 0, err
     rows = pd.read_csv(tmp_path / "optimize_random.csv").set_index("method")
@@ -257,7 +257,7 @@ def test_fix_holds_a_variable(tmp_path):
 
 
 @pytest.mark.parametrize("kind, argv", [
-    ("random", ["--generations", "0"]),
+    ("random", ["--max-generations", "0"]),
     ("random", ["--mu", "30"]),
     ("random", ["--fix", "c1=100"]),
     ("random", ["--fix", "z1=1000"]),

@@ -40,7 +40,7 @@ def _error(studies, capsys, name, argv):
 def test_every_candidate_failing_is_an_error(studies, capsys, tmp_path):
     """A 1e300 m step: every simulation overflows; the start is no optimum."""
     line = _error(studies, capsys, "optimize_step",
-                  ["--quick", "--no-ipopt", "--height", "1e300", "--generations", "2",
+                  ["--quick", "--no-ipopt", "--height", "1e300", "--max-generations", "2",
                    "--runs", "1", "--out", str(tmp_path), "--quiet"])
     assert "no finite cost" in line
     assert not (tmp_path / "optimize_step.csv").exists()

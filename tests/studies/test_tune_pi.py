@@ -174,7 +174,7 @@ def test_saturated_run_es_only_on_twin_from_results(quick, tmp_path, capsys):
                       {"method": "es", **twins[kind]}]).to_csv(
             tmp_path / f"optimize_{kind}.csv", index=False)
     fmax = 120.0
-    code = tune_pi.main(["--quick", "--fmax", str(fmax), "--generations", "2", "--mu", "1",
+    code = tune_pi.main(["--quick", "--fmax", str(fmax), "--max-generations", "2", "--mu", "1",
                          "--lam", "4", "--twin-from-results", "--out", str(tmp_path)])
     out, err = capsys.readouterr()
     assert code == 0, err
@@ -190,7 +190,7 @@ def test_saturated_run_es_only_on_twin_from_results(quick, tmp_path, capsys):
 
 
 @pytest.mark.parametrize("argv", [
-    ["--fmax", "0"], ["--fmax", "-5"], ["--generations", "0"], ["--mu", "4", "--lam", "4"],
+    ["--fmax", "0"], ["--fmax", "-5"], ["--max-generations", "0"], ["--mu", "4", "--lam", "4"],
     ["--sigma0", "0.9"], ["--horizon-step", "1.5"], ["--horizon-random", "1.0005"],
     ["--shooting", "7"], ["--hessian", "newton"], ["--no-such-flag"], ["--twin-from-results"],
 ])

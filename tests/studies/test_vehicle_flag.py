@@ -101,7 +101,7 @@ def test_pareto_on_a_vehicle_uses_its_body_and_its_reference(tmp_path):
 def test_optimize_random_on_the_stiff_tyre(tmp_path):
     """Table 3 with a 200 kN/m tyre: the stationary cost of the Table 3 twin, normalised
     by the passive car on the same tyre, from the stationary evaluator run here."""
-    code, _, err = call(optimize_random, ["--quick", "--no-ipopt", "--quiet", "--generations",
+    code, _, err = call(optimize_random, ["--quick", "--no-ipopt", "--quiet", "--max-generations",
                                           "2", "--vehicle", "table3_stiff_tyre", "--out",
                                           tmp_path])
     assert code == 0, err

@@ -474,13 +474,13 @@ def test_study_spec_mismatch_is_one_line_error(tmp_path, capsys):
 
 def test_study_explicit_generations_win_over_quick(tmp_path):
     """--quick sets 4 ES generations for the computed optima; an explicit
-    --generations overrides it, as in every study (it was ignored)."""
+    --max-generations overrides it, as in every study (it was ignored)."""
     import json
     args = ["--quick", "--vars", "c1", "--grid", "2", "--optima", "none", "--quiet",
             "--out", str(tmp_path)]
-    assert study.main(args + ["--generations", "2"]) == 0
+    assert study.main(args + ["--max-generations", "2"]) == 0
     source = json.loads((tmp_path / "sweep.json").read_text())["summary"]["optima_source"]
-    assert "'generations': 2," in source["ES"]
+    assert "'max_generations': 2," in source["ES"]
     assert study.main(args + ["--overwrite"]) == 0
     source = json.loads((tmp_path / "sweep.json").read_text())["summary"]["optima_source"]
-    assert "'generations': 4," in source["ES"]
+    assert "'max_generations': 4," in source["ES"]
