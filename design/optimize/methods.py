@@ -140,44 +140,26 @@ def optimize_result(problem, method, x, solver, nfev, nit, success, message, his
     Returns
     -------
     design.optimize.result.OptimizeResult
-    x : ndarray
-        Best design, in the problem's variable order (physical units).
-    design : dict
-        ``{name: value}`` of `x`.
-    fun : float
-        The objective at `x`; ``inf`` if no design could be evaluated, and for
-        the ES when every candidate failed (`x` is then the start, no optimum).
-    criteria : dict
-        Every criterion of the problem at `x` (``cost`` included).
-    nfev, nit : int
-        Evaluations (ES: candidates; IPOPT: objective calls) and generations
-        / iterations.
-    success : bool
-    status : int
-        0 on success, else 1.
-    message : str
-    active_bounds : dict
-        ``{name: "lower" | "upper"}`` of the variables at a bound.
-    history : pandas.DataFrame or None
-        ES: one row per generation; IPOPT: None.
-    seconds : float
-        Wall-clock time of the run.
-    method : str
-    n_failed : int
-        Designs whose evaluation failed or was not finite.
-    solver : OptimizeResult
-        The optimiser's own result (:func:`design.optimize.es.minimize_es`,
-        :func:`design.optimize.nlp.solve`).
-    max_violation : float
-        Largest violation of a declared constraint at `x`, in the
-        criterion's unit (0 when feasible or unconstrained).
-    feasible : bool
-        ``max_violation`` is 0 (to 1e-6 of each limit for IPOPT, whose
-        interior point may touch a limit from outside by its tolerance).
-    sensitivities : dict
-        IPOPT: ``{label: value}``, the fall of the objective per unit
-        relaxation of each constraint and active bound, in physical units
-        (see :mod:`design.optimize.nlp`); ES: empty (an ES has no multipliers).
+        ``x`` (the best design, variable order, physical units), ``design``
+        (``{name: value}`` of `x`), ``fun`` (the objective at `x`; ``inf`` if
+        no design could be evaluated, and for the ES when every candidate
+        failed, the start too), ``criteria`` (every criterion at `x`,
+        ``cost`` included), ``nfev`` (ES: candidates, the start included;
+        IPOPT: objective calls), ``nit`` (generations / iterations),
+        ``success``, ``status`` (0 on success, else 1), ``message``,
+        ``active_bounds`` (``{name: "lower" | "upper"}``), ``history`` (ES:
+        one row per generation; IPOPT: None), ``seconds``, ``method``,
+        ``n_failed`` (designs whose evaluation failed or was not finite),
+        ``solver`` (the optimiser's own result:
+        :func:`design.optimize.es.minimize_es`,
+        :func:`design.optimize.nlp.solve`), ``max_violation`` (largest
+        violation of a declared constraint at `x`, in the criterion's unit;
+        0 when feasible or unconstrained), ``feasible`` (``max_violation``
+        is 0, to 1e-6 of each limit for IPOPT, whose interior point may
+        touch a limit from outside by its tolerance) and ``sensitivities``
+        (IPOPT: ``{label: value}``, the fall of the objective per unit
+        relaxation of each constraint and active bound, in physical units,
+        :mod:`design.optimize.nlp`; ES: empty).
     """
     crit = _criteria_at(problem, x)
     failure = crit.pop("failure", "")

@@ -46,24 +46,29 @@ def _fails(studies, capsys, name, argv, code=1):
 
 # ---------------------------------------------------------------- class 1: failed runs
 
-def test_an_es_whose_every_candidate_failed_has_no_finite_objective():
-    """Bounds of 1e-300..1e300: every candidate overflows; the start it returns
-    was never evaluated by the ES, so it is no optimum (fun = inf)."""
+def test_an_es_whose_every_offspring_failed_returns_its_start():
+    """Bounds of 1e-300..1e300: every offspring overflows; the start (Table 3) is the
+    one design evaluated with a finite cost, so it is the result (the best design
+    evaluated, the start included), not a success."""
     from design.paper import TABLE5_BOUNDS
     problem = twin_problem(SHORT, bounds={**TABLE5_BOUNDS, "c1": (1e-300, 1e300)})
     res = minimize(problem, "es", max_generations=2, seed=1)
-    assert res.n_failed == res.nfev > 0
-    assert res.fun == np.inf and not res.success
-    assert "every one of the" in res.message
+    assert res.n_failed == res.nfev - 1 > 0 and not res.success
+    np.testing.assert_allclose(res.x, problem.x0, rtol=1e-12)
+    assert res.fun == problem(res.x[None])[0]
+    assert f"{res.nfev - 1} of {res.nfev} candidates failed" in res.message
 
 
 @pytest.mark.parametrize("name", ["optimize_random", "optimize_step"])
-def test_every_candidate_failing_exits_1_without_results(studies, capsys, tmp_path, name):
-    line = _fails(studies, capsys, name, ["--quick", "--no-ipopt", "--quiet", "--bounds",
-                                          "c1=1e-300:1e300", "--out", str(tmp_path)])
-    assert "has a finite cost" in line and "--bounds" in line
-    assert not (tmp_path / f"{name}.csv").exists()
-    assert not (tmp_path / f"{name}_table.md").exists()
+def test_every_offspring_failing_reports_the_start(studies, capsys, tmp_path, name):
+    code = studies[name].main(["--quick", "--no-ipopt", "--quiet", "--bounds",
+                               "c1=1e-300:1e300", "--out", str(tmp_path)])
+    assert code == 0, capsys.readouterr().err
+    import pandas as pd
+    rows = pd.read_csv(tmp_path / f"{name}.csv").set_index("method")
+    es = [m for m in rows.index if m.startswith("es")]
+    assert es   # c1 = 1000 back from the unit box of 1e-300..1e300: to rounding
+    np.testing.assert_allclose(rows.loc[es, "cost"], rows.loc["initial", "cost"], rtol=1e-12)
 
 
 @pytest.mark.parametrize("limits", [["sws_rms<=1e-9"], ["sws_rms<=-0.02"],
