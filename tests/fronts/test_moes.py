@@ -47,7 +47,7 @@ def test_zdt_front(shape):
     """5 variables, 300 generations: distance of the front (g - 1 >= 0 is the
     distance in f2 at given f1 up to the factor of the shape term)."""
     res = minimize_moes(lambda X: zdt(X, shape), [(0.0, 1.0)] * 5, seed=2, mu=40,
-                              max_generations=300, reference=(1.1, 1.1))
+                        max_generations=300, reference=(1.1, 1.1))
     hist = res.history
     gap = res.fun[:, 1] - (1 - res.fun[:, 0] ** shape)
     assert gap.min() > -1e-12 and np.median(gap) < 5e-3 and gap.max() < 5e-2
@@ -60,7 +60,7 @@ def test_zdt_front(shape):
 def test_constrained_domination():
     """Schaffer with x >= 1 (g = 1 - x <= 0): the front is x in [1, 2]."""
     res = minimize_moes(schaffer, [(-5.0, 5.0)], seed=3, mu=20, max_generations=60,
-                              constraints=lambda X: 1.0 - X[:, 0])
+                        constraints=lambda X: 1.0 - X[:, 0])
     hist = res.history
     assert res.success and np.all(res.maxcv == 0)
     assert res.x[:, 0].min() >= 1.0 and res.x[:, 0].min() < 1.01 and res.x[:, 0].max() > 1.98
@@ -69,7 +69,7 @@ def test_constrained_domination():
 
 def test_infeasible_run_reports_violation():
     res = minimize_moes(schaffer, [(-5.0, 5.0)], seed=3, mu=8, max_generations=20,
-                           constraints=lambda X: 6.0 - X[:, 0])   # x >= 6: impossible
+                        constraints=lambda X: 6.0 - X[:, 0])   # x >= 6: impossible
     assert not res.success and "infeasible" in res.message
     assert res.maxcv.min() == pytest.approx(1.0, abs=1e-2)   # x -> 5, the bound
 
@@ -133,7 +133,7 @@ def test_archive_is_the_nondominated_set_of_every_feasible_evaluation():
         return schaffer(X)
 
     res = minimize_moes(fun, [(-5.0, 5.0)], seed=6, mu=10, max_generations=30,
-                              constraints=lambda X: 0.5 - X[:, 0], front_size=10_000)
+                        constraints=lambda X: 0.5 - X[:, 0], front_size=10_000)
     hist = res.history
     X = np.unique(np.vstack(seen), axis=0)
     X = X[X[:, 0] >= 0.5]

@@ -32,8 +32,8 @@ def g_lin(X):
 @pytest.mark.parametrize("seed", [1, 2, 3])
 def test_es_reaches_the_kkt_point_of_a_constrained_quadratic(seed):
     r = minimize_es(quadratic, np.zeros(4), BOX, seed=seed, mu=4, lam=24,
-                       max_generations=150, constraints=g_lin,
-                       constraint_handling="augmented-lagrangian")
+                    max_generations=150, constraints=g_lin,
+                    constraint_handling="augmented-lagrangian")
     h = r.history
     assert r.maxcv == 0.0 and g_lin(r.x[None])[0] <= 0
     assert (r.fun - F_STAR) / F_STAR < 1e-4
@@ -66,16 +66,16 @@ def test_penalty_is_the_augmented_lagrangian_by_hand():
 def test_inactive_constraint_leaves_the_unconstrained_optimum():
     """b = -1: the constraint a.x >= -1 holds at C; the multiplier falls to 0."""
     r = minimize_es(quadratic, np.zeros(4), BOX, seed=1, max_generations=120,
-                       constraints=lambda X: -1.0 - np.asarray(X) @ A,
-                       constraint_handling="augmented-lagrangian")
+                    constraints=lambda X: -1.0 - np.asarray(X) @ A,
+                    constraint_handling="augmented-lagrangian")
     np.testing.assert_allclose(r.x, C, atol=1e-3)
 
 
 def test_infeasible_problem_returns_the_smallest_violation():
     """a.x >= 5 is impossible in [-1, 1]^4: the least violation is at (1, 1, 1, 1)."""
     r = minimize_es(quadratic, np.zeros(4), BOX, seed=1, max_generations=150,
-                       constraints=lambda X: 5.0 - np.asarray(X) @ A,
-                       constraint_handling="augmented-lagrangian")
+                    constraints=lambda X: 5.0 - np.asarray(X) @ A,
+                    constraint_handling="augmented-lagrangian")
     assert not r.success and "infeasible" in r.message
     assert r.maxcv == pytest.approx(1.0, abs=1e-3)
 

@@ -154,7 +154,7 @@ def test_rosenbrock_4d_converges():
     # optimum (1, 1, 1, 1) inside [-2, 2]^4; axis-parallel step sizes creep
     # along the curved valley, hence the budget
     res = minimize_es(rosenbrock, np.zeros(4), [(-2.0, 2.0)] * 4,
-                         mu=10, lam=70, max_generations=4000, seed=1)
+                      mu=10, lam=70, max_generations=4000, seed=1)
     assert np.max(np.abs(res.x - 1)) < 0.05
     assert res.fun < 1e-3
 
@@ -164,7 +164,7 @@ def test_optimum_on_bounds():
     # is the projection (1, 0, 0.5, 0.5), on two bounds
     c = np.array([1.5, -0.3, 0.5, 0.5])
     res = minimize_es(lambda X: np.sum((X - c) ** 2, axis=1),
-                            np.full(4, 0.5), [(0.0, 1.0)] * 4, seed=2)
+                      np.full(4, 0.5), [(0.0, 1.0)] * 4, seed=2)
     hist = res.history
     np.testing.assert_allclose(res.x, [1.0, 0.0, 0.5, 0.5], atol=1e-3)
     assert res.fun == pytest.approx(0.25 + 0.09, abs=1e-3)
@@ -265,7 +265,7 @@ def test_fewer_than_mu_finite_fill_ranks_deterministically():
 
 def test_all_failed_run_ends_unsuccessful():
     res = minimize_es(lambda X: np.full(len(X), np.nan), np.zeros(4), BOX,
-                            seed=0, max_generations=5)
+                      seed=0, max_generations=5)
     hist = res.history
     assert res.nit == 5 and res.n_failed == res.nfev == 5 * 28 + 1  # + the start
     assert res.fun == np.inf and not res.success
@@ -283,7 +283,7 @@ def test_fixed_variables_stay_fixed():
         return sphere(X)
 
     res = minimize_es(fun, np.zeros(4), BOX, fixed={1: 0.25}, seed=4,
-                            names=["c1", "c2", "k1", "k2"])
+                      names=["c1", "c2", "k1", "k2"])
     hist = res.history
     X = np.vstack(seen)
     assert X.shape[1] == 4 and np.all(X[:, 1] == 0.25)
@@ -296,7 +296,7 @@ def test_fixed_variables_stay_fixed():
 def test_history_columns_and_callback():
     rows = []
     res = minimize_es(sphere, np.zeros(4), BOX, seed=0, max_generations=8,
-                            callback=rows.append)
+                      callback=rows.append)
     hist = res.history
     cols = ["generation", "nfev", "failed", "best", "mean", "median", "best_so_far",
             "parent_best", "sigma_mean", "sigma_max",
@@ -312,7 +312,7 @@ def test_history_columns_and_callback():
 
 def test_callback_true_stops():
     res = minimize_es(sphere, np.zeros(4), BOX, seed=0,
-                            callback=lambda row: row["generation"] == 3)
+                      callback=lambda row: row["generation"] == 3)
     hist = res.history
     assert res.nit == 3 == len(hist) and "callback" in res.message
 
@@ -332,7 +332,7 @@ def test_stop_max_evaluations():
 
 def test_stop_tol_sigma():
     res = minimize_es(sphere, np.zeros(4), BOX, seed=0, tol_sigma=1e-3,
-                            tol_fun=0.0)
+                      tol_fun=0.0)
     hist = res.history
     assert "tol_sigma" in res.stop and res.success
     assert hist.sigma_max.iloc[-1] < 1e-3 <= hist.sigma_max.iloc[-2]
@@ -341,7 +341,7 @@ def test_stop_tol_sigma():
 
 def test_stop_tol_fun():
     res = minimize_es(sphere, np.zeros(4), BOX, seed=0, tol_fun=1e-6,
-                            tol_fun_window=5)
+                      tol_fun_window=5)
     hist = res.history
     last = hist.best.values[-5:]
     assert "tol_fun" in res.stop and last.max() - last.min() < 1e-6
@@ -488,22 +488,22 @@ def test_constrained_sphere_reaches_the_projection(seed):
     """
     f_star = float(sphere(X_LIN[None])[0])
     r = minimize_es(sphere, np.zeros(4), BOX, seed=seed, plus=True, mu=4, lam=24,
-                       max_generations=400, constraints=linear_constraint)
+                    max_generations=400, constraints=linear_constraint)
     h = r.history
     assert r.maxcv == 0.0 and linear_constraint(r.x[None])[0] <= 0
     assert (r.fun - f_star) / f_star < 1e-3
     np.testing.assert_allclose(r.x, X_LIN, atol=0.02)
     assert h["maxcv"].iloc[-1] == 0.0 and h["feasible"].max() > 0
     rc = minimize_es(sphere, np.zeros(4), BOX, seed=seed, mu=10, lam=70,
-                        max_generations=400, constraints=linear_constraint)
+                     max_generations=400, constraints=linear_constraint)
     assert rc.maxcv == 0.0 and (rc.fun - f_star) / f_star < 0.05
 
 
 def test_constraints_returned_by_fun():
     r1 = minimize_es(sphere, np.zeros(4), BOX, seed=3, max_generations=30,
-                        constraints=linear_constraint)
+                     constraints=linear_constraint)
     r2 = minimize_es(lambda X: (sphere(X), linear_constraint(X)), np.zeros(4), BOX,
-                        seed=3, max_generations=30, constraints="fun")
+                     seed=3, max_generations=30, constraints="fun")
     np.testing.assert_array_equal(r1.x, r2.x)
 
 
@@ -511,7 +511,7 @@ def test_infeasible_problem_reports_the_smallest_violation():
     """a . x >= 5 is impossible in [-1, 1]^4 (max a . x = 4): the smallest
     total violation is 1, at the corner (1, 1, 1, 1)."""
     r = minimize_es(sphere, np.zeros(4), BOX, seed=1, max_generations=150,
-                       constraints=lambda X: 5.0 - X @ A_LIN)
+                    constraints=lambda X: 5.0 - X @ A_LIN)
     assert not r.success and "infeasible" in r.message
     assert r.maxcv == pytest.approx(1.0, abs=1e-3)
     np.testing.assert_allclose(r.x, np.ones(4), atol=1e-3)

@@ -29,7 +29,7 @@ def st():
 def test_es_is_the_es_driver_for_the_same_seed(td):
     r = minimize(td, "es", max_generations=4, mu=2, lam=8, sigma0=0.2, seed=7)
     ref = minimize_es(td, td.x0, [tuple(b) for b in td.bounds], sigma0=0.2, mu=2, lam=8,
-                            max_generations=4, seed=7, names=list(td.variables))
+                      max_generations=4, seed=7, names=list(td.variables))
     hist = ref.history
     np.testing.assert_array_equal(r.x, ref.x)
     assert r.fun == ref.fun and r.nfev == ref.nfev == 4 * 8 + 1 and r.nit == ref.nit == 4
