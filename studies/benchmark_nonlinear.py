@@ -175,7 +175,7 @@ def benchmark_nonlinear(horizon=20.0, dt=1e-3, generations=50, repeat=5, log=Non
                              bounds=HYDROPNEUMATIC_BOUNDS, weights=WEIGHTS)
     start(f"a {generations}-generation (4, 24)-ES")
     prob(np.vstack([prob.x0, prob.x0]))  # build (compile) the batch: not timed
-    res, es = timed(lambda: minimize(prob, "es", generations=generations, mu=4, lam=24, seed=1,
+    res, es = timed(lambda: minimize(prob, "es", max_generations=generations, mu=4, lam=24, seed=1,
                                      tol_sigma=0, tol_fun=0))
     rows.append({"case": f"{generations}-generation (4, 24)-ES, {res.nfev} evaluations",
                  "seconds": es, "ratio": res.nfev * peer / es,
@@ -227,7 +227,7 @@ def main(argv=None):
     parser = cli.Parser(prog="benchmark_nonlinear.py",
                          description="Time the nonlinear strut against scipy.solve_ivp.")
     cli.add_output(parser)
-    parser.add_argument("--generations", type=cli.positive_int, default=50,
+    parser.add_argument("--max-generations", type=cli.positive_int, default=50,
                         help="ES generations")
     parser.add_argument("--quick", action="store_true",
                         help="tiny cases (1 s road, 2 generations; for the test)")
@@ -237,7 +237,7 @@ def main(argv=None):
         cli.check_installed("scipy.integrate", "bench", "the peer solve_ivp")
         log = cli.progress(args.quiet)
         rows = (benchmark_nonlinear(horizon=1.0, generations=2, repeat=1, log=log) if args.quick
-                else benchmark_nonlinear(generations=args.generations, log=log))
+                else benchmark_nonlinear(generations=args.max_generations, log=log))
         files.write_csv(pd.DataFrame(rows), out / "benchmark_nonlinear.csv", index=False,
                                   float_format="%.6g")
         # a row without a time (an accuracy check) or a ratio shows "-"

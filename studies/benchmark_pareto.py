@@ -58,7 +58,7 @@ def build_parser():
     parser = cli.Parser(description=__doc__.splitlines()[0])
     parser.add_argument("--points", type=cli.positive_int, default=30,
                         help="points of the IPOPT fronts")
-    parser.add_argument("--generations", type=cli.positive_int, default=100,
+    parser.add_argument("--max-generations", type=cli.positive_int, default=100,
                         help="generations of the evolutionary fronts")
     parser.add_argument("--population", type=cli.positive_int, default=40,
                         help="population of the evolutionary fronts")
@@ -73,7 +73,7 @@ def run(args, argv):
     # ---- setup ----
     out = cli.output_dir(args.out, RESULTS)
     points = 5 if args.quick else args.points
-    generations = 5 if args.quick else args.generations
+    generations = 5 if args.quick else args.max_generations
     mu = args.population
     road = RandomRoad("D", 20.0)
     rows = []
@@ -107,8 +107,8 @@ def run(args, argv):
 
     # ---- twin: evolutionary front versus its bare evaluations ----
     start(f"twin: evolutionary front, population {mu}, {generations} generations")
-    (es, _), t_es = timed(lambda: es_front(tw, objectives, mu=mu, generations=generations,
-                                           seed=args.seed))
+    es, t_es = timed(lambda: es_front(tw, objectives, mu=mu, max_generations=generations,
+                                      seed=args.seed).frame)
     nfev = es.attrs["nfev"]
     X = np.random.default_rng(0).uniform(tw.bounds[:, 0], tw.bounds[:, 1],
                                          (nfev, len(TWIN_VARS)))
@@ -152,8 +152,8 @@ def run(args, argv):
                        constraints=[("dtl_rms", "<=", dtl_max)])
     for seed in (args.seed, args.seed + 1, args.seed + 2):
         start(f"passive: evolutionary front, seed {seed}")
-        (pr, _), t_pr = timed(lambda: es_front(pc, ("acc_rms", "dtl_rms"), mu=mu,
-                                               generations=generations, seed=seed))
+        pr, t_pr = timed(lambda: es_front(pc, ("acc_rms", "dtl_rms"), mu=mu,
+                                          max_generations=generations, seed=seed).frame)
         Fr = pr[["acc_rms", "dtl_rms"]].to_numpy()
         dc = front_distance(Fr, *car)
         ds = front_distance(Fr, *car, surface=True)
@@ -171,7 +171,7 @@ def run(args, argv):
     # ---- report ----
     files.write_csv(pd.DataFrame(rows), out / "benchmark_pareto.csv", index=False)
     report.write_json(out / "benchmark_pareto_inputs.json", {
-        **machine(), "points": points, "generations": generations, "population": mu,
+        **machine(), "points": points, "max_generations": generations, "population": mu,
         "seed": args.seed, "twin_bounds": design_flags.WIDE_BOUNDS,
         "passive_bounds": PASSIVE_BOUNDS,
         "road": {"class": road.road_class, "speed": road.speed, "f0": road.f0},
