@@ -235,13 +235,18 @@ def _es(problem, x0, t0, max_generations=ES_DEFAULTS["max_generations"], mu=ES_D
             history[f"penalty[{c.label}]"] = history[f"penalty[{c.label}]"] / sc ** 2
     x = res.x
     message = res.message
+    # every offspring failed (the start may not have): the ES explored nothing
+    explored = "best" not in history or bool(np.isfinite(history["best"]).any())
     if res.n_failed == res.nfev:
         message = f"every one of the {res.nfev} candidates failed; {message}"
+    elif not explored:
+        message = (f"every offspring failed ({res.n_failed} of {res.nfev} candidates): "
+                   f"the result is the start; {message}")
     elif res.n_failed:
         message = f"{message}; {res.n_failed} of {res.nfev} candidates failed"
     out = optimize_result(problem, "es", x, res, res.nfev, res.nit,
-                          res.success and res.n_failed < res.nfev, message, history, t0,
-                          res.n_failed)
+                          res.success and explored and res.n_failed < res.nfev, message,
+                          history, t0, res.n_failed)
     if res.n_failed == res.nfev:  # every design failed, the start too: no optimum
         out["fun"] = math.inf
     return out

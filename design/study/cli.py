@@ -550,9 +550,10 @@ def check_optimum(result, what, hint="the simulations diverge or the reference i
         No finite objective, infeasible (the message gives the smallest
         violation found) or an IPOPT run that did not converge.
     """
-    if not math.isfinite(result.fun):
+    if not math.isfinite(result.fun) or (result.n_failed and result.n_failed >= result.nfev - 1
+                                         and not result.success):
         raise StudyError(f"no candidate of {what} has a finite cost ({result.n_failed} of "
-                         f"{result.nfev} evaluations failed): {hint}")
+                         f"{result.nfev} evaluations failed, the start aside): {hint}")
     if feasible and not result.feasible:
         raise StudyError(f"infeasible: {what} found no design that meets every constraint; "
                          f"the best breaks one by {result.max_violation:.6g} (criterion "

@@ -56,19 +56,16 @@ def test_an_es_whose_every_offspring_failed_returns_its_start():
     assert res.n_failed == res.nfev - 1 > 0 and not res.success
     np.testing.assert_allclose(res.x, problem.x0, rtol=1e-12)
     assert res.fun == problem(res.x[None])[0]
-    assert f"{res.nfev - 1} of {res.nfev} candidates failed" in res.message
+    assert "every offspring failed" in res.message
 
 
 @pytest.mark.parametrize("name", ["optimize_random", "optimize_step"])
-def test_every_offspring_failing_reports_the_start(studies, capsys, tmp_path, name):
-    code = studies[name].main(["--quick", "--no-ipopt", "--quiet", "--bounds",
-                               "c1=1e-300:1e300", "--out", str(tmp_path)])
-    assert code == 0, capsys.readouterr().err
-    import pandas as pd
-    rows = pd.read_csv(tmp_path / f"{name}.csv").set_index("method")
-    es = [m for m in rows.index if m.startswith("es")]
-    assert es   # c1 = 1000 back from the unit box of 1e-300..1e300: to rounding
-    np.testing.assert_allclose(rows.loc[es, "cost"], rows.loc["initial", "cost"], rtol=1e-12)
+def test_every_offspring_failing_exits_1_without_results(studies, capsys, tmp_path, name):
+    """The ES's result is then its start, which it did not improve on: no optimum."""
+    line = _fails(studies, capsys, name, ["--quick", "--no-ipopt", "--quiet", "--bounds",
+                                          "c1=1e-300:1e300", "--out", str(tmp_path)])
+    assert "has a finite cost" in line and "--bounds" in line
+    assert not (tmp_path / f"{name}.csv").exists()
 
 
 @pytest.mark.parametrize("limits", [["sws_rms<=1e-9"], ["sws_rms<=-0.02"],
