@@ -238,3 +238,27 @@ def test_the_scenario_carries_the_start():
         RANDOM.replace(start="warm")
     with pytest.raises(ValueError, match="needs a random road"):
         STEP.replace(start="stationary")
+
+
+@pytest.mark.slow
+def test_time_domain_front_designs_unbiased_from_the_stationary_start():
+    """Designs near the passive car's exact front on 100 roads of 5 s: the RMS
+    criteria against the stationary evaluator's. From rest they are low by a
+    design-dependent amount (5-15 %, a front of the wrong shape); from the stationary
+    start within 1.3 % for every design (measured: the sampling error of 100 roads,
+    the Jensen gap of a 5 s RMS and the held road's discretisation)."""
+    from design.problem import StationaryProblem
+    bounds = {"c1": (300.0, 3000.0), "k1": (5000.0, 40000.0)}
+    kw = dict(variables=("c1", "k1"), weights=WEIGHTS, bounds=bounds)
+    X = np.array([[400.0, 6000.0], [700.0, 9000.0], [1000.0, 12000.0], [1200.0, 15000.0]])
+    exact = StationaryProblem(passive(), RANDOM, **kw).evaluate(X)
+    sc = RANDOM.replace(horizon=5.0, seeds=tuple(range(1, 101)))
+    ratio = {start: TimeDomainProblem(passive(), sc, start=start, **kw).evaluate(X)
+             for start in ("rest", "stationary")}
+    for c in ("acc_wk_rms", "dtl_rms", "sws_rms"):
+        rest = (ratio["rest"][c] / exact[c]).to_numpy()
+        stat = (ratio["stationary"][c] / exact[c]).to_numpy()
+        assert np.ptp(stat) < 0.02 and np.all(np.abs(stat - 1) < 0.03), (c, stat)
+        assert np.all(rest < stat - 0.01), (c, rest, stat)
+    sws_rest = (ratio["rest"]["sws_rms"] / exact["sws_rms"]).to_numpy()
+    assert np.ptp(sws_rest) > 0.02   # from rest the bias depends on the design
