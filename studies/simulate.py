@@ -50,7 +50,7 @@ import numpy as np
 import models
 from design.evaluate.criteria import PAPER_CRITERIA
 from design.paper import PI_GAINS, RANDOM
-from design.problem.scenario import DEFAULT_HORIZON, ROADS
+from design.problem.scenario import DEFAULT_HORIZON
 from design.evaluate.integrators import ADAPTIVE, INTEGRATORS
 from design.evaluate.shooting import MultipleShooting
 from design.evaluate.start import START, StationaryStart, road_offset, start_normals
@@ -84,19 +84,16 @@ def build_parser():
                         f"{PI_GAINS['random']['ki']:g} N s/m random / "
                         f"{PI_GAINS['step']['ki']:g} N s/m step)")
     cli.add_vehicle(p)
-    p.add_argument("--road", choices=ROADS, default="random", help="road input")
+    cli.flag(p, "--road")
     g = p.add_argument_group("random road (ISO 8608, paper eq. 10)")
     cli.add_random_road(g)
-    g.add_argument("--road-seed", type=cli.nonnegative_int, default=1,
-                   help="seed of the road's random numbers")
+    cli.flag(g, "--road-seed")
     g = p.add_argument_group("step road")
     cli.add_step_road(g)
     g = p.add_argument_group("time-domain simulation")
-    g.add_argument("--horizon", type=cli.positive_float, default=None,
-                   help="simulated time, s, a multiple of dt (default: "
-                        f"{DEFAULT_HORIZON['random']:g} random, {DEFAULT_HORIZON['step']:g} step)")
-    g.add_argument("--dt", type=cli.positive_float, default=RANDOM.dt,
-                   help="road sample time, s")
+    cli.flag(g, "--horizon", f"default {DEFAULT_HORIZON['random']:g} random, "
+                             f"{DEFAULT_HORIZON['step']:g} step")
+    cli.flag(g, "--dt", default=RANDOM.dt)
     g.add_argument("--window", type=cli.finite_float, nargs=2, metavar=("T0", "T1"),
                    default=None, help="criteria over samples T0 <= t < T1 only, s "
                                       "(default: the whole horizon)")
@@ -105,22 +102,19 @@ def build_parser():
     g.add_argument("--start", choices=START, default="rest",
                    help="initial state: at rest (default) or a sample of the stationary "
                         "distribution (random road; drawn from --road-seed)")
-    g.add_argument("--M", type=cli.positive_int, default=1,
-                   help="integration steps per road sample")
+    cli.flag(g, "--substeps", "renamed from --M")
     p.add_argument("--param", type=cli.param_assignment, action="append", default=[],
                    metavar="NAME=VALUE",
                    help="set a model parameter (repeatable): ms, mu, kt, c1, k1, "
                         "and c2, k2 (twin, active), kp, ki (active); SI units")
-    p.add_argument("--stationary", action="store_true",
-                   help="exact stationary values (random road only) instead of simulating")
+    cli.flag(p, "--stationary", "random road only")
     p.add_argument("--no-weighting", action="store_true",
                    help="skip the ISO 2631-1 Wk filter (no acc_wk criteria)")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.add_argument("--plot", metavar="FILE.png", default=None,
                    help="save the time histories as a PNG, and their data as CSV "
                         "beside it (same stem, .csv)")
-    p.add_argument("--quiet", action="store_true",
-                   help="accepted for symmetry with the other studies (no progress lines)")
+    cli.flag(p, "--quiet", "accepted for symmetry: simulate.py prints none")
     return p
 
 
@@ -147,7 +141,7 @@ def _run(args, argv):
     diverged = [k for k, v in reported.items() if not np.isfinite(v)]
     if diverged:
         print("simulate.py: warning: the simulation "
-              f"is not finite ({', '.join(diverged)}): reduce --dt or increase --M",
+              f"is not finite ({', '.join(diverged)}): reduce --dt or increase --substeps",
               file=sys.stderr)
         return 1
     return 0
@@ -227,13 +221,14 @@ def _simulate(args, model, p, road, settings):
     else:
         profile = road.profile(args.dt, horizon)
     # (an adaptive integrator cannot be code generated: no JIT for it)
-    evaluator = MultipleShooting(model, len(profile) - 1, args.dt, M=args.M,
+    evaluator = MultipleShooting(model, len(profile) - 1, args.dt, M=args.substeps,
                                  integrator=args.integrator, weighting=not args.no_weighting,
                                  jit=False if args.integrator in ADAPTIVE else None)
+    cli.check_stable_step(evaluator, p, "this design")
     if not evaluator.window(args.window).any():
         raise cli.UsageError(f"--window {args.window[0]:g} {args.window[1]:g} holds "
                               f"no sample of the dt = {args.dt:g} s grid")
-    settings.update(horizon=horizon, dt=args.dt, integrator=args.integrator, M=args.M,
+    settings.update(horizon=horizon, dt=args.dt, integrator=args.integrator, M=args.substeps,
                     window=args.window)
     x0 = None
     if args.start == "stationary":

@@ -40,6 +40,10 @@ was optimised with:
    under the constraint ``delay_margin >= S`` of the loop with that
    actuator (rows ``es_margin_random``, ``es_margin_step``).
 
+``--vehicle NAME`` puts the masses and tyre of that car of
+:mod:`models.vehicles` under the same strut and start, and normalises by
+its reference passive car (default Table 3, the paper's).
+
 Every row is evaluated by the same time-domain problem of its road (the same
 road realisation, the same passive reference; the stationary optimum is
 re-evaluated on it, its own objective in ``stationary_cost``), so ``cost``
@@ -133,35 +137,31 @@ def build_parser():
         description="Tune the PI gains (kp, ki) of the active twin-accumulator suspension "
                     "on the paper's cost (Table 8) with the ES and IPOPT, on the "
                     "ES-optimised twin of each road.")
+    cli.add_vehicle(p.add_argument_group("vehicle"))
     g = p.add_argument_group("roads (paper section 4)")
-    g.add_argument("--road-seed", type=cli.nonnegative_int, default=1,
-                   help="seed of the ISO 8608 class-D random road (20 m/s, f0 = 0)")
+    cli.flag(g, "--road-seed", "the ISO 8608 class-D road at 20 m/s, f0 = 0")
     g.add_argument("--horizon-random", type=cli.positive_float, default=None,
                    help=f"random-road horizon, s (default {PAPER['horizon']['random']:g}, "
                         f"--quick {QUICK['horizon']['random']:g})")
-    g.add_argument("--horizon-step", type=cli.positive_float, default=None,
-                   help=f"step-road horizon, s, beyond the step at {StepRoad().time:g} s "
-                        f"(default {PAPER['horizon']['step']:g}, "
-                        f"--quick {QUICK['horizon']['step']:g})")
-    g.add_argument("--dt", type=cli.positive_float, default=RANDOM.dt, help="sample time, s")
+    cli.flag(g, "--horizon-step", f"beyond the step at {StepRoad().time:g} s; default "
+                                  f"{PAPER['horizon']['step']:g}, --quick "
+                                  f"{QUICK['horizon']['step']:g}")
+    cli.flag(g, "--dt", default=RANDOM.dt)
+    cli.flag(g, "--substeps")
     g = p.add_argument_group("twin-accumulator network the controller acts on")
     g.add_argument("--twin-from-results", action="store_true",
                    help="read (c1, k1, c2, k2) from the 'es' rows of optimize_random.csv "
                         "and optimize_step.csv in --out instead of optimising them here "
                         "(default: optimise them with the ES, same settings and seed)")
     g = p.add_argument_group("evolution strategy")
-    g.add_argument("--generations", type=cli.positive_int, default=None,
-                   help=f"ES generations, twin and PI runs (default {PAPER['generations']}, "
-                        f"--quick {QUICK['generations']})")
+    cli.flag(g, "--generations", f"twin and PI runs; default {PAPER['generations']}, "
+                                 f"--quick {QUICK['generations']}")
     cli.add_es(g, PAPER["mu"], PAPER["lam"], ES_DEFAULTS["sigma0"], quick=QUICK)
     g = p.add_argument_group("IPOPT cross-check")
-    g.add_argument("--shooting", type=cli.positive_int, default=None, metavar="N",
-                   help="multiple-shooting intervals; must divide the samples of both "
-                        f"roads (default {PAPER['shooting']}, --quick {QUICK['shooting']})")
-    g.add_argument("--hessian", choices=("limited-memory", "exact"), default="limited-memory",
-                   help="IPOPT Hessian")
-    g.add_argument("--max-iter", type=cli.positive_int, default=200,
-                   help="IPOPT iteration limit")
+    cli.flag(g, "--shooting", f"of both roads; default {PAPER['shooting']}, --quick "
+                              f"{QUICK['shooting']}")
+    cli.flag(g, "--hessian")
+    cli.flag(g, "--max-iter", default=200)
     g = p.add_argument_group("actuator")
     g.add_argument("--fmax", type=cli.positive_float, default=None, metavar="F",
                    help="actuator force limit |Fa| <= F, N (default: no limit); makes the "
@@ -172,11 +172,10 @@ def build_parser():
                         "with the actuator (rows es_margin_<road>; default: not run)")
     g = p.add_argument_group("output")
     cli.add_output(g)
-    g.add_argument("--quick", action="store_true",
-                   help=f"short smoke run: defaults --generations {QUICK['generations']}, "
+    cli.flag(g, "--quick", f"defaults --generations {QUICK['generations']}, "
                         f"--mu {QUICK['mu']}, --lam {QUICK['lam']}, --shooting "
                         f"{QUICK['shooting']}, horizons {QUICK['horizon']['random']:g} s "
-                        f"random / {QUICK['horizon']['step']:g} s step; explicit flags win")
+                        f"random / {QUICK['horizon']['step']:g} s step")
     return p
 
 
@@ -247,9 +246,13 @@ class RoadStudy(crosscheck.Study):
     stats = STATS
     stationary_column = "stationary_cost"
 
-    def __init__(self, road, settings, log=print):
+    def __init__(self, road, settings, log=print, vehicle=None):
         super().__init__(None, settings, log, label=f"[{road}] ")
         self.road = road
+        # the vehicle's masses and tyre under Table 3's strut, its passive car the reference
+        self.base = TwinParameters() if vehicle is None else TwinParameters().replace(
+            **vehicle.body)
+        self.reference = {} if vehicle is None else {"reference_params": vehicle.passive()}
         self.scenario = Scenario(road, seeds=(settings["road_seed"],),
                                  horizon=settings["horizon"][road], dt=settings["dt"])
         self.x_paper = np.array([PI_GAINS[road][g] for g in GAINS], float)
@@ -263,7 +266,10 @@ class RoadStudy(crosscheck.Study):
             self.twin = dict(s["twins"][self.road])
             self.twin_info = {"source": f"optimize_{self.road}.csv, row es", **self.twin}
         else:
-            net = crosscheck.Study(twin_problem(self.scenario), s, self.log, self.label)
+            problem = twin_problem(self.scenario, params=self.base, M=s["substeps"],
+                                   **self.reference)
+            cli.check_stable_step(problem.evaluator, problem.p0, "the initial twin (Table 3)")
+            net = crosscheck.Study(problem, s, self.log, self.label)
             _, row = net.es("es", s["generations"], start="Table 3, Table 5 bounds",
                             what="twin-accumulator network")
             self.twin = {v: float(row[v]) for v in DESIGN_VARIABLES}
@@ -272,8 +278,11 @@ class RoadStudy(crosscheck.Study):
                 **self.twin}
         self.log(f"{self.label}twin ({self.twin_info['source']}): "
                  + ", ".join(f"{v} = {self.twin[v]:.6g}" for v in DESIGN_VARIABLES))
-        self.network = twin = TwinParameters().replace(**self.twin)
-        self.problem = pi_problem(self.scenario, twin, fmax=s["fmax"], N=s["shooting"])
+        self.network = twin = self.base.replace(**self.twin)
+        self.problem = pi_problem(self.scenario, twin, fmax=s["fmax"], N=s["shooting"],
+                                  M=s["substeps"], **self.reference)
+        cli.check_stable_step(self.problem.evaluator, self.problem.full(self.x_paper)[0],
+                              "the paper's gains on the twin")
 
     def row(self, x, method, problem=None, **extra):
         """Row of gains ``x`` on the road's PI problem, with the twin, road and limit."""
@@ -294,7 +303,8 @@ class RoadStudy(crosscheck.Study):
             runs = [(f"ipopt_{self.road}", None, "shooting")]
             if self.road == "random":
                 runs.append((f"ipopt_stationary_{self.road}", pi_problem(
-                    self.scenario, self.network, stationary=True), "stationary"))
+                    self.scenario, self.network, stationary=True, **self.reference),
+                    "stationary"))
             for method, stationary, what in runs:
                 r = self.ipopt(self.x_paper, method, stationary, max_iter=self.s["max_iter"])
                 rows += [r] if r is not None else []
@@ -308,6 +318,7 @@ class RoadStudy(crosscheck.Study):
         actuator), from the paper's gains; its row on the road's problem."""
         s = self.s
         problem = pi_problem(self.scenario, self.network, fmax=s["fmax"], N=s["shooting"],
+                             M=s["substeps"], **self.reference,
                              margins=LoopMargins(**s["actuator"]),
                              constraints=[("delay_margin", ">=", s["min_delay_margin"])])
         run = crosscheck.Study(problem, s, self.log, self.label)
@@ -428,6 +439,7 @@ def inputs_record(argv, args, s, studies, extra_rows, verdicts, notes):
                               for name, st in studies.items()},
         "uncontrolled_twin": extra_rows,
         "verdicts": verdicts, "notes": notes, "versions": report.versions(),
+        **({"vehicle": cli.vehicle_of(args).as_dict()} if hasattr(args, "vehicle") else {}),
     }
 
 
@@ -451,7 +463,8 @@ def _run(args, argv):
         notes.append(f"actuator limit |Fa| <= {s['fmax']:g} N: the loop is nonlinear "
                      "(models.active_pi(saturated=True)), so only the ES tunes it; the "
                      "IPOPT rows (shooting NLP and stationary cost) are skipped")
-    studies = {r: RoadStudy(r, s, log=log) for r in ROADS}
+    vehicle = cli.vehicle_of(args) if hasattr(args, "vehicle") else None
+    studies = {r: RoadStudy(r, s, log=log, vehicle=vehicle) for r in ROADS}
 
     # ---- the twin network ----
     # Optimised by the ES on each road (or read from the optimize studies).

@@ -63,7 +63,7 @@ from design.evaluate.nonlinear_kernel import NonlinearKernel
 from design.evaluate.nonlinear_kernel import supported as nonlinear_supported
 from design.evaluate.stationary import continuous_stability
 
-__all__ = ["MultipleShooting", "SimulationResult", "largest_divisor", "CHUNK"]
+__all__ = ["MultipleShooting", "SimulationResult", "UnstableStep", "largest_divisor", "CHUNK"]
 
 _CACHE = {}
 
@@ -79,6 +79,31 @@ def _flat(v):
 def largest_divisor(n, at_most):
     """Largest divisor of ``n`` that is ``<= at_most``."""
     return max(d for d in range(1, min(n, at_most) + 1) if n % d == 0)
+
+
+class UnstableStep(ValueError):
+    """The fixed-step recursion is unstable for a design whose dynamics are stable.
+
+    Attributes
+    ----------
+    integrator : str
+    dt : float
+        Sample time, s.
+    M : int
+        Steps per sample used.
+    stable_M : int or None
+        The smallest stable ``M`` (None: none up to a million).
+    rho : float
+        Spectral radius of the one-sample recursion.
+    """
+
+    def __init__(self, integrator, dt, M, stable_M, rho):
+        hint = f", e.g. M = {stable_M}" if stable_M else ""
+        super().__init__(f"the {integrator} step with dt = {dt:g} s (M = {M}) is unstable for "
+                         f"this design (spectral radius {rho:.6g}): use a smaller dt or more "
+                         f"substeps M{hint}")
+        self.integrator, self.dt, self.M, self.stable_M, self.rho = (integrator, dt, M,
+                                                                     stable_M, rho)
 
 
 @dataclass
@@ -547,11 +572,23 @@ class MultipleShooting:
         lam = np.linalg.eigvals(self.model.linearize(np.asarray(p, float))[0])
         if continuous_stability(lam)[2] == 1:
             return
-        M = stable_steps(self.integrator, lam, self.dt, STABILITY_TOL)
-        hint = f", e.g. M = {M}" if M else ""
-        raise ValueError(f"the {self.integrator} step with dt = {self.dt:g} s (M = {self.M}) "
-                         f"is unstable for this design (spectral radius {rho:.6g}): use a "
-                         f"smaller dt or more substeps M{hint}")
+        raise UnstableStep(self.integrator, self.dt, self.M,
+                           stable_steps(self.integrator, lam, self.dt, STABILITY_TOL), rho)
+
+    def check_stable(self, p):
+        """:class:`UnstableStep` if the fixed-step recursion of a linear model
+        is unstable for design ``p`` although its dynamics are stable (what
+        :meth:`run` refuses); nothing for a nonlinear model.
+
+        Parameters
+        ----------
+        p : array_like
+            Parameter vector in the order of ``model.parameters``.
+        """
+        if self.linear:
+            p = self.base.check_p(p)
+            lm = self.linear_map
+            self._check_stable(p, lm.spectral_radius(lm.coefficients(p[None, :]))[0])
 
     def _request(self, needed):
         """Accumulators for the criteria ``needed`` (None: all):

@@ -38,17 +38,18 @@ import math
 import sys
 import time
 import warnings
+from dataclasses import dataclass, field
 from pathlib import Path
 
 from design.evaluate import sizes
 
 
-__all__ = ["Parser", "HelpFormatter", "UsageError", "StudyError", "Terminated", "one_line",
+__all__ = ["Flag", "FLAGS", "flag", "flag_table", "Parser", "HelpFormatter", "UsageError", "StudyError", "Terminated", "one_line",
            "positive_float",
            "nonnegative_float", "finite_float", "positive_int", "nonnegative_int", "int_at_least",
            "param_assignment", "add_vehicle", "vehicle_of", "on_vehicle", "add_random_road", "add_step_road", "add_es", "add_output",
            "flag_or", "check_es", "samples", "check_step", "check_stationary", "check_shooting",
-           "check_count", "check_optimum", "output_dir", "output_file", "check_writable", "progress",
+           "check_count", "check_optimum", "check_stable_step", "output_dir", "output_file", "check_writable", "progress",
            "apply_params", "entry", "run_main", "MAX_SAMPLES", "MAX_POINTS"]
 
 USAGE_ERROR = 2
@@ -77,13 +78,17 @@ def one_line(text):
 
 class HelpFormatter(argparse.ArgumentDefaultsHelpFormatter):
     """Shows ``(default: ...)`` only for defaults worth showing (not None,
-    False or empty) and when the help text does not state it already."""
+    False or empty) and when the help text does not state it already; a list
+    default as a user types it (``a b``, not ``['a', 'b']``)."""
 
     def _get_help_string(self, action):
         default = action.default
         if (default is None or default is False or default == [] or "default" in
                 (action.help or "") or default is argparse.SUPPRESS):
             return action.help
+        if isinstance(default, (list, tuple)):
+            typed = " ".join(map(str, default)).replace("%", "%%")
+            return f"{action.help or ''} (default: {typed})"
         return super()._get_help_string(action)
 
 
@@ -180,6 +185,176 @@ def param_assignment(text):
     return name, number
 
 
+# ---------------------------------------------------------------- the shared flags
+
+PER_STUDY = type("PerStudy", (), {"__repr__": lambda self: "PER_STUDY"})()
+"""The :attr:`Flag.value` of a flag whose default each study sets."""
+
+
+@dataclass(frozen=True)
+class Flag:
+    """A flag that several studies share: one spelling, one meaning.
+
+    Attributes
+    ----------
+    name : str
+        The option, e.g. ``--road-seeds``.
+    meaning : str
+        What it sets: the start of its help in every study.
+    unit : str
+        SI unit of the value ("" for none).
+    default : str
+        The default as a user types it; ``per study`` where each study sets
+        its own (its help says which).
+    value : object
+        The parsed default every study has (:data:`PER_STUDY`: each its own).
+    options : dict
+        The ``add_argument`` keywords that fix the meaning (``type``,
+        ``nargs``, ``action``, ``dest``, ``choices``, ``metavar``); a study
+        may only change ``default``, ``metavar`` and add to the help.
+    """
+
+    name: str
+    meaning: str
+    unit: str = ""
+    default: str = "per study"
+    value: object = None
+    options: dict = field(default_factory=dict)
+
+    def __post_init__(self):
+        if self.default == "per study" and self.value is None:
+            object.__setattr__(self, "value", PER_STUDY)
+
+    @property
+    def dest(self):
+        """The attribute of the parsed namespace."""
+        return self.options.get("dest", self.name.lstrip("-").replace("-", "_"))
+
+    def add(self, group, more="", **changes):
+        """Add the flag to ``group``; ``more`` is appended to its help.
+
+        Parameters
+        ----------
+        group : argparse argument group or argparse.ArgumentParser
+        more : str
+            The study's own words after the meaning (its default, a rule).
+        **changes
+            ``metavar``, and ``default`` where the flag's is :data:`PER_STUDY`.
+        """
+        bad = set(changes) - {"default", "metavar"}
+        if self.value is not PER_STUDY and changes.get("default", self.value) != self.value:
+            bad.add("default")
+        if bad:
+            raise TypeError(f"{self.name}: a study may not change its "
+                            f"{', '.join(sorted(bad))} (design.study.cli.FLAGS)")
+        text = self.meaning + (f", {self.unit}" if self.unit else "") + (
+            f"; {more}" if more else "")
+        value = None if self.value is PER_STUDY else self.value
+        kw = {**self.options, "default": value, **changes}
+        return group.add_argument(self.name, help=text.replace("%", "%%"), **kw)
+
+
+def _goal(name):
+    """The parser of a goal flag (:mod:`design.study.design_flags`), imported when used."""
+    def parse(text):
+        from design.study import design_flags
+        return getattr(design_flags, name)(text)
+    parse.__name__ = name
+    return parse
+
+
+def _vehicles():
+    from models.vehicles import VEHICLES
+    return tuple(VEHICLES)
+
+
+def _classes():
+    from models.road import ISO8608_GD
+    return tuple(ISO8608_GD)
+
+
+FLAGS = {f.name: f for f in (
+    Flag("--out", "folder of the output files, created if missing", default="results/",
+         value=None, options={"metavar": "DIR"}),
+    Flag("--quiet", "no progress lines on stderr", default="off", value=False,
+         options={"action": "store_true"}),
+    Flag("--quick", "smoke-test settings in seconds (explicit flags win)", default="off",
+         value=False, options={"action": "store_true"}),
+    Flag("--vehicle", "quarter car of models.vehicles: masses, tyre, reference passive car",
+         default="table3", value=argparse.SUPPRESS,
+         options={"choices": _vehicles(), "metavar": "NAME"}),
+    Flag("--road", "road input", default="random", value="random",
+         options={"choices": ("random", "step")}),
+    Flag("--class", "ISO 8608 road class", default="D", value="D",
+         options={"dest": "road_class", "choices": _classes(), "type": str.upper,
+                  "metavar": "{A..H}"}),
+    Flag("--speed", "vehicle speed", "m/s", "20", 20.0, {"type": positive_float}),
+    Flag("--f0", "road filter corner frequency (0: pure n^-2 spectrum)", "Hz", "0", 0.0,
+         {"type": nonnegative_float}),
+    Flag("--road-seed", "seed of the one random-road realisation", default="1", value=1,
+         options={"type": nonnegative_int, "metavar": "S"}),
+    Flag("--road-seeds", "random-road realisations, seeds 1..K; the cost is their mean",
+         options={"type": positive_int, "metavar": "K"}),
+    Flag("--height", "step height", "m", "0.02", 0.02, {"type": finite_float}),
+    Flag("--step-time", "time of the step, a multiple of --dt", "s", "2", 2.0,
+         {"type": nonnegative_float}),
+    Flag("--horizon", "simulated time, a multiple of --dt", "s",
+         options={"type": positive_float}),
+    Flag("--horizon-step", "simulated time on the step road", "s",
+         options={"type": positive_float}),
+    Flag("--dt", "road sample time", "s", options={"type": positive_float}),
+    Flag("--substeps", "integrator steps per road sample (M); more keep a long --dt stable",
+         default="1", value=1, options={"type": positive_int, "metavar": "M"}),
+    Flag("--stationary", "exact stationary criteria (Lyapunov) instead of simulations",
+         default="off", value=False, options={"action": "store_true"}),
+    Flag("--bounds", "range of a design variable (repeatable)", "SI", value=[],
+         options={"type": _goal("bound"), "action": "append", "metavar": "NAME=LO:HI"}),
+    Flag("--objective", "criterion to minimise", options={"type": _goal("criterion"),
+                                                          "metavar": "NAME"}),
+    Flag("--constraint", "NAME<=VALUE or NAME>=VALUE on a criterion (repeatable)",
+         "the criterion's", "none", [], {"type": _goal("constraint"), "action": "append",
+                                         "dest": "constraints", "metavar": "EXPR"}),
+    Flag("--generations", "ES generations", options={"type": positive_int}),
+    Flag("--mu", "ES parents", options={"type": positive_int}),
+    Flag("--lam", "ES offspring per generation (> --mu)", options={"type": positive_int}),
+    Flag("--sigma0", "initial ES step, a fraction of each bound range (<= 0.5)",
+         options={"type": positive_float}),
+    Flag("--seed", "seed of the ES", default="1", value=1,
+         options={"type": nonnegative_int}),
+    Flag("--shooting", "multiple-shooting intervals of the IPOPT NLP; divide the samples",
+         options={"type": positive_int, "metavar": "N"}),
+    Flag("--max-iter", "IPOPT iteration limit", options={"type": positive_int}),
+    Flag("--hessian", "IPOPT Hessian", default="limited-memory", value="limited-memory",
+         options={"choices": ("limited-memory", "exact")}),
+    Flag("--actuator-delay", "actuator delay in the loop margins", "s", "0.005", 0.005,
+         {"type": positive_float, "metavar": "S"}),
+    Flag("--actuator-bandwidth", "corner of the actuator's first-order lag in the loop "
+         "margins", "Hz", "no lag", None, {"type": positive_float, "metavar": "HZ"}),
+    Flag("--pade-order", "Pade order of the delay in the loop margins (1 to 10)",
+         default="6", value=6, options={"type": positive_int, "metavar": "N"}),
+)}
+"""The shared flags, by name: each means the same in every study
+(``tests/studies/test_flags.py`` checks every study's parser against it);
+the README's table of them is :func:`flag_table`."""
+
+
+def flag(group, name, more="", **changes):
+    """Add the shared flag ``name`` of :data:`FLAGS` to ``group`` (:meth:`Flag.add`)."""
+    return FLAGS[name].add(group, more, **changes)
+
+
+def flag_table():
+    """The Markdown table of :data:`FLAGS`: flag, meaning, unit, default."""
+    rows = ["| flag | meaning | unit | default |", "| --- | --- | --- | --- |"]
+    for f in FLAGS.values():
+        arg = f.options.get("metavar", "") if f.options.get("action") != "store_true" else ""
+        if not arg and "choices" in f.options:
+            arg = "{" + ",".join(f.options["choices"]) + "}"
+        rows.append(f"| `{f.name}{' ' + arg if arg else ''}` | {f.meaning} | {f.unit or '-'} "
+                    f"| {f.default} |")
+    return "\n".join(rows) + "\n"
+
+
 # ---------------------------------------------------------------- parameters
 
 DEFAULT_VEHICLE = "table3"
@@ -198,11 +373,8 @@ def add_vehicle(group):
     group : argparse argument group or argparse.ArgumentParser
         Receives the flag.
     """
-    from models.vehicles import VEHICLES
-    group.add_argument("--vehicle", choices=tuple(VEHICLES), default=argparse.SUPPRESS,
-                       help=f"quarter car of models.vehicles: its masses and tyre, and its "
-                            f"reference passive car for the normalised cost (default "
-                            f"{DEFAULT_VEHICLE}, the paper's)")
+    flag(group, "--vehicle", f"default {DEFAULT_VEHICLE}, the paper's",
+         default=argparse.SUPPRESS)
 
 
 def vehicle_of(args):
@@ -243,20 +415,15 @@ def on_vehicle(params, args):
 
 def add_random_road(group):
     """Add ``--class``, ``--speed`` and ``--f0`` of the ISO 8608 road (eq. 10) to ``group``."""
-    from models.road import ISO8608_GD
-    group.add_argument("--class", dest="road_class", choices=tuple(ISO8608_GD),
-                       type=str.upper, default="D", metavar="{A..H}", help="ISO 8608 class")
-    group.add_argument("--speed", type=positive_float, default=20.0,
-                       help="vehicle speed, m/s")
-    group.add_argument("--f0", type=nonnegative_float, default=0.0,
-                       help="road filter corner frequency, Hz (0: pure n^-2 spectrum)")
+    flag(group, "--class", default="D")
+    flag(group, "--speed", default=20.0)
+    flag(group, "--f0", default=0.0)
 
 
 def add_step_road(group):
     """Add ``--height`` and ``--step-time`` of the step road (paper Fig. 5) to ``group``."""
-    group.add_argument("--height", type=finite_float, default=0.02, help="step height, m")
-    group.add_argument("--step-time", type=nonnegative_float, default=2.0,
-                       help="step time, s (a multiple of --dt)")
+    flag(group, "--height", default=0.02)
+    flag(group, "--step-time", default=2.0)
 
 
 def add_es(group, mu=4, lam=24, sigma0=0.2, seed=True, quick=None):
@@ -281,16 +448,13 @@ def add_es(group, mu=4, lam=24, sigma0=0.2, seed=True, quick=None):
     quick : mapping, optional
         ``{"mu": int, "lam": int}``, the ``--quick`` values.
     """
-    for name, value, text in (("mu", mu, "ES parents"),
-                              ("lam", lam, "ES offspring per generation (> --mu)")):
-        both = f" (default {value}, --quick {quick[name]})" if quick else ""
-        group.add_argument(f"--{name}", type=positive_int, default=None if quick else value,
-                           help=text + both)
+    for name, value in (("mu", mu), ("lam", lam)):
+        both = f"default {value}, --quick {quick[name]}" if quick else ""
+        flag(group, f"--{name}", both, default=None if quick else value)
     if sigma0 is not None:
-        group.add_argument("--sigma0", type=positive_float, default=sigma0,
-                           help="initial step size, as a fraction of each bound range (<= 0.5)")
+        flag(group, "--sigma0", default=sigma0)
     if seed:
-        group.add_argument("--seed", type=nonnegative_int, default=1, help="seed of the ES")
+        flag(group, "--seed", default=1)
 
 
 ACTUATOR = {"bandwidth": None, "delay": 0.005, "pade_order": 6}
@@ -307,15 +471,9 @@ def add_actuator(group):
     group : argparse argument group or argparse.ArgumentParser
         Receives the flags.
     """
-    group.add_argument("--actuator-bandwidth", type=positive_float, default=None, metavar="HZ",
-                       help="corner frequency of the actuator's first-order lag in the loop "
-                            "margins, Hz (default: no lag)")
-    group.add_argument("--actuator-delay", type=positive_float, default=ACTUATOR["delay"],
-                       metavar="S", help="actuator delay in the loop margins, s (default "
-                                         f"{ACTUATOR['delay']:g})")
-    group.add_argument("--pade-order", type=positive_int, default=ACTUATOR["pade_order"],
-                       metavar="N", help="Pade order of the delay in the closed-loop "
-                                         f"eigenvalues (1 to 10, default {ACTUATOR['pade_order']})")
+    flag(group, "--actuator-bandwidth", "default: no lag")
+    flag(group, "--actuator-delay", default=ACTUATOR["delay"])
+    flag(group, "--pade-order", default=ACTUATOR["pade_order"])
 
 
 def actuator_from(args):
@@ -353,11 +511,9 @@ def add_output(group, default="results/ of the project", quiet=True):
     quiet : bool
         Also add ``--quiet``.
     """
-    group.add_argument("--out", metavar="DIR", default=None,
-                       help=f"folder of the output files, created if missing "
-                            f"(default: {default})")
+    flag(group, "--out", f"default: {default}")
     if quiet:
-        group.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
+        flag(group, "--quiet")
 
 
 def flag_or(args, defaults, quick=None):
@@ -465,6 +621,30 @@ def check_step(height, step_time, horizon, dt, normalised=True):
         raise UsageError(f"the horizon {horizon:g} s must extend beyond the step at "
                          f"--step-time {step_time:g} s by at least one sample (--dt {dt:g} s): "
                          "lengthen the horizon or step earlier")
+
+
+def check_stable_step(evaluator, p, what="the initial design"):
+    """UsageError naming ``--dt`` and the ``--substeps`` that make the
+    fixed-step recursion of ``evaluator`` stable for design ``p``, if it is not.
+
+    Parameters
+    ----------
+    evaluator : design.evaluate.shooting.MultipleShooting
+        E.g. a time-domain problem's ``evaluator``.
+    p : array_like
+        Full parameter vector of the design.
+    what : str
+        The design, named in the message.
+    """
+    from design.evaluate.shooting import UnstableStep
+    try:
+        evaluator.check_stable(p)
+    except UnstableStep as exc:
+        fix = (f"use --substeps {exc.stable_M} or a smaller --dt" if exc.stable_M
+               else "use a smaller --dt")
+        raise UsageError(f"--dt {exc.dt:g}: the {exc.integrator} step with --substeps {exc.M} "
+                         f"is unstable for {what} (spectral radius {exc.rho:.4g} > 1): "
+                         f"{fix}") from None
 
 
 def check_stationary(args):

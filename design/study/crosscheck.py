@@ -86,16 +86,15 @@ def add_arguments(p):
     """Add the flags both studies share to parser ``p``."""
     cli.add_vehicle(p.add_argument_group("vehicle"))
     g = p.add_argument_group("evolution strategy (the paper's optimiser)")
-    g.add_argument("--generations", type=cli.positive_int, default=None,
-                   help=f"generations of the longest ES run (default {PAPER['generations']}, "
-                        f"--quick {QUICK['generations']})")
+    cli.flag(g, "--generations", f"of the longest run; default {PAPER['generations']}, "
+                                 f"--quick {QUICK['generations']}")
     g.add_argument("--runs", type=cli.positive_int, nargs="+", default=None, metavar="G",
                    help="generation budgets of the shorter ES runs, each a separate run "
                         "with the same --seed; budgets >= --generations are dropped "
                         f"(default {' '.join(map(str, PAPER['runs']))}, "
                         f"--quick {' '.join(map(str, QUICK['runs']))})")
     cli.add_es(g, PAPER["mu"], PAPER["lam"], ES_DEFAULTS["sigma0"])
-    g = p.add_argument_group("cost (paper Table 4, normalised by the passive car of Table 3)")
+    g = p.add_argument_group("cost (paper Table 4, normalised by the vehicle's passive car, Table 3's)")
     g.add_argument("--weights", type=cli.nonnegative_float, nargs=3, metavar=("A", "D", "S"),
                    default=[TABLE4[k] for k in ("acc", "dtl", "sws")],
                    help="weights of ACC, DTL and SWS")
@@ -107,26 +106,21 @@ def add_arguments(p):
                    help="hold a design variable (c1, k1, c2, k2) at VALUE within its "
                         "Table 5 bounds, SI units (repeatable)")
     g = p.add_argument_group("time-domain simulation")
-    g.add_argument("--horizon", type=cli.positive_float, default=None,
-                   help="simulated time, s, a multiple of --dt (default "
-                        f"{RANDOM.horizon:g} random, {STEP.horizon:g} "
-                        f"step; --quick {QUICK['horizon']['random']:g} / "
-                        f"{QUICK['horizon']['step']:g})")
-    g.add_argument("--dt", type=cli.positive_float, default=RANDOM.dt, help="sample time, s")
+    cli.flag(g, "--horizon", f"default {RANDOM.horizon:g} random, {STEP.horizon:g} step; "
+                             f"--quick {QUICK['horizon']['random']:g} / "
+                             f"{QUICK['horizon']['step']:g}")
+    cli.flag(g, "--dt", default=RANDOM.dt)
+    cli.flag(g, "--substeps")
     g = p.add_argument_group("IPOPT cross-check")
-    g.add_argument("--shooting", type=cli.positive_int, default=None, metavar="N",
-                   help="multiple-shooting intervals; must divide the samples "
-                        f"(default {PAPER['shooting']}, --quick {QUICK['shooting']})")
-    g.add_argument("--hessian", choices=("limited-memory", "exact"), default="limited-memory",
-                   help="IPOPT Hessian")
+    cli.flag(g, "--shooting", f"default {PAPER['shooting']}, --quick {QUICK['shooting']}")
+    cli.flag(g, "--hessian")
     g.add_argument("--no-ipopt", action="store_true", help="skip the IPOPT runs")
     g = p.add_argument_group("output")
     cli.add_output(g)
-    g.add_argument("--quick", action="store_true",
-                   help=f"short smoke run: defaults --generations {QUICK['generations']}, "
+    cli.flag(g, "--quick", f"defaults --generations {QUICK['generations']}, "
                         f"--runs {' '.join(map(str, QUICK['runs']))}, --shooting "
                         f"{QUICK['shooting']}, --horizon {QUICK['horizon']['random']:g} "
-                        f"(random) / {QUICK['horizon']['step']:g} (step); explicit flags win")
+                        f"(random) / {QUICK['horizon']['step']:g} (step)")
 
 
 def optimiser_settings(args, base):
@@ -160,7 +154,8 @@ def optimiser_settings(args, base):
     pick = cli.flag_or(args, base)
     s = {"generations": pick("generations"), "mu": pick("mu"), "lam": pick("lam"),
          "sigma0": args.sigma0, "seed": args.seed, "dt": args.dt,
-         "shooting": pick("shooting"), "hessian": args.hessian}
+         "shooting": pick("shooting"), "hessian": args.hessian,
+         "substeps": getattr(args, "substeps", 1)}
     cli.check_es(s["mu"], s["lam"], s["sigma0"])
     return s, pick
 
@@ -575,7 +570,7 @@ class TwinStudy(Study):
     """
 
     def __init__(self, kind, scenario, settings, stationary=False, log=print, vehicle=None):
-        fixed, N = settings["fixed"], settings["shooting"]
+        fixed, N, M = settings["fixed"], settings["shooting"], settings["substeps"]
         self.fixed = fixed
         self.free = tuple(v for v in VARIABLES if v not in fixed)
         base = TwinParameters() if vehicle is None else TwinParameters().replace(**vehicle.body)
@@ -590,9 +585,10 @@ class TwinStudy(Study):
             kw["reference_params"] = vehicle.passive()
         model, free = twin(), dict(variables=self.free, params=params)
         full = {} if vehicle is None else {"params": base}
-        self.full = TimeDomainProblem(model, scenario, variables=VARIABLES, N=N, **full, **kw)
+        self.full = TimeDomainProblem(model, scenario, variables=VARIABLES, N=N, M=M, **full,
+                                      **kw)
         super().__init__(self.full if not fixed else TimeDomainProblem(
-            model, scenario, N=N, **free, **kw), settings, log)
+            model, scenario, N=N, M=M, **free, **kw), settings, log)
         self.stationary = self.stationary_full = None
         if stationary:
             self.stationary_full = StationaryProblem(model, scenario, variables=VARIABLES,
@@ -601,6 +597,8 @@ class TwinStudy(Study):
                 model, scenario, **free, **kw))
         self.paper_x = np.array([OPTIMA[kind][v] for v in VARIABLES], float)
         self.initial_x = self.complete(self.problem.x0)
+        cli.check_stable_step(self.full.evaluator, self.full.full(self.initial_x)[0],
+                              "the initial design (Table 3's strut)")
 
     def complete(self, x_free):
         """Full design vector (c1, k1, c2, k2) from the free variables."""

@@ -19,13 +19,18 @@ One helper for every optimisation study::
   a criterion, ``VALUE`` a finite number in the criterion's unit (m, N,
   m/s^2, Hz, ...).
 
-A malformed flag is a one-line ``prog: error: ...`` with exit code 2 (the
-study's :class:`cli.Parser`); a criterion the problem does not have is
-refused by the problem itself with the list of its criteria (the study's
-:func:`cli.run_main` makes that one line and exit code 2 too).
+The flags themselves are declared once, in :data:`design.study.cli.FLAGS`.
+A malformed flag, or a criterion that no model has (:func:`criterion_names`),
+is a one-line ``prog: error: ...`` with exit code 2 when the command line
+is parsed (the study's :class:`cli.Parser`), naming the closest criteria; a
+criterion that the study's problem does not have is refused by the problem
+itself with the list of its criteria (the study's :func:`cli.run_main` makes
+that one line and exit code 2 too).
 """
 
 import argparse
+import difflib
+import functools
 import math
 
 from design.problem.problem import Constraint, check_bounds
@@ -36,7 +41,43 @@ WIDE_BOUNDS = {"c1": (300.0, 5000.0), "k1": (5000.0, 80000.0), "c2": (300.0, 500
 co-design studies: within Table 5 the comfort and road-holding optima both sit
 on its soft corner (c = 900, k = 15000), and the front is one point."""
 
-__all__ = ["add", "bound", "constraint", "problem_kwargs", "bounds_from"]
+__all__ = ["add", "bound", "constraint", "criterion", "criterion_names", "problem_kwargs",
+           "bounds_from"]
+
+
+@functools.lru_cache(maxsize=1)
+def criterion_names():
+    """Every criterion a problem of some model can have: ``cost``, the
+    simulated and stationary criteria of each model of :data:`models.MODELS`
+    (with the Wk-weighted ``acc_wk_*``), the design quantities and the loop
+    margins; the problem of a study has a subset of them."""
+    import numpy as np
+
+    from design.evaluate.criteria import criteria_from_accumulators
+    from design.evaluate.design_criteria import QUANTITIES
+    from design.evaluate.margins import MARGINS
+    from models import MODELS
+    names = {"cost", *QUANTITIES, *MARGINS}
+    for make in MODELS.values():
+        out = (*make().outputs, "acc_wk")
+        names.update(criteria_from_accumulators(np.ones(2 * len(out) + 2), np.ones(len(out)),
+                                                out))
+    return tuple(sorted(names))
+
+
+def criterion(text):
+    """``text`` if it names a criterion of :func:`criterion_names`, else an
+    ``ArgumentTypeError`` naming the closest ones (difflib)."""
+    name = text.strip()
+    names = criterion_names()
+    if name in names:
+        return name
+    close = difflib.get_close_matches(name, names, n=3, cutoff=0.5)
+    hint = f"did you mean {', '.join(close)}? " if close else ""
+    raise argparse.ArgumentTypeError(
+        f"unknown criterion {name!r}: {hint}the criteria of a design are those printed by "
+        "`python studies/simulate.py --json` (and cost, the design quantities and the "
+        "loop margins: README, Optimisation, constraints and fronts)")
 
 
 def bound(text):
@@ -78,10 +119,10 @@ def constraint(text):
                                          "not a number") from None
     if not math.isfinite(limit):
         raise argparse.ArgumentTypeError(f"{text!r}: the limit of {name} must be finite")
-    return Constraint(name, sense, limit)
+    return Constraint(criterion(name), sense, limit)
 
 
-def add(parser, objective="cost"):
+def add(parser, objective="cost", box="Table 5"):
     """Add ``--bounds``, ``--objective`` and ``--constraint`` to `parser` (or a group).
 
     Parameters
@@ -90,19 +131,15 @@ def add(parser, objective="cost"):
     objective : str or None
         Default of ``--objective``; None: no ``--objective`` flag (a study
         with objectives of its own, such as ``pareto.py``'s ``--objectives``).
+    box : str
+        The study's default bounds, named in the help of ``--bounds``.
     """
-    parser.add_argument("--bounds", type=bound, action="append", default=[],
-                        metavar="NAME=LO:HI",
-                        help="range of a design variable (repeatable); the others keep "
-                             "the default bounds (Table 5, PI bounds)")
+    from design.study import cli
+    cli.flag(parser, "--bounds", f"the other variables keep the default box: {box}")
     if objective is not None:
-        parser.add_argument("--objective", default=objective, metavar="NAME",
-                            help="criterion to minimise (cost: the paper's weighted cost, or "
-                                 "e.g. acc_wk_rms, dtl_rms, sws_rms, fa_rms)")
-    parser.add_argument("--constraint", type=constraint, action="append", default=[],
-                        metavar="EXPR", dest="constraints",
-                        help="NAME<=VALUE or NAME>=VALUE on a criterion, in its unit "
-                             "(repeatable), e.g. sws_rms<=0.02, tire_load_margin>=0")
+        cli.flag(parser, "--objective", "cost: the paper's weighted cost, or e.g. acc_wk_rms, "
+                 "dtl_rms, sws_rms, fa_rms", default=objective)
+    cli.flag(parser, "--constraint", "in its unit, e.g. sws_rms<=0.02, tire_load_margin>=0")
 
 
 def bounds_from(args, variables, params, defaults):

@@ -332,7 +332,7 @@ def test_sweep_sizes_are_refused_in_the_library():
 
 
 @pytest.mark.parametrize("name, argv, words", [
-    ("simulate", ["--M", "100000000"], "limit of 1,000"),
+    ("simulate", ["--substeps", "100000000"], "limit of 1,000"),
     ("pareto", ["--quick", "--evaluator", "time", "--horizon", "1e7"], "samples, more than"),
     ("pareto", ["--quick", "--points", "100000000"], "points of the IPOPT front"),
     ("pareto", ["--quick", "--population", "100000000"], "population"),
