@@ -21,7 +21,9 @@ ones. Three questions:
     histories at the roughest class, the optimum versus class.
 
 The cost is the paper's normalised J (0.5 ACC_wk + 0.45 DTL + 0.05 SWS, each
-divided by the linear passive car of Table 3 on the same road). Outputs in
+divided by the linear passive car of Table 3 on the same road). ``--vehicle
+NAME`` puts the masses and tyre of that car of :mod:`models.vehicles` under the
+same struts and divides by its reference passive car instead. Outputs in
 ``--out`` (default: ``results/`` of the project, created if missing): ``nonlinear_classes.csv``,
 ``nonlinear_steps.csv``, ``nonlinear_optima.csv``, four PNGs each with its
 CSV (``nonlinear_criteria``, ``nonlinear_force_travel``,
@@ -74,12 +76,12 @@ BOXES = {"table5": HYDROPNEUMATIC_BOUNDS,
 CRITERIA = ("acc_wk_rms", "acc_rms", "dtl_rms", "sws_rms", "travel_peak", "dtl_peak")
 DEFAULTS = {"classes": ["A", "B", "C", "D", "E", "F"],
             "steps": [0.01, 0.02, 0.03, 0.04, 0.05, 0.06, 0.07, 0.08, 0.09, 0.1],
-            "horizon": RANDOM.horizon, "step_horizon": 5.0, "opt_horizon": 5.0, "dt": RANDOM.dt,
-            "generations": 30, "mu": 4, "lam": 24, "seeds": 2, "ipopt_classes": ["D", "F"],
-            "N": 10, "ipopt_iter": 50}
-QUICK = {"classes": ["C", "F"], "steps": [0.01, 0.1], "horizon": 1.0, "step_horizon": 1.0,
-         "opt_horizon": 1.0, "dt": 2e-3, "generations": 3, "mu": 2, "lam": 6, "seeds": 1,
-         "ipopt_classes": ["F"], "N": 2, "ipopt_iter": 3}
+            "horizon": RANDOM.horizon, "horizon_step": 5.0, "opt_horizon": 5.0, "dt": RANDOM.dt,
+            "generations": 30, "mu": 4, "lam": 24, "road_seeds": 2, "ipopt_classes": ["D", "F"],
+            "shooting": 10, "max_iter": 50}
+QUICK = {"classes": ["C", "F"], "steps": [0.01, 0.1], "horizon": 1.0, "horizon_step": 1.0,
+         "opt_horizon": 1.0, "dt": 2e-3, "generations": 3, "mu": 2, "lam": 6, "road_seeds": 1,
+         "ipopt_classes": ["F"], "shooting": 2, "max_iter": 3}
 """--quick: 1 s at 2 ms, two classes, two steps, 3 generations (for the tests)."""
 STEP_TIME = 0.5
 """Time of the step, s."""
@@ -92,49 +94,38 @@ def build_parser():
         prog="nonlinear.py",
         description="Linear vs nonlinear (hydro-pneumatic) twin-accumulator strut: criteria "
                     "over road classes and steps, the optimum per class, figures.")
+    cli.add_vehicle(p.add_argument_group("vehicle"))
     g = p.add_argument_group("roads")
     g.add_argument("--classes", type=str.upper, nargs="+", choices=tuple(ISO8608_GD),
                    default=None, metavar="{A..H}", help="ISO 8608 classes (default A-F)")
-    g.add_argument("--speed", type=cli.positive_float, default=20.0, help="speed, m/s")
+    cli.flag(g, "--speed", default=20.0)
     g.add_argument("--steps", type=cli.positive_float, nargs="+", default=None,
                    help="step heights, m (default 0.01 ... 0.1 by 0.01)")
-    g.add_argument("--road-seeds", dest="seeds", type=cli.positive_int, default=None,
-                   metavar="K",
-                   help="road realisations per class for the optimisation, seeds 1..K "
-                        "(default 2)")
+    cli.flag(g, "--road-seeds", "per class, in the optimisation (b); default 2")
     g = p.add_argument_group("evaluation")
-    g.add_argument("--horizon", type=cli.positive_float, default=None,
-                   help="simulated time of the class comparison (a), s (default 20)")
-    g.add_argument("--step-horizon", type=cli.positive_float, default=None,
-                   help="simulated time of the steps, s (default 5; step at 0.5 s)")
+    cli.flag(g, "--horizon", "of the class comparison (a); default 20")
+    cli.flag(g, "--horizon-step", f"of the steps, the step at {STEP_TIME:g} s; default 5")
     g.add_argument("--opt-horizon", type=cli.positive_float, default=None,
                    help="simulated time per road in the optimisation (b), s (default 5)")
-    g.add_argument("--dt", type=cli.positive_float, default=None,
-                   help="road sample time, s (default 1e-3)")
+    cli.flag(g, "--dt", "default 1e-3")
     g = p.add_argument_group("optimisers")
-    g.add_argument("--generations", type=cli.positive_int, default=None,
-                   help="ES generations (default 30)")
-    g.add_argument("--mu", type=cli.positive_int, default=None, help="ES parents (default 4)")
-    g.add_argument("--lam", type=cli.positive_int, default=None,
-                   help="ES offspring (default 24)")
-    g.add_argument("--seed", dest="es_seed", type=cli.nonnegative_int, default=1,
-                   help="seed of the ES")
+    cli.flag(g, "--generations", "default 30")
+    cli.flag(g, "--mu", "default 4")
+    cli.flag(g, "--lam", "default 24")
+    cli.flag(g, "--seed")
     g.add_argument("--ipopt-classes", type=str.upper, nargs="+", default=None,
                    metavar="{A..H|NONE}",
                    help="classes with an IPOPT cross-check (default: D F, those of them "
                         "among --classes; NONE: skip)")
-    g.add_argument("--shooting", dest="N", type=cli.positive_int, default=None,
-                   help="shooting intervals of the IPOPT NLP (default 10)")
-    g.add_argument("--ipopt-iter", type=cli.positive_int, default=None,
-                   help="IPOPT iteration limit (default 50)")
+    cli.flag(g, "--shooting", "of --opt-horizon; default 10")
+    cli.flag(g, "--max-iter", "default 50")
     g.add_argument("--box", choices=tuple(BOXES), default="table5",
                    help="design box of (b): table5, or wide (c >= 300 N s/m, k >= 7500 N/m; "
                         "files nonlinear_wide_*)")
     g = p.add_argument_group("output")
     cli.add_output(g)
-    g.add_argument("--quick", action="store_true",
-                   help="smoke-test settings: 1 s at 2 ms, classes C F, steps 0.01 0.1, "
-                        "3 generations, no compilation")
+    cli.flag(g, "--quick", "1 s at 2 ms, classes C F, steps 0.01 0.1, 3 generations, no "
+                           "compilation")
     return p
 
 
@@ -153,15 +144,15 @@ def _settings(args):
                               f"{' '.join(s['classes'])} (or give NONE)")
     cli.check_es(s["mu"], s["lam"])
     n = {k: cli.samples(s[k], s["dt"], flag=f"--{k.replace('_', '-')}")
-         for k in ("horizon", "step_horizon", "opt_horizon")}
+         for k in ("horizon", "horizon_step", "opt_horizon")}
     short = [k for k in n if n[k] < 2]
     if short:
         raise cli.UsageError(f"--{short[0].replace('_', '-')} {s[short[0]]:g}: at least 2 "
                               f"samples of dt = {s['dt']:g} s")
-    if not STEP_TIME < s["step_horizon"]:
-        raise cli.UsageError(f"--step-horizon {s['step_horizon']:g}: the step is at "
+    if not STEP_TIME < s["horizon_step"]:
+        raise cli.UsageError(f"--horizon-step {s['horizon_step']:g}: the step is at "
                               f"{STEP_TIME:g} s, the horizon must be longer")
-    cli.check_shooting(n["opt_horizon"], s["N"], " of --opt-horizon")
+    cli.check_shooting(n["opt_horizon"], s["shooting"], " of --opt-horizon")
     return s
 
 
@@ -267,8 +258,11 @@ def _study(args, s, out):
     box = BOXES[args.box]
     stem = "nonlinear" if args.box == "table5" else f"nonlinear_{args.box}"
     lin, nl = twin(), hydropneumatic()
-    P = nl.defaults
-    models = (("linear", lin, lin.p()), ("nonlinear", nl, nl.p()))
+    # --vehicle: its masses and tyre under the Table 3 strut, its passive car the reference
+    P, lin_params = cli.on_vehicle(nl.defaults, args), cli.on_vehicle(lin.defaults, args)
+    reference = ({"reference_params": cli.vehicle_of(args).passive()}
+                 if hasattr(args, "vehicle") else {})
+    models = (("linear", lin, lin.p(lin_params)), ("nonlinear", nl, nl.p(P)))
     log = cli.progress(args.quiet)
     timing = {}
 
@@ -283,23 +277,24 @@ def _study(args, s, out):
              for c in s["classes"])
     classes, histories = _compare("road_class", roads, models, round(s["horizon"] / dt), dt,
                                   log_class)
-    roads = ((h, StepRoad(h, STEP_TIME).profile(dt, s["step_horizon"])) for h in s["steps"])
-    steps = _compare("height", roads, models, round(s["step_horizon"] / dt), dt)[0]
+    roads = ((h, StepRoad(h, STEP_TIME).profile(dt, s["horizon_step"])) for h in s["steps"])
+    steps = _compare("height", roads, models, round(s["horizon_step"] / dt), dt)[0]
     log(f"(a) {len(s['steps'])} steps done")
     timing["a_criteria"] = time.perf_counter() - t0
 
     # ---- (b) the optimum per class ----
     t0 = time.perf_counter()
-    es = {"generations": s["generations"], "mu": s["mu"], "lam": s["lam"], "seed": args.es_seed}
-    seeds = list(range(1, s["seeds"] + 1))
+    es = {"generations": s["generations"], "mu": s["mu"], "lam": s["lam"], "seed": args.seed}
+    seeds = list(range(1, s["road_seeds"] + 1))
 
     def roads(c):  # common random numbers: the same realisations for every candidate
         return [RandomRoad(c, speed).profile(dt, s["opt_horizon"], np.random.default_rng(k))
                 for k in seeds]
 
     def problem(model, c, N=1):
-        return TimeDomainProblem(model, roads(c), dt, variables=VARIABLES,
-                                 bounds=box, N=N, weights=weights)
+        return TimeDomainProblem(model, roads(c), dt, variables=VARIABLES, bounds=box, N=N,
+                                 weights=weights, params=P if model is nl else lin_params,
+                                 **reference)
 
     base = s["classes"][len(s["classes"]) // 2]  # any class: the linear cost is invariant
     lin_problem = problem(lin, base)
@@ -309,7 +304,7 @@ def _study(args, s, out):
     log(f"(b) linear optimum (class {base}): cost {lin_row['cost']:.5f}")
     rows, checks = [], []
     for c in s["classes"]:
-        prob = problem(nl, c, s["N"])
+        prob = problem(nl, c, s["shooting"])
         row = report.result_row(prob, cli.check_optimum(
             minimize(prob, "es", **es), f"the ES on class {c}"))
         x = np.array([row[v] for v in VARIABLES])
@@ -321,7 +316,7 @@ def _study(args, s, out):
         if c in s["ipopt_classes"]:
             checks.append((rows[-1], c, prob, row, extra,
                            lambda prob=prob, x=x: report.result_row(
-                               prob, minimize(prob, "ipopt", x0=x, max_iter=s["ipopt_iter"]))))
+                               prob, minimize(prob, "ipopt", x0=x, max_iter=s["max_iter"]))))
     # the IPOPT cross-checks (symbolic derivatives, one core each) side by side
     for (out_rows, c, prob, row, extra, _), ip in zip(checks, _in_processes([j[-1] for j in checks])):
         agree = agreement(prob, row, ip)
@@ -362,6 +357,7 @@ def _study(args, s, out):
               "road_seeds": seeds, "step_time": STEP_TIME, "box": args.box, "bounds": box,
               "weights": weights.__dict__, "parameters": P.as_dict(),
               "linear_optimum_class": base, "quick": args.quick,
+              **({"vehicle": cli.vehicle_of(args).as_dict()} if reference else {}),
               "files": sorted(f.name for f in written + list(paths.values()))}
     report.write_json(out / f"{stem}.json", {"inputs": inputs, "findings": findings})
     timing["optimiser_seconds"] = {f"{r.method}_{r.road_class}": r.seconds

@@ -464,7 +464,7 @@ def test_study_linear_optimum_is_class_invariant(quick):
     (["--out", "FILE"], "exists and is not a folder"),
     (["--horizon", "0.0035"], "multiple"),
     (["--mu", "6", "--lam", "6"], "must be > --mu 6"),
-    (["--step-horizon", "0.5"], "the horizon must be longer"),
+    (["--horizon-step", "0.5"], "the horizon must be longer"),
     (["--shooting", "7"], "must divide the 500 samples of --opt-horizon"),
 ])
 def test_study_bad_arguments_are_one_line_errors(capsys, argv, words, tmp_path):
