@@ -36,6 +36,10 @@ per optimum: series, method, road, seeds, design, normalised design, training
 mean and spread, held-out and stationary costs, distances),
 ``robust_design.png`` and ``robust_design.json`` (inputs and findings).
 
+``--vehicle NAME`` puts the masses and tyre of that car of
+:mod:`models.vehicles` under every design and normalises by its reference
+passive car (default Table 3, the paper's).
+
 Examples, from the project root::
 
     python studies/robust_design.py
@@ -89,12 +93,10 @@ def build_parser():
         prog="robust_design.py",
         description="Move the ES optimum of the twin-accumulator design with speed, road "
                     "class and the number of road seeds; compare with the stationary optimum.")
+    cli.add_vehicle(p.add_argument_group("vehicle"))
     g = p.add_argument_group("roads")
-    g.add_argument("--class", dest="road_class", choices=tuple(ISO8608_GD), type=str.upper,
-                   default=RANDOM.road_class, metavar="{A..H}",
-                   help="ISO 8608 class of the base road")
-    g.add_argument("--speed", type=cli.positive_float, default=RANDOM.speed,
-                   help="speed of the base road, m/s")
+    cli.flag(g, "--class", "of the base road", default=RANDOM.road_class)
+    cli.flag(g, "--speed", "of the base road", default=RANDOM.speed)
     g.add_argument("--speeds", type=cli.positive_float, nargs="+", default=None,
                    help="speeds of the speed series, m/s (default 10 20 30)")
     g.add_argument("--classes", type=str.upper, nargs="+", choices=tuple(ISO8608_GD),
@@ -103,26 +105,21 @@ def build_parser():
     g.add_argument("--cutoff", type=cli.nonnegative_float, default=0.011,
                    help="spatial corner of the speed_cutoff series, cycles/m "
                         "(f0 = cutoff x speed; 0 skips the series)")
-    g.add_argument("--road-seeds", type=cli.positive_int, default=None, metavar="K",
-                   help="road seeds per point of the speed and class series (default 4)")
+    cli.flag(g, "--road-seeds", "per point of the speed and class series; default 4")
     g.add_argument("--seed-counts", type=cli.positive_int, nargs="+", default=None,
                    help="numbers of seeds of the seeds series (default 1 2 4 8)")
     g.add_argument("--validation-seeds", type=cli.nonnegative_int, default=None,
                    help="held-out seeds every optimum is evaluated on (default 8; 0: none)")
     g = p.add_argument_group("evaluation and optimiser")
-    g.add_argument("--horizon", type=cli.positive_float, default=None,
-                   help="simulated time, s (default 20; 2 with --quick)")
-    g.add_argument("--dt", type=cli.positive_float, default=None,
-                   help="road sample time, s (default 1e-3; 2e-3 with --quick)")
-    g.add_argument("--generations", type=cli.positive_int, default=None,
-                   help="ES generations (default 50)")
+    cli.flag(g, "--horizon", "default 20, --quick 2")
+    cli.flag(g, "--dt", "default 1e-3, --quick 2e-3")
+    cli.flag(g, "--generations", "default 50")
     cli.add_es(g, DEFAULTS["mu"], DEFAULTS["lam"], sigma0=None, quick=QUICK)
     g.add_argument("--tol", type=cli.positive_float, default=0.02,
                    help="the optimum has stopped moving when successive optima differ by "
                         "less than this fraction of every bound range")
     cli.add_output(p.add_argument_group("output"))
-    p.add_argument("--quick", action="store_true",
-                   help="smoke-test settings: 2 s horizon at 2 ms, 6 generations, short series")
+    cli.flag(p, "--quick", "2 s horizon at 2 ms, 6 generations, short series")
     return p
 
 
@@ -153,16 +150,20 @@ def _settings(args):
     cli.samples(s["horizon"], s["dt"])
     s["out"] = cli.output_dir(args.out, RESULTS)
     s["validation"] = tuple(VALIDATION_SEED0 + 1 + i for i in range(s["validation_seeds"]))
+    # --vehicle: its masses and tyre under every design, its passive car the reference
+    s["car"] = {} if not hasattr(args, "vehicle") else {
+        "params": cli.on_vehicle(twin().defaults, args),
+        "reference_params": cli.vehicle_of(args).passive()}
     return s
 
 
-def _optimise(points, es, weights, log):
+def _optimise(points, es, weights, log, car):
     """The ES optimum of the seed-mean problem (one TimeDomainProblem per seed)
     of every point; a point shared by two series runs once. The ES rows."""
     runs, rows = {}, []
     for series, sc in points:
         if sc not in runs:
-            problem = robust_problem(sc.per_seed(), weights=weights)
+            problem = robust_problem(sc.per_seed(), weights=weights, **car)
             row = report.result_row(problem, cli.check_optimum(
                 minimize(problem, "es", **es), f"the ES on class {sc.road_class} at "
                 f"{sc.speed:g} m/s", "the simulations diverge; check --dt"))
@@ -175,13 +176,13 @@ def _optimise(points, es, weights, log):
     return pd.DataFrame(rows)
 
 
-def _stationary(roads, es, weights):
+def _stationary(roads, es, weights, car):
     """The stationary optimum of every road: IPOPT on the Lyapunov cost and the
     ES on the same cost; ``({road: problem, x, cost, agreement}, rows)``."""
     stat, rows = {}, []
     for road in roads:
         sp = StationaryProblem(twin(), Scenario("random", *road), variables=DESIGN_VARIABLES,
-                               bounds=TABLE5_BOUNDS, weights=weights)
+                               bounds=TABLE5_BOUNDS, weights=weights, **car)
         ip = report.result_row(sp, minimize(sp, "ipopt"), "ipopt_stationary")
         er = report.result_row(sp, minimize(sp, "es", **es))
         stat[road] = {"problem": sp, "x": np.array([ip[n] for n in VARIABLES]),
@@ -200,7 +201,7 @@ def _held_out(frame, roads, s, weights):
         designs = designs.drop_duplicates().reset_index(drop=True)
         sc = Scenario("random", *road, s["validation"], s["horizon"], s["dt"])
         rc = robust_cost(sweep(designs, sc.per_seed(), weights=weights,
-                               chunk_size=max(len(designs), 1)))
+                               chunk_size=max(len(designs), 1), **s["car"]))
         parts.append(rc.assign(**dict(zip(keys, road))))
     cols = {"cost_mean": "cost_valid", "cost_std": "cost_valid_std"}
     valid = pd.concat(parts) if parts else pd.DataFrame(columns=keys + list(cols))
@@ -235,8 +236,8 @@ def _run(args, argv):
 
     # ---- optimise, cross-check ----
     t_start = time.perf_counter()
-    frame = _optimise(points, s["es"], weights, log)
-    stat, stat_rows = _stationary(roads, s["es"], weights)
+    frame = _optimise(points, s["es"], weights, log, s["car"])
+    stat, stat_rows = _stationary(roads, s["es"], weights, s["car"])
     frame = _evaluate(frame, stat, roads, s, weights)
     seconds = time.perf_counter() - t_start
 
@@ -251,7 +252,8 @@ def _run(args, argv):
               "seed_counts": s["seed_counts"], "validation_seeds": list(s["validation"]),
               "horizon": s["horizon"], "dt": s["dt"], "es": s["es"], "tol": args.tol,
               "bounds": TABLE5_BOUNDS, "weights": weights.__dict__, "quick": args.quick,
-              "files": {"csv": csv.name, "png": png.name, "json": meta.name}}
+              "files": {"csv": csv.name, "png": png.name, "json": meta.name},
+              **({"vehicle": cli.vehicle_of(args).as_dict()} if s["car"] else {})}
     report.write_json(meta, {"inputs": inputs, "findings": findings})
     timing = report.write_timing(out_dir, "robust_design", seconds)
     es = s["es"]

@@ -150,10 +150,11 @@ def check_scenarios(scenarios, stationary):
 
 
 def scenario_problem(scenario, model, variables, bounds, params, weights, stationary,
-                      threads=2):
-    """The design problem of ``model`` on one scenario (stationary: its random road)."""
+                      threads=2, reference_params=None):
+    """The design problem of ``model`` on one scenario (stationary: its random road),
+    normalised by the passive car of ``reference_params`` (None: Table 3)."""
     kw = dict(variables=variables, bounds=bounds or TABLE5_BOUNDS, params=params,
-              weights=weights)
+              weights=weights, reference_params=reference_params)
     if stationary:
         return StationaryProblem(model, scenario, **kw)
     return TimeDomainProblem(model, scenario, threads=threads, **kw)

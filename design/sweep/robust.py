@@ -97,7 +97,8 @@ def grid_slice(frame, x, y, at, value="cost_mean"):
 
 
 def robust_problem(scenarios, model=None, variables=DESIGN_VARIABLES, bounds=None,
-                   params=None, weights=WEIGHTS, stationary=False, threads=2):
+                   params=None, weights=WEIGHTS, stationary=False, threads=2,
+                   reference_params=None):
     """A :class:`MeanProblem` over road scenarios (seeds, speeds, classes ...).
 
     One problem per scenario, so ``evaluate`` reports the spread over all of
@@ -116,6 +117,8 @@ def robust_problem(scenarios, model=None, variables=DESIGN_VARIABLES, bounds=Non
         Exact stationary problems instead of simulations.
     threads : int
         Threads of the batched time-domain evaluations.
+    reference_params : PassiveParameters, optional
+        The passive car that normalises the cost (default Table 3's).
     """
     scenarios = check_scenarios(scenarios, stationary)
     if stationary:
@@ -125,7 +128,7 @@ def robust_problem(scenarios, model=None, variables=DESIGN_VARIABLES, bounds=Non
         scenarios = list(unique.values())
     model = twin() if model is None else model
     problems = [scenario_problem(s, model, variables, bounds, params, weights, stationary,
-                                  threads) for s in scenarios]
+                                  threads, reference_params) for s in scenarios]
     names = [s.label if not stationary else f"{s.road_class} {s.speed:g} m/s f0 {s.f0:g} Hz"
              for s in scenarios]
     return MeanProblem(problems, names)
@@ -185,7 +188,7 @@ def read_optima(path, variables, columns=(*DESIGN_VARIABLES, "cost"), methods=OP
 
 
 def sweep_optima(scenarios, variables=DESIGN_VARIABLES, bounds=None, weights=WEIGHTS,
-                 stationary=False, **es):
+                 stationary=False, params=None, reference_params=None, **es):
     """The ES and IPOPT optima of the problem a sweep samples.
 
     The ES minimises the mean cost over the scenarios (:func:`robust_problem`);
@@ -201,6 +204,9 @@ def sweep_optima(scenarios, variables=DESIGN_VARIABLES, bounds=None, weights=WEI
         Of the twin-accumulator problem (Table 5 bounds by default).
     stationary : bool
         Exact stationary criteria instead of simulations.
+    params, reference_params : parameter dataclass, optional
+        The twin's fixed values and the normalising passive car (default
+        Table 3's).
     **es
         Settings of the ES (:func:`design.optimize.methods.minimize`).
 
@@ -215,13 +221,15 @@ def sweep_optima(scenarios, variables=DESIGN_VARIABLES, bounds=None, weights=WEI
     from design.optimize.methods import minimize
     from design.paper import twin_problem
     mean = robust_problem(scenarios, variables=variables, bounds=bounds, weights=weights,
-                          stationary=stationary)
+                          stationary=stationary, params=params,
+                          reference_params=reference_params)
     if stationary:
         nlp = mean.problems[0]
     else:
         seeds = tuple(s.seeds[0] for s in scenarios)
         nlp = twin_problem(scenarios[0].replace(seeds=seeds), variables=variables,
-                           bounds=bounds, weights=weights)
+                           bounds=bounds, weights=weights, params=params,
+                           reference_params=reference_params)
     es_result, ipopt_result = minimize(mean, "es", **es), minimize(nlp, "ipopt")
     optima = {name: {**res.design, "cost": res.criteria["cost"]}
               for name, res in (("ES", es_result), ("IPOPT", ipopt_result))}

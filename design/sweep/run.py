@@ -143,12 +143,14 @@ class _ProblemSpec:
     scenario: Scenario
     stationary: bool
     key: str
+    reference_params: object = None
 
     def build(self):
         model = _model_from_spec(self.model)
         return scenario_problem(self.scenario, model, self.variables,
                                  dict(zip(self.variables, self.bounds)), self.params,
-                                 self.weights, self.stationary)
+                                 self.weights, self.stationary,
+                                 reference_params=self.reference_params)
 
 
 _PROBLEMS = OrderedDict()
@@ -464,7 +466,7 @@ def _extent(X, variables):
 
 def sweep(designs, scenarios, model=None, params=None, weights=WEIGHTS, *, chunk_size=50,
           client=None, progress=None, out=None, stationary=False, threads=None,
-          checkpoint=10.0):
+          checkpoint=10.0, reference_params=None):
     """Evaluate every design on every scenario.
 
     Parameters
@@ -482,6 +484,9 @@ def sweep(designs, scenarios, model=None, params=None, weights=WEIGHTS, *, chunk
         Values of the parameters that are not swept (``model.defaults``).
     weights : Weights
         Cost weights.
+    reference_params : PassiveParameters, optional
+        The passive car that normalises the cost (default Table 3's), e.g.
+        a vehicle's (:meth:`models.vehicles.Vehicle.passive`).
     chunk_size : int
         Designs per batched call (and per Dask task).
     client : distributed.Client or str, optional
@@ -540,8 +545,11 @@ def sweep(designs, scenarios, model=None, params=None, weights=WEIGHTS, *, chunk
     common = {"format": _FORMAT, "model": [model.name, model_hash],
               "parameters": dict(zip(model.parameters, p0)), "weights": asdict(weights),
               "stationary": bool(stationary), "variables": list(variables)}
+    if reference_params is not None:  # (absent: Table 3, the hash of before)
+        common["reference_parameters"] = reference_params.as_dict()
     specs = [_ProblemSpec(mspec, variables, bounds, params, weights, sc, bool(stationary),
-                          _digest({**common, "bounds": bounds, "scenario": sc.columns()}, 32))
+                          _digest({**common, "bounds": bounds, "scenario": sc.columns()}, 32),
+                          reference_params)
              for sc in scenarios]
     spec = _digest({**common, "scenarios": [s.columns() for s in scenarios],
                     "chunk_size": int(chunk_size), "designs": {
