@@ -3,7 +3,8 @@
 Any subset of the design variables (``--vars``, Table 5 bounds; the others stay
 at their Table 3 values) is swept on a full-factorial grid (``--grid SIZE``
 points per variable) or a Latin hypercube (``--lhs N``, ``--lhs-seed``), over one or
-several realisations of the ISO 8608 random road (``--road-seeds``) or a step
+several realisations of the ISO 8608 random road (``--road-seeds K``: seeds
+1..K, or ``--seeds S ...``) or a step
 (``--road step``), simulated (``--horizon``, ``--dt``) or with the exact
 stationary criteria (``--stationary``). The evaluations run in batched chunks
 through :func:`design.sweep.sweep`, locally or on Dask (``--workers N`` starts a
@@ -19,7 +20,7 @@ Outputs in the folder ``--out`` (default ``results/``):
   (``--heat X Y``; the other swept variables at the best grid point) with the
   best design and the ES and IPOPT optima marked. The optima come from
   ``--optima`` (default ``results/optimize_<road>.csv``, rows ``method`` =
-  ``es`` and ``ipopt``) when that file exists; otherwise they are computed
+  ``es`` and ``ipopt``) when that file exists (not with ``--vehicle``); otherwise they are computed
   here on the sweep's own problem (design.optimize.methods.minimize: the ES on the seed-mean problem and
   IPOPT on the multi-road shooting NLP, or on the stationary cost), and
   the JSON says which;
@@ -31,7 +32,8 @@ Examples, from the project root::
 
     python studies/sweep.py --grid 5
     python studies/sweep.py --vars c2 k2 --grid 21 --heat c2 k2
-    python studies/sweep.py --lhs 2000 --road-seeds 1 2 3 4 --workers 2
+    python studies/sweep.py --lhs 2000 --road-seeds 4 --workers 2
+    python studies/sweep.py --vehicle compact --stationary --optima none
     python studies/sweep.py --stationary --vars c1 k2 --grid 41 --optima none
 
 Bad arguments give a one-line error on stderr and exit code 2.
@@ -74,6 +76,7 @@ def build_parser():
         prog="sweep.py",
         description="Sweep twin-accumulator design variables over a grid or a Latin "
                     "hypercube; write every criterion as CSV and a cost heat map.")
+    cli.add_vehicle(p.add_argument_group("vehicle"))
     g = p.add_argument_group("designs")
     g.add_argument("--vars", nargs="+", choices=DESIGN_VARIABLES, default=list(DESIGN_VARIABLES),
                    metavar="NAME", help="design variables to sweep (Table 5 bounds), "
@@ -86,19 +89,18 @@ def build_parser():
     g.add_argument("--lhs-seed", type=cli.nonnegative_int, default=1,
                    help="seed of the Latin hypercube")
     g = p.add_argument_group("road")
-    g.add_argument("--road", choices=("random", "step"), default="random", help="road input")
+    cli.flag(g, "--road")
     cli.add_random_road(g)
-    g.add_argument("--road-seeds", type=cli.nonnegative_int, nargs="+", default=[1],
-                   metavar="SEED", help="random-road realisations; the heat map shows the "
-                                        "mean cost over them")
+    m = g.add_mutually_exclusive_group()
+    cli.flag(m, "--road-seeds", "the heat map shows the mean cost; default 1")
+    m.add_argument("--seeds", type=cli.nonnegative_int, nargs="+", default=None,
+                   metavar="S", help="explicit random-road seeds instead of 1..K (e.g. "
+                                     "--seeds 3 7)")
     cli.add_step_road(g)
     g = p.add_argument_group("evaluation")
-    g.add_argument("--horizon", type=cli.positive_float, default=None,
-                   help="simulated time, s (default 20 random, 10 step; 2 with --quick)")
-    g.add_argument("--dt", type=cli.positive_float, default=None,
-                   help="road sample time, s (default 1e-3; 2e-3 with --quick)")
-    g.add_argument("--stationary", action="store_true",
-                   help="exact stationary criteria (random road) instead of simulations")
+    cli.flag(g, "--horizon", "default 20 random, 10 step; --quick 2")
+    cli.flag(g, "--dt", "default 1e-3, --quick 2e-3")
+    cli.flag(g, "--stationary", "random road")
     g.add_argument("--chunk-size", type=cli.positive_int, default=50,
                    help="designs per batched evaluation (and per Dask task)")
     add_dask(g)
@@ -111,11 +113,9 @@ def build_parser():
     g.add_argument("--optima", default=None, metavar="FILE.csv",
                    help="optima to mark (rows method = es, ipopt); default "
                         "results/optimize_<road>.csv; 'none' computes them here")
-    g.add_argument("--generations", type=cli.positive_int, default=None,
-                   help=f"ES generations when the optima are computed here (default "
-                        f"{DEFAULT_GENERATIONS}, --quick {QUICK['generations']})")
-    p.add_argument("--quick", action="store_true",
-                   help="smoke-test settings: 2 s horizon at 2 ms, grid 3, 4 ES generations")
+    cli.flag(g, "--generations", f"when the optima are computed here; default "
+                                 f"{DEFAULT_GENERATIONS}, --quick {QUICK['generations']}")
+    cli.flag(p, "--quick", "2 s horizon at 2 ms, grid 3, 4 ES generations")
     return p
 
 
@@ -144,7 +144,7 @@ def _run(args, argv):
 def _setup(args):
     """Every setting of the run, checked before any work: the variables, the
     designs, the scenarios, the optima file and the output files."""
-    for flag, values in (("--vars", args.vars), ("--road-seeds", args.road_seeds)):
+    for flag, values in (("--vars", args.vars), ("--seeds", args.seeds or [])):
         twice = sorted({str(v) for v in values if values.count(v) > 1})
         if twice:
             raise cli.UsageError(f"{flag}: {', '.join(twice)} given twice; give each once")
@@ -165,7 +165,11 @@ def _setup(args):
     if args.road == "step":
         cli.check_step(args.height, args.step_time, s.horizon, s.dt)
     check_dask(args)
-    s.optima = _read_optima(args.optima, args.road, s.variables)
+    # --vehicle: its masses and tyre under every design, its passive car the reference
+    s.car = {} if not hasattr(args, "vehicle") else {
+        "params": cli.on_vehicle(twin().defaults, args),
+        "reference_params": cli.vehicle_of(args).passive()}
+    s.optima = _read_optima(args.optima, args.road, s.variables, default=not s.car)
     s.folder = cli.output_dir(args.out, RESULTS)
     s.out, s.png, s.meta = (s.folder / f"sweep.{ext}" for ext in ("csv", "png", "json"))
     if args.overwrite and s.out.exists():
@@ -191,14 +195,16 @@ def _designs(args, bounds, size):
 
 def _scenarios(args, s):
     """One scenario per road seed (a step, or the stationary road, is one)."""
+    flag = "--seeds" if args.seeds is not None else "--road-seeds"
     if args.road == "step":
-        if args.road_seeds != [1]:
-            s.notes.append("--road-seeds ignored: the step road has no realisations")
+        if args.seeds is not None or args.road_seeds is not None:
+            s.notes.append(f"{flag} ignored: the step road has no realisations")
         return [Scenario("step", horizon=s.horizon, dt=s.dt, height=args.height,
                          step_time=args.step_time)]
-    seeds = list(args.road_seeds)
+    seeds = (list(args.seeds) if args.seeds is not None
+             else list(range(1, (args.road_seeds or 1) + 1)))
     if args.stationary and len(seeds) > 1:
-        s.notes.append("--road-seeds: the stationary criteria do not depend on the "
+        s.notes.append(f"{flag}: the stationary criteria do not depend on the "
                        "seed; one scenario evaluated")
         seeds = seeds[:1]
     return Scenario("random", args.road_class, args.speed, args.f0, tuple(seeds), s.horizon,
@@ -224,7 +230,7 @@ def _evaluate(args, s):
         with dask_client(args.workers, args.scheduler) if dask else nullcontext() as client:
             frame = sweep(s.designs, s.scenarios, weights=WEIGHTS, chunk_size=args.chunk_size,
                           progress=progress, out=s.out, stationary=args.stationary,
-                          client=client)
+                          client=client, **s.car)
     except ImportError as exc:
         raise cli.UsageError(str(exc)) from None
     runner = ("local, batched threads" if not dask
@@ -254,8 +260,10 @@ def _write(args, s, frame, best, optima, source, runner):
     """Write sweep.json (the inputs and the summary); return the summary."""
     model = twin()
     inputs = {"script": "studies/sweep.py", "variables": s.variables, "bounds": s.bounds,
-              "fixed": {k: float(v) for k, v in zip(model.parameters, model.p())
+              "fixed": {k: float(v) for k, v in zip(model.parameters,
+                                                     model.p(s.car.get("params")))
                         if k not in s.variables},
+              **({"vehicle": cli.vehicle_of(args).as_dict()} if s.car else {}),
               "plan": s.plan,
               "scenarios": [sc.columns() for sc in s.scenarios], "stationary": args.stationary,
               "weights": WEIGHTS.__dict__, "chunk_size": args.chunk_size, "runner": runner,
@@ -298,16 +306,19 @@ def _describe(args, s):
     return f"twin-accumulator sweep: {road}; {how}"
 
 
-def _read_optima(path, road, variables):
+def _read_optima(path, road, variables, default=True):
     """``({"ES": row, "IPOPT": row}, {"ES": source, ...})`` of the file named by
     ``--optima``, or None: computed here.
 
     An explicit file must be a CSV with the columns ``method``, ``cost`` and
     the swept variables, and rows ``es`` and ``ipopt`` (:func:`read_optima`);
     anything else is refused. Without ``--optima`` the optimisation study's
-    CSV is used when it exists and has them.
+    CSV is used when it exists and has them, unless not ``default`` (a
+    ``--vehicle`` other than the one of that file).
     """
     explicit = path is not None
+    if not explicit and not default:
+        return None
     path = path if explicit else str(RESULTS / f"optimize_{road}.csv")
     if path.lower() == "none":
         return None
@@ -336,7 +347,8 @@ def _optima(args, s):
     pick = cli.flag_or(args, {"generations": DEFAULT_GENERATIONS}, QUICK)
     es = {"generations": pick("generations"),
           **({k: QUICK[k] for k in ("lam", "mu")} if args.quick else {})}
-    return sweep_optima(s.scenarios, s.variables, s.bounds, WEIGHTS, args.stationary, **es)
+    return sweep_optima(s.scenarios, s.variables, s.bounds, WEIGHTS, args.stationary, **s.car,
+                        **es)
 
 
 def _edges(centres):

@@ -339,7 +339,7 @@ def test_sweep_sizes_are_refused_in_the_library():
     ("sweep", ["--quick", "--workers", "100000"], "--workers"),
     ("sweep", ["--lhs", "2000000", "--horizon", "100"], "simulated samples of the sweep"),
     ("sweep", ["--quick", "--vars", "c1", "c1"], "c1 given twice"),
-    ("sweep", ["--quick", "--road-seeds", "1", "1"], "given twice"),
+    ("sweep", ["--quick", "--seeds", "1", "1"], "given twice"),
     ("optimize_random", ["--quick", "--road-seeds", "100000"], "road samples of 100000"),
 ])
 def test_the_command_line_refuses_the_same_sizes(name, argv, words, capsys, tmp_path):

@@ -393,7 +393,7 @@ def test_study_quick_files_and_values(tmp_path, capsys):
     folder = tmp_path / "s"
     out = folder / "sweep.csv"
     code = study.main(["--quick", "--vars", "c1", "k2", "c2", "--heat", "k2", "c1",
-                       "--road-seeds", "1", "2", "--optima", "none", "--out", str(folder),
+                       "--road-seeds", "2", "--optima", "none", "--out", str(folder),
                        "--quiet"])
     stdout, err = capsys.readouterr()
     assert code == 0, err
@@ -423,7 +423,7 @@ def test_study_quick_files_and_values(tmp_path, capsys):
     # a rerun resumes (nothing computed) and gives the same CSV
     before = {p.name: p.read_bytes() for p in folder.iterdir() if p.suffix in (".csv", ".json")}
     assert study.main(["--quick", "--vars", "c1", "k2", "c2", "--heat", "k2", "c1",
-                       "--road-seeds", "1", "2", "--optima", "none", "--out", str(folder),
+                       "--road-seeds", "2", "--optima", "none", "--out", str(folder),
                        "--quiet"]) == 0
     after = {p.name: p.read_bytes() for p in folder.iterdir() if p.suffix in (".csv", ".json")}
     timing = [before.pop("sweep_timing.json"), after.pop("sweep_timing.json")]
