@@ -12,6 +12,10 @@ the same constraints:
 * ``simultaneous``: all six together on the active car, minimising the
   objective subject to the travel limit and the actuator-force limit.
 
+``--vehicle NAME`` designs on that car of :mod:`models.vehicles` (its
+masses and tyre, started from its reference twin) and normalises by its
+reference passive car; the default limits are then that car's.
+
 Default box: c 300..5000 N s/m, k 5000..80000 N/m, the PI bounds (within
 Table 5 both designs sit on its soft corner and differ by 0.01 % in cost).
 
@@ -44,7 +48,8 @@ for the ideal loop and for the realisable actuator of ``--actuator-delay``
 Examples, from the project root::
 
     python studies/codesign.py
-    python studies/codesign.py --road D:20 --road C:30 --fa-rms 400
+    python studies/codesign.py --random-road D:20 --random-road C:30 --fa-rms 400
+    python studies/codesign.py --vehicle compact
     python studies/codesign.py --objective acc_wk_rms --quick --out quick_results
 
 Bad arguments give a one-line error on stderr and exit code 2.
@@ -93,22 +98,24 @@ def road_spec(text):
 def build_parser():
     """The command-line parser."""
     p = cli.Parser(prog="codesign.py", description=__doc__.splitlines()[0])
-    p.add_argument("--road", type=road_spec, action="append", dest="roads",
+    cli.add_vehicle(p)
+    p.add_argument("--random-road", type=road_spec, action="append", dest="roads",
                    metavar="CLASS:SPEED[:F0]",
                    help="random road(s): ISO 8608 class, speed m/s, road filter corner Hz "
                         "(default D:20 and D:20:0.5; with f0 = 0 the normalised cost of a "
                         "linear car is the same on every class and speed)")
     p.add_argument("--sws-rms", type=cli.positive_float, metavar="M",
-                   help="travel limit, m (default: the Table 3 passive car's on each road)")
+                   help="travel limit, m (default: the vehicle's passive car's on each road)")
     p.add_argument("--fa-rms", type=cli.positive_float, metavar="N",
                    help="actuator-force limit, N (default: the sequential design's on each road)")
     p.add_argument("--sag", type=cli.positive_float, metavar="M",
-                   help="static-sag limit, m (default: the Table 3 twin's, 0.3924 m)")
-    design_flags.add(p)
+                   help="static-sag limit, m (default: the vehicle's reference twin's; Table "
+                        "3's 0.3924 m)")
+    design_flags.add(p, box="c 300..5000 N s/m, k 5000..80000 N/m, the PI bounds for kp, ki")
     cli.add_actuator(p.add_argument_group("actuator of the reported loop margins"))
     g = p.add_argument_group("output")
     cli.add_output(g)
-    g.add_argument("--quick", action="store_true", help="one road (smoke test)")
+    cli.flag(g, "--quick", "one road")
     return p
 
 
@@ -119,23 +126,34 @@ def best_of(problem, starts):
     return min(results, key=lambda r: (not r.feasible, r.max_violation, r.fun))
 
 
+def car(args):
+    """``(twin parameters, problem keywords)`` of ``--vehicle``: its reference
+    twin, and its passive car as the reference (Table 3's without the flag)."""
+    if not hasattr(args, "vehicle"):
+        return twin().defaults, {}
+    v = cli.vehicle_of(args)
+    return v.twin(), {"reference_params": v.passive()}
+
+
 def design_road(road, args, bounds, extra):
     """The sequential and simultaneous designs on one road: two rows."""
-    sws_limit = args.sws_rms or Stationary(passive(), road).criteria(passive().p())["sws_rms"]
+    start, ref = car(args)
+    sws_limit = args.sws_rms or Stationary(passive(), road).criteria(
+        passive().p(ref.get("reference_params")))["sws_rms"]
     travel = Constraint("sws_rms", "<=", float(sws_limit))
-    sag = args.sag or static_sag(twin(), twin().p())
+    sag = args.sag or static_sag(twin(), twin().p(start))
     extra = (Constraint("static_sag", "<=", float(sag)), *extra)
     # (1) the strut on the passive twin
     strut = StationaryProblem(twin(), road, variables=DESIGN_VARIABLES, bounds=bounds,
-                              weights=WEIGHTS,
+                              weights=WEIGHTS, params=start, **ref,
                               objective=args.objective, constraints=(travel, *extra))
     where = f"class {road.road_class} at {road.speed:g} m/s, f0 {road.f0:g} Hz"
     relax = "relax --sws-rms, --fa-rms, --sag or the --constraint, or widen the --bounds"
     r1 = cli.check_optimum(best_of(strut, [strut.x0]), f"IPOPT on the strut ({where})", relax=relax)
     # (2) the gains on that strut
-    base = ActiveParameters.from_twin(twin().defaults.replace(**r1.design))
+    base = ActiveParameters.from_twin(start.replace(**r1.design))
     gains = StationaryProblem(active_pi("skyhook"), road, variables=PI_VARIABLES, bounds=bounds,
-                              weights=WEIGHTS,
+                              weights=WEIGHTS, **ref,
                               params=base, objective=args.objective,
                               constraints=(travel, *extra))
     r2 = cli.check_optimum(best_of(gains, [gains.x0, gains.from_unit(np.full(2, 0.5))]),
@@ -144,8 +162,8 @@ def design_road(road, args, bounds, extra):
     fa_limit = args.fa_rms if args.fa_rms is not None else float(r2.criteria["fa_rms"])
     force = Constraint("fa_rms", "<=", float(fa_limit))
     both = StationaryProblem(active_pi("skyhook"), road, variables=VARIABLES, bounds=bounds,
-                              weights=WEIGHTS,
-                             params=ActiveParameters.from_twin(twin().defaults), objective=args.objective,
+                             weights=WEIGHTS, **ref,
+                             params=ActiveParameters.from_twin(start), objective=args.objective,
                              constraints=(travel, force, *extra))
     r3 = cli.check_optimum(best_of(both, [seq, both.x0]),
                            f"IPOPT on the strut and the gains together ({where})", relax=relax)
@@ -175,9 +193,10 @@ def check_goal(roads, args, bounds, extra):
     """Refuse a goal (``--objective``, ``--constraint``) that a problem of the
     study would refuse, before anything is written: the strut problem (twin)
     and the PI problem (active) are built on the first road."""
-    for model, variables, params in ((twin(), DESIGN_VARIABLES, None),
+    start, _ = car(args)
+    for model, variables, params in ((twin(), DESIGN_VARIABLES, start),
                                      (active_pi("skyhook"), VARIABLES,
-                                      ActiveParameters.from_twin(twin().defaults))):
+                                      ActiveParameters.from_twin(start))):
         StationaryProblem(model, roads[0], variables=variables, bounds=bounds, params=params,
                           weights=WEIGHTS, objective=args.objective, constraints=extra)
 
@@ -209,7 +228,8 @@ def run(args, argv):
     # the wide strut box: within Table 5 both designs sit on its soft corner (c = 900,
     # k = 15000) and differ by 0.01 % in cost, the box, not the method, decides;
     # --bounds restores Table 5
-    bounds = design_flags.bounds_from(args, VARIABLES, ActiveParameters.from_twin(twin().defaults),
+    start, _ = car(args)
+    bounds = design_flags.bounds_from(args, VARIABLES, ActiveParameters.from_twin(start),
                                        {**TABLE5_BOUNDS, **design_flags.WIDE_BOUNDS,
                                         **PI_BOUNDS})
     extra = tuple(args.constraints)
@@ -222,7 +242,9 @@ def run(args, argv):
               "constraints": [c.label for c in extra], "sws_rms_limit": args.sws_rms,
               "fa_rms_limit": args.fa_rms, "evaluator": "stationary (Lyapunov), IPOPT",
               "model": "active_pi(skyhook) on the twin accumulator",
-              "versions": report.versions()}
+              "versions": report.versions(),
+              **({"vehicle": cli.vehicle_of(args).as_dict()} if hasattr(args, "vehicle")
+                 else {})}
     report.write_json(out / "codesign_inputs.json", inputs)
     # ---- design ----
     rows, timing, log = [], {}, cli.progress(args.quiet)
@@ -238,7 +260,7 @@ def run(args, argv):
                     float_format=figures.CSV_FLOAT_FORMAT)
     md = markdown(frame, args.objective)
     files.write_atomic(out / "codesign.md", md)
-    model, base = active_pi("skyhook"), ActiveParameters.from_twin(twin().defaults)
+    model, base = active_pi("skyhook"), ActiveParameters.from_twin(start)
     P = [model.p(base.replace(**{v: r[v] for v in VARIABLES})) for r in rows]
     keys = [{k: r[k] for k in ("road_class", "speed", "f0", "design")} for r in rows]
     margins = margin_table(P, model.parameters, actuator, keys)

@@ -93,31 +93,30 @@ def build_parser():
                         "active kp ki on the Table 6 twin); default bounds c 300..5000 "
                         "N s/m, k 5000..80000 N/m (Table 5's box holds a one-point front), "
                         "the PI bounds for kp, ki")
-    p.add_argument("--objectives", nargs="+", metavar="NAME",
+    p.add_argument("--objectives", nargs="+", metavar="NAME", type=design_flags.criterion,
                    default=["acc_wk_rms", "dtl_rms"], help="two or three criteria to minimise")
-    design_flags.add(p, objective=None)  # the objectives are --objectives
+    design_flags.add(p, objective=None,  # the objectives are --objectives
+                     box="c 300..5000 N s/m, k 5000..80000 N/m, the PI bounds for kp, ki")
     p.add_argument("--evaluator", choices=("stationary", "time"), default="stationary",
                    help="exact stationary criteria, or simulations on a road realisation")
-    p.add_argument("--method", choices=("ipopt", "es", "both"), default="both")
+    p.add_argument("--method", choices=("ipopt", "es", "both"), default="both",
+                   help="ipopt: the epsilon-constraint front; es: the multi-objective ES "
+                        "front; both: each, compared")
     p.add_argument("--points", type=cli.int_at_least(2), default=None,
                    help="points of the IPOPT front (default 30, --quick 5)")
     p.add_argument("--population", type=cli.int_at_least(4), default=None,
                    help="population of the evolutionary front (default 40, --quick 12)")
-    p.add_argument("--generations", type=cli.positive_int, default=None,
-                   help="generations of the evolutionary front (default 100, --quick 8)")
-    p.add_argument("--seed", type=cli.nonnegative_int, default=1, help="seed of the evolutionary front")
+    cli.flag(p, "--generations", "of the evolutionary front; default 100, --quick 8")
+    cli.flag(p, "--seed", "of the evolutionary front")
     g = p.add_argument_group("random road (ISO 8608, paper eq. 10)")
     cli.add_random_road(g)
-    g.add_argument("--horizon", type=cli.positive_float, default=None,
-                   help="simulated horizon, s (time evaluator; default 5, --quick 0.5)")
-    g.add_argument("--dt", type=cli.positive_float, default=2e-3,
-                   help="sample time, s (time evaluator)")
-    g.add_argument("--shooting", type=cli.positive_int, default=None,
-                   help="multiple-shooting intervals (time evaluator; default 10, --quick 5)")
+    cli.flag(g, "--horizon", "time evaluator; default 5, --quick 0.5")
+    cli.flag(g, "--dt", "time evaluator", default=2e-3)
+    cli.flag(g, "--substeps", "time evaluator")
+    cli.flag(g, "--shooting", "time evaluator; default 10, --quick 5")
     g = p.add_argument_group("output")
     cli.add_output(g)
-    g.add_argument("--quick", action="store_true",
-                   help="a few points and generations (smoke test)")
+    cli.flag(g, "--quick", "a few points and generations")
     return p
 
 
@@ -157,7 +156,9 @@ def setup(args):
         return StationaryProblem(model, road, **kw), designs
     scenario = Scenario("random", road_class=args.road_class, speed=args.speed, f0=args.f0,
                         seeds=(1,), horizon=args.horizon, dt=args.dt)
-    return TimeDomainProblem(model, scenario, N=args.shooting, **kw), designs
+    problem = TimeDomainProblem(model, scenario, N=args.shooting, M=args.substeps, **kw)
+    cli.check_stable_step(problem.evaluator, problem.p0, "the starting design")
+    return problem, designs
 
 
 def label(name):
@@ -236,7 +237,8 @@ def run(args, argv):
     if hasattr(args, "vehicle"):
         inputs["vehicle"] = cli.vehicle_of(args).as_dict()
     if args.evaluator == "time":
-        inputs.update(horizon=args.horizon, dt=args.dt, shooting=args.shooting, road_seed=1)
+        inputs.update(horizon=args.horizon, dt=args.dt, shooting=args.shooting, road_seed=1,
+                      substeps=args.substeps)
     report.write_json(out / f"{stem}_inputs.json", inputs)
 
     # ---- fronts: each method's non-dominated feasible points ----

@@ -116,7 +116,7 @@ def test_infeasible_front_is_an_error_with_the_smallest_violation(tmp_path):
 
 
 def test_codesign_bad_road_and_constraint(tmp_path):
-    r = run("codesign.py", "--quick", "--out", str(tmp_path), "--road", "Z:20")
+    r = run("codesign.py", "--quick", "--out", str(tmp_path), "--random-road", "Z:20")
     assert r.returncode == 2 and "CLASS:SPEED" in r.stderr
     r = run("codesign.py", "--quick", "--out", str(tmp_path), "--constraint", "fa_rms<=")
     assert r.returncode == 2 and "limit of fa_rms is missing" in r.stderr
