@@ -104,13 +104,10 @@ def build_parser():
                    help="random road(s): ISO 8608 class, speed m/s, road filter corner Hz "
                         "(default D:20 and D:20:0.5; with f0 = 0 the normalised cost of a "
                         "linear car is the same on every class and speed)")
-    p.add_argument("--sws-rms", type=cli.positive_float, metavar="M",
-                   help="travel limit, m (default: the vehicle's passive car's on each road)")
+    cli.flag(p, "--sws-rms", "default: the vehicle's passive car's on each road")
     p.add_argument("--fa-rms", type=cli.positive_float, metavar="N",
                    help="actuator-force limit, N (default: the sequential design's on each road)")
-    p.add_argument("--sag", type=cli.positive_float, metavar="M",
-                   help="static-sag limit, m (default: the vehicle's reference twin's; Table "
-                        "3's 0.3924 m)")
+    cli.flag(p, "--sag", "default: the vehicle's reference twin's; Table 3's 0.3924 m")
     design_flags.add(p, box="c 300..5000 N s/m, k 5000..80000 N/m, the PI bounds for kp, ki")
     cli.add_actuator(p.add_argument_group("actuator of the reported loop margins"))
     g = p.add_argument_group("output")

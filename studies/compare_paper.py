@@ -33,6 +33,7 @@ Examples, from the project root::
 Bad arguments give a one-line error on stderr and exit code 2.
 """
 
+import argparse
 import math
 import sys
 import time
@@ -98,24 +99,26 @@ def g(v, digits=5):
     return report.fmt(float(v), digits)
 
 
+NO_VEHICLE = ("this study reproduces the paper's figures and tables, whose car is Table 3; "
+              "run the other studies with --vehicle")
+"""Why ``--vehicle`` is refused here."""
+
+
 def build_parser():
     """The command-line parser."""
     p = cli.Parser(
         prog="compare_paper.py",
         description="Optimise the twin accumulator and tune the PI loop on both roads, "
                     "then reproduce the paper's figures and tables and write REPORT.md.")
-    p.add_argument("--seed", type=cli.nonnegative_int, default=1,
-                   help="seed of the evolution strategy")
-    p.add_argument("--road-seed", type=cli.nonnegative_int, default=1,
-                   help="seed of the random road the designs are optimised on")
-    p.add_argument("--generations", type=cli.positive_int, default=None,
-                   help=f"ES generations per optimisation (default {ES_DEFAULTS['generations']}; "
-                        f"{QUICK_GENERATIONS} with --quick)")
+    cli.flag(p, "--vehicle", f"refused: {NO_VEHICLE}", default=argparse.SUPPRESS)
+    cli.flag(p, "--seed")
+    cli.flag(p, "--road-seed", "the road the designs are optimised on")
+    cli.flag(p, "--generations", f"per optimisation; default {ES_DEFAULTS['generations']}, "
+                                 f"--quick {QUICK_GENERATIONS}")
     p.add_argument("--noise-seeds", type=cli.positive_int, default=None,
                    help="road seeds for the realisation-noise study (default 5; 2 with --quick)")
-    p.add_argument("--quick", action="store_true",
-                   help=f"short horizons ({QUICK_HORIZON['random']:g} s) and few generations: "
-                        "a smoke test")
+    cli.flag(p, "--quick", f"short horizons ({QUICK_HORIZON['random']:g} s), few "
+                           "generations")
     cli.add_output(p.add_argument_group("output"))
     return p
 
@@ -346,6 +349,8 @@ def _write_tables(R):
 
 
 def _run(args, argv):
+    if hasattr(args, "vehicle"):
+        raise cli.UsageError(f"--vehicle {args.vehicle}: {NO_VEHICLE}")
     out = cli.output_dir(args.out, ROOT / "results")
     log, seconds, t0 = cli.progress(args.quiet), {}, time.perf_counter()
     R, files = _setup(args, out), []

@@ -38,10 +38,8 @@ def build_parser():
                         "pareto_twin)")
     p.add_argument("--max-rows", type=cli.positive_int, default=html.MAX_ROWS,
                    help="rows shown of each CSV table (the page links the whole file)")
-    cli.add_output(p)
-    out = next(a for a in p._actions if a.dest == "out")  # it is read here, not created
-    out.help = ("the folder the study wrote its results to, where the page is written too "
-                "(default: results/ of the project)")
+    cli.add_output(p, default="results/ of the project; also the folder the study wrote "
+                              "its results to, read here")
     return p
 
 

@@ -3,8 +3,8 @@
 On one vehicle (``--vehicle``, Table 3 by default) and the ISO 8608 random
 road with a white road velocity (class D at 20 m/s, f0 = 0), every system is
 designed for the paper's passive-normalised cost ``J = 0.5 ACC + 0.45 DTL +
-0.05 SWS`` (``--acc wk``: ACC Wk-weighted, the paper's; ``--acc unweighted``)
-at the same travel limit ``sws_rms <= --sws-max`` (default: the vehicle's
+0.05 SWS`` (``--acc acc_wk``: ACC Wk-weighted, the paper's; ``--acc acc``: unweighted)
+at the same travel limit ``sws_rms <= --sws-rms`` (default: the vehicle's
 reference passive car's), all on the exact stationary criteria (Lyapunov):
 
 * ``reference``: the vehicle's reference passive car (:mod:`models.vehicles`),
@@ -50,8 +50,8 @@ gain on each state, the weights, and the limit at each regularisation),
 Examples, from the project root::
 
     python studies/limits.py
-    python studies/limits.py --vehicle compact --acc unweighted
-    python studies/limits.py --vehicle suv --sws-max 0.02 --out results/limits_suv
+    python studies/limits.py --vehicle compact --acc acc
+    python studies/limits.py --vehicle suv --sws-rms 0.02 --out results/limits_suv
 
 Bad arguments give a one-line error on stderr and exit code 2.
 """
@@ -98,17 +98,13 @@ def build_parser():
     cli.add_vehicle(g)
     cli.add_random_road(g)
     g = p.add_argument_group("cost and limits")
-    g.add_argument("--acc", choices=("wk", "unweighted"), default="wk",
-                   help="ACC of the cost: ISO 2631-1 Wk-weighted (the paper's) or unweighted")
-    g.add_argument("--sws-max", type=cli.positive_float, metavar="M",
-                   help="RMS travel limit, m (default: the vehicle's reference passive car's)")
-    g.add_argument("--sag", type=cli.positive_float, metavar="M",
-                   help="static-sag limit of the strut designs, m (default: the reference "
-                        "passive car's)")
+    cli.flag(g, "--acc")
+    cli.flag(g, "--sws-rms", "default: the vehicle's reference passive car's")
+    cli.flag(g, "--sag", "of the strut designs; default: the reference passive car's")
     g.add_argument("--no-sag", action="store_true", help="no static-sag limit")
     g.add_argument("--acc-max", type=cli.positive_float, metavar="M_S2",
-                   help="Wk case: RMS unweighted body-acceleration limit, m/s^2 (default: the "
-                        "reference passive car's)")
+                   help="--acc acc_wk: RMS unweighted body-acceleration limit, m/s^2 (default: "
+                        "the reference passive car's)")
     g = p.add_argument_group("output")
     cli.add_output(g)
     return p
@@ -200,13 +196,13 @@ def run(args, argv):
                              "velocity (f0 = 0)")
     if args.no_sag and args.sag is not None:
         raise cli.UsageError("--sag and --no-sag contradict each other: give one")
-    weights = replace(WEIGHTS, measure="acc_wk" if args.acc == "wk" else "acc")
+    weights = replace(WEIGHTS, measure=args.acc)
     ref = passive_reference(v, road)
-    sws_max = args.sws_max if args.sws_max is not None else ref["sws_rms"]
-    if args.acc_max is not None and args.acc != "wk":
-        raise cli.UsageError("--acc-max is for --acc wk (with unweighted ACC the acceleration "
-                             "is in the cost and bounds the force already)")
-    acc_max = None if args.acc != "wk" else (args.acc_max if args.acc_max is not None
+    sws_max = args.sws_rms if args.sws_rms is not None else ref["sws_rms"]
+    if args.acc_max is not None and args.acc != "acc_wk":
+        raise cli.UsageError("--acc-max is for --acc acc_wk (with unweighted ACC the "
+                             "acceleration is in the cost and bounds the force already)")
+    acc_max = None if args.acc != "acc_wk" else (args.acc_max if args.acc_max is not None
                                               else ref["acc_rms"])
     m = passive()
     sag = None if args.no_sag else (args.sag if args.sag is not None
@@ -271,7 +267,7 @@ def run(args, argv):
                                  float_format=figures.CSV_FLOAT_FORMAT)
     fig, axes = figures.new_figure(width=7.5, row_height=3.2, title=(
         f"Passive-normalised cost at equal travel (SWS <= {sws_max * 1e3:.2f} mm), vehicle "
-        f"{v.name}, ACC {'Wk' if args.acc == 'wk' else 'unweighted'}"))
+        f"{v.name}, ACC {'Wk' if args.acc == 'acc_wk' else 'unweighted'}"))
     ax = axes[0, 0]
     x = np.arange(len(frame))
     ax.bar(x, frame["cost"], color=[COLOURS[s] for s in frame["system"]], width=0.7)

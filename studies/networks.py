@@ -10,7 +10,7 @@ the static stiffness ``--static-stiffness`` (:meth:`Network.spring_for`),
 so every design of every network has exactly that stiffness at rest. The
 other elements are optimised for ``--objective`` (subject to
 ``--constraint``), by the evolution strategy, IPOPT, or both, on each
-vehicle of ``--vehicle`` and each road roll-off of ``--rolloff``.
+vehicle of ``--vehicles`` and each road roll-off of ``--rolloff``.
 
 Without ``--network`` the layouts with one inerter that the literature
 compares (Smith & Wang 2004), the twin, and the passive car::
@@ -69,11 +69,11 @@ the counts per N) and ``networks_search_timing.json``.
 Examples, from the project root::
 
     python studies/networks.py --quick
-    python studies/networks.py --vehicle smith_wang --static-stiffness 20000 60000
+    python studies/networks.py --vehicles smith_wang --static-stiffness 20000 60000
     python studies/networks.py --network "k | c | k2 - b" --objective dtl_rms \\
         --constraint sws_rms<=0.03 --method ipopt
     python studies/networks.py --search 4 --rolloff 0 20
-    python studies/networks.py --search 5 --vehicle smith_wang --workers 2   # on Dask
+    python studies/networks.py --search 5 --vehicles smith_wang --workers 2   # on Dask
 
 Bad arguments give a one-line error on stderr and exit code 2.
 """
@@ -134,35 +134,36 @@ def build_parser():
                    default=None, help="static strut stiffness(es), N/m (default "
                    f"{' '.join(f'{k:g}' for k in DEFAULT_K)}; --quick "
                    f"{' '.join(f'{k:g}' for k in QUICK_K)})")
-    p.add_argument("--vehicle", nargs="+", choices=tuple(VEHICLES), default=None,
-                   metavar="NAME", help=f"vehicle(s): {', '.join(VEHICLES)} (default all)")
+    p.add_argument("--vehicles", nargs="+", choices=tuple(VEHICLES), default=None,
+                   metavar="NAME", help=f"vehicles of models.vehicles: {', '.join(VEHICLES)} "
+                                        "(default all; --vehicle, one car, in the other "
+                                        "studies)")
     p.add_argument("--rolloff", type=cli.nonnegative_float, nargs="+", default=[0.0],
                    metavar="HZ", help="road roll-off corner(s), Hz; 0: white road velocity")
-    design_flags.add(p, objective="acc_wk_rms")
+    design_flags.add(p, objective="acc_wk_rms",
+                     box="per element kind, the docstring's (models.network.BOUNDS)")
     p.add_argument("--evaluator", choices=("stationary", "time"), default="stationary",
                    help="exact stationary criteria, or simulations on one road realisation")
-    p.add_argument("--method", choices=("es", "ipopt", "both"), default="both")
+    p.add_argument("--method", choices=("es", "ipopt", "both"), default="both",
+                   help="the optimiser of each network: the ES, IPOPT, or both (IPOPT from "
+                        "the ES optimum)")
     p.add_argument("--search", type=cli.int_at_least(2), default=None, metavar="N",
                    help="structure search: every valid reduced series-parallel network of "
                         "2..N elements, ranked (default static stiffness 40000 N/m and a "
                         "travel limit: the passive optimum's sws_rms, unless --constraint)")
     add_dask(p.add_argument_group("the search on Dask (one task per structure)"))
     g = p.add_argument_group("evolution strategy")
-    g.add_argument("--generations", type=cli.positive_int, default=None,
-                   help="ES generations (default 30, --quick 6)")
+    cli.flag(g, "--generations", "default 30, --quick 6")
     cli.add_es(g, quick={"mu": 3, "lam": 12})
     g = p.add_argument_group("random road (ISO 8608, paper eq. 10)")
     cli.add_random_road(g)
-    g.add_argument("--horizon", type=cli.positive_float, default=None,
-                   help="simulated horizon, s (time evaluator; default 10, --quick 2)")
-    g.add_argument("--dt", type=cli.positive_float, default=1e-3,
-                   help="sample time, s (time evaluator)")
-    g.add_argument("--shooting", type=cli.positive_int, default=20,
-                   help="multiple-shooting intervals (time evaluator, IPOPT)")
+    cli.flag(g, "--horizon", "time evaluator; default 10, --quick 2")
+    cli.flag(g, "--dt", "time evaluator", default=1e-3)
+    cli.flag(g, "--substeps", "time evaluator")
+    cli.flag(g, "--shooting", "time evaluator", default=20)
     g = p.add_argument_group("output")
     cli.add_output(g)
-    g.add_argument("--quick", action="store_true",
-                   help="two static stiffnesses, few generations (smoke test)")
+    cli.flag(g, "--quick", "two static stiffnesses, few generations")
     return p
 
 
@@ -231,8 +232,8 @@ def problem_for(args, net, car, K, rolloff, settings, constraints=None):
         return StationaryProblem(model, road, variables=variables, **ref, **kw), static
     scenario = Scenario("random", road_class=args.road_class, speed=args.speed, f0=args.f0,
                         seeds=(1,), horizon=settings["horizon"], dt=args.dt)
-    return TimeDomainProblem(model, scenario, N=args.shooting, variables=variables,
-                             **ref, **kw), static
+    return TimeDomainProblem(model, scenario, N=args.shooting, M=args.substeps,
+                             variables=variables, **ref, **kw), static
 
 
 # ---------------------------------------------------------------- the study
@@ -293,7 +294,7 @@ def plot(path, frame, objective):
 def run(args, argv):
     t_all = time.perf_counter()
     # ---- setup ----
-    pick = cli.flag_or(args, {"static_stiffness": DEFAULT_K, "vehicle": tuple(VEHICLES),
+    pick = cli.flag_or(args, {"static_stiffness": DEFAULT_K, "vehicles": tuple(VEHICLES),
                               "generations": 30, "mu": 4, "lam": 24, "horizon": 10.0},
                        {"static_stiffness": QUICK_K, "generations": 6, "mu": 3, "lam": 12,
                         "horizon": 2.0})
@@ -304,7 +305,7 @@ def run(args, argv):
         cli.samples(settings["horizon"], args.dt)
     stiffness = tuple(float(k) for k in (
         args.static_stiffness or (SEARCH_K,) if args.search else pick("static_stiffness")))
-    cars = [vehicle(v) for v in dict.fromkeys(pick("vehicle"))]
+    cars = [vehicle(v) for v in dict.fromkeys(pick("vehicles"))]
     if args.search:
         if args.networks:
             raise cli.UsageError("--search enumerates the networks: leave out --network")
@@ -337,7 +338,7 @@ def run(args, argv):
               "versions": report.versions()}
     if args.evaluator == "time":
         inputs.update(horizon=settings["horizon"], dt=args.dt, shooting=args.shooting,
-                      road_seed=1)
+                      road_seed=1, substeps=args.substeps)
     report.write_json(out / "networks_inputs.json", inputs)
 
     # ---- optimise ----

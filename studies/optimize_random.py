@@ -68,8 +68,7 @@ RESULTS = Path(__file__).resolve().parents[1] / "results"
 def add_road(group):
     """The road's flags: the ISO 8608 road and its realisations."""
     cli.add_random_road(group)
-    group.add_argument("--road-seeds", type=cli.positive_int, default=1, metavar="K",
-                       help="road realisations, seeds 1..K; the cost is their mean")
+    cli.flag(group, "--road-seeds", default=1)
 
 
 def setup(args, settings):

@@ -93,7 +93,7 @@ def build_parser():
                         "active kp ki on the Table 6 twin); default bounds c 300..5000 "
                         "N s/m, k 5000..80000 N/m (Table 5's box holds a one-point front), "
                         "the PI bounds for kp, ki")
-    p.add_argument("--objectives", nargs="+", metavar="NAME", type=design_flags.criterion,
+    p.add_argument("--objectives", nargs="+", metavar="NAME", type=cli.criterion,
                    default=["acc_wk_rms", "dtl_rms"], help="two or three criteria to minimise")
     design_flags.add(p, objective=None,  # the objectives are --objectives
                      box="c 300..5000 N s/m, k 5000..80000 N/m, the PI bounds for kp, ki")

@@ -8,7 +8,8 @@ What it provides:
   (``prog: error: message``) with exit code 2, no usage block;
 * argument types that name the rule they check (:func:`positive_float`,
   :func:`nonnegative_float`, :func:`finite_float`, :func:`positive_int`,
-  :func:`nonnegative_int`, :func:`param_assignment`);
+  :func:`nonnegative_int`, :func:`param_assignment`; the goal flags
+  :func:`bound`, :func:`constraint` and :func:`criterion`);
 * :func:`apply_params` for repeated ``--param NAME=VALUE`` options, validated
   by the parameter dataclass;
 * the shared flags and their checks: :func:`add_vehicle` (with
@@ -34,6 +35,8 @@ The report (tables, numbers, JSON, timings) is :mod:`report`.
 
 import argparse
 import contextlib
+import difflib
+import functools
 import math
 import sys
 import time
@@ -47,7 +50,7 @@ from design.evaluate import sizes
 __all__ = ["Flag", "FLAGS", "flag", "flag_table", "Parser", "HelpFormatter", "UsageError", "StudyError", "Terminated", "one_line",
            "positive_float",
            "nonnegative_float", "finite_float", "positive_int", "nonnegative_int", "int_at_least",
-           "param_assignment", "add_vehicle", "vehicle_of", "on_vehicle", "add_random_road", "add_step_road", "add_es", "add_output",
+           "param_assignment", "bound", "constraint", "criterion", "criterion_names", "add_vehicle", "vehicle_of", "on_vehicle", "add_random_road", "add_step_road", "add_es", "add_output",
            "flag_or", "check_es", "samples", "check_step", "check_stationary", "check_shooting",
            "check_count", "check_optimum", "check_stable_step", "output_dir", "output_file", "check_writable", "progress",
            "apply_params", "entry", "run_main", "MAX_SAMPLES", "MAX_POINTS"]
@@ -185,6 +188,96 @@ def param_assignment(text):
     return name, number
 
 
+@functools.lru_cache(maxsize=1)
+def criterion_names():
+    """Every criterion a problem of some model can have: ``cost``, the
+    simulated and stationary criteria of each model of :data:`models.MODELS`
+    (with the Wk-weighted ``acc_wk_*``), the design quantities and the loop
+    margins; the problem of a study has a subset of them."""
+    import numpy as np
+
+    from design.evaluate.criteria import criteria_from_accumulators
+    from design.evaluate.design_criteria import QUANTITIES
+    from design.evaluate.margins import MARGINS
+    from models import MODELS
+    names = {"cost", *QUANTITIES, *MARGINS}
+    for make in MODELS.values():
+        out = (*make().outputs, "acc_wk")
+        names.update(criteria_from_accumulators(np.ones(2 * len(out) + 2), np.ones(len(out)),
+                                                out))
+    return tuple(sorted(names))
+
+
+def criterion(text):
+    """``text`` (stripped) if it names a criterion of :func:`criterion_names`.
+
+    Parameters
+    ----------
+    text : str
+        The criterion as typed.
+
+    Raises
+    ------
+    argparse.ArgumentTypeError
+        An unknown name; the message names the closest ones (difflib) and
+        where the full list is.
+    """
+    name = text.strip()
+    names = criterion_names()
+    if name in names:
+        return name
+    close = difflib.get_close_matches(name, names, n=3, cutoff=0.5)
+    hint = f"did you mean {', '.join(close)}? " if close else ""
+    raise argparse.ArgumentTypeError(
+        f"unknown criterion {name!r}: {hint}the criteria of a design are those printed by "
+        "`python studies/simulate.py --json` (and cost, the design quantities and the "
+        "loop margins: README, Optimisation, constraints and fronts)")
+
+
+def bound(text):
+    """``NAME=LO:HI`` as ``(name, lo, hi)``: finite numbers with ``LO < HI``."""
+    name, sep, rng = text.partition("=")
+    name = name.strip()
+    lo, sep2, hi = rng.partition(":")
+    if not sep or not sep2 or not name:
+        raise argparse.ArgumentTypeError(f"expected NAME=LO:HI, got {text!r}")
+    try:
+        lo, hi = float(lo), float(hi)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r}: LO and HI of {name} must be numbers") \
+            from None
+    if not (math.isfinite(lo) and math.isfinite(hi)):
+        raise argparse.ArgumentTypeError(f"{text!r}: the bounds of {name} must be finite")
+    if not lo < hi:
+        raise argparse.ArgumentTypeError(f"{text!r}: LO must be < HI for {name}")
+    return name, lo, hi
+
+
+def constraint(text):
+    """``NAME<=VALUE`` or ``NAME>=VALUE`` as a :class:`design.problem.problem.Constraint`."""
+    for sense in ("<=", ">="):
+        name, sep, value = text.partition(sense)
+        if sep:
+            break
+    else:
+        raise argparse.ArgumentTypeError(f"expected NAME<=VALUE or NAME>=VALUE, got {text!r}")
+    name = name.strip()
+    if not name:
+        raise argparse.ArgumentTypeError(f"{text!r}: the criterion name is missing")
+    if not value.strip():
+        raise argparse.ArgumentTypeError(f"{text!r}: the limit of {name} is missing")
+    try:
+        limit = float(value)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r}: the limit {value.strip()!r} of {name} is "
+                                         "not a number") from None
+    if not math.isfinite(limit):
+        raise argparse.ArgumentTypeError(f"{text!r}: the limit of {name} must be finite")
+    from design.problem.problem import Constraint
+    return Constraint(criterion(name), sense, limit)
+
+
+
 # ---------------------------------------------------------------- the shared flags
 
 PER_STUDY = type("PerStudy", (), {"__repr__": lambda self: "PER_STUDY"})()
@@ -254,15 +347,6 @@ class Flag:
         return group.add_argument(self.name, help=text.replace("%", "%%"), **kw)
 
 
-def _goal(name):
-    """The parser of a goal flag (:mod:`design.study.design_flags`), imported when used."""
-    def parse(text):
-        from design.study import design_flags
-        return getattr(design_flags, name)(text)
-    parse.__name__ = name
-    return parse
-
-
 def _vehicles():
     from models.vehicles import VEHICLES
     return tuple(VEHICLES)
@@ -307,12 +391,17 @@ FLAGS = {f.name: f for f in (
          default="1", value=1, options={"type": positive_int, "metavar": "M"}),
     Flag("--stationary", "exact stationary criteria (Lyapunov) instead of simulations",
          default="off", value=False, options={"action": "store_true"}),
+    Flag("--acc", "ACC of the cost: ISO 2631-1 Wk-weighted (the paper's) or unweighted RMS",
+         default="acc_wk", value="acc_wk", options={"choices": ("acc_wk", "acc")}),
+    Flag("--sws-rms", "RMS travel limit", "m", options={"type": positive_float,
+                                                        "metavar": "M"}),
+    Flag("--sag", "static-sag limit", "m", options={"type": positive_float, "metavar": "M"}),
     Flag("--bounds", "range of a design variable (repeatable)", "SI", value=[],
-         options={"type": _goal("bound"), "action": "append", "metavar": "NAME=LO:HI"}),
-    Flag("--objective", "criterion to minimise", options={"type": _goal("criterion"),
+         options={"type": bound, "action": "append", "metavar": "NAME=LO:HI"}),
+    Flag("--objective", "criterion to minimise", options={"type": criterion,
                                                           "metavar": "NAME"}),
     Flag("--constraint", "NAME<=VALUE or NAME>=VALUE on a criterion (repeatable)",
-         "the criterion's", "none", [], {"type": _goal("constraint"), "action": "append",
+         "the criterion's", "none", [], {"type": constraint, "action": "append",
                                          "dest": "constraints", "metavar": "EXPR"}),
     Flag("--generations", "ES generations", options={"type": positive_int}),
     Flag("--mu", "ES parents", options={"type": positive_int}),

@@ -98,8 +98,7 @@ def add_arguments(p):
     g.add_argument("--weights", type=cli.nonnegative_float, nargs=3, metavar=("A", "D", "S"),
                    default=[TABLE4[k] for k in ("acc", "dtl", "sws")],
                    help="weights of ACC, DTL and SWS")
-    g.add_argument("--acc", choices=("acc_wk", "acc"), default="acc_wk",
-                   help="ACC measure: ISO 2631-1 Wk weighted (paper 6.1) or unweighted RMS")
+    cli.flag(g, "--acc")
     design_flags.add(g)
     g.add_argument("--fix", type=cli.param_assignment, action="append", default=[],
                    metavar="NAME=VALUE",

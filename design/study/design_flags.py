@@ -19,8 +19,10 @@ One helper for every optimisation study::
   a criterion, ``VALUE`` a finite number in the criterion's unit (m, N,
   m/s^2, Hz, ...).
 
-The flags themselves are declared once, in :data:`design.study.cli.FLAGS`.
-A malformed flag, or a criterion that no model has (:func:`criterion_names`),
+The flags themselves are declared once, in :data:`design.study.cli.FLAGS`,
+their parsers are :func:`cli.bound`, :func:`cli.constraint` and
+:func:`cli.criterion`.
+A malformed flag, or a criterion that no model has (:func:`cli.criterion_names`),
 is a one-line ``prog: error: ...`` with exit code 2 when the command line
 is parsed (the study's :class:`cli.Parser`), naming the closest criteria; a
 criterion that the study's problem does not have is refused by the problem
@@ -28,12 +30,8 @@ itself with the list of its criteria (the study's :func:`cli.run_main` makes
 that one line and exit code 2 too).
 """
 
-import argparse
-import difflib
-import functools
-import math
-
-from design.problem.problem import Constraint, check_bounds
+from design.problem.problem import check_bounds
+from design.study import cli
 
 WIDE_BOUNDS = {"c1": (300.0, 5000.0), "k1": (5000.0, 80000.0), "c2": (300.0, 5000.0),
                "k2": (5000.0, 80000.0)}
@@ -41,85 +39,7 @@ WIDE_BOUNDS = {"c1": (300.0, 5000.0), "k1": (5000.0, 80000.0), "c2": (300.0, 500
 co-design studies: within Table 5 the comfort and road-holding optima both sit
 on its soft corner (c = 900, k = 15000), and the front is one point."""
 
-__all__ = ["add", "bound", "constraint", "criterion", "criterion_names", "problem_kwargs",
-           "bounds_from"]
-
-
-@functools.lru_cache(maxsize=1)
-def criterion_names():
-    """Every criterion a problem of some model can have: ``cost``, the
-    simulated and stationary criteria of each model of :data:`models.MODELS`
-    (with the Wk-weighted ``acc_wk_*``), the design quantities and the loop
-    margins; the problem of a study has a subset of them."""
-    import numpy as np
-
-    from design.evaluate.criteria import criteria_from_accumulators
-    from design.evaluate.design_criteria import QUANTITIES
-    from design.evaluate.margins import MARGINS
-    from models import MODELS
-    names = {"cost", *QUANTITIES, *MARGINS}
-    for make in MODELS.values():
-        out = (*make().outputs, "acc_wk")
-        names.update(criteria_from_accumulators(np.ones(2 * len(out) + 2), np.ones(len(out)),
-                                                out))
-    return tuple(sorted(names))
-
-
-def criterion(text):
-    """``text`` if it names a criterion of :func:`criterion_names`, else an
-    ``ArgumentTypeError`` naming the closest ones (difflib)."""
-    name = text.strip()
-    names = criterion_names()
-    if name in names:
-        return name
-    close = difflib.get_close_matches(name, names, n=3, cutoff=0.5)
-    hint = f"did you mean {', '.join(close)}? " if close else ""
-    raise argparse.ArgumentTypeError(
-        f"unknown criterion {name!r}: {hint}the criteria of a design are those printed by "
-        "`python studies/simulate.py --json` (and cost, the design quantities and the "
-        "loop margins: README, Optimisation, constraints and fronts)")
-
-
-def bound(text):
-    """``NAME=LO:HI`` as ``(name, lo, hi)``: finite numbers with ``LO < HI``."""
-    name, sep, rng = text.partition("=")
-    name = name.strip()
-    lo, sep2, hi = rng.partition(":")
-    if not sep or not sep2 or not name:
-        raise argparse.ArgumentTypeError(f"expected NAME=LO:HI, got {text!r}")
-    try:
-        lo, hi = float(lo), float(hi)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r}: LO and HI of {name} must be numbers") \
-            from None
-    if not (math.isfinite(lo) and math.isfinite(hi)):
-        raise argparse.ArgumentTypeError(f"{text!r}: the bounds of {name} must be finite")
-    if not lo < hi:
-        raise argparse.ArgumentTypeError(f"{text!r}: LO must be < HI for {name}")
-    return name, lo, hi
-
-
-def constraint(text):
-    """``NAME<=VALUE`` or ``NAME>=VALUE`` as a :class:`design.problem.problem.Constraint`."""
-    for sense in ("<=", ">="):
-        name, sep, value = text.partition(sense)
-        if sep:
-            break
-    else:
-        raise argparse.ArgumentTypeError(f"expected NAME<=VALUE or NAME>=VALUE, got {text!r}")
-    name = name.strip()
-    if not name:
-        raise argparse.ArgumentTypeError(f"{text!r}: the criterion name is missing")
-    if not value.strip():
-        raise argparse.ArgumentTypeError(f"{text!r}: the limit of {name} is missing")
-    try:
-        limit = float(value)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r}: the limit {value.strip()!r} of {name} is "
-                                         "not a number") from None
-    if not math.isfinite(limit):
-        raise argparse.ArgumentTypeError(f"{text!r}: the limit of {name} must be finite")
-    return Constraint(criterion(name), sense, limit)
+__all__ = ["add", "problem_kwargs", "bounds_from"]
 
 
 def add(parser, objective="cost", box="Table 5"):
@@ -134,7 +54,6 @@ def add(parser, objective="cost", box="Table 5"):
     box : str
         The study's default bounds, named in the help of ``--bounds``.
     """
-    from design.study import cli
     cli.flag(parser, "--bounds", f"the other variables keep the default box: {box}")
     if objective is not None:
         cli.flag(parser, "--objective", "cost: the paper's weighted cost, or e.g. acc_wk_rms, "

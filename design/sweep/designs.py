@@ -151,8 +151,21 @@ def check_scenarios(scenarios, stationary):
 
 def scenario_problem(scenario, model, variables, bounds, params, weights, stationary,
                       threads=2, reference_params=None):
-    """The design problem of ``model`` on one scenario (stationary: its random road),
-    normalised by the passive car of ``reference_params`` (None: Table 3)."""
+    """The design problem of ``model`` on one scenario (stationary: its random road).
+
+    Parameters
+    ----------
+    scenario : design.problem.scenario.Scenario
+    model : models.Model
+    variables, bounds, params, weights
+        As for :class:`~design.problem.problem.Problem` (``bounds`` None: Table 5).
+    stationary : bool
+        The exact stationary problem instead of simulations.
+    threads : int
+        Threads of the batched time-domain evaluations.
+    reference_params : PassiveParameters, optional
+        The passive car that normalises the cost (None: Table 3's).
+    """
     kw = dict(variables=variables, bounds=bounds or TABLE5_BOUNDS, params=params,
               weights=weights, reference_params=reference_params)
     if stationary:

@@ -16,7 +16,7 @@ limits = load_study("limits")
 
 @pytest.mark.slow
 def test_limits_table_every_system_at_or_above_the_limit(tmp_path):
-    assert limits.main(["--acc", "unweighted", "--quiet", "--out", str(tmp_path)]) == 0
+    assert limits.main(["--acc", "acc", "--quiet", "--out", str(tmp_path)]) == 0
     fr = pd.read_csv(tmp_path / "limits.csv")
     assert list(fr["system"]) == ["reference", "passive", "twin", "pi", "codesign", "lq"]
     assert {"acc_rms", "dtl_rms", "sws_rms", "cost", "ratio_to_limit"} <= set(fr.columns)
@@ -46,17 +46,17 @@ def test_limits_table_every_system_at_or_above_the_limit(tmp_path):
         assert (tmp_path / name).stat().st_size > 0
     # a rerun reproduces the data files byte for byte
     again = tmp_path / "again"
-    assert limits.main(["--acc", "unweighted", "--quiet", "--out", str(again)]) == 0
+    assert limits.main(["--acc", "acc", "--quiet", "--out", str(again)]) == 0
     for name in ("limits.csv", "limits_lq.csv", "limits_bars.csv"):
         assert (tmp_path / name).read_bytes() == (again / name).read_bytes(), name
 
 
 @pytest.mark.parametrize("args, words", [
     (["--vehicle", "tractor"], "invalid choice"),
-    (["--acc", "unweighted", "--acc-max", "2"], "--acc-max is for --acc wk"),
+    (["--acc", "acc", "--acc-max", "2"], "--acc-max is for --acc acc_wk"),
     (["--f0", "0.5"], "white road velocity"),
     (["--sag", "0.2", "--no-sag"], "contradict"),
-    (["--sws-max", "-1"], "must be > 0"),
+    (["--sws-rms", "-1"], "must be > 0"),
 ])
 def test_bad_flags_one_line_exit_2(args, words, tmp_path, capsys):
     assert limits.main([*args, "--quiet", "--out", str(tmp_path)]) == 2

@@ -21,7 +21,7 @@ from models.vehicles import vehicle
 
 from _study import load_study
 
-ARGS = ["--quick", "--quiet", "--vehicle", "smith_wang", "--static-stiffness", "30000",
+ARGS = ["--quick", "--quiet", "--vehicles", "smith_wang", "--static-stiffness", "30000",
         "--network", "k | c | b", "--network", "c1 | k1 - (k2 | c2)", "--rolloff", "0", "20"]
 
 
@@ -95,13 +95,13 @@ def test_rerun_is_byte_identical(run, tmp_path):
     (["--network", "k | c +"], "unexpected"),
     (["--network", "k | k2 - b"], "no damper"),
     (["--static-stiffness", "-5"], "static-stiffness"),
-    (["--vehicle", "bus"], "invalid choice"),
+    (["--vehicles", "bus"], "invalid choice"),
     (["--objective", "nothing"], "not a criterion"),
     (["--bounds", "q=1:2", "--network", "k | c | b"], "not a design variable"),
 ])
 def test_bad_arguments(tmp_path, capsys, argv, message):
     study = load_study("networks")
-    code = study.main(["--quick", "--quiet", "--vehicle", "table3", "--static-stiffness",
+    code = study.main(["--quick", "--quiet", "--vehicles", "table3", "--static-stiffness",
                        "20000", "--out", str(tmp_path)] + argv)
     assert code == 2
     err = capsys.readouterr().err
@@ -112,7 +112,7 @@ def test_structure_search(tmp_path):
     """--search 3: every valid structure ranked; the passive structure reproduces
     the reference (improvement ~ 0), feasible rows meet the travel limit."""
     study = load_study("networks")
-    assert study.main(["--quick", "--quiet", "--search", "3", "--vehicle", "smith_wang",
+    assert study.main(["--quick", "--quiet", "--search", "3", "--vehicles", "smith_wang",
                        "--out", str(tmp_path)]) == 0
     frame = pd.read_csv(tmp_path / "networks_search.csv")
     assert sorted(frame["structure"]) == sorted(["P(c,k)", "P(S(b,c),k)", "P(S(c,k),k)",
@@ -140,7 +140,7 @@ def test_structure_search_on_dask_equals_the_local_one(tmp_path):
     designs and criteria are the local run's to the CSV's ten digits, and the travel
     limit's violation (a rounding-level number) to 1e-12 of the limit."""
     study = load_study("networks")
-    argv = ["--quick", "--quiet", "--search", "3", "--vehicle", "smith_wang", "--out"]
+    argv = ["--quick", "--quiet", "--search", "3", "--vehicles", "smith_wang", "--out"]
     assert study.main(argv + [str(tmp_path / "local")]) == 0
     assert study.main(argv + [str(tmp_path / "dask"), "--workers", "2"]) == 0
     local, dask = (pd.read_csv(tmp_path / d / "networks_search.csv") for d in ("local", "dask"))

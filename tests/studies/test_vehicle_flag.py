@@ -115,3 +115,84 @@ def test_optimize_random_on_the_stiff_tyre(tmp_path):
     assert fr.loc["initial", "cost_stationary"] == pytest.approx(J, rel=1e-6)
     inputs = json.loads((tmp_path / "optimize_random_inputs.json").read_text())
     assert inputs["vehicle"]["kt"] == 200e3 and inputs["flags"]["vehicle"] == "table3_stiff_tyre"
+
+
+# ---------------------------------------------------------------- every study that simulates a car
+
+COMPACT = {"ms": 280.0, "mu": 35.0, "kt": 180e3}
+"""The compact car of models/vehicles.py's table, typed here."""
+STUDIES = ("simulate", "optimize_random", "optimize_step", "pareto", "limits", "codesign",
+           "tune_pi", "sweep", "robust_design", "nonlinear")
+
+
+@pytest.mark.parametrize("name", STUDIES)
+def test_every_car_study_takes_the_vehicle(name):
+    parser = load_study(name).build_parser()
+    action = next(a for a in parser._actions if "--vehicle" in a.option_strings)
+    assert tuple(action.choices) == tuple(VEHICLES)
+    assert not hasattr(parser.parse_args([]), "vehicle")  # the default: Table 3, unrecorded
+
+
+def test_compare_paper_refuses_a_vehicle_before_any_work(tmp_path):
+    code, _, err = call(load_study("compare_paper"), ["--quick", "--vehicle", "compact",
+                                                       "--out", tmp_path / "out"])
+    assert code == 2 and "Table 3" in err and err.count("\n") == 1
+    assert not (tmp_path / "out").exists()
+
+
+def test_sweep_on_a_vehicle_uses_its_masses_and_reference(tmp_path):
+    sweep = load_study("sweep")
+    code, _, err = call(sweep, ["--quick", "--quiet", "--stationary", "--vars", "c1", "k2",
+                                "--grid", "2", "--optima", "none", "--vehicle", "compact",
+                                "--out", tmp_path])
+    assert code == 0, err
+    fr = pd.read_csv(tmp_path / "sweep.csv")
+    g = 9.81
+    # ms g / k_static (springs k1 = 15000 and k2 in series) and the 3-sigma tyre-load margin
+    k = 1 / (1 / 15000 + 1 / fr["k2"])
+    np.testing.assert_allclose(fr["static_sag"], COMPACT["ms"] * g / k, rtol=1e-4)
+    np.testing.assert_allclose(fr["tire_load_margin"],
+                               (COMPACT["ms"] + COMPACT["mu"]) * g / 3 - fr["dtl_rms"],
+                               rtol=1e-4)
+    # normalised by the compact car's own passive reference (closed form for dtl, sws)
+    v = vehicle("compact")
+    ref = passive_variances(v.c1, v.k1, v.ms, v.mu, v.kt, Q)
+    ref_wk = Stationary(passive(), RandomRoad()).criteria(passive().p(v.passive()))["acc_wk_rms"]
+    J = (0.5 * fr["acc_wk_rms"] / ref_wk + 0.45 * fr["dtl_rms"] / math.sqrt(ref["dtl"])
+         + 0.05 * fr["sws_rms"] / math.sqrt(ref["sws"]))
+    np.testing.assert_allclose(fr["cost"], J, rtol=1e-8)
+    inputs = json.loads((tmp_path / "sweep.json").read_text())["inputs"]
+    assert inputs["vehicle"]["name"] == "compact"
+    assert {k: inputs["fixed"][k] for k in COMPACT} == COMPACT
+
+
+def test_codesign_on_a_vehicle_takes_its_limits(tmp_path):
+    code, _, err = call(load_study("codesign"), ["--quick", "--quiet", "--vehicle", "compact",
+                                                 "--out", tmp_path])
+    assert code == 0, err
+    fr = pd.read_csv(tmp_path / "codesign.csv")
+    v = vehicle("compact")
+    ref = passive_variances(v.c1, v.k1, v.ms, v.mu, v.kt, Q)
+    assert fr["sws_limit"].iloc[0] == pytest.approx(math.sqrt(ref["sws"]), rel=1e-9)
+    sag = COMPACT["ms"] * 9.81 / (v.k1 / 2)  # its reference twin: k1 = k2 = the reference
+    assert (fr["static_sag"] <= sag * (1 + 1e-6)).all()
+    inputs = json.loads((tmp_path / "codesign_inputs.json").read_text())
+    assert inputs["vehicle"]["name"] == "compact"
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name, argv, record, params", [
+    ("tune_pi", ["--generations", "2"], "tune_pi_inputs.json",
+     lambda j: j["parameters"]["random"]),
+    ("nonlinear", [], "nonlinear.json", lambda j: j["inputs"]["parameters"]),
+    ("robust_design", ["--generations", "2"], "robust_design.json", None),
+])
+def test_the_slow_studies_run_on_the_vehicle(tmp_path, name, argv, record, params):
+    code, _, err = call(load_study(name), ["--quick", "--quiet", *argv, "--vehicle", "compact",
+                                           "--out", tmp_path])
+    assert code == 0, err
+    j = json.loads((tmp_path / record).read_text())
+    inputs = j.get("inputs", j)
+    assert inputs["vehicle"]["name"] == "compact"
+    if params is not None:
+        assert {k: params(j)[k] for k in COMPACT} == COMPACT
