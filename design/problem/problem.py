@@ -38,6 +38,7 @@ unstable design refused by the stationary evaluator) or is not finite costs
 """
 
 import copy
+import difflib
 import math
 from dataclasses import dataclass, field
 from numbers import Real
@@ -288,13 +289,19 @@ class Problem:
     def _check_goal(self):
         """Validate the objective and the constraints against :attr:`criteria_names`."""
         names = self.criteria_names
+
+        def choose(name):  # the closest names, not all of them (there are dozens)
+            close = difflib.get_close_matches(name, names, n=3, cutoff=0.5)
+            return (f"{'the closest: ' + ', '.join(close) + '; ' if close else ''}the "
+                    f"{len(names)} criteria of the {self.model.name} model are in "
+                    "Problem.criteria_names")
         if self.objective not in names:
             raise ValueError(f"objective {self.objective!r} is not a criterion of this "
-                             f"problem: choose from {', '.join(names)}")
+                             f"problem: {choose(self.objective)}")
         for c in self.constraints:
             if c.criterion not in names:
                 raise ValueError(f"constraint {c.label!r}: {c.criterion!r} is not a criterion "
-                                 f"of this problem: choose from {', '.join(names)}")
+                                 f"of this problem: {choose(c.criterion)}")
 
     @property
     def criteria_names(self):

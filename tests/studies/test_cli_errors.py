@@ -7,8 +7,10 @@ Dask scheduler that does not answer or an impossible port.
 """
 
 import os
+import re
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from _study import load_study
@@ -147,3 +149,40 @@ def test_flag_or_an_explicit_flag_wins_then_quick_then_the_default():
     assert (pick("a"), pick("b"), pick("c")) == (10, 5, 3)
     pick = flag_or(Namespace(quick=False, a=None, b=None, c=0), defaults, quick)
     assert (pick("a"), pick("b"), pick("c")) == (1, 2, 0)  # 0 is given, not missing
+
+
+# ---------------------------------------------------------------- goals and steps
+
+@pytest.mark.parametrize("name, argv", [
+    ("optimize_random", ["--quick", "--constraint", "sws_rmss<=0.02"]),
+    ("optimize_step", ["--quick", "--objective", "sws_rmss"]),
+])
+def test_an_unknown_criterion_is_refused_when_parsed(studies, capsys, tmp_path, name, argv):
+    line = _one_line_error(studies, capsys, name, argv + ["--out", str(tmp_path / "out")])
+    assert "unknown criterion 'sws_rmss'" in line and "did you mean sws_rms" in line
+    assert "simulate.py --json" in line and len(line) < 400  # where the full list is
+    assert not (tmp_path / "out").exists()  # before any work
+
+
+def _rk4_stable(A, h):
+    """|R(h lambda)| <= 1 for every eigenvalue of A, R the RK4 polynomial."""
+    z = h * np.linalg.eigvals(A)
+    return bool(np.all(np.abs(1 + z + z**2 / 2 + z**3 / 6 + z**4 / 24) <= 1 + 1e-9))
+
+
+@pytest.mark.parametrize("name, argv", [("simulate", ["--horizon", "2"]),
+                                        ("optimize_random", ["--quick", "--horizon", "2"])])
+def test_an_unstable_step_names_the_substeps_that_fix_it(studies, capsys, tmp_path, name,
+                                                         argv):
+    """dt = 20 ms is unstable for the Table 3 twin (with its Wk filter, as simulated) with
+    one RK4 step; the message names the smallest stable --substeps M, checked here on the
+    RK4 stability polynomial."""
+    from models import twin
+    from models.weighting import with_wk
+    out = [] if name == "simulate" else ["--out", str(tmp_path)]
+    line = _one_line_error(studies, capsys, name, argv + ["--dt", "0.02"] + out)
+    M = int(re.search(r"use --substeps (\d+)", line).group(1))
+    assert "--dt 0.02" in line and "unstable" in line
+    car = with_wk(twin())
+    A = np.asarray(car.linearize(car.p())[0], float)
+    assert _rk4_stable(A, 0.02 / M) and not _rk4_stable(A, 0.02 / (M - 1))

@@ -96,7 +96,7 @@ def test_rerun_is_byte_identical(run, tmp_path):
     (["--network", "k | k2 - b"], "no damper"),
     (["--static-stiffness", "-5"], "static-stiffness"),
     (["--vehicles", "bus"], "invalid choice"),
-    (["--objective", "nothing"], "not a criterion"),
+    (["--objective", "nothing"], "unknown criterion"),
     (["--bounds", "q=1:2", "--network", "k | c | b"], "not a design variable"),
 ])
 def test_bad_arguments(tmp_path, capsys, argv, message):

@@ -88,8 +88,8 @@ def run(script, *args):
     (["--constraint", "sws_rms<=abc"], "not a number"),
     (["--constraint", "sws_rms<=inf"], "must be finite"),
     (["--constraint", "sws_rms=0.1"], "NAME<=VALUE"),
-    (["--constraint", "travel<=0.1"], "not a criterion"),
-    (["--objectives", "acc_wk_rms", "bogus"], "not a criterion"),
+    (["--constraint", "travel<=0.1"], "unknown criterion"),
+    (["--objectives", "acc_wk_rms", "bogus"], "unknown criterion"),
     (["--bounds", "c1=5000:300"], "LO must be < HI for c1"),
     (["--bounds", "c1=nan:300"], "must be finite"),
     (["--bounds", "c1=-100:300"], "c1"),
@@ -148,7 +148,7 @@ def test_optimize_random_under_an_objective_and_a_constraint(tmp_path):
     (["--constraint", "sws<="], "limit of sws is missing"),
     (["--constraint", "sws_rms<=nan"], "must be finite"),
     (["--bounds", "k1=-1:100"], "k1"),
-    (["--objective", "bogus"], "not a criterion"),
+    (["--objective", "bogus"], "unknown criterion"),
 ])
 def test_optimisation_studies_refuse_bad_goal_flags(script, args, words, tmp_path):
     r = run(script, "--quick", "--quiet", "--no-ipopt", "--out", str(tmp_path), *args)

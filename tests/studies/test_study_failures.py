@@ -47,11 +47,12 @@ def test_every_candidate_failing_is_an_error(studies, capsys, tmp_path):
 
 
 def test_unstable_time_step_is_an_error(studies, capsys, tmp_path):
-    """dt = 10 ms is beyond the stability limit of RK4 for the Wk-filtered car."""
+    """dt = 10 ms is beyond the stability limit of RK4 for the Wk-filtered car: refused
+    before any run, naming the --substeps that fix it."""
     line = _error(studies, capsys, "optimize_random",
                   ["--quick", "--no-ipopt", "--dt", "1e-2", "--out", str(tmp_path),
                    "--quiet"])
-    assert "no finite cost" in line and "--dt" in line
+    assert "unstable" in line and "--dt 0.01" in line and "use --substeps" in line
 
 
 @pytest.mark.parametrize("argv, needle", [
