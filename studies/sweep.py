@@ -92,7 +92,7 @@ def build_parser():
     cli.flag(g, "--road")
     cli.add_random_road(g)
     m = g.add_mutually_exclusive_group()
-    cli.flag(m, "--road-seeds", "the heat map shows the mean cost; default 1")
+    cli.flag(m, "--road-seeds", "default 1")
     m.add_argument("--seeds", type=cli.nonnegative_int, nargs="+", default=None,
                    metavar="S", help="explicit random-road seeds instead of 1..K (e.g. "
                                      "--seeds 3 7)")

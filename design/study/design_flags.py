@@ -58,7 +58,7 @@ def add(parser, objective="cost", box="Table 5"):
     if objective is not None:
         cli.flag(parser, "--objective", "cost: the paper's weighted cost, or e.g. acc_wk_rms, "
                  "dtl_rms, sws_rms, fa_rms", default=objective)
-    cli.flag(parser, "--constraint", "in its unit, e.g. sws_rms<=0.02, tire_load_margin>=0")
+    cli.flag(parser, "--constraint", "e.g. sws_rms<=0.02, tire_load_margin>=0")
 
 
 def bounds_from(args, variables, params, defaults):
