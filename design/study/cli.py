@@ -12,7 +12,10 @@ What it provides:
   :func:`bound`, :func:`constraint` and :func:`criterion`);
 * :func:`apply_params` for repeated ``--param NAME=VALUE`` options, validated
   by the parameter dataclass;
-* the shared flags and their checks: :func:`add_vehicle` (with
+* the shared flags, declared once in :data:`FLAGS` (:class:`Flag`: name,
+  meaning, unit, default and how argparse parses it), added by :func:`flag`
+  and tabulated for the README by :func:`flag_table`;
+* their groups and checks: :func:`add_vehicle` (with
   :func:`vehicle_of`, :func:`on_vehicle`), :func:`add_random_road`,
   :func:`add_step_road`, :func:`add_es`, :func:`add_output` (``--out DIR``,
   ``--quiet``), :func:`check_es`, :func:`samples` (the road grid and the
@@ -21,7 +24,8 @@ What it provides:
   before any work), :func:`output_file` and :func:`check_writable` (a file
   to write, checked likewise), :func:`check_count` (the limits of
   :mod:`design.evaluate.sizes`), :func:`check_optimum` (finite, feasible, converged:
-  else exit 1);
+  else exit 1), :func:`check_stable_step` (an unstable ``--dt`` names the
+  ``--substeps`` that fix it);
 * :func:`progress`, progress lines on stderr (silenced by ``--quiet``);
 * :func:`run_main`, the top level: library ``ValueError``/``TypeError`` and
   an ``OSError`` of the file system become a one-line error with exit code 2,
@@ -47,12 +51,14 @@ from pathlib import Path
 from design.evaluate import sizes
 
 
-__all__ = ["Flag", "FLAGS", "flag", "flag_table", "Parser", "HelpFormatter", "UsageError", "StudyError", "Terminated", "one_line",
-           "positive_float",
-           "nonnegative_float", "finite_float", "positive_int", "nonnegative_int", "int_at_least",
-           "param_assignment", "bound", "constraint", "criterion", "criterion_names", "add_vehicle", "vehicle_of", "on_vehicle", "add_random_road", "add_step_road", "add_es", "add_output",
-           "flag_or", "check_es", "samples", "check_step", "check_stationary", "check_shooting",
-           "check_count", "check_optimum", "check_stable_step", "output_dir", "output_file", "check_writable", "progress",
+__all__ = ["Flag", "FLAGS", "PER_STUDY", "flag", "flag_table", "Parser", "HelpFormatter",
+           "UsageError", "StudyError", "Terminated", "one_line", "positive_float",
+           "nonnegative_float", "finite_float", "positive_int", "nonnegative_int",
+           "int_at_least", "param_assignment", "bound", "constraint", "criterion",
+           "criterion_names", "add_vehicle", "vehicle_of", "on_vehicle", "add_random_road",
+           "add_step_road", "add_es", "add_output", "flag_or", "check_es", "samples",
+           "check_step", "check_stationary", "check_shooting", "check_count", "check_optimum",
+           "check_stable_step", "output_dir", "output_file", "check_writable", "progress",
            "apply_params", "entry", "run_main", "MAX_SAMPLES", "MAX_POINTS"]
 
 USAGE_ERROR = 2
