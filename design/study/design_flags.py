@@ -19,16 +19,19 @@ One helper for every optimisation study::
   a criterion, ``VALUE`` a finite number in the criterion's unit (m, N,
   m/s^2, Hz, ...).
 
-A malformed flag is a one-line ``prog: error: ...`` with exit code 2 (the
-study's :class:`cli.Parser`); a criterion the problem does not have is
-refused by the problem itself with the list of its criteria (the study's
-:func:`cli.run_main` makes that one line and exit code 2 too).
+The flags themselves are declared once, in :data:`design.study.cli.FLAGS`,
+their parsers are :func:`cli.bound`, :func:`cli.constraint` and
+:func:`cli.criterion`.
+A malformed flag, or a criterion that no model has (:func:`cli.criterion_names`),
+is a one-line ``prog: error: ...`` with exit code 2 when the command line
+is parsed (the study's :class:`cli.Parser`), naming the closest criteria; a
+criterion that the study's problem does not have is refused by the problem
+itself with the list of its criteria (the study's :func:`cli.run_main` makes
+that one line and exit code 2 too).
 """
 
-import argparse
-import math
-
-from design.problem.problem import Constraint, check_bounds
+from design.problem.problem import check_bounds
+from design.study import cli
 
 WIDE_BOUNDS = {"c1": (300.0, 5000.0), "k1": (5000.0, 80000.0), "c2": (300.0, 5000.0),
                "k2": (5000.0, 80000.0)}
@@ -36,52 +39,10 @@ WIDE_BOUNDS = {"c1": (300.0, 5000.0), "k1": (5000.0, 80000.0), "c2": (300.0, 500
 co-design studies: within Table 5 the comfort and road-holding optima both sit
 on its soft corner (c = 900, k = 15000), and the front is one point."""
 
-__all__ = ["add", "bound", "constraint", "problem_kwargs", "bounds_from"]
+__all__ = ["add", "problem_kwargs", "bounds_from"]
 
 
-def bound(text):
-    """``NAME=LO:HI`` as ``(name, lo, hi)``: finite numbers with ``LO < HI``."""
-    name, sep, rng = text.partition("=")
-    name = name.strip()
-    lo, sep2, hi = rng.partition(":")
-    if not sep or not sep2 or not name:
-        raise argparse.ArgumentTypeError(f"expected NAME=LO:HI, got {text!r}")
-    try:
-        lo, hi = float(lo), float(hi)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r}: LO and HI of {name} must be numbers") \
-            from None
-    if not (math.isfinite(lo) and math.isfinite(hi)):
-        raise argparse.ArgumentTypeError(f"{text!r}: the bounds of {name} must be finite")
-    if not lo < hi:
-        raise argparse.ArgumentTypeError(f"{text!r}: LO must be < HI for {name}")
-    return name, lo, hi
-
-
-def constraint(text):
-    """``NAME<=VALUE`` or ``NAME>=VALUE`` as a :class:`design.problem.problem.Constraint`."""
-    for sense in ("<=", ">="):
-        name, sep, value = text.partition(sense)
-        if sep:
-            break
-    else:
-        raise argparse.ArgumentTypeError(f"expected NAME<=VALUE or NAME>=VALUE, got {text!r}")
-    name = name.strip()
-    if not name:
-        raise argparse.ArgumentTypeError(f"{text!r}: the criterion name is missing")
-    if not value.strip():
-        raise argparse.ArgumentTypeError(f"{text!r}: the limit of {name} is missing")
-    try:
-        limit = float(value)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r}: the limit {value.strip()!r} of {name} is "
-                                         "not a number") from None
-    if not math.isfinite(limit):
-        raise argparse.ArgumentTypeError(f"{text!r}: the limit of {name} must be finite")
-    return Constraint(name, sense, limit)
-
-
-def add(parser, objective="cost"):
+def add(parser, objective="cost", box="Table 5"):
     """Add ``--bounds``, ``--objective`` and ``--constraint`` to `parser` (or a group).
 
     Parameters
@@ -90,19 +51,14 @@ def add(parser, objective="cost"):
     objective : str or None
         Default of ``--objective``; None: no ``--objective`` flag (a study
         with objectives of its own, such as ``pareto.py``'s ``--objectives``).
+    box : str
+        The study's default bounds, named in the help of ``--bounds``.
     """
-    parser.add_argument("--bounds", type=bound, action="append", default=[],
-                        metavar="NAME=LO:HI",
-                        help="range of a design variable (repeatable); the others keep "
-                             "the default bounds (Table 5, PI bounds)")
+    cli.flag(parser, "--bounds", f"the other variables keep the default box: {box}")
     if objective is not None:
-        parser.add_argument("--objective", default=objective, metavar="NAME",
-                            help="criterion to minimise (cost: the paper's weighted cost, or "
-                                 "e.g. acc_wk_rms, dtl_rms, sws_rms, fa_rms)")
-    parser.add_argument("--constraint", type=constraint, action="append", default=[],
-                        metavar="EXPR", dest="constraints",
-                        help="NAME<=VALUE or NAME>=VALUE on a criterion, in its unit "
-                             "(repeatable), e.g. sws_rms<=0.02, tire_load_margin>=0")
+        cli.flag(parser, "--objective", "cost: the paper's weighted cost, or e.g. acc_wk_rms, "
+                 "dtl_rms, sws_rms, fa_rms", default=objective)
+    cli.flag(parser, "--constraint", "e.g. sws_rms<=0.02, tire_load_margin>=0")
 
 
 def bounds_from(args, variables, params, defaults):
