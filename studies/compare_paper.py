@@ -154,8 +154,8 @@ def _setup(args, out):
     """
     quick = args.quick
     horizon = QUICK_HORIZON if quick else HORIZON
-    scen = {"random": Scenario("random", CLASS, seeds=(args.road_seed,),
-                               horizon=horizon["random"], dt=DT),
+    scen = {"random": Scenario("random", CLASS, seeds=(args.road_seed,),  # the paper's start
+                               horizon=horizon["random"], dt=DT, start="rest"),
             "step": Scenario("step", horizon=horizon["step"], dt=DT)}
     pick = cli.flag_or(args, {"max_generations": ES_DEFAULTS["max_generations"], "noise_seeds": 5},
                        {"max_generations": QUICK_GENERATIONS, "noise_seeds": 2})

@@ -96,7 +96,7 @@ def build_parser():
     p = cli.Parser(prog="limits.py", description=__doc__.splitlines()[0])
     g = p.add_argument_group("vehicle and road")
     cli.add_vehicle(g)
-    cli.add_random_road(g)
+    cli.add_random_road(g, start=False)  # stationary criteria only
     g = p.add_argument_group("cost and limits")
     cli.flag(g, "--acc")
     cli.flag(g, "--sws-rms", "default: the vehicle's reference passive car's")

@@ -231,7 +231,7 @@ def problem_for(args, net, car, K, rolloff, settings, constraints=None):
         road = RandomRoad(args.road_class, args.speed, f0=args.f0)
         return StationaryProblem(model, road, variables=variables, **ref, **kw), static
     scenario = Scenario("random", road_class=args.road_class, speed=args.speed, f0=args.f0,
-                        seeds=(1,), horizon=settings["horizon"], dt=args.dt)
+                        seeds=(1,), horizon=settings["horizon"], dt=args.dt, start=args.start)
     return TimeDomainProblem(model, scenario, N=args.shooting, M=args.substeps,
                              variables=variables, **ref, **kw), static
 

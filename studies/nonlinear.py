@@ -102,6 +102,8 @@ def build_parser():
     g.add_argument("--steps", type=cli.positive_float, nargs="+", default=None,
                    help="step heights, m (default 0.01 ... 0.1 by 0.01)")
     cli.flag(g, "--road-seeds", "per class, in the optimisation (b); default 2")
+    cli.flag(g, "--start", "of the optimisation (b): the nonlinear strut from its "
+                           "linearisation's stationary distribution")
     g = p.add_argument_group("evaluation")
     cli.flag(g, "--horizon", "of the class comparison (a); default 20")
     cli.flag(g, "--horizon-step", f"of the steps, the step at {STEP_TIME:g} s; default 5")
@@ -132,6 +134,7 @@ def build_parser():
 def _settings(args):
     pick = cli.flag_or(args, DEFAULTS, QUICK)
     s = {k: pick(k) for k in DEFAULTS}
+    s["start"] = args.start or "stationary"  # of the optimisation (b)
     if s["ipopt_classes"] == ["NONE"]:
         s["ipopt_classes"] = []
     s["classes"] = list(dict.fromkeys(s["classes"]))
@@ -289,6 +292,7 @@ def _study(args, s, out):
 
     def roads(c):  # common random numbers: the same realisations for every candidate
         return RANDOM.replace(road_class=c, speed=speed, horizon=s["opt_horizon"], dt=dt,
+                              start=s["start"],
                               seeds=tuple(seeds))
 
     def problem(model, c, N=1):  # from the (linearised) stationary start, by default

@@ -9,7 +9,8 @@ Wk-weighted body acceleration) within the Table 5 bounds, and reports
 optimisation and cross-checks it:
 
 * the road: ``--road-seeds K`` realisations (seeds 1..K, the profiles of
-  ``simulate.py --road-seed``), 20 s at 1 ms, simulated from rest; with several the
+  ``simulate.py --road-seed``), 20 s at 1 ms, simulated from a sample of the
+  stationary distribution (``--start rest``: from rest); with several the
   cost is the mean of the per-road costs (common random numbers: every
   design sees the same roads);
 * the ES: separate runs of 5, 10 and ``--max-generations`` (50) generations, a
@@ -61,6 +62,9 @@ from design.study import cli, crosscheck
 from design.problem.scenario import Scenario
 from models.road import RandomRoad
 
+START = {"stationary": "a stationary sample (--start)", "rest": "rest (--start rest)"}
+"""How the report names the start."""
+
 RESULTS = Path(__file__).resolve().parents[1] / "results"
 """The default output folder, ``results/`` of the project."""
 
@@ -77,15 +81,16 @@ def setup(args, settings):
     road = RandomRoad(road_class=args.road_class, speed=args.speed, f0=args.f0)
     seeds = tuple(range(1, args.road_seeds + 1))
     scenario = Scenario("random", road.road_class, road.speed, road.f0, seeds,
-                        settings["horizon"], settings["dt"])
+                        settings["horizon"], settings["dt"], start=args.start)
     scenario_text = (f"ISO 8608 class {road.road_class} random road at {road.speed:g} m/s, "
                      f"f0 = {road.f0:g} Hz, {len(seeds)} realisation(s) (seeds "
                      f"{', '.join(map(str, seeds))}), {settings['horizon']:g} s at "
-                     f"dt = {settings['dt']:g} s from rest, RK4.")
+                     f"dt = {settings['dt']:g} s from {START[scenario.start]}, RK4.")
     info = {"kind": "random", "road_class": road.road_class, "speed": road.speed,
             "f0": road.f0, "n0": road.n0, "road_seeds": list(seeds),
             "road_generator": "numpy.random.default_rng(seed), models.road.RandomRoad.profile",
-            "horizon": settings["horizon"], "dt": settings["dt"], "integrator": "rk4"}
+            "horizon": settings["horizon"], "dt": settings["dt"], "integrator": "rk4",
+            "start": scenario.start}
     title = (f"Twin-accumulator optimum on the class-{road.road_class} random road "
              f"({road.speed:g} m/s), cf. paper Table 6")
     return scenario, scenario_text, info, title

@@ -155,7 +155,7 @@ def setup(args):
     if args.evaluator == "stationary":
         return StationaryProblem(model, road, **kw), designs
     scenario = Scenario("random", road_class=args.road_class, speed=args.speed, f0=args.f0,
-                        seeds=(1,), horizon=args.horizon, dt=args.dt)
+                        seeds=(1,), horizon=args.horizon, dt=args.dt, start=args.start)
     problem = TimeDomainProblem(model, scenario, N=args.shooting, M=args.substeps, **kw)
     cli.check_stable_step(problem.evaluator, problem.p0, "the starting design")
     return problem, designs

@@ -106,6 +106,7 @@ def build_parser():
                    help="spatial corner of the speed_cutoff series, cycles/m "
                         "(f0 = cutoff x speed; 0 skips the series)")
     cli.flag(g, "--road-seeds", "per point of the speed and class series; default 4")
+    cli.flag(g, "--start")
     g.add_argument("--seed-counts", type=cli.positive_int, nargs="+", default=None,
                    help="numbers of seeds of the seeds series (default 1 2 4 8)")
     g.add_argument("--validation-seeds", type=cli.nonnegative_int, default=None,
@@ -151,6 +152,7 @@ def _settings(args):
     cli.samples(s["horizon"], s["dt"])
     s["out"] = cli.output_dir(args.out, RESULTS)
     s["validation"] = tuple(VALIDATION_SEED0 + 1 + i for i in range(s["validation_seeds"]))
+    s["start"] = args.start or "stationary"
     # --vehicle: its masses and tyre under every design, its passive car the reference
     s["car"] = {} if not hasattr(args, "vehicle") else {
         "params": cli.on_vehicle(twin().defaults, args),
@@ -200,7 +202,7 @@ def _held_out(frame, roads, s, weights):
     for road in roads if s["validation"] else ():
         designs = frame.loc[[_road(r) == road for r in frame.itertuples()], VARIABLES]
         designs = designs.drop_duplicates().reset_index(drop=True)
-        sc = Scenario("random", *road, s["validation"], s["horizon"], s["dt"])
+        sc = Scenario("random", *road, s["validation"], s["horizon"], s["dt"], start=s["start"])
         rc = robust_cost(sweep(designs, sc.per_seed(), weights=weights,
                                chunk_size=max(len(designs), 1), **s["car"]))
         parts.append(rc.assign(**dict(zip(keys, road))))
@@ -230,7 +232,8 @@ def _run(args, argv):
     s = _settings(args)
     out_dir, log, weights = s["out"], cli.progress(args.quiet), WEIGHTS
     csv, png, meta = (out_dir / f"robust_design.{ext}" for ext in ("csv", "png", "json"))
-    base = Scenario("random", args.road_class, args.speed, 0.0, horizon=s["horizon"], dt=s["dt"])
+    base = Scenario("random", args.road_class, args.speed, 0.0, horizon=s["horizon"], dt=s["dt"],
+                    start=s["start"])
     points = road_series(base, s["seed_counts"], s["speeds"], s["classes"], s["road_seeds"],
                          args.cutoff)
     roads = list(dict.fromkeys(_road(sc) for _, sc in points))
@@ -248,7 +251,7 @@ def _run(args, argv):
                     index=False)
     _plot(frame, stat, findings, png, _road(base), s["horizon"], s["dt"], args.cutoff)
     inputs = {"script": "studies/robust_design.py", "base_road": {"road_class": base.road_class,
-              "speed": base.speed}, "speeds": s["speeds"], "classes": s["classes"],
+              "speed": base.speed, "start": base.start}, "speeds": s["speeds"], "classes": s["classes"],
               "cutoff": args.cutoff, "seeds_per_point": s["road_seeds"],
               "seed_counts": s["seed_counts"], "validation_seeds": list(s["validation"]),
               "horizon": s["horizon"], "dt": s["dt"], "es": s["es"], "tol": args.tol,

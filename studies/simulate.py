@@ -2,7 +2,7 @@
 
 One design (``--model`` with its Table 3 parameters, or those of the vehicle
 ``--vehicle`` of :mod:`models.vehicles` with its reference strut, changed by ``--param``)
-runs from rest at static equilibrium over an ISO 8608 random road or a step,
+runs over an ISO 8608 random road (from a stationary sample) or a step (from rest),
 and the script prints the paper's criteria: body acceleration RMS, unweighted
 (``acc_rms``) and ISO 2631-1 Wk weighted (``acc_wk_rms``), suspension working
 space (``sws_rms``) and dynamic tire load (``dtl_rms``), all in SI units, with
@@ -20,12 +20,13 @@ acceleration, ``acc_wk`` its Wk-weighted value, ``travel`` suspension travel,
 ``dtl`` dynamic tire load, ...). The criteria are computed on exactly these
 samples (:mod:`design.evaluate.criteria`).
 
-``--start stationary`` (random road) starts the simulation from a sample of
-the stationary distribution of the car-plus-road-filter state instead of at
-rest (:mod:`design.evaluate.start`; drawn from the road's seed: same seed, same
-sample), so the expected mean square is the stationary value at any horizon;
-for the nonlinear hydro-pneumatic model (and a saturated loop) the sample is
-of its linearisation at equilibrium (a linearised start).
+On the random road the simulation starts from a sample of the stationary
+distribution of the car-plus-road-filter state (:mod:`design.evaluate.start`;
+drawn from the road's seed: same seed, same sample), so the expected mean
+square is the stationary value at any horizon; for the nonlinear
+hydro-pneumatic model (and a saturated loop) the sample is of its
+linearisation at equilibrium (a linearised start). ``--start rest`` starts at
+rest at static equilibrium, as the paper does.
 
 Examples, from the project root::
 
@@ -33,7 +34,7 @@ Examples, from the project root::
     python studies/simulate.py --model passive --stationary --json
     python studies/simulate.py --model active --road step --plot results/step.png
     python studies/simulate.py --model twin --param c1=2000 --param k2=30000
-    python studies/simulate.py --model twin --start stationary --horizon 5
+    python studies/simulate.py --model twin --start rest --horizon 5
     python studies/simulate.py --model passive --vehicle compact --stationary
 
 Bad arguments give a one-line error on stderr and exit code 2.
@@ -53,7 +54,7 @@ from design.paper import PI_GAINS, RANDOM
 from design.problem.scenario import DEFAULT_HORIZON
 from design.evaluate.integrators import ADAPTIVE, INTEGRATORS
 from design.evaluate.shooting import MultipleShooting
-from design.evaluate.start import START, StationaryStart, road_offset, start_normals
+from design.evaluate.start import StationaryStart, road_offset, start_normals
 from design.evaluate.stationary import Stationary
 from models.road import RandomRoad, StepRoad
 
@@ -99,9 +100,6 @@ def build_parser():
                                       "(default: the whole horizon)")
     g.add_argument("--integrator", choices=INTEGRATORS, default="rk4",
                    help="integration scheme")
-    g.add_argument("--start", choices=START, default="rest",
-                   help="initial state: at rest (default) or a sample of the stationary "
-                        "distribution (random road; drawn from --road-seed)")
     cli.flag(g, "--substeps", "renamed from --M")
     p.add_argument("--param", type=cli.param_assignment, action="append", default=[],
                    metavar="NAME=VALUE",
@@ -208,13 +206,14 @@ def _road(args):
 
 
 def _simulate(args, model, p, road, settings):
-    """The run from rest on the road's sample grid (its settings added to
+    """The run on the road's sample grid (its settings added to
     ``settings``); StudyError (a one-line error, exit 1) if the integration failed."""
     horizon = args.horizon if args.horizon is not None else DEFAULT_HORIZON[args.road]
     cli.samples(horizon, args.dt)
     if args.start == "stationary" and args.road != "random":
         raise cli.UsageError("--start stationary applies to the random road (a step starts "
                              "at rest)")
+    start = args.start or ("stationary" if args.road == "random" else "rest")
     if args.road == "random":
         profile = road.profile(args.dt, horizon, args.road_seed)
         settings["seed"] = args.road_seed
@@ -231,8 +230,8 @@ def _simulate(args, model, p, road, settings):
     settings.update(horizon=horizon, dt=args.dt, integrator=args.integrator, M=args.substeps,
                     window=args.window)
     x0 = None
-    if args.start == "stationary":
-        settings["start"] = "stationary"
+    settings["start"] = start
+    if start == "stationary":
         xi = start_normals(args.road_seed, 1 + evaluator.model.nx)
         profile = profile + road_offset(road, xi[0], args.dt * np.arange(len(profile)))
         try:

@@ -208,7 +208,7 @@ def _scenarios(args, s):
                        "seed; one scenario evaluated")
         seeds = seeds[:1]
     return Scenario("random", args.road_class, args.speed, args.f0, tuple(seeds), s.horizon,
-                    s.dt).per_seed()
+                    s.dt, start=args.start).per_seed()
 
 
 def _evaluate(args, s):

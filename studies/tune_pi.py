@@ -140,6 +140,7 @@ def build_parser():
     cli.add_vehicle(p.add_argument_group("vehicle"))
     g = p.add_argument_group("roads (paper section 4)")
     cli.flag(g, "--road-seed", "the ISO 8608 class-D road at 20 m/s, f0 = 0")
+    cli.flag(g, "--start")
     g.add_argument("--horizon-random", type=cli.positive_float, default=None,
                    help=f"random-road horizon, s (default {PAPER['horizon']['random']:g}, "
                         f"--quick {QUICK['horizon']['random']:g})")
@@ -189,7 +190,8 @@ def resolve(args):
     """
     base = PAPER | (QUICK if args.quick else {})
     s, _ = crosscheck.optimiser_settings(args, base)
-    s.update(max_iter=args.max_iter, road_seed=args.road_seed, fmax=args.fmax, quick=args.quick,
+    s.update(max_iter=args.max_iter, road_seed=args.road_seed, start=args.start or "stationary",
+             fmax=args.fmax, quick=args.quick,
              twin_from_results=args.twin_from_results, min_delay_margin=args.min_delay_margin)
     s["actuator"] = cli.actuator_from(args)
     given = {"random": args.horizon_random, "step": args.horizon_step}
@@ -254,7 +256,8 @@ class RoadStudy(crosscheck.Study):
             **vehicle.body)
         self.reference = {} if vehicle is None else {"reference_params": vehicle.passive()}
         self.scenario = Scenario(road, seeds=(settings["road_seed"],),
-                                 horizon=settings["horizon"][road], dt=settings["dt"])
+                                 horizon=settings["horizon"][road], dt=settings["dt"],
+                                 start=settings["start"] if road == "random" else None)
         self.x_paper = np.array([PI_GAINS[road][g] for g in GAINS], float)
         self.start = f"kp = {self.x_paper[0]:g}, ki = {self.x_paper[1]:g}"
 
@@ -419,6 +422,7 @@ def inputs_record(argv, args, s, studies, extra_rows, verdicts, notes):
         "roads": {"random": {"kind": "random", "road_class": road.road_class,
                              "speed": road.speed, "f0": road.f0, "n0": road.n0,
                              "seed": s["road_seed"], "horizon": s["horizon"]["random"],
+                             "start": s["start"],
                              "generator": "models.road.RandomRoad().profile(dt, horizon, "
                                           "numpy.random.default_rng(seed))"},
                   "step": {"kind": "step", "height": step.height, "time": step.time,
@@ -455,7 +459,7 @@ def _run(args, argv):
                      f"m/s (f0 = {road.f0:g} Hz, seed {s['road_seed']}), "
                      f"{s['horizon']['random']:g} s; step of {step.height:g} m at "
                      f"{step.time:g} s, {s['horizon']['step']:g} s; dt = {s['dt']:g} s, "
-                     "from rest, RK4.")
+                     f"random road from {s['start']} (step from rest), RK4.")
     log = cli.progress(args.quiet)
     log("PI tuning of the active twin-accumulator suspension. " + scenario_text)
     notes = []

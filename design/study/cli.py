@@ -392,6 +392,10 @@ FLAGS = {f.name: f for f in (
          options={"type": nonnegative_int, "metavar": "S"}),
     Flag("--road-seeds", "random-road realisations, seeds 1..K; the cost is their mean",
          options={"type": positive_int, "metavar": "K"}),
+    Flag("--start", "where a simulation starts: a sample of the stationary distribution "
+         "drawn from the road's seed, or at rest (the paper's start)",
+         default="stationary (random road), rest (step)", value=None,
+         options={"choices": ("stationary", "rest")}),
     Flag("--height", "step height", "m", "0.02", 0.02, {"type": finite_float}),
     Flag("--step-time", "time of the step, a multiple of --dt", "s", "2", 2.0,
          {"type": nonnegative_float}),
@@ -516,11 +520,14 @@ def on_vehicle(params, args):
     return params.replace(**vehicle_of(args).body)
 
 
-def add_random_road(group):
-    """Add ``--class``, ``--speed`` and ``--f0`` of the ISO 8608 road (eq. 10) to ``group``."""
+def add_random_road(group, start=True):
+    """Add ``--class``, ``--speed`` and ``--f0`` of the ISO 8608 road (eq. 10) to
+    ``group``, and ``--start`` (for a study that simulates on it)."""
     flag(group, "--class", default="D")
     flag(group, "--speed", default=20.0)
     flag(group, "--f0", default=0.0)
+    if start:
+        flag(group, "--start")
 
 
 def add_step_road(group):

@@ -202,9 +202,9 @@ def test_simulate_start_flag(capsys):
         out, err = capsys.readouterr()
         return code, (json.loads(out) if code == 0 else err)
 
-    code, rest = run()
-    assert code == 0 and "start" not in rest
-    code, stat = run("--start", "stationary")
+    code, rest = run("--start", "rest")
+    assert code == 0 and rest["start"] == "rest"
+    code, stat = run()   # the default on a random road
     assert code == 0 and stat["start"] == "stationary"
     assert stat["criteria"] != rest["criteria"]
     assert run("--start", "stationary")[1] == stat  # same seed, same sample
