@@ -5,7 +5,9 @@ design ``(c1, k1, c2, k2)`` within the Table 5 bounds minimises the paper's
 cost ``J = wa ACC/ACC_ref + wd DTL/DTL_ref + ws SWS/SWS_ref`` (Table 4
 weights, each criterion normalised by the passive car of Table 3 on the same
 road), and do the evolution strategy (the paper's optimiser) and IPOPT (a
-gradient cross-check) find the same answer?
+gradient cross-check) find the same answer? ``--methods`` runs any methods of
+the registry (:data:`design.optimize.methods.METHODS`, default ``es ipopt``):
+each from Table 3, every pair of optima compared (:func:`pairs`).
 
 This module holds what the two scripts share, in the order they use it:
 
@@ -18,7 +20,7 @@ This module holds what the two scripts share, in the order they use it:
   stationary cost); ``tune_pi.py`` builds its PI-gain study on it;
 * :class:`TwinStudy`: the twin-accumulator problems (time domain, optionally
   stationary, ``--fix``), the ES runs of every budget;
-* :func:`verdicts` and :func:`compare`: the agreement verdicts, with the cost
+* :func:`pairs`, :func:`verdicts` and :func:`compare`: the agreement verdicts, with the cost
   along the worst variable when two optima disagree;
 * :func:`write_outputs` and :func:`print_report`: the files in ``--out`` and
   the text report (the latter also ``tune_pi.py``'s);
@@ -53,15 +55,16 @@ from design.study import design_flags
 from design.study import report
 
 from design.problem.cost import Weights
-from design.optimize.methods import ES_DEFAULTS, agreement, diagnose, explain, minimize
+from design.optimize.methods import (ES_DEFAULTS, METHODS, agreement, diagnose, explain,
+                                     minimize)
 from design.paper import (DESIGN_VARIABLES, OPTIMA, RANDOM, STEP, TABLE4, TABLE5_BOUNDS,
                           cost_formula)
 from design.problem.problem import StationaryProblem, TimeDomainProblem
 from models import TwinParameters, twin
 
-__all__ = ["VARIABLES", "UNITS", "COLUMNS", "PAPER", "QUICK", "add_arguments",
-           "optimiser_settings", "resolve", "entry", "run", "Study", "TwinStudy", "verdicts",
-           "compare", "write_outputs", "print_report"]
+__all__ = ["VARIABLES", "UNITS", "COLUMNS", "PAPER", "QUICK", "DEFAULT_METHODS",
+           "add_arguments", "optimiser_settings", "resolve", "entry", "run", "Study",
+           "TwinStudy", "pairs", "verdicts", "compare", "write_outputs", "print_report"]
 
 VARIABLES = DESIGN_VARIABLES
 UNITS = report.UNITS
@@ -72,6 +75,9 @@ COLUMNS = ("method", *VARIABLES, "cost", "acc_rms", "acc_wk_rms", "dtl_rms", "sw
 """The leading columns of the results CSV, in this order."""
 EXTRA = ("nit", "success", "message", "active_bounds", "generations", "sigma_final",
          "n_failed", "max_gap", "cost_stationary")
+
+DEFAULT_METHODS = ("es", "ipopt")
+"""The optimisers of ``--methods``: the paper's ES and its gradient cross-check."""
 
 PAPER = {"generations": ES_DEFAULTS["generations"], "runs": (5, 10), "mu": ES_DEFAULTS["mu"],
          "lam": ES_DEFAULTS["lam"], "shooting": 20}
@@ -120,6 +126,10 @@ def add_arguments(p):
     g.add_argument("--hessian", choices=("limited-memory", "exact"), default="limited-memory",
                    help="IPOPT Hessian")
     g.add_argument("--no-ipopt", action="store_true", help="skip the IPOPT runs")
+    p.add_argument_group("methods (design.optimize.methods.register adds one)").add_argument(
+        "--methods", nargs="+", choices=list(METHODS), default=list(DEFAULT_METHODS),
+        metavar="NAME", help="the optimisers run, each from Table 3, every pair of optima "
+                             f"compared; choose from {', '.join(METHODS)}")
     g = p.add_argument_group("output")
     cli.add_output(g)
     g.add_argument("--quick", action="store_true",
@@ -183,7 +193,7 @@ def resolve(args, kind, results):
     -------
     dict
         ``generations``, ``budgets`` (the ES runs, ascending, the last one
-        ``generations``), ``mu``, ``lam``, ``sigma0``, ``seed``, ``horizon``
+        ``generations``), ``methods`` (:func:`methods_from`), ``mu``, ``lam``, ``sigma0``, ``seed``, ``horizon``
         (s), ``dt`` (s), ``n`` (samples), ``shooting``, ``hessian``,
         ``ipopt`` (bool), ``weights`` (Weights), ``bounds`` ({name: (lo,
         hi)}), ``objective``, ``constraints`` (tuple), ``fixed`` ({name:
@@ -197,7 +207,8 @@ def resolve(args, kind, results):
     base = dict(PAPER, horizon={"random": RANDOM.horizon, "step": STEP.horizon})
     base |= QUICK if args.quick else {}
     s, pick = optimiser_settings(args, base)
-    s["ipopt"] = not args.no_ipopt
+    s["methods"] = methods_from(args)
+    s["ipopt"] = "ipopt" in s["methods"]
     s["budgets"] = sorted({g for g in pick("runs") if g < s["generations"]}) + [s["generations"]]
     s["horizon"] = args.horizon if args.horizon is not None else base["horizon"][kind]
     s["n"] = cli.samples(s["horizon"], s["dt"])
@@ -228,6 +239,19 @@ def resolve(args, kind, results):
     s["fixed"] = {v: float(fixed[v]) for v in VARIABLES if v in fixed}
     s["out"] = cli.output_dir(args.out, results)
     return s
+
+
+def methods_from(args):
+    """The methods of ``--methods`` in their order, without ``ipopt`` under
+    ``--no-ipopt``; UsageError for a name given twice or no method left."""
+    methods = tuple(m for m in args.methods if not (args.no_ipopt and m == "ipopt"))
+    twice = sorted({m for m in methods if methods.count(m) > 1})
+    if twice:
+        raise cli.UsageError(f"--methods {', '.join(twice)}: given twice; name each method once")
+    if not methods:
+        raise cli.UsageError("--methods ipopt --no-ipopt: no method left; name another in "
+                             f"--methods ({', '.join(METHODS)})")
+    return methods
 
 
 def inputs_record(script, argv, args, settings, scenario_info):
@@ -311,9 +335,10 @@ def run(kind, args, argv, setup, results):
     The settings (:func:`resolve`) and the study's own road,
     ``setup(args, settings) -> (scenario, scenario_text, info, title)`` (the
     scenario, a sentence, its record for the inputs JSON, the report's
-    title); then the start and the paper's design are evaluated, the ES runs,
-    IPOPT from Table 3 and from the ES optimum (and on the stationary cost
-    for the random road); the verdicts, the files ``optimize_<kind>*`` in
+    title); then the start and the paper's design are evaluated and each of
+    ``--methods`` runs: the ES runs, IPOPT from Table 3 and from the ES
+    optimum (and on the stationary cost for the random road), any other
+    method from Table 3; the verdicts, the files ``optimize_<kind>*`` in
     ``settings["out"]`` and the text report on stdout.
 
     Parameters
@@ -351,23 +376,31 @@ def run(kind, args, argv, setup, results):
 
     # ---- optimise ----
     rows = [study.evaluate(study.initial_x, "initial"), study.evaluate(study.paper_x, "paper")]
-    es_rows, history = study.es_runs()
-    rows += es_rows
-    if settings["ipopt"]:
-        x0, es_x = study.problem.x0, [es_rows[-1][v] for v in study.free]
-        rows += [study.ipopt(x0, "ipopt"), study.ipopt(es_x, "ipopt_from_es")]
-        if study.stationary is not None:
-            rows.append(study.ipopt(x0, "ipopt_stationary", study.stationary))
-        rows = [r for r in rows if r is not None]
+    methods = settings["methods"]
+    runs, history = {}, None
+    if "es" in methods:  # first: its optimum starts ipopt_from_es
+        runs["es"], history = study.es_runs()
+    for m in methods:
+        if m == "ipopt":
+            x0 = study.problem.x0
+            runs[m] = [study.ipopt(x0, "ipopt")]
+            if "es" in runs:
+                runs[m].append(study.ipopt([runs["es"][-1][v] for v in study.free],
+                                           "ipopt_from_es"))
+            if study.stationary is not None:
+                runs[m].append(study.ipopt(x0, "ipopt_stationary", study.stationary))
+        elif m != "es":
+            runs[m] = [study.optimum(m, study.problem.x0, m, what=f"{m}, from Table 3")]
+    rows += [r for m in methods for r in runs[m] if r is not None]
 
     # ---- report ----
-    verdicts = compare(study, solved(rows))
-    reproducible = es_reproducibility(history)
+    verdicts = compare(study, solved(rows), methods)
+    reproducible = {} if history is None else es_reproducibility(history)
     wall = time.perf_counter() - t_start
     md = markdown(kind, title, rows, verdicts, reproducible, settings, scenario_text)
     paths = write_outputs(prefix, settings["out"], rows, history, verdicts, md, title,
                           reproducible, wall)
-    lines = [] if verdicts else ["agreement: not checked (--no-ipopt)"]
+    lines = [] if verdicts else [f"agreement: not checked ({not_checked(methods)})"]
     lines += [f"ES run of {g} generations: {'repeats' if same else 'DIFFERS from'} the first "
               f"{g} generations of the longest run" for g, same in reproducible.items()]
     print_report(rows, (*VARIABLES, "cost", "acc_wk_rms", "dtl_rms", "sws_rms"), verdicts,
@@ -376,8 +409,9 @@ def run(kind, args, argv, setup, results):
 
 
 def solved(rows):
-    """The rows that are optima or given designs: an IPOPT row that did not
-    converge (``success`` False) is left out of the comparisons.
+    """The rows that are optima or given designs: a row of a method other than
+    the ES that did not succeed (``success`` False: IPOPT did not converge) is
+    left out of the comparisons (an ES run always has its best design).
 
     Parameters
     ----------
@@ -387,9 +421,10 @@ def solved(rows):
     Returns
     -------
     list of dict
-        ``rows`` without the failed IPOPT rows, in their order.
+        ``rows`` without the failed runs, in their order.
     """
-    return [r for r in rows if not (r["method"].startswith("ipopt") and not r["success"])]
+    return [r for r in rows if r["success"] or r["method"] == "es"
+            or r["method"].startswith("es_")]
 
 
 def failed_runs(prog, failed):
@@ -504,47 +539,61 @@ class Study:
 
     def ipopt(self, x0, method, stationary=None, **options):
         """One IPOPT run from ``x0``, on the multiple-shooting NLP of the study's
-        problem or on the ``stationary`` problem; its row (None if it raised).
+        problem or on the ``stationary`` problem: :meth:`optimum` of ``"ipopt"``
+        with the Hessian ``settings["hessian"]`` and ``options`` (``max_iter``,
+        ``tol``, ``verbose``); its row (None if it raised)."""
+        what = ("the stationary cost" if stationary else
+                f"the multiple-shooting NLP, N = {self.s['shooting']} intervals")
+        return self.optimum("ipopt", x0, method, stationary,
+                            f"IPOPT ({method}) on {what}, {self.s['hessian']} Hessian",
+                            hessian=self.s["hessian"], **options)
 
-        The design (on the bounds: design.optimize.nlp clips IPOPT's relaxation) is
-        evaluated on the study's problem; the row has the multiplier of every
-        constraint (the fall of the objective per unit relaxation of its limit)
-        and, for a stationary run, its own objective in :attr:`stationary_column`.
+    def optimum(self, name, x0, method, stationary=None, what=None, **options):
+        """One run of the registered method ``name`` from ``x0``
+        (:func:`design.optimize.methods.minimize`), on the study's problem or on
+        the ``stationary`` problem; its row (None if it raised).
+
+        The design (IPOPT's on the bounds: design.optimize.nlp clips its
+        relaxation) is evaluated on the study's problem; the row has the
+        multiplier of every constraint the method reports (the fall of the
+        objective per unit relaxation of its limit, nan without) and, for a
+        stationary run, its own objective in :attr:`stationary_column`. A run
+        that does not succeed or is infeasible is recorded in :attr:`failed`.
 
         Parameters
         ----------
+        name : str
+            A key of :data:`design.optimize.methods.METHODS`.
         x0 : array_like
             Start, in the problem's variables (physical units).
         method : str
             The row's ``method``.
         stationary : design.problem.problem.StationaryProblem, optional
             Optimise this problem (same variables) instead of the study's.
+        what : str, optional
+            The run in the progress lines; default ``"<name> (<method>)"``.
         **options
-            Further IPOPT options of :func:`design.optimize.methods.minimize`
-            (``max_iter``, ``tol``, ``verbose``); the Hessian is
-            ``settings["hessian"]``.
+            Options of the method (:func:`design.optimize.methods.minimize`).
 
         Returns
         -------
         dict or None
-            The row; None if IPOPT raised a RuntimeError (logged).
+            The row; None if the method raised a RuntimeError (logged).
         """
         problem = self.problem if stationary is None else stationary
-        what = ("the stationary cost" if stationary else
-                f"the multiple-shooting NLP, N = {self.s['shooting']} intervals")
-        self.log(f"{self.label}IPOPT ({method}) on {what}, {self.s['hessian']} Hessian, from "
-                 + self._design(x0))
+        who = "IPOPT" if name == "ipopt" else name
+        self.log(f"{self.label}{what or f'{who} ({method})'}, from " + self._design(x0))
         try:
-            res = minimize(problem, "ipopt", x0=x0, hessian=self.s["hessian"], **options)
+            res = minimize(problem, name, x0=x0, **options)
         except RuntimeError as exc:  # a CasADi failure: report it, keep the study
-            self.log(f"  IPOPT ({method}) failed: {cli.one_line(exc)}")
+            self.log(f"  {who} ({method}) failed: {cli.one_line(exc)}")
             return None
         solved = res.success and res.feasible
         # a failed solve's multipliers are not sensitivities of an optimum: nan
         extra = {f"multiplier[{c.label}]": float(res.sensitivities.get(c.label, math.nan))
                  if solved else math.nan for c in problem.constraints}
         if not solved:
-            self.failed.append(f"IPOPT ({method}) did not solve the problem: "
+            self.failed.append(f"{who} ({method}) did not solve the problem: "
                                f"{cli.one_line(res.message)}")
             print(f"{self.label}warning: {self.failed[-1]}; its row is no optimum and is not "
                   "compared", file=sys.stderr, flush=True)
@@ -673,10 +722,31 @@ class TwinStudy(Study):
 
 # ---------------------------------------------------------------- agreement
 
-PAIRS = (("es", "ipopt", "check"), ("es", "ipopt_from_es", "check"),
-         ("ipopt", "ipopt_from_es", "check"), ("ipopt", "ipopt_stationary", "info"))
-"""Compared optima: ``check`` pairs must agree; ``info`` pairs optimise a
-different cost (the stationary expectation vs the simulated realisations)."""
+def optima(methods):
+    """The rows of the optima of ``methods``, in order: ``es`` (the longest
+    run), ``ipopt`` with ``ipopt_from_es`` and ``ipopt_stationary``, any other
+    method under its name."""
+    more = {"ipopt": ("ipopt", "ipopt_from_es", "ipopt_stationary")}
+    return [name for m in methods for name in more.get(m, (m,))]
+
+
+def pairs(methods):
+    """The compared optima of ``methods``, ``(a, b, kind)``: every pair of
+    :func:`optima` but ``ipopt_stationary``, in order, must agree (``check``);
+    ``ipopt`` vs ``ipopt_stationary`` optimise different costs (``info``: the
+    stationary expectation vs the simulated realisations).
+
+    Every pair rather than each against the first: agreement within a
+    tolerance is not transitive, and a pair that disagrees is named even when
+    the first method is the one that failed."""
+    names = [m for m in optima(methods) if m != "ipopt_stationary"]
+    return [(a, b, "check") for i, a in enumerate(names) for b in names[i + 1:]] \
+        + [("ipopt", "ipopt_stationary", "info")]
+
+
+def not_checked(methods):
+    """Why a study of ``methods`` has no verdicts."""
+    return f"only {', '.join(methods)} was run; name more with --methods"
 
 
 def verdicts(problem, by, pairs, rtol=1e-3, xtol=0.01, **fields):
@@ -691,7 +761,7 @@ def verdicts(problem, by, pairs, rtol=1e-3, xtol=0.01, **fields):
     by : mapping
         ``{method: row}``; a pair with a method missing from it is skipped.
     pairs : iterable of (str, str, str)
-        ``(a, b, kind)``, e.g. :data:`PAIRS`.
+        ``(a, b, kind)``, e.g. :func:`pairs`.
     rtol : float
         Relative cost tolerance.
     xtol : float
@@ -713,8 +783,8 @@ def verdicts(problem, by, pairs, rtol=1e-3, xtol=0.01, **fields):
     return out
 
 
-def compare(study, rows, rtol=1e-3, xtol=0.01):
-    """Agreement of the optima (:func:`verdicts` on :data:`PAIRS`), with explanations.
+def compare(study, rows, methods=DEFAULT_METHODS, rtol=1e-3, xtol=0.01):
+    """Agreement of the optima (:func:`verdicts` on :func:`pairs`), with explanations.
 
     Parameters
     ----------
@@ -722,6 +792,8 @@ def compare(study, rows, rtol=1e-3, xtol=0.01):
         Its ``problem`` (free variables) judges the pairs, ``full`` is diagnosed.
     rows : list of dict
         The results rows, one per ``method``.
+    methods : sequence of str
+        The methods run (``--methods``).
     rtol : float
         Relative cost tolerance.
     xtol : float
@@ -737,7 +809,7 @@ def compare(study, rows, rtol=1e-3, xtol=0.01):
         they do not agree).
     """
     by = {r["method"]: r for r in rows}
-    out = verdicts(study.problem, by, PAIRS, rtol, xtol)
+    out = verdicts(study.problem, by, pairs(methods), rtol, xtol)
     for v in out:
         v.update(explanation="", diagnosis=None)
         if not v["agree"]:
@@ -773,11 +845,12 @@ def markdown(kind, title, rows, verdicts, reproducible, settings, scenario_text)
     """The Table 6/7-like Markdown report."""
     by = {r["method"]: r for r in rows}
     number = {"random": 6, "step": 7}[kind]
-    cols = [("initial", "initial (Table 3)"), ("paper", f"paper optimum (Table {number})"),
-            ("es", f"our ES ({settings['generations']} gen)"),
-            ("ipopt", "our IPOPT (from Table 3)"), ("ipopt_from_es", "our IPOPT (from ES)"),
-            ("ipopt_stationary", "our IPOPT (stationary cost)")]
-    cols = [(m, h) for m, h in cols if m in by]
+    heads = {"initial": "initial (Table 3)", "paper": f"paper optimum (Table {number})",
+             "es": f"our ES ({settings['generations']} gen)",
+             "ipopt": "our IPOPT (from Table 3)", "ipopt_from_es": "our IPOPT (from ES)",
+             "ipopt_stationary": "our IPOPT (stationary cost)"}
+    cols = [(m, heads.get(m, f"our {m} (from Table 3)"))
+            for m in ("initial", "paper", *optima(settings["methods"])) if m in by]
     cell = lambda key, *digits, bold="{}": [bold.format(_fmt(by[m].get(key), *digits))
                                             for m, _ in cols]
     body = [[v + (" (fixed)" if v in settings["fixed"] else ""), UNITS[v], *cell(v, 5)]
@@ -796,7 +869,9 @@ def markdown(kind, title, rows, verdicts, reproducible, settings, scenario_text)
         note += (" The last row is the exact stationary expectation of J (Lyapunov "
                  "equation) of each design.")
     lines += ["", note, ""]
-    lines += report.agreement_section(verdicts, "design", "IPOPT was not run (--no-ipopt)")
+    lines += report.agreement_section(verdicts, "design", not_checked(settings["methods"]))
+    if "es" not in settings["methods"]:
+        return "\n".join(lines + [""])
     lines += ["", "## ES runs", "",
               f"Separate runs of {', '.join(map(str, settings['budgets']))} generations, "
               f"each a ({settings['mu']}, {settings['lam']})-ES from Table 3 with seed "
@@ -837,6 +912,9 @@ def plot_convergence(history, rows, path, title, reproducible=None):
     styles = {"initial": ("0.5", ":", "initial (Table 3)"),
               "paper": (figures.EXTRA["paper"]["color"], "-.", "paper optimum"),
               "ipopt": ("k", "--", "IPOPT (from Table 3)")}
+    more = [m for m in by if m in METHODS and m not in ("es", "ipopt")]
+    styles |= {m: (f"C{i + 2}", (0, (3, 1, 1, 1)), f"{m} (from Table 3)")
+               for i, m in enumerate(more)}
     for m, (color, ls, label) in styles.items():
         if m in by:
             ax.axhline(by[m]["cost"], color=color, ls=ls, lw=1,
@@ -858,8 +936,9 @@ def write_outputs(prefix, out, rows, history, verdicts, md, title, reproducible=
         The output folder.
     rows : list of dict
         The results rows.
-    history : pandas.DataFrame
-        The ES histories, with their ``run`` (generation budget) column.
+    history : pandas.DataFrame or None
+        The ES histories, with their ``run`` (generation budget) column; None
+        without the ES (no history, no convergence plot).
     verdicts : list of dict
         From :func:`compare`.
     md : str
@@ -875,14 +954,14 @@ def write_outputs(prefix, out, rows, history, verdicts, md, title, reproducible=
     -------
     dict
         ``{name: pathlib.Path}``: ``results``, ``table``, ``timing``,
-        ``history``, ``agreement``, ``plot``, ``plot_data``.
+        ``history``, ``agreement``, ``plot``, ``plot_data`` (the ES's three only
+        with a history).
     """
     paths = report.write_results(out, prefix, rows, COLUMNS + EXTRA, md, wall)
-    paths.update(history=out / f"{prefix}_es_history.csv",
-                 agreement=out / f"{prefix}_agreement.csv",
-                 plot=out / f"{prefix}_convergence.png",
-                 plot_data=out / f"{prefix}_convergence.csv")
-    files.write_csv(history, paths["history"], index=False)
+    if history is not None:
+        paths["history"] = out / f"{prefix}_es_history.csv"
+        files.write_csv(history, paths["history"], index=False)
+    paths["agreement"] = out / f"{prefix}_agreement.csv"
     agree = pd.DataFrame([{k: v for k, v in d.items() if k != "diagnosis"}
                           | ({"line_spread": d["diagnosis"]["spread"],
                               "path_bump": d["diagnosis"]["bump"]} if d["diagnosis"] else {})
@@ -890,9 +969,13 @@ def write_outputs(prefix, out, rows, history, verdicts, md, title, reproducible=
     cols = ["a", "b", "kind", "agree", "cost_rel_diff", "max_design_diff", "worst_variable",
             "line_spread", "path_bump", "verdict", "explanation"]
     files.write_csv(agree.reindex(columns=cols), paths["agreement"], index=False)
-    curves = history[["run", "generation", "nfev", "best_so_far", "best", "mean", "sigma_mean"]]
-    files.write_csv(curves, paths["plot_data"], index=False)
-    plot_convergence(history, rows, paths["plot"], title, reproducible)
+    if history is not None:
+        paths.update(plot=out / f"{prefix}_convergence.png",
+                     plot_data=out / f"{prefix}_convergence.csv")
+        curves = history[["run", "generation", "nfev", "best_so_far", "best", "mean",
+                          "sigma_mean"]]
+        files.write_csv(curves, paths["plot_data"], index=False)
+        plot_convergence(history, rows, paths["plot"], title, reproducible)
     return paths
 
 

@@ -110,7 +110,8 @@ def result_stats(result):
     Parameters
     ----------
     result : design.optimize.methods.OptimizeResult
-        Of the ES or of IPOPT.
+        Of any method; the ES's and IPOPT's counts, success and message are
+        their solvers' own (``result.solver``).
 
     Returns
     -------
@@ -118,7 +119,7 @@ def result_stats(result):
         The columns; ``seconds`` is the wall time of the run, s, and the
         active bounds are in ``active_bounds``.
     """
-    s = result.solver
+    s = result.solver if result.method in ("es", "ipopt") else result
     out = dict(nfev=int(s.nfev), nit=int(s.nit), seconds=float(result.seconds),
                success=bool(s.success), message=s.message)
     active = ";".join(f"{v}:{side}" for v, side in result.active_bounds.items())

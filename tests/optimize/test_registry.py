@@ -5,20 +5,27 @@ The example optimiser is a compass search (Kolda, Lewis & Torczon, SIAM
 Review 45, 2003) in the unit box, constraint-aware by ranking (violation
 first); its optimum is checked against scipy's L-BFGS-B on the same
 objective, and its epsilon-constraint front against the passive car's
-closed-form Pareto front.
+closed-form Pareto front; through a study (``optimize_random.py --methods``)
+its row and its agreement verdicts against the ES are those of the documented
+rule (cost to 1e-3 relative, design to 1 % of each range) applied by hand.
 """
 
+import contextlib
+import io
+
 import numpy as np
+import pandas as pd
 import pytest
 from scipy.optimize import minimize as scipy_minimize
 
 from design.evaluate.closed_form import front_dtl, road_intensity
 from design.fronts import front
 from design.optimize import METHODS, minimize, optimize_result, register
-from design.paper import WEIGHTS
+from design.paper import RANDOM, TABLE5_BOUNDS, WEIGHTS, twin_problem
 from design.problem import StationaryProblem
 from models import passive
 from models.road import RandomRoad
+from _study import load_study
 
 ROAD = RandomRoad("D", 20.0)
 WIDE = {"c1": (50.0, 3000.0), "k1": (10.0, 40000.0)}
@@ -92,3 +99,30 @@ def test_register_refuses_bad_entries():
         register("y", lambda problem: None)
     with pytest.raises(ValueError, match="choose from es, ipopt, compass"):
         minimize(problem(), "nelder")
+
+
+def test_a_study_runs_a_registered_method(tmp_path):
+    """``--methods es compass``: the compass row is the optimum of the study's
+    problem (scipy's L-BFGS-B on it, 2 s road, Table 5 box), and the verdict
+    es vs compass follows the rule computed here from the two rows."""
+    with contextlib.redirect_stdout(io.StringIO()):
+        code = load_study("optimize_random").main(
+            ["--quick", "--quiet", "--methods", "es", "compass", "--out", str(tmp_path)])
+    assert code == 0
+    rows = pd.read_csv(tmp_path / "optimize_random.csv").set_index("method")
+    agree = pd.read_csv(tmp_path / "optimize_random_agreement.csv")
+    assert "ipopt" not in rows.index and list(rows.index[-2:]) == ["es", "compass"]
+    pb = twin_problem(RANDOM.replace(horizon=2.0), N=4)
+    ref = scipy_minimize(lambda z: float(pb(pb.from_unit(z)[None])[0]), pb.to_unit(pb.x0),
+                         method="L-BFGS-B", bounds=[(0, 1)] * 4, options={"ftol": 1e-15})
+    x = rows.loc["compass", list(pb.variables)].to_numpy(float)
+    assert rows.loc["compass", "cost"] == pytest.approx(ref.fun, rel=1e-7)
+    np.testing.assert_allclose(pb.to_unit(x), ref.x, atol=1e-3)
+    (v,) = agree.to_dict("records")
+    assert (v["a"], v["b"], v["kind"]) == ("es", "compass", "check")
+    a, b = rows.loc["es"], rows.loc["compass"]
+    rel = abs(a["cost"] - b["cost"]) / max(a["cost"], b["cost"])
+    dx = max(abs(a[k] - b[k]) / (hi - lo) for k, (lo, hi) in TABLE5_BOUNDS.items())
+    assert v["cost_rel_diff"] == pytest.approx(rel, rel=1e-9)
+    assert v["max_design_diff"] == pytest.approx(dx, rel=1e-9)
+    assert bool(v["agree"]) == (rel <= 1e-3 and dx <= 0.01)

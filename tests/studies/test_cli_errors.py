@@ -147,3 +147,15 @@ def test_flag_or_an_explicit_flag_wins_then_quick_then_the_default():
     assert (pick("a"), pick("b"), pick("c")) == (10, 5, 3)
     pick = flag_or(Namespace(quick=False, a=None, b=None, c=0), defaults, quick)
     assert (pick("a"), pick("b"), pick("c")) == (1, 2, 0)  # 0 is given, not missing
+
+
+# ---------------------------------------------------------------- methods
+
+@pytest.mark.parametrize("argv, words", [
+    (["--methods", "nelder"], ["--methods", "invalid choice", "'es', 'ipopt'"]),
+    (["--methods", "es", "es"], ["--methods es", "given twice"]),
+    (["--methods", "ipopt", "--no-ipopt"], ["no method left", "es, ipopt"])])
+def test_bad_methods_are_refused(studies, capsys, tmp_path, argv, words):
+    line = _one_line_error(studies, capsys, "optimize_step",
+                           ["--quick", "--out", str(tmp_path), *argv])
+    assert all(w in line for w in words), line
