@@ -24,7 +24,9 @@ was optimised with:
    simulated cost (``ipopt_random``, ``ipopt_step``), both started from the
    paper's gains; on the random road also IPOPT on the exact stationary cost
    (Lyapunov equation) of the equivalent skyhook realisation
-   (``ipopt_stationary_random``);
+   (``ipopt_stationary_random``); ``--methods`` names the tuners (default
+   ``es ipopt``; any registered method gives rows ``<name>_<road>``, every
+   pair of tuned gains of a road compared);
 3. ``--fmax F`` limits the actuator force, ``|Fa| <= F``
    (models.active_pi(saturated=True)); the loop is then nonlinear, so only
    the ES tunes it (the gradient runs and the stationary cost are skipped,
@@ -162,6 +164,7 @@ def build_parser():
                    help="IPOPT Hessian")
     g.add_argument("--max-iter", type=cli.positive_int, default=200,
                    help="IPOPT iteration limit")
+    crosscheck.add_methods(p, "the paper's gains")
     g = p.add_argument_group("actuator")
     g.add_argument("--fmax", type=cli.positive_float, default=None, metavar="F",
                    help="actuator force limit |Fa| <= F, N (default: no limit); makes the "
@@ -190,7 +193,8 @@ def resolve(args):
     """
     base = PAPER | (QUICK if args.quick else {})
     s, _ = crosscheck.optimiser_settings(args, base)
-    s.update(max_iter=args.max_iter, road_seed=args.road_seed, fmax=args.fmax, quick=args.quick,
+    s.update(methods=crosscheck.methods_from(args), max_iter=args.max_iter,
+             road_seed=args.road_seed, fmax=args.fmax, quick=args.quick,
              twin_from_results=args.twin_from_results, min_delay_margin=args.min_delay_margin)
     s["actuator"] = cli.actuator_from(args)
     given = {"random": args.horizon_random, "step": args.horizon_step}
@@ -282,24 +286,31 @@ class RoadStudy(crosscheck.Study):
                            **extra)
 
     def rows(self):
-        """The rows of the road: the paper's gains, the ES and (without ``--fmax``)
-        IPOPT from them, on the random road also on the stationary cost
-        (skyhook form); ``(rows, notes)``."""
-        rows = [self.es(f"es_{self.road}", self.s["generations"], self.x_paper,
-                        self.start, what="PI gains")[1]]
-        notes = []
-        if self.s["min_delay_margin"] is not None:
-            rows.append(self.es_margin())
-        if self.s["fmax"] is None:
-            runs = [(f"ipopt_{self.road}", None, "shooting")]
-            if self.road == "random":
-                runs.append((f"ipopt_stationary_{self.road}", pi_problem(
-                    self.scenario, self.network, stationary=True), "stationary"))
-            for method, stationary, what in runs:
-                r = self.ipopt(self.x_paper, method, stationary, max_iter=self.s["max_iter"])
+        """The rows of the road, each of ``--methods`` from the paper's gains:
+        the ES, (without ``--fmax``) IPOPT, on the random road also on the
+        stationary cost (skyhook form), any other method as ``<name>_<road>``;
+        ``(rows, notes)``."""
+        rows, notes, road = [], [], self.road
+        for m in self.s["methods"]:
+            if m == "es":
+                rows.append(self.es(f"es_{road}", self.s["generations"], self.x_paper,
+                                    self.start, what="PI gains")[1])
+                if self.s["min_delay_margin"] is not None:
+                    rows.append(self.es_margin())
+            elif m != "ipopt":
+                r = self.optimum(m, self.x_paper, f"{m}_{road}", what=f"{m} (PI gains)")
                 rows += [r] if r is not None else []
-                if r is None:
-                    notes.append(f"IPOPT ({what}, {self.road}) raised an error: no row")
+                notes += [] if r is not None else [f"{m} ({road}) raised an error: no row"]
+            elif self.s["fmax"] is None:
+                runs = [(f"ipopt_{road}", None, "shooting")]
+                if road == "random":
+                    runs.append((f"ipopt_stationary_{road}", pi_problem(
+                        self.scenario, self.network, stationary=True), "stationary"))
+                for method, stationary, what in runs:
+                    r = self.ipopt(self.x_paper, method, stationary, max_iter=self.s["max_iter"])
+                    rows += [r] if r is not None else []
+                    if r is None:
+                        notes.append(f"IPOPT ({what}, {road}) raised an error: no row")
         return rows, notes
 
 
@@ -325,12 +336,12 @@ class RoadStudy(crosscheck.Study):
 
 # ---------------------------------------------------------------- report
 
-def compare(studies, by, rtol=1e-3, xtol=0.01):
-    """ES vs IPOPT per road (must agree) and the time-domain vs stationary optimum."""
+def compare(studies, by, methods, rtol=1e-3, xtol=0.01):
+    """Every pair of the methods' optima per road (must agree,
+    :func:`crosscheck.pairs`) and the time-domain vs stationary optimum."""
     out = []
     for road, st in studies.items():
-        pairs = [(f"es_{road}", f"ipopt_{road}", "check"),
-                 (f"ipopt_{road}", f"ipopt_stationary_{road}", "info")]
+        pairs = [(f"{a}_{road}", f"{b}_{road}", kind) for a, b, kind in crosscheck.pairs(methods)]
         out += crosscheck.verdicts(st.problem, by, pairs, rtol, xtol, road=road)
     for v in out:
         if v["kind"] == "info":
@@ -339,7 +350,7 @@ def compare(studies, by, rtol=1e-3, xtol=0.01):
     return out
 
 
-def notes_on(rows):
+def notes_on(rows, methods):
     """Lines naming every IPOPT run that did not converge and every tuned gain
     that ends on a bound, and how much the tuned gains lower the paper's J."""
     by = {r["method"]: r for r in rows}
@@ -350,7 +361,7 @@ def notes_on(rows):
               f"ki in [{PI_BOUNDS['ki'][0]:g}, {PI_BOUNDS['ki'][1]:g}] N s/m"
               for r in rows if r.get("active_bounds")]
     for name in ROADS:
-        tuned = [by[m]["cost"] for m in (f"es_{name}", f"ipopt_{name}") if m in by]
+        tuned = [by[f"{m}_{name}"]["cost"] for m in methods if f"{m}_{name}" in by]
         paper = by[f"paper_{name}"]
         if tuned:
             notes.append(f"{name}: the tuned gains lower J by {1 - min(tuned) / paper['cost']:.1%}"
@@ -362,10 +373,10 @@ def notes_on(rows):
 def markdown(rows, extra_rows, verdicts, notes, settings, scenario_text):
     """The Table 8-like Markdown report."""
     by = {r["method"]: r for r in rows}
-    cols = [("paper_random", "paper tuned, random"), ("paper_step", "paper tuned, step"),
-            ("es_random", "our ES, random"), ("ipopt_random", "our IPOPT, random"),
-            ("ipopt_stationary_random", "our IPOPT stationary, random"),
-            ("es_step", "our ES, step"), ("ipopt_step", "our IPOPT, step")]
+    name = {"es": "ES", "ipopt": "IPOPT", "ipopt_stationary": "IPOPT stationary"}
+    cols = [("paper_random", "paper tuned, random"), ("paper_step", "paper tuned, step")]
+    cols += [(f"{m}_{road}", f"our {name.get(m, m)}, {road}") for road in ROADS
+             for m in crosscheck.optima(settings["methods"])]
     cols = [(m, h) for m, h in cols if m in by]
     sat = (f", actuator limit |Fa| <= {settings['fmax']:g} N" if settings["fmax"] is not None
            else "")
@@ -470,8 +481,8 @@ def _run(args, argv):
         notes += failed
 
     # ---- report ----
-    verdicts = compare(studies, {r["method"]: r for r in rows})
-    notes += notes_on(rows)
+    verdicts = compare(studies, {r["method"]: r for r in rows}, s["methods"])
+    notes += notes_on(rows, s["methods"])
     wall = time.perf_counter() - t_start
     md = markdown(rows, extra_rows, verdicts, notes, s, scenario_text)
     paths = report.write_results(s["out"], "tune_pi", rows, COLUMNS + EXTRA, md, wall)

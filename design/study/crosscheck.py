@@ -63,8 +63,9 @@ from design.problem.problem import StationaryProblem, TimeDomainProblem
 from models import TwinParameters, twin
 
 __all__ = ["VARIABLES", "UNITS", "COLUMNS", "PAPER", "QUICK", "DEFAULT_METHODS",
-           "add_arguments", "optimiser_settings", "resolve", "entry", "run", "Study",
-           "TwinStudy", "pairs", "verdicts", "compare", "write_outputs", "print_report"]
+           "add_arguments", "add_methods", "methods_from", "optimiser_settings", "resolve",
+           "entry", "run", "Study", "TwinStudy", "optima", "pairs", "verdicts", "compare",
+           "write_outputs", "print_report"]
 
 VARIABLES = DESIGN_VARIABLES
 UNITS = report.UNITS
@@ -126,10 +127,7 @@ def add_arguments(p):
     g.add_argument("--hessian", choices=("limited-memory", "exact"), default="limited-memory",
                    help="IPOPT Hessian")
     g.add_argument("--no-ipopt", action="store_true", help="skip the IPOPT runs")
-    p.add_argument_group("methods (design.optimize.methods.register adds one)").add_argument(
-        "--methods", nargs="+", choices=list(METHODS), default=list(DEFAULT_METHODS),
-        metavar="NAME", help="the optimisers run, each from Table 3, every pair of optima "
-                             f"compared; choose from {', '.join(METHODS)}")
+    add_methods(p, "Table 3")
     g = p.add_argument_group("output")
     cli.add_output(g)
     g.add_argument("--quick", action="store_true",
@@ -137,6 +135,15 @@ def add_arguments(p):
                         f"--runs {' '.join(map(str, QUICK['runs']))}, --shooting "
                         f"{QUICK['shooting']}, --horizon {QUICK['horizon']['random']:g} "
                         f"(random) / {QUICK['horizon']['step']:g} (step); explicit flags win")
+
+
+def add_methods(p, start):
+    """Add ``--methods`` to parser ``p``: the registry's methods at parse time,
+    each run from ``start`` (read by :func:`methods_from`)."""
+    p.add_argument_group("methods (design.optimize.methods.register adds one)").add_argument(
+        "--methods", nargs="+", choices=list(METHODS), default=list(DEFAULT_METHODS),
+        metavar="NAME", help=f"the optimisers run, each from {start}, every pair of optima "
+                             f"compared; choose from {', '.join(METHODS)}")
 
 
 def optimiser_settings(args, base):
@@ -193,10 +200,10 @@ def resolve(args, kind, results):
     -------
     dict
         ``generations``, ``budgets`` (the ES runs, ascending, the last one
-        ``generations``), ``methods`` (:func:`methods_from`), ``mu``, ``lam``, ``sigma0``, ``seed``, ``horizon``
-        (s), ``dt`` (s), ``n`` (samples), ``shooting``, ``hessian``,
-        ``ipopt`` (bool), ``weights`` (Weights), ``bounds`` ({name: (lo,
-        hi)}), ``objective``, ``constraints`` (tuple), ``fixed`` ({name:
+        ``generations``), ``methods`` (:func:`methods_from`), ``mu``, ``lam``,
+        ``sigma0``, ``seed``, ``horizon`` (s), ``dt`` (s), ``n`` (samples),
+        ``shooting``, ``hessian``, ``ipopt`` (bool), ``weights`` (Weights),
+        ``bounds`` ({name: (lo, hi)}), ``objective``, ``constraints`` (tuple), ``fixed`` ({name:
         value}), ``out`` (Path).
 
     Raises
@@ -244,7 +251,8 @@ def resolve(args, kind, results):
 def methods_from(args):
     """The methods of ``--methods`` in their order, without ``ipopt`` under
     ``--no-ipopt``; UsageError for a name given twice or no method left."""
-    methods = tuple(m for m in args.methods if not (args.no_ipopt and m == "ipopt"))
+    drop = getattr(args, "no_ipopt", False)
+    methods = tuple(m for m in args.methods if not (drop and m == "ipopt"))
     twice = sorted({m for m in methods if methods.count(m) > 1})
     if twice:
         raise cli.UsageError(f"--methods {', '.join(twice)}: given twice; name each method once")
