@@ -138,8 +138,15 @@ def add_arguments(p):
 
 
 def add_methods(p, start):
-    """Add ``--methods`` to parser ``p``: the registry's methods at parse time,
-    each run from ``start`` (read by :func:`methods_from`)."""
+    """Add ``--methods`` to parser ``p``: the registry's methods at parse time
+    (read by :func:`methods_from`).
+
+    Parameters
+    ----------
+    p : argparse.ArgumentParser
+    start : str
+        Where each method starts, for the help text.
+    """
     p.add_argument_group("methods (design.optimize.methods.register adds one)").add_argument(
         "--methods", nargs="+", choices=list(METHODS), default=list(DEFAULT_METHODS),
         metavar="NAME", help=f"the optimisers run, each from {start}, every pair of optima "
@@ -250,7 +257,22 @@ def resolve(args, kind, results):
 
 def methods_from(args):
     """The methods of ``--methods`` in their order, without ``ipopt`` under
-    ``--no-ipopt``; UsageError for a name given twice or no method left."""
+    ``--no-ipopt``.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        With ``methods`` and, if the study has it, ``no_ipopt``.
+
+    Returns
+    -------
+    tuple of str
+
+    Raises
+    ------
+    cli.UsageError
+        A name given twice, or no method left.
+    """
     drop = getattr(args, "no_ipopt", False)
     methods = tuple(m for m in args.methods if not (drop and m == "ipopt"))
     twice = sorted({m for m in methods if methods.count(m) > 1})
@@ -547,9 +569,26 @@ class Study:
 
     def ipopt(self, x0, method, stationary=None, **options):
         """One IPOPT run from ``x0``, on the multiple-shooting NLP of the study's
-        problem or on the ``stationary`` problem: :meth:`optimum` of ``"ipopt"``
-        with the Hessian ``settings["hessian"]`` and ``options`` (``max_iter``,
-        ``tol``, ``verbose``); its row (None if it raised)."""
+        problem or on the ``stationary`` problem: :meth:`optimum` of ``"ipopt"``.
+
+        Parameters
+        ----------
+        x0 : array_like
+            Start, in the problem's variables (physical units).
+        method : str
+            The row's ``method``.
+        stationary : design.problem.problem.StationaryProblem, optional
+            Optimise this problem (same variables) instead of the study's.
+        **options
+            Further IPOPT options of :func:`design.optimize.methods.minimize`
+            (``max_iter``, ``tol``, ``verbose``); the Hessian is
+            ``settings["hessian"]``.
+
+        Returns
+        -------
+        dict or None
+            The row; None if IPOPT raised a RuntimeError (logged).
+        """
         what = ("the stationary cost" if stationary else
                 f"the multiple-shooting NLP, N = {self.s['shooting']} intervals")
         return self.optimum("ipopt", x0, method, stationary,
@@ -733,7 +772,17 @@ class TwinStudy(Study):
 def optima(methods):
     """The rows of the optima of ``methods``, in order: ``es`` (the longest
     run), ``ipopt`` with ``ipopt_from_es`` and ``ipopt_stationary``, any other
-    method under its name."""
+    method under its name.
+
+    Parameters
+    ----------
+    methods : sequence of str
+        Keys of :data:`design.optimize.methods.METHODS`.
+
+    Returns
+    -------
+    list of str
+    """
     more = {"ipopt": ("ipopt", "ipopt_from_es", "ipopt_stationary")}
     return [name for m in methods for name in more.get(m, (m,))]
 
@@ -746,7 +795,17 @@ def pairs(methods):
 
     Every pair rather than each against the first: agreement within a
     tolerance is not transitive, and a pair that disagrees is named even when
-    the first method is the one that failed."""
+    the first method is the one that failed.
+
+    Parameters
+    ----------
+    methods : sequence of str
+        Keys of :data:`design.optimize.methods.METHODS`.
+
+    Returns
+    -------
+    list of (str, str, str)
+    """
     names = [m for m in optima(methods) if m != "ipopt_stationary"]
     return [(a, b, "check") for i, a in enumerate(names) for b in names[i + 1:]] \
         + [("ipopt", "ipopt_stationary", "info")]
