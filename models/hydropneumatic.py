@@ -382,7 +382,7 @@ def require_finite(criteria, where="simulation"):
     Parameters
     ----------
     criteria : mapping
-        From :meth:`design.evaluate.shooting.MultipleShooting.run` or ``run_batch``.
+        From :meth:`design.evaluate.shooting.MultipleShooting.run` or ``criteria``.
     where : str
         What was simulated (for the message).
 

@@ -147,7 +147,7 @@ def path_difference(fast, slow, road, P):
     """Largest difference of the criteria between the two paths: relative for
     RMS, peak and fractions; for means, relative to the output's RMS."""
     rel = scaled = 0.0
-    for a, b in zip(fast.run_batch(road, P), slow.run_batch(road, P)):
+    for a, b in zip(fast.criteria(road, P), slow.criteria(road, P)):
         for k, v in b.items():
             if k.endswith("_mean"):
                 scaled = max(scaled, abs(a[k] - v) / b[k[:-5] + "_rms"])
@@ -210,13 +210,13 @@ def run(args, argv):
     P1 = p[None, :]
     cost = PAPER_CRITERIA
     fast = 50 * repeat  # millisecond cases: the median of many calls (ours and the limit alike)
-    ours = median_time(lambda: ev.run_batch(road, P1), fast)
-    ours_cost = median_time(lambda: ev.run_batch(road, P1, needed=cost), fast)
-    ours_sym = median_time(lambda: slow.run_batch(road, P1), repeat)
-    ours_vm = median_time(lambda: vm.run_batch(road, P1), max(1, repeat // 2))
+    ours = median_time(lambda: ev.criteria(road, P1), fast)
+    ours_cost = median_time(lambda: ev.criteria(road, P1, needed=cost), fast)
+    ours_sym = median_time(lambda: slow.criteria(road, P1), repeat)
+    ours_vm = median_time(lambda: vm.criteria(road, P1), max(1, repeat // 2))
     aug = with_wk(model)
     peer = median_time(lambda: lsim_criteria(aug, road, p, dt, n), repeat)
-    crit, ref = ev.run_batch(road, P1)[0], lsim_criteria(aug, road, p, dt, n)
+    crit, ref = ev.criteria(road, P1)[0], lsim_criteria(aug, road, p, dt, n)
     rel = max(abs(crit[k] / ref[k] - 1) for k in cost)
     limit = Limit(ev, aug)
     lim_one = median_time(limit.one(road, p), fast)
@@ -237,8 +237,8 @@ def run(args, argv):
     X = prob.from_unit(np.random.default_rng(0).random((lam, 4)))
     P40 = prob.full(X)
     lim40 = median_time(limit.lockstep(road, P40), 5 * repeat)
-    b1 = median_time(lambda: ev.run_batch(road, P40, threads=1), 5 * repeat)
-    b2 = median_time(lambda: ev.run_batch(road, P40, threads=2), 5 * repeat)
+    b1 = median_time(lambda: ev.criteria(road, P40, threads=1), 5 * repeat)
+    b2 = median_time(lambda: ev.criteria(road, P40, threads=2), 5 * repeat)
     record("limit", "plain C loop, 40 designs in lockstep", lim40, items=lam)
     record("batch", "ours, 40 designs, 1 thread", b1, items=lam, peer=lim40,
            note="peer: the limit's lockstep")
@@ -329,7 +329,7 @@ def problem_rows(prob, X, fast, repeat, record):
     needed = sorted(prob.goal_criteria()) + ["unstable"]
     for Xs, label, calls in ((X[:1], "one design", fast), (X, f"{len(X)} designs", 7 * repeat)):
         P = prob.full(Xs)
-        cases = {"kernel": lambda: ev.run_batch(road, P, needed=needed),
+        cases = {"kernel": lambda: ev.criteria(road, P, needed=needed),
                  "call": lambda: prob(Xs),
                  "table": lambda: prob.evaluate(Xs, needed=prob.goal_criteria())}
         t = {k: [] for k in cases}
@@ -368,7 +368,7 @@ def sweep_rows(prob, designs, st, record):
 
     def batches(threads):
         for i in range(0, designs, chunk):
-            ev.run_batch(road, P[i:i + chunk], threads=threads)
+            ev.criteria(road, P[i:i + chunk], threads=threads)
 
     serial = lambda: batches(1)  # noqa: E731
     t_serial = median_time(serial, 1) if designs <= 2000 else timed(serial)[1]

@@ -134,12 +134,12 @@ def benchmark_nonlinear(horizon=20.0, dt=1e-3, generations=50, repeat=5):
     road = RandomRoad("D", 20.0).profile(dt, horizon, np.random.default_rng(1))
     ev = MultipleShooting(model, len(road) - 1, dt, weighting=False)
     p = model.p()
-    # build and compile once what run_batch evaluates (the fast path's kernel, else the
+    # build and compile once what criteria evaluates (the fast path's kernel, else the
     # symbolic one)
-    _, build = timed(lambda: ev.run_batch(road, p[None, :]) if ev.fast else ev.kernel)
+    _, build = timed(lambda: ev.criteria(road, p[None, :]) if ev.fast else ev.kernel)
     many = 10 * repeat   # millisecond cases: the median of many calls
-    res = ev.run_batch(road, p[None, :])[0]
-    ours = median_time(lambda: ev.run_batch(road, p[None, :]), many)
+    res = ev.criteria(road, p[None, :])[0]
+    ours = median_time(lambda: ev.criteria(road, p[None, :]), many)
     (rk4, nrk), peer = timed(lambda: rk4_criteria(P, road, dt))
     (crit, nfev), ivp = timed(lambda: solve_ivp_criteria(P, road, dt))
 
@@ -178,17 +178,17 @@ def _limit_rows(model, ev, road, dt, p, ours, many, repeat):
     need = LIMIT_CRITERIA
     run, crit = limit.call(model, road, dt, p[None, :])
     c_one = median_time(run, many)
-    ours_need = median_time(lambda: ev.run_batch(road, p[None, :], needed=need), many)
-    d_one = largest_difference(ev.run_batch(road, p[None, :], needed=need), crit(run()))
+    ours_need = median_time(lambda: ev.criteria(road, p[None, :], needed=need), many)
+    d_one = largest_difference(ev.criteria(road, p[None, :], needed=need), crit(run()))
     lam = limit.D
     prob = TimeDomainProblem(model, [road], dt, variables=("c1", "k1", "c2", "k2"),
                              bounds=HYDROPNEUMATIC_BOUNDS, weights=WEIGHTS)
     P40 = prob.full(prob.from_unit(np.random.default_rng(0).random((lam, 4))))
     run40, crit40 = limit.call(model, road, dt, P40)
     c_many = median_time(run40, 2 * repeat)
-    b1 = median_time(lambda: ev.run_batch(road, P40, threads=1, needed=need), 2 * repeat)
-    b2 = median_time(lambda: ev.run_batch(road, P40, threads=2, needed=need), 2 * repeat)
-    d_many = largest_difference(ev.run_batch(road, P40, needed=need), crit40(run40()))
+    b1 = median_time(lambda: ev.criteria(road, P40, threads=1, needed=need), 2 * repeat)
+    b2 = median_time(lambda: ev.criteria(road, P40, threads=2, needed=need), 2 * repeat)
+    d_many = largest_difference(ev.criteria(road, P40, needed=need), crit40(run40()))
     nan = float("nan")
     return [
         {"case": "the limit: plain C loop, one design", "seconds": c_one, "ratio": 1.0,

@@ -26,7 +26,7 @@ filter is appended to the model (output ``acc_wk``) unless
 accumulators carried over, so memory grows linearly with the horizon.
 
 Fast path: for a linear model and a fixed-step scheme, :meth:`~MultipleShooting.run`
-and :meth:`~MultipleShooting.run_batch` use a compiled numeric recursion
+and :meth:`~MultipleShooting.criteria` use a compiled numeric recursion
 (:mod:`design.evaluate.linear_kernel`): the same one-sample map
 :math:`\Phi(p), \Gamma(p)`, many designs in lockstep, only the accumulators a
 request needs. For a nonlinear model and a fixed-step scheme they use the
@@ -40,8 +40,8 @@ Stability: for a linear model the spectral radius of :math:`\Phi` is checked
 per design (:meth:`~MultipleShooting.spectral_radius`); an unstable
 discretisation of stable dynamics gives a ``ValueError`` naming a stable
 ``M`` in :meth:`~MultipleShooting.run` (a design unstable itself is simulated,
-its response grows), and ``inf`` criteria in
-:meth:`~MultipleShooting.run_batch`.
+its response grows), and ``inf`` criteria of a batch in
+:meth:`~MultipleShooting.criteria`.
 """
 
 import functools
@@ -413,7 +413,7 @@ class MultipleShooting:
         return self._cached("transition", build)(p)
 
     # ---- numeric use ----
-    def criteria(self, q, qmax):
+    def from_accumulators(self, q, qmax):
         """Criteria dict from numeric accumulators (:mod:`design.evaluate.criteria`)."""
         return {k: float(v) for k, v in criteria_from_accumulators(
             _flat(q), _flat(qmax), self.model.outputs).items()}
@@ -507,7 +507,7 @@ class MultipleShooting:
 
     @property
     def fast(self):
-        """True when :meth:`run` and :meth:`run_batch` take the numeric fast path."""
+        """True when :meth:`run` and :meth:`criteria` take the numeric fast path."""
         if self._fast is False or os.environ.get("SUSPENSION_FAST", "1") == "0":
             return False
         if self.integrator in ADAPTIVE or compiler() is None:
@@ -650,15 +650,20 @@ class MultipleShooting:
         for i, name in reversed(list(enumerate(self.model.inputs))):
             hist.insert(0, name, U[i])
         hist.insert(0, "t", np.arange(self.n) * self.dt)
-        return SimulationResult(hist, self.criteria(q, qmax))
+        return SimulationResult(hist, self.from_accumulators(q, qmax))
 
-    def run_batch(self, road, P, window=None, threads=2, needed=None, X0=None):
-        """Criteria of many designs on the same road (common random numbers).
+    def criteria(self, road, P, window=None, threads=2, needed=None, X0=None):
+        """Criteria of one design or of many on the same road (common random
+        numbers), without the time series (:meth:`run`).
 
         Parameters
         ----------
-        P : array_like, shape (k, n_p)
-            One design per row.
+        road : array_like
+            See :meth:`inputs`.
+        P : array_like, shape (n_p,) or (k, n_p)
+            One design, or one per row.
+        window : (float, float), optional
+            RMS window, s.
         threads : int
             Threads sharing the designs.
         needed : iterable of str, optional
@@ -671,22 +676,25 @@ class MultipleShooting:
 
         Returns
         -------
-        list of dict
-            Criteria per design (only the ``needed`` ones when given); a
-            design whose fixed-step recursion is unstable (spectral radius
-            above ``1 + 1e-9``, whether from the step or from the design's own
-            dynamics) gives ``inf`` criteria; one whose simulation is not
-            finite gives NaN criteria.
+        dict or list of dict
+            The criteria of the design, or one dict per row (only the
+            ``needed`` ones when given); a design whose fixed-step recursion
+            is unstable (spectral radius above ``1 + 1e-9``, whether from the
+            step or from the design's own dynamics) gives ``inf`` criteria;
+            one whose simulation is not finite gives NaN criteria.
 
         Raises
         ------
         ValueError
-            A row that the parameter dataclass's rules refuse (named with its
-            row): raw vectors are the caller's input, so they are refused,
+            A design (a row, named) that the parameter dataclass's rules
+            refuse: raw vectors are the caller's input, so they are refused,
             never turned into ``inf``; design problems keep their candidates
-            inside bounds that satisfy the rules.
+            inside bounds that satisfy the rules. One design whose stable
+            dynamics the fixed-step recursion makes unstable, as :meth:`run`.
         """
-        P = np.atleast_2d(self.base.check_p(P))  # every row, by the dataclass's rules
+        P = self.base.check_p(P)  # every row, by the dataclass's rules
+        one = P.ndim == 1
+        P = np.atleast_2d(P)
         k = P.shape[0]
         stats, lift, names = self._request(needed)
         U, W = self.inputs(road), self.window(window)
@@ -694,7 +702,10 @@ class MultipleShooting:
         if self.linear:
             lm = self.linear_map
             C = lm.coefficients(P)
-            stable = ~(lm.spectral_radius(C) > 1 + STABILITY_TOL)
+            rho = lm.spectral_radius(C)
+            if one:
+                self._check_stable(P[0], rho[0])
+            stable = ~(rho > 1 + STABILITY_TOL)
         idx = np.flatnonzero(stable)
         if X0 is not None:
             X0 = np.asarray(X0, float)
@@ -716,13 +727,14 @@ class MultipleShooting:
                                   X0=None if x0s is None else x0s.T)
             count = W.sum()
             for col, i in enumerate(idx):
-                out[i] = self.criteria(*self._accumulators(stats, lift, A[:, col], count))
+                out[i] = self.from_accumulators(*self._accumulators(stats, lift, A[:, col],
+                                                                     count))
         elif idx.size:
             F = self.batch(idx.size, threads)
             _, q, qmax = F(np.zeros(self.model.nx) if X0 is None else X0[idx].T, U, W, P[idx].T)
             q, qmax = np.array(q.full()), np.array(qmax.full())
             for col, i in enumerate(idx):
-                out[i] = self.criteria(q[:, col], qmax[:, col])
+                out[i] = self.from_accumulators(q[:, col], qmax[:, col])
         keys = names if needed is not None else None
         result = []
         for i in range(k):
@@ -731,7 +743,7 @@ class MultipleShooting:
                 crit = {name: (0.0 if stable[i] else 1.0) if name == "unstable" else crit[name]
                         for name in keys}
             result.append(crit)
-        return result
+        return result[0] if one else result
 
     @functools.cached_property
     def _all_names(self):

@@ -26,15 +26,13 @@ RMS. The covariance :math:`P` solves
 so every criterion is a differentiable function of the design variables
 :math:`p`. Output variances are :math:`\mathrm{diag}(C_z P C_z^T)`.
 
-Numeric evaluations (:meth:`Stationary.criteria`,
-:meth:`Stationary.criteria_batch`) check every design: stable :math:`A_z`,
+Numeric evaluations (:meth:`Stationary.criteria`) check every design: stable :math:`A_z`,
 a well-conditioned Lyapunov operator, a small residual, non-negative
 variances (:meth:`Stationary.stability`).
 """
 
 import casadi as ca
 import numpy as np
-import pandas as pd
 
 from models.weighting import wk_state_space
 
@@ -365,77 +363,51 @@ class Stationary:
             rms[:, self._keep] = np.sqrt(var[:, self._keep])
         return rms, max_real, failure
 
-    def criteria_batch(self, P):
-        """Criteria of many designs; an unstable design gives ``inf`` and its reason.
+    def criteria(self, P):
+        """Criteria of one design or of many, as :meth:`MultipleShooting.criteria
+        <design.evaluate.shooting.MultipleShooting.criteria>`.
 
         Parameters
         ----------
-        P : array_like, shape (k, n_p)
-            One parameter vector per row.
+        P : array_like, shape (n_p,) or (k, n_p)
+            One parameter vector in the order of ``model.parameters``, or one
+            per row (validated by ``model.check_p``).
 
         Returns
         -------
-        pandas.DataFrame
-            One row per design: ``<output>_rms`` and ``sws_rms`` (all ``inf``
-            for a refused design), ``max_real`` (largest eigenvalue real part
-            of the state matrix, 1/s) and ``failure`` (``""``, or why the row
-            is ``inf``: see :meth:`stability`).
+        dict or list of dict
+            For one design ``{name: value}``: ``<output>_rms`` for every output
+            of the evaluator, in the output's SI unit (``inf`` for an output
+            that is not stationary, NaN for one not linear in the states, as
+            ``function``), and ``sws_rms`` (= ``travel_rms``), m. For a batch
+            one such dict per row, with ``max_real`` (largest eigenvalue real
+            part of the state matrix, 1/s) and ``failure`` (``""``, or why the
+            row is ``inf``: see :meth:`stability`).
 
         Raises
         ------
         ValueError
-            A row that the parameter dataclass's rules refuse (raw vectors are
-            the caller's input: see ``model.check_p``).
-        """
-        P = np.atleast_2d(self.base.check_p(P))
-        if P.shape[0] == 0:
-            rms, max_real, failure = np.zeros((0, len(self.outputs))), np.zeros(0), []
-        else:
-            rms, max_real, failure = self._checked(P)
-        bad = np.array([bool(f) for f in failure], bool)
-        rms[bad] = np.inf
-        frame = pd.DataFrame(rms, columns=[f"{o}_rms" for o in self.outputs])
-        frame["sws_rms"] = frame["travel_rms"]
-        frame["max_real"] = max_real
-        frame["failure"] = failure
-        return frame
-
-    def criteria(self, p):
-        """Criteria dict ``<output>_rms`` (and ``sws_rms``) for numeric ``p``.
-
-        Parameters
-        ----------
-        p : array_like, shape (n_p,)
-            One parameter vector in the order of ``model.parameters``
-            (validated by ``model.check_p``).
-
-        Returns
-        -------
-        dict of str to float
-            ``<output>_rms`` for every output of the evaluator, in the
-            output's SI unit (``inf`` for an output that is not stationary,
-            NaN for one not linear in the states, as ``function``), and
-            ``sws_rms`` (= ``travel_rms``), m.
-
-        Raises
-        ------
-        ValueError
-            ``p`` refused by the parameter dataclass's rules.
+            A design (a row) refused by the parameter dataclass's rules.
         NoStationarySolution
-            A design with no trustworthy stationary solution (unstable,
+            One design with no trustworthy stationary solution (unstable,
             ill-conditioned: the message names the largest eigenvalue real
             part or the condition number, and the remedy); a subclass of
-            ValueError and RuntimeError.
+            ValueError and RuntimeError. In a batch such a row is ``inf``
+            with its reason instead.
         """
-        p = self.base.check_p(p)
-        if p.ndim != 1:
-            raise ValueError(f"criteria: give one parameter vector (shape {p.shape}); "
-                             "use criteria_batch for several")
-        rms, _, failure = self._checked(p[None, :])
-        if failure[0]:
+        P = self.base.check_p(P)
+        one = P.ndim == 1
+        P = np.atleast_2d(P)
+        if P.shape[0] == 0:
+            return []
+        rms, max_real, failure = self._checked(P)
+        if one and failure[0]:
             raise NoStationarySolution(
                 f"stationary criteria of model {self.base.name!r}: {failure[0]}")
-        rms = rms[0]
-        crit = {f"{o}_rms": float(r) for o, r in zip(self.outputs, rms)}
-        crit["sws_rms"] = crit["travel_rms"]
-        return crit
+        names = [f"{o}_rms" for o in self.outputs]
+        rows = []
+        for r, lam, why in zip(rms, max_real, failure):
+            crit = dict(zip(names, (np.inf,) * len(names) if why else map(float, r)))
+            crit["sws_rms"] = crit["travel_rms"]
+            rows.append(crit if one else {**crit, "max_real": float(lam), "failure": why})
+        return rows[0] if one else rows

@@ -640,11 +640,11 @@ class TimeDomainProblem(Problem):
         if start == "stationary":
             self._starts = StationaryStart(self.evaluator.model, road_model)
             ref_start = StationaryStart(ref_ev.model, road_model)
-            self.reference = [ref_ev.run_batch(r.values, p_ref[None, :], window, X0=ref_start.samples(
+            self.reference = [ref_ev.criteria(r.values, p_ref[None, :], window, X0=ref_start.samples(
                 p_ref, start_normals(s, 1 + ref_ev.model.nx)))[0]
                 for r, s in zip(profiles, self.scenario.seeds)]
         else:
-            self.reference = [ref_ev.run_batch(r, p_ref[None, :], window)[0] for r in roads]
+            self.reference = [ref_ev.criteria(r, p_ref[None, :], window)[0] for r in roads]
         self._check_goal()
 
     def initial_states(self, P):
@@ -672,7 +672,7 @@ class TimeDomainProblem(Problem):
         names = _criterion_names(self.evaluator.model.outputs)
         ask = list(names) if needed is None else \
             [c for c in names if c in needed or c in self.weights.keys]
-        return [self.evaluator.run_batch(r, P, self.window, self.threads,
+        return [self.evaluator.criteria(r, P, self.window, self.threads,
                                          needed=ask + ["unstable"],
                                          **({} if x0 is None else {"X0": x0}))
                 for r, x0 in zip(self.roads, self.initial_states(P))]
@@ -825,11 +825,11 @@ class StationaryProblem(Problem):
                 + self._quantity_names())
 
     def _criteria(self, X, P, needed=None):
-        frame = self.evaluator.criteria_batch(P)  # inf and the reason for a refused row
-        failure = frame.pop("failure").tolist()
-        frame = frame.drop(columns="max_real")
-        rows = [{"cost": self.cost_from(crit, self.reference), **crit}
-                for crit in frame.to_dict("records")]
+        rows = self.evaluator.criteria(P)  # inf and the reason for a refused row
+        failure = [crit.pop("failure") for crit in rows]
+        for crit in rows:
+            del crit["max_real"]
+        rows = [{"cost": self.cost_from(crit, self.reference), **crit} for crit in rows]
         return _frame(rows), failure
 
     def symbolic(self, p, x0):

@@ -25,7 +25,7 @@ The designs are cut into chunks of ``chunk_size`` rows; a task is one
 :class:`~design.problem.problem.StationaryProblem` with ``stationary=True``) is built
 once per process and kept in a module-level cache; a chunk is one batched call,
 the compiled kernel mapped over the chunk's designs with threads
-(:meth:`~design.evaluate.shooting.MultipleShooting.run_batch`). Scenarios with the same
+(:meth:`~design.evaluate.shooting.MultipleShooting.criteria`). Scenarios with the same
 horizon and sample time share the compiled kernel (the JIT compile, ~1 s,
 happens once per structure and process).
 

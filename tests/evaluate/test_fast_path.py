@@ -83,7 +83,7 @@ def test_fast_path_equals_symbolic_batch(name, road, window):
     assert fast.fast and not slow.fast
     P = designs(m, 11)
     u = road_input(m, road)
-    for a, b in zip(fast.run_batch(u, P, window), slow.run_batch(u, P, window)):
+    for a, b in zip(fast.criteria(u, P, window), slow.criteria(u, P, window)):
         assert_same_criteria(a, b)
 
 
@@ -105,7 +105,7 @@ def test_fast_history_equals_symbolic(name):                         # output ar
 
 def test_lift_off_is_exercised():
     m = twin()
-    crit = MultipleShooting(m, N, DT).run_batch(ROUGH, m.p()[None, :], (1.0, 3.0))[0]
+    crit = MultipleShooting(m, N, DT).criteria(ROUGH, m.p()[None, :], (1.0, 3.0))[0]
     assert 0 < crit["lift_off_fraction"] < 0.5
 
 
@@ -115,8 +115,8 @@ def test_active_with_actuator_force_input():
     m = active()
     u = np.vstack([RANDOM[:N], 200.0 * np.sin(np.arange(N) * DT * 2 * np.pi * 3)])
     P = designs(m, 3)
-    fast = MultipleShooting(m, N, DT).run_batch(u, P)
-    slow = MultipleShooting(m, N, DT, fast=False).run_batch(u, P)
+    fast = MultipleShooting(m, N, DT).criteria(u, P)
+    slow = MultipleShooting(m, N, DT, fast=False).criteria(u, P)
     for a, b in zip(fast, slow):
         assert_same_criteria(a, b)
 
@@ -129,7 +129,7 @@ def test_saturated_loop_has_no_linear_map():
     assert not m.is_linear and ev.linear_map is None
     assert ev.fast == (compiler() is not None)
     assert np.isnan(ev.spectral_radius(m.p())).all()
-    r = ev.run_batch(RANDOM, m.p(fmax=300.0)[None, :])[0]
+    r = ev.criteria(RANDOM, m.p(fmax=300.0)[None, :])[0]
     assert r["fa_peak"] <= 300.0 * (1 + 1e-12)
 
 
@@ -140,11 +140,11 @@ def test_batch_lanes_threads_and_single_agree():
     m = twin()
     ev = MultipleShooting(m, N, DT)
     P = designs(m, 19, seed=3)
-    two = ev.run_batch(RANDOM, P, threads=2)
-    one = ev.run_batch(RANDOM, P, threads=1)
+    two = ev.criteria(RANDOM, P, threads=2)
+    one = ev.criteria(RANDOM, P, threads=1)
     assert two == one
     for i in (0, 7, 8, 18):
-        assert ev.run_batch(RANDOM, P[i:i + 1])[0] == two[i]
+        assert ev.criteria(RANDOM, P[i:i + 1])[0] == two[i]
 
 
 @needs_cc
@@ -152,15 +152,15 @@ def test_needed_criteria_only():
     m = twin()
     ev = MultipleShooting(m, N, DT)
     P = designs(m, 4)
-    full = ev.run_batch(RANDOM, P)
+    full = ev.criteria(RANDOM, P)
     needed = ("acc_wk_rms", "acc_rms", "dtl_rms", "sws_rms")
-    part = ev.run_batch(RANDOM, P, needed=needed)
+    part = ev.criteria(RANDOM, P, needed=needed)
     for a, b in zip(full, part):
         assert tuple(b) == needed
         for key in needed:
             assert b[key] == a[key]
     with pytest.raises(ValueError, match=r"unknown criteria acc_rmz: choose from"):
-        ev.run_batch(RANDOM, P, needed=["acc_rmz"])
+        ev.criteria(RANDOM, P, needed=["acc_rmz"])
 
 
 def test_no_compiler_falls_back(monkeypatch):
@@ -218,16 +218,18 @@ def test_spectral_radius_equals_hand_built_map(integrator, build, dt, M, kw):
     assert ev.spectral_radius(m.p(**kw))[0] == pytest.approx(ref, rel=1e-10)
 
 
-def test_stiff_design_is_caught_with_a_stable_remedy():
+@pytest.mark.parametrize("verb", ["run", "criteria"])
+def test_stiff_design_is_caught_with_a_stable_remedy(verb):
     """k1 = k2 = 1.3965e6 N/m: unstable with one RK4 step per ms (the old
     path printed acc_rms ~ 28000 m/s^2); the suggested M is the smallest
-    stable one for the hand-built map."""
+    stable one for the hand-built map; the criteria of one design say so as
+    its simulation does (a batch gives inf instead)."""
     m = twin()
     ev = MultipleShooting(m, 2000, 1e-3)
     with pytest.raises(ValueError, match=r"the rk4 step with dt = 0\.001 s \(M = 1\) is "
                        r"unstable for this design \(spectral radius 1\.0\d+\): use a smaller "
                        r"dt or more substeps M, e.g. M = (\d+)") as info:
-        ev.run(np.zeros(2001), m.p(**STIFF))
+        getattr(ev, verb)(np.zeros(2001), m.p(**STIFF))
     M = int(str(info.value).rsplit("M = ", 1)[1])
     A = twin_wk_A(**STIFF)
     rho = lambda k: np.max(np.abs(np.linalg.eigvals(rk4_map(A, 1e-3 / k, k))))
@@ -246,12 +248,13 @@ def test_unstable_designs_in_a_batch_are_inf_and_flagged(fast):
     m = twin()
     ev = MultipleShooting(m, N, DT, fast=fast)
     P = np.array([m.p(), m.p(**STIFF), m.p(c1=2500.0)])
-    out = ev.run_batch(RANDOM, P)
+    out = ev.criteria(RANDOM, P)
     assert all(math.isinf(v) for v in out[1].values())
     assert all(math.isfinite(out[i]["acc_rms"]) for i in (0, 2))
-    flags = ev.run_batch(RANDOM, P, needed=["acc_rms", "unstable"])
+    flags = ev.criteria(RANDOM, P, needed=["acc_rms", "unstable"])
     assert [f["unstable"] for f in flags] == [0.0, 1.0, 0.0]
     assert flags[0]["acc_rms"] == out[0]["acc_rms"]
+    assert ev.criteria(RANDOM, P[0]) == out[0]  # one design: a dict, its row of the batch
 
 
 @dataclass(frozen=True)
@@ -264,7 +267,7 @@ class AnyDamping(PassiveParameters):
 def test_design_unstable_itself_is_simulated_but_costs_inf():
     """Negative damping (an eigenvalue of A in the right half plane): no time
     step helps; run shows the growing response (it follows the exact ZOH
-    solution of the hand-built passive car), run_batch gives inf criteria."""
+    solution of the hand-built passive car), criteria gives inf criteria."""
     m = passive(defaults=AnyDamping())  # rules that admit negative damping
     n = 2000
     ev = MultipleShooting(m, n, 1e-3, weighting=False)
@@ -283,7 +286,7 @@ def test_design_unstable_itself_is_simulated_but_costs_inf():
     travel = h["travel"].to_numpy()
     assert abs(travel[-1]) > 10 * np.max(np.abs(travel[:n // 4]))    # it grows
     assert np.max(np.abs(travel - y[:, 0])) < 1e-6 * np.max(np.abs(y))
-    out = ev.run_batch(road, np.array([p, m.p()]), needed=["travel_rms", "unstable"])
+    out = ev.criteria(road, np.array([p, m.p()]), needed=["travel_rms", "unstable"])
     assert out[0] == {"travel_rms": math.inf, "unstable": 1.0}
     assert out[1]["unstable"] == 0.0 and math.isfinite(out[1]["travel_rms"])
 
@@ -321,7 +324,7 @@ def test_chunked_symbolic_run_matches_zoh_and_one_chain(monkeypatch):
     zs, _ = whole._accumulate(n // whole.S).call(  # one mapaccum, no chunks
         [np.zeros(nx + nq + len(whole.qmax_names)), whole.inputs(road), whole.window(), m.p()])
     z = np.array(zs[:, -1]).ravel()
-    one = whole.criteria(z[nx:nx + nq], z[nx + nq:])
+    one = whole.from_accumulators(z[nx:nx + nq], z[nx + nq:])
     monkeypatch.setattr(shooting, "CHUNK", 140)
     ev = MultipleShooting(m, n, DT, fast=False, jit=False)
     assert ev._pieces(n // ev.S) == [7] * 16 + [1]

@@ -77,12 +77,12 @@ def test_every_nonlinear_model_is_covered():
 def test_single_design_agrees_with_the_symbolic_path(pair, road):
     model, fast, slow = pair
     p = base(model)
-    ref = slow.run_batch(road, p[None, :])[0]
+    ref = slow.criteria(road, p[None, :])[0]
     if "stop_contact" in model.outputs:     # the strut meets its stops, the tire lifts off
         assert ref["stop_contact_mean"] > 0.05 and ref["lift_off_fraction"] > 0.05
     if "fmax" in model.parameters:                            # the force at its limit
         assert ref["fa_peak"] == pytest.approx(p[model.parameters.index("fmax")], rel=1e-12)
-    assert_close(fast.run_batch(road, p[None, :])[0], ref)
+    assert_close(fast.criteria(road, p[None, :])[0], ref)
 
 
 def test_history_agrees_with_the_symbolic_path(pair, road):
@@ -100,7 +100,7 @@ def test_batch_agrees_with_the_symbolic_path(pair, road):
     """11 designs: one full group of lanes and a padded one, over two threads."""
     model, fast, slow = pair
     P = designs(model, 11)
-    for a, b in zip(fast.run_batch(road, P, threads=2), slow.run_batch(road, P)):
+    for a, b in zip(fast.criteria(road, P, threads=2), slow.criteria(road, P)):
         assert_close(a, b)
 
 
@@ -110,8 +110,8 @@ def test_requested_criteria_only(pair, road):
     wk = "acc_wk_rms" if "acc_wk" in fast.model.outputs else "acc_rms"
     extra = "stop_contact_mean" if "stop_contact" in model.outputs else "fa_peak"
     need = (wk, "dtl_rms", "travel_peak", "lift_off_fraction", extra, "unstable")
-    got = fast.run_batch(road, P, needed=need)
-    for a, b in zip(got, slow.run_batch(road, P)):
+    got = fast.criteria(road, P, needed=need)
+    for a, b in zip(got, slow.criteria(road, P)):
         assert list(a) == list(need) and a["unstable"] == 0.0
         assert_close({k: a[k] for k in need[:-1]}, {k: b[k] for k in need[:-1]})
 
@@ -120,9 +120,9 @@ def test_a_design_alone_and_in_a_batch(road):
     model = hydropneumatic()
     ev = MultipleShooting(model, N, DT, weighting=False)
     P = designs(model, 17, seed=2)
-    batch = ev.run_batch(road, P, threads=2)
+    batch = ev.criteria(road, P, threads=2)
     for i in (0, 8, 16):
-        assert_close(ev.run_batch(road, P[i:i + 1])[0], batch[i])
+        assert_close(ev.criteria(road, P[i:i + 1])[0], batch[i])
 
 
 def test_against_the_numpy_strut(road):
@@ -131,7 +131,7 @@ def test_against_the_numpy_strut(road):
     model = hydropneumatic()
     ev = MultipleShooting(model, N, DT, weighting=False)
     P = designs(model, 3, seed=5)
-    got = ev.run_batch(road, P)
+    got = ev.criteria(road, P)
     for p, crit in zip(P, got):
         ref, _ = rk4_criteria(HydropneumaticParameters(**dict(zip(model.parameters, p))),
                               road, DT)
@@ -149,7 +149,7 @@ def test_diverging_design_is_not_finite_in_both_paths(road):
     slow = MultipleShooting(model, N, DT, weighting=False, fast=False, jit=False)
     P = np.vstack([model.p(), model.p()])
     P[0, model.parameters.index("k2")] = P[1, model.parameters.index("k1")] = 3e6
-    for a, b in zip(fast.run_batch(10 * road, P), slow.run_batch(10 * road, P)):
+    for a, b in zip(fast.criteria(10 * road, P), slow.criteria(10 * road, P)):
         assert not np.isfinite(b["acc_rms"])
         assert [k for k in b if np.isnan(b[k])] == [k for k in a if np.isnan(a[k])]
         assert_close({k: v for k, v in a.items() if not np.isnan(v)},
@@ -160,11 +160,11 @@ def test_without_a_compiler_the_symbolic_path_gives_the_same_numbers(road, tmp_p
                                                                       monkeypatch):
     model = hydropneumatic()
     P = designs(model, 3, seed=7)
-    with_cc = MultipleShooting(model, N, DT).run_batch(road, P)
+    with_cc = MultipleShooting(model, N, DT).criteria(road, P)
     monkeypatch.setenv("PATH", str(tmp_path))      # no compiler on this machine
     ev = MultipleShooting(model, N, DT)
     assert not ev.fast
-    for a, b in zip(with_cc, ev.run_batch(road, P)):
+    for a, b in zip(with_cc, ev.criteria(road, P)):
         assert_close(a, b)
 
 
@@ -210,7 +210,7 @@ def test_other_schemes_and_substeps(integrator, M, road):
     slow = MultipleShooting(model, N, DT, M=M, integrator=integrator, weighting=False,
                             fast=False, jit=False)
     assert fast.fast
-    assert_close(fast.run_batch(road, p)[0], slow.run_batch(road, p)[0])
+    assert_close(fast.criteria(road, p)[0], slow.criteria(road, p)[0])
 
 
 def test_negative_constants_and_every_emitted_operation():
@@ -252,5 +252,5 @@ def test_without_the_vector_library_a_batch_gives_one_designs_bits(road, monkeyp
     ev = MultipleShooting(model, N, DT, weighting=False)
     need = ("acc_rms", "travel_peak", "dtl_mean", "f_stop_rms")   # a request of its own
     P = designs(model, 11, seed=10)
-    batch = ev.run_batch(road, P, threads=2, needed=need)
-    assert [ev.run_batch(road, P[i:i + 1], needed=need)[0] for i in range(11)] == batch
+    batch = ev.criteria(road, P, threads=2, needed=need)
+    assert [ev.criteria(road, P[i:i + 1], needed=need)[0] for i in range(11)] == batch

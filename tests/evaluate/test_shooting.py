@@ -243,7 +243,7 @@ def test_chained_nodes_close_the_gaps(shooting_case):
     np.testing.assert_allclose(nodes[:, -1], np.array(xf).ravel(), rtol=1e-12, atol=1e-15)
     np.testing.assert_allclose(q.ravel(), np.array(q1).ravel(), rtol=1e-12)
     np.testing.assert_array_equal(qmax.ravel(), np.array(qmax1).ravel())
-    c_gaps, c_run = ev.criteria(q, qmax), ev.run(road, p).criteria
+    c_gaps, c_run = ev.from_accumulators(q, qmax), ev.run(road, p).criteria
     for key, value in c_run.items():
         assert c_gaps[key] == pytest.approx(value, rel=1e-12), key
 
@@ -447,7 +447,7 @@ def test_batch_equals_separate_runs(twin_eval, twin_road):
     m = twin_eval.model
     P = np.array([m.p(), m.p(c1=900.0, k1=40000.0, c2=2500.0, k2=15000.0),
                   m.p(c1=2500.0, k1=15000.0, c2=900.0, k2=40000.0)])
-    batch = twin_eval.run_batch(twin_road, P, window=(2.0, 20.0))
+    batch = twin_eval.criteria(twin_road, P, window=(2.0, 20.0))
     assert len(batch) == 3
     for row, crit in zip(P, batch):
         single = twin_eval.run(twin_road, row, window=(2.0, 20.0)).criteria

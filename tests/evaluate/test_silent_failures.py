@@ -128,12 +128,12 @@ def test_run_refuses_a_negative_body_mass(short):
         ev.run(road, p)
 
 
-def test_run_batch_refuses_a_nan_design_naming_its_row(short):
+def test_criteria_refuses_a_nan_design_naming_its_row(short):
     m, ev, road = short
     P = np.tile(m.p(), (4, 1))
     P[2, m.parameters.index("k2")] = np.nan
     with pytest.raises(ValueError, match=r"row 2 of the parameter vectors, k2 = nan"):
-        ev.run_batch(road, P)
+        ev.criteria(road, P)
 
 
 @pytest.mark.parametrize("value", [np.nan, np.inf, -np.inf])
@@ -145,7 +145,7 @@ def test_a_non_finite_road_sample_is_refused_with_its_index(short, value):
                        r" at sample 123 \(t = 0\.123 s"):
         ev.run(road, m.p())
     with pytest.raises(ValueError, match=r"at sample 123"):
-        ev.run_batch(road, m.p()[None, :])
+        ev.criteria(road, m.p()[None, :])
 
 
 def test_a_non_finite_input_matrix_entry_is_refused_with_input_and_sample():
@@ -168,7 +168,7 @@ def test_stationary_refuses_raw_vectors_outside_the_rules(factory, name, value):
     with pytest.raises(ValueError, match=rf"{name} = {re_float(value)} is not allowed"):
         st.criteria(p)
     with pytest.raises(ValueError, match=rf"row 1 of the parameter vectors, {name}"):
-        st.criteria_batch(np.vstack([m.p(), p]))
+        st.criteria(np.vstack([m.p(), p]))
 
 
 @pytest.mark.parametrize("cls, name", [(TwinParameters, "ms"), (ActiveParameters, "fmax")])

@@ -12,6 +12,7 @@ import re
 from dataclasses import dataclass
 
 import numpy as np
+import pandas as pd
 import pytest
 import scipy.linalg as sl
 
@@ -78,7 +79,7 @@ def test_unstable_design_is_refused_with_its_largest_eigenvalue(evaluator):
 def test_batch_gives_inf_and_the_reason_for_the_unstable_row_only(evaluator):
     model, st = evaluator
     P = np.array([design(model), design(model, c1=-200.0), design(model, c1=2500.0)])
-    frame = st.criteria_batch(P)
+    frame = pd.DataFrame(st.criteria(P))
     lam = [np.linalg.eigvals(passive_matrices(*p)[0]).real.max() for p in P]
     np.testing.assert_allclose(frame["max_real"], lam, rtol=1e-10)
     assert frame["failure"][0] == "" and frame["failure"][2] == ""
@@ -111,7 +112,7 @@ def test_ill_conditioned_design_is_refused():
         st.criteria(p)
     assert issubclass(NoStationarySolution, ValueError)
     assert issubclass(NoStationarySolution, RuntimeError)  # a failed evaluation, for callers
-    frame = st.criteria_batch(np.vstack([m.p(), p]))
+    frame = pd.DataFrame(st.criteria(np.vstack([m.p(), p])))
     assert frame["failure"][0] == "" and frame["failure"][1].startswith("ill-conditioned")
     assert np.isinf(frame["acc_rms"][1]) and np.isfinite(frame["acc_rms"][0])
 
@@ -124,7 +125,7 @@ def test_accepted_designs_agree_with_scipy_over_twenty_decades(evaluator):
     rng = np.random.default_rng(11)
     P = 10 ** rng.uniform(-8, 12, (400, 5))
     P = np.vstack([P, 10 ** rng.uniform(1, 5, (100, 5))])  # and a plausible range
-    frame = st.criteria_batch(P)
+    frame = pd.DataFrame(st.criteria(P))
     reasons = ("unstable design", "marginally stable", "ill-conditioned", "the linear solve")
     ok = frame["failure"] == ""
     assert ok.sum() >= 50
@@ -134,10 +135,9 @@ def test_accepted_designs_agree_with_scipy_over_twenty_decades(evaluator):
     assert np.isinf(frame.loc[~ok, "acc_rms"]).all()
 
 
-def test_an_empty_batch_gives_an_empty_frame(evaluator):
+def test_an_empty_batch_gives_no_rows(evaluator):
     model, st = evaluator
-    frame = st.criteria_batch(np.zeros((0, 5)))
-    assert len(frame) == 0 and {"acc_rms", "max_real", "failure"} <= set(frame.columns)
+    assert st.criteria(np.zeros((0, 5))) == []
 
 
 def test_continuous_stability_of_an_oscillator_in_closed_form():

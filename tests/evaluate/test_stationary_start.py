@@ -69,7 +69,7 @@ def test_mean_square_is_stationary_from_a_stationary_start(design, horizon):
         profile = road.profile(DT, horizon, s)
         for kind, X0 in (("stationary", start.samples(p, start_normals(s, 1 + ev.model.nx))),
                          ("rest", None)):
-            c = ev.run_batch(profile, p[None, :], X0=X0)[0]
+            c = ev.criteria(profile, p[None, :], X0=X0)[0]
             ms[kind].append([c[f"{o if o != 'travel' else 'sws'}_rms"] ** 2 for o in OUTPUTS])
     from_rest = _variance_from_rest(A, T, C, road, n)
     for kind, expected in (("stationary", stationary), ("rest", from_rest)):

@@ -13,6 +13,7 @@ import math
 
 import casadi as ca
 import numpy as np
+import pandas as pd
 import pytest
 import scipy.linalg
 
@@ -205,7 +206,7 @@ def test_no_project_design_beats_the_limit(name):
     assert tight.cost < 1.0  # the passive reference itself is such a design
     seen = 0
     for model, rows in _project_designs(v):
-        crit = Stationary(model, ROAD).criteria_batch(np.array(rows))
+        crit = pd.DataFrame(Stationary(model, ROAD).criteria(np.array(rows)))
         crit = crit[crit["failure"] == ""]
         J = w.acc * crit["acc_wk_rms"] / ref["acc_wk_rms"] + w.dtl * crit["dtl_rms"] / \
             ref["dtl_rms"] + w.sws * crit["sws_rms"] / ref["sws_rms"]

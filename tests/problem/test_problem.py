@@ -167,17 +167,17 @@ def test_a_failing_design_costs_inf_for_its_row_only(st, monkeypatch):
     good = st.evaluate(X)
     pb = twin_problem(RANDOM, stationary=True)
     bad_c1 = X[2, 0]
-    original = pb.evaluator.criteria_batch
+    original = pb.evaluator.criteria
 
-    def criteria_batch(P):  # the evaluator refuses the row of bad_c1, as it does an unstable one
-        frame = original(P)
-        bad = P[:, pb.model.parameters.index("c1")] == bad_c1
-        rms = [c for c in frame if c.endswith("_rms")]
-        frame.loc[bad, rms] = np.inf
-        frame.loc[bad, "failure"] = "unstable design"
-        return frame
+    def criteria(P):  # the evaluator refuses the row of bad_c1, as it does an unstable one
+        rows = original(P)
+        for row, c1 in zip(rows, P[:, pb.model.parameters.index("c1")]):
+            if c1 == bad_c1:
+                row.update({c: np.inf for c in row if c.endswith("_rms")},
+                           failure="unstable design")
+        return rows
 
-    monkeypatch.setattr(pb.evaluator, "criteria_batch", criteria_batch)
+    monkeypatch.setattr(pb.evaluator, "criteria", criteria)
     f = pb.evaluate(X)
     assert math.isinf(f["cost"][2]) and math.isinf(f["objective"][2])
     assert "unstable design" in f["failure"][2]
@@ -191,20 +191,20 @@ def test_time_domain_failure_is_isolated(td, monkeypatch):
     X = designs(td, 3, seed=5)
     good = td.evaluate(X)
     pb = twin_problem(SHORT)
-    original = pb.evaluator.run_batch
+    original = pb.evaluator.criteria
     bad = X[1, 3]
 
-    def run_batch(road, P, window=None, threads=2, needed=None):
+    def criteria(road, P, window=None, threads=2, needed=None):
         if np.any(P[:, pb.model.parameters.index("k2")] == bad):
             raise ValueError("refused")
         return original(road, P, window, threads, needed=needed)
 
-    monkeypatch.setattr(pb.evaluator, "run_batch", run_batch)
+    monkeypatch.setattr(pb.evaluator, "criteria", criteria)
     f = pb.evaluate(X)
     assert math.isinf(f["cost"][1]) and "refused" in f["failure"][1]
     np.testing.assert_allclose(f["cost"][[0, 2]], good["cost"][[0, 2]], rtol=1e-15)
     # every candidate failing: the ES says so
-    monkeypatch.setattr(pb.evaluator, "run_batch",
+    monkeypatch.setattr(pb.evaluator, "criteria",
                         lambda *a, **k: (_ for _ in ()).throw(RuntimeError("no")))
     r = minimize(pb, "es", generations=2, mu=2, lam=4)
     assert not r.success and "every one of the 8 candidates failed" in r.message
