@@ -13,7 +13,10 @@ report, ``REPORT.md``, into ``--out``:
 * the PI gains tuned by the same ES on each road, on the optimised strut
   (:func:`design.paper.pi_problem`), next to the paper's gains;
 * Fig. 4 (the road and its PSD against ISO 8608), Fig. 9-13 (time
-  histories, three systems overlaid), Fig. 14 (RMS bars), Tables 6-8;
+  histories, three systems overlaid), Fig. 14 (RMS bars), Tables 6-8; the
+  CSVs of the time histories (Fig. 4a, 9-13) hold them at the figures'
+  resolution (:func:`design.study.figures.envelope`: the min and max of each
+  of 1000 bins of the horizon), every sample with ``--full-series``;
 * beyond the paper: frequency responses of the three systems, the cost
   landscape around both optima, the ES convergence, the literal printed
   equations (3)-(8) against the network, and the road-realisation noise.
@@ -116,7 +119,11 @@ def build_parser():
     p.add_argument("--quick", action="store_true",
                    help=f"short horizons ({QUICK_HORIZON['random']:g} s) and few generations: "
                         "a smoke test")
-    cli.add_output(p.add_argument_group("output"))
+    g = p.add_argument_group("output")
+    cli.add_output(g)
+    g.add_argument("--full-series", action="store_true",
+                   help="write every sample in the time-history CSVs (Fig. 4a, 9-13; "
+                        "default: their min and max per 1/1000 of the horizon, as plotted)")
     return p
 
 
@@ -392,8 +399,8 @@ def _fig04(R):
                         label=f"class {road.road_class}, {road.speed:g} m/s, seed {seed}")
     figures.finish(axes[0, 0], "time t (s)", "road elevation xo (m)",
                     "Fig. 4a: ISO 8608 class-D random road (eq. 10, f0 = 0)")
-    files = figures.save(fig, R.out / "fig04a_road_profile.png",
-                          pd.DataFrame({"t": t, "distance": road.speed * t, "xo": profile}),
+    files = figures.save(fig, R.out / "fig04a_road_profile.png", _series(R, pd.DataFrame(
+        {"t": t, "distance": road.speed * t, "xo": profile})),
                           float_format=figures.HISTORY_FLOAT_FORMAT)
 
     data, n, length = R.psd, R.psd["n"].to_numpy(), R.psd_length
@@ -458,6 +465,12 @@ def _fig09_data(R):
         columns=lambda c: c.replace("xs_", "")) for r in ROADS])
 
 
+def _series(R, data, by=None):
+    """A time history's CSV frame: every sample with ``--full-series``, else
+    at the figure's resolution (:func:`design.study.figures.envelope`)."""
+    return data if R.args.full_series else figures.envelope(data, by=by)
+
+
 def _history_figure(R, name, title, panels, data, row_height=2.2, sharex=True, lw=(0.6, 1.0)):
     """Time histories, a panel per ``(road, output, title, with_road)`` of
     ``panels``, the three systems overlaid (and the road input where asked),
@@ -476,7 +489,8 @@ def _history_figure(R, name, title, panels, data, row_height=2.2, sharex=True, l
         figures.finish(ax, "time t (s)" if k == len(panels) - 1 or not sharex else None,
                         PANELS[o][0], subtitle, legend=False)
     figures.legend_above(fig, _system_handles(R) + road_lines[:1])
-    return figures.save(fig, R.out / f"{name}.png", data,
+    return figures.save(fig, R.out / f"{name}.png",
+                         _series(R, data, "road" if "road" in data else None),
                          float_format=figures.HISTORY_FLOAT_FORMAT)
 
 
@@ -724,7 +738,9 @@ def _what_was_run(R):
     return dict(
         quick_note="**Quick run** (`--quick`): short horizons and few ES generations, a smoke "
                    "test. The numbers are not the study's results.\n" if R.quick else "",
-        quick_flag=" --quick" if R.quick else "", n_seeds=len(R.seeds), gd0=ISO8608_GD[CLASS],
+        quick_flag=(" --quick" if R.quick else "")
+        + (" --full-series" if R.args.full_series else ""), n_seeds=len(R.seeds),
+        gd0=ISO8608_GD[CLASS],
         n0=ISO8608_N0, dt=DT, weights=TABLE4, es=ES_DEFAULTS, pi_bounds=PI_BOUNDS, pi_x0=PI_X0,
         pi_gains=PI_GAINS)
 

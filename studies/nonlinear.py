@@ -26,8 +26,11 @@ divided by the linear passive car of Table 3 on the same road). Outputs in
 ``nonlinear_steps.csv``, ``nonlinear_optima.csv``, four PNGs each with its
 CSV (``nonlinear_criteria``, ``nonlinear_force_travel``,
 ``nonlinear_history``, ``nonlinear_optimum``), ``nonlinear.json`` (inputs
-and findings) and ``nonlinear_timing.json`` (wall-clock times only); with
-``--box wide`` the same files named ``nonlinear_wide_*``.
+and findings) and ``nonlinear_timing.json`` (wall-clock times only). (a)
+does not depend on the box: ``--box wide`` runs (b) and its figures only,
+into ``nonlinear_wide_optima.csv``, ``nonlinear_wide_force_travel`` and
+``nonlinear_wide_optimum`` (PNG + CSV), ``nonlinear_wide.json`` and
+``nonlinear_wide_timing.json``.
 
 Examples, from the project root::
 
@@ -129,7 +132,7 @@ def build_parser():
                    help="IPOPT iteration limit (default 50)")
     g.add_argument("--box", choices=tuple(BOXES), default="table5",
                    help="design box of (b): table5, or wide (c >= 300 N s/m, k >= 7500 N/m; "
-                        "files nonlinear_wide_*)")
+                        "(b) only, files nonlinear_wide_*)")
     g = p.add_argument_group("output")
     cli.add_output(g)
     g.add_argument("--quick", action="store_true",
@@ -273,20 +276,23 @@ def _study(args, s, out):
     timing = {}
 
     # ---- (a) linear vs nonlinear at Table 3 ----
+    # at Table 3, whatever the box: the Table 5 run writes it, once
     t0 = time.perf_counter()
+    part_a = args.box == "table5"
 
     def log_class(c, r):
         log(f"(a) class {c}: nonlinear/linear DTL {r[1]['dtl_rms'] / r[0]['dtl_rms']:.3f}"
             f", lift-off {r[1]['lift_off_fraction']:.3%}, stop {r[1]['stop_fraction']:.3%}")
 
-    roads = ((c, RandomRoad(c, speed).profile(dt, s["horizon"], np.random.default_rng(1)))
-             for c in s["classes"])
-    classes, histories = _compare("road_class", roads, models, round(s["horizon"] / dt), dt,
-                                  log_class)
-    roads = ((h, StepRoad(h, STEP_TIME).profile(dt, s["step_horizon"])) for h in s["steps"])
-    steps = _compare("height", roads, models, round(s["step_horizon"] / dt), dt)[0]
-    log(f"(a) {len(s['steps'])} steps done")
-    timing["a_criteria"] = time.perf_counter() - t0
+    if part_a:
+        roads = ((c, RandomRoad(c, speed).profile(dt, s["horizon"], np.random.default_rng(1)))
+                 for c in s["classes"])
+        classes, histories = _compare("road_class", roads, models, round(s["horizon"] / dt),
+                                      dt, log_class)
+        roads = ((h, StepRoad(h, STEP_TIME).profile(dt, s["step_horizon"])) for h in s["steps"])
+        steps = _compare("height", roads, models, round(s["step_horizon"] / dt), dt)[0]
+        log(f"(a) {len(s['steps'])} steps done")
+        timing["a_criteria"] = time.perf_counter() - t0
 
     # ---- (b) the optimum per class ----
     t0 = time.perf_counter()
@@ -346,18 +352,22 @@ def _study(args, s, out):
     t0 = time.perf_counter()
     rough = max(s["classes"], key=lambda c: ISO8608_GD[c])
     written = []
-    written += _plot_criteria(classes, steps, out / f"{stem}_criteria.png")
+    if part_a:
+        written += _plot_criteria(classes, steps, out / f"{stem}_criteria.png")
     written += _plot_force_travel(P, designs, out / f"{stem}_force_travel.png")
-    written += _plot_history(histories[rough], rough, P, out / f"{stem}_history.png", dt)
+    if part_a:
+        written += _plot_history(histories[rough], rough, P, out / f"{stem}_history.png", dt)
     written += _plot_optimum(optima, lin_row, box, out / f"{stem}_optimum.png")
     timing["c_figures"] = time.perf_counter() - t0
 
     # ---- report ----
-    tables = {"classes": classes, "steps": steps, "optima": optima.drop(columns="seconds")}
+    tables = ({"classes": classes, "steps": steps} if part_a else {}) | {
+        "optima": optima.drop(columns="seconds")}
     paths = {k: out / f"{stem}_{k}.csv" for k in tables}
     for k, frame in tables.items():
         files.write_csv(frame, paths[k], index=False, float_format=figures.CSV_FLOAT_FORMAT)
-    findings = _findings(classes, steps, optima, lin_row)
+    findings = _findings(classes if part_a else None, steps if part_a else None, optima,
+                         lin_row)
     inputs = {"script": "studies/nonlinear.py", "speed": speed, **s, "es": es,
               "road_seeds": seeds, "step_time": STEP_TIME, "box": args.box, "bounds": box,
               "weights": weights.__dict__, "parameters": P.as_dict(),
@@ -372,14 +382,15 @@ def _study(args, s, out):
     print(f"linear vs nonlinear twin accumulator, {speed:g} m/s; (a) {s['horizon']:g} s, "
           f"(b) {len(seeds)} road(s) x {s['opt_horizon']:g} s, ES ({s['mu']}, {s['lam']}) x "
           f"{s['generations']}; dt {dt:g} s; {timing['total']:.0f} s")
-    print()
-    body = [[r.road_class, r.model] + [report.fmt(getattr(r, k), 4) for k in
-                                       ("acc_wk_rms", "dtl_rms", "sws_rms", "travel_peak")]
-            + [f"{r.lift_off_fraction:.3%}", f"{r.stop_fraction:.3%}", str(r.stop_contacts)]
-            for r in classes.itertuples()]
-    print(report.format_table(body, ["class", "model", "acc_wk_rms", "dtl_rms", "sws_rms",
-                                   "travel_peak", "lift-off", "on stop", "contacts"], "ll"
-                            + "r" * 7))
+    if part_a:
+        print()
+        body = [[r.road_class, r.model] + [report.fmt(getattr(r, k), 4) for k in
+                                           ("acc_wk_rms", "dtl_rms", "sws_rms", "travel_peak")]
+                + [f"{r.lift_off_fraction:.3%}", f"{r.stop_fraction:.3%}", str(r.stop_contacts)]
+                for r in classes.itertuples()]
+        print(report.format_table(body, ["class", "model", "acc_wk_rms", "dtl_rms", "sws_rms",
+                                       "travel_peak", "lift-off", "on stop", "contacts"], "ll"
+                                + "r" * 7))
     print()
     body = [[r.road_class, r.method] + [report.fmt(getattr(r, v), 5) for v in VARIABLES]
             + [report.fmt(r.cost, 5), report.fmt(r.cost_linear_optimum, 5)]
@@ -394,7 +405,16 @@ def _study(args, s, out):
 
 
 def _findings(classes, steps, optima, lin_row):
-    """Numbers worth a sentence, measured on this run."""
+    """Numbers worth a sentence, measured on this run (of (a) when ``classes``
+    and ``steps`` are given)."""
+    out = {"summary": []}
+    if classes is not None:
+        out |= _findings_a(classes, steps)
+    return _findings_b(out, optima, lin_row)
+
+
+def _findings_a(classes, steps):
+    """(a)'s numbers: the nonlinear/linear ratios per class and step."""
     out = {"summary": []}
     wide = classes.pivot(index="road_class", columns="model")
     ratio = {k: (wide[(k, "nonlinear")] / wide[(k, "linear")]).to_dict()
@@ -418,6 +438,11 @@ def _findings(classes, steps, optima, lin_row):
         out["summary"].append(f"step {h:g} m: nonlinear/linear ACC {sr['acc_rms'][h]:.3f}, DTL "
                               f"{sr['dtl_rms'][h]:.3f}, SWS {sr['sws_rms'][h]:.3f}; stop "
                               f"contacts {int(sw.loc[h, ('stop_contacts', 'nonlinear')])}")
+    return out
+
+
+def _findings_b(out, optima, lin_row):
+    """``out`` with (b)'s numbers: the optima per class against the linear one."""
     es = optima[optima.method == "es"]
     gain = (1 - es.cost / es.cost_linear_optimum).to_numpy()
     out["optimum"] = {r.road_class: {**{v: getattr(r, v) for v in VARIABLES}, "cost": r.cost,

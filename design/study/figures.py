@@ -23,7 +23,7 @@ from design.study import files
 
 __all__ = ["SYSTEMS", "COLOURS", "LABELS", "STYLES", "SHORT", "EXTRA", "unit", "new_figure",
            "plot_systems", "plot_extra", "finish", "bars", "legend_above", "system_handles", "save",
-           "CSV_FLOAT_FORMAT", "HISTORY_FLOAT_FORMAT"]
+           "CSV_FLOAT_FORMAT", "HISTORY_FLOAT_FORMAT", "ENVELOPE_BINS", "envelope"]
 
 SYSTEMS = ("passive", "twin", "active")
 """The paper's three suspensions, in plotting (and legend) order."""
@@ -65,6 +65,67 @@ CSV_FLOAT_FORMAT = "%.10g"
 HISTORY_FLOAT_FORMAT = "%.7g"
 """Floats in long time-history CSVs: 7 significant digits (RMS of a column to
 ~1e-7), to keep 20 000-sample files small."""
+
+ENVELOPE_BINS = 1000
+"""Bins of :func:`envelope` across a horizon: more than the pixel columns of
+a figure's axes (9 in at 110 dpi: about 800)."""
+
+
+def envelope(frame, x="t", bins=ENVELOPE_BINS, by=None):
+    """A time history at a figure's resolution: per bin of ``x``, its min and max.
+
+    ``x`` is cut into ``bins`` equal bins; each bin becomes two rows, at its
+    first and last sample, holding each column's extreme values in the order
+    they occur. A line through them covers, in every pixel column, the range
+    the full series covers, so it draws the same figure (Fig. 10 of
+    ``compare_paper.py``: 0.8 % of the pixels differ, the curves' edges), in
+    ``2 bins`` rows instead of one per sample.
+
+    Parameters
+    ----------
+    frame : pandas.DataFrame
+        The series: ``x`` increasing, numeric columns (others take their
+        first value in a bin).
+    x : str
+        The abscissa column (time, s).
+    bins : int
+        Bins across the span of ``x``; a shorter frame is returned as it is.
+    by : str, optional
+        A column of groups (e.g. ``road``), each enveloped on its own.
+
+    Returns
+    -------
+    pandas.DataFrame
+        The same columns, ``2 bins`` rows per group.
+    """
+    import pandas as pd
+
+    if by is not None:
+        return pd.concat([envelope(g, x, bins) for _, g in frame.groupby(by, sort=False)],
+                         ignore_index=True)
+    n = len(frame)
+    if n <= 2 * bins:
+        return frame
+    t = frame[x].to_numpy(float)
+    k = np.minimum(((t - t[0]) / (t[-1] - t[0]) * bins).astype(int), bins - 1)
+    start = np.flatnonzero(np.r_[True, k[1:] != k[:-1]])  # each bin's first sample
+    size = np.diff(np.r_[start, n])
+    index = np.arange(n)
+    out = {}
+    for c in frame.columns:
+        v = frame[c].to_numpy()
+        if c == x:
+            pair = (v[start], v[start + size - 1])
+        elif v.dtype.kind not in "iuf":
+            pair = (v[start], v[start])
+        else:
+            lo, hi = np.minimum.reduceat(v, start), np.maximum.reduceat(v, start)
+            at = [np.minimum.reduceat(np.where(v == np.repeat(e, size), index, n), start)
+                  for e in (lo, hi)]  # where each extreme first occurs
+            first = at[0] <= at[1]
+            pair = (np.where(first, lo, hi), np.where(first, hi, lo))
+        out[c] = np.column_stack(pair).ravel()
+    return pd.DataFrame(out)
 
 
 def new_figure(nrows=1, ncols=1, width=9.0, row_height=2.6, sharex=False, title=None):

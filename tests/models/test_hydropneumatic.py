@@ -513,3 +513,19 @@ def test_sweep_and_shooting_nlp_accept_the_model(model):
                                             ev5.window()[:, sl], p)[0]).ravel()
     gaps, q, _ = ev5.gaps(ca.DM(X), ev5.inputs(road), ev5.window(), ca.DM(p))
     assert np.abs(np.array(ca.evalf(gaps))).max() < 1e-12
+
+
+@pytest.mark.slow
+def test_study_wide_box_writes_only_what_depends_on_the_box(tmp_path):
+    """(a) is at Table 3 whatever the box: --box wide writes (b) alone, its
+    optima within the documented wide box (c >= 300 N s/m, k >= 7500 N/m)."""
+    study = _load("nonlinear")
+    assert study.main(["--quick", "--box", "wide", "--out", str(tmp_path), "--quiet"]) == 0
+    assert sorted(p.name for p in tmp_path.iterdir()) == sorted(
+        ["nonlinear_wide.json", "nonlinear_wide_timing.json", "nonlinear_wide_optima.csv",
+         "nonlinear_wide_force_travel.png", "nonlinear_wide_force_travel.csv",
+         "nonlinear_wide_optimum.png", "nonlinear_wide_optimum.csv"])
+    opt = pd.read_csv(tmp_path / "nonlinear_wide_optima.csv")
+    assert (opt[["c1", "c2"]] >= 300.0).all().all() and (opt[["k1", "k2"]] >= 7500.0).all().all()
+    meta = json.loads((tmp_path / "nonlinear_wide.json").read_text())
+    assert "class_ratio_nonlinear_to_linear" not in meta["findings"] and meta["findings"]["optimum"]

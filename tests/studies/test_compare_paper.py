@@ -1,7 +1,8 @@
 """Tests of studies/compare_paper.py, the paper-reproduction study.
 
 The study runs twice with ``--quick`` (headless, into two temporary
-folders); the tests then check its files against things that do not come
+folders) and once more with ``--full-series``; the tests then check its files
+(the time histories of the full run) against things that do not come
 from its own code: closed-form transmissibilities of the passive quarter car,
 the printed equations (3)-(5) written out by hand, ISO 8608 and ISO 2631-1
 values, ``scipy.signal.welch``, numpy RMS values of the time-history CSVs,
@@ -41,24 +42,27 @@ def _load_script():
     return load_study("compare_paper")
 
 
-@pytest.fixture(scope="module")
-def runs(tmp_path_factory):
-    """Two --quick runs into two folders, from a working directory outside the project."""
+def _quick_run(tmp_path_factory, name, *flags):
+    """A --quick run into its own folder, from a working directory outside the project."""
     env = dict(os.environ, MPLBACKEND="Agg",
                SUSPENSION_JIT="0")  # 4 s horizons: compiling costs more than it saves
-    outs = []
-    for name in ("first", "second"):
-        out = tmp_path_factory.mktemp(name)
-        proc = subprocess.run([sys.executable, str(SCRIPT), "--quick", "--out", str(out)],
-                              env=env, cwd=out, capture_output=True, text=True, timeout=600)
-        assert proc.returncode == 0, proc.stderr[-3000:]
-        outs.append(out)
-    return outs
+    out = tmp_path_factory.mktemp(name)
+    proc = subprocess.run([sys.executable, str(SCRIPT), "--quick", "--out", str(out), *flags],
+                          env=env, cwd=out, capture_output=True, text=True, timeout=600)
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    return out
 
 
 @pytest.fixture(scope="module")
-def out(runs):
-    return runs[0]
+def runs(tmp_path_factory):
+    """Two --quick runs into two folders."""
+    return [_quick_run(tmp_path_factory, name) for name in ("first", "second")]
+
+
+@pytest.fixture(scope="module")
+def out(tmp_path_factory):
+    """A --quick --full-series run: every sample in the time-history CSVs."""
+    return _quick_run(tmp_path_factory, "full", "--full-series")
 
 
 @pytest.fixture(scope="module")
@@ -107,6 +111,34 @@ def test_report_is_reproducible_bit_for_bit_and_complete(runs):
     for d in runs:
         assert str(d) not in text
     assert "seconds" not in text.split("## Files")[0]  # no wall times in the report
+
+
+HISTORIES = ("fig04a_road_profile", "fig09_body_displacement", "fig10_random_response",
+             "fig11_random_tire_deflection", "fig12_step_response", "fig13_step_tire_deflection")
+
+
+@pytest.mark.slow
+def test_time_histories_are_written_at_the_figures_resolution(runs, out):
+    """Without --full-series each pair of rows holds every column's min and max
+    over the samples of the full run between its two times (numpy), the pairs
+    cut the horizon into consecutive pieces, and the PNGs are the same bytes."""
+    for name in HISTORIES:
+        full, env = (pd.read_csv(d / f"{name}.csv") for d in (out, runs[0]))
+        assert (out / f"{name}.png").read_bytes() == (runs[0] / f"{name}.png").read_bytes()
+        for road in (full["road"].unique() if "road" in full else [None]):
+            f = full if road is None else full[full.road == road].drop(columns="road")
+            e = env if road is None else env[env.road == road].drop(columns="road")
+            t = f["t"].to_numpy()
+            assert len(e) <= 2000 < len(f), name
+            first, last = e["t"].to_numpy()[0::2], e["t"].to_numpy()[1::2]
+            i0, i1 = np.searchsorted(t, first), np.searchsorted(t, last)
+            assert i0[0] == 0 and i1[-1] == len(t) - 1 and (i0[1:] == i1[:-1] + 1).all()
+            for c in f.columns.drop("t"):
+                v, pair = f[c].to_numpy(), e[c].to_numpy().reshape(-1, 2)
+                lo = np.array([v[a:b + 1].min() for a, b in zip(i0, i1)])
+                hi = np.array([v[a:b + 1].max() for a, b in zip(i0, i1)])
+                np.testing.assert_allclose(pair.min(axis=1), lo, rtol=1e-6, atol=1e-12)
+                np.testing.assert_allclose(pair.max(axis=1), hi, rtol=1e-6, atol=1e-12)
 
 
 # ---------------------------------------------------------------- physics in the CSVs
