@@ -186,3 +186,15 @@ def test_an_unstable_step_names_the_substeps_that_fix_it(studies, capsys, tmp_pa
     car = with_wk(twin())
     A = np.asarray(car.linearize(car.p())[0], float)
     assert _rk4_stable(A, 0.02 / M) and not _rk4_stable(A, 0.02 / (M - 1))
+
+
+# ---------------------------------------------------------------- methods
+
+@pytest.mark.parametrize("argv, words", [
+    (["--methods", "nelder"], ["--methods", "invalid choice", "'es', 'ipopt'"]),
+    (["--methods", "es", "es"], ["--methods es", "given twice"]),
+    (["--methods", "ipopt", "--no-ipopt"], ["no method left", "es, ipopt"])])
+def test_bad_methods_are_refused(studies, capsys, tmp_path, argv, words):
+    line = _one_line_error(studies, capsys, "optimize_step",
+                           ["--quick", "--out", str(tmp_path), *argv])
+    assert all(w in line for w in words), line
