@@ -649,8 +649,9 @@ class TimeDomainProblem(Problem):
         if start == "stationary":
             self._starts = StationaryStart(self.evaluator.model, road_model)
             ref_start = StationaryStart(ref_ev.model, road_model)
-            self.reference = [ref_ev.criteria(r.values, p_ref[None, :], window, X0=ref_start.samples(
-                p_ref, start_normals(s, 1 + ref_ev.model.nx)))[0]
+            self.reference = [
+                ref_ev.criteria(r.values, p_ref[None, :], window, X0=ref_start.samples(
+                    p_ref, start_normals(s, 1 + ref_ev.model.nx)))[0]
                 for r, s in zip(profiles, self.scenario.seeds)]
         else:
             self.reference = [ref_ev.criteria(r, p_ref[None, :], window)[0] for r in roads]
