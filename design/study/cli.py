@@ -521,8 +521,15 @@ def on_vehicle(params, args):
 
 
 def add_random_road(group, start=True):
-    """Add ``--class``, ``--speed`` and ``--f0`` of the ISO 8608 road (eq. 10) to
-    ``group``, and ``--start`` (for a study that simulates on it)."""
+    """Add ``--class``, ``--speed`` and ``--f0`` of the ISO 8608 road (eq. 10).
+
+    Parameters
+    ----------
+    group : argparse argument group or argparse.ArgumentParser
+        Receives the flags.
+    start : bool
+        Also add ``--start`` (a study that simulates on the road).
+    """
     flag(group, "--class", default="D")
     flag(group, "--speed", default=20.0)
     flag(group, "--f0", default=0.0)
