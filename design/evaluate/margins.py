@@ -125,12 +125,12 @@ class LoopMargins:
         loop = self._loop(p)
         L = loop(_GRID)
         g = np.abs(L) - 1
-        crossings = [self._bisect(loop, lambda Lv: np.abs(Lv) - 1, i)
-                     for i in np.flatnonzero(np.sign(g[:-1]) != np.sign(g[1:]))]
+        crossings = self._bisect(loop, lambda Lv: np.abs(Lv) - 1,
+                                 np.flatnonzero(np.sign(g[:-1]) != np.sign(g[1:])))
         phase_m, delay_m = np.inf, np.inf
         w_c = np.nan
-        for w in crossings:
-            phi = np.mod(np.angle(loop(w)[0]) + np.pi, 2 * np.pi)
+        for w, Lw in zip(crossings, loop(crossings) if crossings.size else []):
+            phi = np.mod(np.angle(Lw) + np.pi, 2 * np.pi)
             pm = np.degrees(phi if phi <= np.pi else phi - 2 * np.pi)
             if abs(pm) < abs(phase_m):
                 phase_m = float(pm)
@@ -140,9 +140,9 @@ class LoopMargins:
         if max_real > 0 or high >= 1:
             delay_m = 0.0
         im = L.imag
-        pc = [self._bisect(loop, lambda Lv: Lv.imag, i) for i in
-              np.flatnonzero((np.sign(im[:-1]) != np.sign(im[1:])))]
-        gm = [1 / abs(Lv) for Lv in (loop(pc) if pc else [])
+        pc = self._bisect(loop, lambda Lv: Lv.imag,
+                          np.flatnonzero(np.sign(im[:-1]) != np.sign(im[1:])))
+        gm = [1 / abs(Lv) for Lv in (loop(pc) if pc.size else [])
               if Lv.real < 0 and abs(Lv) > 1e-9]
         if self.delay is not None and self.bandwidth is None and p[7] > 0:
             gm.append(p[0] / p[7])
@@ -152,17 +152,19 @@ class LoopMargins:
 
     @staticmethod
     def _bisect(loop, fun, i, steps=60):
-        """The root of ``fun(L(i w))`` between grid points ``i`` and ``i + 1``."""
+        """The roots of ``fun(L(i w))`` between grid points ``i`` and ``i + 1``,
+        every bracket of the index array ``i`` bisected at once."""
+        i = np.asarray(i, int)
+        if i.size == 0:
+            return np.empty(0)
         lo, hi = np.log(_GRID[i]), np.log(_GRID[i + 1])
-        flo = fun(loop(np.exp(lo))[0])
+        flo = fun(loop(np.exp(lo)))
         for _ in range(steps):
             mid = 0.5 * (lo + hi)
-            fm = fun(loop(np.exp(mid))[0])
-            if np.sign(fm) == np.sign(flo):
-                lo, flo = mid, fm
-            else:
-                hi = mid
-        return float(np.exp(0.5 * (lo + hi)))
+            fm = fun(loop(np.exp(mid)))
+            same = np.sign(fm) == np.sign(flo)
+            lo, flo, hi = np.where(same, mid, lo), np.where(same, fm, flo), np.where(same, hi, mid)
+        return np.exp(0.5 * (lo + hi))
 
     def evaluate(self, P, parameters):
         """The margins of parameter vectors ``P`` ``(k, n_p)`` labelled ``parameters``.
