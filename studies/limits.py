@@ -12,12 +12,34 @@ reference passive car's), all on the exact stationary criteria (Lyapunov):
 * ``passive``: the best passive strut ``c1, k1``;
 * ``twin``: the best twin-accumulator strut ``c1, k1, c2, k2``;
 * ``pi``: the PI gains ``kp, ki`` (skyhook realisation) on that twin strut,
-  as the paper designs them (strut first, then the controller);
-* ``codesign``: the strut and the gains together (no actuator-force limit,
-  as for the LQ row);
+  as the paper designs them (strut first, then the controller), with the
+  ideal, algebraic loop; its ``kp`` is above ``ms`` on Table 3, which no
+  actuator with a delay can realise (:mod:`design.evaluate.margins`);
+* ``pi_realisable``: the same, with an actuator between command and force
+  (a first-order lag of ``--actuator-bandwidth`` Hz and a delay of
+  ``--actuator-delay`` s as a Padé approximant of ``--pade-order``,
+  :func:`models.actuator.actuated_pi`) and the loop's delay margin at
+  least ``--min-delay-margin`` s: the criteria are the stationary ones of
+  that actuated closed loop;
+* ``codesign``, ``codesign_realisable``: the strut and the gains together
+  (no actuator-force limit, as for the LQ row), ideal and realisable;
 * ``lq``: the limit, the H2 / LQ optimal full-state feedback of the fully
   active car minimising the same J (:func:`design.optimize.limits.limit`); no causal
-  controller without preview does better.
+  controller without preview does better. It stays the ideal bound of
+  every row, realisable or not (an actuator only adds constraints).
+
+The ideal rows keep their names (``pi``, ``codesign``: earlier tables and
+results) and the realisable ones sit beside them. A realisable row is
+IPOPT on the actuated loop from the ideal row's design and from ``kp = 0``
+(the stationary cost grows without bound towards the stability limit); if
+that optimum's delay margin is short, the ES (``--generations``, ``--mu``,
+``--lam``, ``--sigma0``, ``--seed``) refines it under the constraint
+``delay_margin >= --min-delay-margin`` as ``tune_pi.py
+--min-delay-margin`` does (the problem reports the loop margins,
+:class:`design.evaluate.margins.LoopMargins`); the best feasible design is
+kept and ``optimiser`` names its method. Every PI row reports the margins
+of its own loop (``max_real``, ``delay_margin``, ``gain_margin``,
+``phase_margin``; the ideal loop's delay margin is 0 once ``kp >= ms``).
 
 With ``--acc wk`` the LQ problem is singular (the Wk filter is strictly
 proper): force where Wk is small is free, and without a bound the Wk cost
@@ -42,7 +64,7 @@ vehicle's reference strut, the PI bounds scaled by its body mass and damper.
 Outputs in ``--out`` (default ``results/``): ``limits.csv`` (one row per
 system: the design, ``acc_wk_rms`` or ``acc_rms``, ``dtl_rms``,
 ``sws_rms``, the other criteria, ``cost``, ``ratio_to_limit`` = cost / the
-LQ limit's cost, ``static_sag``, ``feasible``), ``limits_lq.csv`` (the LQ
+LQ limit's cost, ``static_sag``, ``feasible``, the margins, ``optimiser``), ``limits_lq.csv`` (the LQ
 gain on each state, the weights, and the limit at each regularisation),
 ``limits.png`` with its data ``limits_bars.csv``, ``limits_inputs.json`` and
 ``limits_timing.json``.
@@ -52,6 +74,8 @@ Examples, from the project root::
     python studies/limits.py
     python studies/limits.py --vehicle compact --acc unweighted
     python studies/limits.py --vehicle suv --sws-max 0.02 --out results/limits_suv
+    python studies/limits.py --actuator-bandwidth 10 --min-delay-margin 0.02
+    python studies/limits.py --quick --out quick_results
 
 Bad arguments give a one-line error on stderr and exit code 2.
 """
@@ -67,7 +91,7 @@ import pandas as pd
 from design.study import cli, figures, report
 from design.study.design_flags import WIDE_BOUNDS
 
-from design.problem.cost import Weights, weighted_cost
+from design.evaluate.margins import LoopMargins
 from design.optimize.limits import STATES, limit, passive_reference
 from design.optimize.methods import minimize
 from design.paper import DESIGN_VARIABLES, PI_BOUNDS, PI_VARIABLES, WEIGHTS
@@ -79,13 +103,34 @@ from models.road import RandomRoad
 RESULTS = Path(__file__).resolve().parents[1] / "results"
 """The default output folder, ``results/`` of the project."""
 
-SYSTEMS = ("reference", "passive", "twin", "pi", "codesign", "lq")
+SYSTEMS = ("reference", "passive", "twin", "pi", "pi_realisable", "codesign",
+           "codesign_realisable", "lq")
 """The rows of ``limits.csv``, in order."""
 
 COLOURS = {"reference": "#999999", "passive": figures.COLOURS["passive"],
            "twin": figures.COLOURS["twin"], "pi": figures.COLOURS["active"],
-           "codesign": "#b03a8a", "lq": "#2a8a3a"}
-"""Bar colours: the paper's systems in the shared palette."""
+           "pi_realisable": figures.COLOURS["active"], "codesign": "#b03a8a",
+           "codesign_realisable": "#b03a8a", "lq": "#2a8a3a"}
+"""Bar colours: the paper's systems in the shared palette (a realisable row
+in its ideal row's colour, hatched)."""
+
+LABELS = {"reference": "reference", "passive": "passive", "twin": "twin",
+          "pi": "PI\nideal", "pi_realisable": "PI\nrealisable", "codesign": "co-design\nideal",
+          "codesign_realisable": "co-design\nrealisable", "lq": "LQ limit\n(ideal)"}
+"""Tick label of each row."""
+
+MARGIN_COLUMNS = ("max_real", "delay_margin", "gain_margin", "phase_margin")
+"""The loop margins of every PI row (:data:`design.evaluate.margins.MARGINS`)."""
+
+ACTUATOR = {"bandwidth": 20.0, "delay": cli.ACTUATOR["delay"], "min_delay_margin": 0.005}
+"""Default realisable actuator: a 20 Hz lag and a 5 ms delay, and a delay
+margin of 5 ms (the loop stays stable when the latency doubles)."""
+
+ES = {"generations": 20, "mu": 3, "lam": 12, "sigma0": 0.05}
+"""The ES that refines a realisable row under the delay margin: a local
+search from IPOPT's optimum of the loop without that constraint."""
+QUICK = {"generations": 3, "mu": 2, "lam": 6}
+"""``--quick``: a smoke run (a test runs it)."""
 
 REGULARISATIONS = (1e-2, 1e-4, 1e-6)
 """The Wk case's regularisations at which the limit is also reported."""
@@ -109,8 +154,21 @@ def build_parser():
     g.add_argument("--acc-max", type=cli.positive_float, metavar="M_S2",
                    help="Wk case: RMS unweighted body-acceleration limit, m/s^2 (default: the "
                         "reference passive car's)")
+    g = p.add_argument_group("realisable PI loop")
+    cli.add_actuator(g, bandwidth=ACTUATOR["bandwidth"], where="of the realisable rows")
+    g.add_argument("--min-delay-margin", type=cli.positive_float,
+                   default=ACTUATOR["min_delay_margin"], metavar="S",
+                   help="delay margin the realisable rows keep, s (default "
+                        f"{ACTUATOR['min_delay_margin']:g})")
+    g.add_argument("--generations", type=cli.positive_int, default=None,
+                   help=f"ES generations of a realisable row whose IPOPT optimum has too "
+                        f"short a delay margin (default {ES['generations']}, --quick "
+                        f"{QUICK['generations']})")
+    cli.add_es(g, ES["mu"], ES["lam"], ES["sigma0"], quick=QUICK)
     g = p.add_argument_group("output")
     cli.add_output(g)
+    g.add_argument("--quick", action="store_true",
+                   help="short smoke run: the ES defaults of --quick (explicit flags win)")
     return p
 
 
@@ -131,7 +189,7 @@ def _best(problem, starts):
     return min(results, key=lambda r: (not r.feasible, r.max_violation, r.fun))
 
 
-def _row(system, problem, x, result=None, fixed=None):
+def _row(system, problem, x, success=True, fixed=None, optimiser="ipopt"):
     frame = problem.evaluate(np.asarray(x, float)[None, :])
     fr = frame.iloc[0]
     row = {"system": system}
@@ -143,50 +201,90 @@ def _row(system, problem, x, result=None, fixed=None):
     row["cost"] = float(fr["cost"])
     row["static_sag"] = float(fr["static_sag"]) if "static_sag" in fr else np.nan
     row["max_violation"] = float(fr["max_violation"])
-    row["success"] = bool(result.success) if result is not None else True
+    row["success"] = bool(success)
+    row.update({k: float(fr[k]) if k in fr else np.nan for k in MARGIN_COLUMNS})
+    row["optimiser"] = optimiser
     return row
 
 
-def design_all(v, road, weights, sws_max, acc_max, sag, log):
-    """The strut and controller designs: rows ``reference`` .. ``codesign``."""
+def _realisable(smooth, full, starts, es, log):
+    """The realisable design of an actuated loop: ``(x, success, optimiser)``.
+
+    IPOPT (:func:`_best`) from ``starts`` on ``smooth``, the loop without the
+    delay-margin constraint (not differentiable); if its optimum keeps too
+    short a margin, the ES from it on ``full``, the same problem with the
+    loop margins and ``delay_margin >= limit`` (as ``tune_pi.py``); of these
+    and the starts, the feasible design of lowest cost on ``full``.
+    """
+    limit = next(c.limit for c in full.constraints if c.criterion == "delay_margin")
+    r = _best(smooth, starts)
+    cands = [(np.asarray(x, float), True, "start") for x in starts]
+    cands.append((r.x, bool(r.success), "ipopt"))
+    first = full.evaluate(r.x[None, :]).iloc[0]
+    if not (np.isfinite(first["objective"]) and first["delay_margin"] >= limit):
+        log(f"limits.py: IPOPT's optimum has a delay margin of {first['delay_margin']:.4g} s "
+            f"(< {limit:g} s): the ES under that constraint")
+        e = minimize(full, "es", x0=r.x, **es)
+        cands.append((e.x, bool(e.success), "es"))
+    frame = full.evaluate(np.array([c[0] for c in cands]))
+    tol = 1e-6 * max(abs(c.limit) for c in full.constraints)
+    viol, obj = frame["max_violation"].to_numpy(), frame["objective"].to_numpy()
+    return cands[min(range(len(cands)), key=lambda i: (viol[i] > tol, viol[i], obj[i]))]
+
+
+def design_all(v, road, weights, sws_max, acc_max, sag, actuator, es, log):
+    """The strut and controller designs: rows ``reference`` .. ``codesign_realisable``."""
     box = _bounds(v)
-    common = dict(reference=passive(), reference_params=v.passive(), weights=weights)
     cons = [Constraint("sws_rms", "<=", float(sws_max))]
     if acc_max is not None:
         cons.append(Constraint("acc_rms", "<=", float(acc_max)))
     if sag is not None:
         cons.append(Constraint("static_sag", "<=", float(sag)))
-    cons = tuple(cons)
+
+    def problem(model, variables, params, margins=None, extra=()):
+        return StationaryProblem(model, road, variables=variables, params=params,
+                                 bounds={n: box[n] for n in variables},
+                                 constraints=(*cons, *extra), margins=margins,
+                                 reference=passive(), reference_params=v.passive(),
+                                 weights=weights)
     rows = []
-    ref = StationaryProblem(passive(), road, variables=("c1", "k1"), params=v.passive(),
-                            bounds={n: box[n] for n in ("c1", "k1")}, constraints=cons, **common)
-    rows.append(_row("reference", ref, [v.c1, v.k1]))
+    ref = problem(passive(), ("c1", "k1"), v.passive())
+    rows.append(_row("reference", ref, [v.c1, v.k1], optimiser=""))
     mid = lambda pr: pr.from_unit(np.full(len(pr.variables), 0.5))
     r = _best(ref, [ref.x0, mid(ref)])
-    rows.append(_row("passive", ref, r.x, r))
+    rows.append(_row("passive", ref, r.x, r.success))
     log(f"limits.py: passive designed (cost {r.fun:.6f})")
-    tw = StationaryProblem(twin(), road, variables=DESIGN_VARIABLES, params=v.twin(),
-                           bounds={n: box[n] for n in DESIGN_VARIABLES}, constraints=cons,
-                           **common)
+    tw = problem(twin(), DESIGN_VARIABLES, v.twin())
     start = tw.x0.copy()
     start[list(DESIGN_VARIABLES).index("c2")] *= 2  # the reference twin, c2 off its bound
     r_tw = _best(tw, [tw.x0, mid(tw), start])
-    rows.append(_row("twin", tw, r_tw.x, r_tw))
+    rows.append(_row("twin", tw, r_tw.x, r_tw.success))
     log(f"limits.py: twin designed (cost {r_tw.fun:.6f})")
     sky = active_pi("skyhook")
-    strut = v.active(**r_tw.design)
-    pi = StationaryProblem(sky, road, variables=PI_VARIABLES, params=strut,
-                           bounds={n: box[n] for n in PI_VARIABLES}, constraints=cons, **common)
-    r_pi = _best(pi, [pi.x0, mid(pi)])
-    rows.append(_row("pi", pi, r_pi.x, r_pi, fixed=r_tw.design))
-    log(f"limits.py: PI designed (cost {r_pi.fun:.6f})")
-    both_vars = DESIGN_VARIABLES + PI_VARIABLES
-    both = StationaryProblem(sky, road, variables=both_vars, params=v.active(),
-                             bounds=box, constraints=cons, **common)
-    seq = np.r_[r_tw.x, r_pi.x]
-    r_co = _best(both, [seq, both.x0, mid(both)])
-    rows.append(_row("codesign", both, r_co.x, r_co))
-    log(f"limits.py: co-design designed (cost {r_co.fun:.6f})")
+    loop = {k: actuator[k] for k in ("bandwidth", "delay", "pade_order")}
+    act = active_pi("skyhook", **loop)
+    margin = (Constraint("delay_margin", ">=", actuator["min_delay_margin"]),)
+
+    def designs(variables, params, starts, label, fixed=None, more=()):
+        """The ideal row (IPOPT from ``starts``) and the realisable row
+        (:func:`_realisable`, from the ideal design, it without ``kp`` and ``more``)."""
+        ideal = problem(sky, variables, params, margins=LoopMargins())
+        r = _best(ideal, [s(ideal) if callable(s) else s for s in starts])
+        rows.append(_row(label, ideal, r.x, r.success, fixed=fixed))
+        log(f"limits.py: {label} designed (cost {r.fun:.6f})")
+        full = problem(act, variables, params, LoopMargins(**loop), margin)
+        no_kp = r.x.copy()
+        no_kp[list(variables).index("kp")] = 0.0  # no added mass: stable with any actuator
+        x, ok, how = _realisable(problem(act, variables, params), full, [r.x, no_kp, *more], es, log)
+        rows.append(_row(f"{label}_realisable", full, x, ok, fixed=fixed, optimiser=how))
+        log(f"limits.py: {label}_realisable designed (cost {rows[-1]['cost']:.6f}, {how})")
+        return r.x, x
+
+    x_pi, x_pi_act = designs(PI_VARIABLES, v.active(**r_tw.design),
+                             [lambda pr: pr.x0, mid], "pi", fixed=r_tw.design)
+    designs(DESIGN_VARIABLES + PI_VARIABLES, v.active(),
+            [np.r_[r_tw.x, x_pi], lambda pr: pr.x0, mid], "codesign",
+            more=[np.r_[r_tw.x, x_pi_act]])
     return rows
 
 
@@ -211,6 +309,11 @@ def run(args, argv):
     m = passive()
     sag = None if args.no_sag else (args.sag if args.sag is not None
                                     else float(static_sag(m, m.p(v.passive()))))
+    actuator = {**cli.actuator_from(args), "min_delay_margin": args.min_delay_margin}
+    pick = cli.flag_or(args, ES, QUICK)
+    es = {"generations": pick("generations"), "mu": pick("mu"), "lam": pick("lam"),
+          "sigma0": args.sigma0, "seed": args.seed}
+    cli.check_es(es["mu"], es["lam"], es["sigma0"])
     out = cli.output_dir(args.out, RESULTS)
     log = cli.progress(args.quiet)
     inputs = {"study": "limits.py", "argv": list(argv), "vehicle": v.as_dict(),
@@ -221,14 +324,16 @@ def run(args, argv):
               "sws_max": sws_max, "acc_max": acc_max, "sag_max": sag,
               "regularisations_without_acc_max": list(REGULARISATIONS) if acc_max else [],
               "bounds": {n: list(b) for n, b in _bounds(v).items()},
+              "actuator": actuator, "es": es,
               "reference": {k: ref[k] for k in ("acc_rms", "acc_wk_rms", "dtl_rms", "sws_rms")},
-              "evaluator": "stationary (Lyapunov); strut designs IPOPT, LQ numpy Riccati",
+              "evaluator": "stationary (Lyapunov); strut designs IPOPT, realisable rows IPOPT "
+                           "then the ES under the delay margin, LQ numpy Riccati",
               "versions": report.versions()}
     report.write_json(out / "limits_inputs.json", inputs)
     timing = {}
     # ---- design ----
     t = time.perf_counter()
-    rows = design_all(v, road, weights, sws_max, acc_max, sag, log)
+    rows = design_all(v, road, weights, sws_max, acc_max, sag, actuator, es, log)
     timing["designs_seconds"] = time.perf_counter() - t
     t = time.perf_counter()
     lim = limit(v, road, weights, reference=ref, sws_max=sws_max, acc_max=acc_max)
@@ -237,7 +342,7 @@ def run(args, argv):
     lq_row.update(fa_rms=lim.best.rms["force_rms"], cost=lim.cost, static_sag=np.nan,
                   max_violation=max(0.0, lim.best.rms["sws_rms"] - sws_max,
                                     lim.best.rms["acc_rms"] - (acc_max or np.inf)),
-                  success=True)
+                  success=True, optimiser="riccati", **{k: np.nan for k in MARGIN_COLUMNS})
     rows.append(lq_row)
     others = []
     if acc_max is not None:
@@ -254,7 +359,8 @@ def run(args, argv):
     acc_key = weights.keys[0]
     drop = "acc_rms" if acc_key == "acc_wk_rms" else "acc_wk_rms"
     cols = ["system", acc_key, "dtl_rms", "sws_rms", "cost", "ratio_to_limit", drop, "fa_rms",
-            *DESIGN_VARIABLES, *PI_VARIABLES, "static_sag", "feasible", "success"]
+            *DESIGN_VARIABLES, *PI_VARIABLES, "static_sag", "feasible", "success",
+            *MARGIN_COLUMNS, "optimiser"]
     frame = frame[cols]
     frame.insert(1, "vehicle", v.name)
     frame.to_csv(out / "limits.csv", index=False, float_format=figures.CSV_FLOAT_FORMAT)
@@ -269,18 +375,24 @@ def run(args, argv):
                                     f"{k}", "value": o[k]})
     pd.DataFrame(lq_rows).to_csv(out / "limits_lq.csv", index=False,
                                  float_format=figures.CSV_FLOAT_FORMAT)
-    fig, axes = figures.new_figure(width=7.5, row_height=3.2, title=(
+    bw = actuator["bandwidth"]
+    fig, axes = figures.new_figure(width=8.5, row_height=3.4, title=(
         f"Passive-normalised cost at equal travel (SWS <= {sws_max * 1e3:.2f} mm), vehicle "
-        f"{v.name}, ACC {'Wk' if args.acc == 'wk' else 'unweighted'}"))
+        f"{v.name}, ACC {'Wk' if args.acc == 'wk' else 'unweighted'}\nrealisable: "
+        f"{'no lag' if bw is None else f'{bw:g} Hz lag'}, "
+        f"{(actuator['delay'] or 0) * 1e3:g} ms delay, delay margin >= "
+        f"{actuator['min_delay_margin'] * 1e3:g} ms"))
     ax = axes[0, 0]
     x = np.arange(len(frame))
-    ax.bar(x, frame["cost"], color=[COLOURS[s] for s in frame["system"]], width=0.7)
+    ax.bar(x, frame["cost"], color=[COLOURS[s] for s in frame["system"]], width=0.7,
+           hatch=["//" if s.endswith("_realisable") else "" for s in frame["system"]],
+           edgecolor="white")
     for xi, c, rl in zip(x, frame["cost"], frame["ratio_to_limit"]):
         ax.annotate(f"{c:.3f}\n({rl:.2f}x)", (xi, c), ha="center", va="bottom",
                     fontsize="x-small", xytext=(0, 1), textcoords="offset points")
     ax.axhline(lim.cost, color=COLOURS["lq"], ls="--", lw=0.8, label="LQ limit")
     ax.set_xticks(x)
-    ax.set_xticklabels(list(frame["system"]), fontsize="small")
+    ax.set_xticklabels([LABELS[s] for s in frame["system"]], fontsize="x-small")
     ax.set_ylim(0, 1.25 * frame["cost"].max())
     figures.finish(ax, ylabel="cost J (passive = 1), -", legend=False)
     figures.save(fig, out / "limits.png")  # its data: limits_bars.csv (limits.csv is the table)
@@ -289,7 +401,7 @@ def run(args, argv):
     timing["total_seconds"] = time.perf_counter() - t0
     report.write_json(out / "limits_timing.json", timing)
     show = frame[["system", acc_key, "dtl_rms", "sws_rms", "cost", "ratio_to_limit",
-                  "feasible"]]
+                  "feasible", "delay_margin", "max_real"]]
     print(show.to_string(index=False, float_format=lambda f: f"{f:.6g}"))
     for o in others:
         print(f"LQ without --acc-max at regularisation {o['regularisation']:g}: cost "

@@ -297,7 +297,7 @@ ACTUATOR = {"bandwidth": None, "delay": 0.005, "pade_order": 6}
 """Default realisable actuator of the reported loop margins: a 5 ms delay, no lag."""
 
 
-def add_actuator(group):
+def add_actuator(group, bandwidth=ACTUATOR["bandwidth"], where="in the loop margins"):
     """Add ``--actuator-bandwidth HZ``, ``--actuator-delay S`` and
     ``--pade-order N``: the realisable actuator of the reported loop margins
     (:mod:`design.evaluate.margins`; defaults :data:`ACTUATOR`).
@@ -306,12 +306,17 @@ def add_actuator(group):
     ----------
     group : argparse argument group or argparse.ArgumentParser
         Receives the flags.
+    bandwidth : float or None
+        Default of ``--actuator-bandwidth``, Hz (None: no lag).
+    where : str
+        What the actuator is for, in the help.
     """
-    group.add_argument("--actuator-bandwidth", type=positive_float, default=None, metavar="HZ",
-                       help="corner frequency of the actuator's first-order lag in the loop "
-                            "margins, Hz (default: no lag)")
+    lag = "no lag" if bandwidth is None else f"{bandwidth:g}"
+    group.add_argument("--actuator-bandwidth", type=positive_float, default=bandwidth,
+                       metavar="HZ", help="corner frequency of the actuator's first-order lag "
+                                          f"{where}, Hz (default: {lag})")
     group.add_argument("--actuator-delay", type=positive_float, default=ACTUATOR["delay"],
-                       metavar="S", help="actuator delay in the loop margins, s (default "
+                       metavar="S", help=f"actuator delay {where}, s (default "
                                          f"{ACTUATOR['delay']:g})")
     group.add_argument("--pade-order", type=positive_int, default=ACTUATOR["pade_order"],
                        metavar="N", help="Pade order of the delay in the closed-loop "

@@ -1,4 +1,5 @@
-"""The limits study end to end (unweighted ACC: the fast 4-state LQ) and its errors."""
+"""The limits study end to end (unweighted ACC: the fast 4-state LQ; the realisable
+rows on ``--quick``) and its errors."""
 import math
 
 import numpy as np
@@ -6,6 +7,7 @@ import pandas as pd
 import pytest
 
 from design.evaluate.closed_form import passive_variances, road_intensity
+from design.evaluate.delay import simulate_delayed
 from models.road import RandomRoad
 from models.vehicles import vehicle
 
@@ -18,7 +20,8 @@ limits = load_study("limits")
 def test_limits_table_every_system_at_or_above_the_limit(tmp_path):
     assert limits.main(["--acc", "unweighted", "--quiet", "--out", str(tmp_path)]) == 0
     fr = pd.read_csv(tmp_path / "limits.csv")
-    assert list(fr["system"]) == ["reference", "passive", "twin", "pi", "codesign", "lq"]
+    assert list(fr["system"]) == ["reference", "passive", "twin", "pi", "pi_realisable",
+                                  "codesign", "codesign_realisable", "lq"]
     assert {"acc_rms", "dtl_rms", "sws_rms", "cost", "ratio_to_limit"} <= set(fr.columns)
     assert "acc_wk_rms" in fr.columns  # reported beside, not in the cost
     by = fr.set_index("system")
@@ -51,12 +54,62 @@ def test_limits_table_every_system_at_or_above_the_limit(tmp_path):
         assert (tmp_path / name).read_bytes() == (again / name).read_bytes(), name
 
 
+@pytest.fixture(scope="module")
+def quick(tmp_path_factory):
+    """``--quick`` (ACC Wk, 20 Hz lag, 5 ms delay, 5 ms delay margin) on Table 3 and on
+    a realistic car: ``{vehicle: limits.csv indexed by system}``."""
+    out = {}
+    for name in ("table3", "compact"):
+        d = tmp_path_factory.mktemp(name)
+        assert limits.main(["--vehicle", name, "--quick", "--quiet", "--out", str(d)]) == 0
+        out[name] = pd.read_csv(d / "limits.csv").set_index("system")
+    return out
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", ["table3", "compact"])
+def test_no_realisable_row_beats_the_lq_limit(quick, name):
+    by = quick[name]
+    for row in ("pi_realisable", "codesign_realisable"):
+        r = by.loc[row]
+        assert r["feasible"] and r["cost"] >= by.loc["lq", "cost"] and r["ratio_to_limit"] >= 1
+        assert r["max_real"] < 0 and r["delay_margin"] >= 0.005 * (1 - 1e-9)
+    # the ideal loop's gain at high frequency is kp/ms (|L(i inf)|): no delay tolerated
+    # once it reaches 1
+    ms = vehicle(name).ms
+    for row in ("pi", "codesign"):
+        if by.loc[row, "kp"] >= ms:
+            assert by.loc[row, "delay_margin"] == 0
+
+
+@pytest.mark.slow
+def test_realisable_pi_is_stable_with_the_exact_delay(quick):
+    """The exact-delay simulation (not the Pade model the row was designed on)."""
+    r, v = quick["table3"].loc["pi_realisable"], vehicle("table3")
+    p = np.array([v.ms, v.mu, v.kt, r["c1"], r["k1"], r["c2"], r["k2"], r["kp"], r["ki"]])
+    dt = 5e-4
+    t = dt * np.arange(8001)
+    road = np.where(t > 0.01, 0.01, 0.0)
+
+    def late_over_early(delay):
+        vs = simulate_delayed(p, road, dt, delay, bandwidth=20.0)["x"][:, 1]
+        return np.abs(vs[t > 3]).max() / np.abs(vs[(t > 0.02) & (t < 1)]).max()
+
+    assert late_over_early(0.005) < 0.05
+    # well beyond the delay margin the same loop grows: the margin is not vacuous
+    assert late_over_early(round((0.005 + 3 * r["delay_margin"]) / dt) * dt) > 2
+
+
 @pytest.mark.parametrize("args, words", [
     (["--vehicle", "tractor"], "invalid choice"),
     (["--acc", "unweighted", "--acc-max", "2"], "--acc-max is for --acc wk"),
     (["--f0", "0.5"], "white road velocity"),
     (["--sag", "0.2", "--no-sag"], "contradict"),
     (["--sws-max", "-1"], "must be > 0"),
+    (["--actuator-bandwidth", "0"], "must be > 0"),
+    (["--min-delay-margin", "-0.01"], "must be > 0"),
+    (["--pade-order", "11"], "1 to 10"),
+    (["--mu", "6", "--lam", "6"], "must be > --mu"),
 ])
 def test_bad_flags_one_line_exit_2(args, words, tmp_path, capsys):
     assert limits.main([*args, "--quiet", "--out", str(tmp_path)]) == 2
