@@ -33,7 +33,8 @@ results) and the realisable ones sit beside them. A realisable row is
 IPOPT on the actuated loop from the ideal row's design and from ``kp = 0``
 (the stationary cost grows without bound towards the stability limit); if
 that optimum's delay margin is short, the ES (``--generations``, ``--mu``,
-``--lam``, ``--sigma0``, ``--seed``) refines it under the constraint
+``--lam``, ``--sigma0``, ``--seed``) refines the best feasible design so far
+(the starts included) under the constraint
 ``delay_margin >= --min-delay-margin`` as ``tune_pi.py
 --min-delay-margin`` does (the problem reports the loop margins,
 :class:`design.evaluate.margins.LoopMargins`); the best feasible design is
@@ -211,25 +212,31 @@ def _realisable(smooth, full, starts, es, log):
     """The realisable design of an actuated loop: ``(x, success, optimiser)``.
 
     IPOPT (:func:`_best`) from ``starts`` on ``smooth``, the loop without the
-    delay-margin constraint (not differentiable); if its optimum keeps too
-    short a margin, the ES from it on ``full``, the same problem with the
-    loop margins and ``delay_margin >= limit`` (as ``tune_pi.py``); of these
-    and the starts, the feasible design of lowest cost on ``full``.
+    delay-margin constraint (not differentiable). If its optimum keeps too
+    short a margin, the ES on ``full``, the same problem with the loop
+    margins and ``delay_margin >= limit`` (as ``tune_pi.py``), from the best
+    feasible design so far. Kept: the feasible design of lowest cost on
+    ``full`` among the starts (``optimiser`` ``"start"``), IPOPT's and the ES's.
     """
     limit = next(c.limit for c in full.constraints if c.criterion == "delay_margin")
+    tol = 1e-6 * max(abs(c.limit) for c in full.constraints)
     r = _best(smooth, starts)
     cands = [(np.asarray(x, float), True, "start") for x in starts]
     cands.append((r.x, bool(r.success), "ipopt"))
-    first = full.evaluate(r.x[None, :]).iloc[0]
-    if not (np.isfinite(first["objective"]) and first["delay_margin"] >= limit):
-        log(f"limits.py: IPOPT's optimum has a delay margin of {first['delay_margin']:.4g} s "
+
+    def best():
+        frame = full.evaluate(np.array([c[0] for c in cands]))
+        viol, obj = frame["max_violation"].to_numpy(), frame["objective"].to_numpy()
+        i = min(range(len(cands)), key=lambda i: (viol[i] > tol, viol[i], obj[i]))
+        return cands[i], frame.iloc[-1]
+    pick, ipopt = best()
+    if not (np.isfinite(ipopt["objective"]) and ipopt["delay_margin"] >= limit):
+        log(f"limits.py: IPOPT's optimum has a delay margin of {ipopt['delay_margin']:.4g} s "
             f"(< {limit:g} s): the ES under that constraint")
-        e = minimize(full, "es", x0=r.x, **es)
+        e = minimize(full, "es", x0=pick[0], **es)
         cands.append((e.x, bool(e.success), "es"))
-    frame = full.evaluate(np.array([c[0] for c in cands]))
-    tol = 1e-6 * max(abs(c.limit) for c in full.constraints)
-    viol, obj = frame["max_violation"].to_numpy(), frame["objective"].to_numpy()
-    return cands[min(range(len(cands)), key=lambda i: (viol[i] > tol, viol[i], obj[i]))]
+        pick, _ = best()
+    return pick
 
 
 def design_all(v, road, weights, sws_max, acc_max, sag, actuator, es, log):
@@ -388,7 +395,7 @@ def run(args, argv):
            hatch=["//" if s.endswith("_realisable") else "" for s in frame["system"]],
            edgecolor="white")
     for xi, c, rl in zip(x, frame["cost"], frame["ratio_to_limit"]):
-        ax.annotate(f"{c:.3f}\n({rl:.2f}x)", (xi, c), ha="center", va="bottom",
+        ax.annotate(f"{c:.4f}\n({rl:.3f}x)", (xi, c), ha="center", va="bottom",
                     fontsize="x-small", xytext=(0, 1), textcoords="offset points")
     ax.axhline(lim.cost, color=COLOURS["lq"], ls="--", lw=0.8, label="LQ limit")
     ax.set_xticks(x)
