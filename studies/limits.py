@@ -65,8 +65,8 @@ vehicle's reference strut, the PI bounds scaled by its body mass and damper.
 Outputs in ``--out`` (default ``results/``): ``limits.csv`` (one row per
 system: the design, ``acc_wk_rms`` or ``acc_rms``, ``dtl_rms``,
 ``sws_rms``, the other criteria, ``cost``, ``ratio_to_limit`` = cost / the
-LQ limit's cost, ``static_sag``, ``feasible``, the margins, ``optimiser``), ``limits_lq.csv`` (the LQ
-gain on each state, the weights, and the limit at each regularisation),
+LQ limit's cost, ``static_sag``, ``feasible``, the margins, ``optimiser``),
+``limits_lq.csv`` (the LQ gain on each state, the weights, and the limit at each regularisation),
 ``limits.png`` with its data ``limits_bars.csv``, ``limits_inputs.json`` and
 ``limits_timing.json``.
 
@@ -129,7 +129,7 @@ margin of 5 ms (the loop stays stable when the latency doubles)."""
 
 ES = {"generations": 20, "mu": 3, "lam": 12, "sigma0": 0.05}
 """The ES that refines a realisable row under the delay margin: a local
-search from IPOPT's optimum of the loop without that constraint."""
+search (small step) from the best feasible design of the IPOPT stage."""
 QUICK = {"generations": 3, "mu": 2, "lam": 6}
 """``--quick``: a smoke run (a test runs it)."""
 
@@ -282,7 +282,8 @@ def design_all(v, road, weights, sws_max, acc_max, sag, actuator, es, log):
         full = problem(act, variables, params, LoopMargins(**loop), margin)
         no_kp = r.x.copy()
         no_kp[list(variables).index("kp")] = 0.0  # no added mass: stable with any actuator
-        x, ok, how = _realisable(problem(act, variables, params), full, [r.x, no_kp, *more], es, log)
+        x, ok, how = _realisable(problem(act, variables, params), full, [r.x, no_kp, *more],
+                                 es, log)
         rows.append(_row(f"{label}_realisable", full, x, ok, fixed=fixed, optimiser=how))
         log(f"limits.py: {label}_realisable designed (cost {rows[-1]['cost']:.6f}, {how})")
         return r.x, x

@@ -96,8 +96,8 @@ def test_realisable_pi_is_stable_with_the_exact_delay(quick):
         return np.abs(vs[t > 3]).max() / np.abs(vs[(t > 0.02) & (t < 1)]).max()
 
     assert late_over_early(0.005) < 0.05
-    # well beyond the delay margin the same loop grows: the margin is not vacuous
-    assert late_over_early(round((0.005 + 3 * r["delay_margin"]) / dt) * dt) > 2
+    # half a margin beyond it the same loop grows: the margin is the exact loop's
+    assert late_over_early(round((0.005 + 1.5 * r["delay_margin"]) / dt) * dt) > 2
 
 
 @pytest.mark.parametrize("args, words", [
