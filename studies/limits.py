@@ -248,10 +248,11 @@ def design_all(v, road, weights, sws_max, acc_max, sag, actuator, es, log):
     if sag is not None:
         cons.append(Constraint("static_sag", "<=", float(sag)))
 
-    def problem(model, variables, params, margins=None, extra=()):
+    def problem(model, variables, params, margins=None, extra=(), sag=True):
+        own = [c for c in cons if sag or c.criterion != "static_sag"]
         return StationaryProblem(model, road, variables=variables, params=params,
                                  bounds={n: box[n] for n in variables},
-                                 constraints=(*cons, *extra), margins=margins,
+                                 constraints=(*own, *extra), margins=margins,
                                  reference=passive(), reference_params=v.passive(),
                                  weights=weights)
     rows = []
@@ -279,11 +280,14 @@ def design_all(v, road, weights, sws_max, acc_max, sag, actuator, es, log):
         r = _best(ideal, [s(ideal) if callable(s) else s for s in starts])
         rows.append(_row(label, ideal, r.x, r.success, fixed=fixed))
         log(f"limits.py: {label} designed (cost {r.fun:.6f})")
-        full = problem(act, variables, params, LoopMargins(**loop), margin)
+        # the gains do not move the static sag: with the strut fixed at a design that
+        # meets it to IPOPT's tolerance (a few nm over) every ES candidate would be infeasible
+        sag = "k1" in variables
+        full = problem(act, variables, params, LoopMargins(**loop), margin, sag=sag)
         no_kp = r.x.copy()
         no_kp[list(variables).index("kp")] = 0.0  # no added mass: stable with any actuator
-        x, ok, how = _realisable(problem(act, variables, params), full, [r.x, no_kp, *more],
-                                 es, log)
+        x, ok, how = _realisable(problem(act, variables, params, sag=sag), full,
+                                 [r.x, no_kp, *more], es, log)
         rows.append(_row(f"{label}_realisable", full, x, ok, fixed=fixed, optimiser=how))
         log(f"limits.py: {label}_realisable designed (cost {rows[-1]['cost']:.6f}, {how})")
         return r.x, x
