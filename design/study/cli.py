@@ -433,11 +433,11 @@ FLAGS = {f.name: f for f in (
     Flag("--max-iter", "IPOPT iteration limit", options={"type": positive_int}),
     Flag("--hessian", "IPOPT Hessian", default="limited-memory", value="limited-memory",
          options={"choices": ("limited-memory", "exact")}),
-    Flag("--actuator-delay", "actuator delay in the loop margins", "s", "0.005", 0.005,
+    Flag("--actuator-delay", "actuator delay", "s", "0.005", 0.005,
          {"type": positive_float, "metavar": "S"}),
-    Flag("--actuator-bandwidth", "corner of the actuator's first-order lag in the loop "
-         "margins", "Hz", "no lag", None, {"type": positive_float, "metavar": "HZ"}),
-    Flag("--pade-order", "Pade order of the delay in the loop margins (1 to 10)",
+    Flag("--actuator-bandwidth", "corner of the actuator's first-order lag", "Hz", "no lag",
+         None, {"type": positive_float, "metavar": "HZ"}),
+    Flag("--pade-order", "Pade order of the delay (1 to 10)",
          default="6", value=6, options={"type": positive_int, "metavar": "N"}),
 )}
 """The shared flags, by name: each means the same in every study
@@ -578,7 +578,7 @@ ACTUATOR = {"bandwidth": None, "delay": 0.005, "pade_order": 6}
 """Default realisable actuator of the reported loop margins: a 5 ms delay, no lag."""
 
 
-def add_actuator(group):
+def add_actuator(group, bandwidth=ACTUATOR["bandwidth"], where="in the loop margins"):
     """Add ``--actuator-bandwidth HZ``, ``--actuator-delay S`` and
     ``--pade-order N``: the realisable actuator of the reported loop margins
     (:mod:`design.evaluate.margins`; defaults :data:`ACTUATOR`).
@@ -587,10 +587,15 @@ def add_actuator(group):
     ----------
     group : argparse argument group or argparse.ArgumentParser
         Receives the flags.
+    bandwidth : float or None
+        Default of ``--actuator-bandwidth``, Hz (None: no lag).
+    where : str
+        What the actuator is for, in the help.
     """
-    flag(group, "--actuator-bandwidth", "default: no lag")
-    flag(group, "--actuator-delay", default=ACTUATOR["delay"])
-    flag(group, "--pade-order", default=ACTUATOR["pade_order"])
+    lag = "no lag" if bandwidth is None else f"{bandwidth:g} Hz"
+    flag(group, "--actuator-bandwidth", f"{where}; default: {lag}", default=bandwidth)
+    flag(group, "--actuator-delay", where, default=ACTUATOR["delay"])
+    flag(group, "--pade-order", where, default=ACTUATOR["pade_order"])
 
 
 def actuator_from(args):
