@@ -163,8 +163,8 @@ def build_parser():
     cli.add_es(g, ES["mu"], ES["lam"], ES["sigma0"], quick=QUICK)
     g = p.add_argument_group("output")
     cli.add_output(g)
-    g.add_argument("--quick", action="store_true",
-                   help="short smoke run: the ES defaults of --quick (explicit flags win)")
+    cli.flag(g, "--quick", f"the realisable rows' ES: {QUICK['max_generations']} generations, "
+                           f"({QUICK['mu']}, {QUICK['lam']})")
     return p
 
 

@@ -435,8 +435,8 @@ FLAGS = {f.name: f for f in (
          options={"choices": ("limited-memory", "exact")}),
     Flag("--actuator-delay", "actuator delay", "s", "0.005", 0.005,
          {"type": positive_float, "metavar": "S"}),
-    Flag("--actuator-bandwidth", "corner of the actuator's first-order lag", "Hz", "no lag",
-         None, {"type": positive_float, "metavar": "HZ"}),
+    Flag("--actuator-bandwidth", "corner of the actuator's first-order lag (none: no lag)",
+         "Hz", options={"type": positive_float, "metavar": "HZ"}),
     Flag("--pade-order", "Pade order of the delay (1 to 10)",
          default="6", value=6, options={"type": positive_int, "metavar": "N"}),
 )}
