@@ -21,7 +21,11 @@ loop gain never falls below one, and any delay destabilises it
 * ``max_real`` (1/s) and ``min_damping`` (--): the largest eigenvalue real
   part and the smallest damping ratio :math:`-\mathrm{Re}\,\lambda/|\lambda|`
   of the closed loop (skyhook realisation, the delay by its Padé approximant
-  in :func:`models.actuator.actuated_pi`);
+  of order :math:`n` in :func:`models.actuator.actuated_pi`), over the
+  eigenvalues with :math:`|\lambda| T \le n`: beyond, the approximant's
+  roots are artefacts whose real parts grow with :math:`n` (with
+  :math:`K_p > m_s` and a 5 ms delay: 420, 878, 1513 1/s for :math:`n` = 4, 6,
+  8, against the exact :math:`\ln(K_p/m_s)/T` = 108 1/s);
 * ``gain_margin`` (factor), ``phase_margin`` (deg), ``delay_margin`` (s),
   ``crossover`` (rad/s): from the frequency response :math:`L(i\omega)`
   with the *exact* delay :math:`e^{-i\omega T}`, on a logarithmic grid of
@@ -118,6 +122,8 @@ class LoopMargins:
         """The :data:`MARGINS` of one design ``p`` (``ms .. ki``) as a dict."""
         p = np.asarray(p, float)
         lam = self.eigenvalues(p)
+        if self.delay is not None:  # the roots the Pade approximant resolves (module docstring)
+            lam = lam[np.abs(lam) * self.delay <= self.pade_order]
         max_real = float(lam.real.max())
         mag = np.abs(lam)
         nz = mag > 1e-9 * max(1.0, mag.max())

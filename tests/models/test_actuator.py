@@ -114,6 +114,9 @@ def test_tuned_design_is_unstable_with_a_small_delay(tuned):
     assert np.min(np.abs(lam - exact)) < 1e-4 * abs(exact)  # Pade 8 finds the exact root
     m = loop_margins(p, delay=T, pade_order=8)
     assert m["max_real"] > 0 and m["delay_margin"] == 0
+    for n in (4, 6, 8):  # the reported root is the exact one, not a Pade artefact
+        assert loop_margins(p, delay=T, pade_order=n)["max_real"] == pytest.approx(
+            exact.real, rel=0.01)
     assert loop_margins(p)["delay_margin"] == 0  # no delay tolerated, |L(i inf)| = kp/ms > 1
     # time domain, exact delay (10 steps of 0.1 ms): a 5 mm bump, then the growth rate
     dt = T / 10
