@@ -262,3 +262,25 @@ def test_time_domain_front_designs_unbiased_from_the_stationary_start():
         assert np.all(rest < stat - 0.01), (c, rest, stat)
     sws_rest = (ratio["rest"]["sws_rms"] / exact["sws_rms"]).to_numpy()
     assert np.ptp(sws_rest) > 0.02   # from rest the bias depends on the design
+
+
+@pytest.mark.slow
+def test_the_start_bias_on_a_realistic_car():
+    """The compact car (stiff tyre): from rest the 5 s travel RMS is still 4-5 % low
+    (the body mode settles slowly), ACC about 1 %; from the stationary start every
+    criterion is within 1.6 % for four designs around its reference strut (sampling
+    error, Jensen gap, discretisation)."""
+    from design.problem import StationaryProblem
+    from models.vehicles import VEHICLES
+    ref = VEHICLES["compact"].passive()
+    kw = dict(variables=("c1", "k1"), weights=WEIGHTS, params=ref, reference_params=ref,
+              bounds={"c1": (300.0, 5000.0), "k1": (5000.0, 60000.0)})
+    X = np.array([[ref.c1 * f, ref.k1 * g] for f, g in ((0.5, 0.5), (0.8, 0.8), (1, 1), (1.5, 1.2))])
+    exact = StationaryProblem(passive(), RANDOM, **kw).evaluate(X)
+    sc = RANDOM.replace(horizon=5.0, seeds=tuple(range(1, 101)))
+    rest, stat = (TimeDomainProblem(passive(), sc, start=s, **kw).evaluate(X)
+                  for s in ("rest", "stationary"))
+    for c in ("acc_wk_rms", "dtl_rms", "sws_rms"):
+        assert np.all(np.abs(stat[c] / exact[c] - 1) < 0.02), c
+    assert np.all(rest["sws_rms"] / exact["sws_rms"] < 0.97)
+    assert np.all(rest["sws_rms"] < stat["sws_rms"] - 0.02 * exact["sws_rms"])
