@@ -340,12 +340,15 @@ def constrained_ipopt_rows(scenario, record, start):
 def problem_rows(prob, X, fast, repeat, record):
     """Record ``problem(x)`` and ``problem.evaluate(x)`` for one design and for the batch
     ``X``, each against the kernel it wraps: the evaluator's fast path on the
-    objective's criteria, timed alternately with it in the same run."""
+    objective's criteria from the same initial states, timed alternately with it in
+    the same run (drawing the stationary start is the problem's overhead)."""
     ev, road = prob.evaluator, prob.roads[0]
     needed = sorted(prob.goal_criteria()) + ["unstable"]
     for Xs, label, calls in ((X[:1], "one design", fast), (X, f"{len(X)} designs", 7 * repeat)):
         P = prob.full(Xs)
-        cases = {"kernel": lambda: ev.criteria(road, P, needed=needed),
+        x0 = prob.initial_states(P)[0]  # the kernel from the same start (drawn outside it)
+        initial = {} if x0 is None else {"X0": x0}
+        cases = {"kernel": lambda: ev.criteria(road, P, needed=needed, **initial),
                  "call": lambda: prob(Xs),
                  "table": lambda: prob.evaluate(Xs, needed=prob.goal_criteria())}
         t = {k: [] for k in cases}
