@@ -339,26 +339,32 @@ def constrained_ipopt_rows(scenario, record, start):
 
 def problem_rows(prob, X, fast, repeat, record):
     """Record ``problem(x)`` and ``problem.evaluate(x)`` for one design and for the batch
-    ``X``, each against the kernel it wraps: the evaluator's fast path on the
-    objective's criteria from the same initial states, timed alternately with it in
-    the same run (drawing the stationary start is the problem's overhead)."""
+    ``X``, each against the kernel it wraps: the stationary start and the
+    evaluator's fast path on the objective's criteria, timed alternately with it in
+    the same run; and the start alone."""
     ev, road = prob.evaluator, prob.roads[0]
     needed = sorted(prob.goal_criteria()) + ["unstable"]
     for Xs, label, calls in ((X[:1], "one design", fast), (X, f"{len(X)} designs", 7 * repeat)):
         P = prob.full(Xs)
-        x0 = prob.initial_states(P)[0]  # the kernel from the same start (drawn outside it)
-        initial = {} if x0 is None else {"X0": x0}
-        cases = {"kernel": lambda: ev.criteria(road, P, needed=needed, **initial),
+
+        def kernel():  # the start (the stationary sample) and the simulation
+            x0 = prob.initial_states(P)[0]
+            return ev.criteria(road, P, needed=needed, **({} if x0 is None else {"X0": x0}))
+
+        cases = {"kernel": kernel, "start": lambda: prob.initial_states(P),
                  "call": lambda: prob(Xs),
                  "table": lambda: prob.evaluate(Xs, needed=prob.goal_criteria())}
         t = {k: [] for k in cases}
-        for _ in range(7):  # alternate, so that a change of load hits all three alike
+        for _ in range(7):  # alternate, so that a change of load hits every case alike
             for k, fn in cases.items():
                 t[k].append(median_time(fn, max(1, calls // 7)))
         t = {k: float(np.median(v)) for k, v in t.items()}
         items = len(Xs)
         record("problem", f"kernel, {label} (peer)", t["kernel"], items=items,
-               note="the evaluator's fast path on the objective's criteria")
+               note="the stationary start and the evaluator's fast path on the objective's "
+                    "criteria")
+        record("problem", f"the stationary start of {label}", t["start"], items=items,
+               peer=t["kernel"], note=f"{t['start'] / t['kernel']:.2f} of the kernel")
         record("problem", f"problem(x), {label}", t["call"], items=items, peer=t["kernel"],
                note=f"{t['call'] / t['kernel']:.2f}x the kernel")
         record("problem", f"problem.evaluate(x), {label}", t["table"], items=items,
