@@ -61,6 +61,7 @@ def test_default_output_folder_outside_a_checkout_is_the_current_one(tmp_path):
     (tmp_path / "pyproject.toml").write_text("")
     assert cli.results_folder(tmp_path / "results") == tmp_path / "results"
     assert cli.results_folder(ROOT / "results") == ROOT / "results"
+    assert cli.results_folder(tmp_path / "mine") == tmp_path / "mine"   # any other folder as given
 
 
 @pytest.mark.slow

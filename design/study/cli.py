@@ -861,7 +861,8 @@ def check_optimum(result, what, hint="the simulations diverge or the reference i
 
 def results_folder(default):
     """The default output folder of a study: ``default`` (``results/`` of the
-    project) in a source checkout, else ``./results`` in the current folder.
+    project) in a source checkout, ``./results`` in the current folder for a
+    ``results/`` outside one; any other folder as given.
 
     A study installed as a package (``pip install .``) lies in
     ``site-packages``, where ``<its parent>/results`` is no place to write; a
@@ -877,7 +878,8 @@ def results_folder(default):
     pathlib.Path
     """
     default = Path(default)
-    return default if (default.parent / "pyproject.toml").is_file() else Path("results")
+    installed = default.name == "results" and not (default.parent / "pyproject.toml").is_file()
+    return Path("results") if installed else default
 
 
 def output_dir(path, default, flag="--out"):

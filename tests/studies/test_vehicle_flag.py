@@ -182,10 +182,10 @@ def test_codesign_on_a_vehicle_takes_its_limits(tmp_path):
 
 @pytest.mark.slow
 @pytest.mark.parametrize("name, argv, record, params", [
-    ("tune_pi", ["--generations", "2"], "tune_pi_inputs.json",
+    ("tune_pi", ["--max-generations", "2"], "tune_pi_inputs.json",
      lambda j: j["parameters"]["random"]),
     ("nonlinear", [], "nonlinear.json", lambda j: j["inputs"]["parameters"]),
-    ("robust_design", ["--generations", "2"], "robust_design.json", None),
+    ("robust_design", ["--max-generations", "2"], "robust_design.json", None),
 ])
 def test_the_slow_studies_run_on_the_vehicle(tmp_path, name, argv, record, params):
     code, _, err = call(load_study(name), ["--quick", "--quiet", *argv, "--vehicle", "compact",
