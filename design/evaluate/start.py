@@ -117,6 +117,14 @@ def _sqrtm(P):
     return (V * np.sqrt(np.clip(lam, 0.0, None))[..., None, :]) @ _T(V)
 
 
+def _has_zero_mode(A):
+    """Whether ``A`` (or each matrix of a stack) is singular to 1e-10 of its largest
+    singular value: a conserved quantity, which :meth:`StationaryStart.samples`
+    and its Jacobian treat through the projected :meth:`StationaryStart.covariance`."""
+    sv = np.linalg.svd(A, compute_uv=False)
+    return np.any(sv <= 1e-10 * np.maximum(1.0, sv.max(axis=-1))[..., None], axis=-1)
+
+
 def _dsqrtm(M, dM):
     """The derivative of :func:`_sqrtm` at ``M`` in the direction ``dM``:
     ``X dX + dX X = dM`` in the eigenbasis of ``M`` (0 on a pair of zero
@@ -254,8 +262,7 @@ class StationaryStart:
         A, B = (np.array(m.full()) for m in self._jac.map(k)(P.T))
         A = A.reshape(n, k, n).transpose(1, 0, 2)
         B = B.T[:, :, None]
-        sv = np.linalg.svd(A, compute_uv=False)
-        zero = np.any(sv <= 1e-10 * np.maximum(1.0, sv.max(axis=1))[:, None], axis=1)
+        zero = _has_zero_mode(A)
         X0 = np.empty((k, n))
         for i in np.flatnonzero(zero):  # a conserved quantity: the projected covariance
             T, Pz = self.covariance(P[i])
@@ -313,8 +320,7 @@ class StationaryStart:
         p, xi = np.asarray(p, float), np.asarray(xi, float)
         A, B = (np.array(m.full()) for m in self._jac(p))
         n, n_p = A.shape[0], p.size
-        U, sv, _ = np.linalg.svd(A)
-        if np.sum(sv <= 1e-10 * max(1.0, np.abs(np.linalg.eigvals(A)).max())):
+        if _has_zero_mode(A):  # the projected covariance of samples(): differences
             J = np.empty((n, n_p))
             for j in range(n_p):
                 h = 1e-3 * max(abs(p[j]), 1.0)

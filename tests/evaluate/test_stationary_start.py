@@ -17,6 +17,7 @@ from design.evaluate.shooting import MultipleShooting
 from design.evaluate.start import StationaryStart, road_offset, start_normals
 from models import active_pi, passive, twin
 from models.road import RandomRoad
+from reference import stationary_sample
 
 DT = 1e-3
 SEEDS = range(300)
@@ -150,15 +151,6 @@ def test_time_domain_problem_start_option():
         twin_problem(STEP, start="stationary")
 
 
-def _scipy_sample(model, road, p, xi):
-    """The stationary sample for f0 = 0 from scipy alone: x0 = sqrtm(P) xi[1:], with P
-    from solve_continuous_lyapunov on the evaluator's linearisation."""
-    A, B, _, _ = model.linearize(p)
-    T = -np.linalg.solve(A, B)
-    P = scipy_linalg.solve_continuous_lyapunov(A, -road.intensity * road.sigma ** 2 * T @ T.T)
-    return np.real(scipy_linalg.sqrtm(0.5 * (P + P.T))) @ xi[1:]
-
-
 def test_start_function_and_its_jacobian_for_the_shooting_nlp():
     import casadi as ca
     pb = twin_problem(RANDOM.replace(horizon=1.0))
@@ -166,14 +158,19 @@ def test_start_function_and_its_jacobian_for_the_shooting_nlp():
     xi = start_normals(1, 1 + m.nx)
     p = pb.full(pb.x0[None, :])[0]
     f = StationaryStart(m, road).function(xi)
+
+    def scipy_sample(p):  # the documented sample of seed 1, from scipy alone
+        A, B, _, _ = m.linearize(p)
+        return stationary_sample(A, B, road.sigma ** 2 * road.intensity, 1)
+
     ps = ca.MX.sym("p", len(p))
     J = np.array(ca.Function("J", [ps], [ca.jacobian(f(ps), ps)])(p))
-    np.testing.assert_allclose(np.array(f(p)).ravel(), _scipy_sample(m, road, p, xi),
+    np.testing.assert_allclose(np.array(f(p)).ravel(), scipy_sample(p),
                                rtol=1e-6, atol=1e-9 * np.abs(J).max())
     for j in range(len(p)):  # scipy's sample, central differences with a large step
         h = 1e-4 * abs(p[j])
         dp = np.eye(len(p))[j] * h
-        ref = (_scipy_sample(m, road, p + dp, xi) - _scipy_sample(m, road, p - dp, xi)) / (2 * h)
+        ref = (scipy_sample(p + dp) - scipy_sample(p - dp)) / (2 * h)
         np.testing.assert_allclose(J[:, j], ref, rtol=1e-5, atol=1e-6 * np.abs(J[:, j]).max())
 
 
