@@ -17,7 +17,7 @@ from .parameters import Rule, admitted, is_real
 
 _FLOAT_MAX = float(np.finfo(float).max)
 
-__all__ = ["Model", "quarter_car_outputs", "quarter_car_load", "OUTPUTS"]
+__all__ = ["Model", "Companion", "quarter_car_outputs", "quarter_car_load", "OUTPUTS"]
 
 OUTPUTS = ("acc", "xs", "xu", "travel", "tire_deflection", "dtl", "wheel_acc")
 """Outputs every quarter-car model provides, in this order.
@@ -57,6 +57,48 @@ def quarter_car_load(parameters):
 
 
 @dataclass(frozen=True)
+class Companion:
+    """A linear model whose stationary start, embedded, starts a nonlinear one.
+
+    For a model whose linearisation at ``x = 0`` is not where it should start
+    (a semi-active damper: the passive car at a reference coefficient), the
+    stationary start (:class:`design.evaluate.start.StationaryStart`) samples
+    the companion and maps the sample into the model's states,
+    ``x0 = embedding @ x0_companion``.
+
+    Attributes
+    ----------
+    model : Model
+        The linear companion (one input, the road).
+    parameters : casadi.Function
+        ``p -> p_companion``, the companion's parameters of a design.
+    embedding : numpy.ndarray, shape (nx, nx_companion)
+        The map of the companion's states into the model's.
+    """
+
+    model: object
+    parameters: ca.Function
+    embedding: np.ndarray
+
+    def __post_init__(self):
+        E = np.asarray(self.embedding, float)
+        if E.ndim != 2 or E.shape[1] != self.model.nx:
+            raise ValueError(f"Companion: the embedding has shape {E.shape}; it needs "
+                             f"{self.model.nx} columns, one per state of the companion")
+        if self.parameters.numel_out(0) != len(self.model.parameters):
+            raise ValueError("Companion: parameters must map p to the companion's "
+                             f"{len(self.model.parameters)} parameters")
+        object.__setattr__(self, "embedding", E)
+
+    def with_states(self, companion_model, extra):
+        """The companion of a model with ``extra`` states appended to both (the Wk filter)."""
+        n, m = self.embedding.shape
+        E = np.zeros((n + extra, m + extra))
+        E[:n, :m], E[n:, m:] = self.embedding, np.eye(extra)
+        return Companion(companion_model, self.parameters, E)
+
+
+@dataclass(frozen=True)
 class Model:
     """A suspension model: one CasADi Function and its labels.
 
@@ -78,6 +120,10 @@ class Model:
         accelerations (an inerter between body and wheel), where the force
         cannot be read from the body's acceleration with the wheel displaced
         (:func:`design.evaluate.quantities.static_stiffness` uses it when given).
+    contact : casadi.Function, optional
+        ``(x, u, p) -> contact force`` of a tire that can lift off.
+    companion : Companion, optional
+        The linear model whose stationary sample starts this one.
     """
 
     name: str
@@ -90,6 +136,7 @@ class Model:
     load: ca.Function = None
     stiffness: ca.Function = None
     contact: ca.Function = None
+    companion: Companion = None
 
     def __post_init__(self):
         if self.f.has_free():
@@ -117,6 +164,11 @@ class Model:
             raise ValueError(f"model {self.name!r}: contact must be a Function (x[{self.nx}], "
                              f"u[{self.nu}], p[{len(self.parameters)}]) -> contact force "
                              "(a scalar)")
+        if self.companion is not None and (
+                self.companion.embedding.shape[0] != sizes[0]
+                or self.companion.parameters.size1_in(0) != sizes[3]):
+            raise ValueError(f"model {self.name!r}: the companion must embed into {sizes[0]} "
+                             f"states and read p[{sizes[3]}]")
 
     @property
     def nx(self):

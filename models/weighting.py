@@ -244,6 +244,10 @@ def with_wk(model, sections=None):
     if model.contact is not None:  # the tire's contact force reads the car's states only
         contact = ca.Function("contact", [x, u, p], [model.contact(x[:model.nx], u, p)],
                               ["x", "u", "p"], ["contact"])
+    companion = None
+    if model.companion is not None:  # the companion weighted too, its Wk states embedded
+        companion = model.companion.with_states(with_wk(model.companion.model, sections),
+                                                N_STATES)
     return Model(model.name + "_wk", f, states, model.inputs,
                  model.outputs + ("acc_wk",), model.parameters, model.defaults, model.load,
-                 stiffness=model.stiffness, contact=contact)
+                 stiffness=model.stiffness, contact=contact, companion=companion)

@@ -51,12 +51,20 @@ the difference between the nonlinear and the linearised stationary
 distributions, small where the strut works near its equilibrium; a
 warm-up (simulate a lead-in and discard it with the RMS ``window``) is the
 alternative where it is not.
+
+**A model with a companion** (:attr:`models.model.Model.companion`, a
+semi-active damper): the sample is the companion's, a linear model (the
+passive car at the damper's reference coefficient), drawn with the first
+``1 + n_c`` normals of the same seed and embedded into the model's states
+(:class:`CompanionStart`; ``StationaryStart`` returns one for such a model).
+Every model with the same companion then starts the car from the same state.
 """
 
 import casadi as ca
 import numpy as np
 
-__all__ = ["START", "check_start", "start_normals", "road_offset", "StationaryStart"]
+__all__ = ["START", "check_start", "start_normals", "road_offset", "StationaryStart",
+           "CompanionStart"]
 
 START = ("rest", "stationary")
 """The starts of a random-road simulation."""
@@ -169,6 +177,11 @@ class StationaryStart:
     ValueError
         A model with more than one input.
     """
+
+    def __new__(cls, model, road):
+        if cls is StationaryStart and getattr(model, "companion", None) is not None:
+            cls = CompanionStart  # the companion's sample, embedded
+        return super().__new__(cls)
 
     def __init__(self, model, road):
         if model.nu != 1:
@@ -374,6 +387,79 @@ class StationaryStart:
         cb = _SampleCallback(self, np.asarray(xi, float))
         _ALIVE.append(cb)  # CasADi holds no reference to a Python callback
         return cb
+
+
+class CompanionStart(StationaryStart):
+    """The stationary start of a model through its linear companion.
+
+    ``x0 = E x0_c(p_c(p))``: the companion's stationary sample
+    (:class:`StationaryStart` of ``model.companion.model``) at its parameters
+    ``p_c(p)``, from the first ``1 + n_c`` normals of ``xi``, embedded by
+    ``E = model.companion.embedding``.
+
+    Parameters
+    ----------
+    model : models.Model
+        With a :attr:`~models.model.Model.companion`.
+    road : models.road.RandomRoad
+    """
+
+    def __init__(self, model, road):
+        comp = model.companion
+        if comp is None:
+            raise ValueError(f"model {model.name!r} declares no companion")
+        self.model, self.road = model, road
+        self.inner = StationaryStart(comp.model, road)
+        self._pc, self._E = comp.parameters, comp.embedding
+        p = ca.SX.sym("p", len(model.parameters))
+        self._dpc = ca.Function("companion_parameters_jacobian", [p],
+                                [ca.jacobian(self._pc(p), p)])
+
+    def _companion(self, P):
+        P = np.atleast_2d(np.asarray(P, float))
+        return np.array(self._pc.map(P.shape[0])(P.T).full()).T
+
+    def _xi(self, xi):
+        xi = np.asarray(xi, float)
+        if xi.shape != (1 + self.model.nx,):
+            raise ValueError(f"xi has shape {xi.shape}; give {1 + self.model.nx} normals")
+        return xi[:1 + self.inner.model.nx]
+
+    def covariance(self, p):
+        """``(T, P)`` of the companion, embedded (see :meth:`StationaryStart.covariance`).
+
+        Parameters
+        ----------
+        p : array_like, shape (n_p,)
+        """
+        T, Pc = self.inner.covariance(self._companion(p)[0])
+        E = self._E
+        if Pc.shape[0] > E.shape[1]:  # the road state, last
+            E = np.block([[E, np.zeros((E.shape[0], 1))], [np.zeros((1, E.shape[1])),
+                                                            np.ones((1, 1))]])
+        return self._E @ T, E @ Pc @ E.T
+
+    def samples(self, P, xi):
+        """The embedded companion samples, ``(k, nx)``.
+
+        Parameters
+        ----------
+        P : array_like, shape (k, n_p)
+        xi : array_like, shape (1 + nx,)
+        """
+        return self.inner.samples(self._companion(P), self._xi(xi)) @ self._E.T
+
+    def sample_jacobian(self, p, xi):
+        r""":math:`E\, \partial x_{0c}/\partial p_c\, \partial p_c/\partial p`, ``(nx, n_p)``.
+
+        Parameters
+        ----------
+        p : array_like, shape (n_p,)
+        xi : array_like, shape (1 + nx,)
+        """
+        p = np.asarray(p, float)
+        Jc = self.inner.sample_jacobian(self._companion(p)[0], self._xi(xi))
+        return self._E @ Jc @ np.array(self._dpc(p).full())
 
 
 _ALIVE = []

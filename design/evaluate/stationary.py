@@ -175,6 +175,12 @@ class Stationary:
     """
 
     def __init__(self, model, road, weighting=True):
+        from models.semi_active import is_semi_active
+        if is_semi_active(model):
+            raise ValueError(f"model {model.name!r} is semi-active: its damper clips and "
+                             "switches, so it has no stationary (Lyapunov) solution; evaluate "
+                             "it in the time domain (TimeDomainProblem, MultipleShooting; "
+                             "simulate.py --model semi_active --law NAME without --stationary)")
         if not model.is_linear:
             raise ValueError(f"model {model.name!r} is not linear: the stationary "
                              "evaluator needs an affine state equation (use the "

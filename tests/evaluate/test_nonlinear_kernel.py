@@ -70,7 +70,9 @@ def pair(request):
 
 
 def test_every_nonlinear_model_is_covered():
-    assert {name for name, make in MODELS.items() if not make().is_linear} <= set(NONLINEAR)
+    # the semi-active car's kernel: tests/models/test_semi_active.py
+    assert {name for name, make in MODELS.items() if not make().is_linear} <= \
+        set(NONLINEAR) | {"semi_active"}
     assert not any(make().is_linear for make in NONLINEAR.values())
 
 

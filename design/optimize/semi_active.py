@@ -1,0 +1,216 @@
+r"""Semi-active design problems: a law's gains (and the damper) on a vehicle.
+
+:func:`semi_active_problem` is a :class:`~design.problem.problem.TimeDomainProblem`
+of the semi-active car (:func:`models.semi_active.semi_active`) with
+
+* the law's gains as design variables, in bounds scaled to the vehicle
+  (:func:`gain_bounds`; ``free`` adds ``c_min``, ``c_max``, ``k1``,
+  ``bandwidth``), the cost normalised by the vehicle's reference passive car;
+* a warm-up (:data:`WARMUP`): every road is simulated :data:`WARMUP` seconds
+  longer and the criteria are taken after it (:func:`warmed`). The start is
+  the stationary sample of the car linearised at the damper's mid range
+  (:class:`design.evaluate.start.CompanionStart`): it removes the bulk of the
+  transient, the warm-up the rest. Measured on 100 seeds of 2 s windows
+  (table3, skyhook, class D; the same window after a 10 s lead-in from rest
+  as the reference, so the road is common): without a warm-up the mean
+  squares are 11-20 % high (from rest 13-17 % low), after 1 s 1-3 %, after
+  2 s within 0.5 % (their standard error).
+
+:func:`law_for` gives a built-in law, ``clipped_optimal`` with the LQ gain of
+the limit of :mod:`design.optimize.limits` for the vehicle and road (the
+controller of :func:`~design.optimize.limits.limit` at the reference car's
+travel and RMS acceleration).
+"""
+
+import functools
+import math
+
+from design.paper import RANDOM, WEIGHTS
+from design.problem.problem import TimeDomainProblem
+from models import passive
+from models.laws import LAWS, clipped_optimal, law as named_law
+from models.semi_active import semi_active, semi_active_parameters
+from models.vehicles import vehicle as named_vehicle
+
+__all__ = ["WARMUP", "FREE", "gain_bounds", "law_for", "warmed", "semi_active_problem",
+           "lq_controller"]
+
+WARMUP = 2.0
+"""Warm-up of every semi-active simulation, s (simulated, not counted)."""
+
+FREE = ("c_min", "c_max", "k1", "bandwidth")
+"""Strut parameters that a problem may free besides the gains."""
+
+_SCALED = {"c_sky": ("damping", 1.0, (0.0, 3.0)), "c_gnd": ("damping", 0.25, (0.0, 3.0)),
+           "alpha": ("frequency", 2.0, (0.2, 10.0))}
+"""Built-in gains scaled to the vehicle: (kind, default, bounds) as multiples of the
+critical damping 2 sqrt(k1 ms) or the body frequency sqrt(k1/ms)."""
+
+
+def gain_bounds(law, params):
+    """Defaults and bounds of a law's gains on a car: ``({gain: default}, {gain: (lo, hi)})``.
+
+    The built-in damping gains scale with the critical damping
+    :math:`2\\sqrt{k_1 m_s}`, ``alpha`` with the body frequency
+    :math:`\\sqrt{k_1/m_s}`; ``c`` (the constant law) lies in the damper's range
+    ``[c_min, c_max]`` (the passive car with ``c`` free in that range);
+    other gains keep their :class:`models.laws.Gain`.
+
+    Parameters
+    ----------
+    law : models.laws.Law
+    params : ParameterSet
+        The car (``ms``, ``k1``, ``c_min``, ``c_max``).
+    """
+    crit, omega = 2 * math.sqrt(params.k1 * params.ms), math.sqrt(params.k1 / params.ms)
+    defaults, bounds = {}, {}
+    for name, gain in law.gains.items():
+        if name == "c" and law is LAWS["constant"]:
+            defaults[name] = min(max(gain.default, params.c_min), params.c_max)
+            bounds[name] = (params.c_min, params.c_max)
+        elif name in _SCALED and law is LAWS.get(law.name):
+            kind, d, (lo, hi) = _SCALED[name]
+            unit = crit if kind == "damping" else omega
+            defaults[name], bounds[name] = d * unit, (lo * unit, hi * unit)
+        else:
+            defaults[name], bounds[name] = gain.default, tuple(gain.bounds)
+    return defaults, bounds
+
+
+@functools.lru_cache(maxsize=16)
+def lq_controller(vehicle="table3", road=None, weights=WEIGHTS):
+    """The limit's LQ design (:func:`design.optimize.limits.limit`) of a vehicle.
+
+    At the reference passive car's RMS travel and (Wk) RMS acceleration, as
+    the limits study.
+
+    Parameters
+    ----------
+    vehicle : str or models.vehicles.Vehicle
+    road : models.road.RandomRoad, optional
+        With ``f0 = 0`` (default: :data:`design.paper.RANDOM`'s road).
+    weights : design.problem.cost.Weights
+
+    Returns
+    -------
+    design.optimize.limits.Limit
+    """
+    from design.optimize.limits import limit, passive_reference
+    road = RANDOM.road_model() if road is None else road
+    v = named_vehicle(vehicle)
+    ref = passive_reference(v, road)
+    acc_max = ref["acc_rms"] if weights.measure == "acc_wk" else None
+    return limit(v, road, weights, reference=ref, sws_max=ref["sws_rms"], acc_max=acc_max)
+
+
+def law_for(name, vehicle="table3", road=None, weights=WEIGHTS):
+    """A built-in law by name; ``clipped_optimal`` with the LQ gain of the vehicle's limit.
+
+    Parameters
+    ----------
+    name : str or models.laws.Law
+    vehicle : str or models.vehicles.Vehicle
+    road : models.road.RandomRoad, optional
+        For ``clipped_optimal`` (default: the class-D road of :data:`design.paper.RANDOM`).
+    weights : design.problem.cost.Weights
+    """
+    if name == "clipped_optimal":
+        return clipped_optimal(lq_controller(named_vehicle(vehicle), road, weights).best.K)
+    return named_law(name)
+
+
+def warmed(scenario, warmup=WARMUP):
+    """``scenario`` simulated ``warmup`` s longer, its criteria after the warm-up.
+
+    Parameters
+    ----------
+    scenario : design.problem.scenario.Scenario
+        Its ``horizon`` is the measured time (a window of its own is refused).
+    warmup : float
+        s, >= 0 and a multiple of ``dt``.
+    """
+    if scenario.window is not None:
+        raise ValueError("warmed: the scenario has a window already; give the measured "
+                         "horizon and the warm-up instead")
+    if not (isinstance(warmup, (int, float)) and math.isfinite(warmup) and warmup >= 0):
+        raise ValueError(f"warm-up = {warmup!r} s must be a finite number >= 0")
+    if warmup == 0:
+        return scenario
+    return scenario.replace(horizon=scenario.horizon + warmup,
+                            window=(warmup, scenario.horizon + warmup))
+
+
+def semi_active_problem(law="skyhook", vehicle="table3", scenario=RANDOM, *, free=(),
+                        bounds=None, values=None, smooth=False, warmup=WARMUP,
+                        weights=WEIGHTS, variables=None, **kw):
+    """The design problem of a semi-active law on a vehicle (time domain).
+
+    Parameters
+    ----------
+    law : str or models.laws.Law
+        By name (:func:`law_for`) or a user's law.
+    vehicle : str or models.vehicles.Vehicle
+    scenario : design.problem.scenario.Scenario
+        The measured roads (:func:`warmed` adds the warm-up).
+    free : sequence of str
+        Strut parameters designed besides the gains (:data:`FREE`).
+    bounds : mapping, optional
+        ``{name: (lo, hi)}`` replacing the default box of a variable
+        (:func:`gain_bounds`; ``c_min`` and ``c_max`` default to half and twice
+        their values, ``k1`` to half and twice, ``bandwidth`` 2-100 Hz).
+    values : mapping, optional
+        Parameter values of the car (``c_min``, ``bandwidth``, a gain, ...).
+    smooth : bool
+        The smoothed law (``sharpness`` among ``values``).
+    warmup : float
+        s (:data:`WARMUP`).
+    weights : design.problem.cost.Weights
+    variables : sequence of str, optional
+        The design variables (default: the gains, then ``free``); a law
+        without gains needs ``free``.
+    **kw
+        Passed to :class:`~design.problem.problem.TimeDomainProblem`
+        (``objective``, ``constraints``, ``N``, ``M``, ``threads``, ...).
+
+    Returns
+    -------
+    design.problem.problem.TimeDomainProblem
+        ``problem.law`` is the law.
+
+    Raises
+    ------
+    ValueError
+        An unknown free parameter, a law without variables, overlapping
+        ``c_min`` / ``c_max`` bounds.
+    """
+    road = scenario.road_model() if scenario.road == "random" else None
+    the_law = law_for(law, vehicle, road if road is not None and road.f0 == 0 else None,
+                      weights)
+    car = named_vehicle(vehicle)
+    base = semi_active_parameters(the_law, car, smooth)
+    defaults, box = gain_bounds(the_law, base)
+    params = base.replace(**{**defaults, **dict(values or {})})
+    unknown = sorted(set(free) - set(FREE))
+    if unknown:
+        raise ValueError(f"free: {', '.join(unknown)} cannot be freed: choose from "
+                         f"{', '.join(FREE)}")
+    box.update({"c_min": (0.5 * params.c_min, 2 * params.c_min),
+                "c_max": (0.5 * params.c_max, 2 * params.c_max),
+                "k1": (0.5 * params.k1, 2 * params.k1), "bandwidth": (2.0, 100.0)})
+    box.update(dict(bounds or {}))
+    variables = tuple(variables) if variables is not None else \
+        tuple(the_law.gains) + tuple(f for f in FREE if f in free)
+    if not variables:
+        raise ValueError(f"law {the_law.name!r} has no gains: free some of {', '.join(FREE)} "
+                         "to design it")
+    if "c_min" in variables and "c_max" in variables and box["c_min"][1] > box["c_max"][0]:
+        raise ValueError(f"bounds of c_min {box['c_min']} and c_max {box['c_max']} overlap: "
+                         "a design could have c_min > c_max; keep c_min's upper bound below "
+                         "c_max's lower bound")
+    model = semi_active(the_law, car, smooth, defaults=params)
+    problem = TimeDomainProblem(model, warmed(scenario, warmup), params=params,
+                                variables=variables,
+                                bounds={v: box[v] for v in variables}, weights=weights,
+                                reference=passive(), reference_params=car.passive(), **kw)
+    problem.law = the_law
+    return problem
