@@ -33,7 +33,7 @@ from models.semi_active import semi_active, semi_active_parameters
 from models.vehicles import vehicle as named_vehicle
 
 __all__ = ["WARMUP", "FREE", "gain_bounds", "law_for", "warmed", "semi_active_problem",
-           "lq_controller"]
+           "lq_controller", "start_bias", "sharpness_continuation", "held_out"]
 
 WARMUP = 2.0
 """Warm-up of every semi-active simulation, s (simulated, not counted)."""
@@ -175,7 +175,8 @@ def semi_active_problem(law="skyhook", vehicle="table3", scenario=RANDOM, *, fre
     Returns
     -------
     design.problem.problem.TimeDomainProblem
-        ``problem.law`` is the law.
+        With ``law``, ``vehicle``, ``measured`` (``scenario``) and ``warmup``
+        as attributes.
 
     Raises
     ------
@@ -212,5 +213,167 @@ def semi_active_problem(law="skyhook", vehicle="table3", scenario=RANDOM, *, fre
                                 variables=variables,
                                 bounds={v: box[v] for v in variables}, weights=weights,
                                 reference=passive(), reference_params=car.passive(), **kw)
-    problem.law = the_law
+    problem.law, problem.vehicle, problem.measured, problem.warmup = the_law, car, scenario, \
+        warmup
     return problem
+
+
+def start_bias(law="skyhook", vehicle="compact", scenario=RANDOM, seeds=range(1, 21),
+               measured=2.0, warmups=(0.0, 0.5, 1.0, 2.0), lead_in=10.0,
+               criteria=("acc_wk_rms", "dtl_rms", "sws_rms")):
+    """The bias of a short simulation's mean squares, by start and warm-up.
+
+    For each seed the reference is the same ``measured`` window of the same
+    road after a ``lead_in`` from rest (long enough to forget the start), so
+    the road is common and only the start differs. The runs under test start
+    at the beginning of the window's road (shifted to zero height, which a
+    car relative to its road does not see) from the stationary start
+    (:class:`~design.evaluate.start.CompanionStart`) or from rest, and count
+    the window after a ``warmup``.
+
+    Parameters
+    ----------
+    law : str or models.laws.Law
+    vehicle : str or models.vehicles.Vehicle
+    scenario : design.problem.scenario.Scenario
+        Its road (class, speed, f0) and dt.
+    seeds : iterable of int
+    measured, lead_in : float
+        s, multiples of dt.
+    warmups : sequence of float
+        s.
+    criteria : sequence of str
+
+    Returns
+    -------
+    pandas.DataFrame
+        Rows ``warmup, start, criterion, bias, stderr``: the mean over the seeds of
+        (mean square / reference mean square - 1), and its standard error.
+    """
+    import numpy as np
+    import pandas as pd
+    from design.evaluate.shooting import MultipleShooting
+    from design.evaluate.start import StationaryStart, start_normals
+    the_law = law_for(law, vehicle)
+    base = semi_active_parameters(the_law, vehicle)
+    model = semi_active(the_law, vehicle, defaults=base.replace(**gain_bounds(the_law,
+                                                                              base)[0]))
+    p, road, dt = model.p(), scenario.road_model(), scenario.dt
+    steps = lambda t: int(round(t / dt))
+    rows, seeds = [], list(seeds)
+    for w in warmups:
+        ref_ev = MultipleShooting(model, steps(lead_in + w + measured), dt)
+        ev = MultipleShooting(model, steps(w + measured), dt)
+        start = StationaryStart(ev.model, road)
+        win = (w, w + measured) if w > 0 else None
+        ratio = {"stationary": [], "rest": []}
+        for s in seeds:
+            q = road.profile(dt, lead_in + w + measured, np.random.default_rng(s))
+            ref = ref_ev.criteria(q, p, window=(lead_in + w, lead_in + w + measured))
+            seg = q[steps(lead_in):] - q[steps(lead_in)]
+            x0 = start.sample(p, start_normals(s, 1 + ev.model.nx))
+            for kind, X0 in (("stationary", x0[None]), ("rest", None)):
+                got = ev.criteria(seg, p, window=win, **({} if X0 is None else {"X0": X0}))
+                ratio[kind].append([got[c] ** 2 / ref[c] ** 2 - 1 for c in criteria])
+        for kind, r in ratio.items():
+            r = np.array(r)
+            for j, c in enumerate(criteria):
+                rows.append({"warmup": w, "start": kind, "criterion": c,
+                             "bias": float(r[:, j].mean()),
+                             "stderr": float(r[:, j].std(ddof=1) / np.sqrt(len(seeds)))})
+    return pd.DataFrame(rows)
+
+
+def sharpness_continuation(exact, sharpness=(3.0, 10.0, 30.0, 100.0), x0=None, es=None,
+                           max_iter=60, tol=1e-8):
+    """IPOPT on the smoothed law, sharpness increasing, against the exact law.
+
+    Each sharpness starts from the previous optimum (the first from ``x0``);
+    the smoothed problem is ``exact``'s with ``smooth=True`` and single
+    shooting (:class:`~design.problem.problem.TimeDomainProblem`, ``single``).
+
+    Parameters
+    ----------
+    exact : design.problem.problem.TimeDomainProblem
+        A semi-active problem of the exact law (:func:`semi_active_problem`).
+    sharpness : sequence of float
+    x0 : array_like, optional
+        Start design (default ``exact.x0``).
+    es : design.optimize.result.OptimizeResult, optional
+        The ES optimum of ``exact``: the distances are to it.
+    max_iter : int
+    tol : float
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per sharpness: the design, ``cost_smooth`` (IPOPT's optimum),
+        ``cost_exact`` (the exact law at that design), ``dcost`` (``cost_exact``
+        minus the ES optimum's cost), ``dx`` (the largest distance to the ES
+        design, a fraction of each bound range), iterations, seconds, status.
+    """
+    import numpy as np
+    import pandas as pd
+    from design.optimize.methods import minimize
+    x = exact.x0 if x0 is None else np.asarray(x0, float)
+    rows = []
+    car = named_vehicle(exact.vehicle)
+    for beta in sharpness:
+        values = {**exact.params.as_dict(), "sharpness": float(beta)}
+        smooth = semi_active_problem(exact.law, car, exact.measured, values=values,
+                                     smooth=True, warmup=exact.warmup, weights=exact.weights,
+                                     variables=exact.variables,
+                                     bounds=dict(zip(exact.variables, map(tuple, exact.bounds))),
+                                     single=True)
+        r = minimize(smooth, "ipopt", x0=x, max_iter=max_iter, tol=tol)
+        x = r.x
+        j = float(exact(x[None, :])[0])
+        row = {"sharpness": beta, **r.design, "cost_smooth": r.fun, "cost_exact": j,
+               "iterations": r.nit, "seconds": r.seconds, "status": r.message}
+        if es is not None:
+            row["dcost"] = j - es.fun
+            row["dx"] = float(np.max(np.abs(exact.to_unit(x) - exact.to_unit(es.x))))
+        rows.append(row)
+    return pd.DataFrame(rows)
+
+
+def held_out(problem, x, seeds):
+    """The cost of design ``x`` on the problem's seeds and on held-out ones.
+
+    Parameters
+    ----------
+    problem : design.problem.problem.TimeDomainProblem
+        A semi-active problem (:func:`semi_active_problem`), its seeds the training ones.
+    x : array_like
+        The design (optimised on the training seeds).
+    seeds : sequence of int
+        Held-out seeds (none of the training ones).
+
+    Returns
+    -------
+    dict
+        ``train`` and ``held_out`` (per-seed costs), their means and standard
+        deviations, and ``within``: whether the held-out mean lies within two
+        standard errors of the difference of the means (the seed-to-seed
+        spread).
+    """
+    import numpy as np
+    overlap = sorted(set(seeds) & set(problem.scenario.seeds))
+    if overlap:
+        raise ValueError(f"held_out: seeds {overlap} are training seeds; give unseen ones")
+    x = np.asarray(x, float)[None, :]
+    train = problem.costs_per_road(x)[0]
+    other = semi_active_problem(problem.law, problem.vehicle,
+                                problem.measured.replace(seeds=tuple(seeds)),
+                                values=problem.params.as_dict(), warmup=problem.warmup,
+                                weights=problem.weights, variables=problem.variables,
+                                bounds=dict(zip(problem.variables, map(tuple, problem.bounds))),
+                                smooth="sharpness" in problem.model.parameters)
+    test = other.costs_per_road(x)[0]
+    spread = np.sqrt(train.var(ddof=1) / train.size + test.var(ddof=1) / test.size) \
+        if train.size > 1 and test.size > 1 else np.inf
+    return {"train": train, "held_out": test, "train_mean": float(train.mean()),
+            "train_std": float(train.std(ddof=1)) if train.size > 1 else np.nan,
+            "held_out_mean": float(test.mean()),
+            "held_out_std": float(test.std(ddof=1)) if test.size > 1 else np.nan,
+            "within": bool(abs(test.mean() - train.mean()) <= 2 * spread)}

@@ -596,6 +596,13 @@ class TimeDomainProblem(Problem):
         Its parameters (its defaults by default).
     threads : int
         Threads of the batched evaluation.
+    single : bool
+        For IPOPT (:meth:`symbolic`): single shooting, the criteria of one
+        simulation over the horizon differentiated through it, no node
+        states (needs ``N = 1``). For a nonlinear model with few design
+        variables it is several times cheaper per iteration than the
+        multiple-shooting Jacobian (one reverse sweep instead of ``nx + 1``
+        forward ones).
     start : {"stationary", "rest"}, optional
         Where every simulation starts: from a sample of the stationary
         distribution of the car-plus-road-filter state, drawn from each
@@ -609,8 +616,12 @@ class TimeDomainProblem(Problem):
     """
 
     def __init__(self, model, scenario, dt=None, window=None, integrator="rk4", M=1, N=1,
-                 reference=None, reference_params=None, threads=2, start=None, **kw):
+                 reference=None, reference_params=None, threads=2, start=None, single=False,
+                 **kw):
         super().__init__(model, **kw)
+        if single and N != 1:
+            raise ValueError(f"single shooting has one interval: give N = 1, not {N}")
+        self.single = bool(single)
         self.scenario = scenario if isinstance(scenario, Scenario) else None
         if start is None:  # the scenario's (stationary on a random road), else at rest
             start = "rest" if self.scenario is None else self.scenario.start
@@ -701,6 +712,19 @@ class TimeDomainProblem(Problem):
             rows.append(row)
         return rows, unstable
 
+    def costs_per_road(self, X):
+        """The cost of designs ``X`` on each road: ``(k, roads)`` (``inf`` where unstable).
+
+        Parameters
+        ----------
+        X : array_like, shape (k, n_var)
+        """
+        P = self.full(X)
+        per_road = self._per_road(P, set(self.weights.keys))
+        return np.array([[np.inf if c[i]["unstable"] else self.cost_from(c[i], ref)
+                          for c, ref in zip(per_road, self.reference)]
+                         for i in range(P.shape[0])])
+
     def _objective_values(self, X):
         """The objective straight from :meth:`_rows` (no DataFrame): the cost or a
         simulated criterion; None for another objective (a design quantity) or a
@@ -753,7 +777,9 @@ class TimeDomainProblem(Problem):
         constraints ``g``. At rest ``X_0 = 0`` is fixed by the bounds; from the
         stationary start the first gap is ``X_0 - x_0(p)``, the sample as a
         function of the design (:meth:`design.evaluate.start.StationaryStart.function`:
-        first derivatives only, so IPOPT's limited-memory Hessian).
+        first derivatives only, so IPOPT's limited-memory Hessian). With
+        ``single`` there are no node states and no gaps: the criteria are those
+        of one simulation from the start, as expressions of ``p``.
 
         Parameters
         ----------
@@ -771,9 +797,18 @@ class TimeDomainProblem(Problem):
         starts = self.initial_states(P0[None, :])
         for r, (road, ref) in enumerate(zip(self.roads, self.reference)):
             U = ev.inputs(road)
+            x_start = np.zeros(m.nx) if starts[r] is None else starts[r][0]
+            if self.single:  # one simulation, differentiated through: no node states
+                x0_of = (self._starts.function(start_normals(self.scenario.seeds[r], 1 + m.nx))
+                         if starts[r] is not None else (lambda p: ca.DM.zeros(m.nx)))
+                _, q, qmax, _ = ev.interval(x0_of(p), ca.DM(U), ca.DM(win), p)
+                crit = criteria_from_accumulators(q, qmax, m.outputs, sqrt=ca.sqrt)
+                J += weighted_cost(crit, ref, self.weights) / R
+                for k, v in crit.items():
+                    mean[k] = mean.get(k, 0) + v / R
+                continue
             X = ca.MX.sym("X", m.nx, ev.N + 1)
             gaps, q, qmax = ev.gaps(X, U, win, p)
-            x_start = np.zeros(m.nx) if starts[r] is None else starts[r][0]
             if starts[r] is not None:  # X_0 = x0(p), the stationary sample
                 x0_of = self._starts.function(start_normals(self.scenario.seeds[r], 1 + m.nx))
                 gaps = ca.horzcat(X[:, 0] - x0_of(p), gaps)

@@ -1,0 +1,264 @@
+r"""The road-preview bound of semi-active damping: the best coefficient trajectory.
+
+For one known road realisation and horizon, the best any semi-active damper
+could do knowing the road in advance: the commanded coefficient as a free
+control trajectory :math:`c_{cmd}(t) \in [c_{min}, c_{max}]`, through the
+valve's lag, on the strut of :func:`models.semi_active.semi_active` with
+``law=None`` (the command an input). The optimal-control problem
+
+.. math::
+
+    \min_{u, X}\; J\big(q(X, u)\big) \quad\text{s.t.}\quad
+    X_{k+1} = F(X_k, U_k, u_k, p),\; X_0 = x_0,\;
+    c_{min} \le u_j \le c_{max}
+
+is transcribed by multiple shooting (:mod:`design.evaluate.shooting`): ``N``
+intervals of the road grid, the node states :math:`X_k` free, the command
+held over ``hold`` samples (``hold = 1``: a value per sample), the cost
+:math:`J` the problem's normalised cost over the measured window (the reference
+car's criteria on the same road). ``N = 1`` is single shooting: no node states,
+the gradient of :math:`J` in every control from one reverse sweep; with
+``N > 1`` each iteration needs the Jacobian of the gaps, :math:`n_x` + the
+controls of an interval forward sweeps (the scaling is measured by
+``studies/semi_active.py``, ``semi_active_preview.csv``). IPOPT
+(limited-memory Hessian) solves it from a start trajectory (a causal law's
+command): the result is a local optimum no worse than its start, so it is an
+upper estimate of the true bound, and every causal law's cost on the road must
+lie above it (the study checks it). With preview it may lie below the active
+LQ limit, which has none.
+
+The start state is the stationary start of the semi-active car (the passive
+car at mid range, :class:`design.evaluate.start.CompanionStart`) on the
+road's seed; :func:`law_start` puts the same car state into a law's model, so
+a law and the bound start alike. :meth:`PreviewBound.resimulate` runs the
+optimal command through the evaluator again (its compiled fast path).
+"""
+
+from dataclasses import dataclass, field
+import time
+
+import casadi as ca
+import numpy as np
+
+from design.evaluate.criteria import criteria_from_accumulators
+from design.evaluate.shooting import MultipleShooting
+from design.evaluate.start import StationaryStart, start_normals
+from design.optimize.nlp import check_ipopt_options
+from design.problem.cost import weighted_cost
+
+__all__ = ["PreviewBound", "preview_bound", "preview_model", "preview_start", "law_start",
+           "resimulate"]
+
+
+@dataclass
+class PreviewBound:
+    """The preview bound on one road: its command, cost and the NLP's statistics.
+
+    Attributes
+    ----------
+    cost : float
+        The NLP's objective at the optimum (the normalised cost :math:`J`).
+    command : numpy.ndarray, shape (n,)
+        The optimal commanded coefficient per road sample, N s/m.
+    criteria : dict
+        The criteria of the re-simulated command (:meth:`resimulate`), ``cost``
+        included.
+    x0 : numpy.ndarray
+        The start state of the preview model (with the Wk states).
+    start_cost : float
+        :math:`J` of the start trajectory.
+    N, hold, iterations : int
+    seconds, build_seconds : float
+    status : str
+        IPOPT's return status.
+    success : bool
+    """
+
+    cost: float
+    command: np.ndarray
+    criteria: dict
+    x0: np.ndarray
+    start_cost: float
+    N: int
+    hold: int
+    iterations: int
+    seconds: float
+    build_seconds: float
+    status: str
+    success: bool
+    info: dict = field(default_factory=dict)
+
+
+def law_start(law_model, x0, p_law):
+    """A law model's state holding the preview model's car state ``x0``.
+
+    The car (``xs, vs, xu, vu``), the coefficient (``dc_kN`` relative to the
+    law's own reference), ``vs_est = vs``, the law's states at 0 and the Wk
+    states as they are.
+
+    Parameters
+    ----------
+    law_model : models.Model
+        The semi-active model of a law, with the Wk filter (the evaluator's).
+    x0 : array_like
+        The preview model's state (``xs, vs, xu, vu, dc_kN``, Wk), ``dc_kN``
+        relative to the mid range.
+    p_law : array_like
+        The law's parameters.
+    """
+    x0 = np.asarray(x0, float)
+    P = dict(zip(law_model.parameters, np.asarray(p_law, float)))
+    c = 0.5 * (P["c_min"] + P["c_max"]) + 1e3 * x0[4]
+    ref = np.array(law_model.companion.parameters(p_law).full()).ravel()[3]  # its c_ref
+    out = np.zeros(law_model.nx)
+    out[:4] = x0[:4]
+    out[4] = (c - ref) / 1e3
+    if "vs_est" in law_model.states:
+        out[law_model.states.index("vs_est")] = x0[1]
+    nw = sum(s.startswith("wk") and s[2:].isdigit() for s in law_model.states)
+    if nw:
+        out[-nw:] = x0[-nw:]
+    return out
+
+
+def preview_model(problem):
+    """The strut of ``problem``'s car with the command as an input (``law=None``).
+
+    Parameters
+    ----------
+    problem : design.problem.problem.TimeDomainProblem
+        A semi-active problem: its car and damper at the problem's values.
+    """
+    from models.semi_active import semi_active
+    P = dict(zip(problem.model.parameters, problem.p0))
+    return semi_active(None, ms=P["ms"], mu=P["mu"], kt=P["kt"], k1=P["k1"], c_min=P["c_min"],
+                       c_max=P["c_max"], bandwidth=P["bandwidth"])
+
+
+def preview_start(problem):
+    """The preview model's start state on ``problem``'s road (with the Wk states).
+
+    Parameters
+    ----------
+    problem : design.problem.problem.TimeDomainProblem
+        A one-seed semi-active problem.
+    """
+    model = preview_model(problem)
+    ev = MultipleShooting(model, 1, problem.evaluator.dt)
+    return StationaryStart(ev.model, problem.scenario.road_model()).sample(
+        model.p(), start_normals(problem.scenario.seeds[0], 1 + ev.model.nx))
+
+
+def preview_bound(problem, N=1, hold=1, start_command=None, max_iter=300, tol=1e-8,
+                  verbose=False):
+    """The preview bound on the road of a one-seed semi-active problem.
+
+    Parameters
+    ----------
+    problem : design.problem.problem.TimeDomainProblem
+        A semi-active problem (:func:`design.optimize.semi_active.semi_active_problem`)
+        on one road: its vehicle, damper (``c_min``, ``c_max``, ``bandwidth``,
+        ``k1`` at the problem's values), scenario, window, reference and weights.
+    N : int
+        Shooting intervals (1: single shooting); divides the samples.
+    hold : int
+        Samples per control value; divides the samples of an interval.
+    start_command : array_like, shape (n,), optional
+        The start trajectory, N s/m (a law's ``c_cmd`` history); default the
+        mid range.
+    max_iter : int
+    tol : float
+        IPOPT's tolerance.
+    verbose : bool
+        Print IPOPT's iterations.
+
+    Returns
+    -------
+    PreviewBound
+    """
+    check_ipopt_options("limited-memory", max_iter, tol)
+    if len(problem.roads) != 1:
+        raise ValueError(f"preview_bound: the problem has {len(problem.roads)} roads; the bound "
+                         "is for one known road (give one seed)")
+    law_ev = problem.evaluator
+    n, dt = law_ev.n, law_ev.dt
+    if not (isinstance(N, int) and N >= 1 and n % N == 0):
+        raise ValueError(f"preview_bound: N = {N!r} must be an integer >= 1 dividing the {n} "
+                         "samples")
+    if not (isinstance(hold, int) and hold >= 1 and (n // N) % hold == 0):
+        raise ValueError(f"preview_bound: hold = {hold!r} must be an integer >= 1 dividing the "
+                         f"{n // N} samples of an interval")
+    P = dict(zip(problem.model.parameters, problem.p0))
+    model = preview_model(problem)
+    p = model.p()
+    ev = MultipleShooting(model, n, dt, N=N, M=law_ev.M, integrator=law_ev.integrator)
+    x0 = preview_start(problem)
+    window = ev.window(problem.window)
+    lo, hi = P["c_min"], P["c_max"]
+    nc = n // hold
+    command0 = np.full(n, 0.5 * (lo + hi)) if start_command is None else \
+        np.asarray(start_command, float).ravel()
+    if command0.shape != (n,):
+        raise ValueError(f"preview_bound: start_command has {command0.size} samples; give {n}")
+    s0 = np.clip((command0.reshape(nc, hold).mean(axis=1) - lo) / max(hi - lo, 1e-12), 0, 1)
+    t0 = time.perf_counter()
+    # ---- the NLP ----
+    s = ca.MX.sym("s", nc)
+    command = ca.reshape(ca.repmat((lo + (hi - lo) * s).T, hold, 1), 1, n)
+    U = ca.vertcat(ca.DM(problem.roads[0][:n]).T, command)
+    X = ca.MX.sym("X", ev.model.nx, N - 1)
+    nodes = ca.horzcat(ca.DM(x0), X)
+    xf, q, qmax, _ = ev.interval.map(N, "thread", 2)(nodes, U, ca.DM(window), ca.DM(p))
+    q = ca.sum2(q)
+    qmax = ca.vertcat(*[ca.mmax(qmax[j, :]) for j in range(qmax.shape[0])])
+    crit = criteria_from_accumulators(q, qmax, ev.model.outputs, sqrt=ca.sqrt)
+    J = weighted_cost(crit, problem.reference[0], problem.weights)
+    gaps = ca.vec(X - xf[:, :-1]) if N > 1 else ca.MX(0, 1)
+    z = ca.vertcat(s, ca.vec(X))
+    opts = {"ipopt.print_level": 5 if verbose else 0, "print_time": False, "ipopt.sb": "yes",
+            "ipopt.max_iter": max_iter, "ipopt.tol": tol,
+            "ipopt.hessian_approximation": "limited-memory"}
+    solver = ca.nlpsol("preview", "ipopt", {"x": z, "f": J, "g": gaps}, opts)
+    build = time.perf_counter() - t0
+    # ---- the start: the start command simulated, its node states ----
+    U0 = np.vstack([problem.roads[0][:n], np.repeat(lo + (hi - lo) * s0, hold)])
+    L = n // N
+    Xs, xk = np.zeros((ev.model.nx, max(N - 1, 0))), x0
+    for k in range(N - 1):
+        sl = slice(k * L, (k + 1) * L)
+        xk = np.asarray(ev.interval(xk, U0[:, sl], window[:, sl], p)[0]).ravel()
+        Xs[:, k] = xk
+    z0 = np.concatenate([s0, Xs.ravel(order="F")])
+    f0 = float(ca.Function("J", [z], [J])(z0))
+    bound = np.r_[np.ones(nc), np.full(Xs.size, np.inf)]
+    sol = solver(x0=z0, lbx=np.r_[np.zeros(nc), -np.inf * np.ones(Xs.size)], ubx=bound,
+                 lbg=0, ubg=0)
+    stats = solver.stats()
+    u = lo + (hi - lo) * np.clip(np.asarray(sol["x"]).ravel()[:nc], 0, 1)
+    out = PreviewBound(cost=float(sol["f"]), command=np.repeat(u, hold), criteria={},
+                       x0=x0, start_cost=f0, N=N, hold=hold,
+                       iterations=int(stats.get("iter_count", -1)),
+                       seconds=time.perf_counter() - t0, build_seconds=build,
+                       status=str(stats.get("return_status", "")),
+                       success=bool(stats.get("success", False)),
+                       info={"samples": n, "dt": dt, "controls": nc,
+                             "variables": int(z.numel()), "gaps": int(gaps.numel())})
+    out.criteria = resimulate(problem, out)
+    return out
+
+
+def resimulate(problem, bound):
+    """The criteria (and ``cost``) of the bound's command run through the evaluator again.
+
+    Parameters
+    ----------
+    problem : design.problem.problem.TimeDomainProblem
+        The problem the bound was computed on.
+    bound : PreviewBound
+    """
+    model = preview_model(problem)
+    ev = MultipleShooting(model, problem.evaluator.n, problem.evaluator.dt,
+                          M=problem.evaluator.M, integrator=problem.evaluator.integrator)
+    U = np.vstack([problem.roads[0][:ev.n], bound.command])
+    crit = ev.run(U, model.p(), window=problem.window, x0=bound.x0).criteria
+    return {"cost": problem.cost_from(crit, problem.reference[0]), **crit}

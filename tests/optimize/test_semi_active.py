@@ -1,0 +1,88 @@
+"""Semi-active design: an unbiased start, ES and IPOPT on the laws, held-out roads, the
+road-preview bound.
+
+References: the same road window after a long lead-in from rest (the start's
+bias), the exact law for the smoothed one, unseen road seeds, the causal laws
+on the bound's road (each one a feasible point of the bound's problem) and
+the fast path for the bound's re-simulation.
+"""
+
+import numpy as np
+import pytest
+
+from design.optimize import minimize
+from design.optimize.preview import law_start, preview_bound, preview_start
+from design.optimize.semi_active import (held_out, semi_active_problem, sharpness_continuation,
+                                         start_bias)
+from design.paper import RANDOM
+
+
+def test_the_start_is_unbiased_after_the_warm_up():
+    """Compact car, skyhook, 12 seeds of 2 s: from rest the mean squares are several %
+    low; from the stationary start of the mid-range car and a 2 s warm-up they match
+    the long run within their standard error."""
+    frame = start_bias("skyhook", "compact", RANDOM, seeds=range(1, 13), warmups=(0.0, 2.0),
+                       lead_in=8.0)
+    rest = frame.query("start == 'rest' and warmup == 0 and criterion == 'acc_wk_rms'")
+    assert rest["bias"].iloc[0] < -0.03
+    ok = frame.query("start == 'stationary' and warmup == 2")
+    assert (ok["bias"].abs() <= 3 * ok["stderr"] + 0.005).all(), ok
+
+
+@pytest.fixture(scope="module")
+def skyhook():
+    """Continuous skyhook on table3, three 4 s roads after a 1 s warm-up, and its ES optimum."""
+    problem = semi_active_problem("skyhook", "table3", RANDOM.replace(horizon=4.0, seeds=(1, 2, 3)),
+                                  warmup=1.0)
+    es = minimize(problem, "es", max_generations=20, seed=1)
+    return problem, es
+
+
+def test_the_es_improves_on_the_passive_car_and_holds_on_unseen_roads(skyhook):
+    problem, es = skyhook
+    assert es.success or es.nit == 20
+    assert es.fun < 0.9                                    # the passive reference is 1
+    out = held_out(problem, es.x, seeds=range(11, 17))
+    assert out["within"], out
+    assert out["held_out_mean"] < 0.9
+
+
+def test_ipopt_on_the_smoothed_law_approaches_the_es_optimum(skyhook):
+    """One short road (the ES optimum on it first): IPOPT on the smoothed law, sharpness
+    10 then 300, from the ES design; the exact law's cost at IPOPT's design comes
+    within 1e-3 of the ES optimum, and the smoothing's own error shrinks."""
+    problem = semi_active_problem("skyhook", "table3", RANDOM.replace(horizon=0.5, seeds=(1,)),
+                                  warmup=0.25)
+    es = minimize(problem, "es", max_generations=15, seed=1)
+    frame = sharpness_continuation(problem, sharpness=(10.0, 300.0), x0=es.x, es=es,
+                                   max_iter=20)
+    gap = (frame["cost_smooth"] - frame["cost_exact"]).abs().to_numpy()
+    assert gap[1] < gap[0]
+    assert frame["dcost"].iloc[-1] <= 1e-3 * es.fun
+    assert frame["dcost"].iloc[-1] >= -1e-3 * es.fun        # the ES found the optimum too
+
+
+def test_the_preview_bound_lies_below_every_causal_law_and_resimulates():
+    """On one 0.5 s road after 0.25 s of warm-up (single shooting, a few iterations from
+    the best law's command): below the laws that start from its state, no worse than
+    its start, and its command run again gives its cost."""
+    scenario = RANDOM.replace(horizon=0.5, seeds=(3,))
+    laws = {name: semi_active_problem(name, "table3", scenario, warmup=0.25,
+                                      variables=None if name != "add" else ("c_max",))
+            for name in ("skyhook", "add", "constant")}
+    costs, commands = {}, {}
+    base = laws["skyhook"]
+    x0 = preview_start(base)
+    for name, problem in laws.items():
+        p = problem.full(problem.x0[None])[0]
+        run = problem.evaluator.run(problem.roads[0], p, window=problem.window,
+                                    x0=law_start(problem.evaluator.model, x0, p))
+        costs[name] = problem.cost_from(run.criteria, problem.reference[0])
+        commands[name] = run.history["c_cmd"].to_numpy()
+    best = min(costs, key=costs.get)
+    bound = preview_bound(base, start_command=commands[best], max_iter=25)
+    assert bound.cost <= bound.start_cost
+    assert all(c >= bound.cost for c in costs.values()), (costs, bound.cost)
+    assert bound.criteria["cost"] == pytest.approx(bound.cost, rel=1e-10)
+    lo, hi = base.params.c_min, base.params.c_max
+    assert bound.command.min() >= lo and bound.command.max() <= hi
