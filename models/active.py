@@ -42,7 +42,7 @@ from .model import OUTPUTS, Model, quarter_car_load, quarter_car_outputs
 from .parameters import ActiveParameters
 from .twin import TWIN_STATES, twin_strut
 
-__all__ = ["active", "active_pi"]
+__all__ = ["active", "active_pi", "lq_active"]
 
 
 def _build(name, x, xo, p, strut, x3dot, fa, acc, extra_xdot, inputs, states, params,
@@ -140,3 +140,59 @@ def active_pi(form="integral", saturated=False, defaults=None, bandwidth=None, d
     name = "active_pi" if form == "integral" else "active_skyhook"
     return _build(name, x, u[0], p, strut, x3dot, fa, acc, extra, ("xo",), states,
                   params, defaults, u)
+
+
+def lq_active(K, defaults=None):
+    r"""The fully active quarter car under an LQ state feedback (the limit's controller).
+
+    The actuator force is the whole strut force,
+    :math:`F = -K z - K_w x_w` with :math:`z = (x_u - x_s, \dot x_s, x_o - x_u,
+    \dot x_u)` and, when the gain weights them, the states :math:`x_w` of a
+    :math:`W_k` filter of the body acceleration carried by the controller
+    (:mod:`design.optimize.limits`, :class:`~design.optimize.limits.LQResult`).
+    :math:`m_s \ddot x_s = F`, :math:`m_u \ddot x_u = k_t (x_o - x_u) - F`.
+
+    Parameters
+    ----------
+    K : array_like, shape (4,) or (12,)
+        The gain, N per state unit.
+    defaults : PassiveParameters, optional
+        Masses and tyre (Table 3 by default; the strut fields are unused).
+
+    Returns
+    -------
+    Model
+        Parameters ``ms, mu, kt``; outputs those of :func:`active` (``fa`` the
+        force, ``power`` the actuator's power).
+    """
+    import numpy as np
+    from .parameters import PassiveParameters as Defaults
+    from .weighting import wk_state_space
+    K = np.asarray(K, float).ravel()
+    if K.size not in (4, 12) or not np.all(np.isfinite(K)):
+        raise ValueError(f"lq_active: K has {K.size} entries; give the 4 (or 12) finite gains "
+                         "of limits.LQResult.K")
+    wk = K.size == 12 and np.any(K[4:] != 0)
+    nw = 8 if wk else 0
+    x = ca.SX.sym("x", 4 + nw)
+    u = ca.SX.sym("u", 1)
+    p = ca.SX.sym("p", 3)
+    ms, mu, kt = p[0], p[1], p[2]
+    xs, vs, xu, vu = x[0], x[1], x[2], x[3]
+    z = ca.vertcat(xu - xs, vs, u[0] - xu, vu)
+    fa = -ca.dot(ca.DM(K[:4]), z)
+    extra = []
+    if wk:
+        Aw, Bw, _, _ = wk_state_space()
+        fa -= ca.dot(ca.DM(K[4:]), x[4:])
+    acc = fa / ms
+    if wk:
+        extra = [ca.mtimes(ca.DM(Aw), x[4:]) + ca.DM(Bw) * acc]
+    wheel_acc = (kt * (u[0] - xu) - fa) / mu
+    xdot = ca.vertcat(vs, acc, vu, wheel_acc, *extra)
+    y = ca.vertcat(*quarter_car_outputs(xs, xu, u[0], acc, wheel_acc, kt), fa, fa * (vs - vu))
+    f = ca.Function("lq_active", [x, u, p], [xdot, y], ["x", "u", "p"], ["xdot", "y"])
+    names = ("ms", "mu", "kt")
+    return Model("lq_active", f, ("xs", "vs", "xu", "vu") + tuple(f"wk_c{i}" for i in range(nw)),
+                 ("xo",), OUTPUTS + ("fa", "power"), names, defaults or Defaults(),
+                 quarter_car_load(names))

@@ -22,9 +22,12 @@ the gradient of :math:`J` in every control from one reverse sweep; with
 controls of an interval forward sweeps (the scaling is measured by
 ``studies/semi_active.py``, ``semi_active_preview.csv``). IPOPT
 (limited-memory Hessian) solves it from a start trajectory (a causal law's
-command): the result is a local optimum no worse than its start, so it is an
-upper estimate of the true bound, and every causal law's cost on the road must
-lie above it (the study checks it). With preview it may lie below the active
+command); the bound is the feasible iterate of lowest cost IPOPT visited (it
+is not monotone), no worse than the start, a local optimum at convergence: an
+upper estimate of the true bound. Every causal law's cost on the road must lie
+above it (the study checks it), up to the cost of holding a law's command over
+each sample (the law's command varies within a sample, the bound's controls do
+not: :attr:`PreviewBound.start_cost` against the law's own cost measures it). With preview it may lie below the active
 LQ limit, which has none.
 
 The start state is the stationary start of the semi-active car (the passive
@@ -57,7 +60,7 @@ class PreviewBound:
     Attributes
     ----------
     cost : float
-        The NLP's objective at the optimum (the normalised cost :math:`J`).
+        The NLP's objective at its best feasible iterate (the normalised cost :math:`J`).
     command : numpy.ndarray, shape (n,)
         The optimal commanded coefficient per road sample, N s/m.
     criteria : dict
@@ -119,6 +122,46 @@ def law_start(law_model, x0, p_law):
     if nw:
         out[-nw:] = x0[-nw:]
     return out
+
+
+class _BestIterate(ca.Callback):
+    """IPOPT's iteration callback: the feasible iterate of lowest objective
+    (gaps within ``tol``; single shooting: every iterate, a feasible control)."""
+
+    def __init__(self, nx, ng, tol=1e-9):
+        ca.Callback.__init__(self)
+        self.nx, self.ng, self.tol = nx, ng, tol
+        self.f, self.x = np.inf, None
+        self.construct("preview_best_iterate", {})
+
+    def get_n_in(self):
+        return ca.nlpsol_n_out()
+
+    def get_n_out(self):
+        return 1
+
+    def get_name_in(self, i):
+        return ca.nlpsol_out(i)
+
+    def get_name_out(self, i):
+        return "ret"
+
+    def get_sparsity_in(self, i):
+        name = ca.nlpsol_out(i)
+        if name == "f":
+            return ca.Sparsity.scalar()
+        if name in ("x", "lam_x"):
+            return ca.Sparsity.dense(self.nx)
+        if name in ("g", "lam_g"):
+            return ca.Sparsity.dense(self.ng)
+        return ca.Sparsity(0, 0)
+
+    def eval(self, arg):
+        f = float(arg[1])
+        g = np.asarray(arg[2]).ravel()
+        if f < self.f and (g.size == 0 or np.abs(g).max() <= self.tol):
+            self.f, self.x = f, np.asarray(arg[0]).ravel().copy()
+        return [0]
 
 
 def preview_model(problem):
@@ -217,7 +260,12 @@ def preview_bound(problem, N=1, hold=1, start_command=None, max_iter=300, tol=1e
     z = ca.vertcat(s, ca.vec(X))
     opts = {"ipopt.print_level": 5 if verbose else 0, "print_time": False, "ipopt.sb": "yes",
             "ipopt.max_iter": max_iter, "ipopt.tol": tol,
-            "ipopt.hessian_approximation": "limited-memory"}
+            "ipopt.hessian_approximation": "limited-memory",
+            # start where the start trajectory is (a bang-bang law sits on the bounds):
+            # a default push into the interior and a large barrier raise the cost first
+            "ipopt.bound_push": 1e-8, "ipopt.bound_frac": 1e-8, "ipopt.mu_init": 1e-6}
+    best = _BestIterate(z.numel(), gaps.numel())
+    opts["iteration_callback"] = best
     solver = ca.nlpsol("preview", "ipopt", {"x": z, "f": J, "g": gaps}, opts)
     build = time.perf_counter() - t0
     # ---- the start: the start command simulated, its node states ----
@@ -234,8 +282,12 @@ def preview_bound(problem, N=1, hold=1, start_command=None, max_iter=300, tol=1e
     sol = solver(x0=z0, lbx=np.r_[np.zeros(nc), -np.inf * np.ones(Xs.size)], ubx=bound,
                  lbg=0, ubg=0)
     stats = solver.stats()
-    u = lo + (hi - lo) * np.clip(np.asarray(sol["x"]).ravel()[:nc], 0, 1)
-    out = PreviewBound(cost=float(sol["f"]), command=np.repeat(u, hold), criteria={},
+    zbest, fbest = np.asarray(sol["x"]).ravel(), float(sol["f"])
+    gap = np.abs(np.asarray(sol["g"]).ravel()).max() if gaps.numel() else 0.0
+    if best.x is not None and (best.f < fbest or gap > best.tol):  # IPOPT is not monotone
+        zbest, fbest = best.x, best.f
+    u = lo + (hi - lo) * np.clip(zbest[:nc], 0, 1)
+    out = PreviewBound(cost=fbest, command=np.repeat(u, hold), criteria={},
                        x0=x0, start_cost=f0, N=N, hold=hold,
                        iterations=int(stats.get("iter_count", -1)),
                        seconds=time.perf_counter() - t0, build_seconds=build,

@@ -78,7 +78,7 @@ def gain_bounds(law, params):
 
 
 @functools.lru_cache(maxsize=16)
-def lq_controller(vehicle="table3", road=None, weights=WEIGHTS):
+def lq_controller(vehicle="table3", road=None, weights=WEIGHTS, grid=13):
     """The limit's LQ design (:func:`design.optimize.limits.limit`) of a vehicle.
 
     At the reference passive car's RMS travel and (Wk) RMS acceleration, as
@@ -90,6 +90,8 @@ def lq_controller(vehicle="table3", road=None, weights=WEIGHTS):
     road : models.road.RandomRoad, optional
         With ``f0 = 0`` (default: :data:`design.paper.RANDOM`'s road).
     weights : design.problem.cost.Weights
+    grid : int
+        Points per axis of the limit's start grid (:func:`~design.optimize.limits.limit`).
 
     Returns
     -------
@@ -100,10 +102,11 @@ def lq_controller(vehicle="table3", road=None, weights=WEIGHTS):
     v = named_vehicle(vehicle)
     ref = passive_reference(v, road)
     acc_max = ref["acc_rms"] if weights.measure == "acc_wk" else None
-    return limit(v, road, weights, reference=ref, sws_max=ref["sws_rms"], acc_max=acc_max)
+    return limit(v, road, weights, reference=ref, sws_max=ref["sws_rms"], acc_max=acc_max,
+                 grid=grid)
 
 
-def law_for(name, vehicle="table3", road=None, weights=WEIGHTS):
+def law_for(name, vehicle="table3", road=None, weights=WEIGHTS, grid=13):
     """A built-in law by name; ``clipped_optimal`` with the LQ gain of the vehicle's limit.
 
     Parameters
@@ -113,9 +116,12 @@ def law_for(name, vehicle="table3", road=None, weights=WEIGHTS):
     road : models.road.RandomRoad, optional
         For ``clipped_optimal`` (default: the class-D road of :data:`design.paper.RANDOM`).
     weights : design.problem.cost.Weights
+    grid : int
+        Of the limit (:func:`lq_controller`).
     """
     if name == "clipped_optimal":
-        return clipped_optimal(lq_controller(named_vehicle(vehicle), road, weights).best.K)
+        return clipped_optimal(lq_controller(named_vehicle(vehicle), road, weights,
+                                             grid).best.K)
     return named_law(name)
 
 
@@ -353,9 +359,10 @@ def held_out(problem, x, seeds):
     -------
     dict
         ``train`` and ``held_out`` (per-seed costs), their means and standard
-        deviations, and ``within``: whether the held-out mean lies within two
+        deviations, ``within``: whether the held-out mean lies within two
         standard errors of the difference of the means (the seed-to-seed
-        spread).
+        spread), ``criteria`` (the held-out problem's evaluation of ``x``, a
+        dict) and ``problem`` (the held-out problem).
     """
     import numpy as np
     overlap = sorted(set(seeds) & set(problem.scenario.seeds))
@@ -368,12 +375,17 @@ def held_out(problem, x, seeds):
                                 values=problem.params.as_dict(), warmup=problem.warmup,
                                 weights=problem.weights, variables=problem.variables,
                                 bounds=dict(zip(problem.variables, map(tuple, problem.bounds))),
-                                smooth="sharpness" in problem.model.parameters)
+                                smooth="sharpness" in problem.model.parameters,
+                                objective=problem.objective, constraints=problem.constraints,
+                                start=problem.start)
     test = other.costs_per_road(x)[0]
+    row = other.evaluate(x).iloc[0]
     spread = np.sqrt(train.var(ddof=1) / train.size + test.var(ddof=1) / test.size) \
         if train.size > 1 and test.size > 1 else np.inf
     return {"train": train, "held_out": test, "train_mean": float(train.mean()),
             "train_std": float(train.std(ddof=1)) if train.size > 1 else np.nan,
             "held_out_mean": float(test.mean()),
             "held_out_std": float(test.std(ddof=1)) if test.size > 1 else np.nan,
-            "within": bool(abs(test.mean() - train.mean()) <= 2 * spread)}
+            "within": bool(abs(test.mean() - train.mean()) <= 2 * spread),
+            "criteria": {k: v for k, v in row.items() if not isinstance(v, str)},
+            "problem": other}
