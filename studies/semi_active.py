@@ -44,8 +44,8 @@ Outputs (``--out``): ``semi_active.csv`` (one row per system: J on the
 training and held-out roads, ACC Wk and unweighted, DTL, SWS, dissipated
 power, the fractions of the time at ``c_min`` / ``c_max``, the improvement
 over the passive optimum, the share of the passive-to-LQ gap closed, J on the
-preview road), ``semi_active.png`` (J per system; on the preview road, every
-law and the bound), ``semi_active_trace.png`` (c(t) of the best law and of the
+preview road), ``semi_active_costs.png`` (J per system; on the preview road,
+every law and the bound), ``semi_active_trace.png`` (c(t) of the best law and of the
 bound), their data CSVs, the tables above, ``semi_active_inputs.json``,
 ``semi_active_timing.json`` and ``semi_active.html``.
 
@@ -95,9 +95,11 @@ DEFAULTS = {"horizon": 10.0, "dt": 1e-3, "road_seeds": 4, "held_out": 6, "max_ge
             "pi_generations": 30, "bias_seeds": 30, "limit_grid": 13, "smooth_iter": 40}
 QUICK = {"horizon": 1.0, "road_seeds": 2, "held_out": 2, "max_generations": 2, "mu": 2,
          "lam": 6, "warmup": 0.5, "preview_horizon": 0.25, "preview_warmup": 0.25,
-         "max_iter": 30, "smooth_iter": 4, "smooth_horizon": 0.5, "pi_generations": 2, "bias_seeds": 3,
-         "limit_grid": 3}
-"""``--quick``: seconds, not results."""
+         "max_iter": 30, "smooth_iter": 4, "smooth_horizon": 0.5, "pi_generations": 0,
+         "bias_seeds": 3, "limit_grid": None}
+"""``--quick``: seconds, not results (the LQ design at unit normalised weights stands in
+for the limit, no search over the weights; the PI loop's integral gain is the critical
+damping, not tuned)."""
 SHARPNESS = (3.0, 10.0, 30.0, 100.0)
 PI_ACTUATOR = {"bandwidth": 20.0, "delay": 0.005, "pade_order": 6, "min_delay_margin": 0.005}
 """The realisable PI loop of the limits study."""
@@ -175,7 +177,7 @@ def _settings(args):
     s = {k: pick(k) for k in ("horizon", "dt", "road_seeds", "held_out", "max_generations",
                               "mu", "lam", "warmup", "preview_horizon", "preview_warmup",
                               "shooting", "max_iter", "smooth_horizon")}
-    s.update({k: (QUICK if args.quick else DEFAULTS).get(k, DEFAULTS[k])
+    s.update({k: (QUICK if args.quick else DEFAULTS)[k]
               for k in ("pi_generations", "bias_seeds", "limit_grid", "smooth_iter")})
     if args.max_iter is not None:
         s["smooth_iter"] = s["max_iter"]
@@ -191,21 +193,23 @@ def _settings(args):
     return s
 
 
-def _cost_on(problem, model, p, x0s=None):
+def _cost_on(problem, model, p, fast=None):
     """Mean cost and criteria of a fixed design of ``model`` on ``problem``'s roads (with
-    the substeps the fixed step needs for it: the PI loop's Pade delay is fast)."""
+    the substeps the fixed step needs for it: the PI loop's Pade delay is fast);
+    ``fast=False``: CasADi's virtual machine (short roads: no compilation)."""
     from design.evaluate.shooting import UnstableStep
-    ev = MultipleShooting(model, problem.evaluator.n, problem.evaluator.dt)
+    opts = {} if fast is None else {"fast": fast, "jit": fast}
+    ev = MultipleShooting(model, problem.evaluator.n, problem.evaluator.dt, **opts)
     try:
         ev.check_stable(p)
     except UnstableStep as exc:
-        ev = MultipleShooting(model, problem.evaluator.n, problem.evaluator.dt, M=exc.stable_M)
+        ev = MultipleShooting(model, problem.evaluator.n, problem.evaluator.dt, M=exc.stable_M,
+                              **opts)
     road = problem.scenario.road_model()
     start = StationaryStart(ev.model, road)
     costs, crits = [], []
     for r, (q, ref) in enumerate(zip(problem.roads, problem.reference)):
-        x0 = start.sample(p, start_normals(problem.scenario.seeds[r], 1 + ev.model.nx)) \
-            if x0s is None else x0s[r]
+        x0 = start.sample(p, start_normals(problem.scenario.seeds[r], 1 + ev.model.nx))
         c = ev.criteria(q, p, window=problem.window, X0=x0[None])
         costs.append(problem.cost_from(c, ref))
         crits.append(c)
@@ -224,8 +228,13 @@ def _pi_design(v, road, weights, constraints, settings, seed):
                                 bounds=bounds, constraints=cons, margins=LoopMargins(**loop),
                                 reference=_passive(), reference_params=v.passive(),
                                 weights=weights)
-    es = minimize(problem, "es", max_generations=settings["pi_generations"],
-                  mu=settings["mu"], lam=settings["lam"], seed=seed)
+    if not settings["pi_generations"]:  # --quick: a skyhook gain, not tuned
+        x = np.array([0.0, min(2 * math.sqrt(v.k1 * v.ms), bounds["ki"][1])])
+        j = float(problem(x[None])[0])
+        es = type("Untuned", (), {"design": problem.design(x), "fun": j, "nit": 0})()
+    else:
+        es = minimize(problem, "es", max_generations=settings["pi_generations"],
+                      mu=settings["mu"], lam=settings["lam"], seed=seed)
     return model, model.p(v.active(**es.design)), es
 
 
@@ -305,6 +314,7 @@ def run(args, argv):
         system = "passive" if name == "constant" else name
         design = pb.design(x) if not gainless else {}
         rows.append(_row(system, fun, ho, ho["criteria"], how, design))
+        rows[-1]["max_violation_train"] = float(pb.evaluate(x[None])["max_violation"].iloc[0])
         designs[system], problems[system] = x, pb
         timing[f"{system}_seconds"] = time.perf_counter() - t
         log(f"semi_active.py: {system}: J {fun:.5f} (train), {ho['held_out_mean']:.5f} "
@@ -332,10 +342,11 @@ def run(args, argv):
         t = time.perf_counter()
         lim = lq_controller(v, road, weights, s["limit_grid"])
         lq_model = lq_active(lim.best.K, v.passive())
-        j_lq, crit = _cost_on(held_pb, lq_model, lq_model.p())
+        vm = False if args.quick else None
+        j_lq, crit = _cost_on(held_pb, lq_model, lq_model.p(), vm)
         rows.append(_row("lq_limit", np.nan, j_lq, crit, "riccati", {}, stationary=lim.cost))
         pi_model, p_pi, pi_es = _pi_design(v, road, weights, constraints, s, args.seed)
-        j_pi, crit = _cost_on(held_pb, pi_model, p_pi)
+        j_pi, crit = _cost_on(held_pb, pi_model, p_pi, vm)
         rows.append(_row("pi_realisable", np.nan, j_pi, crit, f"es ({pi_es.nit} generations, "
                          "stationary)", pi_es.design, stationary=pi_es.fun))
         timing["active_seconds"] = time.perf_counter() - t
@@ -478,7 +489,7 @@ def _preview(args, s, problem_of, problems, designs, best, pv, rows, log):
 
 
 def _figures(out, frame, trace, v, best):
-    """``semi_active.png`` (J per system; the preview road) and ``semi_active_trace.png``."""
+    """``semi_active_costs.png`` (J per system; the preview road) and ``semi_active_trace.png``."""
     fig, axes = figures.new_figure(1, 2, width=11.0, row_height=3.6, title=(
         f"Semi-active laws on {v.name}: passive-normalised cost J (held-out roads; right: the "
         "preview road)"))
@@ -505,7 +516,7 @@ def _figures(out, frame, trace, v, best):
     ax.set_ylim(0, 1.15 * pv["cost_preview_road"].max())
     figures.finish(ax, ylabel="J on the preview road, -", legend=False)
     data = frame[["system", "cost", "cost_preview_road"]]
-    figures.save(fig, out / "semi_active.png", data=data)
+    figures.save(fig, out / "semi_active_costs.png", data=data)
     fig, axes = figures.new_figure(1, 1, width=9.0, row_height=3.0, title=(
         f"Damping coefficient on the preview road: best law ({best}) and the preview bound"))
     ax = axes[0, 0]

@@ -36,6 +36,13 @@ Examples, from the project root::
     python studies/simulate.py --model twin --param c1=2000 --param k2=30000
     python studies/simulate.py --model twin --start rest --horizon 5
     python studies/simulate.py --model passive --vehicle compact --stationary
+    python studies/simulate.py --model semi_active --law sh_add --param alpha=20 --horizon 5
+
+``--model semi_active`` is the continuously variable damper
+(:mod:`models.semi_active`) with the law ``--law`` (:mod:`models.laws`; its
+gains scaled to the vehicle, :func:`design.optimize.semi_active.gain_bounds`,
+changed by ``--param``); the stationary evaluator refuses it (its damper clips
+and switches: simulate it).
 
 Bad arguments give a one-line error on stderr and exit code 2.
 """
@@ -56,13 +63,18 @@ from design.evaluate.integrators import ADAPTIVE, INTEGRATORS
 from design.evaluate.shooting import MultipleShooting
 from design.evaluate.start import StationaryStart, road_offset, start_normals
 from design.evaluate.stationary import Stationary
+from models.laws import LAWS
 from models.road import RandomRoad, StepRoad
+
+LAW_NAMES = tuple(LAWS) + ("clipped_optimal",)
+"""The laws of ``--law``."""
 
 TITLES = {
     "passive": "passive quarter car",
     "twin": "twin-accumulator quarter car",
     "active": "active twin-accumulator quarter car, PI loop on body acceleration",
     "hydropneumatic": "nonlinear hydro-pneumatic twin-accumulator quarter car",
+    "semi_active": "semi-active quarter car, continuously variable damper",
 }
 
 REPORTED = report.MEANING
@@ -84,6 +96,9 @@ def build_parser():
                         f"gains kp = {PI_GAINS['random']['kp']:g}, ki = "
                         f"{PI_GAINS['random']['ki']:g} N s/m random / "
                         f"{PI_GAINS['step']['ki']:g} N s/m step)")
+    p.add_argument("--law", choices=LAW_NAMES, default=None, metavar="NAME",
+                   help=f"--model semi_active: its law, one of {', '.join(LAW_NAMES)} "
+                        "(default skyhook)")
     cli.add_vehicle(p)
     cli.flag(p, "--road")
     g = p.add_argument_group("random road (ISO 8608, paper eq. 10)")
@@ -104,7 +119,8 @@ def build_parser():
     p.add_argument("--param", type=cli.param_assignment, action="append", default=[],
                    metavar="NAME=VALUE",
                    help="set a model parameter (repeatable): ms, mu, kt, c1, k1, "
-                        "and c2, k2 (twin, active), kp, ki (active); SI units")
+                        "and c2, k2 (twin, active), kp, ki (active); semi_active: k1, c_min, "
+                        "c_max, bandwidth, f_est and the law's gains; SI units")
     cli.flag(p, "--stationary", "random road only")
     p.add_argument("--no-weighting", action="store_true",
                    help="skip the ISO 2631-1 Wk filter (no acc_wk criteria)")
@@ -184,6 +200,10 @@ def _model(args):
     ``--param ki=...`` says otherwise. The stationary evaluator needs a loop
     without the integrator's zero eigenvalue: the skyhook form.
     """
+    if args.law is not None and args.model != "semi_active":
+        raise cli.UsageError(f"--law applies to --model semi_active, not {args.model}")
+    if args.model == "semi_active":
+        return _semi_active(args)
     skyhook = args.model == "active" and args.stationary
     model = models.active_pi("skyhook") if skyhook else models.MODELS[args.model]()
     params = model.defaults
@@ -194,6 +214,21 @@ def _model(args):
     p = model.p(cli.apply_params(params, args.param, model.parameters))
     return (model, p, {name: float(v) for name, v in zip(model.parameters, p)},
             [SKYHOOK_NOTE] if skyhook else [])
+
+
+def _semi_active(args):
+    """The semi-active car of ``--law`` on the vehicle, its gains scaled to it."""
+    from design.optimize.semi_active import gain_bounds, law_for
+    from models.semi_active import semi_active, semi_active_parameters
+    car = cli.vehicle_of(args)
+    road = RandomRoad(args.road_class, args.speed, f0=args.f0)
+    law = law_for(args.law or "skyhook", car, road if road.f0 == 0 else None)
+    params = semi_active_parameters(law, car)
+    params = params.replace(**gain_bounds(law, params)[0])
+    model = semi_active(law, car, defaults=params)
+    p = model.p(cli.apply_params(params, args.param, model.parameters))
+    return model, p, {name: float(v) for name, v in zip(model.parameters, p)}, \
+        [f"law {law.name}: {law.description}"]
 
 
 def _road(args):
@@ -275,12 +310,15 @@ def _plot(history, path, args):
               (["acc", "acc_wk"], "body acceleration\n(m/s$^2$)"),
               (["travel"], "suspension travel\nxu - xs (m)"),
               (["dtl"], "dynamic tire load\nkt (xo - xu) (N)"),
-              (["fa"], "actuator force\nFa (N)")]
+              (["fa"], "actuator force\nFa (N)"),
+              (["c", "c_cmd"], "damper coefficient\n(N s/m)")]
     panels = [(c, y) for c, y in panels if any(k in history for k in c)]
     colour = figures.COLOURS.get(args.model, figures.COLOURS["twin"])  # a new model: blue
     styles = {"xo": figures.EXTRA["road"] | {"ls": "-"},
               "acc_wk": {"color": figures.EXTRA["reference"]["color"], "ls": "-",
-                         "label": "acc_wk (Wk weighted)"}}
+                         "label": "acc_wk (Wk weighted)"},
+              "c_cmd": {"color": figures.EXTRA["reference"]["color"], "ls": "-",
+                        "label": "c_cmd (commanded)"}}
     fig, axes = figures.new_figure(len(panels), 1, width=8, row_height=1.6, sharex=True)
     for ax, (columns, ylabel) in zip(axes[:, 0], panels):
         shown = [c for c in columns if c in history]

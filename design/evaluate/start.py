@@ -410,14 +410,17 @@ class CompanionStart(StationaryStart):
             raise ValueError(f"model {model.name!r} declares no companion")
         self.model, self.road = model, road
         self.inner = StationaryStart(comp.model, road)
-        self._pc, self._E = comp.parameters, comp.embedding
+        self._pc, self._E, self._maps = comp.parameters, comp.embedding, {}
         p = ca.SX.sym("p", len(model.parameters))
         self._dpc = ca.Function("companion_parameters_jacobian", [p],
                                 [ca.jacobian(self._pc(p), p)])
 
     def _companion(self, P):
         P = np.atleast_2d(np.asarray(P, float))
-        return np.array(self._pc.map(P.shape[0])(P.T).full()).T
+        k = P.shape[0]
+        if k not in self._maps:
+            self._maps[k] = self._pc.map(k)
+        return np.array(self._maps[k](P.T).full()).T
 
     def _xi(self, xi):
         xi = np.asarray(xi, float)

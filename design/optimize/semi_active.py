@@ -90,18 +90,30 @@ def lq_controller(vehicle="table3", road=None, weights=WEIGHTS, grid=13):
     road : models.road.RandomRoad, optional
         With ``f0 = 0`` (default: :data:`design.paper.RANDOM`'s road).
     weights : design.problem.cost.Weights
-    grid : int
-        Points per axis of the limit's start grid (:func:`~design.optimize.limits.limit`).
+    grid : int or None
+        Points per axis of the limit's start grid (:func:`~design.optimize.limits.limit`);
+        None: no search, the LQ design at unit weights on the normalised mean squares
+        (and 1e-2 on the unweighted acceleration with Wk), a quick stand-in.
 
     Returns
     -------
     design.optimize.limits.Limit
     """
-    from design.optimize.limits import limit, passive_reference
+    from design.optimize.limits import Limit, limit, lq, passive_reference
+    from design.problem.cost import weighted_cost
     road = RANDOM.road_model() if road is None else road
     v = named_vehicle(vehicle)
     ref = passive_reference(v, road)
     acc_max = ref["acc_rms"] if weights.measure == "acc_wk" else None
+    if grid is None:
+        acc = weights.keys[0][:-4]
+        rho = {acc: 1 / ref[weights.keys[0]] ** 2, "dtl": 1 / ref["dtl_rms"] ** 2,
+               "sws": 1 / ref["sws_rms"] ** 2}
+        if acc == "acc_wk":
+            rho["acc"] = 1e-2 / ref["acc_rms"] ** 2
+        best = lq(v, road, rho)
+        return Limit(float(weighted_cost(best.rms, ref, weights)), best, rho, None, None,
+                     1e-2 if acc == "acc_wk" else 0.0, 1)
     return limit(v, road, weights, reference=ref, sws_max=ref["sws_rms"], acc_max=acc_max,
                  grid=grid)
 

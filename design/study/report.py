@@ -42,6 +42,10 @@ MEANING = {  # criterion: (unit, meaning)
     "fa_rms": ("N", "actuator force, RMS"),
     "fa_peak": ("N", "actuator force, peak |.|"),
     "power_mean": ("W", "actuator power delivered to the suspension, mean"),
+    "c_mean": ("N s/m", "semi-active damper coefficient, mean"),
+    "power_diss_mean": ("W", "power the semi-active damper absorbs, mean"),
+    "at_c_min_mean": ("-", "fraction of the time the damper is commanded to c_min"),
+    "at_c_max_mean": ("-", "fraction of the time the damper is commanded to c_max"),
 }
 """Unit and meaning of every reported criterion (SI units)."""
 

@@ -1,0 +1,66 @@
+"""studies/semi_active.py: one --quick run (every output, the bound below every law on its
+road, re-simulated; the HTML page), and bad input as one line with exit code 2."""
+
+import json
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from _study import load_study
+
+
+@pytest.fixture(scope="module")
+def study():
+    return load_study("semi_active")
+
+
+def test_quick_run(study, tmp_path, capsys):
+    code = study.main(["--quick", "--quiet", "--laws", "skyhook", "add", "--continuation",
+                       "--out", str(tmp_path)])
+    err = capsys.readouterr().err
+    assert code == 0, err
+    frame = pd.read_csv(tmp_path / "semi_active.csv")
+    systems = list(frame["system"])
+    assert systems[:3] == ["passive", "skyhook", "add"]
+    assert {"lq_limit", "pi_realisable", "preview_bound"} <= set(systems)
+    for col in ("cost", "cost_train", "acc_wk_rms", "acc_rms", "dtl_rms", "sws_rms",
+                "power_diss_mean", "at_c_min_mean", "at_c_max_mean", "improvement_pct",
+                "gap_share_pct", "cost_preview_road"):
+        assert col in frame, col
+    row = frame.set_index("system")
+    assert row.loc["passive", "improvement_pct"] == 0 and row.loc["lq_limit", "gap_share_pct"] \
+        == pytest.approx(100)
+    # the bound: at or below every law on its road, up to the cost of holding a command
+    preview = pd.read_csv(tmp_path / "semi_active_preview.csv").iloc[0]
+    bound = row.loc["preview_bound", "cost_preview_road"]
+    assert bound == preview["cost_bound"] <= preview["cost_start"]
+    laws = row.loc[["passive", "skyhook", "add"], "cost_preview_road"]
+    assert (laws >= bound - preview["hold_cost"]).all()
+    # the dissipated power and the time at the ends are those of a damper
+    semi = row.loc[["passive", "skyhook", "add"]]
+    assert (semi["power_diss_mean"] > 0).all()
+    assert np.allclose(row.loc["add", ["at_c_min_mean", "at_c_max_mean"]].sum(), 1.0)
+    assert not (tmp_path / "semi_active_smooth.csv").exists()   # no --continuation laws
+    start = pd.read_csv(tmp_path / "semi_active_start.csv")
+    assert set(start["start"]) == {"stationary", "rest"}
+    inputs = json.loads((tmp_path / "semi_active_inputs.json").read_text())
+    assert inputs["laws"] == ["skyhook", "add"] and inputs["held_out_seeds"] == [101, 102]
+    page = (tmp_path / "semi_active.html").read_text()
+    for name in ("semi_active_costs.png", "semi_active_trace.png", "semi_active_preview.csv"):
+        assert name in page
+    trace = pd.read_csv(tmp_path / "semi_active_trace.csv")
+    assert {"t", "c_bound"} <= set(trace.columns)
+
+
+@pytest.mark.parametrize("argv,text", [
+    (["--laws", "sky_hook"], "invalid choice: 'sky_hook'"),
+    (["--c-min", "3000", "--c-max", "1000"], "c_min = 3000.0 > c_max = 1000.0"),
+    (["--valve-bandwidth", "-5"], "must be > 0"),
+    (["--sharpness", "30", "10"], "increasing"),
+    (["--free", "c_min", "c_max", "--bounds", "c_min=100:3000"], "overlap"),
+])
+def test_bad_input_is_one_line_exit_2(study, tmp_path, capsys, argv, text):
+    code = study.main(argv + ["--quick", "--out", str(tmp_path)])
+    err = capsys.readouterr().err
+    assert code == 2 and text in err and len(err.strip().splitlines()) == 1, err
