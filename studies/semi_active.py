@@ -91,8 +91,8 @@ NAMES = tuple(n for n in LAWS if n != "constant") + ("clipped_optimal",)
 
 DEFAULTS = {"horizon": 10.0, "dt": 1e-3, "road_seeds": 4, "held_out": 6, "max_generations": 40,
             "mu": 4, "lam": 24, "warmup": WARMUP, "preview_horizon": 2.0,
-            "preview_warmup": 1.0, "shooting": 1, "max_iter": 300, "smooth_horizon": 4.0,
-            "pi_generations": 30, "bias_seeds": 30, "limit_grid": 13, "smooth_iter": 40}
+            "preview_warmup": 1.0, "shooting": 1, "max_iter": 150, "smooth_horizon": 3.0,
+            "pi_generations": 15, "bias_seeds": 30, "limit_grid": 13, "smooth_iter": 25}
 QUICK = {"horizon": 1.0, "road_seeds": 2, "held_out": 2, "max_generations": 2, "mu": 2,
          "lam": 6, "warmup": 0.5, "preview_horizon": 0.25, "preview_warmup": 0.25,
          "max_iter": 30, "smooth_iter": 4, "smooth_horizon": 0.5, "pi_generations": 0,

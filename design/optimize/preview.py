@@ -46,7 +46,7 @@ import numpy as np
 from design.evaluate.criteria import criteria_from_accumulators
 from design.evaluate.shooting import MultipleShooting
 from design.evaluate.start import StationaryStart, start_normals
-from design.optimize.nlp import check_ipopt_options
+from design.optimize.nlp import IterationLog, check_ipopt_options
 from design.problem.cost import weighted_cost
 
 __all__ = ["PreviewBound", "preview_bound", "preview_model", "preview_start", "law_start",
@@ -124,44 +124,22 @@ def law_start(law_model, x0, p_law):
     return out
 
 
-class _BestIterate(ca.Callback):
-    """IPOPT's iteration callback: the feasible iterate of lowest objective
-    (gaps within ``tol``; single shooting: every iterate, a feasible control)."""
+class _BestIterate(IterationLog):
+    """IPOPT's iteration callback (the progress records of :class:`IterationLog`) that
+    also keeps the feasible iterate of lowest objective (gaps within ``tol``; single
+    shooting: every iterate, a feasible control)."""
 
     def __init__(self, nx, ng, tol=1e-9):
-        ca.Callback.__init__(self)
-        self.nx, self.ng, self.tol = nx, ng, tol
-        self.f, self.x = np.inf, None
-        self.construct("preview_best_iterate", {})
-
-    def get_n_in(self):
-        return ca.nlpsol_n_out()
-
-    def get_n_out(self):
-        return 1
-
-    def get_name_in(self, i):
-        return ca.nlpsol_out(i)
-
-    def get_name_out(self, i):
-        return "ret"
-
-    def get_sparsity_in(self, i):
-        name = ca.nlpsol_out(i)
-        if name == "f":
-            return ca.Sparsity.scalar()
-        if name in ("x", "lam_x"):
-            return ca.Sparsity.dense(self.nx)
-        if name in ("g", "lam_g"):
-            return ca.Sparsity.dense(self.ng)
-        return ca.Sparsity(0, 0)
+        IterationLog.__init__(self, "preview", nx, ng)
+        self.tol, self.f, self.x = tol, np.inf, None
 
     def eval(self, arg):
+        """Keep the iterate if it is feasible and the best so far; then log (:class:`IterationLog`)."""
         f = float(arg[1])
         g = np.asarray(arg[2]).ravel()
         if f < self.f and (g.size == 0 or np.abs(g).max() <= self.tol):
             self.f, self.x = f, np.asarray(arg[0]).ravel().copy()
-        return [0]
+        return IterationLog.eval(self, arg)
 
 
 def preview_model(problem):
