@@ -10,8 +10,8 @@ valve's lag) runs each law of ``--laws`` (:mod:`models.laws`). For each:
   after a warm-up (``--warmup``) from the stationary start of the car at mid
   range (:mod:`design.optimize.semi_active`); the cost normalised by the
   vehicle's reference passive car; by default under the limit's conditions,
-  the reference car's RMS travel and (Wk) RMS unweighted acceleration
-  (``--constraint`` replaces them). A law without gains (``skyhook_onoff``,
+  the reference car's RMS travel and RMS unweighted acceleration on the
+  training roads (``--constraint`` replaces them). A law without gains (``skyhook_onoff``,
   ``add``, ``clipped_optimal``) is evaluated at the damper's range unless
   ``--free`` frees some of it;
 * **held-out roads**: the design's cost on ``--held-out`` unseen seeds
@@ -36,7 +36,8 @@ valve's lag) runs each law of ``--laws`` (:mod:`models.laws`). For each:
   clip and switches of sharpness ``--sharpness``), single shooting, on one
   road of ``--smooth-horizon``, against the ES optimum of the exact law on
   that road (``semi_active_smooth.csv``);
-* **the valve**: the best law re-optimised with a ``--slow-valve`` bandwidth;
+* **the valve and the range**: the best law re-optimised with a ``--slow-valve``
+  bandwidth, and with ``c_min`` and ``c_max`` free (half to twice their values);
 * **the start**: the bias of 2 s windows by start and warm-up
   (``semi_active_start.csv``, :func:`design.optimize.semi_active.start_bias`).
 
@@ -270,17 +271,21 @@ def run(args, argv):
         raise cli.UsageError(f"--f0 {road.f0:g}: clipped_optimal and the LQ limit need a white "
                              "road velocity (f0 = 0); drop clipped_optimal or --f0")
     ref = passive_reference(v, road) if road.f0 == 0 else None
-    constraints = list(args.constraints) if args.constraints else (
-        [Constraint("sws_rms", "<=", ref["sws_rms"]), Constraint("acc_rms", "<=", ref["acc_rms"])]
-        if ref is not None else [])
     values = {"bandwidth": args.valve_bandwidth}
     values.update({k: getattr(args, k) for k in ("c_min", "c_max") if getattr(args, k)})
+    # the limit's conditions on the training roads: the reference car's RMS travel and
+    # unweighted acceleration there (its own values on the same roads, so it is feasible)
+    seen = semi_active_problem("constant", v, base, values=values, weights=weights,
+                               warmup=s["warmup"]).reference
+    constraints = list(args.constraints) if args.constraints else [
+        Constraint(k, "<=", float(np.mean([r[k] for r in seen]))) for k in ("sws_rms", "acc_rms")]
     held_seeds = tuple(range(101, 101 + s["held_out"]))
     es_kw = {"max_generations": s["max_generations"], "mu": s["mu"], "lam": s["lam"],
              "sigma0": args.sigma0, "seed": args.seed}
     kw = {"objective": args.objective or "cost", "constraints": constraints}
     problem_of = lambda law, sc=base, more=None, **extra: semi_active_problem(
-        law, v, sc, free=args.free, values={**values, **(more or {})}, weights=weights,
+        law, v, sc, free=extra.pop("free", args.free), values={**values, **(more or {})},
+        weights=weights,
         warmup=extra.pop("warmup", s["warmup"]),
         bounds={n: (lo, hi) for n, lo, hi in args.bounds}, **{**kw, **extra})
     probe = problem_of("skyhook")      # checks the damper range and the bounds before any work
@@ -336,6 +341,14 @@ def run(args, argv):
         rows.append(_row(f"{best} ({args.slow_valve:g} Hz valve)", float(slow(x_slow[None])[0]),
                          ho, ho["criteria"], how, slow.design(x_slow)))
         timing["slow_valve_seconds"] = time.perf_counter() - t
+        # ---- the damper's range: the best law with c_min and c_max free too ----
+        t = time.perf_counter()
+        wide = problem_of(law, free=tuple(dict.fromkeys(("c_min", "c_max", *args.free))))
+        es = minimize(wide, "es", **es_kw)
+        ho = held_out(wide, es.x, held_seeds)
+        rows.append(_row(f"{best} (c_min, c_max free)", es.fun, ho, ho["criteria"],
+                         f"es ({es.nit} generations)", wide.design(es.x)))
+        timing["free_range_seconds"] = time.perf_counter() - t
     # ---- active references ----
     held_pb = held_out(problems["passive"], designs["passive"], held_seeds)["problem"]
     if ref is not None:
