@@ -351,6 +351,7 @@ def run(args, argv):
         timing["free_range_seconds"] = time.perf_counter() - t
     # ---- active references ----
     held_pb = held_out(problems["passive"], designs["passive"], held_seeds)["problem"]
+    active = {}
     if ref is not None:
         t = time.perf_counter()
         lim = lq_controller(v, road, weights, s["limit_grid"])
@@ -360,6 +361,7 @@ def run(args, argv):
         rows.append(_row("lq_limit", np.nan, j_lq, crit, "riccati", {}, stationary=lim.cost))
         pi_model, p_pi, pi_es = _pi_design(v, road, weights, constraints, s, args.seed)
         j_pi, crit = _cost_on(held_pb, pi_model, p_pi, vm)
+        active = {"lq_limit": (lq_model, lq_model.p()), "pi_realisable": (pi_model, p_pi)}
         rows.append(_row("pi_realisable", np.nan, j_pi, crit, f"es ({pi_es.nit} generations, "
                          "stationary)", pi_es.design, stationary=pi_es.fun))
         timing["active_seconds"] = time.perf_counter() - t
@@ -370,7 +372,7 @@ def run(args, argv):
     pv = Scenario("random", road_class=args.road_class, speed=args.speed, f0=args.f0,
                   seeds=(args.preview_seed,), horizon=s["preview_horizon"], dt=s["dt"])
     bound_rows, trace, best_here = _preview(args, s, problem_of, problems, designs, best, pv,
-                                            rows, log)
+                                            rows, log, active)
     timing["preview_seconds"] = time.perf_counter() - t
     # ---- smoothing ----
     t = time.perf_counter()
@@ -422,10 +424,11 @@ def run(args, argv):
     return 0
 
 
-def _preview(args, s, problem_of, problems, designs, best, pv, rows, log):
-    """The bound on the preview road, every law on it from the bound's start, the
-    scaling series; the rows of ``semi_active_preview.csv``, the trace and the best law
-    on the preview road (the bound's start)."""
+def _preview(args, s, problem_of, problems, designs, best, pv, rows, log, active):
+    """The bound on the preview road, every law on it from the bound's start (and the
+    active references from their own stationary starts, ``active``: ``{system: (model,
+    p)}``), the scaling series; the rows of ``semi_active_preview.csv``, the trace and
+    the best law on the preview road (the bound's start)."""
     base = problems[best]
     values = {n: base.params.as_dict()[n] for n in base.law.gains} if base.law.gains else {}
     pb = problem_of(base.law, pv, more=values, warmup=s["preview_warmup"],
@@ -449,7 +452,8 @@ def _preview(args, s, problem_of, problems, designs, best, pv, rows, log):
     # the bound's controls are held over each sample, a law's command is not: the start
     # law's own cost and its command held measure what that representation costs
     hold_cost = max(0.0, bound.start_cost - law_cost[best])
-    below = {k: c for k, c in law_cost.items() if c < bound.cost - hold_cost - 1e-12}
+    below = {k: c for k, c in law_cost.items()
+             if k not in active and c < bound.cost - hold_cost - 1e-12}
     if below:
         raise cli.StudyError(f"contradiction: law(s) {', '.join(below)} on the preview road "
                              f"({below}) lie below the preview bound {bound.cost:.6g} (less "
@@ -458,6 +462,8 @@ def _preview(args, s, problem_of, problems, designs, best, pv, rows, log):
     if abs(bound.criteria["cost"] - bound.cost) > 1e-6 * bound.cost:
         raise cli.StudyError(f"the preview bound's command re-simulated costs "
                              f"{bound.criteria['cost']:.9g}, the NLP {bound.cost:.9g}")
+    for name, (model, p) in active.items():   # no preview: the LQ limit, the PI loop
+        law_cost[name] = _cost_on(pb, model, p, False if args.quick else None)[0]
     for row in rows:
         row["cost_preview_road"] = law_cost.get(row["system"], np.nan)
     crit = bound.criteria
@@ -467,6 +473,10 @@ def _preview(args, s, problem_of, problems, designs, best, pv, rows, log):
                  "design": f"N={bound.N} hold={bound.hold}"})
     log(f"semi_active.py: preview bound {bound.cost:.5f} on seed {args.preview_seed} (best law "
         f"{best} {law_cost[best]:.5f}), {bound.iterations} iterations, {bound.seconds:.1f} s")
+    if "lq_limit" in law_cost:
+        side = "below" if bound.cost < law_cost["lq_limit"] else "above"
+        log(f"semi_active.py: with preview the semi-active bound lies {side} the active LQ "
+            f"limit on this road ({bound.cost:.5f} vs {law_cost['lq_limit']:.5f})")
     series = [{"horizon": s["preview_horizon"], "N": bound.N, "hold": bound.hold,
                **bound.info, "iterations": bound.iterations, "seconds": bound.seconds,
                "seconds_per_iteration": bound.seconds / max(bound.iterations, 1),
