@@ -412,7 +412,7 @@ def run(args, argv):
     if smooth:
         pd.concat(smooth).to_csv(out / "semi_active_smooth.csv", index=False, float_format=fmt)
     bias.to_csv(out / "semi_active_start.csv", index=False, float_format=fmt)
-    _figures(out, frame, trace, v, best_here)
+    _figures(out, frame, trace, v, best_here, s["preview_warmup"])
     timing["total_seconds"] = time.perf_counter() - t0
     report.write_json(out / "semi_active_timing.json", timing)
     html.write(out, "semi_active")
@@ -511,7 +511,7 @@ def _preview(args, s, problem_of, problems, designs, best, pv, rows, log, active
     return series, trace, best
 
 
-def _figures(out, frame, trace, v, best):
+def _figures(out, frame, trace, v, best, warmup):
     """``semi_active_costs.png`` (J per system; the preview road) and ``semi_active_trace.png``."""
     fig, axes = figures.new_figure(1, 2, width=11.0, row_height=3.6, title=(
         f"Semi-active laws on {v.name}: passive-normalised cost J (held-out roads; right: the "
@@ -545,6 +545,8 @@ def _figures(out, frame, trace, v, best):
     ax = axes[0, 0]
     ax.plot(trace["t"], trace[f"c_{best}"], color="#1f5fbf", lw=0.8, label=f"{best}, c(t)")
     ax.plot(trace["t"], trace["c_bound"], color="#2a9d3f", lw=0.8, label="preview bound, c(t)")
+    if warmup > 0:
+        ax.axvspan(0, warmup, color="0.92", zorder=0, label="warm-up (not counted)")
     figures.finish(ax, "time t (s)", "coefficient c (N s/m)")
     figures.save(fig, out / "semi_active_trace.png", data=trace)
 
