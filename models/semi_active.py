@@ -36,6 +36,10 @@ law's command at rest. With ``law=None`` the command is an input (``u = (xo,
 c_cmd)``, clipped to the range): the strut of the road-preview bound
 (:mod:`design.optimize.preview`).
 
+**In a network** (:func:`semi_active_network`): any damper of a network strut of
+:mod:`models.network` takes the valve's coefficient, the law reading the same
+strut measurements.
+
 **Stationary start**: the car is linearised at :math:`c_{ref}` (the passive
 car :math:`(c_1 = c_{ref}, k_1)`, :attr:`models.model.Model.companion`) and its
 stationary sample embedded, with :math:`c = c_{ref}`, :math:`\hat v_s = \dot
@@ -67,7 +71,8 @@ from .model import OUTPUTS, Companion, Model, quarter_car_load, quarter_car_outp
 from .parameters import ParameterSet, is_real
 from .vehicles import vehicle as _vehicle
 
-__all__ = ["SemiActiveStrut", "semi_active", "semi_active_parameters", "is_semi_active",
+__all__ = ["SemiActiveStrut", "semi_active", "semi_active_network", "semi_active_parameters",
+           "is_semi_active",
            "EXTRA_OUTPUTS", "STRUT", "RANGE", "BANDWIDTH", "F_EST"]
 
 STRUT = ("k1", "c_min", "c_max", "bandwidth")
@@ -258,7 +263,8 @@ def _check_range(name, values):
                          "damper's range needs c_min <= c_max (equal: a passive damper)")
 
 
-def semi_active_parameters(law="skyhook", vehicle="table3", smooth=False, **values):
+def semi_active_parameters(law="skyhook", vehicle="table3", smooth=False, network=None,
+                           **values):
     """The parameter dataclass of the semi-active car with ``law``, and an instance.
 
     Parameters
@@ -269,6 +275,9 @@ def semi_active_parameters(law="skyhook", vehicle="table3", smooth=False, **valu
         range from the body mode (:data:`RANGE`).
     smooth : bool
         Add ``sharpness`` (default 30).
+    network : mapping, optional
+        ``{element: default}``: the other elements of a network strut
+        (:func:`semi_active_network`), in place of the spring ``k1``.
     **values
         Field values (validated).
 
@@ -292,7 +301,10 @@ def semi_active_parameters(law="skyhook", vehicle="table3", smooth=False, **valu
     default.update({n: gain.default for n, gain in gains.items()})
     if "c" in gains:  # the constant law: the vehicle's reference damper
         default["c"] = car.c1
-    names = ("ms", "mu", "kt") + strut.parameters
+    own = strut.parameters if network is None else \
+        tuple(network) + tuple(n for n in strut.parameters if n != "k1")
+    default.update(network or {})
+    names = ("ms", "mu", "kt") + own
     floor = {n: (gains[n].lower_rule, False) if n in gains else (0.0, True) for n in names}
     unknown = sorted(set(values) - set(names))
     if unknown:
@@ -313,7 +325,7 @@ def semi_active_parameters(law="skyhook", vehicle="table3", smooth=False, **valu
 
     cls = make_dataclass("SemiActiveParameters",
                          [(n, float, field(default=v)) for n, v in car.body.items()]
-                         + [(n, float, field(default=default[n])) for n in strut.parameters],
+                         + [(n, float, field(default=default[n])) for n in own],
                          bases=(ParameterSet,), frozen=True,
                          namespace={"__post_init__": post_init,
                                     "__doc__": f"Parameters of the semi-active car on "
@@ -388,3 +400,78 @@ def semi_active(law="skyhook", vehicle="table3", smooth=False, defaults=None, **
     return Model(name, f, ("xs", "vs", "xu", "vu") + strut.states, inputs,
                  OUTPUTS + strut.outputs, names, defaults, quarter_car_load(names),
                  stiffness=stiffness, companion=Companion(passive(), pc, E))
+
+
+def semi_active_network(network, damper, law="skyhook", vehicle="table3", smooth=False,
+                        static=None, **values):
+    r"""A network strut whose damper ``damper`` is semi-active (any network of :mod:`models.network`).
+
+    The network is realised as :func:`models.network.network_model` does; its
+    damper ``damper`` then takes the coefficient :math:`c(t)` of the valve (a
+    state, as in :func:`semi_active`), commanded by ``law`` from the strut's
+    measurements (body and wheel accelerations, the strut's travel and its
+    rate: what the ECU sees, wherever the damper sits in the network). The
+    damper absorbs :math:`c\, v_e^2 \ge 0` with :math:`v_e` its own velocity;
+    ``damper_force`` and ``power_diss`` are output only for a damper directly
+    between body and wheel (in parallel at the top), where :math:`v_e` is the
+    strut's rate. The stationary start is the network's own at :math:`c_{ref}`.
+
+    Parameters
+    ----------
+    network : str or models.network.Network
+        E.g. ``"k | c"`` (the passive car's strut), ``"c1 | k1 - (k2 | c2)"``.
+    damper : str
+        The damper element made semi-active.
+    law, vehicle, smooth
+        As for :func:`semi_active`.
+    static : str, optional
+        A spring solved from the static stiffness (:func:`models.network.network_model`).
+    **values
+        Parameter values (the network's other elements, the damper's range, gains).
+
+    Returns
+    -------
+    Model
+        Parameters ``ms, mu, kt``, the network's other elements, then the
+        strut's (:attr:`SemiActiveStrut.parameters` without ``k1``).
+    """
+    from .network import Element, Parallel, network_model, parse
+    net = parse(network)
+    if damper not in net.names or net.elements[net.names.index(damper)].kind != "damper":
+        raise ValueError(f"network {net.text!r}: {damper!r} is not one of its dampers "
+                         f"({', '.join(n for n in net.names if n[0] == 'c')})")
+    base = network_model(net, vehicle, static=static)
+    strut = SemiActiveStrut(law, smooth)
+    others = {n: getattr(base.defaults, n) for n in base.parameters[3:] if n != damper}
+    defaults = semi_active_parameters(strut, vehicle, network=others, **values)
+    names = defaults.names()
+    nx = base.nx
+    x = ca.SX.sym("x", nx + len(strut.states))
+    u = ca.SX.sym("u", 1)
+    p = ca.SX.sym("p", len(names))
+    P = dict(zip(names, ca.vertsplit(p)))
+    own = x[nx:]
+    p_net = lambda c: ca.vertcat(*(c if n == damper else P[n] for n in base.parameters))
+    xdot, y = base.f(x[:nx], u, p_net(strut.coefficient(P, own)))
+    at = lambda name: y[base.output_index(name)]
+    signals = {"acc": at("acc"), "wheel_acc": at("wheel_acc"), "travel": at("travel"),
+               "travel_rate": x[3] - x[1], "vs_state": x[1], "vu_state": x[3],
+               "tire_deflection": at("tire_deflection")}
+    k_static = base.stiffness(p_net(strut.c_ref(P)))
+    rates, out = strut.rates({**P, "k1": k_static}, own, signals)
+    direct = isinstance(net, Parallel) and any(isinstance(e, Element) and e.name == damper
+                                               for e in net.parts)
+    extra = tuple(n for n in strut.outputs if direct or n not in ("damper_force", "power_diss"))
+    f = ca.Function("semi_active_network", [x, u, p],
+                    [ca.vertcat(xdot, *rates), ca.vertcat(y, *(out[n] for n in extra))],
+                    ["x", "u", "p"], ["xdot", "y"])
+    pc = ca.Function("companion_parameters", [p], [p_net(strut.c_ref(P))], ["p"], ["pc"])
+    E = np.zeros((x.numel(), nx))
+    E[:nx, :nx] = np.eye(nx)
+    if strut.uses_estimate:
+        E[nx + 1, 1] = 1.0
+    tag = strut.law.name if strut.law is not None else "input"
+    return Model(f"semi_active_network({net.text}; {damper}: {tag})", f,
+                 base.states + strut.states, ("xo",), base.outputs + extra, names, defaults,
+                 quarter_car_load(names), companion=Companion(base, pc, E),
+                 stiffness=ca.Function("static_stiffness", [p], [k_static], ["p"], ["k"]))

@@ -258,3 +258,25 @@ def test_outputs_and_parameters():
     assert P["c_min"] == round(0.1 * crit, -1) and P["c_max"] == round(0.8 * crit, -1)
     assert P["bandwidth"] == 20.0 and P["sharpness"] == 30.0
     assert not model.is_linear
+
+
+def test_a_semi_active_damper_inside_a_network():
+    """``k1 | c1`` with c1 semi-active is the semi-active car (1e-11); the twin with its
+    second valve semi-active and c_min = c_max = c is the twin network with c2 = c (1e-12)."""
+    from models.network import network_model
+    from models.semi_active import semi_active_network
+    u = ROAD.profile(DT, 2.0, np.random.default_rng(4))
+    net = semi_active_network("k1 | c1", "c1", "hybrid", k1=15000.0)
+    car = semi_active("hybrid")
+    a, b = simulate(net, u, net.p(), seed=4).criteria, simulate(car, u, car.p(), seed=4).criteria
+    for k in ("acc_wk_rms", "dtl_rms", "sws_rms", "c_mean", "power_diss_mean"):
+        assert a[k] == pytest.approx(b[k], rel=1e-11), k
+    twin = semi_active_network("c1 | k1 - (k2 | c2)", "c2", "add", c_min=1500.0, c_max=1500.0)
+    assert "power_diss" not in twin.outputs          # an internal damper: not the strut's rate
+    ref = network_model("c1 | k1 - (k2 | c2)", c2=1500.0)
+    a = simulate(twin, u, twin.p(), seed=4).criteria
+    b = simulate(ref, u, ref.p(), seed=4).criteria
+    for k in ("acc_wk_rms", "dtl_rms", "sws_rms", "x_n1_travel_rms"):
+        assert a[k] == pytest.approx(b[k], rel=1e-12), k
+    with pytest.raises(ValueError, match="not one of its dampers"):
+        semi_active_network("k1 | c1", "k1")
