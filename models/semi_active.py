@@ -33,8 +33,8 @@ States: ``xs, vs, xu, vu``, then ``dc_kN`` :math:`= (c - c_{ref})/1000`
 range by default: the states stay of order one), ``vs_est`` (when used), the
 law's states. ``x = 0`` is at rest for the car; the valve then relaxes to the
 law's command at rest. With ``law=None`` the command is an input (``u = (xo,
-c_cmd)``, clipped to the range): the strut of the road-preview bound
-(:mod:`design.optimize.preview`).
+c_cmd)``, clipped to the range): the strut of the clairvoyant bound
+(:mod:`design.optimize.clairvoyant`).
 
 **In a network** (:func:`semi_active_network`): any damper of a network strut of
 :mod:`models.network` takes the valve's coefficient, the law reading the same
@@ -44,7 +44,7 @@ strut measurements.
 car :math:`(c_1 = c_{ref}, k_1)`, :attr:`models.model.Model.companion`) and its
 stationary sample embedded, with :math:`c = c_{ref}`, :math:`\hat v_s = \dot
 x_s` and the law's states at 0 (:class:`design.evaluate.start.StationaryStart`):
-every law and the preview bound start the car from the same state on a road
+every law and the clairvoyant bound start the car from the same state on a road
 seed, and a constant law is the passive car exactly. The stationary
 evaluator refuses a semi-active model (it is not linear).
 

@@ -13,7 +13,7 @@ sample, the ISO 2631-1 Wk filter on, every criterion; Table 3):
   from the stationary start, no warm-up: the road as the ES of the other
   benchmarks sees it), against 1201 single evaluations of the peer (target:
   under 5 s);
-* the road-preview bound on a 1 s road (single shooting, 20 IPOPT iterations):
+* the clairvoyant bound on a 1 s road (single shooting, 20 IPOPT iterations):
   seconds per iteration, against one law evaluation of the same road.
 
 The millisecond cases are the median of many calls. Writes
@@ -32,7 +32,7 @@ import pandas as pd
 
 from design.evaluate.shooting import MultipleShooting
 from design.optimize.methods import minimize
-from design.optimize.preview import preview_bound
+from design.optimize.clairvoyant import clairvoyant_bound
 from design.optimize.semi_active import gain_bounds, law_for, semi_active_problem
 from design.paper import RANDOM
 from design.study import cli, files, report
@@ -47,7 +47,7 @@ RESULTS = Path(__file__).resolve().parents[1] / "results"
 
 
 def benchmark_semi_active(law="skyhook", horizon=20.0, dt=1e-3, generations=50, repeat=5,
-                          preview_iterations=20, log=None):
+                          clairvoyant_iterations=20, log=None):
     """Rows ``case, seconds, ratio, note`` (see the module docstring); ``log(text)``
     (optional) is told each case as it starts."""
     def start(what):
@@ -104,16 +104,16 @@ def benchmark_semi_active(law="skyhook", horizon=20.0, dt=1e-3, generations=50, 
                      "ratio": es / (res.nfev * one_p),
                      "note": f"x {res.nfev} single peer evaluations (target: under 5 s); "
                              f"cost {res.fun:.5f}"})
-    if preview_iterations:
-        start("the preview bound on a 1 s road")
+    if clairvoyant_iterations:
+        start("the clairvoyant bound on a 1 s road")
         pb = semi_active_problem(the_law, "table3", RANDOM.replace(horizon=min(1.0, horizon),
                                                                    dt=dt), warmup=0.0,
                                  variables=None if the_law.gains else ("c_max",))
-        b = preview_bound(pb, max_iter=preview_iterations)
+        b = clairvoyant_bound(pb, max_iter=clairvoyant_iterations)
         per = b.seconds / max(b.iterations, 1)
         one = median_time(lambda: pb.evaluator.criteria(pb.roads[0], pb.full(pb.x0[None])),
                           many)
-        rows.append({"case": f"preview bound, {pb.evaluator.n} samples, single shooting, per "
+        rows.append({"case": f"clairvoyant bound, {pb.evaluator.n} samples, single shooting, per "
                              "IPOPT iteration", "seconds": per, "ratio": per / one,
                      "note": f"x one law evaluation of the road; {b.iterations} iterations, "
                              f"build {b.build_seconds:.2f} s"})
@@ -136,7 +136,7 @@ def main(argv=None):
         out = cli.output_dir(args.out, RESULTS)
         log = cli.progress(args.quiet)
         rows = (benchmark_semi_active(args.law, horizon=1.0, generations=2, repeat=1,
-                                      preview_iterations=2, log=log) if args.quick
+                                      clairvoyant_iterations=2, log=log) if args.quick
                 else benchmark_semi_active(args.law, generations=args.max_generations,
                                            log=log))
         files.write_csv(pd.DataFrame(rows), out / "benchmark_semi_active.csv", index=False,

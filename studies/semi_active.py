@@ -1,4 +1,4 @@
-"""Semi-active suspension: each law optimised, placed between the passive car, the preview bound and the active limit.
+"""Semi-active suspension: each law optimised, placed between the passive car, the clairvoyant bound and the active limit.
 
 On one vehicle (``--vehicle``) the continuously variable damper
 (:mod:`models.semi_active`: spring ``k1`` in parallel with a damper whose
@@ -23,15 +23,15 @@ valve's lag) runs each law of ``--laws`` (:mod:`models.laws`). For each:
   :func:`models.active.lq_active`) and a realisable PI loop (20 Hz lag, 5 ms
   Pade delay, delay margin >= 5 ms; gains by the ES on the stationary cost,
   on the vehicle's reference twin strut);
-* **the road-preview bound** (:mod:`design.optimize.preview`) on one road
-  (``--preview-seed``, ``--preview-horizon`` after ``--preview-warmup``): the
+* **the clairvoyant bound** (:mod:`design.optimize.clairvoyant`) on one road
+  (``--clairvoyant-seed``, ``--clairvoyant-horizon`` after ``--clairvoyant-warmup``): the
   commanded coefficient as a free trajectory, IPOPT on the multiple-shooting
   problem (``--shooting`` intervals, 1: single shooting), from the best law's
   command. Every law evaluated from the bound's start on that road must come
   out at or above it (checked: a contradiction is refused, exit 1), and the
   bound's command re-simulated must give its cost. Its scaling with the
   horizon (and one multiple-shooting transcription) goes to
-  ``semi_active_preview.csv``;
+  ``semi_active_clairvoyant.csv``;
 * **smoothing**: IPOPT on the smoothed laws of ``--continuation`` (a smooth
   clip and switches of sharpness ``--sharpness``), single shooting, on one
   road of ``--smooth-horizon``, against the ES optimum of the exact law on
@@ -45,7 +45,7 @@ Outputs (``--out``): ``semi_active.csv`` (one row per system: J on the
 training and held-out roads, ACC Wk and unweighted, DTL, SWS, dissipated
 power, the fractions of the time at ``c_min`` / ``c_max``, the improvement
 over the passive optimum, the share of the passive-to-LQ gap closed, J on the
-preview road), ``semi_active_costs.png`` (J per system; on the preview road,
+bound's road), ``semi_active_costs.png`` (J per system; on the bound's road,
 every law and the bound), ``semi_active_trace.png`` (c(t) of the best law and of the
 bound), their data CSVs, the tables above, ``semi_active_inputs.json``,
 ``semi_active_timing.json`` and ``semi_active.html``.
@@ -72,7 +72,7 @@ from design.evaluate.shooting import MultipleShooting
 from design.evaluate.start import StationaryStart, start_normals
 from design.optimize import minimize
 from design.optimize.limits import passive_reference
-from design.optimize.preview import law_start, preview_bound, preview_model, preview_start
+from design.optimize.clairvoyant import law_start, clairvoyant_bound, clairvoyant_model, clairvoyant_start
 from design.optimize.semi_active import (FREE, WARMUP, held_out, law_for, lq_controller,
                                          semi_active_problem, sharpness_continuation,
                                          start_bias, warmed)
@@ -91,11 +91,11 @@ NAMES = tuple(n for n in LAWS if n != "constant") + ("clipped_optimal",)
 """The laws the study can run (the constant law is the passive row)."""
 
 DEFAULTS = {"horizon": 10.0, "dt": 1e-3, "road_seeds": 4, "held_out": 6, "max_generations": 40,
-            "mu": 4, "lam": 24, "warmup": WARMUP, "preview_horizon": 2.0,
-            "preview_warmup": 1.0, "shooting": 1, "max_iter": 150, "smooth_horizon": 3.0,
+            "mu": 4, "lam": 24, "warmup": WARMUP, "clairvoyant_horizon": 2.0,
+            "clairvoyant_warmup": 1.0, "shooting": 1, "max_iter": 150, "smooth_horizon": 3.0,
             "pi_generations": 15, "bias_seeds": 30, "limit_grid": 13, "smooth_iter": 25}
 QUICK = {"horizon": 1.0, "road_seeds": 2, "held_out": 2, "max_generations": 2, "mu": 2,
-         "lam": 6, "warmup": 0.5, "preview_horizon": 0.25, "preview_warmup": 0.25,
+         "lam": 6, "warmup": 0.5, "clairvoyant_horizon": 0.25, "clairvoyant_warmup": 0.25,
          "max_iter": 30, "smooth_iter": 4, "smooth_horizon": 0.5, "pi_generations": 0,
          "bias_seeds": 3, "limit_grid": None}
 """``--quick``: seconds, not results (the LQ design at unit normalised weights stands in
@@ -147,14 +147,14 @@ def build_parser():
     cli.flag(g, "--max-generations", f"default {DEFAULTS['max_generations']}, --quick "
                                      f"{QUICK['max_generations']}")
     cli.add_es(g, DEFAULTS["mu"], DEFAULTS["lam"], 0.3, quick=QUICK)
-    g = p.add_argument_group("preview bound and smoothing (IPOPT)")
-    g.add_argument("--preview-seed", type=cli.nonnegative_int, default=1, metavar="S",
+    g = p.add_argument_group("clairvoyant bound and smoothing (IPOPT)")
+    g.add_argument("--clairvoyant-seed", type=cli.nonnegative_int, default=1, metavar="S",
                    help="the road of the bound")
-    g.add_argument("--preview-horizon", type=cli.positive_float, metavar="S",
+    g.add_argument("--clairvoyant-horizon", type=cli.positive_float, metavar="S",
                    help=f"measured horizon of the bound, s (default "
-                        f"{DEFAULTS['preview_horizon']:g}, --quick {QUICK['preview_horizon']:g})")
-    g.add_argument("--preview-warmup", type=cli.nonnegative_float, metavar="S",
-                   help=f"its warm-up, s (default {DEFAULTS['preview_warmup']:g})")
+                        f"{DEFAULTS['clairvoyant_horizon']:g}, --quick {QUICK['clairvoyant_horizon']:g})")
+    g.add_argument("--clairvoyant-warmup", type=cli.nonnegative_float, metavar="S",
+                   help=f"its warm-up, s (default {DEFAULTS['clairvoyant_warmup']:g})")
     cli.flag(g, "--shooting", "of the bound (1: single shooting); default 1")
     cli.flag(g, "--max-iter", f"of the bound and of each smoothed law; default "
                               f"{DEFAULTS['max_iter']} and {DEFAULTS['smooth_iter']}, --quick "
@@ -176,7 +176,7 @@ def _settings(args):
     """The study's settings from the flags, ``--quick`` and the defaults."""
     pick = cli.flag_or(args, DEFAULTS, QUICK)
     s = {k: pick(k) for k in ("horizon", "dt", "road_seeds", "held_out", "max_generations",
-                              "mu", "lam", "warmup", "preview_horizon", "preview_warmup",
+                              "mu", "lam", "warmup", "clairvoyant_horizon", "clairvoyant_warmup",
                               "shooting", "max_iter", "smooth_horizon")}
     s.update({k: (QUICK if args.quick else DEFAULTS)[k]
               for k in ("pi_generations", "bias_seeds", "limit_grid", "smooth_iter")})
@@ -186,11 +186,11 @@ def _settings(args):
     if list(args.sharpness) != sorted(args.sharpness):
         raise cli.UsageError(f"--sharpness {' '.join(map(str, args.sharpness))}: give them "
                              "increasing")
-    for name in ("horizon", "warmup", "preview_horizon", "preview_warmup", "smooth_horizon"):
+    for name in ("horizon", "warmup", "clairvoyant_horizon", "clairvoyant_warmup", "smooth_horizon"):
         if s[name] > 0:
             cli.samples(s[name], s["dt"], f"--{name.replace('_', '-')}")
-    n = cli.samples(s["preview_horizon"] + s["preview_warmup"], s["dt"], "--preview-horizon")
-    cli.check_shooting(n, s["shooting"], " of the preview road")
+    n = cli.samples(s["clairvoyant_horizon"] + s["clairvoyant_warmup"], s["dt"], "--clairvoyant-horizon")
+    cli.check_shooting(n, s["shooting"], " of the bound's road")
     return s
 
 
@@ -244,12 +244,12 @@ def _passive():
     return passive()
 
 
-def _row(system, train_j, held, crit, optimiser, design, preview_j=np.nan, stationary=np.nan):
+def _row(system, train_j, held, crit, optimiser, design, bound_j=np.nan, stationary=np.nan):
     row = {"system": system, "cost_train": train_j, "cost": held["held_out_mean"]
            if isinstance(held, dict) else held, "cost_std": held.get("held_out_std", np.nan)
            if isinstance(held, dict) else np.nan, "cost_stationary": stationary}
     row.update({k: crit.get(k, np.nan) for k in REPORTED})
-    row.update(cost_preview_road=preview_j, optimiser=optimiser,
+    row.update(cost_clairvoyant_road=bound_j, optimiser=optimiser,
                design=" ".join(f"{k}={v:.6g}" for k, v in design.items()),
                held_out_within=held.get("within", np.nan) if isinstance(held, dict) else np.nan)
     return row
@@ -367,13 +367,13 @@ def run(args, argv):
         timing["active_seconds"] = time.perf_counter() - t
         log(f"semi_active.py: LQ limit {lim.cost:.5f} (stationary), {j_lq:.5f} (held out); "
             f"realisable PI {pi_es.fun:.5f}, {j_pi:.5f}")
-    # ---- the preview bound ----
+    # ---- the clairvoyant bound ----
     t = time.perf_counter()
     pv = Scenario("random", road_class=args.road_class, speed=args.speed, f0=args.f0,
-                  seeds=(args.preview_seed,), horizon=s["preview_horizon"], dt=s["dt"])
-    bound_rows, trace, best_here = _preview(args, s, problem_of, problems, designs, best, pv,
+                  seeds=(args.clairvoyant_seed,), horizon=s["clairvoyant_horizon"], dt=s["dt"])
+    bound_rows, trace, best_here = _clairvoyant(args, s, problem_of, problems, designs, best, pv,
                                             rows, log, active)
-    timing["preview_seconds"] = time.perf_counter() - t
+    timing["clairvoyant_seconds"] = time.perf_counter() - t
     # ---- smoothing ----
     t = time.perf_counter()
     smooth = []
@@ -407,16 +407,16 @@ def run(args, argv):
     frame.insert(0, "vehicle", v.name)
     fmt = figures.CSV_FLOAT_FORMAT
     frame.to_csv(out / "semi_active.csv", index=False, float_format=fmt)
-    pd.DataFrame(bound_rows).to_csv(out / "semi_active_preview.csv", index=False,
+    pd.DataFrame(bound_rows).to_csv(out / "semi_active_clairvoyant.csv", index=False,
                                     float_format=fmt)
     if smooth:
         pd.concat(smooth).to_csv(out / "semi_active_smooth.csv", index=False, float_format=fmt)
     bias.to_csv(out / "semi_active_start.csv", index=False, float_format=fmt)
-    _figures(out, frame, trace, v, best_here, s["preview_warmup"])
+    _figures(out, frame, trace, v, best_here, s["clairvoyant_warmup"])
     timing["total_seconds"] = time.perf_counter() - t0
     report.write_json(out / "semi_active_timing.json", timing)
     html.write(out, "semi_active")
-    show = frame[["system", "cost", "cost_train", "cost_preview_road", "acc_wk_rms", "dtl_rms",
+    show = frame[["system", "cost", "cost_train", "cost_clairvoyant_road", "acc_wk_rms", "dtl_rms",
                   "sws_rms", "improvement_pct", "gap_share_pct"]]
     print(show.to_string(index=False, float_format=lambda f: f"{f:.5g}"))
     print(f"wrote {report.shown(out / 'semi_active.csv')} and the semi_active_* files "
@@ -424,20 +424,20 @@ def run(args, argv):
     return 0
 
 
-def _preview(args, s, problem_of, problems, designs, best, pv, rows, log, active):
-    """The bound on the preview road, every law on it from the bound's start (and the
+def _clairvoyant(args, s, problem_of, problems, designs, best, pv, rows, log, active):
+    """The bound on its road, every law on it from the bound's start (and the
     active references from their own stationary starts, ``active``: ``{system: (model,
-    p)}``), the scaling series; the rows of ``semi_active_preview.csv``, the trace and
-    the best law on the preview road (the bound's start)."""
+    p)}``), the scaling series; the rows of ``semi_active_clairvoyant.csv``, the trace and
+    the best law on the bound's road (the bound's start)."""
     base = problems[best]
     values = {n: base.params.as_dict()[n] for n in base.law.gains} if base.law.gains else {}
-    pb = problem_of(base.law, pv, more=values, warmup=s["preview_warmup"],
+    pb = problem_of(base.law, pv, more=values, warmup=s["clairvoyant_warmup"],
                     variables=None if base.law.gains else ("c_max",))
-    x0 = preview_start(pb)
+    x0 = clairvoyant_start(pb)
     law_cost, commands = {}, {}
     for system, x in designs.items():
         lp = problems[system]
-        one = problem_of(lp.law, pv, more=dict(zip(lp.variables, x)), warmup=s["preview_warmup"],
+        one = problem_of(lp.law, pv, more=dict(zip(lp.variables, x)), warmup=s["clairvoyant_warmup"],
                          variables=lp.variables)
         p = one.full(x[None])[0]
         run = one.evaluator.run(one.roads[0], p, window=one.window,
@@ -446,7 +446,7 @@ def _preview(args, s, problem_of, problems, designs, best, pv, rows, log, active
         commands[system] = run.history
     best = min((k for k in law_cost if k != "passive"), key=law_cost.get, default="passive")
     start = commands[best]["c_cmd"].to_numpy()   # the best law on this road
-    bound = preview_bound(pb, N=s["shooting"], hold=1 if s["shooting"] == 1 else
+    bound = clairvoyant_bound(pb, N=s["shooting"], hold=1 if s["shooting"] == 1 else
                           pb.evaluator.n // s["shooting"], start_command=start,
                           max_iter=s["max_iter"])
     # the bound's controls are held over each sample, a law's command is not: the start
@@ -455,53 +455,53 @@ def _preview(args, s, problem_of, problems, designs, best, pv, rows, log, active
     below = {k: c for k, c in law_cost.items()
              if k not in active and c < bound.cost - hold_cost - 1e-12}
     if below:
-        raise cli.StudyError(f"contradiction: law(s) {', '.join(below)} on the preview road "
-                             f"({below}) lie below the preview bound {bound.cost:.6g} (less "
+        raise cli.StudyError(f"contradiction: law(s) {', '.join(below)} on the bound's road "
+                             f"({below}) lie below the clairvoyant bound {bound.cost:.6g} (less "
                              f"the {hold_cost:.2g} of holding a command over each sample): "
                              "not writing them")
     if abs(bound.criteria["cost"] - bound.cost) > 1e-6 * bound.cost:
-        raise cli.StudyError(f"the preview bound's command re-simulated costs "
+        raise cli.StudyError(f"the clairvoyant bound's command re-simulated costs "
                              f"{bound.criteria['cost']:.9g}, the NLP {bound.cost:.9g}")
-    for name, (model, p) in active.items():   # no preview: the LQ limit, the PI loop
+    for name, (model, p) in active.items():   # causal: the LQ limit, the PI loop
         law_cost[name] = _cost_on(pb, model, p, False if args.quick else None)[0]
     for row in rows:
-        row["cost_preview_road"] = law_cost.get(row["system"], np.nan)
+        row["cost_clairvoyant_road"] = law_cost.get(row["system"], np.nan)
     crit = bound.criteria
-    rows.append({"system": "preview_bound", "cost_preview_road": bound.cost,
+    rows.append({"system": "clairvoyant_bound", "cost_clairvoyant_road": bound.cost,
                  **{k: crit.get(k, np.nan) for k in REPORTED},
                  "optimiser": f"ipopt ({bound.iterations} iterations, {bound.status})",
                  "design": f"N={bound.N} hold={bound.hold}"})
-    log(f"semi_active.py: preview bound {bound.cost:.5f} on seed {args.preview_seed} (best law "
+    log(f"semi_active.py: clairvoyant bound {bound.cost:.5f} on seed {args.clairvoyant_seed} (best law "
         f"{best} {law_cost[best]:.5f}), {bound.iterations} iterations, {bound.seconds:.1f} s")
     if "lq_limit" in law_cost:
         side = "below" if bound.cost < law_cost["lq_limit"] else "above"
-        log(f"semi_active.py: with preview the semi-active bound lies {side} the active LQ "
+        log(f"semi_active.py: knowing the road, the semi-active bound lies {side} the active LQ "
             f"limit on this road ({bound.cost:.5f} vs {law_cost['lq_limit']:.5f})")
-    series = [{"horizon": s["preview_horizon"], "N": bound.N, "hold": bound.hold,
+    series = [{"horizon": s["clairvoyant_horizon"], "N": bound.N, "hold": bound.hold,
                **bound.info, "iterations": bound.iterations, "seconds": bound.seconds,
                "seconds_per_iteration": bound.seconds / max(bound.iterations, 1),
                "cost_bound": bound.cost, "cost_start": bound.start_cost, "law": best,
                "cost_law": law_cost[best], "hold_cost": hold_cost, "status": bound.status}]
-    horizons = [0.5 * s["preview_horizon"], 2 * s["preview_horizon"]] if not args.quick else []
+    horizons = [0.5 * s["clairvoyant_horizon"], 2 * s["clairvoyant_horizon"]] if not args.quick else []
     for h in horizons:
         sc = pv.replace(horizon=h)
-        other = problem_of(base.law, sc, more=values, warmup=s["preview_warmup"],
+        other = problem_of(base.law, sc, more=values, warmup=s["clairvoyant_warmup"],
                            variables=None if base.law.gains else ("c_max",))
         p = other.full(other.x0[None])[0]
         run = other.evaluator.run(other.roads[0], p, window=other.window,
-                                  x0=law_start(other.evaluator.model, preview_start(other), p))
+                                  x0=law_start(other.evaluator.model, clairvoyant_start(other), p))
         j_law = other.cost_from(run.criteria, other.reference[0])
         for N, hold in ((1, 1),) + (((other.evaluator.n // 5, 5),) if h == horizons[0] else ()):
-            b = preview_bound(other, N=N, hold=hold, start_command=run.history["c_cmd"].to_numpy(),
+            b = clairvoyant_bound(other, N=N, hold=hold, start_command=run.history["c_cmd"].to_numpy(),
                               max_iter=s["max_iter"])
             series.append({"horizon": h, "N": N, "hold": hold, **b.info,
                            "iterations": b.iterations, "seconds": b.seconds,
                            "seconds_per_iteration": b.seconds / max(b.iterations, 1),
                            "cost_bound": b.cost, "cost_start": b.start_cost,
                            "law": base.law.name, "cost_law": j_law, "status": b.status})
-            log(f"semi_active.py: preview bound, {h:g} s, N = {N}: {b.cost:.5f} "
+            log(f"semi_active.py: clairvoyant bound, {h:g} s, N = {N}: {b.cost:.5f} "
                 f"({b.iterations} iterations, {b.seconds:.1f} s)")
-    model = preview_model(pb)
+    model = clairvoyant_model(pb)
     ev = MultipleShooting(model, pb.evaluator.n, pb.evaluator.dt)
     hist = ev.run(np.vstack([pb.roads[0][:ev.n], bound.command]), model.p(), x0=bound.x0).history
     law_hist = commands[best]
@@ -512,10 +512,10 @@ def _preview(args, s, problem_of, problems, designs, best, pv, rows, log, active
 
 
 def _figures(out, frame, trace, v, best, warmup):
-    """``semi_active_costs.png`` (J per system; the preview road) and ``semi_active_trace.png``."""
+    """``semi_active_costs.png`` (J per system; the bound's road) and ``semi_active_trace.png``."""
     fig, axes = figures.new_figure(1, 2, width=11.0, row_height=3.6, title=(
         f"Semi-active laws on {v.name}: passive-normalised cost J (held-out roads; right: the "
-        "preview road)"))
+        "bound's road)"))
     held = frame[frame["cost"].notna()]
     colours = ["#404040" if s == "passive" else "#e0531f" if s in ("lq_limit", "pi_realisable")
                else "#1f5fbf" for s in held["system"]]
@@ -528,23 +528,23 @@ def _figures(out, frame, trace, v, best, warmup):
     ax.set_xticklabels(held["system"], rotation=40, ha="right", fontsize="x-small")
     ax.set_ylim(0, 1.15 * held["cost"].max())
     figures.finish(ax, ylabel="J on held-out roads, -", legend=False)
-    pv = frame[frame["cost_preview_road"].notna()]
+    pv = frame[frame["cost_clairvoyant_road"].notna()]
     ax = axes[0, 1]
     x = np.arange(len(pv))
-    ax.bar(x, pv["cost_preview_road"], width=0.7,
-           color=["#2a9d3f" if s == "preview_bound" else "#404040" if s == "passive"
+    ax.bar(x, pv["cost_clairvoyant_road"], width=0.7,
+           color=["#2a9d3f" if s == "clairvoyant_bound" else "#404040" if s == "passive"
                   else "#1f5fbf" for s in pv["system"]])
     ax.set_xticks(x)
     ax.set_xticklabels(pv["system"], rotation=40, ha="right", fontsize="x-small")
-    ax.set_ylim(0, 1.15 * pv["cost_preview_road"].max())
-    figures.finish(ax, ylabel="J on the preview road, -", legend=False)
-    data = frame[["system", "cost", "cost_preview_road"]]
+    ax.set_ylim(0, 1.15 * pv["cost_clairvoyant_road"].max())
+    figures.finish(ax, ylabel="J on the bound's road, -", legend=False)
+    data = frame[["system", "cost", "cost_clairvoyant_road"]]
     figures.save(fig, out / "semi_active_costs.png", data=data)
     fig, axes = figures.new_figure(1, 1, width=9.0, row_height=3.0, title=(
-        f"Damping coefficient on the preview road: best law ({best}) and the preview bound"))
+        f"Damping coefficient on the bound's road: best law ({best}) and the clairvoyant bound"))
     ax = axes[0, 0]
     ax.plot(trace["t"], trace[f"c_{best}"], color="#1f5fbf", lw=0.8, label=f"{best}, c(t)")
-    ax.plot(trace["t"], trace["c_bound"], color="#2a9d3f", lw=0.8, label="preview bound, c(t)")
+    ax.plot(trace["t"], trace["c_bound"], color="#2a9d3f", lw=0.8, label="clairvoyant bound, c(t)")
     if warmup > 0:
         ax.axvspan(0, warmup, color="0.92", zorder=0, label="warm-up (not counted)")
     figures.finish(ax, "time t (s)", "coefficient c (N s/m)")

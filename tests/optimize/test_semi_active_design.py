@@ -1,5 +1,5 @@
 """Semi-active design: an unbiased start, ES and IPOPT on the laws, held-out roads, the
-road-preview bound.
+clairvoyant bound.
 
 References: the same road window after a long lead-in from rest (the start's
 bias), the exact law for the smoothed one, unseen road seeds, the causal laws
@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from design.optimize import minimize
-from design.optimize.preview import law_start, preview_bound, preview_start
+from design.optimize.clairvoyant import law_start, clairvoyant_bound, clairvoyant_start
 from design.optimize.semi_active import (held_out, semi_active_problem, sharpness_continuation,
                                          start_bias)
 from design.paper import RANDOM
@@ -62,7 +62,7 @@ def test_ipopt_on_the_smoothed_law_approaches_the_es_optimum(skyhook):
     assert frame["dcost"].iloc[-1] >= -1e-3 * es.fun        # the ES found the optimum too
 
 
-def test_the_preview_bound_lies_below_every_causal_law_and_resimulates():
+def test_the_clairvoyant_bound_lies_below_every_causal_law_and_resimulates():
     """On one 0.5 s road after 0.25 s of warm-up (single shooting, a few iterations from
     the best law's command): below the laws that start from its state, no worse than
     its start, and its command run again gives its cost."""
@@ -72,7 +72,7 @@ def test_the_preview_bound_lies_below_every_causal_law_and_resimulates():
             for name in ("skyhook", "add", "constant")}
     costs, commands = {}, {}
     base = laws["skyhook"]
-    x0 = preview_start(base)
+    x0 = clairvoyant_start(base)
     for name, problem in laws.items():
         p = problem.full(problem.x0[None])[0]
         run = problem.evaluator.run(problem.roads[0], p, window=problem.window,
@@ -80,7 +80,7 @@ def test_the_preview_bound_lies_below_every_causal_law_and_resimulates():
         costs[name] = problem.cost_from(run.criteria, problem.reference[0])
         commands[name] = run.history["c_cmd"].to_numpy()
     best = min(costs, key=costs.get)
-    bound = preview_bound(base, start_command=commands[best], max_iter=25)
+    bound = clairvoyant_bound(base, start_command=commands[best], max_iter=25)
     assert bound.cost <= bound.start_cost
     assert all(c >= bound.cost for c in costs.values()), (costs, bound.cost)
     assert bound.criteria["cost"] == pytest.approx(bound.cost, rel=1e-10)

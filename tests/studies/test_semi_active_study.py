@@ -23,20 +23,20 @@ def test_quick_run(study, tmp_path, capsys):
     frame = pd.read_csv(tmp_path / "semi_active.csv")
     systems = list(frame["system"])
     assert systems[:3] == ["passive", "skyhook", "add"]
-    assert {"lq_limit", "pi_realisable", "preview_bound"} <= set(systems)
+    assert {"lq_limit", "pi_realisable", "clairvoyant_bound"} <= set(systems)
     for col in ("cost", "cost_train", "acc_wk_rms", "acc_rms", "dtl_rms", "sws_rms",
                 "power_diss_mean", "at_c_min_mean", "at_c_max_mean", "improvement_pct",
-                "gap_share_pct", "cost_preview_road"):
+                "gap_share_pct", "cost_clairvoyant_road"):
         assert col in frame, col
     row = frame.set_index("system")
     assert row.loc["passive", "improvement_pct"] == 0 and row.loc["lq_limit", "gap_share_pct"] \
         == pytest.approx(100)
     # the bound: at or below every law on its road, up to the cost of holding a command
-    preview = pd.read_csv(tmp_path / "semi_active_preview.csv").iloc[0]
-    bound = row.loc["preview_bound", "cost_preview_road"]
-    assert bound == preview["cost_bound"] <= preview["cost_start"]
-    laws = row.loc[["passive", "skyhook", "add"], "cost_preview_road"]
-    assert (laws >= bound - preview["hold_cost"]).all()
+    clairvoyant = pd.read_csv(tmp_path / "semi_active_clairvoyant.csv").iloc[0]
+    bound = row.loc["clairvoyant_bound", "cost_clairvoyant_road"]
+    assert bound == clairvoyant["cost_bound"] <= clairvoyant["cost_start"]
+    laws = row.loc[["passive", "skyhook", "add"], "cost_clairvoyant_road"]
+    assert (laws >= bound - clairvoyant["hold_cost"]).all()
     # the dissipated power and the time at the ends are those of a damper
     semi = row.loc[["passive", "skyhook", "add"]]
     assert (semi["power_diss_mean"] > 0).all()
@@ -47,7 +47,7 @@ def test_quick_run(study, tmp_path, capsys):
     inputs = json.loads((tmp_path / "semi_active_inputs.json").read_text())
     assert inputs["laws"] == ["skyhook", "add"] and inputs["held_out_seeds"] == [101, 102]
     page = (tmp_path / "semi_active.html").read_text()
-    for name in ("semi_active_costs.png", "semi_active_trace.png", "semi_active_preview.csv"):
+    for name in ("semi_active_costs.png", "semi_active_trace.png", "semi_active_clairvoyant.csv"):
         assert name in page
     trace = pd.read_csv(tmp_path / "semi_active_trace.csv")
     assert {"t", "c_bound"} <= set(trace.columns)

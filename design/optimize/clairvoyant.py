@@ -1,4 +1,4 @@
-r"""The road-preview bound of semi-active damping: the best coefficient trajectory.
+r"""The clairvoyant bound of semi-active damping: the best coefficient trajectory.
 
 For one known road realisation and horizon, the best any semi-active damper
 could do knowing the road in advance: the commanded coefficient as a free
@@ -20,20 +20,20 @@ car's criteria on the same road). ``N = 1`` is single shooting: no node states,
 the gradient of :math:`J` in every control from one reverse sweep; with
 ``N > 1`` each iteration needs the Jacobian of the gaps, :math:`n_x` + the
 controls of an interval forward sweeps (the scaling is measured by
-``studies/semi_active.py``, ``semi_active_preview.csv``). IPOPT
+``studies/semi_active.py``, ``semi_active_clairvoyant.csv``). IPOPT
 (limited-memory Hessian) solves it from a start trajectory (a causal law's
 command); the bound is the feasible iterate of lowest cost IPOPT visited (it
 is not monotone), no worse than the start, a local optimum at convergence: an
 upper estimate of the true bound. Every causal law's cost on the road must lie
 above it (the study checks it), up to the cost of holding a law's command over
 each sample (the law's command varies within a sample, the bound's controls do
-not: :attr:`PreviewBound.start_cost` against the law's own cost measures it). With preview it may lie below the active
-LQ limit, which has none.
+not: :attr:`ClairvoyantBound.start_cost` against the law's own cost measures it). Knowing the road, it may lie below the active
+LQ limit, which knows only the present.
 
 The start state is the stationary start of the semi-active car (the passive
 car at mid range, :class:`design.evaluate.start.CompanionStart`) on the
 road's seed; :func:`law_start` puts the same car state into a law's model, so
-a law and the bound start alike. :meth:`PreviewBound.resimulate` runs the
+a law and the bound start alike. :meth:`ClairvoyantBound.resimulate` runs the
 optimal command through the evaluator again (its compiled fast path).
 """
 
@@ -49,13 +49,13 @@ from design.evaluate.start import StationaryStart, start_normals
 from design.optimize.nlp import IterationLog, check_ipopt_options
 from design.problem.cost import weighted_cost
 
-__all__ = ["PreviewBound", "preview_bound", "preview_model", "preview_start", "law_start",
+__all__ = ["ClairvoyantBound", "clairvoyant_bound", "clairvoyant_model", "clairvoyant_start", "law_start",
            "resimulate"]
 
 
 @dataclass
-class PreviewBound:
-    """The preview bound on one road: its command, cost and the NLP's statistics.
+class ClairvoyantBound:
+    """The clairvoyant bound on one road: its command, cost and the NLP's statistics.
 
     Attributes
     ----------
@@ -67,7 +67,7 @@ class PreviewBound:
         The criteria of the re-simulated command (:meth:`resimulate`), ``cost``
         included.
     x0 : numpy.ndarray
-        The start state of the preview model (with the Wk states).
+        The start state of the clairvoyant model (with the Wk states).
     start_cost : float
         :math:`J` of the start trajectory.
     N, hold, iterations : int
@@ -93,7 +93,7 @@ class PreviewBound:
 
 
 def law_start(law_model, x0, p_law):
-    """A law model's state holding the preview model's car state ``x0``.
+    """A law model's state holding the clairvoyant model's car state ``x0``.
 
     The car (``xs, vs, xu, vu``), the coefficient (``dc_kN`` relative to the
     law's own reference), ``vs_est = vs``, the law's states at 0 and the Wk
@@ -104,7 +104,7 @@ def law_start(law_model, x0, p_law):
     law_model : models.Model
         The semi-active model of a law, with the Wk filter (the evaluator's).
     x0 : array_like
-        The preview model's state (``xs, vs, xu, vu, dc_kN``, Wk), ``dc_kN``
+        The clairvoyant model's state (``xs, vs, xu, vu, dc_kN``, Wk), ``dc_kN``
         relative to the mid range.
     p_law : array_like
         The law's parameters.
@@ -130,7 +130,7 @@ class _BestIterate(IterationLog):
     shooting: every iterate, a feasible control)."""
 
     def __init__(self, nx, ng, tol=1e-9):
-        IterationLog.__init__(self, "preview", nx, ng)
+        IterationLog.__init__(self, "clairvoyant", nx, ng)
         self.tol, self.f, self.x = tol, np.inf, None
 
     def eval(self, arg):
@@ -142,7 +142,7 @@ class _BestIterate(IterationLog):
         return IterationLog.eval(self, arg)
 
 
-def preview_model(problem):
+def clairvoyant_model(problem):
     """The strut of ``problem``'s car with the command as an input (``law=None``).
 
     Parameters
@@ -156,23 +156,23 @@ def preview_model(problem):
                        c_max=P["c_max"], bandwidth=P["bandwidth"])
 
 
-def preview_start(problem):
-    """The preview model's start state on ``problem``'s road (with the Wk states).
+def clairvoyant_start(problem):
+    """The clairvoyant model's start state on ``problem``'s road (with the Wk states).
 
     Parameters
     ----------
     problem : design.problem.problem.TimeDomainProblem
         A one-seed semi-active problem.
     """
-    model = preview_model(problem)
+    model = clairvoyant_model(problem)
     ev = MultipleShooting(model, 1, problem.evaluator.dt)
     return StationaryStart(ev.model, problem.scenario.road_model()).sample(
         model.p(), start_normals(problem.scenario.seeds[0], 1 + ev.model.nx))
 
 
-def preview_bound(problem, N=1, hold=1, start_command=None, max_iter=300, tol=1e-8,
+def clairvoyant_bound(problem, N=1, hold=1, start_command=None, max_iter=300, tol=1e-8,
                   verbose=False):
-    """The preview bound on the road of a one-seed semi-active problem.
+    """The clairvoyant bound on the road of a one-seed semi-active problem.
 
     Parameters
     ----------
@@ -195,32 +195,32 @@ def preview_bound(problem, N=1, hold=1, start_command=None, max_iter=300, tol=1e
 
     Returns
     -------
-    PreviewBound
+    ClairvoyantBound
     """
     check_ipopt_options("limited-memory", max_iter, tol)
     if len(problem.roads) != 1:
-        raise ValueError(f"preview_bound: the problem has {len(problem.roads)} roads; the bound "
+        raise ValueError(f"clairvoyant_bound: the problem has {len(problem.roads)} roads; the bound "
                          "is for one known road (give one seed)")
     law_ev = problem.evaluator
     n, dt = law_ev.n, law_ev.dt
     if not (isinstance(N, int) and N >= 1 and n % N == 0):
-        raise ValueError(f"preview_bound: N = {N!r} must be an integer >= 1 dividing the {n} "
+        raise ValueError(f"clairvoyant_bound: N = {N!r} must be an integer >= 1 dividing the {n} "
                          "samples")
     if not (isinstance(hold, int) and hold >= 1 and (n // N) % hold == 0):
-        raise ValueError(f"preview_bound: hold = {hold!r} must be an integer >= 1 dividing the "
+        raise ValueError(f"clairvoyant_bound: hold = {hold!r} must be an integer >= 1 dividing the "
                          f"{n // N} samples of an interval")
     P = dict(zip(problem.model.parameters, problem.p0))
-    model = preview_model(problem)
+    model = clairvoyant_model(problem)
     p = model.p()
     ev = MultipleShooting(model, n, dt, N=N, M=law_ev.M, integrator=law_ev.integrator)
-    x0 = preview_start(problem)
+    x0 = clairvoyant_start(problem)
     window = ev.window(problem.window)
     lo, hi = P["c_min"], P["c_max"]
     nc = n // hold
     command0 = np.full(n, 0.5 * (lo + hi)) if start_command is None else \
         np.asarray(start_command, float).ravel()
     if command0.shape != (n,):
-        raise ValueError(f"preview_bound: start_command has {command0.size} samples; give {n}")
+        raise ValueError(f"clairvoyant_bound: start_command has {command0.size} samples; give {n}")
     s0 = np.clip((command0.reshape(nc, hold).mean(axis=1) - lo) / max(hi - lo, 1e-12), 0, 1)
     t0 = time.perf_counter()
     # ---- the NLP ----
@@ -244,7 +244,7 @@ def preview_bound(problem, N=1, hold=1, start_command=None, max_iter=300, tol=1e
             "ipopt.bound_push": 1e-8, "ipopt.bound_frac": 1e-8, "ipopt.mu_init": 1e-6}
     best = _BestIterate(z.numel(), gaps.numel())
     opts["iteration_callback"] = best
-    solver = ca.nlpsol("preview", "ipopt", {"x": z, "f": J, "g": gaps}, opts)
+    solver = ca.nlpsol("clairvoyant", "ipopt", {"x": z, "f": J, "g": gaps}, opts)
     build = time.perf_counter() - t0
     # ---- the start: the start command simulated, its node states ----
     U0 = np.vstack([problem.roads[0][:n], np.repeat(lo + (hi - lo) * s0, hold)])
@@ -265,7 +265,7 @@ def preview_bound(problem, N=1, hold=1, start_command=None, max_iter=300, tol=1e
     if best.x is not None and (best.f < fbest or gap > best.tol):  # IPOPT is not monotone
         zbest, fbest = best.x, best.f
     u = lo + (hi - lo) * np.clip(zbest[:nc], 0, 1)
-    out = PreviewBound(cost=fbest, command=np.repeat(u, hold), criteria={},
+    out = ClairvoyantBound(cost=fbest, command=np.repeat(u, hold), criteria={},
                        x0=x0, start_cost=f0, N=N, hold=hold,
                        iterations=int(stats.get("iter_count", -1)),
                        seconds=time.perf_counter() - t0, build_seconds=build,
@@ -284,9 +284,9 @@ def resimulate(problem, bound):
     ----------
     problem : design.problem.problem.TimeDomainProblem
         The problem the bound was computed on.
-    bound : PreviewBound
+    bound : ClairvoyantBound
     """
-    model = preview_model(problem)
+    model = clairvoyant_model(problem)
     ev = MultipleShooting(model, problem.evaluator.n, problem.evaluator.dt,
                           M=problem.evaluator.M, integrator=problem.evaluator.integrator)
     U = np.vstack([problem.roads[0][:ev.n], bound.command])
