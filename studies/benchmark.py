@@ -43,7 +43,7 @@ import sys
 from pathlib import Path
 
 from design.study import cli
-from design.study import files
+from design import files
 from design.study import report
 import numpy as np
 import pandas as pd

@@ -61,7 +61,7 @@ import time
 from pathlib import Path
 
 from design.study import cli
-from design.study import files
+from design import files
 from design.study import design_flags
 from design.study import figures
 from design.study import report

@@ -45,7 +45,7 @@ from dataclasses import replace
 from types import SimpleNamespace
 
 from design.study import cli
-from design.study import files
+from design import files
 from design.study import report
 from design.study import figures
 

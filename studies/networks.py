@@ -90,7 +90,8 @@ import pandas as pd
 from design.study import cli, design_flags, figures, report
 
 from design.optimize.methods import minimize
-from design.sweep import add_dask, check_dask, dask_client
+from design.study.groups import add_dask, check_dask
+from design.sweep import dask_client
 from design.paper import WEIGHTS
 from design.problem.problem import Constraint, StationaryProblem, TimeDomainProblem
 from design.problem.scenario import Scenario

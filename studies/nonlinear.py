@@ -51,7 +51,7 @@ from pathlib import Path
 from unittest import mock
 
 from design.study import cli
-from design.study import files
+from design import files
 from design.study import report
 from design.study import figures
 

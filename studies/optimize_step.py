@@ -32,7 +32,8 @@ Bad arguments give a one-line error on stderr and exit code 2.
 import sys
 from pathlib import Path
 
-from design.study import cli, crosscheck
+from design.study import cli
+from studies import _crosscheck as crosscheck
 
 from design.problem.scenario import Scenario
 from models.road import StepRoad

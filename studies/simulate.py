@@ -43,7 +43,7 @@ Bad arguments give a one-line error on stderr and exit code 2.
 import sys
 
 from design.study import cli
-from design.study import files
+from design import files
 from design.study import report
 
 import numpy as np

@@ -55,8 +55,8 @@ import pandas as pd
 from design.evaluate import sizes
 from design.paper import DESIGN_VARIABLES, TABLE5_BOUNDS, WEIGHTS
 from design.problem.scenario import DEFAULT_HORIZON, Scenario
-from design.sweep import (OPTIMA_METHODS, SPEC_COLUMN, ProgressPrinter, add_dask, check_dask,
-                          dask_client, grid, grid_slice, latin_hypercube, read_optima,
+from design.sweep import (OPTIMA_METHODS, SPEC_COLUMN, ProgressPrinter, dask_client,
+                          grid, grid_slice, latin_hypercube, read_optima,
                           robust_cost, sweep, sweep_optima)
 from models import twin
 
@@ -103,7 +103,7 @@ def build_parser():
     cli.flag(g, "--stationary", "random road")
     g.add_argument("--chunk-size", type=cli.positive_int, default=50,
                    help="designs per batched evaluation (and per Dask task)")
-    add_dask(g)
+    cli.add_dask(g)
     g = p.add_argument_group("output")
     cli.add_output(g)
     g.add_argument("--overwrite", action="store_true",
@@ -164,7 +164,7 @@ def _setup(args):
         cli.samples(s.horizon, s.dt)
     if args.road == "step":
         cli.check_step(args.height, args.step_time, s.horizon, s.dt)
-    check_dask(args)
+    cli.check_dask(args)
     # --vehicle: its masses and tyre under every design, its passive car the reference
     s.car = {} if not hasattr(args, "vehicle") else {
         "params": cli.on_vehicle(twin().defaults, args),

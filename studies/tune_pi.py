@@ -86,7 +86,7 @@ import time
 from pathlib import Path
 
 from design.study import cli
-from design.study import crosscheck
+from studies import _crosscheck as crosscheck
 from design.study import report
 
 import numpy as np

@@ -13,10 +13,16 @@ import pytest
 ROOT = Path(__file__).resolve().parents[1]
 PACKAGES = ("models", "design")
 
-# each layer imports only from the layers before it (and from itself); a sweep writes its
-# files through the studies' one atomic writer (design.study.files), so it comes last
-LAYERS = ("models", "design.evaluate", "design.problem", "design.paper", "design.optimize",
-          "design.fronts", "design.study", "design.sweep")
+# each layer imports only from the layers before it (and from itself), in the order the data
+# flows: a model, its criteria, a problem, the paper's, its optima, fronts, sweeps, and last
+# the command line and reports of the studies (design.study); design.files (every file
+# written whole) is below them all
+LAYERS = ("models", "design.files", "design.evaluate", "design.problem", "design.paper",
+          "design.optimize", "design.fronts", "design.sweep", "design.study")
+# design.study, one concept per module, each importing only the ones before it; the
+# facade cli (one namespace for the studies) comes after the concepts it gathers
+STUDY_LAYERS = ("errors", "arguments", "flags", "checks", "groups", "folders", "progress",
+                "entry", "cli", "design_flags", "timing", "report", "figures", "html")
 MAX_CODE_LINES = 600
 
 
@@ -119,6 +125,45 @@ def test_layers_import_only_downwards():
         for t in targets:
             if layer(name) is not None and layer(t) is not None and layer(t) > layer(name):
                 bad.append(f"{name} -> {t}")
+    assert bad == []
+
+
+def test_the_study_layer_flows_in_one_direction():
+    """Every module of design.study has its place in STUDY_LAYERS and imports only
+    the ones before it; the library never goes through the studies' facade."""
+    mods = modules()
+    study = sorted(n.rpartition(".")[2] for n in mods if n.startswith("design.study."))
+    assert study == sorted(STUDY_LAYERS)
+    bad = []
+    for name, targets in graph().items():
+        for t in targets:
+            if name.startswith("design.study.") and t.startswith("design.study."):
+                a, b = (STUDY_LAYERS.index(x.rpartition(".")[2]) for x in (name, t))
+                if b > a:
+                    bad.append(f"{name} -> {t}")
+            if t == "design.study.cli" and name != "design.study.cli":
+                bad.append(f"{name} -> {t} (import the concept's module)")
+    assert bad == []
+
+
+def study_scripts():
+    """``{name: path}`` of the scripts of studies/ (``_name``: their private modules)."""
+    return {p.stem: p for p in sorted((ROOT / "studies").glob("*.py")) if p.stem != "__init__"}
+
+
+def test_studies_sit_on_top():
+    """The library imports no study; a study imports the library and the studies'
+    private modules (``studies/_name.py``), never another study."""
+    bad = [f"{name} -> {t}" for name, path in modules().items()
+           for t, _, _ in imports(name, path) if t == "studies" or t.startswith("studies.")]
+    scripts = study_scripts()
+    for stem, path in scripts.items():
+        for t, names, line in imports(f"studies.{stem}", path):
+            targets = [t] + [f"{t}.{n}" for n in names]
+            for target in targets:
+                other = target.partition("studies.")[2] if target.startswith("studies.") else ""
+                if other in scripts and not other.startswith("_"):
+                    bad.append(f"studies/{stem}.py:{line} imports the study {other}")
     assert bad == []
 
 

@@ -19,7 +19,8 @@ import pytest
 from design.study import cli
 
 ROOT = Path(__file__).resolve().parents[1]
-STUDIES = sorted(p.stem for p in (ROOT / "studies").glob("*.py") if p.stem != "__init__")
+STUDIES = sorted(p.stem for p in (ROOT / "studies").glob("*.py")
+                 if not p.stem.startswith("_"))  # _name: the studies' private modules
 
 
 def pyproject():

@@ -19,19 +19,19 @@ One helper for every optimisation study::
   a criterion, ``VALUE`` a finite number in the criterion's unit (m, N,
   m/s^2, Hz, ...).
 
-The flags themselves are declared once, in :data:`design.study.cli.FLAGS`,
-their parsers are :func:`cli.bound`, :func:`cli.constraint` and
-:func:`cli.criterion`.
-A malformed flag, or a criterion that no model has (:func:`cli.criterion_names`),
+The flags themselves are declared once, in :data:`design.study.flags.FLAGS`,
+their parsers are :func:`~design.study.arguments.bound`, :func:`~design.study.arguments.constraint` and
+:func:`~design.study.arguments.criterion`.
+A malformed flag, or a criterion that no model has (:func:`~design.study.arguments.criterion_names`),
 is a one-line ``prog: error: ...`` with exit code 2 when the command line
-is parsed (the study's :class:`cli.Parser`), naming the closest criteria; a
+is parsed (the study's :class:`~design.study.arguments.Parser`), naming the closest criteria; a
 criterion that the study's problem does not have is refused by the problem
-itself with the list of its criteria (the study's :func:`cli.run_main` makes
+itself with the list of its criteria (the study's :func:`~design.study.entry.run_main` makes
 that one line and exit code 2 too).
 """
 
 from design.problem.problem import check_bounds
-from design.study import cli
+from design.study.flags import flag
 
 WIDE_BOUNDS = {"c1": (300.0, 5000.0), "k1": (5000.0, 80000.0), "c2": (300.0, 5000.0),
                "k2": (5000.0, 80000.0)}
@@ -54,11 +54,11 @@ def add(parser, objective="cost", box="Table 5"):
     box : str
         The study's default bounds, named in the help of ``--bounds``.
     """
-    cli.flag(parser, "--bounds", f"the other variables keep the default box: {box}")
+    flag(parser, "--bounds", f"the other variables keep the default box: {box}")
     if objective is not None:
-        cli.flag(parser, "--objective", "cost: the paper's weighted cost, or e.g. acc_wk_rms, "
+        flag(parser, "--objective", "cost: the paper's weighted cost, or e.g. acc_wk_rms, "
                  "dtl_rms, sws_rms, fa_rms", default=objective)
-    cli.flag(parser, "--constraint", "e.g. sws_rms<=0.02, tire_load_margin>=0")
+    flag(parser, "--constraint", "e.g. sws_rms<=0.02, tire_load_margin>=0")
 
 
 def bounds_from(args, variables, params, defaults):

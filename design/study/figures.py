@@ -19,7 +19,7 @@ from pathlib import Path
 import numpy as np
 from matplotlib.figure import Figure
 
-from design.study import files
+from design import files
 
 __all__ = ["SYSTEMS", "COLOURS", "LABELS", "STYLES", "SHORT", "EXTRA", "unit", "new_figure",
            "plot_systems", "plot_extra", "finish", "bars", "legend_above", "system_handles", "save",

@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from design.study import files
+from design import files
 from design.study.timing import software
 
 __all__ = ["fmt", "cell", "format_table", "md_table", "frame_table", "fill", "verdict_mark",

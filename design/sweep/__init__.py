@@ -13,11 +13,11 @@
 from design.sweep.designs import grid, latin_hypercube, scenario_grid
 from design.sweep.robust import (OPTIMA_METHODS, grid_slice, read_optima, robust_cost,
                                  robust_problem, sweep_optima)
-from design.sweep.run import (DASK_HINT, ProgressPrinter, SweepProgress, add_dask, check_dask,
-                              check_scheduler, dask_client, sweep)
+from design.sweep.run import (DASK_HINT, ProgressPrinter, SweepProgress, check_scheduler,
+                              dask_client, sweep)
 from design.sweep.store import SPEC_COLUMN, SweepFileBusy, read_csv_exact, read_sweep_csv
 
 __all__ = ["grid", "latin_hypercube", "scenario_grid", "sweep", "SweepProgress",
-           "ProgressPrinter", "dask_client", "check_scheduler", "add_dask", "check_dask", "DASK_HINT", "SweepFileBusy",
+           "ProgressPrinter", "dask_client", "check_scheduler", "DASK_HINT", "SweepFileBusy",
            "read_sweep_csv", "read_csv_exact", "SPEC_COLUMN", "robust_cost", "grid_slice",
            "robust_problem", "read_optima", "sweep_optima", "OPTIMA_METHODS"]

@@ -5,7 +5,7 @@ units) on a list of road scenarios and returns one row per (design, scenario)
 with the design, the scenario, the normalised cost and every criterion::
 
     from design.paper import RANDOM, TABLE5_BOUNDS
-    from design.sweep.run import latin_hypercube, sweep, robust_cost
+    from design.sweep import latin_hypercube, robust_cost, sweep
 
     designs = latin_hypercube(TABLE5_BOUNDS, 200, rng=1)
     scenarios = [RANDOM.replace(speed=v, seeds=(1, 2)) for v in (10, 20, 30)]
@@ -92,12 +92,11 @@ from design.paper import WEIGHTS
 from design.problem.problem import is_status_column
 from design.problem.scenario import Scenario
 from design.evaluate.sizes import check_size, check_sweep, max_workers
-from design.study import cli
 from design.sweep.designs import check_scenarios, scenario_problem
 from design.sweep.store import SPEC_COLUMN, Recorder, chunk_frame
 
-__all__ = ["sweep", "SweepProgress", "ProgressPrinter", "dask_client", "check_scheduler", "add_dask",
-           "check_dask", "DASK_HINT"]
+__all__ = ["sweep", "SweepProgress", "ProgressPrinter", "dask_client", "check_scheduler",
+           "DASK_HINT"]
 
 DASK_HINT = ("Dask sweeps need the optional 'dask' extra: "
              'pip install ".[dask]" '  # quoted: zsh expands the brackets otherwise
@@ -344,45 +343,6 @@ def check_scheduler(address, timeout=3.0):
         raise ConnectionError(f"{address}: no scheduler answers there "
                               f"({exc.strerror or exc})") from None
     _check_dask_answer(f"{parts.scheme}://{parts.hostname}:{port}", timeout)
-
-
-def add_dask(parser):
-    """``--workers N`` (a local Dask cluster) or ``--scheduler ADDRESS`` (a running one),
-    mutually exclusive; checked by :func:`check_dask`.
-
-    Parameters
-    ----------
-    parser : argparse.ArgumentParser or argument group
-    """
-    d = parser.add_mutually_exclusive_group()
-    d.add_argument("--workers", type=cli.positive_int, default=None,
-                   help="run on a local Dask cluster of this many worker processes")
-    d.add_argument("--scheduler", default=None, metavar="ADDRESS",
-                   help="run on the Dask scheduler at ADDRESS (e.g. tcp://host:8786)")
-
-
-def check_dask(args):
-    """UsageError for too many ``--workers`` or a ``--scheduler`` that is not a Dask
-    scheduler answering within 3 s (:func:`check_scheduler`); True when
-    the run goes to Dask.
-
-    Parameters
-    ----------
-    args : argparse.Namespace
-        With ``workers`` and ``scheduler`` (:func:`add_dask`).
-    """
-    if args.workers is not None:
-        cli.check_count(args.workers, max_workers(), f"--workers (this machine has "
-                    f"{os.cpu_count()} CPUs)", "use fewer, or --scheduler of a cluster")
-    if args.scheduler is not None:
-        try:
-            check_scheduler(args.scheduler)
-        except ConnectionError as exc:
-            raise cli.UsageError(f"--scheduler {exc}; start one (dask scheduler) or use "
-                             "--workers N") from None
-        except ValueError as exc:
-            raise cli.UsageError(f"--scheduler {exc}") from None
-    return args.workers is not None or args.scheduler is not None
 
 
 def _check_dask_answer(address, timeout):

@@ -1,4 +1,4 @@
-"""A sweep's result file: written whole (:mod:`design.study.files`), locked while a
+"""A sweep's result file: written whole (:mod:`design.files`), locked while a
 sweep holds it (:class:`SweepFileBusy`), resumed only where every row matches the
 sweep (see :mod:`design.sweep.run`, "Resume").
 """
@@ -18,7 +18,7 @@ import pandas as pd
 
 from design.evaluate.jit import process_alive
 from design.problem.scenario import Scenario
-from design.study import files
+from design import files
 
 __all__ = ["SweepFileBusy", "Recorder", "chunk_frame", "read_sweep_csv", "read_csv_exact", "SPEC_COLUMN"]
 
@@ -36,7 +36,7 @@ _temp_prefix = files.temp_prefix
 
 
 def _write_atomic(path, text):
-    """Write ``text`` to ``path`` whole (:func:`design.study.files.write_atomic`).
+    """Write ``text`` to ``path`` whole (:func:`design.files.write_atomic`).
 
     Its temporary file ``.<name>.<pid>.<random>.tmp`` carries the writer's
     process id, so a later sweep can tell a stale one (its writer gone) from

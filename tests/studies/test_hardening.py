@@ -21,7 +21,8 @@ from _study import load_study
 from design.optimize.methods import minimize
 from design.paper import RANDOM, twin_problem
 from design.problem.problem import Constraint
-from design.study import cli, crosscheck
+from design.study import cli
+from studies import _crosscheck as crosscheck
 
 ROOT = Path(__file__).resolve().parents[2]
 SHORT = RANDOM.replace(horizon=1.0)
@@ -212,7 +213,7 @@ def test_a_signal_to_a_running_sweep_is_one_line(tmp_path, sig, code):
 # ---------------------------------------------------------------- class 3: outputs
 
 def test_atomic_write_replaces_whole_or_leaves_the_old_file(tmp_path):
-    from design.study import files
+    from design import files
     path = tmp_path / "a.csv"
     path.write_text("old\n")
     with pytest.raises(OSError):
@@ -230,7 +231,7 @@ def test_atomic_write_replaces_whole_or_leaves_the_old_file(tmp_path):
 
 
 def test_every_file_of_a_study_is_written_atomically(studies, capsys, tmp_path, monkeypatch):
-    from design.study import files
+    from design import files
     written, real = [], files.atomic
 
     def spy(path, *args, **kw):

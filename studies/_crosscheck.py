@@ -1,4 +1,7 @@
-"""Shared code of ``optimize_random.py`` and ``optimize_step.py`` (and of ``tune_pi.py``).
+"""The study of ``optimize_random.py`` and ``optimize_step.py`` (and the runs of ``tune_pi.py``).
+
+A private module of the studies (``studies/_crosscheck.py``), not of the
+library: it is these studies' question, flags and report.
 
 The two studies ask the same question on two roads: which twin-accumulator
 design ``(c1, k1, c2, k2)`` within the Table 5 bounds minimises the paper's
@@ -50,7 +53,7 @@ import numpy as np
 import pandas as pd
 
 from design.study import cli
-from design.study import files
+from design import files
 from design.study import design_flags
 from design.study import report
 
@@ -167,12 +170,12 @@ def optimiser_settings(args, base):
         ``shooting`` (intervals) and ``hessian``.
     pick : callable
         ``pick(flag)``: ``args.<flag>``, or ``base[flag]`` where it is None
-        (:func:`cli.flag_or`).
+        (:func:`design.study.flags.flag_or`).
 
     Raises
     ------
     cli.UsageError
-        ``mu >= lam`` or ``sigma0 > 0.5`` (:func:`cli.check_es`).
+        ``mu >= lam`` or ``sigma0 > 0.5`` (:func:`design.study.checks.check_es`).
     """
     pick = cli.flag_or(args, base)
     s = {"max_generations": pick("max_generations"), "mu": pick("mu"), "lam": pick("lam"),

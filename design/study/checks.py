@@ -1,0 +1,252 @@
+"""Checks of a study's inputs that argparse cannot make, and of its results.
+
+Each raises a :class:`~design.study.errors.UsageError` (exit 2) naming the
+flag, the rule and the fix, before any work: :func:`check_es`,
+:func:`samples` (the road grid and the memory limit), :func:`check_step`,
+:func:`check_stable_step` (an unstable ``--dt`` names the ``--substeps`` that
+fix it), :func:`check_stationary`, :func:`check_shooting`,
+:func:`check_installed` (an optional dependency, naming its extra),
+:func:`check_count` (the limits of :mod:`design.evaluate.sizes`),
+:func:`apply_params` (``--param`` values, by the parameter dataclass). One
+checks a result: :func:`check_optimum` (finite, feasible, converged; else a
+:class:`~design.study.errors.StudyError`, exit 1).
+"""
+
+import math
+
+from design.evaluate import sizes
+from design.study.errors import StudyError, UsageError, one_line
+
+__all__ = ["MAX_SAMPLES", "MAX_POINTS", "check_es", "samples", "check_step",
+           "check_stable_step", "check_stationary", "check_shooting", "check_installed",
+           "check_count", "check_optimum", "apply_params"]
+
+
+MAX_SAMPLES, MAX_POINTS = sizes.MAX_SAMPLES, sizes.MAX_DESIGNS
+"""The library's limits (:mod:`design.evaluate.sizes`): road samples per simulation,
+designs per sweep."""
+
+
+def check_es(mu, lam, sigma0=None):
+    """The (mu, lambda) and step-size rules of the ES; UsageError naming the fix."""
+    if not mu < lam:
+        raise UsageError(f"--lam {lam} must be > --mu {mu}: (mu, lambda) selection needs "
+                         "more offspring than parents")
+    if sigma0 is not None and sigma0 > 0.5:
+        raise UsageError(f"--sigma0 {sigma0:g}: the step size is a fraction of the bound "
+                         "range and is capped at 0.5; choose 0 < sigma0 <= 0.5")
+
+
+def samples(horizon, dt, flag="--horizon"):
+    """Samples ``n`` of the road grid ``horizon / dt``, checked before allocating.
+
+    Parameters
+    ----------
+    horizon : float
+        Simulated time, s.
+    dt : float
+        Sample time, s.
+    flag : str
+        The flag of the horizon, named in the messages.
+
+    Returns
+    -------
+    int
+        The number of samples ``n`` (the grid has ``n + 1`` times, 0 to
+        ``horizon``).
+
+    Raises
+    ------
+    UsageError
+        ``horizon`` not a multiple of ``dt``, or more than :data:`MAX_SAMPLES`
+        samples (the message gives the size and the limit).
+    """
+    from models.road import check_samples, time_grid
+    try:
+        check_samples(horizon, dt, (flag, "--dt"))  # the library's limit, named as flags
+    except ValueError as exc:
+        raise UsageError(str(exc)) from None
+    try:
+        return time_grid(dt, horizon).size - 1  # the road's own grid check
+    except ValueError as exc:
+        raise UsageError(f"{flag}: {one_line(exc)}") from None
+
+
+def check_step(height, step_time, horizon, dt, normalised=True):
+    """One rule for every study on the step road.
+
+    The horizon must extend at least one sample beyond the step (else the
+    response is never seen), and a cost normalised by the passive car needs a
+    nonzero height (else the reference criteria are 0).
+
+    Parameters
+    ----------
+    height : float
+        Step height, m.
+    step_time, horizon, dt : float
+        Time of the step, simulated time and sample time, s.
+    normalised : bool
+        The study's cost is normalised by the passive car (a zero height is
+        then refused).
+
+    Raises
+    ------
+    UsageError
+        A zero height (when ``normalised``) or a horizon that ends before
+        ``step_time + dt``.
+    """
+    if normalised and height == 0:
+        raise UsageError("--height 0: a zero step excites nothing and the passive reference "
+                         "criteria are 0; give a nonzero height, m")
+    if not horizon > step_time + dt * (1 - 1e-9):
+        raise UsageError(f"the horizon {horizon:g} s must extend beyond the step at "
+                         f"--step-time {step_time:g} s by at least one sample (--dt {dt:g} s): "
+                         "lengthen the horizon or step earlier")
+
+
+def check_stable_step(evaluator, p, what="the initial design"):
+    """UsageError naming ``--dt`` and the ``--substeps`` that make the
+    fixed-step recursion of ``evaluator`` stable for design ``p``, if it is not.
+
+    Parameters
+    ----------
+    evaluator : design.evaluate.shooting.MultipleShooting
+        E.g. a time-domain problem's ``evaluator``.
+    p : array_like
+        Full parameter vector of the design.
+    what : str
+        The design, named in the message.
+    """
+    from design.evaluate.shooting import UnstableStep
+    try:
+        evaluator.check_stable(p)
+    except UnstableStep as exc:
+        fix = (f"use --substeps {exc.stable_M} or a smaller --dt" if exc.stable_M
+               else "use a smaller --dt")
+        raise UsageError(f"--dt {exc.dt:g}: the {exc.integrator} step with --substeps {exc.M} "
+                         f"is unstable for {what} (spectral radius {exc.rho:.4g} > 1): "
+                         f"{fix}") from None
+
+
+def check_stationary(args):
+    """UsageError if ``--stationary`` is asked for on a road other than the random one."""
+    if args.stationary and args.road != "random":
+        raise UsageError("--stationary needs the random road (the step response has no "
+                         "stationary state): drop --stationary or use --road random")
+
+
+def check_shooting(n, shooting, where=""):
+    """UsageError unless ``shooting`` intervals divide the ``n`` samples (of ``where``)."""
+    if n % shooting:
+        divisors = [d for d in (1, 2, 4, 5, 8, 10, 20, 25, 40, 50, 100) if n % d == 0]
+        raise UsageError(f"--shooting {shooting} must divide the {n} samples{where} "
+                         f"(horizon/dt), e.g. {', '.join(map(str, divisors[-4:]))}")
+
+
+def check_installed(module, extra, what):
+    """UsageError unless ``module`` can be imported, naming the extra that installs it.
+
+    Parameters
+    ----------
+    module : str
+        E.g. ``scipy.signal``.
+    extra : str
+        The optional dependencies of ``pyproject.toml`` that have it, e.g. ``bench``.
+    what : str
+        What needs it, e.g. ``the peer scipy.signal.lsim``.
+    """
+    import importlib
+    try:
+        importlib.import_module(module)
+    except ImportError:
+        raise UsageError(f"{what} needs {module.split('.')[0]}, the {extra} extra: "
+                         f'pip install -e ".[{extra}]"') from None
+
+
+def check_count(count, limit, what, fix):
+    """Refuse ``count`` above ``limit`` before allocating (UsageError naming both)."""
+    try:
+        return sizes.check_size(count, limit, what, fix)  # the library's check
+    except ValueError as exc:
+        raise UsageError(str(exc)) from None
+
+
+def check_optimum(result, what, hint="the simulations diverge or the reference is zero; "
+                  "check the road (--height), the time step (--dt) and the --bounds",
+                  feasible=True, relax="relax the --constraint or widen the --bounds"):
+    """``result``, or StudyError unless it is an optimum worth reporting.
+
+    A result whose objective is not finite (for the ES: every candidate
+    failed, so ``x`` is only the start), that breaks a constraint or (IPOPT)
+    that did not converge is no optimum, whatever its ``x``.
+
+    Parameters
+    ----------
+    result : design.optimize.methods.OptimizeResult
+    what : str
+        The run, named in the message (e.g. ``the 12-generation ES run``).
+    hint : str
+        The likely cause and fix of a non-finite objective.
+    feasible : bool
+        Also require the result to be feasible.
+    relax : str
+        The fix of an infeasible result.
+
+    Returns
+    -------
+    design.optimize.methods.OptimizeResult
+        ``result``, unchanged.
+
+    Raises
+    ------
+    StudyError
+        No finite objective, infeasible (the message gives the smallest
+        violation found) or an IPOPT run that did not converge.
+    """
+    if not math.isfinite(result.fun) or (result.n_failed and result.n_failed >= result.nfev - 1
+                                         and not result.success):
+        raise StudyError(f"no candidate of {what} has a finite cost ({result.n_failed} of "
+                         f"{result.nfev} evaluations failed, the start aside): {hint}")
+    if feasible and not result.feasible:
+        raise StudyError(f"infeasible: {what} found no design that meets every constraint; "
+                         f"the best breaks one by {result.max_violation:.6g} (criterion "
+                         f"units): {relax}")
+    if result.method == "ipopt" and not result.success:
+        raise StudyError(f"{what} did not converge ({one_line(result.message)}): its design "
+                         "is no optimum")
+    return result
+
+
+def apply_params(params, assignments, allowed=None):
+    """Apply ``(name, value)`` pairs to a frozen parameter dataclass.
+
+    Parameters
+    ----------
+    params : dataclass with ``replace(**changes)`` (models.parameters)
+        The dataclass validates the values.
+    assignments : iterable of (str, float)
+        From repeated ``--param``; a later value of a name wins.
+    allowed : sequence of str, optional
+        The names that may be set (default: every field of ``params``), e.g.
+        ``model.parameters`` to refuse fields the model does not use.
+
+    Returns
+    -------
+    The new dataclass instance.
+
+    Raises
+    ------
+    UsageError
+        A name outside ``allowed`` or a value the dataclass refuses; the
+        message names the allowed parameters.
+    """
+    allowed = tuple(allowed if allowed is not None else params.names())
+    changes = dict(assignments)
+    choices = f"allowed parameters: {', '.join(allowed)}"
+    unknown = sorted(set(changes) - set(allowed))
+    if unknown:
+        raise UsageError(f"--param: unknown parameter(s) {', '.join(unknown)}; {choices}")
+    try:
+        return params.replace(**changes) if changes else params
+    except (TypeError, ValueError) as exc:
+        raise UsageError(f"--param: {one_line(exc)}; {choices}") from None
