@@ -21,7 +21,7 @@ from models import ActiveParameters, PassiveParameters, TwinParameters, active_p
 
 from design.problem.cost import Weights
 from design.problem.scenario import Scenario
-from design.problem.problem import StationaryProblem, TimeDomainProblem
+from design.problem.problem import design_problem
 
 __all__ = ["TABLE3", "TABLE4", "WEIGHTS", "DESIGN_VARIABLES", "TABLE5_BOUNDS", "PI_VARIABLES",
            "PI_BOUNDS", "TABLE6", "TABLE7", "TABLE8", "PAPER_TABLES", "OPTIMA", "PI_INITIAL",
@@ -116,8 +116,7 @@ def twin_problem(scenario=RANDOM, stationary=False, **kw):
     kw.setdefault("weights", WEIGHTS)
     kw.setdefault("variables", DESIGN_VARIABLES)
     kw.setdefault("bounds", TABLE5_BOUNDS)
-    cls = StationaryProblem if stationary else TimeDomainProblem
-    return cls(twin(), scenario, **kw)
+    return design_problem(twin(), scenario, stationary, **kw)
 
 
 def pi_problem(scenario, twin_params, stationary=False, fmax=None, actuator=None, **kw):
@@ -148,6 +147,6 @@ def pi_problem(scenario, twin_params, stationary=False, fmax=None, actuator=None
     limit = {} if fmax is None else {"fmax": fmax}
     kw.setdefault("params", ActiveParameters.from_twin(twin_params, **limit))
     act = dict(actuator or {})
-    if stationary:
-        return StationaryProblem(active_pi("skyhook", **act), scenario, **kw)
-    return TimeDomainProblem(active_pi(saturated=fmax is not None, **act), scenario, **kw)
+    model = active_pi("skyhook", **act) if stationary else \
+        active_pi(saturated=fmax is not None, **act)
+    return design_problem(model, scenario, stationary, **kw)

@@ -33,7 +33,7 @@ import pandas as pd
 from design.evaluate.closed_form import (front_distance, front_end, front_slope, pareto_set,
                                 road_intensity)
 from design.fronts.dominance import hypervolume
-from design.fronts.pareto import es_front, ipopt_front
+from design.fronts import es_front, ipopt_front
 from design.paper import WEIGHTS
 from design.problem.problem import StationaryProblem
 from design.study.timing import machine, timed

@@ -69,6 +69,7 @@ import numpy as np
 import pandas as pd
 
 from design.evaluate.margins import margin_table
+from design.optimize import best_result
 from design.optimize.methods import feasible, minimize
 from design.paper import DESIGN_VARIABLES, PI_BOUNDS, PI_VARIABLES, TABLE5_BOUNDS, WEIGHTS
 from design.problem.problem import Constraint, StationaryProblem
@@ -117,10 +118,10 @@ def build_parser():
 
 
 def best_of(problem, starts):
-    """IPOPT from each start; the feasible result of lowest objective (else the least infeasible)."""
-    results = [minimize(problem, "ipopt", x0=np.clip(x, problem.bounds[:, 0], problem.bounds[:, 1]))
-               for x in starts]
-    return min(results, key=lambda r: (not r.feasible, r.max_violation, r.fun))
+    """IPOPT from each start; the best result (:func:`design.optimize.best_result`)."""
+    return best_result(minimize(problem, "ipopt", x0=np.clip(x, problem.bounds[:, 0],
+                                                            problem.bounds[:, 1]))
+                       for x in starts)
 
 
 def car(args):

@@ -60,8 +60,6 @@ from pathlib import Path
 from design.study import cli
 from studies import _crosscheck as crosscheck
 
-from design.problem.scenario import Scenario
-from models.road import RandomRoad
 
 START = {"stationary": "a stationary sample (--start)", "rest": "rest (--start rest)"}
 """How the report names the start."""
@@ -79,10 +77,9 @@ def add_road(group):
 def setup(args, settings):
     """The road: ``(scenario, scenario_text, info, title)`` (:func:`crosscheck.run`)."""
     # The road realisations: the simulated cost is their mean (common random numbers).
-    road = RandomRoad(road_class=args.road_class, speed=args.speed, f0=args.f0)
     seeds = tuple(range(1, args.road_seeds + 1))
-    scenario = Scenario("random", road.road_class, road.speed, road.f0, seeds,
-                        settings["horizon"], settings["dt"], start=args.start)
+    scenario = cli.random_scenario(args, seeds, settings["horizon"], settings["dt"])
+    road = scenario.road_model()
     scenario_text = (f"ISO 8608 class {road.road_class} random road at {road.speed:g} m/s, "
                      f"f0 = {road.f0:g} Hz, {len(seeds)} realisation(s) (seeds "
                      f"{', '.join(map(str, seeds))}), {settings['horizon']:g} s at "

@@ -5,7 +5,7 @@ twin accumulator, or the active twin with the PI skyhook loop) over its
 design variables, within bounds and under constraints, with both
 optimisers of the project:
 
-* ``ipopt``: the epsilon-constraint front (``design.fronts.pareto.ipopt_front``):
+* ``ipopt``: the epsilon-constraint front (``design.fronts.epsilon.ipopt_front``):
   minimise the first objective subject to the second <= eps for ``--points``
   limits between the two ends of the front, each solve warm-started from the
   previous one; with a third objective, on a grid of limits on it;
@@ -64,14 +64,14 @@ from design.study import figures
 from design.study import report
 import numpy as np
 
-import design.fronts.pareto as fronts
+from design.fronts.epsilon import with_goal
+from design.fronts.pareto import check_front_size, front as trace_front
+from design.fronts.points import check_objectives
 from design.optimize.methods import minimize
 from design.fronts.dominance import front_gap
 from design.paper import OPTIMA, PI_BOUNDS, PI_GAINS, TABLE5_BOUNDS, WEIGHTS
-from design.problem.problem import StationaryProblem, TimeDomainProblem
-from design.problem.scenario import Scenario
+from design.problem.problem import design_problem
 from models import ActiveParameters, active_pi, passive, twin
-from models.road import RandomRoad
 
 RESULTS = Path(__file__).resolve().parents[1] / "results"
 """The default output folder, ``results/`` of the project."""
@@ -151,13 +151,11 @@ def setup(args):
           "weights": WEIGHTS}
     if hasattr(args, "vehicle"):  # normalised by the vehicle's reference passive car
         kw["reference_params"] = cli.vehicle_of(args).passive()
-    road = RandomRoad(args.road_class, args.speed, f0=args.f0)
-    if args.evaluator == "stationary":
-        return StationaryProblem(model, road, **kw), designs
-    scenario = Scenario("random", road_class=args.road_class, speed=args.speed, f0=args.f0,
-                        seeds=(1,), horizon=args.horizon, dt=args.dt, start=args.start)
-    problem = TimeDomainProblem(model, scenario, N=args.shooting, M=args.substeps, **kw)
-    cli.check_stable_step(problem.evaluator, problem.p0, "the starting design")
+    scenario = cli.random_scenario(args, horizon=args.horizon, dt=args.dt)
+    problem = design_problem(model, scenario, args.evaluator == "stationary",
+                             {"N": args.shooting, "M": args.substeps}, **kw)
+    if args.evaluator == "time":
+        cli.check_stable_step(problem.evaluator, problem.p0, "the starting design")
     return problem, designs
 
 
@@ -211,11 +209,11 @@ def run(args, argv):
     if args.evaluator == "time":
         cli.samples(args.horizon, args.dt)  # the library's limit, named as flags
     try:
-        fronts.check_front_size(args.points, args.population)  # the library's limit
+        check_front_size(args.points, args.population)  # the library's limit
     except ValueError as exc:
         raise cli.UsageError(str(exc)) from None
     problem, paper_designs = setup(args)
-    objectives = fronts.check_objectives(problem, args.objectives)
+    objectives = check_objectives(problem, args.objectives)
     if args.method != "es" and args.evaluator == "time" and len(objectives) == 3:
         raise cli.UsageError("three objectives in the time domain: use --method es")
     colour = objectives[2] if len(objectives) == 3 else (
@@ -248,7 +246,7 @@ def run(args, argv):
         if args.method in (m, "both"):
             log(f"pareto.py: {m} front of {' vs '.join(objectives)} ...")
             t0 = time.perf_counter()
-            frames.append(fronts.front(problem, objectives, m, points=args.points,
+            frames.append(trace_front(problem, objectives, m, points=args.points,
                                        mu=args.population, max_generations=args.max_generations,
                                        seed=args.seed))
             timing[f"{m}_seconds"] = time.perf_counter() - t0
@@ -269,7 +267,7 @@ def run(args, argv):
     dframe = problem.evaluate(X)
     dframe.index = list(paper_designs)
     method = "ipopt" if args.method != "es" else "es"
-    wc = fronts.with_goal(problem, "cost", problem.constraints)
+    wc = with_goal(problem, "cost", problem.constraints)
     try:
         r = minimize(wc, method, **({"max_generations": args.max_generations} if method == "es" else {}))
     except ValueError:   # e.g. a constraint IPOPT cannot differentiate

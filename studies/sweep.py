@@ -207,8 +207,7 @@ def _scenarios(args, s):
         s.notes.append(f"{flag}: the stationary criteria do not depend on the "
                        "seed; one scenario evaluated")
         seeds = seeds[:1]
-    return Scenario("random", args.road_class, args.speed, args.f0, tuple(seeds), s.horizon,
-                    s.dt, start=args.start).per_seed()
+    return cli.random_scenario(args, seeds, s.horizon, s.dt).per_seed()
 
 
 def _evaluate(args, s):

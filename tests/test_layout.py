@@ -167,6 +167,25 @@ def test_studies_sit_on_top():
     assert bad == []
 
 
+def test_one_path_to_ipopt():
+    """Every IPOPT solver is built in design.optimize.nlp (its options, its one
+    formulation of a problem); a front or a study asks it for one."""
+    bad = []
+    for name, path in [*modules().items(), *((f"studies.{k}", p) for k, p in study_scripts().items())]:
+        for node in ast.walk(ast.parse(path.read_text())):
+            if isinstance(node, ast.Attribute) and node.attr in ("nlpsol", "qpsol") \
+                    and isinstance(node.ctx, ast.Load) and name != "design.optimize.nlp":
+                bad.append(f"{path.relative_to(ROOT)}:{node.lineno}")
+    assert bad == []
+
+
+def test_sorting_has_no_solver():
+    """design.fronts.dominance sorts and measures points: it imports no solver."""
+    path = modules()["design.fronts.dominance"]
+    assert not {t for t, _, _ in imports("design.fronts.dominance", path)} & {"casadi",
+                                                                             "design.optimize"}
+
+
 def test_no_private_name_crosses_a_module():
     mods = modules()
     bad = []

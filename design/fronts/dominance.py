@@ -1,4 +1,4 @@
-r"""Pareto fronts: dominance, non-dominated sorting, crowding, hypervolume, epsilon-constraint.
+r"""Pareto fronts: dominance, non-dominated sorting, crowding, hypervolume; no solver.
 
 Every objective is minimised (give ``senses`` to maximise some). A point
 :math:`a` dominates :math:`b` when :math:`a_i \le b_i` for every objective
@@ -17,14 +17,9 @@ and :math:`a_i < b_i` for at least one.
   and 3 objectives (slices along the third objective, each a 2-D sweep).
 * :func:`front_gap`: how far a design lies above a sampled two-objective
   front, relative to the design (0 on the front).
-* :func:`epsilon_front` traces a front with IPOPT on a CasADi formulation:
-  :math:`\min_s f_1(s)` subject to :math:`f_2(s) \le \varepsilon` for a
-  sequence of :math:`\varepsilon`, each solve warm-started from the previous
-  solution and multipliers. The multiplier :math:`\lambda` of the
-  epsilon constraint is the slope of the front,
-  :math:`\mathrm d f_1^* / \mathrm d\varepsilon = -\lambda`.
-  :func:`design.fronts.pareto.ipopt_front` builds that formulation from a
-  :class:`~design.problem.problem.Problem`'s symbolic criteria.
+
+The fronts themselves are traced by :mod:`design.fronts.epsilon` (IPOPT) and
+:mod:`design.fronts.moes` (the evolution strategy).
 
 References
 ----------
@@ -33,21 +28,14 @@ multiobjective genetic algorithm: NSGA-II. IEEE Trans. Evol. Comput. 6(2).
 
 K. Deb (2000). An efficient constraint handling method for genetic
 algorithms. Comput. Methods Appl. Mech. Eng. 186: 311-338.
-
-Y. Y. Haimes, L. S. Lasdon, D. A. Wismer (1971). On a bicriterion
-formulation of the problems of integrated system identification and system
-optimization. IEEE Trans. Syst. Man Cybern. 1: 296-297 (epsilon-constraint).
 """
 
 import math
-import time
 
-import casadi as ca
 import numpy as np
-import pandas as pd
 
 __all__ = ["dominates", "nondominated_mask", "nondominated", "nondominated_sort",
-           "constrained_sort", "crowding_distance", "hypervolume", "front_gap", "epsilon_front"]
+           "constrained_sort", "crowding_distance", "hypervolume", "front_gap"]
 
 
 def _objectives(F):
@@ -341,149 +329,3 @@ def front_gap(front, point, objectives):
     if not len(x) or v < x.min() * (1 - 1e-9):
         return math.nan
     return (float(point[a]) - float(np.interp(v, x, y))) / float(point[a])
-
-
-# ------------------------------------------------------------------ epsilon front
-
-def _ipopt(verbose, max_iter, tol, warm):
-    opts = {"ipopt.print_level": 5 if verbose else 0, "print_time": False,
-            "ipopt.sb": "yes", "ipopt.max_iter": max_iter, "ipopt.tol": tol}
-    if warm:
-        opts.update({"ipopt.warm_start_init_point": "yes",
-                     "ipopt.warm_start_bound_push": 1e-9,
-                     "ipopt.warm_start_mult_bound_push": 1e-9,
-                     "ipopt.mu_init": 1e-5})
-    return opts
-
-
-def epsilon_front(f1, f2, s, eps=None, points=30, g=None, lbg=None, ubg=None, s0=None,
-                  lbs=0.0, ubs=1.0, max_iter=300, tol=1e-10, warm_start=True,
-                  verbose=False):
-    r"""Trace the front :math:`\min f_1(s)` s.t. :math:`f_2(s) \le \varepsilon` with IPOPT.
-
-    Parameters
-    ----------
-    f1, f2 : casadi.MX or casadi.SX
-        Scalar objectives, functions of the symbols `s` only.
-    s : casadi.MX or casadi.SX
-        Design symbols (column), bounded by ``lbs <= s <= ubs`` (the unit box
-        by default).
-    eps : array_like, optional
-        Limits on `f2`, solved in the given order (each solve starts from the
-        previous one). Default: `points` limits evenly spaced from the value
-        of `f2` at the minimiser of `f1` down to the minimum of `f2` (both
-        found first; the last limit is lifted by 1e-6 of the range, since at
-        the minimum itself the feasible set is a single point).
-    points : int
-        Number of limits when `eps` is not given (>= 2).
-    g, lbg, ubg : casadi expression and array_like, optional
-        Extra constraints ``lbg <= g(s) <= ubg``.
-    s0 : array_like, optional
-        Start; the centre of the box by default.
-    lbs, ubs : float or array_like
-        Bounds on `s`.
-    max_iter, tol : int, float
-        IPOPT options.
-    warm_start : bool
-        Start each solve from the previous solution and multipliers (False:
-        every solve from `s0`, cold; for comparison).
-    verbose : bool
-        IPOPT's own output.
-
-    Returns
-    -------
-    pandas.DataFrame
-        One row per limit: ``eps``, ``f1``, ``f2``, ``multiplier``
-        (:math:`\lambda = -\mathrm d f_1^*/\mathrm d\varepsilon \ge 0`, in
-        units of f1 per unit of f2; 0 where the limit is inactive),
-        ``multiplier_g<i>`` for the extra constraints (IPOPT's sign: > 0 at
-        an active upper limit), ``success``, ``status`` (IPOPT's return
-        status), ``iterations``, ``seconds``, and the solution ``s<i>``.
-        ``frame.attrs["anchors"]`` holds the two single-objective optima when
-        `eps` was not given.
-
-    Notes
-    -----
-    Both objectives are divided by their values at `s0` (or by 1 where that
-    is 0) for IPOPT; results and multipliers are reported unscaled. Warm
-    start: IPOPT's ``warm_start_init_point`` with the previous primal and
-    dual solution and a small initial barrier parameter.
-    """
-    n = s.numel()
-    if not (f1.numel() == 1 and f2.numel() == 1):
-        raise ValueError("f1 and f2 must be scalar expressions")
-    if g is None:
-        g = type(s)(0, 1)                    # no extra constraints, same symbol type
-    ng = g.numel()
-    lbg = np.full(ng, -np.inf) if lbg is None else np.broadcast_to(np.asarray(lbg, float), (ng,))
-    ubg = np.full(ng, np.inf) if ubg is None else np.broadcast_to(np.asarray(ubg, float), (ng,))
-    lbs = np.broadcast_to(np.asarray(lbs, float), (n,)).copy()
-    ubs = np.broadcast_to(np.asarray(ubs, float), (n,)).copy()
-    s0 = 0.5 * (lbs + ubs) if s0 is None else np.asarray(s0, float).reshape(n)
-    values = ca.Function("objectives", [s], [f1, f2])
-    v1, v2 = (float(v) for v in values(s0))
-    if not (math.isfinite(v1) and math.isfinite(v2)):
-        raise ValueError(f"the objectives are not finite at the start s0 = {s0}: "
-                         "give a start inside the domain")
-    sc1 = abs(v1) if v1 != 0 else 1.0
-    sc2 = abs(v2) if v2 != 0 else 1.0
-    e = type(s).sym("eps")
-    base = {"x": s, "p": e}
-    anchors = None
-    if eps is None:
-        if not (isinstance(points, int) and points >= 2):
-            raise ValueError(f"points = {points!r} must be an integer >= 2")
-        sols = {}
-        for name, f in (("f1", f1 / sc1), ("f2", f2 / sc2)):
-            solver = ca.nlpsol(f"min_{name}", "ipopt", dict(base, f=f, g=g),
-                               _ipopt(verbose, max_iter, tol, False))
-            sol = solver(x0=s0, p=0, lbx=lbs, ubx=ubs, lbg=lbg, ubg=ubg)
-            if not solver.stats()["success"]:
-                raise RuntimeError(f"IPOPT could not minimise {name} alone "
-                                   f"({solver.stats()['return_status']}): the front "
-                                   "has no end there; give eps explicitly")
-            x = np.asarray(sol["x"]).ravel()
-            sols[name] = (x, *(float(v) for v in values(x)))
-        hi, lo = sols["f1"][2], sols["f2"][2]
-        eps = np.linspace(hi, lo, points)
-        eps[-1] = lo + 1e-6 * (hi - lo)
-        anchors = {"min_f1": {"s": sols["f1"][0], "f1": sols["f1"][1], "f2": hi},
-                   "min_f2": {"s": sols["f2"][0], "f1": sols["f2"][1], "f2": lo}}
-        s0 = sols["f1"][0]
-    eps = np.asarray(eps, float).reshape(-1)
-    if not eps.size or not np.all(np.isfinite(eps)):
-        raise ValueError(f"eps must be a non-empty sequence of finite limits, got {eps}")
-    G = ca.vertcat((f2 - e) / sc2, g)
-    nlp = dict(base, f=f1 / sc1, g=G)
-    cold = ca.nlpsol("epsilon", "ipopt", nlp, _ipopt(verbose, max_iter, tol, False))
-    warm = ca.nlpsol("epsilon_warm", "ipopt", nlp, _ipopt(verbose, max_iter, tol, True))
-    lo_g, hi_g = np.concatenate([[-np.inf], lbg]), np.concatenate([[0.0], ubg])
-    rows, x, lam_x, lam_g = [], s0, None, None
-    for k, ek in enumerate(eps):
-        t0 = time.perf_counter()
-        solver = cold if lam_g is None or not warm_start else warm
-        args = dict(x0=x if warm_start else s0, p=ek, lbx=lbs, ubx=ubs, lbg=lo_g, ubg=hi_g)
-        if solver is warm:
-            args.update(lam_x0=lam_x, lam_g0=lam_g)
-        sol = solver(**args)
-        st = solver.stats()
-        if not st["success"] and solver is warm:  # retry cold from the last point
-            solver = cold
-            sol = solver(x0=x, p=ek, lbx=lbs, ubx=ubs, lbg=lo_g, ubg=hi_g)
-            st = solver.stats()
-        xk = np.asarray(sol["x"]).ravel()
-        lg = np.asarray(sol["lam_g"]).ravel()
-        a, b = (float(v) for v in values(xk))
-        row = {"eps": float(ek), "f1": a, "f2": b,
-               "multiplier": float(lg[0]) * sc1 / sc2}
-        row.update({f"multiplier_g{i}": float(lg[1 + i]) * sc1 for i in range(ng)})
-        row.update(success=bool(st["success"]), status=str(st["return_status"]),
-                   iterations=int(st.get("iter_count", -1)),
-                   seconds=time.perf_counter() - t0)
-        row.update({f"s{i}": float(v) for i, v in enumerate(xk)})
-        rows.append(row)
-        if st["success"]:
-            x, lam_x, lam_g = xk, np.asarray(sol["lam_x"]).ravel(), lg
-    frame = pd.DataFrame(rows)
-    frame.attrs["anchors"] = anchors
-    return frame

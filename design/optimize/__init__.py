@@ -4,7 +4,8 @@
   (:data:`METHODS`, :func:`register`), the comparison of two optima (:func:`agreement`,
   :func:`diagnose`, :func:`explain`);
 * :mod:`~design.optimize.result`: :class:`OptimizeResult` (and
-  :class:`FrontResult`), the one result family of every optimiser;
+  :class:`FrontResult`), the one result family of every optimiser, and
+  :func:`best_result`, the one rule for the best of several runs;
 * :mod:`~design.optimize.es`: the (mu, lambda) evolution strategy and the one
   generation loop of every evolution strategy;
 * :mod:`~design.optimize.nlp`: the IPOPT transcription (shooting or stationary);
@@ -15,7 +16,7 @@
 
 from design.optimize.methods import (METHODS, agreement, diagnose, explain,
                                      minimize, optimize_result, register)
-from design.optimize.result import FrontResult, OptimizeResult
+from design.optimize.result import FrontResult, OptimizeResult, best_result
 
-__all__ = ["minimize", "register", "optimize_result", "METHODS", "OptimizeResult", "FrontResult", "agreement",
+__all__ = ["minimize", "register", "optimize_result", "METHODS", "OptimizeResult", "FrontResult", "best_result", "agreement",
            "diagnose", "explain"]

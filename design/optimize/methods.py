@@ -32,7 +32,7 @@ import numpy as np
 
 from design.optimize.augmented_lagrangian import AugmentedLagrangian, check_handling
 from design.optimize.es import minimize_es, run_generator
-from design.optimize.result import OptimizeResult, status
+from design.optimize.result import OptimizeResult, best_result, status
 from design.optimize.nlp import HESSIANS, check_ipopt_options, solve
 from design.problem.problem import StationaryProblem
 
@@ -202,9 +202,7 @@ def _es(problem, x0, t0, max_generations=ES_DEFAULTS["max_generations"], mu=ES_D
             out = _es(problem, x, time.perf_counter(), rng=rng, **kw)
             out.history.insert(0, "restart", r)
             runs.append(out)
-            key = (out.max_violation, out.fun)
-            if best is None or key < (best.max_violation, best.fun):
-                best = out
+            best = out if best is None else best_result([best, out])
             x = best.x
         best = OptimizeResult(best)
         best["history"] = pd.concat([o.history for o in runs], ignore_index=True)

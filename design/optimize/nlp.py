@@ -65,8 +65,8 @@ import numpy as np
 from design.optimize.result import OptimizeResult, status
 from design.optimize.split_jacobian import split_jacobian_nlp
 
-__all__ = ["solve", "positive_scale", "scaled_parameters",
-           "symbolic_criteria", "nlp_parts", "NLPParts", "IterationLog", "PROGRESS_EVERY"]
+__all__ = ["solve", "positive_scale", "scaled_parameters", "symbolic_criteria", "nlp_parts",
+           "NLPParts", "ipopt_options", "ipopt_solver", "IterationLog", "PROGRESS_EVERY"]
 
 logger = logging.getLogger(__name__)
 
@@ -130,10 +130,62 @@ def check_ipopt_options(hessian, max_iter, tol):
         raise ValueError(f"tol = {tol!r} must be a finite number > 0")
 
 
-def _ipopt_options(hessian, max_iter, tol, verbose):
-    return {"ipopt.print_level": 5 if verbose else 0, "print_time": False,
-            "ipopt.sb": "yes", "ipopt.max_iter": max_iter, "ipopt.tol": tol,
-            "ipopt.hessian_approximation": hessian}
+def ipopt_options(max_iter=200, tol=1e-10, verbose=False, hessian=None, warm_start=False):
+    """The IPOPT options of every solve of the project.
+
+    Parameters
+    ----------
+    max_iter : int
+    tol : float
+        IPOPT's ``tol``.
+    verbose : bool
+        IPOPT's own output (print level 5), else none.
+    hessian : {"exact", "limited-memory"}, optional
+        IPOPT's ``hessian_approximation`` (None: IPOPT's default, exact).
+    warm_start : bool
+        Start from the given primal and dual point (``warm_start_init_point``,
+        small bound pushes and initial barrier parameter): a sequence of
+        neighbouring solves, such as an epsilon-constraint front.
+
+    Returns
+    -------
+    dict
+        Options of ``casadi.nlpsol(..., "ipopt", ...)``.
+    """
+    opts = {"ipopt.print_level": 5 if verbose else 0, "print_time": False,
+            "ipopt.sb": "yes", "ipopt.max_iter": max_iter, "ipopt.tol": tol}
+    if hessian is not None:
+        opts["ipopt.hessian_approximation"] = hessian
+    if warm_start:
+        opts.update({"ipopt.warm_start_init_point": "yes",
+                     "ipopt.warm_start_bound_push": 1e-9,
+                     "ipopt.warm_start_mult_bound_push": 1e-9,
+                     "ipopt.mu_init": 1e-5})
+    return opts
+
+
+def ipopt_solver(name, nlp, callback=None, **options):
+    """The IPOPT solver of the CasADi problem ``nlp``: the one place the project builds one.
+
+    Parameters
+    ----------
+    name : str
+    nlp : dict
+        ``{"x": ..., "f": ..., "g": ..., "p": ...}`` of ``casadi.nlpsol``, or
+        the oracle of :func:`design.optimize.split_jacobian.split_jacobian_nlp`.
+    callback : casadi.Callback, optional
+        IPOPT's iteration callback (:class:`IterationLog`).
+    **options
+        Of :func:`ipopt_options`.
+
+    Returns
+    -------
+    casadi.Function
+    """
+    opts = ipopt_options(**options)
+    if callback is not None:
+        opts["iteration_callback"] = callback
+    return ca.nlpsol(name, "ipopt", nlp, opts)
 
 
 class IterationLog(ca.Callback):
@@ -323,6 +375,20 @@ class NLPParts:
     ubz: np.ndarray
     z0: np.ndarray
 
+    @property
+    def gaps(self):
+        """The shooting gaps as one column (0 x 1 without)."""
+        return ca.vertcat(*self.sym.g) if self.sym.g else ca.MX(0, 1)
+
+    @property
+    def constraints(self):
+        """``(g, lbg, ubg)``: the gaps (``= 0``), then the rows of :attr:`G` (``<= 0``)."""
+        gaps = self.gaps
+        ng0 = gaps.numel()
+        return (ca.vertcat(gaps, *self.G),
+                np.concatenate([np.zeros(ng0), np.full(len(self.G), -np.inf)]),
+                np.zeros(ng0 + len(self.G)))
+
 
 def nlp_parts(problem, x0, objectives, evaluate_start=False):
     """The variables, objectives and scaled constraints of an NLP on ``problem``.
@@ -399,23 +465,21 @@ def solve(problem, x0=None, hessian="exact", max_iter=200, tol=1e-10, verbose=Fa
     nlp = nlp_parts(problem, x0, [problem.objective], problem.objective != "cost")
     sym, G = nlp.sym, nlp.G
     fscale = 1.0 if problem.objective == "cost" else positive_scale(nlp.start["objective"])
-    opts = _ipopt_options(hessian, max_iter, tol, verbose)
     lo, hi = problem.bounds[:, 0], problem.bounds[:, 1]
     ns = len(lo)
-    gaps = ca.vertcat(*sym.g) if sym.g else ca.MX(0, 1)
+    gaps = nlp.gaps
     ng0 = gaps.numel()
-    g = ca.vertcat(gaps, *G)
-    lbg = np.concatenate([np.zeros(ng0), np.full(len(G), -np.inf)])
-    ubg = np.zeros(ng0 + len(G))
+    g, lbg, ubg = nlp.constraints
     t_build = time.perf_counter()
     if G and ng0 and hessian == "limited-memory":  # constrained shooting: split Jacobian
         oracle = split_jacobian_nlp(nlp.z, nlp.f[0] / fscale, gaps, ca.vertcat(*G))
     else:
         oracle = {"x": nlp.z, "f": nlp.f[0] / fscale, "g": g}
     what = "shooting" if sym.w else "stationary"
-    if logger.isEnabledFor(logging.INFO):  # someone listens: report the iterations
-        opts["iteration_callback"] = IterationLog(what, nlp.z.numel(), g.numel(), fscale)
-    solver = ca.nlpsol(what, "ipopt", oracle, opts)
+    log = (IterationLog(what, nlp.z.numel(), g.numel(), fscale)  # someone listens
+           if logger.isEnabledFor(logging.INFO) else None)
+    solver = ipopt_solver(what, oracle, log, max_iter=max_iter, tol=tol, verbose=verbose,
+                          hessian=hessian)
     t_build = time.perf_counter() - t_build
     sol = solver(x0=nlp.z0, lbx=nlp.lbz, ubx=nlp.ubz, lbg=lbg, ubg=ubg)
     x_of = lambda v: lo + (hi - lo) * np.asarray(v[:ns]).ravel()

@@ -18,7 +18,7 @@ generation for an evolution strategy; ``sensitivities`` for IPOPT; ...), each
 documented by the function that returns the result.
 """
 
-__all__ = ["OptimizeResult", "FrontResult", "status"]
+__all__ = ["OptimizeResult", "FrontResult", "status", "best_result"]
 
 
 def status(success):
@@ -50,3 +50,35 @@ class OptimizeResult(dict):
 
 class FrontResult(OptimizeResult):
     """The outcome of a front search: ``x`` of shape ``(k, n)``, ``fun`` of shape ``(k, m)``."""
+
+
+def best_result(results):
+    """The best of several runs of one problem: feasible first, then the lowest objective.
+
+    The one rule wherever runs compete (restarts, several starts, several
+    methods): a feasible result (:attr:`feasible`: every constraint met within
+    its tolerance) beats every infeasible one; of feasible results the lowest
+    ``fun`` wins; of infeasible ones the smallest ``max_violation``, then the
+    lowest ``fun``. Ties keep the earlier result.
+
+    Parameters
+    ----------
+    results : iterable of OptimizeResult
+        With ``fun``, ``feasible`` and ``max_violation`` (every optimiser's
+        result has them).
+
+    Returns
+    -------
+    OptimizeResult
+        One of ``results``, unchanged.
+
+    Raises
+    ------
+    ValueError
+        No result given.
+    """
+    results = list(results)
+    if not results:
+        raise ValueError("best_result: give at least one result")
+    return min(results, key=lambda r: (not r.feasible, 0.0 if r.feasible else r.max_violation,
+                                       r.fun))

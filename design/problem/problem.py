@@ -59,7 +59,7 @@ from design.evaluate.shooting import MultipleShooting
 from design.evaluate.start import StationaryStart, check_start, road_offset, start_normals
 from design.evaluate.stationary import Stationary
 
-__all__ = ["Problem", "TimeDomainProblem", "StationaryProblem", "MeanProblem",
+__all__ = ["Problem", "TimeDomainProblem", "StationaryProblem", "MeanProblem", "design_problem",
            "Constraint", "Symbolic", "check_bounds", "STATUS_COLUMNS",
            "is_status_column"]
 
@@ -961,3 +961,30 @@ class MeanProblem(Problem):
             sym.ubw += s.ubw
             sym.g += s.g
         return sym
+
+
+def design_problem(model, scenario, stationary=False, simulation=None, **kw):
+    """The stationary or the time-domain problem of ``model`` on ``scenario``.
+
+    Parameters
+    ----------
+    model : models.Model
+    scenario : design.problem.scenario.Scenario
+        A random road for ``stationary`` (its road; seeds and horizon unused).
+    stationary : bool
+        :class:`StationaryProblem` (the exact stationary criteria) instead of
+        :class:`TimeDomainProblem` (simulations).
+    simulation : mapping, optional
+        Keywords of the time-domain problem alone (``N``, ``M``, ``threads``,
+        ...), left out of a stationary one.
+    **kw
+        Keywords of both (``variables``, ``bounds``, ``weights``, ``params``,
+        ``objective``, ``constraints``, ``reference_params``, ...).
+
+    Returns
+    -------
+    StationaryProblem or TimeDomainProblem
+    """
+    if stationary:
+        return StationaryProblem(model, scenario, **kw)
+    return TimeDomainProblem(model, scenario, **dict(simulation or {}), **kw)

@@ -11,7 +11,7 @@ import pandas as pd
 
 from design.problem.box import check_box, is_integer
 from design.paper import TABLE5_BOUNDS
-from design.problem.problem import StationaryProblem, TimeDomainProblem
+from design.problem.problem import design_problem
 from design.problem.scenario import Scenario
 from design.evaluate.sizes import MAX_DESIGNS, check_size
 
@@ -168,8 +168,6 @@ def scenario_problem(scenario, model, variables, bounds, params, weights, statio
     """
     kw = dict(variables=variables, bounds=bounds or TABLE5_BOUNDS, params=params,
               weights=weights, reference_params=reference_params)
-    if stationary:
-        return StationaryProblem(model, scenario, **kw)
-    return TimeDomainProblem(model, scenario, threads=threads, **kw)
+    return design_problem(model, scenario, stationary, {"threads": threads}, **kw)
 
 

@@ -11,7 +11,7 @@ from design.evaluate.closed_form import (front_distance, front_dtl, front_end, f
                                 passive_variances,
                                 pareto_set, road_intensity)
 from design.fronts.dominance import hypervolume
-from design.fronts.pareto import es_front, ipopt_front
+from design.fronts import es_front, ipopt_front
 from design.evaluate.stationary import Stationary
 from design.paper import WEIGHTS
 from design.problem.problem import Constraint, StationaryProblem

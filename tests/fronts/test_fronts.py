@@ -8,7 +8,8 @@ import pytest
 from scipy import integrate
 
 from design.evaluate.closed_form import front_distance, front_dtl, front_end, pareto_set, road_intensity
-from design.fronts.pareto import es_front, front, ipopt_front, with_goal
+from design.fronts.epsilon import ipopt_front, with_goal
+from design.fronts.pareto import es_front, front
 from design.fronts.dominance import dominates, hypervolume
 from design.paper import WEIGHTS
 from design.problem.problem import StationaryProblem

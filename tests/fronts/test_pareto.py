@@ -8,8 +8,9 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from design.fronts.dominance import (constrained_sort, crowding_distance, dominates, epsilon_front,
-                           hypervolume, nondominated, nondominated_mask, nondominated_sort)
+from design.fronts.dominance import (constrained_sort, crowding_distance, dominates, hypervolume,
+                                     nondominated, nondominated_mask, nondominated_sort)
+from design.fronts.epsilon import epsilon_front
 
 
 def brute_nondominated(F):
