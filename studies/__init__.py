@@ -1,4 +1,4 @@
-"""One script per question (the README's Studies section).
+"""One script per question (docs/studies.md).
 
 Each module is a command line with a ``main(argv=None) -> exit code``, run as
 ``python studies/<name>.py`` inside the project, as ``python -m studies.<name>``

@@ -1,14 +1,18 @@
-"""Documentation checks: every public object is documented, the README is true.
+"""Documentation checks: every public object is documented, the README and docs/ are true.
 
 * every public function, class and method of ``models`` and ``design`` (with
   ``design.study``) has a
   docstring (numpydoc), and every function with parameters documents them in a
   ``Parameters`` section unless its docstring is a one-liner of a trivial
   accessor;
-* every study the README names exists and answers ``--help`` with exit code 0;
-* the README's test command is the one ``.ci/run`` runs;
-* every ``python`` block of the README runs as written, from a temporary
-  working directory, and writes nothing there.
+* the README is a front page (at most 250 lines) whose test command is the one
+  ``.ci/run`` runs; every page of ``docs/`` is listed in its index
+  (``docs/README.md``, the one place that names them), and every relative link
+  of the README and the pages leads to a file that exists;
+* every study the README or a page names exists and answers ``--help`` with
+  exit code 0;
+* every ``python`` block of the README and of the pages runs as written, from a
+  temporary working directory, and writes nothing there.
 """
 
 import importlib
@@ -60,14 +64,45 @@ def test_public_objects_have_docstrings(name, obj):
                 f"{name} documents no Parameters section ({', '.join(params)})"
 
 
+DOCS = [ROOT / "README.md", *sorted((ROOT / "docs").glob("*.md"))]
+"""The README and every page of docs/."""
+
+
+def doc_text():
+    return "\n".join(p.read_text() for p in DOCS)
+
+
+def test_readme_is_a_front_page():
+    assert len((ROOT / "README.md").read_text().splitlines()) <= 250
+
+
+def test_every_page_is_in_the_index():
+    index = (ROOT / "docs" / "README.md").read_text()
+    listed = set(re.findall(r"\]\(([\w-]+\.md)\)", index))
+    pages = {p.name for p in (ROOT / "docs").glob("*.md")} - {"README.md"}
+    assert listed == pages
+    assert "(docs/README.md)" in (ROOT / "README.md").read_text()
+
+
+def test_relative_links_lead_to_files():
+    bad = []
+    for page in DOCS:
+        for target in re.findall(r"\]\(([^)\s]+)\)", page.read_text()):
+            if target.startswith(("http://", "https://", "mailto:", "#")):
+                continue
+            path = (page.parent / target.partition("#")[0]).resolve()
+            if not path.exists():
+                bad.append(f"{page.relative_to(ROOT)}: {target}")
+    assert bad == []
+
+
 @pytest.mark.slow
 def test_readme_studies_exist_and_answer_help():
-    readme = (ROOT / "README.md").read_text()
-    scripts = sorted(set(re.findall(r"python (studies/\w+\.py)", readme)))
+    scripts = sorted(set(re.findall(r"python (studies/\w+\.py)", doc_text())))
     assert len(scripts) >= 5
     for script in scripts:
         path = ROOT / script
-        assert path.is_file(), f"README names {script}, which does not exist"
+        assert path.is_file(), f"the docs name {script}, which does not exist"
         res = subprocess.run([sys.executable, str(path), "--help"], cwd=ROOT,
                              capture_output=True, text=True, timeout=120)
         assert res.returncode == 0, f"{script} --help: {res.stderr[-500:]}"
@@ -81,19 +116,21 @@ def test_ci_runs_the_readme_test_command():
     assert command in readme and command in ci
 
 
-README_BLOCKS = re.findall(r"```python\n(.*?)```", (ROOT / "README.md").read_text(), re.S)
+BLOCKS = [(f"{page.relative_to(ROOT)}:{i}", block) for page in DOCS
+          for i, block in enumerate(re.findall(r"```python\n(.*?)```", page.read_text(), re.S))]
+"""Every python block of the README and the pages, named ``<file>:<index>``."""
 
 
-def test_readme_has_python_blocks():
-    assert len(README_BLOCKS) >= 3
+def test_the_docs_have_python_blocks():
+    assert any(name.startswith("README.md:") for name, _ in BLOCKS) and len(BLOCKS) >= 4
 
 
-@pytest.mark.parametrize("index", range(len(README_BLOCKS)))
+@pytest.mark.parametrize("name,block", BLOCKS, ids=[n for n, _ in BLOCKS])
 @pytest.mark.slow
-def test_readme_python_block_runs_as_written(index, tmp_path):
+def test_python_block_runs_as_written(name, block, tmp_path):
     # from a temporary working directory: no relative path may be needed
-    res = subprocess.run([sys.executable, "-c", README_BLOCKS[index]], cwd=tmp_path,
+    res = subprocess.run([sys.executable, "-c", block], cwd=tmp_path,
                          capture_output=True, text=True, timeout=600,
                          env={**os.environ, "MPLBACKEND": "Agg"})
-    assert res.returncode == 0, f"README python block {index}:\n{res.stderr[-2000:]}"
-    assert not any(tmp_path.iterdir()), "a README block wrote into the working directory"
+    assert res.returncode == 0, f"python block {name}:\n{res.stderr[-2000:]}"
+    assert not any(tmp_path.iterdir()), f"python block {name} wrote into the working directory"

@@ -181,7 +181,7 @@ def criterion(text):
     raise argparse.ArgumentTypeError(
         f"unknown criterion {name!r}: {hint}the criteria of a design are those printed by "
         "`python studies/simulate.py --json` (and cost, the design quantities and the "
-        "loop margins: README, Optimisation, constraints and fronts)")
+        "loop margins: docs/optimisation.md)")
 
 
 def bound(text):

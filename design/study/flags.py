@@ -167,7 +167,7 @@ FLAGS = {f.name: f for f in (
 )}
 """The shared flags, by name: each means the same in every study
 (``tests/studies/test_flags.py`` checks every study's parser against it);
-the README's table of them is :func:`flag_table`."""
+the table of them in docs/studies.md is :func:`flag_table`."""
 
 
 def flag(group, name, more="", **changes):

@@ -1,7 +1,7 @@
 """One flag vocabulary: every study parses each shared flag as
 design.study.cli.FLAGS declares it, no two studies give one flag name two
-meanings, and the README's table of the shared flags is the rendered
-declaration."""
+meanings, and the table of the shared flags in docs/studies.md is the
+rendered declaration."""
 import argparse
 import os
 import re
@@ -41,8 +41,8 @@ def declared(flag):
     return flag.add(argparse.ArgumentParser())
 
 
-def test_the_readme_table_is_the_declaration():
-    text = (ROOT / "README.md").read_text()
+def test_the_docs_table_is_the_declaration():
+    text = (ROOT / "docs" / "studies.md").read_text()
     start = text.index("| flag | meaning | unit | default |")
     table = re.match(r"(\|.*\|\n)+", text[start:]).group(0)
     assert table == cli.flag_table()
