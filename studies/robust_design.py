@@ -232,8 +232,7 @@ def _run(args, argv):
     s = _settings(args)
     out_dir, log, weights = s["out"], cli.progress(args.quiet), WEIGHTS
     csv, png, meta = (out_dir / f"robust_design.{ext}" for ext in ("csv", "png", "json"))
-    base = Scenario("random", args.road_class, args.speed, 0.0, horizon=s["horizon"], dt=s["dt"],
-                    start=s["start"])
+    base = cli.random_scenario(args, horizon=s["horizon"], dt=s["dt"])
     points = road_series(base, s["seed_counts"], s["speeds"], s["classes"], s["road_seeds"],
                          args.cutoff)
     roads = list(dict.fromkeys(_road(sc) for _, sc in points))

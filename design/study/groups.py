@@ -108,7 +108,8 @@ def random_scenario(args, seeds=(1,), horizon=None, dt=1e-3):
     Parameters
     ----------
     args : argparse.Namespace
-        With ``road_class``, ``speed``, ``f0`` and, if the study has it, ``start``.
+        With ``road_class``, ``speed`` and, if the study has them, ``f0`` (else
+        0: the pure spectrum) and ``start`` (else the road's default).
     seeds : sequence of int
         The road realisations.
     horizon, dt : float
@@ -120,8 +121,8 @@ def random_scenario(args, seeds=(1,), horizon=None, dt=1e-3):
     design.problem.scenario.Scenario
     """
     from design.problem.scenario import Scenario
-    return Scenario("random", args.road_class, args.speed, args.f0, tuple(seeds), horizon, dt,
-                    start=getattr(args, "start", None))
+    return Scenario("random", args.road_class, args.speed, getattr(args, "f0", 0.0),
+                    tuple(seeds), horizon, dt, start=getattr(args, "start", None))
 
 
 def add_step_road(group):
