@@ -50,7 +50,7 @@ Progress. While the module logger is enabled for INFO, a run longer than
 :data:`PROGRESS_EVERY` seconds logs its iteration and objective that often
 (:class:`IterationLog`, IPOPT's iteration callback; the result is bit for bit
 that of a run without it). The library adds no handler: the studies show the
-records on stderr (``design.study.cli.run_main``, silenced by ``--quiet``),
+records on stderr (``design.study.entry.run_main``, silenced by ``--quiet``),
 elsewhere ``logging.basicConfig(level=logging.INFO)`` does.
 """
 
