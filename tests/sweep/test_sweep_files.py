@@ -31,7 +31,8 @@ KW = dict(stationary=True, chunk_size=4)
 # A sweep in its own process. HOLD: the first progress callback waits until
 # the file named by argv[2] disappears (so the sweep holds its output file).
 # BLOCK_WRITE: the first write of the CSV blocks inside fsync (a kill lands
-# in the middle of a write).
+# in the middle of a write); later writes (the pending rows written on SIGTERM)
+# go through.
 SCRIPT = textwrap.dedent("""
     import os, sys, time
     import design.sweep.run as sw
@@ -48,9 +49,13 @@ SCRIPT = textwrap.dedent("""
             while os.path.exists(flag):
                 time.sleep(0.02)
     if mode == "BLOCK_WRITE":
+        real, calls = sw.os.fsync, []
         def fsync(fd):
+            if calls:  # a later write (the one on the way out): as usual
+                return real(fd)
+            calls.append(fd)
             open(flag + ".ready", "w").close()
-            time.sleep(60)
+            time.sleep(600)
         sw.os.fsync = fsync
     frame = sweep(designs, [Scenario(speed=speed), Scenario(speed=10.0)],
                   out=out, stationary=True, chunk_size=4, checkpoint=0, progress=progress)
