@@ -60,18 +60,38 @@ def test_public_objects_have_docstrings(name, obj):
                 f"{name} documents no Parameters section ({', '.join(params)})"
 
 
-@pytest.mark.slow
+# Each script run as ``python <script> --help`` would run it (``__main__``, its folder
+# first on sys.path), all in one interpreter: one start-up instead of one per study.
+HELP = """
+import contextlib, io, json, os, runpy, sys
+for script in sys.argv[1:]:
+    out = io.StringIO()
+    sys.argv, sys.path[0] = [script, "--help"], os.path.dirname(script)
+    try:
+        with contextlib.redirect_stdout(out):
+            runpy.run_path(script, run_name="__main__")
+        code = "returned without exiting"
+    except SystemExit as exc:
+        code = exc.code
+    print(json.dumps([script, code, out.getvalue()]), flush=True)
+"""
+
+
 def test_readme_studies_exist_and_answer_help():
+    import json
     readme = (ROOT / "README.md").read_text()
     scripts = sorted(set(re.findall(r"python (studies/\w+\.py)", readme)))
     assert len(scripts) >= 5
     for script in scripts:
-        path = ROOT / script
-        assert path.is_file(), f"README names {script}, which does not exist"
-        res = subprocess.run([sys.executable, str(path), "--help"], cwd=ROOT,
-                             capture_output=True, text=True, timeout=120)
-        assert res.returncode == 0, f"{script} --help: {res.stderr[-500:]}"
-        assert "usage" in res.stdout.lower()
+        assert (ROOT / script).is_file(), f"README names {script}, which does not exist"
+    res = subprocess.run([sys.executable, "-c", HELP, *(str(ROOT / s) for s in scripts)],
+                         cwd=ROOT, capture_output=True, text=True, timeout=600)
+    assert res.returncode == 0, res.stderr[-2000:]
+    answers = [json.loads(line) for line in res.stdout.splitlines()]
+    assert [Path(a[0]).relative_to(ROOT).as_posix() for a in answers] == scripts
+    for script, code, out in answers:
+        assert code in (0, None), f"{script} --help: exit {code}"
+        assert "usage" in out.lower(), f"{script} --help printed no usage"
 
 
 def test_ci_runs_the_readme_test_command():
