@@ -73,6 +73,9 @@ def test_a_dead_process_build_folder_is_removed_by_the_next_build(tmp_path, monk
 # start: the moment an interrupt used to be lost at).
 SLOW = textwrap.dedent("""
     import os, signal, sys
+    # Ctrl-C as in a terminal, also where the suite runs with SIGINT ignored (a
+    # background job of a non-interactive shell, which Python then leaves ignored)
+    signal.signal(signal.SIGINT, signal.default_int_handler)
     from design.evaluate import jit
     when = sys.argv[1]
     body = "\\n".join(f"  x = x * 1.0000001 + {i}.5 / (x + {i % 7 + 1});" for i in range(60000))
