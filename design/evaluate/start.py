@@ -53,6 +53,8 @@ warm-up (simulate a lead-in and discard it with the RMS ``window``) is the
 alternative where it is not.
 """
 
+import functools
+
 import casadi as ca
 import numpy as np
 
@@ -84,8 +86,16 @@ def start_normals(seed, n):
     n : int
         How many.
     """
-    rng = np.random.default_rng(np.random.SeedSequence(int(seed)).spawn(1)[0])
-    return rng.standard_normal(int(n))
+    return _normals(int(seed), int(n)).copy()
+
+
+@functools.lru_cache(maxsize=256)
+def _normals(seed, n):
+    """:func:`start_normals`, computed once per ``(seed, n)`` (read only)."""
+    rng = np.random.default_rng(np.random.SeedSequence(seed).spawn(1)[0])
+    xi = rng.standard_normal(n)
+    xi.flags.writeable = False
+    return xi
 
 
 def road_offset(road, xi0, t):
@@ -175,6 +185,7 @@ class StationaryStart:
             raise ValueError(f"model {model.name!r} has {model.nu} inputs: the stationary "
                              "start needs the road height as the only input")
         self.model, self.road = model, road
+        self._road = (road.a, road.sigma, road.intensity)  # (a, sigma, W), once
         x, u = ca.SX.sym("x", model.nx), ca.SX.sym("u", 1)
         p = ca.SX.sym("p", len(model.parameters))
         xdot, _ = model.f(x, u, p)
@@ -218,7 +229,7 @@ class StationaryStart:
                 raise ValueError(f"model {self.model.name!r}: the road drives a zero mode "
                                  "(a drifting state): no stationary start exists")
         T = Pi @ T
-        a, sigma, W = self.road.a, self.road.sigma, self.road.intensity
+        a, sigma, W = self._road
         if a == 0:
             Az, G, Piz = A, -T * sigma, Pi
         else:
@@ -259,9 +270,12 @@ class StationaryStart:
         n, k = self.model.nx, P.shape[0]
         if xi.shape != (1 + n,):
             raise ValueError(f"xi has shape {xi.shape}; give {1 + n} normals")
-        A, B = (np.array(m.full()) for m in self._jac.map(k)(P.T))
-        A = A.reshape(n, k, n).transpose(1, 0, 2)
-        B = B.T[:, :, None]
+        if k == 1:  # one design: no map to build
+            A, B = (m.full()[None] for m in self._jac(P[0]))
+        else:
+            A, B = (np.array(m.full()) for m in self._jac.map(k)(P.T))
+            A = A.reshape(n, k, n).transpose(1, 0, 2)
+            B = B.T[:, :, None]
         zero = _has_zero_mode(A)
         X0 = np.empty((k, n))
         for i in np.flatnonzero(zero):  # a conserved quantity: the projected covariance
@@ -270,7 +284,7 @@ class StationaryStart:
         reg = np.flatnonzero(~zero)
         if reg.size:
             T = np.linalg.solve(A[reg], -B[reg])
-            a, sigma, W = self.road.a, self.road.sigma, self.road.intensity
+            a, sigma, W = self._road
             if a == 0:
                 Az, G = A[reg], -T * sigma
             else:
@@ -329,7 +343,7 @@ class StationaryStart:
             return J
         dA, dB = (np.array(m.full()) for m in self._djac(p))
         T, P = self.covariance(p)
-        a, sigma, W = self.road.a, self.road.sigma, self.road.intensity
+        a, sigma, W = self._road
         Ainv_T = np.linalg.solve(A, np.eye(n))
         J = np.empty((n, n_p))
         for j in range(n_p):
