@@ -100,10 +100,13 @@ def run(script, *args):
     (["--objective", "dtl_rms"], "unrecognized arguments: --objective"),  # once silently ignored
     (["--objectives", "acc_wk_rms", "body_damping", "--method", "ipopt"], "not differentiable"),
 ])
-def test_bad_flags_one_line_exit_2(args, words, tmp_path):
-    r = run("pareto.py", "--quick", "--quiet", "--out", str(tmp_path), *args)
-    assert r.returncode == 2, r.stderr
-    lines = r.stderr.strip().splitlines()
+def test_bad_flags_one_line_exit_2(args, words, tmp_path, capsys):
+    # in-process (main(argv), as tests/studies/test_cli_errors.py): the same stderr and
+    # exit code as the command line, without an interpreter start per case
+    code = pareto_study.main(["--quick", "--quiet", "--out", str(tmp_path), *args])
+    err = capsys.readouterr().err
+    assert code == 2, err
+    lines = err.strip().splitlines()
     assert len(lines) == 1 and lines[0].startswith("pareto.py: error:") and words in lines[0]
 
 
@@ -115,11 +118,11 @@ def test_infeasible_front_is_an_error_with_the_smallest_violation(tmp_path):
     assert len(r.stderr.strip().splitlines()) == 1
 
 
-def test_codesign_bad_road_and_constraint(tmp_path):
-    r = run("codesign.py", "--quick", "--out", str(tmp_path), "--random-road", "Z:20")
-    assert r.returncode == 2 and "CLASS:SPEED" in r.stderr
-    r = run("codesign.py", "--quick", "--out", str(tmp_path), "--constraint", "fa_rms<=")
-    assert r.returncode == 2 and "limit of fa_rms is missing" in r.stderr
+def test_codesign_bad_road_and_constraint(tmp_path, capsys):
+    assert codesign.main(["--quick", "--out", str(tmp_path), "--random-road", "Z:20"]) == 2
+    assert "CLASS:SPEED" in capsys.readouterr().err
+    assert codesign.main(["--quick", "--out", str(tmp_path), "--constraint", "fa_rms<="]) == 2
+    assert "limit of fa_rms is missing" in capsys.readouterr().err
 
 
 def test_optimize_random_under_an_objective_and_a_constraint(tmp_path):
