@@ -182,7 +182,9 @@ def test_codesign_on_a_vehicle_takes_its_limits(tmp_path):
 
 @pytest.mark.slow
 @pytest.mark.parametrize("name, argv, record, params", [
-    ("tune_pi", ["--max-generations", "2"], "tune_pi_inputs.json",
+    # the ES alone: what is checked is the vehicle in the record and the parameters
+    # (IPOPT on the same NLP with other parameters: tests/studies/test_tune_pi.py)
+    ("tune_pi", ["--max-generations", "2", "--methods", "es"], "tune_pi_inputs.json",
      lambda j: j["parameters"]["random"]),
     ("nonlinear", [], "nonlinear.json", lambda j: j["inputs"]["parameters"]),
     ("robust_design", ["--max-generations", "2"], "robust_design.json", None),
