@@ -23,7 +23,11 @@ input, never an absolute promise:
   without the constraint;
 * designs per second of a sweep: serial, batched with threads, on a
   2-worker Dask LocalCluster (when ``distributed`` is installed), through
-  :func:`design.sweep.sweep`, and with the stationary evaluator.
+  :func:`design.sweep.sweep`, and with the stationary evaluator;
+* the compile cache (:mod:`design.evaluate.jit`): a new process's first
+  ``problem(x)`` (the fast path's kernel), its first symbolic compiled
+  evaluation and a whole ``optimize_random.py --quick`` run, each with an empty
+  cache folder (cold: it compiles, the peer) and with the folder it filled (warm).
 
 Writes ``results/benchmark.csv`` (and prints the table) and
 ``results/benchmark_inputs.json`` (the inputs and the machine: CPU model,
@@ -295,6 +299,9 @@ def run(args, argv):
     # ---- sweep throughput ----
     sweep_rows(prob, designs, st, record, start)
 
+    # ---- the compile cache: a new process, cold and warm ----
+    cache_rows(horizon, record, start, study=not args.quick)
+
     # ---- report ----
     files.write_csv(pd.DataFrame(rows), out / "benchmark.csv", index=False)
     report.write_json(out / "benchmark_inputs.json", {
@@ -335,6 +342,64 @@ def constrained_ipopt_rows(scenario, record, start):
     record("ipopt", "shooting N = 20, min ACC, sws_rms <= 0.02", con.seconds, peer=free.seconds,
            note=f"{con.message}; {con.seconds / free.seconds:.2f}x the unconstrained solve; "
                 + ipopt_summary(con))
+
+
+FIRST_CALLS = """
+import sys, time
+from design.paper import RANDOM, twin_problem
+from design.evaluate.shooting import MultipleShooting
+from models import twin
+from models.road import RandomRoad
+horizon = float(sys.argv[1])
+prob = twin_problem(RANDOM.replace(horizon=horizon))
+x = prob.x0[None, :]
+t0 = time.perf_counter(); prob(x); t1 = time.perf_counter()
+m = twin()
+n = int(round(horizon / 1e-3))
+ev = MultipleShooting(m, n, 1e-3, fast=False)
+road = RandomRoad().profile(1e-3, horizon, 1)
+t2 = time.perf_counter(); ev.criteria(road, m.p()[None, :]); t3 = time.perf_counter()
+print(t1 - t0, t3 - t2)
+"""
+"""A new process's first ``problem(x)`` and first symbolic compiled evaluation."""
+
+
+def cache_rows(horizon, record, start, study=True):
+    """Record a new process's first calls and (``study``) an ``optimize_random.py
+    --quick`` run, with an empty compile cache (cold, the peer) and with the one it
+    filled (warm)."""
+    import subprocess
+    import tempfile
+    import time
+    root = Path(__file__).resolve().parents[1]
+    script = Path(__file__).resolve().parent / "optimize_random.py"
+    runs = {"first calls": [sys.executable, "-c", FIRST_CALLS, str(horizon)],
+            "optimize_random.py": [sys.executable, str(script), "--quick", "--quiet",
+                                   "--no-ipopt"]}
+    if not study:
+        del runs["optimize_random.py"]
+    times = {"cold": [], "warm": []}
+    with tempfile.TemporaryDirectory(prefix="benchmark_cache_") as tmp:
+        for what, cmd in runs.items():  # each with a cache folder of its own
+            env = {**os.environ, "SUSPENSION_JIT_CACHE": str(Path(tmp) / what)}
+            env["PYTHONPATH"] = os.pathsep.join(filter(None, [str(root),
+                                                              env.get("PYTHONPATH")]))
+            for state in ("cold", "warm"):
+                start(f"the compile cache, {state}: {what} in a new process")
+                extra = ["--out", str(Path(tmp) / f"{what}-{state}")] if what != "first calls" \
+                    else []
+                t0 = time.perf_counter()
+                res = subprocess.run(cmd + extra, env=env, capture_output=True, text=True,
+                                     check=True)
+                wall = time.perf_counter() - t0
+                times[state] += [float(v) for v in res.stdout.split()] if not extra else [wall]
+    cases = ("first problem(x) of a new process", "first symbolic compiled evaluation",
+             "optimize_random.py --quick --no-ipopt")
+    for j, case in enumerate(cases[:len(times["cold"])]):
+        cold, warm = times["cold"][j], times["warm"][j]
+        record("cache", f"{case}, cold (peer)", cold, note="an empty compile cache: compiles")
+        record("cache", f"{case}, warm", warm, peer=cold,
+               note=f"{warm / cold:.2f} of the cold start: loaded from the cache")
 
 
 def problem_rows(prob, X, fast, repeat, record):

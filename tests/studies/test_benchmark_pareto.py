@@ -47,3 +47,6 @@ def test_benchmark_quick_runs_every_part(tmp_path):
     # the timed evaluator agrees with scipy.signal.lsim of the exact ZOH system
     note = core.loc[core["case"] == "ours, fast path, all criteria", "note"].iloc[0]
     assert float(note.split("max rel diff")[1]) < 1e-6, note
+    # the compile cache's cold and warm first calls, each warm one against its cold peer
+    cache = core[core["section"] == "cache"]
+    assert len(cache) == 4 and cache["case"].str.endswith(", warm").sum() == 2
