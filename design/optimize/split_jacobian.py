@@ -16,7 +16,10 @@ columns being dense. On the twin-accumulator NLP of ``studies/optimize_random.py
 :func:`split_jacobian_nlp` therefore gives IPOPT the same NLP with a
 Jacobian assembled from the two parts, each in its own mode (a CasADi
 ``custom_jacobian``). Only first derivatives are provided, so it serves
-IPOPT's limited-memory Hessian.
+IPOPT's limited-memory Hessian. IPOPT's Jacobian of the returned Function
+evaluates the custom one once (all directions in one batch, ``max_num_dir``):
+in batches of CasADi's default 64 directions it was evaluated once per batch
+(twice on that NLP, 5 times in a wrapper that counts the calls).
 """
 import casadi as ca
 
@@ -56,4 +59,8 @@ def split_jacobian_nlp(z, f, g_forward, g_reverse):
                     {"custom_jacobian": jac, "jac_penalty": 0, "never_inline": True,
                      "enable_forward": False, "enable_reverse": False, "enable_fd": False})
     obj = ca.Function("f", [z], [f])
-    return ca.Function("nlp", [x, ca.MX.sym("p", 0)], [obj(x), g(x)], ["x", "p"], ["f", "g"])
+    # IPOPT's constraint Jacobian is this Function's, formed by forward directions (up
+    # to one per variable, the dense rows colouring apart every column), each batch of
+    # max_num_dir (64 by default) evaluating the custom Jacobian anew: one batch for all
+    return ca.Function("nlp", [x, ca.MX.sym("p", 0)], [obj(x), g(x)], ["x", "p"], ["f", "g"],
+                       {"max_num_dir": max(64, nz)})
