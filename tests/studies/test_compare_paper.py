@@ -44,8 +44,9 @@ def _load_script():
 
 def _quick_run(tmp_path_factory, name, *flags):
     """A --quick run into its own folder, from a working directory outside the project."""
-    env = dict(os.environ, MPLBACKEND="Agg",
-               SUSPENSION_JIT="0")  # 4 s horizons: compiling costs more than it saves
+    # compiled: the first run fills the session's compile cache, the next two load it
+    # (on a loaded 2-core machine 79 s cold, 56 s warm; 76-81 s in the virtual machine)
+    env = dict(os.environ, MPLBACKEND="Agg")
     out = tmp_path_factory.mktemp(name)
     proc = subprocess.run([sys.executable, str(SCRIPT), "--quick", "--out", str(out), *flags],
                           env=env, cwd=out, capture_output=True, text=True, timeout=600)
