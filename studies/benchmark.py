@@ -27,7 +27,8 @@ input, never an absolute promise:
 * the compile cache (:mod:`design.evaluate.jit`): a new process's first
   ``problem(x)`` (the fast path's kernel), its first symbolic compiled
   evaluation and a whole ``optimize_random.py --quick`` run, each with an empty
-  cache folder (cold: it compiles, the peer) and with the folder it filled (warm).
+  cache folder (cold: it compiles, the peer) and with the folder it filled (warm);
+  ``--quick``: the first ``problem(x)`` alone.
 
 Writes ``results/benchmark.csv`` (and prints the table) and
 ``results/benchmark_inputs.json`` (the inputs and the machine: CPU model,
@@ -354,26 +355,30 @@ horizon = float(sys.argv[1])
 prob = twin_problem(RANDOM.replace(horizon=horizon))
 x = prob.x0[None, :]
 t0 = time.perf_counter(); prob(x); t1 = time.perf_counter()
+print(t1 - t0)
+if sys.argv[2] == "fast only":
+    sys.exit()
 m = twin()
 n = int(round(horizon / 1e-3))
 ev = MultipleShooting(m, n, 1e-3, fast=False)
 road = RandomRoad().profile(1e-3, horizon, 1)
 t2 = time.perf_counter(); ev.criteria(road, m.p()[None, :]); t3 = time.perf_counter()
-print(t1 - t0, t3 - t2)
+print(t3 - t2)
 """
 """A new process's first ``problem(x)`` and first symbolic compiled evaluation."""
 
 
 def cache_rows(horizon, record, start, study=True):
-    """Record a new process's first calls and (``study``) an ``optimize_random.py
-    --quick`` run, with an empty compile cache (cold, the peer) and with the one it
-    filled (warm)."""
+    """Record a new process's first calls and an ``optimize_random.py --quick`` run,
+    with an empty compile cache (cold, the peer) and with the one it filled (warm);
+    without ``study`` (``--quick``) the first ``problem(x)`` alone."""
     import subprocess
     import tempfile
     import time
     root = Path(__file__).resolve().parents[1]
     script = Path(__file__).resolve().parent / "optimize_random.py"
-    runs = {"first calls": [sys.executable, "-c", FIRST_CALLS, str(horizon)],
+    runs = {"first calls": [sys.executable, "-c", FIRST_CALLS, str(horizon),
+                            "all" if study else "fast only"],
             "optimize_random.py": [sys.executable, str(script), "--quick", "--quiet",
                                    "--no-ipopt"]}
     if not study:
@@ -395,7 +400,7 @@ def cache_rows(horizon, record, start, study=True):
                 times[state] += [float(v) for v in res.stdout.split()] if not extra else [wall]
     cases = ("first problem(x) of a new process", "first symbolic compiled evaluation",
              "optimize_random.py --quick --no-ipopt")
-    for j, case in enumerate(cases[:len(times["cold"])]):
+    for j, case in enumerate(cases[:len(times["cold"])]):  # --quick: the first alone
         cold, warm = times["cold"][j], times["warm"][j]
         record("cache", f"{case}, cold (peer)", cold, note="an empty compile cache: compiles")
         record("cache", f"{case}, warm", warm, peer=cold,

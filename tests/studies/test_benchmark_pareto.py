@@ -47,6 +47,9 @@ def test_benchmark_quick_runs_every_part(tmp_path):
     # the timed evaluator agrees with scipy.signal.lsim of the exact ZOH system
     note = core.loc[core["case"] == "ours, fast path, all criteria", "note"].iloc[0]
     assert float(note.split("max rel diff")[1]) < 1e-6, note
-    # the compile cache's cold and warm first calls, each warm one against its cold peer
-    cache = core[core["section"] == "cache"]
-    assert len(cache) == 4 and cache["case"].str.endswith(", warm").sum() == 2
+    # the compile cache's cold and warm first problem(x), the warm one against its cold peer
+    cache = core[core["section"] == "cache"].set_index("case")
+    assert len(cache) == 2 and cache["speedup_vs_peer"].notna().sum() == 1
+    warm = cache.loc["first problem(x) of a new process, warm"]
+    assert warm["seconds"] * warm["speedup_vs_peer"] == pytest.approx(
+        cache.loc["first problem(x) of a new process, cold (peer)", "seconds"], rel=1e-9)
