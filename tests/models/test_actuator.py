@@ -201,15 +201,10 @@ def test_bad_delay_for_the_time_domain():
 # ---------------------------------------------------------------- the studies
 
 def _run_study(name, out, *flags):
-    import os
-    import subprocess
-    import sys
-    from pathlib import Path
-    root = Path(__file__).resolve().parents[2]
-    proc = subprocess.run([sys.executable, str(root / "studies" / f"{name}.py"), "--quick",
-                           "--out", str(out), *flags], cwd=root, capture_output=True, text=True,
-                          env=dict(os.environ, MPLBACKEND="Agg"), timeout=600)
-    assert proc.returncode == 0, proc.stderr[-2000:]
+    """``studies/<name>.py --quick`` in this process (``main(argv)``, as a test of the
+    study itself runs it), writing into ``out``."""
+    from _study import load_study
+    assert load_study(name).main(["--quick", "--quiet", "--out", str(out), *flags]) == 0
 
 
 @pytest.mark.slow
