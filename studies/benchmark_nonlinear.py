@@ -37,11 +37,9 @@ import sys
 from pathlib import Path
 
 from design.study import cli
-from design.study import files
 from design.study import report
 
 import numpy as np
-import pandas as pd
 
 from design.evaluate.jit import compile_library
 from design.evaluate.nonlinear_kernel import MATH_FLAGS
@@ -238,13 +236,7 @@ def main(argv=None):
         log = cli.progress(args.quiet)
         rows = (benchmark_nonlinear(horizon=1.0, generations=2, repeat=1, log=log) if args.quick
                 else benchmark_nonlinear(generations=args.max_generations, log=log))
-        files.write_csv(pd.DataFrame(rows), out / "benchmark_nonlinear.csv", index=False,
-                                  float_format="%.6g")
-        # a row without a time (an accuracy check) or a ratio shows "-"
-        body_ = [[r["case"], report.cell(r["seconds"], 4), report.cell(r["ratio"], 4),
-                  r["note"]] for r in rows]
-        print(report.format_table(body_, ["case", "seconds", "ratio", "note"], "lrrl"))
-        print(f"\nwrote {out / 'benchmark_nonlinear.csv'}")
+        report.write_benchmark(out, "benchmark_nonlinear", rows)
         return 0
 
     return cli.run_main(parser, body, argv)

@@ -28,14 +28,13 @@ import sys
 from pathlib import Path
 
 import numpy as np
-import pandas as pd
 
 from design.evaluate.shooting import MultipleShooting
-from design.optimize.methods import minimize
 from design.optimize.clairvoyant import clairvoyant_bound
+from design.optimize.methods import minimize
 from design.optimize.semi_active import gain_bounds, law_for, semi_active_problem
 from design.paper import RANDOM
-from design.study import cli, files, report
+from design.study import cli, report
 from design.study.timing import median_time, timed
 from models import hydropneumatic
 from models.laws import LAWS
@@ -139,12 +138,7 @@ def main(argv=None):
                                       clairvoyant_iterations=2, log=log) if args.quick
                 else benchmark_semi_active(args.law, generations=args.max_generations,
                                            log=log))
-        files.write_csv(pd.DataFrame(rows), out / "benchmark_semi_active.csv", index=False,
-                        float_format="%.6g")
-        body_ = [[r["case"], report.cell(r["seconds"], 4), report.cell(r["ratio"], 4),
-                  r["note"]] for r in rows]
-        print(report.format_table(body_, ["case", "seconds", "ratio", "note"], "lrrl"))
-        print(f"\nwrote {out / 'benchmark_semi_active.csv'}")
+        report.write_benchmark(out, "benchmark_semi_active", rows)
         return 0
 
     return cli.run_main(parser, body, argv)

@@ -46,11 +46,11 @@ import numpy as np
 from design.evaluate.criteria import criteria_from_accumulators
 from design.evaluate.shooting import MultipleShooting
 from design.evaluate.start import StationaryStart, start_normals
-from design.optimize.nlp import IterationLog, check_ipopt_options
+from design.optimize.nlp import IterationLog, check_ipopt_options, ipopt_solver
 from design.problem.cost import weighted_cost
 
-__all__ = ["ClairvoyantBound", "clairvoyant_bound", "clairvoyant_model", "clairvoyant_start", "law_start",
-           "resimulate"]
+__all__ = ["ClairvoyantBound", "clairvoyant_bound", "clairvoyant_model", "clairvoyant_start",
+           "law_start", "resimulate"]
 
 
 @dataclass
@@ -75,6 +75,9 @@ class ClairvoyantBound:
     status : str
         IPOPT's return status.
     success : bool
+    info : dict
+        Samples, ``dt``, controls, variables, gaps, and ``first_iterate_cost``
+        (IPOPT's iteration 0: the start, ``start_cost``).
     """
 
     cost: float
@@ -131,12 +134,14 @@ class _BestIterate(IterationLog):
 
     def __init__(self, nx, ng, tol=1e-9):
         IterationLog.__init__(self, "clairvoyant", nx, ng)
-        self.tol, self.f, self.x = tol, np.inf, None
+        self.tol, self.f, self.x, self.first = tol, np.inf, None, None
 
     def eval(self, arg):
         """Keep the iterate if it is feasible and the best so far; then log (:class:`IterationLog`)."""
         f = float(arg[1])
         g = np.asarray(arg[2]).ravel()
+        if self.first is None:
+            self.first = f
         if f < self.f and (g.size == 0 or np.abs(g).max() <= self.tol):
             self.f, self.x = f, np.asarray(arg[0]).ravel().copy()
         return IterationLog.eval(self, arg)
@@ -171,7 +176,7 @@ def clairvoyant_start(problem):
 
 
 def clairvoyant_bound(problem, N=1, hold=1, start_command=None, max_iter=300, tol=1e-8,
-                  verbose=False):
+                      verbose=False):
     """The clairvoyant bound on the road of a one-seed semi-active problem.
 
     Parameters
@@ -236,15 +241,12 @@ def clairvoyant_bound(problem, N=1, hold=1, start_command=None, max_iter=300, to
     J = weighted_cost(crit, problem.reference[0], problem.weights)
     gaps = ca.vec(X - xf[:, :-1]) if N > 1 else ca.MX(0, 1)
     z = ca.vertcat(s, ca.vec(X))
-    opts = {"ipopt.print_level": 5 if verbose else 0, "print_time": False, "ipopt.sb": "yes",
-            "ipopt.max_iter": max_iter, "ipopt.tol": tol,
-            "ipopt.hessian_approximation": "limited-memory",
-            # start where the start trajectory is (a bang-bang law sits on the bounds):
-            # a default push into the interior and a large barrier raise the cost first
-            "ipopt.bound_push": 1e-8, "ipopt.bound_frac": 1e-8, "ipopt.mu_init": 1e-6}
+    # warm start: IPOPT starts where the start trajectory is (a bang-bang law sits
+    # on the bounds; a default push into the interior and a large barrier raise the
+    # cost first); _BestIterate.first records iteration 0 to show it
     best = _BestIterate(z.numel(), gaps.numel())
-    opts["iteration_callback"] = best
-    solver = ca.nlpsol("clairvoyant", "ipopt", {"x": z, "f": J, "g": gaps}, opts)
+    solver = ipopt_solver("clairvoyant", {"x": z, "f": J, "g": gaps}, best, max_iter=max_iter,
+                          tol=tol, verbose=verbose, hessian="limited-memory", warm_start=True)
     build = time.perf_counter() - t0
     # ---- the start: the start command simulated, its node states ----
     U0 = np.vstack([problem.roads[0][:n], np.repeat(lo + (hi - lo) * s0, hold)])
@@ -266,13 +268,14 @@ def clairvoyant_bound(problem, N=1, hold=1, start_command=None, max_iter=300, to
         zbest, fbest = best.x, best.f
     u = lo + (hi - lo) * np.clip(zbest[:nc], 0, 1)
     out = ClairvoyantBound(cost=fbest, command=np.repeat(u, hold), criteria={},
-                       x0=x0, start_cost=f0, N=N, hold=hold,
-                       iterations=int(stats.get("iter_count", -1)),
-                       seconds=time.perf_counter() - t0, build_seconds=build,
-                       status=str(stats.get("return_status", "")),
-                       success=bool(stats.get("success", False)),
-                       info={"samples": n, "dt": dt, "controls": nc,
-                             "variables": int(z.numel()), "gaps": int(gaps.numel())})
+                           x0=x0, start_cost=f0, N=N, hold=hold,
+                           iterations=int(stats.get("iter_count", -1)),
+                           seconds=time.perf_counter() - t0, build_seconds=build,
+                           status=str(stats.get("return_status", "")),
+                           success=bool(stats.get("success", False)),
+                           info={"samples": n, "dt": dt, "controls": nc,
+                                 "variables": int(z.numel()), "gaps": int(gaps.numel()),
+                                 "first_iterate_cost": best.first})
     out.criteria = resimulate(problem, out)
     return out
 

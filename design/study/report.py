@@ -14,12 +14,12 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from design.study import files
+from design import files
 from design.study.timing import software
 
 __all__ = ["fmt", "cell", "format_table", "md_table", "frame_table", "fill", "verdict_mark",
            "verdict_lines", "agreement_section",
-           "json_ready", "dumps", "write_json", "write_timing", "write_results", "versions", "shown",
+           "json_ready", "dumps", "write_json", "write_timing", "write_results", "write_benchmark", "versions", "shown",
            "design_row", "result_row", "result_stats", "table", "CRITERIA", "UNITS", "MEANING"]
 
 CRITERIA = ("acc_rms", "acc_wk_rms", "dtl_rms", "sws_rms")
@@ -406,6 +406,32 @@ def write_results(out, prefix, rows, columns, markdown, wall):
     paths["timing"] = write_timing(out, prefix, wall, methods={
         r["method"]: r.get("seconds") for r in rows})
     return paths
+
+
+def write_benchmark(out, name, rows):
+    """Write a benchmark's rows to ``out/<name>.csv`` and print them as a table.
+
+    Parameters
+    ----------
+    out : path-like
+        The output folder.
+    name : str
+        Stem of the CSV.
+    rows : list of dict
+        With ``case``, ``seconds``, ``ratio`` and ``note``; a row without a time
+        (an accuracy check) or a ratio shows "-".
+
+    Returns
+    -------
+    pathlib.Path
+        The CSV written.
+    """
+    path = Path(out) / f"{name}.csv"
+    files.write_csv(pd.DataFrame(rows), path, index=False, float_format="%.6g")
+    body = [[r["case"], cell(r["seconds"], 4), cell(r["ratio"], 4), r["note"]] for r in rows]
+    print(format_table(body, ["case", "seconds", "ratio", "note"], "lrrl"))
+    print(f"\nwrote {path}")
+    return path
 
 
 def versions():

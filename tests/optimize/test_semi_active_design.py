@@ -64,8 +64,8 @@ def test_ipopt_on_the_smoothed_law_approaches_the_es_optimum(skyhook):
 
 def test_the_clairvoyant_bound_lies_below_every_causal_law_and_resimulates():
     """On one 0.5 s road after 0.25 s of warm-up (single shooting, a few iterations from
-    the best law's command): below the laws that start from its state, no worse than
-    its start, and its command run again gives its cost."""
+    the best law's command): below the laws that start from its state; IPOPT's
+    iteration 0 is its start, and it is no worse; its command run again gives its cost."""
     scenario = RANDOM.replace(horizon=0.5, seeds=(3,))
     laws = {name: semi_active_problem(name, "table3", scenario, warmup=0.25,
                                       variables=None if name != "add" else ("c_max",))
@@ -81,6 +81,7 @@ def test_the_clairvoyant_bound_lies_below_every_causal_law_and_resimulates():
         commands[name] = run.history["c_cmd"].to_numpy()
     best = min(costs, key=costs.get)
     bound = clairvoyant_bound(base, start_command=commands[best], max_iter=25)
+    assert bound.info["first_iterate_cost"] == pytest.approx(bound.start_cost, rel=1e-12)
     assert bound.cost <= bound.start_cost
     assert all(c >= bound.cost for c in costs.values()), (costs, bound.cost)
     assert bound.criteria["cost"] == pytest.approx(bound.cost, rel=1e-10)
