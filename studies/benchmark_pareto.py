@@ -11,6 +11,9 @@ Cases, each against a peer timed in the same run:
 * the accuracy of both methods on the passive car, whose front is known in
   closed form (``design.evaluate.closed_form``): relative distance of every point to
   the exact front (worst, median) and hypervolume against the exact front's.
+  No point may lie below the exact front by more than :data:`FRONT_TOL`: the
+  benchmark refuses such a front and exits 1
+  (:func:`design.optimize.verify.check_bound`).
 
 Every front is traced on a ``StationaryProblem`` by ``design.fronts.pareto``
 (``ipopt_front``, ``es_front``), the IPOPT fronts started from the centre of
@@ -34,6 +37,7 @@ from design.evaluate.closed_form import (front_distance, front_end, front_slope,
                                 road_intensity)
 from design.fronts.dominance import hypervolume
 from design.fronts.pareto import es_front, ipopt_front
+from design.optimize.verify import check_bound
 from design.paper import WEIGHTS
 from design.problem.problem import StationaryProblem
 from design.study.timing import machine, timed
@@ -45,6 +49,10 @@ RESULTS = Path(__file__).resolve().parents[1] / "results"
 
 TWIN_VARS = ("c1", "k1", "c2", "k2")
 PASSIVE_BOUNDS = {"c1": (50.0, 3000.0), "k1": (10.0, 40000.0)}
+FRONT_TOL = 1e-6
+"""How far (relative) a front point may lie below the exact front before the
+benchmark refuses it: IPOPT's constraint tolerance (it meets the exact front to
+about 1e-11)."""
 
 
 def stationary(model, road, variables, bounds, constraints=()):
@@ -141,7 +149,10 @@ def run(args, argv):
     start(f"passive: {points}-point IPOPT front")
     pf, t_pf = timed(lambda: ipopt_front(pp, ("acc_rms", "dtl_rms"), eps=eps, x0=pcentre))
     Fp = pf[["acc_rms", "dtl_rms"]].to_numpy()
-    d = np.abs(front_distance(Fp, *car))
+    d = front_distance(Fp, *car)
+    # no design beats the exact front (a point below it is a failure, not a result)
+    check_bound(1 + d, 1.0, "the passive car's closed-form front", tol=FRONT_TOL)
+    d = np.abs(d)
     record("passive", f"IPOPT {points}-point front, worst distance", t_pf, value=d.max())
     record("passive", "IPOPT front, median distance", value=float(np.median(d)))
     record("passive", "IPOPT front, hypervolume / exact", value=hypervolume(Fp, REF) / hv_exact)
@@ -156,6 +167,7 @@ def run(args, argv):
                                           max_generations=generations, seed=seed).frame)
         Fr = pr[["acc_rms", "dtl_rms"]].to_numpy()
         dc = front_distance(Fr, *car)
+        check_bound(1 + dc, 1.0, "the passive car's closed-form front", tol=FRONT_TOL)
         ds = front_distance(Fr, *car, surface=True)
         record("passive", f"ES front seed {seed}, worst distance to the curve", t_pr,
                value=float(np.abs(dc).max()),

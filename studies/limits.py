@@ -24,9 +24,18 @@ reference passive car's), all on the exact stationary criteria (Lyapunov):
 * ``codesign``, ``codesign_realisable``: the strut and the gains together
   (no actuator-force limit, as for the LQ row), ideal and realisable;
 * ``lq``: the limit, the H2 / LQ optimal full-state feedback of the fully
-  active car minimising the same J (:func:`design.optimize.limits.limit`); no causal
-  controller without preview does better. It stays the ideal bound of
-  every row, realisable or not (an actuator only adds constraints).
+  active car minimising the same J (:func:`design.optimize.limits.limit`: the
+  limits met exactly, Newton's method on the remaining weights, certified by
+  the first-order conditions of the convex problem); no causal controller
+  without preview does better. It stays the ideal bound of every row,
+  realisable or not (an actuator only adds constraints).
+
+A bound is a bound: if any row's cost comes out below the limit by more
+than :data:`design.optimize.verify.TOLERANCE` (relative), or the limits without
+``--acc-max`` are not ordered by their regularisation (a smaller force weight
+costs no more), the study says so on stderr and exits 1 without writing a
+table (:func:`design.optimize.verify.check_bound`): such a row is an
+optimiser's failure, not a result.
 
 The ideal rows keep their names (``pi``, ``codesign``: earlier tables and
 results) and the realisable ones sit beside them. A realisable row is
@@ -66,7 +75,9 @@ Outputs in ``--out`` (default ``results/``): ``limits.csv`` (one row per
 system: the design, ``acc_wk_rms`` or ``acc_rms``, ``dtl_rms``,
 ``sws_rms``, the other criteria, ``cost``, ``ratio_to_limit`` = cost / the
 LQ limit's cost, ``static_sag``, ``feasible``, the margins, ``optimiser``),
-``limits_lq.csv`` (the LQ gain on each state, the weights, and the limit at each regularisation),
+``limits_lq.csv`` (the LQ gain on each state, the weights, the certificate
+``kkt``, the convergence of the search, the active limits and the limit's
+sensitivity to each, and the limit at each regularisation),
 ``limits.png`` with its data ``limits_bars.csv``, ``limits_inputs.json`` and
 ``limits_timing.json``.
 
@@ -94,6 +105,7 @@ from design.study.design_flags import WIDE_BOUNDS
 
 from design.evaluate.margins import LoopMargins
 from design.optimize.limits import STATES, limit, passive_reference
+from design.optimize.verify import TOLERANCE, check_bound
 from design.optimize.methods import minimize
 from design.paper import DESIGN_VARIABLES, PI_BOUNDS, PI_VARIABLES, WEIGHTS
 from design.problem.problem import Constraint, StationaryProblem
@@ -334,7 +346,9 @@ def run(args, argv):
               "actuator": actuator, "es": es,
               "reference": {k: ref[k] for k in ("acc_rms", "acc_wk_rms", "dtl_rms", "sws_rms")},
               "evaluator": "stationary (Lyapunov); strut designs IPOPT, realisable rows IPOPT "
-                           "then the ES under the delay margin, LQ numpy Riccati",
+                           "then the ES under the delay margin, LQ numpy Riccati (limits met "
+                           "exactly, Newton on the remaining weights, KKT certificate)",
+              "limit_tolerance": TOLERANCE,
               "versions": report.versions()}
     report.write_json(out / "limits_inputs.json", inputs)
     timing = {}
@@ -358,9 +372,17 @@ def run(args, argv):
             others.append({"regularisation": eps, "cost": e.cost,
                            "acc_rms": e.best.rms["acc_rms"], "force_rms": e.best.rms["force_rms"]})
     timing["limit_seconds"] = time.perf_counter() - t
-    log(f"limits.py: LQ limit {lim.cost:.6f} ({lim.evaluations} Riccati solves)")
-    # ---- report ----
+    log(f"limits.py: LQ limit {lim.cost:.6f} ({lim.evaluations} Riccati solves, "
+        f"certificate {lim.kkt:.1e})")
+    # ---- check: no row below the limit, the regularised limits in order ----
     frame = pd.DataFrame(rows)
+    check_bound(frame["cost"], lim.cost, f"the LQ limit {lim.cost:.10g}",
+                labels=frame["system"])
+    if others:
+        J = [o["cost"] for o in others]  # REGULARISATIONS falls: each costs at most the last
+        check_bound(J[1:], J[:-1], "the limit at the next larger regularisation", sense="<=",
+                    labels=[f"regularisation {o['regularisation']:g}" for o in others[1:]])
+    # ---- report ----
     frame["feasible"] = frame["max_violation"] <= 1e-6 * max(sws_max, acc_max or 0.0)
     frame["ratio_to_limit"] = frame["cost"] / lim.cost
     acc_key = weights.keys[0]
@@ -376,6 +398,11 @@ def run(args, argv):
     lq_rows = [{"item": f"gain[{s}]", "value": g} for s, g in zip(gain.state, gain.gain)]
     lq_rows += [{"item": f"rho[{k}]", "value": r} for k, r in lim.rho.items()]
     lq_rows.append({"item": "regularisation", "value": lim.regularisation})
+    lq_rows.append({"item": "kkt", "value": lim.kkt})
+    lq_rows += [{"item": f"convergence[{k}]", "value": v} for k, v in lim.convergence.items()]
+    lq_rows += [{"item": f"active[{k}]", "value": float(k in lim.active)}
+                for k in lim.sensitivity]
+    lq_rows += [{"item": f"sensitivity[{k}]", "value": v} for k, v in lim.sensitivity.items()]
     for o in others:
         for k in ("cost", "acc_rms", "force_rms"):
             lq_rows.append({"item": f"without_acc_max[regularisation={o['regularisation']:g}]."
