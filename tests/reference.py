@@ -127,3 +127,89 @@ def stationary_sample(A, B, q, seed):
     P = linalg.solve_continuous_lyapunov(A, -q * T @ T.T)
     xi = np.random.default_rng(np.random.SeedSequence(int(seed)).spawn(1)[0]).standard_normal(1 + n)
     return np.real(linalg.sqrtm(0.5 * (P + P.T))) @ xi[1:]
+
+
+# ===================================================== the LQ limit, by scipy
+
+
+def active_quarter_car(ms, mu, kt, wk):
+    """The fully active quarter car from its free-body diagrams, z = (xu - xs, vs,
+    xo - xu, vu), then (``wk``) the Wk cascade of :func:`wk_scipy` driven by the body
+    acceleration u / ms: ``z' = A z + B u + G w`` (w the road velocity) and the
+    output rows ``{name: (c, d)}``, y = c z + d u, of acc, acc_wk, dtl and sws."""
+    Aw, Bw, Cw, Dw = wk_scipy() if wk else (np.zeros((0, 0)), np.zeros((0, 1)),
+                                             np.zeros((1, 0)), np.zeros((1, 1)))
+    assert np.allclose(Dw, 0)  # strictly proper: acc_wk has no feedthrough
+    nw = Aw.shape[0]
+    A = np.zeros((4 + nw, 4 + nw))
+    A[0, 1], A[0, 3], A[2, 3], A[3, 2] = -1.0, 1.0, -1.0, kt / mu
+    A[4:, 4:] = Aw
+    B = np.zeros((4 + nw, 1))
+    B[1, 0], B[3, 0] = 1 / ms, -1 / mu
+    B[4:, 0] = Bw[:, 0] / ms
+    G = np.zeros((4 + nw, 1))
+    G[2, 0] = 1.0
+    e = np.eye(4 + nw)
+    rows = {"acc": (np.zeros(4 + nw), 1 / ms), "dtl": (kt * e[2], 0.0), "sws": (e[0], 0.0)}
+    if wk:
+        rows["acc_wk"] = (np.r_[np.zeros(4), Cw[0]], 0.0)
+    return A, B, G, rows
+
+
+def lq_limit(ms, mu, kt, q, reference, w, measure, sws_max=None, acc_max=None, eps=None,
+             starts=((0.0, 0.0, -4.0),)):
+    """The LQ limit of the passive-normalised cost, independently: the mean squares
+    from ``scipy.linalg.solve_continuous_are`` and ``solve_continuous_lyapunov``, and
+    SLSQP from each of ``starts`` on the log10 weights of DTL and SWS (the weight of
+    ACC 1) and, in the Wk case with ``acc_max``, of the unweighted acceleration (else
+    held at ``eps``), under ``log(sws_rms / sws_max) <= 0`` and ``log(acc_rms /
+    acc_max) <= 0``. ``reference``: the RMS values J is normalised by; ``w``: (acc,
+    dtl, sws) weights; ``q``: the road velocity's intensity. Returns the lowest
+    feasible J (limits met to 1e-9) and its log10 weights.
+    """
+    from scipy import optimize
+    wk = measure == "acc_wk"
+    A, B, G, rows = active_quarter_car(ms, mu, kt, wk)
+    names = [measure, "dtl", "sws"] + (["acc"] if wk else [])
+    scale = [reference[f"{measure}_rms"], reference["dtl_rms"], reference["sws_rms"]] + (
+        [reference["acc_wk_rms"]] if wk else [])
+    C = np.array([rows[o][0] / s for o, s in zip(names, scale)])
+    d = np.array([rows[o][1] / s for o, s in zip(names, scale)])
+    free_e = wk and eps is None
+    cache = {}
+
+    def mean_squares(theta):
+        key = tuple(theta)
+        if key not in cache:
+            rho = np.r_[1.0, 10.0 ** np.asarray(theta, float)]
+            if wk and not free_e:
+                rho = np.r_[rho, eps]
+            Q, S = (C.T * rho) @ C, C.T @ (rho * d)
+            R = np.array([[rho @ d ** 2]])
+            try:
+                X = linalg.solve_continuous_are(A, B, Q, R, s=S[:, None])
+                K = np.linalg.solve(R, B.T @ X + S[None, :])
+                P = linalg.solve_continuous_lyapunov(A - B @ K, -q * G @ G.T)
+                Ch = C - d[:, None] * K
+                n = np.einsum("in,nm,im->i", Ch, P, Ch)
+                cache[key] = n if (n > 0).all() else None
+            except (ValueError, np.linalg.LinAlgError):
+                cache[key] = None
+        return cache[key]
+    J = lambda t: 1e3 if mean_squares(t) is None else float(np.asarray(w) @
+                                                              np.sqrt(mean_squares(t)[:3]))
+    cons = []
+    for i, top, r in ((2, sws_max, reference["sws_rms"]), (3, acc_max, reference["acc_wk_rms"])):
+        if top is not None and (i == 2 or free_e):
+            b = (top / r) ** 2
+            cons.append({"type": "ineq", "fun": lambda t, i=i, b=b: -1e3 if mean_squares(t)
+                         is None else -math.log(mean_squares(t)[i] / b)})
+    nv = 3 if free_e else 2
+    best = (math.inf, None)
+    for x0 in starts:
+        res = optimize.minimize(J, np.asarray(x0[:nv], float), method="SLSQP",
+                                bounds=[(-8, 8), (-8, 8), (-12, 4)][:nv], constraints=cons,
+                                options={"ftol": 1e-15, "maxiter": 400, "eps": 1e-6})
+        if max([-c["fun"](res.x) for c in cons] + [0.0]) <= 1e-9 and res.fun < best[0]:
+            best = (float(res.fun), res.x)
+    return best

@@ -208,25 +208,34 @@ class _Lyapunov:
             self.V, self.Vi = V, np.linalg.inv(V)
             self.den = lam[:, None] + lam.conj()[None, :]
 
-    @staticmethod
-    def _sign(A, Q):
-        n = A.shape[0]
-        for _ in range(100):
-            Ai = np.linalg.inv(A)
-            c = abs(np.linalg.det(A)) ** (1.0 / n)
-            A_new = (A / c + c * Ai) / 2
+    def _steps(self):
+        """The sign iteration's ``(A_k^{-1}, c_k)`` of ``A``, computed once: every
+        right-hand side (and the adjoint's, with the transposes) reuses them."""
+        if getattr(self, "_iterates", None) is None:
+            A, n, out = self.A, self.A.shape[0], []
+            for _ in range(100):
+                Ai = np.linalg.inv(A)
+                c = abs(np.linalg.det(A)) ** (1.0 / n)
+                out.append((Ai, c))
+                A_new = (A / c + c * Ai) / 2
+                done = np.abs(A_new - A).max() <= 1e-14 * np.abs(A_new).max()
+                A = A_new
+                if done:
+                    break
+            self._iterates = out
+        return self._iterates
+
+    def _sign(self, Q, adjoint=False):
+        for Ai, c in self._steps():
+            Ai = Ai.T if adjoint else Ai
             Q = (Q / c + c * Ai @ Q @ Ai.T) / 2
-            done = np.abs(A_new - A).max() <= 1e-14 * np.abs(A_new).max()
-            A = A_new
-            if done:
-                break
         return Q / 2
 
     def solve(self, Q):
         """``P`` with ``A P + P A' + Q = 0``."""
         Q = np.asarray(Q, float)
         if not self.diagonal:
-            return self._sign(self.A, Q)
+            return self._sign(Q)
         Qt = self.Vi @ Q @ self.Vi.conj().T
         return np.real(self.V @ (-Qt / self.den) @ self.V.conj().T)
 
@@ -234,7 +243,7 @@ class _Lyapunov:
         """``X`` with ``A' X + X A + Q = 0``."""
         Q = np.asarray(Q, float)
         if not self.diagonal:
-            return self._sign(self.A.T, Q)
+            return self._sign(Q, adjoint=True)
         Qt = self.V.conj().T @ Q @ self.V
         return np.real(self.Vi.conj().T @ (-Qt / self.den.T) @ self.Vi)
 
@@ -671,7 +680,7 @@ class _Search:
         return pt, H
 
     def _joint(self, phi, rc, tol):
-        """Newton's method on :math:`\ln(n_C / b_C)` in :math:`\ln \rho_C` from ``rc``,
+        r"""Newton's method on :math:`\ln(n_C / b_C)` in :math:`\ln \rho_C` from ``rc``,
         steps of at most a factor e; None unless each step shrinks the miss."""
         try:
             pt = self.f.point(self._rho(phi, rc))
@@ -698,7 +707,7 @@ class _Search:
         return None
 
     def _meet(self, phi, rc, m, tol=1e-10):
-        """Meet the limits ``C[:m]`` by moving ``rc[:m]`` (in place), ``rc[m:]`` held.
+        r"""Meet the limits ``C[:m]`` by moving ``rc[:m]`` (in place), ``rc[m:]`` held.
 
         Nested one-dimensional roots: with the limits ``C[:m-1]`` met,
         :math:`\ln n_{C_m}` falls strictly with :math:`\ln \rho_{C_m}` (its
@@ -743,6 +752,23 @@ class _Search:
         gJ = np.where(self.w > 0, self.w / (2 * np.sqrt(np.maximum(n, 1e-300))), 0.0)
         dO, _ = self._reduced(H)
         return F, (gJ @ dO) * pt["rho"][self.O], pt, H
+
+    def guess(self):
+        """A start from three fixed-point steps of (KKT) from unit weights:
+        :math:`\rho_i \leftarrow (\partial J/\partial n_i)/(\partial J/\partial
+        n_{acc})` at the last point's mean squares; None where the limits cannot be
+        met on the way."""
+        phi = np.zeros(len(self.O))
+        w = self.w[self.O]
+        for _ in range(3):
+            pt = self.value(phi, grad=False, tol=1e-6)[2]
+            if pt is None:
+                return None
+            n = pt["n"]
+            new = np.log(np.where(w > 0, w, 1.0) / self.w[0]) - 0.5 * np.log(n[self.O]) \
+                + 0.5 * math.log(n[0])
+            phi = np.clip(np.where(w > 0, new, phi), self.lo, self.hi)
+        return phi
 
     def scan(self):
         """The best point of a grid of two decades over the range, in a serpentine
@@ -807,7 +833,7 @@ class _Search:
         return np.array([x]), F, pt, H, info
 
     def _kkt_newton(self, phi):
-        """Newton's method on (KKT) for the free weights (module section 3): the
+        r"""Newton's method on (KKT) for the free weights (module section 3): the
         residual :math:`r_i = \ln\rho_i - \ln(\partial J/\partial n_i \,/\,
         \partial J/\partial n_{acc})`, its Jacobian
         :math:`I + (D_{iO} - D_{acc,O})/2` from the exact
@@ -863,7 +889,10 @@ class _Search:
         if found is not None:
             return found
         if len(self.O) == 1:
-            phi, F, pt, H, info = self._line(float(phi[0]), step)
+            x0 = float(phi[0])
+            phi, F, pt, H, info = self._line(x0, step)
+            if abs(abs(phi[0] - x0) - step) < 1e-6 and self.lo < phi[0] < self.hi:
+                raise ValueError("the minimum lies beyond the bracket")
             if min(phi[0] - self.lo, self.hi - phi[0]) < 1e-6:
                 raise ValueError("the minimum lies at the edge of the weights' range")
             return phi, F, pt, H, info
@@ -1031,13 +1060,26 @@ def limit(vehicle, road, weights, reference=None, sws_max=None, acc_max=None,
         return (f"limit: no LQ design meets {' and '.join(what)} with weights within "
                 f"1e+-{span:g} of each other: raise the limit")
 
-    def run(active, eps):
+    def run(active, eps, start=None):
         """The minimum with the limits ``active`` met, the force weight ``eps`` held
-        (None: free, set by acc_max): ``(search, phi, F, point, H, info)``."""
+        (None: free, set by acc_max): ``(search, phi, F, point, H, info)``. From
+        ``start`` (log weights of the outer ones) or :meth:`_Search.guess`; where that
+        does not end certified (KKT to 1e-8; at a fixed force weight a Newton
+        decrement below 1e-12), from the best point of :meth:`_Search.scan`."""
         free = [1, 2] + ([3] if eps is None and wk else [])
         fixed = {3: float(eps)} if eps is not None else {}
         s = _Search(family, cost_w, free, fixed, {i: bounds[i] for i in active}, span,
                     low={3: floor})
+        phi = s.guess() if start is None else np.asarray(start, float)
+        if phi is not None:
+            try:
+                found = s.minimise(phi, 2 * math.log(10))
+                ok = (found[4]["decrement"] <= 1e-12 if fixed
+                      else _kkt(s, found[2], cost_w) <= 1e-8)
+                if ok:
+                    return (s, *found)
+            except ValueError:
+                pass
         try:
             phi, step = s.scan()
         except ValueError:
@@ -1051,7 +1093,7 @@ def limit(vehicle, road, weights, reference=None, sws_max=None, acc_max=None,
         sens = dict(zip(s.C, s.sensitivity(pt, H)))
         if 2 in active and sens[2] > 1e-9 * F / bounds[2]:
             active = [i for i in active if i != 2]
-            s, phi, F, pt, H, info = run(active, eps)
+            s, phi, F, pt, H, info = run(active, eps, np.log(pt["rho"][[1, 2]]))
             if pt["n"][2] > bounds[2] * (1 + 1e-9):
                 raise ValueError("limit: the travel limit is neither active nor met "
                                  "(report this case)")
