@@ -754,7 +754,7 @@ class _Search:
         return F, (gJ @ dO) * pt["rho"][self.O], pt, H
 
     def guess(self):
-        """A start from three fixed-point steps of (KKT) from unit weights:
+        r"""A start from three fixed-point steps of (KKT) from unit weights:
         :math:`\rho_i \leftarrow (\partial J/\partial n_i)/(\partial J/\partial
         n_{acc})` at the last point's mean squares; None where the limits cannot be
         met on the way."""
