@@ -92,7 +92,7 @@ from .vehicles import vehicle as _vehicle
 
 __all__ = ["Network", "Element", "Series", "Parallel", "spring", "damper", "inerter",
            "series", "parallel", "parse", "network_model", "network_parameters",
-           "structures", "canonical",
+           "structures", "canonical", "special_cases", "SpecialCase",
            "parameter_names", "KINDS", "DEFAULTS", "BOUNDS", "RESERVED", "STATIC"]
 
 KINDS = {"k": "spring", "c": "damper", "b": "inerter"}
@@ -649,6 +649,121 @@ def canonical(net):
         return {v: k for k, v in KINDS.items()}[net.kind]
     top = "S" if isinstance(net, Series) else "P"
     return f"{top}(" + ",".join(sorted(canonical(p) for p in net.parts)) + ")"
+
+
+@dataclass(frozen=True)
+class SpecialCase:
+    """A smaller network that a network reaches in the limit of some of its elements.
+
+    Attributes
+    ----------
+    network : Network
+        The reduced network, with the names of the original's elements it keeps.
+    key : str
+        Its canonical structure (:func:`canonical`), that of a network of
+        :func:`structures`.
+    names : dict
+        ``{name in structures(...)'s network of key: name in network}``: which
+        element of the original plays each element of the structure built from
+        ``key`` (:func:`structures` names them by kind in text order).
+    limits : dict
+        ``{element: "zero" | "infinity"}`` of the original's elements it drops:
+        the one set to a limit and those merged into a like element beside them
+        (in parallel: zero, their values added to the kept one's; in series:
+        infinity, their compliances added).
+    """
+
+    network: object
+    key: str
+    names: dict
+    limits: dict
+
+
+def special_cases(network):
+    """The networks of one element fewer (or less) a network contains as limits.
+
+    Setting an element to zero opens it (it carries no force: a series chain
+    through it drops out of its parallel connection) and to infinity makes it
+    rigid (its ends move together: it drops out of its series chain, a parallel
+    connection holding it becomes rigid); like elements then side by side in one
+    connection act as one (:func:`structures`' reduction). Every design of the
+    smaller network is the limit of designs of the original with the dropped
+    elements at their limits and the kept ones at its values
+    (:attr:`SpecialCase.names`).
+
+    Parameters
+    ----------
+    network : Network or str
+
+    Returns
+    -------
+    list of SpecialCase
+        One per element and limit whose result is a network with at least one
+        element (a rigid or an open strut is none), once per canonical key
+        and kept-element mapping; not checked for validity.
+    """
+    net = parse(network)
+    out, seen = [], set()
+    for e in net.elements:
+        for limit in ("zero", "infinity"):
+            limits = {e.name: limit}
+            reduced = _reduce(_drop(net, e.name, limit), limits)
+            if not isinstance(reduced, Network):
+                continue
+            key = canonical(reduced)
+            built = _build(key)
+            names = dict(zip(_leaves(built), _leaves(reduced)))
+            tag = (key, tuple(sorted(names.items())), tuple(sorted(limits.items())))
+            if tag not in seen:
+                seen.add(tag)
+                out.append(SpecialCase(reduced, key, names, limits))
+    return out
+
+
+def _drop(node, name, limit):
+    """``node`` with element ``name`` at ``limit``: a Network, "open" or "rigid"."""
+    if isinstance(node, Element):
+        return ("open" if limit == "zero" else "rigid") if node.name == name else node
+    parts = [_drop(p, name, limit) for p in node.parts]
+    if isinstance(node, Parallel):
+        if "rigid" in parts:
+            return "rigid"
+        parts = [p for p in parts if p != "open"]
+        empty = "open"
+    else:
+        if "open" in parts:
+            return "open"
+        parts = [p for p in parts if p != "rigid"]
+        empty = "rigid"
+    if not parts:
+        return empty
+    return parts[0] if len(parts) == 1 else type(node)(tuple(parts))
+
+
+def _reduce(node, limits):
+    """Merge like elements side by side in one connection (the first kept, the others
+    to ``limits``: zero in parallel, infinity in series), until none are."""
+    if not isinstance(node, Network) or isinstance(node, Element):
+        return node
+    parts = [_reduce(p, limits) for p in node.parts]
+    kept, kinds = [], set()
+    for p in parts:
+        if isinstance(p, Element):
+            if p.kind in kinds:
+                limits[p.name] = "zero" if isinstance(node, Parallel) else "infinity"
+                continue
+            kinds.add(p.kind)
+        kept.append(p)
+    if len(kept) == 1:
+        return kept[0]
+    return type(node)(tuple(kept))
+
+
+def _leaves(net):
+    """Element names in the canonical order of the structure (parts sorted by key)."""
+    if isinstance(net, Element):
+        return [net.name]
+    return [n for p in sorted(net.parts, key=canonical) for n in _leaves(p)]
 
 
 def _partitions(n, largest=None):

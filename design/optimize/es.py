@@ -755,7 +755,8 @@ def minimize_es(fun, x0, bounds, *, sigma0=0.3, mu=None, lam=None, plus=False,
                 max_generations=200, max_evaluations=None, tol_sigma=1e-8,
                 tol_fun=1e-12, tol_fun_window=10, f_target=None, rng=None,
                 seed=None, fixed=None, names=None, callback=None, verbose=False,
-                constraints=None, constraint_handling="feasibility", constraint_names=None):
+                constraints=None, constraint_handling="feasibility", constraint_names=None,
+                log=None):
     r"""Minimise a batch objective over a box with a self-adaptive :math:`(\mu, \lambda)`-ES.
 
     Parameters
@@ -813,6 +814,10 @@ def minimize_es(fun, x0, bounds, *, sigma0=0.3, mu=None, lam=None, plus=False,
         the best point is feasibility-first in both.
     constraint_names : sequence of str, optional
         Names of the constraints in the history columns; default ``g0, g1, ...``.
+    log : array_like of bool, shape (n,), optional
+        Variables on a log scale: the unit box maps ``x = low (high/low)^u``
+        (:class:`design.problem.box.UnitBox`); None: none, bit for bit the run
+        without this option.
 
     Returns
     -------
@@ -848,7 +853,7 @@ def minimize_es(fun, x0, bounds, *, sigma0=0.3, mu=None, lam=None, plus=False,
     for i in range(n):
         if not B[i, 0] <= x0[i] <= B[i, 1]:
             raise ValueError(f"x0[{i}] = {x0[i]} is outside bounds[{i}] = ({B[i, 0]}, {B[i, 1]})")
-    box = UnitBox(B, x0, fixed)
+    box = UnitBox(B, x0, fixed, log)
     free = box.free
     names = variable_names(names, n, unique=True)
     clash = (set(names) | {f"sigma_{s}" for s in names}) & set(_RESERVED)

@@ -225,7 +225,8 @@ def _es(problem, x0, t0, max_generations=ES_DEFAULTS["max_generations"], mu=ES_D
                       tol_sigma=tol_sigma, tol_fun=tol_fun, tol_fun_window=tol_fun_window,
                       f_target=f_target, rng=rng, names=problem.variables, callback=callback,
                       constraints=constraints, constraint_handling=constraint_handling,
-                      constraint_names=[c.label for c in problem.constraints])
+                      constraint_names=[c.label for c in problem.constraints],
+                      log=getattr(problem, "log", None))
     res.seed = seed
     history = res.history
     for c in problem.constraints:  # in the criterion's unit, as IPOPT's sensitivities

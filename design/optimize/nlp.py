@@ -43,7 +43,9 @@ objective falls per unit *relaxation* of each constraint and of each active
 bound: :math:`\lambda_j f_s / s_j` (objective unit per criterion unit) for a
 constraint and :math:`|\lambda_{x,i}| f_s / (u_i - l_i)` (objective unit per
 unit of the variable) for a bound, where :math:`f_s` is the objective scale
-and :math:`u_i - l_i` undoes the unit-box scaling of the design variables.
+and :math:`u_i - l_i` undoes the unit-box scaling of the design variables
+(:math:`x_i \ln(u_i/l_i)` for a variable on a log scale, whose unit box maps
+:math:`x = l (u/l)^s`, :attr:`design.problem.problem.Problem.log`).
 All are :math:`\ge 0`; 0 for an inactive constraint.
 
 Progress. While the module logger is enabled for INFO, a run longer than
@@ -90,13 +92,16 @@ def scaled_parameters(problem):
     s : casadi.MX
         ``(n_var,)`` design variables in the unit box.
     p : casadi.MX
-        Full parameter vector, ``lo + (hi - lo) s`` at the design entries.
+        Full parameter vector, ``lo + (hi - lo) s`` at the design entries
+        (``lo (hi/lo)^s`` for a variable on a log scale, :attr:`Problem.log`).
     """
     lo, hi = problem.bounds[:, 0], problem.bounds[:, 1]
+    log = getattr(problem, "log", np.zeros(len(lo), bool))
     s = ca.MX.sym("s", len(problem.variables))
     p = ca.MX(ca.DM(problem.p0))
     for j, i in enumerate(problem.index):
-        p[i] = lo[j] + (hi[j] - lo[j]) * s[j]
+        p[i] = (lo[j] * ca.exp(math.log(hi[j] / lo[j]) * s[j]) if log[j]
+                else lo[j] + (hi[j] - lo[j]) * s[j])
     return s, p
 
 
@@ -226,7 +231,10 @@ def _finish(problem, solver, sol, x_of, t0, max_gap=0.0, fscale=1.0, cscale=(), 
     ns = len(problem.variables)
     lam_g = np.asarray(sol["lam_g"]).ravel()[ng0:ng0 + len(cscale)]
     lam_x = np.asarray(sol["lam_x"]).ravel()[:ns]
-    span = np.ptp(problem.bounds, axis=1)
+    # d x / d s at x: the unit box's scale (x ln(hi/lo) on a log scale)
+    log = getattr(problem, "log", np.zeros(len(x), bool))
+    span = np.where(log, x * np.log(problem.bounds[:, 1] / problem.bounds[:, 0]),
+                    np.ptp(problem.bounds, axis=1))
     mult, sens = {}, {}
     for c, lg, sc in zip(problem.constraints, lam_g, cscale):
         mult[c.label] = float(lg) * fscale / sc
@@ -400,8 +408,7 @@ def solve(problem, x0=None, hessian="exact", max_iter=200, tol=1e-10, verbose=Fa
     sym, G = nlp.sym, nlp.G
     fscale = 1.0 if problem.objective == "cost" else positive_scale(nlp.start["objective"])
     opts = _ipopt_options(hessian, max_iter, tol, verbose)
-    lo, hi = problem.bounds[:, 0], problem.bounds[:, 1]
-    ns = len(lo)
+    ns = len(problem.variables)
     gaps = ca.vertcat(*sym.g) if sym.g else ca.MX(0, 1)
     ng0 = gaps.numel()
     g = ca.vertcat(gaps, *G)
@@ -418,6 +425,6 @@ def solve(problem, x0=None, hessian="exact", max_iter=200, tol=1e-10, verbose=Fa
     solver = ca.nlpsol(what, "ipopt", oracle, opts)
     t_build = time.perf_counter() - t_build
     sol = solver(x0=nlp.z0, lbx=nlp.lbz, ubx=nlp.ubz, lbg=lbg, ubg=ubg)
-    x_of = lambda v: lo + (hi - lo) * np.asarray(v[:ns]).ravel()
+    x_of = lambda v: problem.from_unit(np.asarray(v[:ns]).ravel())
     max_gap = float(np.max(np.abs(np.asarray(sol["g"])[:ng0]))) if ng0 else 0.0
     return _finish(problem, solver, sol, x_of, t0, max_gap, fscale, nlp.cscale, ng0, t_build)

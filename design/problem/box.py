@@ -1,9 +1,11 @@
-"""The bound box of the design variables: its one check and its one unit-box map.
+r"""The bound box of the design variables: its one check and its one unit-box map.
 
 Every optimiser, front, sweep and study validates bounds with :func:`check_box`
 and maps designs to and from the unit box :math:`z = (x - l)/(u - l)` with
 :func:`to_unit` and :func:`from_unit` (or :class:`UnitBox`, which also holds
-some variables fixed).
+some variables fixed). A variable on a log scale (``log``: a mask, its bounds
+> 0) maps as :math:`z = \ln(x/l)/\ln(u/l)`, so that its unit box spans its
+decades evenly and an optimiser can take it towards either end of a wide range.
 """
 
 from collections.abc import Mapping
@@ -70,23 +72,46 @@ def check_box(bounds, names=None):
     return np.array(out, dtype=float)
 
 
-def to_unit(x, bounds):
-    """Unit-box coordinates :math:`z = (x - l)/(u - l)` of designs ``x``.
+def _mask(log, n):
+    """A bool mask of length ``n`` from None (none on a log scale) or a sequence."""
+    return np.zeros(n, bool) if log is None else np.asarray(log, bool).reshape(n)
+
+
+def to_unit(x, bounds, log=None):
+    r"""Unit-box coordinates :math:`z = (x - l)/(u - l)` of designs ``x``
+    (:math:`z = \ln(x/l)/\ln(u/l)` where ``log``).
 
     Parameters
     ----------
     x : array_like, shape (..., n)
     bounds : ndarray, shape (n, 2)
         A checked box (:func:`check_box`).
+    log : array_like of bool, shape (n,), optional
+        The variables on a log scale (their bounds > 0).
     """
     bounds = np.asarray(bounds, float)
-    return (np.asarray(x, float) - bounds[:, 0]) / (bounds[:, 1] - bounds[:, 0])
+    x = np.asarray(x, float)
+    m = _mask(log, len(bounds))
+    lo, hi = bounds[:, 0], bounds[:, 1]
+    z = (x - lo) / (hi - lo)
+    if m.any():
+        with np.errstate(divide="ignore", invalid="ignore"):
+            zl = np.log(x / np.where(m, lo, 1.0)) / np.log(np.where(m, hi / lo, 2.0))
+        z = np.where(m, zl, z)
+    return z
 
 
-def from_unit(z, bounds):
-    """Designs :math:`x = l + z (u - l)` of unit-box points ``z`` (see :func:`to_unit`)."""
+def from_unit(z, bounds, log=None):
+    """Designs :math:`x = l + z (u - l)` (:math:`x = l (u/l)^z` where ``log``) of
+    unit-box points ``z`` (see :func:`to_unit`)."""
     bounds = np.asarray(bounds, float)
-    return bounds[:, 0] + np.asarray(z, float) * (bounds[:, 1] - bounds[:, 0])
+    z = np.asarray(z, float)
+    m = _mask(log, len(bounds))
+    lo, hi = bounds[:, 0], bounds[:, 1]
+    x = lo + z * (hi - lo)
+    if m.any():
+        x = np.where(m, np.where(m, lo, 1.0) * np.where(m, hi / lo, 1.0) ** z, x)
+    return x
 
 
 class UnitBox:
@@ -104,6 +129,8 @@ class UnitBox:
     fixed : mapping of int to float, optional
         ``{index: value}`` of variables held fixed, `value` within its
         bounds; it overrides ``base[index]``.
+    log : array_like of bool, shape (n,), optional
+        The variables on a log scale (:func:`to_unit`).
 
     Attributes
     ----------
@@ -113,8 +140,9 @@ class UnitBox:
         Indices of the free variables.
     """
 
-    def __init__(self, bounds, base, fixed=None):
+    def __init__(self, bounds, base, fixed=None, log=None):
         B, n = bounds, len(bounds)
+        self.bounds, self.log = np.asarray(B, float), _mask(log, n)
         self.lo, self.width = B[:, 0], B[:, 1] - B[:, 0]
         self.x = np.array(base, dtype=float)
         fixed = dict(fixed or {})
@@ -138,7 +166,7 @@ class UnitBox:
         """
         f = self.free
         X = np.tile(self.x, (len(U), 1))
-        X[:, f] = self.lo[f] + U * self.width[f]
+        X[:, f] = from_unit(U, self.bounds[f], self.log[f])
         return X
 
     def to_unit(self, X):
@@ -149,7 +177,7 @@ class UnitBox:
         X : ndarray, shape (k, n)
         """
         f = self.free
-        return (X[:, f] - self.lo[f]) / self.width[f]
+        return to_unit(X[:, f], self.bounds[f], self.log[f])
 
     def free_sigma(self, sigma0):
         """Step sizes of the free variables.

@@ -241,10 +241,17 @@ class Problem:
         margins (:data:`design.evaluate.margins.MARGINS`) as criteria, so an
         objective or a constraint can name them (ES only: they are not
         differentiable).
+    log : sequence of str
+        Design variables on a log scale (bounds > 0): the unit box
+        (:meth:`to_unit`), in which the ES samples and IPOPT moves, spans their
+        decades evenly (:mod:`design.problem.box`), so that an element can
+        approach either end of a range of many decades.
 
     Attributes
     ----------
     bounds : ndarray, shape (n_var, 2)
+    log : ndarray of bool, shape (n_var,)
+        Which variables are on a log scale.
     p0 : ndarray
         The full parameter vector of ``params``.
     n_failed : int
@@ -252,12 +259,15 @@ class Problem:
     """
 
     def __init__(self, model, *, variables, bounds, weights, params=None,
-                 objective="cost", constraints=(), margins=None):
+                 objective="cost", constraints=(), margins=None, log=()):
         if not isinstance(weights, Weights):
             raise ValueError(f"weights = {weights!r}: give a design.problem.cost.Weights "
                              "(the paper's Table 4 is design.paper.WEIGHTS)")
         self.model, self.weights = model, weights
         self.margins = margins
+        if isinstance(log, str) or any(v not in tuple(variables) for v in log):
+            raise ValueError(f"log = {log!r}: give design variables of {tuple(variables)}")
+        self.log_names = tuple(log)
         params = params if params is not None else model.defaults
         self._set_design(variables, bounds, params)
         self.objective = objective
@@ -283,6 +293,11 @@ class Problem:
             raise ValueError(f"design variables {variables} repeat a name")
         self.variables, self.params = variables, params
         self.bounds = check_bounds(variables, bounds, params)
+        self.log = np.array([v in getattr(self, "log_names", ()) for v in variables], bool)
+        bad = [v for v, m, (lo, _) in zip(variables, self.log, self.bounds) if m and lo <= 0]
+        if bad:
+            raise ValueError(f"design variable {bad[0]} on a log scale needs bounds > 0 "
+                             f"(lower {self.bounds[variables.index(bad[0]), 0]:g})")
         self.p0 = model.p(params)
         self.index = [model.parameters.index(v) for v in variables]
 
@@ -368,22 +383,24 @@ class Problem:
         return {v: float(xi) for v, xi in zip(self.variables, np.asarray(x, float))}
 
     def to_unit(self, X):
-        """Unit-box coordinates :math:`z = (x - l)/(u - l)` of designs ``X``.
+        r"""Unit-box coordinates :math:`z = (x - l)/(u - l)` of designs ``X``
+        (:math:`\ln(x/l)/\ln(u/l)` for a variable of :attr:`log`).
 
         Parameters
         ----------
         X : array_like, shape (..., n_var)
         """
-        return to_unit(X, self.bounds)
+        return to_unit(X, self.bounds, self.log)
 
     def from_unit(self, Z):
-        """Designs :math:`x = l + z (u - l)` of unit-box points ``Z``.
+        """Designs :math:`x = l + z (u - l)` (:math:`l (u/l)^z` for a variable of
+        :attr:`log`) of unit-box points ``Z``.
 
         Parameters
         ----------
         Z : array_like, shape (..., n_var)
         """
-        return from_unit(Z, self.bounds)
+        return from_unit(Z, self.bounds, self.log)
 
     def check_start(self, x):
         """``x`` as an array, refused if outside the bounds (one rule for every optimiser).
@@ -415,9 +432,10 @@ class Problem:
         ----------
         x : array_like, shape (n_var,)
         tol : float
-            A fraction of each bound range.
+            A fraction of each bound range (of the unit box: of its decades for a
+            variable on a log scale).
         """
-        s = (np.asarray(x, float) - self.bounds[:, 0]) / np.ptp(self.bounds, axis=1)
+        s = self.to_unit(np.asarray(x, float))
         return {v: ("lower" if si <= tol else "upper")
                 for v, si in zip(self.variables, s) if si <= tol or si >= 1 - tol}
 
@@ -901,7 +919,7 @@ class MeanProblem(Problem):
         super().__init__(first.model, variables=first.variables,
                          bounds=dict(zip(first.variables, map(tuple, first.bounds))),
                          params=first.params, weights=first.weights, objective=objective,
-                         constraints=constraints)
+                         constraints=constraints, log=first.log_names)
         self._check_goal()
 
     @property
