@@ -58,13 +58,39 @@ side by side in one connection; 6, 20, 90, 432 structures of 2, 3, 4, 5
 elements, of which 1, 4, 21, 109 have a damper and a spring path), each
 optimised at each ``--static-stiffness`` (default 40000 N/m) under a travel
 limit (default ``sws_rms <=`` that of the passive car's optimum, else
-``--constraint``) by the ES and IPOPT from its optimum (``--method both``),
-the lower feasible one kept, ranked by the objective. Outputs
-``networks_search.csv`` (``rank``, ``network``, ``structure`` (canonical key),
-``n_elements``, ``method``, ``objective``, ``improvement``, ``feasible``,
-``limit``, the criteria and element values), ``networks_search_skipped.csv``
-(networks refused, with the reason), ``networks_search_inputs.json`` (with
-the counts per N) and ``networks_search_timing.json``.
+``--constraint``), ranked by the objective. Every optimum is verified:
+
+* **The box** reaches every limit: each element ranges over five decades
+  either side of its kind's scale (springs the static stiffness K, dampers
+  ``sqrt(K ms)``, inerters ``ms``), on a log scale (IPOPT moves evenly in its
+  decades), so that a spring, damper or inerter can be made negligible (an open
+  element) or rigid, as the special cases of a network need; a spring beside
+  the solved one stays below ``(1 - 1e-5) K`` and one in series with it above
+  ``(1 + 1e-5) K`` (the solved spring stays positive: at the ends it is
+  negligible or rigid itself). Wider, the stationary evaluator refuses the
+  car as ill-conditioned (time constants 1e10 apart). ``--bounds`` overrides.
+* **The multi-start rule** (:func:`design.optimize.multistart.multistart`):
+  IPOPT on the exact stationary criteria from the optimum of every smaller
+  structure the network contains as a limit
+  (:func:`models.network.special_cases`: one element at zero or infinity,
+  like elements merged), embedded with the dropped elements at the box's ends,
+  from the kinds' scales, and from ``--random-starts`` seeded points of the
+  box (``--seed``); the best run, feasible first. The structures are optimised
+  by size, so every smaller optimum is known (with Dask: one task per
+  structure of a size).
+* **The nested check**: no structure may come out worse than one it contains
+  (relative :data:`NESTED_TOL`, the box ends' effect); a violation is an
+  optimiser's failure, not a result: the study says so on stderr and exits 1
+  without writing the table (:func:`design.optimize.verify.check_bound`).
+
+Outputs ``networks_search.csv`` (``rank``, ``network``, ``structure`` (canonical
+key), ``n_elements``, ``method``, ``start`` (the winning start), ``runs``,
+``objective``, ``improvement``, ``feasible``, ``limit``, ``nested_bound`` (the
+best optimum of the structures it contains) and ``nested_from`` (which),
+the criteria and element values), ``networks_search_skipped.csv`` (networks
+refused, with the reason), ``networks_search_inputs.json`` (with the counts
+per N, the box and start rules and the nested check's count) and
+``networks_search_timing.json``.
 
 Examples, from the project root::
 
@@ -90,13 +116,15 @@ import pandas as pd
 from design.study import cli, design_flags, figures, report
 
 from design.optimize.methods import minimize
+from design.optimize.multistart import best, multistart
+from design.optimize.verify import BoundViolated, bound_violations, check_bound
 from design.sweep import add_dask, check_dask, dask_client
 from design.paper import WEIGHTS
 from design.problem.problem import Constraint, StationaryProblem, TimeDomainProblem
 from design.problem.scenario import Scenario
 from models import passive
-from models.network import (BOUNDS, DEFAULTS, STATIC, canonical, network_model, parse,
-                            structures)
+from models.network import (BOUNDS, DEFAULTS, KINDS, STATIC, canonical, network_model, parse,
+                            special_cases, structures)
 from models.road import RandomRoad
 from models.vehicles import VEHICLES, vehicle
 
@@ -122,6 +150,25 @@ CRITERIA = ("cost", "acc_wk_rms", "acc_rms", "dtl_rms", "sws_rms", "wheel_acc_rm
 DEFAULT_K = (10000.0, 20000.0, 40000.0, 80000.0, 120000.0)
 SEARCH_K = 40000.0
 QUICK_K = (20000.0, 60000.0)
+
+SPAN = 1e5
+"""The search box: each element within this factor either side of its kind's scale."""
+
+RANDOM_STARTS = {"default": 4, "quick": 2}
+"""Seeded random starts per structure of the search (``--random-starts``)."""
+
+NESTED_TOL = 1e-6
+"""Relative tolerance of the nested rule: a structure whose best design in the box is
+worse than a structure it contains by more than this has that limit as its optimum."""
+
+PULL = 5
+"""Decades an embedded optimum's dropped elements are pulled in from the box's end
+until the stationary evaluator accepts the car (an undamped internal mode, e.g. an
+inerter in series with a spring made rigid, is ill-conditioned near the limit)."""
+
+LIMIT_GAP = 1e-2
+"""How close (relative) the box must come to a contained optimum that beats the
+structure's own designs, for the limit to count as confirmed."""
 
 
 def build_parser():
@@ -151,6 +198,10 @@ def build_parser():
                    help="structure search: every valid reduced series-parallel network of "
                         "2..N elements, ranked (default static stiffness 40000 N/m and a "
                         "travel limit: the passive optimum's sws_rms, unless --constraint)")
+    p.add_argument("--random-starts", type=cli.int_at_least(0), default=None, metavar="N",
+                   help="--search: seeded random starts per structure besides the embedded "
+                        f"optima (default {RANDOM_STARTS['default']}, --quick "
+                        f"{RANDOM_STARTS['quick']})")
     add_dask(p.add_argument_group("the search on Dask (one task per structure)"))
     g = p.add_argument_group("evolution strategy")
     cli.flag(g, "--max-generations", "default 30, --quick 6")
@@ -208,12 +259,41 @@ def start(net, bounds):
             for n, (lo, hi) in bounds.items()}
 
 
-def problem_for(args, net, car, K, rolloff, settings, constraints=None):
+def search_bounds(net, static, K, car):
+    """The search box of the free elements of ``net`` (see the docstring)."""
+    scale = {"spring": K, "damper": math.sqrt(K * car.ms), "inerter": car.ms}
+    out = {}
+    for e in net.elements:
+        if e.name == static:
+            continue
+        lo, hi = scale[e.kind] / SPAN, scale[e.kind] * SPAN
+        if e.kind == "spring":
+            ones = {n: 1e3 for n in net.names}
+            moves = (net.spring_for(static, K, {**ones, e.name: 1e3})
+                     != net.spring_for(static, K, {**ones, e.name: 2e3}))
+            if moves and net.spring_for(static, K, {**ones, e.name: 1e15}) > 0:
+                lo = (1 + 1 / SPAN) * K                    # in series with the solved spring
+            elif moves:
+                hi = (1 - 1 / SPAN) * K                    # beside it
+        out[e.name] = (lo, hi)
+    return out
+
+
+def search_start(net, bounds, K, car):
+    """Each element at its kind's scale (the search box's centre), within the box."""
+    scale = {"spring": K, "damper": math.sqrt(K * car.ms), "inerter": car.ms}
+    kinds = {e.name: e.kind for e in net.elements}
+    return {n: float(np.clip(scale[kinds[n]], lo * (hi / lo) ** 0.05, lo * (hi / lo) ** 0.95))
+            for n, (lo, hi) in bounds.items()}
+
+
+def problem_for(args, net, car, K, rolloff, settings, constraints=None, search=False):
     """The design problem of ``net`` on ``car`` at static stiffness ``K`` (with
-    ``constraints`` instead of ``--constraint`` if given)."""
+    ``constraints`` instead of ``--constraint`` if given; ``search``: the search box
+    on a log scale)."""
     static = static_spring(net)
-    bounds = default_bounds(net, static, K)
-    x0 = start(net, bounds)
+    bounds = search_bounds(net, static, K, car) if search else default_bounds(net, static, K)
+    x0 = search_start(net, bounds, K, car) if search else start(net, bounds)
     try:
         model = network_model(net, car, static=static, rolloff=rolloff or None,
                               **{STATIC: K}, **x0)
@@ -226,6 +306,8 @@ def problem_for(args, net, car, K, rolloff, settings, constraints=None):
     kw = design_flags.problem_kwargs(args, variables, model.defaults, bounds)
     if constraints is not None:
         kw["constraints"] = tuple(constraints)
+    if search:
+        kw["log"] = variables
     ref = {"reference": passive(), "reference_params": car.passive(), "weights": WEIGHTS}
     if args.evaluator == "stationary":
         road = RandomRoad(args.road_class, args.speed, f0=args.f0)
@@ -300,6 +382,8 @@ def run(args, argv):
                         "horizon": 2.0})
     settings = {k: pick(k) for k in ("max_generations", "mu", "lam", "horizon")}
     settings["sigma0"] = args.sigma0
+    settings["random"] = (args.random_starts if args.random_starts is not None else
+                          RANDOM_STARTS["quick" if args.quick else "default"])
     cli.check_es(settings["mu"], settings["lam"], args.sigma0)
     if args.evaluator == "time":
         cli.samples(settings["horizon"], args.dt)
@@ -359,7 +443,8 @@ def run(args, argv):
             here[method] = row
             rows.append(row)
         if len(found) > 1:  # the lowest optimum, feasible first
-            m = min(found, key=lambda m: (not found[m].feasible, found[m].fun))
+            chosen = best(found.values())  # the lowest, feasible first
+            m = next(m for m in found if found[m] is chosen)
             rows.append({**here[m], "method": "best", "es_rel_diff": math.nan})
         log(f"networks.py: {veh}, roll-off {fr:g} Hz, {text}, K = {K:g} N/m: "
             + ", ".join(f"{m} {found[m].fun:.6g}" for m in runs))
@@ -422,36 +507,60 @@ def candidates(n_max):
 
 
 def search(args, argv, settings, stiffness, cars, t_all):
-    """``--search N``: optimise every structure, rank by the best objective."""
+    """``--search N``: optimise every structure by size (multi-start), check the nested
+    rule, rank by the objective."""
     # ---- setup ----
     nets, counts = candidates(args.search)
     dask = check_dask(args)  # before anything is written
     out = cli.output_dir(args.out, RESULTS)
     log = cli.progress(args.quiet)
-    methods = {"es": ("es",), "ipopt": ("ipopt",), "both": ("es", "ipopt_from_es")}[args.method]
-    report.write_json(out / "networks_search_inputs.json", {
+    inputs = {
         "study": "networks.py", "argv": list(argv), "search": args.search,
         "counts": {str(n): c for n, c in counts.items()}, "static_stiffness": list(stiffness),
         "vehicles": {c.name: c.body for c in cars}, "rolloff": list(args.rolloff),
         "objective": args.objective, "constraints": [c.label for c in args.constraints]
         or "sws_rms <= the passive optimum's", "evaluator": args.evaluator,
-        "methods": list(methods), "es": {**{k: settings[k] for k in ("max_generations", "mu", "lam",
-                                                                     "sigma0")},
-                                         "seed": args.seed},
+        "method": "IPOPT from every start (design.optimize.multistart), the best run, "
+                  "feasible first",
+        "box": f"each element within {SPAN:g} either side of its kind's scale (K, "
+               "sqrt(K ms), ms), log scale; a spring beside the solved one below "
+               "(1 - 1/SPAN) K, one in series above (1 + 1/SPAN) K",
+        "starts": "the optimum of every contained structure embedded (dropped elements "
+                  "at the box's ends), the kinds' scales, and seeded random points",
+        "random_starts": settings["random"], "seed": args.seed, "nested_tol": NESTED_TOL,
         "road": {"class": args.road_class, "speed": args.speed, "f0": args.f0},
-        "versions": report.versions()})
+        "versions": report.versions()}
+    report.write_json(out / "networks_search_inputs.json", inputs)
     log(f"networks.py: searching {len(nets)} networks of 2..{args.search} elements")
 
     # ---- optimise ----
     rows, skipped, timing = [], [], {}
     with dask_client(args.workers, args.scheduler) if dask else nullcontext() as client:
-        _search_all(args, nets, methods, settings, stiffness, cars, client, rows, skipped,
-                    timing, log)
+        _search_all(args, nets, settings, stiffness, cars, client, rows, skipped, timing, log)
     frame = pd.DataFrame(rows)
+    # ---- check: no structure worse than one it contains, every limit confirmed ----
+    labels = frame["vehicle"] + ", " + frame["network"]
+    worse = bound_violations(frame["objective"], frame["nested_bound"], sense="<=",
+                             tol=NESTED_TOL, labels=labels)
+    unconfirmed = frame[frame["nested_violation"]]
+    pairs = int(frame["nested_bound"].notna().sum())
+    violations = len(worse) + len(unconfirmed)
+    log(f"networks.py: nested check: {violations} violations among {pairs} structures with "
+        f"a special case ({int((frame['method'] == 'limit').sum())} at a limit)")
+    if len(unconfirmed):
+        raise BoundViolated(
+            f"{len(unconfirmed)} structure(s) worse than a structure they contain, whose "
+            f"limit the box neither approaches within {LIMIT_GAP:g} nor falls towards, an "
+            "optimiser's failure (or a singular limit), not a result: " + "; ".join(f"{r.vehicle}, {r.network} {r.own_objective:.10g} "
+                                         f"vs {r.nested_bound:.10g} ({r.nested_from}, closest "
+                                         f"{r.limit_gap:.2e})" for r in unconfirmed.itertuples()))
+    check_bound(frame["objective"], frame["nested_bound"], "the optimum of a network it "
+                "contains", sense="<=", tol=NESTED_TOL, labels=labels)
     elements = sorted({n for t in frame["network"] for n in parse(t).names})
     first = ["vehicle", "rolloff", "static_stiffness", "rank", "network", "structure",
-             "n_elements", "method", "objective", "improvement", "feasible", "max_violation",
-             "limit"]
+             "n_elements", "method", "start", "runs", "objective", "improvement", "feasible",
+             "max_violation", "limit", "own_objective", "nested_bound", "nested_from",
+             "limit_gap"]
     cols = first + [c for c in CRITERIA if c in frame] + elements + ["nfev", "nit", "success"]
     frame[cols].to_csv(out / "networks_search.csv", index=False,
                        float_format=figures.CSV_FLOAT_FORMAT)
@@ -464,7 +573,9 @@ def search(args, argv, settings, stiffness, cars, t_all):
     # ---- report ----
     print(f"structure search, 2..{args.search} elements: "
           + ", ".join(f"N = {n}: {c['valid']} valid of {c['structures']}"
-                      for n, c in counts.items()) + f"; {len(skipped)} refused")
+                      for n, c in counts.items()) + f"; {len(skipped)} refused; nested "
+          f"check: 0 violations among {pairs} structures with a special case, "
+          f"{int((frame['method'] == 'limit').sum())} with a limit as their optimum")
     for (veh, fr, K), f in frame.groupby(["vehicle", "rolloff", "static_stiffness"],
                                          sort=False):
         print(f"\n{veh}, roll-off {fr:g} Hz, K = {K:g} N/m, {f['limit'].iloc[0]}: "
@@ -480,35 +591,39 @@ def search(args, argv, settings, stiffness, cars, t_all):
     return 0
 
 
-
-def _search_all(args, nets, methods, settings, stiffness, cars, client, rows, skipped, timing,
-                log):
-    """Every structure of ``nets`` optimised per vehicle, roll-off and static stiffness
-    (on Dask when ``client``), ranked; fills ``rows``, ``skipped`` and ``timing``."""
+def _search_all(args, nets, settings, stiffness, cars, client, rows, skipped, timing, log):
+    """Every structure of ``nets`` optimised per vehicle, roll-off and static stiffness,
+    by size (each size's structures on Dask when ``client``), ranked; fills ``rows``,
+    ``skipped`` and ``timing``."""
+    sizes = sorted({len(n.elements) for n in nets})
     for car in cars:
         for fr in args.rolloff:
             for K in stiffness:
                 t0 = time.perf_counter()
-                base, _ = problem_for(args, parse(PASSIVE), car, K, fr, settings)
-                ref = best_of(base, methods, settings, args.seed)[1]
+                base, _ = problem_for(args, parse(PASSIVE), car, K, fr, settings, search=True,
+                                      constraints=() if not args.constraints else None)
+                ref = _multistart(base, [], settings, args.seed)
                 limit = tuple(args.constraints) or (
                     Constraint("sws_rms", "<=", float(ref.criteria["sws_rms"])),)
-                if args.constraints:
-                    base, _ = problem_for(args, parse(PASSIVE), car, K, fr, settings, limit)
-                    ref = best_of(base, methods, settings, args.seed)[1]
-                here = []
-                task = (args, car, K, fr, settings, limit, methods)
-                texts = [net.text for net in nets]
-                done = ([optimise_structure(t, *task) for t in texts] if client is None else
-                        client.gather(client.map(optimise_structure, texts, *([x] * len(texts)
-                                                                              for x in task))))
-                for kind, row in done:
-                    if kind == "refused":
-                        skipped.append(row)
-                        continue
-                    row["improvement"] = (ref.fun - row["objective"]) / ref.fun
-                    here.append(row)
-                here.sort(key=lambda r: (not r["feasible"], r["objective"]))
+                here, known = [], {}
+                task = (args, car, K, fr, settings, limit)
+                for n in sizes:
+                    texts = [net.text for net in nets if len(net.elements) == n]
+                    done = ([optimise_structure(t, *task, known) for t in texts]
+                            if client is None else
+                            client.gather(client.map(optimise_structure, texts,
+                                                     *([x] * len(texts) for x in task),
+                                                     [known] * len(texts))))
+                    for kind, row in done:
+                        if kind == "refused":
+                            skipped.append(row)
+                            continue
+                        row["improvement"] = (ref.fun - row["objective"]) / ref.fun
+                        if row["feasible"]:
+                            known[row["structure"]] = dict(row)
+                        row.pop("_values")
+                        here.append(row)
+                here.sort(key=lambda r: (not r["feasible"], r["objective"], r["n_elements"]))
                 for i, r in enumerate(here):
                     r["rank"] = i + 1
                 rows += here
@@ -517,10 +632,77 @@ def _search_all(args, nets, methods, settings, stiffness, cars, client, rows, sk
                     f"{len(here)} networks in {timing[f'{car.name}|{fr:g}|{K:g}']:.1f} s")
 
 
-def optimise_structure(text, args, car, K, rolloff, settings, limit, methods):
-    """One structure of the search: its best design at static stiffness ``K`` under
-    ``limit``; ``("row", row)``, or ``("refused", why)`` for a network the builder
-    refuses. A function of picklable arguments, so that a Dask worker can run it.
+def embedded_starts(net, problem, known):
+    """The optimum of every structure ``net`` contains as a special case, embedded:
+    its elements at the optimum's values, the dropped ones at the box's end (pulled in
+    a decade at a time, up to :data:`PULL` decades, until the stationary evaluator
+    accepts the car). ``known``: ``{key: row}`` of the smaller structures' optima.
+
+    Returns
+    -------
+    list of dict
+        ``label``, ``x`` (the design), ``objective`` (the evaluated objective at ``x``,
+        inf if refused), ``path`` (the objectives of the evaluable designs of the
+        pull, in the order they approach the limit), ``bound`` (the contained
+        optimum), ``row`` (its row) and ``case``
+        (:class:`models.network.SpecialCase`), best contained first.
+    """
+    out = []
+    for case in special_cases(net):
+        if case.key not in known:
+            continue
+        T = known[case.key]
+        x = dict(zip(problem.variables, problem.x0))
+        limits = {s: lim for s, lim in case.limits.items() if s in x}
+        for t, s in case.names.items():
+            if s in x:
+                x[s] = T["_values"][t]
+                if x[s] in (0.0, math.inf):  # the contained optimum is a limit itself
+                    limits[s] = "zero" if x[s] == 0 else "infinity"
+        lo, hi = problem.bounds[:, 0], problem.bounds[:, 1]
+        U = problem.to_unit(np.clip([x[v] for v in problem.variables], lo, hi))
+        tries = []
+        for m in range(PULL + 1):  # m decades in from the box's end
+            Ui = U.copy()
+            for s, lim in limits.items():
+                j = problem.variables.index(s)
+                decades = math.log10(hi[j] / lo[j])
+                Ui[j] = m / decades if lim == "zero" else 1 - m / decades
+            tries.append(problem.from_unit(Ui))
+        frame = problem.evaluate(np.array(tries))
+        ok = np.flatnonzero(frame["failure"].to_numpy() == "")
+        i = int(ok[0]) if ok.size else 0
+        path = frame["objective"].to_numpy()[ok][::-1]  # evaluable, towards the limit
+        label = f"{T['network']} ({', '.join(f'{s} -> ' + ('0' if v == 'zero' else 'inf') for s, v in case.limits.items())})"
+        out.append({"label": label, "x": tries[i], "case": case, "row": T,
+                    "bound": float(T["objective"]), "path": path,
+                    "objective": float(frame["objective"].iloc[i]) if ok.size else math.inf})
+    return sorted(out, key=lambda e: e["bound"])
+
+
+def _multistart(problem, starts, settings, seed):
+    """IPOPT from the embedded optima, the kinds' scales and the random starts (each
+    start also a candidate itself)."""
+    return multistart(problem, [*((e["label"], e["x"]) for e in starts),
+                                ("scales", problem.x0)],
+                      random=settings["random"], seed=seed, method="ipopt", keep_starts=True)
+
+
+def optimise_structure(text, args, car, K, rolloff, settings, limit, known):
+    """One structure of the search: its optimum at static stiffness ``K`` under
+    ``limit``, given the optima ``known`` of the smaller structures (``{key: row}``);
+    ``("row", row)``, or ``("refused", why)`` for a network the builder refuses. A
+    function of picklable arguments, so that a Dask worker can run it.
+
+    The best design of the multi-start rule, unless a structure it contains does
+    better by more than :data:`NESTED_TOL`: then the structure's optimum is that
+    limit (``method`` ``"limit"``, the dropped elements 0 or inf, the contained
+    optimum's criteria), which its designs approach but the box (where the
+    evaluator trusts the car) does not reach; ``limit_gap`` says how close the box
+    came. ``nested_violation``: the contained optimum does better, yet the box's
+    closest approach to it is not within :data:`LIMIT_GAP` of it and the objective
+    does not fall towards it over the decades the evaluator accepts: the limit is
+    not confirmed (an optimiser's failure, or a singular limit).
 
     Parameters
     ----------
@@ -534,30 +716,43 @@ def optimise_structure(text, args, car, K, rolloff, settings, limit, methods):
         Road roll-off, Hz (0: none).
     settings : dict
     limit : tuple of Constraint
-    methods : tuple of str
+    known : dict
     """
     net = parse(text)
     try:
-        problem, static = problem_for(args, net, car, K, rolloff, settings, limit)
-        method, r = best_of(problem, methods, settings, args.seed)
+        problem, static = problem_for(args, net, car, K, rolloff, settings, limit, search=True)
+        embedded = embedded_starts(net, problem, known)
+        r = _multistart(problem, embedded, settings, args.seed)
     except ValueError as err:
         return "refused", {"vehicle": car.name, "rolloff": rolloff, "static_stiffness": K,
                            "network": net.text, "reason": cli.one_line(err)}
     row = row_of(problem, r, net, static, car, K, rolloff)
-    row.update(method=method, structure=canonical(net), n_elements=len(net.elements),
-               feasible=bool(r.feasible), limit="; ".join(c.label for c in limit))
+    row.update(method=r.method, start=r.start, runs=len(r.runs), structure=canonical(net),
+               n_elements=len(net.elements), feasible=bool(r.feasible),
+               limit="; ".join(c.label for c in limit), own_objective=row["objective"],
+               nested_bound=math.nan, nested_from="", limit_gap=math.nan,
+               nested_violation=False)
+    if embedded:
+        e = embedded[0]  # the best contained optimum
+        row.update(nested_bound=e["bound"], nested_from=e["row"]["network"])
+        beaten = not r.feasible or r.fun > e["bound"] * (1 + NESTED_TOL)
+        if beaten:
+            same = [d for d in embedded if d["bound"] == e["bound"]]
+            gap = min(d["objective"] for d in same) / e["bound"] - 1
+            # confirmed: the box comes within LIMIT_GAP of the limit, or the objective
+            # falls towards it over every decade the evaluator accepts
+            trend = any(len(d["path"]) >= 2 and (np.diff(d["path"]) < 0).all()
+                        and d["path"][-1] >= e["bound"] * (1 - NESTED_TOL) for d in same)
+            T, case = e["row"], e["case"]
+            values = {s: (0.0 if case.limits[s] == "zero" else math.inf) for s in case.limits}
+            values.update({s: T["_values"][t] for t, s in case.names.items()})
+            row.update({c: T[c] for c in CRITERIA if c in T})
+            row.update({n: values.get(n, math.nan) for n in net.names})
+            row.update(method="limit", start=e["label"], objective=T["objective"],
+                       feasible=True, max_violation=T["max_violation"], limit_gap=gap,
+                       nested_violation=not (gap <= LIMIT_GAP or trend))
+    row["_values"] = {n: row[n] for n in net.names}
     return "row", row
-
-def best_of(problem, methods, settings, seed):
-    """``(method, result)``: the lowest optimum of ``methods``, feasible first
-    (:attr:`OptimizeResult.feasible`: IPOPT may touch a limit from outside by
-    its tolerance); ``ipopt_from_es`` starts from the ES optimum."""
-    found = {}
-    for m in methods:
-        found[m] = (optimise(problem, "ipopt", settings, seed, found["es"].x)
-                    if m == "ipopt_from_es" else optimise(problem, m, settings, seed))
-    name = min(found, key=lambda m: (not found[m].feasible, found[m].fun))
-    return name, found[name]
 
 
 main = cli.entry(build_parser, run)

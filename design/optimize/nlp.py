@@ -136,9 +136,11 @@ def check_ipopt_options(hessian, max_iter, tol):
 
 
 def _ipopt_options(hessian, max_iter, tol, verbose):
+    # a NaN at a trial point (a design without a stationary covariance) is IPOPT's to
+    # handle (it shortens the step): no CasADi warning per evaluation unless verbose
     return {"ipopt.print_level": 5 if verbose else 0, "print_time": False,
             "ipopt.sb": "yes", "ipopt.max_iter": max_iter, "ipopt.tol": tol,
-            "ipopt.hessian_approximation": hessian}
+            "ipopt.hessian_approximation": hessian, "show_eval_warnings": bool(verbose)}
 
 
 class IterationLog(ca.Callback):
