@@ -78,15 +78,29 @@ limit (default ``sws_rms <=`` that of the passive car's optimum, else
   box (``--seed``); the best run, feasible first. The structures are optimised
   by size, so every smaller optimum is known (with Dask: one task per
   structure of a size).
-* **The nested check**: no structure may come out worse than one it contains
-  (relative :data:`NESTED_TOL`, the box ends' effect); a violation is an
-  optimiser's failure, not a result: the study says so on stderr and exits 1
-  without writing the table (:func:`design.optimize.verify.check_bound`).
+* **The nested rule**: a structure reaches every structure it contains in a
+  limit, so none may come out worse than one of them. Where a contained
+  optimum beats its best design in the box by more than :data:`NESTED_TOL`,
+  its optimum is that limit (``method`` ``"limit"``, the dropped elements 0 or
+  inf, the contained optimum's criteria), confirmed by the box: its designs
+  come within :data:`LIMIT_GAP` of it, or their objective falls towards it
+  over every decade the stationary evaluator accepts (an inerter in series
+  with a spring made rigid leaves a lightly damped internal mode that it
+  refuses as ill-conditioned near the limit). A structure worse than one it
+  contains whose limit is not confirmed is an optimiser's failure, not a
+  result: the study says so on stderr and exits 1 without writing the table
+  (:func:`design.optimize.verify.check_bound` for the final order); the
+  violation count, 0, is printed.
+
+``--network TEXT`` (repeatable) restricts the search to those structures and every
+structure they contain.
 
 Outputs ``networks_search.csv`` (``rank``, ``network``, ``structure`` (canonical
-key), ``n_elements``, ``method``, ``start`` (the winning start), ``runs``,
-``objective``, ``improvement``, ``feasible``, ``limit``, ``nested_bound`` (the
-best optimum of the structures it contains) and ``nested_from`` (which),
+key), ``n_elements``, ``method`` (``ipopt``, ``start`` or ``limit``), ``start``
+(the winning start), ``runs``, ``objective``, ``improvement``, ``feasible``,
+``limit``, ``own_objective`` (the best design in the box), ``nested_bound``
+(the best optimum of the structures it contains), ``nested_from`` (which) and
+``limit_gap`` (for a limit: how close the box came to it, relative),
 the criteria and element values), ``networks_search_skipped.csv`` (networks
 refused, with the reason), ``networks_search_inputs.json`` (with the counts
 per N, the box and start rules and the nested check's count) and
@@ -116,7 +130,7 @@ import pandas as pd
 from design.study import cli, design_flags, figures, report
 
 from design.optimize.methods import minimize
-from design.optimize.multistart import best, multistart
+from design.optimize.multistart import best as best_run, multistart
 from design.optimize.verify import BoundViolated, bound_violations, check_bound
 from design.sweep import add_dask, check_dask, dask_client
 from design.paper import WEIGHTS
@@ -176,7 +190,8 @@ def build_parser():
     p = cli.Parser(prog="networks.py", description=__doc__.splitlines()[0])
     p.add_argument("--network", action="append", metavar="TEXT", dest="networks",
                    help="a strut network, e.g. 'k | c | k2 - b' (repeatable; default: the "
-                        "layouts of the docstring); the passive car 'k | c' is always added")
+                        "layouts of the docstring); the passive car 'k | c' is always added; "
+                        "with --search: search only these structures and those they contain")
     p.add_argument("--static-stiffness", type=cli.positive_float, nargs="+", metavar="K",
                    default=None, help="static strut stiffness(es), N/m (default "
                    f"{' '.join(f'{k:g}' for k in DEFAULT_K)}; --quick "
@@ -391,8 +406,6 @@ def run(args, argv):
         args.static_stiffness or (SEARCH_K,) if args.search else pick("static_stiffness")))
     cars = [vehicle(v) for v in dict.fromkeys(pick("vehicles"))]
     if args.search:
-        if args.networks:
-            raise cli.UsageError("--search enumerates the networks: leave out --network")
         return search(args, argv, settings, stiffness, cars, t_all)
     texts = list(dict.fromkeys([PASSIVE] + [parse(t).text for t in (args.networks or LAYOUTS)]))
     nets = [parse(t).check() for t in texts]
@@ -443,7 +456,7 @@ def run(args, argv):
             here[method] = row
             rows.append(row)
         if len(found) > 1:  # the lowest optimum, feasible first
-            chosen = best(found.values())  # the lowest, feasible first
+            chosen = best_run(found.values())
             m = next(m for m in found if found[m] is chosen)
             rows.append({**here[m], "method": "best", "es_rel_diff": math.nan})
         log(f"networks.py: {veh}, roll-off {fr:g} Hz, {text}, K = {K:g} N/m: "
@@ -506,11 +519,35 @@ def candidates(n_max):
     return nets, counts
 
 
+def within(nets, texts):
+    """The structures of ``nets`` that ``texts`` name, with every structure of ``nets``
+    they contain as special cases (recursively): ``--search N --network TEXT``."""
+    by_key = {canonical(n): n for n in nets}
+    todo = []
+    for t in texts:
+        key = canonical(parse(t))
+        if key not in by_key:
+            raise cli.UsageError(f"--network {t!r} is not one of the valid structures of "
+                                 "--search (at most that many elements, a damper and a "
+                                 "spring path)")
+        todo.append(key)
+    keep = set()
+    while todo:
+        key = todo.pop()
+        if key in keep:
+            continue
+        keep.add(key)
+        todo += [c.key for c in special_cases(by_key[key]) if c.key in by_key]
+    return [n for n in nets if canonical(n) in keep]
+
+
 def search(args, argv, settings, stiffness, cars, t_all):
     """``--search N``: optimise every structure by size (multi-start), check the nested
     rule, rank by the objective."""
     # ---- setup ----
     nets, counts = candidates(args.search)
+    if args.networks:
+        nets = within(nets, args.networks)
     dask = check_dask(args)  # before anything is written
     out = cli.output_dir(args.out, RESULTS)
     log = cli.progress(args.quiet)
@@ -530,6 +567,7 @@ def search(args, argv, settings, stiffness, cars, t_all):
         "random_starts": settings["random"], "seed": args.seed, "nested_tol": NESTED_TOL,
         "road": {"class": args.road_class, "speed": args.speed, "f0": args.f0},
         "versions": report.versions()}
+    inputs["networks"] = [n.text for n in nets] if args.networks else "every structure"
     report.write_json(out / "networks_search_inputs.json", inputs)
     log(f"networks.py: searching {len(nets)} networks of 2..{args.search} elements")
 

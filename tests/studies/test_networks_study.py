@@ -108,17 +108,26 @@ def test_bad_arguments(tmp_path, capsys, argv, message):
     assert message in err and err.count("\n") == 1
 
 
-def test_structure_search(tmp_path):
-    """--search 3: every valid structure ranked; the passive structure reproduces
-    the reference (improvement ~ 0), feasible rows meet the travel limit."""
+@pytest.fixture(scope="module")
+def search3(tmp_path_factory):
+    """``--quick --search 3`` on smith_wang: ``(study, folder, networks_search.csv)``."""
+    out = tmp_path_factory.mktemp("search3")
     study = load_study("networks")
     assert study.main(["--quick", "--quiet", "--search", "3", "--vehicles", "smith_wang",
-                       "--out", str(tmp_path)]) == 0
-    frame = pd.read_csv(tmp_path / "networks_search.csv")
+                       "--out", str(out)]) == 0
+    return study, out, pd.read_csv(out / "networks_search.csv")
+
+
+def test_structure_search(search3):
+    """--search 3: every valid structure ranked; the passive structure reproduces
+    the reference (improvement ~ 0), feasible rows meet the travel limit, no structure
+    is worse than one it contains."""
+    study, out, frame = search3
     assert sorted(frame["structure"]) == sorted(["P(c,k)", "P(S(b,c),k)", "P(S(c,k),k)",
                                                  "P(b,c,k)", "S(P(c,k),k)"])
     assert list(frame["rank"]) == list(range(1, len(frame) + 1))
-    ranked = frame.sort_values(["feasible", "objective"], ascending=[False, True])
+    ranked = frame.sort_values(["feasible", "objective", "n_elements"],
+                               ascending=[False, True, True])
     assert list(ranked["rank"]) == list(frame["rank"])
     limit = float(frame["limit"].iloc[0].split("<=")[1])
     passive_row = frame[frame["structure"] == "P(c,k)"].iloc[0]
@@ -127,26 +136,140 @@ def test_structure_search(tmp_path):
     ok = frame[frame["feasible"]]
     assert (ok["sws_rms"] <= limit * (1 + 1e-5)).all()
     assert (frame["static_stiffness"] == 40000.0).all()
-    inputs = json.loads((tmp_path / "networks_search_inputs.json").read_text())
+    with_case = frame.dropna(subset=["nested_bound"])
+    assert len(with_case) == 4 and (with_case["objective"] <=
+                                     with_case["nested_bound"] * (1 + 1e-6)).all()
+    # a series spring is no help here: its optimum is the passive car's, as a limit
+    # (the spring rigid), which its designs approach within the box
+    limits = frame[frame["method"] == "limit"]
+    assert set(limits["structure"]) <= {"P(S(c,k),k)", "S(P(c,k),k)"}
+    assert (limits["limit_gap"] <= 1e-2).all()
+    assert np.isinf(limits[["k1", "k2"]].to_numpy()).any(axis=1).all()
+    inputs = json.loads((out / "networks_search_inputs.json").read_text())
     assert inputs["counts"] == {"2": {"structures": 6, "valid": 1},
                                 "3": {"structures": 20, "valid": 4}}
-    assert study.main(["--quiet", "--search", "3", "--network", "k | c",
-                       "--out", str(tmp_path)]) == 2
+    assert study.main(["--quiet", "--search", "3", "--network", "b1 - k1 | c1 | k2",
+                       "--out", str(out / "x")]) == 2  # four elements: not in --search 3
 
 
 @pytest.mark.slow
-def test_structure_search_on_dask_equals_the_local_one(tmp_path):
-    """--workers 2: each structure is one task on a local Dask cluster; the ranking,
-    designs and criteria are the local run's to the CSV's ten digits, and the travel
-    limit's violation (a rounding-level number) to 1e-12 of the limit."""
-    study = load_study("networks")
+def test_structure_search_on_dask_equals_the_local_one(search3, tmp_path):
+    """--workers 2: each structure of a size is one task on a local Dask cluster; the
+    ranking, designs and criteria are the local run's to the CSV's ten digits, and the
+    travel limit's violation (a rounding-level number) to 1e-12 of the limit."""
+    study, _, local = search3
     argv = ["--quick", "--quiet", "--search", "3", "--vehicles", "smith_wang", "--out"]
-    assert study.main(argv + [str(tmp_path / "local")]) == 0
     assert study.main(argv + [str(tmp_path / "dask"), "--workers", "2"]) == 0
-    local, dask = (pd.read_csv(tmp_path / d / "networks_search.csv") for d in ("local", "dask"))
+    dask = pd.read_csv(tmp_path / "dask" / "networks_search.csv")
     pd.testing.assert_frame_equal(local.drop(columns="max_violation"),
                                   dask.drop(columns="max_violation"))
     limit = float(local["limit"].iloc[0].split("<=")[1])
     np.testing.assert_allclose(local["max_violation"], dask["max_violation"], rtol=0,
                                atol=1e-12 * limit)
     assert study.main(argv + [str(tmp_path / "x"), "--workers", "0"]) == 2
+
+
+SUBSET = ["b1 - k1 | c1 | k2", "c1 - k1 | b1 | k2", "(b1 | k1) - c1 | k2",
+          "b1 - c1 | b2 | k1", "(c1 | k1) - b1 | k2", "(b1 | c1) - k1 | k2"]
+"""Four-element structures of the issue and their neighbours: with every structure
+they contain, the search of :func:`test_independent_reoptimisation_finds_nothing_better`."""
+
+
+@pytest.fixture(scope="module")
+def search4(tmp_path_factory):
+    """``--search 4`` on smith_wang restricted to :data:`SUBSET` and what it contains."""
+    out = tmp_path_factory.mktemp("search4")
+    study = load_study("networks")
+    argv = ["--quiet", "--search", "4", "--vehicles", "smith_wang", "--random-starts", "2",
+            "--out", str(out)]
+    for t in SUBSET:
+        argv += ["--network", t]
+    assert study.main(argv) == 0
+    return pd.read_csv(out / "networks_search.csv")
+
+
+def _scipy_criteria(model, p, q):
+    """acc_wk_rms and sws_rms of ``model`` at ``p`` on a white road velocity of
+    intensity ``q``: the model's linearisation, the Wk cascade built with scipy.signal
+    (tests/reference.wk_scipy) and scipy's Lyapunov solver, in coordinates relative to
+    the road (T = -A^-1 B, the road's translation)."""
+    import scipy.linalg
+    from reference import wk_scipy
+    A, B, C, _ = model.linearize(p)
+    T = -np.linalg.solve(A, B)
+    Aw, Bw, Cw, _ = wk_scipy()
+    ca, ct = C[model.output_index("acc")], C[model.output_index("travel")]
+    n, nw = A.shape[0], Aw.shape[0]
+    Aa = np.block([[A, np.zeros((n, nw))], [Bw @ ca[None, :], Aw]])
+    G = np.vstack([-T, np.zeros((nw, 1))])
+    P = scipy.linalg.solve_continuous_lyapunov(Aa, -q * G @ G.T)
+    wk = np.r_[np.zeros(n), Cw[0]]
+    return math.sqrt(wk @ P @ wk), math.sqrt(ct @ P[:n, :n] @ ct)
+
+
+def test_independent_reoptimisation_finds_nothing_better(search4):
+    """For every structure of the restricted search (at least ten), SLSQP on the log10
+    element values in the same box under the same travel limit, the criteria from
+    scipy's Lyapunov solver (not the project's evaluator), from two points near the
+    reported optimum and three seeded random points of the box, finds no feasible
+    design better than the reported optimum beyond 1e-6."""
+    from scipy.optimize import minimize as scipy_minimize
+    from design.evaluate.closed_form import road_intensity
+    from models.network import parse
+    study = load_study("networks")
+    frame = search4
+    assert len(frame) >= 10 and (frame["nested_bound"].isna().sum() == 1)
+    car, q = vehicle("smith_wang"), road_intensity(RandomRoad("D", 20.0))
+    limit = float(frame["limit"].iloc[0].split("<=")[1])
+    rng = np.random.default_rng(2)
+    for _, r in frame.iterrows():
+        net = parse(r["network"])
+        static = study.static_spring(net)
+        box = study.search_bounds(net, static, 40000.0, car)
+        names = list(box)
+        lo, hi = (np.log10([box[n][i] for n in names]) for i in (0, 1))
+        m = network_model(net, car, static=static, kstatic=40000.0,
+                          **study.search_start(net, box, 40000.0, car))
+
+        cache = {}
+
+        def crit(t):
+            key = tuple(t)
+            if key not in cache:
+                p = m.p(m.defaults.replace(**dict(zip(names, 10.0 ** np.asarray(t)))))
+                try:
+                    cache[key] = _scipy_criteria(m, p, q)
+                except (ValueError, np.linalg.LinAlgError):
+                    cache[key] = (math.inf, math.inf)
+            return cache[key]
+        reported = np.log10(np.clip([r[n] for n in names], [box[n][0] for n in names],
+                                    [box[n][1] for n in names]))
+        starts = [np.clip(reported + rng.normal(0, 0.2, len(names)), lo, hi)
+                  for _ in range(2)] + [rng.uniform(lo, hi) for _ in range(3)]
+        best = math.inf
+        for x0 in starts:
+            res = scipy_minimize(lambda t: crit(t)[0], x0, method="SLSQP",
+                                 bounds=list(zip(lo, hi)), options={"maxiter": 100},
+                                 constraints=[{"type": "ineq",
+                                               "fun": lambda t: 1 - crit(t)[1] / limit}])
+            a, s = crit(res.x)
+            if s <= limit * (1 + 1e-9) and np.isfinite(a):
+                best = min(best, a)
+        assert best >= r["objective"] * (1 - 1e-6), (r["network"], best, r["objective"])
+
+
+def test_a_network_worse_than_one_it_contains_is_refused(tmp_path, capsys, monkeypatch):
+    """With the limit's confirmation disabled (the box must reach a contained optimum
+    exactly, no pull-in, no trend), a series spring's best design in the box, a few
+    1e-6 above the passive car it contains as the spring turns rigid, is a violation:
+    the study names it on stderr, exits 1 and writes no table."""
+    study = load_study("networks")
+    monkeypatch.setattr(study, "LIMIT_GAP", 0.0)
+    monkeypatch.setattr(study, "PULL", 0)
+    code = study.main(["--quick", "--quiet", "--search", "3", "--vehicles", "smith_wang",
+                       "--out", str(tmp_path)])
+    assert code == 1
+    err = capsys.readouterr().err
+    assert "c1 - k1 | k2" in err and "worse than a structure they contain" in err
+    assert err.count("\n") == 1
+    assert not (tmp_path / "networks_search.csv").exists()
