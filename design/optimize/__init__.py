@@ -8,6 +8,11 @@
 * :mod:`~design.optimize.es`: the (mu, lambda) evolution strategy and the one
   generation loop of every evolution strategy;
 * :mod:`~design.optimize.nlp`: the IPOPT transcription (shooting or stationary);
+* :mod:`~design.optimize.multistart`: several local runs of one problem, the best
+  run (feasible first);
+* :mod:`~design.optimize.verify`: results placed against a bound, the one check
+  (:func:`~design.optimize.verify.check_bound`) and its refusal;
+* :mod:`~design.optimize.limits`: the LQ limit of active suspension;
 * :mod:`~design.optimize.convergence`, :mod:`~design.optimize.landscape`,
   :mod:`~design.optimize.movement`: reading an optimiser's history and the
   cost around an optimum.

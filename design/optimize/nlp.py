@@ -235,8 +235,8 @@ def _finish(problem, solver, sol, x_of, t0, max_gap=0.0, fscale=1.0, cscale=(), 
     lam_x = np.asarray(sol["lam_x"]).ravel()[:ns]
     # d x / d s at x: the unit box's scale (x ln(hi/lo) on a log scale)
     log = getattr(problem, "log", np.zeros(len(x), bool))
-    span = np.where(log, x * np.log(problem.bounds[:, 1] / problem.bounds[:, 0]),
-                    np.ptp(problem.bounds, axis=1))
+    span = np.ptp(problem.bounds, axis=1)
+    span[log] = x[log] * np.log(problem.bounds[log, 1] / problem.bounds[log, 0])
     mult, sens = {}, {}
     for c, lg, sc in zip(problem.constraints, lam_g, cscale):
         mult[c.label] = float(lg) * fscale / sc

@@ -384,3 +384,40 @@ def test_strut_force_and_node_outputs_obey_the_free_body_diagram():
     assert np.abs(force - h["strut_force"])[5:-5].max() < 2e-2 * scale
     crit = Stationary(m, RandomRoad("D", 20.0)).criteria(m.p())
     assert crit["strut_force_rms"] == pytest.approx(d.ms * crit["acc_rms"], rel=1e-10)
+
+
+@pytest.mark.parametrize("n", [3, 4])
+def test_special_cases_are_the_limits_of_the_admittance(n):
+    """Every special case of every structure of n elements: the network with the
+    dropped elements at 1e-12 (zero) or 1e12 (infinity) times a value, the kept ones at
+    random values, has the admittance (hand-free: the parts' sums and reciprocals) of
+    the structure of the case's key built with those values, to 1e-6 at five
+    frequencies; and each key is a structure of fewer elements."""
+    from models.network import _build, special_cases
+    rng = np.random.default_rng(4)
+    scale = {"spring": 3e4, "damper": 2e3, "inerter": 100.0}
+    seen = 0
+    for net in structures(n):
+        kinds = {e.name: e.kind for e in net.elements}
+        for case in special_cases(net):
+            smaller = _build(case.key)
+            assert len(smaller.elements) < n
+            values = {name: scale[kind] * rng.uniform(0.5, 2.0) for name, kind in kinds.items()}
+            for name, lim in case.limits.items():
+                values[name] = scale[kinds[name]] * (1e-12 if lim == "zero" else 1e12)
+            mapped = {t: values[s] for t, s in case.names.items()}
+            np.testing.assert_allclose(net.admittance(S, values), smaller.admittance(S, mapped),
+                                       rtol=1e-6)
+            seen += 1
+    assert seen > (20 if n == 3 else 150)
+
+
+def test_special_cases_of_the_twin_include_the_passive_car():
+    """c2 -> infinity locks the accumulator's damper: the twin is the passive car
+    c1 | k1 (the paper's passive car at the twin's values of c1 and k1)."""
+    from models.network import special_cases
+    cases = {(c.key, tuple(sorted(c.limits.items()))): c
+             for c in special_cases("c1 | k1 - (k2 | c2)")}
+    locked = cases[("P(c,k)", (("c2", "infinity"),))]
+    assert locked.names == {"c1": "c1", "k1": "k1"}
+    assert locked.network.text == "c1 | k1"

@@ -268,3 +268,40 @@ def test_mean_over_seeds_is_the_problem_of_both_seeds(td):
     assert a.success and b.success
     np.testing.assert_allclose(a.x, b.x, rtol=1e-9)
     assert a.fun == pytest.approx(b.fun, rel=1e-12)
+
+
+def test_log_scaled_variables():
+    """A variable on a log scale: its unit box spans its decades (x = l (u/l)^z), IPOPT
+    and the ES find the optimum of the linear box, and IPOPT's bound sensitivity is in
+    physical units either way."""
+    from design.optimize import minimize
+    from design.problem.box import UnitBox, from_unit, to_unit
+    from models import passive
+    from models.road import RandomRoad
+    B = np.array([[1.0, 1e4], [-1.0, 1.0]])
+    x = np.array([[10.0, 0.5], [1e4, -1.0]])
+    z = to_unit(x, B, [True, False])
+    np.testing.assert_allclose(z, [[0.25, 0.75], [1.0, 0.0]])
+    np.testing.assert_allclose(from_unit(z, B, [True, False]), x)
+    box = UnitBox(B, x[0], log=[True, False])
+    np.testing.assert_allclose(box.to_phys(box.to_unit(x)), x)
+    bounds = {"c1": (100.0, 10000.0), "k1": (1000.0, 1e6)}
+    kw = dict(variables=("c1", "k1"), weights=WEIGHTS, bounds=bounds,
+              constraints=[("sws_rms", "<=", 0.02)])
+    lin = StationaryProblem(passive(), RandomRoad(), **kw)
+    log = StationaryProblem(passive(), RandomRoad(), **kw, log=("c1", "k1"))
+    assert log.log.tolist() == [True, True] and lin.log.tolist() == [False, False]
+    np.testing.assert_allclose(log.from_unit([0.5, 0.5]), [1000.0, np.sqrt(1e9)])
+    a, b = minimize(lin, "ipopt"), minimize(log, "ipopt")
+    assert b.fun == pytest.approx(a.fun, rel=1e-8) and b.feasible
+    np.testing.assert_allclose(b.x, a.x, rtol=1e-5)
+    assert b.sensitivities["sws_rms <= 0.02"] == pytest.approx(
+        a.sensitivities["sws_rms <= 0.02"], rel=1e-5)
+    e = minimize(log, "es", max_generations=30, seed=1)
+    assert e.fun == pytest.approx(a.fun, rel=1e-3) and e.feasible
+    assert log.fix(c1=1000.0).log.tolist() == [True]
+    with pytest.raises(ValueError, match="log = "):
+        StationaryProblem(passive(), RandomRoad(), **kw, log=("kt",))
+    with pytest.raises(ValueError, match="log scale needs bounds > 0"):  # kp = 0 allowed
+        StationaryProblem(active_pi("skyhook"), RandomRoad(), variables=("kp",),
+                          bounds={"kp": (0.0, 500.0)}, weights=WEIGHTS, log=("kp",))
