@@ -12,7 +12,8 @@
   run (feasible first);
 * :mod:`~design.optimize.verify`: results placed against a bound, the one check
   (:func:`~design.optimize.verify.check_bound`) and its refusal;
-* :mod:`~design.optimize.limits`: the LQ limit of active suspension;
+* :mod:`~design.optimize.limits`: the LQ limit of active suspension, its Riccati
+  and Lyapunov equations in :mod:`~design.optimize.riccati`;
 * :mod:`~design.optimize.convergence`, :mod:`~design.optimize.landscape`,
   :mod:`~design.optimize.movement`: reading an optimiser's history and the
   cost around an optimum.

@@ -26,8 +26,9 @@ import reference as independent
 from design.evaluate.closed_form import road_intensity
 from design.evaluate.stationary import Stationary
 from design.optimize import limits as limits_module
-from design.optimize.limits import (GAP, _Family, _Lyapunov, active_quarter_car, care, limit,
+from design.optimize.limits import (GAP, _Family, active_quarter_car, care, limit,
                                     lq, lyapunov, passive_reference)
+from design.optimize.riccati import Lyapunov
 from design.paper import WEIGHTS
 from design.problem.cost import weighted_cost
 from models import Model, active_pi, passive, twin
@@ -116,7 +117,7 @@ def test_lyapunov_matches_scipy_also_for_a_defective_matrix():
     for A in (rng.standard_normal((6, 6)) - 4 * np.eye(6), J, graded):
         Q = rng.standard_normal(A.shape)
         Q = Q @ Q.T
-        L = _Lyapunov(A)
+        L = Lyapunov(A)
         for got, want in ((L.solve(Q), scipy.linalg.solve_continuous_lyapunov(A, -Q)),
                           (L.adjoint(Q), scipy.linalg.solve_continuous_lyapunov(A.T, -Q)),
                           (L._sign(Q), scipy.linalg.solve_continuous_lyapunov(A, -Q)),
@@ -124,7 +125,7 @@ def test_lyapunov_matches_scipy_also_for_a_defective_matrix():
                            scipy.linalg.solve_continuous_lyapunov(A.T, -Q)),
                           (lyapunov(A, Q), scipy.linalg.solve_continuous_lyapunov(A, -Q))):
             np.testing.assert_allclose(got, want, rtol=0, atol=1e-12 * np.abs(want).max())
-    assert not _Lyapunov(J).diagonal  # the sign function's case
+    assert not Lyapunov(J).diagonal  # the sign function's case
 
 
 @pytest.mark.parametrize("name, measure", [("compact", "acc"), ("table3", "acc_wk")])
