@@ -92,7 +92,7 @@ from .vehicles import vehicle as _vehicle
 
 __all__ = ["Network", "Element", "Series", "Parallel", "spring", "damper", "inerter",
            "series", "parallel", "parse", "network_model", "network_parameters",
-           "structures", "canonical",
+           "structures", "canonical", "Tabulated", "tabulate",
            "parameter_names", "KINDS", "DEFAULTS", "BOUNDS", "RESERVED", "STATIC"]
 
 KINDS = {"k": "spring", "c": "damper", "b": "inerter"}
@@ -134,9 +134,11 @@ class Network:
         return self.text
 
     def _values(self, values):
-        """``{name: value}`` for every element (the defaults of their kind if not given)."""
+        """``{name: value}`` for every element (the defaults of their kind if not given);
+        a tabulated element's value is its law's tangent at rest, from its parameters."""
         values = dict(values or {})
-        return {e.name: values.get(e.name, DEFAULTS[e.kind]) for e in self.elements}
+        return {e.name: e._tangent(values) if isinstance(e, Tabulated)
+                else values.get(e.name, DEFAULTS[e.kind]) for e in self.elements}
 
     def admittance(self, s, values=None):
         """The admittance :math:`Y(s) = F/V` (N s/m) at complex frequencies ``s``.
@@ -304,6 +306,118 @@ class Element(Network):
         return _Lumped(self.kind, p[self.name])._realise(i, j, p)
 
 
+@dataclass(frozen=True)
+class Tabulated(Element):
+    """A spring, damper or stop element with a tabulated law (:mod:`models.tabulated`).
+
+    Its force is ``law.force(z)`` of the relative deflection (springs, stops)
+    or velocity (dampers) ``z`` from the body to the wheel, with the law's
+    parameters named ``<element><suffix>`` (``c`` with a symmetric curve:
+    ``c1, c2, ...``; asymmetric: ``cb1, ..., cr1, ...``; stops
+    ``kstop_bump_gap, ...``). Admittance and static stiffness use its tangent
+    at rest (a stop's is 0: no static path); a tabulated element cannot set
+    a massless node's velocity (a damper) or position (between springs only),
+    which would need the inverse of its curve.
+
+    Attributes
+    ----------
+    law : models.tabulated.DamperCurve, SpringCurve or Stops
+    """
+
+    law: object = None
+
+    def __post_init__(self):
+        super().__post_init__()
+        from .tabulated import DamperCurve, SpringCurve, Stops
+        fits = {"damper": (DamperCurve,), "spring": (SpringCurve, Stops), "inerter": ()}
+        if not isinstance(self.law, fits[self.kind]):
+            want = " or ".join(t.__name__ for t in fits[self.kind]) or "no tabulated law"
+            raise ValueError(f"element {self.name!r} is a {self.kind}: it takes {want}, not "
+                             f"{type(self.law).__name__}")
+
+    @property
+    def parameters(self):
+        """The law's parameter names, ``<name><suffix>``."""
+        return tuple(self.name + s for s in self.law.suffixes)
+
+    def law_values(self, values):
+        """``{suffix: value}`` of the law from ``{parameter: value}`` (its defaults if absent).
+
+        Parameters
+        ----------
+        values : mapping
+            Values by parameter name (numbers or symbols).
+        """
+        return {s: values.get(self.name + s, d) for s, d in self.law.defaults().items()}
+
+    def _tangent(self, values):
+        return self.law.tangent(self.law_values(values))
+
+    @property
+    def is_stop(self):
+        """True for end stops (no force at rest, no static stiffness)."""
+        return getattr(self.law, "KIND", None) == "stops"
+
+    def _admittance(self, s, v):
+        if self.is_stop:
+            return 0 * s
+        return super()._admittance(s, v)
+
+    def _static(self, v):
+        return None if self.is_stop else super()._static(v)
+
+    def _realise(self, i, j, p):
+        k = 1 if self.kind == "damper" else 0  # velocity, or deflection
+        force = self.law.force(j[k] - i[k], self.law_values(p))
+        _FORCES.append((self.name, force))
+        return force, []
+
+
+def tabulate(network, curves):
+    """The network with some elements given tabulated laws.
+
+    Parameters
+    ----------
+    network : Network or str
+    curves : mapping or None
+        ``{element name: law}`` (:data:`models.tabulated.LAWS`); None or
+        empty: the network as it is.
+
+    Returns
+    -------
+    Network
+        The same structure, the named elements :class:`Tabulated`.
+
+    Raises
+    ------
+    ValueError
+        A name that is not an element of the network, a law that does not fit
+        the element's kind, or law parameters whose names collide.
+    """
+    net = parse(network)
+    curves = dict(curves or {})
+    unknown = sorted(set(curves) - set(net.names))
+    if unknown:
+        raise ValueError(f"network {net.text!r} has no element {', '.join(unknown)} to "
+                         f"tabulate: choose from {', '.join(net.names)}")
+
+    def rebuild(part):
+        if isinstance(part, Element):
+            if part.name in curves and curves[part.name] is not None:
+                return Tabulated(part.kind, part.name, curves[part.name])
+            return part
+        return type(part)(tuple(rebuild(q) for q in part.parts))
+
+    out = rebuild(net)
+    names = [n for e in out.elements
+             for n in (e.parameters if isinstance(e, Tabulated) else (e.name,))]
+    seen = sorted({n for n in names if names.count(n) > 1})
+    if seen:
+        raise ValueError(f"network {net.text!r}: parameter name(s) {', '.join(seen)} of the "
+                         "tabulated laws collide with other elements: rename the elements")
+    return out
+
+
 def _flatten(cls, parts):
     out = []
     for part in parts:
@@ -390,11 +504,11 @@ class Series(Network):
         # that no node sits between two springs or two dampers
         lumped = []
         for kind in KINDS.values():
-            xs = [p[e.name] for e in self.parts if isinstance(e, Element) and e.kind == kind]
+            xs = [p[e.name] for e in self.parts if type(e) is Element and e.kind == kind]
             if xs:
                 lumped.append(_Lumped(kind, xs[0] if len(xs) == 1
                                       else 1 / sum(1 / x for x in xs)))
-        parts = lumped + [q for q in self.parts if not isinstance(q, Element)]
+        parts = lumped + [q for q in self.parts if type(q) is not Element]  # tabulated: own
         if len(parts) == 1:
             return parts[0]._realise(i, j, p)
         # the first part between i and a node n, the rest (a series itself) between n and j
@@ -426,11 +540,20 @@ def _node(chain, first, rest, i, j, p):
         value = ca.substitute(value, old, value)  # rho holds v_n; v_n no node symbol
     elif ca.depends_on(R, n[1]):      # a damper: a first-order node
         q = ca.jacobian(R, n[1])
+        if ca.depends_on(q, n[1]):
+            raise ValueError(f"series {chain.text!r}: a tabulated damper fixes the velocity "
+                             "of the node beside it, which would need the inverse of its "
+                             "curve: put it in parallel with a spring path, or beside a "
+                             "linear damper")
         v_n = -ca.substitute(R, n[1], zero) / q
         new = [(f"x_{tag}", n[0], v_n)]
         old, value = n[1], v_n
     else:                             # springs only: the node follows the ends
         q = ca.jacobian(R, n[0])
+        if ca.depends_on(q, n[0]):
+            raise ValueError(f"series {chain.text!r}: a tabulated spring or stop between "
+                             "springs only fixes its node's position through the inverse of "
+                             "its curve: put a damper beside it")
         x_n = -ca.substitute(R, n[0], zero) / q
         # its velocity: d/dt x_n(x_i, x_j, states), the states' rates holding v_n
         ends = ca.vertcat(i[0], j[0], *(s[1] for s in states))
@@ -487,6 +610,7 @@ class _Counter:
 
 
 _COUNTER = _Counter()
+_FORCES = []  # (element name, force expression) of the tabulated elements realised
 
 
 # ----------------------------------------------------------------- builder
@@ -715,7 +839,7 @@ def _build(key):
 
 # ----------------------------------------------------------------- model
 
-def parameter_names(network, static=None):
+def parameter_names(network, static=None, curves=None):
     """The parameters of :func:`network_model`.
 
     Parameters
@@ -723,20 +847,30 @@ def parameter_names(network, static=None):
     network : Network or str
     static : str, optional
         The spring expressed from the static stiffness.
+    curves : mapping, optional
+        Tabulated laws by element name (:func:`tabulate`).
 
     Returns
     -------
     tuple of str
-        ``ms, mu, kt``, then the elements, with :data:`STATIC` in the place
-        of spring ``static`` if given.
+        ``ms, mu, kt``, then the elements (a tabulated one: its law's
+        parameters, :attr:`Tabulated.parameters`), with :data:`STATIC` in the
+        place of spring ``static`` if given.
     """
-    net = parse(network)
+    net = tabulate(network, curves)
     if static is not None:
+        if any(e.name == static for e in net.elements if isinstance(e, Tabulated)):
+            raise ValueError(f"network {net.text!r}: the tabulated spring {static!r} cannot "
+                             "be solved from the static stiffness; give a linear spring")
         net.spring_for(static, 1.0)  # a spring on a spring path, else ValueError
-    return RESERVED + tuple(STATIC if n == static else n for n in net.names)
+    out = []
+    for e in net.elements:
+        out += (list(e.parameters) if isinstance(e, Tabulated)
+                else [STATIC if e.name == static else e.name])
+    return RESERVED + tuple(out)
 
 
-def network_parameters(network, vehicle="table3", static=None, **values):
+def network_parameters(network, vehicle="table3", static=None, curves=None, **values):
     """The parameter dataclass of a network on a vehicle, and an instance.
 
     Parameters
@@ -747,6 +881,9 @@ def network_parameters(network, vehicle="table3", static=None, **values):
         A spring expressed from the static stiffness: the field
         :data:`STATIC` (N/m) replaces it (default: the static stiffness of
         the default values).
+    curves : mapping, optional
+        Tabulated laws by element name (:func:`tabulate`): their parameters
+        default to the law's values and follow its rules.
     **values
         Element values (the :data:`DEFAULTS` of their kind when omitted).
 
@@ -754,9 +891,9 @@ def network_parameters(network, vehicle="table3", static=None, **values):
     -------
     ParameterSet
         A frozen dataclass with fields :func:`parameter_names` (unit by
-        kind), each finite and > 0.
+        kind), each finite and > 0 (a tabulated law's: by its rules).
     """
-    net = parse(network).check()
+    net = tabulate(network, curves).check()
     car = _vehicle(vehicle)
     names = parameter_names(net, static)[3:]
     unknown = sorted(set(values) - set(names))
@@ -765,15 +902,18 @@ def network_parameters(network, vehicle="table3", static=None, **values):
                          + (f" (the spring {static} is set by {STATIC})" if static else "")
                          + f": choose from {', '.join(names)}")
     kinds = {e.name: e.kind for e in net.elements}
+    laws = {e.name + sfx: (e.law.defaults()[sfx], rule) for e in net.elements
+            if isinstance(e, Tabulated) for sfx, rule in e.law.rules().items()}
     start = net._values({})
-    default = {n: (float(net.static_stiffness(start)) if n == STATIC else DEFAULTS[kinds[n]])
-               for n in names}
+    default = {n: (float(net.static_stiffness(start)) if n == STATIC else
+                   laws[n][0] if n in laws else DEFAULTS[kinds[n]]) for n in names}
+    rules = {n: laws[n][1] if n in laws else POSITIVE for n in RESERVED + names}
     cls = make_dataclass(
         "NetworkParameters",
         [(n, float, field(default=v)) for n, v in car.body.items()]
         + [(n, float, field(default=default[n])) for n in names],
         bases=(ParameterSet,), frozen=True,
-        namespace={"_rules": {n: POSITIVE for n in RESERVED + names},
+        namespace={"_rules": rules,
                    "__post_init__": PassiveParameters.__post_init__,
                    "rules": classmethod(PassiveParameters.rules.__func__),
                    "__doc__": f"Parameters of the network {net.text!r} on {car.name}: "
@@ -783,7 +923,7 @@ def network_parameters(network, vehicle="table3", static=None, **values):
 
 
 def network_model(network, vehicle="table3", defaults=None, static=None, rolloff=None,
-                  **values):
+                  curves=None, **values):
     r"""The quarter car with a network strut, a :class:`~models.model.Model`.
 
     Parameters
@@ -807,6 +947,13 @@ def network_model(network, vehicle="table3", defaults=None, static=None, rolloff
         and ``dtl`` are those of :math:`x_c`. A white road velocity then
         rolls off above :math:`f_r` (state ``xc``, last). None: the tyre
         follows the road.
+    curves : mapping, optional
+        Tabulated laws by element name (:func:`tabulate`, :mod:`models.tabulated`):
+        a ``c`` element with a ``DamperCurve``, a ``k`` element with a
+        ``SpringCurve`` or ``Stops``. The model is then nonlinear (unless
+        every law is linear) and outputs each tabulated element's force,
+        ``<name>_force`` (N, on the body), where the element joins body and
+        wheel directly.
     **values
         Element values of the defaults.
 
@@ -826,7 +973,7 @@ def network_model(network, vehicle="table3", defaults=None, static=None, rolloff
         An invalid network (:meth:`Network.check`), or a car that is not
         asymptotically stable at ``defaults``, naming the undamped parts.
     """
-    net = parse(network).check()
+    net = tabulate(network, curves).check()
     if rolloff is not None and not (isinstance(rolloff, (int, float)) and 0 < rolloff < np.inf):
         raise ValueError(f"rolloff = {rolloff!r} Hz: give a finite corner frequency > 0 "
                          "(or None for no roll-off)")
@@ -851,7 +998,9 @@ def network_model(network, vehicle="table3", defaults=None, static=None, rolloff
                              "softer, than the target; change it or the target")
     acc = ca.SX.sym("as"), ca.SX.sym("au")
     _COUNTER.reset()
+    _FORCES.clear()
     strut, internal = net._realise((xs, vs, acc[0]), (xu, vu, acc[1]), ps)
+    forces = [(n, f) for n, f in _FORCES if not _has_free(f, [x4, p])]  # body to wheel
     # m_s a_s = F, m_u a_u = kt (xo - xu) - F, F affine in (a_s, a_u)
     a = ca.vertcat(*acc)
     xc = ca.SX.sym("xc")
@@ -867,7 +1016,8 @@ def network_model(network, vehicle="table3", defaults=None, static=None, rolloff
     zdot = [ca.substitute(s[2], a, sol) for s in internal]
     xdot = ca.vertcat(vs, sol[0], vu, sol[1], *zdot)
     y = ca.vertcat(*quarter_car_outputs(xs, xu, road, sol[0], sol[1], ps["kt"]),
-                   ca.substitute(strut, a, sol))  # the strut's force on the body
+                   ca.substitute(strut, a, sol),  # the strut's force on the body
+                   *(f for _, f in forces))
     x = ca.vertcat(x4, z)
     xsym = ca.SX.sym("x", x.numel())
     xdot, y = (ca.substitute(e, x, xsym) for e in (xdot, y))
@@ -887,7 +1037,8 @@ def network_model(network, vehicle="table3", defaults=None, static=None, rolloff
     nodes = [i for i, name in enumerate(states) if name.startswith("x_n")]
     y = ca.vertcat(y, *(xsym[i] - xsym[0] for i in nodes))  # node positions from the body
     f = ca.Function("network", [xsym, u, p], [xdot, y], ["x", "u", "p"], ["xdot", "y"])
-    outputs = OUTPUTS + ("strut_force",) + tuple(f"{states[i]}_travel" for i in nodes)
+    outputs = (OUTPUTS + ("strut_force",) + tuple(f"{n}_force" for n, _ in forces)
+               + tuple(f"{states[i]}_travel" for i in nodes))
     label = net.text + (f", roll-off {rolloff:g} Hz" if rolloff is not None else "")
     stiffness = ca.Function("static_stiffness", [p], [net.static_stiffness(ps)], ["p"], ["k"])
     model = Model(f"network({label})", f, states, ("xo",), outputs, names, defaults,
@@ -903,6 +1054,14 @@ def network_model(network, vehicle="table3", defaults=None, static=None, rolloff
                          + (f"; undamped part(s): {', '.join(parts)}: add a damper"
                             if parts else ""))
     return model
+
+
+def _has_free(e, symbols):
+    """True when ``e`` depends on a symbol other than those of ``symbols``."""
+    try:
+        return ca.Function("probe", symbols, [e]).has_free()
+    except RuntimeError:
+        return True
 
 
 def _used(internal, outputs):
