@@ -226,10 +226,13 @@ def with_wk(model, sections=None):
     models.Model
         States ``model.states + ("wk0", ..., "wk7")``, outputs
         ``model.outputs + ("acc_wk",)`` (ISO 2631-1 weighted body
-        acceleration, m/s^2); same inputs and parameters.
+        acceleration, m/s^2); same inputs and parameters. A model that
+        already has ``acc_wk`` is returned as it is.
     """
     from .model import Model
 
+    if "acc_wk" in model.outputs:  # weighted already (e.g. by with_shock): once only
+        return model
     wk = wk_function(sections)
     x = ca.SX.sym("x", model.nx + N_STATES)
     u = ca.SX.sym("u", model.nu)
@@ -247,3 +250,65 @@ def with_wk(model, sections=None):
     return Model(model.name + "_wk", f, states, model.inputs,
                  model.outputs + ("acc_wk",), model.parameters, model.defaults, model.load,
                  stiffness=model.stiffness, contact=contact)
+
+
+def with_shock(model, tau=1.0, running=True, sections=None):
+    r"""The :math:`W_k`-weighted model with what the shock measures accumulate.
+
+    Appends :func:`with_wk` (if the model is not weighted yet), the output
+    ``acc_wk_sq`` :math:`= a_w^2` (an evaluator's mean square of it is the
+    mean fourth power, so VDV :math:`= (T\,\mathrm{rms}(a_w^2)^2)^{1/4}`,
+    :func:`design.evaluate.criteria.shock_criteria`) and, with ``running``,
+    the state ``wk_ms`` of the exponential running mean square of ISO 2631-1
+    (eq. 3), :math:`\dot r = (a_w^2 - r)/\tau`, with the output
+    ``acc_wk_running`` :math:`= \sqrt{r}` whose peak is the MTVV.
+
+    The square is written as the product of two linear forms, so a linear
+    model keeps its compiled linear fast path without ``running`` (the
+    running state makes the model nonlinear: the nonlinear fast path).
+
+    Parameters
+    ----------
+    model : models.Model
+        With an output ``acc``.
+    tau : float
+        Running-RMS integration time, s (ISO 2631-1: 1 s).
+    running : bool
+        Add the running-RMS state.
+    sections : WkSections, optional
+
+    Returns
+    -------
+    models.Model
+        The weighted model with outputs ``acc_wk``, ``acc_wk_sq`` and
+        ``acc_wk_running`` (with ``running``), states ``wk0..wk7`` and
+        ``wk_ms`` (with ``running``; from rest ``r = 0``).
+    """
+    from .model import Model
+
+    if not (isinstance(tau, Real) and math.isfinite(tau) and tau > 0):
+        raise ValueError(f"with_shock: tau = {tau!r} s must be a finite time > 0")
+    if "acc_wk_sq" in model.outputs:
+        return model
+    m = with_wk(model, sections)
+    nx = m.nx + (1 if running else 0)
+    x = ca.SX.sym("x", nx)
+    u = ca.SX.sym("u", m.nu)
+    p = ca.SX.sym("p", len(m.parameters))
+    xdot, y = m.f(x[:m.nx], u, p)
+    aw = y[m.output_index("acc_wk")]
+    sq = (0.5 * aw) * (2.0 * aw)  # a product of linear forms (not OP_SQ): the linear path
+    outs, rates, states, names = [sq], [], (), ("acc_wk_sq",)
+    if running:
+        r = x[m.nx]
+        rates, outs = [(sq - r) / tau], outs + [ca.sqrt(ca.fmax(r, 0))]
+        states, names = ("wk_ms",), names + ("acc_wk_running",)
+    f = ca.Function(m.f.name() + "_shock", [x, u, p],
+                    [ca.vertcat(xdot, *rates), ca.vertcat(y, *outs)],
+                    ["x", "u", "p"], ["xdot", "y"])
+    contact = None
+    if m.contact is not None:
+        contact = ca.Function("contact", [x, u, p], [m.contact(x[:m.nx], u, p)],
+                              ["x", "u", "p"], ["contact"])
+    return Model(m.name + "_shock", f, m.states + states, m.inputs, m.outputs + names,
+                 m.parameters, m.defaults, m.load, stiffness=m.stiffness, contact=contact)

@@ -26,12 +26,24 @@ for the linear tire the contact force is the static load plus the dynamic
 one, :math:`(m_s + m_u) g + \mathrm{DTL} \le 0`, evaluated as
 :math:`\mathrm{DTL} \le -(m_s + m_u) g` (a continuous quantity against a
 threshold: no tie).
+
+Shocks (ISO 2631-1:1997, 6.3): where the crest factor of the weighted
+acceleration exceeds 9 the RMS may underestimate the effect of shocks, and
+the standard adds the running RMS with its maximum, the MTVV, and the
+fourth-power vibration dose value VDV, asking for them when MTVV / a_w > 1.5
+or VDV / (a_w T^(1/4)) > 1.75. :func:`shock_measures` computes them from a
+history; :func:`shock_criteria` from the accumulators of a model with the
+outputs of :func:`models.weighting.with_shock` (the fourth power as the sum
+of squares of the squared acceleration, the MTVV as the peak of an
+exponential running-RMS state), so the compiled fast paths accumulate them
+like any output.
 """
 
 import numpy as np
 
 __all__ = ["accumulator_layout", "criteria_from_accumulators", "criteria_from_history",
-           "PAPER_CRITERIA"]
+           "PAPER_CRITERIA", "running_rms", "shock_measures", "shock_criteria", "SHOCK_CRITERIA",
+           "TAU", "CREST_LIMIT", "MTVV_RATIO_LIMIT", "VDV_RATIO_LIMIT", "EVDV_FACTOR"]
 
 PAPER_CRITERIA = ("acc_rms", "acc_wk_rms", "sws_rms", "dtl_rms")
 """The paper's three criteria (ACC unweighted and Wk-weighted), SI units."""
@@ -113,3 +125,164 @@ def criteria_from_history(y, outputs, static_load, window=None, contact=None):
     else:
         crit["lift_off_fraction"] = float(np.mean(yw[:, outputs.index("dtl")] <= -static_load))
     return crit
+
+
+# ---------------------------------------------------------------- shocks (ISO 2631-1, 6.3)
+
+TAU = 1.0
+"""Integration time of the running RMS for the MTVV, s (ISO 2631-1's recommendation)."""
+
+CREST_LIMIT = 9.0
+"""Crest factor above which ISO 2631-1 says the basic (RMS) method may underestimate."""
+
+MTVV_RATIO_LIMIT = 1.5
+"""MTVV / a_w above which ISO 2631-1 asks for the additional methods."""
+
+VDV_RATIO_LIMIT = 1.75
+"""VDV / (a_w T^(1/4)) above which ISO 2631-1 asks for the additional methods."""
+
+EVDV_FACTOR = 1.4
+"""The estimated VDV, eVDV = 1.4 a_w T^(1/4) (ISO 2631-1; the Gaussian value is 3^(1/4) = 1.316)."""
+
+SHOCK_CRITERIA = ("crest_factor", "mtvv", "vdv", "evdv", "mtvv_ratio", "vdv_ratio",
+                  "additional_methods")
+"""The shock measures of one weighted acceleration, in order (see :func:`shock_measures`)."""
+
+
+def running_rms(a, dt, tau=TAU, integration="linear"):
+    r"""The running RMS :math:`a_w(t_0)` of ISO 2631-1 (6.3.1) at every sample.
+
+    ``"linear"``: :math:`\{\frac{1}{\tau}\int_{t_0-\tau}^{t_0} a^2 dt\}^{1/2}`
+    (eq. 2) by the left Riemann sum of the samples over the last
+    ``round(tau / dt)`` of them, zero before the record (a simulation from
+    rest); ``"exponential"``: :math:`\{\frac{1}{\tau}\int_{-\infty}^{t_0} a^2
+    e^{(t - t_0)/\tau} dt\}^{1/2}` (eq. 3), exactly for :math:`a^2` held over
+    each sample, :math:`r_{k+1} = e^{-\Delta t/\tau} r_k + (1 - e^{-\Delta t/\tau}) a_k^2`.
+
+    Parameters
+    ----------
+    a : array_like
+        Weighted acceleration at the samples, m/s^2.
+    dt : float
+        Sample time, s.
+    tau : float
+        Integration time, s (> 0; ``round(tau / dt) >= 1`` for linear).
+    integration : {"linear", "exponential"}
+
+    Returns
+    -------
+    numpy.ndarray
+        :math:`a_w(t_k)` after sample ``k`` (its square integrated through
+        :math:`t_{k+1}`), m/s^2.
+    """
+    a = np.asarray(a, float).ravel()
+    if not (np.isfinite(dt) and dt > 0 and np.isfinite(tau) and tau > 0):
+        raise ValueError(f"running_rms: dt = {dt!r} and tau = {tau!r} s must be finite and > 0")
+    sq = a * a
+    if integration == "linear":
+        m = round(tau / dt)
+        if m < 1:
+            raise ValueError(f"running_rms: tau = {tau:g} s is shorter than one sample of "
+                             f"{dt:g} s")
+        c = np.concatenate([[0.0], np.cumsum(sq)])
+        k = np.arange(1, a.size + 1)
+        return np.sqrt((c[k] - c[np.maximum(k - m, 0)]) * dt / tau)
+    if integration == "exponential":
+        phi = np.exp(-dt / tau)
+        r, out = 0.0, np.empty_like(sq)
+        for k, s in enumerate(sq.tolist()):
+            r = phi * r + (1 - phi) * s
+            out[k] = r
+        return np.sqrt(out)
+    raise ValueError(f"running_rms: integration = {integration!r}: choose 'linear' or "
+                     "'exponential'")
+
+
+def shock_measures(a, dt, tau=TAU, integration="linear"):
+    r"""Crest factor, MTVV, VDV, estimated VDV and ISO 2631-1's ratios of a weighted acceleration.
+
+    With :math:`a_w` the RMS, :math:`T` the duration (samples times ``dt``):
+    crest factor :math:`\max|a| / a_w`; MTVV the largest running RMS
+    (:func:`running_rms`); :math:`\mathrm{VDV} = (\int a^4 dt)^{1/4}` (left
+    Riemann sum, the rule of every criterion here); eVDV
+    :math:`= 1.4\,a_w T^{1/4}`; the ratios :math:`\mathrm{MTVV}/a_w` and
+    :math:`\mathrm{VDV}/(a_w T^{1/4})`, and ``additional_methods``: 1.0 where
+    the crest factor exceeds :data:`CREST_LIMIT` or a ratio its limit
+    (:data:`MTVV_RATIO_LIMIT`, :data:`VDV_RATIO_LIMIT`), so that the RMS alone
+    may underestimate the shocks, else 0.0.
+
+    Parameters
+    ----------
+    a : array_like
+        Frequency-weighted acceleration (Wk) at the samples, m/s^2.
+    dt : float
+        Sample time, s.
+    tau : float
+        Running-RMS integration time, s.
+    integration : {"linear", "exponential"}
+        Of the running RMS.
+
+    Returns
+    -------
+    dict
+        ``{name: value}`` for :data:`SHOCK_CRITERIA` (m/s^2, m/s^1.75, -).
+    """
+    a = np.asarray(a, float).ravel()
+    T = a.size * dt
+    rms = float(np.sqrt(np.mean(a * a)))
+    mtvv = float(np.max(running_rms(a, dt, tau, integration)))
+    vdv = float(np.sum(a ** 4) * dt) ** 0.25
+    return _shock_dict(rms, float(np.max(np.abs(a))), mtvv, vdv, T)
+
+
+def _shock_dict(rms, peak, mtvv, vdv, T):
+    with np.errstate(divide="ignore", invalid="ignore"):
+        out = {"crest_factor": peak / rms if rms > 0 else np.nan, "mtvv": mtvv, "vdv": vdv,
+               "evdv": EVDV_FACTOR * rms * T ** 0.25,
+               "mtvv_ratio": mtvv / rms if rms > 0 else np.nan,
+               "vdv_ratio": vdv / (rms * T ** 0.25) if rms > 0 else np.nan}
+    out["additional_methods"] = float(out["crest_factor"] > CREST_LIMIT
+                                      or out["mtvv_ratio"] > MTVV_RATIO_LIMIT
+                                      or out["vdv_ratio"] > VDV_RATIO_LIMIT)
+    return out
+
+
+def shock_criteria(criteria, duration, output="acc_wk"):
+    """The shock measures of :func:`shock_measures` from an evaluator's criteria.
+
+    The evaluators accumulate what the measures need when the model carries
+    the outputs of :func:`models.weighting.with_shock`: ``<output>_sq`` (the
+    square, whose RMS squared is the mean fourth power) and, with a running
+    state, ``<output>_running`` (the exponential running RMS, ISO 2631-1
+    eq. 3, whose peak is the MTVV); the crest factor reads ``<output>_peak``
+    and ``<output>_rms``.
+
+    Parameters
+    ----------
+    criteria : mapping
+        From :meth:`design.evaluate.shooting.MultipleShooting.run` or
+        ``criteria`` (or a problem's criteria row).
+    duration : float
+        The RMS window's length :math:`T`, s.
+    output : str
+        The weighted acceleration (``acc_wk``).
+
+    Returns
+    -------
+    dict
+        ``{"<output>_<name>": value}`` for :data:`SHOCK_CRITERIA`; the MTVV
+        and its ratio are NaN without the running state.
+
+    Raises
+    ------
+    ValueError
+        The criteria lack ``<output>_sq_rms`` (the model has no
+        :func:`~models.weighting.with_shock` outputs).
+    """
+    if f"{output}_sq_rms" not in criteria:
+        raise ValueError(f"the criteria hold no {output}_sq_rms: evaluate "
+                         f"models.weighting.with_shock(model) to accumulate the fourth power")
+    rms, peak = float(criteria[f"{output}_rms"]), float(criteria[f"{output}_peak"])
+    vdv = (duration * float(criteria[f"{output}_sq_rms"]) ** 2) ** 0.25
+    mtvv = float(criteria.get(f"{output}_running_peak", np.nan))
+    return {f"{output}_{k}": v for k, v in _shock_dict(rms, peak, mtvv, vdv, duration).items()}
