@@ -93,6 +93,11 @@ class _Event:
         """The largest excursion from the level before the event, m."""
         return self.height
 
+    @property
+    def edges(self):
+        """Distances where the elevation jumps (vertical edges), m."""
+        return ()
+
 
 @dataclass(frozen=True)
 class SpeedHump(_Event):
@@ -170,6 +175,11 @@ class Pothole(_Event):
         """The depth, m (its largest excursion)."""
         return self.depth
 
+    @property
+    def edges(self):
+        """The near and far edges, m."""
+        return (0.0, self.length)
+
     def elevation(self, x):
         """The elevation at distances ``x`` from the hole's near edge, m.
 
@@ -211,6 +221,11 @@ class Kerb(_Event):
         """The step's size, m."""
         return abs(self.height)
 
+    @property
+    def edges(self):
+        """The kerb's edge, m."""
+        return (0.0,)
+
     def elevation(self, x):
         """The elevation at distances ``x`` from the kerb, m.
 
@@ -226,7 +241,7 @@ EVENTS = {"hump": SpeedHump, "cosine": CosineBump, "pothole": Pothole, "kerb": K
 """The event shapes by name."""
 
 
-def envelope(x, h, radius):
+def envelope(x, h, radius, corners=()):
     """The rigid-wheel envelope of a profile sampled at constant spacing (module docstring).
 
     Parameters
@@ -237,6 +252,10 @@ def envelope(x, h, radius):
         Elevations there, m.
     radius : float
         Wheel radius, m (> 0).
+    corners : sequence of (float, float)
+        Points ``(distance, elevation)`` off the grid that the wheel can rest
+        on (the upper corner of a vertical edge), so that an edge between two
+        grid points is met exactly.
 
     Returns
     -------
@@ -252,6 +271,10 @@ def envelope(x, h, radius):
     out = np.full(h.size, -np.inf)
     for j, d in enumerate(lift):  # max over the disc's footprint, one offset at a time
         np.maximum(out, padded[j:j + h.size] + d, out=out)
+    for c, hc in corners:
+        near = np.abs(x - c) <= radius
+        np.maximum(out, np.where(near, hc + np.sqrt(np.maximum(
+            radius ** 2 - (x - c) ** 2, 0.0)) - radius, -np.inf), out=out)
     return out
 
 
@@ -322,8 +345,14 @@ def event_profile(events, speed, dt, horizon, start=0.5, tyre_radius=TYRE_RADIUS
     step = min(v * dt, ENVELOPE_SPACING)  # a fine grid, the envelope, back to the samples
     r = tyre_radius
     fine = np.arange(x[0] - r, x[-1] + r + step / 2, step)
-    h = sum(ev.elevation(fine - at) for at, ev in events)
-    return RoadProfile(np.interp(x, fine, envelope(fine, h, r)), dt)
+    total = lambda d: sum(ev.elevation(d - at) for at, ev in events)
+    edges = np.array([at + e for at, ev in events for e in ev.edges])
+    eps = 1e-9 * max(1.0, float(np.abs(edges).max(initial=0.0)))
+    corners = [(e, max(float(total(e - eps)), float(total(e + eps)))) for e in edges]
+    values = np.interp(x, fine, envelope(fine, total(fine), r))
+    if corners:  # the edges met exactly at the samples themselves
+        values = np.maximum(values, envelope(x, np.full(x.size, -np.inf), r, corners))
+    return RoadProfile(values, dt)
 
 
 def superpose(road, profile):

@@ -131,10 +131,16 @@ def iri(distance, elevation, car=GOLDEN_CAR):
     V = car["speed"]
     A, B = golden_car_matrices(car)
     Phi, Gam = _zoh(A, B, dx / V)
-    w = np.zeros(4)
-    w[0] = w[2] = V * (y[i11] - y[0]) / (i11 * dx)
+    w0 = w2 = V * (y[i11] - y[0]) / (i11 * dx)
+    w1 = w3 = 0.0
+    (p00, p01, p02, p03), (p10, p11, p12, p13), (p20, p21, p22, p23), (p30, p31, p32, p33) = \
+        Phi.tolist()
+    g0, g1, g2, g3 = Gam.tolist()
     total = 0.0
-    for s in (V * slope).tolist():
-        w = Phi @ w + Gam * s
-        total += abs(w[0] - w[2])
+    for s in (V * slope).tolist():  # w <- Phi w + Gamma s, in floats (4 states)
+        w0, w1, w2, w3 = (p00 * w0 + p01 * w1 + p02 * w2 + p03 * w3 + g0 * s,
+                          p10 * w0 + p11 * w1 + p12 * w2 + p13 * w3 + g1 * s,
+                          p20 * w0 + p21 * w1 + p22 * w2 + p23 * w3 + g2 * s,
+                          p30 * w0 + p31 * w1 + p32 * w2 + p33 * w3 + g3 * s)
+        total += abs(w0 - w2)
     return 1000.0 * total / (slope.size * V)

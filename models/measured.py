@@ -199,16 +199,17 @@ def fit_iso8608(n, G, spacing, segment, segments, waviness=None, band=ISO8608_BA
                       (gd0 * math.exp(-1.96 * se), gd0 * math.exp(1.96 * se)), len(x), nc, Gc)
 
 
-def _roughness_rms(x, z):
+def _roughness_rms(x, z, h):
     """RMS of ``z`` about its centred moving average over 1 / 0.011 m (or the
-    profile's linear trend when it is shorter)."""
+    profile's linear trend when it is shorter); ``h`` the (uniform) spacing."""
     t = x - x.mean()
     z = z - (z.mean() + t * (t @ (z - z.mean())) / (t @ t))
-    half = 0.5 / ISO8608_BAND[0]
-    if x[-1] - x[0] > 2 * half:
-        area = np.concatenate([[0.0], np.cumsum(np.diff(x) * (z[1:] + z[:-1]) / 2)])
-        lo, hi = np.clip(x - half, x[0], x[-1]), np.clip(x + half, x[0], x[-1])
-        z = z - (np.interp(hi, x, area) - np.interp(lo, x, area)) / (hi - lo)
+    m = int(round(0.5 / ISO8608_BAND[0] / h))  # half the window, samples
+    if z.size > 2 * m + 1:
+        c = np.concatenate([[0.0], np.cumsum(z)])
+        k = np.arange(z.size)
+        lo, hi = np.maximum(k - m, 0), np.minimum(k + m + 1, z.size)
+        z = z - (c[hi] - c[lo]) / (hi - lo)
     return float(np.sqrt(np.mean(z ** 2)))
 
 
@@ -264,7 +265,7 @@ class MeasuredProfile:
             raise ValueError(f"{where}: a gap of {step[i]:g} m after {x[i]:g} m (spacing "
                              f"{h:g} m; {gap.size} gap(s)): the profile must be sampled "
                              "without gaps; cut it into whole pieces")
-        dev = _roughness_rms(x, z)
+        dev = _roughness_rms(x, z, h)
         if dev > MAX_DEVIATION:
             raise ValueError(f"{where}: the elevations vary by {dev:.3g} m RMS at wavelengths "
                              f"under {1 / ISO8608_BAND[0]:.0f} m, more than {MAX_DEVIATION:g} m: "
@@ -272,6 +273,7 @@ class MeasuredProfile:
         for name, v in (("distance", x), ("elevation", z)):
             v.setflags(write=False)
             object.__setattr__(self, name, v)
+        object.__setattr__(self, "_spacing", h)
 
     @classmethod
     def read_csv(cls, path, distance="distance", elevation="elevation"):
@@ -319,7 +321,7 @@ class MeasuredProfile:
     @property
     def spacing(self):
         """The sample spacing (median), m."""
-        return float(np.median(np.diff(self.distance)))
+        return self._spacing
 
     @property
     def length(self):
