@@ -49,7 +49,8 @@ import math
 
 import numpy as np
 
-from .road import RoadProfile, _check_real, time_grid
+from .parameters import FINITE, NONNEGATIVE, POSITIVE
+from .road import RoadProfile, time_grid
 
 __all__ = ["SpeedHump", "CosineBump", "Pothole", "Kerb", "EVENTS", "event_profile",
            "envelope", "superpose", "TYRE_RADIUS", "ENVELOPE_SPACING"]
@@ -68,8 +69,7 @@ class _Event:
     def __post_init__(self):
         own = type(self).__name__
         for name in self._positive:
-            object.__setattr__(self, name, _check_real(f"{own}.", name, getattr(self, name),
-                                                       "> 0"))
+            object.__setattr__(self, name, POSITIVE.check(f"{own}.{name}", getattr(self, name)))
 
     _positive = ("height", "length")
 
@@ -205,7 +205,7 @@ class Kerb(_Event):
     height: float = 0.1
 
     def __post_init__(self):
-        h = _check_real("Kerb.", "height", self.height)
+        h = FINITE.check("Kerb.height", self.height)
         if h == 0:
             raise ValueError("Kerb.height = 0 is no kerb: give a step height, m (negative: "
                              "down)")
@@ -289,7 +289,7 @@ def _check_events(events, radius):
             raise ValueError(f"event {item!r}: give (distance in m, event) pairs") from None
         if not isinstance(ev, _Event):
             raise ValueError(f"event {ev!r}: give a SpeedHump, CosineBump, Pothole or Kerb")
-        at = _check_real("event ", "distance", at, ">= 0")
+        at = NONNEGATIVE.check("event distance", at)
         if radius is not None and ev.peak >= radius:
             raise ValueError(f"{type(ev).__name__} of {ev.peak:g} m at {at:g} m: the tyre "
                              f"(radius {radius:g} m) cannot follow an event as tall as its "
@@ -329,10 +329,10 @@ def event_profile(events, speed, dt, horizon, start=0.5, tyre_radius=TYRE_RADIUS
         A bad event, speed or grid, an event as tall as the tyre radius, or
         an event that the horizon does not reach.
     """
-    v = _check_real("event_profile: ", "speed", speed, "> 0")
-    start = _check_real("event_profile: ", "start", start, ">= 0")
+    v = POSITIVE.check("event_profile: speed", speed)
+    start = NONNEGATIVE.check("event_profile: start", start)
     if tyre_radius is not None:
-        tyre_radius = _check_real("event_profile: ", "tyre_radius", tyre_radius, "> 0")
+        tyre_radius = POSITIVE.check("event_profile: tyre_radius", tyre_radius)
     events = _check_events(events, tyre_radius)
     t = time_grid(dt, horizon)
     x = v * (t - start)

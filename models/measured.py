@@ -36,7 +36,8 @@ from pathlib import Path
 
 import numpy as np
 
-from .road import ISO8608_GD, ISO8608_N0, RoadProfile, _check_real, check_samples, welch_psd
+from .parameters import POSITIVE
+from .road import ISO8608_GD, ISO8608_N0, RoadProfile, check_samples, welch_psd
 
 __all__ = ["MeasuredProfile", "Iso8608Fit", "fit_iso8608", "iso8608_class",
            "ISO8608_BAND", "GAP_FACTOR", "MAX_DEVIATION"]
@@ -68,7 +69,7 @@ def iso8608_class(gd0):
         'A' ... 'H': the class whose range (geometric mean / 2 to geometric
         mean x 2) holds ``gd0`` ('A' below, 'H' above the table).
     """
-    gd0 = _check_real("iso8608_class: ", "gd0", gd0, "> 0")
+    gd0 = POSITIVE.check("iso8608_class: gd0", gd0)
     for letter, mean in ISO8608_GD.items():
         if gd0 < 2 * mean:
             return letter
@@ -189,7 +190,7 @@ def fit_iso8608(n, G, spacing, segment, segments, waviness=None, band=ISO8608_BA
     if waviness is None:
         X = np.column_stack([np.ones_like(x), -x])
     else:
-        w = _check_real("fit_iso8608: ", "waviness", waviness, "> 0")
+        w = POSITIVE.check("fit_iso8608: waviness", waviness)
         X, y = np.ones((len(x), 1)), y + w * x
     cov = np.linalg.inv(X.T @ (X / var[:, None]))
     coef = cov @ (X.T @ (y / var))
@@ -355,11 +356,11 @@ class MeasuredProfile:
         ValueError
             A horizon that drives past the end of the profile.
         """
-        v = _check_real("at_speed: ", "speed", speed, "> 0")
-        dt = _check_real("at_speed: ", "dt", dt, "> 0")
+        v = POSITIVE.check("at_speed: speed", speed)
+        dt = POSITIVE.check("at_speed: dt", dt)
         n = math.floor(self.length / (v * dt) + 1e-9)
         if horizon is not None:
-            horizon = _check_real("at_speed: ", "horizon", horizon, "> 0")
+            horizon = POSITIVE.check("at_speed: horizon", horizon)
             k = round(horizon / dt)
             if k > n:
                 raise ValueError(f"at_speed: {horizon:g} s at {v:g} m/s is {v * horizon:g} m, "
@@ -408,7 +409,7 @@ class MeasuredProfile:
     def _segment_samples(self, segment):
         if segment is None:
             return 2 ** int(math.floor(math.log2(max(self.elevation.size // 4, 16))))
-        seg = _check_real("psd: ", "segment", segment, "> 0")
+        seg = POSITIVE.check("psd: segment", segment)
         nper = int(round(seg / self.spacing))
         if not 16 <= nper <= self.elevation.size:
             raise ValueError(f"psd: a segment of {seg:g} m is {nper} samples of {self.spacing:g}"

@@ -137,7 +137,7 @@ class Network:
         """``{name: value}`` for every element (the defaults of their kind if not given);
         a tabulated element's value is its law's tangent at rest, from its parameters."""
         values = dict(values or {})
-        return {e.name: e._tangent(values) if isinstance(e, Tabulated)
+        return {e.name: e.law.tangent(e.law_values(values)) if isinstance(e, Tabulated)
                 else values.get(e.name, DEFAULTS[e.kind]) for e in self.elements}
 
     def admittance(self, s, values=None):
@@ -328,12 +328,12 @@ class Tabulated(Element):
 
     def __post_init__(self):
         super().__post_init__()
-        from .tabulated import DamperCurve, SpringCurve, Stops
-        fits = {"damper": (DamperCurve,), "spring": (SpringCurve, Stops), "inerter": ()}
-        if not isinstance(self.law, fits[self.kind]):
-            want = " or ".join(t.__name__ for t in fits[self.kind]) or "no tabulated law"
-            raise ValueError(f"element {self.name!r} is a {self.kind}: it takes {want}, not "
-                             f"{type(self.law).__name__}")
+        fits = {"damper": ("damper",), "spring": ("spring", "stops"), "inerter": ()}
+        names = {"damper": "DamperCurve", "spring": "SpringCurve or Stops",
+                 "inerter": "no tabulated law"}
+        if getattr(self.law, "KIND", None) not in fits[self.kind]:  # the laws of models.tabulated
+            raise ValueError(f"element {self.name!r} is a {self.kind}: it takes "
+                             f"{names[self.kind]}, not {type(self.law).__name__}")
 
     @property
     def parameters(self):
@@ -350,21 +350,15 @@ class Tabulated(Element):
         """
         return {s: values.get(self.name + s, d) for s, d in self.law.defaults().items()}
 
-    def _tangent(self, values):
-        return self.law.tangent(self.law_values(values))
-
-    @property
-    def is_stop(self):
-        """True for end stops (no force at rest, no static stiffness)."""
-        return getattr(self.law, "KIND", None) == "stops"
-
-    def _admittance(self, s, v):
-        if self.is_stop:
-            return 0 * s
-        return super()._admittance(s, v)
+    def _admittance(self, s, v):  # the tangent's; a stop's is 0
+        return 0 * s if self.law.KIND == "stops" else super()._admittance(s, v)
 
     def _static(self, v):
-        return None if self.is_stop else super()._static(v)
+        return None if self.law.KIND == "stops" else super()._static(v)
+
+    def _solve(self, name, target, v):
+        raise ValueError(f"the tabulated spring {name!r} cannot be solved from the static "
+                         "stiffness; give a linear spring")
 
     def _realise(self, i, j, p):
         k = 1 if self.kind == "damper" else 0  # velocity, or deflection
@@ -859,10 +853,7 @@ def parameter_names(network, static=None, curves=None):
     """
     net = tabulate(network, curves)
     if static is not None:
-        if any(e.name == static for e in net.elements if isinstance(e, Tabulated)):
-            raise ValueError(f"network {net.text!r}: the tabulated spring {static!r} cannot "
-                             "be solved from the static stiffness; give a linear spring")
-        net.spring_for(static, 1.0)  # a spring on a spring path, else ValueError
+        net.spring_for(static, 1.0)  # a (linear) spring on a spring path, else ValueError
     out = []
     for e in net.elements:
         out += (list(e.parameters) if isinstance(e, Tabulated)

@@ -20,7 +20,7 @@ from numbers import Real
 import numpy as np
 
 __all__ = ["ParameterSet", "PassiveParameters", "TwinParameters", "ActiveParameters",
-           "GRAVITY", "Rule", "admitted", "is_real"]
+           "GRAVITY", "Rule", "admitted", "is_real", "POSITIVE", "NONNEGATIVE", "FINITE"]
 
 GRAVITY = 9.81
 """Gravitational acceleration used for the static tire load, m/s^2."""
@@ -120,6 +120,8 @@ POSITIVE = Rule()
 """Finite and > 0: masses, stiffnesses, damping coefficients."""
 NONNEGATIVE = Rule(strict=False)
 """Finite and >= 0: the controller gains."""
+FINITE = Rule(lower=-math.inf)
+"""Any finite real number (a height that may be negative)."""
 
 
 class ParameterSet:

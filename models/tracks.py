@@ -38,7 +38,8 @@ import math
 
 import numpy as np
 
-from .road import RandomRoad, RoadProfile, _check_real, _generator
+from .parameters import POSITIVE
+from .road import RandomRoad, RoadProfile
 
 __all__ = ["bessel_k1", "isotropic_coherence", "TwoTrackRoad", "TwoTrackProfile",
            "TRACK_WIDTH"]
@@ -84,7 +85,7 @@ def isotropic_coherence(n, track_width=TRACK_WIDTH):
     track_width : float
         Distance between the tracks, m (> 0).
     """
-    B = _check_real("isotropic_coherence: ", "track_width", track_width, "> 0")
+    B = POSITIVE.check("isotropic_coherence: track_width", track_width)
     n = np.abs(np.asarray(n, float))
     rho = 2 * np.pi * n * B
     out = np.ones_like(rho)
@@ -137,8 +138,8 @@ class TwoTrackRoad:
     def __post_init__(self):
         if not isinstance(self.road, RandomRoad):
             raise ValueError(f"TwoTrackRoad.road = {self.road!r}: give a RandomRoad")
-        object.__setattr__(self, "track_width", _check_real(
-            "TwoTrackRoad.", "track_width", self.track_width, "> 0"))
+        object.__setattr__(self, "track_width",
+                           POSITIVE.check("TwoTrackRoad.track_width", self.track_width))
 
     def coherence(self, n):
         """:func:`isotropic_coherence` at spatial frequencies ``n`` (cycles/m).
@@ -164,10 +165,9 @@ class TwoTrackRoad:
         -------
         TwoTrackProfile
         """
-        if isinstance(rng, np.random.Generator):
-            raise TypeError("TwoTrackRoad.sample: give an int seed (the left track is the "
-                            "quarter car's road of that seed)")
-        _generator(rng)  # an int, else TypeError
+        if not (isinstance(rng, (int, np.integer)) and not isinstance(rng, bool)):
+            raise TypeError(f"TwoTrackRoad.sample: rng = {rng!r}: give an int seed (the left "
+                            "track is the quarter car's road of that seed)")
         left = self.road.sample(dt, horizon, rng)
         other = self.road.profile(dt, horizon, np.random.default_rng([int(rng), 1]))
         dl, di = np.diff(left.values), np.diff(other)

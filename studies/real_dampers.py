@@ -200,12 +200,20 @@ def _profile(args, dt, horizon):
     try:
         m = MeasuredProfile.read_csv(args.profile)
         road = m.at_speed(args.speed, dt, horizon)
-        fit = m.iso8608()
-        return road, {"file": m.source, "length_m": m.length, "spacing_m": m.spacing,
-                      "iso8608_class": fit.road_class, "gd0": fit.gd0,
-                      "waviness": fit.waviness, "iri_m_per_km": m.iri()}
     except ValueError as err:
         raise cli.UsageError(f"--profile {args.profile}: {cli.one_line(err)}") from None
+    info = {"file": m.source, "length_m": m.length, "spacing_m": m.spacing}
+    try:  # what the profile is; a short one is still a road
+        fit = m.iso8608()
+        info |= {"iso8608_class": fit.road_class, "gd0": fit.gd0, "gd0_se": fit.gd0_se,
+                 "waviness": fit.waviness}
+    except ValueError as err:
+        info["iso8608_class"] = f"not fitted: {cli.one_line(err)}"
+    try:
+        info["iri_m_per_km"] = m.iri()
+    except ValueError as err:
+        info["iri_m_per_km"] = f"not computed: {cli.one_line(err)}"
+    return road, info
 
 
 def curve(space, c, knee):
