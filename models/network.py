@@ -27,6 +27,13 @@ Text form
 
     ``ms``, ``mu`` and ``kt`` are the vehicle's and cannot name an element.
 
+Tabulated elements
+    ``curves={name: law}`` (:func:`tabulate`) gives elements the nonlinear
+    laws of :mod:`models.tabulated`: a damper its force-velocity curve, a
+    spring its force-deflection curve or end stops (:class:`Tabulated`). Their
+    parameters are the law's (``c`` -> ``cb1, cr1, ...``); admittance and
+    static stiffness are those of the tangent at rest.
+
 Static stiffness
     The DC limit :math:`\lim_{s \to 0} s Y(s)`: a spring gives :math:`k`, a
     damper or an inerter 0; in parallel they add, in series

@@ -24,8 +24,10 @@ mean peak ``travel_peak`` (events) of the linear optimum (to 1e-9), each ES
 started from the smaller space's optimum embedded in the larger one (so
 ``J_digressive <= J_asymmetric <= J_linear``, checked), with stops under
 ``--stop-force`` on the mean peak stop force if given. IPOPT cross-checks the
-spaces of ``--ipopt`` from the linear optimum (not from the ES's result) and
-the verdict of :func:`design.optimize.methods.agreement` is recorded.
+spaces of ``--ipopt`` on each road set without stops (the stops' 1 mm
+engagement band makes the NLP stiff and slow), from the linear optimum (not
+from the ES's result); the verdict of :func:`design.optimize.methods.agreement`
+is recorded.
 
 Every optimum is simulated again on its roads for the comfort measures made
 for shocks (ISO 2631-1, 6.3; :func:`design.evaluate.criteria.shock_measures`):
@@ -102,7 +104,8 @@ SHOCK = ("crest_factor", "mtvv", "vdv", "evdv", "mtvv_ratio", "vdv_ratio", "addi
 
 DEFAULTS = {"vehicles": ("compact", "suv", "light_truck"), "horizon": 10.0, "dt": 1e-3,
             "road_seeds": 2, "max_generations": 40, "mu": 4, "lam": 24, "shooting": 10,
-            "max_iter": 60, "event_names": tuple(EVENT_SET), "ipopt_cases": None}
+            "max_iter": 60, "event_names": tuple(EVENT_SET),
+            "ipopt_cases": (("random", False), ("events", False), ("profile", False))}
 QUICK = {"vehicles": ("compact",), "horizon": 1.0, "dt": 2e-3, "road_seeds": 1,
          "max_generations": 4, "mu": 2, "lam": 6, "shooting": 2, "max_iter": 4,
          "event_names": ("pothole", "kerb"), "ipopt_cases": (("random", False),)}
@@ -165,7 +168,8 @@ def build_parser():
     cli.flag(g, "--max-generations", "default 40, --quick 4")
     cli.add_es(g, quick={"mu": 2, "lam": 6})
     g.add_argument("--ipopt", nargs="*", choices=tuple(SPACES), default=["digressive"],
-                   help="spaces cross-checked by IPOPT (none: no cross-check)")
+                   help="spaces cross-checked by IPOPT, each road set without stops (none "
+                        "given: no cross-check; --quick: the random road only)")
     cli.flag(g, "--shooting", "default 10, --quick 2")
     cli.flag(g, "--max-iter", "default 60, --quick 6")
     g = p.add_argument_group("output")

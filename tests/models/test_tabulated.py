@@ -51,6 +51,20 @@ def test_tabulated_main_valve_of_the_twin_is_the_twin():
     close(run(m), run(twin()), ("acc", "travel", "dtl"), 1e-12)
 
 
+def test_swapping_bump_and_rebound_mirrors_the_car():
+    """Curve (b, r) on road q and curve (r, b) on road -q: every state negated, so on a
+    road whose sign is a matter of chance (a Gaussian road) the two have the same J."""
+    swapped = DamperCurve(DIGRESSIVE.rebound_knots, DIGRESSIVE.rebound_slopes,
+                          DIGRESSIVE.bump_knots, DIGRESSIVE.bump_slopes)
+    a, b = tabulated_car(DIGRESSIVE), tabulated_car(swapped)
+    ev = MultipleShooting(a, ROAD.samples, ROAD.dt, jit=False, fast=False)
+    ha = ev.run(ROAD, a.p()).history
+    hb = MultipleShooting(b, ROAD.samples, ROAD.dt, jit=False, fast=False).run(
+        -ROAD.values, b.p()).history
+    for o in ("acc", "travel", "dtl", "acc_wk", "c_force"):
+        np.testing.assert_allclose(hb[o], -ha[o], rtol=0, atol=1e-12 * np.abs(ha[o]).max())
+
+
 def test_curve_through_the_suppliers_table():
     v = [-1.0, -0.3, -0.1, 0.1, 0.3, 1.0]
     f = [-2900.0, -1400.0, -600.0, 200.0, 450.0, 900.0]
