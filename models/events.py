@@ -86,7 +86,8 @@ class _Event:
         x : array_like
             Distance, m (outside ``[0, extent]`` the level before or after).
         """
-        raise NotImplementedError
+        u = np.asarray(x, float) / self.length  # a bump: height times its shape on (0, 1)
+        return np.where((u > 0) & (u < 1), self.height * self._shape(np.clip(u, 0, 1)), 0.0)
 
     @property
     def peak(self):
@@ -114,16 +115,9 @@ class SpeedHump(_Event):
     height: float = 0.08
     length: float = 3.66
 
-    def elevation(self, x):
-        """The elevation at distances ``x`` from the hump's start, m.
-
-        Parameters
-        ----------
-        x : array_like
-            Distance, m.
-        """
-        u = np.asarray(x, float) / self.length
-        return np.where((u > 0) & (u < 1), self.height * (1 - (2 * u - 1) ** 2), 0.0)
+    @staticmethod
+    def _shape(u):
+        return 1 - (2 * u - 1) ** 2
 
 
 @dataclass(frozen=True)
@@ -141,16 +135,9 @@ class CosineBump(_Event):
     height: float = 0.05
     length: float = 1.0
 
-    def elevation(self, x):
-        """The elevation at distances ``x`` from the bump's start, m.
-
-        Parameters
-        ----------
-        x : array_like
-            Distance, m.
-        """
-        u = np.asarray(x, float) / self.length
-        return np.where((u > 0) & (u < 1), self.height / 2 * (1 - np.cos(2 * np.pi * u)), 0.0)
+    @staticmethod
+    def _shape(u):
+        return (1 - np.cos(2 * np.pi * u)) / 2
 
 
 @dataclass(frozen=True)
