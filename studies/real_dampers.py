@@ -459,7 +459,9 @@ def _findings(frame, events):
             if sp in f.index:
                 x = f.loc[sp]
                 parts.append(f"{sp} J {x.cost:.4f} ({100 * x.gain_over_linear:.2f} % better "
-                             f"at equal travel; rebound/bump {x.rebound_to_bump:.2f}"
+                             f"at equal travel; bump and rebound swapped "
+                             f"{100 * (x.cost_mirrored / x.cost - 1):+.2f} %; rebound/bump "
+                             f"{x.rebound_to_bump:.2f}"
                              + (f", high/low speed bump {x.digressive_bump:.2f} rebound "
                                 f"{x.digressive_rebound:.2f}" if sp == "digressive" else "")
                              + ")")
@@ -512,7 +514,8 @@ def _plot_curves(frame, knee, png):
 
 def _plot_loops(loops, names, png):
     cars = list(loops)
-    name = next((n for n in names if n.startswith("pothole")), names[0])
+    first = loops[cars[0]]  # the event that travels furthest (the likeliest on a stop)
+    name = max(names, key=lambda n: np.abs(first["linear", n]["travel"]).max())
     fig, axes = figures.new_figure(len(cars), 2, width=10, row_height=3.0,
                                    title=f"force against travel over the {name} (with stops)")
     data = []
