@@ -20,7 +20,8 @@ Each problem minimises the paper's normalised cost J (0.5 ACC_wk + 0.45 DTL
 + 0.05 SWS over the vehicle's reference passive car on the same road). The
 linear optimum is found first; the asymmetric and the digressive curves are
 then optimised **at equal travel**, under ``sws_rms`` (random road) or the
-mean peak ``travel_peak`` (events) of the linear optimum (to 1e-9), each ES
+mean peak ``travel_peak`` (events; RMS on a measured profile) of the linear
+optimum (to 1e-9), each ES
 started from the smaller space's optimum embedded in the larger one (so
 ``J_digressive <= J_asymmetric <= J_linear``, checked), with stops under
 ``--stop-force`` on the mean peak stop force if given. IPOPT cross-checks the
@@ -114,6 +115,9 @@ road without stops only, no compilation (for the tests)."""
 
 BOX = (0.2, 4.0)
 """Each slope's range as multiples of the vehicle's reference damping."""
+
+TRAVEL = {"random": "sws_rms", "profile": "sws_rms", "events": "travel_peak"}
+"""The travel held equal on each road set: RMS on roads, the mean peak over events."""
 
 EQUAL_TRAVEL = 1e-9
 """Relative slack of the equal-travel limit (the kernels of the linear and the
@@ -285,7 +289,7 @@ def _problem(model, space, road, car, s, constraints):
 
 def _optimise(args, s, car, road_name, road, stops, log):
     """The rows of one vehicle, road set and stop choice, every space and method."""
-    travel = "sws_rms" if road_name == "random" else "travel_peak"
+    travel = TRAVEL[road_name]
     es_kw = {"max_generations": s["max_generations"], "mu": s["mu"], "lam": s["lam"],
              "seed": args.seed, **({"sigma0": args.sigma0} if args.sigma0 else {})}
     rows, designs, results = [], {}, {}
@@ -453,8 +457,7 @@ def _findings(frame, events):
         f = f.set_index("space")
         lin = f.loc["linear"]
         parts = [f"{v}, {r}, {'with' if st else 'without'} stops: linear c = {lin.c1:.0f} "
-                 f"N s/m, J {lin.cost:.4f} ({'sws_rms' if r == 'random' else 'travel_peak'} "
-                 f"{lin.sws_rms if r == 'random' else lin.travel_peak:.4g} m)"]
+                 f"N s/m, J {lin.cost:.4f} ({TRAVEL[r]} {lin[TRAVEL[r]]:.4g} m)"]
         for sp in ("asymmetric", "digressive"):
             if sp in f.index:
                 x = f.loc[sp]

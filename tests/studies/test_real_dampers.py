@@ -34,14 +34,14 @@ def study(tmp_path_factory):
 
 
 def test_nested_spaces_at_equal_travel(study):
-    _, _, frame = study
+    mod, _, frame = study
     es = frame[frame.method == "es"]
     assert len(es) == 2 * 2 * 3  # road sets x stops x spaces
     for _, f in es.groupby(["road", "stops"]):
         f = f.set_index("space")
         assert f.loc["digressive", "cost"] <= f.loc["asymmetric", "cost"] <= \
             f.loc["linear", "cost"] * (1 + 1e-12)
-        travel = "sws_rms" if f.road.iloc[0] == "random" else "travel_peak"
+        travel = mod.TRAVEL[f.road.iloc[0]]
         for sp in ("asymmetric", "digressive"):
             assert f.loc[sp, travel] <= f.loc["linear", travel] * (1 + 2e-9)
     assert set(frame[frame.method == "ipopt"].space) == {"digressive"}
