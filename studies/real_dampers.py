@@ -36,8 +36,8 @@ crest factor, MTVV (1 s running RMS), VDV and eVDV, the two ratios and
 whether the standard asks for the additional methods.
 
 Outputs in ``--out``: ``real_dampers.csv`` (one row per vehicle, road set,
-stops, space and method), ``real_dampers_events.csv`` (each optimum on each
-event and road), ``real_dampers_curves`` and ``real_dampers_loops`` (PNG and
+stops, space and method), ``real_dampers_runs.csv`` (each optimum on each
+road and event: criteria and shock measures), ``real_dampers_curves`` and ``real_dampers_loops`` (PNG and
 CSV: the optimal force-velocity curves; damper and stop force against travel
 over an event), ``real_dampers_gain`` (PNG and CSV), ``real_dampers.md``
 (the findings), ``real_dampers_inputs.json``, ``real_dampers_timing.json``
@@ -428,7 +428,7 @@ def _study(args, argv):
                                  zip(frame.vehicle, frame.road, frame.stops, frame.cost)]
     files.write_csv(frame, out / "real_dampers.csv", index=False,
                     float_format=figures.CSV_FLOAT_FORMAT)
-    files.write_csv(events, out / "real_dampers_events.csv", index=False,
+    files.write_csv(events, out / "real_dampers_runs.csv", index=False,
                     float_format=figures.CSV_FLOAT_FORMAT)
 
     # ---- figures and report ----

@@ -50,7 +50,7 @@ def test_nested_spaces_at_equal_travel(study):
 def test_event_rows_simulated_again(study):
     """The written optimum, rebuilt from the CSV, on the events rebuilt from their shapes."""
     mod, out, frame = study
-    events = pd.read_csv(out / "real_dampers_events.csv")
+    events = pd.read_csv(out / "real_dampers_runs.csv")
     inputs = json.loads((out / "real_dampers_inputs.json").read_text())
     car = vehicle("compact")
     r = frame[(frame.method == "es") & (frame.road == "events") & frame.stops
