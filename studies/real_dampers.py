@@ -37,9 +37,9 @@ whether the standard asks for the additional methods.
 
 Outputs in ``--out``: ``real_dampers.csv`` (one row per vehicle, road set,
 stops, space and method), ``real_dampers_runs.csv`` (each optimum on each
-road and event: criteria and shock measures), ``real_dampers_curves`` and ``real_dampers_loops`` (PNG and
-CSV: the optimal force-velocity curves; damper and stop force against travel
-over an event), ``real_dampers_gain`` (PNG and CSV), ``real_dampers.md``
+road and event: criteria and shock measures), ``real_dampers_curves`` and
+``real_dampers_loops`` (PNG and CSV: the optimal force-velocity curves;
+damper and stop force against travel over an event), ``real_dampers_gain`` (PNG and CSV), ``real_dampers.md``
 (the findings), ``real_dampers_inputs.json``, ``real_dampers_timing.json``
 and ``real_dampers.html`` (the page of :mod:`design.study.html`).
 
