@@ -78,10 +78,7 @@ from models.road import RoadProfile
 from models.tabulated import DamperCurve, SpringCurve, Stops, tabulated_car
 from models.vehicles import VEHICLES, vehicle
 
-try:  # the atomic writer (design.files once the study package is split)
-    from design import files
-except ImportError:
-    from design.study import files
+from design import files
 
 RESULTS = Path(__file__).resolve().parents[1] / "results"
 """The default output folder, ``results/`` of the project."""
