@@ -28,11 +28,9 @@ Text form
     ``ms``, ``mu`` and ``kt`` are the vehicle's and cannot name an element.
 
 Tabulated elements
-    ``curves={name: law}`` (:func:`tabulate`) gives elements the nonlinear
-    laws of :mod:`models.tabulated`: a damper its force-velocity curve, a
-    spring its force-deflection curve or end stops (:class:`Tabulated`). Their
-    parameters are the law's (``c`` -> ``cb1, cr1, ...``); admittance and
-    static stiffness are those of the tangent at rest.
+    :func:`models.tabulated.tabulate` gives elements nonlinear laws (a damper
+    curve, a spring curve, end stops); admittance and static stiffness are
+    those of the tangent at rest.
 
 Static stiffness
     The DC limit :math:`\lim_{s \to 0} s Y(s)`: a spring gives :math:`k`, a
@@ -99,7 +97,7 @@ from .vehicles import vehicle as _vehicle
 
 __all__ = ["Network", "Element", "Series", "Parallel", "spring", "damper", "inerter",
            "series", "parallel", "parse", "network_model", "network_parameters",
-           "structures", "canonical", "Tabulated", "tabulate",
+           "structures", "canonical",
            "parameter_names", "KINDS", "DEFAULTS", "BOUNDS", "RESERVED", "STATIC"]
 
 KINDS = {"k": "spring", "c": "damper", "b": "inerter"}
@@ -141,11 +139,9 @@ class Network:
         return self.text
 
     def _values(self, values):
-        """``{name: value}`` for every element (the defaults of their kind if not given);
-        a tabulated element's value is its law's tangent at rest, from its parameters."""
+        """``{name: value}`` for every element (:meth:`Element.value`)."""
         values = dict(values or {})
-        return {e.name: e.law.tangent(e.law_values(values)) if isinstance(e, Tabulated)
-                else values.get(e.name, DEFAULTS[e.kind]) for e in self.elements}
+        return {e.name: e.value(values) for e in self.elements}
 
     def admittance(self, s, values=None):
         """The admittance :math:`Y(s) = F/V` (N s/m) at complex frequencies ``s``.
@@ -312,111 +308,15 @@ class Element(Network):
     def _realise(self, i, j, p):
         return _Lumped(self.kind, p[self.name])._realise(i, j, p)
 
-
-@dataclass(frozen=True)
-class Tabulated(Element):
-    """A spring, damper or stop element with a tabulated law (:mod:`models.tabulated`).
-
-    Its force is ``law.force(z)`` of the relative deflection (springs, stops)
-    or velocity (dampers) ``z`` from the body to the wheel, with the law's
-    parameters named ``<element><suffix>`` (``c`` with a symmetric curve:
-    ``c1, c2, ...``; asymmetric: ``cb1, ..., cr1, ...``; stops
-    ``kstop_bump_gap, ...``). Admittance and static stiffness use its tangent
-    at rest (a stop's is 0: no static path); a tabulated element cannot set
-    a massless node's velocity (a damper) or position (between springs only),
-    which would need the inverse of its curve.
-
-    Attributes
-    ----------
-    law : models.tabulated.DamperCurve, SpringCurve or Stops
-    """
-
-    law: object = None
-
-    def __post_init__(self):
-        super().__post_init__()
-        fits = {"damper": ("damper",), "spring": ("spring", "stops"), "inerter": ()}
-        names = {"damper": "DamperCurve", "spring": "SpringCurve or Stops",
-                 "inerter": "no tabulated law"}
-        if getattr(self.law, "KIND", None) not in fits[self.kind]:  # the laws of models.tabulated
-            raise ValueError(f"element {self.name!r} is a {self.kind}: it takes "
-                             f"{names[self.kind]}, not {type(self.law).__name__}")
-
     @property
     def parameters(self):
-        """The law's parameter names, ``<name><suffix>``."""
-        return tuple(self.name + s for s in self.law.suffixes)
+        """``{parameter: (default, rule)}``: its name (a tabulated law's own,
+        :class:`models.tabulated.Tabulated`)."""
+        return {self.name: (DEFAULTS[self.kind], POSITIVE)}
 
-    def law_values(self, values):
-        """``{suffix: value}`` of the law from ``{parameter: value}`` (its defaults if absent).
-
-        Parameters
-        ----------
-        values : mapping
-            Values by parameter name (numbers or symbols).
-        """
-        return {s: values.get(self.name + s, d) for s, d in self.law.defaults().items()}
-
-    def _admittance(self, s, v):  # the tangent's; a stop's is 0
-        return 0 * s if self.law.KIND == "stops" else super()._admittance(s, v)
-
-    def _static(self, v):
-        return None if self.law.KIND == "stops" else super()._static(v)
-
-    def _solve(self, name, target, v):
-        raise ValueError(f"the tabulated spring {name!r} cannot be solved from the static "
-                         "stiffness; give a linear spring")
-
-    def _realise(self, i, j, p):
-        k = 1 if self.kind == "damper" else 0  # velocity, or deflection
-        force = self.law.force(j[k] - i[k], self.law_values(p))
-        _FORCES.append((self.name, force))
-        return force, []
-
-
-def tabulate(network, curves):
-    """The network with some elements given tabulated laws.
-
-    Parameters
-    ----------
-    network : Network or str
-    curves : mapping or None
-        ``{element name: law}`` (:data:`models.tabulated.LAWS`); None or
-        empty: the network as it is.
-
-    Returns
-    -------
-    Network
-        The same structure, the named elements :class:`Tabulated`.
-
-    Raises
-    ------
-    ValueError
-        A name that is not an element of the network, a law that does not fit
-        the element's kind, or law parameters whose names collide.
-    """
-    net = parse(network)
-    curves = dict(curves or {})
-    unknown = sorted(set(curves) - set(net.names))
-    if unknown:
-        raise ValueError(f"network {net.text!r} has no element {', '.join(unknown)} to "
-                         f"tabulate: choose from {', '.join(net.names)}")
-
-    def rebuild(part):
-        if isinstance(part, Element):
-            if part.name in curves and curves[part.name] is not None:
-                return Tabulated(part.kind, part.name, curves[part.name])
-            return part
-        return type(part)(tuple(rebuild(q) for q in part.parts))
-
-    out = rebuild(net)
-    names = [n for e in out.elements
-             for n in (e.parameters if isinstance(e, Tabulated) else (e.name,))]
-    seen = sorted({n for n in names if names.count(n) > 1})
-    if seen:
-        raise ValueError(f"network {net.text!r}: parameter name(s) {', '.join(seen)} of the "
-                         "tabulated laws collide with other elements: rename the elements")
-    return out
+    def value(self, values):
+        """Its linear value (N/m, N s/m, kg) from ``{parameter: value}`` (default if absent)."""
+        return values.get(self.name, DEFAULTS[self.kind])
 
 
 def _flatten(cls, parts):
@@ -611,7 +511,6 @@ class _Counter:
 
 
 _COUNTER = _Counter()
-_FORCES = []  # (element name, force expression) of the tabulated elements realised
 
 
 # ----------------------------------------------------------------- builder
@@ -840,7 +739,7 @@ def _build(key):
 
 # ----------------------------------------------------------------- model
 
-def parameter_names(network, static=None, curves=None):
+def parameter_names(network, static=None):
     """The parameters of :func:`network_model`.
 
     Parameters
@@ -848,27 +747,21 @@ def parameter_names(network, static=None, curves=None):
     network : Network or str
     static : str, optional
         The spring expressed from the static stiffness.
-    curves : mapping, optional
-        Tabulated laws by element name (:func:`tabulate`).
 
     Returns
     -------
     tuple of str
-        ``ms, mu, kt``, then the elements (a tabulated one: its law's
-        parameters, :attr:`Tabulated.parameters`), with :data:`STATIC` in the
-        place of spring ``static`` if given.
+        ``ms, mu, kt``, then the elements' (:attr:`Element.parameters`), with
+        :data:`STATIC` in the place of spring ``static`` if given.
     """
-    net = tabulate(network, curves)
+    net = parse(network)
     if static is not None:
         net.spring_for(static, 1.0)  # a (linear) spring on a spring path, else ValueError
-    out = []
-    for e in net.elements:
-        out += (list(e.parameters) if isinstance(e, Tabulated)
-                else [STATIC if e.name == static else e.name])
-    return RESERVED + tuple(out)
+    return RESERVED + tuple(STATIC if n == static else n for e in net.elements
+                            for n in e.parameters)
 
 
-def network_parameters(network, vehicle="table3", static=None, curves=None, **values):
+def network_parameters(network, vehicle="table3", static=None, **values):
     """The parameter dataclass of a network on a vehicle, and an instance.
 
     Parameters
@@ -879,9 +772,6 @@ def network_parameters(network, vehicle="table3", static=None, curves=None, **va
         A spring expressed from the static stiffness: the field
         :data:`STATIC` (N/m) replaces it (default: the static stiffness of
         the default values).
-    curves : mapping, optional
-        Tabulated laws by element name (:func:`tabulate`): their parameters
-        default to the law's values and follow its rules.
     **values
         Element values (the :data:`DEFAULTS` of their kind when omitted).
 
@@ -891,7 +781,7 @@ def network_parameters(network, vehicle="table3", static=None, curves=None, **va
         A frozen dataclass with fields :func:`parameter_names` (unit by
         kind), each finite and > 0 (a tabulated law's: by its rules).
     """
-    net = tabulate(network, curves).check()
+    net = parse(network).check()
     car = _vehicle(vehicle)
     names = parameter_names(net, static)[3:]
     unknown = sorted(set(values) - set(names))
@@ -899,13 +789,11 @@ def network_parameters(network, vehicle="table3", static=None, curves=None, **va
         raise ValueError(f"network {net.text!r} has no element {', '.join(unknown)}"
                          + (f" (the spring {static} is set by {STATIC})" if static else "")
                          + f": choose from {', '.join(names)}")
-    kinds = {e.name: e.kind for e in net.elements}
-    laws = {e.name + sfx: (e.law.defaults()[sfx], rule) for e in net.elements
-            if isinstance(e, Tabulated) for sfx, rule in e.law.rules().items()}
+    own = {n: dr for e in net.elements for n, dr in e.parameters.items()}
     start = net._values({})
-    default = {n: (float(net.static_stiffness(start)) if n == STATIC else
-                   laws[n][0] if n in laws else DEFAULTS[kinds[n]]) for n in names}
-    rules = {n: laws[n][1] if n in laws else POSITIVE for n in RESERVED + names}
+    default = {n: float(net.static_stiffness(start)) if n == STATIC else own[n][0]
+               for n in names}
+    rules = {n: own[n][1] if n in own else POSITIVE for n in RESERVED + names}
     cls = make_dataclass(
         "NetworkParameters",
         [(n, float, field(default=v)) for n, v in car.body.items()]
@@ -921,7 +809,7 @@ def network_parameters(network, vehicle="table3", static=None, curves=None, **va
 
 
 def network_model(network, vehicle="table3", defaults=None, static=None, rolloff=None,
-                  curves=None, **values):
+                  **values):
     r"""The quarter car with a network strut, a :class:`~models.model.Model`.
 
     Parameters
@@ -945,13 +833,6 @@ def network_model(network, vehicle="table3", defaults=None, static=None, rolloff
         and ``dtl`` are those of :math:`x_c`. A white road velocity then
         rolls off above :math:`f_r` (state ``xc``, last). None: the tyre
         follows the road.
-    curves : mapping, optional
-        Tabulated laws by element name (:func:`tabulate`, :mod:`models.tabulated`):
-        a ``c`` element with a ``DamperCurve``, a ``k`` element with a
-        ``SpringCurve`` or ``Stops``. The model is then nonlinear (unless
-        every law is linear) and outputs each tabulated element's force,
-        ``<name>_force`` (N, on the body), where the element joins body and
-        wheel directly.
     **values
         Element values of the defaults.
 
@@ -962,7 +843,8 @@ def network_model(network, vehicle="table3", defaults=None, static=None, rolloff
         the internal nodes (``x_n<k>`` positions, ``w_n<k>`` inerter
         velocities), parameters ``ms, mu, kt`` then the elements, and the
         outputs of :data:`models.model.OUTPUTS`, then ``strut_force`` (the
-        strut's force on the body, N: ``ms * acc``) and ``x_n<k>_travel``
+        strut's force on the body, N: ``ms * acc``), ``<name>_force`` (a
+        tabulated element joining body and wheel, N) and ``x_n<k>_travel``
         (each internal node's position relative to the body, m).
 
     Raises
@@ -971,7 +853,7 @@ def network_model(network, vehicle="table3", defaults=None, static=None, rolloff
         An invalid network (:meth:`Network.check`), or a car that is not
         asymptotically stable at ``defaults``, naming the undamped parts.
     """
-    net = tabulate(network, curves).check()
+    net = parse(network).check()
     if rolloff is not None and not (isinstance(rolloff, (int, float)) and 0 < rolloff < np.inf):
         raise ValueError(f"rolloff = {rolloff!r} Hz: give a finite corner frequency > 0 "
                          "(or None for no roll-off)")
@@ -996,9 +878,9 @@ def network_model(network, vehicle="table3", defaults=None, static=None, rolloff
                              "softer, than the target; change it or the target")
     acc = ca.SX.sym("as"), ca.SX.sym("au")
     _COUNTER.reset()
-    _FORCES.clear()
     strut, internal = net._realise((xs, vs, acc[0]), (xu, vu, acc[1]), ps)
-    forces = [(n, f) for n, f in _FORCES if not _has_free(f, [x4, p])]  # body to wheel
+    forces = [(e.name, e.realised[-1]) for e in net.elements if getattr(e, "realised", None)
+              and not _has_free(e.realised[-1], [x4, p])]  # tabulated, body to wheel
     # m_s a_s = F, m_u a_u = kt (xo - xu) - F, F affine in (a_s, a_u)
     a = ca.vertcat(*acc)
     xc = ca.SX.sym("xc")

@@ -3,10 +3,10 @@ r"""Tabulated strut elements: damper force-velocity curves, spring curves, end s
 A damper supplier sells a force-velocity curve, asymmetric between bump and
 rebound and digressive at high speed; a spring maker a force-deflection
 curve; a strut has bump and rebound stops with an engagement gap. These laws
-are the elements of the network text form (:mod:`models.network`: a ``c``
-element given a :class:`DamperCurve`, a ``k`` element given a
-:class:`SpringCurve` or :class:`Stops`) and of :func:`tabulated_car`, the
-passive quarter car with a tabulated strut.
+are the elements of the network text form (:func:`tabulate` gives a ``c``
+element of a :mod:`models.network` a :class:`DamperCurve`, a ``k`` element a
+:class:`SpringCurve` or :class:`Stops`: :class:`Tabulated`) and of
+:func:`tabulated_car`, the passive quarter car with a tabulated strut.
 
 Sign convention
     The relative quantity is that of the network, wheel minus body:
@@ -69,17 +69,18 @@ strut): velocity width 0.01 m/s, deflection width 1 mm; stops
 :data:`STOP_DEFAULTS`.
 """
 
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 import math
 
 import casadi as ca
 import numpy as np
 
 from .hydropneumatic import smooth_ramp
+from .network import Element, network_model, parse
 from .parameters import NONNEGATIVE, POSITIVE, Rule, is_real
 
-__all__ = ["DamperCurve", "SpringCurve", "Stop", "Stops", "tabulated_car", "STOP_DEFAULTS",
-           "LAWS"]
+__all__ = ["DamperCurve", "SpringCurve", "Stop", "Stops", "Tabulated", "tabulate",
+           "tabulated_car", "STOP_DEFAULTS", "LAWS"]
 
 
 def _numbers(owner, name, values, rule=">0"):
@@ -627,6 +628,120 @@ LAWS = (DamperCurve, SpringCurve, Stops)
 SpringCurve or Stops."""
 
 
+@dataclass(frozen=True)
+class Tabulated(Element):
+    """A spring, damper or stop element with a tabulated law (:mod:`models.tabulated`).
+
+    Its force is ``law.force(z)`` of the relative deflection (springs, stops)
+    or velocity (dampers) ``z`` from the body to the wheel, with the law's
+    parameters named ``<element><suffix>`` (``c`` with a symmetric curve:
+    ``c1, c2, ...``; asymmetric: ``cb1, ..., cr1, ...``; stops
+    ``kstop_bump_gap, ...``). Admittance and static stiffness use its tangent
+    at rest (a stop's is 0: no static path); a tabulated element cannot set
+    a massless node's velocity (a damper) or position (between springs only),
+    which would need the inverse of its curve.
+
+    Attributes
+    ----------
+    law : DamperCurve, SpringCurve or Stops
+    realised : list
+        The force expressions of its realisations, the last one the network
+        model's (its ``<name>_force`` output).
+    """
+
+    law: object = None
+    realised: list = field(default_factory=list, compare=False, repr=False)
+
+    def __post_init__(self):
+        super().__post_init__()
+        fits = {"damper": ("damper",), "spring": ("spring", "stops"), "inerter": ()}
+        names = {"damper": "DamperCurve", "spring": "SpringCurve or Stops",
+                 "inerter": "no tabulated law"}
+        if getattr(self.law, "KIND", None) not in fits[self.kind]:  # the laws of models.tabulated
+            raise ValueError(f"element {self.name!r} is a {self.kind}: it takes "
+                             f"{names[self.kind]}, not {type(self.law).__name__}")
+
+    @property
+    def parameters(self):
+        """``{<name><suffix>: (default, rule)}`` of the law."""
+        defaults = self.law.defaults()
+        return {self.name + s: (defaults[s], rule) for s, rule in self.law.rules().items()}
+
+    def value(self, values):
+        """The tangent at rest from ``{parameter: value}``."""
+        return self.law.tangent(self.law_values(values))
+
+    def law_values(self, values):
+        """``{suffix: value}`` of the law from ``{parameter: value}`` (its defaults if absent).
+
+        Parameters
+        ----------
+        values : mapping
+            Values by parameter name (numbers or symbols).
+        """
+        return {s: values.get(self.name + s, d) for s, d in self.law.defaults().items()}
+
+    def _admittance(self, s, v):  # the tangent's; a stop's is 0
+        return 0 * s if self.law.KIND == "stops" else super()._admittance(s, v)
+
+    def _static(self, v):
+        return None if self.law.KIND == "stops" else super()._static(v)
+
+    def _solve(self, name, target, v):
+        raise ValueError(f"the tabulated spring {name!r} cannot be solved from the static "
+                         "stiffness; give a linear spring")
+
+    def _realise(self, i, j, p):
+        k = 1 if self.kind == "damper" else 0  # velocity, or deflection
+        force = self.law.force(j[k] - i[k], self.law_values(p))
+        self.realised.append(force)
+        return force, []
+
+
+def tabulate(network, curves):
+    """The network with some elements given tabulated laws.
+
+    Parameters
+    ----------
+    network : Network or str
+    curves : mapping or None
+        ``{element name: law}`` (:data:`models.tabulated.LAWS`); None or
+        empty: the network as it is.
+
+    Returns
+    -------
+    Network
+        The same structure, the named elements :class:`Tabulated`.
+
+    Raises
+    ------
+    ValueError
+        A name that is not an element of the network, a law that does not fit
+        the element's kind, or law parameters whose names collide.
+    """
+    net = parse(network)
+    curves = dict(curves or {})
+    unknown = sorted(set(curves) - set(net.names))
+    if unknown:
+        raise ValueError(f"network {net.text!r} has no element {', '.join(unknown)} to "
+                         f"tabulate: choose from {', '.join(net.names)}")
+
+    def rebuild(part):
+        if isinstance(part, Element):
+            if part.name in curves and curves[part.name] is not None:
+                return Tabulated(part.kind, part.name, curves[part.name])
+            return part
+        return type(part)(tuple(rebuild(q) for q in part.parts))
+
+    out = rebuild(net)
+    names = [n for e in out.elements for n in e.parameters]
+    seen = sorted({n for n in names if names.count(n) > 1})
+    if seen:
+        raise ValueError(f"network {net.text!r}: parameter name(s) {', '.join(seen)} of the "
+                         "tabulated laws collide with other elements: rename the elements")
+    return out
+
+
 def tabulated_car(damper=None, spring=None, stops=None, vehicle="table3", **values):
     """The passive quarter car with a tabulated strut, a :class:`~models.model.Model`.
 
@@ -655,7 +770,6 @@ def tabulated_car(damper=None, spring=None, stops=None, vehicle="table3", **valu
         elements' forces on the body, N. With linear symmetric laws the
         parameters are ``k1`` and ``c1`` and the car is the passive car.
     """
-    from .network import network_model
     from .vehicles import vehicle as _vehicle
     car = _vehicle(vehicle)
     curves = {"k": spring if spring is not None else SpringCurve.linear(car.k1),
@@ -663,4 +777,4 @@ def tabulated_car(damper=None, spring=None, stops=None, vehicle="table3", **valu
     text = "k | c"
     if stops is not None:
         curves["kstop"], text = stops, "k | c | kstop"
-    return network_model(text, car, curves=curves, **values)
+    return network_model(tabulate(text, curves), car, **values)

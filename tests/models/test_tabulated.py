@@ -14,7 +14,7 @@ from design.evaluate.shooting import MultipleShooting
 from models import passive, twin
 from models.network import network_model
 from models.road import RandomRoad
-from models.tabulated import DamperCurve, SpringCurve, Stop, Stops, tabulated_car
+from models.tabulated import DamperCurve, SpringCurve, Stop, Stops, tabulate, tabulated_car
 
 ROAD = RandomRoad("D", 20.0).sample(1e-3, 1.0, 3)
 DIGRESSIVE = DamperCurve((0.1, 0.3), (1800, 900, 400), (0.1,), (4500, 1500))
@@ -46,7 +46,7 @@ def test_linear_symmetric_curves_without_stops_are_the_passive_car():
 
 
 def test_tabulated_main_valve_of_the_twin_is_the_twin():
-    m = network_model("c1 | k1 - (k2 | c2)", curves={"c1": DamperCurve.linear(1000.0)})
+    m = network_model(tabulate("c1 | k1 - (k2 | c2)", {"c1": DamperCurve.linear(1000.0)}))
     assert "c11" in m.parameters  # the law's slope of element c1
     close(run(m), run(twin()), ("acc", "travel", "dtl"), 1e-12)
 
@@ -127,8 +127,8 @@ def test_element_forces_add_up_to_the_strut_force():
     (lambda: DamperCurve((0.1,), (1000, -5)), "> 0"),
     (lambda: Stops(Stop(0.001, 1e4, 0.0)), "engage beyond"),
     (lambda: Stop(0.05, 0.0, 0.0), "no stop"),
-    (lambda: network_model("k | c", curves={"k": DIGRESSIVE}), "takes SpringCurve"),
-    (lambda: network_model("c1 | k1 - (k2 | c2)", curves={"c2": DIGRESSIVE}),
+    (lambda: tabulate("k | c", {"k": DIGRESSIVE}), "takes SpringCurve"),
+    (lambda: network_model(tabulate("c1 | k1 - (k2 | c2)", {"c2": DIGRESSIVE})),
      "inverse of its curve"),
     (lambda: tabulated_car(DIGRESSIVE).check_p(tabulated_car(DIGRESSIVE).p(cb2=-1.0)),
      "keeps the curve monotone"),
