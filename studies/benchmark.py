@@ -35,7 +35,8 @@ Writes ``results/benchmark.csv`` (and prints the table) and
 cores, load average), then runs ``benchmark_nonlinear.py`` (the nonlinear
 strut against numpy RK4 and ``scipy.integrate.solve_ivp``, and a
 50-generation ES on it) and ``benchmark_pareto.py`` (the IPOPT and
-evolutionary Pareto fronts), which write tables of their own, unless
+evolutionary Pareto fronts) and ``benchmark_dampers.py`` (the shock measures
+and the tabulated strut against the plain car), which write tables of their own, unless
 ``--core-only``. ``--quick`` shrinks
 every case for the test. The peers need the bench extra (scipy) and the Dask
 row the dask extra: ``pip install -e ".[bench,dask]"``.
@@ -319,7 +320,8 @@ def run(args, argv):
         extra = (["--out", str(out)] + (["--quick"] if args.quick else [])
                  + (["--quiet"] if args.quiet else []))
         for part in (import_module(package + name)
-                     for name in ("benchmark_nonlinear", "benchmark_pareto")):
+                     for name in ("benchmark_nonlinear", "benchmark_pareto",
+                                  "benchmark_dampers")):
             print(f"\n---- {Path(part.__file__).name} ----", flush=True)
             code = part.main(extra)
             if code:

@@ -34,15 +34,21 @@ def test_bad_argument_is_one_line():
 
 @pytest.mark.slow
 def test_benchmark_quick_runs_every_part(tmp_path):
-    """studies/benchmark.py --quick writes its own table and runs the nonlinear
-    and Pareto benchmarks after it (their CSVs beside it)."""
+    """studies/benchmark.py --quick writes its own table and runs the nonlinear,
+    Pareto and damper benchmarks after it (their CSVs beside it)."""
     proc = subprocess.run([sys.executable, str(ROOT / "studies" / "benchmark.py"), "--quick",
                            "--designs", "50", "--out", str(tmp_path)],
                           capture_output=True, text=True, timeout=900)
     assert proc.returncode == 0, proc.stderr[-3000:]
-    for name in ("benchmark.csv", "benchmark_nonlinear.csv", "benchmark_pareto.csv"):
+    for name in ("benchmark.csv", "benchmark_nonlinear.csv", "benchmark_pareto.csv",
+                 "benchmark_dampers.csv"):
         frame = pd.read_csv(tmp_path / name)
         assert len(frame) > 3, name
+    # the linear tabulated strut is the passive car (its criteria), every case against it
+    dampers = pd.read_csv(tmp_path / "benchmark_dampers.csv").set_index("case")
+    assert dampers.loc["largest criteria difference, linear tabulated vs plain car",
+                       "ratio"] < 1e-9
+    assert (dampers["ratio"] > 0).all() and dampers["seconds"].notna().sum() == 12
     core = pd.read_csv(tmp_path / "benchmark.csv")
     # the timed evaluator agrees with scipy.signal.lsim of the exact ZOH system
     note = core.loc[core["case"] == "ours, fast path, all criteria", "note"].iloc[0]
