@@ -48,7 +48,8 @@ def test_benchmark_quick_runs_every_part(tmp_path):
     dampers = pd.read_csv(tmp_path / "benchmark_dampers.csv").set_index("case")
     assert dampers.loc["largest criteria difference, linear tabulated vs plain car",
                        "ratio"] < 1e-9
-    assert (dampers["ratio"] > 0).all() and dampers["seconds"].notna().sum() == 12
+    timed = dampers[dampers["seconds"].notna()]
+    assert len(timed) == 12 and (timed[["seconds", "ratio"]] > 0).all().all()
     core = pd.read_csv(tmp_path / "benchmark.csv")
     # the timed evaluator agrees with scipy.signal.lsim of the exact ZOH system
     note = core.loc[core["case"] == "ours, fast path, all criteria", "note"].iloc[0]
