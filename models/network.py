@@ -27,6 +27,11 @@ Text form
 
     ``ms``, ``mu`` and ``kt`` are the vehicle's and cannot name an element.
 
+Tabulated elements
+    :func:`models.tabulated.tabulate` gives elements nonlinear laws (a damper
+    curve, a spring curve, end stops); admittance and static stiffness are
+    those of the tangent at rest.
+
 Static stiffness
     The DC limit :math:`\lim_{s \to 0} s Y(s)`: a spring gives :math:`k`, a
     damper or an inerter 0; in parallel they add, in series
@@ -134,9 +139,9 @@ class Network:
         return self.text
 
     def _values(self, values):
-        """``{name: value}`` for every element (the defaults of their kind if not given)."""
+        """``{name: value}`` for every element (:meth:`Element.value`)."""
         values = dict(values or {})
-        return {e.name: values.get(e.name, DEFAULTS[e.kind]) for e in self.elements}
+        return {e.name: e.value(values) for e in self.elements}
 
     def admittance(self, s, values=None):
         """The admittance :math:`Y(s) = F/V` (N s/m) at complex frequencies ``s``.
@@ -303,6 +308,16 @@ class Element(Network):
     def _realise(self, i, j, p):
         return _Lumped(self.kind, p[self.name])._realise(i, j, p)
 
+    @property
+    def parameters(self):
+        """``{parameter: (default, rule)}``: its name (a tabulated law's own,
+        :class:`models.tabulated.Tabulated`)."""
+        return {self.name: (DEFAULTS[self.kind], POSITIVE)}
+
+    def value(self, values):
+        """Its linear value (N/m, N s/m, kg) from ``{parameter: value}`` (default if absent)."""
+        return values.get(self.name, DEFAULTS[self.kind])
+
 
 def _flatten(cls, parts):
     out = []
@@ -390,11 +405,11 @@ class Series(Network):
         # that no node sits between two springs or two dampers
         lumped = []
         for kind in KINDS.values():
-            xs = [p[e.name] for e in self.parts if isinstance(e, Element) and e.kind == kind]
+            xs = [p[e.name] for e in self.parts if type(e) is Element and e.kind == kind]
             if xs:
                 lumped.append(_Lumped(kind, xs[0] if len(xs) == 1
                                       else 1 / sum(1 / x for x in xs)))
-        parts = lumped + [q for q in self.parts if not isinstance(q, Element)]
+        parts = lumped + [q for q in self.parts if type(q) is not Element]  # tabulated: own
         if len(parts) == 1:
             return parts[0]._realise(i, j, p)
         # the first part between i and a node n, the rest (a series itself) between n and j
@@ -426,11 +441,20 @@ def _node(chain, first, rest, i, j, p):
         value = ca.substitute(value, old, value)  # rho holds v_n; v_n no node symbol
     elif ca.depends_on(R, n[1]):      # a damper: a first-order node
         q = ca.jacobian(R, n[1])
+        if ca.depends_on(q, n[1]):
+            raise ValueError(f"series {chain.text!r}: a tabulated damper fixes the velocity "
+                             "of the node beside it, which would need the inverse of its "
+                             "curve: put it in parallel with a spring path, or beside a "
+                             "linear damper")
         v_n = -ca.substitute(R, n[1], zero) / q
         new = [(f"x_{tag}", n[0], v_n)]
         old, value = n[1], v_n
     else:                             # springs only: the node follows the ends
         q = ca.jacobian(R, n[0])
+        if ca.depends_on(q, n[0]):
+            raise ValueError(f"series {chain.text!r}: a tabulated spring or stop between "
+                             "springs only fixes its node's position through the inverse of "
+                             "its curve: put a damper beside it")
         x_n = -ca.substitute(R, n[0], zero) / q
         # its velocity: d/dt x_n(x_i, x_j, states), the states' rates holding v_n
         ends = ca.vertcat(i[0], j[0], *(s[1] for s in states))
@@ -842,13 +866,14 @@ def parameter_names(network, static=None):
     Returns
     -------
     tuple of str
-        ``ms, mu, kt``, then the elements, with :data:`STATIC` in the place
-        of spring ``static`` if given.
+        ``ms, mu, kt``, then the elements' (:attr:`Element.parameters`), with
+        :data:`STATIC` in the place of spring ``static`` if given.
     """
     net = parse(network)
     if static is not None:
-        net.spring_for(static, 1.0)  # a spring on a spring path, else ValueError
-    return RESERVED + tuple(STATIC if n == static else n for n in net.names)
+        net.spring_for(static, 1.0)  # a (linear) spring on a spring path, else ValueError
+    return RESERVED + tuple(STATIC if n == static else n for e in net.elements
+                            for n in e.parameters)
 
 
 def network_parameters(network, vehicle="table3", static=None, **values):
@@ -869,7 +894,7 @@ def network_parameters(network, vehicle="table3", static=None, **values):
     -------
     ParameterSet
         A frozen dataclass with fields :func:`parameter_names` (unit by
-        kind), each finite and > 0.
+        kind), each finite and > 0 (a tabulated law's: by its rules).
     """
     net = parse(network).check()
     car = _vehicle(vehicle)
@@ -879,16 +904,17 @@ def network_parameters(network, vehicle="table3", static=None, **values):
         raise ValueError(f"network {net.text!r} has no element {', '.join(unknown)}"
                          + (f" (the spring {static} is set by {STATIC})" if static else "")
                          + f": choose from {', '.join(names)}")
-    kinds = {e.name: e.kind for e in net.elements}
+    own = {n: dr for e in net.elements for n, dr in e.parameters.items()}
     start = net._values({})
-    default = {n: (float(net.static_stiffness(start)) if n == STATIC else DEFAULTS[kinds[n]])
+    default = {n: float(net.static_stiffness(start)) if n == STATIC else own[n][0]
                for n in names}
+    rules = {n: own[n][1] if n in own else POSITIVE for n in RESERVED + names}
     cls = make_dataclass(
         "NetworkParameters",
         [(n, float, field(default=v)) for n, v in car.body.items()]
         + [(n, float, field(default=default[n])) for n in names],
         bases=(ParameterSet,), frozen=True,
-        namespace={"_rules": {n: POSITIVE for n in RESERVED + names},
+        namespace={"_rules": rules,
                    "__post_init__": PassiveParameters.__post_init__,
                    "rules": classmethod(PassiveParameters.rules.__func__),
                    "__doc__": f"Parameters of the network {net.text!r} on {car.name}: "
@@ -932,7 +958,8 @@ def network_model(network, vehicle="table3", defaults=None, static=None, rolloff
         the internal nodes (``x_n<k>`` positions, ``w_n<k>`` inerter
         velocities), parameters ``ms, mu, kt`` then the elements, and the
         outputs of :data:`models.model.OUTPUTS`, then ``strut_force`` (the
-        strut's force on the body, N: ``ms * acc``) and ``x_n<k>_travel``
+        strut's force on the body, N: ``ms * acc``), ``<name>_force`` (a
+        tabulated element joining body and wheel, N) and ``x_n<k>_travel``
         (each internal node's position relative to the body, m).
 
     Raises
@@ -967,6 +994,8 @@ def network_model(network, vehicle="table3", defaults=None, static=None, rolloff
     acc = ca.SX.sym("as"), ca.SX.sym("au")
     _COUNTER.reset()
     strut, internal = net._realise((xs, vs, acc[0]), (xu, vu, acc[1]), ps)
+    forces = [(e.name, e.realised[-1]) for e in net.elements if getattr(e, "realised", None)
+              and not _has_free(e.realised[-1], [x4, p])]  # tabulated, body to wheel
     # m_s a_s = F, m_u a_u = kt (xo - xu) - F, F affine in (a_s, a_u)
     a = ca.vertcat(*acc)
     xc = ca.SX.sym("xc")
@@ -982,7 +1011,8 @@ def network_model(network, vehicle="table3", defaults=None, static=None, rolloff
     zdot = [ca.substitute(s[2], a, sol) for s in internal]
     xdot = ca.vertcat(vs, sol[0], vu, sol[1], *zdot)
     y = ca.vertcat(*quarter_car_outputs(xs, xu, road, sol[0], sol[1], ps["kt"]),
-                   ca.substitute(strut, a, sol))  # the strut's force on the body
+                   ca.substitute(strut, a, sol),  # the strut's force on the body
+                   *(f for _, f in forces))
     x = ca.vertcat(x4, z)
     xsym = ca.SX.sym("x", x.numel())
     xdot, y = (ca.substitute(e, x, xsym) for e in (xdot, y))
@@ -1002,7 +1032,8 @@ def network_model(network, vehicle="table3", defaults=None, static=None, rolloff
     nodes = [i for i, name in enumerate(states) if name.startswith("x_n")]
     y = ca.vertcat(y, *(xsym[i] - xsym[0] for i in nodes))  # node positions from the body
     f = ca.Function("network", [xsym, u, p], [xdot, y], ["x", "u", "p"], ["xdot", "y"])
-    outputs = OUTPUTS + ("strut_force",) + tuple(f"{states[i]}_travel" for i in nodes)
+    outputs = (OUTPUTS + ("strut_force",) + tuple(f"{n}_force" for n, _ in forces)
+               + tuple(f"{states[i]}_travel" for i in nodes))
     label = net.text + (f", roll-off {rolloff:g} Hz" if rolloff is not None else "")
     stiffness = ca.Function("static_stiffness", [p], [net.static_stiffness(ps)], ["p"], ["k"])
     model = Model(f"network({label})", f, states, ("xo",), outputs, names, defaults,
@@ -1018,6 +1049,14 @@ def network_model(network, vehicle="table3", defaults=None, static=None, rolloff
                          + (f"; undamped part(s): {', '.join(parts)}: add a damper"
                             if parts else ""))
     return model
+
+
+def _has_free(e, symbols):
+    """True when ``e`` depends on a symbol other than those of ``symbols``."""
+    try:
+        return ca.Function("probe", symbols, [e]).has_free()
+    except RuntimeError:
+        return True
 
 
 def _used(internal, outputs):
