@@ -139,8 +139,8 @@ from design.paper import WEIGHTS
 from design.problem.problem import Constraint, StationaryProblem, TimeDomainProblem
 from design.problem.scenario import Scenario
 from models import passive
-from models.network import (BOUNDS, DEFAULTS, KINDS, STATIC, canonical, network_model, parse,
-                            special_cases, structures)
+from models.network import BOUNDS, DEFAULTS, KINDS, STATIC, network_model, parse
+from models.structures import canonical, special_cases, structures
 from models.road import RandomRoad
 from models.vehicles import VEHICLES, vehicle
 

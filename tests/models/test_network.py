@@ -20,9 +20,9 @@ from design.evaluate.quantities import static_stiffness
 from design.evaluate.shooting import MultipleShooting
 from design.evaluate.stationary import Stationary
 from models import passive, twin
-from models.network import (Element, KINDS, canonical, damper, inerter, network_model,
-                            network_parameters, parallel, parse, series, spring,
-                            structures)
+from models.network import (Element, KINDS, damper, inerter, network_model,
+                            network_parameters, parallel, parse, series, spring)
+from models.structures import canonical, from_key, special_cases, structures
 from models.road import RandomRoad
 from models.vehicles import vehicle
 
@@ -393,14 +393,13 @@ def test_special_cases_are_the_limits_of_the_admittance(n):
     random values, has the admittance (hand-free: the parts' sums and reciprocals) of
     the structure of the case's key built with those values, to 1e-6 at five
     frequencies; and each key is a structure of fewer elements."""
-    from models.network import _build, special_cases
     rng = np.random.default_rng(4)
     scale = {"spring": 3e4, "damper": 2e3, "inerter": 100.0}
     seen = 0
     for net in structures(n):
         kinds = {e.name: e.kind for e in net.elements}
         for case in special_cases(net):
-            smaller = _build(case.key)
+            smaller = from_key(case.key)
             assert len(smaller.elements) < n
             values = {name: scale[kind] * rng.uniform(0.5, 2.0) for name, kind in kinds.items()}
             for name, lim in case.limits.items():
@@ -415,7 +414,6 @@ def test_special_cases_are_the_limits_of_the_admittance(n):
 def test_special_cases_of_the_twin_include_the_passive_car():
     """c2 -> infinity locks the accumulator's damper: the twin is the passive car
     c1 | k1 (the paper's passive car at the twin's values of c1 and k1)."""
-    from models.network import special_cases
     cases = {(c.key, tuple(sorted(c.limits.items()))): c
              for c in special_cases("c1 | k1 - (k2 | c2)")}
     locked = cases[("P(c,k)", (("c2", "infinity"),))]
