@@ -35,8 +35,9 @@ Writes ``results/benchmark.csv`` (and prints the table) and
 cores, load average), then runs ``benchmark_nonlinear.py`` (the nonlinear
 strut against numpy RK4 and ``scipy.integrate.solve_ivp``, and a
 50-generation ES on it), ``benchmark_pareto.py`` (the IPOPT and
-evolutionary Pareto fronts) and ``benchmark_semi_active.py`` (a semi-active law
-against the nonlinear strut), which write tables of their own, unless
+evolutionary Pareto fronts), ``benchmark_dampers.py`` (the shock measures
+and the tabulated strut against the plain car) and ``benchmark_semi_active.py``
+(a semi-active law against the nonlinear strut), which write tables of their own, unless
 ``--core-only``. ``--quick`` shrinks
 every case for the test. The peers need the bench extra (scipy) and the Dask
 row the dask extra: ``pip install -e ".[bench,dask]"``.
@@ -322,7 +323,7 @@ def run(args, argv):
                  + (["--quiet"] if args.quiet else []))
         for part in (import_module(package + name)
                      for name in ("benchmark_nonlinear", "benchmark_pareto",
-                                  "benchmark_semi_active")):
+                                  "benchmark_dampers", "benchmark_semi_active")):
             print(f"\n---- {Path(part.__file__).name} ----", flush=True)
             code = part.main(extra)
             if code:

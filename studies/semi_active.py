@@ -28,7 +28,8 @@ valve's lag) runs each law of ``--laws`` (:mod:`models.laws`). For each:
   commanded coefficient as a free trajectory, IPOPT on the multiple-shooting
   problem (``--shooting`` intervals, 1: single shooting), from the best law's
   command. Every law evaluated from the bound's start on that road must come
-  out at or above it (checked: a contradiction is refused, exit 1), and the
+  out at or above it (checked: a contradiction is refused, exit 1,
+  :func:`design.optimize.verify.check_bound`), and the
   bound's command re-simulated must give its cost. Its scaling with the
   horizon (and one multiple-shooting transcription) goes to
   ``semi_active_clairvoyant.csv``;
@@ -71,11 +72,13 @@ from design.evaluate.margins import LoopMargins
 from design.evaluate.shooting import MultipleShooting
 from design.evaluate.start import StationaryStart, start_normals
 from design.optimize import minimize
+from design.optimize.clairvoyant import (clairvoyant_bound, clairvoyant_model,
+                                         clairvoyant_start, law_start)
 from design.optimize.limits import passive_reference
-from design.optimize.clairvoyant import law_start, clairvoyant_bound, clairvoyant_model, clairvoyant_start
 from design.optimize.semi_active import (FREE, WARMUP, held_out, law_for, lq_controller,
                                          semi_active_problem, sharpness_continuation,
                                          start_bias, warmed)
+from design.optimize.verify import check_bound
 from design.paper import PI_BOUNDS, WEIGHTS
 from design.problem.problem import Constraint, StationaryProblem
 from design.problem.scenario import Scenario
@@ -447,18 +450,15 @@ def _clairvoyant(args, s, problem_of, problems, designs, best, pv, rows, log, ac
     best = min((k for k in law_cost if k != "passive"), key=law_cost.get, default="passive")
     start = commands[best]["c_cmd"].to_numpy()   # the best law on this road
     bound = clairvoyant_bound(pb, N=s["shooting"], hold=1 if s["shooting"] == 1 else
-                          pb.evaluator.n // s["shooting"], start_command=start,
-                          max_iter=s["max_iter"])
+                              pb.evaluator.n // s["shooting"], start_command=start,
+                              max_iter=s["max_iter"])
     # the bound's controls are held over each sample, a law's command is not: the start
     # law's own cost and its command held measure what that representation costs
     hold_cost = max(0.0, bound.start_cost - law_cost[best])
-    below = {k: c for k, c in law_cost.items()
-             if k not in active and c < bound.cost - hold_cost - 1e-12}
-    if below:
-        raise cli.StudyError(f"contradiction: law(s) {', '.join(below)} on the bound's road "
-                             f"({below}) lie below the clairvoyant bound {bound.cost:.6g} (less "
-                             f"the {hold_cost:.2g} of holding a command over each sample): "
-                             "not writing them")
+    laws = {k: c for k, c in law_cost.items() if k not in active}
+    check_bound(list(laws.values()), bound.cost - hold_cost,
+                f"the clairvoyant bound {bound.cost:.10g} less the {hold_cost:.2g} of holding a "
+                "command over each sample", tol=1e-12, labels=list(laws))
     if abs(bound.criteria["cost"] - bound.cost) > 1e-6 * bound.cost:
         raise cli.StudyError(f"the clairvoyant bound's command re-simulated costs "
                              f"{bound.criteria['cost']:.9g}, the NLP {bound.cost:.9g}")
@@ -492,8 +492,9 @@ def _clairvoyant(args, s, problem_of, problems, designs, best, pv, rows, log, ac
                                   x0=law_start(other.evaluator.model, clairvoyant_start(other), p))
         j_law = other.cost_from(run.criteria, other.reference[0])
         for N, hold in ((1, 1),) + (((other.evaluator.n // 5, 5),) if h == horizons[0] else ()):
-            b = clairvoyant_bound(other, N=N, hold=hold, start_command=run.history["c_cmd"].to_numpy(),
-                              max_iter=s["max_iter"])
+            b = clairvoyant_bound(other, N=N, hold=hold,
+                                  start_command=run.history["c_cmd"].to_numpy(),
+                                  max_iter=s["max_iter"])
             series.append({"horizon": h, "N": N, "hold": hold, **b.info,
                            "iterations": b.iterations, "seconds": b.seconds,
                            "seconds_per_iteration": b.seconds / max(b.iterations, 1),

@@ -18,6 +18,8 @@ generation for an evolution strategy; ``sensitivities`` for IPOPT; ...), each
 documented by the function that returns the result.
 """
 
+import math
+
 __all__ = ["OptimizeResult", "FrontResult", "status", "best_result"]
 
 
@@ -59,7 +61,7 @@ def best_result(results):
     methods): a feasible result (:attr:`feasible`: every constraint met within
     its tolerance) beats every infeasible one; of feasible results the lowest
     ``fun`` wins; of infeasible ones the smallest ``max_violation``, then the
-    lowest ``fun``. Ties keep the earlier result.
+    lowest ``fun``; a non-finite ``fun`` counts as +inf. Ties keep the earlier result.
 
     Parameters
     ----------
@@ -80,5 +82,7 @@ def best_result(results):
     results = list(results)
     if not results:
         raise ValueError("best_result: give at least one result")
-    return min(results, key=lambda r: (not r.feasible, 0.0 if r.feasible else r.max_violation,
-                                       r.fun))
+    def key(r):  # a non-finite objective (a failed run) counts as +inf
+        fun = r.fun if math.isfinite(r.fun) else math.inf
+        return (not r.feasible, 0.0 if r.feasible else r.max_violation, fun)
+    return min(results, key=key)
