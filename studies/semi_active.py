@@ -96,11 +96,11 @@ NAMES = tuple(n for n in LAWS if n != "constant") + ("clipped_optimal",)
 DEFAULTS = {"horizon": 10.0, "dt": 1e-3, "road_seeds": 4, "held_out": 6, "max_generations": 40,
             "mu": 4, "lam": 24, "warmup": WARMUP, "clairvoyant_horizon": 2.0,
             "clairvoyant_warmup": 1.0, "shooting": 1, "max_iter": 150, "smooth_horizon": 3.0,
-            "pi_generations": 15, "bias_seeds": 30, "limit_grid": 13, "smooth_iter": 25}
+            "pi_generations": 15, "bias_seeds": 30, "limit_search": True, "smooth_iter": 25}
 QUICK = {"horizon": 1.0, "road_seeds": 2, "held_out": 2, "max_generations": 2, "mu": 2,
          "lam": 6, "warmup": 0.5, "clairvoyant_horizon": 0.25, "clairvoyant_warmup": 0.25,
          "max_iter": 30, "smooth_iter": 4, "smooth_horizon": 0.5, "pi_generations": 0,
-         "bias_seeds": 3, "limit_grid": None}
+         "bias_seeds": 3, "limit_search": False}
 """``--quick``: seconds, not results (the LQ design at unit normalised weights stands in
 for the limit, no search over the weights; the PI loop's integral gain is the critical
 damping, not tuned)."""
@@ -182,7 +182,7 @@ def _settings(args):
                               "mu", "lam", "warmup", "clairvoyant_horizon", "clairvoyant_warmup",
                               "shooting", "max_iter", "smooth_horizon")}
     s.update({k: (QUICK if args.quick else DEFAULTS)[k]
-              for k in ("pi_generations", "bias_seeds", "limit_grid", "smooth_iter")})
+              for k in ("pi_generations", "bias_seeds", "limit_search", "smooth_iter")})
     if args.max_iter is not None:
         s["smooth_iter"] = s["max_iter"]
     cli.check_es(s["mu"], s["lam"], args.sigma0)
@@ -308,7 +308,7 @@ def run(args, argv):
     rows, designs, problems = [], {}, {}
     for name in ["constant"] + list(args.laws):
         t = time.perf_counter()
-        law = law_for(name, v, road if road.f0 == 0 else None, weights, s["limit_grid"])
+        law = law_for(name, v, road if road.f0 == 0 else None, weights, s["limit_search"])
         gainless = not law.gains and not args.free
         pb = problem_of(law, variables=("c_max",) if gainless else None)
         if gainless:
@@ -357,7 +357,7 @@ def run(args, argv):
     active = {}
     if ref is not None:
         t = time.perf_counter()
-        lim = lq_controller(v, road, weights, s["limit_grid"])
+        lim = lq_controller(v, road, weights, s["limit_search"])
         lq_model = lq_active(lim.best.K, v.passive())
         vm = False if args.quick else None
         j_lq, crit = _cost_on(held_pb, lq_model, lq_model.p(), vm)

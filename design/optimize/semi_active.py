@@ -78,7 +78,7 @@ def gain_bounds(law, params):
 
 
 @functools.lru_cache(maxsize=16)
-def lq_controller(vehicle="table3", road=None, weights=WEIGHTS, grid=13):
+def lq_controller(vehicle="table3", road=None, weights=WEIGHTS, search=True):
     """The limit's LQ design (:func:`design.optimize.limits.limit`) of a vehicle.
 
     At the reference passive car's RMS travel and (Wk) RMS acceleration, as
@@ -90,10 +90,10 @@ def lq_controller(vehicle="table3", road=None, weights=WEIGHTS, grid=13):
     road : models.road.RandomRoad, optional
         With ``f0 = 0`` (default: :data:`design.paper.RANDOM`'s road).
     weights : design.problem.cost.Weights
-    grid : int or None
-        Points per axis of the limit's start grid (:func:`~design.optimize.limits.limit`);
-        None: no search, the LQ design at unit weights on the normalised mean squares
-        (and 1e-2 on the unweighted acceleration with Wk), a quick stand-in.
+    search : bool
+        The limit's search (:func:`~design.optimize.limits.limit`); False: none,
+        the LQ design at unit weights on the normalised mean squares (and 1e-2 on
+        the unweighted acceleration with Wk), a quick stand-in.
 
     Returns
     -------
@@ -105,7 +105,7 @@ def lq_controller(vehicle="table3", road=None, weights=WEIGHTS, grid=13):
     v = named_vehicle(vehicle)
     ref = passive_reference(v, road)
     acc_max = ref["acc_rms"] if weights.measure == "acc_wk" else None
-    if grid is None:
+    if not search:
         acc = weights.keys[0][:-4]
         rho = {acc: 1 / ref[weights.keys[0]] ** 2, "dtl": 1 / ref["dtl_rms"] ** 2,
                "sws": 1 / ref["sws_rms"] ** 2}
@@ -114,11 +114,10 @@ def lq_controller(vehicle="table3", road=None, weights=WEIGHTS, grid=13):
         best = lq(v, road, rho)
         return Limit(float(weighted_cost(best.rms, ref, weights)), best, rho, None, None,
                      1e-2 if acc == "acc_wk" else 0.0, 1)
-    return limit(v, road, weights, reference=ref, sws_max=ref["sws_rms"], acc_max=acc_max,
-                 grid=grid)
+    return limit(v, road, weights, reference=ref, sws_max=ref["sws_rms"], acc_max=acc_max)
 
 
-def law_for(name, vehicle="table3", road=None, weights=WEIGHTS, grid=13):
+def law_for(name, vehicle="table3", road=None, weights=WEIGHTS, search=True):
     """A built-in law by name; ``clipped_optimal`` with the LQ gain of the vehicle's limit.
 
     Parameters
@@ -128,12 +127,12 @@ def law_for(name, vehicle="table3", road=None, weights=WEIGHTS, grid=13):
     road : models.road.RandomRoad, optional
         For ``clipped_optimal`` (default: the class-D road of :data:`design.paper.RANDOM`).
     weights : design.problem.cost.Weights
-    grid : int
-        Of the limit (:func:`lq_controller`).
+    search : bool
+        The limit's search (:func:`lq_controller`).
     """
     if name == "clipped_optimal":
         return clipped_optimal(lq_controller(named_vehicle(vehicle), road, weights,
-                                             grid).best.K)
+                                             search).best.K)
     return named_law(name)
 
 
