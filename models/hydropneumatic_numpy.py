@@ -4,8 +4,11 @@ An independent implementation of the equations documented in
 :mod:`models.hydropneumatic` (written from that docstring, not from the
 CasADi code), for two uses: a speed peer (the same fixed-step RK4, one step
 per sample, in a numpy loop) and an accuracy reference
-(:func:`scipy.integrate.solve_ivp`, RK45 at tight tolerances). Both hold the
-road over each sample and return the same criteria, computed in numpy.
+(:func:`scipy.integrate.solve_ivp`, RK45 at tight tolerances). Both take
+the road between its samples as the evaluators do (its hold,
+:mod:`models.road`: a plain array linear between its samples, a
+:class:`~models.road.RoadProfile` by its own hold) and return the same
+criteria, computed in numpy.
 :func:`solve_ivp_criteria` needs scipy (the bench or test extra,
 ``pip install -e ".[bench]"``).
 """
@@ -13,6 +16,7 @@ road over each sample and return the same criteria, computed in numpy.
 import numpy as np
 
 from .parameters import GRAVITY
+from .road import hold_of, increments
 
 __all__ = ["ramp", "rhs", "rk4_criteria", "solve_ivp_criteria", "CRITERIA"]
 
@@ -95,8 +99,8 @@ def rk4_criteria(P, road, dt):
     ----------
     P : HydropneumaticParameters
         The strut.
-    road : numpy.ndarray
-        Road heights on the grid ``0, dt, ...`` (m), held over each sample.
+    road : numpy.ndarray or RoadProfile
+        Road heights on the grid ``0, dt, ...`` (m), by their hold.
     dt : float
         Sample time, s.
 
@@ -108,15 +112,17 @@ def rk4_criteria(P, road, dt):
         Right-hand sides evaluated.
     """
     f = rhs(P)
-    n = len(road) - 1
+    values = np.asarray(road, float)
+    n = len(values) - 1
+    du = increments(values, n, hold_of(road))
     x, Y = np.zeros(5), []
     for k in range(n):
-        u = road[k]
+        u, um, u1 = values[k], values[k] + 0.5 * du[k], values[k] + du[k]
         k1, y = f(x, u)
         Y.append(y)
-        k2 = f(x + dt / 2 * k1, u)[0]
-        k3 = f(x + dt / 2 * k2, u)[0]
-        k4 = f(x + dt * k3, u)[0]
+        k2 = f(x + dt / 2 * k1, um)[0]
+        k3 = f(x + dt / 2 * k2, um)[0]
+        k4 = f(x + dt * k3, u1)[0]
         x = x + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
     return _criteria(np.array(Y)), 4 * n
 
@@ -124,15 +130,16 @@ def rk4_criteria(P, road, dt):
 def solve_ivp_criteria(P, road, dt, rtol=1e-8, atol=1e-10):
     """Simulate from rest with :func:`scipy.integrate.solve_ivp` (RK45).
 
-    At most one sample per step, the road held over each sample (the error
-    control restarts at every jump of the held road, so it is slow).
+    At most one sample per step, the road between its samples by its hold
+    (held, the error control restarts at every jump of the road, so it is
+    slow).
 
     Parameters
     ----------
     P : HydropneumaticParameters
         The strut.
-    road : numpy.ndarray
-        Road heights on the grid ``0, dt, ...`` (m), held over each sample.
+    road : numpy.ndarray or RoadProfile
+        Road heights on the grid ``0, dt, ...`` (m), by their hold.
     dt : float
         Sample time, s.
     rtol, atol : float
@@ -147,12 +154,15 @@ def solve_ivp_criteria(P, road, dt, rtol=1e-8, atol=1e-10):
     """
     from scipy.integrate import solve_ivp
     f = rhs(P)
-    n = len(road) - 1
+    values = np.asarray(road, float)
+    n = len(values) - 1
+    du = increments(values, n, hold_of(road))
 
-    def held(t, x):
-        return f(x, road[min(int(t / dt * (1 + 1e-12)), n - 1)])[0]
+    def rate(t, x):
+        k = min(int(t / dt * (1 + 1e-12)), n - 1)
+        return f(x, values[k] + (t / dt - k) * du[k])[0]
 
-    sol = solve_ivp(held, (0.0, n * dt), np.zeros(5), method="RK45", t_eval=np.arange(n) * dt,
+    sol = solve_ivp(rate, (0.0, n * dt), np.zeros(5), method="RK45", t_eval=np.arange(n) * dt,
                     rtol=rtol, atol=atol, max_step=dt)
-    Y = [f(sol.y[:, k], road[k])[1] for k in range(n)]
+    Y = [f(sol.y[:, k], values[k])[1] for k in range(n)]
     return _criteria(np.array(Y)), sol.nfev

@@ -56,15 +56,109 @@ Step road
 :math:`q(t) = h` for :math:`t \ge t_s`, 0 before, with :math:`t_s` on the
 time grid.
 
+Between the samples: the hold
+-----------------------------
+An evaluator integrates the car over each sample interval
+:math:`[t_k, t_{k+1})` and reads its outputs at the samples. What the road
+does between two samples is a property of the profile, its ``hold``
+(:data:`HOLDS`):
+
+* ``"linear"`` (first-order hold, the random road's): the road is continuous
+  and linear between its samples, :math:`q(t) = q_k + (t - t_k)\,
+  \Delta q_k/\Delta t` with :math:`\Delta q_k = q_{k+1} - q_k`: its
+  velocity is held over each sample. For :math:`f_0 = 0` this is the road's
+  own integrator :math:`\dot q = \sigma w` driven by the white noise held
+  over each sample at :math:`w_k = \Delta q_k / (\sigma\Delta t)`, of
+  variance :math:`W/\Delta t`: the sampled elevations are exactly those the
+  generator draws.
+* ``"zero"`` (zero-order hold, the step's): each value held over its
+  interval, the road jumping at the samples; exact for a piecewise-constant
+  road.
+
+The rule for plain arrays (and input matrices) given to an evaluator
+instead of a :class:`RoadProfile`: they are samples of a continuous road,
+``"linear"``; a piecewise-constant input is given as a profile with
+``hold="zero"`` (:meth:`StepRoad.sample` returns one). A profile of
+:math:`n + 1` values gives the last interval its end value; with :math:`n`
+values the last interval is held (only the final state depends on it, no
+output on the grid does).
+
+Why the hold matters, and why linear is right for the random road. Write
+the linear car as :math:`\dot x = A x + B q`, :math:`y = C x + D q`, in the
+relative coordinates :math:`e = x - T q`, :math:`A T + B = 0`, of
+:mod:`design.evaluate.stationary`, for :math:`f_0 = 0`
+(:math:`\dot e = A e - T\sigma w`, :math:`y = C e` for every stationary
+output, :math:`C T + D = 0`), and let :math:`P` be the stationary covariance
+of :math:`e` (:math:`A P + P A^T + \sigma^2 W\, T T^T = 0`).
+
+*Held*: the road's velocity is the train of impulses
+:math:`\sum_k \Delta q_k\,\delta(t - t_{k+1})`, white with the right
+intensity :math:`\sigma^2 W` (its time-averaged spectrum is exactly
+:math:`\sigma^2 W/\omega^2`), but every jump falls on a sample, where
+:math:`e` jumps by :math:`-T\Delta q_k` while the state has not yet
+responded. The grid chain :math:`e_{k+1} = \Phi e_k - T\Delta q_k`
+(:math:`\Phi = e^{A\Delta t}`) has the stationary covariance
+:math:`P + \tfrac{\Delta t}{2}\sigma^2 W\, T T^T + O(\Delta t^2)`
+(the difference from the exact
+:math:`\int_0^{\Delta t} e^{As} T T^T e^{A^T s} ds\,\sigma^2 W`, summed over
+the past), so every output with a direct road term reads
+:math:`E[y_k^2] = E[y^2] + \tfrac{\Delta t}{2}\sigma^2 W D^2 + O(\Delta t^2)`,
+an :math:`O(\Delta t)` bias: tire deflection (:math:`D = 1`), dynamic tire
+load (:math:`D = k_t`), wheel acceleration (:math:`k_t/m_u`), +3.0 % in
+the DTL mean square of the compact car at 1 ms (+0.36 % on Table 3, whose
+tire is soft); outputs without (:math:`D = 0`: accelerations of the body,
+travel, the Wk acceleration) are not biased at that order.
+
+*Linear*: for the random walk (a Brownian motion) the linear interpolant is
+the conditional mean of the road between its samples, and the remainder
+:math:`b = q - q_{\text{lin}}` is a chain of independent Brownian bridges,
+zero at the samples and independent of them. The car being linear,
+:math:`x = x_{\text{lin}} + x_b` with independent terms, and on the grid
+(where :math:`b = 0`) :math:`E[y_k^2] = E[y^2] - E[(C x_b)^2]`: the
+interpolated road misses only the bridges' power. The bridges' spectrum is
+:math:`S_q(\omega)\,[1 - \mathrm{sinc}^2(\omega\Delta t/2)] \le
+\sigma^2 W \Delta t^2/12` (:math:`\mathrm{sinc}\,x = \sin x / x`; the
+interpolated road's is :math:`S_q(\omega)\,\mathrm{sinc}^2(\omega\Delta t/2)`,
+held white velocity), so
+
+.. math::
+
+    E[y_k^2] = E[y^2] - \frac{\Delta t^2}{12}\,\sigma^2 W\, C W_c C^T
+    + O(\Delta t^3), \qquad A W_c + W_c A^T + B B^T = 0,
+
+an :math:`O(\Delta t^2)` bias (low), with :math:`C W_c C^T` the squared
+:math:`H_2` norm of the strictly proper part :math:`C (sI - A)^{-1} B` of
+the output's transfer function from the road height: at most 0.06 % (wheel
+acceleration), 0.035 % (ACC, DTL) at 1 ms on the vehicles of
+:mod:`models.vehicles`, 16 times less at 0.25 ms. The grid covariance of
+:math:`e` is :math:`P - P_b`, :math:`P_b = \tfrac{\Delta t^2}{12}\sigma^2 W
+W_c + O(\Delta t^3)`, so a start drawn from :math:`P`
+(:mod:`design.evaluate.start`) is the grid chain's stationary distribution
+to the same order.
+
+With :math:`f_0 > 0` (:math:`a = 2\pi f_0`) the samples are exact
+Ornstein-Uhlenbeck samples, and the conditional mean between two of them,
+:math:`[\sinh(a(\Delta t - s))\,q_k + \sinh(a s)\,q_{k+1}]/\sinh(a\Delta t)`,
+is the linear interpolant up to a relative :math:`O((a\Delta t)^2)`; the
+remainder is again independent bridges of local variance
+:math:`\sigma^2 W s(\Delta t - s)/\Delta t\,(1 + O(a\Delta t))`. The bias
+is the same :math:`O(\Delta t^2)` term plus an :math:`O((a\Delta t)^2)`
+relative one (below 4e-5 for :math:`f_0 \le 1` Hz at 1 ms). The held road
+keeps its :math:`O(\Delta t)` bias.
+
+Every time-domain evaluator integrates the input the same way: the input
+over sample :math:`k` is :math:`u_k + s\,\Delta u_k`,
+:math:`s = (t - t_k)/\Delta t \in [0, 1)`, with :math:`\Delta u_k = 0` for a
+held input (:func:`increments`).
+
 Profiles
 --------
 :class:`RoadProfile` carries a sampled road with its grid: ``values``
-(:math:`n + 1` samples :math:`q(t_0) \dots q(t_n)`), ``dt`` and ``time``;
-``samples`` is :math:`n`, the number of sample intervals an evaluator steps
-through (the input is held over each interval, so the last value is only the
-end point). :meth:`RandomRoad.sample` and :meth:`StepRoad.sample` return one;
-``numpy.asarray(profile)`` gives the values, so every evaluator that takes a
-plain array takes a profile too.
+(:math:`n + 1` samples :math:`q(t_0) \dots q(t_n)`), ``dt``, ``time`` and
+its ``hold``; ``samples`` is :math:`n`, the number of sample intervals an
+evaluator steps through. :meth:`RandomRoad.sample` returns one with
+``hold="linear"``, :meth:`StepRoad.sample` one with ``hold="zero"``;
+``numpy.asarray(profile)`` gives the values.
 """
 from __future__ import annotations
 
@@ -89,8 +183,12 @@ class D) instead of the geometric mean."""
 
 _REL_TOL = 1e-9
 
-__all__ = ["ISO8608_N0", "ISO8608_GD", "time_grid", "iso8608_psd", "RandomRoad",
-           "StepRoad", "RoadProfile", "spatial_psd"]
+__all__ = ["ISO8608_N0", "ISO8608_GD", "HOLDS", "time_grid", "iso8608_psd", "RandomRoad",
+           "StepRoad", "RoadProfile", "check_hold", "hold_of", "increments", "spatial_psd"]
+
+HOLDS = ("linear", "zero")
+"""What a sampled road does between its samples (module docstring): ``"linear"``
+(first-order hold, continuous) or ``"zero"`` (each value held, jumps at the samples)."""
 
 
 def _check_real(owner, name, value, rule=""):
@@ -233,38 +331,48 @@ def _generator(rng):
 
 @dataclass(frozen=True, eq=False)
 class RoadProfile:
-    """A sampled road: ``n + 1`` values on the grid :math:`t_k = k\\,\\Delta t`.
+    """A sampled road: ``n + 1`` values on the grid :math:`t_k = k\\,\\Delta t`, and its hold.
 
     Attributes
     ----------
-    values : ndarray, shape (n + 1,)
-        Road elevation :math:`q(t_k)`, m, :math:`k = 0 \\dots n` (read-only).
+    values : ndarray, shape (n + 1,) or (inputs, n + 1)
+        Road elevation :math:`q(t_k)`, m, :math:`k = 0 \\dots n` (read-only);
+        or one row per input of a model with more inputs than the road (the
+        road first), all with the same hold.
     dt : float
         Sample period, s.
+    hold : {"linear", "zero"}
+        The road between the samples (:data:`HOLDS`, module docstring):
+        linear (the default: a sampled continuous road) or each value held
+        (a piecewise-constant road, e.g. a step).
 
     Raises
     ------
     ValueError
-        If `values` is not a 1-D array of at least 2 finite numbers, or `dt`
-        is not finite and > 0.
+        If `values` is not a 1-D or 2-D array of at least 2 samples of finite
+        numbers, `dt` is not finite and > 0, or `hold` is not one of
+        :data:`HOLDS`.
     """
 
     values: np.ndarray
     dt: float
+    hold: str = "linear"
 
     def __post_init__(self):
         v = np.array(self.values, dtype=float)
-        if v.ndim != 1 or v.size < 2 or not np.all(np.isfinite(v)):
+        if v.ndim not in (1, 2) or v.shape[-1] < 2 or v.size < 2 or \
+                not np.all(np.isfinite(v)):
             raise ValueError(f"RoadProfile.values must be a 1-D array of n + 1 >= 2 finite "
-                             f"elevations (m), got shape {v.shape}")
+                             f"elevations (m), or one such row per input, got shape {v.shape}")
         v.setflags(write=False)
         object.__setattr__(self, "values", v)
         object.__setattr__(self, "dt", _check_real("RoadProfile.", "dt", self.dt, "> 0"))
+        check_hold(self.hold, "RoadProfile.hold")
 
     @property
     def samples(self):
         """Number of sample intervals :math:`n` (``len(values) - 1``)."""
-        return self.values.size - 1
+        return self.values.shape[-1] - 1
 
     @property
     def horizon(self):
@@ -276,11 +384,62 @@ class RoadProfile:
         """Times :math:`t_k = k\\,\\Delta t`, :math:`k = 0 \\dots n`, s."""
         return self.dt * np.arange(self.samples + 1)
 
+    def replace(self, values):
+        """The same grid and hold with other ``values`` (e.g. an offset added)."""
+        return RoadProfile(values, self.dt, self.hold)
+
     def __len__(self):
-        return self.values.size
+        return self.values.shape[-1]
 
     def __array__(self, dtype=None, copy=None):
         return self.values if dtype is None else self.values.astype(dtype)
+
+
+def check_hold(hold, name="hold"):
+    """``hold`` if it is one of :data:`HOLDS`, else ValueError naming them."""
+    if not (isinstance(hold, str) and hold in HOLDS):
+        raise ValueError(f"{name} = {hold!r}: choose 'linear' (the road continuous between "
+                         "its samples) or 'zero' (each sample held, e.g. a step)")
+    return hold
+
+
+def hold_of(road):
+    """The hold of a road given to an evaluator: a :class:`RoadProfile`'s own,
+    ``"linear"`` for a plain array or input matrix (the module's rule).
+
+    Parameters
+    ----------
+    road : RoadProfile or array_like
+    """
+    return road.hold if isinstance(road, RoadProfile) else "linear"
+
+
+def increments(values, n, hold="linear"):
+    r"""The change :math:`\Delta u_k` of an input over each of its first ``n`` samples.
+
+    The input over sample :math:`k` is :math:`u_k + s\,\Delta u_k`,
+    :math:`s = (t - t_k)/\Delta t \in [0, 1)`: for ``"linear"``
+    :math:`\Delta u_k = u_{k+1} - u_k` (0 for the last sample when only ``n``
+    values are given: the last interval held), for ``"zero"`` 0.
+
+    Parameters
+    ----------
+    values : array_like, shape (n,) or (n + 1,), or (rows, n) or (rows, n + 1)
+        Samples (of each row: one input per row).
+    n : int
+        Samples an evaluator steps through.
+    hold : {"linear", "zero"}
+
+    Returns
+    -------
+    numpy.ndarray, shape (n,) or (rows, n)
+    """
+    v = np.asarray(values, float)
+    du = np.zeros(v.shape[:-1] + (n,))
+    if check_hold(hold) == "linear":
+        m = min(n, v.shape[-1] - 1)
+        du[..., :m] = v[..., 1:m + 1] - v[..., :m]
+    return du
 
 
 @dataclass(frozen=True)
@@ -412,8 +571,14 @@ class RandomRoad:
             Sample period and final time (s); see :func:`time_grid`.
         rng : numpy.random.Generator or int
             As for :meth:`profile`.
+
+        Returns
+        -------
+        RoadProfile
+            With ``hold="linear"``: the road is continuous between its samples
+            (module docstring).
         """
-        return RoadProfile(self.profile(dt, horizon, rng), dt)
+        return RoadProfile(self.profile(dt, horizon, rng), dt, "linear")
 
 
 @dataclass(frozen=True)
@@ -479,8 +644,14 @@ class StepRoad:
         ----------
         dt, horizon : float
             Sample period and final time (s); see :func:`time_grid`.
+
+        Returns
+        -------
+        RoadProfile
+            With ``hold="zero"``: the step is piecewise constant, each value
+            held over its interval (module docstring).
         """
-        return RoadProfile(self.profile(dt, horizon), dt)
+        return RoadProfile(self.profile(dt, horizon), dt, "zero")
 
 def welch_psd(x, dt, nperseg=4096):
     r"""One-sided PSD of a sampled road (or any signal) by Welch's method.

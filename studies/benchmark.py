@@ -5,8 +5,10 @@ input, never an absolute promise:
 
 * one twin-accumulator evaluation (20 s class-D road at 1 ms, Wk filter on)
   by our evaluator (the linear fast path; the symbolic path compiled and in
-  CasADi's virtual machine) versus ``scipy.signal.lsim`` of the exact ZOH
-  system plus numpy criteria, with the criteria compared;
+  CasADi's virtual machine) versus ``scipy.signal.lsim`` of the exact
+  system, the road linear between its samples (``interp=True``, as every
+  evaluator takes the random road, :mod:`models.road`), plus numpy criteria,
+  with the criteria compared;
 * "the limit": the same recursion and criteria as a plain dense C loop
   (``studies/limit.c``, -O3, multiply-adds fused), one design and 40 designs
   in lockstep, against one fast-path evaluation and a 40-design batch (1 and
@@ -61,12 +63,13 @@ from models.weighting import with_wk
 
 
 def lsim_criteria(model, road, p, dt, n):
-    """The peer: exact ZOH simulation with scipy.signal.lsim, criteria by numpy."""
+    """The peer: exact simulation with scipy.signal.lsim, the road linear between its
+    samples (first-order hold, ``interp=True``), criteria by numpy."""
     cli.check_installed("scipy.signal", "bench", "the peer scipy.signal.lsim")
     from scipy import signal
     A, B, C, D = model.linearize(p)
     t = np.arange(n) * dt
-    _, y, _ = signal.lsim(signal.StateSpace(A, B, C, D), road[:n], t, interp=False)
+    _, y, _ = signal.lsim(signal.StateSpace(A, B, C, D), np.asarray(road)[:n], t, interp=True)
     return criteria_from_history(y, model.outputs, model.static_load(p))
 
 
@@ -77,8 +80,10 @@ RESULTS = Path(__file__).resolve().parents[1] / "results"
 
 class Limit:
     """The plain C loop of ``studies/limit.c`` for the evaluator ``ev``'s map:
-    dense ``Phi, Gamma`` of the same fixed-step scheme, ``C, D`` from
-    ``model.linearize`` (the outputs of the twin car are linear)."""
+    dense ``Phi, Gamma`` of the same fixed-step scheme (of the shifted state of the
+    road linear between its samples, :mod:`design.evaluate.linear_kernel`), ``C``
+    and ``D + C G`` from ``model.linearize`` (the outputs of the twin car are
+    linear)."""
 
     D = 40
 
@@ -97,14 +102,15 @@ class Limit:
 
     def matrices(self, P):
         lm = self.ev.linear_map
-        Phi, Gam = lm.matrices(lm.coefficients(P))
+        Phi, Gam, G = lm.matrices(lm.coefficients(P))
         CD = [self.model.linearize(p)[2:] for p in P]
+        C = np.array([c for c, _ in CD])
         load = np.array([self.model.static_load(p) for p in P])
-        return Phi, Gam, np.array([c for c, _ in CD]), np.array([d for _, d in CD]), load
+        return Phi, Gam, C, np.array([d for _, d in CD]) + C @ G, load
 
     def _bind(self, fn, road, arrs, load, acc):
         """A call of the C function ``fn`` on the prepared arrays, its result in ``acc``."""
-        u = np.ascontiguousarray(self.ev.inputs(road).T)
+        u = np.ascontiguousarray(self.ev.inputs(road)[:self.ev.model.nu].T)  # starts at rest
         w = np.ascontiguousarray(self.ev.window().ravel())
         args = (w.size, *(a.ctypes.data for a in arrs), u.ctypes.data, w.ctypes.data,
                 load if isinstance(load, float) else load.ctypes.data, self.idtl,
@@ -342,7 +348,7 @@ def problem_rows(prob, X, fast, repeat, record):
     ``X``, each against the kernel it wraps: the stationary start and the
     evaluator's fast path on the objective's criteria, timed alternately with it in
     the same run; and the start alone."""
-    ev, road = prob.evaluator, prob.roads[0]
+    ev, road = prob.evaluator, prob.profiles[0]
     needed = sorted(prob.goal_criteria()) + ["unstable"]
     for Xs, label, calls in ((X[:1], "one design", fast), (X, f"{len(X)} designs", 7 * repeat)):
         P = prob.full(Xs)
@@ -388,7 +394,7 @@ def sweep_rows(prob, designs, st, record, start):
     """Record the designs per second of a sweep: serial, threads, Dask, stationary."""
     X = prob.from_unit(np.random.default_rng(1).random((designs, 4)))
     chunk = 200
-    ev, road = prob.evaluator, prob.roads[0]
+    ev, road = prob.evaluator, prob.profiles[0]
     P = prob.full(X)
 
     def batches(threads):

@@ -15,9 +15,8 @@ Cases (class-D road at 20 m/s, seed 1, 20 s at 1 ms, Table 3 sizing):
   (:mod:`models.hydropneumatic_numpy`), criteria from numpy: the same
   fixed-step RK4 in a numpy loop (the speed peer: same arithmetic), and
   :func:`scipy.integrate.solve_ivp` (RK45, rtol 1e-8, atol 1e-10, at most
-  one sample per step, the road held over each sample; the accuracy
-  reference; its error control restarts at every jump of the held road, so
-  it is slow);
+  one sample per step, the road linear between its samples as in every
+  evaluator; the accuracy reference);
 * a 50-generation (4, 24)-ES on the nonlinear design problem (1200
   evaluations, batched), against 1200 times the numpy RK4 peer.
 
@@ -96,9 +95,10 @@ class Limit:
 
     def call(self, model, road, dt, P):
         """A call running the loop on ``road`` for the designs ``P`` (one, or ``D``
-        in lockstep), and a function of its result giving the criteria per design."""
-        u = np.ascontiguousarray(road[:-1], float)
-        n, k = u.size, P.shape[0]
+        in lockstep), and a function of its result giving the criteria per design (the
+        road's n + 1 samples, linear between them)."""
+        u = np.ascontiguousarray(road, float)
+        n, k = u.size - 1, P.shape[0]
         if k not in (1, self.D):
             raise ValueError(f"the loop runs 1 or {self.D} designs, not {k}")
         prm = np.ascontiguousarray(self.parameters(model, P).T if k > 1

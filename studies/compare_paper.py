@@ -172,7 +172,7 @@ def _setup(args, out):
         max_generations=pick("max_generations"),
         n_slice=5 if quick else 17, seeds=[args.road_seed + i for i in range(n_noise)],
         road=RandomRoad(road_class=CLASS), table3=TwinParameters(),
-        profiles={k: s.profiles()[0].values for k, s in scen.items()})
+        profiles={k: s.profiles()[0] for k, s in scen.items()})  # with their holds
 
 
 def _optimise(R):
@@ -247,7 +247,7 @@ def _road_psd(R):
     first ``horizon`` seconds are the simulated road: same seed, same leading
     samples) and of the same road driven by unit-intensity noise (plain
     randn / sqrt(dt)), against ISO 8608 Gd(n) and the class band."""
-    road, profile = R.road, R.profiles["random"]
+    road, profile = R.road, R.profiles["random"].values
     R.psd_length = max(PSD_LENGTH, R.horizon["random"])
     long = road.profile(DT, R.psd_length, R.args.road_seed)
     if not np.array_equal(long[:profile.size], profile):
@@ -267,8 +267,8 @@ def _psd_convention(R):
     band = (psd["n"] >= 0.1) & (psd["n"] <= 2.0)
     R.ratio_half = psd["G_welch"][band] / psd["Gd"][band]
     R.ratio_unit = psd["G_welch_unit_intensity"][band] / psd["Gd"][band]
-    R.scaled = {s: simulate(*R.systems["random"][s], math.sqrt(2.0) * R.profiles["random"])[1]
-                for s in ("passive", "twin")}
+    doubled = R.profiles["random"].replace(math.sqrt(2.0) * R.profiles["random"].values)
+    R.scaled = {s: simulate(*R.systems["random"][s], doubled)[1] for s in ("passive", "twin")}
     R.scaled_cost = float(weighted_cost(R.scaled["twin"], R.scaled["passive"], WEIGHTS))
 
 
@@ -412,7 +412,7 @@ def _paper_figures(R):
 
 def _fig04(R):
     """Fig. 4: the class-D road in time (a) and its PSD against ISO 8608 (b)."""
-    road, seed, profile = R.road, R.args.road_seed, R.profiles["random"]
+    road, seed, profile = R.road, R.args.road_seed, R.profiles["random"].values
     t = np.arange(profile.size) * DT
     fig, axes = figures.new_figure(1, 1, row_height=3.0)
     figures.plot_extra(axes[0, 0], t, profile, "road", ls="-", lw=0.8,
@@ -651,7 +651,7 @@ def _fig_printed(R):
     files = figures.save(fig, R.out / "printed_eigenvalues.png", pd.DataFrame(rows))
 
     t = R.h_printed["t"].to_numpy()
-    xo = R.profiles["step"][:t.size]
+    xo = R.profiles["step"].values[:t.size]
     fig, axes = figures.new_figure(1, 1, width=8, row_height=3.6,
                                     title="Body displacement on the step, Table 3 parameters")
     ax = axes[0, 0]

@@ -5,8 +5,10 @@
    numpy): polytropic gas springs p = p0 (V0 / (V0 - A d))^n, valves
    c v + cq v (sqrt(v^2 + eps^2) - eps), the node law solved for the valve-2
    flow, quadratic end stops and a tire that only pushes, both through the C2
-   smooth ramp. Fixed-step RK4, one step per sample, the road held over the
-   sample; outputs acc, travel, dtl, f_stop; criteria per output sum y^2 and
+   smooth ramp. Fixed-step RK4, one step per sample, the road linear between
+   its samples (u, the n + 1 samples: the stages read it at the start, the
+   midpoint and the end of the step); outputs acc, travel, dtl, f_stop;
+   criteria per output sum y^2 and
    max |y|, and the samples on a stop (f_stop != 0).
 
    One design (limit_one) and D designs in lockstep (limit_lockstep, designs
@@ -73,16 +75,18 @@ static inline void accumulate(const double *y, double *a, int st)
     a[8 * st] += y[3] != 0.0 ? 1.0 : 0.0;
 }
 
-static inline void rk4(double *x, double xo, const double *q, int st, double h, double *y)
+static inline void rk4(double *x, double xo, double xo1, const double *q, int st, double h,
+                       double *y)
 {
     double k1[5], k2[5], k3[5], k4[5], t[5], yy[4];
+    const double xm = xo + 0.5 * (xo1 - xo);
     strut(x, xo, q, st, k1, y);
     for (int i = 0; i < 5; ++i) t[i] = x[i] + h / 2 * k1[i];
-    strut(t, xo, q, st, k2, yy);
+    strut(t, xm, q, st, k2, yy);
     for (int i = 0; i < 5; ++i) t[i] = x[i] + h / 2 * k2[i];
-    strut(t, xo, q, st, k3, yy);
+    strut(t, xm, q, st, k3, yy);
     for (int i = 0; i < 5; ++i) t[i] = x[i] + h * k3[i];
-    strut(t, xo, q, st, k4, yy);
+    strut(t, xo1, q, st, k4, yy);
     for (int i = 0; i < 5; ++i) x[i] += h / 6 * (k1[i] + 2 * k2[i] + 2 * k3[i] + k4[i]);
 }
 
@@ -92,7 +96,7 @@ void limit_one(int n, double h, const double *restrict u, const double *restrict
     double x[5] = {0}, y[4];
     for (int j = 0; j < NACC; ++j) acc[j] = 0;
     for (int k = 0; k < n; ++k) {
-        rk4(x, u[k], prm, 1, h, y);
+        rk4(x, u[k], u[k + 1], prm, 1, h, y);
         accumulate(y, acc, 1);
     }
 }
@@ -104,11 +108,11 @@ void limit_lockstep(int n, double h, const double *restrict u, const double *res
     for (int i = 0; i < 5; ++i) for (int d = 0; d < D; ++d) x[i][d] = 0;
     for (int j = 0; j < NACC; ++j) for (int d = 0; d < D; ++d) a[j][d] = 0;
     for (int k = 0; k < n; ++k) {
-        const double xo = u[k];
+        const double xo = u[k], xo1 = u[k + 1];
         for (int d = 0; d < D; ++d) {
             double xd[5], y[4];
             for (int i = 0; i < 5; ++i) xd[i] = x[i][d];
-            rk4(xd, xo, prm + d, D, h, y);
+            rk4(xd, xo, xo1, prm + d, D, h, y);
             for (int i = 0; i < 5; ++i) x[i][d] = xd[i];
             accumulate(y, &a[0][d], D);
         }

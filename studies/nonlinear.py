@@ -282,11 +282,11 @@ def _study(args, s, out):
             f", lift-off {r[1]['lift_off_fraction']:.3%}, stop {r[1]['stop_fraction']:.3%}")
 
     if part_a:
-        roads = ((c, RandomRoad(c, speed).profile(dt, s["horizon"], np.random.default_rng(1)))
+        roads = ((c, RandomRoad(c, speed).sample(dt, s["horizon"], np.random.default_rng(1)))
                  for c in s["classes"])
         classes, histories = _compare("road_class", roads, models, round(s["horizon"] / dt),
                                       dt, log_class)
-        roads = ((h, StepRoad(h, STEP_TIME).profile(dt, s["horizon_step"])) for h in s["steps"])
+        roads = ((h, StepRoad(h, STEP_TIME).sample(dt, s["horizon_step"])) for h in s["steps"])
         steps = _compare("height", roads, models, round(s["horizon_step"] / dt), dt)[0]
         log(f"(a) {len(s['steps'])} steps done")
         timing["a_criteria"] = time.perf_counter() - t0

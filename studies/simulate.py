@@ -214,11 +214,11 @@ def _simulate(args, model, p, road, settings):
         raise cli.UsageError("--start stationary applies to the random road (a step starts "
                              "at rest)")
     start = args.start or ("stationary" if args.road == "random" else "rest")
-    if args.road == "random":
-        profile = road.profile(args.dt, horizon, args.road_seed)
+    if args.road == "random":  # linear between its samples; the step held (models.road)
+        profile = road.sample(args.dt, horizon, args.road_seed)
         settings["seed"] = args.road_seed
     else:
-        profile = road.profile(args.dt, horizon)
+        profile = road.sample(args.dt, horizon)
     # (an adaptive integrator cannot be code generated: no JIT for it)
     evaluator = MultipleShooting(model, len(profile) - 1, args.dt, M=args.substeps,
                                  integrator=args.integrator, weighting=not args.no_weighting,
@@ -233,7 +233,7 @@ def _simulate(args, model, p, road, settings):
     settings["start"] = start
     if start == "stationary":
         xi = start_normals(args.road_seed, 1 + evaluator.model.nx)
-        profile = profile + road_offset(road, xi[0], args.dt * np.arange(len(profile)))
+        profile = profile.replace(profile.values + road_offset(road, xi[0], profile.time))
         try:
             x0 = StationaryStart(evaluator.model, road).sample(p, xi)
         except ValueError as exc:

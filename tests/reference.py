@@ -1,7 +1,9 @@
 """Independent references shared by the tests: the quarter-car state-space
 matrices written out by hand from the free-body diagrams, the ISO 2631-1 Wk
 filter rebuilt from its four section transfer functions with scipy.signal,
-and exact zero-order-hold simulation (scipy.linalg.expm / scipy.signal).
+and exact simulation with the input held over each sample (zero-order hold)
+or linear between the samples (first-order hold), from scipy.linalg.expm /
+scipy.signal.
 
 Nothing here calls the package: a test compares the package with these.
 """
@@ -107,6 +109,39 @@ def zoh_final_state(A, B, u, dt):
     x = np.zeros(n)
     for uk in np.asarray(u, float).reshape(-1, m):
         x = Ad @ x + Bd @ uk
+    return x
+
+
+def foh_simulate(A, B, C, D, u, dt, x0=None):
+    """Exact response from rest (or ``x0``) to ``u`` linear between its samples (first-order
+    hold, ``scipy.signal.lsim(interp=True)``): ``y_k = C x_k + D u_k``, k = 0..n-1.
+    ``u``: (n,) or (n, m) samples at ``0, dt, ...``."""
+    u = np.asarray(u, float)
+    t = dt * np.arange(u.shape[0])
+    _, y, x = signal.lsim((A, B, C, D), u, t, X0=x0, interp=True)
+    return np.atleast_2d(y.T).T, x
+
+
+def foh_maps(A, B, dt):
+    """Exact one-sample maps of the first-order hold, ``x+ = Ad x + B0 u_k + B1 u_{k+1}``,
+    from ``expm`` of the augmented system ``[A B 0; 0 0 I/dt; 0 0 0]`` (Franklin, Powell &
+    Workman, *Digital control of dynamic systems*, sec. 6.3)."""
+    n, m = A.shape[0], B.shape[1]
+    M = np.zeros((n + 2 * m, n + 2 * m))
+    M[:n, :n], M[:n, n:n + m], M[n:n + m, n + m:] = A, B, np.eye(m) / dt
+    E = linalg.expm(M * dt)
+    Ad, Gu, Gd = E[:n, :n], E[:n, n:n + m], E[:n, n + m:]  # Gd: per unit change over dt
+    return Ad, Gu - Gd, Gd
+
+
+def foh_final_state(A, B, u, dt):
+    """Exact x_n with u linear between its n + 1 samples (:func:`foh_maps`)."""
+    m = B.shape[1]
+    Ad, B0, B1 = foh_maps(A, B, dt)
+    u = np.asarray(u, float).reshape(-1, m)
+    x = np.zeros(A.shape[0])
+    for k in range(u.shape[0] - 1):
+        x = Ad @ x + B0 @ u[k] + B1 @ u[k + 1]
     return x
 
 

@@ -10,6 +10,7 @@ import numpy as np
 
 from models.active import active
 from models.actuator import check_actuator
+from models.road import hold_of, increments
 
 __all__ = ["simulate_delayed"]
 
@@ -30,8 +31,10 @@ def simulate_delayed(p, road, dt, delay, bandwidth=None, form="integral"):
     ----------
     p : array_like, shape (9,)
         ``(ms, mu, kt, c1, k1, c2, k2, kp, ki)``.
-    road : array_like, shape (n + 1,)
-        Road height at the samples, m (linear between samples).
+    road : RoadProfile or array_like, shape (n + 1,)
+        Road height at the samples, m, between them by its hold as in every
+        evaluator (:mod:`models.road`: a plain array linear, a profile by its
+        own hold).
     dt : float
         Step, s.
     delay : float
@@ -60,6 +63,7 @@ def simulate_delayed(p, road, dt, delay, bandwidth=None, form="integral"):
     if p.shape != (9,):
         raise ValueError(f"p has shape {p.shape}; give the 9 parameters "
                          "(ms, mu, kt, c1, k1, c2, k2, kp, ki)")
+    du = increments(road, np.asarray(road).size - 1, hold_of(road))
     road = np.asarray(road, float)
     n = road.size - 1
     f = active().f
@@ -87,11 +91,11 @@ def simulate_delayed(p, road, dt, delay, bandwidth=None, form="integral"):
         hist[2 * (k + d)] = c0
         if k == n:
             break
-        xm = 0.5 * (road[k] + road[k + 1])
+        xm = road[k] + 0.5 * du[k]
         hm, h1 = hist[2 * k + 1], hist[2 * k + 2]
         k2, c2, *_ = deriv(s + 0.5 * dt * k1, xm, hm)
         k3, c3, *_ = deriv(s + 0.5 * dt * k2, xm, hm)
-        k4, *_ = deriv(s + dt * k3, road[k + 1], h1)
+        k4, *_ = deriv(s + dt * k3, road[k] + du[k], h1)
         hist[2 * (k + d) + 1] = 0.5 * (c2 + c3)
         s = s + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
     return {"t": dt * np.arange(n + 1), "x": X, "fa": FA, "acc": ACC}

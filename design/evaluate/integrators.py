@@ -1,17 +1,22 @@
 r"""Integrators by name: fixed-step schemes written here, adaptive ones from CasADi.
 
-A fixed-step scheme advances :math:`\dot x = f(x, u, p)` over one road
+A fixed-step scheme advances :math:`\dot x = f(x, u(t), p)` over one road
 sample :math:`\Delta t` with :math:`M` steps of :math:`h = \Delta t / M`,
-the input held constant (zero-order hold):
+the input linear over the sample, :math:`u(t_k + s\Delta t) = u_k + s\,\Delta u_k`
+(:math:`\Delta u_k = 0` for a held input; :mod:`models.road` derives why the
+random road is linear between its samples and the step held), each stage
+reading the input at its own time:
 
-* ``"euler"``: :math:`x^+ = x + h f(x)` (order 1);
-* ``"rk4"``: the classical Runge-Kutta scheme (order 4).
+* ``"euler"``: :math:`x^+ = x + h f(x, u(t))` (order 1);
+* ``"rk4"``: the classical Runge-Kutta scheme (order 4 for the linear input:
+  stages at :math:`t`, :math:`t + h/2` (twice) and :math:`t + h`).
 
 For a model whose state equation is affine in ``(x, u)`` a fixed-step scheme
-is itself an affine map :math:`x^+ = \Phi(p) x + \Gamma(p) u`; the shooting
-evaluator then builds :math:`\Phi, \Gamma` once per interval (the same
-arithmetic, far fewer operations per sample). ``"cvodes"`` and ``"idas"``
-use ``casadi.integrator`` on the grid of an interval.
+is itself an affine map :math:`x^+ = \Phi(p) x + \Gamma(p) u + \Gamma_1(p)\,\Delta u`
+(:math:`\Gamma` the held input's map); the shooting evaluator then builds
+:math:`\Phi, \Gamma, \Gamma_1` once per interval (the same arithmetic, far
+fewer operations per sample). ``"cvodes"`` and ``"idas"`` use
+``casadi.integrator`` over each sample, the input a function of its time.
 
 Stability: on :math:`\dot x = A x` one step is :math:`x^+ = R(hA) x` with the
 scheme's stability polynomial :math:`R` (:func:`amplification`), so one
@@ -23,24 +28,34 @@ recursion is stable when every :math:`|R(h\lambda_i)| \le 1`
 import casadi as ca
 import numpy as np
 
-__all__ = ["FIXED_STEP", "ADAPTIVE", "INTEGRATORS", "fixed_step", "one_sample_map",
+__all__ = ["FIXED_STEP", "ADAPTIVE", "INTEGRATORS", "input_at", "fixed_step", "one_sample_map",
            "check_integrator", "amplification", "stable_steps"]
 
 
 def _euler(f, x, u, p, h):
-    return x + h * f(x, u, p)
+    return x + h * f(x, u(0), p)
 
 
 def _rk4(f, x, u, p, h):
-    k1 = f(x, u, p)
-    k2 = f(x + h / 2 * k1, u, p)
-    k3 = f(x + h / 2 * k2, u, p)
-    k4 = f(x + h * k3, u, p)
+    k1 = f(x, u(0), p)
+    um = u(0.5)
+    k2 = f(x + h / 2 * k1, um, p)
+    k3 = f(x + h / 2 * k2, um, p)
+    k4 = f(x + h * k3, u(1), p)
     return x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
 
 
 FIXED_STEP = {"euler": (_euler, 1), "rk4": (_rk4, 4)}
-"""Fixed-step schemes: name -> (step, order)."""
+"""Fixed-step schemes: name -> (step, order); a step reads the input as ``u(c)``,
+at the fraction ``c`` of its own length."""
+
+
+def input_at(u, du, s):
+    """The input ``u + s du`` at the fraction ``s`` of a sample (``u`` itself at 0,
+    ``u + du`` at 1: no rounding where none is needed)."""
+    if s == 0:
+        return u
+    return u + du if s == 1 else u + s * du
 
 ADAPTIVE = ("cvodes", "idas")
 """Adaptive schemes provided by ``casadi.integrator``."""
@@ -90,7 +105,8 @@ def fixed_step(model, dt, method="rk4", M=1):
     Returns
     -------
     casadi.Function
-        ``F: (x0, u, p) -> xf`` (SX).
+        ``F: (x0, u, du, p) -> xf`` (SX): the input ``u + s du`` at the
+        fraction ``s`` of the sample (``du = 0``: held).
     """
     if method not in FIXED_STEP:
         raise ValueError(f"{method!r} is not a fixed-step scheme: choose from "
@@ -99,19 +115,21 @@ def fixed_step(model, dt, method="rk4", M=1):
     step, _ = FIXED_STEP[method]
     x = ca.SX.sym("x0", model.nx)
     u = ca.SX.sym("u", model.nu)
+    du = ca.SX.sym("du", model.nu)
     p = ca.SX.sym("p", len(model.parameters))
 
     def ode(xk, uk, pk):
         return model.f(xk, uk, pk)[0]
 
     xf = x
-    for _ in range(M):
-        xf = step(ode, xf, u, p, dt / M)
-    return ca.Function("F", [x, u, p], [xf], ["x0", "u", "p"], ["xf"])
+    for j in range(M):  # step j reads the input at its own times (j + c) / M
+        xf = step(ode, xf, lambda c, j=j: input_at(u, du, (j + c) / M), p, dt / M)
+    return ca.Function("F", [x, u, du, p], [xf], ["x0", "u", "du", "p"], ["xf"])
 
 
 def one_sample_map(model, dt, method="rk4", M=1):
-    r"""The one-sample map of a linear model, :math:`x^+ = \Phi(p) x + \Gamma(p) u`.
+    r"""The one-sample map of a linear model,
+    :math:`x^+ = \Phi(p) x + \Gamma(p) u + \Gamma_1(p)\,\Delta u`.
 
     The Jacobians of :func:`fixed_step` at the origin, as a CasADi Function
     of the parameters (the map is exact for a state equation linear in
@@ -127,14 +145,18 @@ def one_sample_map(model, dt, method="rk4", M=1):
     Returns
     -------
     casadi.Function
-        ``(p) -> (Phi, Gamma)`` (SX), shapes ``(nx, nx)`` and ``(nx, nu)``.
+        ``(p) -> (Phi, Gamma, Gamma1)`` (SX), shapes ``(nx, nx)``,
+        ``(nx, nu)`` and ``(nx, nu)``: the maps of the state, of the input at
+        the start of the sample and of its change over it.
     """
     x, u = ca.SX.sym("x", model.nx), ca.SX.sym("u", model.nu)
+    du = ca.SX.sym("du", model.nu)
     p = ca.SX.sym("p", len(model.parameters))
-    xf, z = fixed_step(model, dt, method, M)(x, u, p), ca.vertcat(x, u)
-    zero = ca.DM.zeros(model.nx + model.nu)
+    xf, z = fixed_step(model, dt, method, M)(x, u, du, p), ca.vertcat(x, u, du)
+    zero = ca.DM.zeros(model.nx + 2 * model.nu)
     return ca.Function("one_sample_map", [p], [
-        ca.substitute(ca.jacobian(xf, v), z, zero) for v in (x, u)], ["p"], ["Phi", "Gamma"])
+        ca.substitute(ca.jacobian(xf, v), z, zero) for v in (x, u, du)], ["p"],
+        ["Phi", "Gamma", "Gamma1"])
 
 
 def amplification(method, z):

@@ -1,10 +1,25 @@
 r"""Numeric fast path for models whose state equation is linear.
 
 For such a model a fixed-step scheme (:mod:`design.evaluate.integrators`) is a linear
-one-sample map, :math:`x_{k+1} = \Phi(p) x_k + \Gamma(p) u_k`, with
-:math:`\Phi, \Gamma` the Jacobians of the scheme (exactly as the symbolic
-shooting block computes them). :class:`LinearMap` splits every entry of
-:math:`\Phi, \Gamma` and of the outputs into three kinds:
+one-sample map, :math:`x_{k+1} = \Phi(p) x_k + \Gamma(p) u_k + \Gamma_1(p)\,\Delta u_k`,
+with :math:`\Phi, \Gamma, \Gamma_1` the Jacobians of the scheme (exactly as the
+symbolic shooting block computes them) and :math:`\Delta u_k` the change of
+the input over the sample (0 for a held input, :mod:`models.road`).
+
+An input linear between its samples, :math:`\Delta u_k = u_{k+1} - u_k`, costs
+nothing extra: in the shifted state :math:`\xi_k = x_k - G u_k`,
+:math:`G = \Gamma_1 L` (:math:`L` selects the linear inputs),
+
+.. math::
+
+    \xi_{k+1} = \Phi\,\xi_k + (\Gamma + \Phi G - G)\,u_k, \qquad
+    y_k = h(\xi_k + G u_k, u_k),
+
+the recursion of a held input with other coefficients (for a held input
+:math:`G = 0`, :math:`\xi = x`); the kernel starts from
+:math:`\xi_0 = x_0 - G u_0` and returns :math:`x_n = \xi_n + G u_n`.
+:class:`LinearMap` splits every entry of the recursion's matrices and of
+the outputs into three kinds:
 
 * zero: left out;
 * constant (does not depend on ``p``, e.g. the whole ISO 2631-1 :math:`W_k`
@@ -80,6 +95,9 @@ class LinearMap:
     dt : float
     method : {"rk4", "euler"}
     M : int
+    linear : sequence of bool, optional
+        Per input: linear between its samples (True) or held (False, the
+        default for every input); module docstring.
 
     Attributes
     ----------
@@ -90,20 +108,29 @@ class LinearMap:
         (then only :meth:`spectral_radius` is available).
     """
 
-    def __init__(self, model, dt, method="rk4", M=1):
+    def __init__(self, model, dt, method="rk4", M=1, linear=None):
         m = model
         nx, nu = m.nx, m.nu
         self.nx, self.nu, self.ny = nx, nu, m.ny
+        self.linear = (False,) * nu if linear is None else tuple(bool(v) for v in linear)
+        if len(self.linear) != nu:
+            raise ValueError(f"linear has {len(self.linear)} entries; give one per input "
+                             f"({nu})")
         x, u = ca.SX.sym("x", nx), ca.SX.sym("u", nu)
         p = ca.SX.sym("p", len(m.parameters))
         z, zero = ca.vertcat(x, u), ca.DM.zeros(nx + nu)
-        Phi, Gam = one_sample_map(m, dt, method, M)(p)
+        Phi, Gam, Gam1 = one_sample_map(m, dt, method, M)(p)
+        G = ca.horzcat(*[Gam1[:, j] if self.linear[j] else ca.SX.zeros(nx, 1)
+                         for j in range(nu)])
+        Gam = Gam + ca.mtimes(Phi, G) - G   # the shifted state's input map
         self._var = []                      # per-design expressions
         self.phi = [[self._entry(Phi[i, j], p) for j in range(nx)] for i in range(nx)]
         self.gamma = [[self._entry(Gam[i, j], p) for j in range(nu)] for i in range(nx)]
+        self.shift = [[self._entry(G[i, j], p) for j in range(nu)] for i in range(nx)]
+        self.shifted = any(kind != "zero" for row in self.shift for kind, _ in row)
         self.outputs_supported = True
         self.y = []     # per output: ("lin", offset, row) or ("mul", a, b, sign)
-        y = m.f(x, u, p)[1]
+        y = m.f(x + ca.mtimes(G, u), u, p)[1]   # of the shifted state x - G u
         try:
             for j in range(m.ny):
                 self.y.append(self._output(y[j], z, zero, p))
@@ -156,7 +183,8 @@ class LinearMap:
         return np.array(self._maps[k](P.T).full()).reshape(self.nc, k)
 
     def matrices(self, C):
-        """``Phi`` ``(k, nx, nx)`` and ``Gamma`` ``(k, nx, nu)`` from coefficient
+        """``Phi`` ``(k, nx, nx)``, ``Gamma`` and ``G`` ``(k, nx, nu)`` of the
+        recursion (of the shifted state, module docstring) from coefficient
         columns ``C`` ``(nc, k)``.
 
         Parameters
@@ -170,7 +198,9 @@ class LinearMap:
         Phi : numpy.ndarray, shape (k, nx, nx)
             One-sample state transition matrix of each design.
         Gamma : numpy.ndarray, shape (k, nx, nu)
-            One-sample input matrix of each design.
+            One-sample input matrix of each design (of the shifted state).
+        G : numpy.ndarray, shape (k, nx, nu)
+            The shift ``x = xi + G u`` (0 for held inputs).
         """
         k = C.shape[1]
 
@@ -183,7 +213,13 @@ class LinearMap:
                     elif kind == "var":
                         out[:, i, j] = C[v]
             return out
-        return fill(self.phi, (self.nx, self.nx)), fill(self.gamma, (self.nx, self.nu))
+        return (fill(self.phi, (self.nx, self.nx)), fill(self.gamma, (self.nx, self.nu)),
+                fill(self.shift, (self.nx, self.nu)))
+
+    def shifts(self, C):
+        """The shift ``G`` ``(k, nx, nu)`` of each design (:meth:`matrices`), or None
+        when every input is held."""
+        return self.matrices(C)[2] if self.shifted else None
 
     def _diagonal_blocks(self):
         """Diagonal blocks of ``Phi`` (strongly connected components of its pattern)."""
@@ -335,7 +371,8 @@ class Kernel:
     def _function(self, name, L, history):
         nu = self.lmap.nu
         body = "\n            ".join(self._body(L, history))
-        ins = " ".join(f"const double u{i} = u[(long)k * {nu} + {i}];" for i in range(nu))
+        # the rows hold (u, du): the shifted recursion reads u alone
+        ins = " ".join(f"const double u{i} = u[(long)k * {2 * nu} + {i}];" for i in range(nu))
         loop = (f"for (int d = 0; d < {L}; ++d) {{\n            {body}\n        }}"
                 if L > 1 else f"{{\n            {body}\n        }}")
         return f"""
@@ -353,8 +390,8 @@ class Kernel:
     def source(self):
         """The C source of ``run1`` (one design) and ``batch`` (groups of ``LANES``)."""
         lm = self.lmap
-        return ("/* generated by design.evaluate.linear_kernel: x+ = Phi x + Gamma u, criteria "
-                "accumulators */\n#include <math.h>\n#include <stddef.h>\n" + FMA_MACRO
+        return ("/* generated by design.evaluate.linear_kernel: x+ = Phi x + Gamma u (the "
+                "shifted state), criteria accumulators */\n#include <math.h>\n#include <stddef.h>\n" + FMA_MACRO
                 + self._function("run1", 1, self.history)
                 + self._function("lanes", LANES, False)
                 + f"""
@@ -369,14 +406,15 @@ void batch(int groups, int n, const double *u, const double *w, const double *c,
 
     # ---- numeric use ----
     def run1(self, u, w, c, history=False, x0=None):
-        """One design: ``u`` ``(n, nu)``, ``w`` ``(n,)``, ``c`` ``(nc,)``.
+        """One design: ``u`` ``(n, 2 nu)``, ``w`` ``(n,)``, ``c`` ``(nc,)``.
 
         Returns ``(x_final, accumulators[, y (n, ny)])``.
 
         Parameters
         ----------
-        u : numpy.ndarray, shape (n, nu)
-            Inputs, one row per sample (held over the sample); float64 and
+        u : numpy.ndarray, shape (n, 2 nu)
+            Inputs, one row per sample: each input at the start of the sample,
+            then its change over it (:mod:`models.road`); float64 and
             C-contiguous, as it is passed to the C code without a copy.
         w : numpy.ndarray, shape (n,)
             Window weight of each sample; float64 and contiguous, as ``u``.
@@ -399,7 +437,15 @@ void batch(int groups, int n, const double *u, const double *w, const double *c,
         y : numpy.ndarray, shape (n, ny)
             Outputs at every sample (only when ``history``).
         """
-        return run_one(self._run1, u, w, c, self.lmap.nx, self.na, self.lmap.ny, history, x0)
+        lm = self.lmap
+        check_inputs(u, w, lm.nu)
+        G = lm.shifts(np.asarray(c, float).reshape(-1, 1))
+        if G is None:
+            return run_one(self._run1, u, w, c, lm.nx, self.na, lm.ny, history, x0)
+        x0 = np.zeros(lm.nx) if x0 is None else np.asarray(x0, float).reshape(lm.nx)
+        out = run_one(self._run1, u, w, c, lm.nx, self.na, lm.ny, history,
+                      x0 - G[0] @ u[0, :lm.nu])
+        return (out[0] + G[0] @ _end_input(u, lm.nu),) + out[1:]
 
     def run_many(self, u, w, C, threads=2, X0=None):
         """Accumulators ``(na, k)`` of the designs with coefficients ``C`` ``(nc, k)``.
@@ -416,12 +462,35 @@ void batch(int groups, int n, const double *u, const double *w, const double *c,
             Initial states, one column per design (default 0, at rest).
         """
         nc, k = C.shape
+        check_inputs(u, w, self.lmap.nu)
         groups = -(-k // LANES)
+        nx, G = self.lmap.nx, self.lmap.shifts(C)
+        if G is not None:  # the shifted state, xi_0 = x_0 - G u_0
+            X0 = (np.zeros((nx, k)) if X0 is None else np.asarray(X0, float).reshape(nx, k)
+                  ) - (G @ u[0, :self.lmap.nu]).T
         X = (np.zeros((groups, self.lmap.nx, LANES)) if X0 is None
              else in_lanes(np.asarray(X0, float).reshape(self.lmap.nx, k), groups))
         A = np.zeros((groups, self.na, LANES))
         run_in_lanes(self._batch, w.size, u, w, in_lanes(C, groups), X, A, threads)
         return A.transpose(1, 0, 2).reshape(self.na, groups * LANES)[:, :k]
+
+
+def check_inputs(u, w, nu):
+    """ValueError unless ``u`` is ``(n, 2 nu)`` and ``w`` ``(n,)``, float64 and
+    C-contiguous: what a compiled kernel reads without a copy or a bounds check."""
+    ok = (isinstance(u, np.ndarray) and isinstance(w, np.ndarray) and u.dtype == np.float64
+          and w.dtype == np.float64 and u.flags.c_contiguous and w.flags.c_contiguous
+          and w.ndim == 1 and u.shape == (w.size, 2 * nu))
+    if not ok:
+        raise ValueError(f"kernel inputs: u must be a C-contiguous float64 array of shape "
+                         f"(n, {2 * nu}) (each input, then its change over the sample) and w "
+                         f"one of shape (n,); got u {getattr(u, 'shape', None)}, "
+                         f"w {getattr(w, 'shape', None)}")
+
+
+def _end_input(u, nu):
+    """The input at the end of the last sample, ``u_{n-1} + du_{n-1}``, from rows ``(u, du)``."""
+    return u[-1, :nu] + u[-1, nu:]
 
 
 def in_lanes(M, groups):
@@ -443,7 +512,7 @@ def run_one(run1, u, w, c, nx, na, ny, history=False, x0=None):
     ----------
     run1 : ctypes function
     u, w : numpy.ndarray
-        Inputs ``(n, nu)`` and window weights ``(n,)``.
+        Inputs and their changes ``(n, 2 nu)`` and window weights ``(n,)``.
     c : array_like
         The design's coefficients (or parameters).
     nx, na, ny : int

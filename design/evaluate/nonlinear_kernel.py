@@ -4,9 +4,10 @@ For a model whose state equation is not affine the symbolic shooting block
 (:class:`design.evaluate.shooting.MultipleShooting`) is a chain of SX Functions run by
 CasADi. :class:`NonlinearKernel` writes the same arithmetic as one C loop:
 
-* the scalar graph of one sample, ``(x, u, p) -> (x^+, y_j)``, is the SX
+* the scalar graph of one sample, ``(x, (u, du), p) -> (x^+, y_j)``, is the SX
   Function of the fixed-step scheme (:func:`design.evaluate.integrators.fixed_step`,
-  the same substeps) and of the model's outputs, only those the request needs;
+  the same substeps, the input ``u + s du`` over the sample) and of the
+  model's outputs, only those the request needs;
   each of its instructions is written as one C statement, exactly the
   operation CasADi's virtual machine performs (``expm1``, ``log``, ``sqrt``,
   comparisons, ``if_else``);
@@ -45,7 +46,8 @@ import numpy as np
 
 from design.evaluate.integrators import FIXED_STEP, fixed_step
 from design.evaluate.jit import compile_library
-from design.evaluate.linear_kernel import LANES, NotSupported, in_lanes, run_in_lanes, run_one
+from design.evaluate.linear_kernel import (LANES, NotSupported, check_inputs, in_lanes,
+                                          run_in_lanes, run_one)
 
 __all__ = ["NonlinearKernel", "supported", "MATH_FLAGS"]
 
@@ -90,13 +92,15 @@ def _lit(v):
 
 
 def _sample_function(model, dt, method, M, outputs, lift):
-    """SX Function ``(x, u, p) -> [x^+; y_outputs; (lift-off bound)]`` of one sample:
-    the model's contact force (lift-off where it is <= 0, :attr:`models.Model.contact`)
-    or, for the linear tire, ``-load`` (lift-off where ``dtl <= -load``)."""
+    """SX Function ``(x, [u; du], p) -> [x^+; y_outputs; (lift-off bound)]`` of one
+    sample (the input ``u + s du`` over it): the model's contact force (lift-off
+    where it is <= 0, :attr:`models.Model.contact`) or, for the linear tire,
+    ``-load`` (lift-off where ``dtl <= -load``)."""
     x = ca.SX.sym("x", model.nx)
-    u = ca.SX.sym("u", model.nu)
+    ud = ca.SX.sym("u", 2 * model.nu)
+    u, du = ud[:model.nu], ud[model.nu:]
     p = ca.SX.sym("p", len(model.parameters))
-    parts = [fixed_step(model, dt, method, M)(x, u, p)]
+    parts = [fixed_step(model, dt, method, M)(x, u, du, p)]
     y = model.f(x, u, p)[1]
     parts += [y[j] for j in outputs]
     if lift:
@@ -104,7 +108,7 @@ def _sample_function(model, dt, method, M, outputs, lift):
                      else -model.static_load(p))
     # common subexpressions once (the outputs share the first stage's forces); the
     # same operations on the same values, so the same results
-    return ca.Function("sample", [x, u, p], [ca.cse(ca.vertcat(*parts))])
+    return ca.Function("sample", [x, ud, p], [ca.cse(ca.vertcat(*parts))])
 
 
 class _Program:
@@ -283,7 +287,8 @@ class NonlinearKernel:
                                   for a in sums)
         add = "\n        ".join(f"for (int d = 0; d < {L}; ++d) tot[{a * L} + d] += "
                                  f"part[{a * L} + d];" for a in sums)
-        ins = " ".join(f"const double u{i} = u[(long)k * {nu} + {i}];" for i in range(nu))
+        ins = " ".join(f"const double u{i} = u[(long)k * {2 * nu} + {i}];"
+                       for i in range(2 * nu))  # (u, du) of each input
         static = "" if name == "run1" else "static "
         return f"""
 {static}void {name}(int n, const double *restrict u, const double *restrict w,
@@ -354,12 +359,13 @@ void batch(int groups, int n, const double *u, const double *w, const double *p,
 
     # ---- numeric use ----
     def run1(self, u, w, p, history=False, x0=None):
-        """One design: ``u`` ``(n, nu)``, ``w`` ``(n,)``, ``p`` ``(n_p,)``.
+        """One design: ``u`` ``(n, 2 nu)``, ``w`` ``(n,)``, ``p`` ``(n_p,)``.
 
         Parameters
         ----------
-        u : numpy.ndarray, shape (n, nu)
-            Inputs, one row per sample; float64, C-contiguous.
+        u : numpy.ndarray, shape (n, 2 nu)
+            Inputs, one row per sample: each input at the start of the sample,
+            then its change over it (:mod:`models.road`); float64, C-contiguous.
         w : numpy.ndarray, shape (n,)
             Window weight per sample; float64, contiguous.
         p : array_like, shape (n_p,)
@@ -378,6 +384,7 @@ void batch(int groups, int n, const double *u, const double *w, const double *p,
         y : numpy.ndarray, shape (n, ny)
             Only when ``history``.
         """
+        check_inputs(u, w, self.nu)
         return run_one(self._run1, u, w, p, self.nx, self.na, len(self.outputs), history, x0)
 
     def run_many(self, u, w, P, threads=2, X0=None):
@@ -392,6 +399,7 @@ void batch(int groups, int n, const double *u, const double *w, const double *p,
         X0 : numpy.ndarray, shape (nx, k), optional
             Initial states, one column per design (default 0, at rest).
         """
+        check_inputs(u, w, self.nu)
         k = P.shape[0]
         L = LANES
         groups = -(-k // L)

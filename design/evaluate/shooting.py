@@ -1,7 +1,10 @@
 r"""Integrator-based multiple-shooting evaluator.
 
-The horizon holds :math:`n` road samples of :math:`\Delta t`; the input is
-held constant over each sample. The samples are grouped into :math:`N`
+The horizon holds :math:`n` road samples of :math:`\Delta t`; over sample
+:math:`k` the input is :math:`u_k + s\,\Delta u_k`, :math:`s = (t - t_k)/\Delta t`,
+with :math:`\Delta u_k` from the profile's hold (:mod:`models.road`: the
+random road linear between its samples, the step held, :meth:`MultipleShooting.inputs`).
+The samples are grouped into :math:`N`
 shooting intervals of :math:`L = n/N` samples, each sample integrated with
 :math:`M` steps of the chosen integrator (:mod:`design.evaluate.integrators`). One
 construction serves both uses:
@@ -15,8 +18,9 @@ construction serves both uses:
 
 Inside an interval, blocks of :math:`S` samples are unrolled into one SX
 Function (for an affine state equation as
-:math:`x^+ = \Phi(p) x + \Gamma(p) u`, with :math:`\Phi, \Gamma` computed
-once per block from the fixed-step scheme) and chained with ``mapaccum``.
+:math:`x^+ = \Phi(p) x + \Gamma(p) u + \Gamma_1(p)\,\Delta u`, with
+:math:`\Phi, \Gamma, \Gamma_1` computed once per block from the fixed-step
+scheme) and chained with ``mapaccum``.
 Alongside the states every block accumulates, for each output :math:`y_j`,
 :math:`\sum w y_j^2`, :math:`\sum w y_j`, :math:`\max w |y_j|` and the
 lift-off count (see :mod:`design.evaluate.criteria`). The ISO 2631-1 :math:`W_k`
@@ -27,9 +31,9 @@ accumulators carried over, so memory grows linearly with the horizon.
 
 Fast path: for a linear model and a fixed-step scheme, :meth:`~MultipleShooting.run`
 and :meth:`~MultipleShooting.criteria` use a compiled numeric recursion
-(:mod:`design.evaluate.linear_kernel`): the same one-sample map
-:math:`\Phi(p), \Gamma(p)`, many designs in lockstep, only the accumulators a
-request needs. For a nonlinear model and a fixed-step scheme they use the
+(:mod:`design.evaluate.linear_kernel`): the same one-sample map (for an
+input linear between its samples in a shifted state, at the cost of a held
+one), many designs in lockstep, only the accumulators a request needs. For a nonlinear model and a fixed-step scheme they use the
 same scheme written as generated C (:mod:`design.evaluate.nonlinear_kernel`): the
 scalar graph of one sample, designs in lockstep, vector math. The criteria
 agree with the symbolic path to rounding (1e-12 relative). The symbolic path
@@ -55,13 +59,14 @@ import pandas as pd
 from models.weighting import with_wk
 
 from design.evaluate.criteria import accumulator_layout, criteria_from_accumulators
-from design.evaluate.integrators import (ADAPTIVE, check_integrator, fixed_step, one_sample_map,
-                          stable_steps)
+from design.evaluate.integrators import (ADAPTIVE, check_integrator, fixed_step, input_at,
+                                        one_sample_map, stable_steps)
 from design.evaluate.jit import compile_function, compiler
 from design.evaluate.linear_kernel import STABILITY_TOL, Kernel, LinearMap
 from design.evaluate.nonlinear_kernel import NonlinearKernel
 from design.evaluate.nonlinear_kernel import supported as nonlinear_supported
 from design.evaluate.stationary import continuous_stability
+from models.road import hold_of, increments
 
 __all__ = ["MultipleShooting", "SimulationResult", "UnstableStep", "largest_divisor", "CHUNK"]
 
@@ -190,7 +195,9 @@ class MultipleShooting:
 
     @property
     def block(self):
-        """SX block ``(x0, u[nu x S], w[1 x S], p) -> (xf, q, qmax, y[ny x S])``."""
+        """SX block ``(x0, u[2 nu x S], w[1 x S], p) -> (xf, q, qmax, y[ny x S])``
+        (the rows of ``u``: each input at the start of the sample, then its change
+        over it, :meth:`inputs`)."""
         return self._cached("block", self._build_block)
 
     def _build_block(self):
@@ -198,33 +205,37 @@ class MultipleShooting:
         np_ = len(m.parameters)
         sym = ca.MX if self.integrator in ADAPTIVE else ca.SX
         x0 = sym.sym("x0", m.nx)
-        U = sym.sym("u", m.nu, S)
+        UD = sym.sym("u", 2 * m.nu, S)
+        U, dU = UD[:m.nu, :], UD[m.nu:, :]
         W = sym.sym("w", 1, S)
         p = sym.sym("p", np_)
         if self.integrator in ADAPTIVE:
-            dae = {"x": ca.MX.sym("x", m.nx), "u": ca.MX.sym("u", m.nu),
-                   "p": ca.MX.sym("p", np_)}
-            dae["ode"] = m.f(dae["x"], dae["u"], dae["p"])[0]
-            # one call per sample: a multi-point call with a piecewise-constant
-            # input makes CVODES fail its error test on rough roads
+            t = ca.MX.sym("t")
+            dae = {"x": ca.MX.sym("x", m.nx), "u": ca.MX.sym("u", 2 * m.nu),
+                   "p": ca.MX.sym("p", np_), "t": t}
+            ua, dua = dae["u"][:m.nu], dae["u"][m.nu:]
+            dae["ode"] = m.f(dae["x"], ua + t / self.dt * dua, dae["p"])[0]
+            # one call per sample: a multi-point call over the kinks (or jumps) of
+            # the input makes CVODES fail its error test on rough roads
             I = ca.integrator("I", self.integrator, dae, 0, self.dt,
                               {"abstol": 1e-10, "reltol": 1e-8})
             cols, x = [], x0
             for k in range(S):
                 cols.append(x)
-                x = I(x0=x, u=U[:, k], p=p)["xf"]
+                x = I(x0=x, u=UD[:, k], p=p)["xf"]
             X, xf = ca.horzcat(*cols), x
         else:
             cols, x = [], x0
-            if m.is_linear:  # affine map: Phi, Gamma once per block
-                Phi, Gam = self.one_sample_map(p)
-                step = lambda xk, uk: ca.mtimes(Phi, xk) + ca.mtimes(Gam, uk)
+            if m.is_linear:  # affine map: Phi, Gamma, Gamma1 once per block
+                Phi, Gam, Gam1 = self.one_sample_map(p)
+                step = lambda xk, uk, duk: (ca.mtimes(Phi, xk) + ca.mtimes(Gam, uk)
+                                            + ca.mtimes(Gam1, duk))
             else:
                 F = fixed_step(m, self.dt, self.integrator, self.M)
-                step = lambda xk, uk: F(xk, uk, p)
+                step = lambda xk, uk, duk: F(xk, uk, duk, p)
             for k in range(S):
                 cols.append(x)
-                x = step(x, U[:, k])
+                x = step(x, U[:, k], dU[:, k])
             X, xf = ca.horzcat(*cols), x
         Y = m.f.map(S)(X, U, p)[1]
         Wy = ca.repmat(W, m.ny, 1)
@@ -236,7 +247,7 @@ class MultipleShooting:
             lift = ca.sum2(W * (Y[m.output_index("dtl"), :] <= -m.static_load(p)))
         q = ca.vertcat(ca.sum2(Wy * Y ** 2), ca.sum2(Wy * Y), lift, ca.sum2(W))
         qmax = ca.vertcat(*[ca.mmax(ca.fabs(Y[j, :]) * W) for j in range(m.ny)])
-        return ca.Function("block", [x0, U, W, p], [xf, q, qmax, Y],
+        return ca.Function("block", [x0, UD, W, p], [xf, q, qmax, Y],
                            ["x0", "u", "w", "p"], ["xf", "q", "qmax", "y"])
 
     def _accumulate(self, count, history=True):
@@ -246,7 +257,7 @@ class MultipleShooting:
             m, B = self.model, self.block
             nq = len(self.q_names)
             z = ca.MX.sym("z", m.nx + nq + len(self.qmax_names))
-            U = ca.MX.sym("u", m.nu, self.S)
+            U = ca.MX.sym("u", 2 * m.nu, self.S)
             W = ca.MX.sym("w", 1, self.S)
             p = ca.MX.sym("p", len(m.parameters))
             xf, q, qmax, Y = B(z[:m.nx], U, W, p)
@@ -283,7 +294,7 @@ class MultipleShooting:
         m = self.model
         nq, nqm = len(self.q_names), len(self.qmax_names)
         x0 = ca.MX.sym("x0", m.nx)
-        Ua = ca.MX.sym("u", m.nu, self.S * count)
+        Ua = ca.MX.sym("u", 2 * m.nu, self.S * count)
         Wa = ca.MX.sym("w", 1, self.S * count)
         p = ca.MX.sym("p", len(m.parameters))
         z, Ys = ca.vertcat(x0, ca.DM.zeros(nq + nqm)), []
@@ -298,7 +309,7 @@ class MultipleShooting:
 
     @property
     def interval(self):
-        """One shooting interval ``F: (x0, u[nu x L], w[1 x L], p) -> (xf, q, qmax, y)``."""
+        """One shooting interval ``F: (x0, u[2 nu x L], w[1 x L], p) -> (xf, q, qmax, y)``."""
         return self._cached("interval", lambda: self._chain(self.L // self.S, "interval"))
 
     def trajectory(self, x0, u, w, p):
@@ -312,8 +323,9 @@ class MultipleShooting:
         ----------
         x0 : array_like, shape (nx,)
             Initial state.
-        u, w : ndarray, shapes (nu, n), (1, n)
-            Inputs and RMS window (:meth:`inputs`, :meth:`window`).
+        u, w : ndarray, shapes (2 nu, n), (1, n)
+            Inputs and their changes, and the RMS window (:meth:`inputs`,
+            :meth:`window`).
         p : array_like, shape (n_p,)
             Parameter vector.
 
@@ -339,7 +351,7 @@ class MultipleShooting:
 
     @property
     def kernel(self):
-        """Criteria only, compiled: ``(x0, u[nu x n], w[1 x n], p) -> (xf, q, qmax)``."""
+        """Criteria only, compiled: ``(x0, u[2 nu x n], w[1 x n], p) -> (xf, q, qmax)``."""
         return self._cached(
             "kernel",
             lambda: compile_function(self._chain(self.n // self.S, "kernel", False), self.jit))
@@ -363,7 +375,8 @@ class MultipleShooting:
         ----------
         X : casadi.MX, shape (nx, N + 1)
             Node states.
-        u, w : array_like, shapes (nu, n), (1, n)
+        u, w : array_like, shapes (2 nu, n), (1, n)
+            :meth:`inputs` and :meth:`window`.
         p : casadi.MX
 
         Returns
@@ -374,7 +387,7 @@ class MultipleShooting:
             Accumulators summed (maxed) over the intervals.
         """
         Fm = self.interval.map(self.N, "thread", threads)
-        u = ca.DM(np.asarray(u, float).reshape(self.model.nu, self.n))
+        u = ca.DM(np.asarray(u, float).reshape(2 * self.model.nu, self.n))
         w = ca.DM(np.asarray(w, float).reshape(1, self.n))
         xf, q, qmax, _ = Fm(X[:, :-1], u, w, p)
         if self.linear:  # superposition: derivatives in p only through the chain
@@ -384,11 +397,13 @@ class MultipleShooting:
         return X[:, 1:] - xf, ca.sum2(q), qmax
 
     def one_sample_map(self, p):
-        r"""The one-sample map of a linear model, :math:`x^+ = \Phi(p) x + \Gamma(p) u`.
+        r"""The one-sample map of a linear model,
+        :math:`x^+ = \Phi(p) x + \Gamma(p) u + \Gamma_1(p)\,\Delta u`.
 
         From the fixed-step scheme (``M`` steps of ``integrator`` over ``dt``,
-        the input held; :func:`design.evaluate.integrators.one_sample_map`), as a
-        CasADi expression of ``p``.
+        the input ``u + s du`` over the sample;
+        :func:`design.evaluate.integrators.one_sample_map`), as a CasADi
+        expression of ``p``.
 
         Parameters
         ----------
@@ -397,7 +412,7 @@ class MultipleShooting:
 
         Returns
         -------
-        Phi, Gamma : shapes (nx, nx), (nx, nu)
+        Phi, Gamma, Gamma1 : shapes (nx, nx), (nx, nu), (nx, nu)
         """
         if not self.linear:
             raise ValueError("the one-sample map is defined for a linear model "
@@ -444,32 +459,47 @@ class MultipleShooting:
             _flat(q), _flat(qmax), self.model.outputs).items()}
 
     def inputs(self, road):
-        """Input matrix ``(nu, n)`` from a road profile.
+        """Input matrix ``(2 nu, n)`` from a road profile: each input at the start of
+        each sample (rows ``0 .. nu - 1``), then its change over the sample.
 
-        ``road`` is a profile of ``n`` or ``n + 1`` samples (the last one is
-        not used: the input is held over each sample), or a full ``(nu, n)``
+        Over sample ``k`` the input is ``u_k + s du_k``, ``s = (t - t_k) / dt``
+        in ``[0, 1)``, ``du_k`` by the road's hold (:mod:`models.road`): a
+        :class:`~models.road.RoadProfile`'s own (the random road's
+        ``"linear"``, ``du_k = u_{k+1} - u_k``; the step's ``"zero"``,
+        ``du_k = 0``), ``"linear"`` for a plain array or input matrix.
+        ``road`` is a profile of ``n + 1`` samples (or ``n``: the last
+        interval then held, which moves only the final state), or a full
         input matrix for models with more inputs than the road. A NaN or
         infinite entry is refused (ValueError naming the first such sample).
 
         Parameters
         ----------
-        road : array_like, shape (n,), (n + 1,), (nu, n) or (nu, n + 1)
+        road : RoadProfile or array_like, shape (n,), (n + 1,), (nu, n) or (nu, n + 1)
             Road elevation profile, m, on the evaluator's grid (sample ``k`` at
             ``t = k dt``), or the full input matrix in the order of
             ``model.inputs`` (the road first); real numbers only.
 
         Returns
         -------
-        numpy.ndarray, shape (nu, n)
-            Input matrix: for a profile, the road in row 0 and the other
-            inputs held at 0.
+        numpy.ndarray, shape (2 nu, n)
+            For a profile, the road in row 0, its change in row ``nu``, and
+            the other inputs at 0.
 
         Raises
         ------
         ValueError
-            Values that are not real numbers, a non-finite entry, or a wrong
-            number of samples or inputs.
+            Values that are not real numbers, a non-finite entry, a wrong
+            number of samples or inputs, or a profile on another grid.
         """
+        return self._inputs(road)[0]
+
+    def _inputs(self, road):
+        """:meth:`inputs` and, per input, whether it is linear between its samples."""
+        if getattr(road, "dt", self.dt) != self.dt and \
+                abs(road.dt / self.dt - 1) > 1e-9:
+            raise ValueError(f"the road profile is sampled at dt = {road.dt:g} s; this "
+                             f"evaluator steps dt = {self.dt:g} s: resample the road")
+        hold = hold_of(road)
         kind = np.asarray(road).dtype.kind
         if kind not in "iuf":
             raise ValueError(f"road must hold real numbers (elevations, m; got "
@@ -484,18 +514,20 @@ class MultipleShooting:
             raise ValueError(f"road has a non-finite value {float(r[tuple(bad[0])])!r} at {at} "
                              f"(t = {bad[0][-1] * self.dt:g} s; {len(bad)} non-finite in all): "
                              "give a finite profile")
+        U = np.zeros((2 * m.nu, self.n))
         if r.ndim == 1:
             if r.size not in (self.n, self.n + 1):
                 raise ValueError(f"road has {r.size} samples; this evaluator needs "
                                  f"{self.n} (or {self.n + 1}): horizon {self.n * self.dt:g} s "
                                  f"at dt = {self.dt:g} s")
-            U = np.zeros((m.nu, self.n))
-            U[0] = r[:self.n]
-            return U
-        if r.shape[0] != m.nu or r.shape[1] not in (self.n, self.n + 1):
+            U[0], U[m.nu] = r[:self.n], increments(r, self.n, hold)
+            return U, (hold == "linear",) + (False,) * (m.nu - 1)
+        if r.ndim != 2 or r.shape[0] != m.nu or r.shape[1] not in (self.n, self.n + 1):
             raise ValueError(f"input matrix has shape {r.shape}; expected "
-                             f"({m.nu}, {self.n}) for inputs {m.inputs}")
-        return r[:, :self.n]
+                             f"({m.nu}, {self.n}) for inputs {m.inputs} (or n + 1 = "
+                             f"{self.n + 1} columns)")
+        U[:m.nu], U[m.nu:] = r[:, :self.n], increments(r, self.n, hold)
+        return U, (hold == "linear",) * m.nu
 
     def window(self, window=None):
         """Window weights ``(1, n)``: 1 inside ``[t_start, t_end)``, 0 outside.
@@ -521,13 +553,19 @@ class MultipleShooting:
     # ---- fast path and stability (linear models, fixed-step schemes) ----
     @property
     def linear_map(self):
-        """The one-sample map split by kind (:class:`design.evaluate.linear_kernel.LinearMap`),
+        """The one-sample map split by kind (:class:`design.evaluate.linear_kernel.LinearMap`)
+        of a random road (the road linear between its samples, any other input held),
         or None for a nonlinear model or an adaptive integrator."""
         if not self.linear:
             return None
-        key = ("linear_map", self._key[0], self.dt, self.integrator, self.M)
+        return self._linear_map((True,) + (False,) * (self.model.nu - 1))
+
+    def _linear_map(self, linear):
+        """The :class:`~design.evaluate.linear_kernel.LinearMap` for the inputs
+        ``linear`` between their samples (a tuple of bool, :meth:`_inputs`)."""
+        key = ("linear_map", self._key[0], self.dt, self.integrator, self.M, tuple(linear))
         if key not in _CACHE:
-            _CACHE[key] = LinearMap(self.model, self.dt, self.integrator, self.M)
+            _CACHE[key] = LinearMap(self.model, self.dt, self.integrator, self.M, linear)
         return _CACHE[key]
 
     @property
@@ -615,12 +653,14 @@ class MultipleShooting:
             lift = None
         return stats, lift, tuple(names)
 
-    def _kernel(self, stats, lift, history=False):
+    def _kernel(self, stats, lift, history=False, linear=None):
+        """The compiled kernel of a request; ``linear``: the inputs linear between
+        their samples (the linear kernel's map depends on it)."""
         key = ("kernel_c", self._key[0], self.dt, self.integrator, self.M, stats, lift, history)
-        if not self.linear:
-            key += (self.S,)
+        key += (tuple(linear),) if self.linear else (self.S,)
         if key not in _CACHE:
-            _CACHE[key] = (Kernel(self.linear_map, stats, lift, history) if self.linear else
+            _CACHE[key] = (Kernel(self._linear_map(linear), stats, lift, history)
+                           if self.linear else
                            NonlinearKernel(self.model, self.dt, self.integrator, self.M, self.S,
                                            stats, lift, history))
         return _CACHE[key]
@@ -667,15 +707,15 @@ class MultipleShooting:
             stable ``M``).
         """
         p = self.base.check_p(p)  # the parameter dataclass's rules
-        U = self.inputs(road)
+        U, linear = self._inputs(road)
         W = self.window(window)
         if self.linear:
-            lm = self.linear_map
+            lm = self._linear_map(linear)
             C = lm.coefficients(p[None, :])
             self._check_stable(p, lm.spectral_radius(C)[0])
         if self.fast:
             stats, lift, _ = self._request(None)
-            kern = self._kernel(stats, lift, history=True)
+            kern = self._kernel(stats, lift, history=True, linear=linear)
             _, a, Y = kern.run1(np.ascontiguousarray(U.T), np.ascontiguousarray(W.ravel()),
                                 C[:, 0] if self.linear else p, history=True, x0=x0)
             q, qmax = self._accumulators(stats, lift, a, W.sum())
@@ -684,7 +724,7 @@ class MultipleShooting:
                                             U, W, p)
             Y = Y.T
         hist = pd.DataFrame(Y, columns=list(self.model.outputs), copy=False)
-        for i, name in reversed(list(enumerate(self.model.inputs))):
+        for i, name in reversed(list(enumerate(self.model.inputs))):  # at the samples
             hist.insert(0, name, U[i])
         hist.insert(0, "t", np.arange(self.n) * self.dt)
         return SimulationResult(hist, self.from_accumulators(q, qmax))
@@ -734,10 +774,10 @@ class MultipleShooting:
         P = np.atleast_2d(P)
         k = P.shape[0]
         stats, lift, names = self._request(needed)
-        U, W = self.inputs(road), self.window(window)
+        (U, linear), W = self._inputs(road), self.window(window)
         stable = np.ones(k, bool)
         if self.linear:
-            lm = self.linear_map
+            lm = self._linear_map(linear)
             C = lm.coefficients(P)
             rho = lm.spectral_radius(C)
             if one:
@@ -751,7 +791,7 @@ class MultipleShooting:
                                  f"initial state of {', '.join(self.model.states)} per design")
         out = [None] * k
         if idx.size and self.fast:
-            kern = self._kernel(stats, lift)
+            kern = self._kernel(stats, lift, linear=linear)
             u, w = np.ascontiguousarray(U.T), np.ascontiguousarray(W.ravel())
             # per design: its coefficients (linear) or its parameters (nonlinear)
             x0s = None if X0 is None else X0[idx]

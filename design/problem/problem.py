@@ -583,8 +583,9 @@ class TimeDomainProblem(Problem):
     model : models.Model
     scenario : Scenario or sequence of array_like
         The scenario (its profiles, ``dt`` and window), or road profiles
-        (:class:`~models.road.RoadProfile` or arrays of ``n + 1`` samples,
-        same length).
+        (:class:`~models.road.RoadProfile`, with its hold, or arrays of
+        ``n + 1`` samples, linear between them: :mod:`models.road`; same
+        length).
     dt : float, optional
         Sample time, s (needed with plain arrays).
     window : (float, float), optional
@@ -630,13 +631,14 @@ class TimeDomainProblem(Problem):
                 raise ValueError("start = 'stationary' needs a random-road Scenario (its "
                                  "road model and seeds); a step or plain profiles start at rest")
             road_model = self.scenario.road_model()
-            profiles = [RoadProfile(r.values + road_offset(road_model, start_normals(s, 1)[0],
-                                                           r.time), r.dt)
+            profiles = [r.replace(r.values + road_offset(road_model, start_normals(s, 1)[0],
+                                                         r.time))
                         for r, s in zip(profiles, self.scenario.seeds)]
         if dt is not None and profiles[0].dt != float(dt):
             raise ValueError(f"dt = {dt!r} s differs from the profiles' own dt = "
                              f"{profiles[0].dt!r} s")
-        #: the road profiles (RoadProfile) and their values (arrays of n + 1 samples)
+        #: the road profiles (RoadProfile: what the evaluators are given, with their
+        #: hold) and their values (arrays of n + 1 samples)
         self.profiles = profiles
         self.roads = [r.values for r in profiles]
         self.dt, self.window, self.threads = profiles[0].dt, window, threads
@@ -650,11 +652,11 @@ class TimeDomainProblem(Problem):
             self._starts = StationaryStart(self.evaluator.model, road_model)
             ref_start = StationaryStart(ref_ev.model, road_model)
             self.reference = [
-                ref_ev.criteria(r.values, p_ref[None, :], window, X0=ref_start.samples(
+                ref_ev.criteria(r, p_ref[None, :], window, X0=ref_start.samples(
                     p_ref, start_normals(s, 1 + ref_ev.model.nx)))[0]
                 for r, s in zip(profiles, self.scenario.seeds)]
         else:
-            self.reference = [ref_ev.criteria(r, p_ref[None, :], window)[0] for r in roads]
+            self.reference = [ref_ev.criteria(r, p_ref[None, :], window)[0] for r in profiles]
         self._check_goal()
 
     def initial_states(self, P):
@@ -685,7 +687,7 @@ class TimeDomainProblem(Problem):
         return [self.evaluator.criteria(r, P, self.window, self.threads,
                                          needed=ask + ["unstable"],
                                          **({} if x0 is None else {"X0": x0}))
-                for r, x0 in zip(self.roads, self.initial_states(P))]
+                for r, x0 in zip(self.profiles, self.initial_states(P))]
 
     def _rows(self, P, needed=None):
         """Criteria rows (mean over the roads) and the unstable flags."""
@@ -769,7 +771,7 @@ class TimeDomainProblem(Problem):
         sym = Symbolic({})
         J, mean = 0, {}
         starts = self.initial_states(P0[None, :])
-        for r, (road, ref) in enumerate(zip(self.roads, self.reference)):
+        for r, (road, ref) in enumerate(zip(self.profiles, self.reference)):
             U = ev.inputs(road)
             X = ca.MX.sym("X", m.nx, ev.N + 1)
             gaps, q, qmax = ev.gaps(X, U, win, p)

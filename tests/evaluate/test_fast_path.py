@@ -5,7 +5,9 @@ References: the symbolic CasADi path (a separate implementation: SX blocks,
 mapaccum) for path equality to 1e-12; the RK4 / Euler one-sample map built by
 hand with numpy from the hand-written state matrix (test_shooting's
 free-body matrices and the scipy tf2ss Wk cascade) for the spectral radius;
-exact ZOH (scipy.signal) for the chunked histories.
+the exact response (scipy.signal) for the chunked histories and the growing
+response of an unstable design. Every comparison runs on the random road
+(linear between its samples) and on the step (held), :mod:`models.road`.
 """
 import math
 from dataclasses import dataclass
@@ -21,9 +23,9 @@ from design.evaluate.jit import compile_function, compile_library, compiler
 from design.evaluate.shooting import MultipleShooting
 from models import active, active_pi, passive, twin
 from models.parameters import PassiveParameters, Rule
-from models.road import RandomRoad, StepRoad
+from models.road import RandomRoad, RoadProfile, StepRoad
 
-from reference import twin_abs, twin_with_wk, wk_scipy, zoh_simulate
+from reference import foh_simulate, twin_abs, twin_with_wk, wk_scipy, zoh_simulate
 
 needs_cc = pytest.mark.skipif(compiler() is None, reason="needs a C compiler")
 
@@ -31,7 +33,7 @@ DT, T = 1e-3, 3.0
 N = round(T / DT)
 RANDOM = RandomRoad("D", 20.0).profile(DT, T, 11)
 ROUGH = RandomRoad("H", 30.0).profile(DT, T, 12)         # the wheel lifts off
-STEP = StepRoad(0.05, 0.5).profile(DT, T)
+STEP = StepRoad(0.05, 0.5).sample(DT, T)                 # held over each sample
 
 MODELS = {
     "passive": passive,
@@ -53,8 +55,12 @@ def designs(m, k=5, seed=0):
 
 
 def road_input(m, road):
-    """Road profile, or (xo, fa = 0) for the open-loop active model."""
-    return road if m.nu == 1 else np.vstack([road[:N], np.zeros(N)])
+    """Road profile, or (xo, fa = 0) for the open-loop active model (with the road's hold)."""
+    if m.nu == 1:
+        return road
+    if isinstance(road, RoadProfile):
+        return RoadProfile(np.vstack([road.values, np.zeros(N + 1)]), DT, road.hold)
+    return np.vstack([road[:N], np.zeros(N)])
 
 
 def assert_same_criteria(a, b, rel=1e-12):
@@ -312,10 +318,10 @@ def test_stable_steps_on_an_oscillator():
 
 # ============================================================ chunked symbolic
 
-def test_chunked_symbolic_run_matches_zoh_and_one_chain(monkeypatch):
+def test_chunked_symbolic_run_matches_the_exact_response_and_one_chain(monkeypatch):
     """Chunks of 100 samples (with a remainder) carry states and accumulators:
     the criteria equal one chain over the whole horizon and the history the
-    exact ZOH response."""
+    exact response to the road linear between its samples (lsim, interp=True)."""
     m = twin()
     n = 2260                                   # 113 blocks of 20 samples: a prime
     road = RANDOM[:n + 1]
@@ -331,7 +337,7 @@ def test_chunked_symbolic_run_matches_zoh_and_one_chain(monkeypatch):
     r = ev.run(road, m.p())
     for key, value in one.items():
         assert r.criteria[key] == value, key
-    y, _ = zoh_simulate(*twin_with_wk(), road[:n], DT)
+    y, _ = foh_simulate(*twin_with_wk(), road[:n], DT)
     for j, name in enumerate(ev.model.outputs):
         ref = y[:, j]
         err = np.max(np.abs(r.history[name].to_numpy() - ref)) / np.sqrt(np.mean(ref ** 2))

@@ -143,13 +143,15 @@ def test_diverging_design_is_not_finite_in_both_paths(road):
     """A stiff gas spring (a small gas volume) on a road far too rough for it:
     the volume is used up, log of a negative ratio, NaN from then on, in both
     paths alike (the peaks keep what came before; as the volume nears zero the
-    pressure grows without bound and amplifies rounding, hence 1e-6)."""
+    pressure grows without bound and amplifies rounding, hence 1e-6). Eight times the
+    road uses the volume up at its first approach (ten times grazes it first and
+    survives, the rounding amplified to 3e-3 there)."""
     model = hydropneumatic()
     fast = MultipleShooting(model, N, DT, weighting=False)
     slow = MultipleShooting(model, N, DT, weighting=False, fast=False, jit=False)
     P = np.vstack([model.p(), model.p()])
     P[0, model.parameters.index("k2")] = P[1, model.parameters.index("k1")] = 3e6
-    for a, b in zip(fast.criteria(10 * road, P), slow.criteria(10 * road, P)):
+    for a, b in zip(fast.criteria(8 * road, P), slow.criteria(8 * road, P)):
         assert not np.isfinite(b["acc_rms"])
         assert [k for k in b if np.isnan(b[k])] == [k for k in a if np.isnan(a[k])]
         assert_close({k: v for k, v in a.items() if not np.isnan(v)},
@@ -232,7 +234,8 @@ def test_negative_constants_and_every_emitted_operation():
     n = 50
     us = np.ascontiguousarray(np.sin(np.arange(n) / 3.0)[:, None])
     w = np.ones(n)
-    _, acc, Y = kern.run1(us, w, np.array([1.5]), history=True)
+    ud = np.ascontiguousarray(np.hstack([us, np.diff(us, axis=0, append=us[-1:])]))  # (u, du)
+    _, acc, Y = kern.run1(ud, w, np.array([1.5]), history=True)
     xs, rows = np.zeros(2), []
     for k in range(n):
         xdot, yk = (np.array(v).ravel() for v in f(xs, us[k], 1.5))

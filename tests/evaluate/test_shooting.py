@@ -1,6 +1,7 @@
 """Tests of the multiple-shooting evaluator against independent references:
-closed-form random-road variances, the Lyapunov equation, exact ZOH
-discretisation (scipy.linalg.expm / scipy.signal), Newton's laws at a step,
+closed-form random-road variances, the Lyapunov equation, exact
+discretisation of the road linear between its samples and held
+(scipy.linalg.expm / scipy.signal), Newton's laws at a step,
 and numpy statistics of the returned histories.
 
 The state-space matrices used as references are written out here by hand
@@ -18,9 +19,10 @@ from design.evaluate.integrators import fixed_step
 from design.evaluate.jit import compiler
 from design.evaluate.shooting import MultipleShooting
 from models import active_pi, passive, twin
-from models.road import RandomRoad, StepRoad
-from reference import (KT, MS, MU, closed_form_variances, passive_relative, rms, series,
-                       twin_abs, twin_with_wk, wk_scipy, zoh_final_state, zoh_simulate)
+from models.road import RandomRoad, RoadProfile, StepRoad
+from reference import (KT, MS, MU, closed_form_variances, foh_final_state, foh_simulate,
+                       passive_relative, rms, series, twin_abs, twin_with_wk, wk_scipy,
+                       zoh_simulate)
 
 ROAD = RandomRoad("D", 20.0)
 Q = ROAD.sigma**2 * ROAD.intensity          # two-sided intensity of xo', m^2/s
@@ -119,10 +121,13 @@ def twin_road():
     return ROAD.profile(DT_TH, N_TH * DT_TH, 7)
 
 
-@pytest.fixture(scope="module")
-def twin_reference(twin_road):
-    y, _ = zoh_simulate(*twin_with_wk(), twin_road[:N_TH], DT_TH)
-    return y
+@pytest.fixture(scope="module", params=["linear", "zero"])
+def twin_case(request):
+    """The road as a profile with each hold, and its exact response (scipy): the
+    random road's first-order hold (lsim, interp=True) and the held road's ZOH."""
+    road = RoadProfile(ROAD.profile(DT_TH, N_TH * DT_TH, 7), DT_TH, request.param)
+    simulate = foh_simulate if request.param == "linear" else zoh_simulate
+    return road, simulate(*twin_with_wk(), road.values[:N_TH], DT_TH)[0]
 
 
 def test_wk_reference_gain():
@@ -134,7 +139,8 @@ def test_wk_reference_gain():
         assert abs(H) == pytest.approx(g, rel=2e-3)
 
 
-def test_rms_of_every_output_matches_exact_zoh(twin_eval, twin_road, twin_reference):
+def test_rms_of_every_output_matches_the_exact_hold(twin_eval, twin_case):
+    twin_road, twin_reference = twin_case
     m = twin_eval.model
     r = twin_eval.run(twin_road, m.p())
     assert m.outputs == ("acc", "xs", "xu", "travel", "tire_deflection", "dtl",
@@ -146,12 +152,13 @@ def test_rms_of_every_output_matches_exact_zoh(twin_eval, twin_road, twin_refere
     assert r.criteria["sws_rms"] == r.criteria["travel_rms"]
 
 
-def test_history_matches_exact_zoh(twin_eval, twin_road, twin_reference):
+def test_history_matches_the_exact_hold(twin_eval, twin_case):
+    twin_road, twin_reference = twin_case
     h = twin_eval.run(twin_road, twin_eval.model.p()).history
     assert list(h.columns) == ["t", "xo"] + list(twin_eval.model.outputs)
     assert len(h) == N_TH
     np.testing.assert_allclose(h["t"], np.arange(N_TH) * DT_TH, rtol=0, atol=1e-12)
-    np.testing.assert_array_equal(h["xo"], twin_road[:N_TH])
+    np.testing.assert_array_equal(h["xo"], twin_road.values[:N_TH])
     for j, name in enumerate(twin_eval.model.outputs):
         ref = twin_reference[:, j]
         err = np.max(np.abs(h[name].to_numpy() - ref)) / rms(ref)
@@ -167,7 +174,7 @@ N_ORD, DT_ORD = 250, 0.02
 def order_case():
     A, B, _, _ = twin_abs()
     road = ROAD.profile(DT_ORD, N_ORD * DT_ORD, 3)
-    return road, zoh_final_state(A, B, road[:N_ORD], DT_ORD)
+    return road, foh_final_state(A, B, road, DT_ORD)
 
 
 def final_state(road, integrator, M=1, **kw):
@@ -178,31 +185,34 @@ def final_state(road, integrator, M=1, **kw):
     return np.array(xf).ravel()
 
 
-@pytest.mark.parametrize("integrator, order, band", [("rk4", 4, (3.5, 4.5)),
-                                                      ("euler", 1, (0.8, 1.2))])
-def test_observed_order(order_case, integrator, order, band):
-    """Final-state error against expm at dt = 0.02 s, M = 1, 2, 4, 8 steps per sample:
-    log2(err(M) / err(2M)) is the order of the scheme."""
+@pytest.mark.parametrize("integrator, order, band, Ms", [
+    ("rk4", 4, (3.5, 4.5), (1, 2, 4, 8)),
+    ("euler", 1, (0.8, 1.2), (2, 4, 8, 16))])  # Euler's h lambda = 0.5 at M = 1: not yet
+def test_observed_order(order_case, integrator, order, band, Ms):
+    """Final-state error against expm at dt = 0.02 s, M and 2M steps per sample (the road
+    linear between its samples): log2(err(M) / err(2M)) is the order of the scheme."""
     road, exact = order_case
     err = np.array([np.linalg.norm(final_state(road, integrator, M) - exact)
-                    for M in (1, 2, 4, 8)]) / np.linalg.norm(exact)
+                    for M in Ms]) / np.linalg.norm(exact)
     observed = np.log2(err[:-1] / err[1:])
     assert np.all((band[0] < observed) & (observed < band[1])), observed
 
 
 @pytest.mark.parametrize("integrator", ["cvodes", "idas"])
 def test_adaptive_integrators_match_expm(order_case, integrator):
-    """One casadi.integrator call per sample (block=1): agrees with expm."""
+    """One casadi.integrator call per sample (block=1): agrees with expm (to the
+    integrator's reltol of 1e-8 per sample over 250 samples: 1.1e-7 for CVODES, 4e-8 for
+    IDAS; RK4 with 64 steps per sample agrees to 5e-11)."""
     road, exact = order_case
     xf = final_state(road, integrator, block=1)
-    assert np.linalg.norm(xf - exact) < 1e-7 * np.linalg.norm(exact)
+    assert np.linalg.norm(xf - exact) < 3e-7 * np.linalg.norm(exact)
 
 
 @pytest.mark.parametrize("integrator", ["cvodes", "idas"])
 def test_adaptive_integrators_default_block_on_random_road(order_case, integrator):
     road, exact = order_case
     xf = final_state(road, integrator)
-    assert np.linalg.norm(xf - exact) < 1e-7 * np.linalg.norm(exact)
+    assert np.linalg.norm(xf - exact) < 3e-7 * np.linalg.norm(exact)
 
 
 # ============================================================= multiple shooting
@@ -233,10 +243,11 @@ def test_chained_nodes_close_the_gaps(shooting_case):
     assert gaps.shape == (ev.model.nx, N_INT)
     # zero but for the rounding of the superposition Phi^L X_k + F(0, U_k)
     assert np.max(np.abs(gaps), axis=1) == pytest.approx(0, abs=1e-13 * np.abs(nodes).max())
-    # the nodes are the exact ZOH trajectory (to RK4 accuracy)
+    # the nodes are the exact trajectory, the road linear between its samples (to RK4
+    # accuracy)
     A, B, _, _ = twin_abs()
     for k in (1, 5, N_INT):
-        exact = zoh_final_state(A, B, road[:k * ev.L], DT_MS)
+        exact = foh_final_state(A, B, road[:k * ev.L + 1], DT_MS)
         assert np.linalg.norm(nodes[:, k] - exact) < 1e-7 * np.linalg.norm(exact)
     # accumulators equal the single trajectory's
     xf, q1, qmax1, _ = ev.trajectory(np.zeros(ev.model.nx), U, W, p)
@@ -333,7 +344,7 @@ def test_step_settles_and_wheel_acceleration_jumps(name, model, design):
         assert -lam.real.max() > 1.0
     m = model()
     ev = MultipleShooting(m, N_STEP, DT_STEP, jit=False)
-    h = ev.run(STEP.profile(DT_STEP, N_STEP * DT_STEP), m.p(**design)).history
+    h = ev.run(STEP.sample(DT_STEP, N_STEP * DT_STEP), m.p(**design)).history  # held
     k = round(STEP.time / DT_STEP)
     assert h["xo"].iloc[k] == STEP.height and h["xo"].iloc[k - 1] == 0.0
     # at rest before the step

@@ -25,7 +25,7 @@ from models import MODELS, OUTPUTS, hydropneumatic, twin
 from models.hydropneumatic import HydropneumaticParameters, require_finite
 from models.hydropneumatic_numpy import CRITERIA, ramp, rhs, rk4_criteria, solve_ivp_criteria
 from models.parameters import GRAVITY
-from models.road import StepRoad
+from models.road import RoadProfile, StepRoad
 
 G = GRAVITY
 
@@ -198,13 +198,15 @@ def test_energy_balance_closes(model):
     """Road work = dissipation + change of kinetic, potential, gas, tire and stop energy.
 
     The big bump on a radial tire: quadratic valves, gas nonlinearity, end stops and
-    lift-off all take part. The road acts at the jumps of its zero-order hold;
+    lift-off all take part. The bump is given held over each sample (a profile with
+    ``hold="zero"``), so the road acts at the jumps only and its work is exact;
     the dissipation is a trapezoid of the valve powers, with the node velocity
     differentiated from its history.
     """
     P = HydropneumaticParameters(kt=KT_RADIAL)
     dt, horizon = 2e-4, 2.0
-    h = _run(model, _big_bump(dt, horizon), dt, model.p(P)).history
+    bump = RoadProfile(_big_bump(dt, horizon), dt, "zero")
+    h = _run(model, bump, dt, model.p(P)).history
     assert h["lift_off"].max() == 1 and h["stop_contact"].max() == 1  # all nonlinearity active
     xo, xs, xu, vs, vu, x3 = (h[c].to_numpy() for c in ("xo", "xs", "xu", "vs", "vu", "x3"))
     L = (P.ms + P.mu) * G
@@ -424,24 +426,24 @@ def test_study_quick_writes_its_files(quick):
 
 @pytest.mark.slow
 def test_study_rows_match_independent_simulations(quick):
-    """Linear rows against exact ZOH (scipy.linalg.expm); nonlinear rows against solve_ivp."""
-    from scipy.linalg import expm
+    """Linear rows against the exact response to the road linear between its samples
+    (scipy.linalg.expm, :func:`reference.foh_maps`); nonlinear rows against solve_ivp."""
     from models.road import RandomRoad
+    from reference import foh_maps
     study, out = quick
     q = study.QUICK
     classes = pd.read_csv(out / "nonlinear_classes.csv")
     lin = twin()
     A, B, C, D = lin.linearize(lin.p())
     dt = q["dt"]
-    M = expm(np.block([[A, B], [np.zeros((1, 6))]]) * dt)
-    Phi, Gam = M[:5, :5], M[:5, 5:]
+    Phi, B0, B1 = foh_maps(A, B, dt)
     for c in q["classes"]:
         road = RandomRoad(c, 20.0).profile(dt, q["horizon"], np.random.default_rng(1))
         n = len(road) - 1
         x, dtl = np.zeros(5), []
         for k in range(n):
             dtl.append(float((C @ x + D[:, 0] * road[k])[OUTPUTS.index("dtl")]))
-            x = Phi @ x + Gam[:, 0] * road[k]
+            x = Phi @ x + B0[:, 0] * road[k] + B1[:, 0] * road[k + 1]
         row = classes[(classes.road_class == c) & (classes.model == "linear")].iloc[0]
         assert row.dtl_rms == pytest.approx(np.sqrt(np.mean(np.square(dtl))), rel=1e-4)
         crit, _ = solve_ivp_criteria(HydropneumaticParameters(), road, dt)

@@ -8,8 +8,9 @@ OPEN-LOOP model ``models.active()`` (inputs road ``xo`` and actuator force
 
 with the algebraic loop solved by hand,
 ``Fa = (-Kp C_a x - Kp D_ao xo + Ki z) / (1 + Kp D_af)``. That state space is
-simulated with ``scipy.signal.lsim`` (exact zero-order-hold solution, the road
-held over each sample as the library does) and compared with the library's
+simulated with ``scipy.signal.lsim`` (exact solution, the road linear between
+its samples as the library takes the random road: ``interp=True``) and
+compared with the library's
 ``MultipleShooting(active_pi(), ...)`` (RK4 at 1 ms: agreement to about 1e-8
 relative). Also: the skyhook equivalence ``Ki z = -Ki vs`` (numerical
 integral of the simulated acceleration), equal transfer functions of the PI
@@ -95,10 +96,11 @@ def closed_loop(params, form="pi"):
 
 
 def lsim(params, road, form="pi"):
-    """Zero-order-hold simulation of the hand-built loop: (outputs, states)."""
+    """Exact simulation of the hand-built loop, the road linear between its samples
+    (first-order hold): (outputs, states)."""
     n = len(road) - 1
     t = np.arange(n) * DT
-    _, y, x = signal.lsim(closed_loop(params, form), road[:n], t, interp=False)
+    _, y, x = signal.lsim(closed_loop(params, form), road[:n], t, interp=True)
     return y, x
 
 
@@ -233,12 +235,12 @@ def test_saturated_kp0_matches_independent_rk4(road):
 
     s = np.zeros(A.shape[0] + 1)
     fa_h, acc_h = np.empty(N), np.empty(N)
-    for k in range(N):
-        xo = road[k]
+    for k in range(N):  # the road linear between its samples: read at t, t + h/2, t + h
+        xo, xm, x1 = road[k], road[k] + 0.5 * (road[k + 1] - road[k]), road[k + 1]
         k1, fa_h[k], acc_h[k] = f(s, xo)
-        k2 = f(s + 0.5 * DT * k1, xo)[0]
-        k3 = f(s + 0.5 * DT * k2, xo)[0]
-        k4 = f(s + DT * k3, xo)[0]
+        k2 = f(s + 0.5 * DT * k1, xm)[0]
+        k3 = f(s + 0.5 * DT * k2, xm)[0]
+        k4 = f(s + DT * k3, x1)[0]
         s = s + DT / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
     m = active_pi(saturated=True)
     h = MultipleShooting(m, N, DT).run(road, m.p(params)).history

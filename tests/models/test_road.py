@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 from scipy import linalg, signal, stats
 
-from models.road import (ISO8608_GD, RandomRoad, RoadProfile, StepRoad, iso8608_psd,
-                         time_grid)
+from models.road import (ISO8608_GD, RandomRoad, RoadProfile, StepRoad, hold_of, increments,
+                         iso8608_psd, time_grid)
 
 BAND = (0.1, 2.83)       # cycles/m, band over which the PSD ratio is averaged
 NPERSEG = 2**15
@@ -294,12 +294,39 @@ def test_road_profile_carries_its_grid():
 
 
 @pytest.mark.parametrize("values, dt, match", [
-    ([0.0], 0.1, "n \\+ 1 >= 2"), ([[0.0, 1.0]], 0.1, "1-D"), ([0.0, math.nan], 0.1, "finite"),
+    ([0.0], 0.1, "n \\+ 1 >= 2"), ([[[0.0, 1.0]]], 0.1, "1-D"), ([[0.0], [1.0]], 0.1, "1-D"),
+    ([0.0, math.nan], 0.1, "finite"),
     ([0.0, 1.0], 0.0, "dt"),
 ])
 def test_road_profile_validation(values, dt, match):
     with pytest.raises(ValueError, match=match):
         RoadProfile(values, dt)
+
+
+def test_each_road_carries_its_hold():
+    """The random road is linear between its samples, the step held (models.road);
+    a plain array follows the stated rule (linear); a bad hold is named."""
+    assert RandomRoad().sample(0.01, 1.0, 1).hold == "linear"
+    assert StepRoad(0.1, 0.2).sample(0.01, 1.0).hold == "zero"
+    assert hold_of(np.zeros(3)) == "linear" and hold_of(RoadProfile([0, 1], 1.0, "zero")) == "zero"
+    prof = RoadProfile([0.0, 1.0, 3.0], 0.5, "zero")
+    assert prof.replace([1.0, 2.0, 4.0]).hold == "zero"
+    with pytest.raises(ValueError, match="'linear' .* or 'zero'"):
+        RoadProfile([0.0, 1.0], 0.1, "first")
+    two = RoadProfile([[0.0, 1.0, 2.0], [5.0, 5.0, 6.0]], 0.1)   # one row per input
+    assert two.samples == 2 and len(two) == 3
+
+
+@pytest.mark.parametrize("hold", ["linear", "zero"])
+def test_increments_over_each_sample(hold):
+    """du_k = u_{k+1} - u_k for the linear hold (0 at the end of n values: the last
+    interval held), 0 for the held one; rows are inputs."""
+    v = np.array([0.0, 1.0, 3.0, 6.0])
+    lin = hold == "linear"
+    np.testing.assert_array_equal(increments(v, 3, hold), [1.0, 2.0, 3.0] if lin else 0)
+    np.testing.assert_array_equal(increments(v[:3], 3, hold), [1.0, 2.0, 0.0] if lin else 0)
+    np.testing.assert_array_equal(increments(np.vstack([v, -v]), 3, hold),
+                                  [[1, 2, 3], [-1, -2, -3]] if lin else np.zeros((2, 3)))
 
 
 def test_welch_psd_matches_scipy():
