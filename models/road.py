@@ -385,7 +385,13 @@ class RoadProfile:
         return self.dt * np.arange(self.samples + 1)
 
     def replace(self, values):
-        """The same grid and hold with other ``values`` (e.g. an offset added)."""
+        """The same grid and hold with other ``values`` (e.g. an offset added).
+
+        Parameters
+        ----------
+        values : array_like
+            As :attr:`values`, the same number of samples.
+        """
         return RoadProfile(values, self.dt, self.hold)
 
     def __len__(self):
@@ -396,7 +402,14 @@ class RoadProfile:
 
 
 def check_hold(hold, name="hold"):
-    """``hold`` if it is one of :data:`HOLDS`, else ValueError naming them."""
+    """``hold`` if it is one of :data:`HOLDS`, else ValueError naming them.
+
+    Parameters
+    ----------
+    hold : str
+    name : str
+        How the message names it.
+    """
     if not (isinstance(hold, str) and hold in HOLDS):
         raise ValueError(f"{name} = {hold!r}: choose 'linear' (the road continuous between "
                          "its samples) or 'zero' (each sample held, e.g. a step)")

@@ -2,7 +2,8 @@ r"""Performance criteria from sampled outputs.
 
 Every criterion is computed from the outputs on the road grid,
 :math:`y_k = y(t_k)`, :math:`t_k = k \Delta t`, :math:`k = 0 \dots n-1`
-(the input is held constant over each sample), with window weights
+(between the samples the input follows its profile's hold, :mod:`models.road`),
+with window weights
 :math:`w_k \in \{0, 1\}` (the RMS window; the whole horizon by default):
 
 .. math::

@@ -52,7 +52,15 @@ at the fraction ``c`` of its own length."""
 
 def input_at(u, du, s):
     """The input ``u + s du`` at the fraction ``s`` of a sample (``u`` itself at 0,
-    ``u + du`` at 1: no rounding where none is needed)."""
+    ``u + du`` at 1: no rounding where none is needed).
+
+    Parameters
+    ----------
+    u, du : casadi.SX or float
+        The input at the start of the sample and its change over it.
+    s : float
+        Fraction of the sample, in ``[0, 1]``.
+    """
     if s == 0:
         return u
     return u + du if s == 1 else u + s * du

@@ -218,7 +218,13 @@ class LinearMap:
 
     def shifts(self, C):
         """The shift ``G`` ``(k, nx, nu)`` of each design (:meth:`matrices`), or None
-        when every input is held."""
+        when every input is held.
+
+        Parameters
+        ----------
+        C : numpy.ndarray, shape (nc, k)
+            Per-design coefficients (:meth:`coefficients`).
+        """
         return self.matrices(C)[2] if self.shifted else None
 
     def _diagonal_blocks(self):
@@ -477,7 +483,15 @@ void batch(int groups, int n, const double *u, const double *w, const double *c,
 
 def check_inputs(u, w, nu):
     """ValueError unless ``u`` is ``(n, 2 nu)`` and ``w`` ``(n,)``, float64 and
-    C-contiguous: what a compiled kernel reads without a copy or a bounds check."""
+    C-contiguous: what a compiled kernel reads without a copy or a bounds check.
+
+    Parameters
+    ----------
+    u, w : numpy.ndarray
+        Inputs and their changes, window weights.
+    nu : int
+        Inputs of the model.
+    """
     ok = (isinstance(u, np.ndarray) and isinstance(w, np.ndarray) and u.dtype == np.float64
           and w.dtype == np.float64 and u.flags.c_contiguous and w.flags.c_contiguous
           and w.ndim == 1 and u.shape == (w.size, 2 * nu))
