@@ -22,7 +22,14 @@ the covariance that solves
 (for :math:`a = 0` the road state drops out: :math:`\dot e = A e - T\sigma w`,
 and the road starts at :math:`q_0 = 0` as the generated profile does). The
 state is that of the evaluator's model, the ISO 2631-1 :math:`W_k` filter
-included, so the weighted acceleration starts stationary too.
+included, so the weighted acceleration starts stationary too. The
+evaluators take the random road linear between its samples
+(:mod:`models.road`): the grid chain they step has the stationary covariance
+:math:`P - P_b`, :math:`P_b = \tfrac{\Delta t^2}{12}\sigma^2 W W_c +
+O(\Delta t^3)` (:math:`W_c` the controllability Gramian of :math:`(A, B)`:
+the bridges between the samples, below 6e-4 of any output's mean square at
+1 ms), so the sample is the chain's own stationary distribution to that
+order.
 
 The sample: :math:`\xi \sim N(0, I_{1 + n_x})` from
 ``numpy.random.default_rng(numpy.random.SeedSequence(seed).spawn(1)[0])``,
