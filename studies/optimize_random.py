@@ -89,6 +89,7 @@ def setup(args, settings):
     info = {"kind": "random", "road_class": road.road_class, "speed": road.speed,
             "f0": road.f0, "n0": road.n0, "road_seeds": list(seeds),
             "road_generator": "numpy.random.default_rng(seed), models.road.RandomRoad.profile",
+            "hold": "linear",  # the road between its samples (models.road)
             "horizon": settings["horizon"], "dt": settings["dt"], "integrator": "rk4",
             "start": scenario.start}
     title = (f"Twin-accumulator optimum on the class-{road.road_class} random road "

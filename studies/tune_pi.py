@@ -435,9 +435,10 @@ def inputs_record(argv, args, s, studies, extra_rows, verdicts, notes):
                              "seed": s["road_seed"], "horizon": s["horizon"]["random"],
                              "start": s["start"],
                              "generator": "models.road.RandomRoad().profile(dt, horizon, "
-                                          "numpy.random.default_rng(seed))"},
+                                          "numpy.random.default_rng(seed))",
+                             "hold": "linear"},
                   "step": {"kind": "step", "height": step.height, "time": step.time,
-                           "horizon": s["horizon"]["step"]},
+                           "horizon": s["horizon"]["step"], "hold": "zero"},
                   "dt": s["dt"], "integrator": "rk4"},
         "weights": dict(TABLE4, acc_measure=WEIGHTS.measure),
         "bounds": {"pi": PI_BOUNDS, "twin": TABLE5_BOUNDS},  # tuples as JSON lists

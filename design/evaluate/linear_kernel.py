@@ -85,6 +85,19 @@ def _classify(e, p):
     return "var", e
 
 
+def _fill(entries, C):
+    """The matrices ``(k, rows, columns)`` of the classified ``entries`` (rows of
+    ``(kind, value)``) for the coefficient columns ``C`` ``(nc, k)``."""
+    out = np.zeros((C.shape[1], len(entries), len(entries[0])))
+    for i, row in enumerate(entries):
+        for j, (kind, v) in enumerate(row):
+            if kind == "const":
+                out[:, i, j] = v
+            elif kind == "var":
+                out[:, i, j] = C[v]
+    return out
+
+
 class LinearMap:
     """The one-sample map and the outputs of a linear model, split by kind.
 
@@ -128,6 +141,11 @@ class LinearMap:
         self.gamma = [[self._entry(Gam[i, j], p) for j in range(nu)] for i in range(nx)]
         self.shift = [[self._entry(G[i, j], p) for j in range(nu)] for i in range(nx)]
         self.shifted = any(kind != "zero" for row in self.shift for kind, _ in row)
+        # the shift's constant entries, and the (row, column, coefficient) of the others
+        self._shift_const = _fill(self.shift, np.zeros((len(self._var), 1)))[0]
+        self._shift_var = tuple(np.array(t, int) for t in zip(*[
+            (i, j, v) for i, row in enumerate(self.shift) for j, (kind, v) in enumerate(row)
+            if kind == "var"])) or None
         self.outputs_supported = True
         self.y = []     # per output: ("lin", offset, row) or ("mul", a, b, sign)
         y = m.f(x + ca.mtimes(G, u), u, p)[1]   # of the shifted state x - G u
@@ -202,19 +220,7 @@ class LinearMap:
         G : numpy.ndarray, shape (k, nx, nu)
             The shift ``x = xi + G u`` (0 for held inputs).
         """
-        k = C.shape[1]
-
-        def fill(entries, shape):
-            out = np.zeros((k,) + shape)
-            for i, row in enumerate(entries):
-                for j, (kind, v) in enumerate(row):
-                    if kind == "const":
-                        out[:, i, j] = v
-                    elif kind == "var":
-                        out[:, i, j] = C[v]
-            return out
-        return (fill(self.phi, (self.nx, self.nx)), fill(self.gamma, (self.nx, self.nu)),
-                fill(self.shift, (self.nx, self.nu)))
+        return (_fill(self.phi, C), _fill(self.gamma, C), _fill(self.shift, C))
 
     def shifts(self, C):
         """The shift ``G`` ``(k, nx, nu)`` of each design (:meth:`matrices`), or None
@@ -225,7 +231,13 @@ class LinearMap:
         C : numpy.ndarray, shape (nc, k)
             Per-design coefficients (:meth:`coefficients`).
         """
-        return self.matrices(C)[2] if self.shifted else None
+        if not self.shifted:
+            return None
+        G = np.repeat(self._shift_const[None], C.shape[1], axis=0)
+        if self._shift_var is not None:
+            i, j, v = self._shift_var
+            G[:, i, j] = C[v].T
+        return G
 
     def _diagonal_blocks(self):
         """Diagonal blocks of ``Phi`` (strongly connected components of its pattern)."""
@@ -325,7 +337,10 @@ class Kernel:
             return _lit(v) if kind == "const" else f"c[{v * L}{' + d' if L > 1 else ''}]"
 
         def dot(terms, offset=("zero", 0.0)):
-            # left to right, every product fused into the running sum: FMA(c, z, s)
+            # left to right, every product fused into the running sum: FMA(c, z, s);
+            # the input terms first (they do not wait for the state: a shorter chain)
+            terms = list(terms)
+            terms = terms[nx:] + terms[:nx]
             acc = coef(*offset) if offset[0] != "zero" else None
             for (kind, v), zn in terms:
                 if kind == "zero":
@@ -370,7 +385,7 @@ class Kernel:
             lines += [f"    y[(long)k * {lm.ny} + {j}] = y{j};" for j in range(lm.ny)]
             lines.append("}")
         for i in range(nx):
-            terms = list(zip(lm.phi[i], zname[:nx])) + list(zip(lm.gamma[i], zname[nx:]))
+            terms = list(zip(lm.phi[i], zname[:nx])) + list(zip(lm.gamma[i], zname[nx:]))  # (x, u)
             lines.append(f"x[{i * L}{lane}] = {dot(terms)};")
         return lines
 

@@ -514,7 +514,8 @@ class MultipleShooting:
             raise ValueError(f"road has a non-finite value {float(r[tuple(bad[0])])!r} at {at} "
                              f"(t = {bad[0][-1] * self.dt:g} s; {len(bad)} non-finite in all): "
                              "give a finite profile")
-        U = np.zeros((2 * m.nu, self.n))
+        # one row per sample in memory (the kernels' layout: U.T is C-contiguous)
+        U = np.zeros((self.n, 2 * m.nu)).T
         if r.ndim == 1:
             if r.size not in (self.n, self.n + 1):
                 raise ValueError(f"road has {r.size} samples; this evaluator needs "
@@ -530,13 +531,26 @@ class MultipleShooting:
         return U, (hold == "linear",) * m.nu
 
     def window(self, window=None):
-        """Window weights ``(1, n)``: 1 inside ``[t_start, t_end)``, 0 outside.
+        """Window weights ``(1, n)``: 1 inside ``[t_start, t_end)``, 0 outside
+        (read-only; each window computed once per evaluator).
 
         Parameters
         ----------
         window : (float, float) or None
             Start and end time, s (None: the whole horizon).
         """
+        key = None if window is None else tuple(window)
+        cache = self.__dict__.setdefault("_windows", {})
+        if key not in cache:
+            if len(cache) > 16:
+                cache.clear()
+            w = self._window(key)
+            w.setflags(write=False)
+            cache[key] = w
+        return cache[key]
+
+    def _window(self, window):
+        """:meth:`window`, computed."""
         t = np.arange(self.n) * self.dt
         if window is None:
             return np.ones((1, self.n))
@@ -630,7 +644,17 @@ class MultipleShooting:
 
     def _request(self, needed):
         """Accumulators for the criteria ``needed`` (None: all):
-        ``(stats, lift, names)``."""
+        ``(stats, lift, names)`` (each request worked out once per evaluator)."""
+        key = None if needed is None else tuple(needed)
+        cache = self.__dict__.setdefault("_requests", {})
+        if key not in cache:
+            if len(cache) > 64:
+                cache.clear()
+            cache[key] = self._work_out(needed)
+        return cache[key]
+
+    def _work_out(self, needed):
+        """:meth:`_request`, worked out."""
         m = self.model
         table = {}
         for j, o in enumerate(m.outputs):

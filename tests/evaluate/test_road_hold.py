@@ -16,11 +16,13 @@ import numpy as np
 import pytest
 from scipy import linalg, signal
 
+from design.evaluate.delay import simulate_delayed
 from design.evaluate.shooting import MultipleShooting
 from design.evaluate.start import StationaryStart, road_offset, start_normals
 from design.evaluate.stationary import Stationary
-from models import passive, twin
-from models.road import RandomRoad, RoadProfile
+from models import ActiveParameters, passive, twin
+from models.actuator import actuated_pi
+from models.road import RandomRoad, RoadProfile, StepRoad
 from models.vehicles import VEHICLES
 from models.weighting import with_wk
 
@@ -110,6 +112,27 @@ def test_the_evaluators_map_is_the_exact_first_order_hold(vehicle):
     for g, ref, err in zip(got, (Phi, B0 + B1, B1), lead):
         assert np.linalg.norm(ref - g - err) < 0.05 * np.linalg.norm(err)
         assert np.linalg.norm(err) < 1e-5 * np.linalg.norm(ref)   # (h lambda)^3 / 60 at most
+
+
+@pytest.mark.parametrize("road", [RandomRoad().sample(5e-4, 0.5, 2),
+                                  StepRoad(0.01, 0.1).sample(5e-4, 0.5)],
+                         ids=["random-linear", "step-held"])
+def test_the_exact_delay_loop_takes_the_road_as_the_evaluators_do(road):
+    """The PI loop with the exact 5 ms delay (its own RK4, ``simulate_delayed``) and the
+    evaluator on its 8th-order Pade model agree to 1e-6 on a road taken with the same
+    hold (measured 3e-8 and 2e-7), and differ by 1e-2 with the other one: the hold is the
+    profile's in both."""
+    dt, delay = road.dt, 0.005
+    m = actuated_pi("integral", bandwidth=20.0, delay=delay, pade_order=8)
+    p = m.p(ActiveParameters(kp=0.0, ki=1500.0))
+    h = MultipleShooting(m, road.samples, dt, M=2, weighting=False).run(road, p).history
+    other = RoadProfile(road.values, dt, "zero")
+    for profile, agree in ((road, True),) + (((other, False),) if road.hold == "linear"
+                                             else ()):
+        d = simulate_delayed(p, profile, dt, delay, bandwidth=20.0)
+        for out in ("acc", "fa"):
+            err = np.abs(h[out].to_numpy() - d[out][:-1]).max() / np.abs(d[out]).max()
+            assert (err < 1e-6) if agree else (err > 1e-3), (profile.hold, out, err)
 
 
 # ============================================================ Monte Carlo, every vehicle

@@ -29,7 +29,7 @@ from design.evaluate.stationary import Stationary
 from design.problem.scenario import Scenario
 from design.sweep import grid, latin_hypercube, read_sweep_csv, scenario_grid, sweep
 from models import passive, twin
-from models.road import RandomRoad
+from models.road import RandomRoad, RoadProfile
 
 ROOT = Path(__file__).resolve().parents[2]
 H, DT = 2.0, 2e-3
@@ -123,12 +123,13 @@ def test_scenarios_validate_and_combine():
 # ---------------------------------------------------------- results vs references
 
 def _road(s):
-    """The scenario's road from numpy normals (the eq. 10 random walk for f0 = 0)."""
+    """The scenario's road from numpy normals (the eq. 10 random walk for f0 = 0, linear
+    between its samples as a plain array is); the step held over each sample."""
     n = round(s.horizon / s.dt)
     if s.road == "step":
         q = np.zeros(n + 1)
         q[round(s.step_time / s.dt):] = s.height
-        return q
+        return RoadProfile(q, s.dt, "zero")
     assert s.f0 == 0
     e = math.sqrt(_intensity(s) * s.dt) * np.random.default_rng(s.seed).standard_normal(n)
     return np.concatenate([[0.0], np.cumsum(e)])
@@ -147,7 +148,7 @@ def _rms(y):
 def _reference_cost(x, s):
     """Simulate one design and the passive car; the normalised cost by hand."""
     road = _road(s)
-    n = road.size - 1
+    n = len(road) - 1
     m, ref = twin(), passive()
     p = m.p(**dict(zip(VARS, x)))
     runs = []
