@@ -105,8 +105,8 @@ the past), so every output with a direct road term reads
 :math:`E[y_k^2] = E[y^2] + \tfrac{\Delta t}{2}\sigma^2 W D^2 + O(\Delta t^2)`,
 an :math:`O(\Delta t)` bias: tire deflection (:math:`D = 1`), dynamic tire
 load (:math:`D = k_t`), wheel acceleration (:math:`k_t/m_u`), +3.0 % in
-the DTL mean square of the compact car at 1 ms (+0.36 % on Table 3, whose
-tire is soft); outputs without (:math:`D = 0`: accelerations of the body,
+the DTL mean square of the passive compact car at 1 ms (+0.36 % on Table 3,
+whose tire is soft); outputs without (:math:`D = 0`: accelerations of the body,
 travel, the Wk acceleration) are not biased at that order.
 
 *Linear*: for the random walk (a Brownian motion) the linear interpolant is
@@ -129,8 +129,8 @@ held white velocity), so
 an :math:`O(\Delta t^2)` bias (low), with :math:`C W_c C^T` the squared
 :math:`H_2` norm of the strictly proper part :math:`C (sI - A)^{-1} B` of
 the output's transfer function from the road height: at most 0.06 % (wheel
-acceleration), 0.035 % (ACC, DTL) at 1 ms on the vehicles of
-:mod:`models.vehicles`, 16 times less at 0.25 ms. The grid covariance of
+acceleration), 0.04 % (ACC, DTL) at 1 ms on the vehicles of
+:mod:`models.vehicles` (passive and twin struts), 16 times less at 0.25 ms. The grid covariance of
 :math:`e` is :math:`P - P_b`, :math:`P_b = \tfrac{\Delta t^2}{12}\sigma^2 W
 W_c + O(\Delta t^3)`, so a start drawn from :math:`P`
 (:mod:`design.evaluate.start`) is the grid chain's stationary distribution

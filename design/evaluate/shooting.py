@@ -3,8 +3,8 @@ r"""Integrator-based multiple-shooting evaluator.
 The horizon holds :math:`n` road samples of :math:`\Delta t`; over sample
 :math:`k` the input is :math:`u_k + s\,\Delta u_k`, :math:`s = (t - t_k)/\Delta t`,
 with :math:`\Delta u_k` from the profile's hold (:mod:`models.road`: the
-random road linear between its samples, the step held, :meth:`MultipleShooting.inputs`).
-The samples are grouped into :math:`N`
+random road linear between its samples, the step held;
+:meth:`MultipleShooting.inputs`). The samples are grouped into :math:`N`
 shooting intervals of :math:`L = n/N` samples, each sample integrated with
 :math:`M` steps of the chosen integrator (:mod:`design.evaluate.integrators`). One
 construction serves both uses:
@@ -32,8 +32,9 @@ accumulators carried over, so memory grows linearly with the horizon.
 Fast path: for a linear model and a fixed-step scheme, :meth:`~MultipleShooting.run`
 and :meth:`~MultipleShooting.criteria` use a compiled numeric recursion
 (:mod:`design.evaluate.linear_kernel`): the same one-sample map (for an
-input linear between its samples in a shifted state, at the cost of a held
-one), many designs in lockstep, only the accumulators a request needs. For a nonlinear model and a fixed-step scheme they use the
+input linear between its samples in a shifted state, with the operations of
+a held one), many designs in lockstep, only the accumulators a request
+needs. For a nonlinear model and a fixed-step scheme they use the
 same scheme written as generated C (:mod:`design.evaluate.nonlinear_kernel`): the
 scalar graph of one sample, designs in lockstep, vector math. The criteria
 agree with the symbolic path to rounding (1e-12 relative). The symbolic path
@@ -59,8 +60,8 @@ import pandas as pd
 from models.weighting import with_wk
 
 from design.evaluate.criteria import accumulator_layout, criteria_from_accumulators
-from design.evaluate.integrators import (ADAPTIVE, check_integrator, fixed_step, input_at,
-                                        one_sample_map, stable_steps)
+from design.evaluate.integrators import (ADAPTIVE, check_integrator, fixed_step, one_sample_map,
+                                        stable_steps)
 from design.evaluate.jit import compile_function, compiler
 from design.evaluate.linear_kernel import STABILITY_TOL, Kernel, LinearMap
 from design.evaluate.nonlinear_kernel import NonlinearKernel

@@ -29,6 +29,8 @@ def test_profiles_are_the_seeded_roads():
     step = STEP.profiles()[0]
     np.testing.assert_array_equal(step.values, StepRoad(STEP.height, STEP.step_time)
                                   .profile(STEP.dt, STEP.horizon))
+    # between the samples: the random road linear, the step held (models.road)
+    assert [p.hold for p in prof] == ["linear", "linear"] and step.hold == "zero"
 
 
 def test_per_seed_columns_and_label():

@@ -91,7 +91,7 @@ def road_profile(kind, inputs, seed=None):
     if kind == "random":
         road = RandomRoad(road_class=sc["road_class"], speed=sc["speed"], f0=sc["f0"])
         return road.profile(sc["dt"], sc["horizon"], seed)
-    return StepRoad(height=sc["height"], time=sc["step_time"]).profile(sc["dt"], sc["horizon"])
+    return StepRoad(height=sc["height"], time=sc["step_time"]).sample(sc["dt"], sc["horizon"])
 
 
 def numpy_criteria(model, profile, dt, p, road=None, seed=None):

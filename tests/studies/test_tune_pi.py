@@ -64,7 +64,7 @@ def road_profile(inputs, kind):
     if kind == "random":
         road = RandomRoad(road_class=r["road_class"], speed=r["speed"], f0=r["f0"])
         return road.profile(dt, r["horizon"], np.random.default_rng(r["seed"])), dt
-    return StepRoad(height=r["height"], time=r["time"]).profile(dt, r["horizon"]), dt
+    return StepRoad(height=r["height"], time=r["time"]).sample(dt, r["horizon"]), dt  # held
 
 
 def numpy_criteria(h):
