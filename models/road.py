@@ -427,7 +427,7 @@ def hold_of(road):
     return road.hold if isinstance(road, RoadProfile) else "linear"
 
 
-def increments(values, n, hold="linear"):
+def increments(values, n, hold="linear", out=None):
     r"""The change :math:`\Delta u_k` of an input over each of its first ``n`` samples.
 
     The input over sample :math:`k` is :math:`u_k + s\,\Delta u_k`,
@@ -442,16 +442,18 @@ def increments(values, n, hold="linear"):
     n : int
         Samples an evaluator steps through.
     hold : {"linear", "zero"}
+    out : numpy.ndarray, optional
+        Where to write them (the shape of the result).
 
     Returns
     -------
     numpy.ndarray, shape (n,) or (rows, n)
     """
     v = np.asarray(values, float)
-    du = np.zeros(v.shape[:-1] + (n,))
-    if check_hold(hold) == "linear":
-        m = min(n, v.shape[-1] - 1)
-        du[..., :m] = v[..., 1:m + 1] - v[..., :m]
+    du = np.empty(v.shape[:-1] + (n,)) if out is None else out
+    m = min(n, v.shape[-1] - 1) if check_hold(hold) == "linear" else 0
+    np.subtract(v[..., 1:m + 1], v[..., :m], out=du[..., :m])
+    du[..., m:] = 0.0
     return du
 
 

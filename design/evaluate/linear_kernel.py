@@ -38,8 +38,8 @@ output, the lift-off count), compiles it once per process
 (designs in the inner loop, so the compiler vectorises across them); groups of
 designs are split over threads (ctypes releases the GIL). ``run1`` advances
 one design and can write the output history. Every sum is written left to
-right, the input terms first (they do not wait for the state), with each
-product fused into it (C99 ``fma``, one rounding), so one
+right, the terms of coefficient +-1 first, then the inputs (they do not wait
+for the state), with each product fused into it (C99 ``fma``, one rounding), so one
 design alone and the same design in a batch give the same bits, whatever the
 compiler would contract; on a machine without a fused multiply-add
 instruction the unfused form is used.
@@ -51,6 +51,7 @@ constant blocks are solved once.
 """
 
 import ctypes
+import functools
 import os
 import threading
 from concurrent.futures import ThreadPoolExecutor
@@ -257,6 +258,25 @@ class LinearMap:
                 blocks.append((comp, const))
         return blocks
 
+    @functools.cached_property
+    def _var_blocks(self):
+        """Per diagonal block with per-design entries: its constant entries and the
+        (row, column, coefficient) indices of the others."""
+        out = []
+        for comp, const in self._blocks:
+            if const:
+                continue
+            base, var = np.zeros((len(comp), len(comp))), []
+            for a, i in enumerate(comp):
+                for b, j in enumerate(comp):
+                    kind, v = self.phi[i][j]
+                    if kind == "const":
+                        base[a, b] = v
+                    elif kind == "var":
+                        var.append((a, b, v))
+            out.append((base, tuple(np.array(t, int) for t in zip(*var))))
+        return out
+
     def spectral_radius(self, C):
         """Spectral radius of ``Phi`` per design, ``(k,)``, from coefficients ``C``."""
         k = C.shape[1]
@@ -265,15 +285,9 @@ class LinearMap:
             self._const_rho = max([np.max(np.abs(np.linalg.eigvals(Phi[np.ix_(c, c)])))
                                    for c, const in self._blocks if const] or [0.0])
         rho = np.full(k, self._const_rho)
-        for comp, const in self._blocks:
-            if const or k == 0:
-                continue
-            B = np.zeros((k, len(comp), len(comp)))
-            for a, i in enumerate(comp):
-                for b, j in enumerate(comp):
-                    kind, v = self.phi[i][j]
-                    if kind != "zero":
-                        B[:, a, b] = v if kind == "const" else C[v]
+        for base, (ai, bi, vi) in self._var_blocks if k else ():
+            B = np.repeat(base[None], k, axis=0)
+            B[:, ai, bi] = C[vi].T
             ok = np.all(np.isfinite(B), axis=(1, 2))
             r = np.full(k, np.inf)
             if ok.any():
@@ -337,16 +351,22 @@ class Kernel:
         def coef(kind, v):
             return _lit(v) if kind == "const" else f"c[{v * L}{' + d' if L > 1 else ''}]"
 
+        def unit(kind, v):
+            return kind == "const" and abs(v) == 1.0
+
         def dot(terms, offset=("zero", 0.0)):
             # left to right, every product fused into the running sum: FMA(c, z, s);
-            # the input terms first (they do not wait for the state: a shorter chain)
+            # the terms of coefficient +-1 first (each then a free start of the sum),
+            # then the inputs (they do not wait for the state: a shorter chain)
             terms = list(terms)
-            terms = terms[nx:] + terms[:nx]
+            terms = ([t for t in terms if unit(*t[0])]
+                     + [t for t in terms[nx:] if not unit(*t[0])]
+                     + [t for t in terms[:nx] if not unit(*t[0])])
             acc = coef(*offset) if offset[0] != "zero" else None
             for (kind, v), zn in terms:
                 if kind == "zero":
                     continue
-                if kind == "const" and abs(v) == 1.0:
+                if unit(kind, v):
                     term = zn if v > 0 else f"-{zn}"
                     acc = term if acc is None else f"({acc} {'+' if v > 0 else '-'} {zn})"
                 else:
@@ -393,8 +413,8 @@ class Kernel:
     def _function(self, name, L, history):
         nu = self.lmap.nu
         body = "\n            ".join(self._body(L, history))
-        # the rows hold (u, du): the shifted recursion reads u alone
-        ins = " ".join(f"const double u{i} = u[(long)k * {2 * nu} + {i}];" for i in range(nu))
+        # u is (2 nu, n), the inputs then their changes: the shifted recursion reads u alone
+        ins = " ".join(f"const double u{i} = u[(long){i} * n + k];" for i in range(nu))
         loop = (f"for (int d = 0; d < {L}; ++d) {{\n            {body}\n        }}"
                 if L > 1 else f"{{\n            {body}\n        }}")
         return f"""
@@ -429,16 +449,16 @@ void batch(int groups, int n, const double *u, const double *w, const double *c,
 
     # ---- numeric use ----
     def run1(self, u, w, c, history=False, x0=None):
-        """One design: ``u`` ``(n, 2 nu)``, ``w`` ``(n,)``, ``c`` ``(nc,)``.
+        """One design: ``u`` ``(2 nu, n)``, ``w`` ``(n,)``, ``c`` ``(nc,)``.
 
         Returns ``(x_final, accumulators[, y (n, ny)])``.
 
         Parameters
         ----------
-        u : numpy.ndarray, shape (n, 2 nu)
-            Inputs, one row per sample: each input at the start of the sample,
-            then its change over it (:mod:`models.road`); float64 and
-            C-contiguous, as it is passed to the C code without a copy.
+        u : numpy.ndarray, shape (2 nu, n)
+            Each input at the start of each sample, then its change over it
+            (:mod:`models.road`; :meth:`design.evaluate.shooting.MultipleShooting.inputs`);
+            float64 and C-contiguous, as it is passed to the C code without a copy.
         w : numpy.ndarray, shape (n,)
             Window weight of each sample; float64 and contiguous, as ``u``.
         c : array_like, shape (nc,)
@@ -467,7 +487,7 @@ void batch(int groups, int n, const double *u, const double *w, const double *c,
             return run_one(self._run1, u, w, c, lm.nx, self.na, lm.ny, history, x0)
         x0 = np.zeros(lm.nx) if x0 is None else np.asarray(x0, float).reshape(lm.nx)
         out = run_one(self._run1, u, w, c, lm.nx, self.na, lm.ny, history,
-                      x0 - G[0] @ u[0, :lm.nu])
+                      x0 - G[0] @ u[:lm.nu, 0])
         return (out[0] + G[0] @ _end_input(u, lm.nu),) + out[1:]
 
     def run_many(self, u, w, C, threads=2, X0=None):
@@ -490,7 +510,7 @@ void batch(int groups, int n, const double *u, const double *w, const double *c,
         nx, G = self.lmap.nx, self.lmap.shifts(C)
         if G is not None:  # the shifted state, xi_0 = x_0 - G u_0
             X0 = (np.zeros((nx, k)) if X0 is None else np.asarray(X0, float).reshape(nx, k)
-                  ) - (G @ u[0, :self.lmap.nu]).T
+                  ) - (G @ u[:self.lmap.nu, 0]).T
         X = (np.zeros((groups, self.lmap.nx, LANES)) if X0 is None
              else in_lanes(np.asarray(X0, float).reshape(self.lmap.nx, k), groups))
         A = np.zeros((groups, self.na, LANES))
@@ -499,7 +519,7 @@ void batch(int groups, int n, const double *u, const double *w, const double *c,
 
 
 def check_inputs(u, w, nu):
-    """ValueError unless ``u`` is ``(n, 2 nu)`` and ``w`` ``(n,)``, float64 and
+    """ValueError unless ``u`` is ``(2 nu, n)`` and ``w`` ``(n,)``, float64 and
     C-contiguous: what a compiled kernel reads without a copy or a bounds check.
 
     Parameters
@@ -511,17 +531,17 @@ def check_inputs(u, w, nu):
     """
     ok = (isinstance(u, np.ndarray) and isinstance(w, np.ndarray) and u.dtype == np.float64
           and w.dtype == np.float64 and u.flags.c_contiguous and w.flags.c_contiguous
-          and w.ndim == 1 and u.shape == (w.size, 2 * nu))
+          and w.ndim == 1 and u.shape == (2 * nu, w.size))
     if not ok:
         raise ValueError(f"kernel inputs: u must be a C-contiguous float64 array of shape "
-                         f"(n, {2 * nu}) (each input, then its change over the sample) and w "
+                         f"({2 * nu}, n) (each input, then its change over the sample) and w "
                          f"one of shape (n,); got u {getattr(u, 'shape', None)}, "
                          f"w {getattr(w, 'shape', None)}")
 
 
 def _end_input(u, nu):
     """The input at the end of the last sample, ``u_{n-1} + du_{n-1}``, from rows ``(u, du)``."""
-    return u[-1, :nu] + u[-1, nu:]
+    return u[:nu, -1] + u[nu:, -1]
 
 
 def in_lanes(M, groups):
@@ -543,7 +563,7 @@ def run_one(run1, u, w, c, nx, na, ny, history=False, x0=None):
     ----------
     run1 : ctypes function
     u, w : numpy.ndarray
-        Inputs and their changes ``(n, 2 nu)`` and window weights ``(n,)``.
+        Inputs and their changes ``(2 nu, n)`` and window weights ``(n,)``.
     c : array_like
         The design's coefficients (or parameters).
     nx, na, ny : int

@@ -287,8 +287,8 @@ class NonlinearKernel:
                                   for a in sums)
         add = "\n        ".join(f"for (int d = 0; d < {L}; ++d) tot[{a * L} + d] += "
                                  f"part[{a * L} + d];" for a in sums)
-        ins = " ".join(f"const double u{i} = u[(long)k * {2 * nu} + {i}];"
-                       for i in range(2 * nu))  # (u, du) of each input
+        ins = " ".join(f"const double u{i} = u[(long){i} * n + k];"
+                       for i in range(2 * nu))  # u (2 nu, n): the inputs, then their changes
         static = "" if name == "run1" else "static "
         return f"""
 {static}void {name}(int n, const double *restrict u, const double *restrict w,
@@ -359,13 +359,13 @@ void batch(int groups, int n, const double *u, const double *w, const double *p,
 
     # ---- numeric use ----
     def run1(self, u, w, p, history=False, x0=None):
-        """One design: ``u`` ``(n, 2 nu)``, ``w`` ``(n,)``, ``p`` ``(n_p,)``.
+        """One design: ``u`` ``(2 nu, n)``, ``w`` ``(n,)``, ``p`` ``(n_p,)``.
 
         Parameters
         ----------
-        u : numpy.ndarray, shape (n, 2 nu)
-            Inputs, one row per sample: each input at the start of the sample,
-            then its change over it (:mod:`models.road`); float64, C-contiguous.
+        u : numpy.ndarray, shape (2 nu, n)
+            Each input at the start of each sample, then its change over it
+            (:mod:`models.road`); float64, C-contiguous.
         w : numpy.ndarray, shape (n,)
             Window weight per sample; float64, contiguous.
         p : array_like, shape (n_p,)

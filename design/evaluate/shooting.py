@@ -515,20 +515,22 @@ class MultipleShooting:
             raise ValueError(f"road has a non-finite value {float(r[tuple(bad[0])])!r} at {at} "
                              f"(t = {bad[0][-1] * self.dt:g} s; {len(bad)} non-finite in all): "
                              "give a finite profile")
-        # one row per sample in memory (the kernels' layout: U.T is C-contiguous)
-        U = np.zeros((self.n, 2 * m.nu)).T
+        U = np.empty((2 * m.nu, self.n))  # C-contiguous: what the kernels read
         if r.ndim == 1:
             if r.size not in (self.n, self.n + 1):
                 raise ValueError(f"road has {r.size} samples; this evaluator needs "
                                  f"{self.n} (or {self.n + 1}): horizon {self.n * self.dt:g} s "
                                  f"at dt = {self.dt:g} s")
-            U[0], U[m.nu] = r[:self.n], increments(r, self.n, hold)
+            U[0] = r[:self.n]
+            increments(r, self.n, hold, out=U[m.nu])
+            U[1:m.nu] = U[m.nu + 1:] = 0.0
             return U, (hold == "linear",) + (False,) * (m.nu - 1)
         if r.ndim != 2 or r.shape[0] != m.nu or r.shape[1] not in (self.n, self.n + 1):
             raise ValueError(f"input matrix has shape {r.shape}; expected "
                              f"({m.nu}, {self.n}) for inputs {m.inputs} (or n + 1 = "
                              f"{self.n + 1} columns)")
-        U[:m.nu], U[m.nu:] = r[:, :self.n], increments(r, self.n, hold)
+        U[:m.nu] = r[:, :self.n]
+        increments(r, self.n, hold, out=U[m.nu:])
         return U, (hold == "linear",) * m.nu
 
     def window(self, window=None):
@@ -741,7 +743,7 @@ class MultipleShooting:
         if self.fast:
             stats, lift, _ = self._request(None)
             kern = self._kernel(stats, lift, history=True, linear=linear)
-            _, a, Y = kern.run1(np.ascontiguousarray(U.T), np.ascontiguousarray(W.ravel()),
+            _, a, Y = kern.run1(U, np.ascontiguousarray(W.ravel()),
                                 C[:, 0] if self.linear else p, history=True, x0=x0)
             q, qmax = self._accumulators(stats, lift, a, W.sum())
         else:
@@ -817,7 +819,7 @@ class MultipleShooting:
         out = [None] * k
         if idx.size and self.fast:
             kern = self._kernel(stats, lift, linear=linear)
-            u, w = np.ascontiguousarray(U.T), np.ascontiguousarray(W.ravel())
+            u, w = U, np.ascontiguousarray(W.ravel())
             # per design: its coefficients (linear) or its parameters (nonlinear)
             x0s = None if X0 is None else X0[idx]
             if idx.size == 1:

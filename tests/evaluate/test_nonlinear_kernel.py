@@ -234,7 +234,7 @@ def test_negative_constants_and_every_emitted_operation():
     n = 50
     us = np.ascontiguousarray(np.sin(np.arange(n) / 3.0)[:, None])
     w = np.ones(n)
-    ud = np.ascontiguousarray(np.hstack([us, np.diff(us, axis=0, append=us[-1:])]))  # (u, du)
+    ud = np.ascontiguousarray(np.vstack([us.T, np.diff(us.T, axis=1, append=us[-1:].T)]))  # u, du
     _, acc, Y = kern.run1(ud, w, np.array([1.5]), history=True)
     xs, rows = np.zeros(2), []
     for k in range(n):

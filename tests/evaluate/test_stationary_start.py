@@ -242,8 +242,9 @@ def test_time_domain_front_designs_unbiased_from_the_stationary_start():
     """Designs near the passive car's exact front on 100 roads of 5 s: the RMS
     criteria against the stationary evaluator's. From rest they are low by a
     design-dependent amount (5-15 %, a front of the wrong shape); from the stationary
-    start within 1.3 % for every design (measured: the sampling error of 100 roads,
-    the Jensen gap of a 5 s RMS and the held road's discretisation)."""
+    start within 1.0 % for every design (measured: the sampling error of 100 roads and
+    the Jensen gap of a 5 s RMS; the road held over each sample added up to 0.4 % to
+    the DTL)."""
     from design.problem import StationaryProblem
     bounds = {"c1": (300.0, 3000.0), "k1": (5000.0, 40000.0)}
     kw = dict(variables=("c1", "k1"), weights=WEIGHTS, bounds=bounds)
@@ -255,7 +256,7 @@ def test_time_domain_front_designs_unbiased_from_the_stationary_start():
     for c in ("acc_wk_rms", "dtl_rms", "sws_rms"):
         rest = (ratio["rest"][c] / exact[c]).to_numpy()
         stat = (ratio["stationary"][c] / exact[c]).to_numpy()
-        assert np.ptp(stat) < 0.02 and np.all(np.abs(stat - 1) < 0.03), (c, stat)
+        assert np.ptp(stat) < 0.02 and np.all(np.abs(stat - 1) < 0.015), (c, stat)
         assert np.all(rest < stat - 0.01), (c, rest, stat)
     sws_rest = (ratio["rest"]["sws_rms"] / exact["sws_rms"]).to_numpy()
     assert np.ptp(sws_rest) > 0.02   # from rest the bias depends on the design
@@ -266,7 +267,8 @@ def test_the_start_bias_on_a_realistic_car():
     """The compact car (stiff tyre): from rest the 5 s travel RMS is still 4-5 % low
     (the body mode settles slowly), ACC about 1 %; from the stationary start every
     criterion is within 1.6 % for four designs around its reference strut (sampling
-    error, Jensen gap, discretisation)."""
+    error and the Jensen gap of a 5 s RMS: travel -1.5 %, DTL -0.4 %; with the road
+    held over each sample the DTL read +0.5 to +1.3 %)."""
     from design.problem import StationaryProblem
     from models.vehicles import VEHICLES
     ref = VEHICLES["compact"].passive()
