@@ -23,7 +23,7 @@ def paper_figures(R):
 
 def _fig04(R):
     """Fig. 4: the class-D road in time (a) and its PSD against ISO 8608 (b)."""
-    road, seed, profile = R.road, R.args.road_seed, R.profiles["random"]
+    road, seed, profile = R.road, R.args.road_seed, R.profiles["random"].values
     t = np.arange(profile.size) * DT
     fig, axes = figures.new_figure(1, 1, row_height=3.0)
     figures.plot_extra(axes[0, 0], t, profile, "road", ls="-", lw=0.8,
@@ -262,7 +262,7 @@ def fig_printed(R):
     files = figures.save(fig, R.out / "printed_eigenvalues.png", pd.DataFrame(rows))
 
     t = R.h_printed["t"].to_numpy()
-    xo = R.profiles["step"][:t.size]
+    xo = R.profiles["step"].values[:t.size]
     fig, axes = figures.new_figure(1, 1, width=8, row_height=3.6,
                                     title="Body displacement on the step, Table 3 parameters")
     ax = axes[0, 0]
