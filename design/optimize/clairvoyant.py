@@ -48,6 +48,7 @@ from design.evaluate.shooting import MultipleShooting
 from design.evaluate.start import StationaryStart, start_normals
 from design.optimize.nlp import IterationLog, check_ipopt_options, ipopt_solver
 from design.problem.cost import weighted_cost
+from models.road import increments
 
 __all__ = ["ClairvoyantBound", "clairvoyant_bound", "clairvoyant_model", "clairvoyant_start",
            "law_start", "resimulate"]
@@ -231,7 +232,12 @@ def clairvoyant_bound(problem, N=1, hold=1, start_command=None, max_iter=300, to
     # ---- the NLP ----
     s = ca.MX.sym("s", nc)
     command = ca.reshape(ca.repmat((lo + (hi - lo) * s).T, hold, 1), 1, n)
-    U = ca.vertcat(ca.DM(problem.roads[0][:n]).T, command)
+    # the inputs and their changes over each sample (linear between samples, as the
+    # evaluators take an input matrix: MultipleShooting.inputs)
+    road = np.asarray(problem.roads[0], float)
+    droad = increments(road, n)
+    dcommand = ca.horzcat(command[:, 1:] - command[:, :-1], ca.DM.zeros(1, 1))
+    U = ca.vertcat(ca.DM(road[:n]).T, command, ca.DM(droad).T, dcommand)
     X = ca.MX.sym("X", ev.model.nx, N - 1)
     nodes = ca.horzcat(ca.DM(x0), X)
     xf, q, qmax, _ = ev.interval.map(N, "thread", 2)(nodes, U, ca.DM(window), ca.DM(p))
@@ -249,7 +255,8 @@ def clairvoyant_bound(problem, N=1, hold=1, start_command=None, max_iter=300, to
                           tol=tol, verbose=verbose, hessian="limited-memory", warm_start=True)
     build = time.perf_counter() - t0
     # ---- the start: the start command simulated, its node states ----
-    U0 = np.vstack([problem.roads[0][:n], np.repeat(lo + (hi - lo) * s0, hold)])
+    c0 = np.repeat(lo + (hi - lo) * s0, hold)
+    U0 = np.vstack([road[:n], c0, droad, increments(c0, n)])
     L = n // N
     Xs, xk = np.zeros((ev.model.nx, max(N - 1, 0))), x0
     for k in range(N - 1):
