@@ -36,9 +36,10 @@ Writes ``results/benchmark.csv`` (and prints the table) and
 ``results/benchmark_inputs.json`` (the inputs and the machine: CPU model,
 cores, load average), then runs ``benchmark_nonlinear.py`` (the nonlinear
 strut against numpy RK4 and ``scipy.integrate.solve_ivp``, and a
-50-generation ES on it) and ``benchmark_pareto.py`` (the IPOPT and
-evolutionary Pareto fronts) and ``benchmark_dampers.py`` (the shock measures
-and the tabulated strut against the plain car), which write tables of their own, unless
+50-generation ES on it), ``benchmark_pareto.py`` (the IPOPT and
+evolutionary Pareto fronts), ``benchmark_dampers.py`` (the shock measures
+and the tabulated strut against the plain car) and ``benchmark_semi_active.py``
+(a semi-active law against the nonlinear strut), which write tables of their own, unless
 ``--core-only``. ``--quick`` shrinks
 every case for the test. The peers need the bench extra (scipy) and the Dask
 row the dask extra: ``pip install -e ".[bench,dask]"``.
@@ -186,8 +187,9 @@ def build_parser():
     parser.add_argument("--quick", action="store_true", help="tiny cases (for the test)")
     cli.add_output(parser)
     parser.add_argument("--core-only", action="store_true",
-                        help="skip the nonlinear strut's and the Pareto fronts' benchmarks "
-                             "(benchmark_nonlinear.py, benchmark_pareto.py)")
+                        help="skip the nonlinear strut's, the Pareto fronts' and the semi-active "
+                             "benchmarks (benchmark_nonlinear.py, benchmark_pareto.py, "
+                             "benchmark_semi_active.py)")
     return parser
 
 
@@ -327,7 +329,7 @@ def run(args, argv):
                  + (["--quiet"] if args.quiet else []))
         for part in (import_module(package + name)
                      for name in ("benchmark_nonlinear", "benchmark_pareto",
-                                  "benchmark_dampers")):
+                                  "benchmark_dampers", "benchmark_semi_active")):
             print(f"\n---- {Path(part.__file__).name} ----", flush=True)
             code = part.main(extra)
             if code:

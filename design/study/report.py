@@ -19,7 +19,7 @@ from design.study.timing import software
 
 __all__ = ["fmt", "cell", "format_table", "md_table", "frame_table", "fill", "verdict_mark",
            "verdict_lines", "agreement_section",
-           "json_ready", "dumps", "write_json", "write_timing", "write_results", "versions", "shown",
+           "json_ready", "dumps", "write_json", "write_timing", "write_results", "write_benchmark", "versions", "shown",
            "design_row", "result_row", "result_stats", "table", "CRITERIA", "UNITS", "MEANING"]
 
 CRITERIA = ("acc_rms", "acc_wk_rms", "dtl_rms", "sws_rms")
@@ -42,6 +42,10 @@ MEANING = {  # criterion: (unit, meaning)
     "fa_rms": ("N", "actuator force, RMS"),
     "fa_peak": ("N", "actuator force, peak |.|"),
     "power_mean": ("W", "actuator power delivered to the suspension, mean"),
+    "c_mean": ("N s/m", "semi-active damper coefficient, mean"),
+    "power_diss_mean": ("W", "power the semi-active damper absorbs, mean"),
+    "at_c_min_mean": ("-", "fraction of the time the damper is commanded to c_min"),
+    "at_c_max_mean": ("-", "fraction of the time the damper is commanded to c_max"),
 }
 """Unit and meaning of every reported criterion (SI units)."""
 
@@ -402,6 +406,32 @@ def write_results(out, prefix, rows, columns, markdown, wall):
     paths["timing"] = write_timing(out, prefix, wall, methods={
         r["method"]: r.get("seconds") for r in rows})
     return paths
+
+
+def write_benchmark(out, name, rows):
+    """Write a benchmark's rows to ``out/<name>.csv`` and print them as a table.
+
+    Parameters
+    ----------
+    out : path-like
+        The output folder.
+    name : str
+        Stem of the CSV.
+    rows : list of dict
+        With ``case``, ``seconds``, ``ratio`` and ``note``; a row without a time
+        (an accuracy check) or a ratio shows "-".
+
+    Returns
+    -------
+    pathlib.Path
+        The CSV written.
+    """
+    path = Path(out) / f"{name}.csv"
+    files.write_csv(pd.DataFrame(rows), path, index=False, float_format="%.6g")
+    body = [[r["case"], cell(r["seconds"], 4), cell(r["ratio"], 4), r["note"]] for r in rows]
+    print(format_table(body, ["case", "seconds", "ratio", "note"], "lrrl"))
+    print(f"\nwrote {path}")
+    return path
 
 
 def versions():
