@@ -62,6 +62,7 @@ from design.evaluate.linear_kernel import STABILITY_TOL, Kernel, LinearMap
 from design.evaluate.nonlinear_kernel import NonlinearKernel
 from design.evaluate.nonlinear_kernel import supported as nonlinear_supported
 from design.evaluate.stationary import continuous_stability
+from design.interrupts import reraising
 
 __all__ = ["MultipleShooting", "SimulationResult", "UnstableStep", "largest_divisor", "CHUNK"]
 
@@ -639,6 +640,7 @@ class MultipleShooting:
         q[2 * ny + 1] = count
         return q, qmax
 
+    @reraising  # CVODES turns SIGINT into CV_RHSFUNC_FAIL: an interrupt, not a failure
     def run(self, road, p, window=None, x0=None):
         """Simulate one design from rest at static equilibrium (or from ``x0``).
 
@@ -689,6 +691,7 @@ class MultipleShooting:
         hist.insert(0, "t", np.arange(self.n) * self.dt)
         return SimulationResult(hist, self.from_accumulators(q, qmax))
 
+    @reraising
     def criteria(self, road, P, window=None, threads=2, needed=None, X0=None):
         """Criteria of one design or of many on the same road (common random
         numbers), without the time series (:meth:`run`).

@@ -62,8 +62,10 @@ import time
 import casadi as ca
 import numpy as np
 
+from design.interrupts import interruptible, reraising
 from design.optimize.result import OptimizeResult, status
 from design.optimize.split_jacobian import split_jacobian_nlp
+from models.parameters import is_real
 
 __all__ = ["solve", "positive_scale", "scaled_parameters",
            "symbolic_criteria", "nlp_parts", "NLPParts", "IterationLog", "PROGRESS_EVERY"]
@@ -125,8 +127,7 @@ def check_ipopt_options(hessian, max_iter, tol):
     if isinstance(max_iter, bool) or not isinstance(max_iter, (int, np.integer)) \
             or max_iter < 0:
         raise ValueError(f"max_iter = {max_iter!r} must be an integer >= 0")
-    if isinstance(tol, bool) or not isinstance(tol, (int, float, np.integer, np.floating)) \
-            or not (math.isfinite(tol) and tol > 0):
+    if not (is_real(tol) and math.isfinite(tol) and tol > 0):
         raise ValueError(f"tol = {tol!r} must be a finite number > 0")
 
 
@@ -362,6 +363,7 @@ def nlp_parts(problem, x0, objectives, evaluate_start=False):
                     z0=np.concatenate([problem.to_unit(x0)] + sym.w0))
 
 
+@reraising  # a signal while the NLP is built (its Python callbacks) or solved
 def solve(problem, x0=None, hessian="exact", max_iter=200, tol=1e-10, verbose=False):
     """IPOPT on the declared objective of ``problem``, design variables in the unit box.
 
@@ -415,7 +417,7 @@ def solve(problem, x0=None, hessian="exact", max_iter=200, tol=1e-10, verbose=Fa
     what = "shooting" if sym.w else "stationary"
     if logger.isEnabledFor(logging.INFO):  # someone listens: report the iterations
         opts["iteration_callback"] = IterationLog(what, nlp.z.numel(), g.numel(), fscale)
-    solver = ca.nlpsol(what, "ipopt", oracle, opts)
+    solver = interruptible(ca.nlpsol(what, "ipopt", oracle, opts))  # a signal ends the run
     t_build = time.perf_counter() - t_build
     sol = solver(x0=nlp.z0, lbx=nlp.lbz, ubx=nlp.ubz, lbg=lbg, ubg=ubg)
     x_of = lambda v: lo + (hi - lo) * np.asarray(v[:ns]).ravel()

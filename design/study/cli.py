@@ -55,6 +55,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from design.evaluate import sizes
+from design.interrupts import Terminated, as_exceptions as _signals_as_exceptions
 
 
 __all__ = ["Flag", "FLAGS", "PER_STUDY", "flag", "flag_table", "Parser", "HelpFormatter",
@@ -1117,14 +1118,6 @@ def run_main(parser, body, argv=None):
         return _run_main(parser, body, argv)
 
 
-class Terminated(SystemExit):
-    """SIGTERM or SIGHUP arrived: exit with ``128 + signal number``."""
-
-    def __init__(self, signum):
-        super().__init__(128 + signum)
-        self.signum = signum
-
-
 def _interruption(exc):
     """The KeyboardInterrupt or :class:`Terminated` that ``exc`` is or wraps
     (CasADi's C code turns an exception raised in a Python callback into a
@@ -1148,28 +1141,6 @@ def _stopped(prog, exc):
     print(f"{prog}: stopped by {name}: every file written so far is complete (outputs are "
           "replaced whole), the rest was not written", file=sys.stderr, flush=True)
     return code
-
-
-@contextlib.contextmanager
-def _signals_as_exceptions():
-    """In the main thread, SIGTERM and SIGHUP (where they would kill the
-    process) raise :class:`Terminated`, so ``finally`` blocks and the atomic
-    writes clean up; the old handlers are restored on exit."""
-    import signal
-    import threading
-    old = {}
-    if threading.current_thread() is threading.main_thread():
-        def stop(signum, frame):
-            raise Terminated(signum)
-        for name in ("SIGTERM", "SIGHUP"):
-            sig = getattr(signal, name, None)
-            if sig is not None and signal.getsignal(sig) == signal.SIG_DFL:
-                old[sig] = signal.signal(sig, stop)
-    try:
-        yield
-    finally:
-        for sig, handler in old.items():
-            signal.signal(sig, handler)
 
 
 def _run_main(parser, body, argv):
