@@ -14,19 +14,32 @@ road samples        :data:`MAX_ROAD_SAMPLES`     samples times road seeds of one
 substeps ``M``      :data:`MAX_SUBSTEPS`         RK4 steps per sample, expanded
                                                  symbolically (a graph of ``M`` steps)
 designs             :data:`MAX_DESIGNS`          of a sweep: its design table, 320 MB
-front points        :data:`MAX_FRONT_POINTS`     one IPOPT solve (or MOES member) each
+front points        :data:`MAX_FRONT_POINTS`     one IPOPT solve (or MOES member) each:
+                                                 every front (:mod:`design.fronts`)
+population          :data:`MAX_POPULATION`       designs an evolution strategy
+                                                 evaluates and holds per generation
+hypervolume points  :data:`MAX_HYPERVOLUME_3D`   of three objectives: its time grows
+                                                 as their square in the worst order
 simulated samples   :data:`MAX_SWEEP_SAMPLES`    designs x road seeds x samples of a
                                                  sweep: its time (:func:`check_sweep`)
 workers             :func:`max_workers`          local Dask processes: 4 per CPU
+network elements    :data:`MAX_ELEMENTS`         of a strut (:mod:`models.network`)
+network nesting     :data:`MAX_DEPTH`            series / parallel levels, parentheses
+structures          :data:`MAX_STRUCTURES`       networks enumerated at once
 ==================  ===========================  ======================================
+
+Each is checked where the size is used, so a script that calls the function
+directly meets the same limit as a study.
 """
 
 import os
 
+from models.network import MAX_DEPTH, MAX_ELEMENTS, MAX_STRUCTURES
 from models.road import MAX_SAMPLES, check_samples
 
 __all__ = ["MAX_SAMPLES", "MAX_ROAD_SAMPLES", "MAX_SUBSTEPS", "MAX_DESIGNS",
-           "MAX_FRONT_POINTS", "MAX_SWEEP_SAMPLES", "max_workers", "check_size",
+           "MAX_FRONT_POINTS", "MAX_POPULATION", "MAX_HYPERVOLUME_3D", "MAX_SWEEP_SAMPLES",
+           "MAX_ELEMENTS", "MAX_DEPTH", "MAX_STRUCTURES", "max_workers", "check_size",
            "check_samples", "check_sweep"]
 
 MAX_ROAD_SAMPLES = 100_000_000
@@ -38,7 +51,15 @@ into the symbolic step, so the graph grows with ``M``."""
 MAX_DESIGNS = 10_000_000
 """Largest number of designs of a sweep (its design table alone is 320 MB)."""
 MAX_FRONT_POINTS = 10_000
-"""Largest number of points of a Pareto front (one IPOPT solve each)."""
+"""Largest number of points of a Pareto front (one IPOPT solve each), and the largest
+population of the multi-objective ES (sorted by dominance every generation)."""
+MAX_POPULATION = 100_000
+"""Largest number of designs an evolution strategy evaluates per generation (its
+offspring ``lam``; they are held, with their step sizes, and evaluated in one batch)."""
+MAX_HYPERVOLUME_3D = 50_000
+"""Largest number of points of a three-objective hypervolume (20,000 take well
+under a second, but points that each enter the staircase at its front make the
+sweep quadratic: 100,000 such points take about 40 s)."""
 
 
 MAX_SWEEP_SAMPLES = 10**11

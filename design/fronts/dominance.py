@@ -46,6 +46,11 @@ import casadi as ca
 import numpy as np
 import pandas as pd
 
+from design.evaluate.sizes import MAX_FRONT_POINTS, MAX_HYPERVOLUME_3D, check_size
+from design.interrupts import interruptible, reraising
+from design.problem.box import is_integer
+from models.parameters import is_real
+
 __all__ = ["dominates", "nondominated_mask", "nondominated", "nondominated_sort",
            "constrained_sort", "crowding_distance", "hypervolume", "front_gap", "epsilon_front"]
 
@@ -257,21 +262,23 @@ def crowding_distance(F):
 
 
 def _hv2(P, ref):
-    """Exact 2-D hypervolume of points strictly better than `ref`."""
+    """Exact 2-D hypervolume of points strictly better than `ref`.
+
+    The staircase of the points sorted by f1 (ties by f2) keeps each point
+    whose f2 is below every earlier one; the strips between its steps are
+    summed left to right (``cumsum``: the sum of a loop over the steps, to the
+    last bit).
+    """
     P = P[np.all(P < ref, axis=1)]
     if not len(P):
         return 0.0
     P = P[np.lexsort((P[:, 1], P[:, 0]))]   # by f1, ties by f2
-    stairs, y = [], ref[1]
-    for x, f2 in P:                          # keep the staircase (non-dominated)
-        if f2 < y:
-            stairs.append((x, f2))
-            y = f2
-    hv = 0.0
-    for i, (x, f2) in enumerate(stairs):     # strip from x to the next step
-        x_right = stairs[i + 1][0] if i + 1 < len(stairs) else ref[0]
-        hv += (x_right - x) * (ref[1] - f2)
-    return hv
+    f2 = P[:, 1]
+    best = np.minimum.accumulate(f2)
+    step = np.r_[True, f2[1:] < best[:-1]]   # below every earlier f2: a step
+    x, y = P[step, 0], f2[step]
+    right = np.r_[x[1:], ref[0]]             # each strip ends at the next step
+    return float(np.cumsum((right - x) * (ref[1] - y))[-1])
 
 
 def hypervolume(points, reference):
@@ -289,10 +296,14 @@ def hypervolume(points, reference):
     -------
     float
         Exact: a sweep along the sorted staircase in 2-D; in 3-D the sum over
-        the slabs between consecutive distinct third objectives of the slab
-        thickness times the 2-D hypervolume of the points below it.
+        the slabs between consecutive third objectives of the slab thickness
+        times the 2-D hypervolume of the points below it (kept up to date as
+        the points enter, :func:`_hv3`): 20,000 points take well under a
+        second.
     """
     P = _objectives(points) if np.size(points) else np.empty((0, np.size(reference)))
+    if not all(is_real(r) for r in np.asarray(reference, object).reshape(-1)):
+        raise ValueError(f"reference = {reference!r}: give 2 or 3 numbers")
     ref = np.asarray(reference, float).reshape(-1)
     if ref.size not in (2, 3) or not np.all(np.isfinite(ref)):
         raise ValueError(f"reference must be a finite point with 2 or 3 objectives, got {ref}")
@@ -301,11 +312,42 @@ def hypervolume(points, reference):
     P = P[np.all(np.isfinite(P), axis=1) & np.all(P < ref, axis=1)]
     if ref.size == 2:
         return _hv2(P, ref)
-    hv = 0.0
+    check_size(len(P), MAX_HYPERVOLUME_3D, "points of a three-objective hypervolume "
+               "(better than the reference)", "thin the front (nondominated first) or "
+               "give fewer points")
+    return _hv3(P, ref)
+
+
+def _hv3(P, ref):
+    """Exact 3-D hypervolume: a sweep along the third objective.
+
+    The points enter in increasing f3; the 2-D staircase of those entered
+    (sorted by f1, f2 falling) and its area below ``ref[:2]`` are kept up to
+    date: a new point adds the area it dominates beyond the staircase and
+    removes the steps it dominates. Between two consecutive f3 the slab adds
+    its thickness times that area. O(k log k) searches and, per point, the
+    steps it removes (each step is removed once).
+    """
+    import bisect
     P = P[np.argsort(P[:, 2], kind="stable")]
-    z = np.append(np.unique(P[:, 2]), ref[2])
-    for lo, hi in zip(z[:-1], z[1:]):
-        hv += (hi - lo) * _hv2(P[P[:, 2] <= lo, :2], ref[:2])
+    xs, ys = [], []                  # the staircase: xs rising, ys falling
+    area, hv = 0.0, 0.0
+    r0, r1 = float(ref[0]), float(ref[1])
+    z = P[:, 2].tolist() + [float(ref[2])]
+    for i, (x, y) in enumerate(P[:, :2].tolist()):
+        j = bisect.bisect_right(xs, x)          # steps with xs < x or == x: before j
+        height = ys[j - 1] if j else r1          # the staircase's f2 at x
+        if height > y:                           # not dominated: add what it covers
+            left, k = x, j
+            while k < len(xs) and ys[k] >= y:    # steps it dominates, removed
+                area += (xs[k] - left) * (height - y)
+                left, height = xs[k], ys[k]
+                k += 1
+            area += ((xs[k] if k < len(xs) else r0) - left) * (height - y)
+            del xs[j:k], ys[j:k]
+            xs.insert(j, x)
+            ys.insert(j, y)
+        hv += (z[i + 1] - z[i]) * area
     return hv
 
 
@@ -345,6 +387,12 @@ def front_gap(front, point, objectives):
 
 # ------------------------------------------------------------------ epsilon front
 
+def _check_points(count):
+    """Refuse a front of more than :data:`design.evaluate.sizes.MAX_FRONT_POINTS` solves."""
+    check_size(count, MAX_FRONT_POINTS, "points of the epsilon-constraint front (one IPOPT "
+               "solve each)", "ask for fewer points")
+
+
 def _ipopt(verbose, max_iter, tol, warm):
     opts = {"ipopt.print_level": 5 if verbose else 0, "print_time": False,
             "ipopt.sb": "yes", "ipopt.max_iter": max_iter, "ipopt.tol": tol}
@@ -356,6 +404,7 @@ def _ipopt(verbose, max_iter, tol, warm):
     return opts
 
 
+@reraising
 def epsilon_front(f1, f2, s, eps=None, points=30, g=None, lbg=None, ubg=None, s0=None,
                   lbs=0.0, ubs=1.0, max_iter=300, tol=1e-10, warm_start=True,
                   verbose=False):
@@ -431,12 +480,13 @@ def epsilon_front(f1, f2, s, eps=None, points=30, g=None, lbg=None, ubg=None, s0
     base = {"x": s, "p": e}
     anchors = None
     if eps is None:
-        if not (isinstance(points, int) and points >= 2):
+        if not (is_integer(points) and points >= 2):
             raise ValueError(f"points = {points!r} must be an integer >= 2")
+        _check_points(points)
         sols = {}
         for name, f in (("f1", f1 / sc1), ("f2", f2 / sc2)):
-            solver = ca.nlpsol(f"min_{name}", "ipopt", dict(base, f=f, g=g),
-                               _ipopt(verbose, max_iter, tol, False))
+            solver = interruptible(ca.nlpsol(f"min_{name}", "ipopt", dict(base, f=f, g=g),
+                                             _ipopt(verbose, max_iter, tol, False)))
             sol = solver(x0=s0, p=0, lbx=lbs, ubx=ubs, lbg=lbg, ubg=ubg)
             if not solver.stats()["success"]:
                 raise RuntimeError(f"IPOPT could not minimise {name} alone "
@@ -453,10 +503,13 @@ def epsilon_front(f1, f2, s, eps=None, points=30, g=None, lbg=None, ubg=None, s0
     eps = np.asarray(eps, float).reshape(-1)
     if not eps.size or not np.all(np.isfinite(eps)):
         raise ValueError(f"eps must be a non-empty sequence of finite limits, got {eps}")
+    _check_points(eps.size)
     G = ca.vertcat((f2 - e) / sc2, g)
     nlp = dict(base, f=f1 / sc1, g=G)
-    cold = ca.nlpsol("epsilon", "ipopt", nlp, _ipopt(verbose, max_iter, tol, False))
-    warm = ca.nlpsol("epsilon_warm", "ipopt", nlp, _ipopt(verbose, max_iter, tol, True))
+    cold = interruptible(ca.nlpsol("epsilon", "ipopt", nlp,
+                                   _ipopt(verbose, max_iter, tol, False)))
+    warm = interruptible(ca.nlpsol("epsilon_warm", "ipopt", nlp,
+                                   _ipopt(verbose, max_iter, tol, True)))
     lo_g, hi_g = np.concatenate([[-np.inf], lbg]), np.concatenate([[0.0], ubg])
     rows, x, lam_x, lam_g = [], s0, None, None
     for k, ek in enumerate(eps):

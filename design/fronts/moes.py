@@ -51,12 +51,13 @@ introduction. Natural Computing 1: 3-52.
 from __future__ import annotations
 
 import math
-import numbers
 from dataclasses import dataclass
 
 import numpy as np
 import pandas as pd
 
+from design.evaluate.sizes import MAX_FRONT_POINTS, MAX_POPULATION, check_size
+from models.parameters import is_real
 from design.problem.box import UnitBox, check_box, is_integer
 from design.optimize.es import (check_constraints, check_run, variable_names,
                                 evaluate, mutate, run_generations, run_generator, violations)
@@ -105,15 +106,18 @@ class MOESParameters:
         lam = mu if self.lam is None else self.lam
         if not is_integer(lam) or lam < 1:
             raise ValueError(f"MOESParameters.lam={lam!r} violates: lam must be an integer >= 1")
+        check_size(mu, MAX_FRONT_POINTS, "MOESParameters.mu: population of the evolutionary "
+                   "front (sorted by dominance every generation)", "ask for fewer")
+        check_size(lam, MAX_POPULATION, "MOESParameters.lam: offspring per generation (each "
+                   "evaluated and held)", "ask for fewer")
         tau = 1 / math.sqrt(2 * n) if self.tau is None else self.tau
         tau_i = 1 / math.sqrt(2 * math.sqrt(n)) if self.tau_i is None else self.tau_i
         for name, v in (("tau", tau), ("tau_i", tau_i)):
-            if not (isinstance(v, numbers.Real) and math.isfinite(v) and v > 0):
+            if not (is_real(v) and math.isfinite(v) and v > 0):
                 raise ValueError(f"MOESParameters.{name}={v!r} violates: {name} must be "
                                  "finite and > 0")
         smin, smax = self.sigma_min, self.sigma_max
-        if not (isinstance(smin, numbers.Real) and isinstance(smax, numbers.Real)
-                and 0 < smin < smax <= 1):
+        if not (is_real(smin) and is_real(smax) and 0 < smin < smax <= 1):
             raise ValueError(f"MOESParameters.sigma_min={smin!r}, sigma_max={smax!r} "
                              "violate: 0 < sigma_min < sigma_max <= 1")
         if self.recombination not in ("intermediate", "none"):
@@ -422,6 +426,11 @@ def minimize_moes(fun, bounds, *, mu=40, lam=None, max_generations=100,
         mean of the parents' step sizes), ``hypervolume`` of the whole
         archive (with `reference`; never decreases).
     """
+    if front_size is not None:
+        if not (is_integer(front_size) and front_size >= 1):
+            raise ValueError(f"front_size = {front_size!r} must be an integer >= 1")
+        check_size(front_size, MAX_FRONT_POINTS, "front_size: points of the front returned",
+                   "ask for fewer")
     B = check_box(bounds)
     n = len(B)
     box = UnitBox(B, B[:, 0], fixed)
@@ -468,7 +477,7 @@ def minimize_moes(fun, bounds, *, mu=40, lam=None, max_generations=100,
     rows, _ = run_generations(es, generation, callback)
     stop = es.stop()
     message = ("stopped by " + ", ".join(stop)) if stop else "stopped by callback"
-    U, F = es.archive(mu if front_size is None else front_size)
+    U, F = es.archive(mu if front_size is None else front_size)  # checked at the start
     if F is not None:
         cv, feasible = np.zeros(len(F)), True
     else:   # nothing feasible: the parents of smallest violation

@@ -33,9 +33,11 @@ import numpy as np
 import pandas as pd
 
 from design.fronts.moes import minimize_moes
+from design.interrupts import interruptible, reraising
 from design.optimize.nlp import nlp_parts, positive_scale
-from design.optimize.methods import METHODS, constraint_scale, feasible, minimize
+from design.optimize.methods import check_method, constraint_scale, feasible, minimize
 from design.fronts.dominance import epsilon_front, nondominated
+from design.problem.box import is_integer
 from design.problem.problem import as_constraints
 from design.evaluate.sizes import MAX_FRONT_POINTS, check_size
 from design.problem.failures import Infeasible
@@ -76,6 +78,7 @@ def _rows(problem, X, method, objectives, extra=None):
     return frame
 
 
+@reraising
 def ipopt_front(problem, objectives, points=30, x0=None, warm_start=True, verbose=False,
                 eps=None):
     r"""Epsilon-constraint front of ``problem`` traced with IPOPT.
@@ -112,8 +115,9 @@ def ipopt_front(problem, objectives, points=30, x0=None, warm_start=True, verbos
         Unsuccessful solves are kept with ``success = False``.
     """
     objectives = check_objectives(problem, objectives)
-    if not (isinstance(points, (int, np.integer)) and points >= 2):
+    if not (is_integer(points) and points >= 2):
         raise ValueError(f"points = {points!r} must be an integer >= 2")
+    check_front_size(points if eps is None else np.size(eps))
     if getattr(problem, "evaluator", None) is not None and hasattr(problem, "roads"):
         if len(objectives) == 3:
             raise ValueError("a three-objective IPOPT front is traced for the stationary "
@@ -151,7 +155,7 @@ def ipopt_front(problem, objectives, points=30, x0=None, warm_start=True, verbos
             nlp = {"x": z, "f": f[k] / sc}
             if g is not None:
                 nlp["g"] = g
-            solver = ca.nlpsol(f"min_f{k}", "ipopt", nlp, ipopt)
+            solver = interruptible(ca.nlpsol(f"min_f{k}", "ipopt", nlp, ipopt))
             sol = solver(x0=z0, lbx=lbz, ubx=ubz, **({"lbg": lbg, "ubg": ubg} if g is not None
                                                       else {}))
             ends.append(float(f13(sol["x"])[1]))
@@ -239,6 +243,10 @@ def minimize_front(problem, objectives, points=30, x0=None, eps=None, method="ip
         As :func:`ipopt_front` (``method`` column: the method's name).
     """
     f1, f2 = objectives
+    check_method(method)
+    if eps is None and not (is_integer(points) and points >= 2):
+        raise ValueError(f"points = {points!r} must be an integer >= 2")
+    check_front_size(points if eps is None else np.size(eps))
     base = list(problem.constraints)
     x = problem.check_start(problem.x0 if x0 is None else x0)
     if eps is None:
@@ -369,12 +377,10 @@ def front(problem, objectives, method="both", points=30, mu=40, max_generations=
         ``feasible = False``.
     """
     objectives = check_objectives(problem, objectives)
+    check_method(method, FRONT_METHODS)
     check_front_size(points if method != "es" else None, mu if method != "ipopt" else None)
     frames = []
     if method not in FRONT_METHODS:
-        if method not in METHODS:
-            raise ValueError(f"method {method!r}: choose from "
-                             f"{', '.join(dict.fromkeys([*FRONT_METHODS, *METHODS]))}")
         if len(objectives) != 2:
             raise ValueError(f"method {method!r}: an epsilon-constraint front of two objectives")
         frames.append(minimize_front(problem, objectives, points, x0=x0, method=method))

@@ -75,13 +75,14 @@ algorithms. Comput. Methods Appl. Mech. Eng. 186: 311-338.
 from __future__ import annotations
 
 import math
-import numbers
 from collections import deque
 from dataclasses import dataclass
 
 import numpy as np
 import pandas as pd
 
+from design.evaluate.sizes import MAX_POPULATION, check_size
+from models.parameters import is_real
 from design.problem.box import UnitBox, check_box, is_integer
 from design.optimize.result import OptimizeResult, status
 
@@ -152,14 +153,15 @@ class ESParameters:
         if not mu < lam:
             raise ValueError(f"ESParameters.lam={lam!r} violates: lam > mu (mu={mu}); "
                              "(mu, lambda) selection needs more offspring than parents")
+        check_size(lam, MAX_POPULATION, f"ESParameters.lam: offspring per generation (each "
+                   f"evaluated and held, {n} coordinates and step sizes)", "ask for fewer")
         tau = 1 / math.sqrt(2 * n) if self.tau is None else self.tau
         tau_i = 1 / math.sqrt(2 * math.sqrt(n)) if self.tau_i is None else self.tau_i
         for name, v in (("tau", tau), ("tau_i", tau_i)):
-            if not (isinstance(v, numbers.Real) and math.isfinite(v) and v > 0):
+            if not (is_real(v) and math.isfinite(v) and v > 0):
                 raise ValueError(f"ESParameters.{name}={v!r} violates: {name} must be finite and > 0")
         smin, smax = self.sigma_min, self.sigma_max
-        if not (isinstance(smin, numbers.Real) and isinstance(smax, numbers.Real)
-                and 0 < smin < smax <= 1):
+        if not (is_real(smin) and is_real(smax) and 0 < smin < smax <= 1):
             raise ValueError(f"ESParameters.sigma_min={smin!r}, sigma_max={smax!r} violate: "
                              "0 < sigma_min < sigma_max <= 1")
         for name, v in (("mu", int(mu)), ("lam", int(lam)),
@@ -368,6 +370,9 @@ def run_generator(rng=None, seed=None):
     if rng is None and seed is None:
         seed = 1
     if rng is None:
+        if not (is_integer(seed) and seed >= 0):
+            raise ValueError(f"seed = {seed!r}: give an integer >= 0 (or a "
+                             "numpy.random.Generator as rng)")
         ss = np.random.SeedSequence(seed)
         return np.random.default_rng(ss), ss.entropy
     if not isinstance(rng, np.random.Generator):
@@ -470,12 +475,11 @@ class MuLambdaES:
         if max_evaluations is not None and max_evaluations < p.lam:
             raise ValueError(f"max_evaluations={max_evaluations} must be >= lam={p.lam}")
         for name, v in (("tol_sigma", tol_sigma), ("tol_fun", tol_fun)):
-            if not (isinstance(v, numbers.Real) and v >= 0):
+            if not (is_real(v) and v >= 0):
                 raise ValueError(f"{name}={v!r} must be a real number >= 0")
         if not is_integer(tol_fun_window) or tol_fun_window < 1:
             raise ValueError(f"tol_fun_window={tol_fun_window!r} must be an integer >= 1")
-        if f_target is not None and not (isinstance(f_target, numbers.Real)
-                                         and not math.isnan(f_target)):
+        if f_target is not None and not (is_real(f_target) and not math.isnan(f_target)):
             raise ValueError(f"f_target={f_target!r} must be None or a real number")
         self.rng, self.plus = rng, bool(plus)
         self.max_generations, self.max_evaluations = max_generations, max_evaluations

@@ -31,13 +31,15 @@ import time
 import numpy as np
 
 from design.optimize.augmented_lagrangian import AugmentedLagrangian, check_handling
+from design.interrupts import reraising
 from design.optimize.es import minimize_es, run_generator
 from design.optimize.result import OptimizeResult, status
 from design.optimize.nlp import HESSIANS, check_ipopt_options, solve
 from design.problem.problem import StationaryProblem
 
 __all__ = ["minimize", "register", "optimize_result", "OptimizeResult", "agreement", "diagnose",
-           "explain", "METHODS", "ES_DEFAULTS", "constraint_scale", "feasibility_tol", "feasible"]
+           "explain", "METHODS", "ES_DEFAULTS", "constraint_scale", "feasibility_tol", "feasible",
+           "check_method", "check_result", "RESULT_FIELDS"]
 
 METHODS = {}
 """The methods of :func:`minimize`, ``{name: runner}``; :func:`register` adds one."""
@@ -277,6 +279,7 @@ def _ipopt(problem, x0, t0, hessian=IPOPT_DEFAULTS["hessian"],
     return out
 
 
+@reraising  # whatever the method (a registered one too), an interrupt ends it
 def minimize(problem, method="es", x0=None, **options):
     """Minimise the declared objective of a design problem.
 
@@ -322,10 +325,11 @@ def minimize(problem, method="es", x0=None, **options):
     Raises
     ------
     ValueError
-        Unknown method or option, or ``x0`` outside the bounds.
+        Unknown method or option, or ``x0`` outside the bounds; a registered
+        method's result that is no result of the problem (:func:`check_result`,
+        also a TypeError).
     """
-    if method not in METHODS:
-        raise ValueError(f"method {method!r}: choose from {', '.join(METHODS)}")
+    check_method(method)
     t0 = time.perf_counter()
     x0 = problem.check_start(problem.x0 if x0 is None else x0)
     run = METHODS[method]
@@ -334,7 +338,75 @@ def minimize(problem, method="es", x0=None, **options):
     if unknown:
         raise ValueError(f"minimize(method={method!r}): unknown option(s) "
                          f"{', '.join(unknown)}; choose from {', '.join(allowed)}")
-    return run(problem, x0, t0, **options)
+    return check_result(problem, method, run(problem, x0, t0, **options))
+
+
+def check_method(method, more=()):
+    """``method`` if it names a method of :data:`METHODS` (or one of ``more``),
+    else ValueError listing them."""
+    names = list(dict.fromkeys([*more, *METHODS]))
+    if not isinstance(method, str) or method not in names:
+        raise ValueError(f"method {method!r}: {'' if isinstance(method, str) else 'give a name; '}"
+                         f"choose from {', '.join(names)}")
+    return method
+
+
+RESULT_FIELDS = ("x", "fun", "success", "message", "nfev", "nit", "feasible", "max_violation",
+                 "criteria", "design", "method")
+"""What every method's result holds (what :func:`optimize_result` gives)."""
+
+
+def check_result(problem, method, result):
+    """``result``, the runner of ``method`` returned it, if it is a result of the
+    problem: an :class:`OptimizeResult` with :data:`RESULT_FIELDS`, a design
+    ``x`` within the bounds, a real ``fun`` and a bool ``success``.
+
+    A registered method is checked here, so that no caller (a study, a front)
+    takes a wrong return for a success.
+
+    Raises
+    ------
+    TypeError
+        Not an :class:`OptimizeResult`, or a field missing or of the wrong type.
+    ValueError
+        ``x`` of the wrong length, not finite or outside the bounds; ``fun`` NaN.
+    """
+    where = f"method {method!r} returned"
+    if not isinstance(result, OptimizeResult):
+        raise TypeError(f"{where} {type(result).__name__} {_short(result)}, not an "
+                        "OptimizeResult: a runner returns optimize_result(problem, ...)")
+    missing = [k for k in RESULT_FIELDS if k not in result]
+    if missing:
+        raise TypeError(f"{where} a result without {', '.join(missing)}: a runner returns "
+                        "optimize_result(problem, ...), which fills them")
+    try:
+        x = np.asarray(result.x, float).reshape(-1)
+    except (TypeError, ValueError):
+        raise TypeError(f"{where} x = {_short(result.x)}: give the design, "
+                        f"{len(problem.variables)} numbers") from None
+    if x.shape != (len(problem.variables),):
+        raise ValueError(f"{where} x of {x.size} entries; the problem has "
+                         f"{len(problem.variables)} variables {problem.variables}")
+    lo, hi = problem.bounds[:, 0], problem.bounds[:, 1]
+    slack = 1e-9 * (hi - lo)  # a unit-box point mapped back may pass a bound by an ulp
+    for v, xi, a, b, e in zip(problem.variables, x, lo, hi, slack):
+        if not a - e <= xi <= b + e:
+            raise ValueError(f"{where} x with {v} = {xi:g}, outside its bounds ({a:g}, "
+                             f"{b:g}): a method returns a design within problem.bounds")
+    fun = result.fun
+    if isinstance(fun, (bool, np.bool_)) or not isinstance(fun, (int, float, np.number)) \
+            or math.isnan(fun):
+        raise ValueError(f"{where} fun = {_short(fun)}: the objective at x must be a number "
+                         "(inf when no design could be evaluated)")
+    if not isinstance(result.success, (bool, np.bool_)):
+        raise TypeError(f"{where} success = {_short(result.success)}: it must be True or "
+                        "False")
+    return result
+
+
+def _short(value):
+    text = repr(value)
+    return text if len(text) <= 60 else text[:57] + "..."
 
 
 def register(name, runner):

@@ -41,13 +41,14 @@ import copy
 import difflib
 import math
 from dataclasses import dataclass, field
-from numbers import Real
 
 import casadi as ca
 import numpy as np
 import pandas as pd
 
 from models import passive
+from models.parameters import is_real
+from design.interrupts import reraising
 from models.road import RandomRoad, RoadProfile
 
 from design.problem.box import check_box, from_unit, to_unit
@@ -138,8 +139,7 @@ class Constraint:
         if self.sense not in ("<=", ">="):
             raise ValueError(f"Constraint on {self.criterion}: sense {self.sense!r}, "
                              "choose '<=' or '>='")
-        if isinstance(self.limit, (bool, np.bool_)) or not (
-                isinstance(self.limit, Real) and math.isfinite(self.limit)):
+        if not (is_real(self.limit) and math.isfinite(self.limit)):
             raise ValueError(f"Constraint on {self.criterion}: limit {self.limit!r} must be "
                              "a finite number")
         object.__setattr__(self, "limit", float(self.limit))
@@ -334,8 +334,7 @@ class Problem:
             raise ValueError("fix: every design variable would be fixed; leave at least one")
         for name, value in values.items():
             lo, hi = self.bounds[self.variables.index(name)]
-            if isinstance(value, (bool, np.bool_)) or not (
-                    isinstance(value, Real) and lo <= value <= hi):
+            if not (is_real(value) and lo <= value <= hi):
                 raise ValueError(f"fix: {name} = {value!r} is outside the bounds "
                                  f"[{lo:g}, {hi:g}] of {name}; fix it within them or widen "
                                  "the bounds")
@@ -385,27 +384,35 @@ class Problem:
         """
         return from_unit(Z, self.bounds)
 
-    def check_start(self, x):
+    def check_start(self, x, what="start"):
         """``x`` as an array, refused if outside the bounds (one rule for every optimiser).
 
         Parameters
         ----------
         x : array_like, shape (n_var,)
+        what : str
+            What ``x`` is, in the messages (``start``, or the design a method
+            returned).
 
         Raises
         ------
         ValueError
-            Wrong length, non-finite entry, or an entry outside its bounds
-            (naming the variable, the value and the bounds).
+            Not numbers, wrong length, non-finite entry, or an entry outside its
+            bounds (naming the variable, the value and the bounds).
         """
-        x = np.asarray(x, float).reshape(-1)
+        try:
+            x = np.asarray(x, float).reshape(-1)
+        except (TypeError, ValueError):
+            raise ValueError(f"{what} {x!r}: give {len(self.variables)} numbers, one per "
+                             f"variable of {self.variables}") from None
         if x.shape != (len(self.variables),):
-            raise ValueError(f"start has {x.size} entries; expected {len(self.variables)} "
+            raise ValueError(f"{what} has {x.size} entries; expected {len(self.variables)} "
                              f"for {self.variables}")
         for v, xi, (lo, hi) in zip(self.variables, x, self.bounds):
             if not (lo <= xi <= hi):
-                raise ValueError(f"start {v} = {xi:g} is outside its bounds ({lo:g}, {hi:g}): "
-                                 "give a start within the bounds")
+                rule = "is outside its bounds" if np.isfinite(xi) else "is not finite, bounds"
+                fix = ": give a start within the bounds" if what == "start" else ""
+                raise ValueError(f"{what} {v} = {xi:g} {rule} ({lo:g}, {hi:g}){fix}")
         return x
 
     def active_bounds(self, x, tol=1e-3):
@@ -463,6 +470,7 @@ class Problem:
         names = set(self.weights.keys) if self.objective == "cost" else {self.objective}
         return names | {c.criterion for c in self.constraints}
 
+    @reraising  # an interrupted solver (CVODES) is an interrupt, not a failed design
     def evaluate(self, X, needed=None):
         """Criteria of designs ``X`` (physical units), one row per design.
 
@@ -513,6 +521,7 @@ class Problem:
         self.n_failed += int(sum(bool(f) for f in failure))
         return out
 
+    @reraising
     def __call__(self, X):
         """The objective of designs ``X`` ``(k, n_var)`` (``inf`` where it failed).
 

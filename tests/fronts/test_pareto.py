@@ -146,3 +146,50 @@ def test_epsilon_front_anchors_and_extra_constraint():
     assert a["min_f2"]["f2"] == pytest.approx(0.25, rel=1e-6)   # (0.5, 1)
     assert front["success"].all()
     assert (front["s0"] <= 0.5 + 1e-8).all()
+
+
+# ------------------------------------------------------------------ sizes
+
+def test_a_three_objective_hypervolume_of_20000_points_is_exact_and_quick():
+    """The simplex lattice i + j + l = k, reference (1, 1, 1): a point x of the
+    unit cube is dominated iff floor(k x1) + floor(k x2) + floor(k x3) >= k, so
+    the hypervolume is #{a + b + c >= k, 0 <= a, b, c < k} / k^3 exactly,
+    k^3 - C(k + 2, 3) cells. k = 198: 19,900 points (today: over a minute)."""
+    from math import comb
+    k = 198
+    P = np.array([(i, j, k - i - j) for i in range(k + 1) for j in range(k + 1 - i)]) / k
+    assert len(P) == 19_900
+    exact = (k ** 3 - comb(k + 2, 3)) / k ** 3
+    rng = np.random.default_rng(1)
+    assert hypervolume(P[rng.permutation(len(P))], (1.0, 1.0, 1.0)) == pytest.approx(exact,
+                                                                                     rel=1e-12)
+
+
+def test_sizes_are_refused_where_they_are_used_before_any_work():
+    """Only front() applied the point limit; ipopt_front, es_front, the ES and the
+    hypervolume took any size (today: 8 GB, 4.5 GB, or minutes)."""
+    from design.fronts import es_front, ipopt_front
+    from design.fronts.dominance import epsilon_front
+    from design.fronts.moes import minimize_moes
+    from design.optimize.es import minimize_es
+    from design.paper import RANDOM, twin_problem
+    pb = twin_problem(RANDOM, stationary=True)
+    objectives = ("acc_wk_rms", "dtl_rms")
+    s = ca.SX.sym("s", 2)
+    calls = [
+        (lambda: ipopt_front(pb, objectives, points=10**9), "points of the IPOPT front"),
+        (lambda: ipopt_front(pb, objectives, eps=np.linspace(300, 320, 20_000)),
+         "points of the IPOPT front"),
+        (lambda: epsilon_front(s[0], s[1], s, points=10**9), "epsilon-constraint front"),
+        (lambda: es_front(pb, objectives, mu=10**7), "population of the evolutionary front"),
+        (lambda: es_front(pb, objectives, front_size=10**6), "front_size"),
+        (lambda: minimize_moes(lambda X: np.c_[X[:, 0], -X[:, 0]], [(0, 1)], mu=4,
+                               lam=10**9), "offspring per generation"),
+        (lambda: minimize_es(lambda X: X.sum(1), [0.5], [(0, 1)], mu=2, lam=10**10),
+         "offspring per generation"),
+        (lambda: hypervolume(np.random.default_rng(1).random((60_000, 3)), (2, 2, 2)),
+         "points of a three-objective hypervolume"),
+    ]
+    for call, words in calls:
+        with pytest.raises(ValueError, match=rf"{words}.*more than the limit of"):
+            call()

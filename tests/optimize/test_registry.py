@@ -20,7 +20,7 @@ from scipy.optimize import minimize as scipy_minimize
 
 from design.evaluate.closed_form import front_dtl, road_intensity
 from design.fronts import front
-from design.optimize import METHODS, minimize, optimize_result, register
+from design.optimize import METHODS, OptimizeResult, minimize, optimize_result, register
 from design.paper import RANDOM, TABLE5_BOUNDS, WEIGHTS, twin_problem
 from design.problem import StationaryProblem
 from models import passive
@@ -126,3 +126,53 @@ def test_a_study_runs_a_registered_method(tmp_path):
     assert v["cost_rel_diff"] == pytest.approx(rel, rel=1e-9)
     assert v["max_design_diff"] == pytest.approx(dx, rel=1e-9)
     assert bool(v["agree"]) == (rel <= 1e-3 and dx <= 0.01)
+
+
+# ------------------------------------------------------- what a runner returns
+
+def _stationary():
+    return twin_problem(RANDOM, stationary=True)
+
+
+def _changed(p, x0, t0, name, **changes):
+    """A proper result at the start, with some fields changed."""
+    return OptimizeResult({**optimize_result(p, name, x0, None, 1, 1, True, "done", None, t0),
+                           **changes})
+
+
+@pytest.mark.parametrize("name, runner, kind, words", [
+    ("gives_dict", lambda p, x0, t0: {"x": x0, "fun": 1.0}, TypeError, "dict .*not an OptimizeResult"),
+    ("gives_none", lambda p, x0, t0: None, TypeError, "NoneType None, not an OptimizeResult"),
+    ("gives_number", lambda p, x0, t0: 0.5, TypeError, "float 0.5, not an OptimizeResult"),
+    ("gives_outside", lambda p, x0, t0: optimize_result(
+        p, "gives_outside", 3 * p.bounds[:, 1], None, 1, 1, True, "done", None, t0),
+     ValueError, "outside its bounds"),
+    ("gives_short_x", lambda p, x0, t0: _changed(p, x0, t0, "gives_short_x", x=x0[:2]),
+     ValueError, "x of 2 entries"),
+    ("gives_nan_fun", lambda p, x0, t0: _changed(p, x0, t0, "gives_nan_fun", fun=float("nan")),
+     ValueError, "fun = nan"),
+    ("gives_text_success", lambda p, x0, t0: _changed(p, x0, t0, "gives_text_success",
+                                                     success="yes"),
+     TypeError, "success = 'yes'"),
+    ("gives_partial", lambda p, x0, t0: OptimizeResult(x=x0, fun=1.0, success=True),
+     TypeError, "without message"),
+])
+def test_a_runner_that_returns_no_result_is_refused_naming_what(name, runner, kind, words):
+    """Today's code passed every one of these on with success=True (or, through
+    front(), raised an AttributeError)."""
+    register(name, runner)
+    try:
+        with pytest.raises(kind, match=rf"method '{name}' returned.*{words}"):
+            minimize(_stationary(), name)
+        with pytest.raises(kind, match=rf"method '{name}' returned"):
+            front(_stationary(), ("acc_wk_rms", "dtl_rms"), method=name, points=3)
+    finally:
+        METHODS.pop(name)
+
+
+@pytest.mark.parametrize("method", [["es"], {"es": 1}, None, 3, "es "])
+def test_a_method_that_is_not_a_name_is_refused_with_the_names(method):
+    for call in (lambda: minimize(_stationary(), method),
+                 lambda: front(_stationary(), ("acc_wk_rms", "dtl_rms"), method=method)):
+        with pytest.raises(ValueError, match=r"method .*: (give a name; )?choose from .*ipopt"):
+            call()
