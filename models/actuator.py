@@ -63,7 +63,7 @@ import casadi as ca
 import numpy as np
 
 from .model import OUTPUTS, Model, quarter_car_load, quarter_car_outputs
-from .parameters import ActiveParameters
+from .parameters import ActiveParameters, is_real
 from .twin import TWIN_STATES, twin_strut
 
 __all__ = ["pade", "actuated_pi", "check_actuator", "KN"]
@@ -93,14 +93,12 @@ def check_actuator(bandwidth=None, delay=None, pade_order=4):
         delay, an order outside 1..10.
     """
     if bandwidth is not None:
-        if not (isinstance(bandwidth, (int, float)) and np.isfinite(bandwidth)
-                and bandwidth > 0) or isinstance(bandwidth, bool):
+        if not (is_real(bandwidth) and np.isfinite(bandwidth) and bandwidth > 0):
             raise ValueError(f"bandwidth = {bandwidth!r} Hz: give a finite number > 0 "
                              "(or None for no lag)")
         bandwidth = float(bandwidth)
     if delay is not None:
-        if not (isinstance(delay, (int, float)) and np.isfinite(delay) and delay >= 0) \
-                or isinstance(delay, bool):
+        if not (is_real(delay) and np.isfinite(delay) and delay >= 0):
             raise ValueError(f"delay = {delay!r} s: give a finite number >= 0 "
                              "(or None for no delay)")
         delay = float(delay) if delay > 0 else None

@@ -87,13 +87,14 @@ import casadi as ca
 import numpy as np
 
 from .model import OUTPUTS, Model, quarter_car_load, quarter_car_outputs
-from .parameters import POSITIVE, ParameterSet, PassiveParameters
+from .parameters import POSITIVE, ParameterSet, PassiveParameters, is_real
 from .vehicles import vehicle as _vehicle
 
 __all__ = ["Network", "Element", "Series", "Parallel", "spring", "damper", "inerter",
            "series", "parallel", "parse", "network_model", "network_parameters",
-           "structures", "canonical",
-           "parameter_names", "KINDS", "DEFAULTS", "BOUNDS", "RESERVED", "STATIC"]
+           "structures", "count_structures", "canonical",
+           "parameter_names", "KINDS", "DEFAULTS", "BOUNDS", "RESERVED", "STATIC",
+           "MAX_ELEMENTS", "MAX_DEPTH", "MAX_STRUCTURES"]
 
 KINDS = {"k": "spring", "c": "damper", "b": "inerter"}
 """Element kind by the first letter of its name."""
@@ -110,7 +111,26 @@ RESERVED = ("ms", "mu", "kt")
 STATIC = "kstatic"
 """The parameter that replaces a spring expressed from the static stiffness (N/m)."""
 
+MAX_ELEMENTS = 40
+"""Largest number of elements of a network (:meth:`Network.check`, :func:`parse`): each
+may add a node and two states, and the work of every evaluation and search grows with
+them (a 61-element chain: 33 states, about 10 s to build and evaluate its stationary
+problem once)."""
+
+MAX_DEPTH = 50
+"""Deepest nesting of a network: parentheses in the text, or series and parallel
+connections inside each other (every method walks it recursively)."""
+
+MAX_STRUCTURES = 100_000
+"""Largest number of networks :func:`structures` enumerates (8 elements: 64,242, about
+25 s)."""
+
 _NAME = re.compile(r"[A-Za-z][A-Za-z0-9_]*\Z")
+
+
+def _is_number(value):
+    """A number given by the user (not a CasADi expression): checked by the rules."""
+    return not isinstance(value, (ca.SX, ca.MX, ca.DM))
 
 
 class Network:
@@ -138,6 +158,19 @@ class Network:
         values = dict(values or {})
         return {e.name: values.get(e.name, DEFAULTS[e.kind]) for e in self.elements}
 
+    def _checked(self, values):
+        """:meth:`_values`, after refusing values of its elements that are numbers
+        but not finite and > 0 (CasADi expressions pass; names of no element are
+        left out, so one mapping may serve several networks)."""
+        if values is not None and not hasattr(values, "items"):
+            raise ValueError(f"network {self.text!r}: values {values!r}: give a mapping "
+                             "{name: value}")
+        values = dict(values or {})
+        for name, value in values.items():
+            if name in self.names and _is_number(value):
+                values[name] = POSITIVE.check(f"network {self.text!r}: {name}", value)
+        return self._values(values)
+
     def admittance(self, s, values=None):
         """The admittance :math:`Y(s) = F/V` (N s/m) at complex frequencies ``s``.
 
@@ -151,8 +184,25 @@ class Network:
         Returns
         -------
         complex or numpy.ndarray
+            ``inf`` at a pole (an undamped resonance of a series part).
+
+        Raises
+        ------
+        ValueError
+            ``s`` not complex numbers, not finite or 0; a value that is not
+            finite and > 0, or names no element.
         """
-        return self._admittance(np.asarray(s, complex), self._values(values))
+        try:
+            z = np.asarray(s, complex)
+        except (TypeError, ValueError):
+            raise ValueError(f"network {self.text!r}: s = {s!r}: give complex frequencies "
+                             "(1j * omega), 1/s") from None
+        if not np.all(np.isfinite(z)) or np.any(z == 0):
+            raise ValueError(f"network {self.text!r}: s = {s!r}: every frequency must be "
+                             "finite and not 0 (a spring's admittance k/s is infinite there)")
+        v = self._checked(values)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            return self._admittance(z, v)
 
     def static_stiffness(self, values=None):
         """The DC limit :math:`\\lim_{s\\to 0} s Y(s)`, N/m; numeric or symbolic.
@@ -167,7 +217,7 @@ class Network:
         float or casadi expression
             0 when no spring path joins the two ends.
         """
-        k = self._static(self._values(values))
+        k = self._static(self._checked(values))
         return 0.0 if k is None else k
 
     def spring_for(self, name, target, values=None):
@@ -190,17 +240,24 @@ class Network:
         -------
         float or casadi expression
             Not checked for sign: it is <= 0 when the other springs make the
-            target unreachable (a series spring softer than the target).
+            target unreachable (a series spring softer than the target), and
+            ``inf`` when they give exactly the target (the spring would be
+            rigid).
 
         Raises
         ------
         ValueError
-            ``name`` is not a spring of the network, or no spring path passes it.
+            ``name`` is not a spring of the network, or no spring path passes
+            it; a numeric ``target`` or value that is not finite and > 0.
         """
-        if name not in self.names or KINDS.get(name[0]) != "spring":
+        if not isinstance(name, str) or name not in self.names \
+                or KINDS.get(name[0]) != "spring":
             raise ValueError(f"network {self.text!r}: {name!r} is not one of its springs "
                              f"({', '.join(n for n in self.names if n[0] == 'k')})")
-        return self._solve(name, target, self._values(values))
+        if _is_number(target):
+            target = POSITIVE.check(f"network {self.text!r}: the static stiffness (N/m)",
+                                    target)
+        return self._solve(name, target, self._checked(values))
 
     def _part_with(self, name):
         return next(p for p in self.parts if name in p.names)
@@ -232,6 +289,7 @@ class Network:
             from body to wheel, with what to change.
         """
         names = self.names
+        _check_size(len(names), self.text)
         seen = sorted({n for n in names if names.count(n) > 1})
         if seen:
             raise ValueError(f"network {self.text!r}: element name(s) {', '.join(seen)} "
@@ -313,7 +371,11 @@ def _flatten(cls, parts):
         out.extend(part.parts if isinstance(part, cls) else (part,))
     if len(out) < 2:
         raise ValueError(f"{cls.__name__.lower()} needs at least two parts, got {len(out)}")
-    return tuple(out)
+    depth = 1 + max(getattr(p, "_depth", 0) for p in out)
+    if depth > MAX_DEPTH:
+        raise ValueError(f"{cls.__name__.lower()}: series and parallel connections nested "
+                         f"{depth} deep, more than the limit of {MAX_DEPTH}: flatten the network")
+    return tuple(out), depth
 
 
 @dataclass(frozen=True)
@@ -323,7 +385,9 @@ class Parallel(Network):
     parts: tuple = field(default=())
 
     def __post_init__(self):
-        object.__setattr__(self, "parts", _flatten(Parallel, self.parts))
+        parts, depth = _flatten(Parallel, self.parts)
+        object.__setattr__(self, "parts", parts)
+        object.__setattr__(self, "_depth", depth)
 
     @property
     def text(self):
@@ -356,7 +420,9 @@ class Series(Network):
     parts: tuple = field(default=())
 
     def __post_init__(self):
-        object.__setattr__(self, "parts", _flatten(Series, self.parts))
+        parts, depth = _flatten(Series, self.parts)
+        object.__setattr__(self, "parts", parts)
+        object.__setattr__(self, "_depth", depth)
 
     @property
     def text(self):
@@ -383,6 +449,8 @@ class Series(Network):
                     raise ValueError(f"spring {name!r} is in series with {q.text!r}, which has "
                                      "no static stiffness: it cannot set the network's")
                 compliance = compliance - 1 / k
+        if _is_number(compliance) and compliance == 0:  # the others give exactly the target
+            return part._solve(name, np.inf, v)
         return part._solve(name, 1 / compliance, v)
 
     def _realise(self, i, j, p):
@@ -552,6 +620,14 @@ def parse(text):
                              "use names, '|' (parallel), '-' (series) and parentheses")
         tokens.append((name or op, m.start(1) if name else m.start(2)))
     tokens.append(("", len(text)))
+    _check_size(sum(tok[0] not in "|-()" for tok in tokens[:-1]), text)
+    depth = deepest = 0
+    for tok, _ in tokens:
+        depth += (tok == "(") - (tok == ")")
+        deepest = max(deepest, depth)
+    if deepest > MAX_DEPTH:
+        raise ValueError(f"network {_short(text)}: parentheses nested {deepest} deep, more "
+                         f"than the limit of {MAX_DEPTH}: flatten the network")
     pos = 0
 
     def fail(why):
@@ -603,6 +679,18 @@ def parse(text):
     return net
 
 
+def _short(text):
+    """A network's text for a message, shortened when long."""
+    return repr(text) if len(text) <= 80 else repr(text[:60] + " ... " + text[-15:])
+
+
+def _check_size(count, text):
+    if count > MAX_ELEMENTS:
+        raise ValueError(f"network {_short(text)}: {count} elements, more than the limit of "
+                         f"{MAX_ELEMENTS} (every evaluation and search grows with them): "
+                         "give a smaller network")
+
+
 # ----------------------------------------------------------------- structures
 
 def structures(n):
@@ -625,10 +713,52 @@ def structures(n):
         In a fixed order (sorted canonical keys); not checked for validity
         (see :meth:`Network.check`).
     """
-    if not (isinstance(n, int) and n >= 1):
+    if isinstance(n, bool) or not (isinstance(n, (int, np.integer)) and n >= 1):
         raise ValueError(f"structures: n = {n!r} must be an integer >= 1")
+    total = count_structures(n)
+    if total > MAX_STRUCTURES:
+        raise ValueError(f"structures({n}): {total:,} networks of {n} elements, more than "
+                         f"the limit of {MAX_STRUCTURES:,} (8 elements, 64,242 networks, take "
+                         "about 25 s to enumerate): ask for fewer elements")
     keys = _shapes(1, "") if n == 1 else sorted(set(_shapes(n, "S") + _shapes(n, "P")))
     return [_build(key) for key in keys]
+
+
+def count_structures(n):
+    """How many networks :func:`structures` gives for ``n`` elements, counted
+    without building them (the same partitions and multisets as the enumeration).
+
+    Parameters
+    ----------
+    n : int
+        Number of elements, >= 1.
+
+    Returns
+    -------
+    int
+    """
+    return len(KINDS) if n == 1 else _count(n, "S") + _count(n, "P")
+
+
+_COUNTS = {}
+
+
+def _count(n, top):
+    """Reduced networks of ``n >= 2`` elements whose top connection is ``top``: per
+    partition of ``n``, the multisets of parts of each size (single elements:
+    distinct kinds; larger ones: networks of the other connection)."""
+    from collections import Counter
+    from math import comb
+    if (n, top) not in _COUNTS:
+        other, total = ("P" if top == "S" else "S"), 0
+        for sizes in _partitions(n):
+            ways = 1
+            for size, count in Counter(sizes).items():
+                kinds = len(KINDS) if size == 1 else _count(size, other)
+                ways *= comb(kinds, count) if size == 1 else comb(kinds + count - 1, count)
+            total += ways
+        _COUNTS[n, top] = total
+    return _COUNTS[n, top]
 
 
 def canonical(net):
@@ -827,7 +957,7 @@ def network_model(network, vehicle="table3", defaults=None, static=None, rolloff
         asymptotically stable at ``defaults``, naming the undamped parts.
     """
     net = parse(network).check()
-    if rolloff is not None and not (isinstance(rolloff, (int, float)) and 0 < rolloff < np.inf):
+    if rolloff is not None and not (is_real(rolloff) and 0 < rolloff < np.inf):
         raise ValueError(f"rolloff = {rolloff!r} Hz: give a finite corner frequency > 0 "
                          "(or None for no roll-off)")
     defaults = (defaults if defaults is not None
@@ -844,6 +974,11 @@ def network_model(network, vehicle="table3", defaults=None, static=None, rolloff
     if static is not None:
         ps[static] = net.spring_for(static, ps.pop(STATIC), ps)
         at = float(net.spring_for(static, defaults.kstatic, defaults.as_dict()))
+        if at == np.inf:
+            raise ValueError(f"network {net.text!r}: the springs in series with {static} give "
+                             f"the static stiffness {defaults.kstatic:g} N/m by themselves "
+                             f"({defaults.as_dict()}): {static} would have to be rigid; make "
+                             "one of them stiffer or lower the target")
         if not at > 0:
             raise ValueError(f"network {net.text!r}: no positive {static} gives the static "
                              f"stiffness {defaults.kstatic:g} N/m with {defaults.as_dict()} "
@@ -893,6 +1028,10 @@ def network_model(network, vehicle="table3", defaults=None, static=None, rolloff
     model = Model(f"network({label})", f, states, ("xo",), outputs, names, defaults,
                   quarter_car_load(names), stiffness=stiffness)
     A = model.linearize(model.p())[0]
+    if not np.all(np.isfinite(A)):
+        raise ValueError(f"network {net.text!r}: its equations of motion are not finite at "
+                         f"{defaults.as_dict()} (a value too large or too small for floating "
+                         "point): give values of a real car's size")
     lam = np.linalg.eigvals(A)
     if not np.all(lam.real < -1e-9 * max(1.0, np.abs(lam).max())):
         worst = lam[np.argmax(lam.real)]

@@ -70,10 +70,12 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from numbers import Integral, Real
+from numbers import Integral
 from types import MappingProxyType
 
 import numpy as np
+
+from .parameters import is_real
 
 ISO8608_N0 = 0.1
 """ISO 8608 reference spatial frequency :math:`n_0` (cycles/m)."""
@@ -96,8 +98,7 @@ __all__ = ["ISO8608_N0", "ISO8608_GD", "time_grid", "iso8608_psd", "RandomRoad",
 def _check_real(owner, name, value, rule=""):
     """Return `value` as float if it is a finite real number obeying `rule`
     ("", "> 0" or ">= 0"), else raise ValueError."""
-    ok = (isinstance(value, Real) and not isinstance(value, bool)
-          and math.isfinite(value))
+    ok = is_real(value) and math.isfinite(value)
     if ok and rule:
         ok = value > 0 if rule == "> 0" else value >= 0
     if not ok:

@@ -49,10 +49,11 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, fields
-from numbers import Real
 
 import casadi as ca
 import numpy as np
+
+from .parameters import is_real
 
 N_STATES = 8
 """Number of states of the :math:`W_k` realisation."""
@@ -94,7 +95,7 @@ class WkSections:
     def __post_init__(self):
         for fld in fields(self):
             v = getattr(self, fld.name)
-            ok = isinstance(v, Real) and not isinstance(v, bool)
+            ok = is_real(v)
             if not (ok and math.isfinite(v) and v > 0):
                 raise ValueError(
                     f"WkSections.{fld.name} must be a finite real number > 0, "

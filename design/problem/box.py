@@ -12,6 +12,8 @@ import numbers
 
 import numpy as np
 
+from models.parameters import is_real
+
 __all__ = ["check_box", "to_unit", "from_unit", "UnitBox", "is_integer"]
 
 
@@ -58,6 +60,8 @@ def check_box(bounds, names=None):
     out = []
     for label, pair in zip(labels, pairs):
         try:
+            if not all(is_real(b) for b in pair):
+                raise TypeError
             lo, hi = (float(b) for b in pair)
         except (TypeError, ValueError):
             raise ValueError(f"{label} = {pair!r}: give two numbers (lower, upper)") from None
@@ -121,7 +125,7 @@ class UnitBox:
         for i, v in fixed.items():
             if not is_integer(i) or not 0 <= i < n:
                 raise ValueError(f"fixed index {i!r} must be an integer in [0, {n})")
-            if not (isinstance(v, numbers.Real) and B[i, 0] <= v <= B[i, 1]):
+            if not (is_real(v) and B[i, 0] <= v <= B[i, 1]):
                 raise ValueError(f"fixed[{i}] = {v!r} is outside bounds[{i}] = "
                                  f"({B[i, 0]}, {B[i, 1]})")
             self.x[i] = v

@@ -18,6 +18,8 @@ unweighted RMS.
 from dataclasses import dataclass
 import math
 
+from models.parameters import is_real
+
 __all__ = ["Weights", "weighted_cost"]
 
 
@@ -40,7 +42,7 @@ class Weights:
     def __post_init__(self):
         for name in ("acc", "dtl", "sws"):
             v = getattr(self, name)
-            if not (isinstance(v, (int, float)) and math.isfinite(v) and v >= 0):
+            if not (is_real(v) and math.isfinite(v) and v >= 0):
                 raise ValueError(f"Weights.{name} = {v!r}: a weight must be finite and >= 0")
         if self.acc + self.dtl + self.sws <= 0:
             raise ValueError("Weights: at least one weight must be > 0")

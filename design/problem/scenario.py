@@ -16,11 +16,11 @@ given and ignored.
 """
 
 from dataclasses import dataclass, fields
-from numbers import Real
 
 import numpy as np
 
 from design.problem.box import is_integer
+from models.parameters import is_real
 from models.road import RandomRoad, StepRoad, time_grid
 
 __all__ = ["Scenario", "ROADS", "DEFAULT_HORIZON", "road_series"]
@@ -97,7 +97,7 @@ class Scenario:
         rr = RandomRoad(self.road_class, self.speed, f0=self.f0)  # validates
         sr = StepRoad(self.height, self.step_time)
         horizon = DEFAULT_HORIZON[self.road] if self.horizon is None else self.horizon
-        if not isinstance(horizon, Real) or not isinstance(self.dt, Real):
+        if not is_real(horizon) or not is_real(self.dt):
             raise ValueError(f"Scenario: horizon = {horizon!r} and dt = {self.dt!r} "
                              "must be numbers, s")
         set_ = lambda k, v: object.__setattr__(self, k, v)

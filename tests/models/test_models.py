@@ -506,3 +506,32 @@ def test_static_load_is_declared_by_every_quarter_car():
         p = model.p(ms=250.0, mu=35.0)
         assert model.static_load(p) == pytest.approx(285.0 * 9.81, rel=1e-15)
         assert with_wk(model).static_load(p) == pytest.approx(285.0 * 9.81, rel=1e-15)
+
+
+def _number_boundaries():
+    """``{boundary: call(value)}``: where the library takes a number from its user."""
+    from design.fronts.dominance import hypervolume
+    from design.optimize.es import ESParameters
+    from design.problem.box import check_box
+    from design.problem.cost import Weights
+    from design.problem.scenario import Scenario
+    from models.actuator import check_actuator
+    from models.network import network_model, parse
+    return {"weight": lambda v: Weights(v, 0.45, 0.05),
+            "bound": lambda v: check_box([(v, 5.0)]),
+            "roll-off": lambda v: network_model("k | c", rolloff=v),
+            "static stiffness": lambda v: parse("k | c").spring_for("k", v),
+            "ES learning rate": lambda v: ESParameters(2, tau=v),
+            "reference point": lambda v: hypervolume([[0.5, 0.5]], (v, v)),
+            "horizon": lambda v: Scenario(horizon=v),
+            "actuator bandwidth": lambda v: check_actuator(bandwidth=v)}
+
+
+@pytest.mark.parametrize("where", sorted(_number_boundaries()))
+@pytest.mark.parametrize("value", [True, np.True_])
+def test_a_bool_is_no_number_anywhere(where, value):
+    """One number check (models.parameters.is_real) at every boundary: today a
+    weight, a bound, a roll-off ("True Hz"), a static stiffness, an ES rate and a
+    reference point of True were taken as 1."""
+    with pytest.raises(ValueError):
+        _number_boundaries()[where](value)

@@ -384,3 +384,77 @@ def test_strut_force_and_node_outputs_obey_the_free_body_diagram():
     assert np.abs(force - h["strut_force"])[5:-5].max() < 2e-2 * scale
     crit = Stationary(m, RandomRoad("D", 20.0)).criteria(m.p())
     assert crit["strut_force_rms"] == pytest.approx(d.ms * crit["acc_rms"], rel=1e-10)
+
+
+# ------------------------------------------------------- the library's checks
+
+@pytest.mark.parametrize("call, words", [
+    (lambda n: n.spring_for("k", float("nan")), "static stiffness .* nan is not allowed"),
+    (lambda n: n.spring_for("k", -1000.0), "static stiffness .* -1000.0 is not allowed"),
+    (lambda n: n.spring_for("k", 0.0), "static stiffness .* 0.0 is not allowed"),
+    (lambda n: n.spring_for("k", float("inf")), "static stiffness .* inf is not allowed"),
+    (lambda n: n.spring_for("k", True), "got a bool"),
+    (lambda n: n.spring_for("k", "40000"), "got a str"),
+    (lambda n: n.spring_for("k", 1000.0, {"k2": 0.0}), "k2 = 0.0 is not allowed"),
+    (lambda n: n.spring_for("k", 1000.0, {"k2": -5.0}), "k2 = -5.0 is not allowed"),
+    (lambda n: n.admittance(0.0), "s = 0.0: every frequency must be finite and not 0"),
+    (lambda n: n.admittance([1j, complex("nan")]), "every frequency must be finite"),
+    (lambda n: n.admittance("x"), "s = 'x': give complex frequencies"),
+    (lambda n: n.admittance(1j, {"k": -1.0}), "k = -1.0 is not allowed"),
+    (lambda n: n.admittance(1j, {"k2": 0.0}), "k2 = 0.0 is not allowed"),
+    (lambda n: n.static_stiffness({"c": float("inf")}), "c = inf is not allowed"),
+])
+def test_bad_arguments_are_refused_instead_of_nan_or_inf(call, words):
+    """Today's code returned NaN / inf (or a ZeroDivisionError) for each."""
+    with pytest.raises(ValueError, match=words):
+        call(parse("k - k2 | c"))
+
+
+def test_a_series_spring_equal_to_the_target_leaves_the_solved_one_rigid():
+    """k in series with k2 = K: 1/k = 1/K - 1/k2 = 0, the spring would be rigid
+    (inf, the limit of the closed form 1 / (1/K - 1/k2) as k2 -> K from above);
+    today a ZeroDivisionError. The networks study probes springs at 1 and 2 kN/m."""
+    net = parse("k - k2 | c")
+    K = 1000.0
+    assert net.spring_for("k", K, {"k2": K}) == np.inf
+    for k2 in (1001.0, 2000.0, 1e15):  # the closed form, from above
+        assert net.spring_for("k", K, {"k2": k2}) == pytest.approx(1 / (1 / K - 1 / k2))
+    assert net.spring_for("k", K, {"k2": 500.0}) < 0   # unreachable: a negative spring
+    with pytest.raises(ValueError, match="k would have to be rigid"):
+        network_model("k - k2 | c", static="k", kstatic=K, k2=K)
+
+
+def test_the_structure_count_is_that_of_the_enumeration_and_of_brute_force():
+    from models.network import count_structures
+    for n in range(1, 6):
+        assert count_structures(n) == len(_brute(n)) == len(structures(n))
+    assert count_structures(8) == 64_242     # the count quoted in issue 28
+    with pytest.raises(ValueError, match=r"structures\(12\): 71,464,274 networks of 12 "
+                                         r"elements, more than the limit of 100,000"):
+        structures(12)                       # at once, instead of hours
+    for bad in (True, 0, 2.0, "3"):
+        with pytest.raises(ValueError, match="must be an integer >= 1"):
+            structures(bad)
+
+
+def test_network_size_and_nesting_are_limited_where_they_are_used():
+    from models.network import MAX_DEPTH, MAX_ELEMENTS
+    big = "k | c | " + " | ".join(f"(k{i} - c{i})" for i in range(60)) + " | b"
+    for call in (lambda: parse(big), lambda: network_model(big)):
+        with pytest.raises(ValueError, match=rf"123 elements, more than the limit of "
+                                             rf"{MAX_ELEMENTS}"):
+            call()
+    with pytest.raises(ValueError, match=rf"parentheses nested 400 deep, more than the "
+                                         rf"limit of {MAX_DEPTH}"):
+        parse("(" * 400 + "k | c" + ")" * 400)   # today: RecursionError
+    net = damper("c0")
+    with pytest.raises(ValueError, match=rf"nested {MAX_DEPTH + 1} deep"):
+        for i in range(3000):
+            net = (series if i % 2 else parallel)(spring(f"k{i}"), net)
+    assert parse("(" * MAX_DEPTH + "k | c" + ")" * MAX_DEPTH).text == "k | c"
+
+
+def test_a_rolloff_must_be_a_number_not_a_bool():
+    for bad in (True, np.True_, "20", float("nan"), 0.0):
+        with pytest.raises(ValueError, match="rolloff = .* Hz: give a finite corner frequency"):
+            network_model("k | c", rolloff=bad)
