@@ -82,6 +82,7 @@ Validity
 
 import re
 from dataclasses import dataclass, field, make_dataclass
+from itertools import accumulate
 
 import casadi as ca
 import numpy as np
@@ -162,9 +163,6 @@ class Network:
         """:meth:`_values`, after refusing values of its elements that are numbers
         but not finite and > 0 (CasADi expressions pass; names of no element are
         left out, so one mapping may serve several networks)."""
-        if values is not None and not hasattr(values, "items"):
-            raise ValueError(f"network {self.text!r}: values {values!r}: give a mapping "
-                             "{name: value}")
         values = dict(values or {})
         for name, value in values.items():
             if name in self.names and _is_number(value):
@@ -194,12 +192,13 @@ class Network:
         """
         try:
             z = np.asarray(s, complex)
+            ok = np.all(np.isfinite(z)) and not np.any(z == 0)
         except (TypeError, ValueError):
+            ok = False
+        if not ok:
             raise ValueError(f"network {self.text!r}: s = {s!r}: give complex frequencies "
-                             "(1j * omega), 1/s") from None
-        if not np.all(np.isfinite(z)) or np.any(z == 0):
-            raise ValueError(f"network {self.text!r}: s = {s!r}: every frequency must be "
-                             "finite and not 0 (a spring's admittance k/s is infinite there)")
+                             "(1j * omega, 1/s), finite and not 0 (a spring's k/s is "
+                             "infinite there)")
         v = self._checked(values)
         with np.errstate(divide="ignore", invalid="ignore"):
             return self._admittance(z, v)
@@ -621,10 +620,7 @@ def parse(text):
         tokens.append((name or op, m.start(1) if name else m.start(2)))
     tokens.append(("", len(text)))
     _check_size(sum(tok[0] not in "|-()" for tok in tokens[:-1]), text)
-    depth = deepest = 0
-    for tok, _ in tokens:
-        depth += (tok == "(") - (tok == ")")
-        deepest = max(deepest, depth)
+    deepest = max(accumulate((tok == "(") - (tok == ")") for tok, _ in tokens))
     if deepest > MAX_DEPTH:
         raise ValueError(f"network {_short(text)}: parentheses nested {deepest} deep, more "
                          f"than the limit of {MAX_DEPTH}: flatten the network")
@@ -681,14 +677,13 @@ def parse(text):
 
 def _short(text):
     """A network's text for a message, shortened when long."""
-    return repr(text) if len(text) <= 80 else repr(text[:60] + " ... " + text[-15:])
+    return repr(text if len(text) <= 80 else text[:60] + " ... " + text[-15:])
 
 
 def _check_size(count, text):
-    if count > MAX_ELEMENTS:
+    if count > MAX_ELEMENTS:  # the work of every evaluation and search grows with them
         raise ValueError(f"network {_short(text)}: {count} elements, more than the limit of "
-                         f"{MAX_ELEMENTS} (every evaluation and search grows with them): "
-                         "give a smaller network")
+                         f"{MAX_ELEMENTS}: give a smaller network")
 
 
 # ----------------------------------------------------------------- structures
@@ -715,11 +710,10 @@ def structures(n):
     """
     if isinstance(n, bool) or not (isinstance(n, (int, np.integer)) and n >= 1):
         raise ValueError(f"structures: n = {n!r} must be an integer >= 1")
-    total = count_structures(n)
-    if total > MAX_STRUCTURES:
-        raise ValueError(f"structures({n}): {total:,} networks of {n} elements, more than "
-                         f"the limit of {MAX_STRUCTURES:,} (8 elements, 64,242 networks, take "
-                         "about 25 s to enumerate): ask for fewer elements")
+    if count_structures(n) > MAX_STRUCTURES:
+        raise ValueError(f"structures({n}): {count_structures(n):,} networks of {n} elements, "
+                         f"more than the limit of {MAX_STRUCTURES:,} (8 elements, 64,242 "
+                         "networks, take about 25 s to enumerate): ask for fewer elements")
     keys = _shapes(1, "") if n == 1 else sorted(set(_shapes(n, "S") + _shapes(n, "P")))
     return [_build(key) for key in keys]
 
@@ -974,16 +968,12 @@ def network_model(network, vehicle="table3", defaults=None, static=None, rolloff
     if static is not None:
         ps[static] = net.spring_for(static, ps.pop(STATIC), ps)
         at = float(net.spring_for(static, defaults.kstatic, defaults.as_dict()))
-        if at == np.inf:
-            raise ValueError(f"network {net.text!r}: the springs in series with {static} give "
-                             f"the static stiffness {defaults.kstatic:g} N/m by themselves "
-                             f"({defaults.as_dict()}): {static} would have to be rigid; make "
-                             "one of them stiffer or lower the target")
-        if not at > 0:
+        if not 0 < at < np.inf:  # inf: the springs in series give the target by themselves
             raise ValueError(f"network {net.text!r}: no positive {static} gives the static "
                              f"stiffness {defaults.kstatic:g} N/m with {defaults.as_dict()} "
-                             f"({static} = {at:g}): a spring in parallel is stiffer, or one in series "
-                             "softer, than the target; change it or the target")
+                             f"({static} = {at:g}{': it would have to be rigid' * (at > 0)}): "
+                             "a spring in parallel is stiffer, or one in series softer, than "
+                             "(or as stiff as) the target; change it or the target")
     acc = ca.SX.sym("as"), ca.SX.sym("au")
     _COUNTER.reset()
     strut, internal = net._realise((xs, vs, acc[0]), (xu, vu, acc[1]), ps)

@@ -397,8 +397,8 @@ def test_strut_force_and_node_outputs_obey_the_free_body_diagram():
     (lambda n: n.spring_for("k", "40000"), "got a str"),
     (lambda n: n.spring_for("k", 1000.0, {"k2": 0.0}), "k2 = 0.0 is not allowed"),
     (lambda n: n.spring_for("k", 1000.0, {"k2": -5.0}), "k2 = -5.0 is not allowed"),
-    (lambda n: n.admittance(0.0), "s = 0.0: every frequency must be finite and not 0"),
-    (lambda n: n.admittance([1j, complex("nan")]), "every frequency must be finite"),
+    (lambda n: n.admittance(0.0), "s = 0.0: give complex frequencies .*finite and not 0"),
+    (lambda n: n.admittance([1j, complex("nan")]), "finite and not 0"),
     (lambda n: n.admittance("x"), "s = 'x': give complex frequencies"),
     (lambda n: n.admittance(1j, {"k": -1.0}), "k = -1.0 is not allowed"),
     (lambda n: n.admittance(1j, {"k2": 0.0}), "k2 = 0.0 is not allowed"),
@@ -420,7 +420,7 @@ def test_a_series_spring_equal_to_the_target_leaves_the_solved_one_rigid():
     for k2 in (1001.0, 2000.0, 1e15):  # the closed form, from above
         assert net.spring_for("k", K, {"k2": k2}) == pytest.approx(1 / (1 / K - 1 / k2))
     assert net.spring_for("k", K, {"k2": 500.0}) < 0   # unreachable: a negative spring
-    with pytest.raises(ValueError, match="k would have to be rigid"):
+    with pytest.raises(ValueError, match="k = inf: it would have to be rigid"):
         network_model("k - k2 | c", static="k", kstatic=K, k2=K)
 
 
