@@ -719,18 +719,8 @@ def structures(n):
 
 
 def count_structures(n):
-    """How many networks :func:`structures` gives for ``n`` elements, counted
-    without building them (the same partitions and multisets as the enumeration).
-
-    Parameters
-    ----------
-    n : int
-        Number of elements, >= 1.
-
-    Returns
-    -------
-    int
-    """
+    """How many networks :func:`structures` gives for ``n >= 1`` elements (an int),
+    counted without building them: the same partitions and multisets."""
     return len(KINDS) if n == 1 else _count(n, "S") + _count(n, "P")
 
 

@@ -379,20 +379,7 @@ def check_result(problem, method, result):
     if missing:
         raise TypeError(f"{where} a result without {', '.join(missing)}: a runner returns "
                         "optimize_result(problem, ...), which fills them")
-    try:
-        x = np.asarray(result.x, float).reshape(-1)
-    except (TypeError, ValueError):
-        raise TypeError(f"{where} x = {_short(result.x)}: give the design, "
-                        f"{len(problem.variables)} numbers") from None
-    if x.shape != (len(problem.variables),):
-        raise ValueError(f"{where} x of {x.size} entries; the problem has "
-                         f"{len(problem.variables)} variables {problem.variables}")
-    lo, hi = problem.bounds[:, 0], problem.bounds[:, 1]
-    slack = 1e-9 * (hi - lo)  # a unit-box point mapped back may pass a bound by an ulp
-    for v, xi, a, b, e in zip(problem.variables, x, lo, hi, slack):
-        if not a - e <= xi <= b + e:
-            raise ValueError(f"{where} x with {v} = {xi:g}, outside its bounds ({a:g}, "
-                             f"{b:g}): a method returns a design within problem.bounds")
+    problem.check_start(result.x, f"{where} x:", slack=1e-9)  # within the box, to an ulp
     fun = result.fun
     if isinstance(fun, (bool, np.bool_)) or not isinstance(fun, (int, float, np.number)) \
             or math.isnan(fun):

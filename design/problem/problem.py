@@ -384,7 +384,7 @@ class Problem:
         """
         return from_unit(Z, self.bounds)
 
-    def check_start(self, x, what="start"):
+    def check_start(self, x, what="start", slack=0.0):
         """``x`` as an array, refused if outside the bounds (one rule for every optimiser).
 
         Parameters
@@ -393,6 +393,9 @@ class Problem:
         what : str
             What ``x`` is, in the messages (``start``, or the design a method
             returned).
+        slack : float
+            A fraction of each range by which ``x`` may pass a bound (a
+            unit-box point mapped back may pass one by an ulp).
 
         Raises
         ------
@@ -409,7 +412,7 @@ class Problem:
             raise ValueError(f"{what} has {x.size} entries; expected {len(self.variables)} "
                              f"for {self.variables}")
         for v, xi, (lo, hi) in zip(self.variables, x, self.bounds):
-            if not (lo <= xi <= hi):
+            if not (lo - slack * (hi - lo) <= xi <= hi + slack * (hi - lo)):
                 rule = "is outside its bounds" if np.isfinite(xi) else "is not finite, bounds"
                 fix = ": give a start within the bounds" if what == "start" else ""
                 raise ValueError(f"{what} {v} = {xi:g} {rule} ({lo:g}, {hi:g}){fix}")

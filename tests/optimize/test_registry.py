@@ -148,7 +148,7 @@ def _changed(p, x0, t0, name, **changes):
         p, "gives_outside", 3 * p.bounds[:, 1], None, 1, 1, True, "done", None, t0),
      ValueError, "outside its bounds"),
     ("gives_short_x", lambda p, x0, t0: _changed(p, x0, t0, "gives_short_x", x=x0[:2]),
-     ValueError, "x of 2 entries"),
+     ValueError, "x: has 2 entries"),
     ("gives_nan_fun", lambda p, x0, t0: _changed(p, x0, t0, "gives_nan_fun", fun=float("nan")),
      ValueError, "fun = nan"),
     ("gives_text_success", lambda p, x0, t0: _changed(p, x0, t0, "gives_text_success",
