@@ -28,6 +28,15 @@ Outputs in the folder ``--out`` (default ``results/``):
 * ``sweep_timing.json``: the wall time and the designs per second (the only
   file a rerun does not reproduce byte for byte).
 
+The outputs are locked while the study runs (a second run into the same
+``--out`` is refused) and replaced as one when it ends
+(:class:`design.study.files.OutputSet`): an error or a signal leaves the
+earlier files as they were. Without ``--overwrite`` the CSV is also the
+sweep's checkpoint, rewritten as the chunks finish, so a rerun resumes it;
+with ``--overwrite`` the new CSV replaces the earlier one only with the rest,
+when the new sweep has finished (interrupted, its work is discarded and the
+earlier outputs stay).
+
 Examples, from the project root::
 
     python studies/sweep.py --grid 5
@@ -47,6 +56,7 @@ from pathlib import Path
 from types import SimpleNamespace
 
 from design.study import cli
+from design.study import files
 from design.study import report
 
 import numpy as np
@@ -55,9 +65,9 @@ import pandas as pd
 from design.evaluate import sizes
 from design.paper import DESIGN_VARIABLES, TABLE5_BOUNDS, WEIGHTS
 from design.problem.scenario import DEFAULT_HORIZON, Scenario
-from design.sweep import (OPTIMA_METHODS, SPEC_COLUMN, ProgressPrinter, add_dask, check_dask,
-                          dask_client, grid, grid_slice, latin_hypercube, read_optima,
-                          robust_cost, sweep, sweep_optima)
+from design.sweep import (OPTIMA_METHODS, SPEC_COLUMN, ProgressPrinter, SweepFileBusy,
+                          add_dask, check_dask, dask_client, grid, grid_slice,
+                          latin_hypercube, read_optima, robust_cost, sweep, sweep_optima)
 from models import twin
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -107,7 +117,8 @@ def build_parser():
     g = p.add_argument_group("output")
     cli.add_output(g)
     g.add_argument("--overwrite", action="store_true",
-                   help="start afresh instead of resuming the sweep.csv in --out")
+                   help="start afresh instead of resuming the sweep.csv in --out (the "
+                        "earlier files are replaced only when the new sweep has finished)")
     g.add_argument("--heat", nargs=2, default=None, metavar=("X", "Y"),
                    help="the two variables of the heat map (default: the first two of --vars)")
     g.add_argument("--optima", default=None, metavar="FILE.csv",
@@ -121,17 +132,21 @@ def build_parser():
 
 def _run(args, argv):
     s = _setup(args)
-    frame, seconds, computed, runner = _evaluate(args, s)
-    # The mean cost per design over the road seeds, its best design, and the
-    # ES / IPOPT optima to mark.
-    mean = robust_cost(frame, s.variables)
-    best = mean.loc[mean["cost_mean"].idxmin()]
-    optima, source = _optima(args, s)
-    title = _describe(args, s)
-    _plot(mean, s.variables, s.heat, best, optima, s.plan, s.png, title, len(s.scenarios))
-    summary = _write(args, s, frame, best, optima, source, runner)
-    timing = report.write_timing(s.folder, "sweep", seconds, computed=computed,
-                                  designs_per_second=s.rate)
+    # Every check has passed: lock the outputs and replace them as one at the end
+    # (the CSV too with --overwrite; else it is the sweep's own checkpoint).
+    with files.OutputSet(s.out, SweepFileBusy, "sweep") as outputs:
+        s.csv = outputs.path(s.out) if args.overwrite else s.out
+        frame, seconds, computed, runner = _evaluate(args, s)
+        # The mean cost per design over the road seeds, its best design, and the
+        # ES / IPOPT optima to mark.
+        mean = robust_cost(frame, s.variables)
+        best = mean.loc[mean["cost_mean"].idxmin()]
+        optima, source = _optima(args, s)
+        title = _describe(args, s)
+        _plot(mean, s.variables, s.heat, best, optima, s.plan, s.png, title, len(s.scenarios))
+        summary = _write(args, s, frame, best, optima, source, runner)
+        timing = report.write_timing(s.folder, "sweep", seconds, computed=computed,
+                                      designs_per_second=s.rate)
     print(title)
     print(f"designs: {len(s.designs)} ({s.plan['kind']}), scenarios: {len(s.scenarios)}, "
           f"evaluations: {len(frame)} ({computed} computed in {seconds:.1f} s, "
@@ -172,8 +187,6 @@ def _setup(args):
     s.optima = _read_optima(args.optima, args.road, s.variables, default=not s.car)
     s.folder = cli.output_dir(args.out, RESULTS)
     s.out, s.png, s.meta = (s.folder / f"sweep.{ext}" for ext in ("csv", "png", "json"))
-    if args.overwrite and s.out.exists():
-        s.out.unlink()
     s.bounds = {v: TABLE5_BOUNDS[v] for v in s.variables}
     s.designs, s.plan = _designs(args, s.bounds, size)
     s.scenarios = _scenarios(args, s)
@@ -229,7 +242,7 @@ def _evaluate(args, s):
     try:
         with dask_client(args.workers, args.scheduler) if dask else nullcontext() as client:
             frame = sweep(s.designs, s.scenarios, weights=WEIGHTS, chunk_size=args.chunk_size,
-                          progress=progress, out=s.out, stationary=args.stationary,
+                          progress=progress, out=s.csv, stationary=args.stationary,
                           client=client, **s.car)
     except ImportError as exc:
         raise cli.UsageError(str(exc)) from None
@@ -268,7 +281,7 @@ def _write(args, s, frame, best, optima, source, runner):
               "scenarios": [sc.columns() for sc in s.scenarios], "stationary": args.stationary,
               "weights": WEIGHTS.__dict__, "chunk_size": args.chunk_size, "runner": runner,
               "quick": args.quick, "heat": s.heat,
-              "spec": str(pd.read_csv(s.out, usecols=[SPEC_COLUMN], nrows=1,
+              "spec": str(pd.read_csv(s.csv, usecols=[SPEC_COLUMN], nrows=1,
                                        dtype={SPEC_COLUMN: str})[SPEC_COLUMN][0]),
               "files": {"csv": s.out.name, "png": s.png.name, "json": s.meta.name}}
     summary = {"evaluations": len(frame), "failed": s.failed,

@@ -16,14 +16,19 @@ them into ``NAME.html`` in the same folder, to open in a browser:
 
 Files of a longer study that shares the prefix (``nonlinear_wide_*`` next to
 ``nonlinear_*``) are left out when that study has its own inputs file.
-Only the standard library is used.
+Only the standard library is used, and the project's one reader and writer of
+files (:mod:`design.study.files`: an input that is not UTF-8 is named, the page
+is written whole).
 """
 
 import csv
 import html
+import io
 import json
 import re
 from pathlib import Path
+
+from design.study.files import read_text, write_atomic
 
 __all__ = ["study_files", "studies_in", "build", "write", "MAX_ROWS"]
 
@@ -56,7 +61,7 @@ def _has_inputs(folder, study):
     path = folder / f"{study}.json"
     if path.is_file():
         try:
-            record = json.loads(path.read_text(encoding="utf-8"))
+            record = json.loads(read_text(path))
         except (OSError, ValueError):
             return None
         if isinstance(record, dict) and "inputs" in record:
@@ -147,8 +152,7 @@ def _number_cell(text):
 
 
 def _csv_table(path, max_rows):
-    with open(path, newline="", encoding="utf-8") as handle:
-        rows = list(csv.reader(handle))
+    rows = list(csv.reader(io.StringIO(read_text(path), newline="")))
     if not rows:
         return '<p class="note">(empty file)</p>'
     header, body = rows[0], rows[1:]
@@ -274,8 +278,9 @@ def build(folder, study, max_rows=MAX_ROWS):
     files = study_files(folder, study)
     inputs_path = files["inputs"]
     try:
-        record = json.loads(inputs_path.read_text(encoding="utf-8"))
-    except ValueError as exc:
+        text = read_text(inputs_path)   # a file that is not UTF-8: named
+        record = json.loads(text)
+    except json.JSONDecodeError as exc:
         raise ValueError(f"{inputs_path}: not valid JSON ({exc})") from None
     extra = None
     if inputs_path.name == f"{study}.json":  # {"inputs": ..., "findings": ...}
@@ -301,7 +306,7 @@ def build(folder, study, max_rows=MAX_ROWS):
         for path in files["markdown"]:
             parts.append(f'<p class="note">From <a href="{_esc(path.name)}">'
                          f"{_esc(path.name)}</a>.</p>")
-            parts.append(_markdown(path.read_text(encoding="utf-8")))
+            parts.append(_markdown(read_text(path)))
     if files["figures"]:
         parts.append('<h2 id="figures">Figures</h2>')
         for path in files["figures"]:
@@ -321,7 +326,7 @@ def build(folder, study, max_rows=MAX_ROWS):
             note = " (wall times: a rerun does not reproduce them)" if (
                 path.stem.endswith("_timing")) else ""
             parts.append(f"<h3>{_esc(path.name)}{note}</h3>")
-            parts.append(f"<pre>{_esc(path.read_text(encoding='utf-8').strip())}</pre>")
+            parts.append(f"<pre>{_esc(read_text(path).strip())}</pre>")
     parts.extend(["</body>", "</html>", ""])
     return "\n".join(parts)
 
@@ -330,5 +335,5 @@ def write(folder, study, max_rows=MAX_ROWS):
     """Write :func:`build`'s page to ``folder/<study>.html``; return its Path."""
     page = build(folder, study, max_rows)
     path = Path(folder) / f"{study}.html"
-    path.write_text(page, encoding="utf-8")
+    write_atomic(path, page)
     return path

@@ -75,9 +75,9 @@ import sys
 import threading
 import time
 import uuid
+from concurrent.futures import CancelledError
 from collections import OrderedDict
 from dataclasses import asdict, dataclass
-from numbers import Real
 from pathlib import Path
 
 import casadi as ca
@@ -86,6 +86,7 @@ import pandas as pd
 
 from models import twin
 from models.model import Model
+from models.parameters import is_real
 from design.problem.box import is_integer
 from design.problem.cost import Weights
 from design.paper import WEIGHTS
@@ -303,8 +304,14 @@ def dask_client(workers=None, scheduler=None, threads_per_worker=1):
         with distributed.Client(scheduler) as client:
             yield client
         return
-    with distributed.LocalCluster(n_workers=workers, threads_per_worker=threads_per_worker,
-                                  processes=True, dashboard_address=None) as cluster, \
+    import dask
+    import tempfile
+    # the cluster's scratch space in a folder of its own, removed with it (Dask would
+    # leave dask-scratch-space in the system's temporary folder)
+    with tempfile.TemporaryDirectory(prefix="sweep-dask-", ignore_cleanup_errors=True) as tmp, \
+            dask.config.set({"temporary-directory": tmp}), \
+            distributed.LocalCluster(n_workers=workers, threads_per_worker=threads_per_worker,
+                                     processes=True, dashboard_address=None) as cluster, \
             distributed.Client(cluster) as client:
         yield client
 
@@ -531,7 +538,7 @@ def sweep(designs, scenarios, model=None, params=None, weights=WEIGHTS, *, chunk
         raise ValueError(f"chunk_size = {chunk_size!r}: it must be an integer >= 1")
     if threads is not None and not (is_integer(threads) and threads >= 1):
         raise ValueError(f"threads = {threads!r}: it must be an integer >= 1")
-    if not (isinstance(checkpoint, Real) and checkpoint >= 0):
+    if not (is_real(checkpoint) and checkpoint >= 0):
         raise ValueError(f"checkpoint = {checkpoint!r} s: it must be a number >= 0")
     if progress is True:
         progress = ProgressPrinter()
@@ -608,7 +615,7 @@ def _run_dask(client, todo, specs, X, starts, rows, threads, spec, record):
     owned = isinstance(client, str)
     cl = distributed.Client(client) if owned else client
     token = uuid.uuid4().hex[:8]
-    futures = {}
+    futures, recorded = {}, 0
     try:
         for s, c in todo:
             a = starts[c]
@@ -617,11 +624,21 @@ def _run_dask(client, todo, specs, X, starts, rows, threads, spec, record):
             futures[fut] = (s, c)
         for fut in distributed.as_completed(list(futures)):
             record(futures[fut], fut.result())
+            recorded += 1
+    except (CancelledError, distributed.comm.CommClosedError, TimeoutError) as exc:
+        # the scheduler (or the connection to it) is gone: the chunks recorded are
+        # written by the caller; say so in one line instead of Dask's traceback
+        raise RuntimeError(f"the Dask scheduler was lost after {recorded} of {len(todo)} "
+                           f"chunks ({type(exc).__name__}: {_one_line(exc) or 'cancelled'}): "
+                           "the finished chunks are kept in the output file, and running "
+                           "the same sweep again resumes from them") from None
     finally:
-        pending = [f for f in futures if not f.done()]
-        if pending:
-            cl.cancel(pending)
+        with contextlib.suppress(Exception):  # a lost scheduler cannot cancel anything
+            pending = [f for f in futures if not f.done()]
+            if pending:
+                cl.cancel(pending)
         if owned:
-            cl.close()
+            with contextlib.suppress(Exception):
+                cl.close()
 
 

@@ -9,7 +9,6 @@ import glob
 import math
 import os
 import re
-import threading
 import time
 from pathlib import Path
 
@@ -17,6 +16,7 @@ import numpy as np
 import pandas as pd
 
 from design.evaluate.jit import process_alive
+from design.interrupts import as_exceptions
 from design.problem.scenario import Scenario
 from design.study import files
 
@@ -28,22 +28,28 @@ SPEC_COLUMN = "sweep_spec"
 
 # ======================================================================== output
 
-class SweepFileBusy(ValueError):
+class SweepFileBusy(files.FileBusy):
     """The output CSV is held by another running sweep (its lock is taken)."""
+
+
+def _lock(out):
+    """The lock of a sweep's output file (:class:`design.study.files.FileLock`)."""
+    return files.FileLock(out, SweepFileBusy, "sweep")
 
 
 _temp_prefix = files.temp_prefix
 
 
 def _write_atomic(path, text):
-    """Write ``text`` to ``path`` whole (:func:`design.study.files.write_atomic`).
+    """Write ``text`` to ``path`` whole, now (:func:`design.study.files.write_atomic`;
+    a checkpoint, written at once even inside an output set).
 
     Its temporary file ``.<name>.<pid>.<random>.tmp`` carries the writer's
     process id, so a later sweep can tell a stale one (its writer gone) from
     one being written; it is removed on any exception (and, through
-    :class:`Recorder`'s signal handler, on SIGTERM or SIGHUP).
+    :class:`Recorder`'s SIGTERM and SIGHUP, :func:`design.interrupts.as_exceptions`).
     """
-    files.write_atomic(path, text)
+    files.write_atomic(path, text, now=True)
 
 
 def _remove_stale_temps(path):
@@ -72,67 +78,6 @@ def _remove_stale_temps(path):
     return removed
 
 
-class _FileLock:
-    """An exclusive ``fcntl.flock`` on ``.<name>.lock`` beside ``path``.
-
-    Taken without waiting: a second sweep on the same file (in any process,
-    or another thread of this one) gets :class:`SweepFileBusy` at once, naming
-    the file and the holder's process id. The operating system releases the
-    lock when its process dies; the lock file is removed on release. Where
-    ``fcntl`` does not exist (Windows) there is no lock.
-    """
-
-    def __init__(self, path):
-        self.path = Path(path).resolve()
-        self.lock = self.path.parent / f".{self.path.name}.lock"
-        self.fd = None
-        try:
-            import fcntl
-        except ImportError:  # no advisory locks on this platform
-            return
-        while True:
-            try:
-                fd = os.open(self.lock, os.O_RDWR | os.O_CREAT, 0o666)
-            except OSError as exc:
-                raise ValueError(f"out = {str(self.path)!r}: cannot create its lock file "
-                                 f"{str(self.lock)!r} ({exc.strerror}): choose a folder "
-                                 "you can write") from None
-            try:
-                fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
-            except OSError:
-                holder = os.read(fd, 64).decode(errors="replace").strip()
-                os.close(fd)
-                who = f"process {holder}" if holder.isdigit() else "another process"
-                raise SweepFileBusy(
-                    f"out = {str(self.path)!r} is being written by another running sweep "
-                    f"({who} holds {str(self.lock)!r}): wait for it to end, or choose "
-                    "another output file") from None
-            try:  # the file may have been removed by its last holder meanwhile
-                same = os.stat(self.lock).st_ino == os.fstat(fd).st_ino
-            except FileNotFoundError:
-                same = False
-            if same:
-                break
-            os.close(fd)
-        try:
-            os.ftruncate(fd, 0)
-            os.write(fd, f"{os.getpid()}\n".encode())
-        except OSError as exc:  # e.g. a full disk: leave no lock file behind
-            with contextlib.suppress(OSError):
-                os.unlink(self.lock)
-            os.close(fd)
-            raise ValueError(f"out = {str(self.path)!r}: cannot write its lock file "
-                             f"{str(self.lock)!r} ({exc.strerror})") from None
-        self.fd = fd
-
-    def release(self):
-        if self.fd is not None:
-            with contextlib.suppress(FileNotFoundError):
-                os.unlink(self.lock)  # still holding it: nobody else has it open locked
-            os.close(self.fd)
-            self.fd = None
-
-
 class Recorder:
     """Keeps the CSV text of every finished chunk and rewrites ``out`` atomically.
 
@@ -140,10 +85,11 @@ class Recorder:
     often than 20 times its own duration (so rewriting a growing file costs at
     most ~5 % of the sweep); :meth:`flush` writes what is pending.
 
-    With an output file it holds the file's lock (:class:`_FileLock`) from
+    With an output file it holds the file's lock (:func:`_lock`) from
     construction to :meth:`close`, removes the temporary files that killed
     writers left (:func:`_remove_stale_temps`) and, in the main thread, turns
-    SIGTERM and SIGHUP (when they would kill the process) into ``SystemExit``
+    SIGTERM and SIGHUP (when they would kill the process) into
+    :class:`design.interrupts.Terminated` (:func:`design.interrupts.as_exceptions`)
     so that the pending chunks are written and no temporary file is left.
     """
 
@@ -151,27 +97,16 @@ class Recorder:
         self.out, self.spec, self.checkpoint = (Path(out) if out else None), spec, checkpoint
         self.texts, self.header, self.dirty = {}, None, False
         self.last, self.cost = -math.inf, 0.0
-        self.lock, self.signals = None, {}
+        self.lock, self.signals = None, contextlib.ExitStack()
         if self.out is None:
             return
-        self.lock = _FileLock(self.out)
+        self.lock = _lock(self.out)
         try:
             _remove_stale_temps(self.out)
-            self._catch_signals()
+            self.signals.enter_context(as_exceptions())
         except BaseException:
             self.close()
             raise
-
-    def _catch_signals(self):
-        import signal
-        if threading.current_thread() is not threading.main_thread():
-            return
-        def stop(signum, frame):
-            raise SystemExit(128 + signum)
-        for name in ("SIGTERM", "SIGHUP"):
-            sig = getattr(signal, name, None)
-            if sig is not None and signal.getsignal(sig) == signal.SIG_DFL:
-                self.signals[sig] = signal.signal(sig, stop)
 
     def resume(self, variables, expected):
         """The chunks the file holds already (:func:`_read_partial`)."""
@@ -253,11 +188,7 @@ class Recorder:
         finally:
             if self.lock is not None:
                 self.lock.release()
-            if self.signals:
-                import signal
-                for sig, old in self.signals.items():
-                    signal.signal(sig, old)
-                self.signals = {}
+            self.signals.close()
 
 
 def _typed(frame, variables):
@@ -336,7 +267,10 @@ def read_csv_exact(path, **kw):
     """
     if int(pd.__version__.split(".")[0]) < 3:
         kw.setdefault("float_precision", "round_trip")
-    return pd.read_csv(path, **kw)
+    try:
+        return pd.read_csv(path, **kw)
+    except UnicodeDecodeError as exc:  # name the file, not only the codec
+        raise files.not_utf8(path, exc) from None
 
 
 def _py(value):
@@ -350,14 +284,17 @@ def _csv_records(path):
     Blank lines are skipped (as pandas does), so record ``i`` of the result is
     row ``i`` of :func:`read_sweep_csv`.
     """
-    with open(path, newline="", encoding="utf-8") as fh:
-        reader = csv.reader(fh)
-        header = next(reader, [])
-        lines, counts = [], []
-        for rec in reader:
-            if rec:
-                lines.append(reader.line_num)
-                counts.append(len(rec))
+    try:
+        with open(path, newline="", encoding="utf-8") as fh:
+            reader = csv.reader(fh)
+            header = next(reader, [])
+            lines, counts = [], []
+            for rec in reader:
+                if rec:
+                    lines.append(reader.line_num)
+                    counts.append(len(rec))
+    except UnicodeDecodeError as exc:
+        raise files.not_utf8(path, exc) from None
     return header, np.array(lines, int), np.array(counts, int)
 
 
@@ -385,8 +322,7 @@ def _read_partial(path, spec, variables, expected):
     except OSError as exc:
         raise ValueError(f"cannot resume from {path}: {exc.strerror or exc}; choose "
                          "another output file") from None
-    except (pd.errors.ParserError, pd.errors.EmptyDataError, UnicodeDecodeError,
-            ValueError, csv.Error) as exc:
+    except (pd.errors.ParserError, pd.errors.EmptyDataError, ValueError, csv.Error) as exc:
         raise ValueError(f"cannot resume from {path}: it is not a sweep CSV "
                          f"({' '.join(str(exc).split())}); delete it or choose another "
                          "output file") from None

@@ -186,3 +186,17 @@ def test_missing_folder_is_refused(study, tmp_path, capsys):
     assert study.main(["--study", "optimize_random", "--out", str(tmp_path / "none")]) == 2
     assert "no such folder" in capsys.readouterr().err
     assert not (tmp_path / "none").exists()
+
+
+@pytest.mark.parametrize("name, content", [
+    ("x_table.md", "caf\xe9 au lait\n"), ("x.csv", "a,b\n1,caf\xe9\n"),
+    ("x_inputs.json", '{"where": "caf\xe9"}\n'), ("x_timing.json", '{"s": "caf\xe9"}\n')])
+def test_a_file_that_is_not_utf8_is_named_with_its_byte(study, tmp_path, capsys, name,
+                                                        content):
+    """Today: UnicodeDecodeError naming no file (a traceback for the page)."""
+    (tmp_path / "x_inputs.json").write_text('{"a": 1}\n')
+    (tmp_path / name).write_bytes(content.encode("latin-1"))
+    assert study.main(["--study", "x", "--out", str(tmp_path)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and f"{name}: not UTF-8 text (byte 0xe9 at position" in err[0], err
+    assert not (tmp_path / "x.html").exists()

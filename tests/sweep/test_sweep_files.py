@@ -20,7 +20,7 @@ import pytest
 from design.paper import TABLE5_BOUNDS
 from design.problem.scenario import Scenario
 from design.sweep import SweepFileBusy, grid, sweep
-from design.sweep.store import _FileLock
+from design.study.files import FileLock
 
 ROOT = Path(__file__).resolve().parents[2]
 BOUNDS = {k: TABLE5_BOUNDS[k] for k in ("c1", "k1")}
@@ -115,7 +115,7 @@ def test_a_second_sweep_on_the_same_file_is_refused_while_the_first_runs(tmp_pat
 
 def test_the_lock_also_refuses_a_second_sweep_of_the_same_process(tmp_path):
     out = tmp_path / "s.csv"
-    lock = _FileLock(out)
+    lock = FileLock(out)
     try:
         with pytest.raises(SweepFileBusy, match=rf"process {os.getpid()} holds"):
             sweep(DESIGNS, SCENARIOS, out=out, **KW)
@@ -233,7 +233,7 @@ def test_a_lock_file_that_cannot_be_written_is_not_left_behind(tmp_path, monkeyp
     the reason, and no lock file is left to block the next sweep."""
     import errno
     import os as os_module
-    from design.sweep.store import _FileLock
+    from design.study.files import FileLock
     real = os_module.write
 
     def full(fd, data):
@@ -241,7 +241,94 @@ def test_a_lock_file_that_cannot_be_written_is_not_left_behind(tmp_path, monkeyp
 
     monkeypatch.setattr(os_module, "write", full)
     with pytest.raises(ValueError, match="No space left on device"):
-        _FileLock(tmp_path / "sweep.csv")
+        FileLock(tmp_path / "sweep.csv")
     monkeypatch.setattr(os_module, "write", real)
     assert not (tmp_path / ".sweep.csv.lock").exists()
-    _FileLock(tmp_path / "sweep.csv").release()   # the next sweep takes it
+    FileLock(tmp_path / "sweep.csv").release()   # the next sweep takes it
+
+
+def test_a_resumed_file_that_is_not_utf8_is_named(tmp_path):
+    out = tmp_path / "s.csv"
+    out.write_bytes("design,scenario,c1\n0,0,caf\xe9\n".encode("latin-1"))
+    with pytest.raises(ValueError, match=r"s\.csv: not UTF-8 text \(byte 0xe9 at position"):
+        sweep(DESIGNS, SCENARIOS, out=out, **KW)
+    from design.sweep import read_optima, read_sweep_csv
+    for read in (read_sweep_csv, lambda p: read_optima(p, ["c1"])):
+        with pytest.raises(ValueError, match=r"s\.csv: not UTF-8 text"):
+            read(out)
+
+
+# ------------------------------------------------------------------ Dask
+
+def _free_port():
+    import socket
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+@pytest.mark.slow
+def test_a_local_dask_cluster_leaves_nothing_in_the_temporary_folder(tmp_path, monkeypatch,
+                                                                     reference):
+    """Dask puts its scratch space (dask-scratch-space, its lock files) in the system's
+    temporary folder and leaves it there; the sweep's cluster keeps it in a folder of
+    its own, removed with the cluster."""
+    pytest.importorskip("distributed")
+    import tempfile
+    from design.sweep import dask_client
+    temp = tmp_path / "temp"
+    temp.mkdir()
+    monkeypatch.setenv("TMPDIR", str(temp))          # this process and the workers
+    monkeypatch.setattr(tempfile, "tempdir", None)
+    with dask_client(workers=1) as client:
+        got = sweep(DESIGNS, SCENARIOS, client=client, **KW)
+    pd.testing.assert_frame_equal(got, reference[0], check_exact=True)
+    assert sorted(p.name for p in temp.iterdir()) == []
+
+
+@pytest.mark.slow
+def test_a_lost_dask_scheduler_is_one_line_and_the_file_resumes(tmp_path, reference):
+    """The scheduler killed after the first chunk: a one-line RuntimeError (today a
+    70-line FutureCancelledError) and the finished chunks on disk; the same sweep
+    run again, locally, resumes them to the uninterrupted file."""
+    pytest.importorskip("distributed")
+    port = _free_port()
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    scheduler = subprocess.Popen([sys.executable, "-m", "distributed.cli.dask_scheduler",
+                                  "--host", "127.0.0.1", "--port", str(port),
+                                  "--no-dashboard"], env=env, stdout=subprocess.DEVNULL,
+                                 stderr=subprocess.DEVNULL)
+    worker = subprocess.Popen([sys.executable, "-m", "distributed.cli.dask_worker",
+                               f"tcp://127.0.0.1:{port}", "--nworkers", "1", "--nthreads",
+                               "1", "--no-dashboard", "--local-directory",
+                               str(tmp_path / "worker")], env=env,
+                              stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    out = tmp_path / "s.csv"
+    try:
+        from design.sweep import check_scheduler
+        t0 = time.monotonic()
+        while True:
+            try:
+                check_scheduler(f"tcp://127.0.0.1:{port}")
+                break
+            except (ConnectionError, ValueError):
+                assert time.monotonic() - t0 < 120, "the scheduler did not start"
+                time.sleep(0.5)
+
+        def kill_scheduler(info):
+            if scheduler.poll() is None:
+                scheduler.kill()
+                scheduler.wait()
+        with pytest.raises(RuntimeError, match=r"^the Dask scheduler was lost after \d+ of "
+                                               r"\d+ chunks .*running the same sweep again "
+                                               r"resumes"):
+            sweep(DESIGNS, SCENARIOS, out=out, client=f"tcp://127.0.0.1:{port}",
+                  progress=kill_scheduler, **KW)
+    finally:
+        for proc in (scheduler, worker):
+            if proc.poll() is None:
+                proc.kill()
+            proc.wait()
+    assert len(pd.read_csv(out)) >= 4                  # the first chunk, at least
+    pd.testing.assert_frame_equal(sweep(DESIGNS, SCENARIOS, out=out, **KW), reference[0])
+    assert out.read_text() == reference[1]
