@@ -719,8 +719,13 @@ def structures(n):
 
 
 def count_structures(n):
-    """How many networks :func:`structures` gives for ``n >= 1`` elements (an int),
-    counted without building them: the same partitions and multisets."""
+    """How many networks :func:`structures` gives, counted without building them.
+
+    Parameters
+    ----------
+    n : int
+        Number of elements, >= 1.
+    """
     return len(KINDS) if n == 1 else _count(n, "S") + _count(n, "P")
 
 

@@ -343,7 +343,15 @@ def minimize(problem, method="es", x0=None, **options):
 
 def check_method(method, more=()):
     """``method`` if it names a method of :data:`METHODS` (or one of ``more``),
-    else ValueError listing them."""
+    else ValueError listing them.
+
+    Parameters
+    ----------
+    method : object
+        What a caller gave as the method.
+    more : sequence of str
+        Other names allowed (the fronts' ``"both"``).
+    """
     names = list(dict.fromkeys([*more, *METHODS]))
     if not isinstance(method, str) or method not in names:
         raise ValueError(f"method {method!r}: {'' if isinstance(method, str) else 'give a name; '}"
@@ -364,6 +372,14 @@ def check_result(problem, method, result):
     A registered method is checked here, so that no caller (a study, a front)
     takes a wrong return for a success.
 
+    Parameters
+    ----------
+    problem : design.problem.problem.Problem
+    method : str
+        The method's name, in the messages.
+    result : object
+        What its runner returned.
+
     Raises
     ------
     TypeError
@@ -373,8 +389,9 @@ def check_result(problem, method, result):
     """
     where = f"method {method!r} returned"
     if not isinstance(result, OptimizeResult):
-        raise TypeError(f"{where} {type(result).__name__} {_short(result)}, not an "
-                        "OptimizeResult: a runner returns optimize_result(problem, ...)")
+        what = "None" if result is None else f"a {type(result).__name__} {_short(result)}"
+        raise TypeError(f"{where} {what}, not an OptimizeResult: a runner returns "
+                        "optimize_result(problem, ...)")
     missing = [k for k in RESULT_FIELDS if k not in result]
     if missing:
         raise TypeError(f"{where} a result without {', '.join(missing)}: a runner returns "

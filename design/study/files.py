@@ -306,7 +306,12 @@ class OutputSet:
 
     def current(self, target):
         """What a reader of ``target`` should open in the block: its staged file
-        if it has one, else ``target``."""
+        if it has one, else ``target``.
+
+        Parameters
+        ----------
+        target : str or path-like
+        """
         return self.staged.get(Path(target).resolve(), Path(target))
 
     def _record(self, state):

@@ -141,9 +141,9 @@ def _changed(p, x0, t0, name, **changes):
 
 
 @pytest.mark.parametrize("name, runner, kind, words", [
-    ("gives_dict", lambda p, x0, t0: {"x": x0, "fun": 1.0}, TypeError, "dict .*not an OptimizeResult"),
-    ("gives_none", lambda p, x0, t0: None, TypeError, "NoneType None, not an OptimizeResult"),
-    ("gives_number", lambda p, x0, t0: 0.5, TypeError, "float 0.5, not an OptimizeResult"),
+    ("gives_dict", lambda p, x0, t0: {"x": x0, "fun": 1.0}, TypeError, "a dict .*not an OptimizeResult"),
+    ("gives_none", lambda p, x0, t0: None, TypeError, "None, not an OptimizeResult"),
+    ("gives_number", lambda p, x0, t0: 0.5, TypeError, "a float 0.5, not an OptimizeResult"),
     ("gives_outside", lambda p, x0, t0: optimize_result(
         p, "gives_outside", 3 * p.bounds[:, 1], None, 1, 1, True, "done", None, t0),
      ValueError, "outside its bounds"),
