@@ -710,10 +710,12 @@ def structures(n):
     """
     if isinstance(n, bool) or not (isinstance(n, (int, np.integer)) and n >= 1):
         raise ValueError(f"structures: n = {n!r} must be an integer >= 1")
-    if count_structures(n) > MAX_STRUCTURES:
-        raise ValueError(f"structures({n}): {count_structures(n):,} networks of {n} elements, "
-                         f"more than the limit of {MAX_STRUCTURES:,} (8 elements, 64,242 "
-                         "networks, take about 25 s to enumerate): ask for fewer elements")
+    for k in range(1, n + 1):  # the count grows with k: the first beyond the limit says it
+        if count_structures(k) > MAX_STRUCTURES:
+            raise ValueError(f"structures({n}): {k} elements{' alone' * (k < n)} give "
+                             f"{count_structures(k):,} networks, more than the limit of "
+                             f"{MAX_STRUCTURES:,} (8 elements, 64,242 networks, take about "
+                             "25 s to enumerate): ask for fewer elements")
     keys = _shapes(1, "") if n == 1 else sorted(set(_shapes(n, "S") + _shapes(n, "P")))
     return [_build(key) for key in keys]
 

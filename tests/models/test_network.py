@@ -429,9 +429,14 @@ def test_the_structure_count_is_that_of_the_enumeration_and_of_brute_force():
     for n in range(1, 6):
         assert count_structures(n) == len(_brute(n)) == len(structures(n))
     assert count_structures(8) == 64_242     # the count quoted in issue 28
-    with pytest.raises(ValueError, match=r"structures\(12\): 71,464,274 networks of 12 "
-                                         r"elements, more than the limit of 100,000"):
-        structures(12)                       # at once, instead of hours
+    assert count_structures(12) == 71_464_274
+    with pytest.raises(ValueError, match=r"structures\(9\): 9 elements give 361,556 networks, "
+                                         r"more than the limit of 100,000"):
+        structures(9)
+    for n in (12, 10**6):                    # at once, instead of hours
+        with pytest.raises(ValueError, match=rf"structures\({n}\): 9 elements alone give "
+                                             r"361,556 networks"):
+            structures(n)
     for bad in (True, 0, 2.0, "3"):
         with pytest.raises(ValueError, match="must be an integer >= 1"):
             structures(bad)
