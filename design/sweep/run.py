@@ -66,9 +66,11 @@ builds it from scenarios (one problem per road realisation, so its
 ``evaluate`` also reports the spread over seeds and speeds).
 """
 
+import asyncio
 import contextlib
 import hashlib
 import json
+import logging
 import math
 import os
 import sys
@@ -301,7 +303,7 @@ def dask_client(workers=None, scheduler=None, threads_per_worker=1):
                    "cluster for more")
     distributed = _import_distributed()
     if scheduler is not None:
-        with distributed.Client(scheduler) as client:
+        with _quiet_lost_scheduler(), distributed.Client(scheduler) as client:
             yield client
         return
     import dask
@@ -309,7 +311,7 @@ def dask_client(workers=None, scheduler=None, threads_per_worker=1):
     # the cluster's scratch space in a folder of its own, removed with it (Dask would
     # leave dask-scratch-space in the system's temporary folder)
     with tempfile.TemporaryDirectory(prefix="sweep-dask-", ignore_cleanup_errors=True) as tmp, \
-            dask.config.set({"temporary-directory": tmp}), \
+            dask.config.set({"temporary-directory": tmp}), _quiet_lost_scheduler(), \
             distributed.LocalCluster(n_workers=workers, threads_per_worker=threads_per_worker,
                                      processes=True, dashboard_address=None) as cluster, \
             distributed.Client(cluster) as client:
@@ -616,29 +618,53 @@ def _run_dask(client, todo, specs, X, starts, rows, threads, spec, record):
     cl = distributed.Client(client) if owned else client
     token = uuid.uuid4().hex[:8]
     futures, recorded = {}, 0
+    # the Dask client logs a lost scheduler with tracebacks: said below, in one line
+    with _quiet_lost_scheduler():
+        try:
+            for s, c in todo:
+                a = starts[c]
+                fut = cl.submit(_evaluate_chunk, specs[s], X[a:a + rows[(s, c)]], threads,
+                                key=f"sweep-{spec}-{token}-s{s}-c{c}", pure=False)
+                futures[fut] = (s, c)
+            for fut in distributed.as_completed(list(futures)):
+                record(futures[fut], fut.result())
+                recorded += 1
+        except (CancelledError, distributed.comm.CommClosedError, TimeoutError) as exc:
+            # the scheduler (or the connection to it) is gone: the chunks recorded are
+            # written by the caller; say so in one line instead of Dask's traceback
+            why = f"{type(exc).__name__}: {_one_line(exc) or 'cancelled'}"
+            raise RuntimeError(f"the Dask scheduler was lost after {recorded} of "
+                               f"{len(todo)} chunks ({why}): the finished chunks are kept "
+                               "in the output file, and running the same sweep again "
+                               "resumes from them") from None
+        finally:
+            with contextlib.suppress(Exception):  # a lost scheduler cannot cancel anything
+                pending = [f for f in futures if not f.done()]
+                if pending:
+                    cl.cancel(pending)
+            if owned:
+                with contextlib.suppress(Exception):
+                    cl.close()
+
+
+class _LostScheduler(logging.Filter):
+    """Drops the Dask client's records of a lost connection to its scheduler (a
+    traceback of the reconnection on stderr): :func:`_run_dask` reports the loss."""
+
+    def filter(self, record):
+        exc = record.exc_info[1] if record.exc_info else None
+        return not isinstance(exc, (OSError, TimeoutError, CancelledError,
+                                    asyncio.CancelledError))
+
+
+@contextlib.contextmanager
+def _quiet_lost_scheduler():
+    """While in the block, :class:`_LostScheduler` filters the Dask client's log."""
+    log, quiet = logging.getLogger("distributed.client"), _LostScheduler()
+    log.addFilter(quiet)
     try:
-        for s, c in todo:
-            a = starts[c]
-            fut = cl.submit(_evaluate_chunk, specs[s], X[a:a + rows[(s, c)]], threads,
-                            key=f"sweep-{spec}-{token}-s{s}-c{c}", pure=False)
-            futures[fut] = (s, c)
-        for fut in distributed.as_completed(list(futures)):
-            record(futures[fut], fut.result())
-            recorded += 1
-    except (CancelledError, distributed.comm.CommClosedError, TimeoutError) as exc:
-        # the scheduler (or the connection to it) is gone: the chunks recorded are
-        # written by the caller; say so in one line instead of Dask's traceback
-        raise RuntimeError(f"the Dask scheduler was lost after {recorded} of {len(todo)} "
-                           f"chunks ({type(exc).__name__}: {_one_line(exc) or 'cancelled'}): "
-                           "the finished chunks are kept in the output file, and running "
-                           "the same sweep again resumes from them") from None
+        yield
     finally:
-        with contextlib.suppress(Exception):  # a lost scheduler cannot cancel anything
-            pending = [f for f in futures if not f.done()]
-            if pending:
-                cl.cancel(pending)
-        if owned:
-            with contextlib.suppress(Exception):
-                cl.close()
+        log.removeFilter(quiet)
 
 

@@ -287,7 +287,7 @@ def test_a_local_dask_cluster_leaves_nothing_in_the_temporary_folder(tmp_path, m
 
 
 @pytest.mark.slow
-def test_a_lost_dask_scheduler_is_one_line_and_the_file_resumes(tmp_path, reference):
+def test_a_lost_dask_scheduler_is_one_line_and_the_file_resumes(tmp_path, reference, capfd):
     """The scheduler killed after the first chunk: a one-line RuntimeError (today a
     70-line FutureCancelledError) and the finished chunks on disk; the same sweep
     run again, locally, resumes them to the uninterrupted file."""
@@ -329,6 +329,7 @@ def test_a_lost_dask_scheduler_is_one_line_and_the_file_resumes(tmp_path, refere
             if proc.poll() is None:
                 proc.kill()
             proc.wait()
+    assert "Traceback" not in capfd.readouterr().err   # the client's log of the loss, dropped
     assert len(pd.read_csv(out)) >= 4                  # the first chunk, at least
     pd.testing.assert_frame_equal(sweep(DESIGNS, SCENARIOS, out=out, **KW), reference[0])
     assert out.read_text() == reference[1]
