@@ -261,8 +261,8 @@ class OutputSet:
     nothing. A journal ``.<name>.replace`` beside the first file records the
     staged files as they are made and the commit before it starts, so the
     next holder of the lock (:class:`FileLock`) finishes a commit that a
-    killed process left half done, or removes the staged files of one that
-    never committed. A set opened inside another's block joins it (its files
+    killed process (or an error between two replacements) left half done, or
+    removes the staged files of one that never committed. A set opened inside another's block joins it (its files
     are replaced with the outer set's).
 
     Parameters
@@ -335,8 +335,15 @@ class OutputSet:
                 os.close(fd)
         with deferred():
             self._record("commit")
-            for target, tmp in self.staged.items():
-                os.replace(tmp, target)
+            done = 0
+            try:
+                for target, tmp in self.staged.items():
+                    os.replace(tmp, target)
+                    done += 1
+            except BaseException:
+                if done:  # half replaced: the journal stays, the next holder completes it
+                    self.staged = {}
+                raise
             for folder in {t.parent for t in self.staged}:
                 _fsync_folder(folder)
             self.staged = {}
@@ -344,7 +351,10 @@ class OutputSet:
                 self.journal.unlink()
 
     def abort(self):
-        """Remove the staged files; replace nothing."""
+        """Remove the staged files and the journal; replace nothing (after a commit
+        that failed half way there is nothing staged: its journal stays)."""
+        if not self.staged:
+            return
         for tmp in self.staged.values():
             with contextlib.suppress(FileNotFoundError):
                 os.unlink(tmp)

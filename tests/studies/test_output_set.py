@@ -276,3 +276,25 @@ def test_overwrite_replaces_the_set_when_it_has_finished(finished, capsys):
     assert meta["inputs"]["spec"] == spec          # the JSON of the CSV beside it
     assert (folder / "sweep.png").read_bytes() != before["sweep.png"]
     assert listing(folder) == ["sweep.csv", "sweep.json", "sweep.png", "sweep_timing.json"]
+
+
+def test_a_commit_that_fails_half_way_is_completed_by_the_next_holder(tmp_path, monkeypatch):
+    """An error between two replacements (not a folder in the way, which is refused
+    before the first): the journal stays, and the next holder of the lock finishes."""
+    earlier(tmp_path)
+    real = os.replace
+
+    def replace(src, dst):
+        if Path(dst).name == "a.png":
+            raise OSError(5, "Input/output error", str(dst))
+        real(src, dst)
+    monkeypatch.setattr(os, "replace", replace)
+    with pytest.raises(OSError, match="Input/output error"):
+        with files.OutputSet(tmp_path / "a.csv"):
+            files.write_atomic(tmp_path / "a.csv", "x\n2\n")
+            files.write_atomic(tmp_path / "a.png", b"new")
+    monkeypatch.setattr(os, "replace", real)
+    assert (tmp_path / "a.csv").read_text() == "x\n2\n" and (tmp_path / ".a.csv.replace").exists()
+    files.FileLock(tmp_path / "a.csv").release()
+    assert (tmp_path / "a.png").read_bytes() == b"new"
+    assert listing(tmp_path) == ["a.csv", "a.json", "a.png"]
