@@ -18,7 +18,7 @@ that gap, each in one place:
   integrator turns SIGINT into ``CV_RHSFUNC_FAIL``; the construction of an
   NLP, whose Python callbacks turn it into a ``RuntimeError``).
 * :func:`deferred`: a block that must not be cut in two (replacing a set of
-  output files, :mod:`design.study.files`) receives its signals when it ends.
+  output files, :mod:`design.files`) receives its signals when it ends.
 * :func:`as_exceptions`: in the main thread, SIGTERM and SIGHUP (where they
   would kill the process) raise :class:`Terminated`, so ``finally`` blocks
   and the atomic writers clean up (the studies' top level, a sweep).

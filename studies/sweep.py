@@ -30,7 +30,7 @@ Outputs in the folder ``--out`` (default ``results/``):
 
 The outputs are locked while the study runs (a second run into the same
 ``--out`` is refused) and replaced as one when it ends
-(:class:`design.study.files.OutputSet`): an error or a signal leaves the
+(:class:`design.files.OutputSet`): an error or a signal leaves the
 earlier files as they were. Without ``--overwrite`` the CSV is also the
 sweep's checkpoint, rewritten as the chunks finish, so a rerun resumes it;
 with ``--overwrite`` the new CSV replaces the earlier one only with the rest,
@@ -56,7 +56,7 @@ from pathlib import Path
 from types import SimpleNamespace
 
 from design.study import cli
-from design.study import files
+from design import files
 from design.study import report
 
 import numpy as np
@@ -66,8 +66,9 @@ from design.evaluate import sizes
 from design.paper import DESIGN_VARIABLES, TABLE5_BOUNDS, WEIGHTS
 from design.problem.scenario import DEFAULT_HORIZON, Scenario
 from design.sweep import (OPTIMA_METHODS, SPEC_COLUMN, ProgressPrinter, SweepFileBusy,
-                          add_dask, check_dask, dask_client, grid, grid_slice,
-                          latin_hypercube, read_optima, robust_cost, sweep, sweep_optima)
+                          dask_client,
+                          grid, grid_slice, latin_hypercube, read_optima,
+                          robust_cost, sweep, sweep_optima)
 from models import twin
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -113,7 +114,7 @@ def build_parser():
     cli.flag(g, "--stationary", "random road")
     g.add_argument("--chunk-size", type=cli.positive_int, default=50,
                    help="designs per batched evaluation (and per Dask task)")
-    add_dask(g)
+    cli.add_dask(g)
     g = p.add_argument_group("output")
     cli.add_output(g)
     g.add_argument("--overwrite", action="store_true",
@@ -179,7 +180,7 @@ def _setup(args):
         cli.samples(s.horizon, s.dt)
     if args.road == "step":
         cli.check_step(args.height, args.step_time, s.horizon, s.dt)
-    check_dask(args)
+    cli.check_dask(args)
     # --vehicle: its masses and tyre under every design, its passive car the reference
     s.car = {} if not hasattr(args, "vehicle") else {
         "params": cli.on_vehicle(twin().defaults, args),
@@ -220,8 +221,7 @@ def _scenarios(args, s):
         s.notes.append(f"{flag}: the stationary criteria do not depend on the "
                        "seed; one scenario evaluated")
         seeds = seeds[:1]
-    return Scenario("random", args.road_class, args.speed, args.f0, tuple(seeds), s.horizon,
-                    s.dt, start=args.start).per_seed()
+    return cli.random_scenario(args, seeds, s.horizon, s.dt).per_seed()
 
 
 def _evaluate(args, s):

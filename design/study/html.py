@@ -17,7 +17,7 @@ them into ``NAME.html`` in the same folder, to open in a browser:
 Files of a longer study that shares the prefix (``nonlinear_wide_*`` next to
 ``nonlinear_*``) are left out when that study has its own inputs file.
 Only the standard library is used, and the project's one reader and writer of
-files (:mod:`design.study.files`: an input that is not UTF-8 is named, the page
+files (:mod:`design.files`: an input that is not UTF-8 is named, the page
 is written whole).
 """
 
@@ -28,7 +28,7 @@ import json
 import re
 from pathlib import Path
 
-from design.study.files import read_text, write_atomic
+from design.files import read_text, write_atomic
 
 __all__ = ["study_files", "studies_in", "build", "write", "MAX_ROWS"]
 

@@ -1,4 +1,4 @@
-"""A sweep's result file: written whole (:mod:`design.study.files`), locked while a
+"""A sweep's result file: written whole (:mod:`design.files`), locked while a
 sweep holds it (:class:`SweepFileBusy`), resumed only where every row matches the
 sweep (see :mod:`design.sweep.run`, "Resume").
 """
@@ -18,7 +18,7 @@ import pandas as pd
 from design.evaluate.jit import process_alive
 from design.interrupts import as_exceptions
 from design.problem.scenario import Scenario
-from design.study import files
+from design import files
 
 __all__ = ["SweepFileBusy", "Recorder", "chunk_frame", "read_sweep_csv", "read_csv_exact", "SPEC_COLUMN"]
 
@@ -33,7 +33,7 @@ class SweepFileBusy(files.FileBusy):
 
 
 def _lock(out):
-    """The lock of a sweep's output file (:class:`design.study.files.FileLock`)."""
+    """The lock of a sweep's output file (:class:`design.files.FileLock`)."""
     return files.FileLock(out, SweepFileBusy, "sweep")
 
 
@@ -41,7 +41,7 @@ _temp_prefix = files.temp_prefix
 
 
 def _write_atomic(path, text):
-    """Write ``text`` to ``path`` whole, now (:func:`design.study.files.write_atomic`;
+    """Write ``text`` to ``path`` whole, now (:func:`design.files.write_atomic`;
     a checkpoint, written at once even inside an output set).
 
     Its temporary file ``.<name>.<pid>.<random>.tmp`` carries the writer's

@@ -8,8 +8,9 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from design.fronts.dominance import (constrained_sort, crowding_distance, dominates, epsilon_front,
-                           hypervolume, nondominated, nondominated_mask, nondominated_sort)
+from design.fronts.dominance import (constrained_sort, crowding_distance, dominates, hypervolume,
+                                     nondominated, nondominated_mask, nondominated_sort)
+from design.fronts.epsilon import epsilon_front
 
 
 def brute_nondominated(F):
@@ -169,7 +170,6 @@ def test_sizes_are_refused_where_they_are_used_before_any_work():
     """Only front() applied the point limit; ipopt_front, es_front, the ES and the
     hypervolume took any size (today: 8 GB, 4.5 GB, or minutes)."""
     from design.fronts import es_front, ipopt_front
-    from design.fronts.dominance import epsilon_front
     from design.fronts.moes import minimize_moes
     from design.optimize.es import minimize_es
     from design.paper import RANDOM, twin_problem

@@ -16,7 +16,8 @@ from pathlib import Path
 
 import pytest
 
-from design.study import files, report
+from design import files
+from design.study import report
 from design.sweep import SweepFileBusy
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -97,7 +98,7 @@ def test_a_signal_during_the_commit_waits_for_its_end(tmp_path, monkeypatch):
 KILLED = textwrap.dedent("""
     import os, signal, sys
     from pathlib import Path
-    from design.study import files
+    from design import files
     folder, when = Path(sys.argv[1]), sys.argv[2]
     real, n = os.replace, [0]
     def replace(src, dst):
@@ -135,7 +136,7 @@ def test_a_process_killed_mid_set_is_completed_or_undone_by_the_next(tmp_path, w
 def held(path):
     """Another process holding the lock of ``path`` while the block runs."""
     holder = subprocess.Popen(
-        [sys.executable, "-c", "import sys, time\nfrom design.study import files\n"
+        [sys.executable, "-c", "import sys, time\nfrom design import files\n"
          "lock = files.FileLock(sys.argv[1])\nprint('held', flush=True)\ntime.sleep(60)",
          str(path)], cwd=ROOT, stdout=subprocess.PIPE, text=True,
         env={**os.environ, "PYTHONPATH": str(ROOT)})

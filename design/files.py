@@ -129,10 +129,10 @@ class FileBusy(ValueError):
     """A file is held by another running writer (its lock is taken)."""
 
 
-_SHARED = contextvars.ContextVar("design_study_files_shared_locks", default=frozenset())
+_SHARED = contextvars.ContextVar("design_files_shared_locks", default=frozenset())
 """Locks an :class:`OutputSet` holds and lets the writers inside its block share
 (per thread: a new thread starts without any)."""
-_ACTIVE = contextvars.ContextVar("design_study_files_output_set", default=None)
+_ACTIVE = contextvars.ContextVar("design_files_output_set", default=None)
 """The :class:`OutputSet` whose block this thread is in: :func:`atomic` stages into it."""
 
 
