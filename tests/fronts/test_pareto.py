@@ -177,9 +177,9 @@ def test_sizes_are_refused_where_they_are_used_before_any_work():
     objectives = ("acc_wk_rms", "dtl_rms")
     s = ca.SX.sym("s", 2)
     calls = [
-        (lambda: ipopt_front(pb, objectives, points=10**9), "points of the IPOPT front"),
+        (lambda: ipopt_front(pb, objectives, points=10**9), "points of the epsilon-constraint front"),
         (lambda: ipopt_front(pb, objectives, eps=np.linspace(300, 320, 20_000)),
-         "points of the IPOPT front"),
+         "points of the epsilon-constraint front"),
         (lambda: epsilon_front(s[0], s[1], s, points=10**9), "epsilon-constraint front"),
         (lambda: es_front(pb, objectives, mu=10**7), "population of the evolutionary front"),
         (lambda: es_front(pb, objectives, front_size=10**6), "front_size"),
