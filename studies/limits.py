@@ -89,6 +89,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from design import files
 from design.study import cli, figures, report
 from design.study.design_flags import WIDE_BOUNDS
 
@@ -362,6 +363,8 @@ def run(args, argv):
     # ---- report ----
     frame = pd.DataFrame(rows)
     frame["feasible"] = frame["max_violation"] <= 1e-6 * max(sws_max, acc_max or 0.0)
+    cli.check_reported(zip(frame["system"], frame["cost"], frame["feasible"]), "systems",
+                       relax="relax --sws-rms, --acc-max, --sag or --min-delay-margin")
     frame["ratio_to_limit"] = frame["cost"] / lim.cost
     acc_key = weights.keys[0]
     drop = "acc_rms" if acc_key == "acc_wk_rms" else "acc_wk_rms"
@@ -370,7 +373,7 @@ def run(args, argv):
             *MARGIN_COLUMNS, "optimiser"]
     frame = frame[cols]
     frame.insert(1, "vehicle", v.name)
-    frame.to_csv(out / "limits.csv", index=False, float_format=figures.CSV_FLOAT_FORMAT)
+    files.write_csv(frame, out / "limits.csv", index=False, float_format=figures.CSV_FLOAT_FORMAT)
     gain = pd.DataFrame({"state": STATES + tuple(f"wk{i}" for i in range(8)),
                          "gain": lim.best.K})
     lq_rows = [{"item": f"gain[{s}]", "value": g} for s, g in zip(gain.state, gain.gain)]
@@ -380,8 +383,8 @@ def run(args, argv):
         for k in ("cost", "acc_rms", "force_rms"):
             lq_rows.append({"item": f"without_acc_max[regularisation={o['regularisation']:g}]."
                                     f"{k}", "value": o[k]})
-    pd.DataFrame(lq_rows).to_csv(out / "limits_lq.csv", index=False,
-                                 float_format=figures.CSV_FLOAT_FORMAT)
+    files.write_csv(pd.DataFrame(lq_rows), out / "limits_lq.csv", index=False,
+                    float_format=figures.CSV_FLOAT_FORMAT)
     bw = actuator["bandwidth"]
     fig, axes = figures.new_figure(width=8.5, row_height=3.4, title=(
         f"Passive-normalised cost at equal travel (SWS <= {sws_max * 1e3:.2f} mm), vehicle "
@@ -403,8 +406,8 @@ def run(args, argv):
     ax.set_ylim(0, 1.25 * frame["cost"].max())
     figures.finish(ax, ylabel="cost J (passive = 1), -", legend=False)
     figures.save(fig, out / "limits.png")  # its data: limits_bars.csv (limits.csv is the table)
-    frame[["system", "cost", "ratio_to_limit"]].to_csv(
-        out / "limits_bars.csv", index=False, float_format=figures.CSV_FLOAT_FORMAT)
+    files.write_csv(frame[["system", "cost", "ratio_to_limit"]], out / "limits_bars.csv",
+                    index=False, float_format=figures.CSV_FLOAT_FORMAT)
     timing["total_seconds"] = time.perf_counter() - t0
     report.write_json(out / "limits_timing.json", timing)
     show = frame[["system", acc_key, "dtl_rms", "sws_rms", "cost", "ratio_to_limit",
@@ -415,9 +418,6 @@ def run(args, argv):
               f"{o['cost']:.6f}, acc_rms {o['acc_rms']:.4g} m/s^2, force {o['force_rms']:.4g} N")
     print(f"wrote {out / 'limits.csv'}, limits_lq.csv, limits.png, limits_bars.csv, "
           f"limits_inputs.json, limits_timing.json ({timing['total_seconds']:.1f} s)")
-    if not frame["feasible"].all():
-        bad = ", ".join(frame.loc[~frame["feasible"], "system"])
-        print(f"infeasible: {bad} (breaks the travel, acceleration or sag limit)")
     return 0
 
 

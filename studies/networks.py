@@ -87,6 +87,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from design import files
 from design.study import cli, design_flags, figures, report
 
 from design.optimize.methods import minimize
@@ -343,7 +344,7 @@ def run(args, argv):
     report.write_json(out / "networks_inputs.json", inputs)
 
     # ---- optimise ----
-    rows, timing = [], {}
+    rows, timing, reported = [], {}, []
     for (veh, fr, text, K), (problem, static) in problems.items():
         net, car = parse(text), vehicle(veh)
         found, here = {}, {}
@@ -359,9 +360,11 @@ def run(args, argv):
                 row["es_rel_diff"] = (r.fun - found["es"].fun) / abs(found["es"].fun)
             here[method] = row
             rows.append(row)
+        m = min(found, key=lambda m: (not found[m].feasible, found[m].fun))
         if len(found) > 1:  # the lowest optimum, feasible first
-            m = min(found, key=lambda m: (not found[m].feasible, found[m].fun))
             rows.append({**here[m], "method": "best", "es_rel_diff": math.nan})
+        reported.append((f"{veh}, {fr:g} Hz, {text}, K = {K:g} N/m", here[m]["objective"],
+                         found[m].feasible))
         log(f"networks.py: {veh}, roll-off {fr:g} Hz, {text}, K = {K:g} N/m: "
             + ", ".join(f"{m} {found[m].fun:.6g}" for m in runs))
     frame = pd.DataFrame(rows)
@@ -375,7 +378,9 @@ def run(args, argv):
     tail = ["nfev", "nit", "success", "max_violation"] + (
         ["es_rel_diff"] if "es_rel_diff" in frame else [])
     cols = first + [c for c in CRITERIA if c in frame] + elements + tail
-    frame[cols].to_csv(out / "networks.csv", index=False, float_format=figures.CSV_FLOAT_FORMAT)
+    cli.check_reported(reported, "networks")  # exit 1, nothing written: no optimum to compare
+    files.write_csv(frame[cols], out / "networks.csv", index=False,
+                    float_format=figures.CSV_FLOAT_FORMAT)
     plot(out / "networks_improvement.png", frame, args.objective)
     timing["total_seconds"] = time.perf_counter() - t_all
     report.write_json(out / "networks_timing.json", timing)
@@ -454,11 +459,11 @@ def search(args, argv, settings, stiffness, cars, t_all):
              "n_elements", "method", "objective", "improvement", "feasible", "max_violation",
              "limit"]
     cols = first + [c for c in CRITERIA if c in frame] + elements + ["nfev", "nit", "success"]
-    frame[cols].to_csv(out / "networks_search.csv", index=False,
-                       float_format=figures.CSV_FLOAT_FORMAT)
-    pd.DataFrame(skipped, columns=["vehicle", "rolloff", "static_stiffness", "network",
-                                   "reason"]).to_csv(out / "networks_search_skipped.csv",
-                                                     index=False)
+    files.write_csv(frame[cols], out / "networks_search.csv", index=False,
+                    float_format=figures.CSV_FLOAT_FORMAT)
+    files.write_csv(pd.DataFrame(skipped, columns=["vehicle", "rolloff", "static_stiffness",
+                                                   "network", "reason"]),
+                    out / "networks_search_skipped.csv", index=False)
     timing["total_seconds"] = time.perf_counter() - t_all
     report.write_json(out / "networks_search_timing.json", timing)
 

@@ -19,7 +19,7 @@ from design.study.errors import StudyError, UsageError, one_line
 
 __all__ = ["MAX_SAMPLES", "MAX_POINTS", "check_es", "samples", "check_step",
            "check_stable_step", "check_stationary", "check_shooting", "check_installed",
-           "check_count", "check_optimum", "apply_params"]
+           "check_count", "check_optimum", "check_reported", "apply_params"]
 
 
 MAX_SAMPLES, MAX_POINTS = sizes.MAX_SAMPLES, sizes.MAX_DESIGNS
@@ -215,6 +215,40 @@ def check_optimum(result, what, hint="the simulations diverge or the reference i
         raise StudyError(f"{what} did not converge ({one_line(result.message)}): its design "
                          "is no optimum")
     return result
+
+
+def check_reported(rows, what, hint="the simulations diverge or the box is absurd; check "
+                   "the time step (--dt), the road and the --bounds",
+                   relax="relax the --constraint or widen the --bounds"):
+    """StudyError unless every optimum a study reports is finite and feasible.
+
+    The rule of :func:`check_optimum` (exit 1: the study ran but has no
+    result to report) for a study that reports a table of optima (one per
+    network, vehicle or system): one that is not finite or breaks a
+    constraint makes the whole table no result, named in the message;
+    raised before the table is written, so that (in the study's output set,
+    :func:`design.study.folders.study_outputs`) no output of the run is
+    replaced.
+
+    Parameters
+    ----------
+    rows : iterable of (str, float, bool)
+        Each reported optimum: its label, its objective and whether it is
+        feasible.
+    what : str
+        What the rows are, in the message (e.g. ``networks``).
+    hint, relax : str
+        The likely cause and fix of a non-finite and of an infeasible row.
+    """
+    rows = list(rows)
+    bad = [label for label, value, _ in rows if not math.isfinite(value)]
+    if bad:
+        raise StudyError(f"{len(bad)} of {len(rows)} {what} have no finite objective "
+                         f"({', '.join(bad)}): {hint}")
+    bad = [label for label, _, ok in rows if not ok]
+    if bad:
+        raise StudyError(f"infeasible: {len(bad)} of {len(rows)} {what} break a limit "
+                         f"({', '.join(bad)}): {relax}")
 
 
 def apply_params(params, assignments, allowed=None):

@@ -28,12 +28,13 @@ from design.study.arguments import (HelpFormatter, Parser, bound, constraint, cr
                                     nonnegative_float, nonnegative_int, param_assignment,
                                     positive_float, positive_int)
 from design.study.checks import (MAX_POINTS, MAX_SAMPLES, apply_params, check_count, check_es,
-                                 check_installed, check_optimum, check_shooting,
-                                 check_stable_step, check_stationary, check_step, samples)
+                                 check_installed, check_optimum, check_reported,
+                                 check_shooting, check_stable_step, check_stationary, check_step, samples)
 from design.study.entry import Terminated, entry, run_main
 from design.study.errors import STUDY_FAILED, USAGE_ERROR, StudyError, UsageError, one_line
 from design.study.flags import FLAGS, PER_STUDY, Flag, flag, flag_or, flag_table
-from design.study.folders import check_writable, output_dir, output_file, results_folder
+from design.study.folders import (check_writable, output_dir, output_file, results_folder,
+                                  study_outputs)
 from design.study.groups import (ACTUATOR, DEFAULT_VEHICLE, actuator_from, add_actuator,
                                  add_dask, add_es, add_output, add_random_road, add_step_road,
                                  add_vehicle, check_dask, on_vehicle, random_scenario,
@@ -48,7 +49,7 @@ __all__ = ["Flag", "FLAGS", "PER_STUDY", "flag", "flag_table", "flag_or", "Parse
            "vehicle_of", "on_vehicle", "add_random_road", "random_scenario", "add_step_road",
            "add_es", "ACTUATOR", "add_actuator", "actuator_from", "add_dask", "check_dask",
            "add_output", "check_es", "samples", "check_step", "check_stationary",
-           "check_shooting", "check_installed", "check_count", "check_optimum",
+           "check_shooting", "check_installed", "check_count", "check_optimum", "check_reported",
            "check_stable_step", "apply_params", "MAX_SAMPLES", "MAX_POINTS", "results_folder",
-           "output_dir", "output_file", "check_writable", "progress", "es_progress",
+           "output_dir", "output_file", "check_writable", "study_outputs", "progress", "es_progress",
            "library_progress", "entry", "run_main"]

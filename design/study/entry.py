@@ -10,12 +10,12 @@ SIGHUP one line and 130 / 143 / 129 (:class:`Terminated`: every ``finally``
 runs); never a traceback.
 """
 
-import contextlib
 import sys
 import warnings
 
 from design.interrupts import Terminated, as_exceptions as _signals_as_exceptions
 from design.study.errors import STUDY_FAILED, USAGE_ERROR, StudyError, one_line
+from design.study.folders import study_outputs
 from design.study.progress import library_progress
 
 __all__ = ["entry", "run_main", "Terminated"]
@@ -97,7 +97,8 @@ def _run_main(parser, body, argv):
     except SystemExit as exc:  # argparse: --help (0) or a usage error (2)
         return exc.code if isinstance(exc.code, int) else (0 if exc.code is None else 2)
     try:
-        with _signals_as_exceptions(), library_progress(getattr(args, "quiet", False)):
+        with _signals_as_exceptions(), library_progress(getattr(args, "quiet", False)), \
+                study_outputs(parser.prog):  # outputs locked, replaced as one at the end
             return int(body(args) or 0)
     except BaseException as exc:  # noqa: B902 - every way out is one line and a code
         stopped = _interruption(exc)

@@ -7,7 +7,11 @@ refuses a place it cannot write with a
 :class:`~design.study.errors.UsageError`.
 """
 
+import contextlib
+import contextvars
 from pathlib import Path
+
+from design import files
 
 from design.study.errors import UsageError
 
@@ -75,7 +79,44 @@ def output_dir(path, default, flag="--out"):
     except OSError as exc:
         raise UsageError(f"{shown}: cannot write there ({exc.strerror or exc}); choose a "
                          "writable folder") from None
+    run = _RUN.get()
+    if run is not None:  # the study's files in this folder: locked, replaced as one
+        study, stack, held = run
+        key = folder.resolve()
+        if key not in held:
+            stack.enter_context(files.OutputSet(folder / study, writer=study))
+            held.add(key)
     return folder
+
+
+_RUN = contextvars.ContextVar("design_study_run", default=None)
+
+
+@contextlib.contextmanager
+def study_outputs(study):
+    """The run of the study ``study``: its outputs locked and replaced as one.
+
+    Every folder the run asks for with :func:`output_dir` is taken for the
+    study: a :class:`design.files.OutputSet` on ``<folder>/<study>`` (lock
+    ``.<study>.lock``), so a second run of the same study into the same
+    folder is refused at once (a :class:`design.files.FileBusy`, exit 2)
+    naming the process that writes it, and every file the run writes there
+    through the one writer is staged and replaces the earlier ones only when
+    the run ends without error. An error, a refusal or a signal leaves the
+    folder as it was. :func:`design.study.entry.run_main` runs every study in
+    it.
+
+    Parameters
+    ----------
+    study : str
+        The study's name (its parser's ``prog``, e.g. ``networks.py``).
+    """
+    with contextlib.ExitStack() as stack:
+        token = _RUN.set((study, stack, set()))
+        try:
+            yield
+        finally:
+            _RUN.reset(token)
 
 
 def output_file(text, flag, suffix, why=""):

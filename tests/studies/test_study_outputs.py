@@ -1,0 +1,129 @@
+"""Every study's outputs, in the one entry point (design.study.entry.run_main):
+locked against a second run of the same study into the same folder, replaced
+as one set only when the run ends without error, and an infeasible or
+non-finite result is exit 1 with nothing replaced.
+
+References: the files of an earlier run, byte for byte; the exit codes of the
+documented rule (docs/bad-input.md); the signal numbers of the os module.
+"""
+
+import os
+import signal
+import threading
+import time
+
+from design.study import cli, report
+
+from _study import load_study
+
+
+def earlier(folder):
+    """An earlier run's outputs in ``folder``: ``{name: bytes}``."""
+    old = {"s_inputs.json": b'{"run": "earlier"}\n', "s.csv": b"a\n1\n"}
+    for name, data in old.items():
+        (folder / name).write_bytes(data)
+    return old
+
+
+def contents(folder):
+    return {p.name: p.read_bytes() for p in folder.iterdir()}
+
+
+def study(body, folder, argv=()):
+    """Run ``body(out)`` as the study ``s.py`` writing into ``folder``; its exit code."""
+    parser = cli.Parser(prog="s.py")
+    parser.add_argument("--quiet", action="store_true")
+
+    def run(args):
+        out = cli.output_dir(str(folder), folder)
+        return body(out)
+    return cli.run_main(parser, run, ["--quiet", *argv])
+
+
+def test_a_failed_run_replaces_nothing(tmp_path, capsys):
+    old = earlier(tmp_path)
+
+    def body(out):
+        report.write_json(out / "s_inputs.json", {"run": "new"})
+        (out / "half").mkdir()
+        raise cli.StudyError("no feasible design")
+    assert study(body, tmp_path) == 1
+    assert "s.py: error: no feasible design" in capsys.readouterr().err
+    (tmp_path / "half").rmdir()
+    assert contents(tmp_path) == old            # the inputs file of the failed run too
+
+
+def test_a_signal_replaces_nothing_and_exits_143(tmp_path, capsys):
+    old = earlier(tmp_path)
+
+    def body(out):
+        report.write_json(out / "s_inputs.json", {"run": "new"})
+        os.kill(os.getpid(), signal.SIGTERM)
+        for _ in range(100):                     # the handler raises within a bytecode or two
+            time.sleep(0.01)
+        raise AssertionError("SIGTERM did not stop the run")
+    assert study(body, tmp_path) == 128 + signal.SIGTERM
+    assert "stopped by SIGTERM" in capsys.readouterr().err
+    assert contents(tmp_path) == old            # nothing staged left, nothing replaced
+
+
+def test_a_finished_run_replaces_its_outputs_together(tmp_path):
+    earlier(tmp_path)
+    seen = {}
+
+    def body(out):
+        report.write_json(out / "s_inputs.json", {"run": "new"})
+        seen["during"] = contents(tmp_path)       # nothing replaced before the end
+        (out / "s.csv").write_bytes(b"a\n2\n")    # not through the writer: at once
+        return 0
+    assert study(body, tmp_path) == 0
+    assert seen["during"]["s_inputs.json"] == b'{"run": "earlier"}\n'
+    after = contents(tmp_path)
+    assert after["s_inputs.json"] != b'{"run": "earlier"}\n'
+    assert sorted(after) == ["s.csv", "s_inputs.json"]   # no lock, journal or staged file
+
+
+def test_a_second_run_of_the_same_study_into_the_same_folder_is_refused(tmp_path, capsys):
+    started, release, second = threading.Event(), threading.Event(), {}
+
+    def first(out):
+        report.write_json(out / "s_inputs.json", {"run": "first"})
+        started.set()
+        assert release.wait(60)
+        report.write_json(out / "s_timing.json", {"run": "first"})
+        return 0
+
+    def other(out):
+        report.write_json(out / "s_inputs.json", {"run": "second"})
+        return 0
+
+    def run_second():
+        assert started.wait(60)
+        second["code"] = study(other, tmp_path)
+        release.set()
+    t = threading.Thread(target=run_second)
+    t.start()
+    try:
+        assert study(first, tmp_path) == 0
+    finally:
+        release.set()
+        t.join(60)
+    assert second["code"] == 2
+    assert "is being written by another running s.py" in capsys.readouterr().err
+    assert (tmp_path / "s_inputs.json").read_text().count("first") == 1
+    assert (tmp_path / "s_timing.json").exists()
+    # another study into the same folder is not this one's: it runs
+    parser = cli.Parser(prog="t.py")
+    assert cli.run_main(parser, lambda a: cli.output_dir(str(tmp_path), tmp_path) and 0, []) == 0
+
+
+def test_networks_with_an_infeasible_constraint_exits_1_and_writes_nothing(tmp_path, capsys):
+    (tmp_path / "networks.csv").write_bytes(b"earlier\n")
+    networks = load_study("networks")
+    code = networks.main(["--quick", "--quiet", "--vehicles", "smith_wang", "--static-stiffness",
+                          "30000", "--network", "k | c", "--rolloff", "0", "--method", "ipopt",
+                          "--constraint", "sws_rms<=1e-9", "--out", str(tmp_path)])
+    assert code == 1
+    err = capsys.readouterr().err
+    assert "infeasible: 1 of 1 networks break a limit (smith_wang, 0 Hz, k | c" in err
+    assert contents(tmp_path) == {"networks.csv": b"earlier\n"}   # no inputs, no table
