@@ -367,6 +367,7 @@ def run(args, argv):
                          found[m].feasible))
         log(f"networks.py: {veh}, roll-off {fr:g} Hz, {text}, K = {K:g} N/m: "
             + ", ".join(f"{m} {found[m].fun:.6g}" for m in runs))
+    cli.check_reported(reported, "networks")  # exit 1, nothing written: no optimum to compare
     frame = pd.DataFrame(rows)
     key = ["vehicle", "rolloff", "static_stiffness", "method"]
     base = frame[frame["network"] == PASSIVE].set_index(key)["objective"]
@@ -378,7 +379,6 @@ def run(args, argv):
     tail = ["nfev", "nit", "success", "max_violation"] + (
         ["es_rel_diff"] if "es_rel_diff" in frame else [])
     cols = first + [c for c in CRITERIA if c in frame] + elements + tail
-    cli.check_reported(reported, "networks")  # exit 1, nothing written: no optimum to compare
     files.write_csv(frame[cols], out / "networks.csv", index=False,
                     float_format=figures.CSV_FLOAT_FORMAT)
     plot(out / "networks_improvement.png", frame, args.objective)

@@ -12,6 +12,8 @@ import signal
 import threading
 import time
 
+import pytest
+
 from design.study import cli, report
 
 from _study import load_study
@@ -117,13 +119,19 @@ def test_a_second_run_of_the_same_study_into_the_same_folder_is_refused(tmp_path
     assert cli.run_main(parser, lambda a: cli.output_dir(str(tmp_path), tmp_path) and 0, []) == 0
 
 
-def test_networks_with_an_infeasible_constraint_exits_1_and_writes_nothing(tmp_path, capsys):
+@pytest.mark.parametrize("flags, words", [
+    (["--method", "ipopt", "--constraint", "sws_rms<=1e-9"],
+     "infeasible: 1 of 1 networks break a limit (smith_wang, 0 Hz, k | c"),
+    (["--method", "es", "--evaluator", "time", "--dt", "0.05"],   # an unstable time step
+     "1 of 1 networks have no finite objective (smith_wang, 0 Hz, k | c"),
+])
+def test_networks_without_an_optimum_exits_1_and_writes_nothing(tmp_path, capsys, flags, words):
     (tmp_path / "networks.csv").write_bytes(b"earlier\n")
     networks = load_study("networks")
     code = networks.main(["--quick", "--quiet", "--vehicles", "smith_wang", "--static-stiffness",
-                          "30000", "--network", "k | c", "--rolloff", "0", "--method", "ipopt",
-                          "--constraint", "sws_rms<=1e-9", "--out", str(tmp_path)])
+                          "30000", "--network", "k | c", "--rolloff", "0", *flags,
+                          "--out", str(tmp_path)])
     assert code == 1
     err = capsys.readouterr().err
-    assert "infeasible: 1 of 1 networks break a limit (smith_wang, 0 Hz, k | c" in err
+    assert err.startswith(f"networks.py: error: {words}") and err.count("\n") == 1  # no warning
     assert contents(tmp_path) == {"networks.csv": b"earlier\n"}   # no inputs, no table
