@@ -272,7 +272,7 @@ def plot(path, frame, objective):
                                    row_height=3.6)
     data = frame[frame["network"] != PASSIVE]
     colours = dict(zip(dict.fromkeys(data["network"]), [f"C{i}" for i in range(10)]))
-    line = "best" if "best" in set(data["method"]) else data["method"].iloc[0]
+    line = "best" if "best" in set(frame["method"]) else frame["method"].iloc[0]
     for ax, (veh, fr) in zip(axes[0], panels):
         here = data[(data["vehicle"] == veh) & (data["rolloff"] == fr)]
         for net, f in here.groupby("network", sort=False):

@@ -135,3 +135,15 @@ def test_networks_without_an_optimum_exits_1_and_writes_nothing(tmp_path, capsys
     err = capsys.readouterr().err
     assert err.startswith(f"networks.py: error: {words}") and err.count("\n") == 1  # no warning
     assert contents(tmp_path) == {"networks.csv": b"earlier\n"}   # no inputs, no table
+
+
+def test_networks_of_the_passive_car_alone(tmp_path):
+    """`--network "k | c"` alone: nothing to compare, but a table (improvement 0) and a
+    plot without lines (an IndexError in the plot before, after the files were written)."""
+    networks = load_study("networks")
+    assert networks.main(["--quick", "--quiet", "--vehicles", "smith_wang", "--static-stiffness",
+                          "30000", "--network", "k | c", "--rolloff", "0", "--method", "es",
+                          "--out", str(tmp_path)]) == 0
+    import pandas as pd
+    frame = pd.read_csv(tmp_path / "networks.csv")
+    assert list(frame["network"]) == ["k | c"] and list(frame["improvement"]) == [0.0]
