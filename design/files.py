@@ -156,10 +156,14 @@ class FileLock:
         The exception of a lock that is taken (a :class:`FileBusy`).
     writer : str
         What writes it, in the message (``"sweep"``: "another running sweep").
+    shown : str, optional
+        What is written, in the messages (default ``out = '<path>'``; a
+        study's output set: its folder).
     """
 
-    def __init__(self, path, busy=FileBusy, writer="run"):
+    def __init__(self, path, busy=FileBusy, writer="run", shown=None):
         self.path = Path(path).resolve()
+        shown = shown or f"out = {str(self.path)!r}"
         self.lock = self.path.parent / f".{self.path.name}.lock"
         self.fd = None
         if self.lock in _SHARED.get():
@@ -172,7 +176,7 @@ class FileLock:
             try:
                 fd = os.open(self.lock, os.O_RDWR | os.O_CREAT, 0o666)
             except OSError as exc:
-                raise ValueError(f"out = {str(self.path)!r}: cannot create its lock file "
+                raise ValueError(f"{shown}: cannot create its lock file "
                                  f"{str(self.lock)!r} ({exc.strerror}): choose a folder "
                                  "you can write") from None
             try:
@@ -182,7 +186,7 @@ class FileLock:
                 os.close(fd)
                 who = f"process {holder}" if holder.isdigit() else "another process"
                 raise busy(
-                    f"out = {str(self.path)!r} is being written by another running {writer} "
+                    f"{shown} is being written by another running {writer} "
                     f"({who} holds {str(self.lock)!r}): wait for it to end, or choose "
                     "another output file") from None
             try:  # the file may have been removed by its last holder meanwhile
@@ -199,7 +203,7 @@ class FileLock:
             with contextlib.suppress(OSError):
                 os.unlink(self.lock)
             os.close(fd)
-            raise ValueError(f"out = {str(self.path)!r}: cannot write its lock file "
+            raise ValueError(f"{shown}: cannot write its lock file "
                              f"{str(self.lock)!r} ({exc.strerror})") from None
         self.fd = fd
         _recover(_journal(self.path))
@@ -269,15 +273,15 @@ class OutputSet:
     ----------
     path : str or path-like
         The set's first file, whose lock ``.<name>.lock`` is the set's.
-    busy, writer
+    busy, writer, shown
         As for :class:`FileLock`.
     """
 
-    def __init__(self, path, busy=FileBusy, writer="run"):
+    def __init__(self, path, busy=FileBusy, writer="run", shown=None):
         self.first = Path(path)
         self.journal = _journal(Path(path).resolve())
         self.staged = {}
-        self.lock = FileLock(path, busy, writer)
+        self.lock = FileLock(path, busy, writer, shown)
         self._tokens = None
 
     def path(self, target):

@@ -84,7 +84,7 @@ def output_dir(path, default, flag="--out"):
         study, stack, held = run
         key = folder.resolve()
         if key not in held:
-            stack.enter_context(files.OutputSet(folder / study, writer=study))
+            stack.enter_context(files.OutputSet(folder / study, writer=study, shown=shown))
             held.add(key)
     return folder
 
