@@ -94,6 +94,14 @@ def atomic(path, mode="w", encoding="utf-8", now=False):
             fh.flush()
             os.fsync(fh.fileno())
         return
+    with _replacing(path, mode, encoding) as fh:
+        yield fh
+
+
+@contextlib.contextmanager
+def _replacing(path, mode, encoding):
+    """:func:`atomic` outside an output set: a temporary file beside ``path`` that
+    replaces it when the block ends without error (also the set's own journal)."""
     fd, tmp = _temp(path)
     try:
         with _open(fd, mode, encoding) as fh:
@@ -319,9 +327,9 @@ class OutputSet:
         return self.staged.get(Path(target).resolve(), Path(target))
 
     def _record(self, state):
-        write_atomic(self.journal, json.dumps(
-            {"pid": os.getpid(), "state": state,
-             "files": [[str(s), str(t)] for t, s in self.staged.items()]}), now=True)
+        with _replacing(self.journal, "w", "utf-8") as fh:  # bookkeeping, not an output
+            fh.write(json.dumps({"pid": os.getpid(), "state": state,
+                                 "files": [[str(s), str(t)] for t, s in self.staged.items()]}))
 
     def commit(self):
         """Replace every staged file's target, as one (see the class docstring)."""
