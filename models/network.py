@@ -93,9 +93,8 @@ from .vehicles import vehicle as _vehicle
 
 __all__ = ["Network", "Element", "Series", "Parallel", "spring", "damper", "inerter",
            "series", "parallel", "parse", "network_model", "network_parameters",
-           "structures", "count_structures", "canonical",
            "parameter_names", "KINDS", "DEFAULTS", "BOUNDS", "RESERVED", "STATIC",
-           "MAX_ELEMENTS", "MAX_DEPTH", "MAX_STRUCTURES"]
+           "MAX_ELEMENTS", "MAX_DEPTH"]
 
 KINDS = {"k": "spring", "c": "damper", "b": "inerter"}
 """Element kind by the first letter of its name."""
@@ -121,10 +120,6 @@ problem once)."""
 MAX_DEPTH = 50
 """Deepest nesting of a network: parentheses in the text, or series and parallel
 connections inside each other (every method walks it recursively)."""
-
-MAX_STRUCTURES = 100_000
-"""Largest number of networks :func:`structures` enumerates (8 elements: 64,242, about
-25 s)."""
 
 _NAME = re.compile(r"[A-Za-z][A-Za-z0-9_]*\Z")
 
@@ -684,154 +679,6 @@ def _check_size(count, text):
     if count > MAX_ELEMENTS:  # the work of every evaluation and search grows with them
         raise ValueError(f"network {_short(text)}: {count} elements, more than the limit of "
                          f"{MAX_ELEMENTS}: give a smaller network")
-
-
-# ----------------------------------------------------------------- structures
-
-def structures(n):
-    """Every reduced series-parallel network of exactly ``n`` elements, once.
-
-    Series and parallel connections are commutative for the port, so a
-    network is one multiset of parts per connection; it is *reduced* when no
-    connection holds two elements of one kind side by side (two springs in
-    series are one spring). Elements are named by kind in the order of the
-    text: ``k1, k2, ..., c1, ..., b1, ...``.
-
-    Parameters
-    ----------
-    n : int
-        Number of elements, >= 1.
-
-    Returns
-    -------
-    list of Network
-        In a fixed order (sorted canonical keys); not checked for validity
-        (see :meth:`Network.check`).
-    """
-    if isinstance(n, bool) or not (isinstance(n, (int, np.integer)) and n >= 1):
-        raise ValueError(f"structures: n = {n!r} must be an integer >= 1")
-    for k in range(1, n + 1):  # the count grows with k: the first beyond the limit says it
-        if count_structures(k) > MAX_STRUCTURES:
-            raise ValueError(f"structures({n}): {k} elements{' alone' * (k < n)} give "
-                             f"{count_structures(k):,} networks, more than the limit of "
-                             f"{MAX_STRUCTURES:,} (8 elements, 64,242 networks, take about "
-                             "25 s to enumerate): ask for fewer elements")
-    keys = _shapes(1, "") if n == 1 else sorted(set(_shapes(n, "S") + _shapes(n, "P")))
-    return [_build(key) for key in keys]
-
-
-def count_structures(n):
-    """How many networks :func:`structures` gives, counted without building them.
-
-    Parameters
-    ----------
-    n : int
-        Number of elements, >= 1.
-    """
-    return len(KINDS) if n == 1 else _count(n, "S") + _count(n, "P")
-
-
-_COUNTS = {}
-
-
-def _count(n, top):
-    """Reduced networks of ``n >= 2`` elements whose top connection is ``top``: per
-    partition of ``n``, the multisets of parts of each size (single elements:
-    distinct kinds; larger ones: networks of the other connection)."""
-    from collections import Counter
-    from math import comb
-    if (n, top) not in _COUNTS:
-        other, total = ("P" if top == "S" else "S"), 0
-        for sizes in _partitions(n):
-            ways = 1
-            for size, count in Counter(sizes).items():
-                kinds = len(KINDS) if size == 1 else _count(size, other)
-                ways *= comb(kinds, count) if size == 1 else comb(kinds + count - 1, count)
-            total += ways
-        _COUNTS[n, top] = total
-    return _COUNTS[n, top]
-
-
-def canonical(net):
-    """The canonical key of a network's structure: kinds, connections, sorted parts.
-
-    Parameters
-    ----------
-    net : Network or str
-
-    Returns
-    -------
-    str
-        E.g. ``"P(S(b,k),c,k)"`` for ``"k | c | k2 - b"``; two networks that
-        differ only by the order of parts or the names have the same key.
-    """
-    net = parse(net)
-    if isinstance(net, Element):
-        return {v: k for k, v in KINDS.items()}[net.kind]
-    top = "S" if isinstance(net, Series) else "P"
-    return f"{top}(" + ",".join(sorted(canonical(p) for p in net.parts)) + ")"
-
-
-def _partitions(n, largest=None):
-    """Partitions of n into >= 2 parts of at most ``largest`` (default n - 1),
-    each non-increasing, as tuples."""
-    largest = n - 1 if largest is None else largest
-    out = []
-    for first in range(min(n - 1, largest), 0, -1):
-        rest = n - first
-        if rest <= first:
-            out.append((first, rest))
-        out.extend((first,) + tail for tail in _partitions(rest, first))
-    return out
-
-
-_SHAPES = {}
-
-
-def _shapes(n, top):
-    """Canonical keys of the reduced networks of ``n`` elements whose top
-    connection is ``top`` (``"S"`` or ``"P"``); for ``n == 1`` the kinds."""
-    from collections import Counter
-    from itertools import combinations_with_replacement, product
-    if n == 1:
-        return tuple(KINDS)
-    if (n, top) in _SHAPES:
-        return _SHAPES[n, top]
-    other = "P" if top == "S" else "S"
-    out = set()
-    for sizes in _partitions(n):
-        pools = [list(combinations_with_replacement(
-            sorted(_shapes(1, "") if size == 1 else _shapes(size, other)), count))
-            for size, count in Counter(sizes).items()]
-        for choice in product(*pools):
-            parts = [q for group in choice for q in group]
-            single = [q for q in parts if len(q) == 1]
-            if len(single) == len(set(single)):     # reduced: no two like elements side by side
-                out.add(f"{top}(" + ",".join(sorted(parts)) + ")")
-    _SHAPES[n, top] = tuple(sorted(out))
-    return _SHAPES[n, top]
-
-
-def _build(key):
-    """The network of a canonical key, elements named by kind in text order."""
-    count = {k: 0 for k in KINDS}
-    pos = 0
-
-    def node():
-        nonlocal pos
-        ch = key[pos]
-        if ch in KINDS:
-            pos += 1
-            count[ch] += 1
-            return Element(KINDS[ch], f"{ch}{count[ch]}")
-        pos += 2                                    # "S(" or "P("
-        parts = [node()]
-        while key[pos] == ",":
-            pos += 1
-            parts.append(node())
-        pos += 1                                    # ")"
-        return (Series if ch == "S" else Parallel)(tuple(parts))
-    return node()
 
 
 # ----------------------------------------------------------------- model

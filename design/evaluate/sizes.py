@@ -34,7 +34,8 @@ directly meets the same limit as a study.
 
 import os
 
-from models.network import MAX_DEPTH, MAX_ELEMENTS, MAX_STRUCTURES
+from models.network import MAX_DEPTH, MAX_ELEMENTS
+from models.structures import MAX_STRUCTURES
 from models.road import MAX_SAMPLES, check_samples
 
 __all__ = ["MAX_SAMPLES", "MAX_ROAD_SAMPLES", "MAX_SUBSTEPS", "MAX_DESIGNS",

@@ -43,7 +43,9 @@ objective falls per unit *relaxation* of each constraint and of each active
 bound: :math:`\lambda_j f_s / s_j` (objective unit per criterion unit) for a
 constraint and :math:`|\lambda_{x,i}| f_s / (u_i - l_i)` (objective unit per
 unit of the variable) for a bound, where :math:`f_s` is the objective scale
-and :math:`u_i - l_i` undoes the unit-box scaling of the design variables.
+and :math:`u_i - l_i` undoes the unit-box scaling of the design variables
+(:math:`x_i \ln(u_i/l_i)` for a variable on a log scale, whose unit box maps
+:math:`x = l (u/l)^s`, :attr:`design.problem.problem.Problem.log`).
 All are :math:`\ge 0`; 0 for an inactive constraint.
 
 Progress. While the module logger is enabled for INFO, a run longer than
@@ -92,13 +94,16 @@ def scaled_parameters(problem):
     s : casadi.MX
         ``(n_var,)`` design variables in the unit box.
     p : casadi.MX
-        Full parameter vector, ``lo + (hi - lo) s`` at the design entries.
+        Full parameter vector, ``lo + (hi - lo) s`` at the design entries
+        (``lo (hi/lo)^s`` for a variable on a log scale, :attr:`Problem.log`).
     """
     lo, hi = problem.bounds[:, 0], problem.bounds[:, 1]
+    log = getattr(problem, "log", np.zeros(len(lo), bool))
     s = ca.MX.sym("s", len(problem.variables))
     p = ca.MX(ca.DM(problem.p0))
     for j, i in enumerate(problem.index):
-        p[i] = lo[j] + (hi[j] - lo[j]) * s[j]
+        p[i] = (lo[j] * ca.exp(math.log(hi[j] / lo[j]) * s[j]) if log[j]
+                else lo[j] + (hi[j] - lo[j]) * s[j])
     return s, p
 
 
@@ -153,8 +158,11 @@ def ipopt_options(max_iter=200, tol=1e-10, verbose=False, hessian=None, warm_sta
     dict
         Options of ``casadi.nlpsol(..., "ipopt", ...)``.
     """
+    # a NaN at a trial point (a design without a stationary covariance) is IPOPT's to
+    # handle (it shortens the step): no CasADi warning per evaluation unless verbose
     opts = {"ipopt.print_level": 5 if verbose else 0, "print_time": False,
-            "ipopt.sb": "yes", "ipopt.max_iter": max_iter, "ipopt.tol": tol}
+            "ipopt.sb": "yes", "ipopt.max_iter": max_iter, "ipopt.tol": tol,
+            "show_eval_warnings": bool(verbose)}
     if hessian is not None:
         opts["ipopt.hessian_approximation"] = hessian
     if warm_start:
@@ -279,7 +287,10 @@ def _finish(problem, solver, sol, x_of, t0, max_gap=0.0, fscale=1.0, cscale=(), 
     ns = len(problem.variables)
     lam_g = np.asarray(sol["lam_g"]).ravel()[ng0:ng0 + len(cscale)]
     lam_x = np.asarray(sol["lam_x"]).ravel()[:ns]
+    # d x / d s at x: the unit box's scale (x ln(hi/lo) on a log scale)
+    log = getattr(problem, "log", np.zeros(len(x), bool))
     span = np.ptp(problem.bounds, axis=1)
+    span[log] = x[log] * np.log(problem.bounds[log, 1] / problem.bounds[log, 0])
     mult, sens = {}, {}
     for c, lg, sc in zip(problem.constraints, lam_g, cscale):
         mult[c.label] = float(lg) * fscale / sc
@@ -467,8 +478,7 @@ def solve(problem, x0=None, hessian="exact", max_iter=200, tol=1e-10, verbose=Fa
     nlp = nlp_parts(problem, x0, [problem.objective], problem.objective != "cost")
     sym, G = nlp.sym, nlp.G
     fscale = 1.0 if problem.objective == "cost" else positive_scale(nlp.start["objective"])
-    lo, hi = problem.bounds[:, 0], problem.bounds[:, 1]
-    ns = len(lo)
+    ns = len(problem.variables)
     gaps = nlp.gaps
     ng0 = gaps.numel()
     g, lbg, ubg = nlp.constraints
@@ -484,6 +494,6 @@ def solve(problem, x0=None, hessian="exact", max_iter=200, tol=1e-10, verbose=Fa
                           hessian=hessian)
     t_build = time.perf_counter() - t_build
     sol = solver(x0=nlp.z0, lbx=nlp.lbz, ubx=nlp.ubz, lbg=lbg, ubg=ubg)
-    x_of = lambda v: lo + (hi - lo) * np.asarray(v[:ns]).ravel()
+    x_of = lambda v: problem.from_unit(np.asarray(v[:ns]).ravel())
     max_gap = float(np.max(np.abs(np.asarray(sol["g"])[:ng0]))) if ng0 else 0.0
     return _finish(problem, solver, sol, x_of, t0, max_gap, fscale, nlp.cscale, ng0, t_build)
