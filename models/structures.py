@@ -1,9 +1,13 @@
-"""The structures of series-parallel networks: every reduced network of ``n``
-elements (:func:`structures`, counted first by :func:`count_structures`), the
-canonical key of a network's structure (:func:`canonical`) and the smaller
-networks a network reaches in the limit of one element (:func:`special_cases`).
+"""Structures of series-parallel networks: every reduced network of n elements,
+the canonical key of a structure, and the smaller networks a network contains as
+the limits of its elements (its special cases).
 
-The networks themselves, their text and their model are :mod:`models.network`.
+A network (:mod:`models.network`) is a multiset of parts per connection, so a
+structure has one canonical key (:func:`canonical`); :func:`structures` lists
+the keys of n elements once and :func:`from_key` builds the network of a key.
+:func:`special_cases` gives, for each element set to zero or infinity, the
+reduced network it reaches and which of its elements play the smaller
+network's: the nesting the structure search checks its optima against.
 """
 
 from dataclasses import dataclass
@@ -12,8 +16,8 @@ import numpy as np
 
 from .network import KINDS, Element, Network, Parallel, Series, parse
 
-__all__ = ["structures", "count_structures", "canonical", "special_cases", "SpecialCase",
-           "MAX_STRUCTURES"]
+__all__ = ["structures", "count_structures", "canonical", "from_key", "special_cases",
+           "SpecialCase", "MAX_STRUCTURES"]
 
 MAX_STRUCTURES = 100_000
 """Largest number of networks :func:`structures` enumerates (8 elements: 64,242, about
@@ -49,7 +53,7 @@ def structures(n):
                              f"{MAX_STRUCTURES:,} (8 elements, 64,242 networks, take about "
                              "25 s to enumerate): ask for fewer elements")
     keys = _shapes(1, "") if n == 1 else sorted(set(_shapes(n, "S") + _shapes(n, "P")))
-    return [_build(key) for key in keys]
+    return [from_key(key) for key in keys]
 
 
 def count_structures(n):
@@ -164,7 +168,7 @@ def special_cases(network):
             if not isinstance(reduced, Network):
                 continue
             key = canonical(reduced)
-            built = _build(key)
+            built = from_key(key)
             names = dict(zip(_leaves(built), _leaves(reduced)))
             tag = (key, tuple(sorted(names.items())), tuple(sorted(limits.items())))
             if tag not in seen:
@@ -259,8 +263,18 @@ def _shapes(n, top):
     return _SHAPES[n, top]
 
 
-def _build(key):
-    """The network of a canonical key, elements named by kind in text order."""
+def from_key(key):
+    """The network of a canonical key (:func:`canonical`), elements named by kind in
+    text order, as :func:`structures` names them.
+
+    Parameters
+    ----------
+    key : str
+
+    Returns
+    -------
+    models.network.Network
+    """
     count = {k: 0 for k in KINDS}
     pos = 0
 
