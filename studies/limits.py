@@ -385,7 +385,9 @@ def run(args, argv):
                     labels=[f"regularisation {o['regularisation']:g}" for o in others[1:]])
     # ---- report ----
     frame["feasible"] = frame["max_violation"] <= 1e-6 * max(sws_max, acc_max or 0.0)
-    cli.check_reported(zip(frame["system"], frame["cost"], frame["feasible"]), "systems",
+    designed = frame[frame["system"] != "reference"]  # the car as it is: no design, no limit
+    cli.check_reported(zip(designed["system"], designed["cost"], designed["feasible"]),
+                       "designed systems",
                        relax="relax --sws-rms, --acc-max, --sag or --min-delay-margin")
     frame["ratio_to_limit"] = frame["cost"] / lim.cost
     acc_key = weights.keys[0]
