@@ -37,7 +37,9 @@ Hold. The enveloped profile is continuous (a kink at a kerb's foot), so a
 first-order hold of the samples follows it to the grid's accuracy; without
 the envelope (``tyre_radius=None``) a kerb is a discontinuity placed on the
 grid, which only the zero-order hold carries exactly (the value jumps at the
-sample; a first-order hold would ramp it over one sample).
+sample; a first-order hold would ramp it over one sample): a profile with
+a jump is held (``hold="zero"``), a continuous one (a hump, a cosine bump)
+linear between its samples.
 
 :func:`event_profile` samples events on a time grid (a
 :class:`models.road.RoadProfile`), :func:`superpose` adds one to a random
@@ -303,8 +305,8 @@ def event_profile(events, speed, dt, horizon, start=0.5, tyre_radius=TYRE_RADIUS
         before).
     tyre_radius : float or None
         Radius of the rigid-wheel envelope, m; None: the tyre follows the
-        profile point by point (a kerb is then a step: use the zero-order
-        hold).
+        profile point by point (a kerb or pothole is then a step, held
+        between the samples: ``hold="zero"``).
 
     Returns
     -------
@@ -327,14 +329,15 @@ def event_profile(events, speed, dt, horizon, start=0.5, tyre_radius=TYRE_RADIUS
     if x[-1] < last:
         raise ValueError(f"event_profile: the last event at {last:g} m is reached at "
                          f"{start + last / v:g} s, beyond the horizon {horizon:g} s")
-    if tyre_radius is None:
-        return RoadProfile(sum(ev.elevation(x - at) for at, ev in events), dt)
-    step = min(v * dt, ENVELOPE_SPACING)  # a fine grid, the envelope, back to the samples
-    r = tyre_radius
-    fine = np.arange(x[0] - r, x[-1] + r + step / 2, step)
     total = lambda d: sum(ev.elevation(d - at) for at, ev in events)
     edges = np.array([at + e for at, ev in events for e in ev.edges])
     eps = 1e-9 * max(1.0, float(np.abs(edges).max(initial=0.0)))
+    if tyre_radius is None:  # a jump at an edge (a kerb, a pothole) is a step: held
+        jump = any(abs(float(total(e + eps)) - float(total(e - eps))) > 1e-9 for e in edges)
+        return RoadProfile(total(x), dt, "zero" if jump else "linear")
+    step = min(v * dt, ENVELOPE_SPACING)  # a fine grid, the envelope, back to the samples
+    r = tyre_radius
+    fine = np.arange(x[0] - r, x[-1] + r + step / 2, step)
     corners = [(e, max(float(total(e - eps)), float(total(e + eps)))) for e in edges]
     values = np.interp(x, fine, envelope(fine, total(fine), r))
     if corners:  # the edges met exactly at the samples themselves
@@ -348,7 +351,7 @@ def superpose(road, profile):
     Parameters
     ----------
     road, profile : models.road.RoadProfile
-        On the same grid (``dt`` and samples).
+        On the same grid (``dt`` and samples) with the same hold.
 
     Returns
     -------
@@ -356,7 +359,11 @@ def superpose(road, profile):
     """
     if not (isinstance(road, RoadProfile) and isinstance(profile, RoadProfile)):
         raise ValueError("superpose: give two RoadProfiles")
+    if road.hold != profile.hold:
+        raise ValueError(f"superpose: the holds differ ({road.hold!r} and {profile.hold!r}): "
+                         "give the event its tyre radius (a continuous profile, linear "
+                         "between samples) to put it on a random road")
     if road.dt != profile.dt or road.samples != profile.samples:
         raise ValueError(f"superpose: grids differ ({road.samples} samples of {road.dt:g} s "
                          f"and {profile.samples} of {profile.dt:g} s): sample both alike")
-    return RoadProfile(road.values + profile.values, road.dt)
+    return RoadProfile(road.values + profile.values, road.dt, road.hold)

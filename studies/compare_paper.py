@@ -149,7 +149,7 @@ def _setup(args, out):
         max_generations=pick("max_generations"),
         n_slice=5 if quick else 17, seeds=[args.road_seed + i for i in range(n_noise)],
         road=RandomRoad(road_class=CLASS), table3=TwinParameters(),
-        profiles={k: s.profiles()[0].values for k, s in scen.items()})
+        profiles={k: s.profiles()[0] for k, s in scen.items()})  # with their holds
 
 
 def _optimise(R):
@@ -224,7 +224,7 @@ def _road_psd(R):
     first ``horizon`` seconds are the simulated road: same seed, same leading
     samples) and of the same road driven by unit-intensity noise (plain
     randn / sqrt(dt)), against ISO 8608 Gd(n) and the class band."""
-    road, profile = R.road, R.profiles["random"]
+    road, profile = R.road, R.profiles["random"].values
     R.psd_length = max(PSD_LENGTH, R.horizon["random"])
     long = road.profile(DT, R.psd_length, R.args.road_seed)
     if not np.array_equal(long[:profile.size], profile):
@@ -244,8 +244,8 @@ def _psd_convention(R):
     band = (psd["n"] >= 0.1) & (psd["n"] <= 2.0)
     R.ratio_half = psd["G_welch"][band] / psd["Gd"][band]
     R.ratio_unit = psd["G_welch_unit_intensity"][band] / psd["Gd"][band]
-    R.scaled = {s: simulate(*R.systems["random"][s], math.sqrt(2.0) * R.profiles["random"])[1]
-                for s in ("passive", "twin")}
+    doubled = R.profiles["random"].replace(math.sqrt(2.0) * R.profiles["random"].values)
+    R.scaled = {s: simulate(*R.systems["random"][s], doubled)[1] for s in ("passive", "twin")}
     R.scaled_cost = float(weighted_cost(R.scaled["twin"], R.scaled["passive"], WEIGHTS))
 
 

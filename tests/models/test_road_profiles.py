@@ -95,6 +95,8 @@ def test_bad_profiles_one_line(distance, elevation, message, tmp_path):
 def test_event_shapes_and_the_rigid_wheel():
     dt, v, R = 1e-3, 10.0, 0.3
     hump = event_profile(SpeedHump(), v, dt, 2.0, start=0.5, tyre_radius=None)
+    assert hump.hold == "linear"  # continuous point by point; a kerb is a step, held
+    assert event_profile(Kerb(0.1), v, dt, 2.0, tyre_radius=None).hold == "zero"
     t = hump.time
     assert hump.values.max() == pytest.approx(0.08, rel=1e-6)
     assert t[np.argmax(hump.values)] == pytest.approx(0.5 + 3.66 / 2 / v, abs=dt)
@@ -104,7 +106,11 @@ def test_event_shapes_and_the_rigid_wheel():
         1 - np.cos(2 * np.pi * x)), 0.0), atol=1e-15)
     # a kerb of H: a circular ramp of length sqrt(2 R H - H^2) ending at the kerb
     H = 0.1
-    kerb = event_profile(Kerb(H), v, dt, 2.0, tyre_radius=R).values
+    kerb = event_profile(Kerb(H), v, dt, 2.0, tyre_radius=R)
+    assert kerb.hold == "linear"  # the envelope is continuous
+    with pytest.raises(ValueError, match="holds differ"):
+        superpose(kerb, event_profile(Kerb(H), v, dt, 2.0, tyre_radius=None))
+    kerb = kerb.values
     x0 = -math.sqrt(2 * R * H - H * H)
     xs = x[(x > x0) & (x < 0)]
     ramp = kerb[(x > x0) & (x < 0)]
