@@ -87,17 +87,19 @@ Validity
 
 import re
 from dataclasses import dataclass, field, make_dataclass
+from itertools import accumulate
 
 import casadi as ca
 import numpy as np
 
 from .model import OUTPUTS, Model, quarter_car_load, quarter_car_outputs
-from .parameters import POSITIVE, ParameterSet, PassiveParameters
+from .parameters import POSITIVE, ParameterSet, PassiveParameters, is_real
 from .vehicles import vehicle as _vehicle
 
 __all__ = ["Network", "Element", "Series", "Parallel", "spring", "damper", "inerter",
            "series", "parallel", "parse", "network_model", "network_parameters",
-           "parameter_names", "KINDS", "DEFAULTS", "BOUNDS", "RESERVED", "STATIC"]
+           "parameter_names", "KINDS", "DEFAULTS", "BOUNDS", "RESERVED", "STATIC",
+           "MAX_ELEMENTS", "MAX_DEPTH"]
 
 KINDS = {"k": "spring", "c": "damper", "b": "inerter"}
 """Element kind by the first letter of its name."""
@@ -114,7 +116,22 @@ RESERVED = ("ms", "mu", "kt")
 STATIC = "kstatic"
 """The parameter that replaces a spring expressed from the static stiffness (N/m)."""
 
+MAX_ELEMENTS = 40
+"""Largest number of elements of a network (:meth:`Network.check`, :func:`parse`): each
+may add a node and two states, and the work of every evaluation and search grows with
+them (a 61-element chain: 33 states, about 10 s to build and evaluate its stationary
+problem once)."""
+
+MAX_DEPTH = 50
+"""Deepest nesting of a network: parentheses in the text, or series and parallel
+connections inside each other (every method walks it recursively)."""
+
 _NAME = re.compile(r"[A-Za-z][A-Za-z0-9_]*\Z")
+
+
+def _is_number(value):
+    """A number given by the user (not a CasADi expression): checked by the rules."""
+    return not isinstance(value, (ca.SX, ca.MX, ca.DM))
 
 
 class Network:
@@ -142,6 +159,16 @@ class Network:
         values = dict(values or {})
         return {e.name: e.value(values) for e in self.elements}
 
+    def _checked(self, values):
+        """:meth:`_values`, after refusing values of its elements that are numbers
+        but not finite and > 0 (CasADi expressions pass; names of no element are
+        left out, so one mapping may serve several networks)."""
+        values = dict(values or {})
+        for name, value in values.items():
+            if name in self.names and _is_number(value):
+                values[name] = POSITIVE.check(f"network {self.text!r}: {name}", value)
+        return self._values(values)
+
     def admittance(self, s, values=None):
         """The admittance :math:`Y(s) = F/V` (N s/m) at complex frequencies ``s``.
 
@@ -155,8 +182,26 @@ class Network:
         Returns
         -------
         complex or numpy.ndarray
+            ``inf`` at a pole (an undamped resonance of a series part).
+
+        Raises
+        ------
+        ValueError
+            ``s`` not complex numbers, not finite or 0; a value that is not
+            finite and > 0, or names no element.
         """
-        return self._admittance(np.asarray(s, complex), self._values(values))
+        try:
+            z = np.asarray(s, complex)
+            ok = np.all(np.isfinite(z)) and not np.any(z == 0)
+        except (TypeError, ValueError):
+            ok = False
+        if not ok:
+            raise ValueError(f"network {self.text!r}: s = {s!r}: give complex frequencies "
+                             "(1j * omega, 1/s), finite and not 0 (a spring's k/s is "
+                             "infinite there)")
+        v = self._checked(values)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            return self._admittance(z, v)
 
     def static_stiffness(self, values=None):
         """The DC limit :math:`\\lim_{s\\to 0} s Y(s)`, N/m; numeric or symbolic.
@@ -171,7 +216,7 @@ class Network:
         float or casadi expression
             0 when no spring path joins the two ends.
         """
-        k = self._static(self._values(values))
+        k = self._static(self._checked(values))
         return 0.0 if k is None else k
 
     def spring_for(self, name, target, values=None):
@@ -194,17 +239,24 @@ class Network:
         -------
         float or casadi expression
             Not checked for sign: it is <= 0 when the other springs make the
-            target unreachable (a series spring softer than the target).
+            target unreachable (a series spring softer than the target), and
+            ``inf`` when they give exactly the target (the spring would be
+            rigid).
 
         Raises
         ------
         ValueError
-            ``name`` is not a spring of the network, or no spring path passes it.
+            ``name`` is not a spring of the network, or no spring path passes
+            it; a numeric ``target`` or value that is not finite and > 0.
         """
-        if name not in self.names or KINDS.get(name[0]) != "spring":
+        if not isinstance(name, str) or name not in self.names \
+                or KINDS.get(name[0]) != "spring":
             raise ValueError(f"network {self.text!r}: {name!r} is not one of its springs "
                              f"({', '.join(n for n in self.names if n[0] == 'k')})")
-        return self._solve(name, target, self._values(values))
+        if _is_number(target):
+            target = POSITIVE.check(f"network {self.text!r}: the static stiffness (N/m)",
+                                    target)
+        return self._solve(name, target, self._checked(values))
 
     def _part_with(self, name):
         return next(p for p in self.parts if name in p.names)
@@ -236,6 +288,7 @@ class Network:
             from body to wheel, with what to change.
         """
         names = self.names
+        _check_size(len(names), self.text)
         seen = sorted({n for n in names if names.count(n) > 1})
         if seen:
             raise ValueError(f"network {self.text!r}: element name(s) {', '.join(seen)} "
@@ -327,7 +380,11 @@ def _flatten(cls, parts):
         out.extend(part.parts if isinstance(part, cls) else (part,))
     if len(out) < 2:
         raise ValueError(f"{cls.__name__.lower()} needs at least two parts, got {len(out)}")
-    return tuple(out)
+    depth = 1 + max(getattr(p, "_depth", 0) for p in out)
+    if depth > MAX_DEPTH:
+        raise ValueError(f"{cls.__name__.lower()}: series and parallel connections nested "
+                         f"{depth} deep, more than the limit of {MAX_DEPTH}: flatten the network")
+    return tuple(out), depth
 
 
 @dataclass(frozen=True)
@@ -337,7 +394,9 @@ class Parallel(Network):
     parts: tuple = field(default=())
 
     def __post_init__(self):
-        object.__setattr__(self, "parts", _flatten(Parallel, self.parts))
+        parts, depth = _flatten(Parallel, self.parts)
+        object.__setattr__(self, "parts", parts)
+        object.__setattr__(self, "_depth", depth)
 
     @property
     def text(self):
@@ -370,7 +429,9 @@ class Series(Network):
     parts: tuple = field(default=())
 
     def __post_init__(self):
-        object.__setattr__(self, "parts", _flatten(Series, self.parts))
+        parts, depth = _flatten(Series, self.parts)
+        object.__setattr__(self, "parts", parts)
+        object.__setattr__(self, "_depth", depth)
 
     @property
     def text(self):
@@ -397,6 +458,8 @@ class Series(Network):
                     raise ValueError(f"spring {name!r} is in series with {q.text!r}, which has "
                                      "no static stiffness: it cannot set the network's")
                 compliance = compliance - 1 / k
+        if _is_number(compliance) and compliance == 0:  # the others give exactly the target
+            return part._solve(name, np.inf, v)
         return part._solve(name, 1 / compliance, v)
 
     def _realise(self, i, j, p):
@@ -575,6 +638,11 @@ def parse(text):
                              "use names, '|' (parallel), '-' (series) and parentheses")
         tokens.append((name or op, m.start(1) if name else m.start(2)))
     tokens.append(("", len(text)))
+    _check_size(sum(tok[0] not in "|-()" for tok in tokens[:-1]), text)
+    deepest = max(accumulate((tok == "(") - (tok == ")") for tok, _ in tokens))
+    if deepest > MAX_DEPTH:
+        raise ValueError(f"network {_short(text)}: parentheses nested {deepest} deep, more "
+                         f"than the limit of {MAX_DEPTH}: flatten the network")
     pos = 0
 
     def fail(why):
@@ -624,6 +692,17 @@ def parse(text):
         raise ValueError(f"network {text!r}: element name(s) {', '.join(seen)} repeat: "
                          "give every element its own name")
     return net
+
+
+def _short(text):
+    """A network's text for a message, shortened when long."""
+    return repr(text if len(text) <= 80 else text[:60] + " ... " + text[-15:])
+
+
+def _check_size(count, text):
+    if count > MAX_ELEMENTS:  # the work of every evaluation and search grows with them
+        raise ValueError(f"network {_short(text)}: {count} elements, more than the limit of "
+                         f"{MAX_ELEMENTS}: give a smaller network")
 
 
 # ----------------------------------------------------------------- model
@@ -743,7 +822,7 @@ def network_model(network, vehicle="table3", defaults=None, static=None, rolloff
         asymptotically stable at ``defaults``, naming the undamped parts.
     """
     net = parse(network).check()
-    if rolloff is not None and not (isinstance(rolloff, (int, float)) and 0 < rolloff < np.inf):
+    if rolloff is not None and not (is_real(rolloff) and 0 < rolloff < np.inf):
         raise ValueError(f"rolloff = {rolloff!r} Hz: give a finite corner frequency > 0 "
                          "(or None for no roll-off)")
     defaults = (defaults if defaults is not None
@@ -760,11 +839,12 @@ def network_model(network, vehicle="table3", defaults=None, static=None, rolloff
     if static is not None:
         ps[static] = net.spring_for(static, ps.pop(STATIC), ps)
         at = float(net.spring_for(static, defaults.kstatic, defaults.as_dict()))
-        if not at > 0:
+        if not 0 < at < np.inf:  # inf: the springs in series give the target by themselves
             raise ValueError(f"network {net.text!r}: no positive {static} gives the static "
                              f"stiffness {defaults.kstatic:g} N/m with {defaults.as_dict()} "
-                             f"({static} = {at:g}): a spring in parallel is stiffer, or one in series "
-                             "softer, than the target; change it or the target")
+                             f"({static} = {at:g}{': it would have to be rigid' * (at > 0)}): "
+                             "a spring in parallel is stiffer, or one in series softer, than "
+                             "(or as stiff as) the target; change it or the target")
     acc = ca.SX.sym("as"), ca.SX.sym("au")
     _COUNTER.reset()
     strut, internal = net._realise((xs, vs, acc[0]), (xu, vu, acc[1]), ps)
@@ -813,6 +893,10 @@ def network_model(network, vehicle="table3", defaults=None, static=None, rolloff
     model = Model(f"network({label})", f, states, ("xo",), outputs, names, defaults,
                   quarter_car_load(names), stiffness=stiffness)
     A = model.linearize(model.p())[0]
+    if not np.all(np.isfinite(A)):
+        raise ValueError(f"network {net.text!r}: its equations of motion are not finite at "
+                         f"{defaults.as_dict()} (a value too large or too small for floating "
+                         "point): give values of a real car's size")
     lam = np.linalg.eigvals(A)
     if not np.all(lam.real < -1e-9 * max(1.0, np.abs(lam).max())):
         worst = lam[np.argmax(lam.real)]

@@ -12,9 +12,16 @@ network's: the nesting the structure search checks its optima against.
 
 from dataclasses import dataclass
 
+import numpy as np
+
 from .network import KINDS, Element, Network, Parallel, Series, parse
 
-__all__ = ["structures", "canonical", "from_key", "special_cases", "SpecialCase"]
+__all__ = ["structures", "count_structures", "canonical", "from_key", "special_cases",
+           "SpecialCase", "MAX_STRUCTURES"]
+
+MAX_STRUCTURES = 100_000
+"""Largest number of networks :func:`structures` enumerates (8 elements: 64,242, about
+25 s)."""
 
 
 def structures(n):
@@ -37,10 +44,48 @@ def structures(n):
         In a fixed order (sorted canonical keys); not checked for validity
         (see :meth:`Network.check`).
     """
-    if not (isinstance(n, int) and n >= 1):
+    if isinstance(n, bool) or not (isinstance(n, (int, np.integer)) and n >= 1):
         raise ValueError(f"structures: n = {n!r} must be an integer >= 1")
+    for k in range(1, n + 1):  # the count grows with k: the first beyond the limit says it
+        if count_structures(k) > MAX_STRUCTURES:
+            raise ValueError(f"structures({n}): {k} elements{' alone' * (k < n)} give "
+                             f"{count_structures(k):,} networks, more than the limit of "
+                             f"{MAX_STRUCTURES:,} (8 elements, 64,242 networks, take about "
+                             "25 s to enumerate): ask for fewer elements")
     keys = _shapes(1, "") if n == 1 else sorted(set(_shapes(n, "S") + _shapes(n, "P")))
     return [from_key(key) for key in keys]
+
+
+def count_structures(n):
+    """How many networks :func:`structures` gives, counted without building them.
+
+    Parameters
+    ----------
+    n : int
+        Number of elements, >= 1.
+    """
+    return len(KINDS) if n == 1 else _count(n, "S") + _count(n, "P")
+
+
+_COUNTS = {}
+
+
+def _count(n, top):
+    """Reduced networks of ``n >= 2`` elements whose top connection is ``top``: per
+    partition of ``n``, the multisets of parts of each size (single elements:
+    distinct kinds; larger ones: networks of the other connection)."""
+    from collections import Counter
+    from math import comb
+    if (n, top) not in _COUNTS:
+        other, total = ("P" if top == "S" else "S"), 0
+        for sizes in _partitions(n):
+            ways = 1
+            for size, count in Counter(sizes).items():
+                kinds = len(KINDS) if size == 1 else _count(size, other)
+                ways *= comb(kinds, count) if size == 1 else comb(kinds + count - 1, count)
+            total += ways
+        _COUNTS[n, top] = total
+    return _COUNTS[n, top]
 
 
 def canonical(net):

@@ -53,7 +53,7 @@ roll-off) with its data ``networks_improvement.csv``, ``networks_inputs.json``
 and ``networks_timing.json`` (wall times, the only file a rerun changes).
 
 ``--search N``, the structure search: every reduced series-parallel network
-of 2..N elements (:func:`models.network.structures`: no two like elements
+of 2..N elements (:func:`models.structures.structures`: no two like elements
 side by side in one connection; 6, 20, 90, 432 structures of 2, 3, 4, 5
 elements, of which 1, 4, 21, 109 have a damper and a spring path), each
 optimised at each ``--static-stiffness`` (default 40000 N/m) under a travel
@@ -72,7 +72,7 @@ limit (default ``sws_rms <=`` that of the passive car's optimum, else
 * **The multi-start rule** (:func:`design.optimize.multistart.multistart`):
   IPOPT on the exact stationary criteria from the optimum of every smaller
   structure the network contains as a limit
-  (:func:`models.network.special_cases`: one element at zero or infinity,
+  (:func:`models.structures.special_cases`: one element at zero or infinity,
   like elements merged), embedded with the dropped elements at the box's ends,
   from the kinds' scales, and from ``--random-starts`` seeded points of the
   box (``--seed``); the best run, feasible first. The structures are optimised
@@ -127,6 +127,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from design import files
 from design.study import cli, design_flags, figures, report
 
 from design.optimize.methods import minimize
@@ -369,7 +370,7 @@ def plot(path, frame, objective):
                                    row_height=3.6)
     data = frame[frame["network"] != PASSIVE]
     colours = dict(zip(dict.fromkeys(data["network"]), [f"C{i}" for i in range(10)]))
-    line = "best" if "best" in set(data["method"]) else data["method"].iloc[0]
+    line = "best" if "best" in set(frame["method"]) else frame["method"].iloc[0]
     for ax, (veh, fr) in zip(axes[0], panels):
         here = data[(data["vehicle"] == veh) & (data["rolloff"] == fr)]
         for net, f in here.groupby("network", sort=False):
@@ -441,7 +442,7 @@ def run(args, argv):
     report.write_json(out / "networks_inputs.json", inputs)
 
     # ---- optimise ----
-    rows, timing = [], {}
+    rows, timing, reported = [], {}, []
     for (veh, fr, text, K), (problem, static) in problems.items():
         net, car = parse(text), vehicle(veh)
         found, here = {}, {}
@@ -457,12 +458,15 @@ def run(args, argv):
                 row["es_rel_diff"] = (r.fun - found["es"].fun) / abs(found["es"].fun)
             here[method] = row
             rows.append(row)
-        if len(found) > 1:  # the lowest optimum, feasible first
-            chosen = best_result(found.values())
-            m = next(m for m in found if found[m] is chosen)
+        chosen = best_result(found.values())  # the lowest optimum, feasible first
+        m = next(m for m in found if found[m] is chosen)
+        if len(found) > 1:
             rows.append({**here[m], "method": "best", "es_rel_diff": math.nan})
+        reported.append((f"{veh}, {fr:g} Hz, {text}, K = {K:g} N/m", here[m]["objective"],
+                         found[m].feasible))
         log(f"networks.py: {veh}, roll-off {fr:g} Hz, {text}, K = {K:g} N/m: "
             + ", ".join(f"{m} {found[m].fun:.6g}" for m in runs))
+    cli.check_reported(reported, "networks")  # exit 1, nothing written: no optimum to compare
     frame = pd.DataFrame(rows)
     key = ["vehicle", "rolloff", "static_stiffness", "method"]
     base = frame[frame["network"] == PASSIVE].set_index(key)["objective"]
@@ -474,7 +478,8 @@ def run(args, argv):
     tail = ["nfev", "nit", "success", "max_violation"] + (
         ["es_rel_diff"] if "es_rel_diff" in frame else [])
     cols = first + [c for c in CRITERIA if c in frame] + elements + tail
-    frame[cols].to_csv(out / "networks.csv", index=False, float_format=figures.CSV_FLOAT_FORMAT)
+    files.write_csv(frame[cols], out / "networks.csv", index=False,
+                    float_format=figures.CSV_FLOAT_FORMAT)
     plot(out / "networks_improvement.png", frame, args.objective)
     timing["total_seconds"] = time.perf_counter() - t_all
     report.write_json(out / "networks_timing.json", timing)
@@ -602,11 +607,11 @@ def search(args, argv, settings, stiffness, cars, t_all):
              "max_violation", "limit", "own_objective", "nested_bound", "nested_from",
              "limit_gap"]
     cols = first + [c for c in CRITERIA if c in frame] + elements + ["nfev", "nit", "success"]
-    frame[cols].to_csv(out / "networks_search.csv", index=False,
-                       float_format=figures.CSV_FLOAT_FORMAT)
-    pd.DataFrame(skipped, columns=["vehicle", "rolloff", "static_stiffness", "network",
-                                   "reason"]).to_csv(out / "networks_search_skipped.csv",
-                                                     index=False)
+    files.write_csv(frame[cols], out / "networks_search.csv", index=False,
+                    float_format=figures.CSV_FLOAT_FORMAT)
+    files.write_csv(pd.DataFrame(skipped, columns=["vehicle", "rolloff", "static_stiffness",
+                                                   "network", "reason"]),
+                    out / "networks_search_skipped.csv", index=False)
     timing["total_seconds"] = time.perf_counter() - t_all
     report.write_json(out / "networks_search_timing.json", timing)
 

@@ -17,8 +17,8 @@ PACKAGES = ("models", "design")
 # flows: a model, its criteria, a problem, the paper's, its optima, fronts, sweeps, and last
 # the command line and reports of the studies (design.study); design.files (every file
 # written whole) is below them all
-LAYERS = ("models", "design.files", "design.evaluate", "design.problem", "design.paper",
-          "design.optimize", "design.fronts", "design.sweep", "design.study")
+LAYERS = ("models", "design.interrupts", "design.files", "design.evaluate", "design.problem",
+          "design.paper", "design.optimize", "design.fronts", "design.sweep", "design.study")
 # design.study, one concept per module, each importing only the ones before it; the
 # facade cli (one namespace for the studies) comes after the concepts it gathers
 STUDY_LAYERS = ("errors", "arguments", "flags", "checks", "groups", "folders", "progress",

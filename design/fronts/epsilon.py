@@ -38,13 +38,29 @@ import casadi as ca
 import numpy as np
 import pandas as pd
 
+from design.evaluate.sizes import MAX_FRONT_POINTS, check_size
 from design.fronts.points import check_objectives, front_rows
-from design.optimize.methods import minimize
+from design.interrupts import reraising
+from design.optimize.methods import check_method, minimize
 from design.optimize.nlp import ipopt_solver, nlp_parts
+from design.problem.box import is_integer
 from design.problem.failures import Infeasible
 from design.problem.problem import as_constraints
 
 __all__ = ["epsilon_front", "ends", "limits", "ipopt_front", "minimize_front", "with_goal"]
+
+
+def check_points(count):
+    """Refuse a front of more than :data:`design.evaluate.sizes.MAX_FRONT_POINTS`
+    limits (ValueError naming the count), before anything is solved.
+
+    Parameters
+    ----------
+    count : int
+        Points (limits) of the front, one solve each.
+    """
+    check_size(count, MAX_FRONT_POINTS, "points of the epsilon-constraint front (one "
+               "solve each)", "ask for fewer points")
 
 
 def limits(hi, lo, points):
@@ -129,6 +145,7 @@ def ends(f1, f2, s, g=None, lbg=None, ubg=None, s0=None, lbs=0.0, ubs=1.0, max_i
     return out
 
 
+@reraising
 def epsilon_front(f1, f2, s, eps=None, points=30, g=None, lbg=None, ubg=None, s0=None,
                   lbs=0.0, ubs=1.0, max_iter=300, tol=1e-10, warm_start=True,
                   verbose=False):
@@ -191,8 +208,9 @@ def epsilon_front(f1, f2, s, eps=None, points=30, g=None, lbg=None, ubg=None, s0
     base = {"x": s, "p": e}
     anchors = None
     if eps is None:
-        if not (isinstance(points, int) and points >= 2):
+        if not (is_integer(points) and points >= 2):
             raise ValueError(f"points = {points!r} must be an integer >= 2")
+        check_points(points)
         anchors = ends(f1, f2, s, g, lbg, ubg, s0, lbs, ubs, max_iter, tol, verbose)
         hi, lo = anchors["min_f1"]["f2"], anchors["min_f2"]["f2"]
         eps = limits(hi, lo, points)
@@ -200,6 +218,7 @@ def epsilon_front(f1, f2, s, eps=None, points=30, g=None, lbg=None, ubg=None, s0
     eps = np.asarray(eps, float).reshape(-1)
     if not eps.size or not np.all(np.isfinite(eps)):
         raise ValueError(f"eps must be a non-empty sequence of finite limits, got {eps}")
+    check_points(eps.size)
     G = ca.vertcat((f2 - e) / sc2, g)
     nlp = dict(base, f=f1 / sc1, g=G)
     options = dict(max_iter=max_iter, tol=tol, verbose=verbose)
@@ -237,6 +256,7 @@ def epsilon_front(f1, f2, s, eps=None, points=30, g=None, lbg=None, ubg=None, s0
     return frame
 
 
+@reraising
 def ipopt_front(problem, objectives, points=30, x0=None, warm_start=True, verbose=False,
                 eps=None):
     r"""Epsilon-constraint front of ``problem`` traced with IPOPT.
@@ -273,8 +293,9 @@ def ipopt_front(problem, objectives, points=30, x0=None, warm_start=True, verbos
         Unsuccessful solves are kept with ``success = False``.
     """
     objectives = check_objectives(problem, objectives)
-    if not (isinstance(points, (int, np.integer)) and points >= 2):
+    if not (is_integer(points) and points >= 2):
         raise ValueError(f"points = {points!r} must be an integer >= 2")
+    check_points(points if eps is None else np.size(eps))
     if getattr(problem, "evaluator", None) is not None and hasattr(problem, "roads"):
         if len(objectives) == 3:
             raise ValueError("a three-objective IPOPT front is traced for the stationary "
@@ -388,6 +409,10 @@ def minimize_front(problem, objectives, points=30, x0=None, eps=None, method="ip
         As :func:`ipopt_front` (``method`` column: the method's name).
     """
     f1, f2 = objectives
+    check_method(method)
+    if eps is None and not (is_integer(points) and points >= 2):
+        raise ValueError(f"points = {points!r} must be an integer >= 2")
+    check_points(points if eps is None else np.size(eps))
     base = list(problem.constraints)
     x = problem.check_start(problem.x0 if x0 is None else x0)
     if eps is None:

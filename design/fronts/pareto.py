@@ -25,7 +25,7 @@ from design.fronts.dominance import nondominated
 from design.fronts.epsilon import ipopt_front, minimize_front
 from design.fronts.moes import minimize_moes
 from design.fronts.points import check_objectives, front_rows
-from design.optimize.methods import METHODS, constraint_scale
+from design.optimize.methods import check_method, constraint_scale
 
 __all__ = ["es_front", "front", "check_front_size", "FRONT_METHODS"]
 
@@ -135,12 +135,10 @@ def front(problem, objectives, method="both", points=30, mu=40, max_generations=
         ``feasible = False``.
     """
     objectives = check_objectives(problem, objectives)
+    check_method(method, FRONT_METHODS)
     check_front_size(points if method != "es" else None, mu if method != "ipopt" else None)
     frames = []
     if method not in FRONT_METHODS:
-        if method not in METHODS:
-            raise ValueError(f"method {method!r}: choose from "
-                             f"{', '.join(dict.fromkeys([*FRONT_METHODS, *METHODS]))}")
         if len(objectives) != 2:
             raise ValueError(f"method {method!r}: an epsilon-constraint front of two objectives")
         frames.append(minimize_front(problem, objectives, points, x0=x0, method=method))

@@ -10,11 +10,12 @@ SIGHUP one line and 130 / 143 / 129 (:class:`Terminated`: every ``finally``
 runs); never a traceback.
 """
 
-import contextlib
 import sys
 import warnings
 
+from design.interrupts import Terminated, as_exceptions as _signals_as_exceptions
 from design.study.errors import STUDY_FAILED, USAGE_ERROR, StudyError, one_line
+from design.study.folders import study_outputs
 from design.study.progress import library_progress
 
 __all__ = ["entry", "run_main", "Terminated"]
@@ -65,14 +66,6 @@ def run_main(parser, body, argv=None):
         return _run_main(parser, body, argv)
 
 
-class Terminated(SystemExit):
-    """SIGTERM or SIGHUP arrived: exit with ``128 + signal number``."""
-
-    def __init__(self, signum):
-        super().__init__(128 + signum)
-        self.signum = signum
-
-
 def _interruption(exc):
     """The KeyboardInterrupt or :class:`Terminated` that ``exc`` is or wraps
     (CasADi's C code turns an exception raised in a Python callback into a
@@ -98,35 +91,14 @@ def _stopped(prog, exc):
     return code
 
 
-@contextlib.contextmanager
-def _signals_as_exceptions():
-    """In the main thread, SIGTERM and SIGHUP (where they would kill the
-    process) raise :class:`Terminated`, so ``finally`` blocks and the atomic
-    writes clean up; the old handlers are restored on exit."""
-    import signal
-    import threading
-    old = {}
-    if threading.current_thread() is threading.main_thread():
-        def stop(signum, frame):
-            raise Terminated(signum)
-        for name in ("SIGTERM", "SIGHUP"):
-            sig = getattr(signal, name, None)
-            if sig is not None and signal.getsignal(sig) == signal.SIG_DFL:
-                old[sig] = signal.signal(sig, stop)
-    try:
-        yield
-    finally:
-        for sig, handler in old.items():
-            signal.signal(sig, handler)
-
-
 def _run_main(parser, body, argv):
     try:
         args = parser.parse_args(argv)
     except SystemExit as exc:  # argparse: --help (0) or a usage error (2)
         return exc.code if isinstance(exc.code, int) else (0 if exc.code is None else 2)
     try:
-        with _signals_as_exceptions(), library_progress(getattr(args, "quiet", False)):
+        with _signals_as_exceptions(), library_progress(getattr(args, "quiet", False)), \
+                study_outputs(parser.prog):  # outputs locked, replaced as one at the end
             return int(body(args) or 0)
     except BaseException as exc:  # noqa: B902 - every way out is one line and a code
         stopped = _interruption(exc)

@@ -7,11 +7,16 @@ refuses a place it cannot write with a
 :class:`~design.study.errors.UsageError`.
 """
 
+import contextlib
+import contextvars
 from pathlib import Path
+
+from design import files
 
 from design.study.errors import UsageError
 
-__all__ = ["results_folder", "output_dir", "output_file", "check_writable"]
+__all__ = ["results_folder", "output_dir", "output_file", "check_writable", "study_outputs",
+           "after_outputs"]
 
 
 def results_folder(default):
@@ -75,7 +80,66 @@ def output_dir(path, default, flag="--out"):
     except OSError as exc:
         raise UsageError(f"{shown}: cannot write there ({exc.strerror or exc}); choose a "
                          "writable folder") from None
+    run = _RUN.get()
+    if run is not None:  # the study's files in this folder: locked, replaced as one
+        study, stack, held, _ = run
+        key = folder.resolve()
+        if key not in held:
+            stack.enter_context(files.OutputSet(folder / study, writer=study, shown=shown))
+            held.add(key)
     return folder
+
+
+_RUN = contextvars.ContextVar("design_study_run", default=None)
+
+
+@contextlib.contextmanager
+def study_outputs(study):
+    """The run of the study ``study``: its outputs locked and replaced as one.
+
+    Every folder the run asks for with :func:`output_dir` is taken for the
+    study: a :class:`design.files.OutputSet` on ``<folder>/<study>`` (lock
+    ``.<study>.lock``), so a second run of the same study into the same
+    folder is refused at once (a :class:`design.files.FileBusy`, exit 2)
+    naming the process that writes it, and every file the run writes there
+    through the one writer is staged and replaces the earlier ones only when
+    the run ends without error. An error, a refusal or a signal leaves the
+    folder as it was. :func:`design.study.entry.run_main` runs every study in
+    it.
+
+    Parameters
+    ----------
+    study : str
+        The study's name (its parser's ``prog``, e.g. ``networks.py``).
+    """
+    after = []
+    with contextlib.ExitStack() as stack:
+        token = _RUN.set((study, stack, set(), after))
+        try:
+            yield
+        finally:
+            _RUN.reset(token)
+    for call in after:  # every set committed: what reads the outputs back
+        call()
+
+
+def after_outputs(call, *args):
+    """Call ``call(*args)`` once the run's outputs are in place: at the end of
+    :func:`study_outputs` when it ends without error (its sets replaced), or now
+    outside a run. For what reads the outputs back from their folder, such as
+    the HTML page (:func:`design.study.html.write`).
+
+    Parameters
+    ----------
+    call : callable
+    *args
+        Its arguments.
+    """
+    run = _RUN.get()
+    if run is None:
+        call(*args)
+    else:
+        run[3].append(lambda: call(*args))
 
 
 def output_file(text, flag, suffix, why=""):

@@ -66,18 +66,20 @@ builds it from scenarios (one problem per road realisation, so its
 ``evaluate`` also reports the spread over seeds and speeds).
 """
 
+import asyncio
 import contextlib
 import hashlib
 import json
+import logging
 import math
 import os
 import sys
 import threading
 import time
 import uuid
+from concurrent.futures import CancelledError
 from collections import OrderedDict
 from dataclasses import asdict, dataclass
-from numbers import Real
 from pathlib import Path
 
 import casadi as ca
@@ -86,6 +88,7 @@ import pandas as pd
 
 from models import twin
 from models.model import Model
+from models.parameters import is_real
 from design.problem.box import is_integer
 from design.problem.cost import Weights
 from design.paper import WEIGHTS
@@ -299,11 +302,17 @@ def dask_client(workers=None, scheduler=None, threads_per_worker=1):
                    "cluster for more")
     distributed = _import_distributed()
     if scheduler is not None:
-        with distributed.Client(scheduler) as client:
+        with _quiet_lost_scheduler(), distributed.Client(scheduler) as client:
             yield client
         return
-    with distributed.LocalCluster(n_workers=workers, threads_per_worker=threads_per_worker,
-                                  processes=True, dashboard_address=None) as cluster, \
+    import dask
+    import tempfile
+    # the cluster's scratch space in a folder of its own, removed with it (Dask would
+    # leave dask-scratch-space in the system's temporary folder)
+    with tempfile.TemporaryDirectory(prefix="sweep-dask-", ignore_cleanup_errors=True) as tmp, \
+            dask.config.set({"temporary-directory": tmp}), _quiet_lost_scheduler(), \
+            distributed.LocalCluster(n_workers=workers, threads_per_worker=threads_per_worker,
+                                     processes=True, dashboard_address=None) as cluster, \
             distributed.Client(cluster) as client:
         yield client
 
@@ -491,7 +500,7 @@ def sweep(designs, scenarios, model=None, params=None, weights=WEIGHTS, *, chunk
         raise ValueError(f"chunk_size = {chunk_size!r}: it must be an integer >= 1")
     if threads is not None and not (is_integer(threads) and threads >= 1):
         raise ValueError(f"threads = {threads!r}: it must be an integer >= 1")
-    if not (isinstance(checkpoint, Real) and checkpoint >= 0):
+    if not (is_real(checkpoint) and checkpoint >= 0):
         raise ValueError(f"checkpoint = {checkpoint!r} s: it must be a number >= 0")
     if progress is True:
         progress = ProgressPrinter()
@@ -568,20 +577,54 @@ def _run_dask(client, todo, specs, X, starts, rows, threads, spec, record):
     owned = isinstance(client, str)
     cl = distributed.Client(client) if owned else client
     token = uuid.uuid4().hex[:8]
-    futures = {}
+    futures, recorded = {}, 0
+    # the Dask client logs a lost scheduler with tracebacks: said below, in one line
+    with _quiet_lost_scheduler():
+        try:
+            for s, c in todo:
+                a = starts[c]
+                fut = cl.submit(_evaluate_chunk, specs[s], X[a:a + rows[(s, c)]], threads,
+                                key=f"sweep-{spec}-{token}-s{s}-c{c}", pure=False)
+                futures[fut] = (s, c)
+            for fut in distributed.as_completed(list(futures)):
+                record(futures[fut], fut.result())
+                recorded += 1
+        except (CancelledError, distributed.comm.CommClosedError, TimeoutError) as exc:
+            # the scheduler (or the connection to it) is gone: the chunks recorded are
+            # written by the caller; say so in one line instead of Dask's traceback
+            why = f"{type(exc).__name__}: {_one_line(exc) or 'cancelled'}"
+            raise RuntimeError(f"the Dask scheduler was lost after {recorded} of "
+                               f"{len(todo)} chunks ({why}): the finished chunks are kept "
+                               "in the output file, and running the same sweep again "
+                               "resumes from them") from None
+        finally:
+            with contextlib.suppress(Exception):  # a lost scheduler cannot cancel anything
+                pending = [f for f in futures if not f.done()]
+                if pending:
+                    cl.cancel(pending)
+            if owned:
+                with contextlib.suppress(Exception):
+                    cl.close()
+
+
+class _LostScheduler(logging.Filter):
+    """Drops the Dask client's records of a lost connection to its scheduler (a
+    traceback of the reconnection on stderr): :func:`_run_dask` reports the loss."""
+
+    def filter(self, record):
+        exc = record.exc_info[1] if record.exc_info else None
+        return not isinstance(exc, (OSError, TimeoutError, CancelledError,
+                                    asyncio.CancelledError))
+
+
+@contextlib.contextmanager
+def _quiet_lost_scheduler():
+    """While in the block, :class:`_LostScheduler` filters the Dask client's log."""
+    log, quiet = logging.getLogger("distributed.client"), _LostScheduler()
+    log.addFilter(quiet)
     try:
-        for s, c in todo:
-            a = starts[c]
-            fut = cl.submit(_evaluate_chunk, specs[s], X[a:a + rows[(s, c)]], threads,
-                            key=f"sweep-{spec}-{token}-s{s}-c{c}", pure=False)
-            futures[fut] = (s, c)
-        for fut in distributed.as_completed(list(futures)):
-            record(futures[fut], fut.result())
+        yield
     finally:
-        pending = [f for f in futures if not f.done()]
-        if pending:
-            cl.cancel(pending)
-        if owned:
-            cl.close()
+        log.removeFilter(quiet)
 
 
