@@ -46,7 +46,7 @@ __all__ = ["active", "active_pi"]
 
 
 def _build(name, x, xo, p, strut, x3dot, fa, acc, extra_xdot, inputs, states, params,
-           defaults, u):
+           defaults, u, piece=None):
     mu, kt = p[1], p[2]
     xs, vs, xu, vu = x[0], x[1], x[2], x[3]
     wheel_acc = (kt * (xo - xu) - strut - fa) / mu
@@ -55,7 +55,7 @@ def _build(name, x, xo, p, strut, x3dot, fa, acc, extra_xdot, inputs, states, pa
                    fa, fa * (vs - vu))
     f = ca.Function(name, [x, u, p], [xdot, y], ["x", "u", "p"], ["xdot", "y"])
     return Model(name, f, states, inputs, OUTPUTS + ("fa", "power"), params,
-                 defaults or ActiveParameters(), quarter_car_load(params))
+                 defaults or ActiveParameters(), quarter_car_load(params), strut=piece)
 
 
 def active(defaults=None):
@@ -138,5 +138,6 @@ def active_pi(form="integral", saturated=False, defaults=None, bandwidth=None, d
         fa = -ki * x[1] - kp * acc
         extra, states = [], TWIN_STATES
     name = "active_pi" if form == "integral" else "active_skyhook"
+    from .actuator import pi_strut
     return _build(name, x, u[0], p, strut, x3dot, fa, acc, extra, ("xo",), states,
-                  params, defaults, u)
+                  params, defaults, u, None if saturated else pi_strut(form, defaults=defaults))

@@ -64,9 +64,10 @@ import numpy as np
 
 from .model import OUTPUTS, Model, quarter_car_load, quarter_car_outputs
 from .parameters import ActiveParameters
-from .twin import TWIN_STATES, twin_strut
+from .strut import strut
+from .twin import TWIN_STATES, TWIN_STRUT_FIELDS, twin_strut
 
-__all__ = ["pade", "actuated_pi", "check_actuator", "KN"]
+__all__ = ["pade", "actuated_pi", "check_actuator", "pi_strut", "KN"]
 
 KN = 1e3
 """N per kN: the actuator states are held in kN, of the order of the car's
@@ -167,6 +168,72 @@ def _balanced(A, B, C):
     return Ti @ A @ T, Ti @ B, C @ T
 
 
+def pi_strut(form="integral", bandwidth=None, delay=None, pade_order=4, defaults=None):
+    r"""The active twin strut with its PI loop as a :class:`models.strut.Strut`.
+
+    The law of :mod:`models.active` and of this module at the strut's own
+    body point: the PI loop feeds back the vertical acceleration
+    :math:`\ddot x_b` of the point it is attached to, :math:`u_c = -K_p
+    \ddot x_b + K_i z`, :math:`\dot z = -\ddot x_b` (``form="integral"``;
+    ``"skyhook"``: :math:`u_c = -K_p \ddot x_b - K_i \dot x_b`), and
+    :math:`F = F_{twin} + F_a` with :math:`F_a = u_c` (ideal), or through the
+    lag and the Padé delay (``bandwidth``, ``delay``, ``pade_order``). On a
+    quarter car this is :func:`models.active.active_pi` and
+    :func:`actuated_pi` (which solve the same law in closed form); on a half
+    car the two axles' loops are solved together (:mod:`models.half_car`).
+    Affine in the accelerations, so without a force limit only.
+
+    Parameters
+    ----------
+    form : {"integral", "skyhook"}
+    bandwidth, delay, pade_order
+        The actuator (:func:`check_actuator`); none: the ideal loop.
+    defaults : ActiveParameters, optional
+
+    Returns
+    -------
+    models.strut.Strut
+        Parameters ``c1, k1, c2, k2, kp, ki``; states ``x3``, ``z`` (integral
+        form), the Padé states ``d<i>_kN`` and the lag's ``fa_kN``; outputs
+        ``fa`` (N) and ``power`` (W, delivered to the suspension).
+    """
+    if form not in ("integral", "skyhook"):
+        raise ValueError(f"form = {form!r}: choose 'integral' or 'skyhook'")
+    bandwidth, delay, pade_order = check_actuator(bandwidth, delay, pade_order)
+    d = defaults or ActiveParameters()
+    rules = ActiveParameters.rules()
+    names = TWIN_STRUT_FIELDS + ("kp", "ki")
+    nd = pade_order if delay is not None else 0
+    states = ("x3",) + (("z",) if form == "integral" else ()) + tuple(
+        f"d{i + 1}_kN" for i in range(nd)) + (("fa_kN",) if bandwidth is not None else ())
+    if delay is not None:
+        Ad, Bd, Cd, Dd = (ca.DM(m) for m in pade(delay, pade_order))
+
+    def law(b, w, z, P, load):
+        x = [b[0], b[1], w[0], w[1], z[0]]
+        force, x3dot = twin_strut(x, [None, None, None] + [P[n] for n in TWIN_STRUT_FIELDS])
+        i, rates = 1, [x3dot]
+        if form == "integral":
+            integral, i = P["ki"] * z[1], 2
+            rates.append(-b[2])
+        else:
+            integral = -P["ki"] * b[1]
+        command = -P["kp"] * b[2] + integral
+        xd = KN * ca.vertcat(*z[i:i + nd]) if nd else None
+        w_cmd = command if delay is None else ca.mtimes(Cd, xd) + Dd * command
+        if delay is not None:
+            rates += ca.vertsplit((ca.mtimes(Ad, xd) + Bd * command) / KN)
+        if bandwidth is not None:
+            fa = KN * z[i + nd]
+            rates.append(2 * np.pi * bandwidth * (w_cmd - fa) / KN)
+        else:
+            fa = w_cmd
+        return force + fa, rates, [fa, fa * (b[1] - w[1])]
+    return strut("pi" if form == "integral" else "skyhook", law, states, names,
+                 ("fa", "power"), {n: getattr(d, n) for n in names},
+                 {n: rules[n] for n in names})
+
+
 def actuated_pi(form="integral", bandwidth=None, delay=None, pade_order=4, saturated=False,
                 defaults=None):
     """The PI closed loop of :func:`models.active.active_pi` with an actuator.
@@ -247,4 +314,6 @@ def actuated_pi(form="integral", bandwidth=None, delay=None, pade_order=4, satur
         f"_delay{tag(delay * 1e3)}ms_pade{pade_order}" if delay is not None else "")
     f = ca.Function(name, [x, u, p], [xdot, y], ["x", "u", "p"], ["xdot", "y"])
     return Model(name, f, TWIN_STATES + extra_states, ("xo",), OUTPUTS + ("fa", "power"),
-                 params, defaults or ActiveParameters(), quarter_car_load(params))
+                 params, defaults or ActiveParameters(), quarter_car_load(params),
+                 strut=None if saturated else pi_strut(form, bandwidth, delay, pade_order,
+                                                      defaults))

@@ -126,7 +126,8 @@ import numpy as np
 from .model import OUTPUTS, Model, quarter_car_load, quarter_car_outputs
 from .parameters import GRAVITY, ParameterSet, is_real
 
-__all__ = ["HydropneumaticParameters", "hydropneumatic", "smooth_ramp", "EXTRA_OUTPUTS",
+__all__ = ["HydropneumaticParameters", "hydropneumatic", "hydropneumatic_strut", "smooth_ramp",
+           "EXTRA_OUTPUTS", "STRUT_FIELDS",
            "HYDROPNEUMATIC_BOUNDS", "require_finite", "OIL_DENSITY", "DISCHARGE_COEFFICIENT"]
 
 OIL_DENSITY = 860.0
@@ -305,28 +306,10 @@ def _smooth_abs(v, width):
     return ca.sqrt(v ** 2 + width ** 2) - width
 
 
-def hydropneumatic(defaults=None):
-    """Nonlinear hydro-pneumatic twin-accumulator quarter car.
-
-    Parameters
-    ----------
-    defaults : HydropneumaticParameters, optional
-        Default parameter values (sized from Table 3 when omitted).
-
-    Returns
-    -------
-    Model
-        ``f: (x[5], u[1] = xo, p[22]) -> (xdot, y)`` with the outputs
-        :data:`models.OUTPUTS` + :data:`EXTRA_OUTPUTS`.
-    """
-    names = HydropneumaticParameters.names()
-    x = ca.SX.sym("x", 5)
-    u = ca.SX.sym("u", 1)
-    p = ca.SX.sym("p", len(names))
-    P = dict(zip(names, (p[i] for i in range(len(names)))))
-    xs, vs, xu, vu, x3 = (x[i] for i in range(5))
-    xo = u[0]
-    ms, mu, kt, n, g = P["ms"], P["mu"], P["kt"], P["n"], GRAVITY
+def _strut_law(P, ms, xs, vs, xu, vu, x3):
+    """The strut's forces (the module docstring): gas springs preloaded by the
+    static sprung mass ``ms``, the two valves (the node's rate) and the end stops."""
+    n, g = P["n"], GRAVITY
     eps = P["v_smooth"]
 
     # gas springs: static pressure from the load, static volume from the tangent stiffness
@@ -354,6 +337,66 @@ def hydropneumatic(defaults=None):
     pen_c = smooth_ramp(P["travel_compression"] - e, width)
     pen_r = smooth_ramp(e - P["travel_rebound"], width)
     Fs = P["k_stop"] * (pen_c ** 2 - pen_r ** 2)
+    return F1, p1, r1, F2, p2, r2, Fc1, Fc2, w, x3dot, Fs, pen_c, pen_r, v
+
+
+STRUT_FIELDS = tuple(n for n in HydropneumaticParameters.names() if n not in ("ms", "mu", "kt"))
+"""The strut's parameters: every field but the vehicle's ``ms``, ``mu``, ``kt``."""
+
+
+def hydropneumatic_strut(defaults=None):
+    r"""The nonlinear strut as a :class:`models.strut.Strut` (state ``x3``, the node).
+
+    Its force on the body is the increment from static equilibrium,
+    :math:`F_1 + F_{c1} + F_s` (the preload :math:`m g` of the gas springs
+    carries the static load :math:`m`, the strut's ``load``); outputs the gas
+    pressures ``p1``, ``p2`` (Pa), the stop force ``f_stop`` (N) and the power
+    dissipated in the valves ``power_diss`` (W). The precharges must stay below
+    the static pressures of the load it carries (checked by the car).
+
+    Parameters
+    ----------
+    defaults : HydropneumaticParameters, optional
+    """
+    from .strut import strut
+    d = defaults or HydropneumaticParameters()
+
+    def law(b, w_, z, P, load):
+        F1, p1, _, _, p2, _, Fc1, Fc2, w, x3dot, Fs, _, _, v = _strut_law(
+            P, load, b[0], b[1], w_[0], w_[1], z[0])
+        return F1 + Fc1 + Fs, [x3dot], [p1, p2, Fs, Fc1 * v + Fc2 * w]
+
+    def validate(values, load):  # the dataclass's checks, at the load the strut carries
+        d.replace(ms=load, **values)
+    return strut("hydropneumatic", law, ("x3",), STRUT_FIELDS,
+                 ("p1", "p2", "f_stop", "power_diss"),
+                 defaults={n: getattr(d, n) for n in STRUT_FIELDS}, validate=validate)
+
+
+def hydropneumatic(defaults=None):
+    """Nonlinear hydro-pneumatic twin-accumulator quarter car.
+
+    Parameters
+    ----------
+    defaults : HydropneumaticParameters, optional
+        Default parameter values (sized from Table 3 when omitted).
+
+    Returns
+    -------
+    Model
+        ``f: (x[5], u[1] = xo, p[22]) -> (xdot, y)`` with the outputs
+        :data:`models.OUTPUTS` + :data:`EXTRA_OUTPUTS`.
+    """
+    names = HydropneumaticParameters.names()
+    x = ca.SX.sym("x", 5)
+    u = ca.SX.sym("u", 1)
+    p = ca.SX.sym("p", len(names))
+    P = dict(zip(names, (p[i] for i in range(len(names)))))
+    xs, vs, xu, vu, x3 = (x[i] for i in range(5))
+    xo = u[0]
+    ms, mu, kt, g = P["ms"], P["mu"], P["kt"], GRAVITY
+    F1, p1, r1, F2, p2, r2, Fc1, Fc2, w, x3dot, Fs, pen_c, pen_r, v = _strut_law(
+        P, ms, xs, vs, xu, vu, x3)
 
     # tire: pushes only
     load = ms * g + mu * g
@@ -373,7 +416,8 @@ def hydropneumatic(defaults=None):
     f = ca.Function("hydropneumatic", [x, u, p], [xdot, y], ["x", "u", "p"], ["xdot", "y"])
     contact = ca.Function("contact", [x, u, p], [z], ["x", "u", "p"], ["contact"])
     return Model("hydropneumatic", f, STATES, ("xo",), OUTPUTS + EXTRA_OUTPUTS, names,
-                 defaults or HydropneumaticParameters(), quarter_car_load(names), contact=contact)
+                 defaults or HydropneumaticParameters(), quarter_car_load(names), contact=contact,
+                 strut=hydropneumatic_strut(defaults))
 
 
 def require_finite(criteria, where="simulation"):

@@ -17,7 +17,7 @@ from .parameters import Rule, admitted, is_real
 
 _FLOAT_MAX = float(np.finfo(float).max)
 
-__all__ = ["Model", "quarter_car_outputs", "quarter_car_load", "OUTPUTS"]
+__all__ = ["Model", "quarter_car_outputs", "quarter_car_load", "OUTPUTS", "pooled"]
 
 OUTPUTS = ("acc", "xs", "xu", "travel", "tire_deflection", "dtl", "wheel_acc")
 """Outputs every quarter-car model provides, in this order.
@@ -56,6 +56,30 @@ def quarter_car_load(parameters):
     return ca.Function("static_load", [ps], [load], ["p"], ["load"])
 
 
+def pooled(rms, pools, sqrt=np.sqrt):
+    """The pooled criteria ``<name>_rms`` of :attr:`Model.pools` from RMS values.
+
+    Parameters
+    ----------
+    rms : mapping
+        ``{"<output>_rms": value}`` (numbers or CasADi symbols).
+    pools : tuple
+        :attr:`Model.pools`.
+    sqrt : callable
+        ``numpy.sqrt`` for numbers, ``casadi.sqrt`` for symbols.
+
+    Returns
+    -------
+    dict
+        ``{"<name>_rms": value}`` for every pool whose outputs are all in ``rms``.
+    """
+    out = {}
+    for name, parts in pools:
+        if all(f"{o}_rms" in rms for o, _ in parts):
+            out[f"{name}_rms"] = sqrt(sum(w * rms[f"{o}_rms"] ** 2 for o, w in parts))
+    return out
+
+
 @dataclass(frozen=True)
 class Model:
     """A suspension model: one CasADi Function and its labels.
@@ -78,6 +102,22 @@ class Model:
         accelerations (an inerter between body and wheel), where the force
         cannot be read from the body's acceleration with the wheel displaced
         (:func:`design.evaluate.quantities.static_stiffness` uses it when given).
+    contact : casadi.Function, optional
+        ``(x, u, p) -> contact force`` (N) of a tyre whose law is nonlinear;
+        lift-off where it is <= 0 (:mod:`design.evaluate.criteria`).
+    strut : models.strut.Strut, optional
+        The strut a quarter car is made of, so that another car (a half car,
+        :mod:`models.half_car`) can mount it; None: it cannot be mounted.
+    pools : tuple, optional
+        Criteria pooled over several outputs, ``((name, ((output, weight),
+        ...)), ...)``: ``<name>_rms`` is :math:`\sqrt{\sum_i w_i
+        \mathrm{MS}(y_i)}` (a half car's ``dtl`` over its two tyres, the ISO
+        2631-1 total value ``av``); an output the evaluator appends (``acc_wk``)
+        may be named. :func:`pooled`.
+    wheelbase : float, optional
+        m, for a model whose inputs are the front and the rear road (a half
+        car): the rear meets the front's road ``wheelbase / speed`` later
+        (:mod:`models.wheelbase`).
     """
 
     name: str
@@ -90,6 +130,9 @@ class Model:
     load: ca.Function = None
     stiffness: ca.Function = None
     contact: ca.Function = None
+    strut: object = None
+    pools: tuple = ()
+    wheelbase: float = None
 
     def __post_init__(self):
         if self.f.has_free():

@@ -88,11 +88,12 @@ import numpy as np
 
 from .model import OUTPUTS, Model, quarter_car_load, quarter_car_outputs
 from .parameters import POSITIVE, ParameterSet, PassiveParameters
+from .strut import strut as _strut
 from .vehicles import vehicle as _vehicle
 
 __all__ = ["Network", "Element", "Series", "Parallel", "spring", "damper", "inerter",
            "series", "parallel", "parse", "network_model", "network_parameters",
-           "structures", "canonical",
+           "structures", "canonical", "network_strut",
            "parameter_names", "KINDS", "DEFAULTS", "BOUNDS", "RESERVED", "STATIC"]
 
 KINDS = {"k": "spring", "c": "damper", "b": "inerter"}
@@ -890,8 +891,12 @@ def network_model(network, vehicle="table3", defaults=None, static=None, rolloff
     outputs = OUTPUTS + ("strut_force",) + tuple(f"{states[i]}_travel" for i in nodes)
     label = net.text + (f", roll-off {rolloff:g} Hz" if rolloff is not None else "")
     stiffness = ca.Function("static_stiffness", [p], [net.static_stiffness(ps)], ["p"], ["k"])
+    # a strut for other cars, unless a floating chain was taken out (its quotient is
+    # the quarter car's) or a roll-off (the quarter car's tyre) is part of the model
+    piece = (network_strut(net, static, defaults)
+             if len(kept) == len(internal) and rolloff is None else None)
     model = Model(f"network({label})", f, states, ("xo",), outputs, names, defaults,
-                  quarter_car_load(names), stiffness=stiffness)
+                  quarter_car_load(names), stiffness=stiffness, strut=piece)
     A = model.linearize(model.p())[0]
     lam = np.linalg.eigvals(A)
     if not np.all(lam.real < -1e-9 * max(1.0, np.abs(lam).max())):
@@ -903,6 +908,63 @@ def network_model(network, vehicle="table3", defaults=None, static=None, rolloff
                          + (f"; undamped part(s): {', '.join(parts)}: add a damper"
                             if parts else ""))
     return model
+
+
+def network_strut(network, static=None, defaults=None):
+    """The network as a :class:`models.strut.Strut`, for any car.
+
+    The realisation of :func:`network_model` between the strut's body point and
+    its wheel (internal nodes as states, in the order of the quarter car's).
+
+    Parameters
+    ----------
+    network : Network or str
+    static : str, optional
+        A spring solved from :data:`STATIC` (as for :func:`network_model`).
+    defaults : ParameterSet, optional
+        Where the default element values come from (:func:`network_parameters`).
+
+    Returns
+    -------
+    models.strut.Strut
+        Parameters :func:`parameter_names` without ``ms, mu, kt``; output
+        ``x_n<k>_travel`` for each internal node (m, from the body point).
+    """
+    net = parse(network).check()
+    names = parameter_names(net, static)[3:]
+    defaults = defaults if defaults is not None else network_parameters(net, static=static)
+    state_names = []
+
+    def law(b, w, z, P, load):
+        ps = dict(P)
+        if static is not None:
+            ps[static] = net.spring_for(static, ps.pop(STATIC), ps)
+        _COUNTER.reset()
+        force, internal = net._realise(b, w, ps)
+        internal = _used(internal, [force])
+        names_ = _renumber([s[0] for s in internal])
+        state_names.extend(names_)
+        sub = [s[1] for s in internal]
+        rates = [s[2] for s in internal]
+        if z is None:  # the first pass: the state names only
+            return force, rates, []
+        zs = z
+        if sub:
+            old, new = ca.vertcat(*sub), ca.vertcat(*zs)
+            force = ca.substitute(force, old, new)
+            rates = ca.vertsplit(ca.substitute(ca.vertcat(*rates), old, new))
+        nodes = [zs[i] - b[0] for i, n in enumerate(names_) if n.startswith("x_n")]
+        return force, rates, nodes
+    # the states are known once the network is realised: a first pass counts them
+    probe = {n: ca.SX.sym(n) for n in names}
+    zero = (ca.SX.sym("xb"), ca.SX.sym("vb"), ca.SX.sym("ab"))
+    law(zero, tuple(ca.SX.sym(f"{q}w") for q in "xva"), None, probe, 0)
+    states = tuple(state_names)
+    state_names.clear()
+    outputs = tuple(f"{n}_travel" for n in states if n.startswith("x_n"))
+    return _strut(f"network({net.text})", law, states, names, outputs,
+                  defaults={n: float(getattr(defaults, n)) for n in names},
+                  rules={n: POSITIVE for n in names})
 
 
 def _used(internal, outputs):

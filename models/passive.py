@@ -18,8 +18,24 @@ import casadi as ca
 
 from .model import OUTPUTS, Model, quarter_car_load, quarter_car_outputs
 from .parameters import PassiveParameters
+from .strut import mount, strut
 
-__all__ = ["passive"]
+__all__ = ["passive", "passive_strut"]
+
+
+def passive_strut(defaults=None):
+    """The spring-damper strut ``k1 | c1`` (:class:`models.strut.Strut`).
+
+    Parameters
+    ----------
+    defaults : PassiveParameters, optional
+        Where its default ``c1``, ``k1`` come from (Table 3 when omitted).
+    """
+    d = defaults or PassiveParameters()
+    rules = PassiveParameters.rules()
+    law = lambda b, w, z, P, load: (P["k1"] * (w[0] - b[0]) + P["c1"] * (w[1] - b[1]), [], [])
+    return strut("passive", law, parameters=("c1", "k1"),
+                 defaults={"c1": d.c1, "k1": d.k1}, rules={n: rules[n] for n in ("c1", "k1")})
 
 
 def passive(defaults=None):
@@ -41,12 +57,13 @@ def passive(defaults=None):
     xs, vs, xu, vu = ca.vertsplit(x)
     xo = u[0]
     ms, mu, kt, c1, k1 = ca.vertsplit(p)
-    strut = k1 * (xu - xs) + c1 * (vu - vs)  # force on the body, + up
-    acc = strut / ms
-    wheel_acc = (kt * (xo - xu) - strut) / mu
+    s = passive_strut(defaults)
+    force = mount(s, (xs, vs, 0), (xu, vu, 0), ca.SX(0, 1), ca.vertcat(c1, k1), ms)[0]
+    acc = force / ms
+    wheel_acc = (kt * (xo - xu) - force) / mu
     xdot = ca.vertcat(vs, acc, vu, wheel_acc)
     y = ca.vertcat(*quarter_car_outputs(xs, xu, xo, acc, wheel_acc, kt))
     f = ca.Function("passive", [x, u, p], [xdot, y], ["x", "u", "p"], ["xdot", "y"])
     names = PassiveParameters.names()
     return Model("passive", f, ("xs", "vs", "xu", "vu"), ("xo",), OUTPUTS, names,
-                 defaults or PassiveParameters(), quarter_car_load(names))
+                 defaults or PassiveParameters(), quarter_car_load(names), strut=s)

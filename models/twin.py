@@ -29,8 +29,12 @@ import casadi as ca
 
 from .model import OUTPUTS, Model, quarter_car_load, quarter_car_outputs
 from .parameters import TwinParameters
+from .strut import strut
 
-__all__ = ["twin", "twin_strut"]
+__all__ = ["twin", "twin_strut", "twin_strut_piece", "TWIN_STRUT_FIELDS"]
+
+TWIN_STRUT_FIELDS = ("c1", "k1", "c2", "k2")
+"""The parameters of the twin network, in the order of ``p[3:7]``."""
 
 TWIN_STATES = ("xs", "vs", "xu", "vu", "x3")
 
@@ -54,6 +58,27 @@ def twin_strut(x, p):
     branch = k1 * (x3 - xs)  # = k2 (xu - x3) + c2 (xu' - x3'): massless node
     x3dot = vu + (k2 * (xu - x3) - branch) / c2
     return c1 * (vu - vs) + branch, x3dot
+
+
+def twin_strut_piece(defaults=None):
+    """The twin network as a :class:`models.strut.Strut` (state ``x3``, the node).
+
+    Parameters
+    ----------
+    defaults : TwinParameters, optional
+        Where its default ``c1, k1, c2, k2`` come from (Table 3 when omitted).
+    """
+    d = defaults or TwinParameters()
+    rules = TwinParameters.rules()
+
+    def law(b, w, z, P, load):
+        x = [b[0], b[1], w[0], w[1], z[0]]
+        p = [None, None, None] + [P[n] for n in TWIN_STRUT_FIELDS]
+        force, x3dot = twin_strut(x, p)
+        return force, [x3dot], []
+    return strut("twin", law, ("x3",), TWIN_STRUT_FIELDS,
+                 defaults={n: getattr(d, n) for n in TWIN_STRUT_FIELDS},
+                 rules={n: rules[n] for n in TWIN_STRUT_FIELDS})
 
 
 def twin(defaults=None):
@@ -82,4 +107,5 @@ def twin(defaults=None):
     f = ca.Function("twin", [x, u, p], [xdot, y], ["x", "u", "p"], ["xdot", "y"])
     names = TwinParameters.names()[:7]
     return Model("twin", f, TWIN_STATES, ("xo",), OUTPUTS, names,
-                 defaults or TwinParameters(), quarter_car_load(names))
+                 defaults or TwinParameters(), quarter_car_load(names),
+                 strut=twin_strut_piece(defaults))

@@ -246,4 +246,5 @@ def with_wk(model, sections=None):
                               ["x", "u", "p"], ["contact"])
     return Model(model.name + "_wk", f, states, model.inputs,
                  model.outputs + ("acc_wk",), model.parameters, model.defaults, model.load,
-                 stiffness=model.stiffness, contact=contact)
+                 stiffness=model.stiffness, contact=contact, strut=model.strut,
+                 pools=model.pools, wheelbase=model.wheelbase)
