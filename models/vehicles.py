@@ -48,6 +48,40 @@ A :class:`Vehicle` gives the parameter dataclasses of every model on it
 :meth:`Vehicle.hydropneumatic`): the vehicle's masses and tyre, the strut
 values given, else the vehicle's reference strut (the twin's two branches
 both at the reference, as Table 3's twin is).
+
+Half cars
+---------
+:data:`HALF_CARS` are pitch-plane cars (:class:`HalfCar`, for
+:mod:`models.half_car`): half the sprung mass :math:`m` of the car, its pitch
+inertia :math:`I` (half the car's), the centre of gravity :math:`a` behind the
+front axle and :math:`b` ahead of the rear one (wheelbase :math:`L = a + b`),
+each axle's wheel and tyre, a reference strut per axle and two seats (m ahead
+of the centre of gravity, negative behind). The static load puts the corner
+masses :math:`m b / L` (front) and :math:`m a / L` (rear) on the axles; the
+dynamic index :math:`I / (m a b)` is 1 when the body is two such masses with
+nothing between them (the two ends then decouple).
+
+==========  =====  ======  ====  ====  =====  =====  =====  =====  ======  ======
+name        m kg   I kgm2  a m   b m   front  rear   DI     mu kg  kt kN/m  body Hz
+==========  =====  ======  ====  ====  =====  =====  =====  =====  ======  ======
+table3      600    1014    1.30  1.30  300    300    1.000  40/40  20      1.13/1.13
+compact     470    840     1.05  1.55  280.2  189.8  1.098  35/30  180     1.2/1.2
+suv         873    1800    1.30  1.60  481.7  391.3  0.991  60/60  260     1.2/1.2
+==========  =====  ======  ====  ====  =====  =====  =====  =====  ======  ======
+
+(``front``/``rear``: the corner masses, kg; ``body``: each corner's
+:math:`\sqrt{k/m}/2\pi` with its reference spring.) All three are ours, not one
+published car: ``table3`` puts the paper's quarter car at both axles of a
+symmetric body with dynamic index 1 (the paper has no half car); ``compact``
+and ``suv`` carry the quarter cars ``compact`` and ``suv`` of :data:`VEHICLES`
+at their front axle (60 % and 55 % of the weight on the front axle, wheelbases
+2.6 and 2.9 m, dynamic indices near 1 as textbooks give for passenger cars,
+e.g. Gillespie ch. 5), the driver's hip point 1.35 / 1.45 m and the rear
+passenger's 2.25 / 2.40 m behind the front axle. The reference struts give
+both corners the same 1.2 Hz body frequency and damping ratio 0.3, as the
+quarter cars' do: no front-to-rear frequency ratio is built in, so the one
+an optimiser finds is its own (Olley's flat-ride rule asks for the front
+softer than the rear).
 """
 
 from dataclasses import dataclass
@@ -56,7 +90,7 @@ import math
 from .parameters import (GRAVITY, ActiveParameters, PassiveParameters, TwinParameters,
                          is_real)
 
-__all__ = ["Vehicle", "VEHICLES", "vehicle"]
+__all__ = ["Vehicle", "VEHICLES", "vehicle", "HalfCar", "HALF_CARS", "half_car_vehicle"]
 
 
 @dataclass(frozen=True)
@@ -257,3 +291,152 @@ def vehicle(name):
     if not isinstance(name, str) or name not in VEHICLES:
         raise ValueError(f"vehicle {name!r} is not known: choose from {', '.join(VEHICLES)}")
     return VEHICLES[name]
+
+
+@dataclass(frozen=True)
+class HalfCar:
+    """A pitch-plane half car: the body, two axles, two seats, its source.
+
+    Attributes
+    ----------
+    name : str
+        Its key in :data:`HALF_CARS`.
+    m : float
+        Sprung mass of the half car, kg.
+    I : float
+        Pitch inertia about the centre of gravity, kg m^2 (> 0).
+    a, b : float
+        Distance of the centre of gravity behind the front axle and ahead of
+        the rear axle, m (> 0).
+    mu_f, mu_r : float
+        Unsprung mass of the front and rear wheel, kg.
+    kt_f, kt_r : float
+        Tyre stiffness, N/m.
+    k_f, c_f, k_r, c_r : float
+        Reference strut of each axle, N/m and N s/m.
+    seat, rear_seat : float
+        The driver's and the rear passenger's seat, m ahead of the centre of
+        gravity (negative: behind).
+    source : str
+    """
+
+    name: str
+    m: float
+    I: float
+    a: float
+    b: float
+    mu_f: float
+    mu_r: float
+    kt_f: float
+    kt_r: float
+    k_f: float
+    c_f: float
+    k_r: float
+    c_r: float
+    seat: float
+    rear_seat: float
+    source: str
+
+    def __post_init__(self):
+        for field in ("m", "I", "a", "b", "mu_f", "mu_r", "kt_f", "kt_r", "k_f", "c_f",
+                      "k_r", "c_r", "seat", "rear_seat"):
+            v = getattr(self, field)
+            if not (is_real(v) and math.isfinite(v)):
+                raise ValueError(f"HalfCar {self.name!r}: {field} = {v!r} must be a finite "
+                                 "number")
+            if field not in ("seat", "rear_seat") and not v > 0:
+                why = {"a": " (the centre of gravity lies between the axles)",
+                       "b": " (the centre of gravity lies between the axles)",
+                       "I": " (a body has a positive pitch inertia)"}.get(field, "")
+                raise ValueError(f"HalfCar {self.name!r}: {field} = {v!r} must be > 0{why}")
+            object.__setattr__(self, field, float(v))
+
+    @property
+    def wheelbase(self):
+        """:math:`L = a + b`, m."""
+        return self.a + self.b
+
+    @property
+    def dynamic_index(self):
+        """:math:`I / (m a b)`: 1 decouples the two ends of the body."""
+        return self.I / (self.m * self.a * self.b)
+
+    def corner_mass(self, axle):
+        """The static sprung mass on ``axle`` (``"front"``: :math:`m b/L`, ``"rear"``:
+        :math:`m a/L`), kg."""
+        return self.m * (self.b if _axle(axle) == "front" else self.a) / self.wheelbase
+
+    def corner(self, axle):
+        """The quarter car of one axle: its corner mass, wheel, tyre and strut.
+
+        Parameters
+        ----------
+        axle : {"front", "rear"}
+
+        Returns
+        -------
+        Vehicle
+            Named ``<name>_front`` / ``<name>_rear``; at dynamic index 1 that
+            axle of the half car is this quarter car exactly.
+        """
+        s = "f" if _axle(axle) == "front" else "r"
+        return Vehicle(f"{self.name}_{axle}", self.corner_mass(axle), getattr(self, f"mu_{s}"),
+                       getattr(self, f"kt_{s}"), f"the {axle} axle of {self.name}",
+                       getattr(self, f"k_{s}"), getattr(self, f"c_{s}"))
+
+    def replace(self, **changes):
+        """A copy with some fields changed (validated again)."""
+        from dataclasses import replace
+        return replace(self, **changes)
+
+    def as_dict(self):
+        """The fields and the derived quantities, for a study's inputs file."""
+        out = {k: getattr(self, k) for k in self.__dataclass_fields__}
+        out.update(wheelbase=self.wheelbase, dynamic_index=self.dynamic_index,
+                   mass_front=self.corner_mass("front"), mass_rear=self.corner_mass("rear"),
+                   body_hz_front=self.corner("front").frequencies()[0],
+                   body_hz_rear=self.corner("rear").frequencies()[0])
+        return out
+
+
+def _axle(axle):
+    if axle not in ("front", "rear"):
+        raise ValueError(f"axle {axle!r}: choose 'front' or 'rear'")
+    return axle
+
+
+_OURS = ("typical values (ours, not one published car): {what}; reference struts for a "
+         "1.2 Hz body and damping ratio 0.3 at both corners (no front-to-rear ratio built in)")
+
+HALF_CARS = {
+    "table3": HalfCar("table3", 600.0, 1014.0, 1.3, 1.3, 40.0, 40.0, 20e3, 20e3, 15000.0,
+                      1000.0, 15000.0, 1000.0, 0.0, -0.9,
+                      "ours: the paper's Table 3 quarter car at both axles of a symmetric "
+                      "body with dynamic index 1 (the paper has no half car)"),
+    "compact": HalfCar("compact", 470.0, 840.0, 1.05, 1.55, 35.0, 30.0, 180e3, 180e3, 15900.0,
+                       1270.0, 10800.0, 860.0, -0.30, -1.20,
+                       _OURS.format(what="a 1.2 t compact car, 60 % of the weight on the "
+                                    "front axle, wheelbase 2.6 m, the quarter car 'compact' "
+                                    "at its front axle, dynamic index 1.1")),
+    "suv": HalfCar("suv", 873.0, 1800.0, 1.3, 1.6, 60.0, 60.0, 260e3, 260e3, 27400.0, 2180.0,
+                   22200.0, 1770.0, -0.15, -1.10,
+                   _OURS.format(what="a 2.2 t large car / SUV, 55 % on the front axle, "
+                                "wheelbase 2.9 m, the quarter car 'suv' at its front axle, "
+                                "dynamic index 1.0")),
+}
+"""The named half cars, by the name ``--vehicle`` takes in the half-car study."""
+
+
+def half_car_vehicle(name):
+    """The :class:`HalfCar` called ``name`` (a HalfCar is returned as it is).
+
+    Raises
+    ------
+    ValueError
+        An unknown name, with the choices.
+    """
+    if isinstance(name, HalfCar):
+        return name
+    if not isinstance(name, str) or name not in HALF_CARS:
+        raise ValueError(f"half car {name!r} is not known: choose from {', '.join(HALF_CARS)}")
+    return HALF_CARS[name]

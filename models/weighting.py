@@ -44,6 +44,16 @@ a scaled companion form whose states are accelerations of order one (better
 conditioned than the plain companion form, whose entries reach
 :math:`\omega_2^2 \approx 4\times 10^5`). The sections are cascaded in the
 order :math:`H_h, H_l, H_t, H_s`, giving 8 states.
+
+**W_e** (rotational vibration, ISO 2631-1 Table 4 and Annex A) is the same
+cascade with :math:`f_3 = f_4 = 1` Hz, :math:`Q_4 = 0.63` and no upward step
+(:data:`WE`, 6 states; ``f5 = f6 = None``): :math:`|W_e| = 0.880` at 1 Hz,
+0.100 at 10 Hz (Table 4). For comfort on the seat surface ISO 2631-1 (8.2)
+multiplies a weighted rotational acceleration (rad/s^2) by a factor in m/rad,
+:data:`PITCH_FACTOR` = 0.40 for pitch (:math:`r_y`), and combines the axes as
+the vibration total value :math:`a_v = (\sum_i k_i^2 a_{wi}^2)^{1/2}`, here
+:math:`a_v = (a_{wz}^2 + (0.40\, a_{w\theta})^2)^{1/2}` for the vertical
+seat acceleration and the pitch of a half car (:mod:`models.half_car`).
 """
 from __future__ import annotations
 
@@ -56,6 +66,10 @@ import numpy as np
 
 N_STATES = 8
 """Number of states of the :math:`W_k` realisation."""
+
+PITCH_FACTOR = 0.40
+"""ISO 2631-1 multiplying factor of the :math:`W_e`-weighted pitch acceleration for
+comfort on the seat surface, m/rad (roll 0.63, yaw 0.20)."""
 
 
 @dataclass(frozen=True)
@@ -70,13 +84,15 @@ class WkSections:
         Low-pass band limit.
     f3, f4, Q4 : float
         Acceleration-velocity transition (zero at ``f3``, pole pair at ``f4``).
-    f5, Q5, f6, Q6 : float
-        Upward step (zero pair at ``f5``, pole pair at ``f6``).
+    f5, Q5, f6, Q6 : float or None
+        Upward step (zero pair at ``f5``, pole pair at ``f6``); all four None:
+        no step (:data:`WE`).
 
     Raises
     ------
     ValueError
-        If any field is not a finite real number > 0.
+        If any field is not a finite real number > 0 (the step's four may
+        all be None).
     """
 
     f1: float = 0.4
@@ -92,13 +108,22 @@ class WkSections:
     Q6: float = 0.91
 
     def __post_init__(self):
-        for fld in fields(self):
-            v = getattr(self, fld.name)
+        step = ("f5", "Q5", "f6", "Q6")
+        if all(getattr(self, n) is None for n in step):
+            names = [fld.name for fld in fields(self) if fld.name not in step]
+        else:
+            names = [fld.name for fld in fields(self)]
+        for name in names:
+            v = getattr(self, name)
             ok = isinstance(v, Real) and not isinstance(v, bool)
             if not (ok and math.isfinite(v) and v > 0):
                 raise ValueError(
-                    f"WkSections.{fld.name} must be a finite real number > 0, "
-                    f"got {v!r}")
+                    f"WkSections.{name} must be a finite real number > 0 (or f5, Q5, "
+                    f"f6, Q6 all None: no upward step), got {v!r}")
+
+
+WE = WkSections(f3=1.0, f4=1.0, Q4=0.63, f5=None, Q5=None, f6=None, Q6=None)
+"""The :math:`W_e` weighting (rotational vibration) as sections."""
 
 
 def _biquads(sections):
@@ -107,14 +132,16 @@ def _biquads(sections):
     p = WkSections() if sections is None else sections
     if not isinstance(p, WkSections):
         raise TypeError(f"sections must be a WkSections or None, got {p!r}")
-    w1, w2, w3, w4, w5, w6 = (2.0 * math.pi * f
-                              for f in (p.f1, p.f2, p.f3, p.f4, p.f5, p.f6))
-    return [
+    w1, w2, w3, w4 = (2.0 * math.pi * f for f in (p.f1, p.f2, p.f3, p.f4))
+    out = [
         (1.0, 0.0, 0.0, w1, p.Q1),                     # H_h
         (0.0, 0.0, w2**2, w2, p.Q2),                   # H_l
         (0.0, w4**2 / w3, w4**2, w4, p.Q4),            # H_t (times w4^2/w4^2)
-        (1.0, w5 / p.Q5, w5**2, w6, p.Q6),             # H_s
     ]
+    if p.f5 is None:                                   # no upward step (W_e)
+        return out
+    w5, w6 = 2.0 * math.pi * p.f5, 2.0 * math.pi * p.f6
+    return out + [(1.0, w5 / p.Q5, w5**2, w6, p.Q6)]   # H_s
 
 
 def wk_state_space(sections=None):
@@ -128,9 +155,9 @@ def wk_state_space(sections=None):
     Returns
     -------
     A : ndarray, shape (8, 8)
-        Hurwitz state matrix (1/s).
+        Hurwitz state matrix (1/s); (6, 6) without the upward step (:data:`WE`).
     B : ndarray, shape (8, 1)
-        Input matrix; the input is the acceleration (m/s^2).
+        Input matrix; the input is the acceleration (m/s^2, or rad/s^2).
     C : ndarray, shape (1, 8)
         Output matrix; the output is the weighted acceleration (m/s^2).
     D : ndarray, shape (1, 1)
@@ -199,12 +226,12 @@ def wk_function(sections=None):
     Returns
     -------
     casadi.Function
-        ``wk(x[8], u) -> (xdot[8], y)`` with ``xdot = A x + B u`` and
+        ``wk(x[8], u) -> (xdot[8], y)`` (``x[6]`` for :data:`WE`) with ``xdot = A x + B u`` and
         ``y = C x + D u``; `u` is the acceleration and `y` the weighted
         acceleration, both in m/s^2.
     """
     A, B, C, D = (ca.DM(M) for M in wk_state_space(sections))
-    x = ca.SX.sym("x", N_STATES)
+    x = ca.SX.sym("x", A.shape[0])
     u = ca.SX.sym("u")
     f = ca.Function("wk", [x, u], [A @ x + B @ u, C @ x + D @ u],
                     ["x", "u"], ["xdot", "y"])

@@ -14,7 +14,9 @@ Every criterion is computed from the outputs on the road grid,
 i.e. the quadrature :math:`\frac{1}{T}\int y^2 dt` by the left Riemann sum on
 the road grid, the same for every integrator, so criteria of two integrators
 differ only by their state error. Names: ``<output>_rms``, ``<output>_peak``,
-``<output>_mean`` for every model output, the paper's aliases ``sws_rms``
+``<output>_mean`` for every model output, the model's pooled criteria
+(:attr:`models.model.Model.pools`: ``<name>_rms`` over several outputs, a
+half car's ``dtl_rms`` over its two tyres), the paper's aliases ``sws_rms``
 (= ``travel_rms``), and ``lift_off_fraction``, the fraction of samples where
 the wheel would leave, or has left, the ground. One rule for every model:
 the tire's contact force, unsmoothed, is zero or below. A model whose tire
@@ -29,6 +31,8 @@ threshold: no tie).
 """
 
 import numpy as np
+
+from models.model import pooled
 
 __all__ = ["accumulator_layout", "criteria_from_accumulators", "criteria_from_history",
            "PAPER_CRITERIA"]
@@ -60,7 +64,7 @@ def accumulator_layout(outputs):
     return tuple(q + ["lift_off:count", "window:count"]), tuple(f"{o}:max" for o in outputs)
 
 
-def criteria_from_accumulators(q, qmax, outputs, sqrt=np.sqrt):
+def criteria_from_accumulators(q, qmax, outputs, sqrt=np.sqrt, pools=()):
     """Criteria dict from accumulator vectors (numeric or CasADi symbols).
 
     Parameters
@@ -71,6 +75,8 @@ def criteria_from_accumulators(q, qmax, outputs, sqrt=np.sqrt):
         Output names of the model.
     sqrt : callable
         ``numpy.sqrt`` for numbers, ``casadi.sqrt`` for symbols.
+    pools : tuple
+        The model's pooled criteria (:attr:`models.model.Model.pools`).
     """
     ny = len(outputs)
     count = q[2 * ny + 1]
@@ -79,7 +85,9 @@ def criteria_from_accumulators(q, qmax, outputs, sqrt=np.sqrt):
         crit[f"{name}_rms"] = sqrt(q[j] / count)
         crit[f"{name}_mean"] = q[ny + j] / count
         crit[f"{name}_peak"] = qmax[j]
-    crit["sws_rms"] = crit["travel_rms"]
+    crit.update(pooled(crit, pools, sqrt))
+    if "travel_rms" in crit:
+        crit["sws_rms"] = crit["travel_rms"]
     crit["lift_off_fraction"] = q[2 * ny] / count
     return crit
 

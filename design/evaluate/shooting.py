@@ -441,7 +441,7 @@ class MultipleShooting:
     def from_accumulators(self, q, qmax):
         """Criteria dict from numeric accumulators (:mod:`design.evaluate.criteria`)."""
         return {k: float(v) for k, v in criteria_from_accumulators(
-            _flat(q), _flat(qmax), self.model.outputs).items()}
+            _flat(q), _flat(qmax), self.model.outputs, pools=self.model.pools).items()}
 
     def inputs(self, road):
         """Input matrix ``(nu, n)`` from a road profile.
@@ -485,6 +485,10 @@ class MultipleShooting:
                              f"(t = {bad[0][-1] * self.dt:g} s; {len(bad)} non-finite in all): "
                              "give a finite profile")
         if r.ndim == 1:
+            if m.wheelbase is not None:
+                raise ValueError(f"model {m.name!r} has a front and a rear road: give the (2, "
+                                 f"{self.n + 1}) input matrix of models.wheelbase.axle_inputs "
+                                 "(the rear road is the front's delayed), not one profile")
             if r.size not in (self.n, self.n + 1):
                 raise ValueError(f"road has {r.size} samples; this evaluator needs "
                                  f"{self.n} (or {self.n + 1}): horizon {self.n * self.dt:g} s "
@@ -598,10 +602,14 @@ class MultipleShooting:
         for j, o in enumerate(m.outputs):
             table[f"{o}_rms"], table[f"{o}_mean"], table[f"{o}_peak"] = \
                 [(j, "sq")], [(j, "sum")], [(j, "max")]
-        if "travel" in m.outputs:
+        for name, parts in m.pools:
+            if all(o in m.outputs for o, _ in parts):
+                table[f"{name}_rms"] = [(m.output_index(o), "sq") for o, _ in parts]
+        if "travel_rms" in table:
             table["sws_rms"] = table["travel_rms"]
-        if "dtl" in m.outputs:
-            table["lift_off_fraction"] = [(m.output_index("dtl"), "lift")]
+        # lift-off reads the tyre load "dtl" (NaN without one, e.g. a half car's two)
+        table["lift_off_fraction"] = [(m.output_index("dtl"), "lift")] if "dtl" in m.outputs \
+            else []
         names = list(table) if needed is None else list(needed)
         unknown = sorted(set(names) - set(table) - {"unstable"})
         if unknown:
@@ -787,4 +795,4 @@ class MultipleShooting:
         """Every criterion name, in the order of :mod:`design.evaluate.criteria` (once)."""
         return tuple(criteria_from_accumulators(np.ones(len(self.q_names)),
                                                 np.ones(len(self.qmax_names)),
-                                                self.model.outputs))
+                                                self.model.outputs, pools=self.model.pools))

@@ -34,6 +34,7 @@ variances (:meth:`Stationary.stability`).
 import casadi as ca
 import numpy as np
 
+from models.model import pooled
 from models.weighting import wk_state_space
 
 from design.evaluate.linear_kernel import STABILITY_TOL
@@ -175,6 +176,10 @@ class Stationary:
     """
 
     def __init__(self, model, road, weighting=True):
+        if model.wheelbase is not None:
+            raise ValueError(f"model {model.name!r} has a front and a rear road, the rear "
+                             "delayed: use design.evaluate.delayed.DelayedStationary (exact) "
+                             "or models.wheelbase.pade_delayed (rational) with this evaluator")
         if not model.is_linear:
             raise ValueError(f"model {model.name!r} is not linear: the stationary "
                              "evaluator needs an affine state equation (use the "
@@ -379,7 +384,8 @@ class Stationary:
             For one design ``{name: value}``: ``<output>_rms`` for every output
             of the evaluator, in the output's SI unit (``inf`` for an output
             that is not stationary, NaN for one not linear in the states, as
-            ``function``), and ``sws_rms`` (= ``travel_rms``), m. For a batch
+            ``function``), the model's pooled criteria, and ``sws_rms`` (=
+            ``travel_rms``), m. For a batch
             one such dict per row, with ``max_real`` (largest eigenvalue real
             part of the state matrix, 1/s) and ``failure`` (``""``, or why the
             row is ``inf``: see :meth:`stability`).
@@ -408,6 +414,8 @@ class Stationary:
         rows = []
         for r, lam, why in zip(rms, max_real, failure):
             crit = dict(zip(names, (np.inf,) * len(names) if why else map(float, r)))
-            crit["sws_rms"] = crit["travel_rms"]
+            crit.update(pooled(crit, self.base.pools))
+            if "travel_rms" in crit:
+                crit["sws_rms"] = crit["travel_rms"]
             rows.append(crit if one else {**crit, "max_real": float(lam), "failure": why})
         return rows[0] if one else rows

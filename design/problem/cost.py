@@ -35,7 +35,9 @@ class Weights:
     sws: float
     """Weight of the suspension working space ratio."""
     measure: str = "acc_wk"
-    """``"acc_wk"`` (ISO 2631-1 Wk-weighted, default) or ``"acc"`` (unweighted)."""
+    """``"acc_wk"`` (ISO 2631-1 Wk-weighted, default), ``"acc"`` (unweighted) or
+    ``"av"`` (a half car's ISO 2631-1 vibration total value of the seat, vertical
+    and pitch, :mod:`models.half_car`)."""
 
     def __post_init__(self):
         for name in ("acc", "dtl", "sws"):
@@ -44,9 +46,10 @@ class Weights:
                 raise ValueError(f"Weights.{name} = {v!r}: a weight must be finite and >= 0")
         if self.acc + self.dtl + self.sws <= 0:
             raise ValueError("Weights: at least one weight must be > 0")
-        if self.measure not in ("acc_wk", "acc"):
+        if self.measure not in ("acc_wk", "acc", "av"):
             raise ValueError(f"Weights.measure = {self.measure!r}: choose 'acc_wk' "
-                             "(Wk-weighted) or 'acc' (unweighted)")
+                             "(Wk-weighted), 'acc' (unweighted) or 'av' (a half car's ISO "
+                             "2631-1 total value)")
 
     @property
     def keys(self):

@@ -58,6 +58,10 @@ from design.problem.scenario import Scenario
 from design.evaluate.shooting import MultipleShooting
 from design.evaluate.start import StationaryStart, check_start, road_offset, start_normals
 from design.evaluate.stationary import Stationary
+from design.evaluate.delayed import DelayedStart, DelayedStationary
+from models.model import pooled
+from models.wheelbase import (axle_inputs, lead_samples, pade_delayed, rear_delay,
+                              road_behind)
 
 __all__ = ["Problem", "TimeDomainProblem", "StationaryProblem", "MeanProblem",
            "Constraint", "Symbolic", "check_bounds", "STATUS_COLUMNS",
@@ -570,9 +574,10 @@ def _reason(err):
     return f"{type(err).__name__}: {err}".replace("\n", " ")
 
 
-def _criterion_names(outputs):
+def _criterion_names(outputs, pools=()):
     ny = len(outputs)
-    return tuple(criteria_from_accumulators(np.ones(2 * ny + 2), np.ones(ny), outputs))
+    return tuple(criteria_from_accumulators(np.ones(2 * ny + 2), np.ones(ny), outputs,
+                                            pools=pools))
 
 
 class TimeDomainProblem(Problem):
@@ -638,24 +643,65 @@ class TimeDomainProblem(Problem):
                              f"{profiles[0].dt!r} s")
         #: the road profiles (RoadProfile) and their values (arrays of n + 1 samples)
         self.profiles = profiles
-        self.roads = [r.values for r in profiles]
         self.dt, self.window, self.threads = profiles[0].dt, window, threads
         n, dt = profiles[0].samples, self.dt
-        self.evaluator = MultipleShooting(model, n, dt, N=N, M=M, integrator=integrator)
         ref = reference or passive()
+        self._behind = self._wheelbase(model, ref, profiles)
+        #: what each road puts under the wheels: the profile, or (front, rear) of a half car
+        self.roads = ([r.values for r in profiles] if self._behind is None else
+                      [axle_inputs(r.values, b, self.tau, dt)
+                       for r, b in zip(profiles, self._behind)])
+        self.evaluator = MultipleShooting(model, n, dt, N=N, M=M, integrator=integrator)
         ref_ev = MultipleShooting(ref, n, dt, M=M, integrator=integrator)
         p_ref = ref.p(reference_params)
         self._starts = None
         if start == "stationary":
-            self._starts = StationaryStart(self.evaluator.model, road_model)
-            ref_start = StationaryStart(ref_ev.model, road_model)
+            self._starts = self._start(self.evaluator.model, road_model)
+            ref_start = self._start(ref_ev.model, road_model)
             self.reference = [
-                ref_ev.criteria(r.values, p_ref[None, :], window, X0=ref_start.samples(
-                    p_ref, start_normals(s, 1 + ref_ev.model.nx)))[0]
-                for r, s in zip(profiles, self.scenario.seeds)]
+                ref_ev.criteria(r, p_ref[None, :], window, X0=x0)[0]
+                for r, x0 in zip(self.roads, self._initial(ref_start, p_ref[None, :]))]
         else:
-            self.reference = [ref_ev.criteria(r, p_ref[None, :], window)[0] for r in roads]
+            self.reference = [ref_ev.criteria(r, p_ref[None, :], window)[0]
+                              for r in self.roads]
         self._check_goal()
+
+    def _wheelbase(self, model, ref, profiles):
+        """For a half car (two road inputs): the delay ``tau`` and the road behind the
+        front wheel of each profile (:mod:`models.wheelbase`); else None."""
+        self.tau = None
+        if model.wheelbase is None and ref.wheelbase is None:
+            return None
+        if model.wheelbase != ref.wheelbase:
+            raise ValueError(f"the reference car {ref.name!r} must have the wheelbase of "
+                             f"{model.name!r} ({model.wheelbase} m; it has {ref.wheelbase}): "
+                             "a half car is normalised by a half car on the same roads, e.g. "
+                             "models.half_car.half_car('passive', vehicle=...)")
+        if self.scenario is None:
+            raise ValueError(f"model {model.name!r} has a front and a rear road: give a "
+                             "Scenario (its speed sets the delay, its seeds the road behind "
+                             "the front wheel), not plain profiles")
+        self.tau = rear_delay(model, self.scenario.speed)
+        D = lead_samples(self.tau, self.dt)
+        if self.scenario.road == "step":  # flat before the step
+            return [np.zeros(D + 1) for _ in profiles]
+        road = self.scenario.road_model()
+        return [road_behind(road, self.dt, D, s, r.values[0])
+                for r, s in zip(profiles, self.scenario.seeds)]
+
+    def _start(self, model, road):
+        """The stationary start of ``model`` (as the evaluator simulates it)."""
+        if self._behind is None:
+            return StationaryStart(model, road)
+        return DelayedStart(model, road, self.tau, self.dt)
+
+    def _initial(self, start, P):
+        """The initial states of designs ``P`` from ``start`` on each road."""
+        nx = start.model.nx
+        if self._behind is None:
+            return [start.samples(P, start_normals(s, 1 + nx)) for s in self.scenario.seeds]
+        return [start.samples(P, start_normals(s, 1 + 2 * nx), b)
+                for s, b in zip(self.scenario.seeds, self._behind)]
 
     def initial_states(self, P):
         """The initial states ``(k, nx)`` of designs ``P`` on each road (a list),
@@ -668,18 +714,17 @@ class TimeDomainProblem(Problem):
         """
         if self._starts is None:
             return [None] * len(self.roads)
-        nx = self.evaluator.model.nx
-        return [self._starts.samples(P, start_normals(s, 1 + nx)) for s in self.scenario.seeds]
+        return self._initial(self._starts, P)
 
     @property
     def criteria_names(self):
         """``cost``, then ``<output>_rms/_mean/_peak``, ``sws_rms``, ``lift_off_fraction``."""
-        return (("cost",) + _criterion_names(self.evaluator.model.outputs)
-                + self._quantity_names())
+        m = self.evaluator.model
+        return ("cost",) + _criterion_names(m.outputs, m.pools) + self._quantity_names()
 
     def _per_road(self, P, needed=None):
         """The evaluator's criteria of designs ``P`` on each road (``unstable`` included)."""
-        names = _criterion_names(self.evaluator.model.outputs)
+        names = _criterion_names(self.evaluator.model.outputs, self.evaluator.model.pools)
         ask = list(names) if needed is None else \
             [c for c in names if c in needed or c in self.weights.keys]
         return [self.evaluator.criteria(r, P, self.window, self.threads,
@@ -775,9 +820,12 @@ class TimeDomainProblem(Problem):
             gaps, q, qmax = ev.gaps(X, U, win, p)
             x_start = np.zeros(m.nx) if starts[r] is None else starts[r][0]
             if starts[r] is not None:  # X_0 = x0(p), the stationary sample
-                x0_of = self._starts.function(start_normals(self.scenario.seeds[r], 1 + m.nx))
+                seed = self.scenario.seeds[r]
+                x0_of = (self._starts.function(start_normals(seed, 1 + m.nx))
+                         if self._behind is None else self._starts.function(
+                             start_normals(seed, 1 + 2 * m.nx), self._behind[r]))
                 gaps = ca.horzcat(X[:, 0] - x0_of(p), gaps)
-            crit = criteria_from_accumulators(q, qmax, m.outputs, sqrt=ca.sqrt)
+            crit = criteria_from_accumulators(q, qmax, m.outputs, sqrt=ca.sqrt, pools=m.pools)
             J += weighted_cost(crit, ref, self.weights) / R
             for k, v in crit.items():
                 mean[k] = mean.get(k, 0) + v / R
@@ -799,6 +847,18 @@ class TimeDomainProblem(Problem):
             sym.ubw.append(ub.reshape(-1, order="F"))
         sym.criteria = {"cost": J, **mean}
         return sym
+
+
+PADE_ORDER = 10
+"""Order of the Padé approximant of the rear road's delay in the symbolic
+(IPOPT) criteria of a half car (:func:`models.wheelbase.pade_delayed`; within
+about 1e-6 of the exact criteria at 20 m/s on the ``compact`` half car)."""
+
+
+def _stationary(model, road):
+    """The stationary evaluator of ``model``: exact for a delayed rear road."""
+    return DelayedStationary(model, road) if model.wheelbase is not None else \
+        Stationary(model, road)
 
 
 class StationaryProblem(Problem):
@@ -829,16 +889,25 @@ class StationaryProblem(Problem):
             raise ValueError(f"StationaryProblem needs a random road, got {road!r}")
         super().__init__(model, **kw)
         self.road = road
-        self.evaluator = Stationary(model, road)
         ref = reference or passive()
-        self.reference = Stationary(ref, road).criteria(ref.p(reference_params))
+        if (model.wheelbase is None) != (ref.wheelbase is None) or (
+                model.wheelbase != ref.wheelbase):
+            raise ValueError(f"the reference car {ref.name!r} must have the wheelbase of "
+                             f"{model.name!r} ({model.wheelbase} m; it has {ref.wheelbase}): "
+                             "a half car is normalised by a half car, e.g. "
+                             "models.half_car.half_car('passive', vehicle=...)")
+        self.evaluator = _stationary(model, road)
+        self.reference = _stationary(ref, road).criteria(ref.p(reference_params))
         self._check_goal()
 
     @property
     def criteria_names(self):
-        """``cost``, then ``<output>_rms`` and ``sws_rms``."""
-        return (("cost",) + tuple(f"{o}_rms" for o in self.evaluator.outputs) + ("sws_rms",)
-                + self._quantity_names())
+        """``cost``, then ``<output>_rms``, the pooled criteria and ``sws_rms``."""
+        names = tuple(f"{o}_rms" for o in self.evaluator.outputs)
+        ones = dict.fromkeys(names, 1.0)
+        pooled_names = tuple(pooled(ones, self.model.pools))
+        sws = ("sws_rms",) if "travel_rms" in names + pooled_names else ()
+        return ("cost",) + names + pooled_names + sws + self._quantity_names()
 
     def _criteria(self, X, P, needed=None):
         rows = self.evaluator.criteria(P)  # inf and the reason for a refused row
@@ -858,9 +927,14 @@ class StationaryProblem(Problem):
         x0 : ndarray
             Unused (no extra decision variables).
         """
-        rms = self.evaluator.function(p)
-        crit = {f"{o}_rms": rms[i] for i, o in enumerate(self.evaluator.outputs)}
-        crit["sws_rms"] = crit["travel_rms"]
+        ev = self.evaluator
+        if isinstance(ev, DelayedStationary):  # the rational approximation of the delay
+            ev = Stationary(pade_delayed(self.model, ev.tau, PADE_ORDER), self.road)
+        rms = ev.function(p)
+        crit = {f"{o}_rms": rms[i] for i, o in enumerate(ev.outputs)}
+        crit.update(pooled(crit, self.model.pools, ca.sqrt))
+        if "travel_rms" in crit:
+            crit["sws_rms"] = crit["travel_rms"]
         J = weighted_cost(crit, self.reference, self.weights)
         return Symbolic({"cost": J, **crit})
 
