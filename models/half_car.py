@@ -146,7 +146,8 @@ def _parameters(vehicle, struts):
                                                        getattr(self, n)))
         for s, tag, share in zip(struts, ("f", "r"), (b / L, a / L)):
             vals = {n: getattr(self, f"{n}_{tag}") for n in s.parameters}
-            s.check(vals, self.m * share, f"{'front' if tag == 'f' else 'rear'} strut: ")
+            s.check(vals, self.m * share, f"{'front' if tag == 'f' else 'rear'} strut: ",
+                    f"_{tag}")
             for n in s.parameters:
                 object.__setattr__(self, f"{n}_{tag}", float(getattr(self, f"{n}_{tag}")))
 

@@ -82,7 +82,7 @@ def pooled(rms, pools, sqrt=np.sqrt):
 
 @dataclass(frozen=True)
 class Model:
-    """A suspension model: one CasADi Function and its labels.
+    r"""A suspension model: one CasADi Function and its labels.
 
     Attributes
     ----------

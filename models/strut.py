@@ -91,7 +91,7 @@ class Strut:
                              "accelerations (a limit on a command that reads an "
                              "acceleration), so no car can solve for them exactly")
 
-    def check(self, values, load, where=""):
+    def check(self, values, load, where="", suffix=""):
         """Refuse strut values its rules (or :attr:`validate`) do not admit.
 
         Parameters
@@ -102,6 +102,9 @@ class Strut:
             The static sprung mass it carries, kg.
         where : str
             A prefix naming the strut in the message (e.g. ``"front strut: "``).
+        suffix : str
+            Appended to each parameter's name in the message (the car's name
+            of it, e.g. ``"_f"``).
         """
         if self.validate is not None:
             try:
@@ -111,7 +114,7 @@ class Strut:
             return
         for n, v in values.items():
             if n in self.rules:
-                self.rules[n].check(f"{where}{n}", v)
+                self.rules[n].check(f"{where}{n}{suffix}", v)
 
     @property
     def nz(self):

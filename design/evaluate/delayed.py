@@ -408,7 +408,7 @@ class DelayedStart:
         return self.samples(np.asarray(p, float)[None, :], xi, behind)[0]
 
     def function(self, xi, behind):
-        """``x0(p)`` as a CasADi Function for a shooting NLP (its Jacobian by
+        r"""``x0(p)`` as a CasADi Function for a shooting NLP (its Jacobian by
         five-point central differences of :meth:`sample`, step :math:`10^{-3}
         \max(|p_j|, 1)`; first derivatives only).
 
