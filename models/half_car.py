@@ -47,7 +47,9 @@ strut's own outputs. Pooled criteria (:attr:`models.model.Model.pools`):
 RMS over both axles :math:`\sqrt{(\mathrm{MS}_f + \mathrm{MS}_r)/2}`, and
 ``av_rms``, the ISO 2631-1 vibration total value of the seat,
 :math:`\sqrt{a_{wz}^2 + (0.40\, a_{w\theta})^2}`
-(:data:`models.weighting.PITCH_FACTOR`).
+(:data:`models.weighting.PITCH_FACTOR`), and ``av_unweighted_rms``, the same
+of the unweighted accelerations (the force level, as the quarter car's
+``acc_rms``).
 
 Parameters ``m, I, mu_f, mu_r, kt_f, kt_r``, then the front strut's with
 suffix ``_f`` and the rear strut's with ``_r``. The geometry (``a``, ``b``,
@@ -260,6 +262,7 @@ def half_car(front="passive", rear=None, vehicle="compact", pitch_weighting=True
     half = (0.5, 0.5)
     pools = tuple((n, tuple(zip((f"{n}_f", f"{n}_r"), half)))
                   for n in ("dtl", "travel", "tire_deflection"))
+    pools += (("av_unweighted", (("acc", 1.0), ("pitch_acc", PITCH_FACTOR ** 2))),)
     if pitch_weighting:
         pools += (("av", (("acc_wk", 1.0), ("pitch_we", PITCH_FACTOR ** 2))),)
     return Model(f"half_car({struts[0].name}, {struts[1].name})", f, states, ("xo_f", "xo_r"),

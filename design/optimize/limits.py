@@ -420,7 +420,7 @@ def _positive(name, value, unit):
 
 
 def limit(vehicle, road, weights, reference=None, sws_max=None, acc_max=None,
-          regularisation=1e-4, grid=13, span=6.0):
+          regularisation=1e-4, grid=13, span=6.0, solver=None):
     r"""The minimum of the passive-normalised cost over every causal active suspension.
 
     Minimises :math:`J(\text{LQ}(\rho))` over the LQ weight ratios (section 3):
@@ -462,6 +462,9 @@ def limit(vehicle, road, weights, reference=None, sws_max=None, acc_max=None,
         Points per axis of the start grid (>= 3).
     span : float
         Half-width of the grid, decades (> 0).
+    solver : callable, optional
+        ``solver(vehicle, road, rho) -> LQResult``, the LQ problem the search
+        solves (default :func:`lq`; the preview LQ of :mod:`design.optimize.preview`).
 
     Returns
     -------
@@ -499,7 +502,7 @@ def limit(vehicle, road, weights, reference=None, sws_max=None, acc_max=None,
         if wk:
             rho["acc"] = eps / ref[ka] ** 2
         count[0] += 1
-        return lq(vehicle, road, rho), rho
+        return (solver or lq)(vehicle, road, rho), rho
 
     def penalised(theta, eps):
         if np.abs(theta).max() > span + 2 or not 1e-9 <= eps <= 1e2:
