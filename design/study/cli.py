@@ -213,11 +213,12 @@ def criterion_names():
     from design.evaluate.design_criteria import QUANTITIES
     from design.evaluate.margins import MARGINS
     from models import MODELS
+    from models.half_car import half_car
     names = {"cost", *QUANTITIES, *MARGINS}
-    for make in MODELS.values():
-        out = (*make().outputs, "acc_wk")
+    for m in [make() for make in MODELS.values()] + [half_car("passive"), half_car("active")]:
+        out = (*m.outputs, "acc_wk")
         names.update(criteria_from_accumulators(np.ones(2 * len(out) + 2), np.ones(len(out)),
-                                                out))
+                                                out, pools=m.pools))
     return tuple(sorted(names))
 
 
@@ -439,6 +440,13 @@ FLAGS = {f.name: f for f in (
          "Hz", options={"type": positive_float, "metavar": "HZ"}),
     Flag("--pade-order", "Pade order of the delay (1 to 10)",
          default="6", value=6, options={"type": positive_int, "metavar": "N"}),
+    Flag("--front", "strut at the front axle of a half car (models.half_car)",
+         options={"choices": ("passive", "twin", "active", "hydropneumatic")}),
+    Flag("--rear", "strut at the rear axle of a half car (models.half_car)",
+         options={"choices": ("passive", "twin", "active", "hydropneumatic")}),
+    Flag("--preview", "look-ahead preview times of the limit (the road known that far "
+         "ahead of the front wheel)", "s", options={"type": nonnegative_float, "nargs": "+",
+                                                    "metavar": "S"}),
 )}
 """The shared flags, by name: each means the same in every study
 (``tests/studies/test_flags.py`` checks every study's parser against it);

@@ -1,0 +1,434 @@
+"""The half car: struts designed for pitch and the wheelbase, Olley's rule, and preview.
+
+On a half car (``--vehicle``, a key of :data:`models.vehicles.HALF_CARS`; the
+``compact`` car by default) on the ISO 8608 random road with a white road
+velocity (class D at 20 m/s), every system is judged by the paper's cost on a
+half car, ``J = 0.5 ACC + 0.45 DTL + 0.05 SWS`` with ACC the ISO 2631-1
+vibration total value of the driver's seat (vertical :math:`W_k` and pitch
+:math:`W_e` times 0.40 m/rad, ``av_rms``), DTL and SWS the RMS over both
+axles, normalised by the vehicle's passive half car (J = 1), on the exact
+stationary criteria with the rear road delayed by L/V
+(:class:`design.evaluate.delayed.DelayedStationary`). Every design keeps
+(``--constraint``; by default) the travel and the unweighted total value
+(the force level) of the reference car, the limits under which the LQ
+limits are computed, so that every row can be placed against them.
+
+Rows of ``half_car.csv``:
+
+* ``reference``: the passive half car at the vehicle's reference struts;
+* ``quarter_optimal``: each axle's strut (``--front``, ``--rear``)
+  optimised on its own quarter car (the corner mass, wheel and tyre; the
+  quarter car's cost normalised by that corner's reference, at its travel
+  and unweighted acceleration), then placed on the half car;
+* ``half_optimal_es``, ``half_optimal_ipopt``: the same struts optimised on
+  the half car (the ES and IPOPT, cross-checked: ``agreement``);
+* ``pi_half``: the PI loop (skyhook realisation) at each axle on the
+  corner's reference twin network, its gains designed on the half car;
+* ``lq_no_memory``: the LQ controller of the fully active half car that
+  keeps no record of the road (each wheel's road a surprise): a controller,
+  not a limit;
+* ``lq_wheelbase``: the limit of any causal half car: the rear axle knows the
+  road the front wheel met (wheelbase preview,
+  :func:`design.optimize.preview.preview_limit`); every other row must be
+  at or above it (checked: the study refuses to write a contradiction);
+* ``lq_lookahead``: with the road known ``--preview`` s ahead (one row per
+  time; ``half_car_preview.csv`` also has the quarter car's, the front
+  corner, against its passive quarter car).
+
+Olley's flat-ride rule (the front softer than the rear, so that the body
+pitches less when the rear wheel meets the front's bump): the body
+frequencies of each corner :math:`\\sqrt{k/m_i}/2\\pi` of the passive designs,
+their ratio front/rear, for the half-car optimum at ``--speeds`` (the
+wheelbase delay L/v changes with the speed) and for the quarter-car
+optimum, in ``half_car_olley.csv``.
+
+Outputs in ``--out`` (default ``results/``): ``half_car.csv``,
+``half_car_preview.csv``, ``half_car_olley.csv``, ``half_car_preview.png``
+(J against the preview time, with the passive, PI and limit rows; its data in
+``half_car_preview.csv``), ``half_car.png`` (the rows' costs) with
+``half_car_bars.csv``, ``half_car_inputs.json``, ``half_car_timing.json`` and
+``half_car.html`` (the one-page report).
+
+Examples, from the project root::
+
+    python studies/half_car.py
+    python studies/half_car.py --vehicle suv --front twin --rear twin
+    python studies/half_car.py --preview 0 0.1 0.3 --speeds 15 25
+    python studies/half_car.py --quick --out quick_results
+
+Bad arguments give a one-line error on stderr and exit code 2.
+"""
+
+import argparse
+import sys
+import time
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from design.study import cli, design_flags, figures, html, report
+
+from design.optimize import agreement, minimize
+from design.optimize import preview as pv
+from design.optimize.limits import passive_reference
+from design.paper import PI_BOUNDS, WEIGHTS
+from design.problem import StationaryProblem
+from design.problem.problem import Constraint
+from models import active_pi, passive, twin
+from models.half_car import half_car
+from models.road import RandomRoad
+from models.vehicles import HALF_CARS, half_car_vehicle
+
+RESULTS = Path(__file__).resolve().parents[1] / "results"
+"""The default output folder, ``results/`` of the project."""
+
+VARIABLES = {"passive": ("c1", "k1"), "twin": ("c1", "k1", "c2", "k2"), "active": ("kp", "ki")}
+"""The designed parameters of each strut the study takes (the PI loop's gains on the
+corner's reference twin network)."""
+
+PREVIEW = (0.0, 0.05, 0.1, 0.2, 0.4, 0.8)
+"""Default look-ahead preview times, s."""
+
+ES = {"max_generations": 60, "mu": 4, "lam": 24, "sigma0": 0.2}
+QUICK = {"max_generations": 3, "mu": 2, "lam": 6, "preview": (0.0, 0.1), "speeds": (),
+         "grid": 3, "span": 3.0, "max_iter": 3}
+"""``--quick``: a smoke run (a test runs it): a short ES, two preview times, no speed
+series, a coarse LQ search without the force limit."""
+
+COLOURS = {"reference": "#999999", "quarter_optimal": "#8fb3d9",
+           "half_optimal_es": figures.COLOURS["passive"],
+           "half_optimal_ipopt": figures.COLOURS["passive"],
+           "pi_half": figures.COLOURS["active"], "lq_no_memory": "#9ccf9c",
+           "lq_wheelbase": "#2a8a3a", "lq_lookahead": "#1f5e28"}
+
+
+def build_parser():
+    """The command-line parser."""
+    p = cli.Parser(prog="half_car.py", description=__doc__.splitlines()[0])
+    g = p.add_argument_group("vehicle, struts and road")
+    cli.flag(g, "--vehicle", f"here a half car: {', '.join(HALF_CARS)}; default compact",
+             default=argparse.SUPPRESS)
+    cli.flag(g, "--front", "default passive")
+    cli.flag(g, "--rear", "default: the front's")
+    cli.add_random_road(g, start=False)  # stationary criteria only
+    g.add_argument("--speeds", type=cli.positive_float, nargs="*", default=None,
+                   metavar="V", help="speeds of Olley's series, m/s (default 10 20 30; "
+                                     "--quick none)")
+    g = p.add_argument_group("goal")
+    design_flags.add(g, box="the wide box scaled by each corner's reference strut")
+    cli.flag(g, "--preview", f"default {' '.join(map(str, PREVIEW))}; --quick 0 0.1")
+    g = p.add_argument_group("optimisers")
+    cli.flag(g, "--max-generations", f"default {ES['max_generations']}, --quick "
+                                     f"{QUICK['max_generations']}")
+    cli.add_es(g, ES["mu"], ES["lam"], ES["sigma0"], quick=QUICK)
+    cli.flag(g, "--max-iter", "default: IPOPT's")
+    g = p.add_argument_group("output")
+    cli.add_output(g)
+    cli.flag(g, "--quick", "a short ES, two preview times, no speed series, a coarse LQ "
+                           "search without the force limit")
+    return p
+
+
+def _bounds(corner, kind, tag):
+    """The wide box scaled by the corner's reference strut, the PI box by its mass."""
+    sc = {"c": corner.c1 / 1000.0, "k": corner.k1 / 15000.0}
+    box = {n: (lo * sc[n[0]], hi * sc[n[0]]) for n, (lo, hi) in design_flags.WIDE_BOUNDS.items()}
+    box["kp"] = (PI_BOUNDS["kp"][0], PI_BOUNDS["kp"][1] * corner.ms / 300.0)
+    box["ki"] = (PI_BOUNDS["ki"][0], PI_BOUNDS["ki"][1] * corner.c1 / 1000.0)
+    return {f"{n}{tag}": box[n] for n in VARIABLES[kind]}
+
+
+def _quarter(kind, corner):
+    return {"passive": lambda: passive(corner.passive()), "twin": lambda: twin(corner.twin()),
+            "active": lambda: active_pi("skyhook", defaults=corner.active())}[kind]()
+
+
+def _kind(args, which):
+    kind = getattr(args, which) or (args.front if which == "rear" else None) or "passive"
+    if kind not in VARIABLES:
+        raise cli.UsageError(f"--{which} {kind}: this study designs {', '.join(VARIABLES)} "
+                             "struts on exact stationary criteria (the hydro-pneumatic strut "
+                             "is nonlinear: simulate it with the time-domain problems)")
+    return kind
+
+
+def _check_goal(problem, constraints):
+    for c in constraints:
+        if c.criterion not in problem.criteria_names:
+            raise cli.UsageError(f"--constraint {c.label}: {c.criterion} is not a criterion of "
+                                 "the half car (e.g. av_rms, dtl_rms, sws_rms, travel_r_rms, "
+                                 "av_unweighted_rms)")
+
+
+def _evaluate(problem, x):
+    """The exact criteria of one design, a Series."""
+    return problem.evaluate(np.asarray(x, float)[None, :]).iloc[0]
+
+
+ROW_COLUMNS = ("av_rms", "acc_wk_rms", "pitch_we_rms", "dtl_rms", "sws_rms",
+               "av_unweighted_rms", "dtl_f_rms", "dtl_r_rms", "travel_f_rms", "travel_r_rms")
+
+
+def _row(system, fr, method, design=None, **extra):
+    row = {"system": system, "method": method, "cost": float(fr["cost"])}
+    row.update({k: float(fr[k]) for k in ROW_COLUMNS})
+    row["max_violation"] = float(fr.get("max_violation", 0.0))
+    row["design"] = "" if design is None else " ".join(f"{k}={v:.6g}" for k, v in design.items())
+    return {**row, **extra}
+
+
+def _lq_row(system, lim, **extra):
+    r = lim.best.rms
+    row = {"system": system, "method": "riccati", "cost": float(lim.cost),
+           "av_rms": r["av_rms"], "acc_wk_rms": r["seat_acc_wk_rms"],
+           "pitch_we_rms": r["pitch_we_rms"], "dtl_rms": r["dtl_rms"], "sws_rms": r["sws_rms"],
+           "av_unweighted_rms": r["av_unweighted_rms"], "dtl_f_rms": r["dtl_f_rms"],
+           "dtl_r_rms": r["dtl_r_rms"], "travel_f_rms": r["sws_f_rms"],
+           "travel_r_rms": r["sws_r_rms"], "max_violation": 0.0, "design": ""}
+    return {**row, **extra}
+
+
+def _frequencies(design, v):
+    """Body frequency of each corner from the passive springs, Hz, and the ratio."""
+    ff = np.sqrt(design["k1_f"] / v.corner_mass("front")) / (2 * np.pi)
+    fr = np.sqrt(design["k1_r"] / v.corner_mass("rear")) / (2 * np.pi)
+    return ff, fr, ff / fr
+
+
+def run(args, argv):
+    t0 = time.perf_counter()
+    # ---- setup ----
+    name = getattr(args, "vehicle", "compact")
+    if name not in HALF_CARS:
+        raise cli.UsageError(f"--vehicle {name}: no half car of that name; choose from "
+                             f"{', '.join(HALF_CARS)}")
+    v = half_car_vehicle(name)
+    front, rear = _kind(args, "front"), _kind(args, "rear")
+    road = RandomRoad(args.road_class, args.speed, f0=args.f0)
+    if road.f0 != 0:
+        raise cli.UsageError(f"--f0 {road.f0:g}: the LQ limits need a white road velocity "
+                             "(f0 = 0)")
+    quick = getattr(args, "quick", False)
+    pick = cli.flag_or(args, {**ES, "preview": PREVIEW, "speeds": (10.0, 20.0, 30.0),
+                              "max_iter": None}, QUICK)
+    previews = tuple(sorted(set(float(t) for t in pick("preview"))))
+    if any(t < 0 for t in previews):
+        raise cli.UsageError(f"--preview {previews}: a preview time is >= 0 s")
+    speeds = tuple(pick("speeds"))
+    es = {"max_generations": pick("max_generations"), "mu": pick("mu"), "lam": pick("lam"),
+          "sigma0": args.sigma0, "seed": args.seed}
+    cli.check_es(es["mu"], es["lam"], es["sigma0"])
+    ipopt = {} if pick("max_iter") is None else {"max_iter": pick("max_iter")}
+    search = {"grid": QUICK["grid"], "span": QUICK["span"]} if quick else {}
+    weights = replace(WEIGHTS, measure="av")
+    out = cli.output_dir(args.out, RESULTS)
+    log = cli.progress(args.quiet)
+    ref_car = half_car("passive", vehicle=v)
+    ref = pv.half_car_reference(v, road)
+    sws_max, acc_max = ref["sws_rms"], ref["acc_rms"]
+    default_goal = [Constraint("sws_rms", "<=", sws_max)] + (
+        [] if quick else [Constraint("av_unweighted_rms", "<=", acc_max)])
+    constraints = tuple(args.constraints) or tuple(default_goal)
+    objective = args.objective
+    inputs = {"study": "half_car.py", "argv": list(argv), "vehicle": v.as_dict(),
+              "front": front, "rear": rear,
+              "road": {"class": road.road_class, "speed": road.speed, "f0": road.f0},
+              "delay": v.wheelbase / road.speed, "weights": {
+                  "acc": weights.acc, "dtl": weights.dtl, "sws": weights.sws,
+                  "measure": weights.measure}, "objective": objective,
+              "constraints": [c.label for c in constraints], "preview": list(previews),
+              "speeds": list(speeds), "es": es, "ipopt": ipopt, "lq_search": search,
+              "lq_limits": {"sws_max": sws_max, "acc_max": None if quick else acc_max},
+              "reference": ref, "evaluator": "exact stationary, rear road delayed by L/v "
+              "(DelayedStationary); IPOPT on the Pade approximation (order 10), every design "
+              "re-evaluated exactly", "versions": report.versions()}
+    report.write_json(out / "half_car_inputs.json", inputs)
+    timing = {}
+
+    def problem(car, variables, bounds, speed_road=road):
+        pr = StationaryProblem(car, speed_road, variables=variables, bounds=bounds,
+                               weights=weights, reference=ref_car, objective=objective,
+                               constraints=constraints)
+        return pr
+
+    # ---- design ----
+    rows = []
+    tag = {"front": "_f", "rear": "_r"}
+    corners = {ax: v.corner(ax) for ax in ("front", "rear")}
+    kinds = {"front": front, "rear": rear}
+    car = half_car(_quarter(front, corners["front"]), _quarter(rear, corners["rear"]),
+                   vehicle=v)
+    variables = tuple(f"{n}{tag[ax]}" for ax in ("front", "rear") for n in VARIABLES[kinds[ax]])
+    bounds = {**_bounds(corners["front"], front, "_f"), **_bounds(corners["rear"], rear, "_r")}
+    bounds = design_flags.bounds_from(args, variables, car.defaults, bounds)
+    half = problem(car, variables, bounds)
+    _check_goal(half, constraints)
+    rows.append(_row("reference", _evaluate(problem(ref_car, ("c1_f",), {
+        "c1_f": _bounds(corners["front"], "passive", "_f")["c1_f"]}), [v.c_f]), "", None))
+    # each axle on its own quarter car
+    t = time.perf_counter()
+    quarter_x = {}
+    for ax in ("front", "rear"):
+        c = corners[ax]
+        q = _quarter(kinds[ax], c)
+        qref = passive_reference(c, road)
+        qp = StationaryProblem(q, road, variables=VARIABLES[kinds[ax]],
+                               bounds=_bounds(c, kinds[ax], ""),
+                               weights=WEIGHTS, reference=passive(), reference_params=c.passive(),
+                               constraints=[("sws_rms", "<=", qref["sws_rms"])]
+                               + ([] if quick else [("acc_rms", "<=", qref["acc_rms"])]))
+        r = minimize(qp, "ipopt", **ipopt)
+        quarter_x[ax] = r.design
+        log(f"half_car.py: {ax} axle optimised on its quarter car (J {r.fun:.6f})")
+    xq = np.array([quarter_x[ax][n] for ax in ("front", "rear") for n in VARIABLES[kinds[ax]]])
+    xq = np.clip(xq, half.bounds[:, 0], half.bounds[:, 1])
+    rows.append(_row("quarter_optimal", _evaluate(half, xq), "ipopt (quarter cars)",
+                     half.design(xq)))
+    timing["quarter_seconds"] = time.perf_counter() - t
+    # on the half car: the ES and IPOPT
+    t = time.perf_counter()
+    r_es = minimize(half, "es", x0=xq, **es)
+    log(f"half_car.py: ES on the half car (J {r_es.fun:.6f})")
+    r_ip = minimize(half, "ipopt", x0=r_es.x, **ipopt)
+    log(f"half_car.py: IPOPT on the half car (J {r_ip.fun:.6f})")
+    verdict = agreement(half, r_es, r_ip)
+    rows.append(_row("half_optimal_es", _evaluate(half, r_es.x), "es", r_es.design))
+    rows.append(_row("half_optimal_ipopt", _evaluate(half, r_ip.x), "ipopt", r_ip.design))
+    timing["half_seconds"] = time.perf_counter() - t
+    # the PI loop at each axle, gains on the half car
+    t = time.perf_counter()
+    pi_car = half_car(_quarter("active", corners["front"]), _quarter("active", corners["rear"]),
+                      vehicle=v)
+    pi_vars = ("kp_f", "ki_f", "kp_r", "ki_r")
+    pi_bounds = {**_bounds(corners["front"], "active", "_f"),
+                 **_bounds(corners["rear"], "active", "_r")}
+    pi = problem(pi_car, pi_vars, pi_bounds)
+    x0 = np.array([0.0, corners["front"].c1, 0.0, corners["rear"].c1])
+    r_pi_es = minimize(pi, "es", x0=np.clip(x0, pi.bounds[:, 0], pi.bounds[:, 1]), **es)
+    r_pi = minimize(pi, "ipopt", x0=r_pi_es.x, **ipopt)
+    best_pi = min((r_pi_es, r_pi), key=lambda r: (r.max_violation > 1e-6, r.fun))
+    rows.append(_row("pi_half", _evaluate(pi, best_pi.x), best_pi["method"], best_pi.design))
+    timing["pi_seconds"] = time.perf_counter() - t
+    log(f"half_car.py: PI gains on the half car (J {best_pi.fun:.6f})")
+    # ---- limits ----
+    t = time.perf_counter()
+    lim_kw = dict(sws_max=sws_max, acc_max=None if quick else acc_max, **search)
+    none = pv.preview_limit(v, road, weights, 0.0, mode="none", **lim_kw)
+    wheelbase = pv.preview_limit(v, road, weights, 0.0, mode="wheelbase", **lim_kw)
+    rows.append(_lq_row("lq_no_memory", none))
+    rows.append(_lq_row("lq_wheelbase", wheelbase))
+    log(f"half_car.py: LQ no road memory {none.cost:.6f}, wheelbase preview "
+        f"{wheelbase.cost:.6f}")
+    curve = []
+    qc = corners["front"]
+    qref = passive_reference(qc, road)
+    q_kw = dict(sws_max=qref["sws_rms"], acc_max=None if quick else qref["acc_rms"], **search)
+    for tp in previews:
+        h = wheelbase if tp == 0 else pv.preview_limit(v, road, weights, tp, **lim_kw)
+        qlim = pv.preview_limit(qc, road, WEIGHTS, tp, **q_kw)
+        if tp > 0:
+            rows.append(_lq_row("lq_lookahead", h, preview=tp))
+        curve.append({"preview": tp, "half_car_limit": h.cost, "quarter_car_limit": qlim.cost,
+                      "half_car_rear_dtl_rms": h.best.rms["dtl_r_rms"]})
+        log(f"half_car.py: preview {tp:g} s: half car {h.cost:.6f}, quarter car "
+            f"{qlim.cost:.6f}")
+    timing["limits_seconds"] = time.perf_counter() - t
+    # ---- Olley ----
+    t = time.perf_counter()
+    olley = []
+    if front == rear == "passive":
+        for label, x in (("quarter_optimal", xq), ("half_optimal", r_ip.x)):
+            ff, fr, ratio = _frequencies(half.design(x), v)
+            olley.append({"design": label, "speed": road.speed, "front_hz": ff, "rear_hz": fr,
+                          "front_over_rear": ratio})
+        for speed in speeds:
+            if speed == road.speed:
+                continue
+            rd = RandomRoad(args.road_class, speed)
+            pr = problem(car, variables, bounds, rd)
+            rs = minimize(pr, "es", x0=r_ip.x, **es)
+            ri = minimize(pr, "ipopt", x0=rs.x, **ipopt)
+            best = min((rs, ri), key=lambda r: (r.max_violation > 1e-6, r.fun))
+            ff, fr, ratio = _frequencies(pr.design(best.x), v)
+            olley.append({"design": "half_optimal", "speed": speed, "front_hz": ff,
+                          "rear_hz": fr, "front_over_rear": ratio})
+            log(f"half_car.py: Olley at {speed:g} m/s: front/rear {ratio:.4f}")
+    timing["olley_seconds"] = time.perf_counter() - t
+    # ---- report ----
+    frame = pd.DataFrame(rows)
+    frame["ratio_to_limit"] = frame["cost"] / wheelbase.cost
+    tol = 1e-6
+    beaten = frame[(frame["system"].isin(("reference", "quarter_optimal", "half_optimal_es",
+                                          "half_optimal_ipopt", "pi_half")))
+                   & (frame["cost"] < wheelbase.cost * (1 - tol))
+                   & (frame["max_violation"] <= tol)]
+    if objective == "cost" and not args.constraints and len(beaten):
+        raise cli.StudyError(f"{', '.join(beaten['system'])} beat the wheelbase-preview limit "
+                             f"{wheelbase.cost:.6f}: a limit cannot be beaten, nothing written")
+    frame.insert(1, "vehicle", v.name)
+    frame.to_csv(out / "half_car.csv", index=False, float_format=figures.CSV_FLOAT_FORMAT)
+    curve = pd.DataFrame(curve)
+    for name in ("half_optimal_ipopt", "pi_half", "quarter_optimal"):
+        curve[name] = float(frame.loc[frame["system"] == name, "cost"].iloc[0])
+    curve.to_csv(out / "half_car_preview.csv", index=False,
+                 float_format=figures.CSV_FLOAT_FORMAT)
+    pd.DataFrame(olley, columns=["design", "speed", "front_hz", "rear_hz",
+                                 "front_over_rear"]).to_csv(
+        out / "half_car_olley.csv", index=False, float_format=figures.CSV_FLOAT_FORMAT)
+    _figures(frame, curve, none.cost, v, road, out)
+    timing["total_seconds"] = time.perf_counter() - t0
+    report.write_json(out / "half_car_timing.json", timing)
+    html.write(out, "half_car")
+    show = frame[["system", "cost", "av_rms", "dtl_rms", "sws_rms", "ratio_to_limit"]]
+    print(show.to_string(index=False, float_format=lambda f: f"{f:.6g}"))
+    print(verdict["verdict"])
+    for o in olley:
+        print(f"Olley, {o['design']} at {o['speed']:g} m/s: front {o['front_hz']:.3f} Hz, rear "
+              f"{o['rear_hz']:.3f} Hz, front/rear {o['front_over_rear']:.3f}")
+    print(f"wrote {out / 'half_car.csv'}, half_car_preview.csv, half_car_olley.csv, "
+          f"half_car.png, half_car_preview.png, half_car.html ({timing['total_seconds']:.1f} s)")
+    return 0
+
+
+def _figures(frame, curve, no_memory, v, road, out):
+    """``half_car.png`` (the rows' costs) and ``half_car_preview.png`` (J against preview)."""
+    fig, axes = figures.new_figure(width=8.5, row_height=3.4, title=(
+        f"Half car {v.name}: passive-normalised cost (ACC the seat's ISO 2631-1 total value), "
+        f"class {road.road_class} at {road.speed:g} m/s"))
+    ax = axes[0, 0]
+    labels = [s if s != "lq_lookahead" else f"lq {p:g} s ahead"
+              for s, p in zip(frame["system"], frame.get("preview", [np.nan] * len(frame)))]
+    x = np.arange(len(frame))
+    ax.bar(x, frame["cost"], color=[COLOURS[s] for s in frame["system"]], width=0.7)
+    for xi, c in zip(x, frame["cost"]):
+        ax.annotate(f"{c:.4f}", (xi, c), ha="center", va="bottom", fontsize="x-small")
+    ax.set_xticks(x)
+    ax.set_xticklabels([lab.replace("_", "\n") for lab in labels], fontsize="x-small")
+    ax.set_ylim(0, 1.2 * frame["cost"].max())
+    figures.finish(ax, ylabel="cost J (passive half car = 1), -", legend=False)
+    figures.save(fig, out / "half_car.png")
+    frame[["system", "cost"]].to_csv(out / "half_car_bars.csv", index=False,
+                                     float_format=figures.CSV_FLOAT_FORMAT)
+    fig, axes = figures.new_figure(width=7.5, row_height=3.6, title=(
+        f"The limit with preview: half car {v.name} and its front corner as a quarter car"))
+    ax = axes[0, 0]
+    ax.plot(curve["preview"], curve["half_car_limit"], "o-", color=COLOURS["lq_lookahead"],
+            label="half car limit (look-ahead; 0: wheelbase preview)")
+    ax.plot(curve["preview"], curve["quarter_car_limit"], "s--", color="#2a6fb0",
+            label="quarter car limit (front corner, its passive = 1)")
+    ax.axhline(no_memory, color=COLOURS["lq_no_memory"], ls=":",
+               label="half car LQ without road memory")
+    ax.axhline(curve["half_optimal_ipopt"].iloc[0], color=COLOURS["half_optimal_ipopt"],
+               label="half car, optimised struts")
+    ax.axhline(curve["pi_half"].iloc[0], color=COLOURS["pi_half"], label="half car, PI")
+    figures.finish(ax, xlabel="preview time t_p, s", ylabel="cost J, -", loc="upper right")
+    figures.save(fig, out / "half_car_preview.png")
+
+
+main = cli.entry(build_parser, run)
+"""``main(argv=None)``: run the command line ``argv``; return the exit code."""
+
+if __name__ == "__main__":
+    sys.exit(main())
