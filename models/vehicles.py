@@ -362,8 +362,13 @@ class HalfCar:
         return self.I / (self.m * self.a * self.b)
 
     def corner_mass(self, axle):
-        """The static sprung mass on ``axle`` (``"front"``: :math:`m b/L`, ``"rear"``:
-        :math:`m a/L`), kg."""
+        """The static sprung mass on one axle, kg.
+
+        Parameters
+        ----------
+        axle : {"front", "rear"}
+            :math:`m b/L` at the front, :math:`m a/L` at the rear.
+        """
         return self.m * (self.b if _axle(axle) == "front" else self.a) / self.wheelbase
 
     def corner(self, axle):
@@ -428,7 +433,12 @@ HALF_CARS = {
 
 
 def half_car_vehicle(name):
-    """The :class:`HalfCar` called ``name`` (a HalfCar is returned as it is).
+    """The :class:`HalfCar` called ``name``.
+
+    Parameters
+    ----------
+    name : str or HalfCar
+        A key of :data:`HALF_CARS` (a HalfCar is returned as it is).
 
     Raises
     ------

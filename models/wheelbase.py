@@ -65,15 +65,30 @@ def rear_delay(model, speed):
 
 
 def lead_samples(tau, dt):
-    """:math:`D = \\lceil \\tau / \\Delta t \\rceil`: the samples of road behind the
-    front wheel that the rear wheel meets (a whole number of samples within 1e-9)."""
+    """:math:`D = \\lceil \\tau / \\Delta t \\rceil`, the samples of road behind the front wheel.
+
+    Parameters
+    ----------
+    tau : float
+        The delay, s (a whole number of samples within 1e-9 counts as one).
+    dt : float
+        Sample time, s.
+    """
     return int(math.ceil(tau / dt - 1e-9))
 
 
 def behind_normals(seed, n):
-    """The ``n`` standard normals of the road behind the front wheel for ``seed``: the
-    stream ``SeedSequence(seed).spawn(2)[1]``, apart from the road's own
-    (``default_rng(seed)``) and the stationary start's (``spawn(1)[0]``)."""
+    """The standard normals of the road behind the front wheel.
+
+    Parameters
+    ----------
+    seed : int
+        The road's seed: the stream ``SeedSequence(seed).spawn(2)[1]``, apart
+        from the road's own (``default_rng(seed)``) and the stationary start's
+        (``spawn(1)[0]``).
+    n : int
+        How many.
+    """
     rng = np.random.default_rng(np.random.SeedSequence(int(seed)).spawn(2)[1])
     return rng.standard_normal(int(n))
 

@@ -13,6 +13,9 @@ input, never an absolute promise:
   2 threads); the
   largest criteria difference between the fast and the symbolic path;
 * the stationary (Lyapunov) evaluation, one call and per design in a batch;
+* the half car (twin struts, the rear road delayed): one evaluation against the
+  quarter car's, 40 designs per design and state against the quarter car's, and
+  the stationary evaluator with the exact delay per design;
 * ES throughput: a lambda = 40 batch in one mapped call versus the same 40
   one by one;
 * ``problem(x)`` and ``problem.evaluate(x)`` (one design, and 40) against the
@@ -265,6 +268,9 @@ def run(args, argv):
     record("stationary", "one call", one, peer=ours, note="peer: one time-domain evaluation")
     record("stationary", f"batch of {k} (2 threads), per design", many, items=k, peer=ours * k)
 
+    # ---- the half car: twice the states ----
+    half_car_rows(ev, road, P40, dt, n, repeat, fast, record, start)
+
     # ---- ES throughput: a batch of 40 versus one by one ----
     start("ES candidates: 40 one by one, 40 in one call")
     one_by_one = median_time(lambda: [prob(x[None, :]) for x in X], max(1, repeat // 2))
@@ -317,6 +323,45 @@ def run(args, argv):
             if code:
                 return code
     return 0
+
+
+def half_car_rows(ev, road, P40, dt, n, repeat, fast, record, start):
+    """Record the half car (twin struts at both axles, compact, W_k and W_e) against
+    the quarter car in the same run: one evaluation (the rear road the front's
+    delayed), 40 designs per design and state, and the stationary evaluator with
+    the exact delay (one design, and per design of a batch) beside the rational one."""
+    from design.evaluate.delayed import DelayedStationary
+    from models.half_car import half_car
+    from models.vehicles import HALF_CARS
+    from models.wheelbase import axle_inputs, lead_samples, rear_delay, road_behind
+    start("the half car: one evaluation, 40 designs, the stationary evaluator with the delay")
+    v = HALF_CARS["compact"]
+    car = half_car("twin", vehicle=v)
+    rr = RandomRoad()
+    tau = rear_delay(car, rr.speed)
+    U = axle_inputs(road, road_behind(rr, dt, lead_samples(tau, dt), 1, road[0]), tau, dt)
+    hev = MultipleShooting(car, n, dt)
+    p = car.p()
+    one = median_time(lambda: hev.criteria(U, p[None, :]), fast)
+    quarter = median_time(lambda: ev.criteria(road, P40[:1]), fast)
+    record("half car", "one evaluation, fast path", one, peer=quarter,
+           note=f"peer: the quarter car's; {hev.model.nx} states against "
+                f"{ev.model.nx}")
+    Ph = np.tile(p, (len(P40), 1)) * np.random.default_rng(2).uniform(0.8, 1.2, (len(P40),
+                                                                                  p.size))
+    Ph[:, :6] = p[:6]
+    many = median_time(lambda: hev.criteria(U, Ph, threads=2), 5 * repeat)
+    many_q = median_time(lambda: ev.criteria(road, P40, threads=2), 5 * repeat)
+    record("half car", "40 designs, 2 threads, per design and state", many,
+           items=len(Ph) * hev.model.nx, peer=many_q / ev.model.nx * hev.model.nx,
+           note="peer: the quarter car's 40 designs, per design and state")
+    ds = DelayedStationary(car, rr)
+    exact = median_time(lambda: ds.criteria(p), 10 * repeat)
+    batch = median_time(lambda: ds.criteria(Ph), repeat)
+    record("half car", "stationary, exact delay, one design", exact,
+           note=f"tau = {tau:g} s, closed form (design.evaluate.delayed)")
+    record("half car", "stationary, exact delay, per design of 40", batch, items=len(Ph),
+           peer=exact * len(Ph), note="peer: one design at a time")
 
 
 def constrained_ipopt_rows(scenario, record, start):

@@ -113,7 +113,7 @@ def build_parser():
     cli.flag(g, "--front", "default passive")
     cli.flag(g, "--rear", "default: the front's")
     cli.add_random_road(g, start=False)  # stationary criteria only
-    g.add_argument("--speeds", type=cli.positive_float, nargs="*", default=None,
+    g.add_argument("--speeds", type=cli.positive_float, nargs="+", default=None,
                    metavar="V", help="speeds of Olley's series, m/s (default 10 20 30; "
                                      "--quick none)")
     g = p.add_argument_group("goal")

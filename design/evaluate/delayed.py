@@ -201,7 +201,12 @@ class DelayedStationary:
         self._linear = _linear_outputs(self.model)
 
     def variances(self, P):
-        """Output variances of designs ``P`` ``(k, n_p)`` and the checks.
+        """Output variances of designs ``P`` and the checks.
+
+        Parameters
+        ----------
+        P : array_like, shape (k, n_p)
+            Parameter vectors (used as given, not checked by the rules).
 
         Returns
         -------

@@ -323,6 +323,11 @@ def preview_lq(sys, weights, preview=0.0, mode="lookahead"):
         Q += w * np.outer(c, c)
         S += w * np.outer(c, d)
         R += w * np.outer(d, d)
+    eig = np.linalg.eigvalsh(R)
+    if not eig.min() > 1e-12 * max(eig.max(), 0.0):
+        raise ValueError("preview_lq: every force must be weighted (an output with d != 0 "
+                         "for each input: a half car needs the seat and the pitch "
+                         "acceleration, or both forces), else the LQ problem is singular")
     X = care(A, B, Q, R, S)
     K = np.linalg.solve(R, B.T @ X + S.T)
     if np.linalg.eigvals(A - B @ K).real.max() >= 0:
