@@ -286,11 +286,16 @@ def vehicle(name):
     ValueError
         An unknown name, with the choices.
     """
-    if isinstance(name, Vehicle):
+    return _named(name, VEHICLES, Vehicle, "vehicle")
+
+
+def _named(name, table, cls, what):
+    """``name`` itself if a ``cls``, else ``table[name]``; ValueError naming the choices."""
+    if isinstance(name, cls):
         return name
-    if not isinstance(name, str) or name not in VEHICLES:
-        raise ValueError(f"vehicle {name!r} is not known: choose from {', '.join(VEHICLES)}")
-    return VEHICLES[name]
+    if not isinstance(name, str) or name not in table:
+        raise ValueError(f"{what} {name!r} is not known: choose from {', '.join(table)}")
+    return table[name]
 
 
 @dataclass(frozen=True)
@@ -445,8 +450,4 @@ def half_car_vehicle(name):
     ValueError
         An unknown name, with the choices.
     """
-    if isinstance(name, HalfCar):
-        return name
-    if not isinstance(name, str) or name not in HALF_CARS:
-        raise ValueError(f"half car {name!r} is not known: choose from {', '.join(HALF_CARS)}")
-    return HALF_CARS[name]
+    return _named(name, HALF_CARS, HalfCar, "half car")

@@ -118,8 +118,8 @@ class WkSections:
             ok = isinstance(v, Real) and not isinstance(v, bool)
             if not (ok and math.isfinite(v) and v > 0):
                 raise ValueError(
-                    f"WkSections.{name} must be a finite real number > 0 (or f5, Q5, "
-                    f"f6, Q6 all None: no upward step), got {v!r}")
+                    f"WkSections.{name} must be a finite real number > 0, got {v!r} (f5, "
+                    "Q5, f6, Q6 may be all None: no upward step)")
 
 
 WE = WkSections(f3=1.0, f4=1.0, Q4=0.63, f5=None, Q5=None, f6=None, Q6=None)

@@ -76,13 +76,12 @@ quarter car).
 import casadi as ca
 import numpy as np
 
-from models.model import pooled
 from models.weighting import with_wk
 from models.wheelbase import rear_delay
 
 from design.evaluate.start import _sqrtm
-from design.evaluate.stationary import (RESIDUAL_TOL, NoStationarySolution, _linear_outputs,
-                                        continuous_stability)
+from design.evaluate.stationary import (RESIDUAL_TOL, _linear_outputs, continuous_stability,
+                                        criteria_rows)
 
 __all__ = ["DelayedStationary", "DelayedStart"]
 
@@ -293,27 +292,14 @@ class DelayedStationary:
         NoStationarySolution
             One design without a trustworthy stationary solution.
         """
-        P = self.base.check_p(P)
-        one = P.ndim == 1
-        P = np.atleast_2d(P)
-        if P.shape[0] == 0:
-            return []
+        return criteria_rows(self.base, self.outputs, P, self._checked)
+
+    def _checked(self, P):
+        """``(rms, max_real, failure)`` of designs ``P`` (:meth:`variances`)."""
         var, max_real, failure = self.variances(P)
-        if one and failure[0]:
-            raise NoStationarySolution(
-                f"stationary criteria of model {self.base.name!r}: {failure[0]}")
-        names = [f"{o}_rms" for o in self.outputs]
-        rows = []
         with np.errstate(invalid="ignore"):
-            rms = np.sqrt(np.maximum(var, 0.0))
-        rms = np.where(np.isnan(var), np.nan, rms)
-        for r, lam, why in zip(rms, max_real, failure):
-            crit = dict(zip(names, (np.inf,) * len(names) if why else map(float, r)))
-            crit.update(pooled(crit, self.base.pools))
-            if "travel_rms" in crit:
-                crit["sws_rms"] = crit["travel_rms"]
-            rows.append(crit if one else {**crit, "max_real": float(lam), "failure": why})
-        return rows[0] if one else rows
+            rms = np.where(np.isnan(var), np.nan, np.sqrt(np.maximum(var, 0.0)))
+        return rms, max_real, failure
 
 
 def _foh(lam, h):

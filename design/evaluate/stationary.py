@@ -40,7 +40,7 @@ from models.weighting import wk_state_space
 from design.evaluate.linear_kernel import STABILITY_TOL
 
 __all__ = ["Stationary", "NoStationarySolution", "RESIDUAL_TOL", "COND_MAX",
-           "continuous_stability"]
+           "continuous_stability", "criteria_rows"]
 
 
 def continuous_stability(lam, tol=STABILITY_TOL):
@@ -401,21 +401,39 @@ class Stationary:
             ValueError and RuntimeError. In a batch such a row is ``inf``
             with its reason instead.
         """
-        P = self.base.check_p(P)
-        one = P.ndim == 1
-        P = np.atleast_2d(P)
-        if P.shape[0] == 0:
-            return []
-        rms, max_real, failure = self._checked(P)
-        if one and failure[0]:
-            raise NoStationarySolution(
-                f"stationary criteria of model {self.base.name!r}: {failure[0]}")
-        names = [f"{o}_rms" for o in self.outputs]
-        rows = []
-        for r, lam, why in zip(rms, max_real, failure):
-            crit = dict(zip(names, (np.inf,) * len(names) if why else map(float, r)))
-            crit.update(pooled(crit, self.base.pools))
-            if "travel_rms" in crit:
-                crit["sws_rms"] = crit["travel_rms"]
-            rows.append(crit if one else {**crit, "max_real": float(lam), "failure": why})
-        return rows[0] if one else rows
+        return criteria_rows(self.base, self.outputs, P, self._checked)
+
+def criteria_rows(model, outputs, P, checked):
+    """The criteria of :meth:`Stationary.criteria` from a per-design check.
+
+    Parameters
+    ----------
+    model : models.Model
+        Its rules check ``P``; its pools are added.
+    outputs : sequence of str
+        The evaluator's outputs, in the order of the RMS columns.
+    P : array_like, shape (n_p,) or (k, n_p)
+    checked : callable
+        ``checked(P) -> (rms (k, n_out), max_real (k,), failure (list of str))``.
+
+    Returns
+    -------
+    dict or list of dict
+    """
+    P = model.check_p(P)
+    one = P.ndim == 1
+    P = np.atleast_2d(P)
+    if P.shape[0] == 0:
+        return []
+    rms, max_real, failure = checked(P)
+    if one and failure[0]:
+        raise NoStationarySolution(f"stationary criteria of model {model.name!r}: {failure[0]}")
+    names = [f"{o}_rms" for o in outputs]
+    rows = []
+    for r, lam, why in zip(rms, max_real, failure):
+        crit = dict(zip(names, (np.inf,) * len(names) if why else map(float, r)))
+        crit.update(pooled(crit, model.pools))
+        if "travel_rms" in crit:
+            crit["sws_rms"] = crit["travel_rms"]
+        rows.append(crit if one else {**crit, "max_real": float(lam), "failure": why})
+    return rows[0] if one else rows

@@ -682,6 +682,11 @@ class TimeDomainProblem(Problem):
                              "Scenario (its speed sets the delay, its seeds the road behind "
                              "the front wheel), not plain profiles")
         self.tau = rear_delay(model, self.scenario.speed)
+        horizon = profiles[0].samples * self.dt
+        if not self.tau < horizon:
+            raise ValueError(f"the rear wheel meets the front wheel's road {self.tau:g} s later "
+                             f"(wheelbase {model.wheelbase:g} m at {self.scenario.speed:g} m/s), "
+                             f"not within the horizon of {horizon:g} s: lengthen the horizon")
         D = lead_samples(self.tau, self.dt)
         if self.scenario.road == "step":  # flat before the step
             return [np.zeros(D + 1) for _ in profiles]

@@ -132,3 +132,32 @@ def test_sections_frozen_and_type_checked():
 def test_wk_gain_rejects_bad_frequencies(bad):
     with pytest.raises(ValueError, match=r"f must be finite and >= 0 Hz, got"):
         wk_gain(bad)
+
+
+# ISO 2631-1:1997 Table 4, weighting factor We (x 1000, rotational vibration), nominal
+# one-third-octave bands 0.5 ... 80 Hz, as in public transcriptions of the table
+ISO_TABLE4_WE = {
+    0.5: 862, 0.63: 939, 0.8: 941, 1.0: 880, 1.25: 772, 1.6: 632, 2.0: 512, 2.5: 409,
+    3.15: 323, 4.0: 253, 5.0: 202, 6.3: 160, 8.0: 125, 10.0: 100, 12.5: 80.1, 16.0: 62.5,
+    20.0: 50.0, 25.0: 39.9, 31.5: 31.6, 40.0: 24.7, 50.0: 19.4, 63.0: 14.8, 80.0: 10.5,
+}
+
+
+def test_we_matches_iso_table4_and_the_section_product():
+    from models.weighting import WE
+    f = np.array(list(ISO_TABLE4_WE))
+    ref = np.array(list(ISO_TABLE4_WE.values())) / 1000.0
+    A, B, C, D = wk_state_space(WE)
+    assert A.shape == (6, 6) and np.linalg.eigvals(A).real.max() < 0
+    assert np.abs(np.abs(ss_response(A, B, C, D, f)) / ref - 1).max() < 0.02
+    w = 2 * np.pi * np.logspace(-1, 2, 200)
+    q = 1 / math.sqrt(2)
+    w1, w2, w4 = 2 * math.pi * 0.4, 2 * math.pi * 100.0, 2 * math.pi * 1.0
+    H = np.ones_like(w, dtype=complex)
+    for tf in (sig.TransferFunction([1, 0, 0], [1, w1 / q, w1 ** 2]),
+               sig.TransferFunction([w2 ** 2], [1, w2 / q, w2 ** 2]),
+               sig.TransferFunction([1 / w4, 1], [1 / w4 ** 2, 1 / (0.63 * w4), 1])):
+        H *= sig.freqresp(tf, w)[1]
+    np.testing.assert_allclose(ss_response(A, B, C, D, w / (2 * np.pi)), H, rtol=1e-9)
+    with pytest.raises(ValueError, match="all None"):
+        WkSections(f5=None)
