@@ -128,3 +128,19 @@ def test_struts_the_half_car_cannot_take():
     with pytest.raises(ValueError, match="front and a rear road"):
         MultipleShooting(car, 10, 1e-3).run(np.zeros(11), car.p())
     assert hydropneumatic().strut.parameters[0] == "c1"
+
+
+def test_the_nonlinear_strut_decouples_too():
+    # the hydro-pneumatic strut, preloaded by its corner's static load m b / L
+    v = decoupled()
+    car = half_car("hydropneumatic", vehicle=v)
+    q = hydropneumatic(v.corner("rear").hydropneumatic())
+    dt, n = 1e-3, 500
+    road = RandomRoad("C", 20.0).profile(dt, n * dt, 5)
+    run = lambda model, u: MultipleShooting(model, n, dt, jit=False, fast=False).run(
+        u, model.p()).criteria
+    half, quarter = run(car, np.vstack([road, road])), run(q, road)
+    for name in ("travel", "wheel_acc"):
+        assert half[f"{name}_r_rms"] == pytest.approx(quarter[f"{name}_rms"], rel=1e-10)
+    assert half["acc_rear_seat_rms"] == pytest.approx(quarter["acc_rms"], rel=1e-10)
+    assert half["p1_r_rms"] == pytest.approx(quarter["p1_rms"], rel=1e-12)
