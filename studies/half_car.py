@@ -154,14 +154,6 @@ def _kind(args, which):
     return kind
 
 
-def _check_goal(problem, constraints):
-    for c in constraints:
-        if c.criterion not in problem.criteria_names:
-            raise cli.UsageError(f"--constraint {c.label}: {c.criterion} is not a criterion of "
-                                 "the half car (e.g. av_rms, dtl_rms, sws_rms, travel_r_rms, "
-                                 "av_unweighted_rms)")
-
-
 def _evaluate(problem, x):
     """The exact criteria of one design, a Series."""
     return problem.evaluate(np.asarray(x, float)[None, :]).iloc[0]
@@ -264,12 +256,11 @@ def run(args, argv):
     bounds = {**_bounds(corners["front"], front, "_f"), **_bounds(corners["rear"], rear, "_r")}
     bounds = design_flags.bounds_from(args, variables, car.defaults, bounds)
     half = problem(car, variables, bounds)
-    _check_goal(half, constraints)
     rows.append(_row("reference", _evaluate(problem(ref_car, ("c1_f",), {
         "c1_f": _bounds(corners["front"], "passive", "_f")["c1_f"]}), [v.c_f]), "", None))
     # each axle on its own quarter car
     t = time.perf_counter()
-    quarter_x = {}
+    quarter_x, quarter_cost = {}, {}
     for ax in ("front", "rear"):
         c = corners[ax]
         q = _quarter(kinds[ax], c)
@@ -281,7 +272,8 @@ def run(args, argv):
                                + ([] if quick else [("acc_rms", "<=", qref["acc_rms"])]))
         r = minimize(qp, "ipopt", **ipopt)
         quarter_x[ax] = r.design
-        log(f"half_car.py: {ax} axle optimised on its quarter car (J {r.fun:.6f})")
+        quarter_cost[ax] = float(_evaluate(qp, r.x)["cost"])
+        log(f"half_car.py: {ax} axle optimised on its quarter car (J {quarter_cost[ax]:.6f})")
     xq = np.array([quarter_x[ax][n] for ax in ("front", "rear") for n in VARIABLES[kinds[ax]]])
     xq = np.clip(xq, half.bounds[:, 0], half.bounds[:, 1])
     rows.append(_row("quarter_optimal", _evaluate(half, xq), "ipopt (quarter cars)",
@@ -364,14 +356,22 @@ def run(args, argv):
                                           "half_optimal_ipopt", "pi_half")))
                    & (frame["cost"] < wheelbase.cost * (1 - tol))
                    & (frame["max_violation"] <= tol)]
-    if objective == "cost" and not args.constraints and len(beaten):
-        raise cli.StudyError(f"{', '.join(beaten['system'])} beat the wheelbase-preview limit "
-                             f"{wheelbase.cost:.6f}: a limit cannot be beaten, nothing written")
+    q_limit = curve[0]["quarter_car_limit"]  # the front corner at zero preview
+    if objective == "cost" and not args.constraints:  # the limits' own constraints
+        if len(beaten):
+            raise cli.StudyError(f"{', '.join(beaten['system'])} beat the wheelbase-preview "
+                                 f"limit {wheelbase.cost:.6f}: a limit cannot be beaten, "
+                                 "nothing written")
+        if front in ("passive", "twin") and quarter_cost["front"] < q_limit * (1 - tol):
+            raise cli.StudyError(f"the front quarter car's {front} optimum "
+                                 f"{quarter_cost['front']:.6f} beats its limit {q_limit:.6f}: "
+                                 "nothing written")
     frame.insert(1, "vehicle", v.name)
     frame.to_csv(out / "half_car.csv", index=False, float_format=figures.CSV_FLOAT_FORMAT)
     curve = pd.DataFrame(curve)
     for name in ("half_optimal_ipopt", "pi_half", "quarter_optimal"):
         curve[name] = float(frame.loc[frame["system"] == name, "cost"].iloc[0])
+    curve["quarter_car_front_optimal"] = quarter_cost["front"]  # on its own quarter car
     curve.to_csv(out / "half_car_preview.csv", index=False,
                  float_format=figures.CSV_FLOAT_FORMAT)
     pd.DataFrame(olley, columns=["design", "speed", "front_hz", "rear_hz",
@@ -423,6 +423,8 @@ def _figures(frame, curve, no_memory, v, road, out):
     ax.axhline(curve["half_optimal_ipopt"].iloc[0], color=COLOURS["half_optimal_ipopt"],
                label="half car, optimised struts")
     ax.axhline(curve["pi_half"].iloc[0], color=COLOURS["pi_half"], label="half car, PI")
+    ax.axhline(curve["quarter_car_front_optimal"].iloc[0], color="#2a6fb0", lw=0.8,
+               label="quarter car (front corner), optimised struts")
     figures.finish(ax, xlabel="preview time t_p, s", ylabel="cost J, -", loc="upper right")
     figures.save(fig, out / "half_car_preview.png")
 
