@@ -425,7 +425,7 @@ def _figures(frame, curve, no_memory, v, road, out):
     ax.axhline(curve["pi_half"].iloc[0], color=COLOURS["pi_half"], label="half car, PI")
     ax.axhline(curve["quarter_car_front_optimal"].iloc[0], color="#2a6fb0", lw=0.8,
                label="quarter car (front corner), optimised struts")
-    figures.finish(ax, xlabel="preview time t_p, s", ylabel="cost J, -", loc="upper right")
+    figures.finish(ax, xlabel="preview time t_p, s", ylabel="cost J, -", loc="center right")
     figures.save(fig, out / "half_car_preview.png")
 
 
