@@ -79,9 +79,9 @@ import numpy as np
 from models.weighting import with_wk
 from models.wheelbase import rear_delay
 
-from design.evaluate.start import _sqrtm
-from design.evaluate.stationary import (RESIDUAL_TOL, _linear_outputs, continuous_stability,
-                                        criteria_rows)
+from design.evaluate.start import psd_sqrt, sample_callback
+from design.evaluate.stationary import (RESIDUAL_TOL, continuous_stability, criteria_rows,
+                                        linear_outputs)
 
 __all__ = ["DelayedStationary", "DelayedStart"]
 
@@ -109,7 +109,7 @@ class _Linearised:
         return A, B, C, D
 
 
-def _cmul(a, b):
+def cmul(a, b):
     """``a @ b`` for stacks of complex (or real) matrices, by real products (the
     complex BLAS product is slow on small stacked matrices)."""
     if not np.iscomplexobj(a):
@@ -135,8 +135,8 @@ def _basis(A, B, a):
     if a > 0:  # the road's eigenvector (w_f, w_r, 1), w_i = -a (A + a I)^-1 T_i
         w = -a * np.linalg.solve(A + a * np.eye(n), T)
         Vz[:, :n, -1], Vz[:, n:2 * n, -1], Vz[:, -1, -1] = w[..., 0], w[..., 1], 1.0
-        Viz[:, :n, -1] = -_cmul(Vi, w[..., :1])[..., 0]
-        Viz[:, n:2 * n, -1] = -_cmul(Vi, w[..., 1:])[..., 0]
+        Viz[:, :n, -1] = -cmul(Vi, w[..., :1])[..., 0]
+        Viz[:, n:2 * n, -1] = -cmul(Vi, w[..., 1:])[..., 0]
         Viz[:, -1, -1] = 1.0
     return lam, V, Vi, T, mu, Vz, Viz
 
@@ -162,7 +162,7 @@ def _state_matrix(A, T, a):
 
 def _covariance(mu, Viz, G, W):
     """:math:`\\tilde\\Pi` in the eigenbasis, ``(k, m, m)``."""
-    g = _cmul(Viz, G[..., None])[..., 0]
+    g = cmul(Viz, G[..., None])[..., 0]
     return -W * g[:, :, None] * g.conj()[:, None, :] / (mu[:, :, None] + mu.conj()[:, None, :])
 
 
@@ -197,7 +197,7 @@ class DelayedStationary:
         if not (np.isfinite(self.tau) and self.tau >= 0):
             raise ValueError(f"tau = {tau!r} s must be finite and >= 0")
         self._lin = _Linearised(self.model)
-        self._linear = _linear_outputs(self.model)
+        self._linear = linear_outputs(self.model)
 
     def variances(self, P):
         """Output variances of designs ``P`` and the checks.
@@ -234,21 +234,21 @@ class DelayedStationary:
             zero = np.zeros_like(C)
             L0 = np.concatenate([C, zero] + ([K[..., :1]] if a > 0 else []), axis=2)
             Lt = np.concatenate([zero, C] + ([K[..., 1:]] if a > 0 else []), axis=2)
-            U0, Ut = _cmul(L0, Vz), _cmul(Lt, Vz)
-            quad = lambda L, M, R: (_cmul(L, M) * R.conj()).sum(axis=2).real
+            U0, Ut = cmul(L0, Vz), cmul(Lt, Vz)
+            quad = lambda L, M, R: (cmul(L, M) * R.conj()).sum(axis=2).real
             var = (quad(U0, X, U0) + quad(Ut, X, Ut)
                    + 2 * quad(U0, np.exp(mu * tau)[:, :, None] * X, Ut))
             if a == 0:  # the road's rise over the wheelbase
                 Kf = K[..., 0]
                 ramp = (np.exp(lam * tau) - 1) / lam      # int_0^tau e^{lam u} du, lam != 0
-                cov = -(sigma ** 2) * W * (_cmul(C, V) * (ramp * _cmul(Vi, T[..., :1])[..., 0])[
+                cov = -(sigma ** 2) * W * (cmul(C, V) * (ramp * cmul(Vi, T[..., :1])[..., 0])[
                     :, None, :]).sum(axis=2).real
                 var = var + Kf ** 2 * sigma ** 2 * W * tau + 2 * Kf * cov
                 drift = np.abs(K[..., 0] + K[..., 1])
                 stationary = drift <= 1e-9 * (1 + np.abs(C).sum(axis=2))
                 var = np.where(stationary, var, np.inf)
             # the residual of the Lyapunov equation of zeta, in the original coordinates
-            Pz = _cmul(_cmul(Vz, X), Vz.conj().transpose(0, 2, 1)).real
+            Pz = cmul(cmul(Vz, X), Vz.conj().transpose(0, 2, 1)).real
             Az = _state_matrix(A, T, a)
             Q = W * G[:, :, None] * G[:, None, :]
             norm = lambda M: np.sqrt((M ** 2).sum(axis=(1, 2)))
@@ -369,30 +369,30 @@ class DelayedStart:
                              "stable: no stationary start exists")
         lam, V, Vi, T, mu, Vz, Viz = _basis(A, B, a)
         G = _road_terms(self.road, T)
-        Pz = _cmul(_cmul(Vz, _covariance(mu, Viz, G, self.road.intensity)),
+        Pz = cmul(cmul(Vz, _covariance(mu, Viz, G, self.road.intensity)),
                    Vz.conj().transpose(0, 2, 1)).real
         qs = behind[0]
         if a > 0:  # given the road at s0: the conditional mean and covariance
             Peq, Pqq = Pz[:, :2 * n, -1], Pz[:, -1, -1][:, None]
             S = Pz[:, :2 * n, :2 * n] - Peq[:, :, None] * Peq[:, None, :] / Pqq[:, :, None]
-            e = Peq / Pqq * qs + _sqrtm(S) @ xi[1:]
+            e = Peq / Pqq * qs + psd_sqrt(S) @ xi[1:]
         else:
-            e = _sqrtm(Pz) @ xi[1:]
+            e = psd_sqrt(Pz) @ xi[1:]
         xf = e[:, :n] + T[..., 0] * qs
         yr = e[:, n:] + T[..., 1] * qs
-        bf = _cmul(Vi, B[..., :1])[..., 0]
-        br = _cmul(Vi, B[..., 1:])[..., 0]
+        bf = cmul(Vi, B[..., :1])[..., 0]
+        br = cmul(Vi, B[..., 1:])[..., 0]
         E, p0, p1 = _foh(lam, self.dt)
-        cf = _cmul(Vi, xf[..., None])[..., 0]
+        cf = cmul(Vi, xf[..., None])[..., 0]
         for j in range(D):  # the front wheel over the road behind it
             cf = E * cf + bf * (p0 * behind[j] + p1 * behind[j + 1])
         delta = D * self.dt - self.tau
-        cr = _cmul(Vi, yr[..., None])[..., 0]
+        cr = cmul(Vi, yr[..., None])[..., 0]
         if delta > 1e-12 * self.dt and D:  # the rear copy from s0 to -tau
             Ed, d0, d1 = _foh(lam, delta)
             q_end = behind[0] + delta / self.dt * (behind[1] - behind[0])
             cr = Ed * cr + br * (d0 * behind[0] + d1 * q_end)
-        return _cmul(V, (cf + cr)[..., None])[..., 0].real
+        return cmul(V, (cf + cr)[..., None])[..., 0].real
 
     def sample(self, p, xi, behind):
         """:meth:`samples` of one design, ``(nx,)``."""
@@ -408,10 +408,7 @@ class DelayedStart:
         xi, behind
             As for :meth:`samples`.
         """
-        from design.evaluate.start import _ALIVE, _SampleCallback
-        cb = _SampleCallback(_Bound(self, np.asarray(behind, float)), np.asarray(xi, float))
-        _ALIVE.append(cb)
-        return cb
+        return sample_callback(_Bound(self, np.asarray(behind, float)), xi)
 
 
 class _Bound:

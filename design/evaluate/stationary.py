@@ -145,7 +145,7 @@ def _residual(A, X, XB, Q):
     return r / (norm(A) * norm(X) + norm(XB) + norm(Q) + np.finfo(float).tiny)
 
 
-def _linear_outputs(model):
+def linear_outputs(model):
     """Mask of the outputs that are affine in ``(x, u)``."""
     x = ca.SX.sym("x", model.nx)
     u = ca.SX.sym("u", model.nu)
@@ -228,7 +228,7 @@ class Stationary:
             checks += [P12, S]
         # outputs that are not linear in (x, u) (actuator power) have no
         # Gaussian stationary RMS here: NaN, and kept out of every derivative
-        linear = np.append(_linear_outputs(m), [True] if self.weighting else [])
+        linear = np.append(linear_outputs(m), [True] if self.weighting else [])
         keep = [i for i in range(var.shape[0]) if mask[i] and linear[i]]
         fill = ca.DM([np.inf if not mask[i] else np.nan for i in range(var.shape[0])])
         rms = ca.MX(fill)

@@ -79,7 +79,7 @@ from models.vehicles import HalfCar, half_car_vehicle
 from models.weighting import PITCH_FACTOR, WE, wk_state_space
 
 from design.evaluate.closed_form import road_intensity
-from design.evaluate.delayed import _cmul
+from design.evaluate.delayed import cmul
 from design.optimize import limits
 from design.optimize.limits import LQResult, care
 
@@ -184,20 +184,20 @@ class _Modal:
         self.lam, self.V, self.Vi = lam, V, np.linalg.inv(V)
         self.VT, self.ViT = V.T, self.Vi.T
         # A_c Y + Y A_c' + M2 = 0, A_c' = V^-T lam V^T
-        Mh = _cmul(_cmul(self.Vi, M2), self.ViT)
+        Mh = cmul(cmul(self.Vi, M2), self.ViT)
         self.Yh = -Mh / (lam[:, None] + lam[None, :])           # Y = V Yh V^T
-        self.Y = _cmul(_cmul(V, self.Yh), self.VT).real
-        self.n_ = _cmul(N, V)                                     # N e^{A_c t} = n e^{lam t} Vi
-        self.l_ = _cmul(P - N @ self.Y, self.ViT)                 # L e^{A_c'(l-t)} = l e V^T
+        self.Y = cmul(cmul(V, self.Yh), self.VT).real
+        self.n_ = cmul(N, V)                                     # N e^{A_c t} = n e^{lam t} Vi
+        self.l_ = cmul(P - N @ self.Y, self.ViT)                 # L e^{A_c'(l-t)} = l e V^T
 
     def propagate(self, x, t):
         """:math:`e^{A_c t} x`."""
-        return _cmul(self.V, (np.exp(self.lam * t) * _cmul(self.Vi, x[:, None])[:, 0])[:, None]
+        return cmul(self.V, (np.exp(self.lam * t) * cmul(self.Vi, x[:, None])[:, 0])[:, None]
                      )[:, 0].real
 
     def propagate_t(self, x, t):
         """:math:`e^{A_c^T t} x`."""
-        return _cmul(self.ViT, (np.exp(self.lam * t) * _cmul(self.VT, x[:, None])[:, 0])[
+        return cmul(self.ViT, (np.exp(self.lam * t) * cmul(self.VT, x[:, None])[:, 0])[
             :, None])[:, 0].real
 
     def segment(self, z0, psi_e, length):
@@ -207,14 +207,14 @@ class _Modal:
         last segment (``psi_e`` must be 0)."""
         lam = self.lam
         if not np.isfinite(length):
-            a = _cmul(self.Vi, z0[:, None])[:, 0]
+            a = cmul(self.Vi, z0[:, None])[:, 0]
             c = self.n_ * a[None, :]                              # (ny, n)
             E = (c[:, :, None] * c.conj()[:, None, :] / -(lam[:, None] + lam.conj()[None, :])
                  ).sum(axis=(1, 2)).real
             return E, None
         alpha = z0 + self.Y @ self.propagate_t(psi_e, length)
-        a = _cmul(self.Vi, alpha[:, None])[:, 0]
-        bt = _cmul(self.VT, psi_e[:, None])[:, 0]
+        a = cmul(self.Vi, alpha[:, None])[:, 0]
+        bt = cmul(self.VT, psi_e[:, None])[:, 0]
         ca = self.n_ * a[None, :]                                 # terms e^{lam t}
         cb = self.l_ * bt[None, :]                                # terms e^{lam (l - t)}
         lk, lm = lam[:, None], lam.conj()[None, :]
