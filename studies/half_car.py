@@ -93,9 +93,9 @@ PREVIEW = (0.0, 0.05, 0.1, 0.2, 0.4, 0.8)
 
 ES = {"max_generations": 60, "mu": 4, "lam": 24, "sigma0": 0.2}
 QUICK = {"max_generations": 3, "mu": 2, "lam": 6, "preview": (0.0, 0.1), "speeds": (),
-         "grid": 3, "span": 3.0, "max_iter": 3}
+         "max_iter": 3}
 """``--quick``: a smoke run (a test runs it): a short ES, two preview times, no speed
-series, a coarse LQ search without the force limit."""
+series, the LQ limits without the force limit (at the regularisation 1e-4)."""
 
 COLOURS = {"reference": "#999999", "quarter_optimal": "#8fb3d9",
            "half_optimal_es": figures.COLOURS["passive"],
@@ -126,8 +126,8 @@ def build_parser():
     cli.flag(g, "--max-iter", "default: IPOPT's")
     g = p.add_argument_group("output")
     cli.add_output(g)
-    cli.flag(g, "--quick", "a short ES, two preview times, no speed series, a coarse LQ "
-                           "search without the force limit")
+    cli.flag(g, "--quick", "a short ES, two preview times, no speed series, the LQ "
+                           "limits without the force limit")
     return p
 
 
@@ -213,7 +213,6 @@ def run(args, argv):
           "sigma0": args.sigma0, "seed": args.seed}
     cli.check_es(es["mu"], es["lam"], es["sigma0"])
     ipopt = {} if pick("max_iter") is None else {"max_iter": pick("max_iter")}
-    search = {"grid": QUICK["grid"], "span": QUICK["span"]} if quick else {}
     weights = replace(WEIGHTS, measure="av")
     out = cli.output_dir(args.out, RESULTS)
     log = cli.progress(args.quiet)
@@ -231,7 +230,7 @@ def run(args, argv):
                   "acc": weights.acc, "dtl": weights.dtl, "sws": weights.sws,
                   "measure": weights.measure}, "objective": objective,
               "constraints": [c.label for c in constraints], "preview": list(previews),
-              "speeds": list(speeds), "es": es, "ipopt": ipopt, "lq_search": search,
+              "speeds": list(speeds), "es": es, "ipopt": ipopt,
               "lq_limits": {"sws_max": sws_max, "acc_max": None if quick else acc_max},
               "reference": ref, "evaluator": "exact stationary, rear road delayed by L/v "
               "(DelayedStationary); IPOPT on the Pade approximation (order 10), every design "
@@ -306,7 +305,7 @@ def run(args, argv):
     log(f"half_car.py: PI gains on the half car (J {best_pi.fun:.6f})")
     # ---- limits ----
     t = time.perf_counter()
-    lim_kw = dict(sws_max=sws_max, acc_max=None if quick else acc_max, **search)
+    lim_kw = dict(sws_max=sws_max, acc_max=None if quick else acc_max)
     none = pv.preview_limit(v, road, weights, 0.0, mode="none", **lim_kw)
     wheelbase = pv.preview_limit(v, road, weights, 0.0, mode="wheelbase", **lim_kw)
     rows.append(_lq_row("lq_no_memory", none))
@@ -316,7 +315,7 @@ def run(args, argv):
     curve = []
     qc = corners["front"]
     qref = passive_reference(qc, road)
-    q_kw = dict(sws_max=qref["sws_rms"], acc_max=None if quick else qref["acc_rms"], **search)
+    q_kw = dict(sws_max=qref["sws_rms"], acc_max=None if quick else qref["acc_rms"])
     for tp in previews:
         h = wheelbase if tp == 0 else pv.preview_limit(v, road, weights, tp, **lim_kw)
         qlim = pv.preview_limit(qc, road, WEIGHTS, tp, **q_kw)

@@ -62,15 +62,22 @@ in :math:`t_p` (both tested).
 ------------
 :func:`preview_limit` minimises the passive-normalised cost over the LQ
 weights exactly as :func:`design.optimize.limits.limit` does (it is that
-search, with the preview LQ as its solver), under the same travel and
-acceleration limits: the lowest cost of any active suspension that knows the
-road :math:`t_p` ahead. On a half car the cost's ACC is the ISO 2631-1 total
+search, with the preview LQ as its family, :class:`PreviewFamily`), under the
+same travel and acceleration limits, and certifies it the same way: with a
+fixed information pattern (the road known :math:`t_p` ahead) every closed loop
+is still affine in a free stable parameter, the criteria convex, and the
+optimum of the Lagrangian's LQ problem is the preview controller of section 2,
+so a point meeting (KKT) is the lowest cost of any active suspension that
+knows the road :math:`t_p` ahead. ``mode="none"`` is no such problem (a
+memoryless gain is a non-convex restriction): its search ends at a (KKT)
+point of that family, a controller, not a limit. On a half car the cost's ACC is the ISO 2631-1 total
 value ``av`` of the seat (vertical :math:`W_k`, pitch :math:`W_e` times
 0.40 m/rad), DTL and SWS the RMS over both axles, normalised by the passive
 half car; the acceleration limit is on the unweighted total value (the force
 level), as the quarter car's is on the unweighted body acceleration.
 """
 
+import functools
 import math
 
 import numpy as np
@@ -81,7 +88,8 @@ from models.weighting import PITCH_FACTOR, WE, wk_state_space
 from design.evaluate.closed_form import road_intensity
 from design.evaluate.delayed import cmul
 from design.optimize import limits
-from design.optimize.limits import LQResult, care
+from design.optimize.limits import LQResult
+from design.optimize.riccati import care
 
 __all__ = ["active_half_car", "preview_lq", "preview_limit", "kick_variances", "HALF_OUTPUTS",
            "half_car_reference", "MODES"]
@@ -337,17 +345,6 @@ def preview_lq(sys, weights, preview=0.0, mode="lookahead"):
     return var, K, X, float(cost)
 
 
-def _quarter_solver(preview):
-    """A solver for :func:`design.optimize.limits.limit`: the quarter car's preview LQ."""
-    def solve(vehicle, road, rho):
-        sys = _quarter(vehicle, road)
-        var, K, X, cost = preview_lq(sys, rho, preview)
-        rms = {f"{k}_rms": math.sqrt(max(v, 0.0)) for k, v in var.items()}
-        rms["travel_rms"] = rms["sws_rms"]
-        return LQResult(K[0], X, None, rms, cost, dict(rho))
-    return solve
-
-
 def _half_weights(rho):
     """The half car's LQ weights for the search's ``rho`` on the quarter-car names:
     ``acc_wk`` the total value (seat Wk and 0.16 pitch We), ``acc`` the same
@@ -379,12 +376,72 @@ def _half_view(var):
     return rms
 
 
-def _half_solver(preview, mode):
-    def solve(vehicle, road, rho):
-        sys = active_half_car(vehicle, road)
-        var, K, X, cost = preview_lq(sys, _half_weights(rho), preview, mode)
-        return LQResult(K, X, None, _half_view(var), cost, dict(rho))
-    return solve
+class PreviewFamily:
+    r"""The preview LQ optima of one car, as the search of
+    :func:`design.optimize.limits.limit` takes them (its ``family``).
+
+    Weights ``rho`` on the normalised mean squares :math:`(y_i / r_i)^2` of
+    ``names`` (the quarter-car names; on a half car ``acc_wk`` is the total
+    value, ``acc`` its unweighted form, ``dtl`` and ``sws`` the means over the
+    axles: :func:`_half_weights`). :meth:`hessian`,
+    :math:`\partial n / \partial \rho`, by central differences of
+    :meth:`point` in :math:`\ln \rho` (step ``1e-4``): it steers the search's
+    Newton steps; its certificate (KKT) reads the mean squares alone.
+
+    Parameters
+    ----------
+    vehicle : models.vehicles.Vehicle or models.vehicles.HalfCar
+    road : models.road.RandomRoad
+    names, scales : sequence
+        As :func:`~design.optimize.limits.limit` passes them.
+    preview : float
+        Look-ahead, s.
+    mode : str
+        :data:`MODES`.
+    """
+
+    STEP = 1e-4
+
+    def __init__(self, vehicle, road, names, scales, preview=0.0, mode="lookahead"):
+        self.half = isinstance(vehicle, HalfCar)
+        self.sys = active_half_car(vehicle, road) if self.half else _quarter(vehicle, road)
+        self.names, self.scales = list(names), np.asarray(scales, float)
+        self.preview, self.mode = preview, mode
+        self.count = 0
+
+    def _solve(self, rho):
+        """``(rms, K, X, cost)`` at mean-square weights ``rho`` (SI, by name)."""
+        weights = _half_weights(rho) if self.half else rho
+        var, K, X, cost = preview_lq(self.sys, weights, self.preview, self.mode)
+        if self.half:
+            return _half_view(var), K, X, cost
+        rms = {f"{k}_rms": math.sqrt(max(v, 0.0)) for k, v in var.items()}
+        rms["travel_rms"] = rms["sws_rms"]
+        return rms, K[0], X, cost
+
+    def point(self, rho):
+        """``{"rho", "n"}``: the normalised mean squares at weights ``rho``."""
+        rho = np.asarray(rho, float)
+        self.count += 1
+        rms = self._solve(dict(zip(self.names, rho / self.scales ** 2)))[0]
+        n = np.array([rms[f"{k}_rms"] ** 2 for k in self.names]) / self.scales ** 2
+        return {"rho": rho, "n": n}
+
+    def hessian(self, pt):
+        r""":math:`H_{ij} = \partial n_i / \partial \rho_j` at ``pt`` (symmetrised)."""
+        rho, h = pt["rho"], self.STEP
+        H = np.empty((len(rho), len(rho)))
+        for j in range(len(rho)):
+            up, down = rho.copy(), rho.copy()
+            up[j], down[j] = rho[j] * math.exp(h), rho[j] * math.exp(-h)
+            H[:, j] = (self.point(up)["n"] - self.point(down)["n"]) / (2 * h * rho[j])
+        return (H + H.T) / 2
+
+    def result(self, rho):
+        """The design at mean-square weights ``rho`` (SI, by name), an
+        :class:`~design.optimize.limits.LQResult` (its ``P`` None)."""
+        rms, K, X, cost = self._solve(rho)
+        return LQResult(K, X, None, rms, cost, dict(rho))
 
 
 def half_car_reference(vehicle, road):
@@ -443,7 +500,7 @@ def preview_limit(vehicle, road, weights, preview=0.0, mode="lookahead", referen
         Limits on the RMS working space (m; a half car's over both axles) and
         on the RMS unweighted acceleration (m/s^2; a half car's total value).
     **kw
-        ``regularisation``, ``grid``, ``span`` of the search.
+        ``regularisation``, ``span``, ``floor`` of the search.
 
     Returns
     -------
@@ -471,7 +528,8 @@ def preview_limit(vehicle, road, weights, preview=0.0, mode="lookahead", referen
         raise ValueError(f"mode = {mode!r}: choose from {', '.join(MODES)}")
     if not half:
         return limits.limit(vehicle, road, weights, reference=reference, sws_max=sws_max,
-                            acc_max=acc_max, solver=_quarter_solver(preview), **kw)
+                            acc_max=acc_max, family=functools.partial(
+                                PreviewFamily, preview=preview, mode=mode), **kw)
     car = half_car_vehicle(vehicle[5:] if isinstance(vehicle, str) else vehicle)
     w = Weights(weights.acc, weights.dtl, weights.sws,
                 measure="acc_wk" if weights.measure in ("av", "acc_wk") else weights.measure)
@@ -479,4 +537,5 @@ def preview_limit(vehicle, road, weights, preview=0.0, mode="lookahead", referen
         **reference, "acc_wk_rms": reference.get("av_rms", reference.get("acc_wk_rms")),
         "acc_rms": reference.get("av_unweighted_rms", reference.get("acc_rms"))}
     return limits.limit(car, road, w, reference=ref, sws_max=sws_max, acc_max=acc_max,
-                        solver=_half_solver(preview, mode), **kw)
+                        family=functools.partial(PreviewFamily, preview=preview, mode=mode),
+                        **kw)

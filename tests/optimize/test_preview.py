@@ -133,13 +133,16 @@ def test_the_passive_half_car_through_the_same_machinery():
 
 def test_the_limit_at_zero_preview_is_the_no_preview_limit():
     w = Weights(0.5, 0.45, 0.05, measure="acc")
-    kw = dict(grid=5, span=4.0)
     ref = limits.passive_reference("compact", ROAD)
-    base = limits.limit("compact", ROAD, w, sws_max=ref["sws_rms"], **kw)
-    zero = pv.preview_limit("compact", ROAD, w, 0.0, sws_max=ref["sws_rms"], **kw)
-    ahead = pv.preview_limit("compact", ROAD, w, 0.1, sws_max=ref["sws_rms"], **kw)
-    assert zero.cost == pytest.approx(base.cost, rel=1e-6)
-    assert ahead.cost < zero.cost and ahead.best.rms["sws_rms"] <= ref["sws_rms"] * (1 + 1e-6)
+    base = limits.limit("compact", ROAD, w, sws_max=ref["sws_rms"])
+    zero = pv.preview_limit("compact", ROAD, w, 0.0, sws_max=ref["sws_rms"])
+    ahead = pv.preview_limit("compact", ROAD, w, 0.1, sws_max=ref["sws_rms"])
+    # both searches certified by (KKT); the preview family's Hessian is a difference
+    # quotient, the no-preview one's exact: the same optimum to the searches' tolerance
+    assert base.kkt <= 1e-8 and zero.kkt <= 1e-8 and ahead.kkt <= 1e-8
+    assert zero.cost == pytest.approx(base.cost, rel=1e-9)
+    assert zero.best.rms["sws_rms"] == pytest.approx(base.best.rms["sws_rms"], rel=1e-6)
+    assert ahead.cost < zero.cost and ahead.best.rms["sws_rms"] <= ref["sws_rms"] * (1 + 1e-9)
 
 
 @pytest.mark.parametrize("kw, match", [
@@ -152,3 +155,18 @@ def test_bad_preview_input(kw, match):
         pv.preview_limit(args.pop("vehicle"), ROAD, Weights(0.5, 0.45, 0.05), **args)
     with pytest.raises(ValueError, match="f0 = 0.5"):
         pv.preview_limit("compact", RandomRoad("D", 20.0, f0=0.5), Weights(0.5, 0.45, 0.05))
+
+
+def test_the_preview_family_at_zero_preview_is_the_exact_family():
+    # the search's derivatives: difference quotients of the preview LQ against the
+    # exact sensitivities (two Lyapunov equations per weight) of the no-preview family
+    names, scales = ["acc_wk", "dtl", "sws", "acc"], [0.9, 700.0, 0.012, 1.4]
+    rho = np.array([1.0, 0.3, 0.05, 2e-3])
+    exact = limits._Family("compact", ROAD, names, scales)
+    ours = pv.PreviewFamily("compact", ROAD, names, scales, preview=0.0)
+    pe, po = exact.point(rho), ours.point(rho)
+    np.testing.assert_allclose(po["n"], pe["n"], rtol=1e-10)
+    He = exact.hessian(pe)
+    np.testing.assert_allclose(ours.hessian(po), He, rtol=1e-6, atol=1e-7 * np.abs(He).max())
+    res = ours.result(dict(zip(names, rho / np.array(scales) ** 2)))
+    assert res.rms["acc_wk_rms"] ** 2 == pytest.approx(pe["n"][0] * scales[0] ** 2, rel=1e-10)
