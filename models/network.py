@@ -27,6 +27,11 @@ Text form
 
     ``ms``, ``mu`` and ``kt`` are the vehicle's and cannot name an element.
 
+Tabulated elements
+    :func:`models.tabulated.tabulate` gives elements nonlinear laws (a damper
+    curve, a spring curve, end stops); admittance and static stiffness are
+    those of the tangent at rest.
+
 Static stiffness
     The DC limit :math:`\lim_{s \to 0} s Y(s)`: a spring gives :math:`k`, a
     damper or an inerter 0; in parallel they add, in series
@@ -93,7 +98,7 @@ from .vehicles import vehicle as _vehicle
 
 __all__ = ["Network", "Element", "Series", "Parallel", "spring", "damper", "inerter",
            "series", "parallel", "parse", "network_model", "network_parameters",
-           "structures", "canonical", "special_cases", "SpecialCase", "network_strut",
+           "network_strut",
            "parameter_names", "KINDS", "DEFAULTS", "BOUNDS", "RESERVED", "STATIC"]
 
 KINDS = {"k": "spring", "c": "damper", "b": "inerter"}
@@ -135,9 +140,9 @@ class Network:
         return self.text
 
     def _values(self, values):
-        """``{name: value}`` for every element (the defaults of their kind if not given)."""
+        """``{name: value}`` for every element (:meth:`Element.value`)."""
         values = dict(values or {})
-        return {e.name: values.get(e.name, DEFAULTS[e.kind]) for e in self.elements}
+        return {e.name: e.value(values) for e in self.elements}
 
     def admittance(self, s, values=None):
         """The admittance :math:`Y(s) = F/V` (N s/m) at complex frequencies ``s``.
@@ -304,6 +309,16 @@ class Element(Network):
     def _realise(self, i, j, p):
         return _Lumped(self.kind, p[self.name])._realise(i, j, p)
 
+    @property
+    def parameters(self):
+        """``{parameter: (default, rule)}``: its name (a tabulated law's own,
+        :class:`models.tabulated.Tabulated`)."""
+        return {self.name: (DEFAULTS[self.kind], POSITIVE)}
+
+    def value(self, values):
+        """Its linear value (N/m, N s/m, kg) from ``{parameter: value}`` (default if absent)."""
+        return values.get(self.name, DEFAULTS[self.kind])
+
 
 def _flatten(cls, parts):
     out = []
@@ -391,11 +406,11 @@ class Series(Network):
         # that no node sits between two springs or two dampers
         lumped = []
         for kind in KINDS.values():
-            xs = [p[e.name] for e in self.parts if isinstance(e, Element) and e.kind == kind]
+            xs = [p[e.name] for e in self.parts if type(e) is Element and e.kind == kind]
             if xs:
                 lumped.append(_Lumped(kind, xs[0] if len(xs) == 1
                                       else 1 / sum(1 / x for x in xs)))
-        parts = lumped + [q for q in self.parts if not isinstance(q, Element)]
+        parts = lumped + [q for q in self.parts if type(q) is not Element]  # tabulated: own
         if len(parts) == 1:
             return parts[0]._realise(i, j, p)
         # the first part between i and a node n, the rest (a series itself) between n and j
@@ -427,11 +442,20 @@ def _node(chain, first, rest, i, j, p):
         value = ca.substitute(value, old, value)  # rho holds v_n; v_n no node symbol
     elif ca.depends_on(R, n[1]):      # a damper: a first-order node
         q = ca.jacobian(R, n[1])
+        if ca.depends_on(q, n[1]):
+            raise ValueError(f"series {chain.text!r}: a tabulated damper fixes the velocity "
+                             "of the node beside it, which would need the inverse of its "
+                             "curve: put it in parallel with a spring path, or beside a "
+                             "linear damper")
         v_n = -ca.substitute(R, n[1], zero) / q
         new = [(f"x_{tag}", n[0], v_n)]
         old, value = n[1], v_n
     else:                             # springs only: the node follows the ends
         q = ca.jacobian(R, n[0])
+        if ca.depends_on(q, n[0]):
+            raise ValueError(f"series {chain.text!r}: a tabulated spring or stop between "
+                             "springs only fixes its node's position through the inverse of "
+                             "its curve: put a damper beside it")
         x_n = -ca.substitute(R, n[0], zero) / q
         # its velocity: d/dt x_n(x_i, x_j, states), the states' rates holding v_n
         ends = ca.vertcat(i[0], j[0], *(s[1] for s in states))
@@ -604,231 +628,6 @@ def parse(text):
     return net
 
 
-# ----------------------------------------------------------------- structures
-
-def structures(n):
-    """Every reduced series-parallel network of exactly ``n`` elements, once.
-
-    Series and parallel connections are commutative for the port, so a
-    network is one multiset of parts per connection; it is *reduced* when no
-    connection holds two elements of one kind side by side (two springs in
-    series are one spring). Elements are named by kind in the order of the
-    text: ``k1, k2, ..., c1, ..., b1, ...``.
-
-    Parameters
-    ----------
-    n : int
-        Number of elements, >= 1.
-
-    Returns
-    -------
-    list of Network
-        In a fixed order (sorted canonical keys); not checked for validity
-        (see :meth:`Network.check`).
-    """
-    if not (isinstance(n, int) and n >= 1):
-        raise ValueError(f"structures: n = {n!r} must be an integer >= 1")
-    keys = _shapes(1, "") if n == 1 else sorted(set(_shapes(n, "S") + _shapes(n, "P")))
-    return [_build(key) for key in keys]
-
-
-def canonical(net):
-    """The canonical key of a network's structure: kinds, connections, sorted parts.
-
-    Parameters
-    ----------
-    net : Network or str
-
-    Returns
-    -------
-    str
-        E.g. ``"P(S(b,k),c,k)"`` for ``"k | c | k2 - b"``; two networks that
-        differ only by the order of parts or the names have the same key.
-    """
-    net = parse(net)
-    if isinstance(net, Element):
-        return {v: k for k, v in KINDS.items()}[net.kind]
-    top = "S" if isinstance(net, Series) else "P"
-    return f"{top}(" + ",".join(sorted(canonical(p) for p in net.parts)) + ")"
-
-
-@dataclass(frozen=True)
-class SpecialCase:
-    """A smaller network that a network reaches in the limit of some of its elements.
-
-    Attributes
-    ----------
-    network : Network
-        The reduced network, with the names of the original's elements it keeps.
-    key : str
-        Its canonical structure (:func:`canonical`), that of a network of
-        :func:`structures`.
-    names : dict
-        ``{name in structures(...)'s network of key: name in network}``: which
-        element of the original plays each element of the structure built from
-        ``key`` (:func:`structures` names them by kind in text order).
-    limits : dict
-        ``{element: "zero" | "infinity"}`` of the original's elements it drops:
-        the one set to a limit and those merged into a like element beside them
-        (in parallel: zero, their values added to the kept one's; in series:
-        infinity, their compliances added).
-    """
-
-    network: object
-    key: str
-    names: dict
-    limits: dict
-
-
-def special_cases(network):
-    """The networks of one element fewer (or less) a network contains as limits.
-
-    Setting an element to zero opens it (it carries no force: a series chain
-    through it drops out of its parallel connection) and to infinity makes it
-    rigid (its ends move together: it drops out of its series chain, a parallel
-    connection holding it becomes rigid); like elements then side by side in one
-    connection act as one (:func:`structures`' reduction). Every design of the
-    smaller network is the limit of designs of the original with the dropped
-    elements at their limits and the kept ones at its values
-    (:attr:`SpecialCase.names`).
-
-    Parameters
-    ----------
-    network : Network or str
-
-    Returns
-    -------
-    list of SpecialCase
-        One per element and limit whose result is a network with at least one
-        element (a rigid or an open strut is none), once per canonical key
-        and kept-element mapping; not checked for validity.
-    """
-    net = parse(network)
-    out, seen = [], set()
-    for e in net.elements:
-        for limit in ("zero", "infinity"):
-            limits = {e.name: limit}
-            reduced = _reduce(_drop(net, e.name, limit), limits)
-            if not isinstance(reduced, Network):
-                continue
-            key = canonical(reduced)
-            built = _build(key)
-            names = dict(zip(_leaves(built), _leaves(reduced)))
-            tag = (key, tuple(sorted(names.items())), tuple(sorted(limits.items())))
-            if tag not in seen:
-                seen.add(tag)
-                out.append(SpecialCase(reduced, key, names, limits))
-    return out
-
-
-def _drop(node, name, limit):
-    """``node`` with element ``name`` at ``limit``: a Network, "open" or "rigid"."""
-    if isinstance(node, Element):
-        return ("open" if limit == "zero" else "rigid") if node.name == name else node
-    parts = [_drop(p, name, limit) for p in node.parts]
-    if isinstance(node, Parallel):
-        if "rigid" in parts:
-            return "rigid"
-        parts = [p for p in parts if p != "open"]
-        empty = "open"
-    else:
-        if "open" in parts:
-            return "open"
-        parts = [p for p in parts if p != "rigid"]
-        empty = "rigid"
-    if not parts:
-        return empty
-    return parts[0] if len(parts) == 1 else type(node)(tuple(parts))
-
-
-def _reduce(node, limits):
-    """Merge like elements side by side in one connection (the first kept, the others
-    to ``limits``: zero in parallel, infinity in series), until none are."""
-    if not isinstance(node, Network) or isinstance(node, Element):
-        return node
-    parts = [_reduce(p, limits) for p in node.parts]
-    kept, kinds = [], set()
-    for p in parts:
-        if isinstance(p, Element):
-            if p.kind in kinds:
-                limits[p.name] = "zero" if isinstance(node, Parallel) else "infinity"
-                continue
-            kinds.add(p.kind)
-        kept.append(p)
-    if len(kept) == 1:
-        return kept[0]
-    return type(node)(tuple(kept))
-
-
-def _leaves(net):
-    """Element names in the canonical order of the structure (parts sorted by key)."""
-    if isinstance(net, Element):
-        return [net.name]
-    return [n for p in sorted(net.parts, key=canonical) for n in _leaves(p)]
-
-
-def _partitions(n, largest=None):
-    """Partitions of n into >= 2 parts of at most ``largest`` (default n - 1),
-    each non-increasing, as tuples."""
-    largest = n - 1 if largest is None else largest
-    out = []
-    for first in range(min(n - 1, largest), 0, -1):
-        rest = n - first
-        if rest <= first:
-            out.append((first, rest))
-        out.extend((first,) + tail for tail in _partitions(rest, first))
-    return out
-
-
-_SHAPES = {}
-
-
-def _shapes(n, top):
-    """Canonical keys of the reduced networks of ``n`` elements whose top
-    connection is ``top`` (``"S"`` or ``"P"``); for ``n == 1`` the kinds."""
-    from collections import Counter
-    from itertools import combinations_with_replacement, product
-    if n == 1:
-        return tuple(KINDS)
-    if (n, top) in _SHAPES:
-        return _SHAPES[n, top]
-    other = "P" if top == "S" else "S"
-    out = set()
-    for sizes in _partitions(n):
-        pools = [list(combinations_with_replacement(
-            sorted(_shapes(1, "") if size == 1 else _shapes(size, other)), count))
-            for size, count in Counter(sizes).items()]
-        for choice in product(*pools):
-            parts = [q for group in choice for q in group]
-            single = [q for q in parts if len(q) == 1]
-            if len(single) == len(set(single)):     # reduced: no two like elements side by side
-                out.add(f"{top}(" + ",".join(sorted(parts)) + ")")
-    _SHAPES[n, top] = tuple(sorted(out))
-    return _SHAPES[n, top]
-
-
-def _build(key):
-    """The network of a canonical key, elements named by kind in text order."""
-    count = {k: 0 for k in KINDS}
-    pos = 0
-
-    def node():
-        nonlocal pos
-        ch = key[pos]
-        if ch in KINDS:
-            pos += 1
-            count[ch] += 1
-            return Element(KINDS[ch], f"{ch}{count[ch]}")
-        pos += 2                                    # "S(" or "P("
-        parts = [node()]
-        while key[pos] == ",":
-            pos += 1
-            parts.append(node())
-        pos += 1                                    # ")"
-        return (Series if ch == "S" else Parallel)(tuple(parts))
-    return node()
-
-
 # ----------------------------------------------------------------- model
 
 def parameter_names(network, static=None):
@@ -843,13 +642,14 @@ def parameter_names(network, static=None):
     Returns
     -------
     tuple of str
-        ``ms, mu, kt``, then the elements, with :data:`STATIC` in the place
-        of spring ``static`` if given.
+        ``ms, mu, kt``, then the elements' (:attr:`Element.parameters`), with
+        :data:`STATIC` in the place of spring ``static`` if given.
     """
     net = parse(network)
     if static is not None:
-        net.spring_for(static, 1.0)  # a spring on a spring path, else ValueError
-    return RESERVED + tuple(STATIC if n == static else n for n in net.names)
+        net.spring_for(static, 1.0)  # a (linear) spring on a spring path, else ValueError
+    return RESERVED + tuple(STATIC if n == static else n for e in net.elements
+                            for n in e.parameters)
 
 
 def network_parameters(network, vehicle="table3", static=None, **values):
@@ -870,7 +670,7 @@ def network_parameters(network, vehicle="table3", static=None, **values):
     -------
     ParameterSet
         A frozen dataclass with fields :func:`parameter_names` (unit by
-        kind), each finite and > 0.
+        kind), each finite and > 0 (a tabulated law's: by its rules).
     """
     net = parse(network).check()
     car = _vehicle(vehicle)
@@ -880,16 +680,17 @@ def network_parameters(network, vehicle="table3", static=None, **values):
         raise ValueError(f"network {net.text!r} has no element {', '.join(unknown)}"
                          + (f" (the spring {static} is set by {STATIC})" if static else "")
                          + f": choose from {', '.join(names)}")
-    kinds = {e.name: e.kind for e in net.elements}
+    own = {n: dr for e in net.elements for n, dr in e.parameters.items()}
     start = net._values({})
-    default = {n: (float(net.static_stiffness(start)) if n == STATIC else DEFAULTS[kinds[n]])
+    default = {n: float(net.static_stiffness(start)) if n == STATIC else own[n][0]
                for n in names}
+    rules = {n: own[n][1] if n in own else POSITIVE for n in RESERVED + names}
     cls = make_dataclass(
         "NetworkParameters",
         [(n, float, field(default=v)) for n, v in car.body.items()]
         + [(n, float, field(default=default[n])) for n in names],
         bases=(ParameterSet,), frozen=True,
-        namespace={"_rules": {n: POSITIVE for n in RESERVED + names},
+        namespace={"_rules": rules,
                    "__post_init__": PassiveParameters.__post_init__,
                    "rules": classmethod(PassiveParameters.rules.__func__),
                    "__doc__": f"Parameters of the network {net.text!r} on {car.name}: "
@@ -933,7 +734,8 @@ def network_model(network, vehicle="table3", defaults=None, static=None, rolloff
         the internal nodes (``x_n<k>`` positions, ``w_n<k>`` inerter
         velocities), parameters ``ms, mu, kt`` then the elements, and the
         outputs of :data:`models.model.OUTPUTS`, then ``strut_force`` (the
-        strut's force on the body, N: ``ms * acc``) and ``x_n<k>_travel``
+        strut's force on the body, N: ``ms * acc``), ``<name>_force`` (a
+        tabulated element joining body and wheel, N) and ``x_n<k>_travel``
         (each internal node's position relative to the body, m).
 
     Raises
@@ -968,6 +770,8 @@ def network_model(network, vehicle="table3", defaults=None, static=None, rolloff
     acc = ca.SX.sym("as"), ca.SX.sym("au")
     _COUNTER.reset()
     strut, internal = net._realise((xs, vs, acc[0]), (xu, vu, acc[1]), ps)
+    forces = [(e.name, e.realised[-1]) for e in net.elements if getattr(e, "realised", None)
+              and not _has_free(e.realised[-1], [x4, p])]  # tabulated, body to wheel
     # m_s a_s = F, m_u a_u = kt (xo - xu) - F, F affine in (a_s, a_u)
     a = ca.vertcat(*acc)
     xc = ca.SX.sym("xc")
@@ -983,7 +787,8 @@ def network_model(network, vehicle="table3", defaults=None, static=None, rolloff
     zdot = [ca.substitute(s[2], a, sol) for s in internal]
     xdot = ca.vertcat(vs, sol[0], vu, sol[1], *zdot)
     y = ca.vertcat(*quarter_car_outputs(xs, xu, road, sol[0], sol[1], ps["kt"]),
-                   ca.substitute(strut, a, sol))  # the strut's force on the body
+                   ca.substitute(strut, a, sol),  # the strut's force on the body
+                   *(f for _, f in forces))
     x = ca.vertcat(x4, z)
     xsym = ca.SX.sym("x", x.numel())
     xdot, y = (ca.substitute(e, x, xsym) for e in (xdot, y))
@@ -1003,7 +808,8 @@ def network_model(network, vehicle="table3", defaults=None, static=None, rolloff
     nodes = [i for i, name in enumerate(states) if name.startswith("x_n")]
     y = ca.vertcat(y, *(xsym[i] - xsym[0] for i in nodes))  # node positions from the body
     f = ca.Function("network", [xsym, u, p], [xdot, y], ["x", "u", "p"], ["xdot", "y"])
-    outputs = OUTPUTS + ("strut_force",) + tuple(f"{states[i]}_travel" for i in nodes)
+    outputs = (OUTPUTS + ("strut_force",) + tuple(f"{n}_force" for n, _ in forces)
+               + tuple(f"{states[i]}_travel" for i in nodes))
     label = net.text + (f", roll-off {rolloff:g} Hz" if rolloff is not None else "")
     stiffness = ca.Function("static_stiffness", [p], [net.static_stiffness(ps)], ["p"], ["k"])
     # a strut for other cars, unless a floating chain was taken out (its quotient is
@@ -1080,6 +886,14 @@ def network_strut(network, static=None, defaults=None):
     return _strut(f"network({net.text})", law, states, names, outputs,
                   defaults={n: float(getattr(defaults, n)) for n in names},
                   rules={n: POSITIVE for n in names})
+
+
+def _has_free(e, symbols):
+    """True when ``e`` depends on a symbol other than those of ``symbols``."""
+    try:
+        return ca.Function("probe", symbols, [e]).has_free()
+    except RuntimeError:
+        return True
 
 
 def _used(internal, outputs):
