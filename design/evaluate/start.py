@@ -136,7 +136,7 @@ def _T(M):
     return np.swapaxes(M, -1, -2)
 
 
-def _sqrtm(P):
+def psd_sqrt(P):
     """Symmetric square root of symmetric positive semi-definite matrices (a stack)."""
     lam, V = np.linalg.eigh(0.5 * (P + _T(P)))
     return (V * np.sqrt(np.clip(lam, 0.0, None))[..., None, :]) @ _T(V)
@@ -151,7 +151,7 @@ def _has_zero_mode(A):
 
 
 def _dsqrtm(M, dM):
-    """The derivative of :func:`_sqrtm` at ``M`` in the direction ``dM``:
+    """The derivative of :func:`psd_sqrt` at ``M`` in the direction ``dM``:
     ``X dX + dX X = dM`` in the eigenbasis of ``M`` (0 on a pair of zero
     eigenvalues)."""
     lam, V = np.linalg.eigh(0.5 * (M + M.T))
@@ -328,11 +328,11 @@ class StationaryStart:
         n = self.model.nx
         T = np.asarray(T).reshape(-1, n)
         if self.road.a == 0:
-            return _sqrtm(P) @ xi[1:]
+            return psd_sqrt(P) @ xi[1:]
         q0 = float(road_offset(self.road, xi[0], 0.0))
         Peq, Pqq = P[:, :n, n], P[:, n, n][:, None]
         S = P[:, :n, :n] - Peq[:, :, None] * Peq[:, None, :] / Pqq[:, :, None]
-        return Peq / Pqq * q0 + _sqrtm(S) @ xi[1:] + T * q0
+        return Peq / Pqq * q0 + psd_sqrt(S) @ xi[1:] + T * q0
 
     def sample_jacobian(self, p, xi):
         r"""The Jacobian :math:`\partial x_0 / \partial p` of :meth:`sample`, ``(nx, n_p)``.
@@ -405,9 +405,16 @@ class StationaryStart:
         casadi.Function
             ``x0(p)``, ``(n_p,) -> (nx,)``.
         """
-        cb = _SampleCallback(self, np.asarray(xi, float))
-        _ALIVE.append(cb)  # CasADi holds no reference to a Python callback
-        return cb
+        return sample_callback(self, xi)
+
+
+def sample_callback(sampler, xi):
+    """``x0(p)`` as a CasADi Function: ``sampler.sample(p, xi)`` at fixed normals,
+    its Jacobian ``sampler.sample_jacobian(p, xi)`` (a :class:`StationaryStart`,
+    or any object with those two methods, ``model``)."""
+    cb = _SampleCallback(sampler, np.asarray(xi, float))
+    _ALIVE.append(cb)  # CasADi holds no reference to a Python callback
+    return cb
 
 
 class CompanionStart(StationaryStart):

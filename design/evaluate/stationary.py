@@ -34,12 +34,13 @@ variances (:meth:`Stationary.stability`).
 import casadi as ca
 import numpy as np
 
+from models.model import pooled
 from models.weighting import wk_state_space
 
 from design.evaluate.linear_kernel import STABILITY_TOL
 
 __all__ = ["Stationary", "NoStationarySolution", "RESIDUAL_TOL", "COND_MAX",
-           "continuous_stability"]
+           "continuous_stability", "criteria_rows"]
 
 
 def continuous_stability(lam, tol=STABILITY_TOL):
@@ -144,7 +145,7 @@ def _residual(A, X, XB, Q):
     return r / (norm(A) * norm(X) + norm(XB) + norm(Q) + np.finfo(float).tiny)
 
 
-def _linear_outputs(model):
+def linear_outputs(model):
     """Mask of the outputs that are affine in ``(x, u)``."""
     x = ca.SX.sym("x", model.nx)
     u = ca.SX.sym("u", model.nu)
@@ -181,6 +182,10 @@ class Stationary:
                              "switches, so it has no stationary (Lyapunov) solution; evaluate "
                              "it in the time domain (TimeDomainProblem, MultipleShooting; "
                              "simulate.py --model semi_active --law NAME without --stationary)")
+        if model.wheelbase is not None:
+            raise ValueError(f"model {model.name!r} has a front and a rear road, the rear "
+                             "delayed: use design.evaluate.delayed.DelayedStationary (exact) "
+                             "or models.wheelbase.pade_delayed (rational) with this evaluator")
         if not model.is_linear:
             raise ValueError(f"model {model.name!r} is not linear: the stationary "
                              "evaluator needs an affine state equation (use the "
@@ -229,7 +234,7 @@ class Stationary:
             checks += [P12, S]
         # outputs that are not linear in (x, u) (actuator power) have no
         # Gaussian stationary RMS here: NaN, and kept out of every derivative
-        linear = np.append(_linear_outputs(m), [True] if self.weighting else [])
+        linear = np.append(linear_outputs(m), [True] if self.weighting else [])
         keep = [i for i in range(var.shape[0]) if mask[i] and linear[i]]
         fill = ca.DM([np.inf if not mask[i] else np.nan for i in range(var.shape[0])])
         rms = ca.MX(fill)
@@ -385,7 +390,8 @@ class Stationary:
             For one design ``{name: value}``: ``<output>_rms`` for every output
             of the evaluator, in the output's SI unit (``inf`` for an output
             that is not stationary, NaN for one not linear in the states, as
-            ``function``), and ``sws_rms`` (= ``travel_rms``), m. For a batch
+            ``function``), the model's pooled criteria, and ``sws_rms`` (=
+            ``travel_rms``), m. For a batch
             one such dict per row, with ``max_real`` (largest eigenvalue real
             part of the state matrix, 1/s) and ``failure`` (``""``, or why the
             row is ``inf``: see :meth:`stability`).
@@ -401,19 +407,39 @@ class Stationary:
             ValueError and RuntimeError. In a batch such a row is ``inf``
             with its reason instead.
         """
-        P = self.base.check_p(P)
-        one = P.ndim == 1
-        P = np.atleast_2d(P)
-        if P.shape[0] == 0:
-            return []
-        rms, max_real, failure = self._checked(P)
-        if one and failure[0]:
-            raise NoStationarySolution(
-                f"stationary criteria of model {self.base.name!r}: {failure[0]}")
-        names = [f"{o}_rms" for o in self.outputs]
-        rows = []
-        for r, lam, why in zip(rms, max_real, failure):
-            crit = dict(zip(names, (np.inf,) * len(names) if why else map(float, r)))
+        return criteria_rows(self.base, self.outputs, P, self._checked)
+
+def criteria_rows(model, outputs, P, checked):
+    """The criteria of :meth:`Stationary.criteria` from a per-design check.
+
+    Parameters
+    ----------
+    model : models.Model
+        Its rules check ``P``; its pools are added.
+    outputs : sequence of str
+        The evaluator's outputs, in the order of the RMS columns.
+    P : array_like, shape (n_p,) or (k, n_p)
+    checked : callable
+        ``checked(P) -> (rms (k, n_out), max_real (k,), failure (list of str))``.
+
+    Returns
+    -------
+    dict or list of dict
+    """
+    P = model.check_p(P)
+    one = P.ndim == 1
+    P = np.atleast_2d(P)
+    if P.shape[0] == 0:
+        return []
+    rms, max_real, failure = checked(P)
+    if one and failure[0]:
+        raise NoStationarySolution(f"stationary criteria of model {model.name!r}: {failure[0]}")
+    names = [f"{o}_rms" for o in outputs]
+    rows = []
+    for r, lam, why in zip(rms, max_real, failure):
+        crit = dict(zip(names, (np.inf,) * len(names) if why else map(float, r)))
+        crit.update(pooled(crit, model.pools))
+        if "travel_rms" in crit:
             crit["sws_rms"] = crit["travel_rms"]
-            rows.append(crit if one else {**crit, "max_real": float(lam), "failure": why})
-        return rows[0] if one else rows
+        rows.append(crit if one else {**crit, "max_real": float(lam), "failure": why})
+    return rows[0] if one else rows

@@ -400,6 +400,7 @@ class _Family:
     """
 
     def __init__(self, vehicle, road, names, scales):
+        self.vehicle, self.road = vehicle, road
         sys = active_quarter_car(vehicle, road)
         n = 12 if "acc_wk" in names else 4
         self.A, self.B, self.G, self.q = sys["A"][:n, :n], sys["B"][:n], sys["G"][:n], sys["q"]
@@ -438,6 +439,10 @@ class _Family:
             Pj = L.solve(-(M + M.T))
             H[:, j] = -2 * self.d * (Ch @ P @ Kj.T)[:, 0] + np.einsum("in,nm,im->i", Ch, Pj, Ch)
         return (H + H.T) / 2
+
+    def result(self, rho):
+        """:func:`lq` at mean-square weights ``rho`` (SI units, by output name)."""
+        return lq(self.vehicle, self.road, rho)
 
 
 def _root(g, x, lo, hi, tol=1e-10):
@@ -826,7 +831,7 @@ def _positive(name, value, unit):
 
 
 def limit(vehicle, road, weights, reference=None, sws_max=None, acc_max=None,
-          regularisation=1e-4, span=8.0, floor=1e-9):
+          regularisation=1e-4, span=8.0, floor=1e-9, family=None):
     r"""The minimum of the passive-normalised cost over every causal active suspension.
 
     Minimises :math:`J(\text{LQ}(\rho))` over the LQ weights with the limits
@@ -866,6 +871,11 @@ def limit(vehicle, road, weights, reference=None, sws_max=None, acc_max=None,
         The smallest force weight :math:`\varepsilon` of the Wk case with
         ``acc_max`` (> 0; below about 1e-9 the Riccati solution loses the
         accuracy the search needs).
+    family : callable, optional
+        ``family(vehicle, road, names, scales)``: the LQ problems the search
+        solves, an object with ``point``, ``hessian``, ``result`` and
+        ``count`` as the default, the no-preview LQ of this module (the
+        preview LQ: :class:`design.optimize.preview.PreviewFamily`).
 
     Returns
     -------
@@ -898,7 +908,7 @@ def limit(vehicle, road, weights, reference=None, sws_max=None, acc_max=None,
     wk = acc == "acc_wk"
     names = [acc, "dtl", "sws"] + (["acc"] if wk else [])
     scales = [ref[ka], ref[kd], ref[ks]] + ([ref[ka]] if wk else [])
-    family = _Family(vehicle, road, names, scales)
+    family = (family or _Family)(vehicle, road, names, scales)
     cost_w = [w.acc, w.dtl, w.sws] + ([0.0] if wk else [])
     bounds = {}
     if sws_max is not None:
@@ -983,7 +993,7 @@ def limit(vehicle, road, weights, reference=None, sws_max=None, acc_max=None,
     if wk:
         rho = {"acc_wk": rho["acc_wk"], "dtl": rho["dtl"], "sws": rho["sws"],
                "acc": float(rho_n[3] / scales[3] ** 2)}
-    res = lq(vehicle, road, rho)
+    res = family.result(rho)
     cost = float(weighted_cost(res.rms, ref, w))
     if abs(cost - F) > 1e-9 * F:
         raise ValueError(f"limit: the LQ solution's cost {cost:.12g} differs from the "

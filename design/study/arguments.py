@@ -142,7 +142,8 @@ def param_assignment(text):
 def criterion_names():
     """Every criterion a problem of some model can have: ``cost``, the
     simulated and stationary criteria of each model of :data:`models.MODELS`
-    (with the Wk-weighted ``acc_wk_*``), the design quantities and the loop
+    and of the half car (with the Wk-weighted ``acc_wk_*`` and its pooled
+    criteria), the design quantities and the loop
     margins; the problem of a study has a subset of them."""
     import numpy as np
 
@@ -150,11 +151,12 @@ def criterion_names():
     from design.evaluate.design_criteria import QUANTITIES
     from design.evaluate.margins import MARGINS
     from models import MODELS
+    from models.half_car import half_car
     names = {"cost", *QUANTITIES, *MARGINS}
-    for make in MODELS.values():
-        out = (*make().outputs, "acc_wk")
+    for m in [make() for make in MODELS.values()] + [half_car("passive"), half_car("active")]:
+        out = (*m.outputs, "acc_wk")
         names.update(criteria_from_accumulators(np.ones(2 * len(out) + 2), np.ones(len(out)),
-                                                out))
+                                                out, pools=m.pools))
     return tuple(sorted(names))
 
 

@@ -164,6 +164,13 @@ FLAGS = {f.name: f for f in (
          "Hz", options={"type": positive_float, "metavar": "HZ"}),
     Flag("--pade-order", "Pade order of the delay (1 to 10)",
          default="6", value=6, options={"type": positive_int, "metavar": "N"}),
+    Flag("--front", "strut at the front axle of a half car (models.half_car)",
+         options={"choices": ("passive", "twin", "active", "hydropneumatic")}),
+    Flag("--rear", "strut at the rear axle of a half car (models.half_car)",
+         options={"choices": ("passive", "twin", "active", "hydropneumatic")}),
+    Flag("--preview", "look-ahead preview times of the limit (the road known that far "
+         "ahead of the front wheel)", "s", options={"type": nonnegative_float, "nargs": "+",
+                                                    "metavar": "S"}),
 )}
 """The shared flags, by name: each means the same in every study
 (``tests/studies/test_flags.py`` checks every study's parser against it);
