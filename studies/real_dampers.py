@@ -437,7 +437,7 @@ def _study(args, argv):
         fh.write("# Real dampers on real roads\n\n" + "\n".join(f"* {x}" for x in lines) + "\n")
     timing["total"] = time.perf_counter() - t_all
     report.write_json(out / "real_dampers_timing.json", timing)
-    cli.after_outputs(html.write, out, "real_dampers")  # it reads the committed files
+    html.write(out, "real_dampers")
     print(f"real dampers: {len(cars)} vehicle(s), road sets {', '.join(roads)}; "
           f"{timing['total']:.0f} s")
     for x in lines:

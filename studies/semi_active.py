@@ -418,7 +418,7 @@ def run(args, argv):
     _figures(out, frame, trace, v, best_here, s["clairvoyant_warmup"])
     timing["total_seconds"] = time.perf_counter() - t0
     report.write_json(out / "semi_active_timing.json", timing)
-    cli.after_outputs(html.write, out, "semi_active")  # it reads the committed files
+    html.write(out, "semi_active")
     show = frame[["system", "cost", "cost_train", "cost_clairvoyant_road", "acc_wk_rms", "dtl_rms",
                   "sws_rms", "improvement_pct", "gap_share_pct"]]
     print(show.to_string(index=False, float_format=lambda f: f"{f:.5g}"))

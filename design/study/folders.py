@@ -16,7 +16,7 @@ from design import files
 from design.study.errors import UsageError
 
 __all__ = ["results_folder", "output_dir", "output_file", "check_writable", "study_outputs",
-           "after_outputs"]
+           "held", "after_outputs"]
 
 
 def results_folder(default):
@@ -121,6 +121,18 @@ def study_outputs(study):
             _RUN.reset(token)
     for call in after:  # every set committed: what reads the outputs back
         call()
+
+
+def held(folder):
+    """Whether the running study holds ``folder``'s outputs (:func:`output_dir`
+    within :func:`study_outputs`): what it writes there is staged until the run ends.
+
+    Parameters
+    ----------
+    folder : str or path-like
+    """
+    run = _RUN.get()
+    return run is not None and Path(folder).resolve() in run[2]
 
 
 def after_outputs(call, *args):

@@ -29,6 +29,7 @@ import re
 from pathlib import Path
 
 from design.files import read_text, write_atomic
+from design.study.folders import after_outputs, held
 
 __all__ = ["study_files", "studies_in", "build", "write", "MAX_ROWS"]
 
@@ -332,8 +333,25 @@ def build(folder, study, max_rows=MAX_ROWS):
 
 
 def write(folder, study, max_rows=MAX_ROWS):
-    """Write :func:`build`'s page to ``folder/<study>.html``; return its Path."""
-    page = build(folder, study, max_rows)
+    """Write :func:`build`'s page to ``folder/<study>.html``; return its Path.
+
+    Within a study's run whose outputs in ``folder`` are not in place yet
+    (:func:`design.study.folders.study_outputs`), the page is built once they
+    are (:func:`design.study.folders.after_outputs`): it reads them back.
+
+    Parameters
+    ----------
+    folder : str or path-like
+    study : str
+    max_rows : int
+        Rows shown of each CSV table.
+    """
     path = Path(folder) / f"{study}.html"
-    write_atomic(path, page)
+
+    def page():
+        write_atomic(path, build(folder, study, max_rows))
+    if held(folder):
+        after_outputs(page)
+    else:
+        page()
     return path

@@ -167,3 +167,19 @@ def test_what_reads_the_outputs_back_runs_after_they_are_in_place(tmp_path):
     assert len(seen) == 1 and '"new"' in seen[0]
     assert study(lambda out: body(out, fail=True), tmp_path) == 1
     assert len(seen) == 1
+
+
+def test_the_html_page_of_a_run_shows_its_own_outputs(tmp_path):
+    """html.write within a run builds the page once the run's files are in place (before,
+    the folder holds the earlier run's), so the page shows the new inputs."""
+    from design.study import html
+    earlier(tmp_path)
+
+    def body(out):
+        report.write_json(out / "s_inputs.json", {"run": "new"})
+        html.write(out, "s")
+        assert not (out / "s.html").exists()    # built after the commit
+        return 0
+    assert study(body, tmp_path) == 0
+    page = (tmp_path / "s.html").read_text()
+    assert "new" in page and "earlier" not in page
