@@ -86,7 +86,8 @@ limit (default ``sws_rms <=`` that of the passive car's optimum, else
   come within :data:`LIMIT_GAP` of it, or their objective falls towards it
   over every decade the stationary evaluator accepts (an inerter in series
   with a spring made rigid leaves a lightly damped internal mode that it
-  refuses as ill-conditioned near the limit). A structure worse than one it
+  refuses as ill-conditioned near the limit: the pull locates the evaluator's
+  edge within its decade, :data:`PULL_BISECTIONS` bisections). A structure worse than one it
   contains whose limit is not confirmed is an optimiser's failure, not a
   result: the study says so on stderr and exits 1 without writing the table
   (:func:`design.optimize.verify.check_bound` for the final order); the
@@ -182,6 +183,10 @@ PULL = 5
 """Decades an embedded optimum's dropped elements are pulled in from the box's end
 until the stationary evaluator accepts the car (an undamped internal mode, e.g. an
 inerter in series with a spring made rigid, is ill-conditioned near the limit)."""
+
+PULL_BISECTIONS = 8
+"""Bisections of the decade in which the pull first meets a design the evaluator
+accepts (its edge located to 1/256 of a decade)."""
 
 LIMIT_GAP = 1e-2
 """How close (relative) the box must come to a contained optimum that beats the
@@ -681,7 +686,9 @@ def embedded_starts(net, problem, known):
     """The optimum of every structure ``net`` contains as a special case, embedded:
     its elements at the optimum's values, the dropped ones at the box's end (pulled in
     a decade at a time, up to :data:`PULL` decades, until the stationary evaluator
-    accepts the car). ``known``: ``{key: row}`` of the smaller structures' optima.
+    accepts the car, then out again by bisection of that decade,
+    :data:`PULL_BISECTIONS` times, to the evaluator's edge). ``known``: ``{key: row}``
+    of the smaller structures' optima.
 
     Returns
     -------
@@ -706,22 +713,38 @@ def embedded_starts(net, problem, known):
                     limits[s] = "zero" if x[s] == 0 else "infinity"
         lo, hi = problem.bounds[:, 0], problem.bounds[:, 1]
         U = problem.to_unit(np.clip([x[v] for v in problem.variables], lo, hi))
-        tries = []
-        for m in range(PULL + 1):  # m decades in from the box's end
+
+        def pulled(m):  # the design m decades in from the box's end
             Ui = U.copy()
             for s, lim in limits.items():
                 j = problem.variables.index(s)
                 decades = math.log10(hi[j] / lo[j])
                 Ui[j] = m / decades if lim == "zero" else 1 - m / decades
-            tries.append(problem.from_unit(Ui))
-        frame = problem.evaluate(np.array(tries))
-        ok = np.flatnonzero(frame["failure"].to_numpy() == "")
-        i = int(ok[0]) if ok.size else 0
-        path = frame["objective"].to_numpy()[ok][::-1]  # evaluable, towards the limit
+            return problem.from_unit(Ui)
+
+        frame = problem.evaluate(np.array([pulled(m) for m in range(PULL + 1)]))
+        good = frame["failure"].to_numpy() == ""
+        # (m, objective) of the designs the evaluator accepts
+        seen = [(m, float(frame["objective"].iloc[m])) for m in range(PULL + 1) if good[m]]
+        if seen and seen[0][0] > 0:
+            # the evaluator's edge lies inside the decade before the first accepted
+            # one: bisect it, so that the closest approach is not up to a decade short
+            out_m, in_m = seen[0][0] - 1, seen[0][0]
+            for _ in range(PULL_BISECTIONS):
+                m = (out_m + in_m) / 2
+                f = problem.evaluate(np.array([pulled(m)]))
+                if f["failure"].iloc[0] == "":
+                    in_m = m
+                    seen.append((m, float(f["objective"].iloc[0])))
+                else:
+                    out_m = m
+        seen.sort()
+        m_close = seen[0][0] if seen else 0
+        path = np.array([v for _, v in seen])[::-1]  # evaluable, towards the limit
         label = f"{T['network']} ({', '.join(f'{s} -> ' + ('0' if v == 'zero' else 'inf') for s, v in case.limits.items())})"
-        out.append({"label": label, "x": tries[i], "case": case, "row": T,
+        out.append({"label": label, "x": pulled(m_close), "case": case, "row": T,
                     "bound": float(T["objective"]), "path": path,
-                    "objective": float(frame["objective"].iloc[i]) if ok.size else math.inf})
+                    "objective": seen[0][1] if seen else math.inf})
     return sorted(out, key=lambda e: e["bound"])
 
 

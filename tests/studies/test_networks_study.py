@@ -276,3 +276,23 @@ def test_a_network_worse_than_one_it_contains_is_refused(tmp_path, capsys, monke
     assert "c1 - k1 | k2" in err and "worse than a structure they contain" in err
     assert err.count("\n") == 1
     assert not (tmp_path / "networks_search.csv").exists()
+
+
+def test_a_limit_beyond_the_evaluators_edge_is_confirmed_at_the_edge(tmp_path):
+    """On the light truck (no tyre damping) an inerter beside the solved spring, in
+    series with a second spring, leaves an undamped internal mode as that spring turns
+    rigid: the stationary evaluator refuses the car from about 4e6 N/m, a decade
+    inside the box's end, where the objective is still falling towards ``b1 | c1 |
+    k1``'s optimum. The pull locates that edge within its decade, so the box's closest
+    approach comes within the limit gap and the limit is confirmed (a decade short,
+    8 % off, it was a violation and the study exited 1)."""
+    study = load_study("networks")
+    assert study.main(["--quiet", "--search", "4", "--network", "(b1 | k1) - k2 | c1",
+                       "--vehicles", "light_truck", "--out", str(tmp_path)]) == 0
+    frame = pd.read_csv(tmp_path / "networks_search.csv").set_index("network")
+    row, inner = frame.loc["(b1 | k1) - k2 | c1"], frame.loc["b1 | c1 | k1"]
+    assert row["method"] == "limit" and np.isinf(row["k2"])
+    assert row["objective"] == inner["objective"] == row["nested_bound"]
+    assert row["limit_gap"] <= study.LIMIT_GAP
+    gap = row["own_objective"] / inner["objective"] - 1
+    assert 0 <= gap <= study.LIMIT_GAP
