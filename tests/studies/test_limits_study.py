@@ -1,6 +1,6 @@
 """The limits study end to end (``--quick``: the realisable rows' ES on a small
-budget) and its errors: unweighted ACC at the issue's travel limit (the 4-state LQ),
-rerun for byte-identical files; Wk ACC on Table 3 and on a realistic car; the
+budget) and its errors: unweighted ACC at the issue's travel limit (the 4-state LQ);
+Wk ACC on Table 3 (rerun for byte-identical files) and on a realistic car; the
 refusal of a table that contradicts its limit."""
 import math
 
@@ -39,6 +39,7 @@ def quick(tmp_path_factory):
         assert limits.main(["--vehicle", name, "--quick", "--quiet", "--out", str(d)]) == 0
         out[name] = pd.read_csv(d / "limits.csv").set_index("system")
         out[name].attrs["lq"] = pd.read_csv(d / "limits_lq.csv").set_index("item")["value"]
+        out[name].attrs["folder"] = d
     return out
 
 
@@ -81,9 +82,11 @@ def test_limits_table_every_system_at_or_above_the_limit(unweighted):
 
 
 @pytest.mark.slow
-def test_a_rerun_reproduces_the_data_files(unweighted, tmp_path):
-    out, _ = unweighted
-    assert limits.main([*UNWEIGHTED, "--out", str(tmp_path)]) == 0
+def test_a_rerun_reproduces_the_data_files(quick, tmp_path):
+    """Table 3 with Wk ACC (every row: the ES, IPOPT, the limit's Newton search) again."""
+    out = quick["table3"].attrs["folder"]
+    assert limits.main(["--vehicle", "table3", "--quick", "--quiet", "--out",
+                        str(tmp_path)]) == 0
     for name in ("limits.csv", "limits_lq.csv", "limits_bars.csv"):
         assert (out / name).read_bytes() == (tmp_path / name).read_bytes(), name
 
