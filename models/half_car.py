@@ -24,9 +24,11 @@ linear tyre :math:`k_{ti}` on the road :math:`x_{oi}`. Newton and Euler:
 with :math:`F_i` evaluated at the ends :math:`(x_i, \dot x_i, \ddot x_i)` and
 :math:`(x_{ui}, \dot x_{ui}, \ddot x_{ui})`, :math:`\ddot x_f = \ddot z - a
 \ddot\theta`, :math:`\ddot x_r = \ddot z + b \ddot\theta`. A strut may hold
-the end accelerations (an inerter, the PI loop's :math:`-K_p \ddot x_i`), but
-only affinely, so the four accelerations solve one linear system, exactly
-(symbolically, for every design).
+the end accelerations (an inerter, the PI loop's :math:`-K_p \ddot x_i`) in
+its force only affinely, so the four accelerations solve one linear system,
+exactly (symbolically, for every design); the strut's state rates and outputs
+are then evaluated at them, in any form (the semi-active damper's law and
+valve: :meth:`models.semi_active.SemiActiveStrut.piece`).
 
 **Decoupling.** The front body point accelerates by
 :math:`\ddot x_f = F_f (1/m + a^2/I) + F_r (1/m - a b/I)`. With the dynamic
@@ -74,9 +76,11 @@ __all__ = ["half_car", "STRUTS", "VEHICLE_FIELDS", "strut_for"]
 VEHICLE_FIELDS = ("m", "I", "mu_f", "mu_r", "kt_f", "kt_r")
 """The half car's own parameters (kg, kg m^2, kg, kg, N/m, N/m)."""
 
-STRUTS = ("passive", "twin", "active", "hydropneumatic")
+STRUTS = ("passive", "twin", "active", "hydropneumatic", "semi_active")
 """Strut names :func:`half_car` takes (``active``: the PI loop in its skyhook
-realisation, which the stationary evaluator accepts); any quarter-car
+realisation, which the stationary evaluator accepts; ``semi_active``: the
+skyhook damper of :func:`models.semi_active.semi_active`, another law through
+its quarter car, ``semi_active(law, vehicle=car.corner("front"))``); any quarter-car
 :class:`~models.model.Model` that declares its strut, or a
 :class:`~models.strut.Strut`, is taken too."""
 
@@ -107,10 +111,12 @@ def strut_for(spec, corner):
     if isinstance(spec, str):
         from . import hydropneumatic, passive, twin
         from .active import active_pi
+        from .semi_active import semi_active
         make = {"passive": lambda: passive(corner.passive()),
                 "twin": lambda: twin(corner.twin()),
                 "active": lambda: active_pi("skyhook", defaults=corner.active()),
-                "hydropneumatic": lambda: hydropneumatic(corner.hydropneumatic())}
+                "hydropneumatic": lambda: hydropneumatic(corner.hydropneumatic()),
+                "semi_active": lambda: semi_active("skyhook", vehicle=corner)}
         if spec not in make:
             raise ValueError(f"strut {spec!r} is not known: choose from {', '.join(STRUTS)}, "
                              "or give a quarter-car model or a models.strut.Strut")
@@ -119,9 +125,11 @@ def strut_for(spec, corner):
         if spec.strut is None:
             raise ValueError(f"model {spec.name!r} declares no strut (Model.strut), so the half "
                              "car cannot take it: a force limit on a command that reads an "
-                             "acceleration, a network with a floating chain, or a tyre "
-                             "roll-off (which belongs to the quarter car's tyre); use the "
-                             "unsaturated loop, another network or no roll-off")
+                             "acceleration, a network with a floating chain, a tyre "
+                             "roll-off (which belongs to the quarter car's tyre), a "
+                             "semi-active law that reads the tyre deflection or a command "
+                             "input; use the unsaturated loop, another network, no "
+                             "roll-off or a law of the strut's measurements")
         return spec.strut
     raise ValueError(f"strut {spec!r}: give a name ({', '.join(STRUTS)}), a quarter-car "
                      "model or a models.strut.Strut")

@@ -99,8 +99,8 @@ _KN = 1e3
 
 
 def is_semi_active(model):
-    """True for a model with a semi-active strut (the output ``c_cmd``)."""
-    return "c_cmd" in getattr(model, "outputs", ())
+    """True for a model with a semi-active strut (output ``c_cmd``, ``c_cmd_f`` or ``c_cmd_r``)."""
+    return bool({"c_cmd", "c_cmd_f", "c_cmd_r"} & set(getattr(model, "outputs", ())))
 
 
 class SemiActiveStrut:
@@ -144,7 +144,9 @@ class SemiActiveStrut:
                 + (self.law.states if self.law is not None else ()))
 
     def _probe(self):
-        """Whether the law reads the velocity estimates (and that it is a valid law)."""
+        """Whether the law reads the velocity estimates (and that it is a valid law);
+        sets ``reads_road``: whether it reads the tyre deflection."""
+        self.reads_road = False
         if self.law is None:
             return False
         sym = {n: ca.SX.sym(n) for n in ("acc", "wheel_acc", "travel", "travel_rate", "vs",
@@ -157,10 +159,11 @@ class SemiActiveStrut:
                          xc, ca.SX.sym("beta") if self.smooth else None)
         g = {n: ca.SX.sym(n) for n in self.law.gains}
         raw = self.law.raw(m, g)
+        dyn = ca.vertcat(*self._list(self.law.dynamics(m, g))) if self.law.dynamics \
+            is not None else ca.SX(0, 1)
+        self.reads_road = bool(ca.depends_on(ca.vertcat(raw, dyn), sym["tire_deflection"]))
         used = ca.vertcat(sym["vs"], sym["vu"])
-        return bool(ca.depends_on(raw, used)) or (
-            self.law.dynamics is not None and bool(ca.depends_on(
-                ca.vertcat(*self._list(self.law.dynamics(m, g))), used)))
+        return bool(ca.depends_on(raw, used)) or bool(ca.depends_on(dyn, used))
 
     @staticmethod
     def _list(v):
@@ -254,6 +257,56 @@ class SemiActiveStrut:
     def outputs(self):
         """The strut's output names: :data:`EXTRA_OUTPUTS` (and ``vs_est``)."""
         return EXTRA_OUTPUTS + (("vs_est",) if self.uses_estimate else ())
+
+    def piece(self, defaults):
+        r"""This strut as a :class:`models.strut.Strut`, for any car (a half car).
+
+        Its ends are the body point and the wheel: ``acc``, ``wheel_acc``,
+        ``vs_state``, ``vu_state`` are theirs. The force :math:`k_1 d + c v`
+        does not read the accelerations; the rates of the valve, the
+        estimator and the law do (nonlinearly: clip, switches), so the car
+        solves its accelerations from the forces first and evaluates the
+        rates at them (:mod:`models.strut`).
+
+        Parameters
+        ----------
+        defaults : ParameterSet
+            Of :func:`semi_active_parameters` (its values of
+            :attr:`parameters` are the strut's defaults; every check of the
+            strut's values is that dataclass's).
+
+        Raises
+        ------
+        ValueError
+            A law that reads the tyre deflection (``clipped_optimal``'s full
+            state): a strut does not see the road.
+        """
+        from .strut import strut as _strut
+        tag = self.law.name if self.law is not None else "input"
+        if self.law is None:
+            raise ValueError("a semi-active strut whose command is an input cannot be "
+                             "mounted on another car: give it a law")
+        if self.reads_road:
+            raise ValueError(f"law {tag!r} reads the tyre deflection, which a strut does not "
+                             "see (its ends are the body point and the wheel): give the car a "
+                             "law of the strut's measurements")
+        base = defaults.as_dict()
+
+        def law(body, wheel, z, P, load):
+            own = ca.vertcat(*z)
+            d, v = wheel[0] - body[0], wheel[1] - body[1]
+            force, _ = self.force(P, own, d, v)
+            signals = {"acc": body[2], "wheel_acc": wheel[2], "travel": d, "travel_rate": v,
+                       "vs_state": body[1], "vu_state": wheel[1],
+                       "tire_deflection": ca.SX(np.nan)}  # not read (reads_road is False)
+            rates, out = self.rates(P, own, signals)
+            return force, rates, [out[n] for n in self.outputs]
+
+        def validate(values, load):  # the dataclass's checks, at the car's other values
+            type(defaults)(**{**base, **values})
+
+        return _strut(f"semi_active({tag})", law, self.states, self.parameters, self.outputs,
+                      {n: float(base[n]) for n in self.parameters}, validate=validate)
 
 
 def _check_range(name, values):
@@ -399,7 +452,9 @@ def semi_active(law="skyhook", vehicle="table3", smooth=False, defaults=None, **
     inputs = ("xo",) if strut.law is not None else ("xo", "command")
     return Model(name, f, ("xs", "vs", "xu", "vu") + strut.states, inputs,
                  OUTPUTS + strut.outputs, names, defaults, quarter_car_load(names),
-                 stiffness=stiffness, companion=Companion(passive(), pc, E))
+                 stiffness=stiffness, companion=Companion(passive(), pc, E),
+                 strut=None if strut.law is None or strut.reads_road
+                 else strut.piece(defaults))
 
 
 def semi_active_network(network, damper, law="skyhook", vehicle="table3", smooth=False,

@@ -17,12 +17,16 @@ the hydro-pneumatic strut). :math:`F` is the force on the body point (+ up);
 the strut is massless, so the wheel gets :math:`-F`. :math:`y_s` are the
 strut's own outputs (an actuator force, its power).
 
-The force and the state rates may depend on the end accelerations (an
-inerter, :math:`b(\ddot x_w - \ddot x_b)`; the PI loop's
-:math:`-K_p \ddot x_b`, a skyhook inerter), but only affinely: the car that
-mounts the strut then solves one linear system for its accelerations, exactly.
-A strut whose force is not affine in them (a force limit applied to a command
-that reads the acceleration) is refused here, where it is built.
+The force may depend on the end accelerations (an inerter, :math:`b(\ddot
+x_w - \ddot x_b)`; the PI loop's :math:`-K_p \ddot x_b`, a skyhook
+inerter), but only affinely: the car that mounts the strut then solves one
+linear system for its accelerations from the forces, exactly, and evaluates
+the state rates and the outputs at them afterwards, so these may depend on the
+accelerations in any way (the semi-active damper, :math:`F = k_1 d + c\,v`
+with :math:`c` a state, whose valve and law read the accelerations through a
+clip and switches: :meth:`models.semi_active.SemiActiveStrut.piece`). A strut
+whose force is not affine in them (a force limit applied to a command that
+reads the acceleration) is refused here, where it is built.
 
 Each quarter-car factory declares the strut it is made of
 (:attr:`models.model.Model.strut`): the strut's physics is written once, in
@@ -85,8 +89,8 @@ class Strut:
         z = ca.SX.sym("z", len(self.states))
         p, m = ca.SX.sym("p", len(self.parameters)), ca.SX.sym("m")
         force, zdot, _ = f(b, w, z, p, m)
-        acc = ca.vertcat(b[2], w[2])
-        if ca.depends_on(ca.jacobian(ca.vertcat(force, zdot), acc), acc):
+        acc = ca.vertcat(b[2], w[2])  # only the force: the rates are evaluated after the solve
+        if ca.depends_on(ca.jacobian(force, acc), acc):
             raise ValueError(f"strut {self.name!r}: its force is not affine in the end "
                              "accelerations (a limit on a command that reads an "
                              "acceleration), so no car can solve for them exactly")

@@ -90,6 +90,11 @@ class _Linearised:
     """``p -> (A, B, C, D)`` of a two-input model at rest, batched over designs."""
 
     def __init__(self, model):
+        from models.semi_active import is_semi_active
+        if is_semi_active(model):
+            raise ValueError(f"model {model.name!r} has a semi-active strut: a half car has "
+                             "no stationary solution or start with it; simulate it from "
+                             "start=\"rest\" with a warm-up (a lead-in the RMS window discards)")
         if model.nu != 2:
             raise ValueError(f"model {model.name!r} has {model.nu} road inputs: a delayed "
                              "rear road needs two (front, rear)")

@@ -1,0 +1,121 @@
+"""The semi-active damper at either axle of the half car: its strut written once
+(models.semi_active.SemiActiveStrut.piece), a constant law is the passive half car, the
+decoupled front axle is the semi-active quarter car, it only dissipates, bad input."""
+
+import numpy as np
+import pytest
+
+from models.half_car import half_car
+from models.road import RandomRoad
+from models.semi_active import semi_active
+from models.vehicles import HALF_CARS
+from models.wheelbase import axle_inputs
+from design.evaluate import MultipleShooting
+from design.evaluate.delayed import DelayedStart, DelayedStationary
+from design.problem.cost import Weights
+from design.problem.problem import TimeDomainProblem
+from design.problem.scenario import Scenario
+
+DT, N = 1e-3, 600
+
+
+def run(model, u, p, n=N):
+    """The symbolic path, uncompiled, from rest (the compiled paths equal it: tests/evaluate)."""
+    return MultipleShooting(model, n, DT, jit=False, fast=False).run(u, p)
+
+
+def roads(seed=3, speed=20.0, wheelbase=2.6):
+    """Front and rear road of one seed (the rear delayed by L/V, interpolated)."""
+    front = RandomRoad("D", speed).profile(DT, N * DT, seed)
+    tau = wheelbase / speed
+    behind = np.zeros(int(np.ceil(tau / DT)) + 1) + front[0]
+    return axle_inputs(front, behind, tau, DT)
+
+
+def test_constant_law_is_the_passive_half_car():
+    # a constant command c at x = 0 (c = c_ref) keeps the valve at c: the strut is k1 | c
+    v = HALF_CARS["compact"]
+    corners = [v.corner(ax) for ax in ("front", "rear")]
+    semi = [semi_active("constant", vehicle=c, c=c.c1 * (1.0 + 0.3 * i))
+            for i, c in enumerate(corners)]
+    car = half_car(*semi, vehicle=v)
+    ref = half_car("passive", vehicle=v)
+    p_ref = ref.p(**{f"c1_{t}": s.defaults.c for s, t in zip(semi, "fr")},
+                  **{f"k1_{t}": s.defaults.k1 for s, t in zip(semi, "fr")})
+    U = roads(wheelbase=v.wheelbase)
+    a, b = run(car, U, car.p()).history, run(ref, U, p_ref).history
+    for name in ("acc", "pitch_acc", "travel_f", "travel_r", "dtl_f", "dtl_r",
+                 "strut_force_f", "strut_force_r"):
+        scale = np.abs(b[name]).max()
+        np.testing.assert_allclose(a[name], b[name], rtol=0, atol=1e-11 * scale)
+    assert np.abs(a["c_f"] - semi[0].defaults.c).max() == 0.0
+
+
+def test_dynamic_index_one_front_axle_is_the_quarter_car():
+    v = HALF_CARS["compact"]
+    v = v.replace(I=v.m * v.a * v.b, seat=v.a, rear_seat=-v.b)
+    q = semi_active("hybrid", vehicle=v.corner("front"))  # a law with a state-dependent switch
+    assert q.defaults.ms == pytest.approx(v.m * v.b / v.wheelbase, rel=1e-15)
+    car = half_car(q, "semi_active", vehicle=v)
+    U = roads(5, wheelbase=v.wheelbase)
+    half, quarter = run(car, U, car.p()), run(q, U[0], q.p())
+    for name in ("travel", "dtl", "wheel_acc", "c", "c_cmd", "power_diss"):
+        h, s = half.history[f"{name}_f"], quarter.history[name]
+        np.testing.assert_allclose(h, s, rtol=0, atol=1e-10 * np.abs(s).max())
+    np.testing.assert_allclose(half.history["acc"], quarter.history["acc"], rtol=0,
+                               atol=1e-10 * np.abs(quarter.history["acc"]).max())
+    assert half.criteria["dtl_f_rms"] == pytest.approx(quarter.criteria["dtl_rms"], rel=1e-10)
+    assert 0 < half.history["at_c_max_f"].mean() < 1  # the law switched on this road
+
+
+def test_the_damper_only_dissipates_at_both_axles():
+    v = HALF_CARS["compact"]
+    car = half_car("semi_active", vehicle=v)
+    p = car.p()
+    h = run(car, roads(7, wheelbase=v.wheelbase), p).history
+    for t in "fr":
+        lo, hi = getattr(car.defaults, f"c_min_{t}"), getattr(car.defaults, f"c_max_{t}")
+        c, vrel = h[f"c_{t}"].to_numpy(), h[f"travel_rate_{t}"].to_numpy()
+        assert c.min() >= lo * (1 - 1e-9) and c.max() <= hi * (1 + 1e-9)
+        # the damper's force on the body opposes the body's motion relative to the wheel
+        power = h[f"damper_force_{t}"].to_numpy() * vrel
+        assert power.min() >= 0 and power.max() > 0
+        np.testing.assert_allclose(h[f"power_diss_{t}"], power, rtol=1e-12, atol=0)
+        # the damper force is the strut force less the spring's
+        spring = getattr(car.defaults, f"k1_{t}") * h[f"travel_{t}"].to_numpy()
+        np.testing.assert_allclose(h[f"strut_force_{t}"] - spring, c * vrel, rtol=1e-9,
+                                   atol=1e-9 * np.abs(c * vrel).max())
+        assert h[f"c_cmd_{t}"].min() < hi and h[f"c_cmd_{t}"].max() > lo
+
+
+def test_bad_input_one_line():
+    from models.laws import clipped_optimal
+    with pytest.raises(ValueError, match=r"^unknown law 'magic': choose from [^\n]*$"):
+        half_car(semi_active("magic"))
+    with pytest.raises(ValueError, match="declares no strut"):  # reads the tyre deflection
+        half_car(semi_active(clipped_optimal(np.ones(4))))
+    car = half_car("semi_active", vehicle="compact")
+    with pytest.raises(ValueError, match=r"^rear strut: .*c_min = 5000.0 > c_max"):
+        car.check_p(car.p(c_min_r=5000.0, c_max_r=100.0))
+    road = RandomRoad("D", 20.0)
+    with pytest.raises(ValueError, match=r"^[^\n]*is not linear[^\n]*$"):
+        DelayedStationary(car, road)
+    with pytest.raises(ValueError, match=r'^[^\n]*semi-active strut[^\n]*start="rest"'
+                                         r'[^\n]*warm-up[^\n]*$'):
+        DelayedStart(car, road, 0.13, DT)
+    # what a problem on a random road starts from by default
+    kw = dict(variables=("c_sky_f",), bounds={"c_sky_f": (300.0, 5000.0)},
+              weights=Weights(0.5, 0.45, 0.05, measure="av"),
+              reference=half_car("passive", vehicle="compact"))
+    with pytest.raises(ValueError, match=r'^[^\n]*start="rest"[^\n]*$'):
+        TimeDomainProblem(car, Scenario(horizon=0.5, seeds=(1,)), **kw)
+
+
+def test_the_strut_rule_is_on_the_force_only():
+    from models.strut import strut
+    ok = strut("rate_reads_acc", lambda b, w, z, P, m: (P["k"] * (w[0] - b[0]), [b[2] ** 2], []),
+               states=("s",), parameters=("k",), defaults={"k": 1.0})
+    assert ok.nz == 1
+    with pytest.raises(ValueError, match=r"^strut 'bad': its force is not affine[^\n]*$"):
+        strut("bad", lambda b, w, z, P, m: (P["k"] * b[2] * w[2], [], []), parameters=("k",),
+              defaults={"k": 1.0})
