@@ -175,6 +175,17 @@ SPAN = 1e5
 RANDOM_STARTS = {"default": 4, "quick": 2}
 """Seeded random starts per structure of the search (``--random-starts``)."""
 
+ES_STARTS = {"default": 2, "quick": 1}
+"""Seeded ES runs per structure of the search (``--es-starts``) in the study's
+physical box (:func:`default_bounds`), each polished by IPOPT there, both optima
+further IPOPT starts in the log box: a global stage, since a narrow basin (e.g. an
+inerter and a spring in parallel tuned to the wheel hop) is rarely met by a random
+start of the log box (none of 32 on the light truck), yet the ES's population finds
+it (:func:`_multistart`)."""
+
+SEARCH_GENERATIONS = {"default": 10, "quick": 6}
+"""ES generations of each of those runs (``--max-generations`` overrides)."""
+
 NESTED_TOL = 1e-6
 """Relative tolerance of the nested rule: a structure whose best design in the box is
 worse than a structure it contains by more than this has that limit as its optimum."""
@@ -225,6 +236,12 @@ def build_parser():
                    help="--search: seeded random starts per structure besides the embedded "
                         f"optima (default {RANDOM_STARTS['default']}, --quick "
                         f"{RANDOM_STARTS['quick']})")
+    p.add_argument("--es-starts", type=cli.int_at_least(0), default=None, metavar="N",
+                   help="--search: seeded ES runs per structure (seeds --seed, --seed + 1, "
+                        "...), each optimum a further IPOPT start (default "
+                        f"{ES_STARTS['default']}, --quick {ES_STARTS['quick']}; "
+                        f"{SEARCH_GENERATIONS['default']} generations unless "
+                        "--max-generations)")
     add_dask(p.add_argument_group("the search on Dask (one task per structure)"))
     g = p.add_argument_group("evolution strategy")
     cli.flag(g, "--max-generations", "default 30, --quick 6")
@@ -407,6 +424,10 @@ def run(args, argv):
     settings["sigma0"] = args.sigma0
     settings["random"] = (args.random_starts if args.random_starts is not None else
                           RANDOM_STARTS["quick" if args.quick else "default"])
+    settings["es_starts"] = (args.es_starts if args.es_starts is not None else
+                             ES_STARTS["quick" if args.quick else "default"])
+    if args.search and args.max_generations is None:
+        settings["max_generations"] = SEARCH_GENERATIONS["quick" if args.quick else "default"]
     cli.check_es(settings["mu"], settings["lam"], args.sigma0)
     if args.evaluator == "time":
         cli.samples(settings["horizon"], args.dt)
@@ -575,8 +596,11 @@ def search(args, argv, settings, stiffness, cars, t_all):
                "sqrt(K ms), ms), log scale; a spring beside the solved one below "
                "(1 - 1/SPAN) K, one in series above (1 + 1/SPAN) K",
         "starts": "the optimum of every contained structure embedded (dropped elements "
-                  "at the box's ends), the kinds' scales, and seeded random points",
-        "random_starts": settings["random"], "seed": args.seed, "nested_tol": NESTED_TOL,
+                  "at the box's ends), the kinds' scales, the optima of seeded ES runs, and "
+                  "seeded random points",
+        "random_starts": settings["random"], "es_starts": settings["es_starts"],
+        "es": {k: settings[k] for k in ("max_generations", "mu", "lam", "sigma0")},
+        "seed": args.seed, "nested_tol": NESTED_TOL,
         "road": {"class": args.road_class, "speed": args.speed, "f0": args.f0},
         "versions": report.versions()}
     inputs["networks"] = [n.text for n in nets] if args.networks else "every structure"
@@ -652,7 +676,9 @@ def _search_all(args, nets, settings, stiffness, cars, client, rows, skipped, ti
                 t0 = time.perf_counter()
                 base, _ = problem_for(args, parse(PASSIVE), car, K, fr, settings, search=True,
                                       constraints=() if not args.constraints else None)
-                ref = _multistart(base, [], settings, args.seed)
+                physical, _ = problem_for(args, parse(PASSIVE), car, K, fr, settings,
+                                          constraints=() if not args.constraints else None)
+                ref = _multistart(base, [], settings, args.seed, physical)
                 limit = tuple(args.constraints) or (
                     Constraint("sws_rms", "<=", float(ref.criteria["sws_rms"])),)
                 here, known = [], {}
@@ -748,11 +774,22 @@ def embedded_starts(net, problem, known):
     return sorted(out, key=lambda e: e["bound"])
 
 
-def _multistart(problem, starts, settings, seed):
-    """IPOPT from the embedded optima, the kinds' scales and the random starts (each
-    start also a candidate itself)."""
+def _multistart(problem, starts, settings, seed, physical=None):
+    """IPOPT from the embedded optima, the kinds' scales, the global stage's optima
+    and the random starts (each start also a candidate itself). The global stage
+    (:data:`ES_STARTS`): ``settings["es_starts"]`` seeded ES runs in ``physical``
+    (the same problem in the study's physical box, linear, inside the log box),
+    each polished by IPOPT there; IPOPT in the log box moves in decades and from a
+    narrow valley (an inerter and a spring in parallel tuned to the wheel hop) can
+    step out of it to the box's refused corner, where in the physical box it
+    converges."""
+    stage = []
+    for i in range(settings.get("es_starts", 0) if physical is not None else 0):
+        e = optimise(physical, "es", settings, seed + i)
+        r = optimise(physical, "ipopt", settings, seed, e.x)
+        stage += [(f"es {i}", e.x), (f"es {i} + ipopt", r.x)]
     return multistart(problem, [*((e["label"], e["x"]) for e in starts),
-                                ("scales", problem.x0)],
+                                ("scales", problem.x0), *stage],
                       random=settings["random"], seed=seed, method="ipopt", keep_starts=True)
 
 
@@ -790,7 +827,8 @@ def optimise_structure(text, args, car, K, rolloff, settings, limit, known):
     try:
         problem, static = problem_for(args, net, car, K, rolloff, settings, limit, search=True)
         embedded = embedded_starts(net, problem, known)
-        r = _multistart(problem, embedded, settings, args.seed)
+        physical, _ = problem_for(args, net, car, K, rolloff, settings, limit)
+        r = _multistart(problem, embedded, settings, args.seed, physical)
     except ValueError as err:
         return "refused", {"vehicle": car.name, "rolloff": rolloff, "static_stiffness": K,
                            "network": net.text, "reason": cli.one_line(err)}
