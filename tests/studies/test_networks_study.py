@@ -261,6 +261,49 @@ def test_independent_reoptimisation_finds_nothing_better(search4):
         assert best >= r["objective"] * (1 - 1e-6), (r["network"], best, r["objective"])
 
 
+def test_a_narrow_valley_is_found(tmp_path):
+    """The light truck's ``(b1 | k1) - c1 | k2`` (the inerter and the spring in parallel
+    tuned near the wheel hop, a narrow valley that random starts of the log box miss):
+    the search's optimum is at least as good as scipy's differential evolution (a
+    global method of its own) on the log10 element values of the study's physical
+    box, criteria from scipy's Lyapunov solver, the travel limit as a penalty, then
+    SLSQP from its best; only designs within the limit count."""
+    from scipy.optimize import differential_evolution, minimize as scipy_minimize
+    from design.evaluate.closed_form import road_intensity
+    from models.network import parse
+    study = load_study("networks")
+    text = "(b1 | k1) - c1 | k2"
+    assert study.main(["--quiet", "--search", "4", "--network", text, "--vehicles",
+                       "light_truck", "--rolloff", "0", "--out", str(tmp_path)]) == 0
+    frame = pd.read_csv(tmp_path / "networks_search.csv")
+    r = frame[frame["network"] == text].iloc[0]
+    limit = float(r["limit"].split("<=")[1])
+    car, q = vehicle("light_truck"), road_intensity(RandomRoad("D", 20.0))
+    net = parse(text)
+    static = study.static_spring(net)
+    box = study.default_bounds(net, static, 40000.0)
+    names = list(box)
+    lo, hi = (np.log10([box[n][i] for n in names]) for i in (0, 1))
+    m = network_model(net, car, static=static, kstatic=40000.0, **study.start(net, box))
+
+    def crit(t):
+        p = m.p(m.defaults.replace(**dict(zip(names, 10.0 ** np.asarray(t)))))
+        try:
+            return _scipy_criteria(m, p, q)
+        except (ValueError, np.linalg.LinAlgError):
+            return math.inf, math.inf
+
+    def penalised(t):
+        a, s = crit(t)
+        return a + 100 * max(0.0, s / limit - 1) if np.isfinite(a) else 1e6
+    de = differential_evolution(penalised, list(zip(lo, hi)), seed=1, maxiter=30,
+                                popsize=10, tol=0, polish=False)
+    sq = scipy_minimize(lambda t: crit(t)[0], de.x, method="SLSQP", bounds=list(zip(lo, hi)),
+                        constraints=[{"type": "ineq", "fun": lambda t: 1 - crit(t)[1] / limit}])
+    found = [a for a, s in (crit(de.x), crit(sq.x)) if s <= limit and np.isfinite(a)]
+    assert found and r["objective"] <= min(found) * (1 + 1e-6), (r["objective"], found)
+
+
 def test_a_network_worse_than_one_it_contains_is_refused(tmp_path, capsys, monkeypatch):
     """With the limit's confirmation disabled (the box must reach a contained optimum
     exactly, no pull-in, no trend), a series spring's best design in the box, a few
