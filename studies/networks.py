@@ -74,7 +74,11 @@ limit (default ``sws_rms <=`` that of the passive car's optimum, else
   structure the network contains as a limit
   (:func:`models.structures.special_cases`: one element at zero or infinity,
   like elements merged), embedded with the dropped elements at the box's ends,
-  from the kinds' scales, and from ``--random-starts`` seeded points of the
+  from the kinds' scales, from the optima of a global stage (``--es-starts``
+  seeded ES runs in the physical box of the networks study, each polished by
+  IPOPT there: a narrow valley, e.g. an inerter and a spring in parallel tuned
+  near the wheel hop, is missed by random starts of the log box and left by
+  IPOPT's steps in decades), and from ``--random-starts`` seeded points of the
   box (``--seed``); the best run, feasible first. The structures are optimised
   by size, so every smaller optimum is known (with Dask: one task per
   structure of a size).
