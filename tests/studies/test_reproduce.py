@@ -21,6 +21,8 @@ ROOT = Path(__file__).resolve().parents[2]
 RESULTS = ROOT / "results"
 RTOL = 1e-6
 """The promised agreement across machines, relative."""
+MULTIPLIER_RTOL = 1e-3
+"""The agreement of constraint multipliers, relative to the table's largest."""
 
 CASES = [("codesign", "codesign_inputs.json", ["codesign.csv"]),
          ("pareto", "pareto_twin_inputs.json", ["pareto_twin.csv", "pareto_twin_designs.csv"])]
@@ -28,15 +30,24 @@ CASES = [("codesign", "codesign_inputs.json", ["codesign.csv"]),
 
 def _same(path, again):
     """Every column equal: numbers to RTOL (an absolute floor of RTOL times the
-    column's scale for values near zero), text exactly."""
+    column's scale for values near zero), text exactly. A constraint's multiplier
+    to MULTIPLIER_RTOL of the table's largest multiplier: IPOPT's dual estimates
+    converge to its tolerance on the scaled dual infeasibility, not to RTOL of
+    each value (an inactive constraint's is barrier residue, ~1e-14), and their
+    digits moved by 1e-4 with the number of BLAS threads here."""
     ref, new = pd.read_csv(path), pd.read_csv(again)
     assert list(ref.columns) == list(new.columns) and len(ref) == len(new), path.name
+    multipliers = ref[[c for c in ref.columns if c.startswith("multiplier[")]]
+    multiplier_scale = np.nanmax(np.abs(multipliers.to_numpy(float)), initial=0.0)
     for c in ref.columns:
         a, b = ref[c], new[c]
         if pd.api.types.is_numeric_dtype(a) and pd.api.types.is_numeric_dtype(b):
             a, b = a.to_numpy(float), b.to_numpy(float)
-            scale = np.nanmax(np.abs(a[np.isfinite(a)]), initial=0.0)
-            np.testing.assert_allclose(b, a, rtol=RTOL, atol=RTOL * scale,
+            dual = c.startswith("multiplier[")
+            scale = (multiplier_scale if dual else
+                     np.nanmax(np.abs(a[np.isfinite(a)]), initial=0.0))
+            tol = MULTIPLIER_RTOL if dual else RTOL
+            np.testing.assert_allclose(b, a, rtol=0.0 if dual else RTOL, atol=tol * scale,
                                        err_msg=f"{path.name}: {c}")
         else:
             assert a.astype(str).tolist() == b.astype(str).tolist(), f"{path.name}: {c}"
