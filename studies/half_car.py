@@ -29,11 +29,18 @@ Rows of ``half_car.csv``:
   not a limit;
 * ``lq_wheelbase``: the limit of any causal half car: the rear axle knows the
   road the front wheel met (wheelbase preview,
-  :func:`design.optimize.preview.preview_limit`); every other row must be
-  at or above it (checked: the study refuses to write a contradiction);
+  :func:`design.optimize.preview.preview_limit`); every causal row must be
+  at or above it (checked by :func:`design.optimize.verify.check_bound`: the
+  study refuses to write a contradiction);
 * ``lq_lookahead``: with the road known ``--preview`` s ahead (one row per
   time; ``half_car_preview.csv`` also has the quarter car's, the front
-  corner, against its passive quarter car).
+  corner, against its passive quarter car): the limit of that preview, at
+  most the wheelbase-preview limit and non-increasing in the preview time
+  (checked).
+
+``ratio_to_limit`` is each row's cost over the limit with the preview it uses
+(``limit``: the look-ahead time, s, 0 for the wheelbase-preview limit): a
+causal row over the wheelbase-preview limit, a look-ahead limit 1.
 
 Olley's flat-ride rule (the front softer than the rear, so that the body
 pitches less when the rear wheel meets the front's bump): the body
@@ -73,6 +80,7 @@ from design.study import cli, design_flags, figures, html, report
 from design.optimize import agreement, minimize
 from design.optimize import preview as pv
 from design.optimize.limits import passive_reference
+from design.optimize.verify import check_bound
 from design.paper import PI_BOUNDS, WEIGHTS
 from design.problem import StationaryProblem
 from design.problem.problem import Constraint
@@ -349,22 +357,27 @@ def run(args, argv):
     timing["olley_seconds"] = time.perf_counter() - t
     # ---- report ----
     frame = pd.DataFrame(rows)
-    frame["ratio_to_limit"] = frame["cost"] / wheelbase.cost
+    # each row against the limit with the preview it uses: a causal row against the
+    # wheelbase-preview limit, a look-ahead limit is its own preview's limit
+    ahead = (frame["system"] == "lq_lookahead").to_numpy()
+    frame["limit"] = np.where(ahead, frame.get("preview", np.nan), 0.0)
+    frame["ratio_to_limit"] = frame["cost"] / np.where(ahead, frame["cost"], wheelbase.cost)
     tol = 1e-6
-    beaten = frame[(frame["system"].isin(("reference", "quarter_optimal", "half_optimal_es",
-                                          "half_optimal_ipopt", "pi_half")))
-                   & (frame["cost"] < wheelbase.cost * (1 - tol))
-                   & (frame["max_violation"] <= tol)]
     q_limit = curve[0]["quarter_car_limit"]  # the front corner at zero preview
     if objective == "cost" and not args.constraints:  # the limits' own constraints
-        if len(beaten):
-            raise cli.StudyError(f"{', '.join(beaten['system'])} beat the wheelbase-preview "
-                                 f"limit {wheelbase.cost:.6f}: a limit cannot be beaten, "
-                                 "nothing written")
-        if front in ("passive", "twin") and quarter_cost["front"] < q_limit * (1 - tol):
-            raise cli.StudyError(f"the front quarter car's {front} optimum "
-                                 f"{quarter_cost['front']:.6f} beats its limit {q_limit:.6f}: "
-                                 "nothing written")
+        causal = frame[~ahead & (frame["system"] != "lq_wheelbase")
+                       & (frame["max_violation"] <= tol)]
+        check_bound(causal["cost"], wheelbase.cost,
+                    f"the wheelbase-preview limit {wheelbase.cost:.10g}", tol=tol,
+                    labels=causal["system"])
+        # more of the road known: a limit no higher (each look-ahead time and the next)
+        J = [wheelbase.cost] + list(frame.loc[ahead, "cost"])
+        check_bound(J[1:], J[:-1], "the limit with less preview", sense="<=", tol=tol,
+                    labels=[f"look-ahead {t:g} s" for t in frame.loc[ahead, "preview"]])
+        if front in ("passive", "twin"):
+            check_bound([quarter_cost["front"]], q_limit,
+                        f"the front quarter car's limit {q_limit:.10g}", tol=tol,
+                        labels=[f"the front quarter car's {front} optimum"])
     frame.insert(1, "vehicle", v.name)
     frame.to_csv(out / "half_car.csv", index=False, float_format=figures.CSV_FLOAT_FORMAT)
     curve = pd.DataFrame(curve)

@@ -32,6 +32,12 @@ def test_quick_run_places_every_row_against_the_limit(quick):
                 "pi_half"]
     assert (fr.loc[designed, "cost"] >= limit).all()
     assert fr.loc["lq_no_memory", "cost"] > limit > fr.loc["lq_lookahead", "cost"]
+    # each row over the limit with the preview it uses: no row of the table below its own
+    causal = fr.drop("lq_lookahead")
+    np.testing.assert_allclose(causal["ratio_to_limit"], causal["cost"] / limit, rtol=1e-9)  # CSV digits
+    assert (causal["limit"] == 0).all() and (fr["ratio_to_limit"] >= 1 - 1e-9).all()
+    assert fr.loc["lq_lookahead", "ratio_to_limit"] == 1.0
+    assert fr.loc["lq_lookahead", "limit"] == fr.loc["lq_lookahead", "preview"] == 0.1
     # designed on the half car at the reference's travel (the quarter cars had their own)
     assert (fr.drop("quarter_optimal")["sws_rms"] <= ref["sws_rms"] * (1 + 1e-6)).all()
     curve = pd.read_csv(quick / "half_car_preview.csv")
