@@ -51,7 +51,9 @@ RMS over both axles :math:`\sqrt{(\mathrm{MS}_f + \mathrm{MS}_r)/2}`, and
 :math:`\sqrt{a_{wz}^2 + (0.40\, a_{w\theta})^2}`
 (:data:`models.weighting.PITCH_FACTOR`), and ``av_unweighted_rms``, the same
 of the unweighted accelerations (the force level, as the quarter car's
-``acc_rms``).
+``acc_rms``). Each tyre's static load, :math:`(m b/L + m_{uf}) g` and
+:math:`(m a/L + m_{ur}) g` (:attr:`models.model.Model.load`), gives its lift-off
+fraction, ``lift_off_fraction_f``/``_r``, and ``lift_off_fraction`` their mean.
 
 Parameters ``m, I, mu_f, mu_r, kt_f, kt_r``, then the front strut's with
 suffix ``_f`` and the rear strut's with ``_r``. The geometry (``a``, ``b``,
@@ -66,7 +68,7 @@ import casadi as ca
 import numpy as np
 
 from .model import Model
-from .parameters import POSITIVE, ParameterSet
+from .parameters import GRAVITY, POSITIVE, ParameterSet
 from .strut import Strut, mount
 from .vehicles import half_car_vehicle
 from .weighting import PITCH_FACTOR, WE, wk_state_space
@@ -273,5 +275,9 @@ def half_car(front="passive", rear=None, vehicle="compact", pitch_weighting=True
     pools += (("av_unweighted", (("acc", 1.0), ("pitch_acc", PITCH_FACTOR ** 2))),)
     if pitch_weighting:
         pools += (("av", (("acc_wk", 1.0), ("pitch_we", PITCH_FACTOR ** 2))),)
+    # each tyre's static load, for its lift-off count (dtl_f, dtl_r: Model.tyres)
+    load = ca.Function("static_load", [p], [ca.vertcat(
+        (P["m"] * b / L + P["mu_f"]) * GRAVITY, (P["m"] * a / L + P["mu_r"]) * GRAVITY)],
+        ["p"], ["load"])
     return Model(f"half_car({struts[0].name}, {struts[1].name})", f, states, ("xo_f", "xo_r"),
-                 tuple(outputs), names, defaults, pools=pools, wheelbase=L)
+                 tuple(outputs), names, defaults, load=load, pools=pools, wheelbase=L)

@@ -17,8 +17,8 @@ from .parameters import Rule, admitted, is_real
 
 _FLOAT_MAX = float(np.finfo(float).max)
 
-__all__ = ["Model", "Companion", "quarter_car_outputs", "quarter_car_load", "OUTPUTS",
-           "pooled"]
+__all__ = ["Model", "Companion", "tyre_outputs", "quarter_car_outputs", "quarter_car_load",
+           "OUTPUTS", "pooled"]
 
 OUTPUTS = ("acc", "xs", "xu", "travel", "tire_deflection", "dtl", "wheel_acc")
 """Outputs every quarter-car model provides, in this order.
@@ -81,6 +81,26 @@ def pooled(rms, pools, sqrt=np.sqrt):
     return out
 
 
+def tyre_outputs(outputs, pools=()):
+    """The dynamic tyre loads whose lift-off is counted, one per tyre.
+
+    ``("dtl",)`` for a quarter car; for a car with several tyres (a half car) the
+    outputs of its ``dtl`` pool (:attr:`Model.pools`), ``("dtl_f", "dtl_r")``; ``()``
+    without either.
+
+    Parameters
+    ----------
+    outputs : sequence of str
+        Output names of the model.
+    pools : tuple
+        :attr:`Model.pools`.
+    """
+    if "dtl" in outputs:
+        return ("dtl",)
+    parts = dict(pools).get("dtl", ())
+    return tuple(o for o, _ in parts if o in outputs)
+
+
 @dataclass(frozen=True)
 class Companion:
     """A linear model whose stationary start, embedded, starts a nonlinear one.
@@ -138,8 +158,9 @@ class Model:
     load : casadi.Function, optional
         ``p -> static tire load`` (N): the contact force at static
         equilibrium, so the wheel leaves the ground where the dynamic tire
-        load ``dtl`` falls below ``-load(p)``. Without it the lift-off
-        fraction is not defined (NaN).
+        load ``dtl`` falls below ``-load(p)``; for several tyres one load
+        each, in the order of :attr:`tyres` (a half car's ``dtl_f``,
+        ``dtl_r``). Without it the lift-off fraction is not defined (NaN).
     stiffness : casadi.Function, optional
         ``p -> static strut stiffness`` (N/m), for a strut whose force holds
         accelerations (an inerter between body and wheel), where the force
@@ -190,10 +211,13 @@ class Model:
         if sizes != tuple(len(lab) for lab in labels):
             raise ValueError(f"model {self.name!r}: labels do not match the "
                              f"Function sizes {sizes}")
+        loads = max(1, len(self.tyres))
         if self.load is not None and (self.load.n_in() != 1 or self.load.size1_in(0)
-                                      != len(self.parameters) or self.load.numel_out(0) != 1):
+                                      != len(self.parameters)
+                                      or self.load.numel_out(0) != loads):
             raise ValueError(f"model {self.name!r}: load must be a Function p[{len(self.parameters)}]"
-                             " -> static tire load (a scalar)")
+                             f" -> static tire load ({loads} value(s): one per tyre, "
+                             f"{', '.join(self.tyres) or 'dtl'})")
         if self.stiffness is not None and (
                 self.stiffness.n_in() != 1 or self.stiffness.size1_in(0) != len(self.parameters)
                 or self.stiffness.numel_out(0) != 1):
@@ -211,6 +235,11 @@ class Model:
                 or self.companion.parameters.size1_in(0) != sizes[3]):
             raise ValueError(f"model {self.name!r}: the companion must embed into {sizes[0]} "
                              f"states and read p[{sizes[3]}]")
+
+    @property
+    def tyres(self):
+        """The dynamic tyre loads whose lift-off is counted (:func:`tyre_outputs`)."""
+        return tyre_outputs(self.outputs, self.pools)
 
     @property
     def nx(self):
@@ -350,8 +379,9 @@ class Model:
 
         Returns
         -------
-        float or casadi.SX or casadi.MX
-            The load, N: a float for a numeric ``p``, a symbol otherwise.
+        float or numpy.ndarray or casadi.SX or casadi.MX
+            The load, N: a float for a numeric ``p`` (an array of one per tyre,
+            :attr:`tyres`, for several), a symbol otherwise.
 
         Raises
         ------
@@ -361,7 +391,9 @@ class Model:
         if self.load is None:
             raise ValueError(f"model {self.name!r} declares no static tire load (Model.load)")
         out = self.load(p)
-        return float(out) if isinstance(out, ca.DM) else out
+        if isinstance(out, ca.DM):
+            return float(out) if out.numel() == 1 else np.array(out.full()).ravel()
+        return out
 
     def output_index(self, name):
         """Row of output ``name`` in ``y``; ValueError naming the choices."""

@@ -19,7 +19,8 @@ differ only by their state error. Names: ``<output>_rms``, ``<output>_peak``,
 (:attr:`models.model.Model.pools`: ``<name>_rms`` over several outputs, a
 half car's ``dtl_rms`` over its two tyres), the paper's aliases ``sws_rms``
 (= ``travel_rms``), and ``lift_off_fraction``, the fraction of samples where
-the wheel would leave, or has left, the ground. One rule for every model:
+the wheel would leave, or has left, the ground (per tyre on a car of several,
+:func:`lift_off_names`, and pooled as their mean). One rule for every model:
 the tire's contact force, unsmoothed, is zero or below. A model whose tire
 law is nonlinear (it can only push, smoothed at lift-off) declares that
 force (:attr:`models.Model.contact`; the hydro-pneumatic model's
@@ -44,37 +45,56 @@ like any output.
 
 import numpy as np
 
-from models.model import pooled
+from models.model import pooled, tyre_outputs
 
-__all__ = ["accumulator_layout", "criteria_from_accumulators", "criteria_from_history",
-           "PAPER_CRITERIA", "running_rms", "shock_measures", "shock_criteria", "SHOCK_CRITERIA",
+__all__ = ["accumulator_layout", "lift_off_names", "criteria_from_accumulators",
+           "criteria_from_history", "PAPER_CRITERIA", "running_rms", "shock_measures", "shock_criteria", "SHOCK_CRITERIA",
            "TAU", "CREST_LIMIT", "MTVV_RATIO_LIMIT", "VDV_RATIO_LIMIT", "EVDV_FACTOR"]
 
 PAPER_CRITERIA = ("acc_rms", "acc_wk_rms", "sws_rms", "dtl_rms")
 """The paper's three criteria (ACC unweighted and Wk-weighted), SI units."""
 
 
-def accumulator_layout(outputs):
+def lift_off_names(tyres):
+    """The lift-off criterion of each tyre: ``lift_off_fraction`` for a quarter car's
+    ``dtl``, ``lift_off_fraction_f``/``_r`` for a half car's ``dtl_f``/``dtl_r``.
+
+    Parameters
+    ----------
+    tyres : sequence of str
+        :attr:`models.Model.tyres`.
+    """
+    return tuple("lift_off_fraction" + t[3:] for t in tyres)
+
+
+def accumulator_layout(outputs, pools=()):
     """Names of the entries of the accumulator vectors ``q`` and ``qmax``.
 
     ``q`` holds ``sum w y^2`` for every output, then ``sum w y``, then the
-    lift-off count and ``sum w``; ``qmax`` holds ``max w |y|``.
+    lift-off count of each tyre (one for a quarter car) and ``sum w``; ``qmax``
+    holds ``max w |y|``.
 
     Parameters
     ----------
     outputs : sequence of str
         Output names of the model, in the order of ``y``.
+    pools : tuple
+        The model's pooled criteria (:attr:`models.Model.pools`): a half car's
+        ``dtl`` pool names its tyres (:func:`models.model.tyre_outputs`).
 
     Returns
     -------
     q_names : tuple of str
         ``"<output>:sq"`` for every output, then ``"<output>:sum"``, then
-        ``"lift_off:count"`` and ``"window:count"`` (``2 ny + 2`` names).
+        ``"lift_off:count"`` (one tyre) or ``"lift_off:<tyre>"`` per tyre, and
+        ``"window:count"``.
     qmax_names : tuple of str
         ``"<output>:max"`` for every output.
     """
+    tyres = tyre_outputs(outputs, pools)
+    lift = ["lift_off:count"] if len(tyres) <= 1 else [f"lift_off:{t}" for t in tyres]
     q = [f"{o}:sq" for o in outputs] + [f"{o}:sum" for o in outputs]
-    return tuple(q + ["lift_off:count", "window:count"]), tuple(f"{o}:max" for o in outputs)
+    return tuple(q + lift + ["window:count"]), tuple(f"{o}:max" for o in outputs)
 
 
 def criteria_from_accumulators(q, qmax, outputs, sqrt=np.sqrt, pools=()):
@@ -90,9 +110,18 @@ def criteria_from_accumulators(q, qmax, outputs, sqrt=np.sqrt, pools=()):
         ``numpy.sqrt`` for numbers, ``casadi.sqrt`` for symbols.
     pools : tuple
         The model's pooled criteria (:attr:`models.model.Model.pools`).
+
+    Notes
+    -----
+    A car of several tyres has a lift-off fraction per tyre
+    (:func:`lift_off_names`) and the pooled ``lift_off_fraction``, their mean:
+    the fraction of wheel-samples off the ground (the weights of its ``dtl``
+    pool, 1/2 each for a half car).
     """
     ny = len(outputs)
-    count = q[2 * ny + 1]
+    tyres = tyre_outputs(outputs, pools)
+    nl = max(1, len(tyres))
+    count = q[2 * ny + nl]
     crit = {}
     for j, name in enumerate(outputs):
         crit[f"{name}_rms"] = sqrt(q[j] / count)
@@ -101,7 +130,12 @@ def criteria_from_accumulators(q, qmax, outputs, sqrt=np.sqrt, pools=()):
     crit.update(pooled(crit, pools, sqrt))
     if "travel_rms" in crit:
         crit["sws_rms"] = crit["travel_rms"]
-    crit["lift_off_fraction"] = q[2 * ny] / count
+    if nl == 1:
+        crit["lift_off_fraction"] = q[2 * ny] / count
+    else:
+        each = [q[2 * ny + i] / count for i in range(nl)]
+        crit.update(zip(lift_off_names(tyres), each))
+        crit["lift_off_fraction"] = sum(each) / nl
     return crit
 
 

@@ -64,8 +64,12 @@ from design.evaluate.jit import compile_library
 
 __all__ = ["LinearMap", "Kernel", "NotSupported", "LANES", "STABILITY_TOL"]
 
-LANES = 8
-"""Designs advanced in lockstep by the batched kernel (one AVX-512 vector)."""
+LANES = 4
+"""Designs advanced in lockstep by the batched kernel (one 256-bit vector of doubles).
+
+Four, not eight: the lanes' coefficients (``8 nc LANES`` bytes) must stay in the
+level-1 cache; at eight lanes a half car's (392 coefficients, 25 KB) did not, and its
+batch ran slower per design than one design alone (``studies/benchmark.py``)."""
 
 STABILITY_TOL = 1e-9
 """A map is unstable when its spectral radius exceeds ``1 + STABILITY_TOL``."""
@@ -154,8 +158,10 @@ class LinearMap:
         try:
             for j in range(m.ny):
                 self.y.append(self._output(y[j], z, zero, p))
-            self.load = (None if m.load is None
-                         else self._entry(ca.SX(m.static_load(p)), p))
+            self.tyre_rows = [m.output_index(t) for t in m.tyres]  # of self.load
+            load = None if m.load is None else ca.vec(ca.SX(m.static_load(p)))
+            self.load = None if load is None else [self._entry(load[i], p)
+                                                   for i in range(load.numel())]
         except NotSupported:
             self.outputs_supported = False
         self.nc = len(self._var)
@@ -324,15 +330,16 @@ class Kernel:
     stats : sequence of (int, str)
         ``(output index, kind)`` with kind ``"sq"``, ``"sum"`` or ``"max"``:
         the accumulators to keep, in this order.
-    lift : int or None
-        Output index of ``dtl`` when the lift-off count is wanted.
+    lift : sequence of int
+        Output index of each tyre's ``dtl`` whose lift-off count is wanted
+        (:attr:`models.Model.tyres`; empty: none).
     history : bool
         ``run1`` can write every output at every sample.
     """
 
-    def __init__(self, lmap, stats, lift=None, history=False):
-        self.lmap, self.stats, self.lift, self.history = lmap, tuple(stats), lift, history
-        self.na = len(self.stats) + (lift is not None)
+    def __init__(self, lmap, stats, lift=(), history=False):
+        self.lmap, self.stats, self.lift, self.history = lmap, tuple(stats), tuple(lift), history
+        self.na = len(self.stats) + len(self.lift)
         src = self.source()
         lib = compile_library(src, what="the linear fast path's kernel")
         vp, ci = ctypes.c_void_p, ctypes.c_int
@@ -376,8 +383,7 @@ class Kernel:
 
         lane = " + d" if L > 1 else ""
         lines = [f"const double x{i} = x[{i * L}{lane}];" for i in range(nx)]
-        wanted = sorted({j for j, _ in self.stats} | ({self.lift} if self.lift is not None
-                                                        else set()) |
+        wanted = sorted({j for j, _ in self.stats} | set(self.lift) |
                         (set(range(lm.ny)) if history else set()))
         for j in wanted:
             out = lm.y[j]
@@ -398,9 +404,10 @@ class Kernel:
             else:
                 lines.append(f"{{ const double t = fabs(y{j}) * wk; "
                              f"{acc} = t > {acc} ? t : {acc}; }}")
-        if self.lift is not None:
-            acc = f"a[{len(self.stats) * L}{lane}]"
-            lines.append(f"{acc} += (y{self.lift} <= -({coef(*lm.load)})) ? wk : 0.0;")
+        for i, j in enumerate(self.lift):   # each tyre against its own static load
+            acc = f"a[{(len(self.stats) + i) * L}{lane}]"
+            load = lm.load[lm.tyre_rows.index(j)]
+            lines.append(f"{acc} += (y{j} <= -({coef(*load)})) ? wk : 0.0;")
         if history:
             lines.append("if (y) {")
             lines += [f"    y[(long)k * {lm.ny} + {j}] = y{j};" for j in range(lm.ny)]
@@ -476,7 +483,7 @@ void batch(int groups, int n, const double *u, const double *w, const double *c,
             State after the ``n`` samples, from ``x0`` (default 0).
         accumulators : numpy.ndarray, shape (na,)
             The ``stats`` accumulators in their order, then the lift-off count
-            (``sum w`` over samples with ``dtl <= -load``) when ``lift`` is set.
+            of each tyre of ``lift`` (``sum w`` over samples with ``dtl <= -load``).
         y : numpy.ndarray, shape (n, ny)
             Outputs at every sample (only when ``history``).
         """

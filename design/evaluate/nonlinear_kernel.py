@@ -92,7 +92,7 @@ def _lit(v):
 
 
 def _sample_function(model, dt, method, M, outputs, lift):
-    """SX Function ``(x, [u; du], p) -> [x^+; y_outputs; (lift-off bound)]`` of one
+    """SX Function ``(x, [u; du], p) -> [x^+; y_outputs; (lift-off bounds)]`` of one
     sample (the input ``u + s du`` over it): the model's contact force (lift-off
     where it is <= 0, :attr:`models.Model.contact`) or, for the linear tire,
     ``-load`` (lift-off where ``dtl <= -load``)."""
@@ -103,9 +103,13 @@ def _sample_function(model, dt, method, M, outputs, lift):
     parts = [fixed_step(model, dt, method, M)(x, u, du, p)]
     y = model.f(x, u, p)[1]
     parts += [y[j] for j in outputs]
-    if lift:
-        parts.append(model.contact(x, u, p) if model.contact is not None
-                     else -model.static_load(p))
+    if lift:  # one bound per tyre of ``lift`` (the contact force: one tyre)
+        if model.contact is not None:
+            parts.append(model.contact(x, u, p))
+        else:
+            load = ca.vec(ca.SX(model.static_load(p)))
+            rows = [model.output_index(t) for t in model.tyres]
+            parts += [-load[rows.index(j)] for j in lift]
     # common subexpressions once (the outputs share the first stage's forces); the
     # same operations on the same values, so the same results
     return ca.Function("sample", [x, ud, p], [ca.cse(ca.vertcat(*parts))])
@@ -183,9 +187,9 @@ class NonlinearKernel:
         Samples per accumulator block (the symbolic block's; divides ``n``).
     stats : sequence of (int, str)
         ``(output index, kind)`` with kind ``"sq"``, ``"sum"`` or ``"max"``.
-    lift : int or None
-        Output index of ``dtl`` when the lift-off count is wanted (the model
-        must declare its static load).
+    lift : sequence of int
+        Output index of each tyre's ``dtl`` whose lift-off count is wanted (the
+        model must declare its static loads; empty: none).
     history : bool
         ``run1`` computes and writes every output at every sample.
 
@@ -198,16 +202,16 @@ class NonlinearKernel:
         :meth:`run_many`: each entry point is compiled when first used).
     """
 
-    def __init__(self, model, dt, method, M, S, stats, lift=None, history=False):
+    def __init__(self, model, dt, method, M, S, stats, lift=(), history=False):
         if method not in FIXED_STEP:
             raise NotSupported(f"{method!r} is not a fixed-step scheme")
         self.model, self.S = model, int(S)
-        self.stats, self.lift, self.history = tuple(stats), lift, history
+        self.stats, self.lift, self.history = tuple(stats), tuple(lift), history
         self.nx, self.nu, self.np = model.nx, model.nu, len(model.parameters)
-        self.na = len(self.stats) + (lift is not None)
-        wanted = {j for j, _ in self.stats} | ({lift} if lift is not None else set())
+        self.na = len(self.stats) + len(self.lift)
+        wanted = {j for j, _ in self.stats} | set(self.lift)
         self.outputs = tuple(range(model.ny)) if history else tuple(sorted(wanted))
-        f = _sample_function(model, dt, method, M, self.outputs, lift is not None)
+        f = _sample_function(model, dt, method, M, self.outputs, self.lift)
         self.program = _Program(f)
 
     # each entry point compiled on first use (one design only: no batch to build)
@@ -265,10 +269,10 @@ class NonlinearKernel:
                 acc.append(f"{{ const double m = fabs({y_of[j]}) * wk; "
                            f"tot[{a * L}{lane}] = m > tot[{a * L}{lane}] ? m : "
                            f"tot[{a * L}{lane}]; }}")
-        if self.lift is not None:
-            a = len(self.stats)
+        for i, j in enumerate(self.lift):
+            a = len(self.stats) + i
             test = (f"{out(nx + nf)} <= 0." if self.model.contact is not None
-                    else f"{y_of[self.lift]} <= {out(nx + nf)}")
+                    else f"{y_of[j]} <= {out(nx + nf + i)}")
             acc.append(f"part[{a * L}{lane}] += wk * ((double)({test}));")
         hist = []
         if self.history and L == 1:
@@ -278,7 +282,7 @@ class NonlinearKernel:
         store = [f"xl[{i * L}{lane}] = {out(i)};" for i in range(nx)]
         inner = "\n                ".join(load + body + acc + hist + store)
         sums = [a for a, (_, kind) in enumerate(self.stats) if kind != "max"] + \
-            ([len(self.stats)] if self.lift is not None else [])
+            [len(self.stats) + i for i in range(len(self.lift))]
         na = max(self.na, 1)
         nc = max(len(pg.stored), 1)
         pin = "pq" if L > 1 else "pp"

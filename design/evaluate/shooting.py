@@ -59,7 +59,8 @@ import pandas as pd
 
 from models.weighting import with_wk
 
-from design.evaluate.criteria import accumulator_layout, criteria_from_accumulators
+from design.evaluate.criteria import (accumulator_layout, criteria_from_accumulators,
+                                      lift_off_names)
 from design.evaluate.integrators import (ADAPTIVE, check_integrator, fixed_step, one_sample_map,
                                         stable_steps)
 from design.evaluate.jit import compile_function, compiler
@@ -177,7 +178,8 @@ class MultipleShooting:
         self.L = self.n // self.N
         self.S = largest_divisor(self.L, block)
         self.jit = False if integrator in ADAPTIVE else jit  # no codegen for CVODES/IDAS
-        self.q_names, self.qmax_names = accumulator_layout(self.model.outputs)
+        self.q_names, self.qmax_names = accumulator_layout(self.model.outputs,
+                                                           self.model.pools)
         self._key = (self.model.f.serialize(), self.n, self.dt, self.N, self.M,
                      self.integrator, self.S, self.jit)
         self.linear = integrator not in ADAPTIVE and self.model.is_linear
@@ -243,10 +245,12 @@ class MultipleShooting:
         Wy = ca.repmat(W, m.ny, 1)
         if m.contact is not None:  # the model's own (unsmoothed) contact force <= 0
             lift = ca.sum2(W * (m.contact.map(S)(X, U, p) <= 0))
-        elif m.load is None:  # no static load declared: lift-off is not defined
-            lift = ca.sum2(W) * np.nan
-        else:  # the linear tire: contact force load + dtl <= 0
-            lift = ca.sum2(W * (Y[m.output_index("dtl"), :] <= -m.static_load(p)))
+        elif m.load is None or not m.tyres:  # no static load: lift-off is not defined
+            lift = ca.repmat(ca.sum2(W) * np.nan, max(1, len(m.tyres)), 1)
+        else:  # the linear tire: contact force load + dtl <= 0, per tyre
+            load = m.static_load(p)
+            lift = ca.vertcat(*[ca.sum2(W * (Y[m.output_index(t), :] <= -load[i]))
+                                for i, t in enumerate(m.tyres)])
         q = ca.vertcat(ca.sum2(Wy * Y ** 2), ca.sum2(Wy * Y), lift, ca.sum2(W))
         qmax = ca.vertcat(*[ca.mmax(ca.fabs(Y[j, :]) * W) for j in range(m.ny)])
         return ca.Function("block", [x0, UD, W, p], [xf, q, qmax, Y],
@@ -508,8 +512,8 @@ class MultipleShooting:
                              f"{np.asarray(road).dtype} values)")
         r = np.asarray(road, float)
         m = self.model
-        bad = np.argwhere(~np.isfinite(r))
-        if bad.size:  # NaN or inf: every criterion would be NaN without an error
+        bad = () if np.isfinite(r).all() else np.argwhere(~np.isfinite(r))
+        if len(bad):  # NaN or inf: every criterion would be NaN without an error
             at = (f"sample {bad[0][0]}" if r.ndim == 1 else
                   f"input {bad[0][0]} ({m.inputs[bad[0][0]] if bad[0][0] < m.nu else '?'}), "
                   f"sample {bad[0][1]}")
@@ -673,9 +677,11 @@ class MultipleShooting:
                 table[f"{name}_rms"] = [(m.output_index(o), "sq") for o, _ in parts]
         if "travel_rms" in table:
             table["sws_rms"] = table["travel_rms"]
-        # lift-off reads the tyre load "dtl" (NaN without one, e.g. a half car's two)
-        table["lift_off_fraction"] = [(m.output_index("dtl"), "lift")] if "dtl" in m.outputs \
-            else []
+        # lift-off reads each tyre's load (a quarter car's "dtl", a half car's two)
+        lifts = [(m.output_index(t), "lift") for t in m.tyres]
+        if len(lifts) > 1:
+            table.update((name, [w]) for name, w in zip(lift_off_names(m.tyres), lifts))
+        table["lift_off_fraction"] = lifts
         names = list(table) if needed is None else list(needed)
         unknown = sorted(set(names) - set(table) - {"unstable"})
         if unknown:
@@ -683,10 +689,10 @@ class MultipleShooting:
                              f"{', '.join(sorted(table))} or 'unstable'")
         want = sorted({w for name in names if name != "unstable" for w in table[name]})
         stats = tuple(w for w in want if w[1] != "lift")
-        lift = next((j for j, kind in want if kind == "lift"), None)
+        lift = tuple(j for j, kind in want if kind == "lift")
         if self.model.load is None or (self.linear_map is not None
                                        and self.linear_map.load is None):
-            lift = None
+            lift = ()
         return stats, lift, tuple(names)
 
     def _kernel(self, stats, lift, history=False, linear=None):
@@ -703,16 +709,18 @@ class MultipleShooting:
 
     def _accumulators(self, stats, lift, a, count):
         """Full ``(q, qmax)`` from a kernel's accumulators (NaN where not kept)."""
-        ny = self.model.ny
-        q, qmax = np.full(2 * ny + 2, np.nan), np.full(ny, np.nan)
+        m = self.model
+        ny = m.ny
+        q, qmax = np.full(len(self.q_names), np.nan), np.full(ny, np.nan)
         for v, (j, kind) in zip(a, stats):
             if kind == "max":
                 qmax[j] = v
             else:
                 q[j + (ny if kind == "sum" else 0)] = v
-        if lift is not None:
-            q[2 * ny] = a[len(stats)]
-        q[2 * ny + 1] = count
+        tyre = [m.output_index(t) for t in m.tyres]
+        for i, j in enumerate(lift):  # each tyre's count in its place
+            q[2 * ny + tyre.index(j)] = a[len(stats) + i]
+        q[-1] = count
         return q, qmax
 
     @reraising  # CVODES turns SIGINT into CV_RHSFUNC_FAIL: an interrupt, not a failure

@@ -53,7 +53,7 @@ from models.road import RandomRoad, RoadProfile
 
 from design.problem.box import check_box, from_unit, to_unit
 from design.problem.cost import Weights, weighted_cost
-from design.evaluate.criteria import criteria_from_accumulators
+from design.evaluate.criteria import accumulator_layout, criteria_from_accumulators
 from design.evaluate.design_criteria import QUANTITIES, QuantityCriteria
 from design.problem.scenario import Scenario
 from design.evaluate.shooting import MultipleShooting
@@ -606,7 +606,8 @@ def _reason(err):
 
 def _criterion_names(outputs, pools=()):
     ny = len(outputs)
-    return tuple(criteria_from_accumulators(np.ones(2 * ny + 2), np.ones(ny), outputs,
+    return tuple(criteria_from_accumulators(np.ones(len(accumulator_layout(outputs, pools)[0])),
+                                            np.ones(ny), outputs,
                                             pools=pools))
 
 

@@ -1,4 +1,5 @@
-"""Lift-off from the tire's own contact force, one rule for every model.
+"""Lift-off from the tire's own contact force, one rule for every model (each
+wheel of a half car against its own static load).
 
 Oracle: a direct count from the simulated tire deflection, the unsmoothed
 contact force ``kt (xo - xu) + (ms + mu) g <= 0`` computed here with numpy.
@@ -14,10 +15,13 @@ import pytest
 from design.evaluate.criteria import criteria_from_history
 from design.evaluate.shooting import MultipleShooting
 from models import hydropneumatic, passive, twin
+from models.half_car import half_car
 from models.model import Model
 from models.parameters import GRAVITY
 from models.road import RandomRoad
+from models.vehicles import HALF_CARS
 from models.weighting import with_wk
+from models.wheelbase import axle_inputs, lead_samples, rear_delay, road_behind
 
 DT, HORIZON = 1e-3, 8.0
 
@@ -79,3 +83,35 @@ def test_bad_contact_function():
     bad = ca.Function("contact", [x, ca.SX.sym("u", 1), ca.SX.sym("p", 7)], [x[0]])
     with pytest.raises(ValueError, match="contact must be a Function"):
         Model(m.name, m.f, m.states, m.inputs, m.outputs, m.parameters, m.defaults, m.load, contact=bad)
+
+
+def test_half_car_lift_off_per_wheel_is_an_independent_count():
+    """Each wheel of a half car against its own static load, (m b/L + mu_f) g and
+    (m a/L + mu_r) g, on the delayed rear road. Oracle: the exact discretisation
+    of the same piecewise-linear road (scipy ``cont2discrete`` "foh", matrix
+    exponential) and ``dlsim``, the count of samples with kt (xo - xu) <= -load
+    made here; the evaluators step RK4, so a sample within round-off of the
+    threshold could differ (none does)."""
+    from scipy.signal import cont2discrete, dlsim
+    car, v = half_car("twin", vehicle="compact"), HALF_CARS["compact"]
+    p = car.p()
+    road, n = RandomRoad("D"), 4000
+    tau = rear_delay(car, road.speed)
+    front = road.profile(DT, n * DT, 3)
+    U = axle_inputs(front, road_behind(road, DT, lead_samples(tau, DT), 3, front[0]), tau, DT)
+    A, B, C, D = car.linearize(p)
+    Ad, Bd, Cd, Dd, _ = cont2discrete((A, B, C, D), DT, method="foh")
+    y = dlsim((Ad, Bd, Cd, Dd, DT), U.T)[1][:n]
+    P, L = dict(zip(car.parameters, p)), v.a + v.b
+    loads = {"f": (P["m"] * v.b / L + P["mu_f"]) * GRAVITY,
+             "r": (P["m"] * v.a / L + P["mu_r"]) * GRAVITY}
+    direct = {t: float(np.mean(y[:, car.output_index(f"dtl_{t}")] <= -loads[t])) for t in "fr"}
+    assert 0.002 < direct["f"] < 0.2 and 0.002 < direct["r"] < 0.2 and direct["f"] != direct["r"]
+    for fast in (None, False):  # the compiled fast path and the symbolic path
+        ev = MultipleShooting(car, n, DT, fast=fast)
+        crit = ev.criteria(U, p)
+        for t in "fr":
+            assert crit[f"lift_off_fraction_{t}"] == direct[t], (fast, t)
+        assert crit["lift_off_fraction"] == (direct["f"] + direct["r"]) / 2
+        one = ev.criteria(U, p, needed=["lift_off_fraction_r"])  # one wheel alone
+        assert one == {"lift_off_fraction_r": direct["r"]}
