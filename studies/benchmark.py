@@ -15,9 +15,11 @@ input, never an absolute promise:
   2 threads); the
   largest criteria difference between the fast and the symbolic path;
 * the stationary (Lyapunov) evaluation, one call and per design in a batch;
-* the half car (twin struts, the rear road delayed): one evaluation against the
-  quarter car's, 40 designs per design and state against the quarter car's, and
-  the stationary evaluator with the exact delay per design;
+* the half car (twin struts, the rear road delayed): one evaluation and its
+  recursion alone against the quarter car's, batches of 64 and 256 designs per
+  design and state against the quarter car's, and the stationary evaluator with
+  the exact delay per design (``--half-car``: this section alone, into
+  ``benchmark_half_car.csv``);
 * ES throughput: a lambda = 40 batch in one mapped call versus the same 40
   one by one;
 * ``problem(x)`` and ``problem.evaluate(x)`` (one design, and 40) against the
@@ -37,7 +39,7 @@ input, never an absolute promise:
 
 Writes ``results/benchmark.csv`` (and prints the table) and
 ``results/benchmark_inputs.json`` (the inputs and the machine: CPU model,
-cores, load average), then runs ``benchmark_nonlinear.py`` (the nonlinear
+cores, load average), the same pair ``benchmark_half_car*`` for the half car, then runs ``benchmark_nonlinear.py`` (the nonlinear
 strut against numpy RK4 and ``scipy.integrate.solve_ivp``, and a
 50-generation ES on it), ``benchmark_pareto.py`` (the IPOPT and
 evolutionary Pareto fronts), ``benchmark_dampers.py`` (the shock measures
@@ -189,6 +191,9 @@ def build_parser():
                         help="designs of the sweep benchmark")
     parser.add_argument("--quick", action="store_true", help="tiny cases (for the test)")
     cli.add_output(parser)
+    parser.add_argument("--half-car", action="store_true",
+                        help="only the half car against the quarter car "
+                             "(benchmark_half_car.csv)")
     parser.add_argument("--core-only", action="store_true",
                         help="skip the nonlinear strut's, the Pareto fronts' and the semi-active "
                              "benchmarks (benchmark_nonlinear.py, benchmark_pareto.py, "
@@ -221,6 +226,22 @@ def run(args, argv):
                "speedup_vs_peer": (peer / seconds) if peer else np.nan, "note": note}
         rows.append(row)
         print(table_line(row), flush=True)
+
+    def write(name):
+        files.write_csv(pd.DataFrame(rows), out / name, index=False)
+        report.write_json(out / name.replace(".csv", "_inputs.json"), {
+            **machine(), "load_average_at_end": [round(v, 2) for v in os.getloadavg()],
+            "horizon_s": horizon, "dt_s": dt, "repeat": repeat, "designs": designs,
+            "quick": args.quick})
+        print(f"\nwrote {out / name}")
+        rows.clear()
+
+    if args.half_car:  # the half car against the quarter car, measured in this run
+        prob = twin_problem(RANDOM.replace(horizon=horizon))
+        half_car_rows(MultipleShooting(model, n, dt), prob, road, dt, n, repeat, 50 * repeat,
+                      record, start)
+        write("benchmark_half_car.csv")
+        return 0
 
     # ---- one evaluation: fast path, symbolic path, lsim, the limit ----
     start("one evaluation: the fast path, the symbolic path (compiled, virtual machine)")
@@ -282,8 +303,6 @@ def run(args, argv):
     record("stationary", "one call", one, peer=ours, note="peer: one time-domain evaluation")
     record("stationary", f"batch of {k} (2 threads), per design", many, items=k, peer=ours * k)
 
-    # ---- the half car: twice the states ----
-    half_car_rows(ev, road, P40, dt, n, repeat, fast, record, start)
 
     # ---- ES throughput: a batch of 40 versus one by one ----
     start("ES candidates: 40 one by one, 40 in one call")
@@ -319,12 +338,11 @@ def run(args, argv):
     cache_rows(horizon, record, start, study=not args.quick)
 
     # ---- report ----
-    files.write_csv(pd.DataFrame(rows), out / "benchmark.csv", index=False)
-    report.write_json(out / "benchmark_inputs.json", {
-        **machine(), "load_average_at_end": [round(v, 2) for v in os.getloadavg()],
-        "horizon_s": horizon, "dt_s": dt, "repeat": repeat, "designs": designs,
-        "quick": args.quick})
-    print(f"\nwrote {out / 'benchmark.csv'}")
+    write("benchmark.csv")
+
+    # ---- the half car: twice the states (a table of its own) ----
+    half_car_rows(ev, prob, road, dt, n, repeat, fast, record, start)
+    write("benchmark_half_car.csv")
 
     # ---- the nonlinear strut and the Pareto fronts: tables of their own ----
     if not args.core_only:
@@ -343,43 +361,65 @@ def run(args, argv):
     return 0
 
 
-def half_car_rows(ev, road, P40, dt, n, repeat, fast, record, start):
+def half_car_rows(ev, prob, road, dt, n, repeat, fast, record, start):
     """Record the half car (twin struts at both axles, compact, W_k and W_e) against
     the quarter car in the same run: one evaluation (the rear road the front's
-    delayed), 40 designs per design and state, and the stationary evaluator with
-    the exact delay (one design, and per design of a batch) beside the rational one."""
+    delayed) and its recursion alone (the generated C without the per-design setup),
+    batches of 64 and 256 designs per design and state, and the stationary evaluator
+    with the exact delay (one design, and per design of a batch of 64)."""
     from design.evaluate.delayed import DelayedStationary
+    from design.evaluate.linear_kernel import Kernel, LinearMap
     from models.half_car import half_car
     from models.vehicles import HALF_CARS
     from models.wheelbase import axle_inputs, lead_samples, rear_delay, road_behind
-    start("the half car: one evaluation, 40 designs, the stationary evaluator with the delay")
-    v = HALF_CARS["compact"]
-    car = half_car("twin", vehicle=v)
+    start("the half car: one evaluation, batches, the stationary evaluator with the delay")
+    car = half_car("twin", vehicle=HALF_CARS["compact"])
     rr = RandomRoad()
     tau = rear_delay(car, rr.speed)
     U = axle_inputs(road, road_behind(rr, dt, lead_samples(tau, dt), 1, road[0]), tau, dt)
     hev = MultipleShooting(car, n, dt)
     p = car.p()
-    one = median_time(lambda: hev.criteria(U, p[None, :]), fast)
-    quarter = median_time(lambda: ev.criteria(road, P40[:1]), fast)
+    rng = np.random.default_rng(2)
+
+    def half_designs(k):  # the struts' values within 20 %, the body and tyres fixed
+        P = np.tile(p, (k, 1)) * rng.uniform(0.8, 1.2, (k, p.size))
+        P[:, :6] = p[:6]
+        return P
+
+    def recursion(e, r, P):  # the generated recursion of every criterion, one design
+        m, w = e.model, np.ascontiguousarray(e.window().ravel())
+        u = e.inputs(r)
+        lm = LinearMap(m, dt, linear=(True,) * m.nu)
+        kern = Kernel(lm, [(j, kind) for j in range(m.ny) for kind in ("max", "sq", "sum")],
+                      [m.output_index(t) for t in m.tyres])
+        c = lm.coefficients(P[:1])[:, 0]
+        return lambda: kern.run1(u, w, c)
+
+    Pq = prob.full(prob.from_unit(rng.random((256, 4))))
+    Ph = half_designs(256)
+    quarter = median_time(lambda: ev.criteria(road, Pq[:1]), fast)
+    one = median_time(lambda: hev.criteria(U, Ph[:1]), fast)
+    rq = median_time(recursion(ev, road, Pq), fast)
+    rh = median_time(recursion(hev, U, Ph), fast)
+    states = f"{hev.model.nx} states against {ev.model.nx}"
     record("half car", "one evaluation, fast path", one, peer=quarter,
-           note=f"peer: the quarter car's; {hev.model.nx} states against "
-                f"{ev.model.nx}")
-    Ph = np.tile(p, (len(P40), 1)) * np.random.default_rng(2).uniform(0.8, 1.2, (len(P40),
-                                                                                  p.size))
-    Ph[:, :6] = p[:6]
-    many = median_time(lambda: hev.criteria(U, Ph, threads=2), 5 * repeat)
-    many_q = median_time(lambda: ev.criteria(road, P40, threads=2), 5 * repeat)
-    record("half car", "40 designs, 2 threads, per design and state", many,
-           items=len(Ph) * hev.model.nx, peer=many_q / ev.model.nx * hev.model.nx,
-           note="peer: the quarter car's 40 designs, per design and state")
+           note=f"peer: the quarter car's; {states}")
+    record("half car", "one evaluation, the recursion alone", rh, peer=rq,
+           note=f"peer: the quarter car's; setup {one - rh:.2g} s against {quarter - rq:.2g} s")
+    for k in (64, 256):
+        reps = max(1, 5 * repeat * 64 // k)
+        many = median_time(lambda: hev.criteria(U, Ph[:k], threads=2), reps)
+        many_q = median_time(lambda: ev.criteria(road, Pq[:k], threads=2), reps)
+        record("half car", f"{k} designs, 2 threads, per design and state", many,
+               items=k * hev.model.nx, peer=many_q / ev.model.nx * hev.model.nx,
+               note=f"peer: the quarter car's {k} designs, per design and state")
     ds = DelayedStationary(car, rr)
     exact = median_time(lambda: ds.criteria(p), 10 * repeat)
-    batch = median_time(lambda: ds.criteria(Ph), repeat)
+    batch = median_time(lambda: ds.criteria(Ph[:64]), repeat)
     record("half car", "stationary, exact delay, one design", exact,
            note=f"tau = {tau:g} s, closed form (design.evaluate.delayed)")
-    record("half car", "stationary, exact delay, per design of 40", batch, items=len(Ph),
-           peer=exact * len(Ph), note="peer: one design at a time")
+    record("half car", "stationary, exact delay, per design of 64", batch, items=64,
+           peer=exact * 64, note="peer: one design at a time")
 
 
 def constrained_ipopt_rows(scenario, record, start):
