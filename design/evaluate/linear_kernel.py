@@ -71,6 +71,9 @@ Four, not eight: the lanes' coefficients (``8 nc LANES`` bytes) must stay in the
 level-1 cache; at eight lanes a half car's (392 coefficients, 25 KB) did not, and its
 batch ran slower per design than one design alone (``studies/benchmark.py``)."""
 
+GROUP = 4
+"""Sums of one pattern that one design's kernel computes side by side (a vector)."""
+
 STABILITY_TOL = 1e-9
 """A map is unstable when its spectral radius exceeds ``1 + STABILITY_TOL``."""
 
@@ -351,6 +354,7 @@ class Kernel:
 
     # ---- code generation ----
     def _body(self, L, history):
+        """``(setup, lines)``: statements before the sample loop and in it."""
         lm = self.lmap
         nx, nu = lm.nx, lm.nu
         zname = [f"x{i}" for i in range(nx)] + [f"u{i}" for i in range(nu)]
@@ -361,40 +365,87 @@ class Kernel:
         def unit(kind, v):
             return kind == "const" and abs(v) == 1.0
 
-        def dot(terms, offset=("zero", 0.0)):
-            # left to right, every product fused into the running sum: FMA(c, z, s);
+        def ordered(terms):
             # the terms of coefficient +-1 first (each then a free start of the sum),
             # then the inputs (they do not wait for the state: a shorter chain)
             terms = list(terms)
             terms = ([t for t in terms if unit(*t[0])]
                      + [t for t in terms[nx:] if not unit(*t[0])]
                      + [t for t in terms[:nx] if not unit(*t[0])])
-            acc = coef(*offset) if offset[0] != "zero" else None
+            return [t for t in terms if t[0][0] != "zero"]
+
+        def chain(terms, offset, c_of):
+            # left to right, every product fused into the running sum: FMA(c, z, s)
+            acc = c_of(0, offset) if offset[0] != "zero" else None
+            t = offset[0] != "zero"
             for (kind, v), zn in terms:
-                if kind == "zero":
-                    continue
                 if unit(kind, v):
                     term = zn if v > 0 else f"-{zn}"
                     acc = term if acc is None else f"({acc} {'+' if v > 0 else '-'} {zn})"
                 else:
-                    c_ = coef(kind, v)
+                    c_ = c_of(t, (kind, v))
+                    t += 1
                     acc = f"{c_} * {zn}" if acc is None else f"FMA({c_}, {zn}, {acc})"
             return "0.0" if acc is None else acc
 
-        lane = " + d" if L > 1 else ""
-        lines = [f"const double x{i} = x[{i * L}{lane}];" for i in range(nx)]
+        def dot(terms, offset=("zero", 0.0)):
+            return chain(ordered(terms), offset, lambda t, kv: coef(*kv))
+
+        # rows (targets) of one sum each: (target, terms in order, offset)
+        rows = []
         wanted = sorted({j for j, _ in self.stats} | set(self.lift) |
                         (set(range(lm.ny)) if history else set()))
+        products = []
         for j in wanted:
             out = lm.y[j]
             if out[0] == "lin":
-                _, off, row = out
-                lines.append(f"const double y{j} = {dot(zip(row, zname), off)};")
+                rows.append((f"y{j}", ordered(zip(out[2], zname)), out[1]))
             else:
                 (oa, ra), (ob, rb), sign = out[1:]
-                lines.append(f"const double y{j} = {'-' if sign < 0 else ''}"
-                             f"({dot(zip(ra, zname), oa)}) * "
-                             f"({dot(zip(rb, zname), ob)});")
+                products.append(f"const double y{j} = {'-' if sign < 0 else ''}"
+                                f"({dot(zip(ra, zname), oa)}) * ({dot(zip(rb, zname), ob)});")
+        for i in range(nx):
+            rows.append((f"x[{i * L}{' + d' if L > 1 else ''}]", ordered(
+                list(zip(lm.phi[i], zname[:nx])) + list(zip(lm.gamma[i], zname[nx:]))),
+                ("zero", 0.0)))
+        setup, sums = [], {}
+        if L == 1:  # one design: the sums of one pattern side by side (module docstring)
+            groups = {}
+            for r in rows:
+                key = (r[0][0], r[2][0] != "zero", tuple(
+                    (zn, ("+" if v > 0 else "-") if unit(kind, v) else "*")
+                    for (kind, v), zn in r[1]))
+                groups.setdefault(key, []).append(r)
+            for g, members in enumerate(m for m in groups.values() if len(m) >= GROUP):
+                width = -(-len(members) // GROUP) * GROUP
+                cs = [[r[2]] * (r[2][0] != "zero")
+                      + [kv for kv, _ in r[1] if not unit(*kv)] for r in members]
+                setup.append(f"double g{g}[{len(cs[0]) * width}], s{g}[{width}];")
+                setup += [f"g{g}[{t * width + i}] = {coef(*kv) if i < len(cs) else '0.0'};"
+                          for t in range(len(cs[0])) for i, kv in
+                          enumerate([row[t] for row in cs] + [None] * (width - len(cs)))]
+                expr = chain(members[0][1], members[0][2],
+                             lambda t, kv, g=g, w=width: f"g{g}[{t * w} + r]")
+                sums[members[0][0]] = (f"for (int r = 0; r < {width}; ++r) s{g}[r] = {expr};",
+                                       [(r[0], f"s{g}[{i}]") for i, r in enumerate(members)])
+                for r in members[1:]:
+                    sums[r[0]] = None
+        lines = [f"const double x{i} = x[{i * L}{' + d' if L > 1 else ''}];" for i in range(nx)]
+
+        def emit(r, declare):
+            if r[0] in sums:
+                if sums[r[0]] is not None:
+                    loop, targets = sums[r[0]]
+                    lines.append(loop)
+                    lines.extend(f"{'const double ' if declare else ''}{t} = {v};"
+                                 for t, v in targets)
+            else:
+                lines.append(f"{'const double ' if declare else ''}{r[0]} = "
+                             f"{chain(r[1], r[2], lambda t, kv: coef(*kv))};")
+        for r in rows[:len(rows) - nx]:
+            emit(r, True)
+        lines += products
+        lane = " + d" if L > 1 else ""
         for a, (j, kind) in enumerate(self.stats):
             acc = f"a[{a * L}{lane}]"
             if kind == "sq":
@@ -412,14 +463,14 @@ class Kernel:
             lines.append("if (y) {")
             lines += [f"    y[(long)k * {lm.ny} + {j}] = y{j};" for j in range(lm.ny)]
             lines.append("}")
-        for i in range(nx):
-            terms = list(zip(lm.phi[i], zname[:nx])) + list(zip(lm.gamma[i], zname[nx:]))  # (x, u)
-            lines.append(f"x[{i * L}{lane}] = {dot(terms)};")
-        return lines
+        for r in rows[len(rows) - nx:]:
+            emit(r, False)
+        return setup, lines
 
     def _function(self, name, L, history):
         nu = self.lmap.nu
-        body = "\n            ".join(self._body(L, history))
+        setup, body = self._body(L, history)
+        setup, body = "\n    ".join(setup), "\n            ".join(body)
         # u is (2 nu, n), the inputs then their changes: the shifted recursion reads u alone
         ins = " ".join(f"const double u{i} = u[(long){i} * n + k];" for i in range(nu))
         loop = (f"for (int d = 0; d < {L}; ++d) {{\n            {body}\n        }}"
@@ -428,6 +479,7 @@ class Kernel:
 {"" if name == "run1" else "static "}void {name}(int n, const double *restrict u, const double *restrict w,
         const double *restrict c, double *restrict x, double *restrict a, double *restrict y)
 {{
+    {setup}
     for (int k = 0; k < n; ++k) {{
         const double wk = w[k];
         {ins}

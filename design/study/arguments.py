@@ -147,7 +147,7 @@ def criterion_names():
     margins; the problem of a study has a subset of them."""
     import numpy as np
 
-    from design.evaluate.criteria import criteria_from_accumulators
+    from design.evaluate.criteria import accumulator_layout, criteria_from_accumulators
     from design.evaluate.design_criteria import QUANTITIES
     from design.evaluate.margins import MARGINS
     from models import MODELS
@@ -155,8 +155,9 @@ def criterion_names():
     names = {"cost", *QUANTITIES, *MARGINS}
     for m in [make() for make in MODELS.values()] + [half_car("passive"), half_car("active")]:
         out = (*m.outputs, "acc_wk")
-        names.update(criteria_from_accumulators(np.ones(2 * len(out) + 2), np.ones(len(out)),
-                                                out, pools=m.pools))
+        names.update(criteria_from_accumulators(
+            np.ones(len(accumulator_layout(out, m.pools)[0])), np.ones(len(out)), out,
+            pools=m.pools))
     return tuple(sorted(names))
 
 
