@@ -16,7 +16,7 @@ input, never an absolute promise:
   largest criteria difference between the fast and the symbolic path;
 * the stationary (Lyapunov) evaluation, one call and per design in a batch;
 * the half car (twin struts, the rear road delayed): one evaluation and its
-  recursion alone against the quarter car's, batches of 64 and 256 designs per
+  recursion alone against the quarter car's (the median and the fastest call), batches of 64 and 256 designs per
   design and state against the quarter car's, and the stationary evaluator with
   the exact delay per design (``--half-car``: this section alone, into
   ``benchmark_half_car.csv``);
@@ -397,15 +397,18 @@ def half_car_rows(ev, prob, road, dt, n, repeat, fast, record, start):
 
     Pq = prob.full(prob.from_unit(rng.random((256, 4))))
     Ph = half_designs(256)
-    quarter = median_time(lambda: ev.criteria(road, Pq[:1]), fast)
-    one = median_time(lambda: hev.criteria(U, Ph[:1]), fast)
-    rq = median_time(recursion(ev, road, Pq), fast)
-    rh = median_time(recursion(hev, U, Ph), fast)
     states = f"{hev.model.nx} states against {ev.model.nx}"
-    record("half car", "one evaluation, fast path", one, peer=quarter,
-           note=f"peer: the quarter car's; {states}")
-    record("half car", "one evaluation, the recursion alone", rh, peer=rq,
-           note=f"peer: the quarter car's; setup {one - rh:.2g} s against {quarter - rq:.2g} s")
+    for fastest in (False, True):
+        quarter = median_time(lambda: ev.criteria(road, Pq[:1]), fast, fastest)
+        one = median_time(lambda: hev.criteria(U, Ph[:1]), fast, fastest)
+        rq = median_time(recursion(ev, road, Pq), fast, fastest)
+        rh = median_time(recursion(hev, U, Ph), fast, fastest)
+        how = ", fastest call" if fastest else ""
+        record("half car", f"one evaluation, fast path{how}", one, peer=quarter,
+               note=f"peer: the quarter car's; {states}")
+        record("half car", f"one evaluation, the recursion alone{how}", rh, peer=rq,
+               note=f"peer: the quarter car's; setup {one - rh:.2g} s against "
+                    f"{quarter - rq:.2g} s")
     for k in (64, 256):
         reps = max(1, 5 * repeat * 64 // k)
         many = median_time(lambda: hev.criteria(U, Ph[:k], threads=2), reps)

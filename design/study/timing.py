@@ -35,7 +35,7 @@ def timed(fn):
     return result, time.perf_counter() - t0
 
 
-def median_time(fn, repeat):
+def median_time(fn, repeat, fastest=False):
     """Median wall time of ``fn()`` over `repeat` calls, after one untimed warm-up call.
 
     Parameters
@@ -44,6 +44,10 @@ def median_time(fn, repeat):
         Called without arguments, ``repeat + 1`` times.
     repeat : int
         Timed calls, >= 1.
+    fastest : bool
+        The fastest call instead: on a loaded machine a call longer than the
+        scheduler's time slice is often preempted and waits whole slices, so the
+        median of a longer call grows faster than its work.
 
     Returns
     -------
@@ -51,7 +55,8 @@ def median_time(fn, repeat):
         Seconds.
     """
     fn()
-    return statistics.median(timed(fn)[1] for _ in range(repeat))
+    times = [timed(fn)[1] for _ in range(repeat)]
+    return min(times) if fastest else statistics.median(times)
 
 
 def cpu_model():
