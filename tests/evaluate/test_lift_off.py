@@ -115,3 +115,21 @@ def test_half_car_lift_off_per_wheel_is_an_independent_count():
         assert crit["lift_off_fraction"] == (direct["f"] + direct["r"]) / 2
         one = ev.criteria(U, p, needed=["lift_off_fraction_r"])  # one wheel alone
         assert one == {"lift_off_fraction_r": direct["r"]}
+
+
+def test_half_car_hydropneumatic_lift_off_per_wheel_is_the_direct_count():
+    """The nonlinear kernel (hydro-pneumatic struts, linear tyres): each wheel's
+    count is the direct count of its simulated dynamic tyre load, made here."""
+    car, v = half_car("hydropneumatic", vehicle="compact"), HALF_CARS["compact"]
+    p, road, n = car.p(), RandomRoad("D"), 2000
+    tau = rear_delay(car, road.speed)
+    front = road.profile(DT, n * DT, 3)
+    U = axle_inputs(front, road_behind(road, DT, lead_samples(tau, DT), 3, front[0]), tau, DT)
+    res = MultipleShooting(car, n, DT).run(U, p)
+    P, L = dict(zip(car.parameters, p)), v.a + v.b
+    loads = {"f": (P["m"] * v.b / L + P["mu_f"]) * GRAVITY,
+             "r": (P["m"] * v.a / L + P["mu_r"]) * GRAVITY}
+    for t in "fr":
+        direct = float(np.mean(res.history[f"dtl_{t}"].to_numpy() <= -loads[t]))
+        assert res.criteria[f"lift_off_fraction_{t}"] == direct
+    assert res.criteria["lift_off_fraction_r"] > 0
