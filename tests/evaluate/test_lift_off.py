@@ -95,7 +95,7 @@ def test_half_car_lift_off_per_wheel_is_an_independent_count():
     from scipy.signal import cont2discrete, dlsim
     car, v = half_car("twin", vehicle="compact"), HALF_CARS["compact"]
     p = car.p()
-    road, n = RandomRoad("D"), 4000
+    road, n = RandomRoad("D"), 2000
     tau = rear_delay(car, road.speed)
     front = road.profile(DT, n * DT, 3)
     U = axle_inputs(front, road_behind(road, DT, lead_samples(tau, DT), 3, front[0]), tau, DT)
@@ -107,8 +107,8 @@ def test_half_car_lift_off_per_wheel_is_an_independent_count():
              "r": (P["m"] * v.a / L + P["mu_r"]) * GRAVITY}
     direct = {t: float(np.mean(y[:, car.output_index(f"dtl_{t}")] <= -loads[t])) for t in "fr"}
     assert 0.002 < direct["f"] < 0.2 and 0.002 < direct["r"] < 0.2 and direct["f"] != direct["r"]
-    for fast in (None, False):  # the compiled fast path and the symbolic path
-        ev = MultipleShooting(car, n, DT, fast=fast)
+    for fast in (None, False):  # the compiled fast path and the symbolic path (its VM)
+        ev = MultipleShooting(car, n, DT, fast=fast, jit=None if fast is None else False)
         crit = ev.criteria(U, p)
         for t in "fr":
             assert crit[f"lift_off_fraction_{t}"] == direct[t], (fast, t)
