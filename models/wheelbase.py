@@ -209,4 +209,5 @@ def pade_delayed(model, tau, order=8):
                     ["x", "u", "p"], ["xdot", "y"])
     return Model(f"{model.name}_pade{order}", f,
                  model.states + tuple(f"pade{i + 1}" for i in range(order)), ("xo",),
-                 model.outputs, model.parameters, model.defaults, pools=model.pools)
+                 model.outputs, model.parameters, model.defaults, model.load,
+                 pools=model.pools)

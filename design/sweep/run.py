@@ -122,16 +122,21 @@ def _model_spec(model):
     load = None if model.load is None else model.load.serialize()
     extra = {k: getattr(model, k).serialize() for k in ("stiffness", "contact")
              if getattr(model, k) is not None}
+    extra.update((k, getattr(model, k)) for k in _PLAIN if getattr(model, k))
     return (model.name, model.f.serialize(), tuple(model.states), tuple(model.inputs),
             tuple(model.outputs), tuple(model.parameters), model.defaults, load,
             *sorted(extra.items()))
+
+
+_PLAIN = ("pools", "wheelbase")
+"""Model fields a spec carries as they are (a half car's pools name its tyres)."""
 
 
 def _model_from_spec(spec):
     name, f, states, inputs, outputs, parameters, defaults, load, *extra = spec
     return Model(name, ca.Function.deserialize(f), states, inputs, outputs, parameters,
                  defaults, None if load is None else ca.Function.deserialize(load),
-                 **{k: ca.Function.deserialize(v) for k, v in extra})
+                 **{k: v if k in _PLAIN else ca.Function.deserialize(v) for k, v in extra})
 
 
 @dataclass(frozen=True)

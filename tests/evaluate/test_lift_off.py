@@ -77,6 +77,15 @@ def test_contact_travels_with_the_model():
     assert _model_from_spec(_model_spec(twin())).contact is None
 
 
+def test_tyres_and_their_loads_travel_with_a_half_car():
+    from design.sweep.run import _model_from_spec, _model_spec
+    car = half_car("twin", vehicle="compact")
+    back = _model_from_spec(_model_spec(car))
+    assert back.tyres == car.tyres == ("dtl_f", "dtl_r") and back.wheelbase == car.wheelbase
+    assert np.array_equal(back.static_load(car.p()), car.static_load(car.p()))
+    assert _model_spec(twin())[8:] == ()  # a quarter car's spec as before
+
+
 def test_bad_contact_function():
     m = twin()
     x = ca.SX.sym("x", 2)
