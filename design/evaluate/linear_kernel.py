@@ -37,7 +37,11 @@ output, the lift-off count), compiles it once per process
 (:func:`design.evaluate.jit.compile_library`), and runs ``LANES`` designs in lockstep
 (designs in the inner loop, so the compiler vectorises across them); groups of
 designs are split over threads (ctypes releases the GIL). ``run1`` advances
-one design and can write the output history. Every sum is written left to
+one design and can write the output history; there the sums of one pattern (the
+same inputs in the same order, e.g. a half car's dense body-and-wheel rows) are
+computed side by side, :data:`GROUP` at a time, from a copy of their coefficients
+made once per call, in a loop the compiler vectorises: each row's operations are
+those of the row alone. Every sum is written left to
 right, the terms of coefficient +-1 first, then the inputs (they do not wait
 for the state), with each product fused into it (C99 ``fma``, one rounding), so one
 design alone and the same design in a batch give the same bits, whatever the
@@ -62,7 +66,7 @@ import numpy as np
 from design.evaluate.integrators import one_sample_map
 from design.evaluate.jit import compile_library
 
-__all__ = ["LinearMap", "Kernel", "NotSupported", "LANES", "STABILITY_TOL"]
+__all__ = ["LinearMap", "Kernel", "NotSupported", "LANES", "GROUP", "STABILITY_TOL"]
 
 LANES = 4
 """Designs advanced in lockstep by the batched kernel (one 256-bit vector of doubles).
