@@ -37,7 +37,11 @@ output, the lift-off count), compiles it once per process
 (:func:`design.evaluate.jit.compile_library`), and runs ``LANES`` designs in lockstep
 (designs in the inner loop, so the compiler vectorises across them); groups of
 designs are split over threads (ctypes releases the GIL). ``run1`` advances
-one design and can write the output history. Every sum is written left to
+one design and can write the output history; there the sums of one pattern (the
+same inputs in the same order, e.g. a half car's dense body-and-wheel rows) are
+computed side by side, :data:`GROUP` at a time, from a copy of their coefficients
+made once per call, in a loop the compiler vectorises: each row's operations are
+those of the row alone. Every sum is written left to
 right, the terms of coefficient +-1 first, then the inputs (they do not wait
 for the state), with each product fused into it (C99 ``fma``, one rounding), so one
 design alone and the same design in a batch give the same bits, whatever the
@@ -62,10 +66,17 @@ import numpy as np
 from design.evaluate.integrators import one_sample_map
 from design.evaluate.jit import compile_library
 
-__all__ = ["LinearMap", "Kernel", "NotSupported", "LANES", "STABILITY_TOL"]
+__all__ = ["LinearMap", "Kernel", "NotSupported", "LANES", "GROUP", "STABILITY_TOL"]
 
-LANES = 8
-"""Designs advanced in lockstep by the batched kernel (one AVX-512 vector)."""
+LANES = 4
+"""Designs advanced in lockstep by the batched kernel (one 256-bit vector of doubles).
+
+Four, not eight: the lanes' coefficients (``8 nc LANES`` bytes) must stay in the
+level-1 cache; at eight lanes a half car's (392 coefficients, 25 KB) did not, and its
+batch ran slower per design than one design alone (``studies/benchmark.py``)."""
+
+GROUP = 4
+"""Sums of one pattern that one design's kernel computes side by side (a vector)."""
 
 STABILITY_TOL = 1e-9
 """A map is unstable when its spectral radius exceeds ``1 + STABILITY_TOL``."""
@@ -154,8 +165,10 @@ class LinearMap:
         try:
             for j in range(m.ny):
                 self.y.append(self._output(y[j], z, zero, p))
-            self.load = (None if m.load is None
-                         else self._entry(ca.SX(m.static_load(p)), p))
+            self.tyre_rows = [m.output_index(t) for t in m.tyres]  # of self.load
+            load = None if m.load is None else ca.vec(ca.SX(m.static_load(p)))
+            self.load = None if load is None else [self._entry(load[i], p)
+                                                   for i in range(load.numel())]
         except NotSupported:
             self.outputs_supported = False
         self.nc = len(self._var)
@@ -324,15 +337,16 @@ class Kernel:
     stats : sequence of (int, str)
         ``(output index, kind)`` with kind ``"sq"``, ``"sum"`` or ``"max"``:
         the accumulators to keep, in this order.
-    lift : int or None
-        Output index of ``dtl`` when the lift-off count is wanted.
+    lift : sequence of int
+        Output index of each tyre's ``dtl`` whose lift-off count is wanted
+        (:attr:`models.Model.tyres`; empty: none).
     history : bool
         ``run1`` can write every output at every sample.
     """
 
-    def __init__(self, lmap, stats, lift=None, history=False):
-        self.lmap, self.stats, self.lift, self.history = lmap, tuple(stats), lift, history
-        self.na = len(self.stats) + (lift is not None)
+    def __init__(self, lmap, stats, lift=(), history=False):
+        self.lmap, self.stats, self.lift, self.history = lmap, tuple(stats), tuple(lift), history
+        self.na = len(self.stats) + len(self.lift)
         src = self.source()
         lib = compile_library(src, what="the linear fast path's kernel")
         vp, ci = ctypes.c_void_p, ctypes.c_int
@@ -344,6 +358,7 @@ class Kernel:
 
     # ---- code generation ----
     def _body(self, L, history):
+        """``(setup, lines)``: statements before the sample loop and in it."""
         lm = self.lmap
         nx, nu = lm.nx, lm.nu
         zname = [f"x{i}" for i in range(nx)] + [f"u{i}" for i in range(nu)]
@@ -354,41 +369,87 @@ class Kernel:
         def unit(kind, v):
             return kind == "const" and abs(v) == 1.0
 
-        def dot(terms, offset=("zero", 0.0)):
-            # left to right, every product fused into the running sum: FMA(c, z, s);
+        def ordered(terms):
             # the terms of coefficient +-1 first (each then a free start of the sum),
             # then the inputs (they do not wait for the state: a shorter chain)
             terms = list(terms)
             terms = ([t for t in terms if unit(*t[0])]
                      + [t for t in terms[nx:] if not unit(*t[0])]
                      + [t for t in terms[:nx] if not unit(*t[0])])
-            acc = coef(*offset) if offset[0] != "zero" else None
+            return [t for t in terms if t[0][0] != "zero"]
+
+        def chain(terms, offset, c_of):
+            # left to right, every product fused into the running sum: FMA(c, z, s)
+            acc = c_of(0, offset) if offset[0] != "zero" else None
+            t = offset[0] != "zero"
             for (kind, v), zn in terms:
-                if kind == "zero":
-                    continue
                 if unit(kind, v):
                     term = zn if v > 0 else f"-{zn}"
                     acc = term if acc is None else f"({acc} {'+' if v > 0 else '-'} {zn})"
                 else:
-                    c_ = coef(kind, v)
+                    c_ = c_of(t, (kind, v))
+                    t += 1
                     acc = f"{c_} * {zn}" if acc is None else f"FMA({c_}, {zn}, {acc})"
             return "0.0" if acc is None else acc
 
-        lane = " + d" if L > 1 else ""
-        lines = [f"const double x{i} = x[{i * L}{lane}];" for i in range(nx)]
-        wanted = sorted({j for j, _ in self.stats} | ({self.lift} if self.lift is not None
-                                                        else set()) |
+        def dot(terms, offset=("zero", 0.0)):
+            return chain(ordered(terms), offset, lambda t, kv: coef(*kv))
+
+        # rows (targets) of one sum each: (target, terms in order, offset)
+        rows = []
+        wanted = sorted({j for j, _ in self.stats} | set(self.lift) |
                         (set(range(lm.ny)) if history else set()))
+        products = []
         for j in wanted:
             out = lm.y[j]
             if out[0] == "lin":
-                _, off, row = out
-                lines.append(f"const double y{j} = {dot(zip(row, zname), off)};")
+                rows.append((f"y{j}", ordered(zip(out[2], zname)), out[1]))
             else:
                 (oa, ra), (ob, rb), sign = out[1:]
-                lines.append(f"const double y{j} = {'-' if sign < 0 else ''}"
-                             f"({dot(zip(ra, zname), oa)}) * "
-                             f"({dot(zip(rb, zname), ob)});")
+                products.append(f"const double y{j} = {'-' if sign < 0 else ''}"
+                                f"({dot(zip(ra, zname), oa)}) * ({dot(zip(rb, zname), ob)});")
+        for i in range(nx):
+            rows.append((f"x[{i * L}{' + d' if L > 1 else ''}]", ordered(
+                list(zip(lm.phi[i], zname[:nx])) + list(zip(lm.gamma[i], zname[nx:]))),
+                ("zero", 0.0)))
+        setup, sums = [], {}
+        if L == 1:  # one design: the sums of one pattern side by side (module docstring)
+            groups = {}
+            for r in rows:
+                key = (r[0][0], r[2][0] != "zero", tuple(
+                    (zn, ("+" if v > 0 else "-") if unit(kind, v) else "*")
+                    for (kind, v), zn in r[1]))
+                groups.setdefault(key, []).append(r)
+            for g, members in enumerate(m for m in groups.values() if len(m) >= GROUP):
+                width = -(-len(members) // GROUP) * GROUP
+                cs = [[r[2]] * (r[2][0] != "zero")
+                      + [kv for kv, _ in r[1] if not unit(*kv)] for r in members]
+                setup.append(f"double g{g}[{len(cs[0]) * width}], s{g}[{width}];")
+                setup += [f"g{g}[{t * width + i}] = {coef(*kv) if i < len(cs) else '0.0'};"
+                          for t in range(len(cs[0])) for i, kv in
+                          enumerate([row[t] for row in cs] + [None] * (width - len(cs)))]
+                expr = chain(members[0][1], members[0][2],
+                             lambda t, kv, g=g, w=width: f"g{g}[{t * w} + r]")
+                sums[members[0][0]] = (f"for (int r = 0; r < {width}; ++r) s{g}[r] = {expr};",
+                                       [(r[0], f"s{g}[{i}]") for i, r in enumerate(members)])
+                for r in members[1:]:
+                    sums[r[0]] = None
+        lines = [f"const double x{i} = x[{i * L}{' + d' if L > 1 else ''}];" for i in range(nx)]
+
+        def emit(r, declare):
+            if r[0] in sums:
+                if sums[r[0]] is not None:
+                    loop, targets = sums[r[0]]
+                    lines.append(loop)
+                    lines.extend(f"{'const double ' if declare else ''}{t} = {v};"
+                                 for t, v in targets)
+            else:
+                lines.append(f"{'const double ' if declare else ''}{r[0]} = "
+                             f"{chain(r[1], r[2], lambda t, kv: coef(*kv))};")
+        for r in rows[:len(rows) - nx]:
+            emit(r, True)
+        lines += products
+        lane = " + d" if L > 1 else ""
         for a, (j, kind) in enumerate(self.stats):
             acc = f"a[{a * L}{lane}]"
             if kind == "sq":
@@ -398,21 +459,22 @@ class Kernel:
             else:
                 lines.append(f"{{ const double t = fabs(y{j}) * wk; "
                              f"{acc} = t > {acc} ? t : {acc}; }}")
-        if self.lift is not None:
-            acc = f"a[{len(self.stats) * L}{lane}]"
-            lines.append(f"{acc} += (y{self.lift} <= -({coef(*lm.load)})) ? wk : 0.0;")
+        for i, j in enumerate(self.lift):   # each tyre against its own static load
+            acc = f"a[{(len(self.stats) + i) * L}{lane}]"
+            load = lm.load[lm.tyre_rows.index(j)]
+            lines.append(f"{acc} += (y{j} <= -({coef(*load)})) ? wk : 0.0;")
         if history:
             lines.append("if (y) {")
             lines += [f"    y[(long)k * {lm.ny} + {j}] = y{j};" for j in range(lm.ny)]
             lines.append("}")
-        for i in range(nx):
-            terms = list(zip(lm.phi[i], zname[:nx])) + list(zip(lm.gamma[i], zname[nx:]))  # (x, u)
-            lines.append(f"x[{i * L}{lane}] = {dot(terms)};")
-        return lines
+        for r in rows[len(rows) - nx:]:
+            emit(r, False)
+        return setup, lines
 
     def _function(self, name, L, history):
         nu = self.lmap.nu
-        body = "\n            ".join(self._body(L, history))
+        setup, body = self._body(L, history)
+        setup, body = "\n    ".join(setup), "\n            ".join(body)
         # u is (2 nu, n), the inputs then their changes: the shifted recursion reads u alone
         ins = " ".join(f"const double u{i} = u[(long){i} * n + k];" for i in range(nu))
         loop = (f"for (int d = 0; d < {L}; ++d) {{\n            {body}\n        }}"
@@ -421,6 +483,7 @@ class Kernel:
 {"" if name == "run1" else "static "}void {name}(int n, const double *restrict u, const double *restrict w,
         const double *restrict c, double *restrict x, double *restrict a, double *restrict y)
 {{
+    {setup}
     for (int k = 0; k < n; ++k) {{
         const double wk = w[k];
         {ins}
@@ -476,7 +539,7 @@ void batch(int groups, int n, const double *u, const double *w, const double *c,
             State after the ``n`` samples, from ``x0`` (default 0).
         accumulators : numpy.ndarray, shape (na,)
             The ``stats`` accumulators in their order, then the lift-off count
-            (``sum w`` over samples with ``dtl <= -load``) when ``lift`` is set.
+            of each tyre of ``lift`` (``sum w`` over samples with ``dtl <= -load``).
         y : numpy.ndarray, shape (n, ny)
             Outputs at every sample (only when ``history``).
         """
