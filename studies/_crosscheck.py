@@ -208,7 +208,8 @@ def resolve(args, kind, results):
         ``sigma0``, ``seed``, ``horizon`` (s), ``dt`` (s), ``n`` (samples),
         ``shooting``, ``hessian``, ``ipopt`` (bool), ``weights`` (Weights),
         ``bounds`` ({name: (lo, hi)}), ``objective``, ``constraints`` (tuple), ``fixed`` ({name:
-        value}), ``out`` (Path).
+        value}), ``x0`` ({name: value} of ``--x0``, checked against the box of
+        the free variables), ``out`` (Path).
 
     Raises
     ------
@@ -248,6 +249,8 @@ def resolve(args, kind, results):
     if len(fixed) == len(VARIABLES):
         raise cli.UsageError("--fix: every design variable is fixed, nothing to optimise")
     s["fixed"] = {v: float(fixed[v]) for v in VARIABLES if v in fixed}
+    s["x0"] = design_flags.start_from(args, {v: b for v, b in s["bounds"].items()
+                                             if v not in fixed})
     s["out"] = cli.output_dir(args.out, results)
     return s
 
@@ -291,12 +294,12 @@ def inputs_record(script, argv, args, settings, scenario_info):
         "argv": list(argv),
         "flags": flags,
         "resolved": {k: v for k, v in settings.items()
-                     if k not in ("weights", "out", "bounds", "constraints")},
+                     if k not in ("weights", "out", "bounds", "constraints", "x0", "start")},
         "objective": settings["objective"],
         "constraints": [c.label for c in settings["constraints"]],
         "es": {"seed": settings["seed"], "runs": settings["budgets"], "mu": settings["mu"],
                "lam": settings["lam"], "sigma0": settings["sigma0"],
-               "start": "Table 3 design (with --fix applied)"},
+               "start": settings.get("start") or "Table 3 design (with --fix applied)"},
         "scenario": scenario_info,
         "weights": {"acc": settings["weights"].acc, "dtl": settings["weights"].dtl,
                     "sws": settings["weights"].sws, "acc_measure": settings["weights"].measure},
@@ -396,6 +399,10 @@ def run(kind, args, argv, setup, results):
     vehicle = cli.vehicle_of(args) if hasattr(args, "vehicle") else None
     study = TwinStudy(kind, scenario, settings, stationary=kind == "random", log=log,
                       vehicle=vehicle)
+    # the start of every run: Table 3, or --x0 / Table 3 moved into the box (recorded)
+    settings["start"] = design_flags.start_used(args, study.problem)
+    study.start = ("Table 3" if settings["start"] is None else "--x0" if hasattr(args, "x0")
+                   else "Table 3 moved into the box")
     # every input checked (the problems refuse a bad objective or constraint): record them
     report.write_json(settings["out"] / f"{prefix}_inputs.json",  # before the runs
                        inputs_record(f"{prefix}.py", argv, args, settings, info))
@@ -417,16 +424,17 @@ def run(kind, args, argv, setup, results):
             if study.stationary is not None:
                 runs[m].append(study.ipopt(x0, "ipopt_stationary", study.stationary))
         elif m != "es":
-            runs[m] = [study.optimum(m, study.problem.x0, m, what=f"{m}, from Table 3")]
+            runs[m] = [study.optimum(m, study.problem.x0, m, what=f"{m}, from {study.start}")]
     rows += [r for m in methods for r in runs[m] if r is not None]
 
     # ---- report ----
     verdicts = compare(study, solved(rows), methods)
     reproducible = {} if history is None else es_reproducibility(history)
     wall = time.perf_counter() - t_start
-    md = markdown(kind, title, rows, verdicts, reproducible, settings, scenario_text)
+    md = markdown(kind, title, rows, verdicts, reproducible, settings, scenario_text,
+                  study.start)
     paths = write_outputs(prefix, settings["out"], rows, history, verdicts, md, title,
-                          reproducible, wall)
+                          reproducible, wall, study.start)
     lines = [] if verdicts else [f"agreement: not checked ({not_checked(methods)})"]
     lines += [f"ES run of {g} generations: {'repeats' if same else 'DIFFERS from'} the first "
               f"{g} generations of the longest run" for g, same in reproducible.items()]
@@ -504,6 +512,8 @@ class Study:
     """The optimiser's columns of a row (None: all of :func:`report.result_stats`)."""
     stationary_column = "cost_stationary"
     """The column of a stationary optimum's own objective."""
+    start = "Table 3"
+    """What the problem's start is, in the progress lines and the report."""
 
     def __init__(self, problem, settings, log=print, label=""):
         self.problem, self.s, self.log, self.label = problem, settings, log, label
@@ -530,7 +540,7 @@ class Study:
     def _design(self, x):
         return ", ".join(f"{v} = {xi:.6g}" for v, xi in zip(self.problem.variables, x))
 
-    def es(self, method, generations, x0=None, start="Table 3", what="es"):
+    def es(self, method, generations, x0=None, start=None, what="es"):
         """One ES run of ``generations`` from ``x0`` (default the problem's);
         ``(result, row)``.
 
@@ -543,8 +553,8 @@ class Study:
         x0 : array_like, optional
             Start, in the problem's variables (physical units); default
             ``problem.x0``.
-        start : str
-            What the start is, for the progress line.
+        start : str, optional
+            What the start is, for the progress line (default :attr:`start`).
         what : str
             Name of the run in the progress lines.
 
@@ -557,7 +567,7 @@ class Study:
         """
         s = self.s
         self.log(f"{self.label}{what}: ({s['mu']}, {s['lam']})-ES, {generations} generations, "
-                 f"seed {s['seed']}, sigma0 {s['sigma0']:g}, from {start}")
+                 f"seed {s['seed']}, sigma0 {s['sigma0']:g}, from {start or self.start}")
         res = minimize(self.problem, "es", x0=x0, max_generations=generations, mu=s["mu"],
                        lam=s["lam"], sigma0=s["sigma0"], seed=s["seed"],
                        callback=cli.es_progress(self.log, self.label + what, generations))
@@ -678,7 +688,8 @@ class TwinStudy(Study):
         # nothing is fixed: same roads, same reference, same cost), every row
         # (ES, IPOPT, stationary IPOPT) under the same objective and constraints.
         kw = dict(bounds=settings["bounds"], weights=settings["weights"],
-                  objective=settings["objective"], constraints=settings["constraints"])
+                  objective=settings["objective"], constraints=settings["constraints"],
+                  x0=settings.get("x0") or None)
         if vehicle is not None:
             kw["reference_params"] = vehicle.passive()
         model, free = twin(), dict(variables=self.free, params=params)
@@ -908,15 +919,16 @@ def es_reproducibility(history):
 _fmt = report.cell
 
 
-def markdown(kind, title, rows, verdicts, reproducible, settings, scenario_text):
-    """The Table 6/7-like Markdown report."""
+def markdown(kind, title, rows, verdicts, reproducible, settings, scenario_text,
+             start="Table 3"):
+    """The Table 6/7-like Markdown report (``start``: what the runs start from)."""
     by = {r["method"]: r for r in rows}
     number = {"random": 6, "step": 7}[kind]
-    heads = {"initial": "initial (Table 3)", "paper": f"paper optimum (Table {number})",
+    heads = {"initial": f"initial ({start})", "paper": f"paper optimum (Table {number})",
              "es": f"our ES ({settings['max_generations']} gen)",
-             "ipopt": "our IPOPT (from Table 3)", "ipopt_from_es": "our IPOPT (from ES)",
+             "ipopt": f"our IPOPT (from {start})", "ipopt_from_es": "our IPOPT (from ES)",
              "ipopt_stationary": "our IPOPT (stationary cost)"}
-    cols = [(m, heads.get(m, f"our {m} (from Table 3)"))
+    cols = [(m, heads.get(m, f"our {m} (from {start})"))
             for m in ("initial", "paper", *optima(settings["methods"])) if m in by]
     cell = lambda key, *digits, bold="{}": [bold.format(_fmt(by[m].get(key), *digits))
                                             for m, _ in cols]
@@ -941,7 +953,7 @@ def markdown(kind, title, rows, verdicts, reproducible, settings, scenario_text)
         return "\n".join(lines + [""])
     lines += ["", "## ES runs", "",
               f"Separate runs of {', '.join(map(str, settings['budgets']))} generations, "
-              f"each a ({settings['mu']}, {settings['lam']})-ES from Table 3 with seed "
+              f"each a ({settings['mu']}, {settings['lam']})-ES from {start} with seed "
               f"{settings['seed']} and sigma0 {settings['sigma0']:g}."]
     for g, same in reproducible.items():
         lines.append(f"- the {g}-generation run {'repeats exactly' if same else 'differs from'}"
@@ -956,7 +968,7 @@ def markdown(kind, title, rows, verdicts, reproducible, settings, scenario_text)
     return "\n".join(lines)
 
 
-def plot_convergence(history, rows, path, title, reproducible=None):
+def plot_convergence(history, rows, path, title, reproducible=None, start="Table 3"):
     """Best cost so far per generation of each ES run, with reference levels.
 
     The longest run is drawn first and widest (all in the twin's colour), so
@@ -976,11 +988,11 @@ def plot_convergence(history, rows, path, title, reproducible=None):
                 ms=3 + 2 * (len(runs) - i), lw=1 + 1.5 * (len(runs) - 1 - i), alpha=0.8,
                 color=("#1f5fbf", "#6f9be0", "#a9c4ef", "#0b2f66")[i % 4],
                 label=f"ES, {g} generations{note}")
-    styles = {"initial": ("0.5", ":", "initial (Table 3)"),
+    styles = {"initial": ("0.5", ":", f"initial ({start})"),
               "paper": (figures.EXTRA["paper"]["color"], "-.", "paper optimum"),
-              "ipopt": ("k", "--", "IPOPT (from Table 3)")}
+              "ipopt": ("k", "--", f"IPOPT (from {start})")}
     more = [m for m in by if m in METHODS and m not in ("es", "ipopt")]
-    styles |= {m: (f"C{i + 2}", (0, (3, 1, 1, 1)), f"{m} (from Table 3)")
+    styles |= {m: (f"C{i + 2}", (0, (3, 1, 1, 1)), f"{m} (from {start})")
                for i, m in enumerate(more)}
     for m, (color, ls, label) in styles.items():
         if m in by:
@@ -990,7 +1002,8 @@ def plot_convergence(history, rows, path, title, reproducible=None):
     figures.save(fig, path)
 
 
-def write_outputs(prefix, out, rows, history, verdicts, md, title, reproducible=None, wall=None):
+def write_outputs(prefix, out, rows, history, verdicts, md, title, reproducible=None, wall=None,
+                  start="Table 3"):
     """Write the results CSV, the Markdown table, the timing JSON
     (:func:`report.write_results`), the ES history, the agreement CSV and
     the convergence plot with its data; return the paths.
@@ -1016,6 +1029,8 @@ def write_outputs(prefix, out, rows, history, verdicts, md, title, reproducible=
         ``{budget: bool}`` of :func:`es_reproducibility`, for the plot legend.
     wall : float, optional
         Wall time of the study, s (timing JSON).
+    start : str
+        What the runs start from, in the plot legend.
 
     Returns
     -------
@@ -1042,7 +1057,7 @@ def write_outputs(prefix, out, rows, history, verdicts, md, title, reproducible=
         curves = history[["run", "generation", "nfev", "best_so_far", "best", "mean",
                           "sigma_mean"]]
         files.write_csv(curves, paths["plot_data"], index=False)
-        plot_convergence(history, rows, paths["plot"], title, reproducible)
+        plot_convergence(history, rows, paths["plot"], title, reproducible, start)
     return paths
 
 

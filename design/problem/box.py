@@ -6,6 +6,12 @@ and maps designs to and from the unit box :math:`z = (x - l)/(u - l)` with
 some variables fixed). A variable on a log scale (``log``: a mask, its bounds
 > 0) maps as :math:`z = \ln(x/l)/\ln(u/l)`, so that its unit box spans its
 decades evenly and an optimiser can take it towards either end of a wide range.
+
+A range narrower than :data:`POINT_RTOL` of its magnitude is a point
+(:func:`is_point`), refused by :func:`check_box`. Every optimiser's default
+start is a design moved into the box by :func:`into_box` (an entry outside its
+range :data:`START_MARGIN` of it inside the nearest bound, of its decades on a
+log scale; an entry inside kept as it is).
 """
 
 from collections.abc import Mapping
@@ -16,7 +22,23 @@ import numpy as np
 
 from models.parameters import is_real
 
-__all__ = ["check_box", "to_unit", "from_unit", "UnitBox", "is_integer"]
+__all__ = ["check_box", "to_unit", "from_unit", "UnitBox", "is_integer", "POINT_RTOL",
+           "is_point", "START_MARGIN", "into_box"]
+
+POINT_RTOL = 1e-9
+"""A range ``(lo, hi)`` with ``hi - lo <= POINT_RTOL max(|lo|, |hi|)`` is a point:
+every design in it equals its ends to 9 significant digits (the results show 10), a
+fixed variable, not a range an optimiser can search."""
+
+START_MARGIN = 0.05
+"""How far inside its range :func:`into_box` puts an entry that lies outside it:
+this fraction of the range (of its decades on a log scale) from the nearest bound,
+so that an optimiser does not start on a bound."""
+
+
+def is_point(lo, hi):
+    """True when the range ``(lo, hi)`` (``lo <= hi``) is a point (:data:`POINT_RTOL`)."""
+    return hi - lo <= POINT_RTOL * max(abs(lo), abs(hi))
 
 
 def is_integer(value):
@@ -72,6 +94,9 @@ def check_box(bounds, names=None):
         if not lo < hi:
             raise ValueError(f"{label} = ({lo}, {hi}): lower must be < upper "
                              "(fix the variable instead of giving equal bounds)")
+        if is_point(lo, hi):
+            raise ValueError(f"{label} = ({lo}, {hi}) is a point (its ends agree to 9 "
+                             "significant digits): fix the variable or widen the range")
         out.append((lo, hi))
     return np.array(out, dtype=float)
 
@@ -123,6 +148,35 @@ def from_unit(z, bounds, log=None):
     x = lo + z * (hi - lo)
     if m.any():
         x = np.where(m, np.where(m, lo, 1.0) * np.where(m, hi / lo, 1.0) ** z, x)
+    return x
+
+
+def into_box(x, bounds, log=None, margin=START_MARGIN):
+    """The design ``x`` moved into the box: each entry outside its range to
+    ``margin`` of the range inside the nearest bound (of its decades where
+    ``log``: geometrically); an entry within its range kept, bit for bit.
+
+    Parameters
+    ----------
+    x : array_like, shape (n,)
+        A design, e.g. a study's default start.
+    bounds : ndarray, shape (n, 2)
+        A checked box (:func:`check_box`).
+    log : array_like of bool, shape (n,), optional
+        The variables on a log scale (:func:`to_unit`).
+    margin : float
+        The fraction of the range, in ``[0, 0.5]``.
+
+    Returns
+    -------
+    ndarray, shape (n,)
+    """
+    bounds = np.asarray(bounds, float)
+    x = np.array(x, dtype=float).reshape(len(bounds))
+    below, above = x < bounds[:, 0], x > bounds[:, 1]
+    if below.any() or above.any():
+        moved = from_unit(np.where(below, margin, 1 - margin), bounds, log)
+        x = np.where(below | above, moved, x)
     return x
 
 

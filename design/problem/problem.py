@@ -51,7 +51,7 @@ from models.parameters import is_real
 from design.interrupts import reraising
 from models.road import RandomRoad, RoadProfile
 
-from design.problem.box import check_box, from_unit, to_unit
+from design.problem.box import check_box, from_unit, into_box, to_unit
 from design.problem.cost import Weights, weighted_cost
 from design.evaluate.criteria import criteria_from_accumulators
 from design.evaluate.design_criteria import QUANTITIES, QuantityCriteria
@@ -250,6 +250,10 @@ class Problem:
         (:meth:`to_unit`), in which the ES samples and IPOPT moves, spans their
         decades evenly (:mod:`design.problem.box`), so that an element can
         approach either end of a range of many decades.
+    x0 : mapping, optional
+        ``{name: value}``: the start of the optimisers (:attr:`x0`) for some
+        design variables, each within its bounds; it replaces their values in
+        ``params``.
 
     Attributes
     ----------
@@ -263,7 +267,7 @@ class Problem:
     """
 
     def __init__(self, model, *, variables, bounds, weights, params=None,
-                 objective="cost", constraints=(), margins=None, log=()):
+                 objective="cost", constraints=(), margins=None, log=(), x0=None):
         if not isinstance(weights, Weights):
             raise ValueError(f"weights = {weights!r}: give a design.problem.cost.Weights "
                              "(the paper's Table 4 is design.paper.WEIGHTS)")
@@ -274,6 +278,13 @@ class Problem:
         self.log_names = tuple(log)
         params = params if params is not None else model.defaults
         self._set_design(variables, bounds, params)
+        if x0 is not None:  # the user's start: the design values of params
+            bad = sorted(set(x0) - set(self.variables)) or [v for v in x0 if not is_real(x0[v])]
+            if bad:
+                raise ValueError(f"x0: {bad[0]!r} is not a design variable of "
+                                 f"{self.variables} or its value not a number")
+            x = self.check_start([x0.get(v, xi) for v, xi in zip(self.variables, self.x0)], "x0")
+            self._set_design(variables, bounds, params.replace(**self.design(x)))
         self.objective = objective
         self.constraints = as_constraints(constraints)
         self.n_failed = 0
@@ -373,8 +384,9 @@ class Problem:
 
     @property
     def x0(self):
-        """The design variables of ``params`` (the initial design)."""
-        return self.p0[self.index].copy()
+        """The start of every optimiser: the design variables of ``params``, each
+        outside its bounds moved into them (:func:`~design.problem.box.into_box`)."""
+        return into_box(self.p0[self.index], self.bounds, self.log)
 
     def design(self, x):
         """``{name: value}`` of a design vector ``x``.

@@ -187,7 +187,9 @@ def criterion(text):
 
 
 def bound(text):
-    """``NAME=LO:HI`` as ``(name, lo, hi)``: finite numbers with ``LO < HI``."""
+    """``NAME=LO:HI`` as ``(name, lo, hi)``: finite numbers with ``LO < HI``, a
+    range that is no point (:func:`design.problem.box.is_point`); a refusal
+    quotes the range as typed."""
     name, sep, rng = text.partition("=")
     name = name.strip()
     lo, sep2, hi = rng.partition(":")
@@ -200,8 +202,13 @@ def bound(text):
             from None
     if not (math.isfinite(lo) and math.isfinite(hi)):
         raise argparse.ArgumentTypeError(f"{text!r}: the bounds of {name} must be finite")
-    if not lo < hi:
-        raise argparse.ArgumentTypeError(f"{text!r}: LO must be < HI for {name}")
+    from design.problem.box import is_point
+    if lo > hi:
+        raise argparse.ArgumentTypeError(f"{text.strip()} is empty: LO must be < HI for {name}")
+    if is_point(lo, hi):
+        raise argparse.ArgumentTypeError(
+            f"{text.strip()} is a point (its ends agree to 9 significant digits): give LO < HI "
+            f"for {name}, or hold it fixed (--fix, where the study has it)")
     return name, lo, hi
 
 

@@ -7,7 +7,8 @@ flag, the rule and the fix, before any work: :func:`check_es`,
 fix it), :func:`check_stationary`, :func:`check_shooting`,
 :func:`check_installed` (an optional dependency, naming its extra),
 :func:`check_count` (the limits of :mod:`design.evaluate.sizes`),
-:func:`apply_params` (``--param`` values, by the parameter dataclass). One
+:func:`apply_params` (``--param`` values, by the parameter dataclass),
+:func:`check_x0` (``--x0``: the start, within the box). One
 checks a result: :func:`check_optimum` (finite, feasible, converged; else a
 :class:`~design.study.errors.StudyError`, exit 1).
 """
@@ -19,7 +20,7 @@ from design.study.errors import StudyError, UsageError, one_line
 
 __all__ = ["MAX_SAMPLES", "MAX_POINTS", "check_es", "samples", "check_step",
            "check_stable_step", "check_stationary", "check_shooting", "check_installed",
-           "check_count", "check_optimum", "check_reported", "apply_params"]
+           "check_count", "check_optimum", "check_reported", "apply_params", "check_x0"]
 
 
 MAX_SAMPLES, MAX_POINTS = sizes.MAX_SAMPLES, sizes.MAX_DESIGNS
@@ -284,3 +285,56 @@ def apply_params(params, assignments, allowed=None):
         return params.replace(**changes) if changes else params
     except (TypeError, ValueError) as exc:
         raise UsageError(f"--param: {one_line(exc)}; {choices}") from None
+
+
+def _typed(value):
+    """``value`` as a user types it: ``%g`` where that is exact, else every digit."""
+    return f"{value:g}" if float(f"{value:g}") == value else repr(value)
+
+
+def check_x0(assignments, bounds, known=()):
+    """``{name: value}`` of ``--x0``, checked against the box before any work.
+
+    Parameters
+    ----------
+    assignments : iterable of (str, float)
+        The ``--x0`` pairs as parsed (:func:`~design.study.arguments.param_assignment`).
+    bounds : mapping
+        ``{name: (lo, hi)}``: the box of the run's design variables (with
+        ``--bounds`` applied).
+    known : collection of str
+        Names of design variables of the study's other problems (e.g. the
+        other networks): skipped here, not refused.
+
+    Returns
+    -------
+    dict
+        ``{name: value}`` of the variables of ``bounds`` that ``--x0`` sets.
+
+    Raises
+    ------
+    UsageError
+        A name given twice or no design variable, a value that is not finite
+        or outside its range; the message names the variable, the value and
+        the range.
+    """
+    out, seen = {}, set()
+    for name, value in assignments:
+        if name in seen:
+            raise UsageError(f"--x0 {name}: given twice; give the start of each variable once")
+        seen.add(name)
+        if name not in bounds:
+            if name in known:
+                continue
+            raise UsageError(f"--x0 {name}={_typed(value)}: {name} is not a design variable of "
+                             f"this run: choose from {', '.join(sorted({*bounds, *known}))}")
+        lo, hi = bounds[name]
+        if not math.isfinite(value):
+            raise UsageError(f"--x0 {name}={value}: the start must be a finite number, within "
+                             f"{_typed(lo)}..{_typed(hi)}")
+        if not lo <= value <= hi:
+            raise UsageError(f"--x0 {name}={_typed(value)} is outside the box "
+                             f"{_typed(lo)}..{_typed(hi)} of {name}: give a start within it "
+                             f"or widen it (--bounds {name}=LO:HI)")
+        out[name] = float(value)
+    return out

@@ -3,16 +3,24 @@
 One helper for every optimisation study::
 
     from design.study import design_flags
-    design_flags.add(parser)                  # --bounds, --objective, --constraint
+    design_flags.add(parser)                  # --bounds, --x0, --objective, --constraint
     args = parser.parse_args()
     kw = design_flags.problem_kwargs(args, variables, params, defaults)
-    problem = SomeProblem(model, ..., **kw)    # bounds, objective, constraints
+    problem = SomeProblem(model, ..., **kw)    # bounds, x0, objective, constraints
 
 * ``--bounds NAME=LO:HI`` (repeatable): the range of a design variable;
   finite, ``LO < HI`` (checked when parsed), both ends allowed by the
   parameter dataclass and ``NAME`` a design variable (checked by
   :func:`problem_kwargs`, which knows the model); the other variables keep
-  the study's default bounds (Table 5 and the PI bounds).
+  the study's default bounds (Table 5 and the PI bounds). A range that is
+  empty or a point (:func:`design.problem.box.is_point`) is refused as typed.
+* ``--x0 NAME=VALUE ...``: the start of the optimisers (the ES's initial
+  mean, IPOPT's start) for some design variables, finite and within the box
+  (checked by :func:`start_from`, :func:`~design.study.checks.check_x0`);
+  the others keep the study's start. Without it the study's start is used,
+  moved into the box where ``--bounds`` leaves it outside
+  (:attr:`design.problem.problem.Problem.x0`); :func:`start_used` is what the
+  inputs file records when the start is not the study's own.
 * ``--objective NAME``: the criterion minimised (``cost``, the paper's
   weighted cost, by default).
 * ``--constraint NAME<=VALUE`` or ``NAME>=VALUE`` (repeatable): a limit on
@@ -30,7 +38,10 @@ itself with the list of its criteria (the study's :func:`~design.study.entry.run
 that one line and exit code 2 too).
 """
 
+import numpy as np
+
 from design.problem.problem import check_bounds
+from design.study.checks import check_x0
 from design.study.flags import flag
 
 WIDE_BOUNDS = {"c1": (300.0, 5000.0), "k1": (5000.0, 80000.0), "c2": (300.0, 5000.0),
@@ -39,11 +50,11 @@ WIDE_BOUNDS = {"c1": (300.0, 5000.0), "k1": (5000.0, 80000.0), "c2": (300.0, 500
 co-design studies: within Table 5 the comfort and road-holding optima both sit
 on its soft corner (c = 900, k = 15000), and the front is one point."""
 
-__all__ = ["add", "problem_kwargs", "bounds_from"]
+__all__ = ["add", "problem_kwargs", "bounds_from", "start_from", "start_used"]
 
 
 def add(parser, objective="cost", box="Table 5"):
-    """Add ``--bounds``, ``--objective`` and ``--constraint`` to `parser` (or a group).
+    """Add ``--bounds``, ``--x0``, ``--objective`` and ``--constraint`` to `parser` (or a group).
 
     Parameters
     ----------
@@ -55,13 +66,14 @@ def add(parser, objective="cost", box="Table 5"):
         The study's default bounds, named in the help of ``--bounds``.
     """
     flag(parser, "--bounds", f"the other variables keep the default box: {box}")
+    flag(parser, "--x0")
     if objective is not None:
         flag(parser, "--objective", "cost: the paper's weighted cost, or e.g. acc_wk_rms, "
                  "dtl_rms, sws_rms, fa_rms", default=objective)
     flag(parser, "--constraint", "e.g. sws_rms<=0.02, tire_load_margin>=0")
 
 
-def bounds_from(args, variables, params, defaults):
+def bounds_from(args, variables, params, defaults, known=()):
     """The bounds of `variables`: `defaults` overridden by ``--bounds``, validated.
 
     Parameters
@@ -74,6 +86,9 @@ def bounds_from(args, variables, params, defaults):
         Checks the physical sign of both ends.
     defaults : mapping
         ``{name: (lo, hi)}``.
+    known : collection of str
+        The design variables of the study's other problems (e.g. the other
+        networks): a ``--bounds`` of one of them is skipped, not refused.
 
     Raises
     ------
@@ -88,9 +103,12 @@ def bounds_from(args, variables, params, defaults):
             raise ValueError(f"--bounds {name}: given twice; give the bounds of each "
                              "variable once")
         given.add(name)
+        if name not in variables and name in known:
+            continue
         if name not in variables:
             raise ValueError(f"--bounds {name}={lo:g}:{hi:g}: {name} is not a design variable "
-                             f"of this run: choose from {', '.join(variables)}")
+                             f"of this run: choose from "
+                             f"{', '.join(dict.fromkeys([*variables, *sorted(known)]))}")
         out[name] = (lo, hi)
     try:
         check_bounds(variables, out, params)
@@ -99,21 +117,57 @@ def bounds_from(args, variables, params, defaults):
     return out
 
 
-def problem_kwargs(args, variables, params, defaults):
-    """``bounds``, ``objective`` and ``constraints`` for a problem, from the flags.
+def start_from(args, bounds, known=()):
+    """``{name: value}`` of ``--x0`` for the variables of ``bounds`` (empty without
+    the flag), checked against that box (:func:`~design.study.checks.check_x0`).
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        With or without ``x0`` (a list of ``(name, value)``).
+    bounds : mapping
+        ``{name: (lo, hi)}`` of the run's design variables (:func:`bounds_from`).
+    known : collection of str
+        As for :func:`bounds_from`.
+    """
+    return check_x0(getattr(args, "x0", []), bounds, known)
+
+
+def start_used(args, problem):
+    """The start of ``problem``'s optimisers, ``{name: value}``, where it is not the
+    study's own: given by ``--x0``, or the study's start moved into the box
+    (:attr:`~design.problem.problem.Problem.x0`); None where it is (the inputs
+    file then records nothing more).
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+    problem : design.problem.problem.Problem
+    """
+    x = problem.x0
+    if hasattr(args, "x0") or not np.array_equal(x, problem.p0[problem.index]):
+        return problem.design(x)
+    return None
+
+
+def problem_kwargs(args, variables, params, defaults, known=()):
+    """``bounds``, ``objective``, ``constraints`` and (with ``--x0``) ``x0`` for a
+    problem, from the flags.
 
     Parameters
     ----------
     args : argparse.Namespace
         From a parser given :func:`add`.
-    variables, params, defaults
+    variables, params, defaults, known
         As for :func:`bounds_from`.
 
     Returns
     -------
     dict
     """
-    kw = {"bounds": bounds_from(args, variables, params, defaults),
+    kw = {"bounds": bounds_from(args, variables, params, defaults, known),
           "constraints": tuple(args.constraints)}
-    return kw | ({"objective": args.objective} if hasattr(args, "objective") else {})
+    x0 = start_from(args, kw["bounds"], known)
+    return kw | ({"objective": args.objective} if hasattr(args, "objective") else {}) | (
+        {"x0": x0} if x0 else {})
 

@@ -12,8 +12,8 @@ import argparse
 from dataclasses import dataclass, field
 
 from design.study.arguments import (bound, constraint, criterion, finite_float,
-                                    nonnegative_float, nonnegative_int, positive_float,
-                                    positive_int)
+                                    nonnegative_float, nonnegative_int, param_assignment,
+                                    positive_float, positive_int)
 
 __all__ = ["PER_STUDY", "Flag", "FLAGS", "flag", "flag_table", "flag_or"]
 
@@ -140,6 +140,11 @@ FLAGS = {f.name: f for f in (
     Flag("--sag", "static-sag limit", "m", options={"type": positive_float, "metavar": "M"}),
     Flag("--bounds", "range of a design variable, SI units (repeatable)", value=[],
          options={"type": bound, "action": "append", "metavar": "NAME=LO:HI"}),
+    Flag("--x0", "start of the optimisers: NAME=VALUE of design variables, SI units, each "
+         "within its --bounds (the others keep the study's start)",
+         default="the study's start, moved into the box", value=argparse.SUPPRESS,
+         options={"type": param_assignment, "nargs": "+", "action": "extend",
+                  "metavar": "NAME=VALUE"}),
     Flag("--objective", "criterion to minimise", options={"type": criterion,
                                                           "metavar": "NAME"}),
     Flag("--constraint", "NAME<=VALUE or NAME>=VALUE on a criterion, VALUE in its unit "
