@@ -72,6 +72,7 @@ from design.evaluate.margins import margin_table
 from design.optimize import best_result
 from design.optimize.methods import feasible, minimize
 from design.paper import DESIGN_VARIABLES, PI_BOUNDS, PI_VARIABLES, TABLE5_BOUNDS, WEIGHTS
+from design.problem.box import into_box
 from design.problem.problem import Constraint, StationaryProblem
 from design.evaluate.quantities import static_sag
 from design.evaluate.stationary import Stationary
@@ -118,9 +119,9 @@ def build_parser():
 
 
 def best_of(problem, starts):
-    """IPOPT from each start; the best result (:func:`design.optimize.best_result`)."""
-    return best_result(minimize(problem, "ipopt", x0=np.clip(x, problem.bounds[:, 0],
-                                                            problem.bounds[:, 1]))
+    """IPOPT from each start (moved into the box, :func:`design.problem.box.into_box`);
+    the best result (:func:`design.optimize.best_result`)."""
+    return best_result(minimize(problem, "ipopt", x0=into_box(x, problem.bounds, problem.log))
                        for x in starts)
 
 
@@ -133,9 +134,14 @@ def car(args):
     return v.twin(), {"reference_params": v.passive()}
 
 
-def design_road(road, args, bounds, extra):
-    """The sequential and simultaneous designs on one road: two rows."""
+def design_road(road, args, bounds, extra, x0=None):
+    """The sequential and simultaneous designs on one road: two rows (``x0``: the
+    ``--x0`` start of each problem that has its variables)."""
     start, ref = car(args)
+    x0 = x0 or {}
+
+    def own(names):  # the --x0 values of a problem's variables
+        return {v: x0[v] for v in names if v in x0} or None
     sws_limit = args.sws_rms or Stationary(passive(), road).criteria(
         passive().p(ref.get("reference_params")))["sws_rms"]
     travel = Constraint("sws_rms", "<=", float(sws_limit))
@@ -143,7 +149,7 @@ def design_road(road, args, bounds, extra):
     extra = (Constraint("static_sag", "<=", float(sag)), *extra)
     # (1) the strut on the passive twin
     strut = StationaryProblem(twin(), road, variables=DESIGN_VARIABLES, bounds=bounds,
-                              weights=WEIGHTS, params=start, **ref,
+                              weights=WEIGHTS, params=start, **ref, x0=own(DESIGN_VARIABLES),
                               objective=args.objective, constraints=(travel, *extra))
     where = f"class {road.road_class} at {road.speed:g} m/s, f0 {road.f0:g} Hz"
     relax = "relax --sws-rms, --fa-rms, --sag or the --constraint, or widen the --bounds"
@@ -152,7 +158,7 @@ def design_road(road, args, bounds, extra):
     base = ActiveParameters.from_twin(start.replace(**r1.design))
     gains = StationaryProblem(active_pi("skyhook"), road, variables=PI_VARIABLES, bounds=bounds,
                               weights=WEIGHTS, **ref,
-                              params=base, objective=args.objective,
+                              params=base, objective=args.objective, x0=own(PI_VARIABLES),
                               constraints=(travel, *extra))
     r2 = cli.check_optimum(best_of(gains, [gains.x0, gains.from_unit(np.full(2, 0.5))]),
                            f"IPOPT on the PI gains of that strut ({where})", relax=relax)
@@ -162,7 +168,7 @@ def design_road(road, args, bounds, extra):
     both = StationaryProblem(active_pi("skyhook"), road, variables=VARIABLES, bounds=bounds,
                              weights=WEIGHTS, **ref,
                              params=ActiveParameters.from_twin(start), objective=args.objective,
-                             constraints=(travel, force, *extra))
+                             constraints=(travel, force, *extra), x0=own(VARIABLES))
     r3 = cli.check_optimum(best_of(both, [seq, both.x0]),
                            f"IPOPT on the strut and the gains together ({where})", relax=relax)
     rows = []
@@ -188,15 +194,22 @@ def design_road(road, args, bounds, extra):
 
 
 def check_goal(roads, args, bounds, extra):
-    """Refuse a goal (``--objective``, ``--constraint``) that a problem of the
-    study would refuse, before anything is written: the strut problem (twin)
-    and the PI problem (active) are built on the first road."""
+    """Refuse a goal (``--objective``, ``--constraint``) or an ``--x0`` that a
+    problem of the study would refuse, before anything is written: the strut
+    problem (twin) and the PI problem (active) are built on the first road.
+    Returns ``(x0, start)``: the ``--x0`` values, and the start of the
+    simultaneous design where it is not the study's own (else None,
+    :func:`design.study.design_flags.start_used`)."""
     start, _ = car(args)
+    x0 = design_flags.start_from(args, bounds)
     for model, variables, params in ((twin(), DESIGN_VARIABLES, start),
                                      (active_pi("skyhook"), VARIABLES,
                                       ActiveParameters.from_twin(start))):
-        StationaryProblem(model, roads[0], variables=variables, bounds=bounds, params=params,
-                          weights=WEIGHTS, objective=args.objective, constraints=extra)
+        problem = StationaryProblem(model, roads[0], variables=variables, bounds=bounds,
+                                    params=params, weights=WEIGHTS, objective=args.objective,
+                                    constraints=extra,
+                                    x0={v: x0[v] for v in variables if v in x0} or None)
+    return x0, design_flags.start_used(args, problem)
 
 
 def markdown(frame, objective):
@@ -231,7 +244,8 @@ def run(args, argv):
                                        {**TABLE5_BOUNDS, **design_flags.WIDE_BOUNDS,
                                         **PI_BOUNDS})
     extra = tuple(args.constraints)
-    check_goal([RandomRoad(c, v, f0=f0) for c, v, f0 in roads], args, bounds, extra)
+    x0, start_used = check_goal([RandomRoad(c, v, f0=f0) for c, v, f0 in roads], args,
+                                bounds, extra)
     actuator = cli.actuator_from(args)
     out = cli.output_dir(args.out, RESULTS)  # every input checked: now write
     inputs = {"study": "codesign.py", "argv": list(argv),
@@ -242,13 +256,14 @@ def run(args, argv):
               "model": "active_pi(skyhook) on the twin accumulator",
               "versions": report.versions(),
               **({"vehicle": cli.vehicle_of(args).as_dict()} if hasattr(args, "vehicle")
-                 else {})}
+                 else {}),
+              **({"x0": start_used} if start_used is not None else {})}
     report.write_json(out / "codesign_inputs.json", inputs)
     # ---- design ----
     rows, timing, log = [], {}, cli.progress(args.quiet)
     for cls, v, f0 in roads:
         t = time.perf_counter()
-        rows += design_road(RandomRoad(cls, v, f0=f0), args, bounds, extra)
+        rows += design_road(RandomRoad(cls, v, f0=f0), args, bounds, extra, x0)
         timing[f"{cls}:{v:g}:{f0:g}_seconds"] = time.perf_counter() - t
         log(f"codesign.py: class {cls} at {v:g} m/s designed "
             f"({timing[f'{cls}:{v:g}:{f0:g}_seconds']:.1f} s)")

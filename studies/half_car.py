@@ -262,6 +262,7 @@ def run(args, argv):
     variables = tuple(f"{n}{tag[ax]}" for ax in ("front", "rear") for n in VARIABLES[kinds[ax]])
     bounds = {**_bounds(corners["front"], front, "_f"), **_bounds(corners["rear"], rear, "_r")}
     bounds = design_flags.bounds_from(args, variables, car.defaults, bounds)
+    x0 = design_flags.start_from(args, bounds)  # --x0: the half car's ES start, checked
     half = problem(car, variables, bounds)
     rows.append(_row("reference", _evaluate(problem(ref_car, ("c1_f",), {
         "c1_f": _bounds(corners["front"], "passive", "_f")["c1_f"]}), [v.c_f]), "", None))
@@ -288,7 +289,7 @@ def run(args, argv):
     timing["quarter_seconds"] = time.perf_counter() - t
     # on the half car: the ES and IPOPT
     t = time.perf_counter()
-    r_es = minimize(half, "es", x0=xq, **es)
+    r_es = minimize(half, "es", x0=[x0.get(n, x) for n, x in zip(variables, xq)], **es)
     log(f"half_car.py: ES on the half car (J {r_es.fun:.6f})")
     r_ip = minimize(half, "ipopt", x0=r_es.x, **ipopt)
     log(f"half_car.py: IPOPT on the half car (J {r_ip.fun:.6f})")

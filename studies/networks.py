@@ -27,8 +27,12 @@ Bounds: dampers 10..30000 N s/m, inerters 0.1..2000 kg, free springs
 twin's ``k2``) from 1.05 K, so that the solved spring stays positive, one
 beside it up to 0.95 K: wide enough that every layout reaches the passive car
 in a limit (b -> 0, k2 -> 0 or -> infinity); ``--bounds NAME=LO:HI``
-overrides. The start is the middle of the kind's
-default (15 kN/m, 1000 N s/m, 50 kg) clipped into the bounds.
+overrides (for every network with an element of that name). The start is
+the kind's default (15 kN/m, 1000 N s/m, 50 kg) clipped into the middle 90 %
+of its default range, moved into a ``--bounds`` range that leaves it outside
+(:attr:`design.problem.problem.Problem.x0`); ``--x0 NAME=VALUE`` sets it
+(for every network with that element; in the search, it replaces the kinds'
+scales start). The inputs file records a start that is not the default.
 
 ``--rolloff HZ``: a first-order low-pass between road and tyre (the tyre's
 enveloping, :func:`models.network.network_model`); 0 is the white road
@@ -331,10 +335,43 @@ def search_start(net, bounds, K, car):
             for n, (lo, hi) in bounds.items()}
 
 
+def named(args):
+    """The elements that ``--bounds`` and ``--x0`` name."""
+    return {n for n, *_ in args.bounds or []} | {n for n, _ in getattr(args, "x0", [])}
+
+
+def check_named(args, nets, cars, stiffness, search=False):
+    """UsageError, before any work, unless each element ``--bounds`` and ``--x0``
+    name is a free element of a network of the run (the static spring is solved)
+    and each ``--x0`` lies in the box of every network, vehicle and stiffness
+    that has it (:func:`design.study.checks.check_x0`)."""
+    free = {net.text: [e.name for e in net.elements if e.name != static_spring(net)]
+            for net in nets}
+    every = sorted({n for names in free.values() for n in names})
+    for flag, names in (("--bounds", [n for n, *_ in args.bounds or []]),
+                        ("--x0", [n for n, _ in getattr(args, "x0", [])])):
+        for n in names:
+            if n not in every:
+                raise cli.UsageError(f"{flag} {n}: no network of this run has a free element "
+                                     f"{n} (the first spring on a spring path is solved "
+                                     f"from --static-stiffness): choose from {', '.join(every)}")
+    if not hasattr(args, "x0"):
+        return
+    given = {n: (lo, hi) for n, lo, hi in args.bounds or []}
+    for net in nets:
+        static = static_spring(net)
+        for car in cars:
+            for K in stiffness:
+                box = (search_bounds(net, static, K, car) if search
+                       else default_bounds(net, static, K))
+                cli.check_x0(args.x0, {n: given.get(n, b) for n, b in box.items()}, every)
+
+
 def problem_for(args, net, car, K, rolloff, settings, constraints=None, search=False):
     """The design problem of ``net`` on ``car`` at static stiffness ``K`` (with
     ``constraints`` instead of ``--constraint`` if given; ``search``: the search box
-    on a log scale)."""
+    on a log scale); ``--bounds`` and ``--x0`` of elements ``net`` lacks are skipped
+    (:func:`check_named` checked them)."""
     static = static_spring(net)
     bounds = search_bounds(net, static, K, car) if search else default_bounds(net, static, K)
     x0 = search_start(net, bounds, K, car) if search else start(net, bounds)
@@ -347,7 +384,8 @@ def problem_for(args, net, car, K, rolloff, settings, constraints=None, search=F
         model = network_model(net, car, static=static, rolloff=rolloff or None,
                               **{STATIC: K}, **x0)
     variables = tuple(bounds)
-    kw = design_flags.problem_kwargs(args, variables, model.defaults, bounds)
+    kw = design_flags.problem_kwargs(args, variables, model.defaults, bounds,
+                                     named(args) - set(variables))
     if constraints is not None:
         kw["constraints"] = tuple(constraints)
     if search:
@@ -443,9 +481,9 @@ def run(args, argv):
     texts = list(dict.fromkeys([PASSIVE] + [parse(t).text for t in (args.networks or LAYOUTS)]))
     nets = [parse(t).check() for t in texts]
     methods = ("es", "ipopt") if args.method == "both" else (args.method,)
-    out = cli.output_dir(args.out, RESULTS)
+    check_named(args, nets, cars, stiffness)
     log = cli.progress(args.quiet)
-    # every problem built (and its flags checked) before any optimisation
+    # every problem built (and its flags checked) before any optimisation or output
     problems = {}
     for car in cars:
         for fr in args.rolloff:
@@ -453,6 +491,7 @@ def run(args, argv):
                 for K in stiffness:
                     problems[car.name, fr, net.text, K] = problem_for(args, net, car, K, fr,
                                                                       settings)
+    out = cli.output_dir(args.out, RESULTS)
     inputs = {"study": "networks.py", "argv": list(argv), "networks": texts,
               "static_stiffness": list(stiffness), "vehicles": {c.name: c.body for c in cars},
               "rolloff": list(args.rolloff), "objective": args.objective,
@@ -469,6 +508,10 @@ def run(args, argv):
     if args.evaluator == "time":
         inputs.update(horizon=settings["horizon"], dt=args.dt, shooting=args.shooting,
                       road_seed=1, substeps=args.substeps)
+    starts = {f"{k[0]}|{k[1]:g}|{k[2]}|{k[3]:g}": design_flags.start_used(args, p)
+              for k, (p, _) in problems.items()}
+    if any(x is not None for x in starts.values()):  # not the default start: recorded
+        inputs["x0"] = {k: x for k, x in starts.items() if x is not None}
     report.write_json(out / "networks_inputs.json", inputs)
 
     # ---- optimise ----
@@ -586,6 +629,7 @@ def search(args, argv, settings, stiffness, cars, t_all):
     if args.networks:
         nets = within(nets, args.networks)
     dask = check_dask(args)  # before anything is written
+    check_named(args, nets, cars, stiffness, search=True)
     out = cli.output_dir(args.out, RESULTS)
     log = cli.progress(args.quiet)
     inputs = {
@@ -608,6 +652,8 @@ def search(args, argv, settings, stiffness, cars, t_all):
         "road": {"class": args.road_class, "speed": args.speed, "f0": args.f0},
         "versions": report.versions()}
     inputs["networks"] = [n.text for n in nets] if args.networks else "every structure"
+    if hasattr(args, "x0"):  # the kinds' scales start replaced where a structure has them
+        inputs["x0"] = dict(args.x0)
     report.write_json(out / "networks_search_inputs.json", inputs)
     log(f"networks.py: searching {len(nets)} networks of 2..{args.search} elements")
 

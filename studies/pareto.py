@@ -234,6 +234,8 @@ def run(args, argv):
               "versions": report.versions()}
     if hasattr(args, "vehicle"):
         inputs["vehicle"] = cli.vehicle_of(args).as_dict()
+    if design_flags.start_used(args, problem) is not None:  # not the study's own start
+        inputs["x0"] = design_flags.start_used(args, problem)
     if args.evaluator == "time":
         inputs.update(horizon=args.horizon, dt=args.dt, shooting=args.shooting, road_seed=1,
                       substeps=args.substeps)

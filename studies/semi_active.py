@@ -263,7 +263,11 @@ def run(args, argv):
     # ---- setup ----
     s = _settings(args)
     v = cli.vehicle_of(args)
-    out = cli.output_dir(args.out, RESULTS)
+    # --x0: a gain of a law of the run or a freed strut value, finite (each problem
+    # checks it against its box when built)
+    x0 = cli.check_x0(getattr(args, "x0", []), dict.fromkeys(
+        {*FREE, *(g for n in ("constant", *args.laws) if n in LAWS for g in LAWS[n].gains)},
+        (-math.inf, math.inf)))
     log = cli.progress(args.quiet)
     weights = replace(WEIGHTS, measure=args.acc)
     base = Scenario("random", road_class=args.road_class, speed=args.speed, f0=args.f0,
@@ -290,9 +294,10 @@ def run(args, argv):
         law, v, sc, free=extra.pop("free", args.free), values={**values, **(more or {})},
         weights=weights,
         warmup=extra.pop("warmup", s["warmup"]),
-        bounds={n: (lo, hi) for n, lo, hi in args.bounds}, **{**kw, **extra})
+        bounds={n: (lo, hi) for n, lo, hi in args.bounds}, x0=x0, **{**kw, **extra})
     probe = problem_of("skyhook")      # checks the damper range and the bounds before any work
     damper = {k: getattr(probe.params, k) for k in ("k1", "c_min", "c_max", "bandwidth")}
+    out = cli.output_dir(args.out, RESULTS)
     report.write_json(out / "semi_active_inputs.json", {
         "study": "semi_active.py", "argv": list(argv), "vehicle": v.as_dict(),
         "road": {"class": road.road_class, "speed": road.speed, "f0": road.f0},
@@ -302,7 +307,8 @@ def run(args, argv):
         "free": args.free, "settings": s, "es": es_kw, "training_seeds": list(base.seeds),
         "held_out_seeds": list(held_seeds), "start": probe.start,
         "pi_actuator": PI_ACTUATOR, "sharpness": list(args.sharpness),
-        "continuation": list(args.continuation), "versions": report.versions()})
+        "continuation": list(args.continuation), "versions": report.versions(),
+        **({"x0": x0} if x0 else {})})
     timing = {}
     # ---- laws ----
     rows, designs, problems = [], {}, {}

@@ -159,7 +159,7 @@ def warmed(scenario, warmup=WARMUP):
 
 def semi_active_problem(law="skyhook", vehicle="table3", scenario=RANDOM, *, free=(),
                         bounds=None, values=None, smooth=False, warmup=WARMUP,
-                        weights=WEIGHTS, variables=None, **kw):
+                        weights=WEIGHTS, variables=None, x0=None, **kw):
     """The design problem of a semi-active law on a vehicle (time domain).
 
     Parameters
@@ -185,6 +185,10 @@ def semi_active_problem(law="skyhook", vehicle="table3", scenario=RANDOM, *, fre
     variables : sequence of str, optional
         The design variables (default: the gains, then ``free``); a law
         without gains needs ``free``.
+    x0 : mapping, optional
+        ``{name: value}``: the start of the design variables it names (the
+        others keep theirs; names the problem lacks are ignored, so that one
+        start serves the problems of several laws).
     **kw
         Passed to :class:`~design.problem.problem.TimeDomainProblem`
         (``objective``, ``constraints``, ``N``, ``M``, ``threads``, ...).
@@ -229,7 +233,8 @@ def semi_active_problem(law="skyhook", vehicle="table3", scenario=RANDOM, *, fre
     problem = TimeDomainProblem(model, warmed(scenario, warmup), params=params,
                                 variables=variables,
                                 bounds={v: box[v] for v in variables}, weights=weights,
-                                reference=passive(), reference_params=car.passive(), **kw)
+                                reference=passive(), reference_params=car.passive(),
+                                x0={v: x0[v] for v in variables if v in x0} if x0 else None, **kw)
     problem.law, problem.vehicle, problem.measured, problem.warmup = the_law, car, scenario, \
         warmup
     return problem

@@ -188,8 +188,19 @@ def criterion(text):
 
 def bound(text):
     """``NAME=LO:HI`` as ``(name, lo, hi)``: finite numbers with ``LO < HI``, a
-    range that is no point (:func:`design.problem.box.is_point`); a refusal
-    quotes the range as typed."""
+    range that is no point (:func:`design.problem.box.is_point`).
+
+    Parameters
+    ----------
+    text : str
+        The option's value as typed, e.g. ``c1=300:5000``.
+
+    Raises
+    ------
+    argparse.ArgumentTypeError
+        Malformed, not finite, empty (``LO > HI``) or a point; the message
+        quotes the range as typed.
+    """
     name, sep, rng = text.partition("=")
     name = name.strip()
     lo, sep2, hi = rng.partition(":")
