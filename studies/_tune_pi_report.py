@@ -110,7 +110,9 @@ def inputs_record(argv, args, s, studies, extra_rows, verdicts, notes):
         "bounds": {"pi": PI_BOUNDS, "twin": TABLE5_BOUNDS},  # tuples as JSON lists
         "paper_table8": {"initial": PI_INITIAL, **PI_GAINS},
         "es": {**{k: s[k] for k in ("max_generations", "mu", "lam", "sigma0", "seed")},
-               "start": {"twin": "Table 3", "pi": "the paper's Table 8 gains of the road"}},
+               "start": {"twin": "Table 3", "pi": "the paper's Table 8 gains of the road"}
+               if "x0" not in s else {"twin": "Table 3", "pi": "the paper's Table 8 gains of the "
+                                      "road", "replaced by --x0": s["x0"]}},
         "ipopt": {"run": s["fmax"] is None, "shooting_intervals": s["shooting"],
                   "hessian": s["hessian"], "max_iter": s["max_iter"]},
         "fmax": s["fmax"],

@@ -118,6 +118,7 @@ def build_parser():
     cli.flag(g, "--mu", "default 4")
     cli.flag(g, "--lam", "default 24")
     cli.flag(g, "--seed")
+    cli.flag(g, "--x0", "of the optimisation (b), every class and both cars (default Table 3)")
     g.add_argument("--ipopt-classes", type=str.upper, nargs="+", default=None,
                    metavar="{A..H|NONE}",
                    help="classes with an IPOPT cross-check (default: D F, those of them "
@@ -159,6 +160,9 @@ def _settings(args):
         raise cli.UsageError(f"--horizon-step {s['horizon_step']:g}: the step is at "
                               f"{STEP_TIME:g} s, the horizon must be longer")
     cli.check_shooting(n["opt_horizon"], s["shooting"], " of --opt-horizon")
+    x0 = cli.check_x0(getattr(args, "x0", []), BOXES[args.box], widen=False)
+    if x0:  # recorded with the settings; without it they are as before
+        s["x0"] = x0
     return s
 
 
@@ -304,7 +308,7 @@ def _study(args, s, out):
     def problem(model, c, N=1):  # from the (linearised) stationary start, by default
         return TimeDomainProblem(model, roads(c), variables=VARIABLES, bounds=box, N=N,
                                  weights=weights, params=P if model is nl else lin_params,
-                                 **reference)
+                                 x0=s.get("x0"), **reference)
 
     base = s["classes"][len(s["classes"]) // 2]  # any class: the linear cost is invariant
     lin_problem = problem(lin, base)

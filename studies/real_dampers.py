@@ -168,6 +168,8 @@ def build_parser():
     g = p.add_argument_group("optimisers")
     cli.flag(g, "--max-generations", "default 40, --quick 4")
     cli.add_es(g, quick={"mu": 2, "lam": 6})
+    cli.flag(g, "--x0", "of the linear damper c1 on every vehicle, ES and IPOPT (default the "
+                        "vehicle's; the larger spaces start from the smaller optimum)")
     g.add_argument("--ipopt", nargs="*", choices=tuple(SPACES), default=["digressive"],
                    help="spaces cross-checked by IPOPT, each road set without stops (none "
                         "given: no cross-check; --quick: the random road only)")
@@ -297,7 +299,8 @@ def _optimise(args, s, car, road_name, road, stops, log):
         model = _car(space, car, args.knee, stops)
         cons = stop_limit + ([(travel, "<=", limit)] if limit is not None else [])
         prob = _problem(model, space, road, car, s, cons)
-        x0 = None if space == "linear" else embed(space, designs[prev])
+        x0 = (s.get("x0") and [s["x0"]["c1"]]) if space == "linear" else embed(
+            space, designs[prev])
         what = f"{car.name}, {road_name}, {'stops' if stops else 'no stops'}, {space}"
         es = cli.check_optimum(minimize(prob, "es", x0=x0, **es_kw), f"the ES ({what})")
         row = _result_row(prob, es)
@@ -318,7 +321,8 @@ def _optimise(args, s, car, road_name, road, stops, log):
         log(f"{what}: ES J {es.fun:.5f}")
         if space in s["ipopt"] and (s["ipopt_cases"] is None
                                     or (road_name, bool(stops)) in s["ipopt_cases"]):
-            start = None if space == "linear" else embed(space, designs["linear"]) \
+            start = (s.get("x0") and [s["x0"]["c1"]]) if space == "linear" else embed(
+                space, designs["linear"]) \
                 if space == "asymmetric" else embed(space, dict(zip(
                     SPACES["asymmetric"], embed("asymmetric", designs["linear"]))))
             ip = minimize(prob, "ipopt", x0=start, max_iter=s["max_iter"])
@@ -389,6 +393,11 @@ def _study(args, argv):
     s = _settings(args)
     roads, profile_info = _roads(args, s)
     cars = [vehicle(v) for v in s["vehicles"]]
+    for car in cars:  # --x0: within the linear space's box of every vehicle
+        x0 = cli.check_x0(getattr(args, "x0", []), {"c1": (BOX[0] * car.c1, BOX[1] * car.c1)},
+                          widen=False)
+    if hasattr(args, "x0"):  # recorded with the settings; without it they are as before
+        s["x0"] = x0
     out = cli.output_dir(args.out, RESULTS)
     log = cli.progress(args.quiet)
     inputs = {"study": "real_dampers.py", "argv": list(argv), **s, "knee": args.knee,

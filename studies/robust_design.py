@@ -116,6 +116,7 @@ def build_parser():
     cli.flag(g, "--dt", "default 1e-3, --quick 2e-3")
     cli.flag(g, "--max-generations", "default 50")
     cli.add_es(g, DEFAULTS["mu"], DEFAULTS["lam"], sigma0=None, quick=QUICK)
+    cli.flag(g, "--x0", "of every ES and IPOPT run (default Table 3)")
     g.add_argument("--tol", type=cli.positive_float, default=0.02,
                    help="the optimum has stopped moving when successive optima differ by "
                         "less than this fraction of every bound range")
@@ -150,6 +151,7 @@ def _settings(args):
     s["seed_counts"] = sorted(set(pick("seed_counts")))
     s["speeds"], s["classes"] = (list(dict.fromkeys(pick(k))) for k in ("speeds", "classes"))
     cli.samples(s["horizon"], s["dt"])
+    s["x0"] = cli.check_x0(getattr(args, "x0", []), TABLE5_BOUNDS, widen=False)
     s["out"] = cli.output_dir(args.out, RESULTS)
     s["validation"] = tuple(VALIDATION_SEED0 + 1 + i for i in range(s["validation_seeds"]))
     s["start"] = args.start or "stationary"
@@ -157,6 +159,8 @@ def _settings(args):
     s["car"] = {} if not hasattr(args, "vehicle") else {
         "params": cli.on_vehicle(twin().defaults, args),
         "reference_params": cli.vehicle_of(args).passive()}
+    if s["x0"]:  # the start of every run: the design values of the parameters
+        s["car"]["params"] = s["car"].get("params", twin().defaults).replace(**s["x0"])
     return s
 
 
@@ -256,7 +260,8 @@ def _run(args, argv):
               "horizon": s["horizon"], "dt": s["dt"], "es": s["es"], "tol": args.tol,
               "bounds": TABLE5_BOUNDS, "weights": weights.__dict__, "quick": args.quick,
               "files": {"csv": csv.name, "png": png.name, "json": meta.name},
-              **({"vehicle": cli.vehicle_of(args).as_dict()} if s["car"] else {})}
+              **({"vehicle": cli.vehicle_of(args).as_dict()} if hasattr(args, "vehicle")
+                 else {}), **({"x0": s["x0"]} if s["x0"] else {})}
     report.write_json(meta, {"inputs": inputs, "findings": findings})
     timing = report.write_timing(out_dir, "robust_design", seconds)
     es = s["es"]

@@ -96,7 +96,8 @@ import pandas as pd
 
 from design.evaluate.margins import LoopMargins, margin_table
 from design.optimize.methods import ES_DEFAULTS
-from design.paper import DESIGN_VARIABLES, PI_GAINS, RANDOM, STEP, pi_problem, twin_problem
+from design.paper import (DESIGN_VARIABLES, PI_BOUNDS, PI_GAINS, RANDOM, STEP, TABLE5_BOUNDS,
+                          pi_problem, twin_problem)
 from design.problem.scenario import ROADS, Scenario
 from design.sweep import read_optima
 from models import TwinParameters
@@ -156,6 +157,8 @@ def build_parser():
     cli.flag(g, "--max-generations", f"twin and PI runs; default {PAPER['max_generations']}, "
                                  f"--quick {QUICK['max_generations']}")
     cli.add_es(g, PAPER["mu"], PAPER["lam"], ES_DEFAULTS["sigma0"], quick=QUICK)
+    cli.flag(g, "--x0", "of the twin's ES (c1, k1, c2, k2; default Table 3) and of every run "
+                        "on the PI gains (kp, ki; default the paper's gains of each road)")
     g = p.add_argument_group("IPOPT cross-check")
     cli.flag(g, "--shooting", f"of both roads; default {PAPER['shooting']}, --quick "
                               f"{QUICK['shooting']}")
@@ -203,6 +206,9 @@ def resolve(args):
     cli.check_step(step.height, step.time, s["horizon"]["step"], s["dt"])
     for road in ROADS:
         cli.check_shooting(s["n"][road], s["shooting"], f" of the {road} road")
+    x0 = cli.check_x0(getattr(args, "x0", []), {**TABLE5_BOUNDS, **PI_BOUNDS}, widen=False)
+    if x0:  # recorded with the settings; without it they are as before
+        s["x0"] = x0
     s["out"] = out = cli.output_dir(args.out, RESULTS)
     s["twins"] = ({road: twin_from_results(out, road) for road in ROADS}
                   if args.twin_from_results else None)
@@ -256,7 +262,9 @@ class RoadStudy(crosscheck.Study):
                                  horizon=settings["horizon"][road], dt=settings["dt"],
                                  start=settings["start"] if road == "random" else None)
         self.x_paper = np.array([PI_GAINS[road][g] for g in GAINS], float)
-        self.start = f"kp = {self.x_paper[0]:g}, ki = {self.x_paper[1]:g}"
+        x0 = settings.get("x0", {})  # --x0 of the gains replaces the paper's as the start
+        self.x_start = np.array([x0.get(g, x) for g, x in zip(GAINS, self.x_paper)])
+        self.start = f"kp = {self.x_start[0]:g}, ki = {self.x_start[1]:g}"
 
     def optimise_twin(self):
         """The twin (c1, k1, c2, k2): the ES from Table 3, or the ``es`` row of
@@ -266,11 +274,13 @@ class RoadStudy(crosscheck.Study):
             self.twin = dict(s["twins"][self.road])
             self.twin_info = {"source": f"optimize_{self.road}.csv, row es", **self.twin}
         else:
+            x0 = {v: x for v, x in s.get("x0", {}).items() if v in DESIGN_VARIABLES}
             problem = twin_problem(self.scenario, params=self.base, M=s["substeps"],
-                                   **self.reference)
+                                   x0=x0 or None, **self.reference)
             cli.check_stable_step(problem.evaluator, problem.p0, "the initial twin (Table 3)")
             net = crosscheck.Study(problem, s, self.log, self.label)
-            _, row = net.es("es", s["max_generations"], start="Table 3, Table 5 bounds",
+            _, row = net.es("es", s["max_generations"], start=f"{'--x0' if x0 else 'Table 3'}, "
+                            "Table 5 bounds",
                             what="twin-accumulator network")
             self.twin = {v: float(row[v]) for v in DESIGN_VARIABLES}
             self.twin_info = {"source": "evolution strategy (this study)", **{k: row[k] for k in (
@@ -298,12 +308,12 @@ class RoadStudy(crosscheck.Study):
         rows, notes, road = [], [], self.road
         for m in self.s["methods"]:
             if m == "es":
-                rows.append(self.es(f"es_{road}", self.s["max_generations"], self.x_paper,
+                rows.append(self.es(f"es_{road}", self.s["max_generations"], self.x_start,
                                     self.start, what="PI gains")[1])
                 if self.s["min_delay_margin"] is not None:
                     rows.append(self.es_margin())
             elif m != "ipopt":
-                r = self.optimum(m, self.x_paper, f"{m}_{road}", what=f"{m} (PI gains)")
+                r = self.optimum(m, self.x_start, f"{m}_{road}", what=f"{m} (PI gains)")
                 rows += [r] if r is not None else []
                 notes += [] if r is not None else [f"{m} ({road}) raised an error: no row"]
             elif self.s["fmax"] is None:
@@ -313,7 +323,7 @@ class RoadStudy(crosscheck.Study):
                         self.scenario, self.network, stationary=True, **self.reference),
                         "stationary"))
                 for method, stationary, what in runs:
-                    r = self.ipopt(self.x_paper, method, stationary, max_iter=self.s["max_iter"])
+                    r = self.ipopt(self.x_start, method, stationary, max_iter=self.s["max_iter"])
                     rows += [r] if r is not None else []
                     if r is None:
                         notes.append(f"IPOPT ({what}, {road}) raised an error: no row")
@@ -329,7 +339,7 @@ class RoadStudy(crosscheck.Study):
                              margins=LoopMargins(**s["actuator"]),
                              constraints=[("delay_margin", ">=", s["min_delay_margin"])])
         run = crosscheck.Study(problem, s, self.log, self.label)
-        res, _ = run.es(f"es_margin_{self.road}", s["max_generations"], self.x_paper, self.start,
+        res, _ = run.es(f"es_margin_{self.road}", s["max_generations"], self.x_start, self.start,
                         what=f"PI gains, delay margin >= {s['min_delay_margin']:g} s")
         return self.row(res.x, f"es_margin_{self.road}", **self._stats(res),
                         max_violation=float(res.max_violation))

@@ -292,7 +292,7 @@ def _typed(value):
     return f"{value:g}" if float(f"{value:g}") == value else repr(value)
 
 
-def check_x0(assignments, bounds, known=()):
+def check_x0(assignments, bounds, known=(), widen=True):
     """``{name: value}`` of ``--x0``, checked against the box before any work.
 
     Parameters
@@ -305,6 +305,9 @@ def check_x0(assignments, bounds, known=()):
     known : collection of str
         Names of design variables of the study's other problems (e.g. the
         other networks): skipped here, not refused.
+    widen : bool
+        The study has ``--bounds``: the message of a start outside the box
+        names it as the other fix.
 
     Returns
     -------
@@ -334,7 +337,7 @@ def check_x0(assignments, bounds, known=()):
                              f"{_typed(lo)}..{_typed(hi)}")
         if not lo <= value <= hi:
             raise UsageError(f"--x0 {name}={_typed(value)} is outside the box "
-                             f"{_typed(lo)}..{_typed(hi)} of {name}: give a start within it "
-                             f"or widen it (--bounds {name}=LO:HI)")
+                             f"{_typed(lo)}..{_typed(hi)} of {name}: give a start within it"
+                             + (f" or widen it (--bounds {name}=LO:HI)" if widen else ""))
         out[name] = float(value)
     return out
