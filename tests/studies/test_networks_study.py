@@ -97,7 +97,7 @@ def test_rerun_is_byte_identical(run, tmp_path):
     (["--static-stiffness", "-5"], "static-stiffness"),
     (["--vehicles", "bus"], "invalid choice"),
     (["--objective", "nothing"], "unknown criterion"),
-    (["--bounds", "q=1:2", "--network", "k | c | b"], "not a design variable"),
+    (["--bounds", "q=1:2", "--network", "k | c | b"], "no network of this run has a free element q"),
 ])
 def test_bad_arguments(tmp_path, capsys, argv, message):
     study = load_study("networks")
