@@ -140,8 +140,9 @@ FLAGS = {f.name: f for f in (
     Flag("--sag", "static-sag limit", "m", options={"type": positive_float, "metavar": "M"}),
     Flag("--bounds", "range of a design variable, SI units (repeatable)", value=[],
          options={"type": bound, "action": "append", "metavar": "NAME=LO:HI"}),
-    Flag("--x0", "start of the optimisers: NAME=VALUE of design variables, SI units, each "
-         "within its --bounds (the others keep the study's start)",
+    Flag("--x0", "start of the optimisers (the ES's initial mean, IPOPT's start): NAME=VALUE "
+         "of design variables, SI units, each within the box (the others keep the study's "
+         "start)",
          default="the study's start, moved into the box", value=argparse.SUPPRESS,
          options={"type": param_assignment, "nargs": "+", "action": "extend",
                   "metavar": "NAME=VALUE"}),
