@@ -188,7 +188,20 @@ def criterion(text):
 
 
 def bound(text):
-    """``NAME=LO:HI`` as ``(name, lo, hi)``: finite numbers with ``LO < HI``."""
+    """``NAME=LO:HI`` as ``(name, lo, hi)``: finite numbers with ``LO < HI``, a
+    range that is no point (:func:`design.problem.box.is_point`).
+
+    Parameters
+    ----------
+    text : str
+        The option's value as typed, e.g. ``c1=300:5000``.
+
+    Raises
+    ------
+    argparse.ArgumentTypeError
+        Malformed, not finite, empty (``LO > HI``) or a point; the message
+        quotes the range as typed.
+    """
     name, sep, rng = text.partition("=")
     name = name.strip()
     lo, sep2, hi = rng.partition(":")
@@ -201,8 +214,13 @@ def bound(text):
             from None
     if not (math.isfinite(lo) and math.isfinite(hi)):
         raise argparse.ArgumentTypeError(f"{text!r}: the bounds of {name} must be finite")
-    if not lo < hi:
-        raise argparse.ArgumentTypeError(f"{text!r}: LO must be < HI for {name}")
+    from design.problem.box import is_point
+    if lo > hi:
+        raise argparse.ArgumentTypeError(f"{text.strip()} is empty: LO must be < HI for {name}")
+    if is_point(lo, hi):
+        raise argparse.ArgumentTypeError(
+            f"{text.strip()} is a point (its ends agree to 9 significant digits): give LO < HI "
+            f"for {name}, or hold it fixed (--fix, where the study has it)")
     return name, lo, hi
 
 
