@@ -77,7 +77,7 @@ import pandas as pd
 
 from design.study import cli, design_flags, figures, html, report
 
-from design.optimize import agreement, minimize
+from design.optimize import agreement, best_result, minimize
 from design.optimize import preview as pv
 from design.optimize.limits import passive_reference
 from design.optimize.verify import check_bound
@@ -307,7 +307,7 @@ def run(args, argv):
     x0 = np.array([0.0, corners["front"].c1, 0.0, corners["rear"].c1])
     r_pi_es = minimize(pi, "es", x0=np.clip(x0, pi.bounds[:, 0], pi.bounds[:, 1]), **es)
     r_pi = minimize(pi, "ipopt", x0=r_pi_es.x, **ipopt)
-    best_pi = min((r_pi_es, r_pi), key=lambda r: (r.max_violation > 1e-6, r.fun))
+    best_pi = best_result((r_pi_es, r_pi))
     rows.append(_row("pi_half", _evaluate(pi, best_pi.x), best_pi["method"], best_pi.design))
     timing["pi_seconds"] = time.perf_counter() - t
     log(f"half_car.py: PI gains on the half car (J {best_pi.fun:.6f})")
@@ -349,7 +349,7 @@ def run(args, argv):
             pr = problem(car, variables, bounds, rd)
             rs = minimize(pr, "es", x0=r_ip.x, **es)
             ri = minimize(pr, "ipopt", x0=rs.x, **ipopt)
-            best = min((rs, ri), key=lambda r: (r.max_violation > 1e-6, r.fun))
+            best = best_result((rs, ri))
             ff, fr, ratio = _frequencies(pr.design(best.x), v)
             olley.append({"design": "half_optimal", "speed": speed, "front_hz": ff,
                           "rear_hz": fr, "front_over_rear": ratio})
