@@ -65,7 +65,7 @@ from dataclasses import field, make_dataclass
 import casadi as ca
 import numpy as np
 
-from .model import Model
+from .model import Companion, Model
 from .parameters import POSITIVE, ParameterSet
 from .strut import Strut, mount
 from .vehicles import half_car_vehicle
@@ -274,4 +274,43 @@ def half_car(front="passive", rear=None, vehicle="compact", pitch_weighting=True
     if pitch_weighting:
         pools += (("av", (("acc_wk", 1.0), ("pitch_we", PITCH_FACTOR ** 2))),)
     return Model(f"half_car({struts[0].name}, {struts[1].name})", f, states, ("xo_f", "xo_r"),
-                 tuple(outputs), names, defaults, pools=pools, wheelbase=L)
+                 tuple(outputs), names, defaults, pools=pools, wheelbase=L,
+                 companion=_companion(struts, car, pitch_weighting, names, states))
+
+
+def _companion(struts, car, pitch_weighting, names, states):
+    """The half car with each strut's companion (:attr:`models.strut.Strut.companion`) in
+    its place, its parameters from the car's and its states embedded: the companion of
+    the stationary start (:class:`models.model.Companion`); None if no strut has one."""
+    if all(s.companion is None for s in struts):
+        return None
+    linear = [s if s.companion is None else s.companion.strut for s in struts]
+    comp = half_car(*linear, vehicle=car, pitch_weighting=pitch_weighting)
+    p = ca.SX.sym("p", len(names))
+    P = {n: p[i] for i, n in enumerate(names)}
+    pc = [P[n] for n in VEHICLE_FIELDS]
+    for s, tag in zip(struts, ("f", "r")):
+        ps = [P[f"{n}_{tag}"] for n in s.parameters]
+        pc += ps if s.companion is None else \
+            ca.vertsplit(s.companion.parameters(ca.vertcat(*ps)))
+    pc = ca.Function("companion_parameters", [p], [ca.vertcat(*pc)], ["p"], ["pc"])
+    E = np.zeros((len(states), comp.nx))
+    nw = len(states) - 8 - struts[0].nz - struts[1].nz
+    E[:8, :8] = np.eye(8)  # the body and the wheels
+    E[len(states) - nw:, comp.nx - nw:] = np.eye(nw)  # the We filter
+    a, b = car.a, car.b
+    ends = {"f": {"z": 1.0, "theta": -a}, "r": {"z": 1.0, "theta": b}}
+    for s, tag, c in zip(struts, ("f", "r"), linear):
+        col = lambda n: comp.states.index(n)
+        # the ends (x_b, v_b, x_w, v_w) and the companion strut's states, in comp's states
+        body_x, body_v = np.zeros(comp.nx), np.zeros(comp.nx)
+        body_x[col("z")], body_x[col("theta")] = 1.0, ends[tag]["theta"]
+        body_v[col("vz")], body_v[col("omega")] = 1.0, ends[tag]["theta"]
+        wheel_x, wheel_v = np.eye(comp.nx)[col(f"xu_{tag}")], np.eye(comp.nx)[col(f"vu_{tag}")]
+        basis = np.vstack([body_x, body_v, wheel_x, wheel_v]
+                          + [np.eye(comp.nx)[col(f"{n}_{tag}")] for n in c.states])
+        M = np.hstack([np.zeros((s.nz, 4)), np.eye(s.nz)]) if s.companion is None else \
+            s.companion.embedding
+        rows = [states.index(f"{n}_{tag}") for n in s.states]
+        E[rows] = M @ basis
+    return Companion(comp, pc, E)

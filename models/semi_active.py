@@ -306,7 +306,23 @@ class SemiActiveStrut:
             type(defaults)(**{**base, **values})
 
         return _strut(f"semi_active({tag})", law, self.states, self.parameters, self.outputs,
-                      {n: float(base[n]) for n in self.parameters}, validate=validate)
+                      {n: float(base[n]) for n in self.parameters}, validate=validate,
+                      companion=self._companion())
+
+    def _companion(self):
+        """The passive strut at :meth:`c_ref`, embedded as the quarter car's companion is
+        (``c = c_ref``, the velocity estimate at the body point's velocity, the law's
+        states at 0): :class:`models.strut.StrutCompanion`."""
+        from .passive import passive_strut
+        from .strut import StrutCompanion
+        ps = ca.SX.sym("p", len(self.parameters))
+        P = dict(zip(self.parameters, ca.vertsplit(ps)))
+        pc = ca.Function("companion_parameters", [ps], [ca.vertcat(self.c_ref(P), P["k1"])],
+                         ["p"], ["pc"])
+        E = np.zeros((len(self.states), 4))  # from (x_b, v_b, x_w, v_w)
+        if self.uses_estimate:
+            E[1, 1] = 1.0
+        return StrutCompanion(passive_strut(), pc, E)
 
 
 def _check_range(name, values):

@@ -39,8 +39,34 @@ the module of the quarter car (:func:`models.passive.passive_strut`,
 from dataclasses import dataclass, field
 
 import casadi as ca
+import numpy as np
 
-__all__ = ["Strut", "strut", "mount"]
+__all__ = ["Strut", "StrutCompanion", "strut", "mount"]
+
+
+@dataclass(frozen=True)
+class StrutCompanion:
+    """A linear strut whose car's stationary start, embedded, starts a nonlinear one.
+
+    The strut-level :class:`models.model.Companion` (a semi-active damper: the
+    passive strut at the reference coefficient): a car that mounts a strut with
+    a companion has the car with the companion strut as its own companion
+    (:func:`models.half_car.half_car`).
+
+    Attributes
+    ----------
+    strut : Strut
+        The linear strut.
+    parameters : casadi.Function
+        ``p_s -> p_c``: its parameters from the strut's.
+    embedding : numpy.ndarray, shape (nz, 4 + nz_c)
+        The strut's states from the positions and velocities of its ends and
+        the companion's states, ``z = E (x_b, v_b, x_w, v_w, z_c)``.
+    """
+
+    strut: object
+    parameters: ca.Function
+    embedding: np.ndarray
 
 
 @dataclass(frozen=True)
@@ -62,6 +88,8 @@ class Strut:
         ``validate(values, load)``: raises ValueError for values the rules
         cannot state (bounds that depend on one another or on the load the
         strut carries); when given, it is the check and ``rules`` may be empty.
+    companion : StrutCompanion, optional
+        The linear strut of the stationary start (a semi-active damper's).
     """
 
     name: str
@@ -72,9 +100,17 @@ class Strut:
     defaults: dict = field(default_factory=dict)
     rules: dict = field(default_factory=dict)
     validate: object = None
+    companion: StrutCompanion = None
 
     def __post_init__(self):
         f = self.f
+        c = self.companion
+        if c is not None and (np.shape(c.embedding) != (len(self.states), 4 + c.strut.nz)
+                              or c.parameters.numel_in(0) != len(self.parameters)
+                              or c.parameters.numel_out(0) != len(c.strut.parameters)):
+            raise ValueError(f"strut {self.name!r}: its companion must map its "
+                             f"{len(self.parameters)} parameters to the companion's and embed "
+                             f"into its {len(self.states)} states from (ends, companion states)")
         if f.has_free():
             raise ValueError(f"strut {self.name!r}: f has free symbols {f.get_free()}")
         sizes = tuple(f.size1_in(i) for i in range(5))
@@ -127,7 +163,7 @@ class Strut:
 
 
 def strut(name, law, states=(), parameters=(), outputs=(), defaults=None, rules=None,
-          validate=None):
+          validate=None, companion=None):
     """Build a :class:`Strut` from its law written in CasADi symbols.
 
     Parameters
@@ -147,6 +183,8 @@ def strut(name, law, states=(), parameters=(), outputs=(), defaults=None, rules=
         ``{parameter: Rule}``.
     validate : callable, optional
         See :attr:`Strut.validate`.
+    companion : StrutCompanion, optional
+        See :attr:`Strut.companion`.
 
     Returns
     -------
@@ -163,7 +201,7 @@ def strut(name, law, states=(), parameters=(), outputs=(), defaults=None, rules=
                      ca.vertcat(*y) if len(y) else ca.SX(0, 1)],
                     ["body", "wheel", "z", "p", "load"], ["force", "zdot", "y"])
     return Strut(name, f, tuple(states), tuple(parameters), tuple(outputs),
-                 dict(defaults or {}), dict(rules or {}), validate)
+                 dict(defaults or {}), dict(rules or {}), validate, companion)
 
 
 def mount(s, body, wheel, z, p, load):

@@ -38,6 +38,26 @@ Rows of ``half_car.csv``:
   most the wheelbase-preview limit and non-increasing in the preview time
   (checked).
 
+With ``--front semi_active`` or ``--rear semi_active`` (opt-in: the default
+run does not simulate), the semi-active damper (:mod:`models.semi_active`, the
+law ``--law``) at those axles, the other axle the corner's passive strut (the
+stationary rows then have the passive strut at a semi-active axle):
+
+* ``semi_active_es``: the law's gains per axle by the ES in the time domain
+  (:func:`design.optimize.semi_active.semi_active_problem` on a half car:
+  ``--road-seeds`` roads of ``--horizon`` s after ``--warmup``, each from the
+  companion's exact delayed start, the cost normalised by the passive half car
+  on the same roads, at the reference car's travel and unweighted total value
+  on those roads), its cost on ``--held-out`` unseen roads (seeds 101, ...);
+  it is causal, so at or above the wheelbase-preview limit within three
+  standard errors of its roads (checked);
+* ``half_car_semi_active_smooth.csv``: the gradient cross-check of the
+  semi-active quarter-car study, IPOPT on the smoothed law (single shooting,
+  sharpness ``--sharpness`` increasing) from the ES optimum on one road of
+  ``--smooth-horizon`` s, the exact law's cost at each smoothed optimum
+  against the ES optimum
+  (:func:`design.optimize.semi_active.sharpness_continuation`).
+
 ``ratio_to_limit`` is each row's cost over the limit with the preview it uses
 (``limit``: the look-ahead time, s, 0 for the wheelbase-preview limit): a
 causal row over the wheelbase-preview limit, a look-ahead limit 1.
@@ -62,6 +82,7 @@ Examples, from the project root::
     python studies/half_car.py --vehicle suv --front twin --rear twin
     python studies/half_car.py --preview 0 0.1 0.3 --speeds 15 25
     python studies/half_car.py --quick --out quick_results
+    python studies/half_car.py --front semi_active --law hybrid
 
 Bad arguments give a one-line error on stderr and exit code 2.
 """
@@ -80,12 +101,15 @@ from design.study import cli, design_flags, figures, html, report
 from design.optimize import agreement, best_result, minimize
 from design.optimize import preview as pv
 from design.optimize.limits import passive_reference
+from design.optimize.semi_active import (WARMUP, held_out, semi_active_problem,
+                                         sharpness_continuation)
 from design.optimize.verify import check_bound
-from design.paper import PI_BOUNDS, WEIGHTS
+from design.paper import PI_BOUNDS, RANDOM, WEIGHTS
 from design.problem import StationaryProblem
 from design.problem.problem import Constraint
 from models import active_pi, passive, twin
 from models.half_car import half_car
+from models.laws import LAWS
 from models.road import RandomRoad
 from models.vehicles import HALF_CARS, half_car_vehicle
 
@@ -105,11 +129,22 @@ QUICK = {"max_generations": 3, "mu": 2, "lam": 6, "preview": (0.0, 0.1), "speeds
 """``--quick``: a smoke run (a test runs it): a short ES, two preview times, no speed
 series, the LQ limits without the force limit (at the regularisation 1e-4)."""
 
+SEMI = {"law": "skyhook", "horizon": 10.0, "road_seeds": 4, "warmup": WARMUP, "held_out": 4,
+        "sharpness": (3.0, 10.0, 30.0, 100.0), "smooth_horizon": 3.0, "smooth_iter": 25}
+SEMI_QUICK = {"horizon": 1.0, "road_seeds": 2, "warmup": 0.5, "held_out": 2,
+              "sharpness": (30.0,), "smooth_horizon": 0.5, "smooth_iter": 3}
+"""The semi-active rows (``--front``/``--rear semi_active``): time-domain roads, the
+warm-up and the cross-check of the semi-active quarter-car study; ``--quick`` values."""
+LAW_NAMES = tuple(n for n, law in LAWS.items() if law.gains)
+"""The laws ``--law`` takes: those with gains to design (``constant``: the passive damper
+with ``c`` in the damper's range)."""
+
 COLOURS = {"reference": "#999999", "quarter_optimal": "#8fb3d9",
            "half_optimal_es": figures.COLOURS["passive"],
            "half_optimal_ipopt": figures.COLOURS["passive"],
            "pi_half": figures.COLOURS["active"], "lq_no_memory": "#9ccf9c",
-           "lq_wheelbase": "#2a8a3a", "lq_lookahead": "#1f5e28"}
+           "lq_wheelbase": "#2a8a3a", "lq_lookahead": "#1f5e28",
+           "semi_active_es": "#b5651d"}
 
 
 def build_parser():
@@ -124,6 +159,27 @@ def build_parser():
     g.add_argument("--speeds", type=cli.positive_float, nargs="+", default=None,
                    metavar="V", help="speeds of Olley's series, m/s (default 10 20 30; "
                                      "--quick none)")
+    g = p.add_argument_group("semi-active axles (--front/--rear semi_active; time domain)")
+    g.add_argument("--law", choices=LAW_NAMES, metavar="NAME",
+                   help=f"the law at each semi-active axle, its gains designed: "
+                        f"{', '.join(LAW_NAMES)}; default {SEMI['law']}")
+    cli.flag(g, "--road-seeds", f"training roads; default {SEMI['road_seeds']}, --quick "
+                                f"{SEMI_QUICK['road_seeds']}")
+    cli.flag(g, "--horizon", f"measured per road; default {SEMI['horizon']:g}, --quick "
+                             f"{SEMI_QUICK['horizon']:g}")
+    g.add_argument("--warmup", type=cli.nonnegative_float, metavar="S",
+                   help=f"simulated before the measured horizon, s (default "
+                        f"{SEMI['warmup']:g}, --quick {SEMI_QUICK['warmup']:g})")
+    g.add_argument("--held-out", type=cli.positive_int, metavar="K",
+                   help=f"unseen roads, seeds 101..100+K (default {SEMI['held_out']}, "
+                        f"--quick {SEMI_QUICK['held_out']})")
+    g.add_argument("--sharpness", nargs="+", type=cli.positive_float, metavar="B",
+                   help="sharpness of the smoothed law of the IPOPT cross-check, increasing "
+                        f"(default {' '.join(map(str, SEMI['sharpness']))}, --quick "
+                        f"{' '.join(map(str, SEMI_QUICK['sharpness']))})")
+    g.add_argument("--smooth-horizon", type=cli.positive_float, metavar="S",
+                   help=f"measured horizon of the cross-check's road, s (default "
+                        f"{SEMI['smooth_horizon']:g}, --quick {SEMI_QUICK['smooth_horizon']:g})")
     g = p.add_argument_group("goal")
     design_flags.add(g, box="the wide box scaled by each corner's reference strut")
     cli.flag(g, "--preview", f"default {' '.join(map(str, PREVIEW))}; --quick 0 0.1")
@@ -155,6 +211,8 @@ def _quarter(kind, corner):
 
 def _kind(args, which):
     kind = getattr(args, which) or (args.front if which == "rear" else None) or "passive"
+    if kind == "semi_active":  # the stationary rows: its passive strut (the constant law)
+        return "passive"
     if kind not in VARIABLES:
         raise cli.UsageError(f"--{which} {kind}: this study designs {', '.join(VARIABLES)} "
                              "struts on exact stationary criteria (the hydro-pneumatic strut "
@@ -190,6 +248,79 @@ def _lq_row(system, lim, **extra):
     return {**row, **extra}
 
 
+def _semi_axles(args):
+    """The axles given ``semi_active`` (``--rear`` defaults to ``--front``); the flags of
+    the semi-active rows refused without one."""
+    raw = {"front": args.front or "passive", "rear": args.rear or args.front or "passive"}
+    axles = tuple(ax for ax in ("front", "rear") if raw[ax] == "semi_active")
+    others = {ax: k for ax, k in raw.items() if ax not in axles}
+    if axles and any(k != "passive" for k in others.values()):
+        ax, k = next((a, k) for a, k in others.items() if k != "passive")
+        raise cli.UsageError(f"--{ax} {k} with a semi-active {'rear' if ax == 'front' else 'front'}"
+                             f" axle: the semi-active half car keeps the corner's passive strut "
+                             f"at the other axle; give --{ax} passive or semi_active")
+    given = [f"--{n.replace('_', '-')}" for n in SEMI if getattr(args, n, None) is not None]
+    if given and not axles:
+        raise cli.UsageError(f"{' '.join(given)}: for the semi-active rows; give --front or "
+                             "--rear semi_active")
+    return axles
+
+
+def _semi_settings(args, quick, road):
+    """The settings of the semi-active rows from the flags (:data:`SEMI`)."""
+    pick = cli.flag_or(args, SEMI, SEMI_QUICK)
+    s = {n: pick(n) for n in SEMI if n != "smooth_iter"}
+    s["sharpness"] = [float(b) for b in s["sharpness"]]
+    s["smooth_iter"] = args.max_iter if args.max_iter is not None else \
+        (SEMI_QUICK if quick else SEMI)["smooth_iter"]
+    if s["sharpness"] != sorted(s["sharpness"]):
+        raise cli.UsageError(f"--sharpness {' '.join(map(str, s['sharpness']))}: give them "
+                             "increasing")
+    for n in ("horizon", "warmup", "smooth_horizon"):
+        if s[n] > 0:
+            cli.samples(s[n], RANDOM.dt, f"--{n.replace('_', '-')}")
+    s["scenario"] = {"class": road.road_class, "speed": road.speed, "f0": road.f0,
+                     "dt": RANDOM.dt, "training_seeds": list(range(1, s["road_seeds"] + 1)),
+                     "held_out_seeds": list(range(101, 101 + s["held_out"]))}
+    return s
+
+
+def _semi_active(s, axles, v, weights, objective, args, es, log):
+    """The ES row of the semi-active axles on held-out roads and the IPOPT cross-check
+    on one road (the semi-active quarter-car study's wiring, on the half car)."""
+    sc = s["scenario"]
+    base = RANDOM.replace(road_class=sc["class"], speed=sc["speed"], f0=sc["f0"],
+                          seeds=tuple(sc["training_seeds"]), horizon=s["horizon"])
+    kw = dict(warmup=s["warmup"], weights=weights, axles=axles)
+    seen = semi_active_problem(s["law"], v, base, **kw).reference
+    constraints = list(args.constraints) or [  # the reference car's, on the training roads
+        Constraint(k, "<=", float(np.mean([r[k] for r in seen])))
+        for k in ("sws_rms", "av_unweighted_rms")]
+    pb = semi_active_problem(s["law"], v, base, objective=objective, constraints=constraints,
+                             **kw)
+    r = cli.check_optimum(minimize(pb, "es", x0=pb.x0, **es),
+                          f"the ES on the semi-active {s['law']} half car", feasible=False)
+    ho = held_out(pb, r.x, sc["held_out_seeds"])
+    n = len(ho["held_out"])
+    row = _row("semi_active_es", {**ho["criteria"], "cost": ho["held_out_mean"],
+                                  "max_violation": r.max_violation},
+               f"es (time domain, {s['law']}, held-out roads)", r.design,
+               cost_train=r.fun, cost_stderr=ho["held_out_std"] / np.sqrt(n)
+               if n > 1 else 0.0)
+    log(f"half_car.py: semi-active {s['law']} ({', '.join(axles)}): J {r.fun:.6f} (train), "
+        f"{ho['held_out_mean']:.6f} (held out)")
+    exact = semi_active_problem(s["law"], v, base.replace(seeds=(1,),
+                                                          horizon=s["smooth_horizon"]), **kw)
+    r1 = minimize(exact, "es", **es)
+    smooth = sharpness_continuation(exact, s["sharpness"], x0=r1.x, es=r1,
+                                    max_iter=s["smooth_iter"])
+    smooth.insert(0, "law", s["law"])
+    smooth.insert(1, "es_cost", r1.fun)
+    log(f"half_car.py: smoothed {s['law']}: exact cost at the largest sharpness "
+        f"{smooth['cost_exact'].iloc[-1]:.6f} vs the ES {r1.fun:.6f}")
+    return row, smooth
+
+
 def _frequencies(design, v):
     """Body frequency of each corner from the passive springs, Hz, and the ratio."""
     ff = np.sqrt(design["k1_f"] / v.corner_mass("front")) / (2 * np.pi)
@@ -205,6 +336,7 @@ def run(args, argv):
         raise cli.UsageError(f"--vehicle {name}: no half car of that name; choose from "
                              f"{', '.join(HALF_CARS)}")
     v = half_car_vehicle(name)
+    semi_axles = _semi_axles(args)
     front, rear = _kind(args, "front"), _kind(args, "rear")
     road = RandomRoad(args.road_class, args.speed, f0=args.f0)
     if road.f0 != 0:
@@ -243,6 +375,9 @@ def run(args, argv):
               "reference": ref, "evaluator": "exact stationary, rear road delayed by L/v "
               "(DelayedStationary); IPOPT on the Pade approximation (order 10), every design "
               "re-evaluated exactly", "versions": report.versions()}
+    semi = _semi_settings(args, quick, road) if semi_axles else None
+    if semi is not None:
+        inputs["semi_active"] = {"axles": list(semi_axles), **semi}
     report.write_json(out / "half_car_inputs.json", inputs)
     timing = {}
 
@@ -311,6 +446,13 @@ def run(args, argv):
     rows.append(_row("pi_half", _evaluate(pi, best_pi.x), best_pi["method"], best_pi.design))
     timing["pi_seconds"] = time.perf_counter() - t
     log(f"half_car.py: PI gains on the half car (J {best_pi.fun:.6f})")
+    # ---- the semi-active axles (time domain) ----
+    smooth = None
+    if semi is not None:
+        t = time.perf_counter()
+        row, smooth = _semi_active(semi, semi_axles, v, weights, objective, args, es, log)
+        rows.append(row)
+        timing["semi_active_seconds"] = time.perf_counter() - t
     # ---- limits ----
     t = time.perf_counter()
     lim_kw = dict(sws_max=sws_max, acc_max=None if quick else acc_max)
@@ -364,8 +506,9 @@ def run(args, argv):
     frame["ratio_to_limit"] = frame["cost"] / np.where(ahead, frame["cost"], wheelbase.cost)
     tol = 1e-6
     q_limit = curve[0]["quarter_car_limit"]  # the front corner at zero preview
+    simulated = (frame["system"] == "semi_active_es").to_numpy()
     if objective == "cost" and not args.constraints:  # the limits' own constraints
-        causal = frame[~ahead & (frame["system"] != "lq_wheelbase")
+        causal = frame[~ahead & ~simulated & (frame["system"] != "lq_wheelbase")
                        & (frame["max_violation"] <= tol)]
         check_bound(causal["cost"], wheelbase.cost,
                     f"the wheelbase-preview limit {wheelbase.cost:.10g}", tol=tol,
@@ -374,6 +517,10 @@ def run(args, argv):
         J = [wheelbase.cost] + list(frame.loc[ahead, "cost"])
         check_bound(J[1:], J[:-1], "the limit with less preview", sense="<=", tol=tol,
                     labels=[f"look-ahead {t:g} s" for t in frame.loc[ahead, "preview"]])
+        for _, r in frame[simulated].iterrows():  # simulated: within its roads' error
+            check_bound([r["cost"]], wheelbase.cost, f"the wheelbase-preview limit "
+                        f"{wheelbase.cost:.10g}", labels=[r["system"]],
+                        tol=max(tol, 3 * r["cost_stderr"] / wheelbase.cost))
         if front in ("passive", "twin"):
             check_bound([quarter_cost["front"]], q_limit,
                         f"the front quarter car's limit {q_limit:.10g}", tol=tol,
@@ -389,6 +536,9 @@ def run(args, argv):
     pd.DataFrame(olley, columns=["design", "speed", "front_hz", "rear_hz",
                                  "front_over_rear"]).to_csv(
         out / "half_car_olley.csv", index=False, float_format=figures.CSV_FLOAT_FORMAT)
+    if smooth is not None:
+        smooth.to_csv(out / "half_car_semi_active_smooth.csv", index=False,
+                      float_format=figures.CSV_FLOAT_FORMAT)
     _figures(frame, curve, none.cost, v, road, out)
     timing["total_seconds"] = time.perf_counter() - t0
     report.write_json(out / "half_car_timing.json", timing)

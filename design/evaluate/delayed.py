@@ -71,6 +71,19 @@ from its stationary distribution given :math:`q(s_0)`, then
 -\tau`: :math:`x(0) = x^f(0) + y^r(-\tau)`. The normals: ``1 + 2 nx`` of
 :func:`design.evaluate.start.start_normals` (the first for the road, as for a
 quarter car).
+
+**A semi-active strut** (:mod:`models.semi_active`) is not linear: its car is
+started as the semi-active quarter car is
+(:class:`design.evaluate.start.CompanionStart`). The half car's
+:attr:`~models.model.Model.companion` has each semi-active strut replaced by
+the passive strut at the law's reference coefficient
+(:attr:`models.strut.Strut.companion`); its exact delayed start, from the
+first ``1 + 2 n_c`` normals of the seed, is embedded into the car's states
+(the valve at the reference coefficient, the velocity estimate at the body
+point's velocity, the law's states at 0). A constant law is then started
+exactly stationary (it is the passive car); another law from the linear car
+at mid range, and a warm-up removes the rest of the transient
+(:func:`design.optimize.semi_active.warmed`).
 """
 
 import casadi as ca
@@ -92,9 +105,9 @@ class _Linearised:
     def __init__(self, model):
         from models.semi_active import is_semi_active
         if is_semi_active(model):
-            raise ValueError(f"model {model.name!r} has a semi-active strut: a half car has "
-                             "no stationary solution or start with it; simulate it from "
-                             "start=\"rest\" with a warm-up (a lead-in the RMS window discards)")
+            raise ValueError(f"model {model.name!r} has a semi-active strut and no companion "
+                             "(Model.companion): it has no stationary solution, and its start "
+                             "needs the linear car at the damper's reference coefficient")
         if model.nu != 2:
             raise ValueError(f"model {model.name!r} has {model.nu} road inputs: a delayed "
                              "rear road needs two (front, rear)")
@@ -329,7 +342,9 @@ class DelayedStart:
     ----------
     model : models.Model
         As the evaluator simulates it (with its weighting filters), inputs
-        ``(front, rear)``; a nonlinear model is started from its linearisation.
+        ``(front, rear)``; a nonlinear model is started from its linearisation,
+        a model with a :attr:`~models.model.Model.companion` (a semi-active
+        strut) from the companion's start, embedded (module docstring).
     road : models.road.RandomRoad
     tau : float
         The delay, s.
@@ -339,6 +354,11 @@ class DelayedStart:
 
     def __init__(self, model, road, tau, dt):
         self.model, self.road, self.tau, self.dt = model, road, float(tau), float(dt)
+        comp = model.companion
+        self._companion = None
+        if comp is not None:  # the companion's start, embedded (as CompanionStart)
+            self._companion = DelayedStart(comp.model, road, tau, dt)
+            return
         self._lin = _Linearised(model)
 
     def samples(self, P, xi, behind):
@@ -367,6 +387,10 @@ class DelayedStart:
         if D * self.dt < self.tau * (1 - 1e-9):
             raise ValueError(f"the road behind the wheel covers {D * self.dt:g} s, less than "
                              f"the delay {self.tau:g} s")
+        if self._companion is not None:
+            inner, comp = self._companion, self.model.companion
+            Pc = np.array(comp.parameters.map(k)(P.T).full()).T
+            return inner.samples(Pc, xi[:1 + 2 * inner.model.nx], behind) @ comp.embedding.T
         A, B, _, _ = self._lin(P)
         lam = np.linalg.eigvals(A)
         if (continuous_stability(lam)[2] >= 0).any():

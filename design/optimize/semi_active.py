@@ -30,7 +30,7 @@ from design.problem.problem import TimeDomainProblem
 from models import passive
 from models.laws import LAWS, clipped_optimal, law as named_law
 from models.semi_active import semi_active, semi_active_parameters
-from models.vehicles import vehicle as named_vehicle
+from models.vehicles import HalfCar, vehicle as named_vehicle
 
 __all__ = ["WARMUP", "FREE", "gain_bounds", "law_for", "warmed", "semi_active_problem",
            "lq_controller", "start_bias", "sharpness_continuation", "held_out"]
@@ -159,14 +159,20 @@ def warmed(scenario, warmup=WARMUP):
 
 def semi_active_problem(law="skyhook", vehicle="table3", scenario=RANDOM, *, free=(),
                         bounds=None, values=None, smooth=False, warmup=WARMUP,
-                        weights=WEIGHTS, variables=None, **kw):
+                        weights=WEIGHTS, variables=None, axles=("front", "rear"), **kw):
     """The design problem of a semi-active law on a vehicle (time domain).
 
     Parameters
     ----------
     law : str or models.laws.Law
         By name (:func:`law_for`) or a user's law.
-    vehicle : str or models.vehicles.Vehicle
+    vehicle : str or models.vehicles.Vehicle or models.vehicles.HalfCar
+        A half car (:func:`models.half_car.half_car`) gets the law at each axle
+        of ``axles`` (the others keep the corner's passive strut), its gains
+        and freed parameters per axle (suffix ``_f``, ``_r``), its start the
+        companion's exact delayed one (:class:`design.evaluate.delayed.DelayedStart`),
+        the cost normalised by the vehicle's passive half car; a value without
+        a suffix sets that parameter at every semi-active axle.
     scenario : design.problem.scenario.Scenario
         The measured roads (:func:`warmed` adds the warm-up).
     free : sequence of str
@@ -185,6 +191,8 @@ def semi_active_problem(law="skyhook", vehicle="table3", scenario=RANDOM, *, fre
     variables : sequence of str, optional
         The design variables (default: the gains, then ``free``); a law
         without gains needs ``free``.
+    axles : sequence of {"front", "rear"}
+        The semi-active axles of a half car.
     **kw
         Passed to :class:`~design.problem.problem.TimeDomainProblem`
         (``objective``, ``constraints``, ``N``, ``M``, ``threads``, ...).
@@ -201,6 +209,9 @@ def semi_active_problem(law="skyhook", vehicle="table3", scenario=RANDOM, *, fre
         An unknown free parameter, a law without variables, overlapping
         ``c_min`` / ``c_max`` bounds.
     """
+    if isinstance(vehicle, HalfCar):
+        return _half_car_problem(law, vehicle, scenario, free, bounds, values, smooth, warmup,
+                                 weights, variables, axles, kw)
     road = scenario.road_model() if scenario.road == "random" else None
     the_law = law_for(law, vehicle, road if road is not None and road.f0 == 0 else None,
                       weights)
@@ -232,6 +243,63 @@ def semi_active_problem(law="skyhook", vehicle="table3", scenario=RANDOM, *, fre
                                 reference=passive(), reference_params=car.passive(), **kw)
     problem.law, problem.vehicle, problem.measured, problem.warmup = the_law, car, scenario, \
         warmup
+    return problem
+
+
+def _half_car_problem(law, v, scenario, free, bounds, values, smooth, warmup, weights,
+                      variables, axles, kw):
+    """:func:`semi_active_problem` on a half car (its ``vehicle`` parameter)."""
+    from models.half_car import half_car
+    axles = tuple(dict.fromkeys(axles))
+    if not axles or set(axles) - {"front", "rear"}:
+        raise ValueError(f"axles = {axles!r}: give 'front', 'rear' or both")
+    the_law = named_law(law) if not isinstance(law, str) or law != "clipped_optimal" else None
+    if the_law is None:
+        raise ValueError("law 'clipped_optimal' reads the tyre deflection, which a half car's "
+                         "strut does not see: choose a law of the strut's measurements")
+    unknown = sorted(set(free) - set(FREE))
+    if unknown:
+        raise ValueError(f"free: {', '.join(unknown)} cannot be freed: choose from "
+                         f"{', '.join(FREE)}")
+    values = dict(values or {})
+    struts, box, own = {}, {}, []
+    for ax in ("front", "rear"):
+        tag = "_" + ax[0]
+        if ax not in axles:
+            struts[ax] = "passive"
+            continue
+        corner = v.corner(ax)
+        base = semi_active_parameters(the_law, corner, smooth)
+        defaults, gains = gain_bounds(the_law, base)
+        mine = {n: values[n + tag] if n + tag in values else values[n]
+                for n in base.names()[3:] if n + tag in values or n in values}
+        params = base.replace(**{**defaults, **mine})
+        struts[ax] = semi_active(the_law, corner, smooth, defaults=params)
+        box.update({n + tag: b for n, b in gains.items()})
+        box.update({"c_min" + tag: (0.5 * params.c_min, 2 * params.c_min),
+                    "c_max" + tag: (0.5 * params.c_max, 2 * params.c_max),
+                    "k1" + tag: (0.5 * params.k1, 2 * params.k1),
+                    "bandwidth" + tag: (2.0, 100.0)})
+        own += [n + tag for n in the_law.gains] + [f + tag for f in FREE if f in free]
+    model = half_car(struts["front"], struts["rear"], vehicle=v)
+    params = model.defaults.replace(**{n: x for n, x in values.items()
+                                       if n in model.parameters})
+    box.update(dict(bounds or {}))
+    variables = tuple(variables) if variables is not None else tuple(own)
+    if not variables:
+        raise ValueError(f"law {the_law.name!r} has no gains: free some of {', '.join(FREE)} "
+                         "to design it")
+    missing = [n for n in variables if n not in box]
+    if missing:
+        raise ValueError(f"variables {', '.join(missing)}: not a gain or freed parameter of "
+                         f"the semi-active axles ({', '.join(sorted(box))})")
+    problem = TimeDomainProblem(model, warmed(scenario, warmup), params=params,
+                                variables=variables, bounds={n: box[n] for n in variables},
+                                weights=weights, reference=half_car("passive", vehicle=v),
+                                **kw)
+    problem.law, problem.vehicle, problem.measured, problem.warmup = the_law, v, scenario, \
+        warmup
+    problem.axles = axles
     return problem
 
 
@@ -334,14 +402,14 @@ def sharpness_continuation(exact, sharpness=(3.0, 10.0, 30.0, 100.0), x0=None, e
     from design.optimize.methods import minimize
     x = exact.x0 if x0 is None else np.asarray(x0, float)
     rows = []
-    car = named_vehicle(exact.vehicle)
+    car = exact.vehicle
     for beta in sharpness:
         values = {**exact.params.as_dict(), "sharpness": float(beta)}
         smooth = semi_active_problem(exact.law, car, exact.measured, values=values,
                                      smooth=True, warmup=exact.warmup, weights=exact.weights,
                                      variables=exact.variables,
                                      bounds=dict(zip(exact.variables, map(tuple, exact.bounds))),
-                                     single=True)
+                                     single=True, **_axles(exact))
         r = minimize(smooth, "ipopt", x0=x, max_iter=max_iter, tol=tol)
         x = r.x
         j = float(exact(x[None, :])[0])
@@ -386,9 +454,10 @@ def held_out(problem, x, seeds):
                                 values=problem.params.as_dict(), warmup=problem.warmup,
                                 weights=problem.weights, variables=problem.variables,
                                 bounds=dict(zip(problem.variables, map(tuple, problem.bounds))),
-                                smooth="sharpness" in problem.model.parameters,
+                                smooth=any(n.startswith("sharpness")
+                                           for n in problem.model.parameters),
                                 objective=problem.objective, constraints=problem.constraints,
-                                start=problem.start)
+                                start=problem.start, **_axles(problem))
     test = other.costs_per_road(x)[0]
     row = other.evaluate(x).iloc[0]
     spread = np.sqrt(train.var(ddof=1) / train.size + test.var(ddof=1) / test.size) \
@@ -400,3 +469,8 @@ def held_out(problem, x, seeds):
             "within": bool(abs(test.mean() - train.mean()) <= 2 * spread),
             "criteria": {k: v for k, v in row.items() if not isinstance(v, str)},
             "problem": other}
+
+
+def _axles(problem):
+    """The semi-active axles of a half-car problem, as :func:`semi_active_problem` takes them."""
+    return {"axles": problem.axles} if hasattr(problem, "axles") else {}

@@ -165,9 +165,9 @@ FLAGS = {f.name: f for f in (
     Flag("--pade-order", "Pade order of the delay (1 to 10)",
          default="6", value=6, options={"type": positive_int, "metavar": "N"}),
     Flag("--front", "strut at the front axle of a half car (models.half_car)",
-         options={"choices": ("passive", "twin", "active", "hydropneumatic")}),
+         options={"choices": ("passive", "twin", "active", "hydropneumatic", "semi_active")}),
     Flag("--rear", "strut at the rear axle of a half car (models.half_car)",
-         options={"choices": ("passive", "twin", "active", "hydropneumatic")}),
+         options={"choices": ("passive", "twin", "active", "hydropneumatic", "semi_active")}),
     Flag("--preview", "look-ahead preview times of the limit (the road known that far "
          "ahead of the front wheel)", "s", options={"type": nonnegative_float, "nargs": "+",
                                                     "metavar": "S"}),

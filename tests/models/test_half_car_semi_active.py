@@ -1,6 +1,7 @@
 """The semi-active damper at either axle of the half car: its strut written once
 (models.semi_active.SemiActiveStrut.piece), a constant law is the passive half car, the
-decoupled front axle is the semi-active quarter car, it only dissipates, bad input."""
+decoupled front axle is the semi-active quarter car, it only dissipates, its stationary
+start (the companion's exact delayed start, embedded) and its warm-up, bad input."""
 
 import numpy as np
 import pytest
@@ -12,9 +13,12 @@ from models.vehicles import HALF_CARS
 from models.wheelbase import axle_inputs
 from design.evaluate import MultipleShooting
 from design.evaluate.delayed import DelayedStart, DelayedStationary
-from design.problem.cost import Weights
-from design.problem.problem import TimeDomainProblem
+from design.evaluate.start import start_normals
+from design.optimize.semi_active import semi_active_problem
+from design.paper import RANDOM
 from design.problem.scenario import Scenario
+from models.weighting import with_wk
+from models.wheelbase import lead_samples, rear_delay, road_behind
 
 DT, N = 1e-3, 600
 
@@ -100,15 +104,15 @@ def test_bad_input_one_line():
     road = RandomRoad("D", 20.0)
     with pytest.raises(ValueError, match=r"^[^\n]*is not linear[^\n]*$"):
         DelayedStationary(car, road)
-    with pytest.raises(ValueError, match=r'^[^\n]*semi-active strut[^\n]*start="rest"'
-                                         r'[^\n]*warm-up[^\n]*$'):
-        DelayedStart(car, road, 0.13, DT)
-    # what a problem on a random road starts from by default
-    kw = dict(variables=("c_sky_f",), bounds={"c_sky_f": (300.0, 5000.0)},
-              weights=Weights(0.5, 0.45, 0.05, measure="av"),
-              reference=half_car("passive", vehicle="compact"))
-    with pytest.raises(ValueError, match=r'^[^\n]*start="rest"[^\n]*$'):
-        TimeDomainProblem(car, Scenario(horizon=0.5, seeds=(1,)), **kw)
+    # the half-car semi-active problem
+    v, sc = HALF_CARS["compact"], Scenario(horizon=0.5, seeds=(1,))
+    for kw, match in [({"law": "clipped_optimal"}, "reads the tyre deflection"),
+                      ({"axles": ("middle",)}, "give 'front', 'rear' or both"),
+                      ({"variables": ("c_sky",)}, "not a gain or freed parameter"),
+                      ({"free": ("kt",)}, "cannot be freed")]:
+        with pytest.raises(ValueError, match=rf"^[^\n]*{match}[^\n]*$"):
+            semi_active_problem(**{"law": "skyhook", **kw}, vehicle=v, scenario=sc,
+                                warmup=0.1)
 
 
 def test_the_strut_rule_is_on_the_force_only():
@@ -119,3 +123,52 @@ def test_the_strut_rule_is_on_the_force_only():
     with pytest.raises(ValueError, match=r"^strut 'bad': its force is not affine[^\n]*$"):
         strut("bad", lambda b, w, z, P, m: (P["k"] * b[2] * w[2], [], []), parameters=("k",),
               defaults={"k": 1.0})
+
+
+def test_the_constant_law_starts_as_the_passive_half_car():
+    # the companion's delayed start, embedded: the passive half car's own start, c = c_ref
+    v = HALF_CARS["compact"]
+    semi = [semi_active("constant", vehicle=v.corner(ax), c=v.corner(ax).c1 * (1.0 + 0.3 * i))
+            for i, ax in enumerate(("front", "rear"))]
+    car, ref = with_wk(half_car(*semi, vehicle=v)), with_wk(half_car("passive", vehicle=v))
+    p_ref = ref.p(**{f"c1_{t}": s.defaults.c for s, t in zip(semi, "fr")},
+                  **{f"k1_{t}": s.defaults.k1 for s, t in zip(semi, "fr")})
+    road = RandomRoad("D", 20.0)
+    tau = rear_delay(car, road.speed)
+    behind = road_behind(road, DT, lead_samples(tau, DT), 4, 0.0)
+    x = DelayedStart(car, road, tau, DT).sample(car.p(), start_normals(4, 1 + 2 * car.nx),
+                                                 behind)
+    x_ref = DelayedStart(ref, road, tau, DT).sample(p_ref, start_normals(4, 1 + 2 * ref.nx),
+                                                    behind)
+    mine = [car.states.index(n) for n in ref.states]
+    np.testing.assert_allclose(x[mine], x_ref, rtol=1e-12, atol=1e-15)
+    assert x[car.states.index("dc_kN_f")] == x[car.states.index("dc_kN_r")] == 0.0
+    # and the skyhook damper's velocity estimate starts at its body point's velocity
+    sky = with_wk(half_car("semi_active", vehicle=v))
+    xs = DelayedStart(sky, road, tau, DT).sample(sky.p(), start_normals(4, 1 + 2 * sky.nx),
+                                                 behind)
+    at = dict(zip(sky.states, xs))
+    assert at["vs_est_f"] == pytest.approx(at["vz"] - v.a * at["omega"], rel=1e-12)
+    assert at["vs_est_r"] == pytest.approx(at["vz"] + v.b * at["omega"], rel=1e-12)
+
+
+def test_the_start_has_no_transient_after_its_warm_up():
+    # early and late windows of the same roads agree within Monte Carlo error: for the
+    # constant law from t = 0 (an exactly stationary start), for skyhook (started from
+    # the linear car at mid range) after a 1 s warm-up (in its first second pitch is
+    # 26 % high, 3.7 standard errors, on 200 roads)
+    K, crit = 150, ("acc_wk_rms", "pitch_we_rms", "dtl_rms", "sws_rms")
+    for law, early in (("constant", (0.0, 1.0)), ("skyhook", (1.0, 2.0))):
+        pb = semi_active_problem(law, HALF_CARS["compact"],
+                                 RANDOM.replace(horizon=3.0, seeds=tuple(range(1, K + 1))),
+                                 warmup=0.0)
+        assert pb.start == "stationary"
+        p = pb.full(pb.x0[None])
+        ms = {w: [] for w in (early, (2.0, 3.0))}
+        for road, x0 in zip(pb.roads, pb.initial_states(p)):
+            for w in ms:
+                c = pb.evaluator.criteria(road, p, w, X0=x0)[0]
+                ms[w].append([c[k] ** 2 for k in crit])
+        d = np.array(ms[early]) - np.array(ms[(2.0, 3.0)])
+        z = d.mean(axis=0) / (d.std(axis=0, ddof=1) / np.sqrt(K))
+        assert (np.abs(z) < 3.5).all(), (law, dict(zip(crit, z)))
