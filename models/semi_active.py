@@ -45,7 +45,9 @@ car :math:`(c_1 = c_{ref}, k_1)`, :attr:`models.model.Model.companion`) and its
 stationary sample embedded, with :math:`c = c_{ref}`, :math:`\hat v_s = \dot
 x_s` and the law's states at 0 (:class:`design.evaluate.start.StationaryStart`):
 every law and the clairvoyant bound start the car from the same state on a road
-seed, and a constant law is the passive car exactly. The stationary
+seed, and a constant law is the passive car exactly. The strut declares the same
+companion (:attr:`models.strut.Strut.companion`), so a half car with it at either
+axle starts alike (:class:`design.evaluate.delayed.DelayedStart`). The stationary
 evaluator refuses a semi-active model (it is not linear).
 
 **Defaults** (:func:`semi_active_parameters`, ours, on the vehicle's spring

@@ -16,6 +16,11 @@ of the semi-active car (:func:`models.semi_active.semi_active`) with
   squares are 11-20 % high (from rest 13-17 % low), after 1 s 1-3 %, after
   2 s within 0.5 % (their standard error).
 
+On a half car (a :class:`models.vehicles.HalfCar` as ``vehicle``) the law goes at
+each axle of ``axles``, its gains per axle, the start the companion's exact delayed
+one (:class:`design.evaluate.delayed.DelayedStart`), the cost normalised by the
+vehicle's passive half car.
+
 :func:`law_for` gives a built-in law, ``clipped_optimal`` with the LQ gain of
 the limit of :mod:`design.optimize.limits` for the vehicle and road (the
 controller of :func:`~design.optimize.limits.limit` at the reference car's

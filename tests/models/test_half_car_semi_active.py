@@ -156,7 +156,7 @@ def test_the_start_has_no_transient_after_its_warm_up():
     # early and late windows of the same roads agree within Monte Carlo error: for the
     # constant law from t = 0 (an exactly stationary start), for skyhook (started from
     # the linear car at mid range) after a 1 s warm-up (in its first second pitch is
-    # 26 % high, 3.7 standard errors, on 200 roads)
+    # 23 % high, 3.2 standard errors, on these 150 roads)
     K, crit = 150, ("acc_wk_rms", "pitch_we_rms", "dtl_rms", "sws_rms")
     for law, early in (("constant", (0.0, 1.0)), ("skyhook", (1.0, 2.0))):
         pb = semi_active_problem(law, HALF_CARS["compact"],
