@@ -163,16 +163,7 @@ def build_parser():
     g.add_argument("--law", choices=LAW_NAMES, metavar="NAME",
                    help=f"the law at each semi-active axle, its gains designed: "
                         f"{', '.join(LAW_NAMES)}; default {SEMI['law']}")
-    cli.flag(g, "--road-seeds", f"training roads; default {SEMI['road_seeds']}, --quick "
-                                f"{SEMI_QUICK['road_seeds']}")
-    cli.flag(g, "--horizon", f"measured per road; default {SEMI['horizon']:g}, --quick "
-                             f"{SEMI_QUICK['horizon']:g}")
-    g.add_argument("--warmup", type=cli.nonnegative_float, metavar="S",
-                   help=f"simulated before the measured horizon, s (default "
-                        f"{SEMI['warmup']:g}, --quick {SEMI_QUICK['warmup']:g})")
-    g.add_argument("--held-out", type=cli.positive_int, metavar="K",
-                   help=f"unseen roads, seeds 101..100+K (default {SEMI['held_out']}, "
-                        f"--quick {SEMI_QUICK['held_out']})")
+    cli.add_training_roads(g, SEMI, SEMI_QUICK)
     g.add_argument("--sharpness", nargs="+", type=cli.positive_float, metavar="B",
                    help="sharpness of the smoothed law of the IPOPT cross-check, increasing "
                         f"(default {' '.join(map(str, SEMI['sharpness']))}, --quick "

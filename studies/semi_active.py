@@ -133,16 +133,7 @@ def build_parser():
     g = p.add_argument_group("roads")
     cli.add_random_road(g)
     cli.flag(g, "--acc")
-    cli.flag(g, "--road-seeds", f"training roads; default {DEFAULTS['road_seeds']}, --quick "
-                                f"{QUICK['road_seeds']}")
-    g.add_argument("--held-out", type=cli.positive_int, metavar="K",
-                   help=f"unseen roads, seeds 101..100+K (default {DEFAULTS['held_out']}, "
-                        f"--quick {QUICK['held_out']})")
-    cli.flag(g, "--horizon", f"measured per road; default {DEFAULTS['horizon']:g}, --quick "
-                             f"{QUICK['horizon']:g}")
-    g.add_argument("--warmup", type=cli.nonnegative_float, metavar="S",
-                   help=f"simulated before the measured horizon, s (default "
-                        f"{DEFAULTS['warmup']:g}, --quick {QUICK['warmup']:g})")
+    cli.add_training_roads(g, DEFAULTS, QUICK)
     cli.flag(g, "--dt", default=DEFAULTS["dt"])
     g = p.add_argument_group("design")
     from design.study import design_flags

@@ -37,7 +37,7 @@ from design.study.folders import (after_outputs, check_writable, output_dir, out
                                   results_folder, study_outputs)
 from design.study.groups import (ACTUATOR, DEFAULT_VEHICLE, actuator_from, add_actuator,
                                  add_dask, add_es, add_output, add_random_road, add_step_road,
-                                 add_vehicle, check_dask, on_vehicle, random_scenario,
+                                 add_training_roads, add_vehicle, check_dask, on_vehicle, random_scenario,
                                  vehicle_of)
 from design.study.progress import es_progress, library_progress, progress
 
@@ -47,6 +47,7 @@ __all__ = ["Flag", "FLAGS", "PER_STUDY", "flag", "flag_table", "flag_or", "Parse
            "positive_int", "nonnegative_int", "int_at_least", "param_assignment", "bound",
            "constraint", "criterion", "criterion_names", "DEFAULT_VEHICLE", "add_vehicle",
            "vehicle_of", "on_vehicle", "add_random_road", "random_scenario", "add_step_road",
+           "add_training_roads",
            "add_es", "ACTUATOR", "add_actuator", "actuator_from", "add_dask", "check_dask",
            "add_output", "check_es", "samples", "check_step", "check_stationary",
            "check_shooting", "check_installed", "check_count", "check_optimum", "check_reported",

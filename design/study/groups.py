@@ -5,6 +5,8 @@
 * the road: :func:`add_random_road` (``--class``, ``--speed``, ``--f0``,
   ``--start``), read by :func:`random_scenario`; :func:`add_step_road`
   (``--height``, ``--step-time``);
+* the simulated roads of a design and its held-out roads: :func:`add_training_roads`
+  (``--road-seeds``, ``--held-out``, ``--horizon``, ``--warmup``);
 * the optimiser: :func:`add_es` (``--mu``, ``--lam``, ``--sigma0``, ``--seed``);
 * the realisable actuator: :func:`add_actuator`, read by :func:`actuator_from`;
 * Dask: :func:`add_dask` (``--workers`` or ``--scheduler``), checked by
@@ -19,13 +21,13 @@ import argparse
 import os
 
 from design.evaluate.sizes import max_workers
-from design.study.arguments import positive_int
+from design.study.arguments import nonnegative_float, positive_int
 from design.study.checks import check_count
 from design.study.errors import UsageError
 from design.study.flags import flag
 
 __all__ = ["DEFAULT_VEHICLE", "add_vehicle", "vehicle_of", "on_vehicle", "add_random_road",
-           "random_scenario", "add_step_road", "add_es", "ACTUATOR", "add_actuator",
+           "random_scenario", "add_step_road", "add_training_roads", "add_es", "ACTUATOR", "add_actuator",
            "actuator_from", "add_dask", "check_dask", "add_output"]
 
 
@@ -123,6 +125,29 @@ def random_scenario(args, seeds=(1,), horizon=None, dt=1e-3):
     from design.problem.scenario import Scenario
     return Scenario("random", args.road_class, args.speed, getattr(args, "f0", 0.0),
                     tuple(seeds), horizon, dt, start=getattr(args, "start", None))
+
+
+def add_training_roads(group, defaults, quick):
+    """Add ``--road-seeds``, ``--held-out``, ``--horizon`` and ``--warmup``: the
+    training roads of a time-domain design (seeds 1..K, each ``--warmup`` s simulated
+    before the measured ``--horizon``) and the unseen roads it is reported on.
+
+    Parameters
+    ----------
+    group : argparse argument group or argparse.ArgumentParser
+        Receives the flags (each None when not given: read them with
+        :func:`design.study.flags.flag_or`).
+    defaults, quick : mapping
+        The study's values of ``road_seeds``, ``held_out``, ``horizon`` and
+        ``warmup`` by default and with ``--quick`` (named in the help).
+    """
+    both = lambda n, f="": f"default {defaults[n]:{f}}, --quick {quick[n]:{f}}"
+    flag(group, "--road-seeds", f"training roads; {both('road_seeds')}")
+    group.add_argument("--held-out", type=positive_int, metavar="K",
+                       help=f"unseen roads, seeds 101..100+K ({both('held_out')})")
+    flag(group, "--horizon", f"measured per road; {both('horizon', 'g')}")
+    group.add_argument("--warmup", type=nonnegative_float, metavar="S",
+                       help=f"simulated before the measured horizon, s ({both('warmup', 'g')})")
 
 
 def add_step_road(group):
