@@ -490,6 +490,8 @@ def run(args, argv):
     timing["olley_seconds"] = time.perf_counter() - t
     # ---- report ----
     frame = pd.DataFrame(rows)
+    if "preview" not in frame:  # no look-ahead row (--preview 0)
+        frame["preview"] = np.nan
     # each row against the limit with the preview it uses: a causal row against the
     # wheelbase-preview limit, a look-ahead limit is its own preview's limit
     ahead = (frame["system"] == "lq_lookahead").to_numpy()
