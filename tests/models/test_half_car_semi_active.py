@@ -120,6 +120,15 @@ def test_the_strut_rule_is_on_the_force_only():
     ok = strut("rate_reads_acc", lambda b, w, z, P, m: (P["k"] * (w[0] - b[0]), [b[2] ** 2], []),
                states=("s",), parameters=("k",), defaults={"k": 1.0})
     assert ok.nz == 1
+    from models.passive import passive_strut
+    from models.strut import StrutCompanion
+    import casadi as ca
+    k = ca.SX.sym("k")
+    wrong = StrutCompanion(passive_strut(), ca.Function("pc", [k], [ca.vertcat(k, k)]),
+                           np.zeros((1, 3)))  # 4 + 0 columns needed
+    with pytest.raises(ValueError, match=r"^strut 'c': its companion must map[^\n]*$"):
+        strut("c", lambda b, w, z, P, m: (P["k"] * (w[0] - b[0]), [z[0]], []), states=("s",),
+              parameters=("k",), defaults={"k": 1.0}, companion=wrong)
     with pytest.raises(ValueError, match=r"^strut 'bad': its force is not affine[^\n]*$"):
         strut("bad", lambda b, w, z, P, m: (P["k"] * b[2] * w[2], [], []), parameters=("k",),
               defaults={"k": 1.0})
