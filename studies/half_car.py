@@ -97,6 +97,7 @@ import numpy as np
 import pandas as pd
 
 from design.study import cli, design_flags, figures, html, report
+from design.study.timing import split_times
 
 from design.optimize import agreement, best_result, minimize
 from design.optimize import preview as pv
@@ -531,8 +532,9 @@ def run(args, argv):
                                  "front_over_rear"]).to_csv(
         out / "half_car_olley.csv", index=False, float_format=figures.CSV_FLOAT_FORMAT)
     if smooth is not None:
-        smooth.to_csv(out / "half_car_semi_active_smooth.csv", index=False,
-                      float_format=figures.CSV_FLOAT_FORMAT)
+        split_times(smooth, timing, "semi_active_smooth").to_csv(
+            out / "half_car_semi_active_smooth.csv", index=False,
+            float_format=figures.CSV_FLOAT_FORMAT)
     _figures(frame, curve, none.cost, v, road, out)
     timing["total_seconds"] = time.perf_counter() - t0
     report.write_json(out / "half_car_timing.json", timing)

@@ -83,6 +83,7 @@ from design.paper import PI_BOUNDS, WEIGHTS
 from design.problem.problem import Constraint, StationaryProblem
 from design.problem.scenario import Scenario
 from design.study import cli, figures, html, report
+from design.study.timing import split_times
 from models import active_pi
 from models.active import lq_active
 from models.laws import LAWS
@@ -407,10 +408,11 @@ def run(args, argv):
     frame.insert(0, "vehicle", v.name)
     fmt = figures.CSV_FLOAT_FORMAT
     frame.to_csv(out / "semi_active.csv", index=False, float_format=fmt)
-    pd.DataFrame(bound_rows).to_csv(out / "semi_active_clairvoyant.csv", index=False,
-                                    float_format=fmt)
+    split_times(pd.DataFrame(bound_rows), timing, "clairvoyant").to_csv(
+        out / "semi_active_clairvoyant.csv", index=False, float_format=fmt)
     if smooth:
-        pd.concat(smooth).to_csv(out / "semi_active_smooth.csv", index=False, float_format=fmt)
+        split_times(pd.concat(smooth), timing, "smooth").to_csv(
+            out / "semi_active_smooth.csv", index=False, float_format=fmt)
     bias.to_csv(out / "semi_active_start.csv", index=False, float_format=fmt)
     _figures(out, frame, trace, v, best_here, s["clairvoyant_warmup"])
     timing["total_seconds"] = time.perf_counter() - t0

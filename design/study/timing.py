@@ -3,7 +3,9 @@
 * :func:`timed`: one call, its result and wall time;
 * :func:`median_time`: the median wall time of repeated calls after a warm-up;
 * :func:`machine`: the software versions and the hardware of a benchmark
-  run, for its inputs record (a speed means little without them).
+  run, for its inputs record (a speed means little without them);
+* :func:`split_times`: a table's wall-time columns moved into the run's timing
+  record, so that its data file is the same on every rerun.
 """
 
 import os
@@ -12,7 +14,7 @@ import statistics
 import time
 from pathlib import Path
 
-__all__ = ["timed", "median_time", "cpu_model", "machine", "software"]
+__all__ = ["timed", "median_time", "cpu_model", "machine", "software", "split_times"]
 
 
 def timed(fn):
@@ -95,3 +97,16 @@ def machine():
     """
     return {**software(), "machine": platform.machine(), "cpu": cpu_model(),
             "cores": os.cpu_count()}
+
+
+def split_times(frame, timing, key):
+    """The table `frame` without its wall-time columns (names ending in ``seconds`` or
+    ``seconds_per_iteration``), which go to ``timing[key]`` as ``{column: [values]}``.
+
+    A study writes the table as data and ``timing`` to its ``*_timing.json``: a rerun
+    reproduces the data byte for byte, the wall times only in their own file.
+    """
+    cols = [c for c in frame.columns if c.endswith(("seconds", "seconds_per_iteration"))]
+    if cols:
+        timing[key] = {c: [float(x) for x in frame[c]] for c in cols}
+    return frame.drop(columns=cols)

@@ -42,6 +42,11 @@ def test_quick_run(study, tmp_path, capsys):
     assert (semi["power_diss_mean"] > 0).all()
     assert np.allclose(row.loc["add", ["at_c_min_mean", "at_c_max_mean"]].sum(), 1.0)
     assert not (tmp_path / "semi_active_smooth.csv").exists()   # no --continuation laws
+    # wall times only in the timing record: the data files are the same on every rerun
+    for path in tmp_path.glob("*.csv"):
+        assert not [c for c in pd.read_csv(path).columns if "seconds" in c], path.name
+    times = json.loads((tmp_path / "semi_active_timing.json").read_text())["clairvoyant"]
+    assert len(times["seconds"]) == len(pd.read_csv(tmp_path / "semi_active_clairvoyant.csv"))
     start = pd.read_csv(tmp_path / "semi_active_start.csv")
     assert set(start["start"]) == {"stationary", "rest"}
     inputs = json.loads((tmp_path / "semi_active_inputs.json").read_text())
