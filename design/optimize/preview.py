@@ -174,66 +174,318 @@ def _phi(x):
 
 
 def _dd(x, y, length):
-    r""":math:`\int_0^\ell e^{x t} e^{y(\ell - t)} dt = (e^{x\ell} - e^{y\ell})/(x - y)`,
+    r""":math:`f[x, y] = \int_0^\ell e^{x t} e^{y(\ell - t)} dt` of :math:`f(s) = e^{s\ell}`,
     elementwise and stable (factored by the exponential of larger real part)."""
     big = np.where(x.real >= y.real, x, y)
     small = np.where(x.real >= y.real, y, x)
     return length * np.exp(big * length) * _phi((small - big) * length)
 
 
-class _Modal:
-    """The closed loop :math:`A_c` in its eigenbasis and the energies of its outputs."""
+def _dd2(x, y, z, length):
+    r""":math:`f[x, y, z]`, the second divided difference of :math:`f(s) = e^{s\ell}`,
+    :math:`\int_{t_1 + t_2 + t_3 = \ell} e^{x t_1 + y t_2 + z t_3}`, elementwise: from the
+    two farthest points' first differences where they lie more than :math:`1/\ell`
+    apart, else the Taylor series about the points' mean (20 terms: the points within
+    1 of it, scaled)."""
+    x, y, z = (np.asarray(v, complex) * length for v in np.broadcast_arrays(x, y, z))
+    dxy, dyz, dxz = abs(x - y), abs(y - z), abs(x - z)
+    xz = (dxz >= dxy) & (dxz >= dyz)
+    xy = ~xz & (dxy >= dyz)
+    p = np.where(xz | xy, x, y)                     # (p, r) the farthest pair, q the third
+    q = np.where(xz, y, np.where(xy, z, x))
+    r = np.where(xz, z, np.where(xy, y, z))
+    far = abs(p - r) > 1.0
+    out = np.empty(x.shape, complex)
+    p, q, r = p[far], q[far], r[far]
+    out[far] = (_dd(p, q, 1.0) - _dd(q, r, 1.0)) / (p - r)
+    near = ~far
+    mu = (x[near] + y[near] + z[near]) / 3
+    a, b, c = x[near] - mu, y[near] - mu, z[near] - mu
+    h1 = h2 = h3 = np.ones_like(mu)                 # complete homogeneous polynomials
+    series, fact = 0.5 * h3, 2.0
+    for k in range(1, 21):
+        h1 = a * h1
+        h2 = h1 + b * h2
+        h3 = h2 + c * h3
+        fact *= k + 2
+        series = series + h3 / fact
+    out[near] = np.exp(mu) * series
+    return length ** 2 * out
 
-    def __init__(self, Ac, N, P, M2):
+
+def _balance(A):
+    """Powers of 2 :math:`d` that balance :math:`D^{-1} A D` (rows and columns of equal
+    1-norm off the diagonal; Parlett and Reinsch 1969, as LAPACK's gebal)."""
+    M = np.abs(np.asarray(A, float))
+    np.fill_diagonal(M, 0.0)
+    d = np.ones(len(M))
+    for _ in range(100):
+        done = True
+        for i in range(len(M)):
+            c, r = M[:, i].sum(), M[i].sum()
+            if c == 0 or r == 0:
+                continue
+            f = 2.0 ** np.round(0.5 * np.log2(r / c))
+            if f != 1 and (c * f + r / f) < 0.95 * (c + r):
+                d[i] *= f
+                M[:, i] *= f
+                M[i] /= f
+                done = False
+        if done:
+            break
+    return d
+
+
+class _Loop:
+    r"""The closed loop :math:`A_c = V \Lambda V^{-1}` in its eigenbasis.
+
+    Vectors (states) are taken to :math:`\hat z = V^{-1} z`, covectors (:math:`\psi`) to
+    :math:`\hat\psi = V^T \psi`: then :math:`e^{A_c t}` and :math:`e^{A_c^T t}` are both
+    :math:`e^{\Lambda t}`, every Lyapunov equation is elementwise, and a perturbation
+    :math:`dA_c` is :math:`\Delta = V^{-1} dA_c V` (on covectors :math:`\Delta^T`)."""
+
+    def __init__(self, Ac):
         lam, V = np.linalg.eig(Ac)
-        if np.linalg.cond(V) > 1e10:
+        d = _balance(Ac)
+        Vb = V / d[:, None]                        # the eigenvectors of D^-1 A_c D
+        Vb /= np.linalg.norm(Vb, axis=0)
+        cond = np.linalg.cond(Vb)
+        if cond > 1e10:
             raise ValueError("preview: the closed loop's eigenvectors are ill-conditioned "
-                             f"(cond {np.linalg.cond(V):.2g}); no accurate energies")
-        self.lam, self.V, self.Vi = lam, V, np.linalg.inv(V)
-        self.VT, self.ViT = V.T, self.Vi.T
-        # A_c Y + Y A_c' + M2 = 0, A_c' = V^-T lam V^T
-        Mh = cmul(cmul(self.Vi, M2), self.ViT)
-        self.Yh = -Mh / (lam[:, None] + lam[None, :])           # Y = V Yh V^T
-        self.Y = cmul(cmul(V, self.Yh), self.VT).real
-        self.n_ = cmul(N, V)                                     # N e^{A_c t} = n e^{lam t} Vi
-        self.l_ = cmul(P - N @ self.Y, self.ViT)                 # L e^{A_c'(l-t)} = l e V^T
+                             f"(cond {cond:.2g}); no accurate energies")
+        # V = D Vb, V^-1 = Vb^-1 D^-1: exact scalings (powers of 2), so every product
+        # is as accurate as the balanced basis allows
+        self.lam, self.V, self.Vi = lam, Vb * d[:, None], np.linalg.inv(Vb) / d[None, :]
+        self.sum = lam[:, None] + lam[None, :]
+        self._d1, self._d2 = {}, {}
 
-    def propagate(self, x, t):
-        """:math:`e^{A_c t} x`."""
-        return cmul(self.V, (np.exp(self.lam * t) * cmul(self.Vi, x[:, None])[:, 0])[:, None]
-                     )[:, 0].real
+    def form(self, F):
+        """A quadratic form on states (stacks): :math:`V^T F V`."""
+        return cmul(cmul(self.V.T, F), self.V)
 
-    def propagate_t(self, x, t):
-        """:math:`e^{A_c^T t} x`."""
-        return cmul(self.ViT, (np.exp(self.lam * t) * cmul(self.VT, x[:, None])[:, 0])[
-            :, None])[:, 0].real
+    def coform(self, F):
+        """A quadratic form on covectors: :math:`V^{-1} F V^{-T}`."""
+        return cmul(cmul(self.Vi, F), self.Vi.T)
 
-    def segment(self, z0, psi_e, length):
-        """Energies of every output over one segment of ``length`` s, and the end state.
+    def mixed(self, F):
+        """A bilinear form, state by covector: :math:`V^T F V^{-T}`."""
+        return cmul(cmul(self.V.T, F), self.Vi.T)
 
-        On it :math:`\\psi(t) = e^{A_c^T(\\ell - t)}\\psi_e`; ``length`` inf: the
-        last segment (``psi_e`` must be 0)."""
-        lam = self.lam
-        if not np.isfinite(length):
-            a = cmul(self.Vi, z0[:, None])[:, 0]
-            c = self.n_ * a[None, :]                              # (ny, n)
-            E = (c[:, :, None] * c.conj()[:, None, :] / -(lam[:, None] + lam.conj()[None, :])
-                 ).sum(axis=(1, 2)).real
-            return E, None
-        alpha = z0 + self.Y @ self.propagate_t(psi_e, length)
-        a = cmul(self.Vi, alpha[:, None])[:, 0]
-        bt = cmul(self.VT, psi_e[:, None])[:, 0]
-        ca = self.n_ * a[None, :]                                 # terms e^{lam t}
-        cb = self.l_ * bt[None, :]                                # terms e^{lam (l - t)}
-        lk, lm = lam[:, None], lam.conj()[None, :]
-        I_aa = length * _phi((lk + lm) * length)                  # int e^{(lk + lm) t}
-        I_bb = I_aa                                               # int e^{(lk + lm)(l - t)}
-        I_ab = _dd(lk, lm, length)                                # int e^{lk t} e^{lm (l - t)}
-        quad = lambda u, w, Im: (u[:, :, None] * w.conj()[:, None, :] * Im[None]).sum(
-            axis=(1, 2)).real
-        E = quad(ca, ca, I_aa) + quad(cb, cb, I_bb) + 2 * quad(ca, cb, I_ab)
-        z_end = self.propagate(alpha, length) - self.Y @ psi_e
-        return E, z_end
+    def lyap(self, F):
+        r""":math:`\Lambda P + P \Lambda + F = 0`, elementwise."""
+        return -F / self.sum
+
+    def d1(self, length):
+        """:math:`f[\\lambda_k, \\lambda_l]` of :math:`e^{s\\,\\ell}` (cached by length)."""
+        if length not in self._d1:
+            self._d1[length] = _dd(self.lam[:, None], self.lam[None, :], length)
+        return self._d1[length]
+
+    def d2(self, length):
+        """:math:`f[\\lambda_k, \\lambda_m, \\lambda_l]` (cached by length)."""
+        if length not in self._d2:
+            lam = self.lam
+            self._d2[length] = _dd2(lam[:, None, None], lam[None, :, None], lam[None, None, :],
+                                    length)
+        return self._d2[length]
+
+
+def _segments(kicks):
+    """The segments of one impulse between events (a kick known, a kick felt):
+    ``(length, felt, ahead)``, the kicks felt at its start and ``[(kick, lead)]`` the
+    known kicks still to come at its end, ``lead`` s after it (none on the last,
+    infinite segment)."""
+    events = sorted({t for _, th, tk in kicks for t in (th, tk)})
+    out = []
+    for t_s, t_e in zip(events, events[1:] + [math.inf]):
+        felt = [i for i, (_, th, _) in enumerate(kicks) if th == t_s]
+        ahead = [(i, th - t_e) for i, (_, th, tk) in enumerate(kicks)
+                 if math.isfinite(t_e) and tk <= t_s and th >= t_e]
+        out.append((t_e - t_s, felt, ahead))
+    return out
+
+
+def _quad(F, a, b=None):
+    """:math:`a^T F b` over stacks of ``F`` (..., n, n) and vectors (..., n)."""
+    b = a if b is None else b
+    return np.einsum("...k,...kl,...l->...", a, F, b)
+
+
+def _through(d2, P):
+    """:math:`Z_{iml} = \\sum_k P_{ikm}\\, d2_{kml}` (a matrix product per ``m``)."""
+    Z = cmul(P.transpose(2, 0, 1), d2.transpose(1, 0, 2))         # (m, i, l)
+    return Z.transpose(1, 0, 2)
+
+
+def _pair(Z, R):
+    """:math:`\\sum_{ml} Z_{iml} R_{jml}`."""
+    return cmul(Z.reshape(len(Z), -1), R.reshape(len(R), -1).T)
+
+
+class _Impulse:
+    r"""The mean squares of quadratic forms of :math:`(z, u)` under one linear feedback
+    against a white road's kicks (module docstring, section 2), and, for the LQ optimum
+    whose weights are those forms, their exact derivatives in the weights (section 4).
+
+    Parameters
+    ----------
+    sys : dict
+        :func:`active_half_car` or :func:`_quarter` (``A``, ``B``, ``q``).
+    rows : numpy.ndarray, shape (k, n + m)
+        Outputs :math:`y_o = r_o (z, u)`.
+    weights : numpy.ndarray, shape (J, k)
+        The forms :math:`\Pi_j = \sum_o W_{jo} r_o^T r_o`: the mean squares
+        :math:`E[(z, u)^T \Pi_j (z, u)]` are reported.
+    kicks : sequence of (g, t_hit, t_known)
+        Each kick of one impulse (:func:`kick_variances`).
+    K : numpy.ndarray, shape (m, n)
+        The feedback ``u = -K z - R^{-1} B' psi``.
+    lq : (X, R), optional
+        The Riccati solution and the force weight of the LQ problem whose gain is
+        ``K`` (needed by :meth:`jacobian`).
+    anticipate : bool
+        Whether the control anticipates the known kicks (``psi``, with ``lq``), or
+        ``psi = 0``.
+    """
+
+    def __init__(self, sys, rows, weights, kicks, K, lq=None, anticipate=True):
+        A, B = sys["A"], sys["B"]
+        n, m = B.shape
+        self.sys, self.kicks, self.K, self.lq = sys, kicks, K, lq
+        self.rows, self.W = rows, weights = np.asarray(rows, float), np.asarray(weights, float)
+        self.anticipate = anticipate and lq is not None
+        self.loop = L = _Loop(A - B @ K)
+        self.T = T = np.vstack([np.eye(n), -K])
+        self.N = cmul(rows @ T, L.V)                # the outputs' rows on modal states
+        self.Qt = self.outer(self.N)
+        self.Oh = L.lyap(self.Qt)                   # the Gramians of the forms, modal
+        self.g = [cmul(L.Vi, g[:, None])[:, 0] for g, _, _ in kicks]
+        if self.anticipate:
+            X, R = lq
+            # (z, u) = -Xi psi: Xi V^-T column by column from the open loop's resolvent
+            # at s = -lambda_l (no cancellation of the feedback's and the feed-forward's
+            # large parts under a cheap force, unlike U - T Y)
+            self.bh = cmul(L.Vi, B)                                # b_l: rows of V^-1 B
+            self.M = -L.lam[:, None, None] * np.eye(n) - A         # s_l I - A, s_l = -lam_l
+            self.Gs = np.linalg.solve(self.M, B.astype(complex))   # (s_l I - A)^-1 B
+            self.Fs = np.linalg.inv(np.eye(m) + K @ self.Gs)       # (I + K (sI - A)^-1 B)^-1
+            phi = (self.Fs @ np.linalg.solve(R, self.bh.T).T[:, :, None])[..., 0]
+            self.y = (self.Gs @ phi[:, :, None])[..., 0].T         # Y V^-T, column l
+            self.Yh = cmul(L.Vi, self.y)
+            self.Y = cmul(self.y, L.V.T).real
+            self.Lr = -cmul(rows, np.vstack([self.y, phi.T]))      # ... on modal covectors
+            self.Ct, self.Lt = self.outer(self.N, self.Lr), self.outer(self.Lr)
+            self.h = [cmul(L.V.T, (X @ g)[:, None])[:, 0] for g, _, _ in kicks]
+        self.path = []                              # (length, alpha, beta) per segment
+        E = np.zeros(len(weights))
+        z = np.zeros(n, complex)
+        for length, felt, ahead in _segments(kicks):
+            z = z + sum(self.g[i] for i in felt)
+            if not math.isfinite(length):
+                E += _quad(self.Oh, z).real
+                self.path.append((length, z, None))
+                break
+            beta = None
+            if self.anticipate and ahead:
+                beta = sum(np.exp(L.lam * lead) * self.h[i] for i, lead in ahead)
+            e = np.exp(L.lam * length)
+            if beta is None:
+                alpha, z_end = z, e * z
+            else:
+                alpha = z + self.Yh @ (e * beta)
+                z_end = e * alpha - self.Yh @ beta
+            grow = length * _phi(L.sum * length)    # int_0^l e^{(lk + ll) t} dt
+            E += _quad(self.Qt * grow, alpha).real
+            if beta is not None:
+                E += (2 * _quad(self.Ct * L.d1(length), alpha, beta)
+                      + _quad(self.Lt * grow, beta)).real
+            self.path.append((length, alpha, beta))
+            z = z_end
+        self.mean_squares = sys["q"] * E
+
+    def outer(self, a, b=None, W=None):
+        """The forms :math:`\\sum_o W_{jo} a_o b_o^T` (from the rows: accurate where
+        the eigenbasis is ill-conditioned, unlike a transformed form)."""
+        b = a if b is None else b
+        return np.einsum("jo,...ok,...ol->...jkl", self.W if W is None else W, a, b)
+
+    def jacobian(self):
+        r""":math:`\partial m_j / \partial \rho_i` of the LQ optimum whose weights
+        :math:`\rho_i` are on the forms :math:`\Pi_i` (``K``, ``lq`` its gain and
+        Riccati solution; module section 4): exact, in the one eigenbasis."""
+        sys, L, T, K, W = self.sys, self.loop, self.T, self.K, self.W
+        B = sys["B"]
+        n, k = B.shape[0], len(W)
+        X, R = self.lq
+        P = np.einsum("io,ok,ol->ikl", W, self.rows, self.rows)      # Pi_i
+        O = cmul(cmul(L.Vi.T, self.Oh), L.Vi).real  # dX/drho_i: the Gramians (section 4)
+        dK = np.linalg.solve(R, B.T @ O + P[:, n:, :n] - P[:, n:, n:] @ K)
+        D = -cmul(cmul(L.Vi, B), cmul(dK, L.V))     # Delta_i = V^-1 dAc V
+        DT = D.transpose(0, 2, 1)
+        dT = np.concatenate([np.zeros((k, n, n)), -dK], axis=1)
+        dN = cmul(self.rows @ dT, L.V)
+        dQt = self.outer(dN, self.N) + self.outer(self.N, dN)
+        dOh = L.lyap(DT[:, None] @ self.Oh[None] + self.Oh[None] @ D[:, None] + dQt)
+        if self.anticipate:
+            # the columns of (dY, dGamma) V^-T (section 4): no large parts cancel
+            dRb = -np.linalg.solve(R, P[:, n:, n:] @ np.linalg.solve(R, self.bh.T))
+            c = cmul(self.Y @ dK.transpose(0, 2, 1), self.bh.T)    # Y dK' b_l
+            w = np.linalg.solve(self.M, c.transpose(2, 1, 0)).transpose(2, 1, 0)
+            dgam = np.einsum("lab,ibl->ial", self.Fs, cmul(dK, self.y) - dRb - cmul(K, w))
+            dy = -np.einsum("lna,ial->inl", self.Gs, dgam) - w
+            dYh = cmul(L.Vi, dy)
+            dLr = cmul(self.rows, np.concatenate([-dy, dgam], axis=1))
+            dCt = self.outer(dN, self.Lr) + self.outer(self.N, dLr)
+            dLt = self.outer(dLr, self.Lr) + self.outer(self.Lr, dLr)
+            Wh = L.lyap(self.Lt)
+            dWh = L.lyap(D[:, None] @ Wh[None] + Wh[None] @ DT[:, None] + dLt)
+            dh = [cmul(self.Oh, g[:, None])[..., 0] for g in self.g]  # V' dX g
+        dE = np.zeros((k, k), complex)
+        dz = np.zeros((k, n), complex)
+        for (length, felt, ahead), (_, alpha, beta) in zip(_segments(self.kicks), self.path):
+            if not math.isfinite(length):
+                z = alpha
+                dE += 2 * np.einsum("ik,jkl,l->ij", dz, self.Oh, z) + _quad(dOh, z)
+                break
+            e = np.exp(L.lam * length)
+            d1 = L.d1(length)
+            dbeta = None
+            if beta is not None:
+                dbeta = sum(np.exp(L.lam * lead) * dh[k] + (DT * L.d1(lead)) @ self.h[k]
+                            for k, lead in ahead)
+                dalpha = (dz + dYh @ (e * beta)
+                          + (self.Yh @ ((DT * d1) @ beta + e * dbeta)[..., None])[..., 0])
+                dz_end = ((D * d1) @ alpha + e * dalpha - dYh @ beta
+                          - (self.Yh @ dbeta[..., None])[..., 0])
+            else:
+                dalpha, dz_end = dz, (D * d1) @ alpha + e * dz
+            grow = length * _phi(L.sum * length)
+            ae, da_e = e * alpha, (D * d1) @ alpha  # the free part at the end, its tangent
+            # forward: alpha' Qt*grow alpha = alpha' Oh alpha - (e alpha)' Oh (e alpha)
+            dE += (2 * np.einsum("ik,jkl,l->ij", dalpha, self.Qt * grow, alpha)
+                   + _quad(dOh, alpha) - _quad(dOh, ae)
+                   - 2 * np.einsum("ik,jkl,l->ij", da_e, self.Oh, ae))
+            if beta is not None:
+                be, db_e = e * beta, (DT * d1) @ beta
+                G = self.Ct * d1
+                d2 = L.d2(length)
+                # the exponentials' own change: sum_kml d2_kml a_k b_l (D_mk C_ml + C_km D_lm)
+                fa, fc = _through(d2, alpha[:, None] * DT), _through(d2, alpha[:, None] * self.Ct)
+                cross = (np.einsum("ik,jkl,l->ij", dalpha, G, beta)
+                         + np.einsum("k,jkl,il->ij", alpha, G, dbeta)
+                         + _quad(dCt * d1, alpha, beta)
+                         + _pair(fa, self.Ct * beta) + _pair(DT * beta, fc))
+                dE += (2 * cross
+                       + 2 * np.einsum("ik,jkl,l->ij", dbeta, self.Lt * grow, beta)
+                       + _quad(dWh, beta) - _quad(dWh, be)
+                       - 2 * np.einsum("ik,jkl,l->ij", db_e, Wh, be))
+            dz = dz_end
+        return sys["q"] * dE.real.T
+
+
+def _output_rows(sys):
+    """The names of ``sys["outputs"]`` and their rows :math:`(c, d)` on (z, u)."""
+    return list(sys["outputs"]), np.array([np.r_[c, d] for c, d in sys["outputs"].values()])
 
 
 def kick_variances(sys, K, kicks, feedforward=None):
@@ -257,34 +509,9 @@ def kick_variances(sys, K, kicks, feedforward=None):
     dict
         ``{output: variance}`` (SI units squared).
     """
-    A, B, q = sys["A"], sys["B"], sys["q"]
-    names = list(sys["outputs"])
-    C = np.array([sys["outputs"][k][0] for k in names])
-    D = np.array([sys["outputs"][k][1] for k in names])
-    Ac = A - B @ K
-    N = C - D @ K
-    if feedforward is None:
-        P, M2, X = np.zeros((len(names), A.shape[0])), np.zeros_like(A), None
-    else:
-        X, R = feedforward
-        Ri_Bt = np.linalg.solve(R, B.T)
-        P, M2 = -D @ Ri_Bt, B @ Ri_Bt
-    modal = _Modal(Ac, N, P, M2)
-    events = sorted({t for _, th, tk in kicks for t in (th, tk)})
-    z = np.zeros(A.shape[0])
-    E = np.zeros(len(names))
-    for t_s, t_e in zip(events, events[1:] + [math.inf]):
-        for g, th, _ in kicks:
-            if th == t_s:
-                z = z + g
-        psi = np.zeros(A.shape[0])
-        if X is not None and np.isfinite(t_e):  # the known kicks still to come
-            for g, th, tk in kicks:
-                if tk <= t_s and th >= t_e:
-                    psi = psi + modal.propagate_t(X @ g, th - t_e)
-        e, z = modal.segment(z, psi, t_e - t_s)
-        E += e
-    return dict(zip(names, q * E))
+    names, rows = _output_rows(sys)
+    impulse = _Impulse(sys, rows, np.eye(len(rows)), kicks, K, feedforward)
+    return dict(zip(names, impulse.mean_squares))
 
 
 def _kicks(sys, preview, mode):
@@ -295,6 +522,23 @@ def _kicks(sys, preview, mode):
     if mode == "wheelbase":
         return [(g, tau, 0.0) for g, tau in G]
     return [(g, tau, tau) for g, tau in G]
+
+
+def _lq(sys, form):
+    """The LQ gain of the total weight ``form`` on (z, u): ``(X, K, R)``."""
+    A, B = sys["A"], sys["B"]
+    n = B.shape[0]
+    Q, S, R = form[:n, :n], form[:n, n:], form[n:, n:]
+    eig = np.linalg.eigvalsh(R)
+    if not eig.min() > 1e-12 * max(eig.max(), 0.0):
+        raise ValueError("preview_lq: every force must be weighted (an output with d != 0 "
+                         "for each input: a half car needs the seat and the pitch "
+                         "acceleration, or both forces), else the LQ problem is singular")
+    X = care(A, B, Q, R, S)
+    K = np.linalg.solve(R, B.T @ X + S.T)
+    if np.linalg.eigvals(A - B @ K).real.max() >= 0:
+        raise ValueError("preview_lq: the Riccati gain does not stabilise the car")
+    return X, K, R
 
 
 def preview_lq(sys, weights, preview=0.0, mode="lookahead"):
@@ -323,24 +567,12 @@ def preview_lq(sys, weights, preview=0.0, mode="lookahead"):
         raise ValueError(f"mode = {mode!r}: choose from {', '.join(MODES)}")
     if not (isinstance(preview, (int, float)) and math.isfinite(preview) and preview >= 0):
         raise ValueError(f"preview = {preview!r} s must be finite and >= 0")
-    A, B = sys["A"], sys["B"]
-    n, mu = B.shape
-    Q, S, R = np.zeros((n, n)), np.zeros((n, mu)), np.zeros((mu, mu))
-    for name, w in weights.items():
-        c, d = sys["outputs"][name]
-        Q += w * np.outer(c, c)
-        S += w * np.outer(c, d)
-        R += w * np.outer(d, d)
-    eig = np.linalg.eigvalsh(R)
-    if not eig.min() > 1e-12 * max(eig.max(), 0.0):
-        raise ValueError("preview_lq: every force must be weighted (an output with d != 0 "
-                         "for each input: a half car needs the seat and the pitch "
-                         "acceleration, or both forces), else the LQ problem is singular")
-    X = care(A, B, Q, R, S)
-    K = np.linalg.solve(R, B.T @ X + S.T)
-    if np.linalg.eigvals(A - B @ K).real.max() >= 0:
-        raise ValueError("preview_lq: the Riccati gain does not stabilise the car")
-    var = kick_variances(sys, K, _kicks(sys, preview, mode), None if mode == "none" else (X, R))
+    names, rows = _output_rows(sys)
+    w = np.array([weights.get(k, 0.0) for k in names])
+    X, K, R = _lq(sys, (rows.T * w) @ rows)
+    impulse = _Impulse(sys, rows, np.eye(len(rows)), _kicks(sys, preview, mode), K, (X, R),
+                       mode != "none")
+    var = dict(zip(names, impulse.mean_squares))
     cost = sum(w * var[k] for k, w in weights.items())
     return var, K, X, float(cost)
 
@@ -384,9 +616,7 @@ class PreviewFamily:
     ``names`` (the quarter-car names; on a half car ``acc_wk`` is the total
     value, ``acc`` its unweighted form, ``dtl`` and ``sws`` the means over the
     axles: :func:`_half_weights`). :meth:`hessian`,
-    :math:`\partial n / \partial \rho`, by central differences of
-    :meth:`point` in :math:`\ln \rho` (step ``1e-4``): it steers the search's
-    Newton steps; its certificate (KKT) reads the mean squares alone.
+    :math:`\partial n / \partial \rho`, is exact (module section 4).
 
     Parameters
     ----------
@@ -400,13 +630,18 @@ class PreviewFamily:
         :data:`MODES`.
     """
 
-    STEP = 1e-4
-
     def __init__(self, vehicle, road, names, scales, preview=0.0, mode="lookahead"):
         self.half = isinstance(vehicle, HalfCar)
         self.sys = active_half_car(vehicle, road) if self.half else _quarter(vehicle, road)
         self.names, self.scales = list(names), np.asarray(scales, float)
         self.preview, self.mode = preview, mode
+        self.kicks = _kicks(self.sys, preview, mode)
+        outputs, rows = _output_rows(self.sys)
+        share = [(_half_weights if self.half else dict)({name: 1 / r ** 2})
+                 for name, r in zip(self.names, self.scales)]
+        used = [i for i, o in enumerate(outputs) if any(o in s for s in share)]
+        self.rows = rows[used]                        # the outputs the names weigh
+        self.W = np.array([[s.get(outputs[i], 0.0) for i in used] for s in share])
         self.count = 0
 
     def _solve(self, rho):
@@ -420,22 +655,19 @@ class PreviewFamily:
         return rms, K[0], X, cost
 
     def point(self, rho):
-        """``{"rho", "n"}``: the normalised mean squares at weights ``rho``."""
+        """``{"rho", "n", "impulse"}``: the normalised mean squares at weights ``rho``."""
         rho = np.asarray(rho, float)
         self.count += 1
-        rms = self._solve(dict(zip(self.names, rho / self.scales ** 2)))[0]
-        n = np.array([rms[f"{k}_rms"] ** 2 for k in self.names]) / self.scales ** 2
-        return {"rho": rho, "n": n}
+        X, K, R = _lq(self.sys, (self.rows.T * (rho @ self.W)) @ self.rows)
+        impulse = _Impulse(self.sys, self.rows, self.W, self.kicks, K, (X, R),
+                           self.mode != "none")
+        return {"rho": rho, "n": impulse.mean_squares, "impulse": impulse}
 
     def hessian(self, pt):
-        r""":math:`H_{ij} = \partial n_i / \partial \rho_j` at ``pt`` (symmetrised)."""
-        rho, h = pt["rho"], self.STEP
-        H = np.empty((len(rho), len(rho)))
-        for j in range(len(rho)):
-            up, down = rho.copy(), rho.copy()
-            up[j], down[j] = rho[j] * math.exp(h), rho[j] * math.exp(-h)
-            H[:, j] = (self.point(up)["n"] - self.point(down)["n"]) / (2 * h * rho[j])
-        return (H + H.T) / 2
+        r""":math:`H_{ij} = \partial n_i / \partial \rho_j` at ``pt``: exact; symmetric
+        (the Hessian of the LQ cost) but for ``mode="none"``, whose gain is optimal
+        for no problem with these kicks."""
+        return pt["impulse"].jacobian()
 
     def result(self, rho):
         """The design at mean-square weights ``rho`` (SI, by name), an
