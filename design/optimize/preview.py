@@ -181,59 +181,40 @@ def _dd(x, y, length):
     return length * np.exp(big * length) * _phi((small - big) * length)
 
 
-def _dd2(x, y, z, length):
-    r""":math:`f[x, y, z]`, the second divided difference of :math:`f(s) = e^{s\ell}`,
-    :math:`\int_{t_1 + t_2 + t_3 = \ell} e^{x t_1 + y t_2 + z t_3}`, elementwise: from the
-    two farthest points' first differences where they lie more than :math:`1/\ell`
-    apart, else the Taylor series about the points' mean (20 terms: the points within
-    1 of it, scaled)."""
-    x, y, z = (np.asarray(v, complex) * length for v in np.broadcast_arrays(x, y, z))
-    dxy, dyz, dxz = abs(x - y), abs(y - z), abs(x - z)
-    xz = (dxz >= dxy) & (dxz >= dyz)
-    xy = ~xz & (dxy >= dyz)
-    p = np.where(xz | xy, x, y)                     # (p, r) the farthest pair, q the third
-    q = np.where(xz, y, np.where(xy, z, x))
-    r = np.where(xz, z, np.where(xy, y, z))
-    far = abs(p - r) > 1.0
-    out = np.empty(x.shape, complex)
+def _dd2(lam, d1, length):
+    r""":math:`f[\lambda_k, \lambda_m, \lambda_l]` over all triples, the second divided
+    difference of :math:`f(s) = e^{s\ell}`, i.e.
+    :math:`\int_{t_1 + t_2 + t_3 = \ell} e^{\lambda_k t_1 + \lambda_m t_2 + \lambda_l t_3}`,
+    from the first ``d1`` (:math:`f[\lambda_k, \lambda_l]`): the two farthest points'
+    difference quotient where they lie more than :math:`1/\ell` apart, else the
+    Taylor series about the three points' mean (20 terms: the scaled points within 1
+    of it)."""
+    n = len(lam)
+    k, m, l = np.meshgrid(*(np.arange(n),) * 3, indexing="ij")
+    dkm, dml, dkl = (abs(lam[a] - lam[b]) for a, b in ((k, m), (m, l), (k, l)))
+    kl = (dkl >= dkm) & (dkl >= dml)
+    km = ~kl & (dkm >= dml)
+    p = np.where(kl | km, k, m)                     # (p, r) the farthest pair, q the third
+    q = np.where(kl, m, np.where(km, l, k))
+    r = np.where(kl, l, np.where(km, m, l))
+    far = abs(lam[p] - lam[r]) * length > 1.0
+    out = np.empty((n, n, n), complex)
     p, q, r = p[far], q[far], r[far]
-    out[far] = (_dd(p, q, 1.0) - _dd(q, r, 1.0)) / (p - r)
+    out[far] = (d1[p, q] - d1[q, r]) / (lam[p] - lam[r])
     near = ~far
-    mu = (x[near] + y[near] + z[near]) / 3
-    a, b, c = x[near] - mu, y[near] - mu, z[near] - mu
+    x, y, z = (lam[i[near]] * length for i in (k, m, l))
+    mu = (x + y + z) / 3
+    a, b, c = x - mu, y - mu, z - mu
     h1 = h2 = h3 = np.ones_like(mu)                 # complete homogeneous polynomials
     series, fact = 0.5 * h3, 2.0
-    for k in range(1, 21):
+    for j in range(1, 21):
         h1 = a * h1
         h2 = h1 + b * h2
         h3 = h2 + c * h3
-        fact *= k + 2
+        fact *= j + 2
         series = series + h3 / fact
-    out[near] = np.exp(mu) * series
-    return length ** 2 * out
-
-
-def _balance(A):
-    """Powers of 2 :math:`d` that balance :math:`D^{-1} A D` (rows and columns of equal
-    1-norm off the diagonal; Parlett and Reinsch 1969, as LAPACK's gebal)."""
-    M = np.abs(np.asarray(A, float))
-    np.fill_diagonal(M, 0.0)
-    d = np.ones(len(M))
-    for _ in range(100):
-        done = True
-        for i in range(len(M)):
-            c, r = M[:, i].sum(), M[i].sum()
-            if c == 0 or r == 0:
-                continue
-            f = 2.0 ** np.round(0.5 * np.log2(r / c))
-            if f != 1 and (c * f + r / f) < 0.95 * (c + r):
-                d[i] *= f
-                M[:, i] *= f
-                M[i] /= f
-                done = False
-        if done:
-            break
-    return d
+    out[near] = length ** 2 * np.exp(mu) * series
+    return out
 
 
 class _Loop:
@@ -246,16 +227,11 @@ class _Loop:
 
     def __init__(self, Ac):
         lam, V = np.linalg.eig(Ac)
-        d = _balance(Ac)
-        Vb = V / d[:, None]                        # the eigenvectors of D^-1 A_c D
-        Vb /= np.linalg.norm(Vb, axis=0)
-        cond = np.linalg.cond(Vb)
+        cond = np.linalg.cond(V)
         if cond > 1e10:
             raise ValueError("preview: the closed loop's eigenvectors are ill-conditioned "
                              f"(cond {cond:.2g}); no accurate energies")
-        # V = D Vb, V^-1 = Vb^-1 D^-1: exact scalings (powers of 2), so every product
-        # is as accurate as the balanced basis allows
-        self.lam, self.V, self.Vi = lam, Vb * d[:, None], np.linalg.inv(Vb) / d[None, :]
+        self.lam, self.V, self.Vi = lam, V, np.linalg.inv(V)
         self.sum = lam[:, None] + lam[None, :]
         self._d1, self._d2 = {}, {}
 
@@ -284,9 +260,7 @@ class _Loop:
     def d2(self, length):
         """:math:`f[\\lambda_k, \\lambda_m, \\lambda_l]` (cached by length)."""
         if length not in self._d2:
-            lam = self.lam
-            self._d2[length] = _dd2(lam[:, None, None], lam[None, :, None], lam[None, None, :],
-                                    length)
+            self._d2[length] = _dd2(self.lam, self.d1(length), length)
         return self._d2[length]
 
 
@@ -306,9 +280,9 @@ def _segments(kicks):
 
 
 def _quad(F, a, b=None):
-    """:math:`a^T F b` over stacks of ``F`` (..., n, n) and vectors (..., n)."""
+    """:math:`a^T F b` over stacks (broadcast) of ``F`` (..., n, n) and vectors (..., n)."""
     b = a if b is None else b
-    return np.einsum("...k,...kl,...l->...", a, F, b)
+    return (a * (F @ b[..., None])[..., 0]).sum(-1)
 
 
 def _through(d2, P):
@@ -407,7 +381,8 @@ class _Impulse:
         """The forms :math:`\\sum_o W_{jo} a_o b_o^T` (from the rows: accurate where
         the eigenbasis is ill-conditioned, unlike a transformed form)."""
         b = a if b is None else b
-        return np.einsum("jo,...ok,...ol->...jkl", self.W if W is None else W, a, b)
+        W = self.W if W is None else W
+        return (a.swapaxes(-1, -2)[..., None, :, :] * W[:, None, :]) @ b[..., None, :, :]
 
     def jacobian(self):
         r""":math:`\partial m_j / \partial \rho_i` of the LQ optimum whose weights
@@ -445,7 +420,7 @@ class _Impulse:
         for (length, felt, ahead), (_, alpha, beta) in zip(_segments(self.kicks), self.path):
             if not math.isfinite(length):
                 z = alpha
-                dE += 2 * np.einsum("ik,jkl,l->ij", dz, self.Oh, z) + _quad(dOh, z)
+                dE += 2 * _quad(self.Oh, dz[:, None], z) + _quad(dOh, z)
                 break
             e = np.exp(L.lam * length)
             d1 = L.d1(length)
@@ -462,23 +437,23 @@ class _Impulse:
             grow = length * _phi(L.sum * length)
             ae, da_e = e * alpha, (D * d1) @ alpha  # the free part at the end, its tangent
             # forward: alpha' Qt*grow alpha = alpha' Oh alpha - (e alpha)' Oh (e alpha)
-            dE += (2 * np.einsum("ik,jkl,l->ij", dalpha, self.Qt * grow, alpha)
+            dE += (2 * _quad(self.Qt * grow, dalpha[:, None], alpha)
                    + _quad(dOh, alpha) - _quad(dOh, ae)
-                   - 2 * np.einsum("ik,jkl,l->ij", da_e, self.Oh, ae))
+                   - 2 * _quad(self.Oh, da_e[:, None], ae))
             if beta is not None:
                 be, db_e = e * beta, (DT * d1) @ beta
                 G = self.Ct * d1
                 d2 = L.d2(length)
                 # the exponentials' own change: sum_kml d2_kml a_k b_l (D_mk C_ml + C_km D_lm)
                 fa, fc = _through(d2, alpha[:, None] * DT), _through(d2, alpha[:, None] * self.Ct)
-                cross = (np.einsum("ik,jkl,l->ij", dalpha, G, beta)
-                         + np.einsum("k,jkl,il->ij", alpha, G, dbeta)
+                cross = (_quad(G, dalpha[:, None], beta)
+                         + _quad(G, alpha, dbeta[:, None])
                          + _quad(dCt * d1, alpha, beta)
                          + _pair(fa, self.Ct * beta) + _pair(DT * beta, fc))
                 dE += (2 * cross
-                       + 2 * np.einsum("ik,jkl,l->ij", dbeta, self.Lt * grow, beta)
+                       + 2 * _quad(self.Lt * grow, dbeta[:, None], beta)
                        + _quad(dWh, beta) - _quad(dWh, be)
-                       - 2 * np.einsum("ik,jkl,l->ij", db_e, Wh, be))
+                       - 2 * _quad(Wh, db_e[:, None], be))
             dz = dz_end
         return sys["q"] * dE.real.T
 
