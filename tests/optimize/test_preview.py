@@ -2,6 +2,7 @@
 cost, non-increasing in the preview, a discrete delay line converging to it, the
 passive half car through the same machinery, bad input."""
 
+import functools
 import math
 
 import numpy as np
@@ -170,3 +171,66 @@ def test_the_preview_family_at_zero_preview_is_the_exact_family():
     np.testing.assert_allclose(ours.hessian(po), He, rtol=1e-6, atol=1e-7 * np.abs(He).max())
     res = ours.result(dict(zip(names, rho / np.array(scales) ** 2)))
     assert res.rms["acc_wk_rms"] ** 2 == pytest.approx(pe["n"][0] * scales[0] ** 2, rel=1e-10)
+
+
+def test_second_divided_differences_against_expm():
+    # f[x, y, z] of e^{s l} is entry (0, 2) of expm(l [[x, 1, 0], [0, y, 1], [0, 0, z]])
+    lam = np.array([-3.0 + 40j, -3.0 - 40j, -0.5, -0.5 + 1e-7, -80.0, -2.0 + 1j])
+    for length in (0.02, 0.3):
+        d1 = pv._dd(lam[:, None], lam[None, :], length)
+        ours = pv._dd2(lam, d1, length)
+        for k, m, l in [(0, 1, 2), (2, 2, 2), (2, 3, 2), (0, 0, 1), (4, 5, 0), (3, 4, 4)]:
+            T = length * np.array([[lam[k], 1, 0], [0, lam[m], 1], [0, 0, lam[l]]])
+            ref = linalg.expm(T)[0, 2]
+            assert ours[k, m, l] == pytest.approx(ref, rel=1e-11, abs=1e-16), (k, m, l)
+
+
+def _difference_quotients(family, rho, h=1e-4):
+    H = np.empty((len(rho), len(rho)))
+    for j in range(len(rho)):
+        up, down = rho.copy(), rho.copy()
+        up[j], down[j] = rho[j] * math.exp(h), rho[j] * math.exp(-h)
+        H[:, j] = (family.point(up)["n"] - family.point(down)["n"]) / (2 * h * rho[j])
+    return H
+
+
+@pytest.mark.parametrize("car, preview, mode", [
+    ("compact", 0.05, "lookahead"), ("compact", 0.3, "lookahead"),
+    ("half", 0.0, "wheelbase"), ("half", 0.1, "lookahead"), ("half", 0.0, "none")])
+def test_the_preview_familys_derivatives_are_exact(car, preview, mode):
+    # the exact dn/drho (one eigenbasis, Gramians, divided differences) against central
+    # differences of the mean squares, at ordinary and extreme (cheap force) weights;
+    # the Hessian of the LQ cost is symmetric, but for the memoryless gain ("none")
+    names, scales = ["acc_wk", "dtl", "sws", "acc"], [0.9, 700.0, 0.012, 1.4]
+    vehicle = HALF_CARS["compact"] if car == "half" else car
+    family = pv.PreviewFamily(vehicle, ROAD, names, scales, preview, mode)
+    for rho in (np.array([1.0, 0.3, 0.05, 2e-3]), np.array([1.0, 3.0, 0.5, 1e-6])):
+        H = family.hessian(family.point(rho))
+        ref = _difference_quotients(family, rho)
+        np.testing.assert_allclose(H, ref, rtol=0, atol=1e-6 * np.abs(ref).max())
+        if mode != "none":
+            np.testing.assert_allclose(H, H.T, rtol=0, atol=1e-12 * np.abs(H).max())
+    assert mode != "none" or not np.allclose(H, H.T, rtol=1e-3)
+
+
+class _CentralDifferences(pv.PreviewFamily):
+    """The search's derivatives as main had them: central differences in ln rho."""
+
+    def hessian(self, pt):
+        return (lambda H: (H + H.T) / 2)(_difference_quotients(self, pt["rho"]))
+
+
+def test_the_limit_is_the_one_central_differences_steer_to():
+    # the same search steered by difference quotients (the earlier family) ends at the
+    # same certified limit; more preview, a limit no higher
+    w = Weights(0.5, 0.45, 0.05, measure="acc")
+    ref = limits.passive_reference("compact", ROAD)
+    costs = []
+    for tp in (0.1, 0.3):
+        exact = pv.preview_limit("compact", ROAD, w, tp, sws_max=ref["sws_rms"])
+        steered = limits.limit("compact", ROAD, w, sws_max=ref["sws_rms"], family=functools.partial(
+            _CentralDifferences, preview=tp))
+        assert exact.kkt <= 1e-8 and steered.kkt <= 1e-8
+        assert exact.cost == pytest.approx(steered.cost, rel=1e-10)
+        costs.append(exact.cost)
+    assert costs[1] < costs[0]
