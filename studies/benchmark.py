@@ -41,8 +41,9 @@ cores, load average), then runs ``benchmark_nonlinear.py`` (the nonlinear
 strut against numpy RK4 and ``scipy.integrate.solve_ivp``, and a
 50-generation ES on it), ``benchmark_pareto.py`` (the IPOPT and
 evolutionary Pareto fronts), ``benchmark_dampers.py`` (the shock measures
-and the tabulated strut against the plain car) and ``benchmark_semi_active.py``
-(a semi-active law against the nonlinear strut), which write tables of their own, unless
+and the tabulated strut against the plain car), ``benchmark_semi_active.py``
+(a semi-active law against the nonlinear strut) and ``benchmark_preview.py`` (the LQ
+limits with preview against the limit without), which write tables of their own, unless
 ``--core-only``. ``--quick`` shrinks
 every case for the test. The peers need the bench extra (scipy) and the Dask
 row the dask extra: ``pip install -e ".[bench,dask]"``.
@@ -335,7 +336,8 @@ def run(args, argv):
                  + (["--quiet"] if args.quiet else []))
         for part in (import_module(package + name)
                      for name in ("benchmark_nonlinear", "benchmark_pareto",
-                                  "benchmark_dampers", "benchmark_semi_active")):
+                                  "benchmark_dampers", "benchmark_semi_active",
+                                  "benchmark_preview")):
             print(f"\n---- {Path(part.__file__).name} ----", flush=True)
             code = part.main(extra)
             if code:

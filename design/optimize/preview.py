@@ -52,7 +52,18 @@ felt) on which :math:`\psi(t) = e^{A_c^T(t_e - t)}\psi_e` and
 
 (only exponentials of :math:`A_c` with arguments :math:`\ge 0`: stable for any
 preview), then :math:`\dot z = A_c z` after the last kick. In the eigenbasis of
-:math:`A_c` every energy is a sum of divided differences of exponentials. At
+:math:`A_c` (states :math:`\hat z = V^{-1} z`, covectors :math:`\hat\psi = V^T \psi`) both
+exponentials are :math:`e^{\Lambda t}` and every energy is elementwise: a form
+:math:`\hat Q_{kl}` times :math:`\int_0^\ell e^{(\lambda_k + \lambda_l) t} dt` (the
+free and the anticipating parts), or times the divided difference
+:math:`f[\lambda_k, \lambda_l]` of :math:`f(s) = e^{s\ell}` (their product). The
+forms are built from the outputs' rows (an ill-conditioned basis spoils a
+transformed form, not an outer product of transformed rows), and :math:`Y V^{-T}`
+and the control's row of the anticipating part column by column from the open
+loop, :math:`y_l = (s_l - A)^{-1} B\,(I + K (s_l - A)^{-1} B)^{-1} R^{-1} b_l`
+at :math:`s_l = -\lambda_l` (:math:`b_l` the rows of :math:`V^{-1} B`): under a cheap
+force :math:`K Y` and :math:`R^{-1} B^T` are large and cancel, the return
+difference divides them out. At
 :math:`t_p = 0` on the quarter car it is :math:`q\,G^T O G`, the
 no-preview LQ result (:func:`design.optimize.limits.lq`), and the LQ cost is
 :math:`q\,[G^T X G - G^T X (Y - e^{A_c t_p} Y e^{A_c^T t_p}) X G]`, non-increasing
@@ -75,6 +86,26 @@ value ``av`` of the seat (vertical :math:`W_k`, pitch :math:`W_e` times
 0.40 m/rad), DTL and SWS the RMS over both axles, normalised by the passive
 half car; the acceleration limit is on the unweighted total value (the force
 level), as the quarter car's is on the unweighted body acceleration.
+
+4. Derivatives
+--------------
+The search needs :math:`\partial m_j / \partial \rho_i`, the Hessian of the LQ cost
+(symmetric, but for ``mode="none"``; the tests check it and the values against central
+differences). As for
+no preview (:mod:`design.optimize.limits`, section 4) the Riccati solution moves by
+the Gramian of the weight's form, :math:`A_c^T X_i + X_i A_c + \hat Q_i = 0`, so
+:math:`K_i = R^{-1}(B^T X_i + S_i^T - R_i K)` and :math:`dA_c = -B K_i`, in the
+eigenbasis :math:`\Delta = V^{-1} dA_c V` (on covectors :math:`\Delta^T`). In that
+fixed basis every piece has an exact derivative: an exponential's is
+:math:`\Delta \circ f[\lambda_k, \lambda_l]` (Daleckii and Krein 1965); a Gramian's
+is the elementwise Lyapunov solve of :math:`\Delta^T \hat O + \hat O \Delta + d\hat Q`;
+a finite segment's free and anticipating energies are differences of Gramians,
+:math:`\hat O - e^{\Lambda\ell} \hat O e^{\Lambda\ell}`; their product's,
+:math:`\int_0^\ell e^{A_c^T t} \hat C e^{A_c^T(\ell - t)} dt`, is itself a
+Fréchet derivative of the exponential, so its derivative takes the second divided
+differences :math:`f[\lambda_k, \lambda_m, \lambda_l]` (:func:`_dd2`); the columns of
+:math:`(dY, d(KY - R^{-1}B^T))\,V^{-T}` come from the open loop as above. One
+eigendecomposition serves the mean squares and all their derivatives.
 """
 
 import functools
