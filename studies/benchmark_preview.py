@@ -79,7 +79,7 @@ def benchmark_preview(previews=PREVIEW, force_limit=True, log=None):
             start("the half car without a record of the road")
             lim, t = timed(lambda: pv.preview_limit(car, road, h_weights, 0.0, mode="none",
                                                     **h_kw))
-            row("half car, no road memory (a KKT point of its family)", lim, t)
+            row("half car, no road memory (the lower of two local minima)", lim, t)
         costs, total = [], 0.0
         for tp in previews:
             start(f"the {name}'s limit with {tp:g} s of look-ahead")

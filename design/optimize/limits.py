@@ -742,7 +742,8 @@ class _Search:
         two by Newton's method on ``F`` (Hessian by central differences of the exact
         gradient, Armijo line search)."""
         phi = np.asarray(phi, float)
-        found = self._kkt_newton(phi) if not self.fixed and self.O else None
+        found = (self._kkt_newton(phi) if not self.fixed and self.O
+                 and getattr(self.f, "convex", True) else None)
         if found is not None:
             return found
         if len(self.O) == 1:
@@ -760,6 +761,7 @@ class _Search:
         if not self.O:
             return phi, F, pt, H, info
         h = 1e-4
+        res = getattr(self.f, "resolution", 0.0)  # no descent below the values' rounding
         for it in range(1, 101):
             rc = self.rc.copy()
             Hf = np.empty((len(phi), len(phi)))
@@ -787,7 +789,7 @@ class _Search:
                     t /= 2
                     continue
                 Ft, gt, ptt, Ht = self.value(trial)
-                if Ft <= F + 1e-4 * t * float(g @ p):
+                if Ft <= F + 1e-4 * t * float(g @ p) and not (res and Ft >= F * (1 - res)):
                     break
                 self.rc = rc
                 t /= 2
@@ -875,7 +877,13 @@ def limit(vehicle, road, weights, reference=None, sws_max=None, acc_max=None,
         ``family(vehicle, road, names, scales)``: the LQ problems the search
         solves, an object with ``point``, ``hessian``, ``result`` and
         ``count`` as the default, the no-preview LQ of this module (the
-        preview LQ: :class:`design.optimize.preview.PreviewFamily`).
+        preview LQ: :class:`design.optimize.preview.PreviewFamily`). Optional
+        attributes: ``convex`` (default True; False: a restricted family whose
+        optimum need not meet (KKT), so J is minimised directly from the guess
+        and from the grid's best point, the lower kept, both in
+        ``convergence["local_minima"]``, ``kkt`` NaN) and ``resolution`` (the
+        relative rounding of its mean squares, default 0: Newton's method on J
+        accepts no descent below it).
 
     Returns
     -------
@@ -909,6 +917,7 @@ def limit(vehicle, road, weights, reference=None, sws_max=None, acc_max=None,
     names = [acc, "dtl", "sws"] + (["acc"] if wk else [])
     scales = [ref[ka], ref[kd], ref[ks]] + ([ref[ka]] if wk else [])
     family = (family or _Family)(vehicle, road, names, scales)
+    convex = getattr(family, "convex", True)
     cost_w = [w.acc, w.dtl, w.sws] + ([0.0] if wk else [])
     bounds = {}
     if sws_max is not None:
@@ -933,20 +942,29 @@ def limit(vehicle, road, weights, reference=None, sws_max=None, acc_max=None,
         s = _Search(family, cost_w, free, fixed, {i: bounds[i] for i in active}, span,
                     low={3: floor})
         phi = s.guess() if start is None else np.asarray(start, float)
+        first = None
         if phi is not None:
             try:
                 found = s.minimise(phi, 2 * math.log(10))
-                ok = (found[4]["decrement"] <= 1e-12 if fixed
+                ok = (found[4]["decrement"] <= 1e-12 if fixed or not convex
                       else _kkt(s, found[2], cost_w) <= 1e-8)
-                if ok:
+                if ok and convex:
                     return (s, *found)
+                first = found if ok else None
             except ValueError:
                 pass
         try:
             phi, step = s.scan()
+            found = s.minimise(phi, step)
         except ValueError:
-            raise ValueError(unmet(active)) from None
-        return (s, *s.minimise(phi, step))
+            if first is None:
+                raise ValueError(unmet(active)) from None
+            found = first
+        if not convex:  # a non-convex family: the lower of the two local minima
+            minima = sorted({f[1] for f in (first, found) if f is not None})
+            found = min((f for f in (first, found) if f is not None), key=lambda f: f[1])
+            found[4]["local_minima"] = minima
+        return (s, *found)
 
     def solve(active, eps):
         """:func:`run`, the travel limit first taken active, freed if relaxing it would
@@ -988,7 +1006,7 @@ def limit(vehicle, road, weights, reference=None, sws_max=None, acc_max=None,
             sens[3] = 0.0
     n, rho_n = pt["n"], pt["rho"]
     info["residual"] = float(max([abs(n[i] / bounds[i] - 1) for i in active] + [0.0]))
-    kkt = _kkt(s, pt, cost_w) if not s.fixed else math.nan
+    kkt = _kkt(s, pt, cost_w) if not s.fixed and convex else math.nan
     rho = {nm: float(r / sc ** 2) for nm, r, sc in zip(names, rho_n, scales)}
     if wk:
         rho = {"acc_wk": rho["acc_wk"], "dtl": rho["dtl"], "sws": rho["sws"],

@@ -80,8 +80,9 @@ is still affine in a free stable parameter, the criteria convex, and the
 optimum of the Lagrangian's LQ problem is the preview controller of section 2,
 so a point meeting (KKT) is the lowest cost of any active suspension that
 knows the road :math:`t_p` ahead. ``mode="none"`` is no such problem (a
-memoryless gain is a non-convex restriction): its search ends at a (KKT)
-point of that family, a controller, not a limit. On a half car the cost's ACC is the ISO 2631-1 total
+memoryless gain is a non-convex restriction): its family says so
+(``convex``), and the search minimises J over it directly from two starts,
+the lower of the two local minima kept: a controller, not a limit. On a half car the cost's ACC is the ISO 2631-1 total
 value ``av`` of the seat (vertical :math:`W_k`, pitch :math:`W_e` times
 0.40 m/rad), DTL and SWS the RMS over both axles, normalised by the passive
 half car; the acceleration limit is on the unweighted total value (the force
@@ -622,7 +623,9 @@ class PreviewFamily:
     ``names`` (the quarter-car names; on a half car ``acc_wk`` is the total
     value, ``acc`` its unweighted form, ``dtl`` and ``sws`` the means over the
     axles: :func:`_half_weights`). :meth:`hessian`,
-    :math:`\partial n / \partial \rho`, is exact (module section 4).
+    :math:`\partial n / \partial \rho`, is exact (module section 4). ``convex``
+    (False for ``mode="none"``) and ``resolution`` (the relative rounding of the
+    mean squares with anticipation, 1e-13) tell the search how to treat it.
 
     Parameters
     ----------
@@ -642,6 +645,8 @@ class PreviewFamily:
         self.names, self.scales = list(names), np.asarray(scales, float)
         self.preview, self.mode = preview, mode
         self.kicks = _kicks(self.sys, preview, mode)
+        self.convex = mode != "none"      # a memoryless gain: a non-convex family
+        self.resolution = 1e-13 if preview > 0 or self.half else 0.0
         outputs, rows = _output_rows(self.sys)
         share = [(_half_weights if self.half else dict)({name: 1 / r ** 2})
                  for name, r in zip(self.names, self.scales)]
