@@ -234,3 +234,16 @@ def test_the_limit_is_the_one_central_differences_steer_to():
         assert exact.cost == pytest.approx(steered.cost, rel=1e-10)
         costs.append(exact.cost)
     assert costs[1] < costs[0]
+
+
+def test_the_memoryless_half_car_is_minimised_directly():
+    # a non-convex family: no KKT certificate, J minimised from two starts, the lower
+    # kept; a causal controller, so at or above the wheelbase-preview limit
+    v = HALF_CARS["compact"]
+    w = Weights(0.5, 0.45, 0.05, measure="av")
+    ref = pv.half_car_reference(v, ROAD)
+    none = pv.preview_limit(v, ROAD, w, 0.0, mode="none", sws_max=ref["sws_rms"])
+    base = pv.preview_limit(v, ROAD, w, 0.0, mode="wheelbase", sws_max=ref["sws_rms"])
+    assert math.isnan(none.kkt) and none.convergence["decrement"] <= 1e-12
+    assert none.cost == pytest.approx(min(none.convergence["local_minima"]), rel=1e-12)
+    assert none.cost > base.cost
