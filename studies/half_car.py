@@ -33,7 +33,8 @@ Rows of ``half_car.csv``:
   at or above it (checked by :func:`design.optimize.verify.check_bound`: the
   study refuses to write a contradiction);
 * ``lq_lookahead``: with the road known ``--preview`` s ahead (one row per
-  time; ``half_car_preview.csv`` also has the quarter car's, the front
+  time, by default those of :data:`TABLE_PREVIEW`; ``half_car_preview.csv``
+  has every time of :data:`PREVIEW` and the quarter car's, the front
   corner, against its passive quarter car): the limit of that preview, at
   most the wheelbase-preview limit and non-increasing in the preview time
   (checked).
@@ -121,8 +122,12 @@ VARIABLES = {"passive": ("c1", "k1"), "twin": ("c1", "k1", "c2", "k2"), "active"
 """The designed parameters of each strut the study takes (the PI loop's gains on the
 corner's reference twin network)."""
 
-PREVIEW = (0.0, 0.05, 0.1, 0.2, 0.4, 0.8)
-"""Default look-ahead preview times, s."""
+PREVIEW = (0.0, 0.05, 0.1, 0.15, 0.2, 0.25, 0.3, 0.35, 0.4, 0.45, 0.5, 0.8)
+"""Default look-ahead preview times, s: the curve to where it saturates (0.8 s)."""
+
+TABLE_PREVIEW = (0.05, 0.1, 0.2, 0.4, 0.8)
+"""The default times that also get an ``lq_lookahead`` row in the table (a user's
+``--preview`` times all do)."""
 
 ES = {"max_generations": 60, "mu": 4, "lam": 24, "sigma0": 0.2}
 QUICK = {"max_generations": 3, "mu": 2, "lam": 6, "preview": (0.0, 0.1), "speeds": (),
@@ -462,7 +467,7 @@ def run(args, argv):
     for tp in previews:
         h = wheelbase if tp == 0 else pv.preview_limit(v, road, weights, tp, **lim_kw)
         qlim = pv.preview_limit(qc, road, WEIGHTS, tp, **q_kw)
-        if tp > 0:
+        if tp > 0 and (args.preview is not None or quick or tp in TABLE_PREVIEW):
             rows.append(_lq_row("lq_lookahead", h, preview=tp))
         curve.append({"preview": tp, "half_car_limit": h.cost, "quarter_car_limit": qlim.cost,
                       "half_car_rear_dtl_rms": h.best.rms["dtl_r_rms"]})
@@ -508,10 +513,12 @@ def run(args, argv):
         check_bound(causal["cost"], wheelbase.cost,
                     f"the wheelbase-preview limit {wheelbase.cost:.10g}", tol=tol,
                     labels=causal["system"])
-        # more of the road known: a limit no higher (each look-ahead time and the next)
-        J = [wheelbase.cost] + list(frame.loc[ahead, "cost"])
-        check_bound(J[1:], J[:-1], "the limit with less preview", sense="<=", tol=tol,
-                    labels=[f"look-ahead {t:g} s" for t in frame.loc[ahead, "preview"]])
+        # more of the road known: a limit no higher (each time of the curve and the next,
+        # both cars)
+        for car in ("half_car_limit", "quarter_car_limit"):
+            J = [c[car] for c in curve]
+            check_bound(J[1:], J[:-1], "the limit with less preview", sense="<=", tol=tol,
+                        labels=[f"{car}, look-ahead {c['preview']:g} s" for c in curve[1:]])
         for _, r in frame[simulated].iterrows():  # simulated: within its roads' error
             check_bound([r["cost"]], wheelbase.cost, f"the wheelbase-preview limit "
                         f"{wheelbase.cost:.10g}", labels=[r["system"]],
