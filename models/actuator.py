@@ -67,7 +67,8 @@ from .parameters import ActiveParameters, is_real
 from .strut import strut
 from .twin import TWIN_STATES, TWIN_STRUT_FIELDS, twin_strut
 
-__all__ = ["pade", "actuated_pi", "check_actuator", "pi_strut", "KN"]
+__all__ = ["pade", "pade_phase_error", "max_pade_delay", "PADE_PHASE_TOLERANCE", "actuated_pi",
+           "check_actuator", "pi_strut", "KN"]
 
 KN = 1e3
 """N per kN: the actuator states are held in kN, of the order of the car's
@@ -129,9 +130,7 @@ def pade(delay, order):
     if not delay:
         raise ValueError("pade: give a delay > 0 s")
     n = order
-    c = np.array([factorial(2 * n - k) * factorial(n) / (factorial(2 * n) * factorial(k)
-                                                         * factorial(n - k))
-                  for k in range(n + 1)])
+    c = np.array(_pade_coefficients(n))
     num = c * (-1.0) ** np.arange(n + 1)  # coefficients of sigma^k, sigma = s T
     den = c
     num, den = num / den[n], den / den[n]  # monic denominator
@@ -144,6 +143,69 @@ def pade(delay, order):
     B[-1, 0] = 1.0
     A, B, C = _balanced(A, B, r[None, :])
     return A / delay, B / delay, C, np.array([[d]])
+
+
+PADE_PHASE_TOLERANCE = 5.0
+"""Degrees: the largest phase error of the Padé approximant at the car's wheel-hop
+frequency for which a delay is modelled (:func:`max_pade_delay`)."""
+
+
+def _pade_coefficients(n):
+    """:math:`c_0 .. c_n` of the module docstring."""
+    return [factorial(2 * n - k) * factorial(n) / (factorial(2 * n) * factorial(k)
+                                                   * factorial(n - k)) for k in range(n + 1)]
+
+
+def pade_phase_error(delay, order, frequency):
+    r"""Degrees by which the ``(order, order)`` Padé approximant of a ``delay`` s delay
+    misses its phase :math:`-\omega T` at ``frequency`` Hz (its gain is exact, 1).
+
+    The approximant's phase is :math:`-2 \sum_k \arg(j\omega T - r_k)`, ``r_k`` the
+    roots of :math:`\sum_k c_k \sigma^k` (left half plane, so each term is
+    continuous in :math:`\omega`); the error grows with :math:`\omega T`.
+
+    Parameters
+    ----------
+    delay : float
+        s, >= 0.
+    order : int
+        1 to 10.
+    frequency : float
+        Hz, >= 0.
+
+    Returns
+    -------
+    float
+    """
+    _, delay, order = check_actuator(delay=delay, pade_order=order)
+    x = 2 * np.pi * float(frequency) * (delay or 0.0)
+    roots = np.roots(_pade_coefficients(order)[::-1])
+    return float(np.degrees(abs(x - 2 * np.sum(np.angle(1j * x - roots)))))
+
+
+def max_pade_delay(order, frequency, tolerance=PADE_PHASE_TOLERANCE):
+    """The longest delay whose Padé approximant of ``order`` misses the phase by at
+    most ``tolerance`` degrees at ``frequency`` Hz (:func:`pade_phase_error`), s.
+
+    Parameters
+    ----------
+    order : int
+    frequency : float
+        Hz, > 0.
+    tolerance : float
+        Degrees, > 0.
+
+    Returns
+    -------
+    float
+    """
+    lo, hi = 0.0, 1.0 / frequency
+    while pade_phase_error(hi, order, frequency) <= tolerance:
+        lo, hi = hi, 2 * hi
+    for _ in range(60):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if pade_phase_error(mid, order, frequency) <= tolerance else (lo, mid)
+    return lo
 
 
 def _balanced(A, B, C):

@@ -105,9 +105,10 @@ from design.study import cli, figures, report
 from design.study.design_flags import WIDE_BOUNDS
 
 from design.evaluate.margins import LoopMargins
-from design.optimize.limits import STATES, limit, passive_reference
+from design.optimize.limits import STATES, LimitUnmet, limit, passive_reference
 from design.optimize.verify import TOLERANCE, check_bound
 from design.optimize.methods import minimize
+from design.optimize.multistart import multistart
 from design.paper import DESIGN_VARIABLES, PI_BOUNDS, PI_VARIABLES, WEIGHTS
 from design.problem.problem import Constraint, StationaryProblem
 from design.evaluate.quantities import static_sag
@@ -190,14 +191,6 @@ def _bounds(v):
     return box
 
 
-def _best(problem, starts):
-    """IPOPT from each start: the feasible result of lowest cost (else the least infeasible)."""
-    lo, hi = problem.bounds[:, 0], problem.bounds[:, 1]
-    results = [minimize(problem, "ipopt", x0=np.clip(np.asarray(x, float), lo, hi))
-               for x in starts]
-    return min(results, key=lambda r: (not r.feasible, r.max_violation, r.fun))
-
-
 def _row(system, problem, x, success=True, fixed=None, optimiser="ipopt"):
     frame = problem.evaluate(np.asarray(x, float)[None, :])
     fr = frame.iloc[0]
@@ -219,7 +212,7 @@ def _row(system, problem, x, success=True, fixed=None, optimiser="ipopt"):
 def _realisable(smooth, full, starts, es, log):
     """The realisable design of an actuated loop: ``(x, success, optimiser)``.
 
-    IPOPT (:func:`_best`) from ``starts`` on ``smooth``, the loop without the
+    IPOPT (:func:`design.optimize.multistart.multistart`) from ``starts`` on ``smooth``, the loop without the
     delay-margin constraint (not differentiable). If its optimum keeps too
     short a margin, the ES on ``full``, the same problem with the loop
     margins and ``delay_margin >= limit`` (as ``tune_pi.py``), from the best
@@ -228,7 +221,7 @@ def _realisable(smooth, full, starts, es, log):
     """
     limit = next(c.limit for c in full.constraints if c.criterion == "delay_margin")
     tol = 1e-6 * max(abs(c.limit) for c in full.constraints)
-    r = _best(smooth, starts)
+    r = multistart(smooth, starts)
     cands = [(np.asarray(x, float), True, "start") for x in starts]
     cands.append((r.x, bool(r.success), "ipopt"))
 
@@ -267,13 +260,13 @@ def design_all(v, road, weights, sws_max, acc_max, sag, actuator, es, log):
     ref = problem(passive(), ("c1", "k1"), v.passive())
     rows.append(_row("reference", ref, [v.c1, v.k1], optimiser=""))
     mid = lambda pr: pr.from_unit(np.full(len(pr.variables), 0.5))
-    r = _best(ref, [ref.x0, mid(ref)])
+    r = multistart(ref, [ref.x0, mid(ref)])
     rows.append(_row("passive", ref, r.x, r.success))
     log(f"limits.py: passive designed (cost {r.fun:.6f})")
     tw = problem(twin(), DESIGN_VARIABLES, v.twin())
     start = tw.x0.copy()
     start[list(DESIGN_VARIABLES).index("c2")] *= 2  # the reference twin, c2 off its bound
-    r_tw = _best(tw, [tw.x0, mid(tw), start])
+    r_tw = multistart(tw, [tw.x0, mid(tw), start])
     rows.append(_row("twin", tw, r_tw.x, r_tw.success))
     log(f"limits.py: twin designed (cost {r_tw.fun:.6f})")
     sky = active_pi("skyhook")
@@ -285,7 +278,7 @@ def design_all(v, road, weights, sws_max, acc_max, sag, actuator, es, log):
         """The ideal row (IPOPT from ``starts``) and the realisable row
         (:func:`_realisable`, from the ideal design, it without ``kp`` and ``more``)."""
         ideal = problem(sky, variables, params, margins=LoopMargins())
-        r = _best(ideal, [s(ideal) if callable(s) else s for s in starts])
+        r = multistart(ideal, [s(ideal) if callable(s) else s for s in starts])
         rows.append(_row(label, ideal, r.x, r.success, fixed=fixed))
         log(f"limits.py: {label} designed (cost {r.fun:.6f})")
         # the gains do not move the static sag: with the strut fixed at a design that
@@ -306,6 +299,34 @@ def design_all(v, road, weights, sws_max, acc_max, sag, actuator, es, log):
             [np.r_[r_tw.x, x_pi], lambda pr: pr.x0, mid], "codesign",
             more=[np.r_[r_tw.x, x_pi_act]])
     return rows
+
+
+FLAG_OF = {"sws_max": "--sws-rms", "acc_max": "--acc-max"}
+"""The flag of each limit of :func:`design.optimize.limits.limit`."""
+
+
+def _limits(v, road, weights, ref, sws_max, acc_max, args):
+    """The LQ limit and, with ``acc_max``, the limit at each of :data:`REGULARISATIONS`
+    without it; a limit that no LQ design meets is refused at once, naming its flag
+    (the LQ limit is the best of every row: no row could meet it either)."""
+    try:
+        lim = limit(v, road, weights, reference=ref, sws_max=sws_max, acc_max=acc_max)
+        others = []
+        for eps in REGULARISATIONS if acc_max is not None else ():
+            e = limit(v, road, weights, reference=ref, sws_max=sws_max, regularisation=eps)
+            others.append({"regularisation": eps, "cost": e.cost,
+                           "acc_rms": e.best.rms["acc_rms"], "force_rms": e.best.rms["force_rms"]})
+    except LimitUnmet as exc:
+        name = exc.limits[0]
+        flag, value = FLAG_OF[name], {"sws_max": sws_max, "acc_max": acc_max}[name]
+        given = getattr(args, name.replace("_max", "_rms" if name == "sws_max" else "_max"))
+        shown = f"{flag} {value:g}" if given is not None else \
+            f"{flag} (default {value:g}, the reference car's)"
+        also = f" at --sws-rms {sws_max:g}" if name == "acc_max" else ""
+        raise cli.UsageError(f"{shown}: not even the LQ limit (the best active suspension "
+                             f"without preview, any force) meets it{also}, so no row can "
+                             f"({exc}); raise {flag}") from None
+    return lim, others
 
 
 def run(args, argv):
@@ -334,6 +355,10 @@ def run(args, argv):
     es = {"max_generations": pick("max_generations"), "mu": pick("mu"), "lam": pick("lam"),
           "sigma0": args.sigma0, "seed": args.seed}
     cli.check_es(es["mu"], es["lam"], es["sigma0"])
+    # ---- the LQ limit first: a second, and no design meets a limit that it cannot ----
+    t = time.perf_counter()
+    lim, others = _limits(v, road, weights, ref, sws_max, acc_max, args)
+    limit_seconds = time.perf_counter() - t
     out = cli.output_dir(args.out, RESULTS)
     log = cli.progress(args.quiet)
     inputs = {"study": "limits.py", "argv": list(argv), "vehicle": v.as_dict(),
@@ -357,8 +382,6 @@ def run(args, argv):
     t = time.perf_counter()
     rows = design_all(v, road, weights, sws_max, acc_max, sag, actuator, es, log)
     timing["designs_seconds"] = time.perf_counter() - t
-    t = time.perf_counter()
-    lim = limit(v, road, weights, reference=ref, sws_max=sws_max, acc_max=acc_max)
     lq_row = {"system": "lq", **{n: np.nan for n in DESIGN_VARIABLES + PI_VARIABLES}}
     lq_row.update({k: lim.best.rms[k] for k in ("acc_rms", "acc_wk_rms", "dtl_rms", "sws_rms")})
     lq_row.update(fa_rms=lim.best.rms["force_rms"], cost=lim.cost, static_sag=np.nan,
@@ -366,13 +389,7 @@ def run(args, argv):
                                     lim.best.rms["acc_rms"] - (acc_max or np.inf)),
                   success=True, optimiser="riccati", **{k: np.nan for k in MARGIN_COLUMNS})
     rows.append(lq_row)
-    others = []
-    if acc_max is not None:
-        for eps in REGULARISATIONS:
-            e = limit(v, road, weights, reference=ref, sws_max=sws_max, regularisation=eps)
-            others.append({"regularisation": eps, "cost": e.cost,
-                           "acc_rms": e.best.rms["acc_rms"], "force_rms": e.best.rms["force_rms"]})
-    timing["limit_seconds"] = time.perf_counter() - t
+    timing["limit_seconds"] = limit_seconds
     log(f"limits.py: LQ limit {lim.cost:.6f} ({lim.evaluations} Riccati solves, "
         f"certificate {lim.kkt:.1e})")
     # ---- check: no row below the limit, the regularised limits in order ----

@@ -174,10 +174,11 @@ import numpy as np
 from models.weighting import wk_state_space
 
 from design.evaluate.closed_form import road_intensity
+from design.problem.failures import Infeasible
 from design.optimize.riccati import Lyapunov, care, lyapunov
 
 __all__ = ["STATES", "OUTPUTS", "care", "lyapunov", "active_quarter_car", "LQResult", "lq",
-           "Limit", "limit", "passive_reference"]
+           "Limit", "LimitUnmet", "limit", "passive_reference"]
 
 STATES = ("travel", "vs", "tire_deflection", "vu")
 """Relative states of the active quarter car (m, m/s, m, m/s), then the 8 Wk states."""
@@ -388,6 +389,23 @@ class Limit:
     sensitivity: dict = field(default_factory=dict)
     kkt: float = math.nan
     convergence: dict = field(default_factory=dict)
+
+
+class LimitUnmet(Infeasible):
+    """No LQ design meets a limit given to :func:`limit` (with weights within its
+    ``span``), so no design of the car without preview does: the limit asks for
+    the impossible.
+
+    Attributes
+    ----------
+    limits : tuple of str
+        The limit to relax, ``("sws_max",)`` or ``("acc_max",)`` (the travel
+        limit alone is met), by the names of :func:`limit`'s arguments.
+    """
+
+    def __init__(self, message, limits):
+        super().__init__(message)
+        self.limits = tuple(limits)
 
 
 class _Family:
@@ -883,9 +901,10 @@ def limit(vehicle, road, weights, reference=None, sws_max=None, acc_max=None,
 
     Raises
     ------
+    LimitUnmet
+        No LQ design within the weights' range meets a limit (it names which).
     ValueError
-        A bad argument, no LQ design within the weights' range meets the
-        limits, or the minimum lies at the range's edge.
+        A bad argument, or the minimum lies at the range's edge.
     """
     from design.problem.cost import Weights, weighted_cost
     w = weights
@@ -917,10 +936,14 @@ def limit(vehicle, road, weights, reference=None, sws_max=None, acc_max=None,
         bounds[3] = (acc_max / ref[ka]) ** 2
 
     def unmet(active):
-        what = [f"sws_max = {sws_max:g} m" if i == 2 else f"acc_max = {acc_max:g} m/s^2"
-                for i in active]
-        return (f"limit: no LQ design meets {' and '.join(what)} with weights within "
-                f"1e+-{span:g} of each other: raise the limit")
+        """The LimitUnmet of the limits ``active``: the travel limit alone, or the
+        acceleration limit (the travel limit alone is met, :func:`solve` takes it first)."""
+        name = "acc_max" if 3 in active else "sws_max"
+        what = (f"acc_max = {acc_max:g} m/s^2 together with sws_max = {sws_max:g} m"
+                if 3 in active and 2 in active else f"acc_max = {acc_max:g} m/s^2"
+                if 3 in active else f"sws_max = {sws_max:g} m")
+        return LimitUnmet(f"limit: no LQ design meets {what} with weights within "
+                          f"1e+-{span:g} of each other: raise {name}", (name,))
 
     def run(active, eps, start=None):
         """The minimum with the limits ``active`` met, the force weight ``eps`` held
@@ -945,7 +968,7 @@ def limit(vehicle, road, weights, reference=None, sws_max=None, acc_max=None,
         try:
             phi, step = s.scan()
         except ValueError:
-            raise ValueError(unmet(active)) from None
+            raise unmet(active) from None
         return (s, *s.minimise(phi, step))
 
     def solve(active, eps):

@@ -196,14 +196,26 @@ def actuator_from(args):
     Raises
     ------
     UsageError
-        A Pade order outside 1..10 (the other flags are checked by argparse).
+        A Pade order outside 1..10 (the other flags are checked by argparse), or
+        a delay longer than its Padé approximant models at the wheel-hop
+        frequency of ``--vehicle`` (:func:`models.actuator.max_pade_delay`).
     """
-    from models.actuator import check_actuator
+    from models.actuator import (PADE_PHASE_TOLERANCE, check_actuator, max_pade_delay,
+                                 pade_phase_error)
     try:
         bw, delay, order = check_actuator(args.actuator_bandwidth, args.actuator_delay,
                                           args.pade_order)
     except ValueError as err:
         raise UsageError(f"--actuator-bandwidth/--actuator-delay/--pade-order: {err}") from None
+    hop = vehicle_of(args).frequencies()[1]
+    if delay is not None and pade_phase_error(delay, order, hop) > PADE_PHASE_TOLERANCE:
+        longest = {n: max_pade_delay(n, hop) for n in (order, 10)}
+        raise UsageError(
+            f"--actuator-delay {delay:g}: its Pade approximant of order {order} misses the "
+            f"delay's phase by {pade_phase_error(delay, order, hop):.3g} degrees at the "
+            f"car's wheel-hop frequency ({hop:.3g} Hz), so the loop would be the "
+            f"approximant's, not the delay's; give a delay of at most {longest[order]:.3g} s "
+            f"({longest[10]:.3g} s with --pade-order 10)")
     return {"bandwidth": bw, "delay": delay, "pade_order": order}
 
 

@@ -260,3 +260,23 @@ def test_stationary_cost_of_a_fast_actuator_is_the_ideal_loops():
         fast = pi_problem(RANDOM, TwinParameters(), stationary=True, actuator=act).evaluate(x)
         assert (fast["failure"] == "").all()
         np.testing.assert_allclose(fast["cost"], ideal, rtol=2e-3)
+
+
+def test_pade_phase_error_against_scipy_pade():
+    """The approximant's phase error, from its roots, against scipy's Padé
+    approximant of the Taylor series of exp(-x) evaluated on the imaginary axis;
+    max_pade_delay meets the tolerance at its delay."""
+    from math import factorial
+    from scipy.interpolate import pade as scipy_pade
+    from models.actuator import PADE_PHASE_TOLERANCE, max_pade_delay, pade_phase_error
+    f = 4.0
+    for n in (1, 3, 6, 10):
+        p, q = scipy_pade([(-1.0) ** k / factorial(k) for k in range(2 * n + 1)], n)
+        for T in (0.005, 0.05, 0.2):
+            x = 2 * np.pi * f * T
+            w = np.linspace(0, x, 2001)  # unwrap the phase along the axis
+            phase = np.unwrap(np.angle(p(1j * w) / q(1j * w)))[-1]
+            assert pade_phase_error(T, n, f) == pytest.approx(np.degrees(abs(phase + x)),
+                                                              abs=1e-6)
+        T = max_pade_delay(n, f)
+        assert pade_phase_error(T, n, f) == pytest.approx(PADE_PHASE_TOLERANCE, rel=1e-6)

@@ -164,9 +164,42 @@ def test_realisable_pi_is_stable_with_the_exact_delay(quick):
     (["--actuator-bandwidth", "0"], "must be > 0"),
     (["--min-delay-margin", "-0.01"], "must be > 0"),
     (["--pade-order", "11"], "1 to 10"),
+    (["--actuator-delay", "10"], "--actuator-delay 10: its Pade approximant of order 6"),
     (["--mu", "6", "--lam", "6"], "must be > --mu"),
 ])
 def test_bad_flags_one_line_exit_2(args, words, tmp_path, capsys):
     assert limits.main([*args, "--quiet", "--out", str(tmp_path)]) == 2
     err = capsys.readouterr().err
     assert words in err and err.count("\n") == 1
+
+
+@pytest.mark.parametrize("args, flag", [(["--sws-rms", "1e-6"], "--sws-rms 1e-06"),
+                                        (["--acc-max", "1e-6"], "--acc-max 1e-06")])
+def test_unattainable_limit_refused_before_any_design(args, flag, tmp_path, capsys,
+                                                      monkeypatch):
+    """A limit that not even the LQ limit meets (it bounds every row) is refused from
+    the LQ search alone, naming the flag the user gave: no strut is designed (it took
+    30-60 s before) and no output folder is made."""
+    def no_design(*a, **k):
+        raise AssertionError("a design ran before the limit was checked")
+    monkeypatch.setattr(limits, "design_all", no_design)
+    out = tmp_path / "new"
+    assert limits.main([*args, "--quick", "--quiet", "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and flag in err and "LQ limit" in err, err
+    assert not out.exists()
+
+
+def test_limit_unmet_names_the_limit():
+    """The library's refusal says which limit to relax: the travel limit alone, or the
+    acceleration limit when the travel limit alone is met."""
+    from design.optimize.limits import LimitUnmet, limit, passive_reference
+    from design.paper import WEIGHTS
+    v, road = vehicle("table3"), RandomRoad("D", 20.0)
+    ref = passive_reference(v, road)
+    with pytest.raises(LimitUnmet, match="sws_max = 1e-06") as exc:
+        limit(v, road, WEIGHTS, reference=ref, sws_max=1e-6, acc_max=ref["acc_rms"])
+    assert exc.value.limits == ("sws_max",)
+    with pytest.raises(LimitUnmet, match="acc_max = 1e-06") as exc:
+        limit(v, road, WEIGHTS, reference=ref, sws_max=ref["sws_rms"], acc_max=1e-6)
+    assert exc.value.limits == ("acc_max",)
