@@ -71,6 +71,7 @@ def output_dir(path, default, flag="--out"):
                          f"the current folder); name the folder, e.g. {flag} .")
     folder = Path(path) if path is not None else results_folder(default)
     shown = f"{flag} {path}" if path is not None else f"output folder {folder}"
+    made = [d for d in (folder, *folder.parents) if not d.exists()]  # deepest first
     try:
         if folder.exists() and not folder.is_dir():
             raise UsageError(f"{shown}: exists and is not a folder")
@@ -82,7 +83,8 @@ def output_dir(path, default, flag="--out"):
                          "writable folder") from None
     run = _RUN.get()
     if run is not None:  # the study's files in this folder: locked, replaced as one
-        study, stack, held, _ = run
+        study, stack, held, _, created = run
+        created.extend(made)
         key = folder.resolve()
         if key not in held:
             stack.enter_context(files.OutputSet(folder / study, writer=study, shown=shown))
@@ -104,21 +106,30 @@ def study_outputs(study):
     naming the process that writes it, and every file the run writes there
     through the one writer is staged and replaces the earlier ones only when
     the run ends without error. An error, a refusal or a signal leaves the
-    folder as it was. :func:`design.study.entry.run_main` runs every study in
-    it.
+    folder as it was: a folder the run created (it holds the lock meanwhile)
+    is removed again, with the parents it created, where it is still empty.
+    :func:`design.study.entry.run_main` runs every study in it.
 
     Parameters
     ----------
     study : str
         The study's name (its parser's ``prog``, e.g. ``networks.py``).
     """
-    after = []
-    with contextlib.ExitStack() as stack:
-        token = _RUN.set((study, stack, set(), after))
-        try:
-            yield
-        finally:
-            _RUN.reset(token)
+    after, created = [], []
+    committed = False
+    try:
+        with contextlib.ExitStack() as stack:
+            token = _RUN.set((study, stack, set(), after, created))
+            try:
+                yield
+            finally:
+                _RUN.reset(token)
+        committed = True
+    finally:
+        if not committed:  # refused, failed or stopped: no folder of its own left behind
+            for folder in created:  # deepest first; a folder another writer uses is not empty
+                with contextlib.suppress(OSError):
+                    folder.rmdir()
     for call in after:  # every set committed: what reads the outputs back
         call()
 

@@ -55,6 +55,20 @@ def test_a_failed_run_replaces_nothing(tmp_path, capsys):
     assert contents(tmp_path) == old            # the inputs file of the failed run too
 
 
+def test_a_refused_run_leaves_no_folder_of_its_own(tmp_path, capsys):
+    """A new --out (and the parents it needs) is gone again after a refusal; a folder
+    that existed before stays, and a finished run keeps the folder it made."""
+    def refused(out):
+        report.write_json(out / "s_inputs.json", {"run": "new"})
+        raise cli.UsageError("--sws-rms 1e-06: not met")
+    assert study(refused, tmp_path / "new" / "deeper") == 2
+    assert "--sws-rms" in capsys.readouterr().err
+    assert list(tmp_path.iterdir()) == []
+    assert study(refused, tmp_path) == 2 and tmp_path.is_dir()
+    assert study(lambda out: report.write_json(out / "s.json", {}) and 0, tmp_path / "kept") == 0
+    assert sorted(p.name for p in (tmp_path / "kept").iterdir()) == ["s.json"]
+
+
 def test_a_signal_replaces_nothing_and_exits_143(tmp_path, capsys):
     old = earlier(tmp_path)
 
