@@ -342,9 +342,9 @@ def run(args, argv):
     weights = replace(WEIGHTS, measure=args.acc)
     ref = passive_reference(v, road)
     sws_max = args.sws_rms if args.sws_rms is not None else ref["sws_rms"]
-    if args.acc_max is not None and args.acc != "acc_wk":
-        raise cli.UsageError("--acc-max is for --acc acc_wk (with unweighted ACC the "
-                             "acceleration is in the cost and bounds the force already)")
+    cli.check_needs(args, ("--acc-max",), args.acc == "acc_wk", "--acc acc_wk",
+                    "with unweighted ACC the acceleration is in the cost and bounds the "
+                    "force already")
     acc_max = None if args.acc != "acc_wk" else (args.acc_max if args.acc_max is not None
                                               else ref["acc_rms"])
     m = passive()

@@ -430,6 +430,8 @@ def run(args, argv):
                           RANDOM_STARTS["quick" if args.quick else "default"])
     settings["es_starts"] = (args.es_starts if args.es_starts is not None else
                              ES_STARTS["quick" if args.quick else "default"])
+    cli.check_needs(args, ("--workers", "--scheduler", "--random-starts", "--es-starts"),
+                    args.search is not None, "--search N", "the structure search's settings")
     if args.search and args.max_generations is None:
         settings["max_generations"] = SEARCH_GENERATIONS["quick" if args.quick else "default"]
     cli.check_es(settings["mu"], settings["lam"], args.sigma0)

@@ -245,10 +245,7 @@ def _simulate(args, model, p, road, settings):
     ``settings``); StudyError (a one-line error, exit 1) if the integration failed."""
     horizon = args.horizon if args.horizon is not None else DEFAULT_HORIZON[args.road]
     cli.samples(horizon, args.dt)
-    if args.start == "stationary" and args.road != "random":
-        raise cli.UsageError("--start stationary applies to the random road (a step starts "
-                             "at rest)")
-    start = args.start or ("stationary" if args.road == "random" else "rest")
+    start = cli.start_of(args)
     if args.road == "random":  # linear between its samples; the step held (models.road)
         profile = road.sample(args.dt, horizon, args.road_seed)
         settings["seed"] = args.road_seed

@@ -178,6 +178,7 @@ def _setup(args):
                      "sweep fewer designs (or fewer --vars) per run")
     if not args.stationary:
         cli.samples(s.horizon, s.dt)
+    s.start = cli.start_of(args)
     if args.road == "step":
         cli.check_step(args.height, args.step_time, s.horizon, s.dt)
     cli.check_dask(args)
@@ -214,7 +215,7 @@ def _scenarios(args, s):
         if args.seeds is not None or args.road_seeds is not None:
             s.notes.append(f"{flag} ignored: the step road has no realisations")
         return [Scenario("step", horizon=s.horizon, dt=s.dt, height=args.height,
-                         step_time=args.step_time)]
+                         step_time=args.step_time, start=s.start)]
     seeds = (list(args.seeds) if args.seeds is not None
              else list(range(1, (args.road_seeds or 1) + 1)))
     if args.stationary and len(seeds) > 1:

@@ -17,7 +17,7 @@ import math
 from design.evaluate import sizes
 from design.study.errors import StudyError, UsageError, one_line
 
-__all__ = ["MAX_SAMPLES", "MAX_POINTS", "check_es", "samples", "check_step",
+__all__ = ["MAX_SAMPLES", "MAX_POINTS", "check_es", "samples", "check_step", "check_needs",
            "check_stable_step", "check_stationary", "check_shooting", "check_installed",
            "check_count", "check_optimum", "check_reported", "apply_params"]
 
@@ -133,6 +133,29 @@ def check_stationary(args):
     if args.stationary and args.road != "random":
         raise UsageError("--stationary needs the random road (the step response has no "
                          "stationary state): drop --stationary or use --road random")
+
+
+def check_needs(args, flags, present, needed, why=""):
+    """UsageError for the first of ``flags`` given (its value not None) while
+    ``present`` is False: it means something only with ``needed``, and a flag a
+    run ignores would be recorded as if it had acted.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+    flags : sequence of str
+        The dependent flags, e.g. ``("--workers",)``; their defaults are None.
+    present : bool
+        Whether ``needed`` is in force.
+    needed : str
+        What they need, as the user gives it (``"--search N"``).
+    why : str
+        Why, in the message.
+    """
+    for name in flags:
+        if not present and getattr(args, name.lstrip("-").replace("-", "_")) is not None:
+            raise UsageError(f"{name} is for {needed}{f' ({why})' if why else ''}; without "
+                             f"it the flag would be ignored: drop {name} or give {needed}")
 
 
 def check_shooting(n, shooting, where=""):

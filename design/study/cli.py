@@ -28,6 +28,7 @@ from design.study.arguments import (HelpFormatter, Parser, bound, constraint, cr
                                     nonnegative_float, nonnegative_int, param_assignment,
                                     positive_float, positive_int)
 from design.study.checks import (MAX_POINTS, MAX_SAMPLES, apply_params, check_count, check_es,
+                                 check_needs,
                                  check_installed, check_optimum, check_reported,
                                  check_shooting, check_stable_step, check_stationary, check_step, samples)
 from design.study.entry import Terminated, entry, run_main
@@ -38,7 +39,7 @@ from design.study.folders import (after_outputs, check_writable, output_dir, out
 from design.study.groups import (ACTUATOR, DEFAULT_VEHICLE, actuator_from, add_actuator,
                                  add_dask, add_es, add_output, add_random_road, add_step_road,
                                  add_vehicle, check_dask, on_vehicle, random_scenario,
-                                 vehicle_of)
+                                 start_of, vehicle_of)
 from design.study.progress import es_progress, library_progress, progress
 
 __all__ = ["Flag", "FLAGS", "PER_STUDY", "flag", "flag_table", "flag_or", "Parser",
@@ -46,9 +47,10 @@ __all__ = ["Flag", "FLAGS", "PER_STUDY", "flag", "flag_table", "flag_or", "Parse
            "USAGE_ERROR", "STUDY_FAILED", "positive_float", "nonnegative_float", "finite_float",
            "positive_int", "nonnegative_int", "int_at_least", "param_assignment", "bound",
            "constraint", "criterion", "criterion_names", "DEFAULT_VEHICLE", "add_vehicle",
-           "vehicle_of", "on_vehicle", "add_random_road", "random_scenario", "add_step_road",
+           "vehicle_of", "on_vehicle", "add_random_road", "random_scenario", "start_of",
+           "add_step_road",
            "add_es", "ACTUATOR", "add_actuator", "actuator_from", "add_dask", "check_dask",
-           "add_output", "check_es", "samples", "check_step", "check_stationary",
+           "add_output", "check_es", "check_needs", "samples", "check_step", "check_stationary",
            "check_shooting", "check_installed", "check_count", "check_optimum", "check_reported",
            "check_stable_step", "apply_params", "MAX_SAMPLES", "MAX_POINTS", "results_folder",
            "output_dir", "output_file", "check_writable", "study_outputs", "after_outputs", "progress", "es_progress",

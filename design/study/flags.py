@@ -102,7 +102,8 @@ FLAGS = {f.name: f for f in (
          options={"action": "store_true"}),
     Flag("--quick", "smoke-test settings in seconds (explicit flags win)", default="off",
          value=False, options={"action": "store_true"}),
-    Flag("--vehicle", "quarter car of models.vehicles: masses, tyre, reference passive car",
+    Flag("--vehicle", "quarter car of models.vehicles (masses, tyre, reference passive "
+         f"car): {', '.join(_vehicles())}",
          default="table3", value=argparse.SUPPRESS,
          options={"choices": _vehicles(), "metavar": "NAME"}),
     Flag("--road", "road input", default="random", value="random",

@@ -3,8 +3,8 @@
 * the car: :func:`add_vehicle` (``--vehicle``), read by :func:`vehicle_of` and
   :func:`on_vehicle`;
 * the road: :func:`add_random_road` (``--class``, ``--speed``, ``--f0``,
-  ``--start``), read by :func:`random_scenario`; :func:`add_step_road`
-  (``--height``, ``--step-time``);
+  ``--start``), read by :func:`random_scenario` and :func:`start_of`;
+  :func:`add_step_road` (``--height``, ``--step-time``);
 * the optimiser: :func:`add_es` (``--mu``, ``--lam``, ``--sigma0``, ``--seed``);
 * the realisable actuator: :func:`add_actuator`, read by :func:`actuator_from`;
 * Dask: :func:`add_dask` (``--workers`` or ``--scheduler``), checked by
@@ -25,7 +25,7 @@ from design.study.errors import UsageError
 from design.study.flags import flag
 
 __all__ = ["DEFAULT_VEHICLE", "add_vehicle", "vehicle_of", "on_vehicle", "add_random_road",
-           "random_scenario", "add_step_road", "add_es", "ACTUATOR", "add_actuator",
+           "random_scenario", "start_of", "add_step_road", "add_es", "ACTUATOR", "add_actuator",
            "actuator_from", "add_dask", "check_dask", "add_output"]
 
 
@@ -123,6 +123,29 @@ def random_scenario(args, seeds=(1,), horizon=None, dt=1e-3):
     from design.problem.scenario import Scenario
     return Scenario("random", args.road_class, args.speed, getattr(args, "f0", 0.0),
                     tuple(seeds), horizon, dt, start=getattr(args, "start", None))
+
+
+def start_of(args):
+    """Where the simulations of ``--road`` start: ``--start``, else the road's default
+    (a stationary sample on the random road, rest on a step).
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        With ``start`` and ``road`` (absent: the random road).
+
+    Raises
+    ------
+    UsageError
+        ``--start stationary`` on a step (the stationary distribution is the
+        random road's).
+    """
+    road, start = getattr(args, "road", "random"), getattr(args, "start", None)
+    if start == "stationary" and road != "random":
+        raise UsageError(f"--road {road} --start stationary: a step starts at rest (the "
+                         "stationary distribution is the random road's); drop --start or "
+                         "give --start rest")
+    return start or ("stationary" if road == "random" else "rest")
 
 
 def add_step_road(group):

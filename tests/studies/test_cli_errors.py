@@ -131,6 +131,38 @@ def test_stationary_needs_the_random_road_in_one_wording(studies, capsys, tmp_pa
     assert not any(tmp_path.iterdir())
 
 
+@pytest.mark.parametrize("name, argv", [
+    ("simulate", ["--road", "step", "--start", "stationary"]),
+    ("sweep", ["--quick", "--vars", "c1", "k1", "--road", "step", "--start", "stationary"]),
+])
+def test_a_stationary_start_on_a_step_is_refused_in_one_wording(studies, capsys, tmp_path,
+                                                                name, argv):
+    """The sweep recorded it as ``rest`` and ran; both now refuse it in one check."""
+    out = ["--out", str(tmp_path / "new")] if name == "sweep" else []
+    line = _one_line_error(studies, capsys, name, argv + out)
+    assert "--road step --start stationary: a step starts at rest" in line
+    assert not (tmp_path / "new").exists()
+
+
+def test_flags_of_the_structure_search_without_it_are_refused(capsys, tmp_path):
+    """``networks.py --workers 2`` without ``--search`` ran without Dask, silently."""
+    networks = load_study("networks")
+    for flag in (["--workers", "2"], ["--es-starts", "1"]):
+        argv = ["--network", "k | c", "--quick", "--quiet", "--out", str(tmp_path / "n"),
+                *flag]
+        assert networks.main(argv) == 2
+        err = capsys.readouterr().err
+        assert f"{flag[0]} is for --search N" in err and err.count("\n") == 1, err
+    assert not (tmp_path / "n").exists()
+
+
+def test_the_vehicle_flag_names_every_vehicle():
+    from design.study.flags import FLAGS
+    from models.vehicles import VEHICLES
+    text = FLAGS["--vehicle"].meaning
+    assert all(name in text for name in VEHICLES)
+
+
 @pytest.mark.parametrize("name", ["optimize_random", "optimize_step", "tune_pi"])
 def test_shooting_that_does_not_divide_the_samples_names_divisors(studies, capsys, tmp_path,
                                                                    name):
