@@ -49,7 +49,7 @@ def _run(args, argv):
         raise cli.UsageError(f"--out {folder}: no such folder; give the folder the study "
                              "wrote its results to")
     html.study_files(folder, args.study)  # refuse a study without results before writing
-    cli.check_writable(folder / f"{args.study}.html", "--out")
+    cli.output_file(str(folder / f"{args.study}.html"), "--out", ".html")  # locked for the run
     path = html.write(folder, args.study, args.max_rows)
     cli.progress(args.quiet)(f"wrote {shown(path)}")
     return 0

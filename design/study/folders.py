@@ -1,4 +1,5 @@
-"""Where a study writes: its output folder and the files its flags name, checked before any work.
+"""Where a study writes: its output folder and the files its flags name, checked before any
+work and, within a run (:func:`study_outputs`), locked for it.
 
 :func:`output_dir` (``--out DIR``, by default :func:`results_folder`: the
 project's ``results/`` in a checkout, ``./results`` when installed),
@@ -81,15 +82,22 @@ def output_dir(path, default, flag="--out"):
     except OSError as exc:
         raise UsageError(f"{shown}: cannot write there ({exc.strerror or exc}); choose a "
                          "writable folder") from None
+    _take(folder, folder.resolve(), shown, made, in_folder=True)
+    return folder
+
+
+def _take(path, key, shown, made=(), in_folder=False):
+    """Within :func:`study_outputs`: the run's :class:`design.files.OutputSet` on
+    ``path`` (``in_folder``: on ``path/<study>``, the study's set in a folder), once
+    per ``key``; the folders ``made`` are the run's, removed if it does not finish."""
     run = _RUN.get()
-    if run is not None:  # the study's files in this folder: locked, replaced as one
+    if run is not None:  # the study's files here: locked, replaced as one
         study, stack, held, _, created = run
         created.extend(made)
-        key = folder.resolve()
         if key not in held:
-            stack.enter_context(files.OutputSet(folder / study, writer=study, shown=shown))
+            path = path / study if in_folder else path
+            stack.enter_context(files.OutputSet(path, writer=study, shown=shown))
             held.add(key)
-    return folder
 
 
 _RUN = contextvars.ContextVar("design_study_run", default=None)
@@ -186,13 +194,19 @@ def output_file(text, flag, suffix, why=""):
     -------
     pathlib.Path
         The file (not created: a probe of a new file is removed again).
+        Within :func:`study_outputs` it is the first file of a set of the run,
+        locked (``.<name>.lock`` beside it: a second run writing the same file
+        is refused at once) and replaced, with what else the run writes
+        beside it, when the run ends without error.
     """
     path = Path(text)
     if path.suffix.lower() != suffix:
         raise UsageError(f"{flag} {text}: the file name must end in {suffix}{why}")
     if not path.parent.is_dir():
         raise UsageError(f"{flag} {text}: folder {str(path.parent)!r} does not exist")
-    return check_writable(path, flag)
+    check_writable(path, flag)
+    _take(path, path.resolve(), f"{flag} {text}")
+    return path
 
 
 def check_writable(path, flag):

@@ -197,3 +197,32 @@ def test_the_html_page_of_a_run_shows_its_own_outputs(tmp_path):
     assert study(body, tmp_path) == 0
     page = (tmp_path / "s.html").read_text()
     assert "new" in page and "earlier" not in page
+
+
+def test_a_file_a_flag_names_and_the_html_page_are_locked_for_the_run(tmp_path, capsys):
+    """``simulate.py --plot FILE`` and ``html_report.py`` take the run's lock on the file
+    they write: while another writer holds it, the run is refused and the earlier
+    file is left as it was (they wrote through it before)."""
+    from design import files
+    png = tmp_path / "step.png"
+    png.write_bytes(b"earlier")
+    lock = files.FileLock(png)
+    try:
+        code = load_study("simulate").main(["--model", "passive", "--road", "step",
+                                            "--horizon", "3", "--plot", str(png)])
+    finally:
+        lock.release()
+    assert code == 2 and "is being written by another running" in capsys.readouterr().err
+    assert png.read_bytes() == b"earlier" and not png.with_suffix(".csv").exists()
+    report.write_json(tmp_path / "s_inputs.json", {"run": "earlier"})
+    page = tmp_path / "s.html"
+    lock = files.FileLock(page)
+    try:
+        code = load_study("html_report").main(["--study", "s", "--out", str(tmp_path),
+                                               "--quiet"])
+    finally:
+        lock.release()
+    assert code == 2 and "is being written by another running" in capsys.readouterr().err
+    assert not page.exists()
+    assert load_study("html_report").main(["--study", "s", "--out", str(tmp_path),
+                                           "--quiet"]) == 0 and page.exists()
