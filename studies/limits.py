@@ -209,7 +209,7 @@ def _row(system, problem, x, success=True, fixed=None, optimiser="ipopt"):
     return row
 
 
-def _realisable(smooth, full, starts, es, log):
+def _realisable(smooth, full, starts, es, log, fallback=None):
     """The realisable design of an actuated loop: ``(x, success, optimiser)``.
 
     IPOPT (:func:`design.optimize.multistart.multistart`) from ``starts`` on ``smooth``, the loop without the
@@ -217,12 +217,17 @@ def _realisable(smooth, full, starts, es, log):
     short a margin, the ES on ``full``, the same problem with the loop
     margins and ``delay_margin >= limit`` (as ``tune_pi.py``), from the best
     feasible design so far. Kept: the feasible design of lowest cost on
-    ``full`` among the starts (``optimiser`` ``"start"``), IPOPT's and the ES's.
+    ``full`` among the starts (``optimiser`` ``"start"``), IPOPT's and the ES's;
+    ``fallback`` (the loop without feedback, stable with any actuator) is one
+    more candidate, not an IPOPT start: what is kept where every start's loop is
+    unstable (a long delay).
     """
     limit = next(c.limit for c in full.constraints if c.criterion == "delay_margin")
     tol = 1e-6 * max(abs(c.limit) for c in full.constraints)
     r = multistart(smooth, starts)
     cands = [(np.asarray(x, float), True, "start") for x in starts]
+    if fallback is not None:
+        cands.append((np.asarray(fallback, float), True, "start"))
     cands.append((r.x, bool(r.success), "ipopt"))
 
     def best():
@@ -271,7 +276,9 @@ def design_all(v, road, weights, sws_max, acc_max, sag, actuator, es, log):
     log(f"limits.py: twin designed (cost {r_tw.fun:.6f})")
     sky = active_pi("skyhook")
     loop = {k: actuator[k] for k in ("bandwidth", "delay", "pade_order")}
-    act = active_pi("skyhook", **loop)
+    # its defaults without feedback: a loop stable with any actuator (the stationary
+    # evaluator reads the model at them); the gains are always given
+    act = active_pi("skyhook", defaults=v.active(kp=0.0, ki=0.0), **loop)
     margin = (Constraint("delay_margin", ">=", actuator["min_delay_margin"]),)
 
     def designs(variables, params, starts, label, fixed=None, more=()):
@@ -287,8 +294,10 @@ def design_all(v, road, weights, sws_max, acc_max, sag, actuator, es, log):
         full = problem(act, variables, params, LoopMargins(**loop), margin, sag=sag)
         no_kp = r.x.copy()
         no_kp[list(variables).index("kp")] = 0.0  # no added mass: stable with any actuator
+        off = no_kp.copy()
+        off[list(variables).index("ki")] = 0.0  # no feedback: stable with any actuator
         x, ok, how = _realisable(problem(act, variables, params, sag=sag), full,
-                                 [r.x, no_kp, *more], es, log)
+                                 [r.x, no_kp, *more], es, log, fallback=off)
         rows.append(_row(f"{label}_realisable", full, x, ok, fixed=fixed, optimiser=how))
         log(f"limits.py: {label}_realisable designed (cost {rows[-1]['cost']:.6f}, {how})")
         return r.x, x
