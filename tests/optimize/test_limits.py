@@ -465,7 +465,7 @@ def test_bad_input_is_refused(refs, monkeypatch):
         limit("table3", ROAD, WEIGHTS, reference=ref, sws_max=-1.0)
     with pytest.raises(ValueError, match="meets sws_max"):
         limit("table3", ROAD, UNWEIGHTED, reference=ref, sws_max=1e-6, span=1.0)
-    with pytest.raises(ValueError, match="meets sws_max .* and acc_max"):  # too little force
+    with pytest.raises(ValueError, match="meets acc_max .* together with sws_max"):  # force
         limit("compact", ROAD, WEIGHTS, reference=refs["compact"],
               sws_max=0.5 * refs["compact"]["sws_rms"], acc_max=refs["compact"]["acc_rms"])
     with pytest.raises(ValueError, match="acc_max"):
