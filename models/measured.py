@@ -299,9 +299,15 @@ class MeasuredProfile:
         import pandas as pd
         path = Path(path)
         if not path.is_file():
-            raise ValueError(f"profile file {str(path)!r} does not exist")
+            what = "is a folder, not a file" if path.is_dir() else "does not exist"
+            raise ValueError(f"profile file {str(path)!r} {what}")
+        import io
         try:
-            frame = pd.read_csv(path)
+            frame = pd.read_csv(io.StringIO(path.read_text(encoding="utf-8-sig")))
+        except UnicodeDecodeError as err:  # as design.files.not_utf8 words it
+            byte = err.object[err.start:err.start + 1].hex() if err.object else "?"
+            raise ValueError(f"profile file {path.name!r}: not UTF-8 text (byte 0x{byte} at "
+                             f"position {err.start}): save it as UTF-8") from None
         except (ValueError, OSError) as err:
             raise ValueError(f"profile file {path.name!r} is not a CSV table: "
                              f"{str(err).splitlines()[0]}") from None

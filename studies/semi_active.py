@@ -269,6 +269,7 @@ def run(args, argv):
     base = Scenario("random", road_class=args.road_class, speed=args.speed, f0=args.f0,
                     seeds=tuple(range(1, s["road_seeds"] + 1)), horizon=s["horizon"],
                     dt=s["dt"], start=args.start)
+    base.replace(seeds=tuple(range(101, 101 + s["held_out"])))  # the held-out roads' size
     road = base.road_model()
     if road.f0 != 0 and "clipped_optimal" in args.laws:
         raise cli.UsageError(f"--f0 {road.f0:g}: clipped_optimal and the LQ limit need a white "

@@ -91,6 +91,14 @@ class Scenario:
         except TypeError:
             raise ValueError(f"Scenario.seeds = {self.seeds!r}: give a tuple of integers "
                              ">= 0") from None
+        horizon = DEFAULT_HORIZON.get(self.road) if self.horizon is None else self.horizon
+        if is_real(horizon) and is_real(self.dt) and np.isfinite([horizon, self.dt]).all() \
+                and self.dt > 0:  # the size first, before any work per seed
+            from design.evaluate.sizes import MAX_ROAD_SAMPLES, check_size
+            check_size(len(seeds) * (round(horizon / self.dt) + 1), MAX_ROAD_SAMPLES,
+                       f"road samples of {len(seeds)} seed(s) x {horizon:g} s at "
+                       f"dt = {self.dt:g} s (the profiles are held at once)",
+                       "fewer road seeds or a shorter horizon")
         if not seeds or not all(is_integer(s) and s >= 0 for s in seeds):
             raise ValueError(f"Scenario.seeds = {self.seeds!r}: give at least one seed, "
                              "each an integer >= 0")
@@ -122,11 +130,6 @@ class Scenario:
             raise ValueError(f"Scenario.seeds = {self.seeds!r}: seed(s) "
                              f"{sorted({s for s in self.seeds if self.seeds.count(s) > 1})} "
                              "repeated; each realisation counts once, give distinct seeds")
-        from design.evaluate.sizes import MAX_ROAD_SAMPLES, check_size
-        check_size(len(self.seeds) * (round(self.horizon / self.dt) + 1), MAX_ROAD_SAMPLES,
-                   f"road samples of {len(self.seeds)} seed(s) x {self.horizon:g} s at "
-                   f"dt = {self.dt:g} s (the profiles are held at once)",
-                   "fewer road seeds or a shorter horizon")
         if self.road == "step":
             sr.profile(self.dt, self.horizon)  # step time on the grid, within the horizon
         if self.window is not None:

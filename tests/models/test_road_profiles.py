@@ -92,6 +92,22 @@ def test_bad_profiles_one_line(distance, elevation, message, tmp_path):
     assert "\n" not in str(err.value)
 
 
+def test_profile_files_that_cannot_be_read_are_named(tmp_path):
+    """A file that is not UTF-8 names the file and the byte (it gave pandas' codec
+    error); a folder is a folder, not a missing file; a BOM is no column name."""
+    bad = tmp_path / "road.csv"
+    bad.write_bytes(b"distance,elevation\n0,\xff\n")
+    with pytest.raises(ValueError, match=r"'road.csv': not UTF-8 text \(byte 0xff at "
+                                         r"position 21\)"):
+        MeasuredProfile.read_csv(bad)
+    with pytest.raises(ValueError, match="is a folder, not a file"):
+        MeasuredProfile.read_csv(tmp_path)
+    bom = tmp_path / "bom.csv"
+    bom.write_bytes(b"\xef\xbb\xbf" + "".join(f"{0.1 * i:.1f},0\n" for i in range(20)).join(
+        [b"distance,elevation\n".decode(), ""]).encode())
+    assert MeasuredProfile.read_csv(bom).distance.size == 20
+
+
 def test_event_shapes_and_the_rigid_wheel():
     dt, v, R = 1e-3, 10.0, 0.3
     hump = event_profile(SpeedHump(), v, dt, 2.0, start=0.5, tyre_radius=None)

@@ -64,3 +64,17 @@ def test_bad_input_is_one_line_exit_2(study, tmp_path, capsys, argv, text):
     code = study.main(argv + ["--quick", "--out", str(tmp_path)])
     err = capsys.readouterr().err
     assert code == 2 and text in err and len(err.strip().splitlines()) == 1, err
+
+
+def test_held_out_roads_too_many_are_refused_before_any_work(study, tmp_path, capsys,
+                                                             monkeypatch):
+    """``--held-out 10**7``: the roads' size is refused from the flags alone (it was
+    checked when the held-out problem was built, after every design)."""
+    def no_work(*a, **k):
+        raise AssertionError("a problem was built before the sizes were checked")
+    monkeypatch.setattr(study, "semi_active_problem", no_work)
+    code = study.main(["--quick", "--quiet", "--held-out", "10000000",
+                       "--out", str(tmp_path / "new")])
+    err = capsys.readouterr().err
+    assert code == 2 and "road samples of 10000000 seed(s)" in err, err
+    assert not (tmp_path / "new").exists()
