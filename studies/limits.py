@@ -107,7 +107,7 @@ from design.study.design_flags import WIDE_BOUNDS
 from design.evaluate.margins import LoopMargins
 from design.optimize.limits import STATES, LimitUnmet, limit, passive_reference
 from design.optimize.verify import TOLERANCE, check_bound
-from design.optimize.methods import minimize
+from design.optimize.methods import feasible, minimize
 from design.optimize.multistart import multistart
 from design.paper import DESIGN_VARIABLES, PI_BOUNDS, PI_VARIABLES, WEIGHTS
 from design.problem.problem import Constraint, StationaryProblem
@@ -203,6 +203,7 @@ def _row(system, problem, x, success=True, fixed=None, optimiser="ipopt"):
     row["cost"] = float(fr["cost"])
     row["static_sag"] = float(fr["static_sag"]) if "static_sag" in fr else np.nan
     row["max_violation"] = float(fr["max_violation"])
+    row["feasible"] = bool(feasible(frame, problem.constraints)[0])  # the one rule
     row["success"] = bool(success)
     row.update({k: float(fr[k]) if k in fr else np.nan for k in MARGIN_COLUMNS})
     row["optimiser"] = optimiser
@@ -396,6 +397,9 @@ def run(args, argv):
     lq_row.update(fa_rms=lim.best.rms["force_rms"], cost=lim.cost, static_sag=np.nan,
                   max_violation=max(0.0, lim.best.rms["sws_rms"] - sws_max,
                                     lim.best.rms["acc_rms"] - (acc_max or np.inf)),
+                  feasible=bool(lim.best.rms["sws_rms"] - sws_max <= 1e-6 * sws_max
+                                and lim.best.rms["acc_rms"] - (acc_max or np.inf)
+                                <= 1e-6 * (acc_max or np.inf)),
                   success=True, optimiser="riccati", **{k: np.nan for k in MARGIN_COLUMNS})
     rows.append(lq_row)
     timing["limit_seconds"] = limit_seconds
@@ -410,7 +414,6 @@ def run(args, argv):
         check_bound(J[1:], J[:-1], "the limit at the next larger regularisation", sense="<=",
                     labels=[f"regularisation {o['regularisation']:g}" for o in others[1:]])
     # ---- report ----
-    frame["feasible"] = frame["max_violation"] <= 1e-6 * max(sws_max, acc_max or 0.0)
     designed = frame[frame["system"] != "reference"]  # the car as it is: no design, no limit
     cli.check_reported(zip(designed["system"], designed["cost"], designed["feasible"]),
                        "designed systems",
