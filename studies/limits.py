@@ -67,7 +67,10 @@ it replaces would make the car sit lower, and within the wide box the optimum
 runs to the softest springs otherwise. The LQ design needs no static spring
 of its own (a parallel static spring can carry the weight). Every strut design
 is IPOPT on the stationary problem from two starts (the reference strut and
-the box centre), the better feasible one kept; its bounds are the wide box
+the box centre), the best feasible run kept, the starts themselves counted as
+runs (:func:`design.optimize.multistart.multistart`, ``keep_starts``): a design
+is never worse than its start, so the co-design, started from the twin strut
+with the PI gains, is never worse than the PI row where IPOPT fails; its bounds are the wide box
 of the fronts (:data:`design.study.design_flags.WIDE_BOUNDS`) scaled by the
 vehicle's reference strut, the PI bounds scaled by its body mass and damper.
 
@@ -266,13 +269,13 @@ def design_all(v, road, weights, sws_max, acc_max, sag, actuator, es, log):
     ref = problem(passive(), ("c1", "k1"), v.passive())
     rows.append(_row("reference", ref, [v.c1, v.k1], optimiser=""))
     mid = lambda pr: pr.from_unit(np.full(len(pr.variables), 0.5))
-    r = multistart(ref, [ref.x0, mid(ref)])
+    r = multistart(ref, [ref.x0, mid(ref)], keep_starts=True)
     rows.append(_row("passive", ref, r.x, r.success))
     log(f"limits.py: passive designed (cost {r.fun:.6f})")
     tw = problem(twin(), DESIGN_VARIABLES, v.twin())
     start = tw.x0.copy()
     start[list(DESIGN_VARIABLES).index("c2")] *= 2  # the reference twin, c2 off its bound
-    r_tw = multistart(tw, [tw.x0, mid(tw), start])
+    r_tw = multistart(tw, [tw.x0, mid(tw), start], keep_starts=True)
     rows.append(_row("twin", tw, r_tw.x, r_tw.success))
     log(f"limits.py: twin designed (cost {r_tw.fun:.6f})")
     sky = active_pi("skyhook")
@@ -286,7 +289,7 @@ def design_all(v, road, weights, sws_max, acc_max, sag, actuator, es, log):
         """The ideal row (IPOPT from ``starts``) and the realisable row
         (:func:`_realisable`, from the ideal design, it without ``kp`` and ``more``)."""
         ideal = problem(sky, variables, params, margins=LoopMargins())
-        r = multistart(ideal, [s(ideal) if callable(s) else s for s in starts])
+        r = multistart(ideal, [s(ideal) if callable(s) else s for s in starts], keep_starts=True)
         rows.append(_row(label, ideal, r.x, r.success, fixed=fixed))
         log(f"limits.py: {label} designed (cost {r.fun:.6f})")
         # the gains do not move the static sag: with the strut fixed at a design that
