@@ -92,8 +92,9 @@ class Scenario:
             raise ValueError(f"Scenario.seeds = {self.seeds!r}: give a tuple of integers "
                              ">= 0") from None
         horizon = DEFAULT_HORIZON.get(self.road) if self.horizon is None else self.horizon
-        if is_real(horizon) and is_real(self.dt) and np.isfinite([horizon, self.dt]).all() \
-                and self.dt > 0:  # the size first, before any work per seed
+        if len(seeds) > 1 and is_real(horizon) and is_real(self.dt) \
+                and np.isfinite([horizon, self.dt]).all() and self.dt > 0:  # before any
+            # work per seed (one seed: the one simulation's own limit, time_grid, below)
             from design.evaluate.sizes import MAX_ROAD_SAMPLES, check_size
             check_size(len(seeds) * (round(horizon / self.dt) + 1), MAX_ROAD_SAMPLES,
                        f"road samples of {len(seeds)} seed(s) x {horizon:g} s at "
