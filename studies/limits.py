@@ -67,7 +67,10 @@ it replaces would make the car sit lower, and within the wide box the optimum
 runs to the softest springs otherwise. The LQ design needs no static spring
 of its own (a parallel static spring can carry the weight). Every strut design
 is IPOPT on the stationary problem from two starts (the reference strut and
-the box centre), the better feasible one kept; its bounds are the wide box
+the box centre), the best feasible run kept, the starts themselves counted as
+runs (:func:`design.optimize.multistart.multistart`, ``keep_starts``): a design
+is never worse than its start, so the co-design, started from the twin strut
+with the PI gains, is never worse than the PI row where IPOPT fails; its bounds are the wide box
 of the fronts (:data:`design.study.design_flags.WIDE_BOUNDS`) scaled by the
 vehicle's reference strut, the PI bounds scaled by its body mass and damper.
 
@@ -105,9 +108,10 @@ from design.study import cli, figures, report
 from design.study.design_flags import WIDE_BOUNDS
 
 from design.evaluate.margins import LoopMargins
-from design.optimize.limits import STATES, limit, passive_reference
+from design.optimize.limits import STATES, LimitUnmet, limit, passive_reference
 from design.optimize.verify import TOLERANCE, check_bound
-from design.optimize.methods import minimize
+from design.optimize.methods import feasible, minimize
+from design.optimize.multistart import multistart
 from design.paper import DESIGN_VARIABLES, PI_BOUNDS, PI_VARIABLES, WEIGHTS
 from design.problem.problem import Constraint, StationaryProblem
 from design.evaluate.quantities import static_sag
@@ -190,14 +194,6 @@ def _bounds(v):
     return box
 
 
-def _best(problem, starts):
-    """IPOPT from each start: the feasible result of lowest cost (else the least infeasible)."""
-    lo, hi = problem.bounds[:, 0], problem.bounds[:, 1]
-    results = [minimize(problem, "ipopt", x0=np.clip(np.asarray(x, float), lo, hi))
-               for x in starts]
-    return min(results, key=lambda r: (not r.feasible, r.max_violation, r.fun))
-
-
 def _row(system, problem, x, success=True, fixed=None, optimiser="ipopt"):
     frame = problem.evaluate(np.asarray(x, float)[None, :])
     fr = frame.iloc[0]
@@ -210,26 +206,32 @@ def _row(system, problem, x, success=True, fixed=None, optimiser="ipopt"):
     row["cost"] = float(fr["cost"])
     row["static_sag"] = float(fr["static_sag"]) if "static_sag" in fr else np.nan
     row["max_violation"] = float(fr["max_violation"])
+    row["feasible"] = bool(feasible(frame, problem.constraints)[0])  # the one rule
     row["success"] = bool(success)
     row.update({k: float(fr[k]) if k in fr else np.nan for k in MARGIN_COLUMNS})
     row["optimiser"] = optimiser
     return row
 
 
-def _realisable(smooth, full, starts, es, log):
+def _realisable(smooth, full, starts, es, log, fallback=None):
     """The realisable design of an actuated loop: ``(x, success, optimiser)``.
 
-    IPOPT (:func:`_best`) from ``starts`` on ``smooth``, the loop without the
+    IPOPT (:func:`design.optimize.multistart.multistart`) from ``starts`` on ``smooth``, the loop without the
     delay-margin constraint (not differentiable). If its optimum keeps too
     short a margin, the ES on ``full``, the same problem with the loop
     margins and ``delay_margin >= limit`` (as ``tune_pi.py``), from the best
     feasible design so far. Kept: the feasible design of lowest cost on
-    ``full`` among the starts (``optimiser`` ``"start"``), IPOPT's and the ES's.
+    ``full`` among the starts (``optimiser`` ``"start"``), IPOPT's and the ES's;
+    ``fallback`` (the loop without feedback, stable with any actuator) is one
+    more candidate, not an IPOPT start: what is kept where every start's loop is
+    unstable (a long delay).
     """
     limit = next(c.limit for c in full.constraints if c.criterion == "delay_margin")
     tol = 1e-6 * max(abs(c.limit) for c in full.constraints)
-    r = _best(smooth, starts)
+    r = multistart(smooth, starts)
     cands = [(np.asarray(x, float), True, "start") for x in starts]
+    if fallback is not None:
+        cands.append((np.asarray(fallback, float), True, "start"))
     cands.append((r.x, bool(r.success), "ipopt"))
 
     def best():
@@ -267,25 +269,27 @@ def design_all(v, road, weights, sws_max, acc_max, sag, actuator, es, log):
     ref = problem(passive(), ("c1", "k1"), v.passive())
     rows.append(_row("reference", ref, [v.c1, v.k1], optimiser=""))
     mid = lambda pr: pr.from_unit(np.full(len(pr.variables), 0.5))
-    r = _best(ref, [ref.x0, mid(ref)])
+    r = multistart(ref, [ref.x0, mid(ref)], keep_starts=True)
     rows.append(_row("passive", ref, r.x, r.success))
     log(f"limits.py: passive designed (cost {r.fun:.6f})")
     tw = problem(twin(), DESIGN_VARIABLES, v.twin())
     start = tw.x0.copy()
     start[list(DESIGN_VARIABLES).index("c2")] *= 2  # the reference twin, c2 off its bound
-    r_tw = _best(tw, [tw.x0, mid(tw), start])
+    r_tw = multistart(tw, [tw.x0, mid(tw), start], keep_starts=True)
     rows.append(_row("twin", tw, r_tw.x, r_tw.success))
     log(f"limits.py: twin designed (cost {r_tw.fun:.6f})")
     sky = active_pi("skyhook")
     loop = {k: actuator[k] for k in ("bandwidth", "delay", "pade_order")}
-    act = active_pi("skyhook", **loop)
+    # its defaults without feedback: a loop stable with any actuator (the stationary
+    # evaluator reads the model at them); the gains are always given
+    act = active_pi("skyhook", defaults=v.active(kp=0.0, ki=0.0), **loop)
     margin = (Constraint("delay_margin", ">=", actuator["min_delay_margin"]),)
 
     def designs(variables, params, starts, label, fixed=None, more=()):
         """The ideal row (IPOPT from ``starts``) and the realisable row
         (:func:`_realisable`, from the ideal design, it without ``kp`` and ``more``)."""
         ideal = problem(sky, variables, params, margins=LoopMargins())
-        r = _best(ideal, [s(ideal) if callable(s) else s for s in starts])
+        r = multistart(ideal, [s(ideal) if callable(s) else s for s in starts], keep_starts=True)
         rows.append(_row(label, ideal, r.x, r.success, fixed=fixed))
         log(f"limits.py: {label} designed (cost {r.fun:.6f})")
         # the gains do not move the static sag: with the strut fixed at a design that
@@ -294,8 +298,10 @@ def design_all(v, road, weights, sws_max, acc_max, sag, actuator, es, log):
         full = problem(act, variables, params, LoopMargins(**loop), margin, sag=sag)
         no_kp = r.x.copy()
         no_kp[list(variables).index("kp")] = 0.0  # no added mass: stable with any actuator
+        off = no_kp.copy()
+        off[list(variables).index("ki")] = 0.0  # no feedback: stable with any actuator
         x, ok, how = _realisable(problem(act, variables, params, sag=sag), full,
-                                 [r.x, no_kp, *more], es, log)
+                                 [r.x, no_kp, *more], es, log, fallback=off)
         rows.append(_row(f"{label}_realisable", full, x, ok, fixed=fixed, optimiser=how))
         log(f"limits.py: {label}_realisable designed (cost {rows[-1]['cost']:.6f}, {how})")
         return r.x, x
@@ -306,6 +312,34 @@ def design_all(v, road, weights, sws_max, acc_max, sag, actuator, es, log):
             [np.r_[r_tw.x, x_pi], lambda pr: pr.x0, mid], "codesign",
             more=[np.r_[r_tw.x, x_pi_act]])
     return rows
+
+
+FLAG_OF = {"sws_max": "--sws-rms", "acc_max": "--acc-max"}
+"""The flag of each limit of :func:`design.optimize.limits.limit`."""
+
+
+def _limits(v, road, weights, ref, sws_max, acc_max, args):
+    """The LQ limit and, with ``acc_max``, the limit at each of :data:`REGULARISATIONS`
+    without it; a limit that no LQ design meets is refused at once, naming its flag
+    (the LQ limit is the best of every row: no row could meet it either)."""
+    try:
+        lim = limit(v, road, weights, reference=ref, sws_max=sws_max, acc_max=acc_max)
+        others = []
+        for eps in REGULARISATIONS if acc_max is not None else ():
+            e = limit(v, road, weights, reference=ref, sws_max=sws_max, regularisation=eps)
+            others.append({"regularisation": eps, "cost": e.cost,
+                           "acc_rms": e.best.rms["acc_rms"], "force_rms": e.best.rms["force_rms"]})
+    except LimitUnmet as exc:
+        name = exc.limits[0]
+        flag, value = FLAG_OF[name], {"sws_max": sws_max, "acc_max": acc_max}[name]
+        given = getattr(args, name.replace("_max", "_rms" if name == "sws_max" else "_max"))
+        shown = f"{flag} {value:g}" if given is not None else \
+            f"{flag} (default {value:g}, the reference car's)"
+        also = f" at --sws-rms {sws_max:g}" if name == "acc_max" else ""
+        raise cli.UsageError(f"{shown}: not even the LQ limit (the best active suspension "
+                             f"without preview, any force) meets it{also}, so no row can "
+                             f"({exc}); raise {flag}") from None
+    return lim, others
 
 
 def run(args, argv):
@@ -321,9 +355,9 @@ def run(args, argv):
     weights = replace(WEIGHTS, measure=args.acc)
     ref = passive_reference(v, road)
     sws_max = args.sws_rms if args.sws_rms is not None else ref["sws_rms"]
-    if args.acc_max is not None and args.acc != "acc_wk":
-        raise cli.UsageError("--acc-max is for --acc acc_wk (with unweighted ACC the "
-                             "acceleration is in the cost and bounds the force already)")
+    cli.check_needs(args, ("--acc-max",), args.acc == "acc_wk", "--acc acc_wk",
+                    "with unweighted ACC the acceleration is in the cost and bounds the "
+                    "force already")
     acc_max = None if args.acc != "acc_wk" else (args.acc_max if args.acc_max is not None
                                               else ref["acc_rms"])
     m = passive()
@@ -334,6 +368,10 @@ def run(args, argv):
     es = {"max_generations": pick("max_generations"), "mu": pick("mu"), "lam": pick("lam"),
           "sigma0": args.sigma0, "seed": args.seed}
     cli.check_es(es["mu"], es["lam"], es["sigma0"])
+    # ---- the LQ limit first: a second, and no design meets a limit that it cannot ----
+    t = time.perf_counter()
+    lim, others = _limits(v, road, weights, ref, sws_max, acc_max, args)
+    limit_seconds = time.perf_counter() - t
     out = cli.output_dir(args.out, RESULTS)
     log = cli.progress(args.quiet)
     inputs = {"study": "limits.py", "argv": list(argv), "vehicle": v.as_dict(),
@@ -357,22 +395,17 @@ def run(args, argv):
     t = time.perf_counter()
     rows = design_all(v, road, weights, sws_max, acc_max, sag, actuator, es, log)
     timing["designs_seconds"] = time.perf_counter() - t
-    t = time.perf_counter()
-    lim = limit(v, road, weights, reference=ref, sws_max=sws_max, acc_max=acc_max)
     lq_row = {"system": "lq", **{n: np.nan for n in DESIGN_VARIABLES + PI_VARIABLES}}
     lq_row.update({k: lim.best.rms[k] for k in ("acc_rms", "acc_wk_rms", "dtl_rms", "sws_rms")})
     lq_row.update(fa_rms=lim.best.rms["force_rms"], cost=lim.cost, static_sag=np.nan,
                   max_violation=max(0.0, lim.best.rms["sws_rms"] - sws_max,
                                     lim.best.rms["acc_rms"] - (acc_max or np.inf)),
+                  feasible=bool(lim.best.rms["sws_rms"] - sws_max <= 1e-6 * sws_max
+                                and lim.best.rms["acc_rms"] - (acc_max or np.inf)
+                                <= 1e-6 * (acc_max or np.inf)),
                   success=True, optimiser="riccati", **{k: np.nan for k in MARGIN_COLUMNS})
     rows.append(lq_row)
-    others = []
-    if acc_max is not None:
-        for eps in REGULARISATIONS:
-            e = limit(v, road, weights, reference=ref, sws_max=sws_max, regularisation=eps)
-            others.append({"regularisation": eps, "cost": e.cost,
-                           "acc_rms": e.best.rms["acc_rms"], "force_rms": e.best.rms["force_rms"]})
-    timing["limit_seconds"] = time.perf_counter() - t
+    timing["limit_seconds"] = limit_seconds
     log(f"limits.py: LQ limit {lim.cost:.6f} ({lim.evaluations} Riccati solves, "
         f"certificate {lim.kkt:.1e})")
     # ---- check: no row below the limit, the regularised limits in order ----
@@ -384,7 +417,6 @@ def run(args, argv):
         check_bound(J[1:], J[:-1], "the limit at the next larger regularisation", sense="<=",
                     labels=[f"regularisation {o['regularisation']:g}" for o in others[1:]])
     # ---- report ----
-    frame["feasible"] = frame["max_violation"] <= 1e-6 * max(sws_max, acc_max or 0.0)
     designed = frame[frame["system"] != "reference"]  # the car as it is: no design, no limit
     cli.check_reported(zip(designed["system"], designed["cost"], designed["feasible"]),
                        "designed systems",

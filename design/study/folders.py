@@ -1,4 +1,5 @@
-"""Where a study writes: its output folder and the files its flags name, checked before any work.
+"""Where a study writes: its output folder and the files its flags name, checked before any
+work and, within a run (:func:`study_outputs`), locked for it.
 
 :func:`output_dir` (``--out DIR``, by default :func:`results_folder`: the
 project's ``results/`` in a checkout, ``./results`` when installed),
@@ -71,6 +72,7 @@ def output_dir(path, default, flag="--out"):
                          f"the current folder); name the folder, e.g. {flag} .")
     folder = Path(path) if path is not None else results_folder(default)
     shown = f"{flag} {path}" if path is not None else f"output folder {folder}"
+    made = [d for d in (folder, *folder.parents) if not d.exists()]  # deepest first
     try:
         if folder.exists() and not folder.is_dir():
             raise UsageError(f"{shown}: exists and is not a folder")
@@ -80,14 +82,22 @@ def output_dir(path, default, flag="--out"):
     except OSError as exc:
         raise UsageError(f"{shown}: cannot write there ({exc.strerror or exc}); choose a "
                          "writable folder") from None
-    run = _RUN.get()
-    if run is not None:  # the study's files in this folder: locked, replaced as one
-        study, stack, held, _ = run
-        key = folder.resolve()
-        if key not in held:
-            stack.enter_context(files.OutputSet(folder / study, writer=study, shown=shown))
-            held.add(key)
+    _take(folder, folder.resolve(), shown, made, in_folder=True)
     return folder
+
+
+def _take(path, key, shown, made=(), in_folder=False):
+    """Within :func:`study_outputs`: the run's :class:`design.files.OutputSet` on
+    ``path`` (``in_folder``: on ``path/<study>``, the study's set in a folder), once
+    per ``key``; the folders ``made`` are the run's, removed if it does not finish."""
+    run = _RUN.get()
+    if run is not None:  # the study's files here: locked, replaced as one
+        study, stack, held, _, created = run
+        created.extend(made)
+        if key not in held:
+            path = path / study if in_folder else path
+            stack.enter_context(files.OutputSet(path, writer=study, shown=shown))
+            held.add(key)
 
 
 _RUN = contextvars.ContextVar("design_study_run", default=None)
@@ -104,21 +114,30 @@ def study_outputs(study):
     naming the process that writes it, and every file the run writes there
     through the one writer is staged and replaces the earlier ones only when
     the run ends without error. An error, a refusal or a signal leaves the
-    folder as it was. :func:`design.study.entry.run_main` runs every study in
-    it.
+    folder as it was: a folder the run created (it holds the lock meanwhile)
+    is removed again, with the parents it created, where it is still empty.
+    :func:`design.study.entry.run_main` runs every study in it.
 
     Parameters
     ----------
     study : str
         The study's name (its parser's ``prog``, e.g. ``networks.py``).
     """
-    after = []
-    with contextlib.ExitStack() as stack:
-        token = _RUN.set((study, stack, set(), after))
-        try:
-            yield
-        finally:
-            _RUN.reset(token)
+    after, created = [], []
+    committed = False
+    try:
+        with contextlib.ExitStack() as stack:
+            token = _RUN.set((study, stack, set(), after, created))
+            try:
+                yield
+            finally:
+                _RUN.reset(token)
+        committed = True
+    finally:
+        if not committed:  # refused, failed or stopped: no folder of its own left behind
+            for folder in created:  # deepest first; a folder another writer uses is not empty
+                with contextlib.suppress(OSError):
+                    folder.rmdir()
     for call in after:  # every set committed: what reads the outputs back
         call()
 
@@ -175,13 +194,19 @@ def output_file(text, flag, suffix, why=""):
     -------
     pathlib.Path
         The file (not created: a probe of a new file is removed again).
+        Within :func:`study_outputs` it is the first file of a set of the run,
+        locked (``.<name>.lock`` beside it: a second run writing the same file
+        is refused at once) and replaced, with what else the run writes
+        beside it, when the run ends without error.
     """
     path = Path(text)
     if path.suffix.lower() != suffix:
         raise UsageError(f"{flag} {text}: the file name must end in {suffix}{why}")
     if not path.parent.is_dir():
         raise UsageError(f"{flag} {text}: folder {str(path.parent)!r} does not exist")
-    return check_writable(path, flag)
+    check_writable(path, flag)
+    _take(path, path.resolve(), f"{flag} {text}")
+    return path
 
 
 def check_writable(path, flag):

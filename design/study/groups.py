@@ -7,6 +7,10 @@
   (``--height``, ``--step-time``);
 * the simulated roads of a design and its held-out roads: :func:`add_training_roads`
   (``--road-seeds``, ``--held-out``, ``--horizon``, ``--warmup``);
+
+
+  ``--start``), read by :func:`random_scenario` and :func:`start_of`;
+  :func:`add_step_road` (``--height``, ``--step-time``);
 * the optimiser: :func:`add_es` (``--mu``, ``--lam``, ``--sigma0``, ``--seed``);
 * the realisable actuator: :func:`add_actuator`, read by :func:`actuator_from`;
 * Dask: :func:`add_dask` (``--workers`` or ``--scheduler``), checked by
@@ -27,7 +31,8 @@ from design.study.errors import UsageError
 from design.study.flags import flag
 
 __all__ = ["DEFAULT_VEHICLE", "add_vehicle", "vehicle_of", "on_vehicle", "add_random_road",
-           "random_scenario", "add_step_road", "add_training_roads", "add_es", "ACTUATOR", "add_actuator",
+           "random_scenario", "start_of", "add_step_road", "add_training_roads", "add_es",
+           "ACTUATOR", "add_actuator",
            "actuator_from", "add_dask", "check_dask", "add_output"]
 
 
@@ -150,6 +155,29 @@ def add_training_roads(group, defaults, quick):
                        help=f"simulated before the measured horizon, s ({both('warmup', 'g')})")
 
 
+def start_of(args):
+    """Where the simulations of ``--road`` start: ``--start``, else the road's default
+    (a stationary sample on the random road, rest on a step).
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        With ``start`` and ``road`` (absent: the random road).
+
+    Raises
+    ------
+    UsageError
+        ``--start stationary`` on a step (the stationary distribution is the
+        random road's).
+    """
+    road, start = getattr(args, "road", "random"), getattr(args, "start", None)
+    if start == "stationary" and road != "random":
+        raise UsageError(f"--road {road} --start stationary: a step starts at rest (the "
+                         "stationary distribution is the random road's); drop --start or "
+                         "give --start rest")
+    return start or ("stationary" if road == "random" else "rest")
+
+
 def add_step_road(group):
     """Add ``--height`` and ``--step-time`` of the step road (paper Fig. 5) to ``group``."""
     flag(group, "--height", default=0.02)
@@ -221,14 +249,26 @@ def actuator_from(args):
     Raises
     ------
     UsageError
-        A Pade order outside 1..10 (the other flags are checked by argparse).
+        A Pade order outside 1..10 (the other flags are checked by argparse), or
+        a delay longer than its Padé approximant models at the wheel-hop
+        frequency of ``--vehicle`` (:func:`models.actuator.max_pade_delay`).
     """
-    from models.actuator import check_actuator
+    from models.actuator import (PADE_PHASE_TOLERANCE, check_actuator, max_pade_delay,
+                                 pade_phase_error)
     try:
         bw, delay, order = check_actuator(args.actuator_bandwidth, args.actuator_delay,
                                           args.pade_order)
     except ValueError as err:
         raise UsageError(f"--actuator-bandwidth/--actuator-delay/--pade-order: {err}") from None
+    hop = vehicle_of(args).frequencies()[1]
+    if delay is not None and pade_phase_error(delay, order, hop) > PADE_PHASE_TOLERANCE:
+        longest = {n: max_pade_delay(n, hop) for n in (order, 10)}
+        raise UsageError(
+            f"--actuator-delay {delay:g}: its Pade approximant of order {order} misses the "
+            f"delay's phase by {pade_phase_error(delay, order, hop):.3g} degrees at the "
+            f"car's wheel-hop frequency ({hop:.3g} Hz), so the loop would be the "
+            f"approximant's, not the delay's; give a delay of at most {longest[order]:.3g} s "
+            f"({longest[10]:.3g} s with --pade-order 10)")
     return {"bandwidth": bw, "delay": delay, "pade_order": order}
 
 
