@@ -105,6 +105,17 @@ def split_times(frame, timing, key):
 
     A study writes the table as data and ``timing`` to its ``*_timing.json``: a rerun
     reproduces the data byte for byte, the wall times only in their own file.
+
+    Parameters
+    ----------
+    frame : pandas.DataFrame
+    timing : dict
+        The run's timing record; receives ``key`` when `frame` has such columns.
+    key : str
+
+    Returns
+    -------
+    pandas.DataFrame
     """
     cols = [c for c in frame.columns if c.endswith(("seconds", "seconds_per_iteration"))]
     if cols:
