@@ -114,6 +114,7 @@ import math
 
 import numpy as np
 
+from models.parameters import is_real
 from models.vehicles import HalfCar, half_car_vehicle
 from models.weighting import PITCH_FACTOR, WE, wk_state_space
 
@@ -572,8 +573,8 @@ def preview_lq(sys, weights, preview=0.0, mode="lookahead"):
     """
     if mode not in MODES:
         raise ValueError(f"mode = {mode!r}: choose from {', '.join(MODES)}")
-    if not (isinstance(preview, (int, float)) and math.isfinite(preview) and preview >= 0):
-        raise ValueError(f"preview = {preview!r} s must be finite and >= 0")
+    if not (is_real(preview) and math.isfinite(preview) and preview >= 0):
+        raise ValueError(f"preview = {preview!r} s must be a finite number >= 0")
     names, rows = _output_rows(sys)
     w = np.array([weights.get(k, 0.0) for k in names])
     X, K, R = _lq(sys, (rows.T * w) @ rows)
@@ -765,8 +766,8 @@ def preview_limit(vehicle, road, weights, preview=0.0, mode="lookahead", referen
                                             and vehicle.startswith("half:"))
     if not half and mode != "lookahead":
         raise ValueError(f"mode = {mode!r} is a half car's: a quarter car has one wheel")
-    if not (isinstance(preview, (int, float)) and math.isfinite(preview) and preview >= 0):
-        raise ValueError(f"preview = {preview!r} s must be finite and >= 0")
+    if not (is_real(preview) and math.isfinite(preview) and preview >= 0):
+        raise ValueError(f"preview = {preview!r} s must be a finite number >= 0")
     if mode not in MODES:
         raise ValueError(f"mode = {mode!r}: choose from {', '.join(MODES)}")
     if not half:

@@ -147,7 +147,8 @@ def test_the_limit_at_zero_preview_is_the_no_preview_limit():
 
 
 @pytest.mark.parametrize("kw, match", [
-    (dict(preview=-0.1), "must be finite and >= 0"), (dict(preview=float("nan")), "finite"),
+    (dict(preview=-0.1), "must be a finite number >= 0"), (dict(preview=float("nan")), "finite"),
+    (dict(preview=True), "must be a finite number"),
     (dict(mode="wheelbase"), "a half car's"), (dict(mode="sideways", vehicle="half:compact"),
                                                "choose from")])
 def test_bad_preview_input(kw, match):
