@@ -67,13 +67,21 @@ from .parameters import ActiveParameters, is_real
 from .strut import strut
 from .twin import TWIN_STATES, TWIN_STRUT_FIELDS, twin_strut
 
-__all__ = ["pade", "pade_phase_error", "max_pade_delay", "PADE_PHASE_TOLERANCE", "actuated_pi",
+__all__ = ["MAX_BANDWIDTH", "pade", "pade_phase_error", "max_pade_delay", "PADE_PHASE_TOLERANCE", "actuated_pi",
            "check_actuator", "pi_strut", "KN"]
 
 KN = 1e3
 """N per kN: the actuator states are held in kN, of the order of the car's
 other states (m, m/s), so that the Lyapunov operator of the stationary
 evaluator stays well conditioned."""
+
+
+MAX_BANDWIDTH = 1e6
+"""Hz: the fastest lag :func:`check_actuator` takes (a pole 10^4 times a car's
+fastest mode). Measured: at 10^8 Hz the realisable rows of ``studies/limits.py`` lose
+their finite cost, at 10^9 Hz the stationary evaluator finds the loop unstable (the
+lag's pole swamps the car's eigenvalues in the state matrix's rounding); up to 10^7 Hz
+they run."""
 
 
 def check_actuator(bandwidth=None, delay=None, pade_order=4):
@@ -91,13 +99,18 @@ def check_actuator(bandwidth=None, delay=None, pade_order=4):
     Raises
     ------
     ValueError
-        A non-positive or non-finite bandwidth, a negative or non-finite
-        delay, an order outside 1..10.
+        A non-positive, non-finite or above :data:`MAX_BANDWIDTH` bandwidth, a
+        negative or non-finite delay, an order outside 1..10.
     """
     if bandwidth is not None:
         if not (is_real(bandwidth) and np.isfinite(bandwidth) and bandwidth > 0):
             raise ValueError(f"bandwidth = {bandwidth!r} Hz: give a finite number > 0 "
                              "(or None for no lag)")
+        if bandwidth > MAX_BANDWIDTH:
+            raise ValueError(f"bandwidth = {bandwidth:g} Hz: above {MAX_BANDWIDTH:g} Hz a lag "
+                             "is no lag at a car's frequencies and its pole swamps the "
+                             "car's in the state matrix; give None for an ideal actuator "
+                             "(no --actuator-bandwidth)")
         bandwidth = float(bandwidth)
     if delay is not None:
         if not (is_real(delay) and np.isfinite(delay) and delay >= 0):

@@ -527,6 +527,15 @@ def _number_boundaries():
             "actuator bandwidth": lambda v: check_actuator(bandwidth=v)}
 
 
+def test_a_lag_faster_than_any_car_is_refused():
+    """A 1e9 Hz lag made the stationary evaluator call the loop unstable (its pole
+    swamps the car's eigenvalues): refused with the largest bandwidth taken."""
+    from models.actuator import MAX_BANDWIDTH, check_actuator
+    assert check_actuator(bandwidth=MAX_BANDWIDTH)[0] == MAX_BANDWIDTH
+    with pytest.raises(ValueError, match="above 1e\\+06 Hz.*ideal actuator"):
+        check_actuator(bandwidth=1e9)
+
+
 @pytest.mark.parametrize("where", sorted(_number_boundaries()))
 @pytest.mark.parametrize("value", [True, np.True_])
 def test_a_bool_is_no_number_anywhere(where, value):
