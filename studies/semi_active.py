@@ -289,6 +289,9 @@ def run(args, argv):
         warmup=extra.pop("warmup", s["warmup"]),
         bounds={n: (lo, hi) for n, lo, hi in args.bounds}, x0=x0, **{**kw, **extra})
     probe = problem_of("skyhook")      # checks the damper range and the bounds before any work
+    for name in [n for n in args.laws if x0 and LAWS.get(n) is not None
+                 and set(x0) & {*LAWS[n].gains, *args.free}]:
+        problem_of(LAWS[name])         # and --x0 against the box of each law it sets
     damper = {k: getattr(probe.params, k) for k in ("k1", "c_min", "c_max", "bandwidth")}
     out = cli.output_dir(args.out, RESULTS)
     report.write_json(out / "semi_active_inputs.json", {

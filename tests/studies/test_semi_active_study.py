@@ -71,6 +71,19 @@ def test_bad_input_is_one_line_exit_2(study, tmp_path, capsys, argv, text):
     assert code == 2 and text in err and len(err.strip().splitlines()) == 1, err
 
 
+def test_a_start_outside_a_later_laws_box_is_refused_before_any_design(study, tmp_path,
+                                                                       capsys, monkeypatch):
+    """``--x0`` of the second law's gain: checked against its box before the first law
+    is designed (it was refused when that law's problem was built, after the first)."""
+    def no_design(*a, **k):
+        raise AssertionError("a law was designed before --x0 was checked")
+    monkeypatch.setattr(study, "minimize", no_design)
+    code = study.main(["--quick", "--laws", "skyhook", "groundhook", "--x0", "c_gnd=1e9",
+                       "--out", str(tmp_path)])
+    err = capsys.readouterr().err
+    assert code == 2 and "c_gnd" in err and len(err.strip().splitlines()) == 1, err
+
+
 def test_held_out_roads_too_many_are_refused_before_any_work(study, tmp_path, capsys,
                                                              monkeypatch):
     """``--held-out 10**7``: the roads' size is refused from the flags alone (it was
