@@ -110,7 +110,8 @@ from design.study.design_flags import WIDE_BOUNDS
 from design.evaluate.margins import LoopMargins
 from design.optimize.limits import STATES, LimitUnmet, limit, passive_reference
 from design.optimize.verify import TOLERANCE, check_bound
-from design.optimize.methods import feasible, minimize
+from design.optimize import best_result
+from design.optimize.methods import feasible, minimize, optimize_result
 from design.optimize.multistart import multistart
 from design.paper import DESIGN_VARIABLES, PI_BOUNDS, PI_VARIABLES, WEIGHTS
 from design.problem.problem import Constraint, StationaryProblem
@@ -227,25 +228,26 @@ def _realisable(smooth, full, starts, es, log, fallback=None):
     unstable (a long delay).
     """
     limit = next(c.limit for c in full.constraints if c.criterion == "delay_margin")
-    tol = 1e-6 * max(abs(c.limit) for c in full.constraints)
     r = multistart(smooth, starts)
     cands = [(np.asarray(x, float), True, "start") for x in starts]
     if fallback is not None:
         cands.append((np.asarray(fallback, float), True, "start"))
     cands.append((r.x, bool(r.success), "ipopt"))
 
-    def best():
-        frame = full.evaluate(np.array([c[0] for c in cands]))
-        viol, obj = frame["max_violation"].to_numpy(), frame["objective"].to_numpy()
-        i = min(range(len(cands)), key=lambda i: (viol[i] > tol, viol[i], obj[i]))
-        return cands[i], frame.iloc[-1]
-    pick, ipopt = best()
+    def best():  # the project's one rule (design.optimize.best_result) on ``full``
+        runs = [optimize_result(full, "start", x, None, 1, 0, ok, how, None, t0)
+                for x, ok, how in cands]
+        won = best_result(runs)
+        return next(c for c, q in zip(cands, runs) if q is won)
+    t0 = time.perf_counter()
+    pick = best()
+    ipopt = full.evaluate(np.asarray(r.x, float)[None, :]).iloc[0]
     if not (np.isfinite(ipopt["objective"]) and ipopt["delay_margin"] >= limit):
         log(f"limits.py: IPOPT's optimum has a delay margin of {ipopt['delay_margin']:.4g} s "
             f"(< {limit:g} s): the ES under that constraint")
         e = minimize(full, "es", x0=pick[0], **es)
         cands.append((e.x, bool(e.success), "es"))
-        pick, _ = best()
+        pick = best()
     return pick
 
 
