@@ -291,6 +291,9 @@ class OutputSet:
         self.staged = {}
         self.lock = FileLock(path, busy, writer, shown)
         self._tokens = None
+        self.after = []
+        """Calls made once the set is committed, its lock still held (what reads the
+        outputs back, e.g. a page of them); an inner set hands them to its outer one."""
 
     def path(self, target):
         """The staged file of ``target`` (made now, empty, the suffix of ``target``):
@@ -393,11 +396,14 @@ class OutputSet:
                             os.unlink(earlier)
                     self._outer.staged[target] = tmp
                 self._outer._record("staged")
+                self._outer.after.extend(self.after)
                 self.staged = {}
                 with contextlib.suppress(FileNotFoundError):
                     self.journal.unlink()
             else:
                 self.commit()
+                for call in self.after:  # written at once (no set is active), still locked
+                    call()
         except BaseException:
             self.abort()
             raise

@@ -92,11 +92,14 @@ def _take(path, key, shown, made=(), in_folder=False):
     per ``key``; the folders ``made`` are the run's, removed if it does not finish."""
     run = _RUN.get()
     if run is not None:  # the study's files here: locked, replaced as one
-        study, stack, held, _, created = run
+        study, stack, held, after, created = run
         created.extend(made)
         if key not in held:
             path = path / study if in_folder else path
-            stack.enter_context(files.OutputSet(path, writer=study, shown=shown))
+            first = not held
+            outputs = stack.enter_context(files.OutputSet(path, writer=study, shown=shown))
+            if first:  # the run's outermost set: what reads its outputs back, under its lock
+                outputs.after = after
             held.add(key)
 
 
@@ -123,11 +126,11 @@ def study_outputs(study):
     study : str
         The study's name (its parser's ``prog``, e.g. ``networks.py``).
     """
-    after, created = [], []
+    after, created, held = [], [], set()
     committed = False
     try:
         with contextlib.ExitStack() as stack:
-            token = _RUN.set((study, stack, set(), after, created))
+            token = _RUN.set((study, stack, held, after, created))
             try:
                 yield
             finally:
@@ -138,8 +141,9 @@ def study_outputs(study):
             for folder in created:  # deepest first; a folder another writer uses is not empty
                 with contextlib.suppress(OSError):
                     folder.rmdir()
-    for call in after:  # every set committed: what reads the outputs back
-        call()
+    if not held:  # no set: what reads the outputs back, now (with a set: its after calls)
+        for call in after:
+            call()
 
 
 def held(folder):

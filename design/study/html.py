@@ -28,7 +28,7 @@ import json
 import re
 from pathlib import Path
 
-from design.files import read_text, write_atomic
+from design.files import FileLock, read_text, write_atomic
 from design.study.folders import after_outputs, held
 
 __all__ = ["study_files", "studies_in", "build", "write", "MAX_ROWS"]
@@ -337,7 +337,10 @@ def write(folder, study, max_rows=MAX_ROWS):
 
     Within a study's run whose outputs in ``folder`` are not in place yet
     (:func:`design.study.folders.study_outputs`), the page is built once they
-    are (:func:`design.study.folders.after_outputs`): it reads them back.
+    are (:func:`design.study.folders.after_outputs`): it reads them back, while
+    the run still holds their lock. The page itself is written under its own lock
+    (``.<study>.html.lock``, as ``html_report.py`` takes it): a second writer of
+    the page is refused (:class:`design.files.FileBusy`), the page left as it was.
 
     Parameters
     ----------
@@ -349,7 +352,11 @@ def write(folder, study, max_rows=MAX_ROWS):
     path = Path(folder) / f"{study}.html"
 
     def page():
-        write_atomic(path, build(folder, study, max_rows))
+        lock = FileLock(path, writer="writer of this page", shown=f"page {str(path)!r}")
+        try:
+            write_atomic(path, build(folder, study, max_rows))
+        finally:
+            lock.release()
     if held(folder):
         after_outputs(page)
     else:

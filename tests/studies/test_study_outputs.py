@@ -226,3 +226,38 @@ def test_a_file_a_flag_names_and_the_html_page_are_locked_for_the_run(tmp_path, 
     assert not page.exists()
     assert load_study("html_report").main(["--study", "s", "--out", str(tmp_path),
                                            "--quiet"]) == 0 and page.exists()
+
+
+def test_the_page_is_built_under_the_runs_lock_and_its_own(tmp_path, capsys):
+    """A study's HTML page is built once its outputs are in place while the run still
+    holds their lock (it was released first: a second run could replace them under
+    the page), and under the page's own lock, the one ``html_report.py`` takes: a page
+    another writer is writing is left to it, the run's outputs are in place."""
+    import json
+    from design import files
+    from design.study import html
+    seen = {}
+
+    def check():
+        try:
+            files.FileLock(tmp_path / "s.py").release()
+        except files.FileBusy:
+            seen["locked"] = True
+
+    def body(out, run="new"):
+        report.write_json(out / "s_inputs.json", {"run": run})
+        cli.after_outputs(check)
+        html.write(out, "s")
+        return 0
+    assert study(body, tmp_path) == 0
+    assert seen == {"locked": True} and "s_inputs.json" in (tmp_path / "s.html").read_text()
+    page = tmp_path / "s.html"
+    page.write_text("earlier")
+    lock = files.FileLock(page)
+    try:
+        code = study(lambda out: body(out, "third"), tmp_path)
+    finally:
+        lock.release()
+    assert code == 2 and "is being written by another running" in capsys.readouterr().err
+    assert page.read_text() == "earlier"
+    assert json.loads((tmp_path / "s_inputs.json").read_text()) == {"run": "third"}
