@@ -3,14 +3,10 @@
 * the car: :func:`add_vehicle` (``--vehicle``), read by :func:`vehicle_of` and
   :func:`on_vehicle`;
 * the road: :func:`add_random_road` (``--class``, ``--speed``, ``--f0``,
-  ``--start``), read by :func:`random_scenario`; :func:`add_step_road`
-  (``--height``, ``--step-time``);
-* the simulated roads of a design and its held-out roads: :func:`add_training_roads`
-  (``--road-seeds``, ``--held-out``, ``--horizon``, ``--warmup``);
-
-
   ``--start``), read by :func:`random_scenario` and :func:`start_of`;
   :func:`add_step_road` (``--height``, ``--step-time``);
+* the simulated roads of a design and its held-out roads: :func:`add_training_roads`
+  (``--road-seeds``, ``--held-out``, ``--horizon``, ``--warmup``);
 * the optimiser: :func:`add_es` (``--mu``, ``--lam``, ``--sigma0``, ``--seed``);
 * the realisable actuator: :func:`add_actuator`, read by :func:`actuator_from`;
 * Dask: :func:`add_dask` (``--workers`` or ``--scheduler``), checked by
