@@ -978,11 +978,17 @@ def limit(vehicle, road, weights, reference=None, sws_max=None, acc_max=None,
                 pass
         try:
             phi, step = s.scan()
-            found = s.minimise(phi, step)
-        except ValueError:
+        except ValueError:  # no weights meet the limits
             if first is None:
                 raise unmet(active) from None
             found = first
+        else:
+            try:
+                found = s.minimise(phi, step)
+            except ValueError:  # e.g. at the weights' edge: said as it is, or the guess's
+                if first is None:
+                    raise
+                found = first
         if not convex:  # a non-convex family: the lower of the two local minima
             minima = sorted({f[1] for f in (first, found) if f is not None})
             found = min((f for f in (first, found) if f is not None), key=lambda f: f[1])
