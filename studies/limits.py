@@ -111,7 +111,7 @@ from design.evaluate.margins import LoopMargins
 from design.optimize.limits import STATES, LimitUnmet, limit, passive_reference
 from design.optimize.verify import TOLERANCE, check_bound
 from design.optimize import best_result
-from design.optimize.methods import feasible, minimize, optimize_result
+from design.optimize.methods import feasibility_tol, feasible, minimize, optimize_result
 from design.optimize.multistart import multistart
 from design.paper import DESIGN_VARIABLES, PI_BOUNDS, PI_VARIABLES, WEIGHTS
 from design.problem.problem import Constraint, StationaryProblem
@@ -399,12 +399,12 @@ def run(args, argv):
     timing["designs_seconds"] = time.perf_counter() - t
     lq_row = {"system": "lq", **{n: np.nan for n in DESIGN_VARIABLES + PI_VARIABLES}}
     lq_row.update({k: lim.best.rms[k] for k in ("acc_rms", "acc_wk_rms", "dtl_rms", "sws_rms")})
+    met = [Constraint("sws_rms", "<=", sws_max)] + (
+        [Constraint("acc_rms", "<=", acc_max)] if acc_max is not None else [])
+    over = [lim.best.rms[c.criterion] - c.limit for c in met]  # the limits it meets
     lq_row.update(fa_rms=lim.best.rms["force_rms"], cost=lim.cost, static_sag=np.nan,
-                  max_violation=max(0.0, lim.best.rms["sws_rms"] - sws_max,
-                                    lim.best.rms["acc_rms"] - (acc_max or np.inf)),
-                  feasible=bool(lim.best.rms["sws_rms"] - sws_max <= 1e-6 * sws_max
-                                and lim.best.rms["acc_rms"] - (acc_max or np.inf)
-                                <= 1e-6 * (acc_max or np.inf)),
+                  max_violation=max(0.0, *over),
+                  feasible=all(o <= feasibility_tol(c) for o, c in zip(over, met)),
                   success=True, optimiser="riccati", **{k: np.nan for k in MARGIN_COLUMNS})
     rows.append(lq_row)
     timing["limit_seconds"] = limit_seconds
