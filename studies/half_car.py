@@ -437,8 +437,8 @@ def run(args, argv):
     pi_bounds = {**_bounds(corners["front"], "active", "_f"),
                  **_bounds(corners["rear"], "active", "_r")}
     pi = problem(pi_car, pi_vars, pi_bounds)
-    x0 = np.array([0.0, corners["front"].c1, 0.0, corners["rear"].c1])
-    r_pi_es = minimize(pi, "es", x0=np.clip(x0, pi.bounds[:, 0], pi.bounds[:, 1]), **es)
+    x_pi = np.array([0.0, corners["front"].c1, 0.0, corners["rear"].c1])
+    r_pi_es = minimize(pi, "es", x0=np.clip(x_pi, pi.bounds[:, 0], pi.bounds[:, 1]), **es)
     r_pi = minimize(pi, "ipopt", x0=r_pi_es.x, **ipopt)
     best_pi = best_result((r_pi_es, r_pi))
     rows.append(_row("pi_half", _evaluate(pi, best_pi.x), best_pi["method"], best_pi.design))

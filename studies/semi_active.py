@@ -255,8 +255,8 @@ def run(args, argv):
     # ---- setup ----
     s = _settings(args)
     v = cli.vehicle_of(args)
-    # --x0: a gain of a law of the run or a freed strut value, finite (each problem
-    # checks it against its box when built)
+    # --x0: a gain of a law of the run or a freed strut value, finite (checked against
+    # the box of each law it sets below, before any work)
     x0 = cli.check_x0(getattr(args, "x0", []), dict.fromkeys(
         {*FREE, *(g for n in ("constant", *args.laws) if n in LAWS for g in LAWS[n].gains)},
         (-math.inf, math.inf)))
@@ -289,7 +289,7 @@ def run(args, argv):
         warmup=extra.pop("warmup", s["warmup"]),
         bounds={n: (lo, hi) for n, lo, hi in args.bounds}, x0=x0, **{**kw, **extra})
     probe = problem_of("skyhook")      # checks the damper range and the bounds before any work
-    for name in [n for n in args.laws if x0 and LAWS.get(n) is not None
+    for name in [n for n in args.laws if x0 and n != "skyhook" and LAWS.get(n) is not None
                  and set(x0) & {*LAWS[n].gains, *args.free}]:
         problem_of(LAWS[name])         # and --x0 against the box of each law it sets
     damper = {k: getattr(probe.params, k) for k in ("k1", "c_min", "c_max", "bandwidth")}
