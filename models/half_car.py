@@ -304,17 +304,15 @@ def _companion(struts, car, pitch_weighting, names, states):
     nw = len(states) - 8 - struts[0].nz - struts[1].nz
     E[:8, :8] = np.eye(8)  # the body and the wheels
     E[len(states) - nw:, comp.nx - nw:] = np.eye(nw)  # the We filter
-    a, b = car.a, car.b
-    ends = {"f": {"z": 1.0, "theta": -a}, "r": {"z": 1.0, "theta": b}}
+    arm = {"f": -car.a, "r": car.b}  # the body point above each axle: z + arm theta
+    col = comp.states.index
+    unit = np.eye(comp.nx)
     for s, tag, c in zip(struts, ("f", "r"), linear):
-        col = lambda n: comp.states.index(n)
         # the ends (x_b, v_b, x_w, v_w) and the companion strut's states, in comp's states
-        body_x, body_v = np.zeros(comp.nx), np.zeros(comp.nx)
-        body_x[col("z")], body_x[col("theta")] = 1.0, ends[tag]["theta"]
-        body_v[col("vz")], body_v[col("omega")] = 1.0, ends[tag]["theta"]
-        wheel_x, wheel_v = np.eye(comp.nx)[col(f"xu_{tag}")], np.eye(comp.nx)[col(f"vu_{tag}")]
-        basis = np.vstack([body_x, body_v, wheel_x, wheel_v]
-                          + [np.eye(comp.nx)[col(f"{n}_{tag}")] for n in c.states])
+        body_x = unit[col("z")] + arm[tag] * unit[col("theta")]
+        body_v = unit[col("vz")] + arm[tag] * unit[col("omega")]
+        basis = np.vstack([body_x, body_v, unit[col(f"xu_{tag}")], unit[col(f"vu_{tag}")]]
+                          + [unit[col(f"{n}_{tag}")] for n in c.states])
         M = np.hstack([np.zeros((s.nz, 4)), np.eye(s.nz)]) if s.companion is None else \
             s.companion.embedding
         rows = [states.index(f"{n}_{tag}") for n in s.states]
