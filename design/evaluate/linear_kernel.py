@@ -38,10 +38,12 @@ output, the lift-off count), compiles it once per process
 (designs in the inner loop, so the compiler vectorises across them); groups of
 designs are split over threads (ctypes releases the GIL). ``run1`` advances
 one design and can write the output history; there the sums of one pattern (the
-same inputs in the same order, e.g. a half car's dense body-and-wheel rows) are
-computed side by side, :data:`GROUP` at a time, from a copy of their coefficients
-made once per call, in a loop the compiler vectorises: each row's operations are
-those of the row alone. Every sum is written left to
+same inputs in the same order, e.g. a half car's dense body-and-wheel rows), and the
+per-design starts of the sums that share one (a weighting filter's rows, which
+read every body state, :func:`side_by_side`), are computed side by side,
+:data:`GROUP` at a time, from a copy of their coefficients made once per call, in a
+loop the compiler vectorises, and so are the accumulators of one kind: each row's
+operations are those of the row alone. Every sum is written left to
 right, the terms of coefficient +-1 first, then the inputs (they do not wait
 for the state), with each product fused into it (C99 ``fma``, one rounding), so one
 design alone and the same design in a batch give the same bits, whatever the
@@ -66,7 +68,8 @@ import numpy as np
 from design.evaluate.integrators import one_sample_map
 from design.evaluate.jit import compile_library
 
-__all__ = ["LinearMap", "Kernel", "NotSupported", "LANES", "GROUP", "STABILITY_TOL"]
+__all__ = ["LinearMap", "Kernel", "NotSupported", "LANES", "GROUP", "STABILITY_TOL",
+           "side_by_side"]
 
 LANES = 4
 """Designs advanced in lockstep by the batched kernel (one 256-bit vector of doubles).
@@ -328,6 +331,70 @@ def _lit(v):
     return repr(float(v))
 
 
+def _unit(kind, v):
+    """A coefficient of +-1, written as an addition."""
+    return kind == "const" and abs(v) == 1.0
+
+
+def _position(zn):
+    """The place of an input (``u``) or a state (``x``) in the order of a sum's terms."""
+    return (zn[0] == "x", int(zn[1:]))
+
+
+def side_by_side(rows):
+    """The sums of one design that the kernel computes side by side, :data:`GROUP` at a time.
+
+    A group is either the rows of one term pattern, or the rows whose sums start with
+    per-design terms (the coupling of a filter to the body) over one set of inputs and
+    states: their common start, each row's missing terms given a coefficient of zero,
+    is computed side by side and each row goes on from its own running sum. A zero
+    term ``FMA(0, z, s)`` returns ``s`` exactly, and every row keeps its own terms in
+    their order, so the bits are those of each row alone.
+
+    Parameters
+    ----------
+    rows : sequence of (str, list, tuple)
+        ``(target, terms, offset)``: the terms ``((kind, value), name)`` of each sum in
+        the kernel's order (coefficients of +-1, then inputs, then states).
+
+    Returns
+    -------
+    list of (list, tuple, list)
+        Per group ``(head, offset, members)``: the terms of the sum computed side by side,
+        its offset, and per row ``(target, coefficients, tail)``: the coefficients of the
+        head's non-unit terms (the offset first), and the terms that follow.
+    """
+    out, patterns = [], {}
+    for r in rows:
+        key = (r[0][0], r[2][0] != "zero", tuple(
+            (zn, ("+" if v > 0 else "-") if _unit(kind, v) else "*") for (kind, v), zn in r[1]))
+        patterns.setdefault(key, []).append(r)
+    taken = set()
+    for members in patterns.values():
+        if len(members) >= GROUP:
+            out.append((members[0][1], members[0][2], [
+                (r[0], [r[2]] * (r[2][0] != "zero")
+                 + [kv for kv, _ in r[1] if not _unit(*kv)], []) for r in members]))
+            taken.update(r[0] for r in members)
+    for kind in ("x", "y"):   # states, outputs: the rows that start with per-design terms
+        heads = []
+        for r in rows:
+            n = next((i for i, (kv, _) in enumerate(r[1]) if kv[0] != "var"), len(r[1]))
+            names = [zn for _, zn in r[1][:n]]
+            if (r[0][0] == kind and r[0] not in taken and r[2][0] == "zero" and n >= 2
+                    and names == sorted(names, key=_position)):
+                heads.append((r, n, set(names)))
+        union = set().union(*[h for _, _, h in heads])
+        heads = [h for h in heads if 2 * len(h[2]) >= len(union)]
+        if len(heads) < GROUP:
+            continue
+        union = sorted(set().union(*[h for _, _, h in heads]), key=_position)
+        out.append(([(("var", 0), zn) for zn in union], ("zero", 0.0), [
+            (r[0], [dict((zn, kv) for kv, zn in r[1][:n]).get(zn, ("const", 0.0))
+                    for zn in union], r[1][n:]) for r, n, _ in heads]))
+    return out
+
+
 class Kernel:
     """A compiled recursion for one :class:`LinearMap` and one request.
 
@@ -358,7 +425,7 @@ class Kernel:
 
     # ---- code generation ----
     def _body(self, L, history):
-        """``(setup, lines)``: statements before the sample loop and in it."""
+        """``(setup, lines, after)``: statements before the sample loop, in it and after it."""
         lm = self.lmap
         nx, nu = lm.nx, lm.nu
         zname = [f"x{i}" for i in range(nx)] + [f"u{i}" for i in range(nu)]
@@ -366,8 +433,7 @@ class Kernel:
         def coef(kind, v):
             return _lit(v) if kind == "const" else f"c[{v * L}{' + d' if L > 1 else ''}]"
 
-        def unit(kind, v):
-            return kind == "const" and abs(v) == 1.0
+        unit = _unit
 
         def ordered(terms):
             # the terms of coefficient +-1 first (each then a free start of the sum),
@@ -378,9 +444,11 @@ class Kernel:
                      + [t for t in terms[:nx] if not unit(*t[0])])
             return [t for t in terms if t[0][0] != "zero"]
 
-        def chain(terms, offset, c_of):
-            # left to right, every product fused into the running sum: FMA(c, z, s)
-            acc = c_of(0, offset) if offset[0] != "zero" else None
+        def chain(terms, offset, c_of, acc=None):
+            # left to right, every product fused into the running sum: FMA(c, z, s),
+            # from the running sum acc (None: the first term starts it)
+            if offset[0] != "zero":
+                acc = c_of(0, offset)
             t = offset[0] != "zero"
             for (kind, v), zn in terms:
                 if unit(kind, v):
@@ -413,27 +481,21 @@ class Kernel:
                 list(zip(lm.phi[i], zname[:nx])) + list(zip(lm.gamma[i], zname[nx:]))),
                 ("zero", 0.0)))
         setup, sums = [], {}
-        if L == 1:  # one design: the sums of one pattern side by side (module docstring)
-            groups = {}
-            for r in rows:
-                key = (r[0][0], r[2][0] != "zero", tuple(
-                    (zn, ("+" if v > 0 else "-") if unit(kind, v) else "*")
-                    for (kind, v), zn in r[1]))
-                groups.setdefault(key, []).append(r)
-            for g, members in enumerate(m for m in groups.values() if len(m) >= GROUP):
+        if L == 1:  # one design: sums of one (leading) pattern side by side (module docstring)
+            for g, (head, offset, members) in enumerate(side_by_side(rows)):
                 width = -(-len(members) // GROUP) * GROUP
-                cs = [[r[2]] * (r[2][0] != "zero")
-                      + [kv for kv, _ in r[1] if not unit(*kv)] for r in members]
+                cs = [m[1] for m in members] + [[("const", 0.0)] * len(members[0][1])] * (
+                    width - len(members))
                 setup.append(f"double g{g}[{len(cs[0]) * width}], s{g}[{width}];")
-                setup += [f"g{g}[{t * width + i}] = {coef(*kv) if i < len(cs) else '0.0'};"
-                          for t in range(len(cs[0])) for i, kv in
-                          enumerate([row[t] for row in cs] + [None] * (width - len(cs)))]
-                expr = chain(members[0][1], members[0][2],
-                             lambda t, kv, g=g, w=width: f"g{g}[{t * w} + r]")
-                sums[members[0][0]] = (f"for (int r = 0; r < {width}; ++r) s{g}[r] = {expr};",
-                                       [(r[0], f"s{g}[{i}]") for i, r in enumerate(members)])
-                for r in members[1:]:
-                    sums[r[0]] = None
+                setup += [f"g{g}[{t * width + i}] = {coef(*row[t])};"
+                          for t in range(len(cs[0])) for i, row in enumerate(cs)]
+                expr = chain(head, offset, lambda t, kv, g=g, w=width: f"g{g}[{t * w} + r]")
+                sums[members[0][0]] = (
+                    f"for (int r = 0; r < {width}; ++r) s{g}[r] = {expr};",
+                    [(target, chain(tail, ("zero", 0.0), lambda t, kv: coef(*kv), f"s{g}[{i}]"))
+                     for i, (target, _, tail) in enumerate(members)])
+                for target, _, _ in members[1:]:
+                    sums[target] = None
         lines = [f"const double x{i} = x[{i * L}{' + d' if L > 1 else ''}];" for i in range(nx)]
 
         def emit(r, declare):
@@ -450,15 +512,33 @@ class Kernel:
             emit(r, True)
         lines += products
         lane = " + d" if L > 1 else ""
-        for a, (j, kind) in enumerate(self.stats):
-            acc = f"a[{a * L}{lane}]"
-            if kind == "sq":
-                lines.append(f"{acc} = FMA(wk, y{j} * y{j}, {acc});")
-            elif kind == "sum":
-                lines.append(f"{acc} = FMA(wk, y{j}, {acc});")
-            else:
-                lines.append(f"{{ const double t = fabs(y{j}) * wk; "
-                             f"{acc} = t > {acc} ? t : {acc}; }}")
+        step = {"sq": "{q} = FMA(wk, {y} * {y}, {q});", "sum": "{q} = FMA(wk, {y}, {q});",
+                "max": "{{ const double t = fabs({y}) * wk; {q} = t > {q} ? t : {q}; }}"}
+        after = []
+        if L == 1:  # one design: the accumulators of one kind side by side, in locals
+            kinds = {}
+            for a, (j, kind) in enumerate(self.stats):
+                kinds.setdefault(kind, []).append((a, j))
+            values = {}
+            for kind, slots in kinds.items():
+                width = -(-len(slots) // GROUP) * GROUP
+                js = tuple(j for _, j in slots)
+                if js not in values:
+                    values[js] = f"v{len(values)}"
+                    lines.append(f"const double {values[js]}[{width}] = {{"
+                                 + ", ".join([f"y{j}" for j in js] + ["0.0"] * (width - len(js)))
+                                 + "};")
+                q = f"q_{kind}"
+                setup.append(f"double {q}[{width}];")
+                setup += [f"{q}[{i}] = {f'a[{a}]' if i < len(slots) else '0.0'};"
+                          for i, a in enumerate([a for a, _ in slots]
+                                                + [None] * (width - len(slots)))]
+                lines.append(f"for (int r = 0; r < {width}; ++r) "
+                             + step[kind].format(q=f"{q}[r]", y=f"{values[js]}[r]"))
+                after += [f"a[{a}] = {q}[{i}];" for i, (a, _) in enumerate(slots)]
+        else:
+            for a, (j, kind) in enumerate(self.stats):
+                lines.append(step[kind].format(q=f"a[{a * L}{lane}]", y=f"y{j}"))
         for i, j in enumerate(self.lift):   # each tyre against its own static load
             acc = f"a[{(len(self.stats) + i) * L}{lane}]"
             load = lm.load[lm.tyre_rows.index(j)]
@@ -469,12 +549,13 @@ class Kernel:
             lines.append("}")
         for r in rows[len(rows) - nx:]:
             emit(r, False)
-        return setup, lines
+        return setup, lines, after
 
     def _function(self, name, L, history):
         nu = self.lmap.nu
-        setup, body = self._body(L, history)
-        setup, body = "\n    ".join(setup), "\n            ".join(body)
+        setup, body, after = self._body(L, history)
+        setup, body, after = ("\n    ".join(setup), "\n            ".join(body),
+                              "\n    ".join(after))
         # u is (2 nu, n), the inputs then their changes: the shifted recursion reads u alone
         ins = " ".join(f"const double u{i} = u[(long){i} * n + k];" for i in range(nu))
         loop = (f"for (int d = 0; d < {L}; ++d) {{\n            {body}\n        }}"
@@ -489,6 +570,7 @@ class Kernel:
         {ins}
         {loop}
     }}
+    {after}
 }}
 """
 

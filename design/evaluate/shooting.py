@@ -464,6 +464,16 @@ class MultipleShooting:
         return {k: float(v) for k, v in criteria_from_accumulators(
             _flat(q), _flat(qmax), self.model.outputs, pools=self.model.pools).items()}
 
+    def _columns(self, q, qmax):
+        """One criteria dict per column of the accumulators ``q`` ``(nq, k)`` and ``qmax``
+        ``(ny, k)``: :meth:`from_accumulators` of each, every column at once when ``k > 1``
+        (the same operations, on rows)."""
+        if q.shape[1] == 1:
+            return [self.from_accumulators(q[:, 0], qmax[:, 0])]
+        crit = criteria_from_accumulators(q, qmax, self.model.outputs, pools=self.model.pools)
+        values = np.array(list(crit.values()), float)   # (criteria, k)
+        return [dict(zip(crit, column)) for column in values.T.tolist()]
+
     def inputs(self, road):
         """Input matrix ``(2 nu, n)`` from a road profile: each input at the start of
         each sample (rows ``0 .. nu - 1``), then its change over the sample.
@@ -708,10 +718,12 @@ class MultipleShooting:
         return _CACHE[key]
 
     def _accumulators(self, stats, lift, a, count):
-        """Full ``(q, qmax)`` from a kernel's accumulators (NaN where not kept)."""
+        """Full ``(q, qmax)`` from a kernel's accumulators ``a`` ``(na,)`` or ``(na, k)``,
+        one column per design (NaN where not kept)."""
         m = self.model
         ny = m.ny
-        q, qmax = np.full(len(self.q_names), np.nan), np.full(ny, np.nan)
+        q = np.full((len(self.q_names),) + a.shape[1:], np.nan)
+        qmax = np.full((ny,) + a.shape[1:], np.nan)
         for v, (j, kind) in zip(a, stats):
             if kind == "max":
                 qmax[j] = v
@@ -848,16 +860,14 @@ class MultipleShooting:
                 A = kern.run_many(u, w, np.ascontiguousarray(C[:, idx] if self.linear
                                                              else P[idx]), threads,
                                   X0=None if x0s is None else x0s.T)
-            count = W.sum()
-            for col, i in enumerate(idx):
-                out[i] = self.from_accumulators(*self._accumulators(stats, lift, A[:, col],
-                                                                     count))
+            for i, crit in zip(idx, self._columns(*self._accumulators(stats, lift, A,
+                                                                        W.sum()))):
+                out[i] = crit
         elif idx.size:
             F = self.batch(idx.size, threads)
             _, q, qmax = F(np.zeros(self.model.nx) if X0 is None else X0[idx].T, U, W, P[idx].T)
-            q, qmax = np.array(q.full()), np.array(qmax.full())
-            for col, i in enumerate(idx):
-                out[i] = self.from_accumulators(q[:, col], qmax[:, col])
+            for i, crit in zip(idx, self._columns(np.array(q.full()), np.array(qmax.full()))):
+                out[i] = crit
         keys = names if needed is not None else None
         result = []
         for i in range(k):

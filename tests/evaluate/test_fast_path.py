@@ -139,18 +139,35 @@ def test_saturated_loop_has_no_linear_map():
     assert r["fa_peak"] <= 300.0 * (1 + 1e-12)
 
 
+def half_car_input():
+    """The compact half car with twin struts (W_e and W_k filters on 10 body states,
+    rows of many patterns) and its two-wheel input, the rear road the front's delayed."""
+    from models.half_car import half_car
+    from models.wheelbase import axle_inputs, lead_samples, rear_delay, road_behind
+    car = half_car("twin", vehicle="compact")
+    road = RandomRoad("D", 20.0)
+    tau = rear_delay(car, road.speed)
+    front = road.profile(DT, T, 11)
+    return car, axle_inputs(front, road_behind(road, DT, lead_samples(tau, DT), 11, front[0]),
+                            tau, DT)
+
+
 @needs_cc
-def test_batch_lanes_threads_and_single_agree():
+@pytest.mark.parametrize("car", ["twin", "half_car"])
+def test_batch_lanes_threads_and_single_agree(car):
     """Groups of lanes, padding, two threads and the one-design kernel give
-    the same floats."""
-    m = twin()
+    the same floats; the one-design kernel computes the sums of one (leading)
+    pattern side by side (:func:`design.evaluate.linear_kernel.side_by_side`),
+    the lanes each sum alone; the criteria of many designs come from their
+    accumulators at once, of one design alone."""
+    m, road = (twin(), RANDOM) if car == "twin" else half_car_input()
     ev = MultipleShooting(m, N, DT)
     P = designs(m, 19, seed=3)
-    two = ev.criteria(RANDOM, P, threads=2)
-    one = ev.criteria(RANDOM, P, threads=1)
+    two = ev.criteria(road, P, threads=2)
+    one = ev.criteria(road, P, threads=1)
     assert two == one
     for i in (0, 7, 8, 18):
-        assert ev.criteria(RANDOM, P[i:i + 1])[0] == two[i]
+        assert ev.criteria(road, P[i:i + 1])[0] == two[i]
 
 
 @needs_cc
