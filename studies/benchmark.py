@@ -15,8 +15,9 @@ input, never an absolute promise:
   2 threads); the
   largest criteria difference between the fast and the symbolic path;
 * the stationary (Lyapunov) evaluation, one call and per design in a batch;
-* the half car (twin struts, the rear road delayed): one evaluation and its
-  recursion alone against the quarter car's (the median and the fastest call), batches of 64 and 256 designs per
+* the half car (twin struts, the rear road delayed): one evaluation, its
+  recursion alone and one evaluation of the paper's criteria only against the quarter
+  car's (the median and the fastest call), batches of 64 and 256 designs per
   design and state against the quarter car's, and the stationary evaluator with
   the exact delay per design (``--half-car``: this section alone, into
   ``benchmark_half_car.csv``);
@@ -366,8 +367,8 @@ def run(args, argv):
 def half_car_rows(ev, prob, road, dt, n, repeat, fast, record, start):
     """Record the half car (twin struts at both axles, compact, W_k and W_e) against
     the quarter car in the same run: one evaluation (the rear road the front's
-    delayed) and its recursion alone (the generated C without the per-design setup),
-    batches of 64 and 256 designs per design and state, and the stationary evaluator
+    delayed), its recursion alone (the generated C without the per-design setup) and
+    one evaluation of :data:`~design.evaluate.criteria.PAPER_CRITERIA` only, batches of 64 and 256 designs per design and state, and the stationary evaluator
     with the exact delay (one design, and per design of a batch of 64)."""
     from design.evaluate.delayed import DelayedStationary
     from design.evaluate.linear_kernel import Kernel, LinearMap
@@ -411,6 +412,13 @@ def half_car_rows(ev, prob, road, dt, n, repeat, fast, record, start):
         record("half car", f"one evaluation, the recursion alone{how}", rh, peer=rq,
                note=f"peer: the quarter car's; setup {one - rh:.2g} s against "
                     f"{quarter - rq:.2g} s")
+        cost_q = median_time(lambda: ev.criteria(road, Pq[:1], needed=PAPER_CRITERIA), fast,
+                             fastest)
+        cost_h = median_time(lambda: hev.criteria(U, Ph[:1], needed=PAPER_CRITERIA), fast,
+                             fastest)
+        record("half car", f"one evaluation of the paper's criteria{how}", cost_h, peer=cost_q,
+               note=f"peer: the quarter car's; {', '.join(PAPER_CRITERIA)} (the dtl and "
+                    "travel pools of both axles)")
     for k in (64, 256):
         reps = max(1, 5 * repeat * 64 // k)
         many = median_time(lambda: hev.criteria(U, Ph[:k], threads=2), reps)
