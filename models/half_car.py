@@ -130,8 +130,10 @@ def strut_for(spec, corner):
                              "acceleration, a network with a floating chain, a tyre "
                              "roll-off (which belongs to the quarter car's tyre), a "
                              "semi-active law that reads the tyre deflection or a command "
-                             "input; use the unsaturated loop, another network, no "
-                             "roll-off or a law of the strut's measurements")
+                             "input, a semi-active network (semi_active_network: its "
+                             "valve is not written as a strut); use the unsaturated loop, "
+                             "another network, no roll-off, a law of the strut's "
+                             "measurements or the semi-active damper (semi_active)")
         return spec.strut
     raise ValueError(f"strut {spec!r}: give a name ({', '.join(STRUTS)}), a quarter-car "
                      "model or a models.strut.Strut")
@@ -199,14 +201,20 @@ def half_car(front="passive", rear=None, vehicle="compact", pitch_weighting=True
     ------
     ValueError
         A vehicle with ``a``, ``b`` or ``I`` not positive (from
-        :class:`~models.vehicles.HalfCar`), an unknown strut, a model without
-        a strut, strut values their rules refuse at the load of their axle.
+        :class:`~models.vehicles.HalfCar`), an unknown strut or a model without
+        a strut (the message names the axle), strut values their rules refuse at the load of their axle.
     """
     car = half_car_vehicle(vehicle)
     rear = front if rear is None else rear
     if isinstance(rear, Model) and rear is front:
         rear = front
-    struts = (strut_for(front, car.corner("front")), strut_for(rear, car.corner("rear")))
+    struts = []
+    for spec, axle in ((front, "front"), (rear, "rear")):
+        try:
+            struts.append(strut_for(spec, car.corner(axle)))
+        except ValueError as exc:  # which axle
+            raise ValueError(f"{axle} axle: {exc}") from None
+    struts = tuple(struts)
     defaults, names = _parameters(car, struts)
     a, b, L = car.a, car.b, car.wheelbase
     nf, nr = struts[0].nz, struts[1].nz

@@ -103,17 +103,19 @@ from design.study.timing import split_times
 from design.optimize import agreement, best_result, minimize
 from design.optimize import preview as pv
 from design.optimize.limits import passive_reference
-from design.optimize.semi_active import (WARMUP, held_out, semi_active_problem,
-                                         sharpness_continuation)
+from design.optimize.semi_active import (WARMUP, half_car_design, held_out,
+                                         semi_active_problem, sharpness_continuation)
 from design.optimize.verify import check_bound
 from design.paper import PI_BOUNDS, RANDOM, WEIGHTS
 from design.problem import StationaryProblem
 from design.problem.problem import Constraint
 from models import active_pi, passive, twin
-from models.half_car import half_car
+from models.half_car import half_car, strut_for
 from models.laws import LAWS
+from models.network import parse
 from models.road import RandomRoad
 from models.vehicles import HALF_CARS, half_car_vehicle
+from studies.networks import network_for
 
 RESULTS = Path(__file__).resolve().parents[1] / "results"
 """The default output folder, ``results/`` of the project."""
@@ -169,6 +171,7 @@ def build_parser():
     g.add_argument("--law", choices=LAW_NAMES, metavar="NAME",
                    help=f"the law at each semi-active axle, its gains designed: "
                         f"{', '.join(LAW_NAMES)}; default {SEMI['law']}")
+    cli.flag(g, "--free")
     cli.add_training_roads(g, SEMI, SEMI_QUICK)
     g.add_argument("--sharpness", nargs="+", type=cli.positive_float, metavar="B",
                    help="sharpness of the smoothed law of the IPOPT cross-check, increasing "
@@ -202,19 +205,33 @@ def _bounds(corner, kind, tag):
 
 
 def _quarter(kind, corner):
+    """The quarter car of a strut on an axle's corner and the box of its design variables
+    (a network: at the corner's static stiffness ``k1``, its free elements' box and start
+    the networks study's, :func:`studies.networks.network_for`)."""
+    if kind not in VARIABLES:
+        model, _, box = network_for(parse(kind), corner, corner.k1)
+        return model, box
     return {"passive": lambda: passive(corner.passive()), "twin": lambda: twin(corner.twin()),
-            "active": lambda: active_pi("skyhook", defaults=corner.active())}[kind]()
+            "active": lambda: active_pi("skyhook", defaults=corner.active())}[kind](), \
+        _bounds(corner, kind, "")
 
 
-def _kind(args, which):
+def _kind(args, which, corner):
+    """The strut of an axle (``semi_active``: its passive strut), its quarter car and box."""
     kind = getattr(args, which) or (args.front if which == "rear" else None) or "passive"
     if kind == "semi_active":  # the stationary rows: its passive strut (the constant law)
-        return "passive"
-    if kind not in VARIABLES:
+        kind = "passive"
+    if kind == "hydropneumatic":
         raise cli.UsageError(f"--{which} {kind}: this study designs {', '.join(VARIABLES)} "
-                             "struts on exact stationary criteria (the hydro-pneumatic strut "
-                             "is nonlinear: simulate it with the time-domain problems)")
-    return kind
+                             "struts and networks on exact stationary criteria (the "
+                             "hydro-pneumatic strut is nonlinear: simulate it with the "
+                             "time-domain problems)")
+    try:
+        q, box = _quarter(kind, corner)
+        strut_for(q, corner)  # a network the half car can take
+    except ValueError as exc:
+        raise cli.UsageError(f"--{which} {kind!r}: {exc}") from None
+    return kind, q, box
 
 
 def _evaluate(problem, x):
@@ -257,6 +274,7 @@ def _semi_axles(args):
                              f" axle: the semi-active half car keeps the corner's passive strut "
                              f"at the other axle; give --{ax} passive or semi_active")
     given = [f"--{n.replace('_', '-')}" for n in SEMI if getattr(args, n, None) is not None]
+    given += ["--free"] * bool(args.free)
     if given and not axles:
         raise cli.UsageError(f"{' '.join(given)}: for the semi-active rows; give --front or "
                              "--rear semi_active")
@@ -282,13 +300,14 @@ def _semi_settings(args, quick, road):
     return s
 
 
-def _semi_active(s, axles, v, weights, objective, args, es, log):
+def _semi_active(s, design, axles, v, weights, objective, args, es, log):
     """The ES row of the semi-active axles on held-out roads and the IPOPT cross-check
-    on one road (the semi-active quarter-car study's wiring, on the half car)."""
+    on one road (the semi-active quarter-car study's wiring, on the half car; ``design``:
+    ``free``, ``bounds`` and ``x0`` of its variables, from the flags)."""
     sc = s["scenario"]
     base = RANDOM.replace(road_class=sc["class"], speed=sc["speed"], f0=sc["f0"],
                           seeds=tuple(sc["training_seeds"]), horizon=s["horizon"])
-    kw = dict(warmup=s["warmup"], weights=weights, axles=axles)
+    kw = dict(warmup=s["warmup"], weights=weights, axles=axles, **design)
     seen = semi_active_problem(s["law"], v, base, **kw).reference
     constraints = list(args.constraints) or [  # the reference car's, on the training roads
         Constraint(k, "<=", float(np.mean([r[k] for r in seen])))
@@ -334,7 +353,9 @@ def run(args, argv):
                              f"{', '.join(HALF_CARS)}")
     v = half_car_vehicle(name)
     semi_axles = _semi_axles(args)
-    front, rear = _kind(args, "front"), _kind(args, "rear")
+    corners = {ax: v.corner(ax) for ax in ("front", "rear")}
+    axle = {ax: _kind(args, ax, corners[ax]) for ax in ("front", "rear")}
+    front, rear = axle["front"][0], axle["rear"][0]
     road = RandomRoad(args.road_class, args.speed, f0=args.f0)
     if road.f0 != 0:
         raise cli.UsageError(f"--f0 {road.f0:g}: the LQ limits need a white road velocity "
@@ -354,6 +375,22 @@ def run(args, argv):
     out = cli.output_dir(args.out, RESULTS)
     log = cli.progress(args.quiet)
     ref_car = half_car("passive", vehicle=v)
+    # the struts of the stationary rows and the semi-active axles' design, every
+    # --bounds and --x0 checked against one of them before any work
+    tag = {"front": "_f", "rear": "_r"}
+    car = half_car(axle["front"][1], axle["rear"][1], vehicle=v)
+    variables = tuple(f"{n}{tag[ax]}" for ax in ("front", "rear") for n in axle[ax][2])
+    box = {f"{n}{tag[ax]}": b for ax in ("front", "rear") for n, b in axle[ax][2].items()}
+    semi = _semi_settings(args, quick, road) if semi_axles else None
+    semi_box, design = {}, None
+    if semi is not None:  # the law's gains and --free, their box and start
+        _, semi_params, semi_box, semi_vars = half_car_design(semi["law"], v, args.free,
+                                                              axles=semi_axles)
+        semi_box = design_flags.bounds_from(args, semi_vars, semi_params, semi_box, variables)
+        design = {"free": list(args.free), "bounds": semi_box,
+                  "x0": design_flags.start_from(args, semi_box, variables)}
+    bounds = design_flags.bounds_from(args, variables, car.defaults, box, tuple(semi_box))
+    x0 = design_flags.start_from(args, bounds, tuple(semi_box))  # --x0: the ES start
     ref = pv.half_car_reference(v, road)
     sws_max, acc_max = ref["sws_rms"], ref["acc_rms"]
     default_goal = [Constraint("sws_rms", "<=", sws_max)] + (
@@ -372,9 +409,11 @@ def run(args, argv):
               "reference": ref, "evaluator": "exact stationary, rear road delayed by L/v "
               "(DelayedStationary); IPOPT on the Pade approximation (order 10), every design "
               "re-evaluated exactly", "versions": report.versions()}
-    semi = _semi_settings(args, quick, road) if semi_axles else None
-    if semi is not None:
-        inputs["semi_active"] = {"axles": list(semi_axles), **semi}
+    if semi is not None:  # the design flags where given
+        given = {n for n, *_ in args.bounds or []}
+        inputs["semi_active"] = {"axles": list(semi_axles), **semi, **{k: x for k, x in (
+            ("free", design["free"]), ("x0", design["x0"]),
+            ("bounds", {n: b for n, b in semi_box.items() if n in given})) if x}}
     report.write_json(out / "half_car_inputs.json", inputs)
     timing = {}
 
@@ -386,15 +425,6 @@ def run(args, argv):
 
     # ---- design ----
     rows = []
-    tag = {"front": "_f", "rear": "_r"}
-    corners = {ax: v.corner(ax) for ax in ("front", "rear")}
-    kinds = {"front": front, "rear": rear}
-    car = half_car(_quarter(front, corners["front"]), _quarter(rear, corners["rear"]),
-                   vehicle=v)
-    variables = tuple(f"{n}{tag[ax]}" for ax in ("front", "rear") for n in VARIABLES[kinds[ax]])
-    bounds = {**_bounds(corners["front"], front, "_f"), **_bounds(corners["rear"], rear, "_r")}
-    bounds = design_flags.bounds_from(args, variables, car.defaults, bounds)
-    x0 = design_flags.start_from(args, bounds)  # --x0: the half car's ES start, checked
     half = problem(car, variables, bounds)
     rows.append(_row("reference", _evaluate(problem(ref_car, ("c1_f",), {
         "c1_f": _bounds(corners["front"], "passive", "_f")["c1_f"]}), [v.c_f]), "", None))
@@ -402,11 +432,9 @@ def run(args, argv):
     t = time.perf_counter()
     quarter_x, quarter_cost = {}, {}
     for ax in ("front", "rear"):
-        c = corners[ax]
-        q = _quarter(kinds[ax], c)
+        c, (_, q, qbox) = corners[ax], axle[ax]
         qref = passive_reference(c, road)
-        qp = StationaryProblem(q, road, variables=VARIABLES[kinds[ax]],
-                               bounds=_bounds(c, kinds[ax], ""),
+        qp = StationaryProblem(q, road, variables=tuple(qbox), bounds=qbox,
                                weights=WEIGHTS, reference=passive(), reference_params=c.passive(),
                                constraints=[("sws_rms", "<=", qref["sws_rms"])]
                                + ([] if quick else [("acc_rms", "<=", qref["acc_rms"])]))
@@ -414,7 +442,7 @@ def run(args, argv):
         quarter_x[ax] = r.design
         quarter_cost[ax] = float(_evaluate(qp, r.x)["cost"])
         log(f"half_car.py: {ax} axle optimised on its quarter car (J {quarter_cost[ax]:.6f})")
-    xq = np.array([quarter_x[ax][n] for ax in ("front", "rear") for n in VARIABLES[kinds[ax]]])
+    xq = np.array([quarter_x[ax][n] for ax in ("front", "rear") for n in axle[ax][2]])
     xq = np.clip(xq, half.bounds[:, 0], half.bounds[:, 1])
     rows.append(_row("quarter_optimal", _evaluate(half, xq), "ipopt (quarter cars)",
                      half.design(xq)))
@@ -431,8 +459,8 @@ def run(args, argv):
     timing["half_seconds"] = time.perf_counter() - t
     # the PI loop at each axle, gains on the half car
     t = time.perf_counter()
-    pi_car = half_car(_quarter("active", corners["front"]), _quarter("active", corners["rear"]),
-                      vehicle=v)
+    pi_car = half_car(_quarter("active", corners["front"])[0],
+                      _quarter("active", corners["rear"])[0], vehicle=v)
     pi_vars = ("kp_f", "ki_f", "kp_r", "ki_r")
     pi_bounds = {**_bounds(corners["front"], "active", "_f"),
                  **_bounds(corners["rear"], "active", "_r")}
@@ -448,7 +476,8 @@ def run(args, argv):
     smooth = None
     if semi is not None:
         t = time.perf_counter()
-        row, smooth = _semi_active(semi, semi_axles, v, weights, objective, args, es, log)
+        row, smooth = _semi_active(semi, design, semi_axles, v, weights, objective, args,
+                                   es, log)
         rows.append(row)
         timing["semi_active_seconds"] = time.perf_counter() - t
     # ---- limits ----
@@ -523,7 +552,7 @@ def run(args, argv):
             check_bound([r["cost"]], wheelbase.cost, f"the wheelbase-preview limit "
                         f"{wheelbase.cost:.10g}", labels=[r["system"]],
                         tol=max(tol, 3 * r["cost_stderr"] / wheelbase.cost))
-        if front in ("passive", "twin"):
+        if front != "active":  # a passive strut or network
             check_bound([quarter_cost["front"]], q_limit,
                         f"the front quarter car's limit {q_limit:.10g}", tol=tol,
                         labels=[f"the front quarter car's {front} optimum"])

@@ -367,11 +367,17 @@ def check_named(args, nets, cars, stiffness, search=False):
                 cli.check_x0(args.x0, {n: given.get(n, b) for n, b in box.items()}, every)
 
 
-def problem_for(args, net, car, K, rolloff, settings, constraints=None, search=False):
-    """The design problem of ``net`` on ``car`` at static stiffness ``K`` (with
-    ``constraints`` instead of ``--constraint`` if given; ``search``: the search box
-    on a log scale); ``--bounds`` and ``--x0`` of elements ``net`` lacks are skipped
-    (:func:`check_named` checked them)."""
+def network_for(net, car, K, rolloff=None, search=False):
+    """The quarter car of ``net`` on ``car`` at static stiffness ``K``, its solved
+    spring and the box of its free elements (the docstring's rules; ``search``: the
+    search box), at the start's values: ``(model, static, bounds)``.
+
+    Raises
+    ------
+    ValueError
+        No spring path, or a car that is not stable at the start (from
+        :func:`models.network.network_model`).
+    """
     static = static_spring(net)
     bounds = search_bounds(net, static, K, car) if search else default_bounds(net, static, K)
     x0 = search_start(net, bounds, K, car) if search else start(net, bounds)
@@ -383,6 +389,15 @@ def problem_for(args, net, car, K, rolloff, settings, constraints=None, search=F
               for i, (n, v) in enumerate(x0.items())}
         model = network_model(net, car, static=static, rolloff=rolloff or None,
                               **{STATIC: K}, **x0)
+    return model, static, bounds
+
+
+def problem_for(args, net, car, K, rolloff, settings, constraints=None, search=False):
+    """The design problem of ``net`` on ``car`` at static stiffness ``K`` (with
+    ``constraints`` instead of ``--constraint`` if given; ``search``: the search box
+    on a log scale); ``--bounds`` and ``--x0`` of elements ``net`` lacks are skipped
+    (:func:`check_named` checked them)."""
+    model, static, bounds = network_for(net, car, K, rolloff, search)
     variables = tuple(bounds)
     kw = design_flags.problem_kwargs(args, variables, model.defaults, bounds,
                                      named(args) - set(variables))

@@ -129,8 +129,7 @@ def build_parser():
     g.add_argument("--slow-valve", type=cli.positive_float, default=5.0, metavar="HZ",
                    help="the best law again with this valve bandwidth, Hz (what the bandwidth "
                         "costs)")
-    g.add_argument("--free", nargs="+", choices=FREE, default=[], metavar="NAME",
-                   help=f"strut parameters designed with the gains: {', '.join(FREE)}")
+    cli.flag(g, "--free")
     g = p.add_argument_group("roads")
     cli.add_random_road(g)
     cli.flag(g, "--acc")

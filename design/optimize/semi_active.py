@@ -38,6 +38,7 @@ from models.semi_active import semi_active, semi_active_parameters
 from models.vehicles import HalfCar, vehicle as named_vehicle
 
 __all__ = ["WARMUP", "FREE", "gain_bounds", "law_for", "warmed", "semi_active_problem",
+           "half_car_design",
            "lq_controller", "start_bias", "sharpness_continuation", "held_out"]
 
 WARMUP = 2.0
@@ -257,9 +258,32 @@ def semi_active_problem(law="skyhook", vehicle="table3", scenario=RANDOM, *, fre
     return problem
 
 
-def _half_car_problem(law, v, scenario, free, bounds, values, smooth, warmup, weights,
-                      variables, axles, x0, kw):
-    """:func:`semi_active_problem` on a half car (its ``vehicle`` parameter)."""
+def half_car_design(law, vehicle, free=(), values=None, smooth=False,
+                    axles=("front", "rear")):
+    """The semi-active half car of :func:`semi_active_problem` before its roads: its
+    model, values, the default box and the default design variables.
+
+    Parameters
+    ----------
+    law, vehicle, free, values, smooth, axles
+        As for :func:`semi_active_problem` (``vehicle`` a half car).
+
+    Returns
+    -------
+    model : models.Model
+    params : ParameterSet
+        The model's values with ``values`` applied.
+    box : dict
+        ``{name: (lo, hi)}`` of every gain and strut parameter of the semi-active
+        axles that a problem may design (suffix ``_f``, ``_r``).
+    variables : tuple of str
+        The gains, then ``free``, per semi-active axle.
+
+    Raises
+    ------
+    ValueError
+        No axle or an unknown one, ``clipped_optimal``, an unknown free parameter.
+    """
     from models.half_car import half_car
     axles = tuple(dict.fromkeys(axles))
     if not axles or set(axles) - {"front", "rear"}:
@@ -279,7 +303,7 @@ def _half_car_problem(law, v, scenario, free, bounds, values, smooth, warmup, we
         if ax not in axles:
             struts[ax] = "passive"
             continue
-        corner = v.corner(ax)
+        corner = vehicle.corner(ax)
         base = semi_active_parameters(the_law, corner, smooth)
         defaults, gains = gain_bounds(the_law, base)
         mine = {n: values[n + tag] if n + tag in values else values[n]
@@ -292,11 +316,20 @@ def _half_car_problem(law, v, scenario, free, bounds, values, smooth, warmup, we
                     "k1" + tag: (0.5 * params.k1, 2 * params.k1),
                     "bandwidth" + tag: (2.0, 100.0)})
         own += [n + tag for n in the_law.gains] + [f + tag for f in FREE if f in free]
-    model = half_car(struts["front"], struts["rear"], vehicle=v)
+    model = half_car(struts["front"], struts["rear"], vehicle=vehicle)
     params = model.defaults.replace(**{n: x for n, x in values.items()
                                        if n in model.parameters})
+    return model, params, box, tuple(own)
+
+
+def _half_car_problem(law, v, scenario, free, bounds, values, smooth, warmup, weights,
+                      variables, axles, x0, kw):
+    """:func:`semi_active_problem` on a half car (its ``vehicle`` parameter)."""
+    from models.half_car import half_car
+    model, params, box, own = half_car_design(law, v, free, values, smooth, axles)
+    the_law = named_law(law)
     box.update(dict(bounds or {}))
-    variables = tuple(variables) if variables is not None else tuple(own)
+    variables = tuple(variables) if variables is not None else own
     if not variables:
         raise ValueError(f"law {the_law.name!r} has no gains: free some of {', '.join(FREE)} "
                          "to design it")
@@ -311,7 +344,7 @@ def _half_car_problem(law, v, scenario, free, bounds, values, smooth, warmup, we
                                 **kw)
     problem.law, problem.vehicle, problem.measured, problem.warmup = the_law, v, scenario, \
         warmup
-    problem.axles = axles
+    problem.axles = tuple(dict.fromkeys(axles))
     return problem
 
 

@@ -8,7 +8,7 @@
   :func:`nonnegative_int`, :func:`int_at_least`, :func:`param_assignment`
   (``--param NAME=VALUE``) and the goal flags' :func:`bound`,
   :func:`constraint` and :func:`criterion` (:func:`criterion_names`: every
-  criterion a problem can have).
+  criterion a problem can have), and a half car's axle, :func:`strut_choice`.
 """
 
 import argparse
@@ -20,7 +20,7 @@ from design.study.errors import USAGE_ERROR, one_line
 
 __all__ = ["HelpFormatter", "Parser", "finite_float", "positive_float", "nonnegative_float",
            "positive_int", "nonnegative_int", "int_at_least", "param_assignment",
-           "criterion_names", "criterion", "bound", "constraint"]
+           "criterion_names", "criterion", "bound", "constraint", "strut_choice"]
 
 
 class HelpFormatter(argparse.ArgumentDefaultsHelpFormatter):
@@ -246,3 +246,25 @@ def constraint(text):
         raise argparse.ArgumentTypeError(f"{text!r}: the limit of {name} must be finite")
     from design.problem.problem import Constraint
     return Constraint(criterion(name), sense, limit)
+
+
+def strut_choice(text):
+    """The strut of a half car's axle: a name of :data:`models.half_car.STRUTS`, or a
+    network in the text form of :mod:`models.network` (``k | c - b``), returned as
+    the network's own text.
+
+    Raises
+    ------
+    argparse.ArgumentTypeError
+        Neither a name nor a valid network (the message says why).
+    """
+    from models.half_car import STRUTS
+    from models.network import parse
+    if text in STRUTS:
+        return text
+    try:
+        return parse(text).check().text
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(
+            f"{text!r}: not a strut name ({', '.join(STRUTS)}) nor a network "
+            f"(models.network, e.g. 'k | c - b'): {one_line(str(exc))}") from None

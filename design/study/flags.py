@@ -13,7 +13,7 @@ from dataclasses import dataclass, field
 
 from design.study.arguments import (bound, constraint, criterion, finite_float,
                                     nonnegative_float, nonnegative_int, param_assignment,
-                                    positive_float, positive_int)
+                                    positive_float, positive_int, strut_choice)
 
 __all__ = ["PER_STUDY", "Flag", "FLAGS", "flag", "flag_table", "flag_or"]
 
@@ -88,6 +88,16 @@ class Flag:
 def _vehicles():
     from models.vehicles import VEHICLES
     return tuple(VEHICLES)
+
+
+def _struts():
+    from models.half_car import STRUTS
+    return STRUTS
+
+
+def _free():
+    from design.optimize.semi_active import FREE
+    return FREE
 
 
 def _classes():
@@ -171,10 +181,14 @@ FLAGS = {f.name: f for f in (
          "Hz", options={"type": positive_float, "metavar": "HZ"}),
     Flag("--pade-order", "Pade order of the delay (1 to 10)",
          default="6", value=6, options={"type": positive_int, "metavar": "N"}),
-    Flag("--front", "strut at the front axle of a half car (models.half_car)",
-         options={"choices": ("passive", "twin", "active", "hydropneumatic", "semi_active")}),
-    Flag("--rear", "strut at the rear axle of a half car (models.half_car)",
-         options={"choices": ("passive", "twin", "active", "hydropneumatic", "semi_active")}),
+    *(Flag(f"--{axle}", f"strut at the {axle} axle of a half car: a name of models.half_car "
+           f"({', '.join(_struts())}) or a network in the text form of models.network (as "
+           "networks.py --network takes it)",
+           options={"type": strut_choice, "metavar": "STRUT"}) for axle in ("front", "rear")),
+    Flag("--free", f"strut parameters of the semi-active damper ({', '.join(_free())}) "
+         "designed with the law's gains (on a half car at each semi-active axle)",
+         default="none", value=[],
+         options={"nargs": "+", "choices": _free(), "metavar": "NAME"}),
     Flag("--preview", "look-ahead preview times of the limit (the road known that far "
          "ahead of the front wheel)", "s", options={"type": nonnegative_float, "nargs": "+",
                                                     "metavar": "S"}),

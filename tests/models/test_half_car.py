@@ -6,6 +6,7 @@ import pytest
 from models import active_pi, hydropneumatic, passive, twin
 from models.half_car import half_car
 from models.network import network_model
+from models.semi_active import semi_active_network
 from models.road import RandomRoad
 from models.vehicles import HALF_CARS
 from models.wheelbase import axle_inputs
@@ -41,13 +42,18 @@ def test_eigenvalues_equal_the_energy_method():
     np.testing.assert_allclose(np.sort_complex(ours), np.sort_complex(ref), rtol=1e-12)
 
 
-@pytest.mark.parametrize("front, rear", [("twin", "active"), ("network", "passive")])
+@pytest.mark.parametrize("front, rear", [("twin", "active"), ("network", "passive"),
+                                         ("passive", "node_network")])
 def test_dynamic_index_one_decouples_the_axles_stationary(front, rear):
     v = decoupled()
     corners = {ax: v.corner(ax) for ax in ("front", "rear")}
     quarter = {"twin": lambda c: twin(c.twin()), "passive": lambda c: passive(c.passive()),
                "active": lambda c: active_pi("skyhook", defaults=c.active(kp=120.0)),
-               "network": lambda c: network_model("k | c | b", vehicle=c, static="k")}
+               "network": lambda c: network_model("k | c | b", vehicle=c, static="k"),
+               # internal states (a node and an inerter's velocity), the static spring
+               # solved from the corner's stiffness
+               "node_network": lambda c: network_model("k | k2 - (b | c)", vehicle=c,
+                                                       static="k", kstatic=c.k1)}
     q = {ax: quarter[kind](corners[ax]) for ax, kind in (("front", front), ("rear", rear))}
     car = half_car(q["front"], q["rear"], vehicle=v)
     half = DelayedStationary(car, ROAD).criteria(car.p())
@@ -113,8 +119,12 @@ def test_bad_geometry_is_refused(change, match):
 def test_struts_the_half_car_cannot_take():
     with pytest.raises(ValueError, match="declares no strut"):
         half_car(active_pi(saturated=True))
-    with pytest.raises(ValueError, match="declares no strut"):
+    with pytest.raises(ValueError, match="^front axle: .*declares no strut"):
         half_car(network_model("k | c", rolloff=20.0))
+    with pytest.raises(ValueError, match="^rear axle: .*floating chain"):
+        half_car("passive", network_model("k | c - (b | k2) - (c2 | b2)"))
+    with pytest.raises(ValueError, match="^front axle: .*semi-active network"):
+        half_car(semi_active_network("k | c", "c"), "passive")
     with pytest.raises(ValueError, match="is not known"):
         half_car("magic")
     car = half_car("hydropneumatic", vehicle="compact")
