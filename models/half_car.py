@@ -82,7 +82,8 @@ STRUTS = ("passive", "twin", "active", "hydropneumatic", "semi_active")
 """Strut names :func:`half_car` takes (``active``: the PI loop in its skyhook
 realisation, which the stationary evaluator accepts; ``semi_active``: the
 skyhook damper of :func:`models.semi_active.semi_active`, another law through
-its quarter car, ``semi_active(law, vehicle=car.corner("front"))``); any quarter-car
+its quarter car, ``semi_active(law, vehicle=car.corner("front"))``, or in a network,
+:func:`models.semi_active.semi_active_network`); any quarter-car
 :class:`~models.model.Model` that declares its strut, or a
 :class:`~models.strut.Strut`, is taken too."""
 
@@ -130,10 +131,8 @@ def strut_for(spec, corner):
                              "acceleration, a network with a floating chain, a tyre "
                              "roll-off (which belongs to the quarter car's tyre), a "
                              "semi-active law that reads the tyre deflection or a command "
-                             "input, a semi-active network (semi_active_network: its "
-                             "valve is not written as a strut); use the unsaturated loop, "
-                             "another network, no roll-off, a law of the strut's "
-                             "measurements or the semi-active damper (semi_active)")
+                             "input; use the unsaturated loop, another network, no "
+                             "roll-off or a law of the strut's measurements")
         return spec.strut
     raise ValueError(f"strut {spec!r}: give a name ({', '.join(STRUTS)}), a quarter-car "
                      "model or a models.strut.Strut")

@@ -544,7 +544,52 @@ def semi_active_network(network, damper, law="skyhook", vehicle="table3", smooth
     if strut.uses_estimate:
         E[nx + 1, 1] = 1.0
     tag = strut.law.name if strut.law is not None else "input"
+    piece = None if base.strut is None or strut.law is None or strut.reads_road else \
+        _network_piece(strut, base, damper, defaults, extra, f"{net.text}; {damper}: {tag}")
     return Model(f"semi_active_network({net.text}; {damper}: {tag})", f,
                  base.states + strut.states, ("xo",), base.outputs + extra, names, defaults,
                  quarter_car_load(names), companion=Companion(base, pc, E),
-                 stiffness=ca.Function("static_stiffness", [p], [k_static], ["p"], ["k"]))
+                 stiffness=ca.Function("static_stiffness", [p], [k_static], ["p"], ["k"]),
+                 strut=piece)
+
+
+def _network_piece(strut, base, damper, defaults, extra, label):
+    """The semi-active network as a :class:`models.strut.Strut` (a half car's axle): the
+    network's strut (:attr:`base.strut <models.model.Model.strut>`) with ``damper`` at the
+    valve's coefficient, the valve and the law at the strut's ends (as
+    :meth:`SemiActiveStrut.piece`); its companion the network's strut at :math:`c_{ref}`,
+    embedded as the quarter car's companion is."""
+    from .strut import StrutCompanion, strut as _strut
+    net = base.strut
+    names = defaults.names()[3:]
+    p_net = lambda P, c: ca.vertcat(*(c if n == damper else P[n] for n in net.parameters))
+    ones = ca.DM.ones(3)  # ms, mu, kt: the static stiffness does not read them
+
+    def law(body, wheel, z, P, load):
+        zn, own = z[:net.nz], ca.vertcat(*z[net.nz:])
+        force, zdot, y = net.f(ca.vertcat(*body), ca.vertcat(*wheel),
+                               ca.vertcat(*zn) if zn else ca.SX(0, 1),
+                               p_net(P, strut.coefficient(P, own)), load)
+        k_static = base.stiffness(ca.vertcat(ones, p_net(P, strut.c_ref(P))))
+        signals = {"acc": body[2], "wheel_acc": wheel[2], "travel": wheel[0] - body[0],
+                   "travel_rate": wheel[1] - body[1], "vs_state": body[1],
+                   "vu_state": wheel[1], "tire_deflection": ca.SX(np.nan)}  # not read
+        rates, out = strut.rates({**P, "k1": k_static}, own, signals)
+        return force, [*ca.vertsplit(zdot), *rates], [*ca.vertsplit(y),
+                                                       *(out[n] for n in extra)]
+
+    ps = ca.SX.sym("p", len(names))
+    P = dict(zip(names, ca.vertsplit(ps)))
+    pc = ca.Function("companion_parameters", [ps], [p_net(P, strut.c_ref(P))], ["p"], ["pc"])
+    E = np.zeros((net.nz + len(strut.states), 4 + net.nz))  # from (x_b, v_b, x_w, v_w, z_n)
+    E[:net.nz, 4:] = np.eye(net.nz)
+    if strut.uses_estimate:
+        E[net.nz + 1, 1] = 1.0
+    base_values = defaults.as_dict()
+
+    def validate(values, load):  # the dataclass's checks, at the car's other values
+        type(defaults)(**{**base_values, **values})
+
+    return _strut(f"semi_active_network({label})", law, net.states + strut.states, names,
+                  net.outputs + extra, {n: float(base_values[n]) for n in names},
+                  validate=validate, companion=StrutCompanion(net, pc, E))

@@ -39,6 +39,13 @@ Rows of ``half_car.csv``:
   most the wheelbase-preview limit and non-increasing in the preview time
   (checked).
 
+``--front`` and ``--rear`` take a strut name or a network in the text form of
+:mod:`models.network` (``"k | c - b"``): the networks study's at the corner's static
+stiffness ``k1`` (its first spring on a spring path solved from it, the other elements
+free in that study's box from its start,
+:func:`studies._network_design.network_for`), designed like the other struts; a network
+the half car cannot take (a floating chain) is refused, naming the axle.
+
 With ``--front semi_active`` or ``--rear semi_active`` (opt-in: the default
 run does not simulate), the semi-active damper (:mod:`models.semi_active`, the
 law ``--law``) at those axles, the other axle the corner's passive strut (the
@@ -49,7 +56,9 @@ stationary rows then have the passive strut at a semi-active axle):
   ``--road-seeds`` roads of ``--horizon`` s after ``--warmup``, each from the
   companion's exact delayed start, the cost normalised by the passive half car
   on the same roads, at the reference car's travel and unweighted total value
-  on those roads), its cost on ``--held-out`` unseen roads (seeds 101, ...);
+  on those roads; ``--bounds`` and ``--x0`` of its gains with the axle's suffix,
+  ``--free`` strut parameters freed at each semi-active axle), its cost on
+  ``--held-out`` unseen roads (seeds 101, ...);
   it is causal, so at or above the wheelbase-preview limit within three
   standard errors of its roads (checked);
 * ``half_car_semi_active_smooth.csv``: the gradient cross-check of the
@@ -84,6 +93,7 @@ Examples, from the project root::
     python studies/half_car.py --preview 0 0.1 0.3 --speeds 15 25
     python studies/half_car.py --quick --out quick_results
     python studies/half_car.py --front semi_active --law hybrid
+    python studies/half_car.py --front "k | c - b" --rear "k | c"
 
 Bad arguments give a one-line error on stderr and exit code 2.
 """
@@ -115,7 +125,7 @@ from models.laws import LAWS
 from models.network import parse
 from models.road import RandomRoad
 from models.vehicles import HALF_CARS, half_car_vehicle
-from studies.networks import network_for
+from studies._network_design import network_for
 
 RESULTS = Path(__file__).resolve().parents[1] / "results"
 """The default output folder, ``results/`` of the project."""
@@ -207,7 +217,7 @@ def _bounds(corner, kind, tag):
 def _quarter(kind, corner):
     """The quarter car of a strut on an axle's corner and the box of its design variables
     (a network: at the corner's static stiffness ``k1``, its free elements' box and start
-    the networks study's, :func:`studies.networks.network_for`)."""
+    the networks study's, :func:`studies._network_design.network_for`)."""
     if kind not in VARIABLES:
         model, _, box = network_for(parse(kind), corner, corner.k1)
         return model, box

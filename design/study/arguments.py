@@ -253,6 +253,11 @@ def strut_choice(text):
     network in the text form of :mod:`models.network` (``k | c - b``), returned as
     the network's own text.
 
+    Parameters
+    ----------
+    text : str
+        The option's value as typed, e.g. ``twin`` or ``"k | c - b"``.
+
     Raises
     ------
     argparse.ArgumentTypeError

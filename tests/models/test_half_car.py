@@ -123,8 +123,8 @@ def test_struts_the_half_car_cannot_take():
         half_car(network_model("k | c", rolloff=20.0))
     with pytest.raises(ValueError, match="^rear axle: .*floating chain"):
         half_car("passive", network_model("k | c - (b | k2) - (c2 | b2)"))
-    with pytest.raises(ValueError, match="^front axle: .*semi-active network"):
-        half_car(semi_active_network("k | c", "c"), "passive")
+    with pytest.raises(ValueError, match="^front axle: .*declares no strut"):  # floating
+        half_car(semi_active_network("k | c - (b | k2) - (c2 | b2)", "c"), "passive")
     with pytest.raises(ValueError, match="is not known"):
         half_car("magic")
     car = half_car("hydropneumatic", vehicle="compact")

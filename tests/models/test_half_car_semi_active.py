@@ -8,7 +8,8 @@ import pytest
 
 from models.half_car import half_car
 from models.road import RandomRoad
-from models.semi_active import semi_active
+from models.network import network_model
+from models.semi_active import semi_active, semi_active_network
 from models.vehicles import HALF_CARS
 from models.wheelbase import axle_inputs
 from design.evaluate import MultipleShooting
@@ -55,15 +56,24 @@ def test_constant_law_is_the_passive_half_car():
     assert np.abs(a["c_f"] - semi[0].defaults.c).max() == 0.0
 
 
-def test_dynamic_index_one_front_axle_is_the_quarter_car():
+# a law with a state-dependent switch; in a network with internal states (the quarter
+# car's realisation, models.semi_active.semi_active_network, against its strut's)
+QUARTERS = {"damper": lambda c: semi_active("hybrid", vehicle=c),
+            "network": lambda c: semi_active_network("k | c | k2 - b", "c", "hybrid",
+                                                     vehicle=c, static="k")}
+
+
+@pytest.mark.parametrize("strut", QUARTERS)
+def test_dynamic_index_one_front_axle_is_the_quarter_car(strut):
     v = HALF_CARS["compact"]
     v = v.replace(I=v.m * v.a * v.b, seat=v.a, rear_seat=-v.b)
-    q = semi_active("hybrid", vehicle=v.corner("front"))  # a law with a state-dependent switch
+    q = QUARTERS[strut](v.corner("front"))
     assert q.defaults.ms == pytest.approx(v.m * v.b / v.wheelbase, rel=1e-15)
     car = half_car(q, "semi_active", vehicle=v)
     U = roads(5, wheelbase=v.wheelbase)
     half, quarter = run(car, U, car.p()), run(q, U[0], q.p())
-    for name in ("travel", "dtl", "wheel_acc", "c", "c_cmd", "power_diss"):
+    for name in ("travel", "dtl", "wheel_acc", "c", "c_cmd", "power_diss", *(
+            ("x_n1_travel",) if strut == "network" else ())):
         h, s = half.history[f"{name}_f"], quarter.history[name]
         np.testing.assert_allclose(h, s, rtol=0, atol=1e-10 * np.abs(s).max())
     np.testing.assert_allclose(half.history["acc"], quarter.history["acc"], rtol=0,
@@ -159,6 +169,19 @@ def test_the_constant_law_starts_as_the_passive_half_car():
     at = dict(zip(sky.states, xs))
     assert at["vs_est_f"] == pytest.approx(at["vz"] - v.a * at["omega"], rel=1e-12)
     assert at["vs_est_r"] == pytest.approx(at["vz"] + v.b * at["omega"], rel=1e-12)
+    # a semi-active network's: the passive network's start, c = c_ref (constant law: c)
+    text, cf = "k | c | k2 - b", v.corner("front")
+    net = semi_active_network(text, "c", "constant", vehicle=cf, static="k", c=1500.0)
+    car = with_wk(half_car(net, "passive", vehicle=v))
+    ref = with_wk(half_car(network_model(text, vehicle=cf, static="k", c=1500.0,
+                                         kstatic=net.defaults.kstatic), "passive", vehicle=v))
+    x = DelayedStart(car, road, tau, DT).sample(car.p(), start_normals(4, 1 + 2 * car.nx),
+                                                 behind)
+    x_ref = DelayedStart(ref, road, tau, DT).sample(ref.p(), start_normals(4, 1 + 2 * ref.nx),
+                                                    behind)
+    mine = [car.states.index(n) for n in ref.states]
+    np.testing.assert_allclose(x[mine], x_ref, rtol=1e-12, atol=1e-15)
+    assert x[car.states.index("dc_kN_f")] == 0.0
 
 
 def test_the_start_has_no_transient_after_its_warm_up():
