@@ -191,7 +191,10 @@ def build_parser():
                    help=f"measured horizon of the cross-check's road, s (default "
                         f"{SEMI['smooth_horizon']:g}, --quick {SEMI_QUICK['smooth_horizon']:g})")
     g = p.add_argument_group("goal")
-    design_flags.add(g, box="the wide box scaled by each corner's reference strut")
+    design_flags.add(g, box="the wide box scaled by each corner's reference strut (a "
+                            "network's elements: the networks study's; the semi-active gains "
+                            "and --free: the semi-active problem's, names with the axle's "
+                            "suffix _f, _r)")
     cli.flag(g, "--preview", f"default {' '.join(map(str, PREVIEW))}; --quick 0 0.1")
     g = p.add_argument_group("optimisers")
     cli.flag(g, "--max-generations", f"default {ES['max_generations']}, --quick "
