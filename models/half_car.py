@@ -82,7 +82,8 @@ STRUTS = ("passive", "twin", "active", "hydropneumatic", "semi_active")
 """Strut names :func:`half_car` takes (``active``: the PI loop in its skyhook
 realisation, which the stationary evaluator accepts; ``semi_active``: the
 skyhook damper of :func:`models.semi_active.semi_active`, another law through
-its quarter car, ``semi_active(law, vehicle=car.corner("front"))``); any quarter-car
+its quarter car, ``semi_active(law, vehicle=car.corner("front"))``, or in a network,
+:func:`models.semi_active.semi_active_network`); any quarter-car
 :class:`~models.model.Model` that declares its strut, or a
 :class:`~models.strut.Strut`, is taken too."""
 
@@ -199,14 +200,20 @@ def half_car(front="passive", rear=None, vehicle="compact", pitch_weighting=True
     ------
     ValueError
         A vehicle with ``a``, ``b`` or ``I`` not positive (from
-        :class:`~models.vehicles.HalfCar`), an unknown strut, a model without
-        a strut, strut values their rules refuse at the load of their axle.
+        :class:`~models.vehicles.HalfCar`), an unknown strut or a model without
+        a strut (the message names the axle), strut values their rules refuse at the load of their axle.
     """
     car = half_car_vehicle(vehicle)
     rear = front if rear is None else rear
     if isinstance(rear, Model) and rear is front:
         rear = front
-    struts = (strut_for(front, car.corner("front")), strut_for(rear, car.corner("rear")))
+    struts = []
+    for spec, axle in ((front, "front"), (rear, "rear")):
+        try:
+            struts.append(strut_for(spec, car.corner(axle)))
+        except ValueError as exc:  # which axle
+            raise ValueError(f"{axle} axle: {exc}") from None
+    struts = tuple(struts)
     defaults, names = _parameters(car, struts)
     a, b, L = car.a, car.b, car.wheelbase
     nf, nr = struts[0].nz, struts[1].nz
