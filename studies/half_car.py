@@ -43,7 +43,7 @@ Rows of ``half_car.csv``:
 :mod:`models.network` (``"k | c - b"``): the networks study's at the corner's static
 stiffness ``k1`` (its first spring on a spring path solved from it, the other elements
 free in that study's box from its start,
-:func:`studies._network_design.network_for`), designed like the other struts; a network
+:func:`design.problem.network_box.network_for`), designed like the other struts; a network
 the half car cannot take (a floating chain) is refused, naming the axle.
 
 With ``--front semi_active`` or ``--rear semi_active`` (opt-in: the default
@@ -125,7 +125,7 @@ from models.laws import LAWS
 from models.network import parse
 from models.road import RandomRoad
 from models.vehicles import HALF_CARS, half_car_vehicle
-from studies._network_design import network_for
+from design.problem.network_box import network_for
 
 RESULTS = Path(__file__).resolve().parents[1] / "results"
 """The default output folder, ``results/`` of the project."""
@@ -220,7 +220,7 @@ def _bounds(corner, kind, tag):
 def _quarter(kind, corner):
     """The quarter car of a strut on an axle's corner and the box of its design variables
     (a network: at the corner's static stiffness ``k1``, its free elements' box and start
-    the networks study's, :func:`studies._network_design.network_for`)."""
+    the networks study's, :func:`design.problem.network_box.network_for`)."""
     if kind not in VARIABLES:
         model, _, box = network_for(parse(kind), corner, corner.k1)
         return model, box

@@ -144,8 +144,8 @@ from design.optimize import best_result
 from design.optimize.multistart import multistart
 from design.optimize.verify import BoundViolated, bound_violations, check_bound
 from design.study.groups import add_dask, check_dask
-from studies._network_design import (SPAN, default_bounds, network_for, search_bounds,
-                                     search_start, start, static_spring)
+from design.problem.network_box import (SPAN, default_bounds, network_for, search_bounds,
+                                        search_start, start, static_spring)
 from design.sweep import dask_client
 from design.paper import WEIGHTS
 from design.problem.problem import Constraint, StationaryProblem, TimeDomainProblem

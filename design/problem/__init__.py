@@ -4,7 +4,8 @@
   (:class:`TimeDomainProblem`, :class:`StationaryProblem`, :class:`MeanProblem`;
   :func:`design_problem`: the one or the other), constraints and the one bounds check;
 * :mod:`~design.problem.scenario`: :class:`Scenario`, a road and its sampling;
-* :mod:`~design.problem.cost`: :class:`Weights` and the normalised weighted cost.
+* :mod:`~design.problem.cost`: :class:`Weights` and the normalised weighted cost;
+* :mod:`~design.problem.network_box`: the box and start of a network strut's elements.
 
 Nothing here holds the paper's numbers: :mod:`design.paper` gives them.
 """

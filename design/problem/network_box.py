@@ -1,5 +1,11 @@
-"""The box and start of a network's free elements, the networks study's rules (its
-docstring), shared with the half-car study's network axles."""
+"""The box and start of a network strut's free elements at a static stiffness.
+
+The rules are the networks study's (``studies/networks.py``, its docstring: the
+physical box of :func:`default_bounds` and :func:`start`, the search box of
+:func:`search_bounds` and :func:`search_start`); :func:`network_for` builds the
+quarter car at them. Shared by that study, the half car's network axles and the
+semi-active network strut (:func:`design.optimize.semi_active.semi_active_problem`).
+"""
 
 import math
 
@@ -82,6 +88,17 @@ def network_for(net, car, K, rolloff=None, search=False):
     """The quarter car of ``net`` on ``car`` at static stiffness ``K``, its solved
     spring and the box of its free elements (the docstring's rules; ``search``: the
     search box), at the start's values: ``(model, static, bounds)``.
+
+    Parameters
+    ----------
+    net : models.network.Network
+    car : models.vehicles.Vehicle
+    K : float
+        The static stiffness, N/m.
+    rolloff : float, optional
+        Hz (:func:`models.network.network_model`).
+    search : bool
+        The search box and start (:func:`search_bounds`, :func:`search_start`).
 
     Raises
     ------
