@@ -520,18 +520,19 @@ def semi_active_network(network, damper, law="skyhook", vehicle="table3", smooth
     names = defaults.names()
     nx = base.nx
     x = ca.SX.sym("x", nx + len(strut.states))
-    u = ca.SX.sym("u", 1)
+    u = ca.SX.sym("u", 1 if strut.law is not None else 2)
     p = ca.SX.sym("p", len(names))
     P = dict(zip(names, ca.vertsplit(p)))
     own = x[nx:]
     p_net = lambda c: ca.vertcat(*(c if n == damper else P[n] for n in base.parameters))
-    xdot, y = base.f(x[:nx], u, p_net(strut.coefficient(P, own)))
+    xdot, y = base.f(x[:nx], u[0], p_net(strut.coefficient(P, own)))
     at = lambda name: y[base.output_index(name)]
     signals = {"acc": at("acc"), "wheel_acc": at("wheel_acc"), "travel": at("travel"),
                "travel_rate": x[3] - x[1], "vs_state": x[1], "vu_state": x[3],
                "tire_deflection": at("tire_deflection")}
     k_static = base.stiffness(p_net(strut.c_ref(P)))
-    rates, out = strut.rates({**P, "k1": k_static}, own, signals)
+    rates, out = strut.rates({**P, "k1": k_static}, own, signals,
+                             None if strut.law is not None else u[1])
     direct = isinstance(net, Parallel) and any(isinstance(e, Element) and e.name == damper
                                                for e in net.parts)
     extra = tuple(n for n in strut.outputs if direct or n not in ("damper_force", "power_diss"))
@@ -547,7 +548,8 @@ def semi_active_network(network, damper, law="skyhook", vehicle="table3", smooth
     piece = None if base.strut is None or strut.law is None or strut.reads_road else \
         _network_piece(strut, base, damper, defaults, extra, f"{net.text}; {damper}: {tag}")
     return Model(f"semi_active_network({net.text}; {damper}: {tag})", f,
-                 base.states + strut.states, ("xo",), base.outputs + extra, names, defaults,
+                 base.states + strut.states, ("xo",) if strut.law is not None else
+                 ("xo", "command"), base.outputs + extra, names, defaults,
                  quarter_car_load(names), companion=Companion(base, pc, E),
                  stiffness=ca.Function("static_stiffness", [p], [k_static], ["p"], ["k"]),
                  strut=piece)

@@ -99,8 +99,9 @@ class ClairvoyantBound:
 def law_start(law_model, x0, p_law):
     """A law model's state holding the clairvoyant model's car state ``x0``.
 
-    The car (``xs, vs, xu, vu``), the coefficient (``dc_kN`` relative to the
-    law's own reference), ``vs_est = vs``, the law's states at 0 and the Wk
+    The car (``xs, vs, xu, vu`` and a network strut's states, those before
+    ``dc_kN``), the coefficient (``dc_kN`` relative to the law's own reference, the
+    output ``c`` at ``dc_kN = 0``), ``vs_est = vs``, the law's states at 0 and the Wk
     states as they are.
 
     Parameters
@@ -115,11 +116,16 @@ def law_start(law_model, x0, p_law):
     """
     x0 = np.asarray(x0, float)
     P = dict(zip(law_model.parameters, np.asarray(p_law, float)))
-    c = 0.5 * (P["c_min"] + P["c_max"]) + 1e3 * x0[4]
-    ref = np.array(law_model.companion.parameters(p_law).full()).ravel()[3]  # its c_ref
+    n = law_model.states.index("dc_kN")
+    c = 0.5 * (P["c_min"] + P["c_max"]) + 1e3 * x0[n]
+    if "c1" in law_model.companion.model.parameters:  # the damper of the plain strut
+        ref = np.array(law_model.companion.parameters(p_law).full()).ravel()[3]  # its c_ref
+    else:
+        y = law_model.f(np.zeros(law_model.nx), np.zeros(len(law_model.inputs)), p_law)[1]
+        ref = float(y[law_model.outputs.index("c")])
     out = np.zeros(law_model.nx)
-    out[:4] = x0[:4]
-    out[4] = (c - ref) / 1e3
+    out[:n] = x0[:n]
+    out[n] = (c - ref) / 1e3
     if "vs_est" in law_model.states:
         out[law_model.states.index("vs_est")] = x0[1]
     nw = sum(s.startswith("wk") and s[2:].isdigit() for s in law_model.states)
@@ -154,12 +160,20 @@ def clairvoyant_model(problem):
     Parameters
     ----------
     problem : design.problem.problem.TimeDomainProblem
-        A semi-active problem: its car and damper at the problem's values.
+        A semi-active problem: its car and damper at the problem's values (a network
+        strut's too, :func:`models.semi_active.semi_active_network`).
     """
-    from models.semi_active import semi_active
+    from models.semi_active import semi_active, semi_active_network
     P = dict(zip(problem.model.parameters, problem.p0))
-    return semi_active(None, ms=P["ms"], mu=P["mu"], kt=P["kt"], k1=P["k1"], c_min=P["c_min"],
-                       c_max=P["c_max"], bandwidth=P["bandwidth"])
+    if getattr(problem, "network", None) is None:
+        return semi_active(None, ms=P["ms"], mu=P["mu"], kt=P["kt"], k1=P["k1"],
+                           c_min=P["c_min"], c_max=P["c_max"], bandwidth=P["bandwidth"])
+    from design.problem.network_box import static_spring
+    from models.network import parse
+    net = parse(problem.network)
+    make = lambda **values: semi_active_network(net, problem.damper, None, problem.vehicle,
+                                                static=static_spring(net), **values)
+    return make(**{n: P[n] for n in make().parameters})
 
 
 def clairvoyant_start(problem):

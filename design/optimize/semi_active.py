@@ -16,6 +16,12 @@ of the semi-active car (:func:`models.semi_active.semi_active`) with
   squares are 11-20 % high (from rest 13-17 % low), after 1 s 1-3 %, after
   2 s within 0.5 % (their standard error).
 
+With ``network`` and ``damper`` the strut is a network of :mod:`models.network`
+whose damper ``damper`` is the valve (:func:`models.semi_active.semi_active_network`),
+at the vehicle's static stiffness ``k1`` (the first spring on a spring path solved
+from it); its other elements keep the start of :mod:`design.problem.network_box`,
+and ``free`` may name them (in that module's box).
+
 On a half car (a :class:`models.vehicles.HalfCar` as ``vehicle``) the law goes at
 each axle of ``axles``, its gains per axle, the start the companion's exact delayed
 one (:class:`design.evaluate.delayed.DelayedStart`), the cost normalised by the
@@ -34,10 +40,11 @@ from design.paper import RANDOM, WEIGHTS
 from design.problem.problem import TimeDomainProblem
 from models import passive
 from models.laws import LAWS, clipped_optimal, law as named_law
-from models.semi_active import semi_active, semi_active_parameters
+from models.semi_active import semi_active, semi_active_network, semi_active_parameters
 from models.vehicles import HalfCar, vehicle as named_vehicle
 
-__all__ = ["WARMUP", "FREE", "gain_bounds", "law_for", "warmed", "semi_active_problem",
+__all__ = ["WARMUP", "FREE", "gain_bounds", "law_for", "warmed", "semi_active_strut",
+           "semi_active_problem",
            "half_car_design",
            "lq_controller", "start_bias", "sharpness_continuation", "held_out"]
 
@@ -163,10 +170,84 @@ def warmed(scenario, warmup=WARMUP):
                             window=(warmup, scenario.horizon + warmup))
 
 
+def semi_active_strut(law, car, smooth=False, values=None, network=None, damper=None,
+                      tag=None):
+    """The semi-active quarter car of a design problem, its values and its box.
+
+    Parameters
+    ----------
+    law : models.laws.Law
+    car : models.vehicles.Vehicle
+        The vehicle (a half car's corner).
+    smooth : bool
+    values : mapping, optional
+        Parameter values; with ``tag`` (a half car's axle suffix, ``"_f"``) those of
+        this strut's parameters, ``name + tag`` before ``name``, the others ignored.
+    network : str or models.network.Network, optional
+        A network strut whose damper ``damper`` is the valve
+        (:func:`models.semi_active.semi_active_network`), at the car's static
+        stiffness ``k1``; its other elements at the start of
+        :func:`design.problem.network_box.network_for`.
+    damper : str, optional
+        One of the network's dampers (given with ``network`` only).
+
+    Returns
+    -------
+    model : models.Model
+    params : ParameterSet
+        Its values: the gains' defaults (:func:`gain_bounds`), then ``values``.
+    box : dict
+        ``{name: (lo, hi)}`` of the gains and every parameter that ``free`` may name.
+    freeable : tuple of str
+        Those parameters: :data:`FREE` (without ``k1`` in a network, whose static
+        stiffness is the car's), then the network's other elements.
+
+    Raises
+    ------
+    ValueError
+        ``damper`` without ``network`` or the reverse, a damper that is not one of
+        the network's.
+    """
+    from design.problem.network_box import network_for
+    from models.network import STATIC, parse
+    values = dict(values or {})
+    plain = semi_active_parameters(law, car, smooth)
+    defaults, box = gain_bounds(law, plain)
+    if (network is None) != (damper is None):
+        raise ValueError("network and damper go together: give the network and the one of "
+                         "its dampers that is the valve, or neither")
+    others, nbox = {}, {}
+    if network is not None:
+        net = parse(network)
+        dampers = [e.name for e in net.elements if e.kind == "damper"]
+        if damper not in dampers:
+            raise ValueError(f"damper {damper!r} is not one of the dampers of network "
+                             f"{net.text!r} ({', '.join(dampers) or 'none'})")
+        passive_net, static, nbox = network_for(net, car, car.k1)
+        nbox = {n: b for n, b in nbox.items() if n != damper}
+        others = {STATIC: car.k1, **{n: getattr(passive_net.defaults, n) for n in nbox}}
+    names = semi_active_parameters(law, car, smooth, network=others or None).names()
+    if tag is not None:
+        values = {n: values[n + tag] if n + tag in values else values[n]
+                  for n in names[3:] if n + tag in values or n in values}
+    start = {**others, **defaults, **values}
+    if network is None:
+        params = plain.replace(**start)
+        model = semi_active(law, car, smooth, defaults=params)
+    else:
+        model = semi_active_network(net, damper, law, car, smooth, static=static, **start)
+        params = model.defaults
+    box.update({"c_min": (0.5 * params.c_min, 2 * params.c_min),
+                "c_max": (0.5 * params.c_max, 2 * params.c_max),
+                **({"k1": (0.5 * params.k1, 2 * params.k1)} if network is None else {}),
+                "bandwidth": (2.0, 100.0), **nbox})
+    return model, params, box, tuple(f for f in FREE if f in box) + tuple(nbox)
+
+
 def semi_active_problem(law="skyhook", vehicle="table3", scenario=RANDOM, *, free=(),
                         bounds=None, values=None, smooth=False, warmup=WARMUP,
                         weights=WEIGHTS, variables=None, x0=None, axles=("front", "rear"),
-                        **kw):
+                        network=None, damper=None, **kw):
     """The design problem of a semi-active law on a vehicle (time domain).
 
     Parameters
@@ -183,7 +264,8 @@ def semi_active_problem(law="skyhook", vehicle="table3", scenario=RANDOM, *, fre
     scenario : design.problem.scenario.Scenario
         The measured roads (:func:`warmed` adds the warm-up).
     free : sequence of str
-        Strut parameters designed besides the gains (:data:`FREE`).
+        Strut parameters designed besides the gains (:data:`FREE`; with a network
+        not ``k1``, but its other elements, :func:`semi_active_strut`).
     bounds : mapping, optional
         ``{name: (lo, hi)}`` replacing the default box of a variable
         (:func:`gain_bounds`; ``c_min`` and ``c_max`` default to half and twice
@@ -204,6 +286,9 @@ def semi_active_problem(law="skyhook", vehicle="table3", scenario=RANDOM, *, fre
         start serves the problems of several laws).
     axles : sequence of {"front", "rear"}
         The semi-active axles of a half car.
+    network, damper : str, optional
+        The strut: a network and its damper that is the valve
+        (:func:`semi_active_strut`; at every semi-active axle of a half car).
     **kw
         Passed to :class:`~design.problem.problem.TimeDomainProblem`
         (``objective``, ``constraints``, ``N``, ``M``, ``threads``, ...).
@@ -211,43 +296,36 @@ def semi_active_problem(law="skyhook", vehicle="table3", scenario=RANDOM, *, fre
     Returns
     -------
     design.problem.problem.TimeDomainProblem
-        With ``law``, ``vehicle``, ``measured`` (``scenario``) and ``warmup``
-        as attributes.
+        With ``law``, ``vehicle``, ``measured`` (``scenario``), ``warmup``,
+        ``network`` (its text or None) and ``damper`` as attributes.
 
     Raises
     ------
     ValueError
         An unknown free parameter, a law without variables, overlapping
-        ``c_min`` / ``c_max`` bounds.
+        ``c_min`` / ``c_max`` bounds, a bad network or damper
+        (:func:`semi_active_strut`), a network a half car cannot take.
     """
     if isinstance(vehicle, HalfCar):
         return _half_car_problem(law, vehicle, scenario, free, bounds, values, smooth, warmup,
-                                 weights, variables, axles, x0, kw)
+                                 weights, variables, axles, x0, network, damper, kw)
     road = scenario.road_model() if scenario.road == "random" else None
     the_law = law_for(law, vehicle, road if road is not None and road.f0 == 0 else None,
                       weights)
     car = named_vehicle(vehicle)
-    base = semi_active_parameters(the_law, car, smooth)
-    defaults, box = gain_bounds(the_law, base)
-    params = base.replace(**{**defaults, **dict(values or {})})
-    unknown = sorted(set(free) - set(FREE))
-    if unknown:
-        raise ValueError(f"free: {', '.join(unknown)} cannot be freed: choose from "
-                         f"{', '.join(FREE)}")
-    box.update({"c_min": (0.5 * params.c_min, 2 * params.c_min),
-                "c_max": (0.5 * params.c_max, 2 * params.c_max),
-                "k1": (0.5 * params.k1, 2 * params.k1), "bandwidth": (2.0, 100.0)})
+    model, params, box, freeable = semi_active_strut(the_law, car, smooth, values, network,
+                                                     damper)
+    _check_free(free, freeable)
     box.update(dict(bounds or {}))
     variables = tuple(variables) if variables is not None else \
-        tuple(the_law.gains) + tuple(f for f in FREE if f in free)
+        tuple(the_law.gains) + tuple(f for f in freeable if f in free)
     if not variables:
-        raise ValueError(f"law {the_law.name!r} has no gains: free some of {', '.join(FREE)} "
-                         "to design it")
+        raise ValueError(f"law {the_law.name!r} has no gains: free some of "
+                         f"{', '.join(freeable)} to design it")
     if "c_min" in variables and "c_max" in variables and box["c_min"][1] > box["c_max"][0]:
         raise ValueError(f"bounds of c_min {box['c_min']} and c_max {box['c_max']} overlap: "
                          "a design could have c_min > c_max; keep c_min's upper bound below "
                          "c_max's lower bound")
-    model = semi_active(the_law, car, smooth, defaults=params)
     problem = TimeDomainProblem(model, warmed(scenario, warmup), params=params,
                                 variables=variables,
                                 bounds={v: box[v] for v in variables}, weights=weights,
@@ -255,17 +333,31 @@ def semi_active_problem(law="skyhook", vehicle="table3", scenario=RANDOM, *, fre
                                 x0={v: x0[v] for v in variables if v in x0} if x0 else None, **kw)
     problem.law, problem.vehicle, problem.measured, problem.warmup = the_law, car, scenario, \
         warmup
+    problem.network, problem.damper = _text(network), damper
     return problem
 
 
+def _check_free(free, freeable):
+    unknown = sorted(set(free) - set(freeable))
+    if unknown:
+        raise ValueError(f"free: {', '.join(unknown)} cannot be freed: choose from "
+                         f"{', '.join(freeable)}")
+
+
+def _text(network):
+    """A network's own text (None: none)."""
+    from models.network import parse
+    return None if network is None else parse(network).text
+
+
 def half_car_design(law, vehicle, free=(), values=None, smooth=False,
-                    axles=("front", "rear")):
+                    axles=("front", "rear"), network=None, damper=None):
     """The semi-active half car of :func:`semi_active_problem` before its roads: its
     model, values, the default box and the default design variables.
 
     Parameters
     ----------
-    law, vehicle, free, values, smooth, axles
+    law, vehicle, free, values, smooth, axles, network, damper
         As for :func:`semi_active_problem` (``vehicle`` a half car).
 
     Returns
@@ -282,7 +374,8 @@ def half_car_design(law, vehicle, free=(), values=None, smooth=False,
     Raises
     ------
     ValueError
-        No axle or an unknown one, ``clipped_optimal``, an unknown free parameter.
+        No axle or an unknown one, ``clipped_optimal``, an unknown free parameter, a
+        bad network or damper, a network the half car cannot take (naming the axle).
     """
     from models.half_car import half_car
     axles = tuple(dict.fromkeys(axles))
@@ -292,10 +385,6 @@ def half_car_design(law, vehicle, free=(), values=None, smooth=False,
     if the_law is None:
         raise ValueError("law 'clipped_optimal' reads the tyre deflection, which a half car's "
                          "strut does not see: choose a law of the strut's measurements")
-    unknown = sorted(set(free) - set(FREE))
-    if unknown:
-        raise ValueError(f"free: {', '.join(unknown)} cannot be freed: choose from "
-                         f"{', '.join(FREE)}")
     values = dict(values or {})
     struts, box, own = {}, {}, []
     for ax in ("front", "rear"):
@@ -303,19 +392,11 @@ def half_car_design(law, vehicle, free=(), values=None, smooth=False,
         if ax not in axles:
             struts[ax] = "passive"
             continue
-        corner = vehicle.corner(ax)
-        base = semi_active_parameters(the_law, corner, smooth)
-        defaults, gains = gain_bounds(the_law, base)
-        mine = {n: values[n + tag] if n + tag in values else values[n]
-                for n in base.names()[3:] if n + tag in values or n in values}
-        params = base.replace(**{**defaults, **mine})
-        struts[ax] = semi_active(the_law, corner, smooth, defaults=params)
-        box.update({n + tag: b for n, b in gains.items()})
-        box.update({"c_min" + tag: (0.5 * params.c_min, 2 * params.c_min),
-                    "c_max" + tag: (0.5 * params.c_max, 2 * params.c_max),
-                    "k1" + tag: (0.5 * params.k1, 2 * params.k1),
-                    "bandwidth" + tag: (2.0, 100.0)})
-        own += [n + tag for n in the_law.gains] + [f + tag for f in FREE if f in free]
+        struts[ax], _, mine, freeable = semi_active_strut(
+            the_law, vehicle.corner(ax), smooth, values, network, damper, tag)
+        _check_free(free, freeable)
+        box.update({n + tag: b for n, b in mine.items()})
+        own += [n + tag for n in the_law.gains] + [f + tag for f in freeable if f in free]
     model = half_car(struts["front"], struts["rear"], vehicle=vehicle)
     params = model.defaults.replace(**{n: x for n, x in values.items()
                                        if n in model.parameters})
@@ -323,16 +404,17 @@ def half_car_design(law, vehicle, free=(), values=None, smooth=False,
 
 
 def _half_car_problem(law, v, scenario, free, bounds, values, smooth, warmup, weights,
-                      variables, axles, x0, kw):
+                      variables, axles, x0, network, damper, kw):
     """:func:`semi_active_problem` on a half car (its ``vehicle`` parameter)."""
     from models.half_car import half_car
-    model, params, box, own = half_car_design(law, v, free, values, smooth, axles)
+    model, params, box, own = half_car_design(law, v, free, values, smooth, axles, network,
+                                              damper)
     the_law = named_law(law)
     box.update(dict(bounds or {}))
     variables = tuple(variables) if variables is not None else own
     if not variables:
-        raise ValueError(f"law {the_law.name!r} has no gains: free some of {', '.join(FREE)} "
-                         "to design it")
+        raise ValueError(f"law {the_law.name!r} has no gains: free some of the strut's "
+                         "parameters to design it")
     missing = [n for n in variables if n not in box]
     if missing:
         raise ValueError(f"variables {', '.join(missing)}: not a gain or freed parameter of "
@@ -345,6 +427,7 @@ def _half_car_problem(law, v, scenario, free, bounds, values, smooth, warmup, we
     problem.law, problem.vehicle, problem.measured, problem.warmup = the_law, v, scenario, \
         warmup
     problem.axles = tuple(dict.fromkeys(axles))
+    problem.network, problem.damper = _text(network), damper
     return problem
 
 
@@ -454,7 +537,7 @@ def sharpness_continuation(exact, sharpness=(3.0, 10.0, 30.0, 100.0), x0=None, e
                                      smooth=True, warmup=exact.warmup, weights=exact.weights,
                                      variables=exact.variables,
                                      bounds=dict(zip(exact.variables, map(tuple, exact.bounds))),
-                                     single=True, **_axles(exact))
+                                     single=True, **_same_strut(exact))
         r = minimize(smooth, "ipopt", x0=x, max_iter=max_iter, tol=tol)
         x = r.x
         j = float(exact(x[None, :])[0])
@@ -502,7 +585,7 @@ def held_out(problem, x, seeds):
                                 smooth=any(n.startswith("sharpness")
                                            for n in problem.model.parameters),
                                 objective=problem.objective, constraints=problem.constraints,
-                                start=problem.start, **_axles(problem))
+                                start=problem.start, **_same_strut(problem))
     test = other.costs_per_road(x)[0]
     row = other.evaluate(x).iloc[0]
     spread = np.sqrt(train.var(ddof=1) / train.size + test.var(ddof=1) / test.size) \
@@ -516,6 +599,8 @@ def held_out(problem, x, seeds):
             "problem": other}
 
 
-def _axles(problem):
-    """The semi-active axles of a half-car problem, as :func:`semi_active_problem` takes them."""
-    return {"axles": problem.axles} if hasattr(problem, "axles") else {}
+def _same_strut(problem):
+    """The strut of a semi-active problem (its network and damper, a half car's semi-active
+    axles), as :func:`semi_active_problem` takes it."""
+    out = {"network": problem.network, "damper": problem.damper}
+    return {**out, "axles": problem.axles} if hasattr(problem, "axles") else out
