@@ -48,8 +48,10 @@ the half car cannot take (a floating chain) is refused, naming the axle.
 
 With ``--front semi_active`` or ``--rear semi_active`` (opt-in: the default
 run does not simulate), the semi-active damper (:mod:`models.semi_active`, the
-law ``--law``) at those axles, the other axle the corner's passive strut (the
-stationary rows then have the passive strut at a semi-active axle):
+law ``--law``; with ``--semi-network TEXT --semi-damper NAME`` a network whose damper
+``NAME`` is the valve, :func:`models.semi_active.semi_active_network`) at those axles,
+the other axle the corner's passive strut (the stationary rows then have the passive
+strut at a semi-active axle):
 
 * ``semi_active_es``: the law's gains per axle by the ES in the time domain
   (:func:`design.optimize.semi_active.semi_active_problem` on a half car:
@@ -182,6 +184,8 @@ def build_parser():
                    help=f"the law at each semi-active axle, its gains designed: "
                         f"{', '.join(LAW_NAMES)}; default {SEMI['law']}")
     cli.flag(g, "--free")
+    cli.flag(g, "--semi-network", "; the stationary rows keep the corner's passive strut")
+    cli.flag(g, "--semi-damper")
     cli.add_training_roads(g, SEMI, SEMI_QUICK)
     g.add_argument("--sharpness", nargs="+", type=cli.positive_float, metavar="B",
                    help="sharpness of the smoothed law of the IPOPT cross-check, increasing "
@@ -288,6 +292,8 @@ def _semi_axles(args):
                              f"at the other axle; give --{ax} passive or semi_active")
     given = [f"--{n.replace('_', '-')}" for n in SEMI if getattr(args, n, None) is not None]
     given += ["--free"] * bool(args.free)
+    given += [f for f in ("--semi-network", "--semi-damper")
+              if getattr(args, f[2:].replace("-", "_")) is not None]
     if given and not axles:
         raise cli.UsageError(f"{' '.join(given)}: for the semi-active rows; give --front or "
                              "--rear semi_active")
@@ -397,11 +403,12 @@ def run(args, argv):
     semi = _semi_settings(args, quick, road) if semi_axles else None
     semi_box, design = {}, None
     if semi is not None:  # the law's gains and --free, their box and start
+        strut = cli.semi_strut(args)   # --semi-network, --semi-damper: at each semi axle
         _, semi_params, semi_box, semi_vars = half_car_design(semi["law"], v, args.free,
-                                                              axles=semi_axles)
+                                                              axles=semi_axles, **strut)
         semi_box = design_flags.bounds_from(args, semi_vars, semi_params, semi_box, variables)
         design = {"free": list(args.free), "bounds": semi_box,
-                  "x0": design_flags.start_from(args, semi_box, variables)}
+                  "x0": design_flags.start_from(args, semi_box, variables), **strut}
     bounds = design_flags.bounds_from(args, variables, car.defaults, box, tuple(semi_box))
     x0 = design_flags.start_from(args, bounds, tuple(semi_box))  # --x0: the ES start
     ref = pv.half_car_reference(v, road)
@@ -426,6 +433,7 @@ def run(args, argv):
         given = {n for n, *_ in args.bounds or []}
         inputs["semi_active"] = {"axles": list(semi_axles), **semi, **{k: x for k, x in (
             ("free", design["free"]), ("x0", design["x0"]),
+            ("network", design.get("network")), ("damper", design.get("damper")),
             ("bounds", {n: b for n, b in semi_box.items() if n in given})) if x}}
     report.write_json(out / "half_car_inputs.json", inputs)
     timing = {}

@@ -3,7 +3,9 @@
 On one vehicle (``--vehicle``) the continuously variable damper
 (:mod:`models.semi_active`: spring ``k1`` in parallel with a damper whose
 coefficient follows the law's command within ``[c_min, c_max]`` through the
-valve's lag) runs each law of ``--laws`` (:mod:`models.laws`). For each:
+valve's lag; with ``--semi-network TEXT --semi-damper NAME`` a network strut whose
+damper ``NAME`` is the valve, :func:`models.semi_active.semi_active_network`) runs each
+law of ``--laws`` (:mod:`models.laws`). For each:
 
 * **design**: the evolution strategy on the law's gains (and ``--free``
   strut parameters) on ``--road-seeds`` random roads of ``--horizon`` s, each
@@ -76,8 +78,8 @@ from design.optimize.clairvoyant import (clairvoyant_bound, clairvoyant_model,
                                          clairvoyant_start, law_start)
 from design.optimize.limits import passive_reference
 from design.optimize.semi_active import (FREE, WARMUP, held_out, law_for, lq_controller,
-                                         semi_active_problem, sharpness_continuation,
-                                         start_bias, warmed)
+                                         semi_active_problem, semi_active_strut,
+                                         sharpness_continuation, start_bias, warmed)
 from design.optimize.verify import check_bound
 from design.paper import PI_BOUNDS, WEIGHTS
 from design.problem.problem import Constraint, StationaryProblem
@@ -130,6 +132,9 @@ def build_parser():
                    help="the best law again with this valve bandwidth, Hz (what the bandwidth "
                         "costs)")
     cli.flag(g, "--free")
+    cli.flag(g, "--semi-network", "; the stationary start's bias and the realisable PI loop "
+                                  "keep the plain strut")
+    cli.flag(g, "--semi-damper")
     g = p.add_argument_group("roads")
     cli.add_random_road(g)
     cli.flag(g, "--acc")
@@ -254,10 +259,12 @@ def run(args, argv):
     # ---- setup ----
     s = _settings(args)
     v = cli.vehicle_of(args)
+    strut = cli.semi_strut(args)   # --semi-network, --semi-damper: the strut of every law
     # --x0: a gain of a law of the run or a freed strut value, finite (checked against
     # the box of each law it sets below, before any work)
     x0 = cli.check_x0(getattr(args, "x0", []), dict.fromkeys(
-        {*FREE, *(g for n in ("constant", *args.laws) if n in LAWS for g in LAWS[n].gains)},
+        {*FREE, *(g for n in ("constant", *args.laws) if n in LAWS for g in LAWS[n].gains),
+         *(semi_active_strut(LAWS["constant"], v, **strut)[2] if strut else ())},
         (-math.inf, math.inf)))
     log = cli.progress(args.quiet)
     weights = replace(WEIGHTS, measure=args.acc)
@@ -275,7 +282,7 @@ def run(args, argv):
     # the limit's conditions on the training roads: the reference car's RMS travel and
     # unweighted acceleration there (its own values on the same roads, so it is feasible)
     seen = semi_active_problem("constant", v, base, values=values, weights=weights,
-                               warmup=s["warmup"]).reference
+                               warmup=s["warmup"], **strut).reference
     constraints = list(args.constraints) if args.constraints else [
         Constraint(k, "<=", float(np.mean([r[k] for r in seen]))) for k in ("sws_rms", "acc_rms")]
     held_seeds = tuple(range(101, 101 + s["held_out"]))
@@ -286,12 +293,13 @@ def run(args, argv):
         law, v, sc, free=extra.pop("free", args.free), values={**values, **(more or {})},
         weights=weights,
         warmup=extra.pop("warmup", s["warmup"]),
-        bounds={n: (lo, hi) for n, lo, hi in args.bounds}, x0=x0, **{**kw, **extra})
+        bounds={n: (lo, hi) for n, lo, hi in args.bounds}, x0=x0, **strut, **{**kw, **extra})
     probe = problem_of("skyhook")      # checks the damper range and the bounds before any work
     for name in [n for n in args.laws if x0 and n != "skyhook" and LAWS.get(n) is not None
                  and set(x0) & {*LAWS[n].gains, *args.free}]:
         problem_of(LAWS[name])         # and --x0 against the box of each law it sets
-    damper = {k: getattr(probe.params, k) for k in ("k1", "c_min", "c_max", "bandwidth")}
+    damper = {k: getattr(probe.params, k) for k in ("k1", "kstatic", "c_min", "c_max",
+                                                    "bandwidth") if k in probe.params.names()}
     out = cli.output_dir(args.out, RESULTS)
     report.write_json(out / "semi_active_inputs.json", {
         "study": "semi_active.py", "argv": list(argv), "vehicle": v.as_dict(),
@@ -303,7 +311,8 @@ def run(args, argv):
         "held_out_seeds": list(held_seeds), "start": probe.start,
         "pi_actuator": PI_ACTUATOR, "sharpness": list(args.sharpness),
         "continuation": list(args.continuation), "versions": report.versions(),
-        **({"x0": x0} if x0 else {})})
+        **({"x0": x0} if x0 else {}),
+        **({"semi_network": strut["network"], "semi_damper": strut["damper"]} if strut else {})})
     timing = {}
     # ---- laws ----
     rows, designs, problems = [], {}, {}

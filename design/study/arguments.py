@@ -8,7 +8,8 @@
   :func:`nonnegative_int`, :func:`int_at_least`, :func:`param_assignment`
   (``--param NAME=VALUE``) and the goal flags' :func:`bound`,
   :func:`constraint` and :func:`criterion` (:func:`criterion_names`: every
-  criterion a problem can have), and a half car's axle, :func:`strut_choice`.
+  criterion a problem can have), and a half car's axle, :func:`strut_choice` (a
+  network alone: :func:`network_text`).
 """
 
 import argparse
@@ -20,7 +21,8 @@ from design.study.errors import USAGE_ERROR, one_line
 
 __all__ = ["HelpFormatter", "Parser", "finite_float", "positive_float", "nonnegative_float",
            "positive_int", "nonnegative_int", "int_at_least", "param_assignment",
-           "criterion_names", "criterion", "bound", "constraint", "strut_choice"]
+           "criterion_names", "criterion", "bound", "constraint", "strut_choice",
+           "network_text"]
 
 
 class HelpFormatter(argparse.ArgumentDefaultsHelpFormatter):
@@ -264,12 +266,38 @@ def strut_choice(text):
         Neither a name nor a valid network (the message says why).
     """
     from models.half_car import STRUTS
-    from models.network import parse
     if text in STRUTS:
         return text
     try:
-        return parse(text).check().text
+        return _network(text)
     except ValueError as exc:
         raise argparse.ArgumentTypeError(
             f"{text!r}: not a strut name ({', '.join(STRUTS)}) nor a network "
             f"(models.network, e.g. 'k | c - b'): {one_line(str(exc))}") from None
+
+
+def network_text(text):
+    """A network in the text form of :mod:`models.network` (``k | c - b``), returned as
+    the network's own text (as :func:`strut_choice` reads one).
+
+    Parameters
+    ----------
+    text : str
+        The option's value as typed.
+
+    Raises
+    ------
+    argparse.ArgumentTypeError
+        Not a valid network (the message says why).
+    """
+    try:
+        return _network(text)
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(
+            f"{text!r}: not a network (models.network, e.g. 'k | c - b'): "
+            f"{one_line(str(exc))}") from None
+
+
+def _network(text):
+    from models.network import parse
+    return parse(text).check().text

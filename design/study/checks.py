@@ -8,7 +8,8 @@ fix it), :func:`check_stationary`, :func:`check_shooting`,
 :func:`check_installed` (an optional dependency, naming its extra),
 :func:`check_count` (the limits of :mod:`design.evaluate.sizes`),
 :func:`apply_params` (``--param`` values, by the parameter dataclass),
-:func:`check_x0` (``--x0``: the start, within the box). One
+:func:`check_x0` (``--x0``: the start, within the box), :func:`semi_strut`
+(``--semi-network`` and ``--semi-damper``). One
 checks a result: :func:`check_optimum` (finite, feasible, converged; else a
 :class:`~design.study.errors.StudyError`, exit 1).
 """
@@ -20,7 +21,8 @@ from design.study.errors import StudyError, UsageError, one_line
 
 __all__ = ["MAX_SAMPLES", "MAX_POINTS", "check_es", "samples", "check_step", "check_needs",
            "check_stable_step", "check_stationary", "check_shooting", "check_installed",
-           "check_count", "check_optimum", "check_reported", "apply_params", "check_x0"]
+           "check_count", "check_optimum", "check_reported", "apply_params", "check_x0",
+           "semi_strut"]
 
 
 MAX_SAMPLES, MAX_POINTS = sizes.MAX_SAMPLES, sizes.MAX_DESIGNS
@@ -364,3 +366,38 @@ def check_x0(assignments, bounds, known=(), widen=True):
                              + (f" or widen it (--bounds {name}=LO:HI)" if widen else ""))
         out[name] = float(value)
     return out
+
+
+def semi_strut(args):
+    """The semi-active strut of ``--semi-network TEXT --semi-damper NAME``, as
+    :func:`design.optimize.semi_active.semi_active_problem` takes it.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        ``semi_network`` (a network's own text) and ``semi_damper``, None where not given.
+
+    Returns
+    -------
+    dict
+        ``{"network": text, "damper": name}``, empty without the flags.
+
+    Raises
+    ------
+    UsageError
+        One flag without the other, a damper that is not one of the network's.
+    """
+    network, damper = args.semi_network, args.semi_damper
+    if network is None and damper is None:
+        return {}
+    if network is None or damper is None:
+        given, other = ("--semi-network", "--semi-damper NAME") if damper is None else \
+            ("--semi-damper", "--semi-network TEXT")
+        raise UsageError(f"{given} needs {other}: the network and the one of its dampers "
+                         "that is the valve go together")
+    from models.network import parse
+    dampers = [e.name for e in parse(network).elements if e.kind == "damper"]
+    if damper not in dampers:
+        raise UsageError(f"--semi-damper {damper}: not a damper of --semi-network "
+                         f"{network!r}: choose from {', '.join(dampers)}")
+    return {"network": network, "damper": damper}

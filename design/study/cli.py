@@ -31,7 +31,7 @@ from design.study.checks import (MAX_POINTS, MAX_SAMPLES, apply_params, check_co
                                  check_needs,
                                  check_installed, check_optimum, check_reported,
                                  check_shooting, check_stable_step, check_stationary, check_step, check_x0,
-                                 samples)
+                                 samples, semi_strut)
 from design.study.entry import Terminated, entry, run_main
 from design.study.errors import STUDY_FAILED, USAGE_ERROR, StudyError, UsageError, one_line
 from design.study.flags import FLAGS, PER_STUDY, Flag, flag, flag_or, flag_table
@@ -53,6 +53,6 @@ __all__ = ["Flag", "FLAGS", "PER_STUDY", "flag", "flag_table", "flag_or", "Parse
            "add_es", "ACTUATOR", "add_actuator", "actuator_from", "add_dask", "check_dask",
            "add_output", "check_es", "check_needs", "samples", "check_step", "check_stationary",
            "check_shooting", "check_installed", "check_count", "check_optimum", "check_reported",
-           "check_stable_step", "check_x0", "apply_params", "MAX_SAMPLES", "MAX_POINTS", "results_folder",
+           "check_stable_step", "check_x0", "semi_strut", "apply_params", "MAX_SAMPLES", "MAX_POINTS", "results_folder",
            "output_dir", "output_file", "check_writable", "study_outputs", "after_outputs", "progress", "es_progress",
            "library_progress", "entry", "run_main"]

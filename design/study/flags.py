@@ -13,7 +13,8 @@ from dataclasses import dataclass, field
 
 from design.study.arguments import (bound, constraint, criterion, finite_float,
                                     nonnegative_float, nonnegative_int, param_assignment,
-                                    positive_float, positive_int, strut_choice)
+                                    network_text, positive_float, positive_int,
+                                    strut_choice)
 
 __all__ = ["PER_STUDY", "Flag", "FLAGS", "flag", "flag_table", "flag_or"]
 
@@ -185,10 +186,16 @@ FLAGS = {f.name: f for f in (
            f"({', '.join(_struts())}) or a network in the text form of models.network (as "
            "networks.py --network takes it)",
            options={"type": strut_choice, "metavar": "STRUT"}) for axle in ("front", "rear")),
-    Flag("--free", f"strut parameters of the semi-active damper ({', '.join(_free())}) "
-         "designed with the law's gains (on a half car at each semi-active axle)",
-         default="none", value=[],
-         options={"nargs": "+", "choices": _free(), "metavar": "NAME"}),
+    Flag("--free", f"strut parameters of the semi-active damper ({', '.join(_free())}; "
+         "with --semi-network not k1 but the network's other elements) designed with the "
+         "law's gains (on a half car at each semi-active axle)",
+         default="none", value=[], options={"nargs": "+", "metavar": "NAME"}),
+    Flag("--semi-network", "the semi-active strut as a network in the text form of "
+         "models.network (as networks.py --network takes it), its damper --semi-damper the "
+         "valve, at the static stiffness k1 (on a half car at each semi-active axle)",
+         default="none", value=None, options={"type": network_text, "metavar": "TEXT"}),
+    Flag("--semi-damper", "the damper of --semi-network that is the semi-active valve",
+         default="none", value=None, options={"metavar": "NAME"}),
     Flag("--preview", "look-ahead preview times of the limit (the road known that far "
          "ahead of the front wheel)", "s", options={"type": nonnegative_float, "nargs": "+",
                                                     "metavar": "S"}),
