@@ -119,7 +119,10 @@ def test_bad_input_one_line():
     for kw, match in [({"law": "clipped_optimal"}, "reads the tyre deflection"),
                       ({"axles": ("middle",)}, "give 'front', 'rear' or both"),
                       ({"variables": ("c_sky",)}, "not a gain or freed parameter"),
-                      ({"free": ("kt",)}, "cannot be freed")]:
+                      ({"free": ("kt",)}, "cannot be freed"),
+                      ({"network": "k | c", "damper": "k"}, "is not one of the dampers"),
+                      ({"network": "k | c - (b | k2) - (c2 | b2)", "damper": "c"},
+                       "front axle: .*declares no strut")]:
         with pytest.raises(ValueError, match=rf"^[^\n]*{match}[^\n]*$"):
             semi_active_problem(**{"law": "skyhook", **kw}, vehicle=v, scenario=sc,
                                 warmup=0.1)

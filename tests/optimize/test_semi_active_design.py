@@ -87,3 +87,52 @@ def test_the_clairvoyant_bound_lies_below_every_causal_law_and_resimulates():
     assert bound.criteria["cost"] == pytest.approx(bound.cost, rel=1e-10)
     lo, hi = base.params.c_min, base.params.c_max
     assert bound.command.min() >= lo and bound.command.max() <= hi
+
+
+def test_the_network_k_c_with_the_valve_at_c_is_the_plain_strut():
+    """``network="k | c", damper="c"`` at the vehicle's static stiffness (the network's
+    own realisation, :func:`models.semi_active.semi_active_network`) against the plain
+    semi-active car (:func:`models.semi_active.semi_active`): the same variables, box and
+    criteria at two designs to round-off (seen: 6e-15 relative on the quarter car, 0 on
+    the half car), and the clairvoyant bound's start (its command-input model) the same."""
+    from models.vehicles import HALF_CARS
+    sc = RANDOM.replace(horizon=0.5, seeds=(1,))
+    for vehicle, warmup in (("table3", 0.25), (HALF_CARS["compact"], 0.1)):
+        kw = dict(warmup=warmup, free=("bandwidth",))
+        plain = semi_active_problem("skyhook", vehicle, sc, **kw)
+        net = semi_active_problem("skyhook", vehicle, sc, network="k | c", damper="c", **kw)
+        assert net.variables == plain.variables and net.network == "k | c"
+        np.testing.assert_array_equal(net.bounds, plain.bounds)
+        X = np.vstack([plain.x0, plain.from_unit(np.full(len(plain.variables), 0.7))])
+        a, b = plain.evaluate(X), net.evaluate(X)
+        cols = [c for c in a.columns if a[c].dtype.kind == "f"]
+        assert cols and set(cols) <= set(b.columns)
+        np.testing.assert_allclose(b[cols].to_numpy(), a[cols].to_numpy(), rtol=1e-12,
+                                   atol=1e-12)
+    starts = []
+    for kw in ({}, {"network": "k | c", "damper": "c"}):
+        pb = semi_active_problem("skyhook", "table3", sc, warmup=0.25, **kw)
+        p = pb.full(pb.x0[None])[0]
+        starts.append(law_start(pb.evaluator.model, clairvoyant_start(pb), p))
+    np.testing.assert_allclose(starts[1], starts[0], rtol=1e-12, atol=1e-15)
+
+
+def test_a_network_strut_frees_its_other_elements_and_refuses_bad_input():
+    """``k | c | b`` with ``c`` the valve: ``b`` is designed in the networks study's box
+    (:func:`design.problem.network_box.default_bounds`), ``k1`` is not a parameter; bad
+    input is one line."""
+    from design.problem.network_box import default_bounds
+    from models.network import BOUNDS, parse
+    sc = RANDOM.replace(horizon=0.25, seeds=(1,))
+    pb = semi_active_problem("skyhook", "table3", sc, warmup=0.1, network="k | c | b",
+                             damper="c", free=("b",))
+    assert pb.variables == ("c_sky", "b")
+    assert tuple(pb.bounds[1]) == BOUNDS["inerter"] == default_bounds(parse("k | c | b"), "k",
+                                                                     15000.0)["b"]
+    assert pb.params.kstatic == pb.vehicle.k1
+    for kw, match in [({"network": "k | c", "damper": "k"}, "is not one of the dampers"),
+                      ({"network": "k | c"}, "go together"), ({"damper": "c"}, "go together"),
+                      ({"network": "k | c", "damper": "c", "free": ("k1",)},
+                       "k1 cannot be freed")]:
+        with pytest.raises(ValueError, match=rf"^[^\n]*{match}[^\n]*$"):
+            semi_active_problem("skyhook", "table3", sc, warmup=0.1, **kw)

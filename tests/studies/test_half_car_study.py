@@ -100,7 +100,13 @@ def test_quick_run_places_every_row_against_the_limit(quick):
     (["--front", "semi_active", "--bounds", "c_sky=1:2"], "c_sky is not a design variable"),
     (["--front", "semi_active", "--x0", "c_sky_r=1e9"], "c_sky_r"),
     (["--front", "semi_active", "--free", "c_min", "--bounds", "c_min_f=2000:9000"],
-     "bounds of c_min_f")])
+     "bounds of c_min_f"),
+    (["--semi-network", "k | c", "--semi-damper", "c"], "give --front or --rear semi_active"),
+    (["--front", "semi_active", "--semi-network", "k | c"], "needs --semi-damper NAME"),
+    (["--front", "semi_active", "--rear", "passive", "--semi-network",
+      "k | c - (b | k2) - (c2 | b2)", "--semi-damper", "c"], "front axle: model"),
+    (["--front", "semi_active", "--semi-network", "k | c | b", "--semi-damper", "c",
+      "--bounds", "b_r=1:2"], "b_r is not a design variable")])
 def test_bad_input_is_one_line_and_exit_2(argv, match, tmp_path, capsys):
     assert half.main([*argv, "--quiet", "--out", str(tmp_path)]) == 2
     err = capsys.readouterr().err

@@ -1,5 +1,7 @@
 """studies/semi_active.py: one --quick run (every output, the bound below every law on its
-road, re-simulated; the HTML page), and bad input as one line with exit code 2."""
+road, re-simulated; the HTML page), its strut a network with an inerter (``--semi-network
+"k | c | b" --semi-damper c --free b``; the plain strut's outputs are the committed
+results'), and bad input as one line with exit code 2."""
 
 import json
 
@@ -17,6 +19,7 @@ def study():
 
 def test_quick_run(study, tmp_path, capsys):
     code = study.main(["--quick", "--quiet", "--laws", "skyhook", "add", "--continuation",
+                       "--semi-network", "k|c|b", "--semi-damper", "c", "--free", "b",
                        "--out", str(tmp_path)])
     err = capsys.readouterr().err
     assert code == 0, err
@@ -51,6 +54,13 @@ def test_quick_run(study, tmp_path, capsys):
     assert set(start["start"]) == {"stationary", "rest"}
     inputs = json.loads((tmp_path / "semi_active_inputs.json").read_text())
     assert inputs["laws"] == ["skyhook", "add"] and inputs["held_out_seeds"] == [101, 102]
+    assert (inputs["semi_network"], inputs["semi_damper"], inputs["free"]) == ("k | c | b", "c",
+                                                                               ["b"])
+    assert set(inputs["damper"]) == {"kstatic", "c_min", "c_max", "bandwidth"}
+    # the inerter is designed in its box with every law (the networks study's, 0.1..2000 kg)
+    for system in ("passive", "skyhook", "add"):
+        b = float(row.loc[system, "design"].split("b=")[1].split()[0])
+        assert 0.1 <= b <= 2000.0, (system, b)
     page = (tmp_path / "semi_active.html").read_text()
     for name in ("semi_active_costs.png", "semi_active_trace.png", "semi_active_clairvoyant.csv"):
         assert name in page
@@ -64,6 +74,11 @@ def test_quick_run(study, tmp_path, capsys):
     (["--valve-bandwidth", "-5"], "must be > 0"),
     (["--sharpness", "30", "10"], "increasing"),
     (["--free", "c_min", "c_max", "--bounds", "c_min=100:3000"], "overlap"),
+    (["--semi-network", "k | c"], "--semi-network needs --semi-damper NAME"),
+    (["--semi-damper", "c"], "--semi-damper needs --semi-network TEXT"),
+    (["--semi-network", "k | c", "--semi-damper", "k"], "not a damper of --semi-network"),
+    (["--semi-network", "k | b", "--semi-damper", "c"], "not a network"),
+    (["--semi-network", "k | c", "--semi-damper", "c", "--free", "k1"], "k1 cannot be freed"),
 ])
 def test_bad_input_is_one_line_exit_2(study, tmp_path, capsys, argv, text):
     code = study.main(argv + ["--quick", "--out", str(tmp_path)])
