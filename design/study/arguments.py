@@ -268,12 +268,7 @@ def strut_choice(text):
     from models.half_car import STRUTS
     if text in STRUTS:
         return text
-    try:
-        return _network(text)
-    except ValueError as exc:
-        raise argparse.ArgumentTypeError(
-            f"{text!r}: not a strut name ({', '.join(STRUTS)}) nor a network "
-            f"(models.network, e.g. 'k | c - b'): {one_line(str(exc))}") from None
+    return _network(text, f"a strut name ({', '.join(STRUTS)}) nor ")
 
 
 def network_text(text):
@@ -290,14 +285,15 @@ def network_text(text):
     argparse.ArgumentTypeError
         Not a valid network (the message says why).
     """
+    return _network(text)
+
+
+def _network(text, other=""):
+    """The network's own text; else the error, ``other`` what else ``text`` is not."""
+    from models.network import parse
     try:
-        return _network(text)
+        return parse(text).check().text
     except ValueError as exc:
         raise argparse.ArgumentTypeError(
-            f"{text!r}: not a network (models.network, e.g. 'k | c - b'): "
+            f"{text!r}: not {other}a network (models.network, e.g. 'k | c - b'): "
             f"{one_line(str(exc))}") from None
-
-
-def _network(text):
-    from models.network import parse
-    return parse(text).check().text
