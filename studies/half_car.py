@@ -43,13 +43,15 @@ Rows of ``half_car.csv``:
 :mod:`models.network` (``"k | c - b"``): the networks study's at the corner's static
 stiffness ``k1`` (its first spring on a spring path solved from it, the other elements
 free in that study's box from its start,
-:func:`studies._network_design.network_for`), designed like the other struts; a network
+:func:`design.problem.network_box.network_for`), designed like the other struts; a network
 the half car cannot take (a floating chain) is refused, naming the axle.
 
 With ``--front semi_active`` or ``--rear semi_active`` (opt-in: the default
 run does not simulate), the semi-active damper (:mod:`models.semi_active`, the
-law ``--law``) at those axles, the other axle the corner's passive strut (the
-stationary rows then have the passive strut at a semi-active axle):
+law ``--law``; with ``--semi-network TEXT --semi-damper NAME`` a network whose damper
+``NAME`` is the valve, :func:`models.semi_active.semi_active_network`) at those axles,
+the other axle the corner's passive strut (the stationary rows then have the passive
+strut at a semi-active axle):
 
 * ``semi_active_es``: the law's gains per axle by the ES in the time domain
   (:func:`design.optimize.semi_active.semi_active_problem` on a half car:
@@ -125,7 +127,7 @@ from models.laws import LAWS
 from models.network import parse
 from models.road import RandomRoad
 from models.vehicles import HALF_CARS, half_car_vehicle
-from studies._network_design import network_for
+from design.problem.network_box import network_for
 
 RESULTS = Path(__file__).resolve().parents[1] / "results"
 """The default output folder, ``results/`` of the project."""
@@ -182,6 +184,8 @@ def build_parser():
                    help=f"the law at each semi-active axle, its gains designed: "
                         f"{', '.join(LAW_NAMES)}; default {SEMI['law']}")
     cli.flag(g, "--free")
+    cli.flag(g, "--semi-network", "; the stationary rows keep the corner's passive strut")
+    cli.flag(g, "--semi-damper")
     cli.add_training_roads(g, SEMI, SEMI_QUICK)
     g.add_argument("--sharpness", nargs="+", type=cli.positive_float, metavar="B",
                    help="sharpness of the smoothed law of the IPOPT cross-check, increasing "
@@ -220,7 +224,7 @@ def _bounds(corner, kind, tag):
 def _quarter(kind, corner):
     """The quarter car of a strut on an axle's corner and the box of its design variables
     (a network: at the corner's static stiffness ``k1``, its free elements' box and start
-    the networks study's, :func:`studies._network_design.network_for`)."""
+    the networks study's, :func:`design.problem.network_box.network_for`)."""
     if kind not in VARIABLES:
         model, _, box = network_for(parse(kind), corner, corner.k1)
         return model, box
@@ -288,6 +292,8 @@ def _semi_axles(args):
                              f"at the other axle; give --{ax} passive or semi_active")
     given = [f"--{n.replace('_', '-')}" for n in SEMI if getattr(args, n, None) is not None]
     given += ["--free"] * bool(args.free)
+    given += [f for f in ("--semi-network", "--semi-damper")
+              if getattr(args, f[2:].replace("-", "_")) is not None]
     if given and not axles:
         raise cli.UsageError(f"{' '.join(given)}: for the semi-active rows; give --front or "
                              "--rear semi_active")
@@ -397,11 +403,12 @@ def run(args, argv):
     semi = _semi_settings(args, quick, road) if semi_axles else None
     semi_box, design = {}, None
     if semi is not None:  # the law's gains and --free, their box and start
+        strut = cli.semi_strut(args)   # --semi-network, --semi-damper: at each semi axle
         _, semi_params, semi_box, semi_vars = half_car_design(semi["law"], v, args.free,
-                                                              axles=semi_axles)
+                                                              axles=semi_axles, **strut)
         semi_box = design_flags.bounds_from(args, semi_vars, semi_params, semi_box, variables)
         design = {"free": list(args.free), "bounds": semi_box,
-                  "x0": design_flags.start_from(args, semi_box, variables)}
+                  "x0": design_flags.start_from(args, semi_box, variables), **strut}
     bounds = design_flags.bounds_from(args, variables, car.defaults, box, tuple(semi_box))
     x0 = design_flags.start_from(args, bounds, tuple(semi_box))  # --x0: the ES start
     ref = pv.half_car_reference(v, road)
@@ -426,6 +433,7 @@ def run(args, argv):
         given = {n for n, *_ in args.bounds or []}
         inputs["semi_active"] = {"axles": list(semi_axles), **semi, **{k: x for k, x in (
             ("free", design["free"]), ("x0", design["x0"]),
+            ("network", design.get("network")), ("damper", design.get("damper")),
             ("bounds", {n: b for n, b in semi_box.items() if n in given})) if x}}
     report.write_json(out / "half_car_inputs.json", inputs)
     timing = {}
