@@ -1,7 +1,7 @@
-"""studies/semi_active.py: one --quick run (every output, the bound below every law on its
-road, re-simulated; the HTML page), its strut a network with an inerter (``--semi-network
-"k | c | b" --semi-damper c --free b``; the plain strut's outputs are the committed
-results'), and bad input as one line with exit code 2."""
+"""studies/semi_active.py: a --quick run (every output, the bound below every law on its
+road, re-simulated; the HTML page) with the plain strut and with a network with an inerter
+(``--semi-network "k | c | b" --semi-damper c --free b``), and bad input as one line with
+exit code 2."""
 
 import json
 
@@ -17,10 +17,13 @@ def study():
     return load_study("semi_active")
 
 
-def test_quick_run(study, tmp_path, capsys):
+NETWORK = ["--semi-network", "k|c|b", "--semi-damper", "c", "--free", "b"]
+
+
+@pytest.mark.parametrize("strut", [[], NETWORK], ids=["plain", "network"])
+def test_quick_run(study, tmp_path, capsys, strut):
     code = study.main(["--quick", "--quiet", "--laws", "skyhook", "add", "--continuation",
-                       "--semi-network", "k|c|b", "--semi-damper", "c", "--free", "b",
-                       "--out", str(tmp_path)])
+                       *strut, "--out", str(tmp_path)])
     err = capsys.readouterr().err
     assert code == 0, err
     frame = pd.read_csv(tmp_path / "semi_active.csv")
@@ -54,13 +57,17 @@ def test_quick_run(study, tmp_path, capsys):
     assert set(start["start"]) == {"stationary", "rest"}
     inputs = json.loads((tmp_path / "semi_active_inputs.json").read_text())
     assert inputs["laws"] == ["skyhook", "add"] and inputs["held_out_seeds"] == [101, 102]
-    assert (inputs["semi_network"], inputs["semi_damper"], inputs["free"]) == ("k | c | b", "c",
-                                                                               ["b"])
-    assert set(inputs["damper"]) == {"kstatic", "c_min", "c_max", "bandwidth"}
-    # the inerter is designed in its box with every law (the networks study's, 0.1..2000 kg)
-    for system in ("passive", "skyhook", "add"):
-        b = float(row.loc[system, "design"].split("b=")[1].split()[0])
-        assert 0.1 <= b <= 2000.0, (system, b)
+    if not strut:   # the plain strut: the flags of a network are not recorded
+        assert "semi_network" not in inputs and "semi_damper" not in inputs
+        assert set(inputs["damper"]) == {"k1", "c_min", "c_max", "bandwidth"}
+    else:
+        assert (inputs["semi_network"], inputs["semi_damper"], inputs["free"]) == (
+            "k | c | b", "c", ["b"])
+        assert set(inputs["damper"]) == {"kstatic", "c_min", "c_max", "bandwidth"}
+        # the inerter is designed in its box with every law (the networks study's, 0.1..2000 kg)
+        for system in ("passive", "skyhook", "add"):
+            b = float(row.loc[system, "design"].split("b=")[1].split()[0])
+            assert 0.1 <= b <= 2000.0, (system, b)
     page = (tmp_path / "semi_active.html").read_text()
     for name in ("semi_active_costs.png", "semi_active_trace.png", "semi_active_clairvoyant.csv"):
         assert name in page
