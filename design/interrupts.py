@@ -21,7 +21,11 @@ that gap, each in one place:
   output files, :mod:`design.files`) receives its signals when it ends.
 * :func:`as_exceptions`: in the main thread, SIGTERM and SIGHUP (where they
   would kill the process) raise :class:`Terminated`, so ``finally`` blocks
-  and the atomic writers clean up (the studies' top level, a sweep).
+  and the atomic writers clean up (the studies' top level, a sweep). The
+  signal is also recorded: Python code that C code calls back may lose its
+  exception for good (CasADi's argument conversion tries the next overload
+  when one raises), and :func:`check` raises it again (a study's progress
+  lines and its end, before its outputs replace the earlier ones).
 
 Only the main thread receives Python signal handlers; elsewhere these are
 no-ops, and a handler set to ``SIG_IGN`` (or by C code) is left alone.
@@ -32,8 +36,8 @@ import functools
 import signal
 import threading
 
-__all__ = ["Terminated", "as_exceptions", "interruptible", "reraised", "reraising", "deferred",
-           "SIGNALS"]
+__all__ = ["Terminated", "as_exceptions", "check", "interruptible", "reraised", "reraising",
+           "deferred", "SIGNALS"]
 
 SIGNALS = tuple(getattr(signal, n) for n in ("SIGINT", "SIGTERM", "SIGHUP") if hasattr(signal, n))
 """The signals that end a run."""
@@ -51,25 +55,48 @@ def _main_thread():
     return threading.current_thread() is threading.main_thread()
 
 
+_PENDING = []
+"""The signals that arrived under :func:`as_exceptions` (the first is acted on)."""
+
+
+def _exception(signum):
+    return KeyboardInterrupt() if signum == signal.SIGINT else Terminated(signum)
+
+
 def _raise_terminated(signum, frame):
-    raise Terminated(signum)
+    _PENDING.append(signum)
+    raise _exception(signum)
 
 
 @contextlib.contextmanager
 def as_exceptions():
     """In the main thread, SIGTERM and SIGHUP (where they would kill the
-    process) raise :class:`Terminated` while the block runs; the old handlers
-    are restored on exit."""
+    process) raise :class:`Terminated` while the block runs, SIGINT its
+    ``KeyboardInterrupt`` as before; each is recorded for :func:`check`. The old
+    handlers are restored and the record cleared on exit."""
     old = {}
     if _main_thread():
         for sig in SIGNALS:
-            if sig != signal.SIGINT and signal.getsignal(sig) == signal.SIG_DFL:
+            current = signal.getsignal(sig)
+            if current == (signal.default_int_handler if sig == signal.SIGINT else
+                           signal.SIG_DFL):
                 old[sig] = signal.signal(sig, _raise_terminated)
     try:
         yield
     finally:
         for sig, handler in old.items():
             signal.signal(sig, handler)
+        if old:
+            _PENDING.clear()
+
+
+def check():
+    """Raise the exception of the first signal that arrived under :func:`as_exceptions`
+    (:class:`Terminated`, or ``KeyboardInterrupt`` for SIGINT), in case the code it
+    arrived in lost it; nothing if none arrived. Call it where a run may stop: the
+    library's and a study's progress lines, and the end of a study."""
+    if _PENDING and _main_thread():
+        raise _exception(_PENDING[0])
 
 
 def _deliver(signum, handler):
@@ -119,7 +146,9 @@ def _recording(stop):
         yield
     except BaseException as exc:
         _restore(old)
-        if seen and isinstance(exc, (Exception, _Stop)):  # swallowed, wrapped or ours
+        # swallowed, wrapped, ours, or answered by C code with a KeyboardInterrupt of its own
+        # (CasADi's IPOPT interface may, whichever signal it was): the first signal's own
+        if seen and isinstance(exc, (Exception, KeyboardInterrupt)):
             _deliver(seen[0], old[seen[0]])
         raise
     _restore(old)

@@ -81,6 +81,7 @@ from dataclasses import dataclass
 import numpy as np
 import pandas as pd
 
+from design import interrupts
 from design.evaluate.sizes import MAX_POPULATION, check_size
 from models.parameters import is_real
 from design.problem.box import UnitBox, check_box, is_integer
@@ -335,6 +336,7 @@ def run_generations(strategy, generation, callback=None):
     rows = []
     while not strategy.stop():
         rows.append(generation(strategy.ask()))
+        interrupts.check()   # a signal whose exception the generation's C code lost
         if callback is not None and callback(rows[-1]) is True:
             return rows, True
     return rows, False

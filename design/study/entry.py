@@ -13,7 +13,7 @@ runs); never a traceback.
 import sys
 import warnings
 
-from design.interrupts import Terminated, as_exceptions as _signals_as_exceptions
+from design.interrupts import Terminated, as_exceptions as _signals_as_exceptions, check
 from design.study.errors import STUDY_FAILED, USAGE_ERROR, StudyError, one_line
 from design.study.folders import study_outputs
 from design.study.progress import library_progress
@@ -99,7 +99,9 @@ def _run_main(parser, body, argv):
     try:
         with _signals_as_exceptions(), library_progress(getattr(args, "quiet", False)), \
                 study_outputs(parser.prog):  # outputs locked, replaced as one at the end
-            return int(body(args) or 0)
+            code = int(body(args) or 0)
+            check()   # a signal whose exception C code lost: no outputs replaced, its code
+            return code
     except BaseException as exc:  # noqa: B902 - every way out is one line and a code
         stopped = _interruption(exc)
         if stopped is not None:

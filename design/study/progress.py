@@ -10,11 +10,14 @@ import logging
 import sys
 import time
 
+from design.interrupts import check
+
 __all__ = ["progress", "es_progress", "library_progress"]
 
 
 def progress(quiet):
-    """A ``log(text)`` printing progress lines on stderr, or nothing if ``quiet``.
+    """A ``log(text)`` printing progress lines on stderr, or nothing if ``quiet``; first
+    it raises a signal that arrived and was lost (:func:`design.interrupts.check`).
 
     The library's own progress (:func:`library_progress`) goes the same way
     while a study runs (:func:`run_main`).
@@ -24,9 +27,11 @@ def progress(quiet):
     quiet : bool
         ``--quiet``: print nothing.
     """
-    if quiet:
-        return lambda text: None
-    return lambda text: print(text, file=sys.stderr, flush=True)
+    def log(text):
+        check()   # a signal that arrived since, its exception lost in C code: stop here
+        if not quiet:
+            print(text, file=sys.stderr, flush=True)
+    return log
 
 
 def es_progress(log, label, generations):

@@ -187,6 +187,27 @@ def test_an_interrupt_wrapped_into_another_error_is_the_interrupt():
             solver()
 
 
+def test_a_termination_turned_into_a_keyboard_interrupt_is_the_termination():
+    """CasADi's IPOPT interface may answer the handler's exception with a KeyboardInterrupt
+    of its own (the signal polled inside the solve): a SIGTERM must still end the run as
+    a SIGTERM (143), not as a SIGINT (130)."""
+    def solver():
+        try:
+            os.kill(os.getpid(), signal.SIGTERM)
+            time.sleep(1)
+        except KeyboardInterrupt:
+            raise KeyboardInterrupt("KeyboardInterruptException") from None
+    before, raised = signal.getsignal(signal.SIGTERM), None
+    with as_exceptions():
+        try:
+            with reraised():
+                solver()
+        except BaseException as exc:  # noqa: B902 - a KeyboardInterrupt would stop pytest
+            raised = exc
+    assert isinstance(raised, Terminated) and raised.code == 143, repr(raised)
+    assert signal.getsignal(signal.SIGTERM) == before
+
+
 def test_deferred_holds_a_signal_to_the_end_of_the_block():
     done = []
     with pytest.raises(KeyboardInterrupt):

@@ -83,6 +83,44 @@ def test_a_signal_replaces_nothing_and_exits_143(tmp_path, capsys):
     assert contents(tmp_path) == old            # nothing staged left, nothing replaced
 
 
+@pytest.mark.parametrize("sig, code", [(signal.SIGTERM, 143), (signal.SIGINT, 130)])
+def test_a_signal_whose_exception_c_code_lost_still_stops_the_run(tmp_path, capsys, sig, code):
+    """A handler's exception raised in Python code that C code calls back can be lost
+    (CasADi's argument conversion, trying its next overload, clears it: a SIGTERM then
+    let semi_active.py run on to exit 0 and replace its outputs). The run stops at its
+    next progress line, or at its end, with the signal's code, and replaces nothing."""
+    old, lines, before = earlier(tmp_path), [], signal.getsignal(sig)
+
+    def body(out):
+        report.write_json(out / "s_inputs.json", {"run": "new"})
+        try:
+            os.kill(os.getpid(), sig)
+            for _ in range(100):                 # the handler raises within a bytecode or two
+                time.sleep(0.01)
+        except BaseException:  # noqa: B902 - what the C code does with it
+            pass
+        lines.append("ran on")
+        return 0
+    assert study(body, tmp_path) == code
+    assert contents(tmp_path) == old and lines == ["ran on"]  # stopped at the end
+    assert f"stopped by {signal.Signals(sig).name}" in capsys.readouterr().err
+
+    def logging(out):   # a progress line after the lost signal stops the run there
+        log = cli.progress(True)
+        try:
+            os.kill(os.getpid(), sig)
+            time.sleep(0.5)
+        except BaseException:  # noqa: B902
+            pass
+        log("the next step")
+        lines.append("logged on")
+        return 0
+    assert study(logging, tmp_path) == code and lines == ["ran on"]
+    assert contents(tmp_path) == old
+    assert signal.getsignal(sig) == before           # restored, the record cleared
+    assert study(lambda out: report.write_json(out / "s.csv", {}) and 0, tmp_path) == 0
+
+
 def test_a_finished_run_replaces_its_outputs_together(tmp_path):
     earlier(tmp_path)
     seen = {}
