@@ -614,12 +614,14 @@ def _run_dask(client, todo, specs, X, starts, rows, threads, spec, record):
 
 class _LostScheduler(logging.Filter):
     """Drops the Dask client's records of a lost connection to its scheduler (a
-    traceback of the reconnection on stderr): :func:`_run_dask` reports the loss."""
+    traceback of the reconnection on stderr, and its "Failed to reconnect" notice when
+    it gives up): :func:`_run_dask` reports the loss."""
 
     def filter(self, record):
         exc = record.exc_info[1] if record.exc_info else None
-        return not isinstance(exc, (OSError, TimeoutError, CancelledError,
-                                    asyncio.CancelledError))
+        return not (isinstance(exc, (OSError, TimeoutError, CancelledError,
+                                     asyncio.CancelledError))
+                    or record.getMessage().startswith("Failed to reconnect to scheduler"))
 
 
 @contextlib.contextmanager

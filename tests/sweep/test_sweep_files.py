@@ -292,6 +292,29 @@ def test_a_local_dask_cluster_leaves_nothing_in_the_temporary_folder(tmp_path, m
 
 
 @pytest.mark.slow
+def test_the_clients_notices_of_a_lost_scheduler_are_dropped():
+    """The client's "Failed to reconnect" notice (it gives up after 30 s, which a sweep
+    under load may wait for) is not a second line beside the sweep's own error; its
+    other records pass."""
+    pytest.importorskip("distributed")
+    import logging
+    from design.sweep import dask_client
+    seen = []
+
+    class Seen(logging.Handler):
+        def emit(self, record):
+            seen.append(record.getMessage())
+    log, handler = logging.getLogger("distributed.client"), Seen(logging.ERROR)
+    log.addHandler(handler)
+    try:
+        with dask_client(workers=1):
+            log.error("Failed to reconnect to scheduler after 30.00 seconds, closing client")
+            log.error("another error")
+    finally:
+        log.removeHandler(handler)
+    assert seen == ["another error"]
+
+
 def test_a_lost_dask_scheduler_is_one_line_and_the_file_resumes(tmp_path, reference, capfd):
     """The scheduler killed after the first chunk: a one-line RuntimeError (today a
     70-line FutureCancelledError) and the finished chunks on disk; the same sweep
@@ -334,7 +357,9 @@ def test_a_lost_dask_scheduler_is_one_line_and_the_file_resumes(tmp_path, refere
             if proc.poll() is None:
                 proc.kill()
             proc.wait()
-    assert "Traceback" not in capfd.readouterr().err   # the client's log of the loss, dropped
+    err = capfd.readouterr().err
+    assert "Traceback" not in err and "Failed to reconnect" not in err  # the client's log
+    # of the loss, dropped
     assert len(pd.read_csv(out)) >= 4                  # the first chunk, at least
     pd.testing.assert_frame_equal(sweep(DESIGNS, SCENARIOS, out=out, **KW), reference[0])
     assert out.read_text() == reference[1]
