@@ -316,22 +316,41 @@ def semi_active_problem(law="skyhook", vehicle="table3", scenario=RANDOM, *, fre
     model, params, box, freeable = semi_active_strut(the_law, car, smooth, values, network,
                                                      damper)
     _check_free(free, freeable)
-    box.update(dict(bounds or {}))
-    variables = tuple(variables) if variables is not None else \
-        tuple(the_law.gains) + tuple(f for f in freeable if f in free)
-    if not variables:
+    if variables is None and not the_law.gains and not free:
         raise ValueError(f"law {the_law.name!r} has no gains: free some of "
                          f"{', '.join(freeable)} to design it")
-    if "c_min" in variables and "c_max" in variables and box["c_min"][1] > box["c_max"][0]:
-        raise ValueError(f"bounds of c_min {box['c_min']} and c_max {box['c_max']} overlap: "
-                         "a design could have c_min > c_max; keep c_min's upper bound below "
-                         "c_max's lower bound")
+    return _problem(model, params, box, bounds, variables, tuple(the_law.gains) + tuple(
+        f for f in freeable if f in free), ("",), scenario, warmup, weights, passive(),
+        car.passive(), x0, kw, the_law, car, network, damper)
+
+
+def _problem(model, params, box, bounds, variables, own, tags, scenario, warmup, weights,
+             reference, reference_params, x0, kw, law, vehicle, network, damper):
+    """The :class:`TimeDomainProblem` of both :func:`semi_active_problem` branches: the
+    variables (``own`` by default) in ``box`` with ``bounds`` applied, the damper's range
+    of each axle (suffix of ``tags``) refused where it can turn over, its attributes."""
+    box = {**box, **dict(bounds or {})}
+    variables = tuple(variables) if variables is not None else tuple(own)
+    if not variables:
+        raise ValueError(f"law {law.name!r} has no gains: free some of the strut's "
+                         "parameters to design it")
+    missing = [n for n in variables if n not in box]
+    if missing:
+        raise ValueError(f"variables {', '.join(missing)}: not a gain or freed parameter of "
+                         f"the semi-active {'axles' if len(tags) > 1 else 'strut'} "
+                         f"({', '.join(sorted(box))})")
+    for lo, hi in ((f"c_min{t}", f"c_max{t}") for t in tags):
+        if lo in variables and hi in variables and box[lo][1] > box[hi][0]:
+            raise ValueError(f"bounds of {lo} {box[lo]} and {hi} {box[hi]} overlap: a design "
+                             f"could have {lo} > {hi}; keep {lo}'s upper bound below {hi}'s "
+                             "lower bound")
     problem = TimeDomainProblem(model, warmed(scenario, warmup), params=params,
-                                variables=variables,
-                                bounds={v: box[v] for v in variables}, weights=weights,
-                                reference=passive(), reference_params=car.passive(),
-                                x0={v: x0[v] for v in variables if v in x0} if x0 else None, **kw)
-    problem.law, problem.vehicle, problem.measured, problem.warmup = the_law, car, scenario, \
+                                variables=variables, bounds={n: box[n] for n in variables},
+                                weights=weights, reference=reference,
+                                reference_params=reference_params,
+                                x0={n: x0[n] for n in variables if n in x0} if x0 else None,
+                                **kw)
+    problem.law, problem.vehicle, problem.measured, problem.warmup = law, vehicle, scenario, \
         warmup
     problem.network, problem.damper = _text(network), damper
     return problem
@@ -409,25 +428,10 @@ def _half_car_problem(law, v, scenario, free, bounds, values, smooth, warmup, we
     from models.half_car import half_car
     model, params, box, own = half_car_design(law, v, free, values, smooth, axles, network,
                                               damper)
-    the_law = named_law(law)
-    box.update(dict(bounds or {}))
-    variables = tuple(variables) if variables is not None else own
-    if not variables:
-        raise ValueError(f"law {the_law.name!r} has no gains: free some of the strut's "
-                         "parameters to design it")
-    missing = [n for n in variables if n not in box]
-    if missing:
-        raise ValueError(f"variables {', '.join(missing)}: not a gain or freed parameter of "
-                         f"the semi-active axles ({', '.join(sorted(box))})")
-    problem = TimeDomainProblem(model, warmed(scenario, warmup), params=params,
-                                variables=variables, bounds={n: box[n] for n in variables},
-                                weights=weights, reference=half_car("passive", vehicle=v),
-                                x0={n: x0[n] for n in variables if n in x0} if x0 else None,
-                                **kw)
-    problem.law, problem.vehicle, problem.measured, problem.warmup = the_law, v, scenario, \
-        warmup
+    problem = _problem(model, params, box, bounds, variables, own, ("_f", "_r"), scenario,
+                       warmup, weights, half_car("passive", vehicle=v), None, x0, kw,
+                       named_law(law), v, network, damper)
     problem.axles = tuple(dict.fromkeys(axles))
-    problem.network, problem.damper = _text(network), damper
     return problem
 
 

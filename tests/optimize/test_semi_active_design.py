@@ -136,3 +136,17 @@ def test_a_network_strut_frees_its_other_elements_and_refuses_bad_input():
                        "k1 cannot be freed")]:
         with pytest.raises(ValueError, match=rf"^[^\n]*{match}[^\n]*$"):
             semi_active_problem("skyhook", "table3", sc, warmup=0.1, **kw)
+
+
+@pytest.mark.parametrize("vehicle, lo, hi", [("table3", "c_min", "c_max"),
+                                             ("compact half car", "c_min_r", "c_max_r")])
+def test_a_damper_range_that_can_turn_over_is_refused(vehicle, lo, hi):
+    """Boxes of ``c_min`` and ``c_max`` that overlap would let a design have
+    ``c_min > c_max``: refused when the problem is built, on a quarter car and at each
+    axle of a half car."""
+    from models.vehicles import HALF_CARS
+    car = HALF_CARS["compact"] if vehicle.endswith("half car") else vehicle
+    sc = RANDOM.replace(horizon=0.25, seeds=(1,))
+    with pytest.raises(ValueError, match=rf"^bounds of {lo} .* and {hi} .* overlap"):
+        semi_active_problem("skyhook", car, sc, warmup=0.1, free=("c_min", "c_max"),
+                            bounds={lo: (100.0, 2000.0), hi: (1500.0, 6000.0)})
