@@ -63,7 +63,8 @@ def _exception(signum):
     return KeyboardInterrupt() if signum == signal.SIGINT else Terminated(signum)
 
 
-def _raise_terminated(signum, frame):
+def _raise_recorded(signum, frame):
+    """The handler of :func:`as_exceptions`: record the signal, raise its exception."""
     _PENDING.append(signum)
     raise _exception(signum)
 
@@ -80,7 +81,7 @@ def as_exceptions():
             current = signal.getsignal(sig)
             if current == (signal.default_int_handler if sig == signal.SIGINT else
                            signal.SIG_DFL):
-                old[sig] = signal.signal(sig, _raise_terminated)
+                old[sig] = signal.signal(sig, _raise_recorded)
     try:
         yield
     finally:
@@ -93,8 +94,8 @@ def as_exceptions():
 def check():
     """Raise the exception of the first signal that arrived under :func:`as_exceptions`
     (:class:`Terminated`, or ``KeyboardInterrupt`` for SIGINT), in case the code it
-    arrived in lost it; nothing if none arrived. Call it where a run may stop: the
-    library's and a study's progress lines, and the end of a study."""
+    arrived in lost it; nothing if none arrived. Called where a run may stop: a study's
+    progress lines, each ES generation, and the end of a study."""
     if _PENDING and _main_thread():
         raise _exception(_PENDING[0])
 

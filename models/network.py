@@ -151,7 +151,11 @@ class Network:
 
     def count(self, kind):
         """Number of elements of ``kind`` (``"spring"``, ``"damper"``, ``"inerter"``)."""
-        return sum(e.kind == kind for e in self.elements)
+        return len(self.of_kind(kind))
+
+    def of_kind(self, kind):
+        """Names of the elements of ``kind``, in the order of :attr:`elements`."""
+        return tuple(e.name for e in self.elements if e.kind == kind)
 
     def __str__(self):
         return self.text

@@ -510,9 +510,9 @@ def semi_active_network(network, damper, law="skyhook", vehicle="table3", smooth
     """
     from .network import Element, Parallel, network_model, parse
     net = parse(network)
-    if damper not in net.names or net.elements[net.names.index(damper)].kind != "damper":
+    if damper not in net.of_kind("damper"):
         raise ValueError(f"network {net.text!r}: {damper!r} is not one of its dampers "
-                         f"({', '.join(n for n in net.names if n[0] == 'c')})")
+                         f"({', '.join(net.of_kind('damper'))})")
     base = network_model(net, vehicle, static=static)
     strut = SemiActiveStrut(law, smooth)
     others = {n: getattr(base.defaults, n) for n in base.parameters[3:] if n != damper}

@@ -219,7 +219,7 @@ def semi_active_strut(law, car, smooth=False, values=None, network=None, damper=
     others, nbox = {}, {}
     if network is not None:
         net = parse(network)
-        dampers = [e.name for e in net.elements if e.kind == "damper"]
+        dampers = net.of_kind("damper")
         if damper not in dampers:
             raise ValueError(f"damper {damper!r} is not one of the dampers of network "
                              f"{net.text!r} ({', '.join(dampers) or 'none'})")

@@ -396,7 +396,7 @@ def semi_strut(args):
         raise UsageError(f"{given} needs {other}: the network and the one of its dampers "
                          "that is the valve go together")
     from models.network import parse
-    dampers = [e.name for e in parse(network).elements if e.kind == "damper"]
+    dampers = parse(network).of_kind("damper")
     if damper not in dampers:
         raise UsageError(f"--semi-damper {damper}: not a damper of --semi-network "
                          f"{network!r}: choose from {', '.join(dampers)}")

@@ -249,6 +249,9 @@ def test_builder_and_text_agree():
     assert parse(net.text) == net
     assert parse("(k | (c - (b)))") == net
     assert parse("c1 | k1 - (k2 | c2)").text == "c1 | k1 - (k2 | c2)"
+    two = parse("c1 | k1 - (k2 | c2)")   # the elements of a kind, in the text's order
+    assert two.of_kind("damper") == ("c1", "c2") and two.of_kind("spring") == ("k1", "k2")
+    assert two.of_kind("inerter") == () and two.count("damper") == 2
 
 
 @pytest.mark.parametrize("text, static, values", [
