@@ -29,6 +29,18 @@ def static_spring(net):
     raise ValueError(f"network {net.text!r} has no spring path from body to wheel")
 
 
+def spring_side(net, static, K, name):
+    """Where the spring ``name`` sits against the spring ``static`` solved from the static
+    stiffness ``K``: ``"series"`` (the solved spring must then be stiffer than ``K``),
+    ``"beside"`` (it takes part of ``K``) or None (the solved spring does not depend on it)."""
+    ones = {n: 1e3 for n in net.names}
+    moves = (net.spring_for(static, K, {**ones, name: 1e3})
+             != net.spring_for(static, K, {**ones, name: 2e3}))
+    if not moves:
+        return None
+    return "series" if net.spring_for(static, K, {**ones, name: 1e15}) > 0 else "beside"
+
+
 def default_bounds(net, static, K):
     """Bounds of the free elements of ``net`` at static stiffness ``K`` (see the docstring)."""
     out = {}
@@ -38,12 +50,10 @@ def default_bounds(net, static, K):
         lo, hi = BOUNDS[e.kind]
         if e.kind == "spring":
             hi = max(hi, 20 * K)
-            ones = {n: 1e3 for n in net.names}
-            moves = (net.spring_for(static, K, {**ones, e.name: 1e3})
-                     != net.spring_for(static, K, {**ones, e.name: 2e3}))
-            if moves and net.spring_for(static, K, {**ones, e.name: 1e15}) > 0:
+            side = spring_side(net, static, K, e.name)
+            if side == "series":
                 lo = 1.05 * K                              # in series with the solved spring
-            elif moves:
+            elif side == "beside":
                 hi = 0.95 * K                              # beside it
         out[e.name] = (lo, hi)
     return out
@@ -65,12 +75,10 @@ def search_bounds(net, static, K, car):
             continue
         lo, hi = scale[e.kind] / SPAN, scale[e.kind] * SPAN
         if e.kind == "spring":
-            ones = {n: 1e3 for n in net.names}
-            moves = (net.spring_for(static, K, {**ones, e.name: 1e3})
-                     != net.spring_for(static, K, {**ones, e.name: 2e3}))
-            if moves and net.spring_for(static, K, {**ones, e.name: 1e15}) > 0:
+            side = spring_side(net, static, K, e.name)
+            if side == "series":
                 lo = (1 + 1 / SPAN) * K                    # in series with the solved spring
-            elif moves:
+            elif side == "beside":
                 hi = (1 - 1 / SPAN) * K                    # beside it
         out[e.name] = (lo, hi)
     return out
