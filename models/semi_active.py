@@ -296,11 +296,8 @@ class SemiActiveStrut:
 
         def law(body, wheel, z, P, load):
             own = ca.vertcat(*z)
-            d, v = wheel[0] - body[0], wheel[1] - body[1]
-            force, _ = self.force(P, own, d, v)
-            signals = {"acc": body[2], "wheel_acc": wheel[2], "travel": d, "travel_rate": v,
-                       "vs_state": body[1], "vu_state": wheel[1],
-                       "tire_deflection": ca.SX(np.nan)}  # not read (reads_road is False)
+            signals = _end_signals(body, wheel)
+            force, _ = self.force(P, own, signals["travel"], signals["travel_rate"])
             rates, out = self.rates(P, own, signals)
             return force, rates, [out[n] for n in self.outputs]
 
@@ -325,6 +322,14 @@ class SemiActiveStrut:
         if self.uses_estimate:
             E[1, 1] = 1.0
         return StrutCompanion(passive_strut(), pc, E)
+
+
+def _end_signals(body, wheel):
+    """What a strut's law reads at its ends, ``(x, v, a)`` of the body point and the wheel
+    (the tyre deflection NaN: a law that reads it cannot be a strut's, ``reads_road``)."""
+    return {"acc": body[2], "wheel_acc": wheel[2], "travel": wheel[0] - body[0],
+            "travel_rate": wheel[1] - body[1], "vs_state": body[1], "vu_state": wheel[1],
+            "tire_deflection": ca.SX(np.nan)}
 
 
 def _check_range(name, values):
@@ -573,10 +578,7 @@ def _network_piece(strut, base, damper, defaults, extra, label):
                                ca.vertcat(*zn) if zn else ca.SX(0, 1),
                                p_net(P, strut.coefficient(P, own)), load)
         k_static = base.stiffness(ca.vertcat(ones, p_net(P, strut.c_ref(P))))
-        signals = {"acc": body[2], "wheel_acc": wheel[2], "travel": wheel[0] - body[0],
-                   "travel_rate": wheel[1] - body[1], "vs_state": body[1],
-                   "vu_state": wheel[1], "tire_deflection": ca.SX(np.nan)}  # not read
-        rates, out = strut.rates({**P, "k1": k_static}, own, signals)
+        rates, out = strut.rates({**P, "k1": k_static}, own, _end_signals(body, wheel))
         return force, [*ca.vertsplit(zdot), *rates], [*ca.vertsplit(y),
                                                        *(out[n] for n in extra)]
 
