@@ -226,7 +226,8 @@ def semi_active_strut(law, car, smooth=False, values=None, network=None, damper=
         passive_net, static, nbox = network_for(net, car, car.k1)
         nbox = {n: b for n, b in nbox.items() if n != damper}
         others = {STATIC: car.k1, **{n: getattr(passive_net.defaults, n) for n in nbox}}
-    names = semi_active_parameters(law, car, smooth, network=others or None).names()
+    names = (semi_active_parameters(law, car, smooth, network=others) if others
+             else plain).names()
     if tag is not None:
         values = {n: values[n + tag] if n + tag in values else values[n]
                   for n in names[3:] if n + tag in values or n in values}
