@@ -31,8 +31,24 @@ def static_spring(net):
 
 def spring_side(net, static, K, name):
     """Where the spring ``name`` sits against the spring ``static`` solved from the static
-    stiffness ``K``: ``"series"`` (the solved spring must then be stiffer than ``K``),
-    ``"beside"`` (it takes part of ``K``) or None (the solved spring does not depend on it)."""
+    stiffness ``K``.
+
+    Parameters
+    ----------
+    net : models.network.Network
+    static : str
+        The spring solved from the stiffness (:func:`static_spring`).
+    K : float
+        The static stiffness, N/m.
+    name : str
+        Another spring of ``net``.
+
+    Returns
+    -------
+    str or None
+        ``"series"`` (the solved spring must then be stiffer than ``K``), ``"beside"``
+        (it takes part of ``K``) or None (the solved spring does not depend on it).
+    """
     ones = {n: 1e3 for n in net.names}
     moves = (net.spring_for(static, K, {**ones, name: 1e3})
              != net.spring_for(static, K, {**ones, name: 2e3}))
